@@ -1,0 +1,161 @@
+"""Admin for the study material, with the scene drawn and its hotspots overlaid."""
+
+from django.contrib import admin
+from django.utils.html import format_html, format_html_join
+from django.utils.safestring import SafeString
+
+from django import forms
+
+from studies.images import ImageError, image_size
+from studies.models import DistractorScene, Monologue, Scene, SceneObject, Study, Utterance
+
+
+def hotspot_preview(study: Study) -> SafeString | str:
+    """Draw the study's scene with every hotspot polygon and its label on top."""
+    scene = getattr(study, "scene", None)
+    if scene is None or not scene.image:
+        return "No scene yet: add one below and save."
+    objects = list(study.scene_objects.order_by("order"))
+    polygons = format_html_join(
+        "",
+        '<polygon points="{}" fill="{}" fill-opacity="0.25" stroke="{}" stroke-width="3"'
+        ' vector-effect="non-scaling-stroke"><title>{}</title></polygon>',
+        (
+            (
+                " ".join(f"{x * scene.width:.1f},{y * scene.height:.1f}" for x, y in o.polygon),
+                o.colour,
+                o.colour,
+                o.label,
+            )
+            for o in objects
+            if isinstance(o.polygon, list) and len(o.polygon) >= 3
+        ),
+    )
+    labels = format_html_join(
+        "",
+        '<text x="{:.1f}" y="{:.1f}" font-size="{}" text-anchor="middle" fill="#111"'
+        ' stroke="#fff" stroke-width="4" paint-order="stroke">{}. {}</text>',
+        (
+            (
+                sum(x for x, _ in o.polygon) / len(o.polygon) * scene.width,
+                sum(y for _, y in o.polygon) / len(o.polygon) * scene.height,
+                max(12, scene.width // 50),
+                o.order,
+                o.label,
+            )
+            for o in objects
+            if isinstance(o.polygon, list) and len(o.polygon) >= 3
+        ),
+    )
+    return format_html(
+        '<svg class="hotspot-preview" viewBox="0 0 {w} {h}" width="{w}" role="img" '
+        'aria-label="Scene with hotspots"><image href="{url}" width="{w}" height="{h}"/>'
+        "{polygons}{labels}</svg>",
+        w=scene.width,
+        h=scene.height,
+        url=scene.image.url,
+        polygons=polygons,
+        labels=labels,
+    )
+
+
+class SceneForm(forms.ModelForm):
+    """Take the scene's intrinsic size from the uploaded image instead of asking for it."""
+
+    class Meta:
+        model = Scene
+        fields = ("image",)
+
+    def clean_image(self):
+        image = self.cleaned_data["image"]
+        if image and hasattr(image, "read"):
+            image.seek(0)
+            try:
+                self.instance.width, self.instance.height = image_size(image.read(), image.name)
+            except ImageError as error:
+                raise forms.ValidationError(str(error)) from None
+            image.seek(0)
+        return image
+
+
+class SceneInline(admin.StackedInline):
+    model = Scene
+    form = SceneForm
+    extra = 0
+
+
+class SceneObjectInline(admin.TabularInline):
+    model = SceneObject
+    extra = 0
+    fields = ("order", "slug", "label", "colour", "polygon")
+
+
+class MonologueInline(admin.TabularInline):
+    model = Monologue
+    extra = 0
+    fields = ("order", "slug", "title")
+    show_change_link = True
+
+
+class DistractorInline(admin.TabularInline):
+    model = DistractorScene
+    extra = 0
+
+
+@admin.register(Study)
+class StudyAdmin(admin.ModelAdmin):
+    list_display = ("slug", "title", "created_at")
+    search_fields = ("slug", "title")
+    readonly_fields = ("scene_with_hotspots",)
+    fieldsets = (
+        (None, {"fields": ("slug", "title", "description")}),
+        ("Texts", {"fields": ("consent_text", "guidelines")}),
+        ("Scene", {"fields": ("scene_with_hotspots",)}),
+    )
+    inlines = (SceneInline, SceneObjectInline, MonologueInline, DistractorInline)
+
+    class Media:
+        css = {"all": ("studies/admin.css",)}
+
+    @admin.display(description="Scene and hotspots")
+    def scene_with_hotspots(self, study: Study):
+        return hotspot_preview(study) if study.pk else "Save the study first."
+
+
+@admin.register(Scene)
+class SceneAdmin(admin.ModelAdmin):
+    form = SceneForm
+    list_display = ("study", "width", "height")
+    readonly_fields = ("hotspots",)
+
+    class Media:
+        css = {"all": ("studies/admin.css",)}
+
+    @admin.display(description="Hotspots")
+    def hotspots(self, scene: Scene):
+        return hotspot_preview(scene.study) if scene.pk else "-"
+
+
+@admin.register(SceneObject)
+class SceneObjectAdmin(admin.ModelAdmin):
+    list_display = ("label", "slug", "study", "order", "colour")
+    list_filter = ("study",)
+
+
+class UtteranceInline(admin.TabularInline):
+    model = Utterance
+    extra = 0
+    fields = ("order", "text", "audio")
+
+
+@admin.register(Monologue)
+class MonologueAdmin(admin.ModelAdmin):
+    list_display = ("title", "slug", "study", "order")
+    list_filter = ("study",)
+    inlines = (UtteranceInline,)
+
+
+@admin.register(DistractorScene)
+class DistractorSceneAdmin(admin.ModelAdmin):
+    list_display = ("label", "study", "order")
+    list_filter = ("study",)

@@ -1,0 +1,1 @@
+"""The demo study ofai-tube: its bundle folder and the demo accounts."""

@@ -1,0 +1,45 @@
+"""Load the demo study and, with DEBUG on, the demo accounts; safe to run again."""
+
+from importlib import import_module
+from importlib.util import find_spec
+from pathlib import Path
+
+from django.apps import apps
+from django.conf import settings
+from django.core.management.base import BaseCommand
+from django.db import transaction
+
+from studies.bundles import study_import
+from studies.demo_accounts import demo_accounts_create
+from studies.models import Study
+
+DEMO_SLUG = "ofai-tube"
+DEMO_BUNDLE = Path(__file__).resolve().parents[2] / "demo" / DEMO_SLUG
+
+
+class Command(BaseCommand):
+    help = (
+        "Load the demo study ofai-tube and every app's demo data (each app's demo.py); "
+        "create the demo accounts when DEBUG is on. Running it again changes nothing."
+    )
+
+    def handle(self, *args, **options):
+        with transaction.atomic():
+            accounts = demo_accounts_create() if settings.DEBUG else []
+            study = Study.objects.filter(slug=DEMO_SLUG).first()
+            if study is None:
+                study = study_import(directory=DEMO_BUNDLE)
+                self.stdout.write(f"Imported the demo study {study.slug}.")
+            else:
+                self.stdout.write(f"The demo study {study.slug} is already there.")
+            # Each app adds its own demo data in its demo.py, so studies depends on no app.
+            for app_config in apps.get_app_configs():
+                module_name = f"{app_config.name}.demo"
+                if app_config.name != "studies" and find_spec(module_name):
+                    import_module(module_name).seed_demo(study=study, stdout=self.stdout)
+        if accounts:
+            self.stdout.write("Demo accounts (username / password):")
+            for username, password, role in accounts:
+                self.stdout.write(f"  {username:<11} / {password:<16} ({role})")
+        else:
+            self.stdout.write("DEBUG is off: no demo accounts were created.")

@@ -1,0 +1,142 @@
+"""The study material every app shares: study, scene, objects, monologues, utterances."""
+
+from django.db import models
+from django.db.models import Q
+
+from studies.validators import validate_colour, validate_polygon
+
+
+class Study(models.Model):
+    slug = models.SlugField(unique=True)
+    title = models.CharField(max_length=200)
+    description = models.TextField(blank=True)
+    consent_text = models.TextField(
+        blank=True, help_text="Shown to participants before they take part (plain text)."
+    )
+    guidelines = models.TextField(
+        blank=True, help_text="Annotation guidelines for annotators (Markdown or plain text)."
+    )
+    created_at = models.DateTimeField(auto_now_add=True)
+
+    class Meta:
+        ordering = ["slug"]
+        verbose_name_plural = "studies"
+
+    def __str__(self) -> str:
+        return self.title
+
+
+def scene_upload_to(instance: "Scene", filename: str) -> str:
+    return f"studies/{instance.study.slug}/{filename}"
+
+
+class Scene(models.Model):
+    study = models.OneToOneField(Study, on_delete=models.CASCADE, related_name="scene")
+    image = models.FileField(upload_to=scene_upload_to, help_text="SVG or PNG.")
+    width = models.PositiveIntegerField(help_text="Intrinsic width of the image in pixels.")
+    height = models.PositiveIntegerField(help_text="Intrinsic height of the image in pixels.")
+
+    class Meta:
+        constraints = [
+            models.CheckConstraint(
+                condition=Q(width__gt=0) & Q(height__gt=0), name="scene_size_positive"
+            ),
+        ]
+
+    def __str__(self) -> str:
+        return f"Scene of {self.study}"
+
+
+class SceneObject(models.Model):
+    study = models.ForeignKey(Study, on_delete=models.CASCADE, related_name="scene_objects")
+    slug = models.SlugField()
+    label = models.CharField(max_length=100)
+    colour = models.CharField(max_length=7, validators=[validate_colour], default="#1f77b4")
+    order = models.PositiveIntegerField()
+    polygon = models.JSONField(
+        validators=[validate_polygon],
+        help_text="Hotspot: [[x, y], ...] with at least 3 points, normalised to 0..1.",
+    )
+
+    class Meta:
+        ordering = ["study", "order"]
+        constraints = [
+            models.UniqueConstraint(fields=["study", "slug"], name="object_slug_unique_in_study"),
+            models.UniqueConstraint(
+                fields=["study", "order"], name="object_order_unique_in_study"
+            ),
+        ]
+
+    def __str__(self) -> str:
+        return self.label
+
+
+class Monologue(models.Model):
+    study = models.ForeignKey(Study, on_delete=models.CASCADE, related_name="monologues")
+    slug = models.SlugField()
+    title = models.CharField(max_length=200)
+    description = models.TextField(blank=True)
+    order = models.PositiveIntegerField()
+
+    class Meta:
+        ordering = ["study", "order"]
+        constraints = [
+            models.UniqueConstraint(
+                fields=["study", "slug"], name="monologue_slug_unique_in_study"
+            ),
+            models.UniqueConstraint(
+                fields=["study", "order"], name="monologue_order_unique_in_study"
+            ),
+        ]
+
+    def __str__(self) -> str:
+        return self.title
+
+
+def audio_upload_to(instance: "Utterance", filename: str) -> str:
+    return f"studies/{instance.monologue.study.slug}/audio/{filename}"
+
+
+class Utterance(models.Model):
+    monologue = models.ForeignKey(Monologue, on_delete=models.CASCADE, related_name="utterances")
+    order = models.PositiveIntegerField(help_text="1-based position in the monologue.")
+    text = models.TextField()
+    audio = models.FileField(upload_to=audio_upload_to, blank=True)
+
+    class Meta:
+        ordering = ["monologue", "order"]
+        constraints = [
+            models.UniqueConstraint(
+                fields=["monologue", "order"], name="utterance_order_unique_in_monologue"
+            ),
+            models.CheckConstraint(condition=Q(order__gte=1), name="utterance_order_from_1"),
+            models.CheckConstraint(condition=~Q(text=""), name="utterance_text_not_empty"),
+        ]
+
+    def __str__(self) -> str:
+        return f"{self.monologue.slug} U{self.order}"
+
+
+def distractor_upload_to(instance: "DistractorScene", filename: str) -> str:
+    return f"studies/{instance.study.slug}/distractors/{filename}"
+
+
+class DistractorScene(models.Model):
+    study = models.ForeignKey(Study, on_delete=models.CASCADE, related_name="distractors")
+    label = models.CharField(max_length=100)
+    image = models.FileField(upload_to=distractor_upload_to)
+    order = models.PositiveIntegerField()
+
+    class Meta:
+        ordering = ["study", "order"]
+        constraints = [
+            models.UniqueConstraint(
+                fields=["study", "order"], name="distractor_order_unique_in_study"
+            ),
+        ]
+
+    def __str__(self) -> str:
+        return self.label
+
+
+__all__ = ["DistractorScene", "Monologue", "Scene", "SceneObject", "Study", "Utterance"]

@@ -1,0 +1,44 @@
+"""Validators for study material that the database cannot check by itself."""
+
+import re
+
+from django.core.exceptions import ValidationError
+
+COLOUR_RE = re.compile(r"^#[0-9a-fA-F]{6}$")
+SLUG_RE = re.compile(r"^[a-z0-9]+(?:[-_][a-z0-9]+)*$")
+
+
+def polygon_problems(polygon: object) -> list[str]:
+    """Return what is wrong with a hotspot polygon (empty when it is valid)."""
+    if not isinstance(polygon, list):
+        return ["the polygon must be a list of [x, y] points"]
+    problems = []
+    if len(polygon) < 3:
+        problems.append(f"the polygon needs at least 3 points, it has {len(polygon)}")
+    for index, point in enumerate(polygon, start=1):
+        if (
+            not isinstance(point, list | tuple)
+            or len(point) != 2
+            or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in point)
+        ):
+            problems.append(f"point {index} must be a pair of numbers [x, y], not {point!r}")
+        elif not all(0.0 <= v <= 1.0 for v in point):
+            problems.append(
+                f"point {index} {list(point)} lies outside the image: coordinates are 0..1"
+            )
+    return problems
+
+
+def validate_polygon(polygon: object) -> None:
+    """Raise ValidationError unless polygon has ≥3 points in normalised 0..1 coordinates."""
+    problems = polygon_problems(polygon)
+    if problems:
+        raise ValidationError("; ".join(problems), code="invalid_polygon")
+
+
+def validate_colour(value: str) -> None:
+    """Raise ValidationError unless value is a #rrggbb colour."""
+    if not COLOUR_RE.match(value or ""):
+        raise ValidationError(
+            f"{value!r} is not a colour of the form #rrggbb", code="invalid_colour"
+        )

@@ -1,0 +1,70 @@
+"""Playwright fixtures: Debian's Chromium against pytest-django's live server."""
+
+import os
+import shutil
+import warnings
+
+import pytest
+
+CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking"]
+
+
+def chromium_path() -> str | None:
+    """Return the Chromium executable to drive (CHROMIUM overrides the search)."""
+    return os.environ.get("CHROMIUM") or shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark browser tests, and skip them loudly when no Chromium is installed (fail on CI)."""
+    browser_items = [item for item in items if "tests/browser" in str(item.fspath)]
+    for item in browser_items:
+        item.add_marker(pytest.mark.browser)
+    if browser_items and chromium_path() is None:
+        message = (
+            "Chromium was not found: browser tests are skipped. "
+            "Install it with `apt-get install chromium` (the CI script does)."
+        )
+        if os.environ.get("CI"):
+            raise pytest.UsageError(f"CI is set and {message}")
+        warnings.warn(message, stacklevel=1)
+        for item in browser_items:
+            item.add_marker(pytest.mark.skip(reason=message))
+
+
+@pytest.fixture(scope="session")
+def browser():
+    """Start one headless Chromium for the session."""
+    # Playwright's sync API runs an event loop in this thread; the ORM calls that tests make
+    # between page actions are still synchronous and safe.
+    os.environ.setdefault("DJANGO_ALLOW_ASYNC_UNSAFE", "true")
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as playwright:
+        browser = playwright.chromium.launch(executable_path=chromium_path(), args=CHROMIUM_FLAGS)
+        yield browser
+        browser.close()
+
+
+@pytest.fixture
+def page(browser, live_server):
+    """Open a fresh browser context (own cookies) on the live server."""
+    context = browser.new_context(base_url=live_server.url, viewport={"width": 1280, "height": 900})
+    context.set_default_timeout(10_000)
+    page = context.new_page()
+    yield page
+    context.close()
+
+
+@pytest.fixture
+def login(page):
+    """Log a user in through the login form."""
+
+    def _login(username: str, password: str = "pw-for-tests"):
+        page.goto("/accounts/login/")
+        page.fill("#id_username", username)
+        page.fill("#id_password", password)
+        page.click("button[type=submit]")
+        page.wait_for_url(lambda url: "/accounts/login/" not in url)
+        return page
+
+    return _login

@@ -1,0 +1,85 @@
+"""factory_boy factories for the study material and staff users."""
+
+import factory
+from django.contrib.auth.models import Group, User
+
+from studies.models import Monologue, Scene, SceneObject, Study, Utterance
+from studies.roles import ANNOTATOR, RESEARCHER
+
+SQUARE = [[0.1, 0.1], [0.3, 0.1], [0.3, 0.3], [0.1, 0.3]]
+SVG = b'<svg xmlns="http://www.w3.org/2000/svg" width="400" height="300"><rect width="400" height="300" fill="#eee"/></svg>'
+
+
+class UserFactory(factory.django.DjangoModelFactory):
+    class Meta:
+        model = User
+        skip_postgeneration_save = True
+
+    username = factory.Sequence(lambda n: f"user{n}")
+    password = factory.django.Password("pw-for-tests")
+
+    @factory.post_generation
+    def role(self, create, extracted, **kwargs):
+        if create and extracted:
+            self.groups.add(Group.objects.get(name=extracted))
+
+
+class ResearcherFactory(UserFactory):
+    username = factory.Sequence(lambda n: f"researcher{n}")
+    is_staff = True
+    role = RESEARCHER
+
+
+class AnnotatorFactory(UserFactory):
+    username = factory.Sequence(lambda n: f"annotator{n}")
+    role = ANNOTATOR
+
+
+class StudyFactory(factory.django.DjangoModelFactory):
+    class Meta:
+        model = Study
+
+    slug = factory.Sequence(lambda n: f"study-{n}")
+    title = factory.Sequence(lambda n: f"Study {n}")
+    consent_text = "Do you agree to take part?"
+
+
+class SceneFactory(factory.django.DjangoModelFactory):
+    class Meta:
+        model = Scene
+
+    study = factory.SubFactory(StudyFactory)
+    image = factory.django.FileField(filename="scene.svg", data=SVG)
+    width = 400
+    height = 300
+
+
+class SceneObjectFactory(factory.django.DjangoModelFactory):
+    class Meta:
+        model = SceneObject
+
+    study = factory.SubFactory(StudyFactory)
+    slug = factory.Sequence(lambda n: f"object-{n}")
+    label = factory.Sequence(lambda n: f"Object {n}")
+    colour = "#1f77b4"
+    order = factory.Sequence(lambda n: n + 1)
+    polygon = factory.LazyFunction(lambda: [list(p) for p in SQUARE])
+
+
+class MonologueFactory(factory.django.DjangoModelFactory):
+    class Meta:
+        model = Monologue
+
+    study = factory.SubFactory(StudyFactory)
+    slug = factory.Sequence(lambda n: f"m{n}")
+    title = factory.Sequence(lambda n: f"Monologue {n}")
+    order = factory.Sequence(lambda n: n + 1)
+
+
+class UtteranceFactory(factory.django.DjangoModelFactory):
+    class Meta:
+        model = Utterance
+
+    monologue = factory.SubFactory(MonologueFactory)
+    order = factory.Sequence(lambda n: n + 1)
+    text = "Take the tube with your right hand."
