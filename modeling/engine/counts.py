@@ -48,7 +48,7 @@ def transition_counts(histograms: np.ndarray, p_l: np.ndarray) -> np.ndarray:
 def leave_one_out_counts(per_sequence: np.ndarray) -> np.ndarray:
     """Return, for each (m, o), the counts without any term of monologue m or object o.
 
-    This is total − monologue − object + both, computed as sums over the other monologues and
+    This is total - monologue - object + both, computed as sums over the other monologues and
     then the other objects with prefix and suffix sums: the same two passes as subtracting, but
     only ever adding non-negative terms, so a row with no data stays exactly 0 (and uniform in the
     table) instead of becoming a rounding residue.

@@ -1,0 +1,72 @@
+"""Bootstrap intervals that resample whole (monologue, object) sequences of predictions."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class SequenceBootstrap:
+    """Percentile 95% intervals of each model's accuracy and of each pair's difference."""
+
+    resamples: int
+    units: int
+    accuracy: dict[str, tuple[float, float]]
+    difference: list[dict]
+
+    def to_dict(self) -> dict:
+        """Return a JSON-safe dict."""
+        return {
+            "method": "percentile",
+            "unit": "(monologue, object) sequence",
+            "resamples": self.resamples,
+            "units": self.units,
+            "accuracy": {k: list(v) for k, v in self.accuracy.items()},
+            "difference": self.difference,
+        }
+
+
+def sequence_bootstrap(
+    correct: dict[str, np.ndarray],
+    size: np.ndarray,
+    *,
+    resamples: int,
+    rng: np.random.Generator,
+) -> SequenceBootstrap:
+    """Resample sequences with replacement and return percentile intervals.
+
+    Parameters
+    ----------
+    correct : dict of model -> ndarray (S,)
+        Correct predictions of each model within each of S sequences.
+    size : ndarray (S,)
+        Predictions in each sequence.
+    resamples : int
+        Bootstrap replicates; 0 gives no intervals.
+    rng : numpy.random.Generator
+    """
+    names = list(correct)
+    units = len(size)
+    if resamples <= 0 or units == 0:
+        return SequenceBootstrap(int(max(resamples, 0)), units, {}, [])
+    draws = rng.integers(0, units, size=(resamples, units))
+    offsets = np.arange(resamples)[:, None] * units
+    weights = np.bincount((draws + offsets).ravel(), minlength=resamples * units)
+    weights = weights.reshape(resamples, units).astype(float)
+    hits = np.stack([np.asarray(correct[name], dtype=float) for name in names], axis=1)
+    rates = (weights @ hits) / (weights @ np.asarray(size, dtype=float))[:, None]
+
+    def interval(values: np.ndarray) -> tuple[float, float]:
+        low, high = np.percentile(values, [2.5, 97.5])
+        return float(low), float(high)
+
+    intervals = {name: interval(rates[:, k]) for k, name in enumerate(names)}
+    differences = [
+        {"a": a, "b": b, "ci95": list(interval(rates[:, i] - rates[:, j]))}
+        for i, a in enumerate(names)
+        for j, b in enumerate(names)
+        if j > i
+    ]
+    return SequenceBootstrap(int(resamples), units, intervals, differences)
