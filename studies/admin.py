@@ -1,10 +1,9 @@
 """Admin for the study material, with the scene drawn and its hotspots overlaid."""
 
+from django import forms
 from django.contrib import admin
 from django.utils.html import format_html, format_html_join
 from django.utils.safestring import SafeString
-
-from django import forms
 
 from studies.images import ImageError, image_size
 from studies.models import DistractorScene, Monologue, Scene, SceneObject, Study, Utterance
@@ -33,12 +32,12 @@ def hotspot_preview(study: Study) -> SafeString | str:
     )
     labels = format_html_join(
         "",
-        '<text x="{:.1f}" y="{:.1f}" font-size="{}" text-anchor="middle" fill="#111"'
+        '<text x="{}" y="{}" font-size="{}" text-anchor="middle" fill="#111"'
         ' stroke="#fff" stroke-width="4" paint-order="stroke">{}. {}</text>',
         (
             (
-                sum(x for x, _ in o.polygon) / len(o.polygon) * scene.width,
-                sum(y for _, y in o.polygon) / len(o.polygon) * scene.height,
+                f"{sum(x for x, _ in o.polygon) / len(o.polygon) * scene.width:.1f}",
+                f"{sum(y for _, y in o.polygon) / len(o.polygon) * scene.height:.1f}",
                 max(12, scene.width // 50),
                 o.order,
                 o.label,

@@ -42,8 +42,11 @@ def study_to_dict(study: Study) -> dict[str, Any]:
             "guidelines": study.guidelines,
         },
         "scene": (
-            {"image": _media_name("scene", scene.image.name), "width": scene.width,
-             "height": scene.height}
+            {
+                "image": _media_name("scene", scene.image.name),
+                "width": scene.width,
+                "height": scene.height,
+            }
             if scene
             else None
         ),

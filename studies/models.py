@@ -62,9 +62,7 @@ class SceneObject(models.Model):
         ordering = ["study", "order"]
         constraints = [
             models.UniqueConstraint(fields=["study", "slug"], name="object_slug_unique_in_study"),
-            models.UniqueConstraint(
-                fields=["study", "order"], name="object_order_unique_in_study"
-            ),
+            models.UniqueConstraint(fields=["study", "order"], name="object_order_unique_in_study"),
         ]
 
     def __str__(self) -> str:

@@ -35,3 +35,17 @@ def researcher_required(view):
 def annotator_required(view):
     """Let annotators through; send everyone else to the login page."""
     return user_passes_test(is_annotator)(view)
+
+
+# Apps whose every permission the researcher group holds, so researchers can run studies in the
+# admin (material, settings, API tokens) without being superusers.
+RESEARCHER_APPS = ("studies", "annotator", "survey", "modeling", "authtoken")
+
+
+def researcher_permissions_sync(**kwargs) -> None:
+    """Give the researcher group every permission of the project's apps (after migrate)."""
+    from django.contrib.auth.models import Group, Permission
+
+    group, _ = Group.objects.get_or_create(name=RESEARCHER)
+    Group.objects.get_or_create(name=ANNOTATOR)
+    group.permissions.add(*Permission.objects.filter(content_type__app_label__in=RESEARCHER_APPS))

@@ -8,5 +8,6 @@ from studies.models import Study
 def study_list() -> QuerySet[Study]:
     """Return every study with its numbers of objects and monologues."""
     return Study.objects.annotate(
-        n_objects=Count("scene_objects", distinct=True), n_monologues=Count("monologues", distinct=True)
+        n_objects=Count("scene_objects", distinct=True),
+        n_monologues=Count("monologues", distinct=True),
     ).order_by("slug")

@@ -10,6 +10,11 @@ SQUARE = [[0.1, 0.1], [0.3, 0.1], [0.3, 0.3], [0.1, 0.3]]
 SVG = b'<svg xmlns="http://www.w3.org/2000/svg" width="400" height="300"><rect width="400" height="300" fill="#eee"/></svg>'
 
 
+def _add_role(user: User, create: bool, name: str | None) -> None:
+    if create and name:
+        user.groups.add(Group.objects.get(name=name))
+
+
 class UserFactory(factory.django.DjangoModelFactory):
     class Meta:
         model = User
@@ -20,19 +25,25 @@ class UserFactory(factory.django.DjangoModelFactory):
 
     @factory.post_generation
     def role(self, create, extracted, **kwargs):
-        if create and extracted:
-            self.groups.add(Group.objects.get(name=extracted))
+        """Add the user to the group named by role=..., if any."""
+        _add_role(self, create, extracted)
 
 
 class ResearcherFactory(UserFactory):
     username = factory.Sequence(lambda n: f"researcher{n}")
     is_staff = True
-    role = RESEARCHER
+
+    @factory.post_generation
+    def role(self, create, extracted, **kwargs):
+        _add_role(self, create, extracted or RESEARCHER)
 
 
 class AnnotatorFactory(UserFactory):
     username = factory.Sequence(lambda n: f"annotator{n}")
-    role = ANNOTATOR
+
+    @factory.post_generation
+    def role(self, create, extracted, **kwargs):
+        _add_role(self, create, extracted or ANNOTATOR)
 
 
 class StudyFactory(factory.django.DjangoModelFactory):

@@ -7,120 +7,250 @@ from django.db import migrations, models
 
 
 class Migration(migrations.Migration):
-
     initial = True
 
-    dependencies = [
-    ]
+    dependencies = []
 
     operations = [
         migrations.CreateModel(
-            name='Study',
+            name="Study",
             fields=[
-                ('id', models.BigAutoField(auto_created=True, primary_key=True, serialize=False, verbose_name='ID')),
-                ('slug', models.SlugField(unique=True)),
-                ('title', models.CharField(max_length=200)),
-                ('description', models.TextField(blank=True)),
-                ('consent_text', models.TextField(blank=True, help_text='Shown to participants before they take part (plain text).')),
-                ('guidelines', models.TextField(blank=True, help_text='Annotation guidelines for annotators (Markdown or plain text).')),
-                ('created_at', models.DateTimeField(auto_now_add=True)),
+                (
+                    "id",
+                    models.BigAutoField(
+                        auto_created=True, primary_key=True, serialize=False, verbose_name="ID"
+                    ),
+                ),
+                ("slug", models.SlugField(unique=True)),
+                ("title", models.CharField(max_length=200)),
+                ("description", models.TextField(blank=True)),
+                (
+                    "consent_text",
+                    models.TextField(
+                        blank=True,
+                        help_text="Shown to participants before they take part (plain text).",
+                    ),
+                ),
+                (
+                    "guidelines",
+                    models.TextField(
+                        blank=True,
+                        help_text="Annotation guidelines for annotators (Markdown or plain text).",
+                    ),
+                ),
+                ("created_at", models.DateTimeField(auto_now_add=True)),
             ],
             options={
-                'verbose_name_plural': 'studies',
-                'ordering': ['slug'],
+                "verbose_name_plural": "studies",
+                "ordering": ["slug"],
             },
         ),
         migrations.CreateModel(
-            name='Monologue',
+            name="Monologue",
             fields=[
-                ('id', models.BigAutoField(auto_created=True, primary_key=True, serialize=False, verbose_name='ID')),
-                ('slug', models.SlugField()),
-                ('title', models.CharField(max_length=200)),
-                ('description', models.TextField(blank=True)),
-                ('order', models.PositiveIntegerField()),
-                ('study', models.ForeignKey(on_delete=django.db.models.deletion.CASCADE, related_name='monologues', to='studies.study')),
+                (
+                    "id",
+                    models.BigAutoField(
+                        auto_created=True, primary_key=True, serialize=False, verbose_name="ID"
+                    ),
+                ),
+                ("slug", models.SlugField()),
+                ("title", models.CharField(max_length=200)),
+                ("description", models.TextField(blank=True)),
+                ("order", models.PositiveIntegerField()),
+                (
+                    "study",
+                    models.ForeignKey(
+                        on_delete=django.db.models.deletion.CASCADE,
+                        related_name="monologues",
+                        to="studies.study",
+                    ),
+                ),
             ],
             options={
-                'ordering': ['study', 'order'],
+                "ordering": ["study", "order"],
             },
         ),
         migrations.CreateModel(
-            name='DistractorScene',
+            name="DistractorScene",
             fields=[
-                ('id', models.BigAutoField(auto_created=True, primary_key=True, serialize=False, verbose_name='ID')),
-                ('label', models.CharField(max_length=100)),
-                ('image', models.FileField(upload_to=studies.models.distractor_upload_to)),
-                ('order', models.PositiveIntegerField()),
-                ('study', models.ForeignKey(on_delete=django.db.models.deletion.CASCADE, related_name='distractors', to='studies.study')),
+                (
+                    "id",
+                    models.BigAutoField(
+                        auto_created=True, primary_key=True, serialize=False, verbose_name="ID"
+                    ),
+                ),
+                ("label", models.CharField(max_length=100)),
+                ("image", models.FileField(upload_to=studies.models.distractor_upload_to)),
+                ("order", models.PositiveIntegerField()),
+                (
+                    "study",
+                    models.ForeignKey(
+                        on_delete=django.db.models.deletion.CASCADE,
+                        related_name="distractors",
+                        to="studies.study",
+                    ),
+                ),
             ],
             options={
-                'ordering': ['study', 'order'],
+                "ordering": ["study", "order"],
             },
         ),
         migrations.CreateModel(
-            name='Utterance',
+            name="Utterance",
             fields=[
-                ('id', models.BigAutoField(auto_created=True, primary_key=True, serialize=False, verbose_name='ID')),
-                ('order', models.PositiveIntegerField(help_text='1-based position in the monologue.')),
-                ('text', models.TextField()),
-                ('audio', models.FileField(blank=True, upload_to=studies.models.audio_upload_to)),
-                ('monologue', models.ForeignKey(on_delete=django.db.models.deletion.CASCADE, related_name='utterances', to='studies.monologue')),
+                (
+                    "id",
+                    models.BigAutoField(
+                        auto_created=True, primary_key=True, serialize=False, verbose_name="ID"
+                    ),
+                ),
+                (
+                    "order",
+                    models.PositiveIntegerField(help_text="1-based position in the monologue."),
+                ),
+                ("text", models.TextField()),
+                ("audio", models.FileField(blank=True, upload_to=studies.models.audio_upload_to)),
+                (
+                    "monologue",
+                    models.ForeignKey(
+                        on_delete=django.db.models.deletion.CASCADE,
+                        related_name="utterances",
+                        to="studies.monologue",
+                    ),
+                ),
             ],
             options={
-                'ordering': ['monologue', 'order'],
+                "ordering": ["monologue", "order"],
             },
         ),
         migrations.CreateModel(
-            name='SceneObject',
+            name="SceneObject",
             fields=[
-                ('id', models.BigAutoField(auto_created=True, primary_key=True, serialize=False, verbose_name='ID')),
-                ('slug', models.SlugField()),
-                ('label', models.CharField(max_length=100)),
-                ('colour', models.CharField(default='#1f77b4', max_length=7, validators=[studies.validators.validate_colour])),
-                ('order', models.PositiveIntegerField()),
-                ('polygon', models.JSONField(help_text='Hotspot: [[x, y], ...] with at least 3 points, normalised to 0..1.', validators=[studies.validators.validate_polygon])),
-                ('study', models.ForeignKey(on_delete=django.db.models.deletion.CASCADE, related_name='scene_objects', to='studies.study')),
+                (
+                    "id",
+                    models.BigAutoField(
+                        auto_created=True, primary_key=True, serialize=False, verbose_name="ID"
+                    ),
+                ),
+                ("slug", models.SlugField()),
+                ("label", models.CharField(max_length=100)),
+                (
+                    "colour",
+                    models.CharField(
+                        default="#1f77b4",
+                        max_length=7,
+                        validators=[studies.validators.validate_colour],
+                    ),
+                ),
+                ("order", models.PositiveIntegerField()),
+                (
+                    "polygon",
+                    models.JSONField(
+                        help_text="Hotspot: [[x, y], ...] with at least 3 points, normalised to 0..1.",
+                        validators=[studies.validators.validate_polygon],
+                    ),
+                ),
+                (
+                    "study",
+                    models.ForeignKey(
+                        on_delete=django.db.models.deletion.CASCADE,
+                        related_name="scene_objects",
+                        to="studies.study",
+                    ),
+                ),
             ],
             options={
-                'ordering': ['study', 'order'],
-                'constraints': [models.UniqueConstraint(fields=('study', 'slug'), name='object_slug_unique_in_study'), models.UniqueConstraint(fields=('study', 'order'), name='object_order_unique_in_study')],
+                "ordering": ["study", "order"],
+                "constraints": [
+                    models.UniqueConstraint(
+                        fields=("study", "slug"), name="object_slug_unique_in_study"
+                    ),
+                    models.UniqueConstraint(
+                        fields=("study", "order"), name="object_order_unique_in_study"
+                    ),
+                ],
             },
         ),
         migrations.CreateModel(
-            name='Scene',
+            name="Scene",
             fields=[
-                ('id', models.BigAutoField(auto_created=True, primary_key=True, serialize=False, verbose_name='ID')),
-                ('image', models.FileField(help_text='SVG or PNG.', upload_to=studies.models.scene_upload_to)),
-                ('width', models.PositiveIntegerField(help_text='Intrinsic width of the image in pixels.')),
-                ('height', models.PositiveIntegerField(help_text='Intrinsic height of the image in pixels.')),
-                ('study', models.OneToOneField(on_delete=django.db.models.deletion.CASCADE, related_name='scene', to='studies.study')),
+                (
+                    "id",
+                    models.BigAutoField(
+                        auto_created=True, primary_key=True, serialize=False, verbose_name="ID"
+                    ),
+                ),
+                (
+                    "image",
+                    models.FileField(
+                        help_text="SVG or PNG.", upload_to=studies.models.scene_upload_to
+                    ),
+                ),
+                (
+                    "width",
+                    models.PositiveIntegerField(
+                        help_text="Intrinsic width of the image in pixels."
+                    ),
+                ),
+                (
+                    "height",
+                    models.PositiveIntegerField(
+                        help_text="Intrinsic height of the image in pixels."
+                    ),
+                ),
+                (
+                    "study",
+                    models.OneToOneField(
+                        on_delete=django.db.models.deletion.CASCADE,
+                        related_name="scene",
+                        to="studies.study",
+                    ),
+                ),
             ],
             options={
-                'constraints': [models.CheckConstraint(condition=models.Q(('width__gt', 0), ('height__gt', 0)), name='scene_size_positive')],
+                "constraints": [
+                    models.CheckConstraint(
+                        condition=models.Q(("width__gt", 0), ("height__gt", 0)),
+                        name="scene_size_positive",
+                    )
+                ],
             },
         ),
         migrations.AddConstraint(
-            model_name='monologue',
-            constraint=models.UniqueConstraint(fields=('study', 'slug'), name='monologue_slug_unique_in_study'),
+            model_name="monologue",
+            constraint=models.UniqueConstraint(
+                fields=("study", "slug"), name="monologue_slug_unique_in_study"
+            ),
         ),
         migrations.AddConstraint(
-            model_name='monologue',
-            constraint=models.UniqueConstraint(fields=('study', 'order'), name='monologue_order_unique_in_study'),
+            model_name="monologue",
+            constraint=models.UniqueConstraint(
+                fields=("study", "order"), name="monologue_order_unique_in_study"
+            ),
         ),
         migrations.AddConstraint(
-            model_name='distractorscene',
-            constraint=models.UniqueConstraint(fields=('study', 'order'), name='distractor_order_unique_in_study'),
+            model_name="distractorscene",
+            constraint=models.UniqueConstraint(
+                fields=("study", "order"), name="distractor_order_unique_in_study"
+            ),
         ),
         migrations.AddConstraint(
-            model_name='utterance',
-            constraint=models.UniqueConstraint(fields=('monologue', 'order'), name='utterance_order_unique_in_monologue'),
+            model_name="utterance",
+            constraint=models.UniqueConstraint(
+                fields=("monologue", "order"), name="utterance_order_unique_in_monologue"
+            ),
         ),
         migrations.AddConstraint(
-            model_name='utterance',
-            constraint=models.CheckConstraint(condition=models.Q(('order__gte', 1)), name='utterance_order_from_1'),
+            model_name="utterance",
+            constraint=models.CheckConstraint(
+                condition=models.Q(("order__gte", 1)), name="utterance_order_from_1"
+            ),
         ),
         migrations.AddConstraint(
-            model_name='utterance',
-            constraint=models.CheckConstraint(condition=models.Q(('text', ''), _negated=True), name='utterance_text_not_empty'),
+            model_name="utterance",
+            constraint=models.CheckConstraint(
+                condition=models.Q(("text", ""), _negated=True), name="utterance_text_not_empty"
+            ),
         ),
     ]

@@ -1,0 +1,59 @@
+# Givenness: `make run` serves the demo, `make test` runs lint and the whole suite.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+HOST ?= 127.0.0.1
+PORT ?= 8000
+export DEBUG ?= 1
+
+.PHONY: run install migrate seed lint format test test-fast bench clean
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+
+# Re-install only when the declared dependencies change.
+$(VENV)/.installed: pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	touch $@
+
+install: $(VENV)/.installed
+
+migrate: install
+	$(BIN)/python manage.py migrate --noinput
+
+seed: migrate
+	$(BIN)/python manage.py seed_demo
+
+run: seed
+	@echo ""
+	@echo "Givenness is starting on http://$(HOST):$(PORT)/"
+	@echo "  researcher & annotator log-in:  http://$(HOST):$(PORT)/accounts/login/"
+	@echo "  annotator's monologues:         http://$(HOST):$(PORT)/annotate/"
+	@echo "  participant link (demo study):  http://$(HOST):$(PORT)/s/ofai-tube/"
+	@echo "  admin:                          http://$(HOST):$(PORT)/admin/"
+	@echo "  API documentation:              http://$(HOST):$(PORT)/api/docs/"
+	@echo "  demo logins: researcher / demo-researcher, annotator1..3 / demo-annotator1..3"
+	@echo ""
+	$(BIN)/python manage.py runserver $(HOST):$(PORT)
+
+lint: install
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+	$(BIN)/lint-imports
+
+format: install
+	$(BIN)/ruff check --fix .
+	$(BIN)/ruff format .
+
+test: lint
+	$(BIN)/python -m pytest
+
+test-fast: install
+	$(BIN)/python -m pytest -m "not browser" -x -q
+
+bench: install
+	$(BIN)/python -m modeling.engine bench
+
+clean:
+	rm -rf $(VENV) db.sqlite3 media staticfiles .pytest_cache .ruff_cache

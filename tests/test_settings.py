@@ -1,0 +1,83 @@
+"""The one settings module is driven by the environment and safe by default."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+PRINT_SETTINGS = (
+    "import json, django; django.setup(); from django.conf import settings as s; "
+    "print(json.dumps({'debug': s.DEBUG, 'engine': s.DATABASES['default']['ENGINE'], "
+    "'name': str(s.DATABASES['default']['NAME']), 'secure': s.SESSION_COOKIE_SECURE}))"
+)
+
+
+def run(code_or_args: list[str], **env: str) -> subprocess.CompletedProcess:
+    environment = {
+        k: v
+        for k, v in os.environ.items()
+        if k not in {"DEBUG", "SECRET_KEY", "DATABASE_URL", "DJANGO_ALLOW_ASYNC_UNSAFE"}
+    }
+    environment.update(env, DJANGO_SETTINGS_MODULE="config.settings")
+    return subprocess.run(
+        [sys.executable, *code_or_args],
+        cwd=ROOT,
+        env=environment,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+
+
+def test_secret_key_is_required_when_debug_is_off():
+    result = run(["-c", PRINT_SETTINGS])
+    assert result.returncode != 0
+    assert "SECRET_KEY is required when DEBUG is off" in result.stderr
+
+
+def test_debug_defaults_to_off():
+    result = run(["-c", PRINT_SETTINGS], SECRET_KEY="x" * 60)
+    assert result.returncode == 0, result.stderr
+    values = json.loads(result.stdout)
+    assert values["debug"] is False
+    assert values["secure"] is True
+
+
+def test_debug_on_needs_no_secret_key():
+    result = run(["-c", PRINT_SETTINGS], DEBUG="1")
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout)["debug"] is True
+
+
+def test_bad_boolean_is_refused():
+    result = run(["-c", PRINT_SETTINGS], DEBUG="maybe")
+    assert "DEBUG must be a boolean" in result.stderr
+
+
+def test_sqlite_in_the_project_folder_by_default():
+    values = json.loads(run(["-c", PRINT_SETTINGS], DEBUG="1").stdout)
+    assert values["engine"] == "django.db.backends.sqlite3"
+    assert values["name"] == str(ROOT / "db.sqlite3")
+
+
+def test_database_url_is_honoured():
+    result = run(
+        ["-c", PRINT_SETTINGS],
+        DEBUG="1",
+        DATABASE_URL="postgres://someone@db.example:5432/givenness_prod",
+    )
+    values = json.loads(result.stdout)
+    assert values["engine"] == "django.db.backends.postgresql"
+    assert values["name"] == "givenness_prod"
+
+
+def test_deploy_check_is_clean_with_production_settings():
+    result = run(
+        ["manage.py", "check", "--deploy", "--fail-level", "WARNING"],
+        SECRET_KEY="a-long-random-production-secret-" + "k3y" * 20,
+        ALLOWED_HOSTS="givenness.example.org",
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "no issues" in result.stdout
