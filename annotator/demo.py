@@ -1,0 +1,68 @@
+"""Demo annotations: three annotators' hand-made, submitted mentions of the demo monologues."""
+
+import json
+import re
+from pathlib import Path
+from typing import Any, TextIO
+
+from django.contrib.auth import get_user_model
+from django.db import transaction
+
+from annotator import services
+from annotator.models import MentionAction, Submission
+from studies.models import Study
+
+DEMO_FILE = Path(__file__).resolve().parent / "demo_annotations.json"
+
+
+def span_offsets(text: str, span: str, occurrence: int = 1) -> tuple[int, int]:
+    """Return the offsets of the occurrence-th whole-word occurrence of span in text."""
+    matches = list(re.finditer(rf"(?<!\w){re.escape(span)}(?!\w)", text))
+    if len(matches) < occurrence:
+        raise ValueError(f"{span!r} does not occur {occurrence} time(s) in {text!r}")
+    match = matches[occurrence - 1]
+    return match.start(), match.end()
+
+
+def demo_annotations() -> dict[str, Any]:
+    """Return the demo annotations file as {annotator: {monologue: {utterance: [mention]}}}."""
+    return json.loads(DEMO_FILE.read_text(encoding="utf-8"))["annotators"]
+
+
+@transaction.atomic
+def seed_demo(*, study: Study, stdout: TextIO) -> None:
+    """Create the demo annotators' mentions and submissions unless they already exist."""
+    users = get_user_model().objects
+    monologues = {m.slug: m for m in study.monologues.prefetch_related("utterances")}
+    objects = {o.slug: o.id for o in study.scene_objects.all()}
+    created = 0
+    for username, per_monologue in demo_annotations().items():
+        annotator = users.filter(username=username).first()
+        if annotator is None:
+            stdout.write(f"No user {username}: its demo annotations were skipped.")
+            continue
+        for slug, per_utterance in per_monologue.items():
+            monologue = monologues[slug]
+            if Submission.objects.filter(annotator=annotator, monologue=monologue).exists():
+                continue
+            utterances = {u.order: u for u in monologue.utterances.all()}
+            for order, mentions in per_utterance.items():
+                utterance = utterances[int(order)]
+                for mention in mentions:
+                    start, end = span_offsets(
+                        utterance.text, mention["text"], mention.get("occurrence", 1)
+                    )
+                    services.mention_create(
+                        annotator=annotator,
+                        utterance=utterance,
+                        start=start,
+                        end=end,
+                        text=mention["text"],
+                        object_ids=[objects[o] for o in mention["objects"]],
+                        is_topic=mention.get("topic", False),
+                    )
+                    created += 1
+            services.submission_submit(annotator=annotator, monologue=monologue)
+            # The demo is a starting point, not a history to undo after a reopen.
+            MentionAction.objects.filter(annotator=annotator, monologue=monologue).delete()
+    stdout.write(f"Demo annotations: {created} mentions created.")

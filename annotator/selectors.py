@@ -1,0 +1,334 @@
+"""Read queries of annotation: assignments, mentions, progress, tables for the engine."""
+
+from collections import defaultdict
+from typing import Any
+
+import pandas as pd
+from django.contrib.auth import get_user_model
+from django.contrib.auth.models import AbstractBaseUser
+from django.db.models import Count, Prefetch, QuerySet
+
+from annotator.models import (
+    Adjudication,
+    AnnotationSettings,
+    Assignment,
+    Mention,
+    MentionAction,
+    Submission,
+)
+from studies.models import Monologue, SceneObject, Study, Utterance
+from studies.roles import ANNOTATOR, is_annotator
+
+NOT_STARTED = "not_started"
+STATE_LABELS = {
+    NOT_STARTED: "Not started",
+    Submission.State.IN_PROGRESS: "In progress",
+    Submission.State.SUBMITTED: "Submitted",
+}
+
+
+def annotation_settings_for(*, study: Study) -> AnnotationSettings:
+    """Return the study's annotation settings (the defaults when none are stored)."""
+    found = AnnotationSettings.objects.filter(study=study).first()
+    return found or AnnotationSettings(study=study)
+
+
+def annotator_users() -> QuerySet:
+    """Return every active user with the annotator role, by username."""
+    return (
+        get_user_model()
+        .objects.filter(is_active=True, groups__name=ANNOTATOR)
+        .distinct()
+        .order_by("username")
+    )
+
+
+def monologue_is_assigned(*, annotator: AbstractBaseUser, monologue: Monologue) -> bool:
+    """Return whether annotator may annotate monologue."""
+    if not is_annotator(annotator):
+        return False
+    mode = annotation_settings_for(study=monologue.study).assignment_mode
+    if mode == AnnotationSettings.AssignmentMode.EVERYONE:
+        return True
+    return Assignment.objects.filter(annotator=annotator, monologue=monologue).exists()
+
+
+def assigned_monologues(*, annotator: AbstractBaseUser, study: Study) -> QuerySet[Monologue]:
+    """Return the monologues of study that annotator may annotate, in order."""
+    monologues = study.monologues.order_by("order")
+    if not is_annotator(annotator):
+        return monologues.none()
+    mode = annotation_settings_for(study=study).assignment_mode
+    if mode == AnnotationSettings.AssignmentMode.EVERYONE:
+        return monologues
+    return monologues.filter(assignments__annotator=annotator)
+
+
+def monologue_progress(*, annotator: AbstractBaseUser, study: Study) -> list[dict[str, Any]]:
+    """Return the annotator's monologues with their state and numbers of mentions."""
+    monologues = list(
+        assigned_monologues(annotator=annotator, study=study).annotate(
+            n_utterances=Count("utterances", distinct=True)
+        )
+    )
+    states = dict(
+        Submission.objects.filter(annotator=annotator, monologue__in=monologues).values_list(
+            "monologue_id", "state"
+        )
+    )
+    counts = dict(
+        Mention.objects.filter(annotator=annotator, utterance__monologue__in=monologues)
+        .values_list("utterance__monologue_id")
+        .annotate(n=Count("id"))
+        .values_list("utterance__monologue_id", "n")
+    )
+    rows = []
+    for monologue in monologues:
+        n_mentions = counts.get(monologue.id, 0)
+        state = states.get(monologue.id) or NOT_STARTED
+        if state == Submission.State.IN_PROGRESS and not n_mentions:
+            state = NOT_STARTED
+        rows.append(
+            {
+                "monologue": monologue,
+                "state": state,
+                "state_label": STATE_LABELS[state],
+                "n_mentions": n_mentions,
+            }
+        )
+    return rows
+
+
+def submission_state(*, annotator: AbstractBaseUser, monologue: Monologue) -> str:
+    """Return the annotator's submission state of monologue (in_progress when none)."""
+    found = Submission.objects.filter(annotator=annotator, monologue=monologue).first()
+    return found.state if found else Submission.State.IN_PROGRESS
+
+
+def mentions_for_monologue(
+    *, annotator: AbstractBaseUser, monologue: Monologue
+) -> QuerySet[Mention]:
+    """Return the annotator's own mentions of monologue with their objects."""
+    return (
+        Mention.objects.filter(annotator=annotator, utterance__monologue=monologue)
+        .select_related("utterance")
+        .prefetch_related(Prefetch("objects_linked", queryset=SceneObject.objects.only("id")))
+        .order_by("utterance__order", "start", "end", "id")
+    )
+
+
+def history_state(*, annotator: AbstractBaseUser, monologue: Monologue) -> dict[str, int]:
+    """Return how many actions the annotator can undo and redo on monologue."""
+    actions = MentionAction.objects.filter(annotator=annotator, monologue=monologue)
+    return {
+        "can_undo": actions.filter(undone=False).count(),
+        "can_redo": actions.filter(undone=True).count(),
+    }
+
+
+def submission_checks(*, annotator: AbstractBaseUser, monologue: Monologue) -> dict[str, list]:
+    """List utterances with mentions but no topic, and with more topics than allowed."""
+    max_topics = annotation_settings_for(study=monologue.study).max_topics
+    per_utterance: dict[int, list[bool]] = defaultdict(list)
+    for mention in Mention.objects.filter(annotator=annotator, utterance__monologue=monologue):
+        per_utterance[mention.utterance_id].append(mention.is_topic)
+    missing, too_many = [], []
+    for utterance in monologue.utterances.order_by("order"):
+        flags = per_utterance.get(utterance.id, [])
+        n_topics = sum(flags)
+        if flags and not n_topics:
+            missing.append({"utterance": utterance.order, "text": utterance.text})
+        if n_topics > max_topics:
+            too_many.append(
+                {"utterance": utterance.order, "text": utterance.text, "topics": n_topics}
+            )
+    return {"max_topics": max_topics, "missing_topic": missing, "too_many_topics": too_many}
+
+
+def study_utterances(*, study: Study) -> QuerySet[Utterance]:
+    """Return every utterance of study by monologue order and utterance order."""
+    return (
+        Utterance.objects.filter(monologue__study=study)
+        .select_related("monologue")
+        .order_by("monologue__order", "order")
+    )
+
+
+def submitted_annotators(*, study: Study) -> dict[str, list[str]]:
+    """Return, per monologue slug, the usernames of annotators who submitted it."""
+    result: dict[str, list[str]] = {m.slug: [] for m in study.monologues.order_by("order")}
+    rows = (
+        Submission.objects.filter(monologue__study=study, state=Submission.State.SUBMITTED)
+        .values_list("monologue__slug", "annotator__username")
+        .order_by("monologue__order", "annotator__username")
+    )
+    for slug, username in rows:
+        result[slug].append(username)
+    return result
+
+
+def annotation_rows(*, study: Study, submitted_only: bool = True) -> list[dict[str, Any]]:
+    """Return one dict per mention: monologue, utterance, annotator, span, objects, topic."""
+    mentions = (
+        Mention.objects.filter(utterance__monologue__study=study)
+        .select_related("utterance__monologue", "annotator")
+        .prefetch_related("objects_linked")
+        .order_by("utterance__monologue__order", "utterance__order", "annotator__username", "start")
+    )
+    submitted = {
+        (monologue, username)
+        for monologue, usernames in submitted_annotators(study=study).items()
+        for username in usernames
+    }
+    rows = []
+    for mention in mentions:
+        monologue = mention.utterance.monologue.slug
+        username = mention.annotator.get_username()
+        if submitted_only and (monologue, username) not in submitted:
+            continue
+        rows.append(
+            {
+                "monologue": monologue,
+                "utterance": mention.utterance.order,
+                "annotator": username,
+                "start": mention.start,
+                "end": mention.end,
+                "text": mention.text,
+                "objects": [obj.slug for obj in mention.objects_linked.all()],
+                "topic": mention.is_topic,
+            }
+        )
+    return rows
+
+
+def mention_rows(*, study: Study) -> pd.DataFrame:
+    """Return the engine's plain mentions table of the submitted annotations of study."""
+    columns = ["monologue", "utterance", "annotator", "objects", "topic", "start", "end", "text"]
+    return pd.DataFrame(annotation_rows(study=study), columns=columns)
+
+
+def gold_statuses(*, study: Study) -> dict[tuple[str, int, str], str]:
+    """Return the current gold status per (monologue slug, utterance order, object slug)."""
+    rows = (
+        Adjudication.objects.filter(utterance__monologue__study=study, is_current=True)
+        .exclude(status="")
+        .values_list(
+            "utterance__monologue__slug", "utterance__order", "scene_object__slug", "status"
+        )
+    )
+    return {(m, u, o): s for m, u, o, s in rows}
+
+
+def adjudication_history(*, study: Study) -> QuerySet[Adjudication]:
+    """Return every adjudication of study, newest first, with who decided."""
+    return Adjudication.objects.filter(utterance__monologue__study=study).select_related(
+        "utterance__monologue", "scene_object", "decided_by"
+    )
+
+
+def _engine_inputs(*, study: Study) -> tuple[pd.DataFrame, pd.DataFrame, list[str]]:
+    """Return the engine's mentions table, submitted-utterances table and object ids."""
+    submitted = submitted_annotators(study=study)
+    utterance_rows = [
+        {"monologue": u.monologue.slug, "utterance": u.order, "annotator": username}
+        for u in study_utterances(study=study)
+        for username in submitted[u.monologue.slug]
+    ]
+    utterances = pd.DataFrame(utterance_rows, columns=["monologue", "utterance", "annotator"])
+    objects = list(study.scene_objects.order_by("order").values_list("slug", flat=True))
+    return mention_rows(study=study), utterances, objects
+
+
+def annotator_label_table(*, study: Study) -> pd.DataFrame:
+    """Return each submitting annotator's N/M/T label per utterance x object."""
+    from modeling.engine.linguistic import annotator_labels
+
+    mentions, utterances, objects = _engine_inputs(study=study)
+    return annotator_labels(mentions, utterances, objects)
+
+
+def linguistic_table(*, study: Study, source: str = "mean") -> pd.DataFrame:
+    """Return the study's linguistic.csv table (gold, where set, replaces the mean)."""
+    from modeling.engine.linguistic import linguistic_from_mentions
+
+    if source not in ("mean", "gold"):
+        raise ValueError(f"source must be 'mean' or 'gold', not {source!r}")
+    mentions, utterances, objects = _engine_inputs(study=study)
+    columns = ["monologue", "utterance", "object", "N", "M", "T"]
+    annotated = set(utterances["monologue"])
+    gold = gold_statuses(study=study) if source == "gold" else {}
+    gold_frame = pd.DataFrame(
+        [(m, u, o, s) for (m, u, o), s in gold.items() if m in annotated],
+        columns=["monologue", "utterance", "object", "status"],
+    )
+    if len(utterances):
+        table = linguistic_from_mentions(mentions, utterances, objects, gold=gold_frame)
+    else:
+        table = pd.DataFrame(columns=columns)
+    # A monologue nobody annotated still belongs in the table when gold covers all of it
+    # (an imported, already adjudicated data set).
+    extra = []
+    for monologue in study.monologues.order_by("order"):
+        if monologue.slug in annotated:
+            continue
+        keys = [
+            (monologue.slug, u, o)
+            for u in monologue.utterances.values_list("order", flat=True)
+            for o in objects
+        ]
+        if keys and all(key in gold for key in keys):
+            extra.extend(
+                {
+                    "monologue": m,
+                    "utterance": u,
+                    "object": o,
+                    **{s: float(gold[(m, u, o)] == s) for s in "NMT"},
+                }
+                for m, u, o in keys
+            )
+    if extra:
+        table = pd.concat([table, pd.DataFrame(extra, columns=columns)], ignore_index=True)
+    table["utterance"] = table["utterance"].astype(int)
+    return table.sort_values(["monologue", "utterance", "object"], kind="mergesort").reset_index(
+        drop=True
+    )[columns]
+
+
+def agreement_items(
+    *, study: Study, monologue: str | None = None, scene_object: str | None = None
+) -> list[dict[str, Any]]:
+    """Return every utterance x object with each annotator's label, the majority and gold."""
+    labels = annotator_label_table(study=study)
+    gold = gold_statuses(study=study)
+    texts = {(u.monologue.slug, u.order): u.text for u in study_utterances(study=study)}
+    items = []
+    for (m, u, o), group in labels.groupby(["monologue", "utterance", "object"], sort=False):
+        if (monologue and m != monologue) or (scene_object and o != scene_object):
+            continue
+        by_annotator = dict(zip(group["annotator"], group["status"], strict=True))
+        counts = group["status"].value_counts()
+        top = counts.index[0]
+        majority = top if counts.iloc[0] * 2 > len(group) else ""
+        items.append(
+            {
+                "monologue": m,
+                "utterance": int(u),
+                "object": o,
+                "text": texts[(m, int(u))],
+                "labels": by_annotator,
+                "majority": majority,
+                "unanimous": len(counts) == 1,
+                "gold": gold.get((m, int(u), o), ""),
+            }
+        )
+    return items
+
+
+def agreement_summary(*, study: Study) -> dict[str, Any]:
+    """Return Fleiss' and Cohen's kappa of the complete status table, from modeling.engine."""
+    from modeling.engine.agreement import agreement
+
+    labels = annotator_label_table(study=study)
+    if labels["annotator"].nunique() < 2:
+        return {"available": False, "reason": "At least two annotators must submit a monologue."}
+    return {"available": True, **agreement(labels).to_dict()}

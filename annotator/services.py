@@ -1,0 +1,463 @@
+"""Write operations of annotation: mentions, undo/redo, submissions, assignments, gold."""
+
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
+
+from django.contrib.auth.models import AbstractBaseUser
+from django.core.exceptions import PermissionDenied, ValidationError
+from django.db import transaction
+from django.db.models import Max
+from django.utils import timezone
+
+from annotator import selectors
+from annotator.models import (
+    LINGUISTIC_STATUSES,
+    Adjudication,
+    AnnotationSettings,
+    Assignment,
+    Mention,
+    MentionAction,
+    Submission,
+)
+from studies.models import Monologue, SceneObject, Study, Utterance
+
+READ_ONLY_MESSAGE = "This monologue is submitted and read-only until a researcher reopens it."
+
+
+def mention_snapshot(mention: Mention) -> dict[str, Any]:
+    """Return the JSON-safe state of a mention that undo and redo restore."""
+    return {
+        "id": mention.id,
+        "utterance": mention.utterance_id,
+        "start": mention.start,
+        "end": mention.end,
+        "text": mention.text,
+        "is_topic": mention.is_topic,
+        "objects": sorted(obj.id for obj in mention.objects_linked.all()),
+    }
+
+
+def _open_submission(*, annotator: AbstractBaseUser, monologue: Monologue) -> Submission:
+    """Lock the annotator's submission row of monologue, refusing a submitted one."""
+    if not selectors.monologue_is_assigned(annotator=annotator, monologue=monologue):
+        raise PermissionDenied("This monologue is not assigned to you.")
+    # The row lock serialises one annotator's concurrent writes to one monologue, so the
+    # overlap check and the action sequence cannot race.
+    submission, _ = Submission.objects.select_for_update().get_or_create(
+        annotator=annotator, monologue=monologue
+    )
+    if submission.state == Submission.State.SUBMITTED:
+        raise ValidationError(READ_ONLY_MESSAGE)
+    return submission
+
+
+def _checked_objects(*, study_id: int, object_ids: Sequence[int]) -> list[SceneObject]:
+    """Return the scene objects named by object_ids, all of them of the study."""
+    if not object_ids:
+        raise ValidationError("Link the mention to at least one object.")
+    if len(set(object_ids)) != len(object_ids):
+        raise ValidationError("An object is linked twice.")
+    found = list(SceneObject.objects.filter(study_id=study_id, id__in=object_ids))
+    if len(found) != len(object_ids):
+        unknown = sorted(set(object_ids) - {obj.id for obj in found})
+        raise ValidationError(f"Unknown object(s) for this study: {unknown}.")
+    return found
+
+
+def _check_span(
+    *,
+    annotator: AbstractBaseUser,
+    utterance: Utterance,
+    start: int,
+    end: int,
+    text: str,
+    object_ids: Sequence[int],
+    exclude_id: int | None = None,
+) -> None:
+    """Raise ValidationError unless the span is inside the text, matches it and nests cleanly."""
+    length = len(utterance.text)
+    if start < 0 or end > length:
+        raise ValidationError(f"The span {start}..{end} is outside the text (0..{length}).")
+    if start >= end:
+        raise ValidationError("A mention must start before it ends.")
+    actual = utterance.text[start:end]
+    if actual != text:
+        raise ValidationError(
+            f"The text at {start}..{end} is {actual!r}, not {text!r}; reload the page."
+        )
+    others = Mention.objects.filter(annotator=annotator, utterance=utterance).exclude(id=exclude_id)
+    for other in others.prefetch_related("objects_linked"):
+        overlaps = start < other.end and other.start < end
+        nested = (other.start <= start and end <= other.end) or (
+            start <= other.start and other.end <= end
+        )
+        if overlaps and not nested:
+            raise ValidationError(
+                f"The span overlaps {other.text!r} partly; spans may nest but not cross."
+            )
+        same_span = other.start == start and other.end == end
+        if same_span and set(object_ids) & {obj.id for obj in other.objects_linked.all()}:
+            raise ValidationError(
+                f"{other.text!r} is already linked to that object; relink it instead."
+            )
+
+
+def _log(
+    *,
+    annotator: AbstractBaseUser,
+    monologue: Monologue,
+    kind: str,
+    before: dict | None,
+    after: dict | None,
+) -> MentionAction:
+    """Append an action to the annotator's history of monologue, dropping what was undone."""
+    history = MentionAction.objects.filter(annotator=annotator, monologue=monologue)
+    history.filter(undone=True).delete()
+    last = history.aggregate(last=Max("seq"))["last"] or 0
+    return MentionAction.objects.create(
+        annotator=annotator,
+        monologue=monologue,
+        seq=last + 1,
+        kind=kind,
+        before=before,
+        after=after,
+    )
+
+
+@transaction.atomic
+def mention_create(
+    *,
+    annotator: AbstractBaseUser,
+    utterance: Utterance,
+    start: int,
+    end: int,
+    text: str,
+    object_ids: Sequence[int],
+    is_topic: bool = False,
+) -> Mention:
+    """Store a new mention after checking span, objects, assignment and submission state."""
+    monologue = utterance.monologue
+    _open_submission(annotator=annotator, monologue=monologue)
+    objects = _checked_objects(study_id=monologue.study_id, object_ids=object_ids)
+    _check_span(
+        annotator=annotator,
+        utterance=utterance,
+        start=start,
+        end=end,
+        text=text,
+        object_ids=object_ids,
+    )
+    mention = Mention.objects.create(
+        annotator=annotator, utterance=utterance, start=start, end=end, text=text, is_topic=is_topic
+    )
+    mention.objects_linked.set(objects)
+    _log(
+        annotator=annotator,
+        monologue=monologue,
+        kind=MentionAction.Kind.CREATE,
+        before=None,
+        after=mention_snapshot(mention),
+    )
+    return mention
+
+
+@transaction.atomic
+def mention_update(
+    *,
+    annotator: AbstractBaseUser,
+    mention: Mention,
+    object_ids: Sequence[int] | None = None,
+    is_topic: bool | None = None,
+) -> Mention:
+    """Relink a mention and/or set its topic flag."""
+    if mention.annotator_id != annotator.pk:
+        raise PermissionDenied("This is not your mention.")
+    monologue = mention.utterance.monologue
+    _open_submission(annotator=annotator, monologue=monologue)
+    before = mention_snapshot(mention)
+    if object_ids is not None:
+        objects = _checked_objects(study_id=monologue.study_id, object_ids=object_ids)
+        _check_span(
+            annotator=annotator,
+            utterance=mention.utterance,
+            start=mention.start,
+            end=mention.end,
+            text=mention.text,
+            object_ids=object_ids,
+            exclude_id=mention.id,
+        )
+        mention.objects_linked.set(objects)
+    if is_topic is not None:
+        mention.is_topic = is_topic
+    mention.save()
+    after = mention_snapshot(mention)
+    if after != before:
+        _log(
+            annotator=annotator,
+            monologue=monologue,
+            kind=MentionAction.Kind.UPDATE,
+            before=before,
+            after=after,
+        )
+    return mention
+
+
+@transaction.atomic
+def mention_delete(*, annotator: AbstractBaseUser, mention: Mention) -> None:
+    """Delete one of the annotator's mentions."""
+    if mention.annotator_id != annotator.pk:
+        raise PermissionDenied("This is not your mention.")
+    monologue = mention.utterance.monologue
+    _open_submission(annotator=annotator, monologue=monologue)
+    before = mention_snapshot(mention)
+    mention.delete()
+    _log(
+        annotator=annotator,
+        monologue=monologue,
+        kind=MentionAction.Kind.DELETE,
+        before=before,
+        after=None,
+    )
+
+
+def _restore(*, annotator: AbstractBaseUser, state: dict) -> None:
+    """Make the mention look exactly like the snapshot state, creating it if needed."""
+    mention, _ = Mention.objects.update_or_create(
+        id=state["id"],
+        defaults={
+            "annotator": annotator,
+            "utterance_id": state["utterance"],
+            "start": state["start"],
+            "end": state["end"],
+            "text": state["text"],
+            "is_topic": state["is_topic"],
+        },
+    )
+    mention.objects_linked.set(state["objects"])
+
+
+def _remove(*, annotator: AbstractBaseUser, state: dict) -> None:
+    Mention.objects.filter(id=state["id"], annotator=annotator).delete()
+
+
+@transaction.atomic
+def action_undo(*, annotator: AbstractBaseUser, monologue: Monologue) -> MentionAction:
+    """Revert the annotator's latest action on monologue that is not undone yet."""
+    _open_submission(annotator=annotator, monologue=monologue)
+    action = (
+        MentionAction.objects.filter(annotator=annotator, monologue=monologue, undone=False)
+        .order_by("-seq")
+        .first()
+    )
+    if action is None:
+        raise ValidationError("Nothing to undo.")
+    if action.kind == MentionAction.Kind.CREATE:
+        _remove(annotator=annotator, state=action.after)
+    else:
+        _restore(annotator=annotator, state=action.before)
+    action.undone = True
+    action.save(update_fields=["undone"])
+    return action
+
+
+@transaction.atomic
+def action_redo(*, annotator: AbstractBaseUser, monologue: Monologue) -> MentionAction:
+    """Apply again the annotator's earliest undone action on monologue."""
+    _open_submission(annotator=annotator, monologue=monologue)
+    action = (
+        MentionAction.objects.filter(annotator=annotator, monologue=monologue, undone=True)
+        .order_by("seq")
+        .first()
+    )
+    if action is None:
+        raise ValidationError("Nothing to redo.")
+    if action.kind == MentionAction.Kind.DELETE:
+        _remove(annotator=annotator, state=action.before)
+    else:
+        _restore(annotator=annotator, state=action.after)
+    action.undone = False
+    action.save(update_fields=["undone"])
+    return action
+
+
+@transaction.atomic
+def submission_submit(*, annotator: AbstractBaseUser, monologue: Monologue) -> Submission:
+    """Mark the annotator's work on monologue as submitted (read-only from then on)."""
+    submission = _open_submission(annotator=annotator, monologue=monologue)
+    submission.state = Submission.State.SUBMITTED
+    submission.submitted_at = timezone.now()
+    submission.save(update_fields=["state", "submitted_at"])
+    return submission
+
+
+@transaction.atomic
+def submission_reopen(
+    *, annotator: AbstractBaseUser, monologue: Monologue, by: AbstractBaseUser | None
+) -> Submission:
+    """Let the annotator edit a submitted monologue again."""
+    submission = (
+        Submission.objects.select_for_update()
+        .filter(annotator=annotator, monologue=monologue)
+        .first()
+    )
+    if submission is None or submission.state != Submission.State.SUBMITTED:
+        raise ValidationError("Only a submitted monologue can be reopened.")
+    submission.state = Submission.State.IN_PROGRESS
+    submission.reopened_at = timezone.now()
+    submission.reopened_by = by
+    submission.save(update_fields=["state", "reopened_at", "reopened_by"])
+    return submission
+
+
+@transaction.atomic
+def annotation_settings_update(
+    *, study: Study, max_topics: int, assignment_mode: str
+) -> AnnotationSettings:
+    """Store the study's annotation settings."""
+    if max_topics < 1:
+        raise ValidationError("An utterance must be allowed at least one topic.")
+    if assignment_mode not in AnnotationSettings.AssignmentMode.values:
+        raise ValidationError(f"Unknown assignment mode {assignment_mode!r}.")
+    study_settings, _ = AnnotationSettings.objects.update_or_create(
+        study=study, defaults={"max_topics": max_topics, "assignment_mode": assignment_mode}
+    )
+    return study_settings
+
+
+@transaction.atomic
+def assignments_replace(*, study: Study, pairs: Iterable[tuple[int, int]]) -> list[Assignment]:
+    """Make the study's explicit assignments exactly the (annotator id, monologue id) pairs."""
+    pairs = set(pairs)
+    monologue_ids = set(study.monologues.values_list("id", flat=True))
+    annotator_ids = {user.id for user in selectors.annotator_users()}
+    for annotator_id, monologue_id in pairs:
+        if monologue_id not in monologue_ids:
+            raise ValidationError(f"Monologue {monologue_id} is not part of this study.")
+        if annotator_id not in annotator_ids:
+            raise ValidationError(f"User {annotator_id} is not an annotator.")
+    Assignment.objects.filter(monologue__study=study).delete()
+    return Assignment.objects.bulk_create(
+        Assignment(annotator_id=a, monologue_id=m) for a, m in sorted(pairs)
+    )
+
+
+def _item_check(*, utterance: Utterance, scene_object: SceneObject, status: str) -> None:
+    if status not in ("", *LINGUISTIC_STATUSES):
+        raise ValidationError(f"Unknown status {status!r}; use N, M or T.")
+    if utterance.monologue.study_id != scene_object.study_id:
+        raise ValidationError("The object and the utterance belong to different studies.")
+
+
+def _adjudicate(
+    *,
+    utterance: Utterance,
+    scene_object: SceneObject,
+    status: str,
+    user: AbstractBaseUser | None,
+    note: str = "",
+) -> Adjudication:
+    Adjudication.objects.filter(
+        utterance=utterance, scene_object=scene_object, is_current=True
+    ).update(is_current=False)
+    return Adjudication.objects.create(
+        utterance=utterance,
+        scene_object=scene_object,
+        status=status,
+        decided_by=user,
+        note=note,
+        is_current=True,
+    )
+
+
+@transaction.atomic
+def adjudication_set(
+    *,
+    utterance: Utterance,
+    scene_object: SceneObject,
+    status: str,
+    user: AbstractBaseUser | None,
+    note: str = "",
+) -> Adjudication:
+    """Record the gold status of an item (empty status withdraws it), keeping the history."""
+    _item_check(utterance=utterance, scene_object=scene_object, status=status)
+    return _adjudicate(
+        utterance=utterance, scene_object=scene_object, status=status, user=user, note=note
+    )
+
+
+@transaction.atomic
+def adjudication_accept_majority(*, study: Study, user: AbstractBaseUser | None) -> int:
+    """Make the majority label gold for every item without gold; return how many were set."""
+    items = selectors.agreement_items(study=study)
+    utterances = {
+        (u.monologue.slug, u.order): u
+        for u in Utterance.objects.filter(monologue__study=study).select_related("monologue")
+    }
+    objects = {obj.slug: obj for obj in study.scene_objects.all()}
+    count = 0
+    for item in items:
+        if item["gold"] or not item["majority"]:
+            continue
+        _adjudicate(
+            utterance=utterances[(item["monologue"], item["utterance"])],
+            scene_object=objects[item["object"]],
+            status=item["majority"],
+            user=user,
+            note="majority",
+        )
+        count += 1
+    return count
+
+
+@transaction.atomic
+def gold_import(
+    *,
+    study: Study,
+    rows: Iterable[Mapping[str, Any] | Sequence[Any]],
+    user: AbstractBaseUser | None = None,
+) -> int:
+    """Store gold statuses from (monologue slug, utterance order, object slug, status) rows."""
+    utterances = {
+        (u.monologue.slug, u.order): u
+        for u in Utterance.objects.filter(monologue__study=study).select_related("monologue")
+    }
+    objects = {obj.slug: obj for obj in study.scene_objects.all()}
+    problems: list[str] = []
+    decisions: dict[tuple[int, int], tuple[Utterance, SceneObject, str]] = {}
+    for number, row in enumerate(rows, start=1):
+        if isinstance(row, Mapping):
+            values = [row.get(key) for key in ("monologue", "utterance", "object", "status")]
+        else:
+            values = list(row)
+        if len(values) != 4:
+            problems.append(f"row {number}: expected 4 values, got {len(values)}")
+            continue
+        monologue, order, slug, status = values
+        try:
+            order = int(order)
+        except (TypeError, ValueError):
+            problems.append(f"row {number}: utterance {order!r} is not a number")
+            continue
+        utterance = utterances.get((str(monologue), order))
+        if utterance is None:
+            problems.append(f"row {number}: no utterance {order} in monologue {monologue!r}")
+            continue
+        scene_object = objects.get(str(slug))
+        if scene_object is None:
+            problems.append(f"row {number}: unknown object {slug!r}")
+            continue
+        if status not in LINGUISTIC_STATUSES:
+            problems.append(f"row {number}: status {status!r} is not N, M or T")
+            continue
+        key = (utterance.id, scene_object.id)
+        if key in decisions and decisions[key][2] != status:
+            problems.append(f"row {number}: {monologue} {order} {slug} given twice, differently")
+            continue
+        decisions[key] = (utterance, scene_object, status)
+    if problems:
+        raise ValidationError(problems)
+    for utterance, scene_object, status in decisions.values():
+        _adjudicate(
+            utterance=utterance, scene_object=scene_object, status=status, user=user, note="import"
+        )
+    return len(decisions)
