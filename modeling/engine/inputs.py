@@ -49,7 +49,9 @@ class ResponseTable:
 
 
 def _lines(frame: pd.DataFrame) -> np.ndarray:
-    """Return the file line of each row: the header is line 1, the first row line 2."""
+    """Return the file line of each row: the index named "line" if present, else position + 2."""
+    if frame.index.name == "line":
+        return frame.index.to_numpy(dtype=np.int64)
     return np.arange(len(frame)) + 2
 
 

@@ -1,0 +1,194 @@
+"""Reading the engine's input CSVs and writing its output files; the engine's only file I/O."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import tempfile
+from collections.abc import Iterable
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .inputs import (
+    LINGUISTIC_COLUMNS,
+    RESPONSES_COLUMNS,
+    InputError,
+    parse_linguistic,
+    validate_inputs,
+)
+from .report import render_markdown
+from .statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES
+
+__all__ = [
+    "InputError",
+    "read_linguistic",
+    "read_responses",
+    "read_table",
+    "validate_inputs",
+    "write_engine_csvs",
+    "write_outputs",
+]
+
+
+def read_table(path: str | os.PathLike, required: Iterable[str] = ()) -> pd.DataFrame:
+    """Read a CSV as text columns indexed by file line, raising InputError on malformed files.
+
+    Blank lines are skipped; the index (named "line") keeps each row's line in the file, so
+    later problems can name it.
+    """
+    name = str(path)
+    try:
+        with open(path, newline="", encoding="utf-8-sig") as handle:
+            reader = csv.reader(handle)
+            header = next(reader, None)
+            rows, lines, problems = [], [], []
+            if header is not None:
+                width = len(header)
+                for row in reader:
+                    if not any(cell.strip() for cell in row):
+                        continue
+                    if len(row) != width:
+                        problems.append(
+                            f"{name}:{reader.line_num}: expected {width} fields, found {len(row)}"
+                        )
+                        continue
+                    rows.append(row)
+                    lines.append(reader.line_num)
+    except FileNotFoundError:
+        raise InputError([f"{name}:1: no such file"]) from None
+    except UnicodeDecodeError:
+        raise InputError([f"{name}:1: not UTF-8 text"]) from None
+    except csv.Error as error:
+        raise InputError([f"{name}:{reader.line_num}: malformed CSV ({error})"]) from None
+    except OSError as error:
+        raise InputError([f"{name}:1: cannot read ({error.strerror})"]) from None
+    if header is None or not any(cell.strip() for cell in header):
+        raise InputError([f"{name}:1: file is empty"])
+    header = [cell.strip() for cell in header]
+    missing = [c for c in required if c not in header]
+    problems = [f"{name}:1: missing column {c!r}" for c in missing] + problems
+    if not missing and not rows and not problems:
+        problems.append(f"{name}:2: no data rows")
+    if problems:
+        raise InputError(problems)
+    columns = list(zip(*rows, strict=True)) if rows else [()] * len(header)
+    frame = pd.DataFrame(
+        {
+            column: pd.Series(values, dtype=object)
+            for column, values in zip(header, columns, strict=True)
+        }
+    )
+    frame.index = pd.Index(lines, name="line")
+    return frame
+
+
+def read_linguistic(path: str | os.PathLike) -> pd.DataFrame:
+    """Read and check a linguistic.csv, raising InputError with every problem found."""
+    frame = read_table(path, LINGUISTIC_COLUMNS)
+    problems = parse_linguistic(frame, str(path))[1]
+    if problems:
+        raise InputError(problems)
+    return frame
+
+
+def read_responses(path: str | os.PathLike) -> pd.DataFrame:
+    """Read a responses.csv; its rows are checked against the linguistic table by validate_inputs."""
+    return read_table(path, RESPONSES_COLUMNS)
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    """Write text through a temporary file in the same folder, so readers never see half a file."""
+    fd, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as handle:
+            handle.write(text)
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+
+
+def predictions_frame(evaluation: dict) -> pd.DataFrame:
+    """Return evaluation["predictions"] flattened to the predictions.csv table."""
+    models = evaluation["models"]
+    records = evaluation["predictions"]
+    data: dict[str, list] = {
+        key: [r[key] for r in records]
+        for key in ("monologue", "object", "utterance", "truth", "n_responses")
+    }
+    for k, status in enumerate(COGNITIVE_STATUSES):
+        data[f"n_{status}"] = [r["crowd"][k] for r in records]
+    for k, status in enumerate(LINGUISTIC_STATUSES):
+        data[f"p_{status}"] = [r["linguistic"][k] for r in records]
+    for model in models:
+        data[f"{model}"] = [r["predicted"][model] for r in records]
+        for k, status in enumerate(COGNITIVE_STATUSES):
+            data[f"{model}_{status}"] = [r["beliefs"][model][k] for r in records]
+    return pd.DataFrame(data)
+
+
+def table_frame(evaluation: dict) -> pd.DataFrame:
+    """Return the trained table and its counts as the paper's 9x3 layout."""
+    table = np.asarray(evaluation["table"])
+    counts = np.asarray(evaluation["counts"])
+    rows = []
+    for i, previous in enumerate(COGNITIVE_STATUSES):
+        for j, linguistic in enumerate(LINGUISTIC_STATUSES):
+            row = {"previous": previous, "linguistic": linguistic}
+            row.update({s: table[i, j, k] for k, s in enumerate(COGNITIVE_STATUSES)})
+            row.update({f"count_{s}": counts[i, j, k] for k, s in enumerate(COGNITIVE_STATUSES)})
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def write_outputs(evaluation: dict, out_dir: str | os.PathLike) -> list[Path]:
+    """Write evaluation.json, predictions.csv, table.csv, comparisons.csv and report.md.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    folder = Path(out_dir)
+    folder.mkdir(parents=True, exist_ok=True)
+    contents = {
+        "evaluation.json": json.dumps(evaluation, indent=1, allow_nan=False) + "\n",
+        "predictions.csv": predictions_frame(evaluation).to_csv(index=False),
+        "table.csv": table_frame(evaluation).to_csv(index=False),
+        "comparisons.csv": pd.DataFrame(evaluation["comparisons"]).to_csv(index=False),
+        "report.md": render_markdown(evaluation),
+    }
+    written = []
+    for name, text in contents.items():
+        _atomic_write(folder / name, text)
+        written.append(folder / name)
+    return written
+
+
+def _joined(value) -> str:
+    if isinstance(value, str):
+        return value
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return ";".join(str(v) for v in value)
+    return "" if value is None or pd.isna(value) else str(value)
+
+
+def write_engine_csvs(
+    linguistic: pd.DataFrame, responses: pd.DataFrame, out_dir: str | os.PathLike
+) -> list[Path]:
+    """Write the two input tables as linguistic.csv and responses.csv in the canonical format."""
+    folder = Path(out_dir)
+    folder.mkdir(parents=True, exist_ok=True)
+    ling = linguistic[list(LINGUISTIC_COLUMNS)].copy()
+    resp = responses[list(RESPONSES_COLUMNS)].copy()
+    resp["q1"] = resp["q1"].map(_joined)
+    resp["q2"] = resp["q2"].map(_joined)
+    passed = resp["attention_passed"].map(lambda v: str(v).strip().lower() in {"true", "1"})
+    resp["attention_passed"] = np.where(passed, "true", "false")
+    paths = [folder / "linguistic.csv", folder / "responses.csv"]
+    _atomic_write(paths[0], ling.to_csv(index=False))
+    _atomic_write(paths[1], resp.to_csv(index=False))
+    return paths

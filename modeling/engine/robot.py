@@ -1,0 +1,164 @@
+"""The Cognitive Status Engine a robot runs: one filter per familiar object, and referring forms."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from .filter import CognitiveStatusFilter, check_distribution
+from .statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES, argmax_first
+
+NOT_MENTIONED = np.array([1.0, 0.0, 0.0])
+
+
+def linguistic_distribution(value: str | Sequence[float] | Mapping[str, float]) -> np.ndarray:
+    """Return a linguistic status given as "N"/"M"/"T", [pN, pM, pT] or {"N": .., ...} as a vector."""
+    if isinstance(value, str):
+        if value not in LINGUISTIC_STATUSES:
+            raise ValueError(
+                f"linguistic status must be one of {LINGUISTIC_STATUSES}, not {value!r}"
+            )
+        return np.eye(3)[LINGUISTIC_STATUSES.index(value)]
+    if isinstance(value, Mapping):
+        unknown = set(value) - set(LINGUISTIC_STATUSES)
+        if unknown:
+            raise ValueError(f"unknown linguistic status(es) {sorted(unknown)}")
+        value = [float(value.get(s, 0.0)) for s in LINGUISTIC_STATUSES]
+    return check_distribution(value, "linguistic status")
+
+
+def _belief_vector(value: Sequence[float] | Mapping[str, float]) -> np.ndarray:
+    if isinstance(value, Mapping):
+        value = [float(value.get(s, 0.0)) for s in COGNITIVE_STATUSES]
+    return check_distribution(value, "belief")
+
+
+class CognitiveStatusEngine:
+    """Track the cognitive status of every familiar object through a conversation.
+
+    Each object the engine knows has a belief over (I, A, F), updated by the same fitted
+    :class:`CognitiveStatusFilter` after every utterance. Objects without a filter are below
+    familiar: the engine licenses only "the N" for them.
+
+    Parameters
+    ----------
+    estimator : CognitiveStatusFilter
+        A fitted filter (table and prior).
+    objects : iterable of str, optional
+        Objects familiar from the start; they begin at the filter's prior.
+    """
+
+    def __init__(self, estimator: CognitiveStatusFilter, objects: Iterable[str] = ()):
+        estimator._check_fitted()
+        self.estimator = estimator
+        self._beliefs: dict[str, np.ndarray] = {}
+        for obj in objects:
+            self.add_object(obj)
+
+    @classmethod
+    def from_dict(
+        cls, model: Mapping[str, Any], objects: Iterable[str] = ()
+    ) -> CognitiveStatusEngine:
+        """Build an engine from :meth:`CognitiveStatusFilter.to_dict` output."""
+        return cls(CognitiveStatusFilter.from_dict(dict(model)), objects)
+
+    def add_object(
+        self, obj: str, belief: Sequence[float] | Mapping[str, float] | None = None
+    ) -> None:
+        """Start tracking an object that has become familiar, at the prior or a given belief."""
+        start = self.estimator.prior if belief is None else belief
+        self._beliefs[str(obj)] = _belief_vector(start)
+
+    def observe(self, utterance: Mapping[str, str | Sequence[float] | Mapping[str, float]]) -> dict:
+        """Update every belief with one utterance and return the new beliefs.
+
+        Parameters
+        ----------
+        utterance : mapping
+            ``{object: status}`` for the objects the utterance refers to, a status being "M"/"T",
+            a distribution [pN, pM, pT] or {"N": .., "M": .., "T": ..}. Known objects not listed
+            are not mentioned (N); listed objects not yet known become familiar first.
+
+        Returns
+        -------
+        dict
+            ``{object: [pI, pA, pF]}`` for every known object.
+        """
+        observed = {str(obj): linguistic_distribution(v) for obj, v in utterance.items()}
+        for obj in observed:
+            if obj not in self._beliefs:
+                self.add_object(obj)
+        names = list(self._beliefs)
+        if names:
+            beliefs = np.stack([self._beliefs[o] for o in names])
+            p_l = np.stack([observed.get(o, NOT_MENTIONED) for o in names])
+            table = self.estimator.table_
+            raw = np.einsum("bi,bl,ils->bs", beliefs, p_l, table)
+            updated = raw / raw.sum(axis=1, keepdims=True)
+            self._beliefs = dict(zip(names, updated, strict=True))
+        return self.beliefs
+
+    @property
+    def beliefs(self) -> dict[str, list[float]]:
+        """Return ``{object: [pI, pA, pF]}`` for every known object."""
+        return {obj: [float(x) for x in b] for obj, b in self._beliefs.items()}
+
+    def status(self, obj: str) -> str | None:
+        """Return the object's most probable status, or None if it is not familiar."""
+        belief = self._beliefs.get(str(obj))
+        if belief is None:
+            return None
+        return COGNITIVE_STATUSES[int(argmax_first(belief))]
+
+    def referring_form(self, obj: str, noun: str | None = None, *, proximal: bool = False) -> str:
+        """Return the Givenness Hierarchy form licensed by the object's most probable status.
+
+        In focus -> "it"; activated -> "this"/"that" ("this N" when a noun is given);
+        familiar -> "that N"; not tracked -> "the N". ``noun`` defaults to the object id;
+        ``proximal`` chooses "this" over "that" for an activated object without a noun.
+        """
+        status = self.status(obj)
+        head = noun if noun is not None else str(obj)
+        if status == "I":
+            return "it"
+        if status == "A":
+            if noun is None:
+                return "this" if proximal else "that"
+            return f"this {noun}"
+        if status == "F":
+            return f"that {head}"
+        return f"the {head}"
+
+
+def observe(
+    model: Mapping[str, Any] | CognitiveStatusFilter,
+    beliefs: Mapping[str, Sequence[float] | Mapping[str, float]] | None,
+    utterance: Mapping[str, str | Sequence[float] | Mapping[str, float]],
+) -> dict:
+    """Return the beliefs after one utterance, without keeping state between calls.
+
+    Parameters
+    ----------
+    model : dict or CognitiveStatusFilter
+        A fitted filter or its :meth:`CognitiveStatusFilter.to_dict` output.
+    beliefs : mapping or None
+        ``{object: [pI, pA, pF]}`` before the utterance (None: no object is familiar yet).
+    utterance : mapping
+        As for :meth:`CognitiveStatusEngine.observe`.
+
+    Returns
+    -------
+    dict
+        ``{object: [pI, pA, pF]}`` after the utterance.
+    """
+    estimator = (
+        model
+        if isinstance(model, CognitiveStatusFilter)
+        else CognitiveStatusFilter.from_dict(dict(model))
+    )
+    engine = CognitiveStatusEngine(estimator)
+    for obj, belief in (beliefs or {}).items():
+        engine.add_object(obj, belief)
+    return engine.observe(utterance)
