@@ -63,7 +63,7 @@ class SceneForm(forms.ModelForm):
 
     class Meta:
         model = Scene
-        fields = ("image",)
+        fields = ("study", "image")
 
     def clean_image(self):
         image = self.cleaned_data["image"]

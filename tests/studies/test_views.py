@@ -64,3 +64,38 @@ def test_media_files_are_served_by_the_app(client, demo_study):
     response = client.get(demo_study.scene.image.url)
     assert response.status_code == 200
     assert b"<svg" in b"".join(response.streaming_content)
+
+
+def test_admin_reads_the_size_of_an_uploaded_scene(client, researcher):
+    from django.core.files.uploadedfile import SimpleUploadedFile
+
+    from studies.models import Scene
+    from tests.factories import StudyFactory
+
+    study = StudyFactory()
+    client.force_login(researcher)
+    svg = b'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 640 360"></svg>'
+    response = client.post(
+        reverse("admin:studies_scene_add"),
+        {"study": study.pk, "image": SimpleUploadedFile("s.svg", svg, "image/svg+xml")},
+    )
+    assert response.status_code == 302, response.content.decode()[:2000]
+    scene = Scene.objects.get(study=study)
+    assert (scene.width, scene.height) == (640, 360)
+
+
+def test_admin_refuses_an_unreadable_scene(client, researcher):
+    from django.core.files.uploadedfile import SimpleUploadedFile
+
+    from studies.models import Scene
+    from tests.factories import StudyFactory
+
+    study = StudyFactory()
+    client.force_login(researcher)
+    response = client.post(
+        reverse("admin:studies_scene_add"),
+        {"study": study.pk, "image": SimpleUploadedFile("s.svg", b"not an image", "image/svg")},
+    )
+    assert response.status_code == 200
+    assert "neither a PNG nor a well-formed SVG" in response.content.decode()
+    assert not Scene.objects.exists()
