@@ -1,3 +1,25 @@
-"""URL routes of the survey app (pages and API under the app's own prefixes)."""
+"""URL routes of the survey app: participant pages under /s/, researcher pages under /survey/."""
 
-urlpatterns: list = []
+from django.urls import path
+
+from survey import views
+
+app_name = "survey"
+
+participant = "s/<slug:slug>/p/<str:token>/"
+
+urlpatterns = [
+    path("s/<slug:slug>/", views.entry, name="entry"),
+    path("s/<slug:slug>/consent/", views.consent, name="consent"),
+    path(f"{participant}audio-check/", views.audio_check, name="audio-check"),
+    path(f"{participant}memorise/", views.memorise, name="memorise"),
+    path(f"{participant}listen/", views.listen, name="listen"),
+    path(f"{participant}question/<str:which>/", views.question, name="question"),
+    path(f"{participant}attention/", views.attention, name="attention"),
+    path(f"{participant}about-you/", views.demographics, name="demographics"),
+    path(f"{participant}finish/", views.finish, name="finish"),
+    path(f"{participant}events/", views.events, name="events"),
+    path("survey/<slug:slug>/", views.dashboard, name="dashboard"),
+    path("survey/<slug:slug>/test-run/", views.test_run, name="test-run"),
+    path("survey/<slug:slug>/export/<str:kind>/", views.export, name="export"),
+]

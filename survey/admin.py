@@ -1,0 +1,89 @@
+"""Admin for the survey: per-study settings, exclusion groups, cells and participants."""
+
+from django.contrib import admin
+
+from survey.models import Answer, Cell, DeclineCount, ExclusionGroup, Participant, SurveySettings
+
+
+@admin.register(SurveySettings)
+class SurveySettingsAdmin(admin.ModelAdmin):
+    list_display = [
+        "study",
+        "target_per_cell",
+        "reservation_minutes",
+        "memorise_seconds",
+        "replay_policy",
+        "audio_check",
+        "none_option",
+        "counterbalance_order",
+        "exclusion_group",
+    ]
+    fieldsets = [
+        (None, {"fields": ["study", "target_per_cell", "reservation_minutes", "exclusion_group"]}),
+        (
+            "Procedure",
+            {
+                "fields": [
+                    "memorise_seconds",
+                    "replay_policy",
+                    "audio_check",
+                    "none_option",
+                    "counterbalance_order",
+                ]
+            },
+        ),
+        (
+            "Platforms",
+            {
+                "fields": [
+                    "prolific_completion_url",
+                    "prolific_code_valid",
+                    "prolific_code_excluded",
+                    "mturk_mode",
+                ]
+            },
+        ),
+    ]
+
+
+@admin.register(ExclusionGroup)
+class ExclusionGroupAdmin(admin.ModelAdmin):
+    list_display = ["name", "description"]
+
+
+@admin.register(Cell)
+class CellAdmin(admin.ModelAdmin):
+    list_display = ["__str__", "study", "active", "audio_seconds"]
+    list_filter = ["study", "active"]
+    readonly_fields = ["study", "monologue", "prefix", "question_order", "audio_seconds"]
+
+
+class AnswerInline(admin.TabularInline):
+    model = Answer
+    extra = 0
+    can_delete = False
+    readonly_fields = ["question", "chosen", "none_chosen", "answered_at", "seconds_taken"]
+
+
+@admin.register(Participant)
+class ParticipantAdmin(admin.ModelAdmin):
+    list_display = [
+        "pk",
+        "study",
+        "platform",
+        "worker_id",
+        "state",
+        "cell",
+        "attention_passed",
+        "is_test",
+        "is_simulated",
+        "is_imported",
+        "completion_code",
+    ]
+    list_filter = ["study", "platform", "state", "is_test", "is_simulated", "is_imported"]
+    search_fields = ["worker_id", "completion_code"]
+    inlines = [AnswerInline]
+    readonly_fields = [f.name for f in Participant._meta.fields if f.name not in {"id"}]
+
+
+admin.site.register(DeclineCount)

@@ -1,0 +1,28 @@
+"""Write one of a study's survey exports (participants, events, responses) as CSV."""
+
+import sys
+
+from django.core.management.base import BaseCommand, CommandError
+
+from studies.models import Study
+from survey import exports
+
+
+class Command(BaseCommand):
+    help = "Write a study's survey export as CSV: participants (wide), events (long) or responses."
+
+    def add_arguments(self, parser):
+        parser.add_argument("study", help="Slug of the study.")
+        parser.add_argument("kind", choices=sorted(exports.KINDS))
+        parser.add_argument("--out", help="File to write (default: standard output).")
+
+    def handle(self, *args, **options):
+        study = Study.objects.filter(slug=options["study"]).first()
+        if study is None:
+            raise CommandError(f"No study with the slug {options['study']!r}.")
+        if options["out"]:
+            with open(options["out"], "w", newline="", encoding="utf-8") as stream:
+                n = exports.write(kind=options["kind"], study=study, stream=stream)
+            self.stderr.write(f"Wrote {n} rows to {options['out']}.")
+        else:
+            n = exports.write(kind=options["kind"], study=study, stream=sys.stdout)

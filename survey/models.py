@@ -1,0 +1,273 @@
+"""The listening survey's data: settings, condition cells, participants, answers and events."""
+
+from django.db import models
+from django.db.models import Q
+
+from studies.models import Monologue, Study
+
+PROLIFIC_COMPLETE_URL = "https://app.prolific.com/submissions/complete"
+
+
+class ExclusionGroup(models.Model):
+    name = models.CharField(max_length=100, unique=True)
+    description = models.TextField(blank=True)
+
+    class Meta:
+        ordering = ["name"]
+
+    def __str__(self) -> str:
+        return self.name
+
+
+class SurveySettings(models.Model):
+    class Replay(models.TextChoices):
+        NONE = "none", "No replay"
+        ONCE = "once", "One replay"
+        UNLIMITED = "unlimited", "Unlimited replays"
+
+    class MTurkMode(models.TextChoices):
+        SANDBOX = "sandbox", "Sandbox (workersandbox.mturk.com)"
+        LIVE = "live", "Live (www.mturk.com)"
+
+    study = models.OneToOneField(Study, on_delete=models.CASCADE, related_name="survey_settings")
+    target_per_cell = models.PositiveIntegerField(
+        default=10, help_text="Valid completions wanted in every condition cell."
+    )
+    reservation_minutes = models.PositiveIntegerField(
+        default=30, help_text="How long an assigned cell stays reserved for a participant."
+    )
+    memorise_seconds = models.PositiveIntegerField(
+        default=15, help_text="Minimum time the labelled scene is shown."
+    )
+    replay_policy = models.CharField(max_length=10, choices=Replay.choices, default=Replay.NONE)
+    audio_check = models.BooleanField(
+        default=False, help_text="Ask participants to recognise a spoken word before assignment."
+    )
+    none_option = models.BooleanField(
+        default=False, help_text='Offer "none of these" in Q1 and Q2.'
+    )
+    counterbalance_order = models.BooleanField(
+        default=False,
+        help_text="Balance the question order as part of the cell (else drawn per participant).",
+    )
+    prolific_completion_url = models.URLField(default=PROLIFIC_COMPLETE_URL)
+    prolific_code_valid = models.CharField(max_length=40, blank=True)
+    prolific_code_excluded = models.CharField(
+        max_length=40, blank=True, help_text="Given to participants who failed the attention check."
+    )
+    mturk_mode = models.CharField(
+        max_length=10, choices=MTurkMode.choices, default=MTurkMode.SANDBOX
+    )
+    exclusion_group = models.ForeignKey(
+        ExclusionGroup,
+        null=True,
+        blank=True,
+        on_delete=models.SET_NULL,
+        related_name="settings",
+        help_text="A worker who took part in any study of the group is refused.",
+    )
+
+    class Meta:
+        verbose_name = "survey settings"
+        verbose_name_plural = "survey settings"
+        constraints = [
+            models.CheckConstraint(
+                condition=Q(target_per_cell__gte=1), name="survey_target_at_least_1"
+            ),
+            models.CheckConstraint(
+                condition=Q(reservation_minutes__gte=1), name="survey_reservation_at_least_1"
+            ),
+        ]
+
+    def __str__(self) -> str:
+        return f"Survey settings of {self.study}"
+
+
+class QuestionOrder(models.TextChoices):
+    Q1_FIRST = "q1-first", "Q1 first"
+    Q2_FIRST = "q2-first", "Q2 first"
+
+
+class Cell(models.Model):
+    study = models.ForeignKey(Study, on_delete=models.CASCADE, related_name="survey_cells")
+    monologue = models.ForeignKey(Monologue, on_delete=models.CASCADE, related_name="survey_cells")
+    prefix = models.PositiveIntegerField(help_text="Utterances 1..prefix are played.")
+    question_order = models.CharField(
+        max_length=10,
+        choices=QuestionOrder.choices,
+        blank=True,
+        help_text="Empty when the question order is not part of the cell.",
+    )
+    active = models.BooleanField(default=True)
+    audio_seconds = models.FloatField(
+        default=0.0, help_text="Total duration of the prefix's audio (0 when unknown)."
+    )
+
+    class Meta:
+        ordering = ["study", "monologue__order", "prefix", "question_order"]
+        constraints = [
+            models.UniqueConstraint(
+                fields=["study", "monologue", "prefix", "question_order"], name="cell_unique"
+            ),
+            models.CheckConstraint(condition=Q(prefix__gte=1), name="cell_prefix_from_1"),
+        ]
+
+    def __str__(self) -> str:
+        order = f" {self.question_order}" if self.question_order else ""
+        return f"{self.monologue.slug} prefix {self.prefix}{order}"
+
+
+class State(models.TextChoices):
+    CONSENT = "consent", "Consent"
+    AUDIO_CHECK = "audio_check", "Audio check"
+    MEMORISE = "memorise", "Memorise"
+    LISTEN = "listen", "Listen"
+    QUESTIONS = "questions", "Questions"
+    ATTENTION = "attention", "Attention check"
+    DEMOGRAPHICS = "demographics", "Demographics"
+    COMPLETED = "completed", "Completed"
+
+
+UNASSIGNED_STATES = (State.CONSENT, State.AUDIO_CHECK)
+
+
+class Participant(models.Model):
+    class Platform(models.TextChoices):
+        PROLIFIC = "prolific", "Prolific"
+        MTURK = "mturk", "MTurk"
+        DIRECT = "direct", "Direct link"
+
+    class Gender(models.TextChoices):
+        FEMALE = "female", "Female"
+        MALE = "male", "Male"
+        NON_BINARY = "non-binary", "Non-binary"
+        SELF_DESCRIBED = "self-described", "Self-described"
+        UNDISCLOSED = "undisclosed", "Prefer not to say"
+
+    study = models.ForeignKey(Study, on_delete=models.CASCADE, related_name="survey_participants")
+    token = models.CharField(max_length=43, unique=True)
+    platform = models.CharField(max_length=10, choices=Platform.choices)
+    worker_id = models.CharField(
+        max_length=100, blank=True, help_text="Prolific PID or MTurk workerId."
+    )
+    platform_study_id = models.CharField(max_length=100, blank=True)
+    platform_session_id = models.CharField(max_length=100, blank=True)
+    assignment_id = models.CharField(max_length=100, blank=True)
+    hit_id = models.CharField(max_length=100, blank=True)
+    turk_submit_to = models.CharField(max_length=300, blank=True)
+    state = models.CharField(max_length=20, choices=State.choices, default=State.CONSENT)
+    cell = models.ForeignKey(
+        Cell, null=True, blank=True, on_delete=models.PROTECT, related_name="participants"
+    )
+    question_order = models.CharField(max_length=10, choices=QuestionOrder.choices, blank=True)
+    reserved_until = models.DateTimeField(null=True, blank=True)
+    audio_check_word = models.CharField(max_length=20, blank=True)
+    audio_check_attempts = models.PositiveIntegerField(default=0)
+    attention_passed = models.BooleanField(null=True, blank=True)
+    is_test = models.BooleanField(
+        default=False, help_text="A researcher's test run: never counted."
+    )
+    is_simulated = models.BooleanField(default=False)
+    is_imported = models.BooleanField(default=False)
+    completion_code = models.CharField(max_length=20, null=True, blank=True, unique=True)
+    age = models.PositiveIntegerField(null=True, blank=True)
+    gender = models.CharField(max_length=20, choices=Gender.choices, blank=True)
+    native_language = models.CharField(max_length=100, blank=True)
+    step_times = models.JSONField(
+        default=dict, blank=True, help_text="When each step was entered (ISO 8601, server time)."
+    )
+    created_at = models.DateTimeField(auto_now_add=True)
+    consent_at = models.DateTimeField(null=True, blank=True)
+    step_started_at = models.DateTimeField(null=True, blank=True)
+    completed_at = models.DateTimeField(null=True, blank=True)
+    last_seen_at = models.DateTimeField(auto_now=True)
+
+    class Meta:
+        ordering = ["study", "created_at", "pk"]
+        constraints = [
+            models.UniqueConstraint(
+                fields=["study", "platform", "worker_id"],
+                condition=~Q(worker_id=""),
+                name="participant_worker_once_per_study",
+            ),
+            models.CheckConstraint(
+                condition=Q(age__isnull=True) | Q(age__gte=18, age__lte=100),
+                name="participant_age_18_to_100",
+            ),
+            models.CheckConstraint(
+                condition=Q(state__in=[s.value for s in UNASSIGNED_STATES]) | Q(cell__isnull=False),
+                name="participant_assigned_after_consent",
+            ),
+            models.CheckConstraint(
+                condition=~Q(state=State.COMPLETED)
+                | (Q(completion_code__isnull=False) & Q(attention_passed__isnull=False)),
+                name="participant_completed_has_code",
+            ),
+        ]
+        indexes = [models.Index(fields=["study", "state"]), models.Index(fields=["worker_id"])]
+
+    def __str__(self) -> str:
+        return f"{self.study.slug} participant {self.pk}"
+
+
+class Question(models.TextChoices):
+    Q1 = "q1", "Q1 (it)"
+    Q2 = "q2", "Q2 (that)"
+
+
+class Answer(models.Model):
+    participant = models.ForeignKey(Participant, on_delete=models.CASCADE, related_name="answers")
+    question = models.CharField(max_length=2, choices=Question.choices)
+    chosen = models.JSONField(help_text="Slugs of the chosen objects (empty for none of these).")
+    none_chosen = models.BooleanField(default=False)
+    answered_at = models.DateTimeField()
+    seconds_taken = models.FloatField(null=True, blank=True)
+
+    class Meta:
+        ordering = ["participant", "question"]
+        constraints = [
+            models.UniqueConstraint(
+                fields=["participant", "question"], name="answer_once_per_question"
+            ),
+        ]
+
+    def __str__(self) -> str:
+        return f"{self.participant} {self.question}"
+
+
+class Event(models.Model):
+    class Kind(models.TextChoices):
+        PLAY = "play", "Play"
+        PAUSE = "pause", "Pause"
+        ENDED = "ended", "Ended"
+        HIDDEN = "hidden", "Tab hidden"
+        VISIBLE = "visible", "Tab visible again"
+        SELECT = "select", "Object selected"
+        UNSELECT = "unselect", "Object unselected"
+        ERROR = "error", "Audio error"
+
+    participant = models.ForeignKey(Participant, on_delete=models.CASCADE, related_name="events")
+    step = models.CharField(max_length=20)
+    kind = models.CharField(max_length=10, choices=Kind.choices)
+    question = models.CharField(max_length=2, blank=True)
+    object_slug = models.CharField(max_length=50, blank=True)
+    utterance = models.PositiveIntegerField(null=True, blank=True)
+    value = models.FloatField(
+        null=True, blank=True, help_text="Seconds played (pause/ended) or hidden (visible)."
+    )
+    client_ms = models.FloatField(help_text="Client clock, milliseconds since the page loaded.")
+    server_at = models.DateTimeField()
+
+    class Meta:
+        ordering = ["participant", "server_at", "pk"]
+
+    def __str__(self) -> str:
+        return f"{self.participant} {self.kind}"
+
+
+class DeclineCount(models.Model):
+    study = models.OneToOneField(Study, on_delete=models.CASCADE, related_name="survey_declines")
+    count = models.PositiveIntegerField(default=0)
+
+    def __str__(self) -> str:
+        return f"{self.count} declined {self.study}"

@@ -1,0 +1,318 @@
+"""Reads of the listening survey: participants, dashboard counts, exports and the responses table."""
+
+from collections import defaultdict
+from collections.abc import Iterator
+from datetime import datetime
+from typing import Any
+
+import pandas as pd
+from django.db.models import Count, Q, Sum
+from django.utils import timezone
+
+from studies.models import Study
+from survey.models import (
+    Answer,
+    Cell,
+    DeclineCount,
+    Event,
+    Participant,
+    Question,
+    State,
+    SurveySettings,
+)
+
+RESPONSES_COLUMNS = ["participant", "monologue", "prefix", "q1", "q2", "attention_passed"]
+STEP_ORDER = [s.value for s in State]
+WIDE_COLUMNS = [
+    "participant",
+    "platform",
+    "worker_id",
+    "platform_study_id",
+    "platform_session_id",
+    "assignment_id",
+    "hit_id",
+    "is_test",
+    "is_simulated",
+    "is_imported",
+    "state",
+    "monologue",
+    "prefix",
+    "question_order",
+    "q1",
+    "q2",
+    "q1_seconds",
+    "q2_seconds",
+    "attention_passed",
+    "completion_code",
+    "age",
+    "gender",
+    "native_language",
+    "audio_check_attempts",
+    "plays",
+    "seconds_played",
+    "hidden_seconds",
+    "utterances_ended",
+    "created_at",
+    "consent_at",
+    "completed_at",
+    *[f"entered_{step}" for step in STEP_ORDER],
+]
+EVENT_COLUMNS = [
+    "participant",
+    "step",
+    "kind",
+    "question",
+    "object",
+    "utterance",
+    "value",
+    "client_ms",
+    "server_at",
+]
+
+
+def survey_settings_for(*, study: Study) -> SurveySettings:
+    """Return the study's survey settings (unsaved defaults when none were stored yet)."""
+    return SurveySettings.objects.filter(study=study).first() or SurveySettings(study=study)
+
+
+def participant_by_token(*, study: Study, token: str) -> Participant | None:
+    """Return the study's participant with token, or None."""
+    return (
+        Participant.objects.select_related("cell__monologue", "study")
+        .filter(study=study, token=token)
+        .first()
+    )
+
+
+def participant_label(participant: Participant) -> str:
+    """Return the participant's id in exports: the imported id, else P + the row number."""
+    return participant.worker_id if participant.is_imported else f"P{participant.pk}"
+
+
+def cell_table(*, study: Study, now: datetime | None = None) -> list[dict[str, Any]]:
+    """Return per active cell: target, valid, excluded, in progress, expired (no test runs)."""
+    now = now or timezone.now()
+    settings = survey_settings_for(study=study)
+    counted = Q(participants__is_test=False)
+    completed = counted & Q(participants__state=State.COMPLETED)
+    open_ = counted & ~Q(participants__state=State.COMPLETED)
+    cells = (
+        Cell.objects.filter(study=study, active=True)
+        .select_related("monologue")
+        .annotate(
+            valid=Count("participants", filter=completed & Q(participants__attention_passed=True)),
+            excluded=Count(
+                "participants", filter=completed & Q(participants__attention_passed=False)
+            ),
+            in_progress=Count(
+                "participants", filter=open_ & Q(participants__reserved_until__gt=now)
+            ),
+            expired=Count("participants", filter=open_ & Q(participants__reserved_until__lte=now)),
+        )
+    )
+    return [
+        {
+            "cell": cell,
+            "label": str(cell),
+            "target": settings.target_per_cell,
+            "valid": cell.valid,
+            "excluded": cell.excluded,
+            "in_progress": cell.in_progress,
+            "expired": cell.expired,
+            "missing": max(0, settings.target_per_cell - cell.valid),
+        }
+        for cell in cells
+    ]
+
+
+def dashboard(*, study: Study, now: datetime | None = None) -> dict[str, Any]:
+    """Return everything the researcher's live dashboard shows for study."""
+    now = now or timezone.now()
+    cells = cell_table(study=study, now=now)
+    totals = {
+        key: sum(row[key] for row in cells)
+        for key in ("target", "valid", "excluded", "in_progress", "expired", "missing")
+    }
+    people = Participant.objects.filter(study=study)
+    declines = DeclineCount.objects.filter(study=study).values_list("count", flat=True).first()
+    recent = list(people.select_related("cell__monologue").order_by("-last_seen_at", "-pk")[:15])
+    exclusion_reasons = []
+    failed_attention = people.filter(
+        is_test=False, state=State.COMPLETED, attention_passed=False
+    ).count()
+    if failed_attention:
+        exclusion_reasons.append(
+            ("Failed the attention check (scene not recognised)", failed_attention)
+        )
+    test_runs = people.filter(is_test=True).count()
+    if test_runs:
+        exclusion_reasons.append(("Researcher test runs (never counted)", test_runs))
+    return {
+        "cells": cells,
+        "totals": totals,
+        "at_consent": people.filter(is_test=False, state=State.CONSENT).count(),
+        "audio_check": people.filter(is_test=False, state=State.AUDIO_CHECK).count(),
+        "declines": declines or 0,
+        "simulated": people.filter(is_simulated=True).count(),
+        "imported": people.filter(is_imported=True).count(),
+        "recent": recent,
+        "exclusion_reasons": exclusion_reasons,
+        "now": now,
+    }
+
+
+def _answers_by_participant(participants: list[Participant]) -> dict[int, dict[str, Answer]]:
+    answers: dict[int, dict[str, Answer]] = defaultdict(dict)
+    for answer in Answer.objects.filter(participant__in=participants):
+        answers[answer.participant_id][answer.question] = answer
+    return answers
+
+
+def _object_order(study: Study) -> dict[str, int]:
+    return dict(study.scene_objects.values_list("slug", "order"))
+
+
+def _joined(answer: Answer | None, order: dict[str, int]) -> str:
+    if answer is None:
+        return ""
+    return ";".join(sorted(answer.chosen, key=lambda slug: (order.get(slug, 0), slug)))
+
+
+def responses_rows(*, study: Study) -> list[dict[str, Any]]:
+    """Return the responses.csv rows: completed participants that are not test runs."""
+    participants = list(
+        Participant.objects.filter(study=study, state=State.COMPLETED, is_test=False)
+        .select_related("cell__monologue")
+        .order_by("pk")
+    )
+    answers = _answers_by_participant(participants)
+    order = _object_order(study)
+    rows = []
+    for participant in participants:
+        mine = answers.get(participant.pk, {})
+        rows.append(
+            {
+                "participant": participant_label(participant),
+                "monologue": participant.cell.monologue.slug,
+                "prefix": participant.cell.prefix,
+                "q1": _joined(mine.get(Question.Q1), order),
+                "q2": _joined(mine.get(Question.Q2), order),
+                "attention_passed": bool(participant.attention_passed),
+            }
+        )
+    return rows
+
+
+def responses_table(*, study: Study) -> pd.DataFrame:
+    """Return the study's responses in the engine's responses.csv shape (no test runs)."""
+    frame = pd.DataFrame(responses_rows(study=study), columns=RESPONSES_COLUMNS)
+    return frame.astype(
+        {
+            "participant": str,
+            "monologue": str,
+            "prefix": int,
+            "q1": str,
+            "q2": str,
+            "attention_passed": bool,
+        }
+    )
+
+
+def listening_evidence(*, participants: list[Participant]) -> dict[int, dict[str, float]]:
+    """Return per participant id: plays, seconds played, hidden seconds, utterances ended."""
+    rows = (
+        Event.objects.filter(participant__in=participants, step=State.LISTEN)
+        .values("participant")
+        .annotate(
+            plays=Count("pk", filter=Q(kind=Event.Kind.PLAY)),
+            ended=Count("pk", filter=Q(kind=Event.Kind.ENDED)),
+            played=Sum("value", filter=Q(kind__in=[Event.Kind.PAUSE, Event.Kind.ENDED])),
+            hidden=Sum("value", filter=Q(kind=Event.Kind.VISIBLE)),
+        )
+    )
+    return {
+        row["participant"]: {
+            "plays": row["plays"],
+            "seconds_played": round(row["played"] or 0.0, 3),
+            "hidden_seconds": round(row["hidden"] or 0.0, 3),
+            "utterances_ended": row["ended"],
+        }
+        for row in rows
+    }
+
+
+def _iso(value: datetime | None) -> str:
+    return value.isoformat() if value else ""
+
+
+def participants_wide(*, study: Study) -> list[dict[str, Any]]:
+    """Return one row per participant with every recorded field (test runs included, flagged)."""
+    participants = list(
+        Participant.objects.filter(study=study).select_related("cell__monologue").order_by("pk")
+    )
+    answers = _answers_by_participant(participants)
+    evidence = listening_evidence(participants=participants)
+    order = _object_order(study)
+    rows = []
+    for p in participants:
+        mine = answers.get(p.pk, {})
+        heard = evidence.get(p.pk, {})
+        q1, q2 = mine.get(Question.Q1), mine.get(Question.Q2)
+        rows.append(
+            {
+                "participant": participant_label(p),
+                "platform": p.platform,
+                "worker_id": p.worker_id,
+                "platform_study_id": p.platform_study_id,
+                "platform_session_id": p.platform_session_id,
+                "assignment_id": p.assignment_id,
+                "hit_id": p.hit_id,
+                "is_test": p.is_test,
+                "is_simulated": p.is_simulated,
+                "is_imported": p.is_imported,
+                "state": p.state,
+                "monologue": p.cell.monologue.slug if p.cell else "",
+                "prefix": p.cell.prefix if p.cell else "",
+                "question_order": p.question_order,
+                "q1": "none" if q1 and q1.none_chosen else _joined(q1, order),
+                "q2": "none" if q2 and q2.none_chosen else _joined(q2, order),
+                "q1_seconds": q1.seconds_taken if q1 and q1.seconds_taken is not None else "",
+                "q2_seconds": q2.seconds_taken if q2 and q2.seconds_taken is not None else "",
+                "attention_passed": "" if p.attention_passed is None else p.attention_passed,
+                "completion_code": p.completion_code or "",
+                "age": p.age or "",
+                "gender": p.gender,
+                "native_language": p.native_language,
+                "audio_check_attempts": p.audio_check_attempts,
+                "plays": heard.get("plays", 0),
+                "seconds_played": heard.get("seconds_played", 0.0),
+                "hidden_seconds": heard.get("hidden_seconds", 0.0),
+                "utterances_ended": heard.get("utterances_ended", 0),
+                "created_at": _iso(p.created_at),
+                "consent_at": _iso(p.consent_at),
+                "completed_at": _iso(p.completed_at),
+                **{f"entered_{step}": p.step_times.get(step, "") for step in STEP_ORDER},
+            }
+        )
+    return rows
+
+
+def events_long(*, study: Study) -> Iterator[dict[str, Any]]:
+    """Yield one row per logged client event of the study, in time order."""
+    events = (
+        Event.objects.filter(participant__study=study)
+        .select_related("participant")
+        .order_by("participant_id", "server_at", "pk")
+    )
+    for event in events.iterator(chunk_size=2000):
+        yield {
+            "participant": participant_label(event.participant),
+            "step": event.step,
+            "kind": event.kind,
+            "question": event.question,
+            "object": event.object_slug,
+            "utterance": event.utterance if event.utterance is not None else "",
+            "value": event.value if event.value is not None else "",
+            "client_ms": event.client_ms,
+            "server_at": event.server_at.isoformat(),
+        }

@@ -1,0 +1,667 @@
+"""Writes of the listening survey: the participant's state machine, assignment and imports."""
+
+import hashlib
+import math
+import random
+import secrets
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from datetime import datetime, timedelta
+from typing import Any
+
+from django.db import IntegrityError, transaction
+from django.db.models import Count, F, Q
+from django.utils import timezone
+
+from studies.models import Study
+from survey.audio import audio_duration
+from survey.models import (
+    Answer,
+    Cell,
+    DeclineCount,
+    Event,
+    Participant,
+    Question,
+    QuestionOrder,
+    State,
+    SurveySettings,
+)
+
+AUDIO_CHECK_WORDS = ("apple", "river", "candle", "window")
+MAX_AUDIO_CHECK_ATTEMPTS = 5
+MAX_EVENTS_PER_POST = 100
+MAX_EVENTS_PER_PARTICIPANT = 5000
+# A request takes a moment to travel; a client whose timer fired on time must not be refused.
+CLOCK_TOLERANCE_SECONDS = 1.0
+# Audio decoders and players differ by a few per cent in speed and in where they start.
+LISTEN_FRACTION = 0.9
+
+
+class StepError(Exception):
+    """A participant's post that does not fit their current step; nothing was changed."""
+
+    def __init__(self, message: str, *, current: bool = False):
+        super().__init__(message)
+        self.message = message
+        self.current = current
+
+
+class Refused(Exception):
+    """An entry that is turned away politely (for example a repeat worker)."""
+
+    def __init__(self, message: str):
+        super().__init__(message)
+        self.message = message
+
+
+class ImportProblems(ValueError):
+    """Rows that cannot be imported; ``problems`` holds one line per fault."""
+
+    def __init__(self, problems: list[str]):
+        super().__init__("\n".join(problems))
+        self.problems = problems
+
+
+@dataclass(frozen=True)
+class Entry:
+    """The platform parameters a participant arrived with."""
+
+    platform: str
+    worker_id: str = ""
+    platform_study_id: str = ""
+    platform_session_id: str = ""
+    assignment_id: str = ""
+    hit_id: str = ""
+    turk_submit_to: str = ""
+    is_test: bool = False
+
+
+def participant_seed(participant: Participant, purpose: str) -> int:
+    """Return a reproducible seed for one random draw of one participant."""
+    text = f"{participant.study_id}:{participant.pk}:{purpose}"
+    return int.from_bytes(hashlib.sha256(text.encode()).digest()[:8], "big")
+
+
+def survey_settings_ensure(*, study: Study) -> SurveySettings:
+    """Return the study's survey settings, creating the defaults the first time."""
+    settings, _ = SurveySettings.objects.get_or_create(study=study)
+    return settings
+
+
+@transaction.atomic
+def cells_sync(*, study: Study) -> list[Cell]:
+    """Create the study's condition cells (monologue x prefix [x order]) and return the active ones."""
+    settings = survey_settings_ensure(study=study)
+    orders = [o.value for o in QuestionOrder] if settings.counterbalance_order else [""]
+    wanted: set[int] = set()
+    for monologue in study.monologues.prefetch_related("utterances"):
+        utterances = sorted(monologue.utterances.all(), key=lambda u: u.order)
+        seconds = 0.0
+        for prefix, utterance in enumerate(utterances, start=1):
+            seconds += audio_duration(utterance.audio) or 0.0
+            for order in orders:
+                cell, _ = Cell.objects.update_or_create(
+                    study=study,
+                    monologue=monologue,
+                    prefix=prefix,
+                    question_order=order,
+                    defaults={"active": True, "audio_seconds": round(seconds, 3)},
+                )
+                wanted.add(cell.pk)
+    Cell.objects.filter(study=study).exclude(pk__in=wanted).update(active=False)
+    return list(Cell.objects.filter(study=study, active=True))
+
+
+def _now() -> datetime:
+    return timezone.now()
+
+
+def _advance(participant: Participant, *, expected: str, to: str, **fields: Any) -> None:
+    """Move participant from state expected to state to, or raise StepError if it moved on."""
+    now = fields.pop("now", None) or _now()
+    step_times = {**participant.step_times, to: now.isoformat()}
+    updated = Participant.objects.filter(pk=participant.pk, state=expected).update(
+        state=to, step_started_at=now, step_times=step_times, **fields
+    )
+    if updated != 1:
+        raise StepError("This step was already answered; nothing was changed.", current=True)
+    participant.state = to
+    participant.step_started_at = now
+    participant.step_times = step_times
+    for name, value in fields.items():
+        setattr(participant, name, value)
+
+
+def _expect(participant: Participant, state: str) -> None:
+    if participant.state != state:
+        raise StepError("This step was already answered; nothing was changed.", current=True)
+
+
+def _refuse_repeat(*, study: Study, entry: Entry) -> Participant | None:
+    """Return the worker's unfinished participation to resume, or raise Refused for a repeat."""
+    if not entry.worker_id:
+        return None
+    existing = Participant.objects.filter(
+        study=study, platform=entry.platform, worker_id=entry.worker_id
+    ).first()
+    if existing is not None:
+        if existing.state == State.COMPLETED:
+            raise Refused("You have already taken part in this study. Thank you!")
+        return existing
+    group_id = (
+        SurveySettings.objects.filter(study=study).values_list("exclusion_group", flat=True).first()
+    )
+    if group_id is not None:
+        elsewhere = (
+            Participant.objects.filter(
+                platform=entry.platform,
+                worker_id=entry.worker_id,
+                study__survey_settings__exclusion_group=group_id,
+                consent_at__isnull=False,
+            )
+            .exclude(study=study)
+            .exists()
+        )
+        if elsewhere:
+            raise Refused(
+                "You have already taken part in a related study, so you cannot take part in "
+                "this one. Thank you for your interest!"
+            )
+    return None
+
+
+def _create(*, study: Study, entry: Entry, token: str) -> Participant:
+    """Create the participant row, or return the row a racing identical entry just created."""
+    now = _now()
+    try:
+        with transaction.atomic():
+            return Participant.objects.create(
+                study=study,
+                token=token,
+                platform=entry.platform,
+                worker_id=entry.worker_id,
+                platform_study_id=entry.platform_study_id,
+                platform_session_id=entry.platform_session_id,
+                assignment_id=entry.assignment_id,
+                hit_id=entry.hit_id,
+                turk_submit_to=entry.turk_submit_to,
+                is_test=entry.is_test,
+                step_started_at=now,
+                step_times={State.CONSENT: now.isoformat()},
+            )
+    except IntegrityError:
+        # A double click posts the same token twice; the same worker in two tabs posts the
+        # same worker id: either way the first row is the participation.
+        existing = Participant.objects.filter(study=study, token=token).first()
+        if existing is None and entry.worker_id:
+            existing = Participant.objects.filter(
+                study=study, platform=entry.platform, worker_id=entry.worker_id
+            ).first()
+        if existing is None:
+            raise
+        return existing
+
+
+def entry_check(*, study: Study, entry: Entry) -> Participant | None:
+    """Return the worker's unfinished participation, None for a newcomer; raise Refused for a repeat."""
+    return _refuse_repeat(study=study, entry=entry)
+
+
+@transaction.atomic
+def participant_join(*, study: Study, entry: Entry, token: str) -> Participant:
+    """Register a consenting participant and assign a cell, or return their existing participation."""
+    existing = _refuse_repeat(study=study, entry=entry)
+    if existing is not None:
+        return existing
+    participant = _create(study=study, entry=entry, token=token)
+    if participant.state != State.CONSENT:
+        return participant
+    return participant_consent(participant=participant)
+
+
+@transaction.atomic
+def decline_record(*, study: Study) -> None:
+    """Count a declined consent; nothing else about the person is stored."""
+    counter, _ = DeclineCount.objects.get_or_create(study=study)
+    DeclineCount.objects.filter(pk=counter.pk).update(count=F("count") + 1)
+
+
+@transaction.atomic
+def participant_consent(*, participant: Participant) -> Participant:
+    """Record consent and move on to the audio check or, without it, assign a cell."""
+    _expect(participant, State.CONSENT)
+    settings = survey_settings_ensure(study=participant.study)
+    now = _now()
+    if settings.audio_check:
+        word = random.Random(participant_seed(participant, "audio-check")).choice(AUDIO_CHECK_WORDS)
+        _advance(
+            participant,
+            expected=State.CONSENT,
+            to=State.AUDIO_CHECK,
+            consent_at=now,
+            audio_check_word=word,
+            now=now,
+        )
+        return participant
+    _assign(participant=participant, settings=settings, expected=State.CONSENT, consent_at=now)
+    return participant
+
+
+@transaction.atomic
+def participant_audio_check(*, participant: Participant, word: str) -> bool:
+    """Check the word the participant heard; assign a cell when it is right."""
+    _expect(participant, State.AUDIO_CHECK)
+    if word not in AUDIO_CHECK_WORDS:
+        raise StepError("Choose one of the four words.")
+    if participant.audio_check_attempts >= MAX_AUDIO_CHECK_ATTEMPTS:
+        raise StepError(
+            "The word was not recognised after several tries. Please check that your sound is "
+            "on and try again on a device with working audio."
+        )
+    if word != participant.audio_check_word:
+        Participant.objects.filter(pk=participant.pk, state=State.AUDIO_CHECK).update(
+            audio_check_attempts=F("audio_check_attempts") + 1
+        )
+        participant.audio_check_attempts += 1
+        return False
+    settings = survey_settings_ensure(study=participant.study)
+    _assign(participant=participant, settings=settings, expected=State.AUDIO_CHECK)
+    return True
+
+
+def _assign(
+    *, participant: Participant, settings: SurveySettings, expected: str, **fields: Any
+) -> None:
+    """Give participant the least-filled cell (valid completions plus live reservations)."""
+    study = participant.study
+    # Locking the study's cell rows serialises concurrent assignments on PostgreSQL; SQLite
+    # serialises every writer anyway, and the guarded update below keeps each step single.
+    cells = list(Cell.objects.select_for_update().filter(study=study, active=True).order_by("pk"))
+    if not cells:
+        cells = cells_sync(study=study)
+        cells = list(
+            Cell.objects.select_for_update().filter(study=study, active=True).order_by("pk")
+        )
+    if not cells:
+        raise StepError("This study has no monologues yet; please try again later.")
+    now = _now()
+    loads = cell_loads(study=study, now=now)
+    fewest = min(loads.get(cell.pk, 0) for cell in cells)
+    candidates = [cell for cell in cells if loads.get(cell.pk, 0) == fewest]
+    rng = random.Random(participant_seed(participant, "cell"))
+    cell = rng.choice(candidates)
+    order = cell.question_order or rng.choice([o.value for o in QuestionOrder])
+    _advance(
+        participant,
+        expected=expected,
+        to=State.MEMORISE,
+        cell=cell,
+        question_order=order,
+        reserved_until=now + timedelta(minutes=settings.reservation_minutes),
+        now=now,
+        **fields,
+    )
+
+
+def cell_loads(*, study: Study, now: datetime) -> dict[int, int]:
+    """Return per cell id the valid completions plus live reservations that balance counts."""
+    counted = Participant.objects.filter(study=study, is_test=False, cell__isnull=False).filter(
+        Q(state=State.COMPLETED, attention_passed=True)
+        | (~Q(state=State.COMPLETED) & Q(reserved_until__gt=now))
+    )
+    return dict(counted.values("cell").annotate(n=Count("pk")).values_list("cell", "n"))
+
+
+def _seconds_since(start: datetime | None, now: datetime) -> float:
+    return (now - start).total_seconds() if start else math.inf
+
+
+@transaction.atomic
+def participant_memorised(*, participant: Participant) -> None:
+    """Move on from the labelled scene once it was shown for the study's minimum time."""
+    _expect(participant, State.MEMORISE)
+    settings = survey_settings_ensure(study=participant.study)
+    now = _now()
+    shown = _seconds_since(participant.step_started_at, now)
+    if shown + CLOCK_TOLERANCE_SECONDS < settings.memorise_seconds:
+        raise StepError(
+            f"Please look at the scene for at least {settings.memorise_seconds} seconds "
+            "before you continue."
+        )
+    _advance(participant, expected=State.MEMORISE, to=State.LISTEN, now=now)
+
+
+@transaction.atomic
+def participant_listened(*, participant: Participant) -> None:
+    """Move on to the questions once the recording could have been played to its end."""
+    _expect(participant, State.LISTEN)
+    now = _now()
+    needed = participant.cell.audio_seconds * LISTEN_FRACTION
+    if _seconds_since(participant.step_started_at, now) + CLOCK_TOLERANCE_SECONDS < needed:
+        raise StepError("The recording has not finished yet; please listen to it to the end.")
+    _advance(participant, expected=State.LISTEN, to=State.QUESTIONS, now=now)
+
+
+def question_sequence(participant: Participant) -> tuple[str, str]:
+    """Return the participant's two questions in the order they are asked."""
+    if participant.question_order == QuestionOrder.Q2_FIRST:
+        return (Question.Q2, Question.Q1)
+    return (Question.Q1, Question.Q2)
+
+
+def answer_problems(
+    *, question: str, chosen: Sequence[str], none: bool, slugs: Iterable[str], none_allowed: bool
+) -> list[str]:
+    """Return what is wrong with an answer to question (empty when it is valid)."""
+    known = set(slugs)
+    problems = []
+    unknown = [slug for slug in chosen if slug not in known]
+    if unknown:
+        problems.append(f"Unknown object: {', '.join(sorted(set(unknown)))}.")
+    if len(set(chosen)) != len(chosen):
+        problems.append("An object was chosen twice.")
+    if none:
+        if not none_allowed:
+            problems.append('"None of these" is not offered in this study.')
+        elif chosen:
+            problems.append('Choose either objects or "none of these", not both.')
+    elif question == Question.Q1 and len(chosen) != 1:
+        problems.append("Choose exactly one object.")
+    elif question == Question.Q2 and not chosen:
+        problems.append("Choose at least one object.")
+    return problems
+
+
+@transaction.atomic
+def answer_record(
+    *, participant: Participant, question: str, chosen: Sequence[str], none: bool = False
+) -> Answer:
+    """Store the participant's answer to question; the second answer moves on to attention."""
+    _expect(participant, State.QUESTIONS)
+    if question not in Question.values:
+        raise StepError("Unknown question.")
+    sequence = question_sequence(participant)
+    answered = set(participant.answers.values_list("question", flat=True))
+    if question in answered:
+        raise StepError("This question was already answered; nothing was changed.", current=True)
+    if question == sequence[1] and sequence[0] not in answered:
+        raise StepError("Answer the first question before the second.", current=True)
+    settings = survey_settings_ensure(study=participant.study)
+    slugs = participant.study.scene_objects.values_list("slug", flat=True)
+    problems = answer_problems(
+        question=question,
+        chosen=chosen,
+        none=none,
+        slugs=slugs,
+        none_allowed=settings.none_option,
+    )
+    if problems:
+        raise StepError(" ".join(problems))
+    now = _now()
+    started = participant.step_started_at
+    try:
+        with transaction.atomic():
+            answer = Answer.objects.create(
+                participant=participant,
+                question=question,
+                chosen=list(chosen),
+                none_chosen=none,
+                answered_at=now,
+                seconds_taken=(now - started).total_seconds() if started else None,
+            )
+    except IntegrityError as error:
+        raise StepError(
+            "This question was already answered; nothing was changed.", current=True
+        ) from error
+    if question == sequence[1]:
+        _advance(participant, expected=State.QUESTIONS, to=State.ATTENTION, now=now)
+    else:
+        step_times = {**participant.step_times, f"{sequence[1]}": now.isoformat()}
+        Participant.objects.filter(pk=participant.pk).update(
+            step_started_at=now, step_times=step_times
+        )
+        participant.step_started_at = now
+        participant.step_times = step_times
+    return answer
+
+
+def attention_options(participant: Participant) -> list[int | None]:
+    """Return the attention check's options in display order: None is the real scene."""
+    options: list[int | None] = [None, *participant.study.distractors.values_list("pk", flat=True)]
+    random.Random(participant_seed(participant, "attention")).shuffle(options)
+    return options
+
+
+@transaction.atomic
+def participant_attention(*, participant: Participant, choice: int) -> bool:
+    """Record whether the participant recognised the scene; a failure only excludes them."""
+    _expect(participant, State.ATTENTION)
+    options = attention_options(participant)
+    if not 0 <= choice < len(options):
+        raise StepError("Choose one of the pictures.")
+    passed = options[choice] is None
+    _advance(participant, expected=State.ATTENTION, to=State.DEMOGRAPHICS, attention_passed=passed)
+    return passed
+
+
+def _completion_code() -> str:
+    while True:
+        code = "GV" + secrets.token_hex(4).upper()
+        if not Participant.objects.filter(completion_code=code).exists():
+            return code
+
+
+@transaction.atomic
+def participant_demographics(
+    *, participant: Participant, age: int, gender: str, native_language: str
+) -> Participant:
+    """Store the demographics and complete the participation with a unique completion code."""
+    _expect(participant, State.DEMOGRAPHICS)
+    problems = []
+    if not 18 <= age <= 100:
+        problems.append("Age must be between 18 and 100.")
+    if gender not in Participant.Gender.values:
+        problems.append("Choose one of the gender options.")
+    if not native_language.strip():
+        problems.append("Enter your native language.")
+    if problems:
+        raise StepError(" ".join(problems))
+    now = _now()
+    _advance(
+        participant,
+        expected=State.DEMOGRAPHICS,
+        to=State.COMPLETED,
+        age=age,
+        gender=gender,
+        native_language=native_language.strip(),
+        completion_code=_completion_code(),
+        completed_at=now,
+        now=now,
+    )
+    return participant
+
+
+EVENT_STEPS = {State.LISTEN: {"play", "pause", "ended", "hidden", "visible", "error"}}
+QUESTION_EVENTS = {"select", "unselect", "hidden", "visible"}
+
+
+def event_problems(*, participant: Participant, events: Any, slugs: Iterable[str]) -> list[str]:
+    """Return what is wrong with a batch of client events (empty when all are valid)."""
+    if not isinstance(events, list) or not events:
+        return ["events must be a non-empty list."]
+    if len(events) > MAX_EVENTS_PER_POST:
+        return [f"At most {MAX_EVENTS_PER_POST} events per request."]
+    allowed = (
+        QUESTION_EVENTS
+        if participant.state == State.QUESTIONS
+        else EVENT_STEPS.get(participant.state, {"hidden", "visible"})
+    )
+    known = set(slugs)
+    prefix = participant.cell.prefix if participant.cell else 0
+    problems = []
+    for i, event in enumerate(events, start=1):
+        if not isinstance(event, dict):
+            problems.append(f"event {i}: must be an object.")
+            continue
+        kind = event.get("kind")
+        if kind not in allowed:
+            problems.append(
+                f"event {i}: kind {kind!r} is not expected at step {participant.state}."
+            )
+        client_ms = event.get("t")
+        if not _is_number(client_ms) or client_ms < 0:
+            problems.append(f"event {i}: t must be a non-negative number of milliseconds.")
+        value = event.get("value")
+        if value is not None and (not _is_number(value) or not 0 <= value <= 3600):
+            problems.append(f"event {i}: value must be seconds between 0 and 3600.")
+        utterance = event.get("utterance")
+        if utterance is not None and (
+            not isinstance(utterance, int)
+            or isinstance(utterance, bool)
+            or not 1 <= utterance <= prefix
+        ):
+            problems.append(f"event {i}: utterance must be between 1 and {prefix}.")
+        if kind in {"select", "unselect"}:
+            if event.get("object") not in known:
+                problems.append(f"event {i}: unknown object {event.get('object')!r}.")
+            if event.get("question") not in Question.values:
+                problems.append(f"event {i}: question must be q1 or q2.")
+    return problems
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+@transaction.atomic
+def events_record(*, participant: Participant, events: Any) -> int:
+    """Store a batch of the participant's client events (audio and clicks); return the count."""
+    if participant.state == State.COMPLETED:
+        raise StepError("The study is finished; no more events are recorded.")
+    slugs = participant.study.scene_objects.values_list("slug", flat=True)
+    problems = event_problems(participant=participant, events=events, slugs=slugs)
+    if problems:
+        raise StepError(" ".join(problems))
+    if participant.events.count() + len(events) > MAX_EVENTS_PER_PARTICIPANT:
+        raise StepError("Too many events for one participant.")
+    now = _now()
+    rows = [
+        Event(
+            participant=participant,
+            step=participant.state,
+            kind=event["kind"],
+            question=event.get("question") or "",
+            object_slug=event.get("object") or "",
+            utterance=event.get("utterance"),
+            value=event.get("value"),
+            client_ms=event["t"],
+            server_at=now,
+        )
+        for event in events
+    ]
+    Event.objects.bulk_create(rows)
+    return len(rows)
+
+
+def _parse_bool(value: Any) -> bool | None:
+    text = str(value).strip().lower()
+    if text in {"true", "1", "yes"}:
+        return True
+    if text in {"false", "0", "no"}:
+        return False
+    return None
+
+
+@transaction.atomic
+def participants_import(*, study: Study, rows: Iterable[Mapping[str, Any]]) -> int:
+    """Store responses.csv-shaped rows as imported, completed participants; all or nothing."""
+    rows = list(rows)
+    if not Cell.objects.filter(study=study, active=True).exists():
+        cells_sync(study=study)
+    cells = {
+        (cell.monologue.slug, cell.prefix): cell
+        for cell in Cell.objects.filter(study=study, active=True).select_related("monologue")
+    }
+    lengths = {
+        m.slug: m.utterances.count() for m in study.monologues.prefetch_related("utterances")
+    }
+    slugs = set(study.scene_objects.values_list("slug", flat=True))
+    existing = set(
+        Participant.objects.filter(study=study, platform=Participant.Platform.DIRECT)
+        .exclude(worker_id="")
+        .values_list("worker_id", flat=True)
+    )
+    problems: list[str] = []
+    seen: set[str] = set()
+    parsed = []
+    for line, row in enumerate(rows, start=2):
+        pid = str(row.get("participant") or "").strip()
+        monologue = str(row.get("monologue") or "").strip()
+        q1 = str(row.get("q1") or "").strip()
+        q2_text = str(row.get("q2") or "").strip()
+        q2 = [slug for slug in q2_text.split(";") if slug] if q2_text else []
+        passed = _parse_bool(row.get("attention_passed"))
+        where = f"row {line}"
+        if not pid:
+            problems.append(f"{where}: participant is empty.")
+        elif pid in seen:
+            problems.append(f"{where}: duplicate participant {pid!r}.")
+        elif pid in existing:
+            problems.append(f"{where}: participant {pid!r} is already in this study.")
+        seen.add(pid)
+        if monologue not in lengths:
+            problems.append(f"{where}: unknown monologue {monologue!r}.")
+        try:
+            prefix = int(str(row.get("prefix")).strip())
+        except ValueError:
+            prefix = None
+            problems.append(f"{where}: prefix {row.get('prefix')!r} is not a whole number.")
+        if prefix is not None and monologue in lengths and not 1 <= prefix <= lengths[monologue]:
+            problems.append(
+                f"{where}: prefix {prefix} is out of range 1..{lengths[monologue]} for {monologue}."
+            )
+        for slug in ([q1] if q1 else []) + q2:
+            if slug not in slugs:
+                problems.append(f"{where}: unknown object {slug!r}.")
+        if len(set(q2)) != len(q2):
+            problems.append(f"{where}: an object appears twice in q2.")
+        if passed is None:
+            problems.append(f"{where}: attention_passed must be true/false or 1/0.")
+        parsed.append((pid, monologue, prefix, q1, q2, passed))
+    if problems:
+        raise ImportProblems(problems)
+    now = _now()
+    for pid, monologue, prefix, q1, q2, passed in parsed:
+        participant = Participant.objects.create(
+            study=study,
+            token=secrets.token_urlsafe(24),
+            platform=Participant.Platform.DIRECT,
+            worker_id=pid,
+            state=State.COMPLETED,
+            cell=cells[(monologue, prefix)],
+            question_order=QuestionOrder.Q1_FIRST,
+            attention_passed=passed,
+            is_imported=True,
+            completion_code=_completion_code(),
+            consent_at=now,
+            completed_at=now,
+        )
+        Answer.objects.bulk_create(
+            [
+                Answer(
+                    participant=participant,
+                    question=Question.Q1,
+                    chosen=[q1] if q1 else [],
+                    none_chosen=not q1,
+                    answered_at=now,
+                ),
+                Answer(
+                    participant=participant,
+                    question=Question.Q2,
+                    chosen=q2,
+                    none_chosen=not q2,
+                    answered_at=now,
+                ),
+            ]
+        )
+    return len(parsed)

@@ -1,0 +1,475 @@
+"""Participant pages of the listening study and the researcher's dashboard and exports."""
+
+import json
+import random
+import secrets
+from functools import wraps
+
+from django.http import HttpRequest, HttpResponse, HttpResponseRedirect, JsonResponse
+from django.shortcuts import get_object_or_404, redirect, render
+from django.urls import reverse
+from django.views.decorators.clickjacking import xframe_options_exempt
+from django.views.decorators.http import require_GET, require_http_methods, require_POST
+
+from studies.models import Study
+from studies.roles import researcher_required
+from survey import exports
+from survey.forms import (
+    AnswerForm,
+    AttentionForm,
+    AudioCheckForm,
+    ConsentForm,
+    DemographicsForm,
+    EntryError,
+    entry_from_query,
+    entry_sign,
+    entry_unsign,
+    is_mturk_preview,
+    test_run_value,
+    token_sign,
+    token_unsign,
+)
+from survey.models import Participant, Question, State, SurveySettings
+from survey.selectors import dashboard as dashboard_data
+from survey.selectors import participant_by_token, survey_settings_for
+from survey.services import (
+    AUDIO_CHECK_WORDS,
+    Refused,
+    StepError,
+    answer_record,
+    attention_options,
+    decline_record,
+    entry_check,
+    events_record,
+    participant_attention,
+    participant_audio_check,
+    participant_demographics,
+    participant_join,
+    participant_listened,
+    participant_memorised,
+    participant_seed,
+    question_sequence,
+)
+
+COOKIE_MAX_AGE = 30 * 24 * 3600
+MTURK_SUBMIT = {
+    SurveySettings.MTurkMode.SANDBOX: "https://workersandbox.mturk.com/mturk/externalSubmit",
+    SurveySettings.MTurkMode.LIVE: "https://www.mturk.com/mturk/externalSubmit",
+}
+QUESTION_TEXT = {
+    Question.Q1: "it",
+    Question.Q2: "that",
+}
+
+
+def cookie_name(study: Study) -> str:
+    return f"survey-{study.slug}"
+
+
+def current_question(participant: Participant) -> str:
+    """Return the first unanswered question of the participant's order."""
+    answered = set(participant.answers.values_list("question", flat=True))
+    first, second = question_sequence(participant)
+    return second if first in answered else first
+
+
+def step_url(participant: Participant) -> str:
+    """Return the URL of the participant's current step."""
+    args = [participant.study.slug, token_sign(participant.token)]
+    names = {
+        State.AUDIO_CHECK: "survey:audio-check",
+        State.MEMORISE: "survey:memorise",
+        State.LISTEN: "survey:listen",
+        State.ATTENTION: "survey:attention",
+        State.DEMOGRAPHICS: "survey:demographics",
+        State.COMPLETED: "survey:finish",
+    }
+    if participant.state == State.QUESTIONS:
+        return reverse("survey:question", args=[*args, current_question(participant)])
+    if participant.state == State.CONSENT:
+        return reverse("survey:entry", args=[participant.study.slug])
+    return reverse(names[participant.state], args=args)
+
+
+def step_error(request: HttpRequest, participant: Participant | None, message: str) -> HttpResponse:
+    """Render a clear 400 page that leads back to the participant's current step."""
+    return render(
+        request,
+        "survey/error.html",
+        {"message": message, "continue_url": step_url(participant) if participant else None},
+        status=400,
+    )
+
+
+def participant_step(state: str):
+    """Resolve the participant from the URL token; lead any other step's visitor to their own."""
+
+    def decorator(view):
+        @wraps(view)
+        @xframe_options_exempt
+        def wrapper(request: HttpRequest, slug: str, token: str, **kwargs):
+            study = get_object_or_404(Study, slug=slug)
+            raw = token_unsign(token)
+            participant = participant_by_token(study=study, token=raw) if raw else None
+            if participant is None:
+                return render(
+                    request, "survey/error.html", {"message": "This link is not valid."}, status=404
+                )
+            if participant.state != state:
+                if request.method == "GET":
+                    return redirect(step_url(participant))
+                return step_error(
+                    request, participant, "This step was already answered; nothing was changed."
+                )
+            try:
+                return view(request, participant, **kwargs)
+            except StepError as error:
+                return step_error(request, participant, error.message)
+
+        return wrapper
+
+    return decorator
+
+
+def _scene_context(participant: Participant) -> dict:
+    study = participant.study
+    scene = study.scene
+    objects = list(study.scene_objects.order_by("order"))
+    for obj in objects:
+        obj.points = " ".join(
+            f"{x * scene.width:.1f},{y * scene.height:.1f}" for x, y in obj.polygon
+        )
+        xs = [x for x, _ in obj.polygon]
+        ys = [y for _, y in obj.polygon]
+        obj.label_x = f"{sum(xs) / len(xs) * scene.width:.1f}"
+        obj.label_y = f"{sum(ys) / len(ys) * scene.height:.1f}"
+    return {"participant": participant, "study": study, "scene": scene, "objects": objects}
+
+
+@require_GET
+@xframe_options_exempt
+def entry(request: HttpRequest, slug: str) -> HttpResponse:
+    """Show the study's welcome and consent page for a platform, direct or test-run link."""
+    study = get_object_or_404(Study, slug=slug)
+    if is_mturk_preview(request.GET):
+        return render(request, "survey/preview.html", {"study": study})
+    try:
+        entry_data = entry_from_query(request.GET, study_pk=study.pk)
+    except EntryError as error:
+        return render(request, "survey/error.html", {"message": str(error)}, status=400)
+    raw = token_unsign(request.COOKIES.get(cookie_name(study), ""))
+    known = participant_by_token(study=study, token=raw) if raw else None
+    if known is not None and (not entry_data.worker_id or known.worker_id == entry_data.worker_id):
+        return redirect(step_url(known))
+    try:
+        existing = entry_check(study=study, entry=entry_data)
+    except Refused as refusal:
+        return render(request, "survey/refused.html", {"study": study, "message": refusal.message})
+    if existing is not None:
+        response = redirect(step_url(existing))
+        response.set_cookie(
+            cookie_name(study), token_sign(existing.token), max_age=COOKIE_MAX_AGE, samesite="Lax"
+        )
+        return response
+    signed = entry_sign(entry_data, secrets.token_urlsafe(24))
+    return render(
+        request,
+        "survey/consent.html",
+        {"study": study, "form": ConsentForm(initial={"entry": signed}), "entry": entry_data},
+    )
+
+
+@require_POST
+@xframe_options_exempt
+def consent(request: HttpRequest, slug: str) -> HttpResponse:
+    """Start the participation of a participant who agreed, or count a decline."""
+    study = get_object_or_404(Study, slug=slug)
+    form = ConsentForm(request.POST)
+    if not form.is_valid():
+        return render(
+            request,
+            "survey/error.html",
+            {"message": "Choose whether you agree to take part."},
+            status=400,
+        )
+    try:
+        entry_data, token = entry_unsign(form.cleaned_data["entry"])
+    except EntryError as error:
+        return render(request, "survey/error.html", {"message": str(error)}, status=400)
+    if form.cleaned_data["decision"] == "decline":
+        decline_record(study=study)
+        return render(request, "survey/declined.html", {"study": study})
+    try:
+        participant = participant_join(study=study, entry=entry_data, token=token)
+    except Refused as refusal:
+        return render(request, "survey/refused.html", {"study": study, "message": refusal.message})
+    except StepError as error:
+        return render(request, "survey/error.html", {"message": error.message}, status=400)
+    response = redirect(step_url(participant))
+    response.set_cookie(
+        cookie_name(study), token_sign(participant.token), max_age=COOKIE_MAX_AGE, samesite="Lax"
+    )
+    return response
+
+
+@require_http_methods(["GET", "POST"])
+@participant_step(State.AUDIO_CHECK)
+def audio_check(request: HttpRequest, participant: Participant) -> HttpResponse:
+    """Play a short spoken word and let the participant pick it among four."""
+    form = AudioCheckForm(request.POST or None)
+    wrong = False
+    if request.method == "POST":
+        if not form.is_valid():
+            return step_error(request, participant, "Choose one of the four words.")
+        if participant_audio_check(participant=participant, word=form.cleaned_data["word"]):
+            return redirect(step_url(participant))
+        wrong = True
+    words = list(AUDIO_CHECK_WORDS)
+    random.Random(participant_seed(participant, "audio-check-order")).shuffle(words)
+    return render(
+        request,
+        "survey/audio_check.html",
+        {
+            "participant": participant,
+            "study": participant.study,
+            "words": words,
+            "audio": f"survey/audio-check/{participant.audio_check_word}.ogg",
+            "wrong": wrong,
+        },
+        status=200,
+    )
+
+
+@require_http_methods(["GET", "POST"])
+@participant_step(State.MEMORISE)
+def memorise(request: HttpRequest, participant: Participant) -> HttpResponse:
+    """Show the scene with its labels; Continue after the study's minimum time."""
+    if request.method == "POST":
+        participant_memorised(participant=participant)
+        return redirect(step_url(participant))
+    settings = survey_settings_for(study=participant.study)
+    return render(
+        request,
+        "survey/memorise.html",
+        {**_scene_context(participant), "seconds": settings.memorise_seconds},
+    )
+
+
+@require_http_methods(["GET", "POST"])
+@participant_step(State.LISTEN)
+def listen(request: HttpRequest, participant: Participant) -> HttpResponse:
+    """Play the cell's prefix of the monologue; Continue after the last utterance ended."""
+    if request.method == "POST":
+        participant_listened(participant=participant)
+        return redirect(step_url(participant))
+    settings = survey_settings_for(study=participant.study)
+    cell = participant.cell
+    utterances = cell.monologue.utterances.filter(order__lte=cell.prefix).order_by("order")
+    audio = [{"utterance": u.order, "url": u.audio.url if u.audio else ""} for u in utterances]
+    return render(
+        request,
+        "survey/listen.html",
+        {
+            **_scene_context(participant),
+            "audio": audio,
+            "replay_policy": settings.replay_policy,
+            "events_url": reverse(
+                "survey:events", args=[participant.study.slug, token_sign(participant.token)]
+            ),
+        },
+    )
+
+
+@require_http_methods(["GET", "POST"])
+@participant_step(State.QUESTIONS)
+def question(request: HttpRequest, participant: Participant, which: str) -> HttpResponse:
+    """Ask Q1 (one object) or Q2 (all that apply) by clicks on the scene's hotspots."""
+    current = current_question(participant)
+    if which != current:
+        if request.method == "GET":
+            return redirect(step_url(participant))
+        return step_error(
+            request,
+            participant,
+            "This question was already answered; nothing was changed."
+            if which in Question.values
+            else "Unknown question.",
+        )
+    slugs = list(participant.study.scene_objects.values_list("slug", flat=True))
+    settings = survey_settings_for(study=participant.study)
+    if request.method == "POST":
+        form = AnswerForm(request.POST, slugs=slugs)
+        if not form.is_valid():
+            return step_error(request, participant, "The answer could not be read.")
+        answer_record(
+            participant=participant,
+            question=which,
+            chosen=form.cleaned_data["object"],
+            none=form.cleaned_data["none"],
+        )
+        return redirect(step_url(participant))
+    first, _ = question_sequence(participant)
+    return render(
+        request,
+        "survey/question.html",
+        {
+            **_scene_context(participant),
+            "question": which,
+            "multiple": which == Question.Q2,
+            "phrase": QUESTION_TEXT[which],
+            "number": 1 if which == first else 2,
+            "none_option": settings.none_option,
+            "events_url": reverse(
+                "survey:events", args=[participant.study.slug, token_sign(participant.token)]
+            ),
+        },
+    )
+
+
+@require_http_methods(["GET", "POST"])
+@participant_step(State.ATTENTION)
+def attention(request: HttpRequest, participant: Participant) -> HttpResponse:
+    """Ask the participant to recognise the scene among the shuffled distractor scenes."""
+    if request.method == "POST":
+        form = AttentionForm(request.POST)
+        if not form.is_valid():
+            return step_error(request, participant, "Choose one of the pictures.")
+        participant_attention(participant=participant, choice=form.cleaned_data["choice"])
+        return redirect(step_url(participant))
+    study = participant.study
+    distractors = {d.pk: d for d in study.distractors.all()}
+    options = [
+        {"index": i, "url": study.scene.image.url if pk is None else distractors[pk].image.url}
+        for i, pk in enumerate(attention_options(participant))
+    ]
+    return render(
+        request,
+        "survey/attention.html",
+        {"participant": participant, "study": study, "options": options},
+    )
+
+
+@require_http_methods(["GET", "POST"])
+@participant_step(State.DEMOGRAPHICS)
+def demographics(request: HttpRequest, participant: Participant) -> HttpResponse:
+    """Ask age, gender and native language, then complete the participation."""
+    form = DemographicsForm(request.POST or None)
+    if request.method == "POST":
+        if not form.is_valid():
+            return render(
+                request,
+                "survey/demographics.html",
+                {"participant": participant, "study": participant.study, "form": form},
+                status=400,
+            )
+        participant_demographics(participant=participant, **form.cleaned_data)
+        settings = survey_settings_for(study=participant.study)
+        if participant.platform == Participant.Platform.PROLIFIC:
+            target = prolific_url(participant, settings)
+            if target:
+                # The row is committed by now, so the participant leaves only with saved data.
+                return HttpResponseRedirect(target)
+        return redirect(step_url(participant))
+    return render(
+        request,
+        "survey/demographics.html",
+        {"participant": participant, "study": participant.study, "form": form},
+    )
+
+
+def prolific_url(participant: Participant, settings: SurveySettings) -> str:
+    """Return the Prolific completion URL with the valid or the excluded code ('' if unset)."""
+    code = (
+        settings.prolific_code_valid
+        if participant.attention_passed
+        else (settings.prolific_code_excluded or settings.prolific_code_valid)
+    )
+    if not code:
+        return ""
+    joiner = "&" if "?" in settings.prolific_completion_url else "?"
+    return f"{settings.prolific_completion_url}{joiner}cc={code}"
+
+
+@require_GET
+@participant_step(State.COMPLETED)
+def finish(request: HttpRequest, participant: Participant) -> HttpResponse:
+    """Show the completion code, the way back to Prolific, or the MTurk submit form."""
+    settings = survey_settings_for(study=participant.study)
+    return render(
+        request,
+        "survey/finish.html",
+        {
+            "participant": participant,
+            "study": participant.study,
+            "prolific_url": prolific_url(participant, settings)
+            if participant.platform == Participant.Platform.PROLIFIC
+            else "",
+            "mturk_submit": MTURK_SUBMIT[settings.mturk_mode]
+            if participant.platform == Participant.Platform.MTURK
+            else "",
+        },
+    )
+
+
+@require_POST
+@xframe_options_exempt
+def events(request: HttpRequest, slug: str, token: str) -> JsonResponse:
+    """Store a batch of the participant's audio and click events sent by the page."""
+    study = get_object_or_404(Study, slug=slug)
+    raw = token_unsign(token)
+    participant = participant_by_token(study=study, token=raw) if raw else None
+    if participant is None:
+        return JsonResponse({"error": "Unknown participant."}, status=404)
+    try:
+        payload = json.loads(request.body or b"null")
+    except (ValueError, UnicodeDecodeError):
+        return JsonResponse({"error": "The body must be JSON."}, status=400)
+    if not isinstance(payload, dict):
+        return JsonResponse({"error": 'The body must be {"events": [...]}.'}, status=400)
+    try:
+        stored = events_record(participant=participant, events=payload.get("events"))
+    except StepError as error:
+        return JsonResponse({"error": error.message}, status=400)
+    return JsonResponse({"stored": stored})
+
+
+@researcher_required
+@require_GET
+def dashboard(request: HttpRequest, slug: str) -> HttpResponse:
+    """Show the live per-cell counts of a study, recent activity and the test-run link."""
+    study = get_object_or_404(Study, slug=slug)
+    context = {
+        "study": study,
+        "data": dashboard_data(study=study),
+        "settings": survey_settings_for(study=study),
+        "exports": exports.KINDS,
+    }
+    template = (
+        "survey/_dashboard_stats.html" if request.GET.get("fragment") else "survey/dashboard.html"
+    )
+    return render(request, template, context)
+
+
+@researcher_required
+@require_GET
+def test_run(request: HttpRequest, slug: str) -> HttpResponse:
+    """Open the study as a flagged test participant that is never counted."""
+    study = get_object_or_404(Study, slug=slug)
+    url = reverse("survey:entry", args=[study.slug])
+    response = redirect(f"{url}?test={test_run_value(study.pk)}")
+    # A test run must start afresh, not resume an earlier test participant of this browser.
+    response.delete_cookie(cookie_name(study))
+    return response
+
+
+@researcher_required
+@require_GET
+def export(request: HttpRequest, slug: str, kind: str) -> HttpResponse:
+    """Download one of the study's CSV exports."""
+    study = get_object_or_404(Study, slug=slug)
+    if kind not in exports.KINDS:
+        return HttpResponse("Unknown export.", status=404, content_type="text/plain")
+    response = HttpResponse(content_type="text/csv; charset=utf-8")
+    response["Content-Disposition"] = f'attachment; filename="{study.slug}-{exports.KINDS[kind]}"'
+    exports.write(kind=kind, study=study, stream=response)
+    return response
