@@ -1,0 +1,63 @@
+"""Train and evaluate a study's Cognitive Status Filter from the command line (a stored ModelRun)."""
+
+from pathlib import Path
+
+from django.core.management.base import BaseCommand, CommandError
+
+from modeling.engine.report import format_accuracy_table
+from modeling.services import ModelingError, model_run_create
+from studies.models import Study
+
+
+class Command(BaseCommand):
+    help = (
+        "Run the paper's leave-one-out evaluation on a study's current data and store it as a "
+        "model run; with --out, also write the engine's output files (evaluation.json, "
+        "predictions.csv, table.csv, comparisons.csv, report.md)."
+    )
+
+    def add_arguments(self, parser):
+        parser.add_argument("slug", help="The study's slug.")
+        parser.add_argument("--alpha", type=float, default=0.0, help="Additive smoothing (0).")
+        parser.add_argument("--fsm", choices=["W", "D"], default="W", help="FSM variant (W).")
+        parser.add_argument(
+            "--q1-only", choices=["in_focus", "exclude"], default="in_focus", dest="q1_only"
+        )
+        parser.add_argument("--seed", type=int, default=0, help="Random baseline seed (0).")
+        parser.add_argument(
+            "--source",
+            choices=["gold", "mean"],
+            default="gold",
+            help="Linguistic statuses: gold where adjudicated else the mean (gold), or the mean.",
+        )
+        parser.add_argument("--bootstrap", type=int, default=1000, help="Replicates (1000).")
+        parser.add_argument("--out", type=Path, help="Also write the engine's output files here.")
+
+    def handle(self, *args, **options):
+        study = Study.objects.filter(slug=options["slug"]).first()
+        if study is None:
+            raise CommandError(f"no study {options['slug']!r}")
+        try:
+            run = model_run_create(
+                study=study,
+                alpha=options["alpha"],
+                fsm=options["fsm"],
+                q1_only=options["q1_only"],
+                seed=options["seed"],
+                source=options["source"],
+                bootstrap=options["bootstrap"],
+                out_dir=options["out"],
+            )
+        except ModelingError as error:
+            raise CommandError("\n".join(error.problems)) from None
+        if not run.is_finished:
+            raise CommandError(f"run {run.pk} failed, the data has problems:\n{run.error}")
+        evaluation = run.evaluation
+        self.stdout.write(
+            f"Run {run.pk} of {study.slug} ({run.parameters_label}): "
+            f"{run.n_participants} participants, {run.n_excluded} excluded, "
+            f"{run.n_predictions} predictions."
+        )
+        self.stdout.write(format_accuracy_table(evaluation))
+        if options["out"]:
+            self.stdout.write(f"Wrote the engine's output files to {options['out']}.")

@@ -1,0 +1,38 @@
+"""Write a study's linguistic.csv and responses.csv, the engine's two input files."""
+
+from pathlib import Path
+
+from django.core.management.base import BaseCommand, CommandError
+
+from modeling.services import ModelingError, engine_data_export
+from studies.models import Study
+
+
+class Command(BaseCommand):
+    help = (
+        "Write the study's linguistic.csv and responses.csv into DIR, in the format "
+        "`python -m modeling.engine evaluate` reads."
+    )
+
+    def add_arguments(self, parser):
+        parser.add_argument("slug", help="The study's slug.")
+        parser.add_argument("directory", type=Path, help="Folder to write into (created).")
+        parser.add_argument(
+            "--source",
+            choices=["gold", "mean"],
+            default="gold",
+            help="Linguistic statuses: gold where adjudicated else the mean (gold), or the mean.",
+        )
+
+    def handle(self, *args, **options):
+        study = Study.objects.filter(slug=options["slug"]).first()
+        if study is None:
+            raise CommandError(f"no study {options['slug']!r}")
+        try:
+            paths = engine_data_export(
+                study=study, directory=options["directory"], source=options["source"]
+            )
+        except ModelingError as error:
+            raise CommandError("\n".join(error.problems)) from None
+        for path in paths:
+            self.stdout.write(f"Wrote {path}.")

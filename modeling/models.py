@@ -1,0 +1,133 @@
+"""Model runs: one training and evaluation of a study's Cognitive Status Filter, kept for good."""
+
+import json
+
+from django.conf import settings
+from django.db import models
+from django.db.models import Q
+from django.urls import reverse
+
+from studies.models import Study
+
+
+class ModelRun(models.Model):
+    class Fsm(models.TextChoices):
+        W = "W", "W: memoryless (T → I, M → A, N → F)"
+        D = "D", "D: one-step decay when not mentioned"
+
+    class Q1Only(models.TextChoices):
+        IN_FOCUS = "in_focus", "In focus (the paper's coding)"
+        EXCLUDE = "exclude", "Excluded (drop the datapoint)"
+
+    class Source(models.TextChoices):
+        GOLD = "gold", "Adjudicated gold where set, else the annotators' mean"
+        MEAN = "mean", "Annotators' mean only (adjudications ignored)"
+
+    class Status(models.TextChoices):
+        FINISHED = "finished", "Finished"
+        FAILED = "failed", "Failed"
+
+    study = models.ForeignKey(Study, on_delete=models.CASCADE, related_name="model_runs")
+    alpha = models.FloatField(default=0.0, help_text="Additive smoothing of the CSF table.")
+    fsm = models.CharField(max_length=1, choices=Fsm.choices, default=Fsm.W)
+    q1_only = models.CharField(max_length=10, choices=Q1Only.choices, default=Q1Only.IN_FOCUS)
+    seed = models.PositiveIntegerField(default=0, help_text="Seeds the random baseline.")
+    source = models.CharField(max_length=4, choices=Source.choices, default=Source.GOLD)
+    bootstrap = models.PositiveIntegerField(default=1000, help_text="Bootstrap replicates.")
+    fingerprint = models.CharField(
+        max_length=64,
+        help_text="sha256 of linguistic.csv and responses.csv as the engine wrote them.",
+    )
+    status = models.CharField(max_length=10, choices=Status.choices)
+    error = models.TextField(blank=True, help_text="The input problems of a failed run.")
+    # The engine's evaluation.json, byte for byte: a JSONField on PostgreSQL (jsonb) would
+    # reorder its keys, and the download must equal what the command line writes.
+    evaluation_json = models.TextField(blank=True)
+    table = models.JSONField(
+        null=True, blank=True, help_text="table[s'][l][s], trained on all data."
+    )
+    counts = models.JSONField(null=True, blank=True, help_text="C[s'][l][s] of protocol step 4.")
+    n_participants = models.PositiveIntegerField(default=0)
+    n_excluded = models.PositiveIntegerField(default=0)
+    n_predictions = models.PositiveIntegerField(default=0)
+    duration_ms = models.PositiveIntegerField(default=0)
+    created_by = models.ForeignKey(
+        settings.AUTH_USER_MODEL, null=True, blank=True, on_delete=models.SET_NULL, related_name="+"
+    )
+    created_at = models.DateTimeField(auto_now_add=True)
+
+    class Meta:
+        ordering = ["study", "-created_at", "-id"]
+        constraints = [
+            # Same data and same parameters give the same numbers, so one run is enough.
+            models.UniqueConstraint(
+                fields=[
+                    "study",
+                    "fingerprint",
+                    "alpha",
+                    "fsm",
+                    "q1_only",
+                    "seed",
+                    "source",
+                    "bootstrap",
+                ],
+                name="model_run_unique_data_and_parameters",
+            ),
+            models.CheckConstraint(condition=Q(alpha__gte=0), name="model_run_alpha_not_negative"),
+            models.CheckConstraint(condition=Q(fsm__in=["W", "D"]), name="model_run_fsm_known"),
+            models.CheckConstraint(
+                condition=Q(q1_only__in=["in_focus", "exclude"]), name="model_run_q1_only_known"
+            ),
+            models.CheckConstraint(
+                condition=Q(source__in=["mean", "gold"]), name="model_run_source_known"
+            ),
+            models.CheckConstraint(
+                condition=(
+                    Q(status="finished", table__isnull=False, counts__isnull=False)
+                    & ~Q(evaluation_json="")
+                )
+                | (Q(status="failed") & ~Q(error="")),
+                name="model_run_finished_has_results_failed_has_error",
+            ),
+        ]
+
+    def __str__(self) -> str:
+        return f"Run {self.pk} of {self.study.slug} ({self.parameters_label})"
+
+    def save(self, *args, **kwargs):
+        # A run is a record of what the data said: its numbers are never edited afterwards.
+        if not self._state.adding:
+            raise ValueError("A model run is immutable; start a new run instead.")
+        super().save(*args, **kwargs)
+
+    def get_absolute_url(self) -> str:
+        return reverse("modeling:report", args=[self.study.slug, self.pk])
+
+    @property
+    def parameters(self) -> dict:
+        """Return the run's parameters as model_run_create takes them."""
+        return {
+            "alpha": self.alpha,
+            "fsm": self.fsm,
+            "q1_only": self.q1_only,
+            "seed": self.seed,
+            "source": self.source,
+            "bootstrap": self.bootstrap,
+        }
+
+    @property
+    def parameters_label(self) -> str:
+        """Return the parameters in a short human-readable form."""
+        return (
+            f"alpha={self.alpha:g}, FSM {self.fsm}, Q1-only {self.q1_only}, seed {self.seed}, "
+            f"{self.source}, bootstrap {self.bootstrap}"
+        )
+
+    @property
+    def is_finished(self) -> bool:
+        return self.status == self.Status.FINISHED
+
+    @property
+    def evaluation(self) -> dict:
+        """Return the parsed evaluation.json of a finished run."""
+        return json.loads(self.evaluation_json)

@@ -1,0 +1,470 @@
+"""Write operations of modeling: model runs, and engine data sets exported from or imported into a study."""
+
+import hashlib
+import math
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from django.contrib.auth.models import AbstractBaseUser
+from django.core.exceptions import ValidationError
+from django.core.files.base import ContentFile
+from django.db import IntegrityError, transaction
+from django.utils.html import escape
+
+from modeling import selectors
+from modeling.engine.evaluation import evaluate
+from modeling.engine.fsm import FSM_VARIANTS
+from modeling.engine.inputs import InputError, validate_inputs
+from modeling.engine.io import read_linguistic, read_responses, write_engine_csvs, write_outputs
+from modeling.engine.statuses import LINGUISTIC_STATUSES, Q1_ONLY_OPTIONS
+from modeling.models import ModelRun
+from studies.models import Monologue, Scene, SceneObject, Study, Utterance
+from studies.validators import SLUG_RE
+
+SOURCES = ("gold", "mean")
+MAX_BOOTSTRAP = 20_000
+MAX_SEED = 2**32 - 1
+LINGUISTIC_NAME = "linguistic.csv"
+RESPONSES_NAME = "responses.csv"
+
+
+class ModelingError(Exception):
+    """A run or import that cannot be done; ``problems`` holds one line per fault."""
+
+    def __init__(self, problems: list[str]):
+        super().__init__("\n".join(problems))
+        self.problems = list(problems)
+
+
+def run_parameters_check(
+    *, alpha: Any, fsm: Any, q1_only: Any, seed: Any, source: Any, bootstrap: Any
+) -> dict:
+    """Return the run parameters normalised, or raise ModelingError naming each bad one."""
+    problems = []
+    try:
+        alpha = float(alpha)
+        if not math.isfinite(alpha) or alpha < 0:
+            raise ValueError
+    except (TypeError, ValueError):
+        problems.append(f"alpha must be a number ≥ 0, not {alpha!r}.")
+    if fsm not in FSM_VARIANTS:
+        problems.append(f"fsm must be one of {', '.join(FSM_VARIANTS)}, not {fsm!r}.")
+    if q1_only not in Q1_ONLY_OPTIONS:
+        problems.append(f"q1_only must be one of {', '.join(Q1_ONLY_OPTIONS)}, not {q1_only!r}.")
+    if source not in SOURCES:
+        problems.append(f"source must be one of {', '.join(SOURCES)}, not {source!r}.")
+    for name, value, top in (("seed", seed, MAX_SEED), ("bootstrap", bootstrap, MAX_BOOTSTRAP)):
+        if isinstance(value, bool) or not _is_whole(value) or not 0 <= int(value) <= top:
+            problems.append(f"{name} must be a whole number from 0 to {top}, not {value!r}.")
+    if problems:
+        raise ModelingError(problems)
+    return {
+        "alpha": alpha,
+        "fsm": fsm,
+        "q1_only": q1_only,
+        "seed": int(seed),
+        "source": source,
+        "bootstrap": int(bootstrap),
+    }
+
+
+def _is_whole(value: Any) -> bool:
+    try:
+        return float(value) == int(float(value))
+    except (TypeError, ValueError, OverflowError):
+        return False
+
+
+def engine_data_export(*, study: Study, directory: Path, source: str = "gold") -> list[Path]:
+    """Write the study's linguistic.csv and responses.csv into directory with the engine's writer."""
+    if source not in SOURCES:
+        raise ModelingError([f"source must be one of {', '.join(SOURCES)}, not {source!r}."])
+    linguistic, responses = selectors.engine_tables(study=study, source=source)
+    return write_engine_csvs(linguistic, responses, directory)
+
+
+def data_fingerprint(linguistic_csv: bytes, responses_csv: bytes) -> str:
+    """Return the sha256 of the two engine CSVs (each length-prefixed, so their split counts)."""
+    digest = hashlib.sha256()
+    for data in (linguistic_csv, responses_csv):
+        digest.update(f"{len(data)}\n".encode())
+        digest.update(data)
+    return digest.hexdigest()
+
+
+def model_run_create(
+    *,
+    study: Study,
+    user: AbstractBaseUser | None = None,
+    alpha: float = 0.0,
+    fsm: str = "W",
+    q1_only: str = "in_focus",
+    seed: int = 0,
+    source: str = "gold",
+    bootstrap: int = 1000,
+    out_dir: Path | None = None,
+) -> ModelRun:
+    """Train and evaluate the study's CSF on its current data, or return the identical earlier run.
+
+    The run is computed from the two CSVs exactly as the engine's writer writes them, so it
+    equals ``python -m modeling.engine evaluate`` on the study's export. Invalid data gives a
+    failed run holding the engine's problems; a study without data raises ModelingError.
+    With out_dir, the engine's output files of a finished run are written there as well.
+    """
+    parameters = run_parameters_check(
+        alpha=alpha, fsm=fsm, q1_only=q1_only, seed=seed, source=source, bootstrap=bootstrap
+    )
+    linguistic, responses = selectors.engine_tables(study=study, source=parameters["source"])
+    problems = []
+    if len(linguistic) == 0:
+        problems.append(
+            "The study has no linguistic statuses yet: no annotator has submitted a monologue "
+            "and nothing is adjudicated."
+        )
+    if len(responses) == 0:
+        problems.append("The study has no survey responses yet.")
+    if problems:
+        raise ModelingError(problems)
+    with tempfile.TemporaryDirectory(prefix="givenness-run-") as temporary:
+        folder = Path(temporary)
+        ling_path, resp_path = write_engine_csvs(linguistic, responses, folder)
+        fingerprint = data_fingerprint(ling_path.read_bytes(), resp_path.read_bytes())
+        existing = selectors.model_run_find(
+            study=study, fingerprint=fingerprint, parameters=parameters
+        )
+        if existing is None:
+            existing = _model_run_compute(
+                study=study,
+                user=user,
+                parameters=parameters,
+                fingerprint=fingerprint,
+                folder=folder,
+            )
+    if out_dir is not None and existing.is_finished:
+        write_outputs(existing.evaluation, out_dir)
+    return existing
+
+
+def _model_run_compute(
+    *, study: Study, user: AbstractBaseUser | None, parameters: dict, fingerprint: str, folder: Path
+) -> ModelRun:
+    """Evaluate the CSVs in folder and store the run (or the one a concurrent request stored)."""
+    started = time.perf_counter()
+    fields: dict[str, Any] = {}
+    try:
+        evaluation = evaluate(
+            read_linguistic(folder / LINGUISTIC_NAME),
+            read_responses(folder / RESPONSES_NAME),
+            seed=parameters["seed"],
+            alpha=parameters["alpha"],
+            fsm=parameters["fsm"],
+            q1_only=parameters["q1_only"],
+            bootstrap=parameters["bootstrap"],
+        )
+    except InputError as error:
+        prefix = f"{folder}/"
+        fields = {
+            "status": ModelRun.Status.FAILED,
+            "error": "\n".join(p.replace(prefix, "") for p in error.problems),
+        }
+    else:
+        # The engine's own writer gives evaluation.json its canonical bytes.
+        out = folder / "out"
+        write_outputs(evaluation, out)
+        fields = {
+            "status": ModelRun.Status.FINISHED,
+            "evaluation_json": (out / "evaluation.json").read_text(encoding="utf-8"),
+            "table": evaluation["table"],
+            "counts": evaluation["counts"],
+            "n_participants": evaluation["n_participants"],
+            "n_excluded": evaluation["n_excluded"],
+            "n_predictions": len(evaluation["predictions"]),
+        }
+    fields["duration_ms"] = round(1000 * (time.perf_counter() - started))
+    try:
+        with transaction.atomic():
+            return ModelRun.objects.create(
+                study=study, created_by=user, fingerprint=fingerprint, **parameters, **fields
+            )
+    except IntegrityError:
+        found = selectors.model_run_find(
+            study=study, fingerprint=fingerprint, parameters=parameters
+        )
+        if found is None:
+            raise
+        return found
+
+
+# --- Importing a published data set -------------------------------------------------------
+
+PALETTE = (
+    "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b",
+    "#e377c2", "#7f7f7f", "#bcbd22", "#17becf",
+)  # fmt: skip
+SCENE_WIDTH, SCENE_HEIGHT = 960, 640
+
+
+def _grid(n: int) -> tuple[int, int]:
+    """Return (columns, rows) of the smallest near-square grid holding n cells."""
+    columns = max(1, math.ceil(math.sqrt(n * SCENE_WIDTH / SCENE_HEIGHT)))
+    columns = min(columns, n) if n else 1
+    return columns, max(1, math.ceil(n / columns))
+
+
+def grid_hotspots(n: int) -> list[list[list[float]]]:
+    """Return n rectangular hotspot polygons, one per grid cell, in normalised coordinates."""
+    columns, rows = _grid(n)
+    inset = 0.08
+    polygons = []
+    for k in range(n):
+        col, row = k % columns, k // columns
+        x0, x1 = (col + inset) / columns, (col + 1 - inset) / columns
+        y0, y1 = (row + inset) / rows, (row + 1 - inset) / rows
+        polygons.append(
+            [[round(x, 4), round(y, 4)] for x, y in ((x0, y0), (x1, y0), (x1, y1), (x0, y1))]
+        )
+    return polygons
+
+
+def grid_scene_svg(labels: list[str], colours: list[str]) -> bytes:
+    """Return an SVG scene with one labelled, coloured box per object on a neutral grid."""
+    parts = [
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="{SCENE_WIDTH}" height="{SCENE_HEIGHT}" '
+        f'viewBox="0 0 {SCENE_WIDTH} {SCENE_HEIGHT}" font-family="sans-serif">',
+        f'<rect width="{SCENE_WIDTH}" height="{SCENE_HEIGHT}" fill="#f4f5f7"/>',
+    ]
+    for polygon, label, colour in zip(grid_hotspots(len(labels)), labels, colours, strict=True):
+        (x0, y0), (x1, _), (_, y1), _ = polygon
+        x, y = x0 * SCENE_WIDTH, y0 * SCENE_HEIGHT
+        w, h = (x1 - x0) * SCENE_WIDTH, (y1 - y0) * SCENE_HEIGHT
+        size = max(12, min(28, h / 5))
+        parts.append(
+            f'<rect x="{x:.1f}" y="{y:.1f}" width="{w:.1f}" height="{h:.1f}" rx="10" '
+            f'fill="#ffffff" stroke="{colour}" stroke-width="6"/>'
+            f'<text x="{x + w / 2:.1f}" y="{y + h / 2:.1f}" text-anchor="middle" '
+            f'dominant-baseline="middle" font-size="{size:.0f}" fill="#222">{escape(label)}</text>'
+        )
+    parts.append("</svg>")
+    return "\n".join(parts).encode()
+
+
+def _onehot_statuses(
+    linguistic: pd.DataFrame, *, argmax: bool, source: str
+) -> tuple[list[tuple[str, int, str, str]], list[str]]:
+    """Return (gold rows, problems): one N/M/T per linguistic row."""
+    lines = (
+        linguistic.index.to_numpy()
+        if linguistic.index.name == "line"
+        else np.arange(len(linguistic)) + 2
+    )
+    values = linguistic[list(LINGUISTIC_STATUSES)].astype(float).to_numpy()
+    rows, problems = [], []
+    for line, record, probabilities in zip(
+        lines, linguistic.itertuples(index=False), values, strict=True
+    ):
+        top = int(np.argmax(probabilities))
+        onehot = np.isclose(probabilities, np.eye(3)[top], atol=1e-9).all()
+        if not onehot and not argmax:
+            shown = "/".join(f"{p:g}" for p in probabilities)
+            problems.append(
+                f"{source}:{line}: N/M/T = {shown} is not a single status; only one-hot rows "
+                "can be stored as adjudicated gold (use --argmax to keep the most probable one)"
+            )
+            continue
+        rows.append(
+            (
+                str(record.monologue).strip(),
+                int(float(record.utterance)),
+                str(record.object).strip(),
+                LINGUISTIC_STATUSES[top],
+            )
+        )
+    return rows, problems
+
+
+def _study_matching_problems(*, study: Study, linguistic: pd.DataFrame, source: str) -> list[str]:
+    """Return where the data set's monologue, utterance and object ids do not fit the study."""
+    problems = []
+    lines = (
+        linguistic.index.to_numpy()
+        if linguistic.index.name == "line"
+        else np.arange(len(linguistic)) + 2
+    )
+    lengths = {m.slug: m.utterances.count() for m in study.monologues.all()}
+    objects = set(selectors.study_object_slugs(study=study))
+    monologue = linguistic["monologue"].astype(str).str.strip().to_numpy()
+    obj = linguistic["object"].astype(str).str.strip().to_numpy()
+    utterance = linguistic["utterance"].astype(float).astype(int).to_numpy()
+    reported: set[tuple[str, str]] = set()
+    for line, m, o, t in zip(lines, monologue, obj, utterance, strict=True):
+        if m not in lengths and ("monologue", m) not in reported:
+            reported.add(("monologue", m))
+            problems.append(
+                f"{source}:{line}: monologue {m!r} is not in study {study.slug!r} "
+                f"(it has {', '.join(sorted(lengths)) or 'none'})"
+            )
+        if o not in objects and ("object", o) not in reported:
+            reported.add(("object", o))
+            problems.append(
+                f"{source}:{line}: object {o!r} is not in study {study.slug!r} "
+                f"(it has {', '.join(sorted(objects)) or 'none'})"
+            )
+        if m in lengths and t > lengths[m] and ("utterance", f"{m}:{t}") not in reported:
+            reported.add(("utterance", f"{m}:{t}"))
+            problems.append(
+                f"{source}:{line}: monologue {m!r} has {lengths[m]} utterances in the study, "
+                f"not {t}"
+            )
+    present = set(obj)
+    missing = sorted(objects - present)
+    if missing:
+        problems.append(
+            f"{source}:1: the study's object(s) {', '.join(missing)} are not in the data set "
+            "(it must list every object of the study)"
+        )
+    for m in sorted(set(monologue) & set(lengths)):
+        longest = int(utterance[monologue == m].max())
+        if longest < lengths[m]:
+            problems.append(
+                f"{source}:1: monologue {m!r} has {lengths[m]} utterances in the study but "
+                f"{longest} in the data set"
+            )
+    return problems
+
+
+def _id_problems(linguistic: pd.DataFrame, source: str) -> list[str]:
+    """Return the data set's ids that cannot be slugs of a new study."""
+    problems = []
+    for column in ("monologue", "object"):
+        for value in sorted(set(linguistic[column].astype(str).str.strip())):
+            if not SLUG_RE.match(value) or len(value) > 50:
+                problems.append(
+                    f"{source}:1: {column} id {value!r} cannot name a new study's {column}: "
+                    "use lower-case letters, digits, '-' and '_' (at most 50 characters)"
+                )
+    return problems
+
+
+def _study_create_for_data(*, slug: str, linguistic: pd.DataFrame) -> Study:
+    """Create a study whose monologues, utterances and objects are named by the data set's ids."""
+    monologues = sorted(set(linguistic["monologue"].astype(str).str.strip()))
+    objects = sorted(set(linguistic["object"].astype(str).str.strip()))
+    lengths = (
+        linguistic.assign(
+            monologue=linguistic["monologue"].astype(str).str.strip(),
+            utterance=linguistic["utterance"].astype(float).astype(int),
+        )
+        .groupby("monologue")["utterance"]
+        .max()
+    )
+    study = Study.objects.create(
+        slug=slug,
+        title=f"Imported data set {slug}",
+        description=(
+            "Created by import_engine_data from a linguistic.csv and responses.csv: its "
+            "monologues, utterances and objects are named by the data set's ids, the utterances "
+            "have no text or audio of their own, and the scene is a generated grid with one "
+            "labelled box per object (replace it in the admin for a real survey). Linguistic "
+            "statuses are stored as adjudicated gold and participants as imported."
+        ),
+    )
+    colours = [PALETTE[k % len(PALETTE)] for k in range(len(objects))]
+    Scene.objects.create(
+        study=study,
+        image=ContentFile(grid_scene_svg(objects, colours), name="scene.svg"),
+        width=SCENE_WIDTH,
+        height=SCENE_HEIGHT,
+    )
+    SceneObject.objects.bulk_create(
+        SceneObject(study=study, slug=o, label=o, colour=c, order=k, polygon=p)
+        for k, (o, c, p) in enumerate(
+            zip(objects, colours, grid_hotspots(len(objects)), strict=True), start=1
+        )
+    )
+    for order, slug_m in enumerate(monologues, start=1):
+        monologue = Monologue.objects.create(
+            study=study, slug=slug_m, title=f"Monologue {slug_m}", order=order
+        )
+        Utterance.objects.bulk_create(
+            Utterance(
+                monologue=monologue,
+                order=t,
+                text=f"Utterance {t} of monologue {slug_m} (imported data set; no text).",
+            )
+            for t in range(1, int(lengths[slug_m]) + 1)
+        )
+    return study
+
+
+@transaction.atomic
+def engine_data_import(
+    *,
+    slug: str,
+    linguistic: pd.DataFrame,
+    responses: pd.DataFrame,
+    create: bool = False,
+    argmax: bool = False,
+    user: AbstractBaseUser | None = None,
+    linguistic_source: str = LINGUISTIC_NAME,
+    responses_source: str = RESPONSES_NAME,
+) -> tuple[Study, int, int]:
+    """Load an engine data set into a study: statuses as gold, participants as imported.
+
+    Checked by the engine's validation, then against the study's ids; all or nothing.
+    Returns (study, gold rows stored, participants stored).
+    """
+    from annotator.services import gold_import
+    from survey.services import ImportProblems, participants_import
+
+    problems = validate_inputs(
+        linguistic,
+        responses,
+        linguistic_source=linguistic_source,
+        responses_source=responses_source,
+    )
+    if problems:
+        raise ModelingError(problems)
+    existing = Study.objects.filter(slug=slug).first()
+    if create and existing is not None:
+        raise ModelingError(
+            [f"study {slug!r} already exists; leave out --create to import into it"]
+        )
+    if not create and existing is None:
+        raise ModelingError([f"no study {slug!r}; add --create to make one from the data set"])
+    if create and not SLUG_RE.match(slug):
+        raise ModelingError([f"{slug!r} is not a valid study slug"])
+    gold_rows, problems = _onehot_statuses(linguistic, argmax=argmax, source=linguistic_source)
+    if create:
+        problems += _id_problems(linguistic, linguistic_source)
+    else:
+        problems += _study_matching_problems(
+            study=existing, linguistic=linguistic, source=linguistic_source
+        )
+    if problems:
+        raise ModelingError(problems)
+    study = _study_create_for_data(slug=slug, linguistic=linguistic) if create else existing
+    rows = [
+        {column: _cell(value) for column, value in record.items()}
+        for record in responses.to_dict(orient="records")
+    ]
+    try:
+        n_gold = gold_import(study=study, rows=gold_rows, user=user)
+        n_participants = participants_import(study=study, rows=rows)
+    except ImportProblems as error:
+        raise ModelingError([f"{responses_source}: {p}" for p in error.problems]) from None
+    except ValidationError as error:
+        raise ModelingError([f"{linguistic_source}: {p}" for p in error.messages]) from None
+    return study, n_gold, n_participants
+
+
+def _cell(value: Any) -> Any:
+    """Return a responses cell as participants_import reads it (q2 lists joined by ';')."""
+    if isinstance(value, list | tuple | np.ndarray):
+        return ";".join(str(v) for v in value)
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return ""
+    return value
