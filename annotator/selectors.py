@@ -332,3 +332,49 @@ def agreement_summary(*, study: Study) -> dict[str, Any]:
     if labels["annotator"].nunique() < 2:
         return {"available": False, "reason": "At least two annotators must submit a monologue."}
     return {"available": True, **agreement(labels).to_dict()}
+
+
+def assignment_pairs(*, study: Study) -> set[tuple[int, int]]:
+    """Return the study's explicit assignments as (annotator id, monologue id) pairs."""
+    return set(
+        Assignment.objects.filter(monologue__study=study).values_list(
+            "annotator_id", "monologue_id"
+        )
+    )
+
+
+def submission_table(*, study: Study) -> dict[tuple[int, int], Submission]:
+    """Return the study's submissions by (annotator id, monologue id)."""
+    return {
+        (s.annotator_id, s.monologue_id): s
+        for s in Submission.objects.filter(monologue__study=study)
+    }
+
+
+def spans_by_item(*, study: Study) -> dict[tuple[str, int, str], list[dict[str, Any]]]:
+    """Return the submitted mentions grouped by (monologue, utterance, annotator)."""
+    grouped: dict[tuple[str, int, str], list[dict[str, Any]]] = defaultdict(list)
+    for row in annotation_rows(study=study):
+        grouped[(row["monologue"], row["utterance"], row["annotator"])].append(row)
+    return grouped
+
+
+def highlight_segments(text: str, spans: list[dict[str, Any]], scene_object: str) -> list[dict]:
+    """Cut text into segments marked by whether a span links scene_object, as topic or not."""
+    marks = [""] * len(text)
+    rank = {"": 0, "other": 1, "linked": 2, "topic": 3}
+    for span in spans:
+        if scene_object in span["objects"]:
+            kind = "topic" if span["topic"] else "linked"
+        else:
+            kind = "other"
+        for index in range(span["start"], min(span["end"], len(text))):
+            if rank[kind] > rank[marks[index]]:
+                marks[index] = kind
+    segments: list[dict] = []
+    for char, mark in zip(text, marks, strict=True):
+        if segments and segments[-1]["mark"] == mark:
+            segments[-1]["text"] += char
+        else:
+            segments.append({"text": char, "mark": mark})
+    return segments

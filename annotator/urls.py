@@ -1,3 +1,66 @@
-"""URL routes of the annotator app (pages and API under the app's own prefixes)."""
+"""URL routes of the annotator app: pages under /annotate/, the API under /api/annotator/."""
 
-urlpatterns: list = []
+from django.urls import path
+
+from annotator import api, views
+
+app_name = "annotator"
+
+urlpatterns = [
+    path("annotate/<slug:slug>/", views.progress, name="progress"),
+    path("annotate/<slug:slug>/m/<slug:monologue>/", views.annotate, name="annotate"),
+    path("annotate/<slug:slug>/agreement/", views.agreement, name="agreement"),
+    path("annotate/<slug:slug>/agreement/adjudicate/", views.adjudicate, name="adjudicate"),
+    path("annotate/<slug:slug>/agreement/majority/", views.accept_majority, name="accept-majority"),
+    path("annotate/<slug:slug>/manage/", views.manage, name="manage"),
+    path("annotate/<slug:slug>/manage/assignments/", views.assignments_save, name="assignments"),
+    path("annotate/<slug:slug>/manage/reopen/", views.reopen, name="reopen"),
+    path(
+        "annotate/<slug:slug>/export/annotations.csv",
+        views.export_annotations,
+        name="export-annotations",
+    ),
+    path(
+        "annotate/<slug:slug>/export/linguistic.csv",
+        views.export_linguistic,
+        name="export-linguistic",
+    ),
+    path(
+        "annotate/<slug:slug>/export/agreement.json",
+        views.export_agreement,
+        name="export-agreement",
+    ),
+    path("api/annotator/mentions/", api.MentionCreateApi.as_view(), name="api-mention-create"),
+    path("api/annotator/mentions/<int:pk>/", api.MentionDetailApi.as_view(), name="api-mention"),
+    path(
+        "api/annotator/monologues/<int:pk>/mentions/",
+        api.MonologueMentionsApi.as_view(),
+        name="api-monologue-mentions",
+    ),
+    path(
+        "api/annotator/monologues/<int:pk>/undo/", api.MonologueUndoApi.as_view(), name="api-undo"
+    ),
+    path(
+        "api/annotator/monologues/<int:pk>/redo/", api.MonologueRedoApi.as_view(), name="api-redo"
+    ),
+    path(
+        "api/annotator/monologues/<int:pk>/checks/",
+        api.MonologueChecksApi.as_view(),
+        name="api-checks",
+    ),
+    path(
+        "api/annotator/monologues/<int:pk>/submit/",
+        api.MonologueSubmitApi.as_view(),
+        name="api-submit",
+    ),
+    path(
+        "api/annotator/studies/<slug:slug>/adjudications/",
+        api.AdjudicationApi.as_view(),
+        name="api-adjudicate",
+    ),
+    path(
+        "api/annotator/studies/<slug:slug>/agreement/",
+        api.AgreementApi.as_view(),
+        name="api-agreement",
+    ),
+]

@@ -1,0 +1,315 @@
+"""REST endpoints of annotation (session-authenticated, CSRF-protected, OpenAPI-documented)."""
+
+from collections.abc import Callable
+from typing import Any
+
+from django.core.exceptions import ValidationError as DjangoValidationError
+from django.http import Http404
+from django.shortcuts import get_object_or_404
+from drf_spectacular.utils import OpenApiResponse, extend_schema, inline_serializer
+from rest_framework import serializers, status
+from rest_framework.permissions import BasePermission
+from rest_framework.request import Request
+from rest_framework.response import Response
+from rest_framework.views import APIView
+
+from annotator import selectors, services
+from annotator.models import Mention
+from studies.models import Monologue, SceneObject, Study, Utterance
+from studies.roles import is_annotator, is_researcher
+
+ERROR = inline_serializer("AnnotationError", {"detail": serializers.CharField()})
+
+
+class IsAnnotator(BasePermission):
+    message = "Only annotators can annotate."
+
+    def has_permission(self, request, view) -> bool:
+        return is_annotator(request.user)
+
+
+class IsResearcher(BasePermission):
+    message = "Only researchers can do this."
+
+    def has_permission(self, request, view) -> bool:
+        return is_researcher(request.user)
+
+
+def _service(call: Callable[[], Any]) -> Any:
+    """Run a service, turning its ValidationError into a 400 answer the page can show."""
+    try:
+        return call()
+    except DjangoValidationError as error:
+        raise serializers.ValidationError({"detail": " ".join(error.messages)}) from error
+
+
+def assigned_monologue_or_404(request: Request, pk: int) -> Monologue:
+    """Return monologue pk when assigned to the user, else 404 (its existence stays hidden)."""
+    monologue = get_object_or_404(Monologue.objects.select_related("study"), pk=pk)
+    if not selectors.monologue_is_assigned(annotator=request.user, monologue=monologue):
+        raise Http404("No such monologue.")
+    return monologue
+
+
+class MentionOutputSerializer(serializers.ModelSerializer):
+    utterance = serializers.IntegerField(source="utterance_id")
+    objects = serializers.SerializerMethodField()
+
+    class Meta:
+        model = Mention
+        fields = ["id", "utterance", "start", "end", "text", "is_topic", "objects"]
+
+    def get_objects(self, mention: Mention) -> list[int]:
+        return sorted(obj.id for obj in mention.objects_linked.all())
+
+
+class MonologueStateSerializer(serializers.Serializer):
+    state = serializers.CharField()
+    can_undo = serializers.IntegerField()
+    can_redo = serializers.IntegerField()
+    mentions = MentionOutputSerializer(many=True)
+
+
+def monologue_state(*, annotator, monologue: Monologue) -> dict[str, Any]:
+    """Return the annotator's mentions of monologue with the submission and history state."""
+    mentions = selectors.mentions_for_monologue(annotator=annotator, monologue=monologue)
+    return {
+        "state": selectors.submission_state(annotator=annotator, monologue=monologue),
+        **selectors.history_state(annotator=annotator, monologue=monologue),
+        "mentions": MentionOutputSerializer(mentions, many=True).data,
+    }
+
+
+class MonologueMentionsApi(APIView):
+    permission_classes = [IsAnnotator]
+
+    @extend_schema(
+        summary="The user's own mentions of a monologue, with its submission and undo state",
+        responses={200: MonologueStateSerializer},
+    )
+    def get(self, request: Request, pk: int) -> Response:
+        monologue = assigned_monologue_or_404(request, pk)
+        return Response(monologue_state(annotator=request.user, monologue=monologue))
+
+
+class MentionCreateApi(APIView):
+    permission_classes = [IsAnnotator]
+
+    class InputSerializer(serializers.Serializer):
+        utterance = serializers.IntegerField()
+        start = serializers.IntegerField()
+        end = serializers.IntegerField()
+        text = serializers.CharField(trim_whitespace=False, max_length=10_000)
+        objects = serializers.ListField(child=serializers.IntegerField(), allow_empty=True)
+        is_topic = serializers.BooleanField(default=False)
+
+    class OutputSerializer(serializers.Serializer):
+        mention = MentionOutputSerializer()
+        can_undo = serializers.IntegerField()
+        can_redo = serializers.IntegerField()
+
+    @extend_schema(
+        summary="Underline a span of an utterance and link it to scene objects",
+        request=InputSerializer,
+        responses={201: OutputSerializer, 400: ERROR, 404: ERROR},
+    )
+    def post(self, request: Request) -> Response:
+        data = self.InputSerializer(data=request.data)
+        data.is_valid(raise_exception=True)
+        values = data.validated_data
+        utterance = get_object_or_404(
+            Utterance.objects.select_related("monologue__study"), pk=values["utterance"]
+        )
+        assigned_monologue_or_404(request, utterance.monologue_id)
+        mention = _service(
+            lambda: services.mention_create(
+                annotator=request.user,
+                utterance=utterance,
+                start=values["start"],
+                end=values["end"],
+                text=values["text"],
+                object_ids=values["objects"],
+                is_topic=values["is_topic"],
+            )
+        )
+        history = selectors.history_state(annotator=request.user, monologue=utterance.monologue)
+        return Response(
+            {"mention": MentionOutputSerializer(mention).data, **history},
+            status=status.HTTP_201_CREATED,
+        )
+
+
+class MentionDetailApi(APIView):
+    permission_classes = [IsAnnotator]
+
+    class UpdateSerializer(serializers.Serializer):
+        objects = serializers.ListField(child=serializers.IntegerField(), required=False)
+        is_topic = serializers.BooleanField(required=False)
+
+    def _own(self, request: Request, pk: int) -> Mention:
+        # Another annotator's mention is reported as missing, so blindness leaks nothing.
+        return get_object_or_404(
+            Mention.objects.select_related("utterance__monologue__study"),
+            pk=pk,
+            annotator=request.user,
+        )
+
+    @extend_schema(
+        summary="Relink a mention and/or toggle its topic flag",
+        request=UpdateSerializer,
+        responses={200: MentionCreateApi.OutputSerializer, 400: ERROR, 404: ERROR},
+    )
+    def patch(self, request: Request, pk: int) -> Response:
+        mention = self._own(request, pk)
+        data = self.UpdateSerializer(data=request.data)
+        data.is_valid(raise_exception=True)
+        values = data.validated_data
+        mention = _service(
+            lambda: services.mention_update(
+                annotator=request.user,
+                mention=mention,
+                object_ids=values.get("objects"),
+                is_topic=values.get("is_topic"),
+            )
+        )
+        history = selectors.history_state(
+            annotator=request.user, monologue=mention.utterance.monologue
+        )
+        return Response({"mention": MentionOutputSerializer(mention).data, **history})
+
+    @extend_schema(
+        summary="Delete a mention", responses={204: OpenApiResponse(), 400: ERROR, 404: ERROR}
+    )
+    def delete(self, request: Request, pk: int) -> Response:
+        mention = self._own(request, pk)
+        _service(lambda: services.mention_delete(annotator=request.user, mention=mention))
+        return Response(status=status.HTTP_204_NO_CONTENT)
+
+
+class MonologueUndoApi(APIView):
+    permission_classes = [IsAnnotator]
+
+    @extend_schema(
+        summary="Undo the user's latest change to the monologue (survives reloads)",
+        request=None,
+        responses={200: MonologueStateSerializer, 400: ERROR, 404: ERROR},
+    )
+    def post(self, request: Request, pk: int) -> Response:
+        monologue = assigned_monologue_or_404(request, pk)
+        _service(lambda: services.action_undo(annotator=request.user, monologue=monologue))
+        return Response(monologue_state(annotator=request.user, monologue=monologue))
+
+
+class MonologueRedoApi(APIView):
+    permission_classes = [IsAnnotator]
+
+    @extend_schema(
+        summary="Redo the user's latest undone change to the monologue",
+        request=None,
+        responses={200: MonologueStateSerializer, 400: ERROR, 404: ERROR},
+    )
+    def post(self, request: Request, pk: int) -> Response:
+        monologue = assigned_monologue_or_404(request, pk)
+        _service(lambda: services.action_redo(annotator=request.user, monologue=monologue))
+        return Response(monologue_state(annotator=request.user, monologue=monologue))
+
+
+class SubmissionChecksSerializer(serializers.Serializer):
+    max_topics = serializers.IntegerField()
+    missing_topic = serializers.ListField(child=serializers.DictField())
+    too_many_topics = serializers.ListField(child=serializers.DictField())
+
+
+class MonologueChecksApi(APIView):
+    permission_classes = [IsAnnotator]
+
+    @extend_schema(
+        summary="Utterances with mentions but no topic, and with too many topics",
+        responses={200: SubmissionChecksSerializer, 404: ERROR},
+    )
+    def get(self, request: Request, pk: int) -> Response:
+        monologue = assigned_monologue_or_404(request, pk)
+        return Response(selectors.submission_checks(annotator=request.user, monologue=monologue))
+
+
+class MonologueSubmitApi(APIView):
+    permission_classes = [IsAnnotator]
+
+    @extend_schema(
+        summary="Submit the monologue (read-only until a researcher reopens it)",
+        request=None,
+        responses={200: MonologueStateSerializer, 400: ERROR, 404: ERROR},
+    )
+    def post(self, request: Request, pk: int) -> Response:
+        monologue = assigned_monologue_or_404(request, pk)
+        _service(lambda: services.submission_submit(annotator=request.user, monologue=monologue))
+        return Response(monologue_state(annotator=request.user, monologue=monologue))
+
+
+class AdjudicationApi(APIView):
+    permission_classes = [IsResearcher]
+
+    class InputSerializer(serializers.Serializer):
+        monologue = serializers.SlugField()
+        utterance = serializers.IntegerField(min_value=1)
+        object = serializers.SlugField()
+        status = serializers.ChoiceField(choices=["", "N", "M", "T"], allow_blank=True)
+        note = serializers.CharField(required=False, allow_blank=True, max_length=200)
+
+    class OutputSerializer(serializers.Serializer):
+        monologue = serializers.CharField()
+        utterance = serializers.IntegerField()
+        object = serializers.CharField()
+        status = serializers.CharField()
+        decided_by = serializers.CharField()
+        decided_at = serializers.DateTimeField()
+
+    @extend_schema(
+        summary="Set (or, with an empty status, withdraw) the gold status of an item",
+        request=InputSerializer,
+        responses={201: OutputSerializer, 400: ERROR, 404: ERROR},
+    )
+    def post(self, request: Request, slug: str) -> Response:
+        study = get_object_or_404(Study, slug=slug)
+        data = self.InputSerializer(data=request.data)
+        data.is_valid(raise_exception=True)
+        values = data.validated_data
+        utterance = get_object_or_404(
+            Utterance,
+            monologue__study=study,
+            monologue__slug=values["monologue"],
+            order=values["utterance"],
+        )
+        scene_object = get_object_or_404(SceneObject, study=study, slug=values["object"])
+        decision = _service(
+            lambda: services.adjudication_set(
+                utterance=utterance,
+                scene_object=scene_object,
+                status=values["status"],
+                user=request.user,
+                note=values.get("note", ""),
+            )
+        )
+        return Response(
+            {
+                "monologue": values["monologue"],
+                "utterance": values["utterance"],
+                "object": values["object"],
+                "status": decision.status,
+                "decided_by": request.user.get_username(),
+                "decided_at": decision.decided_at,
+            },
+            status=status.HTTP_201_CREATED,
+        )
+
+
+class AgreementApi(APIView):
+    permission_classes = [IsResearcher]
+
+    @extend_schema(
+        summary="Fleiss' kappa (overall, per category, per object) and pairwise Cohen's kappa",
+        responses={200: inline_serializer("Agreement", {"available": serializers.BooleanField()})},
+    )
+    def get(self, request: Request, slug: str) -> Response:
+        study = get_object_or_404(Study, slug=slug)
+        return Response(selectors.agreement_summary(study=study))

@@ -1,0 +1,66 @@
+"""The annotator app's exports: annotations.csv, linguistic.csv and the agreement JSON."""
+
+import csv
+import json
+from typing import Any, TextIO
+
+from annotator import selectors
+from studies.models import Study
+
+ANNOTATION_COLUMNS = [
+    "monologue",
+    "utterance",
+    "annotator",
+    "start",
+    "end",
+    "text",
+    "objects",
+    "topic",
+]
+LINGUISTIC_COLUMNS = ["monologue", "utterance", "object", "N", "M", "T"]
+
+
+def write_annotations_csv(*, study: Study, out: TextIO) -> int:
+    """Write one row per submitted mention (objects joined by ';'); return the row count."""
+    writer = csv.writer(out)
+    writer.writerow(ANNOTATION_COLUMNS)
+    rows = selectors.annotation_rows(study=study)
+    for row in rows:
+        writer.writerow(
+            [
+                row["monologue"],
+                row["utterance"],
+                row["annotator"],
+                row["start"],
+                row["end"],
+                row["text"],
+                ";".join(row["objects"]),
+                "true" if row["topic"] else "false",
+            ]
+        )
+    return len(rows)
+
+
+def write_linguistic_csv(*, study: Study, out: TextIO, source: str = "mean") -> int:
+    """Write the engine's linguistic.csv of study; return the row count."""
+    table = selectors.linguistic_table(study=study, source=source)
+    table.to_csv(
+        out, index=False, columns=LINGUISTIC_COLUMNS, float_format="%.10g", lineterminator="\n"
+    )
+    return len(table)
+
+
+def agreement_document(*, study: Study) -> dict[str, Any]:
+    """Return the agreement figures of study as a JSON-safe document."""
+    return {
+        "schema": "givenness.agreement/1",
+        "study": study.slug,
+        "annotators": selectors.submitted_annotators(study=study),
+        **selectors.agreement_summary(study=study),
+    }
+
+
+def write_agreement_json(*, study: Study, out: TextIO) -> None:
+    """Write the agreement document of study as indented JSON."""
+    json.dump(agreement_document(study=study), out, indent=2, default=float)
+    out.write("\n")

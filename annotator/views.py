@@ -1,0 +1,301 @@
+"""Pages of annotation: the annotator's progress and monologue pages, the researcher's pages."""
+
+import io
+import json
+
+from django.contrib import messages
+from django.core.exceptions import ValidationError
+from django.http import Http404, HttpRequest, HttpResponse
+from django.shortcuts import get_object_or_404, redirect, render
+from django.urls import reverse
+from django.views.decorators.http import require_POST
+
+from annotator import exports, selectors, services
+from annotator.api import monologue_state
+from annotator.forms import AdjudicationForm, AnnotationSettingsForm
+from annotator.guidelines import render_guidelines
+from annotator.models import Submission
+from studies.models import Monologue, Study
+from studies.roles import annotator_required, researcher_required
+
+
+def _object_rows(study: Study) -> list[dict]:
+    objects = study.scene_objects.order_by("order")
+    keys = "1234567890"
+    return [
+        {
+            "id": obj.id,
+            "slug": obj.slug,
+            "label": obj.label,
+            "colour": obj.colour,
+            "key": keys[index] if index < len(keys) else "",
+            "polygon": obj.polygon,
+        }
+        for index, obj in enumerate(objects)
+    ]
+
+
+@annotator_required
+def progress(request: HttpRequest, slug: str) -> HttpResponse:
+    """List the annotator's monologues of a study with their states."""
+    study = get_object_or_404(Study, slug=slug)
+    rows = selectors.monologue_progress(annotator=request.user, study=study)
+    return render(
+        request,
+        "annotator/progress.html",
+        {"study": study, "rows": rows, "guidelines": render_guidelines(study.guidelines)},
+    )
+
+
+@annotator_required
+def annotate(request: HttpRequest, slug: str, monologue: str) -> HttpResponse:
+    """Show the annotation page of one monologue."""
+    study = get_object_or_404(Study, slug=slug)
+    found = get_object_or_404(Monologue, study=study, slug=monologue)
+    if not selectors.monologue_is_assigned(annotator=request.user, monologue=found):
+        raise Http404("No such monologue.")
+    scene = getattr(study, "scene", None)
+    settings_ = selectors.annotation_settings_for(study=study)
+    data = {
+        "monologue": found.id,
+        "maxTopics": settings_.max_topics,
+        "objects": _object_rows(study),
+        "utterances": [
+            {"id": u.id, "order": u.order, "text": u.text}
+            for u in found.utterances.order_by("order")
+        ],
+        "api": {
+            "mentions": reverse("annotator:api-mention-create"),
+            "mention": reverse("annotator:api-mention", args=[0]).replace("/0/", "/{id}/"),
+            "state": reverse("annotator:api-monologue-mentions", args=[found.id]),
+            "undo": reverse("annotator:api-undo", args=[found.id]),
+            "redo": reverse("annotator:api-redo", args=[found.id]),
+            "checks": reverse("annotator:api-checks", args=[found.id]),
+            "submit": reverse("annotator:api-submit", args=[found.id]),
+        },
+        "initial": monologue_state(annotator=request.user, monologue=found),
+    }
+    return render(
+        request,
+        "annotator/annotate.html",
+        {
+            "study": study,
+            "monologue": found,
+            "scene": scene,
+            "objects": data["objects"],
+            "utterances": data["utterances"],
+            "data": data,
+            "guidelines": render_guidelines(study.guidelines),
+            "progress_url": reverse("annotator:progress", args=[study.slug]),
+        },
+    )
+
+
+PAPER_KAPPA = 0.37
+
+
+@researcher_required
+def agreement(request: HttpRequest, slug: str) -> HttpResponse:
+    """Show agreement figures and the disagreement list with adjudication."""
+    study = get_object_or_404(Study, slug=slug)
+    monologue = request.GET.get("monologue") or None
+    scene_object = request.GET.get("object") or None
+    show = request.GET.get("show", "disagreements")
+    items = selectors.agreement_items(study=study, monologue=monologue, scene_object=scene_object)
+    if show == "disagreements":
+        items = [item for item in items if not item["unanimous"]]
+    elif show == "mentioned":
+        items = [item for item in items if set(item["labels"].values()) != {"N"}]
+    annotators = sorted(
+        {name for names in selectors.submitted_annotators(study=study).values() for name in names}
+    )
+    spans = selectors.spans_by_item(study=study)
+    for item in items:
+        item["columns"] = [
+            {
+                "annotator": name,
+                "status": item["labels"].get(name, ""),
+                "segments": selectors.highlight_segments(
+                    item["text"],
+                    spans.get((item["monologue"], item["utterance"], name), []),
+                    item["object"],
+                ),
+            }
+            for name in annotators
+        ]
+    return render(
+        request,
+        "annotator/agreement.html",
+        {
+            "study": study,
+            "summary": selectors.agreement_summary(study=study),
+            "paper_kappa": PAPER_KAPPA,
+            "items": items,
+            "annotators": annotators,
+            "monologues": study.monologues.order_by("order"),
+            "objects": study.scene_objects.order_by("order"),
+            "filters": {"monologue": monologue or "", "object": scene_object or "", "show": show},
+            "query": request.GET.urlencode(),
+            "history": selectors.adjudication_history(study=study)[:50],
+        },
+    )
+
+
+def _back_to_agreement(request: HttpRequest, study: Study) -> HttpResponse:
+    query = request.POST.get("query", "")
+    url = reverse("annotator:agreement", args=[study.slug])
+    return redirect(f"{url}?{query}" if query else url)
+
+
+@require_POST
+@researcher_required
+def adjudicate(request: HttpRequest, slug: str) -> HttpResponse:
+    """Record the gold status of one item."""
+    study = get_object_or_404(Study, slug=slug)
+    form = AdjudicationForm(request.POST, study=study)
+    if not form.is_valid():
+        messages.error(request, " ".join(e for errors in form.errors.values() for e in errors))
+        return _back_to_agreement(request, study)
+    try:
+        services.adjudication_set(
+            utterance=form.cleaned_data["utterance_obj"],
+            scene_object=form.cleaned_data["object_obj"],
+            status=form.cleaned_data["status"],
+            user=request.user,
+        )
+    except ValidationError as error:
+        messages.error(request, " ".join(error.messages))
+    return _back_to_agreement(request, study)
+
+
+@require_POST
+@researcher_required
+def accept_majority(request: HttpRequest, slug: str) -> HttpResponse:
+    """Make the majority label gold for every item that has one and no gold yet."""
+    study = get_object_or_404(Study, slug=slug)
+    count = services.adjudication_accept_majority(study=study, user=request.user)
+    messages.success(request, f"Gold set from the majority for {count} item(s).")
+    return _back_to_agreement(request, study)
+
+
+@researcher_required
+def manage(request: HttpRequest, slug: str) -> HttpResponse:
+    """Show and change the study's annotation settings, assignments and submissions."""
+    study = get_object_or_404(Study, slug=slug)
+    current = selectors.annotation_settings_for(study=study)
+    form = AnnotationSettingsForm(
+        request.POST if request.method == "POST" else None,
+        initial={"max_topics": current.max_topics, "assignment_mode": current.assignment_mode},
+    )
+    if request.method == "POST" and form.is_valid():
+        services.annotation_settings_update(study=study, **form.cleaned_data)
+        messages.success(request, "Annotation settings saved.")
+        return redirect("annotator:manage", study.slug)
+    annotators = list(selectors.annotator_users())
+    monologues = list(study.monologues.order_by("order"))
+    assigned = selectors.assignment_pairs(study=study)
+    submissions = selectors.submission_table(study=study)
+    matrix = [
+        {
+            "annotator": user,
+            "cells": [
+                {
+                    "monologue": m,
+                    "assigned": (user.id, m.id) in assigned,
+                    "submission": submissions.get((user.id, m.id)),
+                }
+                for m in monologues
+            ],
+        }
+        for user in annotators
+    ]
+    return render(
+        request,
+        "annotator/manage.html",
+        {
+            "study": study,
+            "form": form,
+            "matrix": matrix,
+            "monologues": monologues,
+            "settings": current,
+        },
+    )
+
+
+@require_POST
+@researcher_required
+def assignments_save(request: HttpRequest, slug: str) -> HttpResponse:
+    """Replace the study's explicit assignments with the ticked boxes."""
+    study = get_object_or_404(Study, slug=slug)
+    pairs = []
+    for value in request.POST.getlist("pair"):
+        try:
+            annotator_id, monologue_id = (int(part) for part in value.split(":"))
+        except ValueError:
+            messages.error(request, f"Bad assignment {value!r}.")
+            return redirect("annotator:manage", study.slug)
+        pairs.append((annotator_id, monologue_id))
+    try:
+        services.assignments_replace(study=study, pairs=pairs)
+    except ValidationError as error:
+        messages.error(request, " ".join(error.messages))
+    else:
+        messages.success(request, f"{len(pairs)} assignment(s) saved.")
+    return redirect("annotator:manage", study.slug)
+
+
+@require_POST
+@researcher_required
+def reopen(request: HttpRequest, slug: str) -> HttpResponse:
+    """Reopen an annotator's submitted monologue."""
+    study = get_object_or_404(Study, slug=slug)
+    submission = get_object_or_404(
+        Submission.objects.select_related("annotator", "monologue"),
+        pk=request.POST.get("submission") or 0,
+        monologue__study=study,
+    )
+    try:
+        services.submission_reopen(
+            annotator=submission.annotator, monologue=submission.monologue, by=request.user
+        )
+    except ValidationError as error:
+        messages.error(request, " ".join(error.messages))
+    else:
+        messages.success(
+            request,
+            f"{submission.monologue.title} reopened for {submission.annotator.get_username()}.",
+        )
+    return redirect("annotator:manage", study.slug)
+
+
+def _download(content: str, filename: str, content_type: str) -> HttpResponse:
+    response = HttpResponse(content, content_type=content_type)
+    response["Content-Disposition"] = f'attachment; filename="{filename}"'
+    return response
+
+
+@researcher_required
+def export_annotations(request: HttpRequest, slug: str) -> HttpResponse:
+    """Download annotations.csv."""
+    study = get_object_or_404(Study, slug=slug)
+    out = io.StringIO()
+    exports.write_annotations_csv(study=study, out=out)
+    return _download(out.getvalue(), f"{study.slug}-annotations.csv", "text/csv; charset=utf-8")
+
+
+@researcher_required
+def export_linguistic(request: HttpRequest, slug: str) -> HttpResponse:
+    """Download linguistic.csv (the annotators' mean, or with gold where set)."""
+    study = get_object_or_404(Study, slug=slug)
+    source = "gold" if request.GET.get("source") == "gold" else "mean"
+    out = io.StringIO()
+    exports.write_linguistic_csv(study=study, out=out, source=source)
+    return _download(out.getvalue(), f"{study.slug}-linguistic.csv", "text/csv; charset=utf-8")
+
+
+@researcher_required
+def export_agreement(request: HttpRequest, slug: str) -> HttpResponse:
+    """Download the agreement figures as JSON."""
+    study = get_object_or_404(Study, slug=slug)
+    content = json.dumps(exports.agreement_document(study=study), indent=2, default=float)
+    return _download(content, f"{study.slug}-agreement.json", "application/json")

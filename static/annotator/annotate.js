@@ -1,0 +1,419 @@
+// Annotation page: underline spans, link them to scene objects, mark topics, save at once.
+
+import { overlapProblem, segments, snapToWords, textOffset } from "./spans.js";
+import { SaveQueue } from "./sync.js";
+import { setupGuidelines } from "./panel.js";
+
+const data = JSON.parse(document.getElementById("annotator-data").textContent);
+const objects = new Map(data.objects.map((o) => [o.id, o]));
+const objectByCode = new Map(data.objects.filter((o) => o.key).map((o) => [`Digit${o.key}`, o]));
+const utterances = new Map(data.utterances.map((u) => [u.id, u]));
+const csrfToken = document.querySelector("[name=csrfmiddlewaretoken]")?.value || "";
+
+const state = {
+  mentions: data.initial.mentions.map((m) => ({ ...m })),
+  readOnly: data.initial.state === "submitted",
+  canUndo: data.initial.can_undo,
+  canRedo: data.initial.can_redo,
+  selected: null,
+  pending: null,
+  hover: null,
+};
+let localCounter = 0;
+
+const statusEl = document.getElementById("save-status");
+const errorEl = document.getElementById("error-box");
+const hintEl = document.getElementById("hint");
+const undoButton = document.getElementById("undo-button");
+const redoButton = document.getElementById("redo-button");
+const submitButton = document.getElementById("submit-button");
+const toggleGuidelines = setupGuidelines();
+
+function showError(message) {
+  errorEl.textContent = message;
+  errorEl.hidden = !message;
+}
+
+const queue = new SaveQueue({
+  storageKey: `givenness.annotator.queue.${data.monologue}`,
+  csrfToken,
+  onStatus(kind, text) {
+    statusEl.dataset.state = kind;
+    statusEl.textContent = text;
+  },
+  onDone(op, payload) {
+    if (op.kind === "create" && payload?.mention) {
+      const local = state.mentions.find((m) => m.id === op.localId);
+      if (local) local.id = payload.mention.id;
+      if (state.selected === op.localId) state.selected = payload.mention.id;
+    }
+    if (payload && "can_undo" in payload) {
+      state.canUndo = payload.can_undo;
+      state.canRedo = payload.can_redo;
+    }
+    if (payload?.mentions) resync(payload);
+    render();
+  },
+  onRejected(op, message) {
+    showError(message);
+    refresh();
+  },
+});
+
+// Apply a queued change to the page's copy of the mentions, before the server confirms it.
+function applyLocally(op) {
+  if (op.kind === "create") {
+    state.mentions.push({ ...op.body, objects: [...op.body.objects], id: op.localId });
+  } else if (op.kind === "update") {
+    const mention = state.mentions.find((m) => m.id === op.id || m.id === queue.resolve(op.id));
+    if (mention) Object.assign(mention, op.body);
+  } else if (op.kind === "delete") {
+    state.mentions = state.mentions.filter((m) => m.id !== op.id && m.id !== queue.resolve(op.id));
+  }
+}
+
+function resync(serverState) {
+  state.mentions = serverState.mentions.map((m) => ({ ...m }));
+  state.readOnly = serverState.state === "submitted";
+  state.canUndo = serverState.can_undo;
+  state.canRedo = serverState.can_redo;
+  queue.ops.forEach(applyLocally);
+  if (!state.mentions.some((m) => m.id === state.selected)) state.selected = null;
+}
+
+async function refresh() {
+  try {
+    const response = await fetch(data.api.state, { credentials: "same-origin" });
+    if (response.ok) resync(await response.json());
+  } catch {
+    // Offline: the page keeps its own copy until the queue can be sent.
+  }
+  render();
+}
+
+function enqueue(op) {
+  if (state.readOnly) return;
+  showError("");
+  applyLocally(op);
+  queue.push(op);
+  render();
+}
+
+function createMention(pending, objectIds) {
+  const utterance = utterances.get(pending.utterance);
+  const problem = overlapProblem(state.mentions, pending.utterance, pending.start, pending.end);
+  if (problem) { showError(problem); return; }
+  localCounter += 1;
+  const localId = `new-${Date.now()}-${localCounter}`;
+  const body = {
+    utterance: pending.utterance,
+    start: pending.start,
+    end: pending.end,
+    text: utterance.text.slice(pending.start, pending.end),
+    objects: objectIds,
+    is_topic: false,
+  };
+  enqueue({ kind: "create", method: "POST", url: data.api.mentions, body, localId });
+  state.pending = null;
+  state.selected = localId;
+  window.getSelection()?.removeAllRanges();
+  render();
+}
+
+function selectedMention() {
+  return state.mentions.find((m) => m.id === state.selected) || null;
+}
+
+function updateMention(mention, changes) {
+  enqueue({ kind: "update", method: "PATCH", url: data.api.mention, id: mention.id, body: changes });
+}
+
+function chooseObject(object, { add = false } = {}) {
+  if (state.readOnly) return;
+  if (state.pending) { createMention(state.pending, [object.id]); return; }
+  const mention = selectedMention();
+  if (!mention) { hintEl.textContent = "Select some words first, then choose the object."; return; }
+  let ids = [object.id];
+  if (add) {
+    ids = mention.objects.includes(object.id)
+      ? mention.objects.filter((id) => id !== object.id)
+      : [...mention.objects, object.id];
+    if (!ids.length) { showError("A mention needs at least one object; press Delete to remove it."); return; }
+  }
+  updateMention(mention, { objects: ids });
+}
+
+function toggleTopic() {
+  const mention = selectedMention();
+  if (mention && !state.readOnly) updateMention(mention, { is_topic: !mention.is_topic });
+}
+
+function deleteSelected() {
+  const mention = selectedMention();
+  if (!mention || state.readOnly) return;
+  enqueue({ kind: "delete", method: "DELETE", url: data.api.mention, id: mention.id });
+  state.selected = null;
+  render();
+}
+
+function history(kind) {
+  if (state.readOnly) return;
+  if (queue.pending && queue.failures) { showError("Undo and redo wait until the connection is back."); return; }
+  queue.push({ kind, method: "POST", url: kind === "undo" ? data.api.undo : data.api.redo });
+}
+
+// Turn the browser selection into a pending span snapped to whole words.
+function captureSelection() {
+  if (state.readOnly) return;
+  const selection = window.getSelection();
+  if (!selection || selection.isCollapsed || !selection.rangeCount) return;
+  const range = selection.getRangeAt(0);
+  const startEl = range.startContainer.parentElement?.closest(".utterance-text") ||
+    (range.startContainer.closest && range.startContainer.closest(".utterance-text"));
+  if (!startEl) return;
+  const utteranceId = Number(startEl.dataset.utterance);
+  const text = utterances.get(utteranceId).text;
+  const start = textOffset(startEl, range.startContainer, range.startOffset);
+  const end = startEl.contains(range.endContainer)
+    ? textOffset(startEl, range.endContainer, range.endOffset)
+    : text.length;
+  const snapped = snapToWords(text, start, end);
+  if (!snapped) return;
+  state.pending = { utterance: utteranceId, ...snapped };
+  state.selected = null;
+  hintEl.textContent = `“${text.slice(snapped.start, snapped.end)}”: press a number key or click an object.`;
+  render();
+}
+
+function underline(el, mentionList) {
+  const colours = [];
+  for (const m of mentionList) {
+    for (const id of m.objects) {
+      const colour = objects.get(id)?.colour;
+      if (colour && !colours.includes(colour)) colours.push(colour);
+    }
+  }
+  if (!colours.length) return;
+  // One 3px band per object, stacked below the text, so "the two tubes" shows both colours.
+  el.style.backgroundImage = colours.map((c) => `linear-gradient(${c}, ${c})`).join(",");
+  el.style.backgroundSize = colours.map(() => "100% 3px").join(",");
+  el.style.backgroundPosition = colours.map((_, i) => `0 calc(100% - ${i * 4}px)`).join(",");
+  el.style.paddingBottom = `${colours.length * 4}px`;
+}
+
+function renderUtterance(p) {
+  const id = Number(p.dataset.utterance);
+  const text = utterances.get(id).text;
+  const mentions = state.mentions.filter((m) => m.utterance === id);
+  const pending = state.pending?.utterance === id ? state.pending : null;
+  const parts = segments(text, pending ? [...mentions, { ...pending, objects: [], pending: true, id: "pending" }] : mentions);
+  const fragment = document.createDocumentFragment();
+  for (const part of parts) {
+    const real = part.mentions.filter((m) => !m.pending);
+    if (!part.mentions.length) { fragment.append(part.text); continue; }
+    const span = document.createElement("span");
+    span.className = "mention";
+    span.textContent = part.text;
+    span.dataset.mentions = real.map((m) => m.id).join(" ");
+    underline(span, real);
+    if (part.mentions.some((m) => m.pending)) span.classList.add("pending");
+    for (const m of real) {
+      if (m.is_topic) {
+        span.classList.add("topic");
+        if (m.start === part.start) span.classList.add("topic-start");
+        if (m.end === part.end) span.classList.add("topic-end");
+      }
+      if (m.id === state.selected) span.classList.add("selected");
+    }
+    fragment.append(span);
+  }
+  p.replaceChildren(fragment);
+}
+
+function render() {
+  document.querySelectorAll(".utterance-text").forEach(renderUtterance);
+  const counts = new Map();
+  for (const m of state.mentions) for (const id of m.objects) counts.set(id, (counts.get(id) || 0) + 1);
+  const selected = selectedMention();
+  document.querySelectorAll("[data-object]").forEach((el) => {
+    const id = Number(el.dataset.object);
+    el.classList.toggle("unmentioned", !counts.get(id));
+    el.classList.toggle("linked", Boolean(selected?.objects.includes(id)));
+  });
+  document.querySelectorAll("[data-count]").forEach((el) => {
+    el.textContent = String(counts.get(Number(el.dataset.count)) || 0);
+  });
+  document.body.classList.toggle("read-only", state.readOnly);
+  document.getElementById("readonly-notice").hidden = !state.readOnly;
+  undoButton.disabled = state.readOnly || !state.canUndo;
+  redoButton.disabled = state.readOnly || !state.canRedo;
+  submitButton.disabled = state.readOnly;
+  renderHover();
+}
+
+// Cross-highlight without rebuilding the text, so a selection being dragged survives.
+function renderHover() {
+  const hovered = state.hover?.mention ? state.mentions.find((m) => String(m.id) === String(state.hover.mention)) : null;
+  const objectId = state.hover?.object;
+  document.querySelectorAll("[data-object]").forEach((el) => {
+    const id = Number(el.dataset.object);
+    el.classList.toggle("hot", objectId === id || Boolean(hovered?.objects.includes(id)));
+  });
+  const hotIds = new Set(
+    objectId ? state.mentions.filter((m) => m.objects.includes(objectId)).map((m) => String(m.id))
+      : hovered ? [String(hovered.id)] : [],
+  );
+  document.querySelectorAll(".mention").forEach((el) => {
+    const ids = el.dataset.mentions ? el.dataset.mentions.split(" ") : [];
+    el.classList.toggle("hot", ids.some((id) => hotIds.has(id)));
+  });
+}
+
+function mentionIdsAt(el) {
+  const span = el.closest?.(".mention");
+  if (!span || !span.dataset.mentions) return [];
+  return span.dataset.mentions.split(" ").map((v) => (/^\d+$/.test(v) ? Number(v) : v));
+}
+
+function setupEvents() {
+  const text = document.querySelector(".ann-text");
+  let mouseDown = false;
+  text.addEventListener("mousedown", () => { mouseDown = true; });
+  document.addEventListener("mouseup", () => {
+    if (!mouseDown) return;
+    mouseDown = false;
+    setTimeout(captureSelection, 0);
+  });
+  text.addEventListener("click", (event) => {
+    const selection = window.getSelection();
+    if (selection && !selection.isCollapsed) return;
+    const ids = mentionIdsAt(event.target);
+    // The innermost mention comes first; clicking it again steps out to the enclosing one.
+    if (ids.length) {
+      const index = ids.indexOf(state.selected);
+      state.selected = ids[(index + 1) % ids.length];
+      state.pending = null;
+    } else {
+      state.selected = null;
+      state.pending = null;
+    }
+    render();
+  });
+  text.addEventListener("mouseover", (event) => {
+    const ids = mentionIdsAt(event.target);
+    state.hover = ids.length ? { mention: ids[0] } : null;
+    renderHover();
+  });
+  text.addEventListener("mouseleave", () => { state.hover = null; renderHover(); });
+  document.querySelectorAll(".object-panel [data-object], .scene [data-object]").forEach((el) => {
+    const object = objects.get(Number(el.dataset.object));
+    el.addEventListener("mousedown", (event) => event.preventDefault());
+    el.addEventListener("click", (event) => chooseObject(object, { add: event.shiftKey }));
+    el.addEventListener("mouseenter", () => { state.hover = { object: object.id }; renderHover(); });
+    el.addEventListener("mouseleave", () => { state.hover = null; renderHover(); });
+  });
+  document.querySelectorAll(".swatch, .object").forEach((el) => {
+    if (el.dataset.colour) el.style.setProperty("--object-colour", el.dataset.colour);
+  });
+  undoButton.addEventListener("click", () => history("undo"));
+  redoButton.addEventListener("click", () => history("redo"));
+  document.getElementById("help-button").addEventListener("click", () => document.getElementById("help-dialog").showModal());
+  setupSubmit();
+  document.addEventListener("selectionchange", () => {
+    const selection = window.getSelection();
+    if (mouseDown) return;
+    if (selection && !selection.isCollapsed && selection.anchorNode?.parentElement?.closest(".utterance-text")) {
+      clearTimeout(setupEvents.timer);
+      // Keyboard selections (Shift+arrows) end without a mouseup.
+      setupEvents.timer = setTimeout(captureSelection, 250);
+    }
+  });
+  document.addEventListener("keydown", onKey);
+}
+
+function onKey(event) {
+  if (event.target.closest("input, textarea, select") || document.querySelector("dialog[open]")) return;
+  const key = event.key;
+  if ((event.ctrlKey || event.metaKey) && (key === "z" || key === "Z")) {
+    event.preventDefault();
+    history(event.shiftKey ? "redo" : "undo");
+    return;
+  }
+  if ((event.ctrlKey || event.metaKey) && (key === "y" || key === "Y")) {
+    event.preventDefault();
+    history("redo");
+    return;
+  }
+  if (event.ctrlKey || event.metaKey || event.altKey) return;
+  const object = objectByCode.get(event.code);
+  if (object) { event.preventDefault(); chooseObject(object, { add: event.shiftKey }); return; }
+  if (key === "t" || key === "T") { event.preventDefault(); toggleTopic(); }
+  else if (key === "Delete" || key === "Backspace") { event.preventDefault(); deleteSelected(); }
+  else if (key === "Escape") { state.selected = null; state.pending = null; window.getSelection()?.removeAllRanges(); render(); }
+  else if (key === "?") { document.getElementById("help-dialog").showModal(); }
+  else if (key === "g" || key === "G") { toggleGuidelines(); }
+}
+
+function problemList(title, rows, describe) {
+  if (!rows.length) return null;
+  const section = document.createElement("section");
+  section.className = "submit-problem";
+  const heading = document.createElement("h3");
+  heading.textContent = title;
+  const list = document.createElement("ul");
+  for (const row of rows) {
+    const item = document.createElement("li");
+    item.textContent = describe(row);
+    list.append(item);
+  }
+  section.append(heading, list);
+  return section;
+}
+
+function setupSubmit() {
+  const dialog = document.getElementById("submit-dialog");
+  const problems = document.getElementById("submit-problems");
+  const confirm = document.getElementById("submit-confirm");
+  submitButton.addEventListener("click", async () => {
+    if (queue.pending) { showError("Wait until every change is saved, then submit."); return; }
+    let checks;
+    try {
+      const response = await fetch(data.api.checks, { credentials: "same-origin" });
+      checks = await response.json();
+    } catch {
+      showError("The server cannot be reached; submit when the connection is back.");
+      return;
+    }
+    const parts = [
+      problemList("Utterances with mentions but no topic", checks.missing_topic,
+        (row) => `${row.utterance}. ${row.text}`),
+      problemList(`Utterances with more than ${checks.max_topics} topics`, checks.too_many_topics,
+        (row) => `${row.utterance}. ${row.text} (${row.topics} topics)`),
+    ].filter(Boolean);
+    problems.replaceChildren(...parts);
+    confirm.textContent = parts.length ? "Submit anyway" : "Submit";
+    dialog.showModal();
+  });
+  document.getElementById("submit-cancel").addEventListener("click", () => dialog.close());
+  confirm.addEventListener("click", async () => {
+    confirm.disabled = true;
+    try {
+      const response = await fetch(data.api.submit, {
+        method: "POST", credentials: "same-origin",
+        headers: { "X-CSRFToken": csrfToken, Accept: "application/json" },
+      });
+      const payload = await response.json().catch(() => ({}));
+      if (response.ok) { resync(payload); dialog.close(); render(); }
+      else showError(payload.detail || "The monologue could not be submitted.");
+    } catch {
+      showError("The server cannot be reached; submit when the connection is back.");
+    } finally {
+      confirm.disabled = false;
+    }
+  });
+}
+
+queue.ops.forEach(applyLocally);
+setupEvents();
+render();
+if (queue.pending) queue.run();

@@ -1,0 +1,28 @@
+"""Fixtures of the annotator tests: a small study with two objects and one monologue."""
+
+import pytest
+
+from tests.factories import (
+    AnnotatorFactory,
+    MonologueFactory,
+    SceneObjectFactory,
+    StudyFactory,
+    UtteranceFactory,
+)
+
+
+@pytest.fixture
+def small_study(db):
+    """Return a study with objects tube and box and a monologue of two utterances."""
+    study = StudyFactory(slug="small")
+    tube = SceneObjectFactory(study=study, slug="tube", order=1)
+    box = SceneObjectFactory(study=study, slug="box", order=2)
+    monologue = MonologueFactory(study=study, slug="m1", order=1)
+    u1 = UtteranceFactory(monologue=monologue, order=1, text="Take the tube and put it in the box.")
+    u2 = UtteranceFactory(monologue=monologue, order=2, text="Now close it.")
+    return {"study": study, "tube": tube, "box": box, "monologue": monologue, "u1": u1, "u2": u2}
+
+
+@pytest.fixture
+def other_annotator(db):
+    return AnnotatorFactory()
