@@ -55,12 +55,27 @@ def _lines(frame: pd.DataFrame) -> np.ndarray:
     return np.arange(len(frame)) + 2
 
 
+def _factor(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Return (codes, stripped text of each code) with missing values coded as the last entry "".
+
+    Work is done once per distinct value, which keeps million-row columns fast.
+    """
+    codes, uniques = pd.factorize(values, use_na_sentinel=True)
+    text = np.asarray([str(u).strip() for u in uniques] + [""], dtype=object)
+    return codes, text
+
+
+def _lookup(series: pd.Series, categories: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """Return (index into categories or -1, stripped text) for each value of a column."""
+    codes, text = _factor(series.to_numpy(dtype=object))
+    index = pd.Categorical(text, categories=categories).codes.astype(np.int64)
+    return index[codes], text[codes]
+
+
 def _text(series: pd.Series) -> np.ndarray:
     """Return a column as stripped strings, missing values as ""."""
-    values = series.to_numpy(dtype=object)
-    missing = pd.isna(values)
-    out = np.where(missing, "", values)
-    return np.asarray([str(v).strip() for v in out], dtype=object)
+    codes, text = _factor(series.to_numpy(dtype=object))
+    return text[codes]
 
 
 def _missing_columns(frame: pd.DataFrame, required: tuple[str, ...], source: str) -> list[str]:
@@ -70,7 +85,9 @@ def _missing_columns(frame: pd.DataFrame, required: tuple[str, ...], source: str
 
 def _integers(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Return (integer values, ok mask) for text or numbers that must be whole numbers."""
-    numbers = pd.to_numeric(pd.Series(values, dtype=object), errors="coerce").to_numpy(float)
+    codes, uniques = pd.factorize(np.asarray(values, dtype=object), use_na_sentinel=True)
+    numbers = pd.to_numeric(pd.Series(uniques, dtype=object), errors="coerce").to_numpy(float)
+    numbers = np.append(numbers, np.nan)[codes]
     ok = np.isfinite(numbers) & (numbers == np.round(numbers))
     return np.where(ok, numbers, 0).astype(np.int64), ok
 
@@ -172,43 +189,79 @@ def parse_linguistic(
     return LinguisticTable(monologues, objects, lengths, p_l), []
 
 
-def _tokens(series: pd.Series) -> tuple[np.ndarray, np.ndarray]:
-    """Split q2 values (";"-joined text or lists) into (row index, stripped token) arrays."""
+_VALUE_MARK = "\x1e"
+
+
+def _tokens(
+    series: pd.Series, objects: tuple[str, ...]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Split q2 values (";"-joined text or lists) into per-token arrays.
+
+    Each distinct value is split once and the tokens are gathered back to the rows with numpy,
+    since a crowd repeats the same few answers many times.
+
+    Returns
+    -------
+    (row, object, token, repeated)
+        The row of each non-empty token, its index in ``objects`` (-1 if unknown), its text, and
+        whether it repeats an earlier token of the same row.
+    """
     values = series.to_numpy(dtype=object)
     is_text = np.fromiter((isinstance(v, str) for v in values), dtype=bool, count=len(values))
-    missing = np.fromiter(
-        (not isinstance(v, (list, tuple, np.ndarray)) and bool(pd.isna(v)) for v in values),
-        dtype=bool,
-        count=len(values),
-    )
-    if np.all(is_text | missing):
-        lists = pd.Series(np.where(missing, "", values), dtype=object).str.split(";")
-    else:
-        lists = pd.Series(
-            [
-                [] if gone else (v.split(";") if text else [str(x) for x in v])
-                for v, text, gone in zip(values, is_text, missing, strict=True)
-            ],
-            dtype=object,
-        )
-    exploded = lists.explode()
-    rows = exploded.index.to_numpy()
-    tokens = exploded.to_numpy(dtype=object)
-    keep = ~pd.isna(tokens)
-    rows, tokens = rows[keep], tokens[keep]
-    tokens = np.asarray(pd.Series(tokens, dtype=object).str.strip().to_numpy(), dtype=object)
-    keep = tokens != ""
-    return rows[keep].astype(np.int64), tokens[keep]
+    if not is_text.all():
+        values = values.copy()
+        for i in np.flatnonzero(~is_text):
+            v = values[i]
+            if isinstance(v, (list, tuple, np.ndarray)):
+                values[i] = ";".join(str(x) for x in v)
+            elif v is None or pd.isna(v):
+                values[i] = ""
+            else:
+                values[i] = str(v)
+    codes, uniques = pd.factorize(values, use_na_sentinel=True)
+    n_uniques = len(uniques)
+    codes = np.where(codes < 0, n_uniques, codes)
+    # One split of all distinct values joined with a marker between them: no per-token Python.
+    joined = f";{_VALUE_MARK};".join([*uniques.tolist(), ""])
+    pieces = joined.split(";")
+    distinct = list(dict.fromkeys(pieces))
+    number = {piece: k for k, piece in enumerate(distinct)}
+    piece_codes = np.fromiter((number[p] for p in pieces), dtype=np.int64, count=len(pieces))
+    stripped = np.asarray([p.strip() for p in distinct], dtype=object)
+    mark = (np.asarray(distinct, dtype=object) == _VALUE_MARK)[piece_codes]
+    value_of_piece = np.cumsum(mark)
+    keep = ~mark & (stripped != "")[piece_codes]
+    flat_value = value_of_piece[keep]
+    flat = stripped[piece_codes[keep]]
+    flat_object = pd.Categorical(stripped, categories=objects).codes.astype(np.int64)
+    flat_object = flat_object[piece_codes[keep]]
+    flat_repeated = _repeats(flat_value, flat_object, len(objects))
+    length = np.bincount(flat_value, minlength=n_uniques + 1)
+    offset = np.concatenate([[0], np.cumsum(length)[:-1]])
+    row_length = length[codes]
+    rows = np.repeat(np.arange(len(values), dtype=np.int64), row_length)
+    starts = np.repeat(offset[codes] - (np.cumsum(row_length) - row_length), row_length)
+    gather = starts + np.arange(len(rows), dtype=np.int64)
+    return rows, flat_object[gather], flat[gather], flat_repeated[gather]
+
+
+def _repeats(group: np.ndarray, item: np.ndarray, n_items: int) -> np.ndarray:
+    """Mark entries whose (group, item) occurred earlier; groups ascending, unknown items (-1) never."""
+    key = group * (n_items + 1) + item + 1
+    repeated = np.zeros(len(key), dtype=bool)
+    if len(key) and np.bincount(key).max(initial=0) > 1:
+        repeated[np.unique(key, return_index=True)[1]] = True
+        repeated = ~repeated
+    return repeated & (item >= 0)
 
 
 def _booleans(series: pd.Series) -> tuple[np.ndarray, np.ndarray]:
     """Return (values, ok mask) for true/false/1/0 columns, text or native."""
-    values = series.to_numpy(dtype=object)
-    text = np.asarray([str(v).strip().lower() for v in values], dtype=object)
-    text = np.where(pd.isna(values), "", text)
-    is_true = np.isin(text, list(_TRUE | {"1.0"}))
-    is_false = np.isin(text, list(_FALSE | {"0.0"}))
-    return is_true, is_true | is_false
+    codes, text = _factor(series.to_numpy(dtype=object))
+    lowered = np.asarray([t.lower() for t in text], dtype=object)
+    true = np.isin(lowered, list(_TRUE | {"1.0"}))
+    false = np.isin(lowered, list(_FALSE | {"0.0"}))
+    return true[codes], (true | false)[codes]
 
 
 def parse_responses(
@@ -245,8 +298,7 @@ def parse_responses(
                 f"(first on line {first[participant[i]]})"
             )
 
-    monologue_text = _text(frame["monologue"])
-    monologue = pd.Categorical(monologue_text, categories=linguistic.monologues).codes
+    monologue, monologue_text = _lookup(frame["monologue"], linguistic.monologues)
     for i in np.flatnonzero(monologue < 0):
         problems.append(f"{source}:{lines[i]}: unknown monologue {monologue_text[i]!r}")
 
@@ -263,18 +315,14 @@ def parse_responses(
             f"monologue {monologue_text[i]!r}"
         )
 
-    q1_text = _text(frame["q1"])
-    q1 = pd.Categorical(q1_text, categories=objects).codes.astype(np.int64)
+    q1, q1_text = _lookup(frame["q1"], objects)
     for i in np.flatnonzero((q1 < 0) & (q1_text != "")):
         problems.append(f"{source}:{lines[i]}: q1 names unknown object {q1_text[i]!r}")
 
-    q2_row, q2_token = _tokens(frame["q2"])
-    q2_object = pd.Categorical(q2_token, categories=objects).codes.astype(np.int64)
+    q2_row, q2_object, q2_token, repeated = _tokens(frame["q2"], objects)
     for k in np.flatnonzero(q2_object < 0):
         problems.append(f"{source}:{lines[q2_row[k]]}: q2 names unknown object {q2_token[k]!r}")
-    pairs = pd.DataFrame({"row": q2_row, "object": q2_object})
-    repeated = pairs.duplicated().to_numpy() & (q2_object >= 0)
-    for k in np.flatnonzero(repeated):
+    for k in np.flatnonzero(repeated & (q2_object >= 0)):
         problems.append(f"{source}:{lines[q2_row[k]]}: q2 lists object {q2_token[k]!r} twice")
 
     attention, attention_ok = _booleans(frame["attention_passed"])

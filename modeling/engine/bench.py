@@ -1,0 +1,117 @@
+"""Benchmark of training and evaluation at paper size and at a large size, and against the naive path."""
+
+from __future__ import annotations
+
+import os
+import platform
+import resource
+import time
+import tracemalloc
+from collections.abc import Callable
+
+from .counts import leave_one_out_counts, sequence_counts
+from .evaluation import evaluate
+from .filter import CognitiveStatusFilter, table_from_counts
+from .inputs import parse_inputs
+from .reference import evaluate_naive
+from .simulate import simulate_study
+from .study import study_arrays
+
+
+def _timed(function: Callable[[], object], repeat: int = 1) -> tuple[float, object]:
+    """Return the best wall time of several runs and the last result."""
+    best, result = float("inf"), None
+    for _ in range(repeat):
+        start = time.perf_counter()
+        result = function()
+        best = min(best, time.perf_counter() - start)
+    return best, result
+
+
+def _peak_bytes(function: Callable[[], object]) -> int:
+    """Return the peak memory traced while running function (numpy buffers included)."""
+    tracemalloc.start()
+    try:
+        function()
+        return tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+
+
+def _machine() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as handle:
+            for line in handle:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return f"{cpu}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}"
+
+
+def _study_figures(title: str, study, repeat: int) -> None:
+    """Print training, leave-one-out and evaluation time and peak memory for one study."""
+    linguistic, responses = study.linguistic, study.responses
+    table, parsed = parse_inputs(linguistic, responses)
+    arrays = study_arrays(table, parsed)
+    histograms = arrays.histograms.astype(float)
+
+    parse_time, _ = _timed(lambda: study_arrays(*parse_inputs(linguistic, responses)), repeat)
+    fit_time, _ = _timed(lambda: CognitiveStatusFilter().fit(histograms, arrays.p_l), repeat)
+    pass_time, per_sequence = _timed(lambda: sequence_counts(histograms, arrays.p_l), repeat)
+    folds_time, _ = _timed(lambda: table_from_counts(leave_one_out_counts(per_sequence)), repeat)
+    whole_time, evaluation = _timed(lambda: evaluate(linguistic, responses), repeat)
+    peak = _peak_bytes(lambda: evaluate(linguistic, responses))
+    m, t, o = arrays.p_l.shape[:3]
+    n_folds = m * o
+    print(
+        f"({title}) {m} monologues x {t} utterances x {o} objects, "
+        f"{len(responses):,} participants, {n_folds:,} folds, "
+        f"{evaluation['n_predictions']:,} predictions"
+    )
+    print(f"    parse + histograms          {parse_time * 1000:10.1f} ms")
+    print(f"    training (fit, all data)    {fit_time * 1000:10.1f} ms")
+    print(f"    one training pass (counts)  {pass_time * 1000:10.1f} ms")
+    print(
+        f"    all {n_folds:,} leave-one-out tables {folds_time * 1000:8.1f} ms "
+        f"(= {folds_time / pass_time:.2f} training passes)"
+    )
+    print(f"    whole evaluation            {whole_time * 1000:10.1f} ms")
+    print(f"    peak traced memory          {peak / 2**20:10.1f} MiB")
+
+
+def run_benchmark(*, large_participants: int = 1_000_000, naive: bool = True) -> None:
+    """Print the benchmark figures: (a) paper size, (b) large study, (c) ratio to the naive path."""
+    print(f"machine: {_machine()}")
+    print("evaluation = evaluate(linguistic, responses): validation, histograms, 32+ folds,")
+    print("five models, statistics and a 1,000-resample bootstrap; times are best of runs.")
+    print()
+    paper = simulate_study(seed=0)
+    _study_figures("a", paper, repeat=5)
+    print()
+    start = time.perf_counter()
+    large = simulate_study(
+        n_monologues=200,
+        n_utterances=6,
+        n_objects=20,
+        n_participants=large_participants,
+        seed=1,
+    )
+    print(f"    (simulating the large study took {time.perf_counter() - start:.1f} s)")
+    _study_figures("b", large, repeat=1)
+    del large
+    print()
+    if naive:
+        medium = simulate_study(n_monologues=4, n_utterances=4, n_objects=8, n_participants=1000)
+        fast_time, _ = _timed(lambda: evaluate(medium.linguistic, medium.responses), 3)
+        naive_time, _ = _timed(lambda: evaluate_naive(medium.linguistic, medium.responses))
+        print(
+            "(c) medium study 4 monologues x 4 utterances x 8 objects, 1,000 participants: "
+            f"naive {naive_time:.2f} s, fast {fast_time * 1000:.1f} ms, "
+            f"ratio {naive_time / fast_time:,.0f}x"
+        )
+        print()
+    peak_rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"process peak RSS (ru_maxrss, includes simulating the studies): {peak_rss:,.0f} MiB")
