@@ -85,8 +85,10 @@ def participant_by_token(*, study: Study, token: str) -> Participant | None:
 
 
 def participant_label(participant: Participant) -> str:
-    """Return the participant's id in exports: the imported id, else P + the row number."""
-    return participant.worker_id if participant.is_imported else f"P{participant.pk}"
+    """Return the participant's id in exports: an imported or simulated id, else P + the row number."""
+    if (participant.is_imported or participant.is_simulated) and participant.worker_id:
+        return participant.worker_id
+    return f"P{participant.pk}"
 
 
 def cell_table(*, study: Study, now: datetime | None = None) -> list[dict[str, Any]]:

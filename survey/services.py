@@ -573,8 +573,13 @@ def _parse_bool(value: Any) -> bool | None:
 
 
 @transaction.atomic
-def participants_import(*, study: Study, rows: Iterable[Mapping[str, Any]]) -> int:
-    """Store responses.csv-shaped rows as imported, completed participants; all or nothing."""
+def participants_import(
+    *, study: Study, rows: Iterable[Mapping[str, Any]], simulated: bool = False
+) -> int:
+    """Store responses.csv-shaped rows as completed participants; all or nothing.
+
+    The participants are flagged imported, or simulated for a crowd drawn by the engine.
+    """
     rows = list(rows)
     if not Cell.objects.filter(study=study, active=True).exists():
         cells_sync(study=study)
@@ -631,7 +636,8 @@ def participants_import(*, study: Study, rows: Iterable[Mapping[str, Any]]) -> i
     if problems:
         raise ImportProblems(problems)
     now = _now()
-    for pid, monologue, prefix, q1, q2, passed in parsed:
+    orders = [o.value for o in QuestionOrder]
+    for n, (pid, monologue, prefix, q1, q2, passed) in enumerate(parsed):
         participant = Participant.objects.create(
             study=study,
             token=secrets.token_urlsafe(24),
@@ -639,9 +645,10 @@ def participants_import(*, study: Study, rows: Iterable[Mapping[str, Any]]) -> i
             worker_id=pid,
             state=State.COMPLETED,
             cell=cells[(monologue, prefix)],
-            question_order=QuestionOrder.Q1_FIRST,
+            question_order=orders[n % 2],
             attention_passed=passed,
-            is_imported=True,
+            is_imported=not simulated,
+            is_simulated=simulated,
             completion_code=_completion_code(),
             consent_at=now,
             completed_at=now,

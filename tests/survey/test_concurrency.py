@@ -37,7 +37,7 @@ def test_two_hundred_simultaneous_consents_stay_balanced(demo_study):
                     entry=Entry(platform="prolific", worker_id=f"w{thread}-{i}"),
                     token=f"token-{thread}-{i}",
                 )
-        except BaseException as error:  # noqa: BLE001 - reported by the main thread
+        except BaseException as error:
             errors.append(error)
         finally:
             connections.close_all()
@@ -69,11 +69,13 @@ def test_the_same_worker_twice_at_once_gets_one_participation(demo_study):
             barrier.wait()
             participant = participant_join(
                 study=demo_study,
-                entry=Entry(platform="mturk", worker_id="SAMEWORKER", assignment_id="A", hit_id="H"),
+                entry=Entry(
+                    platform="mturk", worker_id="SAMEWORKER", assignment_id="A", hit_id="H"
+                ),
                 token=f"tab-{i}",
             )
             results.append(participant.pk)
-        except BaseException as error:  # noqa: BLE001 - reported by the main thread
+        except BaseException as error:
             errors.append(error)
         finally:
             connections.close_all()
