@@ -68,7 +68,7 @@ def _factor(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _lookup(series: pd.Series, categories: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
     """Return (index into categories or -1, stripped text) for each value of a column."""
     codes, text = _factor(series.to_numpy(dtype=object))
-    index = pd.Categorical(text, categories=categories).codes.astype(np.int64)
+    index = pd.Index(categories, dtype=object).get_indexer(text)
     return index[codes], text[codes]
 
 
@@ -182,8 +182,8 @@ def parse_linguistic(
     if problems:
         return None, problems
 
-    m_index = pd.Categorical(monologue, categories=monologues).codes
-    o_index = pd.Categorical(obj, categories=objects).codes
+    m_index = pd.Index(monologues, dtype=object).get_indexer(monologue)
+    o_index = pd.Index(objects, dtype=object).get_indexer(obj)
     p_l = np.zeros((len(monologues), int(lengths.max()), len(objects), 3))
     p_l[m_index, utterance - 1, o_index] = probabilities / totals[:, None]
     return LinguisticTable(monologues, objects, lengths, p_l), []
@@ -233,7 +233,7 @@ def _tokens(
     keep = ~mark & (stripped != "")[piece_codes]
     flat_value = value_of_piece[keep]
     flat = stripped[piece_codes[keep]]
-    flat_object = pd.Categorical(stripped, categories=objects).codes.astype(np.int64)
+    flat_object = pd.Index(objects, dtype=object).get_indexer(stripped)
     flat_object = flat_object[piece_codes[keep]]
     flat_repeated = _repeats(flat_value, flat_object, len(objects))
     length = np.bincount(flat_value, minlength=n_uniques + 1)

@@ -303,7 +303,7 @@ def expected_table(
     """
     included = responses[responses["attention_passed"]]
     t_max = probs.shape[1]
-    m_index = pd.Categorical(included["monologue"], categories=parsed.monologues).codes
+    m_index = pd.Index(parsed.monologues, dtype=object).get_indexer(included["monologue"])
     cell = m_index * t_max + included["prefix"].to_numpy() - 1
     sizes = np.bincount(cell, minlength=probs.shape[0] * t_max).reshape(-1, t_max)
     expected = probs * sizes[:, :, None, None]
