@@ -1,0 +1,142 @@
+"""A whole participant run in Chromium: consent, memorise, listen, Q1/Q2 on the scene, finish."""
+
+import re
+
+import pytest
+
+from survey.models import Cell, Event, Participant, State
+from survey.services import cells_sync
+from tests.survey.factories import SurveySettingsFactory
+
+pytestmark = pytest.mark.django_db(transaction=True)
+
+
+def only_cell(study, monologue: str, prefix: int) -> None:
+    """Leave one active cell so the run's audio is known (two utterances, about 6 s)."""
+    cells_sync(study=study)
+    Cell.objects.filter(study=study).exclude(monologue__slug=monologue, prefix=prefix).update(
+        active=False
+    )
+
+
+def answer_by_mouse(page, objects: list[str]) -> None:
+    for slug in objects:
+        page.click(f".hotspot[data-object='{slug}']")
+    page.click("[data-submit]")
+
+
+def test_prolific_participant_runs_the_whole_study_and_returns(page, demo_study):
+    SurveySettingsFactory(
+        study=demo_study,
+        memorise_seconds=1,
+        prolific_code_valid="CVALID1",
+        prolific_code_excluded="CEXCL1",
+    )
+    only_cell(demo_study, "m1", 2)
+    page.route(
+        re.compile(r"https://app\.prolific\.com/.*"),
+        lambda route: route.fulfill(status=200, content_type="text/html", body="<h1>Prolific</h1>"),
+    )
+    page.goto(f"/s/{demo_study.slug}/?PROLIFIC_PID=browserpid&STUDY_ID=s1&SESSION_ID=x1")
+    page.get_by_role("button", name="I agree").click()
+
+    page.wait_for_url(re.compile(r"/memorise/$"))
+    assert page.locator(".scene-label").count() == 8
+    page.wait_for_selector("[data-countdown]:enabled")
+    page.click("[data-countdown]")
+
+    page.wait_for_url(re.compile(r"/listen/$"))
+    assert page.locator("[data-continue]").is_disabled()
+    page.get_by_role("button", name="Play").click()
+    page.wait_for_selector("[data-continue]:enabled", timeout=30_000)
+    assert page.locator("[data-play]").is_disabled()  # replay policy "none"
+    page.click("[data-continue]")
+
+    participant = Participant.objects.get(worker_id="browserpid")
+    first, second = ("q1", "q2") if participant.question_order == "q1-first" else ("q2", "q1")
+    answers = {"q1": ["tube-1"], "q2": ["tube-1", "connection"]}
+    for question in (first, second):
+        page.wait_for_url(re.compile(rf"/question/{question}/$"))
+        role = "radio" if question == "q1" else "checkbox"
+        assert page.locator(f".hotspot[role={role}]").count() == 8
+        if question == "q2":
+            # An un-click is logged too.
+            page.click(".hotspot[data-object='box']")
+            page.click(".hotspot[data-object='box']")
+        answer_by_mouse(page, answers[question])
+
+    page.wait_for_url(re.compile(r"/attention/$"))
+    page.click("label.scene-choice:has(img[src*='/scene'])")
+    page.get_by_role("button", name="Continue").click()
+
+    page.wait_for_url(re.compile(r"/about-you/$"))
+    page.fill("input[name=age]", "34")
+    page.check("input[name=gender][value=non-binary]")
+    page.fill("input[name=native_language]", "German")
+    page.get_by_role("button", name="Finish").click()
+
+    page.wait_for_url(re.compile(r"https://app\.prolific\.com/submissions/complete\?cc=CVALID1"))
+    participant.refresh_from_db()
+    assert participant.state == State.COMPLETED and participant.attention_passed is True
+    assert {a.question: a.chosen for a in participant.answers.all()} == answers
+    kinds = list(Event.objects.filter(participant=participant).values_list("kind", "utterance"))
+    assert ("play", 1) in kinds and ("ended", 1) in kinds and ("ended", 2) in kinds
+    assert ("unselect", None) in kinds
+    played = sum(e.value for e in Event.objects.filter(participant=participant, kind="ended"))
+    assert played == pytest.approx(participant.cell.audio_seconds, abs=0.5)
+
+
+def test_keyboard_only_run_on_a_phone_shows_the_code(page, demo_study):
+    SurveySettingsFactory(study=demo_study, memorise_seconds=1, none_option=True)
+    only_cell(demo_study, "m2", 1)
+    page.set_viewport_size({"width": 375, "height": 740})
+    page.goto(f"/s/{demo_study.slug}/")
+    page.get_by_role("button", name="I agree").focus()
+    page.keyboard.press("Enter")
+    page.wait_for_url(re.compile(r"/memorise/$"))
+    page.wait_for_selector("[data-countdown]:enabled")
+    page.focus("[data-countdown]")
+    page.keyboard.press("Enter")
+    page.wait_for_url(re.compile(r"/listen/$"))
+    page.focus("[data-play]")
+    page.keyboard.press("Enter")
+    page.wait_for_selector("[data-continue]:enabled", timeout=30_000)
+    # Continue takes the focus when the recording ends.
+    page.keyboard.press("Enter")
+    participant = Participant.objects.get()
+    order = ("q1", "q2") if participant.question_order == "q1-first" else ("q2", "q1")
+    for question in order:
+        page.wait_for_url(re.compile(rf"/question/{question}/$"))
+        box = page.locator(".scene").bounding_box()
+        assert box["width"] <= 375
+        if question == "q1":
+            page.focus(".hotspot[data-object='tube-1']")
+            page.keyboard.press("Space")
+            page.keyboard.press("ArrowRight")  # moves the choice to the next object
+            assert (
+                page.locator(".hotspot[aria-checked=true]").get_attribute("data-object") == "tube-2"
+            )
+        else:
+            page.focus("[data-none]")
+            page.keyboard.press("Space")
+        page.focus("[data-submit]")
+        page.keyboard.press("Enter")
+    page.wait_for_url(re.compile(r"/attention/$"))
+    page.focus("label.scene-choice:has(img[src*='/scene']) input")
+    page.keyboard.press("Space")
+    page.get_by_role("button", name="Continue").focus()
+    page.keyboard.press("Enter")
+    page.wait_for_url(re.compile(r"/about-you/$"))
+    page.fill("input[name=age]", "25")
+    page.check("input[name=gender][value=undisclosed]")
+    page.fill("input[name=native_language]", "English")
+    page.keyboard.press("Enter")
+    page.wait_for_url(re.compile(r"/finish/$"))
+    participant.refresh_from_db()
+    assert page.locator("[data-completion-code]").inner_text() == participant.completion_code
+    answers = {a.question: (a.chosen, a.none_chosen) for a in participant.answers.all()}
+    assert answers == {"q1": (["tube-2"], False), "q2": ([], True)}
+    # Back and refresh land on the finish page, never on an earlier step.
+    page.go_back()
+    page.reload()
+    assert page.url.endswith("/finish/")
