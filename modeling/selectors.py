@@ -5,7 +5,7 @@ from django.db.models import QuerySet
 
 from annotator.selectors import linguistic_table
 from modeling.models import ModelRun
-from studies.models import Study
+from studies.models import SceneObject, Study
 from survey.selectors import responses_table
 
 
@@ -45,4 +45,13 @@ def model_run_for_robot(*, pk: int) -> ModelRun | None:
 
 def study_object_slugs(*, study: Study) -> list[str]:
     """Return the slugs of the study's scene objects in their order."""
-    return list(study.scene_objects.order_by("order").values_list("slug", flat=True))
+    return study_object_slugs_by_id(study_id=study.pk)
+
+
+def study_object_slugs_by_id(*, study_id: int) -> list[str]:
+    """Return the slugs of the scene objects of the study with this id, in their order."""
+    return list(
+        SceneObject.objects.filter(study_id=study_id)
+        .order_by("order")
+        .values_list("slug", flat=True)
+    )

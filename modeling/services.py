@@ -468,3 +468,58 @@ def _cell(value: Any) -> Any:
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return ""
     return value
+
+
+# --- The robot's observe call (stateless: computes, stores nothing) ------------------------
+
+
+def engine_observe(
+    *,
+    run: ModelRun,
+    objects: list[str],
+    beliefs: dict[str, Any] | None,
+    utterance: dict[str, Any],
+    prior: str = "uniform",
+) -> dict[str, dict]:
+    """Return beliefs, most probable status and licensed referring form after one utterance.
+
+    Without beliefs every object of the run's study starts at the prior; with beliefs only
+    those objects (and any the utterance names) are tracked. Raises ModelingError naming each
+    unknown object and each bad status or distribution.
+    """
+    from modeling.engine.filter import INFORMED_PRIOR, UNIFORM_PRIOR, CognitiveStatusFilter
+    from modeling.engine.robot import CognitiveStatusEngine, linguistic_distribution
+
+    known = set(objects)
+    problems = []
+    for where, mapping in (("beliefs", beliefs or {}), ("utterance", utterance)):
+        for obj in mapping:
+            if obj not in known:
+                problems.append(
+                    f"{where}: unknown object {obj!r} (run {run.pk} knows {', '.join(objects)})"
+                )
+    for obj, value in utterance.items():
+        try:
+            linguistic_distribution(value)
+        except (ValueError, TypeError) as error:
+            problems.append(f"utterance[{obj!r}]: {error}")
+    estimator = CognitiveStatusFilter.from_table(
+        run.table, prior=UNIFORM_PRIOR if prior == "uniform" else INFORMED_PRIOR
+    )
+    engine = CognitiveStatusEngine(estimator)
+    for obj, belief in (beliefs or {}).items():
+        try:
+            engine.add_object(obj, belief)
+        except (ValueError, TypeError) as error:
+            problems.append(f"beliefs[{obj!r}]: {error}")
+    if problems:
+        raise ModelingError(problems)
+    if beliefs is None:
+        for obj in objects:
+            engine.add_object(obj)
+    updated = engine.observe(utterance)
+    return {
+        "beliefs": updated,
+        "status": {obj: engine.status(obj) for obj in updated},
+        "referring_form": {obj: engine.referring_form(obj) for obj in updated},
+    }

@@ -1,3 +1,43 @@
-"""URL routes of the modeling app (pages and API under the app's own prefixes)."""
+"""URL routes of the modeling app: researchers' pages under modeling/, the robot API under api/engine/."""
 
-urlpatterns: list = []
+from django.urls import path, register_converter
+
+from modeling import api, views
+
+
+class FigureFormat:
+    regex = "svg|png|pdf"
+
+    def to_python(self, value: str) -> str:
+        return value
+
+    def to_url(self, value: str) -> str:
+        return value
+
+
+register_converter(FigureFormat, "figfmt")
+
+app_name = "modeling"
+
+urlpatterns = [
+    path("modeling/<slug:slug>/", views.study_modeling, name="study"),
+    path("modeling/<slug:slug>/runs/", views.run_create, name="run_create"),
+    path("modeling/<slug:slug>/compare/", views.compare, name="compare"),
+    path("modeling/<slug:slug>/runs/<int:pk>/", views.report, name="report"),
+    path("modeling/<slug:slug>/runs/<int:pk>/report.html", views.report_download, name="download"),
+    path(
+        "modeling/<slug:slug>/runs/<int:pk>/figures/<slug:name>.<figfmt:fmt>",
+        views.figure,
+        name="figure",
+    ),
+    path(
+        "modeling/<slug:slug>/runs/<int:pk>/tables/<slug:name>.csv", views.table_csv, name="table"
+    ),
+    path(
+        "modeling/<slug:slug>/runs/<int:pk>/evaluation.json",
+        views.evaluation_json,
+        name="evaluation",
+    ),
+    path("modeling/<slug:slug>/runs/<int:pk>/model.json", views.model_json, name="model"),
+    path("api/engine/observe", api.ObserveApi.as_view(), name="observe"),
+]

@@ -1,0 +1,123 @@
+"""The cognitive-status API a robot calls: one stateless observe step of a run's trained filter."""
+
+from drf_spectacular.utils import OpenApiExample, extend_schema, inline_serializer
+from rest_framework import serializers, status
+from rest_framework.response import Response
+from rest_framework.views import APIView
+
+from modeling import selectors
+from modeling.services import ModelingError, engine_observe
+
+REQUEST_EXAMPLE = {
+    "run": 1,
+    "beliefs": None,
+    "utterance": {"tube-1": "T", "box": [0.2, 0.8, 0.0], "holder-1": {"N": 0.5, "M": 0.5}},
+}
+NEXT_EXAMPLE = {
+    "run": 1,
+    "beliefs": {"tube-1": [0.62, 0.3, 0.08], "box": [0.1, 0.55, 0.35]},
+    "utterance": {"box": "M"},
+}
+RESPONSE_EXAMPLE = {
+    "run": 1,
+    "beliefs": {"tube-1": [0.62, 0.30, 0.08], "box": [0.10, 0.55, 0.35]},
+    "status": {"tube-1": "I", "box": "A"},
+    "referring_form": {"tube-1": "it", "box": "that"},
+}
+
+
+class ObserveApi(APIView):
+    """Update objects' cognitive-status beliefs with one utterance's linguistic statuses."""
+
+    class InputSerializer(serializers.Serializer):
+        run = serializers.IntegerField(help_text="Id of a finished model run.")
+        beliefs = serializers.DictField(
+            child=serializers.JSONField(),
+            allow_null=True,
+            required=False,
+            help_text=(
+                'Current belief per object, [pI, pA, pF] or {"I": .., "A": .., "F": ..}; '
+                "null or absent to start with every object of the run's study at the prior."
+            ),
+        )
+        utterance = serializers.DictField(
+            child=serializers.JSONField(),
+            allow_empty=True,
+            help_text=(
+                'Linguistic status per object the utterance refers to: "N", "M" or "T", '
+                '[pN, pM, pT] or {"N": .., "M": .., "T": ..}; objects left out are N.'
+            ),
+        )
+        prior = serializers.ChoiceField(
+            choices=["uniform", "informed"],
+            default="uniform",
+            help_text="Prior of newly tracked objects: uniform (U-model) or informed (I-model).",
+        )
+
+    class OutputSerializer(serializers.Serializer):
+        run = serializers.IntegerField()
+        beliefs = serializers.DictField(child=serializers.ListField(child=serializers.FloatField()))
+        status = serializers.DictField(child=serializers.ChoiceField(choices=["I", "A", "F"]))
+        referring_form = serializers.DictField(child=serializers.CharField())
+
+    @extend_schema(
+        operation_id="engine_observe",
+        summary="One observe step of the Cognitive Status Filter (stateless)",
+        description=(
+            "Send the run, the objects' current beliefs (or null to start) and one utterance's "
+            "linguistic status per object; get the new beliefs, each object's most probable "
+            "status (I in focus, A activated, F familiar) and the Givenness-Hierarchy referring "
+            "form it licenses. Nothing is stored, so the robot keeps the beliefs and sends "
+            "them with the next utterance. Machine clients authenticate with a DRF token "
+            "(`Authorization: Token <key>`), which researchers create in the admin."
+        ),
+        request=InputSerializer,
+        responses={
+            200: OutputSerializer,
+            400: inline_serializer(
+                "ObserveProblems",
+                {"detail": serializers.CharField(), "problems": serializers.ListField()},
+            ),
+            401: inline_serializer("ObserveUnauthorised", {"detail": serializers.CharField()}),
+            404: inline_serializer("ObserveNoRun", {"detail": serializers.CharField()}),
+        },
+        examples=[
+            OpenApiExample("First utterance", value=REQUEST_EXAMPLE, request_only=True),
+            OpenApiExample("Next utterance", value=NEXT_EXAMPLE, request_only=True),
+            OpenApiExample("Answer", value=RESPONSE_EXAMPLE, response_only=True),
+        ],
+        tags=["engine"],
+    )
+    def post(self, request):
+        serializer = self.InputSerializer(data=request.data)
+        if not serializer.is_valid():
+            problems = [
+                f"{field}: {message}"
+                for field, messages in serializer.errors.items()
+                for message in (messages if isinstance(messages, list) else [messages])
+            ]
+            return Response(
+                {"detail": "Invalid request.", "problems": problems},
+                status=status.HTTP_400_BAD_REQUEST,
+            )
+        data = serializer.validated_data
+        run = selectors.model_run_for_robot(pk=data["run"])
+        if run is None:
+            return Response(
+                {"detail": f"No finished model run {data['run']}."},
+                status=status.HTTP_404_NOT_FOUND,
+            )
+        try:
+            result = engine_observe(
+                run=run,
+                objects=selectors.study_object_slugs_by_id(study_id=run.study_id),
+                beliefs=data.get("beliefs"),
+                utterance=data["utterance"],
+                prior=data["prior"],
+            )
+        except ModelingError as error:
+            return Response(
+                {"detail": "; ".join(error.problems), "problems": error.problems},
+                status=status.HTTP_400_BAD_REQUEST,
+            )
+        return Response({"run": run.pk, **result})

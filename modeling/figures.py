@@ -1,0 +1,203 @@
+"""The report's figures, drawn with matplotlib (Agg) as SVG, PNG or PDF bytes."""
+
+import io
+
+import matplotlib
+
+# The web app never opens a window; Agg also avoids any GUI toolkit import in worker processes.
+matplotlib.use("Agg")
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from modeling.engine.fsm import fsm_table
+from modeling.engine.report import label
+from modeling.engine.statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES
+
+FORMATS = {"svg": "image/svg+xml", "png": "image/png", "pdf": "application/pdf"}
+SHORT = {
+    "csf_uniform": "U",
+    "csf_informed": "I",
+    "fsm": "FSM",
+    "random": "RB",
+    "always_f": "Always F",
+}
+STATUS_COLOURS = {"I": "#d62728", "A": "#ff7f0e", "F": "#1f77b4"}
+BOTH, SINGLE = "#4c72b0", "#dd8452"
+# Pal et al. (2020), "Accuracy measure of each model" (in %, of 128 predictions).
+PAPER_ACCURACY = {"csf_uniform": 82.03, "csf_informed": 81.25, "fsm": 81.25, "random": 32.81}
+ROW_LABELS = [f"({s}, {l})" for s in COGNITIVE_STATUSES for l in LINGUISTIC_STATUSES]  # noqa: E741
+
+
+class UnknownFigure(LookupError):
+    """A figure name the report does not draw."""
+
+
+def figure_names(evaluation: dict) -> list[str]:
+    """Return the names of every figure of an evaluation, in report order."""
+    return ["accuracy", "comparisons", "table"] + [
+        f"trajectories-{m}" for m in sorted(evaluation["monologues"])
+    ]
+
+
+def render(evaluation: dict, name: str, fmt: str) -> bytes:
+    """Return figure name of evaluation as fmt ("svg", "png" or "pdf") bytes."""
+    if fmt not in FORMATS:
+        raise UnknownFigure(f"unknown format {fmt!r}")
+    if name == "accuracy":
+        figure = accuracy_figure(evaluation)
+    elif name == "comparisons":
+        figure = comparisons_figure(evaluation)
+    elif name == "table":
+        figure = table_figure(evaluation)
+    elif name.startswith("trajectories-") and name[13:] in evaluation["monologues"]:
+        figure = trajectories_figure(evaluation, name[13:])
+    else:
+        raise UnknownFigure(f"unknown figure {name!r}")
+    return _save(figure, fmt)
+
+
+def _save(figure: Figure, fmt: str) -> bytes:
+    """Return the figure's bytes, without dates or random ids so that equal runs give equal files."""
+    buffer = io.BytesIO()
+    metadata = {"svg": {"Date": None}, "pdf": {"CreationDate": None}, "png": {}}[fmt]
+    with matplotlib.rc_context({"svg.hashsalt": "givenness", "svg.fonttype": "none"}):
+        figure.savefig(buffer, format=fmt, metadata=metadata, bbox_inches="tight", dpi=150)
+    return buffer.getvalue()
+
+
+def accuracy_figure(evaluation: dict) -> Figure:
+    """Draw each model's accuracy with its 95% Clopper-Pearson interval, and the paper's value."""
+    models = evaluation["models"]
+    figure = Figure(figsize=(6.4, 3.4))
+    axes = figure.add_subplot()
+    values, low, high = [], [], []
+    for model in models:
+        a = evaluation["accuracy"][model]
+        value = 100 * (a["accuracy"] or 0.0)
+        ci = a["ci95"] or [0.0, 0.0]
+        values.append(value)
+        low.append(value - 100 * ci[0])
+        high.append(100 * ci[1] - value)
+    x = np.arange(len(models))
+    axes.bar(x, values, color=BOTH, width=0.6, label="this study")
+    axes.errorbar(x, values, yerr=[low, high], fmt="none", ecolor="#222", capsize=4, lw=1)
+    paper = [(k, PAPER_ACCURACY[m]) for k, m in enumerate(models) if m in PAPER_ACCURACY]
+    if paper:
+        axes.scatter(
+            [k for k, _ in paper],
+            [v for _, v in paper],
+            marker="D",
+            color="#c44e52",
+            zorder=3,
+            label="Pal et al. (2020)",
+        )
+    axes.set_xticks(x, [SHORT.get(m, m) for m in models])
+    axes.set_ylim(0, 100)
+    axes.set_ylabel("accuracy (%)")
+    axes.set_title(f"Accuracy of {evaluation['n_predictions']} predictions (95% CI)")
+    axes.legend(loc="lower left", fontsize=8, frameon=False)
+    axes.grid(axis="y", alpha=0.3)
+    return figure
+
+
+def comparisons_figure(evaluation: dict) -> Figure:
+    """Draw the paper's Figure 3: per model pair, both-correct and single-correct stacked bars."""
+    pairs = evaluation["comparisons"]
+    figure = Figure(figsize=(max(6.4, 0.75 * len(pairs) + 2), 3.8))
+    axes = figure.add_subplot()
+    x = np.arange(len(pairs))
+    width = 0.36
+    both = np.array([c["n_ss"] for c in pairs])
+    only_a = np.array([c["n_sf"] for c in pairs])
+    only_b = np.array([c["n_fs"] for c in pairs])
+    axes.bar(x - width / 2, both, width, color=BOTH, label="both correct")
+    axes.bar(x - width / 2, only_a, width, bottom=both, color=SINGLE, label="single correct")
+    axes.bar(x + width / 2, both, width, color=BOTH)
+    axes.bar(x + width / 2, only_b, width, bottom=both, color=SINGLE)
+    names = [f"{SHORT.get(c['a'], c['a'])} vs {SHORT.get(c['b'], c['b'])}" for c in pairs]
+    axes.set_xticks(x, names, rotation=45, ha="right")
+    axes.set_ylabel("# data points")
+    axes.set_title("Model pairs: left bar model a, right bar model b (cf. paper's Figure 3)")
+    axes.legend(loc="upper center", bbox_to_anchor=(0.5, -0.32), ncol=2, frameon=False)
+    axes.grid(axis="y", alpha=0.3)
+    return figure
+
+
+def _heat(axes, table: np.ndarray, counts: np.ndarray | None, title: str) -> None:
+    """Draw a 9x3 table as a heat map, each cell labelled with its probability (and count)."""
+    rows = table.reshape(9, 3)
+    image = axes.imshow(rows, cmap="Blues", vmin=0, vmax=1, aspect="auto")
+    for i in range(9):
+        for j in range(3):
+            text = f"{rows[i, j]:.2f}"
+            if counts is not None:
+                text += f"\n({counts.reshape(9, 3)[i, j]:.4g})"
+            colour = "white" if rows[i, j] > 0.6 else "#222"
+            axes.text(j, i, text, ha="center", va="center", fontsize=7, color=colour)
+    axes.set_xticks(range(3), [f"S_t = {s}" for s in COGNITIVE_STATUSES])
+    axes.set_yticks(range(9), [f"S_t-1, L_t = {r}" for r in ROW_LABELS])
+    axes.set_title(title, fontsize=10)
+    return image
+
+
+def table_figure(evaluation: dict) -> Figure:
+    """Draw the trained 9x3 table with its raw counts beside the FSM's one-hot table."""
+    figure = Figure(figsize=(8.6, 4.8))
+    left, right = figure.subplots(1, 2, gridspec_kw={"width_ratios": [1, 1]})
+    table = np.asarray(evaluation["table"])
+    counts = np.asarray(evaluation["counts"])
+    alpha = evaluation["options"]["alpha"]
+    _heat(left, table, counts, f"Trained CSF table (alpha = {alpha:g}); counts in brackets")
+    variant = evaluation["options"]["fsm"]
+    image = _heat(right, fsm_table(variant), None, f"FSM {variant} table")
+    right.set_yticklabels([])
+    figure.colorbar(image, ax=[left, right], shrink=0.8, label="p(S_t | S_t-1, L_t)")
+    return figure
+
+
+def trajectories_figure(evaluation: dict, monologue: str, model: str = "csf_uniform") -> Figure:
+    """Draw, per object of a monologue, the model's beliefs by utterance against the crowd's shares."""
+    objects = evaluation["objects"]
+    length = evaluation["monologues"][monologue]
+    records = {
+        (p["object"], p["utterance"]): p
+        for p in evaluation["predictions"]
+        if p["monologue"] == monologue
+    }
+    columns = 4
+    rows = -(-len(objects) // columns)
+    figure = Figure(figsize=(2.6 * columns, 2.1 * rows + 0.6))
+    grid = figure.subplots(rows, columns, squeeze=False, sharex=True, sharey=True)
+    steps = np.arange(1, length + 1)
+    for k, obj in enumerate(objects):
+        axes = grid[k // columns][k % columns]
+        for s, status in enumerate(COGNITIVE_STATUSES):
+            belief = [
+                records[(obj, t)]["beliefs"][model][s] if (obj, t) in records else np.nan
+                for t in steps
+            ]
+            crowd = [
+                records[(obj, t)]["crowd"][s] / max(1, records[(obj, t)]["n_responses"])
+                if (obj, t) in records
+                else np.nan
+                for t in steps
+            ]
+            colour = STATUS_COLOURS[status]
+            axes.plot(steps, belief, "-", color=colour, lw=1.6, label=f"belief {status}")
+            axes.plot(steps, crowd, "o", color=colour, ms=4, mfc="none", label=f"crowd {status}")
+        axes.set_title(obj, fontsize=9)
+        axes.set_ylim(-0.05, 1.05)
+        axes.set_xticks(steps)
+        axes.grid(alpha=0.3)
+    for k in range(len(objects), rows * columns):
+        grid[k // columns][k % columns].set_visible(False)
+    handles, labels = grid[0][0].get_legend_handles_labels()
+    figure.legend(handles, labels, loc="lower center", ncol=6, fontsize=8, frameon=False)
+    figure.suptitle(
+        f"Monologue {monologue}: {label(model)} beliefs (lines) vs crowd answer shares (circles)",
+        fontsize=10,
+    )
+    figure.supxlabel("utterance", fontsize=9, y=0.06)
+    figure.subplots_adjust(bottom=0.2)
+    return figure

@@ -1,0 +1,437 @@
+"""A run's evaluation as report context, CSV tables, model.json and a self-contained HTML file."""
+
+import re
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from django.contrib.staticfiles import finders
+from django.template.loader import render_to_string
+from django.utils.safestring import mark_safe
+
+from modeling import figures
+from modeling.engine.filter import INFORMED_PRIOR, UNIFORM_PRIOR, CognitiveStatusFilter
+from modeling.engine.fsm import fsm_table
+from modeling.engine.io import predictions_frame, table_frame
+from modeling.engine.report import label
+from modeling.engine.statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES
+from modeling.models import ModelRun
+
+# Pal et al. (2020), as printed in reference/cognitive-status-filtering-paper.tex: "Accuracy
+# measure of each model" (of 128 predictions), "Contingency Table entries for model pairs",
+# "McNemar's Test statistic and p-values", and the annotators' Fleiss kappa (a footnote).
+PAPER_CORRECT = {"csf_uniform": 105, "csf_informed": 104, "fsm": 104, "random": 42}
+PAPER_N = 128
+PAPER_COMPARISONS = {
+    ("csf_uniform", "csf_informed"): (104, 1, 0, 23, "0.000", "1.000"),
+    ("csf_uniform", "fsm"): (89, 16, 15, 8, "0.000", "1.000"),
+    ("csf_uniform", "random"): (34, 71, 8, 15, "48.658", "<0.0001"),
+    ("csf_informed", "fsm"): (89, 15, 15, 9, "0.033", "0.8551"),
+    ("csf_informed", "random"): (33, 71, 9, 15, "46.513", "<0.0001"),
+    ("fsm", "random"): (34, 70, 8, 16, "47.705", "<0.0001"),
+}
+PAPER_KAPPA = 0.37
+PRIORS = {"uniform": UNIFORM_PRIOR, "informed": INFORMED_PRIOR}
+CSV_TABLES = (
+    "accuracy",
+    "comparisons",
+    "table",
+    "predictions",
+    "confusion",
+    "per_status",
+    "by_utterance",
+    "by_linguistic",
+    "bootstrap",
+)
+
+
+def _percent(value: float | None) -> str:
+    return "n/a" if value is None else f"{100 * value:.2f}"
+
+
+def _p(value: float | None) -> str:
+    if value is None:
+        return "n/a"
+    return "<0.0001" if value < 1e-4 else f"{value:.4f}"
+
+
+def accuracy_rows(evaluation: dict) -> list[dict]:
+    """Return one row per model: correct/n, accuracy and both intervals, and the paper's value."""
+    bootstrap = evaluation.get("bootstrap", {}).get("accuracy", {})
+    rows = []
+    for model in evaluation["models"]:
+        a = evaluation["accuracy"][model]
+        ci = a["ci95"]
+        boot = bootstrap.get(model)
+        paper = PAPER_CORRECT.get(model)
+        rows.append(
+            {
+                "model": model,
+                "label": label(model),
+                "correct": a["correct"],
+                "n": a["n"],
+                "accuracy": _percent(a["accuracy"]),
+                "ci": "n/a" if ci is None else f"{_percent(ci[0])} to {_percent(ci[1])}",
+                "bootstrap": "n/a" if not boot else f"{_percent(boot[0])} to {_percent(boot[1])}",
+                "paper": None
+                if paper is None
+                else f"{100 * paper / PAPER_N:.2f} ({paper}/{PAPER_N})",
+            }
+        )
+    return rows
+
+
+def comparison_rows(evaluation: dict) -> list[dict]:
+    """Return one row per model pair with counts, McNemar statistics and the paper's values."""
+    rows = []
+    for c in evaluation["comparisons"]:
+        paper = PAPER_COMPARISONS.get((c["a"], c["b"]))
+        rows.append(
+            {
+                "a": label(c["a"]),
+                "b": label(c["b"]),
+                "n_ss": c["n_ss"],
+                "n_sf": c["n_sf"],
+                "n_fs": c["n_fs"],
+                "n_ff": c["n_ff"],
+                "chi2": f"{c['chi2']:.3f}",
+                "p": _p(c["p"]),
+                "p_exact": _p(c["p_exact"]),
+                "p_exact_holm": _p(c["p_exact_holm"]),
+                "paper_counts": None if paper is None else " / ".join(map(str, paper[:4])),
+                "paper_test": None if paper is None else f"{paper[4]}, p {paper[5]}",
+            }
+        )
+    return rows
+
+
+def _shade(value: float) -> int:
+    """Return the heat-map class index 0..10 of a probability."""
+    return round(10 * min(1.0, max(0.0, value)))
+
+
+def table_rows(evaluation: dict) -> list[dict]:
+    """Return the paper's 9x3 layout of the trained table, its counts and the FSM's table."""
+    table = np.asarray(evaluation["table"])
+    counts = np.asarray(evaluation["counts"])
+    fsm = fsm_table(evaluation["options"]["fsm"])
+    rows = []
+    for i, previous in enumerate(COGNITIVE_STATUSES):
+        for j, linguistic in enumerate(LINGUISTIC_STATUSES):
+            rows.append(
+                {
+                    "label": f"({previous}, {linguistic})",
+                    "cells": [
+                        {
+                            "p": f"{table[i, j, k]:.3f}",
+                            "count": f"{counts[i, j, k]:.1f}",
+                            "shade": _shade(table[i, j, k]),
+                        }
+                        for k in range(3)
+                    ],
+                    "total": f"{counts[i, j].sum():.1f}",
+                    "fsm": [
+                        {"p": f"{fsm[i, j, k]:.0f}", "shade": _shade(fsm[i, j, k])}
+                        for k in range(3)
+                    ],
+                }
+            )
+    return rows
+
+
+def extras(evaluation: dict) -> dict[str, Any]:
+    """Return the sections beyond the paper: confusion, F1, scores, breakdowns."""
+    models = evaluation["models"]
+    confusion = [
+        {
+            "label": label(m),
+            "rows": [
+                {"truth": s, "cells": evaluation["confusion"]["matrices"][m][k]}
+                for k, s in enumerate(COGNITIVE_STATUSES)
+            ],
+        }
+        for m in models
+    ]
+    per_status = [
+        {
+            "label": label(m),
+            "cells": [
+                {
+                    key: f"{evaluation['per_status'][m][s][key]:.2f}"
+                    for key in ("precision", "recall", "f1")
+                }
+                | {"support": evaluation["per_status"][m][s]["support"]}
+                for s in COGNITIVE_STATUSES
+            ],
+            "macro_f1": f"{evaluation['macro_f1'][m]:.3f}",
+        }
+        for m in models
+    ]
+    scores = evaluation["probabilistic"]
+    probabilistic = [
+        {
+            "label": label(m),
+            "values": [
+                f"{scores['scores'][m][key]:.3f}"
+                for key in ("log_loss_majority", "log_loss_crowd", "brier_majority", "brier_crowd")
+            ],
+        }
+        for m in models
+    ]
+    utterances = [row["utterance"] for row in evaluation["accuracy_by_utterance"][models[0]]]
+    by_utterance = [
+        {
+            "label": label(m),
+            "cells": [
+                f"{_percent(row['accuracy'])} ({row['n']})"
+                for row in evaluation["accuracy_by_utterance"][m]
+            ],
+        }
+        for m in models
+    ]
+    by_linguistic = [
+        {
+            "label": label(m),
+            "cells": [
+                f"{_percent(evaluation['accuracy_by_linguistic'][m][s]['accuracy'])} "
+                f"({evaluation['accuracy_by_linguistic'][m][s]['n']})"
+                for s in LINGUISTIC_STATUSES
+            ],
+        }
+        for m in models
+    ]
+    boot = evaluation["bootstrap"]
+    differences = [
+        {
+            "a": label(d["a"]),
+            "b": label(d["b"]),
+            "ci": f"{_percent(d['ci95'][0])} to {_percent(d['ci95'][1])}",
+        }
+        for d in boot.get("difference", [])
+    ]
+    return {
+        "confusion": confusion,
+        "per_status": per_status,
+        "probabilistic": probabilistic,
+        "epsilon": scores["epsilon"],
+        "utterances": utterances,
+        "by_utterance": by_utterance,
+        "by_linguistic": by_linguistic,
+        "bootstrap": boot,
+        "differences": differences,
+    }
+
+
+def prediction_rows(evaluation: dict) -> list[dict]:
+    """Return the per-prediction table: truth, crowd counts, each model's status and belief."""
+    models = evaluation["models"]
+    rows = []
+    for p in evaluation["predictions"]:
+        rows.append(
+            {
+                "monologue": p["monologue"],
+                "object": p["object"],
+                "utterance": p["utterance"],
+                "truth": p["truth"],
+                "crowd": "/".join(str(c) for c in p["crowd"]),
+                "linguistic": "/".join(f"{v:.2f}" for v in p["linguistic"]),
+                "models": [
+                    {
+                        "model": m,
+                        "predicted": p["predicted"][m],
+                        "correct": p["predicted"][m] == p["truth"],
+                        "belief": "/".join(f"{v:.2f}" for v in p["beliefs"][m]),
+                    }
+                    for m in models
+                ],
+                "wrong": " ".join(m for m in models if p["predicted"][m] != p["truth"]),
+            }
+        )
+    return rows
+
+
+def report_context(run: ModelRun) -> dict[str, Any]:
+    """Return everything the report templates show for a finished run."""
+    evaluation = run.evaluation
+    return {
+        "run": run,
+        "evaluation": evaluation,
+        "models": [{"model": m, "label": label(m)} for m in evaluation["models"]],
+        "accuracy": accuracy_rows(evaluation),
+        "comparisons": comparison_rows(evaluation),
+        "table": table_rows(evaluation),
+        "extras": extras(evaluation),
+        "predictions": prediction_rows(evaluation),
+        "monologues": sorted(evaluation["monologues"]),
+        "objects": evaluation["objects"],
+        "statuses": COGNITIVE_STATUSES,
+        "linguistic_statuses": LINGUISTIC_STATUSES,
+        "figures": _figure_slots(evaluation),
+        "csv_tables": CSV_TABLES,
+        "paper_kappa": PAPER_KAPPA,
+    }
+
+
+def _figure_slots(evaluation: dict, inline: bool = False) -> dict[str, Any]:
+    """Return the report's figures by section; with inline, each carries its SVG markup."""
+
+    def slot(name: str, title: str) -> dict[str, Any]:
+        svg = _inline_svg(figures.render(evaluation, name, "svg")) if inline else None
+        return {"name": name, "title": title, "svg": None if svg is None else mark_safe(svg)}
+
+    return {
+        "accuracy": slot("accuracy", "Accuracy with 95% intervals"),
+        "comparisons": slot("comparisons", "Both-correct and single-correct counts per pair"),
+        "table": slot("table", "Trained table and FSM table"),
+        "trajectories": [
+            slot(f"trajectories-{m}", f"Belief trajectories, monologue {m}")
+            for m in sorted(evaluation["monologues"])
+        ],
+    }
+
+
+def csv_table(evaluation: dict, name: str) -> str:
+    """Return report table name as CSV text."""
+    models = evaluation["models"]
+    if name == "predictions":
+        frame = predictions_frame(evaluation)
+    elif name == "table":
+        frame = table_frame(evaluation)
+    elif name == "comparisons":
+        frame = pd.DataFrame(evaluation["comparisons"])
+    elif name == "accuracy":
+        boot = evaluation["bootstrap"].get("accuracy", {})
+        frame = pd.DataFrame(
+            [
+                {
+                    "model": m,
+                    "correct": evaluation["accuracy"][m]["correct"],
+                    "n": evaluation["accuracy"][m]["n"],
+                    "accuracy": evaluation["accuracy"][m]["accuracy"],
+                    "ci95_low": (evaluation["accuracy"][m]["ci95"] or [None, None])[0],
+                    "ci95_high": (evaluation["accuracy"][m]["ci95"] or [None, None])[1],
+                    "bootstrap_low": boot.get(m, [None, None])[0],
+                    "bootstrap_high": boot.get(m, [None, None])[1],
+                    "paper_correct": PAPER_CORRECT.get(m),
+                    "paper_n": PAPER_N if m in PAPER_CORRECT else None,
+                }
+                for m in models
+            ]
+        ).astype({"paper_correct": "Int64", "paper_n": "Int64"})
+    elif name == "confusion":
+        frame = pd.DataFrame(
+            [
+                {"model": m, "truth": s}
+                | dict(
+                    zip(COGNITIVE_STATUSES, evaluation["confusion"]["matrices"][m][k], strict=True)
+                )
+                for m in models
+                for k, s in enumerate(COGNITIVE_STATUSES)
+            ]
+        )
+    elif name == "per_status":
+        frame = pd.DataFrame(
+            [
+                {"model": m, "status": s, **evaluation["per_status"][m][s]}
+                for m in models
+                for s in COGNITIVE_STATUSES
+            ]
+        )
+    elif name == "by_utterance":
+        frame = pd.DataFrame(
+            [{"model": m, **row} for m in models for row in evaluation["accuracy_by_utterance"][m]]
+        ).drop(columns=["ci95"])
+    elif name == "by_linguistic":
+        frame = pd.DataFrame(
+            [
+                {"model": m, "linguistic": s, **evaluation["accuracy_by_linguistic"][m][s]}
+                for m in models
+                for s in LINGUISTIC_STATUSES
+            ]
+        ).drop(columns=["ci95"])
+    elif name == "bootstrap":
+        boot = evaluation["bootstrap"]
+        frame = pd.DataFrame(
+            [{"a": m, "b": "", "low": v[0], "high": v[1]} for m, v in boot["accuracy"].items()]
+            + [
+                {"a": d["a"], "b": d["b"], "low": d["ci95"][0], "high": d["ci95"][1]}
+                for d in boot["difference"]
+            ],
+            columns=["a", "b", "low", "high"],
+        )
+    else:
+        raise LookupError(f"unknown table {name!r}")
+    return frame.to_csv(index=False)
+
+
+def model_dict(run: ModelRun, prior: str = "uniform") -> dict:
+    """Return the run's trained filter as the engine's model.json (to_dict), with the given prior."""
+    estimator = CognitiveStatusFilter.from_table(
+        run.table, prior=PRIORS[prior], counts=run.counts, alpha=run.alpha
+    )
+    return estimator.to_dict()
+
+
+def _inline_svg(data: bytes) -> str:
+    """Return SVG bytes without their XML prolog, ready to sit inside an HTML page."""
+    text = data.decode("utf-8")
+    return text[text.index("<svg") :]
+
+
+def _static_text(path: str) -> str:
+    found = finders.find(path)
+    with open(found, encoding="utf-8") as handle:
+        return handle.read()
+
+
+def standalone_html(run: ModelRun) -> str:
+    """Return the whole report as one HTML file: styles, script and figures inlined."""
+    context = report_context(run)
+    context["figures"] = _figure_slots(context["evaluation"], inline=True)
+    context["standalone"] = True
+    context["inline_css"] = mark_safe(
+        _static_text("site.css") + "\n" + _static_text("modeling/modeling.css")
+    )
+    script = _static_text("modeling/predictions.js")
+    # The module ends with its own start-up call; a closing tag inside it would end the script.
+    context["inline_js"] = mark_safe(re.sub(r"</(script)", r"<\\/\1", script, flags=re.I))
+    return render_to_string("modeling/report_standalone.html", context)
+
+
+def compare_context(run_a: ModelRun, run_b: ModelRun) -> dict[str, Any]:
+    """Return two runs' accuracy, comparisons and tables side by side."""
+    a, b = run_a.evaluation, run_b.evaluation
+    accuracy = []
+    for row_a, row_b in zip(accuracy_rows(a), accuracy_rows(b), strict=False):
+        difference = None
+        if (
+            a["accuracy"][row_a["model"]]["accuracy"] is not None
+            and row_a["model"] == row_b["model"]
+        ):
+            difference = 100 * (
+                b["accuracy"][row_b["model"]]["accuracy"]
+                - a["accuracy"][row_a["model"]]["accuracy"]
+            )
+        accuracy.append(
+            {
+                "a": row_a,
+                "b": row_b,
+                "difference": None if difference is None else f"{difference:+.2f}",
+            }
+        )
+    options = [
+        {"name": key, "a": a["options"].get(key), "b": b["options"].get(key)}
+        for key in sorted(set(a["options"]) | set(b["options"]))
+    ] + [
+        {"name": "linguistic source", "a": run_a.source, "b": run_b.source},
+        {"name": "data fingerprint", "a": run_a.fingerprint[:12], "b": run_b.fingerprint[:12]},
+    ]
+    return {
+        "run_a": run_a,
+        "run_b": run_b,
+        "options": options,
+        "accuracy": accuracy,
+        "comparisons": list(zip(comparison_rows(a), comparison_rows(b), strict=False)),
+        "tables": list(zip(table_rows(a), table_rows(b), strict=True)),
+        "statuses": COGNITIVE_STATUSES,
+    }

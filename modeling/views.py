@@ -1,0 +1,159 @@
+"""Researchers' pages of modeling: a study's runs, starting one, the report and its downloads."""
+
+from django.http import Http404, HttpRequest, HttpResponse, JsonResponse
+from django.shortcuts import get_object_or_404, redirect, render
+from django.views.decorators.http import require_GET, require_POST
+
+from modeling import figures, reports, selectors
+from modeling.forms import CompareForm, ModelRunForm
+from modeling.models import ModelRun
+from modeling.services import ModelingError, model_run_create
+from studies.models import Study
+from studies.roles import researcher_required
+
+# A run never changes, so its files may be cached for as long as the browser likes.
+IMMUTABLE = "private, max-age=31536000, immutable"
+
+
+def _study_page(
+    request: HttpRequest, study: Study, form: ModelRunForm, problems=()
+) -> HttpResponse:
+    runs = list(selectors.model_runs_for_study(study=study))
+    finished = [run for run in runs if run.is_finished]
+    compare = CompareForm(
+        runs=finished,
+        initial={"a": finished[1].pk, "b": finished[0].pk} if len(finished) > 1 else None,
+    )
+    return render(
+        request,
+        "modeling/study.html",
+        {
+            "study": study,
+            "form": form,
+            "problems": problems,
+            "runs": runs,
+            "compare_form": compare,
+            "can_compare": len(finished) > 1,
+        },
+        status=400 if problems or form.errors else 200,
+    )
+
+
+@researcher_required
+@require_GET
+def study_modeling(request: HttpRequest, slug: str) -> HttpResponse:
+    """List the study's model runs with the form that starts a new one."""
+    study = get_object_or_404(Study, slug=slug)
+    return _study_page(request, study, ModelRunForm())
+
+
+@researcher_required
+@require_POST
+def run_create(request: HttpRequest, slug: str) -> HttpResponse:
+    """Train and evaluate the study's current data, then show the report (or the problems)."""
+    study = get_object_or_404(Study, slug=slug)
+    form = ModelRunForm(request.POST)
+    if not form.is_valid():
+        return _study_page(request, study, form)
+    try:
+        run = model_run_create(study=study, user=request.user, **form.cleaned_data)
+    except ModelingError as error:
+        return _study_page(request, study, form, error.problems)
+    return redirect(run)
+
+
+def _run(slug: str, pk: int, *, finished: bool = True) -> ModelRun:
+    study = get_object_or_404(Study, slug=slug)
+    run = selectors.model_run_get(study=study, pk=pk)
+    if run is None or (finished and not run.is_finished):
+        raise Http404("No such finished model run.")
+    return run
+
+
+@researcher_required
+@require_GET
+def report(request: HttpRequest, slug: str, pk: int) -> HttpResponse:
+    """Show a run's report, or the problems of a failed run."""
+    run = _run(slug, pk, finished=False)
+    if not run.is_finished:
+        return render(request, "modeling/run_failed.html", {"run": run, "study": run.study})
+    return render(request, "modeling/report.html", reports.report_context(run))
+
+
+@researcher_required
+@require_GET
+def report_download(request: HttpRequest, slug: str, pk: int) -> HttpResponse:
+    """Download the report as one self-contained HTML file."""
+    run = _run(slug, pk)
+    response = HttpResponse(reports.standalone_html(run), content_type="text/html; charset=utf-8")
+    response["Content-Disposition"] = f'attachment; filename="{slug}-run-{pk}-report.html"'
+    response["Cache-Control"] = IMMUTABLE
+    return response
+
+
+@researcher_required
+@require_GET
+def figure(request: HttpRequest, slug: str, pk: int, name: str, fmt: str) -> HttpResponse:
+    """Return one of the report's figures as SVG, PNG or PDF."""
+    run = _run(slug, pk)
+    try:
+        data = figures.render(run.evaluation, name, fmt)
+    except figures.UnknownFigure as error:
+        raise Http404(str(error)) from None
+    response = HttpResponse(data, content_type=figures.FORMATS[fmt])
+    if request.GET.get("download"):
+        response["Content-Disposition"] = f'attachment; filename="{slug}-run-{pk}-{name}.{fmt}"'
+    response["Cache-Control"] = IMMUTABLE
+    return response
+
+
+@researcher_required
+@require_GET
+def table_csv(request: HttpRequest, slug: str, pk: int, name: str) -> HttpResponse:
+    """Return one of the report's tables as CSV."""
+    run = _run(slug, pk)
+    if name not in reports.CSV_TABLES:
+        raise Http404(f"unknown table {name!r}")
+    response = HttpResponse(
+        reports.csv_table(run.evaluation, name), content_type="text/csv; charset=utf-8"
+    )
+    response["Content-Disposition"] = f'attachment; filename="{slug}-run-{pk}-{name}.csv"'
+    return response
+
+
+@researcher_required
+@require_GET
+def evaluation_json(request: HttpRequest, slug: str, pk: int) -> HttpResponse:
+    """Return the run's evaluation.json exactly as the engine wrote it."""
+    run = _run(slug, pk)
+    response = HttpResponse(run.evaluation_json, content_type="application/json")
+    response["Content-Disposition"] = f'attachment; filename="{slug}-run-{pk}-evaluation.json"'
+    return response
+
+
+@researcher_required
+@require_GET
+def model_json(request: HttpRequest, slug: str, pk: int) -> HttpResponse:
+    """Return the trained filter as model.json (uniform prior, or ?prior=informed)."""
+    run = _run(slug, pk)
+    prior = request.GET.get("prior", "uniform")
+    if prior not in reports.PRIORS:
+        return JsonResponse({"detail": "prior must be 'uniform' or 'informed'."}, status=400)
+    response = JsonResponse(reports.model_dict(run, prior), json_dumps_params={"indent": 1})
+    response["Content-Disposition"] = f'attachment; filename="{slug}-run-{pk}-model.json"'
+    return response
+
+
+@researcher_required
+@require_GET
+def compare(request: HttpRequest, slug: str) -> HttpResponse:
+    """Show two finished runs of the study side by side."""
+    study = get_object_or_404(Study, slug=slug)
+    runs = [run for run in selectors.model_runs_for_study(study=study) if run.is_finished]
+    form = CompareForm(request.GET, runs=runs)
+    if not form.is_valid():
+        return render(request, "modeling/compare.html", {"study": study, "form": form}, status=400)
+    run_a = selectors.model_run_get(study=study, pk=form.cleaned_data["a"])
+    run_b = selectors.model_run_get(study=study, pk=form.cleaned_data["b"])
+    context = reports.compare_context(run_a, run_b) | {"study": study, "form": form}
+    return render(request, "modeling/compare.html", context)
