@@ -95,7 +95,7 @@ class MonologueMentionsApi(APIView):
 class MentionCreateApi(APIView):
     permission_classes = [IsAnnotator]
 
-    class InputSerializer(serializers.Serializer):
+    class MentionCreateInputSerializer(serializers.Serializer):
         utterance = serializers.IntegerField()
         start = serializers.IntegerField()
         end = serializers.IntegerField()
@@ -103,18 +103,18 @@ class MentionCreateApi(APIView):
         objects = serializers.ListField(child=serializers.IntegerField(), allow_empty=True)
         is_topic = serializers.BooleanField(default=False)
 
-    class OutputSerializer(serializers.Serializer):
+    class MentionChangeOutputSerializer(serializers.Serializer):
         mention = MentionOutputSerializer()
         can_undo = serializers.IntegerField()
         can_redo = serializers.IntegerField()
 
     @extend_schema(
         summary="Underline a span of an utterance and link it to scene objects",
-        request=InputSerializer,
-        responses={201: OutputSerializer, 400: ERROR, 404: ERROR},
+        request=MentionCreateInputSerializer,
+        responses={201: MentionChangeOutputSerializer, 400: ERROR, 404: ERROR},
     )
     def post(self, request: Request) -> Response:
-        data = self.InputSerializer(data=request.data)
+        data = self.MentionCreateInputSerializer(data=request.data)
         data.is_valid(raise_exception=True)
         values = data.validated_data
         utterance = get_object_or_404(
@@ -142,7 +142,7 @@ class MentionCreateApi(APIView):
 class MentionDetailApi(APIView):
     permission_classes = [IsAnnotator]
 
-    class UpdateSerializer(serializers.Serializer):
+    class MentionUpdateInputSerializer(serializers.Serializer):
         objects = serializers.ListField(child=serializers.IntegerField(), required=False)
         is_topic = serializers.BooleanField(required=False)
 
@@ -156,12 +156,12 @@ class MentionDetailApi(APIView):
 
     @extend_schema(
         summary="Relink a mention and/or toggle its topic flag",
-        request=UpdateSerializer,
-        responses={200: MentionCreateApi.OutputSerializer, 400: ERROR, 404: ERROR},
+        request=MentionUpdateInputSerializer,
+        responses={200: MentionCreateApi.MentionChangeOutputSerializer, 400: ERROR, 404: ERROR},
     )
     def patch(self, request: Request, pk: int) -> Response:
         mention = self._own(request, pk)
-        data = self.UpdateSerializer(data=request.data)
+        data = self.MentionUpdateInputSerializer(data=request.data)
         data.is_valid(raise_exception=True)
         values = data.validated_data
         mention = _service(
@@ -249,14 +249,14 @@ class MonologueSubmitApi(APIView):
 class AdjudicationApi(APIView):
     permission_classes = [IsResearcher]
 
-    class InputSerializer(serializers.Serializer):
+    class AdjudicationInputSerializer(serializers.Serializer):
         monologue = serializers.SlugField()
         utterance = serializers.IntegerField(min_value=1)
         object = serializers.SlugField()
         status = serializers.ChoiceField(choices=["", "N", "M", "T"], allow_blank=True)
         note = serializers.CharField(required=False, allow_blank=True, max_length=200)
 
-    class OutputSerializer(serializers.Serializer):
+    class AdjudicationOutputSerializer(serializers.Serializer):
         monologue = serializers.CharField()
         utterance = serializers.IntegerField()
         object = serializers.CharField()
@@ -266,12 +266,12 @@ class AdjudicationApi(APIView):
 
     @extend_schema(
         summary="Set (or, with an empty status, withdraw) the gold status of an item",
-        request=InputSerializer,
-        responses={201: OutputSerializer, 400: ERROR, 404: ERROR},
+        request=AdjudicationInputSerializer,
+        responses={201: AdjudicationOutputSerializer, 400: ERROR, 404: ERROR},
     )
     def post(self, request: Request, slug: str) -> Response:
         study = get_object_or_404(Study, slug=slug)
-        data = self.InputSerializer(data=request.data)
+        data = self.AdjudicationInputSerializer(data=request.data)
         data.is_valid(raise_exception=True)
         values = data.validated_data
         utterance = get_object_or_404(

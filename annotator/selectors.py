@@ -30,7 +30,8 @@ STATE_LABELS = {
 def annotation_settings_for(*, study: Study) -> AnnotationSettings:
     """Return the study's annotation settings (the defaults when none are stored)."""
     found = AnnotationSettings.objects.filter(study=study).first()
-    return found or AnnotationSettings(study=study)
+    # study_id, not study: an unsaved instance must not become study.annotation_settings.
+    return found or AnnotationSettings(study_id=study.id)
 
 
 def annotator_users() -> QuerySet:

@@ -26,3 +26,17 @@ def small_study(db):
 @pytest.fixture
 def other_annotator(db):
     return AnnotatorFactory()
+
+
+@pytest.fixture
+def annotated_demo(demo_study, settings):
+    """Return the demo study with the demo accounts and only this app's demo annotations."""
+    import io
+
+    from annotator.demo import seed_demo
+    from studies.demo_accounts import demo_accounts_create
+
+    settings.DEBUG = True
+    demo_accounts_create()
+    seed_demo(study=demo_study, stdout=io.StringIO())
+    return demo_study

@@ -1,7 +1,8 @@
 """The demo annotations: loaded by seed_demo, idempotent, plausible."""
 
+import io
+
 import pytest
-from django.core.management import call_command
 
 from annotator.demo import demo_annotations, seed_demo, span_offsets
 from annotator.models import Mention, Submission
@@ -16,7 +17,7 @@ def test_span_offsets_finds_whole_words_only():
         span_offsets(text, "it", 3)
 
 
-def test_seed_demo_annotates_all_sixteen_utterances_and_submits(seeded_demo):
+def test_seed_demo_annotates_all_sixteen_utterances_and_submits(annotated_demo):
     for username in ("annotator1", "annotator2", "annotator3"):
         assert (
             Submission.objects.filter(
@@ -30,7 +31,7 @@ def test_seed_demo_annotates_all_sixteen_utterances_and_submits(seeded_demo):
             )
         )
         assert len(orders) == 16
-    table = linguistic_table(study=seeded_demo)
+    table = linguistic_table(study=annotated_demo)
     assert len(table) == 16 * 8
     # m1 utterance 2: two annotators marked two topics, so "it" and the connection split T.
     row = table[(table.monologue == "m1") & (table.utterance == 2) & (table.object == "tube-1")]
@@ -39,11 +40,11 @@ def test_seed_demo_annotates_all_sixteen_utterances_and_submits(seeded_demo):
     ]
 
 
-def test_seed_demo_twice_changes_nothing(seeded_demo):
+def test_seed_demo_twice_changes_nothing(annotated_demo):
     before = sorted(
         Mention.objects.values_list("annotator__username", "utterance_id", "start", "end")
     )
-    call_command("seed_demo", stdout=open("/dev/null", "w"))  # noqa: SIM115
+    seed_demo(study=annotated_demo, stdout=io.StringIO())
     after = sorted(
         Mention.objects.values_list("annotator__username", "utterance_id", "start", "end")
     )

@@ -1,0 +1,42 @@
+"""Write a study's annotations.csv, linguistic.csv and agreement.json into a folder."""
+
+from pathlib import Path
+
+from django.core.management.base import BaseCommand, CommandError
+
+from annotator import exports
+from studies.models import Study
+
+
+class Command(BaseCommand):
+    help = (
+        "Write annotations.csv (one row per submitted mention), linguistic.csv (the engine's "
+        "utterance x object N/M/T table) and agreement.json of study SLUG into DIR."
+    )
+
+    def add_arguments(self, parser):
+        parser.add_argument("slug")
+        parser.add_argument("directory", type=Path)
+        parser.add_argument(
+            "--source",
+            choices=["mean", "gold"],
+            default="gold",
+            help="linguistic.csv from the annotators' mean only, or with adjudicated gold "
+            "replacing it where set (default).",
+        )
+
+    def handle(self, *args, slug, directory, source, **options):
+        study = Study.objects.filter(slug=slug).first()
+        if study is None:
+            raise CommandError(f"No study with slug {slug!r}.")
+        directory.mkdir(parents=True, exist_ok=True)
+        with open(directory / "annotations.csv", "w", encoding="utf-8", newline="") as out:
+            n_mentions = exports.write_annotations_csv(study=study, out=out)
+        with open(directory / "linguistic.csv", "w", encoding="utf-8", newline="") as out:
+            n_rows = exports.write_linguistic_csv(study=study, out=out, source=source)
+        with open(directory / "agreement.json", "w", encoding="utf-8") as out:
+            exports.write_agreement_json(study=study, out=out)
+        self.stdout.write(
+            f"Wrote {n_mentions} mentions, {n_rows} linguistic rows ({source}) and the "
+            f"agreement figures to {directory}."
+        )

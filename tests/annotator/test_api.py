@@ -1,0 +1,200 @@
+"""The annotation API: shapes, every validation rule as a 400, roles and blindness."""
+
+import pytest
+from django.urls import reverse
+from rest_framework.test import APIClient
+
+from annotator import services
+from annotator.models import Mention
+from tests.annotator.factories import MentionFactory
+from tests.factories import UserFactory
+
+CREATE = "/api/annotator/mentions/"
+
+
+def client_for(user=None, csrf=False):
+    client = APIClient(enforce_csrf_checks=csrf)
+    if user:
+        client.force_login(user)
+    return client
+
+
+def body(s, start=5, end=13, **kw):
+    text = kw.pop("text", s["u1"].text[start:end])
+    return {
+        "utterance": s["u1"].id,
+        "start": start,
+        "end": end,
+        "text": text,
+        "objects": [s["tube"].id],
+        **kw,
+    }
+
+
+def test_create_relink_topic_delete_and_list(small_study, annotator):
+    client = client_for(annotator)
+    response = client.post(CREATE, body(small_study), format="json")
+    assert response.status_code == 201, response.content
+    mention = response.json()["mention"]
+    assert mention["text"] == "the tube" and mention["objects"] == [small_study["tube"].id]
+    assert response.json()["can_undo"] == 1
+    url = f"/api/annotator/mentions/{mention['id']}/"
+    response = client.patch(
+        url, {"is_topic": True, "objects": [small_study["box"].id]}, format="json"
+    )
+    assert response.status_code == 200
+    assert response.json()["mention"]["is_topic"] is True
+    listing = client.get(
+        f"/api/annotator/monologues/{small_study['monologue'].id}/mentions/"
+    ).json()
+    assert listing["state"] == "in_progress"
+    assert [m["objects"] for m in listing["mentions"]] == [[small_study["box"].id]]
+    assert client.delete(url).status_code == 204
+    assert Mention.objects.count() == 0
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"start": -1, "text": "x"}, "outside the text"),
+        ({"end": 99, "text": "x"}, "outside the text"),
+        ({"start": 9, "end": 5, "text": "x"}, "must start before it ends"),
+        ({"text": "the tubes"}, "not 'the tubes'"),
+        ({"objects": []}, "at least one object"),
+        ({"objects": [987654]}, "Unknown object"),
+        ({"start": 9, "end": 17, "text": "tube and"}, "overlaps 'the tube' partly"),
+    ],
+)
+def test_create_rejections_are_400_with_a_message_and_change_nothing(
+    small_study, annotator, changes, message
+):
+    client = client_for(annotator)
+    assert client.post(CREATE, body(small_study), format="json").status_code == 201
+    response = client.post(CREATE, {**body(small_study), **changes}, format="json")
+    assert response.status_code == 400
+    assert message in response.json()["detail"]
+    assert Mention.objects.count() == 1
+
+
+def test_create_with_malformed_fields_is_400(small_study, annotator):
+    response = client_for(annotator).post(
+        CREATE, {"utterance": "one", "start": "x", "objects": "tube"}, format="json"
+    )
+    assert response.status_code == 400
+    assert {"utterance", "start", "end", "text", "objects"} <= set(response.json())
+
+
+def test_undo_redo_endpoints_return_the_state(small_study, annotator):
+    client = client_for(annotator)
+    client.post(CREATE, body(small_study), format="json")
+    monologue = small_study["monologue"].id
+    undone = client.post(f"/api/annotator/monologues/{monologue}/undo/").json()
+    assert (undone["mentions"], undone["can_undo"], undone["can_redo"]) == ([], 0, 1)
+    redone = client.post(f"/api/annotator/monologues/{monologue}/redo/").json()
+    assert len(redone["mentions"]) == 1 and redone["can_redo"] == 0
+    response = client.post(f"/api/annotator/monologues/{monologue}/redo/")
+    assert response.status_code == 400 and response.json()["detail"] == "Nothing to redo."
+
+
+def test_checks_and_submit(small_study, annotator):
+    client = client_for(annotator)
+    client.post(CREATE, body(small_study), format="json")
+    for start, end in ((21, 24), (28, 35)):
+        client.post(CREATE, body(small_study, start, end, is_topic=True), format="json")
+    client.post(CREATE, body(small_study, 0, 4, is_topic=True), format="json")
+    monologue = small_study["monologue"].id
+    services.annotation_settings_update(
+        study=small_study["study"], max_topics=2, assignment_mode="everyone"
+    )
+    u2 = small_study["u2"]
+    client.post(
+        CREATE, {**body(small_study, 10, 12), "utterance": u2.id, "text": "it"}, format="json"
+    )
+    checks = client.get(f"/api/annotator/monologues/{monologue}/checks/").json()
+    assert checks["missing_topic"] == [{"utterance": 2, "text": "Now close it."}]
+    assert checks["too_many_topics"][0]["topics"] == 3
+    submitted = client.post(f"/api/annotator/monologues/{monologue}/submit/").json()
+    assert submitted["state"] == "submitted"
+    response = client.post(CREATE, body(small_study, 31, 34), format="json")
+    assert response.status_code == 400 and "read-only" in response.json()["detail"]
+
+
+def test_anonymous_is_refused_everywhere(small_study):
+    client = client_for()
+    monologue = small_study["monologue"].id
+    assert client.post(CREATE, body(small_study), format="json").status_code in (401, 403)
+    assert client.get(f"/api/annotator/monologues/{monologue}/mentions/").status_code in (401, 403)
+    assert client.get("/api/annotator/studies/small/agreement/").status_code in (401, 403)
+
+
+def test_researcher_without_annotator_role_cannot_annotate(small_study, researcher):
+    response = client_for(researcher).post(CREATE, body(small_study), format="json")
+    assert response.status_code == 403
+
+
+def test_annotator_never_sees_or_touches_another_annotators_mentions(
+    small_study, annotator, other_annotator
+):
+    theirs = MentionFactory(
+        annotator=other_annotator,
+        utterance=small_study["u1"],
+        start=5,
+        end=13,
+        objects=[small_study["tube"]],
+    )
+    client = client_for(annotator)
+    url = f"/api/annotator/mentions/{theirs.id}/"
+    assert client.patch(url, {"is_topic": True}, format="json").status_code == 404
+    assert client.delete(url).status_code == 404
+    listing = client.get(f"/api/annotator/monologues/{small_study['monologue'].id}/mentions/")
+    assert listing.json()["mentions"] == []
+    assert Mention.objects.get().is_topic is False
+
+
+def test_unassigned_monologue_is_404_in_explicit_mode(small_study, annotator):
+    services.annotation_settings_update(
+        study=small_study["study"], max_topics=2, assignment_mode="explicit"
+    )
+    client = client_for(annotator)
+    monologue = small_study["monologue"].id
+    assert client.get(f"/api/annotator/monologues/{monologue}/mentions/").status_code == 404
+    assert client.post(CREATE, body(small_study), format="json").status_code == 404
+    assert client.post(f"/api/annotator/monologues/{monologue}/undo/").status_code == 404
+
+
+def test_agreement_and_adjudication_api_are_for_researchers_only(
+    small_study, annotator, researcher
+):
+    item = {"monologue": "m1", "utterance": 1, "object": "tube", "status": "T"}
+    url = "/api/annotator/studies/small/adjudications/"
+    assert client_for(annotator).post(url, item, format="json").status_code == 403
+    assert client_for(annotator).get("/api/annotator/studies/small/agreement/").status_code == 403
+    response = client_for(researcher).post(url, item, format="json")
+    assert response.status_code == 201 and response.json()["status"] == "T"
+    bad = client_for(researcher).post(url, {**item, "status": "X"}, format="json")
+    assert bad.status_code == 400 and "status" in bad.json()
+    missing = client_for(researcher).post(url, {**item, "object": "lamp"}, format="json")
+    assert missing.status_code == 404
+    agreement = client_for(researcher).get("/api/annotator/studies/small/agreement/").json()
+    assert agreement["available"] is False
+
+
+def test_csrf_is_enforced_for_session_clients(small_study, annotator):
+    response = client_for(annotator, csrf=True).post(CREATE, body(small_study), format="json")
+    assert response.status_code == 403
+    assert "CSRF" in response.json()["detail"]
+
+
+def test_schema_documents_the_annotator_endpoints(researcher):
+    client = client_for(researcher)
+    schema = client.get(reverse("schema"), {"format": "json"}).json()
+    paths = schema["paths"]
+    assert "/api/annotator/mentions/" in paths
+    assert "/api/annotator/monologues/{id}/undo/" in paths
+    assert paths["/api/annotator/mentions/"]["post"]["summary"].startswith("Underline a span")
+
+
+def test_user_without_role_is_refused(small_study):
+    assert (
+        client_for(UserFactory()).post(CREATE, body(small_study), format="json").status_code == 403
+    )

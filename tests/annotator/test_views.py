@@ -1,0 +1,183 @@
+"""The annotator's and the researcher's pages: roles, blindness, forms and downloads."""
+
+import pytest
+from django.test import Client
+
+from annotator import services
+from annotator.guidelines import render_guidelines
+from annotator.models import Adjudication, Assignment, Submission
+
+
+def client_for(user=None):
+    client = Client()
+    if user:
+        client.force_login(user)
+    return client
+
+
+@pytest.fixture
+def demo(annotated_demo):
+    from django.contrib.auth.models import User
+
+    return {
+        "study": annotated_demo,
+        "a1": User.objects.get(username="annotator1"),
+        "a2": User.objects.get(username="annotator2"),
+        "researcher": User.objects.get(username="researcher"),
+    }
+
+
+PAGES = [
+    "/annotate/ofai-tube/",
+    "/annotate/ofai-tube/m/m1/",
+]
+RESEARCHER_PAGES = [
+    "/annotate/ofai-tube/agreement/",
+    "/annotate/ofai-tube/manage/",
+    "/annotate/ofai-tube/export/annotations.csv",
+    "/annotate/ofai-tube/export/linguistic.csv",
+    "/annotate/ofai-tube/export/agreement.json",
+]
+
+
+@pytest.mark.parametrize("url", PAGES + RESEARCHER_PAGES)
+def test_anonymous_is_sent_to_login(demo, url):
+    response = client_for().get(url)
+    assert response.status_code == 302 and "/accounts/login/" in response["Location"]
+
+
+@pytest.mark.parametrize("url", RESEARCHER_PAGES)
+def test_annotator_cannot_open_researcher_pages(demo, url):
+    response = client_for(demo["a1"]).get(url)
+    assert response.status_code == 302 and "/accounts/login/" in response["Location"]
+
+
+@pytest.mark.parametrize("url", RESEARCHER_PAGES)
+def test_researcher_opens_researcher_pages(demo, url):
+    assert client_for(demo["researcher"]).get(url).status_code == 200
+
+
+def test_progress_page_shows_the_states(demo):
+    services.submission_reopen(
+        annotator=demo["a1"], monologue=demo["study"].monologues.get(slug="m2"), by=None
+    )
+    html = client_for(demo["a1"]).get("/annotate/ofai-tube/").content.decode()
+    assert html.count("Submitted") == 3 and "In progress" in html
+
+
+def test_monologue_page_carries_only_the_users_own_mentions(demo):
+    response = client_for(demo["a2"]).get("/annotate/ofai-tube/m/m1/")
+    data = response.context["data"]
+    own = set(
+        demo["a2"].mentions.filter(utterance__monologue__slug="m1").values_list("id", flat=True)
+    )
+    assert {m["id"] for m in data["initial"]["mentions"]} == own
+    assert data["initial"]["state"] == "submitted"
+    html = response.content.decode()
+    assert 'id="annotator-data"' in html and "onclick" not in html and "style=" not in html
+
+
+def test_unassigned_monologue_page_is_404(demo):
+    services.annotation_settings_update(
+        study=demo["study"], max_topics=2, assignment_mode="explicit"
+    )
+    assert client_for(demo["a1"]).get("/annotate/ofai-tube/m/m1/").status_code == 404
+    Assignment.objects.create(
+        annotator=demo["a1"], monologue=demo["study"].monologues.get(slug="m1")
+    )
+    assert client_for(demo["a1"]).get("/annotate/ofai-tube/m/m1/").status_code == 200
+    html = client_for(demo["a1"]).get("/annotate/ofai-tube/").content.decode()
+    assert "Monologue 1" in html and "Monologue 2" not in html
+
+
+def test_agreement_page_shows_kappa_and_disagreements_with_spans(demo):
+    response = client_for(demo["researcher"]).get(
+        "/annotate/ofai-tube/agreement/", {"monologue": "m1", "object": "learner"}
+    )
+    html = response.content.decode()
+    assert 'id="kappa-overall"' in html and "0.37" in html
+    items = response.context["items"]
+    assert [(i["utterance"], i["labels"]["annotator3"]) for i in items] == [(1, "N")]
+    assert 'data-annotator="annotator1"' in html and '<span class="seg-linked">You</span>' in html
+
+
+def test_adjudication_form_records_gold_and_rejects_bad_input(demo):
+    client = client_for(demo["researcher"])
+    item = {
+        "monologue": "m1",
+        "utterance": "1",
+        "object": "learner",
+        "status": "M",
+        "query": "monologue=m1",
+    }
+    response = client.post("/annotate/ofai-tube/agreement/adjudicate/", item)
+    assert response.status_code == 302 and response["Location"].endswith("?monologue=m1")
+    gold = Adjudication.objects.get()
+    assert (gold.status, gold.decided_by) == ("M", demo["researcher"])
+    response = client.post(
+        "/annotate/ofai-tube/agreement/adjudicate/", {**item, "status": "X"}, follow=True
+    )
+    assert "Select a valid choice" in response.content.decode()
+    response = client.post(
+        "/annotate/ofai-tube/agreement/adjudicate/", {**item, "utterance": "9"}, follow=True
+    )
+    assert "No such utterance" in response.content.decode()
+    assert Adjudication.objects.count() == 1
+    assert (
+        client_for(demo["a1"]).post("/annotate/ofai-tube/agreement/adjudicate/", item).status_code
+        == 302
+    )
+    assert Adjudication.objects.count() == 1
+
+
+def test_accept_majority_button(demo):
+    response = client_for(demo["researcher"]).post(
+        "/annotate/ofai-tube/agreement/majority/", follow=True
+    )
+    assert "Gold set from the majority" in response.content.decode()
+    assert Adjudication.objects.count() == 128  # three annotators: every item has a majority
+
+
+def test_manage_page_settings_assignments_and_reopen(demo):
+    client = client_for(demo["researcher"])
+    response = client.post(
+        "/annotate/ofai-tube/manage/", {"max_topics": "0", "assignment_mode": "explicit"}
+    )
+    assert "Ensure this value is greater than or equal to 1" in response.content.decode()
+    response = client.post(
+        "/annotate/ofai-tube/manage/", {"max_topics": "3", "assignment_mode": "explicit"}
+    )
+    assert response.status_code == 302, response.content.decode()
+    assert demo["study"].annotation_settings.max_topics == 3
+    m1 = demo["study"].monologues.get(slug="m1")
+    client.post("/annotate/ofai-tube/manage/assignments/", {"pair": [f"{demo['a1'].id}:{m1.id}"]})
+    assert list(Assignment.objects.values_list("annotator", "monologue")) == [
+        (demo["a1"].id, m1.id)
+    ]
+    response = client.post("/annotate/ofai-tube/manage/assignments/", {"pair": ["x"]}, follow=True)
+    assert "Bad assignment" in response.content.decode()
+    submission = Submission.objects.get(annotator=demo["a1"], monologue=m1)
+    client.post("/annotate/ofai-tube/manage/reopen/", {"submission": submission.id})
+    submission.refresh_from_db()
+    assert submission.state == "in_progress" and submission.reopened_by == demo["researcher"]
+    response = client.post(
+        "/annotate/ofai-tube/manage/reopen/", {"submission": submission.id}, follow=True
+    )
+    assert "Only a submitted monologue" in response.content.decode()
+
+
+def test_home_page_links_by_role(demo):
+    assert "/annotate/ofai-tube/" in client_for(demo["a1"]).get("/").content.decode()
+    html = client_for(demo["researcher"]).get("/").content.decode()
+    assert "/annotate/ofai-tube/agreement/" in html
+
+
+def test_guidelines_are_escaped_with_a_small_markdown_subset():
+    html = render_guidelines(
+        "# Rules\n\n1. **Underline** *every* `it`\n2. <script>alert(1)</script>\n\n- a\n- b\n\nPlain & text"
+    )
+    assert "<h3>Rules</h3>" in html
+    assert "<ol><li><strong>Underline</strong> <em>every</em> <code>it</code></li>" in html
+    assert "&lt;script&gt;alert(1)&lt;/script&gt;" in html and "<script>" not in html
+    assert "<ul><li>a</li><li>b</li></ul>" in html
+    assert "<p>Plain &amp; text</p>" in html
