@@ -2,6 +2,7 @@
 
 from drf_spectacular.utils import OpenApiExample, extend_schema, inline_serializer
 from rest_framework import serializers, status
+from rest_framework.authentication import SessionAuthentication, TokenAuthentication
 from rest_framework.response import Response
 from rest_framework.views import APIView
 
@@ -28,6 +29,9 @@ RESPONSE_EXAMPLE = {
 
 class ObserveApi(APIView):
     """Update objects' cognitive-status beliefs with one utterance's linguistic statuses."""
+
+    # Token first: its WWW-Authenticate header makes a missing credential a 401, not a 403.
+    authentication_classes = [TokenAuthentication, SessionAuthentication]
 
     class InputSerializer(serializers.Serializer):
         run = serializers.IntegerField(help_text="Id of a finished model run.")

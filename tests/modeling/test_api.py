@@ -1,0 +1,124 @@
+"""POST /api/engine/observe: results, token and session auth, and every bad input's message."""
+
+import pytest
+from rest_framework.authtoken.models import Token
+from rest_framework.test import APIClient
+
+from modeling.engine.robot import observe
+from modeling.reports import model_dict
+from tests.modeling.factories import FailedModelRunFactory
+
+URL = "/api/engine/observe"
+
+
+@pytest.fixture
+def robot(finished_run, researcher):
+    client = APIClient()
+    token = Token.objects.create(user=researcher)
+    client.credentials(HTTP_AUTHORIZATION=f"Token {token.key}")
+    return client
+
+
+@pytest.mark.django_db
+def test_observe_from_the_start_tracks_every_object(robot, finished_run):
+    response = robot.post(
+        URL, {"run": finished_run.pk, "beliefs": None, "utterance": {"o1": "T"}}, format="json"
+    )
+    assert response.status_code == 200, response.content
+    body = response.json()
+    assert sorted(body["beliefs"]) == [f"o{k}" for k in range(1, 9)]
+    assert set(body["status"].values()) <= {"I", "A", "F"}
+    forms = {"I": "it", "A": "that", "F": "that o1"}
+    assert body["referring_form"]["o1"] == forms[body["status"]["o1"]]
+    for belief in body["beliefs"].values():
+        assert sum(belief) == pytest.approx(1.0)
+
+
+@pytest.mark.django_db
+def test_observe_equals_the_engine_in_python(robot, finished_run):
+    """The API gives what CognitiveStatusEngine gives on the run's model.json."""
+    beliefs = {"o1": [0.2, 0.3, 0.5], "o2": {"I": 0.1, "A": 0.1, "F": 0.8}}
+    utterance = {"o1": [0.0, 0.25, 0.75], "o3": {"N": 0.5, "M": 0.5}}
+    response = robot.post(
+        URL, {"run": finished_run.pk, "beliefs": beliefs, "utterance": utterance}, format="json"
+    )
+    expected = observe(model_dict(finished_run), beliefs, utterance)
+    got = response.json()["beliefs"]
+    assert sorted(got) == sorted(expected) == ["o1", "o2", "o3"]
+    for obj, belief in expected.items():
+        assert got[obj] == pytest.approx(belief)
+
+
+@pytest.mark.django_db
+def test_observe_with_a_session_works_too(client, finished_run, researcher):
+    client.force_login(researcher)
+    response = client.post(
+        URL, {"run": finished_run.pk, "utterance": {"o2": "M"}}, content_type="application/json"
+    )
+    assert response.status_code == 200
+
+
+@pytest.mark.django_db
+def test_observe_without_credentials_is_401(finished_run):
+    response = APIClient().post(URL, {"run": finished_run.pk, "utterance": {}}, format="json")
+    assert response.status_code == 401
+    assert "credentials were not provided" in response.json()["detail"]
+
+
+@pytest.mark.django_db
+def test_observe_with_a_wrong_token_is_401(finished_run):
+    client = APIClient()
+    client.credentials(HTTP_AUTHORIZATION="Token not-a-token")
+    assert (
+        client.post(URL, {"run": finished_run.pk, "utterance": {}}, format="json").status_code
+        == 401
+    )
+
+
+@pytest.mark.django_db
+def test_observe_unknown_or_failed_run_is_404(robot):
+    response = robot.post(URL, {"run": 999999, "utterance": {}}, format="json")
+    assert response.status_code == 404
+    assert response.json()["detail"] == "No finished model run 999999."
+    failed = FailedModelRunFactory()
+    assert robot.post(URL, {"run": failed.pk, "utterance": {}}, format="json").status_code == 404
+
+
+@pytest.mark.django_db
+@pytest.mark.parametrize(
+    ("payload", "message"),
+    [
+        ({"utterance": {"o1": "T"}}, "run: This field is required."),
+        ({"run": "x", "utterance": {}}, "run: A valid integer is required."),
+        ({"utterance": "T"}, "utterance: Expected a dictionary"),
+        ({"utterance": {"ghost": "T"}}, "utterance: unknown object 'ghost'"),
+        ({"beliefs": {"ghost": [1, 0, 0]}, "utterance": {}}, "beliefs: unknown object 'ghost'"),
+        ({"utterance": {"o1": "X"}}, "linguistic status must be one of ('N', 'M', 'T'), not 'X'"),
+        ({"utterance": {"o1": [0.5, 0.4, 0.0]}}, "linguistic status must sum to 1"),
+        ({"utterance": {"o1": {"N": 0.5, "Q": 0.5}}}, "unknown linguistic status(es) ['Q']"),
+        ({"utterance": {"o1": [1, 0]}}, "linguistic status must be 3 non-negative numbers"),
+        (
+            {"beliefs": {"o1": [0.5, 0.6, 0.0]}, "utterance": {}},
+            "beliefs['o1']: belief must sum to 1",
+        ),
+        ({"utterance": {}, "prior": "flat"}, 'prior: "flat" is not a valid choice.'),
+    ],
+)
+def test_observe_bad_input_is_400_with_a_message(robot, finished_run, payload, message):
+    payload = (
+        {"run": finished_run.pk} | payload
+        if "run" not in payload and "run: This" not in message
+        else payload
+    )
+    response = robot.post(URL, payload, format="json")
+    assert response.status_code == 400
+    body = response.json()
+    assert any(message in problem for problem in body["problems"]), body
+
+
+@pytest.mark.django_db
+def test_observe_is_in_the_openapi_schema(client, researcher):
+    client.force_login(researcher)
+    schema = client.get("/api/schema/", HTTP_ACCEPT="application/json").content.decode()
+    assert "/api/engine/observe" in schema and "engine_observe" in schema
+    assert "First utterance" in schema
