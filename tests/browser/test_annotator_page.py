@@ -1,0 +1,188 @@
+"""The annotation page in Chromium: select, link, topic, undo/redo, reload, submit."""
+
+import pytest
+
+from annotator.models import Mention, Submission
+from tests.factories import (
+    AnnotatorFactory,
+    MonologueFactory,
+    SceneFactory,
+    SceneObjectFactory,
+    StudyFactory,
+    UtteranceFactory,
+)
+
+
+@pytest.fixture
+def study(transactional_db):
+    study = StudyFactory(slug="tubes", guidelines="# Guide\n\nUnderline **every** mention.")
+    SceneFactory(study=study)
+    SceneObjectFactory(study=study, slug="tube", label="Tube", colour="#1f77b4", order=1)
+    SceneObjectFactory(study=study, slug="box", label="Box", colour="#8c564b", order=2)
+    monologue = MonologueFactory(study=study, slug="m1", title="First monologue", order=1)
+    UtteranceFactory(monologue=monologue, order=1, text="Take the tube and put it in the box.")
+    UtteranceFactory(monologue=monologue, order=2, text="Now close it.")
+    return study
+
+
+def select_text(page, utterance_order, text):
+    """Drag the mouse across text inside an utterance (starting and ending mid-word)."""
+    paragraph = page.locator(".utterance-text").nth(utterance_order - 1)
+    box = page.evaluate(
+        """([el, needle]) => {
+          const walker = document.createTreeWalker(el, NodeFilter.SHOW_TEXT);
+          let offset = 0, node;
+          const full = el.textContent, at = full.indexOf(needle);
+          const range = document.createRange();
+          const points = [];
+          const inset = needle.length > 3 ? 1 : 0;
+          for (const target of [at + inset, at + needle.length - inset]) {
+            walker.currentNode = el; offset = 0;
+            while ((node = walker.nextNode())) {
+              if (offset + node.length >= target) { range.setStart(node, target - offset); range.setEnd(node, target - offset); break; }
+              offset += node.length;
+            }
+            const r = range.getClientRects()[0] || range.getBoundingClientRect();
+            points.push([r.left, r.top + r.height / 2]);
+          }
+          return points;
+        }""",
+        [paragraph.element_handle(), text],
+    )
+    (x1, y1), (x2, y2) = box
+    page.mouse.move(x1, y1)
+    page.mouse.down()
+    page.mouse.move(x2, y2, steps=5)
+    page.mouse.up()
+
+
+@pytest.mark.django_db(transaction=True)
+def test_select_link_topic_undo_redo_reload_submit(page, login, study):
+    user = AnnotatorFactory(username="ann")
+    login("ann")
+    page.goto("/annotate/tubes/m/m1/")
+    page.wait_for_selector("#save-status[data-state=saved]")
+
+    # Dragging from inside "the" to inside "tube" snaps to "the tube"; key 1 links Tube.
+    select_text(page, 1, "the tube")
+    page.wait_for_selector(".mention.pending")
+    page.keyboard.press("1")
+    page.wait_for_selector(".mention.selected")
+    page.wait_for_selector("#save-status[data-state=saved]")
+    mention = Mention.objects.get(annotator=user)
+    assert (mention.text, mention.start, mention.end) == ("the tube", 5, 13)
+    assert page.locator("[data-count]").first.inner_text() == "1"
+
+    page.keyboard.press("t")
+    page.wait_for_selector(".mention.topic")
+    page.wait_for_function("document.querySelector('#save-status').dataset.state === 'saved'")
+    page.wait_for_function("!document.querySelector('#undo-button').disabled")
+    assert Mention.objects.get().is_topic
+
+    page.keyboard.press("Control+z")
+    page.wait_for_selector(".mention.topic", state="detached")
+    page.wait_for_selector("#save-status[data-state=saved]")
+    assert not Mention.objects.get().is_topic
+    page.keyboard.press("Control+Shift+z")
+    page.wait_for_selector(".mention.topic")
+    page.wait_for_selector("#save-status[data-state=saved]")
+    assert Mention.objects.get().is_topic
+
+    # A second mention in utterance 2, without a topic, for the submit warning.
+    select_text(page, 2, "it")
+    page.wait_for_selector(".mention.pending")
+    page.locator(".object-panel [data-object]").nth(1).click()
+    page.wait_for_selector("#save-status[data-state=saved]")
+    page.wait_for_function(
+        "document.querySelectorAll('.utterance-text')[1].querySelector('.mention')"
+    )
+    assert Mention.objects.count() == 2
+
+    page.reload()
+    page.wait_for_selector(".mention.topic")
+    assert page.locator(".utterance-text").nth(1).locator(".mention").inner_text() == "it"
+    # Undo survives the reload: it removes the mention made last.
+    page.keyboard.press("Control+z")
+    page.wait_for_function(
+        "document.querySelectorAll('.utterance-text')[1].querySelectorAll('.mention').length === 0"
+    )
+    page.wait_for_selector("#save-status[data-state=saved]")
+    assert Mention.objects.count() == 1
+    page.keyboard.press("Control+Shift+z")
+    page.wait_for_function(
+        "document.querySelectorAll('.utterance-text')[1].querySelectorAll('.mention').length === 1"
+    )
+    page.wait_for_selector("#save-status[data-state=saved]")
+
+    page.click("#submit-button")
+    dialog = page.locator("#submit-dialog")
+    dialog.wait_for(state="visible")
+    assert "Utterances with mentions but no topic" in dialog.inner_text()
+    assert "2. Now close it." in dialog.inner_text()
+    assert page.locator("#submit-confirm").inner_text() == "Submit anyway"
+    page.click("#submit-confirm")
+    page.wait_for_selector("#readonly-notice:not([hidden])")
+    assert Submission.objects.get(annotator=user).state == "submitted"
+    page.keyboard.press("Delete")
+    assert Mention.objects.count() == 2
+
+
+@pytest.mark.django_db(transaction=True)
+def test_offline_changes_queue_and_are_sent_when_back(page, login, study):
+    AnnotatorFactory(username="ann")
+    login("ann")
+    page.goto("/annotate/tubes/m/m1/")
+    page.wait_for_selector("#save-status[data-state=saved]")
+    page.route("**/api/annotator/**", lambda route: route.abort())
+    select_text(page, 1, "the box")
+    page.keyboard.press("2")
+    page.wait_for_selector("#save-status[data-state=offline]")
+    assert "waiting" in page.inner_text("#save-status")
+    assert Mention.objects.count() == 0
+    page.unroute("**/api/annotator/**")
+    page.wait_for_selector("#save-status[data-state=saved]", timeout=15_000)
+    assert Mention.objects.get().text == "the box"
+
+
+@pytest.mark.django_db(transaction=True)
+def test_help_overlay_and_guidelines_panel(page, login, study):
+    AnnotatorFactory(username="ann")
+    login("ann")
+    page.goto("/annotate/tubes/m/m1/")
+    page.keyboard.press("?")
+    page.wait_for_selector("#help-dialog[open]")
+    page.keyboard.press("Escape")
+    page.keyboard.press("g")
+    panel = page.locator("#guidelines-panel")
+    panel.wait_for(state="visible")
+    assert "Underline every mention." in panel.inner_text()
+    assert panel.locator("strong").inner_text() == "every"
+
+
+@pytest.mark.django_db(transaction=True)
+def test_disagreement_page_shows_two_annotators_spans(page, login, study):
+    from annotator import services
+    from tests.factories import ResearcherFactory
+
+    u1 = study.monologues.get().utterances.get(order=1)
+    tube = study.scene_objects.get(slug="tube")
+    for username, (start, end) in (("ann-a", (5, 13)), ("ann-b", (22, 24))):
+        user = AnnotatorFactory(username=username)
+        services.mention_create(
+            annotator=user,
+            utterance=u1,
+            start=start,
+            end=end,
+            text=u1.text[start:end],
+            object_ids=[tube.id],
+            is_topic=username == "ann-a",
+        )
+        services.submission_submit(annotator=user, monologue=study.monologues.get())
+    ResearcherFactory(username="res")
+    login("res")
+    page.goto("/annotate/tubes/agreement/?object=tube")
+    row = page.locator("tr[data-item='m1-1-tube']")
+    assert row.locator("[data-annotator=ann-a] .seg-topic").inner_text() == "the tube"
+    assert row.locator("[data-annotator=ann-b] .seg-linked").inner_text() == "it"
+    row.locator("button[value=M]").click()
+    page.wait_for_selector("tr[data-item='m1-1-tube'] button[value=M][aria-pressed=true]")
