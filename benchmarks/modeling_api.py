@@ -1,0 +1,94 @@
+"""Benchmark of POST /api/engine/observe: 20 objects, many concurrent robots, against gunicorn.
+
+Usage: .venv/bin/python benchmarks/modeling_api.py [--clients 50] [--requests 4000]
+[--workers 2] [--database-url URL]. A fresh SQLite database (or the given one) gets a
+simulated 20-object study and a run; gunicorn is started on 127.0.0.1 and stopped at the end.
+"""
+
+import argparse
+import http.client
+import json
+import random
+import sys
+import threading
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from modeling_server import gunicorn, percentile, prepare
+
+
+def client(port: int, token: str, bodies: list[bytes], latencies: list[float], errors: list[str]):
+    connection = http.client.HTTPConnection("127.0.0.1", port, timeout=30)
+    headers = {"Authorization": f"Token {token}", "Content-Type": "application/json"}
+    for body in bodies:
+        started = time.perf_counter()
+        connection.request("POST", "/api/engine/observe", body=body, headers=headers)
+        response = connection.getresponse()
+        data = response.read()
+        latencies.append(time.perf_counter() - started)
+        if response.status != 200:
+            errors.append(f"{response.status}: {data[:200]!r}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--clients", type=int, default=50)
+    parser.add_argument("--requests", type=int, default=4000, help="in total")
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--objects", type=int, default=20)
+    parser.add_argument("--database-url")
+    args = parser.parse_args()
+    env, facts = prepare(n_objects=args.objects, database_url=args.database_url)
+    rng = random.Random(0)
+    objects = facts["objects"]
+
+    def body() -> bytes:
+        beliefs = {}
+        for obj in objects:
+            raw = [rng.random() + 1e-3 for _ in range(3)]
+            beliefs[obj] = [v / sum(raw) for v in raw]
+        utterance = {rng.choice(objects): "T", rng.choice(objects): [0.0, 0.7, 0.3]}
+        return json.dumps(
+            {"run": facts["run"], "beliefs": beliefs, "utterance": utterance}
+        ).encode()
+
+    per_client = max(1, args.requests // args.clients)
+    work = [[body() for _ in range(per_client)] for _ in range(args.clients)]
+    with gunicorn(env, workers=args.workers) as port:
+        warm: list[float] = []
+        client(port, facts["token"], [body() for _ in range(50)], warm, [])
+        latencies: list[float] = []
+        errors: list[str] = []
+        threads = [
+            threading.Thread(target=client, args=(port, facts["token"], w, latencies, errors))
+            for w in work
+        ]
+        started = time.perf_counter()
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join()
+        elapsed = time.perf_counter() - started
+        single: list[float] = []
+        client(port, facts["token"], [body() for _ in range(300)], single, [])
+    ms = [1000 * v for v in latencies]
+    print(
+        f"observe, {len(objects)} objects, {args.clients} concurrent clients, gunicorn "
+        f"{args.workers} workers x 4 threads, {len(ms)} requests in {elapsed:.1f} s "
+        f"({len(ms) / elapsed:.0f} req/s), errors {len(errors)}"
+    )
+    print(
+        f"  under load: p50 {percentile(ms, 50):.1f} ms, p95 {percentile(ms, 95):.1f} ms, "
+        f"p99 {percentile(ms, 99):.1f} ms"
+    )
+    one = [1000 * v for v in single]
+    print(f"  one client: p50 {percentile(one, 50):.1f} ms, p95 {percentile(one, 95):.1f} ms")
+    if errors:
+        print("  first error:", errors[0])
+        sys.exit(1)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,112 @@
+"""Shared set-up of the modeling benchmarks: a throw-away database with a run, and gunicorn."""
+
+import contextlib
+import os
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+PASSWORD = "bench-password-1"
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def environment(database_url: str, media: str) -> dict:
+    env = dict(os.environ)
+    env.update(
+        DEBUG="0",
+        SECRET_KEY="benchmark-only-secret-key-not-for-production-use-0123456789",
+        DATABASE_URL=database_url,
+        MEDIA_ROOT=media,
+        SECURE_SSL_REDIRECT="0",
+        SESSION_COOKIE_SECURE="0",
+        CSRF_COOKIE_SECURE="0",
+        WHITENOISE_USE_FINDERS="1",
+        LOG_LEVEL="WARNING",
+        DJANGO_SETTINGS_MODULE="modeling_bench_settings",
+        PYTHONPATH=f"{ROOT / 'benchmarks'}:{ROOT}",
+    )
+    return env
+
+
+def prepare(*, n_objects: int, database_url: str | None) -> tuple[dict, dict]:
+    """Migrate a fresh database, import a simulated study and return (env, facts)."""
+    folder = tempfile.mkdtemp(prefix="givenness-bench-")
+    database_url = database_url or f"sqlite:///{folder}/bench.sqlite3"
+    env = environment(database_url, f"{folder}/media")
+    python = sys.executable
+    subprocess.run(
+        [python, "manage.py", "migrate", "--noinput", "-v", "0"], cwd=ROOT, env=env, check=True
+    )
+    script = f"""
+import json
+from django.contrib.auth.models import Group, User
+from rest_framework.authtoken.models import Token
+from modeling.engine.io import read_linguistic, read_responses, write_engine_csvs
+from modeling.engine.simulate import simulate_study
+from modeling.services import engine_data_import, model_run_create
+sim = simulate_study(n_objects={n_objects}, n_annotators=1, annotator_noise=0.0, seed=1)
+paths = write_engine_csvs(sim.linguistic, sim.responses, {folder!r})
+study, _, _ = engine_data_import(slug="bench", linguistic=read_linguistic(paths[0]),
+                                 responses=read_responses(paths[1]), create=True)
+run = model_run_create(study=study, bootstrap=0)
+user = User.objects.create_user("bench", password={PASSWORD!r}, is_staff=True)
+user.groups.add(Group.objects.get(name="researcher"))
+token = Token.objects.create(user=user)
+objects = list(study.scene_objects.values_list("slug", flat=True))
+print(json.dumps({{"run": run.pk, "token": token.key, "objects": objects, "slug": study.slug}}))
+"""
+    result = subprocess.run(
+        [python, "manage.py", "shell", "-c", script],
+        cwd=ROOT, env=env, check=True, capture_output=True, text=True,
+    )  # fmt: skip
+    import json
+
+    return env, json.loads(result.stdout.strip().splitlines()[-1])
+
+
+@contextlib.contextmanager
+def gunicorn(env: dict, *, workers: int, timeout: float = 600):
+    """Run gunicorn on a free port of 127.0.0.1 and stop it on exit (or after timeout seconds)."""
+    port = free_port()
+    process = subprocess.Popen(
+        [
+            sys.executable, "-m", "gunicorn", "config.wsgi:application",
+            "--bind", f"127.0.0.1:{port}", "--workers", str(workers),
+            "--worker-class", "gthread", "--threads", "4",
+            "--log-level", "warning", "--graceful-timeout", "5",
+        ],
+        cwd=ROOT, env=env, start_new_session=True,
+    )  # fmt: skip
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        with contextlib.suppress(OSError), socket.create_connection(("127.0.0.1", port), 0.2):
+            break
+        time.sleep(0.1)
+    # A hard stop even if the benchmark hangs.
+    signal.signal(signal.SIGALRM, lambda *_: os.killpg(process.pid, signal.SIGTERM))
+    signal.alarm(int(timeout))
+    try:
+        yield port
+    finally:
+        signal.alarm(0)
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGTERM)
+        try:
+            process.wait(10)
+        except subprocess.TimeoutExpired:
+            os.killpg(process.pid, signal.SIGKILL)
+
+
+def percentile(values: list[float], q: float) -> float:
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, int(q / 100 * len(ordered)))]
