@@ -108,16 +108,16 @@ class AudioCheckForm(forms.Form):
     word = forms.ChoiceField(choices=[(w, w) for w in AUDIO_CHECK_WORDS])
 
 
-class AnswerForm(forms.Form):
-    object = forms.MultipleChoiceField(required=False)
-    none = forms.BooleanField(required=False)
+class ObjectSlugsField(forms.MultipleChoiceField):
+    """A list of object slugs; the service checks them against the study's objects."""
 
-    def __init__(self, *args, slugs: list[str], **kwargs):
-        super().__init__(*args, **kwargs)
-        # Unknown slugs are reported by the service with the study's own wording.
-        self.fields["object"].choices = [(s, s) for s in slugs]
-        self.fields["object"].validators = []
-        self.fields["object"].valid_value = lambda value: True
+    def valid_value(self, value: str) -> bool:
+        return True
+
+
+class AnswerForm(forms.Form):
+    object = ObjectSlugsField(required=False)
+    none = forms.BooleanField(required=False)
 
 
 class AttentionForm(forms.Form):

@@ -72,14 +72,17 @@ EVENT_COLUMNS = [
 
 def survey_settings_for(*, study: Study) -> SurveySettings:
     """Return the study's survey settings (unsaved defaults when none were stored yet)."""
-    return SurveySettings.objects.filter(study=study).first() or SurveySettings(study=study)
+    try:
+        return study.survey_settings
+    except SurveySettings.DoesNotExist:
+        return SurveySettings(study=study)
 
 
-def participant_by_token(*, study: Study, token: str) -> Participant | None:
-    """Return the study's participant with token, or None."""
+def participant_by_token(*, slug: str, token: str) -> Participant | None:
+    """Return the participant with token in the study slug (with study, settings and cell)."""
     return (
-        Participant.objects.select_related("cell__monologue", "study")
-        .filter(study=study, token=token)
+        Participant.objects.select_related("study__survey_settings", "cell__monologue")
+        .filter(study__slug=slug, token=token)
         .first()
     )
 

@@ -88,6 +88,14 @@ def survey_settings_ensure(*, study: Study) -> SurveySettings:
     return settings
 
 
+def _settings_of(study: Study) -> SurveySettings:
+    """Return the settings loaded with the study, or fetch (and create) them."""
+    try:
+        return study.survey_settings
+    except SurveySettings.DoesNotExist:
+        return survey_settings_ensure(study=study)
+
+
 @transaction.atomic
 def cells_sync(*, study: Study) -> list[Cell]:
     """Create the study's condition cells (monologue x prefix [x order]) and return the active ones."""
@@ -320,7 +328,7 @@ def _seconds_since(start: datetime | None, now: datetime) -> float:
 def participant_memorised(*, participant: Participant) -> None:
     """Move on from the labelled scene once it was shown for the study's minimum time."""
     _expect(participant, State.MEMORISE)
-    settings = survey_settings_ensure(study=participant.study)
+    settings = _settings_of(participant.study)
     now = _now()
     shown = _seconds_since(participant.step_started_at, now)
     if shown + CLOCK_TOLERANCE_SECONDS < settings.memorise_seconds:
@@ -372,7 +380,6 @@ def answer_problems(
     return problems
 
 
-@transaction.atomic
 def answer_record(
     *, participant: Participant, question: str, chosen: Sequence[str], none: bool = False
 ) -> Answer:
@@ -380,48 +387,60 @@ def answer_record(
     _expect(participant, State.QUESTIONS)
     if question not in Question.values:
         raise StepError("Unknown question.")
+    try:
+        with transaction.atomic():
+            return _answer_store(participant, question, list(chosen), none)
+    except IntegrityError as error:
+        # The unique answer per question backs up the row lock below on every database.
+        raise StepError(
+            "This question was already answered; nothing was changed.", current=True
+        ) from error
+
+
+def _answer_store(participant: Participant, question: str, chosen: list[str], none: bool) -> Answer:
+    now = _now()
+    started = participant.step_started_at
+    # Taking the participant's row first makes a double click wait here and then see the
+    # first click's answer (PostgreSQL row lock; SQLite's single writer).
     sequence = question_sequence(participant)
+    # Entering the second question is recorded with the same write that takes the row.
+    step_times = (
+        {**participant.step_times, sequence[1]: now.isoformat()}
+        if question == sequence[0]
+        else participant.step_times
+    )
+    touched = Participant.objects.filter(pk=participant.pk, state=State.QUESTIONS).update(
+        step_started_at=now, step_times=step_times
+    )
+    if touched != 1:
+        raise StepError("This step was already answered; nothing was changed.", current=True)
     answered = set(participant.answers.values_list("question", flat=True))
     if question in answered:
         raise StepError("This question was already answered; nothing was changed.", current=True)
     if question == sequence[1] and sequence[0] not in answered:
         raise StepError("Answer the first question before the second.", current=True)
-    settings = survey_settings_ensure(study=participant.study)
-    slugs = participant.study.scene_objects.values_list("slug", flat=True)
     problems = answer_problems(
         question=question,
         chosen=chosen,
         none=none,
-        slugs=slugs,
-        none_allowed=settings.none_option,
+        slugs=participant.study.scene_objects.values_list("slug", flat=True),
+        none_allowed=_settings_of(participant.study).none_option,
     )
     if problems:
         raise StepError(" ".join(problems))
-    now = _now()
-    started = participant.step_started_at
-    try:
-        with transaction.atomic():
-            answer = Answer.objects.create(
-                participant=participant,
-                question=question,
-                chosen=list(chosen),
-                none_chosen=none,
-                answered_at=now,
-                seconds_taken=(now - started).total_seconds() if started else None,
-            )
-    except IntegrityError as error:
-        raise StepError(
-            "This question was already answered; nothing was changed.", current=True
-        ) from error
+    answer = Answer.objects.create(
+        participant=participant,
+        question=question,
+        chosen=chosen,
+        none_chosen=none,
+        answered_at=now,
+        seconds_taken=(now - started).total_seconds() if started else None,
+    )
+    participant.answered_questions = answered | {question}
+    participant.step_started_at = now
+    participant.step_times = step_times
     if question == sequence[1]:
         _advance(participant, expected=State.QUESTIONS, to=State.ATTENTION, now=now)
-    else:
-        step_times = {**participant.step_times, f"{sequence[1]}": now.isoformat()}
-        Participant.objects.filter(pk=participant.pk).update(
-            step_started_at=now, step_times=step_times
-        )
-        participant.step_started_at = now
-        participant.step_times = step_times
     return answer
 
 

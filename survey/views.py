@@ -68,7 +68,9 @@ def cookie_name(study: Study) -> str:
 
 def current_question(participant: Participant) -> str:
     """Return the first unanswered question of the participant's order."""
-    answered = set(participant.answers.values_list("question", flat=True))
+    answered = getattr(participant, "answered_questions", None)
+    if answered is None:
+        answered = set(participant.answers.values_list("question", flat=True))
     first, second = question_sequence(participant)
     return second if first in answered else first
 
@@ -108,9 +110,8 @@ def participant_step(state: str):
         @wraps(view)
         @xframe_options_exempt
         def wrapper(request: HttpRequest, slug: str, token: str, **kwargs):
-            study = get_object_or_404(Study, slug=slug)
             raw = token_unsign(token)
-            participant = participant_by_token(study=study, token=raw) if raw else None
+            participant = participant_by_token(slug=slug, token=raw) if raw else None
             if participant is None:
                 return render(
                     request, "survey/error.html", {"message": "This link is not valid."}, status=404
@@ -158,7 +159,7 @@ def entry(request: HttpRequest, slug: str) -> HttpResponse:
     except EntryError as error:
         return render(request, "survey/error.html", {"message": str(error)}, status=400)
     raw = token_unsign(request.COOKIES.get(cookie_name(study), ""))
-    known = participant_by_token(study=study, token=raw) if raw else None
+    known = participant_by_token(slug=study.slug, token=raw) if raw else None
     if known is not None and (not entry_data.worker_id or known.worker_id == entry_data.worker_id):
         return redirect(step_url(known))
     try:
@@ -284,6 +285,18 @@ def listen(request: HttpRequest, participant: Participant) -> HttpResponse:
 @participant_step(State.QUESTIONS)
 def question(request: HttpRequest, participant: Participant, which: str) -> HttpResponse:
     """Ask Q1 (one object) or Q2 (all that apply) by clicks on the scene's hotspots."""
+    if request.method == "POST":
+        # The service checks the question against the participant's order itself.
+        form = AnswerForm(request.POST)
+        if not form.is_valid():
+            return step_error(request, participant, "The answer could not be read.")
+        answer_record(
+            participant=participant,
+            question=which,
+            chosen=form.cleaned_data["object"],
+            none=form.cleaned_data["none"],
+        )
+        return redirect(step_url(participant))
     current = current_question(participant)
     if which != current:
         if request.method == "GET":
@@ -295,19 +308,7 @@ def question(request: HttpRequest, participant: Participant, which: str) -> Http
             if which in Question.values
             else "Unknown question.",
         )
-    slugs = list(participant.study.scene_objects.values_list("slug", flat=True))
     settings = survey_settings_for(study=participant.study)
-    if request.method == "POST":
-        form = AnswerForm(request.POST, slugs=slugs)
-        if not form.is_valid():
-            return step_error(request, participant, "The answer could not be read.")
-        answer_record(
-            participant=participant,
-            question=which,
-            chosen=form.cleaned_data["object"],
-            none=form.cleaned_data["none"],
-        )
-        return redirect(step_url(participant))
     first, _ = question_sequence(participant)
     return render(
         request,
@@ -415,9 +416,8 @@ def finish(request: HttpRequest, participant: Participant) -> HttpResponse:
 @xframe_options_exempt
 def events(request: HttpRequest, slug: str, token: str) -> JsonResponse:
     """Store a batch of the participant's audio and click events sent by the page."""
-    study = get_object_or_404(Study, slug=slug)
     raw = token_unsign(token)
-    participant = participant_by_token(study=study, token=raw) if raw else None
+    participant = participant_by_token(slug=slug, token=raw) if raw else None
     if participant is None:
         return JsonResponse({"error": "Unknown participant."}, status=404)
     try:
