@@ -19,12 +19,16 @@ from .study import study_arrays
 
 
 def _timed(function: Callable[[], object], repeat: int = 1) -> tuple[float, object]:
-    """Return the best wall time of several runs and the last result."""
+    """Return the best CPU time of several runs and the last result.
+
+    CPU time of this process, not wall time, so that other jobs on a shared machine do not
+    inflate the figure; the engine is single-threaded, so the two agree on an idle machine.
+    """
     best, result = float("inf"), None
     for _ in range(repeat):
-        start = time.perf_counter()
+        start = time.process_time()
         result = function()
-        best = min(best, time.perf_counter() - start)
+        best = min(best, time.process_time() - start)
     return best, result
 
 
@@ -63,6 +67,9 @@ def _study_figures(title: str, study, repeat: int) -> None:
     pass_time, per_sequence = _timed(lambda: sequence_counts(histograms, arrays.p_l), repeat)
     folds_time, _ = _timed(lambda: table_from_counts(leave_one_out_counts(per_sequence)), repeat)
     whole_time, evaluation = _timed(lambda: evaluate(linguistic, responses), repeat)
+    wall_start = time.perf_counter()
+    evaluate(linguistic, responses)
+    wall_time = time.perf_counter() - wall_start
     peak = _peak_bytes(lambda: evaluate(linguistic, responses))
     m, t, o = arrays.p_l.shape[:3]
     n_folds = m * o
@@ -78,7 +85,7 @@ def _study_figures(title: str, study, repeat: int) -> None:
         f"    all {n_folds:,} leave-one-out tables {folds_time * 1000:8.1f} ms "
         f"(= {folds_time / pass_time:.2f} training passes)"
     )
-    print(f"    whole evaluation            {whole_time * 1000:10.1f} ms")
+    print(f"    whole evaluation            {whole_time * 1000:10.1f} ms (wall {wall_time:.2f} s)")
     print(f"    peak traced memory          {peak / 2**20:10.1f} MiB")
 
 
@@ -86,7 +93,7 @@ def run_benchmark(*, large_participants: int = 1_000_000, naive: bool = True) ->
     """Print the benchmark figures: (a) paper size, (b) large study, (c) ratio to the naive path."""
     print(f"machine: {_machine()}")
     print("evaluation = evaluate(linguistic, responses): validation, histograms, 32+ folds,")
-    print("five models, statistics and a 1,000-resample bootstrap; times are best of runs.")
+    print("five models, statistics and a 1,000-resample bootstrap; CPU times, best of runs.")
     print()
     paper = simulate_study(seed=0)
     _study_figures("a", paper, repeat=5)

@@ -6,7 +6,6 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 from statsmodels.stats.contingency_tables import mcnemar
-from statsmodels.stats.multitest import multipletests
 
 
 @dataclass(frozen=True)
@@ -67,8 +66,23 @@ def with_holm(comparisons: list[Comparison]) -> list[Comparison]:
     """Return the comparisons with ``p_exact_holm``, Holm's adjustment over all of them."""
     if not comparisons:
         return []
-    adjusted = multipletests([c.p_exact for c in comparisons], method="holm")[1]
+    adjusted = holm([c.p_exact for c in comparisons])
     return [replace(c, p_exact_holm=float(p)) for c, p in zip(comparisons, adjusted, strict=True)]
+
+
+def holm(pvalues: list[float]) -> np.ndarray:
+    """Return Holm's step-down adjusted p-values, in the input order.
+
+    The same values as ``statsmodels.stats.multitest.multipletests(method="holm")`` (the tests
+    check it), which cannot be used here: it calls ``gc.collect()`` on every call, seconds with a
+    million-row study in memory.
+    """
+    p = np.asarray(pvalues, dtype=float)
+    order = np.argsort(p, kind="stable")
+    stepped = np.maximum.accumulate(p[order] * np.arange(len(p), 0, -1))
+    adjusted = np.empty_like(p)
+    adjusted[order] = np.minimum(stepped, 1.0)
+    return adjusted
 
 
 def compare_all(hits: dict[str, np.ndarray]) -> list[Comparison]:

@@ -14,6 +14,7 @@ from .filter import INFORMED_PRIOR, UNIFORM_PRIOR, filter_beliefs, table_from_co
 from .fsm import FSM_PRIOR, fsm_table
 from .inputs import parse_inputs
 from .metrics import (
+    accuracies,
     accuracy,
     confusion_matrix,
     macro_f1,
@@ -244,20 +245,17 @@ def _beyond_the_paper(
     confusion = {m: confusion_matrix(predictions.truth, predictions.predicted[m]) for m in MODELS}
     scores = {m: status_scores(confusion[m]) for m in MODELS}
     linguistic = argmax_first(predictions.p_l)
-    by_utterance = {
-        m: [
-            {"utterance": int(t), **accuracy(hits[m][predictions.utterance == t]).to_dict()}
-            for t in range(1, int(study.lengths.max()) + 1)
-        ]
-        for m in MODELS
-    }
-    by_linguistic = {
-        m: {
-            status: accuracy(hits[m][linguistic == k]).to_dict()
-            for k, status in enumerate(LINGUISTIC_STATUSES)
+    t_max = int(study.lengths.max())
+    by_utterance, by_linguistic = {}, {}
+    for m in MODELS:
+        groups = np.concatenate([predictions.utterance - 1, t_max + linguistic])
+        right = np.bincount(groups, weights=np.tile(hits[m], 2), minlength=t_max + 3)
+        size = np.bincount(groups, minlength=t_max + 3)
+        grouped = accuracies(np.rint(right), size)
+        by_utterance[m] = [{"utterance": t + 1, **grouped[t].to_dict()} for t in range(t_max)]
+        by_linguistic[m] = {
+            status: grouped[t_max + k].to_dict() for k, status in enumerate(LINGUISTIC_STATUSES)
         }
-        for m in MODELS
-    }
     sequences, position = np.unique(predictions.sequence, return_inverse=True)
     size = np.bincount(position, minlength=len(sequences))
     correct = {m: np.bincount(position, weights=hits[m], minlength=len(sequences)) for m in MODELS}

@@ -42,6 +42,20 @@ def accuracy(correct: np.ndarray) -> Accuracy:
     return Accuracy(k, n, k / n, (low, high))
 
 
+def accuracies(correct: np.ndarray, n: np.ndarray) -> list[Accuracy]:
+    """Return the accuracy and Clopper-Pearson interval of many (correct, n) pairs at once."""
+    correct = np.asarray(correct, dtype=np.int64)
+    n = np.asarray(n, dtype=np.int64)
+    safe = np.maximum(n, 1)
+    low, high = proportion_confint(correct, safe, alpha=0.05, method="beta")
+    low = np.where(correct == 0, 0.0, low)
+    high = np.where(correct == n, 1.0, high)
+    return [
+        Accuracy(int(k), int(m), k / m, (float(lo), float(hi))) if m else Accuracy(0, 0, None, None)
+        for k, m, lo, hi in zip(correct, n, np.atleast_1d(low), np.atleast_1d(high), strict=True)
+    ]
+
+
 def confusion_matrix(truth: np.ndarray, predicted: np.ndarray) -> np.ndarray:
     """Return the 3x3 matrix of counts, rows the true status and columns the predicted one."""
     truth = np.asarray(truth, dtype=np.int64)

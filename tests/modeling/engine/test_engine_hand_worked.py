@@ -182,3 +182,24 @@ def test_q1_only_exclude_drops_the_q1_without_q2_datapoint():
     assert (first["monologue"], first["object"], first["utterance"]) == ("m1", "a", 1)
     assert first["n_responses"] == 1 and first["crowd"] == [1, 0, 0]
     assert result["n_datapoints_dropped"] == 1
+
+
+def test_metrics_beyond_the_paper():
+    result = evaluate(LINGUISTIC, RESPONSES, bootstrap=0)
+    # FSM (truth, predicted): (I,I) (A,F) (F,F) (I,A) (A,A) (A,F) (I,A) (F,F) (I,I) (F,F)
+    assert result["confusion"]["matrices"]["fsm"] == [[2, 2, 0], [0, 1, 2], [0, 0, 3]]
+    fsm = result["per_status"]["fsm"]
+    assert (fsm["I"]["precision"], fsm["I"]["recall"]) == (1.0, 0.5)
+    assert (fsm["A"]["precision"], fsm["A"]["recall"]) == pytest.approx((1 / 3, 1 / 3))
+    assert (fsm["F"]["precision"], fsm["F"]["recall"]) == pytest.approx((3 / 5, 1.0))
+    assert result["macro_f1"]["fsm"] == pytest.approx((2 / 3 + 1 / 3 + 3 / 4) / 3)
+    by_utterance = [(r["correct"], r["n"]) for r in result["accuracy_by_utterance"]["fsm"]]
+    assert by_utterance == [(4, 4), (1, 4), (1, 2)]
+    # Argmax of p_L, ties to N: m2 utterance 3 object a (.5, .5, 0) counts as N.
+    by_status = result["accuracy_by_linguistic"]["fsm"]
+    assert [(by_status[s]["correct"], by_status[s]["n"]) for s in "NMT"] == [(3, 6), (1, 2), (2, 2)]
+    # Always-F's one-hot belief smoothed by epsilon = .01: F gets .99 + .01/3, I and A .01/3.
+    scores = result["probabilistic"]["scores"]["always_f"]
+    expected = -(3 * np.log(0.99 + 0.01 / 3) + 7 * np.log(0.01 / 3)) / 10
+    assert scores["log_loss_majority"] == pytest.approx(expected)
+    assert scores["brier_majority"] == pytest.approx(7 * 2 / 10)
