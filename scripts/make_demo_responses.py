@@ -55,15 +55,18 @@ def demo_linguistic() -> pd.DataFrame:
     )
 
 
-def main() -> None:
+def demo_crowd() -> tuple[pd.DataFrame, int]:
+    """Return the simulated crowd and its seed: the first with the paper's number of failures."""
     linguistic = demo_linguistic()
-    # The first seed whose crowd has exactly the paper's number of attention failures.
     for seed in range(FIRST_SEED, FIRST_SEED + 1000):
         crowd = simulate_responses(linguistic, n_participants=RECRUITED, seed=seed)
         if int((~crowd["attention_passed"]).sum()) == EXCLUDED:
-            break
-    else:
-        raise SystemExit("no seed gave exactly the wanted number of attention failures")
+            return crowd, seed
+    raise SystemExit("no seed gave exactly the wanted number of attention failures")
+
+
+def main() -> None:
+    crowd, seed = demo_crowd()
     crowd["attention_passed"] = crowd["attention_passed"].map({True: "true", False: "false"})
     crowd.to_csv(OUT, index=False)
     print(f"Wrote {len(crowd)} simulated participants (seed {seed}, {EXCLUDED} excluded) to {OUT}.")
