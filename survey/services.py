@@ -129,7 +129,7 @@ def _advance(participant: Participant, *, expected: str, to: str, **fields: Any)
     now = fields.pop("now", None) or _now()
     step_times = {**participant.step_times, to: now.isoformat()}
     updated = Participant.objects.filter(pk=participant.pk, state=expected).update(
-        state=to, step_started_at=now, step_times=step_times, **fields
+        state=to, step_started_at=now, step_times=step_times, last_seen_at=now, **fields
     )
     if updated != 1:
         raise StepError("This step was already answered; nothing was changed.", current=True)
@@ -410,7 +410,7 @@ def _answer_store(participant: Participant, question: str, chosen: list[str], no
         else participant.step_times
     )
     touched = Participant.objects.filter(pk=participant.pk, state=State.QUESTIONS).update(
-        step_started_at=now, step_times=step_times
+        step_started_at=now, step_times=step_times, last_seen_at=now
     )
     if touched != 1:
         raise StepError("This step was already answered; nothing was changed.", current=True)

@@ -52,6 +52,7 @@ from survey.services import (
 )
 
 COOKIE_MAX_AGE = 30 * 24 * 3600
+STATE_ORDER = list(State.values)
 MTURK_SUBMIT = {
     SurveySettings.MTurkMode.SANDBOX: "https://workersandbox.mturk.com/mturk/externalSubmit",
     SurveySettings.MTurkMode.LIVE: "https://www.mturk.com/mturk/externalSubmit",
@@ -119,8 +120,13 @@ def participant_step(state: str):
             if participant.state != state:
                 if request.method == "GET":
                     return redirect(step_url(participant))
+                ahead = STATE_ORDER.index(state) > STATE_ORDER.index(participant.state)
                 return step_error(
-                    request, participant, "This step was already answered; nothing was changed."
+                    request,
+                    participant,
+                    "This step is not open yet; nothing was changed."
+                    if ahead
+                    else "This step was already answered; nothing was changed.",
                 )
             try:
                 return view(request, participant, **kwargs)

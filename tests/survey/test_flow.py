@@ -110,6 +110,19 @@ def test_back_and_replayed_post_get_400_and_change_nothing(demo_study):
     assert walker.participant.step_started_at == started
 
 
+def test_out_of_order_post_is_refused(demo_study):
+    walker = Walker(demo_study)
+    walker.consent()
+    for name in ["listen", "attention", "demographics"]:
+        response = walker.client.post(walker.url(name), {"choice": 0, "age": 30})
+        assert response.status_code == 400
+        assert "not open yet" in response.content.decode()
+    response = walker.answer("q1", ["tube-1"])
+    assert response.status_code == 400 and "not open yet" in response.content.decode()
+    participant = walker.refresh()
+    assert participant.state == State.MEMORISE and participant.answers.count() == 0
+
+
 def test_answer_replay_and_double_click_store_one_answer(demo_study):
     walker = Walker(demo_study)
     walker.consent()
