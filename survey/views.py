@@ -138,6 +138,34 @@ def participant_step(state: str):
     return decorator
 
 
+LABEL_CHAR_WIDTH = 8.5  # Scene pixels per character of a 15 px label, to keep labels apart.
+LABEL_HEIGHT = 18
+
+
+def _label_positions(objects: list, width: int, height: int) -> None:
+    """Place each label above its hotspot, or below it where it would cover an earlier label."""
+    placed: list[tuple[float, float, float, float]] = []
+
+    def free(box: tuple[float, float, float, float]) -> bool:
+        x0, y0, x1, y1 = box
+        return all(x1 < a or x0 > c or y1 < b or y0 > d for a, b, c, d in placed)
+
+    for obj in objects:
+        xs = [x * width for x, _ in obj.polygon]
+        ys = [y * height for _, y in obj.polygon]
+        centre = (min(xs) + max(xs)) / 2
+        half = len(obj.label) * LABEL_CHAR_WIDTH / 2
+        candidates = [min(ys) - LABEL_HEIGHT / 2 - 4, max(ys) + LABEL_HEIGHT / 2 + 4]
+        candidates.append((min(ys) + max(ys)) / 2)
+        for y in candidates:
+            box = (centre - half, y - LABEL_HEIGHT / 2, centre + half, y + LABEL_HEIGHT / 2)
+            if free(box) and LABEL_HEIGHT / 2 <= y <= height - LABEL_HEIGHT / 2:
+                break
+        placed.append(box)
+        x = min(max(centre, half), width - half)
+        obj.label_x, obj.label_y = f"{x:.1f}", f"{y:.1f}"
+
+
 def _scene_context(participant: Participant) -> dict:
     study = participant.study
     scene = study.scene
@@ -146,10 +174,7 @@ def _scene_context(participant: Participant) -> dict:
         obj.points = " ".join(
             f"{x * scene.width:.1f},{y * scene.height:.1f}" for x, y in obj.polygon
         )
-        xs = [x for x, _ in obj.polygon]
-        ys = [y for _, y in obj.polygon]
-        obj.label_x = f"{sum(xs) / len(xs) * scene.width:.1f}"
-        obj.label_y = f"{sum(ys) / len(ys) * scene.height:.1f}"
+    _label_positions(objects, scene.width, scene.height)
     return {"participant": participant, "study": study, "scene": scene, "objects": objects}
 
 
