@@ -194,7 +194,7 @@ _VALUE_MARK = "\x1e"
 
 def _tokens(
     series: pd.Series, objects: tuple[str, ...]
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, list[tuple[int, str]]]:
     """Split q2 values (";"-joined text or lists) into per-token arrays.
 
     Each distinct value is split once and the tokens are gathered back to the rows with numpy,
@@ -202,9 +202,9 @@ def _tokens(
 
     Returns
     -------
-    (row, object, token, repeated)
-        The row of each non-empty token, its index in ``objects`` (-1 if unknown), its text, and
-        whether it repeats an earlier token of the same row.
+    (row, object, issues)
+        The row of each non-empty token and its index in ``objects`` (-1 if unknown); and
+        (row, fault) for every unknown or repeated object.
     """
     values = series.to_numpy(dtype=object)
     is_text = np.fromiter((isinstance(v, str) for v in values), dtype=bool, count=len(values))
@@ -242,7 +242,26 @@ def _tokens(
     rows = np.repeat(np.arange(len(values), dtype=np.int64), row_length)
     starts = np.repeat(offset[codes] - (np.cumsum(row_length) - row_length), row_length)
     gather = starts + np.arange(len(rows), dtype=np.int64)
-    return rows, flat_object[gather], flat[gather], flat_repeated[gather]
+
+    # Faults belong to distinct values; only rows holding a faulty value get messages.
+    faulty = np.zeros(n_uniques + 1, dtype=bool)
+    faulty[flat_value[(flat_object < 0) | flat_repeated]] = True
+    messages: dict[int, list[str]] = {}
+    for value in np.flatnonzero(faulty):
+        span = slice(offset[value], offset[value] + length[value])
+        messages[int(value)] = [
+            f"q2 names unknown object {token!r}" if obj < 0 else f"q2 lists object {token!r} twice"
+            for token, obj, again in zip(
+                flat[span], flat_object[span], flat_repeated[span], strict=True
+            )
+            if obj < 0 or again
+        ]
+    issues = [
+        (int(row), message)
+        for row in np.flatnonzero(faulty[codes])
+        for message in messages[int(codes[row])]
+    ]
+    return rows, flat_object[gather], issues
 
 
 def _repeats(group: np.ndarray, item: np.ndarray, n_items: int) -> np.ndarray:
@@ -319,11 +338,8 @@ def parse_responses(
     for i in np.flatnonzero((q1 < 0) & (q1_text != "")):
         problems.append(f"{source}:{lines[i]}: q1 names unknown object {q1_text[i]!r}")
 
-    q2_row, q2_object, q2_token, repeated = _tokens(frame["q2"], objects)
-    for k in np.flatnonzero(q2_object < 0):
-        problems.append(f"{source}:{lines[q2_row[k]]}: q2 names unknown object {q2_token[k]!r}")
-    for k in np.flatnonzero(repeated & (q2_object >= 0)):
-        problems.append(f"{source}:{lines[q2_row[k]]}: q2 lists object {q2_token[k]!r} twice")
+    q2_row, q2_object, issues = _tokens(frame["q2"], objects)
+    problems += [f"{source}:{lines[row]}: {fault}" for row, fault in issues]
 
     attention, attention_ok = _booleans(frame["attention_passed"])
     raw_attention = _text(frame["attention_passed"])
