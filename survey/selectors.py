@@ -78,6 +78,18 @@ def survey_settings_for(*, study: Study) -> SurveySettings:
         return SurveySettings(study=study)
 
 
+def study_problems(*, study: Study) -> list[str]:
+    """Return why participants cannot take part in study yet (empty when it is ready)."""
+    problems = []
+    if not hasattr(study, "scene"):
+        problems.append("the study has no scene")
+    if not study.scene_objects.exists():
+        problems.append("the scene has no objects")
+    if not study.monologues.filter(utterances__isnull=False).exists():
+        problems.append("the study has no monologue with utterances")
+    return problems
+
+
 def participant_by_token(*, slug: str, token: str) -> Participant | None:
     """Return the participant with token in the study slug (with study, settings and cell)."""
     return (

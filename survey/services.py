@@ -13,7 +13,7 @@ from django.db import IntegrityError, transaction
 from django.db.models import Count, F, Q
 from django.utils import timezone
 
-from studies.models import Study
+from studies.models import Scene, Study
 from survey.audio import audio_duration
 from survey.models import (
     Answer,
@@ -221,6 +221,8 @@ def participant_join(*, study: Study, entry: Entry, token: str) -> Participant:
     existing = _refuse_repeat(study=study, entry=entry)
     if existing is not None:
         return existing
+    if not Scene.objects.filter(study=study).exists():
+        raise StepError("This study is not open yet. Please try again later.")
     participant = _create(study=study, entry=entry, token=token)
     if participant.state != State.CONSENT:
         return participant

@@ -31,7 +31,7 @@ from survey.forms import (
 )
 from survey.models import Participant, Question, State, SurveySettings
 from survey.selectors import dashboard as dashboard_data
-from survey.selectors import participant_by_token, survey_settings_for
+from survey.selectors import participant_by_token, study_problems, survey_settings_for
 from survey.services import (
     AUDIO_CHECK_WORDS,
     Refused,
@@ -183,6 +183,13 @@ def _scene_context(participant: Participant) -> dict:
 def entry(request: HttpRequest, slug: str) -> HttpResponse:
     """Show the study's welcome and consent page for a platform, direct or test-run link."""
     study = get_object_or_404(Study, slug=slug)
+    if study_problems(study=study):
+        return render(
+            request,
+            "survey/error.html",
+            {"study": study, "message": "This study is not open yet. Please try again later."},
+            status=503,
+        )
     if is_mturk_preview(request.GET):
         return render(request, "survey/preview.html", {"study": study})
     try:

@@ -462,3 +462,24 @@ def test_events_after_completion_are_refused(demo_study):
 def test_participant_pages_may_be_framed_for_mturk(demo_study):
     response = Walker(demo_study).entry_page(MTURK)
     assert "X-Frame-Options" not in response
+
+
+def test_a_study_without_material_is_not_open(db):
+    from tests.factories import StudyFactory
+
+    study = StudyFactory()
+    response = Walker(study).entry_page()
+    assert response.status_code == 503
+    assert "not open yet" in response.content.decode()
+
+
+def test_listen_page_hands_the_prefix_and_replay_policy_to_the_player(demo_study):
+    SurveySettingsFactory(study=demo_study, replay_policy="once")
+    walker = Walker(demo_study)
+    walker.consent()
+    walker.memorise()
+    page = walker.client.get(walker.url("listen")).content.decode()
+    prefix = walker.refresh().cell.prefix
+    assert 'data-replay="once"' in page
+    assert page.count(".ogg") == prefix
+    assert 'id="survey-audio"' in page and "onclick" not in page
