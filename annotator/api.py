@@ -3,6 +3,7 @@
 from collections.abc import Callable
 from typing import Any
 
+from django.core.exceptions import PermissionDenied
 from django.core.exceptions import ValidationError as DjangoValidationError
 from django.http import Http404
 from django.shortcuts import get_object_or_404
@@ -16,7 +17,7 @@ from rest_framework.views import APIView
 from annotator import selectors, services
 from annotator.models import Mention
 from studies.models import Monologue, SceneObject, Study, Utterance
-from studies.roles import is_annotator, is_researcher
+from studies.roles import is_researcher
 
 ERROR = inline_serializer("AnnotationError", {"detail": serializers.CharField()})
 
@@ -25,7 +26,7 @@ class IsAnnotator(BasePermission):
     message = "Only annotators can annotate."
 
     def has_permission(self, request, view) -> bool:
-        return is_annotator(request.user)
+        return selectors.user_is_annotator(request.user)
 
 
 class IsResearcher(BasePermission):
@@ -41,6 +42,9 @@ def _service(call: Callable[[], Any]) -> Any:
         return call()
     except DjangoValidationError as error:
         raise serializers.ValidationError({"detail": " ".join(error.messages)}) from error
+    except PermissionDenied as error:
+        # An unassigned monologue or another annotator's mention is reported as missing.
+        raise Http404(str(error)) from error
 
 
 def assigned_monologue_or_404(request: Request, pk: int) -> Monologue:
@@ -60,6 +64,9 @@ class MentionOutputSerializer(serializers.ModelSerializer):
         fields = ["id", "utterance", "start", "end", "text", "is_topic", "objects"]
 
     def get_objects(self, mention: Mention) -> list[int]:
+        # A service that just linked the objects leaves their ids on the mention.
+        if hasattr(mention, "object_ids"):
+            return mention.object_ids
         return sorted(obj.id for obj in mention.objects_linked.all())
 
 
@@ -120,7 +127,6 @@ class MentionCreateApi(APIView):
         utterance = get_object_or_404(
             Utterance.objects.select_related("monologue__study"), pk=values["utterance"]
         )
-        assigned_monologue_or_404(request, utterance.monologue_id)
         mention = _service(
             lambda: services.mention_create(
                 annotator=request.user,

@@ -6,7 +6,7 @@ from typing import Any
 import pandas as pd
 from django.contrib.auth import get_user_model
 from django.contrib.auth.models import AbstractBaseUser
-from django.db.models import Count, Prefetch, QuerySet
+from django.db.models import Count, Prefetch, Q, QuerySet
 
 from annotator.models import (
     Adjudication,
@@ -44,9 +44,20 @@ def annotator_users() -> QuerySet:
     )
 
 
+def user_is_annotator(user: AbstractBaseUser) -> bool:
+    """Return whether user has the annotator role, asking the database once per request."""
+    # Several checks of one request ask this; the user object lives as long as the request.
+    cached = getattr(user, "_givenness_is_annotator", None)
+    if cached is None:
+        cached = is_annotator(user)
+        if user.is_authenticated:
+            user._givenness_is_annotator = cached
+    return cached
+
+
 def monologue_is_assigned(*, annotator: AbstractBaseUser, monologue: Monologue) -> bool:
     """Return whether annotator may annotate monologue."""
-    if not is_annotator(annotator):
+    if not user_is_annotator(annotator):
         return False
     mode = annotation_settings_for(study=monologue.study).assignment_mode
     if mode == AnnotationSettings.AssignmentMode.EVERYONE:
@@ -120,11 +131,9 @@ def mentions_for_monologue(
 
 def history_state(*, annotator: AbstractBaseUser, monologue: Monologue) -> dict[str, int]:
     """Return how many actions the annotator can undo and redo on monologue."""
-    actions = MentionAction.objects.filter(annotator=annotator, monologue=monologue)
-    return {
-        "can_undo": actions.filter(undone=False).count(),
-        "can_redo": actions.filter(undone=True).count(),
-    }
+    return MentionAction.objects.filter(annotator=annotator, monologue=monologue).aggregate(
+        can_undo=Count("id", filter=Q(undone=False)), can_redo=Count("id", filter=Q(undone=True))
+    )
 
 
 def submission_checks(*, annotator: AbstractBaseUser, monologue: Monologue) -> dict[str, list]:

@@ -6,7 +6,7 @@ from typing import Any
 from django.contrib.auth.models import AbstractBaseUser
 from django.core.exceptions import PermissionDenied, ValidationError
 from django.db import transaction
-from django.db.models import Max
+from django.db.models import Count, Max, Q
 from django.utils import timezone
 
 from annotator import selectors
@@ -24,8 +24,10 @@ from studies.models import Monologue, SceneObject, Study, Utterance
 READ_ONLY_MESSAGE = "This monologue is submitted and read-only until a researcher reopens it."
 
 
-def mention_snapshot(mention: Mention) -> dict[str, Any]:
+def mention_snapshot(mention: Mention, object_ids: Sequence[int] | None = None) -> dict[str, Any]:
     """Return the JSON-safe state of a mention that undo and redo restore."""
+    if object_ids is None:
+        object_ids = [obj.id for obj in mention.objects_linked.all()]
     return {
         "id": mention.id,
         "utterance": mention.utterance_id,
@@ -33,8 +35,19 @@ def mention_snapshot(mention: Mention) -> dict[str, Any]:
         "end": mention.end,
         "text": mention.text,
         "is_topic": mention.is_topic,
-        "objects": sorted(obj.id for obj in mention.objects_linked.all()),
+        "objects": sorted(object_ids),
     }
+
+
+def _link(mention: Mention, object_ids: Sequence[int], *, new: bool = False) -> None:
+    """Replace the mention's objects (one query each way) and remember them for the answer."""
+    through = Mention.objects_linked.through
+    if not new:
+        through.objects.filter(mention_id=mention.id).delete()
+    through.objects.bulk_create(
+        through(mention_id=mention.id, sceneobject_id=object_id) for object_id in object_ids
+    )
+    mention.object_ids = sorted(object_ids)
 
 
 def _open_submission(*, annotator: AbstractBaseUser, monologue: Monologue) -> Submission:
@@ -51,17 +64,21 @@ def _open_submission(*, annotator: AbstractBaseUser, monologue: Monologue) -> Su
     return submission
 
 
-def _checked_objects(*, study_id: int, object_ids: Sequence[int]) -> list[SceneObject]:
-    """Return the scene objects named by object_ids, all of them of the study."""
+def _checked_objects(*, study_id: int, object_ids: Sequence[int]) -> list[int]:
+    """Return object_ids after checking that each names a distinct object of the study."""
     if not object_ids:
         raise ValidationError("Link the mention to at least one object.")
     if len(set(object_ids)) != len(object_ids):
         raise ValidationError("An object is linked twice.")
-    found = list(SceneObject.objects.filter(study_id=study_id, id__in=object_ids))
+    found = set(
+        SceneObject.objects.filter(study_id=study_id, id__in=object_ids).values_list(
+            "id", flat=True
+        )
+    )
     if len(found) != len(object_ids):
-        unknown = sorted(set(object_ids) - {obj.id for obj in found})
+        unknown = sorted(set(object_ids) - found)
         raise ValidationError(f"Unknown object(s) for this study: {unknown}.")
-    return found
+    return list(object_ids)
 
 
 def _check_span(
@@ -85,20 +102,29 @@ def _check_span(
         raise ValidationError(
             f"The text at {start}..{end} is {actual!r}, not {text!r}; reload the page."
         )
-    others = Mention.objects.filter(annotator=annotator, utterance=utterance).exclude(id=exclude_id)
-    for other in others.prefetch_related("objects_linked"):
-        overlaps = start < other.end and other.start < end
-        nested = (other.start <= start and end <= other.end) or (
-            start <= other.start and other.end <= end
+    others = (
+        Mention.objects.filter(annotator=annotator, utterance=utterance)
+        .exclude(id=exclude_id)
+        .values_list("id", "start", "end", "text")
+    )
+    for other_id, other_start, other_end, other_text in others:
+        overlaps = start < other_end and other_start < end
+        nested = (other_start <= start and end <= other_end) or (
+            start <= other_start and other_end <= end
         )
         if overlaps and not nested:
             raise ValidationError(
-                f"The span overlaps {other.text!r} partly; spans may nest but not cross."
+                f"The span overlaps {other_text!r} partly; spans may nest but not cross."
             )
-        same_span = other.start == start and other.end == end
-        if same_span and set(object_ids) & {obj.id for obj in other.objects_linked.all()}:
+        same_span = other_start == start and other_end == end
+        if (
+            same_span
+            and Mention.objects_linked.through.objects.filter(
+                mention_id=other_id, sceneobject_id__in=object_ids
+            ).exists()
+        ):
             raise ValidationError(
-                f"{other.text!r} is already linked to that object; relink it instead."
+                f"{other_text!r} is already linked to that object; relink it instead."
             )
 
 
@@ -112,8 +138,11 @@ def _log(
 ) -> MentionAction:
     """Append an action to the annotator's history of monologue, dropping what was undone."""
     history = MentionAction.objects.filter(annotator=annotator, monologue=monologue)
-    history.filter(undone=True).delete()
-    last = history.aggregate(last=Max("seq"))["last"] or 0
+    totals = history.aggregate(last=Max("seq"), undone=Count("id", filter=Q(undone=True)))
+    if totals["undone"]:
+        history.filter(undone=True).delete()
+    last = history.aggregate(last=Max("seq"))["last"] if totals["undone"] else totals["last"]
+    last = last or 0
     return MentionAction.objects.create(
         annotator=annotator,
         monologue=monologue,
@@ -138,7 +167,7 @@ def mention_create(
     """Store a new mention after checking span, objects, assignment and submission state."""
     monologue = utterance.monologue
     _open_submission(annotator=annotator, monologue=monologue)
-    objects = _checked_objects(study_id=monologue.study_id, object_ids=object_ids)
+    object_ids = _checked_objects(study_id=monologue.study_id, object_ids=object_ids)
     _check_span(
         annotator=annotator,
         utterance=utterance,
@@ -150,13 +179,13 @@ def mention_create(
     mention = Mention.objects.create(
         annotator=annotator, utterance=utterance, start=start, end=end, text=text, is_topic=is_topic
     )
-    mention.objects_linked.set(objects)
+    _link(mention, object_ids, new=True)
     _log(
         annotator=annotator,
         monologue=monologue,
         kind=MentionAction.Kind.CREATE,
         before=None,
-        after=mention_snapshot(mention),
+        after=mention_snapshot(mention, object_ids),
     )
     return mention
 
@@ -176,7 +205,7 @@ def mention_update(
     _open_submission(annotator=annotator, monologue=monologue)
     before = mention_snapshot(mention)
     if object_ids is not None:
-        objects = _checked_objects(study_id=monologue.study_id, object_ids=object_ids)
+        object_ids = _checked_objects(study_id=monologue.study_id, object_ids=object_ids)
         _check_span(
             annotator=annotator,
             utterance=mention.utterance,
@@ -186,11 +215,12 @@ def mention_update(
             object_ids=object_ids,
             exclude_id=mention.id,
         )
-        mention.objects_linked.set(objects)
+        _link(mention, object_ids)
     if is_topic is not None:
         mention.is_topic = is_topic
     mention.save()
-    after = mention_snapshot(mention)
+    after = mention_snapshot(mention, object_ids if object_ids is not None else before["objects"])
+    mention.object_ids = after["objects"]
     if after != before:
         _log(
             annotator=annotator,

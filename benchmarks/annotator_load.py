@@ -1,0 +1,235 @@
+"""Load benchmark of mention creation: concurrent annotators against gunicorn + PostgreSQL.
+
+Starts gunicorn on a free port of 127.0.0.1 over a dedicated PostgreSQL database (dropped and
+created afresh; SQLite in a temporary folder when PostgreSQL cannot be reached), imports the
+demo study, creates ``--annotators`` annotators with API tokens, and lets each of them create
+``--mentions`` mentions (one word each, linked to an object) as fast as the server answers,
+all at once. Reports the server time of mention creation (gunicorn's own request time, %(D)s)
+and the client round trip at p50/p95/max, and the annotation page's own JS + CSS size.
+
+    .venv/bin/python benchmarks/annotator_load.py [--annotators 20] [--mentions 100] [--workers 4]
+"""
+
+import argparse
+import http.client
+import json
+import os
+import re
+import signal
+import socket
+import statistics
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+TARGET_P95_MS = 30.0
+PAGE_ASSETS = ["annotate.js", "spans.js", "sync.js", "panel.js", "annotator.css"]
+PAGE_LIMIT_BYTES = 60 * 1024
+
+
+def free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+def database_url(name: str) -> str:
+    """Create a fresh PostgreSQL database, or fall back to a temporary SQLite file."""
+    base = os.environ.get("BENCH_POSTGRES", "postgres://postgres@127.0.0.1:5432")
+    try:
+        import psycopg
+
+        with psycopg.connect(f"{base}/postgres", autocommit=True, connect_timeout=3) as conn:
+            conn.execute(f'DROP DATABASE IF EXISTS "{name}"')
+            conn.execute(f'CREATE DATABASE "{name}"')
+        return f"{base}/{name}"
+    except Exception as error:
+        print(f"PostgreSQL unavailable ({error}); using SQLite.", file=sys.stderr)
+        return f"sqlite:///{tempfile.mkdtemp()}/bench.sqlite3"
+
+
+def prepare(n_annotators: int) -> dict:
+    """Migrate, import the demo study and create annotators with tokens (in this process)."""
+    import django
+
+    django.setup()
+    from django.contrib.auth.models import Group, User
+    from django.core.management import call_command
+    from rest_framework.authtoken.models import Token
+
+    from studies.bundles import study_import
+    from studies.management.commands.seed_demo import DEMO_BUNDLE
+    from studies.roles import ANNOTATOR
+
+    call_command("migrate", verbosity=0)
+    study = study_import(directory=DEMO_BUNDLE)
+    group = Group.objects.get(name=ANNOTATOR)
+    tokens = []
+    for index in range(n_annotators):
+        user = User.objects.create_user(f"bench-annotator-{index}", password=None)
+        user.groups.add(group)
+        tokens.append(Token.objects.create(user=user).key)
+    words = [
+        (u.id, m.start(), m.end(), m.group())
+        for u in study.monologues.all().order_by("order").prefetch_related("utterances")
+        for u in u.utterances.order_by("order")
+        for m in re.finditer(r"[\w'-]+", u.text)
+    ]
+    objects = list(study.scene_objects.values_list("id", flat=True))
+    return {"tokens": tokens, "words": words, "objects": objects}
+
+
+def annotate(
+    port: int, token: str, words: list, objects: list, n: int, errors: list
+) -> list[float]:
+    """Create n one-word mentions over a keep-alive connection; return round trips in ms."""
+    connection = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
+    headers = {
+        "Host": f"127.0.0.1:{port}",
+        "Authorization": f"Token {token}",
+        "Content-Type": "application/json",
+    }
+    timings = []
+    for index in range(n):
+        utterance, start, end, text = words[index % len(words)]
+        if index >= len(words):
+            errors.append("more mentions requested than words in the demo study")
+            break
+        body = json.dumps(
+            {
+                "utterance": utterance,
+                "start": start,
+                "end": end,
+                "text": text,
+                "objects": [objects[index % len(objects)]],
+                "is_topic": index % 5 == 0,
+            }
+        )
+        started = time.perf_counter()
+        connection.request("POST", "/api/annotator/mentions/", body=body, headers=headers)
+        response = connection.getresponse()
+        payload = response.read()
+        timings.append((time.perf_counter() - started) * 1000)
+        if response.status != 201:
+            errors.append(f"{response.status}: {payload[:200]!r}")
+    connection.close()
+    return timings
+
+
+def percentile(values: list[float], q: float) -> float:
+    return (
+        statistics.quantiles(values, n=100, method="inclusive")[q - 1]
+        if len(values) > 1
+        else values[0]
+    )
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--annotators", type=int, default=20)
+    parser.add_argument("--mentions", type=int, default=100, help="mentions per annotator")
+    parser.add_argument("--workers", type=int, default=4, help="gunicorn worker processes")
+    args = parser.parse_args()
+
+    sizes = {name: (ROOT / "static" / "annotator" / name).stat().st_size for name in PAGE_ASSETS}
+    total = sum(sizes.values())
+
+    env = {
+        **os.environ,
+        "DATABASE_URL": database_url("givenness_annotator_bench"),
+        "DEBUG": "0",
+        "SECRET_KEY": "benchmark-only-secret-key-not-for-any-deployment-0123456789",
+        "SECURE_SSL_REDIRECT": "0",
+        "SESSION_COOKIE_SECURE": "0",
+        "CSRF_COOKIE_SECURE": "0",
+        "ALLOWED_HOSTS": "127.0.0.1",
+        "CONN_MAX_AGE": "60",
+        "LOG_LEVEL": "WARNING",
+        "DJANGO_SETTINGS_MODULE": "config.settings",
+    }
+    os.environ.update(env)
+    sys.path.insert(0, str(ROOT))
+    setup = prepare(args.annotators)
+
+    port = free_port()
+    log = Path(tempfile.mkdtemp()) / "access.log"
+    server = subprocess.Popen(
+        [
+            str(ROOT / ".venv" / "bin" / "gunicorn"),
+            "config.wsgi:application",
+            "--bind",
+            f"127.0.0.1:{port}",
+            "--workers",
+            str(args.workers),
+            "--access-logfile",
+            str(log),
+            "--access-logformat",
+            "%(m)s %(U)s %(s)s %(D)s",
+        ],
+        cwd=ROOT,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    try:
+        for _ in range(100):
+            try:
+                socket.create_connection(("127.0.0.1", port), timeout=0.2).close()
+                break
+            except OSError:
+                time.sleep(0.1)
+        errors: list[str] = []
+        lock = threading.Lock()
+        started = time.perf_counter()
+        with ThreadPoolExecutor(args.annotators) as pool:
+            futures = [
+                pool.submit(
+                    annotate, port, token, setup["words"], setup["objects"], args.mentions, errors
+                )
+                for token in setup["tokens"]
+            ]
+            rounds = [t for f in futures for t in f.result()]
+        elapsed = time.perf_counter() - started
+        with lock:
+            time.sleep(0.5)  # let gunicorn flush its access log
+    finally:
+        server.send_signal(signal.SIGTERM)
+        server.wait(timeout=30)
+
+    server_ms = [
+        int(line.split()[3]) / 1000
+        for line in log.read_text().splitlines()
+        if line.startswith("POST /api/annotator/mentions/ 201")
+    ]
+    print(f"database: {env['DATABASE_URL'].split('://')[0]}, gunicorn workers: {args.workers}")
+    print(
+        f"{args.annotators} annotators x {args.mentions} mentions = {len(rounds)} creates "
+        f"in {elapsed:.1f} s ({len(rounds) / elapsed:.0f}/s), {len(errors)} errors"
+    )
+    for label, values in (("server time", server_ms), ("round trip", rounds)):
+        print(
+            f"{label:>11}: p50 {percentile(values, 50):6.1f} ms  p95 {percentile(values, 95):6.1f} ms"
+            f"  max {max(values):6.1f} ms"
+        )
+    print(
+        "page assets: "
+        + ", ".join(f"{k} {v:,} B" for k, v in sizes.items())
+        + f"; total {total:,} B of {PAGE_LIMIT_BYTES:,} B"
+    )
+    if errors:
+        print("first errors:", *errors[:5], sep="\n  ")
+    p95 = percentile(server_ms, 95)
+    ok = not errors and p95 < TARGET_P95_MS and total < PAGE_LIMIT_BYTES
+    print(
+        f"target p95 < {TARGET_P95_MS:.0f} ms server time and page < 60 KB: {'met' if ok else 'NOT met'}"
+    )
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
