@@ -94,6 +94,8 @@ def participant_by_token(*, slug: str, token: str) -> Participant | None:
     """Return the participant with token in the study slug (with study, settings and cell)."""
     return (
         Participant.objects.select_related("study__survey_settings", "cell__monologue")
+        # The long texts are shown on the consent page only, which loads the study itself.
+        .defer("study__consent_text", "study__guidelines", "study__description")
         .filter(study__slug=slug, token=token)
         .first()
     )
