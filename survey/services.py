@@ -584,6 +584,13 @@ def events_record(*, participant: Participant, events: Any) -> int:
     return len(rows)
 
 
+def _text(value: Any) -> str:
+    """Return a cell of an imported row as text; None and NaN (pandas' empty cell) are empty."""
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return ""
+    return str(value).strip()
+
+
 def _parse_bool(value: Any) -> bool | None:
     text = str(value).strip().lower()
     if text in {"true", "1", "yes"}:
@@ -621,10 +628,10 @@ def participants_import(
     seen: set[str] = set()
     parsed = []
     for line, row in enumerate(rows, start=2):
-        pid = str(row.get("participant") or "").strip()
-        monologue = str(row.get("monologue") or "").strip()
-        q1 = str(row.get("q1") or "").strip()
-        q2_text = str(row.get("q2") or "").strip()
+        pid = _text(row.get("participant"))
+        monologue = _text(row.get("monologue"))
+        q1 = _text(row.get("q1"))
+        q2_text = _text(row.get("q2"))
         q2 = [slug for slug in q2_text.split(";") if slug] if q2_text else []
         passed = _parse_bool(row.get("attention_passed"))
         where = f"row {line}"

@@ -248,3 +248,17 @@ def test_unknown_export_is_404(demo_study, client, researcher):
     assert (
         client.get(reverse("survey:export", args=[demo_study.slug, "secrets"])).status_code == 404
     )
+
+
+def test_import_accepts_a_dataframe_read_by_pandas(demo_study, tmp_path):
+    source = tmp_path / "responses.csv"
+    source.write_text(
+        "participant,monologue,prefix,q1,q2,attention_passed\n"
+        "d1,m1,1,,,true\nd2,m2,2,box,box;tube-2,false\n"
+    )
+    frame = pd.read_csv(source)  # empty cells become NaN, booleans become bool
+    assert participants_import(study=demo_study, rows=frame.to_dict("records")) == 2
+    table = responses_table(study=demo_study)
+    assert table["q1"].tolist() == ["", "box"]
+    assert table["q2"].tolist() == ["", "tube-2;box"]
+    assert table["attention_passed"].tolist() == [True, False]
