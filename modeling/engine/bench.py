@@ -5,6 +5,9 @@ from __future__ import annotations
 import os
 import platform
 import resource
+import subprocess
+import sys
+import tempfile
 import time
 import tracemalloc
 from collections.abc import Callable
@@ -13,6 +16,7 @@ from .counts import leave_one_out_counts, sequence_counts
 from .evaluation import evaluate
 from .filter import CognitiveStatusFilter, table_from_counts
 from .inputs import parse_inputs
+from .io import write_engine_csvs
 from .reference import evaluate_naive
 from .simulate import simulate_study
 from .study import study_arrays
@@ -89,6 +93,28 @@ def _study_figures(title: str, study, repeat: int) -> None:
     print(f"    peak traced memory          {peak / 2**20:10.1f} MiB")
 
 
+def _cli_figures(study) -> None:
+    """Print time and peak RSS of `python -m modeling.engine evaluate` on the study's CSVs."""
+    with tempfile.TemporaryDirectory() as folder:
+        linguistic, responses = write_engine_csvs(study.linguistic, study.responses, folder)
+        command = [
+            sys.executable, "-m", "modeling.engine", "evaluate",
+            "--linguistic", str(linguistic), "--responses", str(responses),
+            "--out", os.path.join(folder, "out"),
+        ]  # fmt: skip
+        start = time.perf_counter()
+        done = subprocess.run(command, capture_output=True, text=True, check=False)
+        wall = time.perf_counter() - start
+        usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+        size = os.path.getsize(responses) / 2**20
+    status = "ok" if done.returncode == 0 else f"exit {done.returncode}: {done.stderr[:200]}"
+    print(
+        f"    CLI evaluate from CSV ({size:.0f} MiB responses.csv, writing all outputs): "
+        f"wall {wall:.1f} s, CPU {usage.ru_utime + usage.ru_stime:.1f} s, "
+        f"peak RSS {usage.ru_maxrss / 1024:,.0f} MiB ({status})"
+    )
+
+
 def run_benchmark(*, large_participants: int = 1_000_000, naive: bool = True) -> None:
     """Print the benchmark figures: (a) paper size, (b) large study, (c) ratio to the naive path."""
     print(f"machine: {_machine()}")
@@ -108,6 +134,7 @@ def run_benchmark(*, large_participants: int = 1_000_000, naive: bool = True) ->
     )
     print(f"    (simulating the large study took {time.perf_counter() - start:.1f} s)")
     _study_figures("b", large, repeat=1)
+    _cli_figures(large)
     del large
     print()
     if naive:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import io
 import json
 import os
 import tempfile
@@ -41,39 +42,90 @@ def read_table(path: str | os.PathLike, required: Iterable[str] = ()) -> pd.Data
     """
     name = str(path)
     try:
-        with open(path, newline="", encoding="utf-8-sig") as handle:
-            reader = csv.reader(handle)
-            header = next(reader, None)
-            rows, lines, problems = [], [], []
-            if header is not None:
-                width = len(header)
-                for row in reader:
-                    if not any(cell.strip() for cell in row):
-                        continue
-                    if len(row) != width:
-                        problems.append(
-                            f"{name}:{reader.line_num}: expected {width} fields, found {len(row)}"
-                        )
-                        continue
-                    rows.append(row)
-                    lines.append(reader.line_num)
+        text = Path(path).read_bytes().decode("utf-8-sig")
     except FileNotFoundError:
         raise InputError([f"{name}:1: no such file"]) from None
     except UnicodeDecodeError:
         raise InputError([f"{name}:1: not UTF-8 text"]) from None
-    except csv.Error as error:
-        raise InputError([f"{name}:{reader.line_num}: malformed CSV ({error})"]) from None
     except OSError as error:
         raise InputError([f"{name}:1: cannot read ({error.strerror})"]) from None
+    read = _read_plain(text, name) if '"' not in text else None
+    header, frame, problems = read if read is not None else _read_quoted(text, name)
     if header is None or not any(cell.strip() for cell in header):
         raise InputError([f"{name}:1: file is empty"])
-    header = [cell.strip() for cell in header]
     missing = [c for c in required if c not in header]
     problems = [f"{name}:1: missing column {c!r}" for c in missing] + problems
-    if not missing and not rows and not problems:
+    if not missing and not problems and len(frame) == 0:
         problems.append(f"{name}:2: no data rows")
     if problems:
         raise InputError(problems)
+    return frame
+
+
+def _read_plain(text: str, name: str) -> tuple[list[str], pd.DataFrame, list[str]] | None:
+    """Read a CSV without quotes with pandas' C parser, checking field counts with numpy.
+
+    Returns None when the file needs the exact reader (whitespace-only lines, odd shapes).
+    """
+    raw = np.frombuffer(text.encode("utf-8"), dtype=np.uint8)
+    if raw.size == 0:
+        return None
+    breaks = np.flatnonzero(raw == ord("\n"))
+    starts = np.concatenate([[0], breaks + 1])
+    ends = np.append(breaks, raw.size)
+    if starts[-1] == raw.size:
+        starts, ends = starts[:-1], ends[:-1]
+    # Commas per line from the comma positions: no per-byte temporaries beyond two masks.
+    line_of_comma = np.searchsorted(ends, np.flatnonzero(raw == ord(",")))
+    fields = np.bincount(line_of_comma, minlength=len(starts)) + 1
+    length = ends - starts
+    carriage = raw[np.maximum(ends - 1, 0)] == ord("\r")
+    blank = (length == 0) | ((length == 1) & carriage)
+    if blank[0]:
+        return None
+    # Lines of spaces would be rows to pandas but skipped by the exact reader.
+    suspects = np.flatnonzero((fields == 1) & ~blank)
+    if any(not raw[starts[i] : ends[i]].tobytes().strip() for i in suspects[:1000]):
+        return None
+    header = [cell.strip() for cell in raw[: ends[0]].tobytes().decode("utf-8").split(",")]
+    data = np.flatnonzero(~blank[1:]) + 1
+    wrong = data[fields[data] != fields[0]]
+    problems = [f"{name}:{i + 1}: expected {fields[0]} fields, found {fields[i]}" for i in wrong]
+    if problems:
+        return header, pd.DataFrame(), problems
+    frame = pd.read_csv(
+        io.StringIO(text), dtype=str, na_filter=False, index_col=False, skip_blank_lines=True
+    )
+    if len(frame) != len(data) or len(frame.columns) != len(header):
+        return None
+    frame.columns = header
+    frame.index = pd.Index(data + 1, name="line")
+    return header, frame, []
+
+
+def _read_quoted(text: str, name: str) -> tuple[list[str] | None, pd.DataFrame, list[str]]:
+    """Read any CSV exactly with the csv module, naming the line of every faulty row."""
+    reader = csv.reader(io.StringIO(text, newline=""))
+    rows, lines, problems = [], [], []
+    try:
+        header = next(reader, None)
+        if header is not None:
+            width = len(header)
+            for row in reader:
+                if not any(cell.strip() for cell in row):
+                    continue
+                if len(row) != width:
+                    problems.append(
+                        f"{name}:{reader.line_num}: expected {width} fields, found {len(row)}"
+                    )
+                    continue
+                rows.append(row)
+                lines.append(reader.line_num)
+    except csv.Error as error:
+        return [""], pd.DataFrame(), [f"{name}:{reader.line_num}: malformed CSV ({error})"]
+    if header is None:
+        return None, pd.DataFrame(), problems
+    header = [cell.strip() for cell in header]
     columns = list(zip(*rows, strict=True)) if rows else [()] * len(header)
     frame = pd.DataFrame(
         {
@@ -82,7 +134,7 @@ def read_table(path: str | os.PathLike, required: Iterable[str] = ()) -> pd.Data
         }
     )
     frame.index = pd.Index(lines, name="line")
-    return frame
+    return header, frame, problems
 
 
 def read_linguistic(path: str | os.PathLike) -> pd.DataFrame:

@@ -55,3 +55,17 @@ def test_linguistic_alone():
         "linguistic.csv:3: N '-1.0' is negative",
         "linguistic.csv:4: utterance '0' is not a positive integer",
     ]
+
+
+def test_read_table_gives_the_same_rows_and_lines_with_or_without_quotes(tmp_path):
+    from modeling.engine.io import read_table
+
+    plain = "a,b\r\n1,x\r\n\r\n2,y\n3,\n"
+    quoted = 'a,b\r\n1,"x"\r\n\r\n2,y\n3,\n'
+    frames = []
+    for name, text in (("plain.csv", plain), ("quoted.csv", quoted)):
+        (tmp_path / name).write_bytes(text.encode())
+        frames.append(read_table(tmp_path / name))
+    for frame in frames:
+        assert frame.to_dict("list") == {"a": ["1", "2", "3"], "b": ["x", "y", ""]}
+        assert list(frame.index) == [2, 4, 5]
