@@ -93,25 +93,42 @@ def _study_figures(title: str, study, repeat: int) -> None:
     print(f"    peak traced memory          {peak / 2**20:10.1f} MiB")
 
 
+_CHILD = """
+import sys, time
+from modeling.engine.cli import main
+start = time.process_time()
+status = main(sys.argv[1:])
+cpu = time.process_time() - start
+peak = next(l.split()[1] for l in open("/proc/self/status") if l.startswith("VmHWM"))
+print(f"BENCH {status} {cpu} {int(peak) / 1024}", file=sys.stderr)
+"""
+
+
 def _cli_figures(study) -> None:
-    """Print time and peak RSS of `python -m modeling.engine evaluate` on the study's CSVs."""
+    """Print time and peak RSS of the CLI's evaluate on the study's CSVs, in a fresh process.
+
+    The peak is the child's own VmHWM: a forked child's ru_maxrss would include the parent.
+    """
     with tempfile.TemporaryDirectory() as folder:
         linguistic, responses = write_engine_csvs(study.linguistic, study.responses, folder)
         command = [
-            sys.executable, "-m", "modeling.engine", "evaluate",
+            sys.executable, "-c", _CHILD, "evaluate",
             "--linguistic", str(linguistic), "--responses", str(responses),
             "--out", os.path.join(folder, "out"),
         ]  # fmt: skip
         start = time.perf_counter()
         done = subprocess.run(command, capture_output=True, text=True, check=False)
         wall = time.perf_counter() - start
-        usage = resource.getrusage(resource.RUSAGE_CHILDREN)
         size = os.path.getsize(responses) / 2**20
-    status = "ok" if done.returncode == 0 else f"exit {done.returncode}: {done.stderr[:200]}"
+    line = next((x for x in done.stderr.splitlines() if x.startswith("BENCH ")), None)
+    if done.returncode != 0 or line is None:
+        print(f"    CLI evaluate failed: {done.stderr[-500:]}")
+        return
+    _, _, cpu, peak = line.split()
     print(
-        f"    CLI evaluate from CSV ({size:.0f} MiB responses.csv, writing all outputs): "
-        f"wall {wall:.1f} s, CPU {usage.ru_utime + usage.ru_stime:.1f} s, "
-        f"peak RSS {usage.ru_maxrss / 1024:,.0f} MiB ({status})"
+        f"    CLI evaluate from CSV ({size:.0f} MiB responses.csv, all outputs written): "
+        f"CPU {float(cpu):.1f} s (wall {wall:.1f} s with interpreter start), "
+        f"peak RSS {float(peak):,.0f} MiB"
     )
 
 
@@ -148,4 +165,4 @@ def run_benchmark(*, large_participants: int = 1_000_000, naive: bool = True) ->
         )
         print()
     peak_rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(f"process peak RSS (ru_maxrss, includes simulating the studies): {peak_rss:,.0f} MiB")
+    print(f"bench process peak RSS (includes simulating the studies): {peak_rss:,.0f} MiB")
