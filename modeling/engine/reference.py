@@ -1,9 +1,4 @@
-"""A deliberately naive implementation of the evaluation protocol, the yardstick for the fast path.
-
-It follows the paper's wording literally: every pair of datapoints from adjacent prefixes is
-enumerated, and the table is retrained from scratch for every (monologue, object) fold. It
-shares no code with the fast path, so tests comparing the two check the protocol itself.
-"""
+"""A deliberately naive, literal implementation of the evaluation protocol, the fast path's yardstick."""
 
 from __future__ import annotations
 
@@ -14,6 +9,9 @@ import pandas as pd
 from scipy.stats import binomtest
 from scipy.stats import chi2 as chi2_distribution
 
+# Every pair of datapoints from adjacent prefixes is enumerated and the table is retrained from
+# scratch for every fold, as the paper words it; no code is shared with the fast path, so tests
+# comparing the two check the protocol rather than one implementation against itself.
 STATUSES = ("I", "A", "F")
 MODEL_ORDER = ("csf_uniform", "csf_informed", "fsm", "random", "always_f")
 FSM_NEXT = {
