@@ -1,4 +1,4 @@
-"""Paired comparison of two models' hits: contingency counts and McNemar tests (protocol step 12)."""
+"""Paired comparison of two models' hits: contingency counts and McNemar tests (step 12)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Training counts of protocol step 4, built from status histograms, and their leave-one-out folds."""
+"""Training counts of protocol step 4 from status histograms, and their leave-one-out folds."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The leave-one-(monologue, object)-out evaluation of DESIGN.md "Evaluation protocol (version 1)"."""
+"""The leave-one-(monologue, object)-out evaluation of DESIGN.md's protocol version 1."""
 
 from __future__ import annotations
 

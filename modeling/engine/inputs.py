@@ -265,7 +265,7 @@ def _tokens(
 
 
 def _repeats(group: np.ndarray, item: np.ndarray, n_items: int) -> np.ndarray:
-    """Mark entries whose (group, item) occurred earlier; groups ascending, unknown items (-1) never."""
+    """Mark entries whose (group, item) occurred earlier in their group; unknown items never."""
     key = group * (n_items + 1) + item + 1
     repeated = np.zeros(len(key), dtype=bool)
     if len(key) and np.bincount(key).max(initial=0) > 1:

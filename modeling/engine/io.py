@@ -147,7 +147,7 @@ def read_linguistic(path: str | os.PathLike) -> pd.DataFrame:
 
 
 def read_responses(path: str | os.PathLike) -> pd.DataFrame:
-    """Read a responses.csv; its rows are checked against the linguistic table by validate_inputs."""
+    """Read a responses.csv; validate_inputs checks its rows against the linguistic table."""
     return read_table(path, RESPONSES_COLUMNS)
 
 

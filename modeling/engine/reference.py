@@ -1,4 +1,4 @@
-"""A deliberately naive, literal implementation of the evaluation protocol, the fast path's yardstick."""
+"""The evaluation protocol implemented naively and literally, as the fast path's yardstick."""
 
 from __future__ import annotations
 

@@ -14,7 +14,7 @@ NOT_MENTIONED = np.array([1.0, 0.0, 0.0])
 
 
 def linguistic_distribution(value: str | Sequence[float] | Mapping[str, float]) -> np.ndarray:
-    """Return a linguistic status given as "N"/"M"/"T", [pN, pM, pT] or {"N": .., ...} as a vector."""
+    """Return a status given as "N"/"M"/"T", [pN, pM, pT] or {"N": .., ...} as a vector."""
     if isinstance(value, str):
         if value not in LINGUISTIC_STATUSES:
             raise ValueError(

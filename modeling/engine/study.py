@@ -1,4 +1,4 @@
-"""A study as arrays: linguistic statuses and crowd status histograms per monologue, prefix, object."""
+"""A study as arrays: linguistic statuses and crowd status histograms per monologue and prefix."""
 
 from __future__ import annotations
 

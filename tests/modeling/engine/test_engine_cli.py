@@ -1,4 +1,4 @@
-"""The command line: a good run writes every file; each kind of bad input exits 2, writes nothing."""
+"""The command line: a good run writes every file; bad input exits 2 and writes nothing."""
 
 import json
 import subprocess
