@@ -1,4 +1,4 @@
-"""Benchmark of training and evaluation at paper size, at a large size, and against the naive path."""
+"""Benchmark of training and evaluation at paper size, at large size, and against the naive path."""
 
 from __future__ import annotations
 
