@@ -183,7 +183,7 @@ class Participant(models.Model):
     last_seen_at = models.DateTimeField(auto_now=True)
 
     class Meta:
-        ordering = ["study", "created_at", "pk"]
+        ordering = ["created_at", "pk"]
         constraints = [
             models.UniqueConstraint(
                 fields=["study", "platform", "worker_id"],

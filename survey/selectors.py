@@ -97,6 +97,7 @@ def participant_by_token(*, slug: str, token: str) -> Participant | None:
         # The long texts are shown on the consent page only, which loads the study itself.
         .defer("study__consent_text", "study__guidelines", "study__description")
         .filter(study__slug=slug, token=token)
+        .order_by()
         .first()
     )
 
