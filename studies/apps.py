@@ -11,5 +11,6 @@ class StudiesConfig(AppConfig):
     def ready(self) -> None:
         from studies.roles import researcher_permissions_sync
 
-        # Permissions exist only after every app has migrated, hence post_migrate.
-        post_migrate.connect(researcher_permissions_sync, sender=self)
+        # Each app's permissions are created in its own post_migrate, so the researcher group is
+        # brought up to date after every app's, not just this one's.
+        post_migrate.connect(researcher_permissions_sync, dispatch_uid="researcher_permissions")

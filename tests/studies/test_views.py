@@ -99,3 +99,16 @@ def test_admin_refuses_an_unreadable_scene(client, researcher):
     assert response.status_code == 200
     assert "neither a PNG nor a well-formed SVG" in response.content.decode()
     assert not Scene.objects.exists()
+
+
+def test_researchers_hold_every_permission_of_the_project_apps(researcher):
+    from django.contrib.auth.models import Permission
+
+    from studies.roles import RESEARCHER_APPS
+
+    expected = {
+        f"{p.content_type.app_label}.{p.codename}"
+        for p in Permission.objects.filter(content_type__app_label__in=RESEARCHER_APPS)
+    }
+    assert {"modeling.view_modelrun", "studies.change_study", "authtoken.add_token"} <= expected
+    assert expected <= researcher.get_all_permissions()
