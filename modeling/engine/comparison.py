@@ -34,7 +34,7 @@ def mcnemar_counts(
     """Return McNemar's continuity-corrected χ² (with its χ²(1) p) and exact two-sided p.
 
     ``chi2 = (|n_sf - n_fs| - 1)² / (n_sf + n_fs)``, defined as 0 (p = 1) without discordant
-    pairs; this is what reproduces Table 4 of Pal et al. (2020) from its Table 3.
+    pairs; this is what reproduces Table 4 of Pal et al. (2020) from its Table 2 (the contingency counts).
     """
     table = [[n_ss, n_sf], [n_fs, n_ff]]
     if n_sf + n_fs == 0:

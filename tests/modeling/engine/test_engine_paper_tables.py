@@ -1,4 +1,4 @@
-"""The paper's Table 4 (McNemar chi2 and p) recomputed from its Table 3 contingency counts."""
+"""The paper's Table 4 (McNemar chi2 and p) recomputed from its Table 2 contingency counts."""
 
 import pytest
 
@@ -6,7 +6,7 @@ from modeling.engine.comparison import mcnemar_counts
 
 # Pal, Zhu, Golden-Lasher, Swaminathan & Williams, "Givenness Hierarchy Theoretic Cognitive
 # Status Filtering", CogSci 2020 (reference/cognitive-status-filtering-paper.tex).
-# Table 3 ("Contingency Table entries for model pairs"): N_ss, N_sf, N_fs, N_ff.
+# Table 2 ("Contingency Table entries for model pairs"): N_ss, N_sf, N_fs, N_ff.
 # Table 4 ("McNemar's Test statistic and p-values"): chi2 to 3 decimals, p as printed.
 PAPER = [
     ("U-model", "I-model", (104, 1, 0, 23), "0.000", "1.000"),
