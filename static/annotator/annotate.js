@@ -181,7 +181,45 @@ function captureSelection() {
   if (!snapped) return;
   state.pending = { utterance: utteranceId, ...snapped };
   state.selected = null;
+  // The browser's own selection stays on screen; rebuilding the text now would drop it and
+  // stop a keyboard selection (Shift+arrows) from growing further.
+  document.querySelectorAll(".mention.selected").forEach((el) => el.classList.remove("selected"));
+  document.querySelectorAll("[data-object].linked").forEach((el) => el.classList.remove("linked"));
   hintEl.textContent = `“${text.slice(snapped.start, snapped.end)}”: press a number key or click an object.`;
+}
+
+// Keyboard selection: arrows move a one-word span, Shift+arrows grow or shrink it by words.
+function moveWordCursor(paragraph, key, extend) {
+  if (state.readOnly) return;
+  let id = Number(paragraph.dataset.utterance);
+  if (key === "ArrowUp" || key === "ArrowDown") {
+    const all = [...document.querySelectorAll(".utterance-text")];
+    const next = all[all.indexOf(paragraph) + (key === "ArrowDown" ? 1 : -1)];
+    if (!next) return;
+    next.focus();
+    id = Number(next.dataset.utterance);
+    state.pending = null;
+  }
+  const text = utterances.get(id).text;
+  const words = [...text.matchAll(/[\p{L}\p{N}'’-]+/gu)].map((m) => ({ start: m.index, end: m.index + m[0].length }));
+  if (!words.length) return;
+  const current = state.pending?.utterance === id ? state.pending : null;
+  let span;
+  if (!current) {
+    span = words[0];
+  } else if (extend) {
+    const ends = words.filter((w) => w.start >= current.start);
+    const index = ends.findIndex((w) => w.end === current.end);
+    const target = ends[Math.max(0, Math.min(ends.length - 1, index + (key === "ArrowRight" ? 1 : -1)))];
+    span = { start: current.start, end: target.end };
+  } else {
+    const index = words.findIndex((w) => w.start === current.start);
+    span = words[Math.max(0, Math.min(words.length - 1, index + (key === "ArrowRight" ? 1 : key === "ArrowLeft" ? -1 : 0)))];
+  }
+  state.pending = { utterance: id, start: span.start, end: span.end };
+  state.selected = null;
+  window.getSelection()?.removeAllRanges();
+  hintEl.textContent = `“${text.slice(span.start, span.end)}”: press a number key or click an object.`;
   render();
 }
 
@@ -345,6 +383,11 @@ function onKey(event) {
     return;
   }
   if (event.ctrlKey || event.metaKey || event.altKey) return;
+  if (key.startsWith("Arrow") && event.target.closest(".utterance-text")) {
+    event.preventDefault();
+    moveWordCursor(event.target.closest(".utterance-text"), key, event.shiftKey);
+    return;
+  }
   const object = objectByCode.get(event.code);
   if (object) { event.preventDefault(); chooseObject(object, { add: event.shiftKey }); return; }
   if (key === "t" || key === "T") { event.preventDefault(); toggleTopic(); }

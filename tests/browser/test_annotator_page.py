@@ -18,7 +18,14 @@ def study(transactional_db):
     study = StudyFactory(slug="tubes", guidelines="# Guide\n\nUnderline **every** mention.")
     SceneFactory(study=study)
     SceneObjectFactory(study=study, slug="tube", label="Tube", colour="#1f77b4", order=1)
-    SceneObjectFactory(study=study, slug="box", label="Box", colour="#8c564b", order=2)
+    SceneObjectFactory(
+        study=study,
+        slug="box",
+        label="Box",
+        colour="#8c564b",
+        order=2,
+        polygon=[[0.6, 0.6], [0.9, 0.6], [0.9, 0.9], [0.6, 0.9]],
+    )
     monologue = MonologueFactory(study=study, slug="m1", title="First monologue", order=1)
     UtteranceFactory(monologue=monologue, order=1, text="Take the tube and put it in the box.")
     UtteranceFactory(monologue=monologue, order=2, text="Now close it.")
@@ -56,6 +63,12 @@ def select_text(page, utterance_order, text):
     page.mouse.up()
 
 
+def wait_for_pending(page):
+    page.wait_for_function(
+        "document.querySelector('#hint').textContent.includes('press a number key')"
+    )
+
+
 @pytest.mark.django_db(transaction=True)
 def test_select_link_topic_undo_redo_reload_submit(page, login, study):
     user = AnnotatorFactory(username="ann")
@@ -65,7 +78,7 @@ def test_select_link_topic_undo_redo_reload_submit(page, login, study):
 
     # Dragging from inside "the" to inside "tube" snaps to "the tube"; key 1 links Tube.
     select_text(page, 1, "the tube")
-    page.wait_for_selector(".mention.pending")
+    wait_for_pending(page)
     page.keyboard.press("1")
     page.wait_for_selector(".mention.selected")
     page.wait_for_selector("#save-status[data-state=saved]")
@@ -90,7 +103,7 @@ def test_select_link_topic_undo_redo_reload_submit(page, login, study):
 
     # A second mention in utterance 2, without a topic, for the submit warning.
     select_text(page, 2, "it")
-    page.wait_for_selector(".mention.pending")
+    wait_for_pending(page)
     page.locator(".object-panel [data-object]").nth(1).click()
     page.wait_for_selector("#save-status[data-state=saved]")
     page.wait_for_function(
@@ -186,3 +199,52 @@ def test_disagreement_page_shows_two_annotators_spans(page, login, study):
     assert row.locator("[data-annotator=ann-b] .seg-linked").inner_text() == "it"
     row.locator("button[value=M]").click()
     page.wait_for_selector("tr[data-item='m1-1-tube'] button[value=M][aria-pressed=true]")
+
+
+@pytest.mark.django_db(transaction=True)
+def test_scene_click_second_object_and_cross_highlight(page, login, study):
+    AnnotatorFactory(username="ann")
+    login("ann")
+    page.goto("/annotate/tubes/m/m1/")
+    page.wait_for_selector("#save-status[data-state=saved]")
+    assert page.locator(".object.unmentioned").count() == 2
+    select_text(page, 1, "the tube")
+    wait_for_pending(page)
+    page.locator(".scene polygon[data-object]").first.click()
+    page.wait_for_selector(".mention.selected")
+    page.wait_for_selector("#save-status[data-state=saved]")
+    # Shift+2 adds the box: two objects, two stacked underline bands.
+    page.keyboard.press("Shift+Digit2")
+    page.wait_for_function(
+        "getComputedStyle(document.querySelector('.mention')).backgroundImage.split('linear-gradient').length === 3"
+    )
+    page.wait_for_selector("#save-status[data-state=saved]")
+    assert sorted(Mention.objects.get().objects_linked.values_list("slug", flat=True)) == [
+        "box",
+        "tube",
+    ]
+    assert page.locator(".object.unmentioned").count() == 0
+    page.hover(".mention")
+    page.wait_for_selector(".scene polygon.hot")
+    assert page.locator(".scene polygon.hot").count() == 2
+    page.mouse.move(5, 5)
+    page.locator(".object-panel [data-object]").nth(1).hover()
+    page.wait_for_selector(".mention.hot")
+
+
+@pytest.mark.django_db(transaction=True)
+def test_keyboard_selection_by_words(page, login, study):
+    AnnotatorFactory(username="ann")
+    login("ann")
+    page.goto("/annotate/tubes/m/m1/")
+    page.wait_for_selector("#save-status[data-state=saved]")
+    page.locator(".utterance-text").first.focus()
+    for key in ("ArrowRight", "ArrowRight", "ArrowRight", "ArrowRight", "ArrowRight", "ArrowRight"):
+        page.keyboard.press(key)  # Take the tube and put it -> "it"
+    page.keyboard.press("ArrowLeft")
+    page.keyboard.press("Shift+ArrowRight")  # "put it"
+    page.wait_for_function("document.querySelector('.mention.pending')?.textContent === 'put it'")
+    page.keyboard.press("2")
+    page.wait_for_selector("#save-status[data-state=saved]")
+    page.wait_for_selector(".mention.selected")
+    assert Mention.objects.get().text == "put it"
