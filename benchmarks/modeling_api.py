@@ -1,8 +1,13 @@
 """Benchmark of POST /api/engine/observe: 20 objects, many concurrent robots, against gunicorn.
 
 Usage: .venv/bin/python benchmarks/modeling_api.py [--clients 50] [--requests 4000]
-[--workers 2] [--database-url URL]. A fresh SQLite database (or the given one) gets a
-simulated 20-object study and a run; gunicorn is started on 127.0.0.1 and stopped at the end.
+[--rate 2] [--seconds 20] [--workers 2] [--database-url URL]. A fresh SQLite database (or the
+given one) gets a simulated 20-object study and a run; gunicorn is started on 127.0.0.1 and
+stopped at the end.
+
+Two loads are measured: saturation (every client sends its next call as soon as the previous
+one is answered, so latency is mostly queueing behind the other 49) and paced (each client
+calls at a robot's pace, --rate calls per second, as a robot observes once per utterance).
 """
 
 import argparse
@@ -32,12 +37,40 @@ def client(port: int, token: str, bodies: list[bytes], latencies: list[float], e
             errors.append(f"{response.status}: {data[:200]!r}")
 
 
+def paced_client(
+    port: int,
+    token: str,
+    bodies: list[bytes],
+    rate: float,
+    phase: float,
+    latencies: list[float],
+    errors: list[str],
+):
+    """Send bodies on a fixed schedule of rate calls per second, whatever the answers take."""
+    connection = http.client.HTTPConnection("127.0.0.1", port, timeout=30)
+    headers = {"Authorization": f"Token {token}", "Content-Type": "application/json"}
+    start = time.perf_counter() + phase
+    for k, body in enumerate(bodies):
+        delay = start + k / rate - time.perf_counter()
+        if delay > 0:
+            time.sleep(delay)
+        started = time.perf_counter()
+        connection.request("POST", "/api/engine/observe", body=body, headers=headers)
+        response = connection.getresponse()
+        data = response.read()
+        latencies.append(time.perf_counter() - started)
+        if response.status != 200:
+            errors.append(f"{response.status}: {data[:200]!r}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--clients", type=int, default=50)
     parser.add_argument("--requests", type=int, default=4000, help="in total")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--objects", type=int, default=20)
+    parser.add_argument("--rate", type=float, default=2.0, help="paced calls/s per client")
+    parser.add_argument("--seconds", type=float, default=20.0, help="length of the paced run")
     parser.add_argument("--database-url")
     args = parser.parse_args()
     env, facts = prepare(n_objects=args.objects, database_url=args.database_url)
@@ -71,6 +104,26 @@ def main() -> None:
         for thread in threads:
             thread.join()
         elapsed = time.perf_counter() - started
+        paced: list[float] = []
+        paced_threads = [
+            threading.Thread(
+                target=paced_client,
+                args=(
+                    port,
+                    facts["token"],
+                    [body() for _ in range(int(args.rate * args.seconds))],
+                    args.rate,
+                    rng.random() / args.rate,
+                    paced,
+                    errors,
+                ),
+            )
+            for _ in range(args.clients)
+        ]
+        for thread in paced_threads:
+            thread.start()
+        for thread in paced_threads:
+            thread.join()
         single: list[float] = []
         client(port, facts["token"], [body() for _ in range(300)], single, [])
     ms = [1000 * v for v in latencies]
@@ -82,6 +135,13 @@ def main() -> None:
     print(
         f"  under load: p50 {percentile(ms, 50):.1f} ms, p95 {percentile(ms, 95):.1f} ms, "
         f"p99 {percentile(ms, 99):.1f} ms"
+    )
+    slow = [1000 * v for v in paced]
+    print(
+        f"  paced, {args.clients} clients x {args.rate:g} calls/s "
+        f"({args.clients * args.rate:.0f} req/s offered, {len(slow)} requests): "
+        f"p50 {percentile(slow, 50):.1f} ms, p95 {percentile(slow, 95):.1f} ms, "
+        f"p99 {percentile(slow, 99):.1f} ms"
     )
     one = [1000 * v for v in single]
     print(f"  one client: p50 {percentile(one, 50):.1f} ms, p95 {percentile(one, 95):.1f} ms")
