@@ -140,3 +140,38 @@ def test_keyboard_only_run_on_a_phone_shows_the_code(page, demo_study):
     page.go_back()
     page.reload()
     assert page.url.endswith("/finish/")
+
+
+def test_sound_check_and_one_replay(page, demo_study):
+    SurveySettingsFactory(
+        study=demo_study, memorise_seconds=1, audio_check=True, replay_policy="once"
+    )
+    only_cell(demo_study, "m2", 1)
+    page.goto(f"/s/{demo_study.slug}/")
+    page.get_by_role("button", name="I agree").click()
+    page.wait_for_url(re.compile(r"/audio-check/$"))
+    participant = Participant.objects.get()
+    assert participant.cell is None  # no condition is used up before the sound check
+    page.get_by_role("button", name="Play word").click()
+    wrong = next(
+        w for w in ["apple", "river", "candle", "window"] if w != participant.audio_check_word
+    )
+    page.check(f"input[name=word][value={wrong}]")
+    page.get_by_role("button", name="Continue").click()
+    assert page.get_by_role("alert").inner_text().startswith("That was not the word")
+    page.check(f"input[name=word][value={participant.audio_check_word}]")
+    page.get_by_role("button", name="Continue").click()
+    page.wait_for_url(re.compile(r"/memorise/$"))
+    page.wait_for_selector("[data-countdown]:enabled")
+    page.click("[data-countdown]")
+    page.wait_for_url(re.compile(r"/listen/$"))
+    page.get_by_role("button", name="Play").click()
+    page.wait_for_selector("[data-play]:enabled", timeout=30_000)
+    assert page.locator("[data-play]").inner_text() == "Play again"
+    page.click("[data-play]")
+    page.wait_for_selector("[data-player-status]:has-text('Finished.')", timeout=30_000)
+    page.wait_for_function("document.querySelector('[data-play]').disabled")
+    page.click("[data-continue]")
+    page.wait_for_url(re.compile(r"/question/"))
+    plays = Event.objects.filter(participant=participant, kind="play").count()
+    assert plays == 2
