@@ -3,6 +3,7 @@
 from django.contrib import admin
 
 from survey.models import Answer, Cell, DeclineCount, ExclusionGroup, Participant, SurveySettings
+from survey.services import cells_sync
 
 
 @admin.register(SurveySettings)
@@ -44,6 +45,12 @@ class SurveySettingsAdmin(admin.ModelAdmin):
             },
         ),
     ]
+
+    def save_model(self, request, obj, form, change):
+        """Save, then rebuild the cells from the study's current monologues and audio."""
+        super().save_model(request, obj, form, change)
+        cells = cells_sync(study=obj.study)
+        self.message_user(request, f"{len(cells)} condition cells are active.")
 
 
 @admin.register(ExclusionGroup)

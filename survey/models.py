@@ -72,10 +72,14 @@ class SurveySettings(models.Model):
         verbose_name_plural = "survey settings"
         constraints = [
             models.CheckConstraint(
-                condition=Q(target_per_cell__gte=1), name="survey_target_at_least_1"
+                condition=Q(target_per_cell__gte=1),
+                name="survey_target_at_least_1",
+                violation_error_message="The target per cell must be at least 1.",
             ),
             models.CheckConstraint(
-                condition=Q(reservation_minutes__gte=1), name="survey_reservation_at_least_1"
+                condition=Q(reservation_minutes__gte=1),
+                name="survey_reservation_at_least_1",
+                violation_error_message="A reservation must last at least 1 minute.",
             ),
         ]
 
