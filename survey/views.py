@@ -64,6 +64,7 @@ QUESTION_TEXT = {
 
 
 def cookie_name(study: Study) -> str:
+    """Return the name of the cookie that brings a browser back to its participation."""
     return f"survey-{study.slug}"
 
 
@@ -99,7 +100,11 @@ def step_error(request: HttpRequest, participant: Participant | None, message: s
     return render(
         request,
         "survey/error.html",
-        {"message": message, "continue_url": step_url(participant) if participant else None},
+        {
+            "message": message,
+            "study": participant.study if participant else None,
+            "continue_url": step_url(participant) if participant else None,
+        },
         status=400,
     )
 
