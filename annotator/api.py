@@ -138,7 +138,7 @@ class MentionCreateApi(APIView):
                 is_topic=values["is_topic"],
             )
         )
-        history = selectors.history_state(annotator=request.user, monologue=utterance.monologue)
+        history = mention.history
         return Response(
             {"mention": MentionOutputSerializer(mention).data, **history},
             status=status.HTTP_201_CREATED,

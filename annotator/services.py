@@ -138,12 +138,16 @@ def _log(
 ) -> MentionAction:
     """Append an action to the annotator's history of monologue, dropping what was undone."""
     history = MentionAction.objects.filter(annotator=annotator, monologue=monologue)
-    totals = history.aggregate(last=Max("seq"), undone=Count("id", filter=Q(undone=True)))
-    if totals["undone"]:
+    totals = history.aggregate(
+        last=Max("seq"),
+        n_undone=Count("id", filter=Q(undone=True)),
+        n_done=Count("id", filter=Q(undone=False)),
+    )
+    if totals["n_undone"]:
         history.filter(undone=True).delete()
-    last = history.aggregate(last=Max("seq"))["last"] if totals["undone"] else totals["last"]
+    last = history.aggregate(last=Max("seq"))["last"] if totals["n_undone"] else totals["last"]
     last = last or 0
-    return MentionAction.objects.create(
+    action = MentionAction.objects.create(
         annotator=annotator,
         monologue=monologue,
         seq=last + 1,
@@ -151,6 +155,9 @@ def _log(
         before=before,
         after=after,
     )
+    # What the page's Undo and Redo buttons need, known here without another query.
+    action.history = {"can_undo": totals["n_done"] + 1, "can_redo": 0}
+    return action
 
 
 @transaction.atomic
@@ -180,13 +187,13 @@ def mention_create(
         annotator=annotator, utterance=utterance, start=start, end=end, text=text, is_topic=is_topic
     )
     _link(mention, object_ids, new=True)
-    _log(
+    mention.history = _log(
         annotator=annotator,
         monologue=monologue,
         kind=MentionAction.Kind.CREATE,
         before=None,
         after=mention_snapshot(mention, object_ids),
-    )
+    ).history
     return mention
 
 
@@ -486,7 +493,14 @@ def gold_import(
         decisions[key] = (utterance, scene_object, status)
     if problems:
         raise ValidationError(problems)
+    current = set(
+        Adjudication.objects.filter(utterance__monologue__study=study, is_current=True).values_list(
+            "utterance_id", "scene_object_id", "status"
+        )
+    )
     for utterance, scene_object, status in decisions.values():
+        if (utterance.id, scene_object.id, status) in current:
+            continue  # the same gold again: importing twice leaves one decision
         _adjudicate(
             utterance=utterance, scene_object=scene_object, status=status, user=user, note="import"
         )

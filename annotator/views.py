@@ -58,6 +58,7 @@ def annotate(request: HttpRequest, slug: str, monologue: str) -> HttpResponse:
     settings_ = selectors.annotation_settings_for(study=study)
     data = {
         "monologue": found.id,
+        "user": request.user.pk,
         "maxTopics": settings_.max_topics,
         "objects": _object_rows(study),
         "utterances": [

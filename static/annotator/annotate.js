@@ -35,7 +35,7 @@ function showError(message) {
 }
 
 const queue = new SaveQueue({
-  storageKey: `givenness.annotator.queue.${data.monologue}`,
+  storageKey: `givenness.annotator.queue.${data.user}.${data.monologue}`,
   csrfToken,
   onStatus(kind, text) {
     statusEl.dataset.state = kind;

@@ -244,3 +244,16 @@ def test_gold_import_is_atomic_and_names_every_bad_row(small_study):
     assert Adjudication.objects.count() == 0
     assert services.gold_import(study=study, rows=[rows[0], ("m1", "2", "box", "N")]) == 2
     assert sorted(Adjudication.objects.values_list("status", flat=True)) == ["N", "T"]
+    services.gold_import(study=study, rows=[rows[0], ("m1", "2", "box", "M")])
+    assert Adjudication.objects.count() == 3  # the unchanged row added no decision
+    assert sorted(
+        Adjudication.objects.filter(is_current=True).values_list("status", flat=True)
+    ) == ["M", "T"]
+
+
+def test_gold_import_refuses_one_item_given_two_statuses(small_study):
+    with pytest.raises(ValidationError, match="given twice, differently"):
+        services.gold_import(
+            study=small_study["study"], rows=[("m1", 1, "tube", "T"), ("m1", 1, "tube", "M")]
+        )
+    assert Adjudication.objects.count() == 0
