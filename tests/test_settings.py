@@ -81,3 +81,19 @@ def test_deploy_check_is_clean_with_production_settings():
     )
     assert result.returncode == 0, result.stdout + result.stderr
     assert "no issues" in result.stdout
+
+
+def test_samesite_can_be_relaxed_for_framed_studies_and_is_checked():
+    code = "import django; django.setup(); from django.conf import settings as s; print(s.CSRF_COOKIE_SAMESITE)"
+    assert run(["-c", code], DEBUG="1", CSRF_COOKIE_SAMESITE="None").stdout.strip() == "None"
+    assert run(["-c", code], DEBUG="1").stdout.strip() == "Lax"
+    result = run(["-c", code], DEBUG="1", CSRF_COOKIE_SAMESITE="none")
+    assert "CSRF_COOKIE_SAMESITE must be one of Lax, Strict, None, not 'none'" in result.stderr
+
+
+def test_sqlite_transactions_take_the_write_lock_at_once():
+    code = (
+        "import django; django.setup(); from django.conf import settings as s; "
+        "print(s.DATABASES['default']['OPTIONS']['transaction_mode'])"
+    )
+    assert run(["-c", code], DEBUG="1").stdout.strip() == "IMMEDIATE"
