@@ -458,5 +458,7 @@ function setupSubmit() {
 
 queue.ops.forEach(applyLocally);
 setupEvents();
+// Coming back with the Back button may show a cached page; ask the server what is saved.
+window.addEventListener("pageshow", (event) => { if (event.persisted) refresh(); });
 render();
 if (queue.pending) queue.run();

@@ -68,7 +68,7 @@ export class SaveQueue {
             method: op.method,
             credentials: "same-origin",
             headers: { "Content-Type": "application/json", "X-CSRFToken": this.csrfToken, Accept: "application/json" },
-            body: op.body ? JSON.stringify(this.resolveBody(op.body)) : undefined,
+            body: op.body ? JSON.stringify(op.body) : undefined,
           });
         } catch {
           response = null;
@@ -96,9 +96,5 @@ export class SaveQueue {
     } finally {
       this.busy = false;
     }
-  }
-
-  resolveBody(body) {
-    return body;
   }
 }
