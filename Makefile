@@ -28,11 +28,13 @@ seed: migrate
 run: seed
 	@echo ""
 	@echo "Givenness is starting on http://$(HOST):$(PORT)/"
-	@echo "  researcher & annotator log-in:  http://$(HOST):$(PORT)/accounts/login/"
-	@echo "  annotator's monologues:         http://$(HOST):$(PORT)/annotate/"
-	@echo "  participant link (demo study):  http://$(HOST):$(PORT)/s/ofai-tube/"
-	@echo "  admin:                          http://$(HOST):$(PORT)/admin/"
-	@echo "  API documentation:              http://$(HOST):$(PORT)/api/docs/"
+	@echo "  log-in (researchers, annotators): http://$(HOST):$(PORT)/accounts/login/"
+	@echo "  annotator's monologues:           http://$(HOST):$(PORT)/annotate/ofai-tube/"
+	@echo "  participant link (demo study):    http://$(HOST):$(PORT)/s/ofai-tube/"
+	@echo "  survey dashboard:                 http://$(HOST):$(PORT)/survey/ofai-tube/"
+	@echo "  model runs and reports:           http://$(HOST):$(PORT)/modeling/ofai-tube/"
+	@echo "  admin:                            http://$(HOST):$(PORT)/admin/"
+	@echo "  API documentation:                http://$(HOST):$(PORT)/api/docs/"
 	@echo "  demo logins: researcher / demo-researcher, annotator1..3 / demo-annotator1..3"
 	@echo ""
 	$(BIN)/python manage.py runserver $(HOST):$(PORT)
