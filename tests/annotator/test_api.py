@@ -1,5 +1,7 @@
 """The annotation API: shapes, every validation rule as a 400, roles and blindness."""
 
+import json
+
 import pytest
 from django.urls import reverse
 from rest_framework.test import APIClient
@@ -198,3 +200,40 @@ def test_user_without_role_is_refused(small_study):
     assert (
         client_for(UserFactory()).post(CREATE, body(small_study), format="json").status_code == 403
     )
+
+
+@pytest.mark.parametrize(
+    ("changes", "status", "message"),
+    [
+        ({"objects": []}, 400, "at least one object"),
+        ({"objects": [987654]}, 400, "Unknown object"),
+        ({"objects": ["tube"]}, 400, "A valid integer is required"),
+        ({"is_topic": "maybe"}, 400, "Must be a valid boolean"),
+    ],
+)
+def test_update_rejections_change_nothing(small_study, annotator, changes, status, message):
+    client = client_for(annotator)
+    mention = client.post(CREATE, body(small_study), format="json").json()["mention"]
+    response = client.patch(f"/api/annotator/mentions/{mention['id']}/", changes, format="json")
+    assert response.status_code == status
+    assert message in json.dumps(response.json())
+    stored = Mention.objects.get()
+    assert (stored.is_topic, [o.id for o in stored.objects_linked.all()]) == (
+        False,
+        [small_study["tube"].id],
+    )
+
+
+def test_relinking_onto_an_identical_span_with_that_object_is_refused(small_study, annotator):
+    client = client_for(annotator)
+    client.post(CREATE, body(small_study), format="json")
+    other = client.post(
+        CREATE, {**body(small_study), "objects": [small_study["box"].id]}, format="json"
+    ).json()["mention"]
+    response = client.patch(
+        f"/api/annotator/mentions/{other['id']}/",
+        {"objects": [small_study["tube"].id]},
+        format="json",
+    )
+    assert response.status_code == 400
+    assert "already linked to that object" in response.json()["detail"]

@@ -190,3 +190,16 @@ def test_highlight_segments_marks_linked_topic_and_other_spans():
         {"text": "the tube", "mark": "topic"},
         {"text": " now", "mark": ""},
     ]
+
+
+def test_mention_rows_is_the_engines_plain_mentions_table(three):
+    rows = selectors.mention_rows(study=three["study"])
+    assert list(rows.columns[:5]) == ["monologue", "utterance", "annotator", "objects", "topic"]
+    assert len(rows) == 5
+    first = rows.iloc[0]
+    assert (first.monologue, first.utterance, first.objects, bool(first.topic)) == (
+        "m1",
+        1,
+        ["tube"],
+        True,
+    )
