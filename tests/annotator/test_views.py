@@ -181,3 +181,15 @@ def test_guidelines_are_escaped_with_a_small_markdown_subset():
     assert "&lt;script&gt;alert(1)&lt;/script&gt;" in html and "<script>" not in html
     assert "<ul><li>a</li><li>b</li></ul>" in html
     assert "<p>Plain &amp; text</p>" in html
+
+
+def test_researcher_pages_work_before_anything_is_submitted(small_study, researcher):
+    client = client_for(researcher)
+    html = client.get("/annotate/small/agreement/").content.decode()
+    assert "At least two annotators must submit a monologue." in html
+    assert "No items to show." in html
+    csv_text = client.get("/annotate/small/export/linguistic.csv").content.decode()
+    assert csv_text.strip() == "monologue,utterance,object,N,M,T"
+    annotations = client.get("/annotate/small/export/annotations.csv").content.decode()
+    assert annotations.strip() == "monologue,utterance,annotator,start,end,text,objects,topic"
+    assert client.get("/annotate/small/manage/").status_code == 200
