@@ -3,11 +3,12 @@
 Starts gunicorn on a free port of 127.0.0.1 over a dedicated PostgreSQL database (dropped and
 created afresh; SQLite in a temporary folder when PostgreSQL cannot be reached), imports the
 demo study, creates ``--annotators`` annotators with API tokens, and lets each of them create
-``--mentions`` mentions (one word each, linked to an object) as fast as the server answers,
-all at once. Reports the server time of mention creation (gunicorn's own request time, %(D)s)
+``--mentions`` mentions (one word each, linked to an object), all at once: as fast as the
+server answers, or with ``--pace`` seconds between one annotator's changes (a person working). Reports the server time of mention creation (gunicorn's own request time, %(D)s)
 and the client round trip at p50/p95/max, and the annotation page's own JS + CSS size.
 
     .venv/bin/python benchmarks/annotator_load.py [--annotators 20] [--mentions 100] [--workers 4]
+        [--pace 1.0]
 """
 
 import argparse
@@ -85,9 +86,12 @@ def prepare(n_annotators: int) -> dict:
 
 
 def annotate(
-    port: int, token: str, words: list, objects: list, n: int, errors: list
+    port: int, token: str, words: list, objects: list, n: int, errors: list, pace: float = 0.0
 ) -> list[float]:
     """Create n one-word mentions over a keep-alive connection; return round trips in ms."""
+    if pace:
+        # Spread the annotators' first changes over one pace interval, as people would.
+        time.sleep(pace * (hash(token) % 1000) / 1000)
     connection = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
     headers = {
         "Host": f"127.0.0.1:{port}",
@@ -117,6 +121,8 @@ def annotate(
         timings.append((time.perf_counter() - started) * 1000)
         if response.status != 201:
             errors.append(f"{response.status}: {payload[:200]!r}")
+        if pace:
+            time.sleep(pace)
     connection.close()
     return timings
 
@@ -134,6 +140,9 @@ def main() -> int:
     parser.add_argument("--annotators", type=int, default=20)
     parser.add_argument("--mentions", type=int, default=100, help="mentions per annotator")
     parser.add_argument("--workers", type=int, default=4, help="gunicorn worker processes")
+    parser.add_argument(
+        "--pace", type=float, default=0.0, help="seconds between one annotator's changes"
+    )
     args = parser.parse_args()
 
     sizes = {name: (ROOT / "static" / "annotator" / name).stat().st_size for name in PAGE_ASSETS}
@@ -189,7 +198,14 @@ def main() -> int:
         with ThreadPoolExecutor(args.annotators) as pool:
             futures = [
                 pool.submit(
-                    annotate, port, token, setup["words"], setup["objects"], args.mentions, errors
+                    annotate,
+                    port,
+                    token,
+                    setup["words"],
+                    setup["objects"],
+                    args.mentions,
+                    errors,
+                    args.pace,
                 )
                 for token in setup["tokens"]
             ]
@@ -206,7 +222,10 @@ def main() -> int:
         for line in log.read_text().splitlines()
         if line.startswith("POST /api/annotator/mentions/ 201")
     ]
-    print(f"database: {env['DATABASE_URL'].split('://')[0]}, gunicorn workers: {args.workers}")
+    print(
+        f"database: {env['DATABASE_URL'].split('://')[0]}, gunicorn workers: {args.workers}, "
+        + (f"{args.pace:g} s between an annotator's changes" if args.pace else "no think time")
+    )
     print(
         f"{args.annotators} annotators x {args.mentions} mentions = {len(rounds)} creates "
         f"in {elapsed:.1f} s ({len(rounds) / elapsed:.0f}/s), {len(errors)} errors"

@@ -10,10 +10,13 @@ created afresh), imports the demo study, then
    ``--concurrency`` at a time, and compares that throughput with a bare Django JSON view served
    by the same gunicorn (``--answers`` requests as well).
 
-Participants' think times are left out: the study's minimum memorise time is set to 0 and the
-cells' audio durations to 0, so every request follows the previous one at once.
+The study's minimum memorise time is set to 0 and the cells' audio durations to 0, so the
+server never makes a participant wait; by default every request follows the previous one at
+once (saturation), and with ``--think S`` each participant pauses S seconds between steps, as a
+person reading, listening and clicking would (real pauses are 15 s and more).
 
     .venv/bin/python benchmarks/survey_load.py [--flows 200] [--answers 1000] [--concurrency 50]
+        [--think 1.0]
 """
 
 import argparse
@@ -50,8 +53,10 @@ def free_port() -> int:
 class Client:
     """One participant's HTTP/1.1 keep-alive connection with a minimal cookie jar."""
 
-    def __init__(self, port: int, timings: dict[str, list[float]]):
+    def __init__(self, port: int, timings: dict[str, list[float]], think: float = 0.0):
         self.port = port
+        self.think = think
+        self.sent = 0
         self.connection = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
         self.cookies: dict[str, str] = {}
         self.timings = timings
@@ -71,6 +76,9 @@ class Client:
             headers["Content-Type"] = content_type
             if "csrftoken" in self.cookies:
                 headers["X-CSRFToken"] = self.cookies["csrftoken"]
+        if self.think and self.sent:
+            time.sleep(self.think)
+        self.sent += 1
         started = time.perf_counter()
         for attempt in range(2):
             try:
@@ -100,8 +108,8 @@ def location(headers: dict) -> str:
     return urlsplit(value).path
 
 
-def run_flow(port: int, slug: str, n: int, timings) -> None:
-    client = Client(port, timings)
+def run_flow(port: int, slug: str, n: int, timings, think: float = 0.0) -> None:
+    client = Client(port, timings, think)
     status, _, page = client.request(
         "entry", "GET", f"/s/{slug}/?PROLIFIC_PID=bench{n}&STUDY_ID=s&SESSION_ID=x{n}"
     )
@@ -250,6 +258,9 @@ def main() -> int:
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 2, help="gunicorn workers")
     parser.add_argument("--threads", type=int, default=8, help="threads per gunicorn worker")
     parser.add_argument(
+        "--think", type=float, default=0.0, help="seconds a participant pauses between steps"
+    )
+    parser.add_argument(
         "--database-url", default="postgres://postgres@127.0.0.1:5432/givenness_survey_bench"
     )
     args = parser.parse_args()
@@ -335,12 +346,13 @@ def main() -> int:
         started = time.perf_counter()
         with ThreadPoolExecutor(max_workers=args.concurrency) as pool:
             for future in [
-                pool.submit(run_flow, port, slug, n, timings) for n in range(args.flows)
+                pool.submit(run_flow, port, slug, n, timings, args.think) for n in range(args.flows)
             ]:
                 future.result()
         elapsed = time.perf_counter() - started
         print(
-            f"\n{args.flows} complete flows, {args.concurrency} concurrent: {args.flows / elapsed:.1f} flows/s ({elapsed:.1f} s)"
+            f"\n{args.flows} complete flows, {args.concurrency} concurrent, "
+            f"{args.think:g} s think time: {args.flows / elapsed:.1f} flows/s ({elapsed:.1f} s)"
         )
         print(f"{'step':<20}{'n':>6}{'p50 ms':>10}{'p95 ms':>10}")
         worst = 0.0
