@@ -150,6 +150,9 @@ def compare(request: HttpRequest, slug: str) -> HttpResponse:
     """Show two finished runs of the study side by side."""
     study = get_object_or_404(Study, slug=slug)
     runs = [run for run in selectors.model_runs_for_study(study=study) if run.is_finished]
+    if not request.GET:
+        form = CompareForm(runs=runs)
+        return render(request, "modeling/compare.html", {"study": study, "form": form})
     form = CompareForm(request.GET, runs=runs)
     if not form.is_valid():
         return render(request, "modeling/compare.html", {"study": study, "form": form}, status=400)

@@ -275,3 +275,13 @@ def test_admin_shows_tokens_and_runs_to_researchers(client, finished_run, resear
     assert client.get(reverse("admin:modeling_modelrun_changelist")).status_code == 200
     change = client.get(reverse("admin:modeling_modelrun_change", args=[finished_run.pk]))
     assert change.status_code == 200
+
+
+def test_compare_without_a_choice_offers_the_runs(client, researcher, seeded_demo):
+    from django.urls import reverse
+
+    client.force_login(researcher)
+    response = client.get(reverse("modeling:compare", args=[seeded_demo.slug]))
+    assert response.status_code == 200
+    assert b'<select name="a"' in response.content
+    assert b"Choose two finished runs" in response.content
