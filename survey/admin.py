@@ -1,6 +1,8 @@
 """Admin for the survey: per-study settings, exclusion groups, cells and participants."""
 
+from django import forms
 from django.contrib import admin
+from django.db import models
 
 from survey.models import Answer, Cell, DeclineCount, ExclusionGroup, Participant, SurveySettings
 from survey.services import cells_sync
@@ -8,6 +10,10 @@ from survey.services import cells_sync
 
 @admin.register(SurveySettings)
 class SurveySettingsAdmin(admin.ModelAdmin):
+    # Completion URLs are https; a bare host typed in the admin means https too.
+    formfield_overrides = {
+        models.URLField: {"form_class": forms.URLField, "assume_scheme": "https"}
+    }
     list_display = [
         "study",
         "target_per_cell",
