@@ -21,7 +21,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from modeling_server import gunicorn, percentile, prepare
+from modeling_server import gunicorn, percentile, prepare, server_times
 
 
 def client(port: int, token: str, bodies: list[bytes], latencies: list[float], errors: list[str]):
@@ -68,6 +68,9 @@ def main() -> None:
     parser.add_argument("--clients", type=int, default=50)
     parser.add_argument("--requests", type=int, default=4000, help="in total")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument(
+        "--threads", type=int, default=4, help="threads per worker (1: sync workers)"
+    )
     parser.add_argument("--objects", type=int, default=20)
     parser.add_argument("--rate", type=float, default=2.0, help="paced calls/s per client")
     parser.add_argument("--seconds", type=float, default=20.0, help="length of the paced run")
@@ -89,7 +92,8 @@ def main() -> None:
 
     per_client = max(1, args.requests // args.clients)
     work = [[body() for _ in range(per_client)] for _ in range(args.clients)]
-    with gunicorn(env, workers=args.workers) as port:
+    access_log = str(Path(env["MEDIA_ROOT"]).parent / "access.log")
+    with gunicorn(env, workers=args.workers, threads=args.threads, access_log=access_log) as port:
         warm: list[float] = []
         client(port, facts["token"], [body() for _ in range(50)], warm, [])
         latencies: list[float] = []
@@ -104,6 +108,8 @@ def main() -> None:
         for thread in threads:
             thread.join()
         elapsed = time.perf_counter() - started
+        time.sleep(0.5)  # let gunicorn write its access log
+        n_before_paced = len(server_times(access_log, "/api/engine/observe"))
         paced: list[float] = []
         paced_threads = [
             threading.Thread(
@@ -124,12 +130,14 @@ def main() -> None:
             thread.start()
         for thread in paced_threads:
             thread.join()
+        time.sleep(0.5)
+        paced_server = server_times(access_log, "/api/engine/observe")[n_before_paced:]
         single: list[float] = []
         client(port, facts["token"], [body() for _ in range(300)], single, [])
     ms = [1000 * v for v in latencies]
     print(
         f"observe, {len(objects)} objects, {args.clients} concurrent clients, gunicorn "
-        f"{args.workers} workers x 4 threads, {len(ms)} requests in {elapsed:.1f} s "
+        f"{args.workers} workers x {args.threads} threads, {len(ms)} requests in {elapsed:.1f} s "
         f"({len(ms) / elapsed:.0f} req/s), errors {len(errors)}"
     )
     print(
@@ -141,7 +149,8 @@ def main() -> None:
         f"  paced, {args.clients} clients x {args.rate:g} calls/s "
         f"({args.clients * args.rate:.0f} req/s offered, {len(slow)} requests): "
         f"p50 {percentile(slow, 50):.1f} ms, p95 {percentile(slow, 95):.1f} ms, "
-        f"p99 {percentile(slow, 99):.1f} ms"
+        f"p99 {percentile(slow, 99):.1f} ms; server time p50 "
+        f"{percentile(paced_server, 50):.1f} ms, p95 {percentile(paced_server, 95):.1f} ms"
     )
     one = [1000 * v for v in single]
     print(f"  one client: p50 {percentile(one, 50):.1f} ms, p95 {percentile(one, 95):.1f} ms")

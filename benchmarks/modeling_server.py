@@ -75,15 +75,30 @@ print(json.dumps({{"run": run.pk, "token": token.key, "objects": objects, "slug"
 
 
 @contextlib.contextmanager
-def gunicorn(env: dict, *, workers: int, timeout: float = 600):
-    """Run gunicorn on a free port of 127.0.0.1 and stop it on exit (or after timeout seconds)."""
+def gunicorn(
+    env: dict,
+    *,
+    workers: int,
+    threads: int = 4,
+    timeout: float = 600,
+    access_log: str | None = None,
+):
+    """Run gunicorn on a free port of 127.0.0.1 and stop it on exit (or after timeout seconds).
+
+    With access_log, gunicorn writes "METHOD PATH STATUS MICROSECONDS" per request there.
+    """
     port = free_port()
+    logging = (
+        ["--access-logfile", access_log, "--access-logformat", "%(m)s %(U)s %(s)s %(D)s"]
+        if access_log
+        else []
+    )
     process = subprocess.Popen(
         [
             sys.executable, "-m", "gunicorn", "config.wsgi:application",
             "--bind", f"127.0.0.1:{port}", "--workers", str(workers),
-            "--worker-class", "gthread", "--threads", "4",
-            "--log-level", "warning", "--graceful-timeout", "5",
+            "--worker-class", "gthread" if threads > 1 else "sync", "--threads", str(threads),
+            "--log-level", "warning", "--graceful-timeout", "5", *logging,
         ],
         cwd=ROOT, env=env, start_new_session=True,
     )  # fmt: skip
@@ -110,3 +125,13 @@ def gunicorn(env: dict, *, workers: int, timeout: float = 600):
 def percentile(values: list[float], q: float) -> float:
     ordered = sorted(values)
     return ordered[min(len(ordered) - 1, int(q / 100 * len(ordered)))]
+
+
+def server_times(access_log: str, path: str) -> list[float]:
+    """Return gunicorn's own time in ms of every 200 answer to path logged so far."""
+    with open(access_log) as log:
+        return [
+            int(fields[3]) / 1000
+            for fields in (line.split() for line in log)
+            if len(fields) == 4 and fields[1] == path and fields[2] == "200"
+        ]
