@@ -1,7 +1,12 @@
 """URLconf of the survey load benchmark: the project's routes plus a bare Django JSON view."""
 
+import secrets
+
+from django.contrib.sessions.models import Session
+from django.db import transaction
 from django.http import HttpRequest, JsonResponse
 from django.urls import include, path
+from django.utils import timezone
 
 
 def bare(request: HttpRequest) -> JsonResponse:
@@ -9,7 +14,17 @@ def bare(request: HttpRequest) -> JsonResponse:
     return JsonResponse({"ok": True})
 
 
+def bare_write(request: HttpRequest) -> JsonResponse:
+    """Insert one row in a transaction and answer JSON: the floor for a request that stores."""
+    with transaction.atomic():
+        Session.objects.create(
+            session_key=secrets.token_hex(16), session_data="", expire_date=timezone.now()
+        )
+    return JsonResponse({"ok": True})
+
+
 urlpatterns = [
     path("bench/bare/", bare),
+    path("bench/bare-write/", bare_write),
     path("", include("config.urls")),
 ]

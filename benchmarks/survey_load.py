@@ -380,11 +380,20 @@ def main() -> int:
             status, _, _ = client.request("bare", "GET", "/bench/bare/")
             assert status == 200, status
 
+        def get_bare_write(client: Client, _job) -> None:
+            status, _, _ = client.request("bare write", "GET", "/bench/bare-write/")
+            assert status == 200, status
+
         answers_rps = throughput(port, args.concurrency, answer_urls, post_answer)
         bare_rps = throughput(port, args.concurrency, list(range(args.answers)), get_bare)
+        write_rps = throughput(port, args.concurrency, list(range(args.answers)), get_bare_write)
         ratio = answers_rps / bare_rps
         print(
             f"\nanswer endpoint: {answers_rps:.0f} req/s; bare JSON view: {bare_rps:.0f} req/s; ratio {ratio:.2f}"
+        )
+        print(
+            f"bare view that inserts one row in a transaction: {write_rps:.0f} req/s; "
+            f"answer endpoint against it: ratio {answers_rps / write_rps:.2f}"
         )
         print(f"load average after the run: {os.getloadavg()[0]:.1f}")
         ok = worst < TARGET_P95_MS and ratio >= TARGET_RATIO
