@@ -59,6 +59,7 @@ INSTALLED_APPS = [
     "rest_framework",
     "rest_framework.authtoken",
     "drf_spectacular",
+    "drf_spectacular_sidecar",
     "studies",
     "annotator",
     "survey",
@@ -160,6 +161,10 @@ SPECTACULAR_SETTINGS = {
     "DESCRIPTION": "Annotation, survey and cognitive-status endpoints of Givenness.",
     "VERSION": "1",
     "SERVE_INCLUDE_SCHEMA": False,
+    # Everything is served by the app: no CDN.
+    "SWAGGER_UI_DIST": "SIDECAR",
+    "SWAGGER_UI_FAVICON_HREF": "SIDECAR",
+    "REDOC_DIST": "SIDECAR",
 }
 
 # Production hardening; every value can be relaxed through the environment (e.g. behind a
