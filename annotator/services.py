@@ -277,44 +277,38 @@ def _remove(*, annotator: AbstractBaseUser, state: dict) -> None:
     Mention.objects.filter(id=state["id"], annotator=annotator).delete()
 
 
-@transaction.atomic
-def action_undo(*, annotator: AbstractBaseUser, monologue: Monologue) -> MentionAction:
-    """Revert the annotator's latest action on monologue that is not undone yet."""
+def _history_step(
+    *, annotator: AbstractBaseUser, monologue: Monologue, undo: bool
+) -> MentionAction:
+    """Revert the latest done action (undo) or re-apply the earliest undone one (redo)."""
     _open_submission(annotator=annotator, monologue=monologue)
     action = (
-        MentionAction.objects.filter(annotator=annotator, monologue=monologue, undone=False)
-        .order_by("-seq")
+        MentionAction.objects.filter(annotator=annotator, monologue=monologue, undone=not undo)
+        .order_by("-seq" if undo else "seq")
         .first()
     )
     if action is None:
-        raise ValidationError("Nothing to undo.")
-    if action.kind == MentionAction.Kind.CREATE:
-        _remove(annotator=annotator, state=action.after)
+        raise ValidationError("Nothing to undo." if undo else "Nothing to redo.")
+    # Undoing a create and redoing a delete both remove the mention; the rest restore a state.
+    if action.kind == (MentionAction.Kind.CREATE if undo else MentionAction.Kind.DELETE):
+        _remove(annotator=annotator, state=action.after if undo else action.before)
     else:
-        _restore(annotator=annotator, state=action.before)
-    action.undone = True
+        _restore(annotator=annotator, state=action.before if undo else action.after)
+    action.undone = undo
     action.save(update_fields=["undone"])
     return action
+
+
+@transaction.atomic
+def action_undo(*, annotator: AbstractBaseUser, monologue: Monologue) -> MentionAction:
+    """Revert the annotator's latest action on monologue that is not undone yet."""
+    return _history_step(annotator=annotator, monologue=monologue, undo=True)
 
 
 @transaction.atomic
 def action_redo(*, annotator: AbstractBaseUser, monologue: Monologue) -> MentionAction:
     """Apply again the annotator's earliest undone action on monologue."""
-    _open_submission(annotator=annotator, monologue=monologue)
-    action = (
-        MentionAction.objects.filter(annotator=annotator, monologue=monologue, undone=True)
-        .order_by("seq")
-        .first()
-    )
-    if action is None:
-        raise ValidationError("Nothing to redo.")
-    if action.kind == MentionAction.Kind.DELETE:
-        _remove(annotator=annotator, state=action.before)
-    else:
-        _restore(annotator=annotator, state=action.after)
-    action.undone = False
-    action.save(update_fields=["undone"])
-    return action
+    return _history_step(annotator=annotator, monologue=monologue, undo=False)
 
 
 @transaction.atomic

@@ -24,36 +24,24 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from modeling_server import gunicorn, percentile, prepare, server_times
 
 
-def client(port: int, token: str, bodies: list[bytes], latencies: list[float], errors: list[str]):
-    connection = http.client.HTTPConnection("127.0.0.1", port, timeout=30)
-    headers = {"Authorization": f"Token {token}", "Content-Type": "application/json"}
-    for body in bodies:
-        started = time.perf_counter()
-        connection.request("POST", "/api/engine/observe", body=body, headers=headers)
-        response = connection.getresponse()
-        data = response.read()
-        latencies.append(time.perf_counter() - started)
-        if response.status != 200:
-            errors.append(f"{response.status}: {data[:200]!r}")
-
-
-def paced_client(
+def client(
     port: int,
     token: str,
     bodies: list[bytes],
-    rate: float,
-    phase: float,
     latencies: list[float],
     errors: list[str],
+    rate: float | None = None,
+    phase: float = 0.0,
 ):
-    """Send bodies on a fixed schedule of rate calls per second, whatever the answers take."""
+    """Send bodies one after another, or with rate on a fixed schedule of calls per second."""
     connection = http.client.HTTPConnection("127.0.0.1", port, timeout=30)
     headers = {"Authorization": f"Token {token}", "Content-Type": "application/json"}
     start = time.perf_counter() + phase
     for k, body in enumerate(bodies):
-        delay = start + k / rate - time.perf_counter()
-        if delay > 0:
-            time.sleep(delay)
+        if rate:
+            delay = start + k / rate - time.perf_counter()
+            if delay > 0:
+                time.sleep(delay)
         started = time.perf_counter()
         connection.request("POST", "/api/engine/observe", body=body, headers=headers)
         response = connection.getresponse()
@@ -113,15 +101,15 @@ def main() -> None:
         paced: list[float] = []
         paced_threads = [
             threading.Thread(
-                target=paced_client,
+                target=client,
                 args=(
                     port,
                     facts["token"],
                     [body() for _ in range(int(args.rate * args.seconds))],
-                    args.rate,
-                    rng.random() / args.rate,
                     paced,
                     errors,
+                    args.rate,
+                    rng.random() / args.rate,
                 ),
             )
             for _ in range(args.clients)

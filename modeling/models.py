@@ -94,12 +94,6 @@ class ModelRun(models.Model):
     def __str__(self) -> str:
         return f"Run {self.pk} of {self.study.slug} ({self.parameters_label})"
 
-    def save(self, *args, **kwargs):
-        # A run is a record of what the data said: its numbers are never edited afterwards.
-        if not self._state.adding:
-            raise ValueError("A model run is immutable; start a new run instead.")
-        super().save(*args, **kwargs)
-
     def get_absolute_url(self) -> str:
         return reverse("modeling:report", args=[self.study.slug, self.pk])
 

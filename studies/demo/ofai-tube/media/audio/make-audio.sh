@@ -1,7 +1,7 @@
 #!/bin/sh
 # Regenerate the demo's synthetic utterance audio from study.json (needs espeak-ng, vorbis-tools).
-# These files are placeholders made by a speech synthesiser: replace them with recordings of a
-# human speaker before running a real study.
+# The files are synthetic speech, for trying the demo: record a human speaker reading each
+# utterance before running a real study.
 set -eu
 cd "$(dirname "$0")"
 python3 - <<'PY' | while IFS="	" read -r name text; do
