@@ -14,6 +14,11 @@ def bare(request: HttpRequest) -> JsonResponse:
     return JsonResponse({"ok": True})
 
 
+def bare_read(request: HttpRequest) -> JsonResponse:
+    """Make one ORM query and answer JSON: the floor for a request that reads the database."""
+    return JsonResponse({"ok": not Session.objects.filter(session_key="none").exists()})
+
+
 def bare_write(request: HttpRequest) -> JsonResponse:
     """Insert one row in a transaction and answer JSON: the floor for a request that stores."""
     with transaction.atomic():
@@ -25,6 +30,7 @@ def bare_write(request: HttpRequest) -> JsonResponse:
 
 urlpatterns = [
     path("bench/bare/", bare),
+    path("bench/bare-read/", bare_read),
     path("bench/bare-write/", bare_write),
     path("", include("config.urls")),
 ]

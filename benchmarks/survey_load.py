@@ -12,16 +12,24 @@ created afresh), imports the demo study, then
 
 The study's minimum memorise time is set to 0 and the cells' audio durations to 0, so the
 server never makes a participant wait; by default every request follows the previous one at
-once (saturation), and with ``--think S`` each participant pauses S seconds between steps, as a
-person reading, listening and clicking would (real pauses are 15 s and more).
+once (saturation), and with ``--think S`` each participant pauses between steps, as a person
+reading, listening and clicking would (real pauses are 15 s and more): a pause drawn uniformly
+from 0.5 S to 1.5 S, and the first ``--concurrency`` participants arrive spread over ``--arrival``
+seconds (default: S), so that the load generator does not march everyone in step. With
+``--arrival 0`` they all arrive in the same instant, the worst case of a study going live.
+
+The answer endpoint's throughput is compared with three floors served by the same gunicorn: a
+bare JSON view, a view that makes one ORM query, and a view that inserts one row in a
+transaction.
 
     .venv/bin/python benchmarks/survey_load.py [--flows 200] [--answers 1000] [--concurrency 50]
-        [--think 1.0]
+        [--think 1.0] [--arrival S]
 """
 
 import argparse
 import http.client
 import os
+import random
 import re
 import secrets
 import signal
@@ -53,9 +61,12 @@ def free_port() -> int:
 class Client:
     """One participant's HTTP/1.1 keep-alive connection with a minimal cookie jar."""
 
-    def __init__(self, port: int, timings: dict[str, list[float]], think: float = 0.0):
+    def __init__(
+        self, port: int, timings: dict[str, list[float]], think: float = 0.0, seed: int = 0
+    ):
         self.port = port
         self.think = think
+        self.random = random.Random(seed)
         self.sent = 0
         self.connection = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
         self.cookies: dict[str, str] = {}
@@ -77,7 +88,7 @@ class Client:
             if "csrftoken" in self.cookies:
                 headers["X-CSRFToken"] = self.cookies["csrftoken"]
         if self.think and self.sent:
-            time.sleep(self.think)
+            time.sleep(self.think * self.random.uniform(0.5, 1.5))
         self.sent += 1
         started = time.perf_counter()
         for attempt in range(2):
@@ -108,8 +119,9 @@ def location(headers: dict) -> str:
     return urlsplit(value).path
 
 
-def run_flow(port: int, slug: str, n: int, timings, think: float = 0.0) -> None:
-    client = Client(port, timings, think)
+def run_flow(port: int, slug: str, n: int, timings, think: float = 0.0, delay: float = 0.0) -> None:
+    client = Client(port, timings, think, seed=n)
+    time.sleep(delay)
     status, _, page = client.request(
         "entry", "GET", f"/s/{slug}/?PROLIFIC_PID=bench{n}&STUDY_ID=s&SESSION_ID=x{n}"
     )
@@ -258,7 +270,13 @@ def main() -> int:
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 2, help="gunicorn workers")
     parser.add_argument("--threads", type=int, default=8, help="threads per gunicorn worker")
     parser.add_argument(
-        "--think", type=float, default=0.0, help="seconds a participant pauses between steps"
+        "--think", type=float, default=0.0, help="mean seconds a participant pauses between steps"
+    )
+    parser.add_argument(
+        "--arrival",
+        type=float,
+        default=None,
+        help="seconds over which the first participants arrive (default: the think time)",
     )
     parser.add_argument(
         "--database-url", default="postgres://postgres@127.0.0.1:5432/givenness_survey_bench"
@@ -335,24 +353,37 @@ def main() -> int:
             flush=True,
         )
 
-        # Warm up every worker's imports and database connection.
-        warm = Client(port, defaultdict(list))
-        for _ in range(args.workers * args.threads * 2):
-            warm.request("warm", "GET", "/bench/bare/")
-            warm.request("warm", "GET", f"/s/{slug}/")
-        warm.connection.close()
+        # Warm up every worker thread: its database connection and every page's template
+        # (one keep-alive connection would only ever reach one worker).
+        with ThreadPoolExecutor(max_workers=args.workers * args.threads) as pool:
+            for future in [
+                pool.submit(run_flow, port, slug, -1 - n, defaultdict(list))
+                for n in range(args.workers * args.threads * 2)
+            ]:
+                future.result()
 
+        arrival = args.think if args.arrival is None else args.arrival
         timings: dict[str, list[float]] = defaultdict(list)
         started = time.perf_counter()
         with ThreadPoolExecutor(max_workers=args.concurrency) as pool:
             for future in [
-                pool.submit(run_flow, port, slug, n, timings, args.think) for n in range(args.flows)
+                pool.submit(
+                    run_flow,
+                    port,
+                    slug,
+                    n,
+                    timings,
+                    args.think,
+                    arrival * n / args.concurrency if n < args.concurrency else 0.0,
+                )
+                for n in range(args.flows)
             ]:
                 future.result()
         elapsed = time.perf_counter() - started
         print(
             f"\n{args.flows} complete flows, {args.concurrency} concurrent, "
-            f"{args.think:g} s think time: {args.flows / elapsed:.1f} flows/s ({elapsed:.1f} s)"
+            f"{args.think:g} s mean think time, the first {args.concurrency} arriving over "
+            f"{arrival:g} s: {args.flows / elapsed:.1f} flows/s ({elapsed:.1f} s)"
         )
         print(f"{'step':<20}{'n':>6}{'p50 ms':>10}{'p95 ms':>10}")
         worst = 0.0
@@ -376,24 +407,30 @@ def main() -> int:
             )
             assert status == 302, status
 
-        def get_bare(client: Client, _job) -> None:
-            status, _, _ = client.request("bare", "GET", "/bench/bare/")
-            assert status == 200, status
+        def get_view(path: str):
+            def get(client: Client, _job) -> None:
+                status, _, _ = client.request(path, "GET", path)
+                assert status == 200, status
 
-        def get_bare_write(client: Client, _job) -> None:
-            status, _, _ = client.request("bare write", "GET", "/bench/bare-write/")
-            assert status == 200, status
+            return get
 
+        jobs = list(range(args.answers))
+        # The bare view runs before and after the answers, so a drift of the machine shows.
+        bare_before = throughput(port, args.concurrency, jobs, get_view("/bench/bare/"))
         answers_rps = throughput(port, args.concurrency, answer_urls, post_answer)
-        bare_rps = throughput(port, args.concurrency, list(range(args.answers)), get_bare)
-        write_rps = throughput(port, args.concurrency, list(range(args.answers)), get_bare_write)
+        bare_after = throughput(port, args.concurrency, jobs, get_view("/bench/bare/"))
+        read_rps = throughput(port, args.concurrency, jobs, get_view("/bench/bare-read/"))
+        write_rps = throughput(port, args.concurrency, jobs, get_view("/bench/bare-write/"))
+        bare_rps = (bare_before + bare_after) / 2
         ratio = answers_rps / bare_rps
         print(
-            f"\nanswer endpoint: {answers_rps:.0f} req/s; bare JSON view: {bare_rps:.0f} req/s; ratio {ratio:.2f}"
+            f"\nanswer endpoint: {answers_rps:.0f} req/s; bare JSON view: {bare_rps:.0f} req/s "
+            f"({bare_before:.0f} before, {bare_after:.0f} after); ratio {ratio:.2f}"
         )
         print(
-            f"bare view that inserts one row in a transaction: {write_rps:.0f} req/s; "
-            f"answer endpoint against it: ratio {answers_rps / write_rps:.2f}"
+            f"floors against the bare view: one ORM query {read_rps:.0f} req/s "
+            f"(ratio {read_rps / bare_rps:.2f}); one row inserted in a transaction "
+            f"{write_rps:.0f} req/s (ratio {write_rps / bare_rps:.2f})"
         )
         print(f"load average after the run: {os.getloadavg()[0]:.1f}")
         ok = worst < TARGET_P95_MS and ratio >= TARGET_RATIO
