@@ -38,6 +38,24 @@ def check_distribution(values: Sequence[float], name: str) -> np.ndarray:
     return vector / vector.sum()
 
 
+def check_distributions(rows: Sequence[Sequence[float]], name: str) -> np.ndarray:
+    """Return rows as an (n, 3) array of probability vectors, raising as check_distribution does."""
+    try:
+        array = np.asarray(rows, dtype=float)
+    except (TypeError, ValueError):  # ragged, or not numbers
+        array = np.empty(0)
+    valid = (
+        array.shape == (len(rows), 3)
+        and np.isfinite(array).all()
+        and not (array < 0).any()
+        and not (np.abs(array.sum(axis=1) - 1.0) > 1e-6).any()
+    )
+    if not valid:
+        # Row by row, so that the first row that is not a distribution raises its own message.
+        return np.array([check_distribution(row, name) for row in rows]).reshape(-1, 3)
+    return array / array.sum(axis=1, keepdims=True)
+
+
 def filter_beliefs(tables: np.ndarray, p_l: np.ndarray, prior: np.ndarray) -> np.ndarray:
     """Run the filter of protocol step 6 for a batch of sequences.
 

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from .filter import CognitiveStatusFilter, check_distribution
+from .filter import CognitiveStatusFilter, check_distribution, check_distributions
 from .statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES, argmax_first
 
 NOT_MENTIONED = np.array([1.0, 0.0, 0.0])
@@ -29,10 +29,23 @@ def linguistic_distribution(value: str | Sequence[float] | Mapping[str, float]) 
     return check_distribution(value, "linguistic status")
 
 
-def _belief_vector(value: Sequence[float] | Mapping[str, float]) -> np.ndarray:
+def _belief_values(value: Sequence[float] | Mapping[str, float]) -> Sequence[float]:
     if isinstance(value, Mapping):
-        value = [float(value.get(s, 0.0)) for s in COGNITIVE_STATUSES]
-    return check_distribution(value, "belief")
+        return [float(value.get(s, 0.0)) for s in COGNITIVE_STATUSES]
+    return value
+
+
+def _referring_form(status: str | None, obj: str, noun: str | None, proximal: bool) -> str:
+    head = noun if noun is not None else obj
+    if status == "I":
+        return "it"
+    if status == "A":
+        if noun is None:
+            return "this" if proximal else "that"
+        return f"this {noun}"
+    if status == "F":
+        return f"that {head}"
+    return f"the {head}"
 
 
 class CognitiveStatusEngine:
@@ -54,8 +67,7 @@ class CognitiveStatusEngine:
         estimator._check_fitted()
         self.estimator = estimator
         self._beliefs: dict[str, np.ndarray] = {}
-        for obj in objects:
-            self.add_object(obj)
+        self.add_objects(dict.fromkeys(objects, estimator.prior))
 
     @classmethod
     def from_dict(
@@ -68,8 +80,13 @@ class CognitiveStatusEngine:
         self, obj: str, belief: Sequence[float] | Mapping[str, float] | None = None
     ) -> None:
         """Start tracking an object that has become familiar, at the prior or a given belief."""
-        start = self.estimator.prior if belief is None else belief
-        self._beliefs[str(obj)] = _belief_vector(start)
+        self.add_objects({obj: self.estimator.prior if belief is None else belief})
+
+    def add_objects(self, beliefs: Mapping[str, Sequence[float] | Mapping[str, float]]) -> None:
+        """Start tracking several objects at given beliefs, checked in one pass."""
+        rows = [_belief_values(belief) for belief in beliefs.values()]
+        vectors = check_distributions(rows, "belief")
+        self._beliefs.update(zip(map(str, beliefs), vectors, strict=True))
 
     def observe(self, utterance: Mapping[str, str | Sequence[float] | Mapping[str, float]]) -> dict:
         """Update every belief with one utterance and return the new beliefs.
@@ -87,9 +104,8 @@ class CognitiveStatusEngine:
             ``{object: [pI, pA, pF]}`` for every known object.
         """
         observed = {str(obj): linguistic_distribution(v) for obj, v in utterance.items()}
-        for obj in observed:
-            if obj not in self._beliefs:
-                self.add_object(obj)
+        new = (obj for obj in observed if obj not in self._beliefs)
+        self.add_objects(dict.fromkeys(new, self.estimator.prior))
         names = list(self._beliefs)
         if names:
             beliefs = np.stack([self._beliefs[o] for o in names])
@@ -103,7 +119,7 @@ class CognitiveStatusEngine:
     @property
     def beliefs(self) -> dict[str, list[float]]:
         """Return ``{object: [pI, pA, pF]}`` for every known object."""
-        return {obj: [float(x) for x in b] for obj, b in self._beliefs.items()}
+        return {obj: b.tolist() for obj, b in self._beliefs.items()}
 
     def status(self, obj: str) -> str | None:
         """Return the object's most probable status, or None if it is not familiar."""
@@ -112,6 +128,11 @@ class CognitiveStatusEngine:
             return None
         return COGNITIVE_STATUSES[int(argmax_first(belief))]
 
+    def statuses(self) -> dict[str, str]:
+        """Return ``{object: most probable status}`` for every known object, in one pass."""
+        index = argmax_first(np.array(list(self._beliefs.values())).reshape(-1, 3))
+        return dict(zip(self._beliefs, np.asarray(COGNITIVE_STATUSES)[index].tolist(), strict=True))
+
     def referring_form(self, obj: str, noun: str | None = None, *, proximal: bool = False) -> str:
         """Return the Givenness Hierarchy form licensed by the object's most probable status.
 
@@ -119,17 +140,11 @@ class CognitiveStatusEngine:
         familiar -> "that N"; not tracked -> "the N". ``noun`` defaults to the object id;
         ``proximal`` chooses "this" over "that" for an activated object without a noun.
         """
-        status = self.status(obj)
-        head = noun if noun is not None else str(obj)
-        if status == "I":
-            return "it"
-        if status == "A":
-            if noun is None:
-                return "this" if proximal else "that"
-            return f"this {noun}"
-        if status == "F":
-            return f"that {head}"
-        return f"the {head}"
+        return _referring_form(self.status(obj), str(obj), noun, proximal)
+
+    def referring_forms(self) -> dict[str, str]:
+        """Return ``{object: referring_form(object)}`` for every known object, in one pass."""
+        return {obj: _referring_form(s, obj, None, False) for obj, s in self.statuses().items()}
 
 
 def observe(

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from modeling.engine import CognitiveStatusFilter, evaluate, fsm_table, simulate_study
-from modeling.engine.filter import table_from_counts
+from modeling.engine.filter import check_distribution, check_distributions, table_from_counts
 from modeling.engine.fsm import FSM_PRIOR, fsm_rules
 
 STATUSES, LINGUISTIC = "IAF", "NMT"
@@ -93,3 +93,22 @@ def test_permuting_input_rows_changes_no_output():
             _shuffled(study.linguistic, rng), _shuffled(study.responses, rng), bootstrap=200
         )
         assert json.dumps(shuffled) == baseline
+
+
+def test_checking_many_distributions_equals_checking_each():
+    rows = [*np.random.default_rng(2).dirichlet(np.ones(3), size=50).tolist(), [0, 1, 0]]
+    expected = np.array([check_distribution(row, "belief") for row in rows])
+    assert np.array_equal(check_distributions(rows, "belief"), expected)  # bit for bit
+    assert check_distributions([], "belief").shape == (0, 3)
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [[0.5, 0.6, 0.0], [1, 0], [0.5, float("nan"), 0.5], [-0.5, 1.0, 0.5], None, "abc"],
+)
+def test_checking_many_distributions_raises_the_first_bad_rows_message(bad):
+    with pytest.raises(ValueError) as one:
+        check_distribution(bad, "belief")
+    with pytest.raises(ValueError) as many:
+        check_distributions([[0.2, 0.3, 0.5], bad, [1, 1, 1]], "belief")
+    assert str(many.value) == str(one.value)

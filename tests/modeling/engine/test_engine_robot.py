@@ -75,3 +75,30 @@ def test_bad_statuses_are_rejected(estimator):
         engine.observe({"a": [0.5, 0.6, 0.0]})
     with pytest.raises(ValueError):
         engine.observe({"a": {"Q": 1.0}})
+
+
+def test_adding_objects_in_one_pass_equals_adding_them_one_by_one(estimator):
+    rng = np.random.default_rng(5)
+    beliefs = {f"o{k}": list(row) for k, row in enumerate(rng.dirichlet(np.ones(3), size=20))}
+    beliefs["as-mapping"] = {"I": 0.2, "A": 0.3, "F": 0.5}
+    together, one_by_one = CognitiveStatusEngine(estimator), CognitiveStatusEngine(estimator)
+    together.add_objects(beliefs)
+    for obj, belief in beliefs.items():
+        one_by_one.add_object(obj, belief)
+    assert together.beliefs == one_by_one.beliefs  # bit for bit
+    utterance = {"o3": "T", "o5": [0.0, 0.7, 0.3], "new": "M"}
+    assert together.observe(utterance) == one_by_one.observe(utterance)
+    assert together.statuses() == {obj: one_by_one.status(obj) for obj in one_by_one.beliefs}
+    assert together.referring_forms() == {
+        obj: one_by_one.referring_form(obj) for obj in one_by_one.beliefs
+    }
+
+
+def test_adding_objects_raises_for_a_bad_belief_and_adds_none(estimator):
+    engine = CognitiveStatusEngine(estimator)
+    with pytest.raises(ValueError, match=r"belief must sum to 1, got"):
+        engine.add_objects({"a": [0.2, 0.3, 0.5], "b": [0.5, 0.6, 0.0]})
+    with pytest.raises(ValueError, match=r"belief must be 3 non-negative numbers, got \[1, 0\]"):
+        engine.add_objects({"a": [0.2, 0.3, 0.5], "b": [1, 0]})
+    assert engine.beliefs == {}
+    assert engine.statuses() == {} and engine.referring_forms() == {}
