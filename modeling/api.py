@@ -36,16 +36,14 @@ class ObserveApi(APIView):
     class InputSerializer(serializers.Serializer):
         run = serializers.IntegerField(help_text="Id of a finished model run.")
         beliefs = serializers.DictField(
-            child=serializers.JSONField(),
             allow_null=True,
             required=False,
             help_text=(
                 'Current belief per object, [pI, pA, pF] or {"I": .., "A": .., "F": ..}; '
-                "null or absent to start with every object of the run's study at the prior."
+                "null or absent to start with every object the run was trained on at the prior."
             ),
         )
         utterance = serializers.DictField(
-            child=serializers.JSONField(),
             allow_empty=True,
             help_text=(
                 'Linguistic status per object the utterance refers to: "N", "M" or "T", '
@@ -114,7 +112,6 @@ class ObserveApi(APIView):
         try:
             result = engine_observe(
                 run=run,
-                objects=selectors.study_object_slugs_by_id(study_id=run.study_id),
                 beliefs=data.get("beliefs"),
                 utterance=data["utterance"],
                 prior=data["prior"],

@@ -47,6 +47,11 @@ class ModelRun(models.Model):
         null=True, blank=True, help_text="table[s'][l][s], trained on all data."
     )
     counts = models.JSONField(null=True, blank=True, help_text="C[s'][l][s] of protocol step 4.")
+    object_slugs = models.JSONField(
+        default=list,
+        blank=True,
+        help_text="Slugs of the study's scene objects the run was trained on, in their order.",
+    )
     n_participants = models.PositiveIntegerField(default=0)
     n_excluded = models.PositiveIntegerField(default=0)
     n_predictions = models.PositiveIntegerField(default=0)

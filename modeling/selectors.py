@@ -38,20 +38,14 @@ def model_run_for_robot(*, pk: int) -> ModelRun | None:
     """Return finished run pk with only the fields a robot's observe call needs, or None."""
     return (
         ModelRun.objects.filter(pk=pk, status=ModelRun.Status.FINISHED)
-        .only("id", "table", "study_id", "alpha")
+        .only("id", "table", "object_slugs")
+        .order_by()  # the default ordering would join the study to order a single row
         .first()
     )
 
 
 def study_object_slugs(*, study: Study) -> list[str]:
     """Return the slugs of the study's scene objects in their order."""
-    return study_object_slugs_by_id(study_id=study.pk)
-
-
-def study_object_slugs_by_id(*, study_id: int) -> list[str]:
-    """Return the slugs of the scene objects of the study with this id, in their order."""
     return list(
-        SceneObject.objects.filter(study_id=study_id)
-        .order_by("order")
-        .values_list("slug", flat=True)
+        SceneObject.objects.filter(study=study).order_by("order").values_list("slug", flat=True)
     )

@@ -179,6 +179,7 @@ def _model_run_compute(
             "status": ModelRun.Status.FINISHED,
             "evaluation_json": (out / "evaluation.json").read_text(encoding="utf-8"),
             "table": evaluation["table"],
+            "object_slugs": selectors.study_object_slugs(study=study),
             "counts": evaluation["counts"],
             "n_participants": evaluation["n_participants"],
             "n_excluded": evaluation["n_excluded"],
@@ -476,20 +477,20 @@ def _cell(value: Any) -> Any:
 def engine_observe(
     *,
     run: ModelRun,
-    objects: list[str],
     beliefs: dict[str, Any] | None,
     utterance: dict[str, Any],
     prior: str = "uniform",
 ) -> dict[str, dict]:
     """Return beliefs, most probable status and licensed referring form after one utterance.
 
-    Without beliefs every object of the run's study starts at the prior; with beliefs only
+    Without beliefs every object the run was trained on starts at the prior; with beliefs only
     those objects (and any the utterance names) are tracked. Raises ModelingError naming each
     unknown object and each bad status or distribution.
     """
     from modeling.engine.filter import INFORMED_PRIOR, UNIFORM_PRIOR, CognitiveStatusFilter
     from modeling.engine.robot import CognitiveStatusEngine, linguistic_distribution
 
+    objects = run.object_slugs
     known = set(objects)
     problems = []
     for where, mapping in (("beliefs", beliefs or {}), ("utterance", utterance)):
@@ -506,20 +507,20 @@ def engine_observe(
     estimator = CognitiveStatusFilter.from_table(
         run.table, prior=UNIFORM_PRIOR if prior == "uniform" else INFORMED_PRIOR
     )
-    engine = CognitiveStatusEngine(estimator)
-    for obj, belief in (beliefs or {}).items():
-        try:
-            engine.add_object(obj, belief)
-        except (ValueError, TypeError) as error:
-            problems.append(f"beliefs[{obj!r}]: {error}")
+    engine = CognitiveStatusEngine(estimator, objects if beliefs is None else ())
+    try:
+        engine.add_objects(beliefs or {})
+    except (ValueError, TypeError):
+        # One by one, to name every bad belief and not only the first.
+        for obj, belief in beliefs.items():
+            try:
+                engine.add_objects({obj: belief})
+            except (ValueError, TypeError) as error:
+                problems.append(f"beliefs[{obj!r}]: {error}")
     if problems:
         raise ModelingError(problems)
-    if beliefs is None:
-        for obj in objects:
-            engine.add_object(obj)
-    updated = engine.observe(utterance)
     return {
-        "beliefs": updated,
-        "status": {obj: engine.status(obj) for obj in updated},
-        "referring_form": {obj: engine.referring_form(obj) for obj in updated},
+        "beliefs": engine.observe(utterance),
+        "status": engine.statuses(),
+        "referring_form": engine.referring_forms(),
     }

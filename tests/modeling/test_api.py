@@ -6,6 +6,8 @@ from rest_framework.test import APIClient
 
 from modeling.engine.robot import observe
 from modeling.reports import model_dict
+from studies.models import SceneObject
+from tests.factories import SceneObjectFactory
 from tests.modeling.factories import FailedModelRunFactory
 
 URL = "/api/engine/observe"
@@ -47,6 +49,56 @@ def test_observe_equals_the_engine_in_python(robot, finished_run):
     assert sorted(got) == sorted(expected) == ["o1", "o2", "o3"]
     for obj, belief in expected.items():
         assert got[obj] == pytest.approx(belief)
+
+
+@pytest.mark.django_db
+def test_observe_costs_the_token_and_the_run_query_only(
+    robot, finished_run, django_assert_num_queries
+):
+    beliefs = {f"o{k}": [0.2, 0.3, 0.5] for k in range(1, 9)}
+    with django_assert_num_queries(2):
+        response = robot.post(
+            URL,
+            {"run": finished_run.pk, "beliefs": beliefs, "utterance": {"o1": "T"}},
+            format="json",
+        )
+    assert response.status_code == 200
+
+
+@pytest.mark.django_db
+def test_a_deleted_run_no_longer_answers(robot, finished_run):
+    payload = {"run": finished_run.pk, "utterance": {"o1": "T"}}
+    assert robot.post(URL, payload, format="json").status_code == 200
+    finished_run.delete()
+    response = robot.post(URL, payload, format="json")
+    assert response.status_code == 404
+    assert response.json()["detail"] == f"No finished model run {payload['run']}."
+
+
+@pytest.mark.django_db
+def test_observe_tracks_the_objects_the_run_was_trained_on(robot, finished_run, imported_study):
+    """Objects added to or removed from the study later do not change what a run knows."""
+    assert finished_run.object_slugs == [f"o{k}" for k in range(1, 9)]
+    SceneObject.objects.filter(study=imported_study, slug="o8").delete()
+    SceneObjectFactory(study=imported_study, slug="late", order=99)
+    body = robot.post(URL, {"run": finished_run.pk, "utterance": {}}, format="json").json()
+    assert list(body["beliefs"]) == [f"o{k}" for k in range(1, 9)]
+    response = robot.post(URL, {"run": finished_run.pk, "utterance": {"late": "T"}}, format="json")
+    assert response.status_code == 400
+    assert "utterance: unknown object 'late'" in response.json()["problems"][0]
+
+
+@pytest.mark.django_db
+def test_observe_names_every_bad_belief(robot, finished_run):
+    beliefs = {"o1": [0.5, 0.6, 0.0], "o2": [0.2, 0.3, 0.5], "o3": None}
+    response = robot.post(
+        URL, {"run": finished_run.pk, "beliefs": beliefs, "utterance": {}}, format="json"
+    )
+    assert response.status_code == 400
+    problems = response.json()["problems"]
+    assert len(problems) == 2
+    assert problems[0].startswith("beliefs['o1']: belief must sum to 1")
+    assert problems[1] == "beliefs['o3']: belief must be 3 non-negative numbers, got None"
 
 
 @pytest.mark.django_db
