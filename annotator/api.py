@@ -49,7 +49,9 @@ def _service(call: Callable[[], Any]) -> Any:
 
 def assigned_monologue_or_404(request: Request, pk: int) -> Monologue:
     """Return monologue pk when assigned to the user, else 404 (its existence stays hidden)."""
-    monologue = get_object_or_404(Monologue.objects.select_related("study"), pk=pk)
+    monologue = get_object_or_404(
+        Monologue.objects.select_related("study__annotation_settings"), pk=pk
+    )
     if not selectors.monologue_is_assigned(annotator=request.user, monologue=monologue):
         raise Http404("No such monologue.")
     return monologue
@@ -125,7 +127,8 @@ class MentionCreateApi(APIView):
         data.is_valid(raise_exception=True)
         values = data.validated_data
         utterance = get_object_or_404(
-            Utterance.objects.select_related("monologue__study"), pk=values["utterance"]
+            Utterance.objects.select_related("monologue__study__annotation_settings"),
+            pk=values["utterance"],
         )
         mention = _service(
             lambda: services.mention_create(
@@ -155,7 +158,7 @@ class MentionDetailApi(APIView):
     def _own(self, request: Request, pk: int) -> Mention:
         # Another annotator's mention is reported as missing, so blindness leaks nothing.
         return get_object_or_404(
-            Mention.objects.select_related("utterance__monologue__study"),
+            Mention.objects.select_related("utterance__monologue__study__annotation_settings"),
             pk=pk,
             annotator=request.user,
         )

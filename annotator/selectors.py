@@ -29,7 +29,11 @@ STATE_LABELS = {
 
 def annotation_settings_for(*, study: Study) -> AnnotationSettings:
     """Return the study's annotation settings (the defaults when none are stored)."""
-    found = AnnotationSettings.objects.filter(study=study).first()
+    if Study.annotation_settings.is_cached(study):
+        # Loaded along with the study by select_related: None when the study has none.
+        found = getattr(study, "annotation_settings", None)
+    else:
+        found = AnnotationSettings.objects.filter(study=study).first()
     # study_id, not study: an unsaved instance must not become study.annotation_settings.
     return found or AnnotationSettings(study_id=study.id)
 

@@ -237,3 +237,17 @@ def test_relinking_onto_an_identical_span_with_that_object_is_refused(small_stud
     )
     assert response.status_code == 400
     assert "already linked to that object" in response.json()["detail"]
+
+
+def test_creating_a_mention_takes_a_fixed_handful_of_queries(
+    small_study, annotator, django_assert_num_queries
+):
+    client = client_for(annotator)
+    assert client.post(CREATE, body(small_study), format="json").status_code == 201
+    # Session, user, role, the utterance with its monologue, study and settings; in the
+    # transaction: the submission lock, objects, overlap, the mention, its objects, the history
+    # totals and the action (the test's own transaction turns BEGIN/COMMIT into a savepoint).
+    with django_assert_num_queries(13):
+        response = client.post(CREATE, body(small_study, start=28, end=35), format="json")
+    assert response.status_code == 201, response.content
+    assert response.json()["can_undo"] == 2

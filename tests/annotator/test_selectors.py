@@ -12,6 +12,7 @@ from statsmodels.stats.inter_rater import aggregate_raters, cohens_kappa, fleiss
 
 from annotator import exports, selectors, services
 from modeling.engine.inputs import validate_linguistic
+from studies.models import Study
 from tests.factories import AnnotatorFactory
 
 
@@ -203,3 +204,18 @@ def test_mention_rows_is_the_engines_plain_mentions_table(three):
         ["tube"],
         True,
     )
+
+
+def test_settings_loaded_with_the_study_need_no_query(small_study, django_assert_num_queries):
+    def loaded():
+        return Study.objects.select_related("annotation_settings").get(pk=small_study["study"].pk)
+
+    study = loaded()
+    with django_assert_num_queries(0):
+        assert selectors.annotation_settings_for(study=study).assignment_mode == "everyone"
+    services.annotation_settings_update(
+        study=small_study["study"], max_topics=3, assignment_mode="explicit"
+    )
+    study = loaded()
+    with django_assert_num_queries(0):
+        assert selectors.annotation_settings_for(study=study).max_topics == 3
