@@ -71,9 +71,9 @@ def _checked_objects(*, study_id: int, object_ids: Sequence[int]) -> list[int]:
     if len(set(object_ids)) != len(object_ids):
         raise ValidationError("An object is linked twice.")
     found = set(
-        SceneObject.objects.filter(study_id=study_id, id__in=object_ids).values_list(
-            "id", flat=True
-        )
+        SceneObject.objects.filter(study_id=study_id, id__in=object_ids)
+        .order_by()
+        .values_list("id", flat=True)
     )
     if len(found) != len(object_ids):
         unknown = sorted(set(object_ids) - found)
@@ -102,11 +102,11 @@ def _check_span(
         raise ValidationError(
             f"The text at {start}..{end} is {actual!r}, not {text!r}; reload the page."
         )
-    others = (
-        Mention.objects.filter(annotator=annotator, utterance=utterance)
-        .exclude(id=exclude_id)
-        .values_list("id", "start", "end", "text")
-    )
+    others = Mention.objects.filter(annotator=annotator, utterance=utterance)
+    if exclude_id is not None:
+        others = others.exclude(id=exclude_id)
+    others = others.order_by("start", "end", "id").values_list("id", "start", "end", "text")
+    same_span: dict[int, str] = {}
     for other_id, other_start, other_end, other_text in others:
         overlaps = start < other_end and other_start < end
         nested = (other_start <= start and end <= other_end) or (
@@ -116,15 +116,21 @@ def _check_span(
             raise ValidationError(
                 f"The span overlaps {other_text!r} partly; spans may nest but not cross."
             )
-        same_span = other_start == start and other_end == end
-        if (
-            same_span
-            and Mention.objects_linked.through.objects.filter(
-                mention_id=other_id, sceneobject_id__in=object_ids
-            ).exists()
-        ):
+        if other_start == start and other_end == end:
+            same_span[other_id] = other_text
+    # Identical spans are rare, so their objects are only looked up when there are some.
+    if same_span:
+        linked = (
+            Mention.objects_linked.through.objects.filter(
+                mention_id__in=same_span, sceneobject_id__in=object_ids
+            )
+            .order_by("mention_id")
+            .values_list("mention_id", flat=True)
+            .first()
+        )
+        if linked is not None:
             raise ValidationError(
-                f"{other_text!r} is already linked to that object; relink it instead."
+                f"{same_span[linked]!r} is already linked to that object; relink it instead."
             )
 
 

@@ -75,6 +75,8 @@ def test_partial_overlap_is_rejected_but_nesting_and_identical_spans_are_allowed
     create(annotator, small_study, 5, 13, objects=[small_study["box"]])  # same span, other object
     with pytest.raises(ValidationError, match="already linked to that object"):
         create(annotator, small_study, 5, 13)
+    with pytest.raises(ValidationError, match="already linked to that object"):
+        create(annotator, small_study, 5, 13, objects=[small_study["box"]])
     assert Mention.objects.count() == 4
 
 
