@@ -6,7 +6,7 @@ from typing import Any
 from django.contrib.auth.models import AbstractBaseUser
 from django.core.exceptions import PermissionDenied, ValidationError
 from django.db import transaction
-from django.db.models import Count, Max, Q
+from django.db.models import Count, Max
 from django.utils import timezone
 
 from annotator import selectors
@@ -144,25 +144,22 @@ def _log(
 ) -> MentionAction:
     """Append an action to the annotator's history of monologue, dropping what was undone."""
     history = MentionAction.objects.filter(annotator=annotator, monologue=monologue)
-    totals = history.aggregate(
-        last=Max("seq"),
-        n_undone=Count("id", filter=Q(undone=True)),
-        n_done=Count("id", filter=Q(undone=False)),
-    )
-    if totals["n_undone"]:
+    # How many actions are done and undone, and the latest seq of each, in one grouped query.
+    groups = history.order_by().values_list("undone").annotate(n=Count("id"), last=Max("seq"))
+    totals = {undone: (n, last) for undone, n, last in groups}
+    n_done, last_done = totals.get(False, (0, 0))
+    if True in totals:
         history.filter(undone=True).delete()
-    last = history.aggregate(last=Max("seq"))["last"] if totals["n_undone"] else totals["last"]
-    last = last or 0
     action = MentionAction.objects.create(
         annotator=annotator,
         monologue=monologue,
-        seq=last + 1,
+        seq=last_done + 1,
         kind=kind,
         before=before,
         after=after,
     )
     # What the page's Undo and Redo buttons need, known here without another query.
-    action.history = {"can_undo": totals["n_done"] + 1, "can_redo": 0}
+    action.history = {"can_undo": n_done + 1, "can_redo": 0}
     return action
 
 

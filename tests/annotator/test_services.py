@@ -151,8 +151,11 @@ def test_undo_and_redo_walk_back_and_forth_through_every_kind_of_action(small_st
 def test_a_new_action_drops_the_redo_history(small_study, annotator):
     monologue = small_study["monologue"]
     create(annotator, small_study, 5, 13)
+    create(annotator, small_study, 14, 17)  # "and"
     services.action_undo(annotator=annotator, monologue=monologue)
-    create(annotator, small_study, 31, 34)
+    mention = create(annotator, small_study, 31, 34)
+    assert mention.history == {"can_undo": 2, "can_redo": 0}
+    assert list(MentionAction.objects.values_list("seq", "undone")) == [(1, False), (2, False)]
     with pytest.raises(ValidationError, match="Nothing to redo"):
         services.action_redo(annotator=annotator, monologue=monologue)
 
