@@ -127,6 +127,25 @@ def annotate(
     return timings
 
 
+def warm_up(port: int, token: str, word: tuple, workers: int) -> None:
+    """Send each worker a refused create first, so imports and connections are not measured."""
+    utterance, start, _, text = word
+    body = json.dumps(
+        {"utterance": utterance, "start": start, "end": start, "text": text, "objects": []}
+    )
+    headers = {"Authorization": f"Token {token}", "Content-Type": "application/json"}
+
+    def refused(_) -> None:
+        # A new connection per request lets every sync worker accept some of them.
+        connection = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
+        connection.request("POST", "/api/annotator/mentions/", body=body, headers=headers)
+        assert connection.getresponse().status == 400
+        connection.close()
+
+    with ThreadPoolExecutor(workers) as pool:
+        list(pool.map(refused, range(workers * 8)))
+
+
 def percentile(values: list[float], q: float) -> float:
     return (
         statistics.quantiles(values, n=100, method="inclusive")[q - 1]
@@ -192,6 +211,7 @@ def main() -> int:
                 break
             except OSError:
                 time.sleep(0.1)
+        warm_up(port, setup["tokens"][0], setup["words"][0], args.workers)
         errors: list[str] = []
         lock = threading.Lock()
         started = time.perf_counter()

@@ -28,6 +28,7 @@ transaction.
 
 import argparse
 import http.client
+import math
 import os
 import random
 import re
@@ -37,6 +38,7 @@ import socket
 import statistics
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from collections import defaultdict
@@ -178,6 +180,41 @@ def run_flow(port: int, slug: str, n: int, timings, think: float = 0.0, delay: f
     client.connection.close()
 
 
+PAGE_STEPS = {
+    "memorise": "memorise",
+    "listen": "listen",
+    "attention": "attention",
+    "about-you": "demographics",
+    "finish": "finish",
+}
+
+
+def step_of(method: str, path: str) -> str:
+    """Return the benchmark's name of the step a request of the access log belongs to."""
+    parts = path.strip("/").split("/")
+    if len(parts) == 2:
+        return "entry"
+    if parts[-1] == "consent":
+        return "consent"
+    if parts[-1] == "events":
+        return "events"
+    if parts[-2] == "question":
+        return "question page" if method == "GET" else "answer"
+    name = PAGE_STEPS[parts[-1]]
+    return f"{name} page" if method == "GET" else name
+
+
+def server_step_times(log: Path, offset: int) -> dict[str, list[float]]:
+    """Read gunicorn's own request times (ms) per step from its access log after offset."""
+    times: dict[str, list[float]] = defaultdict(list)
+    with log.open() as lines:
+        lines.seek(offset)
+        for line in lines:
+            method, path, _, microseconds = line.split()
+            times[step_of(method, path)].append(int(microseconds) / 1000)
+    return times
+
+
 def percentile(values: list[float], q: float) -> float:
     ordered = sorted(values)
     return ordered[min(len(ordered) - 1, round(q * (len(ordered) - 1)))]
@@ -315,6 +352,7 @@ def main() -> int:
     setup_database(args.database_url)
     slug = "ofai-tube"
     answer_urls = prepare_answerers(slug, args.answers)
+    access_log = Path(tempfile.mkdtemp()) / "access.log"
 
     server = subprocess.Popen(
         [
@@ -332,6 +370,10 @@ def main() -> int:
             "30",
             "--log-level",
             "warning",
+            "--access-logfile",
+            str(access_log),
+            "--access-logformat",
+            "%(m)s %(U)s %(s)s %(D)s",
         ],
         cwd=ROOT,
         env=env,
@@ -362,6 +404,8 @@ def main() -> int:
             ]:
                 future.result()
 
+        time.sleep(0.5)  # let gunicorn flush the warm-up's access log lines
+        log_start = access_log.stat().st_size
         arrival = args.think if args.arrival is None else args.arrival
         timings: dict[str, list[float]] = defaultdict(list)
         started = time.perf_counter()
@@ -385,12 +429,19 @@ def main() -> int:
             f"{args.think:g} s mean think time, the first {args.concurrency} arriving over "
             f"{arrival:g} s: {args.flows / elapsed:.1f} flows/s ({elapsed:.1f} s)"
         )
-        print(f"{'step':<20}{'n':>6}{'p50 ms':>10}{'p95 ms':>10}")
+        time.sleep(0.5)
+        server_times = server_step_times(access_log, log_start)
+        print(f"{'':<20}{'':>6}{'round trip':>20}{'server time':>20}")
+        print(f"{'step':<20}{'n':>6}{'p50 ms':>10}{'p95 ms':>10}{'p50 ms':>10}{'p95 ms':>10}")
         worst = 0.0
         for step, values in timings.items():
             p95 = percentile(values, 0.95)
             worst = max(worst, p95)
-            print(f"{step:<20}{len(values):>6}{statistics.median(values):>10.1f}{p95:>10.1f}")
+            own = server_times.get(step) or [math.nan]
+            print(
+                f"{step:<20}{len(values):>6}{statistics.median(values):>10.1f}{p95:>10.1f}"
+                f"{statistics.median(own):>10.1f}{percentile(own, 0.95):>10.1f}"
+            )
 
         def post_answer(client: Client, url: str) -> None:
             if "csrftoken" not in client.cookies:
