@@ -6,10 +6,10 @@ from datetime import datetime
 from typing import Any
 
 import pandas as pd
-from django.db.models import Count, Q, Sum
+from django.db.models import Count, Exists, OuterRef, Q, Sum
 from django.utils import timezone
 
-from studies.models import Study
+from studies.models import SceneObject, Study, Utterance
 from survey.models import (
     Answer,
     Cell,
@@ -78,14 +78,34 @@ def survey_settings_for(*, study: Study) -> SurveySettings:
         return SurveySettings(study=study)
 
 
+def study_for_participants(*, slug: str) -> Study | None:
+    """Return the study slug with its scene, settings and readiness in one query, or None."""
+    return (
+        Study.objects.select_related("scene", "survey_settings")
+        .annotate(
+            has_objects=Exists(SceneObject.objects.filter(study=OuterRef("pk"))),
+            has_utterances=Exists(Utterance.objects.filter(monologue__study=OuterRef("pk"))),
+        )
+        .filter(slug=slug)
+        .first()
+    )
+
+
 def study_problems(*, study: Study) -> list[str]:
     """Return why participants cannot take part in study yet (empty when it is ready)."""
+    # A study from study_for_participants knows its readiness; any other asks the database.
+    has_objects = getattr(study, "has_objects", None)
+    if has_objects is None:
+        has_objects = study.scene_objects.exists()
+    has_utterances = getattr(study, "has_utterances", None)
+    if has_utterances is None:
+        has_utterances = Utterance.objects.filter(monologue__study=study).exists()
     problems = []
     if not hasattr(study, "scene"):
         problems.append("the study has no scene")
-    if not study.scene_objects.exists():
+    if not has_objects:
         problems.append("the scene has no objects")
-    if not study.monologues.filter(utterances__isnull=False).exists():
+    if not has_utterances:
         problems.append("the study has no monologue with utterances")
     return problems
 

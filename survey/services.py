@@ -13,7 +13,7 @@ from django.db import IntegrityError, transaction
 from django.db.models import Count, F, Q
 from django.utils import timezone
 
-from studies.models import Scene, Study
+from studies.models import Study
 from survey.audio import audio_duration
 from survey.models import (
     Answer,
@@ -26,6 +26,7 @@ from survey.models import (
     State,
     SurveySettings,
 )
+from survey.selectors import survey_settings_for
 
 AUDIO_CHECK_WORDS = ("apple", "river", "candle", "window")
 MAX_AUDIO_CHECK_ATTEMPTS = 5
@@ -156,9 +157,7 @@ def _refuse_repeat(*, study: Study, entry: Entry) -> Participant | None:
         if existing.state == State.COMPLETED:
             raise Refused("You have already taken part in this study. Thank you!")
         return existing
-    group_id = (
-        SurveySettings.objects.filter(study=study).values_list("exclusion_group", flat=True).first()
-    )
+    group_id = survey_settings_for(study=study).exclusion_group_id
     if group_id is not None:
         elsewhere = (
             Participant.objects.filter(
@@ -221,7 +220,7 @@ def participant_join(*, study: Study, entry: Entry, token: str) -> Participant:
     existing = _refuse_repeat(study=study, entry=entry)
     if existing is not None:
         return existing
-    if not Scene.objects.filter(study=study).exists():
+    if not hasattr(study, "scene"):
         raise StepError("This study is not open yet. Please try again later.")
     participant = _create(study=study, entry=entry, token=token)
     if participant.state != State.CONSENT:
@@ -240,7 +239,7 @@ def decline_record(*, study: Study) -> None:
 def participant_consent(*, participant: Participant) -> Participant:
     """Record consent and move on to the audio check or, without it, assign a cell."""
     _expect(participant, State.CONSENT)
-    settings = survey_settings_ensure(study=participant.study)
+    settings = _settings_of(participant.study)
     now = _now()
     if settings.audio_check:
         word = random.Random(participant_seed(participant, "audio-check")).choice(AUDIO_CHECK_WORDS)
@@ -274,7 +273,7 @@ def participant_audio_check(*, participant: Participant, word: str) -> bool:
         )
         participant.audio_check_attempts += 1
         return False
-    settings = survey_settings_ensure(study=participant.study)
+    settings = _settings_of(participant.study)
     _assign(participant=participant, settings=settings, expected=State.AUDIO_CHECK)
     return True
 

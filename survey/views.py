@@ -5,7 +5,7 @@ import random
 import secrets
 from functools import wraps
 
-from django.http import HttpRequest, HttpResponse, HttpResponseRedirect, JsonResponse
+from django.http import Http404, HttpRequest, HttpResponse, HttpResponseRedirect, JsonResponse
 from django.shortcuts import get_object_or_404, redirect, render
 from django.urls import reverse
 from django.views.decorators.clickjacking import xframe_options_exempt
@@ -31,7 +31,12 @@ from survey.forms import (
 )
 from survey.models import Participant, Question, State, SurveySettings
 from survey.selectors import dashboard as dashboard_data
-from survey.selectors import participant_by_token, study_problems, survey_settings_for
+from survey.selectors import (
+    participant_by_token,
+    study_for_participants,
+    study_problems,
+    survey_settings_for,
+)
 from survey.services import (
     AUDIO_CHECK_WORDS,
     Refused,
@@ -187,7 +192,9 @@ def _scene_context(participant: Participant) -> dict:
 @xframe_options_exempt
 def entry(request: HttpRequest, slug: str) -> HttpResponse:
     """Show the study's welcome and consent page for a platform, direct or test-run link."""
-    study = get_object_or_404(Study, slug=slug)
+    study = study_for_participants(slug=slug)
+    if study is None:
+        raise Http404("No such study.")
     if study_problems(study=study):
         return render(
             request,
@@ -227,7 +234,9 @@ def entry(request: HttpRequest, slug: str) -> HttpResponse:
 @xframe_options_exempt
 def consent(request: HttpRequest, slug: str) -> HttpResponse:
     """Start the participation of a participant who agreed, or count a decline."""
-    study = get_object_or_404(Study, slug=slug)
+    study = study_for_participants(slug=slug)
+    if study is None:
+        raise Http404("No such study.")
     form = ConsentForm(request.POST)
     if not form.is_valid():
         return render(

@@ -42,6 +42,16 @@ def test_entry_page_stores_nothing_until_consent(demo_study):
     assert Participant.objects.count() == 0
 
 
+def test_entry_page_reads_the_study_with_its_readiness_in_one_query(
+    demo_study, django_assert_num_queries
+):
+    walker = Walker(demo_study)
+    # The study with its scene, settings and readiness, then the repeat check of the worker.
+    with django_assert_num_queries(2):
+        response = walker.entry_page(PROLIFIC)
+    assert response.status_code == 200
+
+
 def test_decline_keeps_only_a_count(demo_study):
     walker = Walker(demo_study)
     response = walker.consent(PROLIFIC, decision="decline")
@@ -483,3 +493,29 @@ def test_listen_page_hands_the_prefix_and_replay_policy_to_the_player(demo_study
     assert 'data-replay="once"' in page
     assert page.count(".ogg") == prefix
     assert 'id="survey-audio"' in page and "onclick" not in page
+
+
+@pytest.mark.parametrize("lookup", ["annotated", "plain"])
+def test_study_problems_name_what_is_missing_however_the_study_was_read(db, lookup):
+    from studies.models import Study
+    from survey.selectors import study_for_participants, study_problems
+    from tests.factories import MonologueFactory, SceneFactory, SceneObjectFactory, StudyFactory
+
+    study = StudyFactory()
+    SceneFactory(study=study)
+    SceneObjectFactory(study=study)
+    MonologueFactory(study=study)  # a monologue without utterances does not count
+
+    def read():
+        if lookup == "annotated":
+            return study_for_participants(slug=study.slug)
+        return Study.objects.get(pk=study.pk)
+
+    assert study_problems(study=read()) == ["the study has no monologue with utterances"]
+    study.scene.delete()
+    study.scene_objects.all().delete()
+    assert study_problems(study=read()) == [
+        "the study has no scene",
+        "the scene has no objects",
+        "the study has no monologue with utterances",
+    ]
