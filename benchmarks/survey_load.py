@@ -304,8 +304,8 @@ def main() -> int:
     parser.add_argument("--flows", type=int, default=200)
     parser.add_argument("--answers", type=int, default=1000)
     parser.add_argument("--concurrency", type=int, default=50)
-    parser.add_argument("--workers", type=int, default=os.cpu_count() or 2, help="gunicorn workers")
-    parser.add_argument("--threads", type=int, default=8, help="threads per gunicorn worker")
+    parser.add_argument("--workers", type=int, default=4, help="gunicorn workers")
+    parser.add_argument("--threads", type=int, default=2, help="threads per gunicorn worker")
     parser.add_argument(
         "--think", type=float, default=0.0, help="mean seconds a participant pauses between steps"
     )
