@@ -225,7 +225,7 @@ def participant_join(*, study: Study, entry: Entry, token: str) -> Participant:
     participant = _create(study=study, entry=entry, token=token)
     if participant.state != State.CONSENT:
         return participant
-    return participant_consent(participant=participant)
+    return _consent(participant)
 
 
 @transaction.atomic
@@ -235,8 +235,7 @@ def decline_record(*, study: Study) -> None:
     DeclineCount.objects.filter(pk=counter.pk).update(count=F("count") + 1)
 
 
-@transaction.atomic
-def participant_consent(*, participant: Participant) -> Participant:
+def _consent(participant: Participant) -> Participant:
     """Record consent and move on to the audio check or, without it, assign a cell."""
     _expect(participant, State.CONSENT)
     settings = _settings_of(participant.study)
