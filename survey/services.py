@@ -397,28 +397,32 @@ def answer_record(
         ) from error
 
 
+def first_question_answered(participant: Participant) -> bool:
+    """Return whether the first question of the participant's order has its answer."""
+    # Answering the first question records the entry into the second in the same
+    # transaction, so the participant's row alone tells; no need to read the answers.
+    return question_sequence(participant)[1] in participant.step_times
+
+
 def _answer_store(participant: Participant, question: str, chosen: list[str], none: bool) -> Answer:
     now = _now()
     started = participant.step_started_at
-    # Taking the participant's row first makes a double click wait here and then see the
-    # first click's answer (PostgreSQL row lock; SQLite's single writer).
-    sequence = question_sequence(participant)
-    # Entering the second question is recorded with the same write that takes the row.
-    step_times = (
-        {**participant.step_times, sequence[1]: now.isoformat()}
-        if question == sequence[0]
-        else participant.step_times
-    )
-    touched = Participant.objects.filter(pk=participant.pk, state=State.QUESTIONS).update(
-        step_started_at=now, step_times=step_times, last_seen_at=now
-    )
-    if touched != 1:
-        raise StepError("This step was already answered; nothing was changed.", current=True)
-    answered = set(participant.answers.values_list("question", flat=True))
-    if question in answered:
-        raise StepError("This question was already answered; nothing was changed.", current=True)
-    if question == sequence[1] and sequence[0] not in answered:
-        raise StepError("Answer the first question before the second.", current=True)
+    first, second = question_sequence(participant)
+    # One guarded update takes the participant's row (a double click waits here, then finds
+    # the question answered), checks the question's turn, records the timing and, with the
+    # second answer, moves on to the attention check; a refused answer below rolls it back.
+    rows = Participant.objects.filter(pk=participant.pk, state=State.QUESTIONS)
+    if question == first:
+        rows = rows.exclude(step_times__has_key=second)
+        fields = {"step_times": {**participant.step_times, second: now.isoformat()}}
+    else:
+        rows = rows.filter(step_times__has_key=second)
+        fields = {
+            "state": State.ATTENTION,
+            "step_times": {**participant.step_times, State.ATTENTION: now.isoformat()},
+        }
+    if rows.update(step_started_at=now, last_seen_at=now, **fields) != 1:
+        _refuse_answer(participant, question)
     problems = answer_problems(
         question=question,
         chosen=chosen,
@@ -436,12 +440,23 @@ def _answer_store(participant: Participant, question: str, chosen: list[str], no
         answered_at=now,
         seconds_taken=(now - started).total_seconds() if started else None,
     )
-    participant.answered_questions = answered | {question}
     participant.step_started_at = now
-    participant.step_times = step_times
-    if question == sequence[1]:
-        _advance(participant, expected=State.QUESTIONS, to=State.ATTENTION, now=now)
+    for name, value in fields.items():
+        setattr(participant, name, value)
     return answer
+
+
+def _refuse_answer(participant: Participant, question: str) -> None:
+    """Raise the StepError that says why the guarded update of an answer found no row."""
+    state, step_times = Participant.objects.values_list("state", "step_times").get(
+        pk=participant.pk
+    )
+    if state != State.QUESTIONS:
+        raise StepError("This step was already answered; nothing was changed.", current=True)
+    first, second = question_sequence(participant)
+    if question == first or second in step_times:
+        raise StepError("This question was already answered; nothing was changed.", current=True)
+    raise StepError("Answer the first question before the second.", current=True)
 
 
 def attention_options(participant: Participant) -> list[int | None]:

@@ -46,6 +46,7 @@ from survey.services import (
     decline_record,
     entry_check,
     events_record,
+    first_question_answered,
     participant_attention,
     participant_audio_check,
     participant_demographics,
@@ -75,11 +76,8 @@ def cookie_name(study: Study) -> str:
 
 def current_question(participant: Participant) -> str:
     """Return the first unanswered question of the participant's order."""
-    answered = getattr(participant, "answered_questions", None)
-    if answered is None:
-        answered = set(participant.answers.values_list("question", flat=True))
     first, second = question_sequence(participant)
-    return second if first in answered else first
+    return second if first_question_answered(participant) else first
 
 
 def step_url(participant: Participant) -> str:

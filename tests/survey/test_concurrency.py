@@ -6,8 +6,17 @@ from collections import Counter
 import pytest
 from django.db import connection, connections
 
-from survey.models import Participant
-from survey.services import Entry, cells_sync, participant_join
+from survey.models import Answer, Participant, State
+from survey.services import (
+    Entry,
+    StepError,
+    answer_record,
+    cells_sync,
+    participant_join,
+    participant_listened,
+    participant_memorised,
+)
+from tests.survey.factories import backdate
 
 THREADS = 40
 PER_THREAD = 5
@@ -88,3 +97,72 @@ def test_the_same_worker_twice_at_once_gets_one_participation(demo_study):
     assert errors == []
     assert Participant.objects.filter(worker_id="SAMEWORKER").count() == 1
     assert len(set(results)) == 1
+
+
+def _at_questions(study) -> Participant:
+    participant = participant_join(
+        study=study, entry=Entry(platform="direct"), token=f"q-{threading.get_ident()}"
+    )
+    Participant.objects.filter(pk=participant.pk).update(question_order="q1-first")
+    backdate(participant)
+    participant_memorised(participant=participant)
+    backdate(participant)
+    participant_listened(participant=participant)
+    return participant
+
+
+def _post_at_once(participant_pk: int, questions: list[str]) -> tuple[list[str], list[str]]:
+    """Answer questions from as many connections at the same instant; return stored, refused."""
+    barrier = threading.Barrier(len(questions))
+    stored: list[str] = []
+    refused: list[str] = []
+
+    def answer(question: str) -> None:
+        try:
+            # Each connection reads the participant before any answer is stored, as two
+            # browser tabs or a double click would.
+            participant = Participant.objects.select_related("study").get(pk=participant_pk)
+            barrier.wait()
+            answer_record(participant=participant, question=question, chosen=["tube-1"])
+            stored.append(question)
+        except StepError as error:
+            refused.append(error.message)
+        finally:
+            connections.close_all()
+
+    threads = [threading.Thread(target=answer, args=(q,)) for q in questions]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    return stored, refused
+
+
+@pytest.mark.django_db(transaction=True)
+def test_the_same_answer_posted_at_once_is_stored_once(demo_study):
+    cells_sync(study=demo_study)
+    participant = _at_questions(demo_study)
+    stored, refused = _post_at_once(participant.pk, ["q1"] * 6)
+    assert stored == ["q1"]
+    assert set(refused) == {"This question was already answered; nothing was changed."}
+    assert list(
+        Answer.objects.filter(participant=participant).values_list("question", flat=True)
+    ) == ["q1"]
+    participant.refresh_from_db()
+    assert participant.state == State.QUESTIONS and "q2" in participant.step_times
+
+
+@pytest.mark.django_db(transaction=True)
+def test_the_second_question_posted_with_the_first_waits_its_turn(demo_study):
+    cells_sync(study=demo_study)
+    participant = _at_questions(demo_study)
+    stored, refused = _post_at_once(participant.pk, ["q1", "q2"])
+    # Whichever takes the row first decides: the first question is stored either way, and
+    # the second only if it came after it.
+    assert "q1" in stored
+    answers = set(Answer.objects.filter(participant=participant).values_list("question", flat=True))
+    assert answers == set(stored)
+    participant.refresh_from_db()
+    assert participant.state == (State.ATTENTION if "q2" in stored else State.QUESTIONS)
+    if refused:
+        assert refused == ["Answer the first question before the second."]
