@@ -160,6 +160,9 @@ def main() -> int:
     parser.add_argument("--mentions", type=int, default=100, help="mentions per annotator")
     parser.add_argument("--workers", type=int, default=4, help="gunicorn worker processes")
     parser.add_argument(
+        "--threads", type=int, default=1, help="threads per worker (1: sync workers)"
+    )
+    parser.add_argument(
         "--pace", type=float, default=0.0, help="seconds between one annotator's changes"
     )
     args = parser.parse_args()
@@ -194,6 +197,10 @@ def main() -> int:
             f"127.0.0.1:{port}",
             "--workers",
             str(args.workers),
+            "--threads",
+            str(args.threads),
+            "--worker-class",
+            "gthread" if args.threads > 1 else "sync",
             "--access-logfile",
             str(log),
             "--access-logformat",
@@ -243,7 +250,8 @@ def main() -> int:
         if line.startswith("POST /api/annotator/mentions/ 201")
     ]
     print(
-        f"database: {env['DATABASE_URL'].split('://')[0]}, gunicorn workers: {args.workers}, "
+        f"database: {env['DATABASE_URL'].split('://')[0]}, gunicorn: {args.workers} workers x "
+        f"{args.threads} threads, "
         + (f"{args.pace:g} s between an annotator's changes" if args.pace else "no think time")
     )
     print(

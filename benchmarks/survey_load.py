@@ -305,7 +305,9 @@ def main() -> int:
     parser.add_argument("--answers", type=int, default=1000)
     parser.add_argument("--concurrency", type=int, default=50)
     parser.add_argument("--workers", type=int, default=4, help="gunicorn workers")
-    parser.add_argument("--threads", type=int, default=2, help="threads per gunicorn worker")
+    parser.add_argument(
+        "--threads", type=int, default=1, help="threads per gunicorn worker (1: sync workers)"
+    )
     parser.add_argument(
         "--think", type=float, default=0.0, help="mean seconds a participant pauses between steps"
     )
@@ -365,7 +367,7 @@ def main() -> int:
             "--threads",
             str(args.threads),
             "--worker-class",
-            "gthread",
+            "gthread" if args.threads > 1 else "sync",
             "--keep-alive",
             "30",
             "--log-level",
