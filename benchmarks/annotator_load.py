@@ -127,23 +127,23 @@ def annotate(
     return timings
 
 
-def warm_up(port: int, token: str, word: tuple, workers: int) -> None:
-    """Send each worker a refused create first, so imports and connections are not measured."""
-    utterance, start, _, text = word
-    body = json.dumps(
-        {"utterance": utterance, "start": start, "end": start, "text": text, "objects": []}
-    )
+def warm_up(port: int, token: str, words: list, objects: list, workers: int) -> None:
+    """Let another annotator create mentions first, so no worker's first create is measured."""
     headers = {"Authorization": f"Token {token}", "Content-Type": "application/json"}
 
-    def refused(_) -> None:
+    def create(index: int) -> None:
+        utterance, start, end, text = words[index]
+        body = json.dumps(
+            {"utterance": utterance, "start": start, "end": end, "text": text, "objects": objects}
+        )
         # A new connection per request lets every sync worker accept some of them.
         connection = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
         connection.request("POST", "/api/annotator/mentions/", body=body, headers=headers)
-        assert connection.getresponse().status == 400
+        assert connection.getresponse().status == 201
         connection.close()
 
     with ThreadPoolExecutor(workers) as pool:
-        list(pool.map(refused, range(workers * 8)))
+        list(pool.map(create, range(workers * 8)))
 
 
 def percentile(values: list[float], q: float) -> float:
@@ -185,7 +185,8 @@ def main() -> int:
     }
     os.environ.update(env)
     sys.path.insert(0, str(ROOT))
-    setup = prepare(args.annotators)
+    setup = prepare(args.annotators + 1)
+    warm_token = setup["tokens"].pop()
 
     port = free_port()
     log = Path(tempfile.mkdtemp()) / "access.log"
@@ -218,7 +219,9 @@ def main() -> int:
                 break
             except OSError:
                 time.sleep(0.1)
-        warm_up(port, setup["tokens"][0], setup["words"][0], args.workers)
+        warm_up(port, warm_token, setup["words"], setup["objects"][:1], args.workers)
+        time.sleep(0.5)  # let gunicorn flush the warm-up's access log lines
+        log_start = log.stat().st_size
         errors: list[str] = []
         lock = threading.Lock()
         started = time.perf_counter()
@@ -246,7 +249,7 @@ def main() -> int:
 
     server_ms = [
         int(line.split()[3]) / 1000
-        for line in log.read_text().splitlines()
+        for line in log.read_bytes()[log_start:].decode().splitlines()
         if line.startswith("POST /api/annotator/mentions/ 201")
     ]
     print(

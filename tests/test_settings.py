@@ -97,3 +97,14 @@ def test_sqlite_transactions_take_the_write_lock_at_once():
         "print(s.DATABASES['default']['OPTIONS']['transaction_mode'])"
     )
     assert run(["-c", code], DEBUG="1").stdout.strip() == "IMMEDIATE"
+
+
+def test_the_wsgi_application_loads_every_view_at_start_and_freezes_them():
+    code = (
+        "import gc, sys; import config.wsgi; "
+        "print(gc.get_freeze_count() > 100_000, 'modeling.views' in sys.modules, "
+        "'survey.views' in sys.modules, 'annotator.api' in sys.modules)"
+    )
+    result = run(["-c", code], DEBUG="1")
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.split() == ["True", "True", "True", "True"]
