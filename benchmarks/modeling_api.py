@@ -1,8 +1,8 @@
 """Benchmark of POST /api/engine/observe: 20 objects, many concurrent robots, against gunicorn.
 
 Usage: .venv/bin/python benchmarks/modeling_api.py [--clients 50] [--requests 4000]
-[--rate 2] [--seconds 20] [--workers 2] [--database-url URL]. A fresh SQLite database (or the
-given one) gets a simulated 20-object study and a run; gunicorn is started on 127.0.0.1 and
+[--rate 2] [--seconds 20] [--workers 4] [--threads 1] [--database-url URL]. A fresh SQLite
+database (or the given one) gets a simulated 20-object study and a run; gunicorn is started on 127.0.0.1 and
 stopped at the end.
 
 Two loads are measured: saturation (every client sends its next call as soon as the previous
@@ -55,9 +55,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--clients", type=int, default=50)
     parser.add_argument("--requests", type=int, default=4000, help="in total")
-    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--workers", type=int, default=4)
     parser.add_argument(
-        "--threads", type=int, default=4, help="threads per worker (1: sync workers)"
+        "--threads", type=int, default=1, help="threads per worker (1: sync workers)"
     )
     parser.add_argument("--objects", type=int, default=20)
     parser.add_argument("--rate", type=float, default=2.0, help="paced calls/s per client")
