@@ -7,7 +7,7 @@ import secrets
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from datetime import datetime, timedelta
-from typing import Any
+from typing import Any, NoReturn
 
 from django.db import IntegrityError, transaction
 from django.db.models import Count, F, Q
@@ -446,15 +446,14 @@ def _answer_store(participant: Participant, question: str, chosen: list[str], no
     return answer
 
 
-def _refuse_answer(participant: Participant, question: str) -> None:
+def _refuse_answer(participant: Participant, question: str) -> NoReturn:
     """Raise the StepError that says why the guarded update of an answer found no row."""
-    state, step_times = Participant.objects.values_list("state", "step_times").get(
-        pk=participant.pk
-    )
+    state = Participant.objects.values_list("state", flat=True).get(pk=participant.pk)
     if state != State.QUESTIONS:
         raise StepError("This step was already answered; nothing was changed.", current=True)
-    first, second = question_sequence(participant)
-    if question == first or second in step_times:
+    # Still at the questions, so the turn was wrong: the first was answered already, or the
+    # second came before it.
+    if question == question_sequence(participant)[0]:
         raise StepError("This question was already answered; nothing was changed.", current=True)
     raise StepError("Answer the first question before the second.", current=True)
 
