@@ -16,27 +16,19 @@ import http.client
 import json
 import os
 import re
-import signal
-import socket
-import statistics
-import subprocess
 import sys
 import tempfile
-import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from serving import ROOT, gunicorn, percentile
+
 TARGET_P95_MS = 30.0
 PAGE_ASSETS = ["annotate.js", "spans.js", "sync.js", "panel.js", "annotator.css"]
 PAGE_LIMIT_BYTES = 60 * 1024
-
-
-def free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return sock.getsockname()[1]
 
 
 def database_url(name: str) -> str:
@@ -146,14 +138,6 @@ def warm_up(port: int, token: str, words: list, objects: list, workers: int) -> 
         list(pool.map(create, range(workers * 8)))
 
 
-def percentile(values: list[float], q: float) -> float:
-    return (
-        statistics.quantiles(values, n=100, method="inclusive")[q - 1]
-        if len(values) > 1
-        else values[0]
-    )
-
-
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--annotators", type=int, default=20)
@@ -188,42 +172,14 @@ def main() -> int:
     setup = prepare(args.annotators + 1)
     warm_token = setup["tokens"].pop()
 
-    port = free_port()
     log = Path(tempfile.mkdtemp()) / "access.log"
-    server = subprocess.Popen(
-        [
-            str(ROOT / ".venv" / "bin" / "gunicorn"),
-            "config.wsgi:application",
-            "--bind",
-            f"127.0.0.1:{port}",
-            "--workers",
-            str(args.workers),
-            "--threads",
-            str(args.threads),
-            "--worker-class",
-            "gthread" if args.threads > 1 else "sync",
-            "--access-logfile",
-            str(log),
-            "--access-logformat",
-            "%(m)s %(U)s %(s)s %(D)s",
-        ],
-        cwd=ROOT,
-        env=env,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    try:
-        for _ in range(100):
-            try:
-                socket.create_connection(("127.0.0.1", port), timeout=0.2).close()
-                break
-            except OSError:
-                time.sleep(0.1)
+    with gunicorn(
+        env, workers=args.workers, threads=args.threads, timeout=1800, access_log=log
+    ) as port:
         warm_up(port, warm_token, setup["words"], setup["objects"][:1], args.workers)
         time.sleep(0.5)  # let gunicorn flush the warm-up's access log lines
         log_start = log.stat().st_size
         errors: list[str] = []
-        lock = threading.Lock()
         started = time.perf_counter()
         with ThreadPoolExecutor(args.annotators) as pool:
             futures = [
@@ -241,11 +197,7 @@ def main() -> int:
             ]
             rounds = [t for f in futures for t in f.result()]
         elapsed = time.perf_counter() - started
-        with lock:
-            time.sleep(0.5)  # let gunicorn flush its access log
-    finally:
-        server.send_signal(signal.SIGTERM)
-        server.wait(timeout=30)
+        time.sleep(0.5)  # let gunicorn flush its access log
 
     server_ms = [
         int(line.split()[3]) / 1000

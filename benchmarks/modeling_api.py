@@ -21,7 +21,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from modeling_server import gunicorn, percentile, prepare, server_times
+from modeling_server import prepare, server_times
+from serving import gunicorn, percentile
 
 
 def client(

@@ -18,7 +18,8 @@ from urllib.parse import urlencode
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from modeling_server import PASSWORD, gunicorn, percentile, prepare
+from modeling_server import PASSWORD, prepare
+from serving import gunicorn, percentile
 
 
 class Browser:

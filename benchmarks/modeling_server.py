@@ -1,23 +1,13 @@
-"""Shared set-up of the modeling benchmarks: a throw-away database with a run, and gunicorn."""
+"""Shared set-up of the modeling benchmarks: a throw-away database with a simulated run."""
 
-import contextlib
 import os
-import signal
-import socket
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 PASSWORD = "bench-password-1"
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def environment(database_url: str, media: str) -> dict:
@@ -72,59 +62,6 @@ print(json.dumps({{"run": run.pk, "token": token.key, "objects": objects, "slug"
     import json
 
     return env, json.loads(result.stdout.strip().splitlines()[-1])
-
-
-@contextlib.contextmanager
-def gunicorn(
-    env: dict,
-    *,
-    workers: int,
-    threads: int = 4,
-    timeout: float = 600,
-    access_log: str | None = None,
-):
-    """Run gunicorn on a free port of 127.0.0.1 and stop it on exit (or after timeout seconds).
-
-    With access_log, gunicorn writes "METHOD PATH STATUS MICROSECONDS" per request there.
-    """
-    port = free_port()
-    logging = (
-        ["--access-logfile", access_log, "--access-logformat", "%(m)s %(U)s %(s)s %(D)s"]
-        if access_log
-        else []
-    )
-    process = subprocess.Popen(
-        [
-            sys.executable, "-m", "gunicorn", "config.wsgi:application",
-            "--bind", f"127.0.0.1:{port}", "--workers", str(workers),
-            "--worker-class", "gthread" if threads > 1 else "sync", "--threads", str(threads),
-            "--log-level", "warning", "--graceful-timeout", "5", *logging,
-        ],
-        cwd=ROOT, env=env, start_new_session=True,
-    )  # fmt: skip
-    deadline = time.monotonic() + 30
-    while time.monotonic() < deadline:
-        with contextlib.suppress(OSError), socket.create_connection(("127.0.0.1", port), 0.2):
-            break
-        time.sleep(0.1)
-    # A hard stop even if the benchmark hangs.
-    signal.signal(signal.SIGALRM, lambda *_: os.killpg(process.pid, signal.SIGTERM))
-    signal.alarm(int(timeout))
-    try:
-        yield port
-    finally:
-        signal.alarm(0)
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(process.pid, signal.SIGTERM)
-        try:
-            process.wait(10)
-        except subprocess.TimeoutExpired:
-            os.killpg(process.pid, signal.SIGKILL)
-
-
-def percentile(values: list[float], q: float) -> float:
-    ordered = sorted(values)
-    return ordered[min(len(ordered) - 1, int(q / 100 * len(ordered)))]
 
 
 def server_times(access_log: str, path: str) -> list[float]:

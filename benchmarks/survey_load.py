@@ -33,10 +33,7 @@ import os
 import random
 import re
 import secrets
-import signal
-import socket
 import statistics
-import subprocess
 import sys
 import tempfile
 import threading
@@ -46,18 +43,16 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from urllib.parse import urlencode, urlsplit
 
-ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from serving import ROOT, gunicorn, percentile
+
 BENCH_DIR = Path(__file__).resolve().parent
+
 ENTRY_RE = re.compile(r'name="entry" value="([^"]+)"')
 CSRF_RE = re.compile(r'name="csrfmiddlewaretoken" value="([^"]+)"')
 TARGET_P95_MS = 50.0
 TARGET_RATIO = 0.5
-
-
-def free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return sock.getsockname()[1]
 
 
 class Client:
@@ -215,11 +210,6 @@ def server_step_times(log: Path, offset: int) -> dict[str, list[float]]:
     return times
 
 
-def percentile(values: list[float], q: float) -> float:
-    ordered = sorted(values)
-    return ordered[min(len(ordered) - 1, round(q * (len(ordered) - 1)))]
-
-
 def setup_database(database_url: str) -> None:
     """Create the dedicated database, migrate it and import the demo study with bench settings."""
     import psycopg
@@ -322,7 +312,6 @@ def main() -> int:
     )
     args = parser.parse_args()
 
-    port = free_port()
     env = {
         **os.environ,
         "DATABASE_URL": args.database_url,
@@ -356,41 +345,9 @@ def main() -> int:
     answer_urls = prepare_answerers(slug, args.answers)
     access_log = Path(tempfile.mkdtemp()) / "access.log"
 
-    server = subprocess.Popen(
-        [
-            str(Path(sys.executable).parent / "gunicorn"),
-            "config.wsgi:application",
-            "--bind",
-            f"127.0.0.1:{port}",
-            "--workers",
-            str(args.workers),
-            "--threads",
-            str(args.threads),
-            "--worker-class",
-            "gthread" if args.threads > 1 else "sync",
-            "--keep-alive",
-            "30",
-            "--log-level",
-            "warning",
-            "--access-logfile",
-            str(access_log),
-            "--access-logformat",
-            "%(m)s %(U)s %(s)s %(D)s",
-        ],
-        cwd=ROOT,
-        env=env,
-        start_new_session=True,
-    )
-    try:
-        deadline = time.time() + 30
-        while True:
-            try:
-                with socket.create_connection(("127.0.0.1", port), timeout=1):
-                    break
-            except OSError:
-                if time.time() > deadline or server.poll() is not None:
-                    raise SystemExit("gunicorn did not start") from None
-                time.sleep(0.2)
+    with gunicorn(
+        env, workers=args.workers, threads=args.threads, timeout=1800, access_log=access_log
+    ) as port:
         print(
             f"gunicorn on 127.0.0.1:{port}: {args.workers} workers x {args.threads} threads; "
             f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f} before the run",
@@ -437,12 +394,12 @@ def main() -> int:
         print(f"{'step':<20}{'n':>6}{'p50 ms':>10}{'p95 ms':>10}{'p50 ms':>10}{'p95 ms':>10}")
         worst = 0.0
         for step, values in timings.items():
-            p95 = percentile(values, 0.95)
+            p95 = percentile(values, 95)
             worst = max(worst, p95)
             own = server_times.get(step) or [math.nan]
             print(
                 f"{step:<20}{len(values):>6}{statistics.median(values):>10.1f}{p95:>10.1f}"
-                f"{statistics.median(own):>10.1f}{percentile(own, 0.95):>10.1f}"
+                f"{statistics.median(own):>10.1f}{percentile(own, 95):>10.1f}"
             )
 
         def post_answer(client: Client, url: str) -> None:
@@ -492,9 +449,6 @@ def main() -> int:
             f"ratio >= {TARGET_RATIO} ({'met' if ratio >= TARGET_RATIO else 'NOT met'})"
         )
         return 0 if ok else 1
-    finally:
-        os.killpg(server.pid, signal.SIGTERM)
-        server.wait(timeout=30)
 
 
 if __name__ == "__main__":
