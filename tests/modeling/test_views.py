@@ -13,6 +13,16 @@ from modeling.models import ModelRun
 from tests.factories import UserFactory
 from tests.modeling.factories import FailedModelRunFactory
 
+# The run form as a researcher submits it: gold statuses, a small bootstrap to stay quick.
+RUN_FORM = {
+    "alpha": 0,
+    "fsm": "W",
+    "q1_only": "in_focus",
+    "source": "gold",
+    "seed": 0,
+    "bootstrap": 50,
+}
+
 
 def _urls(run):
     slug, pk = run.study.slug, run.pk
@@ -48,14 +58,7 @@ def test_pages_are_for_researchers_only(client, finished_run, annotator):
 @pytest.mark.django_db
 def test_run_create_requires_researcher_and_csrf(client, imported_study, annotator, researcher):
     url = reverse("modeling:run_create", args=[imported_study.slug])
-    data = {
-        "alpha": 0,
-        "fsm": "W",
-        "q1_only": "in_focus",
-        "source": "gold",
-        "seed": 0,
-        "bootstrap": 50,
-    }
+    data = RUN_FORM
     client.force_login(annotator)
     assert client.post(url, data).status_code == 302
     assert not ModelRun.objects.exists()
@@ -71,14 +74,7 @@ def test_run_create_requires_researcher_and_csrf(client, imported_study, annotat
 def test_researcher_starts_a_run_and_sees_the_report(client, imported_study, researcher):
     client.force_login(researcher)
     url = reverse("modeling:run_create", args=[imported_study.slug])
-    data = {
-        "alpha": 0,
-        "fsm": "W",
-        "q1_only": "in_focus",
-        "source": "gold",
-        "seed": 0,
-        "bootstrap": 50,
-    }
+    data = RUN_FORM
     response = client.post(url, data)
     run = ModelRun.objects.get()
     assert response.status_code == 302 and response["Location"] == run.get_absolute_url()
@@ -115,15 +111,7 @@ def test_researcher_starts_a_run_and_sees_the_report(client, imported_study, res
 )
 def test_run_form_rejects_bad_parameters(client, imported_study, researcher, field, value, message):
     client.force_login(researcher)
-    data = {
-        "alpha": 0,
-        "fsm": "W",
-        "q1_only": "in_focus",
-        "source": "gold",
-        "seed": 0,
-        "bootstrap": 50,
-    }
-    data[field] = value
+    data = {**RUN_FORM, field: value}
     response = client.post(reverse("modeling:run_create", args=[imported_study.slug]), data)
     assert response.status_code == 400
     assert message in response.content.decode()
@@ -133,14 +121,7 @@ def test_run_form_rejects_bad_parameters(client, imported_study, researcher, fie
 @pytest.mark.django_db
 def test_run_on_a_study_without_data_says_why(client, demo_study, researcher):
     client.force_login(researcher)
-    data = {
-        "alpha": 0,
-        "fsm": "W",
-        "q1_only": "in_focus",
-        "source": "gold",
-        "seed": 0,
-        "bootstrap": 50,
-    }
+    data = RUN_FORM
     response = client.post(reverse("modeling:run_create", args=[demo_study.slug]), data)
     assert response.status_code == 400
     assert "no survey responses yet" in response.content.decode()
