@@ -109,6 +109,10 @@ if DATABASES["default"]["ENGINE"] == "django.db.backends.sqlite3":
     DATABASES["default"].setdefault("OPTIONS", {}).update(
         {"timeout": 20, "transaction_mode": "IMMEDIATE"}
     )
+    # Tests get a file, not the in-memory default: the browser tests' live server answers
+    # concurrent requests (a page's event log beside its form post) in threads, which share one
+    # connection to an in-memory database and then fail with "SQL statements in progress".
+    DATABASES["default"]["TEST"] = {"NAME": str(BASE_DIR / "db.sqlite3-test")}
 
 DEFAULT_AUTO_FIELD = "django.db.models.BigAutoField"
 
