@@ -7,7 +7,7 @@ demo study, creates ``--annotators`` annotators with API tokens, and lets each o
 server answers, or with ``--pace`` seconds between one annotator's changes (a person working). Reports the server time of mention creation (gunicorn's own request time, %(D)s)
 and the client round trip at p50/p95/max, and the annotation page's own JS + CSS size.
 
-    .venv/bin/python benchmarks/annotator_load.py [--annotators 20] [--mentions 100] [--workers 4]
+    .venv/bin/python benchmarks/annotator_load.py [--annotators 20] [--mentions 100] [--workers N]
         [--pace 1.0]
 """
 
@@ -24,7 +24,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from serving import ROOT, gunicorn, percentile
+from serving import DEPLOYED_WORKERS, ROOT, gunicorn, percentile
 
 TARGET_P95_MS = 30.0
 PAGE_ASSETS = ["annotate.js", "spans.js", "sync.js", "panel.js", "annotator.css"]
@@ -142,7 +142,9 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--annotators", type=int, default=20)
     parser.add_argument("--mentions", type=int, default=100, help="mentions per annotator")
-    parser.add_argument("--workers", type=int, default=4, help="gunicorn worker processes")
+    parser.add_argument(
+        "--workers", type=int, default=DEPLOYED_WORKERS, help="gunicorn worker processes"
+    )
     parser.add_argument(
         "--threads", type=int, default=1, help="threads per worker (1: sync workers)"
     )

@@ -1,7 +1,7 @@
 """Benchmark of POST /api/engine/observe: 20 objects, many concurrent robots, against gunicorn.
 
 Usage: .venv/bin/python benchmarks/modeling_api.py [--clients 50] [--requests 4000]
-[--rate 2] [--seconds 20] [--workers 4] [--threads 1] [--database-url URL]. A fresh SQLite
+[--rate 2] [--seconds 20] [--workers N] [--threads 1] [--database-url URL]. A fresh SQLite
 database (or the given one) gets a simulated 20-object study and a run; gunicorn is started on 127.0.0.1 and
 stopped at the end.
 
@@ -22,7 +22,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from modeling_server import prepare, server_times
-from serving import gunicorn, percentile
+from serving import DEPLOYED_WORKERS, gunicorn, percentile
 
 
 def client(
@@ -56,7 +56,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--clients", type=int, default=50)
     parser.add_argument("--requests", type=int, default=4000, help="in total")
-    parser.add_argument("--workers", type=int, default=4)
+    parser.add_argument("--workers", type=int, default=DEPLOYED_WORKERS)
     parser.add_argument(
         "--threads", type=int, default=1, help="threads per worker (1: sync workers)"
     )

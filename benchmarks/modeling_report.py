@@ -19,7 +19,7 @@ from urllib.parse import urlencode
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from modeling_server import PASSWORD, prepare
-from serving import gunicorn, percentile
+from serving import DEPLOYED_WORKERS, gunicorn, percentile
 
 
 class Browser:
@@ -56,7 +56,7 @@ def main() -> None:
     env, facts = prepare(n_objects=8, database_url=args.database_url)
     slug = facts["slug"]
     times, first_view = [], []
-    with gunicorn(env, workers=2) as port:
+    with gunicorn(env, workers=DEPLOYED_WORKERS) as port:
         browser = Browser(port)
         token = browser.csrf("/accounts/login/")
         status, _, _ = browser.request(

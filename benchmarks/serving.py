@@ -2,6 +2,7 @@
 
 import contextlib
 import os
+import runpy
 import signal
 import socket
 import subprocess
@@ -11,6 +12,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 ACCESS_LOG_FORMAT = "%(m)s %(U)s %(s)s %(D)s"
+# The deployment's worker count (gunicorn.conf.py): what the load benchmarks run by default.
+DEPLOYED_WORKERS = runpy.run_path(str(ROOT / "gunicorn.conf.py"))["workers"]
 
 
 def free_port() -> int:

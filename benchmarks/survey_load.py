@@ -45,7 +45,7 @@ from urllib.parse import urlencode, urlsplit
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from serving import ROOT, gunicorn, percentile
+from serving import DEPLOYED_WORKERS, ROOT, gunicorn, percentile
 
 BENCH_DIR = Path(__file__).resolve().parent
 
@@ -294,7 +294,7 @@ def main() -> int:
     parser.add_argument("--flows", type=int, default=200)
     parser.add_argument("--answers", type=int, default=1000)
     parser.add_argument("--concurrency", type=int, default=50)
-    parser.add_argument("--workers", type=int, default=4, help="gunicorn workers")
+    parser.add_argument("--workers", type=int, default=DEPLOYED_WORKERS, help="gunicorn workers")
     parser.add_argument(
         "--threads", type=int, default=1, help="threads per gunicorn worker (1: sync workers)"
     )

@@ -108,3 +108,31 @@ def test_the_wsgi_application_loads_every_view_at_start_and_freezes_them():
     result = run(["-c", code], DEBUG="1")
     assert result.returncode == 0, result.stderr
     assert result.stdout.split() == ["True", "True", "True", "True"]
+
+
+def test_gunicorn_runs_one_sync_worker_per_cpu_unless_told_otherwise(monkeypatch):
+    import runpy
+
+    monkeypatch.delenv("WEB_CONCURRENCY", raising=False)
+    config = runpy.run_path(str(ROOT / "gunicorn.conf.py"))
+    assert config["workers"] == len(os.sched_getaffinity(0))
+    assert config["worker_class"] == "sync"
+    monkeypatch.setenv("WEB_CONCURRENCY", "7")
+    assert runpy.run_path(str(ROOT / "gunicorn.conf.py"))["workers"] == 7
+
+
+def test_gunicorn_reads_its_settings_from_the_project_folder():
+    result = subprocess.run(
+        [sys.executable, "-m", "gunicorn", "--print-config", "config.wsgi"],
+        cwd=ROOT,
+        env={**os.environ, "WEB_CONCURRENCY": "3"},
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert result.returncode == 0, result.stderr
+    printed = dict(
+        (part.strip() for part in line.split("=", 1)) for line in result.stdout.splitlines()
+    )
+    assert printed["config"] == "./gunicorn.conf.py"
+    assert printed["workers"] == "3"
