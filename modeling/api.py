@@ -1,7 +1,8 @@
 """The cognitive-status API a robot calls: one stateless observe step of a run's trained filter."""
 
+from django.utils.translation import gettext_lazy as _
 from drf_spectacular.utils import OpenApiExample, extend_schema, inline_serializer
-from rest_framework import serializers, status
+from rest_framework import exceptions, serializers, status
 from rest_framework.authentication import SessionAuthentication, TokenAuthentication
 from rest_framework.response import Response
 from rest_framework.views import APIView
@@ -27,11 +28,32 @@ RESPONSE_EXAMPLE = {
 }
 
 
+class RobotTokenAuthentication(TokenAuthentication):
+    """Authenticate a DRF token and read the run the call names in the same query."""
+
+    def authenticate(self, request):
+        self.request = request
+        return super().authenticate(request)
+
+    def authenticate_credentials(self, key):
+        # Only a call that carries a token gets here: without one, a missing credential is
+        # reported before anything in the body.
+        data = self.request.data
+        run = data.get("run") if isinstance(data, dict) else None
+        # DRF's own checks and messages, with the run read alongside.
+        token = selectors.token_with_robot_run(key=key, run=run)
+        if token is None:
+            raise exceptions.AuthenticationFailed(_("Invalid token."))
+        if not token.user.is_active:
+            raise exceptions.AuthenticationFailed(_("User inactive or deleted."))
+        return token.user, token
+
+
 class ObserveApi(APIView):
     """Update objects' cognitive-status beliefs with one utterance's linguistic statuses."""
 
     # Token first: its WWW-Authenticate header makes a missing credential a 401, not a 403.
-    authentication_classes = [TokenAuthentication, SessionAuthentication]
+    authentication_classes = [RobotTokenAuthentication, SessionAuthentication]
 
     class InputSerializer(serializers.Serializer):
         run = serializers.IntegerField(help_text="Id of a finished model run.")
@@ -103,7 +125,11 @@ class ObserveApi(APIView):
                 status=status.HTTP_400_BAD_REQUEST,
             )
         data = serializer.validated_data
-        run = selectors.model_run_for_robot(pk=data["run"])
+        run = (
+            request.auth.robot_run  # read with the token
+            if hasattr(request.auth, "robot_run")
+            else selectors.model_run_for_robot(pk=data["run"])
+        )
         if run is None:
             return Response(
                 {"detail": f"No finished model run {data['run']}."},

@@ -1,7 +1,12 @@
 """Read queries of modeling: the study's engine tables (the one ORM to DataFrame bridge) and runs."""
 
+import json
+
 import pandas as pd
+from django.contrib.auth import get_user_model
+from django.db import connection
 from django.db.models import QuerySet
+from rest_framework.authtoken.models import Token
 
 from annotator.selectors import linguistic_table
 from modeling.models import ModelRun
@@ -42,6 +47,53 @@ def model_run_for_robot(*, pk: int) -> ModelRun | None:
         .order_by()  # the default ordering would join the study to order a single row
         .first()
     )
+
+
+def token_with_robot_run(*, key: str, run: object) -> Token | None:
+    """Return token key with its user and, if run is an id, finished run `run` or None as robot_run.
+
+    What a robot's observe call needs, its credential and the run it names, in one statement
+    written out: composing the same query with the ORM cost more than running it.
+    """
+    look_up_run = isinstance(run, int) and not isinstance(run, bool)
+    User = get_user_model()
+    quote = connection.ops.quote_name
+    users, tokens, runs = (m._meta.db_table for m in (User, Token, ModelRun))
+    run_columns = (
+        f"r.{quote('table')} AS run_table, r.{quote('object_slugs')} AS run_objects"
+        if look_up_run
+        else "NULL AS run_table, NULL AS run_objects"
+    )
+    found = list(
+        User.objects.raw(
+            f"SELECT u.*, {run_columns} FROM {quote(tokens)} t "
+            f"JOIN {quote(users)} u ON u.{quote('id')} = t.{quote('user_id')} "
+            f"LEFT JOIN {quote(runs)} r ON r.{quote('id')} = %s AND r.{quote('status')} = %s "
+            f"WHERE t.{quote('key')} = %s",
+            [run if look_up_run else None, ModelRun.Status.FINISHED, key],
+        )
+    )
+    if not found:
+        return None
+    user = found[0]
+    token = Token.from_db(User.objects.db, ["key", "user_id"], [key, user.pk])
+    token.user = user
+    if look_up_run:
+        token.robot_run = (
+            None
+            if user.run_table is None
+            else ModelRun.from_db(
+                User.objects.db,
+                ["id", "table", "object_slugs"],
+                [run, _json(user.run_table), _json(user.run_objects)],
+            )
+        )
+    return token
+
+
+def _json(value: object) -> object:
+    """Return a JSON column's value decoded (the database driver may have decoded it already)."""
+    return json.loads(value) if isinstance(value, str | bytes) else value
 
 
 def study_object_slugs(*, study: Study) -> list[str]:

@@ -4,6 +4,7 @@ import pytest
 from rest_framework.authtoken.models import Token
 from rest_framework.test import APIClient
 
+from modeling import selectors
 from modeling.engine.robot import observe
 from modeling.reports import model_dict
 from studies.models import SceneObject
@@ -52,17 +53,59 @@ def test_observe_equals_the_engine_in_python(robot, finished_run):
 
 
 @pytest.mark.django_db
-def test_observe_costs_the_token_and_the_run_query_only(
+def test_observe_reads_the_token_and_the_run_in_one_query(
     robot, finished_run, django_assert_num_queries
 ):
     beliefs = {f"o{k}": [0.2, 0.3, 0.5] for k in range(1, 9)}
-    with django_assert_num_queries(2):
+    with django_assert_num_queries(1):
         response = robot.post(
             URL,
             {"run": finished_run.pk, "beliefs": beliefs, "utterance": {"o1": "T"}},
             format="json",
         )
     assert response.status_code == 200
+
+
+@pytest.mark.django_db
+def test_the_token_query_gives_what_the_orm_gives(finished_run, researcher):
+    token = Token.objects.create(user=researcher)
+    found = selectors.token_with_robot_run(key=token.key, run=finished_run.pk)
+    assert found == token and found.user == researcher
+    for field in researcher._meta.concrete_fields:
+        assert getattr(found.user, field.attname) == getattr(researcher, field.attname)
+    assert found.robot_run.pk == finished_run.pk
+    assert found.robot_run.table == finished_run.table
+    assert found.robot_run.object_slugs == finished_run.object_slugs
+    failed = FailedModelRunFactory()
+    assert selectors.token_with_robot_run(key=token.key, run=failed.pk).robot_run is None
+    assert selectors.token_with_robot_run(key=token.key, run=999999).robot_run is None
+    assert not hasattr(selectors.token_with_robot_run(key=token.key, run="1"), "robot_run")
+    assert selectors.token_with_robot_run(key="not-a-token", run=finished_run.pk) is None
+
+
+@pytest.mark.django_db
+def test_observe_with_the_run_as_a_numeric_string_reads_it_on_its_own(robot, finished_run):
+    response = robot.post(URL, {"run": str(finished_run.pk), "utterance": {}}, format="json")
+    assert response.status_code == 200
+    assert response.json()["run"] == finished_run.pk
+
+
+@pytest.mark.django_db
+def test_observe_with_an_inactive_users_token_is_401(robot, researcher, finished_run):
+    researcher.is_active = False
+    researcher.save()
+    response = robot.post(URL, {"run": finished_run.pk, "utterance": {}}, format="json")
+    assert response.status_code == 401
+    assert response.json()["detail"] == "User inactive or deleted."
+
+
+@pytest.mark.django_db
+def test_observe_with_a_body_that_is_not_json_is_400(robot):
+    response = robot.post(URL, "{not json", content_type="application/json")
+    assert response.status_code == 400
+    assert "JSON parse error" in response.json()["detail"]
+    anonymous = APIClient().post(URL, "{not json", content_type="application/json")
+    assert anonymous.status_code == 401
 
 
 @pytest.mark.django_db
@@ -121,10 +164,9 @@ def test_observe_without_credentials_is_401(finished_run):
 def test_observe_with_a_wrong_token_is_401(finished_run):
     client = APIClient()
     client.credentials(HTTP_AUTHORIZATION="Token not-a-token")
-    assert (
-        client.post(URL, {"run": finished_run.pk, "utterance": {}}, format="json").status_code
-        == 401
-    )
+    response = client.post(URL, {"run": finished_run.pk, "utterance": {}}, format="json")
+    assert response.status_code == 401
+    assert response.json()["detail"] == "Invalid token."
 
 
 @pytest.mark.django_db
