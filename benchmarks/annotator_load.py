@@ -24,26 +24,11 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from serving import DEPLOYED_WORKERS, ROOT, gunicorn, percentile
+from serving import DEPLOYED_WORKERS, ROOT, fresh_database, gunicorn, percentile
 
 TARGET_P95_MS = 30.0
 PAGE_ASSETS = ["annotate.js", "spans.js", "sync.js", "panel.js", "annotator.css"]
 PAGE_LIMIT_BYTES = 60 * 1024
-
-
-def database_url(name: str) -> str:
-    """Create a fresh PostgreSQL database, or fall back to a temporary SQLite file."""
-    base = os.environ.get("BENCH_POSTGRES", "postgres://postgres@127.0.0.1:5432")
-    try:
-        import psycopg
-
-        with psycopg.connect(f"{base}/postgres", autocommit=True, connect_timeout=3) as conn:
-            conn.execute(f'DROP DATABASE IF EXISTS "{name}"')
-            conn.execute(f'CREATE DATABASE "{name}"')
-        return f"{base}/{name}"
-    except Exception as error:
-        print(f"PostgreSQL unavailable ({error}); using SQLite.", file=sys.stderr)
-        return f"sqlite:///{tempfile.mkdtemp()}/bench.sqlite3"
 
 
 def prepare(n_annotators: int) -> dict:
@@ -158,7 +143,7 @@ def main() -> int:
 
     env = {
         **os.environ,
-        "DATABASE_URL": database_url("givenness_annotator_bench"),
+        "DATABASE_URL": fresh_database("givenness_annotator_bench"),
         "DEBUG": "0",
         "SECRET_KEY": "benchmark-only-secret-key-not-for-any-deployment-0123456789",
         "SECURE_SSL_REDIRECT": "0",

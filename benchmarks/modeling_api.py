@@ -1,13 +1,15 @@
 """Benchmark of POST /api/engine/observe: 20 objects, many concurrent robots, against gunicorn.
 
 Usage: .venv/bin/python benchmarks/modeling_api.py [--clients 50] [--requests 4000]
-[--rate 2] [--seconds 20] [--workers N] [--threads 1] [--database-url URL]. A fresh SQLite
-database (or the given one) gets a simulated 20-object study and a run; gunicorn is started on 127.0.0.1 and
-stopped at the end.
+[--rate 2] [--seconds 20] [--workers N] [--threads 1] [--database-url URL]. A fresh
+PostgreSQL database (SQLite if PostgreSQL cannot be reached, or the given one) gets a simulated
+20-object study and a run; gunicorn is started on 127.0.0.1 and stopped at the end.
 
 Two loads are measured: saturation (every client sends its next call as soon as the previous
 one is answered, so latency is mostly queueing behind the other 49) and paced (each client
 calls at a robot's pace, --rate calls per second, as a robot observes once per utterance).
+The paced load is repeated against a bare view on the same server: what the server and the
+load generator cost without any work.
 """
 
 import argparse
@@ -22,7 +24,10 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from modeling_server import prepare, server_times
-from serving import DEPLOYED_WORKERS, gunicorn, percentile
+from serving import DEPLOYED_WORKERS, fresh_database, gunicorn, percentile
+
+OBSERVE = "/api/engine/observe"
+BARE = "/bench/bare/"  # a constant JSON answer: what the server and this client cost alone
 
 
 def client(
@@ -33,8 +38,12 @@ def client(
     errors: list[str],
     rate: float | None = None,
     phase: float = 0.0,
+    path: str = OBSERVE,
 ):
-    """Send bodies one after another, or with rate on a fixed schedule of calls per second."""
+    """Send bodies one after another, or with rate on a fixed schedule of calls per second.
+
+    With path BARE, GET the bare view instead (the bodies only set the number of calls).
+    """
     connection = http.client.HTTPConnection("127.0.0.1", port, timeout=30)
     headers = {"Authorization": f"Token {token}", "Content-Type": "application/json"}
     start = time.perf_counter() + phase
@@ -44,7 +53,10 @@ def client(
             if delay > 0:
                 time.sleep(delay)
         started = time.perf_counter()
-        connection.request("POST", "/api/engine/observe", body=body, headers=headers)
+        if path == BARE:
+            connection.request("GET", BARE)
+        else:
+            connection.request("POST", path, body=body, headers=headers)
         response = connection.getresponse()
         data = response.read()
         latencies.append(time.perf_counter() - started)
@@ -65,7 +77,10 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=20.0, help="length of the paced run")
     parser.add_argument("--database-url")
     args = parser.parse_args()
-    env, facts = prepare(n_objects=args.objects, database_url=args.database_url)
+    env, facts = prepare(
+        n_objects=args.objects,
+        database_url=args.database_url or fresh_database("givenness_modeling_api_bench"),
+    )
     rng = random.Random(0)
     objects = facts["objects"]
 
@@ -98,29 +113,35 @@ def main() -> None:
             thread.join()
         elapsed = time.perf_counter() - started
         time.sleep(0.5)  # let gunicorn write its access log
-        n_before_paced = len(server_times(access_log, "/api/engine/observe"))
-        paced: list[float] = []
-        paced_threads = [
-            threading.Thread(
-                target=client,
-                args=(
-                    port,
-                    facts["token"],
-                    [body() for _ in range(int(args.rate * args.seconds))],
-                    paced,
-                    errors,
-                    args.rate,
-                    rng.random() / args.rate,
-                ),
+        paced: dict[str, tuple[list[float], list[float]]] = {}
+        for path in (OBSERVE, BARE):
+            n_before = len(server_times(access_log, path))
+            round_trips: list[float] = []
+            paced_threads = [
+                threading.Thread(
+                    target=client,
+                    args=(
+                        port,
+                        facts["token"],
+                        [body() for _ in range(int(args.rate * args.seconds))],
+                        round_trips,
+                        errors,
+                        args.rate,
+                        rng.random() / args.rate,
+                        path,
+                    ),
+                )
+                for _ in range(args.clients)
+            ]
+            for thread in paced_threads:
+                thread.start()
+            for thread in paced_threads:
+                thread.join()
+            time.sleep(0.5)
+            paced[path] = (
+                [1000 * v for v in round_trips],
+                server_times(access_log, path)[n_before:],
             )
-            for _ in range(args.clients)
-        ]
-        for thread in paced_threads:
-            thread.start()
-        for thread in paced_threads:
-            thread.join()
-        time.sleep(0.5)
-        paced_server = server_times(access_log, "/api/engine/observe")[n_before_paced:]
         single: list[float] = []
         client(port, facts["token"], [body() for _ in range(300)], single, [])
     ms = [1000 * v for v in latencies]
@@ -133,14 +154,14 @@ def main() -> None:
         f"  under load: p50 {percentile(ms, 50):.1f} ms, p95 {percentile(ms, 95):.1f} ms, "
         f"p99 {percentile(ms, 99):.1f} ms"
     )
-    slow = [1000 * v for v in paced]
-    print(
-        f"  paced, {args.clients} clients x {args.rate:g} calls/s "
-        f"({args.clients * args.rate:.0f} req/s offered, {len(slow)} requests): "
-        f"p50 {percentile(slow, 50):.1f} ms, p95 {percentile(slow, 95):.1f} ms, "
-        f"p99 {percentile(slow, 99):.1f} ms; server time p50 "
-        f"{percentile(paced_server, 50):.1f} ms, p95 {percentile(paced_server, 95):.1f} ms"
-    )
+    for path, (round_trips, server) in paced.items():
+        print(
+            f"  paced, {args.clients} clients x {args.rate:g} calls/s "
+            f"({args.clients * args.rate:.0f} req/s offered), {path}: round trip "
+            f"p50 {percentile(round_trips, 50):.1f} ms, p95 {percentile(round_trips, 95):.1f} ms, "
+            f"p99 {percentile(round_trips, 99):.1f} ms; server time p50 "
+            f"{percentile(server, 50):.1f} ms, p95 {percentile(server, 95):.1f} ms"
+        )
     one = [1000 * v for v in single]
     print(f"  one client: p50 {percentile(one, 50):.1f} ms, p95 {percentile(one, 95):.1f} ms")
     if errors:

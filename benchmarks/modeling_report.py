@@ -2,7 +2,7 @@
 
 Usage: .venv/bin/python benchmarks/modeling_report.py [--repeat 5] [--database-url URL].
 A simulated study of the paper's size (4 monologues x 4 utterances, 8 objects, 158
-participants) is imported into a fresh database; gunicorn serves it on 127.0.0.1. Each repeat
+participants) is imported into a fresh database (PostgreSQL, else SQLite); gunicorn serves it on 127.0.0.1. Each repeat
 logs in once, then times POST (a new seed, so the run is computed, not reused) + the redirect
 to the report page + its first three figures (SVG), as a browser fetches them.
 """
@@ -19,7 +19,7 @@ from urllib.parse import urlencode
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from modeling_server import PASSWORD, prepare
-from serving import DEPLOYED_WORKERS, gunicorn, percentile
+from serving import DEPLOYED_WORKERS, fresh_database, gunicorn, percentile
 
 
 class Browser:
@@ -53,7 +53,10 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--database-url")
     args = parser.parse_args()
-    env, facts = prepare(n_objects=8, database_url=args.database_url)
+    env, facts = prepare(
+        n_objects=8,
+        database_url=args.database_url or fresh_database("givenness_modeling_report_bench"),
+    )
     slug = facts["slug"]
     times, first_view = [], []
     with gunicorn(env, workers=DEPLOYED_WORKERS) as port:

@@ -7,6 +7,7 @@ import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -68,6 +69,21 @@ def gunicorn(
             process.wait(10)
         except subprocess.TimeoutExpired:
             os.killpg(process.pid, signal.SIGKILL)
+
+
+def fresh_database(name: str) -> str:
+    """Create a fresh PostgreSQL database, or fall back to a temporary SQLite file."""
+    base = os.environ.get("BENCH_POSTGRES", "postgres://postgres@127.0.0.1:5432")
+    try:
+        import psycopg
+
+        with psycopg.connect(f"{base}/postgres", autocommit=True, connect_timeout=3) as conn:
+            conn.execute(f'DROP DATABASE IF EXISTS "{name}"')
+            conn.execute(f'CREATE DATABASE "{name}"')
+        return f"{base}/{name}"
+    except Exception as error:
+        print(f"PostgreSQL unavailable ({error}); using SQLite.", file=sys.stderr)
+        return f"sqlite:///{tempfile.mkdtemp()}/bench.sqlite3"
 
 
 def percentile(values: list[float], q: float) -> float:

@@ -2,7 +2,7 @@
 
 from config.settings import *  # noqa: F403
 
-ROOT_URLCONF = "survey_bench_urls"
+ROOT_URLCONF = "bench_urls"
 # The benchmark serves no static files and runs without collectstatic.
 STORAGES = {
     **STORAGES,  # noqa: F405

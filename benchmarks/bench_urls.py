@@ -1,4 +1,4 @@
-"""URLconf of the survey load benchmark: the project's routes plus a bare Django JSON view."""
+"""URLconf of the load benchmarks: the project's routes plus bare Django views as floors."""
 
 import secrets
 
