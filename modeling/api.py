@@ -1,6 +1,8 @@
 """The cognitive-status API a robot calls: one stateless observe step of a run's trained filter."""
 
 from django.utils.translation import gettext_lazy as _
+from drf_spectacular.extensions import OpenApiAuthenticationExtension
+from drf_spectacular.plumbing import build_bearer_security_scheme_object
 from drf_spectacular.utils import OpenApiExample, extend_schema, inline_serializer
 from rest_framework import exceptions, serializers, status
 from rest_framework.authentication import SessionAuthentication, TokenAuthentication
@@ -47,6 +49,18 @@ class RobotTokenAuthentication(TokenAuthentication):
         if not token.user.is_active:
             raise exceptions.AuthenticationFailed(_("User inactive or deleted."))
         return token.user, token
+
+
+class RobotTokenScheme(OpenApiAuthenticationExtension):
+    """Document RobotTokenAuthentication: the same header as every other token."""
+
+    target_class = RobotTokenAuthentication
+    name = "robotTokenAuth"  # a second class may not share DRF's tokenAuth component
+
+    def get_security_definition(self, auto_schema):
+        return build_bearer_security_scheme_object(
+            header_name="Authorization", token_prefix=self.target.keyword
+        )
 
 
 class ObserveApi(APIView):
