@@ -2,10 +2,12 @@
 
 Starts gunicorn on a free port of 127.0.0.1 over a dedicated PostgreSQL database (dropped and
 created afresh; SQLite in a temporary folder when PostgreSQL cannot be reached), imports the
-demo study, creates ``--annotators`` annotators with API tokens, and lets each of them create
-``--mentions`` mentions (one word each, linked to an object), all at once: as fast as the
-server answers, or with ``--pace`` seconds between one annotator's changes (a person working). Reports the server time of mention creation (gunicorn's own request time, %(D)s)
-and the client round trip at p50/p95/max, and the annotation page's own JS + CSS size.
+demo study, logs ``--annotators`` annotators in (a session and a CSRF token each, as the
+annotation page has), and lets each of them create ``--mentions`` mentions (one word each,
+linked to an object), all at once: as fast as the server answers, or with ``--pace`` seconds
+between one annotator's changes (a person working). Reports the server time of mention
+creation (gunicorn's own request time, %(D)s) and the client round trip at p50/p95/max, and
+the annotation page's own JS + CSS size.
 
     .venv/bin/python benchmarks/annotator_load.py [--annotators 20] [--mentions 100] [--workers N]
         [--pace 1.0]
@@ -32,13 +34,15 @@ PAGE_LIMIT_BYTES = 60 * 1024
 
 
 def prepare(n_annotators: int) -> dict:
-    """Migrate, import the demo study and create annotators with tokens (in this process)."""
+    """Migrate, import the demo study and log annotators in (in this process)."""
     import django
 
     django.setup()
+    from django.conf import settings
     from django.contrib.auth.models import Group, User
     from django.core.management import call_command
-    from rest_framework.authtoken.models import Token
+    from django.middleware.csrf import _get_new_csrf_string
+    from django.test import Client
 
     from studies.bundles import study_import
     from studies.management.commands.seed_demo import DEMO_BUNDLE
@@ -47,11 +51,21 @@ def prepare(n_annotators: int) -> dict:
     call_command("migrate", verbosity=0)
     study = study_import(directory=DEMO_BUNDLE)
     group = Group.objects.get(name=ANNOTATOR)
-    tokens = []
+    logins = []
     for index in range(n_annotators):
         user = User.objects.create_user(f"bench-annotator-{index}", password=None)
         user.groups.add(group)
-        tokens.append(Token.objects.create(user=user).key)
+        client = Client()
+        client.force_login(user)  # the session a log-in gives
+        csrf = _get_new_csrf_string()
+        session = client.cookies[settings.SESSION_COOKIE_NAME].value
+        logins.append(
+            {
+                "Cookie": f"{settings.SESSION_COOKIE_NAME}={session}; "
+                f"{settings.CSRF_COOKIE_NAME}={csrf}",
+                "X-CSRFToken": csrf,
+            }
+        )
     words = [
         (u.id, m.start(), m.end(), m.group())
         for u in study.monologues.all().order_by("order").prefetch_related("utterances")
@@ -59,20 +73,20 @@ def prepare(n_annotators: int) -> dict:
         for m in re.finditer(r"[\w'-]+", u.text)
     ]
     objects = list(study.scene_objects.values_list("id", flat=True))
-    return {"tokens": tokens, "words": words, "objects": objects}
+    return {"logins": logins, "words": words, "objects": objects}
 
 
 def annotate(
-    port: int, token: str, words: list, objects: list, n: int, errors: list, pace: float = 0.0
+    port: int, login: dict, words: list, objects: list, n: int, errors: list, pace: float = 0.0
 ) -> list[float]:
     """Create n one-word mentions over a keep-alive connection; return round trips in ms."""
     if pace:
         # Spread the annotators' first changes over one pace interval, as people would.
-        time.sleep(pace * (hash(token) % 1000) / 1000)
+        time.sleep(pace * (hash(login["Cookie"]) % 1000) / 1000)
     connection = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
     headers = {
         "Host": f"127.0.0.1:{port}",
-        "Authorization": f"Token {token}",
+        **login,
         "Content-Type": "application/json",
     }
     timings = []
@@ -104,9 +118,9 @@ def annotate(
     return timings
 
 
-def warm_up(port: int, token: str, words: list, objects: list, workers: int) -> None:
+def warm_up(port: int, login: dict, words: list, objects: list, workers: int) -> None:
     """Let another annotator create mentions first, so no worker's first create is measured."""
-    headers = {"Authorization": f"Token {token}", "Content-Type": "application/json"}
+    headers = {**login, "Content-Type": "application/json"}
 
     def create(index: int) -> None:
         utterance, start, end, text = words[index]
@@ -157,13 +171,13 @@ def main() -> int:
     os.environ.update(env)
     sys.path.insert(0, str(ROOT))
     setup = prepare(args.annotators + 1)
-    warm_token = setup["tokens"].pop()
+    warm_login = setup["logins"].pop()
 
     log = Path(tempfile.mkdtemp()) / "access.log"
     with gunicorn(
         env, workers=args.workers, threads=args.threads, timeout=1800, access_log=log
     ) as port:
-        warm_up(port, warm_token, setup["words"], setup["objects"][:1], args.workers)
+        warm_up(port, warm_login, setup["words"], setup["objects"][:1], args.workers)
         time.sleep(0.5)  # let gunicorn flush the warm-up's access log lines
         log_start = log.stat().st_size
         errors: list[str] = []
@@ -173,14 +187,14 @@ def main() -> int:
                 pool.submit(
                     annotate,
                     port,
-                    token,
+                    login,
                     setup["words"],
                     setup["objects"],
                     args.mentions,
                     errors,
                     args.pace,
                 )
-                for token in setup["tokens"]
+                for login in setup["logins"]
             ]
             rounds = [t for f in futures for t in f.result()]
         elapsed = time.perf_counter() - started
