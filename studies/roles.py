@@ -1,34 +1,46 @@
 """The two staff roles (Django groups) and the checks views use to enforce them."""
 
+from django.contrib.auth import get_user_model
 from django.contrib.auth.decorators import user_passes_test
 from django.contrib.auth.models import AbstractBaseUser, AnonymousUser, Group
-from django.db.models import Exists, OuterRef, QuerySet
+from django.db import connection
+from rest_framework.authtoken.models import Token
 
 RESEARCHER = "researcher"
 ANNOTATOR = "annotator"
 ROLES = (RESEARCHER, ANNOTATOR)
 
 
-def role_flags(user_column: str = "pk") -> dict[str, Exists]:
-    """Return annotations saying whether the user in user_column holds each role.
+def user_with_roles(*, pk: int | None = None, token: str | None = None):
+    """Return the user with id pk, or owning API token `token`, with their roles; else None.
 
-    A user loaded with them (see with_roles) answers has_role without a query of its own.
+    One statement, written out because composing the roles' EXISTS subqueries with the ORM cost
+    several times more than running them; has_role then needs no query of its own. A user
+    found by token carries the token's key as `token_key`.
     """
-    return {
-        _flag(role): Exists(Group.objects.filter(user=OuterRef(user_column), name=role))
+    User = get_user_model()
+    quote = connection.ops.quote_name
+    memberships = User.groups.through
+    user_column = quote(memberships._meta.get_field("user").column)
+    group_column = quote(memberships._meta.get_field("group").column)
+    flags = ", ".join(
+        f"EXISTS (SELECT 1 FROM {quote(memberships._meta.db_table)} m "
+        f"JOIN {quote(Group._meta.db_table)} g ON g.{quote('id')} = m.{group_column} "
+        f"WHERE m.{user_column} = u.{quote('id')} AND g.{quote('name')} = %s) AS {_flag(role)}"
         for role in ROLES
-    }
-
-
-def with_roles(users: QuerySet) -> QuerySet:
-    """Return users annotated with the roles they hold, read in the same query."""
-    return users.annotate(**role_flags())
-
-
-def copy_roles(source: object, user: AbstractBaseUser) -> None:
-    """Give user the role flags read into source (a row annotated with role_flags)."""
-    for role in ROLES:
-        setattr(user, _flag(role), getattr(source, _flag(role)))
+    )
+    users = quote(User._meta.db_table)
+    if token is not None:
+        tokens = quote(Token._meta.db_table)
+        sql = (
+            f"SELECT u.*, t.{quote('key')} AS token_key, {flags} FROM {tokens} t "
+            f"JOIN {users} u ON u.{quote('id')} = t.{quote('user_id')} WHERE t.{quote('key')} = %s"
+        )
+        params = [*ROLES, token]
+    else:
+        sql = f"SELECT u.*, {flags} FROM {users} u WHERE u.{quote('id')} = %s"
+        params = [*ROLES, pk]
+    return next(iter(User.objects.raw(sql, params)), None)
 
 
 def has_role(user: AbstractBaseUser | AnonymousUser, role: str) -> bool:
@@ -39,7 +51,7 @@ def has_role(user: AbstractBaseUser | AnonymousUser, role: str) -> bool:
         return True
     known = getattr(user, _flag(role), None)
     if known is not None:
-        return known
+        return bool(known)  # SQLite answers EXISTS with 0 or 1
     return user.groups.filter(name=role).exists()
 
 
