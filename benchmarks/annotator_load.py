@@ -31,6 +31,10 @@ from serving import DEPLOYED_WORKERS, ROOT, fresh_database, gunicorn, percentile
 TARGET_P95_MS = 30.0
 PAGE_ASSETS = ["annotate.js", "spans.js", "sync.js", "panel.js", "annotator.css"]
 PAGE_LIMIT_BYTES = 60 * 1024
+# The same annotators then call a bare view at the same pace: what the server and this load
+# generator cost without any work, measured in the same run.
+BARE = "/bench/bare/"
+BARE_CALLS = 20
 
 
 def prepare(n_annotators: int) -> dict:
@@ -118,6 +122,34 @@ def annotate(
     return timings
 
 
+def bare_calls(port: int, login: dict, n: int, pace: float) -> list[float]:
+    """GET the bare view n times at the annotators' pace; return round trips in ms."""
+    if pace:
+        time.sleep(pace * (hash(login["Cookie"]) % 1000) / 1000)
+    connection = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
+    timings = []
+    for _ in range(n):
+        started = time.perf_counter()
+        connection.request("GET", BARE, headers=login)
+        response = connection.getresponse()
+        response.read()
+        timings.append((time.perf_counter() - started) * 1000)
+        assert response.status == 200, response.status
+        if pace:
+            time.sleep(pace)
+    connection.close()
+    return timings
+
+
+def server_times(log: bytes, prefix: str) -> list[float]:
+    """Return the ms of every access log line that starts with prefix."""
+    return [
+        int(line.split()[3]) / 1000
+        for line in log.decode().splitlines()
+        if line.startswith(prefix + " ")
+    ]
+
+
 def warm_up(port: int, login: dict, words: list, objects: list, workers: int) -> None:
     """Let another annotator create mentions first, so no worker's first create is measured."""
     headers = {**login, "Content-Type": "application/json"}
@@ -166,7 +198,8 @@ def main() -> int:
         "ALLOWED_HOSTS": "127.0.0.1",
         "CONN_MAX_AGE": "60",
         "LOG_LEVEL": "WARNING",
-        "DJANGO_SETTINGS_MODULE": "config.settings",
+        "DJANGO_SETTINGS_MODULE": "bench_settings",
+        "PYTHONPATH": os.pathsep.join([str(ROOT), str(Path(__file__).resolve().parent)]),
     }
     os.environ.update(env)
     sys.path.insert(0, str(ROOT))
@@ -199,12 +232,19 @@ def main() -> int:
             rounds = [t for f in futures for t in f.result()]
         elapsed = time.perf_counter() - started
         time.sleep(0.5)  # let gunicorn flush its access log
+        bare_start = log.stat().st_size
+        with ThreadPoolExecutor(args.annotators) as pool:
+            futures = [
+                pool.submit(bare_calls, port, login, BARE_CALLS, args.pace)
+                for login in setup["logins"]
+            ]
+            bare_rounds = [t for f in futures for t in f.result()]
+        time.sleep(0.5)
 
-    server_ms = [
-        int(line.split()[3]) / 1000
-        for line in log.read_bytes()[log_start:].decode().splitlines()
-        if line.startswith("POST /api/annotator/mentions/ 201")
-    ]
+    server_ms = server_times(
+        log.read_bytes()[log_start:bare_start], "POST /api/annotator/mentions/ 201"
+    )
+    bare_ms = server_times(log.read_bytes()[bare_start:], f"GET {BARE} 200")
     print(
         f"database: {env['DATABASE_URL'].split('://')[0]}, gunicorn: {args.workers} workers x "
         f"{args.threads} threads, "
@@ -214,7 +254,12 @@ def main() -> int:
         f"{args.annotators} annotators x {args.mentions} mentions = {len(rounds)} creates "
         f"in {elapsed:.1f} s ({len(rounds) / elapsed:.0f}/s), {len(errors)} errors"
     )
-    for label, values in (("server time", server_ms), ("round trip", rounds)):
+    for label, values in (
+        ("server time", server_ms),
+        ("round trip", rounds),
+        ("bare server", bare_ms),
+        ("bare round", bare_rounds),
+    ):
         print(
             f"{label:>11}: p50 {percentile(values, 50):6.1f} ms  p95 {percentile(values, 95):6.1f} ms"
             f"  max {max(values):6.1f} ms"

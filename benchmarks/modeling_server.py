@@ -23,7 +23,7 @@ def environment(database_url: str, media: str) -> dict:
         CSRF_COOKIE_SECURE="0",
         WHITENOISE_USE_FINDERS="1",
         LOG_LEVEL="WARNING",
-        DJANGO_SETTINGS_MODULE="modeling_bench_settings",
+        DJANGO_SETTINGS_MODULE="bench_settings",
         PYTHONPATH=f"{ROOT / 'benchmarks'}:{ROOT}",
     )
     return env

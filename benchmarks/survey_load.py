@@ -315,7 +315,7 @@ def main() -> int:
     env = {
         **os.environ,
         "DATABASE_URL": args.database_url,
-        "DJANGO_SETTINGS_MODULE": "survey_bench_settings",
+        "DJANGO_SETTINGS_MODULE": "bench_settings",
         "PYTHONPATH": os.pathsep.join([str(ROOT), str(BENCH_DIR)]),
         "DEBUG": "0",
         "SECRET_KEY": "survey-benchmark-only-secret-key-0123456789abcdef",
