@@ -1,16 +1,17 @@
 """The cognitive-status API a robot calls: one stateless observe step of a run's trained filter."""
 
-from django.utils.translation import gettext_lazy as _
 from drf_spectacular.extensions import OpenApiAuthenticationExtension
 from drf_spectacular.plumbing import build_bearer_security_scheme_object
 from drf_spectacular.utils import OpenApiExample, extend_schema, inline_serializer
-from rest_framework import exceptions, serializers, status
-from rest_framework.authentication import SessionAuthentication, TokenAuthentication
+from rest_framework import serializers, status
+from rest_framework.authentication import SessionAuthentication
+from rest_framework.authtoken.models import Token
 from rest_framework.response import Response
 from rest_framework.views import APIView
 
 from modeling import selectors
 from modeling.services import ModelingError, engine_observe
+from studies.authentication import RoleTokenAuthentication
 
 REQUEST_EXAMPLE = {
     "run": 1,
@@ -30,25 +31,19 @@ RESPONSE_EXAMPLE = {
 }
 
 
-class RobotTokenAuthentication(TokenAuthentication):
+class RobotTokenAuthentication(RoleTokenAuthentication):
     """Authenticate a DRF token and read the run the call names in the same query."""
 
     def authenticate(self, request):
         self.request = request
         return super().authenticate(request)
 
-    def authenticate_credentials(self, key):
+    def token_for(self, key: str) -> Token | None:
         # Only a call that carries a token gets here: without one, a missing credential is
         # reported before anything in the body.
         data = self.request.data
         run = data.get("run") if isinstance(data, dict) else None
-        # DRF's own checks and messages, with the run read alongside.
-        token = selectors.token_with_robot_run(key=key, run=run)
-        if token is None:
-            raise exceptions.AuthenticationFailed(_("Invalid token."))
-        if not token.user.is_active:
-            raise exceptions.AuthenticationFailed(_("User inactive or deleted."))
-        return token.user, token
+        return selectors.token_with_robot_run(key=key, run=run)
 
 
 class RobotTokenScheme(OpenApiAuthenticationExtension):

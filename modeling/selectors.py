@@ -1,7 +1,5 @@
 """Read queries of modeling: the study's engine tables (the one ORM to DataFrame bridge) and runs."""
 
-import json
-
 import pandas as pd
 from django.contrib.auth import get_user_model
 from django.db import connection
@@ -79,21 +77,25 @@ def token_with_robot_run(*, key: str, run: object) -> Token | None:
     token = Token.from_db(User.objects.db, ["key", "user_id"], [key, user.pk])
     token.user = user
     if look_up_run:
+        # Extra columns of a raw query come as the database sends them: decode them as the
+        # fields would.
+        fields = ModelRun._meta
         token.robot_run = (
             None
             if user.run_table is None
             else ModelRun.from_db(
                 User.objects.db,
                 ["id", "table", "object_slugs"],
-                [run, _json(user.run_table), _json(user.run_objects)],
+                [
+                    run,
+                    fields.get_field("table").from_db_value(user.run_table, None, connection),
+                    fields.get_field("object_slugs").from_db_value(
+                        user.run_objects, None, connection
+                    ),
+                ],
             )
         )
     return token
-
-
-def _json(value: object) -> object:
-    """Return a JSON column's value decoded (the database driver may have decoded it already)."""
-    return json.loads(value) if isinstance(value, str | bytes) else value
 
 
 def study_object_slugs(*, study: Study) -> list[str]:

@@ -22,11 +22,18 @@ class RoleTokenAuthentication(TokenAuthentication):
 
     def authenticate_credentials(self, key):
         # DRF's own checks and messages.
+        token = self.token_for(key)
+        if token is None:
+            raise exceptions.AuthenticationFailed(_("Invalid token."))
+        if not token.user.is_active:
+            raise exceptions.AuthenticationFailed(_("User inactive or deleted."))
+        return token.user, token
+
+    def token_for(self, key: str) -> Token | None:
+        """Return token key with its user loaded, or None; subclasses may read more with it."""
         user = user_with_roles(token=key)
         if user is None:
-            raise exceptions.AuthenticationFailed(_("Invalid token."))
-        if not user.is_active:
-            raise exceptions.AuthenticationFailed(_("User inactive or deleted."))
+            return None
         token = Token.from_db(Token.objects.db, ["key", "user_id"], [user.token_key, user.pk])
         token.user = user
-        return user, token
+        return token
