@@ -26,7 +26,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from serving import DEPLOYED_WORKERS, ROOT, fresh_database, gunicorn, percentile
+from serving import DEPLOYED_WORKERS, ROOT, fresh_database, gunicorn, percentile, server_times
 
 TARGET_P95_MS = 30.0
 PAGE_ASSETS = ["annotate.js", "spans.js", "sync.js", "panel.js", "annotator.css"]
@@ -141,15 +141,6 @@ def bare_calls(port: int, login: dict, n: int, pace: float) -> list[float]:
     return timings
 
 
-def server_times(log: bytes, prefix: str) -> list[float]:
-    """Return the ms of every access log line that starts with prefix."""
-    return [
-        int(line.split()[3]) / 1000
-        for line in log.decode().splitlines()
-        if line.startswith(prefix + " ")
-    ]
-
-
 def warm_up(port: int, login: dict, words: list, objects: list, workers: int) -> None:
     """Let another annotator create mentions first, so no worker's first create is measured."""
     headers = {**login, "Content-Type": "application/json"}
@@ -241,10 +232,8 @@ def main() -> int:
             bare_rounds = [t for f in futures for t in f.result()]
         time.sleep(0.5)
 
-    server_ms = server_times(
-        log.read_bytes()[log_start:bare_start], "POST /api/annotator/mentions/ 201"
-    )
-    bare_ms = server_times(log.read_bytes()[bare_start:], f"GET {BARE} 200")
+    server_ms = server_times(log, "/api/annotator/mentions/", "201", log_start, bare_start)
+    bare_ms = server_times(log, BARE, start=bare_start)
     print(
         f"database: {env['DATABASE_URL'].split('://')[0]}, gunicorn: {args.workers} workers x "
         f"{args.threads} threads, "

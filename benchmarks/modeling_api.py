@@ -23,8 +23,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from modeling_server import prepare, server_times
-from serving import DEPLOYED_WORKERS, fresh_database, gunicorn, percentile
+from modeling_server import prepare
+from serving import DEPLOYED_WORKERS, fresh_database, gunicorn, percentile, server_times
 
 OBSERVE = "/api/engine/observe"
 BARE = "/bench/bare/"  # a constant JSON answer: what the server and this client cost alone

@@ -63,13 +63,3 @@ print(json.dumps({{"run": run.pk, "token": token.key, "objects": objects, "slug"
     import json
 
     return env, json.loads(result.stdout.strip().splitlines()[-1])
-
-
-def server_times(access_log: str, path: str) -> list[float]:
-    """Return gunicorn's own time in ms of every 200 answer to path logged so far."""
-    with open(access_log) as log:
-        return [
-            int(fields[3]) / 1000
-            for fields in (line.split() for line in log)
-            if len(fields) == 4 and fields[1] == path and fields[2] == "200"
-        ]

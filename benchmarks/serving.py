@@ -71,6 +71,20 @@ def gunicorn(
             os.killpg(process.pid, signal.SIGKILL)
 
 
+def server_times(
+    access_log: str | Path, path: str, status: str = "200", start: int = 0, end: int | None = None
+) -> list[float]:
+    """Return gunicorn's own time in ms of every `status` answer to path in the log's bytes."""
+    with open(access_log, "rb") as log:
+        log.seek(start)
+        text = log.read(None if end is None else end - start).decode()
+    return [
+        int(fields[3]) / 1000
+        for fields in (line.split() for line in text.splitlines())
+        if len(fields) == 4 and fields[1] == path and fields[2] == status
+    ]
+
+
 def fresh_database(name: str) -> str:
     """Create a fresh PostgreSQL database, or fall back to a temporary SQLite file."""
     base = os.environ.get("BENCH_POSTGRES", "postgres://postgres@127.0.0.1:5432")
