@@ -8,10 +8,12 @@ from drf_spectacular.views import SpectacularAPIView, SpectacularSwaggerView
 from studies.views import media
 
 urlpatterns = [
+    # Routes are tried in order: modeling first, for the robots' observe call (its first route),
+    # the one request that arrives many times a second.
+    path("", include("modeling.urls")),
     path("", include("studies.urls")),
     path("", include("annotator.urls")),
     path("", include("survey.urls")),
-    path("", include("modeling.urls")),
     path("admin/", admin.site.urls),
     path("api/schema/", SpectacularAPIView.as_view(), name="schema"),
     path("api/docs/", SpectacularSwaggerView.as_view(url_name="schema"), name="api-docs"),

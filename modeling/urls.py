@@ -20,6 +20,8 @@ register_converter(FigureFormat, "figfmt")
 app_name = "modeling"
 
 urlpatterns = [
+    # First: a robot calls it many times a second, and routes are tried in order.
+    path("api/engine/observe", api.ObserveApi.as_view(), name="observe"),
     path("modeling/<slug:slug>/", views.study_modeling, name="study"),
     path("modeling/<slug:slug>/runs/", views.run_create, name="run_create"),
     path("modeling/<slug:slug>/compare/", views.compare, name="compare"),
@@ -39,5 +41,4 @@ urlpatterns = [
         name="evaluation",
     ),
     path("modeling/<slug:slug>/runs/<int:pk>/model.json", views.model_json, name="model"),
-    path("api/engine/observe", api.ObserveApi.as_view(), name="observe"),
 ]
