@@ -8,8 +8,9 @@ PostgreSQL database (SQLite if PostgreSQL cannot be reached, or the given one) g
 Two loads are measured: saturation (every client sends its next call as soon as the previous
 one is answered, so latency is mostly queueing behind the other 49) and paced (each client
 calls at a robot's pace, --rate calls per second, as a robot observes once per utterance).
-The paced load is repeated against a bare view on the same server: what the server and the
-load generator cost without any work.
+The paced load is repeated against two floors on the same server: a bare view (what the server
+and the load generator cost without any work) and a view making one ORM query (what any call
+that checks its token in the database costs at least).
 """
 
 import argparse
@@ -28,6 +29,7 @@ from serving import DEPLOYED_WORKERS, fresh_database, gunicorn, percentile, serv
 
 OBSERVE = "/api/engine/observe"
 BARE = "/bench/bare/"  # a constant JSON answer: what the server and this client cost alone
+BARE_READ = "/bench/bare-read/"  # one ORM query, then a constant answer
 
 
 def client(
@@ -42,7 +44,7 @@ def client(
 ):
     """Send bodies one after another, or with rate on a fixed schedule of calls per second.
 
-    With path BARE, GET the bare view instead (the bodies only set the number of calls).
+    With another path than OBSERVE, GET it instead (the bodies only set the number of calls).
     """
     connection = http.client.HTTPConnection("127.0.0.1", port, timeout=30)
     headers = {"Authorization": f"Token {token}", "Content-Type": "application/json"}
@@ -53,8 +55,8 @@ def client(
             if delay > 0:
                 time.sleep(delay)
         started = time.perf_counter()
-        if path == BARE:
-            connection.request("GET", BARE)
+        if path != OBSERVE:
+            connection.request("GET", path)
         else:
             connection.request("POST", path, body=body, headers=headers)
         response = connection.getresponse()
@@ -114,7 +116,7 @@ def main() -> None:
         elapsed = time.perf_counter() - started
         time.sleep(0.5)  # let gunicorn write its access log
         paced: dict[str, tuple[list[float], list[float]]] = {}
-        for path in (OBSERVE, BARE):
+        for path in (OBSERVE, BARE_READ, BARE):
             n_before = len(server_times(access_log, path))
             round_trips: list[float] = []
             paced_threads = [
