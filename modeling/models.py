@@ -52,6 +52,14 @@ class ModelRun(models.Model):
         blank=True,
         help_text="Slugs of the study's scene objects the run was trained on, in their order.",
     )
+    agreement = models.JSONField(
+        null=True,
+        blank=True,
+        help_text=(
+            "The annotators' agreement on linguistic statuses when the run was made (Fleiss' "
+            "and pairwise Cohen's kappa); empty with fewer than two annotators."
+        ),
+    )
     n_participants = models.PositiveIntegerField(default=0)
     n_excluded = models.PositiveIntegerField(default=0)
     n_predictions = models.PositiveIntegerField(default=0)

@@ -6,7 +6,7 @@ from django.db import connection
 from django.db.models import QuerySet
 from rest_framework.authtoken.models import Token
 
-from annotator.selectors import linguistic_table
+from annotator.selectors import agreement_summary, linguistic_table
 from modeling.models import ModelRun
 from studies.models import SceneObject, Study
 from survey.selectors import responses_table
@@ -15,6 +15,14 @@ from survey.selectors import responses_table
 def engine_tables(*, study: Study, source: str = "gold") -> tuple[pd.DataFrame, pd.DataFrame]:
     """Return the study's linguistic and responses tables in the engine's input format."""
     return linguistic_table(study=study, source=source), responses_table(study=study)
+
+
+def annotator_agreement(*, study: Study) -> dict | None:
+    """Return the annotators' kappas on the study's linguistic statuses, or None if undefined."""
+    summary = agreement_summary(study=study)
+    if not summary.pop("available"):
+        return None
+    return summary
 
 
 def model_runs_for_study(*, study: Study) -> QuerySet[ModelRun]:

@@ -180,6 +180,7 @@ def _model_run_compute(
             "evaluation_json": (out / "evaluation.json").read_text(encoding="utf-8"),
             "table": evaluation["table"],
             "object_slugs": selectors.study_object_slugs(study=study),
+            "agreement": selectors.annotator_agreement(study=study),
             "counts": evaluation["counts"],
             "n_participants": evaluation["n_participants"],
             "n_excluded": evaluation["n_excluded"],

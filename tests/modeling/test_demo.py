@@ -3,8 +3,10 @@
 import io
 
 import pytest
+from django.contrib.auth.models import User
 from django.core.management import call_command
 
+from annotator.selectors import agreement_summary
 from modeling.demo import seed_demo
 from modeling.models import ModelRun
 
@@ -25,3 +27,19 @@ def test_seed_demo_skips_a_study_without_responses(demo_study):
     seed_demo(study=demo_study, stdout=out)
     assert "No demo model run" in out.getvalue()
     assert not ModelRun.objects.exists()
+
+
+@pytest.mark.django_db
+def test_the_demo_run_records_and_reports_the_annotators_agreement(client, seeded_demo):
+    run = ModelRun.objects.get(study=seeded_demo)
+    summary = agreement_summary(study=seeded_demo)
+    assert summary["available"] and run.agreement["n_annotators"] == 3
+    assert run.agreement == {k: v for k, v in summary.items() if k != "available"}
+    # The run keeps the agreement of its own data when the annotations change later.
+    ModelRun.objects.filter(pk=run.pk).update(agreement={**run.agreement, "fleiss_kappa": 0.5})
+    client.force_login(User.objects.get(username="researcher"))
+    agreement = client.get(run.get_absolute_url()).content.decode().split("data-agreement>")[1]
+    assert agreement.startswith(
+        f"Fleiss' κ = 0.50 (3 annotators, {summary['n_items']} utterance × object items); "  # noqa: RUF001
+        "Pal et al. 2020: 0.37</dd>"
+    )

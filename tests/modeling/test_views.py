@@ -94,8 +94,11 @@ def test_researcher_starts_a_run_and_sees_the_report(client, imported_study, res
         "48.658",
         "Belief trajectories",
         "Confusion matrices",
+        # An imported data set has gold statuses and no annotators to agree.
+        "not recorded with this run (it needs two annotators' submissions); Pal et al. 2020: 0.37",
     ):
         assert text in page, text
+    assert run.agreement is None
 
 
 @pytest.mark.django_db
