@@ -1,10 +1,12 @@
 """Benchmark of the path from "Train and evaluate" to the finished report, paper-size study.
 
-Usage: .venv/bin/python benchmarks/modeling_report.py [--repeat 5] [--database-url URL].
-A simulated study of the paper's size (4 monologues x 4 utterances, 8 objects, 158
-participants) is imported into a fresh database (PostgreSQL, else SQLite); gunicorn serves it on 127.0.0.1. Each repeat
-logs in once, then times POST (a new seed, so the run is computed, not reused) + the redirect
-to the report page + its first three figures (SVG), as a browser fetches them.
+Usage: .venv/bin/python benchmarks/modeling_report.py [--repeat 5] [--demo]
+[--database-url URL]. A simulated study of the paper's size (4 monologues x 4 utterances, 8
+objects, 158 participants) is imported into a fresh database (PostgreSQL, else SQLite), or
+with --demo the demo study is loaded (the same size, with three annotators' submissions, whose
+agreement each run computes too); gunicorn serves it on 127.0.0.1. Each repeat logs in once,
+then times POST (a new seed, so the run is computed, not reused) + the redirect to the report
+page + its first three figures (SVG), as a browser fetches them.
 """
 
 import argparse
@@ -51,11 +53,13 @@ class Browser:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--demo", action="store_true", help="the demo study, with annotators")
     parser.add_argument("--database-url")
     args = parser.parse_args()
     env, facts = prepare(
         n_objects=8,
         database_url=args.database_url or fresh_database("givenness_modeling_report_bench"),
+        demo=args.demo,
     )
     slug = facts["slug"]
     times, first_view = [], []
@@ -86,7 +90,8 @@ def main() -> None:
             times.append(time.perf_counter() - started)
     ms = [1000 * t for t in times]
     first = [1000 * t for t in first_view]
-    print(f"click to report, paper-size study (128 predictions, bootstrap 1000), {len(ms)} runs:")
+    study = "demo study, 3 annotators" if args.demo else "simulated paper-size study"
+    print(f"click to report, {study} (bootstrap 1000), {len(ms)} runs:")
     print(
         f"  POST + report page:          median {percentile(first, 50):.0f} ms, max {max(first):.0f} ms"
     )

@@ -29,8 +29,12 @@ def environment(database_url: str, media: str) -> dict:
     return env
 
 
-def prepare(*, n_objects: int, database_url: str | None) -> tuple[dict, dict]:
-    """Migrate a fresh database, import a simulated study and return (env, facts)."""
+def prepare(*, n_objects: int, database_url: str | None, demo: bool = False) -> tuple[dict, dict]:
+    """Migrate a fresh database, import a simulated study and return (env, facts).
+
+    With demo, load the demo study instead, as `make run` does: three annotators' submissions,
+    so a run also computes their agreement, and 158 simulated participants.
+    """
     folder = tempfile.mkdtemp(prefix="givenness-bench-")
     database_url = database_url or f"sqlite:///{folder}/bench.sqlite3"
     env = environment(database_url, f"{folder}/media")
@@ -38,10 +42,18 @@ def prepare(*, n_objects: int, database_url: str | None) -> tuple[dict, dict]:
     subprocess.run(
         [python, "manage.py", "migrate", "--noinput", "-v", "0"], cwd=ROOT, env=env, check=True
     )
-    script = f"""
-import json
-from django.contrib.auth.models import Group, User
-from rest_framework.authtoken.models import Token
+    if demo:
+        subprocess.run(
+            [python, "manage.py", "seed_demo", "-v", "0"],
+            cwd=ROOT, env={**env, "DEBUG": "1"}, check=True, stdout=subprocess.DEVNULL,
+        )  # fmt: skip
+        make_study = """
+from studies.models import Study
+study = Study.objects.get(slug="ofai-tube")
+run = study.model_runs.get()
+"""
+    else:
+        make_study = f"""
 from modeling.engine.io import read_linguistic, read_responses, write_engine_csvs
 from modeling.engine.simulate import simulate_study
 from modeling.services import engine_data_import, model_run_create
@@ -50,12 +62,20 @@ paths = write_engine_csvs(sim.linguistic, sim.responses, {folder!r})
 study, _, _ = engine_data_import(slug="bench", linguistic=read_linguistic(paths[0]),
                                  responses=read_responses(paths[1]), create=True)
 run = model_run_create(study=study, bootstrap=0)
+"""
+    script = (
+        make_study
+        + f"""
+import json
+from django.contrib.auth.models import Group, User
+from rest_framework.authtoken.models import Token
 user = User.objects.create_user("bench", password={PASSWORD!r}, is_staff=True)
 user.groups.add(Group.objects.get(name="researcher"))
 token = Token.objects.create(user=user)
 objects = list(study.scene_objects.values_list("slug", flat=True))
 print(json.dumps({{"run": run.pk, "token": token.key, "objects": objects, "slug": study.slug}}))
 """
+    )
     result = subprocess.run(
         [python, "manage.py", "shell", "-c", script],
         cwd=ROOT, env=env, check=True, capture_output=True, text=True,
