@@ -15,7 +15,6 @@ that checks its token in the database costs at least).
 
 import argparse
 import http.client
-import json
 import random
 import sys
 import threading
@@ -24,7 +23,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from modeling_server import prepare
+from modeling_server import observe_body, prepare
 from serving import DEPLOYED_WORKERS, fresh_database, gunicorn, percentile, server_times
 
 OBSERVE = "/api/engine/observe"
@@ -87,14 +86,7 @@ def main() -> None:
     objects = facts["objects"]
 
     def body() -> bytes:
-        beliefs = {}
-        for obj in objects:
-            raw = [rng.random() + 1e-3 for _ in range(3)]
-            beliefs[obj] = [v / sum(raw) for v in raw]
-        utterance = {rng.choice(objects): "T", rng.choice(objects): [0.0, 0.7, 0.3]}
-        return json.dumps(
-            {"run": facts["run"], "beliefs": beliefs, "utterance": utterance}
-        ).encode()
+        return observe_body(facts, rng)
 
     per_client = max(1, args.requests // args.clients)
     work = [[body() for _ in range(per_client)] for _ in range(args.clients)]

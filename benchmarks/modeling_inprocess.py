@@ -11,7 +11,6 @@ costs here is what the application costs; what gunicorn adds on top is the rest.
 
 import argparse
 import io
-import json
 import os
 import random
 import sys
@@ -20,7 +19,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from modeling_server import prepare
+from modeling_server import observe_body, prepare
 from serving import fresh_database, percentile
 
 CASES = {
@@ -45,17 +44,9 @@ def main() -> None:
     from config.wsgi import application
 
     rng = random.Random(0)
-    objects = facts["objects"]
 
     def body() -> bytes:
-        beliefs = {}
-        for obj in objects:
-            raw = [rng.random() + 1e-3 for _ in range(3)]
-            beliefs[obj] = [v / sum(raw) for v in raw]
-        utterance = {rng.choice(objects): "T", rng.choice(objects): [0.0, 0.7, 0.3]}
-        return json.dumps(
-            {"run": facts["run"], "beliefs": beliefs, "utterance": utterance}
-        ).encode()
+        return observe_body(facts, rng)
 
     def call(method: str, path: str) -> float:
         data = body() if method == "POST" else b""

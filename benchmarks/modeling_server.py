@@ -1,6 +1,8 @@
 """Shared set-up of the modeling benchmarks: a throw-away database with a simulated run."""
 
+import json
 import os
+import random
 import subprocess
 import sys
 import tempfile
@@ -80,6 +82,15 @@ print(json.dumps({{"run": run.pk, "token": token.key, "objects": objects, "slug"
         [python, "manage.py", "shell", "-c", script],
         cwd=ROOT, env=env, check=True, capture_output=True, text=True,
     )  # fmt: skip
-    import json
-
     return env, json.loads(result.stdout.strip().splitlines()[-1])
+
+
+def observe_body(facts: dict, rng: random.Random) -> bytes:
+    """Return an observe call's JSON: random beliefs of every object, two of them referred to."""
+    objects = facts["objects"]
+    beliefs = {}
+    for obj in objects:
+        raw = [rng.random() + 1e-3 for _ in range(3)]
+        beliefs[obj] = [v / sum(raw) for v in raw]
+    utterance = {rng.choice(objects): "T", rng.choice(objects): [0.0, 0.7, 0.3]}
+    return json.dumps({"run": facts["run"], "beliefs": beliefs, "utterance": utterance}).encode()
