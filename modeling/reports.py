@@ -398,6 +398,12 @@ def standalone_html(run: ModelRun) -> str:
     return render_to_string("modeling/report_standalone.html", context)
 
 
+def _kappa(run: ModelRun) -> str:
+    """Return the run's recorded Fleiss' kappa to two places, or a dash if there is none."""
+    kappa = (run.agreement or {}).get("fleiss_kappa")
+    return "—" if kappa is None else f"{kappa:.2f}"
+
+
 def compare_context(run_a: ModelRun, run_b: ModelRun) -> dict[str, Any]:
     """Return two runs' accuracy, comparisons and tables side by side."""
     a, b = run_a.evaluation, run_b.evaluation
@@ -425,6 +431,7 @@ def compare_context(run_a: ModelRun, run_b: ModelRun) -> dict[str, Any]:
     ] + [
         {"name": "linguistic source", "a": run_a.source, "b": run_b.source},
         {"name": "data fingerprint", "a": run_a.fingerprint[:12], "b": run_b.fingerprint[:12]},
+        {"name": "annotators' Fleiss κ", "a": _kappa(run_a), "b": _kappa(run_b)},
     ]
     return {
         "run_a": run_a,

@@ -5,6 +5,7 @@ import io
 import pytest
 from django.contrib.auth.models import User
 from django.core.management import call_command
+from django.urls import reverse
 
 from annotator.selectors import agreement_summary
 from modeling.demo import seed_demo
@@ -43,3 +44,18 @@ def test_the_demo_run_records_and_reports_the_annotators_agreement(client, seede
         f"Fleiss' κ = 0.50 (3 annotators, {summary['n_items']} utterance × object items); "  # noqa: RUF001
         "Pal et al. 2020: 0.37</dd>"
     )
+
+
+@pytest.mark.django_db
+def test_compare_shows_each_runs_own_kappa(client, seeded_demo):
+    from modeling.services import model_run_create
+
+    a = ModelRun.objects.get(study=seeded_demo)
+    b = model_run_create(study=seeded_demo, alpha=1, bootstrap=0)
+    ModelRun.objects.filter(pk=b.pk).update(agreement={**b.agreement, "fleiss_kappa": 0.5})
+    client.force_login(User.objects.get(username="researcher"))
+    page = client.get(
+        reverse("modeling:compare", args=[seeded_demo.slug]), {"a": a.pk, "b": b.pk}
+    ).content.decode()
+    kappa = f"{a.agreement['fleiss_kappa']:.2f}"
+    assert f"annotators&#x27; Fleiss κ</th><td>{kappa}</td><td>0.50</td>" in page

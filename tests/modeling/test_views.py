@@ -246,6 +246,8 @@ def test_compare_two_runs(client, imported_study, researcher):
     text = response.content.decode()
     assert response.status_code == 200 and f"Run A #{a.pk}" in text and f"Run B #{b.pk}" in text
     assert "compare-accuracy" in text
+    # Gold statuses of an imported data set: no annotators, so no kappa in either run.
+    assert '<th scope="row">annotators&#x27; Fleiss κ</th><td>—</td><td>—</td>' in text
     bad = client.get(
         reverse("modeling:compare", args=[imported_study.slug]), {"a": a.pk, "b": 99999}
     )
