@@ -45,11 +45,8 @@ def main() -> None:
 
     rng = random.Random(0)
 
-    def body() -> bytes:
-        return observe_body(facts, rng)
-
     def call(method: str, path: str) -> float:
-        data = body() if method == "POST" else b""
+        data = observe_body(facts, rng) if method == "POST" else b""
         environ = {
             "REQUEST_METHOD": method,
             "PATH_INFO": path,
