@@ -1,0 +1,34 @@
+"""JSON bodies are refused when too large, too deep or not JSON, with the reason."""
+
+import pytest
+
+from studies.bodies import MAX_BODY_BYTES, MAX_DEPTH, BodyError, decode_json
+
+
+def test_a_small_body_decodes():
+    assert decode_json(b'{"a": [1, {"b": "c"}]}') == {"a": [1, {"b": "c"}]}
+
+
+@pytest.mark.parametrize("depth", [MAX_DEPTH + 1, 1000, 100_000])
+def test_a_body_nested_too_deep_is_refused(depth):
+    with pytest.raises(BodyError, match="nested more than") as caught:
+        decode_json(b"[" * depth + b"]" * depth, max_bytes=10**6)
+    assert caught.value.status == 400
+
+
+def test_a_body_at_the_depth_limit_decodes():
+    assert decode_json(b"[" * MAX_DEPTH + b"]" * MAX_DEPTH) is not None
+
+
+def test_a_large_body_is_refused_with_413():
+    with pytest.raises(BodyError, match="larger than") as caught:
+        decode_json(b'"' + b"x" * MAX_BODY_BYTES + b'"')
+    assert caught.value.status == 413
+
+
+@pytest.mark.parametrize(
+    "raw", [b"{", b"NaN", b'{"t": Infinity}', b"\xff\xfe", b"1" * 5000], ids=str
+)
+def test_what_is_not_json_is_refused(raw):
+    with pytest.raises(BodyError, match="not valid JSON"):
+        decode_json(raw)
