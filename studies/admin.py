@@ -5,7 +5,8 @@ from django.contrib import admin
 from django.utils.html import format_html, format_html_join
 from django.utils.safestring import SafeString
 
-from studies.images import ImageError, image_size
+from studies.audio import MAX_AUDIO_BYTES, AudioError, audio_duration
+from studies.images import MAX_IMAGE_BYTES, ImageError, image_check
 from studies.models import DistractorScene, Monologue, Scene, SceneObject, Study, Utterance
 
 
@@ -58,6 +59,27 @@ def hotspot_preview(study: Study) -> SafeString | str:
     )
 
 
+def _uploaded(field_file, limit: int) -> bytes | None:
+    """Return at most limit + 1 bytes of a new upload, or None when the file is not new."""
+    if not field_file or not hasattr(field_file, "content_type"):
+        return None
+    field_file.seek(0)
+    data = field_file.read(limit + 1)
+    field_file.seek(0)
+    return data
+
+
+def _checked_image(field_file) -> tuple[int, int] | None:
+    """Return the size of a newly uploaded image, or raise ValidationError saying why it is refused."""
+    data = _uploaded(field_file, MAX_IMAGE_BYTES)
+    if data is None:
+        return None
+    try:
+        return image_check(data, field_file.name)
+    except ImageError as error:
+        raise forms.ValidationError(str(error)) from None
+
+
 class SceneForm(forms.ModelForm):
     """Take the scene's intrinsic size from the uploaded image instead of asking for it."""
 
@@ -67,14 +89,41 @@ class SceneForm(forms.ModelForm):
 
     def clean_image(self):
         image = self.cleaned_data["image"]
-        if image and hasattr(image, "read"):
-            image.seek(0)
-            try:
-                self.instance.width, self.instance.height = image_size(image.read(), image.name)
-            except ImageError as error:
-                raise forms.ValidationError(str(error)) from None
-            image.seek(0)
+        size = _checked_image(image)
+        if size is not None:
+            self.instance.width, self.instance.height = size
         return image
+
+
+class DistractorForm(forms.ModelForm):
+    """Accept a distractor scene only if it is an image a study may show."""
+
+    class Meta:
+        model = DistractorScene
+        fields = ("study", "label", "image", "order")
+
+    def clean_image(self):
+        image = self.cleaned_data["image"]
+        _checked_image(image)
+        return image
+
+
+class UtteranceForm(forms.ModelForm):
+    """Accept an utterance's audio only if its duration can be read."""
+
+    class Meta:
+        model = Utterance
+        fields = ("monologue", "order", "text", "audio")
+
+    def clean_audio(self):
+        audio = self.cleaned_data["audio"]
+        data = _uploaded(audio, MAX_AUDIO_BYTES)
+        if data is not None:
+            try:
+                audio_duration(data, audio.name)
+            except AudioError as error:
+                raise forms.ValidationError(str(error)) from None
+        return audio
 
 
 class SceneInline(admin.StackedInline):
@@ -98,6 +147,7 @@ class MonologueInline(admin.TabularInline):
 
 class DistractorInline(admin.TabularInline):
     model = DistractorScene
+    form = DistractorForm
     extra = 0
 
 
@@ -143,6 +193,7 @@ class SceneObjectAdmin(admin.ModelAdmin):
 
 class UtteranceInline(admin.TabularInline):
     model = Utterance
+    form = UtteranceForm
     extra = 0
     fields = ("order", "text", "audio")
 
@@ -156,5 +207,6 @@ class MonologueAdmin(admin.ModelAdmin):
 
 @admin.register(DistractorScene)
 class DistractorSceneAdmin(admin.ModelAdmin):
+    form = DistractorForm
     list_display = ("label", "study", "order")
     list_filter = ("study",)

@@ -1,22 +1,27 @@
 """Study bundles: a folder with study.json and the media files, exported and imported whole."""
 
 import json
+import os
 import shutil
+import stat
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 from typing import Any
 
 from django.core.files.base import ContentFile
 from django.db import transaction
+from django.db.models import Model
 
-from studies.images import ImageError, image_size
+from studies.audio import MAX_AUDIO_BYTES, AudioError, audio_duration
+from studies.bodies import BodyError, decode_json
+from studies.images import MAX_IMAGE_BYTES, ImageError, image_check
 from studies.models import DistractorScene, Monologue, Scene, SceneObject, Study, Utterance
-from studies.validators import COLOUR_RE, SLUG_RE, polygon_problems
+from studies.validators import SLUG_RE, field_problems, polygon_problems
 
 SCHEMA = "givenness.study/1"
 MANIFEST = "study.json"
-AUDIO_SUFFIXES = {".ogg", ".oga", ".mp3", ".wav", ".m4a", ".opus", ".webm"}
-IMAGE_SUFFIXES = {".svg", ".png"}
+# The manifest holds texts and coordinates; its media are separate files.
+MAX_MANIFEST_BYTES = 5 * 1024 * 1024
 
 
 class BundleError(Exception):
@@ -131,8 +136,17 @@ class _Checker:
     def add(self, where: str, message: str) -> None:
         self.problems.append(f"{MANIFEST}: {where}: {message}")
 
-    def text(self, data: dict, key: str, where: str, *, required: bool = True) -> str:
-        value = data.get(key, "" if not required else None)
+    def text(self, data: dict, key: str, where: str, model: type[Model]) -> str:
+        """Return data[key], reporting why model's field key could not store it."""
+        value = self.string(data, key, where, model)
+        if value.strip():
+            self.fits(model, key, value, where)
+        return value
+
+    def string(self, data: dict, key: str, where: str, model: type[Model]) -> str:
+        """Return data[key] if it is a string, and not blank where the field needs a value."""
+        required = not model._meta.get_field(key).blank
+        value = data.get(key, None if required else "")
         if value is None:
             self.add(where, f"'{key}' is missing")
             return ""
@@ -143,46 +157,108 @@ class _Checker:
             self.add(where, f"'{key}' must not be empty")
         return value
 
-    def integer(self, data: dict, key: str, where: str) -> int | None:
+    def integer(self, data: dict, key: str, where: str, model: type[Model]) -> int | None:
         value = data.get(key)
         if not isinstance(value, int) or isinstance(value, bool) or value < 1:
             self.add(where, f"'{key}' must be a positive integer, not {value!r}")
             return None
-        return value
+        return value if self.fits(model, key, value, where) else None
 
-    def slug(self, data: dict, where: str) -> str:
-        value = self.text(data, "slug", where)
-        if value and not SLUG_RE.match(value):
+    def slug(self, data: dict, where: str, model: type[Model]) -> str:
+        value = self.string(data, "slug", where, model)
+        if value and not SLUG_RE.fullmatch(value):
             self.add(where, f"slug {value!r} may hold only a-z, 0-9, '-' and '_'")
+        elif value:
+            self.fits(model, "slug", value, where)
         return value
 
-    def file(self, relative: object, where: str, suffixes: set[str]) -> bytes | None:
+    def fits(self, model: type[Model], key: str, value: object, where: str) -> bool:
+        """Report each reason the database cannot store value in model.key; True if none."""
+        problems = field_problems(model, key, value)
+        for problem in problems:
+            self.add(where, f"'{key}': {problem}")
+        return not problems
+
+    def file(self, relative: object, where: str, limit: int) -> bytes | None:
+        """Return at most limit + 1 bytes of a regular file inside the bundle, or report why not."""
         if not isinstance(relative, str) or not relative:
             self.add(where, f"a file path is required, not {relative!r}")
             return None
         pure = PurePosixPath(relative)
-        if pure.is_absolute() or ".." in pure.parts:
+        if "\x00" in relative or pure.is_absolute() or ".." in pure.parts:
             self.add(where, f"{relative!r} must be a path inside the bundle")
             return None
-        if pure.suffix.lower() not in suffixes:
-            self.add(where, f"{relative!r} must be one of {', '.join(sorted(suffixes))}")
+        try:
+            return _read_inside(self.directory, relative, limit)
+        except _Refused as refusal:
+            self.add(where, f"file {relative!r} {refusal}")
             return None
-        path = self.directory / relative
-        if not path.is_file():
-            self.add(where, f"file {relative!r} is missing from the bundle")
-            return None
-        return path.read_bytes()
 
     def image(self, relative: object, where: str) -> tuple[bytes, int, int] | None:
-        data = self.file(relative, where, IMAGE_SUFFIXES)
+        data = self.file(relative, where, MAX_IMAGE_BYTES)
         if data is None:
             return None
         try:
-            width, height = image_size(data, str(relative))
+            width, height = image_check(data, str(relative))
         except ImageError as error:
             self.add(where, str(error))
             return None
         return data, width, height
+
+    def audio(self, relative: object, where: str) -> bytes | None:
+        data = self.file(relative, where, MAX_AUDIO_BYTES)
+        if data is None:
+            return None
+        try:
+            audio_duration(data, str(relative))
+        except AudioError as error:
+            self.add(where, str(error))
+            return None
+        return data
+
+
+class _Refused(Exception):
+    """A bundle path that may not be read; the message completes the sentence after the path."""
+
+
+def _read_inside(directory: Path, relative: str, limit: int) -> bytes:
+    """Return at most limit + 1 bytes of the regular file at relative, resolved inside directory.
+
+    A symbolic link, a hard link or a device could otherwise copy any file the server can
+    read into the study's public media.
+    """
+    try:
+        root = directory.resolve(strict=True)
+        path = (root / relative).resolve()
+    except (OSError, RuntimeError) as error:
+        raise _Refused(f"cannot be resolved ({error})") from None
+    if not path.is_relative_to(root):
+        raise _Refused(
+            "leads outside the bundle folder once resolved (a symbolic link?); "
+            "copy the file itself into the bundle"
+        )
+    try:
+        found = os.lstat(path)
+    except FileNotFoundError:
+        raise _Refused("is missing from the bundle") from None
+    except OSError as error:
+        raise _Refused(f"cannot be read ({error.strerror})") from None
+    if not stat.S_ISREG(found.st_mode):
+        raise _Refused("is not a regular file")
+    if found.st_nlink > 1:
+        raise _Refused(
+            f"has {found.st_nlink} hard links, so it may be a file from outside the bundle; "
+            "copy the file itself into the bundle"
+        )
+    try:
+        descriptor = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
+    except OSError as error:
+        raise _Refused(f"cannot be read ({error.strerror})") from None
+    with os.fdopen(descriptor, "rb") as stream:
+        opened = os.fstat(stream.fileno())
+        if (opened.st_dev, opened.st_ino) != (found.st_dev, found.st_ino):
+            raise _Refused("changed while it was being read")
+        return stream.read(limit + 1)
 
 
 def _check_list(checker: _Checker, manifest: dict, key: str) -> list[dict]:
@@ -204,17 +280,14 @@ def _check_unique(checker: _Checker, values: list, where: str, what: str) -> Non
 def bundle_read(*, directory: Path, slug: str | None = None) -> dict[str, Any]:
     """Validate the bundle in directory and return its material, or raise BundleError."""
     directory = Path(directory)
-    path = directory / MANIFEST
-    if not path.is_file():
-        raise BundleError([f"{directory}: no {MANIFEST} in this folder"])
     try:
-        manifest = json.loads(path.read_text(encoding="utf-8"))
-    except UnicodeDecodeError:
-        raise BundleError([f"{MANIFEST}: not UTF-8 text"]) from None
-    except json.JSONDecodeError as error:
-        raise BundleError(
-            [f"{MANIFEST}: line {error.lineno}, column {error.colno}: bad JSON: {error.msg}"]
-        ) from None
+        raw = _read_inside(directory, MANIFEST, MAX_MANIFEST_BYTES)
+    except _Refused as refusal:
+        raise BundleError([f"{directory}: {MANIFEST} {refusal}"]) from None
+    try:
+        manifest = decode_json(raw, max_bytes=MAX_MANIFEST_BYTES)
+    except BodyError as error:
+        raise BundleError([f"{MANIFEST}: {error}"]) from None
     if not isinstance(manifest, dict):
         raise BundleError([f"{MANIFEST}: the top level must be an object"])
     if manifest.get("schema") != SCHEMA:
@@ -228,14 +301,14 @@ def bundle_read(*, directory: Path, slug: str | None = None) -> dict[str, Any]:
         checker.add("study", "must be an object")
         study_data = {}
     study = {
-        "slug": slug or checker.slug(study_data, "study"),
-        "title": checker.text(study_data, "title", "study"),
-        "description": checker.text(study_data, "description", "study", required=False),
-        "consent_text": checker.text(study_data, "consent_text", "study", required=False),
-        "guidelines": checker.text(study_data, "guidelines", "study", required=False),
+        "slug": checker.slug({"slug": slug}, "--slug", Study)
+        if slug is not None
+        else checker.slug(study_data, "study", Study),
+        **{
+            key: checker.text(study_data, key, "study", Study)
+            for key in ("title", "description", "consent_text", "guidelines")
+        },
     }
-    if slug and not SLUG_RE.match(slug):
-        checker.add("study", f"slug {slug!r} may hold only a-z, 0-9, '-' and '_'")
     if study["slug"] and Study.objects.filter(slug=study["slug"]).exists():
         checker.add("study.slug", f"a study with slug {study['slug']!r} already exists")
 
@@ -249,15 +322,13 @@ def bundle_read(*, directory: Path, slug: str | None = None) -> dict[str, Any]:
     objects = []
     for index, entry in enumerate(_check_list(checker, manifest, "objects")):
         where = f"objects[{index}]"
-        colour = checker.text(entry, "colour", where)
-        if colour and not COLOUR_RE.match(colour):
-            checker.add(where, f"colour {colour!r} is not of the form #rrggbb")
+        colour = checker.text(entry, "colour", where, SceneObject)
         objects.append(
             {
-                "slug": checker.slug(entry, where),
-                "label": checker.text(entry, "label", where),
+                "slug": checker.slug(entry, where, SceneObject),
+                "label": checker.text(entry, "label", where, SceneObject),
                 "colour": colour,
-                "order": checker.integer(entry, "order", where),
+                "order": checker.integer(entry, "order", where, SceneObject),
             }
         )
     if not objects:
@@ -296,13 +367,9 @@ def bundle_read(*, directory: Path, slug: str | None = None) -> dict[str, Any]:
             audio = u_entry.get("audio")
             utterances.append(
                 {
-                    "order": checker.integer(u_entry, "order", u_where),
-                    "text": checker.text(u_entry, "text", u_where),
-                    "audio": (
-                        (audio, checker.file(audio, f"{u_where}.audio", AUDIO_SUFFIXES))
-                        if audio
-                        else None
-                    ),
+                    "order": checker.integer(u_entry, "order", u_where, Utterance),
+                    "text": checker.text(u_entry, "text", u_where, Utterance),
+                    "audio": (audio, checker.audio(audio, f"{u_where}.audio")) if audio else None,
                 }
             )
         orders = sorted(u["order"] for u in utterances if u["order"] is not None)
@@ -310,10 +377,10 @@ def bundle_read(*, directory: Path, slug: str | None = None) -> dict[str, Any]:
             checker.add(where, f"utterance orders must be 1..{len(utterances)}, found {orders}")
         monologues.append(
             {
-                "slug": checker.slug(entry, where),
-                "title": checker.text(entry, "title", where),
-                "description": checker.text(entry, "description", where, required=False),
-                "order": checker.integer(entry, "order", where),
+                "slug": checker.slug(entry, where, Monologue),
+                "title": checker.text(entry, "title", where, Monologue),
+                "description": checker.text(entry, "description", where, Monologue),
+                "order": checker.integer(entry, "order", where, Monologue),
                 "utterances": utterances,
             }
         )
@@ -327,8 +394,8 @@ def bundle_read(*, directory: Path, slug: str | None = None) -> dict[str, Any]:
         where = f"distractors[{index}]"
         distractors.append(
             {
-                "label": checker.text(entry, "label", where),
-                "order": checker.integer(entry, "order", where),
+                "label": checker.text(entry, "label", where, DistractorScene),
+                "order": checker.integer(entry, "order", where, DistractorScene),
                 "image": (entry.get("image"), checker.image(entry.get("image"), where)),
             }
         )

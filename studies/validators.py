@@ -3,6 +3,7 @@
 import re
 
 from django.core.exceptions import ValidationError
+from django.db.models import Model
 
 COLOUR_RE = re.compile(r"^#[0-9a-fA-F]{6}$")
 SLUG_RE = re.compile(r"^[a-z0-9]+(?:[-_][a-z0-9]+)*$")
@@ -42,3 +43,17 @@ def validate_colour(value: str) -> None:
         raise ValidationError(
             f"{value!r} is not a colour of the form #rrggbb", code="invalid_colour"
         )
+
+
+def field_problems(model: type[Model], name: str, value: object) -> list[str]:
+    """Return why value cannot be stored in the model's field name (empty when it can)."""
+    if isinstance(value, str) and "\x00" in value:
+        # PostgreSQL refuses NUL in any text, and no text of a study has a use for one.
+        return ["holds a NUL character (\\x00), which cannot be stored"]
+    try:
+        # clean() runs the field's own limits: max_length, the integer range of the database
+        # in use, blank, choices and the field's validators.
+        model._meta.get_field(name).clean(value, None)
+    except ValidationError as error:
+        return error.messages
+    return []

@@ -1,6 +1,7 @@
 """Study bundles: export and import round-trip, and every bad bundle is refused whole."""
 
 import json
+import os
 import shutil
 from pathlib import Path
 
@@ -10,6 +11,7 @@ from django.core.management import CommandError, call_command
 from studies.bundles import BundleError, study_export, study_import, study_to_dict
 from studies.management.commands.seed_demo import DEMO_BUNDLE
 from studies.models import Monologue, SceneObject, Study, Utterance
+from tests.media import m4a_silence, mp3_silence, raster, wav_silence
 
 pytestmark = pytest.mark.django_db
 
@@ -140,7 +142,7 @@ def test_existing_study_slug(bundle, settings):
 
 def test_bad_json(bundle, settings):
     (bundle / "study.json").write_text('{"schema": "givenness.study/1",\n "study": }')
-    assert_refused(bundle, settings, "study.json: line 2, column 11: bad JSON: Expecting value")
+    assert_refused(bundle, settings, "study.json: ", "Expecting value: line 2 column 11")
 
 
 def test_wrong_schema_version(bundle, settings):
@@ -157,7 +159,7 @@ def test_gap_in_utterance_orders(bundle, settings):
 
 def test_unreadable_scene_image(bundle, settings):
     (bundle / "media" / "scene.svg").write_text("<svg")
-    assert_refused(bundle, settings, "scene.image: media/scene.svg: neither a PNG nor")
+    assert_refused(bundle, settings, "scene.image: media/scene.svg: not a well-formed SVG")
 
 
 def test_path_outside_the_bundle(bundle, settings):
@@ -174,13 +176,13 @@ def test_several_problems_are_all_reported(bundle, settings):
     assert_refused(
         bundle,
         settings,
-        "objects[0]: colour 'blue' is not of the form #rrggbb",
+        "objects[0]: 'colour': 'blue' is not a colour of the form #rrggbb",
         "monologues[0].utterances[0]: 'text' must not be empty",
     )
 
 
 def test_no_manifest(tmp_path, settings):
-    assert_refused(tmp_path, settings, "no study.json in this folder")
+    assert_refused(tmp_path, settings, "study.json is missing from the bundle")
 
 
 def test_import_command_reports_each_problem(bundle, capsys):
@@ -205,3 +207,205 @@ def test_export_and_import_commands(tmp_path, bundle, capsys):
 def test_export_command_unknown_study(tmp_path):
     with pytest.raises(CommandError, match="no study with slug 'nope'"):
         call_command("study_export", "nope", str(tmp_path))
+
+
+# --- Paths are resolved, and only regular files inside the bundle are read ------------------
+
+
+def test_symlink_to_a_file_outside_is_refused(tmp_path, bundle, settings):
+    secret = tmp_path / "secret.ogg"
+    secret.write_bytes((bundle / "media" / "audio" / "m1-1.ogg").read_bytes())
+    target = bundle / "media" / "audio" / "m1-1.ogg"
+    target.unlink()
+    target.symlink_to(secret)
+    assert_refused(
+        bundle,
+        settings,
+        "study.json: monologues[0].utterances[0].audio: file 'media/audio/m1-1.ogg' leads "
+        "outside the bundle folder once resolved",
+    )
+
+
+def test_symlinked_folder_to_outside_is_refused(tmp_path, bundle, settings):
+    outside = tmp_path / "elsewhere"
+    shutil.move(bundle / "media" / "distractors", outside)
+    (bundle / "media" / "distractors").symlink_to(outside, target_is_directory=True)
+    assert_refused(
+        bundle, settings, "distractors[0]: file 'media/distractors/kitchen.svg' leads outside"
+    )
+
+
+def test_symlinked_manifest_is_refused(tmp_path, bundle, settings):
+    outside = tmp_path / "study.json"
+    shutil.move(bundle / "study.json", outside)
+    (bundle / "study.json").symlink_to(outside)
+    assert_refused(bundle, settings, "study.json leads outside the bundle folder")
+
+
+def test_symlink_inside_the_bundle_is_followed(bundle):
+    target = bundle / "media" / "audio" / "m1-2.ogg"
+    target.unlink()
+    target.symlink_to(bundle / "media" / "audio" / "m1-1.ogg")
+    study = study_import(directory=bundle)
+    assert study.monologues.get(slug="m1").utterances.get(order=2).audio
+
+
+def test_hard_link_is_refused(tmp_path, bundle, settings):
+    outside = tmp_path / "outside.svg"
+    outside.write_bytes((bundle / "media" / "scene.svg").read_bytes())
+    (bundle / "media" / "scene.svg").unlink()
+    os.link(outside, bundle / "media" / "scene.svg")
+    assert_refused(
+        bundle,
+        settings,
+        "scene.image: file 'media/scene.svg' has 2 hard links, so it may be a file from outside",
+    )
+
+
+def test_fifo_and_devices_are_refused(bundle, settings):
+    (bundle / "media" / "scene.svg").unlink()
+    os.mkfifo(bundle / "media" / "scene.svg")
+    audio = bundle / "media" / "audio" / "m1-1.ogg"
+    audio.unlink()
+    audio.symlink_to("/dev/zero")
+    assert_refused(
+        bundle,
+        settings,
+        "scene.image: file 'media/scene.svg' is not a regular file",
+        "utterances[0].audio: file 'media/audio/m1-1.ogg' leads outside the bundle folder",
+    )
+
+
+def test_path_with_nul_is_refused(bundle, settings):
+    edit_manifest(bundle, lambda m: m["scene"].update({"image": "media/scene.svg\x00.png"}))
+    assert_refused(bundle, settings, "must be a path inside the bundle")
+
+
+# --- Media are checked by their content --------------------------------------------------
+
+
+def test_svg_with_script_is_refused(bundle, settings):
+    (bundle / "media" / "distractors" / "shelf.svg").write_bytes(
+        b'<svg xmlns="http://www.w3.org/2000/svg" width="10" height="10">'
+        b"<script>fetch('/admin/authtoken/')</script></svg>"
+    )
+    assert_refused(
+        bundle,
+        settings,
+        "distractors[1]: media/distractors/shelf.svg: the SVG holds a <script> element",
+    )
+
+
+def test_html_named_as_an_image_is_refused(bundle, settings):
+    (bundle / "media" / "page.html").write_text("<script>alert(1)</script>")
+    edit_manifest(bundle, lambda m: m["distractors"][0].update({"image": "media/page.html"}))
+    assert_refused(
+        bundle, settings, "distractors[0]: media/page.html: an image must be one of .jpeg, .jpg"
+    )
+
+
+def test_scene_of_absurd_size_is_refused(bundle, settings):
+    (bundle / "media" / "scene.svg").write_bytes(
+        b'<svg xmlns="http://www.w3.org/2000/svg" width="99999999999" height="500"/>'
+    )
+    (bundle / "media" / "distractors" / "shelf.svg").write_bytes(
+        b'<svg xmlns="http://www.w3.org/2000/svg" width="800" height="0.4"/>'
+    )
+    assert_refused(
+        bundle,
+        settings,
+        "scene.image: media/scene.svg: the image is 99999999999 x 500 px; at most 50,000,000",
+        "distractors[1]: media/distractors/shelf.svg: the image is 800 x 0.4 px; it must be "
+        "at least 1 px each way",
+    )
+
+
+def test_photographs_and_every_audio_format_are_imported(bundle):
+    (bundle / "media" / "scene.svg").unlink()
+    (bundle / "media" / "scene.jpg").write_bytes(raster(800, 500, "JPEG"))
+    (bundle / "media" / "audio" / "m1-1.mp3").write_bytes(mp3_silence(3.0))
+    (bundle / "media" / "audio" / "m1-2.m4a").write_bytes(m4a_silence(2.0))
+    (bundle / "media" / "audio" / "m1-3.wav").write_bytes(wav_silence(1.5))
+
+    def use_them(manifest):
+        manifest["scene"]["image"] = "media/scene.jpg"
+        for order, name in [(1, "m1-1.mp3"), (2, "m1-2.m4a"), (3, "m1-3.wav")]:
+            manifest["monologues"][0]["utterances"][order - 1]["audio"] = f"media/audio/{name}"
+
+    edit_manifest(bundle, use_them)
+    study = study_import(directory=bundle)
+    assert (study.scene.width, study.scene.height) == (800, 500)
+    stored = [
+        u.audio.name.rsplit("/", 1)[-1] for u in study.monologues.get(slug="m1").utterances.all()
+    ]
+    assert stored[:3] == ["m1-1.mp3", "m1-2.m4a", "m1-3.wav"]
+
+
+def test_audio_whose_duration_cannot_be_read_is_refused(bundle, settings):
+    (bundle / "media" / "audio" / "m1-1.mp3").write_bytes(b"ID3 not really an mp3")
+    (bundle / "media" / "audio" / "m1-2.webm").write_bytes(b"\x1aE\xdf\xa3webm")
+
+    def use_them(manifest):
+        utterances = manifest["monologues"][0]["utterances"]
+        utterances[0]["audio"] = "media/audio/m1-1.mp3"
+        utterances[1]["audio"] = "media/audio/m1-2.webm"
+
+    edit_manifest(bundle, use_them)
+    assert_refused(
+        bundle,
+        settings,
+        "monologues[0].utterances[0].audio: media/audio/m1-1.mp3: the duration of this MP3 file "
+        "cannot be read, so the survey could not tell whether a participant listened to the end",
+        "monologues[0].utterances[1].audio: media/audio/m1-2.webm: audio must be one of .m4a, "
+        ".mp3, .oga, .ogg, .opus, .wav",
+    )
+
+
+# --- Every field is held to the database's limits before anything is written -------------
+
+
+def test_fields_over_their_database_limits_are_refused_by_the_command(bundle, capsys):
+    def overfill(manifest):
+        manifest["study"]["title"] = "T" * 201
+        manifest["study"]["description"] = "before\x00after"
+        manifest["objects"][0]["label"] = "L" * 101
+        manifest["objects"][1]["slug"] = "s" * 51
+        manifest["objects"][2]["order"] = 10**20
+        manifest["monologues"][0]["title"] = "M\x00"
+        manifest["monologues"][1]["utterances"][0]["text"] = "a\x00b"
+        manifest["distractors"][0]["label"] = "D" * 101
+
+    edit_manifest(bundle, overfill)
+    with pytest.raises(CommandError, match="nothing was imported"):
+        call_command("study_import", str(bundle))
+    err = capsys.readouterr().err.splitlines()
+    for line in [
+        "study.json: study: 'title': Ensure this value has at most 200 characters (it has 201).",
+        "study.json: study: 'description': holds a NUL character (\\x00), which cannot be stored",
+        "study.json: objects[0]: 'label': Ensure this value has at most 100 characters (it has 101).",
+        "study.json: objects[1]: 'slug': Ensure this value has at most 50 characters (it has 51).",
+        "study.json: monologues[0]: 'title': holds a NUL character (\\x00), which cannot be stored",
+        "study.json: monologues[1].utterances[0]: 'text': holds a NUL character (\\x00), which "
+        "cannot be stored",
+        "study.json: distractors[0]: 'label': Ensure this value has at most 100 characters "
+        "(it has 101).",
+    ]:
+        assert line in err, err
+    assert any(
+        line.startswith("study.json: objects[2]: 'order': Ensure this value is less than")
+        for line in err
+    )
+    assert not Study.objects.exists()
+
+
+def test_slug_with_a_trailing_newline_is_refused(bundle, settings):
+    with pytest.raises(BundleError, match=r"slug 'copy\\n' may hold only a-z"):
+        study_import(directory=bundle, slug="copy\n")
+    assert not Study.objects.exists()
+
+
+def test_deeply_nested_manifest_is_refused(bundle, settings):
+    (bundle / "study.json").write_text(
+        '{"schema": "givenness.study/1", "x": ' + "[" * 100000 + "]" * 100000 + "}"
+    )
+    assert_refused(bundle, settings, "study.json: The JSON is nested more than 16 levels deep.")

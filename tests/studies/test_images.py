@@ -1,49 +1,140 @@
-"""The intrinsic size of scene images is read from the file itself."""
-
-import struct
-import zlib
+"""Images are checked by their content (PNG, JPEG, SVG without active content) and sized."""
 
 import pytest
 
-from studies.images import ImageError, image_size
+from studies.images import MAX_IMAGE_PIXELS, ImageError, image_check
+from tests.media import png_claiming, raster
+
+SVG_OPEN = '<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink"'
 
 
-def png(width: int, height: int) -> bytes:
-    header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
-    chunk = b"IHDR" + header
-    return (
-        b"\x89PNG\r\n\x1a\n"
-        + struct.pack(">I", len(header))
-        + chunk
-        + struct.pack(">I", zlib.crc32(chunk))
-    )
+def svg(body: str = "", attributes: str = 'width="400" height="300"') -> bytes:
+    return f"{SVG_OPEN} {attributes}>{body}</svg>".encode()
+
+
+def damaged_png() -> bytes:
+    """Return a real PNG with one byte of its picture data changed (its checksum then fails)."""
+    data = bytearray(raster(8, 8, "PNG"))
+    data[data.index(b"IDAT") + 6] ^= 0xFF
+    return bytes(data)
 
 
 def test_png_size():
-    assert image_size(png(640, 480)) == (640, 480)
+    assert image_check(raster(640, 480, "PNG"), "scene.png") == (640, 480)
+
+
+def test_jpeg_size():
+    assert image_check(raster(320, 200, "JPEG"), "photo.jpg") == (320, 200)
+    assert image_check(raster(320, 200, "JPEG"), "photo.JPEG") == (320, 200)
 
 
 def test_svg_size_from_width_and_height():
-    assert image_size(b'<svg xmlns="http://www.w3.org/2000/svg" width="800px" height="500"/>') == (
-        800,
-        500,
-    )
+    assert image_check(svg(attributes='width="800px" height="500"'), "s.svg") == (800, 500)
 
 
 def test_svg_size_from_viewbox():
-    svg = b'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 1024 768"/>'
-    assert image_size(svg) == (1024, 768)
+    assert image_check(svg(attributes='viewBox="0 0 1024 768"'), "s.svg") == (1024, 768)
+
+
+def test_drawing_programs_svg_is_accepted():
+    """Styles, gradients, local references, inline pictures and an external DTD id are inert."""
+    body = (
+        "<style>.a{fill:url(#g)}</style><defs><linearGradient id='g'/></defs>"
+        "<rect class='a' width='10' height='10' style='fill: url( \"#g\" )'/>"
+        "<use xlink:href='#g'/><image href='data:image/png;base64,iVBORw0KGgo='/>"
+        "<metadata><rdf:RDF xmlns:rdf='http://www.w3.org/1999/02/22-rdf-syntax-ns#'/></metadata>"
+    )
+    data = (
+        b'<?xml version="1.0" encoding="UTF-8"?>\n<!DOCTYPE svg PUBLIC "-//W3C//DTD SVG 1.1//EN"'
+        b' "http://www.w3.org/Graphics/SVG/1.1/DTD/svg11.dtd">\n' + svg(body)
+    )
+    assert image_check(data, "s.svg") == (400, 300)
 
 
 @pytest.mark.parametrize(
-    ("data", "message"),
+    ("body", "message"),
     [
-        (b"GIF89a....", "neither a PNG nor a well-formed SVG"),
-        (b"<html></html>", "the XML root is <html>, not <svg>"),
-        (b'<svg xmlns="http://www.w3.org/2000/svg"/>', "neither width/height nor a viewBox"),
-        (b"\x89PNG\r\n\x1a\n\x00", "truncated PNG header"),
+        ("<script>alert(document.cookie)</script>", "holds a <script> element"),
+        ("<rect onload='alert(1)'/>", "holds an event handler onload= on <rect>"),
+        ("<g ONCLICK='alert(1)'/>", "holds an event handler onclick= on <g>"),
+        ("<foreignObject><p>x</p></foreignObject>", "holds a <foreignObject> element"),
+        (
+            "<h:script xmlns:h='http://www.w3.org/1999/xhtml'>alert(1)</h:script>",
+            "holds a <script> element",
+        ),
+        ("<h:p xmlns:h='http://www.w3.org/1999/xhtml'>x</h:p>", "holds a <p> element"),
+        ("<a href='javascript:alert(1)'><text>x</text></a>", "refers to 'javascript:alert(1)'"),
+        ("<a xlink:href='https://example.org/'/>", "refers to 'https://example.org/' from <a>"),
+        ("<image href='https://example.org/t.png'/>", "refers to 'https://example.org/t.png'"),
+        ("<image href='data:text/html,&lt;script>x&lt;/script>'/>", "refers to 'data:text/html"),
+        ("<use href='other.svg#a'/>", "refers to 'other.svg#a' from <use>"),
+        (
+            "<a><set attributeName='href' to='javascript:alert(1)'/></a>",
+            "animates the attribute 'href'",
+        ),
+        ("<rect style='fill:url(https://example.org/x)'/>", "refers to another file in style="),
+        ("<rect fill='url(//example.org/x#a)'/>", "refers to another file in fill="),
+        ("<style>@import 'https://example.org/x.css';</style>", "loads another file"),
+        ("<style>rect{background:url(x.png)}</style>", "loads another file"),
+        ("<iframe src='https://example.org'/>", "holds a <iframe> element"),
     ],
 )
-def test_unreadable_images_are_refused(data, message):
-    with pytest.raises(ImageError, match=message):
-        image_size(data, "scene")
+def test_svg_with_active_content_is_refused(body, message):
+    with pytest.raises(ImageError, match="could run script or load other files") as error:
+        image_check(svg(body), "scene.svg")
+    assert message in str(error.value)
+    assert str(error.value).startswith("scene.svg: the SVG ")
+
+
+def test_svg_with_a_style_sheet_instruction_is_refused():
+    data = b'<?xml-stylesheet href="https://example.org/x.xsl" type="text/xsl"?>' + svg()
+    with pytest.raises(ImageError, match="processing instruction <\\?xml-stylesheet"):
+        image_check(data, "s.svg")
+
+
+def test_svg_entities_are_not_expanded():
+    data = b'<!DOCTYPE svg [<!ENTITY a "aaaaaaaaaa"><!ENTITY b "&a;&a;&a;&a;&a;&a;&a;&a;">]>' + svg(
+        "<text>&b;</text>"
+    )
+    with pytest.raises(ImageError, match="declares XML entities, which are refused"):
+        image_check(data, "s.svg")
+
+
+@pytest.mark.parametrize(
+    ("data", "name", "message"),
+    [
+        (b"GIF89a....", "scene.gif", "an image must be one of .jpeg, .jpg, .png, .svg"),
+        (b"<html><script>alert(1)</script></html>", "x.html", "an image must be one of"),
+        (b"<html></html>", "x.svg", "the XML root is <html>, not an SVG <svg> element"),
+        (b"<svg", "x.svg", "not a well-formed SVG"),
+        (svg(attributes=""), "x.svg", "neither width/height in px nor a viewBox"),
+        (b"\x89PNG\r\n\x1a\n\x00", "x.png", "the file's content is not a PNG image"),
+        (raster(10, 10, "JPEG"), "x.png", "the file's content is not a PNG image"),
+        (raster(10, 10, "PNG"), "x.jpg", "the file's content is not a JPEG image"),
+        (svg(), "x.png", "the file's content is not a PNG image"),
+        (damaged_png(), "x.png", "a damaged PNG image"),
+        (svg(attributes='width="99999999999" height="10"'), "x.svg", "99999999999 x 10 px"),
+        (svg(attributes='width="400" height="0.4"'), "x.svg", "at least 1 px each way"),
+        (svg(attributes='width="1.2.3" height="10"'), "x.svg", "neither width/height in px"),
+    ],
+)
+def test_unreadable_or_wrong_images_are_refused(data, name, message):
+    with pytest.raises(ImageError, match="^" + name.replace(".", r"\.")) as error:
+        image_check(data, name)
+    assert message in str(error.value)
+
+
+def test_pixel_bombs_are_refused_before_decoding():
+    """A PNG claiming 2**31 - 1 px square, padded to look real, is refused by its header."""
+    bomb = png_claiming(2**31 - 1, 2**31 - 1, padding=1024 * 1024)
+    with pytest.raises(ImageError, match=f"more than {MAX_IMAGE_PIXELS:,} pixels"):
+        image_check(bomb, "bomb.png")
+    side = int(MAX_IMAGE_PIXELS**0.5) + 1
+    with pytest.raises(ImageError, match=f"{side} x {side} px; at most {MAX_IMAGE_PIXELS:,}"):
+        image_check(png_claiming(side, side), "big.png")
+
+
+def test_oversized_files_are_refused():
+    data = raster(10, 10) + bytes(20 * 1024 * 1024)
+    with pytest.raises(ImageError, match=r"x\.png: the file is larger than 20 MB"):
+        image_check(data, "x.png")

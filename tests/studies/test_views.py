@@ -66,22 +66,103 @@ def test_media_files_are_served_by_the_app(client, demo_study):
     assert b"<svg" in b"".join(response.streaming_content)
 
 
-def test_admin_reads_the_size_of_an_uploaded_scene(client, researcher):
+def _upload(name: str, data: bytes, content_type: str):
     from django.core.files.uploadedfile import SimpleUploadedFile
 
+    return SimpleUploadedFile(name, data, content_type)
+
+
+def test_admin_refuses_a_scene_svg_with_script(client, researcher):
     from studies.models import Scene
     from tests.factories import StudyFactory
 
     study = StudyFactory()
     client.force_login(researcher)
-    svg = b'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 640 360"></svg>'
+    svg = b'<svg xmlns="http://www.w3.org/2000/svg" width="9" height="9"><script>x()</script></svg>'
     response = client.post(
         reverse("admin:studies_scene_add"),
-        {"study": study.pk, "image": SimpleUploadedFile("s.svg", svg, "image/svg+xml")},
+        {"study": study.pk, "image": _upload("s.svg", svg, "image/svg+xml")},
+    )
+    assert response.status_code == 200
+    assert "s.svg: the SVG holds a &lt;script&gt; element" in response.content.decode()
+    assert not Scene.objects.exists()
+
+
+def test_admin_accepts_a_jpeg_scene(client, researcher):
+    from studies.models import Scene
+    from tests.factories import StudyFactory
+    from tests.media import raster
+
+    study = StudyFactory()
+    client.force_login(researcher)
+    response = client.post(
+        reverse("admin:studies_scene_add"),
+        {"study": study.pk, "image": _upload("photo.jpg", raster(64, 48, "JPEG"), "image/jpeg")},
     )
     assert response.status_code == 302, response.content.decode()[:2000]
-    scene = Scene.objects.get(study=study)
-    assert (scene.width, scene.height) == (640, 360)
+    assert (Scene.objects.get().width, Scene.objects.get().height) == (64, 48)
+
+
+@pytest.mark.parametrize(
+    ("name", "data", "message"),
+    [
+        ("page.html", b"<script>alert(1)</script>", "page.html: an image must be one of"),
+        ("fake.png", b"<html></html>", "fake.png: the file&#x27;s content is not a PNG image"),
+    ],
+)
+def test_admin_refuses_a_distractor_that_is_not_an_image(client, researcher, name, data, message):
+    from studies.models import DistractorScene
+    from tests.factories import StudyFactory
+
+    study = StudyFactory()
+    client.force_login(researcher)
+    response = client.post(
+        reverse("admin:studies_distractorscene_add"),
+        {"study": study.pk, "label": "x", "order": 1, "image": _upload(name, data, "image/png")},
+    )
+    assert response.status_code == 200
+    assert message in response.content.decode()
+    assert not DistractorScene.objects.exists()
+
+
+def test_admin_checks_utterance_audio(client, researcher):
+    """Audio whose duration cannot be read is refused at upload; an MP3 is accepted."""
+    from studies.models import Utterance
+    from tests.factories import MonologueFactory
+    from tests.media import mp3_silence
+
+    monologue = MonologueFactory()
+    client.force_login(researcher)
+    url = reverse("admin:studies_monologue_change", args=[monologue.pk])
+
+    def post(name: str, data: bytes):
+        return client.post(
+            url,
+            {
+                "study": monologue.study.pk,
+                "slug": monologue.slug,
+                "title": monologue.title,
+                "description": "",
+                "order": monologue.order,
+                "utterances-TOTAL_FORMS": 1,
+                "utterances-INITIAL_FORMS": 0,
+                "utterances-0-order": 1,
+                "utterances-0-text": "Take the tube.",
+                "utterances-0-audio": _upload(name, data, "audio/mpeg"),
+            },
+        )
+
+    response = post("u1.mp3", b"ID3 not an mp3")
+    assert response.status_code == 200
+    assert "u1.mp3: the duration of this MP3 file cannot be read" in response.content.decode()
+    assert not Utterance.objects.exists()
+    response = post("u1.webm", b"\x1aE\xdf\xa3")
+    assert "u1.webm: audio must be one of .m4a, .mp3, .oga, .ogg, .opus, .wav" in (
+        response.content.decode()
+    )
+    response = post("u1.mp3", mp3_silence(1.2))
+    assert response.status_code == 302, response.content.decode()[:3000]
+    assert Utterance.objects.get().audio.name.endswith(".mp3")
 
 
 def test_admin_refuses_an_unreadable_scene(client, researcher):
@@ -97,7 +178,7 @@ def test_admin_refuses_an_unreadable_scene(client, researcher):
         {"study": study.pk, "image": SimpleUploadedFile("s.svg", b"not an image", "image/svg")},
     )
     assert response.status_code == 200
-    assert "neither a PNG nor a well-formed SVG" in response.content.decode()
+    assert "s.svg: not a well-formed SVG" in response.content.decode()
     assert not Scene.objects.exists()
 
 

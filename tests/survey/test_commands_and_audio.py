@@ -2,7 +2,6 @@
 
 import importlib.util
 import io
-import wave
 from pathlib import Path
 
 import pandas as pd
@@ -10,9 +9,14 @@ import pytest
 from django.core.management import call_command
 from django.core.management.base import CommandError
 
-from survey.audio import ogg_duration, wav_duration
+from studies.audio import AudioError
+from studies.audio import audio_duration as recording_duration
+from survey.audio import audio_duration
 from survey.demo import DEMO_RESPONSES
-from survey.models import Participant
+from survey.models import Cell, Participant
+from survey.services import cells_sync
+from tests.factories import MonologueFactory, StudyFactory
+from tests.media import m4a_silence, mp3_silence, wav_silence
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -75,18 +79,55 @@ def test_committed_demo_crowd_is_what_the_script_draws():
 
 def test_ogg_duration_of_the_demo_audio():
     path = ROOT / "studies" / "demo" / "ofai-tube" / "media" / "audio" / "m1-1.ogg"
-    with path.open("rb") as stream:
-        assert ogg_duration(stream) == pytest.approx(2.81, abs=0.01)
+    assert recording_duration(path.read_bytes(), path.name) == pytest.approx(2.81, abs=0.01)
 
 
-def test_wav_duration_and_unreadable_files():
-    buffer = io.BytesIO()
-    with wave.open(buffer, "wb") as wav:
-        wav.setnchannels(1)
-        wav.setsampwidth(2)
-        wav.setframerate(8000)
-        wav.writeframes(b"\0\0" * 12000)
-    buffer.seek(0)
-    assert wav_duration(buffer) == pytest.approx(1.5)
-    assert ogg_duration(io.BytesIO(b"not an ogg file")) is None
-    assert wav_duration(io.BytesIO(b"RIFF junk")) is None
+@pytest.mark.parametrize(
+    ("name", "data", "seconds"),
+    [
+        ("u.mp3", mp3_silence(3.0), 3.0),
+        ("u.m4a", m4a_silence(2.0), 2.0),
+        ("u.wav", wav_silence(1.5), 1.5),
+    ],
+)
+def test_durations_of_every_accepted_format(name, data, seconds):
+    """mutagen reads the duration of tiny real MP3, M4A and WAV files (Chromium plays them)."""
+    assert recording_duration(data, name) == pytest.approx(seconds, abs=0.01)
+
+
+@pytest.mark.parametrize(
+    ("name", "data", "message"),
+    [
+        ("u.ogg", b"not an ogg file", "the duration of this OGG file cannot be read"),
+        ("u.wav", b"RIFF junk", "the duration of this WAV file cannot be read"),
+        ("u.mp3", b"ID3", "the duration of this MP3 file cannot be read"),
+        ("u.m4a", mp3_silence(1.0), "the duration of this M4A file cannot be read"),
+        ("u.webm", b"\x1aE\xdf\xa3", "audio must be one of .m4a, .mp3, .oga, .ogg, .opus, .wav"),
+    ],
+)
+def test_unreadable_audio_is_refused(name, data, message):
+    with pytest.raises(AudioError, match=f"^{name}: {message}"):
+        recording_duration(data, name)
+
+
+@pytest.mark.django_db
+def test_cells_count_the_seconds_of_mp3_and_m4a(settings):
+    """The "listened to the end" check gets real durations for formats beyond Ogg and WAV."""
+    from django.core.files.base import ContentFile
+
+    from studies.models import Utterance
+
+    monologue = MonologueFactory(study=StudyFactory())
+    for order, (name, data) in enumerate(
+        [("a.mp3", mp3_silence(3.0)), ("b.m4a", m4a_silence(2.0))], start=1
+    ):
+        Utterance.objects.create(
+            monologue=monologue, order=order, text=f"U{order}", audio=ContentFile(data, name=name)
+        )
+    cells_sync(study=monologue.study)
+    seconds = sorted(
+        Cell.objects.filter(study=monologue.study).values_list("prefix", "audio_seconds")
+    )
+    assert seconds[0] == (1, pytest.approx(3.0, abs=0.01))
+    assert seconds[-1] == (2, pytest.approx(5.0, abs=0.01))
+    assert audio_duration(Utterance.objects.get(order=2).audio) == pytest.approx(2.0, abs=0.01)
