@@ -1,5 +1,7 @@
 """The staff home page and the admin's hotspot preview, per role."""
 
+from pathlib import Path
+
 import pytest
 from django.urls import reverse
 
@@ -64,6 +66,66 @@ def test_media_files_are_served_by_the_app(client, demo_study):
     response = client.get(demo_study.scene.image.url)
     assert response.status_code == 200
     assert b"<svg" in b"".join(response.streaming_content)
+
+
+def test_media_are_served_inert(client, demo_study):
+    """Every medium: its own type, no sniffing, and a sandbox that runs no script."""
+    audio = demo_study.monologues.first().utterances.first().audio
+    for url, content_type in [
+        (demo_study.scene.image.url, "image/svg+xml"),
+        (audio.url, "audio/ogg"),
+    ]:
+        response = client.get(url)
+        assert response.status_code == 200
+        assert response["Content-Type"] == content_type
+        assert response["X-Content-Type-Options"] == "nosniff"
+        policy = response["Content-Security-Policy"]
+        assert policy.startswith("sandbox;") and "default-src 'none'" in policy
+        assert "script-src" not in policy
+        assert response["Content-Disposition"].startswith("inline")
+
+
+def test_media_of_another_type_are_downloads(client, settings):
+    """A file stored before uploads were checked (an .html "image") is never shown as a page."""
+    folder = Path(settings.MEDIA_ROOT) / "studies" / "old" / "distractors"
+    folder.mkdir(parents=True)
+    (folder / "x.html").write_text("<script>alert(document.cookie)</script>")
+    response = client.get(f"{settings.MEDIA_URL}studies/old/distractors/x.html")
+    assert response.status_code == 200
+    assert response["Content-Type"] == "application/octet-stream"
+    assert response["Content-Disposition"] == 'attachment; filename="x.html"'
+    assert response["X-Content-Type-Options"] == "nosniff"
+    assert response["Content-Security-Policy"].startswith("sandbox;")
+
+
+@pytest.mark.parametrize(
+    "path", ["../../etc/passwd", "/etc/passwd", "%2e%2e/%2e%2e/etc/passwd", "..%2f..%2fetc/passwd"]
+)
+def test_media_paths_cannot_leave_media_root(client, settings, tmp_path, path):
+    (Path(settings.MEDIA_ROOT).parent / "outside.txt").write_text("secret")
+    for candidate in (path, path.replace("etc/passwd", "outside.txt")):
+        response = client.get(f"{settings.MEDIA_URL}{candidate}")
+        assert response.status_code in (400, 404), candidate
+        body = b"".join(response.streaming_content) if response.streaming else response.content
+        assert b"secret" not in body and b"root:" not in body
+
+
+def test_admin_reads_the_size_of_an_uploaded_scene(client, researcher):
+    from django.core.files.uploadedfile import SimpleUploadedFile
+
+    from studies.models import Scene
+    from tests.factories import StudyFactory
+
+    study = StudyFactory()
+    client.force_login(researcher)
+    svg = b'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 640 360"></svg>'
+    response = client.post(
+        reverse("admin:studies_scene_add"),
+        {"study": study.pk, "image": SimpleUploadedFile("s.svg", svg, "image/svg+xml")},
+    )
+    assert response.status_code == 302, response.content.decode()[:2000]
+    scene = Scene.objects.get(study=study)
+    assert (scene.width, scene.height) == (640, 360)
 
 
 def _upload(name: str, data: bytes, content_type: str):
