@@ -23,7 +23,7 @@ from modeling.engine.io import read_linguistic, read_responses, write_engine_csv
 from modeling.engine.statuses import LINGUISTIC_STATUSES, Q1_ONLY_OPTIONS
 from modeling.models import ModelRun
 from studies.models import Monologue, Scene, SceneObject, Study, Utterance
-from studies.validators import SLUG_RE
+from studies.validators import SLUG_RE, field_problems
 
 SOURCES = ("gold", "mean")
 MAX_BOOTSTRAP = 20_000
@@ -254,15 +254,18 @@ def grid_scene_svg(labels: list[str], colours: list[str]) -> bytes:
     return "\n".join(parts).encode()
 
 
+def _lines(linguistic: pd.DataFrame) -> np.ndarray:
+    """Return the file line of every row (the reader's index, else counted after the header)."""
+    if linguistic.index.name == "line":
+        return linguistic.index.to_numpy()
+    return np.arange(len(linguistic)) + 2
+
+
 def _onehot_statuses(
     linguistic: pd.DataFrame, *, argmax: bool, source: str
 ) -> tuple[list[tuple[str, int, str, str]], list[str]]:
     """Return (gold rows, problems): one N/M/T per linguistic row."""
-    lines = (
-        linguistic.index.to_numpy()
-        if linguistic.index.name == "line"
-        else np.arange(len(linguistic)) + 2
-    )
+    lines = _lines(linguistic)
     values = linguistic[list(LINGUISTIC_STATUSES)].astype(float).to_numpy()
     rows, problems = [], []
     for line, record, probabilities in zip(
@@ -291,11 +294,7 @@ def _onehot_statuses(
 def _study_matching_problems(*, study: Study, linguistic: pd.DataFrame, source: str) -> list[str]:
     """Return where the data set's monologue, utterance and object ids do not fit the study."""
     problems = []
-    lines = (
-        linguistic.index.to_numpy()
-        if linguistic.index.name == "line"
-        else np.arange(len(linguistic)) + 2
-    )
+    lines = _lines(linguistic)
     lengths = {m.slug: m.utterances.count() for m in study.monologues.all()}
     objects = set(selectors.study_object_slugs(study=study))
     monologue = linguistic["monologue"].astype(str).str.strip().to_numpy()
@@ -339,16 +338,42 @@ def _study_matching_problems(*, study: Study, linguistic: pd.DataFrame, source: 
 
 
 def _id_problems(linguistic: pd.DataFrame, source: str) -> list[str]:
-    """Return the data set's ids that cannot be slugs of a new study."""
+    """Return the data set's ids that cannot name a new study's monologues and objects."""
     problems = []
-    for column in ("monologue", "object"):
-        for value in sorted(set(linguistic[column].astype(str).str.strip())):
-            if not SLUG_RE.match(value) or len(value) > 50:
+    fields = {
+        "monologue": [(Monologue, "slug"), (Monologue, "title")],
+        "object": [(SceneObject, "slug"), (SceneObject, "label")],
+    }
+    for column, targets in fields.items():
+        values = linguistic[column].astype(str).str.strip().to_numpy()
+        first_lines = {}
+        for line, value in zip(_lines(linguistic), values, strict=True):
+            first_lines.setdefault(value, line)
+        for value in sorted(first_lines):
+            where = f"{source}:{first_lines[value]}: {column} id {value!r}"
+            if not SLUG_RE.match(value):
                 problems.append(
-                    f"{source}:1: {column} id {value!r} cannot name a new study's {column}: "
-                    "use lower-case letters, digits, '-' and '_' (at most 50 characters)"
+                    f"{where} cannot name a new study's {column}: "
+                    "use lower-case letters, digits, '-' and '_'"
                 )
+                continue
+            stored = {"slug": value, "label": value, "title": _monologue_title(value)}
+            reasons = {
+                p for model, name in targets for p in field_problems(model, name, stored[name])
+            }
+            problems += [
+                f"{where} cannot name a new study's {column}: {reason}"
+                for reason in sorted(reasons)
+            ]
     return problems
+
+
+def _monologue_title(slug: str) -> str:
+    return f"Monologue {slug}"
+
+
+def _study_title(slug: str) -> str:
+    return f"Imported data set {slug}"
 
 
 def _study_create_for_data(*, slug: str, linguistic: pd.DataFrame) -> Study:
@@ -365,7 +390,7 @@ def _study_create_for_data(*, slug: str, linguistic: pd.DataFrame) -> Study:
     )
     study = Study.objects.create(
         slug=slug,
-        title=f"Imported data set {slug}",
+        title=_study_title(slug),
         description=(
             "Created by import_engine_data from a linguistic.csv and responses.csv: its "
             "monologues, utterances and objects are named by the data set's ids, the utterances "
@@ -389,7 +414,7 @@ def _study_create_for_data(*, slug: str, linguistic: pd.DataFrame) -> Study:
     )
     for order, slug_m in enumerate(monologues, start=1):
         monologue = Monologue.objects.create(
-            study=study, slug=slug_m, title=f"Monologue {slug_m}", order=order
+            study=study, slug=slug_m, title=_monologue_title(slug_m), order=order
         )
         Utterance.objects.bulk_create(
             Utterance(
@@ -439,6 +464,12 @@ def engine_data_import(
         raise ModelingError([f"no study {slug!r}; add --create to make one from the data set"])
     if create and not SLUG_RE.match(slug):
         raise ModelingError([f"{slug!r} is not a valid study slug"])
+    if create:
+        problems = field_problems(Study, "slug", slug) + field_problems(
+            Study, "title", _study_title(slug)
+        )
+        if problems:
+            raise ModelingError([f"study slug {slug!r}: {p}" for p in problems])
     gold_rows, problems = _onehot_statuses(linguistic, argmax=argmax, source=linguistic_source)
     if create:
         problems += _id_problems(linguistic, linguistic_source)

@@ -6,7 +6,8 @@ from django.core.exceptions import ValidationError
 from django.db.models import Model
 
 COLOUR_RE = re.compile(r"^#[0-9a-fA-F]{6}$")
-SLUG_RE = re.compile(r"^[a-z0-9]+(?:[-_][a-z0-9]+)*$")
+# \Z, not $: a slug followed by a newline must not match.
+SLUG_RE = re.compile(r"^[a-z0-9]+(?:[-_][a-z0-9]+)*\Z")
 
 
 def polygon_problems(polygon: object) -> list[str]:

@@ -271,3 +271,44 @@ def test_import_missing_file(tmp_path):
             str(tmp_path / "b.csv"),
             "--create",
         )
+
+
+@pytest.mark.django_db
+def test_import_holds_every_created_field_to_its_database_limit(tmp_path):
+    """Ids and the study slug are checked against the models' fields before anything is written."""
+    long_object, long_monologue = "o" * 51, "m" * 51
+    linguistic = _write(
+        tmp_path / "l.csv",
+        "monologue,utterance,object,N,M,T\n"
+        f"m1,1,a,1,0,0\nm1,1,{long_object},1,0,0\nm1,1,b\x00c,1,0,0\n"
+        f"{long_monologue},1,a,1,0,0\n{long_monologue},1,{long_object},1,0,0\n"
+        f"{long_monologue},1,b\x00c,1,0,0\n",
+    )
+    responses = _write(
+        tmp_path / "r.csv", "participant,monologue,prefix,q1,q2,attention_passed\np1,m1,1,,,true\n"
+    )
+    args = ["--linguistic", str(linguistic), "--responses", str(responses), "--create"]
+    with pytest.raises(CommandError) as caught:
+        _run("import_engine_data", "new", *args)
+    lines = str(caught.value).splitlines()
+    assert (
+        f"{linguistic}:3: object id {long_object!r} cannot name a new study's object: "
+        "Ensure this value has at most 50 characters (it has 51)."
+    ) in lines
+    assert (
+        f"{linguistic}:5: monologue id {long_monologue!r} cannot name a new study's monologue: "
+        "Ensure this value has at most 50 characters (it has 51)."
+    ) in lines
+    assert any(
+        line.startswith(f"{linguistic}:4: object id 'b\\x00c' cannot name") for line in lines
+    )
+    assert not Study.objects.exists()
+
+    with pytest.raises(CommandError) as caught:
+        _run("import_engine_data", "s" * 51, *args)
+    assert str(caught.value) == (
+        f"study slug {'s' * 51!r}: Ensure this value has at most 50 characters (it has 51)."
+    )
+    with pytest.raises(CommandError, match=r"'new\\n' is not a valid study slug"):
+        _run("import_engine_data", "new\n", *args)
+    assert not Study.objects.exists()
