@@ -5,8 +5,8 @@ from django.contrib import admin
 from django.utils.html import format_html, format_html_join
 from django.utils.safestring import SafeString
 
-from studies.audio import MAX_AUDIO_BYTES, AudioError, audio_duration
-from studies.images import MAX_IMAGE_BYTES, ImageError, image_check
+from studies.audio import AUDIO_TYPES, MAX_AUDIO_BYTES, AudioError, audio_duration
+from studies.images import IMAGE_TYPES, MAX_IMAGE_BYTES, ImageError, image_check
 from studies.models import DistractorScene, Monologue, Scene, SceneObject, Study, Utterance
 
 
@@ -59,6 +59,13 @@ def hotspot_preview(study: Study) -> SafeString | str:
     )
 
 
+IMAGE_HELP = (
+    f"{', '.join(sorted(IMAGE_TYPES))}; checked by content. An SVG may not hold script, event "
+    "handlers, foreignObject or references to other files."
+)
+AUDIO_HELP = f"{', '.join(sorted(AUDIO_TYPES))}; its duration must be readable."
+
+
 def _uploaded(field_file, limit: int) -> bytes | None:
     """Return at most limit + 1 bytes of a new upload, or None when the file is not new."""
     if not field_file or not hasattr(field_file, "content_type"):
@@ -86,6 +93,7 @@ class SceneForm(forms.ModelForm):
     class Meta:
         model = Scene
         fields = ("study", "image")
+        help_texts = {"image": IMAGE_HELP}
 
     def clean_image(self):
         image = self.cleaned_data["image"]
@@ -101,6 +109,7 @@ class DistractorForm(forms.ModelForm):
     class Meta:
         model = DistractorScene
         fields = ("study", "label", "image", "order")
+        help_texts = {"image": IMAGE_HELP}
 
     def clean_image(self):
         image = self.cleaned_data["image"]
@@ -114,6 +123,7 @@ class UtteranceForm(forms.ModelForm):
     class Meta:
         model = Utterance
         fields = ("monologue", "order", "text", "audio")
+        help_texts = {"audio": AUDIO_HELP}
 
     def clean_audio(self):
         audio = self.cleaned_data["audio"]
