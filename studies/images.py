@@ -106,6 +106,11 @@ def _svg_size(data: bytes, name: str) -> tuple[float, float]:
         raise ImageError(f"{name}: not a well-formed SVG ({error})") from None
     if root is None or root.tag != f"{{{SVG_NAMESPACE}}}svg":
         tag = root.tag.split("}")[-1] if root is not None else "nothing"
+        if tag == "svg":
+            raise ImageError(
+                f'{name}: the <svg> root lacks xmlns="{SVG_NAMESPACE}", so browsers would not '
+                "draw it"
+            )
         raise ImageError(f"{name}: the XML root is <{tag}>, not an SVG <svg> element")
     for element in root.iter():
         problem = _active_content(element)

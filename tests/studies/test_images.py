@@ -107,6 +107,7 @@ def test_svg_entities_are_not_expanded():
         (b"<html><script>alert(1)</script></html>", "x.html", "an image must be one of"),
         (b"<html></html>", "x.svg", "the XML root is <html>, not an SVG <svg> element"),
         (b"<svg", "x.svg", "not a well-formed SVG"),
+        (b'<svg width="4" height="4"/>', "x.svg", 'the <svg> root lacks xmlns="http://www.w3.org'),
         (svg(attributes=""), "x.svg", "neither width/height in px nor a viewBox"),
         (b"\x89PNG\r\n\x1a\n\x00", "x.png", "the file's content is not a PNG image"),
         (raster(10, 10, "JPEG"), "x.png", "the file's content is not a PNG image"),
