@@ -49,7 +49,10 @@ def test_anonymous_is_sent_to_login(demo, url):
 @pytest.mark.parametrize("url", RESEARCHER_PAGES)
 def test_annotator_cannot_open_researcher_pages(demo, url):
     response = client_for(demo["a1"]).get(url)
-    assert response.status_code == 302 and "/accounts/login/" in response["Location"]
+    assert (
+        response.status_code == 403
+        and "is for <strong>a researcher</strong>" in response.content.decode()
+    )
 
 
 @pytest.mark.parametrize("url", RESEARCHER_PAGES)
@@ -125,7 +128,7 @@ def test_adjudication_form_records_gold_and_rejects_bad_input(demo):
     assert Adjudication.objects.count() == 1
     assert (
         client_for(demo["a1"]).post("/annotate/ofai-tube/agreement/adjudicate/", item).status_code
-        == 302
+        == 403
     )
     assert Adjudication.objects.count() == 1
 

@@ -40,16 +40,15 @@ def _urls(run):
 
 @pytest.mark.django_db
 def test_pages_are_for_researchers_only(client, finished_run, annotator):
-    """Anonymous users and annotators are sent to the login page; researchers see the pages."""
+    """Anonymous users are sent to log in, annotators refused (403); researchers see the pages."""
     for url in _urls(finished_run):
         response = client.get(url)
         assert response.status_code == 302 and "/accounts/login/" in response["Location"], url
     client.force_login(annotator)
     for url in _urls(finished_run):
-        response = client.get(url)
-        assert response.status_code == 302 and "/accounts/login/" in response["Location"], url
+        assert client.get(url).status_code == 403, url
     client.force_login(UserFactory())
-    assert client.get(_urls(finished_run)[1]).status_code == 302
+    assert client.get(_urls(finished_run)[1]).status_code == 403
     client.force_login(finished_run.created_by)
     for url in _urls(finished_run):
         assert client.get(url).status_code == 200, url
@@ -60,7 +59,7 @@ def test_run_create_requires_researcher_and_csrf(client, imported_study, annotat
     url = reverse("modeling:run_create", args=[imported_study.slug])
     data = RUN_FORM
     client.force_login(annotator)
-    assert client.post(url, data).status_code == 302
+    assert client.post(url, data).status_code == 403
     assert not ModelRun.objects.exists()
     from django.test import Client
 
