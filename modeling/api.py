@@ -12,6 +12,7 @@ from rest_framework.views import APIView
 from modeling import selectors
 from modeling.services import ModelingError, engine_observe
 from studies.authentication import RoleTokenAuthentication
+from studies.roles import IsResearcherOrRobot
 
 REQUEST_EXAMPLE = {
     "run": 1,
@@ -63,6 +64,7 @@ class ObserveApi(APIView):
 
     # Token first: its WWW-Authenticate header makes a missing credential a 401, not a 403.
     authentication_classes = [RobotTokenAuthentication, SessionAuthentication]
+    permission_classes = [IsResearcherOrRobot]
 
     class InputSerializer(serializers.Serializer):
         run = serializers.IntegerField(help_text="Id of a finished model run.")
@@ -102,7 +104,8 @@ class ObserveApi(APIView):
             "status (I in focus, A activated, F familiar) and the Givenness-Hierarchy referring "
             "form it licenses. Nothing is stored, so the robot keeps the beliefs and sends "
             "them with the next utterance. Machine clients authenticate with a DRF token "
-            "(`Authorization: Token <key>`), which researchers create in the admin."
+            "(`Authorization: Token <key>`) of a robot account or a researcher, which "
+            "researchers create on their Tokens page (/tokens/)."
         ),
         request=InputSerializer,
         responses={

@@ -9,6 +9,7 @@ from rest_framework.authtoken.models import Token
 from annotator.selectors import agreement_summary, linguistic_table
 from modeling.models import ModelRun
 from studies.models import SceneObject, Study
+from studies.roles import role_flags_sql
 from survey.selectors import responses_table
 
 
@@ -70,13 +71,14 @@ def token_with_robot_run(*, key: str, run: object) -> Token | None:
         if look_up_run
         else "NULL AS run_table, NULL AS run_objects"
     )
+    flags, flag_params = role_flags_sql("u")  # the observe permission's roles, in the same row
     found = list(
         User.objects.raw(
-            f"SELECT u.*, {run_columns} FROM {quote(tokens)} t "
+            f"SELECT u.*, {flags}, {run_columns} FROM {quote(tokens)} t "
             f"JOIN {quote(users)} u ON u.{quote('id')} = t.{quote('user_id')} "
             f"LEFT JOIN {quote(runs)} r ON r.{quote('id')} = %s AND r.{quote('status')} = %s "
             f"WHERE t.{quote('key')} = %s",
-            [run if look_up_run else None, ModelRun.Status.FINISHED, key],
+            [*flag_params, run if look_up_run else None, ModelRun.Status.FINISHED, key],
         )
     )
     if not found:
