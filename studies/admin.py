@@ -158,3 +158,7 @@ class MonologueAdmin(admin.ModelAdmin):
 class DistractorSceneAdmin(admin.ModelAdmin):
     list_display = ("label", "study", "order")
     list_filter = ("study",)
+
+
+# The API-token admin, restricted, in a module of its own.
+from studies import token_admin  # noqa: E402, F401

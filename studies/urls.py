@@ -1,9 +1,9 @@
-"""URL routes of the staff home page and authentication."""
+"""URL routes of the staff home page, authentication and the API-token page."""
 
 from django.contrib.auth import views as auth_views
 from django.urls import path
 
-from studies import views
+from studies import token_views, views
 
 urlpatterns = [
     path("", views.home, name="home"),
@@ -13,4 +13,8 @@ urlpatterns = [
         name="login",
     ),
     path("accounts/logout/", auth_views.LogoutView.as_view(), name="logout"),
+    path("tokens/", token_views.token_list, name="tokens"),
+    path("tokens/robots/", token_views.robot_new, name="robot-new"),
+    path("tokens/<int:user_id>/new/", token_views.token_new, name="token-new"),
+    path("tokens/<int:user_id>/revoke/", token_views.token_revoke, name="token-revoke"),
 ]
