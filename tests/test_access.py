@@ -1,64 +1,440 @@
-"""Every researcher-only page refuses anonymous users and annotators, across the apps."""
+"""Who may open what: every URL the resolver knows, answered for every role as its rule says.
+
+The table RULES names every URL of the project. A URL without a rule fails
+test_every_url_has_an_access_rule: add one (an access profile below, the method to call it with,
+and which statuses count as "let through"), so nobody's new page is open by accident.
+"""
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 import pytest
-from django.urls import reverse
+from django.contrib.auth.models import Group, User
+from django.test import Client
+from django.urls import URLPattern, URLResolver, get_resolver, resolve, reverse
+from rest_framework.authtoken.models import Token
 
+from annotator.models import Mention
 from modeling.models import ModelRun
+from studies.roles import ROBOT
+from studies.tokens import robot_create
+from survey.models import Participant
+from survey.views import step_url
 from tests.factories import AnnotatorFactory, ResearcherFactory, UserFactory
 
 pytestmark = pytest.mark.django_db
 
+# The roles a request can come with.
+ANONYMOUS, NO_ROLE, ANNOTATOR, RESEARCHER, ROBOT_TOKEN, SUPERUSER = (
+    "anonymous",
+    "no-role",
+    "annotator",
+    "researcher",
+    "robot-token",
+    "superuser",
+)
+ROLES = (ANONYMOUS, NO_ROLE, ANNOTATOR, RESEARCHER, ROBOT_TOKEN, SUPERUSER)
 
-def researcher_pages(study) -> list[str]:
-    """Return the URL of every page and download that only researchers may open."""
-    run = ModelRun.objects.filter(study=study).first()
-    slug = study.slug
-    urls = [
-        reverse("admin:studies_study_change", args=[study.pk]),
-        reverse("annotator:agreement", args=[slug]),
-        reverse("annotator:manage", args=[slug]),
-        reverse("annotator:export-annotations", args=[slug]),
-        reverse("annotator:export-linguistic", args=[slug]),
-        reverse("annotator:export-agreement", args=[slug]),
-        reverse("survey:dashboard", args=[slug]),
-        reverse("survey:test-run", args=[slug]),
-        *(
-            reverse("survey:export", args=[slug, kind])
-            for kind in ("participants", "events", "responses")
-        ),
-        reverse("modeling:study", args=[slug]),
-        reverse("modeling:compare", args=[slug]),
-        reverse("modeling:report", args=[slug, run.pk]),
-        reverse("modeling:download", args=[slug, run.pk]),
-        reverse("modeling:evaluation", args=[slug, run.pk]),
-        reverse("modeling:model", args=[slug, run.pk]),
-        reverse("modeling:table", args=[slug, run.pk, "accuracy"]),
-        reverse("modeling:figure", args=[slug, run.pk, "accuracy", "svg"]),
+# The classes of answer.
+OK = "let through"  # the view answered: a status of the rule's `ok`
+LOGIN = "sent to log in"  # 302 to the login page
+REFUSED = "refused with the 403 page"  # names who is signed in and the role the page needs
+FORBIDDEN = "403"  # any 403 (the admin's own refusals, DRF's JSON)
+UNAUTHENTICATED = "401"  # DRF: no credential, with a WWW-Authenticate header
+ADMIN_LOGIN = "sent to the admin's log-in"
+
+# Access profiles: the class of answer each role gets.
+PUBLIC = dict.fromkeys(ROLES, OK)
+SIGNED_IN = {**dict.fromkeys(ROLES, OK), ANONYMOUS: LOGIN, ROBOT_TOKEN: LOGIN}
+RESEARCHER_PAGE = {
+    ANONYMOUS: LOGIN,
+    NO_ROLE: REFUSED,
+    ANNOTATOR: REFUSED,
+    RESEARCHER: OK,
+    ROBOT_TOKEN: LOGIN,  # pages take no token: a robot is anonymous there
+    SUPERUSER: OK,
+}
+ANNOTATOR_PAGE = {**RESEARCHER_PAGE, ANNOTATOR: OK, RESEARCHER: REFUSED}
+RESEARCHER_API = {
+    ANONYMOUS: FORBIDDEN,  # session authentication comes first: DRF answers 403, not 401
+    NO_ROLE: FORBIDDEN,
+    ANNOTATOR: FORBIDDEN,
+    RESEARCHER: OK,
+    ROBOT_TOKEN: FORBIDDEN,
+    SUPERUSER: OK,
+}
+ANNOTATOR_API = {**RESEARCHER_API, ANNOTATOR: OK, RESEARCHER: FORBIDDEN}
+ENGINE_API = {
+    ANONYMOUS: UNAUTHENTICATED,
+    NO_ROLE: FORBIDDEN,
+    ANNOTATOR: FORBIDDEN,
+    RESEARCHER: OK,
+    ROBOT_TOKEN: OK,
+    SUPERUSER: OK,
+}
+STAFF_ADMIN = {
+    ANONYMOUS: ADMIN_LOGIN,
+    NO_ROLE: ADMIN_LOGIN,
+    ANNOTATOR: ADMIN_LOGIN,
+    RESEARCHER: OK,
+    ROBOT_TOKEN: ADMIN_LOGIN,
+    SUPERUSER: OK,
+}
+# A single token's admin pages would print its key: nobody gets them, superusers included.
+TOKEN_ADMIN_OBJECT = {**STAFF_ADMIN, RESEARCHER: FORBIDDEN, SUPERUSER: FORBIDDEN}
+
+
+@dataclass(frozen=True)
+class Rule:
+    """How to call a URL and what each role gets."""
+
+    access: dict[str, str]
+    method: str = "get"
+    ok: tuple[int, ...] = (200,)
+    # URL parameter -> key of the samples (parameters not named here use their own name).
+    params: dict[str, str] = field(default_factory=dict)
+    # The body of a post, from the samples; None for an empty form.
+    data: Callable[[dict], dict] | None = None
+    # Whether an OK answer may redirect to the login page (logging out does).
+    may_lead_to_login: bool = False
+
+
+# Participant pages are public by design: the participant token in the URL is the credential.
+PARTICIPANT_PAGE = Rule(PUBLIC, ok=(200, 302))
+# Login redirects a signed-in user home; 302 is the answer a form post gets when it worked.
+FORM_POST = (200, 302, 400)
+API_ANSWERS = (200, 201, 204, 400, 404)
+
+RULES: dict[str, Rule] = {
+    # studies
+    "home": Rule(SIGNED_IN),
+    "login": Rule(PUBLIC, ok=(200, 302)),
+    "logout": Rule(PUBLIC, method="post", ok=(302,), may_lead_to_login=True),
+    "tokens": Rule(RESEARCHER_PAGE),
+    "robot-new": Rule(RESEARCHER_PAGE, method="post", ok=(400,)),  # no name given
+    "token-new": Rule(RESEARCHER_PAGE, method="post", params={"user_id": "robot_id"}),
+    "token-revoke": Rule(RESEARCHER_PAGE, method="post", ok=(302,), params={"user_id": "robot_id"}),
+    "media": Rule(PUBLIC),
+    "schema": Rule(PUBLIC),
+    "api-docs": Rule(PUBLIC),
+    # modeling
+    "modeling:observe": Rule(
+        ENGINE_API, method="post", data=lambda samples: {"run": samples["run"], "utterance": {}}
+    ),
+    "modeling:study": Rule(RESEARCHER_PAGE),
+    "modeling:run_create": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
+    "modeling:compare": Rule(RESEARCHER_PAGE),
+    "modeling:report": Rule(RESEARCHER_PAGE, params={"pk": "run"}),
+    "modeling:download": Rule(RESEARCHER_PAGE, params={"pk": "run"}),
+    "modeling:figure": Rule(RESEARCHER_PAGE, params={"pk": "run"}),
+    "modeling:table": Rule(RESEARCHER_PAGE, params={"pk": "run"}),
+    "modeling:evaluation": Rule(RESEARCHER_PAGE, params={"pk": "run"}),
+    "modeling:model": Rule(RESEARCHER_PAGE, params={"pk": "run"}),
+    # annotator pages
+    "annotator:progress": Rule(ANNOTATOR_PAGE),
+    "annotator:annotate": Rule(ANNOTATOR_PAGE),
+    "annotator:agreement": Rule(RESEARCHER_PAGE),
+    "annotator:adjudicate": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
+    "annotator:accept-majority": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
+    "annotator:manage": Rule(RESEARCHER_PAGE),
+    "annotator:assignments": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
+    "annotator:reopen": Rule(RESEARCHER_PAGE, method="post", ok=(*FORM_POST, 404)),
+    "annotator:export-annotations": Rule(RESEARCHER_PAGE),
+    "annotator:export-linguistic": Rule(RESEARCHER_PAGE),
+    "annotator:export-agreement": Rule(RESEARCHER_PAGE),
+    # annotator API
+    "annotator:api-mention-create": Rule(ANNOTATOR_API, method="post", ok=API_ANSWERS),
+    "annotator:api-mention": Rule(
+        ANNOTATOR_API, method="patch", ok=API_ANSWERS, params={"pk": "mention"}
+    ),
+    "annotator:api-monologue-mentions": Rule(
+        ANNOTATOR_API, ok=API_ANSWERS, params={"pk": "monologue_id"}
+    ),
+    "annotator:api-undo": Rule(
+        ANNOTATOR_API, method="post", ok=API_ANSWERS, params={"pk": "monologue_id"}
+    ),
+    "annotator:api-redo": Rule(
+        ANNOTATOR_API, method="post", ok=API_ANSWERS, params={"pk": "monologue_id"}
+    ),
+    "annotator:api-checks": Rule(ANNOTATOR_API, ok=API_ANSWERS, params={"pk": "monologue_id"}),
+    "annotator:api-submit": Rule(
+        ANNOTATOR_API, method="post", ok=API_ANSWERS, params={"pk": "monologue_id"}
+    ),
+    "annotator:api-adjudicate": Rule(RESEARCHER_API, method="post", ok=API_ANSWERS),
+    "annotator:api-agreement": Rule(RESEARCHER_API),
+    # survey: participant pages
+    "survey:entry": PARTICIPANT_PAGE,
+    "survey:consent": Rule(PUBLIC, method="post", ok=FORM_POST),
+    "survey:audio-check": PARTICIPANT_PAGE,
+    "survey:memorise": PARTICIPANT_PAGE,
+    "survey:listen": PARTICIPANT_PAGE,
+    "survey:question": PARTICIPANT_PAGE,
+    "survey:attention": PARTICIPANT_PAGE,
+    "survey:demographics": PARTICIPANT_PAGE,
+    "survey:finish": PARTICIPANT_PAGE,
+    "survey:events": Rule(PUBLIC, method="post", ok=(200, 400, 404, 409)),
+    # survey: researcher pages
+    "survey:dashboard": Rule(RESEARCHER_PAGE),
+    "survey:test-run": Rule(RESEARCHER_PAGE, ok=(302,)),  # starts a flagged participation
+    "survey:export": Rule(RESEARCHER_PAGE),
+    # The token admin, explicitly: its list (without keys) for staff, no page of one token.
+    "admin:authtoken_tokenproxy_changelist": Rule(STAFF_ADMIN),
+    "admin:authtoken_tokenproxy_add": Rule(TOKEN_ADMIN_OBJECT),
+    "admin:authtoken_tokenproxy_change": Rule(
+        TOKEN_ADMIN_OBJECT, params={"object_id": "robot_with_key"}
+    ),
+    "admin:authtoken_tokenproxy_delete": Rule(
+        TOKEN_ADMIN_OBJECT, params={"object_id": "robot_with_key"}
+    ),
+    "admin:authtoken_tokenproxy_history": Rule(
+        TOKEN_ADMIN_OBJECT, params={"object_id": "robot_with_key"}
+    ),
+}
+# Every other admin URL: staff only (researchers are staff), the admin's own log-in for the rest;
+# requested for the index and each model's list. Researchers hold no permission on auth's models.
+ADMIN_NAMESPACE = "admin"
+ADMIN_RULE = Rule(STAFF_ADMIN, ok=(200, 403))
+
+
+def url_patterns() -> list[tuple[str | None, str | None, URLPattern]]:
+    """Return every URL pattern of the resolver with its namespaced name and its namespace."""
+
+    def walk(patterns, namespace):
+        for pattern in patterns:
+            if isinstance(pattern, URLResolver):
+                inner = pattern.namespace
+                yield from walk(
+                    pattern.url_patterns,
+                    f"{namespace}:{inner}" if namespace and inner else inner or namespace,
+                )
+            elif isinstance(pattern, URLPattern):
+                name = pattern.name and (
+                    f"{namespace}:{pattern.name}" if namespace else pattern.name
+                )
+                yield name, namespace, pattern
+
+    return list(walk(get_resolver().url_patterns, None))
+
+
+def test_every_url_has_an_access_rule():
+    missing = [
+        name or str(pattern.pattern)
+        for name, namespace, pattern in url_patterns()
+        if namespace != ADMIN_NAMESPACE and name not in RULES
     ]
-    return urls
+    assert not missing, (
+        f"No access rule for {missing}: add each URL's name to RULES in tests/test_access.py "
+        "with its access profile (who may open it), or name the URL first."
+    )
+    known = {name for name, _, _ in url_patterns()}
+    assert not set(RULES) - known, f"RULES names URLs that no longer exist: {set(RULES) - known}"
 
 
-def test_anonymous_users_are_sent_to_log_in(client, seeded_demo):
-    for url in researcher_pages(seeded_demo):
-        response = client.get(url)
-        assert response.status_code == 302, url
-        assert "login" in response["Location"], url
+@pytest.fixture
+def matrix_world(seeded_demo):
+    """Return the demo study with one account per role and a sample for every URL parameter."""
+    study = seeded_demo
+    annotator = User.objects.get(username="annotator1")  # a demo annotator with mentions
+    mention = Mention.objects.filter(annotator=annotator).select_related("utterance").first()
+    monologue = mention.utterance.monologue
+    run = ModelRun.objects.filter(study=study, status=ModelRun.Status.FINISHED).first()
+    robot, robot_key = robot_create(name="matrix-robot")
+    target, _ = robot_create(name="matrix-target")  # the robot whose key the token pages change
+    participant = Participant.objects.filter(study=study).first()
+    samples = {
+        "slug": study.slug,
+        "monologue": monologue.slug,
+        "monologue_id": monologue.pk,
+        "mention": mention.pk,
+        "run": run.pk,
+        "pk": run.pk,
+        # As the participant's pages sign it (the signature is the participant's credential).
+        "token": resolve(step_url(participant)).kwargs["token"],
+        "which": "q1",
+        "kind": "participants",
+        "name": "accuracy",
+        "fmt": "svg",
+        "robot_id": target.pk,
+        "robot_with_key": robot.pk,  # whose token nothing in the matrix changes
+        "path": study.scene.image.name,
+    }
+    users = {
+        NO_ROLE: UserFactory(),
+        ANNOTATOR: annotator,
+        RESEARCHER: ResearcherFactory(),
+        SUPERUSER: UserFactory(is_superuser=True, is_staff=True),
+    }
+    return {"samples": samples, "users": users, "robot_key": robot_key, "run": run}
 
 
-@pytest.mark.parametrize("make_user", [AnnotatorFactory, UserFactory], ids=["annotator", "no-role"])
-def test_annotators_and_role_less_users_are_refused(client, seeded_demo, make_user):
-    client.force_login(make_user())
-    for url in researcher_pages(seeded_demo):
-        response = client.get(url)
-        assert response.status_code in (302, 403, 404), (url, response.status_code)
-        if response.status_code == 302:
-            assert "login" in response["Location"], url
+def client_for(role: str, world: dict) -> Client:
+    if role == ROBOT_TOKEN:
+        return Client(HTTP_AUTHORIZATION=f"Token {world['robot_key']}")
+    client = Client()
+    if role in world["users"]:
+        client.force_login(world["users"][role])
+    return client
 
 
-def test_researchers_open_every_page(client, seeded_demo):
-    client.force_login(ResearcherFactory())
-    for url in researcher_pages(seeded_demo):
-        response = client.get(url)
-        assert response.status_code in (200, 302), (url, response.status_code)
-        if response.status_code == 302:  # the test-run link starts a flagged participation
-            assert "/s/" in response["Location"], url
+def requests_to_make(world: dict) -> list[tuple[str, str, Rule]]:
+    """Return (name, URL, rule) of every URL to request: all but the admin's, and admin lists."""
+    samples = world["samples"]
+    made = []
+    for name, namespace, pattern in url_patterns():
+        if name in RULES:
+            rule = RULES[name]
+        elif namespace == ADMIN_NAMESPACE and name and name.endswith(("_changelist", ":index")):
+            rule = ADMIN_RULE
+        else:
+            continue
+        keys = pattern.pattern.regex.groupindex
+        kwargs = {key: samples[rule.params.get(key, key)] for key in keys}
+        made.append((name, reverse(name, kwargs=kwargs), rule))
+    return made
+
+
+def answer_class(response, rule: Rule) -> str:
+    """Return the class of answer response belongs to, or a description of what it is."""
+    status = response.status_code
+    location = response.get("Location", "")
+    if status in rule.ok and status != 302:
+        return OK
+    if status == 302 and location.startswith(reverse("admin:login")):
+        return ADMIN_LOGIN
+    if status == 302 and location.startswith(reverse("login")) and not rule.may_lead_to_login:
+        return LOGIN
+    if status == 401:
+        return UNAUTHENTICATED
+    if status == 403:
+        page = response.content.decode()
+        if "This page is not open to your account" in page and "is for <strong>" in page:
+            return REFUSED
+        return FORBIDDEN
+    if status in rule.ok:
+        return OK
+    return f"status {status} {location}".strip()
+
+
+def test_every_url_answers_each_role_as_its_rule_says(matrix_world):
+    world = matrix_world
+    wrong = []
+    for role in ROLES:
+        for name, url, rule in requests_to_make(world):
+            client = client_for(role, world)
+            call = getattr(client, rule.method)
+            response = (
+                call(url, rule.data(world["samples"]), content_type="application/json")
+                if rule.data is not None
+                else call(url)
+            )
+            expected = rule.access[role]
+            got = answer_class(response, rule)
+            if got != expected:
+                wrong.append(f"{role} {rule.method.upper()} {url} ({name}): {got}, not {expected}")
+            if got == REFUSED:
+                page = response.content.decode()
+                user = world["users"][role]
+                assert f"signed in as <strong>{user.username}</strong>" in page, url
+                assert 'href="/"' in page and "Log out" in page, url
+    assert not wrong, "\n".join(wrong)
+
+
+# Item 7: a signed-in user without the role gets a 403 page, never a redirect loop.
+
+
+@pytest.mark.parametrize(
+    ("make_user", "url_name", "needed", "held"),
+    [
+        (AnnotatorFactory, "survey:dashboard", "a researcher", "an annotator"),
+        (ResearcherFactory, "annotator:progress", "an annotator", "a researcher"),
+        (UserFactory, "modeling:study", "a researcher", "an account without a role"),
+    ],
+    ids=["annotator-on-researcher-page", "researcher-on-annotator-page", "role-less"],
+)
+def test_a_signed_in_user_without_the_role_gets_a_page_saying_why(
+    client, demo_study, make_user, url_name, needed, held
+):
+    user = make_user()
+    client.force_login(user)
+    response = client.get(reverse(url_name, args=[demo_study.slug]), follow=True)
+    assert response.redirect_chain == []  # no detour through the login page and back
+    assert response.status_code == 403
+    page = response.content.decode()
+    assert f"You are signed in as <strong>{user.username}</strong>, {held}." in page
+    assert f"The page you asked for is for <strong>{needed}</strong>." in page
+    assert '<a href="/">Back to the home page</a>' in page
+    assert 'action="/accounts/logout/"' in page
+
+
+def test_anonymous_users_are_still_sent_to_log_in_and_come_back(client, demo_study):
+    url = reverse("survey:dashboard", args=[demo_study.slug])
+    response = client.get(url)
+    assert response.status_code == 302
+    assert response["Location"] == f"{reverse('login')}?next={url}"
+
+
+# Item 6: the engine's observe step, for researchers and robot accounts only.
+
+
+def observe(client: Client, run: ModelRun):
+    return client.post(
+        reverse("modeling:observe"),
+        {"run": run.pk, "utterance": {}},
+        content_type="application/json",
+    )
+
+
+@pytest.fixture
+def finished_demo_run(seeded_demo):
+    return ModelRun.objects.filter(study=seeded_demo, status=ModelRun.Status.FINISHED).first()
+
+
+@pytest.mark.parametrize(
+    ("make_user", "status"),
+    [(UserFactory, 403), (AnnotatorFactory, 403), (ResearcherFactory, 200)],
+    ids=["no-role", "annotator", "researcher"],
+)
+@pytest.mark.parametrize("credential", ["session", "token"])
+def test_observe_takes_researchers_only_among_people(
+    finished_demo_run, make_user, status, credential
+):
+    user = make_user()
+    if credential == "token":
+        client = Client(HTTP_AUTHORIZATION=f"Token {Token.objects.create(user=user).key}")
+    else:
+        client = Client()
+        client.force_login(user)
+    response = observe(client, finished_demo_run)
+    assert response.status_code == status, response.content
+    if status == 403:
+        assert response.json() == {
+            "detail": "Only researchers and robot accounts may call the engine."
+        }
+    else:
+        assert set(response.json()) == {"run", "beliefs", "status", "referring_form"}
+
+
+def test_observe_takes_a_robot_accounts_token_and_refuses_anonymous_calls(finished_demo_run):
+    _, key = robot_create(name="tube-robot")
+    response = observe(Client(HTTP_AUTHORIZATION=f"Token {key}"), finished_demo_run)
+    assert response.status_code == 200, response.content
+    anonymous = observe(Client(), finished_demo_run)
+    assert anonymous.status_code == 401
+    assert anonymous.json() == {"detail": "Authentication credentials were not provided."}
+
+
+def test_a_robot_token_opens_nothing_but_observe(finished_demo_run, seeded_demo):
+    _, key = robot_create(name="tube-robot")
+    client = Client(HTTP_AUTHORIZATION=f"Token {key}")
+    agreement = client.get(reverse("annotator:api-agreement", args=[seeded_demo.slug]))
+    assert agreement.status_code == 403
+    assert agreement.json() == {"detail": "Only researchers can do this."}
+    assert client.get(reverse("tokens")).status_code == 302  # a page: the token means nothing
+
+
+def test_a_robot_account_has_no_password_and_the_robot_role_only():
+    robot, _ = robot_create(name="tube-robot")
+    assert not robot.has_usable_password()
+    assert list(robot.groups.values_list("name", flat=True)) == [ROBOT]
+    assert not robot.is_staff and not robot.is_superuser
+    assert Group.objects.filter(name=ROBOT).exists()  # made by a migration, not by the service
