@@ -127,15 +127,6 @@ researcher_required = role_required(RESEARCHER)
 annotator_required = role_required(ANNOTATOR)
 
 
-class IsResearcher(BasePermission):
-    """Let researchers (and superusers) call an endpoint."""
-
-    message = "Only researchers can do this."
-
-    def has_permission(self, request, view) -> bool:
-        return is_researcher(request.user)
-
-
 class IsResearcherOrRobot(BasePermission):
     """Let researchers and robot accounts call an endpoint (the engine's observe step)."""
 
@@ -146,7 +137,8 @@ class IsResearcherOrRobot(BasePermission):
 
 
 # Apps whose every permission the researcher group holds, so researchers can run studies in the
-# admin (material, settings, API tokens) without being superusers.
+# admin (material, settings, the list of API tokens, which shows no key) without being
+# superusers.
 RESEARCHER_APPS = ("studies", "annotator", "survey", "modeling", "authtoken")
 
 
