@@ -27,14 +27,14 @@ def _page(
     """Render the token page, with a key just made (shown in this one answer only)."""
     context = {
         "holders": tokens.token_holders_for(researcher=request.user),
+        "others": tokens.others_tokens_for(researcher=request.user),
         "form": form or RobotForm(),
         "new_key": new_key,
     }
     return render(request, "studies/tokens.html", context, status=status)
 
 
-def _manageable_or_404(request: HttpRequest, user_id: int):
-    user = tokens.manageable_user(researcher=request.user, user_id=user_id)
+def _or_404(user):
     if user is None:  # another person's account: its token is none of this page's business
         raise Http404("No such robot account.")
     return user
@@ -68,7 +68,7 @@ def robot_new(request: HttpRequest) -> HttpResponse:
 @require_POST
 def token_new(request: HttpRequest, user_id: int) -> HttpResponse:
     """Give the researcher or a robot a new key (the old one stops working) and show it once."""
-    user = _manageable_or_404(request, user_id)
+    user = _or_404(tokens.manageable_user(researcher=request.user, user_id=user_id))
     return _page(request, new_key={"user": user, "key": tokens.token_rotate(user=user)})
 
 
@@ -76,8 +76,8 @@ def token_new(request: HttpRequest, user_id: int) -> HttpResponse:
 @researcher_required
 @require_POST
 def token_revoke(request: HttpRequest, user_id: int) -> HttpResponse:
-    """Delete the key of the researcher or a robot."""
-    user = _manageable_or_404(request, user_id)
+    """Delete the key of the researcher or a robot (a superuser: anybody's)."""
+    user = _or_404(tokens.revocable_user(researcher=request.user, user_id=user_id))
     if tokens.token_revoke(user=user):
         messages.success(request, f"The key of {user.get_username()} was revoked.")
     return redirect("tokens")

@@ -58,11 +58,39 @@ def _holder(user: AbstractBaseUser, *, is_robot: bool) -> TokenHolder:
     )
 
 
+def others_tokens_for(*, researcher: AbstractBaseUser) -> list[TokenHolder]:
+    """Return the tokens of people other than researcher, for a superuser to revoke; else none.
+
+    Keys a person was given before researchers lost the right to mint them can be revoked
+    this way; nobody makes a new key for another person.
+    """
+    if not researcher.is_superuser:
+        return []
+    robots = robot_accounts().values("pk")
+    people = (
+        get_user_model()
+        .objects.filter(auth_token__isnull=False)
+        .exclude(pk=researcher.pk)
+        .exclude(pk__in=robots)
+        .select_related("auth_token")
+        .order_by("username")
+    )
+    return [_holder(person, is_robot=False) for person in people]
+
+
 def manageable_user(*, researcher: AbstractBaseUser, user_id: int) -> AbstractBaseUser | None:
     """Return account user_id if researcher may manage its token (their own or a robot's)."""
     if user_id == researcher.pk:
         return get_user_model().objects.get(pk=researcher.pk)
     return robot_accounts().filter(pk=user_id).first()
+
+
+def revocable_user(*, researcher: AbstractBaseUser, user_id: int) -> AbstractBaseUser | None:
+    """Return account user_id if researcher may revoke its token (any account, for a superuser)."""
+    user = manageable_user(researcher=researcher, user_id=user_id)
+    if user is None and researcher.is_superuser:
+        user = get_user_model().objects.filter(pk=user_id).first()
+    return user
 
 
 @transaction.atomic

@@ -139,3 +139,22 @@ def test_no_admin_page_shows_a_single_token(client, researcher, people, who, pag
     )
     assert adding.status_code == 403
     assert Token.objects.get(user=others["annotator"]).key == keys["annotator"]
+
+
+def test_a_superuser_revokes_a_key_a_person_still_holds_but_makes_none(client, people):
+    others, keys = people
+    client.force_login(others["boss"])
+    page = client.get(reverse("tokens")).content.decode()
+    assert "Other people's keys" in page
+    for name in ("annotator", "colleague"):
+        assert f"<code>{keys[name][:6]}…</code>" in page and keys[name] not in page
+    annotator = others["annotator"]
+    assert client.post(reverse("token-new", args=[annotator.pk])).status_code == 404
+    assert Token.objects.get(user=annotator).key == keys["annotator"]
+    response = client.post(reverse("token-revoke", args=[annotator.pk]), follow=True)
+    assert f"The key of {annotator.username} was revoked." in response.content.decode()
+    assert not Token.objects.filter(user=annotator).exists()
+
+
+def test_a_researcher_sees_no_other_peoples_keys_section(signed_in, people):
+    assert "Other people" not in signed_in.get(reverse("tokens")).content.decode()
