@@ -7,11 +7,12 @@ and which statuses count as "let through"), so nobody's new page is open by acci
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from types import ModuleType
 
 import pytest
 from django.contrib.auth.models import Group, User
 from django.test import Client
-from django.urls import URLPattern, URLResolver, get_resolver, resolve, reverse
+from django.urls import URLPattern, URLResolver, get_resolver, path, resolve, reverse
 from rest_framework.authtoken.models import Token
 
 from annotator.models import Mention
@@ -196,7 +197,7 @@ ADMIN_NAMESPACE = "admin"
 ADMIN_RULE = Rule(STAFF_ADMIN, ok=(200, 403))
 
 
-def url_patterns() -> list[tuple[str | None, str | None, URLPattern]]:
+def url_patterns(urlconf=None) -> list[tuple[str | None, str | None, URLPattern]]:
     """Return every URL pattern of the resolver with its namespaced name and its namespace."""
 
     def walk(patterns, namespace):
@@ -213,21 +214,39 @@ def url_patterns() -> list[tuple[str | None, str | None, URLPattern]]:
                 )
                 yield name, namespace, pattern
 
-    return list(walk(get_resolver().url_patterns, None))
+    return list(walk(get_resolver(urlconf).url_patterns, None))
+
+
+def urls_without_a_rule(urlconf=None) -> list[str]:
+    """Return the name (or route, if unnamed) of every URL outside the admin without a rule."""
+    return [
+        name or str(pattern.pattern)
+        for name, namespace, pattern in url_patterns(urlconf)
+        if namespace != ADMIN_NAMESPACE and name not in RULES
+    ]
 
 
 def test_every_url_has_an_access_rule():
-    missing = [
-        name or str(pattern.pattern)
-        for name, namespace, pattern in url_patterns()
-        if namespace != ADMIN_NAMESPACE and name not in RULES
-    ]
+    missing = urls_without_a_rule()
     assert not missing, (
         f"No access rule for {missing}: add each URL's name to RULES in tests/test_access.py "
         "with its access profile (who may open it), or name the URL first."
     )
     known = {name for name, _, _ in url_patterns()}
     assert not set(RULES) - known, f"RULES names URLs that no longer exist: {set(RULES) - known}"
+
+
+def test_a_new_url_without_a_rule_is_found():
+    def page(request):
+        raise AssertionError("never called")
+
+    urlconf = ModuleType("urls_with_two_more")
+    urlconf.urlpatterns = [
+        *get_resolver().url_patterns,
+        path("lockout/", page, name="lockout"),
+        path("unnamed/", page),
+    ]
+    assert urls_without_a_rule(urlconf) == ["lockout", "unnamed/"]
 
 
 @pytest.fixture
