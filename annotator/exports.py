@@ -1,10 +1,10 @@
 """The annotator app's exports: annotations.csv, linguistic.csv and the agreement JSON."""
 
-import csv
 import json
 from typing import Any, TextIO
 
 from annotator import selectors
+from modeling.engine.cells import frame_csv, write_rows
 from studies.models import Study
 
 ANNOTATION_COLUMNS = [
@@ -21,12 +21,15 @@ LINGUISTIC_COLUMNS = ["monologue", "utterance", "object", "N", "M", "T"]
 
 
 def write_annotations_csv(*, study: Study, out: TextIO) -> int:
-    """Write one row per submitted mention (objects joined by ';'); return the row count."""
-    writer = csv.writer(out)
-    writer.writerow(ANNOTATION_COLUMNS)
+    """Write one row per submitted mention (objects joined by ';'); return the row count.
+
+    Text cells that a spreadsheet would run (a span such as "=cmd") are neutralised.
+    """
     rows = selectors.annotation_rows(study=study)
-    for row in rows:
-        writer.writerow(
+    return write_rows(
+        out,
+        ANNOTATION_COLUMNS,
+        (
             [
                 row["monologue"],
                 row["utterance"],
@@ -37,16 +40,15 @@ def write_annotations_csv(*, study: Study, out: TextIO) -> int:
                 ";".join(row["objects"]),
                 "true" if row["topic"] else "false",
             ]
-        )
-    return len(rows)
+            for row in rows
+        ),
+    )
 
 
 def write_linguistic_csv(*, study: Study, out: TextIO, source: str = "mean") -> int:
     """Write the engine's linguistic.csv of study; return the row count."""
     table = selectors.linguistic_table(study=study, source=source)
-    table.to_csv(
-        out, index=False, columns=LINGUISTIC_COLUMNS, float_format="%.10g", lineterminator="\n"
-    )
+    frame_csv(table[LINGUISTIC_COLUMNS], out, float_format="%.10g", lineterminator="\n")
     return len(table)
 
 

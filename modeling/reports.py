@@ -10,6 +10,7 @@ from django.template.loader import render_to_string
 from django.utils.safestring import mark_safe
 
 from modeling import figures
+from modeling.engine.cells import frame_csv
 from modeling.engine.filter import INFORMED_PRIOR, UNIFORM_PRIOR, CognitiveStatusFilter
 from modeling.engine.fsm import fsm_table
 from modeling.engine.io import predictions_frame, table_frame
@@ -361,7 +362,7 @@ def csv_table(evaluation: dict, name: str) -> str:
         )
     else:
         raise LookupError(f"unknown table {name!r}")
-    return frame.to_csv(index=False)
+    return frame_csv(frame)
 
 
 def model_dict(run: ModelRun, prior: str = "uniform") -> dict:

@@ -16,6 +16,7 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from modeling.engine.cells import frame_csv  # noqa: E402
 from modeling.engine.linguistic import linguistic_from_mentions  # noqa: E402
 from modeling.engine.simulate import simulate_responses  # noqa: E402
 
@@ -68,7 +69,7 @@ def demo_crowd() -> tuple[pd.DataFrame, int]:
 def main() -> None:
     crowd, seed = demo_crowd()
     crowd["attention_passed"] = crowd["attention_passed"].map({True: "true", False: "false"})
-    crowd.to_csv(OUT, index=False)
+    OUT.write_text(frame_csv(crowd), encoding="utf-8", newline="")
     print(f"Wrote {len(crowd)} simulated participants (seed {seed}, {EXCLUDED} excluded) to {OUT}.")
 
 

@@ -1,11 +1,11 @@
 """Demo survey data: the engine's simulated crowd of 160 (2 excluded) as real participant rows."""
 
-import csv
 from pathlib import Path
 from typing import TextIO
 
 from django.db import transaction
 
+from modeling.engine.cells import read_dicts
 from studies.models import Study
 from survey.models import Participant
 from survey.services import cells_sync, participants_import, survey_settings_ensure
@@ -16,7 +16,7 @@ DEMO_RESPONSES = Path(__file__).resolve().parent / "demo_responses.csv"
 def demo_rows() -> list[dict[str, str]]:
     """Return the committed simulated crowd (made by scripts/make_demo_responses.py)."""
     with DEMO_RESPONSES.open(newline="", encoding="utf-8") as stream:
-        return list(csv.DictReader(stream))
+        return read_dicts(stream)
 
 
 @transaction.atomic

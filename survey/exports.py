@@ -1,8 +1,8 @@
 """CSV exports of a study's survey data: wide per participant, long events, responses.csv."""
 
-import csv
 from typing import TextIO
 
+from modeling.engine.cells import write_rows
 from studies.models import Study
 from survey.selectors import (
     EVENT_COLUMNS,
@@ -29,7 +29,11 @@ def _cell(value) -> str | int | float:
 
 
 def write(*, kind: str, study: Study, stream: TextIO) -> int:
-    """Write the export kind of study as CSV to stream; return the number of rows."""
+    """Write the export kind of study as CSV to stream; return the number of rows.
+
+    Text cells a spreadsheet would run (a demographics answer or an imported id beginning with
+    "=", "+", "-", "@", tab or CR) get an apostrophe in front (modeling.engine.cells).
+    """
     if kind == "participants":
         columns, rows = WIDE_COLUMNS, participants_wide(study=study)
     elif kind == "events":
@@ -38,10 +42,9 @@ def write(*, kind: str, study: Study, stream: TextIO) -> int:
         columns, rows = RESPONSES_COLUMNS, responses_rows(study=study)
     else:
         raise ValueError(f"unknown export {kind!r}; choose one of {', '.join(KINDS)}")
-    writer = csv.writer(stream, lineterminator="\n")
-    writer.writerow(columns)
-    n = 0
-    for row in rows:
-        writer.writerow([_cell(row[column]) for column in columns])
-        n += 1
-    return n
+    return write_rows(
+        stream,
+        columns,
+        ([_cell(row[column]) for column in columns] for row in rows),
+        lineterminator="\n",
+    )

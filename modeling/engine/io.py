@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .cells import frame_csv, restore_frame
 from .inputs import (
     LINGUISTIC_COLUMNS,
     RESPONSES_COLUMNS,
@@ -38,7 +39,8 @@ def read_table(path: str | os.PathLike, required: Iterable[str] = ()) -> pd.Data
     """Read a CSV as text columns indexed by file line, raising InputError on malformed files.
 
     Blank lines are skipped; the index (named "line") keeps each row's line in the file, so
-    later problems can name it.
+    later problems can name it. A cell the writers neutralised for spreadsheets (an apostrophe
+    before a leading ``=``, ``+``, ``-``, ``@``, tab or CR) loses that one apostrophe.
     """
     name = str(path)
     try:
@@ -59,6 +61,10 @@ def read_table(path: str | os.PathLike, required: Iterable[str] = ()) -> pd.Data
         problems.append(f"{name}:2: no data rows")
     if problems:
         raise InputError(problems)
+    if "'" in text:
+        # Cells the engine's writer neutralised for spreadsheets (see cells.py) read back as
+        # they were; without an apostrophe in the file there is nothing to undo.
+        restore_frame(frame)
     return frame
 
 
@@ -208,9 +214,9 @@ def write_outputs(evaluation: dict, out_dir: str | os.PathLike) -> list[Path]:
     folder.mkdir(parents=True, exist_ok=True)
     contents = {
         "evaluation.json": json.dumps(evaluation, indent=1, allow_nan=False) + "\n",
-        "predictions.csv": predictions_frame(evaluation).to_csv(index=False),
-        "table.csv": table_frame(evaluation).to_csv(index=False),
-        "comparisons.csv": pd.DataFrame(evaluation["comparisons"]).to_csv(index=False),
+        "predictions.csv": frame_csv(predictions_frame(evaluation)),
+        "table.csv": frame_csv(table_frame(evaluation)),
+        "comparisons.csv": frame_csv(pd.DataFrame(evaluation["comparisons"])),
         "report.md": render_markdown(evaluation),
     }
     written = []
@@ -231,7 +237,11 @@ def _joined(value) -> str:
 def write_engine_csvs(
     linguistic: pd.DataFrame, responses: pd.DataFrame, out_dir: str | os.PathLike
 ) -> list[Path]:
-    """Write the two input tables as linguistic.csv and responses.csv in the canonical format."""
+    """Write the two input tables as linguistic.csv and responses.csv in the canonical format.
+
+    Text cells go through cells.neutralise, which read_table undoes, so ids such as ``=x`` or
+    ``-3`` survive a write and a read exactly.
+    """
     folder = Path(out_dir)
     folder.mkdir(parents=True, exist_ok=True)
     ling = linguistic[list(LINGUISTIC_COLUMNS)].copy()
@@ -241,6 +251,6 @@ def write_engine_csvs(
     passed = resp["attention_passed"].map(lambda v: str(v).strip().lower() in {"true", "1"})
     resp["attention_passed"] = np.where(passed, "true", "false")
     paths = [folder / "linguistic.csv", folder / "responses.csv"]
-    _atomic_write(paths[0], ling.to_csv(index=False))
-    _atomic_write(paths[1], resp.to_csv(index=False))
+    _atomic_write(paths[0], frame_csv(ling))
+    _atomic_write(paths[1], frame_csv(resp))
     return paths

@@ -1,9 +1,8 @@
 """Import participants from a responses.csv file into a study (flagged as imported)."""
 
-import csv
-
 from django.core.management.base import BaseCommand, CommandError
 
+from modeling.engine.cells import read_dicts
 from studies.models import Study
 from survey.services import ImportProblems, participants_import
 
@@ -24,7 +23,7 @@ class Command(BaseCommand):
             raise CommandError(f"No study with the slug {options['study']!r}.")
         try:
             with open(options["file"], newline="", encoding="utf-8") as stream:
-                rows = list(csv.DictReader(stream))
+                rows = read_dicts(stream)
         except OSError as error:
             raise CommandError(f"{options['file']}: {error.strerror}") from error
         try:
