@@ -23,20 +23,15 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-@contextlib.contextmanager
-def gunicorn(
+def gunicorn_start(
     env: dict,
     *,
+    port: int,
     workers: int,
-    threads: int = 4,
-    timeout: float = 600,
+    threads: int = 1,
     access_log: str | Path | None = None,
-):
-    """Run gunicorn on a free port of 127.0.0.1 and stop it on exit (or after timeout seconds).
-
-    With access_log, gunicorn writes "METHOD PATH STATUS MICROSECONDS" per request there.
-    """
-    port = free_port()
+) -> subprocess.Popen:
+    """Start gunicorn on 127.0.0.1:port in a session of its own; return once it accepts."""
     logging = (
         ["--access-logfile", str(access_log), "--access-logformat", ACCESS_LOG_FORMAT]
         if access_log
@@ -56,6 +51,37 @@ def gunicorn(
         with contextlib.suppress(OSError), socket.create_connection(("127.0.0.1", port), 0.2):
             break
         time.sleep(0.1)
+    return process
+
+
+def gunicorn_stop(process: subprocess.Popen) -> None:
+    """Stop the gunicorn started by gunicorn_start (its whole process group)."""
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(process.pid, signal.SIGTERM)
+    try:
+        process.wait(10)
+    except subprocess.TimeoutExpired:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGKILL)
+        process.wait(10)
+
+
+@contextlib.contextmanager
+def gunicorn(
+    env: dict,
+    *,
+    workers: int,
+    threads: int = 4,
+    timeout: float = 600,
+    access_log: str | Path | None = None,
+):
+    """Run gunicorn on a free port of 127.0.0.1 and stop it on exit (or after timeout seconds).
+
+    With access_log, gunicorn writes "METHOD PATH STATUS MICROSECONDS" per request there.
+    """
+    process = gunicorn_start(
+        env, port=(port := free_port()), workers=workers, threads=threads, access_log=access_log
+    )
     # A hard stop even if the benchmark hangs.
     signal.signal(signal.SIGALRM, lambda *_: os.killpg(process.pid, signal.SIGTERM))
     signal.alarm(int(timeout))
@@ -63,12 +89,26 @@ def gunicorn(
         yield port
     finally:
         signal.alarm(0)
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(process.pid, signal.SIGTERM)
-        try:
-            process.wait(10)
-        except subprocess.TimeoutExpired:
-            os.killpg(process.pid, signal.SIGKILL)
+        gunicorn_stop(process)
+
+
+def server_env(database_url: str, **extra: str) -> dict:
+    """Return the environment of a benchmark's gunicorn: DEBUG off, plain HTTP on loopback."""
+    return {
+        **os.environ,
+        "DATABASE_URL": database_url,
+        "DJANGO_SETTINGS_MODULE": "bench_settings",
+        "PYTHONPATH": os.pathsep.join([str(ROOT), str(ROOT / "benchmarks")]),
+        "DEBUG": "0",
+        "SECRET_KEY": "benchmark-only-secret-key-not-for-any-deployment-0123456789",
+        "ALLOWED_HOSTS": "127.0.0.1",
+        "SECURE_SSL_REDIRECT": "0",
+        "SESSION_COOKIE_SECURE": "0",
+        "CSRF_COOKIE_SECURE": "0",
+        "SECURE_HSTS_SECONDS": "0",
+        "CONN_MAX_AGE": "60",
+        **extra,
+    }
 
 
 def server_times(
