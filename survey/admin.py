@@ -46,6 +46,7 @@ class SurveySettingsAdmin(admin.ModelAdmin):
                     "prolific_completion_url",
                     "prolific_code_valid",
                     "prolific_code_excluded",
+                    "prolific_code_technical",
                     "mturk_mode",
                 ]
             },

@@ -126,6 +126,13 @@ class AttentionForm(forms.Form):
     )
 
 
+class TechnicalProblemForm(forms.Form):
+    """The listen page's way out: the utterance that failed and the page's clock."""
+
+    utterance = forms.IntegerField(min_value=1, required=False)
+    t = forms.FloatField(min_value=0, max_value=24 * 3600 * 1000, required=False)
+
+
 class DemographicsForm(forms.Form):
     age = forms.IntegerField(
         min_value=18,

@@ -55,6 +55,11 @@ class SurveySettings(models.Model):
     prolific_code_excluded = models.CharField(
         max_length=40, blank=True, help_text="Given to participants who failed the attention check."
     )
+    prolific_code_technical = models.CharField(
+        max_length=40,
+        blank=True,
+        help_text="Given to participants whose audio could not be played (a technical problem).",
+    )
     mturk_mode = models.CharField(
         max_length=10, choices=MTurkMode.choices, default=MTurkMode.SANDBOX
     )
@@ -130,9 +135,12 @@ class State(models.TextChoices):
     ATTENTION = "attention", "Attention check"
     DEMOGRAPHICS = "demographics", "Demographics"
     COMPLETED = "completed", "Completed"
+    TECHNICAL_PROBLEM = "technical_problem", "Technical problem"
 
 
 UNASSIGNED_STATES = (State.CONSENT, State.AUDIO_CHECK)
+# The participation is over: the participant holds no reservation and has nothing left to do.
+FINISHED_STATES = (State.COMPLETED, State.TECHNICAL_PROBLEM)
 
 
 class Participant(models.Model):
@@ -174,6 +182,11 @@ class Participant(models.Model):
     is_simulated = models.BooleanField(default=False)
     is_imported = models.BooleanField(default=False)
     completion_code = models.CharField(max_length=20, null=True, blank=True, unique=True)
+    prolific_code = models.CharField(
+        max_length=40,
+        blank=True,
+        help_text="The study's Prolific completion code this participant was sent back with.",
+    )
     age = models.PositiveIntegerField(null=True, blank=True)
     gender = models.CharField(max_length=20, choices=Gender.choices, blank=True)
     native_language = models.CharField(max_length=100, blank=True)
@@ -206,6 +219,10 @@ class Participant(models.Model):
                 condition=~Q(state=State.COMPLETED)
                 | (Q(completion_code__isnull=False) & Q(attention_passed__isnull=False)),
                 name="participant_completed_has_code",
+            ),
+            models.CheckConstraint(
+                condition=~Q(state=State.TECHNICAL_PROBLEM) | Q(completion_code__isnull=False),
+                name="participant_technical_problem_has_code",
             ),
         ]
         indexes = [models.Index(fields=["study", "state"]), models.Index(fields=["worker_id"])]
@@ -249,6 +266,7 @@ class Event(models.Model):
         SELECT = "select", "Object selected"
         UNSELECT = "unselect", "Object unselected"
         ERROR = "error", "Audio error"
+        TECHNICAL = "technical", "Left after a technical problem"
 
     participant = models.ForeignKey(Participant, on_delete=models.CASCADE, related_name="events")
     step = models.CharField(max_length=20)

@@ -11,6 +11,7 @@ from django.utils import timezone
 
 from studies.models import SceneObject, Study, Utterance
 from survey.models import (
+    FINISHED_STATES,
     Answer,
     Cell,
     DeclineCount,
@@ -78,6 +79,23 @@ def survey_settings_for(*, study: Study) -> SurveySettings:
         return SurveySettings(study=study)
 
 
+def prolific_codes_missing(*, settings: SurveySettings) -> bool:
+    """Return whether the study has no Prolific completion code, so Prolific entries are refused."""
+    return not settings.prolific_code_valid
+
+
+def prolific_warnings(*, settings: SurveySettings) -> list[str]:
+    """Return what the researcher must know about the study's Prolific set-up (empty when none)."""
+    if prolific_codes_missing(settings=settings):
+        return ["Prolific participants are refused: this study has no Prolific completion codes."]
+    if not settings.prolific_code_technical:
+        return [
+            'This study has no Prolific "technical problem" code: Prolific participants whose '
+            "audio cannot be played are asked to return the study on Prolific."
+        ]
+    return []
+
+
 def study_for_participants(*, slug: str) -> Study | None:
     """Return the study slug with its scene, settings and readiness in one query, or None."""
     return (
@@ -130,12 +148,15 @@ def participant_label(participant: Participant) -> str:
 
 
 def cell_table(*, study: Study, now: datetime | None = None) -> list[dict[str, Any]]:
-    """Return per active cell: target, valid, excluded, in progress, expired (no test runs)."""
+    """Return per active cell: target, valid, excluded, in progress, expired, technical problems.
+
+    Test runs are never counted; a technical problem is neither in progress nor expired.
+    """
     now = now or timezone.now()
     settings = survey_settings_for(study=study)
     counted = Q(participants__is_test=False)
     completed = counted & Q(participants__state=State.COMPLETED)
-    open_ = counted & ~Q(participants__state=State.COMPLETED)
+    open_ = counted & ~Q(participants__state__in=FINISHED_STATES)
     cells = (
         Cell.objects.filter(study=study, active=True)
         .select_related("monologue")
@@ -148,6 +169,9 @@ def cell_table(*, study: Study, now: datetime | None = None) -> list[dict[str, A
                 "participants", filter=open_ & Q(participants__reserved_until__gt=now)
             ),
             expired=Count("participants", filter=open_ & Q(participants__reserved_until__lte=now)),
+            technical=Count(
+                "participants", filter=counted & Q(participants__state=State.TECHNICAL_PROBLEM)
+            ),
         )
     )
     return [
@@ -159,6 +183,7 @@ def cell_table(*, study: Study, now: datetime | None = None) -> list[dict[str, A
             "excluded": cell.excluded,
             "in_progress": cell.in_progress,
             "expired": cell.expired,
+            "technical": cell.technical,
             "missing": max(0, settings.target_per_cell - cell.valid),
         }
         for cell in cells
@@ -171,7 +196,7 @@ def dashboard(*, study: Study, now: datetime | None = None) -> dict[str, Any]:
     cells = cell_table(study=study, now=now)
     totals = {
         key: sum(row[key] for row in cells)
-        for key in ("target", "valid", "excluded", "in_progress", "expired", "missing")
+        for key in ("target", "valid", "excluded", "in_progress", "expired", "technical", "missing")
     }
     people = Participant.objects.filter(study=study)
     declines = DeclineCount.objects.filter(study=study).values_list("count", flat=True).first()
@@ -183,6 +208,11 @@ def dashboard(*, study: Study, now: datetime | None = None) -> dict[str, Any]:
     if failed_attention:
         exclusion_reasons.append(
             ("Failed the attention check (scene not recognised)", failed_attention)
+        )
+    technical = people.filter(is_test=False, state=State.TECHNICAL_PROBLEM).count()
+    if technical:
+        exclusion_reasons.append(
+            ("Technical problem (the recording could not be played)", technical)
         )
     test_runs = people.filter(is_test=True).count()
     if test_runs:
@@ -197,6 +227,7 @@ def dashboard(*, study: Study, now: datetime | None = None) -> dict[str, Any]:
         "imported": people.filter(is_imported=True).count(),
         "recent": recent,
         "exclusion_reasons": exclusion_reasons,
+        "warnings": prolific_warnings(settings=survey_settings_for(study=study)),
         "now": now,
     }
 

@@ -16,6 +16,7 @@ from django.utils import timezone
 from studies.models import Study
 from survey.audio import audio_duration
 from survey.models import (
+    FINISHED_STATES,
     Answer,
     Cell,
     DeclineCount,
@@ -26,7 +27,7 @@ from survey.models import (
     State,
     SurveySettings,
 )
-from survey.selectors import survey_settings_for
+from survey.selectors import prolific_codes_missing, survey_settings_for
 
 AUDIO_CHECK_WORDS = ("apple", "river", "candle", "window")
 MAX_AUDIO_CHECK_ATTEMPTS = 5
@@ -36,6 +37,8 @@ MAX_EVENTS_PER_PARTICIPANT = 5000
 CLOCK_TOLERANCE_SECONDS = 1.0
 # Audio decoders and players differ by a few per cent in speed and in where they start.
 LISTEN_FRACTION = 0.9
+# All a Prolific participant sees when the study cannot send them back with a code.
+PROLIFIC_NOT_SET_UP = "This study is not set up yet."
 
 
 class StepError(Exception):
@@ -209,9 +212,20 @@ def _create(*, study: Study, entry: Entry, token: str) -> Participant:
         return existing
 
 
+def _refuse_unready(*, study: Study, entry: Entry) -> None:
+    """Refuse a Prolific newcomer whom the study could not send back with a completion code."""
+    if entry.platform == Participant.Platform.PROLIFIC and prolific_codes_missing(
+        settings=survey_settings_for(study=study)
+    ):
+        raise Refused(PROLIFIC_NOT_SET_UP)
+
+
 def entry_check(*, study: Study, entry: Entry) -> Participant | None:
     """Return the worker's unfinished participation, None for a newcomer; raise Refused for a repeat."""
-    return _refuse_repeat(study=study, entry=entry)
+    existing = _refuse_repeat(study=study, entry=entry)
+    if existing is None:
+        _refuse_unready(study=study, entry=entry)
+    return existing
 
 
 @transaction.atomic
@@ -220,6 +234,7 @@ def participant_join(*, study: Study, entry: Entry, token: str) -> Participant:
     existing = _refuse_repeat(study=study, entry=entry)
     if existing is not None:
         return existing
+    _refuse_unready(study=study, entry=entry)
     if not hasattr(study, "scene"):
         raise StepError("This study is not open yet. Please try again later.")
     participant = _create(study=study, entry=entry, token=token)
@@ -315,7 +330,7 @@ def cell_loads(*, study: Study, now: datetime) -> dict[int, int]:
     """Return per cell id the valid completions plus live reservations that balance counts."""
     counted = Participant.objects.filter(study=study, is_test=False, cell__isnull=False).filter(
         Q(state=State.COMPLETED, attention_passed=True)
-        | (~Q(state=State.COMPLETED) & Q(reserved_until__gt=now))
+        | (~Q(state__in=FINISHED_STATES) & Q(reserved_until__gt=now))
     )
     return dict(counted.values("cell").annotate(n=Count("pk")).values_list("cell", "n"))
 
@@ -348,6 +363,40 @@ def participant_listened(*, participant: Participant) -> None:
     if _seconds_since(participant.step_started_at, now) + CLOCK_TOLERANCE_SECONDS < needed:
         raise StepError("The recording has not finished yet; please listen to it to the end.")
     _advance(participant, expected=State.LISTEN, to=State.QUESTIONS, now=now)
+
+
+@transaction.atomic
+def participant_technical_problem(
+    *, participant: Participant, utterance: int | None = None, client_ms: float = 0.0
+) -> Participant:
+    """End a participation whose audio cannot be played, free its reservation and log it.
+
+    Only the listen step can be left this way. The participant is never counted; they get a
+    completion code of their own, and on Prolific the study's technical-problem code.
+    """
+    _expect(participant, State.LISTEN)
+    prefix = participant.cell.prefix
+    if utterance is not None and not 1 <= utterance <= prefix:
+        raise StepError(f"The utterance must be between 1 and {prefix}.")
+    now = _now()
+    _advance(
+        participant,
+        expected=State.LISTEN,
+        to=State.TECHNICAL_PROBLEM,
+        reserved_until=None,
+        completion_code=_completion_code(),
+        prolific_code=_prolific_code(participant, _settings_of(participant.study), technical=True),
+        now=now,
+    )
+    Event.objects.create(
+        participant=participant,
+        step=State.LISTEN,
+        kind=Event.Kind.TECHNICAL,
+        utterance=utterance,
+        client_ms=client_ms,
+        server_at=now,
+    )
+    return participant
 
 
 def question_sequence(participant: Participant) -> tuple[str, str]:
@@ -484,11 +533,27 @@ def _completion_code() -> str:
             return code
 
 
+def _prolific_code(
+    participant: Participant, settings: SurveySettings, *, technical: bool = False
+) -> str:
+    """Return the study's Prolific code for how the participation ended ('' off Prolific)."""
+    if participant.platform != Participant.Platform.PROLIFIC:
+        return ""
+    if technical:
+        return settings.prolific_code_technical
+    if participant.attention_passed:
+        return settings.prolific_code_valid
+    return settings.prolific_code_excluded or settings.prolific_code_valid
+
+
 @transaction.atomic
 def participant_demographics(
     *, participant: Participant, age: int, gender: str, native_language: str
 ) -> Participant:
-    """Store the demographics and complete the participation with a unique completion code."""
+    """Store the demographics and complete the participation with a unique completion code.
+
+    A Prolific participant's code for Prolific is stored too, so every later visit shows it.
+    """
     _expect(participant, State.DEMOGRAPHICS)
     problems = []
     if not 18 <= age <= 100:
@@ -508,6 +573,7 @@ def participant_demographics(
         gender=gender,
         native_language=native_language.strip(),
         completion_code=_completion_code(),
+        prolific_code=_prolific_code(participant, _settings_of(participant.study)),
         completed_at=now,
         now=now,
     )

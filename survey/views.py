@@ -21,6 +21,7 @@ from survey.forms import (
     ConsentForm,
     DemographicsForm,
     EntryError,
+    TechnicalProblemForm,
     entry_from_query,
     entry_sign,
     entry_unsign,
@@ -54,10 +55,13 @@ from survey.services import (
     participant_listened,
     participant_memorised,
     participant_seed,
+    participant_technical_problem,
     question_sequence,
 )
 
 COOKIE_MAX_AGE = 30 * 24 * 3600
+# How long the player waits for a recording that buffers or stalls before calling it a failure.
+AUDIO_STALL_SECONDS = 15
 STATE_ORDER = list(State.values)
 MTURK_SUBMIT = {
     SurveySettings.MTurkMode.SANDBOX: "https://workersandbox.mturk.com/mturk/externalSubmit",
@@ -90,6 +94,7 @@ def step_url(participant: Participant) -> str:
         State.ATTENTION: "survey:attention",
         State.DEMOGRAPHICS: "survey:demographics",
         State.COMPLETED: "survey:finish",
+        State.TECHNICAL_PROBLEM: "survey:problem-end",
     }
     if participant.state == State.QUESTIONS:
         return reverse("survey:question", args=[*args, current_question(participant)])
@@ -317,6 +322,7 @@ def listen(request: HttpRequest, participant: Participant) -> HttpResponse:
     cell = participant.cell
     utterances = cell.monologue.utterances.filter(order__lte=cell.prefix).order_by("order")
     audio = [{"utterance": u.order, "url": u.audio.url if u.audio else ""} for u in utterances]
+    args = [participant.study.slug, token_sign(participant.token)]
     return render(
         request,
         "survey/listen.html",
@@ -324,11 +330,29 @@ def listen(request: HttpRequest, participant: Participant) -> HttpResponse:
             **_scene_context(participant),
             "audio": audio,
             "replay_policy": settings.replay_policy,
-            "events_url": reverse(
-                "survey:events", args=[participant.study.slug, token_sign(participant.token)]
-            ),
+            "stall_seconds": AUDIO_STALL_SECONDS,
+            "events_url": reverse("survey:events", args=args),
+            "problem_url": reverse("survey:technical-problem", args=args),
         },
     )
+
+
+@require_POST
+@participant_step(State.LISTEN)
+def technical_problem(request: HttpRequest, participant: Participant) -> HttpResponse:
+    """End the participation when the recording cannot be played; Prolific gets its code."""
+    form = TechnicalProblemForm(request.POST)
+    if not form.is_valid():
+        return step_error(request, participant, "The report could not be read.")
+    participant_technical_problem(
+        participant=participant,
+        utterance=form.cleaned_data["utterance"],
+        client_ms=form.cleaned_data["t"] or 0.0,
+    )
+    target = prolific_url(participant, survey_settings_for(study=participant.study))
+    if target:
+        return HttpResponseRedirect(target)
+    return redirect(step_url(participant))
 
 
 @require_http_methods(["GET", "POST"])
@@ -429,37 +453,39 @@ def demographics(request: HttpRequest, participant: Participant) -> HttpResponse
 
 
 def prolific_url(participant: Participant, settings: SurveySettings) -> str:
-    """Return the Prolific completion URL with the valid or the excluded code ('' if unset)."""
-    code = (
-        settings.prolific_code_valid
-        if participant.attention_passed
-        else (settings.prolific_code_excluded or settings.prolific_code_valid)
-    )
-    if not code:
+    """Return the Prolific completion URL with the participant's stored code ('' without one)."""
+    if participant.platform != Participant.Platform.PROLIFIC or not participant.prolific_code:
         return ""
     joiner = "&" if "?" in settings.prolific_completion_url else "?"
-    return f"{settings.prolific_completion_url}{joiner}cc={code}"
+    return f"{settings.prolific_completion_url}{joiner}cc={participant.prolific_code}"
+
+
+def _end_context(participant: Participant) -> dict:
+    """Return what the finish and technical-problem pages show: the code and the way back."""
+    settings = survey_settings_for(study=participant.study)
+    return {
+        "participant": participant,
+        "study": participant.study,
+        "prolific": participant.platform == Participant.Platform.PROLIFIC,
+        "prolific_url": prolific_url(participant, settings),
+        "mturk_submit": MTURK_SUBMIT[settings.mturk_mode]
+        if participant.platform == Participant.Platform.MTURK
+        else "",
+    }
 
 
 @require_GET
 @participant_step(State.COMPLETED)
 def finish(request: HttpRequest, participant: Participant) -> HttpResponse:
     """Show the completion code, the way back to Prolific, or the MTurk submit form."""
-    settings = survey_settings_for(study=participant.study)
-    return render(
-        request,
-        "survey/finish.html",
-        {
-            "participant": participant,
-            "study": participant.study,
-            "prolific_url": prolific_url(participant, settings)
-            if participant.platform == Participant.Platform.PROLIFIC
-            else "",
-            "mturk_submit": MTURK_SUBMIT[settings.mturk_mode]
-            if participant.platform == Participant.Platform.MTURK
-            else "",
-        },
-    )
+    return render(request, "survey/finish.html", _end_context(participant))
+
+
+@require_GET
+@participant_step(State.TECHNICAL_PROBLEM)
+def problem_end(request: HttpRequest, participant: Participant) -> HttpResponse:
+    """Show the end of a participation stopped by a technical problem, and the way back."""
+    return render(request, "survey/technical_problem.html", _end_context(participant))
 
 
 @require_POST

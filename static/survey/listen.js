@@ -1,4 +1,6 @@
 // Play the prefix's utterances in sequence from a user gesture, without seeking, and log it.
+// A recording that fails or stalls is reported with a retry; after a second failure the
+// participant may end the study, which the server records as a technical problem.
 
 import { EventLog } from "./events.js";
 
@@ -7,21 +9,36 @@ const playButton = player.querySelector("[data-play]");
 const status = player.querySelector("[data-player-status]");
 const progress = player.querySelector("[data-player-progress]");
 const continueButton = document.querySelector("[data-continue]");
+const problem = document.querySelector("[data-problem]");
+const problemMessage = problem.querySelector("[data-problem-message]");
+const retryButton = problem.querySelector("[data-retry]");
+const exitForm = problem.querySelector("[data-problem-exit]");
 const tracks = JSON.parse(document.getElementById("survey-audio").textContent);
 const replay = player.dataset.replay;
+const stallMs = Number(player.dataset.stallSeconds) * 1000;
 const log = new EventLog(player.dataset.eventsUrl);
+
+const FIRST_FAILURE =
+  "The recording could not be played. Check that you are online and that your sound is on, " +
+  "then press Try again.";
+const NEXT_FAILURE =
+  "The recording could still not be played. You can try once more, or end the study here: " +
+  "the next page tells you what happens then.";
 
 let index = 0;
 let audio = null;
 let playing = false;
 let runs = 0;
+let failures = 0;
 let segmentStart = null;
 let hiddenAt = null;
+let watchdog = null;
+let sent = Promise.resolve();
 
-function playedSeconds() {
-  if (segmentStart === null || !audio) return 0;
-  const seconds = Math.max(0, audio.currentTime - segmentStart);
-  segmentStart = audio.currentTime;
+function playedSeconds(clip) {
+  if (segmentStart === null || !clip) return 0;
+  const seconds = Math.max(0, clip.currentTime - segmentStart);
+  segmentStart = clip.currentTime;
   return Math.round(seconds * 1000) / 1000;
 }
 
@@ -29,6 +46,11 @@ function mayReplay() {
   if (replay === "unlimited") return true;
   if (replay === "once") return runs < 2;
   return false;
+}
+
+function disarm() {
+  window.clearTimeout(watchdog);
+  watchdog = null;
 }
 
 function finishRun() {
@@ -45,20 +67,74 @@ function finishRun() {
   log.flush();
 }
 
+function fail(track) {
+  // The clip is dropped first, so its late events (a rejected play(), a pause) are ignored.
+  const clip = audio;
+  audio = null;
+  disarm();
+  playing = false;
+  failures += 1;
+  if (clip) {
+    const seconds = playedSeconds(clip);
+    if (seconds > 0) log.add("pause", { utterance: track.utterance, value: seconds });
+    clip.pause();
+  }
+  log.add("error", { utterance: track.utterance });
+  sent = log.flush();
+  playButton.disabled = true;
+  status.textContent = `Stopped at part ${index + 1} of ${tracks.length}.`;
+  problemMessage.textContent = failures > 1 ? NEXT_FAILURE : FIRST_FAILURE;
+  problem.hidden = false;
+  retryButton.disabled = false;
+  exitForm.hidden = failures < 2;
+  retryButton.focus();
+}
+
+function arm(clip, track) {
+  // A clip that waits for data longer than stallMs has failed.
+  if (watchdog !== null) return;
+  watchdog = window.setTimeout(() => {
+    if (audio === clip) fail(track);
+  }, stallMs);
+}
+
+function start(clip, track) {
+  disarm();
+  arm(clip, track);
+  clip.play().catch(() => {
+    if (audio === clip) fail(track);
+  });
+}
+
 function playTrack(i) {
   index = i;
   const track = tracks[i];
-  audio = new Audio(track.url);
-  audio.preload = "auto";
+  const clip = new Audio(track.url);
+  audio = clip;
+  clip.preload = "auto";
   segmentStart = 0;
-  audio.addEventListener("play", () => {
-    log.add("play", { utterance: track.utterance });
+  let position = 0;
+  // Events of a clip given up after a failure are ignored.
+  const on = (name, handler) =>
+    clip.addEventListener(name, () => {
+      if (audio === clip) handler();
+    });
+  on("play", () => log.add("play", { utterance: track.utterance }));
+  on("playing", disarm);
+  on("timeupdate", () => {
+    // Only a moving position proves the clip plays: "stalled" may come while the buffer lasts.
+    if (clip.currentTime > position) disarm();
+    position = clip.currentTime;
   });
-  audio.addEventListener("pause", () => {
-    if (!audio.ended) log.add("pause", { utterance: track.utterance, value: playedSeconds() });
+  on("waiting", () => arm(clip, track));
+  on("stalled", () => arm(clip, track));
+  on("pause", () => {
+    disarm();
+    if (!clip.ended) log.add("pause", { utterance: track.utterance, value: playedSeconds(clip) });
   });
-  audio.addEventListener("ended", () => {
-    log.add("ended", { utterance: track.utterance, value: playedSeconds() });
+  on("ended", () => {
+    disarm();
+    log.add("ended", { utterance: track.utterance, value: playedSeconds(clip) });
     progress.value = i + 1;
     if (i + 1 < tracks.length) {
       playTrack(i + 1);
@@ -66,18 +142,9 @@ function playTrack(i) {
       finishRun();
     }
   });
-  audio.addEventListener("error", () => {
-    log.add("error", { utterance: track.utterance });
-    status.textContent = "The recording could not be played. Please reload the page.";
-    playing = false;
-    playButton.disabled = false;
-  });
+  on("error", () => fail(track));
   status.textContent = `Playing part ${i + 1} of ${tracks.length}…`;
-  audio.play().catch(() => {
-    playing = false;
-    playButton.disabled = false;
-    status.textContent = "Press Play to start the recording.";
-  });
+  start(clip, track);
 }
 
 playButton.addEventListener("click", () => {
@@ -86,7 +153,8 @@ playButton.addEventListener("click", () => {
     // Resume after the browser paused the clip (a phone call, a background tab).
     playing = true;
     playButton.disabled = true;
-    audio.play();
+    status.textContent = `Playing part ${index + 1} of ${tracks.length}…`;
+    start(audio, tracks[index]);
     return;
   }
   playing = true;
@@ -94,6 +162,25 @@ playButton.addEventListener("click", () => {
   playButton.disabled = true;
   progress.value = 0;
   playTrack(0);
+});
+
+retryButton.addEventListener("click", () => {
+  if (playing) return;
+  // The failed part starts again from its beginning; the parts before it were heard.
+  playing = true;
+  problem.hidden = true;
+  retryButton.disabled = true;
+  playTrack(index);
+});
+
+exitForm.addEventListener("submit", (event) => {
+  event.preventDefault();
+  if (exitForm.dataset.sending) return;
+  exitForm.dataset.sending = "true";
+  exitForm.elements.utterance.value = tracks.length ? tracks[index].utterance : "";
+  exitForm.elements.t.value = Math.round(performance.now());
+  // The failures reach the event log before the participation ends and stops taking events.
+  sent.then(() => log.flush()).then(() => exitForm.submit());
 });
 
 document.addEventListener("visibilitychange", () => {

@@ -85,6 +85,13 @@ def test_prolific_participant_runs_the_whole_study_and_returns(page, demo_study)
     played = sum(e.value for e in Event.objects.filter(participant=participant, kind="ended"))
     assert played == pytest.approx(participant.cell.audio_seconds, abs=0.5)
 
+    # The return path: a new tab on the study link shows the finish page with the same code.
+    back = page.context.new_page()
+    back.goto(f"/s/{demo_study.slug}/?PROLIFIC_PID=browserpid&STUDY_ID=s1&SESSION_ID=x1")
+    back.wait_for_url(re.compile(r"/finish/$"))
+    assert back.locator("[data-completion-code]").inner_text() == "CVALID1"
+    assert back.locator("[data-prolific]").get_attribute("href").endswith("cc=CVALID1")
+
 
 def test_keyboard_only_run_on_a_phone_shows_the_code(page, demo_study):
     SurveySettingsFactory(study=demo_study, memorise_seconds=1, none_option=True)
@@ -175,3 +182,89 @@ def test_sound_check_and_one_replay(page, demo_study):
     page.wait_for_url(re.compile(r"/question/"))
     plays = Event.objects.filter(participant=participant, kind="play").count()
     assert plays == 2
+
+
+AUDIO = re.compile(r".*\.(ogg|mp3|m4a|wav|webm)(\?.*)?$")
+
+
+def to_listen(page, study, query: str = "") -> None:
+    page.goto(f"/s/{study.slug}/{query}")
+    page.get_by_role("button", name="I agree").click()
+    page.wait_for_url(re.compile(r"/memorise/$"))
+    page.wait_for_selector("[data-countdown]:enabled")
+    page.click("[data-countdown]")
+    page.wait_for_url(re.compile(r"/listen/$"))
+
+
+def test_audio_that_cannot_play_offers_a_retry_then_a_way_out(page, demo_study):
+    SurveySettingsFactory(study=demo_study, memorise_seconds=1)
+    only_cell(demo_study, "m1", 2)
+    page.route(AUDIO, lambda route: route.abort())
+    to_listen(page, demo_study)
+    problem = page.locator("[data-problem]")
+    status = page.locator("[data-player-status]")
+    page.get_by_role("button", name="Play").click()
+    page.wait_for_selector("[data-problem]:visible")
+    assert "could not be played" in problem.inner_text()
+    assert page.get_by_role("button", name="Try again").is_visible()
+    assert not page.locator("[data-problem-exit]").is_visible()  # no way out after one failure
+    # The message stays: no idle prompt replaces it, and Continue stays shut.
+    page.wait_for_timeout(500)
+    assert "could not be played" in problem.inner_text()
+    assert "Press Play" not in status.inner_text()
+    assert page.locator("[data-continue]").is_disabled()
+
+    page.get_by_role("button", name="Try again").click()
+    page.wait_for_selector("[data-problem-exit]:visible")
+    assert "could still not be played" in problem.inner_text()
+    page.get_by_role("button", name="The recording does not play: end the study").click()
+
+    page.wait_for_url(re.compile(r"/ended/$"))
+    participant = Participant.objects.get()
+    assert participant.state == State.TECHNICAL_PROBLEM and participant.reserved_until is None
+    assert page.locator("[data-completion-code]").inner_text() == participant.completion_code
+    kinds = list(Event.objects.filter(participant=participant).values_list("kind", "utterance"))
+    # Each attempt logs its play and its failure; the exit comes last.
+    assert kinds == [("play", 1), ("error", 1), ("play", 1), ("error", 1), ("technical", 1)]
+    # Back and refresh stay on the end page.
+    page.go_back()
+    page.reload()
+    assert page.url.endswith("/ended/")
+
+
+def test_prolific_participant_whose_audio_stalls_returns_with_the_technical_code(
+    page, demo_study, monkeypatch
+):
+    monkeypatch.setattr("survey.views.AUDIO_STALL_SECONDS", 1)
+    SurveySettingsFactory(
+        study=demo_study,
+        memorise_seconds=1,
+        prolific_code_valid="CVALID1",
+        prolific_code_technical="CTECH1",
+    )
+    only_cell(demo_study, "m1", 2)
+    stalled = []
+    # The audio requests are never answered: the player must give up on its own.
+    page.route(AUDIO, stalled.append)
+    page.route(
+        re.compile(r"https://app\.prolific\.com/.*"),
+        lambda route: route.fulfill(status=200, content_type="text/html", body="<h1>Prolific</h1>"),
+    )
+    to_listen(page, demo_study, "?PROLIFIC_PID=stalledpid&STUDY_ID=s1&SESSION_ID=x1")
+    page.get_by_role("button", name="Play").click()
+    page.wait_for_selector("[data-problem]:visible", timeout=5_000)
+    page.get_by_role("button", name="Try again").click()
+    page.wait_for_selector("[data-problem-exit]:visible", timeout=5_000)
+    assert stalled
+    page.get_by_role("button", name="The recording does not play: end the study").click()
+    page.wait_for_url("https://app.prolific.com/submissions/complete?cc=CTECH1")
+    participant = Participant.objects.get(worker_id="stalledpid")
+    assert participant.state == State.TECHNICAL_PROBLEM and participant.prolific_code == "CTECH1"
+    assert Event.objects.filter(participant=participant, kind="error").count() == 2
+
+    # The return path: the study link again, in a new tab, finds the same end and code.
+    back = page.context.new_page()
+    back.goto(f"/s/{demo_study.slug}/?PROLIFIC_PID=stalledpid&STUDY_ID=s1&SESSION_ID=x1")
+    back.wait_for_url(re.compile(r"/ended/$"))
+    assert back.locator("[data-completion-code]").inner_text() == "CTECH1"
+    assert back.locator("[data-prolific]").get_attribute("href").endswith("cc=CTECH1")

@@ -26,6 +26,23 @@ class SurveySettingsFactory(factory.django.DjangoModelFactory):
     memorise_seconds = 15
 
 
+PROLIFIC_CODES = {
+    "prolific_code_valid": "C0VALID",
+    "prolific_code_excluded": "C0EXCL",
+    "prolific_code_technical": "C0TECH",
+}
+
+
+def prolific_codes(study, **codes: str) -> SurveySettings:
+    """Give the study Prolific completion codes (Prolific entries are refused without them)."""
+    settings = SurveySettingsFactory(study=study)
+    SurveySettings.objects.filter(pk=settings.pk).update(**{**PROLIFIC_CODES, **codes})
+    settings.refresh_from_db()
+    # A study object that has read its settings before keeps them cached: read them afresh.
+    study.refresh_from_db()
+    return settings
+
+
 def backdate(participant: Participant, seconds: float = 3600) -> None:
     """Pretend the participant entered the current step seconds ago."""
     participant.refresh_from_db()

@@ -16,7 +16,7 @@ from survey.services import (
     participant_listened,
     participant_memorised,
 )
-from tests.survey.factories import backdate
+from tests.survey.factories import backdate, prolific_codes
 
 THREADS = 40
 PER_THREAD = 5
@@ -34,6 +34,7 @@ pytestmark = [
 @pytest.mark.django_db(transaction=True)
 def test_two_hundred_simultaneous_consents_stay_balanced(demo_study):
     cells_sync(study=demo_study)
+    prolific_codes(demo_study)
     barrier = threading.Barrier(THREADS)
     errors: list[BaseException] = []
 

@@ -13,12 +13,13 @@ from survey.models import Event, Participant
 from survey.selectors import responses_table
 from survey.services import ImportProblems, participants_import
 from tests.factories import AnnotatorFactory
-from tests.survey.factories import Walker
+from tests.survey.factories import Walker, prolific_codes
 
 pytestmark = pytest.mark.django_db
 
 
 def completed(study, n=3, **kwargs):
+    prolific_codes(study)
     walkers = []
     for i in range(n):
         walker = Walker(study)

@@ -4,7 +4,7 @@ import pytest
 from django.urls import reverse
 
 from survey.models import Answer, DeclineCount, Event, Participant, State
-from tests.survey.factories import SurveySettingsFactory, Walker, backdate
+from tests.survey.factories import SurveySettingsFactory, Walker, backdate, prolific_codes
 
 pytestmark = pytest.mark.django_db
 
@@ -35,6 +35,7 @@ def test_direct_link_runs_every_step_and_shows_the_code(demo_study):
 
 
 def test_entry_page_stores_nothing_until_consent(demo_study):
+    prolific_codes(demo_study)
     walker = Walker(demo_study)
     response = walker.entry_page(PROLIFIC)
     assert response.status_code == 200
@@ -45,6 +46,7 @@ def test_entry_page_stores_nothing_until_consent(demo_study):
 def test_entry_page_reads_the_study_with_its_readiness_in_one_query(
     demo_study, django_assert_num_queries
 ):
+    prolific_codes(demo_study)
     walker = Walker(demo_study)
     # The study with its scene, settings and readiness, then the repeat check of the worker.
     with django_assert_num_queries(2):
@@ -53,6 +55,7 @@ def test_entry_page_reads_the_study_with_its_readiness_in_one_query(
 
 
 def test_decline_keeps_only_a_count(demo_study):
+    prolific_codes(demo_study)
     walker = Walker(demo_study)
     response = walker.consent(PROLIFIC, decision="decline")
     assert response.status_code == 200
@@ -251,6 +254,7 @@ def test_malformed_entry_links_are_refused(demo_study, query, message):
 
 
 def test_repeat_worker_is_refused_and_the_original_kept(demo_study):
+    prolific_codes(demo_study)
     Walker(demo_study).complete(PROLIFIC)
     original = Participant.objects.get()
     response = Walker(demo_study).entry_page(PROLIFIC)
@@ -259,6 +263,7 @@ def test_repeat_worker_is_refused_and_the_original_kept(demo_study):
 
 
 def test_unfinished_worker_on_another_device_resumes(demo_study):
+    prolific_codes(demo_study)
     first = Walker(demo_study)
     first.consent(PROLIFIC)
     response = Walker(demo_study).entry_page(PROLIFIC)
