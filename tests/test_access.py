@@ -173,6 +173,8 @@ RULES: dict[str, Rule] = {
     "survey:attention": PARTICIPANT_PAGE,
     "survey:demographics": PARTICIPANT_PAGE,
     "survey:finish": PARTICIPANT_PAGE,
+    "survey:technical-problem": Rule(PUBLIC, method="post", ok=FORM_POST),
+    "survey:problem-end": PARTICIPANT_PAGE,
     "survey:events": Rule(PUBLIC, method="post", ok=(200, 400, 404, 409)),
     # survey: researcher pages
     "survey:dashboard": Rule(RESEARCHER_PAGE),
