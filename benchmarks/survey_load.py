@@ -258,7 +258,7 @@ def prepare_answerers(slug: str, n: int) -> list[tuple[str, str]]:
         participant_memorised(participant=participant)
         participant_listened(participant=participant)
         first = "q1" if participant.question_order == "q1-first" else "q2"
-        urls.append(reverse("survey:question", args=[slug, token_sign(participant.token), first]))
+        urls.append(reverse("survey:question", args=[slug, token_sign(participant), first]))
     connections.close_all()
     return urls
 

@@ -455,9 +455,13 @@ def engine_data_import(
     ]
     try:
         n_gold = gold_import(study=study, rows=gold_rows, user=user)
-        n_participants = participants_import(study=study, rows=rows)
+        # read_responses keeps each row's file line as the index.
+        lines = responses.index.tolist() if responses.index.name == "line" else None
+        n_participants = participants_import(
+            study=study, rows=rows, source=responses_source, lines=lines
+        )
     except ImportProblems as error:
-        raise ModelingError([f"{responses_source}: {p}" for p in error.problems]) from None
+        raise ModelingError(error.problems) from None
     except ValidationError as error:
         raise ModelingError([f"{linguistic_source}: {p}" for p in error.messages]) from None
     return study, n_gold, n_participants

@@ -6,15 +6,22 @@ from dataclasses import asdict
 
 from django import forms
 from django.core import signing
+from django.core.exceptions import ValidationError
+from django.core.validators import URLValidator
 
+from studies.models import Study
 from survey.models import Participant
 from survey.services import AUDIO_CHECK_WORDS, Entry
 
 MTURK_PREVIEW = "ASSIGNMENT_ID_NOT_AVAILABLE"
 PLATFORM_ID_RE = re.compile(r"^[A-Za-z0-9_.:-]{1,100}$")
-ENTRY_SALT = "survey.entry"
-TEST_RUN_SALT = "survey.test-run"
-TOKEN_SALT = "survey.participant"
+# Every signed value names its use and its study in the salt, so that a value made for one use
+# or one study does not verify for another (a test-run entry of study A creates nothing in B).
+ENTRY = "entry"
+TEST_RUN = "test-run"
+PARTICIPANT_URL = "participant-url"
+PARTICIPANT_COOKIE = "participant-cookie"
+SIGNED_MAX_AGE = 24 * 3600
 
 
 class EntryError(ValueError):
@@ -32,12 +39,34 @@ def _platform_id(query: Mapping[str, str], name: str, *, required: bool = True) 
     return value
 
 
+def _submit_address(query: Mapping[str, str]) -> str:
+    """Return MTurk's turkSubmitTo parameter (an https address), or raise EntryError."""
+    value = (query.get("turkSubmitTo") or "").strip()
+    if not value:
+        return ""
+    limit = Participant._meta.get_field("turk_submit_to").max_length
+    # The URL validator lets control characters (a NUL byte) through in the path.
+    valid = len(value) <= limit and value.isprintable()
+    try:
+        URLValidator(schemes=["https"])(value)
+    except ValidationError:
+        valid = False
+    if not valid:
+        raise EntryError("The parameter turkSubmitTo is not a valid address.")
+    return value
+
+
 def is_mturk_preview(query: Mapping[str, str]) -> bool:
     """Return whether the query is an MTurk HIT preview (no assignment accepted yet)."""
     return query.get("assignmentId") == MTURK_PREVIEW
 
 
-def entry_from_query(query: Mapping[str, str], *, study_pk: int) -> Entry:
+def _salt(purpose: str, slug: str) -> str:
+    """Return the salt of the signed values of one purpose for the study slug."""
+    return f"survey.{purpose}:{slug}"
+
+
+def entry_from_query(query: Mapping[str, str], *, study: Study) -> Entry:
     """Return the platform entry the query's parameters describe, or raise EntryError."""
     if "PROLIFIC_PID" in query:
         return Entry(
@@ -52,33 +81,40 @@ def entry_from_query(query: Mapping[str, str], *, study_pk: int) -> Entry:
             worker_id=_platform_id(query, "workerId"),
             assignment_id=_platform_id(query, "assignmentId"),
             hit_id=_platform_id(query, "hitId"),
-            turk_submit_to=(query.get("turkSubmitTo") or "")[:300],
+            turk_submit_to=_submit_address(query),
         )
     if "test" in query:
         try:
-            signed_pk = signing.loads(query["test"], salt=TEST_RUN_SALT, max_age=24 * 3600)
+            signed_pk = signing.loads(
+                query["test"], salt=_salt(TEST_RUN, study.slug), max_age=SIGNED_MAX_AGE
+            )
         except signing.BadSignature as error:
-            raise EntryError("This test-run link is not valid (or older than a day).") from error
-        if signed_pk != study_pk:
+            raise EntryError(
+                "This test-run link is not valid for this study (or older than a day)."
+            ) from error
+        if signed_pk != study.pk:  # A study deleted and made again under the same slug.
             raise EntryError("This test-run link belongs to another study.")
         return Entry(platform=Participant.Platform.DIRECT, is_test=True)
     return Entry(platform=Participant.Platform.DIRECT)
 
 
-def test_run_value(study_pk: int) -> str:
-    """Return the signed query value that marks a researcher's test run of a study."""
-    return signing.dumps(study_pk, salt=TEST_RUN_SALT)
+def test_run_value(study: Study) -> str:
+    """Return the signed query value that marks a researcher's test run of study."""
+    return signing.dumps(study.pk, salt=_salt(TEST_RUN, study.slug))
 
 
-def entry_sign(entry: Entry, token: str) -> str:
-    """Return the entry and the new participant's token signed for the consent form."""
-    return signing.dumps({"entry": asdict(entry), "token": token}, salt=ENTRY_SALT)
+def entry_sign(entry: Entry, token: str, *, study: Study) -> str:
+    """Return the entry and the new participant's token signed for study's consent form."""
+    data = {"study": study.pk, "entry": asdict(entry), "token": token}
+    return signing.dumps(data, salt=_salt(ENTRY, study.slug))
 
 
-def entry_unsign(value: str) -> tuple[Entry, str]:
-    """Return the entry and token of a signed consent form value, or raise EntryError."""
+def entry_unsign(value: str, *, study: Study) -> tuple[Entry, str]:
+    """Return the entry and token of study's signed consent form value, or raise EntryError."""
     try:
-        data = signing.loads(value, salt=ENTRY_SALT, max_age=24 * 3600)
+        data = signing.loads(value, salt=_salt(ENTRY, study.slug), max_age=SIGNED_MAX_AGE)
+        if data["study"] != study.pk:
+            raise EntryError("This consent form belongs to another study.")
         return Entry(**data["entry"]), str(data["token"])
     except (signing.BadSignature, KeyError, TypeError) as error:
         raise EntryError(
@@ -86,17 +122,35 @@ def entry_unsign(value: str) -> tuple[Entry, str]:
         ) from error
 
 
-def token_sign(token: str) -> str:
-    """Return the participant token as it appears in URLs and the cookie."""
-    return signing.Signer(salt=TOKEN_SALT).sign(token)
+def _token_sign(purpose: str, participant: Participant) -> str:
+    return signing.Signer(salt=_salt(purpose, participant.study.slug)).sign(participant.token)
 
 
-def token_unsign(value: str) -> str | None:
-    """Return the participant token of a signed value, or None if it was tampered with."""
+def _token_unsign(purpose: str, value: str, slug: str) -> str | None:
     try:
-        return signing.Signer(salt=TOKEN_SALT).unsign(value)
+        return signing.Signer(salt=_salt(purpose, slug)).unsign(value)
     except signing.BadSignature:
         return None
+
+
+def token_sign(participant: Participant) -> str:
+    """Return the participant's token as it appears in the URLs of their steps."""
+    return _token_sign(PARTICIPANT_URL, participant)
+
+
+def token_unsign(value: str, *, slug: str) -> str | None:
+    """Return the token of a step URL's value for the study slug, or None if it is not one."""
+    return _token_unsign(PARTICIPANT_URL, value, slug)
+
+
+def cookie_sign(participant: Participant) -> str:
+    """Return the value of the cookie that brings the participant's browser back."""
+    return _token_sign(PARTICIPANT_COOKIE, participant)
+
+
+def cookie_unsign(value: str, *, slug: str) -> str | None:
+    """Return the token of a participant cookie's value for the study slug, or None."""
+    return _token_unsign(PARTICIPANT_COOKIE, value, slug)
 
 
 class ConsentForm(forms.Form):

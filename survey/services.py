@@ -26,11 +26,13 @@ from survey.models import (
     State,
     SurveySettings,
 )
-from survey.selectors import survey_settings_for
+from survey.selectors import RESPONSES_COLUMNS, survey_settings_for
 
 AUDIO_CHECK_WORDS = ("apple", "river", "candle", "window")
 MAX_AUDIO_CHECK_ATTEMPTS = 5
 MAX_EVENTS_PER_POST = 100
+# A page sends its events with fetch(keepalive), which browsers cap at 64 KB per request.
+MAX_EVENTS_BODY_BYTES = 64 * 1024
 MAX_EVENTS_PER_PARTICIPANT = 5000
 # A request takes a moment to travel; a client whose timer fired on time must not be refused.
 CLOCK_TOLERANCE_SECONDS = 1.0
@@ -75,6 +77,12 @@ class Entry:
     hit_id: str = ""
     turk_submit_to: str = ""
     is_test: bool = False
+
+
+def _shown(value: Any) -> str:
+    """Return a value sent by a client or a file as a refusal quotes it: repr, cut short."""
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
 
 
 def participant_seed(participant: Participant, purpose: str) -> int:
@@ -516,6 +524,66 @@ def participant_demographics(
 
 EVENT_STEPS = {State.LISTEN: {"play", "pause", "ended", "hidden", "visible", "error"}}
 QUESTION_EVENTS = {"select", "unselect", "hidden", "visible"}
+# The fields each kind of event carries besides kind and t (required when True), as the pages
+# send them: listen.js logs the utterance (the played recording) and the seconds played or
+# hidden, hotspots.js the question and the object clicked.
+EVENT_FIELDS: dict[str, dict[str, bool]] = {
+    Event.Kind.PLAY: {"utterance": True},
+    Event.Kind.PAUSE: {"utterance": True, "value": True},
+    Event.Kind.ENDED: {"utterance": True, "value": True},
+    Event.Kind.ERROR: {"utterance": True},
+    Event.Kind.HIDDEN: {"utterance": False},
+    Event.Kind.VISIBLE: {"utterance": False, "value": True},
+    Event.Kind.SELECT: {"question": True, "object": True},
+    Event.Kind.UNSELECT: {"question": True, "object": True},
+}
+# A page open for a day is already far beyond any participation.
+MAX_EVENT_SECONDS = 24 * 3600
+MAX_EVENT_PROBLEMS = 20
+
+
+def _number_in(value: Any, low: float, high: float) -> bool:
+    # Exact for any int (no float conversion to overflow); NaN and infinities fail the range.
+    return isinstance(value, int | float) and not isinstance(value, bool) and low <= value <= high
+
+
+def _event_problems(event: Any, *, step: str, prefix: int, slugs: set[str]) -> list[str]:
+    """Return what is wrong with one client event (empty when it can be stored)."""
+    if not isinstance(event, dict):
+        return ["must be an object."]
+    kind = event.get("kind")
+    allowed = (
+        QUESTION_EVENTS if step == State.QUESTIONS else EVENT_STEPS.get(step, {"hidden", "visible"})
+    )
+    if not isinstance(kind, str) or kind not in allowed:
+        return [f"kind {_shown(kind)} is not expected at step {step}."]
+    fields = EVENT_FIELDS[kind]
+    problems = []
+    unexpected = sorted(_shown(name) for name in event if name not in {"kind", "t", *fields})
+    if unexpected:
+        problems.append(f"a {kind} event has no field {', '.join(unexpected)}.")
+    problems += [
+        f"a {kind} event needs {name}."
+        for name, required in fields.items()
+        if required and event.get(name) is None
+    ]
+    if not _number_in(event.get("t"), 0, MAX_EVENT_SECONDS * 1000):
+        problems.append(f"t must be milliseconds between 0 and {MAX_EVENT_SECONDS * 1000}.")
+    value, utterance = event.get("value"), event.get("utterance")
+    if value is not None and not _number_in(value, 0, MAX_EVENT_SECONDS):
+        problems.append(f"value must be seconds between 0 and {MAX_EVENT_SECONDS}.")
+    if utterance is not None and (
+        not isinstance(utterance, int)
+        or isinstance(utterance, bool)
+        or not 1 <= utterance <= prefix
+    ):
+        problems.append(f"utterance must be between 1 and {prefix} (the utterances played).")
+    question, obj = event.get("question"), event.get("object")
+    if question is not None and question not in Question.values:
+        problems.append(f"question {_shown(question)} is not q1 or q2.")
+    if obj is not None and (not isinstance(obj, str) or obj not in slugs):
+        problems.append(f"unknown object {_shown(obj)}.")
+    return problems
 
 
 def event_problems(*, participant: Participant, events: Any, slugs: Iterable[str]) -> list[str]:
@@ -524,46 +592,18 @@ def event_problems(*, participant: Participant, events: Any, slugs: Iterable[str
         return ["events must be a non-empty list."]
     if len(events) > MAX_EVENTS_PER_POST:
         return [f"At most {MAX_EVENTS_PER_POST} events per request."]
-    allowed = (
-        QUESTION_EVENTS
-        if participant.state == State.QUESTIONS
-        else EVENT_STEPS.get(participant.state, {"hidden", "visible"})
-    )
-    known = set(slugs)
+    # The utterances of the study the participant can have heard: those of their cell's prefix.
     prefix = participant.cell.prefix if participant.cell else 0
-    problems = []
-    for i, event in enumerate(events, start=1):
-        if not isinstance(event, dict):
-            problems.append(f"event {i}: must be an object.")
-            continue
-        kind = event.get("kind")
-        if kind not in allowed:
-            problems.append(
-                f"event {i}: kind {kind!r} is not expected at step {participant.state}."
-            )
-        client_ms = event.get("t")
-        if not _is_number(client_ms) or client_ms < 0:
-            problems.append(f"event {i}: t must be a non-negative number of milliseconds.")
-        value = event.get("value")
-        if value is not None and (not _is_number(value) or not 0 <= value <= 3600):
-            problems.append(f"event {i}: value must be seconds between 0 and 3600.")
-        utterance = event.get("utterance")
-        if utterance is not None and (
-            not isinstance(utterance, int)
-            or isinstance(utterance, bool)
-            or not 1 <= utterance <= prefix
-        ):
-            problems.append(f"event {i}: utterance must be between 1 and {prefix}.")
-        if kind in {"select", "unselect"}:
-            if event.get("object") not in known:
-                problems.append(f"event {i}: unknown object {event.get('object')!r}.")
-            if event.get("question") not in Question.values:
-                problems.append(f"event {i}: question must be q1 or q2.")
+    known = set(slugs)
+    problems = [
+        f"event {i}: {problem}"
+        for i, event in enumerate(events, start=1)
+        for problem in _event_problems(event, step=participant.state, prefix=prefix, slugs=known)
+    ]
+    if len(problems) > MAX_EVENT_PROBLEMS:
+        more = len(problems) - MAX_EVENT_PROBLEMS
+        problems = [*problems[:MAX_EVENT_PROBLEMS], f"({more} more problems.)"]
     return problems
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
 
 
 @transaction.atomic
@@ -612,21 +652,45 @@ def _parse_bool(value: Any) -> bool | None:
     return None
 
 
+def _cell_for(
+    candidates: list[Cell], loads: dict[int, int], placed: dict[int, int], order: str
+) -> Cell | None:
+    """Return the cell of one imported row: the row's question order, else the least filled."""
+    if order and any(cell.question_order for cell in candidates):
+        candidates = [cell for cell in candidates if cell.question_order == order]
+    # As live assignment: fewest valid completions and reservations, then fewest of this file.
+    return min(candidates, key=lambda c: (loads.get(c.pk, 0), placed[c.pk]), default=None)
+
+
 @transaction.atomic
 def participants_import(
-    *, study: Study, rows: Iterable[Mapping[str, Any]], simulated: bool = False
+    *,
+    study: Study,
+    rows: Iterable[Mapping[str, Any]],
+    simulated: bool = False,
+    source: str = "responses.csv",
+    lines: Sequence[int] | None = None,
 ) -> int:
     """Store responses.csv-shaped rows as completed participants; all or nothing.
 
     The participants are flagged imported, or simulated for a crowd drawn by the engine.
+    Problems name the source and the line of the row (``lines``, else rows from line 2). An
+    optional ``question_order`` column gives a row's order; without it, a counterbalanced
+    study's rows go to the order cell of their monologue and prefix that is least filled.
     """
     rows = list(rows)
+    lines = list(lines) if lines is not None else list(range(2, len(rows) + 2))
+    missing = [column for column in RESPONSES_COLUMNS if rows and column not in rows[0]]
+    if missing:
+        raise ImportProblems([f"{source}:1: missing column {column!r}" for column in missing])
     if not Cell.objects.filter(study=study, active=True).exists():
         cells_sync(study=study)
-    cells = {
-        (cell.monologue.slug, cell.prefix): cell
-        for cell in Cell.objects.filter(study=study, active=True).select_related("monologue")
-    }
+    cells: dict[tuple[str, int], list[Cell]] = {}
+    for cell in Cell.objects.filter(study=study, active=True).select_related("monologue"):
+        cells.setdefault((cell.monologue.slug, cell.prefix), []).append(cell)
+    now = _now()
+    loads = cell_loads(study=study, now=now)
+    placed = {cell.pk: 0 for group in cells.values() for cell in group}
     lengths = {
         m.slug: m.utterances.count() for m in study.monologues.prefetch_related("utterances")
     }
@@ -636,56 +700,73 @@ def participants_import(
         .exclude(worker_id="")
         .values_list("worker_id", flat=True)
     )
+    id_length = Participant._meta.get_field("worker_id").max_length
+    orders = [o.value for o in QuestionOrder]
     problems: list[str] = []
     seen: set[str] = set()
     parsed = []
-    for line, row in enumerate(rows, start=2):
+    for n, (line, row) in enumerate(zip(lines, rows, strict=True)):
         pid = _text(row.get("participant"))
         monologue = _text(row.get("monologue"))
         q1 = _text(row.get("q1"))
         q2_text = _text(row.get("q2"))
         q2 = [slug for slug in q2_text.split(";") if slug] if q2_text else []
+        order = _text(row.get("question_order"))
         passed = _parse_bool(row.get("attention_passed"))
-        where = f"row {line}"
+        where = f"{source}:{line}"
         if not pid:
-            problems.append(f"{where}: participant is empty.")
+            problems.append(f"{where}: participant is empty")
+        elif "\x00" in pid:
+            problems.append(f"{where}: participant {_shown(pid)} contains a NUL character")
+        elif len(pid) > id_length:
+            problems.append(f"{where}: participant is longer than {id_length} characters")
         elif pid in seen:
-            problems.append(f"{where}: duplicate participant {pid!r}.")
+            problems.append(f"{where}: duplicate participant {pid!r}")
         elif pid in existing:
-            problems.append(f"{where}: participant {pid!r} is already in this study.")
+            problems.append(f"{where}: participant {pid!r} is already in this study")
         seen.add(pid)
         if monologue not in lengths:
-            problems.append(f"{where}: unknown monologue {monologue!r}.")
+            problems.append(f"{where}: unknown monologue {_shown(monologue)}")
         try:
             prefix = int(str(row.get("prefix")).strip())
         except ValueError:
             prefix = None
-            problems.append(f"{where}: prefix {row.get('prefix')!r} is not a whole number.")
+            problems.append(f"{where}: prefix {_shown(row.get('prefix'))} is not a whole number")
         if prefix is not None and monologue in lengths and not 1 <= prefix <= lengths[monologue]:
             problems.append(
-                f"{where}: prefix {prefix} is out of range 1..{lengths[monologue]} for {monologue}."
+                f"{where}: prefix {prefix} is out of range 1..{lengths[monologue]} for {monologue}"
             )
         for slug in ([q1] if q1 else []) + q2:
             if slug not in slugs:
-                problems.append(f"{where}: unknown object {slug!r}.")
+                problems.append(f"{where}: unknown object {_shown(slug)}")
         if len(set(q2)) != len(q2):
-            problems.append(f"{where}: an object appears twice in q2.")
+            problems.append(f"{where}: an object appears twice in q2")
         if passed is None:
-            problems.append(f"{where}: attention_passed must be true/false or 1/0.")
-        parsed.append((pid, monologue, prefix, q1, q2, passed))
+            problems.append(f"{where}: attention_passed must be true/false or 1/0")
+        if order and order not in orders:
+            problems.append(f"{where}: question_order {_shown(order)} is not {' or '.join(orders)}")
+        if problems:
+            continue  # Only a file without problems is assigned to cells.
+        cell = _cell_for(cells.get((monologue, prefix), []), loads, placed, order)
+        if cell is None:
+            problems.append(f"{where}: the study has no active cell {monologue} prefix {prefix}")
+            continue
+        placed[cell.pk] += 1
+        if passed:
+            loads[cell.pk] = loads.get(cell.pk, 0) + 1
+        order = cell.question_order or order or orders[n % 2]
+        parsed.append((pid, cell, order, q1, q2, passed))
     if problems:
         raise ImportProblems(problems)
-    now = _now()
-    orders = [o.value for o in QuestionOrder]
-    for n, (pid, monologue, prefix, q1, q2, passed) in enumerate(parsed):
+    for pid, cell, order, q1, q2, passed in parsed:
         participant = Participant.objects.create(
             study=study,
             token=secrets.token_urlsafe(24),
             platform=Participant.Platform.DIRECT,
             worker_id=pid,
             state=State.COMPLETED,
-            cell=cells[(monologue, prefix)],
-            question_order=orders[n % 2],
+            cell=cell,
+            question_order=order,
             attention_passed=passed,
             is_imported=not simulated,
             is_simulated=simulated,

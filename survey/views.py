@@ -1,16 +1,17 @@
 """Participant pages of the listening study and the researcher's dashboard and exports."""
 
-import json
 import random
 import secrets
 from functools import wraps
 
+from django.conf import settings as django_settings
 from django.http import Http404, HttpRequest, HttpResponse, HttpResponseRedirect, JsonResponse
 from django.shortcuts import get_object_or_404, redirect, render
 from django.urls import reverse
 from django.views.decorators.clickjacking import xframe_options_exempt
 from django.views.decorators.http import require_GET, require_http_methods, require_POST
 
+from studies.bodies import BodyError, decode_json
 from studies.models import Study
 from studies.roles import researcher_required
 from survey import exports
@@ -21,6 +22,8 @@ from survey.forms import (
     ConsentForm,
     DemographicsForm,
     EntryError,
+    cookie_sign,
+    cookie_unsign,
     entry_from_query,
     entry_sign,
     entry_unsign,
@@ -39,6 +42,7 @@ from survey.selectors import (
 )
 from survey.services import (
     AUDIO_CHECK_WORDS,
+    MAX_EVENTS_BODY_BYTES,
     Refused,
     StepError,
     answer_record,
@@ -74,6 +78,32 @@ def cookie_name(study: Study) -> str:
     return f"survey-{study.slug}"
 
 
+def _cookie_flags() -> dict:
+    """Return the participant cookie's flags: the session cookie's, so one set-up covers both."""
+    return {
+        "secure": django_settings.SESSION_COOKIE_SECURE,
+        "httponly": django_settings.SESSION_COOKIE_HTTPONLY,
+        "samesite": django_settings.SESSION_COOKIE_SAMESITE,
+    }
+
+
+def remember(response: HttpResponse, participant: Participant) -> HttpResponse:
+    """Set the cookie that brings the participant's browser back to their current step."""
+    response.set_cookie(
+        cookie_name(participant.study),
+        cookie_sign(participant),
+        max_age=COOKIE_MAX_AGE,
+        **_cookie_flags(),
+    )
+    return response
+
+
+def remembered(request: HttpRequest, study: Study) -> Participant | None:
+    """Return the participant of study whose cookie this browser holds, if any."""
+    raw = cookie_unsign(request.COOKIES.get(cookie_name(study), ""), slug=study.slug)
+    return participant_by_token(slug=study.slug, token=raw) if raw else None
+
+
 def current_question(participant: Participant) -> str:
     """Return the first unanswered question of the participant's order."""
     first, second = question_sequence(participant)
@@ -82,7 +112,7 @@ def current_question(participant: Participant) -> str:
 
 def step_url(participant: Participant) -> str:
     """Return the URL of the participant's current step."""
-    args = [participant.study.slug, token_sign(participant.token)]
+    args = [participant.study.slug, token_sign(participant)]
     names = {
         State.AUDIO_CHECK: "survey:audio-check",
         State.MEMORISE: "survey:memorise",
@@ -119,7 +149,7 @@ def participant_step(state: str):
         @wraps(view)
         @xframe_options_exempt
         def wrapper(request: HttpRequest, slug: str, token: str, **kwargs):
-            raw = token_unsign(token)
+            raw = token_unsign(token, slug=slug)
             participant = participant_by_token(slug=slug, token=raw) if raw else None
             if participant is None:
                 return render(
@@ -203,11 +233,10 @@ def entry(request: HttpRequest, slug: str) -> HttpResponse:
     if is_mturk_preview(request.GET):
         return render(request, "survey/preview.html", {"study": study})
     try:
-        entry_data = entry_from_query(request.GET, study_pk=study.pk)
+        entry_data = entry_from_query(request.GET, study=study)
     except EntryError as error:
         return render(request, "survey/error.html", {"message": str(error)}, status=400)
-    raw = token_unsign(request.COOKIES.get(cookie_name(study), ""))
-    known = participant_by_token(slug=study.slug, token=raw) if raw else None
+    known = remembered(request, study)
     if known is not None and (not entry_data.worker_id or known.worker_id == entry_data.worker_id):
         return redirect(step_url(known))
     try:
@@ -215,12 +244,8 @@ def entry(request: HttpRequest, slug: str) -> HttpResponse:
     except Refused as refusal:
         return render(request, "survey/refused.html", {"study": study, "message": refusal.message})
     if existing is not None:
-        response = redirect(step_url(existing))
-        response.set_cookie(
-            cookie_name(study), token_sign(existing.token), max_age=COOKIE_MAX_AGE, samesite="Lax"
-        )
-        return response
-    signed = entry_sign(entry_data, secrets.token_urlsafe(24))
+        return remember(redirect(step_url(existing)), existing)
+    signed = entry_sign(entry_data, secrets.token_urlsafe(24), study=study)
     return render(
         request,
         "survey/consent.html",
@@ -244,7 +269,7 @@ def consent(request: HttpRequest, slug: str) -> HttpResponse:
             status=400,
         )
     try:
-        entry_data, token = entry_unsign(form.cleaned_data["entry"])
+        entry_data, token = entry_unsign(form.cleaned_data["entry"], study=study)
     except EntryError as error:
         return render(request, "survey/error.html", {"message": str(error)}, status=400)
     if form.cleaned_data["decision"] == "decline":
@@ -256,11 +281,7 @@ def consent(request: HttpRequest, slug: str) -> HttpResponse:
         return render(request, "survey/refused.html", {"study": study, "message": refusal.message})
     except StepError as error:
         return render(request, "survey/error.html", {"message": error.message}, status=400)
-    response = redirect(step_url(participant))
-    response.set_cookie(
-        cookie_name(study), token_sign(participant.token), max_age=COOKIE_MAX_AGE, samesite="Lax"
-    )
-    return response
+    return remember(redirect(step_url(participant)), participant)
 
 
 @require_http_methods(["GET", "POST"])
@@ -325,7 +346,7 @@ def listen(request: HttpRequest, participant: Participant) -> HttpResponse:
             "audio": audio,
             "replay_policy": settings.replay_policy,
             "events_url": reverse(
-                "survey:events", args=[participant.study.slug, token_sign(participant.token)]
+                "survey:events", args=[participant.study.slug, token_sign(participant)]
             ),
         },
     )
@@ -371,7 +392,7 @@ def question(request: HttpRequest, participant: Participant, which: str) -> Http
             "number": 1 if which == first else 2,
             "none_option": settings.none_option,
             "events_url": reverse(
-                "survey:events", args=[participant.study.slug, token_sign(participant.token)]
+                "survey:events", args=[participant.study.slug, token_sign(participant)]
             ),
         },
     )
@@ -466,15 +487,17 @@ def finish(request: HttpRequest, participant: Participant) -> HttpResponse:
 @xframe_options_exempt
 def events(request: HttpRequest, slug: str, token: str) -> JsonResponse:
     """Store a batch of the participant's audio and click events sent by the page."""
-    raw = token_unsign(token)
+    raw = token_unsign(token, slug=slug)
     participant = participant_by_token(slug=slug, token=raw) if raw else None
     if participant is None:
         return JsonResponse({"error": "Unknown participant."}, status=404)
     try:
-        payload = json.loads(request.body or b"null")
-    except (ValueError, UnicodeDecodeError):
-        return JsonResponse({"error": "The body must be JSON."}, status=400)
-    if not isinstance(payload, dict):
+        payload = decode_json(
+            request.read(MAX_EVENTS_BODY_BYTES + 1), max_bytes=MAX_EVENTS_BODY_BYTES
+        )
+    except BodyError as error:
+        return JsonResponse({"error": str(error)}, status=error.status)
+    if not isinstance(payload, dict) or set(payload) != {"events"}:
         return JsonResponse({"error": 'The body must be {"events": [...]}.'}, status=400)
     try:
         stored = events_record(participant=participant, events=payload.get("events"))
@@ -506,9 +529,9 @@ def test_run(request: HttpRequest, slug: str) -> HttpResponse:
     """Open the study as a flagged test participant that is never counted."""
     study = get_object_or_404(Study, slug=slug)
     url = reverse("survey:entry", args=[study.slug])
-    response = redirect(f"{url}?test={test_run_value(study.pk)}")
+    response = redirect(f"{url}?test={test_run_value(study)}")
     # A test run must start afresh, not resume an earlier test participant of this browser.
-    response.delete_cookie(cookie_name(study))
+    response.delete_cookie(cookie_name(study), samesite=_cookie_flags()["samesite"])
     return response
 
 

@@ -64,13 +64,15 @@ class Walker:
         )
         if decision == "agree" and response.status_code == 302:
             signed = response["Location"].split("/p/")[1].split("/")[0]
-            self.participant = Participant.objects.get(token=token_unsign(signed))
+            self.participant = Participant.objects.get(
+                token=token_unsign(signed, slug=self.study.slug)
+            )
         return response
 
     def url(self, name: str, *extra) -> str:
         return reverse(
             f"survey:{name}",
-            args=[self.study.slug, token_sign(self.participant.token), *extra],
+            args=[self.study.slug, token_sign(self.participant), *extra],
         )
 
     def refresh(self) -> Participant:

@@ -44,15 +44,15 @@ def test_import_command_reports_every_problem_and_writes_nothing(demo_study, tmp
         call_command("survey_import", demo_study.slug, str(source))
     message = str(error.value)
     for fault in [
-        "unknown monologue 'm9'",
-        "duplicate participant 'r1'",
-        "out of range 1..4",
-        "unknown object 'ufo'",
-        "attention_passed",
+        f"{source}:2: unknown monologue 'm9'",
+        f"{source}:3: duplicate participant 'r1'",
+        f"{source}:3: prefix 7 is out of range 1..4",
+        f"{source}:3: unknown object 'ufo'",
+        f"{source}:3: attention_passed",
     ]:
         assert fault in message
     assert Participant.objects.count() == 0
-    with pytest.raises(CommandError, match="No such file"):
+    with pytest.raises(CommandError, match=r"missing\.csv:1: no such file"):
         call_command("survey_import", demo_study.slug, str(tmp_path / "missing.csv"))
 
 

@@ -426,10 +426,13 @@ def test_events_are_logged_and_validated(demo_study):
             {"events": [{"kind": "select", "t": 1, "object": "tube-1", "question": "q1"}]},
             "not expected",
         ),
-        ({"events": [{"kind": "play", "t": -1}]}, "non-negative"),
+        ({"events": [{"kind": "play", "t": -1, "utterance": 1}]}, "t must be milliseconds"),
         ({"events": [{"kind": "play", "t": 1, "utterance": 99}]}, "utterance must be between"),
-        ({"events": [{"kind": "pause", "t": 1, "value": "x"}]}, "value must be seconds"),
-        ({"events": [{"kind": "play", "t": 1}] * 101}, "At most 100"),
+        (
+            {"events": [{"kind": "pause", "t": 1, "utterance": 1, "value": "x"}]},
+            "value must be seconds",
+        ),
+        ({"events": [{"kind": "play", "t": 1, "utterance": 1}] * 101}, "At most 100"),
         ([1, 2], "must be"),
     ]:
         response = walker.client.post(url, body, content_type="application/json")

@@ -1,9 +1,8 @@
 """Import participants from a responses.csv file into a study (flagged as imported)."""
 
-import csv
-
 from django.core.management.base import BaseCommand, CommandError
 
+from modeling.engine.io import InputError, read_responses
 from studies.models import Study
 from survey.services import ImportProblems, participants_import
 
@@ -11,7 +10,7 @@ from survey.services import ImportProblems, participants_import
 class Command(BaseCommand):
     help = (
         "Import completed participants from a responses.csv file "
-        "(participant,monologue,prefix,q1,q2,attention_passed); all rows or none."
+        "(participant,monologue,prefix,q1,q2,attention_passed[,question_order]); all rows or none."
     )
 
     def add_arguments(self, parser):
@@ -23,15 +22,14 @@ class Command(BaseCommand):
         if study is None:
             raise CommandError(f"No study with the slug {options['study']!r}.")
         try:
-            with open(options["file"], newline="", encoding="utf-8") as stream:
-                rows = list(csv.DictReader(stream))
-        except OSError as error:
-            raise CommandError(f"{options['file']}: {error.strerror}") from error
-        try:
-            n = participants_import(study=study, rows=rows)
-        except ImportProblems as error:
-            raise CommandError(
-                "Nothing was imported:\n"
-                + "\n".join(f"{options['file']}: {p}" for p in error.problems)
-            ) from error
+            # The engine owns the file format: its reader names the line of every fault.
+            frame = read_responses(options["file"])
+            n = participants_import(
+                study=study,
+                rows=frame.to_dict("records"),
+                source=options["file"],
+                lines=frame.index.tolist(),
+            )
+        except (InputError, ImportProblems) as error:
+            raise CommandError("Nothing was imported:\n" + "\n".join(error.problems)) from error
         self.stdout.write(f"Imported {n} participants into {study.slug}.")
