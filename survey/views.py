@@ -500,7 +500,7 @@ def events(request: HttpRequest, slug: str, token: str) -> JsonResponse:
     if not isinstance(payload, dict) or set(payload) != {"events"}:
         return JsonResponse({"error": 'The body must be {"events": [...]}.'}, status=400)
     try:
-        stored = events_record(participant=participant, events=payload.get("events"))
+        stored = events_record(participant=participant, events=payload["events"])
     except StepError as error:
         return JsonResponse({"error": error.message}, status=400)
     return JsonResponse({"stored": stored})

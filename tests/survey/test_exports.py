@@ -177,6 +177,14 @@ def test_import_stores_flagged_participants(demo_study):
         ({"q2": "tube-1;tube-1"}, "appears twice"),
         ({"attention_passed": "maybe"}, "attention_passed must be"),
         ({"participant": ""}, "participant is empty"),
+        ({"participant": "x" * 101}, "responses.csv:3: participant is longer than 100 characters"),
+        ({"participant": "b\x00"}, "responses.csv:3: participant 'b\\x00' contains a NUL"),
+        ({"monologue": "m1\x00"}, "responses.csv:3: unknown monologue 'm1\\x00'"),
+        ({"q1": "box\x00"}, "responses.csv:3: unknown object 'box\\x00'"),
+        ({"q2": "box;" + "t" * 300}, "responses.csv:3: unknown object 'tttt"),
+        ({"prefix": "9" * 5000}, "responses.csv:3: prefix '99999"),
+        ({"prefix": "1" + "0" * 40}, "responses.csv:3: prefix 1" + "0" * 40 + " is out of range"),
+        ({"question_order": "q3-first"}, "question_order 'q3-first' is not q1-first or q2-first"),
     ],
 )
 def test_import_validation_writes_nothing(demo_study, row, message):

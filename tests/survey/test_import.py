@@ -1,4 +1,4 @@
-"""participants_import and survey_import: the database's limits, lines, counterbalanced cells."""
+"""participants_import and survey_import: columns, lines of the file, counterbalanced cells."""
 
 from collections import Counter
 
@@ -23,27 +23,6 @@ GOOD = {
     "q2": "box",
     "attention_passed": "true",
 }
-
-
-@pytest.mark.parametrize(
-    ("row", "message"),
-    [
-        ({"participant": "x" * 101}, "responses.csv:3: participant is longer than 100 characters"),
-        ({"participant": "b\x00"}, "responses.csv:3: participant 'b\\x00' contains a NUL"),
-        ({"monologue": "m1\x00"}, "responses.csv:3: unknown monologue 'm1\\x00'"),
-        ({"q1": "box\x00"}, "responses.csv:3: unknown object 'box\\x00'"),
-        ({"q2": "box;" + "t" * 300}, "responses.csv:3: unknown object 'tttt"),
-        ({"prefix": "9" * 5000}, "responses.csv:3: prefix '99999"),
-        ({"prefix": "1" + "0" * 40}, "responses.csv:3: prefix 1" + "0" * 40 + " is out of range"),
-        ({"question_order": "q3-first"}, "question_order 'q3-first' is not q1-first or q2-first"),
-    ],
-)
-def test_values_beyond_the_databases_limits_are_refused(demo_study, row, message):
-    rows = [GOOD, {**GOOD, "participant": "b", **row}]
-    with pytest.raises(ImportProblems) as error:
-        participants_import(study=demo_study, rows=rows)
-    assert any(message in problem for problem in error.value.problems), error.value.problems
-    assert Participant.objects.count() == 0
 
 
 def test_a_missing_column_is_named_once(demo_study):
