@@ -10,7 +10,7 @@ from django.utils import timezone
 
 from survey.models import Event, Participant
 from survey.services import participants_import
-from tests.survey.factories import Walker
+from tests.survey.factories import Walker, prolific_codes
 
 pytestmark = pytest.mark.django_db
 
@@ -39,6 +39,7 @@ def _rows(study):
 
 
 def test_participants_export_neutralises_demographics_and_ids(demo_study, client, researcher):
+    prolific_codes(demo_study)
     walker = Walker(demo_study)
     walker.complete("?PROLIFIC_PID=pid0")
     Participant.objects.filter(pk=walker.participant.pk).update(

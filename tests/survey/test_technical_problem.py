@@ -265,3 +265,16 @@ def test_listen_post_after_a_technical_problem_is_refused(demo_study):
     response = walker.client.post(walker.url("listen"))
     assert response.status_code == 400
     assert walker.refresh().state == State.TECHNICAL_PROBLEM
+
+
+def test_a_page_left_open_after_the_exit_stores_no_more_events(demo_study):
+    walker = at_listen(demo_study)
+    leave(walker)
+    response = walker.client.post(
+        walker.url("events"),
+        '{"events": [{"kind": "hidden", "t": 6000}]}',
+        content_type="application/json",
+    )
+    assert response.status_code in (400, 409)
+    assert "finished" in response.content.decode()
+    assert not Event.objects.filter(kind="hidden").exists()
