@@ -12,14 +12,30 @@ from rest_framework import serializers, status
 from rest_framework.permissions import BasePermission
 from rest_framework.request import Request
 from rest_framework.response import Response
-from rest_framework.views import APIView
 
 from annotator import selectors, services
-from annotator.models import Mention
+from annotator.models import Adjudication, Mention
+from studies.bodies import BoundedBodyAPIView, integer_bounds
 from studies.models import Monologue, SceneObject, Study, Utterance
 from studies.roles import is_researcher
 
 ERROR = inline_serializer("AnnotationError", {"detail": serializers.CharField()})
+
+# Every value of a body that reaches a query or a row is held to its column's limits by the
+# serializers below, so that the database never sees a number it cannot store (SQLite raises
+# OverflowError on one) nor a string it refuses.
+
+# More objects than any scene has; the body's size limit alone would allow tens of thousands.
+MAX_LINKED_OBJECTS = 100
+
+
+def _object_ids(**kwargs) -> serializers.ListField:
+    """A list of scene object ids, each within the id column's range."""
+    return serializers.ListField(
+        child=serializers.IntegerField(**integer_bounds(SceneObject)),
+        max_length=MAX_LINKED_OBJECTS,
+        **kwargs,
+    )
 
 
 class IsAnnotator(BasePermission):
@@ -89,7 +105,7 @@ def monologue_state(*, annotator, monologue: Monologue) -> dict[str, Any]:
     }
 
 
-class MonologueMentionsApi(APIView):
+class MonologueMentionsApi(BoundedBodyAPIView):
     permission_classes = [IsAnnotator]
 
     @extend_schema(
@@ -101,15 +117,24 @@ class MonologueMentionsApi(APIView):
         return Response(monologue_state(annotator=request.user, monologue=monologue))
 
 
-class MentionCreateApi(APIView):
+class MentionCreateApi(BoundedBodyAPIView):
     permission_classes = [IsAnnotator]
 
     class MentionCreateInputSerializer(serializers.Serializer):
-        utterance = serializers.IntegerField()
-        start = serializers.IntegerField()
-        end = serializers.IntegerField()
+        utterance = serializers.IntegerField(**integer_bounds(Utterance))
+        # Offsets count code points, as Python's str and the exports do. A negative one is the
+        # service's to refuse, with the span in its message; the column's top is checked here.
+        start = serializers.IntegerField(
+            max_value=integer_bounds(Mention, "start")["max_value"],
+            help_text="Offset of the span's first character, in code points.",
+        )
+        end = serializers.IntegerField(
+            max_value=integer_bounds(Mention, "end")["max_value"],
+            help_text="Offset after the span's last character, in code points.",
+        )
+        # DRF's CharField refuses NUL and lone surrogates, which PostgreSQL cannot store.
         text = serializers.CharField(trim_whitespace=False, max_length=10_000)
-        objects = serializers.ListField(child=serializers.IntegerField(), allow_empty=True)
+        objects = _object_ids(allow_empty=True)
         is_topic = serializers.BooleanField(default=False)
 
     class MentionChangeOutputSerializer(serializers.Serializer):
@@ -148,11 +173,11 @@ class MentionCreateApi(APIView):
         )
 
 
-class MentionDetailApi(APIView):
+class MentionDetailApi(BoundedBodyAPIView):
     permission_classes = [IsAnnotator]
 
     class MentionUpdateInputSerializer(serializers.Serializer):
-        objects = serializers.ListField(child=serializers.IntegerField(), required=False)
+        objects = _object_ids(required=False)
         is_topic = serializers.BooleanField(required=False)
 
     def _own(self, request: Request, pk: int) -> Mention:
@@ -195,7 +220,7 @@ class MentionDetailApi(APIView):
         return Response(status=status.HTTP_204_NO_CONTENT)
 
 
-class MonologueUndoApi(APIView):
+class MonologueUndoApi(BoundedBodyAPIView):
     permission_classes = [IsAnnotator]
 
     @extend_schema(
@@ -209,7 +234,7 @@ class MonologueUndoApi(APIView):
         return Response(monologue_state(annotator=request.user, monologue=monologue))
 
 
-class MonologueRedoApi(APIView):
+class MonologueRedoApi(BoundedBodyAPIView):
     permission_classes = [IsAnnotator]
 
     @extend_schema(
@@ -229,7 +254,7 @@ class SubmissionChecksSerializer(serializers.Serializer):
     too_many_topics = serializers.ListField(child=serializers.DictField())
 
 
-class MonologueChecksApi(APIView):
+class MonologueChecksApi(BoundedBodyAPIView):
     permission_classes = [IsAnnotator]
 
     @extend_schema(
@@ -241,7 +266,7 @@ class MonologueChecksApi(APIView):
         return Response(selectors.submission_checks(annotator=request.user, monologue=monologue))
 
 
-class MonologueSubmitApi(APIView):
+class MonologueSubmitApi(BoundedBodyAPIView):
     permission_classes = [IsAnnotator]
 
     @extend_schema(
@@ -255,15 +280,21 @@ class MonologueSubmitApi(APIView):
         return Response(monologue_state(annotator=request.user, monologue=monologue))
 
 
-class AdjudicationApi(APIView):
+class AdjudicationApi(BoundedBodyAPIView):
     permission_classes = [IsResearcher]
 
     class AdjudicationInputSerializer(serializers.Serializer):
-        monologue = serializers.SlugField()
-        utterance = serializers.IntegerField(min_value=1)
-        object = serializers.SlugField()
+        monologue = serializers.SlugField(max_length=Monologue._meta.get_field("slug").max_length)
+        utterance = serializers.IntegerField(
+            **{**integer_bounds(Utterance, "order"), "min_value": 1}
+        )
+        object = serializers.SlugField(max_length=SceneObject._meta.get_field("slug").max_length)
         status = serializers.ChoiceField(choices=["", "N", "M", "T"], allow_blank=True)
-        note = serializers.CharField(required=False, allow_blank=True, max_length=200)
+        note = serializers.CharField(
+            required=False,
+            allow_blank=True,
+            max_length=Adjudication._meta.get_field("note").max_length,
+        )
 
     class AdjudicationOutputSerializer(serializers.Serializer):
         monologue = serializers.CharField()
@@ -312,7 +343,7 @@ class AdjudicationApi(APIView):
         )
 
 
-class AgreementApi(APIView):
+class AgreementApi(BoundedBodyAPIView):
     permission_classes = [IsResearcher]
 
     @extend_schema(

@@ -3,15 +3,16 @@
 from drf_spectacular.extensions import OpenApiAuthenticationExtension
 from drf_spectacular.plumbing import build_bearer_security_scheme_object
 from drf_spectacular.utils import OpenApiExample, extend_schema, inline_serializer
-from rest_framework import serializers, status
+from rest_framework import exceptions, serializers, status
 from rest_framework.authentication import SessionAuthentication
 from rest_framework.authtoken.models import Token
 from rest_framework.response import Response
-from rest_framework.views import APIView
 
 from modeling import selectors
+from modeling.models import ModelRun
 from modeling.services import ModelingError, engine_observe
 from studies.authentication import RoleTokenAuthentication
+from studies.bodies import BoundedBodyAPIView, integer_bounds
 
 REQUEST_EXAMPLE = {
     "run": 1,
@@ -32,18 +33,60 @@ RESPONSE_EXAMPLE = {
 
 
 class RobotTokenAuthentication(RoleTokenAuthentication):
-    """Authenticate a DRF token and read the run the call names in the same query."""
+    """Authenticate a DRF token, and read the run the call names in the same query once safe.
+
+    The body is read only for a key that has authenticated in this process before: any other
+    key is looked up on its own first, so that a bogus or missing token is a 401 whatever the
+    body holds, without the body being read. A robot's second and later calls, the steady
+    state, read token and run in one query.
+    """
+
+    # Keys (by hash) that authenticated in this process: only a hint that reading the body
+    # before the query is safe. The query checks the key on every call, so a revoked key is
+    # refused at once (and forgotten). Bounded, so that it cannot grow with the calls.
+    known_keys: set[int] = set()
+    KNOWN_KEYS_MAX = 10_000
 
     def authenticate(self, request):
         self.request = request
+        self.body_problem = None
         return super().authenticate(request)
 
-    def token_for(self, key: str) -> Token | None:
+    def authenticate_credentials(self, key):
         # Only a call that carries a token gets here: without one, a missing credential is
         # reported before anything in the body.
-        data = self.request.data
-        run = data.get("run") if isinstance(data, dict) else None
+        try:
+            user, token = super().authenticate_credentials(key)
+        except exceptions.AuthenticationFailed:
+            self.known_keys.discard(hash(key))
+            raise
+        if self.body_problem is not None:
+            raise self.body_problem  # the body's own 400, 413 or 415, now that the key is good
+        if len(self.known_keys) >= self.KNOWN_KEYS_MAX:
+            self.known_keys.clear()
+        self.known_keys.add(hash(key))
+        return user, token
+
+    def token_for(self, key: str) -> Token | None:
+        run = None
+        if hash(key) in self.known_keys:
+            try:
+                data = self.request.data
+            except exceptions.APIException as problem:
+                self.body_problem = problem
+            else:
+                run = data.get("run") if isinstance(data, dict) else None
+        if not _is_run_id(run):
+            run = None  # the serializer says what is wrong with it, after authentication
         return selectors.token_with_robot_run(key=key, run=run)
+
+
+RUN_IDS = integer_bounds(ModelRun)
+
+
+def _is_run_id(value: object) -> bool:
+    """Whether value is an int the run id column can hold (a larger one overflows SQLite)."""
+    return type(value) is int and RUN_IDS["min_value"] <= value <= RUN_IDS["max_value"]
 
 
 class RobotTokenScheme(OpenApiAuthenticationExtension):
@@ -58,14 +101,14 @@ class RobotTokenScheme(OpenApiAuthenticationExtension):
         )
 
 
-class ObserveApi(APIView):
+class ObserveApi(BoundedBodyAPIView):
     """Update objects' cognitive-status beliefs with one utterance's linguistic statuses."""
 
     # Token first: its WWW-Authenticate header makes a missing credential a 401, not a 403.
     authentication_classes = [RobotTokenAuthentication, SessionAuthentication]
 
     class InputSerializer(serializers.Serializer):
-        run = serializers.IntegerField(help_text="Id of a finished model run.")
+        run = serializers.IntegerField(**RUN_IDS, help_text="Id of a finished model run.")
         beliefs = serializers.DictField(
             allow_null=True,
             required=False,

@@ -2,7 +2,10 @@
 
 import json
 
+from django.db.backends.base.operations import BaseDatabaseOperations
+from django.db.models import Field, Model
 from rest_framework import exceptions, parsers, status
+from rest_framework.views import APIView
 
 # Every body the app accepts is small (a mention, an observe call with a few hundred objects, a
 # batch of participant events); anything larger is a mistake or an attack.
@@ -72,3 +75,32 @@ class BoundedJSONParser(parsers.JSONParser):
             if error.status == 413:
                 raise PayloadTooLarge(str(error)) from None
             raise exceptions.ParseError(str(error)) from None
+
+
+class BoundedBodyAPIView(APIView):
+    """An API view that takes JSON only and decodes every body it is sent within the limits.
+
+    The body is decoded after authentication and the permission checks, so that a caller
+    without the right credentials is refused whatever the body holds, and before the handler,
+    so that a body the handler would ignore is refused like any other.
+    """
+
+    parser_classes = [BoundedJSONParser]
+
+    def initial(self, request, *args, **kwargs):
+        super().initial(request, *args, **kwargs)
+        request.data  # noqa: B018 -- decoding is the point: it raises 400, 413 or 415
+
+
+def integer_bounds(model: type[Model], field: str = "pk") -> dict[str, int]:
+    """Return min_value and max_value for a serializer or form field stored in model.field.
+
+    The limits of the field's column that every supported database keeps (SQLite allows more
+    than PostgreSQL); an id, the primary key or a key to one, starts at 1.
+    """
+    found: Field = model._meta.pk if field == "pk" else model._meta.get_field(field)
+    is_id = found.primary_key or found.is_relation
+    if found.is_relation:
+        found = found.target_field
+    low, high = BaseDatabaseOperations.integer_field_ranges[found.get_internal_type()]
+    return {"min_value": 1 if is_id else low, "max_value": high}

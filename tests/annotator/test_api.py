@@ -3,11 +3,14 @@
 import json
 
 import pytest
-from django.urls import reverse
+from django.urls import get_resolver, reverse
+from django.urls.converters import IntConverter, SlugConverter
 from rest_framework.test import APIClient
+from rest_framework.views import APIView
 
 from annotator import services
 from annotator.models import Mention
+from studies.bodies import MAX_BODY_BYTES
 from tests.annotator.factories import MentionFactory
 from tests.factories import UserFactory
 
@@ -252,3 +255,129 @@ def test_creating_a_mention_takes_a_fixed_handful_of_queries(
         response = client.post(CREATE, body(small_study, start=28, end=35), format="json")
     assert response.status_code == 201, response.content
     assert response.json()["can_undo"] == 2
+
+
+# --- Bodies and fields: within their limits or refused with 400, 413 or 415, never a 500 -----
+
+DEEP = b"[" * 1000 + b"]" * 1000
+LARGE = b'{"pad": "' + b"x" * (MAX_BODY_BYTES + 1) + b'"}'
+SAMPLE_ARGUMENTS = {IntConverter: 1, SlugConverter: "small"}
+
+
+def api_endpoints() -> list[tuple[str, str, dict]]:
+    """(URL name, method, sample kwargs) of every DRF view of the annotator app."""
+    found = []
+    for pattern in get_resolver().namespace_dict["annotator"][1].url_patterns:
+        view = getattr(pattern.callback, "cls", None)
+        if view is None or not issubclass(view, APIView):
+            continue
+        kwargs = {
+            name: SAMPLE_ARGUMENTS[type(converter)]
+            for name, converter in pattern.pattern.converters.items()
+        }
+        found += [
+            (pattern.name, method, kwargs)
+            for method in ("get", "post", "put", "patch", "delete")
+            if hasattr(view, method)
+        ]
+    return found
+
+
+ENDPOINTS = api_endpoints()
+
+
+def test_the_endpoints_are_found():
+    names = {name for name, _, _ in ENDPOINTS}
+    assert {"api-mention-create", "api-mention", "api-adjudicate", "api-agreement"} <= names
+    assert len(ENDPOINTS) == 10
+
+
+@pytest.fixture
+def superuser(db):
+    """Holds every role, so that each endpoint reaches its body."""
+    return UserFactory(is_superuser=True, is_staff=True)
+
+
+@pytest.mark.parametrize(
+    ("name", "method", "kwargs"), ENDPOINTS, ids=[f"{n}-{m}" for n, m, _ in ENDPOINTS]
+)
+@pytest.mark.parametrize(
+    ("raw", "answer", "reason"),
+    [(DEEP, 400, "nested more than 16 levels"), (LARGE, 413, "larger than 262144 bytes")],
+    ids=["deep", "large"],
+)
+def test_every_endpoint_refuses_a_deep_or_large_body(
+    small_study, superuser, name, method, kwargs, raw, answer, reason
+):
+    url = reverse(f"annotator:{name}", kwargs=kwargs)
+    response = client_for(superuser).generic(method.upper(), url, raw, "application/json")
+    assert response.status_code == answer, response.content
+    assert reason in response.json()["detail"]
+    # Without a session the body is not read: the credentials are refused first.
+    assert client_for().generic(method.upper(), url, raw, "application/json").status_code == 403
+
+
+@pytest.mark.parametrize(
+    ("name", "method", "kwargs"), ENDPOINTS, ids=[f"{n}-{m}" for n, m, _ in ENDPOINTS]
+)
+def test_every_endpoint_takes_json_only(small_study, superuser, name, method, kwargs):
+    url = reverse(f"annotator:{name}", kwargs=kwargs)
+    response = client_for(superuser).generic(
+        method.upper(), url, "a=1", "application/x-www-form-urlencoded"
+    )
+    assert response.status_code == 415
+
+
+@pytest.mark.parametrize(
+    ("changes", "field", "message"),
+    [
+        ({"utterance": 10**30}, "utterance", "less than or equal to 9223372036854775807"),
+        ({"utterance": 0}, "utterance", "greater than or equal to 1"),
+        ({"start": 2**31}, "start", "less than or equal to 2147483647"),
+        ({"end": 10**30}, "end", "less than or equal to 2147483647"),
+        ({"objects": [10**30]}, "objects", "less than or equal to 9223372036854775807"),
+        ({"objects": list(range(1, 102))}, "objects", "no more than 100 elements"),
+        ({"text": "tube\x00"}, "text", "Null characters are not allowed."),
+        ({"text": "tube\ud800"}, "text", "Surrogate characters are not allowed"),
+        ({"text": "x" * 10_001}, "text", "no more than 10000 characters"),
+    ],
+)
+def test_create_with_a_value_no_column_holds_is_400(
+    small_study, annotator, changes, field, message
+):
+    # json.dumps writes a lone surrogate as the escape "\ud800", as a hostile client would.
+    raw = json.dumps({**body(small_study), **changes})
+    response = client_for(annotator).post(CREATE, raw, content_type="application/json")
+    assert response.status_code == 400, response.content
+    assert message in json.dumps(response.json()[field])
+    assert not Mention.objects.exists()
+
+
+def test_update_with_object_ids_no_column_holds_is_400(small_study, annotator):
+    mention = MentionFactory(annotator=annotator, utterance=small_study["u1"])
+    for objects in ([10**30], list(range(1, 102))):
+        response = client_for(annotator).patch(
+            f"/api/annotator/mentions/{mention.id}/", {"objects": objects}, format="json"
+        )
+        assert response.status_code == 400 and "objects" in response.json()
+
+
+@pytest.mark.parametrize(
+    ("changes", "field"),
+    [
+        ({"utterance": 10**30}, "utterance"),
+        ({"utterance": 2**31}, "utterance"),
+        ({"monologue": "m" * 51}, "monologue"),
+        ({"object": "o" * 51}, "object"),
+        ({"monologue": "m1\x00"}, "monologue"),
+        ({"note": "n" * 201}, "note"),
+        ({"note": "a\x00b"}, "note"),
+    ],
+)
+def test_adjudication_with_a_value_no_column_holds_is_400(small_study, researcher, changes, field):
+    item = {"monologue": "m1", "utterance": 1, "object": "tube", "status": "M", **changes}
+    response = client_for(researcher).post(
+        "/api/annotator/studies/small/adjudications/", item, format="json"
+    )
+    assert response.status_code == 400, response.content
+    assert field in response.json()

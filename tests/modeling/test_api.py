@@ -1,12 +1,15 @@
 """POST /api/engine/observe: results, token and session auth, and every bad input's message."""
 
 import pytest
+from django.urls import get_resolver, reverse
 from rest_framework.authtoken.models import Token
 from rest_framework.test import APIClient
+from rest_framework.views import APIView
 
 from modeling import selectors
 from modeling.engine.robot import observe
 from modeling.reports import model_dict
+from studies.bodies import MAX_BODY_BYTES, BoundedJSONParser
 from studies.models import SceneObject
 from tests.factories import SceneObjectFactory
 from tests.modeling.factories import FailedModelRunFactory
@@ -15,11 +18,17 @@ URL = "/api/engine/observe"
 
 
 @pytest.fixture
-def robot(finished_run, researcher):
+def token_client(researcher):
+    """A client with a researcher's token (and no run: the tests of bodies need none)."""
     client = APIClient()
     token = Token.objects.create(user=researcher)
     client.credentials(HTTP_AUTHORIZATION=f"Token {token.key}")
     return client
+
+
+@pytest.fixture
+def robot(finished_run, token_client):
+    return token_client
 
 
 @pytest.mark.django_db
@@ -57,12 +66,12 @@ def test_observe_reads_the_token_and_the_run_in_one_query(
     robot, finished_run, django_assert_num_queries
 ):
     beliefs = {f"o{k}": [0.2, 0.3, 0.5] for k in range(1, 9)}
+    payload = {"run": finished_run.pk, "beliefs": beliefs, "utterance": {"o1": "T"}}
+    # A key's first call is checked before its body is read: the token, then the run.
+    with django_assert_num_queries(2):
+        assert robot.post(URL, payload, format="json").status_code == 200
     with django_assert_num_queries(1):
-        response = robot.post(
-            URL,
-            {"run": finished_run.pk, "beliefs": beliefs, "utterance": {"o1": "T"}},
-            format="json",
-        )
+        response = robot.post(URL, payload, format="json")
     assert response.status_code == 200
 
 
@@ -103,7 +112,7 @@ def test_observe_with_an_inactive_users_token_is_401(robot, researcher, finished
 def test_observe_with_a_body_that_is_not_json_is_400(robot):
     response = robot.post(URL, "{not json", content_type="application/json")
     assert response.status_code == 400
-    assert "JSON parse error" in response.json()["detail"]
+    assert "not valid JSON" in response.json()["detail"]
     anonymous = APIClient().post(URL, "{not json", content_type="application/json")
     assert anonymous.status_code == 401
 
@@ -216,3 +225,89 @@ def test_observe_is_in_the_openapi_schema(client, researcher):
     schema = client.get("/api/schema/", HTTP_ACCEPT="application/json").content.decode()
     assert "/api/engine/observe" in schema and "engine_observe" in schema
     assert "First utterance" in schema
+
+
+# --- Bodies: credentials before the body, and the body within its limits -------------------
+
+DEEP = b"[" * 1000 + b"]" * 1000
+LARGE = b'{"run": 1, "utterance": {}, "pad": "' + b"x" * (MAX_BODY_BYTES + 1) + b'"}'
+
+
+@pytest.fixture
+def body_reads(monkeypatch):
+    """Count the bodies the bounded JSON parser is asked to read."""
+    calls = []
+    parse = BoundedJSONParser.parse
+
+    def counted(self, *args, **kwargs):
+        calls.append(1)
+        return parse(self, *args, **kwargs)
+
+    monkeypatch.setattr(BoundedJSONParser, "parse", counted)
+    return calls
+
+
+def api_names(namespace: str) -> list[str]:
+    """Names of the DRF views among namespace's URL patterns."""
+    patterns = get_resolver().namespace_dict[namespace][1].url_patterns
+    return [p.name for p in patterns if issubclass(getattr(p.callback, "cls", object), APIView)]
+
+
+def test_observe_is_the_one_api_of_modeling():
+    assert api_names("modeling") == ["observe"]
+
+
+@pytest.mark.django_db
+@pytest.mark.parametrize("name", api_names("modeling"))
+@pytest.mark.parametrize(
+    ("raw", "answer", "reason"),
+    [(DEEP, 400, "nested more than 16 levels"), (LARGE, 413, "larger than 262144 bytes")],
+    ids=["deep", "large"],
+)
+def test_every_modeling_api_refuses_a_deep_or_large_body(token_client, name, raw, answer, reason):
+    url = reverse(f"modeling:{name}")
+    for _ in range(2):  # the key's first call, then a call with a key known to be good
+        response = token_client.post(url, raw, content_type="application/json")
+        assert response.status_code == answer
+        assert reason in response.json()["detail"]
+
+
+@pytest.mark.django_db
+@pytest.mark.parametrize("raw", [DEEP, LARGE], ids=["deep", "large"])
+@pytest.mark.parametrize("header", [None, "Token not-a-token", "Token " + "0" * 40, "Bearer x"])
+def test_a_bogus_or_missing_token_is_401_without_the_body_being_read(body_reads, raw, header):
+    client = APIClient()
+    if header:
+        client.credentials(HTTP_AUTHORIZATION=header)
+    response = client.post(URL, raw, content_type="application/json")
+    assert response.status_code == 401
+    assert response["WWW-Authenticate"] == "Token"
+    assert body_reads == []
+
+
+@pytest.mark.django_db
+def test_a_revoked_key_is_401_and_forgotten(token_client, researcher, body_reads):
+    payload = {"run": 999999, "utterance": {}}
+    assert token_client.post(URL, payload, format="json").status_code == 404  # authenticated
+    Token.objects.filter(user=researcher).delete()
+    response = token_client.post(URL, DEEP, content_type="application/json")
+    assert response.status_code == 401 and response.json()["detail"] == "Invalid token."
+    # The known key's body was read once, before the query found the key gone; never again.
+    reads = len(body_reads)
+    assert token_client.post(URL, DEEP, content_type="application/json").status_code == 401
+    assert len(body_reads) == reads
+
+
+@pytest.mark.django_db
+@pytest.mark.parametrize("run", [10**30, -(10**30), 2**63, 0, True, 1.5, "9" * 40])
+def test_observe_with_a_run_id_no_column_holds_is_400(token_client, run):
+    for _ in range(2):  # read by the serializer alone, then with the token as well
+        response = token_client.post(URL, {"run": run, "utterance": {}}, format="json")
+        assert response.status_code == 400, response.content
+        assert response.json()["problems"][0].startswith("run: ")
+
+
+@pytest.mark.django_db
+def test_observe_refuses_a_form_body_with_415(token_client):
+    response = token_client.post(URL, {"run": "1"})
+    assert response.status_code == 415

@@ -32,3 +32,31 @@ def test_a_large_body_is_refused_with_413():
 def test_what_is_not_json_is_refused(raw):
     with pytest.raises(BodyError, match="not valid JSON"):
         decode_json(raw)
+
+
+def drf_views(patterns=None, prefix=""):
+    """Yield (route, view class) of every DRF view the URL configuration serves."""
+    from django.urls import URLResolver, get_resolver
+    from rest_framework.views import APIView
+
+    for pattern in get_resolver().url_patterns if patterns is None else patterns:
+        if isinstance(pattern, URLResolver):
+            yield from drf_views(pattern.url_patterns, prefix + str(pattern.pattern))
+            continue
+        view = getattr(pattern.callback, "cls", None)
+        if view is not None and issubclass(view, APIView):
+            yield prefix + str(pattern.pattern), view
+
+
+def test_every_api_view_decodes_its_body_within_the_limits():
+    """A new endpoint that forgets the base class fails here (the schema views read no body)."""
+    from studies.bodies import BoundedBodyAPIView
+
+    unbounded = [
+        route
+        for route, view in drf_views()
+        if not issubclass(view, BoundedBodyAPIView)
+        and not view.__module__.startswith("drf_spectacular.")
+    ]
+    assert unbounded == []
+    assert len([route for route, _ in drf_views()]) >= 11
