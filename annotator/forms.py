@@ -1,9 +1,12 @@
 """Forms of the researcher's annotation pages."""
 
+import re
+
 from django import forms
 
-from annotator.models import AnnotationSettings
-from studies.models import SceneObject, Study, Utterance
+from annotator.models import AnnotationSettings, Assignment, Submission
+from studies.bodies import integer_bounds
+from studies.models import Monologue, SceneObject, Study, Utterance
 
 
 class AnnotationSettingsForm(forms.Form):
@@ -16,9 +19,9 @@ class AnnotationSettingsForm(forms.Form):
 
 
 class AdjudicationForm(forms.Form):
-    monologue = forms.SlugField()
-    utterance = forms.IntegerField(min_value=1)
-    object = forms.SlugField()
+    monologue = forms.SlugField(max_length=Monologue._meta.get_field("slug").max_length)
+    utterance = forms.IntegerField(**{**integer_bounds(Utterance, "order"), "min_value": 1})
+    object = forms.SlugField(max_length=SceneObject._meta.get_field("slug").max_length)
     status = forms.ChoiceField(
         choices=[("N", "N"), ("M", "M"), ("T", "T"), ("", "no gold")], required=False
     )
@@ -42,3 +45,46 @@ class AdjudicationForm(forms.Form):
         if data["object_obj"] is None:
             raise forms.ValidationError("No such object in this study.")
         return data
+
+
+class ReopenForm(forms.Form):
+    """Which of the study's submissions to reopen."""
+
+    submission = forms.ModelChoiceField(
+        queryset=Submission.objects.none(),
+        error_messages={"invalid_choice": "No such submission in this study."},
+    )
+
+    def __init__(self, *args, study: Study, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.fields["submission"].queryset = Submission.objects.filter(
+            monologue__study=study
+        ).select_related("annotator", "monologue")
+
+
+# Digits bounded before int(), which refuses a string of over 4,300 digits with a ValueError.
+PAIR = re.compile(r"([0-9]{1,19}):([0-9]{1,19})")
+
+
+class AssignmentPairsField(forms.Field):
+    """The ticked boxes of the assignment matrix, each "annotator id:monologue id"."""
+
+    widget = forms.MultipleHiddenInput
+
+    def to_python(self, value) -> list[tuple[int, int]]:
+        limits = (integer_bounds(Assignment, "annotator"), integer_bounds(Assignment, "monologue"))
+        pairs = []
+        for item in value or []:
+            match = PAIR.fullmatch(item)
+            pair = tuple(int(part) for part in match.groups()) if match else ()
+            if not pair or any(
+                not bounds["min_value"] <= part <= bounds["max_value"]
+                for part, bounds in zip(pair, limits, strict=True)
+            ):
+                raise forms.ValidationError(f"Bad assignment {item!r}.")
+            pairs.append(pair)
+        return pairs
+
+
+class AssignmentsForm(forms.Form):
+    pair = AssignmentPairsField(required=False)

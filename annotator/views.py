@@ -5,16 +5,15 @@ import json
 
 from django.contrib import messages
 from django.core.exceptions import ValidationError
-from django.http import Http404, HttpRequest, HttpResponse
+from django.http import Http404, HttpRequest, HttpResponse, QueryDict
 from django.shortcuts import get_object_or_404, redirect, render
 from django.urls import reverse
 from django.views.decorators.http import require_POST
 
 from annotator import exports, selectors, services
 from annotator.api import monologue_state
-from annotator.forms import AdjudicationForm, AnnotationSettingsForm
+from annotator.forms import AdjudicationForm, AnnotationSettingsForm, AssignmentsForm, ReopenForm
 from annotator.guidelines import render_guidelines
-from annotator.models import Submission
 from studies.models import Monologue, Study
 from studies.roles import annotator_required, researcher_required
 
@@ -142,8 +141,14 @@ def agreement(request: HttpRequest, slug: str) -> HttpResponse:
     )
 
 
+def _form_errors(form) -> str:
+    return " ".join(e for errors in form.errors.values() for e in errors)
+
+
 def _back_to_agreement(request: HttpRequest, study: Study) -> HttpResponse:
-    query = request.POST.get("query", "")
+    # The page's filters, sent back as they came; decoded and encoded again, so that the
+    # redirect carries nothing but a query string.
+    query = QueryDict(request.POST.get("query", "")).urlencode()
     url = reverse("annotator:agreement", args=[study.slug])
     return redirect(f"{url}?{query}" if query else url)
 
@@ -155,7 +160,7 @@ def adjudicate(request: HttpRequest, slug: str) -> HttpResponse:
     study = get_object_or_404(Study, slug=slug)
     form = AdjudicationForm(request.POST, study=study)
     if not form.is_valid():
-        messages.error(request, " ".join(e for errors in form.errors.values() for e in errors))
+        messages.error(request, _form_errors(form))
         return _back_to_agreement(request, study)
     try:
         services.adjudication_set(
@@ -228,14 +233,11 @@ def manage(request: HttpRequest, slug: str) -> HttpResponse:
 def assignments_save(request: HttpRequest, slug: str) -> HttpResponse:
     """Replace the study's explicit assignments with the ticked boxes."""
     study = get_object_or_404(Study, slug=slug)
-    pairs = []
-    for value in request.POST.getlist("pair"):
-        try:
-            annotator_id, monologue_id = (int(part) for part in value.split(":"))
-        except ValueError:
-            messages.error(request, f"Bad assignment {value!r}.")
-            return redirect("annotator:manage", study.slug)
-        pairs.append((annotator_id, monologue_id))
+    form = AssignmentsForm(request.POST)
+    if not form.is_valid():
+        messages.error(request, _form_errors(form))
+        return redirect("annotator:manage", study.slug)
+    pairs = form.cleaned_data["pair"]
     try:
         services.assignments_replace(study=study, pairs=pairs)
     except ValidationError as error:
@@ -250,11 +252,11 @@ def assignments_save(request: HttpRequest, slug: str) -> HttpResponse:
 def reopen(request: HttpRequest, slug: str) -> HttpResponse:
     """Reopen an annotator's submitted monologue."""
     study = get_object_or_404(Study, slug=slug)
-    submission = get_object_or_404(
-        Submission.objects.select_related("annotator", "monologue"),
-        pk=request.POST.get("submission") or 0,
-        monologue__study=study,
-    )
+    form = ReopenForm(request.POST, study=study)
+    if not form.is_valid():
+        messages.error(request, _form_errors(form))
+        return redirect("annotator:manage", study.slug)
+    submission = form.cleaned_data["submission"]
     try:
         services.submission_reopen(
             annotator=submission.annotator, monologue=submission.monologue, by=request.user

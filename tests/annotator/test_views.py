@@ -193,3 +193,88 @@ def test_researcher_pages_work_before_anything_is_submitted(small_study, researc
     annotations = client.get("/annotate/small/export/annotations.csv").content.decode()
     assert annotations.strip() == "monologue,utterance,annotator,start,end,text,objects,topic"
     assert client.get("/annotate/small/manage/").status_code == 200
+
+
+# --- Researchers' forms: what is not an id is a message on the page, never a 500 -----------
+
+NOT_IDS = ["abc", "1.5", "-1", "0", "9" * 30, "9" * 5000, "1\x00", " "]
+
+
+@pytest.fixture
+def small_researcher(small_study, researcher):
+    return client_for(researcher)
+
+
+def page_messages(response) -> list[str]:
+    return [str(message) for message in response.context["messages"]]
+
+
+@pytest.mark.parametrize("value", NOT_IDS)
+def test_reopen_with_a_submission_id_that_is_not_one_says_so(small_researcher, value):
+    response = small_researcher.post(
+        "/annotate/small/manage/reopen/", {"submission": value}, follow=True
+    )
+    assert response.status_code == 200
+    assert page_messages(response) in (
+        ["No such submission in this study."],
+        ["This field is required."],
+        ["Null characters are not allowed."],
+    )
+
+
+def test_reopen_of_another_studys_submission_says_so(small_study, small_researcher):
+    from django.utils import timezone
+
+    from tests.annotator.factories import SubmissionFactory
+
+    other = SubmissionFactory(state=Submission.State.SUBMITTED, submitted_at=timezone.now())
+    response = small_researcher.post(
+        "/annotate/small/manage/reopen/", {"submission": other.pk}, follow=True
+    )
+    assert page_messages(response) == ["No such submission in this study."]
+    other.refresh_from_db()
+    assert other.state == Submission.State.SUBMITTED
+
+
+@pytest.mark.parametrize(
+    "value", ["x", "1:2:3", "a:b", ":", f"{'9' * 30}:1", f"1:{'9' * 5000}", "1\x00:2", "0:1"]
+)
+def test_assignments_with_a_pair_that_is_not_one_say_so(small_study, small_researcher, value):
+    monologue = small_study["monologue"]
+    response = small_researcher.post(
+        "/annotate/small/manage/assignments/", {"pair": [f"1:{monologue.id}", value]}, follow=True
+    )
+    assert response.status_code == 200
+    assert page_messages(response) == [f"Bad assignment {value!r}."]
+    assert not Assignment.objects.exists()
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"utterance": "abc"}, "Enter a whole number."),
+        ({"utterance": "9" * 30}, "less than or equal to 2147483647"),
+        ({"utterance": "9" * 5000}, "Enter a whole number."),
+        ({"monologue": "m" * 51}, "at most 50 characters"),
+        ({"object": "tube\x00"}, "Null characters are not allowed."),
+    ],
+)
+def test_adjudicate_with_a_value_no_column_holds_says_so(small_researcher, changes, message):
+    item = {"monologue": "m1", "utterance": "1", "object": "tube", "status": "M", **changes}
+    response = small_researcher.post("/annotate/small/agreement/adjudicate/", item, follow=True)
+    assert response.status_code == 200
+    assert any(message in text for text in page_messages(response)), page_messages(response)
+    assert not Adjudication.objects.exists()
+
+
+def test_adjudicate_sends_the_filters_back_as_a_query_string_only(small_researcher):
+    item = {"monologue": "m1", "utterance": "1", "object": "tube", "status": "M"}
+    response = small_researcher.post(
+        "/annotate/small/agreement/adjudicate/",
+        {**item, "query": "monologue=m1&show=all\r\nSet-Cookie: x=1#//evil.example/"},
+    )
+    assert response.status_code == 302
+    assert response["Location"] == (
+        "/annotate/small/agreement/?monologue=m1&show=all%0D%0ASet-Cookie%3A+x%3D1%23%2F%2Fevil.example%2F"
+    )
+    assert Adjudication.objects.get().status == "M"
