@@ -21,7 +21,11 @@ LINGUISTIC_COLUMNS = ["monologue", "utterance", "object", "N", "M", "T"]
 
 
 def write_annotations_csv(*, study: Study, out: TextIO) -> int:
-    """Write one row per submitted mention (objects joined by ';'); return the row count."""
+    """Write one row per submitted mention (objects joined by ';'); return the row count.
+
+    start and end count code points of the utterance's text, as Python's str does (an emoji
+    such as 👍 is one), so that text == utterance_text[start:end].
+    """
     writer = csv.writer(out)
     writer.writerow(ANNOTATION_COLUMNS)
     rows = selectors.annotation_rows(study=study)

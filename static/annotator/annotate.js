@@ -1,6 +1,7 @@
 // Annotation page: underline spans, link them to scene objects, mark topics, save at once.
 
-import { overlapProblem, segments, snapToWords, textOffset } from "./spans.js";
+import { mentionFromServer, spanForServer } from "./offsets.js";
+import { WORDS, overlapProblem, segments, snapToWords, textOffset } from "./spans.js";
 import { SaveQueue } from "./sync.js";
 import { setupGuidelines } from "./panel.js";
 
@@ -10,8 +11,13 @@ const objectByCode = new Map(data.objects.filter((o) => o.key).map((o) => [`Digi
 const utterances = new Map(data.utterances.map((u) => [u.id, u]));
 const csrfToken = document.querySelector("[name=csrfmiddlewaretoken]")?.value || "";
 
+// The page keeps offsets in UTF-16 code units; the server's are code points (offsets.js).
+function fromServer(mention) {
+  return mentionFromServer(mention, utterances.get(mention.utterance).text);
+}
+
 const state = {
-  mentions: data.initial.mentions.map((m) => ({ ...m })),
+  mentions: data.initial.mentions.map(fromServer),
   readOnly: data.initial.state === "submitted",
   canUndo: data.initial.can_undo,
   canRedo: data.initial.can_redo,
@@ -63,7 +69,8 @@ const queue = new SaveQueue({
 // Apply a queued change to the page's copy of the mentions, before the server confirms it.
 function applyLocally(op) {
   if (op.kind === "create") {
-    state.mentions.push({ ...op.body, objects: [...op.body.objects], id: op.localId });
+    // A queued body is the server's, offsets in code points (it may come from localStorage).
+    state.mentions.push({ ...fromServer(op.body), objects: [...op.body.objects], id: op.localId });
   } else if (op.kind === "update") {
     const mention = state.mentions.find((m) => m.id === op.id || m.id === queue.resolve(op.id));
     if (mention) Object.assign(mention, op.body);
@@ -73,7 +80,7 @@ function applyLocally(op) {
 }
 
 function resync(serverState) {
-  state.mentions = serverState.mentions.map((m) => ({ ...m }));
+  state.mentions = serverState.mentions.map(fromServer);
   state.readOnly = serverState.state === "submitted";
   state.canUndo = serverState.can_undo;
   state.canRedo = serverState.can_redo;
@@ -107,8 +114,7 @@ function createMention(pending, objectIds) {
   const localId = `new-${Date.now()}-${localCounter}`;
   const body = {
     utterance: pending.utterance,
-    start: pending.start,
-    end: pending.end,
+    ...spanForServer(utterance.text, pending.start, pending.end),
     text: utterance.text.slice(pending.start, pending.end),
     objects: objectIds,
     is_topic: false,
@@ -201,7 +207,7 @@ function moveWordCursor(paragraph, key, extend) {
     state.pending = null;
   }
   const text = utterances.get(id).text;
-  const words = [...text.matchAll(/[\p{L}\p{N}'’-]+/gu)].map((m) => ({ start: m.index, end: m.index + m[0].length }));
+  const words = [...text.matchAll(WORDS)].map((m) => ({ start: m.index, end: m.index + m[0].length }));
   if (!words.length) return;
   const current = state.pending?.utterance === id ? state.pending : null;
   let span;

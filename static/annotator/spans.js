@@ -1,6 +1,11 @@
 // Span arithmetic of the annotation page: offsets, word snapping and underline segments.
+// Offsets here are the page's, in UTF-16 code units; offsets.js converts them for the server.
 
-const WORD = /[\p{L}\p{N}'’-]/u;
+// A word's characters: letters with their combining marks (e and U+0301 are one é), digits,
+// apostrophes and hyphens.
+const WORD_CHARACTER = "[\\p{L}\\p{M}\\p{N}'’-]";
+const WORD = new RegExp(WORD_CHARACTER, "u");
+export const WORDS = new RegExp(`${WORD_CHARACTER}+`, "gu");
 
 // Widen [start, end) to whole words and trim the spaces and punctuation at its ends.
 export function snapToWords(text, start, end) {

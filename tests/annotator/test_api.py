@@ -381,3 +381,38 @@ def test_adjudication_with_a_value_no_column_holds_is_400(small_study, researche
     )
     assert response.status_code == 400, response.content
     assert field in response.json()
+
+
+# --- Offsets count code points -------------------------------------------------------------
+
+EMOJI_TEXT = "Take the 👍🏽 tube e\u0301 and then the box"
+
+
+def test_offsets_count_code_points_not_utf16_units(small_study, annotator):
+    """👍🏽 is two code points and four UTF-16 units; é here is e and U+0301, two of either."""
+    utterance = small_study["u1"]
+    utterance.text = EMOJI_TEXT
+    utterance.save()
+    client = client_for(annotator)
+    start = EMOJI_TEXT.index("tube")
+    assert start == 12
+    response = client.post(CREATE, body(small_study, start, start + 4), format="json")
+    assert response.status_code == 201, response.content
+    assert response.json()["mention"] | {"id": 0} == {
+        "id": 0,
+        "utterance": utterance.id,
+        "start": 12,
+        "end": 16,
+        "text": "tube",
+        "is_topic": False,
+        "objects": [small_study["tube"].id],
+    }
+    # The same word counted in UTF-16 units, as the page did before it converted its offsets.
+    units = len(EMOJI_TEXT[:start].encode("utf-16-le")) // 2
+    response = client.post(CREATE, body(small_study, units, units + 4, text="tube"), format="json")
+    assert response.status_code == 400
+    assert response.json()["detail"].startswith("The text at 14..18 is 'be e', not 'tube'")
+    accent = EMOJI_TEXT.index("e\u0301")
+    response = client.post(CREATE, body(small_study, accent, accent + 2), format="json")
+    assert response.status_code == 201
+    assert response.json()["mention"]["text"] == "e\u0301"

@@ -219,3 +219,41 @@ def test_settings_loaded_with_the_study_need_no_query(small_study, django_assert
     study = loaded()
     with django_assert_num_queries(0):
         assert selectors.annotation_settings_for(study=study).max_topics == 3
+
+
+def test_highlight_segments_and_the_export_count_code_points(db, tmp_path):
+    """An emoji before a span moves it by its code points, as the API stores the offsets."""
+    from tests.factories import SceneObjectFactory, UtteranceFactory
+
+    text = "Take the 👍🏽 tube e\u0301 and then the box"
+    utterance = UtteranceFactory(text=text)
+    study = utterance.monologue.study
+    tube = SceneObjectFactory(study=study, slug="tube")
+    annotator = AnnotatorFactory(username="ann")
+    for word in ("tube", "e\u0301"):
+        start = text.index(word)
+        services.mention_create(
+            annotator=annotator,
+            utterance=utterance,
+            start=start,
+            end=start + len(word),
+            text=word,
+            object_ids=[tube.id],
+        )
+    services.submission_submit(annotator=annotator, monologue=utterance.monologue)
+    spans = selectors.spans_by_item(study=study)[(utterance.monologue.slug, utterance.order, "ann")]
+    assert selectors.highlight_segments(text, spans, "tube") == [
+        {"text": "Take the 👍🏽 ", "mark": ""},
+        {"text": "tube", "mark": "linked"},
+        {"text": " ", "mark": ""},
+        {"text": "e\u0301", "mark": "linked"},
+        {"text": " and then the box", "mark": ""},
+    ]
+    out = io.StringIO()
+    exports.write_annotations_csv(study=study, out=out)
+    rows = list(csv.DictReader(io.StringIO(out.getvalue())))
+    assert [(int(r["start"]), int(r["end"]), r["text"]) for r in rows] == [
+        (12, 16, "tube"),
+        (17, 19, "e\u0301"),
+    ]
+    assert all(text[int(r["start"]) : int(r["end"])] == r["text"] for r in rows)

@@ -248,3 +248,77 @@ def test_keyboard_selection_by_words(page, login, study):
     page.wait_for_selector("#save-status[data-state=saved]")
     page.wait_for_selector(".mention.selected")
     assert Mention.objects.get().text == "put it"
+
+
+EMOJI_TEXT = "Take the 👍🏽 tube e\u0301 and then the box"
+
+
+@pytest.mark.django_db(transaction=True)
+def test_spans_after_an_emoji_and_a_combining_mark_are_stored_in_code_points(page, login, study):
+    """The page counts UTF-16 code units (👍🏽 is four), the server code points (two)."""
+    monologue = MonologueFactory(study=study, slug="m2", title="Emoji", order=2)
+    UtteranceFactory(monologue=monologue, order=1, text=EMOJI_TEXT)
+    user = AnnotatorFactory(username="ann")
+    login("ann")
+    page.goto("/annotate/tubes/m/m2/")
+    page.wait_for_selector("#save-status[data-state=saved]")
+
+    def stored():
+        return [(m.text, m.start, m.end) for m in Mention.objects.filter(annotator=user)]
+
+    def span(text):
+        start = EMOJI_TEXT.index(text)
+        return (text, start, start + len(text))
+
+    # With the mouse, the word after the emoji.
+    select_text(page, 1, "tube")
+    wait_for_pending(page)
+    page.keyboard.press("1")
+    page.wait_for_selector("#save-status[data-state=saved]")
+    assert stored() == [span("tube")] == [("tube", 12, 16)]
+
+    # With the keyboard, word by word: Take, the, tube, then é, e and its combining accent.
+    page.locator(".utterance-text").first.focus()
+    for _ in range(4):
+        page.keyboard.press("ArrowRight")
+    page.wait_for_function("document.querySelector('#hint').textContent.startsWith('“e\u0301”')")
+    page.keyboard.press("2")
+    page.wait_for_selector("#save-status[data-state=saved]")
+    assert stored() == [span("tube"), span("e\u0301")]
+
+    select_text(page, 1, "the box")
+    wait_for_pending(page)
+    page.keyboard.press("2")
+    page.wait_for_selector("#save-status[data-state=saved]")
+    assert stored() == [span("tube"), span("e\u0301"), span("the box")]
+    assert page.locator("#error-box").is_hidden()
+
+    # The server's offsets come back to the page's units: the same words are underlined.
+    page.reload()
+    page.wait_for_selector("#save-status[data-state=saved]")
+    underlined = page.locator(".utterance-text .mention").all_inner_texts()
+    assert underlined == ["tube", "e\u0301", "the box"]
+    assert page.locator(".utterance-text").first.inner_text() == EMOJI_TEXT
+
+
+@pytest.mark.django_db(transaction=True)
+def test_the_offset_conversions_are_inverse_at_every_character_boundary(page, study):
+    """offsets.js in Chromium: code points to UTF-16 units and back, for every boundary."""
+    page.goto("/accounts/login/")
+    result = page.evaluate(
+        """async (text) => {
+          const { toCodePoints, toUnits } = await import("/static/annotator/offsets.js");
+          const points = Array.from(text);
+          const rows = [];
+          for (let p = 0; p <= points.length; p += 1) {
+            const units = toUnits(text, p);
+            rows.push([p, units, toCodePoints(text, units), points.slice(0, p).join("").length]);
+          }
+          return rows;
+        }""",
+        EMOJI_TEXT,
+    )
+    assert len(result) == len(EMOJI_TEXT) + 1
+    for points, units, back, expected_units in result:
+        assert back == points and units == expected_units
+        assert units == len(EMOJI_TEXT[:points].encode("utf-16-le")) // 2
