@@ -32,6 +32,14 @@ RESPONSE_EXAMPLE = {
 }
 
 
+RUN_IDS = integer_bounds(ModelRun)
+
+
+def _is_run_id(value: object) -> bool:
+    """Whether value is an int the run id column can hold (a larger one overflows SQLite)."""
+    return type(value) is int and RUN_IDS["min_value"] <= value <= RUN_IDS["max_value"]
+
+
 class RobotTokenAuthentication(RoleTokenAuthentication):
     """Authenticate a DRF token, and read the run the call names in the same query once safe.
 
@@ -79,14 +87,6 @@ class RobotTokenAuthentication(RoleTokenAuthentication):
         if not _is_run_id(run):
             run = None  # the serializer says what is wrong with it, after authentication
         return selectors.token_with_robot_run(key=key, run=run)
-
-
-RUN_IDS = integer_bounds(ModelRun)
-
-
-def _is_run_id(value: object) -> bool:
-    """Whether value is an int the run id column can hold (a larger one overflows SQLite)."""
-    return type(value) is int and RUN_IDS["min_value"] <= value <= RUN_IDS["max_value"]
 
 
 class RobotTokenScheme(OpenApiAuthenticationExtension):
