@@ -23,7 +23,9 @@ LINGUISTIC_COLUMNS = ["monologue", "utterance", "object", "N", "M", "T"]
 def write_annotations_csv(*, study: Study, out: TextIO) -> int:
     """Write one row per submitted mention (objects joined by ';'); return the row count.
 
-    Text cells that a spreadsheet would run (a span such as "=cmd") are neutralised.
+    start and end count code points of the utterance's text, as Python's str does (an emoji
+    such as 👍 is one), so that text == utterance_text[start:end]. Text cells that a
+    spreadsheet would run (a span such as "=cmd") are neutralised.
     """
     rows = selectors.annotation_rows(study=study)
     return write_rows(
