@@ -106,6 +106,12 @@ PARTICIPANT_PAGE = Rule(PUBLIC, ok=(200, 302))
 FORM_POST = (200, 302, 400)
 API_ANSWERS = (200, 201, 204, 400, 404)
 
+
+def empty_json(samples: dict) -> dict:
+    """Return an empty JSON object: the APIs take JSON bodies only (a form body gets 415)."""
+    return {}
+
+
 RULES: dict[str, Rule] = {
     # studies
     "home": Rule(SIGNED_IN),
@@ -144,24 +150,28 @@ RULES: dict[str, Rule] = {
     "annotator:export-linguistic": Rule(RESEARCHER_PAGE),
     "annotator:export-agreement": Rule(RESEARCHER_PAGE),
     # annotator API
-    "annotator:api-mention-create": Rule(ANNOTATOR_API, method="post", ok=API_ANSWERS),
+    "annotator:api-mention-create": Rule(
+        ANNOTATOR_API, method="post", ok=API_ANSWERS, data=empty_json
+    ),
     "annotator:api-mention": Rule(
-        ANNOTATOR_API, method="patch", ok=API_ANSWERS, params={"pk": "mention"}
+        ANNOTATOR_API, method="patch", ok=API_ANSWERS, data=empty_json, params={"pk": "mention"}
     ),
     "annotator:api-monologue-mentions": Rule(
         ANNOTATOR_API, ok=API_ANSWERS, params={"pk": "monologue_id"}
     ),
     "annotator:api-undo": Rule(
-        ANNOTATOR_API, method="post", ok=API_ANSWERS, params={"pk": "monologue_id"}
+        ANNOTATOR_API, method="post", ok=API_ANSWERS, data=empty_json, params={"pk": "monologue_id"}
     ),
     "annotator:api-redo": Rule(
-        ANNOTATOR_API, method="post", ok=API_ANSWERS, params={"pk": "monologue_id"}
+        ANNOTATOR_API, method="post", ok=API_ANSWERS, data=empty_json, params={"pk": "monologue_id"}
     ),
     "annotator:api-checks": Rule(ANNOTATOR_API, ok=API_ANSWERS, params={"pk": "monologue_id"}),
     "annotator:api-submit": Rule(
-        ANNOTATOR_API, method="post", ok=API_ANSWERS, params={"pk": "monologue_id"}
+        ANNOTATOR_API, method="post", ok=API_ANSWERS, data=empty_json, params={"pk": "monologue_id"}
     ),
-    "annotator:api-adjudicate": Rule(RESEARCHER_API, method="post", ok=API_ANSWERS),
+    "annotator:api-adjudicate": Rule(
+        RESEARCHER_API, method="post", ok=API_ANSWERS, data=empty_json
+    ),
     "annotator:api-agreement": Rule(RESEARCHER_API),
     # survey: participant pages
     "survey:entry": PARTICIPANT_PAGE,
