@@ -1,6 +1,14 @@
 """Settings of the load benchmarks: the project's, plus bare views, without collectstatic."""
 
-from config.settings import *  # noqa: F403
+import os
+
+# One token drives every simulated robot and one address every simulated participant: the
+# throttles still run, and cost what they cost, at rates no benchmark reaches.
+for _name in ("THROTTLE_API_ANON", "THROTTLE_API_USER"):
+    os.environ.setdefault(_name, "100000/second")
+os.environ.setdefault("THROTTLE_PARTICIPANT_ENTRY", "100000/hour")
+
+from config.settings import *  # noqa: E402, F403
 
 ROOT_URLCONF = "bench_urls"  # the project's routes and bare views to compare with
 # Static files are served from the apps' folders, so no collectstatic is needed.

@@ -1,6 +1,7 @@
 """Settings for Givenness, read from environment variables (see .env.example)."""
 
 import os
+import re
 from pathlib import Path
 
 import dj_database_url
@@ -24,6 +25,24 @@ def env_bool(name: str, default: bool) -> bool:
 def env_list(name: str, default: str) -> list[str]:
     """Read a comma-separated environment variable."""
     return [item.strip() for item in os.environ.get(name, default).split(",") if item.strip()]
+
+
+def env_int(name: str, default: int, minimum: int = 0) -> int:
+    """Read a whole-number environment variable of at least minimum."""
+    value = os.environ.get(name) or str(default)
+    if not value.isdigit() or int(value) < minimum:
+        raise ImproperlyConfigured(f"{name} must be a whole number >= {minimum}, not {value!r}")
+    return int(value)
+
+
+def env_rate(name: str, default: str) -> str:
+    """Read a throttle rate such as 20/second (per second, minute, hour or day)."""
+    value = os.environ.get(name) or default
+    if not re.fullmatch(r"[1-9][0-9]*/(second|minute|hour|day)", value):
+        raise ImproperlyConfigured(
+            f"{name} must be a rate such as 20/second (second, minute, hour or day), not {value!r}"
+        )
+    return value
 
 
 def env_choice(name: str, default: str, choices: tuple[str, ...]) -> str:
@@ -116,6 +135,21 @@ if DATABASES["default"]["ENGINE"] == "django.db.backends.sqlite3":
 
 DEFAULT_AUTO_FIELD = "django.db.models.BigAutoField"
 
+# The throttles count requests in the cache, which every app process must share: a table of the
+# database they already share, written in one statement per set. `migrate` creates it.
+CACHES = {
+    "default": {
+        "BACKEND": "studies.cache.UpsertDatabaseCache",
+        "LOCATION": "givenness_cache",
+        # Room for every active client's throttle history; expired entries go first when culled.
+        "OPTIONS": {"MAX_ENTRIES": 10_000},
+    }
+}
+
+# No form or JSON body the app takes comes near this (the JSON APIs stop at 256 KB, see
+# studies/bodies.py); uploaded files are streamed to disk and do not count.
+DATA_UPLOAD_MAX_MEMORY_SIZE = 1024 * 1024
+
 AUTH_PASSWORD_VALIDATORS = [
     {"NAME": "django.contrib.auth.password_validation.UserAttributeSimilarityValidator"},
     {"NAME": "django.contrib.auth.password_validation.MinimumLengthValidator"},
@@ -161,6 +195,22 @@ REST_FRAMEWORK = {
     "DEFAULT_PERMISSION_CLASSES": ["rest_framework.permissions.IsAuthenticated"],
     "DEFAULT_SCHEMA_CLASS": "drf_spectacular.openapi.AutoSchema",
     "DEFAULT_RENDERER_CLASSES": ["rest_framework.renderers.JSONRenderer"],
+    # The project's one JSON decoder, with its size and depth limits; every API takes JSON only.
+    "DEFAULT_PARSER_CLASSES": ["studies.bodies.BoundedJSONParser"],
+    # Per user (a robot's token is its own user) or, signed out, per address: one client's flood
+    # is answered 429 while everyone else goes on. Per second, so that the history DRF keeps per
+    # client stays short; robots call a few times a second, an annotator's page once per action.
+    "DEFAULT_THROTTLE_CLASSES": [
+        "rest_framework.throttling.AnonRateThrottle",
+        "rest_framework.throttling.UserRateThrottle",
+    ],
+    "DEFAULT_THROTTLE_RATES": {
+        "anon": env_rate("THROTTLE_API_ANON", "5/second"),
+        "user": env_rate("THROTTLE_API_USER", "20/second"),
+    },
+    # The client's address is the one the last TRUSTED_PROXIES proxies saw (X-Forwarded-For);
+    # with none, REMOTE_ADDR. Read by every throttle.
+    "NUM_PROXIES": env_int("TRUSTED_PROXIES", 0),
 }
 SPECTACULAR_SETTINGS = {
     "TITLE": "Givenness API",

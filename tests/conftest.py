@@ -43,3 +43,26 @@ def annotator(db):
     from tests.factories import AnnotatorFactory
 
     return AnnotatorFactory()
+
+
+@pytest.fixture
+def throttle_clock(monkeypatch):
+    """Stop the throttles' clock (a one-item list holding the time, in seconds) to move it by hand."""
+    from django.core.cache import cache
+    from rest_framework.throttling import SimpleRateThrottle
+
+    class Unexpiring:
+        """The project's cache, keeping the throttles' histories however slowly the test runs."""
+
+        def get(self, key, default=None):
+            return cache.get(key, default)
+
+        def set(self, key, value, timeout=None):
+            # A history drops its old entries by the stopped clock; the cache's own expiry
+            # would drop all of it by the real one.
+            cache.set(key, value, None)
+
+    clock = [1_800_000_000.0]
+    monkeypatch.setattr(SimpleRateThrottle, "timer", lambda self: clock[0])
+    monkeypatch.setattr(SimpleRateThrottle, "cache", Unexpiring())
+    return clock

@@ -57,7 +57,8 @@ def test_observe_reads_the_token_and_the_run_in_one_query(
     robot, finished_run, django_assert_num_queries
 ):
     beliefs = {f"o{k}": [0.2, 0.3, 0.5] for k in range(1, 9)}
-    with django_assert_num_queries(1):
+    # One query for the token and the run; two more read and write the throttle's history.
+    with django_assert_num_queries(3):
         response = robot.post(
             URL,
             {"run": finished_run.pk, "beliefs": beliefs, "utterance": {"o1": "T"}},
@@ -103,7 +104,7 @@ def test_observe_with_an_inactive_users_token_is_401(robot, researcher, finished
 def test_observe_with_a_body_that_is_not_json_is_400(robot):
     response = robot.post(URL, "{not json", content_type="application/json")
     assert response.status_code == 400
-    assert "JSON parse error" in response.json()["detail"]
+    assert "The body is not valid JSON" in response.json()["detail"]
     anonymous = APIClient().post(URL, "{not json", content_type="application/json")
     assert anonymous.status_code == 401
 
