@@ -2,6 +2,7 @@
 
 import os
 import re
+from datetime import timedelta
 from pathlib import Path
 
 import dj_database_url
@@ -79,6 +80,7 @@ INSTALLED_APPS = [
     "rest_framework.authtoken",
     "drf_spectacular",
     "drf_spectacular_sidecar",
+    "axes",
     "studies",
     "annotator",
     "survey",
@@ -94,6 +96,8 @@ MIDDLEWARE = [
     "django.contrib.auth.middleware.AuthenticationMiddleware",
     "django.contrib.messages.middleware.MessageMiddleware",
     "django.middleware.clickjacking.XFrameOptionsMiddleware",
+    # Last, as django-axes asks: it turns a log-in that its backend refused into the lock-out page.
+    "axes.middleware.AxesMiddleware",
 ]
 
 ROOT_URLCONF = "config.urls"
@@ -182,10 +186,27 @@ WHITENOISE_USE_FINDERS = env_bool("WHITENOISE_USE_FINDERS", DEBUG)
 WHITENOISE_MANIFEST_STRICT = False
 
 LOGIN_URL = "login"
-# Django's model backend, loading the user with their roles (one query fewer per request).
-AUTHENTICATION_BACKENDS = ["studies.authentication.RoleModelBackend"]
+AUTHENTICATION_BACKENDS = [
+    # First, so that a locked-out account or address is refused before its password is checked.
+    # The standalone backend has no get_user: sessions (and tests' force_login) use the next one.
+    "axes.backends.AxesStandaloneBackend",
+    # Django's model backend, loading the user with their roles (one query fewer per request).
+    "studies.authentication.RoleModelBackend",
+]
 LOGIN_REDIRECT_URL = "home"
 LOGOUT_REDIRECT_URL = "login"
+
+# Log-in lock-out (django-axes, its records in the database): after LOGIN_FAILURE_LIMIT failed
+# log-ins for one account, or from one address, within LOGIN_COOLOFF_MINUTES, every log-in of
+# that account or from that address is refused until LOGIN_COOLOFF_MINUTES have passed without
+# another attempt. `manage.py axes_reset_username NAME` (or axes_reset_ip) lifts one sooner.
+AXES_FAILURE_LIMIT = env_int("LOGIN_FAILURE_LIMIT", 5, minimum=1)
+AXES_COOLOFF_TIME = timedelta(minutes=env_int("LOGIN_COOLOFF_MINUTES", 15, minimum=1))
+AXES_LOCKOUT_PARAMETERS = ["username", "ip_address"]
+AXES_LOCKOUT_CALLABLE = "studies.lockout.lockout_response"
+AXES_CLIENT_IP_CALLABLE = "studies.lockout.client_address"
+# No banner at every start of a process (management commands print their own output).
+AXES_VERBOSE = False
 
 REST_FRAMEWORK = {
     "DEFAULT_AUTHENTICATION_CLASSES": [
@@ -209,7 +230,7 @@ REST_FRAMEWORK = {
         "user": env_rate("THROTTLE_API_USER", "20/second"),
     },
     # The client's address is the one the last TRUSTED_PROXIES proxies saw (X-Forwarded-For);
-    # with none, REMOTE_ADDR. Read by every throttle.
+    # with none, REMOTE_ADDR. Read by every throttle and by the log-in lock-out alike.
     "NUM_PROXIES": env_int("TRUSTED_PROXIES", 0),
 }
 SPECTACULAR_SETTINGS = {
