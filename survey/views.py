@@ -8,7 +8,6 @@ from functools import wraps
 from django.http import Http404, HttpRequest, HttpResponse, HttpResponseRedirect, JsonResponse
 from django.shortcuts import get_object_or_404, redirect, render
 from django.urls import reverse
-from django.views.decorators.clickjacking import xframe_options_exempt
 from django.views.decorators.http import require_GET, require_http_methods, require_POST
 
 from studies.models import Study
@@ -29,6 +28,7 @@ from survey.forms import (
     token_sign,
     token_unsign,
 )
+from survey.framing import participant_page
 from survey.models import Participant, Question, State, SurveySettings
 from survey.selectors import dashboard as dashboard_data
 from survey.selectors import (
@@ -117,7 +117,7 @@ def participant_step(state: str):
 
     def decorator(view):
         @wraps(view)
-        @xframe_options_exempt
+        @participant_page
         def wrapper(request: HttpRequest, slug: str, token: str, **kwargs):
             raw = token_unsign(token)
             participant = participant_by_token(slug=slug, token=raw) if raw else None
@@ -187,7 +187,7 @@ def _scene_context(participant: Participant) -> dict:
 
 
 @require_GET
-@xframe_options_exempt
+@participant_page
 def entry(request: HttpRequest, slug: str) -> HttpResponse:
     """Show the study's welcome and consent page for a platform, direct or test-run link."""
     study = study_for_participants(slug=slug)
@@ -229,7 +229,7 @@ def entry(request: HttpRequest, slug: str) -> HttpResponse:
 
 
 @require_POST
-@xframe_options_exempt
+@participant_page
 def consent(request: HttpRequest, slug: str) -> HttpResponse:
     """Start the participation of a participant who agreed, or count a decline."""
     study = study_for_participants(slug=slug)
@@ -463,7 +463,7 @@ def finish(request: HttpRequest, participant: Participant) -> HttpResponse:
 
 
 @require_POST
-@xframe_options_exempt
+@participant_page
 def events(request: HttpRequest, slug: str, token: str) -> JsonResponse:
     """Store a batch of the participant's audio and click events sent by the page."""
     raw = token_unsign(token)
