@@ -231,6 +231,8 @@ REST_FRAMEWORK = {
     "DEFAULT_THROTTLE_RATES": {
         "anon": env_rate("THROTTLE_API_ANON", "5/second"),
         "user": env_rate("THROTTLE_API_USER", "20/second"),
+        # New participants per address (survey.throttles); a lab's shared address stays far below.
+        "participant_entry": env_rate("THROTTLE_PARTICIPANT_ENTRY", "300/hour"),
     },
     # The client's address is the one the last TRUSTED_PROXIES proxies saw (X-Forwarded-For);
     # with none, REMOTE_ADDR. Read by every throttle and by the log-in lock-out alike.

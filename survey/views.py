@@ -56,6 +56,7 @@ from survey.services import (
     participant_seed,
     question_sequence,
 )
+from survey.throttles import entry_throttled
 
 COOKIE_MAX_AGE = 30 * 24 * 3600
 STATE_ORDER = list(State.values)
@@ -188,6 +189,7 @@ def _scene_context(participant: Participant) -> dict:
 
 @require_GET
 @participant_page
+@entry_throttled
 def entry(request: HttpRequest, slug: str) -> HttpResponse:
     """Show the study's welcome and consent page for a platform, direct or test-run link."""
     study = study_for_participants(slug=slug)
