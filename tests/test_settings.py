@@ -136,3 +136,63 @@ def test_gunicorn_reads_its_settings_from_the_project_folder():
     )
     assert printed["config"] == "./gunicorn.conf.py"
     assert printed["workers"] == "3"
+
+
+PRINT_PROTECTION = (
+    "import json, django; django.setup(); from django.conf import settings as s; "
+    "print(json.dumps({'limit': s.AXES_FAILURE_LIMIT, "
+    "'cooloff': s.AXES_COOLOFF_TIME.total_seconds(), "
+    "'rates': s.REST_FRAMEWORK['DEFAULT_THROTTLE_RATES'], "
+    "'proxies': s.REST_FRAMEWORK['NUM_PROXIES'], 'cache': s.CACHES['default']['BACKEND'], "
+    "'backends': s.AUTHENTICATION_BACKENDS}))"
+)
+
+
+def test_lockout_throttles_and_proxies_have_safe_defaults():
+    result = run(["-c", PRINT_PROTECTION], DEBUG="1")
+    assert result.returncode == 0, result.stderr
+    values = json.loads(result.stdout)
+    assert values["limit"] == 5 and values["cooloff"] == 15 * 60
+    assert values["rates"] == {
+        "anon": "5/second",
+        "user": "20/second",
+        "participant_entry": "300/hour",
+    }
+    # A forged X-Forwarded-For counts for nothing unless a proxy is declared.
+    assert values["proxies"] == 0
+    # Shared by every app process: the database's.
+    assert values["cache"] == "studies.cache.UpsertDatabaseCache"
+    assert values["backends"][0] == "axes.backends.AxesStandaloneBackend"
+
+
+def test_lockout_throttles_and_proxies_follow_the_environment():
+    result = run(
+        ["-c", PRINT_PROTECTION],
+        DEBUG="1",
+        LOGIN_FAILURE_LIMIT="10",
+        LOGIN_COOLOFF_MINUTES="60",
+        THROTTLE_API_USER="50/second",
+        THROTTLE_API_ANON="100/minute",
+        THROTTLE_PARTICIPANT_ENTRY="1000/hour",
+        TRUSTED_PROXIES="1",
+    )
+    values = json.loads(result.stdout)
+    assert values["limit"] == 10 and values["cooloff"] == 3600
+    assert values["rates"] == {
+        "anon": "100/minute",
+        "user": "50/second",
+        "participant_entry": "1000/hour",
+    }
+    assert values["proxies"] == 1
+
+
+def test_bad_rates_and_counts_are_refused_with_the_variable_named():
+    result = run(["-c", PRINT_PROTECTION], DEBUG="1", THROTTLE_API_USER="20 per second")
+    assert (
+        "THROTTLE_API_USER must be a rate such as 20/second (second, minute, hour or day), "
+        "not '20 per second'" in result.stderr
+    )
+    result = run(["-c", PRINT_PROTECTION], DEBUG="1", LOGIN_FAILURE_LIMIT="0")
+    assert "LOGIN_FAILURE_LIMIT must be a whole number >= 1, not '0'" in result.stderr
+    result = run(["-c", PRINT_PROTECTION], DEBUG="1", TRUSTED_PROXIES="-1")
+    assert "TRUSTED_PROXIES must be a whole number >= 0, not '-1'" in result.stderr
