@@ -1,5 +1,7 @@
 """Researchers' pages of modeling: a study's runs, starting one, the report and its downloads."""
 
+from csp.constants import SELF, UNSAFE_INLINE
+from csp.decorators import csp_replace
 from django.http import Http404, HttpRequest, HttpResponse, JsonResponse
 from django.shortcuts import get_object_or_404, redirect, render
 from django.views.decorators.http import require_GET, require_POST
@@ -93,6 +95,9 @@ def report_download(request: HttpRequest, slug: str, pk: int) -> HttpResponse:
 
 @researcher_required
 @require_GET
+# matplotlib styles every element of an SVG inline: allowed where such a figure is opened on
+# its own, a document of the app's making without script.
+@csp_replace({"style-src": [SELF, UNSAFE_INLINE]})
 def figure(request: HttpRequest, slug: str, pk: int, name: str, fmt: str) -> HttpResponse:
     """Return one of the report's figures as SVG, PNG or PDF."""
     run = _run(slug, pk)

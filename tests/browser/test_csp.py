@@ -68,6 +68,9 @@ def test_staff_pages_report_admin_and_api_docs_run_without_a_violation(
     total = page.locator("#predictions-table tbody tr:visible").count()
     page.select_option("select[name=monologue]", "m1")
     assert page.locator("#predictions-table tbody tr:visible").count() < total
+    # A figure opened on its own, as "open image in new tab" does.
+    page.goto(f"/modeling/{slug}/runs/{run.pk}/figures/accuracy.svg")
+    page.wait_for_selector("svg")
     # Swagger UI lists the operations and expands one.
     page.goto("/api/docs/")
     page.click("#operations-engine-engine_observe button")
