@@ -1,17 +1,18 @@
 """Who may frame the participant pages: the MTurk worker sites, which show a HIT in a frame."""
 
-from csp.constants import SELF
 from csp.decorators import csp_replace
 from django.views.decorators.clickjacking import xframe_options_exempt
 
 # Where MTurk shows an ExternalQuestion HIT, live and sandbox.
 MTURK_WORKER_SITES = ["https://worker.mturk.com", "https://workersandbox.mturk.com"]
-# Where the finish page's form sends a HIT back (survey.views.MTURK_SUBMIT), live and sandbox.
-MTURK_SUBMIT_SITES = ["https://www.mturk.com", "https://workersandbox.mturk.com"]
 
 PARTICIPANT_POLICY = {
     "frame-ancestors": MTURK_WORKER_SITES,
-    "form-action": [SELF, *MTURK_SUBMIT_SITES],
+    # A participant's last form leaves the app: the demographics answer redirects to the
+    # study's own Prolific completion URL (any address its researcher set) and the finish
+    # page posts the HIT to MTurk. form-action would block both, redirects included; these
+    # pages ask for no password, and staff pages keep form-action 'self'.
+    "form-action": None,
 }
 
 

@@ -2,12 +2,10 @@
 
 import re
 from pathlib import Path
-from urllib.parse import urlsplit
 
 import pytest
 from django.test import Client
 
-from survey.views import MTURK_SUBMIT
 from tests.survey.factories import SurveySettingsFactory, Walker
 
 pytestmark = pytest.mark.django_db
@@ -24,10 +22,10 @@ SITE_POLICY = {
     "form-action": "'self'",
     "frame-ancestors": "'none'",
 }
+# Without form-action: the last form goes on to Prolific (by a redirect) or posts to MTurk.
 PARTICIPANT_POLICY = {
-    **SITE_POLICY,
+    **{name: value for name, value in SITE_POLICY.items() if name != "form-action"},
     "frame-ancestors": MTURK_WORKER_SITES,
-    "form-action": "'self' https://www.mturk.com https://workersandbox.mturk.com",
 }
 
 
@@ -85,13 +83,6 @@ def test_participant_pages_may_be_framed_by_the_mturk_worker_sites_only(demo_stu
         assert policy(response) == PARTICIPANT_POLICY, name
         # X-Frame-Options cannot name a site: frame-ancestors alone decides, so they agree.
         assert "X-Frame-Options" not in response, name
-
-
-def test_the_finish_form_may_post_to_every_mturk_submit_address():
-    allowed = PARTICIPANT_POLICY["form-action"].split()
-    for url in MTURK_SUBMIT.values():
-        parts = urlsplit(url)
-        assert f"{parts.scheme}://{parts.netloc}" in allowed
 
 
 INLINE_SCRIPT = re.compile(r"<script(?![^>]*\bsrc=)[^>]*>", re.I)

@@ -47,10 +47,21 @@ def browser():
         browser.close()
 
 
+def pytest_configure(config):
+    config.addinivalue_line(
+        "markers", "strict_csp: the page enforces the app's Content-Security-Policy (tests/browser)"
+    )
+
+
 @pytest.fixture
-def page(browser, live_server):
+def page(request, browser, live_server):
     """Open a fresh browser context (own cookies) on the live server."""
-    context = browser.new_context(base_url=live_server.url, viewport={"width": 1280, "height": 900})
+    # Playwright's wait_for_function polls by evaluating its expression inside the page, which
+    # script-src 'self' forbids; tests marked strict_csp keep the policy (and wait otherwise).
+    strict = request.node.get_closest_marker("strict_csp") is not None
+    context = browser.new_context(
+        base_url=live_server.url, viewport={"width": 1280, "height": 900}, bypass_csp=not strict
+    )
     context.set_default_timeout(10_000)
     page = context.new_page()
     yield page

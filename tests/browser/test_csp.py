@@ -3,11 +3,12 @@
 import re
 
 import pytest
+from playwright.sync_api import expect
 
 from survey.models import SurveySettings
 from tests.browser.test_survey_flow import answer_by_mouse, only_cell
 
-pytestmark = pytest.mark.django_db(transaction=True)
+pytestmark = [pytest.mark.django_db(transaction=True), pytest.mark.strict_csp]
 
 CSP = "Content Security Policy"
 # The page's own report of each violation, besides the console message Chromium writes.
@@ -26,6 +27,18 @@ def violations(page):
         "console",
         lambda message: CSP in message.text and found.append(f"{page.url}: {message.text}"),
     )
+    page.goto("/accounts/login/")
+    # The policy is in force in this browser context (Playwright does not bypass it here):
+    # an inline script added to the page does not run, and is reported.
+    ran = page.evaluate(
+        """() => { const s = document.createElement("script");
+        s.textContent = "window.inlineRan = true"; document.head.append(s);
+        return window.inlineRan === true; }"""
+    )
+    assert ran is False
+    page.goto("/accounts/login/")
+    assert found, "the refused inline script should have been reported"
+    found.clear()
     return found
 
 
@@ -62,9 +75,8 @@ def test_staff_pages_report_admin_and_api_docs_run_without_a_violation(
     page.goto(f"/modeling/{slug}/runs/{run.pk}/")
     for figure in page.locator("figure img").all():
         figure.scroll_into_view_if_needed()
-    page.wait_for_function(
-        "() => [...document.querySelectorAll('figure img')].every(i => i.complete && i.naturalWidth)"
-    )
+        expect(figure).to_have_js_property("complete", True)
+        assert figure.evaluate("image => image.naturalWidth") > 0
     total = page.locator("#predictions-table tbody tr:visible").count()
     page.select_option("select[name=monologue]", "m1")
     assert page.locator("#predictions-table tbody tr:visible").count() < total
@@ -97,12 +109,20 @@ def test_the_annotation_page_runs_without_a_violation(page, login, violations, s
     assert violations == []
 
 
-def test_a_participant_runs_the_study_without_a_violation(page, violations, demo_study):
+def test_a_prolific_participant_runs_the_study_and_returns_without_a_violation(
+    page, violations, demo_study
+):
     from tests.survey.factories import SurveySettingsFactory
 
-    SurveySettingsFactory(study=demo_study, memorise_seconds=1, audio_check=True)
+    SurveySettingsFactory(
+        study=demo_study, memorise_seconds=1, audio_check=True, prolific_code_valid="CVALID1"
+    )
     only_cell(demo_study, "m2", 1)
-    page.goto(f"/s/{demo_study.slug}/")
+    page.route(
+        re.compile(r"https://app\.prolific\.com/.*"),
+        lambda route: route.fulfill(status=200, content_type="text/html", body="<h1>Prolific</h1>"),
+    )
+    page.goto(f"/s/{demo_study.slug}/?PROLIFIC_PID=csppid&STUDY_ID=s1&SESSION_ID=x1")
     page.get_by_role("button", name="I agree").click()
     page.wait_for_url(re.compile(r"/audio-check/$"))
     page.get_by_role("button", name="Play word").click()
@@ -130,8 +150,9 @@ def test_a_participant_runs_the_study_without_a_violation(page, violations, demo
     page.fill("input[name=age]", "34")
     page.check("input[name=gender][value=non-binary]")
     page.fill("input[name=native_language]", "German")
+    # The answer's redirect leaves for the study's Prolific completion URL.
     page.get_by_role("button", name="Finish").click()
-    page.wait_for_url(re.compile(r"/finish/$"))
+    page.wait_for_url("https://app.prolific.com/submissions/complete?cc=CVALID1")
     assert violations == []
 
 
