@@ -46,8 +46,9 @@ def test_entry_page_reads_the_study_with_its_readiness_in_one_query(
     demo_study, django_assert_num_queries
 ):
     walker = Walker(demo_study)
-    # The study with its scene, settings and readiness, then the repeat check of the worker.
-    with django_assert_num_queries(2):
+    # The study with its scene, settings and readiness, then the repeat check of the worker;
+    # first the entry throttle's read and write of the address's history.
+    with django_assert_num_queries(4):
         response = walker.entry_page(PROLIFIC)
     assert response.status_code == 200
 
