@@ -15,9 +15,10 @@ from rest_framework.response import Response
 
 from annotator import selectors, services
 from annotator.models import Adjudication, Mention
-from studies.bodies import BoundedBodyAPIView, integer_bounds
+from studies.api_views import BoundedBodyAPIView
 from studies.models import Monologue, SceneObject, Study, Utterance
 from studies.roles import is_researcher
+from studies.validators import integer_bounds
 
 ERROR = inline_serializer("AnnotationError", {"detail": serializers.CharField()})
 

@@ -5,8 +5,8 @@ import re
 from django import forms
 
 from annotator.models import AnnotationSettings, Assignment, Submission
-from studies.bodies import integer_bounds
 from studies.models import Monologue, SceneObject, Study, Utterance
+from studies.validators import integer_bounds
 
 
 class AnnotationSettingsForm(forms.Form):

@@ -1,9 +1,12 @@
 """Settings for Givenness, read from environment variables (see .env.example)."""
 
 import os
+import re
+from datetime import timedelta
 from pathlib import Path
 
 import dj_database_url
+from csp.constants import NONE, SELF
 from django.core.exceptions import ImproperlyConfigured
 
 BASE_DIR = Path(__file__).resolve().parent.parent
@@ -24,6 +27,24 @@ def env_bool(name: str, default: bool) -> bool:
 def env_list(name: str, default: str) -> list[str]:
     """Read a comma-separated environment variable."""
     return [item.strip() for item in os.environ.get(name, default).split(",") if item.strip()]
+
+
+def env_int(name: str, default: int, minimum: int = 0) -> int:
+    """Read a whole-number environment variable of at least minimum."""
+    value = os.environ.get(name) or str(default)
+    if not value.isdigit() or int(value) < minimum:
+        raise ImproperlyConfigured(f"{name} must be a whole number >= {minimum}, not {value!r}")
+    return int(value)
+
+
+def env_rate(name: str, default: str) -> str:
+    """Read a throttle rate such as 20/second (per second, minute, hour or day)."""
+    value = os.environ.get(name) or default
+    if not re.fullmatch(r"[1-9][0-9]*/(second|minute|hour|day)", value):
+        raise ImproperlyConfigured(
+            f"{name} must be a rate such as 20/second (second, minute, hour or day), not {value!r}"
+        )
+    return value
 
 
 def env_choice(name: str, default: str, choices: tuple[str, ...]) -> str:
@@ -60,6 +81,8 @@ INSTALLED_APPS = [
     "rest_framework.authtoken",
     "drf_spectacular",
     "drf_spectacular_sidecar",
+    "csp",
+    "axes",
     "studies",
     "annotator",
     "survey",
@@ -75,6 +98,9 @@ MIDDLEWARE = [
     "django.contrib.auth.middleware.AuthenticationMiddleware",
     "django.contrib.messages.middleware.MessageMiddleware",
     "django.middleware.clickjacking.XFrameOptionsMiddleware",
+    "csp.middleware.CSPMiddleware",
+    # Last, as django-axes asks: it turns a log-in that its backend refused into the lock-out page.
+    "axes.middleware.AxesMiddleware",
 ]
 
 ROOT_URLCONF = "config.urls"
@@ -116,6 +142,21 @@ if DATABASES["default"]["ENGINE"] == "django.db.backends.sqlite3":
 
 DEFAULT_AUTO_FIELD = "django.db.models.BigAutoField"
 
+# The throttles count requests in the cache, which every app process must share: a table of the
+# database they already share, written in one statement per set. `migrate` creates it.
+CACHES = {
+    "default": {
+        "BACKEND": "studies.cache.UpsertDatabaseCache",
+        "LOCATION": "givenness_cache",
+        # Room for every active client's throttle history; expired entries go first when culled.
+        "OPTIONS": {"MAX_ENTRIES": 10_000},
+    }
+}
+
+# No form or JSON body the app takes comes near this (the JSON APIs stop at 256 KB, see
+# studies/bodies.py); uploaded files are streamed to disk and do not count.
+DATA_UPLOAD_MAX_MEMORY_SIZE = 1024 * 1024
+
 AUTH_PASSWORD_VALIDATORS = [
     {"NAME": "django.contrib.auth.password_validation.UserAttributeSimilarityValidator"},
     {"NAME": "django.contrib.auth.password_validation.MinimumLengthValidator"},
@@ -148,10 +189,27 @@ WHITENOISE_USE_FINDERS = env_bool("WHITENOISE_USE_FINDERS", DEBUG)
 WHITENOISE_MANIFEST_STRICT = False
 
 LOGIN_URL = "login"
-# Django's model backend, loading the user with their roles (one query fewer per request).
-AUTHENTICATION_BACKENDS = ["studies.authentication.RoleModelBackend"]
+AUTHENTICATION_BACKENDS = [
+    # First, so that a locked-out account or address is refused before its password is checked.
+    # The standalone backend has no get_user: sessions (and tests' force_login) use the next one.
+    "axes.backends.AxesStandaloneBackend",
+    # Django's model backend, loading the user with their roles (one query fewer per request).
+    "studies.authentication.RoleModelBackend",
+]
 LOGIN_REDIRECT_URL = "home"
 LOGOUT_REDIRECT_URL = "login"
+
+# Log-in lock-out (django-axes, its records in the database): after LOGIN_FAILURE_LIMIT failed
+# log-ins for one account, or from one address, within LOGIN_COOLOFF_MINUTES, every log-in of
+# that account or from that address is refused until LOGIN_COOLOFF_MINUTES have passed without
+# another attempt. `manage.py axes_reset_username NAME` (or axes_reset_ip) lifts one sooner.
+AXES_FAILURE_LIMIT = env_int("LOGIN_FAILURE_LIMIT", 5, minimum=1)
+AXES_COOLOFF_TIME = timedelta(minutes=env_int("LOGIN_COOLOFF_MINUTES", 15, minimum=1))
+AXES_LOCKOUT_PARAMETERS = ["username", "ip_address"]
+AXES_LOCKOUT_CALLABLE = "studies.lockout.lockout_response"
+AXES_CLIENT_IP_CALLABLE = "studies.lockout.client_address"
+# No banner at every start of a process (management commands print their own output).
+AXES_VERBOSE = False
 
 REST_FRAMEWORK = {
     "DEFAULT_AUTHENTICATION_CLASSES": [
@@ -161,6 +219,24 @@ REST_FRAMEWORK = {
     "DEFAULT_PERMISSION_CLASSES": ["rest_framework.permissions.IsAuthenticated"],
     "DEFAULT_SCHEMA_CLASS": "drf_spectacular.openapi.AutoSchema",
     "DEFAULT_RENDERER_CLASSES": ["rest_framework.renderers.JSONRenderer"],
+    # The project's one JSON decoder, with its size and depth limits; every API takes JSON only.
+    "DEFAULT_PARSER_CLASSES": ["studies.bodies.BoundedJSONParser"],
+    # Per user (a robot's token is its own user) or, signed out, per address: one client's flood
+    # is answered 429 while everyone else goes on. Per second, so that the history DRF keeps per
+    # client stays short; robots call a few times a second, an annotator's page once per action.
+    "DEFAULT_THROTTLE_CLASSES": [
+        "rest_framework.throttling.AnonRateThrottle",
+        "rest_framework.throttling.UserRateThrottle",
+    ],
+    "DEFAULT_THROTTLE_RATES": {
+        "anon": env_rate("THROTTLE_API_ANON", "5/second"),
+        "user": env_rate("THROTTLE_API_USER", "20/second"),
+        # New participants per address (survey.throttles); a lab's shared address stays far below.
+        "participant_entry": env_rate("THROTTLE_PARTICIPANT_ENTRY", "300/hour"),
+    },
+    # The client's address is the one the last TRUSTED_PROXIES proxies saw (X-Forwarded-For);
+    # with none, REMOTE_ADDR. Read by every throttle and by the log-in lock-out alike.
+    "NUM_PROXIES": env_int("TRUSTED_PROXIES", 0),
 }
 SPECTACULAR_SETTINGS = {
     "TITLE": "Givenness API",
@@ -188,7 +264,23 @@ SESSION_COOKIE_SAMESITE = env_choice("SESSION_COOKIE_SAMESITE", "Lax", ("Lax", "
 CSRF_COOKIE_SAMESITE = env_choice("CSRF_COOKIE_SAMESITE", "Lax", ("Lax", "Strict", "None"))
 SECURE_CONTENT_TYPE_NOSNIFF = True
 SECURE_REFERRER_POLICY = "same-origin"
+# No page may be framed, except the participant pages by the MTurk worker sites: those set
+# their own frame-ancestors and drop X-Frame-Options (survey/framing.py).
 X_FRAME_OPTIONS = "DENY"
+# Everything comes from this server and no page runs inline script or style: an injected
+# <script> or style= attribute is inert.
+CONTENT_SECURITY_POLICY = {
+    "DIRECTIVES": {
+        "default-src": [SELF],
+        "script-src": [SELF],
+        "style-src": [SELF],
+        "img-src": [SELF],
+        "object-src": [NONE],
+        "base-uri": [NONE],
+        "form-action": [SELF],
+        "frame-ancestors": [NONE],
+    }
+}
 SILENCED_SYSTEM_CHECKS = env_list("SILENCED_SYSTEM_CHECKS", "")
 
 LOGGING = {

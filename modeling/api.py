@@ -11,9 +11,10 @@ from rest_framework.response import Response
 from modeling import selectors
 from modeling.models import ModelRun
 from modeling.services import ModelingError, engine_observe
+from studies.api_views import BoundedBodyAPIView
 from studies.authentication import RoleTokenAuthentication
-from studies.bodies import BoundedBodyAPIView, integer_bounds
 from studies.roles import IsResearcherOrRobot
+from studies.validators import integer_bounds
 
 REQUEST_EXAMPLE = {
     "run": 1,

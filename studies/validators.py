@@ -3,7 +3,8 @@
 import re
 
 from django.core.exceptions import ValidationError
-from django.db.models import Model
+from django.db.backends.base.operations import BaseDatabaseOperations
+from django.db.models import Field, Model
 
 COLOUR_RE = re.compile(r"^#[0-9a-fA-F]{6}$")
 # \Z, not $: a slug followed by a newline must not match.
@@ -58,3 +59,17 @@ def field_problems(model: type[Model], name: str, value: object) -> list[str]:
     except ValidationError as error:
         return error.messages
     return []
+
+
+def integer_bounds(model: type[Model], field: str = "pk") -> dict[str, int]:
+    """Return min_value and max_value for a serializer or form field stored in model.field.
+
+    The limits of the field's column that every supported database keeps (SQLite allows more
+    than PostgreSQL); an id, the primary key or a key to one, starts at 1.
+    """
+    found: Field = model._meta.pk if field == "pk" else model._meta.get_field(field)
+    is_id = found.primary_key or found.is_relation
+    if found.is_relation:
+        found = found.target_field
+    low, high = BaseDatabaseOperations.integer_field_ranges[found.get_internal_type()]
+    return {"min_value": 1 if is_id else low, "max_value": high}

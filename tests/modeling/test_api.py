@@ -67,10 +67,11 @@ def test_observe_reads_the_token_and_the_run_in_one_query(
 ):
     beliefs = {f"o{k}": [0.2, 0.3, 0.5] for k in range(1, 9)}
     payload = {"run": finished_run.pk, "beliefs": beliefs, "utterance": {"o1": "T"}}
-    # A key's first call is checked before its body is read: the token, then the run.
-    with django_assert_num_queries(2):
+    # A key's first call is checked before its body is read: the token, then the run; two more
+    # statements read and write the throttle's history on every call.
+    with django_assert_num_queries(4):
         assert robot.post(URL, payload, format="json").status_code == 200
-    with django_assert_num_queries(1):
+    with django_assert_num_queries(3):
         response = robot.post(URL, payload, format="json")
     assert response.status_code == 200
 
@@ -112,7 +113,7 @@ def test_observe_with_an_inactive_users_token_is_401(robot, researcher, finished
 def test_observe_with_a_body_that_is_not_json_is_400(robot):
     response = robot.post(URL, "{not json", content_type="application/json")
     assert response.status_code == 400
-    assert "not valid JSON" in response.json()["detail"]
+    assert "The body is not valid JSON" in response.json()["detail"]
     anonymous = APIClient().post(URL, "{not json", content_type="application/json")
     assert anonymous.status_code == 401
 

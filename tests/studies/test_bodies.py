@@ -2,6 +2,7 @@
 
 import pytest
 
+from studies.api_views import BoundedBodyAPIView
 from studies.bodies import MAX_BODY_BYTES, MAX_DEPTH, BodyError, decode_json
 
 
@@ -50,8 +51,6 @@ def drf_views(patterns=None, prefix=""):
 
 def test_every_api_view_decodes_its_body_within_the_limits():
     """A new endpoint that forgets the base class fails here (the schema views read no body)."""
-    from studies.bodies import BoundedBodyAPIView
-
     unbounded = [
         route
         for route, view in drf_views()
