@@ -26,7 +26,15 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from serving import DEPLOYED_WORKERS, ROOT, fresh_database, gunicorn, percentile, server_times
+from serving import (
+    DEPLOYED_WORKERS,
+    ROOT,
+    fresh_database,
+    gunicorn,
+    percentile,
+    server_times,
+    session_headers,
+)
 
 TARGET_P95_MS = 30.0
 PAGE_ASSETS = ["annotate.js", "spans.js", "sync.js", "panel.js", "annotator.css"]
@@ -42,11 +50,8 @@ def prepare(n_annotators: int) -> dict:
     import django
 
     django.setup()
-    from django.conf import settings
     from django.contrib.auth.models import Group, User
     from django.core.management import call_command
-    from django.middleware.csrf import _get_new_csrf_string
-    from django.test import Client
 
     from studies.bundles import study_import
     from studies.management.commands.seed_demo import DEMO_BUNDLE
@@ -59,17 +64,7 @@ def prepare(n_annotators: int) -> dict:
     for index in range(n_annotators):
         user = User.objects.create_user(f"bench-annotator-{index}", password=None)
         user.groups.add(group)
-        client = Client()
-        client.force_login(user)  # the session a log-in gives
-        csrf = _get_new_csrf_string()
-        session = client.cookies[settings.SESSION_COOKIE_NAME].value
-        logins.append(
-            {
-                "Cookie": f"{settings.SESSION_COOKIE_NAME}={session}; "
-                f"{settings.CSRF_COOKIE_NAME}={csrf}",
-                "X-CSRFToken": csrf,
-            }
-        )
+        logins.append(session_headers(user))
     words = [
         (u.id, m.start(), m.end(), m.group())
         for u in study.monologues.all().order_by("order").prefetch_related("utterances")

@@ -111,6 +111,22 @@ def server_env(database_url: str, **extra: str) -> dict:
     }
 
 
+def session_headers(user) -> dict:
+    """Return the headers of a browser signed in as user: its session and CSRF cookies."""
+    from django.conf import settings
+    from django.middleware.csrf import _get_new_csrf_string
+    from django.test import Client
+
+    client = Client()
+    client.force_login(user)  # the session a log-in gives
+    csrf = _get_new_csrf_string()
+    session = client.cookies[settings.SESSION_COOKIE_NAME].value
+    return {
+        "Cookie": f"{settings.SESSION_COOKIE_NAME}={session}; {settings.CSRF_COOKIE_NAME}={csrf}",
+        "X-CSRFToken": csrf,
+    }
+
+
 def server_times(
     access_log: str | Path, path: str, status: str = "200", start: int = 0, end: int | None = None
 ) -> list[float]:

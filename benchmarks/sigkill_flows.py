@@ -47,6 +47,7 @@ from serving import (
     gunicorn_start,
     gunicorn_stop,
     server_env,
+    session_headers,
 )
 from survey_load import CSRF_RE, ENTRY_RE, location, setup_database
 
@@ -187,11 +188,8 @@ def prepare_annotators(n: int) -> dict:
     """Create n annotators with a session and a CSRF token each (as benchmarks/annotator_load.py)."""
     import re as _re
 
-    from django.conf import settings
     from django.contrib.auth.models import Group, User
     from django.db import connections
-    from django.middleware.csrf import _get_new_csrf_string
-    from django.test import Client
 
     from studies.models import Study
     from studies.roles import ANNOTATOR
@@ -202,17 +200,7 @@ def prepare_annotators(n: int) -> dict:
     for index in range(n):
         user = User.objects.create_user(f"crash-annotator-{index}", password=None)
         user.groups.add(group)
-        client = Client()
-        client.force_login(user)
-        csrf = _get_new_csrf_string()
-        session = client.cookies[settings.SESSION_COOKIE_NAME].value
-        logins.append(
-            {
-                "Cookie": f"{settings.SESSION_COOKIE_NAME}={session}; "
-                f"{settings.CSRF_COOKIE_NAME}={csrf}",
-                "X-CSRFToken": csrf,
-            }
-        )
+        logins.append(session_headers(user))
     words = [
         (u.id, m.start(), m.end(), m.group())
         for monologue in study.monologues.order_by("order").prefetch_related("utterances")

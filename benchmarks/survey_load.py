@@ -45,7 +45,7 @@ from urllib.parse import urlencode, urlsplit
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from serving import DEPLOYED_WORKERS, ROOT, gunicorn, percentile
+from serving import DEPLOYED_WORKERS, ROOT, gunicorn, percentile, server_env
 
 BENCH_DIR = Path(__file__).resolve().parent
 
@@ -312,20 +312,7 @@ def main() -> int:
     )
     args = parser.parse_args()
 
-    env = {
-        **os.environ,
-        "DATABASE_URL": args.database_url,
-        "DJANGO_SETTINGS_MODULE": "bench_settings",
-        "PYTHONPATH": os.pathsep.join([str(ROOT), str(BENCH_DIR)]),
-        "DEBUG": "0",
-        "SECRET_KEY": "survey-benchmark-only-secret-key-0123456789abcdef",
-        "ALLOWED_HOSTS": "127.0.0.1",
-        "SECURE_SSL_REDIRECT": "0",
-        "SESSION_COOKIE_SECURE": "0",
-        "CSRF_COOKIE_SECURE": "0",
-        "SECURE_HSTS_SECONDS": "0",
-        "CONN_MAX_AGE": "60",
-    }
+    env = server_env(args.database_url)
     os.environ.update(
         {
             k: env[k]
