@@ -312,3 +312,25 @@ def test_import_holds_every_created_field_to_its_database_limit(tmp_path):
     with pytest.raises(CommandError, match=r"'new\\n' is not a valid study slug"):
         _run("import_engine_data", "new\n", *args)
     assert not Study.objects.exists()
+
+
+@pytest.mark.django_db
+@pytest.mark.parametrize(
+    ("participant", "problem"),
+    [("p" * 101, "longer than 100 characters"), ("p\x00q", "NUL")],
+    ids=["too-long", "nul"],
+)
+def test_import_holds_participant_ids_to_their_database_limit(tmp_path, participant, problem):
+    """A participant id the participants' column cannot hold is reported with its line."""
+    linguistic = _write(tmp_path / "l.csv", "monologue,utterance,object,N,M,T\nm1,1,a,1,0,0\n")
+    responses = _write(
+        tmp_path / "r.csv",
+        "participant,monologue,prefix,q1,q2,attention_passed\n"
+        f"p1,m1,1,,,true\n{participant},m1,1,a,a,true\n",
+    )
+    args = ["--linguistic", str(linguistic), "--responses", str(responses), "--create"]
+    with pytest.raises(CommandError) as caught:
+        _run("import_engine_data", "new", *args)
+    assert f"{responses}:3:" in str(caught.value)
+    assert problem in str(caught.value)
+    assert not Study.objects.exists()
