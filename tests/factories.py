@@ -39,7 +39,8 @@ class ResearcherFactory(UserFactory):
 
 
 class AnnotatorFactory(UserFactory):
-    username = factory.Sequence(lambda n: f"annotator{n}")
+    # Never the demo's annotator1..3, which tests with the seeded demo hold as well.
+    username = factory.Sequence(lambda n: f"annotator-{n}")
 
     @factory.post_generation
     def role(self, create, extracted, **kwargs):
