@@ -230,7 +230,15 @@ def setup_database(database_url: str) -> None:
     from survey.services import cells_sync
 
     study = study_import(directory=DEMO_BUNDLE)
-    SurveySettings.objects.create(study=study, memorise_seconds=0, target_per_cell=1000)
+    # Participants arrive from Prolific, which the study may take only with its completion codes.
+    SurveySettings.objects.create(
+        study=study,
+        memorise_seconds=0,
+        target_per_cell=1000,
+        prolific_code_valid="BENCHOK",
+        prolific_code_excluded="BENCHEX",
+        prolific_code_technical="BENCHTP",
+    )
     cells_sync(study=study)
     Cell.objects.filter(study=study).update(audio_seconds=0)
     from django.db import connections
