@@ -36,7 +36,7 @@ import time
 from collections import Counter, defaultdict
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
-from urllib.parse import urlencode
+from urllib.parse import urlencode, urlsplit
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
@@ -125,7 +125,7 @@ def participant_flow(port: int, n: int, think: float, retries: int, acks: dict, 
         time.sleep(think)
         if url.endswith("/finish/"):
             status, _, page, _ = browser.request("GET", url)
-            if status == 200 and "completion code" in page:
+            if status == 200 and "data-completion-code" in page:
                 acks["finished"].add(f"crash{n}")
             return
         step = url.rstrip("/").split("/")[-1]
@@ -151,6 +151,9 @@ def participant_flow(port: int, n: int, think: float, retries: int, acks: dict, 
         if status == 302:
             if chosen:
                 acks["answers"].append((f"crash{n}", step, tuple(sorted(chosen))))
+            if urlsplit(headers.get("Location") or "").netloc:
+                acks["finished"].add(f"crash{n}")  # sent to another site: Prolific, with the code
+                return
             url = location(headers)
         else:  # the step was taken by an attempt whose answer was lost: ask where we are
             status, headers, _, _ = browser.request("GET", url)
