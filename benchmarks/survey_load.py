@@ -169,9 +169,11 @@ def run_flow(port: int, slug: str, n: int, timings, think: float = 0.0, delay: f
             ("native_language", "English"),
         ],
     )
-    assert status == 302, status
-    status, _, page = client.request("finish page", "GET", location(headers))
-    assert status == 200 and "completion code" in page, status
+    assert status == 302 and "cc=BENCH" in headers.get("Location", ""), (status, headers)
+    # Sent on to Prolific with the code; the finish page is what a participant coming back sees.
+    finish = url.rsplit("/", 2)[0] + "/finish/"
+    status, _, page = client.request("finish page", "GET", finish)
+    assert status == 200 and "data-completion-code" in page, status
     client.connection.close()
 
 
