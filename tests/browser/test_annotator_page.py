@@ -264,18 +264,28 @@ def test_spans_after_an_emoji_and_a_combining_mark_are_stored_in_code_points(pag
     page.wait_for_selector("#save-status[data-state=saved]")
 
     def stored():
-        return [(m.text, m.start, m.end) for m in Mention.objects.filter(annotator=user)]
+        return [
+            (m.text, m.start, m.end)
+            for m in Mention.objects.filter(annotator=user).order_by("start")
+        ]
 
     def span(text):
         start = EMOJI_TEXT.index(text)
         return (text, start, start + len(text))
 
+    def stored_when_saved(count):
+        # The badge already says "saved" before a new change leaves: wait for the row itself.
+        for _ in range(200):
+            if len(found := stored()) >= count:
+                return found
+            page.wait_for_timeout(25)
+        return stored()
+
     # With the mouse, the word after the emoji.
     select_text(page, 1, "tube")
     wait_for_pending(page)
     page.keyboard.press("1")
-    page.wait_for_selector("#save-status[data-state=saved]")
-    assert stored() == [span("tube")] == [("tube", 12, 16)]
+    assert stored_when_saved(1) == [span("tube")] == [("tube", 12, 16)]
 
     # With the keyboard, word by word: Take, the, tube, then é, e and its combining accent.
     page.locator(".utterance-text").first.focus()
@@ -283,14 +293,12 @@ def test_spans_after_an_emoji_and_a_combining_mark_are_stored_in_code_points(pag
         page.keyboard.press("ArrowRight")
     page.wait_for_function("document.querySelector('#hint').textContent.startsWith('“e\u0301”')")
     page.keyboard.press("2")
-    page.wait_for_selector("#save-status[data-state=saved]")
-    assert stored() == [span("tube"), span("e\u0301")]
+    assert stored_when_saved(2) == [span("tube"), span("e\u0301")]
 
     select_text(page, 1, "the box")
     wait_for_pending(page)
     page.keyboard.press("2")
-    page.wait_for_selector("#save-status[data-state=saved]")
-    assert stored() == [span("tube"), span("e\u0301"), span("the box")]
+    assert stored_when_saved(3) == [span("tube"), span("e\u0301"), span("the box")]
     assert page.locator("#error-box").is_hidden()
 
     # The server's offsets come back to the page's units: the same words are underlined.
