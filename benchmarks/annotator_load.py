@@ -17,7 +17,6 @@ import argparse
 import http.client
 import json
 import os
-import re
 import sys
 import tempfile
 import time
@@ -29,11 +28,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from serving import (
     DEPLOYED_WORKERS,
     ROOT,
+    annotators_at_work,
     fresh_database,
     gunicorn,
     percentile,
     server_times,
-    session_headers,
 )
 
 TARGET_P95_MS = 30.0
@@ -50,29 +49,14 @@ def prepare(n_annotators: int) -> dict:
     import django
 
     django.setup()
-    from django.contrib.auth.models import Group, User
     from django.core.management import call_command
 
     from studies.bundles import study_import
     from studies.management.commands.seed_demo import DEMO_BUNDLE
-    from studies.roles import ANNOTATOR
 
     call_command("migrate", verbosity=0)
     study = study_import(directory=DEMO_BUNDLE)
-    group = Group.objects.get(name=ANNOTATOR)
-    logins = []
-    for index in range(n_annotators):
-        user = User.objects.create_user(f"bench-annotator-{index}", password=None)
-        user.groups.add(group)
-        logins.append(session_headers(user))
-    words = [
-        (u.id, m.start(), m.end(), m.group())
-        for u in study.monologues.all().order_by("order").prefetch_related("utterances")
-        for u in u.utterances.order_by("order")
-        for m in re.finditer(r"[\w'-]+", u.text)
-    ]
-    objects = list(study.scene_objects.values_list("id", flat=True))
-    return {"logins": logins, "words": words, "objects": objects}
+    return annotators_at_work(study, n_annotators, "bench-annotator-")
 
 
 def annotate(

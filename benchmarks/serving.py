@@ -2,6 +2,7 @@
 
 import contextlib
 import os
+import re
 import runpy
 import signal
 import socket
@@ -125,6 +126,28 @@ def session_headers(user) -> dict:
         "Cookie": f"{settings.SESSION_COOKIE_NAME}={session}; {settings.CSRF_COOKIE_NAME}={csrf}",
         "X-CSRFToken": csrf,
     }
+
+
+def annotators_at_work(study, n: int, prefix: str) -> dict:
+    """Create n annotators signed in, with the study's words to underline and its object ids."""
+    from django.contrib.auth.models import Group, User
+
+    from studies.roles import ANNOTATOR
+
+    group = Group.objects.get(name=ANNOTATOR)
+    logins = []
+    for index in range(n):
+        user = User.objects.create_user(f"{prefix}{index}", password=None)
+        user.groups.add(group)
+        logins.append(session_headers(user))
+    words = [
+        (u.id, m.start(), m.end(), m.group())
+        for monologue in study.monologues.order_by("order").prefetch_related("utterances")
+        for u in monologue.utterances.order_by("order")
+        for m in re.finditer(r"[\w'-]+", u.text)
+    ]
+    objects = list(study.scene_objects.values_list("id", flat=True))
+    return {"logins": logins, "words": words, "objects": objects}
 
 
 def server_times(

@@ -43,11 +43,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from serving import (
     DEPLOYED_WORKERS,
     ROOT,
+    annotators_at_work,
     free_port,
     gunicorn_start,
     gunicorn_stop,
     server_env,
-    session_headers,
 )
 from survey_load import CSRF_RE, ENTRY_RE, location, setup_database
 
@@ -189,30 +189,15 @@ def annotator_work(port: int, login: dict, words: list, objects: list, n: int, r
 
 def prepare_annotators(n: int) -> dict:
     """Create n annotators with a session and a CSRF token each (as benchmarks/annotator_load.py)."""
-    import re as _re
 
-    from django.contrib.auth.models import Group, User
     from django.db import connections
 
     from studies.models import Study
-    from studies.roles import ANNOTATOR
 
     study = Study.objects.get(slug=SLUG)
-    group = Group.objects.get(name=ANNOTATOR)
-    logins = []
-    for index in range(n):
-        user = User.objects.create_user(f"crash-annotator-{index}", password=None)
-        user.groups.add(group)
-        logins.append(session_headers(user))
-    words = [
-        (u.id, m.start(), m.end(), m.group())
-        for monologue in study.monologues.order_by("order").prefetch_related("utterances")
-        for u in monologue.utterances.order_by("order")
-        for m in _re.finditer(r"[\w'-]+", u.text)
-    ]
-    objects = list(study.scene_objects.values_list("id", flat=True))
+    work = annotators_at_work(study, n, "crash-annotator-")
     connections.close_all()
-    return {"logins": logins, "words": words, "objects": objects}
+    return work
 
 
 def children(pid: int) -> list[int]:
