@@ -1,5 +1,6 @@
 """The study material every app shares: study, scene, objects, monologues, utterances."""
 
+from django.conf import settings
 from django.db import models
 from django.db.models import Q
 
@@ -7,6 +8,11 @@ from studies.validators import validate_colour, validate_polygon
 
 
 class Study(models.Model):
+    DRAFT = "draft"
+    LIVE = "live"
+    CLOSED = "closed"
+    STATUSES = [(DRAFT, "Draft"), (LIVE, "Live"), (CLOSED, "Closed")]
+
     slug = models.SlugField(unique=True)
     title = models.CharField(max_length=200)
     description = models.TextField(blank=True)
@@ -16,11 +22,18 @@ class Study(models.Model):
     guidelines = models.TextField(
         blank=True, help_text="Annotation guidelines for annotators (Markdown or plain text)."
     )
+    # Participants may enter a live study only; a draft is being built, a closed one is over.
+    status = models.CharField(max_length=10, choices=STATUSES, default=DRAFT)
     created_at = models.DateTimeField(auto_now_add=True)
 
     class Meta:
         ordering = ["slug"]
         verbose_name_plural = "studies"
+        constraints = [
+            models.CheckConstraint(
+                condition=Q(status__in=["draft", "live", "closed"]), name="study_status_known"
+            ),
+        ]
 
     def __str__(self) -> str:
         return self.title
@@ -137,4 +150,30 @@ class DistractorScene(models.Model):
         return self.label
 
 
-__all__ = ["DistractorScene", "Monologue", "Scene", "SceneObject", "Study", "Utterance"]
+class StudyChange(models.Model):
+    """One harmless edit of a study's material, shown on its page as a recent change."""
+
+    study = models.ForeignKey(Study, on_delete=models.CASCADE, related_name="changes")
+    user = models.ForeignKey(
+        settings.AUTH_USER_MODEL, on_delete=models.SET_NULL, null=True, blank=True
+    )
+    what = models.CharField(max_length=500)
+    at = models.DateTimeField(auto_now_add=True)
+
+    class Meta:
+        ordering = ["-at", "-id"]
+        indexes = [models.Index(fields=["study", "-at"], name="study_change_recent")]
+
+    def __str__(self) -> str:
+        return f"{self.study.slug}: {self.what}"
+
+
+__all__ = [
+    "DistractorScene",
+    "Monologue",
+    "Scene",
+    "SceneObject",
+    "Study",
+    "StudyChange",
+    "Utterance",
+]

@@ -54,6 +54,8 @@ class StudyFactory(factory.django.DjangoModelFactory):
     slug = factory.Sequence(lambda n: f"study-{n}")
     title = factory.Sequence(lambda n: f"Study {n}")
     consent_text = "Do you agree to take part?"
+    # Most tests send participants in, which only a live study lets through.
+    status = Study.LIVE
 
 
 class SceneFactory(factory.django.DjangoModelFactory):
