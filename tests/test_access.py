@@ -124,6 +124,11 @@ RULES: dict[str, Rule] = {
     "media": Rule(PUBLIC),
     "schema": Rule(PUBLIC),
     "api-docs": Rule(PUBLIC),
+    "study-scene": Rule(RESEARCHER_PAGE),
+    "study-objects": Rule(RESEARCHER_PAGE),
+    "study-object-polygon": Rule(
+        RESEARCHER_API, method="post", ok=API_ANSWERS, data=empty_json, params={"pk": "object"}
+    ),
     # modeling
     "modeling:observe": Rule(
         ENGINE_API, method="post", data=lambda samples: {"run": samples["run"], "utterance": {}}
@@ -288,6 +293,7 @@ def matrix_world(seeded_demo):
         "robot_id": target.pk,
         "robot_with_key": robot.pk,  # whose token nothing in the matrix changes
         "path": study.scene.image.name,
+        "object": study.scene_objects.first().pk,
     }
     users = {
         NO_ROLE: UserFactory(),

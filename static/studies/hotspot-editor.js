@@ -1,0 +1,441 @@
+// Draw and edit the hotspot polygons of a study's objects on its scene; save each finished edit.
+
+import {
+  clampPoint, insertVertex, midpoint, nearestEdge, parsePoint, parsePolygon, percent, rectangle,
+  removeVertex, translate,
+} from "./editor-geometry.js";
+
+const SVG_NS = "http://www.w3.org/2000/svg";
+const HANDLE_PX = 7; // handle radius on screen, whatever the zoom
+const HIT_PX = 8; // how near an edge an Alt/Ctrl-click must be to insert a vertex
+const ZOOMS = [1, 1.5, 2, 3, 4, 6, 8];
+
+const root = document.querySelector("[data-hotspot-editor]");
+const data = JSON.parse(document.getElementById("editor-data").textContent);
+const csrfToken = document.querySelector("[name=csrfmiddlewaretoken]")?.value || "";
+const aspect = data.height / data.width;
+const svg = root.querySelector("[data-testid=editor-canvas]");
+const frame = root.querySelector("[data-zoom-frame]");
+const statusLine = root.querySelector("[data-testid=save-status]");
+const modeLine = root.querySelector("[data-mode-help]");
+const warningList = document.querySelector("[data-testid=hotspot-warnings]");
+const q = (id) => root.querySelector(`[data-testid=${id}]`);
+
+svg.setAttribute("viewBox", `0 0 1 ${aspect}`);
+
+const state = {
+  objects: data.objects.map((obj) => ({ ...obj, polygon: obj.polygon.map((p) => [...p]) })),
+  selected: null, // index into objects
+  vertex: null, // index into the selected polygon
+  mode: "select", // select | polygon | rect
+  drawing: [], // points placed so far in polygon mode
+  box: null, // [start, end] while dragging a rectangle
+  drag: null, // { kind: "vertex" | "polygon", start, before }
+  zoom: 0,
+  undo: [],
+  redo: [],
+};
+
+const current = () => (state.selected === null ? null : state.objects[state.selected]);
+
+function el(name, attributes = {}) {
+  const node = document.createElementNS(SVG_NS, name);
+  for (const [key, value] of Object.entries(attributes)) node.setAttribute(key, value);
+  return node;
+}
+
+const pointsAttr = (polygon) => polygon.map(([x, y]) => `${x},${y * aspect}`).join(" ");
+
+// Size of one screen pixel in viewBox units: the box is 1 unit wide.
+const unitPx = () => 1 / Math.max(1, svg.getBoundingClientRect().width);
+
+function toImage(event) {
+  const box = svg.getBoundingClientRect();
+  return clampPoint([(event.clientX - box.left) / box.width, (event.clientY - box.top) / box.height]);
+}
+
+function setStatus(text, kind) {
+  statusLine.textContent = text;
+  statusLine.dataset.state = kind;
+}
+
+function render() {
+  const unit = unitPx();
+  svg.replaceChildren();
+  state.objects.forEach((obj, index) => {
+    if (obj.polygon.length < 3) return;
+    const selected = index === state.selected;
+    const shape = el("polygon", {
+      points: pointsAttr(obj.polygon),
+      fill: obj.colour,
+      stroke: obj.colour,
+      class: `hotspot${selected ? " selected" : ""}`,
+      "data-testid": `hotspot-${obj.slug}`,
+      "data-index": index,
+    });
+    svg.append(shape);
+  });
+  const obj = current();
+  if (obj && obj.polygon.length >= 3 && state.mode === "select") {
+    obj.polygon.forEach((point, index) => {
+      const next = obj.polygon[(index + 1) % obj.polygon.length];
+      svg.append(el("line", {
+        x1: point[0], y1: point[1] * aspect, x2: next[0], y2: next[1] * aspect,
+        class: "edge", "data-edge": index, "stroke-width": HIT_PX * 2 * unit,
+      }));
+    });
+    obj.polygon.forEach((point, index) => {
+      const handle = el("circle", {
+        cx: point[0], cy: point[1] * aspect, r: HANDLE_PX * unit,
+        class: `vertex${index === state.vertex ? " active" : ""}`,
+        tabindex: "0", role: "button",
+        "aria-label": `Vertex ${index + 1} of ${obj.polygon.length} of ${obj.label} at ${percent(point)} %`,
+        "data-testid": `vertex-${index}`, "data-vertex": index,
+      });
+      svg.append(handle);
+    });
+  }
+  if (state.mode === "polygon" && state.drawing.length) {
+    svg.append(el("polyline", { points: pointsAttr(state.drawing), class: "drawing" }));
+    state.drawing.forEach((point, index) => {
+      svg.append(el("circle", {
+        cx: point[0], cy: point[1] * aspect, r: HANDLE_PX * unit,
+        class: index === 0 ? "vertex first" : "vertex",
+        "data-testid": index === 0 ? "first-vertex" : `new-vertex-${index}`,
+        "data-first": index === 0 ? "true" : "false",
+      }));
+    });
+  }
+  if (state.box) svg.append(el("polygon", { points: pointsAttr(rectangle(...state.box)), class: "drawing" }));
+  renderControls();
+}
+
+function renderControls() {
+  const obj = current();
+  for (const button of document.querySelectorAll("[data-select-object]")) {
+    const on = obj && Number(button.dataset.selectObject) === obj.id;
+    button.setAttribute("aria-pressed", String(Boolean(on)));
+    button.closest("[data-object-row]")?.classList.toggle("selected", Boolean(on));
+  }
+  for (const mode of ["select", "polygon", "rect"]) q(`mode-${mode}`).setAttribute("aria-pressed", String(state.mode === mode));
+  const hasShape = obj && obj.polygon.length >= 3;
+  q("finish-polygon").disabled = !(state.mode === "polygon" && state.drawing.length >= 3);
+  q("delete-vertex").disabled = !(hasShape && state.vertex !== null && obj.polygon.length > 3);
+  q("insert-vertex").disabled = !(hasShape && state.vertex !== null);
+  q("delete-polygon").disabled = !hasShape;
+  q("undo").disabled = !state.undo.length;
+  q("redo").disabled = !state.redo.length;
+  q("zoom-level").textContent = `${ZOOMS[state.zoom]}×`;
+  root.querySelector("[data-selected-name]").textContent = obj ? `${obj.label} (${obj.slug})` : "none";
+  const typed = q("typed-polygon");
+  if (document.activeElement !== typed) typed.value = hasShape ? obj.polygon.map(percent).join("; ") : "";
+  modeLine.textContent = {
+    select: obj ? "Drag a vertex, or the selected shape to move it. Alt/Ctrl-click an edge adds a vertex. Arrow keys nudge (Shift: 10×)." : "Select an object in the list or on the picture.",
+    polygon: "Click to place vertices; click the first vertex, press Enter or Done to close. Backspace drops the last point, Escape cancels.",
+    rect: "Drag a box on the picture for a rectangle.",
+  }[state.mode];
+}
+
+async function save(obj) {
+  setStatus(`Saving ${obj.label}…`, "saving");
+  try {
+    const response = await fetch(obj.url, {
+      method: "POST",
+      headers: { "Content-Type": "application/json", "X-CSRFToken": csrfToken, Accept: "application/json" },
+      body: JSON.stringify({ polygon: obj.polygon }),
+      credentials: "same-origin",
+    });
+    const body = await response.json().catch(() => ({}));
+    if (!response.ok) {
+      const detail = body.detail || body.polygon || `HTTP ${response.status}`;
+      setStatus(`Not saved: ${detail}`, "failed");
+      return;
+    }
+    showWarnings(body.hotspot_warnings || []);
+    setStatus(`Saved ${obj.label}.`, "saved");
+  } catch (error) {
+    setStatus(`Not saved: ${error.message}. Check the connection and try again.`, "failed");
+  }
+}
+
+function showWarnings(warnings) {
+  warningList.replaceChildren(...warnings.map((text) => {
+    const item = document.createElement("li");
+    item.textContent = text;
+    return item;
+  }));
+  warningList.closest("[data-warnings]").hidden = !warnings.length;
+}
+
+// Every finished edit is one undo step and one save.
+function commit(obj, before) {
+  const after = obj.polygon.map((p) => [...p]);
+  if (JSON.stringify(before) === JSON.stringify(after)) return;
+  state.undo.push({ id: obj.id, before, after });
+  state.redo = [];
+  save(obj);
+}
+
+function edit(change) {
+  const obj = current();
+  if (!obj) return;
+  const before = obj.polygon.map((p) => [...p]);
+  obj.polygon = change(obj.polygon);
+  commit(obj, before);
+  render();
+}
+
+function replay(from, to, key) {
+  const step = from.pop();
+  if (!step) return;
+  to.push(step);
+  const index = state.objects.findIndex((obj) => obj.id === step.id);
+  const obj = state.objects[index];
+  obj.polygon = step[key].map((p) => [...p]);
+  state.selected = index;
+  state.vertex = null;
+  save(obj);
+  render();
+}
+
+const undo = () => replay(state.undo, state.redo, "before");
+const redo = () => replay(state.redo, state.undo, "after");
+
+function select(index) {
+  state.selected = index;
+  state.vertex = null;
+  render();
+}
+
+function setMode(mode) {
+  if (mode !== "select" && !current()) {
+    setStatus("Select an object first: its new shape replaces the old one.", "failed");
+    return;
+  }
+  state.mode = mode;
+  state.drawing = [];
+  state.box = null;
+  render();
+}
+
+function finishPolygon() {
+  if (state.drawing.length < 3) return;
+  const points = state.drawing;
+  state.drawing = [];
+  state.mode = "select";
+  edit(() => points);
+}
+
+function addPoint(point) {
+  if (state.mode !== "polygon") setMode("polygon");
+  if (state.mode === "polygon") {
+    state.drawing.push(point);
+    render();
+  }
+}
+
+function nudge(dx, dy) {
+  const obj = current();
+  if (!obj || obj.polygon.length < 3) return;
+  edit((polygon) => {
+    if (state.vertex === null) return translate(polygon, dx, dy);
+    return polygon.map((p, i) => (i === state.vertex ? clampPoint([p[0] + dx, p[1] + dy]) : p));
+  });
+}
+
+function setZoom(level) {
+  state.zoom = Math.max(0, Math.min(ZOOMS.length - 1, level));
+  frame.style.width = `${ZOOMS[state.zoom] * 100}%`;
+  render();
+}
+
+svg.addEventListener("pointerdown", (event) => {
+  if (event.button !== 0) return;
+  const point = toImage(event);
+  const target = event.target;
+  if (state.mode === "polygon") {
+    if (target.dataset.first === "true" && state.drawing.length >= 3) finishPolygon();
+    else addPoint(point);
+    return;
+  }
+  if (state.mode === "rect") {
+    state.box = [point, point];
+    svg.setPointerCapture(event.pointerId);
+    return;
+  }
+  const obj = current();
+  if (target.dataset.vertex !== undefined) {
+    state.vertex = Number(target.dataset.vertex);
+    state.drag = { kind: "vertex", start: point, before: obj.polygon.map((p) => [...p]) };
+  } else if (obj && target.dataset.edge !== undefined && (event.altKey || event.ctrlKey || event.metaKey)) {
+    const box = svg.getBoundingClientRect();
+    const edge = nearestEdge(obj.polygon, point, box.width, box.height);
+    state.vertex = edge.index + 1;
+    edit((polygon) => insertVertex(polygon, edge.index, edge.point));
+    return;
+  } else if (target.dataset.index !== undefined || target.dataset.edge !== undefined) {
+    const index = target.dataset.edge !== undefined ? state.selected : Number(target.dataset.index);
+    // A shape moves only once selected: a first press selects it, so a stray drag moves nothing.
+    if (index !== state.selected) return select(index);
+    state.vertex = null;
+    state.drag = { kind: "polygon", start: point, before: obj.polygon.map((p) => [...p]) };
+  } else {
+    state.vertex = null;
+    render();
+    return;
+  }
+  svg.setPointerCapture(event.pointerId);
+  render();
+});
+
+svg.addEventListener("pointermove", (event) => {
+  if (!state.box && !state.drag) return;
+  const point = toImage(event);
+  if (state.box) {
+    state.box[1] = point;
+  } else {
+    const obj = current();
+    const { before, start, kind } = state.drag;
+    obj.polygon = kind === "vertex"
+      ? before.map((p, i) => (i === state.vertex ? point : p))
+      : translate(before, point[0] - start[0], point[1] - start[1]);
+  }
+  render();
+});
+
+function pointerEnd() {
+  if (state.box) {
+    const [start, end] = state.box;
+    state.box = null;
+    const box = svg.getBoundingClientRect();
+    if (Math.abs(end[0] - start[0]) * box.width >= 3 && Math.abs(end[1] - start[1]) * box.height >= 3) {
+      state.mode = "select";
+      edit(() => rectangle(start, end));
+    } else render();
+  } else if (state.drag) {
+    const { before } = state.drag;
+    state.drag = null;
+    commit(current(), before);
+    render();
+  }
+}
+svg.addEventListener("pointerup", pointerEnd);
+svg.addEventListener("pointercancel", pointerEnd);
+
+svg.addEventListener("focusin", (event) => {
+  if (event.target.dataset.vertex !== undefined) {
+    state.vertex = Number(event.target.dataset.vertex);
+    renderControls();
+    for (const handle of svg.querySelectorAll(".vertex")) handle.classList.toggle("active", handle === event.target);
+  }
+});
+
+root.addEventListener("keydown", (event) => {
+  if (event.target.matches("input, textarea, select")) return;
+  const key = event.key;
+  const ctrl = event.ctrlKey || event.metaKey;
+  if (ctrl && (key === "z" || key === "Z")) return event.preventDefault(), event.shiftKey ? redo() : undo();
+  if (ctrl && (key === "y" || key === "Y")) return event.preventDefault(), redo();
+  if (ctrl) return;
+  if (key === "+") return setZoom(state.zoom + 1);
+  if (key === "-" || key === "−") return setZoom(state.zoom - 1);
+  if (key === "=") return setZoom(0);
+  if (state.mode === "polygon") {
+    if (key === "Enter") return event.preventDefault(), finishPolygon();
+    if (key === "Escape") return setMode("select");
+    if (key === "Backspace") return event.preventDefault(), state.drawing.pop(), render();
+  }
+  if (key === "Escape" && state.mode === "rect") return setMode("select");
+  const arrows = { ArrowLeft: [-1, 0], ArrowRight: [1, 0], ArrowUp: [0, -1], ArrowDown: [0, 1] };
+  if (arrows[key] && state.mode === "select" && current()) {
+    event.preventDefault();
+    const box = svg.getBoundingClientRect();
+    const factor = event.shiftKey ? 10 : 1;
+    nudge((arrows[key][0] * factor) / box.width, (arrows[key][1] * factor) / box.height);
+    svg.querySelector(`[data-vertex="${state.vertex}"]`)?.focus();
+    return;
+  }
+  if ((key === "Delete" || key === "Backspace") && state.vertex !== null && current()) {
+    event.preventDefault();
+    deleteVertex();
+  }
+});
+
+function deleteVertex() {
+  const obj = current();
+  if (!obj || state.vertex === null) return;
+  if (obj.polygon.length <= 3) {
+    setStatus("A hotspot keeps at least 3 vertices: delete the polygon instead.", "failed");
+    return;
+  }
+  const index = state.vertex;
+  state.vertex = null;
+  edit((polygon) => removeVertex(polygon, index));
+}
+
+const on = (id, handler) => q(id).addEventListener("click", handler);
+on("mode-select", () => setMode("select"));
+on("mode-polygon", () => setMode("polygon"));
+on("mode-rect", () => setMode("rect"));
+on("finish-polygon", finishPolygon);
+on("undo", undo);
+on("redo", redo);
+on("zoom-in", () => setZoom(state.zoom + 1));
+on("zoom-out", () => setZoom(state.zoom - 1));
+on("zoom-reset", () => setZoom(0));
+on("delete-vertex", deleteVertex);
+on("insert-vertex", () => {
+  const obj = current();
+  if (!obj || state.vertex === null) return;
+  const index = state.vertex;
+  const point = midpoint(obj.polygon[index], obj.polygon[(index + 1) % obj.polygon.length]);
+  state.vertex = index + 1;
+  edit((polygon) => insertVertex(polygon, index, point));
+});
+on("delete-polygon", () => {
+  state.vertex = null;
+  edit(() => []);
+});
+
+function typed(inputId, action) {
+  const input = q(inputId);
+  try {
+    action(input.value);
+    input.setCustomValidity("");
+    if (inputId === "typed-point") input.value = "";
+  } catch (error) {
+    input.setCustomValidity(error.message);
+    setStatus(error.message, "failed");
+  }
+}
+on("add-point", () => typed("typed-point", (text) => {
+  if (!current()) throw new Error("Select an object first.");
+  addPoint(parsePoint(text));
+}));
+on("set-polygon", () => typed("typed-polygon", (text) => {
+  if (!current()) throw new Error("Select an object first.");
+  const polygon = parsePolygon(text);
+  state.mode = "select";
+  state.drawing = [];
+  edit(() => polygon);
+}));
+q("typed-point").addEventListener("keydown", (event) => {
+  if (event.key === "Enter") {
+    event.preventDefault();
+    q("add-point").click();
+  }
+});
+
+for (const button of document.querySelectorAll("[data-select-object]")) {
+  button.addEventListener("click", () => {
+    select(state.objects.findIndex((obj) => obj.id === Number(button.dataset.selectObject)));
+    svg.focus();
+  });
+}
+
+new ResizeObserver(() => render()).observe(svg);
+showWarnings(data.warnings);
+const initial = state.objects.findIndex((obj) => obj.id === Number(root.dataset.initialObject));
+if (initial >= 0) state.selected = initial;
+render();
+for (const swatch of document.querySelectorAll("[data-colour]")) swatch.style.background = swatch.dataset.colour;

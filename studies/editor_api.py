@@ -1,0 +1,81 @@
+"""The JSON endpoint the hotspot editor saves each finished edit to."""
+
+from django.core.exceptions import ValidationError as DjangoValidationError
+from django.shortcuts import get_object_or_404
+from drf_spectacular.utils import extend_schema, inline_serializer
+from rest_framework import serializers
+from rest_framework.permissions import BasePermission
+from rest_framework.request import Request
+from rest_framework.response import Response
+
+from studies import objects as object_services
+from studies.api_views import BoundedBodyAPIView
+from studies.models import SceneObject
+from studies.roles import is_researcher
+
+# More vertices than anyone draws by hand; the body's size limit alone would allow thousands.
+MAX_VERTICES = 500
+
+ERROR = inline_serializer("HotspotError", {"detail": serializers.CharField()})
+
+
+class IsResearcher(BasePermission):
+    message = "Only researchers can edit hotspots."
+
+    def has_permission(self, request, view) -> bool:
+        return is_researcher(request.user)
+
+
+class PolygonInputSerializer(serializers.Serializer):
+    polygon = serializers.JSONField(help_text="[[x, y], ...], at least 3 points, each 0..1.")
+
+    def validate_polygon(self, value):
+        if isinstance(value, list) and len(value) > MAX_VERTICES:
+            raise serializers.ValidationError(f"at most {MAX_VERTICES} points, not {len(value)}")
+        return value
+
+
+class ObjectOutputSerializer(serializers.ModelSerializer):
+    class Meta:
+        model = SceneObject
+        fields = ["id", "slug", "label", "colour", "order", "polygon"]
+
+
+class ObjectPolygonApi(BoundedBodyAPIView):
+    permission_classes = [IsResearcher]
+
+    @extend_schema(
+        summary="Store a scene object's hotspot polygon; answer it with the scene's warnings",
+        request=PolygonInputSerializer,
+        responses={
+            200: inline_serializer(
+                "HotspotSaved",
+                {
+                    "object": ObjectOutputSerializer(),
+                    "hotspot_warnings": serializers.ListField(child=serializers.CharField()),
+                },
+            ),
+            400: ERROR,
+            404: ERROR,
+        },
+    )
+    def post(self, request: Request, slug: str, pk: int) -> Response:
+        scene_object = get_object_or_404(
+            SceneObject.objects.select_related("study"), pk=pk, study__slug=slug
+        )
+        data = PolygonInputSerializer(data=request.data)
+        data.is_valid(raise_exception=True)
+        try:
+            saved = object_services.object_polygon_set(
+                scene_object=scene_object, user=request.user, polygon=data.validated_data["polygon"]
+            )
+        except DjangoValidationError as error:
+            raise serializers.ValidationError(
+                {"detail": " ".join(m for ms in error.message_dict.values() for m in ms)}
+            ) from error
+        return Response(
+            {
+                "object": ObjectOutputSerializer(saved).data,
+                "hotspot_warnings": object_services.study_hotspot_warnings(study=saved.study),
+            }
+        )

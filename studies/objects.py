@@ -1,0 +1,155 @@
+"""Write the scene objects of a study: create, edit, hotspot shape, order, delete."""
+
+from collections.abc import Sequence
+
+from django.contrib.auth.models import AbstractBaseUser
+from django.core.exceptions import ValidationError
+from django.db import transaction
+from django.db.models import Max
+
+from studies.geometry import hotspot_warnings
+from studies.models import SceneObject, Study
+from studies.protection import material_change_record, material_check
+from studies.validators import SLUG_RE, field_problems
+
+# Orders are unique per study, so a reordering first moves every row out of the way.
+_ORDER_OFFSET = 1_000_000
+
+
+def _checked(values: dict[str, object]) -> None:
+    """Raise ValidationError naming every field of SceneObject whose value cannot be stored."""
+    problems = {}
+    for name, value in values.items():
+        found = field_problems(SceneObject, name, value)
+        if name == "slug" and not found and not SLUG_RE.match(str(value)):
+            found = ["use lower-case letters, digits and single - or _ between them"]
+        if found:
+            problems[name] = found
+    if problems:
+        raise ValidationError(problems)
+
+
+def _slug_free(*, study: Study, slug: str, exclude: int | None = None) -> None:
+    taken = SceneObject.objects.filter(study=study, slug=slug).exclude(pk=exclude)
+    if taken.exists():
+        raise ValidationError({"slug": [f"the study already has an object {slug!r}"]})
+
+
+@transaction.atomic
+def object_create(
+    *,
+    study: Study,
+    user: AbstractBaseUser,
+    slug: str,
+    label: str,
+    colour: str = "#1f77b4",
+    polygon: list | None = None,
+) -> SceneObject:
+    """Add an object at the end of the study's order; without a polygon it has no hotspot yet."""
+    values = {"slug": slug, "label": label, "colour": colour}
+    if polygon:
+        values["polygon"] = polygon
+    _checked(values)
+    _slug_free(study=study, slug=slug)
+    last = SceneObject.objects.filter(study=study).aggregate(last=Max("order"))["last"]
+    scene_object = SceneObject.objects.create(
+        study=study,
+        slug=slug,
+        label=label,
+        colour=colour,
+        polygon=polygon or [],
+        order=(last or 0) + 1,
+    )
+    material_change_record(study=study, user=user, what=f"object {slug} added")
+    return scene_object
+
+
+@transaction.atomic
+def object_update(
+    *, scene_object: SceneObject, user: AbstractBaseUser, slug: str, label: str, colour: str
+) -> SceneObject:
+    """Change an object's slug, label and colour; a new slug must not orphan data."""
+    _checked({"slug": slug, "label": label, "colour": colour})
+    study = scene_object.study
+    changed = []
+    if slug != scene_object.slug:
+        _slug_free(study=study, slug=slug, exclude=scene_object.pk)
+        material_check(study=study, change="object_reslug", target=scene_object)
+        changed.append(f"slug {scene_object.slug} -> {slug}")
+    if label != scene_object.label:
+        changed.append(f"label {label!r}")
+    if colour != scene_object.colour:
+        changed.append(f"colour {colour}")
+    if not changed:
+        return scene_object
+    scene_object.slug, scene_object.label, scene_object.colour = slug, label, colour
+    scene_object.save(update_fields=["slug", "label", "colour"])
+    material_change_record(study=study, user=user, what=f"object {slug}: {', '.join(changed)}")
+    return scene_object
+
+
+@transaction.atomic
+def object_polygon_set(
+    *, scene_object: SceneObject, user: AbstractBaseUser, polygon: list
+) -> SceneObject:
+    """Store a new hotspot shape (normalised 0..1) of an object."""
+    _checked({"polygon": polygon})
+    scene_object.polygon = [[float(x), float(y)] for x, y in polygon]
+    scene_object.save(update_fields=["polygon"])
+    material_change_record(
+        study=scene_object.study, user=user, what=f"object {scene_object.slug}: hotspot shape"
+    )
+    return scene_object
+
+
+@transaction.atomic
+def object_delete(*, scene_object: SceneObject, user: AbstractBaseUser) -> None:
+    """Delete an object unless answers or mentions refer to it; close the gap in the order."""
+    study = scene_object.study
+    material_check(study=study, change="object_delete", target=scene_object)
+    slug = scene_object.slug
+    scene_object.delete()
+    _renumber(
+        study=study, ids=list(study.scene_objects.order_by("order").values_list("pk", flat=True))
+    )
+    material_change_record(study=study, user=user, what=f"object {slug} deleted")
+
+
+@transaction.atomic
+def objects_reorder(*, study: Study, user: AbstractBaseUser, ids: Sequence[int]) -> None:
+    """Put the study's objects in the order of ids (every object of the study, once)."""
+    current = set(study.scene_objects.values_list("pk", flat=True))
+    if len(ids) != len(set(ids)) or set(ids) != current:
+        raise ValidationError("The new order must name every object of the study once.")
+    _renumber(study=study, ids=list(ids))
+    material_change_record(study=study, user=user, what="objects reordered")
+
+
+@transaction.atomic
+def object_move(*, scene_object: SceneObject, user: AbstractBaseUser, step: int) -> None:
+    """Move an object one place up (step -1) or down (+1) in its study's order."""
+    study = scene_object.study
+    ids = list(study.scene_objects.order_by("order").values_list("pk", flat=True))
+    index = ids.index(scene_object.pk)
+    target = index + step
+    if step not in (-1, 1) or not 0 <= target < len(ids):
+        return
+    ids[index], ids[target] = ids[target], ids[index]
+    objects_reorder(study=study, user=user, ids=ids)
+
+
+def _renumber(*, study: Study, ids: list[int]) -> None:
+    rows = SceneObject.objects.filter(study=study)
+    for position, pk in enumerate(ids, start=1):
+        rows.filter(pk=pk).update(order=_ORDER_OFFSET + position)
+    for position, pk in enumerate(ids, start=1):
+        rows.filter(pk=pk).update(order=position)
+
+
+def study_hotspot_warnings(*, study: Study) -> list[str]:
+    """Return the warnings about the study's hotspots on a phone (size, overlap)."""
+    scene = getattr(study, "scene", None)
+    if scene is None:
+        return []
+    objects = [(obj.label or obj.slug, obj.polygon) for obj in study.scene_objects.all()]
+    return hotspot_warnings(objects=objects, width=scene.width, height=scene.height)
