@@ -21,7 +21,7 @@ def _checked(values: dict[str, object]) -> None:
     problems = {}
     for name, value in values.items():
         found = field_problems(SceneObject, name, value)
-        if name == "slug" and not found and not SLUG_RE.match(str(value)):
+        if name == "slug" and value and not SLUG_RE.match(str(value)):
             found = ["use lower-case letters, digits and single - or _ between them"]
         if found:
             problems[name] = found
@@ -92,12 +92,14 @@ def object_update(
 def object_polygon_set(
     *, scene_object: SceneObject, user: AbstractBaseUser, polygon: list
 ) -> SceneObject:
-    """Store a new hotspot shape (normalised 0..1) of an object."""
-    _checked({"polygon": polygon})
+    """Store a new hotspot shape (normalised 0..1) of an object; an empty list removes it."""
+    if polygon != []:
+        _checked({"polygon": polygon})
     scene_object.polygon = [[float(x), float(y)] for x, y in polygon]
     scene_object.save(update_fields=["polygon"])
+    what = "hotspot shape" if polygon else "hotspot removed"
     material_change_record(
-        study=scene_object.study, user=user, what=f"object {scene_object.slug}: hotspot shape"
+        study=scene_object.study, user=user, what=f"object {scene_object.slug}: {what}"
     )
     return scene_object
 
