@@ -1,0 +1,172 @@
+"""The hotspot editor in Chromium: draw by clicks and by drag, drag a vertex, undo, keys, delete."""
+
+import time
+
+import pytest
+
+from studies.models import SceneObject
+from tests.factories import (
+    SQUARE,
+    ResearcherFactory,
+    SceneFactory,
+    SceneObjectFactory,
+    StudyFactory,
+)
+
+pytestmark = pytest.mark.strict_csp
+
+
+@pytest.fixture
+def study(transactional_db):
+    study = StudyFactory(slug="shelf")
+    SceneFactory(study=study)  # 400 x 300
+    SceneObjectFactory(study=study, slug="box", label="Box", order=1, polygon=SQUARE)
+    SceneObjectFactory(study=study, slug="cup", label="Cup", order=2, polygon=[])
+    SceneObjectFactory(study=study, slug="lamp", label="Lamp", order=3, polygon=[])
+    return study
+
+
+def polygon_of(slug):
+    return SceneObject.objects.get(slug=slug).polygon
+
+
+def wait_for_polygon(page, slug, check, timeout=8.0):
+    """Poll the database until the stored polygon of slug passes check; return it."""
+    deadline = time.monotonic() + timeout
+    while True:
+        polygon = polygon_of(slug)
+        if check(polygon):
+            return polygon
+        if time.monotonic() > deadline:
+            status = page.get_by_test_id("save-status").text_content()
+            raise AssertionError(f"{slug} is stored as {polygon}; the page says {status!r}")
+        page.wait_for_timeout(100)
+
+
+def close(polygon, expected, tolerance=0.01):
+    return len(polygon) == len(expected) and all(
+        abs(a - b) <= tolerance
+        for p, q in zip(polygon, expected, strict=True)
+        for a, b in zip(p, q, strict=True)
+    )
+
+
+def at(page, x, y):
+    box = page.get_by_test_id("editor-canvas").bounding_box()
+    return box["x"] + x * box["width"], box["y"] + y * box["height"]
+
+
+def test_draw_edit_undo_nudge_and_delete_hotspots(page, login, study):
+    page.set_default_timeout(30_000)  # the first page of a session also collects static files
+    researcher = ResearcherFactory()
+    login(researcher.username)
+    page.goto(f"/studies/{study.slug}/objects/")
+    canvas = page.get_by_test_id("editor-canvas")
+    canvas.wait_for()
+
+    # A polygon by clicks, closed by a click on its first vertex.
+    page.get_by_test_id("select-object-cup").click()
+    page.get_by_test_id("mode-polygon").click()
+    triangle = [[0.5, 0.5], [0.7, 0.5], [0.6, 0.7]]
+    for x, y in triangle:
+        page.mouse.click(*at(page, x, y))
+    page.get_by_test_id("first-vertex").click()
+    wait_for_polygon(page, "cup", lambda p: close(p, triangle))
+    assert page.get_by_test_id("hotspot-cup").count() == 1
+
+    # A rectangle by dragging a box.
+    page.get_by_test_id("select-object-lamp").click()
+    page.get_by_test_id("mode-rect").click()
+    page.mouse.move(*at(page, 0.75, 0.1))
+    page.mouse.down()
+    page.mouse.move(*at(page, 0.85, 0.2), steps=4)
+    page.mouse.move(*at(page, 0.95, 0.3), steps=4)
+    page.mouse.up()
+    rectangle = [[0.75, 0.1], [0.95, 0.1], [0.95, 0.3], [0.75, 0.3]]
+    wait_for_polygon(page, "lamp", lambda p: close(p, rectangle))
+
+    # Drag a vertex of the box.
+    page.get_by_test_id("select-object-box").click()
+    page.mouse.move(*at(page, 0.1, 0.1))
+    page.mouse.down()
+    page.mouse.move(*at(page, 0.13, 0.07), steps=3)
+    page.mouse.move(*at(page, 0.05, 0.05), steps=3)
+    page.mouse.up()
+    dragged = [[0.05, 0.05], *SQUARE[1:]]
+    wait_for_polygon(page, "box", lambda p: close(p, dragged))
+
+    # Undo puts the vertex back, redo moves it again; both are saved.
+    page.get_by_test_id("undo").click()
+    wait_for_polygon(page, "box", lambda p: close(p, SQUARE, 1e-6))
+    page.keyboard.press("Control+Shift+Z")
+    wait_for_polygon(page, "box", lambda p: close(p, dragged))
+    page.keyboard.press("Control+z")
+    wait_for_polygon(page, "box", lambda p: close(p, SQUARE, 1e-6))
+
+    # Keyboard: Tab from the canvas to the first vertex, then Shift+Arrow nudges it 10 px.
+    canvas.focus()
+    page.keyboard.press("Tab")
+    assert page.evaluate("document.activeElement.dataset.testid") == "vertex-0"
+    page.keyboard.press("Shift+ArrowRight")
+    nudged = wait_for_polygon(page, "box", lambda p: p[0][0] > 0.1 + 1e-6)
+    width = canvas.bounding_box()["width"]
+    assert nudged[0][0] == pytest.approx(0.1 + 10 / width, abs=1e-4)
+    assert nudged[0][1] == pytest.approx(0.1, abs=1e-6)
+    # The arrow keys move the whole selected polygon when no vertex is chosen.
+    page.keyboard.press("ArrowDown")
+    wait_for_polygon(page, "box", lambda p: p[0][1] > 0.1 + 1e-6 and p[1][1] == pytest.approx(0.1))
+
+    # Delete a vertex with the Delete key; the hotspot keeps at least three.
+    page.get_by_test_id("vertex-3").focus()
+    page.keyboard.press("Delete")
+    wait_for_polygon(page, "box", lambda p: len(p) == 3)
+    page.get_by_test_id("vertex-2").focus()
+    page.keyboard.press("Delete")
+    assert "at least 3 vertices" in page.get_by_test_id("save-status").text_content()
+    assert len(polygon_of("box")) == 3
+
+    # Insert a vertex on an edge with Ctrl-click, then delete the whole polygon.
+    page.keyboard.down("Control")
+    page.mouse.click(*at(page, 0.2, 0.1))
+    page.keyboard.up("Control")
+    wait_for_polygon(page, "box", lambda p: len(p) == 4)
+    page.get_by_test_id("select-object-lamp").click()
+    page.get_by_test_id("delete-polygon").click()
+    wait_for_polygon(page, "lamp", lambda p: p == [])
+    assert page.get_by_test_id("save-status").get_attribute("data-state") == "saved"
+
+
+def test_typed_polygon_zoom_and_warnings(page, login, study):
+    page.set_default_timeout(30_000)
+    login(ResearcherFactory().username)
+    page.goto(f"/studies/{study.slug}/objects/")
+    page.get_by_test_id("select-object-cup").click()
+    page.get_by_text("Type coordinates instead of pointing").click()
+    page.get_by_test_id("typed-polygon").fill("15, 15; 25, 15; 25, 25")
+    page.get_by_test_id("set-polygon").click()
+    wait_for_polygon(
+        page, "cup", lambda p: close(p, [[0.15, 0.15], [0.25, 0.15], [0.25, 0.25]], 1e-6)
+    )
+    warnings = page.get_by_test_id("hotspot-warnings")
+    warnings.get_by_text("Box and Cup overlap").wait_for()
+
+    # A typed point with a mistake is refused with its reason, nothing saved.
+    page.get_by_test_id("select-object-lamp").click()
+    page.get_by_test_id("typed-point").fill("120, 5")
+    page.get_by_test_id("add-point").click()
+    assert "outside the image" in page.get_by_test_id("save-status").text_content()
+    for point in ("80, 80", "90, 80", "85, 90"):
+        page.get_by_test_id("typed-point").fill(point)
+        page.get_by_test_id("typed-point").press("Enter")
+    page.get_by_test_id("finish-polygon").click()
+    wait_for_polygon(page, "lamp", lambda p: close(p, [[0.8, 0.8], [0.9, 0.8], [0.85, 0.9]], 1e-6))
+
+    # Zoom keeps the handles the same size on screen.
+    page.get_by_test_id("select-object-box").click()
+    before = page.get_by_test_id("vertex-0").bounding_box()["width"]
+    page.get_by_test_id("zoom-in").click()
+    page.get_by_test_id("zoom-in").click()
+    assert page.get_by_test_id("zoom-level").text_content() == "2\u00d7"
+    after = page.get_by_test_id("vertex-0").bounding_box()["width"]
+    assert after == pytest.approx(before, abs=1.5)
+    assert page.get_by_test_id("editor-canvas").bounding_box()["width"] > 1.5 * 400
