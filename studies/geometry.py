@@ -61,10 +61,15 @@ def segments_cross(a: Point, b: Point, c: Point, d: Point) -> bool:
     return d1 * d2 < 0 and d3 * d4 < 0
 
 
+def _boxes_apart(a_box: tuple[float, ...], b_box: tuple[float, ...]) -> bool:
+    return (
+        a_box[2] <= b_box[0] or b_box[2] <= a_box[0] or a_box[3] <= b_box[1] or b_box[3] <= a_box[1]
+    )
+
+
 def polygons_overlap(first: Polygon, second: Polygon) -> bool:
     """Return whether the insides of two polygons share some area (a shared edge is not)."""
-    a_box, b_box = polygon_bbox(first), polygon_bbox(second)
-    if a_box[2] <= b_box[0] or b_box[2] <= a_box[0] or a_box[3] <= b_box[1] or b_box[3] <= a_box[1]:
+    if _boxes_apart(polygon_bbox(first), polygon_bbox(second)):
         return False
     for a, b in _edges(first):
         for c, d in _edges(second):
@@ -106,8 +111,10 @@ def hotspot_warnings(
                 f"smaller than {MIN_TAP_PX} x {MIN_TAP_PX} px: participants may miss it when "
                 "they tap; draw it larger if the picture allows."
             )
-    for (first_name, first), (second_name, second) in combinations(usable, 2):
-        if polygons_overlap(first, second):
+    # Each save answers these warnings: boxes are computed once, and most pairs stop there.
+    boxes = [polygon_bbox(polygon) for _, polygon in usable]
+    for (i, (first_name, first)), (j, (second_name, second)) in combinations(enumerate(usable), 2):
+        if not _boxes_apart(boxes[i], boxes[j]) and polygons_overlap(first, second):
             warnings.append(
                 f"{first_name} and {second_name} overlap: a click in the shared area "
                 "selects only the one drawn on top."

@@ -150,8 +150,13 @@ def _renumber(*, study: Study, ids: list[int]) -> None:
 
 def study_hotspot_warnings(*, study: Study) -> list[str]:
     """Return the warnings about the study's hotspots on a phone (size, overlap)."""
-    scene = getattr(study, "scene", None)
-    if scene is None:
+    # Every save answers these, so a single query reads the scene's size with the shapes.
+    rows = list(
+        SceneObject.objects.filter(study=study)
+        .order_by("order")
+        .values_list("label", "polygon", "study__scene__width", "study__scene__height")
+    )
+    if not rows or rows[0][2] is None:
         return []
-    objects = [(obj.label or obj.slug, obj.polygon) for obj in study.scene_objects.all()]
-    return hotspot_warnings(objects=objects, width=scene.width, height=scene.height)
+    objects = [(label, polygon) for label, polygon, _, _ in rows]
+    return hotspot_warnings(objects=objects, width=rows[0][2], height=rows[0][3])
