@@ -6,3 +6,13 @@ from django.apps import AppConfig
 class AnnotatorConfig(AppConfig):
     name = "annotator"
     verbose_name = "Annotation"
+
+    def ready(self) -> None:
+        from annotator.protection import annotation_guard
+        from annotator.readiness import annotation_findings
+        from studies.protection import register_guard
+        from studies.readiness import register_check
+
+        # studies may not import annotator, so annotator hands it what only annotator knows.
+        register_guard(annotation_guard)
+        register_check(annotation_findings)

@@ -231,7 +231,7 @@ def setup_database(database_url: str) -> None:
     from survey.models import Cell, SurveySettings
     from survey.services import cells_sync
 
-    study = study_import(directory=DEMO_BUNDLE)
+    study = study_import(directory=DEMO_BUNDLE, status="live")
     # Participants arrive from Prolific, which the study may take only with its completion codes.
     SurveySettings.objects.create(
         study=study,

@@ -413,12 +413,12 @@ def bundle_read(*, directory: Path, slug: str | None = None) -> dict[str, Any]:
 
 
 @transaction.atomic
-def study_import(*, directory: Path, slug: str | None = None) -> Study:
+def study_import(*, directory: Path, slug: str | None = None, status: str = Study.DRAFT) -> Study:
     """Import the bundle in directory as a new study; write nothing if anything is wrong."""
     material = bundle_read(directory=directory, slug=slug)
     saved: list = []
     try:
-        study = Study.objects.create(**material["study"])
+        study = Study.objects.create(**material["study"], status=status)
         name, data, width, height = material["scene"]
         scene = Scene(study=study, width=width, height=height)
         scene.image.save(PurePosixPath(name).name, ContentFile(data), save=False)

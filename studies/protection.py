@@ -18,6 +18,9 @@ CHANGES = (
     "object_reslug",
 )
 
+# The end of every refusal: what the researcher can do instead.
+DUPLICATE_HINT = "To change it, duplicate the study (its material, without data) and edit the copy."
+
 # Guards are registered by the apps that hold the data (annotator: mentions; survey:
 # participants, answers, assignments), since studies may not import them.
 _guards: list[Callable[..., list[str]]] = []

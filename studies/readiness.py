@@ -3,6 +3,8 @@
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from studies.audio import MAX_AUDIO_BYTES, AudioError, audio_duration
+from studies.geometry import hotspot_warnings, polygon_outside
 from studies.models import Study
 
 ERROR = "error"
@@ -29,10 +31,123 @@ def register_check(check: Callable[[Study], list[Finding]]) -> None:
 
 def study_readiness(*, study: Study) -> list[Finding]:
     """Return every finding of every check on study, errors first, then warnings."""
-    findings = [finding for check in _checks for finding in check(study)]
+    findings = material_findings(study)
+    findings += [finding for check in _checks for finding in check(study)]
     return sorted(findings, key=lambda f: f.level != ERROR)
 
 
 def readiness_errors(*, study: Study) -> list[Finding]:
     """Return the findings that block launching study."""
     return [finding for finding in study_readiness(study=study) if finding.level == ERROR]
+
+
+def builder_url(study: Study, part: str) -> str:
+    """Return the URL of the builder page where part of study's material is edited."""
+    return f"/studies/{study.slug}/{part}/"
+
+
+def material_findings(study: Study) -> list[Finding]:
+    """Return the findings about the material itself: scene, hotspots, audio, texts."""
+    return [
+        *_scene_findings(study),
+        *_utterance_findings(study),
+        *_distractor_findings(study),
+        *_text_findings(study),
+    ]
+
+
+def _scene_findings(study: Study) -> list[Finding]:
+    objects_url = builder_url(study, "objects")
+    if not hasattr(study, "scene"):
+        return [Finding(ERROR, "The study has no scene picture.", builder_url(study, "scene"))]
+    scene = study.scene
+    objects = list(study.scene_objects.order_by("order"))
+    if not objects:
+        return [Finding(ERROR, "The scene has no objects to click.", objects_url)]
+    findings = []
+    for obj in objects:
+        polygon = obj.polygon
+        if not isinstance(polygon, list) or len(polygon) < 3:
+            findings.append(Finding(ERROR, f"Object {obj.label} has no hotspot.", objects_url))
+        elif polygon_outside(polygon):
+            findings.append(
+                Finding(
+                    ERROR, f"The hotspot of {obj.label} reaches outside the picture.", objects_url
+                )
+            )
+    pairs = [(obj.label, obj.polygon) for obj in objects]
+    findings += [
+        Finding(WARNING, message, objects_url)
+        for message in hotspot_warnings(objects=pairs, width=scene.width, height=scene.height)
+    ]
+    return findings
+
+
+def _duration(field_file) -> float | None:
+    try:
+        with field_file.open("rb") as stream:
+            return audio_duration(stream.read(MAX_AUDIO_BYTES + 1), field_file.name)
+    except (OSError, AudioError):
+        return None
+
+
+def _utterance_findings(study: Study) -> list[Finding]:
+    url = builder_url(study, "monologues")
+    monologues = list(study.monologues.prefetch_related("utterances").order_by("order"))
+    if not monologues:
+        return [Finding(ERROR, "The study has no monologue.", url)]
+    findings = []
+    lengths = {}
+    for monologue in monologues:
+        utterances = sorted(monologue.utterances.all(), key=lambda u: u.order)
+        lengths[monologue.title] = len(utterances)
+        if not utterances:
+            findings.append(Finding(ERROR, f"Monologue {monologue.title} has no utterance.", url))
+        for utterance in utterances:
+            name = f"Utterance {utterance.order} of {monologue.title}"
+            if not utterance.audio:
+                findings.append(Finding(ERROR, f"{name} has no audio.", url))
+            elif _duration(utterance.audio) is None:
+                findings.append(
+                    Finding(
+                        ERROR,
+                        f"{name}: the duration of its audio cannot be read, so the survey could "
+                        "not tell whether a participant listened to the end.",
+                        url,
+                    )
+                )
+    if len(set(lengths.values())) > 1:
+        shown = ", ".join(f"{title} {n}" for title, n in lengths.items())
+        findings.append(
+            Finding(
+                WARNING,
+                f"The monologues differ in length ({shown} utterances): the paper's design has "
+                "equal lengths, though the survey and the models work either way.",
+                url,
+            )
+        )
+    return findings
+
+
+def _distractor_findings(study: Study) -> list[Finding]:
+    if study.distractors.exists():
+        return []
+    return [
+        Finding(
+            ERROR,
+            "The attention check needs at least one distractor scene.",
+            builder_url(study, "distractors"),
+        )
+    ]
+
+
+def _text_findings(study: Study) -> list[Finding]:
+    url = builder_url(study, "edit")
+    findings = []
+    if not study.consent_text.strip():
+        findings.append(Finding(ERROR, "The study has no consent text for participants.", url))
+    if not study.guidelines.strip():
+        findings.append(
+            Finding(WARNING, "The study has no annotation guidelines for annotators.", url)
+        )
+    return findings

@@ -3,7 +3,7 @@
 from django.contrib.auth import views as auth_views
 from django.urls import path
 
-from studies import token_views, views
+from studies import hub_views, token_views, views
 
 urlpatterns = [
     path("", views.home, name="home"),
@@ -17,4 +17,9 @@ urlpatterns = [
     path("tokens/robots/", token_views.robot_new, name="robot-new"),
     path("tokens/<int:user_id>/new/", token_views.token_new, name="token-new"),
     path("tokens/<int:user_id>/revoke/", token_views.token_revoke, name="token-revoke"),
+    # The study's page comes after /studies/new/ and /studies/import/, which look like slugs.
+    path("studies/<slug:slug>/", hub_views.study_page, name="study-page"),
+    path("studies/<slug:slug>/launch/", hub_views.launch, name="study-launch"),
+    path("studies/<slug:slug>/close/", hub_views.close, name="study-close"),
+    path("studies/<slug:slug>/reopen/", hub_views.reopen, name="study-reopen"),
 ]

@@ -6,3 +6,13 @@ from django.apps import AppConfig
 class SurveyConfig(AppConfig):
     name = "survey"
     verbose_name = "Listening survey"
+
+    def ready(self) -> None:
+        from studies.protection import register_guard
+        from studies.readiness import register_check
+        from survey.protection import survey_guard
+        from survey.readiness import survey_findings
+
+        # studies may not import survey, so survey hands it what only survey knows.
+        register_guard(survey_guard)
+        register_check(survey_findings)

@@ -140,6 +140,17 @@ def participant_by_token(*, slug: str, token: str) -> Participant | None:
     )
 
 
+def participant_of_worker(*, study: Study, platform: str, worker_id: str) -> Participant | None:
+    """Return the participation of a platform's worker in study (None without a worker id)."""
+    if not worker_id:
+        return None
+    return (
+        Participant.objects.select_related("study__survey_settings", "cell__monologue")
+        .filter(study=study, platform=platform, worker_id=worker_id)
+        .first()
+    )
+
+
 def participant_label(participant: Participant) -> str:
     """Return the participant's id in exports: an imported or simulated id, else P + the row number."""
     if (participant.is_imported or participant.is_simulated) and participant.worker_id:

@@ -60,6 +60,14 @@ class Refused(Exception):
         self.message = message
 
 
+class NotOpen(Exception):
+    """An entry into a study that is not live (a draft, or closed); status says which."""
+
+    def __init__(self, status: str):
+        super().__init__(f"The study is {status}.")
+        self.status = status
+
+
 class ImportProblems(ValueError):
     """Rows that cannot be imported; ``problems`` holds one line per fault."""
 
@@ -236,12 +244,22 @@ def entry_check(*, study: Study, entry: Entry) -> Participant | None:
     return existing
 
 
+def _refuse_not_live(*, study: Study, entry: Entry) -> None:
+    """Refuse a newcomer to a draft or closed study; a researcher's test run may enter a draft."""
+    # Read afresh: the consent page may have been shown before the study was closed.
+    status = Study.objects.filter(pk=study.pk).values_list("status", flat=True).first()
+    if status != Study.LIVE and not entry.is_test:
+        raise NotOpen(status or Study.CLOSED)
+
+
 @transaction.atomic
 def participant_join(*, study: Study, entry: Entry, token: str) -> Participant:
     """Register a consenting participant and assign a cell, or return their existing participation."""
     existing = _refuse_repeat(study=study, entry=entry)
     if existing is not None:
+        # Whoever started before the study closed may finish: closing loses no one's work.
         return existing
+    _refuse_not_live(study=study, entry=entry)
     _refuse_unready(study=study, entry=entry)
     if not hasattr(study, "scene"):
         raise StepError("This study is not open yet. Please try again later.")

@@ -37,6 +37,7 @@ from survey.models import Participant, Question, State, SurveySettings
 from survey.selectors import dashboard as dashboard_data
 from survey.selectors import (
     participant_by_token,
+    participant_of_worker,
     study_for_participants,
     study_problems,
     survey_settings_for,
@@ -44,6 +45,7 @@ from survey.selectors import (
 from survey.services import (
     AUDIO_CHECK_WORDS,
     MAX_EVENTS_BODY_BYTES,
+    NotOpen,
     Refused,
     StepError,
     answer_record,
@@ -230,6 +232,8 @@ def entry(request: HttpRequest, slug: str) -> HttpResponse:
     study = study_for_participants(slug=slug)
     if study is None:
         raise Http404("No such study.")
+    if study.status != Study.LIVE and "test" not in request.GET:
+        return _entry_not_live(request, study)
     if study_problems(study=study):
         return render(
             request,
@@ -260,6 +264,47 @@ def entry(request: HttpRequest, slug: str) -> HttpResponse:
     )
 
 
+# Where a participant goes when the study is not open: Prolific's own page, where they return it.
+PROLIFIC_HOME = "https://app.prolific.com/"
+
+
+def _entry_not_live(request: HttpRequest, study: Study) -> HttpResponse:
+    """Send a returning participant of a draft or closed study on, and tell a newcomer why not."""
+    if is_mturk_preview(request.GET):
+        return render(request, "survey/preview.html", {"study": study, "not_open": study.status})
+    known = remembered(request, study)
+    if known is not None:
+        return redirect(step_url(known))
+    try:
+        entry_data = entry_from_query(request.GET, study=study)
+    except EntryError:
+        entry_data = None
+    if entry_data is not None:
+        existing = participant_of_worker(
+            study=study, platform=entry_data.platform, worker_id=entry_data.worker_id
+        )
+        if existing is not None:
+            return remember(redirect(step_url(existing)), existing)
+    platform = entry_data.platform if entry_data else Participant.Platform.DIRECT
+    return not_open(request, study, status=study.status, platform=platform)
+
+
+def not_open(request: HttpRequest, study: Study, *, status: str, platform: str) -> HttpResponse:
+    """Tell a newcomer that study is a draft or closed, with the way back to their platform."""
+    return render(
+        request,
+        "survey/not_open.html",
+        {
+            "study": study,
+            "closed": status == Study.CLOSED,
+            "platform": platform,
+            "prolific_home": PROLIFIC_HOME,
+        },
+        # A draft opens later (try again); a closed study is over.
+        status=503 if status == Study.DRAFT else 200,
+    )
+
+
 @require_POST
 @participant_page
 def consent(request: HttpRequest, slug: str) -> HttpResponse:
@@ -284,6 +329,8 @@ def consent(request: HttpRequest, slug: str) -> HttpResponse:
         return render(request, "survey/declined.html", {"study": study})
     try:
         participant = participant_join(study=study, entry=entry_data, token=token)
+    except NotOpen as refusal:
+        return not_open(request, study, status=refusal.status, platform=entry_data.platform)
     except Refused as refusal:
         return render(request, "survey/refused.html", {"study": study, "message": refusal.message})
     except StepError as error:

@@ -18,7 +18,9 @@ def demo_study(db):
     from studies.bundles import study_import
     from studies.models import Study
 
-    return Study.objects.filter(slug=DEMO_SLUG).first() or study_import(directory=DEMO_BUNDLE)
+    return Study.objects.filter(slug=DEMO_SLUG).first() or study_import(
+        directory=DEMO_BUNDLE, status=Study.LIVE
+    )
 
 
 @pytest.fixture

@@ -121,6 +121,11 @@ RULES: dict[str, Rule] = {
     "robot-new": Rule(RESEARCHER_PAGE, method="post", ok=(400,)),  # no name given
     "token-new": Rule(RESEARCHER_PAGE, method="post", params={"user_id": "robot_id"}),
     "token-revoke": Rule(RESEARCHER_PAGE, method="post", ok=(302,), params={"user_id": "robot_id"}),
+    "study-page": Rule(RESEARCHER_PAGE),
+    # The demo is live: launching it is refused (400), closing and reopening it work (302).
+    "study-launch": Rule(RESEARCHER_PAGE, method="post", ok=(302, 400)),
+    "study-close": Rule(RESEARCHER_PAGE, method="post", ok=(302, 400)),
+    "study-reopen": Rule(RESEARCHER_PAGE, method="post", ok=(302, 400)),
     "media": Rule(PUBLIC),
     "schema": Rule(PUBLIC),
     "api-docs": Rule(PUBLIC),

@@ -29,7 +29,7 @@ MTURK = "?workerId=A1B2C3&assignmentId=ASG1&hitId=HIT1&turkSubmitTo=https://work
 @pytest.fixture
 def other_study(demo_study):
     """A second open study with the same material under another slug."""
-    return study_import(directory=DEMO_BUNDLE, slug="other-study")
+    return study_import(directory=DEMO_BUNDLE, slug="other-study", status="live")
 
 
 def test_each_signed_value_verifies_only_for_its_study(demo_study, other_study):

@@ -28,7 +28,8 @@ class Command(BaseCommand):
             accounts = demo_accounts_create() if settings.DEBUG else []
             study = Study.objects.filter(slug=DEMO_SLUG).first()
             if study is None:
-                study = study_import(directory=DEMO_BUNDLE)
+                # The demo is ready to take part in at once, as it always was.
+                study = study_import(directory=DEMO_BUNDLE, status=Study.LIVE)
                 self.stdout.write(f"Imported the demo study {study.slug}.")
             else:
                 self.stdout.write(f"The demo study {study.slug} is already there.")

@@ -1,0 +1,42 @@
+"""Guards that refuse material changes which would corrupt a study's survey data."""
+
+from typing import Any
+
+from studies.models import Study
+from studies.protection import DUPLICATE_HINT
+from survey.models import Answer, Participant
+
+
+def _participants(n: int) -> str:
+    return f"{n} participant{'' if n == 1 else 's'}"
+
+
+def survey_guard(*, study: Study, change: str, target: Any) -> list[str]:
+    """Return why change to target would corrupt the study's survey data (empty when it would not)."""
+    # A researcher's test runs are never counted, so they do not freeze the material.
+    real = Participant.objects.filter(study=study, is_test=False)
+    if change in ("monologue_delete", "monologue_length", "utterance_delete"):
+        monologue = target if change != "utterance_delete" else target.monologue
+        n = real.filter(cell__monologue=monologue).count()
+        if n:
+            what = {
+                "monologue_delete": f"Monologue {monologue.title} cannot be deleted",
+                "monologue_length": f"The number of utterances of {monologue.title} cannot change",
+                "utterance_delete": (
+                    f"Utterance {target.order} of {monologue.title} cannot be deleted"
+                ),
+            }[change]
+            return [
+                f"{what}: {_participants(n)} were assigned a prefix of it, which would then "
+                f"name other utterances. {DUPLICATE_HINT}"
+            ]
+    elif change in ("object_delete", "object_reslug"):
+        # Every answer codes every object of the scene (chosen or not), so any answer holds it.
+        n = real.filter(pk__in=Answer.objects.values("participant")).count()
+        if n:
+            verb = "deleted" if change == "object_delete" else "given another slug"
+            return [
+                f"Object {target.label} cannot be {verb}: {_participants(n)} answered about "
+                f"this scene, and their answers name the objects by slug. {DUPLICATE_HINT}"
+            ]
+    return []
