@@ -27,8 +27,8 @@ def survey_guard(*, study: Study, change: str, target: Any) -> list[str]:
                 ),
             }[change]
             return [
-                f"{what}: {_participants(n)} were assigned a prefix of it, which would then "
-                f"name other utterances. {DUPLICATE_HINT}"
+                f"{what}: {_participants(n)} {'was' if n == 1 else 'were'} assigned a prefix "
+                f"of it, which would then name other utterances. {DUPLICATE_HINT}"
             ]
     elif change in ("object_delete", "object_reslug"):
         # Every answer codes every object of the scene (chosen or not), so any answer holds it.
