@@ -22,7 +22,7 @@ def audio(name: str = "u.mp3", seconds: float = 0.48) -> ContentFile:
 
 def clean_study(**fields):
     """Return a draft study with a scene, two objects, two monologues with audio, a distractor."""
-    study = StudyFactory(status="draft", guidelines="Underline every mention.", **fields)
+    study = StudyFactory(**{"status": "draft", "guidelines": "Underline every mention.", **fields})
     SceneFactory(study=study)
     SceneObjectFactory(study=study, slug="ball", label="Ball", order=1, polygon=LEFT)
     SceneObjectFactory(study=study, slug="box", label="Box", order=2, polygon=RIGHT)
