@@ -94,7 +94,7 @@ def test_a_live_study_closes_and_reopens():
 @pytest.mark.parametrize("status", ["draft", "closed"])
 def test_only_a_live_study_closes(status):
     study = clean_study(status=status)
-    with pytest.raises(LifecycleRefused, match="Only a live study can be closed."):
+    with pytest.raises(LifecycleRefused, match=r"Only a live study can be closed\."):
         study_close(study=study)
     assert status_of(study) == status
 
@@ -102,7 +102,7 @@ def test_only_a_live_study_closes(status):
 @pytest.mark.parametrize("status", ["draft", "live"])
 def test_only_a_closed_study_reopens(status):
     study = clean_study(status=status)
-    with pytest.raises(LifecycleRefused, match="Only a closed study can be reopened."):
+    with pytest.raises(LifecycleRefused, match=r"Only a closed study can be reopened\."):
         study_reopen(study=study)
     assert status_of(study) == status
 
@@ -121,7 +121,7 @@ def test_a_service_acts_on_the_stored_status_not_a_stale_copy():
     study = clean_study(status="live")
     stale = Study.objects.get(pk=study.pk)
     study_close(study=study)
-    with pytest.raises(LifecycleRefused, match="Only a live study can be closed."):
+    with pytest.raises(LifecycleRefused, match=r"Only a live study can be closed\."):
         study_close(study=stale)
 
 

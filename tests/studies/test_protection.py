@@ -25,12 +25,12 @@ def study():
     return clean_study()
 
 
-def participant(study, monologue, *, is_test=False, answered=False, n=[0]):
-    n[0] += 1
+def participant(study, monologue, *, is_test=False, answered=False):
+    n = Participant.objects.count() + 1
     cell, _ = Cell.objects.get_or_create(study=study, monologue=monologue, prefix=1)
     p = Participant.objects.create(
         study=study,
-        token=f"token-{n[0]}",
+        token=f"token-{n}",
         platform=Participant.Platform.DIRECT,
         state="questions",
         cell=cell,
