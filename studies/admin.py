@@ -8,6 +8,7 @@ from django.utils.safestring import SafeString
 from studies.audio import AUDIO_TYPES, MAX_AUDIO_BYTES, AudioError, audio_duration
 from studies.images import IMAGE_TYPES, MAX_IMAGE_BYTES, ImageError, image_check
 from studies.models import DistractorScene, Monologue, Scene, SceneObject, Study, Utterance
+from studies.protection import MaterialProtected, material_check
 
 
 def hotspot_preview(study: Study) -> SafeString | str:
@@ -136,6 +137,71 @@ class UtteranceForm(forms.ModelForm):
         return audio
 
 
+def _guarded_changes(form: forms.ModelForm, deleted: bool) -> list[tuple[Study, str, object]]:
+    """Return the (study, change, target) of material_check that saving form would make."""
+    instance = form.instance
+    if isinstance(instance, SceneObject):
+        if deleted:
+            return [(instance.study, "object_delete", instance)]
+        return [(instance.study, "object_reslug", instance)] if "slug" in form.changed_data else []
+    if isinstance(instance, Utterance):
+        study = instance.monologue.study
+        if deleted:
+            return [
+                (study, "utterance_delete", instance),
+                (study, "monologue_length", instance.monologue),
+            ]
+        return [(study, "utterance_text", instance)] if "text" in form.changed_data else []
+    if isinstance(instance, Monologue) and deleted:
+        return [(instance.study, "monologue_delete", instance)]
+    return []
+
+
+def _refusals(changes: list[tuple[Study, str, object]]) -> list[str]:
+    problems = []
+    for study, change, target in changes:
+        try:
+            material_check(study=study, change=change, target=target)
+        except MaterialProtected as refused:
+            problems += [p for p in refused.problems if p not in problems]
+    return problems
+
+
+class GuardedFormSet(forms.BaseInlineFormSet):
+    """An inline formset that refuses, as the builder does, edits that would corrupt data."""
+
+    def clean(self):
+        super().clean()
+        changes = []
+        for form in self.forms:
+            if not hasattr(form, "cleaned_data"):
+                continue
+            deleted = self.can_delete and self._should_delete_form(form)
+            if form.instance.pk:
+                changes += _guarded_changes(form, deleted)
+            elif form.has_changed() and not deleted and isinstance(form.instance, Utterance):
+                changes.append((self.instance.study, "monologue_length", self.instance))
+        problems = _refusals(changes)
+        if problems:
+            raise forms.ValidationError(problems)
+
+
+class GuardedObjectForm(forms.ModelForm):
+    """A scene object's form that refuses a new slug once data names the object by it."""
+
+    class Meta:
+        model = SceneObject
+        fields = ("study", "slug", "label", "colour", "order", "polygon")
+
+    def clean(self):
+        cleaned = super().clean()
+        if self.instance.pk:
+            problems = _refusals(_guarded_changes(self, deleted=False))
+            if problems:
+                raise forms.ValidationError(problems)
+        return cleaned
+
+
 class SceneInline(admin.StackedInline):
     model = Scene
     form = SceneForm
@@ -144,12 +210,14 @@ class SceneInline(admin.StackedInline):
 
 class SceneObjectInline(admin.TabularInline):
     model = SceneObject
+    formset = GuardedFormSet
     extra = 0
     fields = ("order", "slug", "label", "colour", "polygon")
 
 
 class MonologueInline(admin.TabularInline):
     model = Monologue
+    formset = GuardedFormSet
     extra = 0
     fields = ("order", "slug", "title")
     show_change_link = True
@@ -163,11 +231,12 @@ class DistractorInline(admin.TabularInline):
 
 @admin.register(Study)
 class StudyAdmin(admin.ModelAdmin):
-    list_display = ("slug", "title", "created_at")
+    list_display = ("slug", "title", "status", "created_at")
     search_fields = ("slug", "title")
-    readonly_fields = ("scene_with_hotspots",)
+    # Launching and closing go through the study's page, which checks readiness first.
+    readonly_fields = ("status", "scene_with_hotspots")
     fieldsets = (
-        (None, {"fields": ("slug", "title", "description")}),
+        (None, {"fields": ("slug", "title", "status", "description")}),
         ("Texts", {"fields": ("consent_text", "guidelines")}),
         ("Scene", {"fields": ("scene_with_hotspots",)}),
     )
@@ -197,6 +266,7 @@ class SceneAdmin(admin.ModelAdmin):
 
 @admin.register(SceneObject)
 class SceneObjectAdmin(admin.ModelAdmin):
+    form = GuardedObjectForm
     list_display = ("label", "slug", "study", "order", "colour")
     list_filter = ("study",)
 
@@ -204,6 +274,7 @@ class SceneObjectAdmin(admin.ModelAdmin):
 class UtteranceInline(admin.TabularInline):
     model = Utterance
     form = UtteranceForm
+    formset = GuardedFormSet
     extra = 0
     fields = ("order", "text", "audio")
 
