@@ -1,7 +1,7 @@
 """The JSON endpoint the hotspot editor saves each finished edit to."""
 
 from django.core.exceptions import ValidationError as DjangoValidationError
-from django.shortcuts import get_object_or_404
+from django.http import Http404
 from drf_spectacular.utils import extend_schema, inline_serializer
 from rest_framework import serializers
 from rest_framework.permissions import BasePermission
@@ -60,9 +60,16 @@ class ObjectPolygonApi(BoundedBodyAPIView):
         },
     )
     def post(self, request: Request, slug: str, pk: int) -> Response:
-        scene_object = get_object_or_404(
-            SceneObject.objects.select_related("study"), pk=pk, study__slug=slug
+        # One query loads the object with its study's other objects and the scene's size, all
+        # of which the warnings need: each save is answered within the editor's pace.
+        objects = list(
+            SceneObject.objects.filter(study__slug=slug)
+            .select_related("study__scene")
+            .order_by("order")
         )
+        scene_object = next((obj for obj in objects if obj.pk == pk), None)
+        if scene_object is None:
+            raise Http404("No such object in this study.")
         data = PolygonInputSerializer(data=request.data)
         data.is_valid(raise_exception=True)
         try:
@@ -76,6 +83,8 @@ class ObjectPolygonApi(BoundedBodyAPIView):
         return Response(
             {
                 "object": ObjectOutputSerializer(saved).data,
-                "hotspot_warnings": object_services.study_hotspot_warnings(study=saved.study),
+                "hotspot_warnings": object_services.objects_hotspot_warnings(
+                    objects=objects, scene=getattr(saved.study, "scene", None)
+                ),
             }
         )

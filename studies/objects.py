@@ -8,7 +8,7 @@ from django.db import transaction
 from django.db.models import Max
 
 from studies.geometry import hotspot_warnings
-from studies.models import SceneObject, Study
+from studies.models import Scene, SceneObject, Study
 from studies.protection import material_change_record, material_check
 from studies.validators import SLUG_RE, field_problems
 
@@ -146,6 +146,14 @@ def _renumber(*, study: Study, ids: list[int]) -> None:
         rows.filter(pk=pk).update(order=_ORDER_OFFSET + position)
     for position, pk in enumerate(ids, start=1):
         rows.filter(pk=pk).update(order=position)
+
+
+def objects_hotspot_warnings(*, objects: Sequence[SceneObject], scene: Scene | None) -> list[str]:
+    """Return the warnings about objects' hotspots on a phone, for objects already loaded."""
+    if scene is None:
+        return []
+    shapes = [(obj.label, obj.polygon) for obj in objects]
+    return hotspot_warnings(objects=shapes, width=scene.width, height=scene.height)
 
 
 def study_hotspot_warnings(*, study: Study) -> list[str]:
