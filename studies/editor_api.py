@@ -82,7 +82,15 @@ class ObjectPolygonApi(BoundedBodyAPIView):
             ) from error
         return Response(
             {
-                "object": ObjectOutputSerializer(saved).data,
+                # The fields of ObjectOutputSerializer, without building one per save.
+                "object": {
+                    "id": saved.pk,
+                    "slug": saved.slug,
+                    "label": saved.label,
+                    "colour": saved.colour,
+                    "order": saved.order,
+                    "polygon": saved.polygon,
+                },
                 "hotspot_warnings": object_services.objects_hotspot_warnings(
                     objects=objects, scene=getattr(saved.study, "scene", None)
                 ),
