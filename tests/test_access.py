@@ -121,9 +121,19 @@ RULES: dict[str, Rule] = {
     "robot-new": Rule(RESEARCHER_PAGE, method="post", ok=(400,)),  # no name given
     "token-new": Rule(RESEARCHER_PAGE, method="post", params={"user_id": "robot_id"}),
     "token-revoke": Rule(RESEARCHER_PAGE, method="post", ok=(302,), params={"user_id": "robot_id"}),
+    "study-page": Rule(RESEARCHER_PAGE),
+    # The demo is live: launching it is refused (400), closing and reopening it work (302).
+    "study-launch": Rule(RESEARCHER_PAGE, method="post", ok=(302, 400)),
+    "study-close": Rule(RESEARCHER_PAGE, method="post", ok=(302, 400)),
+    "study-reopen": Rule(RESEARCHER_PAGE, method="post", ok=(302, 400)),
     "media": Rule(PUBLIC),
     "schema": Rule(PUBLIC),
     "api-docs": Rule(PUBLIC),
+    "study-scene": Rule(RESEARCHER_PAGE),
+    "study-objects": Rule(RESEARCHER_PAGE),
+    "study-object-polygon": Rule(
+        RESEARCHER_API, method="post", ok=API_ANSWERS, data=empty_json, params={"pk": "object"}
+    ),
     # modeling
     "modeling:observe": Rule(
         ENGINE_API, method="post", data=lambda samples: {"run": samples["run"], "utterance": {}}
@@ -288,6 +298,7 @@ def matrix_world(seeded_demo):
         "robot_id": target.pk,
         "robot_with_key": robot.pk,  # whose token nothing in the matrix changes
         "path": study.scene.image.name,
+        "object": study.scene_objects.first().pk,
     }
     users = {
         NO_ROLE: UserFactory(),
