@@ -1,15 +1,24 @@
-"""Command line of the engine: evaluate two CSVs, simulate a study, or run the benchmark."""
+"""Command line of the engine: evaluate two CSVs, plan a study's size, simulate one, or benchmark."""
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from collections.abc import Sequence
 
 from .evaluation import DEFAULT_EPSILON, evaluate
 from .fsm import FSM_VARIANTS
 from .inputs import InputError
-from .io import read_linguistic, read_responses, write_engine_csvs, write_outputs
+from .io import read_linguistic, read_responses, write_engine_csvs, write_outputs, write_plan
+from .plan import (
+    CROWD_MODELS,
+    DEFAULT_GRID,
+    DEFAULT_PAIR,
+    DEFAULT_POWER,
+    DEFAULT_REPLICATES,
+    DEFAULT_SIGNIFICANCE,
+)
 from .report import format_accuracy_table
 from .statuses import Q1_ONLY_OPTIONS
 
@@ -35,6 +44,40 @@ def _parser() -> argparse.ArgumentParser:
     ev.add_argument("--bootstrap", type=int, default=1000, help="bootstrap resamples (0: none)")
     ev.add_argument("--epsilon", type=float, default=DEFAULT_EPSILON, help="log-loss smoothing")
 
+    plan = commands.add_parser(
+        "plan", help="power of the exact McNemar test by participants per cell, simulated"
+    )
+    plan.add_argument("--linguistic", help="a pilot's linguistic.csv (with --responses)")
+    plan.add_argument("--responses", help="a pilot's responses.csv (with --linguistic)")
+    plan.add_argument("--from-evaluation", help="a pilot's evaluation.json")
+    plan.add_argument("--out", required=True, help="output folder")
+    plan.add_argument(
+        "--grid",
+        type=_grid,
+        default=DEFAULT_GRID,
+        help="participants per cell, comma-separated (default %(default)s)",
+    )
+    plan.add_argument("--replicates", type=int, default=DEFAULT_REPLICATES)
+    plan.add_argument(
+        "--pair", type=_pair, default=DEFAULT_PAIR, help="models a:b (default csf_uniform:fsm)"
+    )
+    plan.add_argument("--power", type=float, default=DEFAULT_POWER, help="target power")
+    plan.add_argument("--significance", type=float, default=DEFAULT_SIGNIFICANCE)
+    plan.add_argument("--seed", type=int, default=0)
+    plan.add_argument(
+        "--crowd",
+        choices=CROWD_MODELS,
+        default="shares",
+        help="a pilot's crowd: its cells' answer shares, or its fitted filter",
+    )
+    plan.add_argument("--noise", type=float, default=0.1, help="uniform answers of a filter crowd")
+    plan.add_argument(
+        "--repeat-monologues", type=int, default=1, help="use every monologue this many times"
+    )
+    plan.add_argument("--monologues", type=int, default=4, help="simulator: monologues")
+    plan.add_argument("--utterances", type=int, default=4, help="simulator: utterances each")
+    plan.add_argument("--objects", type=int, default=8, help="simulator: objects")
+
     sim = commands.add_parser("simulate", help="write a simulated linguistic.csv + responses.csv")
     sim.add_argument("--out", required=True, help="output folder")
     sim.add_argument("--seed", type=int, default=0)
@@ -55,6 +98,19 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _grid(text: str) -> tuple[int, ...]:
+    try:
+        return tuple(int(part) for part in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"not whole numbers separated by commas: {text!r}"
+        ) from None
+
+
+def _pair(text: str) -> tuple[str, ...]:
+    return tuple(text.split(":"))
+
+
 def _report_problems(problems: Sequence[str]) -> int:
     for line in problems[:MAX_PROBLEMS_SHOWN]:
         print(line, file=sys.stderr)
@@ -63,7 +119,8 @@ def _report_problems(problems: Sequence[str]) -> int:
     return EXIT_BAD_INPUT
 
 
-def _evaluate(args: argparse.Namespace) -> int:
+def _read_inputs(args: argparse.Namespace) -> tuple:
+    """Return the two input tables named by args and the problems of reading them."""
     problems: list[str] = []
     linguistic = responses = None
     for reader, path in ((read_linguistic, args.linguistic), (read_responses, args.responses)):
@@ -76,6 +133,11 @@ def _evaluate(args: argparse.Namespace) -> int:
             linguistic = frame
         else:
             responses = frame
+    return linguistic, responses, problems
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    linguistic, responses, problems = _read_inputs(args)
     if problems:
         return _report_problems(problems)
     try:
@@ -98,6 +160,94 @@ def _evaluate(args: argparse.Namespace) -> int:
         return EXIT_BAD_INPUT
     write_outputs(evaluation, args.out)
     print(format_accuracy_table(evaluation))
+    return 0
+
+
+def _read_evaluation(path: str) -> tuple[dict | None, list[str]]:
+    try:
+        with open(path, encoding="utf-8") as handle:
+            return json.load(handle), []
+    except OSError as error:
+        return None, [f"{path}: cannot read ({error.strerror})"]
+    except UnicodeDecodeError:
+        return None, [f"{path}: not UTF-8 text"]
+    except json.JSONDecodeError as error:
+        return None, [f"{path}:{error.lineno}: not valid JSON ({error.msg})"]
+
+
+def _plan_design(args: argparse.Namespace) -> tuple:
+    """Return the design args name (pilot or simulator) and the problems of making it."""
+    from .plan import design_from_evaluation, design_from_inputs, design_from_simulator
+
+    pilot_csvs = args.linguistic is not None or args.responses is not None
+    if pilot_csvs and args.from_evaluation is not None:
+        return None, ["error: give --linguistic/--responses or --from-evaluation, not both"]
+    if pilot_csvs and (args.linguistic is None or args.responses is None):
+        return None, ["error: --linguistic and --responses go together"]
+    try:
+        if pilot_csvs:
+            linguistic, responses, problems = _read_inputs(args)
+            if problems:
+                return None, problems
+            design = design_from_inputs(
+                linguistic,
+                responses,
+                crowd=args.crowd,
+                noise=args.noise,
+                linguistic_source=args.linguistic,
+                responses_source=args.responses,
+            )
+        elif args.from_evaluation is not None:
+            evaluation, problems = _read_evaluation(args.from_evaluation)
+            if problems:
+                return None, problems
+            try:
+                design = design_from_evaluation(evaluation, crowd=args.crowd, noise=args.noise)
+            except (ValueError, AttributeError) as error:
+                return None, [f"{args.from_evaluation}: {error}"]
+        else:
+            design = design_from_simulator(
+                n_monologues=args.monologues,
+                n_utterances=args.utterances,
+                n_objects=args.objects,
+                noise=args.noise,
+                seed=args.seed,
+            )
+        return design.repeated(args.repeat_monologues), []
+    except InputError as error:
+        return None, error.problems
+    except ValueError as error:
+        return None, [f"error: {error}"]
+
+
+def _plan(args: argparse.Namespace) -> int:
+    from .plan import check_plan_parameters, plan_power
+
+    problems = check_plan_parameters(
+        grid=args.grid,
+        replicates=args.replicates,
+        pair=args.pair,
+        significance=args.significance,
+        power=args.power,
+        seed=args.seed,
+    )
+    if problems:
+        return _report_problems([f"error: {p}" for p in problems])
+    design, problems = _plan_design(args)
+    if problems:
+        return _report_problems(problems)
+    plan = plan_power(
+        design,
+        grid=args.grid,
+        replicates=args.replicates,
+        pair=args.pair,
+        significance=args.significance,
+        power=args.power,
+        seed=args.seed,
+    )
+    for path in write_plan(plan.to_dict(), plan.curve_frame(), args.out):
+        print(path)
+    print(plan.answer)
     return 0
 
 
@@ -132,6 +282,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     if args.command == "evaluate":
         return _evaluate(args)
+    if args.command == "plan":
+        return _plan(args)
     if args.command == "simulate":
         return _simulate(args)
     return _bench(args)

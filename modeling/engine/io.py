@@ -254,3 +254,16 @@ def write_engine_csvs(
     _atomic_write(paths[0], frame_csv(ling))
     _atomic_write(paths[1], frame_csv(resp))
     return paths
+
+
+def write_plan(plan: dict, curve: pd.DataFrame, out_dir: str | os.PathLike) -> list[Path]:
+    """Write a study plan's plan.json and its power curve as power.csv; return the files."""
+    folder = Path(out_dir)
+    folder.mkdir(parents=True, exist_ok=True)
+    contents = {
+        "plan.json": json.dumps(plan, indent=1, allow_nan=False) + "\n",
+        "power.csv": frame_csv(curve),
+    }
+    for name, text in contents.items():
+        _atomic_write(folder / name, text)
+    return [folder / name for name in contents]
