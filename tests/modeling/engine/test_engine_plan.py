@@ -1,0 +1,208 @@
+"""The planner: power by simulation, reproducible by seed, honest under no effect, and its CLI."""
+
+import json
+from itertools import pairwise
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from modeling.engine import simulate_study, write_engine_csvs
+from modeling.engine.cli import main
+from modeling.engine.evaluation import evaluate
+from modeling.engine.plan import (
+    SCHEMA,
+    PlanDesign,
+    PowerPlan,
+    design_from_evaluation,
+    design_from_inputs,
+    design_from_simulator,
+    plan_power,
+)
+
+
+def test_power_grows_with_participants_where_there_is_a_real_effect():
+    # Noisy answers (70 % uniform) over 4 objects: the FSM beats always-F, by more as cells grow.
+    design = design_from_simulator(noise=0.7, n_objects=4)
+    plan = plan_power(design, grid=(1, 3, 9, 33), replicates=60, pair=("fsm", "always_f"))
+    power = [p.power for p in plan.points]
+    assert power[-1] >= 0.9 and power[0] <= 0.4
+    # Monotone up to Monte Carlo error (the sizes share random numbers).
+    assert all(b >= a - 0.1 for a, b in pairwise(power))
+    assert all(p.a_better == p.rejections for p in plan.points[1:])
+    assert plan.answer_participants_per_cell in (3, 9, 33)
+    assert plan.answer.startswith(f"About {plan.answer_participants_per_cell} participants per")
+
+
+def test_same_seed_same_plan_other_seed_other_draws():
+    design = design_from_simulator(noise=0.5, n_objects=4)
+    kwargs = {"grid": (2, 5), "replicates": 15, "pair": ("csf_uniform", "always_f")}
+    first = plan_power(design, seed=7, **kwargs).to_dict()
+    assert plan_power(design, seed=7, **kwargs).to_dict() == first
+    assert plan_power(design, seed=8, **kwargs).to_dict() != first
+    # Replicate r draws the same numbers whatever the grid: a point does not depend on the others.
+    alone = plan_power(design, seed=7, **{**kwargs, "grid": (5,)}).to_dict()
+    assert alone["points"][0] == first["points"][1]
+
+
+def _one_third_familiar() -> PlanDesign:
+    """Return a design whose truth is F for exactly a third of the predictions, always."""
+    n_monologues, length, n_objects = 4, 3, 3
+    probabilities = np.zeros((n_monologues, length, n_objects, 3))
+    for o in range(n_objects):
+        probabilities[:, :, o, o] = 1.0  # object 0 is I, object 1 A, object 2 F
+    p_l = np.zeros_like(probabilities)
+    p_l[..., 0] = 1.0
+    return PlanDesign(
+        monologues=("m1", "m2", "m3", "m4"),
+        objects=("o1", "o2", "o3"),
+        lengths=np.full(n_monologues, length),
+        p_l=p_l,
+        cell_probabilities=probabilities,
+        exclusion_rate=0.0,
+        source="test",
+        crowd="filter",
+    )
+
+
+def test_power_is_at_most_about_alpha_without_an_effect():
+    # Random is right with chance 1/3 independently of the truth and always-F is right on a
+    # fixed third: each discordant pair is either way with chance 1/2, McNemar's null exactly.
+    plan = plan_power(
+        _one_third_familiar(), grid=(1, 4), replicates=200, pair=("random", "always_f"), seed=3
+    )
+    for point in plan.points:
+        assert point.mean_accuracy_b == pytest.approx(1 / 3)
+        assert point.power <= 0.05 + 0.04  # the exact test is conservative; MC error ~0.015
+        assert point.ci95[0] <= 0.05
+    assert plan.answer_participants_per_cell is None
+    assert plan.answer.startswith("More than the grid's largest, 4 participants per cell")
+
+
+def test_interval_is_clopper_pearson_and_contains_the_estimate():
+    from statsmodels.stats.proportion import proportion_confint
+
+    design = design_from_simulator(noise=0.7, n_objects=4)
+    plan = plan_power(design, grid=(3,), replicates=40, pair=("fsm", "always_f"))
+    (point,) = plan.points
+    assert point.ci95[0] <= point.power <= point.ci95[1]
+    if 0 < point.rejections < point.replicates:
+        expected = proportion_confint(point.rejections, 40, alpha=0.05, method="beta")
+        assert point.ci95 == pytest.approx(expected)
+
+
+def test_plan_round_trips_through_its_dict():
+    design = design_from_simulator(n_objects=3)
+    plan = plan_power(design, grid=(2,), replicates=5)
+    data = json.loads(json.dumps(plan.to_dict()))
+    assert data["schema"] == SCHEMA
+    assert PowerPlan.from_dict(data) == plan
+    assert list(plan.curve_frame()["participants_per_cell"]) == [2]
+
+
+def test_bad_parameters_raise_one_line_each():
+    design = design_from_simulator(n_objects=3)
+    with pytest.raises(ValueError) as raised:
+        plan_power(
+            design, grid=(4, 2), replicates=0, pair=("fsm", "fsm"), significance=1.5, power=0
+        )
+    lines = str(raised.value).splitlines()
+    assert len(lines) == 5
+    assert lines[0].startswith("grid must be increasing")
+
+
+def test_a_pilot_gives_the_same_design_from_its_csvs_and_from_its_evaluation():
+    study = simulate_study(seed=2, n_participants=120, n_monologues=3, n_utterances=3)
+    from_inputs = design_from_inputs(study.linguistic, study.responses)
+    evaluation = evaluate(study.linguistic, study.responses, bootstrap=0)
+    from_evaluation = design_from_evaluation(evaluation)
+    np.testing.assert_allclose(from_evaluation.p_l, from_inputs.p_l)
+    np.testing.assert_allclose(from_evaluation.cell_probabilities, from_inputs.cell_probabilities)
+    assert from_evaluation.exclusion_rate == pytest.approx(from_inputs.exclusion_rate)
+    more = from_evaluation.repeated(2)
+    assert len(more.monologues) == 6 and more.n_cells == 2 * from_evaluation.n_cells
+
+
+def test_an_evaluation_with_an_unanswered_prefix_is_refused():
+    study = simulate_study(seed=2, n_participants=120, n_monologues=2, n_utterances=3)
+    evaluation = evaluate(study.linguistic, study.responses, bootstrap=0)
+    evaluation["predictions"] = [p for p in evaluation["predictions"] if p["utterance"] != 2]
+    with pytest.raises(ValueError, match="have no prediction"):
+        design_from_evaluation(evaluation)
+
+
+@pytest.fixture(scope="module")
+def pilot(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("pilot")
+    study = simulate_study(seed=0, n_participants=80, n_monologues=2, n_utterances=3, n_objects=3)
+    linguistic, responses = write_engine_csvs(study.linguistic, study.responses, folder)
+    evaluation = folder / "evaluation.json"
+    evaluation.write_text(json.dumps(evaluate(study.linguistic, study.responses, bootstrap=0)))
+    return linguistic, responses, evaluation
+
+
+@pytest.mark.parametrize("source", ["csvs", "evaluation", "simulator"])
+def test_cli_plan_writes_plan_and_curve(tmp_path, pilot, source, capsys):
+    linguistic, responses, evaluation = pilot
+    given = {
+        "csvs": ["--linguistic", linguistic, "--responses", responses],
+        "evaluation": ["--from-evaluation", evaluation],
+        "simulator": ["--objects", "3", "--monologues", "2"],
+    }[source]
+    args = [*given, "--grid", "2,4", "--replicates", "6", "--pair", "fsm:always_f"]
+    assert main(["plan", *map(str, args), "--seed", "1", "--out", str(tmp_path)]) == 0
+    assert {p.name for p in tmp_path.iterdir()} == {"plan.json", "power.csv"}
+    plan = json.loads((tmp_path / "plan.json").read_text())
+    assert plan["pair"] == ["fsm", "always_f"] and plan["seed"] == 1
+    assert [p["participants_per_cell"] for p in plan["points"]] == [2, 4]
+    assert plan["design"]["source"] == ("simulator" if source == "simulator" else "pilot")
+    assert plan["answer"] in capsys.readouterr().out
+    assert (tmp_path / "power.csv").read_text().startswith("participants_per_cell,")
+
+
+def _bad_inputs(tmp_path: Path, pilot) -> dict:
+    linguistic, responses, _ = pilot
+    broken = tmp_path / "broken.json"
+    broken.write_text('{"models":\n  [1,\n')
+    not_evaluation = tmp_path / "other.json"
+    not_evaluation.write_text("{}")
+    bad_csv = tmp_path / "L.csv"
+    bad_csv.write_text(linguistic.read_text().replace(",1,o1,", ",x,o1,", 1))
+    return {
+        "broken json": (["--from-evaluation", broken], f"{broken}:3: not valid JSON"),
+        "not an evaluation": (["--from-evaluation", not_evaluation], f"{not_evaluation}: not an"),
+        "missing file": (["--from-evaluation", tmp_path / "no.json"], "no.json: cannot read"),
+        "bad csv": (["--linguistic", bad_csv, "--responses", responses], f"{bad_csv}:2:"),
+        "one csv": (["--linguistic", linguistic], "--linguistic and --responses go together"),
+        "both": (
+            ["--linguistic", linguistic, "--responses", responses, "--from-evaluation", broken],
+            "not both",
+        ),
+        "grid": (["--grid", "8,4"], "error: grid must be increasing"),
+        "pair": (["--pair", "fsm:csf_nope"], "error: pair must be two different models"),
+        "power": (["--power", "1.5"], "error: power must be a number strictly between 0 and 1"),
+        "replicates": (["--replicates", "0"], "error: replicates must be a whole number"),
+    }
+
+
+@pytest.mark.parametrize(
+    "case",
+    [
+        "broken json",
+        "not an evaluation",
+        "missing file",
+        "bad csv",
+        "one csv",
+        "both",
+        "grid",
+        "pair",
+        "power",
+        "replicates",
+    ],
+)
+def test_cli_plan_bad_input_exits_2_and_writes_nothing(tmp_path, pilot, case, capsys):
+    args, message = _bad_inputs(tmp_path, pilot)[case]
+    out = tmp_path / "out"
+    assert main(["plan", *map(str, args), "--out", str(out)]) == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()
