@@ -201,3 +201,40 @@ def trajectories_figure(evaluation: dict, monologue: str, model: str = "csf_unif
     figure.supxlabel("utterance", fontsize=9, y=0.06)
     figure.subplots_adjust(bottom=0.2)
     return figure
+
+
+def plan_figure(plan: dict) -> Figure:
+    """Draw a plan's power curve with its 95% Monte Carlo intervals and the target power."""
+    points = plan["points"]
+    n = np.array([p["participants_per_cell"] for p in points])
+    power = np.array([p["power"] for p in points])
+    low = np.array([p["ci95"][0] for p in points])
+    high = np.array([p["ci95"][1] for p in points])
+    figure = Figure(figsize=(6.4, 3.6))
+    axes = figure.add_subplot()
+    axes.fill_between(n, low, high, color=BOTH, alpha=0.2, lw=0, label="95% MC interval")
+    axes.errorbar(
+        n, power, yerr=[power - low, high - power], fmt="o-", color=BOTH, capsize=3, lw=1.4
+    )
+    axes.axhline(plan["target_power"], color="#c44e52", ls="--", lw=1, label="target power")
+    axes.axhline(plan["significance"], color="#888", ls=":", lw=1, label="significance level")
+    a, b = (SHORT.get(m, m) for m in plan["pair"])
+    axes.set_xlabel("participants per monologue x prefix cell")
+    axes.set_ylabel("power")
+    axes.set_ylim(-0.02, 1.02)
+    axes.set_xticks(n)
+    axes.set_title(
+        f"Exact McNemar test, {a} vs {b}, alpha = {plan['significance']:g}: "
+        f"{plan['replicates']} simulated studies per size",
+        fontsize=9,
+    )
+    axes.legend(loc="upper left", fontsize=8, frameon=False)
+    axes.grid(alpha=0.3)
+    return figure
+
+
+def render_plan(plan: dict, fmt: str) -> bytes:
+    """Return a plan's power curve as fmt ("svg", "png" or "pdf") bytes."""
+    if fmt not in FORMATS:
+        raise UnknownFigure(f"unknown format {fmt!r}")
+    return _save(plan_figure(plan), fmt)

@@ -1,9 +1,19 @@
-"""The form that starts a model run and the one that picks two runs to compare."""
+"""The forms of modeling: start a model run, pick two runs to compare, plan a study."""
 
 from django import forms
 
+from modeling.engine.evaluation import MODELS
 from modeling.models import ModelRun
-from modeling.services import MAX_BOOTSTRAP, MAX_SEED
+from modeling.services import (
+    MAX_BOOTSTRAP,
+    MAX_SEED,
+    PLAN_DEFAULT_GRID,
+    PLAN_DEFAULT_REPLICATES,
+    PLAN_MAX_GRID_POINTS,
+    PLAN_MAX_PER_CELL,
+    PLAN_MAX_REPLICATES,
+    PLAN_MAX_SIMULATIONS,
+)
 
 
 class ModelRunForm(forms.Form):
@@ -39,3 +49,58 @@ class CompareForm(forms.Form):
         choices = [(run.pk, f"#{run.pk}: {run.parameters_label}") for run in runs]
         self.fields["a"].choices = choices
         self.fields["b"].choices = choices
+
+
+def _pairs() -> list[tuple[str, str]]:
+    pairs = [f"{a}:{b}" for i, a in enumerate(MODELS) for b in MODELS[i + 1 :]]
+    return [(p, p.replace(":", " vs ")) for p in pairs]
+
+
+class PlanForm(forms.Form):
+    source = forms.ChoiceField(label="Pilot")
+    grid = forms.CharField(
+        initial=", ".join(map(str, PLAN_DEFAULT_GRID)),
+        label="Participants per cell",
+        help_text=(
+            f"Sizes to simulate, comma-separated (at most {PLAN_MAX_GRID_POINTS}, each at most "
+            f"{PLAN_MAX_PER_CELL})."
+        ),
+    )
+    replicates = forms.IntegerField(
+        min_value=1,
+        max_value=PLAN_MAX_REPLICATES,
+        initial=PLAN_DEFAULT_REPLICATES,
+        help_text=f"Simulated studies per size (sizes times replicates at most {PLAN_MAX_SIMULATIONS}).",
+    )
+    pair = forms.ChoiceField(choices=_pairs(), initial="csf_uniform:fsm", label="Models compared")
+    power = forms.FloatField(
+        min_value=0.5, max_value=0.99, initial=0.8, label="Target power", help_text="0.5 to 0.99."
+    )
+    seed = forms.IntegerField(min_value=0, max_value=MAX_SEED, initial=0)
+
+    def __init__(self, *args, runs, **kwargs):
+        super().__init__(*args, **kwargs)
+        choices = [("simulator", "The simulator's defaults (the paper's shape)")]
+        choices += [(str(run.pk), f"Run #{run.pk}: {run.parameters_label}") for run in runs]
+        self.fields["source"].choices = choices
+        if runs:
+            self.fields["source"].initial = str(runs[0].pk)
+
+    def clean_grid(self) -> list[int]:
+        text = self.cleaned_data["grid"]
+        try:
+            grid = [int(part) for part in text.replace(" ", "").split(",") if part]
+        except ValueError:
+            raise forms.ValidationError(
+                "Give whole numbers separated by commas, e.g. 2, 4, 8."
+            ) from None
+        if not grid:
+            raise forms.ValidationError("Give at least one number of participants per cell.")
+        if min(grid) < 1:
+            raise forms.ValidationError("Every size must be at least 1 participant per cell.")
+        if sorted(set(grid)) != grid:
+            raise forms.ValidationError("Give the sizes in increasing order, without repeats.")
+        return grid
+
+    def clean_pair(self) -> list[str]:
+        return self.cleaned_data["pair"].split(":")

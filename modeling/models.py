@@ -138,3 +138,45 @@ class ModelRun(models.Model):
     def evaluation(self) -> dict:
         """Return the parsed evaluation.json of a finished run."""
         return json.loads(self.evaluation_json)
+
+
+class StudyPlan(models.Model):
+    """A simulated power curve for a study: how many participants per cell a test needs."""
+
+    study = models.ForeignKey(Study, on_delete=models.CASCADE, related_name="plans")
+    run = models.ForeignKey(
+        ModelRun,
+        null=True,
+        blank=True,
+        on_delete=models.SET_NULL,
+        related_name="plans",
+        help_text="The pilot run the plan simulates; empty for the simulator's defaults.",
+    )
+    parameters = models.JSONField(help_text="What plan_create was given (grid, replicates, …).")
+    result = models.JSONField(help_text="The engine's plan.json (schema givenness.plan/1).")
+    duration_ms = models.PositiveIntegerField(default=0)
+    created_by = models.ForeignKey(
+        settings.AUTH_USER_MODEL, null=True, blank=True, on_delete=models.SET_NULL, related_name="+"
+    )
+    created_at = models.DateTimeField(auto_now_add=True)
+
+    class Meta:
+        ordering = ["study", "-created_at", "-id"]
+
+    def __str__(self) -> str:
+        return f"Plan {self.pk} of {self.study.slug}"
+
+    def get_absolute_url(self) -> str:
+        return reverse("modeling:plan_detail", args=[self.study.slug, self.pk])
+
+    @property
+    def answer(self) -> str:
+        """Return the plan's one-line answer."""
+        return self.result.get("answer", "")
+
+    @property
+    def source_label(self) -> str:
+        """Return what the plan simulates, in words."""
+        if self.parameters.get("source") == "simulator":
+            return "the simulator's defaults"
+        return f"run #{self.run_id}" if self.run_id else "a deleted run"

@@ -7,7 +7,7 @@ from django.db.models import QuerySet
 from rest_framework.authtoken.models import Token
 
 from annotator.selectors import agreement_summary, linguistic_table
-from modeling.models import ModelRun
+from modeling.models import ModelRun, StudyPlan
 from studies.models import SceneObject, Study
 from studies.roles import role_flags_sql
 from survey.selectors import responses_table
@@ -113,3 +113,17 @@ def study_object_slugs(*, study: Study) -> list[str]:
     return list(
         SceneObject.objects.filter(study=study).order_by("order").values_list("slug", flat=True)
     )
+
+
+def plans_for_study(*, study: Study) -> QuerySet[StudyPlan]:
+    """Return the study's plans, newest first."""
+    return (
+        StudyPlan.objects.filter(study=study)
+        .select_related("created_by", "study")
+        .order_by("-created_at", "-id")
+    )
+
+
+def plan_get(*, study: Study, pk: int) -> StudyPlan | None:
+    """Return plan pk of study, or None."""
+    return StudyPlan.objects.filter(study=study, pk=pk).select_related("study", "run").first()

@@ -20,8 +20,14 @@ from modeling.engine.evaluation import evaluate
 from modeling.engine.fsm import FSM_VARIANTS
 from modeling.engine.inputs import InputError, validate_inputs
 from modeling.engine.io import read_linguistic, read_responses, write_engine_csvs, write_outputs
+from modeling.engine.plan import (
+    check_plan_parameters,
+    design_from_evaluation,
+    design_from_simulator,
+    plan_power,
+)
 from modeling.engine.statuses import LINGUISTIC_STATUSES, Q1_ONLY_OPTIONS
-from modeling.models import ModelRun
+from modeling.models import ModelRun, StudyPlan
 from studies.models import Monologue, Scene, SceneObject, Study, Utterance
 from studies.validators import SLUG_RE, field_problems
 
@@ -560,3 +566,125 @@ def engine_observe(
         "status": engine.statuses(),
         "referring_form": engine.referring_forms(),
     }
+
+
+PLAN_SOURCES = ("simulator", "run")
+PLAN_DEFAULT_GRID = (2, 4, 8, 16, 32)
+PLAN_DEFAULT_REPLICATES = 100
+PLAN_MAX_REPLICATES = 400
+PLAN_MAX_GRID_POINTS = 10
+PLAN_MAX_PER_CELL = 200
+# A plan runs inside the request: grid points x replicates bounds its time (about 5 ms each).
+PLAN_MAX_SIMULATIONS = 2_000
+
+
+def plan_parameters_check(
+    *, run: ModelRun | None, grid: Any, replicates: Any, pair: Any, power: Any, seed: Any
+) -> dict:
+    """Return the plan parameters normalised, or raise ModelingError naming each bad one."""
+    problems = []
+    if run is not None and not run.is_finished:
+        problems.append(f"Run #{run.pk} failed: a plan needs a finished run as its pilot.")
+    try:
+        grid = [int(n) for n in grid]
+        if any(isinstance(n, bool) for n in grid):
+            raise ValueError
+    except (TypeError, ValueError):
+        problems.append(f"grid must be whole numbers of participants per cell, not {grid!r}.")
+        grid = None
+    if grid is not None:
+        if len(grid) > PLAN_MAX_GRID_POINTS:
+            problems.append(f"grid may have at most {PLAN_MAX_GRID_POINTS} sizes, not {len(grid)}.")
+        if grid and max(grid) > PLAN_MAX_PER_CELL:
+            problems.append(
+                f"grid sizes may be at most {PLAN_MAX_PER_CELL} participants per cell here; "
+                "the command line plans larger studies."
+            )
+    if isinstance(replicates, bool) or not _is_whole(replicates):
+        problems.append(f"replicates must be a whole number, not {replicates!r}.")
+    else:
+        replicates = int(replicates)
+        if not 1 <= replicates <= PLAN_MAX_REPLICATES:
+            problems.append(
+                f"replicates must be from 1 to {PLAN_MAX_REPLICATES}, not {replicates}."
+            )
+        elif grid and len(grid) * replicates > PLAN_MAX_SIMULATIONS:
+            problems.append(
+                f"grid sizes times replicates must be at most {PLAN_MAX_SIMULATIONS} here, not "
+                f"{len(grid) * replicates}; the command line plans without this bound."
+            )
+    if isinstance(seed, bool) or not _is_whole(seed) or not 0 <= int(seed) <= MAX_SEED:
+        problems.append(f"seed must be a whole number from 0 to {MAX_SEED}, not {seed!r}.")
+    if problems:
+        raise ModelingError(problems)
+    engine_problems = check_plan_parameters(
+        grid=grid,
+        replicates=replicates,
+        pair=list(pair) if isinstance(pair, list | tuple) else [pair],
+        significance=0.05,
+        power=power,
+        seed=int(seed),
+    )
+    if engine_problems:
+        raise ModelingError([f"{p[0].upper()}{p[1:]}." for p in engine_problems])
+    return {
+        "source": "run" if run is not None else "simulator",
+        "run": run.pk if run is not None else None,
+        "grid": grid,
+        "replicates": replicates,
+        "pair": list(pair),
+        "power": float(power),
+        "significance": 0.05,
+        "seed": int(seed),
+    }
+
+
+@transaction.atomic
+def plan_create(
+    *,
+    study: Study,
+    run: ModelRun | None = None,
+    user: AbstractBaseUser | None = None,
+    grid: Any = PLAN_DEFAULT_GRID,
+    replicates: Any = PLAN_DEFAULT_REPLICATES,
+    pair: Any = ("csf_uniform", "fsm"),
+    power: Any = 0.8,
+    seed: Any = 0,
+    note: str = "",
+) -> StudyPlan:
+    """Simulate the power curve of a study from a pilot run (or the simulator) and store it.
+
+    With a run, studies of the run's shape are drawn from its cells' answer shares; without,
+    from the simulator's defaults (the paper's shape). Computed in the request for now, behind
+    this one call so that a background task can take it over. ``note`` is shown with the plan.
+    """
+    if run is not None and run.study_id != study.pk:
+        raise ModelingError([f"Run #{run.pk} is not a run of {study.slug}."])
+    parameters = plan_parameters_check(
+        run=run, grid=grid, replicates=replicates, pair=pair, power=power, seed=seed
+    )
+    started = time.perf_counter()
+    try:
+        if run is None:
+            design = design_from_simulator(seed=parameters["seed"])
+        else:
+            design = design_from_evaluation(run.evaluation)
+    except ValueError as error:
+        raise ModelingError([f"Run #{run.pk} cannot be a pilot: {error}."]) from None
+    plan = plan_power(
+        design,
+        grid=parameters["grid"],
+        replicates=parameters["replicates"],
+        pair=parameters["pair"],
+        significance=parameters["significance"],
+        power=parameters["power"],
+        seed=parameters["seed"],
+    )
+    return StudyPlan.objects.create(
+        study=study,
+        run=run,
+        parameters=parameters | ({"note": note} if note else {}),
+        result=plan.to_dict(),
+        duration_ms=round(1000 * (time.perf_counter() - started)),
+        created_by=user,
+    )

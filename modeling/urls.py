@@ -41,4 +41,11 @@ urlpatterns = [
         name="evaluation",
     ),
     path("modeling/<slug:slug>/runs/<int:pk>/model.json", views.model_json, name="model"),
+    path("modeling/<slug:slug>/plan/", views.plan, name="plan"),
+    path("modeling/<slug:slug>/plans/<int:pk>/", views.plan_detail, name="plan_detail"),
+    path(
+        "modeling/<slug:slug>/plans/<int:pk>/power.<figfmt:fmt>",
+        views.plan_figure,
+        name="plan_figure",
+    ),
 ]

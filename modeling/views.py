@@ -1,15 +1,15 @@
-"""Researchers' pages of modeling: a study's runs, starting one, the report and its downloads."""
+"""Researchers' pages of modeling: a study's runs, starting one, the report, downloads, plans."""
 
 from csp.constants import SELF, UNSAFE_INLINE
 from csp.decorators import csp_replace
 from django.http import Http404, HttpRequest, HttpResponse, JsonResponse
 from django.shortcuts import get_object_or_404, redirect, render
-from django.views.decorators.http import require_GET, require_POST
+from django.views.decorators.http import require_GET, require_http_methods, require_POST
 
 from modeling import figures, reports, selectors
-from modeling.forms import CompareForm, ModelRunForm
+from modeling.forms import CompareForm, ModelRunForm, PlanForm
 from modeling.models import ModelRun
-from modeling.services import ModelingError, model_run_create
+from modeling.services import ModelingError, model_run_create, plan_create
 from studies.models import Study
 from studies.roles import researcher_required
 
@@ -36,6 +36,7 @@ def _study_page(
             "runs": runs,
             "compare_form": compare,
             "can_compare": len(finished) > 1,
+            "latest_plan": selectors.plans_for_study(study=study).first(),
         },
         status=400 if problems or form.errors else 200,
     )
@@ -165,3 +166,75 @@ def compare(request: HttpRequest, slug: str) -> HttpResponse:
     run_b = selectors.model_run_get(study=study, pk=form.cleaned_data["b"])
     context = reports.compare_context(run_a, run_b) | {"study": study, "form": form}
     return render(request, "modeling/compare.html", context)
+
+
+def _plan_page(request: HttpRequest, study: Study, form=None, problems=()) -> HttpResponse:
+    runs = [run for run in selectors.model_runs_for_study(study=study) if run.is_finished]
+    form = form or PlanForm(runs=runs)
+    return render(
+        request,
+        "modeling/plan.html",
+        {
+            "study": study,
+            "form": form,
+            "problems": problems,
+            "plans": selectors.plans_for_study(study=study),
+        },
+        status=400 if problems or form.errors else 200,
+    )
+
+
+@researcher_required
+@require_http_methods(["GET", "POST"])
+def plan(request: HttpRequest, slug: str) -> HttpResponse:
+    """List the study's plans with the form that simulates a new one (POST: make it)."""
+    study = get_object_or_404(Study, slug=slug)
+    if request.method == "GET":
+        return _plan_page(request, study)
+    runs = [run for run in selectors.model_runs_for_study(study=study) if run.is_finished]
+    form = PlanForm(request.POST, runs=runs)
+    if not form.is_valid():
+        return _plan_page(request, study, form)
+    data = dict(form.cleaned_data)
+    source = data.pop("source")
+    pilot = None if source == "simulator" else selectors.model_run_get(study=study, pk=int(source))
+    try:
+        made = plan_create(study=study, run=pilot, user=request.user, **data)
+    except ModelingError as error:
+        return _plan_page(request, study, form, error.problems)
+    return redirect(made)
+
+
+def _plan(slug: str, pk: int):
+    study = get_object_or_404(Study, slug=slug)
+    found = selectors.plan_get(study=study, pk=pk)
+    if found is None:
+        raise Http404("No such plan.")
+    return found
+
+
+@researcher_required
+@require_GET
+def plan_detail(request: HttpRequest, slug: str, pk: int) -> HttpResponse:
+    """Show a plan: its one-line answer, the power curve and its table."""
+    found = _plan(slug, pk)
+    return render(
+        request,
+        "modeling/plan_detail.html",
+        {"study": found.study, "plan": found, "result": found.result},
+    )
+
+
+@researcher_required
+@require_GET
+@csp_replace({"style-src": [SELF, UNSAFE_INLINE]})  # as figure: matplotlib's SVG styles inline
+def plan_figure(request: HttpRequest, slug: str, pk: int, fmt: str) -> HttpResponse:
+    """Return a plan's power curve as SVG, PNG or PDF."""
+    found = _plan(slug, pk)
+    response = HttpResponse(
+        figures.render_plan(found.result, fmt), content_type=figures.FORMATS[fmt]
+    )
+    if request.GET.get("download"):
+        response["Content-Disposition"] = f'attachment; filename="{slug}-plan-{pk}-power.{fmt}"'
+    response["Cache-Control"] = IMMUTABLE
+    return response

@@ -6,6 +6,7 @@ import pytest
 from django.contrib.auth.models import User
 from django.core.management import call_command
 from django.urls import reverse
+from django.utils.html import escape
 
 from annotator.selectors import agreement_summary
 from modeling.demo import seed_demo
@@ -59,3 +60,23 @@ def test_compare_shows_each_runs_own_kappa(client, seeded_demo):
     ).content.decode()
     kappa = f"{a.agreement['fleiss_kappa']:.2f}"
     assert f"annotators&#x27; Fleiss κ</th><td>{kappa}</td><td>0.50</td>" in page
+
+
+@pytest.mark.django_db
+def test_seed_demo_plans_from_its_own_run_and_the_modeling_page_shows_it(client, seeded_demo):
+    from modeling.demo import DEMO_PLAN
+    from modeling.models import StudyPlan
+
+    plan = StudyPlan.objects.get(study=seeded_demo)
+    assert plan.run == ModelRun.objects.get(study=seeded_demo)
+    assert plan.parameters["source"] == "run" and plan.parameters["note"]
+    assert [p["participants_per_cell"] for p in plan.result["points"]] == list(DEMO_PLAN["grid"])
+    assert plan.result["pair"] == ["csf_uniform", "fsm"]
+    call_command("seed_demo", stdout=io.StringIO())
+    assert StudyPlan.objects.filter(study=seeded_demo).count() == 1
+    client.force_login(User.objects.get(username="researcher"))
+    page = client.get(reverse("modeling:study", args=[seeded_demo.slug])).content.decode()
+    assert 'id="latest-plan"' in page and escape(plan.answer) in page
+    detail = client.get(plan.get_absolute_url()).content.decode()
+    assert escape(plan.answer) in detail and escape(plan.parameters["note"]) in detail
+    print("demo plan", plan.duration_ms, "ms")
