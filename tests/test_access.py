@@ -16,7 +16,7 @@ from django.urls import URLPattern, URLResolver, get_resolver, path, resolve, re
 from rest_framework.authtoken.models import Token
 
 from annotator.models import Mention
-from modeling.models import ModelRun
+from modeling.models import ModelRun, StudyPlan
 from studies.roles import ROBOT
 from studies.tokens import robot_create
 from survey.models import Participant
@@ -137,6 +137,9 @@ RULES: dict[str, Rule] = {
     "modeling:table": Rule(RESEARCHER_PAGE, params={"pk": "run"}),
     "modeling:evaluation": Rule(RESEARCHER_PAGE, params={"pk": "run"}),
     "modeling:model": Rule(RESEARCHER_PAGE, params={"pk": "run"}),
+    "modeling:plan": Rule(RESEARCHER_PAGE),
+    "modeling:plan_detail": Rule(RESEARCHER_PAGE, params={"pk": "plan"}),
+    "modeling:plan_figure": Rule(RESEARCHER_PAGE, params={"pk": "plan"}),
     # annotator pages
     "annotator:progress": Rule(ANNOTATOR_PAGE),
     "annotator:annotate": Rule(ANNOTATOR_PAGE),
@@ -279,6 +282,7 @@ def matrix_world(seeded_demo):
         "mention": mention.pk,
         "run": run.pk,
         "pk": run.pk,
+        "plan": StudyPlan.objects.get(study=study).pk,  # the demo's plan from its run
         # As the participant's pages sign it (the signature is the participant's credential).
         "token": resolve(step_url(participant)).kwargs["token"],
         "which": "q1",
