@@ -1,8 +1,9 @@
-"""The leave-one-(monologue, object)-out evaluation of DESIGN.md's protocol version 1."""
+"""The leave-one-(monologue, object)-out evaluation of DESIGN.md's protocols 1 and 2."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
@@ -21,13 +22,54 @@ from .metrics import (
     probabilistic_scores,
     status_scores,
 )
+from .ml import MaximumLikelihoodFilter, leave_one_out_fits, log_likelihood
 from .statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES, argmax_first, check_q1_only
 from .study import StudyArrays, study_arrays
 
 SCHEMA = "givenness.evaluation/1"
-PROTOCOL_VERSION = 1
-MODELS = ("csf_uniform", "csf_informed", "fsm", "random", "always_f")
+PROTOCOL_VERSION = 2
+PAPER_MODELS = ("csf_uniform", "csf_informed", "fsm", "random", "always_f")
+MODELS = (*PAPER_MODELS, "csf_ml")
+TRANSFER_MODELS = (*MODELS, "csf_uniform_loo", "csf_informed_loo", "csf_ml_loo")
 DEFAULT_EPSILON = 0.01
+
+Progress = Callable[[int, int, str], None]
+
+
+@dataclass(frozen=True)
+class TrainingSet:
+    """A study to train on (protocol step 20): its two input tables, a name and a fingerprint.
+
+    ``fingerprint`` identifies the data (the CLI uses the SHA-256 of the two files' bytes,
+    ``linguistic_sha256`` and ``responses_sha256``; callers without files may leave them empty).
+    """
+
+    linguistic: pd.DataFrame
+    responses: pd.DataFrame
+    name: str
+    fingerprint: str
+    linguistic_sha256: str = ""
+    responses_sha256: str = ""
+
+    def to_dict(self) -> dict:
+        """Return the record of options.train."""
+        return {
+            "name": self.name,
+            "fingerprint": self.fingerprint,
+            "linguistic_sha256": self.linguistic_sha256,
+            "responses_sha256": self.responses_sha256,
+        }
+
+
+@dataclass(frozen=True)
+class Fits:
+    """The tables trained on all the training data, and each estimator's log-likelihood there."""
+
+    table: np.ndarray
+    counts: np.ndarray
+    table_ml: np.ndarray | None
+    prior_ml: np.ndarray | None
+    log_likelihood: dict[str, float | None]
 
 
 @dataclass(frozen=True)
@@ -46,17 +88,75 @@ class Predictions:
     p_l: np.ndarray
     beliefs: dict[str, np.ndarray]
     predicted: dict[str, np.ndarray]
+    models: tuple[str, ...] = PAPER_MODELS
+    fits: Fits | None = field(default=None, compare=False)
+
+
+def _log_likelihoods(
+    table: np.ndarray, ml: MaximumLikelihoodFilter | None, studies: Sequence[StudyArrays]
+) -> dict[str, float | None]:
+    """Return step 19's data terms summed over studies; None stands for -inf (JSON has none)."""
+    pairs = {"csf_uniform": (table, UNIFORM_PRIOR), "csf_informed": (table, INFORMED_PRIOR)}
+    if ml is not None:
+        pairs["csf_ml"] = (ml.table_, ml.prior_)
+    out: dict[str, float | None] = {}
+    for name, (tab, prior) in pairs.items():
+        total = sum(
+            log_likelihood(tab, prior, s.histograms.astype(float), s.p_l, s.lengths)
+            for s in studies
+        )
+        out[name] = float(total) if np.isfinite(total) else None
+    return out
+
+
+def _pooled(studies: Sequence[StudyArrays]) -> tuple[np.ndarray, np.ndarray]:
+    """Return the sequences of several studies as one (S, T, 1, 3) histogram and p_l pair.
+
+    Every (monologue, object) sequence becomes a monologue with one object, so that ids of
+    different studies never meet and the likelihood is the sum over the studies.
+    """
+    t_max = max(int(s.p_l.shape[1]) for s in studies)
+    parts_h, parts_p = [], []
+    for s in studies:
+        m, t, o, _ = s.p_l.shape
+        beyond = np.arange(t)[None, :] >= s.lengths[:, None]
+        h = np.where(beyond[:, :, None, None], 0, s.histograms).astype(float)
+        p = np.where(beyond[:, :, None, None], 0.0, s.p_l)
+        pad = ((0, 0), (0, t_max - t), (0, 0))
+        parts_h.append(np.pad(h.transpose(0, 2, 1, 3).reshape(m * o, t, 3), (*pad, (0, 0))))
+        parts_p.append(np.pad(p.transpose(0, 2, 1, 3).reshape(m * o, t, 3), (*pad, (0, 0))))
+    return (
+        np.concatenate(parts_h)[:, :, None, :],
+        np.concatenate(parts_p)[:, :, None, :],
+    )
 
 
 def predict_study(
-    study: StudyArrays, *, seed: int = 0, alpha: float = 0.0, fsm: str = "W"
+    study: StudyArrays,
+    *,
+    seed: int = 0,
+    alpha: float = 0.0,
+    fsm: str = "W",
+    ml_alpha: float = 0.0,
+    ml: bool = True,
+    train: Sequence[StudyArrays] = (),
+    progress: Progress | None = None,
 ) -> tuple[Predictions, np.ndarray]:
-    """Run the five models over a study by protocol steps 4-10.
+    """Run the models over a study by protocol steps 4-10, 13-18 and, with train, step 20.
+
+    Parameters
+    ----------
+    ml : bool
+        Include csf_ml (protocol 2); False gives the five models of protocol 1 only.
+    train : sequence of StudyArrays
+        Training studies (step 20); the CSFs are then trained on them and predict the whole
+        study, and the leave-one-out CSFs follow as ``*_loo``.
 
     Returns
     -------
     (predictions, per_sequence_counts)
-        ``per_sequence_counts`` has shape (M, O, 3, 3, 3); its sum is the full-data counts.
+        ``per_sequence_counts`` has shape (M, O, 3, 3, 3) for the study itself; its sum is the
+        study's full-data counts.
     """
     n_monologues, t_max, n_objects, _ = study.p_l.shape
     histograms = study.histograms.astype(float)
@@ -66,11 +166,56 @@ def predict_study(
     # One sequence per (monologue, object), monologue-major: the order of protocol step 10.
     sequences = study.p_l.transpose(0, 2, 1, 3).reshape(n_monologues * n_objects, t_max, 3)
     tables = fold_tables.reshape(n_monologues * n_objects, 3, 3, 3)
-    beliefs_grid = {
+    loo = {
         "csf_uniform": filter_beliefs(tables, sequences, np.asarray(UNIFORM_PRIOR)),
         "csf_informed": filter_beliefs(tables, sequences, np.asarray(INFORMED_PRIOR)),
-        "fsm": filter_beliefs(fsm_table(fsm), sequences, np.asarray(FSM_PRIOR)),
     }
+    full_ml = None
+    if ml:
+        full_ml = MaximumLikelihoodFilter(ml_alpha).fit(histograms, study.p_l, study.lengths)
+        folds = leave_one_out_fits(
+            histograms, study.p_l, study.lengths, ml_alpha=ml_alpha, full=full_ml,
+            progress=progress,
+        )  # fmt: skip
+        loo["csf_ml"] = filter_beliefs(
+            folds.tables.reshape(-1, 3, 3, 3), sequences, folds.priors.reshape(-1, 3)
+        )
+    fsm_beliefs = filter_beliefs(fsm_table(fsm), sequences, np.asarray(FSM_PRIOR))
+    if train:
+        train_counts = sum(
+            sequence_counts(s.histograms.astype(float), s.p_l).sum(axis=(0, 1)) for s in train
+        )
+        train_table = table_from_counts(train_counts, alpha)
+        trained = {
+            "csf_uniform": filter_beliefs(train_table, sequences, np.asarray(UNIFORM_PRIOR)),
+            "csf_informed": filter_beliefs(train_table, sequences, np.asarray(INFORMED_PRIOR)),
+        }
+        train_ml = None
+        if ml:
+            pooled_h, pooled_p = _pooled(train)
+            train_ml = MaximumLikelihoodFilter(ml_alpha).fit(pooled_h, pooled_p)
+            trained["csf_ml"] = filter_beliefs(train_ml.table_, sequences, train_ml.prior_)
+        beliefs_grid = {**trained, "fsm": fsm_beliefs, **{f"{k}_loo": v for k, v in loo.items()}}
+        models = TRANSFER_MODELS if ml else (*PAPER_MODELS, "csf_uniform_loo", "csf_informed_loo")
+        fits = Fits(
+            table=train_table,
+            counts=train_counts,
+            table_ml=None if train_ml is None else train_ml.table_,
+            prior_ml=None if train_ml is None else train_ml.prior_,
+            log_likelihood=_log_likelihoods(train_table, train_ml, train),
+        )
+    else:
+        beliefs_grid = {**loo, "fsm": fsm_beliefs}
+        models = MODELS if ml else PAPER_MODELS
+        counts = per_sequence.sum(axis=(0, 1))
+        table = table_from_counts(counts, alpha)
+        fits = Fits(
+            table=table,
+            counts=counts,
+            table_ml=None if full_ml is None else full_ml.table_,
+            prior_ml=None if full_ml is None else full_ml.prior_,
+            log_likelihood=_log_likelihoods(table, full_ml, [study]),
+        )
 
     counts = study.histograms.transpose(0, 2, 1, 3).reshape(n_monologues * n_objects, t_max, 3)
     size = counts.sum(axis=-1)
@@ -96,8 +241,10 @@ def predict_study(
         truth=truth,
         crowd_counts=crowd_counts,
         p_l=study.p_l.transpose(0, 2, 1, 3).reshape(-1, t_max, 3)[seq_index, t_index],
-        beliefs={m: beliefs[m] for m in MODELS},
-        predicted={m: predicted[m] for m in MODELS},
+        beliefs={m: beliefs[m] for m in models},
+        predicted={m: predicted[m] for m in models},
+        models=tuple(models),
+        fits=fits,
     )
     return predictions, per_sequence
 
@@ -112,6 +259,10 @@ def evaluate(
     q1_only: str = "in_focus",
     bootstrap: int = 1000,
     epsilon: float = DEFAULT_EPSILON,
+    ml_alpha: float = 0.0,
+    ml: bool = True,
+    train: Sequence[TrainingSet] = (),
+    progress: Progress | None = None,
     linguistic_source: str = "linguistic.csv",
     responses_source: str = "responses.csv",
 ) -> dict:
@@ -133,6 +284,16 @@ def evaluate(
         Replicates of the sequence bootstrap (0 to skip).
     epsilon : float
         Smoothing towards uniform of the beliefs scored by log-loss.
+    ml_alpha : float
+        β of protocol step 16 (smoothing of csf_ml).
+    ml : bool
+        Include csf_ml; False runs the five models of protocol 1 (faster, e.g. for planning).
+    train : sequence of TrainingSet
+        Studies to train on (protocol step 20), each parsed and checked like the test study;
+        problems name the training set's own sources (``TrainingSet.name`` + ``:linguistic``
+        or ``:responses`` unless the CLI passes file names through the frames' attrs).
+    progress : callable(done, total, stage), optional
+        Called after each batch of csf_ml folds and once the bootstrap is done.
 
     Returns
     -------
@@ -142,12 +303,14 @@ def evaluate(
     Raises
     ------
     InputError
-        If either table is invalid.
+        If either table (or a training set's) is invalid.
     """
     check_q1_only(q1_only)
     fsm_table(fsm)
     if not 0 <= epsilon < 1:
         raise ValueError("epsilon must be in [0, 1)")
+    if not ml_alpha >= 0:
+        raise ValueError("ml_alpha must be >= 0")
     table, parsed = parse_inputs(
         linguistic,
         responses,
@@ -155,6 +318,16 @@ def evaluate(
         responses_source=responses_source,
     )
     study = study_arrays(table, parsed, q1_only=q1_only)
+    train_arrays = []
+    for training in train:
+        sources = training_sources(training)
+        train_table, train_parsed = parse_inputs(
+            training.linguistic,
+            training.responses,
+            linguistic_source=sources[0],
+            responses_source=sources[1],
+        )
+        train_arrays.append(study_arrays(train_table, train_parsed, q1_only=q1_only))
     return evaluate_study(
         study,
         seed=seed,
@@ -163,6 +336,22 @@ def evaluate(
         q1_only=q1_only,
         bootstrap=bootstrap,
         epsilon=epsilon,
+        ml_alpha=ml_alpha,
+        ml=ml,
+        train=train_arrays,
+        train_records=[t.to_dict() for t in train],
+        progress=progress,
+    )
+
+
+def training_sources(training: TrainingSet) -> tuple[str, str]:
+    """Return the names problems of a training set's two tables are reported under.
+
+    A frame read from a file by io.read_table carries the file name in ``attrs["source"]``.
+    """
+    return (
+        training.linguistic.attrs.get("source", f"{training.name}:linguistic"),
+        training.responses.attrs.get("source", f"{training.name}:responses"),
     )
 
 
@@ -175,11 +364,26 @@ def evaluate_study(
     q1_only: str = "in_focus",
     bootstrap: int = 1000,
     epsilon: float = DEFAULT_EPSILON,
+    ml_alpha: float = 0.0,
+    ml: bool = True,
+    train: Sequence[StudyArrays] = (),
+    train_records: Sequence[dict] = (),
+    progress: Progress | None = None,
 ) -> dict:
     """Evaluate already-built study arrays; see :func:`evaluate`."""
-    predictions, per_sequence = predict_study(study, seed=seed, alpha=alpha, fsm=fsm)
-    counts = per_sequence.sum(axis=(0, 1))
-    hits = {m: predictions.predicted[m] == predictions.truth for m in MODELS}
+    predictions, _ = predict_study(
+        study,
+        seed=seed,
+        alpha=alpha,
+        fsm=fsm,
+        ml_alpha=ml_alpha,
+        ml=ml,
+        train=train,
+        progress=progress,
+    )
+    models = predictions.models
+    fits = predictions.fits
+    hits = {m: predictions.predicted[m] == predictions.truth for m in models}
     options = {
         "protocol": PROTOCOL_VERSION,
         "seed": int(seed),
@@ -188,20 +392,29 @@ def evaluate_study(
         "q1_only": q1_only,
         "bootstrap": int(bootstrap),
         "epsilon": float(epsilon),
+        "ml_alpha": float(ml_alpha),
     }
+    if train:
+        options["train"] = [dict(r) for r in train_records]
     result = {
         "schema": SCHEMA,
-        "models": list(MODELS),
+        "models": list(models),
         "predictions": _prediction_records(study, predictions),
-        "accuracy": {m: accuracy(hits[m]).to_dict() for m in MODELS},
+        "accuracy": {m: accuracy(hits[m]).to_dict() for m in models},
         "comparisons": [c.to_dict() for c in compare_all(hits)],
-        "table": table_from_counts(counts, alpha).tolist(),
-        "counts": counts.tolist(),
+        "table": fits.table.tolist(),
+        "counts": fits.counts.tolist(),
         "n_participants": study.n_participants,
         "n_excluded": study.n_excluded,
         "options": options,
     }
+    if fits.table_ml is not None:
+        result["table_ml"] = fits.table_ml.reshape(9, 3).tolist()
+        result["prior_ml"] = fits.prior_ml.tolist()
+    result["log_likelihood"] = fits.log_likelihood
     result.update(_beyond_the_paper(study, predictions, hits, seed, bootstrap, epsilon))
+    if progress is not None:
+        progress(1, 1, "bootstrap")
     return result
 
 
@@ -213,8 +426,9 @@ def _prediction_records(study: StudyArrays, predictions: Predictions) -> list[di
     truth = statuses[predictions.truth]
     n_responses = predictions.crowd_counts.sum(axis=1).tolist()
     crowd_counts = predictions.crowd_counts.tolist()
-    predicted = {m: statuses[predictions.predicted[m]].tolist() for m in MODELS}
-    beliefs = {m: predictions.beliefs[m].tolist() for m in MODELS}
+    models = predictions.models
+    predicted = {m: statuses[predictions.predicted[m]].tolist() for m in models}
+    beliefs = {m: predictions.beliefs[m].tolist() for m in models}
     p_l = predictions.p_l.tolist()
     utterance = predictions.utterance.tolist()
     return [
@@ -224,8 +438,8 @@ def _prediction_records(study: StudyArrays, predictions: Predictions) -> list[di
             "utterance": utterance[i],
             "truth": truth[i],
             "n_responses": n_responses[i],
-            "predicted": {m: predicted[m][i] for m in MODELS},
-            "beliefs": {m: beliefs[m][i] for m in MODELS},
+            "predicted": {m: predicted[m][i] for m in models},
+            "beliefs": {m: beliefs[m][i] for m in models},
             "crowd": crowd_counts[i],
             "linguistic": p_l[i],
         }
@@ -242,6 +456,7 @@ def _beyond_the_paper(
     epsilon: float,
 ) -> dict:
     """Return the metrics added to the paper's: baselines, F1, scores, breakdowns, bootstrap."""
+    MODELS = predictions.models
     confusion = {m: confusion_matrix(predictions.truth, predictions.predicted[m]) for m in MODELS}
     scores = {m: status_scores(confusion[m]) for m in MODELS}
     linguistic = argmax_first(predictions.p_l)

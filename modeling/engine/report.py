@@ -10,6 +10,10 @@ MODEL_LABELS = {
     "fsm": "FSM",
     "random": "Random baseline",
     "always_f": "Always familiar",
+    "csf_ml": "ML-model (CSF, maximum likelihood)",
+    "csf_uniform_loo": "U-model, leave-one-out on the test study",
+    "csf_informed_loo": "I-model, leave-one-out on the test study",
+    "csf_ml_loo": "ML-model, leave-one-out on the test study",
 }
 
 
