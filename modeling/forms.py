@@ -2,7 +2,7 @@
 
 from django import forms
 
-from modeling.engine.evaluation import MODELS
+from modeling.engine.plan import LEAN_MODELS
 from modeling.models import ModelRun
 from modeling.services import (
     MAX_BOOTSTRAP,
@@ -52,7 +52,8 @@ class CompareForm(forms.Form):
 
 
 def _pairs() -> list[tuple[str, str]]:
-    pairs = [f"{a}:{b}" for i, a in enumerate(MODELS) for b in MODELS[i + 1 :]]
+    models = LEAN_MODELS
+    pairs = [f"{a}:{b}" for i, a in enumerate(models) for b in models[i + 1 :]]
     return [(p, p.replace(":", " vs ")) for p in pairs]
 
 
@@ -72,7 +73,15 @@ class PlanForm(forms.Form):
         initial=PLAN_DEFAULT_REPLICATES,
         help_text=f"Simulated studies per size (sizes times replicates at most {PLAN_MAX_SIMULATIONS}).",
     )
-    pair = forms.ChoiceField(choices=_pairs(), initial="csf_uniform:fsm", label="Models compared")
+    pair = forms.ChoiceField(
+        choices=_pairs(),
+        initial="csf_uniform:fsm",
+        label="Models compared",
+        help_text=(
+            "csf_ml refits every fold of every simulated study, seconds each: plan it with "
+            "python -m modeling.engine plan --pair csf_ml:fsm."
+        ),
+    )
     power = forms.FloatField(
         min_value=0.5, max_value=0.99, initial=0.8, label="Target power", help_text="0.5 to 0.99."
     )

@@ -615,6 +615,11 @@ def plan_parameters_check(
             )
     if isinstance(seed, bool) or not _is_whole(seed) or not 0 <= int(seed) <= MAX_SEED:
         problems.append(f"seed must be a whole number from 0 to {MAX_SEED}, not {seed!r}.")
+    if isinstance(pair, list | tuple) and "csf_ml" in pair:
+        problems.append(
+            "csf_ml refits every fold of every simulated study, too slow to plan here: use "
+            "python -m modeling.engine plan --pair csf_ml:fsm."
+        )
     if problems:
         raise ModelingError(problems)
     engine_problems = check_plan_parameters(

@@ -9,13 +9,21 @@ import numpy as np
 import pandas as pd
 
 from .comparison import compare
-from .counts import transition_counts
-from .evaluation import MODELS, evaluate_study, predict_study
-from .filter import INFORMED_PRIOR, check_distribution, table_from_counts
-from .fsm import fsm_table
+from .counts import leave_one_out_counts, sequence_counts, transition_counts
+from .evaluation import MODELS, predict_study
+from .filter import (
+    INFORMED_PRIOR,
+    UNIFORM_PRIOR,
+    check_distribution,
+    filter_beliefs,
+    table_from_counts,
+)
+from .fsm import FSM_PRIOR, fsm_table
 from .inputs import LinguisticTable, parse_inputs
 from .metrics import accuracies
+from .ml import MaximumLikelihoodFilter
 from .simulate import _answers, cell_probabilities, simulate_study
+from .statuses import argmax_first
 from .study import StudyArrays, study_arrays
 
 SCHEMA = "givenness.plan/1"
@@ -25,6 +33,8 @@ DEFAULT_REPLICATES = 200
 DEFAULT_SIGNIFICANCE = 0.05
 DEFAULT_POWER = 0.8
 CROWD_MODELS = ("shares", "filter")
+# The models lean_predictions runs; the others go through the evaluation's predict_study.
+LEAN_MODELS = ("csf_uniform", "csf_informed", "fsm", "random", "always_f")
 MAX_PARTICIPANTS_PER_CELL = 10_000
 
 Progress = Callable[[int, int, str], None]
@@ -48,6 +58,7 @@ class PlanDesign:
     crowd: str
     smoothing: float = 0.0
     fsm: str = "W"
+    ml_alpha: float = 0.0
     repeat_monologues: int = 1
 
     @property
@@ -83,6 +94,7 @@ class PlanDesign:
             "exclusion_rate": float(self.exclusion_rate),
             "smoothing": float(self.smoothing),
             "fsm": self.fsm,
+            "ml_alpha": float(self.ml_alpha),
             "repeat_monologues": int(self.repeat_monologues),
         }
 
@@ -116,6 +128,7 @@ def _pilot_design(
     noise: float,
     smoothing: float,
     fsm: str,
+    ml_alpha: float = 0.0,
 ) -> PlanDesign:
     """Return a pilot's design: its cells' answer shares, or its filter, as the crowd."""
     fitted = _filter_probabilities(p_l, lengths, table, prior, noise)
@@ -137,6 +150,7 @@ def _pilot_design(
         crowd=crowd,
         smoothing=float(smoothing),
         fsm=fsm,
+        ml_alpha=float(ml_alpha),
     )
 
 
@@ -147,25 +161,37 @@ def design_from_study(
     noise: float = 0.1,
     smoothing: float = 0.0,
     fsm: str = "W",
+    ml_alpha: float = 0.0,
 ) -> PlanDesign:
-    """Return the design of a pilot given as study arrays (its step-5 table drives ``filter``)."""
+    """Return the design of a pilot given as study arrays.
+
+    The ``filter`` crowd is csf_ml's fit to the pilot (protocol step 16, with ``ml_alpha``):
+    the table and prior under which the pilot's answers are most likely.
+    """
     _check_crowd(crowd, noise)
     fsm_table(fsm)
-    table = table_from_counts(transition_counts(study.histograms.astype(float), study.p_l))
+    histograms = study.histograms.astype(float)
+    if crowd == "filter":
+        fit = MaximumLikelihoodFilter(ml_alpha).fit(histograms, study.p_l, study.lengths)
+        table, prior = fit.table_, fit.prior_
+    else:  # only a pilot's unanswered cells use it
+        table = table_from_counts(transition_counts(histograms, study.p_l))
+        prior = np.asarray(INFORMED_PRIOR)
     return _pilot_design(
         monologues=study.monologues,
         objects=study.objects,
         lengths=study.lengths,
         p_l=study.p_l,
-        histograms=study.histograms.astype(float),
+        histograms=histograms,
         table=table,
-        prior=np.asarray(INFORMED_PRIOR),
+        prior=prior,
         n_participants=study.n_participants,
         n_excluded=study.n_excluded,
         crowd=crowd,
         noise=noise,
         smoothing=smoothing,
         fsm=fsm,
+        ml_alpha=ml_alpha,
     )
 
 
@@ -177,6 +203,7 @@ def design_from_inputs(
     noise: float = 0.1,
     smoothing: float = 0.0,
     fsm: str = "W",
+    ml_alpha: float = 0.0,
     linguistic_source: str = "linguistic.csv",
     responses_source: str = "responses.csv",
 ) -> PlanDesign:
@@ -194,7 +221,12 @@ def design_from_inputs(
         responses_source=responses_source,
     )
     return design_from_study(
-        study_arrays(table, parsed), crowd=crowd, noise=noise, smoothing=smoothing, fsm=fsm
+        study_arrays(table, parsed),
+        crowd=crowd,
+        noise=noise,
+        smoothing=smoothing,
+        fsm=fsm,
+        ml_alpha=ml_alpha,
     )
 
 
@@ -265,6 +297,7 @@ def design_from_evaluation(
         noise=noise,
         smoothing=float(options.get("alpha", 0.0)),
         fsm=str(options.get("fsm", "W")),
+        ml_alpha=float(options.get("ml_alpha", 0.0)),
     )
 
 
@@ -471,18 +504,56 @@ def _simulated_study(design: PlanDesign, n: int, rng: np.random.Generator) -> St
     )
 
 
+PRIORS = {"csf_uniform": UNIFORM_PRIOR, "csf_informed": INFORMED_PRIOR}
+
+
+def lean_predictions(
+    study: StudyArrays, models: Sequence[str], *, seed: int, smoothing: float, fsm: str
+) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Return the truth and the given paper models' predictions, as ``predict_study`` makes them.
+
+    Protocol steps 4-10 for the models asked for only, without the fits and scores a plan does
+    not use (a test checks that it equals ``predict_study``).
+    """
+    n_monologues, t_max, n_objects, _ = study.p_l.shape
+    sequences = study.p_l.transpose(0, 2, 1, 3).reshape(n_monologues * n_objects, t_max, 3)
+    counts = study.histograms.transpose(0, 2, 1, 3).reshape(n_monologues * n_objects, t_max, 3)
+    step = np.arange(t_max)[None, :]
+    length = np.repeat(study.lengths, n_objects)[:, None]
+    seq_index, t_index = np.nonzero((counts.sum(axis=-1) > 0) & (step < length))
+    truth = argmax_first(counts[seq_index, t_index])
+    predicted = {}
+    if any(m in PRIORS for m in models):
+        per_sequence = sequence_counts(study.histograms.astype(float), study.p_l)
+        tables = table_from_counts(leave_one_out_counts(per_sequence), smoothing)
+        tables = tables.reshape(n_monologues * n_objects, 3, 3, 3)
+        for model in (m for m in models if m in PRIORS):
+            beliefs = filter_beliefs(tables, sequences, np.asarray(PRIORS[model]))
+            predicted[model] = argmax_first(beliefs[seq_index, t_index])
+    if "fsm" in models:
+        beliefs = filter_beliefs(fsm_table(fsm), sequences, np.asarray(FSM_PRIOR))
+        predicted["fsm"] = argmax_first(beliefs[seq_index, t_index])
+    if "random" in models:
+        predicted["random"] = np.random.default_rng(seed).integers(0, 3, size=len(truth))
+    if "always_f" in models:
+        predicted["always_f"] = np.full(len(truth), 2)
+    return truth, predicted
+
+
 def _pair_hits(
-    study: StudyArrays, pair: tuple[str, str], seed: int, smoothing: float, fsm: str
+    study: StudyArrays, pair: tuple[str, str], seed: int, design: PlanDesign
 ) -> tuple[np.ndarray, np.ndarray]:
     """Return the hits of both models of the pair by the protocol's leave-one-out predictions."""
-    predictions, _ = predict_study(study, seed=seed, alpha=smoothing, fsm=fsm)
-    if all(m in predictions.predicted for m in pair):
-        a, b = (predictions.predicted[m] == predictions.truth for m in pair)
-        return a, b
-    # A model predict_study does not run: the full protocol, without its bootstrap.
-    records = evaluate_study(study, seed=seed, alpha=smoothing, fsm=fsm, bootstrap=0)
-    records = records["predictions"]
-    a, b = (np.asarray([r["predicted"][m] == r["truth"] for r in records]) for m in pair)
+    if all(m in LEAN_MODELS for m in pair):
+        truth, predicted = lean_predictions(
+            study, pair, seed=seed, smoothing=design.smoothing, fsm=design.fsm
+        )
+    else:  # csf_ml: its leave-one-out refits, as the evaluation makes them
+        predictions, _ = predict_study(
+            study, seed=seed, alpha=design.smoothing, fsm=design.fsm, ml_alpha=design.ml_alpha
+        )
+        truth, predicted = predictions.truth, predictions.predicted
+    a, b = (predicted[m] == truth for m in pair)
     return a, b
 
 
@@ -532,9 +603,7 @@ def plan_power(
         for r in range(replicates):
             rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(r,)))
             study = _simulated_study(design, n, rng)
-            hits_a, hits_b = _pair_hits(
-                study, pair, int(rng.integers(2**32)), design.smoothing, design.fsm
-            )
+            hits_a, hits_b = _pair_hits(study, pair, int(rng.integers(2**32)), design)
             comparison = compare(hits_a, hits_b, a=pair[0], b=pair[1])
             if comparison.p_exact <= significance:
                 rejections += 1

@@ -146,3 +146,9 @@ def test_unknown_plan_is_404(client, plan, researcher):
     assert client.get(reverse("modeling:plan_detail", args=[slug, plan.pk + 1])).status_code == 404
     other = reverse("modeling:plan_detail", args=["no-such-study", plan.pk])
     assert client.get(other).status_code == 404
+
+
+def test_csf_ml_is_left_to_the_command_line(finished_run):
+    with pytest.raises(ModelingError, match="too slow to plan here"):
+        plan_create(study=finished_run.study, pair=("csf_ml", "fsm"), grid=[2], replicates=2)
+    assert not StudyPlan.objects.exists()

@@ -9,16 +9,20 @@ import pytest
 
 from modeling.engine import simulate_study, write_engine_csvs
 from modeling.engine.cli import main
-from modeling.engine.evaluation import evaluate
+from modeling.engine.evaluation import evaluate, predict_study
+from modeling.engine.inputs import parse_inputs
 from modeling.engine.plan import (
+    LEAN_MODELS,
     SCHEMA,
     PlanDesign,
     PowerPlan,
     design_from_evaluation,
     design_from_inputs,
     design_from_simulator,
+    lean_predictions,
     plan_power,
 )
+from modeling.engine.study import study_arrays
 
 
 def test_power_grows_with_participants_where_there_is_a_real_effect():
@@ -91,6 +95,20 @@ def test_interval_is_clopper_pearson_and_contains_the_estimate():
         assert point.ci95 == pytest.approx(expected)
 
 
+@pytest.mark.parametrize("seed, smoothing, fsm", [(0, 0.0, "W"), (1, 0.5, "D"), (2, 0.0, "D")])
+def test_lean_predictions_equal_the_evaluations(seed, smoothing, fsm):
+    study = simulate_study(seed=seed, n_participants=60 + 40 * seed, n_utterances=[3, 4, 2, 4])
+    table, parsed = parse_inputs(study.linguistic, study.responses)
+    arrays = study_arrays(table, parsed)
+    predictions, _ = predict_study(arrays, seed=seed, alpha=smoothing, fsm=fsm, ml=False)
+    truth, predicted = lean_predictions(
+        arrays, LEAN_MODELS, seed=seed, smoothing=smoothing, fsm=fsm
+    )
+    np.testing.assert_array_equal(truth, predictions.truth)
+    for model in LEAN_MODELS:
+        np.testing.assert_array_equal(predicted[model], predictions.predicted[model], model)
+
+
 def test_plan_round_trips_through_its_dict():
     design = design_from_simulator(n_objects=3)
     plan = plan_power(design, grid=(2,), replicates=5)
@@ -119,6 +137,10 @@ def test_a_pilot_gives_the_same_design_from_its_csvs_and_from_its_evaluation():
     np.testing.assert_allclose(from_evaluation.p_l, from_inputs.p_l)
     np.testing.assert_allclose(from_evaluation.cell_probabilities, from_inputs.cell_probabilities)
     assert from_evaluation.exclusion_rate == pytest.approx(from_inputs.exclusion_rate)
+    # The filter crowd is csf_ml's fit either way (evaluation.json's table_ml and prior_ml).
+    fitted = design_from_inputs(study.linguistic, study.responses, crowd="filter")
+    fitted_too = design_from_evaluation(evaluation, crowd="filter")
+    np.testing.assert_allclose(fitted.cell_probabilities, fitted_too.cell_probabilities, atol=1e-6)
     more = from_evaluation.repeated(2)
     assert len(more.monologues) == 6 and more.n_cells == 2 * from_evaluation.n_cells
 
@@ -206,3 +228,11 @@ def test_cli_plan_bad_input_exits_2_and_writes_nothing(tmp_path, pilot, case, ca
     assert main(["plan", *map(str, args), "--out", str(out)]) == 2
     assert message in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_csf_ml_is_planned_through_the_evaluations_own_refits():
+    design = design_from_simulator(n_monologues=2, n_utterances=3, n_objects=3)
+    plan = plan_power(design, grid=(3,), replicates=2, pair=("csf_ml", "fsm"))
+    (point,) = plan.points
+    assert plan.pair == ("csf_ml", "fsm") and point.replicates == 2
+    assert 0 <= point.mean_accuracy_a <= 1
