@@ -228,7 +228,7 @@ def plan_figure(plan: dict) -> Figure:
         f"{plan['replicates']} simulated studies per size",
         fontsize=9,
     )
-    axes.legend(loc="upper left", fontsize=8, frameon=False)
+    axes.legend(loc="best", fontsize=8, framealpha=0.9)
     axes.grid(alpha=0.3)
     return figure
 
