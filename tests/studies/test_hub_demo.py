@@ -42,3 +42,14 @@ def test_the_demo_page_offers_close_and_lists_its_warnings(client, demo_study):
     assert ">Close</button>" in page
     assert page.count('class="finding warning"') == 4
     assert 'class="finding error"' not in page
+
+
+def test_studies_made_before_the_life_cycle_become_live_and_new_ones_drafts():
+    from importlib import import_module
+
+    from django.db import migrations
+
+    operations = import_module("studies.migrations.0004_study_status").Migration.operations
+    status = [op for op in operations if getattr(op, "name", "") == "status"]
+    assert [type(op) for op in status] == [migrations.AddField, migrations.AlterField]
+    assert [op.field.default for op in status] == [Study.LIVE, Study.DRAFT]
