@@ -304,8 +304,9 @@ def test_the_mturk_preview_of_a_study_not_live_says_do_not_accept(client, demo_s
     assert "<form" not in page.split("<main")[1]
 
 
-def test_a_researchers_test_run_works_in_a_draft(client, demo_study):
-    set_status(demo_study, "draft")
+@pytest.mark.parametrize("status", ["draft", "live", "closed"])
+def test_a_researchers_preview_works_at_every_stage(client, demo_study, status):
+    set_status(demo_study, status)
     client.force_login(ResearcherFactory())
     walker = Walker(demo_study, client)
     test_link = client.get(reverse("survey:test-run", args=[demo_study.slug]))["Location"]
