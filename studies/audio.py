@@ -1,4 +1,4 @@
-"""Check utterance recordings by their content and read their duration with mutagen."""
+"""Check utterance recordings by their content and read their duration (mutagen; EBML for WebM)."""
 
 import io
 import math
@@ -11,9 +11,11 @@ from mutagen.oggopus import OggOpus
 from mutagen.oggvorbis import OggVorbis
 from mutagen.wave import WAVE
 
+from studies.webm import EBML_MAGIC, WebmError, webm_duration
+
 # The formats an utterance's audio may have, by file name suffix, with the type the media view
-# serves them as. WebM is not among them: mutagen cannot read a Matroska file's duration, and
-# the survey needs every duration to tell whether a participant listened to the end.
+# serves them as. The survey needs every duration, to tell whether a participant listened to
+# the end.
 AUDIO_TYPES = {
     ".ogg": "audio/ogg",
     ".oga": "audio/ogg",
@@ -21,6 +23,7 @@ AUDIO_TYPES = {
     ".mp3": "audio/mpeg",
     ".m4a": "audio/mp4",
     ".wav": "audio/wav",
+    ".webm": "audio/webm",
 }
 _READERS = {
     ".ogg": (OggVorbis, OggOpus, OggFLAC),
@@ -29,12 +32,42 @@ _READERS = {
     ".mp3": (MP3,),
     ".m4a": (MP4,),
     ".wav": (WAVE,),
+    ".webm": (),  # mutagen reads no Matroska: studies.webm does
 }
+# What each container's first bytes are, so that a file is judged by its content, not its name.
+_KINDS = {
+    ".ogg": "Ogg",
+    ".oga": "Ogg",
+    ".opus": "Ogg",
+    ".mp3": "MP3",
+    ".m4a": "MP4",
+    ".wav": "WAV",
+    ".webm": "WebM",
+}
+# The suffix an upload is stored under, by its content.
+KIND_SUFFIXES = {"Ogg": ".ogg", "MP3": ".mp3", "MP4": ".m4a", "WAV": ".wav", "WebM": ".webm"}
+# Safari and iOS play none of these reliably (Ogg not at all, WebM recordings not everywhere).
+NOT_UNIVERSAL = {"Ogg", "WebM"}
 MAX_AUDIO_BYTES = 50 * 1024 * 1024
 
 
 class AudioError(ValueError):
     """The file is not a recording whose duration can be read; the message says why."""
+
+
+def audio_kind(data: bytes) -> str | None:
+    """Return the container ("Ogg", "MP3", "MP4", "WAV", "WebM") the bytes start as, or None."""
+    if data.startswith(b"OggS"):
+        return "Ogg"
+    if data.startswith(b"RIFF") and data[8:12] == b"WAVE":
+        return "WAV"
+    if data[4:8] == b"ftyp":
+        return "MP4"
+    if data.startswith(EBML_MAGIC):
+        return "WebM"
+    if data.startswith(b"ID3") or (len(data) > 1 and data[0] == 0xFF and data[1] & 0xE0 == 0xE0):
+        return "MP3"
+    return None
 
 
 def audio_duration(data: bytes, name: str = "audio") -> float:
@@ -44,6 +77,18 @@ def audio_duration(data: bytes, name: str = "audio") -> float:
         raise AudioError(f"{name}: audio must be one of {', '.join(sorted(AUDIO_TYPES))}")
     if len(data) > MAX_AUDIO_BYTES:
         raise AudioError(f"{name}: the file is larger than {MAX_AUDIO_BYTES // 2**20} MB")
+    kind = audio_kind(data)
+    if kind != _KINDS[suffix]:
+        found = f"{kind} audio" if kind else "no audio format this app accepts"
+        raise AudioError(f"{name}: the file's content is {found}, not {_KINDS[suffix]}")
+    if kind == "WebM":
+        try:
+            return webm_duration(data)
+        except WebmError as error:
+            raise AudioError(
+                f"{name}: the duration of this WEBM file cannot be read ({error}), so the survey "
+                "could not tell whether a participant listened to the end"
+            ) from None
     for reader in _READERS[suffix]:
         try:
             seconds = reader(io.BytesIO(data)).info.length
@@ -55,3 +100,15 @@ def audio_duration(data: bytes, name: str = "audio") -> float:
         f"{name}: the duration of this {suffix[1:].upper()} file cannot be read, so the survey "
         "could not tell whether a participant listened to the end"
     )
+
+
+def stored_audio_duration(field_file) -> float | None:
+    """Return the duration in seconds of a stored audio file, or None if there is none to read."""
+    if not field_file:
+        return None
+    try:
+        with field_file.open("rb") as stream:
+            return audio_duration(stream.read(MAX_AUDIO_BYTES + 1), field_file.name)
+    except (OSError, AudioError):
+        # Uploads and imports refuse unreadable audio; only a file stored before they did is here.
+        return None

@@ -152,3 +152,56 @@ def raster(width: int, height: int, image_format: str = "PNG") -> bytes:
     buffer = io.BytesIO()
     Image.new("RGB", (width, height), "#88aacc").save(buffer, format=image_format)
     return buffer.getvalue()
+
+
+def _ebml(element: int, payload: bytes = b"", *, unknown_size: bool = False) -> bytes:
+    """Return one EBML element: its id, its size (8 bytes, or "unknown") and its payload."""
+    ident = element.to_bytes((element.bit_length() + 7) // 8, "big")
+    size = (
+        b"\x01\xff\xff\xff\xff\xff\xff\xff"
+        if unknown_size
+        else ((1 << 56 | len(payload)).to_bytes(8, "big"))
+    )
+    return ident + size + payload
+
+
+def _ebml_uint(element: int, value: int) -> bytes:
+    return _ebml(element, value.to_bytes(max(1, (value.bit_length() + 7) // 8), "big"))
+
+
+def webm_audio(
+    seconds: float, *, stated_duration: bool = False, live: bool = True, frame_ms: int = 20
+) -> bytes:
+    """Return a WebM file with one Opus track of seconds of (undecodable) audio frames.
+
+    live=True writes what Chromium's MediaRecorder writes: Segment and Clusters of unknown size
+    and no Duration, so only the block timestamps tell the length; stated_duration adds one.
+    """
+    header = _ebml(
+        0x1A45DFA3,
+        _ebml_uint(0x4286, 1) + _ebml(0x4282, b"webm") + _ebml_uint(0x4287, 4),
+    )
+    info = _ebml_uint(0x2AD7B1, 1_000_000) + _ebml(0x4D80, b"tests")
+    if stated_duration:
+        info += _ebml(0x4489, struct.pack(">d", seconds * 1000))
+    track = _ebml(
+        0xAE,
+        _ebml_uint(0xD7, 1)
+        + _ebml_uint(0x73C5, 1)
+        + _ebml_uint(0x83, 2)
+        + _ebml(0x86, b"A_OPUS")
+        + _ebml(0xE1, _ebml(0xB5, struct.pack(">f", 48000.0)) + _ebml_uint(0x9F, 1)),
+    )
+    clusters = b""
+    frames = round(seconds * 1000 / frame_ms)
+    per_cluster = 1000 // frame_ms  # one cluster a second, as recorders write them
+    for first in range(0, frames, per_cluster):
+        blocks = b"".join(
+            _ebml(0xA3, b"\x81" + struct.pack(">h", (i - first) * frame_ms) + b"\x80" + b"\xf8\0")
+            for i in range(first, min(frames, first + per_cluster))
+        )
+        clusters += _ebml(
+            0x1F43B675, _ebml_uint(0xE7, first * frame_ms) + blocks, unknown_size=live
+        )
+    body = _ebml(0x1549A966, info) + _ebml(0x1654AE6B, track) + clusters
+    return header + _ebml(0x18538067, body, unknown_size=live)
