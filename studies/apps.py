@@ -18,3 +18,8 @@ class StudiesConfig(AppConfig):
         # The throttles keep their counts in the cache's table: every way of migrating (make,
         # CI, a deployment, the benchmarks) leaves it in place, as Django does for test databases.
         post_migrate.connect(cache_table_create, sender=self, dispatch_uid="cache_table")
+
+        from studies.readiness import register_check
+        from studies.renditions import safari_readiness
+
+        register_check(safari_readiness)

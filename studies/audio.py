@@ -112,3 +112,8 @@ def stored_audio_duration(field_file) -> float | None:
     except (OSError, AudioError):
         # Uploads and imports refuse unreadable audio; only a file stored before they did is here.
         return None
+
+
+def audio_kind_of_name(name: str) -> str | None:
+    """Return the container a stored file holds, by the suffix its content gave it."""
+    return _KINDS.get(PurePosixPath(name).suffix.lower())

@@ -113,6 +113,13 @@ class Utterance(models.Model):
     order = models.PositiveIntegerField(help_text="1-based position in the monologue.")
     text = models.TextField()
     audio = models.FileField(upload_to=audio_upload_to, blank=True)
+    # Safari and iOS do not play Ogg (nor every WebM recording): with ffmpeg installed, such
+    # audio also gets an AAC rendition in M4A, which the participant's browser falls back to.
+    audio_universal = models.FileField(
+        upload_to=audio_upload_to,
+        blank=True,
+        help_text="AAC (M4A) rendition of Ogg or WebM audio, for browsers that cannot play it.",
+    )
 
     class Meta:
         ordering = ["monologue", "order"]

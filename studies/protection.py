@@ -16,6 +16,7 @@ CHANGES = (
     "monologue_length",
     "object_delete",
     "object_reslug",
+    "distractor_delete",
 )
 
 # Guards are registered by the apps that hold the data (annotator: mentions; survey:

@@ -3,7 +3,7 @@
 from django.contrib.auth import views as auth_views
 from django.urls import path
 
-from studies import token_views, views
+from studies import monologue_views, token_views, views
 
 urlpatterns = [
     path("", views.home, name="home"),
@@ -17,4 +17,10 @@ urlpatterns = [
     path("tokens/robots/", token_views.robot_new, name="robot-new"),
     path("tokens/<int:user_id>/new/", token_views.token_new, name="token-new"),
     path("tokens/<int:user_id>/revoke/", token_views.token_revoke, name="token-revoke"),
+    path("studies/<slug:slug>/monologues/", monologue_views.monologues, name="study-monologues"),
+    path(
+        "studies/<slug:slug>/distractors/",
+        monologue_views.distractors,
+        name="study-distractors",
+    ),
 ]

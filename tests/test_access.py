@@ -122,6 +122,8 @@ RULES: dict[str, Rule] = {
     "token-new": Rule(RESEARCHER_PAGE, method="post", params={"user_id": "robot_id"}),
     "token-revoke": Rule(RESEARCHER_PAGE, method="post", ok=(302,), params={"user_id": "robot_id"}),
     "media": Rule(PUBLIC),
+    "study-monologues": Rule(RESEARCHER_PAGE),
+    "study-distractors": Rule(RESEARCHER_PAGE),
     "schema": Rule(PUBLIC),
     "api-docs": Rule(PUBLIC),
     # modeling

@@ -1,0 +1,152 @@
+// Reorder monologues and utterances by drag or keyboard (Alt+Arrow, arrow buttons), saved on
+// the server; the same forms work without this script.
+
+import "./confirm.js";
+import { postForm } from "./post.js";
+import { setUpRecorders } from "./recorder.js";
+
+const status = document.querySelector("[data-live-status]");
+const pageError = document.querySelector("[data-page-error]");
+
+function say(message) {
+  status.textContent = message;
+}
+
+function showError(message) {
+  pageError.textContent = message;
+  pageError.hidden = !message;
+}
+
+function itemsOf(list) {
+  return [...list.children].filter((child) => child.dataset.item);
+}
+
+function kindOf(list) {
+  return list.dataset.sortable; // "monologue" or "utterance"
+}
+
+function renumber(list) {
+  const items = itemsOf(list);
+  items.forEach((item, index) => {
+    const position = index + 1;
+    item.querySelectorAll(":scope > .row-head [data-move]").forEach((form) => {
+      const delta = Number(form.dataset.move);
+      form.querySelector("input[name=position]").value = position + delta;
+      form.querySelector("button").disabled =
+        (delta < 0 && position === 1) || (delta > 0 && position === items.length);
+    });
+    if (kindOf(list) === "utterance") {
+      const monologue = list.closest("[data-monologue]").dataset.monologue;
+      item.dataset.utterance = `${monologue}-${position}`;
+    }
+  });
+}
+
+function applyOrder(list, order) {
+  const byId = new Map(itemsOf(list).map((item) => [Number(item.dataset.item), item]));
+  for (const id of order) {
+    const item = byId.get(id);
+    if (item) list.append(item);
+  }
+  renumber(list);
+}
+
+async function save(list, item, position, focusTarget) {
+  const kind = kindOf(list);
+  const before = itemsOf(list).map((i) => Number(i.dataset.item));
+  const answer = await postForm({ action: `${kind}-move`, [kind]: item.dataset.item, position });
+  if (!answer.ok) {
+    applyOrder(list, before.length ? before : []);
+    showError(answer.error || "The new order was not saved.");
+    return;
+  }
+  showError("");
+  applyOrder(list, answer.order);
+  const now = answer.order.indexOf(Number(item.dataset.item)) + 1;
+  say(`Moved to position ${now} of ${answer.order.length}.`);
+  if (focusTarget && document.contains(focusTarget)) focusTarget.focus();
+}
+
+function moveBy(item, delta, focusTarget) {
+  const list = item.parentElement;
+  const items = itemsOf(list);
+  const index = items.indexOf(item);
+  const target = index + delta;
+  if (target < 0 || target >= items.length) return;
+  // Move at once so the page answers the key press; the server's order then confirms it.
+  if (delta < 0) list.insertBefore(item, items[target]);
+  else list.insertBefore(item, items[target].nextSibling);
+  renumber(list);
+  save(list, item, target + 1, focusTarget);
+}
+
+document.addEventListener("submit", (event) => {
+  const form = event.target.closest("form[data-move]");
+  if (!form) return;
+  event.preventDefault();
+  const item = form.closest("[data-item]");
+  moveBy(item, Number(form.dataset.move), form.querySelector("button"));
+});
+
+document.addEventListener("keydown", (event) => {
+  if (!event.altKey || (event.key !== "ArrowUp" && event.key !== "ArrowDown")) return;
+  const item = event.target.closest("[data-item]");
+  if (!item) return;
+  event.preventDefault();
+  moveBy(item, event.key === "ArrowUp" ? -1 : 1, event.target);
+});
+
+let dragged = null;
+
+document.addEventListener("dragstart", (event) => {
+  const handle = event.target.closest?.("[data-drag-handle]");
+  if (!handle) return;
+  dragged = handle.closest("[data-item]");
+  dragged.classList.add("dragging");
+  event.dataTransfer.effectAllowed = "move";
+  event.dataTransfer.setData("text/plain", dragged.dataset.item);
+  event.dataTransfer.setDragImage(dragged, 16, 16);
+});
+
+function dropTarget(event) {
+  if (!dragged) return null;
+  const item = event.target.closest?.("[data-item]");
+  // Only siblings: an utterance stays in its monologue, a monologue among monologues.
+  if (!item || item === dragged || item.parentElement !== dragged.parentElement) {
+    const ancestor = item?.parentElement?.closest?.("[data-item]");
+    if (ancestor && ancestor !== dragged && ancestor.parentElement === dragged.parentElement) {
+      return ancestor;
+    }
+    return null;
+  }
+  return item;
+}
+
+document.addEventListener("dragover", (event) => {
+  const item = dropTarget(event);
+  if (!item) return;
+  event.preventDefault();
+  event.dataTransfer.dropEffect = "move";
+  const box = item.getBoundingClientRect();
+  const list = item.parentElement;
+  if (event.clientY < box.top + box.height / 2) list.insertBefore(dragged, item);
+  else list.insertBefore(dragged, item.nextSibling);
+});
+
+document.addEventListener("drop", (event) => {
+  if (!dragged) return;
+  event.preventDefault();
+});
+
+document.addEventListener("dragend", () => {
+  if (!dragged) return;
+  const item = dragged;
+  dragged = null;
+  item.classList.remove("dragging");
+  const list = item.parentElement;
+  const position = itemsOf(list).indexOf(item) + 1;
+  renumber(list);
+  save(list, item, position, item.querySelector("[data-drag-handle]"));
+});
+
+setUpRecorders({ say, showError });
