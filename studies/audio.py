@@ -117,3 +117,13 @@ def stored_audio_duration(field_file) -> float | None:
 def audio_kind_of_name(name: str) -> str | None:
     """Return the container a stored file holds, by the suffix its content gave it."""
     return _KINDS.get(PurePosixPath(name).suffix.lower())
+
+
+def audio_sources(audio, universal) -> list[dict[str, str]]:
+    """Return an utterance's stored audio as <source> entries: the original, then its rendition."""
+    sources = []
+    for field_file in (audio, universal):
+        if field_file:
+            suffix = PurePosixPath(field_file.name).suffix.lower()
+            sources.append({"url": field_file.url, "type": AUDIO_TYPES.get(suffix, "")})
+    return sources

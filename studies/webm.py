@@ -36,6 +36,10 @@ class WebmError(ValueError):
     """The bytes are not a WebM audio file whose duration can be read; the message says why."""
 
 
+class _Truncated(WebmError):
+    """The bytes end inside an element header."""
+
+
 @dataclass
 class _Scan:
     doc_type: bytes = b""
@@ -54,13 +58,13 @@ class _Scan:
 def _vint(data: bytes, at: int, *, keep_marker: bool) -> tuple[int, int, bool]:
     """Return (value, length, all_ones) of the EBML variable-size integer at offset at."""
     if at >= len(data):
-        raise WebmError("the file ends inside an element")
+        raise _Truncated("the file ends inside an element")
     first = data[at]
     if first == 0:
         raise WebmError(f"a malformed element header at byte {at}")
     length = 8 - first.bit_length() + 1
     if at + length > len(data):
-        raise WebmError("the file ends inside an element")
+        raise _Truncated("the file ends inside an element")
     value = first if keep_marker else first & (0xFF >> length)
     for byte in data[at + 1 : at + length]:
         value = (value << 8) | byte
@@ -83,8 +87,11 @@ def webm_duration(data: bytes) -> float:
     scan = _Scan()
     at = 0
     while at < len(data):
-        element, id_length, _ = _vint(data, at, keep_marker=True)
-        size, size_length, unknown = _vint(data, at + id_length, keep_marker=False)
+        try:
+            element, id_length, _ = _vint(data, at, keep_marker=True)
+            size, size_length, unknown = _vint(data, at + id_length, keep_marker=False)
+        except _Truncated:
+            break  # a recording cut short keeps the blocks before the cut
         body = at + id_length + size_length
         if element in _CONTAINERS:
             _enter(scan, element)

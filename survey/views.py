@@ -10,6 +10,7 @@ from django.shortcuts import get_object_or_404, redirect, render
 from django.urls import reverse
 from django.views.decorators.http import require_GET, require_http_methods, require_POST
 
+from studies.audio import audio_sources
 from studies.bodies import BodyError, decode_json
 from studies.models import Study
 from studies.roles import researcher_required
@@ -344,7 +345,15 @@ def listen(request: HttpRequest, participant: Participant) -> HttpResponse:
     settings = survey_settings_for(study=participant.study)
     cell = participant.cell
     utterances = cell.monologue.utterances.filter(order__lte=cell.prefix).order_by("order")
-    audio = [{"utterance": u.order, "url": u.audio.url if u.audio else ""} for u in utterances]
+    audio = [
+        {
+            "utterance": u.order,
+            "url": u.audio.url if u.audio else "",
+            # With a rendition the browser picks what it plays (Safari skips Ogg for the AAC).
+            "sources": audio_sources(u.audio, u.audio_universal),
+        }
+        for u in utterances
+    ]
     args = [participant.study.slug, token_sign(participant)]
     return render(
         request,

@@ -106,11 +106,30 @@ function start(clip, track) {
   });
 }
 
+function clipFor(track) {
+  const sources = track.sources || [];
+  if (sources.length < 2) return new Audio(track.url);
+  // The browser tries each source in turn: one that cannot play Ogg or WebM (Safari, iOS), or
+  // fails to load it, falls back to the AAC rendition.
+  const clip = new Audio();
+  for (const source of sources) {
+    const element = document.createElement("source");
+    element.src = source.url;
+    if (source.type) element.type = source.type;
+    clip.append(element);
+  }
+  return clip;
+}
+
 function playTrack(i) {
   index = i;
   const track = tracks[i];
-  const clip = new Audio(track.url);
+  const clip = clipFor(track);
   audio = clip;
+  // With <source> children, a failure is reported by the last source, not by the clip.
+  clip.querySelector("source:last-of-type")?.addEventListener("error", () => {
+    if (audio === clip) fail(track);
+  });
   clip.preload = "auto";
   segmentStart = 0;
   let position = 0;

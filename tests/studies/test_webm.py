@@ -1,0 +1,66 @@
+"""WebM durations read from EBML: stated, from cluster and block timestamps, and refusals."""
+
+import re
+import shutil
+import subprocess
+
+import pytest
+
+from studies.webm import WebmError, webm_duration
+from tests.media import webm_audio
+
+# TrackType (0x83), its 8-byte size 1, and 1: a video track.
+VIDEO_TYPE = b"\x83\x01\x00\x00\x00\x00\x00\x00\x01\x01"
+
+
+@pytest.mark.parametrize("seconds", [0.04, 0.5, 1.0, 2.48, 7.3])
+def test_a_live_recording_without_duration_is_timed_by_its_blocks(seconds):
+    # Segment and clusters of unknown size, no Duration element: Chromium's MediaRecorder.
+    assert webm_duration(webm_audio(seconds)) == pytest.approx(seconds, abs=0.001)
+
+
+def test_a_stated_duration_is_used():
+    data = webm_audio(3.0, stated_duration=True, live=False)
+    assert webm_duration(data) == pytest.approx(3.0)
+
+
+def test_sized_clusters_are_read_as_well():
+    assert webm_duration(webm_audio(1.5, live=False)) == pytest.approx(1.5, abs=0.001)
+
+
+def test_a_recording_cut_short_keeps_the_blocks_before_the_cut():
+    data = webm_audio(2.0)
+    assert 0.5 < webm_duration(data[: len(data) // 2]) < 1.0
+
+
+@pytest.mark.parametrize(
+    ("data", "message"),
+    [
+        (b"OggS\0\0\0\0", "not WebM (no EBML header)"),
+        (b"\x1a\x45\xdf\xa3", "EBML but not WebM or Matroska"),
+        (b"\x1a\x45\xdf\xa3\x00", "a malformed element header at byte 4"),
+        (webm_audio(1.0).replace(b"webm", b"avix", 1), "EBML but not WebM or Matroska"),
+        (webm_audio(1.0).replace(VIDEO_TYPE[:-1] + b"\x02", VIDEO_TYPE, 1), "has no audio track"),
+    ],
+)
+def test_what_is_not_a_webm_audio_file_is_refused(data, message):
+    with pytest.raises(WebmError, match=re.escape(message)):
+        webm_duration(data)
+
+
+def test_a_file_without_blocks_is_refused():
+    header = webm_audio(0.0)
+    with pytest.raises(WebmError, match="no timed audio blocks"):
+        webm_duration(header)
+
+
+@pytest.mark.skipif(shutil.which("ffmpeg") is None, reason="ffmpeg is not installed")
+@pytest.mark.parametrize("live", [False, True])
+def test_agrees_with_ffprobe_on_a_real_opus_recording(tmp_path, live):
+    target = tmp_path / "tone.webm"
+    command = ["ffmpeg", "-v", "error", "-f", "lavfi", "-i", "sine=frequency=440:duration=2.3"]
+    # -live 1 writes no Duration and unknown-size clusters, as browsers do.
+    command += ["-c:a", "libopus", *(["-live", "1"] if live else []), str(target)]
+    subprocess.run(command, check=True, timeout=60)
+    ours = webm_duration(target.read_bytes())
+    assert ours == pytest.approx(2.3, abs=0.05)
