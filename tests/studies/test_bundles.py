@@ -11,7 +11,7 @@ from django.core.management import CommandError, call_command
 from studies.bundles import BundleError, study_export, study_import, study_to_dict
 from studies.management.commands.seed_demo import DEMO_BUNDLE
 from studies.models import Monologue, SceneObject, Study, Utterance
-from tests.media import m4a_silence, mp3_silence, raster, wav_silence
+from tests.media import m4a_silence, mp3_silence, raster, wav_silence, webm_audio
 
 pytestmark = pytest.mark.django_db
 
@@ -356,8 +356,27 @@ def test_audio_whose_duration_cannot_be_read_is_refused(bundle, settings):
         settings,
         "monologues[0].utterances[0].audio: media/audio/m1-1.mp3: the duration of this MP3 file "
         "cannot be read, so the survey could not tell whether a participant listened to the end",
-        "monologues[0].utterances[1].audio: media/audio/m1-2.webm: audio must be one of .m4a, "
-        ".mp3, .oga, .ogg, .opus, .wav",
+        "monologues[0].utterances[1].audio: media/audio/m1-2.webm: the duration of this WEBM "
+        "file cannot be read (the file is EBML but not WebM or Matroska), so the survey could "
+        "not tell whether a participant listened to the end",
+    )
+
+
+def test_webm_audio_is_imported_and_other_files_are_refused_by_their_content(bundle, settings):
+    (bundle / "media" / "audio" / "m1-1.webm").write_bytes(webm_audio(1.25))
+    (bundle / "media" / "audio" / "m1-2.ogg").write_bytes(wav_silence(0.5))
+
+    def use_them(manifest):
+        utterances = manifest["monologues"][0]["utterances"]
+        utterances[0]["audio"] = "media/audio/m1-1.webm"
+        utterances[1]["audio"] = "media/audio/m1-2.ogg"
+
+    edit_manifest(bundle, use_them)
+    assert_refused(
+        bundle,
+        settings,
+        "monologues[0].utterances[1].audio: media/audio/m1-2.ogg: the file's content is WAV "
+        "audio, not Ogg",
     )
 
 
