@@ -19,6 +19,9 @@ CHANGES = (
     "distractor_delete",
 )
 
+# The end of every refusal: what the researcher can do instead.
+DUPLICATE_HINT = "To change it, duplicate the study (its material, without data) and edit the copy."
+
 # Guards are registered by the apps that hold the data (annotator: mentions; survey:
 # participants, answers, assignments), since studies may not import them.
 _guards: list[Callable[..., list[str]]] = []

@@ -3,7 +3,7 @@
 from django.contrib.auth import views as auth_views
 from django.urls import path
 
-from studies import monologue_views, token_views, views
+from studies import hub_views, monologue_views, token_views, views
 
 urlpatterns = [
     path("", views.home, name="home"),
@@ -23,4 +23,9 @@ urlpatterns = [
         monologue_views.distractors,
         name="study-distractors",
     ),
+    # The study's page comes after /studies/new/ and /studies/import/, which look like slugs.
+    path("studies/<slug:slug>/", hub_views.study_page, name="study-page"),
+    path("studies/<slug:slug>/launch/", hub_views.launch, name="study-launch"),
+    path("studies/<slug:slug>/close/", hub_views.close, name="study-close"),
+    path("studies/<slug:slug>/reopen/", hub_views.reopen, name="study-reopen"),
 ]

@@ -9,6 +9,12 @@ class SurveyConfig(AppConfig):
 
     def ready(self) -> None:
         from studies.protection import register_guard
+        from studies.readiness import register_check
         from survey.distractor_guard import distractor_guard
+        from survey.protection import survey_guard
+        from survey.readiness import survey_findings
 
+        # studies may not import survey, so survey hands it what only survey knows.
+        register_guard(survey_guard)
         register_guard(distractor_guard)
+        register_check(survey_findings)

@@ -2,6 +2,7 @@
 
 from django.db.models import Q
 
+from studies.protection import DUPLICATE_HINT
 from survey.models import Participant, State
 
 
@@ -18,6 +19,6 @@ def distractor_guard(*, study, change: str, target) -> list[str]:
         return []
     return [
         f"The distractor scene {target.label!r} cannot be removed: {shown} participant(s) were "
-        "shown it in the attention check, whose answers depend on the pictures shown. "
-        "Duplicate the study to change its distractors."
+        f"shown it in the attention check, whose answers depend on the pictures shown. "
+        f"{DUPLICATE_HINT}"
     ]

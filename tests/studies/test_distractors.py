@@ -7,6 +7,7 @@ from django.core.files.uploadedfile import SimpleUploadedFile
 from django.urls import reverse
 
 from studies.models import DistractorScene
+from studies.protection import DUPLICATE_HINT
 from survey.models import Participant, State
 from survey.services import cells_sync
 from tests.factories import SVG, MonologueFactory, StudyFactory, UtteranceFactory
@@ -122,8 +123,7 @@ def test_a_distractor_participants_were_shown_cannot_be_removed(client, research
     assert answer.status_code == 409
     assert answer.json()["problems"] == [
         "The distractor scene 'room' cannot be removed: 1 participant(s) were shown it in the "
-        "attention check, whose answers depend on the pictures shown. Duplicate the study to "
-        "change its distractors."
+        f"attention check, whose answers depend on the pictures shown. {DUPLICATE_HINT}"
     ]
     assert DistractorScene.objects.filter(pk=distractor.pk).exists()
     assert distractor.image.storage.exists(distractor.image.name)
