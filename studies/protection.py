@@ -16,6 +16,7 @@ CHANGES = (
     "monologue_length",
     "object_delete",
     "object_reslug",
+    "distractor_delete",
 )
 
 # The end of every refusal: what the researcher can do instead.

@@ -3,7 +3,7 @@
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from studies.audio import MAX_AUDIO_BYTES, AudioError, audio_duration
+from studies.audio import stored_audio_duration
 from studies.geometry import hotspot_warnings, polygon_outside
 from studies.models import Study
 
@@ -83,14 +83,6 @@ def _scene_findings(study: Study) -> list[Finding]:
     return findings
 
 
-def _duration(field_file) -> float | None:
-    try:
-        with field_file.open("rb") as stream:
-            return audio_duration(stream.read(MAX_AUDIO_BYTES + 1), field_file.name)
-    except (OSError, AudioError):
-        return None
-
-
 def _utterance_findings(study: Study) -> list[Finding]:
     url = builder_url(study, "monologues")
     monologues = list(study.monologues.prefetch_related("utterances").order_by("order"))
@@ -107,7 +99,7 @@ def _utterance_findings(study: Study) -> list[Finding]:
             name = f"Utterance {utterance.order} of {monologue.title}"
             if not utterance.audio:
                 findings.append(Finding(ERROR, f"{name} has no audio.", url))
-            elif _duration(utterance.audio) is None:
+            elif stored_audio_duration(utterance.audio) is None:
                 findings.append(
                     Finding(
                         ERROR,

@@ -127,6 +127,8 @@ RULES: dict[str, Rule] = {
     "study-close": Rule(RESEARCHER_PAGE, method="post", ok=(302, 400)),
     "study-reopen": Rule(RESEARCHER_PAGE, method="post", ok=(302, 400)),
     "media": Rule(PUBLIC),
+    "study-monologues": Rule(RESEARCHER_PAGE),
+    "study-distractors": Rule(RESEARCHER_PAGE),
     "schema": Rule(PUBLIC),
     "api-docs": Rule(PUBLIC),
     "study-scene": Rule(RESEARCHER_PAGE),
