@@ -175,14 +175,14 @@ def test_home_page_links_by_role(demo):
     assert "/annotate/ofai-tube/agreement/" in html
 
 
-def test_guidelines_are_escaped_with_a_small_markdown_subset():
+def test_guidelines_are_rendered_from_markdown_with_html_escaped():
     html = render_guidelines(
         "# Rules\n\n1. **Underline** *every* `it`\n2. <script>alert(1)</script>\n\n- a\n- b\n\nPlain & text"
     )
     assert "<h3>Rules</h3>" in html
-    assert "<ol><li><strong>Underline</strong> <em>every</em> <code>it</code></li>" in html
+    assert "<ol>\n<li><strong>Underline</strong> <em>every</em> <code>it</code></li>" in html
     assert "&lt;script&gt;alert(1)&lt;/script&gt;" in html and "<script>" not in html
-    assert "<ul><li>a</li><li>b</li></ul>" in html
+    assert "<ul>\n<li>a</li>\n<li>b</li>\n</ul>" in html
     assert "<p>Plain &amp; text</p>" in html
 
 
