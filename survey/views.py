@@ -5,6 +5,7 @@ import secrets
 from functools import wraps
 
 from django.conf import settings as django_settings
+from django.contrib import messages
 from django.http import Http404, HttpRequest, HttpResponse, HttpResponseRedirect, JsonResponse
 from django.shortcuts import get_object_or_404, redirect, render
 from django.urls import reverse
@@ -21,6 +22,7 @@ from survey.forms import (
     ConsentForm,
     DemographicsForm,
     EntryError,
+    SurveySettingsForm,
     TechnicalProblemForm,
     cookie_sign,
     cookie_unsign,
@@ -61,6 +63,7 @@ from survey.services import (
     participant_seed,
     participant_technical_problem,
     question_sequence,
+    survey_settings_update,
 )
 from survey.throttles import entry_throttled
 
@@ -218,6 +221,11 @@ def _scene_context(participant: Participant) -> dict:
         obj.points = " ".join(
             f"{x * scene.width:.1f},{y * scene.height:.1f}" for x, y in obj.polygon
         )
+        xs = [x for x, _ in obj.polygon]
+        ys = [y for _, y in obj.polygon]
+        # The centre of the region's box: where the enlarged tap target of a small region sits.
+        obj.centre_x = f"{(min(xs) + max(xs)) / 2 * scene.width:.1f}"
+        obj.centre_y = f"{(min(ys) + max(ys)) / 2 * scene.height:.1f}"
     _label_positions(objects, scene.width, scene.height)
     return {"participant": participant, "study": study, "scene": scene, "objects": objects}
 
@@ -549,6 +557,20 @@ def dashboard(request: HttpRequest, slug: str) -> HttpResponse:
         "survey/_dashboard_stats.html" if request.GET.get("fragment") else "survey/dashboard.html"
     )
     return render(request, template, context)
+
+
+@researcher_required
+@require_http_methods(["GET", "POST"])
+def settings_page(request: HttpRequest, slug: str) -> HttpResponse:
+    """Edit the study's survey settings: targets, procedure and the platforms' codes."""
+    study = get_object_or_404(Study, slug=slug)
+    form = SurveySettingsForm(request.POST or None, instance=survey_settings_for(study=study))
+    if request.method == "POST" and form.is_valid():
+        survey_settings_update(study=study, **form.cleaned_data)
+        messages.success(request, "Survey settings saved; the condition cells follow them.")
+        return redirect("survey:settings", study.slug)
+    status = 400 if form.is_bound else 200
+    return render(request, "survey/settings.html", {"study": study, "form": form}, status=status)
 
 
 @researcher_required

@@ -11,6 +11,12 @@ const selection = form.querySelector("[data-selection]");
 const submit = form.querySelector("[data-submit]");
 const none = form.querySelector("[data-none]");
 const log = new EventLog(form.dataset.eventsUrl);
+const overlay = form.querySelector(".scene-overlay");
+const targets = Array.from(form.querySelectorAll(".hotspot-target"));
+const regionOf = new Map(regions.map((region) => [region.dataset.object, region]));
+// A finger needs about this many CSS px (WCAG 2.5.8 asks for 24); smaller regions get an
+// invisible circle this wide under them, so a tap on or near them still lands.
+const TARGET_PX = 28;
 
 function chosen() {
   return regions.filter((region) => region.getAttribute("aria-checked") === "true");
@@ -78,6 +84,30 @@ for (const region of regions) {
     }
   });
 }
+
+function sizeTargets() {
+  const box = overlay.getBoundingClientRect();
+  const view = overlay.viewBox.baseVal;
+  if (!box.width || !view || !view.width) return;
+  // The overlay stretches the scene's own pixels; a circle must be wide enough both ways.
+  const scale = Math.min(box.width / view.width, box.height / view.height);
+  for (const target of targets) {
+    const region = regionOf.get(target.dataset.targetFor);
+    const bounds = region.getBBox();
+    const small = Math.min(bounds.width, bounds.height) * scale < TARGET_PX;
+    target.setAttribute("r", small ? String(TARGET_PX / 2 / scale) : "0");
+  }
+}
+
+for (const target of targets) {
+  target.addEventListener("click", () => {
+    const region = regionOf.get(target.dataset.targetFor);
+    toggle(region);
+    region.focus();
+  });
+}
+sizeTargets();
+new ResizeObserver(sizeTargets).observe(overlay);
 
 if (none) {
   none.addEventListener("change", () => {
