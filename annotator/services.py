@@ -502,3 +502,12 @@ def gold_import(
             utterance=utterance, scene_object=scene_object, status=status, user=user, note="import"
         )
     return len(decisions)
+
+
+def annotation_settings_copy(*, source: Study, copy: Study) -> None:
+    """Give the study copy the annotation settings of source (registered for study_duplicate)."""
+    found = AnnotationSettings.objects.filter(study=source).first()
+    if found is not None:
+        found.pk = None
+        found.study = copy
+        found.save()

@@ -3,7 +3,7 @@
 from django.contrib.auth import views as auth_views
 from django.urls import path
 
-from studies import token_views, views
+from studies import study_views, token_views, views
 
 urlpatterns = [
     path("", views.home, name="home"),
@@ -17,4 +17,23 @@ urlpatterns = [
     path("tokens/robots/", token_views.robot_new, name="robot-new"),
     path("tokens/<int:user_id>/new/", token_views.token_new, name="token-new"),
     path("tokens/<int:user_id>/revoke/", token_views.token_revoke, name="token-revoke"),
+    # The builder: a study as a whole (its texts, a copy, its bundle).
+    path("studies/new/", study_views.study_new, name="study-new"),
+    path("studies/import/", study_views.study_bundle_import, name="study-bundle-import"),
+    path(
+        "studies/markdown-preview/",
+        study_views.study_markdown_preview,
+        name="study-markdown-preview",
+    ),
+    path("studies/<slug:slug>/edit/", study_views.study_edit, name="study-edit"),
+    path(
+        "studies/<slug:slug>/duplicate/",
+        study_views.study_duplicate_page,
+        name="study-duplicate",
+    ),
+    path(
+        "studies/<slug:slug>/bundle.zip",
+        study_views.study_bundle_export,
+        name="study-bundle-export",
+    ),
 ]

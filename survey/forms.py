@@ -10,7 +10,7 @@ from django.core.exceptions import ValidationError
 from django.core.validators import URLValidator
 
 from studies.models import Study
-from survey.models import Participant
+from survey.models import Participant, SurveySettings
 from survey.services import AUDIO_CHECK_WORDS, Entry
 
 MTURK_PREVIEW = "ASSIGNMENT_ID_NOT_AVAILABLE"
@@ -206,3 +206,89 @@ class DemographicsForm(forms.Form):
     native_language = forms.CharField(
         max_length=100, error_messages={"required": "Enter your native language."}
     )
+
+
+PROLIFIC_CODE_RE = re.compile(r"^[A-Za-z0-9_-]+\Z")
+PROLIFIC_CODE_FIELDS = ("prolific_code_valid", "prolific_code_excluded", "prolific_code_technical")
+
+
+class SurveySettingsForm(forms.ModelForm):
+    """The survey settings of a study, as the researcher edits them on its settings page."""
+
+    class Meta:
+        model = SurveySettings
+        fields = [
+            "target_per_cell",
+            "reservation_minutes",
+            "exclusion_group",
+            "memorise_seconds",
+            "replay_policy",
+            "audio_check",
+            "none_option",
+            "counterbalance_order",
+            "prolific_completion_url",
+            "prolific_code_valid",
+            "prolific_code_excluded",
+            "prolific_code_technical",
+            "mturk_mode",
+        ]
+        labels = {
+            "prolific_completion_url": "Prolific completion URL",
+            "prolific_code_valid": "Prolific code: completed",
+            "prolific_code_excluded": "Prolific code: failed the attention check",
+            "prolific_code_technical": "Prolific code: technical problem",
+            "mturk_mode": "MTurk mode",
+        }
+        help_texts = {
+            "prolific_completion_url": "Participants are sent here with ?cc=CODE when they finish.",
+            "prolific_code_valid": "From the study's page on Prolific. Without it, Prolific "
+            "participants are refused.",
+        }
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        # The admin's reading of a bare host: https, the only scheme Prolific's pages use.
+        self.fields["prolific_completion_url"] = forms.URLField(
+            assume_scheme="https",
+            max_length=SurveySettings._meta.get_field("prolific_completion_url").max_length,
+            label=self.Meta.labels["prolific_completion_url"],
+            help_text=self.Meta.help_texts["prolific_completion_url"],
+        )
+        self.fields["memorise_seconds"].max_value = 600
+        self.fields["memorise_seconds"].widget.attrs["max"] = 600
+
+    def clean_prolific_completion_url(self) -> str:
+        value = self.cleaned_data["prolific_completion_url"]
+        if not value.startswith("https://"):
+            raise ValidationError("The completion URL must start with https://.")
+        return value
+
+    def clean_memorise_seconds(self) -> int:
+        value = self.cleaned_data["memorise_seconds"]
+        if value > 600:
+            raise ValidationError("Show the scene for at most 600 seconds.")
+        return value
+
+    def clean(self):
+        cleaned = super().clean()
+        seen: dict[str, str] = {}
+        for name in PROLIFIC_CODE_FIELDS:
+            code = (cleaned.get(name) or "").strip()
+            cleaned[name] = code
+            if not code:
+                continue
+            if not PROLIFIC_CODE_RE.match(code):
+                self.add_error(name, "A Prolific code holds only letters, digits, '-' and '_'.")
+            elif code in seen:
+                self.add_error(
+                    name,
+                    f"The same code as '{self.fields[seen[code]].label}': Prolific could not "
+                    "tell these participants apart.",
+                )
+            else:
+                seen[code] = name
+        if (
+            cleaned.get("prolific_code_excluded") or cleaned.get("prolific_code_technical")
+        ) and not (cleaned.get("prolific_code_valid")):
+            self.add_error("prolific_code_valid", "Set the completion code before the others.")
+        return cleaned

@@ -100,6 +100,31 @@ def survey_settings_ensure(*, study: Study) -> SurveySettings:
     return settings
 
 
+@transaction.atomic
+def survey_settings_update(*, study: Study, **fields: Any) -> SurveySettings:
+    """Store the study's survey settings, then rebuild its condition cells from them."""
+    settings = SurveySettings.objects.select_for_update().filter(study=study).first()
+    if settings is None:
+        settings = SurveySettings(study=study)
+    unknown = set(fields) - {f.name for f in SurveySettings._meta.concrete_fields}
+    if unknown or "study" in fields:
+        raise TypeError(f"Not a survey setting: {sorted(unknown | ({'study'} & set(fields)))}")
+    for name, value in fields.items():
+        setattr(settings, name, value)
+    settings.save()
+    cells_sync(study=study)
+    return settings
+
+
+def survey_settings_copy(*, source: Study, copy: Study) -> None:
+    """Give the study copy the survey settings of source (registered for study_duplicate)."""
+    settings = SurveySettings.objects.filter(study=source).first()
+    if settings is not None:
+        settings.pk = None
+        settings.study = copy
+        settings.save()
+
+
 def _settings_of(study: Study) -> SurveySettings:
     """Return the settings loaded with the study, or fetch (and create) them."""
     try:

@@ -22,6 +22,7 @@ urlpatterns = [
     path(f"{participant}ended/", views.problem_end, name="problem-end"),
     path(f"{participant}events/", views.events, name="events"),
     path("survey/<slug:slug>/", views.dashboard, name="dashboard"),
+    path("survey/<slug:slug>/settings/", views.settings_page, name="settings"),
     path("survey/<slug:slug>/test-run/", views.test_run, name="test-run"),
     path("survey/<slug:slug>/export/<str:kind>/", views.export, name="export"),
 ]

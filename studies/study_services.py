@@ -1,0 +1,135 @@
+"""Writes of a study as a whole: create, edit its texts, duplicate its material."""
+
+from collections.abc import Callable
+from pathlib import PurePosixPath
+from typing import Any
+
+from django.core.files.base import ContentFile
+from django.db import transaction
+from django.db.models.fields.files import FieldFile
+
+from studies.models import DistractorScene, Monologue, Scene, SceneObject, Study, Utterance
+from studies.protection import material_change_record
+
+# The texts a researcher edits on the study's page, in the order the form shows them.
+TEXT_FIELDS = ("title", "description", "consent_text", "guidelines")
+TEXT_NAMES = {
+    "title": "title",
+    "description": "description",
+    "consent_text": "consent text",
+    "guidelines": "annotation guidelines",
+}
+
+# Other apps' per-study settings (survey settings, annotation settings) are copied by the
+# function each registers here in its AppConfig.ready(): studies may not import them.
+_copiers: list[Callable[..., None]] = []
+
+
+def register_duplicate_copier(copier: Callable[..., None]) -> None:
+    """Add copier(source=, copy=) to what study_duplicate runs after copying the material."""
+    if copier not in _copiers:
+        _copiers.append(copier)
+
+
+@transaction.atomic
+def study_create(
+    *,
+    slug: str,
+    title: str,
+    description: str = "",
+    consent_text: str = "",
+    guidelines: str = "",
+) -> Study:
+    """Create an empty study (a draft) with its texts."""
+    return Study.objects.create(
+        slug=slug,
+        title=title,
+        description=description,
+        consent_text=consent_text,
+        guidelines=guidelines,
+    )
+
+
+@transaction.atomic
+def study_texts_update(*, study: Study, user: Any, **texts: str) -> list[str]:
+    """Set the study's title, description, consent text and guidelines; return what changed."""
+    unknown = set(texts) - set(TEXT_FIELDS)
+    if unknown:
+        raise TypeError(f"Not a text of a study: {sorted(unknown)}")
+    changed = [name for name, value in texts.items() if getattr(study, name) != value]
+    if not changed:
+        return []
+    for name in changed:
+        setattr(study, name, texts[name])
+    study.save(update_fields=changed)
+    material_change_record(
+        study=study, user=user, what="Edited the " + ", ".join(TEXT_NAMES[n] for n in changed)
+    )
+    return changed
+
+
+def _copy_file(source: FieldFile, target: FieldFile, saved: list[FieldFile]) -> None:
+    """Copy the stored file of source into target through the storage (a new file of its own)."""
+    with source.open("rb") as stream:
+        data = stream.read()
+    target.save(PurePosixPath(source.name).name, ContentFile(data), save=False)
+    saved.append(target)
+
+
+@transaction.atomic
+def study_duplicate(*, study: Study, slug: str, title: str) -> Study:
+    """Copy study's material and settings into a new draft study; no data comes along."""
+    saved: list[FieldFile] = []
+    try:
+        copy = Study.objects.create(
+            slug=slug,
+            title=title,
+            description=study.description,
+            consent_text=study.consent_text,
+            guidelines=study.guidelines,
+        )
+        scene = getattr(study, "scene", None)
+        if scene is not None:
+            new_scene = Scene(study=copy, width=scene.width, height=scene.height)
+            _copy_file(scene.image, new_scene.image, saved)
+            new_scene.save()
+        SceneObject.objects.bulk_create(
+            SceneObject(
+                study=copy,
+                slug=o.slug,
+                label=o.label,
+                colour=o.colour,
+                order=o.order,
+                polygon=o.polygon,
+            )
+            for o in study.scene_objects.order_by("order")
+        )
+        for monologue in study.monologues.order_by("order").prefetch_related("utterances"):
+            new_monologue = Monologue.objects.create(
+                study=copy,
+                slug=monologue.slug,
+                title=monologue.title,
+                description=monologue.description,
+                order=monologue.order,
+            )
+            for utterance in sorted(monologue.utterances.all(), key=lambda u: u.order):
+                new_utterance = Utterance(
+                    monologue=new_monologue, order=utterance.order, text=utterance.text
+                )
+                if utterance.audio:
+                    _copy_file(utterance.audio, new_utterance.audio, saved)
+                new_utterance.save()
+        for distractor in study.distractors.order_by("order"):
+            new_distractor = DistractorScene(
+                study=copy, label=distractor.label, order=distractor.order
+            )
+            _copy_file(distractor.image, new_distractor.image, saved)
+            new_distractor.save()
+        for copier in _copiers:
+            copier(source=study, copy=copy)
+    except BaseException:
+        # The rows roll back with the transaction; the copied files must be removed by hand.
+        for field_file in saved:
+            field_file.storage.delete(field_file.name)
+        raise
+    return copy
