@@ -8,7 +8,14 @@ class SurveyConfig(AppConfig):
     verbose_name = "Listening survey"
 
     def ready(self) -> None:
+        from studies.protection import register_guard
+        from studies.readiness import register_check
         from studies.study_services import register_duplicate_copier
+        from survey.protection import survey_guard
+        from survey.readiness import survey_findings
         from survey.services import survey_settings_copy
 
+        # studies may not import survey, so survey hands it what only survey knows.
+        register_guard(survey_guard)
+        register_check(survey_findings)
         register_duplicate_copier(survey_settings_copy)
