@@ -29,7 +29,6 @@ def _hub(
             "warnings": [f for f in findings if f.level != ERROR],
             "changes": study_changes(study=study),
             "refusal": refusal or [],
-            "base": f"/studies/{study.slug}/",
         },
         status=status,
     )

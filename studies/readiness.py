@@ -3,6 +3,8 @@
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from django.urls import reverse
+
 from studies.audio import stored_audio_duration
 from studies.geometry import hotspot_warnings, polygon_outside
 from studies.models import Study
@@ -43,7 +45,7 @@ def readiness_errors(*, study: Study) -> list[Finding]:
 
 def builder_url(study: Study, part: str) -> str:
     """Return the URL of the builder page where part of study's material is edited."""
-    return f"/studies/{study.slug}/{part}/"
+    return reverse(f"study-{part}", args=[study.slug])
 
 
 def material_findings(study: Study) -> list[Finding]:

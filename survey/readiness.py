@@ -1,5 +1,7 @@
 """Readiness checks of the survey settings, registered with the study's readiness check."""
 
+from django.urls import reverse
+
 from studies.models import Study
 from studies.readiness import ERROR, WARNING, Finding
 from survey.models import PROLIFIC_COMPLETE_URL, SurveySettings
@@ -8,7 +10,7 @@ from survey.selectors import survey_settings_for
 
 def settings_url(study: Study) -> str:
     """Return the URL of the study's survey settings page."""
-    return f"/survey/{study.slug}/settings/"
+    return reverse("survey:settings", args=[study.slug])
 
 
 def prolific_chosen(settings: SurveySettings) -> bool:

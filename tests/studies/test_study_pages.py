@@ -125,7 +125,9 @@ def test_editing_the_texts_saves_them_and_records_the_change(rclient, researcher
 
 
 def test_saving_unchanged_texts_records_nothing(rclient, demo_study):
-    data = {k: getattr(demo_study, k) for k in ("title", "description", "consent_text", "guidelines")}
+    data = {
+        k: getattr(demo_study, k) for k in ("title", "description", "consent_text", "guidelines")
+    }
     response = rclient.post(reverse("study-edit", args=[demo_study.slug]), data, follow=True)
     assert "Nothing changed." in response.content.decode()
     assert not StudyChange.objects.exists()
