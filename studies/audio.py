@@ -11,6 +11,7 @@ from mutagen.oggopus import OggOpus
 from mutagen.oggvorbis import OggVorbis
 from mutagen.wave import WAVE
 
+from studies.mp4 import Mp4Error, fragmented_mp4_duration
 from studies.webm import EBML_MAGIC, WebmError, webm_duration
 
 # The formats an utterance's audio may have, by file name suffix, with the type the media view
@@ -89,6 +90,17 @@ def audio_duration(data: bytes, name: str = "audio") -> float:
                 f"{name}: the duration of this WEBM file cannot be read ({error}), so the survey "
                 "could not tell whether a participant listened to the end"
             ) from None
+    if kind == "MP4":
+        # Recorded in a browser, an MP4 is fragmented: its header states no real duration.
+        try:
+            seconds = fragmented_mp4_duration(data)
+        except Mp4Error as error:
+            raise AudioError(
+                f"{name}: the duration of this M4A file cannot be read ({error}), so the survey "
+                "could not tell whether a participant listened to the end"
+            ) from None
+        if seconds is not None and math.isfinite(seconds) and seconds > 0:
+            return seconds
     for reader in _READERS[suffix]:
         try:
             seconds = reader(io.BytesIO(data)).info.length

@@ -81,3 +81,37 @@ def login(page):
         return page
 
     return _login
+
+
+# Chromium's fake microphone (a beeping tone) granted without a prompt, for MediaRecorder.
+RECORDING_FLAGS = ["--use-fake-device-for-media-stream", "--use-fake-ui-for-media-stream"]
+
+
+@pytest.fixture(scope="session")
+def recording_browser():
+    """Start a headless Chromium whose microphone is the fake device."""
+    os.environ.setdefault("DJANGO_ALLOW_ASYNC_UNSAFE", "true")
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as playwright:
+        browser = playwright.chromium.launch(
+            executable_path=chromium_path(), args=[*CHROMIUM_FLAGS, *RECORDING_FLAGS]
+        )
+        yield browser
+        browser.close()
+
+
+@pytest.fixture
+def recording_page(request, recording_browser, live_server):
+    """Open a page that may record from the fake microphone, under the app's own CSP."""
+    strict = request.node.get_closest_marker("strict_csp") is not None
+    context = recording_browser.new_context(
+        base_url=live_server.url,
+        viewport={"width": 1280, "height": 900},
+        bypass_csp=not strict,
+        permissions=["microphone"],
+    )
+    context.set_default_timeout(10_000)
+    page = context.new_page()
+    yield page
+    context.close()

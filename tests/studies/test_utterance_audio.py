@@ -227,3 +227,37 @@ def test_survey_reads_durations_through_the_one_reader(utterance, no_ffmpeg, cli
     _upload(client, utterance, webm_audio(2.2), "take.webm")
     utterance.refresh_from_db()
     assert survey_duration(utterance.audio) == pytest.approx(2.2, abs=0.01)
+
+
+RECORDINGS = Path(__file__).parent / "recordings"
+
+
+@pytest.mark.parametrize(
+    ("name", "seconds"),
+    # What Chromium 156's MediaRecorder wrote for 1.5 s of its fake microphone: an MP4 of
+    # Opus fragments whose header states 0.007 s, and a WebM with no Duration element.
+    [("chromium-156.m4a", 1.461), ("chromium-156.webm", 1.5)],
+)
+def test_browser_recordings_have_their_real_duration(name, seconds):
+    data = (RECORDINGS / name).read_bytes()
+    assert audio_duration(data, name) == pytest.approx(seconds, abs=0.001)
+
+
+@needs_ffmpeg
+def test_fragmented_aac_is_timed_by_its_fragments(tmp_path):
+    target = tmp_path / "fragments.m4a"
+    subprocess.run(
+        ["ffmpeg", "-v", "error", "-f", "lavfi", "-i", "sine=duration=2.2", "-c:a", "aac",
+         "-movflags", "frag_keyframe+empty_moov+default_base_moof", "-f", "mp4", str(target)],
+        check=True,
+        timeout=60,
+    )  # fmt: skip
+    assert audio_duration(target.read_bytes(), "fragments.m4a") == pytest.approx(2.2, abs=0.05)
+
+
+def test_a_damaged_fragment_is_refused():
+    data = bytearray((RECORDINGS / "chromium-156.m4a").read_bytes())
+    at = data.index(b"tfdt")
+    data[at - 4 : at] = (2).to_bytes(4, "big")  # a box smaller than its own header
+    with pytest.raises(AudioError, match="the duration of this M4A file cannot be read"):
+        audio_duration(bytes(data), "take.m4a")
