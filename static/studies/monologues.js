@@ -51,12 +51,25 @@ function applyOrder(list, order) {
   renumber(list);
 }
 
-async function save(list, item, position, focusTarget) {
+function refocus(focusTarget) {
+  if (!focusTarget || !document.contains(focusTarget)) return;
+  if (!focusTarget.disabled) {
+    focusTarget.focus();
+    return;
+  }
+  // A move button that reached the end is disabled: the other one keeps the focus.
+  const other = [...focusTarget.closest("[data-move-buttons]").querySelectorAll("button")].find(
+    (button) => !button.disabled,
+  );
+  if (other) other.focus();
+}
+
+async function save(list, item, position, focusTarget, before) {
   const kind = kindOf(list);
-  const before = itemsOf(list).map((i) => Number(i.dataset.item));
   const answer = await postForm({ action: `${kind}-move`, [kind]: item.dataset.item, position });
   if (!answer.ok) {
-    applyOrder(list, before.length ? before : []);
+    applyOrder(list, before);
+    refocus(focusTarget);
     showError(answer.error || "The new order was not saved.");
     return;
   }
@@ -64,7 +77,7 @@ async function save(list, item, position, focusTarget) {
   applyOrder(list, answer.order);
   const now = answer.order.indexOf(Number(item.dataset.item)) + 1;
   say(`Moved to position ${now} of ${answer.order.length}.`);
-  if (focusTarget && document.contains(focusTarget)) focusTarget.focus();
+  refocus(focusTarget);
 }
 
 function moveBy(item, delta, focusTarget) {
@@ -73,11 +86,13 @@ function moveBy(item, delta, focusTarget) {
   const index = items.indexOf(item);
   const target = index + delta;
   if (target < 0 || target >= items.length) return;
+  const before = items.map((i) => Number(i.dataset.item));
   // Move at once so the page answers the key press; the server's order then confirms it.
   if (delta < 0) list.insertBefore(item, items[target]);
   else list.insertBefore(item, items[target].nextSibling);
   renumber(list);
-  save(list, item, target + 1, focusTarget);
+  refocus(focusTarget);
+  save(list, item, target + 1, focusTarget, before);
 }
 
 document.addEventListener("submit", (event) => {
@@ -97,11 +112,13 @@ document.addEventListener("keydown", (event) => {
 });
 
 let dragged = null;
+let dragStartOrder = [];
 
 document.addEventListener("dragstart", (event) => {
   const handle = event.target.closest?.("[data-drag-handle]");
   if (!handle) return;
   dragged = handle.closest("[data-item]");
+  dragStartOrder = itemsOf(dragged.parentElement).map((i) => Number(i.dataset.item));
   dragged.classList.add("dragging");
   event.dataTransfer.effectAllowed = "move";
   event.dataTransfer.setData("text/plain", dragged.dataset.item);
@@ -145,8 +162,10 @@ document.addEventListener("dragend", () => {
   item.classList.remove("dragging");
   const list = item.parentElement;
   const position = itemsOf(list).indexOf(item) + 1;
+  const now = itemsOf(list).map((i) => Number(i.dataset.item));
   renumber(list);
-  save(list, item, position, item.querySelector("[data-drag-handle]"));
+  if (now.join() === dragStartOrder.join()) return;
+  save(list, item, position, null, dragStartOrder);
 });
 
 setUpRecorders({ say, showError });

@@ -88,17 +88,13 @@ RECORDING_FLAGS = ["--use-fake-device-for-media-stream", "--use-fake-ui-for-medi
 
 
 @pytest.fixture(scope="session")
-def recording_browser():
-    """Start a headless Chromium whose microphone is the fake device."""
-    os.environ.setdefault("DJANGO_ALLOW_ASYNC_UNSAFE", "true")
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as playwright:
-        browser = playwright.chromium.launch(
-            executable_path=chromium_path(), args=[*CHROMIUM_FLAGS, *RECORDING_FLAGS]
-        )
-        yield browser
-        browser.close()
+def recording_browser(browser):
+    """Start a second headless Chromium, from the same Playwright, whose microphone is fake."""
+    recording = browser.browser_type.launch(
+        executable_path=chromium_path(), args=[*CHROMIUM_FLAGS, *RECORDING_FLAGS]
+    )
+    yield recording
+    recording.close()
 
 
 @pytest.fixture

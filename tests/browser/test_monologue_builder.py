@@ -15,7 +15,12 @@ pytestmark = pytest.mark.django_db(transaction=True)
 TRANSCRIPT = "# First\nOne.\nTwo.\nThree.\n\n# Second\nAlpha.\nBeta.\n"
 
 
+# The shared machine can be slow: the pages wait for the server's answers, not for a clock.
+expect.set_options(timeout=20_000)
+
+
 def sign_in(page):
+    page.set_default_timeout(30_000)
     ResearcherFactory(username="builder")
     page.goto("/accounts/login/")
     page.fill("#id_username", "builder")
@@ -88,7 +93,10 @@ def test_keyboard_moves_keep_the_focus_and_are_saved(page):
     sign_in(page)
     page.goto("/studies/built/monologues/")
     status = page.locator("[data-live-status]")
-    field = item(page, "[data-utterance='m1-3']").locator("[data-text]")
+    three = Utterance.objects.get(monologue__study=study, text="Three.").pk
+    one = Utterance.objects.get(monologue__study=study, text="One.").pk
+    # Rows are found by id: their data-utterance names follow their positions.
+    field = page.locator(f"#text-{three}")
     field.focus()
     page.keyboard.press("Alt+ArrowUp")
     expect(status).to_have_text("Moved to position 2 of 3.")
@@ -99,13 +107,18 @@ def test_keyboard_moves_keep_the_focus_and_are_saved(page):
     # At the top, Alt+Up does nothing and the up button is disabled.
     expect(item(page, "[data-utterance='m1-1']").get_by_label("Move utterance up")).to_be_disabled()
 
-    down = item(page, "[data-utterance='m1-1']").get_by_label("Move utterance down")
+    down = item(page, f"[data-item='{one}']").get_by_label("Move utterance down")
     down.click()
-    expect(status).to_have_text("Moved to position 2 of 3.")
-    expect(down).to_be_focused()
-    page.keyboard.press("Enter")
     expect(status).to_have_text("Moved to position 3 of 3.")
-    assert texts(study, "m1") == ["One.", "Two.", "Three."]
+    # At the bottom its down button is disabled, so its up button keeps the focus.
+    expect(down).to_be_disabled()
+    expect(item(page, f"[data-item='{one}']").get_by_label("Move utterance up")).to_be_focused()
+    up = item(page, f"[data-item='{three}']").get_by_label("Move utterance down")
+    up.focus()
+    page.keyboard.press("Enter")
+    expect(status).to_have_text("Moved to position 2 of 3.")
+    expect(up).to_be_focused()
+    assert texts(study, "m1") == ["Two.", "Three.", "One."]
 
 
 def test_a_refused_move_shows_why_and_restores_the_order(page, monkeypatch):
