@@ -17,6 +17,7 @@ pytestmark = [
 
 
 def test_listen_falls_back_to_the_rendition_when_the_ogg_fails(page, demo_study):
+    page.set_default_timeout(30_000)  # ffmpeg has just run on a shared machine
     for utterance in demo_study.monologues.get(slug="m1").utterances.filter(order__lte=2):
         with utterance.audio.open("rb") as stream:
             data = stream.read()
