@@ -27,10 +27,11 @@ def _member_problem(info: zipfile.ZipInfo) -> str | None:
         return f"{name!r}: an absolute path; every member must lie inside the bundle"
     if ".." in pure.parts:
         return f"{name!r}: the path climbs out of the bundle with '..'"
-    mode = info.external_attr >> 16
-    if stat.S_ISLNK(mode):
+    # Unix zips keep the file's type in the high bits; others (and Python's) leave it out.
+    kind = stat.S_IFMT(info.external_attr >> 16)
+    if kind == stat.S_IFLNK:
         return f"{name!r}: a symbolic link; put the file itself in the bundle"
-    if mode and not (stat.S_ISREG(mode) or stat.S_ISDIR(mode)):
+    if kind and kind not in (stat.S_IFREG, stat.S_IFDIR):
         return f"{name!r}: not a regular file"
     if info.flag_bits & 0x1:
         return f"{name!r}: encrypted; upload an unencrypted .zip"

@@ -126,6 +126,12 @@ RULES: dict[str, Rule] = {
     "study-launch": Rule(RESEARCHER_PAGE, method="post", ok=(302, 400)),
     "study-close": Rule(RESEARCHER_PAGE, method="post", ok=(302, 400)),
     "study-reopen": Rule(RESEARCHER_PAGE, method="post", ok=(302, 400)),
+    "study-new": Rule(RESEARCHER_PAGE),
+    "study-edit": Rule(RESEARCHER_PAGE),
+    "study-duplicate": Rule(RESEARCHER_PAGE),
+    "study-bundle-import": Rule(RESEARCHER_PAGE),
+    "study-bundle-export": Rule(RESEARCHER_PAGE),
+    "study-markdown-preview": Rule(RESEARCHER_PAGE, method="post"),
     "media": Rule(PUBLIC),
     "schema": Rule(PUBLIC),
     "api-docs": Rule(PUBLIC),
@@ -193,6 +199,7 @@ RULES: dict[str, Rule] = {
     "survey:events": Rule(PUBLIC, method="post", ok=(200, 400, 404, 409)),
     # survey: researcher pages
     "survey:dashboard": Rule(RESEARCHER_PAGE),
+    "survey:settings": Rule(RESEARCHER_PAGE),
     "survey:test-run": Rule(RESEARCHER_PAGE, ok=(302,)),  # starts a flagged participation
     "survey:export": Rule(RESEARCHER_PAGE),
     # The token admin, explicitly: its list (without keys) for staff, no page of one token.

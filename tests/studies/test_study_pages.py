@@ -125,7 +125,9 @@ def test_editing_the_texts_saves_them_and_records_the_change(rclient, researcher
 
 
 def test_saving_unchanged_texts_records_nothing(rclient, demo_study):
-    data = {k: getattr(demo_study, k) for k in ("title", "description", "consent_text", "guidelines")}
+    data = {
+        k: getattr(demo_study, k) for k in ("title", "description", "consent_text", "guidelines")
+    }
     response = rclient.post(reverse("study-edit", args=[demo_study.slug]), data, follow=True)
     assert "Nothing changed." in response.content.decode()
     assert not StudyChange.objects.exists()
@@ -331,7 +333,7 @@ def symlink(name: str, target: str) -> tuple[zipfile.ZipInfo, bytes]:
         (b"not a zip at all", "The upload is not a readable .zip file"),
         (members([("../evil.txt", b"x")]), "'../evil.txt': the path climbs out of the bundle"),
         (members([("/etc/evil", b"x")]), "'/etc/evil': an absolute path"),
-        (members([(symlink("study.json", "/etc/passwd"), b"")]), "'study.json': a symbolic link"),
+        (members([symlink("study.json", "/etc/passwd")]), "'study.json': a symbolic link"),
         (members([("media/a.svg", b"<svg/>")]), "The .zip has no study.json at its top level"),
     ],
     ids=["not-zip", "dot-dot", "absolute", "symlink", "no-manifest"],
