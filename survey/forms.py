@@ -254,7 +254,6 @@ class SurveySettingsForm(forms.ModelForm):
             label=self.Meta.labels["prolific_completion_url"],
             help_text=self.Meta.help_texts["prolific_completion_url"],
         )
-        self.fields["memorise_seconds"].max_value = 600
         self.fields["memorise_seconds"].widget.attrs["max"] = 600
 
     def clean_prolific_completion_url(self) -> str:
