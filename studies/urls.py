@@ -3,7 +3,15 @@
 from django.contrib.auth import views as auth_views
 from django.urls import path
 
-from studies import hub_views, study_views, token_views, views
+from studies import (
+    editor_api,
+    editor_views,
+    hub_views,
+    monologue_views,
+    study_views,
+    token_views,
+    views,
+)
 
 urlpatterns = [
     path("", views.home, name="home"),
@@ -35,6 +43,19 @@ urlpatterns = [
         "studies/<slug:slug>/bundle.zip",
         study_views.study_bundle_export,
         name="study-bundle-export",
+    ),
+    path("studies/<slug:slug>/scene/", editor_views.study_scene, name="study-scene"),
+    path("studies/<slug:slug>/objects/", editor_views.study_objects, name="study-objects"),
+    path(
+        "studies/<slug:slug>/objects/<int:pk>/polygon/",
+        editor_api.ObjectPolygonApi.as_view(),
+        name="study-object-polygon",
+    ),
+    path("studies/<slug:slug>/monologues/", monologue_views.monologues, name="study-monologues"),
+    path(
+        "studies/<slug:slug>/distractors/",
+        monologue_views.distractors,
+        name="study-distractors",
     ),
     # The study's page comes after /studies/new/ and /studies/import/, which look like slugs.
     path("studies/<slug:slug>/", hub_views.study_page, name="study-page"),
