@@ -333,7 +333,7 @@ def symlink(name: str, target: str) -> tuple[zipfile.ZipInfo, bytes]:
         (b"not a zip at all", "The upload is not a readable .zip file"),
         (members([("../evil.txt", b"x")]), "'../evil.txt': the path climbs out of the bundle"),
         (members([("/etc/evil", b"x")]), "'/etc/evil': an absolute path"),
-        (members([(symlink("study.json", "/etc/passwd"), b"")]), "'study.json': a symbolic link"),
+        (members([symlink("study.json", "/etc/passwd")]), "'study.json': a symbolic link"),
         (members([("media/a.svg", b"<svg/>")]), "The .zip has no study.json at its top level"),
     ],
     ids=["not-zip", "dot-dot", "absolute", "symlink", "no-manifest"],
