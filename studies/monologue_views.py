@@ -3,6 +3,8 @@
 from collections.abc import Callable
 from pathlib import PurePosixPath
 
+from csp.constants import SELF
+from csp.decorators import csp_update
 from django.contrib import messages
 from django.http import HttpRequest, HttpResponse, JsonResponse
 from django.shortcuts import get_object_or_404, redirect, render
@@ -213,6 +215,8 @@ def _media_type(name: str) -> str:
 
 @researcher_required
 @require_http_methods(["GET", "POST"])
+# blob: lets the page play back a recording made in the browser before it is kept.
+@csp_update({"media-src": [SELF, "blob:"]})
 def monologues(request: HttpRequest, slug: str) -> HttpResponse:
     """Paste a transcript, edit, reorder and delete monologues and utterances, set their audio."""
     study = get_object_or_404(Study, slug=slug)

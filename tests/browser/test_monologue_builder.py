@@ -1,6 +1,7 @@
 """The monologues page in Chromium: transcript, reorder by drag and keyboard, upload, record."""
 
 import re
+import time
 
 import pytest
 from playwright.sync_api import expect
@@ -178,6 +179,12 @@ def test_record_play_back_record_again_and_keep(recording_page):
     take = recorder.locator("[data-take]")
     expect(take).to_be_visible()
     expect(take).to_have_attribute("src", re.compile(r"^blob:"))
+    # The page's policy lets the take load from its blob: URL (the player can play it back).
+    deadline = time.monotonic() + 20
+    while take.evaluate("el => el.readyState") < 1 and time.monotonic() < deadline:
+        page.wait_for_timeout(100)
+    assert take.evaluate("el => el.readyState") >= 1
+    assert take.evaluate("el => el.error") is None
     # Record again replaces the take; only the kept one is sent.
     recorder.get_by_role("button", name="Record again").click()
     page.wait_for_timeout(1500)

@@ -291,3 +291,12 @@ def test_only_researchers_may_open_or_post(client, annotator, name):
     assert client.post(url, fields).status_code == 403
     assert Monologue.objects.filter(pk=monologue.pk).exists()
     assert Utterance.objects.filter(monologue=monologue).count() == 1
+
+
+def test_only_the_monologues_page_may_play_a_recording_from_a_blob(client, researcher):
+    study = StudyFactory()
+    client.force_login(researcher)
+    policy = client.get(_page(study))["Content-Security-Policy"]
+    assert "media-src 'self' blob:" in policy and "script-src 'self';" in policy
+    other = client.get(reverse("study-distractors", args=[study.slug]))
+    assert "blob:" not in other["Content-Security-Policy"]
