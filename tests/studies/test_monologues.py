@@ -300,3 +300,60 @@ def test_only_the_monologues_page_may_play_a_recording_from_a_blob(client, resea
     assert "media-src 'self' blob:" in policy and "script-src 'self';" in policy
     other = client.get(reverse("study-distractors", args=[study.slug]))
     assert "blob:" not in other["Content-Security-Policy"]
+
+
+# --- With the real guards (annotator's mentions, survey's participants) ---------------------
+
+
+def _post_json(client, study, **fields):
+    return client.post(_page(study), fields, HTTP_ACCEPT="application/json")
+
+
+def test_the_text_of_an_utterance_with_mentions_cannot_change(client, researcher):
+    from tests.annotator.factories import MentionFactory
+
+    study, (monologue,) = _study_with(2)
+    utterance = monologue.utterances.get(order=1)
+    MentionFactory(utterance=utterance)
+    client.force_login(researcher)
+    answer = _post_json(
+        client, study, action="utterance-edit", utterance=utterance.pk, text="Other words."
+    )
+    assert answer.status_code == 409
+    (problem,) = answer.json()["problems"]
+    assert problem.startswith(f"The text of utterance 1 of {monologue.title} cannot change")
+    assert protection.DUPLICATE_HINT in problem
+    utterance.refresh_from_db()
+    assert utterance.text == "m1 u1"
+    # Its neighbour without mentions may still be edited.
+    other = monologue.utterances.get(order=2)
+    assert _post_json(
+        client, study, action="utterance-edit", utterance=other.pk, text="Fixed."
+    ).json()["ok"]
+
+
+def test_a_monologue_participants_were_assigned_keeps_its_length_and_order(client, researcher):
+    from survey.models import Participant, State
+    from survey.services import cells_sync
+
+    study, (monologue,) = _study_with(3)
+    cell = next(c for c in cells_sync(study=study) if c.monologue_id == monologue.pk)
+    Participant.objects.create(
+        study=study, token="p1", platform="direct", cell=cell, state=State.LISTEN
+    )
+    client.force_login(researcher)
+    first = monologue.utterances.get(order=1)
+    refusals = [
+        _post_json(client, study, action="utterance-add", monologue=monologue.pk, text="More."),
+        _post_json(client, study, action="utterance-delete", utterance=first.pk),
+        _post_json(client, study, action="utterance-move", utterance=first.pk, position=3),
+        _post_json(client, study, action="monologue-delete", monologue=monologue.pk),
+    ]
+    for answer in refusals:
+        assert answer.status_code == 409
+        assert "1 participant was assigned a prefix of it" in answer.json()["error"]
+    assert _texts(monologue) == ["m1 u1", "m1 u2", "m1 u3"]
+    # Renaming is harmless.
+    assert _post_json(
+        client, study, action="monologue-edit", monologue=monologue.pk, title="Renamed"
+    ).json()["ok"]
