@@ -126,11 +126,22 @@ RULES: dict[str, Rule] = {
     "study-launch": Rule(RESEARCHER_PAGE, method="post", ok=(302, 400)),
     "study-close": Rule(RESEARCHER_PAGE, method="post", ok=(302, 400)),
     "study-reopen": Rule(RESEARCHER_PAGE, method="post", ok=(302, 400)),
+    "study-new": Rule(RESEARCHER_PAGE),
+    "study-edit": Rule(RESEARCHER_PAGE),
+    "study-duplicate": Rule(RESEARCHER_PAGE),
+    "study-bundle-import": Rule(RESEARCHER_PAGE),
+    "study-bundle-export": Rule(RESEARCHER_PAGE),
+    "study-markdown-preview": Rule(RESEARCHER_PAGE, method="post"),
     "media": Rule(PUBLIC),
     "study-monologues": Rule(RESEARCHER_PAGE),
     "study-distractors": Rule(RESEARCHER_PAGE),
     "schema": Rule(PUBLIC),
     "api-docs": Rule(PUBLIC),
+    "study-scene": Rule(RESEARCHER_PAGE),
+    "study-objects": Rule(RESEARCHER_PAGE),
+    "study-object-polygon": Rule(
+        RESEARCHER_API, method="post", ok=API_ANSWERS, data=empty_json, params={"pk": "object"}
+    ),
     # modeling
     "modeling:observe": Rule(
         ENGINE_API, method="post", data=lambda samples: {"run": samples["run"], "utterance": {}}
@@ -195,6 +206,7 @@ RULES: dict[str, Rule] = {
     "survey:events": Rule(PUBLIC, method="post", ok=(200, 400, 404, 409)),
     # survey: researcher pages
     "survey:dashboard": Rule(RESEARCHER_PAGE),
+    "survey:settings": Rule(RESEARCHER_PAGE),
     "survey:test-run": Rule(RESEARCHER_PAGE, ok=(302,)),  # starts a flagged participation
     "survey:export": Rule(RESEARCHER_PAGE),
     # The token admin, explicitly: its list (without keys) for staff, no page of one token.
@@ -295,6 +307,7 @@ def matrix_world(seeded_demo):
         "robot_id": target.pk,
         "robot_with_key": robot.pk,  # whose token nothing in the matrix changes
         "path": study.scene.image.name,
+        "object": study.scene_objects.first().pk,
     }
     users = {
         NO_ROLE: UserFactory(),
