@@ -118,6 +118,8 @@ def study_duplicate(*, study: Study, slug: str, title: str) -> Study:
                 )
                 if utterance.audio:
                     _copy_file(utterance.audio, new_utterance.audio, saved)
+                if utterance.audio_universal:
+                    _copy_file(utterance.audio_universal, new_utterance.audio_universal, saved)
                 new_utterance.save()
         for distractor in study.distractors.order_by("order"):
             new_distractor = DistractorScene(
