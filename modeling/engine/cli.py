@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import hashlib
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
-from .evaluation import DEFAULT_EPSILON, evaluate
+from .evaluation import DEFAULT_EPSILON, TrainingSet, evaluate
 from .fsm import FSM_VARIANTS
 from .inputs import InputError
 from .io import read_linguistic, read_responses, write_engine_csvs, write_outputs
@@ -20,7 +22,7 @@ MAX_PROBLEMS_SHOWN = 200
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="python -m modeling.engine",
-        description="Train and evaluate the Cognitive Status Filter (DESIGN.md protocol v1).",
+        description="Train and evaluate the Cognitive Status Filter (DESIGN.md protocol v2).",
     )
     commands = parser.add_subparsers(dest="command", required=True)
 
@@ -34,6 +36,23 @@ def _parser() -> argparse.ArgumentParser:
     ev.add_argument("--q1-only", choices=Q1_ONLY_OPTIONS, default="in_focus")
     ev.add_argument("--bootstrap", type=int, default=1000, help="bootstrap resamples (0: none)")
     ev.add_argument("--epsilon", type=float, default=DEFAULT_EPSILON, help="log-loss smoothing")
+    ev.add_argument(
+        "--ml-alpha", type=float, default=0.0, help="smoothing beta of csf_ml (0: max. likelihood)"
+    )
+    ev.add_argument(
+        "--train-linguistic",
+        action="append",
+        default=[],
+        metavar="CSV",
+        help="linguistic.csv of a study to train on (repeat with --train-responses, in pairs)",
+    )
+    ev.add_argument(
+        "--train-responses",
+        action="append",
+        default=[],
+        metavar="CSV",
+        help="responses.csv of the same training study",
+    )
 
     sim = commands.add_parser("simulate", help="write a simulated linguistic.csv + responses.csv")
     sim.add_argument("--out", required=True, help="output folder")
@@ -63,19 +82,67 @@ def _report_problems(problems: Sequence[str]) -> int:
     return EXIT_BAD_INPUT
 
 
-def _evaluate(args: argparse.Namespace) -> int:
-    problems: list[str] = []
-    linguistic = responses = None
-    for reader, path in ((read_linguistic, args.linguistic), (read_responses, args.responses)):
+def file_sha256(path: str | Path) -> str:
+    """Return the SHA-256 of a file's bytes as hex."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def training_fingerprint(linguistic_sha256: str, responses_sha256: str) -> str:
+    """Return a training set's fingerprint: SHA-256 of its two files' SHA-256s, in that order."""
+    return hashlib.sha256(f"{linguistic_sha256}\n{responses_sha256}\n".encode()).hexdigest()
+
+
+def _read_pair(linguistic_path: str, responses_path: str, problems: list[str]):
+    """Return the two frames (or None each) read from a pair of files, adding their problems."""
+    frames = []
+    for reader, path in ((read_linguistic, linguistic_path), (read_responses, responses_path)):
         try:
             frame = reader(path)
         except InputError as error:
             problems += error.problems
+            frames.append(None)
             continue
-        if reader is read_linguistic:
-            linguistic = frame
-        else:
-            responses = frame
+        frame.attrs["source"] = str(path)
+        frames.append(frame)
+    return frames
+
+
+def _training_sets(args: argparse.Namespace, problems: list[str]) -> list[TrainingSet]:
+    """Return the training sets named on the command line, adding their problems."""
+    pairs = list(zip(args.train_linguistic, args.train_responses, strict=False))
+    if len(args.train_linguistic) != len(args.train_responses):
+        problems.append(
+            "error: --train-linguistic and --train-responses must be given in pairs "
+            f"({len(args.train_linguistic)} and {len(args.train_responses)} given)"
+        )
+        return []
+    sets = []
+    for linguistic_path, responses_path in pairs:
+        linguistic, responses = _read_pair(linguistic_path, responses_path, problems)
+        if linguistic is None or responses is None:
+            continue
+        l_sha, r_sha = file_sha256(linguistic_path), file_sha256(responses_path)
+        sets.append(
+            TrainingSet(
+                linguistic=linguistic,
+                responses=responses,
+                name=f"{linguistic_path} + {responses_path}",
+                fingerprint=training_fingerprint(l_sha, r_sha),
+                linguistic_sha256=l_sha,
+                responses_sha256=r_sha,
+            )
+        )
+    return sets
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    problems: list[str] = []
+    linguistic, responses = _read_pair(args.linguistic, args.responses, problems)
+    train = _training_sets(args, problems)
     if problems:
         return _report_problems(problems)
     try:
@@ -88,6 +155,8 @@ def _evaluate(args: argparse.Namespace) -> int:
             q1_only=args.q1_only,
             bootstrap=args.bootstrap,
             epsilon=args.epsilon,
+            ml_alpha=args.ml_alpha,
+            train=train,
             linguistic_source=args.linguistic,
             responses_source=args.responses,
         )

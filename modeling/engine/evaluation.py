@@ -13,7 +13,7 @@ from .comparison import compare_all
 from .counts import leave_one_out_counts, sequence_counts
 from .filter import INFORMED_PRIOR, UNIFORM_PRIOR, filter_beliefs, table_from_counts
 from .fsm import FSM_PRIOR, fsm_table
-from .inputs import parse_inputs
+from .inputs import InputError, parse_inputs
 from .metrics import (
     accuracies,
     accuracy,
@@ -311,23 +311,33 @@ def evaluate(
         raise ValueError("epsilon must be in [0, 1)")
     if not ml_alpha >= 0:
         raise ValueError("ml_alpha must be >= 0")
-    table, parsed = parse_inputs(
-        linguistic,
-        responses,
-        linguistic_source=linguistic_source,
-        responses_source=responses_source,
-    )
-    study = study_arrays(table, parsed, q1_only=q1_only)
+    problems: list[str] = []
     train_arrays = []
     for training in train:
         sources = training_sources(training)
-        train_table, train_parsed = parse_inputs(
-            training.linguistic,
-            training.responses,
-            linguistic_source=sources[0],
-            responses_source=sources[1],
-        )
+        try:
+            train_table, train_parsed = parse_inputs(
+                training.linguistic,
+                training.responses,
+                linguistic_source=sources[0],
+                responses_source=sources[1],
+            )
+        except InputError as error:
+            problems += error.problems
+            continue
         train_arrays.append(study_arrays(train_table, train_parsed, q1_only=q1_only))
+    try:
+        table, parsed = parse_inputs(
+            linguistic,
+            responses,
+            linguistic_source=linguistic_source,
+            responses_source=responses_source,
+        )
+    except InputError as error:
+        problems = error.problems + problems
+    if problems:
+        raise InputError(problems)
+    study = study_arrays(table, parsed, q1_only=q1_only)
     return evaluate_study(
         study,
         seed=seed,

@@ -61,13 +61,14 @@ def test_evaluate_writes_the_outputs_and_prints_accuracy(tmp_path, good):
     evaluation = json.loads((tmp_path / "out" / "evaluation.json").read_text())
     assert evaluation["schema"] == "givenness.evaluation/1"
     assert evaluation["options"] == {
-        "protocol": 1,
+        "protocol": 2,
         "seed": 3,
         "alpha": 0.5,
         "fsm": "D",
         "q1_only": "exclude",
         "bootstrap": 50,
         "epsilon": 0.01,
+        "ml_alpha": 0.0,
     }
     for key in (
         "models",

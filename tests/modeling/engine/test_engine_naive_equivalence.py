@@ -5,6 +5,7 @@ import pandas as pd
 import pytest
 
 from modeling.engine import evaluate
+from modeling.engine.comparison import holm
 from modeling.engine.reference import evaluate_naive
 
 SOFT = [(1, 0, 0), (0, 1, 0), (0, 0, 1), (0.5, 0.5, 0), (1 / 3, 1 / 3, 1 / 3), (0, 0.5, 0.5)]
@@ -46,29 +47,41 @@ def random_study(seed: int) -> tuple[pd.DataFrame, pd.DataFrame]:
 
 
 def assert_same(fast: dict, naive: dict) -> None:
+    """Check every field of protocol 1; fast may add protocol 2's models after naive's.
+
+    p_exact_holm is the one value protocol 2 changes: it adjusts over all pairs, the new
+    models' included, so it is checked against Holm over fast's own pairs.
+    """
     np.testing.assert_allclose(fast["counts"], naive["counts"], rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(fast["table"], naive["table"], rtol=1e-12, atol=1e-12)
-    assert fast["models"] == naive["models"]
+    assert fast["models"][: len(naive["models"])] == naive["models"]
     assert (fast["n_participants"], fast["n_excluded"]) == (
         naive["n_participants"],
         naive["n_excluded"],
     )
     assert len(fast["predictions"]) == len(naive["predictions"])
     for f, n in zip(fast["predictions"], naive["predictions"], strict=True):
-        for key in ("monologue", "object", "utterance", "truth", "n_responses", "predicted"):
+        for key in ("monologue", "object", "utterance", "truth", "n_responses"):
             assert f[key] == n[key], (key, f, n)
+        for model, status in n["predicted"].items():
+            assert f["predicted"][model] == status, (model, f, n)
         for model, belief in n["beliefs"].items():
             assert f["beliefs"][model] == pytest.approx(belief, abs=1e-12)
-    for model in fast["models"]:
+    for model in naive["models"]:
         f, n = fast["accuracy"][model], naive["accuracy"][model]
         assert (f["correct"], f["n"]) == (n["correct"], n["n"])
         assert f["ci95"] == pytest.approx(n["ci95"], abs=1e-9)
-    assert len(fast["comparisons"]) == len(naive["comparisons"])
-    for f, n in zip(fast["comparisons"], naive["comparisons"], strict=True):
-        for key in ("a", "b", "n_ss", "n_sf", "n_fs", "n_ff"):
+    fast_pairs = {(c["a"], c["b"]): c for c in fast["comparisons"]}
+    for n in naive["comparisons"]:
+        f = fast_pairs[(n["a"], n["b"])]
+        for key in ("n_ss", "n_sf", "n_fs", "n_ff"):
             assert f[key] == n[key]
-        for key in ("chi2", "p", "p_exact", "p_exact_holm"):
+        for key in ("chi2", "p", "p_exact"):
             assert f[key] == pytest.approx(n[key], rel=1e-9, abs=1e-15)
+        if len(fast["comparisons"]) == len(naive["comparisons"]):
+            assert f["p_exact_holm"] == pytest.approx(n["p_exact_holm"], rel=1e-9, abs=1e-15)
+    expected = holm([c["p_exact"] for c in fast["comparisons"]])
+    assert [c["p_exact_holm"] for c in fast["comparisons"]] == pytest.approx(expected.tolist())
 
 
 @pytest.mark.parametrize("seed", range(30))
