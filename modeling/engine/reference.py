@@ -222,3 +222,163 @@ def evaluate_naive(
         "n_participants": n_participants,
         "n_excluded": n_excluded,
     }
+
+
+# ---------------------------------------------------------------------------------------------
+# csf_ml (protocol 2, steps 13-18), naively: Python loops over sequences and utterances, a
+# softmax over all three logits per row, and every fold refitted from uniform (cold start).
+
+
+def _softmax(logits: list[float]) -> list[float]:
+    top = max(logits)
+    e = [math.exp(x - top) for x in logits]
+    total = sum(e)
+    return [x / total for x in e]
+
+
+def ml_log_likelihood_naive(table, prior, sequences) -> float:
+    """Return the data term of step 16; sequences are lists of (p_l, counts) per utterance."""
+    total = 0.0
+    for steps in sequences:
+        belief = list(prior)
+        for p_l, counts in steps:
+            belief = [
+                sum(
+                    belief[a] * p_l[ling] * table[a][ling][s] for a in range(3) for ling in range(3)
+                )
+                for s in range(3)
+            ]
+            for s in range(3):
+                if counts[s] > 0:
+                    total += counts[s] * (math.log(belief[s]) if belief[s] > 0 else -math.inf)
+    return total
+
+
+def fit_ml_naive(sequences, *, ml_alpha: float = 0.0, tol: float = 1e-10, gtol: float = 1e-8):
+    """Return (table, prior, objective) maximising step 16 from uniform, by L-BFGS-B.
+
+    sequences: list of sequences, each a list of (p_l, counts) for utterances 1..t_last, where
+    t_last is the sequence's last utterance with a participant.
+    """
+    from scipy.optimize import minimize
+
+    present = [any(p_l[ling] > 0 for steps in sequences for p_l, _ in steps) for ling in range(3)]
+    rows = [(a, ling) for a in range(3) for ling in range(3) if present[ling]]
+
+    def unpack(x):
+        table = [[[1 / 3] * 3 for _ in range(3)] for _ in range(3)]
+        for k, (a, ling) in enumerate(rows):
+            table[a][ling] = _softmax(list(x[3 * k : 3 * k + 3]))
+        return table, _softmax(list(x[3 * len(rows) :]))
+
+    def negative(x):
+        table, prior = unpack(x)
+        value = 0.0
+        g_table = [[[0.0] * 3 for _ in range(3)] for _ in range(3)]
+        g_prior = [0.0] * 3
+        for steps in sequences:
+            beliefs = [list(prior)]
+            for p_l, _counts in steps:
+                b = beliefs[-1]
+                beliefs.append(
+                    [
+                        sum(
+                            b[a] * p_l[ling] * table[a][ling][s]
+                            for a in range(3)
+                            for ling in range(3)
+                        )
+                        for s in range(3)
+                    ]
+                )
+            adjoint = [0.0] * 3
+            for t in range(len(steps), 0, -1):
+                p_l, counts = steps[t - 1]
+                b = beliefs[t]
+                for s in range(3):
+                    if counts[s] > 0:
+                        value += counts[s] * math.log(max(b[s], 1e-300))
+                        adjoint[s] += counts[s] / max(b[s], 1e-300)
+                before = beliefs[t - 1]
+                for a in range(3):
+                    for ling in range(3):
+                        for s in range(3):
+                            g_table[a][ling][s] += before[a] * p_l[ling] * adjoint[s]
+                adjoint = [
+                    sum(
+                        p_l[ling] * table[a][ling][s] * adjoint[s]
+                        for ling in range(3)
+                        for s in range(3)
+                    )
+                    for a in range(3)
+                ]
+            for a in range(3):
+                g_prior[a] += adjoint[a]
+        grad = []
+        for a, ling in rows:
+            p, g = table[a][ling], g_table[a][ling]
+            inner = sum(pk * gk for pk, gk in zip(p, g, strict=True))
+            value += ml_alpha * sum(math.log(max(pk, 1e-300)) for pk in p)
+            grad += [
+                pk * (gk - inner) + ml_alpha * (1 - 3 * pk) for pk, gk in zip(p, g, strict=True)
+            ]
+        inner = sum(pk * gk for pk, gk in zip(prior, g_prior, strict=True))
+        value += ml_alpha * sum(math.log(max(pk, 1e-300)) for pk in prior)
+        grad += [
+            pk * (gk - inner) + ml_alpha * (1 - 3 * pk)
+            for pk, gk in zip(prior, g_prior, strict=True)
+        ]
+        return -value, -np.asarray(grad)
+
+    result = minimize(
+        negative,
+        np.zeros(3 * len(rows) + 3),
+        jac=True,
+        method="L-BFGS-B",
+        options={"ftol": tol, "gtol": gtol, "maxiter": 20_000, "maxfun": 40_000},
+    )
+    table, prior = unpack(result.x)
+    return table, prior, -float(result.fun)
+
+
+def ml_folds_naive(linguistic: pd.DataFrame, responses: pd.DataFrame, *, ml_alpha: float = 0.0):
+    """Return {(monologue, object): (table, prior, objective)} fitted cold for every fold.
+
+    Also returns the full-data fit under the key None.
+    """
+    p_l: dict[tuple[str, int, str], list[float]] = {}
+    length: dict[str, int] = {}
+    for row in linguistic.itertuples(index=False):
+        m, t, o = _text(row.monologue), int(float(row.utterance)), _text(row.object)
+        p_l[(m, t, o)] = [float(row.N), float(row.M), float(row.T)]
+        length[m] = max(length.get(m, 0), t)
+    monologues = sorted(length)
+    objects = sorted({o for (_, _, o) in p_l})
+    votes: dict[tuple[str, int, str], list[int]] = {}
+    for row in responses.itertuples(index=False):
+        if not _passed(row.attention_passed):
+            continue
+        m, t = _text(row.monologue), int(float(row.prefix))
+        q1, q2 = _text(row.q1), _chosen(row.q2)
+        for o in objects:
+            code = _code(q1, q2, o, "in_focus")
+            counts = votes.setdefault((m, t, o), [0, 0, 0])
+            counts[STATUSES.index(code)] += 1
+
+    def sequence(m, o):
+        observed = [t for t in range(1, length[m] + 1) if sum(votes.get((m, t, o), [0])) > 0]
+        if not observed:
+            return None
+        return [
+            (p_l[(m, t, o)], votes.get((m, t, o), [0, 0, 0])) for t in range(1, observed[-1] + 1)
+        ]
+
+    fits = {}
+    everything = {(m, o): sequence(m, o) for m in monologues for o in objects}
+    for key in [None] + [(m, o) for m in monologues for o in objects]:
+        data = [
+            s
+            for (m, o), s in everything.items()
+            if s is not None and (key is None or (m != key[0] and o != key[1]))
+        ]
+        fits[key] = fit_ml_naive(data, ml_alpha=ml_alpha)
+    return fits
