@@ -4,10 +4,13 @@ The filter is linear, ``b_t = b_{t-1} M_t`` with ``M_t = Σ_l p_L[t][l] · table
 log-likelihood of the crowd's answers and its exact gradient come from one forward and one
 backward pass over all (monologue, object) sequences at once (a loop over utterances only).
 
-Parametrisation: each included row ``table[s'][l]`` and the prior are a softmax of the logits
-``(θ_I, θ_A, 0)``; pinning the last logit removes the softmax's flat direction, which keeps the
-Hessian of the leave-one-out folds regular. Rows whose linguistic status never occurs in a step
-that enters the likelihood have no data and stay uniform: they are not parameters at all.
+Parametrisation: each included row ``table[s'][l]`` and the prior are a softmax of three
+logits ``(θ_I, θ_A, θ_F)``, all 0 at the uniform start. The softmax is symmetric in its three
+logits, so an independent implementation with the same parametrisation follows the same path
+from the same start, which matters where the likelihood has several optima (small studies).
+Its flat direction (adding a constant to a row's logits) is projected out of every fold step.
+Rows whose linguistic status never occurs in a step that enters the likelihood have no data and
+stay uniform: they are not parameters at all.
 
 Stopping rule (step 17): the full-data fit is scipy's L-BFGS-B with ``ftol = tol`` (its test is
 exactly the relative change of the objective between iterates, ``(f_k - f_k+1) / max(|f_k|,
@@ -52,6 +55,7 @@ _MAX_STEP = 5.0
 # Folds evaluated together: bounded so that one pass holds about this many floats per array.
 _BATCH_FLOATS = 4_000_000
 _HESSIAN_STEP = 1e-5
+_EYE4 = np.eye(3)[None, :, :, None]
 
 
 # --------------------------------------------------------------------------------------------
@@ -72,6 +76,18 @@ class _Sequences:
     @property
     def n_sequences(self) -> int:
         return self.counts.shape[0]
+
+    def layout(self) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """Return p_l and counts as (T, 3, S) and the padding (T, S), or None without any."""
+        cached = self.__dict__.get("_layout")
+        if cached is None:
+            p_steps = np.ascontiguousarray(self.p_l.transpose(1, 2, 0))
+            counts = np.ascontiguousarray(self.counts.transpose(1, 2, 0))
+            padding = 1.0 - p_steps.sum(axis=1)
+            padding = padding if np.any(padding > 0.5) else None
+            cached = (p_steps, counts, padding)
+            object.__setattr__(self, "_layout", cached)
+        return cached
 
 
 def _sequences(histograms: Any, p_l: Any, lengths: Any = None) -> _Sequences:
@@ -118,21 +134,20 @@ def _active_rows(p_l: np.ndarray, weights: np.ndarray | None = None) -> np.ndarr
 
 
 # --------------------------------------------------------------------------------------------
-# Parameters: logits (θ_I, θ_A) per active row, then two for the prior.
+# Parameters: logits (θ_I, θ_A, θ_F) per active row, then three for the prior.
 
 
-def _softmax2(logits: np.ndarray) -> np.ndarray:
-    """Return softmax over (θ_I, θ_A, 0) for logits of shape (..., 2)."""
-    full = np.concatenate([logits, np.zeros((*logits.shape[:-1], 1))], axis=-1)
-    full -= full.max(axis=-1, keepdims=True)
+def _softmax(logits: np.ndarray) -> np.ndarray:
+    """Return the softmax over the last axis (3 logits)."""
+    full = logits - logits.max(axis=-1, keepdims=True)
     e = np.exp(full)
     return e / e.sum(axis=-1, keepdims=True)
 
 
-def _logits2(probabilities: np.ndarray) -> np.ndarray:
-    """Return the logits (θ_I, θ_A) of distributions (..., 3); zeros are clipped to 1e-12."""
-    p = np.maximum(np.asarray(probabilities, dtype=float), 1e-12)
-    return np.log(p[..., :2]) - np.log(p[..., 2:3])
+def _logits(probabilities: np.ndarray) -> np.ndarray:
+    """Return centred logits of distributions (..., 3); zeros are clipped to 1e-12."""
+    log_p = np.log(np.maximum(np.asarray(probabilities, dtype=float), 1e-12))
+    return log_p - log_p.mean(axis=-1, keepdims=True)
 
 
 def _unpack(theta: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -140,21 +155,21 @@ def _unpack(theta: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray
     n_batch = theta.shape[0]
     n_active = int(rows.sum())
     tables = np.full((n_batch, _N_ROWS, 3), 1 / 3)
-    tables[:, rows] = _softmax2(theta[:, : 2 * n_active].reshape(n_batch, n_active, 2))
-    return tables, _softmax2(theta[:, 2 * n_active :])
+    tables[:, rows] = _softmax(theta[:, : 3 * n_active].reshape(n_batch, n_active, 3))
+    return tables, _softmax(theta[:, 3 * n_active :])
 
 
 def _pack(table: np.ndarray, prior: np.ndarray, rows: np.ndarray) -> np.ndarray:
     """Return the logits (P,) of a table (3, 3, 3) and a prior (3,)."""
     return np.concatenate(
-        [_logits2(np.asarray(table).reshape(_N_ROWS, 3)[rows]).ravel(), _logits2(prior)]
+        [_logits(np.asarray(table).reshape(_N_ROWS, 3)[rows]).ravel(), _logits(prior)]
     )
 
 
 def _to_logits(grad: np.ndarray, probabilities: np.ndarray) -> np.ndarray:
-    """Chain a gradient over probabilities (..., 3) through the softmax to (θ_I, θ_A)."""
+    """Chain a gradient over probabilities (..., 3) through the softmax to its logits."""
     inner = (grad * probabilities).sum(axis=-1, keepdims=True)
-    return (probabilities * (grad - inner))[..., :2]
+    return probabilities * (grad - inner)
 
 
 # --------------------------------------------------------------------------------------------
@@ -187,50 +202,54 @@ def _forward_backward(
     Returns
     -------
     (ll (F,), grad_table (F, 9, 3), grad_prior (F, 3))
+
+    Arrays are laid out (F, status, S) so that every operation runs over long contiguous rows
+    of sequences: ``M_t`` for all sequences is one matrix product of the table with p_L.
     """
-    counts, p_l = data.counts, data.p_l
-    n_seq, n_steps, _ = p_l.shape
+    p_steps, n_steps_counts, padding = data.layout()
+    n_steps, _, n_seq = p_steps.shape
     n_batch = tables.shape[0]
-    belief = np.broadcast_to(priors[:, None, :], (n_batch, n_seq, 3)).copy()
-    padding = 1.0 - p_l.sum(axis=-1)  # 1 on padded steps, which leave the belief unchanged
-    padded = bool(np.any(padding > 0.5))
-    inputs = []
-    ll = np.zeros(n_seq if per_sequence else n_batch)
-    scores = []
+    # by_l[f, (s', s), l] = table[f][s'][l][s]
+    by_l = tables.reshape(n_batch, 3, 3, 3).transpose(0, 1, 3, 2).reshape(n_batch * 9, 3)
+    belief = np.repeat(priors[:, :, None], n_seq, axis=2)
+    transitions, beliefs = [], [belief]
     for t in range(n_steps):
-        x = (belief[:, :, :, None] * p_l[None, :, t, None, :]).reshape(n_batch, n_seq, 9)
-        following = np.matmul(x, tables)
-        if padded:
-            following += padding[None, :, t, None] * belief
-        belief = following
-        n_t = counts[:, t]
-        log_b = np.log(np.maximum(belief, _TINY))
-        term = np.einsum("sk,fsk->fs", n_t, log_b)
-        if per_sequence:
-            ll += term[0]
-        else:
-            ll += term.sum(axis=1) if weights is None else np.einsum("fs,fs->f", weights, term)
-        if gradient:
-            inputs.append(x)
-            score = n_t[None] / np.maximum(belief, _TINY)
-            scores.append(score if weights is None else score * weights[:, :, None])
+        m_t = (by_l @ p_steps[t]).reshape(n_batch, 3, 3, n_seq)
+        if padding is not None:
+            m_t += padding[t] * _EYE4
+        belief = np.einsum("fis,fijs->fjs", belief, m_t)
+        transitions.append(m_t)
+        beliefs.append(belief)
+    stacked = np.stack(beliefs[1:], axis=1)  # (F, T, 3, S)
+    log_b = np.log(np.maximum(stacked, _TINY))
+    per_seq_ll = np.einsum("tks,ftks->fs", n_steps_counts, log_b)
+    if per_sequence:
+        ll = per_seq_ll[0]
+    elif weights is None:
+        ll = per_seq_ll.sum(axis=1)
+    else:
+        ll = np.einsum("fs,fs->f", weights, per_seq_ll)
     if not gradient:
         return ll, None, None
-    adjoint = np.zeros((n_batch, n_seq, 3))
-    grad_table = np.zeros((n_seq, 9, 3) if per_sequence else (n_batch, 9, 3))
-    transposed = tables.transpose(0, 2, 1)
+    scores = n_steps_counts[None] / np.maximum(stacked, _TINY)
+    if weights is not None:
+        scores *= weights[:, None, None, :]
+    adjoint = np.zeros((n_batch, 3, n_seq))
+    grad_table = np.zeros((n_seq, 3, 3, 3) if per_sequence else (n_batch, 3, 3, 3))
     for t in range(n_steps - 1, -1, -1):
-        adjoint += scores[t]
+        adjoint += scores[:, t]
+        outer = beliefs[t][:, :, None, :] * adjoint[:, None, :, :]  # (F, s', s, S)
         if per_sequence:
-            grad_table += inputs[t][0][:, :, None] * adjoint[0][:, None, :]
+            grad_table += np.einsum("ijs,sl->silj", outer[0], p_steps[t].T)
         else:
-            grad_table += np.matmul(inputs[t].transpose(0, 2, 1), adjoint)
-        back = np.matmul(adjoint, transposed).reshape(n_batch, n_seq, 3, 3)
-        previous = np.einsum("fsil,sl->fsi", back, p_l[:, t])
-        if padded:
-            previous += padding[None, :, t, None] * adjoint
-        adjoint = previous
-    grad_prior = adjoint[0] if per_sequence else adjoint.sum(axis=1)
+            grad_table += (
+                (outer.reshape(n_batch * 9, n_seq) @ p_steps[t].T)
+                .reshape(n_batch, 3, 3, 3)
+                .transpose(0, 1, 3, 2)
+            )
+        adjoint = np.einsum("fijs,fjs->fis", transitions[t], adjoint)
+    grad_table = grad_table.reshape(-1, 9, 3)
+    grad_prior = adjoint[0].T if per_sequence else adjoint.sum(axis=2)
     return ll, grad_table, grad_prior
 
 
@@ -241,7 +260,7 @@ def _smoothing(theta: np.ndarray, rows: np.ndarray, beta: float) -> tuple[np.nda
     tables, priors = _unpack(theta, rows)
     probs = np.concatenate([tables[:, rows], priors[:, None, :]], axis=1)
     value = beta * np.log(np.maximum(probs, _TINY)).sum(axis=(1, 2))
-    grad = beta * (1 - 3 * probs[..., :2])
+    grad = beta * (1 - 3 * probs)
     return value, grad.reshape(theta.shape[0], -1)
 
 
@@ -418,7 +437,7 @@ class MaximumLikelihoodFilter:
     def _fit_data(self, data: _Sequences, start: Any = None) -> MaximumLikelihoodFilter:
         rows = _active_rows(data.p_l)
         if start is None:
-            theta0 = np.zeros(2 * int(rows.sum()) + 2)
+            theta0 = np.zeros(3 * int(rows.sum()) + 3)
         else:
             table, prior = (
                 (start.table_, start.prior_)
@@ -504,11 +523,11 @@ def _smoothing_hessian(theta: np.ndarray, rows: np.ndarray, beta: float) -> np.n
     if beta == 0:
         return hessian
     tables, priors = _unpack(theta[None], rows)
-    probs = np.concatenate([tables[0, rows], priors], axis=0)[:, :2]
+    probs = np.concatenate([tables[0, rows], priors], axis=0)
     for r, p in enumerate(probs):
         # d/dθ_j of β (1 - 3 p_k) = -3β p_k (δ_kj - p_j)
         block = -3 * beta * (np.diag(p) - np.outer(p, p))
-        hessian[2 * r : 2 * r + 2, 2 * r : 2 * r + 2] = block
+        hessian[3 * r : 3 * r + 3, 3 * r : 3 * r + 3] = block
     return hessian
 
 
@@ -574,9 +593,9 @@ def leave_one_out_fits(
         start_hess = _fold_sums(hess_seq.reshape(*shape, n_params, n_params))
         start_hess = start_hess.reshape(n_folds, n_params, n_params) + smooth_hess
         # Rows without data in a fold stay uniform: zero their logits and freeze them.
-        params_of_row = np.repeat(rows_full.nonzero()[0], 2)
+        params_of_row = np.repeat(rows_full.nonzero()[0], 3)
         frozen = np.concatenate(
-            [~fold_rows[:, params_of_row], np.zeros((n_folds, 2), dtype=bool)], axis=1
+            [~fold_rows[:, params_of_row], np.zeros((n_folds, 3), dtype=bool)], axis=1
         )
         theta = np.where(frozen, 0.0, theta_full[None, :])
         start_grad = np.where(frozen, 0.0, start_grad)
@@ -675,6 +694,9 @@ def _quasi_newton_folds(
         if active.size == 0:
             break
         direction = np.einsum("fpq,fq->fp", inverse[active], grad[active])
+        # No motion along the softmax's flat directions (a constant added to a row's logits).
+        grouped = direction.reshape(active.size, -1, 3)
+        direction = (grouped - grouped.mean(axis=-1, keepdims=True)).reshape(active.size, -1)
         size = np.abs(direction).max(axis=1)
         direction *= np.minimum(1.0, _MAX_STEP / np.maximum(size, 1e-300))[:, None]
         slope = np.einsum("fp,fp->f", direction, grad[active])

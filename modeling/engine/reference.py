@@ -340,10 +340,16 @@ def fit_ml_naive(sequences, *, ml_alpha: float = 0.0, tol: float = 1e-10, gtol: 
     return table, prior, -float(result.fun)
 
 
-def ml_folds_naive(linguistic: pd.DataFrame, responses: pd.DataFrame, *, ml_alpha: float = 0.0):
+def ml_folds_naive(
+    linguistic: pd.DataFrame,
+    responses: pd.DataFrame,
+    *,
+    ml_alpha: float = 0.0,
+    folds: list[tuple[str, str]] | None = None,
+):
     """Return {(monologue, object): (table, prior, objective)} fitted cold for every fold.
 
-    Also returns the full-data fit under the key None.
+    Also returns the full-data fit under the key None; ``folds`` limits the folds fitted.
     """
     p_l: dict[tuple[str, int, str], list[float]] = {}
     length: dict[str, int] = {}
@@ -374,7 +380,8 @@ def ml_folds_naive(linguistic: pd.DataFrame, responses: pd.DataFrame, *, ml_alph
 
     fits = {}
     everything = {(m, o): sequence(m, o) for m in monologues for o in objects}
-    for key in [None] + [(m, o) for m in monologues for o in objects]:
+    keys = [(m, o) for m in monologues for o in objects] if folds is None else list(folds)
+    for key in [None, *keys]:
         data = [
             s
             for (m, o), s in everything.items()

@@ -25,6 +25,22 @@ DEFAULT_TABLE = np.array(
     ]
 )
 
+# A table whose rows depend strongly on the previous status (up to 0.6 between rows of the same
+# linguistic status): unmentioned focus decays to activated, activated to familiar, and a mention
+# of a familiar object activates it only half the time. Non-topic objects are rarely in focus,
+# so a cell's in-focus mass stays below 1 and Q1's one-object limit does not distort the crowd:
+# what it reports is the filter's belief, the model csf_ml assumes (with noise = 0).
+MEMORY_TABLE = np.array(
+    [
+        # previous I: N, M, T
+        [[0.05, 0.65, 0.30], [0.15, 0.75, 0.10], [0.80, 0.15, 0.05]],
+        # previous A
+        [[0.02, 0.38, 0.60], [0.10, 0.80, 0.10], [0.75, 0.20, 0.05]],
+        # previous F
+        [[0.01, 0.09, 0.90], [0.05, 0.45, 0.50], [0.60, 0.30, 0.10]],
+    ]
+)
+
 
 @dataclass(frozen=True)
 class SimulatedStudy:
