@@ -73,9 +73,21 @@ def render_markdown(evaluation: dict) -> str:
         f"{len(evaluation['predictions'])} predictions (monologue x object x utterance)."
     )
     out.append("")
+    train = options.get("train") or []
+    if train:
+        out.append(
+            "Trained on "
+            + "; ".join(
+                f"`{t['name']}` (data fingerprint `{t['fingerprint'][:16]}`)" for t in train
+            )
+            + ". The CSF models were trained on these studies and predict this one without "
+            "folds; the `*_loo` models are the same trained leave-one-out on this study."
+        )
+        out.append("")
+    shown = {k: v for k, v in options.items() if k != "train"}
     out.append(
         "Options: "
-        + ", ".join(f"`{key}={value}`" for key, value in options.items())
+        + ", ".join(f"`{key}={value}`" for key, value in shown.items())
         + ". CSF predictions use leave-one-(monologue, object)-out tables."
     )
     out += ["", "## Accuracy", ""]
@@ -125,9 +137,54 @@ def render_markdown(evaluation: dict) -> str:
             )
     header = ["(S_t-1, L_t)", "I", "A", "F", "count I", "count A", "count F"]
     out += _table(header, rows)
+    if "table_ml" in evaluation:
+        out += _maximum_likelihood(evaluation)
     if "confusion" in evaluation:
         out += _extras(evaluation)
     return "\n".join(out) + "\n"
+
+
+def _maximum_likelihood(evaluation: dict) -> list[str]:
+    """Return the section on csf_ml: its table beside the paper's, the likelihoods, a note."""
+    out = ["", "## Maximum-likelihood table (csf_ml) beside the paper's", ""]
+    rows = []
+    for i, previous in enumerate(COGNITIVE_STATUSES):
+        for j, linguistic in enumerate(LINGUISTIC_STATUSES):
+            paper = evaluation["table"][i][j]
+            ml = evaluation["table_ml"][3 * i + j]
+            rows.append(
+                [f"({previous}, {linguistic})"]
+                + [f"{p:.3f}" for p in paper]
+                + [f"{p:.3f}" for p in ml]
+            )
+    header = ["(S_t-1, L_t)", "paper I", "paper A", "paper F", "ML I", "ML A", "ML F"]
+    out += _table(header, rows)
+    prior = evaluation["prior_ml"]
+    out += [
+        "",
+        f"ML prior: I {prior[0]:.3f}, A {prior[1]:.3f}, F {prior[2]:.3f}.",
+        "",
+        "Log-likelihood of the crowd's answers (higher is better):",
+        "",
+    ]
+    names = {"csf_uniform": "paper's table, uniform prior", "csf_informed": "paper's table, "
+             "informed prior", "csf_ml": "ML table and prior"}  # fmt: skip
+    rows = [
+        [names.get(k, k), "-inf" if v is None else f"{v:.3f}"]
+        for k, v in evaluation.get("log_likelihood", {}).items()
+    ]
+    out += _table(["Estimator", "log-likelihood"], rows)
+    out += [
+        "",
+        "What differs: the paper's estimator counts pairs of answers from adjacent prefixes, "
+        "and those come from different participants (each heard one prefix), so its table "
+        "reflects how often each status follows another across the crowd, not how one "
+        "listener's status changes; it cannot learn that the next status depends on the "
+        "previous one. The ML estimator chooses the table and one prior so that the filter's "
+        "belief after each prefix matches the share of participants reporting each status, "
+        "which is the filter's own assumption; rows the data never reach stay uniform.",
+    ]
+    return out
 
 
 def _extras(evaluation: dict) -> list[str]:
