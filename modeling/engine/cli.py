@@ -138,13 +138,6 @@ def _report_problems(problems: Sequence[str]) -> int:
     return EXIT_BAD_INPUT
 
 
-<<<<<<< HEAD
-def _read_inputs(args: argparse.Namespace) -> tuple:
-    """Return the two input tables named by args and the problems of reading them."""
-    problems: list[str] = []
-    linguistic = responses = None
-    for reader, path in ((read_linguistic, args.linguistic), (read_responses, args.responses)):
-=======
 def file_sha256(path: str | Path) -> str:
     """Return the SHA-256 of a file's bytes as hex."""
     digest = hashlib.sha256()
@@ -163,24 +156,12 @@ def _read_pair(linguistic_path: str, responses_path: str, problems: list[str]):
     """Return the two frames (or None each) read from a pair of files, adding their problems."""
     frames = []
     for reader, path in ((read_linguistic, linguistic_path), (read_responses, responses_path)):
->>>>>>> h-ml
         try:
             frame = reader(path)
         except InputError as error:
             problems += error.problems
             frames.append(None)
             continue
-<<<<<<< HEAD
-        if reader is read_linguistic:
-            linguistic = frame
-        else:
-            responses = frame
-    return linguistic, responses, problems
-
-
-def _evaluate(args: argparse.Namespace) -> int:
-    linguistic, responses, problems = _read_inputs(args)
-=======
         frame.attrs["source"] = str(path)
         frames.append(frame)
     return frames
@@ -218,7 +199,6 @@ def _evaluate(args: argparse.Namespace) -> int:
     problems: list[str] = []
     linguistic, responses = _read_pair(args.linguistic, args.responses, problems)
     train = _training_sets(args, problems)
->>>>>>> h-ml
     if problems:
         return _report_problems(problems)
     try:
@@ -269,7 +249,8 @@ def _plan_design(args: argparse.Namespace) -> tuple:
         return None, ["error: --linguistic and --responses go together"]
     try:
         if pilot_csvs:
-            linguistic, responses, problems = _read_inputs(args)
+            problems = []
+            linguistic, responses = _read_pair(args.linguistic, args.responses, problems)
             if problems:
                 return None, problems
             design = design_from_inputs(
