@@ -13,6 +13,11 @@ from annotator.models import MentionAction, Submission
 from studies.models import Study
 
 DEMO_FILE = Path(__file__).resolve().parent / "demo_annotations.json"
+# Hand-made annotations of each demo study, by study slug.
+DEMO_FILES = {
+    "ofai-tube": DEMO_FILE,
+    "tea-kitchen": DEMO_FILE.with_name("demo_annotations_tea-kitchen.json"),
+}
 
 
 def span_offsets(text: str, span: str, occurrence: int = 1) -> tuple[int, int]:
@@ -24,19 +29,22 @@ def span_offsets(text: str, span: str, occurrence: int = 1) -> tuple[int, int]:
     return match.start(), match.end()
 
 
-def demo_annotations() -> dict[str, Any]:
-    """Return the demo annotations file as {annotator: {monologue: {utterance: [mention]}}}."""
-    return json.loads(DEMO_FILE.read_text(encoding="utf-8"))["annotators"]
+def demo_annotations(slug: str = "ofai-tube") -> dict[str, Any]:
+    """Return a demo study's annotations as {annotator: {monologue: {utterance: [mention]}}}."""
+    return json.loads(DEMO_FILES[slug].read_text(encoding="utf-8"))["annotators"]
 
 
 @transaction.atomic
 def seed_demo(*, study: Study, stdout: TextIO) -> None:
     """Create the demo annotators' mentions and submissions unless they already exist."""
+    if study.slug not in DEMO_FILES:
+        stdout.write(f"No demo annotations for {study.slug}.")
+        return
     users = get_user_model().objects
     monologues = {m.slug: m for m in study.monologues.prefetch_related("utterances")}
     objects = {o.slug: o.id for o in study.scene_objects.all()}
     created = 0
-    for username, per_monologue in demo_annotations().items():
+    for username, per_monologue in demo_annotations(study.slug).items():
         annotator = users.filter(username=username).first()
         if annotator is None:
             stdout.write(f"No user {username}: its demo annotations were skipped.")

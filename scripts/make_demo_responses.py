@@ -1,8 +1,8 @@
-"""Generate the demo's simulated crowd, survey/demo_responses.csv, from the demo annotations.
+"""Generate the demo studies' simulated crowds (survey/demo_responses*.csv) from their annotations.
 
-The crowd is drawn once by the engine's simulator from the linguistic table of the hand-made
-demo annotations (annotator/demo_annotations.json) and committed, so the survey app loads a
-fixed file and never depends on the annotator app. Run from the project folder:
+Each crowd is drawn once by the engine's simulator from the linguistic table of the study's
+hand-made demo annotations (annotator/demo_annotations*.json) and committed, so the survey app
+loads a fixed file and never depends on the annotator app. Run from the project folder:
 
     .venv/bin/python scripts/make_demo_responses.py
 """
@@ -26,14 +26,28 @@ OUT = ROOT / "survey" / "demo_responses.csv"
 RECRUITED = 160  # the paper's Task 3 recruited 160 participants ...
 EXCLUDED = 2  # ... and excluded 2 who failed the attention check.
 FIRST_SEED = 2020
+# slug: (bundle, annotations, output, recruited, excluded, first seed)
+DEMOS = {
+    "ofai-tube": (BUNDLE, ANNOTATIONS, OUT, RECRUITED, EXCLUDED, FIRST_SEED),
+    # Smaller: ten per cell of its 3 monologues x 3 prefixes, one excluded.
+    "tea-kitchen": (
+        ROOT / "studies" / "demo" / "tea-kitchen" / "study.json",
+        ROOT / "annotator" / "demo_annotations_tea-kitchen.json",
+        ROOT / "survey" / "demo_responses_tea-kitchen.csv",
+        90,
+        1,
+        2026,
+    ),
+}
 
 
-def demo_linguistic() -> pd.DataFrame:
-    """Return the linguistic table of the demo annotations (every annotator submitted all)."""
-    study = json.loads(BUNDLE.read_text(encoding="utf-8"))
+def demo_linguistic(slug: str = "ofai-tube") -> pd.DataFrame:
+    """Return the linguistic table of a demo study's annotations (every annotator submitted all)."""
+    bundle, annotations = DEMOS[slug][:2]
+    study = json.loads(bundle.read_text(encoding="utf-8"))
     objects = [o["slug"] for o in study["objects"]]
     lengths = {m["slug"]: len(m["utterances"]) for m in study["monologues"]}
-    annotators = json.loads(ANNOTATIONS.read_text(encoding="utf-8"))["annotators"]
+    annotators = json.loads(annotations.read_text(encoding="utf-8"))["annotators"]
     mentions, utterances = [], []
     for annotator, per_monologue in annotators.items():
         for monologue, per_utterance in per_monologue.items():
@@ -56,21 +70,26 @@ def demo_linguistic() -> pd.DataFrame:
     )
 
 
-def demo_crowd() -> tuple[pd.DataFrame, int]:
-    """Return the simulated crowd and its seed: the first with the paper's number of failures."""
-    linguistic = demo_linguistic()
-    for seed in range(FIRST_SEED, FIRST_SEED + 1000):
-        crowd = simulate_responses(linguistic, n_participants=RECRUITED, seed=seed)
-        if int((~crowd["attention_passed"]).sum()) == EXCLUDED:
+def demo_crowd(slug: str = "ofai-tube") -> tuple[pd.DataFrame, int]:
+    """Return a simulated crowd and its seed: the first with the wanted number of failures."""
+    recruited, excluded, first_seed = DEMOS[slug][3:]
+    linguistic = demo_linguistic(slug)
+    for seed in range(first_seed, first_seed + 1000):
+        crowd = simulate_responses(linguistic, n_participants=recruited, seed=seed)
+        if int((~crowd["attention_passed"]).sum()) == excluded:
             return crowd, seed
     raise SystemExit("no seed gave exactly the wanted number of attention failures")
 
 
 def main() -> None:
-    crowd, seed = demo_crowd()
-    crowd["attention_passed"] = crowd["attention_passed"].map({True: "true", False: "false"})
-    OUT.write_text(frame_csv(crowd), encoding="utf-8", newline="")
-    print(f"Wrote {len(crowd)} simulated participants (seed {seed}, {EXCLUDED} excluded) to {OUT}.")
+    for slug, (_, _, out, _, excluded, _) in DEMOS.items():
+        crowd, seed = demo_crowd(slug)
+        crowd["attention_passed"] = crowd["attention_passed"].map({True: "true", False: "false"})
+        out.write_text(frame_csv(crowd), encoding="utf-8", newline="")
+        print(
+            f"Wrote {len(crowd)} simulated participants of {slug} (seed {seed}, "
+            f"{excluded} excluded) to {out}."
+        )
 
 
 if __name__ == "__main__":

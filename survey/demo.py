@@ -11,24 +11,32 @@ from survey.models import Participant
 from survey.services import cells_sync, participants_import, survey_settings_ensure
 
 DEMO_RESPONSES = Path(__file__).resolve().parent / "demo_responses.csv"
+# The simulated crowd of each demo study, by study slug.
+DEMO_FILES = {
+    "ofai-tube": DEMO_RESPONSES,
+    "tea-kitchen": DEMO_RESPONSES.with_name("demo_responses_tea-kitchen.csv"),
+}
 
 
-def demo_rows() -> list[dict[str, str]]:
-    """Return the committed simulated crowd (made by scripts/make_demo_responses.py)."""
-    with DEMO_RESPONSES.open(newline="", encoding="utf-8") as stream:
+def demo_rows(slug: str = "ofai-tube") -> list[dict[str, str]]:
+    """Return a demo study's committed simulated crowd (made by scripts/make_demo_responses.py)."""
+    with DEMO_FILES[slug].open(newline="", encoding="utf-8") as stream:
         return read_dicts(stream)
 
 
 @transaction.atomic
 def seed_demo(*, study: Study, stdout: TextIO) -> None:
-    """Store the simulated participants of the demo study unless they are already there."""
+    """Store the simulated participants of a demo study unless they are already there."""
+    if study.slug not in DEMO_FILES:
+        stdout.write(f"Demo survey: no simulated crowd for {study.slug}.")
+        return
     settings = survey_settings_ensure(study=study)
     cells = cells_sync(study=study)
     if Participant.objects.filter(study=study, is_simulated=True).exists():
         stdout.write("Demo survey: the simulated participants are already there.")
         return
-    rows = demo_rows()
-    # 160 recruited over 16 cells: ten per cell, as in the paper's Task 3.
+    rows = demo_rows(study.slug)
+    # ofai-tube: 160 recruited over 16 cells, ten per cell as in the paper's Task 3.
     target = max(1, len(rows) // max(1, len(cells)))
     if settings.target_per_cell != target:
         settings.target_per_cell = target

@@ -15,28 +15,34 @@ from studies.models import Study
 
 DEMO_SLUG = "ofai-tube"
 DEMO_BUNDLE = Path(__file__).resolve().parents[2] / "demo" / DEMO_SLUG
+# The second, smaller demo study: a different scene and task, to train on one and test on the
+# other. It comes after ofai-tube, whose data its demo runs may train on.
+SECOND_DEMO_SLUG = "tea-kitchen"
+DEMO_SLUGS = (DEMO_SLUG, SECOND_DEMO_SLUG)
 
 
 class Command(BaseCommand):
     help = (
-        "Load the demo study ofai-tube and every app's demo data (each app's demo.py); "
+        "Load the demo studies ofai-tube and tea-kitchen and every app's demo data (each "
+        "app's demo.py); "
         "create the demo accounts when DEBUG is on. Running it again changes nothing."
     )
 
     def handle(self, *args, **options):
         with transaction.atomic():
             accounts = demo_accounts_create() if settings.DEBUG else []
-            study = Study.objects.filter(slug=DEMO_SLUG).first()
-            if study is None:
-                study = study_import(directory=DEMO_BUNDLE)
-                self.stdout.write(f"Imported the demo study {study.slug}.")
-            else:
-                self.stdout.write(f"The demo study {study.slug} is already there.")
-            # Each app adds its own demo data in its demo.py, so studies depends on no app.
-            for app_config in apps.get_app_configs():
-                module_name = f"{app_config.name}.demo"
-                if app_config.name != "studies" and find_spec(module_name):
-                    import_module(module_name).seed_demo(study=study, stdout=self.stdout)
+            for slug in DEMO_SLUGS:
+                study = Study.objects.filter(slug=slug).first()
+                if study is None:
+                    study = study_import(directory=DEMO_BUNDLE.with_name(slug))
+                    self.stdout.write(f"Imported the demo study {study.slug}.")
+                else:
+                    self.stdout.write(f"The demo study {study.slug} is already there.")
+                # Each app adds its own demo data in its demo.py, so studies depends on no app.
+                for app_config in apps.get_app_configs():
+                    module_name = f"{app_config.name}.demo"
+                    if app_config.name != "studies" and find_spec(module_name):
+                        import_module(module_name).seed_demo(study=study, stdout=self.stdout)
         if accounts:
             self.stdout.write("Demo accounts (username / password):")
             for username, password, role in accounts:
