@@ -21,6 +21,10 @@ SHORT = {
     "fsm": "FSM",
     "random": "RB",
     "always_f": "Always F",
+    "csf_ml": "ML",
+    "csf_uniform_loo": "U (LOO)",
+    "csf_informed_loo": "I (LOO)",
+    "csf_ml_loo": "ML (LOO)",
 }
 STATUS_COLOURS = {"I": "#d62728", "A": "#ff7f0e", "F": "#1f77b4"}
 BOTH, SINGLE = "#4c72b0", "#dd8452"
@@ -142,17 +146,32 @@ def _heat(axes, table: np.ndarray, counts: np.ndarray | None, title: str) -> Non
 
 
 def table_figure(evaluation: dict) -> Figure:
-    """Draw the trained 9x3 table with its raw counts beside the FSM's one-hot table."""
-    figure = Figure(figsize=(8.6, 4.8))
-    left, right = figure.subplots(1, 2, gridspec_kw={"width_ratios": [1, 1]})
+    """Draw the trained 9x3 table with its raw counts, the ML table where fitted, and the FSM's."""
+    has_ml = "table_ml" in evaluation
+    panels = 3 if has_ml else 2
+    figure = Figure(figsize=(8.6 if not has_ml else 12.4, 4.8))
+    axes = figure.subplots(1, panels, gridspec_kw={"width_ratios": [1] * panels})
     table = np.asarray(evaluation["table"])
     counts = np.asarray(evaluation["counts"])
     alpha = evaluation["options"]["alpha"]
-    _heat(left, table, counts, f"Trained CSF table (alpha = {alpha:g}); counts in brackets")
+    _heat(axes[0], table, counts, f"Trained CSF table (alpha = {alpha:g}); counts in brackets")
+    if has_ml:
+        ml_alpha = evaluation["options"].get("ml_alpha", 0.0)
+        prior = ", ".join(
+            f"{s} {p:.2f}"
+            for s, p in zip(COGNITIVE_STATUSES, evaluation.get("prior_ml") or [], strict=False)
+        )
+        _heat(
+            axes[1],
+            np.asarray(evaluation["table_ml"]),
+            None,
+            f"Maximum-likelihood CSF (smoothing {ml_alpha:g})\nprior {prior}",
+        )
+        axes[1].set_yticklabels([])
     variant = evaluation["options"]["fsm"]
-    image = _heat(right, fsm_table(variant), None, f"FSM {variant} table")
-    right.set_yticklabels([])
-    figure.colorbar(image, ax=[left, right], shrink=0.8, label="p(S_t | S_t-1, L_t)")
+    image = _heat(axes[-1], fsm_table(variant), None, f"FSM {variant} table")
+    axes[-1].set_yticklabels([])
+    figure.colorbar(image, ax=list(axes), shrink=0.8, label="p(S_t | S_t-1, L_t)")
     return figure
 
 

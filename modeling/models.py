@@ -27,6 +27,11 @@ class ModelRun(models.Model):
         FINISHED = "finished", "Finished"
         FAILED = "failed", "Failed"
 
+    class TrainOn(models.TextChoices):
+        THIS = "this", "This study (leave-one-out, the paper's protocol)"
+        OTHER = "other", "Other studies (trained there, tested on this study)"
+        BOTH = "both", "Both: other studies' models beside this study's leave-one-out ones"
+
     study = models.ForeignKey(Study, on_delete=models.CASCADE, related_name="model_runs")
     alpha = models.FloatField(default=0.0, help_text="Additive smoothing of the CSF table.")
     fsm = models.CharField(max_length=1, choices=Fsm.choices, default=Fsm.W)
@@ -34,6 +39,26 @@ class ModelRun(models.Model):
     seed = models.PositiveIntegerField(default=0, help_text="Seeds the random baseline.")
     source = models.CharField(max_length=4, choices=Source.choices, default=Source.GOLD)
     bootstrap = models.PositiveIntegerField(default=1000, help_text="Bootstrap replicates.")
+    ml_alpha = models.FloatField(
+        default=0.0, help_text="Dirichlet smoothing of the maximum-likelihood CSF (csf_ml)."
+    )
+    train_on = models.CharField(max_length=5, choices=TrainOn.choices, default=TrainOn.THIS)
+    trained_on = models.JSONField(
+        default=list,
+        blank=True,
+        help_text=(
+            "The other studies the run was trained on, in order: slug, title, fingerprint and "
+            "the sha256 of each of their two engine CSVs; empty when trained on this study only."
+        ),
+    )
+    train_fingerprint = models.CharField(
+        max_length=64,
+        blank=True,
+        help_text="sha256 of the training studies' fingerprints in order; empty for this study.",
+    )
+    protocol = models.PositiveSmallIntegerField(
+        default=1, help_text="Version of the evaluation protocol the run was computed with."
+    )
     fingerprint = models.CharField(
         max_length=64,
         help_text="sha256 of linguistic.csv and responses.csv as the engine wrote them.",
@@ -83,10 +108,22 @@ class ModelRun(models.Model):
                     "seed",
                     "source",
                     "bootstrap",
+                    "ml_alpha",
+                    "train_on",
+                    "train_fingerprint",
+                    "protocol",
                 ],
                 name="model_run_unique_data_and_parameters",
             ),
             models.CheckConstraint(condition=Q(alpha__gte=0), name="model_run_alpha_not_negative"),
+            models.CheckConstraint(
+                condition=Q(ml_alpha__gte=0), name="model_run_ml_alpha_not_negative"
+            ),
+            models.CheckConstraint(
+                condition=Q(train_on="this", train_fingerprint="")
+                | (Q(train_on__in=["other", "both"]) & ~Q(train_fingerprint="")),
+                name="model_run_trained_elsewhere_has_fingerprint",
+            ),
             models.CheckConstraint(condition=Q(fsm__in=["W", "D"]), name="model_run_fsm_known"),
             models.CheckConstraint(
                 condition=Q(q1_only__in=["in_focus", "exclude"]), name="model_run_q1_only_known"
@@ -120,15 +157,24 @@ class ModelRun(models.Model):
             "seed": self.seed,
             "source": self.source,
             "bootstrap": self.bootstrap,
+            "ml_alpha": self.ml_alpha,
         }
 
     @property
     def parameters_label(self) -> str:
         """Return the parameters in a short human-readable form."""
-        return (
+        label = (
             f"alpha={self.alpha:g}, FSM {self.fsm}, Q1-only {self.q1_only}, seed {self.seed}, "
             f"{self.source}, bootstrap {self.bootstrap}"
         )
+        if self.ml_alpha:
+            label += f", ML smoothing {self.ml_alpha:g}"
+        if self.train_on != self.TrainOn.THIS:
+            studies = ", ".join(entry["study"] for entry in self.trained_on)
+            label += f", trained on {studies}" + (
+                " and this study" if self.train_on == "both" else ""
+            )
+        return label
 
     @property
     def is_finished(self) -> bool:

@@ -140,6 +140,80 @@ def table_rows(evaluation: dict) -> list[dict]:
     return rows
 
 
+def ml_table_rows(evaluation: dict) -> list[dict]:
+    """Return the maximum-likelihood CSF's table in the paper's 9x3 layout (empty if none)."""
+    if "table_ml" not in evaluation:
+        return []
+    table = np.asarray(evaluation["table_ml"]).reshape(3, 3, 3)
+    return [
+        {
+            "label": f"({previous}, {linguistic})",
+            "cells": [
+                {"p": f"{table[i, j, k]:.3f}", "shade": _shade(table[i, j, k])} for k in range(3)
+            ],
+        }
+        for i, previous in enumerate(COGNITIVE_STATUSES)
+        for j, linguistic in enumerate(LINGUISTIC_STATUSES)
+    ]
+
+
+MINUS_INFINITY = "\u2212\u221e"
+# What each CSF's data term of the log-likelihood is computed with (protocol step 19).
+LOG_LIKELIHOOD_ESTIMATORS = {
+    "csf_uniform": "the paper's table, uniform prior",
+    "csf_informed": "the paper's table, informed prior",
+    "csf_ml": "its own table and prior",
+}
+
+
+def estimator_facts(evaluation: dict) -> dict[str, Any]:
+    """Return the maximum-likelihood CSF's prior and each CSF's log-likelihood, where recorded."""
+    prior = evaluation.get("prior_ml")
+    log_likelihood = evaluation.get("log_likelihood") or {}
+    # None stands for minus infinity: a status the table cannot reach was reported.
+    best = max((v for v in log_likelihood.values() if v is not None), default=None)
+    return {
+        "prior_ml": None
+        if prior is None
+        else [
+            {"status": s, "p": f"{v:.3f}"} for s, v in zip(COGNITIVE_STATUSES, prior, strict=True)
+        ],
+        "log_likelihood": [
+            {
+                "model": m,
+                "label": label(m),
+                "with": LOG_LIKELIHOOD_ESTIMATORS.get(m, ""),
+                "value": MINUS_INFINITY if value is None else f"{value:.3f}",
+                "gap": "—"
+                if value == best
+                else (MINUS_INFINITY if value is None else f"{value - best:.3f}"),
+            }
+            for m, value in log_likelihood.items()
+        ],
+        "ml_alpha": evaluation["options"].get("ml_alpha"),
+    }
+
+
+def training_summary(run: ModelRun) -> dict[str, Any]:
+    """Return what the run was trained and tested on, for the top of its report."""
+    evaluation_train = {}
+    if run.is_finished and run.evaluation_json:
+        evaluation_train = {
+            entry.get("name"): entry for entry in run.evaluation["options"].get("train", [])
+        }
+    studies = [
+        {
+            "slug": entry["study"],
+            "title": entry.get("title", entry["study"]),
+            "fingerprint": entry["fingerprint"],
+            "short": entry["fingerprint"][:16],
+            "recorded": entry["study"] in evaluation_train,
+        }
+        for entry in run.trained_on
+    ]
+    return {"mode": run.train_on, "studies": studies, "transfer": bool(studies)}
+
+
 def extras(evaluation: dict) -> dict[str, Any]:
     """Return the sections beyond the paper: confusion, F1, scores, breakdowns."""
     models = evaluation["models"]
@@ -251,9 +325,38 @@ def prediction_rows(evaluation: dict) -> list[dict]:
     return rows
 
 
+def shown_evaluation(run: ModelRun) -> dict:
+    """Return the run's evaluation as its report shows it.
+
+    A run trained on other studies only shows their models and the baselines; the engine also
+    evaluates the leave-one-out models on the test study (protocol step 20), which stay in
+    evaluation.json and in the Holm adjustment, and which a run trained on both shows too.
+    """
+    evaluation = run.evaluation
+    if run.train_on != ModelRun.TrainOn.OTHER:
+        return evaluation
+    models = [m for m in evaluation["models"] if not m.endswith("_loo")]
+    kept = set(models)
+    shown = {
+        **evaluation,
+        "models": models,
+        "comparisons": [c for c in evaluation["comparisons"] if c["a"] in kept and c["b"] in kept],
+    }
+    if "bootstrap" in evaluation:
+        boot = evaluation["bootstrap"]
+        shown["bootstrap"] = {
+            **boot,
+            "accuracy": {m: v for m, v in boot.get("accuracy", {}).items() if m in kept},
+            "difference": [
+                d for d in boot.get("difference", []) if d["a"] in kept and d["b"] in kept
+            ],
+        }
+    return shown
+
+
 def report_context(run: ModelRun) -> dict[str, Any]:
     """Return everything the report templates show for a finished run."""
-    evaluation = run.evaluation
+    evaluation = shown_evaluation(run)
     return {
         "run": run,
         "evaluation": evaluation,
@@ -261,6 +364,9 @@ def report_context(run: ModelRun) -> dict[str, Any]:
         "accuracy": accuracy_rows(evaluation),
         "comparisons": comparison_rows(evaluation),
         "table": table_rows(evaluation),
+        "table_ml": ml_table_rows(evaluation),
+        "estimators": estimator_facts(evaluation),
+        "training": training_summary(run),
         "extras": extras(evaluation),
         "predictions": prediction_rows(evaluation),
         "monologues": sorted(evaluation["monologues"]),
@@ -406,40 +512,71 @@ def _kappa(run: ModelRun) -> str:
 
 
 def compare_context(run_a: ModelRun, run_b: ModelRun) -> dict[str, Any]:
-    """Return two runs' accuracy, comparisons and tables side by side."""
+    """Return two runs' accuracy, comparisons and tables side by side, aligned by model."""
     a, b = run_a.evaluation, run_b.evaluation
+    rows_a = {row["model"]: row for row in accuracy_rows(a)}
+    rows_b = {row["model"]: row for row in accuracy_rows(b)}
+    models = list(a["models"]) + [m for m in b["models"] if m not in rows_a]
+    missing = {"correct": "—", "n": "—", "accuracy": "—", "ci": "—"}
     accuracy = []
-    for row_a, row_b in zip(accuracy_rows(a), accuracy_rows(b), strict=False):
+    for model in models:
+        row_a, row_b = rows_a.get(model), rows_b.get(model)
         difference = None
-        if (
-            a["accuracy"][row_a["model"]]["accuracy"] is not None
-            and row_a["model"] == row_b["model"]
-        ):
-            difference = 100 * (
-                b["accuracy"][row_b["model"]]["accuracy"]
-                - a["accuracy"][row_a["model"]]["accuracy"]
-            )
+        if row_a and row_b:
+            value_a, value_b = a["accuracy"][model]["accuracy"], b["accuracy"][model]["accuracy"]
+            if value_a is not None and value_b is not None:
+                difference = 100 * (value_b - value_a)
         accuracy.append(
             {
-                "a": row_a,
-                "b": row_b,
+                "a": row_a or {**missing, "label": label(model)},
+                "b": row_b or {**missing, "label": label(model)},
                 "difference": None if difference is None else f"{difference:+.2f}",
             }
         )
     options = [
         {"name": key, "a": a["options"].get(key), "b": b["options"].get(key)}
         for key in sorted(set(a["options"]) | set(b["options"]))
+        if key != "train"
     ] + [
         {"name": "linguistic source", "a": run_a.source, "b": run_b.source},
         {"name": "data fingerprint", "a": run_a.fingerprint[:12], "b": run_b.fingerprint[:12]},
+        {"name": "trained on", "a": _trained_on_label(run_a), "b": _trained_on_label(run_b)},
         {"name": "annotators' Fleiss κ", "a": _kappa(run_a), "b": _kappa(run_b)},
     ]
+    pairs_a = {
+        (c["a"], c["b"]): row for c, row in zip(a["comparisons"], comparison_rows(a), strict=True)
+    }
+    pairs_b = {
+        (c["a"], c["b"]): row for c, row in zip(b["comparisons"], comparison_rows(b), strict=True)
+    }
+    absent = {"n_ss": "—", "n_sf": "—", "n_fs": "—", "n_ff": "—", "chi2": "—", "p": "—"}
+    comparisons = [
+        (
+            pairs_a.get(key) or {**absent, "a": label(key[0]), "b": label(key[1])},
+            pairs_b.get(key, absent),
+        )
+        for key in list(pairs_a) + [k for k in pairs_b if k not in pairs_a]
+    ]
+    tables_ml = (
+        list(zip(ml_table_rows(a), ml_table_rows(b), strict=True))
+        if "table_ml" in a and "table_ml" in b
+        else []
+    )
     return {
         "run_a": run_a,
         "run_b": run_b,
         "options": options,
         "accuracy": accuracy,
-        "comparisons": list(zip(comparison_rows(a), comparison_rows(b), strict=False)),
+        "comparisons": comparisons,
         "tables": list(zip(table_rows(a), table_rows(b), strict=True)),
+        "tables_ml": tables_ml,
         "statuses": COGNITIVE_STATUSES,
     }
+
+
+def _trained_on_label(run: ModelRun) -> str:
+    """Return the studies a run was trained on in a few words."""
+    if not run.trained_on:
+        return "this study (leave-one-out)"
+    studies = ", ".join(f"{e['study']} ({e['fingerprint'][:12]})" for e in run.trained_on)
+    return studies + (" and this study (leave-one-out)" if run.train_on == "both" else "")

@@ -3,19 +3,50 @@
 import pandas as pd
 from django.contrib.auth import get_user_model
 from django.db import connection
-from django.db.models import QuerySet
+from django.db.models import Exists, OuterRef, QuerySet
 from rest_framework.authtoken.models import Token
 
+from annotator.models import Adjudication, Submission
 from annotator.selectors import agreement_summary, linguistic_table
 from modeling.models import ModelRun
 from studies.models import SceneObject, Study
 from studies.roles import role_flags_sql
+from survey.models import Participant, State
 from survey.selectors import responses_table
 
 
 def engine_tables(*, study: Study, source: str = "gold") -> tuple[pd.DataFrame, pd.DataFrame]:
     """Return the study's linguistic and responses tables in the engine's input format."""
     return linguistic_table(study=study, source=source), responses_table(study=study)
+
+
+def training_studies(*, exclude: Study) -> QuerySet[Study]:
+    """Return the studies other than exclude that have linguistic statuses and survey responses.
+
+    A cheap test of what engine_tables would find (a submitted monologue or a current gold
+    status, and a completed participant that is not a test run), for the run form's choices.
+    """
+    return (
+        Study.objects.exclude(pk=exclude.pk)
+        .filter(
+            Exists(
+                Submission.objects.filter(
+                    monologue__study=OuterRef("pk"), state=Submission.State.SUBMITTED
+                )
+            )
+            | Exists(
+                Adjudication.objects.filter(
+                    utterance__monologue__study=OuterRef("pk"), is_current=True
+                ).exclude(status="")
+            ),
+            Exists(
+                Participant.objects.filter(
+                    study=OuterRef("pk"), state=State.COMPLETED, is_test=False
+                )
+            ),
+        )
+        .order_by("slug")
+    )
 
 
 def annotator_agreement(*, study: Study) -> dict | None:

@@ -4,6 +4,7 @@ import hashlib
 import math
 import tempfile
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -16,7 +17,7 @@ from django.db import IntegrityError, transaction
 from django.utils.html import escape
 
 from modeling import selectors
-from modeling.engine.evaluation import evaluate
+from modeling.engine.evaluation import PROTOCOL_VERSION, TrainingSet, evaluate
 from modeling.engine.fsm import FSM_VARIANTS
 from modeling.engine.inputs import InputError, validate_inputs
 from modeling.engine.io import read_linguistic, read_responses, write_engine_csvs, write_outputs
@@ -41,16 +42,25 @@ class ModelingError(Exception):
 
 
 def run_parameters_check(
-    *, alpha: Any, fsm: Any, q1_only: Any, seed: Any, source: Any, bootstrap: Any
+    *,
+    alpha: Any,
+    fsm: Any,
+    q1_only: Any,
+    seed: Any,
+    source: Any,
+    bootstrap: Any,
+    ml_alpha: Any = 0.0,
 ) -> dict:
     """Return the run parameters normalised, or raise ModelingError naming each bad one."""
     problems = []
-    try:
-        alpha = float(alpha)
-        if not math.isfinite(alpha) or alpha < 0:
-            raise ValueError
-    except (TypeError, ValueError):
-        problems.append(f"alpha must be a number ≥ 0, not {alpha!r}.")
+    numbers = {}
+    for name, value in (("alpha", alpha), ("ml_alpha", ml_alpha)):
+        try:
+            numbers[name] = float(value)
+            if not math.isfinite(numbers[name]) or numbers[name] < 0:
+                raise ValueError
+        except (TypeError, ValueError):
+            problems.append(f"{name} must be a number ≥ 0, not {value!r}.")
     if fsm not in FSM_VARIANTS:
         problems.append(f"fsm must be one of {', '.join(FSM_VARIANTS)}, not {fsm!r}.")
     if q1_only not in Q1_ONLY_OPTIONS:
@@ -63,13 +73,35 @@ def run_parameters_check(
     if problems:
         raise ModelingError(problems)
     return {
-        "alpha": alpha,
+        "alpha": numbers["alpha"],
         "fsm": fsm,
         "q1_only": q1_only,
         "seed": int(seed),
         "source": source,
         "bootstrap": int(bootstrap),
+        "ml_alpha": numbers["ml_alpha"],
     }
+
+
+def training_check(*, study: Study, train_on: Any, train_studies: Any) -> list[Study]:
+    """Return the studies to train on in slug order, or raise ModelingError naming each fault."""
+    if train_on not in ModelRun.TrainOn.values:
+        choices = ", ".join(ModelRun.TrainOn.values)
+        raise ModelingError([f"train_on must be one of {choices}, not {train_on!r}."])
+    studies = sorted({s.pk: s for s in train_studies or ()}.values(), key=lambda s: s.slug)
+    if train_on == ModelRun.TrainOn.THIS:
+        if studies:
+            raise ModelingError(
+                ["Other studies are only trained on with train_on 'other' or 'both'."]
+            )
+        return []
+    if not studies:
+        raise ModelingError(["Choose at least one other study to train on."])
+    if any(s.pk == study.pk for s in studies):
+        raise ModelingError(
+            [f"Study {study.slug} cannot be trained on as another study: it is the test study."]
+        )
+    return studies
 
 
 def _is_whole(value: Any) -> bool:
@@ -96,6 +128,60 @@ def data_fingerprint(linguistic_csv: bytes, responses_csv: bytes) -> str:
     return digest.hexdigest()
 
 
+def _no_data_problems(
+    linguistic: pd.DataFrame, responses: pd.DataFrame, *, name: str = "The study"
+) -> list[str]:
+    problems = []
+    if len(linguistic) == 0:
+        problems.append(
+            f"{name} has no linguistic statuses yet: no annotator has submitted a monologue "
+            "and nothing is adjudicated."
+        )
+    if len(responses) == 0:
+        problems.append(f"{name} has no survey responses yet.")
+    return problems
+
+
+def _training_data(*, studies: list[Study], source: str, folder: Path) -> list[dict]:
+    """Write each training study's engine CSVs under folder and return their records.
+
+    Each record holds what the run keeps in trained_on (study, title and the fingerprints the
+    command line gives the same files) and the paths the engine reads.
+    """
+    records, problems = [], []
+    for other in studies:
+        linguistic, responses = selectors.engine_tables(study=other, source=source)
+        found = _no_data_problems(
+            linguistic, responses, name=f"Study {other.slug}, chosen to train on,"
+        )
+        if found:
+            problems += found
+            continue
+        ling_path, resp_path = write_engine_csvs(linguistic, responses, folder / other.slug)
+        records.append(
+            {
+                "study": other.slug,
+                "title": other.title,
+                **training_fingerprints(ling_path.read_bytes(), resp_path.read_bytes()),
+                "paths": (ling_path, resp_path),
+            }
+        )
+    if problems:
+        raise ModelingError(problems)
+    return records
+
+
+def training_fingerprints(linguistic_csv: bytes, responses_csv: bytes) -> dict[str, str]:
+    """Return a training set's fingerprints as the engine's command line records them."""
+    linguistic_sha256 = hashlib.sha256(linguistic_csv).hexdigest()
+    responses_sha256 = hashlib.sha256(responses_csv).hexdigest()
+    return {
+        "fingerprint": hashlib.sha256(linguistic_csv + responses_csv).hexdigest(),
+        "linguistic_sha256": linguistic_sha256,
+        "responses_sha256": responses_sha256,
+    }
+
+
 def model_run_create(
     *,
     study: Study,
@@ -106,41 +192,57 @@ def model_run_create(
     seed: int = 0,
     source: str = "gold",
     bootstrap: int = 1000,
+    ml_alpha: float = 0.0,
+    train_on: str = "this",
+    train_studies: Sequence[Study] = (),
     out_dir: Path | None = None,
 ) -> ModelRun:
     """Train and evaluate the study's CSF on its current data, or return the identical earlier run.
 
     The run is computed from the two CSVs exactly as the engine's writer writes them, so it
-    equals ``python -m modeling.engine evaluate`` on the study's export. Invalid data gives a
-    failed run holding the engine's problems; a study without data raises ModelingError.
-    With out_dir, the engine's output files of a finished run are written there as well.
+    equals ``python -m modeling.engine evaluate`` on the study's export (with train_on "other"
+    or "both", with the training studies' exports as ``--train-linguistic/--train-responses``).
+    Invalid data gives a failed run holding the engine's problems; a study without data, or a
+    training study without data, raises ModelingError. With out_dir, the engine's output files
+    of a finished run are written there as well.
     """
     parameters = run_parameters_check(
-        alpha=alpha, fsm=fsm, q1_only=q1_only, seed=seed, source=source, bootstrap=bootstrap
+        alpha=alpha,
+        fsm=fsm,
+        q1_only=q1_only,
+        seed=seed,
+        source=source,
+        bootstrap=bootstrap,
+        ml_alpha=ml_alpha,
     )
+    others = training_check(study=study, train_on=train_on, train_studies=train_studies)
     linguistic, responses = selectors.engine_tables(study=study, source=parameters["source"])
-    problems = []
-    if len(linguistic) == 0:
-        problems.append(
-            "The study has no linguistic statuses yet: no annotator has submitted a monologue "
-            "and nothing is adjudicated."
-        )
-    if len(responses) == 0:
-        problems.append("The study has no survey responses yet.")
+    problems = _no_data_problems(linguistic, responses)
     if problems:
         raise ModelingError(problems)
     with tempfile.TemporaryDirectory(prefix="givenness-run-") as temporary:
         folder = Path(temporary)
+        training = _training_data(
+            studies=others, source=parameters["source"], folder=folder / "train"
+        )
         ling_path, resp_path = write_engine_csvs(linguistic, responses, folder)
         fingerprint = data_fingerprint(ling_path.read_bytes(), resp_path.read_bytes())
+        trained_on = [{k: v for k, v in r.items() if k != "paths"} for r in training]
+        training_fields = {
+            "train_on": train_on,
+            "train_fingerprint": _train_fingerprint(trained_on),
+            "protocol": PROTOCOL_VERSION,
+        }
         existing = selectors.model_run_find(
-            study=study, fingerprint=fingerprint, parameters=parameters
+            study=study, fingerprint=fingerprint, parameters=parameters | training_fields
         )
         if existing is None:
             existing = _model_run_compute(
                 study=study,
                 user=user,
                 parameters=parameters,
+                training_fields=training_fields | {"trained_on": trained_on},
+                training=training,
                 fingerprint=fingerprint,
                 folder=folder,
             )
@@ -149,13 +251,39 @@ def model_run_create(
     return existing
 
 
+def _train_fingerprint(trained_on: list[dict]) -> str:
+    """Return the sha256 naming the training sets in order, or '' for none."""
+    if not trained_on:
+        return ""
+    joined = "\n".join(f"{entry['study']} {entry['fingerprint']}" for entry in trained_on)
+    return hashlib.sha256(joined.encode()).hexdigest()
+
+
 def _model_run_compute(
-    *, study: Study, user: AbstractBaseUser | None, parameters: dict, fingerprint: str, folder: Path
+    *,
+    study: Study,
+    user: AbstractBaseUser | None,
+    parameters: dict,
+    training_fields: dict,
+    training: list[dict],
+    fingerprint: str,
+    folder: Path,
 ) -> ModelRun:
     """Evaluate the CSVs in folder and store the run (or the one a concurrent request stored)."""
     started = time.perf_counter()
     fields: dict[str, Any] = {}
     try:
+        train = [
+            TrainingSet(
+                linguistic=read_linguistic(record["paths"][0]),
+                responses=read_responses(record["paths"][1]),
+                name=record["study"],
+                fingerprint=record["fingerprint"],
+                linguistic_sha256=record["linguistic_sha256"],
+                responses_sha256=record["responses_sha256"],
+            )
+            for record in training
+        ]
         evaluation = evaluate(
             read_linguistic(folder / LINGUISTIC_NAME),
             read_responses(folder / RESPONSES_NAME),
@@ -164,6 +292,8 @@ def _model_run_compute(
             fsm=parameters["fsm"],
             q1_only=parameters["q1_only"],
             bootstrap=parameters["bootstrap"],
+            ml_alpha=parameters["ml_alpha"],
+            train=train,
         )
     except InputError as error:
         prefix = f"{folder}/"
@@ -190,11 +320,18 @@ def _model_run_compute(
     try:
         with transaction.atomic():
             return ModelRun.objects.create(
-                study=study, created_by=user, fingerprint=fingerprint, **parameters, **fields
+                study=study,
+                created_by=user,
+                fingerprint=fingerprint,
+                **parameters,
+                **training_fields,
+                **fields,
             )
     except IntegrityError:
         found = selectors.model_run_find(
-            study=study, fingerprint=fingerprint, parameters=parameters
+            study=study,
+            fingerprint=fingerprint,
+            parameters=parameters | {k: v for k, v in training_fields.items() if k != "trained_on"},
         )
         if found is None:
             raise

@@ -46,7 +46,7 @@ def _study_page(
 def study_modeling(request: HttpRequest, slug: str) -> HttpResponse:
     """List the study's model runs with the form that starts a new one."""
     study = get_object_or_404(Study, slug=slug)
-    return _study_page(request, study, ModelRunForm())
+    return _study_page(request, study, ModelRunForm(study=study))
 
 
 @researcher_required
@@ -54,7 +54,7 @@ def study_modeling(request: HttpRequest, slug: str) -> HttpResponse:
 def run_create(request: HttpRequest, slug: str) -> HttpResponse:
     """Train and evaluate the study's current data, then show the report (or the problems)."""
     study = get_object_or_404(Study, slug=slug)
-    form = ModelRunForm(request.POST)
+    form = ModelRunForm(request.POST, study=study)
     if not form.is_valid():
         return _study_page(request, study, form)
     try:
@@ -102,7 +102,7 @@ def figure(request: HttpRequest, slug: str, pk: int, name: str, fmt: str) -> Htt
     """Return one of the report's figures as SVG, PNG or PDF."""
     run = _run(slug, pk)
     try:
-        data = figures.render(run.evaluation, name, fmt)
+        data = figures.render(reports.shown_evaluation(run), name, fmt)
     except figures.UnknownFigure as error:
         raise Http404(str(error)) from None
     response = HttpResponse(data, content_type=figures.FORMATS[fmt])
@@ -120,7 +120,8 @@ def table_csv(request: HttpRequest, slug: str, pk: int, name: str) -> HttpRespon
     if name not in reports.CSV_TABLES:
         raise Http404(f"unknown table {name!r}")
     response = HttpResponse(
-        reports.csv_table(run.evaluation, name), content_type="text/csv; charset=utf-8"
+        reports.csv_table(reports.shown_evaluation(run), name),
+        content_type="text/csv; charset=utf-8",
     )
     response["Content-Disposition"] = f'attachment; filename="{slug}-run-{pk}-{name}.csv"'
     return response

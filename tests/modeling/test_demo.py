@@ -59,3 +59,24 @@ def test_compare_shows_each_runs_own_kappa(client, seeded_demo):
     ).content.decode()
     kappa = f"{a.agreement['fleiss_kappa']:.2f}"
     assert f"annotators&#x27; Fleiss κ</th><td>{kappa}</td><td>0.50</td>" in page
+
+
+@pytest.mark.django_db
+def test_the_second_demo_study_seeds_and_runs_trained_on_the_first(client, seeded_demo):
+    from studies.models import Study
+
+    second = Study.objects.get(slug="tea-kitchen")
+    assert second.scene_objects.count() == 5 and second.monologues.count() == 3
+    runs = {run.train_on: run for run in ModelRun.objects.filter(study=second)}
+    assert set(runs) == {"this", "both"} and all(run.is_finished for run in runs.values())
+    assert runs["this"].n_predictions == 5 * 3 * 3 and runs["this"].agreement["n_annotators"] == 3
+    [entry] = runs["both"].trained_on
+    assert entry["study"] == seeded_demo.slug
+    assert runs["both"].evaluation["options"]["train"][0]["fingerprint"] == entry["fingerprint"]
+    assert "csf_ml" in runs["this"].evaluation["models"]
+    assert "csf_ml_loo" in runs["both"].evaluation["models"]
+    call_command("seed_demo", stdout=io.StringIO())
+    assert ModelRun.objects.filter(study=second).count() == 2
+    client.force_login(User.objects.get(username="researcher"))
+    page = client.get(runs["both"].get_absolute_url()).content.decode()
+    assert "<strong>Trained on:</strong> study" in page and "(ofai-tube, fingerprint" in page

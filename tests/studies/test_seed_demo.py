@@ -34,6 +34,7 @@ def test_seed_demo_twice_gives_the_same_database(settings):
     assert database_dump() == first
     assert "researcher  / demo-researcher" in out.getvalue()
     assert Study.objects.filter(slug="ofai-tube").count() == 1
+    assert Study.objects.filter(slug="tea-kitchen").count() == 1
 
 
 def test_seed_demo_creates_the_demo_accounts_with_debug_on(settings):
