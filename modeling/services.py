@@ -17,6 +17,7 @@ from django.db import IntegrityError, transaction
 from django.utils.html import escape
 
 from modeling import selectors
+from modeling.engine.cli import training_fingerprint
 from modeling.engine.evaluation import PROTOCOL_VERSION, TrainingSet, evaluate
 from modeling.engine.fsm import FSM_VARIANTS
 from modeling.engine.inputs import InputError, validate_inputs
@@ -172,11 +173,11 @@ def _training_data(*, studies: list[Study], source: str, folder: Path) -> list[d
 
 
 def training_fingerprints(linguistic_csv: bytes, responses_csv: bytes) -> dict[str, str]:
-    """Return a training set's fingerprints as the engine's command line records them."""
+    """Return a training set's fingerprints as the engine's command line computes them."""
     linguistic_sha256 = hashlib.sha256(linguistic_csv).hexdigest()
     responses_sha256 = hashlib.sha256(responses_csv).hexdigest()
     return {
-        "fingerprint": hashlib.sha256(linguistic_csv + responses_csv).hexdigest(),
+        "fingerprint": training_fingerprint(linguistic_sha256, responses_sha256),
         "linguistic_sha256": linguistic_sha256,
         "responses_sha256": responses_sha256,
     }

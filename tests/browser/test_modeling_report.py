@@ -28,7 +28,8 @@ def test_researcher_starts_a_run_and_sees_table_and_figure(page, login, tmp_path
     page.click("button:has-text('Train and evaluate')")
     page.wait_for_selector("#accuracy-table")
     assert ModelRun.objects.count() == 1
-    assert page.locator("#accuracy-table tbody tr").count() == 5
+    # The five models of the paper's protocol and the maximum-likelihood CSF.
+    assert page.locator("#accuracy-table tbody tr").count() == 6
     assert "U-model" in page.inner_text("#accuracy-table")
     figure = page.locator("figure[data-figure=accuracy] img")
     figure.scroll_into_view_if_needed()
