@@ -24,7 +24,7 @@ def _import(slug: str, folder, **shape) -> None:
 def test_researcher_trains_on_another_study_and_sees_it_in_the_report(page, login, tmp_path):
     from tests.factories import ResearcherFactory
 
-    _import("sim", tmp_path / "sim", seed=5)
+    _import("sim", tmp_path / "sim", n_monologues=3, n_utterances=3, n_objects=6, seed=5)
     _import(
         "sim-b",
         tmp_path / "sim-b",
@@ -35,6 +35,7 @@ def test_researcher_trains_on_another_study_and_sees_it_in_the_report(page, logi
         seed=11,
     )
     researcher = ResearcherFactory()
+    page.set_default_timeout(60_000)  # two model runs' worth of work on a shared machine
     login(researcher.username)
     page.goto("/modeling/sim/")
     studies = page.locator("[data-train-studies]")
@@ -44,8 +45,10 @@ def test_researcher_trains_on_another_study_and_sees_it_in_the_report(page, logi
     assert studies.is_visible()
     page.select_option("#id_train_studies", ["sim-b"])
     page.fill("#id_bootstrap", "0")
-    page.click("button:has-text('Train and evaluate')")
-    page.wait_for_selector("#trained-on")
+    # Training and evaluating every CSF (csf_ml refitted per fold) takes a while on a busy
+    # machine: the report is awaited, not the navigation the click starts.
+    page.click("button:has-text('Train and evaluate')", no_wait_after=True)
+    page.wait_for_selector("#trained-on", timeout=120_000)
     run = ModelRun.objects.get()
     assert run.train_on == "other" and run.trained_on[0]["study"] == "sim-b"
     head = page.inner_text("#trained-on")
@@ -54,5 +57,8 @@ def test_researcher_trains_on_another_study_and_sees_it_in_the_report(page, logi
     models = page.locator("#accuracy-table tbody tr").evaluate_all(
         "rows => rows.map(r => r.dataset.model)"
     )
-    assert models == run.evaluation["models"] and "csf_ml" in models
+    # Trained on other studies only: their models and the baselines; the leave-one-out ones on
+    # this study stay in evaluation.json.
+    assert models == [m for m in run.evaluation["models"] if not m.endswith("_loo")]
+    assert "csf_ml" in models and "csf_ml_loo" in run.evaluation["models"]
     assert page.locator("#ml-table").is_visible()
