@@ -123,8 +123,8 @@ def _pooled(studies: Sequence[StudyArrays]) -> tuple[np.ndarray, np.ndarray]:
         h = np.where(beyond[:, :, None, None], 0, s.histograms).astype(float)
         p = np.where(beyond[:, :, None, None], 0.0, s.p_l)
         pad = ((0, 0), (0, t_max - t), (0, 0))
-        parts_h.append(np.pad(h.transpose(0, 2, 1, 3).reshape(m * o, t, 3), (*pad, (0, 0))))
-        parts_p.append(np.pad(p.transpose(0, 2, 1, 3).reshape(m * o, t, 3), (*pad, (0, 0))))
+        parts_h.append(np.pad(h.transpose(0, 2, 1, 3).reshape(m * o, t, 3), pad))
+        parts_p.append(np.pad(p.transpose(0, 2, 1, 3).reshape(m * o, t, 3), pad))
     return (
         np.concatenate(parts_h)[:, :, None, :],
         np.concatenate(parts_p)[:, :, None, :],
