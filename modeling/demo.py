@@ -1,4 +1,4 @@
-"""Demo data of modeling: one finished model run of the demo study, and a plan from it."""
+"""Demo data of modeling: a finished model run of each demo study, one trained on the other, a plan."""
 
 from typing import TextIO
 
@@ -6,7 +6,12 @@ from modeling.models import ModelRun, StudyPlan
 from modeling.services import ModelingError, model_run_create, plan_create
 from studies.models import Study
 
+# The second demo study is also tested with tables trained on the first (a one-click try of
+# train-on-one, test-on-the-other), beside its own leave-one-out models.
+TRANSFER_DEMOS = {"tea-kitchen": ("ofai-tube",)}
+
 # Small enough that seeding stays quick; the plan page simulates fuller grids.
+PLAN_DEMOS = ("ofai-tube",)
 DEMO_PLAN = {"grid": (2, 4, 8, 16), "replicates": 25}
 DEMO_PLAN_NOTE = (
     "The demo's plan is deliberately small (4 sizes, 25 replicates each) so that seeding the demo "
@@ -15,7 +20,7 @@ DEMO_PLAN_NOTE = (
 
 
 def seed_demo(*, study: Study, stdout: TextIO) -> None:
-    """Evaluate the demo study once with the default parameters and plan from that run."""
+    """Evaluate a demo study once with the default parameters, and plan from that run."""
     run = ModelRun.objects.filter(study=study, status=ModelRun.Status.FINISHED).first()
     if run is not None:
         stdout.write(f"The demo study {study.slug} already has a model run.\n")
@@ -25,14 +30,38 @@ def seed_demo(*, study: Study, stdout: TextIO) -> None:
         except ModelingError as error:
             stdout.write(f"No demo model run: {' '.join(error.problems)}\n")
             return
+        _report(run, study, stdout)
         if not run.is_finished:
-            stdout.write(f"The demo model run failed:\n{run.error}\n")
             return
+        _seed_demo_transfer(study=study, stdout=stdout)
+    if study.slug in PLAN_DEMOS:
+        _seed_demo_plan(study=study, run=run, stdout=stdout)
+
+
+def _seed_demo_transfer(*, study: Study, stdout: TextIO) -> None:
+    """Evaluate the study trained on the demo studies named for it in TRANSFER_DEMOS."""
+    others = list(Study.objects.filter(slug__in=TRANSFER_DEMOS.get(study.slug, ())))
+    if not others:
+        return
+    try:
+        transfer = model_run_create(
+            study=study, train_on=ModelRun.TrainOn.BOTH, train_studies=others
+        )
+    except ModelingError as error:
+        stdout.write(f"No demo transfer run: {' '.join(error.problems)}\n")
+        return
+    _report(transfer, study, stdout)
+
+
+def _report(run: ModelRun, study: Study, stdout: TextIO) -> None:
+    if run.is_finished:
+        trained = ", ".join(entry["study"] for entry in run.trained_on) or study.slug
         stdout.write(
-            f"Model run {run.pk} of {study.slug}: U-model "
+            f"Model run {run.pk} of {study.slug} (trained on {trained}): U-model "
             f"{run.evaluation['accuracy']['csf_uniform']['correct']}/{run.n_predictions} correct.\n"
         )
-    _seed_demo_plan(study=study, run=run, stdout=stdout)
+    else:
+        stdout.write(f"The demo model run failed:\n{run.error}\n")
 
 
 def _seed_demo_plan(*, study: Study, run: ModelRun, stdout: TextIO) -> None:

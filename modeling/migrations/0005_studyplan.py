@@ -7,7 +7,7 @@ from django.db import migrations, models
 
 class Migration(migrations.Migration):
     dependencies = [
-        ("modeling", "0003_run_agreement"),
+        ("modeling", "0004_run_trained_on"),
         ("studies", "0003_robot_role"),
         migrations.swappable_dependency(settings.AUTH_USER_MODEL),
     ]
