@@ -80,8 +80,9 @@ def audio_duration(data: bytes, name: str = "audio") -> float:
         raise AudioError(f"{name}: the file is larger than {MAX_AUDIO_BYTES // 2**20} MB")
     kind = audio_kind(data)
     if kind != _KINDS[suffix]:
-        found = f"{kind} audio" if kind else "no audio format this app accepts"
-        raise AudioError(f"{name}: the file's content is {found}, not {_KINDS[suffix]}")
+        if kind is None:
+            raise AudioError(f"{name}: the file's content is not {_KINDS[suffix]} audio")
+        raise AudioError(f"{name}: the file's content is {kind} audio, not {_KINDS[suffix]}")
     if kind == "WebM":
         try:
             return webm_duration(data)

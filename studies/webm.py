@@ -25,6 +25,7 @@ _BLOCK_GROUP = 0xA0
 _BLOCK = 0xA1
 _BLOCK_DURATION = 0x9B
 _AUDIO_TRACK = 2
+_INT16 = struct.Struct(">h")
 # Elements whose children are read in place; every other element is skipped by its size. Reading
 # children in place also copes with the "unknown size" that live recorders write for the
 # Segment and each Cluster, since they cannot know it while recording.
@@ -101,7 +102,11 @@ def webm_duration(data: bytes) -> float:
             raise WebmError(f"an element of unknown size at byte {at}")
         if body + size > len(data):
             break  # a recording cut short keeps the blocks before the cut
-        _read(scan, element, data[body : body + size])
+        if element in (_SIMPLE_BLOCK, _BLOCK):
+            # The commonest element by far: read its timestamp in place, without a copy.
+            _block(scan, data, body, size)
+        else:
+            _read(scan, element, data[body : body + size])
         at = body + size
     _leave_track(scan)
     return _seconds(scan)
@@ -134,16 +139,23 @@ def _read(scan: _Scan, element: int, payload: bytes) -> None:
         scan.track_type = _uint(payload)
     elif element == _CLUSTER_TIMECODE:
         scan.cluster_time = _uint(payload)
-    elif element in (_SIMPLE_BLOCK, _BLOCK) and scan.cluster_time is not None:
-        track, length, _ = _vint(payload, 0, keep_marker=False)
-        if len(payload) < length + 2:
-            raise WebmError("a block too short to hold its timestamp")
-        (relative,) = struct.unpack(">h", payload[length : length + 2])
-        start = scan.cluster_time + relative
-        scan.starts.setdefault(track, []).append(start)
-        scan.last_block = (track, start)
     elif element == _BLOCK_DURATION and scan.last_block is not None:
         scan.ends.append(scan.last_block[1] + _uint(payload))
+
+
+def _block(scan: _Scan, data: bytes, body: int, size: int) -> None:
+    if scan.cluster_time is None:
+        return
+    track, length, _ = _vint(data, body, keep_marker=False)
+    if size < length + 2:
+        raise WebmError("a block too short to hold its timestamp")
+    (relative,) = _INT16.unpack_from(data, body + length)
+    start = scan.cluster_time + relative
+    starts = scan.starts.get(track)
+    if starts is None:
+        starts = scan.starts[track] = []
+    starts.append(start)
+    scan.last_block = (track, start)
 
 
 def _seconds(scan: _Scan) -> float:

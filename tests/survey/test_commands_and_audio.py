@@ -98,11 +98,12 @@ def test_durations_of_every_accepted_format(name, data, seconds):
 @pytest.mark.parametrize(
     ("name", "data", "message"),
     [
-        ("u.ogg", b"not an ogg file", "the duration of this OGG file cannot be read"),
-        ("u.wav", b"RIFF junk", "the duration of this WAV file cannot be read"),
+        ("u.ogg", b"not an ogg file", "the file's content is not Ogg audio"),
+        ("u.wav", b"RIFF junk", "the file's content is not WAV audio"),
+        ("u.wav", b"RIFF\0\0\0\0WAVEjunk", "the duration of this WAV file cannot be read"),
         ("u.mp3", b"ID3", "the duration of this MP3 file cannot be read"),
-        ("u.m4a", mp3_silence(1.0), "the duration of this M4A file cannot be read"),
-        ("u.webm", b"\x1aE\xdf\xa3", "audio must be one of .m4a, .mp3, .oga, .ogg, .opus, .wav"),
+        ("u.m4a", mp3_silence(1.0), "the file's content is MP3 audio, not MP4"),
+        ("u.webm", b"\x1aE\xdf\xa3", "the duration of this WEBM file cannot be read"),
     ],
 )
 def test_unreadable_audio_is_refused(name, data, message):
