@@ -12,6 +12,45 @@ def _media_root(settings, tmp_path_factory):
     settings.MEDIA_ROOT = tmp_path_factory.mktemp("media")
 
 
+@pytest.fixture(autouse=True)
+def _fast_password_hashing(settings):
+    """Hash passwords cheaply: the suite creates hundreds of accounts, none of them real."""
+    settings.PASSWORD_HASHERS = ["django.contrib.auth.hashers.MD5PasswordHasher"]
+
+
+_EVALUATIONS: dict = {}
+
+
+@pytest.fixture
+def _memoised_evaluations(monkeypatch):
+    """Compute each distinct evaluation of the demo once per test session.
+
+    The engine is a pure function of its two tables, their training sets and its options, and
+    the demo's runs are the same in every test that seeds it; the engine's own results are tested
+    by tests/modeling/engine/.
+    """
+    import copy
+
+    import pandas as pd
+
+    from modeling import services
+
+    real = services.evaluate
+
+    def evaluate(linguistic, responses, *, train=(), **options):
+        key = (
+            pd.util.hash_pandas_object(linguistic).sum(),
+            pd.util.hash_pandas_object(responses.astype(str)).sum(),
+            tuple(t.fingerprint for t in train),
+            tuple(sorted(options.items())),
+        )
+        if key not in _EVALUATIONS:
+            _EVALUATIONS[key] = real(linguistic, responses, train=train, **options)
+        return copy.deepcopy(_EVALUATIONS[key])
+
+    monkeypatch.setattr(services, "evaluate", evaluate)
+
+
 @pytest.fixture
 def demo_study(db):
     """Import the demo study ofai-tube from its bundle (no other app's demo data)."""
@@ -24,7 +63,7 @@ def demo_study(db):
 
 
 @pytest.fixture
-def seeded_demo(db, settings):
+def seeded_demo(db, settings, _memoised_evaluations):
     """Run seed_demo with DEBUG on: the demo study, every app's demo data, the accounts."""
     from studies.models import Study
 
