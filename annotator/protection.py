@@ -30,6 +30,15 @@ def annotation_guard(*, study: Study, change: str, target: Any) -> list[str]:
                 f"Utterance {target.order} of {target.monologue.title} cannot be deleted: it has "
                 f"{what}. {DUPLICATE_HINT}"
             ]
+    elif change == "utterance_order":
+        # Topics are marked in the discourse as it was read: a new order is another monologue.
+        n = Mention.objects.filter(utterance__monologue=target).count()
+        if n:
+            return [
+                f"The order of the utterances of {target.title} cannot change: "
+                f"{_count(n, 'mention was', 'mentions were')} made reading them in this order. "
+                f"{DUPLICATE_HINT}"
+            ]
     elif change == "monologue_delete":
         n = Mention.objects.filter(utterance__monologue=target).count()
         submitted = Submission.objects.filter(monologue=target).exists()

@@ -280,8 +280,7 @@ def utterance_move(*, utterance: Utterance, position: int, user=None) -> list[in
     target.insert(max(0, min(position - 1, len(target))), utterance.pk)
     if target == before:
         return before
-    # A new order changes what every prefix a participant heard holds, as a new length does.
-    material_check(study=study, change="monologue_length", target=monologue)
+    material_check(study=study, change="utterance_order", target=monologue)
     pks = _reorder(rows, utterance.pk, position)
     material_change_record(
         study=study,

@@ -8,12 +8,13 @@ from django.db import transaction
 from studies.models import Study, StudyChange
 
 # What a guard is asked about; the target is the row the change touches (an Utterance, a
-# Monologue whose utterance count changes, a SceneObject).
+# Monologue whose utterance count or order changes, a SceneObject).
 CHANGES = (
     "utterance_text",
     "utterance_delete",
     "monologue_delete",
     "monologue_length",
+    "utterance_order",
     "object_delete",
     "object_reslug",
     "distractor_delete",

@@ -15,13 +15,14 @@ def survey_guard(*, study: Study, change: str, target: Any) -> list[str]:
     """Return why change to target would corrupt the study's survey data (empty when it would not)."""
     # A researcher's test runs are never counted, so they do not freeze the material.
     real = Participant.objects.filter(study=study, is_test=False)
-    if change in ("monologue_delete", "monologue_length", "utterance_delete"):
+    if change in ("monologue_delete", "monologue_length", "utterance_order", "utterance_delete"):
         monologue = target if change != "utterance_delete" else target.monologue
         n = real.filter(cell__monologue=monologue).count()
         if n:
             what = {
                 "monologue_delete": f"Monologue {monologue.title} cannot be deleted",
                 "monologue_length": f"The number of utterances of {monologue.title} cannot change",
+                "utterance_order": f"The order of the utterances of {monologue.title} cannot change",
                 "utterance_delete": (
                     f"Utterance {target.order} of {monologue.title} cannot be deleted"
                 ),

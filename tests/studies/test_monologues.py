@@ -224,7 +224,7 @@ def refusing_guard(monkeypatch):
         ("utterance-edit", "utterance_text"),
         ("utterance-delete", "utterance_delete"),
         ("utterance-add", "monologue_length"),
-        ("utterance-move", "monologue_length"),
+        ("utterance-move", "utterance_order"),
         ("monologue-delete", "monologue_delete"),
     ],
 )

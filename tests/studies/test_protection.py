@@ -69,6 +69,7 @@ CHANGES = [
     "utterance_delete",
     "monologue_delete",
     "monologue_length",
+    "utterance_order",
     "object_delete",
     "object_reslug",
 ]
@@ -81,6 +82,7 @@ def test_material_without_data_may_change(study, change):
         "utterance_delete": lambda: study.monologues.first().utterances.first(),
         "monologue_delete": lambda: study.monologues.first(),
         "monologue_length": lambda: study.monologues.first(),
+        "utterance_order": lambda: study.monologues.first(),
         "object_delete": lambda: study.scene_objects.first(),
         "object_reslug": lambda: study.scene_objects.first(),
     }[change]()
@@ -149,6 +151,18 @@ def test_the_length_of_a_monologue_with_participants_cannot_change(study):
         "The number of utterances of Monologue 1 cannot change: 1 participant"
     )
     allowed(study, "monologue_length", m2)
+
+
+def test_the_order_of_a_monologue_with_participants_or_mentions_cannot_change(study):
+    m1, m2 = study.monologues.order_by("order")
+    participant(study, m1)
+    assert refusal(study, "utterance_order", m1).startswith(
+        "The order of the utterances of Monologue 1 cannot change: 1 participant was assigned"
+    )
+    mention(m2.utterances.get(order=1))
+    assert refusal(study, "utterance_order", m2).startswith(
+        "The order of the utterances of Monologue 2 cannot change: 1 mention was made reading"
+    )
 
 
 def test_test_runs_do_not_freeze_the_material(study):
