@@ -152,6 +152,9 @@ async function save(obj) {
       return;
     }
     showWarnings(body.hotspot_warnings || []);
+    // The badge says what is stored, so it follows each save (an empty polygon removes the hotspot).
+    const badge = document.querySelector(`[data-no-hotspot="${obj.id}"]`);
+    if (badge) badge.hidden = obj.polygon.length > 0;
     setStatus(`Saved ${obj.label}.`, "saved");
   } catch (error) {
     setStatus(`Not saved: ${error.message}. Check the connection and try again.`, "failed");

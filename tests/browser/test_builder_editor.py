@@ -3,6 +3,7 @@
 import time
 
 import pytest
+from playwright.sync_api import expect
 
 from studies.models import SceneObject
 from tests.factories import (
@@ -73,6 +74,10 @@ def test_draw_edit_undo_nudge_and_delete_hotspots(page, login, study):
     page.get_by_test_id("first-vertex").click()
     wait_for_polygon(page, "cup", lambda p: close(p, triangle))
     assert page.get_by_test_id("hotspot-cup").count() == 1
+    # The "no hotspot" badge follows the save.
+    cup_row = page.get_by_test_id("object-cup")
+    expect(cup_row.locator("[data-no-hotspot]")).to_be_hidden()
+    expect(page.get_by_test_id("object-lamp").locator("[data-no-hotspot]")).to_be_visible()
 
     # A rectangle by dragging a box.
     page.get_by_test_id("select-object-lamp").click()
