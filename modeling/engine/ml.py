@@ -20,8 +20,11 @@ Leave-one-out folds (step 18) start from the full-data fit and take Newton steps
 exact Hessian at that fit: the fold's objective is the full one minus the terms of monologue m
 and object o, so its value, gradient and Hessian at the start are sums of per-sequence terms
 computed once (total - monologue - object + cell). Every later iterate is evaluated exactly on
-the fold's data (many folds per vectorised pass) and the fold stops by the same rule as the
-full fit: relative change of the objective below ``tol`` between iterates, or gradient max-norm
+the fold's data (many folds per vectorised pass) over the tree of the sequences' distinct
+prefixes of p_l: sequences with the same prefix share its beliefs, so a pass visits each
+prefix once, with the fold's counts on it again total - monologue - object + cell (about a
+fifth of the work of a pass over every sequence and step in a large study). The fold stops by
+the same rule as the full fit: relative change of the objective below ``tol`` between iterates, or gradient max-norm
 below ``gtol``. A fold that does not get there in a few steps is finished by L-BFGS-B.
 """
 
@@ -33,6 +36,7 @@ from typing import Any
 
 import numpy as np
 from scipy.optimize import minimize
+from scipy.sparse import csr_matrix
 
 from .counts import as_padded
 from .filter import filter_beliefs, linguistic_sequence
@@ -52,8 +56,9 @@ _TINY = 1e-300
 # Quasi-Newton iterations per fold before L-BFGS-B takes over, and the largest logit step in one.
 _QUASI_NEWTON_STEPS = 200
 _MAX_STEP = 5.0
-# Folds evaluated together: bounded so that one pass holds about this many floats per array.
-_BATCH_FLOATS = 4_000_000
+# Folds evaluated together: bounded so that one pass holds about this many floats per array
+# (small enough for the arrays of one prefix depth to stay in cache).
+_BATCH_FLOATS = 1_000_000
 _HESSIAN_STEP = 1e-5
 _EYE4 = np.eye(3)[None, :, :, None]
 
@@ -299,6 +304,153 @@ def _per_sequence(
         axis=1,
     )
     return ll, grad
+
+
+# --------------------------------------------------------------------------------------------
+# Leave-one-out data: the sequences' distinct prefixes
+
+
+@dataclass(frozen=True)
+class _Prefixes:
+    """The distinct prefixes of the sequences' p_l, depth by depth, and their counts.
+
+    Sequences that share the prefix up to step t share the belief b_t for every table and
+    prior, so a pass over the distinct prefixes (a tree: each node is its parent plus one step)
+    gives every fold's objective exactly, with a fold's counts on a node summed over the
+    sequences it keeps. Per depth t (N_t nodes): ``p_l[t]`` (3, N_t), ``padding[t]`` (N_t,),
+    ``parent[t]`` (N_t,), ``children[t]`` the sparse (N_t, N_t-1) matrix of node to parent
+    (None at t = 0); ``total[t]`` (N_t, 3), ``by_monologue[t]`` (M, N_t, 3) and
+    ``by_object[t]`` (O, N_t, 3): the counts on each node; ``node[t]`` (S,): each sequence's
+    node (-1 after its last counted step).
+    """
+
+    p_l: list[np.ndarray]
+    padding: list[np.ndarray]
+    parent: list[np.ndarray]
+    children: list[Any]
+    total: list[np.ndarray]
+    by_monologue: list[np.ndarray]
+    by_object: list[np.ndarray]
+    node: list[np.ndarray]
+    counts: np.ndarray
+
+    @property
+    def n_nodes(self) -> int:
+        return sum(p.shape[1] for p in self.p_l)
+
+    def fold_counts(self, monologues: np.ndarray, objects: np.ndarray) -> list[np.ndarray]:
+        """Return each fold's counts per depth (F, 3, N_t): total - monologue - object + cell."""
+        n_objects = self.by_object[0].shape[0] if self.by_object else 0
+        cells = monologues * n_objects + objects
+        out = []
+        for t, total in enumerate(self.total):
+            counts = total[None] - self.by_monologue[t][monologues] - self.by_object[t][objects]
+            node = self.node[t][cells]
+            kept = np.flatnonzero(node >= 0)
+            counts[kept, node[kept]] += self.counts[cells[kept], t]
+            out.append(np.ascontiguousarray(counts.transpose(0, 2, 1)))
+        return out
+
+
+def _prefixes(data: _Sequences, n_monologues: int, n_objects: int) -> _Prefixes:
+    """Return the prefix tree of the sequences (monologue-major, as _sequences orders them)."""
+    counts = data.counts
+    n_seq, n_steps = counts.shape[:2]
+    observed = counts.sum(axis=-1) > 0
+    last = np.where(observed.any(axis=1), n_steps - np.argmax(observed[:, ::-1], axis=1), 0)
+    monologue = np.arange(n_seq) // max(n_objects, 1)
+    obj = np.arange(n_seq) % max(n_objects, 1)
+    depths = []
+    previous, n_before = np.zeros(n_seq, dtype=int), 1
+    for t in range(n_steps):
+        seqs = np.flatnonzero(last > t)
+        key = np.concatenate([previous[seqs, None].astype(float), data.p_l[seqs, t]], axis=1)
+        unique, inverse = np.unique(key, axis=0, return_inverse=True)
+        inverse = inverse.ravel()
+        node = np.full(n_seq, -1)
+        node[seqs] = inverse
+        parent = unique[:, 0].astype(int)
+        n_t, n_counts = len(unique), counts[seqs, t]
+        children = (
+            csr_matrix((np.ones(n_t), (np.arange(n_t), parent)), shape=(n_t, n_before))
+            if t
+            else None
+        )
+        total = np.zeros((n_t, 3))
+        by_monologue = np.zeros((n_monologues, n_t, 3))
+        by_object = np.zeros((n_objects, n_t, 3))
+        np.add.at(total, inverse, n_counts)
+        np.add.at(by_monologue, (monologue[seqs], inverse), n_counts)
+        np.add.at(by_object, (obj[seqs], inverse), n_counts)
+        p_t = np.ascontiguousarray(unique[:, 1:].T)
+        # An all-zero p_l (a step before a later counted one without linguistic data) is the
+        # identity, as in _forward_backward.
+        padding = np.where(p_t.sum(axis=0) > 0.5, 0.0, 1.0)
+        depths.append((p_t, padding, parent, children, total, by_monologue, by_object, node))
+        previous, n_before = node, n_t
+    fields = [list(column) for column in zip(*depths, strict=True)] if depths else [[]] * 8
+    return _Prefixes(*fields, counts=counts)
+
+
+def _prefix_pass(
+    tables: np.ndarray, priors: np.ndarray, prefixes: _Prefixes, counts: list[np.ndarray]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return each fold's data term (F,) and its gradient over tables (F, 9, 3) and priors (F, 3).
+
+    As _forward_backward, with per-fold counts (F, 3, N_t) on the prefix tree's nodes: a node's
+    belief is its parent's times the node's M_t, and in the backward pass each node's adjoint
+    is its own score plus the sum of what its children pass back. With
+    ``x[f, (s', l), node] = b_parent[f, s'] · p_l[l]`` a step is the batched matrix product
+    ``b = tableᵀ x`` and the table's gradient ``x · adjointᵀ``, so nothing of size 27 per node
+    is formed.
+    """
+    n_batch = tables.shape[0]
+    belief = priors[:, :, None]
+    ll = np.zeros(n_batch)
+    inputs, scores = [], []
+    for t, p_t in enumerate(prefixes.p_l):
+        before = belief[:, :, prefixes.parent[t]]
+        x = (before[:, :, None, :] * p_t[None, None]).reshape(n_batch, 9, -1)
+        belief = tables.transpose(0, 2, 1) @ x + prefixes.padding[t] * before
+        safe = np.maximum(belief, _TINY)
+        ll += np.einsum("fks,fks->f", counts[t], np.log(safe))
+        inputs.append(x)
+        scores.append(counts[t] / safe)
+    grad_table = np.zeros((n_batch, 9, 3))
+    grad_prior = np.zeros((n_batch, 3))
+    carry = None
+    for t in range(len(prefixes.p_l) - 1, -1, -1):
+        adjoint = scores[t] if carry is None else scores[t] + carry
+        grad_table += inputs[t] @ adjoint.transpose(0, 2, 1)
+        spread = (tables @ adjoint).reshape(n_batch, 3, 3, -1)
+        back = np.einsum("fils,ls->fis", spread, prefixes.p_l[t])
+        back += prefixes.padding[t] * adjoint
+        if t == 0:
+            grad_prior = back.sum(axis=2)
+        else:
+            carry = (back.reshape(n_batch * 3, -1) @ prefixes.children[t]).reshape(n_batch, 3, -1)
+    return ll, grad_table, grad_prior
+
+
+def _fold_objective(
+    theta: np.ndarray,
+    rows: np.ndarray,
+    prefixes: _Prefixes,
+    counts: list[np.ndarray],
+    beta: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Return the step-16 objective (F,) and its gradient over logits (F, P) of a batch of folds."""
+    tables, priors = _unpack(theta, rows)
+    ll, g_table, g_prior = _prefix_pass(tables, priors, prefixes, counts)
+    grad = np.concatenate(
+        [
+            _to_logits(g_table[:, rows], tables[:, rows]).reshape(theta.shape[0], -1),
+            _to_logits(g_prior, priors),
+        ],
+        axis=1,
+    )
+    value, smooth = _smoothing(theta, rows, beta)
+    return ll + value, grad + smooth
 
 
 # --------------------------------------------------------------------------------------------
@@ -603,24 +755,26 @@ def leave_one_out_fits(
         start_hess = np.where(frozen[:, :, None] | frozen[:, None, :], 0.0, start_hess)
         start_hess -= frozen[:, :, None] * eye[None]
 
-        per_batch = max(1, _BATCH_FLOATS // max(1, data.counts.size * 3))
+        prefixes = _prefixes(data, n_monologues, n_objects)
+        per_batch = max(1, _BATCH_FLOATS // max(1, prefixes.n_nodes * 9))
         todo = np.flatnonzero(trained)
         done_count = n_folds - len(todo)
         for begin in range(0, len(todo), per_batch):
             batch = todo[begin : begin + per_batch]
-            weights = (
-                (monologue[batch, None] != monologue[None, :]) & (obj[batch, None] != obj[None, :])
-            ).astype(float)
+            counts = prefixes.fold_counts(monologue[batch], obj[batch])
+
+            def evaluate(
+                trial: np.ndarray, idx: np.ndarray, counts: list[np.ndarray] = counts
+            ) -> tuple[np.ndarray, np.ndarray]:
+                return _fold_objective(trial, rows_full, prefixes, [c[idx] for c in counts], beta)
+
             fits = _quasi_newton_folds(
                 theta[batch],
                 start_value[batch],
                 start_grad[batch],
                 start_hess[batch],
                 frozen[batch],
-                rows_full,
-                data,
-                weights,
-                beta,
+                evaluate,
                 tol,
                 gtol,
             )
@@ -628,9 +782,10 @@ def leave_one_out_fits(
             for k in np.flatnonzero(~ok_b):
                 f = batch[k]
                 rows_f = fold_rows[f]
+                weight = ((monologue != monologue[f]) & (obj != obj[f])).astype(float)
                 start_tables, start_priors = _unpack(theta_b[k : k + 1], rows_full)
                 start_f = _pack(start_tables[0], start_priors[0], rows_f)
-                t_f, v_f, n_f, _ = _fit_logits(start_f, rows_f, data, weights[k], beta, tol, gtol)
+                t_f, v_f, n_f, _ = _fit_logits(start_f, rows_f, data, weight, beta, tol, gtol)
                 tab, pri = _unpack(t_f[None], rows_f)
                 theta_b[k] = _pack(tab[0], pri[0], rows_full)
                 value_b[k], iters_b[k] = v_f, iters_b[k] + n_f
@@ -666,14 +821,13 @@ def _quasi_newton_folds(
     grad: np.ndarray,
     hessian: np.ndarray,
     frozen: np.ndarray,
-    rows: np.ndarray,
-    data: _Sequences,
-    weights: np.ndarray,
-    beta: float,
+    evaluate: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]],
     tol: float,
     gtol: float,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Run BFGS on a batch of folds; return (θ, objective, evaluations, converged).
+
+    ``evaluate(θ, idx)`` returns the objective and its gradient of the folds idx of the batch.
 
     The inverse-Hessian estimate starts from the fold's exact Hessian at the full fit, so the
     first step is Newton's; BFGS updates then track the curvature, which matters where the
@@ -705,7 +859,7 @@ def _quasi_newton_folds(
         while pending.size:
             idx = active[pending]
             trial = theta[idx] + scale[idx, None] * direction[pending]
-            new_value, new_grad = _objective(trial, rows, data, weights[idx], beta)
+            new_value, new_grad = evaluate(trial, idx)
             new_grad[frozen[idx]] = 0.0
             evaluations[idx] += 1
             armijo = new_value >= value[idx] + 1e-4 * scale[idx] * slope[pending]

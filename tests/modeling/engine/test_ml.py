@@ -135,6 +135,32 @@ def test_log_likelihood_is_never_below_the_papers_table(seed):
     assert fit.log_likelihood_ >= -best.fun
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_fold_objective_on_the_prefix_tree_equals_the_weighted_pass_over_every_sequence(seed):
+    """Shared prefixes (repeated statuses), a step without linguistic data and empty cells."""
+    histograms, p_l, lengths = random_data(seed, n_monologues=4, t_max=4, n_objects=3)
+    p_l[1:, :2] = p_l[0, :2]  # monologues that start alike share their first prefixes
+    p_l[2, 1, 1] = 0  # all-zero p_l before a counted step: the identity
+    histograms[2, 2, 1] = 1
+    lengths[2] = 4
+    data = ml._sequences(histograms, p_l, lengths)
+    rows = ml._active_rows(data.p_l)
+    prefixes = ml._prefixes(data, 4, 3)
+    assert prefixes.n_nodes < data.counts.shape[0] * data.counts.shape[1]
+    assert any(padding.max() == 1 for padding in prefixes.padding)
+    folds = np.arange(12)
+    monologue, obj = folds // 3, folds % 3
+    sequence = np.arange(12)
+    weights = (
+        (monologue[:, None] != sequence[None] // 3) & (obj[:, None] != sequence[None] % 3)
+    ).astype(float)
+    theta = np.random.default_rng(seed).normal(size=(12, 3 * int(rows.sum()) + 3))
+    expected = ml._objective(theta, rows, data, weights, 0.4)
+    got = ml._fold_objective(theta, rows, prefixes, prefixes.fold_counts(monologue, obj), 0.4)
+    np.testing.assert_allclose(got[0], expected[0], rtol=1e-12)
+    np.testing.assert_allclose(got[1], expected[1], rtol=1e-9, atol=1e-9)
+
+
 def test_rows_whose_linguistic_status_never_occurs_stay_uniform():
     histograms, p_l, lengths = random_data(3, n_monologues=3, t_max=3, n_objects=3)
     p_l[..., 2] = 0  # no topic anywhere
