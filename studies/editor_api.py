@@ -41,6 +41,11 @@ class ObjectOutputSerializer(serializers.ModelSerializer):
         fields = ["id", "slug", "label", "colour", "order", "polygon"]
 
 
+# What a save reads of each of the study's objects; the scene's width and height follow.
+_FIELDS = ("id", "study_id", "slug", "label", "colour", "order", "polygon")
+_LABEL, _POLYGON = _FIELDS.index("label"), _FIELDS.index("polygon")
+
+
 class ObjectPolygonApi(BoundedBodyAPIView):
     permission_classes = [IsResearcher]
 
@@ -60,16 +65,18 @@ class ObjectPolygonApi(BoundedBodyAPIView):
         },
     )
     def post(self, request: Request, slug: str, pk: int) -> Response:
-        # One query loads the object with its study's other objects and the scene's size, all
-        # of which the warnings need: each save is answered within the editor's pace.
-        objects = list(
+        # One query reads, as plain values, the columns the answer and the warnings need: the
+        # study's objects (labels and shapes) and the scene's size. Model instances of every
+        # object, its study and its scene cost more than the rest of the save.
+        rows = list(
             SceneObject.objects.filter(study__slug=slug)
-            .select_related("study__scene")
             .order_by("order")
+            .values_list(*_FIELDS, "study__scene__width", "study__scene__height")
         )
-        scene_object = next((obj for obj in objects if obj.pk == pk), None)
-        if scene_object is None:
+        row = next((row for row in rows if row[0] == pk), None)
+        if row is None:
             raise Http404("No such object in this study.")
+        scene_object = SceneObject.from_db(SceneObject.objects.db, _FIELDS, row[: len(_FIELDS)])
         data = PolygonInputSerializer(data=request.data)
         data.is_valid(raise_exception=True)
         try:
@@ -91,8 +98,13 @@ class ObjectPolygonApi(BoundedBodyAPIView):
                     "order": saved.order,
                     "polygon": saved.polygon,
                 },
-                "hotspot_warnings": object_services.objects_hotspot_warnings(
-                    objects=objects, scene=getattr(saved.study, "scene", None)
+                "hotspot_warnings": object_services.shapes_hotspot_warnings(
+                    shapes=[
+                        (other[_LABEL], saved.polygon if other[0] == pk else other[_POLYGON])
+                        for other in rows
+                    ],
+                    width=row[-2],
+                    height=row[-1],
                 ),
             }
         )

@@ -1,6 +1,7 @@
 """Write the scene objects of a study: create, edit, hotspot shape, order, delete."""
 
 from collections.abc import Sequence
+from datetime import timedelta
 
 from django.contrib.auth.models import AbstractBaseUser
 from django.core.exceptions import ValidationError
@@ -8,9 +9,12 @@ from django.db import transaction
 from django.db.models import Max
 
 from studies.geometry import hotspot_warnings
-from studies.models import Scene, SceneObject, Study
-from studies.protection import material_change_record, material_check
+from studies.models import SceneObject, Study
+from studies.protection import material_change_merge, material_change_record, material_check
 from studies.validators import SLUG_RE, field_problems
+
+# Saves of one object's shape by one user closer together than this are logged as one change.
+POLYGON_EDIT_MERGE = timedelta(seconds=30)
 
 # Orders are unique per study, so a reordering first moves every row out of the way.
 _ORDER_OFFSET = 1_000_000
@@ -98,8 +102,12 @@ def object_polygon_set(
     scene_object.polygon = [[float(x), float(y)] for x, y in polygon]
     scene_object.save(update_fields=["polygon"])
     what = "hotspot shape" if polygon else "hotspot removed"
-    material_change_record(
-        study=scene_object.study, user=user, what=f"object {scene_object.slug}: {what}"
+    # The editor saves after every drag: a run of them is one edit in the log, not dozens.
+    material_change_merge(
+        study_id=scene_object.study_id,
+        user=user,
+        what=f"object {scene_object.slug}: {what}",
+        within=POLYGON_EDIT_MERGE,
     )
     return scene_object
 
@@ -148,12 +156,13 @@ def _renumber(*, study: Study, ids: list[int]) -> None:
         rows.filter(pk=pk).update(order=position)
 
 
-def objects_hotspot_warnings(*, objects: Sequence[SceneObject], scene: Scene | None) -> list[str]:
-    """Return the warnings about objects' hotspots on a phone, for objects already loaded."""
-    if scene is None:
+def shapes_hotspot_warnings(
+    *, shapes: list[tuple[str, list]], width: int | None, height: int | None
+) -> list[str]:
+    """Return the warnings about (label, polygon) hotspots on a phone; none without a scene."""
+    if width is None or height is None:
         return []
-    shapes = [(obj.label, obj.polygon) for obj in objects]
-    return hotspot_warnings(objects=shapes, width=scene.width, height=scene.height)
+    return hotspot_warnings(objects=shapes, width=width, height=height)
 
 
 def study_hotspot_warnings(*, study: Study) -> list[str]:

@@ -1,9 +1,11 @@
 """Refuse edits that would invalidate collected data, and log the harmless ones."""
 
 from collections.abc import Callable
+from datetime import timedelta
 from typing import Any
 
-from django.db import transaction
+from django.db import connection
+from django.utils import timezone
 
 from studies.models import Study, StudyChange
 
@@ -52,11 +54,37 @@ def material_check(*, study: Study, change: str, target: Any) -> None:
         raise MaterialProtected(problems)
 
 
-@transaction.atomic
 def material_change_record(*, study: Study, user: Any, what: str) -> None:
     """Record a harmless edit (labels, colours, hotspot shapes, consent text) in the study's change log."""
+    # One INSERT is atomic by itself; callers that write more hold their own transaction.
     StudyChange.objects.create(
         study=study,
         user=user if user is not None and user.is_authenticated else None,
         what=what[:500],
+    )
+
+
+def material_change_merge(*, study_id: int, user: Any, what: str, within: timedelta) -> None:
+    """Record a harmless edit, or move the same user's same edit made within `within` to now."""
+    what, now = what[:500], timezone.now()
+    if user is not None and user.is_authenticated:
+        # One UPDATE finds the latest such row (the index on study and time serves it) and
+        # moves it to now: a run of saves shows as one change, made when the run last saved.
+        # Written out, since composing it with the ORM cost more than running it.
+        table, quote = StudyChange._meta.db_table, connection.ops.quote_name
+        at = connection.ops.adapt_datetimefield_value
+        sql = (
+            f"UPDATE {quote(table)} SET {quote('at')} = %s WHERE {quote('id')} = ("
+            f"SELECT {quote('id')} FROM {quote(table)} WHERE {quote('study_id')} = %s "
+            f"AND {quote('user_id')} = %s AND {quote('what')} = %s AND {quote('at')} >= %s "
+            f"ORDER BY {quote('at')} DESC, {quote('id')} DESC LIMIT 1)"
+        )
+        with connection.cursor() as cursor:
+            cursor.execute(sql, [at(now), study_id, user.pk, what, at(now - within)])
+            if cursor.rowcount:
+                return
+    StudyChange.objects.create(
+        study_id=study_id,
+        user=user if user is not None and user.is_authenticated else None,
+        what=what,
     )

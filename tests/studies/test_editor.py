@@ -6,7 +6,10 @@ import json
 import pytest
 from django.core.exceptions import ValidationError
 from django.core.files.uploadedfile import SimpleUploadedFile
+from django.db import connection
+from django.test.utils import CaptureQueriesContext
 from django.urls import reverse
+from django.utils import timezone
 
 from studies import objects as object_services
 from studies import protection
@@ -178,6 +181,43 @@ def test_saving_a_polygon_answers_the_object_and_the_warnings(study, researcher_
     obj.refresh_from_db()
     assert obj.polygon == TRIANGLE
     assert StudyChange.objects.get().what == "object cup: hotspot shape"
+
+
+def test_a_run_of_saves_is_one_change_in_the_log(study, researcher_client):
+    cup = SceneObjectFactory(study=study, slug="cup")
+    box = SceneObjectFactory(study=study, slug="box")
+    post_polygon(researcher_client, cup, SQUARE)
+    first = StudyChange.objects.get()
+    post_polygon(researcher_client, box, SQUARE)
+    post_polygon(researcher_client, cup, TRIANGLE)
+    changes = list(StudyChange.objects.values_list("pk", "what"))
+    assert changes == [
+        (first.pk, "object cup: hotspot shape"),
+        (changes[1][0], "object box: hotspot shape"),
+    ]
+    assert StudyChange.objects.get(pk=first.pk).at > first.at
+
+
+def test_a_save_after_a_pause_or_by_someone_else_is_a_new_change(study, researcher_client, client):
+    cup = SceneObjectFactory(study=study, slug="cup")
+    post_polygon(researcher_client, cup, SQUARE)
+    StudyChange.objects.update(at=timezone.now() - object_services.POLYGON_EDIT_MERGE)
+    post_polygon(researcher_client, cup, TRIANGLE)
+    client.force_login(ResearcherFactory())
+    post_polygon(client, cup, SQUARE)
+    post_polygon(researcher_client, cup, [])
+    assert StudyChange.objects.count() == 4
+    assert StudyChange.objects.first().what == "object cup: hotspot removed"
+
+
+def test_a_save_reads_and_writes_in_few_statements(study, researcher_client):
+    objects = [SceneObjectFactory(study=study) for _ in range(5)]
+    post_polygon(researcher_client, objects[0], SQUARE)
+    with CaptureQueriesContext(connection) as queries:
+        assert post_polygon(researcher_client, objects[0], TRIANGLE).status_code == 200
+    # Session, user, throttle read and write, the objects with the scene, the shape, the log.
+    statements = [q["sql"] for q in queries.captured_queries if "SAVEPOINT" not in q["sql"]]
+    assert len(statements) == 7, statements
 
 
 def test_a_tiny_hotspot_is_saved_with_a_warning(study, researcher_client):
