@@ -1,15 +1,17 @@
 """Write the scene objects of a study: create, edit, hotspot shape, order, delete."""
 
+import json
 from collections.abc import Sequence
 from datetime import timedelta
 
 from django.contrib.auth.models import AbstractBaseUser
 from django.core.exceptions import ValidationError
-from django.db import transaction
+from django.db import DatabaseError, connection, transaction
 from django.db.models import Max
+from django.utils import timezone
 
 from studies.geometry import hotspot_warnings
-from studies.models import SceneObject, Study
+from studies.models import SceneObject, Study, StudyChange
 from studies.protection import material_change_merge, material_change_record, material_check
 from studies.validators import SLUG_RE, field_problems
 
@@ -92,7 +94,6 @@ def object_update(
     return scene_object
 
 
-@transaction.atomic
 def object_polygon_set(
     *, scene_object: SceneObject, user: AbstractBaseUser, polygon: list
 ) -> SceneObject:
@@ -100,16 +101,64 @@ def object_polygon_set(
     if polygon != []:
         _checked({"polygon": polygon})
     scene_object.polygon = [[float(x), float(y)] for x, y in polygon]
-    scene_object.save(update_fields=["polygon"])
     what = "hotspot shape" if polygon else "hotspot removed"
-    # The editor saves after every drag: a run of them is one edit in the log, not dozens.
-    material_change_merge(
-        study_id=scene_object.study_id,
-        user=user,
-        what=f"object {scene_object.slug}: {what}",
-        within=POLYGON_EDIT_MERGE,
-    )
+    what = f"object {scene_object.slug}: {what}"[:500]
+    if connection.vendor == "postgresql" and user is not None and user.is_authenticated:
+        _polygon_store_in_one_statement(scene_object=scene_object, user=user, what=what)
+        return scene_object
+    with transaction.atomic():
+        scene_object.save(update_fields=["polygon"])
+        # The editor saves after every drag: a run of them is one edit in the log, not dozens.
+        material_change_merge(
+            study_id=scene_object.study_id, user=user, what=what, within=POLYGON_EDIT_MERGE
+        )
     return scene_object
+
+
+def _polygon_store_in_one_statement(
+    *, scene_object: SceneObject, user: AbstractBaseUser, what: str
+) -> None:
+    """Store the shape and merge or add its change-log row in one PostgreSQL statement.
+
+    The editor saves after every drag, so each round trip counts: one statement is atomic by
+    itself and needs neither BEGIN nor COMMIT. It does what the other branch of
+    object_polygon_set does with the ORM: the log row is added only if no row of the same
+    edit by the same user is younger than POLYGON_EDIT_MERGE, which is moved to now instead.
+    """
+    objects, changes = SceneObject._meta.db_table, StudyChange._meta.db_table
+    sql = f"""
+        WITH moved AS (
+            UPDATE "{objects}" SET "polygon" = %(polygon)s::jsonb WHERE "id" = %(object)s
+            RETURNING "id"
+        ), merged AS (
+            UPDATE "{changes}" SET "at" = %(now)s WHERE "id" = (
+                SELECT "id" FROM "{changes}" WHERE "study_id" = %(study)s AND "user_id" = %(user)s
+                AND "what" = %(what)s AND "at" >= %(since)s ORDER BY "at" DESC, "id" DESC LIMIT 1
+            ) AND EXISTS (SELECT 1 FROM moved)
+            RETURNING "id"
+        ), added AS (
+            INSERT INTO "{changes}" ("study_id", "user_id", "what", "at")
+            SELECT %(study)s, %(user)s, %(what)s, %(now)s
+            WHERE EXISTS (SELECT 1 FROM moved) AND NOT EXISTS (SELECT 1 FROM merged)
+            RETURNING "id"
+        )
+        SELECT count(*) FROM moved
+    """
+    now = timezone.now()
+    params = {
+        "polygon": json.dumps(scene_object.polygon),
+        "object": scene_object.pk,
+        "now": now,
+        "since": now - POLYGON_EDIT_MERGE,
+        "study": scene_object.study_id,
+        "user": user.pk,
+        "what": what,
+    }
+    with connection.cursor() as cursor:
+        cursor.execute(sql, params)
+        (stored,) = cursor.fetchone()
+    if not stored:
+        raise DatabaseError("The object was deleted while its hotspot was saved.")
 
 
 @transaction.atomic
