@@ -149,7 +149,8 @@ def test_offline_changes_queue_and_are_sent_when_back(page, login, study):
     page.route("**/api/annotator/**", lambda route: route.abort())
     select_text(page, 1, "the box")
     page.keyboard.press("2")
-    page.wait_for_selector("#save-status[data-state=offline]")
+    # A failed send is retried before the page says it is offline; slow on a busy machine.
+    page.wait_for_selector("#save-status[data-state=offline]", timeout=20_000)
     assert "waiting" in page.inner_text("#save-status")
     assert Mention.objects.count() == 0
     page.unroute("**/api/annotator/**")

@@ -219,9 +219,9 @@ def test_admin_checks_utterance_audio(client, researcher):
     assert "u1.mp3: the duration of this MP3 file cannot be read" in response.content.decode()
     assert not Utterance.objects.exists()
     response = post("u1.webm", b"\x1aE\xdf\xa3")
-    assert "u1.webm: audio must be one of .m4a, .mp3, .oga, .ogg, .opus, .wav" in (
-        response.content.decode()
-    )
+    assert response.status_code == 200
+    assert "u1.webm: the duration of this WEBM file cannot be read" in response.content.decode()
+    assert not Utterance.objects.exists()
     response = post("u1.mp3", mp3_silence(1.2))
     assert response.status_code == 302, response.content.decode()[:3000]
     assert Utterance.objects.get().audio.name.endswith(".mp3")

@@ -1,5 +1,8 @@
 """The participant's state machine through the pages: every step, back, refresh, replay."""
 
+import json
+import re
+
 import pytest
 from django.urls import reverse
 
@@ -500,7 +503,15 @@ def test_listen_page_hands_the_prefix_and_replay_policy_to_the_player(demo_study
     page = walker.client.get(walker.url("listen")).content.decode()
     prefix = walker.refresh().cell.prefix
     assert 'data-replay="once"' in page
-    assert page.count(".ogg") == prefix
+    audio = json.loads(
+        re.search(r'id="survey-audio" type="application/json">(.*?)</script>', page)[1]
+    )
+    assert [a["utterance"] for a in audio] == list(range(1, prefix + 1))
+    # Each utterance's original, also as the first <source>; the demo's Ogg has no rendition.
+    assert all(
+        a["url"].endswith(".ogg") and a["sources"] == [{"url": a["url"], "type": "audio/ogg"}]
+        for a in audio
+    )
     assert 'id="survey-audio"' in page and "onclick" not in page
 
 
