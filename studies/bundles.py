@@ -16,7 +16,7 @@ from studies.audio import MAX_AUDIO_BYTES, AudioError, audio_duration
 from studies.bodies import BodyError, decode_json
 from studies.images import MAX_IMAGE_BYTES, ImageError, image_check
 from studies.models import DistractorScene, Monologue, Scene, SceneObject, Study, Utterance
-from studies.validators import SLUG_RE, field_problems, polygon_problems
+from studies.validators import RESERVED_STUDY_SLUGS, SLUG_RE, field_problems, polygon_problems
 
 SCHEMA = "givenness.study/1"
 MANIFEST = "study.json"
@@ -309,7 +309,9 @@ def bundle_read(*, directory: Path, slug: str | None = None) -> dict[str, Any]:
             for key in ("title", "description", "consent_text", "guidelines")
         },
     }
-    if study["slug"] and Study.objects.filter(slug=study["slug"]).exists():
+    if study["slug"] in RESERVED_STUDY_SLUGS:
+        checker.add("study.slug", f"{study['slug']!r} names a page of the study builder")
+    elif study["slug"] and Study.objects.filter(slug=study["slug"]).exists():
         checker.add("study.slug", f"a study with slug {study['slug']!r} already exists")
 
     scene = None

@@ -5,7 +5,7 @@ from django import forms
 from studies.bundle_zip import MAX_ZIP_BYTES
 from studies.bundles import MAX_MANIFEST_BYTES
 from studies.models import Study
-from studies.validators import SLUG_RE, field_problems
+from studies.validators import RESERVED_STUDY_SLUGS, SLUG_RE, field_problems
 
 TEXT_WIDGETS = {
     "description": forms.Textarea(attrs={"rows": 3}),
@@ -18,6 +18,8 @@ SLUG_HELP = "Lower-case letters, digits, '-' and '_'; part of every link to the 
 def _slug_problems(value: str) -> list[str]:
     if not SLUG_RE.fullmatch(value):
         return ["A slug may hold only a-z, 0-9 and single '-' or '_' between them."]
+    if value in RESERVED_STUDY_SLUGS:
+        return [f"{value!r} names a page of the study builder; choose another slug."]
     problems = field_problems(Study, "slug", value)
     if not problems and Study.objects.filter(slug=value).exists():
         problems.append(f"A study with slug {value!r} already exists.")

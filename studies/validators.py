@@ -10,6 +10,9 @@ COLOUR_RE = re.compile(r"^#[0-9a-fA-F]{6}$")
 # \Z, not $: a slug followed by a newline must not match.
 SLUG_RE = re.compile(r"^[a-z0-9]+(?:[-_][a-z0-9]+)*\Z")
 
+# Fixed paths beside /studies/<slug>/ (studies/urls.py): a study of that slug could not be reached.
+RESERVED_STUDY_SLUGS = ("import", "markdown-preview", "new")
+
 
 def polygon_problems(polygon: object) -> list[str]:
     """Return what is wrong with a hotspot polygon (empty when it is valid)."""

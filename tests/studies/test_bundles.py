@@ -132,6 +132,13 @@ def test_duplicate_monologue_slug(bundle, settings):
     assert_refused(bundle, settings, "study.json: monologues: duplicate monologue slug 'm1'")
 
 
+def test_a_slug_naming_a_builder_page_is_refused(bundle, settings):
+    edit_manifest(bundle, lambda m: m["study"].update({"slug": "import"}))
+    assert_refused(
+        bundle, settings, "study.json: study.slug: 'import' names a page of the study builder"
+    )
+
+
 def test_existing_study_slug(bundle, settings):
     study_import(directory=bundle)
     count = SceneObject.objects.count()

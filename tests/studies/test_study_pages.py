@@ -93,12 +93,22 @@ def test_a_new_study_is_a_draft_with_its_texts(rclient):
         ({"slug": "My Study"}, "A slug may hold only a-z, 0-9 and single '-' or '_' between them."),
         ({"slug": "-x"}, "A slug may hold only a-z, 0-9 and single '-' or '_' between them."),
         ({"slug": "taken"}, "A study with slug 'taken' already exists."),
+        ({"slug": "new"}, "'new' names a page of the study builder; choose another slug."),
         ({"slug": "x" * 51}, "Ensure this value has at most 50 characters (it has 51)."),
         ({"title": ""}, "This field is required."),
         ({"title": "t" * 201}, "Ensure this value has at most 200 characters (it has 201)."),
         ({"consent_text": "a\x00b"}, "Null characters are not allowed."),
     ],
-    ids=["upper-case", "leading-dash", "taken", "long-slug", "no-title", "long-title", "nul"],
+    ids=[
+        "upper-case",
+        "leading-dash",
+        "taken",
+        "reserved",
+        "long-slug",
+        "no-title",
+        "long-title",
+        "nul",
+    ],
 )
 def test_a_bad_new_study_is_refused_with_a_message_and_nothing_written(rclient, change, message):
     StudyFactory(slug="taken")
