@@ -95,6 +95,8 @@ class ParticipantAdmin(admin.ModelAdmin):
         "completion_code",
     ]
     list_filter = ["study", "platform", "state", "is_test", "is_simulated", "is_imported"]
+    # Each row names its study and its cell's monologue: read them with the page, not per row.
+    list_select_related = ["study", "cell__monologue"]
     search_fields = ["worker_id", "completion_code"]
     inlines = [AnswerInline]
     readonly_fields = [f.name for f in Participant._meta.fields if f.name not in {"id"}]
