@@ -63,6 +63,10 @@ def test_prolific_participant_runs_the_whole_study_and_returns(page, demo_study)
             # An un-click is logged too.
             page.click(".hotspot[data-object='box']")
             page.click(".hotspot[data-object='box']")
+            page.wait_for_function(
+                "() => document.querySelector(\".hotspot[data-object='box']\")"
+                ".getAttribute('aria-checked') === 'false'"
+            )
         answer_by_mouse(page, answers[question])
 
     page.wait_for_url(re.compile(r"/attention/$"))

@@ -12,8 +12,10 @@ PHONE = {"width": 390, "height": 844}
 
 
 @pytest.fixture
-def phone(browser, live_server):
+def phone(browser, live_server, transactional_db):
     """Open a browser context that behaves as a phone: small viewport, touch, mobile."""
+    # Asking for the database first closes the page before the database is flushed: a tap's
+    # event still being logged would otherwise hold a lock the flush waits for (a deadlock).
     context = browser.new_context(
         base_url=live_server.url,
         viewport=PHONE,
