@@ -75,7 +75,8 @@ def test_staff_pages_report_admin_and_api_docs_run_without_a_violation(
     page.goto(f"/modeling/{slug}/runs/{run.pk}/")
     for figure in page.locator("figure img").all():
         figure.scroll_into_view_if_needed()
-        expect(figure).to_have_js_property("complete", True)
+        # Figures are drawn when first asked for (matplotlib): seconds on a busy machine.
+        expect(figure).to_have_js_property("complete", True, timeout=30_000)
         assert figure.evaluate("image => image.naturalWidth") > 0
     total = page.locator("#predictions-table tbody tr:visible").count()
     page.select_option("select[name=monologue]", "m1")
