@@ -287,28 +287,21 @@ def _plan_design(args: argparse.Namespace) -> tuple:
 def _plan(args: argparse.Namespace) -> int:
     from .plan import check_plan_parameters, plan_power
 
-    problems = check_plan_parameters(
-        grid=args.grid,
-        replicates=args.replicates,
-        pair=args.pair,
-        significance=args.significance,
-        power=args.power,
-        seed=args.seed,
-    )
+    options = {
+        "grid": args.grid,
+        "replicates": args.replicates,
+        "pair": args.pair,
+        "significance": args.significance,
+        "power": args.power,
+        "seed": args.seed,
+    }
+    problems = check_plan_parameters(**options)
     if problems:
         return _report_problems([f"error: {p}" for p in problems])
     design, problems = _plan_design(args)
     if problems:
         return _report_problems(problems)
-    plan = plan_power(
-        design,
-        grid=args.grid,
-        replicates=args.replicates,
-        pair=args.pair,
-        significance=args.significance,
-        power=args.power,
-        seed=args.seed,
-    )
+    plan = plan_power(design, **options)
     for path in write_plan(plan.to_dict(), plan.curve_frame(), args.out):
         print(path)
     print(plan.answer)

@@ -269,6 +269,19 @@ def _smoothing(theta: np.ndarray, rows: np.ndarray, beta: float) -> tuple[np.nda
     return value, grad.reshape(theta.shape[0], -1)
 
 
+def _over_logits(theta, rows, tables, priors, ll, g_table, g_prior, beta):
+    """Return objective (F,) and gradient over logits (F, P) from the data term and its gradient."""
+    grad = np.concatenate(
+        [
+            _to_logits(g_table[:, rows], tables[:, rows]).reshape(theta.shape[0], -1),
+            _to_logits(g_prior, priors),
+        ],
+        axis=1,
+    )
+    value, smooth = _smoothing(theta, rows, beta)
+    return ll + value, grad + smooth
+
+
 def _objective(
     theta: np.ndarray,
     rows: np.ndarray,
@@ -279,15 +292,7 @@ def _objective(
     """Return the step-16 objective (F,) and its gradient over logits (F, P)."""
     tables, priors = _unpack(theta, rows)
     ll, g_table, g_prior = _forward_backward(tables, priors, data, weights)
-    grad = np.concatenate(
-        [
-            _to_logits(g_table[:, rows], tables[:, rows]).reshape(theta.shape[0], -1),
-            _to_logits(g_prior, priors),
-        ],
-        axis=1,
-    )
-    value, smooth = _smoothing(theta, rows, beta)
-    return ll + value, grad + smooth
+    return _over_logits(theta, rows, tables, priors, ll, g_table, g_prior, beta)
 
 
 def _per_sequence(
@@ -442,15 +447,7 @@ def _fold_objective(
     """Return the step-16 objective (F,) and its gradient over logits (F, P) of a batch of folds."""
     tables, priors = _unpack(theta, rows)
     ll, g_table, g_prior = _prefix_pass(tables, priors, prefixes, counts)
-    grad = np.concatenate(
-        [
-            _to_logits(g_table[:, rows], tables[:, rows]).reshape(theta.shape[0], -1),
-            _to_logits(g_prior, priors),
-        ],
-        axis=1,
-    )
-    value, smooth = _smoothing(theta, rows, beta)
-    return ll + value, grad + smooth
+    return _over_logits(theta, rows, tables, priors, ll, g_table, g_prior, beta)
 
 
 # --------------------------------------------------------------------------------------------
