@@ -754,10 +754,10 @@ def leave_one_out_fits(
 
         prefixes = _prefixes(data, n_monologues, n_objects)
         per_batch = max(1, _BATCH_FLOATS // max(1, prefixes.n_nodes * 9))
-        todo = np.flatnonzero(trained)
-        done_count = n_folds - len(todo)
-        for begin in range(0, len(todo), per_batch):
-            batch = todo[begin : begin + per_batch]
+        pending = np.flatnonzero(trained)
+        done_count = n_folds - len(pending)
+        for begin in range(0, len(pending), per_batch):
+            batch = pending[begin : begin + per_batch]
             counts = prefixes.fold_counts(monologue[batch], obj[batch])
 
             def evaluate(
