@@ -18,6 +18,14 @@ def _fast_password_hashing(settings):
     settings.PASSWORD_HASHERS = ["django.contrib.auth.hashers.MD5PasswordHasher"]
 
 
+@pytest.fixture(autouse=True)
+def _no_random_cache_cull(monkeypatch):
+    """Never check the cache's size at random: counted-query tests would fail one write in 100."""
+    from studies import cache
+
+    monkeypatch.setattr(cache, "CULL_CHECK_CHANCE", 0.0)
+
+
 _EVALUATIONS: dict = {}
 
 
