@@ -3,6 +3,7 @@
 import pytest
 
 from studies.demo_accounts import demo_accounts_create
+from tests.browser.axe import serious_violations
 
 
 @pytest.mark.django_db(transaction=True)
@@ -21,3 +22,9 @@ def test_wrong_password_is_refused(page, demo_study):
     page.fill("#id_password", "wrong")
     page.click("button[type=submit]")
     assert "correct username and password" in page.locator(".error-box").inner_text()
+
+
+@pytest.mark.django_db(transaction=True)
+def test_the_login_page_has_no_serious_accessibility_violation(page):
+    page.goto("/accounts/login/")
+    assert serious_violations(page) == []

@@ -1,0 +1,17 @@
+"""axe-core in the browser tests: the accessibility violations a page must not have."""
+
+from axe_playwright_python.sync_playwright import Axe
+
+BLOCKING_IMPACTS = ("critical", "serious")
+_AXE = Axe()  # reads axe.min.js (bundled with the package) once
+
+
+def serious_violations(page, context=None) -> list[str]:
+    """Run axe-core on the page (or a part of it) and describe each critical or serious violation."""
+    results = _AXE.run(page, context=context)
+    return [
+        f"{violation['id']} ({violation['impact']}): {violation['help']} at "
+        + ", ".join(" ".join(node["target"]) for node in violation["nodes"][:5])
+        for violation in results.response["violations"]
+        if violation["impact"] in BLOCKING_IMPACTS
+    ]
