@@ -6,16 +6,22 @@ HOST ?= 127.0.0.1
 PORT ?= 8000
 export DEBUG ?= 1
 
-.PHONY: run install migrate seed lint format test test-fast bench clean
+.PHONY: run install lock migrate seed lint format test test-fast bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 
-# Re-install only when the declared dependencies change.
-$(VENV)/.installed: pyproject.toml | $(BIN)/python
+# Exact versions from requirements.lock, re-installed only when it changes; pyproject.toml keeps
+# the ranges, and `make lock` resolves them again.
+$(VENV)/.installed: requirements.lock | $(BIN)/python
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet '.[dev]'
+	$(BIN)/python -m pip install --quiet -r requirements.lock
 	touch $@
+
+lock: $(BIN)/python
+	$(BIN)/python -m pip install --quiet pip-tools
+	$(BIN)/pip-compile --quiet --extra dev --strip-extras --no-emit-index-url \
+		--no-emit-find-links --output-file requirements.lock pyproject.toml
 
 install: $(VENV)/.installed
 
