@@ -281,6 +281,9 @@ CONTENT_SECURITY_POLICY = {
         "frame-ancestors": [NONE],
     }
 }
+# The commit the code runs from, recorded with every model run; empty asks git in BASE_DIR.
+GIVENNESS_COMMIT = os.environ.get("GIVENNESS_COMMIT", "")
+
 SILENCED_SYSTEM_CHECKS = env_list("SILENCED_SYSTEM_CHECKS", "")
 
 LOGGING = {

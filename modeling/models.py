@@ -89,6 +89,14 @@ class ModelRun(models.Model):
     n_excluded = models.PositiveIntegerField(default=0)
     n_predictions = models.PositiveIntegerField(default=0)
     duration_ms = models.PositiveIntegerField(default=0)
+    computed_with = models.JSONField(
+        default=dict,
+        blank=True,
+        help_text=(
+            "Versions of the numerical libraries and the project's commit the run was computed "
+            "with; empty for runs made before they were recorded."
+        ),
+    )
     created_by = models.ForeignKey(
         settings.AUTH_USER_MODEL, null=True, blank=True, on_delete=models.SET_NULL, related_name="+"
     )

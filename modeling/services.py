@@ -30,6 +30,7 @@ from modeling.engine.plan import (
 )
 from modeling.engine.statuses import LINGUISTIC_STATUSES, Q1_ONLY_OPTIONS
 from modeling.models import ModelRun, StudyPlan
+from modeling.provenance import computed_with
 from studies.models import Monologue, Scene, SceneObject, Study, Utterance
 from studies.validators import SLUG_RE, field_problems
 
@@ -324,6 +325,7 @@ def _model_run_compute(
             "n_predictions": len(evaluation["predictions"]),
         }
     fields["duration_ms"] = round(1000 * (time.perf_counter() - started))
+    fields["computed_with"] = computed_with()
     try:
         with transaction.atomic():
             return ModelRun.objects.create(
