@@ -1,19 +1,27 @@
-"""The study builder's own front end stays small: its JS and CSS under 60 KB uncompressed."""
+"""The builder's and the annotation page's own front ends stay small: JS + CSS under 60 KB each."""
 
 from pathlib import Path
 
+import pytest
 from django.conf import settings
 
 BUDGET_BYTES = 60 * 1024
 
 
-def test_the_builders_scripts_and_styles_fit_the_budget():
-    folder = Path(settings.BASE_DIR) / "static" / "studies"
-    files = sorted([*folder.glob("*.js"), *folder.glob("*.css")])
+@pytest.mark.parametrize(
+    ("folder", "main_module"), [("studies", "hotspot-editor.js"), ("annotator", "annotate.js")]
+)
+def test_the_scripts_and_styles_fit_the_budget(folder, main_module):
+    files = sorted(
+        [
+            *(Path(settings.BASE_DIR) / "static" / folder).glob("*.js"),
+            *(Path(settings.BASE_DIR) / "static" / folder).glob("*.css"),
+        ]
+    )
     sizes = {path.name: path.stat().st_size for path in files}
     total = sum(sizes.values())
     assert total <= BUDGET_BYTES, (
-        f"static/studies holds {total} bytes of JS and CSS, over the {BUDGET_BYTES} byte budget: "
+        f"static/{folder} holds {total} bytes of JS and CSS, over the {BUDGET_BYTES} byte budget: "
         + ", ".join(f"{name} {size}" for name, size in sorted(sizes.items(), key=lambda i: -i[1]))
     )
-    assert "hotspot-editor.js" in sizes
+    assert main_module in sizes
