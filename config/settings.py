@@ -193,8 +193,7 @@ AUTHENTICATION_BACKENDS = [
     # First, so that a locked-out account or address is refused before its password is checked.
     # The standalone backend has no get_user: sessions (and tests' force_login) use the next one.
     "axes.backends.AxesStandaloneBackend",
-    # Django's model backend, loading the user with their roles (one query fewer per request).
-    "studies.authentication.RoleModelBackend",
+    "django.contrib.auth.backends.ModelBackend",
 ]
 LOGIN_REDIRECT_URL = "home"
 LOGOUT_REDIRECT_URL = "login"

@@ -10,7 +10,7 @@ from annotator.models import Adjudication, Submission
 from annotator.selectors import agreement_summary, linguistic_table
 from modeling.models import ModelRun, StudyPlan
 from studies.models import SceneObject, Study
-from studies.roles import role_flags_sql
+from studies.roles import role_flags_sql, roles_from_flags
 from survey.models import Participant, State
 from survey.selectors import responses_table
 
@@ -90,37 +90,45 @@ def model_run_for_robot(*, pk: int) -> ModelRun | None:
 def token_with_robot_run(*, key: str, run: object) -> Token | None:
     """Return token key with its user and, if run is an id, finished run `run` or None as robot_run.
 
-    What a robot's observe call needs, its credential and the run it names, in one statement
-    written out: composing the same query with the ORM cost more than running it.
+    What a robot's observe call needs, its credential, the user's roles and the run it names, in
+    one statement written out: the observe target (p95 < 10 ms with 50 robots, README) is met
+    in server time only this way; composing it with the ORM cost more than running it. Every
+    table and column name comes from the models.
     """
     look_up_run = isinstance(run, int) and not isinstance(run, bool)
     User = get_user_model()
     quote = connection.ops.quote_name
-    users, tokens, runs = (m._meta.db_table for m in (User, Token, ModelRun))
+    users, tokens, runs = (m._meta for m in (User, Token, ModelRun))
+
+    def column(meta, name: str) -> str:
+        return quote(meta.get_field(name).column)
+
     run_columns = (
-        f"r.{quote('table')} AS run_table, r.{quote('object_slugs')} AS run_objects"
+        f"r.{column(runs, 'table')} AS run_table, r.{column(runs, 'object_slugs')} AS run_objects"
         if look_up_run
         else "NULL AS run_table, NULL AS run_objects"
     )
     flags, flag_params = role_flags_sql("u")  # the observe permission's roles, in the same row
     found = list(
         User.objects.raw(
-            f"SELECT u.*, {flags}, {run_columns} FROM {quote(tokens)} t "
-            f"JOIN {quote(users)} u ON u.{quote('id')} = t.{quote('user_id')} "
-            f"LEFT JOIN {quote(runs)} r ON r.{quote('id')} = %s AND r.{quote('status')} = %s "
-            f"WHERE t.{quote('key')} = %s",
+            f"SELECT u.*, {flags}, {run_columns} FROM {quote(tokens.db_table)} t "
+            f"JOIN {quote(users.db_table)} u "
+            f"ON u.{quote(users.pk.column)} = t.{column(tokens, 'user')} "
+            f"LEFT JOIN {quote(runs.db_table)} r "
+            f"ON r.{quote(runs.pk.column)} = %s AND r.{column(runs, 'status')} = %s "
+            f"WHERE t.{column(tokens, 'key')} = %s",
             [*flag_params, run if look_up_run else None, ModelRun.Status.FINISHED, key],
         )
     )
     if not found:
         return None
     user = found[0]
+    roles_from_flags(user)
     token = Token.from_db(User.objects.db, ["key", "user_id"], [key, user.pk])
     token.user = user
     if look_up_run:
         # Extra columns of a raw query come as the database sends them: decode them as the
         # fields would.
-        fields = ModelRun._meta
         token.robot_run = (
             None
             if user.run_table is None
@@ -129,8 +137,8 @@ def token_with_robot_run(*, key: str, run: object) -> Token | None:
                 ["id", "table", "object_slugs"],
                 [
                     run,
-                    fields.get_field("table").from_db_value(user.run_table, None, connection),
-                    fields.get_field("object_slugs").from_db_value(
+                    runs.get_field("table").from_db_value(user.run_table, None, connection),
+                    runs.get_field("object_slugs").from_db_value(
                         user.run_objects, None, connection
                     ),
                 ],

@@ -7,7 +7,6 @@ from django.contrib.auth.models import AbstractBaseUser, AnonymousUser, Group
 from django.contrib.auth.views import redirect_to_login
 from django.db import connection
 from django.template.response import TemplateResponse
-from rest_framework.authtoken.models import Token
 from rest_framework.permissions import BasePermission
 
 RESEARCHER = "researcher"
@@ -20,64 +19,57 @@ ROLES = (RESEARCHER, ANNOTATOR, ROBOT)
 ROLE_NAMES = {RESEARCHER: "a researcher", ANNOTATOR: "an annotator", ROBOT: "a robot account"}
 
 
-def user_with_roles(*, pk: int | None = None, token: str | None = None):
-    """Return the user with id pk, or owning API token `token`, with their roles; else None.
-
-    One statement, written out because composing the roles' EXISTS subqueries with the ORM cost
-    several times more than running them; has_role then needs no query of its own. A user
-    found by token carries the token's key as `token_key`.
-    """
-    User = get_user_model()
-    quote = connection.ops.quote_name
-    flags, params = role_flags_sql("u")
-    users = quote(User._meta.db_table)
-    if token is not None:
-        tokens = quote(Token._meta.db_table)
-        sql = (
-            f"SELECT u.*, t.{quote('key')} AS token_key, {flags} FROM {tokens} t "
-            f"JOIN {users} u ON u.{quote('id')} = t.{quote('user_id')} WHERE t.{quote('key')} = %s"
-        )
-        params = [*params, token]
-    else:
-        sql = f"SELECT u.*, {flags} FROM {users} u WHERE u.{quote('id')} = %s"
-        params = [*params, pk]
-    return next(iter(User.objects.raw(sql, params)), None)
-
-
 def role_flags_sql(user_alias: str) -> tuple[str, list[str]]:
-    """Return the select-list columns flagging each role of user row `user_alias`, and params.
+    """Return select-list columns flagging each role of user row `user_alias`, and their params.
 
-    Any raw query that loads users can add them, so that has_role needs no query of its own.
+    For the one written-out statement that loads a user (the robot's observe call, see
+    modeling.selectors); roles_from_flags then fills the user's role cache from the row.
     """
     User = get_user_model()
     quote = connection.ops.quote_name
-    memberships = User.groups.through
-    user_column = quote(memberships._meta.get_field("user").column)
-    group_column = quote(memberships._meta.get_field("group").column)
+    memberships = User.groups.through._meta
+    groups = Group._meta
+    user_column = quote(memberships.get_field("user").column)
+    group_column = quote(memberships.get_field("group").column)
     flags = ", ".join(
-        f"EXISTS (SELECT 1 FROM {quote(memberships._meta.db_table)} m "
-        f"JOIN {quote(Group._meta.db_table)} g ON g.{quote('id')} = m.{group_column} "
-        f"WHERE m.{user_column} = {user_alias}.{quote('id')} AND g.{quote('name')} = %s) "
-        f"AS {_flag(role)}"
+        f"EXISTS (SELECT 1 FROM {quote(memberships.db_table)} m "
+        f"JOIN {quote(groups.db_table)} g ON g.{quote(groups.pk.column)} = m.{group_column} "
+        f"WHERE m.{user_column} = {user_alias}.{quote(User._meta.pk.column)} "
+        f"AND g.{quote(groups.get_field('name').column)} = %s) AS {_flag(role)}"
         for role in ROLES
     )
     return flags, list(ROLES)
+
+
+def roles_from_flags(user: AbstractBaseUser) -> None:
+    """Fill user's role cache from the flag columns role_flags_sql added to its row."""
+    # SQLite answers EXISTS with 0 or 1.
+    setattr(user, ROLE_CACHE, frozenset(role for role in ROLES if getattr(user, _flag(role))))
+
+
+def _flag(role: str) -> str:
+    return f"givenness_has_role_{role}"
+
+
+# Where a user object keeps its roles once read, as contrib.auth keeps permissions in
+# _perm_cache: the request's user is loaded once per request, so one query serves every check.
+ROLE_CACHE = "_givenness_role_cache"
+
+
+def user_roles(user: AbstractBaseUser) -> frozenset[str]:
+    """Return the project's roles user holds, read once per user object."""
+    roles = getattr(user, ROLE_CACHE, None)
+    if roles is None:
+        roles = frozenset(user.groups.filter(name__in=ROLES).values_list("name", flat=True))
+        setattr(user, ROLE_CACHE, roles)
+    return roles
 
 
 def has_role(user: AbstractBaseUser | AnonymousUser, role: str) -> bool:
     """Return whether user belongs to the group named role (superusers have every role)."""
     if not user.is_authenticated or not user.is_active:
         return False
-    if user.is_superuser:
-        return True
-    known = getattr(user, _flag(role), None)
-    if known is not None:
-        return bool(known)  # SQLite answers EXISTS with 0 or 1
-    return user.groups.filter(name=role).exists()
-
-
-def _flag(role: str) -> str:
-    return f"givenness_has_role_{role}"
+    return user.is_superuser or role in user_roles(user)
 
 
 def is_researcher(user: AbstractBaseUser | AnonymousUser) -> bool:

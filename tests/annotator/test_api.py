@@ -247,11 +247,11 @@ def test_creating_a_mention_takes_a_fixed_handful_of_queries(
 ):
     client = client_for(annotator)
     assert client.post(CREATE, body(small_study), format="json").status_code == 201
-    # Session, the user with their roles, the utterance with its monologue, study and
-    # settings; in the transaction: the submission lock, objects, overlap, the mention, its
+    # Session, the user, their roles (once for the request), the utterance with its monologue,
+    # study and settings; in the transaction: the submission lock, objects, overlap, the mention, its
     # objects, the history totals and the action (the test's own transaction turns
     # BEGIN/COMMIT into a savepoint); and the throttle's read and write of its history.
-    with django_assert_num_queries(14):
+    with django_assert_num_queries(15):
         response = client.post(CREATE, body(small_study, start=28, end=35), format="json")
     assert response.status_code == 201, response.content
     assert response.json()["can_undo"] == 2

@@ -11,6 +11,7 @@ from modeling.engine.robot import observe
 from modeling.reports import model_dict
 from studies.bodies import MAX_BODY_BYTES, BoundedJSONParser
 from studies.models import SceneObject
+from studies.roles import is_researcher, is_robot
 from tests.factories import SceneObjectFactory
 from tests.modeling.factories import FailedModelRunFactory
 
@@ -77,7 +78,9 @@ def test_observe_reads_the_token_and_the_run_in_one_query(
 
 
 @pytest.mark.django_db
-def test_the_token_query_gives_what_the_orm_gives(finished_run, researcher):
+def test_the_token_query_gives_what_the_orm_gives(
+    finished_run, researcher, django_assert_num_queries
+):
     token = Token.objects.create(user=researcher)
     found = selectors.token_with_robot_run(key=token.key, run=finished_run.pk)
     assert found == token and found.user == researcher
@@ -86,6 +89,8 @@ def test_the_token_query_gives_what_the_orm_gives(finished_run, researcher):
     assert found.robot_run.pk == finished_run.pk
     assert found.robot_run.table == finished_run.table
     assert found.robot_run.object_slugs == finished_run.object_slugs
+    with django_assert_num_queries(0):  # the statement read the roles as well
+        assert is_researcher(found.user) and not is_robot(found.user)
     failed = FailedModelRunFactory()
     assert selectors.token_with_robot_run(key=token.key, run=failed.pk).robot_run is None
     assert selectors.token_with_robot_run(key=token.key, run=999999).robot_run is None
