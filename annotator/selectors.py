@@ -16,6 +16,8 @@ from annotator.models import (
     MentionAction,
     Submission,
 )
+from modeling.engine.agreement import agreement
+from modeling.engine.linguistic import annotator_labels, linguistic_from_mentions
 from studies.models import Monologue, SceneObject, Study, Utterance
 from studies.roles import ANNOTATOR, is_annotator
 
@@ -255,16 +257,12 @@ def _engine_inputs(*, study: Study) -> tuple[pd.DataFrame, pd.DataFrame, list[st
 
 def annotator_label_table(*, study: Study) -> pd.DataFrame:
     """Return each submitting annotator's N/M/T label per utterance x object."""
-    from modeling.engine.linguistic import annotator_labels
-
     mentions, utterances, objects = _engine_inputs(study=study)
     return annotator_labels(mentions, utterances, objects)
 
 
 def linguistic_table(*, study: Study, source: str = "mean") -> pd.DataFrame:
     """Return the study's linguistic.csv table (gold, where set, replaces the mean)."""
-    from modeling.engine.linguistic import linguistic_from_mentions
-
     if source not in ("mean", "gold"):
         raise ValueError(f"source must be 'mean' or 'gold', not {source!r}")
     mentions, utterances, objects = _engine_inputs(study=study)
@@ -340,8 +338,6 @@ def agreement_items(
 
 def agreement_summary(*, study: Study) -> dict[str, Any]:
     """Return Fleiss' and Cohen's kappa of the complete status table, from modeling.engine."""
-    from modeling.engine.agreement import agreement
-
     labels = annotator_label_table(study=study)
     if labels["annotator"].nunique() < 2:
         return {"available": False, "reason": "At least two annotators must submit a monologue."}
