@@ -2,12 +2,10 @@
 
 from pathlib import PurePosixPath
 
-from django.conf import settings
 from django.contrib.auth.decorators import login_required
-from django.http import HttpRequest, HttpResponse
+from django.core.files.storage import default_storage
+from django.http import FileResponse, Http404, HttpRequest, HttpResponse
 from django.shortcuts import render
-from django.utils.http import content_disposition_header
-from django.views.static import serve
 
 from studies.audio import AUDIO_TYPES
 from studies.images import IMAGE_TYPES
@@ -28,17 +26,36 @@ def home(request: HttpRequest) -> HttpResponse:
     return render(request, "studies/home.html", {"studies": study_list()})
 
 
-def media(request: HttpRequest, path: str) -> HttpResponse:
-    """Serve an uploaded study file (scene image, audio) from MEDIA_ROOT, inert."""
-    # serve() refuses paths that normalise to outside MEDIA_ROOT (.., absolute paths).
-    response = serve(request, path, document_root=settings.MEDIA_ROOT)
+def stored_media_name(path: str) -> str | None:
+    """Return path as a name in the media storage, or None if it could name anything outside it."""
     name = PurePosixPath(path)
-    content_type = MEDIA_TYPES.get(name.suffix.lower())
-    if content_type is None:
-        response["Content-Type"] = "application/octet-stream"
-        response["Content-Disposition"] = content_disposition_header(True, name.name)
-    else:
-        response["Content-Type"] = content_type
+    if (
+        not path
+        or name.is_absolute()
+        or "\\" in path
+        or "\x00" in path
+        or any(part in ("..", ".") for part in path.split("/"))
+        or str(name) != path
+    ):
+        return None
+    return path
+
+
+def media(request: HttpRequest, path: str) -> HttpResponse:
+    """Serve an uploaded study file (scene image, audio) from the media storage, inert."""
+    # Through the storage API, so that any backend (a folder, S3) serves the same way; a name
+    # that could leave the storage's root is refused before the storage sees it.
+    name = stored_media_name(path)
+    if name is None or not default_storage.exists(name):
+        raise Http404("No such medium.")
+    suffix = PurePosixPath(name).suffix.lower()
+    content_type = MEDIA_TYPES.get(suffix)
+    response = FileResponse(
+        default_storage.open(name, "rb"),
+        as_attachment=content_type is None,
+        filename=PurePosixPath(name).name,
+        content_type=content_type or "application/octet-stream",
+    )
     response["X-Content-Type-Options"] = "nosniff"
     response["Content-Security-Policy"] = MEDIA_POLICY
     response["Cache-Control"] = "public, max-age=3600"

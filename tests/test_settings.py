@@ -6,6 +6,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parent.parent
 PRINT_SETTINGS = (
     "import json, django; django.setup(); from django.conf import settings as s; "
@@ -196,3 +198,31 @@ def test_bad_rates_and_counts_are_refused_with_the_variable_named():
     assert "LOGIN_FAILURE_LIMIT must be a whole number >= 1, not '0'" in result.stderr
     result = run(["-c", PRINT_PROTECTION], DEBUG="1", TRUSTED_PROXIES="-1")
     assert "TRUSTED_PROXIES must be a whole number >= 0, not '-1'" in result.stderr
+
+
+PRINT_STORAGE = (
+    "import json, django; django.setup(); from django.conf import settings as s; "
+    "print(json.dumps(s.STORAGES['default']))"
+)
+
+
+def test_the_media_storage_follows_the_environment():
+    default = json.loads(run(["-c", PRINT_STORAGE], DEBUG="1").stdout)
+    assert default == {"BACKEND": "django.core.files.storage.FileSystemStorage", "OPTIONS": {}}
+    result = run(
+        ["-c", PRINT_STORAGE],
+        DEBUG="1",
+        MEDIA_STORAGE_BACKEND="django.core.files.storage.InMemoryStorage",
+        MEDIA_STORAGE_OPTIONS='{"location": "x"}',
+    )
+    assert json.loads(result.stdout) == {
+        "BACKEND": "django.core.files.storage.InMemoryStorage",
+        "OPTIONS": {"location": "x"},
+    }
+
+
+@pytest.mark.parametrize("value", ["{not json", "[1, 2]"])
+def test_bad_media_storage_options_are_refused(value):
+    result = run(["-c", PRINT_STORAGE], DEBUG="1", MEDIA_STORAGE_OPTIONS=value)
+    assert result.returncode != 0
+    assert "MEDIA_STORAGE_OPTIONS must be a JSON object" in result.stderr
