@@ -7,6 +7,7 @@ from django.core.exceptions import PermissionDenied
 from django.core.exceptions import ValidationError as DjangoValidationError
 from django.http import Http404
 from django.shortcuts import get_object_or_404
+from django.urls import reverse
 from drf_spectacular.utils import OpenApiResponse, extend_schema, inline_serializer
 from rest_framework import serializers, status
 from rest_framework.permissions import BasePermission
@@ -80,7 +81,17 @@ class MentionOutputSerializer(serializers.ModelSerializer):
 
     class Meta:
         model = Mention
-        fields = ["id", "utterance", "start", "end", "text", "is_topic", "objects"]
+        fields = [
+            "id",
+            "utterance",
+            "start",
+            "end",
+            "text",
+            "is_topic",
+            "note",
+            "is_unsure",
+            "objects",
+        ]
 
     def get_objects(self, mention: Mention) -> list[int]:
         # A service that just linked the objects leaves their ids on the mention.
@@ -104,6 +115,15 @@ def monologue_state(*, annotator, monologue: Monologue) -> dict[str, Any]:
         **selectors.history_state(annotator=annotator, monologue=monologue),
         "mentions": MentionOutputSerializer(mentions, many=True).data,
     }
+
+
+def next_monologue_link(*, annotator, monologue: Monologue) -> dict[str, str] | None:
+    """Return the title and page address of the annotator's next monologue to do, if any."""
+    found = selectors.next_monologue(annotator=annotator, monologue=monologue)
+    if found is None:
+        return None
+    url = reverse("annotator:annotate", args=[monologue.study.slug, found.slug])
+    return {"title": found.title, "url": url}
 
 
 class MonologueMentionsApi(BoundedBodyAPIView):
@@ -180,6 +200,15 @@ class MentionDetailApi(BoundedBodyAPIView):
     class MentionUpdateInputSerializer(serializers.Serializer):
         objects = _object_ids(required=False)
         is_topic = serializers.BooleanField(required=False)
+        note = serializers.CharField(
+            required=False,
+            allow_blank=True,
+            trim_whitespace=False,
+            max_length=services.NOTE_MAX_LENGTH,
+            error_messages={"max_length": services.NOTE_TOO_LONG},
+            help_text="The annotator's remark for the researcher (replaces the previous one).",
+        )
+        is_unsure = serializers.BooleanField(required=False)
 
     def _own(self, request: Request, pk: int) -> Mention:
         # Another annotator's mention is reported as missing, so blindness leaks nothing.
@@ -190,7 +219,7 @@ class MentionDetailApi(BoundedBodyAPIView):
         )
 
     @extend_schema(
-        summary="Relink a mention and/or toggle its topic flag",
+        summary="Relink a mention, set its topic or unsure flag, and/or replace its note",
         request=MentionUpdateInputSerializer,
         responses={200: MentionCreateApi.MentionChangeOutputSerializer, 400: ERROR, 404: ERROR},
     )
@@ -205,6 +234,8 @@ class MentionDetailApi(BoundedBodyAPIView):
                 mention=mention,
                 object_ids=values.get("objects"),
                 is_topic=values.get("is_topic"),
+                note=values.get("note"),
+                is_unsure=values.get("is_unsure"),
             )
         )
         history = selectors.history_state(
@@ -270,15 +301,28 @@ class MonologueChecksApi(BoundedBodyAPIView):
 class MonologueSubmitApi(BoundedBodyAPIView):
     permission_classes = [IsAnnotator]
 
+    class SubmittedStateSerializer(MonologueStateSerializer):
+        next = inline_serializer(
+            "NextMonologue",
+            {"title": serializers.CharField(), "url": serializers.CharField()},
+            allow_null=True,
+            help_text="The annotator's next monologue still to submit; null when none is left.",
+        )
+
     @extend_schema(
         summary="Submit the monologue (read-only until a researcher reopens it)",
         request=None,
-        responses={200: MonologueStateSerializer, 400: ERROR, 404: ERROR},
+        responses={200: SubmittedStateSerializer, 400: ERROR, 404: ERROR},
     )
     def post(self, request: Request, pk: int) -> Response:
         monologue = assigned_monologue_or_404(request, pk)
         _service(lambda: services.submission_submit(annotator=request.user, monologue=monologue))
-        return Response(monologue_state(annotator=request.user, monologue=monologue))
+        return Response(
+            {
+                **monologue_state(annotator=request.user, monologue=monologue),
+                "next": next_monologue_link(annotator=request.user, monologue=monologue),
+            }
+        )
 
 
 class AdjudicationApi(BoundedBodyAPIView):

@@ -16,6 +16,8 @@ ANNOTATION_COLUMNS = [
     "text",
     "objects",
     "topic",
+    "unsure",
+    "note",
 ]
 LINGUISTIC_COLUMNS = ["monologue", "utterance", "object", "N", "M", "T"]
 
@@ -25,7 +27,8 @@ def write_annotations_csv(*, study: Study, out: TextIO) -> int:
 
     start and end count code points of the utterance's text, as Python's str does (an emoji
     such as 👍 is one), so that text == utterance_text[start:end]. Text cells that a
-    spreadsheet would run (a span such as "=cmd") are neutralised.
+    spreadsheet would run (a span such as "=cmd") are neutralised. unsure and note are the
+    annotator's own flag and remark on the mention (note may be empty).
     """
     rows = selectors.annotation_rows(study=study)
     return write_rows(
@@ -41,6 +44,8 @@ def write_annotations_csv(*, study: Study, out: TextIO) -> int:
                 row["text"],
                 ";".join(row["objects"]),
                 "true" if row["topic"] else "false",
+                "true" if row["unsure"] else "false",
+                row["note"],
             ]
             for row in rows
         ),

@@ -3,6 +3,8 @@
 from django.conf import settings
 from django.db import models
 from django.db.models import F, Q
+from django.db.models.functions import Length
+from django.db.models.lookups import LessThanOrEqual
 
 from studies.models import Monologue, SceneObject, Study, Utterance
 
@@ -66,6 +68,9 @@ class Mention(models.Model):
     end = models.PositiveIntegerField(help_text="Offset after the last character.")
     text = models.TextField(help_text="The utterance text between start and end.")
     is_topic = models.BooleanField(default=False)
+    # The annotator's own remarks for the researcher who adjudicates; never shown to others.
+    note = models.CharField(max_length=500, blank=True)
+    is_unsure = models.BooleanField(default=False, help_text="The annotator was not sure.")
     objects_linked = models.ManyToManyField(SceneObject, related_name="mentions")
     created_at = models.DateTimeField(auto_now_add=True)
     updated_at = models.DateTimeField(auto_now=True)
@@ -77,6 +82,10 @@ class Mention(models.Model):
             models.CheckConstraint(condition=Q(start__gte=0), name="mention_start_not_negative"),
             models.CheckConstraint(
                 condition=Q(start__lt=F("end")), name="mention_start_before_end"
+            ),
+            # SQLite does not hold a CharField to its max_length; this holds it everywhere.
+            models.CheckConstraint(
+                condition=LessThanOrEqual(Length("note"), 500), name="mention_note_max_length"
             ),
         ]
 
@@ -168,7 +177,8 @@ class MentionAction(models.Model):
     )
     seq = models.PositiveIntegerField()
     kind = models.CharField(max_length=6, choices=Kind.choices)
-    # Snapshots of the mention ({id, utterance, start, end, text, is_topic, objects}).
+    # Snapshots of the mention ({id, utterance, start, end, text, is_topic, note, is_unsure,
+    # objects}); older ones lack note and is_unsure.
     before = models.JSONField(null=True, blank=True)
     after = models.JSONField(null=True, blank=True)
     undone = models.BooleanField(default=False)

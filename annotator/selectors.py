@@ -115,6 +115,21 @@ def monologue_progress(*, annotator: AbstractBaseUser, study: Study) -> list[dic
     return rows
 
 
+def next_monologue(*, annotator: AbstractBaseUser, monologue: Monologue) -> Monologue | None:
+    """Return the annotator's first unsubmitted monologue after monologue, wrapping around."""
+    submitted = Submission.objects.filter(
+        annotator=annotator, state=Submission.State.SUBMITTED
+    ).values("monologue_id")
+    others = list(
+        assigned_monologues(annotator=annotator, study=monologue.study)
+        .exclude(id=monologue.id)
+        .exclude(id__in=submitted)
+        .only("id", "slug", "title", "order")
+    )
+    after = [m for m in others if (m.order, m.id) > (monologue.order, monologue.id)]
+    return (after or others or [None])[0]
+
+
 def submission_state(*, annotator: AbstractBaseUser, monologue: Monologue) -> str:
     """Return the annotator's submission state of monologue (in_progress when none)."""
     found = Submission.objects.filter(annotator=annotator, monologue=monologue).first()
@@ -182,7 +197,7 @@ def submitted_annotators(*, study: Study) -> dict[str, list[str]]:
 
 
 def annotation_rows(*, study: Study, submitted_only: bool = True) -> list[dict[str, Any]]:
-    """Return one dict per mention: monologue, utterance, annotator, span, objects, topic."""
+    """Return one dict per mention: monologue, utterance, annotator, span, objects, flags, note."""
     mentions = (
         Mention.objects.filter(utterance__monologue__study=study)
         .select_related("utterance__monologue", "annotator")
@@ -210,6 +225,8 @@ def annotation_rows(*, study: Study, submitted_only: bool = True) -> list[dict[s
                 "text": mention.text,
                 "objects": [obj.slug for obj in mention.objects_linked.all()],
                 "topic": mention.is_topic,
+                "unsure": mention.is_unsure,
+                "note": mention.note,
             }
         )
     return rows

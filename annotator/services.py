@@ -22,6 +22,8 @@ from annotator.models import (
 from studies.models import Monologue, SceneObject, Study, Utterance
 
 READ_ONLY_MESSAGE = "This monologue is submitted and read-only until a researcher reopens it."
+NOTE_MAX_LENGTH = Mention._meta.get_field("note").max_length
+NOTE_TOO_LONG = f"A note may be at most {NOTE_MAX_LENGTH} characters."
 
 
 def mention_snapshot(mention: Mention, object_ids: Sequence[int] | None = None) -> dict[str, Any]:
@@ -35,6 +37,8 @@ def mention_snapshot(mention: Mention, object_ids: Sequence[int] | None = None) 
         "end": mention.end,
         "text": mention.text,
         "is_topic": mention.is_topic,
+        "note": mention.note,
+        "is_unsure": mention.is_unsure,
         "objects": sorted(object_ids),
     }
 
@@ -207,12 +211,16 @@ def mention_update(
     mention: Mention,
     object_ids: Sequence[int] | None = None,
     is_topic: bool | None = None,
+    note: str | None = None,
+    is_unsure: bool | None = None,
 ) -> Mention:
-    """Relink a mention and/or set its topic flag."""
+    """Relink a mention, set its topic or unsure flag, and/or replace its note."""
     if mention.annotator_id != annotator.pk:
         raise PermissionDenied("This is not your mention.")
     monologue = mention.utterance.monologue
     _open_submission(annotator=annotator, monologue=monologue)
+    if note is not None and len(note) > NOTE_MAX_LENGTH:
+        raise ValidationError(NOTE_TOO_LONG)
     before = mention_snapshot(mention)
     if object_ids is not None:
         object_ids = _checked_objects(study_id=monologue.study_id, object_ids=object_ids)
@@ -228,6 +236,10 @@ def mention_update(
         _link(mention, object_ids)
     if is_topic is not None:
         mention.is_topic = is_topic
+    if note is not None:
+        mention.note = note
+    if is_unsure is not None:
+        mention.is_unsure = is_unsure
     mention.save()
     after = mention_snapshot(mention, object_ids if object_ids is not None else before["objects"])
     mention.object_ids = after["objects"]
@@ -271,6 +283,8 @@ def _restore(*, annotator: AbstractBaseUser, state: dict) -> None:
             "end": state["end"],
             "text": state["text"],
             "is_topic": state["is_topic"],
+            "note": state.get("note", ""),
+            "is_unsure": state.get("is_unsure", False),
         },
     )
     mention.objects_linked.set(state["objects"])

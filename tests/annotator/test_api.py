@@ -405,6 +405,8 @@ def test_offsets_count_code_points_not_utf16_units(small_study, annotator):
         "end": 16,
         "text": "tube",
         "is_topic": False,
+        "note": "",
+        "is_unsure": False,
         "objects": [small_study["tube"].id],
     }
     # The same word counted in UTF-16 units, as the page did before it converted its offsets.
