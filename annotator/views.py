@@ -11,9 +11,10 @@ from django.urls import reverse
 from django.views.decorators.http import require_POST
 
 from annotator import exports, selectors, services
-from annotator.api import monologue_state
+from annotator.api import monologue_state, next_monologue_link
 from annotator.forms import AdjudicationForm, AnnotationSettingsForm, AssignmentsForm, ReopenForm
 from annotator.guidelines import render_guidelines
+from annotator.models import AnnotationSettings
 from studies.models import Monologue, Study
 from studies.roles import annotator_required, researcher_required
 
@@ -74,6 +75,7 @@ def annotate(request: HttpRequest, slug: str, monologue: str) -> HttpResponse:
             "submit": reverse("annotator:api-submit", args=[found.id]),
         },
         "initial": monologue_state(annotator=request.user, monologue=found),
+        "next": next_monologue_link(annotator=request.user, monologue=found),
     }
     return render(
         request,
@@ -87,6 +89,7 @@ def annotate(request: HttpRequest, slug: str, monologue: str) -> HttpResponse:
             "data": data,
             "guidelines": render_guidelines(study.guidelines),
             "progress_url": reverse("annotator:progress", args=[study.slug]),
+            "note_max_length": services.NOTE_MAX_LENGTH,
         },
     )
 
@@ -102,27 +105,38 @@ def agreement(request: HttpRequest, slug: str) -> HttpResponse:
     scene_object = request.GET.get("object") or None
     show = request.GET.get("show", "disagreements")
     items = selectors.agreement_items(study=study, monologue=monologue, scene_object=scene_object)
+    spans = selectors.spans_by_item(study=study)
     if show == "disagreements":
         items = [item for item in items if not item["unanimous"]]
     elif show == "mentioned":
         items = [item for item in items if set(item["labels"].values()) != {"N"}]
+    elif show == "remarks":
+        # Items whose object some annotator linked with a note or as unsure.
+        remarked = {
+            (row["monologue"], row["utterance"], slug)
+            for rows in spans.values()
+            for row in rows
+            if row["note"] or row["unsure"]
+            for slug in row["objects"]
+        }
+        items = [i for i in items if (i["monologue"], i["utterance"], i["object"]) in remarked]
     annotators = sorted(
         {name for names in selectors.submitted_annotators(study=study).values() for name in names}
     )
-    spans = selectors.spans_by_item(study=study)
     for item in items:
-        item["columns"] = [
-            {
-                "annotator": name,
-                "status": item["labels"].get(name, ""),
-                "segments": selectors.highlight_segments(
-                    item["text"],
-                    spans.get((item["monologue"], item["utterance"], name), []),
-                    item["object"],
-                ),
-            }
-            for name in annotators
-        ]
+        item["columns"] = []
+        for name in annotators:
+            own = spans.get((item["monologue"], item["utterance"], name), [])
+            item["columns"].append(
+                {
+                    "annotator": name,
+                    "status": item["labels"].get(name, ""),
+                    "segments": selectors.highlight_segments(item["text"], own, item["object"]),
+                    # Every remark of the utterance: a doubt about another object's mention
+                    # ("or the box?") bears on this object too.
+                    "remarks": [span for span in own if span["note"] or span["unsure"]],
+                }
+            )
     return render(
         request,
         "annotator/agreement.html",
@@ -224,6 +238,8 @@ def manage(request: HttpRequest, slug: str) -> HttpResponse:
             "matrix": matrix,
             "monologues": monologues,
             "settings": current,
+            "n_explicit": len(assigned),
+            "explicit_label": AnnotationSettings.AssignmentMode.EXPLICIT.label,
         },
     )
 

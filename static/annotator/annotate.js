@@ -4,6 +4,7 @@ import { mentionFromServer, spanForServer } from "./offsets.js";
 import { WORDS, overlapProblem, segments, snapToWords, textOffset } from "./spans.js";
 import { SaveQueue } from "./sync.js";
 import { setupGuidelines } from "./panel.js";
+import { describe, focusNote, setupMentionList, showTip } from "./mention-list.js";
 
 const data = JSON.parse(document.getElementById("annotator-data").textContent);
 const objects = new Map(data.objects.map((o) => [o.id, o]));
@@ -24,6 +25,7 @@ const state = {
   selected: null,
   pending: null,
   hover: null,
+  next: data.next,
 };
 let localCounter = 0;
 
@@ -34,6 +36,7 @@ const undoButton = document.getElementById("undo-button");
 const redoButton = document.getElementById("redo-button");
 const submitButton = document.getElementById("submit-button");
 const toggleGuidelines = setupGuidelines();
+const firstHint = hintEl.textContent;
 
 function showError(message) {
   errorEl.textContent = message;
@@ -154,6 +157,64 @@ function toggleTopic() {
   if (mention && !state.readOnly) updateMention(mention, { is_topic: !mention.is_topic });
 }
 
+function toggleUnsure() {
+  const mention = selectedMention();
+  if (mention && !state.readOnly) updateMention(mention, { is_unsure: !mention.is_unsure });
+}
+
+function selectById(id) {
+  const mention = state.mentions.find((m) => String(m.id) === id);
+  if (!mention) return;
+  state.selected = mention.id;
+  state.pending = null;
+  window.getSelection()?.removeAllRanges();
+  render();
+}
+
+// Point at a mention from its list item: highlight it and its objects, tip under its underline.
+function hoverFromList(id, anchor) {
+  state.hover = id ? { mention: id } : null;
+  renderHover();
+  const mention = id && state.mentions.find((m) => String(m.id) === id);
+  if (mention) showTip(anchor(), [mention], objects); else renderTip();
+}
+
+const renderList = setupMentionList({ objects, onSelect: selectById, onChange: updateMention, onHover: hoverFromList });
+
+// The line under the title says what to do next, from the state alone, so it never goes stale.
+function renderHint() {
+  const mention = selectedMention();
+  const pending = state.pending;
+  if (state.readOnly) {
+    hintEl.textContent = `${mention ? `${describe(mention, objects)}. ` : ""}Read-only: this monologue is submitted.`;
+  } else if (pending) {
+    const words = utterances.get(pending.utterance).text.slice(pending.start, pending.end);
+    hintEl.textContent = `“${words}”: press a number key or click an object.`;
+  } else if (mention) {
+    hintEl.textContent = `${describe(mention, objects)}: a number key relinks it, T marks the topic, U unsure, N a note, Delete removes it.`;
+  } else {
+    hintEl.textContent = firstHint;
+  }
+}
+
+// With the word cursor on an underline, the tip names the mentions under it.
+function renderTip() {
+  if (state.hover) return;
+  const p = state.pending;
+  const covering = p ? state.mentions
+    .filter((m) => m.utterance === p.utterance && m.start <= p.start && p.end <= m.end)
+    .sort((a, b) => (a.end - a.start) - (b.end - b.start)) : [];
+  showTip(document.querySelector(".mention.pending"), covering, objects);
+}
+
+function renderNext() {
+  document.getElementById("next-monologue").hidden = !state.next;
+  document.getElementById("all-submitted").hidden = Boolean(state.next);
+  if (!state.next) return;
+  document.getElementById("next-link").href = state.next.url;
+  document.getElementById("next-title").textContent = state.next.title;
+}
+
 function deleteSelected() {
   const mention = selectedMention();
   if (!mention || state.readOnly) return;
@@ -191,7 +252,8 @@ function captureSelection() {
   // stop a keyboard selection (Shift+arrows) from growing further.
   document.querySelectorAll(".mention.selected").forEach((el) => el.classList.remove("selected"));
   document.querySelectorAll("[data-object].linked").forEach((el) => el.classList.remove("linked"));
-  hintEl.textContent = `“${text.slice(snapped.start, snapped.end)}”: press a number key or click an object.`;
+  renderList(state);
+  renderHint();
 }
 
 // Keyboard selection: arrows move a one-word span, Shift+arrows grow or shrink it by words.
@@ -225,7 +287,6 @@ function moveWordCursor(paragraph, key, extend) {
   state.pending = { utterance: id, start: span.start, end: span.end };
   state.selected = null;
   window.getSelection()?.removeAllRanges();
-  hintEl.textContent = `“${text.slice(span.start, span.end)}”: press a number key or click an object.`;
   render();
 }
 
@@ -292,7 +353,11 @@ function render() {
   undoButton.disabled = state.readOnly || !state.canUndo;
   redoButton.disabled = state.readOnly || !state.canRedo;
   submitButton.disabled = state.readOnly;
+  renderList(state);
+  renderHint();
+  renderNext();
   renderHover();
+  renderTip();
 }
 
 // Cross-highlight without rebuilding the text, so a selection being dragged survives.
@@ -329,6 +394,7 @@ function setupEvents() {
     setTimeout(captureSelection, 0);
   });
   text.addEventListener("click", (event) => {
+    if (event.target.closest(".mention-list, .mention-editor")) return;
     const selection = window.getSelection();
     if (selection && !selection.isCollapsed) return;
     const ids = mentionIdsAt(event.target);
@@ -344,11 +410,14 @@ function setupEvents() {
     render();
   });
   text.addEventListener("mouseover", (event) => {
+    if (event.target.closest(".mention-list, .mention-editor")) return;
     const ids = mentionIdsAt(event.target);
     state.hover = ids.length ? { mention: ids[0] } : null;
     renderHover();
+    const shown = ids.map((id) => state.mentions.find((m) => m.id === id)).filter(Boolean);
+    if (shown.length) showTip(event.target.closest(".mention"), shown, objects); else renderTip();
   });
-  text.addEventListener("mouseleave", () => { state.hover = null; renderHover(); });
+  text.addEventListener("mouseleave", () => { state.hover = null; renderHover(); renderTip(); });
   document.querySelectorAll(".object-panel [data-object], .scene [data-object]").forEach((el) => {
     const object = objects.get(Number(el.dataset.object));
     el.addEventListener("mousedown", (event) => event.preventDefault());
@@ -397,6 +466,8 @@ function onKey(event) {
   const object = objectByCode.get(event.code);
   if (object) { event.preventDefault(); chooseObject(object, { add: event.shiftKey }); return; }
   if (key === "t" || key === "T") { event.preventDefault(); toggleTopic(); }
+  else if (key === "u" || key === "U") { event.preventDefault(); toggleUnsure(); }
+  else if (key === "n" || key === "N") { event.preventDefault(); focusNote(); }
   else if (key === "Delete" || key === "Backspace") { event.preventDefault(); deleteSelected(); }
   else if (key === "Escape") { state.selected = null; state.pending = null; window.getSelection()?.removeAllRanges(); render(); }
   else if (key === "?") { document.getElementById("help-dialog").showModal(); }
@@ -452,7 +523,14 @@ function setupSubmit() {
         headers: { "X-CSRFToken": csrfToken, Accept: "application/json" },
       });
       const payload = await response.json().catch(() => ({}));
-      if (response.ok) { resync(payload); dialog.close(); render(); }
+      if (response.ok) {
+        state.next = payload.next ?? null;
+        resync(payload);
+        dialog.close();
+        render();
+        // The way on is the next monologue, or back to the list when every one is submitted.
+        document.querySelector(state.next ? "#next-link" : "#all-submitted a").focus();
+      }
       else showError(payload.detail || "The monologue could not be submitted.");
     } catch {
       showError("The server cannot be reached; submit when the connection is back.");

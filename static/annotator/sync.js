@@ -89,7 +89,9 @@ export class SaveQueue {
           if (op.kind === "create" && payload?.mention) this.ids.set(op.localId, payload.mention.id);
           this.onDone(op, payload);
         } else {
-          this.onRejected(op, payload?.detail || `The server refused the change (${response.status}).`);
+          // A field's refusal ({"note": ["…"]}) is as clear as a detail, so it is shown as one.
+          const field = Object.values(payload || {}).flat().find((value) => typeof value === "string");
+          this.onRejected(op, payload?.detail || field || `The server refused the change (${response.status}).`);
         }
       }
       this.status();
