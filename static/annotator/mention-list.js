@@ -47,6 +47,8 @@ export function setupMentionList({ objects, onSelect, onChange, onHover }) {
   for (const list of lists) {
     list.addEventListener("click", (event) => {
       const button = event.target.closest(".mention-item");
+      // Selecting rebuilds the list; the text's own click handler must not see a detached item.
+      event.stopPropagation();
       if (button) onSelect(button.dataset.mention);
     });
     list.addEventListener("focusin", (event) => {
