@@ -25,9 +25,9 @@ class AssignmentAdmin(admin.ModelAdmin):
 
 @admin.register(Mention)
 class MentionAdmin(admin.ModelAdmin):
-    list_display = ["text", "utterance", "annotator", "start", "end", "is_topic"]
-    list_filter = ["utterance__monologue__study", "annotator", "is_topic"]
-    search_fields = ["text"]
+    list_display = ["text", "utterance", "annotator", "start", "end", "is_topic", "is_unsure"]
+    list_filter = ["utterance__monologue__study", "annotator", "is_topic", "is_unsure"]
+    search_fields = ["text", "note"]
     readonly_fields = ["created_at", "updated_at"]
 
 

@@ -13,15 +13,15 @@ export function describe(mention, objects) {
   return [`“${mention.text}” → ${labels}`, ...flags.filter(Boolean)].join(" · ");
 }
 
-// Show the tip under anchor with one line per mention (innermost first), or hide it.
+// Show the tip under anchor, one line per mention (innermost first), or hide it.
 export function showTip(anchor, mentions, objects) {
-  if (!anchor || !mentions.length) { tip.hidden = true; return; }
+  if (!anchor?.isConnected || !mentions.length) { tip.hidden = true; return; }
   tip.replaceChildren(...mentions.map((m) => Object.assign(document.createElement("div"), { textContent: describe(m, objects) })));
+  tip.hidden = false;
   const box = anchor.getBoundingClientRect();
   const area = tip.parentElement.getBoundingClientRect();
   tip.style.left = `${box.left - area.left}px`;
   tip.style.top = `${box.bottom - area.top + 4}px`;
-  tip.hidden = false;
 }
 
 function item(mention, objects, selected) {
