@@ -293,6 +293,19 @@ def test_annotation_page_and_monologue_list_have_no_serious_axe_violation(page, 
     page.click("#submit-confirm")
     page.wait_for_selector("#readonly-notice:not([hidden])")
     assert serious_violations(page) == []
+    # The list with a monologue of every state: submitted, in progress, not started.
+    for order in (2, 3):
+        monologue = MonologueFactory(study=study, slug=f"m{order}", order=order)
+        UtteranceFactory(monologue=monologue, order=1, text="Look at it.")
+    services.mention_create(
+        annotator=user,
+        utterance=study.monologues.get(slug="m2").utterances.get(),
+        start=8,
+        end=10,
+        text="it",
+        object_ids=[study.scene_objects.get(slug="box").id],
+    )
     page.goto("/annotate/tubes/")
     page.wait_for_selector("tr[data-monologue]")
+    assert page.locator(".badge").all_inner_texts() == ["Submitted", "In progress", "Not started"]
     assert serious_violations(page) == []
