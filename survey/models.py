@@ -265,6 +265,8 @@ class Event(models.Model):
         VISIBLE = "visible", "Tab visible again"
         SELECT = "select", "Object selected"
         UNSELECT = "unselect", "Object unselected"
+        NONE = "none", "None of these chosen"
+        NONE_OFF = "none-off", "None of these unchosen"
         ERROR = "error", "Audio error"
         TECHNICAL = "technical", "Left after a technical problem"
 

@@ -27,7 +27,12 @@ from survey.models import (
     State,
     SurveySettings,
 )
-from survey.selectors import RESPONSES_COLUMNS, prolific_codes_missing, survey_settings_for
+from survey.selectors import (
+    RESPONSES_COLUMNS,
+    listening,
+    prolific_codes_missing,
+    survey_settings_for,
+)
 
 AUDIO_CHECK_WORDS = ("apple", "river", "candle", "window")
 MAX_AUDIO_CHECK_ATTEMPTS = 5
@@ -632,10 +637,10 @@ def participant_demographics(
 
 
 EVENT_STEPS = {State.LISTEN: {"play", "pause", "ended", "hidden", "visible", "error"}}
-QUESTION_EVENTS = {"select", "unselect", "hidden", "visible"}
+QUESTION_EVENTS = {"select", "unselect", "none", "none-off", "hidden", "visible"}
 # The fields each kind of event carries besides kind and t (required when True), as the pages
 # send them: listen.js logs the utterance (the played recording) and the seconds played or
-# hidden, hotspots.js the question and the object clicked.
+# hidden, hotspots.js the question and the object clicked (none for "none of these").
 EVENT_FIELDS: dict[str, dict[str, bool]] = {
     Event.Kind.PLAY: {"utterance": True},
     Event.Kind.PAUSE: {"utterance": True, "value": True},
@@ -645,6 +650,8 @@ EVENT_FIELDS: dict[str, dict[str, bool]] = {
     Event.Kind.VISIBLE: {"utterance": False, "value": True},
     Event.Kind.SELECT: {"question": True, "object": True},
     Event.Kind.UNSELECT: {"question": True, "object": True},
+    Event.Kind.NONE: {"question": True},
+    Event.Kind.NONE_OFF: {"question": True},
 }
 # A page open for a day is already far beyond any participation.
 MAX_EVENT_SECONDS = 24 * 3600
@@ -709,9 +716,28 @@ def event_problems(*, participant: Participant, events: Any, slugs: Iterable[str
         for i, event in enumerate(events, start=1)
         for problem in _event_problems(event, step=participant.state, prefix=prefix, slugs=known)
     ]
+    if not problems and participant.state == State.LISTEN:
+        problems = _replay_problems(participant, events)
     if len(problems) > MAX_EVENT_PROBLEMS:
         more = len(problems) - MAX_EVENT_PROBLEMS
         problems = [*problems[:MAX_EVENT_PROBLEMS], f"({more} more problems.)"]
+    return problems
+
+
+def _replay_problems(participant: Participant, events: list[dict]) -> list[str]:
+    """Return a refusal for each play of the batch that the study's replay policy forbids."""
+    problems = []
+    for i, event in enumerate(events):
+        if event["kind"] != Event.Kind.PLAY:
+            continue
+        before = [(e["kind"], e.get("utterance")) for e in events[:i]]
+        heard = listening(participant=participant, pending=before)
+        if not heard.may_play:
+            times = "once" if heard.heard == 1 else f"{heard.heard} times"
+            problems.append(
+                f"event {i + 1}: the recording was heard to its end {times}, and the study's "
+                "replay policy allows no further play."
+            )
     return problems
 
 
@@ -720,6 +746,9 @@ def events_record(*, participant: Participant, events: Any) -> int:
     """Store a batch of the participant's client events (audio and clicks); return the count."""
     if participant.state in FINISHED_STATES:
         raise StepError("The study is finished; no more events are recorded.")
+    if participant.state == State.LISTEN:
+        # Two batches at once must not both pass the replay policy on the same count of runs.
+        Participant.objects.select_for_update().filter(pk=participant.pk).first()
     slugs = participant.study.scene_objects.values_list("slug", flat=True)
     problems = event_problems(participant=participant, events=events, slugs=slugs)
     if problems:

@@ -37,14 +37,18 @@ from survey.forms import (
 )
 from survey.framing import participant_page
 from survey.models import Participant, Question, State, SurveySettings
-from survey.selectors import dashboard as dashboard_data
 from survey.selectors import (
+    Progress,
+    current_choice,
+    listening,
     participant_by_token,
     participant_of_worker,
+    participant_progress,
     study_for_participants,
     study_problems,
     survey_settings_for,
 )
+from survey.selectors import dashboard as dashboard_data
 from survey.services import (
     AUDIO_CHECK_WORDS,
     MAX_EVENTS_BODY_BYTES,
@@ -140,6 +144,14 @@ def step_url(participant: Participant) -> str:
     return reverse(names[participant.state], args=args)
 
 
+def progress_of(participant: Participant, *, question: int = 1) -> Progress:
+    """Return step k of n of the participant's current step (question 1 or 2 at the questions)."""
+    # Whoever was given the sound check has it among their steps, whatever the setting now says.
+    return participant_progress(
+        state=participant.state, audio_check=bool(participant.audio_check_word), question=question
+    )
+
+
 def step_error(request: HttpRequest, participant: Participant | None, message: str) -> HttpResponse:
     """Render a clear 400 page that leads back to the participant's current step."""
     return render(
@@ -230,7 +242,13 @@ def _scene_context(participant: Participant) -> dict:
         obj.centre_x = f"{(min(xs) + max(xs)) / 2 * scene.width:.1f}"
         obj.centre_y = f"{(min(ys) + max(ys)) / 2 * scene.height:.1f}"
     _label_positions(objects, scene.width, scene.height)
-    return {"participant": participant, "study": study, "scene": scene, "objects": objects}
+    return {
+        "participant": participant,
+        "study": study,
+        "scene": scene,
+        "objects": objects,
+        "progress": progress_of(participant),
+    }
 
 
 @require_GET
@@ -269,7 +287,14 @@ def entry(request: HttpRequest, slug: str) -> HttpResponse:
     return render(
         request,
         "survey/consent.html",
-        {"study": study, "form": ConsentForm(initial={"entry": signed}), "entry": entry_data},
+        {
+            "study": study,
+            "form": ConsentForm(initial={"entry": signed}),
+            "entry": entry_data,
+            "progress": participant_progress(
+                state=State.CONSENT, audio_check=survey_settings_for(study=study).audio_check
+            ),
+        },
     )
 
 
@@ -370,6 +395,7 @@ def audio_check(request: HttpRequest, participant: Participant) -> HttpResponse:
             "words": words,
             "audio": f"survey/audio-check/{participant.audio_check_word}.ogg",
             "wrong": wrong,
+            "progress": progress_of(participant),
         },
         status=200,
     )
@@ -399,7 +425,11 @@ def listen(request: HttpRequest, participant: Participant) -> HttpResponse:
         return redirect(step_url(participant))
     settings = survey_settings_for(study=participant.study)
     cell = participant.cell
-    utterances = cell.monologue.utterances.filter(order__lte=cell.prefix).order_by("order")
+    heard = listening(participant=participant)
+    # The page offers what the replay policy still allows: a reload resumes a run cut short
+    # (at heard.resume_at), and a recording heard as often as allowed is not handed over again.
+    last = cell.prefix if heard.may_play else 0
+    utterances = cell.monologue.utterances.filter(order__lte=last).order_by("order")
     audio = [
         {
             "utterance": u.order,
@@ -417,6 +447,8 @@ def listen(request: HttpRequest, participant: Participant) -> HttpResponse:
             **_scene_context(participant),
             "audio": audio,
             "replay_policy": settings.replay_policy,
+            "heard": heard,
+            "prefix": cell.prefix,
             "stall_seconds": AUDIO_STALL_SECONDS,
             "events_url": reverse("survey:events", args=args),
             "problem_url": reverse("survey:technical-problem", args=args),
@@ -471,15 +503,25 @@ def question(request: HttpRequest, participant: Participant, which: str) -> Http
         )
     settings = survey_settings_for(study=participant.study)
     first, _ = question_sequence(participant)
+    number = 1 if which == first else 2
+    # A reload shows the choice made so far: every click was logged as it was given.
+    chosen, none = current_choice(participant=participant, question=which)
+    scene = _scene_context(participant)
+    for obj in scene["objects"]:
+        obj.chosen = obj.slug in chosen
     return render(
         request,
         "survey/question.html",
         {
-            **_scene_context(participant),
+            **scene,
+            "progress": progress_of(participant, question=number),
             "question": which,
             "multiple": which == Question.Q2,
             "phrase": QUESTION_TEXT[which],
-            "number": 1 if which == first else 2,
+            "number": number,
+            "chosen_labels": [obj.label for obj in scene["objects"] if obj.chosen],
+            "any_chosen": bool(chosen),
+            "none_chosen": none and settings.none_option,
             "none_option": settings.none_option,
             "events_url": reverse(
                 "survey:events", args=[participant.study.slug, token_sign(participant)]
@@ -507,7 +549,12 @@ def attention(request: HttpRequest, participant: Participant) -> HttpResponse:
     return render(
         request,
         "survey/attention.html",
-        {"participant": participant, "study": study, "options": options},
+        {
+            "participant": participant,
+            "study": study,
+            "options": options,
+            "progress": progress_of(participant),
+        },
     )
 
 
@@ -521,7 +568,12 @@ def demographics(request: HttpRequest, participant: Participant) -> HttpResponse
             return render(
                 request,
                 "survey/demographics.html",
-                {"participant": participant, "study": participant.study, "form": form},
+                {
+                    "participant": participant,
+                    "study": participant.study,
+                    "form": form,
+                    "progress": progress_of(participant),
+                },
                 status=400,
             )
         participant_demographics(participant=participant, **form.cleaned_data)
@@ -535,7 +587,12 @@ def demographics(request: HttpRequest, participant: Participant) -> HttpResponse
     return render(
         request,
         "survey/demographics.html",
-        {"participant": participant, "study": participant.study, "form": form},
+        {
+            "participant": participant,
+            "study": participant.study,
+            "form": form,
+            "progress": progress_of(participant),
+        },
     )
 
 
@@ -553,6 +610,7 @@ def _end_context(participant: Participant) -> dict:
     return {
         "participant": participant,
         "study": participant.study,
+        "progress": progress_of(participant),
         "prolific": participant.platform == Participant.Platform.PROLIFIC,
         "prolific_url": prolific_url(participant, settings),
         "mturk_submit": MTURK_SUBMIT[settings.mturk_mode]

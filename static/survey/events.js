@@ -1,4 +1,4 @@
-// Send participant events (audio, clicks) to the server in small batches.
+// Send participant events (audio, clicks) to the server in small batches, one request at a time.
 
 function csrfToken() {
   const input = document.querySelector("input[name=csrfmiddlewaretoken]");
@@ -6,34 +6,45 @@ function csrfToken() {
 }
 
 export class EventLog {
-  constructor(url) {
+  // With immediate, every event is sent as it happens (a click is an answer being given).
+  constructor(url, { immediate = false } = {}) {
     this.url = url;
+    this.immediate = immediate;
     this.queue = [];
     this.timer = null;
-    // Leaving the page must not drop the last events (ended, hidden).
-    window.addEventListener("pagehide", () => this.flush());
+    this.sending = null;
+    // Leaving the page must not drop the last events (ended, hidden): send them at once.
+    window.addEventListener("pagehide", () => this.flush({ now: true }));
   }
 
   add(kind, fields = {}) {
     this.queue.push({ kind, t: Math.round(performance.now()), ...fields });
-    if (this.queue.length >= 20) {
+    if (this.immediate || this.queue.length >= 20) {
       this.flush();
     } else if (!this.timer) {
       this.timer = window.setTimeout(() => this.flush(), 1000);
     }
   }
 
-  flush() {
+  flush({ now = false } = {}) {
     window.clearTimeout(this.timer);
     this.timer = null;
-    if (!this.queue.length || !this.url) return Promise.resolve();
+    if (!this.queue.length || !this.url) return this.sending || Promise.resolve();
+    // The server keeps events in the order it receives them, so a batch waits for the last.
+    if (this.sending && !now) return this.sending.then(() => this.flush());
     const events = this.queue.splice(0, this.queue.length);
-    return fetch(this.url, {
+    const request = fetch(this.url, {
       method: "POST",
       headers: { "Content-Type": "application/json", "X-CSRFToken": csrfToken() },
       body: JSON.stringify({ events }),
       credentials: "same-origin",
       keepalive: true,
-    }).catch(() => undefined);
+    })
+      .catch(() => undefined)
+      .finally(() => {
+        if (this.sending === request) this.sending = null;
+      });
+    this.sending = request;
+    return request;
   }
 }

@@ -10,7 +10,8 @@ const inputs = form.querySelector("[data-inputs]");
 const selection = form.querySelector("[data-selection]");
 const submit = form.querySelector("[data-submit]");
 const none = form.querySelector("[data-none]");
-const log = new EventLog(form.dataset.eventsUrl);
+// Each click is stored as it is given, so a reload shows the choice (the server renders it).
+const log = new EventLog(form.dataset.eventsUrl, { immediate: true });
 const overlay = form.querySelector(".scene-overlay");
 const targets = Array.from(form.querySelectorAll(".hotspot-target"));
 const regionOf = new Map(regions.map((region) => [region.dataset.object, region]));
@@ -52,6 +53,7 @@ function setChecked(region, checked) {
 function toggle(region) {
   if (none && none.checked) {
     none.checked = false;
+    log.add("none-off", { question });
   }
   if (multiple) {
     setChecked(region, region.getAttribute("aria-checked") !== "true");
@@ -114,6 +116,7 @@ if (none) {
     if (none.checked) {
       for (const region of regions) setChecked(region, false);
     }
+    log.add(none.checked ? "none" : "none-off", { question });
     render();
   });
 }

@@ -1,6 +1,8 @@
 // Play the prefix's utterances in sequence from a user gesture, without seeking, and log it.
 // A recording that fails or stalls is reported with a retry; after a second failure the
 // participant may end the study, which the server records as a technical problem.
+// The server renders what its event log allows: a run cut short by a reload resumes at the
+// part after the last one heard, and no Play at all once the replay policy is used up.
 
 import { EventLog } from "./events.js";
 
@@ -14,7 +16,7 @@ const problemMessage = problem.querySelector("[data-problem-message]");
 const retryButton = problem.querySelector("[data-retry]");
 const exitForm = problem.querySelector("[data-problem-exit]");
 const tracks = JSON.parse(document.getElementById("survey-audio").textContent);
-const replay = player.dataset.replay;
+const runsLeftText = player.dataset.runsLeft;
 const stallMs = Number(player.dataset.stallSeconds) * 1000;
 const log = new EventLog(player.dataset.eventsUrl);
 
@@ -25,10 +27,12 @@ const NEXT_FAILURE =
   "The recording could still not be played. You can try once more, or end the study here: " +
   "the next page tells you what happens then.";
 
+// Further runs the policy allows (the run cut short included) and where the next one starts.
+let runsLeft = runsLeftText === "" ? Infinity : Number(runsLeftText);
+let resumeIndex = Math.max(0, Number(player.dataset.resumeAt || 1) - 1);
 let index = 0;
 let audio = null;
 let playing = false;
-let runs = 0;
 let failures = 0;
 let segmentStart = null;
 let hiddenAt = null;
@@ -42,12 +46,6 @@ function playedSeconds(clip) {
   return Math.round(seconds * 1000) / 1000;
 }
 
-function mayReplay() {
-  if (replay === "unlimited") return true;
-  if (replay === "once") return runs < 2;
-  return false;
-}
-
 function disarm() {
   window.clearTimeout(watchdog);
   watchdog = null;
@@ -55,14 +53,17 @@ function disarm() {
 
 function finishRun() {
   playing = false;
+  runsLeft -= 1;
   status.textContent = "Finished.";
   continueButton.disabled = false;
   continueButton.focus();
-  if (mayReplay()) {
+  if (runsLeft > 0) {
     playButton.textContent = "Play again";
     playButton.disabled = false;
   } else {
+    // Gone, not just disabled: the server will not take another play either.
     playButton.disabled = true;
+    playButton.hidden = true;
   }
   log.flush();
 }
@@ -166,7 +167,7 @@ function playTrack(i) {
   start(clip, track);
 }
 
-playButton.addEventListener("click", () => {
+playButton?.addEventListener("click", () => {
   if (playing) return;
   if (audio && !audio.ended && audio.paused && audio.currentTime > 0) {
     // Resume after the browser paused the clip (a phone call, a background tab).
@@ -176,11 +177,13 @@ playButton.addEventListener("click", () => {
     start(audio, tracks[index]);
     return;
   }
+  if (runsLeft <= 0) return;
   playing = true;
-  runs += 1;
   playButton.disabled = true;
-  progress.value = 0;
-  playTrack(0);
+  const from = resumeIndex;
+  resumeIndex = 0;
+  progress.value = from;
+  playTrack(from);
 });
 
 retryButton.addEventListener("click", () => {
@@ -219,7 +222,8 @@ document.addEventListener("visibilitychange", () => {
   }
 });
 
-if (!tracks.length) {
+// Without tracks after a run was heard, the server has already said so on the page.
+if (!tracks.length && Number(player.dataset.heard) === 0) {
   status.textContent = "There is nothing to play.";
   continueButton.disabled = false;
 }
