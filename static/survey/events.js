@@ -19,7 +19,10 @@ export class EventLog {
 
   add(kind, fields = {}) {
     this.queue.push({ kind, t: Math.round(performance.now()), ...fields });
-    if (this.immediate || this.queue.length >= 20) {
+    if (this.immediate && !this.timer) {
+      // What one click logs (an unselect and a select) leaves together, at the end of the click.
+      this.timer = window.setTimeout(() => this.flush(), 0);
+    } else if (this.queue.length >= 20) {
       this.flush();
     } else if (!this.timer) {
       this.timer = window.setTimeout(() => this.flush(), 1000);

@@ -155,6 +155,8 @@ function playTrack(i) {
   on("ended", () => {
     disarm();
     log.add("ended", { utterance: track.utterance, value: playedSeconds(clip) });
+    // Sent at once: after a reload the server resumes the run after the last part heard.
+    log.flush();
     progress.value = i + 1;
     if (i + 1 < tracks.length) {
       playTrack(i + 1);

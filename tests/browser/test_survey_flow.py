@@ -6,6 +6,7 @@ import pytest
 
 from survey.models import Cell, Event, Participant, State
 from survey.services import cells_sync
+from tests.browser.axe import serious_violations
 from tests.survey.factories import SurveySettingsFactory
 
 pytestmark = pytest.mark.django_db(transaction=True)
@@ -17,6 +18,13 @@ def only_cell(study, monologue: str, prefix: int) -> None:
     Cell.objects.filter(study=study).exclude(monologue__slug=monologue, prefix=prefix).update(
         active=False
     )
+
+
+def check_step(page, step: str) -> None:
+    """Assert the page's progress line ("Step k of n: name") and no serious axe-core violation."""
+    progress = " ".join(page.locator("[data-progress]").text_content().split())
+    assert progress == step
+    assert serious_violations(page) == []
 
 
 def answer_by_mouse(page, objects: list[str]) -> None:
@@ -38,25 +46,30 @@ def test_prolific_participant_runs_the_whole_study_and_returns(page, demo_study)
         lambda route: route.fulfill(status=200, content_type="text/html", body="<h1>Prolific</h1>"),
     )
     page.goto(f"/s/{demo_study.slug}/?PROLIFIC_PID=browserpid&STUDY_ID=s1&SESSION_ID=x1")
+    check_step(page, "Step 1 of 8: Consent")
     page.get_by_role("button", name="I agree").click()
 
     page.wait_for_url(re.compile(r"/memorise/$"))
+    check_step(page, "Step 2 of 8: Look at the scene")
     assert page.locator(".scene-label").count() == 8
     page.wait_for_selector("[data-countdown]:enabled")
     page.click("[data-countdown]")
 
     page.wait_for_url(re.compile(r"/listen/$"))
+    check_step(page, "Step 3 of 8: Listen")
     assert page.locator("[data-continue]").is_disabled()
     page.get_by_role("button", name="Play").click()
     page.wait_for_selector("[data-continue]:enabled", timeout=30_000)
     assert page.locator("[data-play]").is_disabled()  # replay policy "none"
+    check_step(page, "Step 3 of 8: Listen")
     page.click("[data-continue]")
 
     participant = Participant.objects.get(worker_id="browserpid")
     first, second = ("q1", "q2") if participant.question_order == "q1-first" else ("q2", "q1")
     answers = {"q1": ["tube-1"], "q2": ["tube-1", "connection"]}
-    for question in (first, second):
+    for number, question in enumerate((first, second), start=1):
         page.wait_for_url(re.compile(rf"/question/{question}/$"))
+        check_step(page, f"Step {3 + number} of 8: Question {number}")
         role = "radio" if question == "q1" else "checkbox"
         assert page.locator(f".hotspot[role={role}]").count() == 8
         if question == "q2":
@@ -70,10 +83,12 @@ def test_prolific_participant_runs_the_whole_study_and_returns(page, demo_study)
         answer_by_mouse(page, answers[question])
 
     page.wait_for_url(re.compile(r"/attention/$"))
+    check_step(page, "Step 6 of 8: Which scene")
     page.click("label.scene-choice:has(img[src*='/scene'])")
     page.get_by_role("button", name="Continue").click()
 
     page.wait_for_url(re.compile(r"/about-you/$"))
+    check_step(page, "Step 7 of 8: About you")
     page.fill("input[name=age]", "34")
     page.check("input[name=gender][value=non-binary]")
     page.fill("input[name=native_language]", "German")
@@ -93,6 +108,7 @@ def test_prolific_participant_runs_the_whole_study_and_returns(page, demo_study)
     back = page.context.new_page()
     back.goto(f"/s/{demo_study.slug}/?PROLIFIC_PID=browserpid&STUDY_ID=s1&SESSION_ID=x1")
     back.wait_for_url(re.compile(r"/finish/$"))
+    check_step(back, "Step 8 of 8: Done")
     assert back.locator("[data-completion-code]").inner_text() == "CVALID1"
     assert back.locator("[data-prolific]").get_attribute("href").endswith("cc=CVALID1")
 
@@ -118,6 +134,9 @@ def test_keyboard_only_run_on_a_phone_shows_the_code(page, demo_study):
     order = ("q1", "q2") if participant.question_order == "q1-first" else ("q2", "q1")
     for question in order:
         page.wait_for_url(re.compile(rf"/question/{question}/$"))
+        check_step(
+            page, f"Step {4 + order.index(question)} of 8: Question {1 + order.index(question)}"
+        )
         box = page.locator(".scene").bounding_box()
         assert box["width"] <= 375
         if question == "q1":
@@ -161,6 +180,7 @@ def test_sound_check_and_one_replay(page, demo_study):
     page.goto(f"/s/{demo_study.slug}/")
     page.get_by_role("button", name="I agree").click()
     page.wait_for_url(re.compile(r"/audio-check/$"))
+    check_step(page, "Step 2 of 9: Sound check")
     participant = Participant.objects.get()
     assert participant.cell is None  # no condition is used up before the sound check
     page.get_by_role("button", name="Play word").click()
@@ -209,6 +229,7 @@ def test_audio_that_cannot_play_offers_a_retry_then_a_way_out(page, demo_study):
     status = page.locator("[data-player-status]")
     page.get_by_role("button", name="Play").click()
     page.wait_for_selector("[data-problem]:visible")
+    check_step(page, "Step 3 of 8: Listen")  # the problem report too
     assert "could not be played" in problem.inner_text()
     assert page.get_by_role("button", name="Try again").is_visible()
     assert not page.locator("[data-problem-exit]").is_visible()  # no way out after one failure
@@ -224,6 +245,7 @@ def test_audio_that_cannot_play_offers_a_retry_then_a_way_out(page, demo_study):
     page.get_by_role("button", name="The recording does not play: end the study").click()
 
     page.wait_for_url(re.compile(r"/ended/$"))
+    check_step(page, "Step 3 of 8: Listen")
     participant = Participant.objects.get()
     assert participant.state == State.TECHNICAL_PROBLEM and participant.reserved_until is None
     assert page.locator("[data-completion-code]").inner_text() == participant.completion_code
