@@ -14,6 +14,11 @@ urlpatterns = [
     path(f"{participant}audio-check/", views.audio_check, name="audio-check"),
     path(f"{participant}memorise/", views.memorise, name="memorise"),
     path(f"{participant}listen/", views.listen, name="listen"),
+    path(
+        f"{participant}listen/audio/<int:utterance>/<str:name>",
+        views.listen_audio,
+        name="listen-audio",
+    ),
     path(f"{participant}listen/problem/", views.technical_problem, name="technical-problem"),
     path(f"{participant}question/<str:which>/", views.question, name="question"),
     path(f"{participant}attention/", views.attention, name="attention"),

@@ -3,6 +3,7 @@
 import random
 import secrets
 from functools import wraps
+from pathlib import PurePosixPath
 
 from django.conf import settings as django_settings
 from django.contrib import messages
@@ -15,6 +16,7 @@ from studies.audio import audio_sources
 from studies.bodies import BodyError, decode_json
 from studies.models import Study
 from studies.roles import researcher_required
+from studies.views import media
 from survey import exports
 from survey.forms import (
     AnswerForm,
@@ -144,8 +146,9 @@ def step_url(participant: Participant) -> str:
     return reverse(names[participant.state], args=args)
 
 
-def progress_of(participant: Participant, *, question: int = 1) -> Progress:
-    """Return step k of n of the participant's current step (question 1 or 2 at the questions)."""
+def progress_of(participant: Participant) -> Progress:
+    """Return step k of n of the participant's current step."""
+    question = 2 if first_question_answered(participant) else 1
     # Whoever was given the sound check has it among their steps, whatever the setting now says.
     return participant_progress(
         state=participant.state, audio_check=bool(participant.audio_check_word), question=question
@@ -161,6 +164,7 @@ def step_error(request: HttpRequest, participant: Participant | None, message: s
             "message": message,
             "study": participant.study if participant else None,
             "continue_url": step_url(participant) if participant else None,
+            "progress": progress_of(participant) if participant else None,
         },
         status=400,
     )
@@ -430,16 +434,18 @@ def listen(request: HttpRequest, participant: Participant) -> HttpResponse:
     # (at heard.resume_at), and a recording heard as often as allowed is not handed over again.
     last = cell.prefix if heard.may_play else 0
     utterances = cell.monologue.utterances.filter(order__lte=last).order_by("order")
-    audio = [
-        {
-            "utterance": u.order,
-            "url": u.audio.url if u.audio else "",
-            # With a rendition the browser picks what it plays (Safari skips Ogg for the AAC).
-            "sources": audio_sources(u.audio, u.audio_universal),
-        }
-        for u in utterances
-    ]
     args = [participant.study.slug, token_sign(participant)]
+    audio = []
+    for u in utterances:
+        # With a rendition the browser picks what it plays (Safari skips Ogg for the AAC).
+        # Each source is fetched through the participation, which refuses a replay.
+        sources = [
+            {**source, "url": _listen_audio_url(args, u.order, i, source["url"])}
+            for i, source in enumerate(audio_sources(u.audio, u.audio_universal))
+        ]
+        audio.append(
+            {"utterance": u.order, "url": sources[0]["url"] if sources else "", "sources": sources}
+        )
     return render(
         request,
         "survey/listen.html",
@@ -454,6 +460,47 @@ def listen(request: HttpRequest, participant: Participant) -> HttpResponse:
             "problem_url": reverse("survey:technical-problem", args=args),
         },
     )
+
+
+def _listen_audio_url(args: list, utterance: int, index: int, stored_url: str) -> str:
+    """Return the participation's URL of one source of an utterance, named by its suffix."""
+    # The suffix stays, so that the browser and a proxy see the kind of file it is.
+    name = f"{index}{PurePosixPath(stored_url).suffix.lower()}"
+    return reverse("survey:listen-audio", args=[*args, utterance, name])
+
+
+@require_GET
+@participant_page
+def listen_audio(
+    request: HttpRequest, slug: str, token: str, utterance: int, name: str
+) -> HttpResponse:
+    """Serve a recording of the participant's prefix while the replay policy allows a play."""
+    raw = token_unsign(token, slug=slug)
+    participant = participant_by_token(slug=slug, token=raw) if raw else None
+    if participant is None:
+        return HttpResponse("This link is not valid.", status=404, content_type="text/plain")
+    if participant.state != State.LISTEN:
+        return HttpResponse("The listening step is over.", status=403, content_type="text/plain")
+    if not listening(participant=participant).may_play:
+        return HttpResponse(
+            "The recording was heard as often as the study allows.",
+            status=403,
+            content_type="text/plain",
+        )
+    found = participant.cell.monologue.utterances.filter(
+        order=utterance, order__lte=participant.cell.prefix
+    ).first()
+    files = [f for f in (found.audio, found.audio_universal) if f] if found else []
+    index, _, suffix = name.partition(".")
+    if not index.isdigit() or int(index) >= len(files):
+        return HttpResponse("No such recording.", status=404, content_type="text/plain")
+    stored = files[int(index)]
+    if PurePosixPath(stored.name).suffix.lower() != f".{suffix}":
+        return HttpResponse("No such recording.", status=404, content_type="text/plain")
+    response = media(request, stored.name)
+    # Kept by no cache: each play asks again, and the answer depends on what was heard.
+    response["Cache-Control"] = "no-store"
+    return response
 
 
 @require_POST
@@ -514,7 +561,6 @@ def question(request: HttpRequest, participant: Participant, which: str) -> Http
         "survey/question.html",
         {
             **scene,
-            "progress": progress_of(participant, question=number),
             "question": which,
             "multiple": which == Question.Q2,
             "phrase": QUESTION_TEXT[which],

@@ -54,7 +54,7 @@ function disarm() {
 function finishRun() {
   playing = false;
   runsLeft -= 1;
-  status.textContent = "Finished.";
+  status.textContent = runsLeft > 0 ? "Finished. You may play it again." : "Finished.";
   continueButton.disabled = false;
   continueButton.focus();
   if (runsLeft > 0) {

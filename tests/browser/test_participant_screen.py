@@ -130,6 +130,9 @@ def post_play(page) -> int:
 def test_no_replay_holds_after_a_reload(page, demo_study):
     walker = walker_at(demo_study, "listen", cell=("m2", 1), replay_policy="none")
     page.goto(walker.url("listen"))
+    audio_url = page.evaluate(
+        "JSON.parse(document.getElementById('survey-audio').textContent)[0].url"
+    )
     page.get_by_role("button", name="Play").click()
     page.wait_for_selector("[data-continue]:enabled", timeout=30_000)
     assert page.locator("[data-play]").is_hidden()
@@ -137,7 +140,9 @@ def test_no_replay_holds_after_a_reload(page, demo_study):
     assert page.locator("[data-player-status]").inner_text() == "You have heard this recording."
     assert page.locator("[data-play]").count() == 0
     assert page.locator("[data-continue]").is_enabled()
-    assert post_play(page) == 400  # the server refuses what the page no longer offers
+    # The server refuses what the page no longer offers: the play, and the recording itself.
+    assert post_play(page) == 400
+    assert page.evaluate("url => fetch(url).then(r => r.status)", audio_url) == 403
     plays = Event.objects.filter(participant=walker.participant, kind="play").count()
     assert plays == 1
     page.click("[data-continue]")

@@ -328,3 +328,66 @@ def test_the_replay_count_uses_only_the_last_part(demo_study):
     # The first part ended twice (a page of an earlier version started over): no full run yet.
     post_events(walker, *run(last=1), *run(last=1))
     assert listening(participant=walker.refresh()).may_play
+
+
+def test_a_refused_step_still_says_where_the_participant_is(demo_study):
+    walker = walker_at(demo_study, "question")
+    walker.answer("q1", ["tube-1"])
+    response = walker.answer("q1", ["tube-2"])  # Back, then the first question again
+    assert response.status_code == 400
+    assert step_line(response.content.decode()) == "Step 5 of 8: Question 2"
+
+
+def audio_urls(html: str) -> list[str]:
+    data = re.search(r'<script id="survey-audio" type="application/json">(.*?)</script>', html)
+    return [source["url"] for track in json.loads(data.group(1)) for source in track["sources"]]
+
+
+def test_the_recording_is_served_only_while_the_policy_allows_a_play(demo_study):
+    walker = walker_at(demo_study, "listen", replay_policy="none")
+    urls = audio_urls(listen_page(walker))
+    assert len(urls) == 2 and all("/listen/audio/" in url for url in urls)
+    assert [url.rsplit("/", 2)[1:] for url in urls] == [["1", "0.ogg"], ["2", "0.ogg"]]
+    first = walker.client.get(urls[0])
+    assert first.status_code == 200 and first["Content-Type"] == "audio/ogg"
+    assert first["Cache-Control"] == "no-store"
+    assert b"".join(first.streaming_content).startswith(b"OggS")
+    post_events(walker, *run())
+    refused = walker.client.get(urls[1])
+    assert refused.status_code == 403
+    assert refused.content == b"The recording was heard as often as the study allows."
+
+
+def test_one_replay_serves_the_recording_twice_then_no_more(demo_study):
+    walker = walker_at(demo_study, "listen", replay_policy="once")
+    url = audio_urls(listen_page(walker))[0]
+    post_events(walker, *run())
+    assert walker.client.get(url).status_code == 200
+    post_events(walker, *run())
+    assert walker.client.get(url).status_code == 403
+
+
+def test_the_recording_is_not_served_after_the_listening_step(demo_study):
+    walker = walker_at(demo_study, "listen", replay_policy="unlimited")
+    url = audio_urls(listen_page(walker))[0]
+    walker.listen()
+    response = walker.client.get(url)
+    assert response.status_code == 403 and response.content == b"The listening step is over."
+
+
+@pytest.mark.parametrize(
+    "tail", ["3/0.ogg", "1/1.ogg", "1/0.mp3", "1/x.ogg", "1/0", "1/-1.ogg", "1/00000000000009.ogg"]
+)
+def test_a_recording_outside_the_prefix_is_not_served(demo_study, tail):
+    walker = walker_at(demo_study, "listen")
+    url = audio_urls(listen_page(walker))[0].rsplit("/", 2)[0] + "/" + tail
+    response = walker.client.get(url)
+    assert response.status_code == 404 and response.content == b"No such recording."
+
+
+def test_a_recording_needs_a_valid_participation(demo_study):
+    walker = walker_at(demo_study, "listen")
+    url = audio_urls(listen_page(walker))[0]
+    token = url.split("/p/")[1].split("/")[0]
+    response = walker.client.get(url.replace(token, token[:-2] + "xx"))
+    assert response.status_code == 404
