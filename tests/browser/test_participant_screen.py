@@ -3,6 +3,7 @@
 import re
 
 import pytest
+from django.core.files.base import ContentFile
 
 from survey.models import Event, Participant
 from tests.browser.test_survey_flow import only_cell
@@ -174,3 +175,34 @@ def test_a_reload_mid_way_plays_the_rest_only(page, demo_study):
     assert kinds[:2] == [("play", 1), ("ended", 1)]
     assert kinds[-2:] == [("play", 2), ("ended", 2)]
     assert ("play", 1) not in kinds[2:]
+
+
+def big_scene(study, width: int, height: int) -> None:
+    """Give the study a scene picture larger than the screen (the hotspots are normalised)."""
+    svg = (
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}">'
+        f'<rect width="{width}" height="{height}" fill="#cde"/></svg>'
+    )
+    scene = study.scene
+    scene.image.save("big.svg", ContentFile(svg.encode()), save=False)
+    scene.width, scene.height = width, height
+    scene.save()
+
+
+@pytest.mark.parametrize(("width", "height"), [(1280, 720), (390, 844)])
+@pytest.mark.parametrize(("scene_width", "scene_height"), [(1600, 1000), (1200, 1200)])
+def test_a_scene_larger_than_the_screen_shrinks_to_fit_with_its_hotspots(
+    page, demo_study, width, height, scene_width, scene_height
+):
+    big_scene(demo_study, scene_width, scene_height)
+    page.set_viewport_size({"width": width, "height": height})
+    walker = walker_at(demo_study, "question")
+    page.goto(walker.url("question", "q1"))
+    for selector in (".scene", "[data-selection]", "[data-submit]"):
+        inside(page, selector)
+    picture = page.locator(".scene img").bounding_box()
+    overlay = page.locator(".scene-overlay").bounding_box()
+    # The hotspots lie on the picture only if the overlay covers exactly the picture.
+    for key in ("x", "y", "width", "height"):
+        assert overlay[key] == pytest.approx(picture[key], abs=1), (key, overlay, picture)
+    assert picture["width"] / picture["height"] == pytest.approx(scene_width / scene_height, 0.01)
