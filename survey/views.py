@@ -427,7 +427,6 @@ def listen(request: HttpRequest, participant: Participant) -> HttpResponse:
     if request.method == "POST":
         participant_listened(participant=participant)
         return redirect(step_url(participant))
-    settings = survey_settings_for(study=participant.study)
     cell = participant.cell
     heard = listening(participant=participant)
     # The page offers what the replay policy still allows: a reload resumes a run cut short
@@ -452,7 +451,6 @@ def listen(request: HttpRequest, participant: Participant) -> HttpResponse:
         {
             **_scene_context(participant),
             "audio": audio,
-            "replay_policy": settings.replay_policy,
             "heard": heard,
             "prefix": cell.prefix,
             "stall_seconds": AUDIO_STALL_SECONDS,

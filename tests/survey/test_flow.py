@@ -502,7 +502,7 @@ def test_listen_page_hands_the_prefix_and_replay_policy_to_the_player(demo_study
     walker.memorise()
     page = walker.client.get(walker.url("listen")).content.decode()
     prefix = walker.refresh().cell.prefix
-    assert 'data-replay="once"' in page
+    assert 'data-runs-left="2"' in page  # one play and one replay
     audio = json.loads(
         re.search(r'id="survey-audio" type="application/json">(.*?)</script>', page)[1]
     )
