@@ -206,3 +206,25 @@ def test_a_scene_larger_than_the_screen_shrinks_to_fit_with_its_hotspots(
     for key in ("x", "y", "width", "height"):
         assert overlay[key] == pytest.approx(picture[key], abs=1), (key, overlay, picture)
     assert picture["width"] / picture["height"] == pytest.approx(scene_width / scene_height, 0.01)
+
+
+def test_a_click_the_network_lost_is_sent_again(page, demo_study):
+    walker = walker_at(demo_study, "question")
+    page.goto(walker.url("question", "q1"))
+    lost = []
+
+    def first_fails(route):
+        if not lost:
+            lost.append(route.request.post_data)
+            route.abort()
+        else:
+            route.continue_()
+
+    page.route(re.compile(r".*/events/$"), first_fails)
+    with page.expect_response(re.compile(r".*/events/$"), timeout=5_000) as stored:
+        page.click(".hotspot[data-object='tube-2']")
+    assert stored.value.status == 200 and '"tube-2"' in lost[0]
+    page.reload()
+    assert checked(page) == ["tube-2"]
+    selects = Event.objects.filter(participant=walker.participant, kind="select")
+    assert list(selects.values_list("object_slug", flat=True)) == ["tube-2"]
