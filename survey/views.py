@@ -3,6 +3,7 @@
 import random
 import secrets
 from functools import wraps
+from pathlib import PurePosixPath
 
 from django.conf import settings as django_settings
 from django.contrib import messages
@@ -15,6 +16,7 @@ from studies.audio import audio_sources
 from studies.bodies import BodyError, decode_json
 from studies.models import Study
 from studies.roles import researcher_required
+from studies.views import media
 from survey import exports
 from survey.forms import (
     AnswerForm,
@@ -37,14 +39,18 @@ from survey.forms import (
 )
 from survey.framing import participant_page
 from survey.models import Participant, Question, State, SurveySettings
-from survey.selectors import dashboard as dashboard_data
 from survey.selectors import (
+    Progress,
+    current_choice,
+    listening,
     participant_by_token,
     participant_of_worker,
+    participant_progress,
     study_for_participants,
     study_problems,
     survey_settings_for,
 )
+from survey.selectors import dashboard as dashboard_data
 from survey.services import (
     AUDIO_CHECK_WORDS,
     MAX_EVENTS_BODY_BYTES,
@@ -140,6 +146,15 @@ def step_url(participant: Participant) -> str:
     return reverse(names[participant.state], args=args)
 
 
+def progress_of(participant: Participant) -> Progress:
+    """Return step k of n of the participant's current step."""
+    question = 2 if first_question_answered(participant) else 1
+    # Whoever was given the sound check has it among their steps, whatever the setting now says.
+    return participant_progress(
+        state=participant.state, audio_check=bool(participant.audio_check_word), question=question
+    )
+
+
 def step_error(request: HttpRequest, participant: Participant | None, message: str) -> HttpResponse:
     """Render a clear 400 page that leads back to the participant's current step."""
     return render(
@@ -149,6 +164,7 @@ def step_error(request: HttpRequest, participant: Participant | None, message: s
             "message": message,
             "study": participant.study if participant else None,
             "continue_url": step_url(participant) if participant else None,
+            "progress": progress_of(participant) if participant else None,
         },
         status=400,
     )
@@ -230,7 +246,13 @@ def _scene_context(participant: Participant) -> dict:
         obj.centre_x = f"{(min(xs) + max(xs)) / 2 * scene.width:.1f}"
         obj.centre_y = f"{(min(ys) + max(ys)) / 2 * scene.height:.1f}"
     _label_positions(objects, scene.width, scene.height)
-    return {"participant": participant, "study": study, "scene": scene, "objects": objects}
+    return {
+        "participant": participant,
+        "study": study,
+        "scene": scene,
+        "objects": objects,
+        "progress": progress_of(participant),
+    }
 
 
 @require_GET
@@ -269,7 +291,14 @@ def entry(request: HttpRequest, slug: str) -> HttpResponse:
     return render(
         request,
         "survey/consent.html",
-        {"study": study, "form": ConsentForm(initial={"entry": signed}), "entry": entry_data},
+        {
+            "study": study,
+            "form": ConsentForm(initial={"entry": signed}),
+            "entry": entry_data,
+            "progress": participant_progress(
+                state=State.CONSENT, audio_check=survey_settings_for(study=study).audio_check
+            ),
+        },
     )
 
 
@@ -370,6 +399,7 @@ def audio_check(request: HttpRequest, participant: Participant) -> HttpResponse:
             "words": words,
             "audio": f"survey/audio-check/{participant.audio_check_word}.ogg",
             "wrong": wrong,
+            "progress": progress_of(participant),
         },
         status=200,
     )
@@ -397,31 +427,78 @@ def listen(request: HttpRequest, participant: Participant) -> HttpResponse:
     if request.method == "POST":
         participant_listened(participant=participant)
         return redirect(step_url(participant))
-    settings = survey_settings_for(study=participant.study)
     cell = participant.cell
-    utterances = cell.monologue.utterances.filter(order__lte=cell.prefix).order_by("order")
-    audio = [
-        {
-            "utterance": u.order,
-            "url": u.audio.url if u.audio else "",
-            # With a rendition the browser picks what it plays (Safari skips Ogg for the AAC).
-            "sources": audio_sources(u.audio, u.audio_universal),
-        }
-        for u in utterances
-    ]
+    heard = listening(participant=participant)
+    # The page offers what the replay policy still allows: a reload resumes a run cut short
+    # (at heard.resume_at), and a recording heard as often as allowed is not handed over again.
+    last = cell.prefix if heard.may_play else 0
+    utterances = cell.monologue.utterances.filter(order__lte=last).order_by("order")
     args = [participant.study.slug, token_sign(participant)]
+    audio = []
+    for u in utterances:
+        # With a rendition the browser picks what it plays (Safari skips Ogg for the AAC).
+        # Each source is fetched through the participation, which refuses a replay.
+        sources = [
+            {**source, "url": _listen_audio_url(args, u.order, i, source["url"])}
+            for i, source in enumerate(audio_sources(u.audio, u.audio_universal))
+        ]
+        audio.append(
+            {"utterance": u.order, "url": sources[0]["url"] if sources else "", "sources": sources}
+        )
     return render(
         request,
         "survey/listen.html",
         {
             **_scene_context(participant),
             "audio": audio,
-            "replay_policy": settings.replay_policy,
+            "heard": heard,
+            "prefix": cell.prefix,
             "stall_seconds": AUDIO_STALL_SECONDS,
             "events_url": reverse("survey:events", args=args),
             "problem_url": reverse("survey:technical-problem", args=args),
         },
     )
+
+
+def _listen_audio_url(args: list, utterance: int, index: int, stored_url: str) -> str:
+    """Return the participation's URL of one source of an utterance, named by its suffix."""
+    # The suffix stays, so that the browser and a proxy see the kind of file it is.
+    name = f"{index}{PurePosixPath(stored_url).suffix.lower()}"
+    return reverse("survey:listen-audio", args=[*args, utterance, name])
+
+
+@require_GET
+@participant_page
+def listen_audio(
+    request: HttpRequest, slug: str, token: str, utterance: int, name: str
+) -> HttpResponse:
+    """Serve a recording of the participant's prefix while the replay policy allows a play."""
+    raw = token_unsign(token, slug=slug)
+    participant = participant_by_token(slug=slug, token=raw) if raw else None
+    if participant is None:
+        return HttpResponse("This link is not valid.", status=404, content_type="text/plain")
+    if participant.state != State.LISTEN:
+        return HttpResponse("The listening step is over.", status=403, content_type="text/plain")
+    if not listening(participant=participant).may_play:
+        return HttpResponse(
+            "The recording was heard as often as the study allows.",
+            status=403,
+            content_type="text/plain",
+        )
+    found = participant.cell.monologue.utterances.filter(
+        order=utterance, order__lte=participant.cell.prefix
+    ).first()
+    files = [f for f in (found.audio, found.audio_universal) if f] if found else []
+    index, _, suffix = name.partition(".")
+    if not index.isdigit() or int(index) >= len(files):
+        return HttpResponse("No such recording.", status=404, content_type="text/plain")
+    stored = files[int(index)]
+    if PurePosixPath(stored.name).suffix.lower() != f".{suffix}":
+        return HttpResponse("No such recording.", status=404, content_type="text/plain")
+    response = media(request, stored.name)
+    # Kept by no cache: each play asks again, and the answer depends on what was heard.
+    response["Cache-Control"] = "no-store"
+    return response
 
 
 @require_POST
@@ -471,15 +548,24 @@ def question(request: HttpRequest, participant: Participant, which: str) -> Http
         )
     settings = survey_settings_for(study=participant.study)
     first, _ = question_sequence(participant)
+    number = 1 if which == first else 2
+    # A reload shows the choice made so far: every click was logged as it was given.
+    chosen, none = current_choice(participant=participant, question=which)
+    scene = _scene_context(participant)
+    for obj in scene["objects"]:
+        obj.chosen = obj.slug in chosen
     return render(
         request,
         "survey/question.html",
         {
-            **_scene_context(participant),
+            **scene,
             "question": which,
             "multiple": which == Question.Q2,
             "phrase": QUESTION_TEXT[which],
-            "number": 1 if which == first else 2,
+            "number": number,
+            "chosen_labels": [obj.label for obj in scene["objects"] if obj.chosen],
+            "any_chosen": bool(chosen),
+            "none_chosen": none and settings.none_option,
             "none_option": settings.none_option,
             "events_url": reverse(
                 "survey:events", args=[participant.study.slug, token_sign(participant)]
@@ -507,7 +593,12 @@ def attention(request: HttpRequest, participant: Participant) -> HttpResponse:
     return render(
         request,
         "survey/attention.html",
-        {"participant": participant, "study": study, "options": options},
+        {
+            "participant": participant,
+            "study": study,
+            "options": options,
+            "progress": progress_of(participant),
+        },
     )
 
 
@@ -521,7 +612,12 @@ def demographics(request: HttpRequest, participant: Participant) -> HttpResponse
             return render(
                 request,
                 "survey/demographics.html",
-                {"participant": participant, "study": participant.study, "form": form},
+                {
+                    "participant": participant,
+                    "study": participant.study,
+                    "form": form,
+                    "progress": progress_of(participant),
+                },
                 status=400,
             )
         participant_demographics(participant=participant, **form.cleaned_data)
@@ -535,7 +631,12 @@ def demographics(request: HttpRequest, participant: Participant) -> HttpResponse
     return render(
         request,
         "survey/demographics.html",
-        {"participant": participant, "study": participant.study, "form": form},
+        {
+            "participant": participant,
+            "study": participant.study,
+            "form": form,
+            "progress": progress_of(participant),
+        },
     )
 
 
@@ -553,6 +654,7 @@ def _end_context(participant: Participant) -> dict:
     return {
         "participant": participant,
         "study": participant.study,
+        "progress": progress_of(participant),
         "prolific": participant.platform == Participant.Platform.PROLIFIC,
         "prolific_url": prolific_url(participant, settings),
         "mturk_submit": MTURK_SUBMIT[settings.mturk_mode]
