@@ -215,10 +215,10 @@ def test_a_save_reads_and_writes_in_few_statements(study, researcher_client):
     post_polygon(researcher_client, objects[0], SQUARE)
     with CaptureQueriesContext(connection) as queries:
         assert post_polygon(researcher_client, objects[0], TRIANGLE).status_code == 200
-    # Session, user, throttle read and write, the objects with the scene, then the shape and
-    # the log: in one statement on PostgreSQL, two in a transaction elsewhere.
+    # Session, user, their roles, throttle read and write, the objects with the scene, then the
+    # shape and the log: in one statement on PostgreSQL, two in a transaction elsewhere.
     statements = [q["sql"] for q in queries.captured_queries if "SAVEPOINT" not in q["sql"]]
-    assert len(statements) == (6 if connection.vendor == "postgresql" else 7), statements
+    assert len(statements) == (7 if connection.vendor == "postgresql" else 8), statements
 
 
 def test_a_tiny_hotspot_is_saved_with_a_warning(study, researcher_client):
