@@ -80,7 +80,7 @@ class MentionOutputSerializer(serializers.ModelSerializer):
 
     class Meta:
         model = Mention
-        fields = ["id", "utterance", "start", "end", "text", "is_topic", "objects"]
+        fields = ["id", "utterance", "start", "end", "text", "is_topic", "suggested", "objects"]
 
     def get_objects(self, mention: Mention) -> list[int]:
         # A service that just linked the objects leaves their ids on the mention.
@@ -137,6 +137,9 @@ class MentionCreateApi(BoundedBodyAPIView):
         text = serializers.CharField(trim_whitespace=False, max_length=10_000)
         objects = _object_ids(allow_empty=True)
         is_topic = serializers.BooleanField(default=False)
+        suggested = serializers.BooleanField(
+            default=False, help_text="The mention is an accepted suggestion."
+        )
 
     class MentionChangeOutputSerializer(serializers.Serializer):
         mention = MentionOutputSerializer()
@@ -165,6 +168,7 @@ class MentionCreateApi(BoundedBodyAPIView):
                 text=values["text"],
                 object_ids=values["objects"],
                 is_topic=values["is_topic"],
+                suggested=values["suggested"],
             )
         )
         history = mention.history
@@ -247,6 +251,91 @@ class MonologueRedoApi(BoundedBodyAPIView):
         monologue = assigned_monologue_or_404(request, pk)
         _service(lambda: services.action_redo(annotator=request.user, monologue=monologue))
         return Response(monologue_state(annotator=request.user, monologue=monologue))
+
+
+class SuggestionSerializer(serializers.Serializer):
+    utterance = serializers.IntegerField()
+    start = serializers.IntegerField(help_text="Offset of the first character, in code points.")
+    end = serializers.IntegerField(help_text="Offset after the last character, in code points.")
+    text = serializers.CharField()
+    objects = serializers.ListField(child=serializers.IntegerField())
+    score = serializers.FloatField()
+    source = serializers.ChoiceField(choices=["yours", "alias", "label"])
+
+
+class MonologueSuggestionsApi(BoundedBodyAPIView):
+    permission_classes = [IsAnnotator]
+
+    class SuggestionsQuerySerializer(serializers.Serializer):
+        utterance = serializers.IntegerField(required=False, **integer_bounds(Utterance))
+
+    @extend_schema(
+        summary="Likely mentions of the monologue's utterances, from the user's own links only",
+        parameters=[SuggestionsQuerySerializer],
+        responses={
+            200: inline_serializer(
+                "Suggestions",
+                {
+                    "enabled": serializers.BooleanField(),
+                    "suggestions": SuggestionSerializer(many=True),
+                },
+            ),
+            400: ERROR,
+            404: ERROR,
+        },
+    )
+    def get(self, request: Request, pk: int) -> Response:
+        monologue = assigned_monologue_or_404(request, pk)
+        query = self.SuggestionsQuerySerializer(data=request.query_params)
+        query.is_valid(raise_exception=True)
+        found = selectors.suggestions_for_monologue(
+            annotator=request.user,
+            monologue=monologue,
+            utterance_id=query.validated_data.get("utterance"),
+        )
+        enabled = selectors.annotation_settings_for(study=monologue.study).suggestions
+        flat = [item for items in found.values() for item in items]
+        return Response({"enabled": enabled, "suggestions": flat})
+
+
+class SuggestionRejectApi(BoundedBodyAPIView):
+    permission_classes = [IsAnnotator]
+
+    class RejectInputSerializer(serializers.Serializer):
+        utterance = serializers.IntegerField(**integer_bounds(Utterance))
+        start = serializers.IntegerField(
+            max_value=integer_bounds(Mention, "start")["max_value"],
+            help_text="Offset of the span's first character, in code points.",
+        )
+        end = serializers.IntegerField(
+            max_value=integer_bounds(Mention, "end")["max_value"],
+            help_text="Offset after the span's last character, in code points.",
+        )
+        text = serializers.CharField(trim_whitespace=False, max_length=10_000)
+
+    @extend_schema(
+        summary="Reject a suggested span: it is not suggested to the user again",
+        request=RejectInputSerializer,
+        responses={204: OpenApiResponse(), 400: ERROR, 404: ERROR},
+    )
+    def post(self, request: Request) -> Response:
+        data = self.RejectInputSerializer(data=request.data)
+        data.is_valid(raise_exception=True)
+        values = data.validated_data
+        utterance = get_object_or_404(
+            Utterance.objects.select_related("monologue__study__annotation_settings"),
+            pk=values["utterance"],
+        )
+        _service(
+            lambda: services.suggestion_reject(
+                annotator=request.user,
+                utterance=utterance,
+                start=values["start"],
+                end=values["end"],
+                text=values["text"],
+            )
+        )
+        return Response(status=status.HTTP_204_NO_CONTENT)
 
 
 class SubmissionChecksSerializer(serializers.Serializer):

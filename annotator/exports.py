@@ -16,6 +16,7 @@ ANNOTATION_COLUMNS = [
     "text",
     "objects",
     "topic",
+    "suggested",
 ]
 LINGUISTIC_COLUMNS = ["monologue", "utterance", "object", "N", "M", "T"]
 
@@ -41,6 +42,7 @@ def write_annotations_csv(*, study: Study, out: TextIO) -> int:
                 row["text"],
                 ";".join(row["objects"]),
                 "true" if row["topic"] else "false",
+                "true" if row["suggested"] else "false",
             ]
             for row in rows
         ),

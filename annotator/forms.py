@@ -16,6 +16,11 @@ class AnnotationSettingsForm(forms.Form):
     assignment_mode = forms.ChoiceField(
         choices=AnnotationSettings.AssignmentMode.choices, label="Assignment"
     )
+    suggestions = forms.BooleanField(
+        required=False,
+        label="Suggest likely mentions",
+        help_text=AnnotationSettings._meta.get_field("suggestions").help_text,
+    )
 
 
 class AdjudicationForm(forms.Form):

@@ -24,6 +24,11 @@ class AnnotationSettings(models.Model):
     assignment_mode = models.CharField(
         max_length=10, choices=AssignmentMode.choices, default=AssignmentMode.EVERYONE
     )
+    suggestions = models.BooleanField(
+        default=True,
+        help_text="Offer each annotator likely mentions learned from their own links and the "
+        "objects' labels and aliases; off for unprimed annotators.",
+    )
 
     class Meta:
         verbose_name_plural = "annotation settings"
@@ -66,6 +71,9 @@ class Mention(models.Model):
     end = models.PositiveIntegerField(help_text="Offset after the last character.")
     text = models.TextField(help_text="The utterance text between start and end.")
     is_topic = models.BooleanField(default=False)
+    suggested = models.BooleanField(
+        default=False, help_text="Created by accepting a suggestion, not by selecting words."
+    )
     objects_linked = models.ManyToManyField(SceneObject, related_name="mentions")
     created_at = models.DateTimeField(auto_now_add=True)
     updated_at = models.DateTimeField(auto_now=True)
@@ -82,6 +90,35 @@ class Mention(models.Model):
 
     def __str__(self) -> str:
         return f"{self.text!r} ({self.utterance})"
+
+
+class SuggestionRejection(models.Model):
+    """A span an annotator turned down as a suggestion; it is never suggested to them again."""
+
+    annotator = models.ForeignKey(
+        settings.AUTH_USER_MODEL, on_delete=models.CASCADE, related_name="suggestion_rejections"
+    )
+    utterance = models.ForeignKey(
+        Utterance, on_delete=models.CASCADE, related_name="suggestion_rejections"
+    )
+    start = models.PositiveIntegerField()
+    end = models.PositiveIntegerField()
+    text = models.TextField()
+    created_at = models.DateTimeField(auto_now_add=True)
+
+    class Meta:
+        constraints = [
+            models.UniqueConstraint(
+                fields=["annotator", "utterance", "start", "end"],
+                name="one_rejection_per_annotator_span",
+            ),
+            models.CheckConstraint(
+                condition=Q(start__lt=F("end")), name="rejection_start_before_end"
+            ),
+        ]
+
+    def __str__(self) -> str:
+        return f"{self.text!r} rejected by {self.annotator} ({self.utterance})"
 
 
 class Submission(models.Model):

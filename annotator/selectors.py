@@ -1,6 +1,6 @@
 """Read queries of annotation: assignments, mentions, progress, tables for the engine."""
 
-from collections import defaultdict
+from collections import Counter, defaultdict
 from typing import Any
 
 import pandas as pd
@@ -8,6 +8,7 @@ from django.contrib.auth import get_user_model
 from django.contrib.auth.models import AbstractBaseUser
 from django.db.models import Count, Prefetch, Q, QuerySet
 
+from annotator import suggester
 from annotator.models import (
     Adjudication,
     AnnotationSettings,
@@ -15,9 +16,11 @@ from annotator.models import (
     Mention,
     MentionAction,
     Submission,
+    SuggestionRejection,
 )
 from studies.models import Monologue, SceneObject, Study, Utterance
 from studies.roles import ANNOTATOR, is_annotator
+from studies.validators import alias_list
 
 NOT_STARTED = "not_started"
 STATE_LABELS = {
@@ -133,6 +136,56 @@ def mentions_for_monologue(
     )
 
 
+def suggestions_for_monologue(
+    *, annotator: AbstractBaseUser, monologue: Monologue, utterance_id: int | None = None
+) -> dict[int, list[dict[str, Any]]]:
+    """Return, per utterance, the mentions suggested to annotator from their own links only."""
+    utterances = dict(monologue.utterances.values_list("id", "text"))
+    if utterance_id is not None:
+        utterances = {k: v for k, v in utterances.items() if k == utterance_id}
+    result: dict[int, list[dict[str, Any]]] = {k: [] for k in utterances}
+    study = monologue.study
+    if not annotation_settings_for(study=study).suggestions or not utterances:
+        return result
+    if submission_state(annotator=annotator, monologue=monologue) == Submission.State.SUBMITTED:
+        return result
+    objects = [
+        suggester.Named(id=pk, label=label, aliases=tuple(alias_list(aliases)))
+        for pk, label, aliases in study.scene_objects.values_list("id", "label", "aliases")
+    ]
+    # Only this annotator's mentions: another's work never shapes what they are offered.
+    links: dict[int, tuple[str, list[int]]] = {}
+    hidden: dict[int, list[tuple[int, int]]] = defaultdict(list)
+    rows = Mention.objects.filter(annotator=annotator, utterance__monologue__study=study)
+    for pk, text, utt, start, end, object_id in rows.order_by().values_list(
+        "id", "text", "utterance_id", "start", "end", "objects_linked__id"
+    ):
+        entry = links.setdefault(pk, (text, []))
+        if object_id is not None:
+            entry[1].append(object_id)
+        if utt in utterances and (start, end) not in hidden[utt]:
+            hidden[utt].append((start, end))
+    rejected = SuggestionRejection.objects.filter(annotator=annotator, utterance_id__in=utterances)
+    for utt, start, end in rejected.values_list("utterance_id", "start", "end"):
+        hidden[utt].append((start, end))
+    lexicon = suggester.lexicon_build(objects=objects, links=links.values())
+    for utt, text in utterances.items():
+        found = suggester.suggest(text=text, lexicon=lexicon, objects=objects, hidden=hidden[utt])
+        result[utt] = [
+            {
+                "utterance": utt,
+                "start": s.start,
+                "end": s.end,
+                "text": s.text,
+                "objects": list(s.objects),
+                "score": s.score,
+                "source": s.source,
+            }
+            for s in found
+        ]
+    return result
+
+
 def history_state(*, annotator: AbstractBaseUser, monologue: Monologue) -> dict[str, int]:
     """Return how many actions the annotator can undo and redo on monologue."""
     return MentionAction.objects.filter(annotator=annotator, monologue=monologue).aggregate(
@@ -210,6 +263,7 @@ def annotation_rows(*, study: Study, submitted_only: bool = True) -> list[dict[s
                 "text": mention.text,
                 "objects": [obj.slug for obj in mention.objects_linked.all()],
                 "topic": mention.is_topic,
+                "suggested": mention.suggested,
             }
         )
     return rows
@@ -346,6 +400,79 @@ def agreement_summary(*, study: Study) -> dict[str, Any]:
     if labels["annotator"].nunique() < 2:
         return {"available": False, "reason": "At least two annotators must submit a monologue."}
     return {"available": True, **agreement(labels).to_dict()}
+
+
+def suggestion_priming(*, study: Study) -> dict[str, Any]:
+    """Return agreement and accept rate apart for suggested and hand-made submitted mentions.
+
+    An item (utterance x object) counts as suggested when any submitted mention linking the
+    object there was an accepted suggestion, and as unsuggested when it is mentioned only by
+    hand; items nobody mentioned belong to neither.
+    """
+    from modeling.engine.agreement import agreement
+
+    rows = annotation_rows(study=study)
+    submitted = {
+        (monologue, username)
+        for monologue, usernames in submitted_annotators(study=study).items()
+        for username in usernames
+    }
+    rejections = Counter(
+        username
+        for monologue, username in SuggestionRejection.objects.filter(
+            utterance__monologue__study=study
+        ).values_list("utterance__monologue__slug", "annotator__username")
+        if (monologue, username) in submitted
+    )
+    per_annotator: dict[str, Counter] = defaultdict(Counter)
+    items: dict[bool, set[tuple[str, int, str]]] = {True: set(), False: set()}
+    for row in rows:
+        per_annotator[row["annotator"]]["suggested" if row["suggested"] else "by_hand"] += 1
+        for slug in row["objects"]:
+            items[row["suggested"]].add((row["monologue"], row["utterance"], slug))
+    items[False] -= items[True]
+    labels = annotator_label_table(study=study)
+    several = labels["annotator"].nunique() >= 2
+
+    def kappa(keys: set) -> float | None:
+        if not several or not keys:
+            return None
+        index = list(zip(labels["monologue"], labels["utterance"], labels["object"], strict=True))
+        chosen = labels[[key in keys for key in index]]
+        return agreement(chosen).fleiss_kappa
+
+    def rate(accepted: int, rejected: int) -> float | None:
+        return accepted / (accepted + rejected) if accepted + rejected else None
+
+    annotators = []
+    for username in sorted(set(per_annotator) | set(rejections)):
+        counts = per_annotator[username]
+        annotators.append(
+            {
+                "annotator": username,
+                "suggested": counts["suggested"],
+                "by_hand": counts["by_hand"],
+                "rejected": rejections[username],
+                "accept_rate": rate(counts["suggested"], rejections[username]),
+            }
+        )
+    accepted = sum(a["suggested"] for a in annotators)
+    rejected = sum(a["rejected"] for a in annotators)
+    return {
+        "suggested": {
+            "n_mentions": accepted,
+            "n_items": len(items[True]),
+            "fleiss_kappa": kappa(items[True]),
+        },
+        "unsuggested": {
+            "n_mentions": sum(a["by_hand"] for a in annotators),
+            "n_items": len(items[False]),
+            "fleiss_kappa": kappa(items[False]),
+        },
+        "rejected": rejected,
+        "accept_rate": rate(accepted, rejected),
+        "annotators": annotators,
+    }
 
 
 def assignment_pairs(*, study: Study) -> set[tuple[int, int]]:

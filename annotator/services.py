@@ -18,10 +18,12 @@ from annotator.models import (
     Mention,
     MentionAction,
     Submission,
+    SuggestionRejection,
 )
 from studies.models import Monologue, SceneObject, Study, Utterance
 
 READ_ONLY_MESSAGE = "This monologue is submitted and read-only until a researcher reopens it."
+SUGGESTIONS_OFF_MESSAGE = "Suggestions are turned off for this study."
 
 
 def mention_snapshot(mention: Mention, object_ids: Sequence[int] | None = None) -> dict[str, Any]:
@@ -35,6 +37,7 @@ def mention_snapshot(mention: Mention, object_ids: Sequence[int] | None = None) 
         "end": mention.end,
         "text": mention.text,
         "is_topic": mention.is_topic,
+        "suggested": mention.suggested,
         "objects": sorted(object_ids),
     }
 
@@ -173,10 +176,13 @@ def mention_create(
     text: str,
     object_ids: Sequence[int],
     is_topic: bool = False,
+    suggested: bool = False,
 ) -> Mention:
     """Store a new mention after checking span, objects, assignment and submission state."""
     monologue = utterance.monologue
     _open_submission(annotator=annotator, monologue=monologue)
+    if suggested and not selectors.annotation_settings_for(study=monologue.study).suggestions:
+        raise ValidationError(SUGGESTIONS_OFF_MESSAGE)
     object_ids = _checked_objects(study_id=monologue.study_id, object_ids=object_ids)
     _check_span(
         annotator=annotator,
@@ -187,7 +193,13 @@ def mention_create(
         object_ids=object_ids,
     )
     mention = Mention.objects.create(
-        annotator=annotator, utterance=utterance, start=start, end=end, text=text, is_topic=is_topic
+        annotator=annotator,
+        utterance=utterance,
+        start=start,
+        end=end,
+        text=text,
+        is_topic=is_topic,
+        suggested=suggested,
     )
     _link(mention, object_ids, new=True)
     mention.history = _log(
@@ -198,6 +210,29 @@ def mention_create(
         after=mention_snapshot(mention, object_ids),
     ).history
     return mention
+
+
+@transaction.atomic
+def suggestion_reject(
+    *, annotator: AbstractBaseUser, utterance: Utterance, start: int, end: int, text: str
+) -> SuggestionRejection:
+    """Hide a suggested span from annotator for good (rejecting it twice keeps one record)."""
+    monologue = utterance.monologue
+    _open_submission(annotator=annotator, monologue=monologue)
+    if not selectors.annotation_settings_for(study=monologue.study).suggestions:
+        raise ValidationError(SUGGESTIONS_OFF_MESSAGE)
+    length = len(utterance.text)
+    if not 0 <= start < end <= length:
+        raise ValidationError(f"The span {start}..{end} is not inside the text (0..{length}).")
+    actual = utterance.text[start:end]
+    if actual != text:
+        raise ValidationError(
+            f"The text at {start}..{end} is {actual!r}, not {text!r}; reload the page."
+        )
+    rejection, _ = SuggestionRejection.objects.get_or_create(
+        annotator=annotator, utterance=utterance, start=start, end=end, defaults={"text": text}
+    )
+    return rejection
 
 
 @transaction.atomic
@@ -271,6 +306,8 @@ def _restore(*, annotator: AbstractBaseUser, state: dict) -> None:
             "end": state["end"],
             "text": state["text"],
             "is_topic": state["is_topic"],
+            # Snapshots older than suggestions lack the flag.
+            "suggested": state.get("suggested", False),
         },
     )
     mention.objects_linked.set(state["objects"])
@@ -345,7 +382,7 @@ def submission_reopen(
 
 @transaction.atomic
 def annotation_settings_update(
-    *, study: Study, max_topics: int, assignment_mode: str
+    *, study: Study, max_topics: int, assignment_mode: str, suggestions: bool = True
 ) -> AnnotationSettings:
     """Store the study's annotation settings."""
     if max_topics < 1:
@@ -353,7 +390,12 @@ def annotation_settings_update(
     if assignment_mode not in AnnotationSettings.AssignmentMode.values:
         raise ValidationError(f"Unknown assignment mode {assignment_mode!r}.")
     study_settings, _ = AnnotationSettings.objects.update_or_create(
-        study=study, defaults={"max_topics": max_topics, "assignment_mode": assignment_mode}
+        study=study,
+        defaults={
+            "max_topics": max_topics,
+            "assignment_mode": assignment_mode,
+            "suggestions": suggestions,
+        },
     )
     return study_settings
 

@@ -54,6 +54,16 @@ urlpatterns = [
         name="api-submit",
     ),
     path(
+        "api/annotator/monologues/<int:pk>/suggestions/",
+        api.MonologueSuggestionsApi.as_view(),
+        name="api-suggestions",
+    ),
+    path(
+        "api/annotator/suggestions/rejections/",
+        api.SuggestionRejectApi.as_view(),
+        name="api-suggestion-reject",
+    ),
+    path(
         "api/annotator/studies/<slug:slug>/adjudications/",
         api.AdjudicationApi.as_view(),
         name="api-adjudicate",

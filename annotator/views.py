@@ -59,6 +59,7 @@ def annotate(request: HttpRequest, slug: str, monologue: str) -> HttpResponse:
         "monologue": found.id,
         "user": request.user.pk,
         "maxTopics": settings_.max_topics,
+        "suggestions": settings_.suggestions,
         "objects": _object_rows(study),
         "utterances": [
             {"id": u.id, "order": u.order, "text": u.text}
@@ -72,6 +73,8 @@ def annotate(request: HttpRequest, slug: str, monologue: str) -> HttpResponse:
             "redo": reverse("annotator:api-redo", args=[found.id]),
             "checks": reverse("annotator:api-checks", args=[found.id]),
             "submit": reverse("annotator:api-submit", args=[found.id]),
+            "suggestions": reverse("annotator:api-suggestions", args=[found.id]),
+            "reject": reverse("annotator:api-suggestion-reject"),
         },
         "initial": monologue_state(annotator=request.user, monologue=found),
     }
@@ -129,6 +132,7 @@ def agreement(request: HttpRequest, slug: str) -> HttpResponse:
         {
             "study": study,
             "summary": selectors.agreement_summary(study=study),
+            "priming": selectors.suggestion_priming(study=study),
             "paper_kappa": PAPER_KAPPA,
             "items": items,
             "annotators": annotators,
@@ -191,7 +195,11 @@ def manage(request: HttpRequest, slug: str) -> HttpResponse:
     current = selectors.annotation_settings_for(study=study)
     form = AnnotationSettingsForm(
         request.POST if request.method == "POST" else None,
-        initial={"max_topics": current.max_topics, "assignment_mode": current.assignment_mode},
+        initial={
+            "max_topics": current.max_topics,
+            "assignment_mode": current.assignment_mode,
+            "suggestions": current.suggestions,
+        },
     )
     if request.method == "POST" and form.is_valid():
         services.annotation_settings_update(study=study, **form.cleaned_data)

@@ -16,7 +16,14 @@ from studies.audio import MAX_AUDIO_BYTES, AudioError, audio_duration
 from studies.bodies import BodyError, decode_json
 from studies.images import MAX_IMAGE_BYTES, ImageError, image_check
 from studies.models import DistractorScene, Monologue, Scene, SceneObject, Study, Utterance
-from studies.validators import RESERVED_STUDY_SLUGS, SLUG_RE, field_problems, polygon_problems
+from studies.validators import (
+    RESERVED_STUDY_SLUGS,
+    SLUG_RE,
+    alias_list,
+    alias_problems,
+    field_problems,
+    polygon_problems,
+)
 
 SCHEMA = "givenness.study/1"
 MANIFEST = "study.json"
@@ -56,7 +63,13 @@ def study_to_dict(study: Study) -> dict[str, Any]:
             else None
         ),
         "objects": [
-            {"slug": o.slug, "label": o.label, "colour": o.colour, "order": o.order}
+            {
+                "slug": o.slug,
+                "label": o.label,
+                "colour": o.colour,
+                "order": o.order,
+                "aliases": alias_list(o.aliases),
+            }
             for o in objects
         ],
         "hotspots": {o.slug: [list(point) for point in o.polygon] for o in objects},
@@ -269,6 +282,23 @@ def _check_list(checker: _Checker, manifest: dict, key: str) -> list[dict]:
     return value
 
 
+def _aliases(checker: _Checker, entry: dict, where: str) -> str:
+    """Return an object's aliases as the database keeps them; bundles before aliases have none."""
+    value = entry.get("aliases", [])
+    if not isinstance(value, list) or not all(isinstance(item, str) for item in value):
+        checker.add(where, "'aliases' must be a list of strings")
+        return ""
+    if any("," in item for item in value):
+        checker.add(where, "an alias must not hold a comma")
+        return ""
+    joined = ", ".join(item.strip() for item in value)
+    problems = alias_problems(joined) if value else []
+    problems = problems or field_problems(SceneObject, "aliases", joined)
+    for problem in problems:
+        checker.add(where, f"aliases: {problem}")
+    return joined
+
+
 def _check_unique(checker: _Checker, values: list, where: str, what: str) -> None:
     seen = set()
     for value in values:
@@ -331,6 +361,7 @@ def bundle_read(*, directory: Path, slug: str | None = None) -> dict[str, Any]:
                 "label": checker.text(entry, "label", where, SceneObject),
                 "colour": colour,
                 "order": checker.integer(entry, "order", where, SceneObject),
+                "aliases": _aliases(checker, entry, where),
             }
         )
     if not objects:

@@ -156,6 +156,7 @@ def _object_action(request: HttpRequest, study: Study) -> str:
             slug=post.get("slug", "").strip(),
             label=post.get("label", "").strip(),
             colour=post.get("colour", "#1f77b4").strip(),
+            aliases=post.get("aliases", ""),
         )
         return f"Object {created.slug} added: select it and draw its hotspot."
     try:
@@ -169,6 +170,7 @@ def _object_action(request: HttpRequest, study: Study) -> str:
             slug=post.get("slug", "").strip(),
             label=post.get("label", "").strip(),
             colour=post.get("colour", "").strip(),
+            aliases=post.get("aliases"),
         )
         return f"Object {scene_object.slug} saved."
     if action == "delete":

@@ -66,6 +66,11 @@ class SceneObject(models.Model):
     label = models.CharField(max_length=100)
     colour = models.CharField(max_length=7, validators=[validate_colour], default="#1f77b4")
     order = models.PositiveIntegerField()
+    aliases = models.CharField(
+        max_length=300,
+        blank=True,
+        help_text="Other names annotators may use, comma-separated: “the tube, the pipe”.",
+    )
     polygon = models.JSONField(
         validators=[validate_polygon],
         help_text="Hotspot: [[x, y], ...] with at least 3 points, normalised to 0..1.",

@@ -13,7 +13,7 @@ from django.utils import timezone
 from studies.geometry import hotspot_warnings
 from studies.models import SceneObject, Study, StudyChange
 from studies.protection import material_change_merge, material_change_record, material_check
-from studies.validators import SLUG_RE, field_problems
+from studies.validators import SLUG_RE, alias_problems, aliases_normalised, field_problems
 
 # Saves of one object's shape by one user closer together than this are logged as one change.
 POLYGON_EDIT_MERGE = timedelta(seconds=30)
@@ -29,6 +29,8 @@ def _checked(values: dict[str, object]) -> None:
         found = field_problems(SceneObject, name, value)
         if name == "slug" and value and not SLUG_RE.match(str(value)):
             found = ["use lower-case letters, digits and single - or _ between them"]
+        if name == "aliases" and not found:
+            found = alias_problems(str(value))
         if found:
             problems[name] = found
     if problems:
@@ -49,10 +51,12 @@ def object_create(
     slug: str,
     label: str,
     colour: str = "#1f77b4",
+    aliases: str = "",
     polygon: list | None = None,
 ) -> SceneObject:
     """Add an object at the end of the study's order; without a polygon it has no hotspot yet."""
-    values = {"slug": slug, "label": label, "colour": colour}
+    aliases = aliases_normalised(aliases) if not alias_problems(aliases) else aliases
+    values = {"slug": slug, "label": label, "colour": colour, "aliases": aliases}
     if polygon:
         values["polygon"] = polygon
     _checked(values)
@@ -63,6 +67,7 @@ def object_create(
         slug=slug,
         label=label,
         colour=colour,
+        aliases=aliases,
         polygon=polygon or [],
         order=(last or 0) + 1,
     )
@@ -72,10 +77,20 @@ def object_create(
 
 @transaction.atomic
 def object_update(
-    *, scene_object: SceneObject, user: AbstractBaseUser, slug: str, label: str, colour: str
+    *,
+    scene_object: SceneObject,
+    user: AbstractBaseUser,
+    slug: str,
+    label: str,
+    colour: str,
+    aliases: str | None = None,
 ) -> SceneObject:
-    """Change an object's slug, label and colour; a new slug must not orphan data."""
-    _checked({"slug": slug, "label": label, "colour": colour})
+    """Change an object's slug, label, colour and aliases; a new slug must not orphan data."""
+    if aliases is None:
+        aliases = scene_object.aliases
+    # Trimmed before the length check, so "a ,b" and "a, b" are one value.
+    aliases = aliases_normalised(aliases) if not alias_problems(aliases) else aliases
+    _checked({"slug": slug, "label": label, "colour": colour, "aliases": aliases})
     study = scene_object.study
     changed = []
     if slug != scene_object.slug:
@@ -86,10 +101,13 @@ def object_update(
         changed.append(f"label {label!r}")
     if colour != scene_object.colour:
         changed.append(f"colour {colour}")
+    if aliases != scene_object.aliases:
+        changed.append(f"aliases {aliases!r}")
     if not changed:
         return scene_object
     scene_object.slug, scene_object.label, scene_object.colour = slug, label, colour
-    scene_object.save(update_fields=["slug", "label", "colour"])
+    scene_object.aliases = aliases
+    scene_object.save(update_fields=["slug", "label", "colour", "aliases"])
     material_change_record(study=study, user=user, what=f"object {slug}: {', '.join(changed)}")
     return scene_object
 

@@ -100,6 +100,7 @@ def study_duplicate(*, study: Study, slug: str, title: str) -> Study:
                 label=o.label,
                 colour=o.colour,
                 order=o.order,
+                aliases=o.aliases,
                 polygon=o.polygon,
             )
             for o in study.scene_objects.order_by("order")

@@ -50,6 +50,23 @@ def validate_colour(value: str) -> None:
         )
 
 
+def alias_list(value: str) -> list[str]:
+    """Return the comma-separated aliases of value, each trimmed, empty items kept as ""."""
+    return [item.strip() for item in value.split(",")] if value.strip() else []
+
+
+def alias_problems(value: str) -> list[str]:
+    """Return why value is not a comma-separated list of aliases (empty when it is)."""
+    if any(not item for item in alias_list(value)):
+        return ["separate aliases by single commas; an alias between two commas is empty"]
+    return []
+
+
+def aliases_normalised(value: str) -> str:
+    """Return value's aliases trimmed and joined by ", ", the form the database keeps."""
+    return ", ".join(alias_list(value))
+
+
 def field_problems(model: type[Model], name: str, value: object) -> list[str]:
     """Return why value cannot be stored in the model's field name (empty when it can)."""
     if isinstance(value, str) and "\x00" in value:

@@ -4,6 +4,7 @@ import { mentionFromServer, spanForServer } from "./offsets.js";
 import { WORDS, overlapProblem, segments, snapToWords, textOffset } from "./spans.js";
 import { SaveQueue } from "./sync.js";
 import { setupGuidelines } from "./panel.js";
+import { Suggestions } from "./suggestions.js";
 
 const data = JSON.parse(document.getElementById("annotator-data").textContent);
 const objects = new Map(data.objects.map((o) => [o.id, o]));
@@ -34,6 +35,12 @@ const undoButton = document.getElementById("undo-button");
 const redoButton = document.getElementById("redo-button");
 const submitButton = document.getElementById("submit-button");
 const toggleGuidelines = setupGuidelines();
+const suggestions = new Suggestions({
+  data, utterances, objects, csrfToken,
+  mentions: () => state.mentions,
+  accept(item, objectIds) { createMention(item, objectIds, true); state.selected = null; },
+  onChange: () => render(),
+});
 
 function showError(message) {
   errorEl.textContent = message;
@@ -58,6 +65,8 @@ const queue = new SaveQueue({
       state.canRedo = payload.can_redo;
     }
     if (payload?.mentions) resync(payload);
+    // What was just linked may be suggested elsewhere now (and an undone link no longer).
+    if (!queue.pending) suggestions.reload(200);
     render();
   },
   onRejected(op, message) {
@@ -106,7 +115,7 @@ function enqueue(op) {
   render();
 }
 
-function createMention(pending, objectIds) {
+function createMention(pending, objectIds, suggested = false) {
   const utterance = utterances.get(pending.utterance);
   const problem = overlapProblem(state.mentions, pending.utterance, pending.start, pending.end);
   if (problem) { showError(problem); return; }
@@ -118,6 +127,7 @@ function createMention(pending, objectIds) {
     text: utterance.text.slice(pending.start, pending.end),
     objects: objectIds,
     is_topic: false,
+    suggested,
   };
   enqueue({ kind: "create", method: "POST", url: data.api.mentions, body, localId });
   state.pending = null;
@@ -250,10 +260,11 @@ function renderUtterance(p) {
   const text = utterances.get(id).text;
   const mentions = state.mentions.filter((m) => m.utterance === id);
   const pending = state.pending?.utterance === id ? state.pending : null;
-  const parts = segments(text, pending ? [...mentions, { ...pending, objects: [], pending: true, id: "pending" }] : mentions);
+  const shown = [...mentions, ...suggestions.pseudoMentions(id, state.mentions, state.readOnly)];
+  const parts = segments(text, pending ? [...shown, { ...pending, objects: [], pending: true, id: "pending" }] : shown);
   const fragment = document.createDocumentFragment();
   for (const part of parts) {
-    const real = part.mentions.filter((m) => !m.pending);
+    const real = part.mentions.filter((m) => !m.pending && !m.suggestion);
     if (!part.mentions.length) { fragment.append(part.text); continue; }
     const span = document.createElement("span");
     span.className = "mention";
@@ -261,6 +272,7 @@ function renderUtterance(p) {
     span.dataset.mentions = real.map((m) => m.id).join(" ");
     underline(span, real);
     if (part.mentions.some((m) => m.pending)) span.classList.add("pending");
+    suggestions.decorate(span, part);
     for (const m of real) {
       if (m.is_topic) {
         span.classList.add("topic");
@@ -292,6 +304,8 @@ function render() {
   undoButton.disabled = state.readOnly || !state.canUndo;
   redoButton.disabled = state.readOnly || !state.canRedo;
   submitButton.disabled = state.readOnly;
+  if (state.pending || state.selected) suggestions.active = null;
+  suggestions.renderBar(state.mentions, state.readOnly);
   renderHover();
 }
 
@@ -332,8 +346,13 @@ function setupEvents() {
     const selection = window.getSelection();
     if (selection && !selection.isCollapsed) return;
     const ids = mentionIdsAt(event.target);
+    const suggested = event.target.closest?.("[data-suggestion]");
     // The innermost mention comes first; clicking it again steps out to the enclosing one.
-    if (ids.length) {
+    if (suggested && !ids.length) {
+      state.selected = null;
+      state.pending = null;
+      suggestions.active = suggested.dataset.suggestion;
+    } else if (ids.length) {
       const index = ids.indexOf(state.selected);
       state.selected = ids[(index + 1) % ids.length];
       state.pending = null;
@@ -349,6 +368,15 @@ function setupEvents() {
     renderHover();
   });
   text.addEventListener("mouseleave", () => { state.hover = null; renderHover(); });
+  // Opening an utterance (Tab or a click) offers its first suggestion to the keys.
+  text.addEventListener("focusin", (event) => {
+    const paragraph = event.target.closest(".utterance-text");
+    if (!paragraph || state.pending || state.selected) return;
+    const id = Number(paragraph.dataset.utterance);
+    const current = suggestions.activeItem(state.mentions, state.readOnly);
+    if (current?.utterance === id) return;
+    if (suggestions.activateFirst(id, state.mentions, state.readOnly)) render();
+  });
   document.querySelectorAll(".object-panel [data-object], .scene [data-object]").forEach((el) => {
     const object = objects.get(Number(el.dataset.object));
     el.addEventListener("mousedown", (event) => event.preventDefault());
@@ -394,6 +422,7 @@ function onKey(event) {
     moveWordCursor(event.target.closest(".utterance-text"), key, event.shiftKey);
     return;
   }
+  if (!state.pending && !state.selected && suggestions.onKey(event, objectByCode)) return;
   const object = objectByCode.get(event.code);
   if (object) { event.preventDefault(); chooseObject(object, { add: event.shiftKey }); return; }
   if (key === "t" || key === "T") { event.preventDefault(); toggleTopic(); }
@@ -468,3 +497,4 @@ setupEvents();
 window.addEventListener("pageshow", (event) => { if (event.persisted) refresh(); });
 render();
 if (queue.pending) queue.run();
+suggestions.reload();

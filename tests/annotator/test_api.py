@@ -289,7 +289,7 @@ ENDPOINTS = api_endpoints()
 def test_the_endpoints_are_found():
     names = {name for name, _, _ in ENDPOINTS}
     assert {"api-mention-create", "api-mention", "api-adjudicate", "api-agreement"} <= names
-    assert len(ENDPOINTS) == 10
+    assert len(ENDPOINTS) == 12
 
 
 @pytest.fixture
@@ -405,6 +405,7 @@ def test_offsets_count_code_points_not_utf16_units(small_study, annotator):
         "end": 16,
         "text": "tube",
         "is_topic": False,
+        "suggested": False,
         "objects": [small_study["tube"].id],
     }
     # The same word counted in UTF-16 units, as the page did before it converted its offsets.

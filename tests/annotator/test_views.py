@@ -194,7 +194,10 @@ def test_researcher_pages_work_before_anything_is_submitted(small_study, researc
     csv_text = client.get("/annotate/small/export/linguistic.csv").content.decode()
     assert csv_text.strip() == "monologue,utterance,object,N,M,T"
     annotations = client.get("/annotate/small/export/annotations.csv").content.decode()
-    assert annotations.strip() == "monologue,utterance,annotator,start,end,text,objects,topic"
+    assert (
+        annotations.strip()
+        == "monologue,utterance,annotator,start,end,text,objects,topic,suggested"
+    )
     assert client.get("/annotate/small/manage/").status_code == 200
 
 
