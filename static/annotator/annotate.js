@@ -38,7 +38,8 @@ const toggleGuidelines = setupGuidelines();
 const suggestions = new Suggestions({
   data, utterances, objects, csrfToken,
   mentions: () => state.mentions,
-  accept(item, objectIds) { createMention(item, objectIds, true); state.selected = null; },
+  // The accepted mention is selected, so T marks it as topic while Enter goes on to the next.
+  accept(item, objectIds) { createMention(item, objectIds, true); },
   onChange: () => render(),
 });
 
@@ -130,6 +131,8 @@ function createMention(pending, objectIds, suggested = false) {
     suggested,
   };
   enqueue({ kind: "create", method: "POST", url: data.api.mentions, body, localId });
+  // Reading on, the next suggestion is offered to Enter, Esc and the number keys.
+  if (!suggested) suggestions.activateNext(pending, state.mentions, state.readOnly);
   state.pending = null;
   state.selected = localId;
   window.getSelection()?.removeAllRanges();
@@ -304,7 +307,7 @@ function render() {
   undoButton.disabled = state.readOnly || !state.canUndo;
   redoButton.disabled = state.readOnly || !state.canRedo;
   submitButton.disabled = state.readOnly;
-  if (state.pending || state.selected) suggestions.active = null;
+  if (state.pending) suggestions.active = null;
   suggestions.renderBar(state.mentions, state.readOnly);
   renderHover();
 }
@@ -353,6 +356,7 @@ function setupEvents() {
       state.pending = null;
       suggestions.active = suggested.dataset.suggestion;
     } else if (ids.length) {
+      suggestions.active = null;
       const index = ids.indexOf(state.selected);
       state.selected = ids[(index + 1) % ids.length];
       state.pending = null;
@@ -368,10 +372,11 @@ function setupEvents() {
     renderHover();
   });
   text.addEventListener("mouseleave", () => { state.hover = null; renderHover(); });
-  // Opening an utterance (Tab or a click) offers its first suggestion to the keys.
+  // Opening an utterance by Tab offers its first suggestion to the keys; a mouse press may
+  // start a selection, which rebuilding the text would drop.
   text.addEventListener("focusin", (event) => {
     const paragraph = event.target.closest(".utterance-text");
-    if (!paragraph || state.pending || state.selected) return;
+    if (!paragraph || state.pending || mouseDown) return;
     const id = Number(paragraph.dataset.utterance);
     const current = suggestions.activeItem(state.mentions, state.readOnly);
     if (current?.utterance === id) return;
@@ -422,7 +427,7 @@ function onKey(event) {
     moveWordCursor(event.target.closest(".utterance-text"), key, event.shiftKey);
     return;
   }
-  if (!state.pending && !state.selected && suggestions.onKey(event, objectByCode)) return;
+  if (!state.pending && suggestions.onKey(event, objectByCode)) return;
   const object = objectByCode.get(event.code);
   if (object) { event.preventDefault(); chooseObject(object, { add: event.shiftKey }); return; }
   if (key === "t" || key === "T") { event.preventDefault(); toggleTopic(); }

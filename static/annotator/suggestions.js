@@ -30,6 +30,7 @@ export class Suggestions {
   // Ask the server again, a moment after the last change (its lexicon learns from each link).
   reload(delay = 0) {
     if (!this.enabled) return;
+    document.body.dataset.suggestions = "loading";
     clearTimeout(this.timer);
     this.timer = setTimeout(() => this.load(), delay);
   }
@@ -37,7 +38,7 @@ export class Suggestions {
   async load() {
     try {
       const response = await fetch(this.url, { credentials: "same-origin" });
-      if (!response.ok) return;
+      if (!response.ok) throw new Error(String(response.status));
       const payload = await response.json();
       this.enabled = payload.enabled;
       const activeKey = this.active;
@@ -47,7 +48,9 @@ export class Suggestions {
       }).filter((s) => !this.rejected.has(s.key));
       this.active = this.items.some((s) => s.key === activeKey) ? activeKey : null;
     } catch {
-      return; // Offline: the page works on without suggestions.
+      // Offline: the page works on without suggestions.
+    } finally {
+      document.body.dataset.suggestions = "ready";
     }
     this.onChange();
   }
@@ -70,14 +73,14 @@ export class Suggestions {
     return Boolean(found);
   }
 
+  // Offer the first suggestion after a position (a mention just made), in reading order.
   activateNext(after, mentions, readOnly) {
     const order = [...this.utterances.keys()];
-    const rank = (s) => [order.indexOf(s.utterance), s.start];
-    const [u, start] = rank(after);
+    const u = order.indexOf(after.utterance);
     const next = this.visible(mentions, readOnly)
       .filter((s) => s.key !== after.key)
-      .sort((a, b) => rank(a)[0] - rank(b)[0] || a.start - b.start)
-      .find((s) => rank(s)[0] > u || (rank(s)[0] === u && s.start > start));
+      .sort((a, b) => order.indexOf(a.utterance) - order.indexOf(b.utterance) || a.start - b.start)
+      .find((s) => order.indexOf(s.utterance) > u || (s.utterance === after.utterance && s.start >= after.end));
     this.active = next ? next.key : null;
   }
 

@@ -1,0 +1,258 @@
+"""Suggestions in Chromium: accept by button, Enter and number, reject by Esc; what they save."""
+
+import pytest
+
+from annotator import services
+from annotator.demo import demo_annotations, span_offsets
+from annotator.models import Mention, SuggestionRejection
+from tests.browser.test_annotator_page import select_text
+from tests.factories import (
+    AnnotatorFactory,
+    MonologueFactory,
+    SceneFactory,
+    SceneObjectFactory,
+    StudyFactory,
+    UtteranceFactory,
+)
+
+pytestmark = pytest.mark.django_db(transaction=True)
+
+
+@pytest.fixture
+def study(transactional_db):
+    study = StudyFactory(slug="tubes")
+    SceneFactory(study=study)
+    SceneObjectFactory(study=study, slug="tube", label="Tube", colour="#1f77b4", order=1)
+    SceneObjectFactory(
+        study=study,
+        slug="box",
+        label="Box",
+        colour="#8c564b",
+        order=2,
+        aliases="the crate",
+        polygon=[[0.6, 0.6], [0.9, 0.6], [0.9, 0.9], [0.6, 0.9]],
+    )
+    monologue = MonologueFactory(study=study, slug="m1", title="First monologue", order=1)
+    UtteranceFactory(monologue=monologue, order=1, text="Take the tube and put it in the box.")
+    UtteranceFactory(monologue=monologue, order=2, text="Now close it.")
+    UtteranceFactory(monologue=monologue, order=3, text="Then lift the tube onto the crate.")
+    return study
+
+
+def suggestion(page, text):
+    return page.locator(".mention.suggestion", has_text=text)
+
+
+def test_accept_by_button_enter_and_number_reject_by_esc(page, login, study):
+    user = AnnotatorFactory(username="ann")
+    login("ann")
+    page.goto("/annotate/tubes/m/m1/")
+    page.wait_for_function("document.querySelectorAll('.mention.suggestion').length === 4")
+    # Pronouns are never offered.
+    assert [el.inner_text() for el in page.locator(".mention.suggestion").all()] == [
+        "the tube", "the box", "the tube", "the crate",
+    ]  # fmt: skip
+    assert not Mention.objects.exists()  # shown, not counted
+
+    # A click opens the first one; its Accept button links it to the suggested object.
+    suggestion(page, "the tube").first.click()
+    bar = page.locator("#suggestion-bar")
+    bar.wait_for(state="visible")
+    assert "“the tube” → Tube" in bar.inner_text()
+    bar.get_by_role("button", name="Accept (Enter)").click()
+    page.wait_for_selector("#save-status[data-state=saved]")
+    first = Mention.objects.get()
+    assert (first.text, first.suggested, [o.slug for o in first.objects_linked.all()]) == (
+        "the tube", True, ["tube"],
+    )  # fmt: skip
+
+    # The next one is offered at once: Enter accepts it, T marks it as topic.
+    assert "“the box” → Box" in bar.inner_text()
+    page.keyboard.press("Enter")
+    page.keyboard.press("t")
+    page.wait_for_function("document.querySelectorAll('.mention.topic').length === 1")
+    page.wait_for_selector("#save-status[data-state=saved]")
+    box = Mention.objects.get(text="the box")
+    assert box.suggested and box.is_topic
+
+    # A number accepts it with that object instead; Esc rejects the last one.
+    page.wait_for_function(
+        "document.querySelector('#suggestion-bar').textContent.includes('“the tube”')"
+    )
+    page.keyboard.press("2")
+    page.wait_for_function(
+        "document.querySelector('#suggestion-bar').textContent.includes('“the crate”')"
+    )
+    page.keyboard.press("Escape")
+    page.wait_for_selector("#suggestion-bar", state="hidden")
+    page.wait_for_selector("#save-status[data-state=saved]")
+    page.wait_for_function("document.querySelectorAll('.mention.suggestion').length === 0")
+    third = Mention.objects.get(utterance__order=3)
+    assert [o.slug for o in third.objects_linked.all()] == ["box"] and third.suggested
+    rejected = SuggestionRejection.objects.get(annotator=user)
+    assert rejected.text == "the crate"
+
+    # After a reload the rejected one stays hidden and the accepted ones are mentions.
+    page.reload()
+    page.wait_for_selector(".mention.topic")
+    page.wait_for_timeout(300)
+    assert page.locator(".mention.suggestion").count() == 0
+    assert Mention.objects.filter(suggested=True).count() == 3
+
+
+def test_the_setting_off_shows_no_suggestion(page, login, study):
+    services.annotation_settings_update(
+        study=study, max_topics=2, assignment_mode="everyone", suggestions=False
+    )
+    AnnotatorFactory(username="ann")
+    login("ann")
+    page.goto("/annotate/tubes/m/m1/")
+    page.wait_for_selector("#save-status[data-state=saved]")
+    page.wait_for_timeout(300)
+    assert page.locator(".mention.suggestion").count() == 0
+    # Words selected by hand still make a mention, not marked as suggested.
+    select_text(page, 1, "the tube")
+    page.wait_for_function(
+        "document.querySelector('#hint').textContent.includes('press a number key')"
+    )
+    page.keyboard.press("1")
+    page.wait_for_selector("#save-status[data-state=saved]")
+    assert not Mention.objects.get().suggested
+
+
+KEYS = "1234567890"
+
+
+def select_span(page, utterance_order, start, end):
+    """Drag the mouse across text[start:end] of an utterance (mid-word for longer spans)."""
+    paragraph = page.locator(".utterance-text").nth(utterance_order - 1)
+    inset = 1 if end - start > 3 else 0
+    points = page.evaluate(
+        """([el, targets]) => {
+          const walker = document.createTreeWalker(el, NodeFilter.SHOW_TEXT);
+          const range = document.createRange();
+          return targets.map((target) => {
+            walker.currentNode = el;
+            let offset = 0, node;
+            while ((node = walker.nextNode())) {
+              if (offset + node.length >= target) { range.setStart(node, target - offset); range.setEnd(node, target - offset); break; }
+              offset += node.length;
+            }
+            const r = range.getClientRects()[0] || range.getBoundingClientRect();
+            return [r.left, r.top + r.height / 2];
+          });
+        }""",
+        [paragraph.element_handle(), [start + inset, end - inset]],
+    )
+    (x1, y1), (x2, y2) = points
+    page.mouse.move(x1, y1)
+    page.mouse.down()
+    page.mouse.move(x2, y2, steps=5)
+    page.mouse.up()
+
+
+def annotate_like_the_demo(page, study, monologue, target, *, suggestions: bool) -> dict:
+    """Make the target mentions on the page as a person would; count keys and pointer actions."""
+    objects = {o.slug: o for o in study.scene_objects.all()}
+    key_of = {o.slug: KEYS[o.order - 1] for o in objects.values()}
+    counts = {"keys": 0, "pointer": 0, "accepted": 0, "by_hand": 0}
+    page.goto(f"/annotate/{study.slug}/m/{monologue.slug}/")
+    page.wait_for_selector("#save-status[data-state=saved]")
+
+    def settle():
+        page.wait_for_selector("#save-status[data-state=saved]")
+        if suggestions:
+            page.wait_for_selector("body[data-suggestions=ready]")
+
+    settle()
+    for utterance in monologue.utterances.order_by("order"):
+        for mention in target.get(str(utterance.order), []):
+            start, end = span_offsets(utterance.text, mention["text"], mention.get("occurrence", 1))
+            wanted = mention["objects"]
+            offered = page.locator(f'[data-suggestion="{utterance.id}:{start}:{end}"]')
+            if suggestions and offered.count():
+                if "suggestion-active" not in (offered.first.get_attribute("class") or ""):
+                    offered.first.click()
+                    counts["pointer"] += 1
+                labels = offered.first.get_attribute("title").removeprefix("Suggested: ")
+                if labels.split(" + ") == [objects[slug].label for slug in wanted]:
+                    page.keyboard.press("Enter")
+                    counts["keys"] += 1
+                    extra = []
+                else:
+                    page.keyboard.press(key_of[wanted[0]])
+                    counts["keys"] += 1
+                    extra = wanted[1:]
+                counts["accepted"] += 1
+            else:
+                # The hint may still name the last span; cleared, it tells when this one is held.
+                page.evaluate("document.querySelector('#hint').textContent = ''")
+                select_span(page, utterance.order, start, end)
+                counts["pointer"] += 1
+                page.wait_for_function(
+                    "document.querySelector('#hint').textContent.includes('press a number key')"
+                )
+                page.keyboard.press(key_of[wanted[0]])
+                counts["keys"] += 1
+                extra = wanted[1:]
+                counts["by_hand"] += 1
+            for slug in extra:
+                page.keyboard.press(f"Shift+{key_of[slug]}")
+                counts["keys"] += 1
+            if mention.get("topic"):
+                page.keyboard.press("t")
+                counts["keys"] += 1
+            settle()
+    return counts
+
+
+@pytest.fixture
+def demo(transactional_db):
+    from studies.bundles import study_import
+    from studies.management.commands.seed_demo import DEMO_BUNDLE
+    from studies.models import Study
+
+    return study_import(directory=DEMO_BUNDLE, status=Study.LIVE)
+
+
+def test_measure_keys_and_clicks_with_and_without_suggestions(page, login, demo, capsys):
+    """Annotate the demo's four monologues as annotator1 did, once with and once without."""
+    target = demo_annotations("ofai-tube")["annotator1"]
+    totals = {}
+    for name, enabled in (("with", True), ("without", False)):
+        services.annotation_settings_update(
+            study=demo, max_topics=2, assignment_mode="everyone", suggestions=enabled
+        )
+        AnnotatorFactory(username=f"ann-{name}")
+        page.context.clear_cookies()
+        login(f"ann-{name}")
+        counts = {"keys": 0, "pointer": 0, "accepted": 0, "by_hand": 0}
+        for monologue in demo.monologues.order_by("order"):
+            found = annotate_like_the_demo(
+                page, demo, monologue, target[monologue.slug], suggestions=enabled
+            )
+            counts = {k: counts[k] + found[k] for k in counts}
+        totals[name] = counts
+        # Both ways the saved work is annotator1's, mention for mention.
+        made = sorted(
+            (m.utterance.monologue.slug, m.utterance.order, m.text, m.is_topic)
+            for m in Mention.objects.filter(annotator__username=f"ann-{name}")
+        )
+        assert len(made) == sum(len(v) for m in target.values() for v in m.values())
+    with capsys.disabled():
+        for name, counts in totals.items():
+            print(
+                f"\nsuggestions {name}: {counts['keys']} keys + {counts['pointer']} clicks/drags "
+                f"= {counts['keys'] + counts['pointer']} actions "
+                f"({counts['accepted']} mentions accepted, {counts['by_hand']} made by hand)"
+            )
+    assert totals["with"]["accepted"] > 0
+    assert totals["without"]["accepted"] == 0
+    assert (
+        totals["with"]["keys"] + totals["with"]["pointer"]
+        < totals["without"]["keys"] + totals["without"]["pointer"]
+    )
+    assert (
+        Mention.objects.filter(annotator__username="ann-with", suggested=True).count()
+        == (totals["with"]["accepted"])
+    )
