@@ -6,7 +6,7 @@ from typing import Any
 import pandas as pd
 from django.contrib.auth import get_user_model
 from django.contrib.auth.models import AbstractBaseUser
-from django.db.models import Count, Prefetch, Q, QuerySet
+from django.db.models import Count, Exists, Prefetch, Q, QuerySet
 
 from annotator import suggester
 from annotator.models import (
@@ -140,14 +140,20 @@ def suggestions_for_monologue(
     *, annotator: AbstractBaseUser, monologue: Monologue, utterance_id: int | None = None
 ) -> dict[int, list[dict[str, Any]]]:
     """Return, per utterance, the mentions suggested to annotator from their own links only."""
-    utterances = dict(monologue.utterances.values_list("id", "text"))
-    if utterance_id is not None:
-        utterances = {k: v for k, v in utterances.items() if k == utterance_id}
-    result: dict[int, list[dict[str, Any]]] = {k: [] for k in utterances}
     study = monologue.study
-    if not annotation_settings_for(study=study).suggestions or not utterances:
-        return result
-    if submission_state(annotator=annotator, monologue=monologue) == Submission.State.SUBMITTED:
+    if not annotation_settings_for(study=study).suggestions:
+        return {}
+    rows = monologue.utterances.all()
+    if utterance_id is not None:
+        rows = rows.filter(id=utterance_id)
+    # Whether the monologue is submitted (then nothing is suggested) comes in the same query.
+    submitted = Submission.objects.filter(
+        annotator=annotator, monologue=monologue, state=Submission.State.SUBMITTED
+    )
+    found = list(rows.annotate(read_only=Exists(submitted)).values_list("id", "text", "read_only"))
+    utterances = {pk: text for pk, text, _ in found}
+    result: dict[int, list[dict[str, Any]]] = {k: [] for k in utterances}
+    if not found or found[0][2]:
         return result
     objects = [
         suggester.Named(id=pk, label=label, aliases=tuple(alias_list(aliases)))

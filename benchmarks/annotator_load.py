@@ -36,7 +36,15 @@ from serving import (
 )
 
 TARGET_P95_MS = 30.0
-PAGE_ASSETS = ["annotate.js", "spans.js", "sync.js", "panel.js", "annotator.css"]
+PAGE_ASSETS = [
+    "annotate.js",
+    "spans.js",
+    "sync.js",
+    "panel.js",
+    "offsets.js",
+    "suggestions.js",
+    "annotator.css",
+]
 PAGE_LIMIT_BYTES = 60 * 1024
 # The same annotators then call a bare view at the same pace: what the server and this load
 # generator cost without any work, measured in the same run.

@@ -190,6 +190,10 @@ RULES: dict[str, Rule] = {
     "annotator:api-submit": Rule(
         ANNOTATOR_API, method="post", ok=API_ANSWERS, data=empty_json, params={"pk": "monologue_id"}
     ),
+    "annotator:api-suggestions": Rule(ANNOTATOR_API, ok=API_ANSWERS, params={"pk": "monologue_id"}),
+    "annotator:api-suggestion-reject": Rule(
+        ANNOTATOR_API, method="post", ok=API_ANSWERS, data=empty_json
+    ),
     "annotator:api-adjudicate": Rule(
         RESEARCHER_API, method="post", ok=API_ANSWERS, data=empty_json
     ),
