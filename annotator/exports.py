@@ -63,6 +63,7 @@ def agreement_document(*, study: Study) -> dict[str, Any]:
         "study": study.slug,
         "annotators": selectors.submitted_annotators(study=study),
         **selectors.agreement_summary(study=study),
+        "suggestions": selectors.suggestion_priming(study=study),
     }
 
 

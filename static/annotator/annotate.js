@@ -27,6 +27,7 @@ const state = {
   hover: null,
 };
 let localCounter = 0;
+let mouseDown = false;
 
 const statusEl = document.getElementById("save-status");
 const errorEl = document.getElementById("error-box");
@@ -40,7 +41,12 @@ const suggestions = new Suggestions({
   mentions: () => state.mentions,
   // The accepted mention is selected, so T marks it as topic while Enter goes on to the next.
   accept(item, objectIds) { createMention(item, objectIds, true); },
-  onChange: () => render(),
+  // New suggestions wait while words are being selected: rebuilding the text would drop them.
+  onChange() {
+    const selection = window.getSelection();
+    const selecting = mouseDown || state.pending || (selection && !selection.isCollapsed);
+    if (!selecting) render();
+  },
 });
 
 function showError(message) {
@@ -338,7 +344,6 @@ function mentionIdsAt(el) {
 
 function setupEvents() {
   const text = document.querySelector(".ann-text");
-  let mouseDown = false;
   text.addEventListener("mousedown", () => { mouseDown = true; });
   document.addEventListener("mouseup", () => {
     if (!mouseDown) return;

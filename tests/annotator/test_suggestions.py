@@ -263,6 +263,8 @@ def test_agreement_page_shows_priming_figures(tubes, annotator, other_annotator,
     page = client.get(reverse("annotator:agreement", args=[tubes["study"].slug])).content.decode()
     assert "Suggested and hand-made mentions" in page
     assert '<td class="num" id="accept-rate">67 %</td>' in page
+    document = client.get(reverse("annotator:export-agreement", args=[tubes["study"].slug])).json()
+    assert document["suggestions"]["accept_rate"] == pytest.approx(2 / 3)
 
 
 def test_settings_page_turns_suggestions_off(tubes, client):
