@@ -5,6 +5,7 @@ import pytest
 from annotator import services
 from annotator.demo import demo_annotations, span_offsets
 from annotator.models import Mention, SuggestionRejection
+from tests.browser.axe import serious_violations
 from tests.browser.test_annotator_page import select_text
 from tests.factories import (
     AnnotatorFactory,
@@ -59,6 +60,8 @@ def test_accept_by_button_enter_and_number_reject_by_esc(page, login, study):
     bar = page.locator("#suggestion-bar")
     bar.wait_for(state="visible")
     assert "“the tube” → Tube" in bar.inner_text()
+    # With suggestions and their bar shown the page has no serious accessibility problem.
+    assert serious_violations(page) == []
     bar.get_by_role("button", name="Accept (Enter)").click()
     page.wait_for_selector("#save-status[data-state=saved]")
     first = Mention.objects.get()
