@@ -259,3 +259,42 @@ def test_measure_keys_and_clicks_with_and_without_suggestions(page, login, demo,
         Mention.objects.filter(annotator__username="ann-with", suggested=True).count()
         == (totals["with"]["accepted"])
     )
+
+
+def test_an_alias_set_in_the_builder_is_suggested_and_keys_alone_decide(page, login, study):
+    from studies.models import SceneObject
+    from tests.factories import ResearcherFactory
+
+    SceneObject.objects.filter(slug="box").update(aliases="")
+    ResearcherFactory(username="res")
+    login("res")
+    page.goto(f"/studies/{study.slug}/objects/")
+    page.fill("[data-testid=aliases-box]", " the crate ,the bin ")
+    page.locator("[data-testid=object-box]").get_by_role("button", name="Save").click()
+    page.wait_for_selector("text=Object box saved.")
+    assert page.input_value("[data-testid=aliases-box]") == "the crate, the bin"
+
+    AnnotatorFactory(username="ann")
+    page.context.clear_cookies()
+    login("ann")
+    page.goto("/annotate/tubes/m/m1/")
+    page.wait_for_selector("body[data-suggestions=ready]")
+    # Keyboard only: Tab to the third utterance offers its first suggestion.
+    page.locator(".utterance-text").nth(2).focus()
+    bar = page.locator("#suggestion-bar")
+    bar.wait_for(state="visible")
+    assert "“the tube” → Tube" in bar.inner_text()
+    page.keyboard.press("Escape")
+    page.wait_for_function(
+        "document.querySelector('#suggestion-bar').textContent.includes('“the crate” → Box')"
+    )
+    assert "from the object's alias" in bar.inner_text()
+    page.keyboard.press("Enter")
+    page.wait_for_selector("#save-status[data-state=saved]")
+    suggestion(page, "the crate").wait_for(state="detached")
+    assert page.locator(".utterance-text").nth(2).locator(".mention", has_text="the crate").count()
+    crate = Mention.objects.get()
+    assert (crate.text, crate.suggested, [o.slug for o in crate.objects_linked.all()]) == (
+        "the crate", True, ["box"],
+    )  # fmt: skip
+    assert SuggestionRejection.objects.get().text == "the tube"
