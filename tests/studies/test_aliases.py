@@ -148,3 +148,19 @@ def test_bad_aliases_in_a_bundle_are_reported_and_nothing_is_written(bundle, ali
         study_import(directory=bundle)
     assert any(message in problem for problem in error.value.problems), error.value.problems
     assert not Study.objects.exists()
+
+
+def test_a_duplicate_keeps_the_aliases_and_the_suggestion_setting(study):
+    from annotator import services as annotator_services
+    from annotator.selectors import annotation_settings_for
+    from studies.study_services import study_duplicate
+
+    object_services.object_create(
+        study=study, user=None, slug="tube", label="Tube", aliases="the pipe"
+    )
+    annotator_services.annotation_settings_update(
+        study=study, max_topics=2, assignment_mode="everyone", suggestions=False
+    )
+    copy = study_duplicate(study=study, slug="copy", title="Copy")
+    assert copy.scene_objects.get(slug="tube").aliases == "the pipe"
+    assert annotation_settings_for(study=copy).suggestions is False
