@@ -18,6 +18,7 @@ ANNOTATION_COLUMNS = [
     "topic",
     "unsure",
     "note",
+    "suggested",
 ]
 LINGUISTIC_COLUMNS = ["monologue", "utterance", "object", "N", "M", "T"]
 
@@ -46,6 +47,7 @@ def write_annotations_csv(*, study: Study, out: TextIO) -> int:
                 "true" if row["topic"] else "false",
                 "true" if row["unsure"] else "false",
                 row["note"],
+                "true" if row["suggested"] else "false",
             ]
             for row in rows
         ),
@@ -66,6 +68,7 @@ def agreement_document(*, study: Study) -> dict[str, Any]:
         "study": study.slug,
         "annotators": selectors.submitted_annotators(study=study),
         **selectors.agreement_summary(study=study),
+        "suggestions": selectors.suggestion_priming(study=study),
     }
 
 

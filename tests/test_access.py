@@ -190,6 +190,10 @@ RULES: dict[str, Rule] = {
     "annotator:api-submit": Rule(
         ANNOTATOR_API, method="post", ok=API_ANSWERS, data=empty_json, params={"pk": "monologue_id"}
     ),
+    "annotator:api-suggestions": Rule(ANNOTATOR_API, ok=API_ANSWERS, params={"pk": "monologue_id"}),
+    "annotator:api-suggestion-reject": Rule(
+        ANNOTATOR_API, method="post", ok=API_ANSWERS, data=empty_json
+    ),
     "annotator:api-adjudicate": Rule(
         RESEARCHER_API, method="post", ok=API_ANSWERS, data=empty_json
     ),
@@ -200,6 +204,10 @@ RULES: dict[str, Rule] = {
     "survey:audio-check": PARTICIPANT_PAGE,
     "survey:memorise": PARTICIPANT_PAGE,
     "survey:listen": PARTICIPANT_PAGE,
+    # The participant's own recording: 403 once the replay policy or the step is over.
+    "survey:listen-audio": Rule(
+        PUBLIC, ok=(200, 403, 404), params={"utterance": "utterance", "name": "audio_name"}
+    ),
     "survey:question": PARTICIPANT_PAGE,
     "survey:attention": PARTICIPANT_PAGE,
     "survey:demographics": PARTICIPANT_PAGE,
@@ -312,6 +320,8 @@ def matrix_world(seeded_demo):
         "robot_with_key": robot.pk,  # whose token nothing in the matrix changes
         "path": study.scene.image.name,
         "object": study.scene_objects.first().pk,
+        "utterance": monologue.utterances.first().pk,
+        "audio_name": "0.ogg",
     }
     users = {
         NO_ROLE: UserFactory(),

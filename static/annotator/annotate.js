@@ -5,6 +5,7 @@ import { WORDS, overlapProblem, segments, snapToWords, textOffset } from "./span
 import { SaveQueue } from "./sync.js";
 import { setupGuidelines } from "./panel.js";
 import { describe, focusNote, setupMentionList, showTip } from "./mention-list.js";
+import { Suggestions } from "./suggestions.js";
 
 const data = JSON.parse(document.getElementById("annotator-data").textContent);
 const objects = new Map(data.objects.map((o) => [o.id, o]));
@@ -28,6 +29,7 @@ const state = {
   next: data.next,
 };
 let localCounter = 0;
+let mouseDown = false;
 
 const statusEl = document.getElementById("save-status");
 const errorEl = document.getElementById("error-box");
@@ -37,6 +39,18 @@ const redoButton = document.getElementById("redo-button");
 const submitButton = document.getElementById("submit-button");
 const toggleGuidelines = setupGuidelines();
 const firstHint = hintEl.textContent;
+const suggestions = new Suggestions({
+  data, utterances, objects, csrfToken,
+  mentions: () => state.mentions,
+  // The accepted mention is selected, so T marks it as topic while Enter goes on to the next.
+  accept(item, objectIds) { createMention(item, objectIds, true); },
+  // New suggestions wait while words are being selected: rebuilding the text would drop them.
+  onChange() {
+    const selection = window.getSelection();
+    const selecting = mouseDown || state.pending || (selection && !selection.isCollapsed);
+    if (!selecting) render();
+  },
+});
 
 function showError(message) {
   errorEl.textContent = message;
@@ -61,6 +75,8 @@ const queue = new SaveQueue({
       state.canRedo = payload.can_redo;
     }
     if (payload?.mentions) resync(payload);
+    // What was just linked may be suggested elsewhere now (and an undone link no longer).
+    if (!queue.pending) suggestions.reload(200);
     render();
   },
   onRejected(op, message) {
@@ -109,7 +125,7 @@ function enqueue(op) {
   render();
 }
 
-function createMention(pending, objectIds) {
+function createMention(pending, objectIds, suggested = false) {
   const utterance = utterances.get(pending.utterance);
   const problem = overlapProblem(state.mentions, pending.utterance, pending.start, pending.end);
   if (problem) { showError(problem); return; }
@@ -121,8 +137,11 @@ function createMention(pending, objectIds) {
     text: utterance.text.slice(pending.start, pending.end),
     objects: objectIds,
     is_topic: false,
+    suggested,
   };
   enqueue({ kind: "create", method: "POST", url: data.api.mentions, body, localId });
+  // Reading on, the next suggestion is offered to Enter, Esc and the number keys.
+  if (!suggested) suggestions.activateNext(pending, state.mentions, state.readOnly);
   state.pending = null;
   state.selected = localId;
   window.getSelection()?.removeAllRanges();
@@ -311,10 +330,11 @@ function renderUtterance(p) {
   const text = utterances.get(id).text;
   const mentions = state.mentions.filter((m) => m.utterance === id);
   const pending = state.pending?.utterance === id ? state.pending : null;
-  const parts = segments(text, pending ? [...mentions, { ...pending, objects: [], pending: true, id: "pending" }] : mentions);
+  const shown = [...mentions, ...suggestions.pseudoMentions(id, state.mentions, state.readOnly)];
+  const parts = segments(text, pending ? [...shown, { ...pending, objects: [], pending: true, id: "pending" }] : shown);
   const fragment = document.createDocumentFragment();
   for (const part of parts) {
-    const real = part.mentions.filter((m) => !m.pending);
+    const real = part.mentions.filter((m) => !m.pending && !m.suggestion);
     if (!part.mentions.length) { fragment.append(part.text); continue; }
     const span = document.createElement("span");
     span.className = "mention";
@@ -322,6 +342,7 @@ function renderUtterance(p) {
     span.dataset.mentions = real.map((m) => m.id).join(" ");
     underline(span, real);
     if (part.mentions.some((m) => m.pending)) span.classList.add("pending");
+    suggestions.decorate(span, part);
     for (const m of real) {
       if (m.is_topic) {
         span.classList.add("topic");
@@ -356,6 +377,8 @@ function render() {
   renderList(state);
   renderHint();
   renderNext();
+  if (state.pending) suggestions.active = null;
+  suggestions.renderBar(state.mentions, state.readOnly);
   renderHover();
   renderTip();
 }
@@ -386,7 +409,6 @@ function mentionIdsAt(el) {
 
 function setupEvents() {
   const text = document.querySelector(".ann-text");
-  let mouseDown = false;
   text.addEventListener("mousedown", () => { mouseDown = true; });
   document.addEventListener("mouseup", () => {
     if (!mouseDown) return;
@@ -398,8 +420,14 @@ function setupEvents() {
     const selection = window.getSelection();
     if (selection && !selection.isCollapsed) return;
     const ids = mentionIdsAt(event.target);
+    const suggested = event.target.closest?.("[data-suggestion]");
     // The innermost mention comes first; clicking it again steps out to the enclosing one.
-    if (ids.length) {
+    if (suggested && !ids.length) {
+      state.selected = null;
+      state.pending = null;
+      suggestions.active = suggested.dataset.suggestion;
+    } else if (ids.length) {
+      suggestions.active = null;
       const index = ids.indexOf(state.selected);
       state.selected = ids[(index + 1) % ids.length];
       state.pending = null;
@@ -418,6 +446,16 @@ function setupEvents() {
     if (shown.length) showTip(event.target.closest(".mention"), shown, objects); else renderTip();
   });
   text.addEventListener("mouseleave", () => { state.hover = null; renderHover(); renderTip(); });
+  // Opening an utterance by Tab offers its first suggestion to the keys; a mouse press may
+  // start a selection, which rebuilding the text would drop.
+  text.addEventListener("focusin", (event) => {
+    const paragraph = event.target.closest(".utterance-text");
+    if (!paragraph || state.pending || mouseDown) return;
+    const id = Number(paragraph.dataset.utterance);
+    const current = suggestions.activeItem(state.mentions, state.readOnly);
+    if (current?.utterance === id) return;
+    if (suggestions.activateFirst(id, state.mentions, state.readOnly)) render();
+  });
   document.querySelectorAll(".object-panel [data-object], .scene [data-object]").forEach((el) => {
     const object = objects.get(Number(el.dataset.object));
     el.addEventListener("mousedown", (event) => event.preventDefault());
@@ -463,6 +501,7 @@ function onKey(event) {
     moveWordCursor(event.target.closest(".utterance-text"), key, event.shiftKey);
     return;
   }
+  if (!state.pending && suggestions.onKey(event, objectByCode)) return;
   const object = objectByCode.get(event.code);
   if (object) { event.preventDefault(); chooseObject(object, { add: event.shiftKey }); return; }
   if (key === "t" || key === "T") { event.preventDefault(); toggleTopic(); }
@@ -546,3 +585,4 @@ setupEvents();
 window.addEventListener("pageshow", (event) => { if (event.persisted) refresh(); });
 render();
 if (queue.pending) queue.run();
+suggestions.reload();

@@ -60,6 +60,7 @@ def test_note_and_unsure_are_saved_and_listed(small_study, annotator, mention):
         "is_topic": False,
         "note": "or the box?",
         "is_unsure": True,
+        "suggested": False,
         "objects": [small_study["tube"].id],
     }
     mention.refresh_from_db()
@@ -267,7 +268,7 @@ def test_setup_page_in_every_annotator_mode_shows_everyone_assigned(small_study,
     client = Client()
     client.force_login(researcher)
     html = client.get("/annotate/small/manage/").content.decode()
-    assert 'type="checkbox"' not in html
+    assert 'name="pair"' not in html  # no assignment boxes (the suggestions setting has one)
     assert html.count("✓ assigned") == 2  # two annotators, one monologue
     assert "Every annotator gets every monologue, as the table shows." in html
     # The explicit assignments stored are not lost, and show again in explicit mode.
@@ -285,4 +286,4 @@ def test_setup_page_in_every_annotator_mode_shows_everyone_assigned(small_study,
     )
     html = client.get("/annotate/small/manage/").content.decode()
     assert "✓ assigned" not in html
-    assert html.count('type="checkbox"') == 2 and html.count(" checked>") == 1
+    assert html.count('name="pair"') == 2 and html.count(" checked> assigned") == 1

@@ -196,7 +196,7 @@ def test_researcher_pages_work_before_anything_is_submitted(small_study, researc
     annotations = client.get("/annotate/small/export/annotations.csv").content.decode()
     assert (
         annotations.strip()
-        == "monologue,utterance,annotator,start,end,text,objects,topic,unsure,note"
+        == "monologue,utterance,annotator,start,end,text,objects,topic,unsure,note,suggested"
     )
     assert client.get("/annotate/small/manage/").status_code == 200
 
