@@ -30,7 +30,13 @@ STATUS_COLOURS = {"I": "#d62728", "A": "#ff7f0e", "F": "#1f77b4"}
 BOTH, SINGLE = "#4c72b0", "#dd8452"
 # Pal et al. (2020), "Accuracy measure of each model" (in %, of 128 predictions).
 PAPER_ACCURACY = {"csf_uniform": 82.03, "csf_informed": 81.25, "fsm": 81.25, "random": 32.81}
+# The paper's FSM follows the GH coding protocol's heuristics as DIARC does: variant W of
+# modeling.engine.fsm, whatever variant a run uses.
+PAPER_FSM = "W"
 ROW_LABELS = [f"({s}, {l})" for s in COGNITIVE_STATUSES for l in LINGUISTIC_STATUSES]  # noqa: E741
+# Statuses typeset with matplotlib's mathtext, as the paper writes them.
+S_T = "$S_t$"
+ROW_HEADER = "$(S_{t-1}, L_t)$"
 
 
 class UnknownFigure(LookupError):
@@ -94,13 +100,16 @@ def accuracy_figure(evaluation: dict) -> Figure:
             marker="D",
             color="#c44e52",
             zorder=3,
-            label="Pal et al. (2020)",
+            label="Pal et al. (2020)" + (f", FSM {PAPER_FSM}" if "fsm" in models else ""),
         )
-    axes.set_xticks(x, [SHORT.get(m, m) for m in models])
+    variant = evaluation["options"]["fsm"]
+    ticks = [f"FSM {variant}" if m == "fsm" else SHORT.get(m, m) for m in models]
+    axes.set_xticks(x, ticks)
     axes.set_ylim(0, 100)
     axes.set_ylabel("accuracy (%)")
     axes.set_title(f"Accuracy of {evaluation['n_predictions']} predictions (95% CI)")
-    axes.legend(loc="lower left", fontsize=8, frameon=False)
+    # Beside the axes, not inside: over the plot it would hide a bar, whatever corner it took.
+    axes.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
     axes.grid(axis="y", alpha=0.3)
     return figure
 
@@ -139,8 +148,8 @@ def _heat(axes, table: np.ndarray, counts: np.ndarray | None, title: str) -> Non
                 text += f"\n({counts.reshape(9, 3)[i, j]:.4g})"
             colour = "white" if rows[i, j] > 0.6 else "#222"
             axes.text(j, i, text, ha="center", va="center", fontsize=7, color=colour)
-    axes.set_xticks(range(3), [f"S_t = {s}" for s in COGNITIVE_STATUSES])
-    axes.set_yticks(range(9), [f"S_t-1, L_t = {r}" for r in ROW_LABELS])
+    axes.set_xticks(range(3), [f"{S_T} = {s}" for s in COGNITIVE_STATUSES])
+    axes.set_yticks(range(9), [f"{ROW_HEADER} = {r}" for r in ROW_LABELS])
     axes.set_title(title, fontsize=10)
     return image
 
@@ -154,7 +163,7 @@ def table_figure(evaluation: dict) -> Figure:
     table = np.asarray(evaluation["table"])
     counts = np.asarray(evaluation["counts"])
     alpha = evaluation["options"]["alpha"]
-    _heat(axes[0], table, counts, f"Trained CSF table (alpha = {alpha:g}); counts in brackets")
+    _heat(axes[0], table, counts, rf"Trained CSF table ($\alpha$ = {alpha:g}); counts in brackets")
     if has_ml:
         ml_alpha = evaluation["options"].get("ml_alpha", 0.0)
         prior = ", ".join(
@@ -171,7 +180,7 @@ def table_figure(evaluation: dict) -> Figure:
     variant = evaluation["options"]["fsm"]
     image = _heat(axes[-1], fsm_table(variant), None, f"FSM {variant} table")
     axes[-1].set_yticklabels([])
-    figure.colorbar(image, ax=list(axes), shrink=0.8, label="p(S_t | S_t-1, L_t)")
+    figure.colorbar(image, ax=list(axes), shrink=0.8, label=r"$p(S_t \mid S_{t-1}, L_t)$")
     return figure
 
 

@@ -56,6 +56,11 @@ def _p(value: float | None) -> str:
     return "<0.0001" if value < 1e-4 else f"{value:.4f}"
 
 
+def _paper_fsm(*models: str) -> str:
+    """Return the note naming the paper's FSM variant, where one of the models is the FSM."""
+    return f", FSM {figures.PAPER_FSM}" if "fsm" in models else ""
+
+
 def accuracy_rows(evaluation: dict) -> list[dict]:
     """Return one row per model: correct/n, accuracy and both intervals, and the paper's value."""
     bootstrap = evaluation.get("bootstrap", {}).get("accuracy", {})
@@ -76,7 +81,7 @@ def accuracy_rows(evaluation: dict) -> list[dict]:
                 "bootstrap": "n/a" if not boot else f"{_percent(boot[0])} to {_percent(boot[1])}",
                 "paper": None
                 if paper is None
-                else f"{100 * paper / PAPER_N:.2f} ({paper}/{PAPER_N})",
+                else f"{100 * paper / PAPER_N:.2f} ({paper}/{PAPER_N})" + _paper_fsm(model),
             }
         )
     return rows
@@ -100,7 +105,9 @@ def comparison_rows(evaluation: dict) -> list[dict]:
                 "p_exact": _p(c["p_exact"]),
                 "p_exact_holm": _p(c["p_exact_holm"]),
                 "paper_counts": None if paper is None else " / ".join(map(str, paper[:4])),
-                "paper_test": None if paper is None else f"{paper[4]}, p {paper[5]}",
+                "paper_test": None
+                if paper is None
+                else f"{paper[4]}, p {paper[5]}" + _paper_fsm(c["a"], c["b"]),
             }
         )
     return rows

@@ -147,7 +147,10 @@ def model_json(request: HttpRequest, slug: str, pk: int) -> HttpResponse:
     if prior not in reports.PRIORS:
         return JsonResponse({"detail": "prior must be 'uniform' or 'informed'."}, status=400)
     response = JsonResponse(reports.model_dict(run, prior), json_dumps_params={"indent": 1})
-    response["Content-Disposition"] = f'attachment; filename="{slug}-run-{pk}-model.json"'
+    # Both priors' files may be saved into one folder: the name says which is which.
+    response["Content-Disposition"] = (
+        f'attachment; filename="{slug}-run-{pk}-model-{prior}-prior.json"'
+    )
     return response
 
 

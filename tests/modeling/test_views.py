@@ -270,3 +270,20 @@ def test_compare_without_a_choice_offers_the_runs(client, researcher, seeded_dem
     assert response.status_code == 200
     assert b'<select name="a"' in response.content
     assert b"Choose two finished runs" in response.content
+
+
+@pytest.mark.django_db
+def test_model_json_downloads_have_distinct_names(client, finished_run, researcher):
+    """The uniform- and informed-prior files of one run are named apart; a bad prior is refused."""
+    client.force_login(researcher)
+    slug, pk = finished_run.study.slug, finished_run.pk
+    url = reverse("modeling:model", args=[slug, pk])
+    names = {
+        prior: client.get(url, {"prior": prior})["Content-Disposition"]
+        for prior in ("uniform", "informed")
+    }
+    assert names["uniform"] == f'attachment; filename="{slug}-run-{pk}-model-uniform-prior.json"'
+    assert names["informed"] == f'attachment; filename="{slug}-run-{pk}-model-informed-prior.json"'
+    assert client.get(url)["Content-Disposition"] == names["uniform"]
+    bad = client.get(url, {"prior": "flat"})
+    assert bad.status_code == 400 and "Content-Disposition" not in bad
