@@ -518,6 +518,23 @@ def _kappa(run: ModelRun) -> str:
     return "—" if kappa is None else f"{kappa:.2f}"
 
 
+def compare_warnings(run_a: ModelRun, run_b: ModelRun) -> list[str]:
+    """Return what a reader must know before reading two runs' differences, if anything."""
+    if run_a.pk == run_b.pk:
+        return [f"Run #{run_a.pk} is compared with itself: every difference below is zero."]
+    if run_a.fingerprint == run_b.fingerprint:
+        return []
+    a, b = run_a.evaluation, run_b.evaluation
+    facts = [f"{a['n_participants']} vs {b['n_participants']} participants"]
+    if a["n_predictions"] != b["n_predictions"]:
+        facts.append(f"{a['n_predictions']} vs {b['n_predictions']} predictions")
+    return [
+        f"Run A #{run_a.pk} and run B #{run_b.pk} were made on different data "
+        f"({', '.join(facts)}; data fingerprints {run_a.fingerprint[:12]} vs "
+        f"{run_b.fingerprint[:12]}): a difference between them is not the parameters' alone."
+    ]
+
+
 def compare_context(run_a: ModelRun, run_b: ModelRun) -> dict[str, Any]:
     """Return two runs' accuracy, comparisons and tables side by side, aligned by model."""
     a, b = run_a.evaluation, run_b.evaluation
@@ -572,6 +589,7 @@ def compare_context(run_a: ModelRun, run_b: ModelRun) -> dict[str, Any]:
     return {
         "run_a": run_a,
         "run_b": run_b,
+        "warnings": compare_warnings(run_a, run_b),
         "options": options,
         "accuracy": accuracy,
         "comparisons": comparisons,

@@ -42,3 +42,37 @@ def test_researcher_starts_a_run_and_sees_table_and_figure(page, login, tmp_path
     page.select_option("select[name=monologue]", "m1")
     assert page.locator("#predictions-table tbody tr:visible").count() == total // 4
     assert "of 128 predictions" in page.inner_text("[data-count]")
+
+
+@pytest.mark.django_db(transaction=True)
+def test_compare_warns_before_showing_a_difference_on_other_data(page, login, tmp_path):
+    from modeling.services import engine_data_import, model_run_create
+    from survey.models import Participant
+    from tests.factories import ResearcherFactory
+
+    simulated = simulate_study(n_annotators=1, annotator_noise=0.0, n_participants=96, seed=6)
+    linguistic, responses = write_engine_csvs(simulated.linguistic, simulated.responses, tmp_path)
+    study, _, _ = engine_data_import(
+        slug="sim",
+        linguistic=read_linguistic(linguistic),
+        responses=read_responses(responses),
+        create=True,
+    )
+    before = model_run_create(study=study, bootstrap=0)
+    Participant.objects.filter(study=study).order_by("pk").first().delete()
+    after = model_run_create(study=study, bootstrap=0)
+    login(ResearcherFactory().username)
+    page.goto("/modeling/sim/compare/")
+    page.select_option("#id_a", str(before.pk))
+    page.select_option("#id_b", str(after.pk))
+    page.click("button:has-text('Compare')")
+    warning = page.locator(".compare-warning")
+    n = before.evaluation["n_participants"]
+    assert f"different data ({n} vs {n - 1} participants" in warning.inner_text()
+    # The warning comes before any difference is shown.
+    assert warning.bounding_box()["y"] < page.locator("#compare-accuracy").bounding_box()["y"]
+    page.select_option("#id_b", str(before.pk))
+    page.click("button:has-text('Compare')")
+    assert (
+        f"Run #{before.pk} is compared with itself" in page.locator(".compare-warning").inner_text()
+    )

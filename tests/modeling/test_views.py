@@ -287,3 +287,29 @@ def test_model_json_downloads_have_distinct_names(client, finished_run, research
     assert client.get(url)["Content-Disposition"] == names["uniform"]
     bad = client.get(url, {"prior": "flat"})
     assert bad.status_code == 400 and "Content-Disposition" not in bad
+
+
+@pytest.mark.django_db
+def test_compare_warns_about_different_data_and_a_run_against_itself(
+    client, imported_study, researcher
+):
+    """Runs on the same data compare silently; different data and a run with itself say so."""
+    from modeling.services import model_run_create
+    from survey.models import Participant
+
+    a = model_run_create(study=imported_study, alpha=0, bootstrap=0)
+    b = model_run_create(study=imported_study, alpha=1, bootstrap=0)
+    Participant.objects.filter(study=imported_study).order_by("pk").first().delete()
+    c = model_run_create(study=imported_study, alpha=0, bootstrap=0)
+    client.force_login(researcher)
+    url = reverse("modeling:compare", args=[imported_study.slug])
+
+    same_data = client.get(url, {"a": a.pk, "b": b.pk}).content.decode()
+    assert "compare-warning" not in same_data
+    different = client.get(url, {"a": a.pk, "b": c.pk}).content.decode()
+    n = a.evaluation["n_participants"]
+    assert c.evaluation["n_participants"] == n - 1
+    assert f"were made on different data ({n} vs {n - 1} participants" in different
+    assert different.index("compare-warning") < different.index("compare-accuracy")
+    itself = client.get(url, {"a": a.pk, "b": a.pk}).content.decode()
+    assert f"Run #{a.pk} is compared with itself" in itself
