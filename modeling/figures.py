@@ -61,19 +61,45 @@ def render(evaluation: dict, name: str, fmt: str) -> bytes:
     elif name == "table":
         figure = table_figure(evaluation)
     elif name.startswith("trajectories-") and name[13:] in evaluation["monologues"]:
-        figure = trajectories_figure(evaluation, name[13:])
+        return _save(trajectories_figure(evaluation, name[13:]), fmt, tight=False)
     else:
         raise UnknownFigure(f"unknown figure {name!r}")
     return _save(figure, fmt)
 
 
-def _save(figure: Figure, fmt: str) -> bytes:
-    """Return the figure's bytes, without dates or random ids so that equal runs give equal files."""
+def _save(figure: Figure, fmt: str, *, tight: bool = True) -> bytes:
+    """Return the figure's bytes, without dates or random ids so that equal runs give equal files.
+
+    A figure saved without tight keeps its own size, so a page can reserve its room in advance.
+    """
     buffer = io.BytesIO()
     metadata = {"svg": {"Date": None}, "pdf": {"CreationDate": None}, "png": {}}[fmt]
     with matplotlib.rc_context({"svg.hashsalt": "givenness", "svg.fonttype": "none"}):
-        figure.savefig(buffer, format=fmt, metadata=metadata, bbox_inches="tight", dpi=150)
+        figure.savefig(
+            buffer, format=fmt, metadata=metadata, bbox_inches="tight" if tight else None, dpi=150
+        )
     return buffer.getvalue()
+
+
+# CSS pixels per inch: the size a browser gives an SVG of so many inches.
+CSS_PX_PER_INCH = 96
+
+
+def fixed_size(evaluation: dict, name: str) -> tuple[int, int] | None:
+    """Return the width and height in CSS px of a figure drawn at a size known in advance."""
+    if name.startswith("trajectories-"):
+        width, height = _trajectories_size(evaluation)
+        return round(width * CSS_PX_PER_INCH), round(height * CSS_PX_PER_INCH)
+    return None
+
+
+TRAJECTORY_COLUMNS = 4
+
+
+def _trajectories_size(evaluation: dict) -> tuple[float, float]:
+    """Return a trajectories figure's size in inches: one panel per object, four to a row."""
+    rows = -(-len(evaluation["objects"]) // TRAJECTORY_COLUMNS)
+    return 2.6 * TRAJECTORY_COLUMNS, 2.1 * rows + 0.6
 
 
 def accuracy_figure(evaluation: dict) -> Figure:
@@ -193,9 +219,9 @@ def trajectories_figure(evaluation: dict, monologue: str, model: str = "csf_unif
         for p in evaluation["predictions"]
         if p["monologue"] == monologue
     }
-    columns = 4
+    columns = TRAJECTORY_COLUMNS
     rows = -(-len(objects) // columns)
-    figure = Figure(figsize=(2.6 * columns, 2.1 * rows + 0.6))
+    figure = Figure(figsize=_trajectories_size(evaluation))
     grid = figure.subplots(rows, columns, squeeze=False, sharex=True, sharey=True)
     steps = np.arange(1, length + 1)
     for k, obj in enumerate(objects):

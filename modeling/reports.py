@@ -6,6 +6,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 from django.contrib.staticfiles import finders
+from django.core.cache import cache
 from django.template.loader import render_to_string
 from django.utils.safestring import mark_safe
 
@@ -386,12 +387,43 @@ def report_context(run: ModelRun) -> dict[str, Any]:
     }
 
 
-def _figure_slots(evaluation: dict, inline: bool = False) -> dict[str, Any]:
-    """Return the report's figures by section; with inline, each carries its SVG markup."""
+# Bump when the figures' drawing changes, so that no run keeps showing the old drawing.
+FIGURES_VERSION = 2
+
+
+def _figure_key(run: ModelRun, name: str, fmt: str) -> str:
+    """Return the cache key of a run's figure: the run's identity, its data and the drawing's version."""
+    stamp = run.created_at.timestamp() if run.created_at else 0
+    return f"modeling:figure:{FIGURES_VERSION}:{run.pk}:{stamp}:{run.fingerprint}:{name}.{fmt}"
+
+
+def figure_bytes(run: ModelRun, name: str, fmt: str) -> bytes:
+    """Return a finished run's figure, drawn once and then served from the cache.
+
+    A run never changes, and its trajectory figures take seconds to draw; the cache is shared
+    by every app process (the database cache), so no process keeps figures in memory.
+    """
+    key = _figure_key(run, name, fmt)
+    data = cache.get(key)
+    if data is None:
+        data = figures.render(shown_evaluation(run), name, fmt)
+        cache.set(key, data, timeout=None)
+    return data
+
+
+def _figure_slots(
+    evaluation: dict, inline: bool = False, run: ModelRun | None = None
+) -> dict[str, Any]:
+    """Return the report's figures by section; with inline (and the run), each carries its SVG."""
 
     def slot(name: str, title: str) -> dict[str, Any]:
-        svg = _inline_svg(figures.render(evaluation, name, "svg")) if inline else None
-        return {"name": name, "title": title, "svg": None if svg is None else mark_safe(svg)}
+        svg = _inline_svg(figure_bytes(run, name, "svg")) if inline else None
+        return {
+            "name": name,
+            "title": title,
+            "svg": None if svg is None else mark_safe(svg),
+            "size": figures.fixed_size(evaluation, name),
+        }
 
     return {
         "accuracy": slot("accuracy", "Accuracy with 95% intervals"),
@@ -501,7 +533,7 @@ def _static_text(path: str) -> str:
 def standalone_html(run: ModelRun) -> str:
     """Return the whole report as one HTML file: styles, script and figures inlined."""
     context = report_context(run)
-    context["figures"] = _figure_slots(context["evaluation"], inline=True)
+    context["figures"] = _figure_slots(context["evaluation"], inline=True, run=run)
     context["standalone"] = True
     context["inline_css"] = mark_safe(
         _static_text("site.css") + "\n" + _static_text("modeling/modeling.css")

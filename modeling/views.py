@@ -103,7 +103,7 @@ def figure(request: HttpRequest, slug: str, pk: int, name: str, fmt: str) -> Htt
     """Return one of the report's figures as SVG, PNG or PDF."""
     run = _run(slug, pk)
     try:
-        data = figures.render(reports.shown_evaluation(run), name, fmt)
+        data = reports.figure_bytes(run, name, fmt)
     except figures.UnknownFigure as error:
         raise Http404(str(error)) from None
     response = HttpResponse(data, content_type=figures.FORMATS[fmt])

@@ -76,3 +76,42 @@ def test_compare_warns_before_showing_a_difference_on_other_data(page, login, tm
     assert (
         f"Run #{before.pk} is compared with itself" in page.locator(".compare-warning").inner_text()
     )
+
+
+@pytest.mark.django_db(transaction=True)
+def test_trajectory_figures_keep_their_room_while_they_are_drawn(page, login, tmp_path):
+    from modeling.services import engine_data_import, model_run_create
+    from tests.factories import ResearcherFactory
+
+    simulated = simulate_study(n_annotators=1, annotator_noise=0.0, n_participants=96, seed=7)
+    linguistic, responses = write_engine_csvs(simulated.linguistic, simulated.responses, tmp_path)
+    study, _, _ = engine_data_import(
+        slug="sim",
+        linguistic=read_linguistic(linguistic),
+        responses=read_responses(responses),
+        create=True,
+    )
+    run = model_run_create(study=study, bootstrap=0)
+    held = []
+    page.route("**/figures/trajectories-*.svg", lambda route: held.append(route))
+    login(ResearcherFactory().username)
+    page.goto(run.get_absolute_url())
+    figure = page.locator("figure[data-figure=trajectories-m1]")
+    figure.scroll_into_view_if_needed()
+    frame = figure.locator(".figure-frame")
+    before = frame.bounding_box()
+    assert figure.locator(".figure-placeholder").is_visible()
+    assert before["height"] > 300, before  # the room of the picture, not a collapsed line
+    for _ in range(100):  # the lazy image asks for its picture once it is near the viewport
+        if held:
+            break
+        page.wait_for_timeout(50)
+    assert held
+    for route in held:
+        route.continue_()
+    page.wait_for_function(
+        "() => { const i = document.querySelector('figure[data-figure=trajectories-m1] img');"
+        " return i.complete && i.naturalWidth > 0; }"
+    )
+    after = frame.bounding_box()
+    assert abs(after["height"] - before["height"]) <= 1 and abs(after["y"] - before["y"]) <= 1

@@ -313,3 +313,47 @@ def test_compare_warns_about_different_data_and_a_run_against_itself(
     assert different.index("compare-warning") < different.index("compare-accuracy")
     itself = client.get(url, {"a": a.pk, "b": a.pk}).content.decode()
     assert f"Run #{a.pk} is compared with itself" in itself
+
+
+@pytest.mark.django_db
+def test_a_figure_is_drawn_once_then_served_from_the_cache(
+    client, finished_run, researcher, monkeypatch
+):
+    """The second request of a trajectory figure does not redraw it, and gets the same bytes."""
+    from modeling import figures
+
+    drawn = []
+    real = figures.trajectories_figure
+    monkeypatch.setattr(
+        figures, "trajectories_figure", lambda *args, **kw: drawn.append(args[1]) or real(*args)
+    )
+    client.force_login(researcher)
+    slug, pk = finished_run.study.slug, finished_run.pk
+    url = reverse("modeling:figure", args=[slug, pk, "trajectories-m1", "svg"])
+    first, second = client.get(url), client.get(url)
+    assert first.status_code == second.status_code == 200
+    assert drawn == ["m1"] and first.content == second.content
+    # Another format is another drawing, kept apart.
+    client.get(reverse("modeling:figure", args=[slug, pk, "trajectories-m1", "png"]))
+    assert drawn == ["m1", "m1"]
+    # The standalone report inlines the cached SVG instead of drawing it again.
+    client.get(reverse("modeling:download", args=[slug, pk]))
+    assert drawn.count("m1") == 2
+
+
+@pytest.mark.django_db
+def test_report_reserves_the_trajectory_figures_room(client, finished_run, researcher):
+    """Each trajectory image has the size its SVG has, so the page does not jump as it loads."""
+    from modeling import figures
+
+    client.force_login(researcher)
+    slug, pk = finished_run.study.slug, finished_run.pk
+    page = client.get(reverse("modeling:report", args=[slug, pk])).content.decode()
+    svg = client.get(reverse("modeling:figure", args=[slug, pk, "trajectories-m1", "svg"]))
+    root = ET.fromstring(svg.content)
+    width_pt, height_pt = (float(root.get(k).removesuffix("pt")) for k in ("width", "height"))
+    # An SVG's points are 4/3 CSS px.
+    width, height = round(width_pt * 4 / 3), round(height_pt * 4 / 3)
+    assert figures.fixed_size(finished_run.evaluation, "trajectories-m1") == (width, height)
+    assert f'width="{width}" height="{height}"' in page
+    assert "Drawing the figure…" in page
