@@ -240,13 +240,21 @@ REST_FRAMEWORK = {
 }
 SPECTACULAR_SETTINGS = {
     "TITLE": "Givenness API",
-    "DESCRIPTION": "Annotation, survey and cognitive-status endpoints of Givenness.",
+    "DESCRIPTION": (
+        "The JSON endpoints of Givenness: the annotator's mentions, checks, submission and "
+        "adjudication; the study builder's hotspot polygons; and the robots' cognitive-status "
+        "engine (POST /api/engine/observe). Participants' pages post ordinary forms and are "
+        "not part of this API."
+    ),
     "VERSION": "1",
     "SERVE_INCLUDE_SCHEMA": False,
     # Everything is served by the app: no CDN.
     "SWAGGER_UI_DIST": "SIDECAR",
     "SWAGGER_UI_FAVICON_HREF": "SIDECAR",
     "REDOC_DIST": "SIDECAR",
+    # Deep links would put a link inside each operation's expand button (a control nested in a
+    # control, which screen readers cannot reach).
+    "SWAGGER_UI_SETTINGS": {"deepLinking": False},
 }
 
 # Production hardening; every value can be relaxed through the environment (e.g. behind a

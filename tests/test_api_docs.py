@@ -11,7 +11,8 @@ pytestmark = pytest.mark.django_db
 def test_docs_page_loads_everything_from_this_server(client):
     response = client.get("/api/docs/")
     assert response.status_code == 200
-    urls = re.findall(r'(?:src|href)="([^"]+)"', response.content.decode())
+    # What the page loads (scripts, style sheets, icon), not the links it offers.
+    urls = re.findall(r'(?:src=|<link[^>]*href=)"([^"]+)"', response.content.decode())
     assert urls, "the page should load Swagger UI"
     assert all(url.startswith("/") for url in urls), urls
     for url in urls:
@@ -33,3 +34,31 @@ def test_schema_generates_without_warnings(tmp_path):
         "spectacular", "--validate", "--fail-on-warn", "--file", str(tmp_path / "schema.yml")
     )
     assert (tmp_path / "schema.yml").stat().st_size > 1000
+
+
+def test_docs_page_has_a_title_a_language_and_a_way_back(client):
+    html = client.get("/api/docs/").content.decode()
+    assert '<html lang="en">' in html
+    assert "<title>API reference · Givenness</title>" in html
+    assert '<a href="/">← Givenness</a>' in html
+
+
+def test_schema_describes_only_endpoints_that_exist(client):
+    """Every documented path is routed to a view that answers every documented method."""
+    from django.urls import Resolver404, resolve
+
+    schema = yaml.safe_load(client.get("/api/schema/").content)
+    for path, operations in schema["paths"].items():
+        concrete = re.sub(r"\{(id|pk)\}", "1", path)
+        concrete = re.sub(r"\{[^}]+\}", "x", concrete)
+        try:
+            match = resolve(concrete)
+        except Resolver404:
+            pytest.fail(f"{path} is documented but not routed")
+        view = match.func.cls
+        for method in operations:
+            assert hasattr(view, method), (
+                f"{method.upper()} {path}: {view.__name__} has no {method}"
+            )
+    # The description names no part of the app that the schema does not hold.
+    assert "survey" not in schema["info"]["description"].split("Participants")[0].lower()

@@ -163,3 +163,11 @@ def test_a_bad_mturk_submit_address_is_refused_before_anything_is_stored(demo_st
     assert response.status_code == 400
     assert "turkSubmitTo is not a valid address" in response.content.decode()
     assert Participant.objects.count() == 0
+
+
+def test_an_invalid_step_link_gets_a_page_with_a_title(client, demo_study):
+    """A step link whose token is not valid says so, on a page titled for it (not left blank)."""
+    response = client.get(reverse("survey:listen", args=[demo_study.slug, "not-a-token"]))
+    html = response.content.decode()
+    assert response.status_code == 404 and "This link is not valid." in html
+    assert "<title>Something did not fit</title>" in html
