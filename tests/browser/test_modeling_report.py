@@ -115,3 +115,43 @@ def test_trajectory_figures_keep_their_room_while_they_are_drawn(page, login, tm
     )
     after = frame.bounding_box()
     assert abs(after["height"] - before["height"]) <= 1 and abs(after["y"] - before["y"]) <= 1
+
+
+@pytest.mark.django_db(transaction=True)
+def test_report_tables_line_up_and_the_predictions_box_scrolls_by_keyboard(page, login, tmp_path):
+    from modeling.services import engine_data_import, model_run_create
+    from tests.factories import ResearcherFactory
+
+    simulated = simulate_study(n_annotators=1, annotator_noise=0.0, n_participants=96, seed=8)
+    linguistic, responses = write_engine_csvs(simulated.linguistic, simulated.responses, tmp_path)
+    study, _, _ = engine_data_import(
+        slug="sim",
+        linguistic=read_linguistic(linguistic),
+        responses=read_responses(responses),
+        create=True,
+    )
+    run = model_run_create(study=study, bootstrap=0)
+    page.set_viewport_size({"width": 1600, "height": 900})
+    login(ResearcherFactory().username)
+    page.goto(run.get_absolute_url())
+    # The figures above the tables are drawn on request and move the tables as they arrive.
+    page.locator("#table figure img").scroll_into_view_if_needed()
+    page.wait_for_load_state("networkidle")
+    tables = ("#csf-table", "#ml-table", "#fsm-table")
+    for table in tables:
+        labels = page.locator(f"{table} tbody th[scope=row]").all_inner_texts()
+        assert labels[0] == "(I, N)" and labels[-1] == "(F, T)" and len(labels) == 9, table
+    for k in range(1, 10):
+        boxes = [page.locator(f"{t} tbody tr:nth-child({k})").bounding_box() for t in tables]
+        assert max(b["y"] for b in boxes) - min(b["y"] for b in boxes) <= 1, (k, boxes)
+        assert max(b["height"] for b in boxes) - min(b["height"] for b in boxes) <= 1, (k, boxes)
+    # The paper's FSM value says it is the paper's variant W.
+    assert "FSM W" in page.inner_text("#accuracy-table tr[data-model=fsm] td.paper")
+    # The predictions' scroll box is reached with Tab and scrolled with the arrow keys.
+    box = page.locator("#predictions .scroll")
+    page.focus("select[name=wrong]")
+    page.keyboard.press("Tab")
+    assert box.evaluate("el => el === document.activeElement")
+    for _ in range(5):
+        page.keyboard.press("ArrowDown")
+    assert box.evaluate("el => el.scrollTop") > 0
