@@ -1,0 +1,60 @@
+"""axe-core on every researcher page: no critical or serious accessibility violation."""
+
+import pytest
+
+from tests.browser.axe import serious_violations
+
+SLUG = "ofai-tube"
+
+
+def _run_pks(slug=SLUG):
+    from modeling.models import ModelRun
+
+    runs = ModelRun.objects.filter(study__slug=slug, status=ModelRun.Status.FINISHED)
+    return list(runs.order_by("pk").values_list("pk", flat=True))
+
+
+def _plan_pk():
+    from modeling.models import StudyPlan
+
+    return StudyPlan.objects.filter(study__slug=SLUG).values_list("pk", flat=True).first()
+
+
+# Each page as a function of the seeded demo, so that its ids are looked up once seeded.
+PAGES = {
+    "study list": lambda: "/",
+    "study page": lambda: f"/studies/{SLUG}/",
+    "new study": lambda: "/studies/new/",
+    "import bundle": lambda: "/studies/import/",
+    "study texts": lambda: f"/studies/{SLUG}/edit/",
+    "duplicate study": lambda: f"/studies/{SLUG}/duplicate/",
+    "scene": lambda: f"/studies/{SLUG}/scene/",
+    "objects": lambda: f"/studies/{SLUG}/objects/",
+    "monologues": lambda: f"/studies/{SLUG}/monologues/",
+    "distractors": lambda: f"/studies/{SLUG}/distractors/",
+    "survey dashboard": lambda: f"/survey/{SLUG}/",
+    "survey settings": lambda: f"/survey/{SLUG}/settings/",
+    "annotation set-up": lambda: f"/annotate/{SLUG}/manage/",
+    "agreement and disagreements": lambda: f"/annotate/{SLUG}/agreement/",
+    "model runs": lambda: f"/modeling/{SLUG}/",
+    "run report": lambda: f"/modeling/{SLUG}/runs/{_run_pks()[0]}/",
+    # The demo's second study has a run trained on both studies: more models, more rows.
+    "transfer run report": lambda: f"/modeling/tea-kitchen/runs/{_run_pks('tea-kitchen')[-1]}/",
+    "compare": lambda: f"/modeling/{SLUG}/compare/?a={_run_pks()[0]}&b={_run_pks()[-1]}",
+    "plans": lambda: f"/modeling/{SLUG}/plan/",
+    "plan": lambda: f"/modeling/{SLUG}/plans/{_plan_pk()}/",
+    "API tokens": lambda: "/tokens/",
+    "API docs": lambda: "/api/docs/",
+    "invalid link": lambda: f"/s/{SLUG}/p/not-a-token/listen/",
+}
+
+
+@pytest.mark.django_db(transaction=True)
+@pytest.mark.parametrize("name", list(PAGES))
+def test_researcher_page_has_no_serious_accessibility_violation(page, login, seeded_demo, name):
+    login("researcher", "demo-researcher")
+    response = page.goto(PAGES[name]())
+    assert response.status < 500
+    page.wait_for_load_state("networkidle")
+    violations = serious_violations(page)
+    assert violations == [], "\n".join(violations)
