@@ -174,8 +174,11 @@ def _heat(axes, table: np.ndarray, counts: np.ndarray | None, title: str) -> Non
                 text += f"\n({counts.reshape(9, 3)[i, j]:.4g})"
             colour = "white" if rows[i, j] > 0.6 else "#222"
             axes.text(j, i, text, ha="center", va="center", fontsize=7, color=colour)
-    axes.set_xticks(range(3), [f"{S_T} = {s}" for s in COGNITIVE_STATUSES])
-    axes.set_yticks(range(9), [f"{ROW_HEADER} = {r}" for r in ROW_LABELS])
+    # The statuses are typeset once per axis, not in every tick: mathtext is slow to lay out.
+    axes.set_xticks(range(3), COGNITIVE_STATUSES)
+    axes.set_xlabel(S_T)
+    axes.set_yticks(range(9), ROW_LABELS)
+    axes.set_ylabel(ROW_HEADER)
     axes.set_title(title, fontsize=10)
     return image
 
@@ -203,9 +206,11 @@ def table_figure(evaluation: dict) -> Figure:
             f"Maximum-likelihood CSF (smoothing {ml_alpha:g})\nprior {prior}",
         )
         axes[1].set_yticklabels([])
+        axes[1].set_ylabel("")
     variant = evaluation["options"]["fsm"]
     image = _heat(axes[-1], fsm_table(variant), None, f"FSM {variant} table")
     axes[-1].set_yticklabels([])
+    axes[-1].set_ylabel("")
     figure.colorbar(image, ax=list(axes), shrink=0.8, label=r"$p(S_t \mid S_{t-1}, L_t)$")
     return figure
 

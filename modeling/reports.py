@@ -388,7 +388,7 @@ def report_context(run: ModelRun) -> dict[str, Any]:
 
 
 # Bump when the figures' drawing changes, so that no run keeps showing the old drawing.
-FIGURES_VERSION = 2
+FIGURES_VERSION = 1
 
 
 def _figure_key(run: ModelRun, name: str, fmt: str) -> str:
@@ -397,27 +397,30 @@ def _figure_key(run: ModelRun, name: str, fmt: str) -> str:
     return f"modeling:figure:{FIGURES_VERSION}:{run.pk}:{stamp}:{run.fingerprint}:{name}.{fmt}"
 
 
-def figure_bytes(run: ModelRun, name: str, fmt: str) -> bytes:
+def figure_bytes(run: ModelRun, name: str, fmt: str, evaluation: dict | None = None) -> bytes:
     """Return a finished run's figure, drawn once and then served from the cache.
 
-    A run never changes, and its trajectory figures take seconds to draw; the cache is shared
-    by every app process (the database cache), so no process keeps figures in memory.
+    A run never changes, and its figures take seconds to draw; the cache is shared by every
+    app process (the database cache), so no process keeps figures in memory. A caller that
+    already holds the run's shown evaluation passes it, to spare parsing it again.
     """
     key = _figure_key(run, name, fmt)
     data = cache.get(key)
     if data is None:
-        data = figures.render(shown_evaluation(run), name, fmt)
+        data = figures.render(evaluation or shown_evaluation(run), name, fmt)
         cache.set(key, data, timeout=None)
     return data
 
 
-def _figure_slots(
-    evaluation: dict, inline: bool = False, run: ModelRun | None = None
-) -> dict[str, Any]:
-    """Return the report's figures by section; with inline (and the run), each carries its SVG."""
+def _figure_slots(evaluation: dict, inline_from: ModelRun | None = None) -> dict[str, Any]:
+    """Return the report's figures by section; inline_from a run, each carries its SVG markup."""
 
     def slot(name: str, title: str) -> dict[str, Any]:
-        svg = _inline_svg(figure_bytes(run, name, "svg")) if inline else None
+        svg = (
+            None
+            if inline_from is None
+            else _inline_svg(figure_bytes(inline_from, name, "svg", evaluation))
+        )
         return {
             "name": name,
             "title": title,
@@ -533,7 +536,7 @@ def _static_text(path: str) -> str:
 def standalone_html(run: ModelRun) -> str:
     """Return the whole report as one HTML file: styles, script and figures inlined."""
     context = report_context(run)
-    context["figures"] = _figure_slots(context["evaluation"], inline=True, run=run)
+    context["figures"] = _figure_slots(context["evaluation"], inline_from=run)
     context["standalone"] = True
     context["inline_css"] = mark_safe(
         _static_text("site.css") + "\n" + _static_text("modeling/modeling.css")

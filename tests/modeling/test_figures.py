@@ -26,8 +26,10 @@ def _texts(figure):
 def test_table_figure_typesets_statuses(evaluation):
     figure = figures.table_figure(evaluation)
     texts = _texts(figure)
-    assert any(t.startswith("$(S_{t-1}, L_t)$ = (I, N)") for t in texts)
-    assert any(t == "$S_t$ = I" for t in texts)
+    first = figure.axes[0]
+    assert first.get_ylabel() == "$(S_{t-1}, L_t)$" and first.get_xlabel() == "$S_t$"
+    assert [t.get_text() for t in first.get_yticklabels()] == list(figures.ROW_LABELS)
+    assert figures.ROW_LABELS[0] == "(I, N)"
     assert any("S_{t-1}, L_t)$" in t and t.startswith("$p(") for t in texts)
     # No raw "S_t-1" left for a reader to decode.
     assert not any("S_t-1" in t or "alpha =" in t for t in texts)
