@@ -36,6 +36,9 @@ PAGES = {
     "survey settings": lambda: f"/survey/{SLUG}/settings/",
     "annotation set-up": lambda: f"/annotate/{SLUG}/manage/",
     "agreement and disagreements": lambda: f"/annotate/{SLUG}/agreement/",
+    # The demo's second study has three annotators' work: its list of disagreements is full.
+    "disagreements with data": lambda: "/annotate/tea-kitchen/agreement/",
+    "agreement, every item": lambda: "/annotate/tea-kitchen/agreement/?show=all",
     "model runs": lambda: f"/modeling/{SLUG}/",
     "run report": lambda: f"/modeling/{SLUG}/runs/{_run_pks()[0]}/",
     # The demo's second study has a run trained on both studies: more models, more rows.
