@@ -30,7 +30,13 @@ STATUS_COLOURS = {"I": "#d62728", "A": "#ff7f0e", "F": "#1f77b4"}
 BOTH, SINGLE = "#4c72b0", "#dd8452"
 # Pal et al. (2020), "Accuracy measure of each model" (in %, of 128 predictions).
 PAPER_ACCURACY = {"csf_uniform": 82.03, "csf_informed": 81.25, "fsm": 81.25, "random": 32.81}
+# The paper's FSM follows the GH coding protocol's heuristics as DIARC does: variant W of
+# modeling.engine.fsm, whatever variant a run uses.
+PAPER_FSM = "W"
 ROW_LABELS = [f"({s}, {l})" for s in COGNITIVE_STATUSES for l in LINGUISTIC_STATUSES]  # noqa: E741
+# Statuses typeset with matplotlib's mathtext, as the paper writes them.
+S_T = "$S_t$"
+ROW_HEADER = "$(S_{t-1}, L_t)$"
 
 
 class UnknownFigure(LookupError):
@@ -55,19 +61,45 @@ def render(evaluation: dict, name: str, fmt: str) -> bytes:
     elif name == "table":
         figure = table_figure(evaluation)
     elif name.startswith("trajectories-") and name[13:] in evaluation["monologues"]:
-        figure = trajectories_figure(evaluation, name[13:])
+        return _save(trajectories_figure(evaluation, name[13:]), fmt, tight=False)
     else:
         raise UnknownFigure(f"unknown figure {name!r}")
     return _save(figure, fmt)
 
 
-def _save(figure: Figure, fmt: str) -> bytes:
-    """Return the figure's bytes, without dates or random ids so that equal runs give equal files."""
+def _save(figure: Figure, fmt: str, *, tight: bool = True) -> bytes:
+    """Return the figure's bytes, without dates or random ids so that equal runs give equal files.
+
+    A figure saved without tight keeps its own size, so a page can reserve its room in advance.
+    """
     buffer = io.BytesIO()
     metadata = {"svg": {"Date": None}, "pdf": {"CreationDate": None}, "png": {}}[fmt]
     with matplotlib.rc_context({"svg.hashsalt": "givenness", "svg.fonttype": "none"}):
-        figure.savefig(buffer, format=fmt, metadata=metadata, bbox_inches="tight", dpi=150)
+        figure.savefig(
+            buffer, format=fmt, metadata=metadata, bbox_inches="tight" if tight else None, dpi=150
+        )
     return buffer.getvalue()
+
+
+# CSS pixels per inch: the size a browser gives an SVG of so many inches.
+CSS_PX_PER_INCH = 96
+
+
+def fixed_size(evaluation: dict, name: str) -> tuple[int, int] | None:
+    """Return the width and height in CSS px of a figure drawn at a size known in advance."""
+    if name.startswith("trajectories-"):
+        width, height = _trajectories_size(evaluation)
+        return round(width * CSS_PX_PER_INCH), round(height * CSS_PX_PER_INCH)
+    return None
+
+
+TRAJECTORY_COLUMNS = 4
+
+
+def _trajectories_size(evaluation: dict) -> tuple[float, float]:
+    """Return a trajectories figure's size in inches: one panel per object, four to a row."""
+    rows = -(-len(evaluation["objects"]) // TRAJECTORY_COLUMNS)
+    return 2.6 * TRAJECTORY_COLUMNS, 2.1 * rows + 0.6
 
 
 def accuracy_figure(evaluation: dict) -> Figure:
@@ -94,13 +126,16 @@ def accuracy_figure(evaluation: dict) -> Figure:
             marker="D",
             color="#c44e52",
             zorder=3,
-            label="Pal et al. (2020)",
+            label="Pal et al. (2020)" + (f", FSM {PAPER_FSM}" if "fsm" in models else ""),
         )
-    axes.set_xticks(x, [SHORT.get(m, m) for m in models])
+    variant = evaluation["options"]["fsm"]
+    ticks = [f"FSM {variant}" if m == "fsm" else SHORT.get(m, m) for m in models]
+    axes.set_xticks(x, ticks)
     axes.set_ylim(0, 100)
     axes.set_ylabel("accuracy (%)")
     axes.set_title(f"Accuracy of {evaluation['n_predictions']} predictions (95% CI)")
-    axes.legend(loc="lower left", fontsize=8, frameon=False)
+    # Beside the axes, not inside: over the plot it would hide a bar, whatever corner it took.
+    axes.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
     axes.grid(axis="y", alpha=0.3)
     return figure
 
@@ -139,8 +174,11 @@ def _heat(axes, table: np.ndarray, counts: np.ndarray | None, title: str) -> Non
                 text += f"\n({counts.reshape(9, 3)[i, j]:.4g})"
             colour = "white" if rows[i, j] > 0.6 else "#222"
             axes.text(j, i, text, ha="center", va="center", fontsize=7, color=colour)
-    axes.set_xticks(range(3), [f"S_t = {s}" for s in COGNITIVE_STATUSES])
-    axes.set_yticks(range(9), [f"S_t-1, L_t = {r}" for r in ROW_LABELS])
+    # The statuses are typeset once per axis, not in every tick: mathtext is slow to lay out.
+    axes.set_xticks(range(3), COGNITIVE_STATUSES)
+    axes.set_xlabel(S_T)
+    axes.set_yticks(range(9), ROW_LABELS)
+    axes.set_ylabel(ROW_HEADER)
     axes.set_title(title, fontsize=10)
     return image
 
@@ -154,7 +192,7 @@ def table_figure(evaluation: dict) -> Figure:
     table = np.asarray(evaluation["table"])
     counts = np.asarray(evaluation["counts"])
     alpha = evaluation["options"]["alpha"]
-    _heat(axes[0], table, counts, f"Trained CSF table (alpha = {alpha:g}); counts in brackets")
+    _heat(axes[0], table, counts, rf"Trained CSF table ($\alpha$ = {alpha:g}); counts in brackets")
     if has_ml:
         ml_alpha = evaluation["options"].get("ml_alpha", 0.0)
         prior = ", ".join(
@@ -168,10 +206,12 @@ def table_figure(evaluation: dict) -> Figure:
             f"Maximum-likelihood CSF (smoothing {ml_alpha:g})\nprior {prior}",
         )
         axes[1].set_yticklabels([])
+        axes[1].set_ylabel("")
     variant = evaluation["options"]["fsm"]
     image = _heat(axes[-1], fsm_table(variant), None, f"FSM {variant} table")
     axes[-1].set_yticklabels([])
-    figure.colorbar(image, ax=list(axes), shrink=0.8, label="p(S_t | S_t-1, L_t)")
+    axes[-1].set_ylabel("")
+    figure.colorbar(image, ax=list(axes), shrink=0.8, label=r"$p(S_t \mid S_{t-1}, L_t)$")
     return figure
 
 
@@ -184,9 +224,9 @@ def trajectories_figure(evaluation: dict, monologue: str, model: str = "csf_unif
         for p in evaluation["predictions"]
         if p["monologue"] == monologue
     }
-    columns = 4
+    columns = TRAJECTORY_COLUMNS
     rows = -(-len(objects) // columns)
-    figure = Figure(figsize=(2.6 * columns, 2.1 * rows + 0.6))
+    figure = Figure(figsize=_trajectories_size(evaluation))
     grid = figure.subplots(rows, columns, squeeze=False, sharex=True, sharey=True)
     steps = np.arange(1, length + 1)
     for k, obj in enumerate(objects):

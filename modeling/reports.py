@@ -6,6 +6,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 from django.contrib.staticfiles import finders
+from django.core.cache import cache
 from django.template.loader import render_to_string
 from django.utils.safestring import mark_safe
 
@@ -56,6 +57,11 @@ def _p(value: float | None) -> str:
     return "<0.0001" if value < 1e-4 else f"{value:.4f}"
 
 
+def _paper_fsm(*models: str) -> str:
+    """Return the note naming the paper's FSM variant, where one of the models is the FSM."""
+    return f", FSM {figures.PAPER_FSM}" if "fsm" in models else ""
+
+
 def accuracy_rows(evaluation: dict) -> list[dict]:
     """Return one row per model: correct/n, accuracy and both intervals, and the paper's value."""
     bootstrap = evaluation.get("bootstrap", {}).get("accuracy", {})
@@ -76,7 +82,7 @@ def accuracy_rows(evaluation: dict) -> list[dict]:
                 "bootstrap": "n/a" if not boot else f"{_percent(boot[0])} to {_percent(boot[1])}",
                 "paper": None
                 if paper is None
-                else f"{100 * paper / PAPER_N:.2f} ({paper}/{PAPER_N})",
+                else f"{100 * paper / PAPER_N:.2f} ({paper}/{PAPER_N})" + _paper_fsm(model),
             }
         )
     return rows
@@ -100,7 +106,9 @@ def comparison_rows(evaluation: dict) -> list[dict]:
                 "p_exact": _p(c["p_exact"]),
                 "p_exact_holm": _p(c["p_exact_holm"]),
                 "paper_counts": None if paper is None else " / ".join(map(str, paper[:4])),
-                "paper_test": None if paper is None else f"{paper[4]}, p {paper[5]}",
+                "paper_test": None
+                if paper is None
+                else f"{paper[4]}, p {paper[5]}" + _paper_fsm(c["a"], c["b"]),
             }
         )
     return rows
@@ -379,12 +387,46 @@ def report_context(run: ModelRun) -> dict[str, Any]:
     }
 
 
-def _figure_slots(evaluation: dict, inline: bool = False) -> dict[str, Any]:
-    """Return the report's figures by section; with inline, each carries its SVG markup."""
+# Bump when the figures' drawing changes, so that no run keeps showing the old drawing.
+FIGURES_VERSION = 1
+
+
+def _figure_key(run: ModelRun, name: str, fmt: str) -> str:
+    """Return the cache key of a run's figure: the run's identity, its data and the drawing's version."""
+    stamp = run.created_at.timestamp() if run.created_at else 0
+    return f"modeling:figure:{FIGURES_VERSION}:{run.pk}:{stamp}:{run.fingerprint}:{name}.{fmt}"
+
+
+def figure_bytes(run: ModelRun, name: str, fmt: str, evaluation: dict | None = None) -> bytes:
+    """Return a finished run's figure, drawn once and then served from the cache.
+
+    A run never changes, and its figures take seconds to draw; the cache is shared by every
+    app process (the database cache), so no process keeps figures in memory. A caller that
+    already holds the run's shown evaluation passes it, to spare parsing it again.
+    """
+    key = _figure_key(run, name, fmt)
+    data = cache.get(key)
+    if data is None:
+        data = figures.render(evaluation or shown_evaluation(run), name, fmt)
+        cache.set(key, data, timeout=None)
+    return data
+
+
+def _figure_slots(evaluation: dict, inline_from: ModelRun | None = None) -> dict[str, Any]:
+    """Return the report's figures by section; inline_from a run, each carries its SVG markup."""
 
     def slot(name: str, title: str) -> dict[str, Any]:
-        svg = _inline_svg(figures.render(evaluation, name, "svg")) if inline else None
-        return {"name": name, "title": title, "svg": None if svg is None else mark_safe(svg)}
+        svg = (
+            None
+            if inline_from is None
+            else _inline_svg(figure_bytes(inline_from, name, "svg", evaluation))
+        )
+        return {
+            "name": name,
+            "title": title,
+            "svg": None if svg is None else mark_safe(svg),
+            "size": figures.fixed_size(evaluation, name),
+        }
 
     return {
         "accuracy": slot("accuracy", "Accuracy with 95% intervals"),
@@ -494,7 +536,7 @@ def _static_text(path: str) -> str:
 def standalone_html(run: ModelRun) -> str:
     """Return the whole report as one HTML file: styles, script and figures inlined."""
     context = report_context(run)
-    context["figures"] = _figure_slots(context["evaluation"], inline=True)
+    context["figures"] = _figure_slots(context["evaluation"], inline_from=run)
     context["standalone"] = True
     context["inline_css"] = mark_safe(
         _static_text("site.css") + "\n" + _static_text("modeling/modeling.css")
@@ -509,6 +551,23 @@ def _kappa(run: ModelRun) -> str:
     """Return the run's recorded Fleiss' kappa to two places, or a dash if there is none."""
     kappa = (run.agreement or {}).get("fleiss_kappa")
     return "—" if kappa is None else f"{kappa:.2f}"
+
+
+def compare_warnings(run_a: ModelRun, run_b: ModelRun) -> list[str]:
+    """Return what a reader must know before reading two runs' differences, if anything."""
+    if run_a.pk == run_b.pk:
+        return [f"Run #{run_a.pk} is compared with itself: every difference below is zero."]
+    if run_a.fingerprint == run_b.fingerprint:
+        return []
+    a, b = run_a.evaluation, run_b.evaluation
+    facts = [f"{a['n_participants']} vs {b['n_participants']} participants"]
+    if a["n_predictions"] != b["n_predictions"]:
+        facts.append(f"{a['n_predictions']} vs {b['n_predictions']} predictions")
+    return [
+        f"Run A #{run_a.pk} and run B #{run_b.pk} were made on different data "
+        f"({', '.join(facts)}; data fingerprints {run_a.fingerprint[:12]} vs "
+        f"{run_b.fingerprint[:12]}): a difference between them is not the parameters' alone."
+    ]
 
 
 def compare_context(run_a: ModelRun, run_b: ModelRun) -> dict[str, Any]:
@@ -565,6 +624,7 @@ def compare_context(run_a: ModelRun, run_b: ModelRun) -> dict[str, Any]:
     return {
         "run_a": run_a,
         "run_b": run_b,
+        "warnings": compare_warnings(run_a, run_b),
         "options": options,
         "accuracy": accuracy,
         "comparisons": comparisons,

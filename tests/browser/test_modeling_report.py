@@ -42,3 +42,116 @@ def test_researcher_starts_a_run_and_sees_table_and_figure(page, login, tmp_path
     page.select_option("select[name=monologue]", "m1")
     assert page.locator("#predictions-table tbody tr:visible").count() == total // 4
     assert "of 128 predictions" in page.inner_text("[data-count]")
+
+
+@pytest.mark.django_db(transaction=True)
+def test_compare_warns_before_showing_a_difference_on_other_data(page, login, tmp_path):
+    from modeling.services import engine_data_import, model_run_create
+    from survey.models import Participant
+    from tests.factories import ResearcherFactory
+
+    simulated = simulate_study(n_annotators=1, annotator_noise=0.0, n_participants=96, seed=6)
+    linguistic, responses = write_engine_csvs(simulated.linguistic, simulated.responses, tmp_path)
+    study, _, _ = engine_data_import(
+        slug="sim",
+        linguistic=read_linguistic(linguistic),
+        responses=read_responses(responses),
+        create=True,
+    )
+    before = model_run_create(study=study, bootstrap=0)
+    Participant.objects.filter(study=study).order_by("pk").first().delete()
+    after = model_run_create(study=study, bootstrap=0)
+    login(ResearcherFactory().username)
+    page.goto("/modeling/sim/compare/")
+    page.select_option("#id_a", str(before.pk))
+    page.select_option("#id_b", str(after.pk))
+    page.click("button:has-text('Compare')")
+    warning = page.locator(".compare-warning")
+    n = before.evaluation["n_participants"]
+    assert f"different data ({n} vs {n - 1} participants" in warning.inner_text()
+    # The warning comes before any difference is shown.
+    assert warning.bounding_box()["y"] < page.locator("#compare-accuracy").bounding_box()["y"]
+    page.select_option("#id_b", str(before.pk))
+    page.click("button:has-text('Compare')")
+    assert (
+        f"Run #{before.pk} is compared with itself" in page.locator(".compare-warning").inner_text()
+    )
+
+
+@pytest.mark.django_db(transaction=True)
+def test_trajectory_figures_keep_their_room_while_they_are_drawn(page, login, tmp_path):
+    from modeling.services import engine_data_import, model_run_create
+    from tests.factories import ResearcherFactory
+
+    simulated = simulate_study(n_annotators=1, annotator_noise=0.0, n_participants=96, seed=7)
+    linguistic, responses = write_engine_csvs(simulated.linguistic, simulated.responses, tmp_path)
+    study, _, _ = engine_data_import(
+        slug="sim",
+        linguistic=read_linguistic(linguistic),
+        responses=read_responses(responses),
+        create=True,
+    )
+    run = model_run_create(study=study, bootstrap=0)
+    held = []
+    page.route("**/figures/trajectories-*.svg", lambda route: held.append(route))
+    login(ResearcherFactory().username)
+    page.goto(run.get_absolute_url())
+    figure = page.locator("figure[data-figure=trajectories-m1]")
+    figure.scroll_into_view_if_needed()
+    frame = figure.locator(".figure-frame")
+    before = frame.bounding_box()
+    assert figure.locator(".figure-placeholder").is_visible()
+    assert before["height"] > 300, before  # the room of the picture, not a collapsed line
+    for _ in range(100):  # the lazy image asks for its picture once it is near the viewport
+        if held:
+            break
+        page.wait_for_timeout(50)
+    assert held
+    for route in held:
+        route.continue_()
+    page.wait_for_function(
+        "() => { const i = document.querySelector('figure[data-figure=trajectories-m1] img');"
+        " return i.complete && i.naturalWidth > 0; }"
+    )
+    after = frame.bounding_box()
+    assert abs(after["height"] - before["height"]) <= 1 and abs(after["y"] - before["y"]) <= 1
+
+
+@pytest.mark.django_db(transaction=True)
+def test_report_tables_line_up_and_the_predictions_box_scrolls_by_keyboard(page, login, tmp_path):
+    from modeling.services import engine_data_import, model_run_create
+    from tests.factories import ResearcherFactory
+
+    simulated = simulate_study(n_annotators=1, annotator_noise=0.0, n_participants=96, seed=8)
+    linguistic, responses = write_engine_csvs(simulated.linguistic, simulated.responses, tmp_path)
+    study, _, _ = engine_data_import(
+        slug="sim",
+        linguistic=read_linguistic(linguistic),
+        responses=read_responses(responses),
+        create=True,
+    )
+    run = model_run_create(study=study, bootstrap=0)
+    page.set_viewport_size({"width": 1600, "height": 900})
+    login(ResearcherFactory().username)
+    page.goto(run.get_absolute_url())
+    # The figures above the tables are drawn on request and move the tables as they arrive.
+    page.locator("#table figure img").scroll_into_view_if_needed()
+    page.wait_for_load_state("networkidle")
+    tables = ("#csf-table", "#ml-table", "#fsm-table")
+    for table in tables:
+        labels = page.locator(f"{table} tbody th[scope=row]").all_inner_texts()
+        assert labels[0] == "(I, N)" and labels[-1] == "(F, T)" and len(labels) == 9, table
+    for k in range(1, 10):
+        boxes = [page.locator(f"{t} tbody tr:nth-child({k})").bounding_box() for t in tables]
+        assert max(b["y"] for b in boxes) - min(b["y"] for b in boxes) <= 1, (k, boxes)
+        assert max(b["height"] for b in boxes) - min(b["height"] for b in boxes) <= 1, (k, boxes)
+    # The paper's FSM value says it is the paper's variant W.
+    assert "FSM W" in page.inner_text("#accuracy-table tr[data-model=fsm] td.paper")
+    # The predictions' scroll box is reached with Tab and scrolled with the arrow keys.
+    box = page.locator("#predictions .scroll")
+    page.focus("select[name=wrong]")
+    page.keyboard.press("Tab")
+    assert box.evaluate("el => el === document.activeElement")
+    for _ in range(5):
+        page.keyboard.press("ArrowDown")
+    assert box.evaluate("el => el.scrollTop") > 0

@@ -270,3 +270,90 @@ def test_compare_without_a_choice_offers_the_runs(client, researcher, seeded_dem
     assert response.status_code == 200
     assert b'<select name="a"' in response.content
     assert b"Choose two finished runs" in response.content
+
+
+@pytest.mark.django_db
+def test_model_json_downloads_have_distinct_names(client, finished_run, researcher):
+    """The uniform- and informed-prior files of one run are named apart; a bad prior is refused."""
+    client.force_login(researcher)
+    slug, pk = finished_run.study.slug, finished_run.pk
+    url = reverse("modeling:model", args=[slug, pk])
+    names = {
+        prior: client.get(url, {"prior": prior})["Content-Disposition"]
+        for prior in ("uniform", "informed")
+    }
+    assert names["uniform"] == f'attachment; filename="{slug}-run-{pk}-model-uniform-prior.json"'
+    assert names["informed"] == f'attachment; filename="{slug}-run-{pk}-model-informed-prior.json"'
+    assert client.get(url)["Content-Disposition"] == names["uniform"]
+    bad = client.get(url, {"prior": "flat"})
+    assert bad.status_code == 400 and "Content-Disposition" not in bad
+
+
+@pytest.mark.django_db
+def test_compare_warns_about_different_data_and_a_run_against_itself(
+    client, imported_study, researcher
+):
+    """Runs on the same data compare silently; different data and a run with itself say so."""
+    from modeling.services import model_run_create
+    from survey.models import Participant
+
+    a = model_run_create(study=imported_study, alpha=0, bootstrap=0)
+    b = model_run_create(study=imported_study, alpha=1, bootstrap=0)
+    Participant.objects.filter(study=imported_study).order_by("pk").first().delete()
+    c = model_run_create(study=imported_study, alpha=0, bootstrap=0)
+    client.force_login(researcher)
+    url = reverse("modeling:compare", args=[imported_study.slug])
+
+    same_data = client.get(url, {"a": a.pk, "b": b.pk}).content.decode()
+    assert "compare-warning" not in same_data
+    different = client.get(url, {"a": a.pk, "b": c.pk}).content.decode()
+    n = a.evaluation["n_participants"]
+    assert c.evaluation["n_participants"] == n - 1
+    assert f"were made on different data ({n} vs {n - 1} participants" in different
+    assert different.index("compare-warning") < different.index("compare-accuracy")
+    itself = client.get(url, {"a": a.pk, "b": a.pk}).content.decode()
+    assert f"Run #{a.pk} is compared with itself" in itself
+
+
+@pytest.mark.django_db
+def test_a_figure_is_drawn_once_then_served_from_the_cache(
+    client, finished_run, researcher, monkeypatch
+):
+    """The second request of a trajectory figure does not redraw it, and gets the same bytes."""
+    from modeling import figures
+
+    drawn = []
+    real = figures.trajectories_figure
+    monkeypatch.setattr(
+        figures, "trajectories_figure", lambda *args, **kw: drawn.append(args[1]) or real(*args)
+    )
+    client.force_login(researcher)
+    slug, pk = finished_run.study.slug, finished_run.pk
+    url = reverse("modeling:figure", args=[slug, pk, "trajectories-m1", "svg"])
+    first, second = client.get(url), client.get(url)
+    assert first.status_code == second.status_code == 200
+    assert drawn == ["m1"] and first.content == second.content
+    # Another format is another drawing, kept apart.
+    client.get(reverse("modeling:figure", args=[slug, pk, "trajectories-m1", "png"]))
+    assert drawn == ["m1", "m1"]
+    # The standalone report inlines the cached SVG instead of drawing it again.
+    client.get(reverse("modeling:download", args=[slug, pk]))
+    assert drawn.count("m1") == 2
+
+
+@pytest.mark.django_db
+def test_report_reserves_the_trajectory_figures_room(client, finished_run, researcher):
+    """Each trajectory image has the size its SVG has, so the page does not jump as it loads."""
+    from modeling import figures
+
+    client.force_login(researcher)
+    slug, pk = finished_run.study.slug, finished_run.pk
+    page = client.get(reverse("modeling:report", args=[slug, pk])).content.decode()
+    svg = client.get(reverse("modeling:figure", args=[slug, pk, "trajectories-m1", "svg"]))
+    root = ET.fromstring(svg.content)
+    width_pt, height_pt = (float(root.get(k).removesuffix("pt")) for k in ("width", "height"))
+    # An SVG's points are 4/3 CSS px.
+    width, height = round(width_pt * 4 / 3), round(height_pt * 4 / 3)
+    assert figures.fixed_size(finished_run.evaluation, "trajectories-m1") == (width, height)
+    assert f'width="{width}" height="{height}"' in page
+    assert "Drawing the figure…" in page
