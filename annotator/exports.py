@@ -4,7 +4,8 @@ import json
 from typing import Any, TextIO
 
 from annotator import selectors
-from modeling.engine.cells import frame_csv, write_rows
+from modeling.engine.cells import write_rows
+from modeling.engine.io import linguistic_csv
 from studies.models import Study
 
 ANNOTATION_COLUMNS = [
@@ -17,7 +18,6 @@ ANNOTATION_COLUMNS = [
     "objects",
     "topic",
 ]
-LINGUISTIC_COLUMNS = ["monologue", "utterance", "object", "N", "M", "T"]
 
 
 def write_annotations_csv(*, study: Study, out: TextIO) -> int:
@@ -48,9 +48,9 @@ def write_annotations_csv(*, study: Study, out: TextIO) -> int:
 
 
 def write_linguistic_csv(*, study: Study, out: TextIO, source: str = "mean") -> int:
-    """Write the engine's linguistic.csv of study; return the row count."""
+    """Write the engine's linguistic.csv of study with the engine's one writer; return the rows."""
     table = selectors.linguistic_table(study=study, source=source)
-    frame_csv(table[LINGUISTIC_COLUMNS], out, float_format="%.10g", lineterminator="\n")
+    out.write(linguistic_csv(table))
     return len(table)
 
 

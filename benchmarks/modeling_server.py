@@ -58,7 +58,8 @@ run = study.model_runs.get()
         make_study = f"""
 from modeling.engine.io import read_linguistic, read_responses, write_engine_csvs
 from modeling.engine.simulate import simulate_study
-from modeling.services import engine_data_import, model_run_create
+from modeling.imports import engine_data_import
+from modeling.services import model_run_create
 sim = simulate_study(n_objects={n_objects}, n_annotators=1, annotator_noise=0.0, seed=1)
 paths = write_engine_csvs(sim.linguistic, sim.responses, {folder!r})
 study, _, _ = engine_data_import(slug="bench", linguistic=read_linguistic(paths[0]),

@@ -68,6 +68,7 @@ class ModelRunForm(forms.Form):
     def __init__(self, *args, study: Study, **kwargs):
         super().__init__(*args, **kwargs)
         self.fields["train_studies"].queryset = selectors.training_studies(exclude=study)
+        self.fields["source"].initial = selectors.default_source(study=study)
 
     def clean_ml_alpha(self) -> float:
         value = self.cleaned_data["ml_alpha"]

@@ -4,10 +4,12 @@ import json
 
 from django.conf import settings
 from django.db import models
-from django.db.models import Q
+from django.db.models import F, Q
+from django.db.models.lookups import Range
 from django.urls import reverse
 
-from studies.models import Study
+from modeling.engine.inputs import SUM_TOLERANCE
+from studies.models import SceneObject, Study, Utterance
 
 
 class ModelRun(models.Model):
@@ -22,6 +24,7 @@ class ModelRun(models.Model):
     class Source(models.TextChoices):
         GOLD = "gold", "Adjudicated gold where set, else the annotators' mean"
         MEAN = "mean", "Annotators' mean only (adjudications ignored)"
+        IMPORTED = "imported", "The imported linguistic table (import_engine_data), as read"
 
     class Status(models.TextChoices):
         FINISHED = "finished", "Finished"
@@ -37,7 +40,7 @@ class ModelRun(models.Model):
     fsm = models.CharField(max_length=1, choices=Fsm.choices, default=Fsm.W)
     q1_only = models.CharField(max_length=10, choices=Q1Only.choices, default=Q1Only.IN_FOCUS)
     seed = models.PositiveIntegerField(default=0, help_text="Seeds the random baseline.")
-    source = models.CharField(max_length=4, choices=Source.choices, default=Source.GOLD)
+    source = models.CharField(max_length=8, choices=Source.choices, default=Source.GOLD)
     bootstrap = models.PositiveIntegerField(default=1000, help_text="Bootstrap replicates.")
     ml_alpha = models.FloatField(
         default=0.0, help_text="Dirichlet smoothing of the maximum-likelihood CSF (csf_ml)."
@@ -137,7 +140,8 @@ class ModelRun(models.Model):
                 condition=Q(q1_only__in=["in_focus", "exclude"]), name="model_run_q1_only_known"
             ),
             models.CheckConstraint(
-                condition=Q(source__in=["mean", "gold"]), name="model_run_source_known"
+                condition=Q(source__in=["mean", "gold", "imported"]),
+                name="model_run_source_known",
             ),
             models.CheckConstraint(
                 condition=(
@@ -192,6 +196,38 @@ class ModelRun(models.Model):
     def evaluation(self) -> dict:
         """Return the parsed evaluation.json of a finished run."""
         return json.loads(self.evaluation_json)
+
+
+class ImportedStatus(models.Model):
+    """One row of an imported linguistic.csv: (pN, pM, pT) of an utterance x object, as read.
+
+    The numbers are kept as the engine read them (fractional, not normalised), so the study's
+    "imported" source writes back a linguistic.csv the engine reads exactly as the original.
+    """
+
+    utterance = models.ForeignKey(Utterance, on_delete=models.CASCADE, related_name="+")
+    scene_object = models.ForeignKey(SceneObject, on_delete=models.CASCADE, related_name="+")
+    n = models.FloatField(help_text="Probability of N (not mentioned).")
+    m = models.FloatField(help_text="Probability of M (mentioned, not topic).")
+    t = models.FloatField(help_text="Probability of T (topic).")
+
+    class Meta:
+        constraints = [
+            models.UniqueConstraint(
+                fields=["utterance", "scene_object"], name="imported_status_one_per_cell"
+            ),
+            models.CheckConstraint(
+                condition=Q(n__gte=0, m__gte=0, t__gte=0),
+                name="imported_status_not_negative",
+            ),
+            models.CheckConstraint(
+                condition=Range(F("n") + F("m") + F("t"), (1 - SUM_TOLERANCE, 1 + SUM_TOLERANCE)),
+                name="imported_status_sums_to_one",
+            ),
+        ]
+
+    def __str__(self) -> str:
+        return f"{self.utterance_id} x {self.scene_object_id}: {self.n:g}/{self.m:g}/{self.t:g}"
 
 
 class StudyPlan(models.Model):

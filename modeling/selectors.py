@@ -8,7 +8,8 @@ from rest_framework.authtoken.models import Token
 
 from annotator.models import Adjudication, Submission
 from annotator.selectors import agreement_summary, linguistic_table
-from modeling.models import ModelRun, StudyPlan
+from modeling.engine.inputs import LINGUISTIC_COLUMNS
+from modeling.models import ImportedStatus, ModelRun, StudyPlan
 from studies.models import SceneObject, Study
 from studies.roles import role_flags_sql
 from survey.models import Participant, State
@@ -17,7 +18,32 @@ from survey.selectors import responses_table
 
 def engine_tables(*, study: Study, source: str = "gold") -> tuple[pd.DataFrame, pd.DataFrame]:
     """Return the study's linguistic and responses tables in the engine's input format."""
+    if source == ModelRun.Source.IMPORTED:
+        return imported_linguistic_table(study=study), responses_table(study=study)
     return linguistic_table(study=study, source=source), responses_table(study=study)
+
+
+def imported_linguistic_table(*, study: Study) -> pd.DataFrame:
+    """Return the study's imported linguistic table (empty if none) as linguistic.csv rows."""
+    rows = (
+        ImportedStatus.objects.filter(utterance__monologue__study=study)
+        .order_by()
+        .values_list(
+            "utterance__monologue__slug", "utterance__order", "scene_object__slug", "n", "m", "t"
+        )
+    )
+    frame = pd.DataFrame(list(rows), columns=list(LINGUISTIC_COLUMNS))
+    frame = frame.astype({"monologue": str, "utterance": int, "object": str})
+    return frame.sort_values(["monologue", "utterance", "object"], kind="mergesort").reset_index(
+        drop=True
+    )
+
+
+def default_source(*, study: Study) -> str:
+    """Return the linguistic source a run of study starts from: its imported table, if any."""
+    if ImportedStatus.objects.filter(utterance__monologue__study=study).exists():
+        return ModelRun.Source.IMPORTED.value
+    return ModelRun.Source.GOLD.value
 
 
 def training_studies(*, exclude: Study) -> QuerySet[Study]:
@@ -38,7 +64,8 @@ def training_studies(*, exclude: Study) -> QuerySet[Study]:
                 Adjudication.objects.filter(
                     utterance__monologue__study=OuterRef("pk"), is_current=True
                 ).exclude(status="")
-            ),
+            )
+            | Exists(ImportedStatus.objects.filter(utterance__monologue__study=OuterRef("pk"))),
             Exists(
                 Participant.objects.filter(
                     study=OuterRef("pk"), state=State.COMPLETED, is_test=False

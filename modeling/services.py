@@ -1,4 +1,4 @@
-"""Write operations of modeling: model runs, and engine data sets exported from or imported into a study."""
+"""Write operations of modeling: model runs, plans, and engine data sets exported from a study."""
 
 import hashlib
 import math
@@ -8,19 +8,15 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pandas as pd
 from django.contrib.auth.models import AbstractBaseUser
-from django.core.exceptions import ValidationError
-from django.core.files.base import ContentFile
 from django.db import IntegrityError, transaction
-from django.utils.html import escape
 
 from modeling import selectors
 from modeling.engine.cli import training_fingerprint
 from modeling.engine.evaluation import PROTOCOL_VERSION, TrainingSet, evaluate
 from modeling.engine.fsm import FSM_VARIANTS
-from modeling.engine.inputs import InputError, validate_inputs
+from modeling.engine.inputs import InputError
 from modeling.engine.io import read_linguistic, read_responses, write_engine_csvs, write_outputs
 from modeling.engine.plan import (
     check_plan_parameters,
@@ -28,13 +24,12 @@ from modeling.engine.plan import (
     design_from_simulator,
     plan_power,
 )
-from modeling.engine.statuses import LINGUISTIC_STATUSES, Q1_ONLY_OPTIONS
+from modeling.engine.statuses import Q1_ONLY_OPTIONS
 from modeling.models import ModelRun, StudyPlan
 from modeling.provenance import computed_with
-from studies.models import Monologue, Scene, SceneObject, Study, Utterance
-from studies.validators import SLUG_RE, field_problems
+from studies.models import Study
 
-SOURCES = ("gold", "mean")
+SOURCES = tuple(ModelRun.Source.values)
 MAX_BOOTSTRAP = 20_000
 MAX_SEED = 2**32 - 1
 LINGUISTIC_NAME = "linguistic.csv"
@@ -345,312 +340,6 @@ def _model_run_compute(
         if found is None:
             raise
         return found
-
-
-# --- Importing a published data set -------------------------------------------------------
-
-PALETTE = (
-    "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b",
-    "#e377c2", "#7f7f7f", "#bcbd22", "#17becf",
-)  # fmt: skip
-SCENE_WIDTH, SCENE_HEIGHT = 960, 640
-
-
-def _grid(n: int) -> tuple[int, int]:
-    """Return (columns, rows) of the smallest near-square grid holding n cells."""
-    columns = max(1, math.ceil(math.sqrt(n * SCENE_WIDTH / SCENE_HEIGHT)))
-    columns = min(columns, n) if n else 1
-    return columns, max(1, math.ceil(n / columns))
-
-
-def grid_hotspots(n: int) -> list[list[list[float]]]:
-    """Return n rectangular hotspot polygons, one per grid cell, in normalised coordinates."""
-    columns, rows = _grid(n)
-    inset = 0.08
-    polygons = []
-    for k in range(n):
-        col, row = k % columns, k // columns
-        x0, x1 = (col + inset) / columns, (col + 1 - inset) / columns
-        y0, y1 = (row + inset) / rows, (row + 1 - inset) / rows
-        polygons.append(
-            [[round(x, 4), round(y, 4)] for x, y in ((x0, y0), (x1, y0), (x1, y1), (x0, y1))]
-        )
-    return polygons
-
-
-def grid_scene_svg(labels: list[str], colours: list[str]) -> bytes:
-    """Return an SVG scene with one labelled, coloured box per object on a neutral grid."""
-    parts = [
-        f'<svg xmlns="http://www.w3.org/2000/svg" width="{SCENE_WIDTH}" height="{SCENE_HEIGHT}" '
-        f'viewBox="0 0 {SCENE_WIDTH} {SCENE_HEIGHT}" font-family="sans-serif">',
-        f'<rect width="{SCENE_WIDTH}" height="{SCENE_HEIGHT}" fill="#f4f5f7"/>',
-    ]
-    for polygon, label, colour in zip(grid_hotspots(len(labels)), labels, colours, strict=True):
-        (x0, y0), (x1, _), (_, y1), _ = polygon
-        x, y = x0 * SCENE_WIDTH, y0 * SCENE_HEIGHT
-        w, h = (x1 - x0) * SCENE_WIDTH, (y1 - y0) * SCENE_HEIGHT
-        size = max(12, min(28, h / 5))
-        parts.append(
-            f'<rect x="{x:.1f}" y="{y:.1f}" width="{w:.1f}" height="{h:.1f}" rx="10" '
-            f'fill="#ffffff" stroke="{colour}" stroke-width="6"/>'
-            f'<text x="{x + w / 2:.1f}" y="{y + h / 2:.1f}" text-anchor="middle" '
-            f'dominant-baseline="middle" font-size="{size:.0f}" fill="#222">{escape(label)}</text>'
-        )
-    parts.append("</svg>")
-    return "\n".join(parts).encode()
-
-
-def _lines(linguistic: pd.DataFrame) -> np.ndarray:
-    """Return the file line of every row (the reader's index, else counted after the header)."""
-    if linguistic.index.name == "line":
-        return linguistic.index.to_numpy()
-    return np.arange(len(linguistic)) + 2
-
-
-def _onehot_statuses(
-    linguistic: pd.DataFrame, *, argmax: bool, source: str
-) -> tuple[list[tuple[str, int, str, str]], list[str]]:
-    """Return (gold rows, problems): one N/M/T per linguistic row."""
-    lines = _lines(linguistic)
-    values = linguistic[list(LINGUISTIC_STATUSES)].astype(float).to_numpy()
-    rows, problems = [], []
-    for line, record, probabilities in zip(
-        lines, linguistic.itertuples(index=False), values, strict=True
-    ):
-        top = int(np.argmax(probabilities))
-        onehot = np.isclose(probabilities, np.eye(3)[top], atol=1e-9).all()
-        if not onehot and not argmax:
-            shown = "/".join(f"{p:g}" for p in probabilities)
-            problems.append(
-                f"{source}:{line}: N/M/T = {shown} is not a single status; only one-hot rows "
-                "can be stored as adjudicated gold (use --argmax to keep the most probable one)"
-            )
-            continue
-        rows.append(
-            (
-                str(record.monologue).strip(),
-                int(float(record.utterance)),
-                str(record.object).strip(),
-                LINGUISTIC_STATUSES[top],
-            )
-        )
-    return rows, problems
-
-
-def _study_matching_problems(*, study: Study, linguistic: pd.DataFrame, source: str) -> list[str]:
-    """Return where the data set's monologue, utterance and object ids do not fit the study."""
-    problems = []
-    lines = _lines(linguistic)
-    lengths = {m.slug: m.utterances.count() for m in study.monologues.all()}
-    objects = set(selectors.study_object_slugs(study=study))
-    monologue = linguistic["monologue"].astype(str).str.strip().to_numpy()
-    obj = linguistic["object"].astype(str).str.strip().to_numpy()
-    utterance = linguistic["utterance"].astype(float).astype(int).to_numpy()
-    reported: set[tuple[str, str]] = set()
-    for line, m, o, t in zip(lines, monologue, obj, utterance, strict=True):
-        if m not in lengths and ("monologue", m) not in reported:
-            reported.add(("monologue", m))
-            problems.append(
-                f"{source}:{line}: monologue {m!r} is not in study {study.slug!r} "
-                f"(it has {', '.join(sorted(lengths)) or 'none'})"
-            )
-        if o not in objects and ("object", o) not in reported:
-            reported.add(("object", o))
-            problems.append(
-                f"{source}:{line}: object {o!r} is not in study {study.slug!r} "
-                f"(it has {', '.join(sorted(objects)) or 'none'})"
-            )
-        if m in lengths and t > lengths[m] and ("utterance", f"{m}:{t}") not in reported:
-            reported.add(("utterance", f"{m}:{t}"))
-            problems.append(
-                f"{source}:{line}: monologue {m!r} has {lengths[m]} utterances in the study, "
-                f"not {t}"
-            )
-    present = set(obj)
-    missing = sorted(objects - present)
-    if missing:
-        problems.append(
-            f"{source}:1: the study's object(s) {', '.join(missing)} are not in the data set "
-            "(it must list every object of the study)"
-        )
-    for m in sorted(set(monologue) & set(lengths)):
-        longest = int(utterance[monologue == m].max())
-        if longest < lengths[m]:
-            problems.append(
-                f"{source}:1: monologue {m!r} has {lengths[m]} utterances in the study but "
-                f"{longest} in the data set"
-            )
-    return problems
-
-
-def _id_problems(linguistic: pd.DataFrame, source: str) -> list[str]:
-    """Return the data set's ids that cannot name a new study's monologues and objects."""
-    problems = []
-    fields = {
-        "monologue": [(Monologue, "slug"), (Monologue, "title")],
-        "object": [(SceneObject, "slug"), (SceneObject, "label")],
-    }
-    for column, targets in fields.items():
-        values = linguistic[column].astype(str).str.strip().to_numpy()
-        first_lines = {}
-        for line, value in zip(_lines(linguistic), values, strict=True):
-            first_lines.setdefault(value, line)
-        for value in sorted(first_lines):
-            where = f"{source}:{first_lines[value]}: {column} id {value!r}"
-            if not SLUG_RE.match(value):
-                problems.append(
-                    f"{where} cannot name a new study's {column}: "
-                    "use lower-case letters, digits, '-' and '_'"
-                )
-                continue
-            stored = {"slug": value, "label": value, "title": _monologue_title(value)}
-            reasons = {
-                p for model, name in targets for p in field_problems(model, name, stored[name])
-            }
-            problems += [
-                f"{where} cannot name a new study's {column}: {reason}"
-                for reason in sorted(reasons)
-            ]
-    return problems
-
-
-def _monologue_title(slug: str) -> str:
-    return f"Monologue {slug}"
-
-
-def _study_title(slug: str) -> str:
-    return f"Imported data set {slug}"
-
-
-def _study_create_for_data(*, slug: str, linguistic: pd.DataFrame) -> Study:
-    """Create a study whose monologues, utterances and objects are named by the data set's ids."""
-    monologues = sorted(set(linguistic["monologue"].astype(str).str.strip()))
-    objects = sorted(set(linguistic["object"].astype(str).str.strip()))
-    lengths = (
-        linguistic.assign(
-            monologue=linguistic["monologue"].astype(str).str.strip(),
-            utterance=linguistic["utterance"].astype(float).astype(int),
-        )
-        .groupby("monologue")["utterance"]
-        .max()
-    )
-    study = Study.objects.create(
-        slug=slug,
-        title=_study_title(slug),
-        description=(
-            "Created by import_engine_data from a linguistic.csv and responses.csv: its "
-            "monologues, utterances and objects are named by the data set's ids, the utterances "
-            "have no text or audio of their own, and the scene is a generated grid with one "
-            "labelled box per object (replace it in the admin for a real survey). Linguistic "
-            "statuses are stored as adjudicated gold and participants as imported."
-        ),
-    )
-    colours = [PALETTE[k % len(PALETTE)] for k in range(len(objects))]
-    Scene.objects.create(
-        study=study,
-        image=ContentFile(grid_scene_svg(objects, colours), name="scene.svg"),
-        width=SCENE_WIDTH,
-        height=SCENE_HEIGHT,
-    )
-    SceneObject.objects.bulk_create(
-        SceneObject(study=study, slug=o, label=o, colour=c, order=k, polygon=p)
-        for k, (o, c, p) in enumerate(
-            zip(objects, colours, grid_hotspots(len(objects)), strict=True), start=1
-        )
-    )
-    for order, slug_m in enumerate(monologues, start=1):
-        monologue = Monologue.objects.create(
-            study=study, slug=slug_m, title=_monologue_title(slug_m), order=order
-        )
-        Utterance.objects.bulk_create(
-            Utterance(
-                monologue=monologue,
-                order=t,
-                text=f"Utterance {t} of monologue {slug_m} (imported data set; no text).",
-            )
-            for t in range(1, int(lengths[slug_m]) + 1)
-        )
-    return study
-
-
-@transaction.atomic
-def engine_data_import(
-    *,
-    slug: str,
-    linguistic: pd.DataFrame,
-    responses: pd.DataFrame,
-    create: bool = False,
-    argmax: bool = False,
-    user: AbstractBaseUser | None = None,
-    linguistic_source: str = LINGUISTIC_NAME,
-    responses_source: str = RESPONSES_NAME,
-) -> tuple[Study, int, int]:
-    """Load an engine data set into a study: statuses as gold, participants as imported.
-
-    Checked by the engine's validation, then against the study's ids; all or nothing.
-    Returns (study, gold rows stored, participants stored).
-    """
-    from annotator.services import gold_import
-    from survey.services import ImportProblems, participants_import
-
-    problems = validate_inputs(
-        linguistic,
-        responses,
-        linguistic_source=linguistic_source,
-        responses_source=responses_source,
-    )
-    if problems:
-        raise ModelingError(problems)
-    existing = Study.objects.filter(slug=slug).first()
-    if create and existing is not None:
-        raise ModelingError(
-            [f"study {slug!r} already exists; leave out --create to import into it"]
-        )
-    if not create and existing is None:
-        raise ModelingError([f"no study {slug!r}; add --create to make one from the data set"])
-    if create and not SLUG_RE.match(slug):
-        raise ModelingError([f"{slug!r} is not a valid study slug"])
-    if create:
-        problems = field_problems(Study, "slug", slug) + field_problems(
-            Study, "title", _study_title(slug)
-        )
-        if problems:
-            raise ModelingError([f"study slug {slug!r}: {p}" for p in problems])
-    gold_rows, problems = _onehot_statuses(linguistic, argmax=argmax, source=linguistic_source)
-    if create:
-        problems += _id_problems(linguistic, linguistic_source)
-    else:
-        problems += _study_matching_problems(
-            study=existing, linguistic=linguistic, source=linguistic_source
-        )
-    if problems:
-        raise ModelingError(problems)
-    study = _study_create_for_data(slug=slug, linguistic=linguistic) if create else existing
-    rows = [
-        {column: _cell(value) for column, value in record.items()}
-        for record in responses.to_dict(orient="records")
-    ]
-    try:
-        n_gold = gold_import(study=study, rows=gold_rows, user=user)
-        # read_responses keeps each row's file line as the index.
-        lines = responses.index.tolist() if responses.index.name == "line" else None
-        n_participants = participants_import(
-            study=study, rows=rows, source=responses_source, lines=lines
-        )
-    except ImportProblems as error:
-        raise ModelingError(error.problems) from None
-    except ValidationError as error:
-        raise ModelingError([f"{linguistic_source}: {p}" for p in error.messages]) from None
-    return study, n_gold, n_participants
-
-
-def _cell(value: Any) -> Any:
-    """Return a responses cell as participants_import reads it (q2 lists joined by ';')."""
-    if isinstance(value, list | tuple | np.ndarray):
-        return ";".join(str(v) for v in value)
-    if value is None or (isinstance(value, float) and math.isnan(value)):
-        return ""
-    return value
 
 
 # --- The robot's observe call (stateless: computes, stores nothing) ------------------------

@@ -5,7 +5,7 @@ from typing import TextIO
 
 from django.db import transaction
 
-from modeling.engine.cells import read_dicts
+from modeling.engine.io import read_responses
 from studies.models import Study
 from survey.models import Participant
 from survey.services import cells_sync, participants_import, survey_settings_ensure
@@ -20,8 +20,7 @@ DEMO_FILES = {
 
 def demo_rows(slug: str = "ofai-tube") -> list[dict[str, str]]:
     """Return a demo study's committed simulated crowd (made by scripts/make_demo_responses.py)."""
-    with DEMO_FILES[slug].open(newline="", encoding="utf-8") as stream:
-        return read_dicts(stream)
+    return read_responses(DEMO_FILES[slug]).to_dict("records")
 
 
 @transaction.atomic

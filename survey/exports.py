@@ -3,14 +3,14 @@
 from typing import TextIO
 
 from modeling.engine.cells import write_rows
+from modeling.engine.io import responses_csv
 from studies.models import Study
 from survey.selectors import (
     EVENT_COLUMNS,
-    RESPONSES_COLUMNS,
     WIDE_COLUMNS,
     events_long,
     participants_wide,
-    responses_rows,
+    responses_table,
 )
 
 KINDS = {
@@ -39,7 +39,10 @@ def write(*, kind: str, study: Study, stream: TextIO) -> int:
     elif kind == "events":
         columns, rows = EVENT_COLUMNS, events_long(study=study)
     elif kind == "responses":
-        columns, rows = RESPONSES_COLUMNS, responses_rows(study=study)
+        # The engine's one writer of responses.csv, so this file equals export_engine_data's.
+        table = responses_table(study=study)
+        stream.write(responses_csv(table))
+        return len(table)
     else:
         raise ValueError(f"unknown export {kind!r}; choose one of {', '.join(KINDS)}")
     return write_rows(

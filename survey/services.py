@@ -9,11 +9,14 @@ from dataclasses import dataclass
 from datetime import datetime, timedelta
 from typing import Any, NoReturn
 
+import numpy as np
+import pandas as pd
 from django.db import IntegrityError, transaction
 from django.db.models import Count, F, Q
 from django.utils import timezone
 
-from studies.models import Study
+from modeling.engine.inputs import LinguisticTable, line_order, parse_responses, row_lines
+from studies.models import Monologue, Study
 from survey.audio import audio_duration
 from survey.models import (
     FINISHED_STATES,
@@ -27,7 +30,7 @@ from survey.models import (
     State,
     SurveySettings,
 )
-from survey.selectors import RESPONSES_COLUMNS, prolific_codes_missing, survey_settings_for
+from survey.selectors import prolific_codes_missing, survey_settings_for
 
 AUDIO_CHECK_WORDS = ("apple", "river", "candle", "window")
 MAX_AUDIO_CHECK_ATTEMPTS = 5
@@ -745,22 +748,6 @@ def events_record(*, participant: Participant, events: Any) -> int:
     return len(rows)
 
 
-def _text(value: Any) -> str:
-    """Return a cell of an imported row as text; None and NaN (pandas' empty cell) are empty."""
-    if value is None or (isinstance(value, float) and math.isnan(value)):
-        return ""
-    return str(value).strip()
-
-
-def _parse_bool(value: Any) -> bool | None:
-    text = str(value).strip().lower()
-    if text in {"true", "1", "yes"}:
-        return True
-    if text in {"false", "0", "no"}:
-        return False
-    return None
-
-
 def _cell_for(
     candidates: list[Cell], loads: dict[int, int], placed: dict[int, int], order: str
 ) -> Cell | None:
@@ -771,134 +758,187 @@ def _cell_for(
     return min(candidates, key=lambda c: (loads.get(c.pk, 0), placed[c.pk]), default=None)
 
 
-@transaction.atomic
-def participants_import(
-    *,
-    study: Study,
-    rows: Iterable[Mapping[str, Any]],
-    simulated: bool = False,
-    source: str = "responses.csv",
-    lines: Sequence[int] | None = None,
-) -> int:
-    """Store responses.csv-shaped rows as completed participants; all or nothing.
+def _completion_codes(n: int) -> list[str]:
+    """Return n distinct completion codes that no participant holds yet, in few queries."""
+    codes: list[str] = []
+    while len(codes) < n:
+        fresh = {"GV" + secrets.token_hex(4).upper() for _ in range(n - len(codes))} - set(codes)
+        taken = set(
+            Participant.objects.filter(completion_code__in=fresh).values_list(
+                "completion_code", flat=True
+            )
+        )
+        codes += sorted(fresh - taken)
+    return codes
 
-    The participants are flagged imported, or simulated for a crowd drawn by the engine.
-    Problems name the source and the line of the row (``lines``, else rows from line 2). An
-    optional ``question_order`` column gives a row's order; without it, a counterbalanced
-    study's rows go to the order cell of their monologue and prefix that is least filled.
-    """
-    rows = list(rows)
-    lines = list(lines) if lines is not None else list(range(2, len(rows) + 2))
-    missing = [column for column in RESPONSES_COLUMNS if rows and column not in rows[0]]
-    if missing:
-        raise ImportProblems([f"{source}:1: missing column {column!r}" for column in missing])
-    if not Cell.objects.filter(study=study, active=True).exists():
-        cells_sync(study=study)
-    cells: dict[tuple[str, int], list[Cell]] = {}
-    for cell in Cell.objects.filter(study=study, active=True).select_related("monologue"):
-        cells.setdefault((cell.monologue.slug, cell.prefix), []).append(cell)
-    now = _now()
-    loads = cell_loads(study=study, now=now)
-    placed = {cell.pk: 0 for group in cells.values() for cell in group}
-    lengths = {
-        m.slug: m.utterances.count() for m in study.monologues.prefetch_related("utterances")
-    }
-    slugs = set(study.scene_objects.values_list("slug", flat=True))
+
+def _study_ids(study: Study) -> LinguisticTable:
+    """Return the study's monologues, utterance counts and objects as the engine checks ids."""
+    lengths = dict(
+        Monologue.objects.filter(study=study)
+        .annotate(n=Count("utterances"))
+        .order_by("slug")
+        .values_list("slug", "n")
+    )
+    objects = tuple(study.scene_objects.order_by("slug").values_list("slug", flat=True))
+    return LinguisticTable(
+        monologues=tuple(lengths),
+        objects=objects,
+        lengths=np.asarray(list(lengths.values()), dtype=np.int64),
+        p_l=np.zeros((len(lengths), 0, len(objects), 3)),
+    )
+
+
+def _storage_problems(
+    frame: pd.DataFrame, *, study: Study, source: str, lines: np.ndarray
+) -> list[str]:
+    """Return what the file's format allows but the study's participants cannot hold."""
+    problems = []
     existing = set(
         Participant.objects.filter(study=study, platform=Participant.Platform.DIRECT)
         .exclude(worker_id="")
         .values_list("worker_id", flat=True)
     )
     id_length = Participant._meta.get_field("worker_id").max_length
-    orders = [o.value for o in QuestionOrder]
-    problems: list[str] = []
-    seen: set[str] = set()
-    parsed = []
-    for n, (line, row) in enumerate(zip(lines, rows, strict=True)):
-        pid = _text(row.get("participant"))
-        monologue = _text(row.get("monologue"))
-        q1 = _text(row.get("q1"))
-        q2_text = _text(row.get("q2"))
-        q2 = [slug for slug in q2_text.split(";") if slug] if q2_text else []
-        order = _text(row.get("question_order"))
-        passed = _parse_bool(row.get("attention_passed"))
-        where = f"{source}:{line}"
-        if not pid:
-            problems.append(f"{where}: participant is empty")
-        elif "\x00" in pid:
-            problems.append(f"{where}: participant {_shown(pid)} contains a NUL character")
+    for line, pid in zip(lines, frame["participant"].map(_text), strict=True):
+        if "\x00" in pid:
+            problems.append(f"{source}:{line}: participant {_shown(pid)} contains a NUL character")
         elif len(pid) > id_length:
-            problems.append(f"{where}: participant is longer than {id_length} characters")
-        elif pid in seen:
-            problems.append(f"{where}: duplicate participant {pid!r}")
+            problems.append(f"{source}:{line}: participant is longer than {id_length} characters")
         elif pid in existing:
-            problems.append(f"{where}: participant {pid!r} is already in this study")
-        seen.add(pid)
-        if monologue not in lengths:
-            problems.append(f"{where}: unknown monologue {_shown(monologue)}")
-        try:
-            prefix = int(str(row.get("prefix")).strip())
-        except ValueError:
-            prefix = None
-            problems.append(f"{where}: prefix {_shown(row.get('prefix'))} is not a whole number")
-        if prefix is not None and monologue in lengths and not 1 <= prefix <= lengths[monologue]:
-            problems.append(
-                f"{where}: prefix {prefix} is out of range 1..{lengths[monologue]} for {monologue}"
-            )
-        for slug in ([q1] if q1 else []) + q2:
-            if slug not in slugs:
-                problems.append(f"{where}: unknown object {_shown(slug)}")
-        if len(set(q2)) != len(q2):
-            problems.append(f"{where}: an object appears twice in q2")
-        if passed is None:
-            problems.append(f"{where}: attention_passed must be true/false or 1/0")
-        if order and order not in orders:
-            problems.append(f"{where}: question_order {_shown(order)} is not {' or '.join(orders)}")
-        if problems:
-            continue  # Only a file without problems is assigned to cells.
-        cell = _cell_for(cells.get((monologue, prefix), []), loads, placed, order)
+            problems.append(f"{source}:{line}: participant {pid!r} is already in this study")
+    if "question_order" in frame.columns:
+        orders = [o.value for o in QuestionOrder]
+        for line, order in zip(lines, frame["question_order"].map(_text), strict=True):
+            if order and order not in orders:
+                problems.append(
+                    f"{source}:{line}: question_order {_shown(order)} is not {' or '.join(orders)}"
+                )
+    return problems
+
+
+def _text(value: Any) -> str:
+    """Return a cell as stripped text; None and NaN (pandas' empty cell) are empty."""
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return ""
+    return str(value).strip()
+
+
+IMPORT_BATCH = 2000
+
+
+@transaction.atomic
+def participants_import(
+    *,
+    study: Study,
+    rows: pd.DataFrame | Iterable[Mapping[str, Any]],
+    simulated: bool = False,
+    source: str = "responses.csv",
+) -> int:
+    """Store a responses table (read_responses' frame, or its rows) as completed participants.
+
+    All or nothing. The participants are flagged imported, or simulated for a crowd drawn by the
+    engine. The engine's parser checks the format and the ids against the study, with its
+    messages ``file:line: problem`` (lines from the frame's index, else from line 2). An
+    optional ``question_order`` column gives a row's order; without it, a counterbalanced
+    study's rows go to the order cell of their monologue and prefix that is least filled.
+    """
+    frame = rows if isinstance(rows, pd.DataFrame) else pd.DataFrame(list(rows))
+    if len(frame) == 0:
+        return 0
+    lines = row_lines(frame)
+    ids = _study_ids(study)
+    parsed, problems = parse_responses(frame, ids, source)
+    if "participant" in frame.columns:
+        problems = sorted(
+            problems + _storage_problems(frame, study=study, source=source, lines=lines),
+            key=line_order,
+        )
+    if problems:
+        raise ImportProblems(problems)
+    if not Cell.objects.filter(study=study, active=True).exists():
+        cells_sync(study=study)
+    cells: dict[tuple[int, int], list[Cell]] = {}
+    monologue_index = {slug: k for k, slug in enumerate(ids.monologues)}
+    for cell in Cell.objects.filter(study=study, active=True).select_related("monologue"):
+        key = (monologue_index[cell.monologue.slug], cell.prefix)
+        cells.setdefault(key, []).append(cell)
+    now = _now()
+    loads = cell_loads(study=study, now=now)
+    placed = {cell.pk: 0 for group in cells.values() for cell in group}
+    orders = [o.value for o in QuestionOrder]
+    given = (
+        frame["question_order"].map(_text).tolist()
+        if "question_order" in frame.columns
+        else [""] * len(frame)
+    )
+    chosen_cells = []
+    for n, (m, prefix, passed, order) in enumerate(
+        zip(
+            parsed.monologue.tolist(),
+            parsed.prefix.tolist(),
+            parsed.attention_passed.tolist(),
+            given,
+            strict=True,
+        )
+    ):
+        cell = _cell_for(cells.get((m, prefix), []), loads, placed, order)
         if cell is None:
-            problems.append(f"{where}: the study has no active cell {monologue} prefix {prefix}")
+            problems.append(
+                f"{source}:{lines[n]}: the study has no active cell "
+                f"{ids.monologues[m]} prefix {prefix}"
+            )
             continue
         placed[cell.pk] += 1
         if passed:
             loads[cell.pk] = loads.get(cell.pk, 0) + 1
-        order = cell.question_order or order or orders[n % 2]
-        parsed.append((pid, cell, order, q1, q2, passed))
+        chosen_cells.append((cell, cell.question_order or order or orders[n % 2]))
     if problems:
         raise ImportProblems(problems)
-    for pid, cell, order, q1, q2, passed in parsed:
-        participant = Participant.objects.create(
-            study=study,
-            token=secrets.token_urlsafe(24),
-            platform=Participant.Platform.DIRECT,
-            worker_id=pid,
-            state=State.COMPLETED,
-            cell=cell,
-            question_order=order,
-            attention_passed=passed,
-            is_imported=not simulated,
-            is_simulated=simulated,
-            completion_code=_completion_code(),
-            consent_at=now,
-            completed_at=now,
+    objects = np.asarray(ids.objects, dtype=object)
+    q1 = [[objects[k]] if k >= 0 else [] for k in parsed.q1.tolist()]
+    # q2's tokens come row by row in file order: split them at the rows' boundaries.
+    q2_counts = np.bincount(parsed.q2_row, minlength=len(frame))
+    q2 = np.split(objects[parsed.q2_object], np.cumsum(q2_counts)[:-1])
+    codes = _completion_codes(len(frame))
+    for start in range(0, len(frame), IMPORT_BATCH):
+        batch = range(start, min(start + IMPORT_BATCH, len(frame)))
+        participants = Participant.objects.bulk_create(
+            Participant(
+                study=study,
+                token=secrets.token_urlsafe(24),
+                platform=Participant.Platform.DIRECT,
+                worker_id=str(parsed.participants[i]),
+                state=State.COMPLETED,
+                cell=chosen_cells[i][0],
+                question_order=chosen_cells[i][1],
+                attention_passed=bool(parsed.attention_passed[i]),
+                is_imported=not simulated,
+                is_simulated=simulated,
+                completion_code=codes[i],
+                consent_at=now,
+                completed_at=now,
+            )
+            for i in batch
         )
         Answer.objects.bulk_create(
-            [
+            answer
+            for participant, i in zip(participants, batch, strict=True)
+            for answer in (
                 Answer(
                     participant=participant,
                     question=Question.Q1,
-                    chosen=[q1] if q1 else [],
-                    none_chosen=not q1,
+                    chosen=q1[i],
+                    none_chosen=not q1[i],
                     answered_at=now,
                 ),
                 Answer(
                     participant=participant,
                     question=Question.Q2,
-                    chosen=q2,
-                    none_chosen=not q2,
+                    chosen=q2[i].tolist(),
+                    none_chosen=not len(q2[i]),
                     answered_at=now,
                 ),
-            ]
+            )
         )
-    return len(parsed)
+    return len(frame)

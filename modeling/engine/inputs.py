@@ -13,8 +13,17 @@ LINGUISTIC_COLUMNS = ("monologue", "utterance", "object", *LINGUISTIC_STATUSES)
 RESPONSES_COLUMNS = ("participant", "monologue", "prefix", "q1", "q2", "attention_passed")
 SUM_TOLERANCE = 1e-6
 
-_TRUE = frozenset({"true", "1", "yes"})
-_FALSE = frozenset({"false", "0", "no"})
+# The one definition of a true/false cell (attention_passed); writers write "true"/"false".
+TRUE_TEXTS = frozenset({"true", "1", "yes", "1.0"})
+FALSE_TEXTS = frozenset({"false", "0", "no", "0.0"})
+
+
+def parse_flag(value: object) -> bool | None:
+    """Return a true/false cell (text, number or bool) as a bool, or None if it is neither."""
+    if isinstance(value, bool | np.bool_):
+        return bool(value)
+    text = "" if value is None else str(value).strip().lower()
+    return True if text in TRUE_TEXTS else False if text in FALSE_TEXTS else None
 
 
 class InputError(ValueError):
@@ -48,7 +57,7 @@ class ResponseTable:
     attention_passed: np.ndarray
 
 
-def _lines(frame: pd.DataFrame) -> np.ndarray:
+def row_lines(frame: pd.DataFrame) -> np.ndarray:
     """Return the file line of each row: the index named "line" if present, else position + 2."""
     if frame.index.name == "line":
         return frame.index.to_numpy(dtype=np.int64)
@@ -89,7 +98,13 @@ def _integers(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     numbers = pd.to_numeric(pd.Series(uniques, dtype=object), errors="coerce").to_numpy(float)
     numbers = np.append(numbers, np.nan)[codes]
     ok = np.isfinite(numbers) & (numbers == np.round(numbers))
-    return np.where(ok, numbers, 0).astype(np.int64), ok
+    # Clipped, so a huge whole number stays out of any range instead of wrapping around.
+    return np.clip(np.where(ok, numbers, 0), -(2**62), 2**62).astype(np.int64), ok
+
+
+def _numbers(raw: np.ndarray) -> np.ndarray:
+    """Return text cells as floats (NaN where not a number), as every reader of the engine does."""
+    return pd.to_numeric(pd.Series(raw, dtype=object), errors="coerce").to_numpy(float)
 
 
 def parse_linguistic(
@@ -107,7 +122,7 @@ def parse_linguistic(
         return None, problems
     if len(frame) == 0:
         return None, [f"{source}:2: no data rows"]
-    lines = _lines(frame)
+    lines = row_lines(frame)
     monologue = _text(frame["monologue"])
     obj = _text(frame["object"])
     utterance, utterance_ok = _integers(_text(frame["utterance"]))
@@ -125,7 +140,7 @@ def parse_linguistic(
     probabilities = np.zeros((len(frame), 3))
     for k, status in enumerate(LINGUISTIC_STATUSES):
         raw = _text(frame[status])
-        numbers = pd.to_numeric(pd.Series(raw, dtype=object), errors="coerce").to_numpy(float)
+        numbers = _numbers(raw)
         bad = ~np.isfinite(numbers)
         for i in np.flatnonzero(bad):
             problems.append(f"{source}:{lines[i]}: {status} {raw[i]!r} is not a number")
@@ -142,7 +157,7 @@ def parse_linguistic(
         )
     row_ok &= (monologue != "") & (obj != "")
     if problems:
-        return None, sorted(problems, key=_line_order)
+        return None, sorted(problems, key=line_order)
 
     keys = pd.DataFrame({"monologue": monologue, "utterance": utterance, "object": obj})
     duplicated = keys.duplicated(keep="first").to_numpy()
@@ -277,9 +292,9 @@ def _repeats(group: np.ndarray, item: np.ndarray, n_items: int) -> np.ndarray:
 def _booleans(series: pd.Series) -> tuple[np.ndarray, np.ndarray]:
     """Return (values, ok mask) for true/false/1/0 columns, text or native."""
     codes, text = _factor(series.to_numpy(dtype=object))
-    lowered = np.asarray([t.lower() for t in text], dtype=object)
-    true = np.isin(lowered, list(_TRUE | {"1.0"}))
-    false = np.isin(lowered, list(_FALSE | {"0.0"}))
+    flags = [parse_flag(t) for t in text]
+    true = np.asarray([f is True for f in flags], dtype=bool)
+    false = np.asarray([f is False for f in flags], dtype=bool)
     return true[codes], (true | false)[codes]
 
 
@@ -300,7 +315,7 @@ def parse_responses(
         return None, problems
     if len(frame) == 0:
         return None, [f"{source}:2: no data rows"]
-    lines = _lines(frame)
+    lines = row_lines(frame)
     objects = linguistic.objects
 
     participant = _text(frame["participant"])
@@ -330,7 +345,7 @@ def parse_responses(
     out_of_range = prefix_ok & known & ((prefix < 1) | (prefix > length))
     for i in np.flatnonzero(out_of_range):
         problems.append(
-            f"{source}:{lines[i]}: prefix {prefix[i]} out of range 1..{length[i]} for "
+            f"{source}:{lines[i]}: prefix {prefix_text[i]} out of range 1..{length[i]} for "
             f"monologue {monologue_text[i]!r}"
         )
 
@@ -347,10 +362,8 @@ def parse_responses(
         problems.append(
             f"{source}:{lines[i]}: attention_passed {raw_attention[i]!r} is not true/false/1/0"
         )
-    if not problems and not attention.any():
-        problems.append(f"{source}:1: no participant passed the attention check")
     if problems:
-        return None, sorted(problems, key=_line_order)
+        return None, sorted(problems, key=line_order)
     return (
         ResponseTable(
             participants=participant,
@@ -365,7 +378,7 @@ def parse_responses(
     )
 
 
-def _line_order(problem: str) -> tuple[int, str]:
+def line_order(problem: str) -> tuple[int, str]:
     """Sort key putting problems in file-line order."""
     try:
         return int(problem.split(":")[1]), problem
@@ -387,6 +400,9 @@ def parse_inputs(
     parsed, problems = parse_responses(responses, table, responses_source)
     if parsed is None:
         raise InputError(problems)
+    if not parsed.attention_passed.any():
+        # Nothing to train on; a store of responses (the survey's import) may still take them.
+        raise InputError([f"{responses_source}:1: no participant passed the attention check"])
     return table, parsed
 
 
@@ -408,6 +424,29 @@ def validate_inputs(
     except InputError as error:
         return error.problems
     return []
+
+
+def linguistic_rows(frame: pd.DataFrame, source: str = "linguistic.csv") -> pd.DataFrame:
+    """Return a valid linguistic table as typed rows: ids stripped, utterance int, N, M, T floats.
+
+    The numbers are exactly those the engine computes with, before it normalises each row, so
+    a store that keeps them and the engine's writer give back a file the engine reads the same.
+    Raises InputError with every problem of an invalid table.
+    """
+    problems = parse_linguistic(frame, source)[1]
+    if problems:
+        raise InputError(problems)
+    rows = pd.DataFrame(
+        {
+            "monologue": _text(frame["monologue"]),
+            "utterance": _integers(_text(frame["utterance"]))[0],
+            "object": _text(frame["object"]),
+        }
+    )
+    for status in LINGUISTIC_STATUSES:
+        rows[status] = _numbers(_text(frame[status]))
+    rows.index = pd.Index(row_lines(frame), name="line")
+    return rows
 
 
 def validate_linguistic(frame: pd.DataFrame, source: str = "linguistic.csv") -> list[str]:

@@ -18,6 +18,7 @@ from .inputs import (
     LINGUISTIC_COLUMNS,
     RESPONSES_COLUMNS,
     InputError,
+    parse_flag,
     parse_linguistic,
     validate_inputs,
 )
@@ -26,9 +27,11 @@ from .statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES
 
 __all__ = [
     "InputError",
+    "linguistic_csv",
     "read_linguistic",
     "read_responses",
     "read_table",
+    "responses_csv",
     "validate_inputs",
     "write_engine_csvs",
     "write_outputs",
@@ -234,6 +237,28 @@ def _joined(value) -> str:
     return "" if value is None or pd.isna(value) else str(value)
 
 
+def linguistic_csv(linguistic: pd.DataFrame) -> str:
+    """Return a linguistic table as linguistic.csv text: the one writer of the format.
+
+    Numbers are written at full precision (the shortest text that reads back as the same
+    float), so a table read, stored and written again gives the same bytes.
+    """
+    return frame_csv(linguistic[list(LINGUISTIC_COLUMNS)])
+
+
+def responses_csv(responses: pd.DataFrame) -> str:
+    """Return a responses table as responses.csv text: the one writer of the format.
+
+    q1 and q2 lists are joined by ";" and attention_passed is written "true" or "false".
+    """
+    resp = responses[list(RESPONSES_COLUMNS)].copy()
+    resp["q1"] = resp["q1"].map(_joined)
+    resp["q2"] = resp["q2"].map(_joined)
+    passed = resp["attention_passed"].map(lambda v: parse_flag(v) is True)
+    resp["attention_passed"] = np.where(passed.to_numpy(dtype=bool), "true", "false")
+    return frame_csv(resp)
+
+
 def write_engine_csvs(
     linguistic: pd.DataFrame, responses: pd.DataFrame, out_dir: str | os.PathLike
 ) -> list[Path]:
@@ -244,15 +269,9 @@ def write_engine_csvs(
     """
     folder = Path(out_dir)
     folder.mkdir(parents=True, exist_ok=True)
-    ling = linguistic[list(LINGUISTIC_COLUMNS)].copy()
-    resp = responses[list(RESPONSES_COLUMNS)].copy()
-    resp["q1"] = resp["q1"].map(_joined)
-    resp["q2"] = resp["q2"].map(_joined)
-    passed = resp["attention_passed"].map(lambda v: str(v).strip().lower() in {"true", "1"})
-    resp["attention_passed"] = np.where(passed, "true", "false")
     paths = [folder / "linguistic.csv", folder / "responses.csv"]
-    _atomic_write(paths[0], frame_csv(ling))
-    _atomic_write(paths[1], frame_csv(resp))
+    _atomic_write(paths[0], linguistic_csv(linguistic))
+    _atomic_write(paths[1], responses_csv(responses))
     return paths
 
 

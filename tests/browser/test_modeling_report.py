@@ -9,7 +9,7 @@ from modeling.models import ModelRun
 
 @pytest.mark.django_db(transaction=True)
 def test_researcher_starts_a_run_and_sees_table_and_figure(page, login, tmp_path):
-    from modeling.services import engine_data_import
+    from modeling.imports import engine_data_import
     from tests.factories import ResearcherFactory
 
     simulated = simulate_study(n_annotators=1, annotator_noise=0.0, seed=5)

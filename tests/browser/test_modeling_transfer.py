@@ -8,7 +8,7 @@ from modeling.models import ModelRun
 
 
 def _import(slug: str, folder, **shape) -> None:
-    from modeling.services import engine_data_import
+    from modeling.imports import engine_data_import
 
     simulated = simulate_study(n_annotators=1, annotator_noise=0.0, **shape)
     linguistic, responses = write_engine_csvs(simulated.linguistic, simulated.responses, folder)

@@ -22,7 +22,7 @@ def engine_csvs(tmp_path_factory):
 @pytest.fixture
 def imported_study(db, engine_csvs):
     """Create the study sim from the simulated data set through the import service."""
-    from modeling.services import engine_data_import
+    from modeling.imports import engine_data_import
 
     linguistic, responses = engine_csvs
     study, _, _ = engine_data_import(

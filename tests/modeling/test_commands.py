@@ -180,33 +180,6 @@ def test_import_rejects_unknown_q1_object(tmp_path):
 
 
 @pytest.mark.django_db
-def test_import_rejects_fractional_statuses_unless_argmax(tmp_path):
-    linguistic = _write(
-        tmp_path / "l.csv", "monologue,utterance,object,N,M,T\nm1,1,a,0.25,0.75,0\nm1,1,b,1,0,0\n"
-    )
-    responses = _write(
-        tmp_path / "r.csv",
-        "participant,monologue,prefix,q1,q2,attention_passed\np1,m1,1,a,a;b,true\n",
-    )
-    args = [
-        "import_engine_data",
-        "new",
-        "--linguistic",
-        str(linguistic),
-        "--responses",
-        str(responses),
-        "--create",
-    ]
-    with pytest.raises(CommandError, match=r"l.csv:2: N/M/T = 0.25/0.75/0 is not a single status"):
-        _run(*args)
-    assert not Study.objects.filter(slug="new").exists()
-    assert "1 imported participants" in _run(*args, "--argmax")
-    study = Study.objects.get(slug="new")
-    linguistic_frame, _ = engine_tables(study=study)
-    assert linguistic_frame.loc[0, ["N", "M", "T"]].tolist() == [0.0, 1.0, 0.0]
-
-
-@pytest.mark.django_db
 def test_import_into_existing_study_checks_ids(demo_study, tmp_path):
     """Ids must match the study's monologues (and utterance counts) and its objects."""
     linguistic = _write(

@@ -25,7 +25,7 @@ RUN_FORM = {
 @pytest.fixture
 def other_study(db, tmp_path_factory):
     """Create study sim-b: another scene and task (3 monologues of 3 utterances, 5 objects)."""
-    from modeling.services import engine_data_import
+    from modeling.imports import engine_data_import
 
     simulated = simulate_study(
         n_monologues=3,

@@ -49,7 +49,7 @@ def test_the_command_names_the_file_and_line_of_every_problem(demo_study, tmp_pa
         "Nothing was imported:",
         f"{source}:4: participant is longer than 100 characters",
         f"{source}:5: participant 'r\\x003' contains a NUL character",
-        f"{source}:6: unknown object 'ghost'",
+        f"{source}:6: q1 names unknown object 'ghost'",
     ]
     assert Participant.objects.count() == 0
 

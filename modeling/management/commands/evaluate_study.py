@@ -4,8 +4,9 @@ from pathlib import Path
 
 from django.core.management.base import BaseCommand, CommandError
 
+from modeling import selectors
 from modeling.engine.report import format_accuracy_table
-from modeling.services import ModelingError, model_run_create
+from modeling.services import SOURCES, ModelingError, model_run_create
 from studies.models import Study
 
 
@@ -26,9 +27,12 @@ class Command(BaseCommand):
         parser.add_argument("--seed", type=int, default=0, help="Random baseline seed (0).")
         parser.add_argument(
             "--source",
-            choices=["gold", "mean"],
-            default="gold",
-            help="Linguistic statuses: gold where adjudicated else the mean (gold), or the mean.",
+            choices=SOURCES,
+            help=(
+                "Linguistic statuses: gold where adjudicated else the mean (gold), the mean, or "
+                "the imported table (imported); the default is imported for a study that has "
+                "one, else gold."
+            ),
         )
         parser.add_argument("--bootstrap", type=int, default=1000, help="Replicates (1000).")
         parser.add_argument("--out", type=Path, help="Also write the engine's output files here.")
@@ -44,7 +48,7 @@ class Command(BaseCommand):
                 fsm=options["fsm"],
                 q1_only=options["q1_only"],
                 seed=options["seed"],
-                source=options["source"],
+                source=options["source"] or selectors.default_source(study=study),
                 bootstrap=options["bootstrap"],
                 out_dir=options["out"],
             )

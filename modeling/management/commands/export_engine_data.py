@@ -4,7 +4,8 @@ from pathlib import Path
 
 from django.core.management.base import BaseCommand, CommandError
 
-from modeling.services import ModelingError, engine_data_export
+from modeling import selectors
+from modeling.services import SOURCES, ModelingError, engine_data_export
 from studies.models import Study
 
 
@@ -19,9 +20,12 @@ class Command(BaseCommand):
         parser.add_argument("directory", type=Path, help="Folder to write into (created).")
         parser.add_argument(
             "--source",
-            choices=["gold", "mean"],
-            default="gold",
-            help="Linguistic statuses: gold where adjudicated else the mean (gold), or the mean.",
+            choices=SOURCES,
+            help=(
+                "Linguistic statuses: gold where adjudicated else the mean (gold), the mean, or "
+                "the imported table (imported); the default is imported for a study that has "
+                "one, else gold."
+            ),
         )
 
     def handle(self, *args, **options):
@@ -30,7 +34,9 @@ class Command(BaseCommand):
             raise CommandError(f"no study {options['slug']!r}")
         try:
             paths = engine_data_export(
-                study=study, directory=options["directory"], source=options["source"]
+                study=study,
+                directory=options["directory"],
+                source=options["source"] or selectors.default_source(study=study),
             )
         except ModelingError as error:
             raise CommandError("\n".join(error.problems)) from None

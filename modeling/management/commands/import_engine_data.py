@@ -6,13 +6,15 @@ from django.core.management.base import BaseCommand, CommandError
 
 from modeling.engine.inputs import InputError
 from modeling.engine.io import read_linguistic, read_responses
-from modeling.services import ModelingError, engine_data_import
+from modeling.imports import engine_data_import
+from modeling.services import ModelingError
 
 
 class Command(BaseCommand):
     help = (
-        "Import a linguistic.csv and responses.csv: statuses become adjudicated gold, "
-        "participants are flagged as imported. Into an existing study whose monologue and "
+        "Import a linguistic.csv and responses.csv: the table is kept as read (fractional rows "
+        "too) as the study's imported source, and also as adjudicated gold when every row is "
+        "one-hot; participants are flagged as imported. Into an existing study whose monologue and "
         "object ids match, or with --create into a new study named by the data set's ids. "
         "Every problem is reported with its file and line, and then nothing is written."
     )
@@ -23,11 +25,6 @@ class Command(BaseCommand):
         parser.add_argument("--responses", type=Path, required=True, help="responses.csv")
         parser.add_argument(
             "--create", action="store_true", help="Create the study from the data set's ids."
-        )
-        parser.add_argument(
-            "--argmax",
-            action="store_true",
-            help="Store the most probable status of rows that are not one-hot (lossy).",
         )
 
     def handle(self, *args, **options):
@@ -44,12 +41,11 @@ class Command(BaseCommand):
         if problems:
             raise CommandError("\n".join(problems))
         try:
-            study, n_gold, n_participants = engine_data_import(
+            study, n_statuses, n_participants = engine_data_import(
                 slug=options["slug"],
                 linguistic=linguistic,
                 responses=responses,
                 create=options["create"],
-                argmax=options["argmax"],
                 linguistic_source=str(options["linguistic"]),
                 responses_source=str(options["responses"]),
             )
@@ -57,6 +53,6 @@ class Command(BaseCommand):
             raise CommandError("\n".join(error.problems)) from None
         action = "Created" if options["create"] else "Imported into"
         self.stdout.write(
-            f"{action} study {study.slug}: {n_gold} gold statuses, "
+            f"{action} study {study.slug}: {n_statuses} linguistic statuses, "
             f"{n_participants} imported participants."
         )

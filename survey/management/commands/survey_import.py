@@ -24,12 +24,7 @@ class Command(BaseCommand):
         try:
             # The engine owns the file format: its reader names the line of every fault.
             frame = read_responses(options["file"])
-            n = participants_import(
-                study=study,
-                rows=frame.to_dict("records"),
-                source=options["file"],
-                lines=frame.index.tolist(),
-            )
+            n = participants_import(study=study, rows=frame, source=options["file"])
         except (InputError, ImportProblems) as error:
             raise CommandError("Nothing was imported:\n" + "\n".join(error.problems)) from error
         self.stdout.write(f"Imported {n} participants into {study.slug}.")
