@@ -11,7 +11,7 @@ from typing import Any, NoReturn
 
 import numpy as np
 import pandas as pd
-from django.db import IntegrityError, transaction
+from django.db import IntegrityError, connection, models, transaction
 from django.db.models import Count, F, Q
 from django.utils import timezone
 
@@ -827,6 +827,47 @@ def _text(value: Any) -> str:
 IMPORT_BATCH = 2000
 
 
+def _rows_insert(
+    model: type[models.Model], *, common: dict[str, Any], varying: dict[str, Sequence[Any]]
+) -> None:
+    """Insert rows of model: the common values in every row, the varying ones row by row.
+
+    On PostgreSQL the rows go through COPY: building a model instance and statement parameters
+    for each row was most of an import's time (benchmarks/import_bench.py). Elsewhere they go
+    through bulk_create in batches. Either way each field's own get_db_prep_save prepares it.
+    """
+    n = len(next(iter(varying.values())))
+    if connection.vendor != "postgresql":
+        for start in range(0, n, IMPORT_BATCH):
+            model.objects.bulk_create(
+                model(**common, **{name: values[i] for name, values in varying.items()})
+                for i in range(start, min(n, start + IMPORT_BATCH))
+            )
+        return
+    template = model(**common)
+    fields = [f for f in model._meta.concrete_fields if not f.primary_key]
+    fixed = {
+        f.attname: f.get_db_prep_save(f.pre_save(template, True), connection)
+        for f in fields
+        if f.attname not in varying
+    }
+    by_attname = {f.attname: f for f in fields}
+    prepared = {
+        name: [by_attname[name].get_db_prep_save(v, connection) for v in values]
+        for name, values in varying.items()
+    }
+    quote = connection.ops.quote_name
+    columns = ", ".join(quote(f.column) for f in fields)
+    with connection.cursor() as cursor:
+        statement = f"COPY {quote(model._meta.db_table)} ({columns}) FROM STDIN"
+        with cursor.cursor.copy(statement) as copy:
+            for i in range(n):
+                copy.write_row(
+                    [prepared[f.attname][i] if f.attname in prepared else fixed[f.attname]
+                     for f in fields]
+                )  # fmt: skip
+
+
 @transaction.atomic
 def participants_import(
     *,
@@ -900,45 +941,44 @@ def participants_import(
     # q2's tokens come row by row in file order: split them at the rows' boundaries.
     q2_counts = np.bincount(parsed.q2_row, minlength=len(frame))
     q2 = np.split(objects[parsed.q2_object], np.cumsum(q2_counts)[:-1])
-    codes = _completion_codes(len(frame))
-    for start in range(0, len(frame), IMPORT_BATCH):
-        batch = range(start, min(start + IMPORT_BATCH, len(frame)))
-        participants = Participant.objects.bulk_create(
-            Participant(
-                study=study,
-                token=secrets.token_urlsafe(24),
-                platform=Participant.Platform.DIRECT,
-                worker_id=str(parsed.participants[i]),
-                state=State.COMPLETED,
-                cell=chosen_cells[i][0],
-                question_order=chosen_cells[i][1],
-                attention_passed=bool(parsed.attention_passed[i]),
-                is_imported=not simulated,
-                is_simulated=simulated,
-                completion_code=codes[i],
-                consent_at=now,
-                completed_at=now,
-            )
-            for i in batch
-        )
-        Answer.objects.bulk_create(
-            answer
-            for participant, i in zip(participants, batch, strict=True)
-            for answer in (
-                Answer(
-                    participant=participant,
-                    question=Question.Q1,
-                    chosen=q1[i],
-                    none_chosen=not q1[i],
-                    answered_at=now,
-                ),
-                Answer(
-                    participant=participant,
-                    question=Question.Q2,
-                    chosen=q2[i].tolist(),
-                    none_chosen=not len(q2[i]),
-                    answered_at=now,
-                ),
-            )
-        )
+    participant_common = {
+        "study": study,
+        "platform": Participant.Platform.DIRECT,
+        "state": State.COMPLETED,
+        "is_imported": not simulated,
+        "is_simulated": simulated,
+        "consent_at": now,
+        "completed_at": now,
+    }
+    worker_ids = [str(pid) for pid in parsed.participants]
+    _rows_insert(
+        Participant,
+        common=participant_common,
+        varying={
+            "token": [secrets.token_urlsafe(24) for _ in worker_ids],
+            "worker_id": worker_ids,
+            "cell_id": [cell.pk for cell, _ in chosen_cells],
+            "question_order": [order for _, order in chosen_cells],
+            "attention_passed": parsed.attention_passed.tolist(),
+            "completion_code": _completion_codes(len(frame)),
+        },
+    )
+    # Every row of this import, and only those, was completed at `now`; ids are unique.
+    pk_of = dict(
+        Participant.objects.filter(
+            study=study, platform=Participant.Platform.DIRECT, completed_at=now
+        ).values_list("worker_id", "pk")
+    )
+    pks = [pk_of[pid] for pid in worker_ids]
+    chosen = [answer for i in range(len(frame)) for answer in (q1[i], q2[i].tolist())]
+    _rows_insert(
+        Answer,
+        common={"answered_at": now},
+        varying={
+            "participant_id": [pk for pk in pks for _ in range(2)],
+            "question": [Question.Q1.value, Question.Q2.value] * len(frame),
+            "chosen": chosen,
+            "none_chosen": [not answer for answer in chosen],
+        },
+    )
     return len(frame)

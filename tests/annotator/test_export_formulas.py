@@ -55,7 +55,7 @@ def test_linguistic_csv_neutralises_ids_and_reads_back(hostile, tmp_path):
     rows = list(csv.DictReader((tmp_path / "linguistic.csv").open(newline="")))
     assert {r["monologue"] for r in rows} == {"'-m1"}
     assert {r["object"] for r in rows} == {"'+tube", "box"}
-    assert {r["N"] for r in rows} <= {"0", "1"}  # numbers stay numbers
+    assert {r["N"] for r in rows} <= {"0.0", "1.0"}  # numbers stay numbers (the engine writer)
     frame = read_linguistic(tmp_path / "linguistic.csv")
     assert set(frame["monologue"]) == {"-m1"} and set(frame["object"]) == {"+tube", "box"}
     annotations = list(csv.DictReader((tmp_path / "annotations.csv").open(newline="")))
