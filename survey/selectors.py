@@ -153,9 +153,15 @@ def participant_of_worker(*, study: Study, platform: str, worker_id: str) -> Par
 
 def participant_label(participant: Participant) -> str:
     """Return the participant's id in exports: an imported or simulated id, else P + the row number."""
-    if (participant.is_imported or participant.is_simulated) and participant.worker_id:
-        return participant.worker_id
-    return f"P{participant.pk}"
+    return _label(
+        participant.pk, participant.is_imported, participant.is_simulated, participant.worker_id
+    )
+
+
+def _label(pk: int, is_imported: bool, is_simulated: bool, worker_id: str) -> str:
+    if (is_imported or is_simulated) and worker_id:
+        return worker_id
+    return f"P{pk}"
 
 
 def cell_table(*, study: Study, now: datetime | None = None) -> list[dict[str, Any]]:
@@ -255,31 +261,52 @@ def _object_order(study: Study) -> dict[str, int]:
 
 
 def _joined(answer: Answer | None, order: dict[str, int]) -> str:
-    if answer is None:
+    return "" if answer is None else _chosen_text(answer.chosen, order)
+
+
+def _chosen_text(chosen: list[str] | None, order: dict[str, int]) -> str:
+    if chosen is None:
         return ""
-    return ";".join(sorted(answer.chosen, key=lambda slug: (order.get(slug, 0), slug)))
+    return ";".join(sorted(chosen, key=lambda slug: (order.get(slug, 0), slug)))
 
 
 def responses_rows(*, study: Study) -> list[dict[str, Any]]:
-    """Return the responses.csv rows: completed participants that are not test runs."""
-    participants = list(
-        Participant.objects.filter(study=study, state=State.COMPLETED, is_test=False)
-        .select_related("cell__monologue")
+    """Return the responses.csv rows: completed participants that are not test runs.
+
+    Read as values in two queries, without model instances: a study may hold 100,000 people.
+    """
+    included = Q(study=study, state=State.COMPLETED, is_test=False)
+    participants = (
+        Participant.objects.filter(included)
         .order_by("pk")
+        .values_list(
+            "pk",
+            "is_imported",
+            "is_simulated",
+            "worker_id",
+            "cell__monologue__slug",
+            "cell__prefix",
+            "attention_passed",
+        )
     )
-    answers = _answers_by_participant(participants)
+    chosen: dict[int, dict[str, list[str]]] = defaultdict(dict)
+    answers = Answer.objects.filter(
+        participant__study=study, participant__state=State.COMPLETED, participant__is_test=False
+    ).values_list("participant_id", "question", "chosen")
+    for participant_id, question, picked in answers.iterator(chunk_size=10_000):
+        chosen[participant_id][question] = picked
     order = _object_order(study)
     rows = []
-    for participant in participants:
-        mine = answers.get(participant.pk, {})
+    for pk, is_imported, is_simulated, worker_id, monologue, prefix, passed in participants:
+        mine = chosen.get(pk, {})
         rows.append(
             {
-                "participant": participant_label(participant),
-                "monologue": participant.cell.monologue.slug,
-                "prefix": participant.cell.prefix,
-                "q1": _joined(mine.get(Question.Q1), order),
-                "q2": _joined(mine.get(Question.Q2), order),
-                "attention_passed": bool(participant.attention_passed),
+                "participant": _label(pk, is_imported, is_simulated, worker_id),
+                "monologue": monologue,
+                "prefix": prefix,
+                "q1": _chosen_text(mine.get(Question.Q1), order),
+                "q2": _chosen_text(mine.get(Question.Q2), order),
+                "attention_passed": bool(passed),
             }
         )
     return rows
