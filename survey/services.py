@@ -7,11 +7,12 @@ import secrets
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from datetime import datetime, timedelta
+from itertools import repeat
 from typing import Any, NoReturn
 
 import numpy as np
 import pandas as pd
-from django.db import IntegrityError, connection, models, transaction
+from django.db import IntegrityError, connection, connections, models, transaction
 from django.db.models import Count, F, Q
 from django.utils import timezone
 
@@ -827,6 +828,18 @@ def _text(value: Any) -> str:
 IMPORT_BATCH = 2000
 
 
+def _prepared(field: models.Field, values: Sequence[Any], db: Any) -> list[Any]:
+    """Return field.get_db_prep_save of each value, once per distinct value (answers repeat)."""
+    done: dict[Any, Any] = {}
+    out = []
+    for value in values:
+        key = tuple(value) if isinstance(value, list) else value
+        if key not in done:
+            done[key] = field.get_db_prep_save(value, db)
+        out.append(done[key])
+    return out
+
+
 def _rows_insert(
     model: type[models.Model], *, common: dict[str, Any], varying: dict[str, Sequence[Any]]
 ) -> None:
@@ -844,28 +857,28 @@ def _rows_insert(
                 for i in range(start, min(n, start + IMPORT_BATCH))
             )
         return
+    # The wrapper itself, not the thread-local proxy `connection`: it is asked once per value.
+    db = connections[model.objects.db]
     template = model(**common)
     fields = [f for f in model._meta.concrete_fields if not f.primary_key]
     fixed = {
-        f.attname: f.get_db_prep_save(f.pre_save(template, True), connection)
+        f.attname: f.get_db_prep_save(f.pre_save(template, True), db)
         for f in fields
         if f.attname not in varying
     }
     by_attname = {f.attname: f for f in fields}
-    prepared = {
-        name: [by_attname[name].get_db_prep_save(v, connection) for v in values]
-        for name, values in varying.items()
-    }
-    quote = connection.ops.quote_name
+    prepared = {name: _prepared(by_attname[name], values, db) for name, values in varying.items()}
+    quote = db.ops.quote_name
     columns = ", ".join(quote(f.column) for f in fields)
-    with connection.cursor() as cursor:
+    with db.cursor() as cursor:
         statement = f"COPY {quote(model._meta.db_table)} ({columns}) FROM STDIN"
+        columns_values = [
+            prepared[f.attname] if f.attname in prepared else repeat(fixed[f.attname], n)
+            for f in fields
+        ]
         with cursor.cursor.copy(statement) as copy:
-            for i in range(n):
-                copy.write_row(
-                    [prepared[f.attname][i] if f.attname in prepared else fixed[f.attname]
-                     for f in fields]
-                )  # fmt: skip
+            for row in zip(*columns_values, strict=True):
+                copy.write_row(row)
 
 
 @transaction.atomic
