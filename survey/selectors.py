@@ -1,12 +1,14 @@
 """Reads of the listening survey: participants, dashboard counts, exports and the responses table."""
 
+import json
 from collections import defaultdict
 from collections.abc import Iterator
 from datetime import datetime
 from typing import Any
 
 import pandas as pd
-from django.db.models import Count, Exists, OuterRef, Q, Sum
+from django.db.models import Count, Exists, OuterRef, Q, Sum, TextField
+from django.db.models.functions import Cast
 from django.utils import timezone
 
 from studies.models import SceneObject, Study, Utterance
@@ -290,11 +292,22 @@ def responses_rows(*, study: Study) -> list[dict[str, Any]]:
         )
     )
     chosen: dict[int, dict[str, list[str]]] = defaultdict(dict)
-    answers = Answer.objects.filter(
-        participant__study=study, participant__state=State.COMPLETED, participant__is_test=False
-    ).values_list("participant_id", "question", "chosen")
-    for participant_id, question, picked in answers.iterator(chunk_size=10_000):
-        chosen[participant_id][question] = picked
+    # chosen as its JSON text, parsed once per distinct answer: a crowd repeats a few answers,
+    # and decoding every row was a third of reading 100,000 participants.
+    answers = (
+        Answer.objects.filter(
+            participant__study=study,
+            participant__state=State.COMPLETED,
+            participant__is_test=False,
+        )
+        .annotate(chosen_text=Cast("chosen", output_field=TextField()))
+        .values_list("participant_id", "question", "chosen_text")
+    )
+    decoded: dict[str, list[str]] = {}
+    for participant_id, question, text in answers.iterator(chunk_size=10_000):
+        if text not in decoded:
+            decoded[text] = json.loads(text)
+        chosen[participant_id][question] = decoded[text]
     order = _object_order(study)
     rows = []
     for pk, is_imported, is_simulated, worker_id, monologue, prefix, passed in participants:

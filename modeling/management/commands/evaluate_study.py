@@ -17,6 +17,9 @@ class Command(BaseCommand):
         "predictions.csv, table.csv, comparisons.csv, report.md)."
     )
 
+    # The system checks load every URL module, seconds of a run that touches no URL: data only.
+    requires_system_checks = []
+
     def add_arguments(self, parser):
         parser.add_argument("slug", help="The study's slug.")
         parser.add_argument("--alpha", type=float, default=0.0, help="Additive smoothing (0).")

@@ -19,6 +19,9 @@ class Command(BaseCommand):
         "Every problem is reported with its file and line, and then nothing is written."
     )
 
+    # The system checks load every URL module, seconds of a run that touches no URL: data only.
+    requires_system_checks = []
+
     def add_arguments(self, parser):
         parser.add_argument("slug", help="The study's slug (a new one with --create).")
         parser.add_argument("--linguistic", type=Path, required=True, help="linguistic.csv")
