@@ -50,9 +50,9 @@ def test_import_command_reports_every_problem_and_writes_nothing(demo_study, tmp
     for fault in [
         f"{source}:2: unknown monologue 'm9'",
         f"{source}:3: duplicate participant 'r1'",
-        f"{source}:3: prefix 7 is out of range 1..4",
-        f"{source}:3: unknown object 'ufo'",
-        f"{source}:3: attention_passed",
+        f"{source}:3: prefix 7 out of range 1..4 for monologue 'm1'",
+        f"{source}:3: q1 names unknown object 'ufo'",
+        f"{source}:3: attention_passed 'x' is not true/false/1/0",
     ]:
         assert fault in message
     assert Participant.objects.count() == 0
