@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+
+# Replicates drawn at a time: progress is reported after each chunk, and a chunk's draws are
+# the same numbers as one draw of them all (the generator's stream is sequential).
+CHUNK = 100
 
 
 @dataclass(frozen=True)
@@ -34,6 +39,7 @@ def sequence_bootstrap(
     *,
     resamples: int,
     rng: np.random.Generator,
+    progress: Callable[[int, int], None] | None = None,
 ) -> SequenceBootstrap:
     """Resample sequences with replacement and return percentile intervals.
 
@@ -46,17 +52,25 @@ def sequence_bootstrap(
     resamples : int
         Bootstrap replicates; 0 gives no intervals.
     rng : numpy.random.Generator
+    progress : callable(done, total), optional
+        Called after each chunk of replicates.
     """
     names = list(correct)
     units = len(size)
     if resamples <= 0 or units == 0:
         return SequenceBootstrap(int(max(resamples, 0)), units, {}, [])
-    draws = rng.integers(0, units, size=(resamples, units))
-    offsets = np.arange(resamples)[:, None] * units
-    weights = np.bincount((draws + offsets).ravel(), minlength=resamples * units)
-    weights = weights.reshape(resamples, units).astype(float)
     hits = np.stack([np.asarray(correct[name], dtype=float) for name in names], axis=1)
-    rates = (weights @ hits) / (weights @ np.asarray(size, dtype=float))[:, None]
+    size = np.asarray(size, dtype=float)
+    rates = np.empty((resamples, len(names)))
+    for begin in range(0, resamples, CHUNK):
+        n = min(CHUNK, resamples - begin)
+        draws = rng.integers(0, units, size=(n, units))
+        offsets = np.arange(n)[:, None] * units
+        weights = np.bincount((draws + offsets).ravel(), minlength=n * units)
+        weights = weights.reshape(n, units).astype(float)
+        rates[begin : begin + n] = (weights @ hits) / (weights @ size)[:, None]
+        if progress is not None:
+            progress(begin + n, resamples)
 
     def interval(values: np.ndarray) -> tuple[float, float]:
         low, high = np.percentile(values, [2.5, 97.5])

@@ -293,7 +293,8 @@ def evaluate(
         problems name the training set's own sources (``TrainingSet.name`` + ``:linguistic``
         or ``:responses`` unless the CLI passes file names through the frames' attrs).
     progress : callable(done, total, stage), optional
-        Called after each batch of csf_ml folds and once the bootstrap is done.
+        Called after each batch of csf_ml folds (stage "csf_ml folds") and each chunk of
+        bootstrap replicates ("bootstrap replicates"); it changes no number.
 
     Returns
     -------
@@ -422,9 +423,9 @@ def evaluate_study(
         result["table_ml"] = fits.table_ml.reshape(9, 3).tolist()
         result["prior_ml"] = fits.prior_ml.tolist()
     result["log_likelihood"] = fits.log_likelihood
-    result.update(_beyond_the_paper(study, predictions, hits, seed, bootstrap, epsilon))
-    if progress is not None:
-        progress(1, 1, "bootstrap")
+    result.update(
+        _beyond_the_paper(study, predictions, hits, seed, bootstrap, epsilon, progress=progress)
+    )
     return result
 
 
@@ -464,6 +465,8 @@ def _beyond_the_paper(
     seed: int,
     resamples: int,
     epsilon: float,
+    *,
+    progress: Progress | None = None,
 ) -> dict:
     """Return the metrics added to the paper's: baselines, F1, scores, breakdowns, bootstrap."""
     MODELS = predictions.models
@@ -486,7 +489,15 @@ def _beyond_the_paper(
     correct = {m: np.bincount(position, weights=hits[m], minlength=len(sequences)) for m in MODELS}
     crowd = predictions.crowd_counts / predictions.crowd_counts.sum(axis=1, keepdims=True)
     rng = np.random.default_rng([seed, 1])
-    intervals = sequence_bootstrap(correct, size, resamples=resamples, rng=rng)
+    intervals = sequence_bootstrap(
+        correct,
+        size,
+        resamples=resamples,
+        rng=rng,
+        progress=None
+        if progress is None
+        else lambda done, total: progress(done, total, "bootstrap replicates"),
+    )
     return {
         "n_predictions": len(predictions.truth),
         "n_datapoints_dropped": study.n_dropped,

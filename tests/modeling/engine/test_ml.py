@@ -273,6 +273,6 @@ def test_progress_is_reported():
     study = simulate_study(seed=5, n_monologues=2, n_utterances=3, n_objects=3, n_participants=90)
     calls = []
     evaluate(study.linguistic, study.responses, bootstrap=10, progress=lambda *a: calls.append(a))
-    assert calls[-1] == (1, 1, "bootstrap")
+    assert calls[-1] == (10, 10, "bootstrap replicates")
     folds = [c for c in calls if c[2] == "csf_ml folds"]
     assert folds and folds[-1][:2] == (6, 6)
