@@ -83,6 +83,8 @@ INSTALLED_APPS = [
     "drf_spectacular_sidecar",
     "csp",
     "axes",
+    "django_tasks",
+    "background",
     "studies",
     "annotator",
     "survey",
@@ -141,6 +143,13 @@ if DATABASES["default"]["ENGINE"] == "django.db.backends.sqlite3":
     DATABASES["default"]["TEST"] = {"NAME": str(BASE_DIR / "db.sqlite3-test")}
 
 DEFAULT_AUTO_FIELD = "django.db.models.BigAutoField"
+
+# Model runs and study plans are computed by a worker (`manage.py db_worker`) from a queue kept
+# in the database; TASKS_BACKEND=django_tasks.backends.immediate.ImmediateBackend computes them
+# in the request instead.
+TASKS = {
+    "default": {"BACKEND": os.environ.get("TASKS_BACKEND", "background.backend.DatabaseBackend")}
+}
 
 # The throttles count requests in the cache, which every app process must share: a table of the
 # database they already share, written in one statement per set. `migrate` creates it.

@@ -3,7 +3,7 @@
 from django import forms
 
 from modeling import selectors
-from modeling.engine.plan import LEAN_MODELS
+from modeling.engine.evaluation import MODELS
 from modeling.models import ModelRun
 from modeling.services import (
     MAX_BOOTSTRAP,
@@ -109,7 +109,8 @@ class CompareForm(forms.Form):
 
 
 def _pairs() -> list[tuple[str, str]]:
-    models = LEAN_MODELS
+    # The filters first, so that a pair reads "filter vs baseline" (csf_ml vs fsm).
+    models = sorted(MODELS, key=lambda m: not m.startswith("csf"))
     pairs = [f"{a}:{b}" for i, a in enumerate(models) for b in models[i + 1 :]]
     return [(p, p.replace(":", " vs ")) for p in pairs]
 
@@ -135,8 +136,8 @@ class PlanForm(forms.Form):
         initial="csf_uniform:fsm",
         label="Models compared",
         help_text=(
-            "csf_ml refits every fold of every simulated study, seconds each: plan it with "
-            "python -m modeling.engine plan --pair csf_ml:fsm."
+            "csf_ml refits every fold of every simulated study, about half a second each: such "
+            "a plan takes minutes, and its page shows how far it has got."
         ),
     )
     power = forms.FloatField(

@@ -24,6 +24,8 @@ class ModelRun(models.Model):
         MEAN = "mean", "Annotators' mean only (adjudications ignored)"
 
     class Status(models.TextChoices):
+        QUEUED = "queued", "Queued"
+        RUNNING = "running", "Running"
         FINISHED = "finished", "Finished"
         FAILED = "failed", "Failed"
 
@@ -65,6 +67,25 @@ class ModelRun(models.Model):
     )
     status = models.CharField(max_length=10, choices=Status.choices)
     error = models.TextField(blank=True, help_text="The input problems of a failed run.")
+    error_unexpected = models.BooleanField(
+        default=False,
+        help_text="The run failed for another reason than its data; running it again retries it.",
+    )
+    task_id = models.CharField(
+        max_length=64, blank=True, help_text="The background task that computes the run."
+    )
+    inputs = models.JSONField(
+        null=True,
+        blank=True,
+        help_text=(
+            "The engine CSVs as they were when the run was queued (and its training sets'), "
+            "which the background task evaluates; emptied once it is done."
+        ),
+    )
+    progress_stage = models.CharField(max_length=40, blank=True)
+    progress_done = models.PositiveIntegerField(default=0)
+    progress_total = models.PositiveIntegerField(default=0)
+    progress_at = models.DateTimeField(null=True, blank=True)
     # The engine's evaluation.json, byte for byte: a JSONField on PostgreSQL (jsonb) would
     # reorder its keys, and the download must equal what the command line writes.
     evaluation_json = models.TextField(blank=True)
@@ -136,8 +157,13 @@ class ModelRun(models.Model):
                     Q(status="finished", table__isnull=False, counts__isnull=False)
                     & ~Q(evaluation_json="")
                 )
-                | (Q(status="failed") & ~Q(error="")),
+                | (Q(status="failed") & ~Q(error=""))
+                | Q(status__in=["queued", "running"]),
                 name="model_run_finished_has_results_failed_has_error",
+            ),
+            models.CheckConstraint(
+                condition=Q(progress_done__lte=models.F("progress_total")),
+                name="model_run_progress_within_total",
             ),
         ]
 
@@ -181,6 +207,11 @@ class ModelRun(models.Model):
         return self.status == self.Status.FINISHED
 
     @property
+    def is_pending(self) -> bool:
+        """Return whether the run is still queued or running."""
+        return self.status in (self.Status.QUEUED, self.Status.RUNNING)
+
+    @property
     def evaluation(self) -> dict:
         """Return the parsed evaluation.json of a finished run."""
         return json.loads(self.evaluation_json)
@@ -198,8 +229,21 @@ class StudyPlan(models.Model):
         related_name="plans",
         help_text="The pilot run the plan simulates; empty for the simulator's defaults.",
     )
+    Status = ModelRun.Status
+
     parameters = models.JSONField(help_text="What plan_create was given (grid, replicates, …).")
-    result = models.JSONField(help_text="The engine's plan.json (schema givenness.plan/1).")
+    status = models.CharField(max_length=10, choices=Status.choices, default=Status.FINISHED)
+    error = models.TextField(blank=True, help_text="Why a failed plan failed.")
+    task_id = models.CharField(
+        max_length=64, blank=True, help_text="The background task that computes the plan."
+    )
+    progress_stage = models.CharField(max_length=40, blank=True)
+    progress_done = models.PositiveIntegerField(default=0)
+    progress_total = models.PositiveIntegerField(default=0)
+    progress_at = models.DateTimeField(null=True, blank=True)
+    result = models.JSONField(
+        null=True, blank=True, help_text="The engine's plan.json (schema givenness.plan/1)."
+    )
     duration_ms = models.PositiveIntegerField(default=0)
     created_by = models.ForeignKey(
         settings.AUTH_USER_MODEL, null=True, blank=True, on_delete=models.SET_NULL, related_name="+"
@@ -208,6 +252,18 @@ class StudyPlan(models.Model):
 
     class Meta:
         ordering = ["study", "-created_at", "-id"]
+        constraints = [
+            models.CheckConstraint(
+                condition=Q(status="finished", result__isnull=False)
+                | (Q(status="failed") & ~Q(error=""))
+                | Q(status__in=["queued", "running"]),
+                name="study_plan_finished_has_result_failed_has_error",
+            ),
+            models.CheckConstraint(
+                condition=Q(progress_done__lte=models.F("progress_total")),
+                name="study_plan_progress_within_total",
+            ),
+        ]
 
     def __str__(self) -> str:
         return f"Plan {self.pk} of {self.study.slug}"
@@ -216,9 +272,18 @@ class StudyPlan(models.Model):
         return reverse("modeling:plan_detail", args=[self.study.slug, self.pk])
 
     @property
+    def is_finished(self) -> bool:
+        return self.status == self.Status.FINISHED
+
+    @property
+    def is_pending(self) -> bool:
+        """Return whether the plan is still queued or running."""
+        return self.status in (self.Status.QUEUED, self.Status.RUNNING)
+
+    @property
     def answer(self) -> str:
-        """Return the plan's one-line answer."""
-        return self.result.get("answer", "")
+        """Return the plan's one-line answer ('' until it is finished)."""
+        return (self.result or {}).get("answer", "")
 
     @property
     def source_label(self) -> str:

@@ -1,9 +1,13 @@
 """Read queries of modeling: the study's engine tables (the one ORM to DataFrame bridge) and runs."""
 
+from datetime import timedelta
+
 import pandas as pd
 from django.contrib.auth import get_user_model
 from django.db import connection
 from django.db.models import Exists, OuterRef, QuerySet
+from django.urls import reverse
+from django.utils import timezone
 from rest_framework.authtoken.models import Token
 
 from annotator.models import Adjudication, Submission
@@ -61,7 +65,7 @@ def model_runs_for_study(*, study: Study) -> QuerySet[ModelRun]:
     """Return the study's runs, newest first, without their (large) evaluation."""
     return (
         ModelRun.objects.filter(study=study)
-        .defer("evaluation_json")
+        .defer("evaluation_json", "inputs")
         .select_related("created_by", "study")
         .order_by("-created_at", "-id")
     )
@@ -146,15 +150,78 @@ def study_object_slugs(*, study: Study) -> list[str]:
     )
 
 
-def plans_for_study(*, study: Study) -> QuerySet[StudyPlan]:
-    """Return the study's plans, newest first."""
-    return (
-        StudyPlan.objects.filter(study=study)
-        .select_related("created_by", "study")
-        .order_by("-created_at", "-id")
-    )
+def plans_for_study(*, study: Study, finished: bool = False) -> QuerySet[StudyPlan]:
+    """Return the study's plans (only the finished ones with finished), newest first."""
+    plans = StudyPlan.objects.filter(study=study)
+    if finished:
+        plans = plans.filter(status=StudyPlan.Status.FINISHED)
+    return plans.select_related("created_by", "study").order_by("-created_at", "-id")
 
 
 def plan_get(*, study: Study, pk: int) -> StudyPlan | None:
     """Return plan pk of study, or None."""
     return StudyPlan.objects.filter(study=study, pk=pk).select_related("study", "run").first()
+
+
+# A queued run or plan that no worker has taken after this long says how to start one.
+WORKER_HINT_AFTER = timedelta(seconds=10)
+WORKER_HINT = (
+    "No worker has taken it yet. Runs and plans are computed by a worker beside the web "
+    "server: make run starts one; otherwise start python manage.py db_worker (in a deployment, "
+    "as a process of its own)."
+)
+
+
+def progress_text(row: ModelRun | StudyPlan) -> str:
+    """Return a run's or plan's progress in words ('csf_ml folds 12 of 32'), '' if none yet."""
+    stage, done, total = row.progress_stage, row.progress_done, row.progress_total
+    if isinstance(row, StudyPlan):
+        if not total:
+            return ""
+        where = f" ({stage})" if stage and stage != "starting" else ""
+        return f"simulated studies {done} of {total}{where}"
+    if not stage or stage == "starting" or not total:
+        return stage
+    return f"{stage} {done} of {total}"
+
+
+def background_status(row: ModelRun | StudyPlan, *, url: str) -> dict:
+    """Return what the status endpoint and the waiting page show of a run or plan."""
+    waiting = (
+        row.status == ModelRun.Status.QUEUED and timezone.now() - row.created_at > WORKER_HINT_AFTER
+    )
+    return {
+        "id": row.pk,
+        "status": row.status,
+        "label": row.get_status_display(),
+        "stage": row.progress_stage,
+        "done": row.progress_done,
+        "total": row.progress_total,
+        "progress": progress_text(row),
+        "updated_at": row.progress_at.isoformat() if row.progress_at else None,
+        "hint": WORKER_HINT if waiting else "",
+        "error": row.error if row.status == ModelRun.Status.FAILED else "",
+        "url": url,
+    }
+
+
+STATUS_FIELDS = (
+    "id", "study_id", "status", "error", "created_at",
+    "progress_stage", "progress_done", "progress_total", "progress_at",
+)  # fmt: skip
+
+
+def model_run_status(*, study: Study, pk: int) -> dict | None:
+    """Return the status of run pk of study (state, progress, error), or None."""
+    run = ModelRun.objects.filter(study=study, pk=pk).only(*STATUS_FIELDS).order_by().first()
+    if run is None:
+        return None
+    return background_status(run, url=reverse("modeling:report", args=[study.slug, pk]))
+
+
+def plan_status(*, study: Study, pk: int) -> dict | None:
+    """Return the status of plan pk of study (state, progress, error), or None."""
+    plan = StudyPlan.objects.filter(study=study, pk=pk).only(*STATUS_FIELDS).order_by().first()
+    if plan is None:
+        return None
+    return background_status(plan, url=reverse("modeling:plan_detail", args=[study.slug, pk]))

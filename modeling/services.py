@@ -1,10 +1,11 @@
 """Write operations of modeling: model runs, and engine data sets exported from or imported into a study."""
 
 import hashlib
+import logging
 import math
 import tempfile
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -14,7 +15,9 @@ from django.contrib.auth.models import AbstractBaseUser
 from django.core.exceptions import ValidationError
 from django.core.files.base import ContentFile
 from django.db import IntegrityError, transaction
+from django.utils import timezone
 from django.utils.html import escape
+from django_tasks import task
 
 from modeling import selectors
 from modeling.engine.cli import training_fingerprint
@@ -38,6 +41,10 @@ MAX_BOOTSTRAP = 20_000
 MAX_SEED = 2**32 - 1
 LINGUISTIC_NAME = "linguistic.csv"
 RESPONSES_NAME = "responses.csv"
+# Seconds between two progress writes of a run or plan: often enough for a progress bar.
+PROGRESS_INTERVAL = 0.25
+
+logger = logging.getLogger(__name__)
 
 
 class ModelingError(Exception):
@@ -189,29 +196,23 @@ def training_fingerprints(linguistic_csv: bytes, responses_csv: bytes) -> dict[s
     }
 
 
-def model_run_create(
+def _run_prepare(
     *,
     study: Study,
-    user: AbstractBaseUser | None = None,
-    alpha: float = 0.0,
-    fsm: str = "W",
-    q1_only: str = "in_focus",
-    seed: int = 0,
-    source: str = "gold",
-    bootstrap: int = 1000,
-    ml_alpha: float = 0.0,
-    train_on: str = "this",
-    train_studies: Sequence[Study] = (),
-    out_dir: Path | None = None,
-) -> ModelRun:
-    """Train and evaluate the study's CSF on its current data, or return the identical earlier run.
+    alpha: Any,
+    fsm: Any,
+    q1_only: Any,
+    seed: Any,
+    source: Any,
+    bootstrap: Any,
+    ml_alpha: Any,
+    train_on: Any,
+    train_studies: Sequence[Study],
+) -> dict:
+    """Check a run's parameters and capture its data: the fields of its row, inputs included.
 
-    The run is computed from the two CSVs exactly as the engine's writer writes them, so it
-    equals ``python -m modeling.engine evaluate`` on the study's export (with train_on "other"
-    or "both", with the training studies' exports as ``--train-linguistic/--train-responses``).
-    Invalid data gives a failed run holding the engine's problems; a study without data, or a
-    training study without data, raises ModelingError. With out_dir, the engine's output files
-    of a finished run are written there as well.
+    The two CSVs (and each training study's) are kept exactly as the engine's writer writes
+    them, so the run evaluates the data as it was now, whenever it is computed.
     """
     parameters = run_parameters_check(
         alpha=alpha,
@@ -233,29 +234,174 @@ def model_run_create(
             studies=others, source=parameters["source"], folder=folder / "train"
         )
         ling_path, resp_path = write_engine_csvs(linguistic, responses, folder)
-        fingerprint = data_fingerprint(ling_path.read_bytes(), resp_path.read_bytes())
-        trained_on = [{k: v for k, v in r.items() if k != "paths"} for r in training]
-        training_fields = {
+        ling_bytes, resp_bytes = ling_path.read_bytes(), resp_path.read_bytes()
+        inputs = {
+            LINGUISTIC_NAME: ling_bytes.decode("utf-8"),
+            RESPONSES_NAME: resp_bytes.decode("utf-8"),
+            "train": [
+                {
+                    "study": record["study"],
+                    "fingerprint": record["fingerprint"],
+                    "linguistic_sha256": record["linguistic_sha256"],
+                    "responses_sha256": record["responses_sha256"],
+                    LINGUISTIC_NAME: record["paths"][0].read_text(encoding="utf-8"),
+                    RESPONSES_NAME: record["paths"][1].read_text(encoding="utf-8"),
+                }
+                for record in training
+            ],
+        }
+    trained_on = [{k: v for k, v in r.items() if k != "paths"} for r in training]
+    return {
+        "parameters": parameters,
+        "training_fields": {
             "train_on": train_on,
             "train_fingerprint": _train_fingerprint(trained_on),
             "protocol": PROTOCOL_VERSION,
-        }
-        existing = selectors.model_run_find(
-            study=study, fingerprint=fingerprint, parameters=parameters | training_fields
-        )
-        if existing is None:
-            existing = _model_run_compute(
+        },
+        "trained_on": trained_on,
+        "fingerprint": data_fingerprint(ling_bytes, resp_bytes),
+        "inputs": inputs,
+    }
+
+
+def _run_find_or_queue(
+    *, study: Study, user: AbstractBaseUser | None, prepared: dict
+) -> tuple[ModelRun, bool]:
+    """Return the identical run if there is one, else a new queued run; and whether it is new.
+
+    A run that failed for a reason other than its data is queued again in place.
+    """
+    identity = prepared["parameters"] | prepared["training_fields"]
+    fingerprint = prepared["fingerprint"]
+    existing = selectors.model_run_find(study=study, fingerprint=fingerprint, parameters=identity)
+    queued = {
+        "status": ModelRun.Status.QUEUED,
+        "error": "",
+        "error_unexpected": False,
+        "inputs": prepared["inputs"],
+        "object_slugs": selectors.study_object_slugs(study=study),
+        "agreement": selectors.annotator_agreement(study=study),
+        "progress_stage": "",
+        "progress_done": 0,
+        "progress_total": 0,
+        "progress_at": None,
+    }
+    if existing is not None:
+        retried = ModelRun.objects.filter(
+            pk=existing.pk, status=ModelRun.Status.FAILED, error_unexpected=True
+        ).update(**queued)
+        existing.refresh_from_db()
+        return existing, bool(retried)
+    try:
+        with transaction.atomic():
+            run = ModelRun.objects.create(
                 study=study,
-                user=user,
-                parameters=parameters,
-                training_fields=training_fields | {"trained_on": trained_on},
-                training=training,
+                created_by=user,
                 fingerprint=fingerprint,
-                folder=folder,
+                trained_on=prepared["trained_on"],
+                **identity,
+                **queued,
             )
-    if out_dir is not None and existing.is_finished:
-        write_outputs(existing.evaluation, out_dir)
-    return existing
+    except IntegrityError:
+        # A concurrent request queued the same run first.
+        found = selectors.model_run_find(study=study, fingerprint=fingerprint, parameters=identity)
+        if found is None:
+            raise
+        return found, False
+    return run, True
+
+
+def model_run_create(
+    *,
+    study: Study,
+    user: AbstractBaseUser | None = None,
+    alpha: float = 0.0,
+    fsm: str = "W",
+    q1_only: str = "in_focus",
+    seed: int = 0,
+    source: str = "gold",
+    bootstrap: int = 1000,
+    ml_alpha: float = 0.0,
+    train_on: str = "this",
+    train_studies: Sequence[Study] = (),
+    out_dir: Path | None = None,
+) -> ModelRun:
+    """Train and evaluate the study's CSF on its current data now, or return the identical run.
+
+    The run is computed from the two CSVs exactly as the engine's writer writes them, so it
+    equals ``python -m modeling.engine evaluate`` on the study's export (with train_on "other"
+    or "both", with the training studies' exports as ``--train-linguistic/--train-responses``).
+    Invalid data gives a failed run holding the engine's problems; a study without data, or a
+    training study without data, raises ModelingError. With out_dir, the engine's output files
+    of a finished run are written there as well. The same computation as a background run's,
+    done in this process (the command line's way); an identical run still queued or running
+    elsewhere is returned as it is.
+    """
+    prepared = _run_prepare(
+        study=study,
+        alpha=alpha,
+        fsm=fsm,
+        q1_only=q1_only,
+        seed=seed,
+        source=source,
+        bootstrap=bootstrap,
+        ml_alpha=ml_alpha,
+        train_on=train_on,
+        train_studies=train_studies,
+    )
+    run, new = _run_find_or_queue(study=study, user=user, prepared=prepared)
+    if new:
+        run = model_run_execute(run_id=run.pk)
+    if out_dir is not None and run.is_finished:
+        write_outputs(run.evaluation, out_dir)
+    return run
+
+
+def model_run_enqueue(
+    *,
+    study: Study,
+    user: AbstractBaseUser | None = None,
+    alpha: float = 0.0,
+    fsm: str = "W",
+    q1_only: str = "in_focus",
+    seed: int = 0,
+    source: str = "gold",
+    bootstrap: int = 1000,
+    ml_alpha: float = 0.0,
+    train_on: str = "this",
+    train_studies: Sequence[Study] = (),
+) -> ModelRun:
+    """Queue a run of the study's current data for a background worker, or return the identical run.
+
+    Checks and captures the data as model_run_create does (the same problems are raised at
+    once); the run is then computed by model_run_task. The task is queued in the transaction
+    that stores the queued run, so a worker never sees one without the other.
+    """
+    prepared = _run_prepare(
+        study=study,
+        alpha=alpha,
+        fsm=fsm,
+        q1_only=q1_only,
+        seed=seed,
+        source=source,
+        bootstrap=bootstrap,
+        ml_alpha=ml_alpha,
+        train_on=train_on,
+        train_studies=train_studies,
+    )
+    with transaction.atomic():
+        run, new = _run_find_or_queue(study=study, user=user, prepared=prepared)
+        if new:
+            result = model_run_task.enqueue(run.pk)
+            ModelRun.objects.filter(pk=run.pk).update(task_id=result.id)
+    run.refresh_from_db()
+    return run
+
+
+@task()
+def model_run_task(run_id: int) -> str:
+    """Compute queued run run_id in a worker; return the status it ends in."""
+    return model_run_execute(run_id=run_id).status
 
 
 def _train_fingerprint(trained_on: list[dict]) -> str:
@@ -266,34 +412,101 @@ def _train_fingerprint(trained_on: list[dict]) -> str:
     return hashlib.sha256(joined.encode()).hexdigest()
 
 
-def _model_run_compute(
-    *,
-    study: Study,
-    user: AbstractBaseUser | None,
-    parameters: dict,
-    training_fields: dict,
-    training: list[dict],
-    fingerprint: str,
-    folder: Path,
-) -> ModelRun:
-    """Evaluate the CSVs in folder and store the run (or the one a concurrent request stored)."""
+def _progress_writer(model: type, pk: int) -> Callable[[int, int, str], None]:
+    """Return the engine's progress callback storing (stage, done, total) on row pk of model.
+
+    A row is written at most every PROGRESS_INTERVAL seconds (and at each stage's end), so a
+    fast stage costs a handful of updates however many folds or replicates it has.
+    """
+    last = {"at": -math.inf, "stage": None}
+
+    def report(done: int, total: int, stage: str) -> None:
+        now = time.monotonic()
+        if stage == last["stage"] and done < total and now - last["at"] < PROGRESS_INTERVAL:
+            return
+        last.update(at=now, stage=stage)
+        model.objects.filter(pk=pk).update(
+            progress_stage=stage[:40],
+            progress_done=min(done, total),
+            progress_total=total,
+            progress_at=timezone.now(),
+        )
+
+    return report
+
+
+def _claim(model: type, pk: int) -> bool:
+    """Mark queued row pk of model running; return False if it was not queued (taken, or done)."""
+    return bool(
+        model.objects.filter(pk=pk, status=ModelRun.Status.QUEUED).update(
+            status=ModelRun.Status.RUNNING, progress_stage="starting", progress_at=timezone.now()
+        )
+    )
+
+
+def _unexpected(error: Exception, what: str) -> str:
+    """Log an unexpected failure and return the plain message stored with the row."""
+    logger.exception("%s stopped with an unexpected error", what)
+    return (
+        f"{what} stopped with an unexpected error ({type(error).__name__}: {error}); the "
+        "server's log has the details. Start it again to retry."
+    )
+
+
+def model_run_execute(*, run_id: int) -> ModelRun:
+    """Compute queued run run_id from the inputs it was queued with and store the outcome.
+
+    Marks it running (a run another worker took, or one already done, is returned as it is),
+    reports progress on the row while the engine works, then stores it finished or failed:
+    with the engine's problems for bad data, with a plain message (and the traceback in the
+    log) for anything unexpected.
+    """
+    if not _claim(ModelRun, run_id):
+        return ModelRun.objects.get(pk=run_id)
+    run = ModelRun.objects.get(pk=run_id)
     started = time.perf_counter()
-    fields: dict[str, Any] = {}
     try:
-        train = [
+        with tempfile.TemporaryDirectory(prefix="givenness-run-") as temporary:
+            fields = _model_run_compute(
+                run=run, folder=Path(temporary), progress=_progress_writer(ModelRun, run_id)
+            )
+    except Exception as error:
+        fields = {
+            "status": ModelRun.Status.FAILED,
+            "error": _unexpected(error, f"Run #{run_id}"),
+            "error_unexpected": True,
+        }
+    fields |= {"duration_ms": round(1000 * (time.perf_counter() - started)), "inputs": None}
+    ModelRun.objects.filter(pk=run_id).update(**fields)
+    run.refresh_from_db()
+    return run
+
+
+def _model_run_compute(
+    *, run: ModelRun, folder: Path, progress: Callable[[int, int, str], None]
+) -> dict[str, Any]:
+    """Evaluate the run's stored inputs in folder; return the fields of its finished or failed row."""
+    inputs = run.inputs
+    train = []
+    for record in inputs["train"]:
+        paths = _write_inputs(record, folder / "train" / record["study"])
+        train.append(
             TrainingSet(
-                linguistic=read_linguistic(record["paths"][0]),
-                responses=read_responses(record["paths"][1]),
+                linguistic=read_linguistic(paths[0]),
+                responses=read_responses(paths[1]),
                 name=record["study"],
                 fingerprint=record["fingerprint"],
                 linguistic_sha256=record["linguistic_sha256"],
                 responses_sha256=record["responses_sha256"],
             )
-            for record in training
-        ]
+        )
+    ling_path, resp_path = _write_inputs(inputs, folder)
+    parameters = run.parameters
+    try:
+        # Through the module attribute, which the test suite may replace by a memoised one.
         evaluation = evaluate(
-            read_linguistic(folder / LINGUISTIC_NAME),
-            read_responses(folder / RESPONSES_NAME),
+            read_linguistic(ling_path),
+            read_responses(resp_path),
             seed=parameters["seed"],
             alpha=parameters["alpha"],
             fsm=parameters["fsm"],
@@ -301,48 +514,35 @@ def _model_run_compute(
             bootstrap=parameters["bootstrap"],
             ml_alpha=parameters["ml_alpha"],
             train=train,
+            progress=progress,
         )
     except InputError as error:
         prefix = f"{folder}/"
-        fields = {
+        return {
             "status": ModelRun.Status.FAILED,
             "error": "\n".join(p.replace(prefix, "") for p in error.problems),
         }
-    else:
-        # The engine's own writer gives evaluation.json its canonical bytes.
-        out = folder / "out"
-        write_outputs(evaluation, out)
-        fields = {
-            "status": ModelRun.Status.FINISHED,
-            "evaluation_json": (out / "evaluation.json").read_text(encoding="utf-8"),
-            "table": evaluation["table"],
-            "object_slugs": selectors.study_object_slugs(study=study),
-            "agreement": selectors.annotator_agreement(study=study),
-            "counts": evaluation["counts"],
-            "n_participants": evaluation["n_participants"],
-            "n_excluded": evaluation["n_excluded"],
-            "n_predictions": len(evaluation["predictions"]),
-        }
-    fields["duration_ms"] = round(1000 * (time.perf_counter() - started))
-    try:
-        with transaction.atomic():
-            return ModelRun.objects.create(
-                study=study,
-                created_by=user,
-                fingerprint=fingerprint,
-                **parameters,
-                **training_fields,
-                **fields,
-            )
-    except IntegrityError:
-        found = selectors.model_run_find(
-            study=study,
-            fingerprint=fingerprint,
-            parameters=parameters | {k: v for k, v in training_fields.items() if k != "trained_on"},
-        )
-        if found is None:
-            raise
-        return found
+    # The engine's own writer gives evaluation.json its canonical bytes.
+    out = folder / "out"
+    write_outputs(evaluation, out)
+    return {
+        "status": ModelRun.Status.FINISHED,
+        "evaluation_json": (out / "evaluation.json").read_text(encoding="utf-8"),
+        "table": evaluation["table"],
+        "counts": evaluation["counts"],
+        "n_participants": evaluation["n_participants"],
+        "n_excluded": evaluation["n_excluded"],
+        "n_predictions": len(evaluation["predictions"]),
+    }
+
+
+def _write_inputs(inputs: dict, folder: Path) -> tuple[Path, Path]:
+    """Write the two stored CSVs into folder byte for byte and return their paths."""
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = (folder / LINGUISTIC_NAME, folder / RESPONSES_NAME)
+    for path in paths:
+        path.write_bytes(inputs[path.name].encode("utf-8"))
+    return paths
 
 
 # --- Importing a published data set -------------------------------------------------------
@@ -712,7 +912,8 @@ PLAN_DEFAULT_REPLICATES = 100
 PLAN_MAX_REPLICATES = 400
 PLAN_MAX_GRID_POINTS = 10
 PLAN_MAX_PER_CELL = 200
-# A plan runs inside the request: grid points x replicates bounds its time (about 5 ms each).
+# Grid points x replicates bounds a plan's time in the worker: about 5 ms a simulated study,
+# some 0.6 s with csf_ml (which refits every fold), so at most about 20 minutes.
 PLAN_MAX_SIMULATIONS = 2_000
 
 
@@ -753,11 +954,6 @@ def plan_parameters_check(
             )
     if isinstance(seed, bool) or not _is_whole(seed) or not 0 <= int(seed) <= MAX_SEED:
         problems.append(f"seed must be a whole number from 0 to {MAX_SEED}, not {seed!r}.")
-    if isinstance(pair, list | tuple) and "csf_ml" in pair:
-        problems.append(
-            "csf_ml refits every fold of every simulated study, too slow to plan here: use "
-            "python -m modeling.engine plan --pair csf_ml:fsm."
-        )
     if problems:
         raise ModelingError(problems)
     engine_problems = check_plan_parameters(
@@ -782,7 +978,39 @@ def plan_parameters_check(
     }
 
 
-@transaction.atomic
+def _plan_queue(
+    *,
+    study: Study,
+    run: ModelRun | None,
+    user: AbstractBaseUser | None,
+    grid: Any,
+    replicates: Any,
+    pair: Any,
+    power: Any,
+    seed: Any,
+    note: str,
+) -> StudyPlan:
+    """Check a plan's parameters and store it queued."""
+    if run is not None and run.study_id != study.pk:
+        raise ModelingError([f"Run #{run.pk} is not a run of {study.slug}."])
+    parameters = plan_parameters_check(
+        run=run, grid=grid, replicates=replicates, pair=pair, power=power, seed=seed
+    )
+    if run is not None:
+        try:
+            design_from_evaluation(run.evaluation)
+        except ValueError as error:
+            raise ModelingError([f"Run #{run.pk} cannot be a pilot: {error}."]) from None
+    return StudyPlan.objects.create(
+        study=study,
+        run=run,
+        parameters=parameters | ({"note": note} if note else {}),
+        status=StudyPlan.Status.QUEUED,
+        progress_total=len(parameters["grid"]) * parameters["replicates"],
+        created_by=user,
+    )
+
+
 def plan_create(
     *,
     study: Study,
@@ -795,39 +1023,86 @@ def plan_create(
     seed: Any = 0,
     note: str = "",
 ) -> StudyPlan:
-    """Simulate the power curve of a study from a pilot run (or the simulator) and store it.
+    """Simulate the power curve of a study from a pilot run (or the simulator) now and store it.
 
     With a run, studies of the run's shape are drawn from its cells' answer shares; without,
-    from the simulator's defaults (the paper's shape). Computed in the request for now, behind
-    this one call so that a background task can take it over. ``note`` is shown with the plan.
+    from the simulator's defaults (the paper's shape). The same computation as plan_enqueue's
+    background task, done in this process. ``note`` is shown with the plan.
     """
-    if run is not None and run.study_id != study.pk:
-        raise ModelingError([f"Run #{run.pk} is not a run of {study.slug}."])
-    parameters = plan_parameters_check(
-        run=run, grid=grid, replicates=replicates, pair=pair, power=power, seed=seed
-    )
+    with transaction.atomic():
+        queued = _plan_queue(
+            study=study, run=run, user=user, grid=grid, replicates=replicates, pair=pair,
+            power=power, seed=seed, note=note,
+        )  # fmt: skip
+    return plan_execute(plan_id=queued.pk)
+
+
+@transaction.atomic
+def plan_enqueue(
+    *,
+    study: Study,
+    run: ModelRun | None = None,
+    user: AbstractBaseUser | None = None,
+    grid: Any = PLAN_DEFAULT_GRID,
+    replicates: Any = PLAN_DEFAULT_REPLICATES,
+    pair: Any = ("csf_uniform", "fsm"),
+    power: Any = 0.8,
+    seed: Any = 0,
+    note: str = "",
+) -> StudyPlan:
+    """Queue a plan for a background worker (plan_task); bad parameters raise ModelingError now.
+
+    The task is queued in the transaction that stores the queued plan.
+    """
+    queued = _plan_queue(
+        study=study, run=run, user=user, grid=grid, replicates=replicates, pair=pair,
+        power=power, seed=seed, note=note,
+    )  # fmt: skip
+    result = plan_task.enqueue(queued.pk)
+    StudyPlan.objects.filter(pk=queued.pk).update(task_id=result.id)
+    queued.refresh_from_db()
+    return queued
+
+
+@task()
+def plan_task(plan_id: int) -> str:
+    """Compute queued plan plan_id in a worker; return the status it ends in."""
+    return plan_execute(plan_id=plan_id).status
+
+
+def plan_execute(*, plan_id: int) -> StudyPlan:
+    """Compute queued plan plan_id, reporting simulated studies done, and store the outcome."""
+    if not _claim(StudyPlan, plan_id):
+        return StudyPlan.objects.get(pk=plan_id)
+    plan = StudyPlan.objects.select_related("run").get(pk=plan_id)
+    parameters = plan.parameters
     started = time.perf_counter()
     try:
-        if run is None:
+        if parameters["source"] == "run" and plan.run is None:
+            raise ModelingError([f"Its pilot run #{parameters['run']} was deleted."])
+        if plan.run is None:
             design = design_from_simulator(seed=parameters["seed"])
         else:
-            design = design_from_evaluation(run.evaluation)
-    except ValueError as error:
-        raise ModelingError([f"Run #{run.pk} cannot be a pilot: {error}."]) from None
-    plan = plan_power(
-        design,
-        grid=parameters["grid"],
-        replicates=parameters["replicates"],
-        pair=parameters["pair"],
-        significance=parameters["significance"],
-        power=parameters["power"],
-        seed=parameters["seed"],
-    )
-    return StudyPlan.objects.create(
-        study=study,
-        run=run,
-        parameters=parameters | ({"note": note} if note else {}),
-        result=plan.to_dict(),
-        duration_ms=round(1000 * (time.perf_counter() - started)),
-        created_by=user,
-    )
+            design = design_from_evaluation(plan.run.evaluation)
+        result = plan_power(
+            design,
+            grid=parameters["grid"],
+            replicates=parameters["replicates"],
+            pair=parameters["pair"],
+            significance=parameters["significance"],
+            power=parameters["power"],
+            seed=parameters["seed"],
+            progress=_progress_writer(StudyPlan, plan_id),
+        )
+        fields = {"status": StudyPlan.Status.FINISHED, "result": result.to_dict()}
+    except ModelingError as error:
+        fields = {"status": StudyPlan.Status.FAILED, "error": "\n".join(error.problems)}
+    except Exception as error:
+        fields = {
+            "status": StudyPlan.Status.FAILED,
+            "error": _unexpected(error, f"Plan #{plan_id}"),
+        }
+    fields["duration_ms"] = round(1000 * (time.perf_counter() - started))
+    StudyPlan.objects.filter(pk=plan_id).update(**fields)
+    plan.refresh_from_db()
+    return plan

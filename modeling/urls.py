@@ -26,6 +26,7 @@ urlpatterns = [
     path("modeling/<slug:slug>/runs/", views.run_create, name="run_create"),
     path("modeling/<slug:slug>/compare/", views.compare, name="compare"),
     path("modeling/<slug:slug>/runs/<int:pk>/", views.report, name="report"),
+    path("modeling/<slug:slug>/runs/<int:pk>/status.json", views.run_status, name="run_status"),
     path("modeling/<slug:slug>/runs/<int:pk>/report.html", views.report_download, name="download"),
     path(
         "modeling/<slug:slug>/runs/<int:pk>/figures/<slug:name>.<figfmt:fmt>",
@@ -43,6 +44,7 @@ urlpatterns = [
     path("modeling/<slug:slug>/runs/<int:pk>/model.json", views.model_json, name="model"),
     path("modeling/<slug:slug>/plan/", views.plan, name="plan"),
     path("modeling/<slug:slug>/plans/<int:pk>/", views.plan_detail, name="plan_detail"),
+    path("modeling/<slug:slug>/plans/<int:pk>/status.json", views.plan_status, name="plan_status"),
     path(
         "modeling/<slug:slug>/plans/<int:pk>/power.<figfmt:fmt>",
         views.plan_figure,

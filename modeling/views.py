@@ -4,12 +4,13 @@ from csp.constants import SELF, UNSAFE_INLINE
 from csp.decorators import csp_replace
 from django.http import Http404, HttpRequest, HttpResponse, JsonResponse
 from django.shortcuts import get_object_or_404, redirect, render
+from django.urls import reverse
 from django.views.decorators.http import require_GET, require_http_methods, require_POST
 
 from modeling import figures, reports, selectors
 from modeling.forms import CompareForm, ModelRunForm, PlanForm
-from modeling.models import ModelRun
-from modeling.services import ModelingError, model_run_create, plan_create
+from modeling.models import ModelRun, StudyPlan
+from modeling.services import ModelingError, model_run_enqueue, plan_enqueue
 from studies.models import Study
 from studies.roles import researcher_required
 
@@ -36,7 +37,7 @@ def _study_page(
             "runs": runs,
             "compare_form": compare,
             "can_compare": len(finished) > 1,
-            "latest_plan": selectors.plans_for_study(study=study).first(),
+            "latest_plan": selectors.plans_for_study(study=study, finished=True).first(),
         },
         status=400 if problems or form.errors else 200,
     )
@@ -59,7 +60,7 @@ def run_create(request: HttpRequest, slug: str) -> HttpResponse:
     if not form.is_valid():
         return _study_page(request, study, form)
     try:
-        run = model_run_create(study=study, user=request.user, **form.cleaned_data)
+        run = model_run_enqueue(study=study, user=request.user, **form.cleaned_data)
     except ModelingError as error:
         return _study_page(request, study, form, error.problems)
     return redirect(run)
@@ -76,11 +77,45 @@ def _run(slug: str, pk: int, *, finished: bool = True) -> ModelRun:
 @researcher_required
 @require_GET
 def report(request: HttpRequest, slug: str, pk: int) -> HttpResponse:
-    """Show a run's report, or the problems of a failed run."""
+    """Show a run's report, its progress while it is queued or running, or why it failed."""
     run = _run(slug, pk, finished=False)
+    if run.is_pending:
+        status = selectors.model_run_status(study=run.study, pk=run.pk)
+        return render(
+            request,
+            "modeling/run_pending.html",
+            {"run": run, "study": run.study, "status": status, "status_url": _status_url(run)},
+        )
     if not run.is_finished:
         return render(request, "modeling/run_failed.html", {"run": run, "study": run.study})
     return render(request, "modeling/report.html", reports.report_context(run))
+
+
+def _status_url(row) -> str:
+    name = "modeling:plan_status" if isinstance(row, StudyPlan) else "modeling:run_status"
+    return reverse(name, args=[row.study.slug, row.pk])
+
+
+@researcher_required
+@require_GET
+def run_status(request: HttpRequest, slug: str, pk: int) -> JsonResponse:
+    """Return a run's state and progress as JSON, for its page to follow without reloading."""
+    study = get_object_or_404(Study, slug=slug)
+    status = selectors.model_run_status(study=study, pk=pk)
+    if status is None:
+        return JsonResponse({"detail": "No such model run."}, status=404)
+    return JsonResponse(status, headers={"Cache-Control": "no-store"})
+
+
+@researcher_required
+@require_GET
+def plan_status(request: HttpRequest, slug: str, pk: int) -> JsonResponse:
+    """Return a plan's state and progress as JSON, for its page to follow without reloading."""
+    study = get_object_or_404(Study, slug=slug)
+    status = selectors.plan_status(study=study, pk=pk)
+    if status is None:
+        return JsonResponse({"detail": "No such plan."}, status=404)
+    return JsonResponse(status, headers={"Cache-Control": "no-store"})
 
 
 @researcher_required
@@ -200,7 +235,7 @@ def plan(request: HttpRequest, slug: str) -> HttpResponse:
     source = data.pop("source")
     pilot = None if source == "simulator" else selectors.model_run_get(study=study, pk=int(source))
     try:
-        made = plan_create(study=study, run=pilot, user=request.user, **data)
+        made = plan_enqueue(study=study, run=pilot, user=request.user, **data)
     except ModelingError as error:
         return _plan_page(request, study, form, error.problems)
     return redirect(made)
@@ -217,8 +252,20 @@ def _plan(slug: str, pk: int):
 @researcher_required
 @require_GET
 def plan_detail(request: HttpRequest, slug: str, pk: int) -> HttpResponse:
-    """Show a plan: its one-line answer, the power curve and its table."""
+    """Show a plan: its one-line answer, the power curve and its table (or its progress)."""
     found = _plan(slug, pk)
+    if not found.is_finished:
+        status = selectors.plan_status(study=found.study, pk=found.pk)
+        return render(
+            request,
+            "modeling/plan_pending.html",
+            {
+                "study": found.study,
+                "plan": found,
+                "status": status,
+                "status_url": _status_url(found),
+            },
+        )
     return render(
         request,
         "modeling/plan_detail.html",
@@ -232,6 +279,8 @@ def plan_detail(request: HttpRequest, slug: str, pk: int) -> HttpResponse:
 def plan_figure(request: HttpRequest, slug: str, pk: int, fmt: str) -> HttpResponse:
     """Return a plan's power curve as SVG, PNG or PDF."""
     found = _plan(slug, pk)
+    if not found.is_finished:
+        raise Http404("The plan has no power curve yet.")
     response = HttpResponse(
         figures.render_plan(found.result, fmt), content_type=figures.FORMATS[fmt]
     )

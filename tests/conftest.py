@@ -18,6 +18,25 @@ def _fast_password_hashing(settings):
     settings.PASSWORD_HASHERS = ["django.contrib.auth.hashers.MD5PasswordHasher"]
 
 
+IMMEDIATE_TASKS = {"default": {"BACKEND": "django_tasks.backends.immediate.ImmediateBackend"}}
+
+
+@pytest.fixture(autouse=True)
+def _immediate_tasks(settings):
+    """Run background tasks where they are enqueued: a test sees a queued run computed at once.
+
+    The tests of the queue itself, and the browser tests of a worker, ask for the database
+    backend with the ``database_tasks`` fixture.
+    """
+    settings.TASKS = IMMEDIATE_TASKS
+
+
+@pytest.fixture
+def database_tasks(settings):
+    """Queue background tasks in the database, for a worker (background.worker) to run."""
+    settings.TASKS = {"default": {"BACKEND": "background.backend.DatabaseBackend"}}
+
+
 @pytest.fixture(autouse=True)
 def _no_random_cache_cull(monkeypatch):
     """Never check the cache's size at random: counted-query tests would fail one write in 100."""

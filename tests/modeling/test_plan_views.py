@@ -148,7 +148,15 @@ def test_unknown_plan_is_404(client, plan, researcher):
     assert client.get(other).status_code == 404
 
 
-def test_csf_ml_is_left_to_the_command_line(finished_run):
-    with pytest.raises(ModelingError, match="too slow to plan here"):
-        plan_create(study=finished_run.study, pair=("csf_ml", "fsm"), grid=[2], replicates=2)
-    assert not StudyPlan.objects.exists()
+def test_a_csf_ml_pair_is_planned_now_that_plans_run_in_the_background(
+    client, researcher, finished_run
+):
+    client.force_login(researcher)
+    url = reverse("modeling:plan", args=[finished_run.study.slug])
+    data = {**PLAN_FORM, "grid": "2", "replicates": 2, "pair": "csf_ml:fsm", "source": "simulator"}
+    response = client.post(url, data)
+    plan = StudyPlan.objects.get()
+    assert response.status_code == 302 and response["Location"] == plan.get_absolute_url()
+    assert plan.status == "finished" and plan.result["pair"] == ["csf_ml", "fsm"]
+    assert (plan.progress_done, plan.progress_total) == (2, 2)
+    assert "participants per cell" in client.get(plan.get_absolute_url()).content.decode()
