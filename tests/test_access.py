@@ -150,6 +150,7 @@ RULES: dict[str, Rule] = {
     "modeling:run_create": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
     "modeling:compare": Rule(RESEARCHER_PAGE),
     "modeling:report": Rule(RESEARCHER_PAGE, params={"pk": "run"}),
+    "modeling:run_status": Rule(RESEARCHER_PAGE, params={"pk": "run"}),
     "modeling:download": Rule(RESEARCHER_PAGE, params={"pk": "run"}),
     "modeling:figure": Rule(RESEARCHER_PAGE, params={"pk": "run"}),
     "modeling:table": Rule(RESEARCHER_PAGE, params={"pk": "run"}),
@@ -157,6 +158,7 @@ RULES: dict[str, Rule] = {
     "modeling:model": Rule(RESEARCHER_PAGE, params={"pk": "run"}),
     "modeling:plan": Rule(RESEARCHER_PAGE),
     "modeling:plan_detail": Rule(RESEARCHER_PAGE, params={"pk": "plan"}),
+    "modeling:plan_status": Rule(RESEARCHER_PAGE, params={"pk": "plan"}),
     "modeling:plan_figure": Rule(RESEARCHER_PAGE, params={"pk": "plan"}),
     # annotator pages
     "annotator:progress": Rule(ANNOTATOR_PAGE),

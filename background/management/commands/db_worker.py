@@ -3,7 +3,7 @@
 import signal
 
 from django.core.management.base import BaseCommand
-from django.db import close_old_connections
+from django.db import close_old_connections, connection
 from django_tasks import DEFAULT_TASK_QUEUE_NAME
 from django_tasks.utils import get_random_id
 
@@ -43,7 +43,10 @@ class Command(BaseCommand):
         self.stdout.write(f"Worker {worker_id} takes tasks from {', '.join(queues)}.")
 
         def stop() -> bool:
-            close_old_connections()  # as between requests: a long-lived worker drops stale ones
+            # As between requests: a long-lived worker drops broken or expired connections (one
+            # run inside a transaction, as in a test, keeps the connection that holds it).
+            if not connection.in_atomic_block:
+                close_old_connections()
             return bool(stopping)
 
         done = tasks_work(
