@@ -1,4 +1,4 @@
-# Givenness: `make run` serves the demo, `make test` runs lint and the whole suite.
+# Givenness: `make run` serves the demo with a background worker, `make test` runs lint and the whole suite.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -36,7 +36,11 @@ run: seed
 	@echo "  admin:                            http://$(HOST):$(PORT)/admin/"
 	@echo "  API documentation:                http://$(HOST):$(PORT)/api/docs/"
 	@echo "  demo logins: researcher / demo-researcher, annotator1..3 / demo-annotator1..3"
+	@echo "  background worker (model runs, plans): manage.py db_worker, stopped with the server"
 	@echo ""
+	@# The worker computes queued runs and plans; the trap stops it when the server stops.
+	@$(BIN)/python manage.py db_worker & worker=$$!; \
+	trap 'kill $$worker 2>/dev/null; wait $$worker 2>/dev/null' EXIT INT TERM; \
 	$(BIN)/python manage.py runserver $(HOST):$(PORT)
 
 lint: install
