@@ -21,9 +21,12 @@ class ModelRunAdmin(admin.ModelAdmin):
         "created_at",
     )
     list_filter = ("study", "status", "fsm", "source")
-    exclude = ("evaluation_json",)
+    # Both can be megabytes: the downloads and the engine's files hold them.
+    exclude = ("evaluation_json", "inputs")
     readonly_fields = [
-        f.name for f in ModelRun._meta.get_fields() if f.concrete and f.name != "evaluation_json"
+        f.name
+        for f in ModelRun._meta.get_fields()
+        if f.concrete and f.name not in ("evaluation_json", "inputs")
     ]
 
     def has_add_permission(self, request):

@@ -187,8 +187,10 @@ def progress_text(row: ModelRun | StudyPlan) -> str:
 
 def background_status(row: ModelRun | StudyPlan, *, url: str) -> dict:
     """Return what the status endpoint and the waiting page show of a run or plan."""
+    # progress_at is when it was queued (again) until a worker takes it.
+    queued_at = row.progress_at or row.created_at
     waiting = (
-        row.status == ModelRun.Status.QUEUED and timezone.now() - row.created_at > WORKER_HINT_AFTER
+        row.status == ModelRun.Status.QUEUED and timezone.now() - queued_at > WORKER_HINT_AFTER
     )
     return {
         "id": row.pk,

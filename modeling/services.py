@@ -284,7 +284,7 @@ def _run_find_or_queue(
         "progress_stage": "",
         "progress_done": 0,
         "progress_total": 0,
-        "progress_at": None,
+        "progress_at": timezone.now(),
     }
     if existing is not None:
         retried = ModelRun.objects.filter(
@@ -334,8 +334,8 @@ def model_run_create(
     Invalid data gives a failed run holding the engine's problems; a study without data, or a
     training study without data, raises ModelingError. With out_dir, the engine's output files
     of a finished run are written there as well. The same computation as a background run's,
-    done in this process (the command line's way); an identical run still queued or running
-    elsewhere is returned as it is.
+    done in this process (the command line's way); an identical run that a worker is computing
+    is returned as it is, still running.
     """
     prepared = _run_prepare(
         study=study,
@@ -350,7 +350,8 @@ def model_run_create(
         train_studies=train_studies,
     )
     run, new = _run_find_or_queue(study=study, user=user, prepared=prepared)
-    if new:
+    if new or run.status == ModelRun.Status.QUEUED:
+        # A run queued from the page that no worker has taken yet is computed here instead.
         run = model_run_execute(run_id=run.pk)
     if out_dir is not None and run.is_finished:
         write_outputs(run.evaluation, out_dir)

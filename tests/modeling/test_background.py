@@ -161,7 +161,7 @@ def test_the_status_says_queued_then_how_to_start_a_worker(database_tasks, clien
     client.force_login(ResearcherFactory())
     status = _status(client, run)
     assert (status["status"], status["label"], status["hint"]) == ("queued", "Queued", "")
-    ModelRun.objects.filter(pk=run.pk).update(created_at=run.created_at - timedelta(minutes=1))
+    ModelRun.objects.filter(pk=run.pk).update(progress_at=run.progress_at - timedelta(minutes=1))
     assert "manage.py db_worker" in _status(client, run)["hint"]
     ModelRun.objects.filter(pk=run.pk).update(
         status="running", progress_stage="csf_ml folds", progress_done=12, progress_total=32
@@ -221,3 +221,21 @@ def test_the_status_endpoints_are_for_researchers_only(database_tasks, client, i
     assert client.get(missing).json() == {"detail": "No such model run."}
     assert client.post(urls[0]).status_code == 405
     assert StudyPlan.objects.get().status == "queued"
+
+
+def test_the_command_line_computes_a_queued_run_itself_and_leaves_a_running_one(
+    database_tasks, imported_study
+):
+    from django.core.management.base import CommandError
+
+    from modeling.services import model_run_create
+
+    queued = model_run_enqueue(study=imported_study, bootstrap=0, alpha=1)
+    run = model_run_create(study=imported_study, bootstrap=0, alpha=1)
+    assert run.pk == queued.pk and run.status == "finished"
+    assert _work() == 1  # the queued task finds the run done and changes nothing
+    assert ModelRun.objects.get(pk=run.pk).status == "finished"
+    running = model_run_enqueue(study=imported_study, bootstrap=0)
+    ModelRun.objects.filter(pk=running.pk).update(status="running")
+    with pytest.raises(CommandError, match="being computed by a background worker"):
+        call_command("evaluate_study", imported_study.slug, "--bootstrap", "0")

@@ -50,6 +50,11 @@ class Command(BaseCommand):
             )
         except ModelingError as error:
             raise CommandError("\n".join(error.problems)) from None
+        if run.is_pending:
+            raise CommandError(
+                f"run {run.pk} with these parameters is being computed by a background worker; "
+                "run the command again when it has finished"
+            )
         if not run.is_finished:
             raise CommandError(f"run {run.pk} failed, the data has problems:\n{run.error}")
         evaluation = run.evaluation

@@ -1,0 +1,124 @@
+"""A researcher starts a run and a plan that a worker computes in the background, and watches them."""
+
+import threading
+
+import pytest
+from django.db import connections
+
+from modeling import services
+from modeling.engine.io import read_linguistic, read_responses, write_engine_csvs
+from modeling.engine.simulate import simulate_study
+from modeling.models import ModelRun, StudyPlan
+
+pytestmark = pytest.mark.django_db(transaction=True)
+
+
+@pytest.fixture
+def sim_study(tmp_path):
+    simulated = simulate_study(n_annotators=1, annotator_noise=0.0, seed=5)
+    linguistic, responses = write_engine_csvs(simulated.linguistic, simulated.responses, tmp_path)
+    study, _, _ = services.engine_data_import(
+        slug="sim",
+        linguistic=read_linguistic(linguistic),
+        responses=read_responses(responses),
+        create=True,
+    )
+    return study
+
+
+@pytest.fixture
+def worker(database_tasks):
+    """Run a queue worker in a thread, on the live server's database, for the test's length."""
+    from background.worker import tasks_work
+
+    stopping = threading.Event()
+
+    def work() -> None:
+        try:
+            tasks_work(worker_id="browser-test", interval=0.2, stop=stopping.is_set)
+        finally:
+            connections.close_all()
+
+    thread = threading.Thread(target=work, name="worker", daemon=True)
+    thread.start()
+    yield thread
+    stopping.set()
+    thread.join(timeout=60)
+
+
+@pytest.fixture
+def slow_bootstrap(monkeypatch):
+    """Make each chunk of 100 bootstrap replicates take 40 ms, so that the run is seen running.
+
+    The paper-size study's 20,000 replicates take a fraction of a second; a large study would
+    take as long as this without making the test import one.
+    """
+    real = services.evaluate
+
+    def evaluate(*args, progress=None, **kwargs):
+        def slowed(done, total, stage):
+            if stage == "bootstrap replicates":
+                threading.Event().wait(0.04)
+            progress(done, total, stage)
+
+        return real(*args, progress=slowed if progress else None, **kwargs)
+
+    monkeypatch.setattr(services, "evaluate", evaluate)
+
+
+def test_a_background_run_shows_its_progress_then_the_report(
+    page, login, sim_study, worker, slow_bootstrap
+):
+    from tests.factories import ResearcherFactory
+
+    login(ResearcherFactory().username)
+    page.goto(f"/modeling/{sim_study.slug}/")
+    page.fill("#id_bootstrap", "20000")
+    page.click("button:has-text('Train and evaluate')")
+    page.wait_for_selector("#background-progress")
+    run = ModelRun.objects.get()
+    assert page.url.endswith(run.get_absolute_url())
+    # A mark on the window is lost if the page reloads: the bar must move without reloading.
+    page.evaluate("window.stillTheSamePage = true")
+    page.wait_for_function(
+        "() => document.querySelector('[data-progress-text]').textContent"
+        ".startsWith('bootstrap replicates')",
+        timeout=60_000,
+    )
+    text = page.inner_text("[data-progress-text]")
+    assert page.inner_text("[data-status-label]") == "Running"
+    assert text.endswith("of 20000")
+    first = int(page.get_attribute("[data-progress-bar]", "value") or 0)
+    page.wait_for_function(
+        f"() => Number(document.querySelector('[data-progress-bar]').value) > {first}",
+        timeout=30_000,
+    )
+    assert page.evaluate("window.stillTheSamePage") is True
+    assert int(page.get_attribute("[data-progress-bar]", "max")) == 20000
+    # Then the page turns into the report.
+    page.wait_for_selector("#accuracy-table", timeout=120_000)
+    assert page.locator("#accuracy-table tbody tr").count() == 6
+    run.refresh_from_db()
+    assert run.status == "finished" and run.evaluation["bootstrap"]["resamples"] == 20000
+    page.goto(f"/modeling/{sim_study.slug}/")
+    assert page.inner_text("#runs-table [data-state]") == "finished"
+
+
+def test_the_plan_page_accepts_a_csf_ml_pair_and_shows_the_plan(page, login, sim_study, worker):
+    from tests.factories import ResearcherFactory
+
+    login(ResearcherFactory().username)
+    page.goto(f"/modeling/{sim_study.slug}/plan/")
+    page.select_option("#id_source", "simulator")
+    page.fill("#id_grid", "2, 4")
+    page.fill("#id_replicates", "2")
+    page.select_option("#id_pair", "csf_ml:fsm")
+    page.click("button:has-text('Simulate')")
+    page.wait_for_selector("#background-progress, #plan-answer")
+    plan = StudyPlan.objects.get()
+    assert page.url.endswith(plan.get_absolute_url())
+    page.wait_for_selector("#plan-answer", timeout=120_000)
+    assert "csf_ml vs fsm" in page.inner_text("#plan-answer")
+    assert page.locator("#plan-table tbody tr").count() == 2
+    plan.refresh_from_db()
+    assert (plan.status, plan.progress_done, plan.progress_total) == ("finished", 4, 4)
