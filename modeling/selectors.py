@@ -77,8 +77,13 @@ def model_run_find(*, study: Study, fingerprint: str, parameters: dict) -> Model
 
 
 def model_run_get(*, study: Study, pk: int) -> ModelRun | None:
-    """Return run pk of study, or None."""
-    return ModelRun.objects.filter(study=study, pk=pk).select_related("study", "created_by").first()
+    """Return run pk of study, or None (without the inputs a queued run keeps for its worker)."""
+    return (
+        ModelRun.objects.filter(study=study, pk=pk)
+        .defer("inputs")
+        .select_related("study", "created_by")
+        .first()
+    )
 
 
 def model_run_for_robot(*, pk: int) -> ModelRun | None:
