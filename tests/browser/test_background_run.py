@@ -9,6 +9,7 @@ from modeling import services
 from modeling.engine.io import read_linguistic, read_responses, write_engine_csvs
 from modeling.engine.simulate import simulate_study
 from modeling.models import ModelRun, StudyPlan
+from tests.browser.test_csp import violations  # noqa: F401  (the fixture)
 
 pytestmark = pytest.mark.django_db(transaction=True)
 
@@ -122,3 +123,26 @@ def test_the_plan_page_accepts_a_csf_ml_pair_and_shows_the_plan(page, login, sim
     assert page.locator("#plan-table tbody tr").count() == 2
     plan.refresh_from_db()
     assert (plan.status, plan.progress_done, plan.progress_total) == ("finished", 4, 4)
+
+
+@pytest.mark.strict_csp
+def test_the_progress_page_follows_the_run_under_the_apps_policy(
+    page,
+    login,
+    sim_study,
+    database_tasks,
+    violations,  # noqa: F811 (the imported fixture)
+):
+    from tests.factories import ResearcherFactory
+
+    run = services.model_run_enqueue(study=sim_study, bootstrap=0)  # no worker takes it
+    login(ResearcherFactory().username)
+    page.goto(run.get_absolute_url())
+    page.wait_for_selector("[data-status-label]:has-text('Queued')")
+    ModelRun.objects.filter(pk=run.pk).update(
+        status="running", progress_stage="csf_ml folds", progress_done=5, progress_total=32
+    )
+    page.wait_for_selector("[data-progress-text]:has-text('csf_ml folds 5 of 32')")
+    assert page.inner_text("[data-status-label]") == "Running"
+    assert page.get_attribute("[data-progress-bar]", "value") == "5"
+    assert violations == []
