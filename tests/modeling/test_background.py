@@ -102,8 +102,6 @@ def test_an_unexpected_error_fails_with_a_plain_message_and_is_retried(
         "unexpected error (RuntimeError: disk full)" in run.error and "Traceback" not in run.error
     )
     assert any(r.exc_info and "disk full" in str(r.exc_info[1]) for r in caplog.records)
-    response_page = run.get_absolute_url()
-    assert response_page  # the page shows the error: see test_pages_show_each_state
     monkeypatch.undo()
     again = model_run_enqueue(study=imported_study, bootstrap=0)
     assert again.pk == run.pk and again.status == "queued" and again.error == ""
