@@ -97,7 +97,7 @@ INSTALLED_APPS = [
     "csp",
     "axes",
     "django_tasks",
-    "background",
+    "django_tasks_db",
     "studies",
     "annotator",
     "survey",
@@ -161,7 +161,7 @@ DEFAULT_AUTO_FIELD = "django.db.models.BigAutoField"
 # in the database; TASKS_BACKEND=django_tasks.backends.immediate.ImmediateBackend computes them
 # in the request instead.
 TASKS = {
-    "default": {"BACKEND": os.environ.get("TASKS_BACKEND", "background.backend.DatabaseBackend")}
+    "default": {"BACKEND": os.environ.get("TASKS_BACKEND", "django_tasks_db.DatabaseBackend")}
 }
 
 # The throttles count requests in the cache, which every app process must share: a table of the

@@ -32,9 +32,14 @@ def _immediate_tasks(settings):
 
 
 @pytest.fixture
-def database_tasks(settings):
-    """Queue background tasks in the database, for a worker (background.worker) to run."""
-    settings.TASKS = {"default": {"BACKEND": "background.backend.DatabaseBackend"}}
+def database_tasks(settings, monkeypatch):
+    """Queue background tasks in the database, for a worker (tests/worker.py) to run."""
+    from django_tasks_db.management.commands import db_worker
+
+    settings.TASKS = {"default": {"BACKEND": "django_tasks_db.DatabaseBackend"}}
+    # A real worker recycles its connection between tasks; in a test the connection holds the
+    # test's own transaction, which closing it would end.
+    monkeypatch.setattr(db_worker, "close_old_connections", lambda: None)
 
 
 @pytest.fixture(autouse=True)

@@ -1,13 +1,13 @@
-"""Two workers on one queue: every task is run exactly once (PostgreSQL's row locks)."""
+"""Two workers on one queue, as a deployment may run them: every task is run exactly once."""
 
 import threading
 
 import pytest
 from django.db import connection, connections
+from django_tasks_db.models import DBTaskResult
 
-from background.models import QueuedTask
-from background.worker import task_claim, tasks_work
 from tests.background import tasks
+from tests.worker import queue_worker
 
 pytestmark = [
     pytest.mark.postgres,
@@ -43,20 +43,12 @@ def _at_once(work, n: int = 2) -> list:
 
 
 @pytest.mark.django_db(transaction=True)
-def test_two_workers_claiming_the_same_task_at_once_get_it_once(database_tasks):
-    tasks.record.enqueue(1)
-    claims = _at_once(lambda k: task_claim(worker_id=f"w{k}"))
-    taken = [c for c in claims if c is not None]
-    assert len(taken) == 1
-    assert QueuedTask.objects.get().worker_id == taken[0].worker_id
-
-
-@pytest.mark.django_db(transaction=True)
 def test_two_workers_share_a_queue_and_run_every_task_once(database_tasks):
     tasks.CALLS.clear()
     for n in range(30):
         tasks.record.enqueue(n)
-    done = _at_once(lambda k: tasks_work(worker_id=f"w{k}", batch=True))
-    assert sum(done) == 30
+    _at_once(lambda k: queue_worker(worker_id=f"w{k}").run())
     assert sorted(n for n, _ in tasks.CALLS) == list(range(30))
-    assert set(QueuedTask.objects.values_list("status", flat=True)) == {"SUCCESSFUL"}
+    assert set(DBTaskResult.objects.values_list("status", flat=True)) == {"SUCCESSFUL"}
+    ran_by = DBTaskResult.objects.values_list("worker_ids", flat=True)
+    assert all(ids in (["w0"], ["w1"]) for ids in ran_by)  # each task claimed once

@@ -8,8 +8,10 @@ from django.db import connections
 from modeling import services
 from modeling.engine.io import read_linguistic, read_responses, write_engine_csvs
 from modeling.engine.simulate import simulate_study
+from modeling.imports import engine_data_import
 from modeling.models import ModelRun, StudyPlan
 from tests.browser.test_csp import violations  # noqa: F401  (the fixture)
+from tests.worker import queue_worker
 
 pytestmark = pytest.mark.django_db(transaction=True)
 
@@ -18,7 +20,7 @@ pytestmark = pytest.mark.django_db(transaction=True)
 def sim_study(tmp_path):
     simulated = simulate_study(n_annotators=1, annotator_noise=0.0, seed=5)
     linguistic, responses = write_engine_csvs(simulated.linguistic, simulated.responses, tmp_path)
-    study, _, _ = services.engine_data_import(
+    study, _, _ = engine_data_import(
         slug="sim",
         linguistic=read_linguistic(linguistic),
         responses=read_responses(responses),
@@ -30,20 +32,18 @@ def sim_study(tmp_path):
 @pytest.fixture
 def worker(database_tasks):
     """Run a queue worker in a thread, on the live server's database, for the test's length."""
-    from background.worker import tasks_work
-
-    stopping = threading.Event()
+    running = queue_worker(worker_id="browser-test", batch=False, interval=0.2)
 
     def work() -> None:
         try:
-            tasks_work(worker_id="browser-test", interval=0.2, stop=stopping.is_set)
+            running.run()
         finally:
             connections.close_all()
 
     thread = threading.Thread(target=work, name="worker", daemon=True)
     thread.start()
     yield thread
-    stopping.set()
+    running.running = False  # the worker stops after its current task or pause
     thread.join(timeout=60)
 
 

@@ -46,7 +46,8 @@ def test_researcher_starts_a_run_and_sees_table_and_figure(page, login, tmp_path
 
 @pytest.mark.django_db(transaction=True)
 def test_compare_warns_before_showing_a_difference_on_other_data(page, login, tmp_path):
-    from modeling.services import engine_data_import, model_run_create
+    from modeling.imports import engine_data_import
+    from modeling.services import model_run_create
     from survey.models import Participant
     from tests.factories import ResearcherFactory
 
@@ -80,7 +81,8 @@ def test_compare_warns_before_showing_a_difference_on_other_data(page, login, tm
 
 @pytest.mark.django_db(transaction=True)
 def test_trajectory_figures_keep_their_room_while_they_are_drawn(page, login, tmp_path):
-    from modeling.services import engine_data_import, model_run_create
+    from modeling.imports import engine_data_import
+    from modeling.services import model_run_create
     from tests.factories import ResearcherFactory
 
     simulated = simulate_study(n_annotators=1, annotator_noise=0.0, n_participants=96, seed=7)
@@ -119,7 +121,8 @@ def test_trajectory_figures_keep_their_room_while_they_are_drawn(page, login, tm
 
 @pytest.mark.django_db(transaction=True)
 def test_report_tables_line_up_and_the_predictions_box_scrolls_by_keyboard(page, login, tmp_path):
-    from modeling.services import engine_data_import, model_run_create
+    from modeling.imports import engine_data_import
+    from modeling.services import model_run_create
     from tests.factories import ResearcherFactory
 
     simulated = simulate_study(n_annotators=1, annotator_noise=0.0, n_participants=96, seed=8)

@@ -6,28 +6,30 @@ from datetime import timedelta
 import pytest
 from django.core.management import call_command
 from django.urls import reverse
+from django_tasks_db.models import DBTaskResult
 
-from background.models import QueuedTask
-from background.worker import task_claim, tasks_work
 from modeling import services
 from modeling.models import ModelRun, StudyPlan
 from modeling.services import model_run_enqueue, model_run_execute, plan_enqueue
 from survey.models import Participant
 from tests.factories import AnnotatorFactory, ResearcherFactory, UserFactory
+from tests.worker import queue_worker
 
 pytestmark = pytest.mark.django_db
 
 
 def _work() -> int:
-    """Run every queued task as a worker would, until the queue is empty."""
-    return tasks_work(worker_id="test-worker", batch=True)
+    """Run every queued task as a worker would, until the queue is empty; return how many ran."""
+    before = DBTaskResult.objects.exclude(status="READY").count()
+    queue_worker().run()
+    return DBTaskResult.objects.exclude(status="READY").count() - before
 
 
 def test_a_queued_run_is_computed_by_the_worker_with_its_progress(database_tasks, imported_study):
     run = model_run_enqueue(study=imported_study, bootstrap=250)
     assert run.status == "queued" and run.inputs is not None
-    task = QueuedTask.objects.get()
-    assert (task.id, task.status, task.args) == (run.task_id, "READY", [run.pk])
+    task = DBTaskResult.objects.get()
+    assert (str(task.id), task.status, task.args_kwargs["args"]) == (run.task_id, "READY", [run.pk])
     assert _work() == 1
     run.refresh_from_db()
     assert run.status == "finished" and run.inputs is None
@@ -39,10 +41,10 @@ def test_a_queued_run_is_computed_by_the_worker_with_its_progress(database_tasks
         250,
     )
     task.refresh_from_db()
-    assert (task.status, task.return_value, task.worker_id) == (
+    assert (task.status, task.return_value, task.worker_ids) == (
         "SUCCESSFUL",
         "finished",
-        "test-worker",
+        ["test-worker"],
     )
 
 
@@ -61,10 +63,10 @@ def test_an_identical_queued_run_is_returned_not_queued_twice(database_tasks, im
     first = model_run_enqueue(study=imported_study, bootstrap=0)
     second = model_run_enqueue(study=imported_study, bootstrap=0)
     assert second.pk == first.pk and second.status == "queued"
-    assert ModelRun.objects.count() == 1 and QueuedTask.objects.count() == 1
+    assert ModelRun.objects.count() == 1 and DBTaskResult.objects.count() == 1
     _work()
     assert model_run_enqueue(study=imported_study, bootstrap=0).status == "finished"
-    assert QueuedTask.objects.count() == 1
+    assert DBTaskResult.objects.count() == 1
 
 
 def test_a_run_taken_by_another_worker_is_not_computed_twice(database_tasks, imported_study):
@@ -92,6 +94,7 @@ def test_an_unexpected_error_fails_with_a_plain_message_and_is_retried(
     def broken(*args, **kwargs):
         raise RuntimeError("disk full")
 
+    working = services.evaluate
     monkeypatch.setattr(services, "evaluate", broken)
     run = model_run_enqueue(study=imported_study, bootstrap=0)
     with caplog.at_level(logging.ERROR, logger="modeling.services"):
@@ -102,7 +105,7 @@ def test_an_unexpected_error_fails_with_a_plain_message_and_is_retried(
         "unexpected error (RuntimeError: disk full)" in run.error and "Traceback" not in run.error
     )
     assert any(r.exc_info and "disk full" in str(r.exc_info[1]) for r in caplog.records)
-    monkeypatch.undo()
+    monkeypatch.setattr(services, "evaluate", working)
     again = model_run_enqueue(study=imported_study, bootstrap=0)
     assert again.pk == run.pk and again.status == "queued" and again.error == ""
     _work()
@@ -115,7 +118,7 @@ def test_a_study_without_data_is_refused_at_once_and_nothing_is_queued(database_
 
     with pytest.raises(services.ModelingError, match="no survey responses"):
         model_run_enqueue(study=StudyFactory())
-    assert not ModelRun.objects.exists() and not QueuedTask.objects.exists()
+    assert not ModelRun.objects.exists() and not DBTaskResult.objects.exists()
 
 
 def test_a_queued_plan_reports_simulated_studies_done(database_tasks, imported_study):
@@ -138,13 +141,6 @@ def test_a_plan_whose_pilot_was_deleted_fails_and_says_why(database_tasks, impor
     _work()
     plan.refresh_from_db()
     assert plan.status == "failed" and plan.error == f"Its pilot run #{pilot_pk} was deleted."
-
-
-def test_the_claim_of_a_task_is_made_once(database_tasks, imported_study):
-    model_run_enqueue(study=imported_study, bootstrap=0)
-    first = task_claim(worker_id="a")
-    assert first is not None and first.status == "RUNNING"
-    assert task_claim(worker_id="b") is None
 
 
 def _status(client, run) -> dict:
@@ -236,4 +232,6 @@ def test_the_command_line_computes_a_queued_run_itself_and_leaves_a_running_one(
     running = model_run_enqueue(study=imported_study, bootstrap=0)
     ModelRun.objects.filter(pk=running.pk).update(status="running")
     with pytest.raises(CommandError, match="being computed by a background worker"):
-        call_command("evaluate_study", imported_study.slug, "--bootstrap", "0")
+        call_command(
+            "evaluate_study", imported_study.slug, "--bootstrap", "0", "--source", "gold"
+        )
