@@ -160,9 +160,7 @@ DEFAULT_AUTO_FIELD = "django.db.models.BigAutoField"
 # Model runs and study plans are computed by a worker (`manage.py db_worker`) from a queue kept
 # in the database; TASKS_BACKEND=django_tasks.backends.immediate.ImmediateBackend computes them
 # in the request instead.
-TASKS = {
-    "default": {"BACKEND": os.environ.get("TASKS_BACKEND", "django_tasks_db.DatabaseBackend")}
-}
+TASKS = {"default": {"BACKEND": os.environ.get("TASKS_BACKEND", "django_tasks_db.DatabaseBackend")}}
 
 # The throttles count requests in the cache, which every app process must share: a table of the
 # database they already share, written in one statement per set. `migrate` creates it.

@@ -232,6 +232,4 @@ def test_the_command_line_computes_a_queued_run_itself_and_leaves_a_running_one(
     running = model_run_enqueue(study=imported_study, bootstrap=0)
     ModelRun.objects.filter(pk=running.pk).update(status="running")
     with pytest.raises(CommandError, match="being computed by a background worker"):
-        call_command(
-            "evaluate_study", imported_study.slug, "--bootstrap", "0", "--source", "gold"
-        )
+        call_command("evaluate_study", imported_study.slug, "--bootstrap", "0", "--source", "gold")
