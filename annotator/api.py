@@ -16,6 +16,7 @@ from rest_framework.response import Response
 
 from annotator import selectors, services
 from annotator.models import Adjudication, Mention
+from modeling.engine.statuses import LINGUISTIC_STATUSES
 from studies.api_views import BoundedBodyAPIView
 from studies.models import Monologue, SceneObject, Study, Utterance
 from studies.roles import is_researcher
@@ -424,7 +425,7 @@ class AdjudicationApi(BoundedBodyAPIView):
             **{**integer_bounds(Utterance, "order"), "min_value": 1}
         )
         object = serializers.SlugField(max_length=SceneObject._meta.get_field("slug").max_length)
-        status = serializers.ChoiceField(choices=["", "N", "M", "T"], allow_blank=True)
+        status = serializers.ChoiceField(choices=["", *LINGUISTIC_STATUSES], allow_blank=True)
         note = serializers.CharField(
             required=False,
             allow_blank=True,

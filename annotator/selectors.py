@@ -338,9 +338,14 @@ def annotator_label_table(*, study: Study) -> pd.DataFrame:
     return annotator_labels(mentions, utterances, objects)
 
 
+# Where the annotation app's linguistic table comes from: the annotators' mean, or adjudicated
+# gold replacing it where set.
+LINGUISTIC_SOURCES = ("mean", "gold")
+
+
 def linguistic_table(*, study: Study, source: str = "mean") -> pd.DataFrame:
     """Return the study's linguistic.csv table (gold, where set, replaces the mean)."""
-    if source not in ("mean", "gold"):
+    if source not in LINGUISTIC_SOURCES:
         raise ValueError(f"source must be 'mean' or 'gold', not {source!r}")
     mentions, utterances, objects = _engine_inputs(study=study)
     columns = ["monologue", "utterance", "object", "N", "M", "T"]
@@ -428,8 +433,6 @@ def suggestion_priming(*, study: Study) -> dict[str, Any]:
     object there was an accepted suggestion, and as unsuggested when it is mentioned only by
     hand; items nobody mentioned belong to neither.
     """
-    from modeling.engine.agreement import agreement
-
     rows = annotation_rows(study=study)
     submitted = {
         (monologue, username)

@@ -15,6 +15,7 @@ from annotator.api import monologue_state, next_monologue_link
 from annotator.forms import AdjudicationForm, AnnotationSettingsForm, AssignmentsForm, ReopenForm
 from annotator.guidelines import render_guidelines
 from annotator.models import AnnotationSettings
+from modeling.engine import paper
 from studies.models import Monologue, Study
 from studies.roles import annotator_required, researcher_required
 
@@ -97,9 +98,6 @@ def annotate(request: HttpRequest, slug: str, monologue: str) -> HttpResponse:
     )
 
 
-PAPER_KAPPA = 0.37
-
-
 @researcher_required
 def agreement(request: HttpRequest, slug: str) -> HttpResponse:
     """Show agreement figures and the disagreement list with adjudication."""
@@ -147,7 +145,7 @@ def agreement(request: HttpRequest, slug: str) -> HttpResponse:
             "study": study,
             "summary": selectors.agreement_summary(study=study),
             "priming": selectors.suggestion_priming(study=study),
-            "paper_kappa": PAPER_KAPPA,
+            "paper_kappa": paper.FLEISS_KAPPA,
             "items": items,
             "annotators": annotators,
             "monologues": study.monologues.order_by("order"),

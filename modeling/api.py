@@ -9,6 +9,7 @@ from rest_framework.authtoken.models import Token
 from rest_framework.response import Response
 
 from modeling import selectors
+from modeling.engine.statuses import COGNITIVE_STATUSES
 from modeling.models import ModelRun
 from modeling.services import ModelingError, engine_observe
 from studies.api_views import BoundedBodyAPIView
@@ -136,7 +137,9 @@ class ObserveApi(BoundedBodyAPIView):
     class OutputSerializer(serializers.Serializer):
         run = serializers.IntegerField()
         beliefs = serializers.DictField(child=serializers.ListField(child=serializers.FloatField()))
-        status = serializers.DictField(child=serializers.ChoiceField(choices=["I", "A", "F"]))
+        status = serializers.DictField(
+            child=serializers.ChoiceField(choices=list(COGNITIVE_STATUSES))
+        )
         referring_form = serializers.DictField(child=serializers.CharField())
 
     @extend_schema(

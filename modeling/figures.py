@@ -10,6 +10,7 @@ matplotlib.use("Agg")
 import numpy as np
 from matplotlib.figure import Figure
 
+from modeling.engine import paper
 from modeling.engine.fsm import fsm_table
 from modeling.engine.report import label
 from modeling.engine.statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES
@@ -28,11 +29,6 @@ SHORT = {
 }
 STATUS_COLOURS = {"I": "#d62728", "A": "#ff7f0e", "F": "#1f77b4"}
 BOTH, SINGLE = "#4c72b0", "#dd8452"
-# Pal et al. (2020), "Accuracy measure of each model" (in %, of 128 predictions).
-PAPER_ACCURACY = {"csf_uniform": 82.03, "csf_informed": 81.25, "fsm": 81.25, "random": 32.81}
-# The paper's FSM follows the GH coding protocol's heuristics as DIARC does: variant W of
-# modeling.engine.fsm, whatever variant a run uses.
-PAPER_FSM = "W"
 ROW_LABELS = [f"({s}, {l})" for s in COGNITIVE_STATUSES for l in LINGUISTIC_STATUSES]  # noqa: E741
 # Statuses typeset with matplotlib's mathtext, as the paper writes them.
 S_T = "$S_t$"
@@ -118,15 +114,17 @@ def accuracy_figure(evaluation: dict) -> Figure:
     x = np.arange(len(models))
     axes.bar(x, values, color=BOTH, width=0.6, label="this study")
     axes.errorbar(x, values, yerr=[low, high], fmt="none", ecolor="#222", capsize=4, lw=1)
-    paper = [(k, PAPER_ACCURACY[m]) for k, m in enumerate(models) if m in PAPER_ACCURACY]
-    if paper:
+    paper_points = [
+        (k, paper.accuracy_percent(m)) for k, m in enumerate(models) if m in paper.CORRECT
+    ]
+    if paper_points:
         axes.scatter(
-            [k for k, _ in paper],
-            [v for _, v in paper],
+            [k for k, _ in paper_points],
+            [v for _, v in paper_points],
             marker="D",
             color="#c44e52",
             zorder=3,
-            label="Pal et al. (2020)" + (f", FSM {PAPER_FSM}" if "fsm" in models else ""),
+            label="Pal et al. (2020)" + (f", FSM {paper.FSM_VARIANT}" if "fsm" in models else ""),
         )
     variant = evaluation["options"]["fsm"]
     ticks = [f"FSM {variant}" if m == "fsm" else SHORT.get(m, m) for m in models]

@@ -11,6 +11,7 @@ from django.template.loader import render_to_string
 from django.utils.safestring import mark_safe
 
 from modeling import figures
+from modeling.engine import paper
 from modeling.engine.cells import frame_csv
 from modeling.engine.filter import INFORMED_PRIOR, UNIFORM_PRIOR, CognitiveStatusFilter
 from modeling.engine.fsm import fsm_table
@@ -19,20 +20,6 @@ from modeling.engine.report import label
 from modeling.engine.statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES
 from modeling.models import ModelRun
 
-# Pal et al. (2020), as printed in reference/cognitive-status-filtering-paper.tex: "Accuracy
-# measure of each model" (of 128 predictions), "Contingency Table entries for model pairs",
-# "McNemar's Test statistic and p-values", and the annotators' Fleiss kappa (a footnote).
-PAPER_CORRECT = {"csf_uniform": 105, "csf_informed": 104, "fsm": 104, "random": 42}
-PAPER_N = 128
-PAPER_COMPARISONS = {
-    ("csf_uniform", "csf_informed"): (104, 1, 0, 23, "0.000", "1.000"),
-    ("csf_uniform", "fsm"): (89, 16, 15, 8, "0.000", "1.000"),
-    ("csf_uniform", "random"): (34, 71, 8, 15, "48.658", "<0.0001"),
-    ("csf_informed", "fsm"): (89, 15, 15, 9, "0.033", "0.8551"),
-    ("csf_informed", "random"): (33, 71, 9, 15, "46.513", "<0.0001"),
-    ("fsm", "random"): (34, 70, 8, 16, "47.705", "<0.0001"),
-}
-PAPER_KAPPA = 0.37
 PRIORS = {"uniform": UNIFORM_PRIOR, "informed": INFORMED_PRIOR}
 CSV_TABLES = (
     "accuracy",
@@ -59,7 +46,7 @@ def _p(value: float | None) -> str:
 
 def _paper_fsm(*models: str) -> str:
     """Return the note naming the paper's FSM variant, where one of the models is the FSM."""
-    return f", FSM {figures.PAPER_FSM}" if "fsm" in models else ""
+    return f", FSM {paper.FSM_VARIANT}" if "fsm" in models else ""
 
 
 def accuracy_rows(evaluation: dict) -> list[dict]:
@@ -70,7 +57,7 @@ def accuracy_rows(evaluation: dict) -> list[dict]:
         a = evaluation["accuracy"][model]
         ci = a["ci95"]
         boot = bootstrap.get(model)
-        paper = PAPER_CORRECT.get(model)
+        published = paper.CORRECT.get(model)
         rows.append(
             {
                 "model": model,
@@ -81,8 +68,9 @@ def accuracy_rows(evaluation: dict) -> list[dict]:
                 "ci": "n/a" if ci is None else f"{_percent(ci[0])} to {_percent(ci[1])}",
                 "bootstrap": "n/a" if not boot else f"{_percent(boot[0])} to {_percent(boot[1])}",
                 "paper": None
-                if paper is None
-                else f"{100 * paper / PAPER_N:.2f} ({paper}/{PAPER_N})" + _paper_fsm(model),
+                if published is None
+                else f"{paper.accuracy_percent(model):.2f} ({published}/{paper.N_PREDICTIONS})"
+                + _paper_fsm(model),
             }
         )
     return rows
@@ -92,7 +80,7 @@ def comparison_rows(evaluation: dict) -> list[dict]:
     """Return one row per model pair with counts, McNemar statistics and the paper's values."""
     rows = []
     for c in evaluation["comparisons"]:
-        paper = PAPER_COMPARISONS.get((c["a"], c["b"]))
+        published = paper.COMPARISONS.get((c["a"], c["b"]))
         rows.append(
             {
                 "a": label(c["a"]),
@@ -105,10 +93,10 @@ def comparison_rows(evaluation: dict) -> list[dict]:
                 "p": _p(c["p"]),
                 "p_exact": _p(c["p_exact"]),
                 "p_exact_holm": _p(c["p_exact_holm"]),
-                "paper_counts": None if paper is None else " / ".join(map(str, paper[:4])),
+                "paper_counts": None if published is None else " / ".join(map(str, published[:4])),
                 "paper_test": None
-                if paper is None
-                else f"{paper[4]}, p {paper[5]}" + _paper_fsm(c["a"], c["b"]),
+                if published is None
+                else f"{published[4]}, p {published[5]}" + _paper_fsm(c["a"], c["b"]),
             }
         )
     return rows
@@ -383,7 +371,7 @@ def report_context(run: ModelRun) -> dict[str, Any]:
         "linguistic_statuses": LINGUISTIC_STATUSES,
         "figures": _figure_slots(evaluation),
         "csv_tables": CSV_TABLES,
-        "paper_kappa": PAPER_KAPPA,
+        "paper_kappa": paper.FLEISS_KAPPA,
     }
 
 
@@ -461,8 +449,8 @@ def csv_table(evaluation: dict, name: str) -> str:
                     "ci95_high": (evaluation["accuracy"][m]["ci95"] or [None, None])[1],
                     "bootstrap_low": boot.get(m, [None, None])[0],
                     "bootstrap_high": boot.get(m, [None, None])[1],
-                    "paper_correct": PAPER_CORRECT.get(m),
-                    "paper_n": PAPER_N if m in PAPER_CORRECT else None,
+                    "paper_correct": paper.CORRECT.get(m),
+                    "paper_n": paper.N_PREDICTIONS if m in paper.CORRECT else None,
                 }
                 for m in models
             ]

@@ -175,7 +175,7 @@ def test_exports_parse_back(annotated_demo, tmp_path, researcher):
 def test_export_command_rejects_an_unknown_study(db, tmp_path):
     from django.core.management.base import CommandError
 
-    with pytest.raises(CommandError, match="No study with slug 'nope'"):
+    with pytest.raises(CommandError, match="No study with the slug 'nope'"):
         call_command("export_annotations", "nope", str(tmp_path))
 
 

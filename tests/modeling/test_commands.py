@@ -97,7 +97,7 @@ def test_evaluate_study_again_reuses_the_run(imported_study):
 
 @pytest.mark.django_db
 def test_evaluate_study_unknown_study():
-    with pytest.raises(CommandError, match="no study 'nope'"):
+    with pytest.raises(CommandError, match="No study with the slug 'nope'"):
         _run("evaluate_study", "nope")
 
 

@@ -212,7 +212,7 @@ def test_export_and_import_commands(tmp_path, bundle, capsys):
 
 
 def test_export_command_unknown_study(tmp_path):
-    with pytest.raises(CommandError, match="no study with slug 'nope'"):
+    with pytest.raises(CommandError, match="No study with the slug 'nope'"):
         call_command("study_export", "nope", str(tmp_path))
 
 

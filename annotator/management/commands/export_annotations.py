@@ -2,10 +2,10 @@
 
 from pathlib import Path
 
-from django.core.management.base import BaseCommand, CommandError
+from django.core.management.base import BaseCommand
 
-from annotator import exports
-from studies.models import Study
+from annotator import exports, selectors
+from studies.commands import study_or_error
 
 
 class Command(BaseCommand):
@@ -19,16 +19,14 @@ class Command(BaseCommand):
         parser.add_argument("directory", type=Path)
         parser.add_argument(
             "--source",
-            choices=["mean", "gold"],
+            choices=selectors.LINGUISTIC_SOURCES,
             default="gold",
             help="linguistic.csv from the annotators' mean only, or with adjudicated gold "
             "replacing it where set (default).",
         )
 
     def handle(self, *args, slug, directory, source, **options):
-        study = Study.objects.filter(slug=slug).first()
-        if study is None:
-            raise CommandError(f"No study with slug {slug!r}.")
+        study = study_or_error(slug)
         directory.mkdir(parents=True, exist_ok=True)
         with open(directory / "annotations.csv", "w", encoding="utf-8", newline="") as out:
             n_mentions = exports.write_annotations_csv(study=study, out=out)

@@ -5,9 +5,11 @@ from pathlib import Path
 from django.core.management.base import BaseCommand, CommandError
 
 from modeling import selectors
+from modeling.engine.fsm import FSM_VARIANTS
 from modeling.engine.report import format_accuracy_table
+from modeling.engine.statuses import Q1_ONLY_OPTIONS
 from modeling.services import SOURCES, ModelingError, model_run_create
-from studies.models import Study
+from studies.commands import study_or_error
 
 
 class Command(BaseCommand):
@@ -23,9 +25,9 @@ class Command(BaseCommand):
     def add_arguments(self, parser):
         parser.add_argument("slug", help="The study's slug.")
         parser.add_argument("--alpha", type=float, default=0.0, help="Additive smoothing (0).")
-        parser.add_argument("--fsm", choices=["W", "D"], default="W", help="FSM variant (W).")
+        parser.add_argument("--fsm", choices=FSM_VARIANTS, default="W", help="FSM variant (W).")
         parser.add_argument(
-            "--q1-only", choices=["in_focus", "exclude"], default="in_focus", dest="q1_only"
+            "--q1-only", choices=Q1_ONLY_OPTIONS, default="in_focus", dest="q1_only"
         )
         parser.add_argument("--seed", type=int, default=0, help="Random baseline seed (0).")
         parser.add_argument(
@@ -41,9 +43,7 @@ class Command(BaseCommand):
         parser.add_argument("--out", type=Path, help="Also write the engine's output files here.")
 
     def handle(self, *args, **options):
-        study = Study.objects.filter(slug=options["slug"]).first()
-        if study is None:
-            raise CommandError(f"no study {options['slug']!r}")
+        study = study_or_error(options["slug"])
         try:
             run = model_run_create(
                 study=study,

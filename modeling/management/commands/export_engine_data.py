@@ -6,7 +6,7 @@ from django.core.management.base import BaseCommand, CommandError
 
 from modeling import selectors
 from modeling.services import SOURCES, ModelingError, engine_data_export
-from studies.models import Study
+from studies.commands import study_or_error
 
 
 class Command(BaseCommand):
@@ -29,9 +29,7 @@ class Command(BaseCommand):
         )
 
     def handle(self, *args, **options):
-        study = Study.objects.filter(slug=options["slug"]).first()
-        if study is None:
-            raise CommandError(f"no study {options['slug']!r}")
+        study = study_or_error(options["slug"])
         try:
             paths = engine_data_export(
                 study=study,

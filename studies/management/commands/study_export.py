@@ -2,10 +2,10 @@
 
 from pathlib import Path
 
-from django.core.management.base import BaseCommand, CommandError
+from django.core.management.base import BaseCommand
 
 from studies.bundles import study_export
-from studies.models import Study
+from studies.commands import study_or_error
 
 
 class Command(BaseCommand):
@@ -16,9 +16,6 @@ class Command(BaseCommand):
         parser.add_argument("directory", type=Path)
 
     def handle(self, *args, slug: str, directory: Path, **options):
-        try:
-            study = Study.objects.get(slug=slug)
-        except Study.DoesNotExist:
-            raise CommandError(f"no study with slug {slug!r}") from None
+        study = study_or_error(slug)
         path = study_export(study=study, directory=directory)
         self.stdout.write(f"Exported {study.slug} to {path}")

@@ -2,9 +2,9 @@
 
 import sys
 
-from django.core.management.base import BaseCommand, CommandError
+from django.core.management.base import BaseCommand
 
-from studies.models import Study
+from studies.commands import study_or_error
 from survey import exports
 
 
@@ -17,9 +17,7 @@ class Command(BaseCommand):
         parser.add_argument("--out", help="File to write (default: standard output).")
 
     def handle(self, *args, **options):
-        study = Study.objects.filter(slug=options["study"]).first()
-        if study is None:
-            raise CommandError(f"No study with the slug {options['study']!r}.")
+        study = study_or_error(options["study"])
         if options["out"]:
             with open(options["out"], "w", newline="", encoding="utf-8") as stream:
                 n = exports.write(kind=options["kind"], study=study, stream=stream)

@@ -3,7 +3,7 @@
 from django.core.management.base import BaseCommand, CommandError
 
 from modeling.engine.io import InputError, read_responses
-from studies.models import Study
+from studies.commands import study_or_error
 from survey.services import ImportProblems, participants_import
 
 
@@ -18,9 +18,7 @@ class Command(BaseCommand):
         parser.add_argument("file", help="The responses.csv file.")
 
     def handle(self, *args, **options):
-        study = Study.objects.filter(slug=options["study"]).first()
-        if study is None:
-            raise CommandError(f"No study with the slug {options['study']!r}.")
+        study = study_or_error(options["study"])
         try:
             # The engine owns the file format: its reader names the line of every fault.
             frame = read_responses(options["file"])
