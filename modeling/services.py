@@ -27,6 +27,7 @@ from modeling.engine.plan import (
     design_from_simulator,
     plan_power,
 )
+from modeling.engine.problems import Problems
 from modeling.engine.statuses import Q1_ONLY_OPTIONS
 from modeling.models import ModelRun, StudyPlan
 from modeling.provenance import computed_with
@@ -43,12 +44,8 @@ PROGRESS_INTERVAL = 0.25
 logger = logging.getLogger(__name__)
 
 
-class ModelingError(Exception):
+class ModelingError(Problems):
     """A run or import that cannot be done; ``problems`` holds one line per fault."""
-
-    def __init__(self, problems: list[str]):
-        super().__init__("\n".join(problems))
-        self.problems = list(problems)
 
 
 def run_parameters_check(

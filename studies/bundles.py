@@ -12,6 +12,7 @@ from django.core.files.base import ContentFile
 from django.db import transaction
 from django.db.models import Model
 
+from modeling.engine.problems import Problems
 from studies.audio import MAX_AUDIO_BYTES, AudioError, audio_duration
 from studies.bodies import BodyError, decode_json
 from studies.images import MAX_IMAGE_BYTES, ImageError, image_check
@@ -31,12 +32,8 @@ MANIFEST = "study.json"
 MAX_MANIFEST_BYTES = 5 * 1024 * 1024
 
 
-class BundleError(Exception):
+class BundleError(Problems):
     """A bundle that cannot be imported; problems holds one line per fault."""
-
-    def __init__(self, problems: list[str]):
-        super().__init__("\n".join(problems))
-        self.problems = problems
 
 
 def study_to_dict(study: Study) -> dict[str, Any]:

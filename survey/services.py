@@ -17,6 +17,7 @@ from django.db.models import Count, F, Q
 from django.utils import timezone
 
 from modeling.engine.inputs import LinguisticTable, line_order, parse_responses, row_lines
+from modeling.engine.problems import Problems
 from studies.models import Monologue, Study
 from survey.audio import audio_duration
 from survey.models import (
@@ -72,12 +73,8 @@ class NotOpen(Exception):
         self.status = status
 
 
-class ImportProblems(ValueError):
+class ImportProblems(Problems):
     """Rows that cannot be imported; ``problems`` holds one line per fault."""
-
-    def __init__(self, problems: list[str]):
-        super().__init__("\n".join(problems))
-        self.problems = problems
 
 
 @dataclass(frozen=True)

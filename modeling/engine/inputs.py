@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from .problems import Problems
 from .statuses import LINGUISTIC_STATUSES
 
 LINGUISTIC_COLUMNS = ("monologue", "utterance", "object", *LINGUISTIC_STATUSES)
@@ -26,12 +27,8 @@ def parse_flag(value: object) -> bool | None:
     return True if text in TRUE_TEXTS else False if text in FALSE_TEXTS else None
 
 
-class InputError(ValueError):
+class InputError(Problems):
     """Raised when input tables are invalid; ``problems`` holds one "FILE:LINE: fault" each."""
-
-    def __init__(self, problems: list[str]):
-        self.problems = list(problems)
-        super().__init__("\n".join(self.problems))
 
 
 @dataclass(frozen=True)
