@@ -8,8 +8,8 @@ from modeling import selectors
 from modeling.engine.fsm import FSM_VARIANTS
 from modeling.engine.report import format_accuracy_table
 from modeling.engine.statuses import Q1_ONLY_OPTIONS
-from modeling.services import SOURCES, ModelingError, model_run_create
-from studies.commands import study_or_error
+from modeling.services import SOURCES, model_run_create
+from studies.commands import problems_reported, study_or_error
 
 
 class Command(BaseCommand):
@@ -44,7 +44,7 @@ class Command(BaseCommand):
 
     def handle(self, *args, **options):
         study = study_or_error(options["slug"])
-        try:
+        with problems_reported():
             run = model_run_create(
                 study=study,
                 alpha=options["alpha"],
@@ -55,8 +55,6 @@ class Command(BaseCommand):
                 bootstrap=options["bootstrap"],
                 out_dir=options["out"],
             )
-        except ModelingError as error:
-            raise CommandError("\n".join(error.problems)) from None
         if run.is_pending:
             raise CommandError(
                 f"run {run.pk} with these parameters is being computed by a background worker; "

@@ -2,11 +2,11 @@
 
 from pathlib import Path
 
-from django.core.management.base import BaseCommand, CommandError
+from django.core.management.base import BaseCommand
 
 from modeling import selectors
-from modeling.services import SOURCES, ModelingError, engine_data_export
-from studies.commands import study_or_error
+from modeling.services import SOURCES, engine_data_export
+from studies.commands import problems_reported, study_or_error
 
 
 class Command(BaseCommand):
@@ -30,13 +30,11 @@ class Command(BaseCommand):
 
     def handle(self, *args, **options):
         study = study_or_error(options["slug"])
-        try:
+        with problems_reported():
             paths = engine_data_export(
                 study=study,
                 directory=options["directory"],
                 source=options["source"] or selectors.default_source(study=study),
             )
-        except ModelingError as error:
-            raise CommandError("\n".join(error.problems)) from None
         for path in paths:
             self.stdout.write(f"Wrote {path}.")

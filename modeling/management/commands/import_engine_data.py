@@ -7,7 +7,7 @@ from django.core.management.base import BaseCommand, CommandError
 from modeling.engine.inputs import InputError
 from modeling.engine.io import read_linguistic, read_responses
 from modeling.imports import engine_data_import
-from modeling.services import ModelingError
+from studies.commands import problems_reported
 
 
 class Command(BaseCommand):
@@ -43,7 +43,7 @@ class Command(BaseCommand):
             problems += error.problems
         if problems:
             raise CommandError("\n".join(problems))
-        try:
+        with problems_reported():
             study, n_statuses, n_participants = engine_data_import(
                 slug=options["slug"],
                 linguistic=linguistic,
@@ -52,8 +52,6 @@ class Command(BaseCommand):
                 linguistic_source=str(options["linguistic"]),
                 responses_source=str(options["responses"]),
             )
-        except ModelingError as error:
-            raise CommandError("\n".join(error.problems)) from None
         action = "Created" if options["create"] else "Imported into"
         self.stdout.write(
             f"{action} study {study.slug}: {n_statuses} linguistic statuses, "

@@ -1,10 +1,10 @@
 """Import participants from a responses.csv file into a study (flagged as imported)."""
 
-from django.core.management.base import BaseCommand, CommandError
+from django.core.management.base import BaseCommand
 
-from modeling.engine.io import InputError, read_responses
-from studies.commands import study_or_error
-from survey.services import ImportProblems, participants_import
+from modeling.engine.io import read_responses
+from studies.commands import problems_reported, study_or_error
+from survey.services import participants_import
 
 
 class Command(BaseCommand):
@@ -19,10 +19,8 @@ class Command(BaseCommand):
 
     def handle(self, *args, **options):
         study = study_or_error(options["study"])
-        try:
+        with problems_reported("Nothing was imported:\n"):
             # The engine owns the file format: its reader names the line of every fault.
             frame = read_responses(options["file"])
             n = participants_import(study=study, rows=frame, source=options["file"])
-        except (InputError, ImportProblems) as error:
-            raise CommandError("Nothing was imported:\n" + "\n".join(error.problems)) from error
         self.stdout.write(f"Imported {n} participants into {study.slug}.")
