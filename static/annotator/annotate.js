@@ -501,7 +501,9 @@ function onKey(event) {
     moveWordCursor(event.target.closest(".utterance-text"), key, event.shiftKey);
     return;
   }
-  if (!state.pending && suggestions.onKey(event, objectByCode)) return;
+  // A focused mention in the list or a button takes its own keys before the offered suggestion.
+  const onControl = event.target.closest("button, a");
+  if (!state.pending && !onControl && suggestions.onKey(event, objectByCode)) return;
   const object = objectByCode.get(event.code);
   if (object) { event.preventDefault(); chooseObject(object, { add: event.shiftKey }); return; }
   if (key === "t" || key === "T") { event.preventDefault(); toggleTopic(); }

@@ -13,6 +13,14 @@ __all__ = ["study"]  # the fixture, shared with the page's other tests
 FIRST_HINT = "Select words with the mouse, then press an object's number key"
 
 
+@pytest.fixture(autouse=True)
+def _no_suggestions(study):
+    """Show the page without suggestions: tests/browser/test_suggestions.py covers them."""
+    from annotator.models import AnnotationSettings
+
+    AnnotationSettings.objects.update_or_create(study=study, defaults={"suggestions": False})
+
+
 def link(user, study, text, slug, *, order=1, topic=False):
     """Store a mention of text in utterance order of m1 linked to the object slug."""
     utterance = study.monologues.get(slug="m1").utterances.get(order=order)
@@ -158,8 +166,8 @@ def test_note_and_unsure_are_saved_kept_over_a_reload_and_reach_the_researcher(p
         page.click("text=annotations.csv")
     with open(download.value.path(), encoding="utf-8") as downloaded:
         content = downloaded.read()
-    assert content.splitlines()[0].endswith(",topic,unsure,note")
-    assert content.splitlines()[1].endswith(",box,true,true,tube or box")
+    assert content.splitlines()[0].endswith(",topic,unsure,note,suggested")
+    assert content.splitlines()[1].endswith(",box,true,true,tube or box,false")
 
 
 @pytest.mark.django_db(transaction=True)
