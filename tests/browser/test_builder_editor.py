@@ -168,10 +168,13 @@ def test_typed_polygon_zoom_and_warnings(page, login, study):
 
     # Zoom keeps the handles the same size on screen.
     page.get_by_test_id("select-object-box").click()
+    page.get_by_test_id("vertex-0").wait_for()
     before = page.get_by_test_id("vertex-0").bounding_box()["width"]
     page.get_by_test_id("zoom-in").click()
     page.get_by_test_id("zoom-in").click()
     assert page.get_by_test_id("zoom-level").text_content() == "2\u00d7"
+    # Zooming draws the handles again at their new scale: wait for the redrawn one.
+    page.get_by_test_id("vertex-0").wait_for()
     after = page.get_by_test_id("vertex-0").bounding_box()["width"]
     assert after == pytest.approx(before, abs=1.5)
     assert page.get_by_test_id("editor-canvas").bounding_box()["width"] > 1.5 * 400
