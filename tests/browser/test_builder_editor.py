@@ -17,6 +17,18 @@ from tests.factories import (
 pytestmark = pytest.mark.strict_csp
 
 
+def handle_width(page) -> float:
+    """Return the on-screen width of the selected shape's first vertex handle.
+
+    Read in one step in the page: the editor draws its handles again after every change (a
+    save's answer included), so a handle found by one call may be gone by the next.
+    """
+    page.wait_for_selector("[data-testid=vertex-0]")
+    return page.evaluate(
+        "() => document.querySelector('[data-testid=vertex-0]').getBoundingClientRect().width"
+    )
+
+
 @pytest.fixture
 def study(transactional_db):
     study = StudyFactory(slug="shelf")
@@ -168,13 +180,10 @@ def test_typed_polygon_zoom_and_warnings(page, login, study):
 
     # Zoom keeps the handles the same size on screen.
     page.get_by_test_id("select-object-box").click()
-    page.get_by_test_id("vertex-0").wait_for()
-    before = page.get_by_test_id("vertex-0").bounding_box()["width"]
+    before = handle_width(page)
     page.get_by_test_id("zoom-in").click()
     page.get_by_test_id("zoom-in").click()
     assert page.get_by_test_id("zoom-level").text_content() == "2\u00d7"
-    # Zooming draws the handles again at their new scale: wait for the redrawn one.
-    page.get_by_test_id("vertex-0").wait_for()
-    after = page.get_by_test_id("vertex-0").bounding_box()["width"]
+    after = handle_width(page)
     assert after == pytest.approx(before, abs=1.5)
     assert page.get_by_test_id("editor-canvas").bounding_box()["width"] > 1.5 * 400
