@@ -41,6 +41,24 @@ def _object_ids(**kwargs) -> serializers.ListField:
     )
 
 
+class SpanInputSerializer(serializers.Serializer):
+    """A span of an utterance as the page sends it: its offsets and its words."""
+
+    utterance = serializers.IntegerField(**integer_bounds(Utterance))
+    # Offsets count code points, as Python's str and the exports do. A negative one is the
+    # service's to refuse, with the span in its message; the column's top is checked here.
+    start = serializers.IntegerField(
+        max_value=integer_bounds(Mention, "start")["max_value"],
+        help_text="Offset of the span's first character, in code points.",
+    )
+    end = serializers.IntegerField(
+        max_value=integer_bounds(Mention, "end")["max_value"],
+        help_text="Offset after the span's last character, in code points.",
+    )
+    # DRF's CharField refuses NUL and lone surrogates, which PostgreSQL cannot store.
+    text = serializers.CharField(trim_whitespace=False, max_length=10_000)
+
+
 class IsAnnotator(BasePermission):
     message = "Only annotators can annotate."
 
@@ -143,20 +161,7 @@ class MonologueMentionsApi(BoundedBodyAPIView):
 class MentionCreateApi(BoundedBodyAPIView):
     permission_classes = [IsAnnotator]
 
-    class MentionCreateInputSerializer(serializers.Serializer):
-        utterance = serializers.IntegerField(**integer_bounds(Utterance))
-        # Offsets count code points, as Python's str and the exports do. A negative one is the
-        # service's to refuse, with the span in its message; the column's top is checked here.
-        start = serializers.IntegerField(
-            max_value=integer_bounds(Mention, "start")["max_value"],
-            help_text="Offset of the span's first character, in code points.",
-        )
-        end = serializers.IntegerField(
-            max_value=integer_bounds(Mention, "end")["max_value"],
-            help_text="Offset after the span's last character, in code points.",
-        )
-        # DRF's CharField refuses NUL and lone surrogates, which PostgreSQL cannot store.
-        text = serializers.CharField(trim_whitespace=False, max_length=10_000)
+    class MentionCreateInputSerializer(SpanInputSerializer):
         objects = _object_ids(allow_empty=True)
         is_topic = serializers.BooleanField(default=False)
         suggested = serializers.BooleanField(
@@ -334,17 +339,8 @@ class MonologueSuggestionsApi(BoundedBodyAPIView):
 class SuggestionRejectApi(BoundedBodyAPIView):
     permission_classes = [IsAnnotator]
 
-    class RejectInputSerializer(serializers.Serializer):
-        utterance = serializers.IntegerField(**integer_bounds(Utterance))
-        start = serializers.IntegerField(
-            max_value=integer_bounds(Mention, "start")["max_value"],
-            help_text="Offset of the span's first character, in code points.",
-        )
-        end = serializers.IntegerField(
-            max_value=integer_bounds(Mention, "end")["max_value"],
-            help_text="Offset after the span's last character, in code points.",
-        )
-        text = serializers.CharField(trim_whitespace=False, max_length=10_000)
+    class RejectInputSerializer(SpanInputSerializer):
+        pass
 
     @extend_schema(
         summary="Reject a suggested span: it is not suggested to the user again",

@@ -125,6 +125,7 @@ def study_objects(request: HttpRequest, slug: str) -> HttpResponse:
     context.update(
         scene=scene,
         objects=objects,
+        aliases_max_length=SceneObject._meta.get_field("aliases").max_length,
         editor={
             "objects": [
                 {
