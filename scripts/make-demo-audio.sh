@@ -1,12 +1,14 @@
 #!/bin/sh
-# Regenerate the demo's synthetic utterance audio from study.json (needs espeak-ng, vorbis-tools).
+# Regenerate a demo study's synthetic utterance audio from its study.json (needs espeak-ng and
+# vorbis-tools), e.g. `scripts/make-demo-audio.sh studies/demo/tea-kitchen`.
 # The files are synthetic speech, for trying the demo: record a human speaker reading each
 # utterance before running a real study.
 set -eu
-cd "$(dirname "$0")"
-python3 - <<'PY' | while IFS="	" read -r name text; do
-import json
-for m in json.load(open("../../study.json"))["monologues"]:
+study="$(cd "$1" && pwd)"
+cd "$study/media/audio"
+python3 - "$study/study.json" <<'PY' | while IFS="	" read -r name text; do
+import json, sys
+for m in json.load(open(sys.argv[1]))["monologues"]:
     for u in m["utterances"]:
         print(f"{m['slug']}-{u['order']}\t{u['text']}")
 PY
