@@ -53,24 +53,33 @@ def seed_demo(*, study: Study, stdout: TextIO) -> None:
             monologue = monologues[slug]
             if Submission.objects.filter(annotator=annotator, monologue=monologue).exists():
                 continue
-            utterances = {u.order: u for u in monologue.utterances.all()}
-            for order, mentions in per_utterance.items():
-                utterance = utterances[int(order)]
-                for mention in mentions:
-                    start, end = span_offsets(
-                        utterance.text, mention["text"], mention.get("occurrence", 1)
-                    )
-                    services.mention_create(
-                        annotator=annotator,
-                        utterance=utterance,
-                        start=start,
-                        end=end,
-                        text=mention["text"],
-                        object_ids=[objects[o] for o in mention["objects"]],
-                        is_topic=mention.get("topic", False),
-                    )
-                    created += 1
+            created += demo_mentions_create(
+                annotator=annotator, monologue=monologue, mentions=per_utterance, objects=objects
+            )
             services.submission_submit(annotator=annotator, monologue=monologue)
             # The demo is a starting point, not a history to undo after a reopen.
             MentionAction.objects.filter(annotator=annotator, monologue=monologue).delete()
     stdout.write(f"Demo annotations: {created} mentions created.")
+
+
+def demo_mentions_create(
+    *, annotator, monologue, mentions: dict[str, list[dict]], objects: dict[str, int]
+) -> int:
+    """Create one annotator's demo mentions of one monologue; return how many."""
+    utterances = {u.order: u for u in monologue.utterances.all()}
+    created = 0
+    for order, listed in mentions.items():
+        utterance = utterances[int(order)]
+        for mention in listed:
+            start, end = span_offsets(utterance.text, mention["text"], mention.get("occurrence", 1))
+            services.mention_create(
+                annotator=annotator,
+                utterance=utterance,
+                start=start,
+                end=end,
+                text=mention["text"],
+                object_ids=[objects[o] for o in mention["objects"]],
+                is_topic=mention.get("topic", False),
+            )
+            created += 1
+    return created

@@ -48,8 +48,7 @@ def prepare(n_annotators: int) -> dict:
     from django.contrib.auth.models import User
     from django.core.management import call_command
 
-    from annotator import services
-    from annotator.demo import demo_annotations, span_offsets
+    from annotator.demo import demo_annotations, demo_mentions_create
     from studies.bundles import study_import
     from studies.management.commands.seed_demo import DEMO_BUNDLE
     from studies.models import Study
@@ -62,19 +61,12 @@ def prepare(n_annotators: int) -> dict:
     monologues = list(study.monologues.order_by("order").prefetch_related("utterances"))
     for user in User.objects.filter(username__startswith="bench-suggest-"):
         for monologue in monologues[:3]:
-            for utterance in monologue.utterances.all():
-                for mention in target[monologue.slug].get(str(utterance.order), []):
-                    start, end = span_offsets(
-                        utterance.text, mention["text"], mention.get("occurrence", 1)
-                    )
-                    services.mention_create(
-                        annotator=user,
-                        utterance=utterance,
-                        start=start,
-                        end=end,
-                        text=mention["text"],
-                        object_ids=[objects[slug] for slug in mention["objects"]],
-                    )
+            demo_mentions_create(
+                annotator=user,
+                monologue=monologue,
+                mentions=target[monologue.slug],
+                objects=objects,
+            )
     last = monologues[-1]
     setup["path"] = f"/api/annotator/monologues/{last.id}/suggestions/"
     setup["urls"] = [
