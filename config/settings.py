@@ -161,6 +161,11 @@ DEFAULT_AUTO_FIELD = "django.db.models.BigAutoField"
 # in the database; TASKS_BACKEND=django_tasks.backends.immediate.ImmediateBackend computes them
 # in the request instead.
 TASKS = {"default": {"BACKEND": os.environ.get("TASKS_BACKEND", "django_tasks_db.DatabaseBackend")}}
+# Imports from the page (a bundle, a linguistic.csv and responses.csv) larger than this many bytes
+# go to the worker too, with a page that follows them; smaller ones are imported in the request.
+BACKGROUND_IMPORT_BYTES = env_int("BACKGROUND_IMPORT_BYTES", 4 * 1024 * 1024)
+# The largest linguistic.csv or responses.csv the import page accepts, in bytes.
+ENGINE_UPLOAD_MAX_BYTES = env_int("ENGINE_UPLOAD_MAX_BYTES", 100 * 1024 * 1024, minimum=1)
 
 # The throttles count requests in the cache, which every app process must share: a table of the
 # database they already share, written in one statement per set. `migrate` creates it.

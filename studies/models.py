@@ -3,6 +3,7 @@
 from django.conf import settings
 from django.db import models
 from django.db.models import Q
+from django.urls import reverse
 
 from studies.validators import validate_colour, validate_polygon
 
@@ -180,8 +181,94 @@ class StudyChange(models.Model):
         return f"{self.study.slug}: {self.what}"
 
 
+class ImportJob(models.Model):
+    """An import from the page (a bundle, or an engine data set) and what became of it."""
+
+    class Kind(models.TextChoices):
+        BUNDLE = "bundle", "Study bundle"
+        ENGINE_DATA = "engine_data", "linguistic.csv and responses.csv"
+
+    class Status(models.TextChoices):
+        QUEUED = "queued", "Queued"
+        RUNNING = "running", "Running"
+        FINISHED = "finished", "Finished"
+        FAILED = "failed", "Failed"
+
+    kind = models.CharField(max_length=12, choices=Kind.choices)
+    status = models.CharField(max_length=10, choices=Status.choices, default=Status.QUEUED)
+    slug = models.CharField(
+        max_length=50,
+        blank=True,
+        help_text="The study imported into, or the new study's slug (a bundle's own when empty).",
+    )
+    create = models.BooleanField(
+        default=False, help_text="Whether the import makes a new study (an engine data set)."
+    )
+    uploads = models.JSONField(
+        default=dict,
+        blank=True,
+        help_text="The uploaded files' names in the media storage, by role; emptied at the end.",
+    )
+    task_id = models.CharField(
+        max_length=64, blank=True, help_text="The background task that imports the upload."
+    )
+    progress_stage = models.CharField(max_length=40, blank=True)
+    progress_done = models.PositiveIntegerField(default=0)
+    progress_total = models.PositiveIntegerField(default=0)
+    progress_at = models.DateTimeField(null=True, blank=True)
+    problems = models.JSONField(
+        default=list, blank=True, help_text="Why a failed import was refused, one line each."
+    )
+    study = models.ForeignKey(
+        Study,
+        on_delete=models.CASCADE,
+        null=True,
+        blank=True,
+        related_name="import_jobs",
+        help_text="The study the import wrote, once it is finished.",
+    )
+    result_url = models.CharField(max_length=200, blank=True)
+    created_by = models.ForeignKey(
+        settings.AUTH_USER_MODEL, null=True, blank=True, on_delete=models.SET_NULL, related_name="+"
+    )
+    created_at = models.DateTimeField(auto_now_add=True)
+    finished_at = models.DateTimeField(null=True, blank=True)
+
+    class Meta:
+        ordering = ["-created_at", "-id"]
+        constraints = [
+            models.CheckConstraint(
+                condition=Q(kind__in=["bundle", "engine_data"]), name="import_job_kind_known"
+            ),
+            models.CheckConstraint(
+                condition=Q(status__in=["queued", "running", "finished", "failed"]),
+                name="import_job_status_known",
+            ),
+            models.CheckConstraint(
+                condition=Q(progress_done__lte=models.F("progress_total")),
+                name="import_job_progress_within_total",
+            ),
+            models.CheckConstraint(
+                condition=~Q(status="finished") | Q(study__isnull=False),
+                name="import_job_finished_has_study",
+            ),
+        ]
+
+    def __str__(self) -> str:
+        return f"Import #{self.pk} ({self.get_kind_display()}, {self.status})"
+
+    def get_absolute_url(self) -> str:
+        return reverse("import-job", args=[self.pk])
+
+    @property
+    def is_pending(self) -> bool:
+        """Return whether the import is still queued or running."""
+        return self.status in (self.Status.QUEUED, self.Status.RUNNING)
+
+
 __all__ = [
     "DistractorScene",
+    "ImportJob",
     "Monologue",
     "Scene",
     "SceneObject",

@@ -7,7 +7,7 @@ from django.http import FileResponse, HttpRequest, HttpResponse, JsonResponse
 from django.shortcuts import get_object_or_404, redirect, render
 from django.views.decorators.http import require_GET, require_http_methods, require_POST
 
-from studies.bundle_zip import study_export_zip, study_import_zip
+from studies.bundle_zip import study_export_zip
 from studies.bundles import BundleError
 from studies.forms import (
     BundleUploadForm,
@@ -16,8 +16,9 @@ from studies.forms import (
     StudyNewForm,
     StudyTextsForm,
 )
+from studies.import_jobs import background_import_mb, bundle_upload_submit
 from studies.markdown import markdown_render
-from studies.models import Study
+from studies.models import ImportJob, Study
 from studies.roles import researcher_required
 from studies.study_services import TEXT_FIELDS, study_create, study_duplicate, study_texts_update
 
@@ -84,22 +85,30 @@ def study_duplicate_page(request: HttpRequest, slug: str) -> HttpResponse:
 @researcher_required
 @require_http_methods(["GET", "POST"])
 def study_bundle_import(request: HttpRequest) -> HttpResponse:
-    """Import a study from an uploaded .zip of its bundle, listing every problem found."""
+    """Import a study from an uploaded .zip of its bundle (a large one by a worker), or list its problems."""
     form = BundleUploadForm(request.POST or None, request.FILES or None)
     problems: list[str] = []
     if request.method == "POST" and form.is_valid():
         try:
-            study = study_import_zip(
-                upload=form.cleaned_data["bundle"], slug=form.cleaned_data["slug"]
+            outcome = bundle_upload_submit(
+                upload=form.cleaned_data["bundle"],
+                slug=form.cleaned_data["slug"],
+                user=request.user,
             )
         except BundleError as error:
             problems = error.problems
         else:
+            if isinstance(outcome, ImportJob):
+                return redirect(outcome)
+            study = outcome
             messages.success(request, f"Imported study {study.slug}: {study.title}.")
             return redirect("study-page", study.slug)
     status = 400 if problems else _status(form)
     return render(
-        request, "studies/bundle_import.html", {"form": form, "problems": problems}, status=status
+        request,
+        "studies/bundle_import.html",
+        {"form": form, "problems": problems, "background_mb": background_import_mb()},
+        status=status,
     )
 
 

@@ -7,6 +7,7 @@ from studies import (
     editor_api,
     editor_views,
     hub_views,
+    import_views,
     monologue_views,
     study_views,
     token_views,
@@ -28,6 +29,12 @@ urlpatterns = [
     # The builder: a study as a whole (its texts, a copy, its bundle).
     path("studies/new/", study_views.study_new, name="study-new"),
     path("studies/import/", study_views.study_bundle_import, name="study-bundle-import"),
+    path("studies/imports/<int:pk>/", import_views.import_job_page, name="import-job"),
+    path(
+        "studies/imports/<int:pk>/status.json",
+        import_views.import_job_status_json,
+        name="import-job-status",
+    ),
     path(
         "studies/markdown-preview/",
         study_views.study_markdown_preview,

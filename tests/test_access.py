@@ -17,6 +17,7 @@ from rest_framework.authtoken.models import Token
 
 from annotator.models import Mention
 from modeling.models import ModelRun, StudyPlan
+from studies.models import ImportJob
 from studies.roles import ROBOT
 from studies.tokens import robot_create
 from survey.models import Participant
@@ -131,6 +132,8 @@ RULES: dict[str, Rule] = {
     "study-duplicate": Rule(RESEARCHER_PAGE),
     "study-bundle-import": Rule(RESEARCHER_PAGE),
     "study-bundle-export": Rule(RESEARCHER_PAGE),
+    "import-job": Rule(RESEARCHER_PAGE, params={"pk": "import_job"}),
+    "import-job-status": Rule(RESEARCHER_PAGE, params={"pk": "import_job"}),
     "study-markdown-preview": Rule(RESEARCHER_PAGE, method="post"),
     "media": Rule(PUBLIC),
     "study-monologues": Rule(RESEARCHER_PAGE),
@@ -312,6 +315,9 @@ def matrix_world(seeded_demo):
         "run": run.pk,
         "pk": run.pk,
         "plan": StudyPlan.objects.get(study=study).pk,  # the demo's plan from its run
+        "import_job": ImportJob.objects.create(
+            kind=ImportJob.Kind.BUNDLE, status=ImportJob.Status.FAILED, problems=["a problem"]
+        ).pk,
         # As the participant's pages sign it (the signature is the participant's credential).
         "token": resolve(step_url(participant)).kwargs["token"],
         "which": "q1",

@@ -1,0 +1,96 @@
+"""A large bundle upload is stored, queued and imported by a worker; a bad one keeps its problems."""
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+from django.core.files.uploadedfile import SimpleUploadedFile
+from django.test import Client
+from django.urls import reverse
+
+from studies.management.commands.seed_demo import DEMO_BUNDLE
+from studies.models import ImportJob, Study
+from tests.studies.test_study_pages import zipped
+from tests.worker import queue_worker
+
+pytestmark = pytest.mark.django_db
+
+
+@pytest.fixture
+def rclient(researcher) -> Client:
+    client = Client()
+    client.force_login(researcher)
+    return client
+
+
+def upload(client, data: bytes, slug: str = ""):
+    bundle = SimpleUploadedFile("../../bundle.zip", data, content_type="application/zip")
+    return client.post(reverse("study-bundle-import"), {"bundle": bundle, "slug": slug})
+
+
+def stored_files(settings) -> list[Path]:
+    root = Path(settings.MEDIA_ROOT) / "imports"
+    return sorted(p for p in root.rglob("*") if p.is_file()) if root.exists() else []
+
+
+def test_a_large_bundle_is_queued_and_the_worker_imports_it(
+    rclient, researcher, settings, database_tasks
+):
+    settings.BACKGROUND_IMPORT_BYTES = 1000
+    response = upload(rclient, zipped(DEMO_BUNDLE), slug="tube-later")
+
+    job = ImportJob.objects.get()
+    assert response.status_code == 302 and response["Location"] == job.get_absolute_url()
+    assert (job.kind, job.status, job.slug, job.created_by) == (
+        "bundle",
+        "queued",
+        "tube-later",
+        researcher,
+    )
+    assert [p.name for p in stored_files(settings)] == ["bundle.zip"]
+    assert not Study.objects.filter(slug="tube-later").exists()
+    page = rclient.get(job.get_absolute_url()).content.decode()
+    assert "Study bundle" in page and 'id="background-progress"' in page
+
+    queue_worker().run()
+
+    job.refresh_from_db()
+    study = Study.objects.get(slug="tube-later")
+    assert (job.status, job.study, job.result_url) == ("finished", study, "/studies/tube-later/")
+    assert (job.progress_done, job.progress_total, job.uploads) == (1, 1, {})
+    assert stored_files(settings) == []
+    assert study.scene_objects.count() == 8
+
+
+def test_a_large_bad_bundle_fails_with_every_problem_and_writes_no_study(
+    rclient, tmp_path, settings, database_tasks
+):
+    settings.BACKGROUND_IMPORT_BYTES = 1000
+    bundle = tmp_path / "bundle"
+    shutil.copytree(DEMO_BUNDLE, bundle)
+    manifest = json.loads((bundle / "study.json").read_text())
+    manifest["objects"][0]["colour"] = "red"
+    manifest["monologues"][0]["utterances"][0]["audio"] = "media/missing.mp3"
+    (bundle / "study.json").write_text(json.dumps(manifest))
+    studies = Study.objects.count()
+
+    upload(rclient, zipped(bundle))
+    queue_worker().run()
+
+    job = ImportJob.objects.get()
+    assert job.status == "failed" and job.study is None and job.uploads == {}
+    assert len(job.problems) == 2
+    assert "'red' is not a colour of the form #rrggbb" in job.problems[0]
+    assert "'media/missing.mp3' is missing from the bundle" in job.problems[1]
+    assert Study.objects.count() == studies and stored_files(settings) == []
+    page = rclient.get(job.get_absolute_url()).content.decode()
+    assert "2 problems; nothing was imported" in page
+    assert f'href="{reverse("study-bundle-import")}"' in page
+
+
+def test_a_small_bundle_is_still_imported_in_the_request(rclient, settings, database_tasks):
+    settings.BACKGROUND_IMPORT_BYTES = 10**9
+    response = upload(rclient, zipped(DEMO_BUNDLE))
+    assert response.status_code == 302 and response["Location"] == "/studies/ofai-tube/"
+    assert not ImportJob.objects.exists()
