@@ -5,6 +5,7 @@ evaluates exactly as the engine's command line on the same two files.
 """
 
 import math
+import os
 
 import numpy as np
 import pandas as pd
@@ -16,7 +17,8 @@ from django.utils.html import escape
 
 from annotator.services import gold_import
 from modeling import selectors
-from modeling.engine.inputs import linguistic_rows, validate_inputs
+from modeling.engine.inputs import InputError, linguistic_rows, validate_inputs
+from modeling.engine.io import read_linguistic, read_responses
 from modeling.engine.statuses import LINGUISTIC_STATUSES
 from modeling.models import ImportedStatus
 from modeling.services import LINGUISTIC_NAME, RESPONSES_NAME, ModelingError
@@ -124,6 +126,35 @@ def _imported_statuses_store(*, study: Study, rows: pd.DataFrame) -> int:
         batch_size=2000,
     )
     return len(created)
+
+
+class NamedPath(os.PathLike):
+    """A file's path that names itself by name in problems (an upload's role, not a folder's)."""
+
+    def __init__(self, path: str | os.PathLike, name: str):
+        self.path, self.name = os.fspath(path), name
+
+    def __fspath__(self) -> str:
+        return self.path
+
+    def __str__(self) -> str:
+        return self.name
+
+
+def engine_files_read(
+    *, linguistic: str | os.PathLike, responses: str | os.PathLike
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Read a linguistic.csv and a responses.csv, raising ModelingError with both files' problems."""
+    problems = []
+    frames = []
+    for path, read in ((linguistic, read_linguistic), (responses, read_responses)):
+        try:
+            frames.append(read(path))
+        except InputError as error:
+            problems += error.problems
+    if problems:
+        raise ModelingError(problems)
+    return frames[0], frames[1]
 
 
 def _study_matching_problems(*, study: Study, linguistic: pd.DataFrame, source: str) -> list[str]:

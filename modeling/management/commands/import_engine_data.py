@@ -2,11 +2,9 @@
 
 from pathlib import Path
 
-from django.core.management.base import BaseCommand, CommandError
+from django.core.management.base import BaseCommand
 
-from modeling.engine.inputs import InputError
-from modeling.engine.io import read_linguistic, read_responses
-from modeling.imports import engine_data_import
+from modeling.imports import engine_data_import, engine_files_read
 from studies.commands import problems_reported
 
 
@@ -31,19 +29,10 @@ class Command(BaseCommand):
         )
 
     def handle(self, *args, **options):
-        problems = []
-        linguistic = responses = None
-        try:
-            linguistic = read_linguistic(options["linguistic"])
-        except InputError as error:
-            problems += error.problems
-        try:
-            responses = read_responses(options["responses"])
-        except InputError as error:
-            problems += error.problems
-        if problems:
-            raise CommandError("\n".join(problems))
         with problems_reported():
+            linguistic, responses = engine_files_read(
+                linguistic=options["linguistic"], responses=options["responses"]
+            )
             study, n_statuses, n_participants = engine_data_import(
                 slug=options["slug"],
                 linguistic=linguistic,
