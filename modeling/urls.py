@@ -2,7 +2,7 @@
 
 from django.urls import path, register_converter
 
-from modeling import api, views
+from modeling import api, import_views, views
 
 
 class FigureFormat:
@@ -22,7 +22,10 @@ app_name = "modeling"
 urlpatterns = [
     # First: a robot calls it many times a second, and routes are tried in order.
     path("api/engine/observe", api.ObserveApi.as_view(), name="observe"),
+    # Before the study's page: "import" is a reserved study slug, so it shadows no study.
+    path("modeling/import/", import_views.data_study_new, name="data_study_new"),
     path("modeling/<slug:slug>/", views.study_modeling, name="study"),
+    path("modeling/<slug:slug>/import/", import_views.data_import, name="data_import"),
     path("modeling/<slug:slug>/runs/", views.run_create, name="run_create"),
     path("modeling/<slug:slug>/compare/", views.compare, name="compare"),
     path("modeling/<slug:slug>/runs/<int:pk>/", views.report, name="report"),

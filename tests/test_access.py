@@ -160,6 +160,8 @@ RULES: dict[str, Rule] = {
     "modeling:evaluation": Rule(RESEARCHER_PAGE, params={"pk": "run"}),
     "modeling:model": Rule(RESEARCHER_PAGE, params={"pk": "run"}),
     "modeling:plan": Rule(RESEARCHER_PAGE),
+    "modeling:data_import": Rule(RESEARCHER_PAGE),
+    "modeling:data_study_new": Rule(RESEARCHER_PAGE),
     "modeling:plan_detail": Rule(RESEARCHER_PAGE, params={"pk": "plan"}),
     "modeling:plan_status": Rule(RESEARCHER_PAGE, params={"pk": "plan"}),
     "modeling:plan_figure": Rule(RESEARCHER_PAGE, params={"pk": "plan"}),
