@@ -112,6 +112,16 @@ def researcher(db):
 
 
 @pytest.fixture
+def rclient(researcher):
+    """Return a test client signed in as the researcher."""
+    from django.test import Client
+
+    client = Client()
+    client.force_login(researcher)
+    return client
+
+
+@pytest.fixture
 def annotator(db):
     from tests.factories import AnnotatorFactory
 

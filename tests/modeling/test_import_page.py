@@ -8,7 +8,6 @@ from pathlib import Path
 import pytest
 from django.core.files.uploadedfile import SimpleUploadedFile
 from django.core.management import CommandError, call_command
-from django.test import Client
 from django.urls import reverse
 from django_tasks_db.models import DBTaskResult
 
@@ -17,16 +16,10 @@ from modeling.models import ImportedStatus
 from studies.models import ImportJob, Study
 from survey.models import Participant
 from tests.factories import AnnotatorFactory, StudyFactory
+from tests.studies.test_import_jobs import stored_files
 from tests.worker import queue_worker
 
 pytestmark = pytest.mark.django_db
-
-
-@pytest.fixture
-def rclient(researcher) -> Client:
-    client = Client()
-    client.force_login(researcher)
-    return client
 
 
 @pytest.fixture
@@ -47,11 +40,6 @@ def into(study) -> str:
 
 
 NEW = reverse("modeling:data_study_new")
-
-
-def stored_files(settings) -> list[Path]:
-    root = Path(settings.MEDIA_ROOT) / "imports"
-    return sorted(p for p in root.rglob("*") if p.is_file()) if root.exists() else []
 
 
 def written(study=None) -> tuple[int, int, int, int]:

@@ -1,27 +1,18 @@
 """A large bundle upload is stored, queued and imported by a worker; a bad one keeps its problems."""
 
-import json
-import shutil
 from pathlib import Path
 
 import pytest
 from django.core.files.uploadedfile import SimpleUploadedFile
-from django.test import Client
 from django.urls import reverse
 
+from studies.import_jobs import UPLOAD_FOLDER
 from studies.management.commands.seed_demo import DEMO_BUNDLE
 from studies.models import ImportJob, Study
-from tests.studies.test_study_pages import zipped
+from tests.studies.test_study_pages import bad_bundle, zipped
 from tests.worker import queue_worker
 
 pytestmark = pytest.mark.django_db
-
-
-@pytest.fixture
-def rclient(researcher) -> Client:
-    client = Client()
-    client.force_login(researcher)
-    return client
 
 
 def upload(client, data: bytes, slug: str = ""):
@@ -30,7 +21,8 @@ def upload(client, data: bytes, slug: str = ""):
 
 
 def stored_files(settings) -> list[Path]:
-    root = Path(settings.MEDIA_ROOT) / "imports"
+    """Return the uploads kept in the media storage for the import jobs."""
+    root = Path(settings.MEDIA_ROOT) / UPLOAD_FOLDER
     return sorted(p for p in root.rglob("*") if p.is_file()) if root.exists() else []
 
 
@@ -67,15 +59,9 @@ def test_a_large_bad_bundle_fails_with_every_problem_and_writes_no_study(
     rclient, tmp_path, settings, database_tasks
 ):
     settings.BACKGROUND_IMPORT_BYTES = 1000
-    bundle = tmp_path / "bundle"
-    shutil.copytree(DEMO_BUNDLE, bundle)
-    manifest = json.loads((bundle / "study.json").read_text())
-    manifest["objects"][0]["colour"] = "red"
-    manifest["monologues"][0]["utterances"][0]["audio"] = "media/missing.mp3"
-    (bundle / "study.json").write_text(json.dumps(manifest))
     studies = Study.objects.count()
 
-    upload(rclient, zipped(bundle))
+    upload(rclient, bad_bundle(tmp_path))
     queue_worker().run()
 
     job = ImportJob.objects.get()

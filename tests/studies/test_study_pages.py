@@ -31,13 +31,6 @@ NEW = {
 }
 
 
-@pytest.fixture
-def rclient(researcher) -> Client:
-    client = Client()
-    client.force_login(researcher)
-    return client
-
-
 def media_files(settings) -> list[Path]:
     root = Path(settings.MEDIA_ROOT)
     return sorted(p for p in root.rglob("*") if p.is_file()) if root.exists() else []
@@ -301,17 +294,21 @@ def test_a_zipped_bundle_folder_imports_too(rclient):
     assert Study.objects.filter(slug="ofai-tube").exists()
 
 
-def test_every_problem_of_a_bad_bundle_is_listed_and_nothing_is_written(
-    rclient, tmp_path, settings
-):
-    bundle = tmp_path / "bundle"
+def bad_bundle(folder: Path) -> bytes:
+    """Return the demo's bundle zipped with two faults: a colour "red" and a missing audio file."""
+    bundle = folder / "bundle"
     shutil.copytree(DEMO_BUNDLE, bundle)
     manifest = json.loads((bundle / "study.json").read_text())
     manifest["objects"][0]["colour"] = "red"
     manifest["monologues"][0]["utterances"][0]["audio"] = "media/missing.mp3"
     (bundle / "study.json").write_text(json.dumps(manifest))
+    return zipped(bundle)
 
-    response = upload(rclient, zipped(bundle))
+
+def test_every_problem_of_a_bad_bundle_is_listed_and_nothing_is_written(
+    rclient, tmp_path, settings
+):
+    response = upload(rclient, bad_bundle(tmp_path))
 
     assert response.status_code == 400
     problems = page_problems(response)
