@@ -226,3 +226,23 @@ def test_bad_media_storage_options_are_refused(value):
     result = run(["-c", PRINT_STORAGE], DEBUG="1", MEDIA_STORAGE_OPTIONS=value)
     assert result.returncode != 0
     assert "MEDIA_STORAGE_OPTIONS must be a JSON object" in result.stderr
+
+
+PRINT_IMPORT_LIMITS = (
+    "import django; django.setup(); from django.conf import settings as s; "
+    "print(s.BACKGROUND_IMPORT_BYTES, s.ENGINE_UPLOAD_MAX_BYTES)"
+)
+
+
+def test_the_import_limits_follow_the_environment():
+    assert run(["-c", PRINT_IMPORT_LIMITS], DEBUG="1").stdout.split() == ["4194304", "104857600"]
+    result = run(
+        ["-c", PRINT_IMPORT_LIMITS],
+        DEBUG="1",
+        BACKGROUND_IMPORT_BYTES="0",
+        ENGINE_UPLOAD_MAX_BYTES="2048",
+    )
+    assert result.stdout.split() == ["0", "2048"]
+    refused = run(["-c", PRINT_IMPORT_LIMITS], DEBUG="1", ENGINE_UPLOAD_MAX_BYTES="0")
+    assert refused.returncode != 0
+    assert "ENGINE_UPLOAD_MAX_BYTES must be a whole number >= 1, not '0'" in refused.stderr
