@@ -110,6 +110,14 @@ def test_media_paths_cannot_leave_media_root(client, settings, tmp_path, path):
         assert b"secret" not in body and b"root:" not in body
 
 
+def test_uploads_waiting_for_an_import_are_never_served(client, settings):
+    folder = Path(settings.MEDIA_ROOT) / "imports" / "0123456789abcdef"
+    folder.mkdir(parents=True)
+    (folder / "responses.csv").write_text("participant,monologue\n")
+    response = client.get(f"{settings.MEDIA_URL}imports/0123456789abcdef/responses.csv")
+    assert response.status_code == 404
+
+
 def test_admin_reads_the_size_of_an_uploaded_scene(client, researcher):
     from django.core.files.uploadedfile import SimpleUploadedFile
 
