@@ -20,6 +20,19 @@ def _plan_pk():
     return StudyPlan.objects.filter(study__slug=SLUG).values_list("pk", flat=True).first()
 
 
+def _import_job_url(status: str) -> str:
+    from studies.models import ImportJob
+
+    problems = ["responses.csv:7: monologue 'm9' is not in linguistic.csv"]
+    job = ImportJob.objects.create(
+        kind=ImportJob.Kind.ENGINE_DATA,
+        status=status,
+        slug=SLUG,
+        problems=problems if status == ImportJob.Status.FAILED else [],
+    )
+    return job.get_absolute_url()
+
+
 # Each page as a function of the seeded demo, so that its ids are looked up once seeded.
 PAGES = {
     "study list": lambda: "/",
@@ -44,6 +57,10 @@ PAGES = {
     # The demo's second study has a run trained on both studies: more models, more rows.
     "transfer run report": lambda: f"/modeling/tea-kitchen/runs/{_run_pks('tea-kitchen')[-1]}/",
     "compare": lambda: f"/modeling/{SLUG}/compare/?a={_run_pks()[0]}&b={_run_pks()[-1]}",
+    "import a data set": lambda: f"/modeling/{SLUG}/import/",
+    "new study from a data set": lambda: "/modeling/import/",
+    "import in progress": lambda: _import_job_url("running"),
+    "failed import": lambda: _import_job_url("failed"),
     "plans": lambda: f"/modeling/{SLUG}/plan/",
     "plan": lambda: f"/modeling/{SLUG}/plans/{_plan_pk()}/",
     "API tokens": lambda: "/tokens/",
