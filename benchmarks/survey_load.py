@@ -229,7 +229,7 @@ def setup_database(database_url: str) -> None:
     from studies.bundles import study_import
     from studies.management.commands.seed_demo import DEMO_BUNDLE
     from survey.models import Cell, SurveySettings
-    from survey.services import cells_sync
+    from survey.services.cells import cells_sync
 
     study = study_import(directory=DEMO_BUNDLE, status="live")
     # Participants arrive from Prolific, which the study may take only with its completion codes.
@@ -254,8 +254,13 @@ def prepare_answerers(slug: str, n: int) -> list[tuple[str, str]]:
     from django.urls import reverse
 
     from studies.models import Study
+    from survey.entry import Entry
     from survey.forms import token_sign
-    from survey.services import Entry, participant_join, participant_listened, participant_memorised
+    from survey.services.participants import (
+        participant_join,
+        participant_listened,
+        participant_memorised,
+    )
 
     study = Study.objects.get(slug=slug)
     urls = []

@@ -22,7 +22,8 @@ from modeling.models import ImportedStatus
 from modeling.services import LINGUISTIC_NAME, RESPONSES_NAME, ModelingError
 from studies.models import Monologue, Scene, SceneObject, Study, Utterance
 from studies.validators import SLUG_RE, field_problems
-from survey.services import ImportProblems, participants_import
+from survey.errors import ImportProblems
+from survey.services.imports import participants_import
 
 PALETTE = (
     "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b",

@@ -5,7 +5,7 @@ from django.contrib import admin
 from django.db import models
 
 from survey.models import Answer, Cell, DeclineCount, ExclusionGroup, Participant, SurveySettings
-from survey.services import cells_sync
+from survey.services.cells import cells_sync
 
 
 @admin.register(SurveySettings)

@@ -14,7 +14,7 @@ class SurveyConfig(AppConfig):
         from survey.distractor_guard import distractor_guard
         from survey.protection import survey_guard
         from survey.readiness import survey_findings
-        from survey.services import survey_settings_copy
+        from survey.services.settings import survey_settings_copy
 
         # studies may not import survey, so survey hands it what only survey knows.
         register_guard(survey_guard)

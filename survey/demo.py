@@ -8,7 +8,9 @@ from django.db import transaction
 from modeling.engine.io import read_responses
 from studies.models import Study
 from survey.models import Participant
-from survey.services import cells_sync, participants_import, survey_settings_ensure
+from survey.services.cells import cells_sync
+from survey.services.imports import participants_import
+from survey.services.settings import survey_settings_ensure
 
 DEMO_RESPONSES = Path(__file__).resolve().parent / "demo_responses.csv"
 # The simulated crowd of each demo study, by study slug.

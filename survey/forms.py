@@ -10,8 +10,9 @@ from django.core.exceptions import ValidationError
 from django.core.validators import URLValidator
 
 from studies.models import Study
+from survey.entry import Entry
 from survey.models import Participant, SurveySettings
-from survey.services import AUDIO_CHECK_WORDS, Entry
+from survey.services.participants import AUDIO_CHECK_WORDS
 
 MTURK_PREVIEW = "ASSIGNMENT_ID_NOT_AVAILABLE"
 PLATFORM_ID_RE = re.compile(r"^[A-Za-z0-9_.:-]{1,100}$")

@@ -1,6 +1,8 @@
 """Reads of the listening survey: participants, dashboard counts, exports and the responses table."""
 
+import hashlib
 import json
+import random
 from collections import defaultdict
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
@@ -13,6 +15,8 @@ from django.db.models.functions import Cast
 from django.utils import timezone
 
 from studies.models import SceneObject, Study, Utterance
+from survey.entry import Entry
+from survey.errors import Refused
 from survey.models import (
     FINISHED_STATES,
     Answer,
@@ -21,6 +25,7 @@ from survey.models import (
     Event,
     Participant,
     Question,
+    QuestionOrder,
     State,
     SurveySettings,
 )
@@ -72,6 +77,10 @@ EVENT_COLUMNS = [
     "client_ms",
     "server_at",
 ]
+
+
+# All a Prolific participant sees when the study cannot send them back with a code.
+PROLIFIC_NOT_SET_UP = "This study is not set up yet."
 
 
 def survey_settings_for(*, study: Study) -> SurveySettings:
@@ -152,6 +161,80 @@ def participant_of_worker(*, study: Study, platform: str, worker_id: str) -> Par
         .filter(study=study, platform=platform, worker_id=worker_id)
         .first()
     )
+
+
+def participant_seed(participant: Participant, purpose: str) -> int:
+    """Return a reproducible seed for one random draw of one participant."""
+    text = f"{participant.study_id}:{participant.pk}:{purpose}"
+    return int.from_bytes(hashlib.sha256(text.encode()).digest()[:8], "big")
+
+
+def entry_repeat_check(*, study: Study, entry: Entry) -> Participant | None:
+    """Return the worker's unfinished participation to resume, or raise Refused for a repeat."""
+    if not entry.worker_id:
+        return None
+    existing = Participant.objects.filter(
+        study=study, platform=entry.platform, worker_id=entry.worker_id
+    ).first()
+    if existing is not None:
+        if existing.state == State.COMPLETED:
+            raise Refused("You have already taken part in this study. Thank you!")
+        return existing
+    group_id = survey_settings_for(study=study).exclusion_group_id
+    if group_id is not None:
+        elsewhere = (
+            Participant.objects.filter(
+                platform=entry.platform,
+                worker_id=entry.worker_id,
+                study__survey_settings__exclusion_group=group_id,
+                consent_at__isnull=False,
+            )
+            .exclude(study=study)
+            .exists()
+        )
+        if elsewhere:
+            raise Refused(
+                "You have already taken part in a related study, so you cannot take part in "
+                "this one. Thank you for your interest!"
+            )
+    return None
+
+
+def entry_ready_check(*, study: Study, entry: Entry) -> None:
+    """Raise Refused for a Prolific newcomer whom the study could not send back with a completion code."""
+    if entry.platform == Participant.Platform.PROLIFIC and prolific_codes_missing(
+        settings=survey_settings_for(study=study)
+    ):
+        raise Refused(PROLIFIC_NOT_SET_UP)
+
+
+def entry_check(*, study: Study, entry: Entry) -> Participant | None:
+    """Return the worker's unfinished participation, None for a newcomer; raise Refused for a repeat."""
+    existing = entry_repeat_check(study=study, entry=entry)
+    if existing is None:
+        entry_ready_check(study=study, entry=entry)
+    return existing
+
+
+def question_sequence(participant: Participant) -> tuple[str, str]:
+    """Return the participant's two questions in the order they are asked."""
+    if participant.question_order == QuestionOrder.Q2_FIRST:
+        return (Question.Q2, Question.Q1)
+    return (Question.Q1, Question.Q2)
+
+
+def first_question_answered(participant: Participant) -> bool:
+    """Return whether the first question of the participant's order has its answer."""
+    # Answering the first question records the entry into the second in the same
+    # transaction, so the participant's row alone tells; no need to read the answers.
+    return question_sequence(participant)[1] in participant.step_times
+
+
+def attention_options(participant: Participant) -> list[int | None]:
+    """Return the attention check's options in display order: None is the real scene."""
+    options: list[int | None] = [None, *participant.study.distractors.values_list("pk", flat=True)]
+    random.Random(participant_seed(participant, "attention")).shuffle(options)
+    return options
 
 
 @dataclass(frozen=True)
@@ -285,6 +368,15 @@ def _label(pk: int, is_imported: bool, is_simulated: bool, worker_id: str) -> st
     if (is_imported or is_simulated) and worker_id:
         return worker_id
     return f"P{pk}"
+
+
+def cell_loads(*, study: Study, now: datetime) -> dict[int, int]:
+    """Return per cell id the valid completions plus live reservations that balance counts."""
+    counted = Participant.objects.filter(study=study, is_test=False, cell__isnull=False).filter(
+        Q(state=State.COMPLETED, attention_passed=True)
+        | (~Q(state__in=FINISHED_STATES) & Q(reserved_until__gt=now))
+    )
+    return dict(counted.values("cell").annotate(n=Count("pk")).values_list("cell", "n"))
 
 
 def cell_table(*, study: Study, now: datetime | None = None) -> list[dict[str, Any]]:

@@ -18,6 +18,7 @@ from studies.models import Study
 from studies.roles import researcher_required
 from studies.views import media
 from survey import exports
+from survey.errors import NotOpen, Refused, StepError
 from survey.forms import (
     AnswerForm,
     AttentionForm,
@@ -41,38 +42,34 @@ from survey.framing import participant_page
 from survey.models import Participant, Question, State, SurveySettings
 from survey.selectors import (
     Progress,
+    attention_options,
     current_choice,
+    entry_check,
+    first_question_answered,
     listening,
     participant_by_token,
     participant_of_worker,
     participant_progress,
+    participant_seed,
+    question_sequence,
     study_for_participants,
     study_problems,
     survey_settings_for,
 )
 from survey.selectors import dashboard as dashboard_data
-from survey.services import (
+from survey.services.answers import answer_record
+from survey.services.cells import survey_settings_update
+from survey.services.events import MAX_EVENTS_BODY_BYTES, events_record
+from survey.services.participants import (
     AUDIO_CHECK_WORDS,
-    MAX_EVENTS_BODY_BYTES,
-    NotOpen,
-    Refused,
-    StepError,
-    answer_record,
-    attention_options,
     decline_record,
-    entry_check,
-    events_record,
-    first_question_answered,
     participant_attention,
     participant_audio_check,
     participant_demographics,
     participant_join,
     participant_listened,
     participant_memorised,
-    participant_seed,
     participant_technical_problem,
-    question_sequence,
-    survey_settings_update,
 )
 from survey.throttles import entry_throttled
 

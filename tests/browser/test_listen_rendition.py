@@ -7,7 +7,7 @@ import pytest
 
 from studies.monologues import utterance_audio_set
 from survey.models import Cell, Event, Participant
-from survey.services import cells_sync
+from survey.services.cells import cells_sync
 from tests.survey.factories import SurveySettingsFactory
 
 pytestmark = [

@@ -5,7 +5,7 @@ import re
 import pytest
 
 from survey.models import Cell, Event, Participant, State
-from survey.services import cells_sync
+from survey.services.cells import cells_sync
 from tests.browser.axe import serious_violations
 from tests.survey.factories import SurveySettingsFactory
 

@@ -3,7 +3,7 @@
 import pytest
 
 from survey.models import Participant
-from survey.services import cells_sync
+from survey.services.cells import cells_sync
 from tests.survey.factories import SurveySettingsFactory, Walker
 
 pytestmark = pytest.mark.django_db(transaction=True)

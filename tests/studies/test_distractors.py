@@ -9,7 +9,7 @@ from django.urls import reverse
 from studies.models import DistractorScene
 from studies.protection import DUPLICATE_HINT
 from survey.models import Participant, State
-from survey.services import cells_sync
+from survey.services.cells import cells_sync
 from tests.factories import SVG, MonologueFactory, StudyFactory, UtteranceFactory
 from tests.media import raster
 

@@ -334,7 +334,7 @@ def test_the_text_of_an_utterance_with_mentions_cannot_change(client, researcher
 
 def test_a_monologue_participants_were_assigned_keeps_its_length_and_order(client, researcher):
     from survey.models import Participant, State
-    from survey.services import cells_sync
+    from survey.services.cells import cells_sync
 
     study, (monologue,) = _study_with(3)
     cell = next(c for c in cells_sync(study=study) if c.monologue_id == monologue.pk)

@@ -6,8 +6,11 @@ from datetime import timedelta
 import pytest
 from django.utils import timezone
 
+from survey.entry import Entry
 from survey.models import Cell, Participant, State
-from survey.services import Entry, cell_loads, cells_sync, participant_join
+from survey.selectors import cell_loads
+from survey.services.cells import cells_sync
+from survey.services.participants import participant_join
 from tests.survey.factories import SurveySettingsFactory
 
 pytestmark = pytest.mark.django_db
@@ -106,7 +109,7 @@ def test_tie_break_is_reproducible_from_study_and_participant(demo_study):
     Participant.objects.all().delete()
     # With the same primary key again the seeded draw picks the same cell.
     b = Participant(study=demo_study, pk=a.pk)
-    from survey.services import participant_seed
+    from survey.selectors import participant_seed
 
     assert participant_seed(a, "cell") == participant_seed(b, "cell")
     assert Cell.objects.filter(pk=chosen).exists()

@@ -14,7 +14,7 @@ from studies.audio import audio_duration as recording_duration
 from survey.audio import audio_duration
 from survey.demo import DEMO_RESPONSES
 from survey.models import Cell, Participant
-from survey.services import cells_sync
+from survey.services.cells import cells_sync
 from tests.factories import MonologueFactory, StudyFactory
 from tests.media import m4a_silence, mp3_silence, wav_silence
 

@@ -6,12 +6,12 @@ from collections import Counter
 import pytest
 from django.db import connection, connections
 
+from survey.entry import Entry
+from survey.errors import StepError
 from survey.models import Answer, Participant, State
-from survey.services import (
-    Entry,
-    StepError,
-    answer_record,
-    cells_sync,
+from survey.services.answers import answer_record
+from survey.services.cells import cells_sync
+from survey.services.participants import (
     participant_join,
     participant_listened,
     participant_memorised,

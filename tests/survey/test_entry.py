@@ -6,6 +6,7 @@ from django.urls import reverse
 from studies.bundles import study_import
 from studies.management.commands.seed_demo import DEMO_BUNDLE
 from survey import forms
+from survey.entry import Entry
 from survey.forms import (
     EntryError,
     cookie_sign,
@@ -17,7 +18,6 @@ from survey.forms import (
     token_unsign,
 )
 from survey.models import Participant
-from survey.services import Entry
 from survey.views import cookie_name
 from tests.survey.factories import Walker
 

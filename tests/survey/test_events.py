@@ -5,7 +5,7 @@ import json
 import pytest
 
 from survey.models import Event
-from survey.services import EVENT_FIELDS, MAX_EVENTS_BODY_BYTES
+from survey.services.events import EVENT_FIELDS, MAX_EVENTS_BODY_BYTES
 from tests.survey.factories import Walker
 
 pytestmark = pytest.mark.django_db

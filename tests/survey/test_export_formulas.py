@@ -9,7 +9,7 @@ from django.urls import reverse
 from django.utils import timezone
 
 from survey.models import Event, Participant
-from survey.services import participants_import
+from survey.services.imports import participants_import
 from tests.survey.factories import Walker, prolific_codes
 
 pytestmark = pytest.mark.django_db

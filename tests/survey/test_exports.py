@@ -9,9 +9,10 @@ from django.core.management import call_command
 from django.urls import reverse
 from django.utils import timezone
 
+from survey.errors import ImportProblems
 from survey.models import Event, Participant
 from survey.selectors import responses_table
-from survey.services import ImportProblems, participants_import
+from survey.services.imports import participants_import
 from tests.factories import AnnotatorFactory
 from tests.survey.factories import Walker, prolific_codes
 

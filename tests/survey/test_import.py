@@ -7,8 +7,10 @@ from django.core.management import call_command
 from django.core.management.base import CommandError
 from django.utils import timezone
 
+from survey.errors import ImportProblems
 from survey.models import Cell, Participant
-from survey.services import ImportProblems, cell_loads, participants_import
+from survey.selectors import cell_loads
+from survey.services.imports import participants_import
 from tests.survey.factories import SurveySettingsFactory
 from tests.survey.test_assignment import join
 

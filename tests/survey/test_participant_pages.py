@@ -7,7 +7,7 @@ import pytest
 
 from survey.models import Cell, Event, State, SurveySettings
 from survey.selectors import current_choice, listening, participant_progress
-from survey.services import cells_sync
+from survey.services.cells import cells_sync
 from tests.survey.factories import SurveySettingsFactory, Walker
 
 pytestmark = pytest.mark.django_db

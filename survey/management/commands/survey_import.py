@@ -4,7 +4,7 @@ from django.core.management.base import BaseCommand
 
 from modeling.engine.io import read_responses
 from studies.commands import problems_reported, study_or_error
-from survey.services import participants_import
+from survey.services.imports import participants_import
 
 
 class Command(BaseCommand):
