@@ -2,6 +2,7 @@
 
 import random
 import secrets
+from collections.abc import Collection
 from functools import wraps
 from pathlib import PurePosixPath
 
@@ -40,6 +41,7 @@ from survey.forms import (
 )
 from survey.framing import participant_page
 from survey.models import Participant, Question, State, SurveySettings
+from survey.presenters import object_drawings
 from survey.selectors import (
     Progress,
     attention_options,
@@ -201,48 +203,16 @@ def participant_step(state: str):
     return decorator
 
 
-LABEL_CHAR_WIDTH = 8.5  # Scene pixels per character of a 15 px label, to keep labels apart.
-LABEL_HEIGHT = 18
-
-
-def _label_positions(objects: list, width: int, height: int) -> None:
-    """Place each label above its hotspot, or below it where it would cover an earlier label."""
-    placed: list[tuple[float, float, float, float]] = []
-
-    def free(box: tuple[float, float, float, float]) -> bool:
-        x0, y0, x1, y1 = box
-        return all(x1 < a or x0 > c or y1 < b or y0 > d for a, b, c, d in placed)
-
-    for obj in objects:
-        xs = [x * width for x, _ in obj.polygon]
-        ys = [y * height for _, y in obj.polygon]
-        centre = (min(xs) + max(xs)) / 2
-        half = len(obj.label) * LABEL_CHAR_WIDTH / 2
-        candidates = [min(ys) - LABEL_HEIGHT / 2 - 4, max(ys) + LABEL_HEIGHT / 2 + 4]
-        candidates.append((min(ys) + max(ys)) / 2)
-        for y in candidates:
-            box = (centre - half, y - LABEL_HEIGHT / 2, centre + half, y + LABEL_HEIGHT / 2)
-            if free(box) and LABEL_HEIGHT / 2 <= y <= height - LABEL_HEIGHT / 2:
-                break
-        placed.append(box)
-        x = min(max(centre, half), width - half)
-        obj.label_x, obj.label_y = f"{x:.1f}", f"{y:.1f}"
-
-
-def _scene_context(participant: Participant) -> dict:
+def _scene_context(participant: Participant, *, chosen: Collection[str] = ()) -> dict:
+    """Return what every page that draws the scene shows: the study, its scene and objects."""
     study = participant.study
     scene = study.scene
-    objects = list(study.scene_objects.order_by("order"))
-    for obj in objects:
-        obj.points = " ".join(
-            f"{x * scene.width:.1f},{y * scene.height:.1f}" for x, y in obj.polygon
-        )
-        xs = [x for x, _ in obj.polygon]
-        ys = [y for _, y in obj.polygon]
-        # The centre of the region's box: where the enlarged tap target of a small region sits.
-        obj.centre_x = f"{(min(xs) + max(xs)) / 2 * scene.width:.1f}"
-        obj.centre_y = f"{(min(ys) + max(ys)) / 2 * scene.height:.1f}"
-    _label_positions(objects, scene.width, scene.height)
+    objects = object_drawings(
+        list(study.scene_objects.order_by("order")),
+        width=scene.width,
+        height=scene.height,
+        chosen=chosen,
+    )
     return {
         "participant": participant,
         "study": study,
@@ -548,9 +518,7 @@ def question(request: HttpRequest, participant: Participant, which: str) -> Http
     number = 1 if which == first else 2
     # A reload shows the choice made so far: every click was logged as it was given.
     chosen, none = current_choice(participant=participant, question=which)
-    scene = _scene_context(participant)
-    for obj in scene["objects"]:
-        obj.chosen = obj.slug in chosen
+    scene = _scene_context(participant, chosen=chosen)
     return render(
         request,
         "survey/question.html",

@@ -2,7 +2,7 @@
 
 import pytest
 
-from survey.views import LABEL_CHAR_WIDTH, LABEL_HEIGHT, _label_positions
+from survey.presenters import LABEL_CHAR_WIDTH, LABEL_HEIGHT, object_drawings
 
 pytestmark = pytest.mark.django_db
 
@@ -10,9 +10,8 @@ pytestmark = pytest.mark.django_db
 def test_demo_labels_do_not_overlap(demo_study):
     scene = demo_study.scene
     objects = list(demo_study.scene_objects.order_by("order"))
-    _label_positions(objects, scene.width, scene.height)
     boxes = []
-    for obj in objects:
+    for obj in object_drawings(objects, width=scene.width, height=scene.height):
         x, y = float(obj.label_x), float(obj.label_y)
         half = len(obj.label) * LABEL_CHAR_WIDTH / 2
         boxes.append((x - half, y - LABEL_HEIGHT / 2, x + half, y + LABEL_HEIGHT / 2))
