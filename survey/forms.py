@@ -1,17 +1,21 @@
-"""Parsing of participants' URL parameters and posted answers."""
+"""Parsing of participants' URL parameters and posts, and of the researcher's settings."""
 
 import re
 from collections.abc import Mapping
 from dataclasses import asdict
+from typing import Any
 
 from django import forms
 from django.core import signing
 from django.core.exceptions import ValidationError
 from django.core.validators import URLValidator
 
+from studies.bodies import BodyError, decode_json
 from studies.models import Study
 from survey.entry import Entry
+from survey.errors import StepError
 from survey.models import Participant, SurveySettings
+from survey.services.events import MAX_EVENTS_BODY_BYTES
 from survey.services.participants import AUDIO_CHECK_WORDS
 
 MTURK_PREVIEW = "ASSIGNMENT_ID_NOT_AVAILABLE"
@@ -154,12 +158,30 @@ def cookie_unsign(value: str, *, slug: str) -> str | None:
     return _token_unsign(PARTICIPANT_COOKIE, value, slug)
 
 
-class ConsentForm(forms.Form):
+class StepForm(forms.Form):
+    """A participant's post; a post the form cannot read is refused with ``refusal``."""
+
+    refusal = "The answer could not be read."
+
+    @classmethod
+    def posted(cls, data: Mapping[str, Any]) -> dict[str, Any]:
+        """Return the cleaned fields of a post, or raise StepError with the form's refusal."""
+        form = cls(data)
+        if not form.is_valid():
+            raise StepError(cls.refusal)
+        return form.cleaned_data
+
+
+class ConsentForm(StepForm):
+    refusal = "Choose whether you agree to take part."
+
     entry = forms.CharField()
     decision = forms.ChoiceField(choices=[("agree", "I agree"), ("decline", "I do not agree")])
 
 
-class AudioCheckForm(forms.Form):
+class AudioCheckForm(StepForm):
+    refusal = "Choose one of the four words."
+
     word = forms.ChoiceField(choices=[(w, w) for w in AUDIO_CHECK_WORDS])
 
 
@@ -170,22 +192,34 @@ class ObjectSlugsField(forms.MultipleChoiceField):
         return True
 
 
-class AnswerForm(forms.Form):
+class AnswerForm(StepForm):
     object = ObjectSlugsField(required=False)
     none = forms.BooleanField(required=False)
 
 
-class AttentionForm(forms.Form):
+class AttentionForm(StepForm):
+    refusal = "Choose one of the pictures."
+
     choice = forms.IntegerField(
         min_value=0, error_messages={"required": "Choose one of the pictures."}
     )
 
 
-class TechnicalProblemForm(forms.Form):
+class TechnicalProblemForm(StepForm):
     """The listen page's way out: the utterance that failed and the page's clock."""
+
+    refusal = "The report could not be read."
 
     utterance = forms.IntegerField(min_value=1, required=False)
     t = forms.FloatField(min_value=0, max_value=24 * 3600 * 1000, required=False)
+
+
+def events_posted(raw: bytes) -> Any:
+    """Return the events of a post's JSON body {"events": [...]}, or raise BodyError."""
+    payload = decode_json(raw, max_bytes=MAX_EVENTS_BODY_BYTES)
+    if not isinstance(payload, dict) or set(payload) != {"events"}:
+        raise BodyError('The body must be {"events": [...]}.')
+    return payload["events"]
 
 
 class DemographicsForm(forms.Form):

@@ -14,7 +14,7 @@ from django.urls import reverse
 from django.views.decorators.http import require_GET, require_http_methods, require_POST
 
 from studies.audio import audio_sources
-from studies.bodies import BodyError, decode_json
+from studies.bodies import BodyError
 from studies.models import Study
 from studies.roles import researcher_required
 from studies.views import media
@@ -34,6 +34,7 @@ from survey.forms import (
     entry_from_query,
     entry_sign,
     entry_unsign,
+    events_posted,
     is_mturk_preview,
     test_run_value,
     token_sign,
@@ -203,6 +204,14 @@ def participant_step(state: str):
     return decorator
 
 
+def _participants_study(slug: str) -> Study:
+    """Return the study slug as its participant pages load it, or raise Http404."""
+    study = study_for_participants(slug=slug)
+    if study is None:
+        raise Http404("No such study.")
+    return study
+
+
 def _scene_context(participant: Participant, *, chosen: Collection[str] = ()) -> dict:
     """Return what every page that draws the scene shows: the study, its scene and objects."""
     study = participant.study
@@ -227,9 +236,7 @@ def _scene_context(participant: Participant, *, chosen: Collection[str] = ()) ->
 @entry_throttled
 def entry(request: HttpRequest, slug: str) -> HttpResponse:
     """Show the study's welcome and consent page for a platform, direct or test-run link."""
-    study = study_for_participants(slug=slug)
-    if study is None:
-        raise Http404("No such study.")
+    study = _participants_study(slug)
     if study.status != Study.LIVE and "test" not in request.GET:
         return _entry_not_live(request, study)
     if study_problems(study=study):
@@ -314,22 +321,13 @@ def not_open(request: HttpRequest, study: Study, *, status: str, platform: str) 
 @participant_page
 def consent(request: HttpRequest, slug: str) -> HttpResponse:
     """Start the participation of a participant who agreed, or count a decline."""
-    study = study_for_participants(slug=slug)
-    if study is None:
-        raise Http404("No such study.")
-    form = ConsentForm(request.POST)
-    if not form.is_valid():
-        return render(
-            request,
-            "survey/error.html",
-            {"message": "Choose whether you agree to take part."},
-            status=400,
-        )
+    study = _participants_study(slug)
     try:
-        entry_data, token = entry_unsign(form.cleaned_data["entry"], study=study)
-    except EntryError as error:
+        posted = ConsentForm.posted(request.POST)
+        entry_data, token = entry_unsign(posted["entry"], study=study)
+    except (StepError, EntryError) as error:
         return render(request, "survey/error.html", {"message": str(error)}, status=400)
-    if form.cleaned_data["decision"] == "decline":
+    if posted["decision"] == "decline":
         decline_record(study=study)
         return render(request, "survey/declined.html", {"study": study})
     try:
@@ -347,12 +345,10 @@ def consent(request: HttpRequest, slug: str) -> HttpResponse:
 @participant_step(State.AUDIO_CHECK)
 def audio_check(request: HttpRequest, participant: Participant) -> HttpResponse:
     """Play a short spoken word and let the participant pick it among four."""
-    form = AudioCheckForm(request.POST or None)
     wrong = False
     if request.method == "POST":
-        if not form.is_valid():
-            return step_error(request, participant, "Choose one of the four words.")
-        if participant_audio_check(participant=participant, word=form.cleaned_data["word"]):
+        word = AudioCheckForm.posted(request.POST)["word"]
+        if participant_audio_check(participant=participant, word=word):
             return redirect(step_url(participant))
         wrong = True
     words = list(AUDIO_CHECK_WORDS)
@@ -472,13 +468,9 @@ def listen_audio(
 @participant_step(State.LISTEN)
 def technical_problem(request: HttpRequest, participant: Participant) -> HttpResponse:
     """End the participation when the recording cannot be played; Prolific gets its code."""
-    form = TechnicalProblemForm(request.POST)
-    if not form.is_valid():
-        return step_error(request, participant, "The report could not be read.")
+    posted = TechnicalProblemForm.posted(request.POST)
     participant_technical_problem(
-        participant=participant,
-        utterance=form.cleaned_data["utterance"],
-        client_ms=form.cleaned_data["t"] or 0.0,
+        participant=participant, utterance=posted["utterance"], client_ms=posted["t"] or 0.0
     )
     target = prolific_url(participant, survey_settings_for(study=participant.study))
     if target:
@@ -492,14 +484,9 @@ def question(request: HttpRequest, participant: Participant, which: str) -> Http
     """Ask Q1 (one object) or Q2 (all that apply) by clicks on the scene's hotspots."""
     if request.method == "POST":
         # The service checks the question against the participant's order itself.
-        form = AnswerForm(request.POST)
-        if not form.is_valid():
-            return step_error(request, participant, "The answer could not be read.")
+        posted = AnswerForm.posted(request.POST)
         answer_record(
-            participant=participant,
-            question=which,
-            chosen=form.cleaned_data["object"],
-            none=form.cleaned_data["none"],
+            participant=participant, question=which, chosen=posted["object"], none=posted["none"]
         )
         return redirect(step_url(participant))
     current = current_question(participant)
@@ -544,10 +531,8 @@ def question(request: HttpRequest, participant: Participant, which: str) -> Http
 def attention(request: HttpRequest, participant: Participant) -> HttpResponse:
     """Ask the participant to recognise the scene among the shuffled distractor scenes."""
     if request.method == "POST":
-        form = AttentionForm(request.POST)
-        if not form.is_valid():
-            return step_error(request, participant, "Choose one of the pictures.")
-        participant_attention(participant=participant, choice=form.cleaned_data["choice"])
+        choice = AttentionForm.posted(request.POST)["choice"]
+        participant_attention(participant=participant, choice=choice)
         return redirect(step_url(participant))
     study = participant.study
     distractors = {d.pk: d for d in study.distractors.all()}
@@ -574,17 +559,7 @@ def demographics(request: HttpRequest, participant: Participant) -> HttpResponse
     form = DemographicsForm(request.POST or None)
     if request.method == "POST":
         if not form.is_valid():
-            return render(
-                request,
-                "survey/demographics.html",
-                {
-                    "participant": participant,
-                    "study": participant.study,
-                    "form": form,
-                    "progress": progress_of(participant),
-                },
-                status=400,
-            )
+            return _demographics_page(request, participant, form, status=400)
         participant_demographics(participant=participant, **form.cleaned_data)
         settings = survey_settings_for(study=participant.study)
         if participant.platform == Participant.Platform.PROLIFIC:
@@ -593,6 +568,13 @@ def demographics(request: HttpRequest, participant: Participant) -> HttpResponse
                 # The row is committed by now, so the participant leaves only with saved data.
                 return HttpResponseRedirect(target)
         return redirect(step_url(participant))
+    return _demographics_page(request, participant, form)
+
+
+def _demographics_page(
+    request: HttpRequest, participant: Participant, form: DemographicsForm, *, status: int = 200
+) -> HttpResponse:
+    """Render the demographics form, with its errors after a post it refused."""
     return render(
         request,
         "survey/demographics.html",
@@ -602,6 +584,7 @@ def demographics(request: HttpRequest, participant: Participant) -> HttpResponse
             "form": form,
             "progress": progress_of(participant),
         },
+        status=status,
     )
 
 
@@ -651,15 +634,11 @@ def events(request: HttpRequest, slug: str, token: str) -> JsonResponse:
     if participant is None:
         return JsonResponse({"error": "Unknown participant."}, status=404)
     try:
-        payload = decode_json(
-            request.read(MAX_EVENTS_BODY_BYTES + 1), max_bytes=MAX_EVENTS_BODY_BYTES
-        )
+        posted = events_posted(request.read(MAX_EVENTS_BODY_BYTES + 1))
     except BodyError as error:
         return JsonResponse({"error": str(error)}, status=error.status)
-    if not isinstance(payload, dict) or set(payload) != {"events"}:
-        return JsonResponse({"error": 'The body must be {"events": [...]}.'}, status=400)
     try:
-        stored = events_record(participant=participant, events=payload["events"])
+        stored = events_record(participant=participant, events=posted)
     except StepError as error:
         return JsonResponse({"error": error.message}, status=400)
     return JsonResponse({"stored": stored})
