@@ -8,6 +8,16 @@ from studies.models import Monologue, Study
 PROLIFIC_COMPLETE_URL = "https://app.prolific.com/submissions/complete"
 
 
+class Question(models.TextChoices):
+    Q1 = "q1", "Q1 (it)"
+    Q2 = "q2", "Q2 (that)"
+
+
+class QuestionOrder(models.TextChoices):
+    Q1_FIRST = "q1-first", "Q1 first"
+    Q2_FIRST = "q2-first", "Q2 first"
+
+
 class ExclusionGroup(models.Model):
     name = models.CharField(max_length=100, unique=True)
     description = models.TextField(blank=True)
@@ -90,11 +100,6 @@ class SurveySettings(models.Model):
 
     def __str__(self) -> str:
         return f"Survey settings of {self.study}"
-
-
-class QuestionOrder(models.TextChoices):
-    Q1_FIRST = "q1-first", "Q1 first"
-    Q2_FIRST = "q2-first", "Q2 first"
 
 
 class Cell(models.Model):
@@ -229,11 +234,6 @@ class Participant(models.Model):
 
     def __str__(self) -> str:
         return f"{self.study.slug} participant {self.pk}"
-
-
-class Question(models.TextChoices):
-    Q1 = "q1", "Q1 (it)"
-    Q2 = "q2", "Q2 (that)"
 
 
 class Answer(models.Model):
