@@ -14,8 +14,6 @@ MAX_EVENTS_PER_POST = 100
 # A page sends its events with fetch(keepalive), which browsers cap at 64 KB per request.
 MAX_EVENTS_BODY_BYTES = 64 * 1024
 MAX_EVENTS_PER_PARTICIPANT = 5000
-
-
 EVENT_STEPS = {State.LISTEN: {"play", "pause", "ended", "hidden", "visible", "error"}}
 QUESTION_EVENTS = {"select", "unselect", "none", "none-off", "hidden", "visible"}
 # The fields each kind of event carries besides kind and t (required when True), as the pages
