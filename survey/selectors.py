@@ -1,4 +1,4 @@
-"""Reads of the listening survey: participants, dashboard counts, exports and the responses table."""
+"""Reads of the listening survey: entries, participants, cells, dashboard, exports and responses."""
 
 import hashlib
 import json
@@ -201,7 +201,7 @@ def entry_repeat_check(*, study: Study, entry: Entry) -> Participant | None:
 
 
 def entry_ready_check(*, study: Study, entry: Entry) -> None:
-    """Raise Refused for a Prolific newcomer whom the study could not send back with a completion code."""
+    """Raise Refused for a Prolific newcomer the study cannot send back with a completion code."""
     if entry.platform == Participant.Platform.PROLIFIC and prolific_codes_missing(
         settings=survey_settings_for(study=study)
     ):

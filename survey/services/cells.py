@@ -16,6 +16,7 @@ from survey.services.settings import survey_settings_ensure
 from survey.services.steps import step_advance
 
 
+# Beside the cells it rebuilds rather than in settings.py, which cells_sync imports.
 @transaction.atomic
 def survey_settings_update(*, study: Study, **fields: Any) -> SurveySettings:
     """Store the study's survey settings, then rebuild its condition cells from them."""
