@@ -2,6 +2,7 @@
 
 import random
 import secrets
+from collections.abc import Collection
 from functools import wraps
 from pathlib import PurePosixPath
 
@@ -13,11 +14,12 @@ from django.urls import reverse
 from django.views.decorators.http import require_GET, require_http_methods, require_POST
 
 from studies.audio import audio_sources
-from studies.bodies import BodyError, decode_json
+from studies.bodies import BodyError
 from studies.models import Study
 from studies.roles import researcher_required
 from studies.views import media
 from survey import exports
+from survey.errors import NotOpen, Refused, StepError
 from survey.forms import (
     AnswerForm,
     AttentionForm,
@@ -32,6 +34,7 @@ from survey.forms import (
     entry_from_query,
     entry_sign,
     entry_unsign,
+    events_posted,
     is_mturk_preview,
     test_run_value,
     token_sign,
@@ -39,40 +42,37 @@ from survey.forms import (
 )
 from survey.framing import participant_page
 from survey.models import Participant, Question, State, SurveySettings
+from survey.presenters import object_drawings
 from survey.selectors import (
     Progress,
+    attention_options,
     current_choice,
+    entry_check,
+    first_question_answered,
     listening,
     participant_by_token,
     participant_of_worker,
     participant_progress,
+    participant_seed,
+    question_sequence,
     study_for_participants,
     study_problems,
     survey_settings_for,
 )
 from survey.selectors import dashboard as dashboard_data
-from survey.services import (
+from survey.services.answers import answer_record
+from survey.services.cells import survey_settings_update
+from survey.services.events import MAX_EVENTS_BODY_BYTES, events_record
+from survey.services.participants import (
     AUDIO_CHECK_WORDS,
-    MAX_EVENTS_BODY_BYTES,
-    NotOpen,
-    Refused,
-    StepError,
-    answer_record,
-    attention_options,
     decline_record,
-    entry_check,
-    events_record,
-    first_question_answered,
     participant_attention,
     participant_audio_check,
     participant_demographics,
     participant_join,
     participant_listened,
     participant_memorised,
-    participant_seed,
     participant_technical_problem,
-    question_sequence,
-    survey_settings_update,
 )
 from survey.throttles import entry_throttled
 
@@ -204,48 +204,24 @@ def participant_step(state: str):
     return decorator
 
 
-LABEL_CHAR_WIDTH = 8.5  # Scene pixels per character of a 15 px label, to keep labels apart.
-LABEL_HEIGHT = 18
+def _participants_study(slug: str) -> Study:
+    """Return the study slug as its participant pages load it, or raise Http404."""
+    study = study_for_participants(slug=slug)
+    if study is None:
+        raise Http404("No such study.")
+    return study
 
 
-def _label_positions(objects: list, width: int, height: int) -> None:
-    """Place each label above its hotspot, or below it where it would cover an earlier label."""
-    placed: list[tuple[float, float, float, float]] = []
-
-    def free(box: tuple[float, float, float, float]) -> bool:
-        x0, y0, x1, y1 = box
-        return all(x1 < a or x0 > c or y1 < b or y0 > d for a, b, c, d in placed)
-
-    for obj in objects:
-        xs = [x * width for x, _ in obj.polygon]
-        ys = [y * height for _, y in obj.polygon]
-        centre = (min(xs) + max(xs)) / 2
-        half = len(obj.label) * LABEL_CHAR_WIDTH / 2
-        candidates = [min(ys) - LABEL_HEIGHT / 2 - 4, max(ys) + LABEL_HEIGHT / 2 + 4]
-        candidates.append((min(ys) + max(ys)) / 2)
-        for y in candidates:
-            box = (centre - half, y - LABEL_HEIGHT / 2, centre + half, y + LABEL_HEIGHT / 2)
-            if free(box) and LABEL_HEIGHT / 2 <= y <= height - LABEL_HEIGHT / 2:
-                break
-        placed.append(box)
-        x = min(max(centre, half), width - half)
-        obj.label_x, obj.label_y = f"{x:.1f}", f"{y:.1f}"
-
-
-def _scene_context(participant: Participant) -> dict:
+def _scene_context(participant: Participant, *, chosen: Collection[str] = ()) -> dict:
+    """Return what every page that draws the scene shows: the study, its scene and objects."""
     study = participant.study
     scene = study.scene
-    objects = list(study.scene_objects.order_by("order"))
-    for obj in objects:
-        obj.points = " ".join(
-            f"{x * scene.width:.1f},{y * scene.height:.1f}" for x, y in obj.polygon
-        )
-        xs = [x for x, _ in obj.polygon]
-        ys = [y for _, y in obj.polygon]
-        # The centre of the region's box: where the enlarged tap target of a small region sits.
-        obj.centre_x = f"{(min(xs) + max(xs)) / 2 * scene.width:.1f}"
-        obj.centre_y = f"{(min(ys) + max(ys)) / 2 * scene.height:.1f}"
-    _label_positions(objects, scene.width, scene.height)
+    objects = object_drawings(
+        list(study.scene_objects.order_by("order")),
+        width=scene.width,
+        height=scene.height,
+        chosen=chosen,
+    )
     return {
         "participant": participant,
         "study": study,
@@ -260,9 +236,7 @@ def _scene_context(participant: Participant) -> dict:
 @entry_throttled
 def entry(request: HttpRequest, slug: str) -> HttpResponse:
     """Show the study's welcome and consent page for a platform, direct or test-run link."""
-    study = study_for_participants(slug=slug)
-    if study is None:
-        raise Http404("No such study.")
+    study = _participants_study(slug)
     if study.status != Study.LIVE and "test" not in request.GET:
         return _entry_not_live(request, study)
     if study_problems(study=study):
@@ -347,22 +321,13 @@ def not_open(request: HttpRequest, study: Study, *, status: str, platform: str) 
 @participant_page
 def consent(request: HttpRequest, slug: str) -> HttpResponse:
     """Start the participation of a participant who agreed, or count a decline."""
-    study = study_for_participants(slug=slug)
-    if study is None:
-        raise Http404("No such study.")
-    form = ConsentForm(request.POST)
-    if not form.is_valid():
-        return render(
-            request,
-            "survey/error.html",
-            {"message": "Choose whether you agree to take part."},
-            status=400,
-        )
+    study = _participants_study(slug)
     try:
-        entry_data, token = entry_unsign(form.cleaned_data["entry"], study=study)
-    except EntryError as error:
+        posted = ConsentForm.posted(request.POST)
+        entry_data, token = entry_unsign(posted["entry"], study=study)
+    except (StepError, EntryError) as error:
         return render(request, "survey/error.html", {"message": str(error)}, status=400)
-    if form.cleaned_data["decision"] == "decline":
+    if posted["decision"] == "decline":
         decline_record(study=study)
         return render(request, "survey/declined.html", {"study": study})
     try:
@@ -380,12 +345,10 @@ def consent(request: HttpRequest, slug: str) -> HttpResponse:
 @participant_step(State.AUDIO_CHECK)
 def audio_check(request: HttpRequest, participant: Participant) -> HttpResponse:
     """Play a short spoken word and let the participant pick it among four."""
-    form = AudioCheckForm(request.POST or None)
     wrong = False
     if request.method == "POST":
-        if not form.is_valid():
-            return step_error(request, participant, "Choose one of the four words.")
-        if participant_audio_check(participant=participant, word=form.cleaned_data["word"]):
+        word = AudioCheckForm.posted(request.POST)["word"]
+        if participant_audio_check(participant=participant, word=word):
             return redirect(step_url(participant))
         wrong = True
     words = list(AUDIO_CHECK_WORDS)
@@ -505,13 +468,9 @@ def listen_audio(
 @participant_step(State.LISTEN)
 def technical_problem(request: HttpRequest, participant: Participant) -> HttpResponse:
     """End the participation when the recording cannot be played; Prolific gets its code."""
-    form = TechnicalProblemForm(request.POST)
-    if not form.is_valid():
-        return step_error(request, participant, "The report could not be read.")
+    posted = TechnicalProblemForm.posted(request.POST)
     participant_technical_problem(
-        participant=participant,
-        utterance=form.cleaned_data["utterance"],
-        client_ms=form.cleaned_data["t"] or 0.0,
+        participant=participant, utterance=posted["utterance"], client_ms=posted["t"] or 0.0
     )
     target = prolific_url(participant, survey_settings_for(study=participant.study))
     if target:
@@ -525,14 +484,9 @@ def question(request: HttpRequest, participant: Participant, which: str) -> Http
     """Ask Q1 (one object) or Q2 (all that apply) by clicks on the scene's hotspots."""
     if request.method == "POST":
         # The service checks the question against the participant's order itself.
-        form = AnswerForm(request.POST)
-        if not form.is_valid():
-            return step_error(request, participant, "The answer could not be read.")
+        posted = AnswerForm.posted(request.POST)
         answer_record(
-            participant=participant,
-            question=which,
-            chosen=form.cleaned_data["object"],
-            none=form.cleaned_data["none"],
+            participant=participant, question=which, chosen=posted["object"], none=posted["none"]
         )
         return redirect(step_url(participant))
     current = current_question(participant)
@@ -551,9 +505,7 @@ def question(request: HttpRequest, participant: Participant, which: str) -> Http
     number = 1 if which == first else 2
     # A reload shows the choice made so far: every click was logged as it was given.
     chosen, none = current_choice(participant=participant, question=which)
-    scene = _scene_context(participant)
-    for obj in scene["objects"]:
-        obj.chosen = obj.slug in chosen
+    scene = _scene_context(participant, chosen=chosen)
     return render(
         request,
         "survey/question.html",
@@ -579,10 +531,8 @@ def question(request: HttpRequest, participant: Participant, which: str) -> Http
 def attention(request: HttpRequest, participant: Participant) -> HttpResponse:
     """Ask the participant to recognise the scene among the shuffled distractor scenes."""
     if request.method == "POST":
-        form = AttentionForm(request.POST)
-        if not form.is_valid():
-            return step_error(request, participant, "Choose one of the pictures.")
-        participant_attention(participant=participant, choice=form.cleaned_data["choice"])
+        choice = AttentionForm.posted(request.POST)["choice"]
+        participant_attention(participant=participant, choice=choice)
         return redirect(step_url(participant))
     study = participant.study
     distractors = {d.pk: d for d in study.distractors.all()}
@@ -609,17 +559,7 @@ def demographics(request: HttpRequest, participant: Participant) -> HttpResponse
     form = DemographicsForm(request.POST or None)
     if request.method == "POST":
         if not form.is_valid():
-            return render(
-                request,
-                "survey/demographics.html",
-                {
-                    "participant": participant,
-                    "study": participant.study,
-                    "form": form,
-                    "progress": progress_of(participant),
-                },
-                status=400,
-            )
+            return _demographics_page(request, participant, form, status=400)
         participant_demographics(participant=participant, **form.cleaned_data)
         settings = survey_settings_for(study=participant.study)
         if participant.platform == Participant.Platform.PROLIFIC:
@@ -628,6 +568,13 @@ def demographics(request: HttpRequest, participant: Participant) -> HttpResponse
                 # The row is committed by now, so the participant leaves only with saved data.
                 return HttpResponseRedirect(target)
         return redirect(step_url(participant))
+    return _demographics_page(request, participant, form)
+
+
+def _demographics_page(
+    request: HttpRequest, participant: Participant, form: DemographicsForm, *, status: int = 200
+) -> HttpResponse:
+    """Render the demographics form, with its errors after a post it refused."""
     return render(
         request,
         "survey/demographics.html",
@@ -637,6 +584,7 @@ def demographics(request: HttpRequest, participant: Participant) -> HttpResponse
             "form": form,
             "progress": progress_of(participant),
         },
+        status=status,
     )
 
 
@@ -686,15 +634,11 @@ def events(request: HttpRequest, slug: str, token: str) -> JsonResponse:
     if participant is None:
         return JsonResponse({"error": "Unknown participant."}, status=404)
     try:
-        payload = decode_json(
-            request.read(MAX_EVENTS_BODY_BYTES + 1), max_bytes=MAX_EVENTS_BODY_BYTES
-        )
+        posted = events_posted(request.read(MAX_EVENTS_BODY_BYTES + 1))
     except BodyError as error:
         return JsonResponse({"error": str(error)}, status=error.status)
-    if not isinstance(payload, dict) or set(payload) != {"events"}:
-        return JsonResponse({"error": 'The body must be {"events": [...]}.'}, status=400)
     try:
-        stored = events_record(participant=participant, events=payload["events"])
+        stored = events_record(participant=participant, events=posted)
     except StepError as error:
         return JsonResponse({"error": error.message}, status=400)
     return JsonResponse({"stored": stored})
