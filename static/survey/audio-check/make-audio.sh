@@ -1,6 +1,6 @@
 #!/bin/sh
 # Regenerate the sound check's spoken words (needs espeak-ng and vorbis-tools).
-# The words must match AUDIO_CHECK_WORDS in survey/services.py.
+# The words must match AUDIO_CHECK_WORDS in survey/services/participants.py.
 set -eu
 cd "$(dirname "$0")"
 for word in apple river candle window; do
