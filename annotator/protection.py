@@ -2,54 +2,71 @@
 
 from typing import Any
 
+from django.db.models import QuerySet
+
 from annotator.models import Adjudication, Mention, Submission
 from studies.models import Study
 from studies.protection import DUPLICATE_HINT
+
+_MENTION_WORDS = ("mention", "mentions")
 
 
 def _count(n: int, one: str, many: str) -> str:
     return f"{n} {one if n == 1 else many}"
 
 
+def _mentions(**where: Any) -> int:
+    return Mention.objects.filter(**where).count()
+
+
+def _holders(others: QuerySet, otherwise: str, words: tuple[str, str], **mentions: Any) -> str:
+    """Name what holds the target: the mentions that match, else others, else nothing."""
+    n = _mentions(**mentions)
+    if n:
+        return _count(n, *words)
+    return otherwise if others.exists() else ""
+
+
 def annotation_guard(*, study: Study, change: str, target: Any) -> list[str]:
     """Return why change to target would corrupt the study's annotations (empty when it would not)."""
+    reason = _refusal(change, target)
+    return [f"{reason} {DUPLICATE_HINT}"] if reason else []
+
+
+def _refusal(change: str, target: Any) -> str:
+    """Return why change to target is refused, or an empty string when it is not."""
     if change == "utterance_text":
-        n = Mention.objects.filter(utterance=target).count()
+        n = _mentions(utterance=target)
         if n:
-            return [
+            return (
                 f"The text of utterance {target.order} of {target.monologue.title} cannot change: "
                 f"{_count(n, 'mention marks', 'mentions mark')} spans of it by their character "
-                f"positions. {DUPLICATE_HINT}"
-            ]
-    elif change == "utterance_delete":
-        n = Mention.objects.filter(utterance=target).count()
-        gold = Adjudication.objects.filter(utterance=target).exists()
-        if n or gold:
-            what = _count(n, "mention", "mentions") if n else "adjudicated statuses"
-            return [
-                f"Utterance {target.order} of {target.monologue.title} cannot be deleted: it has "
-                f"{what}. {DUPLICATE_HINT}"
-            ]
+                "positions."
+            )
     elif change == "utterance_order":
         # Topics are marked in the discourse as it was read: a new order is another monologue.
-        n = Mention.objects.filter(utterance__monologue=target).count()
+        n = _mentions(utterance__monologue=target)
         if n:
-            return [
+            return (
                 f"The order of the utterances of {target.title} cannot change: "
-                f"{_count(n, 'mention was', 'mentions were')} made reading them in this order. "
-                f"{DUPLICATE_HINT}"
-            ]
+                f"{_count(n, 'mention was', 'mentions were')} made reading them in this order."
+            )
+    elif change == "utterance_delete":
+        gold = Adjudication.objects.filter(utterance=target)
+        if what := _holders(gold, "adjudicated statuses", _MENTION_WORDS, utterance=target):
+            where = f"Utterance {target.order} of {target.monologue.title}"
+            return f"{where} cannot be deleted: it has {what}."
     elif change == "monologue_delete":
-        n = Mention.objects.filter(utterance__monologue=target).count()
-        submitted = Submission.objects.filter(monologue=target).exists()
-        if n or submitted:
-            what = _count(n, "mention", "mentions") if n else "annotators' submissions"
-            return [f"Monologue {target.title} cannot be deleted: it has {what}. {DUPLICATE_HINT}"]
+        submitted = Submission.objects.filter(monologue=target)
+        what = _holders(
+            submitted, "annotators' submissions", _MENTION_WORDS, utterance__monologue=target
+        )
+        if what:
+            return f"Monologue {target.title} cannot be deleted: it has {what}."
     elif change in ("object_delete", "object_reslug"):
-        n = Mention.objects.filter(objects_linked=target).count()
-        gold = Adjudication.objects.filter(scene_object=target).exists()
-        if n or gold:
+        gold = Adjudication.objects.filter(scene_object=target)
+        words = ("mention links", "mentions link")
+        if what := _holders(gold, "adjudicated statuses name", words, objects_linked=target):
             verb = "deleted" if change == "object_delete" else "given another slug"
-            what = _count(n, "mention links", "mentions link") if n else "adjudicated statuses name"
-            return [f"Object {target.label} cannot be {verb}: {what} it. {DUPLICATE_HINT}"]
-    return []
+            return f"Object {target.label} cannot be {verb}: {what} it."
+    return ""
