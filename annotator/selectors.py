@@ -520,24 +520,3 @@ def spans_by_item(*, study: Study) -> dict[tuple[str, int, str], list[dict[str, 
     for row in annotation_rows(study=study):
         grouped[(row["monologue"], row["utterance"], row["annotator"])].append(row)
     return grouped
-
-
-def highlight_segments(text: str, spans: list[dict[str, Any]], scene_object: str) -> list[dict]:
-    """Cut text into segments marked by whether a span links scene_object, as topic or not."""
-    marks = [""] * len(text)
-    rank = {"": 0, "other": 1, "linked": 2, "topic": 3}
-    for span in spans:
-        if scene_object in span["objects"]:
-            kind = "topic" if span["topic"] else "linked"
-        else:
-            kind = "other"
-        for index in range(span["start"], min(span["end"], len(text))):
-            if rank[kind] > rank[marks[index]]:
-                marks[index] = kind
-    segments: list[dict] = []
-    for char, mark in zip(text, marks, strict=True):
-        if segments and segments[-1]["mark"] == mark:
-            segments[-1]["text"] += char
-        else:
-            segments.append({"text": char, "mark": mark})
-    return segments

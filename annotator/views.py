@@ -10,7 +10,7 @@ from django.shortcuts import get_object_or_404, redirect, render
 from django.urls import reverse
 from django.views.decorators.http import require_POST
 
-from annotator import exports, selectors, services
+from annotator import exports, presenters, selectors, services
 from annotator.api import monologue_state, next_monologue_link
 from annotator.forms import AdjudicationForm, AnnotationSettingsForm, AssignmentsForm, ReopenForm
 from annotator.guidelines import render_guidelines
@@ -107,37 +107,13 @@ def agreement(request: HttpRequest, slug: str) -> HttpResponse:
     show = request.GET.get("show", "disagreements")
     items = selectors.agreement_items(study=study, monologue=monologue, scene_object=scene_object)
     spans = selectors.spans_by_item(study=study)
-    if show == "disagreements":
-        items = [item for item in items if not item["unanimous"]]
-    elif show == "mentioned":
-        items = [item for item in items if set(item["labels"].values()) != {"N"}]
-    elif show == "remarks":
-        # Items whose object some annotator linked with a note or as unsure.
-        remarked = {
-            (row["monologue"], row["utterance"], slug)
-            for rows in spans.values()
-            for row in rows
-            if row["note"] or row["unsure"]
-            for slug in row["objects"]
-        }
-        items = [i for i in items if (i["monologue"], i["utterance"], i["object"]) in remarked]
     annotators = sorted(
         {name for names in selectors.submitted_annotators(study=study).values() for name in names}
     )
-    for item in items:
-        item["columns"] = []
-        for name in annotators:
-            own = spans.get((item["monologue"], item["utterance"], name), [])
-            item["columns"].append(
-                {
-                    "annotator": name,
-                    "status": item["labels"].get(name, ""),
-                    "segments": selectors.highlight_segments(item["text"], own, item["object"]),
-                    # Every remark of the utterance: a doubt about another object's mention
-                    # ("or the box?") bears on this object too.
-                    "remarks": [span for span in own if span["note"] or span["unsure"]],
-                }
-            )
+    items = [
+        {**item, "columns": presenters.agreement_columns(item, spans, annotators)}
+        for item in presenters.agreement_items_shown(items, spans, show)
+    ]
     return render(
         request,
         "annotator/agreement.html",

@@ -10,7 +10,7 @@ import pytest
 from django.core.management import call_command
 from statsmodels.stats.inter_rater import aggregate_raters, cohens_kappa, fleiss_kappa
 
-from annotator import exports, selectors, services
+from annotator import exports, presenters, selectors, services
 from modeling.engine.inputs import validate_linguistic
 from studies.models import Study
 from tests.factories import AnnotatorFactory
@@ -179,20 +179,6 @@ def test_export_command_rejects_an_unknown_study(db, tmp_path):
         call_command("export_annotations", "nope", str(tmp_path))
 
 
-def test_highlight_segments_marks_linked_topic_and_other_spans():
-    spans = [
-        {"start": 0, "end": 4, "objects": ["box"], "topic": False},
-        {"start": 5, "end": 13, "objects": ["tube"], "topic": True},
-    ]
-    segments = selectors.highlight_segments("Take the tube now", spans, "tube")
-    assert segments == [
-        {"text": "Take", "mark": "other"},
-        {"text": " ", "mark": ""},
-        {"text": "the tube", "mark": "topic"},
-        {"text": " now", "mark": ""},
-    ]
-
-
 def test_mention_rows_is_the_engines_plain_mentions_table(three):
     rows = selectors.mention_rows(study=three["study"])
     assert list(rows.columns[:5]) == ["monologue", "utterance", "annotator", "objects", "topic"]
@@ -242,7 +228,7 @@ def test_highlight_segments_and_the_export_count_code_points(db, tmp_path):
         )
     services.submission_submit(annotator=annotator, monologue=utterance.monologue)
     spans = selectors.spans_by_item(study=study)[(utterance.monologue.slug, utterance.order, "ann")]
-    assert selectors.highlight_segments(text, spans, "tube") == [
+    assert presenters.highlight_segments(text, spans, "tube") == [
         {"text": "Take the 👍🏽 ", "mark": ""},
         {"text": "tube", "mark": "linked"},
         {"text": " ", "mark": ""},
