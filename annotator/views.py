@@ -16,12 +16,12 @@ from annotator.forms import AdjudicationForm, AnnotationSettingsForm, Assignment
 from annotator.guidelines import render_guidelines
 from annotator.models import AnnotationSettings
 from modeling.engine import paper
-from studies.models import Monologue, Study
+from studies.models import Monologue, SceneObject, Study
+from studies.presenters import scene_drawing
 from studies.roles import annotator_required, researcher_required
 
 
-def _object_rows(study: Study) -> list[dict]:
-    objects = study.scene_objects.order_by("order")
+def _object_rows(objects: list[SceneObject]) -> list[dict]:
     keys = "1234567890"
     return [
         {
@@ -56,13 +56,14 @@ def annotate(request: HttpRequest, slug: str, monologue: str) -> HttpResponse:
     if not selectors.monologue_is_assigned(annotator=request.user, monologue=found):
         raise Http404("No such monologue.")
     scene = getattr(study, "scene", None)
+    objects = list(study.scene_objects.order_by("order"))
     settings_ = selectors.annotation_settings_for(study=study)
     data = {
         "monologue": found.id,
         "user": request.user.pk,
         "maxTopics": settings_.max_topics,
         "suggestions": settings_.suggestions,
-        "objects": _object_rows(study),
+        "objects": _object_rows(objects),
         "utterances": [
             {"id": u.id, "order": u.order, "text": u.text}
             for u in found.utterances.order_by("order")
@@ -88,6 +89,7 @@ def annotate(request: HttpRequest, slug: str, monologue: str) -> HttpResponse:
             "study": study,
             "monologue": found,
             "scene": scene,
+            "scene_objects": scene_drawing(scene=scene, objects=objects) if scene else [],
             "objects": data["objects"],
             "utterances": data["utterances"],
             "data": data,

@@ -2,12 +2,13 @@
 
 from django import forms
 from django.contrib import admin
-from django.utils.html import format_html, format_html_join
+from django.template.loader import render_to_string
 from django.utils.safestring import SafeString
 
 from studies.audio import AUDIO_TYPES, MAX_AUDIO_BYTES, AudioError, audio_duration
 from studies.images import IMAGE_TYPES, MAX_IMAGE_BYTES, ImageError, image_check
 from studies.models import DistractorScene, Monologue, Scene, SceneObject, Study, Utterance
+from studies.presenters import scene_drawing
 from studies.protection import MaterialProtected, material_check
 
 
@@ -16,47 +17,17 @@ def hotspot_preview(study: Study) -> SafeString | str:
     scene = getattr(study, "scene", None)
     if scene is None or not scene.image:
         return "No scene yet: add one below and save."
-    objects = list(study.scene_objects.order_by("order"))
-    polygons = format_html_join(
-        "",
-        '<polygon points="{}" fill="{}" fill-opacity="0.25" stroke="{}" stroke-width="3"'
-        ' vector-effect="non-scaling-stroke"><title>{}</title></polygon>',
-        (
-            (
-                " ".join(f"{x * scene.width:.1f},{y * scene.height:.1f}" for x, y in o.polygon),
-                o.colour,
-                o.colour,
-                o.label,
-            )
-            for o in objects
-            if isinstance(o.polygon, list) and len(o.polygon) >= 3
-        ),
-    )
-    labels = format_html_join(
-        "",
-        '<text x="{}" y="{}" font-size="{}" text-anchor="middle" fill="#111"'
-        ' stroke="#fff" stroke-width="4" paint-order="stroke">{}. {}</text>',
-        (
-            (
-                f"{sum(x for x, _ in o.polygon) / len(o.polygon) * scene.width:.1f}",
-                f"{sum(y for _, y in o.polygon) / len(o.polygon) * scene.height:.1f}",
-                max(12, scene.width // 50),
-                o.order,
-                o.label,
-            )
-            for o in objects
-            if isinstance(o.polygon, list) and len(o.polygon) >= 3
-        ),
-    )
-    return format_html(
-        '<svg class="hotspot-preview" viewBox="0 0 {w} {h}" width="{w}" role="img" '
-        'aria-label="Scene with hotspots"><image href="{url}" width="{w}" height="{h}"/>'
-        "{polygons}{labels}</svg>",
-        w=scene.width,
-        h=scene.height,
-        url=scene.image.url,
-        polygons=polygons,
-        labels=labels,
+    objects = study.scene_objects.order_by("order")
+    return render_to_string(
+        "studies/_scene.html",
+        {
+            "scene": scene,
+            "objects": scene_drawing(scene=scene, objects=objects),
+            "mode": "outline",
+            "numbered": True,
+            "scene_class": "hotspot-preview",
+            "scene_alt": "Scene with hotspots",
+        },
     )
 
 

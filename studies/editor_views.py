@@ -12,6 +12,7 @@ from studies import objects as object_services
 from studies import scenes
 from studies.images import MAX_IMAGE_BYTES
 from studies.models import Scene, SceneObject, Study
+from studies.presenters import scene_drawing
 from studies.protection import MaterialProtected
 from studies.roles import researcher_required
 
@@ -125,6 +126,7 @@ def study_objects(request: HttpRequest, slug: str) -> HttpResponse:
     context.update(
         scene=scene,
         objects=objects,
+        scene_objects=scene_drawing(scene=scene, objects=objects) if scene else [],
         aliases_max_length=SceneObject._meta.get_field("aliases").max_length,
         editor={
             "objects": [

@@ -13,7 +13,6 @@ const ZOOMS = [1, 1.5, 2, 3, 4, 6, 8];
 const root = document.querySelector("[data-hotspot-editor]");
 const data = JSON.parse(document.getElementById("editor-data").textContent);
 const csrfToken = document.querySelector("[name=csrfmiddlewaretoken]")?.value || "";
-const aspect = data.height / data.width;
 const svg = root.querySelector("[data-testid=editor-canvas]");
 const frame = root.querySelector("[data-zoom-frame]");
 const statusLine = root.querySelector("[data-testid=save-status]");
@@ -21,7 +20,9 @@ const modeLine = root.querySelector("[data-mode-help]");
 const warningList = document.querySelector("[data-testid=hotspot-warnings]");
 const q = (id) => root.querySelector(`[data-testid=${id}]`);
 
-svg.setAttribute("viewBox", `0 0 1 ${aspect}`);
+// The canvas is drawn in the scene's own pixels (viewBox 0 0 width height), like every scene.
+const { width, height } = svg.viewBox.baseVal;
+const px = ([x, y]) => [x * width, y * height];
 
 const state = {
   objects: data.objects.map((obj) => ({ ...obj, polygon: obj.polygon.map((p) => [...p]) })),
@@ -44,10 +45,10 @@ function el(name, attributes = {}) {
   return node;
 }
 
-const pointsAttr = (polygon) => polygon.map(([x, y]) => `${x},${y * aspect}`).join(" ");
+const pointsAttr = (polygon) => polygon.map((point) => px(point).join(",")).join(" ");
 
-// Size of one screen pixel in viewBox units: the box is 1 unit wide.
-const unitPx = () => 1 / Math.max(1, svg.getBoundingClientRect().width);
+// Size of one screen pixel in viewBox units.
+const unitPx = () => width / Math.max(1, svg.getBoundingClientRect().width);
 
 function toImage(event) {
   const box = svg.getBoundingClientRect();
@@ -78,15 +79,17 @@ function render() {
   const obj = current();
   if (obj && obj.polygon.length >= 3 && state.mode === "select") {
     obj.polygon.forEach((point, index) => {
-      const next = obj.polygon[(index + 1) % obj.polygon.length];
+      const [x1, y1] = px(point);
+      const [x2, y2] = px(obj.polygon[(index + 1) % obj.polygon.length]);
       svg.append(el("line", {
-        x1: point[0], y1: point[1] * aspect, x2: next[0], y2: next[1] * aspect,
+        x1, y1, x2, y2,
         class: "edge", "data-edge": index, "stroke-width": HIT_PX * 2 * unit,
       }));
     });
     obj.polygon.forEach((point, index) => {
+      const [cx, cy] = px(point);
       const handle = el("circle", {
-        cx: point[0], cy: point[1] * aspect, r: HANDLE_PX * unit,
+        cx, cy, r: HANDLE_PX * unit,
         class: `vertex${index === state.vertex ? " active" : ""}`,
         tabindex: "0", role: "button",
         "aria-label": `Vertex ${index + 1} of ${obj.polygon.length} of ${obj.label} at ${percent(point)} %`,
@@ -98,8 +101,9 @@ function render() {
   if (state.mode === "polygon" && state.drawing.length) {
     svg.append(el("polyline", { points: pointsAttr(state.drawing), class: "drawing" }));
     state.drawing.forEach((point, index) => {
+      const [cx, cy] = px(point);
       svg.append(el("circle", {
-        cx: point[0], cy: point[1] * aspect, r: HANDLE_PX * unit,
+        cx, cy, r: HANDLE_PX * unit,
         class: index === 0 ? "vertex first" : "vertex",
         "data-testid": index === 0 ? "first-vertex" : `new-vertex-${index}`,
         "data-first": index === 0 ? "true" : "false",

@@ -80,6 +80,15 @@ def test_monologue_page_carries_only_the_users_own_mentions(demo):
     assert 'id="annotator-data"' in html and "onclick" not in html and "style=" not in html
 
 
+def test_monologue_page_draws_the_scene_in_its_own_pixels(demo):
+    scene = demo["study"].scene
+    html = client_for(demo["a1"]).get("/annotate/ofai-tube/m/m1/").content.decode()
+    assert f'viewBox="0 0 {scene.width} {scene.height}"' in html
+    first = demo["study"].scene_objects.order_by("order").first()
+    x, y = first.polygon[0]
+    assert f'data-object="{first.id}" points="{x * scene.width:.1f},{y * scene.height:.1f} ' in html
+
+
 def test_unassigned_monologue_page_is_404(demo):
     services.annotation_settings_update(
         study=demo["study"], max_topics=2, assignment_mode="explicit"
