@@ -10,18 +10,18 @@ from django.shortcuts import get_object_or_404, redirect, render
 from django.urls import reverse
 from django.views.decorators.http import require_POST
 
-from annotator import exports, selectors, services
+from annotator import exports, presenters, selectors, services
 from annotator.api import monologue_state, next_monologue_link
 from annotator.forms import AdjudicationForm, AnnotationSettingsForm, AssignmentsForm, ReopenForm
 from annotator.guidelines import render_guidelines
 from annotator.models import AnnotationSettings
 from modeling.engine import paper
-from studies.models import Monologue, Study
+from studies.models import Monologue, SceneObject, Study
+from studies.presenters import scene_drawing
 from studies.roles import annotator_required, researcher_required
 
 
-def _object_rows(study: Study) -> list[dict]:
-    objects = study.scene_objects.order_by("order")
+def _object_rows(objects: list[SceneObject]) -> list[dict]:
     keys = "1234567890"
     return [
         {
@@ -56,13 +56,14 @@ def annotate(request: HttpRequest, slug: str, monologue: str) -> HttpResponse:
     if not selectors.monologue_is_assigned(annotator=request.user, monologue=found):
         raise Http404("No such monologue.")
     scene = getattr(study, "scene", None)
+    objects = list(study.scene_objects.order_by("order"))
     settings_ = selectors.annotation_settings_for(study=study)
     data = {
         "monologue": found.id,
         "user": request.user.pk,
         "maxTopics": settings_.max_topics,
         "suggestions": settings_.suggestions,
-        "objects": _object_rows(study),
+        "objects": _object_rows(objects),
         "utterances": [
             {"id": u.id, "order": u.order, "text": u.text}
             for u in found.utterances.order_by("order")
@@ -88,6 +89,7 @@ def annotate(request: HttpRequest, slug: str, monologue: str) -> HttpResponse:
             "study": study,
             "monologue": found,
             "scene": scene,
+            "scene_objects": scene_drawing(scene=scene, objects=objects) if scene else [],
             "objects": data["objects"],
             "utterances": data["utterances"],
             "data": data,
@@ -107,37 +109,13 @@ def agreement(request: HttpRequest, slug: str) -> HttpResponse:
     show = request.GET.get("show", "disagreements")
     items = selectors.agreement_items(study=study, monologue=monologue, scene_object=scene_object)
     spans = selectors.spans_by_item(study=study)
-    if show == "disagreements":
-        items = [item for item in items if not item["unanimous"]]
-    elif show == "mentioned":
-        items = [item for item in items if set(item["labels"].values()) != {"N"}]
-    elif show == "remarks":
-        # Items whose object some annotator linked with a note or as unsure.
-        remarked = {
-            (row["monologue"], row["utterance"], slug)
-            for rows in spans.values()
-            for row in rows
-            if row["note"] or row["unsure"]
-            for slug in row["objects"]
-        }
-        items = [i for i in items if (i["monologue"], i["utterance"], i["object"]) in remarked]
     annotators = sorted(
         {name for names in selectors.submitted_annotators(study=study).values() for name in names}
     )
-    for item in items:
-        item["columns"] = []
-        for name in annotators:
-            own = spans.get((item["monologue"], item["utterance"], name), [])
-            item["columns"].append(
-                {
-                    "annotator": name,
-                    "status": item["labels"].get(name, ""),
-                    "segments": selectors.highlight_segments(item["text"], own, item["object"]),
-                    # Every remark of the utterance: a doubt about another object's mention
-                    # ("or the box?") bears on this object too.
-                    "remarks": [span for span in own if span["note"] or span["unsure"]],
-                }
-            )
+    items = [
+        {**item, "columns": presenters.agreement_columns(item, spans, annotators)}
+        for item in presenters.agreement_items_shown(items, spans, show)
+    ]
     return render(
         request,
         "annotator/agreement.html",
