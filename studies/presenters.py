@@ -29,10 +29,11 @@ class DrawnObject:
 
 def scene_drawing(*, scene: Scene, objects: Iterable[SceneObject]) -> list[DrawnObject]:
     """Return objects as the scene include draws them over scene, in their order."""
-    return [_drawn(obj, width=scene.width, height=scene.height) for obj in objects]
+    return [drawn_object(obj, width=scene.width, height=scene.height) for obj in objects]
 
 
-def _drawn(obj: SceneObject, *, width: int, height: int) -> DrawnObject:
+def drawn_object(obj: SceneObject, *, width: int, height: int) -> DrawnObject:
+    """Return obj as the scene include draws it over a scene of width by height pixels."""
     polygon = obj.polygon
     points, centre_x, centre_y = "", "", ""
     if isinstance(polygon, list) and len(polygon) >= 3:

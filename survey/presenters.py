@@ -1,29 +1,15 @@
 """What the participant pages draw of a scene's objects: outline, tap target and label."""
 
 from collections.abc import Collection, Sequence
-from dataclasses import dataclass
+from dataclasses import replace
 
 from studies.models import SceneObject
+from studies.presenters import DrawnObject, drawn_object
 
 LABEL_CHAR_WIDTH = 8.5  # Scene pixels per character of a 15 px label, to keep labels apart.
 LABEL_HEIGHT = 18
 
 Box = tuple[float, float, float, float]
-
-
-@dataclass(frozen=True)
-class ObjectDrawing:
-    """One scene object as the scene template draws it, in the scene's pixels."""
-
-    slug: str
-    label: str
-    colour: str
-    points: str
-    centre_x: str
-    centre_y: str
-    label_x: str
-    label_y: str
-    chosen: bool = False
 
 
 def label_positions(
@@ -55,26 +41,16 @@ def label_positions(
 
 def object_drawings(
     objects: Sequence[SceneObject], *, width: int, height: int, chosen: Collection[str] = ()
-) -> list[ObjectDrawing]:
+) -> list[DrawnObject]:
     """Return the drawings of a scene's objects in their order; chosen holds the selected slugs."""
-    drawings = []
-    for obj, (label_x, label_y) in zip(
-        objects, label_positions(objects, width, height), strict=True
-    ):
-        xs = [x for x, _ in obj.polygon]
-        ys = [y for _, y in obj.polygon]
-        drawings.append(
-            ObjectDrawing(
-                slug=obj.slug,
-                label=obj.label,
-                colour=obj.colour,
-                points=" ".join(f"{x * width:.1f},{y * height:.1f}" for x, y in obj.polygon),
-                # The centre of the region's box: where a small region's enlarged tap target sits.
-                centre_x=f"{(min(xs) + max(xs)) / 2 * width:.1f}",
-                centre_y=f"{(min(ys) + max(ys)) / 2 * height:.1f}",
-                label_x=f"{label_x:.1f}",
-                label_y=f"{label_y:.1f}",
-                chosen=obj.slug in chosen,
-            )
+    return [
+        replace(
+            drawn_object(obj, width=width, height=height),
+            label_x=f"{label_x:.1f}",
+            label_y=f"{label_y:.1f}",
+            chosen=obj.slug in chosen,
         )
-    return drawings
+        for obj, (label_x, label_y) in zip(
+            objects, label_positions(objects, width, height), strict=True
+        )
+    ]
