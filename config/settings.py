@@ -247,6 +247,8 @@ REST_FRAMEWORK = {
     "DEFAULT_RENDERER_CLASSES": ["rest_framework.renderers.JSONRenderer"],
     # The project's one JSON decoder, with its size and depth limits; every API takes JSON only.
     "DEFAULT_PARSER_CLASSES": ["studies.bodies.BoundedJSONParser"],
+    # A service's ValidationError or Problems is a 400, so that views call services directly.
+    "EXCEPTION_HANDLER": "studies.api_errors.exception_handler",
     # Per user (a robot's token is its own user) or, signed out, per address: one client's flood
     # is answered 429 while everyone else goes on. Per second, so that the history DRF keeps per
     # client stays short; robots call a few times a second, an annotator's page once per action.

@@ -11,7 +11,7 @@ from rest_framework.response import Response
 from modeling import selectors
 from modeling.engine.statuses import COGNITIVE_STATUSES
 from modeling.models import ModelRun
-from modeling.services import ModelingError, engine_observe
+from modeling.services import engine_observe
 from studies.api_views import BoundedBodyAPIView
 from studies.authentication import RoleTokenAuthentication
 from studies.roles import IsResearcherOrRobot
@@ -194,16 +194,7 @@ class ObserveApi(BoundedBodyAPIView):
                 {"detail": f"No finished model run {data['run']}."},
                 status=status.HTTP_404_NOT_FOUND,
             )
-        try:
-            result = engine_observe(
-                run=run,
-                beliefs=data.get("beliefs"),
-                utterance=data["utterance"],
-                prior=data["prior"],
-            )
-        except ModelingError as error:
-            return Response(
-                {"detail": "; ".join(error.problems), "problems": error.problems},
-                status=status.HTTP_400_BAD_REQUEST,
-            )
+        result = engine_observe(
+            run=run, beliefs=data.get("beliefs"), utterance=data["utterance"], prior=data["prior"]
+        )
         return Response({"run": run.pk, **result})
