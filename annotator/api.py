@@ -3,12 +3,15 @@
 from collections.abc import Callable
 from typing import Any
 
-from django.core.exceptions import PermissionDenied
-from django.core.exceptions import ValidationError as DjangoValidationError
 from django.http import Http404
 from django.shortcuts import get_object_or_404
 from django.urls import reverse
-from drf_spectacular.utils import OpenApiResponse, extend_schema, inline_serializer
+from drf_spectacular.utils import (
+    OpenApiResponse,
+    extend_schema,
+    extend_schema_view,
+    inline_serializer,
+)
 from rest_framework import serializers, status
 from rest_framework.permissions import BasePermission
 from rest_framework.request import Request
@@ -73,17 +76,6 @@ class IsResearcher(BasePermission):
         return is_researcher(request.user)
 
 
-def _service(call: Callable[[], Any]) -> Any:
-    """Run a service, turning its ValidationError into a 400 answer the page can show."""
-    try:
-        return call()
-    except DjangoValidationError as error:
-        raise serializers.ValidationError({"detail": " ".join(error.messages)}) from error
-    except PermissionDenied as error:
-        # An unassigned monologue or another annotator's mention is reported as missing.
-        raise Http404(str(error)) from error
-
-
 def assigned_monologue_or_404(request: Request, pk: int) -> Monologue:
     """Return monologue pk when assigned to the user, else 404 (its existence stays hidden)."""
     monologue = get_object_or_404(
@@ -92,6 +84,16 @@ def assigned_monologue_or_404(request: Request, pk: int) -> Monologue:
     if not selectors.monologue_is_assigned(annotator=request.user, monologue=monologue):
         raise Http404("No such monologue.")
     return monologue
+
+
+def assigned_utterance_or_404(request: Request, pk: int) -> Utterance:
+    """Return utterance pk when its monologue is assigned to the user, else 404."""
+    utterance = get_object_or_404(
+        Utterance.objects.select_related("monologue__study__annotation_settings"), pk=pk
+    )
+    if not selectors.monologue_is_assigned(annotator=request.user, monologue=utterance.monologue):
+        raise Http404("No such utterance.")
+    return utterance
 
 
 class MentionOutputSerializer(serializers.ModelSerializer):
@@ -182,21 +184,16 @@ class MentionCreateApi(BoundedBodyAPIView):
         data = self.MentionCreateInputSerializer(data=request.data)
         data.is_valid(raise_exception=True)
         values = data.validated_data
-        utterance = get_object_or_404(
-            Utterance.objects.select_related("monologue__study__annotation_settings"),
-            pk=values["utterance"],
-        )
-        mention = _service(
-            lambda: services.mention_create(
-                annotator=request.user,
-                utterance=utterance,
-                start=values["start"],
-                end=values["end"],
-                text=values["text"],
-                object_ids=values["objects"],
-                is_topic=values["is_topic"],
-                suggested=values["suggested"],
-            )
+        utterance = assigned_utterance_or_404(request, values["utterance"])
+        mention = services.mention_create(
+            annotator=request.user,
+            utterance=utterance,
+            start=values["start"],
+            end=values["end"],
+            text=values["text"],
+            object_ids=values["objects"],
+            is_topic=values["is_topic"],
+            suggested=values["suggested"],
         )
         history = mention.history
         return Response(
@@ -222,12 +219,17 @@ class MentionDetailApi(BoundedBodyAPIView):
         is_unsure = serializers.BooleanField(required=False)
 
     def _own(self, request: Request, pk: int) -> Mention:
-        # Another annotator's mention is reported as missing, so blindness leaks nothing.
-        return get_object_or_404(
+        # Another annotator's mention is reported as missing, so blindness leaks nothing; so is
+        # one of a monologue no longer assigned to the user, which the services refuse.
+        mention = get_object_or_404(
             Mention.objects.select_related("utterance__monologue__study__annotation_settings"),
             pk=pk,
             annotator=request.user,
         )
+        monologue = mention.utterance.monologue
+        if not selectors.monologue_is_assigned(annotator=request.user, monologue=monologue):
+            raise Http404("No such mention.")
+        return mention
 
     @extend_schema(
         summary="Relink a mention, set its topic or unsure flag, and/or replace its note",
@@ -239,15 +241,13 @@ class MentionDetailApi(BoundedBodyAPIView):
         data = self.MentionUpdateInputSerializer(data=request.data)
         data.is_valid(raise_exception=True)
         values = data.validated_data
-        mention = _service(
-            lambda: services.mention_update(
-                annotator=request.user,
-                mention=mention,
-                object_ids=values.get("objects"),
-                is_topic=values.get("is_topic"),
-                note=values.get("note"),
-                is_unsure=values.get("is_unsure"),
-            )
+        mention = services.mention_update(
+            annotator=request.user,
+            mention=mention,
+            object_ids=values.get("objects"),
+            is_topic=values.get("is_topic"),
+            note=values.get("note"),
+            is_unsure=values.get("is_unsure"),
         )
         history = selectors.history_state(
             annotator=request.user, monologue=mention.utterance.monologue
@@ -259,36 +259,45 @@ class MentionDetailApi(BoundedBodyAPIView):
     )
     def delete(self, request: Request, pk: int) -> Response:
         mention = self._own(request, pk)
-        _service(lambda: services.mention_delete(annotator=request.user, mention=mention))
+        services.mention_delete(annotator=request.user, mention=mention)
         return Response(status=status.HTTP_204_NO_CONTENT)
 
 
-class MonologueUndoApi(BoundedBodyAPIView):
+class MonologueHistoryStepApi(BoundedBodyAPIView):
+    # Undo and redo differ only in the service taking the step (no docstring: the schema would
+    # show it as both operations' description).
     permission_classes = [IsAnnotator]
+    step: Callable[..., object]
 
-    @extend_schema(
+    def post(self, request: Request, pk: int) -> Response:
+        monologue = assigned_monologue_or_404(request, pk)
+        self.step(annotator=request.user, monologue=monologue)
+        return Response(monologue_state(annotator=request.user, monologue=monologue))
+
+
+HISTORY_STEP_RESPONSES = {200: MonologueStateSerializer, 400: ERROR, 404: ERROR}
+
+
+@extend_schema_view(
+    post=extend_schema(
         summary="Undo the user's latest change to the monologue (survives reloads)",
         request=None,
-        responses={200: MonologueStateSerializer, 400: ERROR, 404: ERROR},
+        responses=HISTORY_STEP_RESPONSES,
     )
-    def post(self, request: Request, pk: int) -> Response:
-        monologue = assigned_monologue_or_404(request, pk)
-        _service(lambda: services.action_undo(annotator=request.user, monologue=monologue))
-        return Response(monologue_state(annotator=request.user, monologue=monologue))
+)
+class MonologueUndoApi(MonologueHistoryStepApi):
+    step = staticmethod(services.action_undo)
 
 
-class MonologueRedoApi(BoundedBodyAPIView):
-    permission_classes = [IsAnnotator]
-
-    @extend_schema(
+@extend_schema_view(
+    post=extend_schema(
         summary="Redo the user's latest undone change to the monologue",
         request=None,
-        responses={200: MonologueStateSerializer, 400: ERROR, 404: ERROR},
+        responses=HISTORY_STEP_RESPONSES,
     )
-    def post(self, request: Request, pk: int) -> Response:
-        monologue = assigned_monologue_or_404(request, pk)
-        _service(lambda: services.action_redo(annotator=request.user, monologue=monologue))
-        return Response(monologue_state(annotator=request.user, monologue=monologue))
+)
+class MonologueRedoApi(MonologueHistoryStepApi):
+    step = staticmethod(services.action_redo)
 
 
 class SuggestionSerializer(serializers.Serializer):
@@ -351,18 +360,13 @@ class SuggestionRejectApi(BoundedBodyAPIView):
         data = self.RejectInputSerializer(data=request.data)
         data.is_valid(raise_exception=True)
         values = data.validated_data
-        utterance = get_object_or_404(
-            Utterance.objects.select_related("monologue__study__annotation_settings"),
-            pk=values["utterance"],
-        )
-        _service(
-            lambda: services.suggestion_reject(
-                annotator=request.user,
-                utterance=utterance,
-                start=values["start"],
-                end=values["end"],
-                text=values["text"],
-            )
+        utterance = assigned_utterance_or_404(request, values["utterance"])
+        services.suggestion_reject(
+            annotator=request.user,
+            utterance=utterance,
+            start=values["start"],
+            end=values["end"],
+            text=values["text"],
         )
         return Response(status=status.HTTP_204_NO_CONTENT)
 
@@ -403,7 +407,7 @@ class MonologueSubmitApi(BoundedBodyAPIView):
     )
     def post(self, request: Request, pk: int) -> Response:
         monologue = assigned_monologue_or_404(request, pk)
-        _service(lambda: services.submission_submit(annotator=request.user, monologue=monologue))
+        services.submission_submit(annotator=request.user, monologue=monologue)
         return Response(
             {
                 **monologue_state(annotator=request.user, monologue=monologue),
@@ -453,14 +457,12 @@ class AdjudicationApi(BoundedBodyAPIView):
             order=values["utterance"],
         )
         scene_object = get_object_or_404(SceneObject, study=study, slug=values["object"])
-        decision = _service(
-            lambda: services.adjudication_set(
-                utterance=utterance,
-                scene_object=scene_object,
-                status=values["status"],
-                user=request.user,
-                note=values.get("note", ""),
-            )
+        decision = services.adjudication_set(
+            utterance=utterance,
+            scene_object=scene_object,
+            status=values["status"],
+            user=request.user,
+            note=values.get("note", ""),
         )
         return Response(
             {

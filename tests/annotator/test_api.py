@@ -167,6 +167,29 @@ def test_unassigned_monologue_is_404_in_explicit_mode(small_study, annotator):
     assert client.post(f"/api/annotator/monologues/{monologue}/undo/").status_code == 404
 
 
+def test_every_write_to_an_unassigned_monologue_is_404_and_names_nothing(small_study, annotator):
+    # The mention was made while the monologue was assigned; then the assignment went away.
+    mine = MentionFactory(
+        annotator=annotator, utterance=small_study["u1"], start=5, end=13, objects=[]
+    )
+    services.annotation_settings_update(
+        study=small_study["study"], max_topics=2, assignment_mode="explicit"
+    )
+    client = client_for(annotator)
+    monologue = small_study["monologue"].id
+    span = {key: body(small_study)[key] for key in ("utterance", "start", "end", "text")}
+    answers = [
+        client.patch(f"/api/annotator/mentions/{mine.id}/", {"is_topic": True}, format="json"),
+        client.delete(f"/api/annotator/mentions/{mine.id}/"),
+        client.post("/api/annotator/suggestions/rejections/", span, format="json"),
+        client.post(f"/api/annotator/monologues/{monologue}/redo/"),
+        client.post(f"/api/annotator/monologues/{monologue}/submit/"),
+    ]
+    assert [answer.status_code for answer in answers] == [404] * 5
+    assert not any("assigned" in answer.json()["detail"] for answer in answers)
+    assert Mention.objects.get().is_topic is False
+
+
 def test_agreement_and_adjudication_api_are_for_researchers_only(
     small_study, annotator, researcher
 ):
