@@ -11,7 +11,7 @@ from rest_framework.response import Response
 from modeling import selectors
 from modeling.engine.statuses import COGNITIVE_STATUSES
 from modeling.models import ModelRun
-from modeling.services import engine_observe
+from modeling.robot import engine_observe
 from studies.api_views import BoundedBodyAPIView
 from studies.authentication import RoleTokenAuthentication
 from studies.roles import IsResearcherOrRobot
