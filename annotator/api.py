@@ -275,27 +275,23 @@ class MonologueHistoryStepApi(BoundedBodyAPIView):
         return Response(monologue_state(annotator=request.user, monologue=monologue))
 
 
-HISTORY_STEP_RESPONSES = {200: MonologueStateSerializer, 400: ERROR, 404: ERROR}
-
-
-@extend_schema_view(
-    post=extend_schema(
-        summary="Undo the user's latest change to the monologue (survives reloads)",
-        request=None,
-        responses=HISTORY_STEP_RESPONSES,
+def _history_step_schema(summary: str):
+    """Document a history step's post under summary."""
+    return extend_schema_view(
+        post=extend_schema(
+            summary=summary,
+            request=None,
+            responses={200: MonologueStateSerializer, 400: ERROR, 404: ERROR},
+        )
     )
-)
+
+
+@_history_step_schema("Undo the user's latest change to the monologue (survives reloads)")
 class MonologueUndoApi(MonologueHistoryStepApi):
     step = staticmethod(services.action_undo)
 
 
-@extend_schema_view(
-    post=extend_schema(
-        summary="Redo the user's latest undone change to the monologue",
-        request=None,
-        responses=HISTORY_STEP_RESPONSES,
-    )
-)
+@_history_step_schema("Redo the user's latest undone change to the monologue")
 class MonologueRedoApi(MonologueHistoryStepApi):
     step = staticmethod(services.action_redo)
 
