@@ -7,13 +7,14 @@ import tempfile
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict, Unpack
 
 import pandas as pd
 from django.contrib.auth.models import AbstractBaseUser
 from django.db import IntegrityError, transaction
 from django.utils import timezone
 from django_tasks import task
+from django_tasks.base import Task
 
 from modeling import selectors
 from modeling.engine.cli import training_fingerprint
@@ -189,18 +190,32 @@ def training_fingerprints(linguistic_csv: bytes, responses_csv: bytes) -> dict[s
     }
 
 
+class RunRequest(TypedDict, total=False):
+    """What a run may be asked for besides its study; what is left out takes _run_prepare's default."""
+
+    alpha: float
+    fsm: str
+    q1_only: str
+    seed: int
+    source: str
+    bootstrap: int
+    ml_alpha: float
+    train_on: str
+    train_studies: Sequence[Study]
+
+
 def _run_prepare(
     *,
     study: Study,
-    alpha: Any,
-    fsm: Any,
-    q1_only: Any,
-    seed: Any,
-    source: Any,
-    bootstrap: Any,
-    ml_alpha: Any,
-    train_on: Any,
-    train_studies: Sequence[Study],
+    alpha: Any = 0.0,
+    fsm: Any = "W",
+    q1_only: Any = "in_focus",
+    seed: Any = 0,
+    source: Any = "gold",
+    bootstrap: Any = 1000,
+    ml_alpha: Any = 0.0,
+    train_on: Any = "this",
+    train_studies: Sequence[Study] = (),
 ) -> dict:
     """Check a run's parameters and capture its data: the fields of its row, inputs included.
 
@@ -308,16 +323,8 @@ def model_run_create(
     *,
     study: Study,
     user: AbstractBaseUser | None = None,
-    alpha: float = 0.0,
-    fsm: str = "W",
-    q1_only: str = "in_focus",
-    seed: int = 0,
-    source: str = "gold",
-    bootstrap: int = 1000,
-    ml_alpha: float = 0.0,
-    train_on: str = "this",
-    train_studies: Sequence[Study] = (),
     out_dir: Path | None = None,
+    **request: Unpack[RunRequest],
 ) -> ModelRun:
     """Train and evaluate the study's CSF on its current data now, or return the identical run.
 
@@ -330,18 +337,7 @@ def model_run_create(
     done in this process (the command line's way); an identical run that a worker is computing
     is returned as it is, still running.
     """
-    prepared = _run_prepare(
-        study=study,
-        alpha=alpha,
-        fsm=fsm,
-        q1_only=q1_only,
-        seed=seed,
-        source=source,
-        bootstrap=bootstrap,
-        ml_alpha=ml_alpha,
-        train_on=train_on,
-        train_studies=train_studies,
-    )
+    prepared = _run_prepare(study=study, **request)
     run, new = _run_find_or_queue(study=study, user=user, prepared=prepared)
     if new or run.status == ModelRun.Status.QUEUED:
         # A run queued from the page that no worker has taken yet is computed here instead.
@@ -355,15 +351,7 @@ def model_run_enqueue(
     *,
     study: Study,
     user: AbstractBaseUser | None = None,
-    alpha: float = 0.0,
-    fsm: str = "W",
-    q1_only: str = "in_focus",
-    seed: int = 0,
-    source: str = "gold",
-    bootstrap: int = 1000,
-    ml_alpha: float = 0.0,
-    train_on: str = "this",
-    train_studies: Sequence[Study] = (),
+    **request: Unpack[RunRequest],
 ) -> ModelRun:
     """Queue a run of the study's current data for a background worker, or return the identical run.
 
@@ -371,25 +359,19 @@ def model_run_enqueue(
     once); the run is then computed by model_run_task. The task is queued in the transaction
     that stores the queued run, so a worker never sees one without the other.
     """
-    prepared = _run_prepare(
-        study=study,
-        alpha=alpha,
-        fsm=fsm,
-        q1_only=q1_only,
-        seed=seed,
-        source=source,
-        bootstrap=bootstrap,
-        ml_alpha=ml_alpha,
-        train_on=train_on,
-        train_studies=train_studies,
-    )
+    prepared = _run_prepare(study=study, **request)
     with transaction.atomic():
         run, new = _run_find_or_queue(study=study, user=user, prepared=prepared)
         if new:
-            result = model_run_task.enqueue(run.pk)
-            ModelRun.objects.filter(pk=run.pk).update(task_id=result.id)
+            _task_enqueue(model_run_task, run)
     run.refresh_from_db()
     return run
+
+
+def _task_enqueue(queued_task: Task, row: ModelRun | StudyPlan) -> None:
+    """Queue the task computing row and note its id on the row, in the caller's transaction."""
+    result = queued_task.enqueue(row.pk)
+    type(row).objects.filter(pk=row.pk).update(task_id=result.id)
 
 
 @task()
@@ -615,17 +597,29 @@ def plan_parameters_check(
     }
 
 
+class PlanRequest(TypedDict, total=False):
+    """What a plan may be asked for besides its study; what is left out takes _plan_queue's default."""
+
+    run: ModelRun | None
+    grid: Any
+    replicates: Any
+    pair: Any
+    power: Any
+    seed: Any
+    note: str
+
+
 def _plan_queue(
     *,
     study: Study,
-    run: ModelRun | None,
     user: AbstractBaseUser | None,
-    grid: Any,
-    replicates: Any,
-    pair: Any,
-    power: Any,
-    seed: Any,
-    note: str,
+    run: ModelRun | None = None,
+    grid: Any = PLAN_DEFAULT_GRID,
+    replicates: Any = PLAN_DEFAULT_REPLICATES,
+    pair: Any = ("csf_uniform", "fsm"),
+    power: Any = 0.8,
+    seed: Any = 0,
+    note: str = "",
 ) -> StudyPlan:
     """Check a plan's parameters and store it queued."""
     if run is not None and run.study_id != study.pk:
@@ -651,14 +645,8 @@ def _plan_queue(
 def plan_create(
     *,
     study: Study,
-    run: ModelRun | None = None,
     user: AbstractBaseUser | None = None,
-    grid: Any = PLAN_DEFAULT_GRID,
-    replicates: Any = PLAN_DEFAULT_REPLICATES,
-    pair: Any = ("csf_uniform", "fsm"),
-    power: Any = 0.8,
-    seed: Any = 0,
-    note: str = "",
+    **request: Unpack[PlanRequest],
 ) -> StudyPlan:
     """Simulate the power curve of a study from a pilot run (or the simulator) now and store it.
 
@@ -667,10 +655,7 @@ def plan_create(
     background task, done in this process. ``note`` is shown with the plan.
     """
     with transaction.atomic():
-        queued = _plan_queue(
-            study=study, run=run, user=user, grid=grid, replicates=replicates, pair=pair,
-            power=power, seed=seed, note=note,
-        )  # fmt: skip
+        queued = _plan_queue(study=study, user=user, **request)
     return plan_execute(plan_id=queued.pk)
 
 
@@ -678,25 +663,15 @@ def plan_create(
 def plan_enqueue(
     *,
     study: Study,
-    run: ModelRun | None = None,
     user: AbstractBaseUser | None = None,
-    grid: Any = PLAN_DEFAULT_GRID,
-    replicates: Any = PLAN_DEFAULT_REPLICATES,
-    pair: Any = ("csf_uniform", "fsm"),
-    power: Any = 0.8,
-    seed: Any = 0,
-    note: str = "",
+    **request: Unpack[PlanRequest],
 ) -> StudyPlan:
     """Queue a plan for a background worker (plan_task); bad parameters raise ModelingError now.
 
     The task is queued in the transaction that stores the queued plan.
     """
-    queued = _plan_queue(
-        study=study, run=run, user=user, grid=grid, replicates=replicates, pair=pair,
-        power=power, seed=seed, note=note,
-    )  # fmt: skip
-    result = plan_task.enqueue(queued.pk)
-    StudyPlan.objects.filter(pk=queued.pk).update(task_id=result.id)
+    queued = _plan_queue(study=study, user=user, **request)
+    _task_enqueue(plan_task, queued)
     queued.refresh_from_db()
     return queued
 
