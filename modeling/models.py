@@ -12,7 +12,59 @@ from modeling.engine.inputs import SUM_TOLERANCE
 from studies.models import SceneObject, Study, Utterance
 
 
-class ModelRun(models.Model):
+class Computation(models.Model):
+    """What a model run and a study plan share: a worker computes it and reports its progress."""
+
+    class Status(models.TextChoices):
+        QUEUED = "queued", "Queued"
+        RUNNING = "running", "Running"
+        FINISHED = "finished", "Finished"
+        FAILED = "failed", "Failed"
+
+    status = models.CharField(max_length=10, choices=Status.choices)
+    progress_stage = models.CharField(max_length=40, blank=True)
+    progress_done = models.PositiveIntegerField(default=0)
+    progress_total = models.PositiveIntegerField(default=0)
+    progress_at = models.DateTimeField(null=True, blank=True)
+    duration_ms = models.PositiveIntegerField(default=0)
+    created_by = models.ForeignKey(
+        settings.AUTH_USER_MODEL, null=True, blank=True, on_delete=models.SET_NULL, related_name="+"
+    )
+    created_at = models.DateTimeField(auto_now_add=True)
+
+    class Meta:
+        abstract = True
+        ordering = ["study", "-created_at", "-id"]
+
+    @staticmethod
+    def status_constraints(
+        *, finished: Q, outcome_name: str, progress_name: str
+    ) -> list[models.CheckConstraint]:
+        """Return the checks: a finished row satisfies finished, a failed one has an error."""
+        return [
+            models.CheckConstraint(
+                condition=finished
+                | (Q(status="failed") & ~Q(error=""))
+                | Q(status__in=["queued", "running"]),
+                name=outcome_name,
+            ),
+            # Progress is within its total, the bar never past its end.
+            models.CheckConstraint(
+                condition=Q(progress_done__lte=models.F("progress_total")), name=progress_name
+            ),
+        ]
+
+    @property
+    def is_finished(self) -> bool:
+        return self.status == self.Status.FINISHED
+
+    @property
+    def is_pending(self) -> bool:
+        """Return whether it is still queued or running."""
+        return self.status in (self.Status.QUEUED, self.Status.RUNNING)
+
+
+class ModelRun(Computation):
     class Fsm(models.TextChoices):
         W = "W", "W: memoryless (T → I, M → A, N → F)"
         D = "D", "D: one-step decay when not mentioned"
@@ -25,12 +77,6 @@ class ModelRun(models.Model):
         GOLD = "gold", "Adjudicated gold where set, else the annotators' mean"
         MEAN = "mean", "Annotators' mean only (adjudications ignored)"
         IMPORTED = "imported", "The imported linguistic table (import_engine_data), as read"
-
-    class Status(models.TextChoices):
-        QUEUED = "queued", "Queued"
-        RUNNING = "running", "Running"
-        FINISHED = "finished", "Finished"
-        FAILED = "failed", "Failed"
 
     class TrainOn(models.TextChoices):
         THIS = "this", "This study (leave-one-out, the paper's protocol)"
@@ -68,7 +114,6 @@ class ModelRun(models.Model):
         max_length=64,
         help_text="sha256 of linguistic.csv and responses.csv as the engine wrote them.",
     )
-    status = models.CharField(max_length=10, choices=Status.choices)
     error = models.TextField(blank=True, help_text="The input problems of a failed run.")
     error_unexpected = models.BooleanField(
         default=False,
@@ -85,10 +130,6 @@ class ModelRun(models.Model):
             "which the background task evaluates; emptied once it is done."
         ),
     )
-    progress_stage = models.CharField(max_length=40, blank=True)
-    progress_done = models.PositiveIntegerField(default=0)
-    progress_total = models.PositiveIntegerField(default=0)
-    progress_at = models.DateTimeField(null=True, blank=True)
     # The engine's evaluation.json, byte for byte: a JSONField on PostgreSQL (jsonb) would
     # reorder its keys, and the download must equal what the command line writes.
     evaluation_json = models.TextField(blank=True)
@@ -112,7 +153,6 @@ class ModelRun(models.Model):
     n_participants = models.PositiveIntegerField(default=0)
     n_excluded = models.PositiveIntegerField(default=0)
     n_predictions = models.PositiveIntegerField(default=0)
-    duration_ms = models.PositiveIntegerField(default=0)
     computed_with = models.JSONField(
         default=dict,
         blank=True,
@@ -121,13 +161,8 @@ class ModelRun(models.Model):
             "with; empty for runs made before they were recorded."
         ),
     )
-    created_by = models.ForeignKey(
-        settings.AUTH_USER_MODEL, null=True, blank=True, on_delete=models.SET_NULL, related_name="+"
-    )
-    created_at = models.DateTimeField(auto_now_add=True)
 
-    class Meta:
-        ordering = ["study", "-created_at", "-id"]
+    class Meta(Computation.Meta):
         constraints = [
             # Same data and same parameters give the same numbers, so one run is enough.
             models.UniqueConstraint(
@@ -164,18 +199,11 @@ class ModelRun(models.Model):
                 condition=Q(source__in=["mean", "gold", "imported"]),
                 name="model_run_source_known",
             ),
-            models.CheckConstraint(
-                condition=(
-                    Q(status="finished", table__isnull=False, counts__isnull=False)
-                    & ~Q(evaluation_json="")
-                )
-                | (Q(status="failed") & ~Q(error=""))
-                | Q(status__in=["queued", "running"]),
-                name="model_run_finished_has_results_failed_has_error",
-            ),
-            models.CheckConstraint(
-                condition=Q(progress_done__lte=models.F("progress_total")),
-                name="model_run_progress_within_total",
+            *Computation.status_constraints(
+                finished=Q(status="finished", table__isnull=False, counts__isnull=False)
+                & ~Q(evaluation_json=""),
+                outcome_name="model_run_finished_has_results_failed_has_error",
+                progress_name="model_run_progress_within_total",
             ),
         ]
 
@@ -215,15 +243,6 @@ class ModelRun(models.Model):
         return label
 
     @property
-    def is_finished(self) -> bool:
-        return self.status == self.Status.FINISHED
-
-    @property
-    def is_pending(self) -> bool:
-        """Return whether the run is still queued or running."""
-        return self.status in (self.Status.QUEUED, self.Status.RUNNING)
-
-    @property
     def evaluation(self) -> dict:
         """Return the parsed evaluation.json of a finished run."""
         return json.loads(self.evaluation_json)
@@ -261,7 +280,7 @@ class ImportedStatus(models.Model):
         return f"{self.utterance_id} x {self.scene_object_id}: {self.n:g}/{self.m:g}/{self.t:g}"
 
 
-class StudyPlan(models.Model):
+class StudyPlan(Computation):
     """A simulated power curve for a study: how many participants per cell a test needs."""
 
     study = models.ForeignKey(Study, on_delete=models.CASCADE, related_name="plans")
@@ -273,56 +292,30 @@ class StudyPlan(models.Model):
         related_name="plans",
         help_text="The pilot run the plan simulates; empty for the simulator's defaults.",
     )
-    Status = ModelRun.Status
-
     parameters = models.JSONField(help_text="What plan_create was given (grid, replicates, …).")
-    status = models.CharField(max_length=10, choices=Status.choices, default=Status.FINISHED)
+    status = models.CharField(
+        max_length=10, choices=Computation.Status.choices, default=Computation.Status.FINISHED
+    )
     error = models.TextField(blank=True, help_text="Why a failed plan failed.")
     task_id = models.CharField(
         max_length=64, blank=True, help_text="The background task that computes the plan."
     )
-    progress_stage = models.CharField(max_length=40, blank=True)
-    progress_done = models.PositiveIntegerField(default=0)
-    progress_total = models.PositiveIntegerField(default=0)
-    progress_at = models.DateTimeField(null=True, blank=True)
     result = models.JSONField(
         null=True, blank=True, help_text="The engine's plan.json (schema givenness.plan/1)."
     )
-    duration_ms = models.PositiveIntegerField(default=0)
-    created_by = models.ForeignKey(
-        settings.AUTH_USER_MODEL, null=True, blank=True, on_delete=models.SET_NULL, related_name="+"
-    )
-    created_at = models.DateTimeField(auto_now_add=True)
 
-    class Meta:
-        ordering = ["study", "-created_at", "-id"]
-        constraints = [
-            models.CheckConstraint(
-                condition=Q(status="finished", result__isnull=False)
-                | (Q(status="failed") & ~Q(error=""))
-                | Q(status__in=["queued", "running"]),
-                name="study_plan_finished_has_result_failed_has_error",
-            ),
-            models.CheckConstraint(
-                condition=Q(progress_done__lte=models.F("progress_total")),
-                name="study_plan_progress_within_total",
-            ),
-        ]
+    class Meta(Computation.Meta):
+        constraints = Computation.status_constraints(
+            finished=Q(status="finished", result__isnull=False),
+            outcome_name="study_plan_finished_has_result_failed_has_error",
+            progress_name="study_plan_progress_within_total",
+        )
 
     def __str__(self) -> str:
         return f"Plan {self.pk} of {self.study.slug}"
 
     def get_absolute_url(self) -> str:
         return reverse("modeling:plan_detail", args=[self.study.slug, self.pk])
-
-    @property
-    def is_finished(self) -> bool:
-        return self.status == self.Status.FINISHED
-
-    @property
-    def is_pending(self) -> bool:
-        """Return whether the plan is still queued or running."""
-        return self.status in (self.Status.QUEUED, self.Status.RUNNING)
 
     @property
     def answer(self) -> str:
