@@ -6,12 +6,14 @@ import math
 import tempfile
 import time
 from collections.abc import Callable, Sequence
+from datetime import timedelta
 from pathlib import Path
 from typing import Any, TypedDict, Unpack
 
 import pandas as pd
 from django.contrib.auth.models import AbstractBaseUser
 from django.db import IntegrityError, transaction
+from django.db.models import Q
 from django.utils import timezone
 from django_tasks import task
 from django_tasks.base import Task
@@ -41,6 +43,9 @@ LINGUISTIC_NAME = "linguistic.csv"
 RESPONSES_NAME = "responses.csv"
 # Seconds between two progress writes of a run or plan: often enough for a progress bar.
 PROGRESS_INTERVAL = 0.25
+# A working worker writes progress every few seconds at the least; a row running this long
+# without any was left by a worker killed in mid-computation, and no worker will finish it.
+STALLED_AFTER = timedelta(minutes=10)
 
 logger = logging.getLogger(__name__)
 
@@ -272,13 +277,36 @@ def _run_prepare(
     }
 
 
+@transaction.atomic
+def computations_stalled_fail() -> int:
+    """Mark failed every run and plan left running without progress for STALLED_AFTER.
+
+    A failed run is retried by the next request for it, as after any unexpected error.
+    Returns how many rows were marked.
+    """
+    stalled = Q(status=ModelRun.Status.RUNNING) & (
+        Q(progress_at__lt=timezone.now() - STALLED_AFTER) | Q(progress_at__isnull=True)
+    )
+    why = (
+        f"made no progress for {round(STALLED_AFTER.total_seconds() / 60)} minutes: its worker "
+        "was stopped while computing it. Start it again to retry."
+    )
+    failed = ModelRun.Status.FAILED
+    runs = ModelRun.objects.filter(stalled).update(
+        status=failed, error=f"The run {why}", error_unexpected=True
+    )
+    return runs + StudyPlan.objects.filter(stalled).update(status=failed, error=f"The plan {why}")
+
+
 def _run_find_or_queue(
     *, study: Study, user: AbstractBaseUser | None, prepared: dict
 ) -> tuple[ModelRun, bool]:
     """Return the identical run if there is one, else a new queued run; and whether it is new.
 
-    A run that failed for a reason other than its data is queued again in place.
+    A run that failed for a reason other than its data, or was left running by a worker that
+    was killed, is queued again in place.
     """
+    computations_stalled_fail()
     identity = prepared["parameters"] | prepared["training_fields"]
     fingerprint = prepared["fingerprint"]
     existing = selectors.model_run_find(study=study, fingerprint=fingerprint, parameters=identity)
@@ -621,7 +649,8 @@ def _plan_queue(
     seed: Any = 0,
     note: str = "",
 ) -> StudyPlan:
-    """Check a plan's parameters and store it queued."""
+    """Check a plan's parameters and store it queued (and fail the plans no worker will finish)."""
+    computations_stalled_fail()
     if run is not None and run.study_id != study.pk:
         raise ModelingError([f"Run #{run.pk} is not a run of {study.slug}."])
     parameters = plan_parameters_check(

@@ -6,6 +6,7 @@ from datetime import timedelta
 import pytest
 from django.core.management import call_command
 from django.urls import reverse
+from django.utils import timezone
 from django_tasks_db.models import DBTaskResult
 
 from modeling import services
@@ -111,6 +112,36 @@ def test_an_unexpected_error_fails_with_a_plain_message_and_is_retried(
     _work()
     again.refresh_from_db()
     assert again.status == "finished"
+
+
+def test_a_run_left_running_by_a_killed_worker_fails_and_is_retried(database_tasks, imported_study):
+    run = model_run_enqueue(study=imported_study, bootstrap=0)
+    busy = model_run_enqueue(study=imported_study, bootstrap=0, alpha=1)
+    ModelRun.objects.filter(pk=busy.pk).update(status="running", progress_at=timezone.now())
+    # A worker took it, then was killed: the row says running and its progress stops.
+    silent = timezone.now() - services.STALLED_AFTER - timedelta(seconds=1)
+    ModelRun.objects.filter(pk=run.pk).update(status="running", progress_at=silent)
+    assert services.computations_stalled_fail() == 1
+    run.refresh_from_db()
+    assert run.status == "failed" and run.error_unexpected
+    assert run.error == (
+        "The run made no progress for 10 minutes: its worker was stopped while computing it. "
+        "Start it again to retry."
+    )
+    assert ModelRun.objects.get(pk=busy.pk).status == "running"
+    again = model_run_enqueue(study=imported_study, bootstrap=0)
+    assert again.pk == run.pk and again.status == "queued" and again.error == ""
+
+
+def test_a_plan_left_running_by_a_killed_worker_fails_when_the_next_is_queued(
+    database_tasks, imported_study
+):
+    stuck = plan_enqueue(study=imported_study, grid=[2], replicates=1)
+    silent = timezone.now() - services.STALLED_AFTER - timedelta(seconds=1)
+    StudyPlan.objects.filter(pk=stuck.pk).update(status="running", progress_at=silent)
+    plan_enqueue(study=imported_study, grid=[2], replicates=1)
+    stuck.refresh_from_db()
+    assert stuck.status == "failed" and stuck.error.startswith("The plan made no progress for 10")
 
 
 def test_a_study_without_data_is_refused_at_once_and_nothing_is_queued(database_tasks):
