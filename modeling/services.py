@@ -6,14 +6,17 @@ import math
 import tempfile
 import time
 from collections.abc import Callable, Sequence
+from datetime import timedelta
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict, Unpack
 
 import pandas as pd
 from django.contrib.auth.models import AbstractBaseUser
 from django.db import IntegrityError, transaction
+from django.db.models import Q
 from django.utils import timezone
 from django_tasks import task
+from django_tasks.base import Task
 
 from modeling import selectors
 from modeling.engine.cli import training_fingerprint
@@ -40,6 +43,9 @@ LINGUISTIC_NAME = "linguistic.csv"
 RESPONSES_NAME = "responses.csv"
 # Seconds between two progress writes of a run or plan: often enough for a progress bar.
 PROGRESS_INTERVAL = 0.25
+# A working worker writes progress every few seconds at the least; a row running this long
+# without any was left by a worker killed in mid-computation, and no worker will finish it.
+STALLED_AFTER = timedelta(minutes=10)
 
 logger = logging.getLogger(__name__)
 
@@ -189,18 +195,32 @@ def training_fingerprints(linguistic_csv: bytes, responses_csv: bytes) -> dict[s
     }
 
 
+class RunRequest(TypedDict, total=False):
+    """What a run may be asked for besides its study; what is left out takes _run_prepare's default."""
+
+    alpha: float
+    fsm: str
+    q1_only: str
+    seed: int
+    source: str
+    bootstrap: int
+    ml_alpha: float
+    train_on: str
+    train_studies: Sequence[Study]
+
+
 def _run_prepare(
     *,
     study: Study,
-    alpha: Any,
-    fsm: Any,
-    q1_only: Any,
-    seed: Any,
-    source: Any,
-    bootstrap: Any,
-    ml_alpha: Any,
-    train_on: Any,
-    train_studies: Sequence[Study],
+    alpha: Any = 0.0,
+    fsm: Any = "W",
+    q1_only: Any = "in_focus",
+    seed: Any = 0,
+    source: Any = "gold",
+    bootstrap: Any = 1000,
+    ml_alpha: Any = 0.0,
+    train_on: Any = "this",
+    train_studies: Sequence[Study] = (),
 ) -> dict:
     """Check a run's parameters and capture its data: the fields of its row, inputs included.
 
@@ -257,13 +277,36 @@ def _run_prepare(
     }
 
 
+@transaction.atomic
+def computations_stalled_fail() -> int:
+    """Mark failed every run and plan left running without progress for STALLED_AFTER.
+
+    A failed run is retried by the next request for it, as after any unexpected error.
+    Returns how many rows were marked.
+    """
+    stalled = Q(status=ModelRun.Status.RUNNING) & (
+        Q(progress_at__lt=timezone.now() - STALLED_AFTER) | Q(progress_at__isnull=True)
+    )
+    why = (
+        f"made no progress for {round(STALLED_AFTER.total_seconds() / 60)} minutes: its worker "
+        "was stopped while computing it. Start it again to retry."
+    )
+    failed = ModelRun.Status.FAILED
+    runs = ModelRun.objects.filter(stalled).update(
+        status=failed, error=f"The run {why}", error_unexpected=True
+    )
+    return runs + StudyPlan.objects.filter(stalled).update(status=failed, error=f"The plan {why}")
+
+
 def _run_find_or_queue(
     *, study: Study, user: AbstractBaseUser | None, prepared: dict
 ) -> tuple[ModelRun, bool]:
     """Return the identical run if there is one, else a new queued run; and whether it is new.
 
-    A run that failed for a reason other than its data is queued again in place.
+    A run that failed for a reason other than its data, or was left running by a worker that
+    was killed, is queued again in place.
     """
+    computations_stalled_fail()
     identity = prepared["parameters"] | prepared["training_fields"]
     fingerprint = prepared["fingerprint"]
     existing = selectors.model_run_find(study=study, fingerprint=fingerprint, parameters=identity)
@@ -308,16 +351,8 @@ def model_run_create(
     *,
     study: Study,
     user: AbstractBaseUser | None = None,
-    alpha: float = 0.0,
-    fsm: str = "W",
-    q1_only: str = "in_focus",
-    seed: int = 0,
-    source: str = "gold",
-    bootstrap: int = 1000,
-    ml_alpha: float = 0.0,
-    train_on: str = "this",
-    train_studies: Sequence[Study] = (),
     out_dir: Path | None = None,
+    **request: Unpack[RunRequest],
 ) -> ModelRun:
     """Train and evaluate the study's CSF on its current data now, or return the identical run.
 
@@ -330,18 +365,7 @@ def model_run_create(
     done in this process (the command line's way); an identical run that a worker is computing
     is returned as it is, still running.
     """
-    prepared = _run_prepare(
-        study=study,
-        alpha=alpha,
-        fsm=fsm,
-        q1_only=q1_only,
-        seed=seed,
-        source=source,
-        bootstrap=bootstrap,
-        ml_alpha=ml_alpha,
-        train_on=train_on,
-        train_studies=train_studies,
-    )
+    prepared = _run_prepare(study=study, **request)
     run, new = _run_find_or_queue(study=study, user=user, prepared=prepared)
     if new or run.status == ModelRun.Status.QUEUED:
         # A run queued from the page that no worker has taken yet is computed here instead.
@@ -355,15 +379,7 @@ def model_run_enqueue(
     *,
     study: Study,
     user: AbstractBaseUser | None = None,
-    alpha: float = 0.0,
-    fsm: str = "W",
-    q1_only: str = "in_focus",
-    seed: int = 0,
-    source: str = "gold",
-    bootstrap: int = 1000,
-    ml_alpha: float = 0.0,
-    train_on: str = "this",
-    train_studies: Sequence[Study] = (),
+    **request: Unpack[RunRequest],
 ) -> ModelRun:
     """Queue a run of the study's current data for a background worker, or return the identical run.
 
@@ -371,25 +387,19 @@ def model_run_enqueue(
     once); the run is then computed by model_run_task. The task is queued in the transaction
     that stores the queued run, so a worker never sees one without the other.
     """
-    prepared = _run_prepare(
-        study=study,
-        alpha=alpha,
-        fsm=fsm,
-        q1_only=q1_only,
-        seed=seed,
-        source=source,
-        bootstrap=bootstrap,
-        ml_alpha=ml_alpha,
-        train_on=train_on,
-        train_studies=train_studies,
-    )
+    prepared = _run_prepare(study=study, **request)
     with transaction.atomic():
         run, new = _run_find_or_queue(study=study, user=user, prepared=prepared)
         if new:
-            result = model_run_task.enqueue(run.pk)
-            ModelRun.objects.filter(pk=run.pk).update(task_id=result.id)
+            _task_enqueue(model_run_task, run)
     run.refresh_from_db()
     return run
+
+
+def _task_enqueue(queued_task: Task, row: ModelRun | StudyPlan) -> None:
+    """Queue the task computing row and note its id on the row, in the caller's transaction."""
+    result = queued_task.enqueue(row.pk)
+    type(row).objects.filter(pk=row.pk).update(task_id=result.id)
 
 
 @task()
@@ -543,61 +553,6 @@ def _write_inputs(inputs: dict, folder: Path) -> tuple[Path, Path]:
     return paths
 
 
-# --- The robot's observe call (stateless: computes, stores nothing) ------------------------
-
-
-def engine_observe(
-    *,
-    run: ModelRun,
-    beliefs: dict[str, Any] | None,
-    utterance: dict[str, Any],
-    prior: str = "uniform",
-) -> dict[str, dict]:
-    """Return beliefs, most probable status and licensed referring form after one utterance.
-
-    Without beliefs every object the run was trained on starts at the prior; with beliefs only
-    those objects (and any the utterance names) are tracked. Raises ModelingError naming each
-    unknown object and each bad status or distribution.
-    """
-    from modeling.engine.filter import INFORMED_PRIOR, UNIFORM_PRIOR, CognitiveStatusFilter
-    from modeling.engine.robot import CognitiveStatusEngine, linguistic_distribution
-
-    objects = run.object_slugs
-    known = set(objects)
-    problems = []
-    for where, mapping in (("beliefs", beliefs or {}), ("utterance", utterance)):
-        for obj in mapping:
-            if obj not in known:
-                problems.append(
-                    f"{where}: unknown object {obj!r} (run {run.pk} knows {', '.join(objects)})"
-                )
-    for obj, value in utterance.items():
-        try:
-            linguistic_distribution(value)
-        except (ValueError, TypeError) as error:
-            problems.append(f"utterance[{obj!r}]: {error}")
-    estimator = CognitiveStatusFilter.from_table(
-        run.table, prior=UNIFORM_PRIOR if prior == "uniform" else INFORMED_PRIOR
-    )
-    engine = CognitiveStatusEngine(estimator, objects if beliefs is None else ())
-    try:
-        engine.add_objects(beliefs or {})
-    except (ValueError, TypeError):
-        # One by one, to name every bad belief and not only the first.
-        for obj, belief in beliefs.items():
-            try:
-                engine.add_objects({obj: belief})
-            except (ValueError, TypeError) as error:
-                problems.append(f"beliefs[{obj!r}]: {error}")
-    if problems:
-        raise ModelingError(problems)
-    return {
-        "beliefs": engine.observe(utterance),
-        "status": engine.statuses(),
-        "referring_form": engine.referring_forms(),
-    }
-
-
 PLAN_SOURCES = ("simulator", "run")
 PLAN_DEFAULT_GRID = (2, 4, 8, 16, 32)
 PLAN_DEFAULT_REPLICATES = 100
@@ -670,19 +625,32 @@ def plan_parameters_check(
     }
 
 
+class PlanRequest(TypedDict, total=False):
+    """What a plan may be asked for besides its study; what is left out takes _plan_queue's default."""
+
+    run: ModelRun | None
+    grid: Any
+    replicates: Any
+    pair: Any
+    power: Any
+    seed: Any
+    note: str
+
+
 def _plan_queue(
     *,
     study: Study,
-    run: ModelRun | None,
     user: AbstractBaseUser | None,
-    grid: Any,
-    replicates: Any,
-    pair: Any,
-    power: Any,
-    seed: Any,
-    note: str,
+    run: ModelRun | None = None,
+    grid: Any = PLAN_DEFAULT_GRID,
+    replicates: Any = PLAN_DEFAULT_REPLICATES,
+    pair: Any = ("csf_uniform", "fsm"),
+    power: Any = 0.8,
+    seed: Any = 0,
+    note: str = "",
 ) -> StudyPlan:
-    """Check a plan's parameters and store it queued."""
+    """Check a plan's parameters and store it queued (and fail the plans no worker will finish)."""
+    computations_stalled_fail()
     if run is not None and run.study_id != study.pk:
         raise ModelingError([f"Run #{run.pk} is not a run of {study.slug}."])
     parameters = plan_parameters_check(
@@ -706,14 +674,8 @@ def _plan_queue(
 def plan_create(
     *,
     study: Study,
-    run: ModelRun | None = None,
     user: AbstractBaseUser | None = None,
-    grid: Any = PLAN_DEFAULT_GRID,
-    replicates: Any = PLAN_DEFAULT_REPLICATES,
-    pair: Any = ("csf_uniform", "fsm"),
-    power: Any = 0.8,
-    seed: Any = 0,
-    note: str = "",
+    **request: Unpack[PlanRequest],
 ) -> StudyPlan:
     """Simulate the power curve of a study from a pilot run (or the simulator) now and store it.
 
@@ -722,10 +684,7 @@ def plan_create(
     background task, done in this process. ``note`` is shown with the plan.
     """
     with transaction.atomic():
-        queued = _plan_queue(
-            study=study, run=run, user=user, grid=grid, replicates=replicates, pair=pair,
-            power=power, seed=seed, note=note,
-        )  # fmt: skip
+        queued = _plan_queue(study=study, user=user, **request)
     return plan_execute(plan_id=queued.pk)
 
 
@@ -733,25 +692,15 @@ def plan_create(
 def plan_enqueue(
     *,
     study: Study,
-    run: ModelRun | None = None,
     user: AbstractBaseUser | None = None,
-    grid: Any = PLAN_DEFAULT_GRID,
-    replicates: Any = PLAN_DEFAULT_REPLICATES,
-    pair: Any = ("csf_uniform", "fsm"),
-    power: Any = 0.8,
-    seed: Any = 0,
-    note: str = "",
+    **request: Unpack[PlanRequest],
 ) -> StudyPlan:
     """Queue a plan for a background worker (plan_task); bad parameters raise ModelingError now.
 
     The task is queued in the transaction that stores the queued plan.
     """
-    queued = _plan_queue(
-        study=study, run=run, user=user, grid=grid, replicates=replicates, pair=pair,
-        power=power, seed=seed, note=note,
-    )  # fmt: skip
-    result = plan_task.enqueue(queued.pk)
-    StudyPlan.objects.filter(pk=queued.pk).update(task_id=result.id)
+    queued = _plan_queue(study=study, user=user, **request)
+    _task_enqueue(plan_task, queued)
     queued.refresh_from_db()
     return queued
 
