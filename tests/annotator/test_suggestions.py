@@ -231,7 +231,10 @@ def test_suggestions_take_a_fixed_number_of_queries(tubes, annotator):
     client.get(suggestions_url(tubes["monologue"]))
     with CaptureQueriesContext(connection) as queries:
         assert client.get(suggestions_url(tubes["monologue"])).status_code == 200
-    assert len(queries) <= 10, [q["sql"] for q in queries]
+    # The throttle reads and writes its history in the cache, which lives one second: on a slow
+    # run it expires between the two calls and is deleted on read, which is not the view's work.
+    sql = [q["sql"] for q in queries if "givenness_cache" not in q["sql"]]
+    assert len(sql) <= 8, sql
 
 
 # The agreement page: kappa and accept rate apart for suggested and hand-made mentions.
