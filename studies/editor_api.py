@@ -1,6 +1,5 @@
 """The JSON endpoint the hotspot editor saves each finished edit to."""
 
-from django.core.exceptions import ValidationError as DjangoValidationError
 from django.http import Http404
 from drf_spectacular.utils import extend_schema, inline_serializer
 from rest_framework import serializers
@@ -79,14 +78,9 @@ class ObjectPolygonApi(BoundedBodyAPIView):
         scene_object = SceneObject.from_db(SceneObject.objects.db, _FIELDS, row[: len(_FIELDS)])
         data = PolygonInputSerializer(data=request.data)
         data.is_valid(raise_exception=True)
-        try:
-            saved = object_services.object_polygon_set(
-                scene_object=scene_object, user=request.user, polygon=data.validated_data["polygon"]
-            )
-        except DjangoValidationError as error:
-            raise serializers.ValidationError(
-                {"detail": " ".join(m for ms in error.message_dict.values() for m in ms)}
-            ) from error
+        saved = object_services.object_polygon_set(
+            scene_object=scene_object, user=request.user, polygon=data.validated_data["polygon"]
+        )
         return Response(
             {
                 # The fields of ObjectOutputSerializer, without building one per save.
