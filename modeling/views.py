@@ -96,15 +96,19 @@ def _status_url(row) -> str:
     return reverse(name, args=[row.study.slug, row.pk])
 
 
+def _status_json(status: dict | None, missing: str) -> JsonResponse:
+    """Return a state as JSON that no cache keeps, or a 404 saying what is missing."""
+    if status is None:
+        return JsonResponse({"detail": missing}, status=404)
+    return JsonResponse(status, headers={"Cache-Control": "no-store"})
+
+
 @researcher_required
 @require_GET
 def run_status(request: HttpRequest, slug: str, pk: int) -> JsonResponse:
     """Return a run's state and progress as JSON, for its page to follow without reloading."""
     study = get_object_or_404(Study, slug=slug)
-    status = selectors.model_run_status(study=study, pk=pk)
-    if status is None:
-        return JsonResponse({"detail": "No such model run."}, status=404)
-    return JsonResponse(status, headers={"Cache-Control": "no-store"})
+    return _status_json(selectors.model_run_status(study=study, pk=pk), "No such model run.")
 
 
 @researcher_required
@@ -112,10 +116,7 @@ def run_status(request: HttpRequest, slug: str, pk: int) -> JsonResponse:
 def plan_status(request: HttpRequest, slug: str, pk: int) -> JsonResponse:
     """Return a plan's state and progress as JSON, for its page to follow without reloading."""
     study = get_object_or_404(Study, slug=slug)
-    status = selectors.plan_status(study=study, pk=pk)
-    if status is None:
-        return JsonResponse({"detail": "No such plan."}, status=404)
-    return JsonResponse(status, headers={"Cache-Control": "no-store"})
+    return _status_json(selectors.plan_status(study=study, pk=pk), "No such plan.")
 
 
 @researcher_required
