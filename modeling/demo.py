@@ -58,7 +58,7 @@ def _report(run: ModelRun, study: Study, stdout: TextIO) -> None:
         trained = ", ".join(entry["study"] for entry in run.trained_on) or study.slug
         stdout.write(
             f"Model run {run.pk} of {study.slug} (trained on {trained}): U-model "
-            f"{run.evaluation['accuracy']['csf_uniform']['correct']}/{run.n_predictions} correct.\n"
+            f"{run.evaluation.accuracy['csf_uniform'].correct}/{run.n_predictions} correct.\n"
         )
     else:
         stdout.write(f"The demo model run failed:\n{run.error}\n")

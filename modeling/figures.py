@@ -13,7 +13,8 @@ from matplotlib.figure import Figure
 from modeling.engine import paper
 from modeling.engine.fsm import fsm_table
 from modeling.engine.report import label
-from modeling.engine.statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES
+from modeling.engine.results import EvaluationResult
+from modeling.engine.statuses import COGNITIVE_STATUSES, TABLE_ROWS
 
 FORMATS = {"svg": "image/svg+xml", "png": "image/png", "pdf": "application/pdf"}
 SHORT = {
@@ -29,7 +30,7 @@ SHORT = {
 }
 STATUS_COLOURS = {"I": "#d62728", "A": "#ff7f0e", "F": "#1f77b4"}
 BOTH, SINGLE = "#4c72b0", "#dd8452"
-ROW_LABELS = [f"({s}, {l})" for s in COGNITIVE_STATUSES for l in LINGUISTIC_STATUSES]  # noqa: E741
+ROW_LABELS = [row_label for _, _, row_label in TABLE_ROWS]
 # Statuses typeset with matplotlib's mathtext, as the paper writes them.
 S_T = "$S_t$"
 ROW_HEADER = "$(S_{t-1}, L_t)$"
@@ -39,14 +40,14 @@ class UnknownFigure(LookupError):
     """A figure name the report does not draw."""
 
 
-def figure_names(evaluation: dict) -> list[str]:
+def figure_names(evaluation: EvaluationResult) -> list[str]:
     """Return the names of every figure of an evaluation, in report order."""
     return ["accuracy", "comparisons", "table"] + [
-        f"trajectories-{m}" for m in sorted(evaluation["monologues"])
+        f"trajectories-{m}" for m in sorted(evaluation.monologues)
     ]
 
 
-def render(evaluation: dict, name: str, fmt: str) -> bytes:
+def render(evaluation: EvaluationResult, name: str, fmt: str) -> bytes:
     """Return figure name of evaluation as fmt ("svg", "png" or "pdf") bytes."""
     if fmt not in FORMATS:
         raise UnknownFigure(f"unknown format {fmt!r}")
@@ -56,7 +57,7 @@ def render(evaluation: dict, name: str, fmt: str) -> bytes:
         figure = comparisons_figure(evaluation)
     elif name == "table":
         figure = table_figure(evaluation)
-    elif name.startswith("trajectories-") and name[13:] in evaluation["monologues"]:
+    elif name.startswith("trajectories-") and name[13:] in evaluation.monologues:
         return _save(trajectories_figure(evaluation, name[13:]), fmt, tight=False)
     else:
         raise UnknownFigure(f"unknown figure {name!r}")
@@ -81,7 +82,7 @@ def _save(figure: Figure, fmt: str, *, tight: bool = True) -> bytes:
 CSS_PX_PER_INCH = 96
 
 
-def fixed_size(evaluation: dict, name: str) -> tuple[int, int] | None:
+def fixed_size(evaluation: EvaluationResult, name: str) -> tuple[int, int] | None:
     """Return the width and height in CSS px of a figure drawn at a size known in advance."""
     if name.startswith("trajectories-"):
         width, height = _trajectories_size(evaluation)
@@ -92,22 +93,22 @@ def fixed_size(evaluation: dict, name: str) -> tuple[int, int] | None:
 TRAJECTORY_COLUMNS = 4
 
 
-def _trajectories_size(evaluation: dict) -> tuple[float, float]:
+def _trajectories_size(evaluation: EvaluationResult) -> tuple[float, float]:
     """Return a trajectories figure's size in inches: one panel per object, four to a row."""
-    rows = -(-len(evaluation["objects"]) // TRAJECTORY_COLUMNS)
+    rows = -(-len(evaluation.objects) // TRAJECTORY_COLUMNS)
     return 2.6 * TRAJECTORY_COLUMNS, 2.1 * rows + 0.6
 
 
-def accuracy_figure(evaluation: dict) -> Figure:
+def accuracy_figure(evaluation: EvaluationResult) -> Figure:
     """Draw each model's accuracy with its 95% Clopper-Pearson interval, and the paper's value."""
-    models = evaluation["models"]
+    models = evaluation.models
     figure = Figure(figsize=(6.4, 3.4))
     axes = figure.add_subplot()
     values, low, high = [], [], []
     for model in models:
-        a = evaluation["accuracy"][model]
-        value = 100 * (a["accuracy"] or 0.0)
-        ci = a["ci95"] or [0.0, 0.0]
+        a = evaluation.accuracy[model]
+        value = 100 * (a.accuracy or 0.0)
+        ci = a.ci95 or (0.0, 0.0)
         values.append(value)
         low.append(value - 100 * ci[0])
         high.append(100 * ci[1] - value)
@@ -126,33 +127,33 @@ def accuracy_figure(evaluation: dict) -> Figure:
             zorder=3,
             label="Pal et al. (2020)" + (f", FSM {paper.FSM_VARIANT}" if "fsm" in models else ""),
         )
-    variant = evaluation["options"]["fsm"]
+    variant = evaluation.options.fsm
     ticks = [f"FSM {variant}" if m == "fsm" else SHORT.get(m, m) for m in models]
     axes.set_xticks(x, ticks)
     axes.set_ylim(0, 100)
     axes.set_ylabel("accuracy (%)")
-    axes.set_title(f"Accuracy of {evaluation['n_predictions']} predictions (95% CI)")
+    axes.set_title(f"Accuracy of {evaluation.n_predictions} predictions (95% CI)")
     # Beside the axes, not inside: over the plot it would hide a bar, whatever corner it took.
     axes.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
     axes.grid(axis="y", alpha=0.3)
     return figure
 
 
-def comparisons_figure(evaluation: dict) -> Figure:
+def comparisons_figure(evaluation: EvaluationResult) -> Figure:
     """Draw the paper's Figure 3: per model pair, both-correct and single-correct stacked bars."""
-    pairs = evaluation["comparisons"]
+    pairs = evaluation.comparisons
     figure = Figure(figsize=(max(6.4, 0.75 * len(pairs) + 2), 3.8))
     axes = figure.add_subplot()
     x = np.arange(len(pairs))
     width = 0.36
-    both = np.array([c["n_ss"] for c in pairs])
-    only_a = np.array([c["n_sf"] for c in pairs])
-    only_b = np.array([c["n_fs"] for c in pairs])
+    both = np.array([c.n_ss for c in pairs])
+    only_a = np.array([c.n_sf for c in pairs])
+    only_b = np.array([c.n_fs for c in pairs])
     axes.bar(x - width / 2, both, width, color=BOTH, label="both correct")
     axes.bar(x - width / 2, only_a, width, bottom=both, color=SINGLE, label="single correct")
     axes.bar(x + width / 2, both, width, color=BOTH)
     axes.bar(x + width / 2, only_b, width, bottom=both, color=SINGLE)
-    names = [f"{SHORT.get(c['a'], c['a'])} vs {SHORT.get(c['b'], c['b'])}" for c in pairs]
+    names = [f"{SHORT.get(c.a, c.a)} vs {SHORT.get(c.b, c.b)}" for c in pairs]
     axes.set_xticks(x, names, rotation=45, ha="right")
     axes.set_ylabel("# data points")
     axes.set_title("Model pairs: left bar model a, right bar model b (cf. paper's Figure 3)")
@@ -181,31 +182,34 @@ def _heat(axes, table: np.ndarray, counts: np.ndarray | None, title: str) -> Non
     return image
 
 
-def table_figure(evaluation: dict) -> Figure:
+def table_figure(evaluation: EvaluationResult) -> Figure:
     """Draw the trained 9x3 table with its raw counts, the ML table where fitted, and the FSM's."""
-    has_ml = "table_ml" in evaluation
+    has_ml = evaluation.table_ml is not None
     panels = 3 if has_ml else 2
     figure = Figure(figsize=(8.6 if not has_ml else 12.4, 4.8))
     axes = figure.subplots(1, panels, gridspec_kw={"width_ratios": [1] * panels})
-    table = np.asarray(evaluation["table"])
-    counts = np.asarray(evaluation["counts"])
-    alpha = evaluation["options"]["alpha"]
-    _heat(axes[0], table, counts, rf"Trained CSF table ($\alpha$ = {alpha:g}); counts in brackets")
+    alpha = evaluation.options.alpha
+    _heat(
+        axes[0],
+        evaluation.table,
+        evaluation.counts,
+        rf"Trained CSF table ($\alpha$ = {alpha:g}); counts in brackets",
+    )
     if has_ml:
-        ml_alpha = evaluation["options"].get("ml_alpha", 0.0)
+        ml_alpha = evaluation.options.ml_alpha or 0.0
+        prior_ml = () if evaluation.prior_ml is None else evaluation.prior_ml
         prior = ", ".join(
-            f"{s} {p:.2f}"
-            for s, p in zip(COGNITIVE_STATUSES, evaluation.get("prior_ml") or [], strict=False)
+            f"{s} {p:.2f}" for s, p in zip(COGNITIVE_STATUSES, prior_ml, strict=False)
         )
         _heat(
             axes[1],
-            np.asarray(evaluation["table_ml"]),
+            evaluation.table_ml,
             None,
             f"Maximum-likelihood CSF (smoothing {ml_alpha:g})\nprior {prior}",
         )
         axes[1].set_yticklabels([])
         axes[1].set_ylabel("")
-    variant = evaluation["options"]["fsm"]
+    variant = evaluation.options.fsm
     image = _heat(axes[-1], fsm_table(variant), None, f"FSM {variant} table")
     axes[-1].set_yticklabels([])
     axes[-1].set_ylabel("")
@@ -213,14 +217,14 @@ def table_figure(evaluation: dict) -> Figure:
     return figure
 
 
-def trajectories_figure(evaluation: dict, monologue: str, model: str = "csf_uniform") -> Figure:
+def trajectories_figure(
+    evaluation: EvaluationResult, monologue: str, model: str = "csf_uniform"
+) -> Figure:
     """Draw, per object of a monologue, the model's beliefs by utterance against the crowd's shares."""
-    objects = evaluation["objects"]
-    length = evaluation["monologues"][monologue]
+    objects = evaluation.objects
+    length = evaluation.monologues[monologue]
     records = {
-        (p["object"], p["utterance"]): p
-        for p in evaluation["predictions"]
-        if p["monologue"] == monologue
+        (p.object, p.utterance): p for p in evaluation.predictions if p.monologue == monologue
     }
     columns = TRAJECTORY_COLUMNS
     rows = -(-len(objects) // columns)
@@ -231,11 +235,11 @@ def trajectories_figure(evaluation: dict, monologue: str, model: str = "csf_unif
         axes = grid[k // columns][k % columns]
         for s, status in enumerate(COGNITIVE_STATUSES):
             belief = [
-                records[(obj, t)]["beliefs"][model][s] if (obj, t) in records else np.nan
+                records[(obj, t)].beliefs[model][s] if (obj, t) in records else np.nan
                 for t in steps
             ]
             crowd = [
-                records[(obj, t)]["crowd"][s] / max(1, records[(obj, t)]["n_responses"])
+                records[(obj, t)].crowd[s] / max(1, records[(obj, t)].n_responses)
                 if (obj, t) in records
                 else np.nan
                 for t in steps

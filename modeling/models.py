@@ -9,6 +9,7 @@ from django.db.models.lookups import Range
 from django.urls import reverse
 
 from modeling.engine.inputs import SUM_TOLERANCE
+from modeling.engine.results import EvaluationResult
 from studies.models import SceneObject, Study, Utterance
 
 
@@ -224,9 +225,9 @@ class ModelRun(models.Model):
         return self.status in (self.Status.QUEUED, self.Status.RUNNING)
 
     @property
-    def evaluation(self) -> dict:
-        """Return the parsed evaluation.json of a finished run."""
-        return json.loads(self.evaluation_json)
+    def evaluation(self) -> EvaluationResult:
+        """Return the evaluation.json of a finished run as the engine's result."""
+        return EvaluationResult.from_dict(json.loads(self.evaluation_json))
 
 
 class ImportedStatus(models.Model):

@@ -1,9 +1,9 @@
 """A run's evaluation as report context, CSV tables, model.json and a self-contained HTML file."""
 
 import re
+from dataclasses import replace
 from typing import Any
 
-import numpy as np
 import pandas as pd
 from django.contrib.staticfiles import finders
 from django.core.cache import cache
@@ -15,9 +15,11 @@ from modeling.engine import paper
 from modeling.engine.cells import frame_csv
 from modeling.engine.filter import INFORMED_PRIOR, UNIFORM_PRIOR, CognitiveStatusFilter
 from modeling.engine.fsm import fsm_table
-from modeling.engine.io import predictions_frame, table_frame
+from modeling.engine.io import comparisons_frame, predictions_frame, table_frame
+from modeling.engine.metrics import SCORE_NAMES, Accuracy
 from modeling.engine.report import label
-from modeling.engine.statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES
+from modeling.engine.results import EvaluationResult
+from modeling.engine.statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES, TABLE_ROWS
 from modeling.models import ModelRun
 
 PRIORS = {"uniform": UNIFORM_PRIOR, "informed": INFORMED_PRIOR}
@@ -34,69 +36,60 @@ CSV_TABLES = (
 )
 
 
-def _percent(value: float | None) -> str:
-    return "n/a" if value is None else f"{100 * value:.2f}"
-
-
-def _p(value: float | None) -> str:
-    if value is None:
-        return "n/a"
-    return "<0.0001" if value < 1e-4 else f"{value:.4f}"
-
-
 def _paper_fsm(*models: str) -> str:
     """Return the note naming the paper's FSM variant, where one of the models is the FSM."""
     return f", FSM {paper.FSM_VARIANT}" if "fsm" in models else ""
 
 
-def accuracy_rows(evaluation: dict) -> list[dict]:
+def accuracy_rows(evaluation: EvaluationResult) -> list[dict]:
     """Return one row per model: correct/n, accuracy and both intervals, and the paper's value."""
-    bootstrap = evaluation.get("bootstrap", {}).get("accuracy", {})
     rows = []
-    for model in evaluation["models"]:
-        a = evaluation["accuracy"][model]
-        ci = a["ci95"]
-        boot = bootstrap.get(model)
+    for model in evaluation.models:
+        a = evaluation.accuracy[model]
         published = paper.CORRECT.get(model)
         rows.append(
             {
                 "model": model,
                 "label": label(model),
-                "correct": a["correct"],
-                "n": a["n"],
-                "accuracy": _percent(a["accuracy"]),
-                "ci": "n/a" if ci is None else f"{_percent(ci[0])} to {_percent(ci[1])}",
-                "bootstrap": "n/a" if not boot else f"{_percent(boot[0])} to {_percent(boot[1])}",
+                "correct": a.correct,
+                "n": a.n,
+                "accuracy": a.accuracy,
+                "ci": a.ci95,
+                "bootstrap": evaluation.bootstrap.accuracy.get(model),
                 "paper": None
                 if published is None
-                else f"{paper.accuracy_percent(model):.2f} ({published}/{paper.N_PREDICTIONS})"
-                + _paper_fsm(model),
+                else {
+                    "percent": paper.accuracy_percent(model),
+                    "correct": published,
+                    "n": paper.N_PREDICTIONS,
+                    "fsm": _paper_fsm(model),
+                },
             }
         )
     return rows
 
 
-def comparison_rows(evaluation: dict) -> list[dict]:
+def comparison_rows(evaluation: EvaluationResult) -> list[dict]:
     """Return one row per model pair with counts, McNemar statistics and the paper's values."""
     rows = []
-    for c in evaluation["comparisons"]:
-        published = paper.COMPARISONS.get((c["a"], c["b"]))
+    for c in evaluation.comparisons:
+        published = paper.COMPARISONS.get((c.a, c.b))
         rows.append(
             {
-                "a": label(c["a"]),
-                "b": label(c["b"]),
-                "n_ss": c["n_ss"],
-                "n_sf": c["n_sf"],
-                "n_fs": c["n_fs"],
-                "n_ff": c["n_ff"],
-                "chi2": f"{c['chi2']:.3f}",
-                "p": _p(c["p"]),
-                "p_exact": _p(c["p_exact"]),
-                "p_exact_holm": _p(c["p_exact_holm"]),
+                "a": label(c.a),
+                "b": label(c.b),
+                "n_ss": c.n_ss,
+                "n_sf": c.n_sf,
+                "n_fs": c.n_fs,
+                "n_ff": c.n_ff,
+                "chi2": c.chi2,
+                "p": c.p,
+                "p_exact": c.p_exact,
+                "p_exact_holm": c.p_exact_holm,
                 "paper_counts": None if published is None else " / ".join(map(str, published[:4])),
                 "paper_test": None
                 if published is None
-                else f"{published[4]}, p {published[5]}" + _paper_fsm(c["a"], c["b"]),
+                else f"{published[4]}, p {published[5]}" + _paper_fsm(c.a, c.b),
             }
         )
     return rows
@@ -107,53 +100,38 @@ def _shade(value: float) -> int:
     return round(10 * min(1.0, max(0.0, value)))
 
 
-def table_rows(evaluation: dict) -> list[dict]:
+def table_rows(evaluation: EvaluationResult) -> list[dict]:
     """Return the paper's 9x3 layout of the trained table, its counts and the FSM's table."""
-    table = np.asarray(evaluation["table"])
-    counts = np.asarray(evaluation["counts"])
-    fsm = fsm_table(evaluation["options"]["fsm"])
-    rows = []
-    for i, previous in enumerate(COGNITIVE_STATUSES):
-        for j, linguistic in enumerate(LINGUISTIC_STATUSES):
-            rows.append(
-                {
-                    "label": f"({previous}, {linguistic})",
-                    "cells": [
-                        {
-                            "p": f"{table[i, j, k]:.3f}",
-                            "count": f"{counts[i, j, k]:.1f}",
-                            "shade": _shade(table[i, j, k]),
-                        }
-                        for k in range(3)
-                    ],
-                    "total": f"{counts[i, j].sum():.1f}",
-                    "fsm": [
-                        {"p": f"{fsm[i, j, k]:.0f}", "shade": _shade(fsm[i, j, k])}
-                        for k in range(3)
-                    ],
-                }
-            )
-    return rows
-
-
-def ml_table_rows(evaluation: dict) -> list[dict]:
-    """Return the maximum-likelihood CSF's table in the paper's 9x3 layout (empty if none)."""
-    if "table_ml" not in evaluation:
-        return []
-    table = np.asarray(evaluation["table_ml"]).reshape(3, 3, 3)
+    table, counts = evaluation.table, evaluation.counts
+    fsm = fsm_table(evaluation.options.fsm)
     return [
         {
-            "label": f"({previous}, {linguistic})",
+            "label": row_label,
             "cells": [
-                {"p": f"{table[i, j, k]:.3f}", "shade": _shade(table[i, j, k])} for k in range(3)
+                {"p": table[i, j, k], "count": counts[i, j, k], "shade": _shade(table[i, j, k])}
+                for k in range(3)
             ],
+            "total": counts[i, j].sum(),
+            "fsm": [{"p": fsm[i, j, k], "shade": _shade(fsm[i, j, k])} for k in range(3)],
         }
-        for i, previous in enumerate(COGNITIVE_STATUSES)
-        for j, linguistic in enumerate(LINGUISTIC_STATUSES)
+        for i, j, row_label in TABLE_ROWS
     ]
 
 
-MINUS_INFINITY = "\u2212\u221e"
+def ml_table_rows(evaluation: EvaluationResult) -> list[dict]:
+    """Return the maximum-likelihood CSF's table in the paper's 9x3 layout (empty if none)."""
+    table = evaluation.table_ml
+    if table is None:
+        return []
+    return [
+        {
+            "label": row_label,
+            "cells": [{"p": table[i, j, k], "shade": _shade(table[i, j, k])} for k in range(3)],
+        }
+        for i, j, row_label in TABLE_ROWS
+    ]
+
+
 # What each CSF's data term of the log-likelihood is computed with (protocol step 19).
 LOG_LIKELIHOOD_ESTIMATORS = {
     "csf_uniform": "the paper's table, uniform prior",
@@ -162,62 +140,60 @@ LOG_LIKELIHOOD_ESTIMATORS = {
 }
 
 
-def estimator_facts(evaluation: dict) -> dict[str, Any]:
-    """Return the maximum-likelihood CSF's prior and each CSF's log-likelihood, where recorded."""
-    prior = evaluation.get("prior_ml")
-    log_likelihood = evaluation.get("log_likelihood") or {}
-    # None stands for minus infinity: a status the table cannot reach was reported.
+def estimator_facts(evaluation: EvaluationResult) -> dict[str, Any]:
+    """Return the maximum-likelihood CSF's prior and each CSF's log-likelihood, where recorded.
+
+    A log-likelihood of None stands for minus infinity: a status the table cannot reach was
+    reported; its gap to the best is None too.
+    """
+    prior = evaluation.prior_ml
+    log_likelihood = evaluation.log_likelihood or {}
     best = max((v for v in log_likelihood.values() if v is not None), default=None)
     return {
         "prior_ml": None
         if prior is None
-        else [
-            {"status": s, "p": f"{v:.3f}"} for s, v in zip(COGNITIVE_STATUSES, prior, strict=True)
-        ],
+        else [{"status": s, "p": v} for s, v in zip(COGNITIVE_STATUSES, prior, strict=True)],
         "log_likelihood": [
             {
                 "model": m,
                 "label": label(m),
                 "with": LOG_LIKELIHOOD_ESTIMATORS.get(m, ""),
-                "value": MINUS_INFINITY if value is None else f"{value:.3f}",
-                "gap": "—"
-                if value == best
-                else (MINUS_INFINITY if value is None else f"{value - best:.3f}"),
+                "value": value,
+                "best": value == best,
+                "gap": None if value is None else value - best,
             }
             for m, value in log_likelihood.items()
         ],
-        "ml_alpha": evaluation["options"].get("ml_alpha"),
+        "ml_alpha": evaluation.options.ml_alpha,
     }
 
 
 def training_summary(run: ModelRun) -> dict[str, Any]:
     """Return what the run was trained and tested on, for the top of its report."""
-    evaluation_train = {}
+    recorded = set()
     if run.is_finished and run.evaluation_json:
-        evaluation_train = {
-            entry.get("name"): entry for entry in run.evaluation["options"].get("train", [])
-        }
+        recorded = {t.name for t in run.evaluation.options.train or ()}
     studies = [
         {
             "slug": entry["study"],
             "title": entry.get("title", entry["study"]),
             "fingerprint": entry["fingerprint"],
             "short": entry["fingerprint"][:16],
-            "recorded": entry["study"] in evaluation_train,
+            "recorded": entry["study"] in recorded,
         }
         for entry in run.trained_on
     ]
     return {"mode": run.train_on, "studies": studies, "transfer": bool(studies)}
 
 
-def extras(evaluation: dict) -> dict[str, Any]:
+def extras(evaluation: EvaluationResult) -> dict[str, Any]:
     """Return the sections beyond the paper: confusion, F1, scores, breakdowns."""
-    models = evaluation["models"]
+    models = evaluation.models
     confusion = [
         {
             "label": label(m),
             "rows": [
-                {"truth": s, "cells": evaluation["confusion"]["matrices"][m][k]}
+                {"truth": s, "cells": evaluation.confusion[m][k].tolist()}
                 for k, s in enumerate(COGNITIVE_STATUSES)
             ],
         }
@@ -226,66 +202,34 @@ def extras(evaluation: dict) -> dict[str, Any]:
     per_status = [
         {
             "label": label(m),
-            "cells": [
-                {
-                    key: f"{evaluation['per_status'][m][s][key]:.2f}"
-                    for key in ("precision", "recall", "f1")
-                }
-                | {"support": evaluation["per_status"][m][s]["support"]}
-                for s in COGNITIVE_STATUSES
-            ],
-            "macro_f1": f"{evaluation['macro_f1'][m]:.3f}",
+            "cells": [evaluation.per_status[m][s] for s in COGNITIVE_STATUSES],
+            "macro_f1": evaluation.macro_f1[m],
         }
         for m in models
     ]
-    scores = evaluation["probabilistic"]
+    scores = evaluation.probabilistic
     probabilistic = [
-        {
-            "label": label(m),
-            "values": [
-                f"{scores['scores'][m][key]:.3f}"
-                for key in ("log_loss_majority", "log_loss_crowd", "brier_majority", "brier_crowd")
-            ],
-        }
+        {"label": label(m), "values": [getattr(scores.scores[m], name) for name in SCORE_NAMES]}
         for m in models
     ]
-    utterances = [row["utterance"] for row in evaluation["accuracy_by_utterance"][models[0]]]
     by_utterance = [
-        {
-            "label": label(m),
-            "cells": [
-                f"{_percent(row['accuracy'])} ({row['n']})"
-                for row in evaluation["accuracy_by_utterance"][m]
-            ],
-        }
-        for m in models
+        {"label": label(m), "cells": evaluation.accuracy_by_utterance[m]} for m in models
     ]
     by_linguistic = [
         {
             "label": label(m),
-            "cells": [
-                f"{_percent(evaluation['accuracy_by_linguistic'][m][s]['accuracy'])} "
-                f"({evaluation['accuracy_by_linguistic'][m][s]['n']})"
-                for s in LINGUISTIC_STATUSES
-            ],
+            "cells": [evaluation.accuracy_by_linguistic[m][s] for s in LINGUISTIC_STATUSES],
         }
         for m in models
     ]
-    boot = evaluation["bootstrap"]
-    differences = [
-        {
-            "a": label(d["a"]),
-            "b": label(d["b"]),
-            "ci": f"{_percent(d['ci95'][0])} to {_percent(d['ci95'][1])}",
-        }
-        for d in boot.get("difference", [])
-    ]
+    boot = evaluation.bootstrap
+    differences = [{"a": label(d.a), "b": label(d.b), "ci": d.ci95} for d in boot.difference]
     return {
         "confusion": confusion,
         "per_status": per_status,
         "probabilistic": probabilistic,
-        "epsilon": scores["epsilon"],
-        "utterances": utterances,
+        "epsilon": scores.epsilon,
+        "utterances": range(1, len(evaluation.accuracy_by_utterance[models[0]]) + 1),
         "by_utterance": by_utterance,
         "by_linguistic": by_linguistic,
         "bootstrap": boot,
@@ -293,35 +237,33 @@ def extras(evaluation: dict) -> dict[str, Any]:
     }
 
 
-def prediction_rows(evaluation: dict) -> list[dict]:
+def prediction_rows(evaluation: EvaluationResult) -> list[dict]:
     """Return the per-prediction table: truth, crowd counts, each model's status and belief."""
-    models = evaluation["models"]
-    rows = []
-    for p in evaluation["predictions"]:
-        rows.append(
-            {
-                "monologue": p["monologue"],
-                "object": p["object"],
-                "utterance": p["utterance"],
-                "truth": p["truth"],
-                "crowd": "/".join(str(c) for c in p["crowd"]),
-                "linguistic": "/".join(f"{v:.2f}" for v in p["linguistic"]),
-                "models": [
-                    {
-                        "model": m,
-                        "predicted": p["predicted"][m],
-                        "correct": p["predicted"][m] == p["truth"],
-                        "belief": "/".join(f"{v:.2f}" for v in p["beliefs"][m]),
-                    }
-                    for m in models
-                ],
-                "wrong": " ".join(m for m in models if p["predicted"][m] != p["truth"]),
-            }
-        )
-    return rows
+    models = evaluation.models
+    return [
+        {
+            "monologue": p.monologue,
+            "object": p.object,
+            "utterance": p.utterance,
+            "truth": p.truth,
+            "crowd": p.crowd,
+            "linguistic": p.linguistic,
+            "models": [
+                {
+                    "model": m,
+                    "predicted": p.predicted[m],
+                    "correct": p.is_correct(m),
+                    "belief": p.beliefs[m],
+                }
+                for m in models
+            ],
+            "wrong": " ".join(m for m in models if not p.is_correct(m)),
+        }
+        for p in evaluation.predictions
+    ]
 
 
-def shown_evaluation(run: ModelRun) -> dict:
+def shown_evaluation(run: ModelRun) -> EvaluationResult:
     """Return the run's evaluation as its report shows it.
 
     A run trained on other studies only shows their models and the baselines; the engine also
@@ -331,23 +273,23 @@ def shown_evaluation(run: ModelRun) -> dict:
     evaluation = run.evaluation
     if run.train_on != ModelRun.TrainOn.OTHER:
         return evaluation
-    models = [m for m in evaluation["models"] if not m.endswith("_loo")]
+    models = tuple(m for m in evaluation.models if not m.endswith("_loo"))
     kept = set(models)
-    shown = {
-        **evaluation,
-        "models": models,
-        "comparisons": [c for c in evaluation["comparisons"] if c["a"] in kept and c["b"] in kept],
-    }
-    if "bootstrap" in evaluation:
-        boot = evaluation["bootstrap"]
-        shown["bootstrap"] = {
-            **boot,
-            "accuracy": {m: v for m, v in boot.get("accuracy", {}).items() if m in kept},
-            "difference": [
-                d for d in boot.get("difference", []) if d["a"] in kept and d["b"] in kept
-            ],
-        }
-    return shown
+
+    def shown(pair) -> bool:
+        return pair.a in kept and pair.b in kept
+
+    boot = evaluation.bootstrap
+    return replace(
+        evaluation,
+        models=models,
+        comparisons=tuple(c for c in evaluation.comparisons if shown(c)),
+        bootstrap=replace(
+            boot,
+            accuracy={m: v for m, v in boot.accuracy.items() if m in kept},
+            difference=tuple(d for d in boot.difference if shown(d)),
+        ),
+    )
 
 
 def report_context(run: ModelRun) -> dict[str, Any]:
@@ -356,7 +298,7 @@ def report_context(run: ModelRun) -> dict[str, Any]:
     return {
         "run": run,
         "evaluation": evaluation,
-        "models": [{"model": m, "label": label(m)} for m in evaluation["models"]],
+        "models": [{"model": m, "label": label(m)} for m in evaluation.models],
         "accuracy": accuracy_rows(evaluation),
         "comparisons": comparison_rows(evaluation),
         "table": table_rows(evaluation),
@@ -365,8 +307,8 @@ def report_context(run: ModelRun) -> dict[str, Any]:
         "training": training_summary(run),
         "extras": extras(evaluation),
         "predictions": prediction_rows(evaluation),
-        "monologues": sorted(evaluation["monologues"]),
-        "objects": evaluation["objects"],
+        "monologues": sorted(evaluation.monologues),
+        "objects": evaluation.objects,
         "statuses": COGNITIVE_STATUSES,
         "linguistic_statuses": LINGUISTIC_STATUSES,
         "figures": _figure_slots(evaluation),
@@ -385,7 +327,9 @@ def _figure_key(run: ModelRun, name: str, fmt: str) -> str:
     return f"modeling:figure:{FIGURES_VERSION}:{run.pk}:{stamp}:{run.fingerprint}:{name}.{fmt}"
 
 
-def figure_bytes(run: ModelRun, name: str, fmt: str, evaluation: dict | None = None) -> bytes:
+def figure_bytes(
+    run: ModelRun, name: str, fmt: str, evaluation: EvaluationResult | None = None
+) -> bytes:
     """Return a finished run's figure, drawn once and then served from the cache.
 
     A run never changes, and its figures take seconds to draw; the cache is shared by every
@@ -400,7 +344,9 @@ def figure_bytes(run: ModelRun, name: str, fmt: str, evaluation: dict | None = N
     return data
 
 
-def _figure_slots(evaluation: dict, inline_from: ModelRun | None = None) -> dict[str, Any]:
+def _figure_slots(
+    evaluation: EvaluationResult, inline_from: ModelRun | None = None
+) -> dict[str, Any]:
     """Return the report's figures by section; inline_from a run, each carries its SVG markup."""
 
     def slot(name: str, title: str) -> dict[str, Any]:
@@ -422,46 +368,57 @@ def _figure_slots(evaluation: dict, inline_from: ModelRun | None = None) -> dict
         "table": slot("table", "Trained table and FSM table"),
         "trajectories": [
             slot(f"trajectories-{m}", f"Belief trajectories, monologue {m}")
-            for m in sorted(evaluation["monologues"])
+            for m in sorted(evaluation.monologues)
         ],
     }
 
 
-def csv_table(evaluation: dict, name: str) -> str:
+def _accuracy_frame(evaluation: EvaluationResult) -> pd.DataFrame:
+    """Return each model's accuracy, both intervals and the paper's counts as a table."""
+    no_interval = (None, None)
+    rows = []
+    for m in evaluation.models:
+        a = evaluation.accuracy[m]
+        ci = a.ci95 or no_interval
+        boot = evaluation.bootstrap.accuracy.get(m, no_interval)
+        rows.append(
+            {
+                "model": m,
+                "correct": a.correct,
+                "n": a.n,
+                "accuracy": a.accuracy,
+                "ci95_low": ci[0],
+                "ci95_high": ci[1],
+                "bootstrap_low": boot[0],
+                "bootstrap_high": boot[1],
+                "paper_correct": paper.CORRECT.get(m),
+                "paper_n": paper.N_PREDICTIONS if m in paper.CORRECT else None,
+            }
+        )
+    return pd.DataFrame(rows).astype({"paper_correct": "Int64", "paper_n": "Int64"})
+
+
+def _counts(a: Accuracy) -> dict[str, Any]:
+    """Return an accuracy's columns of the breakdown tables (their intervals are not shown)."""
+    return {"correct": a.correct, "n": a.n, "accuracy": a.accuracy}
+
+
+def csv_table(evaluation: EvaluationResult, name: str) -> str:
     """Return report table name as CSV text."""
-    models = evaluation["models"]
+    models = evaluation.models
     if name == "predictions":
         frame = predictions_frame(evaluation)
     elif name == "table":
         frame = table_frame(evaluation)
     elif name == "comparisons":
-        frame = pd.DataFrame(evaluation["comparisons"])
+        frame = comparisons_frame(evaluation)
     elif name == "accuracy":
-        boot = evaluation["bootstrap"].get("accuracy", {})
-        frame = pd.DataFrame(
-            [
-                {
-                    "model": m,
-                    "correct": evaluation["accuracy"][m]["correct"],
-                    "n": evaluation["accuracy"][m]["n"],
-                    "accuracy": evaluation["accuracy"][m]["accuracy"],
-                    "ci95_low": (evaluation["accuracy"][m]["ci95"] or [None, None])[0],
-                    "ci95_high": (evaluation["accuracy"][m]["ci95"] or [None, None])[1],
-                    "bootstrap_low": boot.get(m, [None, None])[0],
-                    "bootstrap_high": boot.get(m, [None, None])[1],
-                    "paper_correct": paper.CORRECT.get(m),
-                    "paper_n": paper.N_PREDICTIONS if m in paper.CORRECT else None,
-                }
-                for m in models
-            ]
-        ).astype({"paper_correct": "Int64", "paper_n": "Int64"})
+        frame = _accuracy_frame(evaluation)
     elif name == "confusion":
         frame = pd.DataFrame(
             [
                 {"model": m, "truth": s}
-                | dict(
-                    zip(COGNITIVE_STATUSES, evaluation["confusion"]["matrices"][m][k], strict=True)
-                )
+                | dict(zip(COGNITIVE_STATUSES, evaluation.confusion[m][k].tolist(), strict=True))
                 for m in models
                 for k, s in enumerate(COGNITIVE_STATUSES)
             ]
@@ -469,31 +426,32 @@ def csv_table(evaluation: dict, name: str) -> str:
     elif name == "per_status":
         frame = pd.DataFrame(
             [
-                {"model": m, "status": s, **evaluation["per_status"][m][s]}
+                {"model": m, "status": s, **evaluation.per_status[m][s].to_dict()}
                 for m in models
                 for s in COGNITIVE_STATUSES
             ]
         )
     elif name == "by_utterance":
         frame = pd.DataFrame(
-            [{"model": m, **row} for m in models for row in evaluation["accuracy_by_utterance"][m]]
-        ).drop(columns=["ci95"])
+            [
+                {"model": m, "utterance": t + 1, **_counts(a)}
+                for m in models
+                for t, a in enumerate(evaluation.accuracy_by_utterance[m])
+            ]
+        )
     elif name == "by_linguistic":
         frame = pd.DataFrame(
             [
-                {"model": m, "linguistic": s, **evaluation["accuracy_by_linguistic"][m][s]}
+                {"model": m, "linguistic": s, **_counts(evaluation.accuracy_by_linguistic[m][s])}
                 for m in models
                 for s in LINGUISTIC_STATUSES
             ]
-        ).drop(columns=["ci95"])
+        )
     elif name == "bootstrap":
-        boot = evaluation["bootstrap"]
+        boot = evaluation.bootstrap
         frame = pd.DataFrame(
-            [{"a": m, "b": "", "low": v[0], "high": v[1]} for m, v in boot["accuracy"].items()]
-            + [
-                {"a": d["a"], "b": d["b"], "low": d["ci95"][0], "high": d["ci95"][1]}
-                for d in boot["difference"]
-            ],
+            [{"a": m, "b": "", "low": v[0], "high": v[1]} for m, v in boot.accuracy.items()]
+            + [{"a": d.a, "b": d.b, "low": d.ci95[0], "high": d.ci95[1]} for d in boot.difference],
             columns=["a", "b", "low", "high"],
         )
     else:
@@ -548,9 +506,9 @@ def compare_warnings(run_a: ModelRun, run_b: ModelRun) -> list[str]:
     if run_a.fingerprint == run_b.fingerprint:
         return []
     a, b = run_a.evaluation, run_b.evaluation
-    facts = [f"{a['n_participants']} vs {b['n_participants']} participants"]
-    if a["n_predictions"] != b["n_predictions"]:
-        facts.append(f"{a['n_predictions']} vs {b['n_predictions']} predictions")
+    facts = [f"{a.n_participants} vs {b.n_participants} participants"]
+    if a.n_predictions != b.n_predictions:
+        facts.append(f"{a.n_predictions} vs {b.n_predictions} predictions")
     return [
         f"Run A #{run_a.pk} and run B #{run_b.pk} were made on different data "
         f"({', '.join(facts)}; data fingerprints {run_a.fingerprint[:12]} vs "
@@ -558,31 +516,30 @@ def compare_warnings(run_a: ModelRun, run_b: ModelRun) -> list[str]:
     ]
 
 
+def _aligned(keys_a: list, keys_b: list) -> list:
+    """Return the keys of run A in its order, then those only run B has."""
+    return list(keys_a) + [k for k in keys_b if k not in keys_a]
+
+
 def compare_context(run_a: ModelRun, run_b: ModelRun) -> dict[str, Any]:
-    """Return two runs' accuracy, comparisons and tables side by side, aligned by model."""
+    """Return two runs' accuracy, comparisons and tables side by side, aligned by model.
+
+    A model or pair that only one run has is None on the other's side.
+    """
     a, b = run_a.evaluation, run_b.evaluation
     rows_a = {row["model"]: row for row in accuracy_rows(a)}
     rows_b = {row["model"]: row for row in accuracy_rows(b)}
-    models = list(a["models"]) + [m for m in b["models"] if m not in rows_a]
-    missing = {"correct": "—", "n": "—", "accuracy": "—", "ci": "—"}
     accuracy = []
-    for model in models:
+    for model in _aligned(a.models, b.models):
         row_a, row_b = rows_a.get(model), rows_b.get(model)
         difference = None
-        if row_a and row_b:
-            value_a, value_b = a["accuracy"][model]["accuracy"], b["accuracy"][model]["accuracy"]
-            if value_a is not None and value_b is not None:
-                difference = 100 * (value_b - value_a)
-        accuracy.append(
-            {
-                "a": row_a or {**missing, "label": label(model)},
-                "b": row_b or {**missing, "label": label(model)},
-                "difference": None if difference is None else f"{difference:+.2f}",
-            }
-        )
+        if row_a and row_b and row_a["accuracy"] is not None and row_b["accuracy"] is not None:
+            difference = 100 * (row_b["accuracy"] - row_a["accuracy"])
+        accuracy.append({"label": label(model), "runs": (row_a, row_b), "difference": difference})
+    options_a, options_b = a.options.to_dict(), b.options.to_dict()
     options = [
-        {"name": key, "a": a["options"].get(key), "b": b["options"].get(key)}
-        for key in sorted(set(a["options"]) | set(b["options"]))
+        {"name": key, "a": options_a.get(key), "b": options_b.get(key)}
+        for key in sorted(set(options_a) | set(options_b))
         if key != "train"
     ] + [
         {"name": "linguistic source", "a": run_a.source, "b": run_b.source},
@@ -590,23 +547,15 @@ def compare_context(run_a: ModelRun, run_b: ModelRun) -> dict[str, Any]:
         {"name": "trained on", "a": _trained_on_label(run_a), "b": _trained_on_label(run_b)},
         {"name": "annotators' Fleiss κ", "a": _kappa(run_a), "b": _kappa(run_b)},
     ]
-    pairs_a = {
-        (c["a"], c["b"]): row for c, row in zip(a["comparisons"], comparison_rows(a), strict=True)
-    }
-    pairs_b = {
-        (c["a"], c["b"]): row for c, row in zip(b["comparisons"], comparison_rows(b), strict=True)
-    }
-    absent = {"n_ss": "—", "n_sf": "—", "n_fs": "—", "n_ff": "—", "chi2": "—", "p": "—"}
+    pairs_a = {(c.a, c.b): row for c, row in zip(a.comparisons, comparison_rows(a), strict=True)}
+    pairs_b = {(c.a, c.b): row for c, row in zip(b.comparisons, comparison_rows(b), strict=True)}
     comparisons = [
-        (
-            pairs_a.get(key) or {**absent, "a": label(key[0]), "b": label(key[1])},
-            pairs_b.get(key, absent),
-        )
-        for key in list(pairs_a) + [k for k in pairs_b if k not in pairs_a]
+        {"a": label(key[0]), "b": label(key[1]), "runs": (pairs_a.get(key), pairs_b.get(key))}
+        for key in _aligned(list(pairs_a), list(pairs_b))
     ]
     tables_ml = (
         list(zip(ml_table_rows(a), ml_table_rows(b), strict=True))
-        if "table_ml" in a and "table_ml" in b
+        if a.table_ml is not None and b.table_ml is not None
         else []
     )
     return {

@@ -526,11 +526,11 @@ def _model_run_compute(
     return {
         "status": ModelRun.Status.FINISHED,
         "evaluation_json": (out / "evaluation.json").read_text(encoding="utf-8"),
-        "table": evaluation["table"],
-        "counts": evaluation["counts"],
-        "n_participants": evaluation["n_participants"],
-        "n_excluded": evaluation["n_excluded"],
-        "n_predictions": len(evaluation["predictions"]),
+        "table": evaluation.table.tolist(),
+        "counts": evaluation.counts.tolist(),
+        "n_participants": evaluation.n_participants,
+        "n_excluded": evaluation.n_excluded,
+        "n_predictions": len(evaluation.predictions),
     }
 
 

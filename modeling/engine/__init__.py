@@ -2,7 +2,7 @@
 
 from .agreement import Agreement, agreement
 from .comparison import Comparison, compare, mcnemar_counts
-from .evaluation import MODELS, SCHEMA, evaluate
+from .evaluation import MODELS, evaluate
 from .filter import CognitiveStatusFilter, table_from_counts
 from .fsm import fsm_table
 from .inputs import InputError, validate_inputs, validate_linguistic
@@ -10,6 +10,7 @@ from .io import read_linguistic, read_responses, write_engine_csvs, write_output
 from .linguistic import annotator_labels, linguistic_from_mentions
 from .metrics import Accuracy, accuracy
 from .report import render_markdown
+from .results import SCHEMA, EvaluationResult
 from .robot import CognitiveStatusEngine, observe
 from .simulate import SimulatedStudy, simulate_responses, simulate_study
 from .statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES, code_answers
@@ -24,6 +25,7 @@ __all__ = [
     "CognitiveStatusEngine",
     "CognitiveStatusFilter",
     "Comparison",
+    "EvaluationResult",
     "InputError",
     "SimulatedStudy",
     "accuracy",

@@ -80,7 +80,7 @@ def _study_figures(title: str, study, repeat: int) -> None:
     print(
         f"({title}) {m} monologues x {t} utterances x {o} objects, "
         f"{len(responses):,} participants, {n_folds:,} folds, "
-        f"{evaluation['n_predictions']:,} predictions"
+        f"{evaluation.n_predictions:,} predictions"
     )
     print(f"    parse + histograms          {parse_time * 1000:10.1f} ms")
     print(f"    training (fit, all data)    {fit_time * 1000:10.1f} ms")

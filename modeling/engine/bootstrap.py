@@ -13,13 +13,26 @@ CHUNK = 100
 
 
 @dataclass(frozen=True)
+class BootstrapDifference:
+    """The percentile 95% interval of model a's accuracy minus model b's."""
+
+    a: str
+    b: str
+    ci95: tuple[float, float]
+
+    def to_dict(self) -> dict:
+        """Return a JSON-safe dict."""
+        return {"a": self.a, "b": self.b, "ci95": list(self.ci95)}
+
+
+@dataclass(frozen=True)
 class SequenceBootstrap:
     """Percentile 95% intervals of each model's accuracy and of each pair's difference."""
 
     resamples: int
     units: int
     accuracy: dict[str, tuple[float, float]]
-    difference: list[dict]
+    difference: tuple[BootstrapDifference, ...]
 
     def to_dict(self) -> dict:
         """Return a JSON-safe dict."""
@@ -29,8 +42,20 @@ class SequenceBootstrap:
             "resamples": self.resamples,
             "units": self.units,
             "accuracy": {k: list(v) for k, v in self.accuracy.items()},
-            "difference": self.difference,
+            "difference": [d.to_dict() for d in self.difference],
         }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> SequenceBootstrap:
+        """Return the intervals read from a dict of to_dict's."""
+        return cls(
+            resamples=data["resamples"],
+            units=data["units"],
+            accuracy={k: tuple(v) for k, v in data["accuracy"].items()},
+            difference=tuple(
+                BootstrapDifference(d["a"], d["b"], tuple(d["ci95"])) for d in data["difference"]
+            ),
+        )
 
 
 def sequence_bootstrap(
@@ -58,7 +83,7 @@ def sequence_bootstrap(
     names = list(correct)
     units = len(size)
     if resamples <= 0 or units == 0:
-        return SequenceBootstrap(int(max(resamples, 0)), units, {}, [])
+        return SequenceBootstrap(int(max(resamples, 0)), units, {}, ())
     hits = np.stack([np.asarray(correct[name], dtype=float) for name in names], axis=1)
     size = np.asarray(size, dtype=float)
     rates = np.empty((resamples, len(names)))
@@ -77,10 +102,10 @@ def sequence_bootstrap(
         return float(low), float(high)
 
     intervals = {name: interval(rates[:, k]) for k, name in enumerate(names)}
-    differences = [
-        {"a": a, "b": b, "ci95": list(interval(rates[:, i] - rates[:, j]))}
+    differences = tuple(
+        BootstrapDifference(a, b, interval(rates[:, i] - rates[:, j]))
         for i, a in enumerate(names)
         for j, b in enumerate(names)
         if j > i
-    ]
+    )
     return SequenceBootstrap(int(resamples), units, intervals, differences)

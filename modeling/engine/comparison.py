@@ -27,6 +27,11 @@ class Comparison:
         """Return a JSON-safe dict."""
         return asdict(self)
 
+    @classmethod
+    def from_dict(cls, data: dict) -> Comparison:
+        """Return the comparison read from a dict of to_dict's."""
+        return cls(**data)
+
 
 def mcnemar_counts(
     n_ss: int, n_sf: int, n_fs: int, n_ff: int, *, a: str = "a", b: str = "b"

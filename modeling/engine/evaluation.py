@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -23,10 +24,16 @@ from .metrics import (
     status_scores,
 )
 from .ml import MaximumLikelihoodFilter, leave_one_out_fits, log_likelihood
+from .results import (
+    EvaluationResult,
+    Options,
+    PredictionRow,
+    ProbabilisticSummary,
+    TrainedOn,
+)
 from .statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES, argmax_first, check_q1_only
 from .study import StudyArrays, study_arrays
 
-SCHEMA = "givenness.evaluation/1"
 PROTOCOL_VERSION = 2
 PAPER_MODELS = ("csf_uniform", "csf_informed", "fsm", "random", "always_f")
 MODELS = (*PAPER_MODELS, "csf_ml")
@@ -51,14 +58,14 @@ class TrainingSet:
     linguistic_sha256: str = ""
     responses_sha256: str = ""
 
-    def to_dict(self) -> dict:
+    def record(self) -> TrainedOn:
         """Return the record of options.train."""
-        return {
-            "name": self.name,
-            "fingerprint": self.fingerprint,
-            "linguistic_sha256": self.linguistic_sha256,
-            "responses_sha256": self.responses_sha256,
-        }
+        return TrainedOn(
+            name=self.name,
+            fingerprint=self.fingerprint,
+            linguistic_sha256=self.linguistic_sha256,
+            responses_sha256=self.responses_sha256,
+        )
 
 
 @dataclass(frozen=True)
@@ -265,8 +272,8 @@ def evaluate(
     progress: Progress | None = None,
     linguistic_source: str = "linguistic.csv",
     responses_source: str = "responses.csv",
-) -> dict:
-    """Evaluate the models on a study and return the content of ``evaluation.json``.
+) -> EvaluationResult:
+    """Evaluate the models on a study and return the result ``evaluation.json`` holds.
 
     Parameters
     ----------
@@ -298,8 +305,9 @@ def evaluate(
 
     Returns
     -------
-    dict
-        JSON-serialisable, schema ``givenness.evaluation/1``; identical for any row order.
+    EvaluationResult
+        Its ``to_dict()`` is JSON-serialisable, schema ``givenness.evaluation/1``; identical for
+        any row order.
 
     Raises
     ------
@@ -338,21 +346,19 @@ def evaluate(
         problems = error.problems + problems
     if problems:
         raise InputError(problems)
-    study = study_arrays(table, parsed, q1_only=q1_only)
-    return evaluate_study(
-        study,
-        seed=seed,
-        alpha=alpha,
+    options = Options(
+        protocol=PROTOCOL_VERSION,
+        seed=int(seed),
+        alpha=float(alpha),
         fsm=fsm,
         q1_only=q1_only,
-        bootstrap=bootstrap,
-        epsilon=epsilon,
-        ml_alpha=ml_alpha,
-        ml=ml,
-        train=train_arrays,
-        train_records=[t.to_dict() for t in train],
-        progress=progress,
+        bootstrap=int(bootstrap),
+        epsilon=float(epsilon),
+        ml_alpha=float(ml_alpha),
+        train=tuple(t.record() for t in train) if train else None,
     )
+    study = study_arrays(table, parsed, q1_only=q1_only)
+    return evaluate_study(study, options=options, ml=ml, train=train_arrays, progress=progress)
 
 
 def training_sources(training: TrainingSet) -> tuple[str, str]:
@@ -369,25 +375,18 @@ def training_sources(training: TrainingSet) -> tuple[str, str]:
 def evaluate_study(
     study: StudyArrays,
     *,
-    seed: int = 0,
-    alpha: float = 0.0,
-    fsm: str = "W",
-    q1_only: str = "in_focus",
-    bootstrap: int = 1000,
-    epsilon: float = DEFAULT_EPSILON,
-    ml_alpha: float = 0.0,
+    options: Options,
     ml: bool = True,
     train: Sequence[StudyArrays] = (),
-    train_records: Sequence[dict] = (),
     progress: Progress | None = None,
-) -> dict:
-    """Evaluate already-built study arrays; see :func:`evaluate`."""
+) -> EvaluationResult:
+    """Evaluate already-built study arrays with the options it records; see :func:`evaluate`."""
     predictions, _ = predict_study(
         study,
-        seed=seed,
-        alpha=alpha,
-        fsm=fsm,
-        ml_alpha=ml_alpha,
+        seed=options.seed,
+        alpha=options.alpha,
+        fsm=options.fsm,
+        ml_alpha=options.ml_alpha or 0.0,
         ml=ml,
         train=train,
         progress=progress,
@@ -395,42 +394,25 @@ def evaluate_study(
     models = predictions.models
     fits = predictions.fits
     hits = {m: predictions.predicted[m] == predictions.truth for m in models}
-    options = {
-        "protocol": PROTOCOL_VERSION,
-        "seed": int(seed),
-        "alpha": float(alpha),
-        "fsm": fsm,
-        "q1_only": q1_only,
-        "bootstrap": int(bootstrap),
-        "epsilon": float(epsilon),
-        "ml_alpha": float(ml_alpha),
-    }
-    if train:
-        options["train"] = [dict(r) for r in train_records]
-    result = {
-        "schema": SCHEMA,
-        "models": list(models),
-        "predictions": _prediction_records(study, predictions),
-        "accuracy": {m: accuracy(hits[m]).to_dict() for m in models},
-        "comparisons": [c.to_dict() for c in compare_all(hits)],
-        "table": fits.table.tolist(),
-        "counts": fits.counts.tolist(),
-        "n_participants": study.n_participants,
-        "n_excluded": study.n_excluded,
-        "options": options,
-    }
-    if fits.table_ml is not None:
-        result["table_ml"] = fits.table_ml.reshape(9, 3).tolist()
-        result["prior_ml"] = fits.prior_ml.tolist()
-    result["log_likelihood"] = fits.log_likelihood
-    result.update(
-        _beyond_the_paper(study, predictions, hits, seed, bootstrap, epsilon, progress=progress)
+    return EvaluationResult(
+        models=tuple(models),
+        predictions=_prediction_rows(study, predictions),
+        accuracy={m: accuracy(hits[m]) for m in models},
+        comparisons=tuple(compare_all(hits)),
+        table=fits.table,
+        counts=fits.counts,
+        n_participants=study.n_participants,
+        n_excluded=study.n_excluded,
+        options=options,
+        table_ml=fits.table_ml,
+        prior_ml=fits.prior_ml,
+        log_likelihood=fits.log_likelihood,
+        **_beyond_the_paper(study, predictions, hits, options, progress=progress),
     )
-    return result
 
 
-def _prediction_records(study: StudyArrays, predictions: Predictions) -> list[dict]:
-    """Return the predictions as the list of dicts evaluation.json holds."""
+def _prediction_rows(study: StudyArrays, predictions: Predictions) -> tuple[PredictionRow, ...]:
+    """Return the predictions as the rows evaluation.json holds."""
     statuses = np.asarray(COGNITIVE_STATUSES, dtype=object)
     monologue = np.asarray(study.monologues, dtype=object)[predictions.monologue]
     obj = np.asarray(study.objects, dtype=object)[predictions.object]
@@ -442,33 +424,31 @@ def _prediction_records(study: StudyArrays, predictions: Predictions) -> list[di
     beliefs = {m: predictions.beliefs[m].tolist() for m in models}
     p_l = predictions.p_l.tolist()
     utterance = predictions.utterance.tolist()
-    return [
-        {
-            "monologue": monologue[i],
-            "object": obj[i],
-            "utterance": utterance[i],
-            "truth": truth[i],
-            "n_responses": n_responses[i],
-            "predicted": {m: predicted[m][i] for m in models},
-            "beliefs": {m: beliefs[m][i] for m in models},
-            "crowd": crowd_counts[i],
-            "linguistic": p_l[i],
-        }
+    return tuple(
+        PredictionRow(
+            monologue=monologue[i],
+            object=obj[i],
+            utterance=utterance[i],
+            truth=truth[i],
+            n_responses=n_responses[i],
+            predicted={m: predicted[m][i] for m in models},
+            beliefs={m: beliefs[m][i] for m in models},
+            crowd=crowd_counts[i],
+            linguistic=p_l[i],
+        )
         for i in range(len(utterance))
-    ]
+    )
 
 
 def _beyond_the_paper(
     study: StudyArrays,
     predictions: Predictions,
     hits: dict[str, np.ndarray],
-    seed: int,
-    resamples: int,
-    epsilon: float,
+    options: Options,
     *,
     progress: Progress | None = None,
-) -> dict:
-    """Return the metrics added to the paper's: baselines, F1, scores, breakdowns, bootstrap."""
+) -> dict[str, Any]:
+    """Return the result's fields added to the paper's: F1, scores, breakdowns, bootstrap."""
     MODELS = predictions.models
     confusion = {m: confusion_matrix(predictions.truth, predictions.predicted[m]) for m in MODELS}
     scores = {m: status_scores(confusion[m]) for m in MODELS}
@@ -480,59 +460,43 @@ def _beyond_the_paper(
         right = np.bincount(groups, weights=np.tile(hits[m], 2), minlength=t_max + 3)
         size = np.bincount(groups, minlength=t_max + 3)
         grouped = accuracies(np.rint(right), size)
-        by_utterance[m] = [{"utterance": t + 1, **grouped[t].to_dict()} for t in range(t_max)]
+        by_utterance[m] = tuple(grouped[:t_max])
         by_linguistic[m] = {
-            status: grouped[t_max + k].to_dict() for k, status in enumerate(LINGUISTIC_STATUSES)
+            status: grouped[t_max + k] for k, status in enumerate(LINGUISTIC_STATUSES)
         }
     sequences, position = np.unique(predictions.sequence, return_inverse=True)
     size = np.bincount(position, minlength=len(sequences))
     correct = {m: np.bincount(position, weights=hits[m], minlength=len(sequences)) for m in MODELS}
     crowd = predictions.crowd_counts / predictions.crowd_counts.sum(axis=1, keepdims=True)
-    rng = np.random.default_rng([seed, 1])
+    rng = np.random.default_rng([options.seed, 1])
     intervals = sequence_bootstrap(
         correct,
         size,
-        resamples=resamples,
+        resamples=options.bootstrap,
         rng=rng,
         progress=None
         if progress is None
         else lambda done, total: progress(done, total, "bootstrap replicates"),
     )
+    epsilon = options.epsilon
     return {
         "n_predictions": len(predictions.truth),
         "n_datapoints_dropped": study.n_dropped,
         "monologues": {m: int(t) for m, t in zip(study.monologues, study.lengths, strict=True)},
-        "objects": list(study.objects),
-        "confusion": {
-            "rows": "truth",
-            "columns": "predicted",
-            "order": list(COGNITIVE_STATUSES),
-            "matrices": {m: confusion[m].tolist() for m in MODELS},
-        },
-        "per_status": {
-            m: {
-                s: {
-                    "precision": v.precision,
-                    "recall": v.recall,
-                    "f1": v.f1,
-                    "support": v.support,
-                }
-                for s, v in scores[m].items()
-            }
-            for m in MODELS
-        },
+        "objects": tuple(study.objects),
+        "confusion": confusion,
+        "per_status": scores,
         "macro_f1": {m: macro_f1(scores[m]) for m in MODELS},
-        "probabilistic": {
-            "epsilon": float(epsilon),
-            "note": "log-loss scores (1 - epsilon) * belief + epsilon / 3; Brier the raw belief",
-            "scores": {
+        "probabilistic": ProbabilisticSummary(
+            epsilon=epsilon,
+            scores={
                 m: probabilistic_scores(
                     predictions.beliefs[m], predictions.truth, crowd, epsilon=epsilon
-                ).to_dict()
+                )
                 for m in MODELS
             },
-        },
+        ),
         "accuracy_by_utterance": by_utterance,
         "accuracy_by_linguistic": by_linguistic,
-        "bootstrap": intervals.to_dict(),
+        "bootstrap": intervals,
     }

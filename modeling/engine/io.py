@@ -23,6 +23,7 @@ from .inputs import (
     validate_inputs,
 )
 from .report import render_markdown
+from .results import EvaluationResult
 from .statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES
 
 __all__ = [
@@ -172,29 +173,31 @@ def _atomic_write(path: Path, text: str) -> None:
         raise
 
 
-def predictions_frame(evaluation: dict) -> pd.DataFrame:
-    """Return evaluation["predictions"] flattened to the predictions.csv table."""
-    models = evaluation["models"]
-    records = evaluation["predictions"]
+def predictions_frame(evaluation: EvaluationResult) -> pd.DataFrame:
+    """Return the evaluation's predictions flattened to the predictions.csv table."""
+    models = evaluation.models
+    rows = evaluation.predictions
     data: dict[str, list] = {
-        key: [r[key] for r in records]
-        for key in ("monologue", "object", "utterance", "truth", "n_responses")
+        "monologue": [r.monologue for r in rows],
+        "object": [r.object for r in rows],
+        "utterance": [r.utterance for r in rows],
+        "truth": [r.truth for r in rows],
+        "n_responses": [r.n_responses for r in rows],
     }
     for k, status in enumerate(COGNITIVE_STATUSES):
-        data[f"n_{status}"] = [r["crowd"][k] for r in records]
+        data[f"n_{status}"] = [r.crowd[k] for r in rows]
     for k, status in enumerate(LINGUISTIC_STATUSES):
-        data[f"p_{status}"] = [r["linguistic"][k] for r in records]
+        data[f"p_{status}"] = [r.linguistic[k] for r in rows]
     for model in models:
-        data[f"{model}"] = [r["predicted"][model] for r in records]
+        data[f"{model}"] = [r.predicted[model] for r in rows]
         for k, status in enumerate(COGNITIVE_STATUSES):
-            data[f"{model}_{status}"] = [r["beliefs"][model][k] for r in records]
+            data[f"{model}_{status}"] = [r.beliefs[model][k] for r in rows]
     return pd.DataFrame(data)
 
 
-def table_frame(evaluation: dict) -> pd.DataFrame:
+def table_frame(evaluation: EvaluationResult) -> pd.DataFrame:
     """Return the trained table and its counts as the paper's 9x3 layout."""
-    table = np.asarray(evaluation["table"])
-    counts = np.asarray(evaluation["counts"])
+    table, counts = evaluation.table, evaluation.counts
     rows = []
     for i, previous in enumerate(COGNITIVE_STATUSES):
         for j, linguistic in enumerate(LINGUISTIC_STATUSES):
@@ -205,7 +208,12 @@ def table_frame(evaluation: dict) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def write_outputs(evaluation: dict, out_dir: str | os.PathLike) -> list[Path]:
+def comparisons_frame(evaluation: EvaluationResult) -> pd.DataFrame:
+    """Return the evaluation's McNemar comparisons as the comparisons.csv table."""
+    return pd.DataFrame([c.to_dict() for c in evaluation.comparisons])
+
+
+def write_outputs(evaluation: EvaluationResult, out_dir: str | os.PathLike) -> list[Path]:
     """Write evaluation.json, predictions.csv, table.csv, comparisons.csv and report.md.
 
     Returns
@@ -216,10 +224,10 @@ def write_outputs(evaluation: dict, out_dir: str | os.PathLike) -> list[Path]:
     folder = Path(out_dir)
     folder.mkdir(parents=True, exist_ok=True)
     contents = {
-        "evaluation.json": json.dumps(evaluation, indent=1, allow_nan=False) + "\n",
+        "evaluation.json": json.dumps(evaluation.to_dict(), indent=1, allow_nan=False) + "\n",
         "predictions.csv": frame_csv(predictions_frame(evaluation)),
         "table.csv": frame_csv(table_frame(evaluation)),
-        "comparisons.csv": frame_csv(pd.DataFrame(evaluation["comparisons"])),
+        "comparisons.csv": frame_csv(comparisons_frame(evaluation)),
         "report.md": render_markdown(evaluation),
     }
     written = []

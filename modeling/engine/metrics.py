@@ -28,6 +28,12 @@ class Accuracy:
             "ci95": None if self.ci95 is None else list(self.ci95),
         }
 
+    @classmethod
+    def from_dict(cls, data: dict) -> Accuracy:
+        """Return the accuracy read from a dict of to_dict's keys (others are ignored)."""
+        ci = data["ci95"]
+        return cls(data["correct"], data["n"], data["accuracy"], None if ci is None else tuple(ci))
+
 
 def accuracy(correct: np.ndarray) -> Accuracy:
     """Return the accuracy of a boolean vector of hits with its Clopper-Pearson interval."""
@@ -72,6 +78,10 @@ class StatusScores:
     f1: float
     support: int
 
+    def to_dict(self) -> dict:
+        """Return a JSON-safe dict."""
+        return asdict(self)
+
 
 def status_scores(confusion: np.ndarray) -> dict[str, StatusScores]:
     """Return precision, recall, F1 and support of each status from a confusion matrix."""
@@ -90,6 +100,10 @@ def status_scores(confusion: np.ndarray) -> dict[str, StatusScores]:
 def macro_f1(scores: dict[str, StatusScores]) -> float:
     """Return the unweighted mean F1 over the three statuses."""
     return float(np.mean([s.f1 for s in scores.values()]))
+
+
+# The scores of ProbabilisticScores in the order reports show them.
+SCORE_NAMES = ("log_loss_majority", "log_loss_crowd", "brier_majority", "brier_crowd")
 
 
 @dataclass(frozen=True)

@@ -22,6 +22,7 @@ from .fsm import FSM_PRIOR, fsm_table
 from .inputs import LinguisticTable, parse_inputs
 from .metrics import accuracies
 from .ml import MaximumLikelihoodFilter
+from .results import EvaluationResult
 from .simulate import _answers, cell_probabilities, simulate_study
 from .statuses import argmax_first
 from .study import StudyArrays, study_arrays
@@ -231,9 +232,9 @@ def design_from_inputs(
 
 
 def design_from_evaluation(
-    evaluation: Mapping, *, crowd: str = "shares", noise: float = 0.1
+    evaluation: EvaluationResult | Mapping, *, crowd: str = "shares", noise: float = 0.1
 ) -> PlanDesign:
-    """Return the design of a pilot given as its ``evaluation.json``.
+    """Return the design of a pilot given as its evaluation (or the content of its JSON file).
 
     The shape comes from ``monologues`` and ``objects``, the linguistic statuses and the crowd's
     answers from ``predictions``; ``filter`` uses ``table_ml`` and ``prior_ml`` where the
@@ -246,20 +247,21 @@ def design_from_evaluation(
         If a key is missing or a (monologue, utterance, object) has no prediction.
     """
     _check_crowd(crowd, noise)
-    try:
-        lengths_by_name = dict(evaluation["monologues"])
-        objects = list(evaluation["objects"])
-        records = evaluation["predictions"]
-        options = evaluation.get("options", {})
-        table = np.asarray(evaluation.get("table_ml", evaluation["table"]), dtype=float)
-        prior = check_distribution(evaluation.get("prior_ml", INFORMED_PRIOR), "prior")
-        n_participants = int(evaluation["n_participants"])
-        n_excluded = int(evaluation["n_excluded"])
-    except (KeyError, TypeError) as error:
-        raise ValueError(f"not an evaluation.json: missing or malformed {error}") from None
-    table = table.reshape(3, 3, 3)
-    monologues = sorted(lengths_by_name)
-    lengths = np.asarray([int(lengths_by_name[m]) for m in monologues], dtype=np.int64)
+    if not isinstance(evaluation, EvaluationResult):
+        try:
+            evaluation = EvaluationResult.from_dict(evaluation)
+        except (KeyError, TypeError, ValueError, AttributeError) as error:
+            raise ValueError(f"not an evaluation.json: missing or malformed {error}") from None
+    options = evaluation.options
+    table = np.asarray(
+        evaluation.table if evaluation.table_ml is None else evaluation.table_ml, dtype=float
+    ).reshape(3, 3, 3)
+    prior = check_distribution(
+        INFORMED_PRIOR if evaluation.prior_ml is None else evaluation.prior_ml, "prior"
+    )
+    monologues = sorted(evaluation.monologues)
+    objects = list(evaluation.objects)
+    lengths = np.asarray([int(evaluation.monologues[m]) for m in monologues], dtype=np.int64)
     m_index = {m: k for k, m in enumerate(monologues)}
     o_index = {o: k for k, o in enumerate(objects)}
     shape = (len(monologues), int(lengths.max(initial=0)), len(objects), 3)
@@ -267,10 +269,10 @@ def design_from_evaluation(
     histograms = np.zeros(shape)
     seen = np.zeros(shape[:3], dtype=bool)
     try:
-        for record in records:
-            key = (m_index[record["monologue"]], record["utterance"] - 1, o_index[record["object"]])
-            p_l[key] = record["linguistic"]
-            histograms[key] = record["crowd"]
+        for row in evaluation.predictions:
+            key = (m_index[row.monologue], row.utterance - 1, o_index[row.object])
+            p_l[key] = row.linguistic
+            histograms[key] = row.crowd
             seen[key] = True
     except (KeyError, TypeError, ValueError, IndexError) as error:
         raise ValueError(f"a prediction of the evaluation is malformed: {error}") from None
@@ -291,13 +293,13 @@ def design_from_evaluation(
         histograms=histograms,
         table=table,
         prior=prior,
-        n_participants=n_participants,
-        n_excluded=n_excluded,
+        n_participants=int(evaluation.n_participants),
+        n_excluded=int(evaluation.n_excluded),
         crowd=crowd,
         noise=noise,
-        smoothing=float(options.get("alpha", 0.0)),
-        fsm=str(options.get("fsm", "W")),
-        ml_alpha=float(options.get("ml_alpha", 0.0)),
+        smoothing=float(options.alpha),
+        fsm=str(options.fsm),
+        ml_alpha=float(options.ml_alpha or 0.0),
     )
 
 

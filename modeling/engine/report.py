@@ -1,8 +1,14 @@
-"""Formatting of an evaluation dict as Markdown (report.md) and as the CLI's plain-text table."""
+"""Formatting of an evaluation as Markdown (report.md) and as the CLI's plain-text table."""
 
 from __future__ import annotations
 
-from .statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES
+from typing import TYPE_CHECKING
+
+from .metrics import SCORE_NAMES
+from .statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES, TABLE_ROWS
+
+if TYPE_CHECKING:
+    from .results import EvaluationResult
 
 MODEL_LABELS = {
     "csf_uniform": "U-model (CSF, uniform prior)",
@@ -22,17 +28,21 @@ def label(model: str) -> str:
     return MODEL_LABELS.get(model, model)
 
 
-def _percent(value: float | None, digits: int = 2) -> str:
+def percent(value: float | None, digits: int = 2) -> str:
+    """Write a proportion as a percentage without the sign ("n/a" for None)."""
     return "n/a" if value is None else f"{100 * value:.{digits}f}"
 
 
-def _p(value: float | None) -> str:
+def pvalue(value: float | None) -> str:
+    """Write a p-value to four places, or as below 0.0001 ("n/a" for None)."""
     if value is None:
         return "n/a"
+    # Four places would print a tiny p as 0.0000, which reads as impossible.
     return "<0.0001" if value < 1e-4 else f"{value:.4f}"
 
 
-def _number(value: float | None, digits: int = 3) -> str:
+def fixed(value: float | None, digits: int = 3) -> str:
+    """Write a number to a fixed number of decimal places ("n/a" for None)."""
     return "n/a" if value is None else f"{value:.{digits}f}"
 
 
@@ -44,14 +54,12 @@ def _table(header: list[str], rows: list[list[str]], align: str | None = None) -
     return lines
 
 
-def format_accuracy_table(evaluation: dict) -> str:
+def format_accuracy_table(evaluation: EvaluationResult) -> str:
     """Return the accuracy of each model as an aligned plain-text table."""
     rows = [("model", "correct", "n", "accuracy %", "95% CI (Clopper-Pearson)")]
-    for model in evaluation["models"]:
-        a = evaluation["accuracy"][model]
-        ci = a["ci95"]
-        interval = "n/a" if ci is None else f"[{_percent(ci[0])}, {_percent(ci[1])}]"
-        rows.append((model, str(a["correct"]), str(a["n"]), _percent(a["accuracy"]), interval))
+    for model in evaluation.models:
+        a = evaluation.accuracy[model]
+        rows.append((model, str(a.correct), str(a.n), percent(a.accuracy), _interval(a.ci95)))
     widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
     lines = []
     for row in rows:
@@ -62,24 +70,26 @@ def format_accuracy_table(evaluation: dict) -> str:
     return "\n".join(lines)
 
 
-def render_markdown(evaluation: dict) -> str:
+def _interval(ci: tuple[float, float] | None) -> str:
+    return "n/a" if ci is None else f"[{percent(ci[0])}, {percent(ci[1])}]"
+
+
+def render_markdown(evaluation: EvaluationResult) -> str:
     """Return the evaluation as a Markdown report: the paper's tables, then the extra metrics."""
-    models = evaluation["models"]
-    options = evaluation["options"]
+    models = evaluation.models
+    options = evaluation.options.to_dict()
     out = ["# Cognitive status model evaluation", ""]
     out.append(
-        f"Protocol version {options['protocol']}; {evaluation['n_participants']} participants "
-        f"included, {evaluation['n_excluded']} excluded by the attention check; "
-        f"{len(evaluation['predictions'])} predictions (monologue x object x utterance)."
+        f"Protocol version {evaluation.options.protocol}; {evaluation.n_participants} "
+        f"participants included, {evaluation.n_excluded} excluded by the attention check; "
+        f"{len(evaluation.predictions)} predictions (monologue x object x utterance)."
     )
     out.append("")
-    train = options.get("train") or []
+    train = evaluation.options.train or ()
     if train:
         out.append(
             "Trained on "
-            + "; ".join(
-                f"`{t['name']}` (data fingerprint `{t['fingerprint'][:16]}`)" for t in train
-            )
+            + "; ".join(f"`{t.name}` (data fingerprint `{t.fingerprint[:16]}`)" for t in train)
             + ". The CSF models were trained on these studies and predict this one without "
             "folds; the `*_loo` models are the same trained leave-one-out on this study."
         )
@@ -93,16 +103,14 @@ def render_markdown(evaluation: dict) -> str:
     out += ["", "## Accuracy", ""]
     rows = []
     for model in models:
-        a = evaluation["accuracy"][model]
-        ci = a["ci95"]
-        interval = "n/a" if ci is None else f"[{_percent(ci[0])}, {_percent(ci[1])}]"
-        rows.append([label(model), f"{a['correct']}/{a['n']}", _percent(a["accuracy"]), interval])
+        a = evaluation.accuracy[model]
+        rows.append([label(model), f"{a.correct}/{a.n}", percent(a.accuracy), _interval(a.ci95)])
     out += _table(["Model", "Correct", "Accuracy %", "95% CI (Clopper-Pearson)"], rows)
 
     out += ["", "## Contingency counts for model pairs", ""]
     rows = [
-        [label(c["a"]), label(c["b"]), *(str(c[k]) for k in ("n_ss", "n_sf", "n_fs", "n_ff"))]
-        for c in evaluation["comparisons"]
+        [label(c.a), label(c.b), *(str(n) for n in (c.n_ss, c.n_sf, c.n_fs, c.n_ff))]
+        for c in evaluation.comparisons
     ]
     out += _table(["Model a", "Model b", "N_ss", "N_sf", "N_fs", "N_ff"], rows, "llrrrr")
     out += [
@@ -114,52 +122,43 @@ def render_markdown(evaluation: dict) -> str:
     ]
     rows = [
         [
-            f"{label(c['a'])}, {label(c['b'])}",
-            f"{c['chi2']:.3f}",
-            _p(c["p"]),
-            _p(c["p_exact"]),
-            _p(c["p_exact_holm"]),
+            f"{label(c.a)}, {label(c.b)}",
+            f"{c.chi2:.3f}",
+            pvalue(c.p),
+            pvalue(c.p_exact),
+            pvalue(c.p_exact_holm),
         ]
-        for c in evaluation["comparisons"]
+        for c in evaluation.comparisons
     ]
     out += _table(["Pair", "chi2 (corrected)", "p", "exact p", "exact p (Holm)"], rows)
 
     out += ["", "## Trained table (all data)", ""]
-    rows = []
-    for i, previous in enumerate(COGNITIVE_STATUSES):
-        for j, linguistic in enumerate(LINGUISTIC_STATUSES):
-            probs = evaluation["table"][i][j]
-            counts = evaluation["counts"][i][j]
-            rows.append(
-                [f"({previous}, {linguistic})"]
-                + [f"{p:.3f}" for p in probs]
-                + [f"{c:.1f}" for c in counts]
-            )
+    rows = [
+        [row_label]
+        + [f"{p:.3f}" for p in evaluation.table[i, j]]
+        + [f"{c:.1f}" for c in evaluation.counts[i, j]]
+        for i, j, row_label in TABLE_ROWS
+    ]
     header = ["(S_t-1, L_t)", "I", "A", "F", "count I", "count A", "count F"]
     out += _table(header, rows)
-    if "table_ml" in evaluation:
+    if evaluation.table_ml is not None:
         out += _maximum_likelihood(evaluation)
-    if "confusion" in evaluation:
-        out += _extras(evaluation)
+    out += _extras(evaluation)
     return "\n".join(out) + "\n"
 
 
-def _maximum_likelihood(evaluation: dict) -> list[str]:
+def _maximum_likelihood(evaluation: EvaluationResult) -> list[str]:
     """Return the section on csf_ml: its table beside the paper's, the likelihoods, a note."""
     out = ["", "## Maximum-likelihood table (csf_ml) beside the paper's", ""]
-    rows = []
-    for i, previous in enumerate(COGNITIVE_STATUSES):
-        for j, linguistic in enumerate(LINGUISTIC_STATUSES):
-            paper = evaluation["table"][i][j]
-            ml = evaluation["table_ml"][3 * i + j]
-            rows.append(
-                [f"({previous}, {linguistic})"]
-                + [f"{p:.3f}" for p in paper]
-                + [f"{p:.3f}" for p in ml]
-            )
+    rows = [
+        [row_label]
+        + [f"{p:.3f}" for p in evaluation.table[i, j]]
+        + [f"{p:.3f}" for p in evaluation.table_ml[i, j]]
+        for i, j, row_label in TABLE_ROWS
+    ]
     header = ["(S_t-1, L_t)", "paper I", "paper A", "paper F", "ML I", "ML A", "ML F"]
     out += _table(header, rows)
-    prior = evaluation["prior_ml"]
+    prior = evaluation.prior_ml
     out += [
         "",
         f"ML prior: I {prior[0]:.3f}, A {prior[1]:.3f}, F {prior[2]:.3f}.",
@@ -171,7 +170,7 @@ def _maximum_likelihood(evaluation: dict) -> list[str]:
              "informed prior", "csf_ml": "ML table and prior"}  # fmt: skip
     rows = [
         [names.get(k, k), "-inf" if v is None else f"{v:.3f}"]
-        for k, v in evaluation.get("log_likelihood", {}).items()
+        for k, v in (evaluation.log_likelihood or {}).items()
     ]
     out += _table(["Estimator", "log-likelihood"], rows)
     out += [
@@ -187,9 +186,9 @@ def _maximum_likelihood(evaluation: dict) -> list[str]:
     return out
 
 
-def _extras(evaluation: dict) -> list[str]:
+def _extras(evaluation: EvaluationResult) -> list[str]:
     """Return the report sections beyond the paper."""
-    models = evaluation["models"]
+    models = evaluation.models
     out = [
         "",
         "## Beyond the paper",
@@ -197,7 +196,7 @@ def _extras(evaluation: dict) -> list[str]:
         "### Confusion matrices (rows: truth, columns: predicted)",
     ]
     for model in models:
-        matrix = evaluation["confusion"]["matrices"][model]
+        matrix = evaluation.confusion[model]
         out += ["", f"{label(model)}:", ""]
         rows = [[s] + [str(v) for v in matrix[k]] for k, s in enumerate(COGNITIVE_STATUSES)]
         out += _table(["truth \\ predicted", *COGNITIVE_STATUSES], rows)
@@ -205,24 +204,19 @@ def _extras(evaluation: dict) -> list[str]:
     out += ["", "### Per-status precision, recall and F1", ""]
     rows = []
     for model in models:
-        per = evaluation["per_status"][model]
+        per = evaluation.per_status[model]
         cells = [
-            f"{_number(per[s]['precision'], 2)}/{_number(per[s]['recall'], 2)}/"
-            f"{_number(per[s]['f1'], 2)}"
+            f"{fixed(per[s].precision, 2)}/{fixed(per[s].recall, 2)}/{fixed(per[s].f1, 2)}"
             for s in COGNITIVE_STATUSES
         ]
-        rows.append([label(model), *cells, _number(evaluation["macro_f1"][model])])
+        rows.append([label(model), *cells, fixed(evaluation.macro_f1[model])])
     out += _table(["Model", "I (P/R/F1)", "A (P/R/F1)", "F (P/R/F1)", "macro-F1"], rows)
     out += ["", "Undefined precision or recall (no such prediction or truth) counts as 0."]
 
-    scores = evaluation["probabilistic"]
+    scores = evaluation.probabilistic
     out += ["", "### Probabilistic scores (lower is better)", ""]
     rows = [
-        [label(model)]
-        + [
-            _number(scores["scores"][model][key])
-            for key in ("log_loss_majority", "log_loss_crowd", "brier_majority", "brier_crowd")
-        ]
+        [label(model)] + [fixed(getattr(scores.scores[model], name)) for name in SCORE_NAMES]
         for model in models
     ]
     out += _table(
@@ -231,30 +225,26 @@ def _extras(evaluation: dict) -> list[str]:
     )
     out += [
         "",
-        f"Log-loss uses each belief smoothed towards uniform with epsilon = {scores['epsilon']:g} "
+        f"Log-loss uses each belief smoothed towards uniform with epsilon = {scores.epsilon:g} "
         "(the FSM's one-hot beliefs would otherwise score infinity); Brier uses raw beliefs. "
         "The random baseline's belief is uniform; always-familiar's is one-hot F. "
         '"crowd" scores against the distribution of participants\' answers.',
     ]
 
     out += ["", "### Accuracy by utterance index", ""]
-    utterances = [row["utterance"] for row in evaluation["accuracy_by_utterance"][models[0]]]
+    n_utterances = len(evaluation.accuracy_by_utterance[models[0]])
     rows = [
         [label(model)]
-        + [
-            f"{_percent(row['accuracy'], 1)} ({row['n']})"
-            for row in evaluation["accuracy_by_utterance"][model]
-        ]
+        + [f"{percent(a.accuracy, 1)} ({a.n})" for a in evaluation.accuracy_by_utterance[model]]
         for model in models
     ]
-    out += _table(["Model", *(f"utterance {t}" for t in utterances)], rows)
+    out += _table(["Model", *(f"utterance {t + 1}" for t in range(n_utterances))], rows)
 
     out += ["", "### Accuracy by linguistic status (argmax of p_L)", ""]
     rows = [
         [label(model)]
         + [
-            f"{_percent(evaluation['accuracy_by_linguistic'][model][s]['accuracy'], 1)} "
-            f"({evaluation['accuracy_by_linguistic'][model][s]['n']})"
+            f"{percent((a := evaluation.accuracy_by_linguistic[model][s]).accuracy, 1)} ({a.n})"
             for s in LINGUISTIC_STATUSES
         ]
         for model in models
@@ -262,27 +252,20 @@ def _extras(evaluation: dict) -> list[str]:
     out += _table(["Model", *LINGUISTIC_STATUSES], rows)
     out += ["", "Cells show accuracy % (number of predictions)."]
 
-    boot = evaluation["bootstrap"]
+    boot = evaluation.bootstrap
     out += ["", "### Sequence bootstrap", ""]
-    if boot["accuracy"]:
+    if boot.accuracy:
         out.append(
-            f"{boot['resamples']} resamples of the {boot['units']} (monologue, object) sequences "
+            f"{boot.resamples} resamples of the {boot.units} (monologue, object) sequences "
             "(the predictions within a sequence are not independent); percentile 95% intervals."
         )
         out.append("")
         rows = [
-            [label(m), f"[{_percent(lo)}, {_percent(hi)}]"]
-            for m, (lo, hi) in boot["accuracy"].items()
+            [label(m), f"[{percent(lo)}, {percent(hi)}]"] for m, (lo, hi) in boot.accuracy.items()
         ]
         out += _table(["Model", "accuracy 95% CI"], rows)
         out.append("")
-        rows = [
-            [
-                f"{label(d['a'])} - {label(d['b'])}",
-                f"[{_percent(d['ci95'][0])}, {_percent(d['ci95'][1])}]",
-            ]
-            for d in boot["difference"]
-        ]
+        rows = [[f"{label(d.a)} - {label(d.b)}", _interval(d.ci95)] for d in boot.difference]
         out += _table(["Accuracy difference", "95% CI (points)"], rows)
     else:
         out.append("Not computed (bootstrap = 0).")

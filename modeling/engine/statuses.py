@@ -9,6 +9,12 @@ import numpy as np
 COGNITIVE_STATUSES = ("I", "A", "F")
 LINGUISTIC_STATUSES = ("N", "M", "T")
 Q1_ONLY_OPTIONS = ("in_focus", "exclude")
+# The nine rows (S_t-1, L_t) of the paper's 9x3 layout of a table, in its order: (i, j, label).
+TABLE_ROWS = tuple(
+    (i, j, f"({previous}, {linguistic})")
+    for i, previous in enumerate(COGNITIVE_STATUSES)
+    for j, linguistic in enumerate(LINGUISTIC_STATUSES)
+)
 
 # Protocol step 6: beliefs this close to the maximum count as a tie.
 TIE_TOLERANCE = 1e-9

@@ -100,7 +100,7 @@ def test_a_background_run_shows_its_progress_then_the_report(
     page.wait_for_selector("#accuracy-table", timeout=120_000)
     assert page.locator("#accuracy-table tbody tr").count() == 6
     run.refresh_from_db()
-    assert run.status == "finished" and run.evaluation["bootstrap"]["resamples"] == 20000
+    assert run.status == "finished" and run.evaluation.to_dict()["bootstrap"]["resamples"] == 20000
     page.goto(f"/modeling/{sim_study.slug}/")
     assert page.inner_text("#runs-table [data-state]") == "finished"
 

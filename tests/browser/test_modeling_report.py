@@ -68,7 +68,7 @@ def test_compare_warns_before_showing_a_difference_on_other_data(page, login, tm
     page.select_option("#id_b", str(after.pk))
     page.click("button:has-text('Compare')")
     warning = page.locator(".compare-warning")
-    n = before.evaluation["n_participants"]
+    n = before.evaluation.to_dict()["n_participants"]
     assert f"different data ({n} vs {n - 1} participants" in warning.inner_text()
     # The warning comes before any difference is shown.
     assert warning.bounding_box()["y"] < page.locator("#compare-accuracy").bounding_box()["y"]

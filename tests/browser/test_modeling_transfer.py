@@ -59,6 +59,6 @@ def test_researcher_trains_on_another_study_and_sees_it_in_the_report(page, logi
     )
     # Trained on other studies only: their models and the baselines; the leave-one-out ones on
     # this study stay in evaluation.json.
-    assert models == [m for m in run.evaluation["models"] if not m.endswith("_loo")]
-    assert "csf_ml" in models and "csf_ml_loo" in run.evaluation["models"]
+    assert models == [m for m in run.evaluation.to_dict()["models"] if not m.endswith("_loo")]
+    assert "csf_ml" in models and "csf_ml_loo" in run.evaluation.to_dict()["models"]
     assert page.locator("#ml-table").is_visible()

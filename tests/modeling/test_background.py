@@ -33,7 +33,7 @@ def test_a_queued_run_is_computed_by_the_worker_with_its_progress(database_tasks
     assert _work() == 1
     run.refresh_from_db()
     assert run.status == "finished" and run.inputs is None
-    assert run.n_participants == 158 and run.evaluation["options"]["bootstrap"] == 250
+    assert run.n_participants == 158 and run.evaluation.to_dict()["options"]["bootstrap"] == 250
     # The last stage the engine reported, at its end.
     assert (run.progress_stage, run.progress_done, run.progress_total) == (
         "bootstrap replicates",

@@ -1,6 +1,7 @@
 """The modeling demo: one finished run on the demo study, and seed_demo stays idempotent."""
 
 import io
+import json
 
 import pytest
 from django.contrib.auth.models import User
@@ -93,11 +94,27 @@ def test_the_second_demo_study_seeds_and_runs_trained_on_the_first(client, seede
     assert runs["this"].n_predictions == 5 * 3 * 3 and runs["this"].agreement["n_annotators"] == 3
     [entry] = runs["both"].trained_on
     assert entry["study"] == seeded_demo.slug
-    assert runs["both"].evaluation["options"]["train"][0]["fingerprint"] == entry["fingerprint"]
-    assert "csf_ml" in runs["this"].evaluation["models"]
-    assert "csf_ml_loo" in runs["both"].evaluation["models"]
+    assert (
+        runs["both"].evaluation.to_dict()["options"]["train"][0]["fingerprint"]
+        == entry["fingerprint"]
+    )
+    assert "csf_ml" in runs["this"].evaluation.to_dict()["models"]
+    assert "csf_ml_loo" in runs["both"].evaluation.to_dict()["models"]
     call_command("seed_demo", stdout=io.StringIO())
     assert ModelRun.objects.filter(study=second).count() == 2
     client.force_login(User.objects.get(username="researcher"))
     page = client.get(runs["both"].get_absolute_url()).content.decode()
     assert "<strong>Trained on:</strong> study" in page and "(ofai-tube, fingerprint" in page
+
+
+@pytest.mark.django_db
+def test_every_demo_run_reads_back_as_the_evaluation_json_it_stored(seeded_demo):
+    """A stored run's result writes again exactly the evaluation.json the engine wrote."""
+    runs = list(ModelRun.objects.filter(status=ModelRun.Status.FINISHED))
+    assert {run.train_on for run in runs} >= {"this", "both"}
+    for run in runs:
+        stored = json.loads(run.evaluation_json)
+        assert run.evaluation.to_dict() == stored
+        assert json.dumps(run.evaluation.to_dict(), indent=1, allow_nan=False) + "\n" == (
+            run.evaluation_json
+        )

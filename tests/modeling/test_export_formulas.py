@@ -70,7 +70,7 @@ def test_engine_data_round_trips_hostile_participant_ids(hostile_csvs, tmp_path)
 
 def _hostile_run(run):
     """Give the run's predictions monologue and object ids that a spreadsheet would run."""
-    evaluation = run.evaluation
+    evaluation = run.evaluation.to_dict()
     for prediction in evaluation["predictions"]:
         prediction["monologue"] = "=" + prediction["monologue"]
         prediction["object"] = "@" + prediction["object"]

@@ -1,6 +1,7 @@
 """The report's figures: typeset labels and a legend that hides no bar."""
 
 import json
+from dataclasses import replace
 
 import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -8,6 +9,7 @@ from matplotlib.patches import Rectangle
 
 from modeling import figures
 from modeling.engine.evaluation import evaluate
+from modeling.engine.results import EvaluationResult
 from modeling.engine.simulate import simulate_study
 
 
@@ -16,7 +18,7 @@ def evaluation():
     """Evaluate a small simulated study as the engine writes evaluation.json."""
     study = simulate_study(n_annotators=1, annotator_noise=0.0, n_participants=96, seed=4)
     result = evaluate(study.linguistic, study.responses, bootstrap=0)
-    return json.loads(json.dumps(result, default=float))
+    return EvaluationResult.from_dict(json.loads(json.dumps(result.to_dict())))
 
 
 def _texts(figure):
@@ -43,14 +45,14 @@ def test_accuracy_legend_covers_no_bar(evaluation):
     axes = figure.axes[0]
     legend = axes.get_legend().get_window_extent()
     bars = [p for p in axes.patches if isinstance(p, Rectangle)]
-    assert len(bars) == len(evaluation["models"])
+    assert len(bars) == len(evaluation.models)
     for bar in bars:
         assert not legend.overlaps(bar.get_window_extent()), bar
 
 
 def test_accuracy_figure_names_both_fsm_variants(evaluation):
     """The run's FSM is named with its variant; the paper's value with the paper's (W)."""
-    variant_d = {**evaluation, "options": {**evaluation["options"], "fsm": "D"}}
+    variant_d = replace(evaluation, options=replace(evaluation.options, fsm="D"))
     axes = figures.accuracy_figure(variant_d).axes[0]
     assert "FSM D" in [t.get_text() for t in axes.get_xticklabels()]
     assert "Pal et al. (2020), FSM W" in [t.get_text() for t in axes.get_legend().get_texts()]

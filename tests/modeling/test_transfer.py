@@ -150,7 +150,7 @@ def test_the_run_records_the_export_fingerprints_it_was_trained_on(
     assert entry["study"] == "sim-b" and entry["title"] == other_study.title
     assert entry["linguistic_sha256"] == hashlib.sha256(ling_bytes).hexdigest()
     assert entry["responses_sha256"] == hashlib.sha256(resp_bytes).hexdigest()
-    [recorded] = run.evaluation["options"]["train"]
+    [recorded] = run.evaluation.to_dict()["options"]["train"]
     assert recorded == {
         "name": "sim-b",
         "fingerprint": entry["fingerprint"],
@@ -203,8 +203,8 @@ def test_the_run_equals_the_command_line_on_the_two_exports(imported_study, othe
     [entry] = run.trained_on
     assert cli_train["fingerprint"] == entry["fingerprint"]
     assert cli_train["linguistic_sha256"] == entry["linguistic_sha256"]
-    assert cli["accuracy"] == run.evaluation["accuracy"]
-    assert cli["models"] == run.evaluation["models"]
+    assert cli["accuracy"] == run.evaluation.to_dict()["accuracy"]
+    assert cli["models"] == run.evaluation.to_dict()["models"]
 
 
 @pytest.mark.django_db
@@ -221,13 +221,15 @@ def test_the_report_says_what_it_was_trained_on_and_shows_csf_ml(
     assert run.trained_on[0]["fingerprint"][:16] in head
     assert "tested on this study" in head
     accuracy = page.split('id="accuracy-table"')[1].split("</table>")[0]
-    for model in run.evaluation["models"]:
+    for model in run.evaluation.to_dict()["models"]:
         assert f'data-model="{model}"' in accuracy, model
     for model in ("csf_ml", "csf_uniform_loo", "csf_ml_loo"):
         assert f'data-model="{model}"' in accuracy, model
     assert 'id="ml-table"' in page and 'id="ml-prior"' in page
     assert 'id="log-likelihood"' in page and "Two ways to estimate the table" in page
-    pairs = len(run.evaluation["models"]) * (len(run.evaluation["models"]) - 1) // 2
+    pairs = (
+        len(run.evaluation.to_dict()["models"]) * (len(run.evaluation.to_dict()["models"]) - 1) // 2
+    )
     comparisons = page.split('id="comparisons-table"')[1].split("</table>")[0]
     assert comparisons.count("<tr>") == pairs + 1  # the header row and every pair
     svg = client.get(
@@ -244,7 +246,7 @@ def test_a_run_on_this_study_says_so_and_shows_csf_ml(client, imported_study, re
     page = client.get(run.get_absolute_url()).content.decode()
     assert '<p class="trained-on" id="trained-on"><strong>Trained and tested on this study' in page
     assert 'data-model="csf_ml"' in page and 'data-model="csf_ml_loo"' not in page
-    assert run.evaluation["models"][-1] == "csf_ml"
+    assert run.evaluation.to_dict()["models"][-1] == "csf_ml"
 
 
 @pytest.mark.django_db
@@ -265,7 +267,7 @@ def test_compare_aligns_a_transfer_run_with_a_run_on_this_study(
     ) in page
     assert 'id="compare-ml-tables"' in page
     accuracy = page.split('id="compare-accuracy"')[1].split("</table>")[0]
-    assert accuracy.count("<tr>") == 1 + len(b.evaluation["models"])
+    assert accuracy.count("<tr>") == 1 + len(b.evaluation.to_dict()["models"])
 
 
 @pytest.mark.django_db

@@ -307,8 +307,8 @@ def test_compare_warns_about_different_data_and_a_run_against_itself(
     same_data = client.get(url, {"a": a.pk, "b": b.pk}).content.decode()
     assert "compare-warning" not in same_data
     different = client.get(url, {"a": a.pk, "b": c.pk}).content.decode()
-    n = a.evaluation["n_participants"]
-    assert c.evaluation["n_participants"] == n - 1
+    n = a.evaluation.to_dict()["n_participants"]
+    assert c.evaluation.to_dict()["n_participants"] == n - 1
     assert f"were made on different data ({n} vs {n - 1} participants" in different
     assert different.index("compare-warning") < different.index("compare-accuracy")
     itself = client.get(url, {"a": a.pk, "b": a.pk}).content.decode()

@@ -143,8 +143,8 @@ def test_engine_csvs_neutralise_ids_and_read_back_exactly(tmp_path, quoted):
     for column in ("participant", "monologue", "q1", "q2"):
         assert resp_back[column].tolist() == responses[column].astype(str).tolist(), column
     # The evaluation of the files equals the evaluation of the frames they were written from.
-    direct = evaluate(linguistic, responses, bootstrap=0)
-    from_files = evaluate(ling_back, resp_back, bootstrap=0)
+    direct = evaluate(linguistic, responses, bootstrap=0).to_dict()
+    from_files = evaluate(ling_back, resp_back, bootstrap=0).to_dict()
     assert json.dumps(direct, sort_keys=True) == json.dumps(from_files, sort_keys=True)
 
 

@@ -86,12 +86,12 @@ def _shuffled(frame, rng):
 
 def test_permuting_input_rows_changes_no_output():
     study = simulate_study(seed=5, n_utterances=[4, 3, 5, 2], n_participants=200)
-    baseline = json.dumps(evaluate(study.linguistic, study.responses, bootstrap=200))
+    baseline = json.dumps(evaluate(study.linguistic, study.responses, bootstrap=200).to_dict())
     rng = np.random.default_rng(1)
     for _ in range(3):
         shuffled = evaluate(
             _shuffled(study.linguistic, rng), _shuffled(study.responses, rng), bootstrap=200
-        )
+        ).to_dict()
         assert json.dumps(shuffled) == baseline
 
 

@@ -69,7 +69,7 @@ def test_histograms():
 
 
 def test_counts_and_table():
-    result = evaluate(LINGUISTIC, RESPONSES, bootstrap=0)
+    result = evaluate(LINGUISTIC, RESPONSES, bootstrap=0).to_dict()
     counts = np.zeros((3, 3, 3))
     # (m1, a): prefix 1 I x2 -> utterance 2 N -> prefix 2 {F, A}
     counts[I, N, F] += 2
@@ -145,7 +145,7 @@ EXPECTED = [
 
 
 def test_predictions_and_beliefs():
-    result = evaluate(LINGUISTIC, RESPONSES, bootstrap=0)
+    result = evaluate(LINGUISTIC, RESPONSES, bootstrap=0).to_dict()
     predictions = result["predictions"]
     assert len(predictions) == len(EXPECTED)
     for record, (m, o, t, truth, n, u, i, fsm) in zip(predictions, EXPECTED, strict=True):
@@ -162,7 +162,7 @@ def test_predictions_and_beliefs():
 
 
 def test_accuracy_and_comparison():
-    result = evaluate(LINGUISTIC, RESPONSES, bootstrap=0)
+    result = evaluate(LINGUISTIC, RESPONSES, bootstrap=0).to_dict()
     correct = {m: result["accuracy"][m]["correct"] for m in result["models"]}
     assert {k: correct[k] for k in ("csf_uniform", "csf_informed", "fsm", "always_f")} == {
         "csf_uniform": 4,
@@ -177,7 +177,7 @@ def test_accuracy_and_comparison():
 
 
 def test_q1_only_exclude_drops_the_q1_without_q2_datapoint():
-    result = evaluate(LINGUISTIC, RESPONSES, bootstrap=0, q1_only="exclude")
+    result = evaluate(LINGUISTIC, RESPONSES, bootstrap=0, q1_only="exclude").to_dict()
     first = result["predictions"][0]
     assert (first["monologue"], first["object"], first["utterance"]) == ("m1", "a", 1)
     assert first["n_responses"] == 1 and first["crowd"] == [1, 0, 0]
@@ -185,7 +185,7 @@ def test_q1_only_exclude_drops_the_q1_without_q2_datapoint():
 
 
 def test_metrics_beyond_the_paper():
-    result = evaluate(LINGUISTIC, RESPONSES, bootstrap=0)
+    result = evaluate(LINGUISTIC, RESPONSES, bootstrap=0).to_dict()
     # FSM (truth, predicted): (I,I) (A,F) (F,F) (I,A) (A,A) (A,F) (I,A) (F,F) (I,I) (F,F)
     assert result["confusion"]["matrices"]["fsm"] == [[2, 2, 0], [0, 1, 2], [0, 0, 3]]
     fsm = result["per_status"]["fsm"]

@@ -26,7 +26,7 @@ def _responses(q2_values, q1="10"):
 def test_dataframes_with_numeric_ids_and_list_q2_are_valid():
     responses = _responses([["10", "20"], "20", None, []])
     assert validate_inputs(LINGUISTIC, responses) == []
-    result = evaluate(LINGUISTIC, responses, bootstrap=0)
+    result = evaluate(LINGUISTIC, responses, bootstrap=0).to_dict()
     assert result["objects"] == ["10", "20"]
     assert result["predictions"][0]["crowd"] == [4, 0, 0]
 

@@ -91,7 +91,7 @@ def assert_same(fast: dict, naive: dict) -> None:
 def test_fast_equals_naive_on_random_studies(seed, q1_only, fsm, alpha):
     linguistic, responses = random_study(seed)
     options = {"seed": seed, "alpha": alpha, "fsm": fsm, "q1_only": q1_only}
-    fast = evaluate(linguistic, responses, bootstrap=0, **options)
+    fast = evaluate(linguistic, responses, bootstrap=0, **options).to_dict()
     assert_same(fast, evaluate_naive(linguistic, responses, **options))
 
 
@@ -99,6 +99,6 @@ def test_fast_equals_naive_on_a_simulated_paper_size_study():
     from modeling.engine import simulate_study
 
     study = simulate_study(seed=11, n_utterances=[3, 5, 4, 2])
-    fast = evaluate(study.linguistic, study.responses, bootstrap=0)
+    fast = evaluate(study.linguistic, study.responses, bootstrap=0).to_dict()
     assert_same(fast, evaluate_naive(study.linguistic, study.responses))
     assert len(fast["predictions"]) == 8 * (3 + 5 + 4 + 2)

@@ -1,6 +1,7 @@
 """The planner: power by simulation, reproducible by seed, honest under no effect, and its CLI."""
 
 import json
+from dataclasses import replace
 from itertools import pairwise
 from pathlib import Path
 
@@ -148,7 +149,9 @@ def test_a_pilot_gives_the_same_design_from_its_csvs_and_from_its_evaluation():
 def test_an_evaluation_with_an_unanswered_prefix_is_refused():
     study = simulate_study(seed=2, n_participants=120, n_monologues=2, n_utterances=3)
     evaluation = evaluate(study.linguistic, study.responses, bootstrap=0)
-    evaluation["predictions"] = [p for p in evaluation["predictions"] if p["utterance"] != 2]
+    evaluation = replace(
+        evaluation, predictions=tuple(p for p in evaluation.predictions if p.utterance != 2)
+    )
     with pytest.raises(ValueError, match="have no prediction"):
         design_from_evaluation(evaluation)
 
@@ -159,7 +162,9 @@ def pilot(tmp_path_factory):
     study = simulate_study(seed=0, n_participants=80, n_monologues=2, n_utterances=3, n_objects=3)
     linguistic, responses = write_engine_csvs(study.linguistic, study.responses, folder)
     evaluation = folder / "evaluation.json"
-    evaluation.write_text(json.dumps(evaluate(study.linguistic, study.responses, bootstrap=0)))
+    evaluation.write_text(
+        json.dumps(evaluate(study.linguistic, study.responses, bootstrap=0).to_dict())
+    )
     return linguistic, responses, evaluation
 
 

@@ -26,7 +26,7 @@ else:
 import modeling.engine as engine
 study = engine.simulate_study(n_participants=40, n_monologues=2, n_utterances=2, n_objects=2)
 result = engine.evaluate(study.linguistic, study.responses, bootstrap=10)
-assert result["schema"] == "givenness.evaluation/1"
+assert result.to_dict()["schema"] == "givenness.evaluation/1"
 loaded = sorted(m for m in sys.modules if m == "django" or m.startswith("django."))
 assert not loaded, loaded
 print("ok")

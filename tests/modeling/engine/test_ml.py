@@ -246,7 +246,7 @@ def test_folds_agree_with_a_naive_cold_started_refit_of_every_fold(seed):
 
 def test_evaluation_carries_csf_ml():
     study = simulate_study(seed=4, n_monologues=3, n_utterances=3, n_objects=4, n_participants=200)
-    result = evaluate(study.linguistic, study.responses, bootstrap=0, ml_alpha=0.25)
+    result = evaluate(study.linguistic, study.responses, bootstrap=0, ml_alpha=0.25).to_dict()
     assert result["models"] == list(MODELS) and MODELS[-2:] == ("always_f", "csf_ml")
     assert result["options"]["protocol"] == 2 and result["options"]["ml_alpha"] == 0.25
     assert np.asarray(result["table_ml"]).shape == (9, 3)

@@ -32,10 +32,10 @@ def test_evaluation_reports_folds_and_replicates_in_order_with_their_totals():
 
 def test_progress_changes_no_number():
     study = simulate_study(seed=4, n_monologues=2, n_utterances=4, n_objects=3, n_participants=90)
-    quiet = evaluate(study.linguistic, study.responses, bootstrap=345, seed=2)
+    quiet = evaluate(study.linguistic, study.responses, bootstrap=345, seed=2).to_dict()
     watched = evaluate(
         study.linguistic, study.responses, bootstrap=345, seed=2, progress=lambda *a: None
-    )
+    ).to_dict()
     assert json.dumps(watched, sort_keys=True) == json.dumps(quiet, sort_keys=True)
 
 

@@ -49,7 +49,7 @@ def test_transfer_trains_every_csf_on_the_training_sets(studies):
         test.responses,
         bootstrap=0,
         train=[training(train, "a"), training(other, "b")],
-    )
+    ).to_dict()
     assert result["models"] == list(TRANSFER_MODELS)
     assert TRANSFER_MODELS[5:] == ("csf_ml", "csf_uniform_loo", "csf_informed_loo", "csf_ml_loo")
     n = len(TRANSFER_MODELS)
@@ -76,7 +76,7 @@ def test_transfer_trains_every_csf_on_the_training_sets(studies):
     assert record["beliefs"]["csf_uniform"] == pytest.approx(expected.tolist())
 
     # The *_loo models are the test study's own leave-one-out models.
-    alone = evaluate(test.linguistic, test.responses, bootstrap=0)
+    alone = evaluate(test.linguistic, test.responses, bootstrap=0).to_dict()
     for a, b in zip(result["predictions"], alone["predictions"], strict=True):
         for model in ("csf_uniform", "csf_informed", "csf_ml"):
             assert a["beliefs"][f"{model}_loo"] == pytest.approx(b["beliefs"][model])
