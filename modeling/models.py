@@ -2,7 +2,6 @@
 
 import json
 
-from django.conf import settings
 from django.db import models
 from django.db.models import F, Q
 from django.db.models.lookups import Range
@@ -10,59 +9,7 @@ from django.urls import reverse
 
 from modeling.engine.inputs import SUM_TOLERANCE
 from modeling.engine.results import EvaluationResult
-from studies.models import SceneObject, Study, Utterance
-
-
-class Computation(models.Model):
-    """What a model run and a study plan share: a worker computes it and reports its progress."""
-
-    class Status(models.TextChoices):
-        QUEUED = "queued", "Queued"
-        RUNNING = "running", "Running"
-        FINISHED = "finished", "Finished"
-        FAILED = "failed", "Failed"
-
-    status = models.CharField(max_length=10, choices=Status.choices)
-    progress_stage = models.CharField(max_length=40, blank=True)
-    progress_done = models.PositiveIntegerField(default=0)
-    progress_total = models.PositiveIntegerField(default=0)
-    progress_at = models.DateTimeField(null=True, blank=True)
-    duration_ms = models.PositiveIntegerField(default=0)
-    created_by = models.ForeignKey(
-        settings.AUTH_USER_MODEL, null=True, blank=True, on_delete=models.SET_NULL, related_name="+"
-    )
-    created_at = models.DateTimeField(auto_now_add=True)
-
-    class Meta:
-        abstract = True
-        ordering = ["study", "-created_at", "-id"]
-
-    @staticmethod
-    def status_constraints(
-        *, finished: Q, outcome_name: str, progress_name: str
-    ) -> list[models.CheckConstraint]:
-        """Return the checks: a finished row satisfies finished, a failed one has an error."""
-        return [
-            models.CheckConstraint(
-                condition=finished
-                | (Q(status="failed") & ~Q(error=""))
-                | Q(status__in=["queued", "running"]),
-                name=outcome_name,
-            ),
-            # Progress is within its total, the bar never past its end.
-            models.CheckConstraint(
-                condition=Q(progress_done__lte=models.F("progress_total")), name=progress_name
-            ),
-        ]
-
-    @property
-    def is_finished(self) -> bool:
-        return self.status == self.Status.FINISHED
-
-    @property
-    def is_pending(self) -> bool:
-        """Return whether it is still queued or running."""
-        return self.status in (self.Status.QUEUED, self.Status.RUNNING)
+from studies.models import Computation, SceneObject, Study, Utterance
 
 
 class ModelRun(Computation):

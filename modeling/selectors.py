@@ -1,19 +1,17 @@
 """Read queries of modeling: the study's engine tables (the one ORM to DataFrame bridge) and runs."""
 
-from datetime import timedelta
-
 import pandas as pd
 from django.contrib.auth import get_user_model
 from django.db import connection
 from django.db.models import Exists, OuterRef, QuerySet
 from django.urls import reverse
-from django.utils import timezone
 from rest_framework.authtoken.models import Token
 
 from annotator.models import Adjudication, Submission
 from annotator.selectors import agreement_summary, linguistic_table
 from modeling.engine.inputs import LINGUISTIC_COLUMNS
 from modeling.models import ImportedStatus, ModelRun, StudyPlan
+from studies.computations import computation_status
 from studies.models import SceneObject, Study
 from studies.roles import role_flags_sql, roles_from_flags
 from survey.models import Participant, State
@@ -203,15 +201,6 @@ def plan_get(*, study: Study, pk: int) -> StudyPlan | None:
     return StudyPlan.objects.filter(study=study, pk=pk).select_related("study", "run").first()
 
 
-# A queued run or plan that no worker has taken after this long says how to start one.
-WORKER_HINT_AFTER = timedelta(seconds=10)
-WORKER_HINT = (
-    "No worker has taken it yet. Runs and plans are computed by a worker beside the web "
-    "server: make run starts one; otherwise start python manage.py db_worker (in a deployment, "
-    "as a process of its own)."
-)
-
-
 def progress_text(row: ModelRun | StudyPlan) -> str:
     """Return a run's or plan's progress in words ('csf_ml folds 12 of 32'), '' if none yet."""
     stage, done, total = row.progress_stage, row.progress_done, row.progress_total
@@ -227,24 +216,13 @@ def progress_text(row: ModelRun | StudyPlan) -> str:
 
 def background_status(row: ModelRun | StudyPlan, *, url: str) -> dict:
     """Return what the status endpoint and the waiting page show of a run or plan."""
-    # progress_at is when it was queued (again) until a worker takes it.
-    queued_at = row.progress_at or row.created_at
-    waiting = (
-        row.status == ModelRun.Status.QUEUED and timezone.now() - queued_at > WORKER_HINT_AFTER
+    status = computation_status(
+        row,
+        progress=progress_text(row),
+        hint="Runs and plans are computed by a worker beside the web server:",
+        url=url,
     )
-    return {
-        "id": row.pk,
-        "status": row.status,
-        "label": row.get_status_display(),
-        "stage": row.progress_stage,
-        "done": row.progress_done,
-        "total": row.progress_total,
-        "progress": progress_text(row),
-        "updated_at": row.progress_at.isoformat() if row.progress_at else None,
-        "hint": WORKER_HINT if waiting else "",
-        "error": row.error if row.status == ModelRun.Status.FAILED else "",
-        "url": url,
-    }
+    return status | {"error": row.error if row.status == ModelRun.Status.FAILED else ""}
 
 
 STATUS_FIELDS = (

@@ -6,14 +6,12 @@ import math
 import tempfile
 import time
 from collections.abc import Callable, Sequence
-from datetime import timedelta
 from pathlib import Path
 from typing import Any, TypedDict, Unpack
 
 import pandas as pd
 from django.contrib.auth.models import AbstractBaseUser
 from django.db import IntegrityError, transaction
-from django.db.models import Q
 from django.utils import timezone
 from django_tasks import task
 from django_tasks.base import Task
@@ -34,6 +32,7 @@ from modeling.engine.problems import Problems
 from modeling.engine.statuses import Q1_ONLY_OPTIONS
 from modeling.models import ModelRun, StudyPlan
 from modeling.provenance import computed_with
+from studies.computations import STALLED_WHY, stalled
 from studies.models import Study
 
 SOURCES = tuple(ModelRun.Source.values)
@@ -45,7 +44,6 @@ RESPONSES_NAME = "responses.csv"
 PROGRESS_INTERVAL = 0.25
 # A working worker writes progress every few seconds at the least; a row running this long
 # without any was left by a worker killed in mid-computation, and no worker will finish it.
-STALLED_AFTER = timedelta(minutes=10)
 
 logger = logging.getLogger(__name__)
 
@@ -284,18 +282,12 @@ def computations_stalled_fail() -> int:
     A failed run is retried by the next request for it, as after any unexpected error.
     Returns how many rows were marked.
     """
-    stalled = Q(status=ModelRun.Status.RUNNING) & (
-        Q(progress_at__lt=timezone.now() - STALLED_AFTER) | Q(progress_at__isnull=True)
-    )
-    why = (
-        f"made no progress for {round(STALLED_AFTER.total_seconds() / 60)} minutes: its worker "
-        "was stopped while computing it. Start it again to retry."
-    )
+    why = f"{STALLED_WHY} Start it again to retry."
     failed = ModelRun.Status.FAILED
-    runs = ModelRun.objects.filter(stalled).update(
+    runs = ModelRun.objects.filter(stalled()).update(
         status=failed, error=f"The run {why}", error_unexpected=True
     )
-    return runs + StudyPlan.objects.filter(stalled).update(status=failed, error=f"The plan {why}")
+    return runs + StudyPlan.objects.filter(stalled()).update(status=failed, error=f"The plan {why}")
 
 
 def _run_find_or_queue(

@@ -4,7 +4,6 @@ import logging
 import tempfile
 import uuid
 from collections.abc import Callable, Mapping
-from datetime import timedelta
 from pathlib import Path
 
 from django.conf import settings
@@ -19,6 +18,7 @@ from django_tasks.base import Task
 
 from modeling.engine.problems import Problems
 from studies.bundle_zip import study_import_zip
+from studies.computations import STALLED_WHY, computation_status, stalled
 from studies.models import ImportJob, Study
 
 # A job's kind-specific work: given the job, the folder holding its uploads under their roles'
@@ -28,12 +28,6 @@ ImportWork = Callable[[ImportJob, Path, Callable[[int, int, str], None]], tuple[
 
 UPLOAD_FOLDER = "imports"
 CHUNK = 1024 * 1024
-WORKER_HINT_AFTER = timedelta(seconds=10)
-WORKER_HINT = (
-    "No worker has taken it yet. Large imports are done by a worker beside the web server: "
-    "make run starts one; otherwise start python manage.py db_worker (in a deployment, as a "
-    "process of its own)."
-)
 BUNDLE_NAME = "bundle.zip"
 
 logger = logging.getLogger(__name__)
@@ -58,6 +52,20 @@ def uploads_copy(uploads: Mapping[str, File], folder: Path) -> None:
                 sink.write(chunk)
 
 
+@transaction.atomic
+def import_jobs_stalled_fail() -> int:
+    """Mark failed every import left running without progress, and drop its stored uploads."""
+    jobs = list(ImportJob.objects.select_for_update().filter(stalled()))
+    for job in jobs:
+        _uploads_delete(job.uploads)
+    return ImportJob.objects.filter(pk__in=[job.pk for job in jobs]).update(
+        status=ImportJob.Status.FAILED,
+        problems=[f"The import {STALLED_WHY} Upload it again to retry."],
+        uploads={},
+        finished_at=timezone.now(),
+    )
+
+
 def import_job_queue(
     *,
     kind: str,
@@ -72,6 +80,7 @@ def import_job_queue(
     Each upload is stored under its role's name in a folder of its own; the row and its task are
     written in one transaction, so a worker never sees one without the other.
     """
+    import_jobs_stalled_fail()
     folder = f"{UPLOAD_FOLDER}/{uuid.uuid4().hex}"
     stored: dict[str, str] = {}
     try:
@@ -161,24 +170,14 @@ def import_job_status(*, pk: int) -> dict | None:
     job = ImportJob.objects.filter(pk=pk).first()
     if job is None:
         return None
-    queued_at = job.progress_at or job.created_at
-    waiting = (
-        job.status == ImportJob.Status.QUEUED and timezone.now() - queued_at > WORKER_HINT_AFTER
-    )
     stage, done, total = job.progress_stage, job.progress_done, job.progress_total
-    return {
-        "id": job.pk,
-        "status": job.status,
-        "label": job.get_status_display(),
-        "stage": stage,
-        "done": done,
-        "total": total,
-        "progress": f"{stage} ({done} of {total} steps done)" if total else stage,
-        "updated_at": job.progress_at.isoformat() if job.progress_at else None,
-        "hint": WORKER_HINT if waiting else "",
-        "problems": job.problems if job.status == ImportJob.Status.FAILED else [],
-        "url": job.result_url or reverse("import-job", args=[job.pk]),
-    }
+    status = computation_status(
+        job,
+        progress=f"{stage} ({done} of {total} steps done)" if total else stage,
+        hint="Large imports are done by a worker beside the web server:",
+        url=job.result_url or reverse("import-job", args=[job.pk]),
+    )
+    return status | {"problems": job.problems if job.status == ImportJob.Status.FAILED else []}
 
 
 def bundle_upload_submit(

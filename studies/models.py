@@ -181,12 +181,8 @@ class StudyChange(models.Model):
         return f"{self.study.slug}: {self.what}"
 
 
-class ImportJob(models.Model):
-    """An import from the page (a bundle, or an engine data set) and what became of it."""
-
-    class Kind(models.TextChoices):
-        BUNDLE = "bundle", "Study bundle"
-        ENGINE_DATA = "engine_data", "linguistic.csv and responses.csv"
+class Computation(models.Model):
+    """What a worker computes and reports progress on: a model run, a study plan, an import."""
 
     class Status(models.TextChoices):
         QUEUED = "queued", "Queued"
@@ -194,8 +190,60 @@ class ImportJob(models.Model):
         FINISHED = "finished", "Finished"
         FAILED = "failed", "Failed"
 
+    status = models.CharField(max_length=10, choices=Status.choices)
+    progress_stage = models.CharField(max_length=40, blank=True)
+    progress_done = models.PositiveIntegerField(default=0)
+    progress_total = models.PositiveIntegerField(default=0)
+    progress_at = models.DateTimeField(null=True, blank=True)
+    duration_ms = models.PositiveIntegerField(default=0)
+    created_by = models.ForeignKey(
+        settings.AUTH_USER_MODEL, null=True, blank=True, on_delete=models.SET_NULL, related_name="+"
+    )
+    created_at = models.DateTimeField(auto_now_add=True)
+
+    class Meta:
+        abstract = True
+        ordering = ["study", "-created_at", "-id"]
+
+    @staticmethod
+    def status_constraints(
+        *, finished: Q, outcome_name: str, progress_name: str
+    ) -> list[models.CheckConstraint]:
+        """Return the checks: a finished row satisfies finished, a failed one has an error."""
+        return [
+            models.CheckConstraint(
+                condition=finished
+                | (Q(status="failed") & ~Q(error=""))
+                | Q(status__in=["queued", "running"]),
+                name=outcome_name,
+            ),
+            # Progress is within its total, the bar never past its end.
+            models.CheckConstraint(
+                condition=Q(progress_done__lte=models.F("progress_total")), name=progress_name
+            ),
+        ]
+
+    @property
+    def is_finished(self) -> bool:
+        return self.status == self.Status.FINISHED
+
+    @property
+    def is_pending(self) -> bool:
+        """Return whether it is still queued or running."""
+        return self.status in (self.Status.QUEUED, self.Status.RUNNING)
+
+
+class ImportJob(Computation):
+    """An import from the page (a bundle, or an engine data set) and what became of it."""
+
+    class Kind(models.TextChoices):
+        BUNDLE = "bundle", "Study bundle"
+        ENGINE_DATA = "engine_data", "linguistic.csv and responses.csv"
+
     kind = models.CharField(max_length=12, choices=Kind.choices)
-    status = models.CharField(max_length=10, choices=Status.choices, default=Status.QUEUED)
+    status = models.CharField(
+        max_length=10, choices=Computation.Status.choices, default=Computation.Status.QUEUED
+    )
     slug = models.CharField(
         max_length=50,
         blank=True,
@@ -212,10 +260,6 @@ class ImportJob(models.Model):
     task_id = models.CharField(
         max_length=64, blank=True, help_text="The background task that imports the upload."
     )
-    progress_stage = models.CharField(max_length=40, blank=True)
-    progress_done = models.PositiveIntegerField(default=0)
-    progress_total = models.PositiveIntegerField(default=0)
-    progress_at = models.DateTimeField(null=True, blank=True)
     problems = models.JSONField(
         default=list, blank=True, help_text="Why a failed import was refused, one line each."
     )
@@ -228,10 +272,6 @@ class ImportJob(models.Model):
         help_text="The study the import wrote, once it is finished.",
     )
     result_url = models.CharField(max_length=200, blank=True)
-    created_by = models.ForeignKey(
-        settings.AUTH_USER_MODEL, null=True, blank=True, on_delete=models.SET_NULL, related_name="+"
-    )
-    created_at = models.DateTimeField(auto_now_add=True)
     finished_at = models.DateTimeField(null=True, blank=True)
 
     class Meta:

@@ -12,6 +12,7 @@ from django_tasks_db.models import DBTaskResult
 from modeling import services
 from modeling.models import ModelRun, StudyPlan
 from modeling.services import model_run_enqueue, model_run_execute, plan_enqueue
+from studies.computations import STALLED_AFTER
 from survey.models import Participant
 from tests.factories import AnnotatorFactory, ResearcherFactory, UserFactory
 from tests.worker import queue_worker
@@ -119,7 +120,7 @@ def test_a_run_left_running_by_a_killed_worker_fails_and_is_retried(database_tas
     busy = model_run_enqueue(study=imported_study, bootstrap=0, alpha=1)
     ModelRun.objects.filter(pk=busy.pk).update(status="running", progress_at=timezone.now())
     # A worker took it, then was killed: the row says running and its progress stops.
-    silent = timezone.now() - services.STALLED_AFTER - timedelta(seconds=1)
+    silent = timezone.now() - STALLED_AFTER - timedelta(seconds=1)
     ModelRun.objects.filter(pk=run.pk).update(status="running", progress_at=silent)
     assert services.computations_stalled_fail() == 1
     run.refresh_from_db()
@@ -137,7 +138,7 @@ def test_a_plan_left_running_by_a_killed_worker_fails_when_the_next_is_queued(
     database_tasks, imported_study
 ):
     stuck = plan_enqueue(study=imported_study, grid=[2], replicates=1)
-    silent = timezone.now() - services.STALLED_AFTER - timedelta(seconds=1)
+    silent = timezone.now() - STALLED_AFTER - timedelta(seconds=1)
     StudyPlan.objects.filter(pk=stuck.pk).update(status="running", progress_at=silent)
     plan_enqueue(study=imported_study, grid=[2], replicates=1)
     stuck.refresh_from_db()

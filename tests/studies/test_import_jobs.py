@@ -1,11 +1,14 @@
 """A large bundle upload is stored, queued and imported by a worker; a bad one keeps its problems."""
 
+from datetime import timedelta
 from pathlib import Path
 
 import pytest
 from django.core.files.uploadedfile import SimpleUploadedFile
 from django.urls import reverse
+from django.utils import timezone
 
+from studies.computations import STALLED_AFTER
 from studies.import_jobs import UPLOAD_FOLDER
 from studies.management.commands.seed_demo import DEMO_BUNDLE
 from studies.models import ImportJob, Study
@@ -80,3 +83,27 @@ def test_a_small_bundle_is_still_imported_in_the_request(rclient, settings, data
     response = upload(rclient, zipped(DEMO_BUNDLE))
     assert response.status_code == 302 and response["Location"] == "/studies/ofai-tube/"
     assert not ImportJob.objects.exists()
+
+
+def test_an_import_left_running_by_a_killed_worker_fails_at_the_next_upload(
+    rclient, settings, database_tasks
+):
+    settings.BACKGROUND_IMPORT_BYTES = 1000
+    upload(rclient, zipped(DEMO_BUNDLE), slug="tube-killed")
+    silent = timezone.now() - STALLED_AFTER - timedelta(seconds=1)
+    ImportJob.objects.update(status="running", progress_at=silent)
+    busy = ImportJob.objects.get()
+
+    upload(rclient, zipped(DEMO_BUNDLE), slug="tube-again")
+
+    busy.refresh_from_db()
+    assert (busy.status, busy.uploads) == ("failed", {})
+    assert busy.problems == [
+        "The import made no progress for 10 minutes: its worker was stopped while computing it. "
+        "Upload it again to retry."
+    ]
+    again = ImportJob.objects.exclude(pk=busy.pk).get()
+    assert again.status == "queued"
+    assert [p.parent.name for p in stored_files(settings)] == [
+        Path(again.uploads["bundle.zip"]).parent.name
+    ]
