@@ -5,10 +5,11 @@ from pathlib import Path
 from django.core.management.base import BaseCommand, CommandError
 
 from modeling import selectors
+from modeling.commands import source_argument_add
 from modeling.engine.fsm import FSM_VARIANTS
 from modeling.engine.report import format_accuracy_table
 from modeling.engine.statuses import Q1_ONLY_OPTIONS
-from modeling.services import SOURCES, model_run_create
+from modeling.services import model_run_create
 from studies.commands import problems_reported, study_or_error
 
 
@@ -30,15 +31,7 @@ class Command(BaseCommand):
             "--q1-only", choices=Q1_ONLY_OPTIONS, default="in_focus", dest="q1_only"
         )
         parser.add_argument("--seed", type=int, default=0, help="Random baseline seed (0).")
-        parser.add_argument(
-            "--source",
-            choices=SOURCES,
-            help=(
-                "Linguistic statuses: gold where adjudicated else the mean (gold), the mean, or "
-                "the imported table (imported); the default is imported for a study that has "
-                "one, else gold."
-            ),
-        )
+        source_argument_add(parser)
         parser.add_argument("--bootstrap", type=int, default=1000, help="Replicates (1000).")
         parser.add_argument("--out", type=Path, help="Also write the engine's output files here.")
 

@@ -5,7 +5,8 @@ from pathlib import Path
 from django.core.management.base import BaseCommand
 
 from modeling import selectors
-from modeling.services import SOURCES, engine_data_export
+from modeling.commands import source_argument_add
+from modeling.services import engine_data_export
 from studies.commands import problems_reported, study_or_error
 
 
@@ -18,15 +19,7 @@ class Command(BaseCommand):
     def add_arguments(self, parser):
         parser.add_argument("slug", help="The study's slug.")
         parser.add_argument("directory", type=Path, help="Folder to write into (created).")
-        parser.add_argument(
-            "--source",
-            choices=SOURCES,
-            help=(
-                "Linguistic statuses: gold where adjudicated else the mean (gold), the mean, or "
-                "the imported table (imported); the default is imported for a study that has "
-                "one, else gold."
-            ),
-        )
+        source_argument_add(parser)
 
     def handle(self, *args, **options):
         study = study_or_error(options["slug"])
