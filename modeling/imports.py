@@ -207,7 +207,7 @@ def _study_create_for_data(*, slug: str, linguistic: pd.DataFrame) -> Study:
         slug=slug,
         title=_study_title(slug),
         description=(
-            "Created by import_engine_data from a linguistic.csv and responses.csv: its "
+            "Imported from a linguistic.csv and responses.csv in the engine's format: its "
             "monologues, utterances and objects are named by the data set's ids, the utterances "
             "have no text or audio of their own, and the scene is a generated grid with one "
             "labelled box per object (replace it in the admin for a real survey). The linguistic "

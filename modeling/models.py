@@ -1,6 +1,7 @@
 """Model runs: one training and evaluation of a study's Cognitive Status Filter, kept for good."""
 
 import json
+from functools import cached_property
 
 from django.db import models
 from django.db.models import F, Q
@@ -190,9 +191,9 @@ class ModelRun(Computation):
             )
         return label
 
-    @property
+    @cached_property
     def evaluation(self) -> EvaluationResult:
-        """Return the evaluation.json of a finished run as the engine's result."""
+        """Return the evaluation.json of a finished run as the engine's result (parsed once)."""
         return EvaluationResult.from_dict(json.loads(self.evaluation_json))
 
 
