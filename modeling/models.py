@@ -1,7 +1,6 @@
 """Model runs: one training and evaluation of a study's Cognitive Status Filter, kept for good."""
 
 import json
-from functools import cached_property
 
 from django.db import models
 from django.db.models import F, Q
@@ -191,9 +190,9 @@ class ModelRun(Computation):
             )
         return label
 
-    @cached_property
+    @property
     def evaluation(self) -> EvaluationResult:
-        """Return the evaluation.json of a finished run as the engine's result (parsed once)."""
+        """Return the evaluation.json of a finished run as the engine's result."""
         return EvaluationResult.from_dict(json.loads(self.evaluation_json))
 
 
