@@ -32,7 +32,7 @@ from modeling.engine.problems import Problems
 from modeling.engine.statuses import Q1_ONLY_OPTIONS
 from modeling.models import ModelRun, StudyPlan
 from modeling.provenance import computed_with
-from studies.computations import STALLED_WHY, stalled
+from studies.computations import STALLED_WHY, computation_claim, progress_writer, stalled
 from studies.models import Study
 
 SOURCES = tuple(ModelRun.Source.values)
@@ -41,7 +41,6 @@ MAX_SEED = 2**32 - 1
 LINGUISTIC_NAME = "linguistic.csv"
 RESPONSES_NAME = "responses.csv"
 # Seconds between two progress writes of a run or plan: often enough for a progress bar.
-PROGRESS_INTERVAL = 0.25
 # A working worker writes progress every few seconds at the least; a row running this long
 # without any was left by a worker killed in mid-computation, and no worker will finish it.
 
@@ -408,38 +407,6 @@ def _train_fingerprint(trained_on: list[dict]) -> str:
     return hashlib.sha256(joined.encode()).hexdigest()
 
 
-def _progress_writer(model: type, pk: int) -> Callable[[int, int, str], None]:
-    """Return the engine's progress callback storing (stage, done, total) on row pk of model.
-
-    A row is written at most every PROGRESS_INTERVAL seconds (and at each stage's end), so a
-    fast stage costs a handful of updates however many folds or replicates it has.
-    """
-    last = {"at": -math.inf, "stage": None}
-
-    def report(done: int, total: int, stage: str) -> None:
-        now = time.monotonic()
-        if stage == last["stage"] and done < total and now - last["at"] < PROGRESS_INTERVAL:
-            return
-        last.update(at=now, stage=stage)
-        model.objects.filter(pk=pk).update(
-            progress_stage=stage[:40],
-            progress_done=min(done, total),
-            progress_total=total,
-            progress_at=timezone.now(),
-        )
-
-    return report
-
-
-def _claim(model: type, pk: int) -> bool:
-    """Mark queued row pk of model running; return False if it was not queued (taken, or done)."""
-    return bool(
-        model.objects.filter(pk=pk, status=ModelRun.Status.QUEUED).update(
-            status=ModelRun.Status.RUNNING, progress_stage="starting", progress_at=timezone.now()
-        )
-    )
-
-
 def _unexpected(error: Exception, what: str) -> str:
     """Log an unexpected failure and return the plain message stored with the row."""
     logger.exception("%s stopped with an unexpected error", what)
@@ -457,14 +424,14 @@ def model_run_execute(*, run_id: int) -> ModelRun:
     with the engine's problems for bad data, with a plain message (and the traceback in the
     log) for anything unexpected.
     """
-    if not _claim(ModelRun, run_id):
+    if not computation_claim(ModelRun, run_id):
         return ModelRun.objects.get(pk=run_id)
     run = ModelRun.objects.get(pk=run_id)
     started = time.perf_counter()
     try:
         with tempfile.TemporaryDirectory(prefix="givenness-run-") as temporary:
             fields = _model_run_compute(
-                run=run, folder=Path(temporary), progress=_progress_writer(ModelRun, run_id)
+                run=run, folder=Path(temporary), progress=progress_writer(ModelRun, run_id)
             )
     except Exception as error:
         fields = {
@@ -705,7 +672,7 @@ def plan_task(plan_id: int) -> str:
 
 def plan_execute(*, plan_id: int) -> StudyPlan:
     """Compute queued plan plan_id, reporting simulated studies done, and store the outcome."""
-    if not _claim(StudyPlan, plan_id):
+    if not computation_claim(StudyPlan, plan_id):
         return StudyPlan.objects.get(pk=plan_id)
     plan = StudyPlan.objects.select_related("run").get(pk=plan_id)
     parameters = plan.parameters
@@ -725,7 +692,7 @@ def plan_execute(*, plan_id: int) -> StudyPlan:
             significance=parameters["significance"],
             power=parameters["power"],
             seed=parameters["seed"],
-            progress=_progress_writer(StudyPlan, plan_id),
+            progress=progress_writer(StudyPlan, plan_id),
         )
         fields = {"status": StudyPlan.Status.FINISHED, "result": result.to_dict()}
     except ModelingError as error:

@@ -1,5 +1,8 @@
-"""What every background computation shares: its status answer, the worker hint, staleness."""
+"""What every background computation shares: its claim, progress, status answer and staleness."""
 
+import math
+import time
+from collections.abc import Callable
 from datetime import timedelta
 
 from django.db.models import Q
@@ -13,6 +16,8 @@ WORKER_START = (
     "make run starts one; otherwise start python manage.py db_worker (in a deployment, as a "
     "process of its own)."
 )
+# Progress is written at most this often (seconds) within a stage.
+PROGRESS_INTERVAL = 0.25
 # A running computation reports progress at least this often (every fold, every 100 bootstrap
 # replicates, every import stage); one silent for longer lost its worker.
 STALLED_AFTER = timedelta(minutes=10)
@@ -48,3 +53,35 @@ def computation_status(row: Computation, *, progress: str, hint: str, url: str) 
         "hint": f"No worker has taken it yet. {hint} {WORKER_START}" if waiting else "",
         "url": url,
     }
+
+
+def progress_writer(model: type[Computation], pk: int) -> Callable[[int, int, str], None]:
+    """Return a progress callback storing (stage, done, total) on row pk of model.
+
+    A row is written at most every PROGRESS_INTERVAL seconds (and at each stage's end), so a
+    fast stage costs a handful of updates however many folds or replicates it has.
+    """
+    last = {"at": -math.inf, "stage": None}
+
+    def report(done: int, total: int, stage: str) -> None:
+        now = time.monotonic()
+        if stage == last["stage"] and done < total and now - last["at"] < PROGRESS_INTERVAL:
+            return
+        last.update(at=now, stage=stage)
+        model.objects.filter(pk=pk).update(
+            progress_stage=stage[:40],
+            progress_done=min(done, total),
+            progress_total=total,
+            progress_at=timezone.now(),
+        )
+
+    return report
+
+
+def computation_claim(model: type[Computation], pk: int) -> bool:
+    """Mark queued row pk of model running; return False if it was not queued (taken, or done)."""
+    return bool(
+        model.objects.filter(pk=pk, status=Computation.Status.QUEUED).update(
+            status=Computation.Status.RUNNING, progress_stage="starting", progress_at=timezone.now()
+        )
+    )

@@ -18,7 +18,13 @@ from django_tasks.base import Task
 
 from modeling.engine.problems import Problems
 from studies.bundle_zip import study_import_zip
-from studies.computations import STALLED_WHY, computation_status, stalled
+from studies.computations import (
+    STALLED_WHY,
+    computation_claim,
+    computation_status,
+    progress_writer,
+    stalled,
+)
 from studies.models import ImportJob, Study
 
 # A job's kind-specific work: given the job, the folder holding its uploads under their roles'
@@ -110,20 +116,6 @@ def _uploads_delete(stored: Mapping[str, str]) -> None:
         default_storage.delete(name)
 
 
-def _progress_writer(job_id: int) -> Callable[[int, int, str], None]:
-    """Return a progress callback storing (stage, done, total) on job job_id."""
-
-    def report(done: int, total: int, stage: str) -> None:
-        ImportJob.objects.filter(pk=job_id).update(
-            progress_stage=stage[:40],
-            progress_done=min(done, total),
-            progress_total=total,
-            progress_at=timezone.now(),
-        )
-
-    return report
-
-
 def import_job_execute(*, job_id: int, work: ImportWork) -> ImportJob:
     """Run queued job job_id with work on its stored uploads, store the outcome, drop the uploads.
 
@@ -131,9 +123,7 @@ def import_job_execute(*, job_id: int, work: ImportWork) -> ImportJob:
     stored as the job's problems; anything unexpected as a plain message (the traceback goes to
     the log). The stored uploads are deleted however the job ends.
     """
-    claimed = ImportJob.objects.filter(pk=job_id, status=ImportJob.Status.QUEUED).update(
-        status=ImportJob.Status.RUNNING, progress_stage="starting", progress_at=timezone.now()
-    )
+    claimed = computation_claim(ImportJob, job_id)
     job = ImportJob.objects.get(pk=job_id)
     if not claimed:
         return job
@@ -143,7 +133,7 @@ def import_job_execute(*, job_id: int, work: ImportWork) -> ImportJob:
             for role, name in job.uploads.items():
                 with default_storage.open(name, "rb") as stored:
                     uploads_copy({role: File(stored)}, folder)
-            study, url = work(job, folder, _progress_writer(job_id))
+            study, url = work(job, folder, progress_writer(ImportJob, job_id))
         fields = {"status": ImportJob.Status.FINISHED, "study": study, "result_url": url}
     except Problems as error:
         fields = {"status": ImportJob.Status.FAILED, "problems": error.problems}

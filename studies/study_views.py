@@ -85,7 +85,7 @@ def study_duplicate_page(request: HttpRequest, slug: str) -> HttpResponse:
 @researcher_required
 @require_http_methods(["GET", "POST"])
 def study_bundle_import(request: HttpRequest) -> HttpResponse:
-    """Import a study from an uploaded .zip of its bundle (a large one by a worker), or list its problems."""
+    """Import a study from an uploaded bundle .zip (a large one by a worker), or list its problems."""
     form = BundleUploadForm(request.POST or None, request.FILES or None)
     problems: list[str] = []
     if request.method == "POST" and form.is_valid():
