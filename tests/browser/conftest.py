@@ -6,6 +6,8 @@ import warnings
 
 import pytest
 
+from tests.browser.contexts import browser_context
+
 CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking"]
 
 
@@ -59,13 +61,14 @@ def page(request, browser, live_server):
     # Playwright's wait_for_function polls by evaluating its expression inside the page, which
     # script-src 'self' forbids; tests marked strict_csp keep the policy (and wait otherwise).
     strict = request.node.get_closest_marker("strict_csp") is not None
-    context = browser.new_context(
-        base_url=live_server.url, viewport={"width": 1280, "height": 900}, bypass_csp=not strict
-    )
-    context.set_default_timeout(10_000)
-    page = context.new_page()
-    yield page
-    context.close()
+    with browser_context(
+        browser,
+        timeout_ms=10_000,
+        base_url=live_server.url,
+        viewport={"width": 1280, "height": 900},
+        bypass_csp=not strict,
+    ) as context:
+        yield context.new_page()
 
 
 @pytest.fixture
@@ -101,13 +104,12 @@ def recording_browser(browser):
 def recording_page(request, recording_browser, live_server):
     """Open a page that may record from the fake microphone, under the app's own CSP."""
     strict = request.node.get_closest_marker("strict_csp") is not None
-    context = recording_browser.new_context(
+    with browser_context(
+        recording_browser,
+        timeout_ms=10_000,
         base_url=live_server.url,
         viewport={"width": 1280, "height": 900},
         bypass_csp=not strict,
         permissions=["microphone"],
-    )
-    context.set_default_timeout(10_000)
-    page = context.new_page()
-    yield page
-    context.close()
+    ) as context:
+        yield context.new_page()

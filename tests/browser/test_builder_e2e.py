@@ -17,6 +17,7 @@ from playwright.sync_api import expect
 from studies.bundles import study_to_dict
 from studies.models import SceneObject, Study, Utterance
 from survey.models import Participant, State
+from tests.browser.contexts import browser_context
 from tests.browser.test_touch_targets import PHONE, question_url, tap_every_hotspot
 from tests.factories import ResearcherFactory
 from tests.media import wav_silence
@@ -77,36 +78,43 @@ def findings(page) -> list[str]:
 @pytest.fixture
 def builder(recording_browser, live_server):
     """A researcher's browser: 1280 x 800, with Chromium's fake microphone allowed."""
-    context = recording_browser.new_context(
-        base_url=live_server.url, viewport=VIEWPORT, permissions=["microphone"], bypass_csp=True
-    )
-    context.set_default_timeout(30_000)
-    page = context.new_page()
-    yield page
-    context.close()
+    with browser_context(
+        recording_browser,
+        timeout_ms=30_000,
+        base_url=live_server.url,
+        viewport=VIEWPORT,
+        permissions=["microphone"],
+        bypass_csp=True,
+    ) as context:
+        yield context.new_page()
 
 
 @pytest.fixture
 def participant_page(recording_browser, live_server):
     """A participant's browser, a context of its own (no cookie of the researcher's)."""
     # One Playwright per process: every context of this test comes from the same Chromium.
-    context = recording_browser.new_context(
-        base_url=live_server.url, viewport=VIEWPORT, bypass_csp=True
-    )
-    context.set_default_timeout(30_000)
-    page = context.new_page()
-    yield page
-    context.close()
+    with browser_context(
+        recording_browser,
+        timeout_ms=30_000,
+        base_url=live_server.url,
+        viewport=VIEWPORT,
+        bypass_csp=True,
+    ) as context:
+        yield context.new_page()
 
 
 @pytest.fixture
 def phone(recording_browser, live_server):
-    context = recording_browser.new_context(
-        base_url=live_server.url, viewport=PHONE, has_touch=True, is_mobile=True, bypass_csp=True
-    )
-    context.set_default_timeout(30_000)
-    yield context.new_page()
-    context.close()
+    with browser_context(
+        recording_browser,
+        timeout_ms=30_000,
+        base_url=live_server.url,
+        viewport=PHONE,
+        has_touch=True,
+        is_mobile=True,
+        bypass_csp=True,
+    ) as context:
+        yield context.new_page()
 
 
 def build_the_study(page, tmp_path: Path) -> None:

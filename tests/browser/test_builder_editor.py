@@ -150,7 +150,8 @@ def test_draw_edit_undo_nudge_and_delete_hotspots(page, login, study):
     page.get_by_test_id("select-object-lamp").click()
     page.get_by_test_id("delete-polygon").click()
     wait_for_polygon(page, "lamp", lambda p: p == [])
-    assert page.get_by_test_id("save-status").get_attribute("data-state") == "saved"
+    # The row is stored before the answer reaches the page, which then says so.
+    expect(page.get_by_test_id("save-status")).to_have_attribute("data-state", "saved")
 
 
 def test_typed_polygon_zoom_and_warnings(page, login, study):

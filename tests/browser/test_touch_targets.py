@@ -4,6 +4,7 @@ import pytest
 
 from survey.models import Participant
 from survey.services.cells import cells_sync
+from tests.browser.contexts import browser_context
 from tests.survey.factories import SurveySettingsFactory, Walker
 
 pytestmark = pytest.mark.django_db(transaction=True)
@@ -14,19 +15,19 @@ PHONE = {"width": 390, "height": 844}
 @pytest.fixture
 def phone(browser, live_server, transactional_db):
     """Open a browser context that behaves as a phone: small viewport, touch, mobile."""
-    # Asking for the database first closes the page before the database is flushed: a tap's
-    # event still being logged would otherwise hold a lock the flush waits for (a deadlock).
-    context = browser.new_context(
+    # Asking for the database first closes the page (once its taps are answered) before the
+    # database is flushed.
+    with browser_context(
+        browser,
+        timeout_ms=10_000,
         base_url=live_server.url,
         viewport=PHONE,
         has_touch=True,
         is_mobile=True,
         device_scale_factor=3,
         bypass_csp=True,
-    )
-    context.set_default_timeout(10_000)
-    yield context.new_page()
-    context.close()
+    ) as context:
+        yield context.new_page()
 
 
 def question_url(study) -> str:
