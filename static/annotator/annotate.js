@@ -30,6 +30,8 @@ const state = {
 };
 let localCounter = 0;
 let mouseDown = false;
+// The text waits for the mouse button to be released before it is drawn again (render).
+let textStale = false;
 
 const statusEl = document.getElementById("save-status");
 const errorEl = document.getElementById("error-box");
@@ -357,7 +359,10 @@ function renderUtterance(p) {
 }
 
 function render() {
-  document.querySelectorAll(".utterance-text").forEach(renderUtterance);
+  // A save answered while words are being dragged over must not rebuild the text: the browser
+  // would lose the selection's start and the span would begin at the utterance's start.
+  textStale = mouseDown;
+  if (!mouseDown) document.querySelectorAll(".utterance-text").forEach(renderUtterance);
   const counts = new Map();
   for (const m of state.mentions) for (const id of m.objects) counts.set(id, (counts.get(id) || 0) + 1);
   const selected = selectedMention();
@@ -413,7 +418,11 @@ function setupEvents() {
   document.addEventListener("mouseup", () => {
     if (!mouseDown) return;
     mouseDown = false;
-    setTimeout(captureSelection, 0);
+    setTimeout(() => {
+      captureSelection();
+      // A drag keeps the browser's selection on screen; a plain click may draw the text now.
+      if (textStale && window.getSelection()?.isCollapsed !== false) render();
+    }, 0);
   });
   text.addEventListener("click", (event) => {
     if (event.target.closest(".mention-list, .mention-editor")) return;

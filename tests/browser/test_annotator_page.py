@@ -1,6 +1,7 @@
 """The annotation page in Chromium: select, link, topic, undo/redo, reload, submit."""
 
 import pytest
+from playwright.sync_api import expect
 
 from annotator.models import Mention, Submission
 from tests.factories import (
@@ -32,10 +33,10 @@ def study(transactional_db):
     return study
 
 
-def select_text(page, utterance_order, text):
-    """Drag the mouse across text inside an utterance (starting and ending mid-word)."""
+def text_points(page, utterance_order, text):
+    """Return the screen points where a drag across text inside an utterance starts and ends."""
     paragraph = page.locator(".utterance-text").nth(utterance_order - 1)
-    box = page.evaluate(
+    return page.evaluate(
         """([el, needle]) => {
           const walker = document.createTreeWalker(el, NodeFilter.SHOW_TEXT);
           let offset = 0, node;
@@ -56,7 +57,11 @@ def select_text(page, utterance_order, text):
         }""",
         [paragraph.element_handle(), text],
     )
-    (x1, y1), (x2, y2) = box
+
+
+def select_text(page, utterance_order, text):
+    """Drag the mouse across text inside an utterance (starting and ending mid-word)."""
+    (x1, y1), (x2, y2) = text_points(page, utterance_order, text)
     page.mouse.move(x1, y1)
     page.mouse.down()
     page.mouse.move(x2, y2, steps=5)
@@ -138,6 +143,57 @@ def test_select_link_topic_undo_redo_reload_submit(page, login, study):
     assert Submission.objects.get(annotator=user).state == "submitted"
     page.keyboard.press("Delete")
     assert Mention.objects.count() == 2
+
+
+@pytest.mark.django_db(transaction=True)
+def test_a_save_answered_during_a_drag_leaves_the_selection_where_it_began(page, login, study):
+    """The page rebuilds the text when a save is answered, but not under the mouse's drag."""
+    user = AnnotatorFactory(username="ann")
+    login("ann")
+    page.goto("/annotate/tubes/m/m1/")
+    page.wait_for_selector("#save-status[data-state=saved]")
+    held = []
+
+    def hold_the_first(route):
+        if held:
+            route.continue_()
+        else:
+            held.append(route)
+
+    page.route("**/api/annotator/mentions/", hold_the_first)
+    select_text(page, 1, "tube")
+    wait_for_pending(page)
+    page.keyboard.press("1")
+    while not held:
+        page.wait_for_timeout(20)
+
+    # The next words are being dragged over when the first mention's save is answered.
+    (x1, y1), (x2, y2) = text_points(page, 1, "the box")
+    page.mouse.move(x1, y1)
+    page.mouse.down()
+    page.mouse.move((x1 + x2) / 2, y2, steps=3)
+    held[0].continue_()
+    expect(page.locator("#save-status")).to_have_attribute("data-state", "saved")
+    page.mouse.move(x2, y2, steps=3)
+    page.mouse.up()
+    page.wait_for_function("document.querySelector('#hint').textContent.startsWith('“the box”')")
+    page.keyboard.press("2")
+    text = "Take the tube and put it in the box."
+    expected = [("tube", 9, 13), ("the box", text.index("the box"), len(text) - 1)]
+    for _ in range(200):
+        stored = list(
+            Mention.objects.filter(annotator=user)
+            .order_by("start")
+            .values_list("text", "start", "end")
+        )
+        if len(stored) == 2:
+            break
+        page.wait_for_timeout(25)
+    assert stored == expected
+    # After the drag the text is drawn from the server's answer: both mentions underlined.
+    expect(page.locator(".utterance-text").first.locator(".mention")).to_have_text(
+        ["tube", "the box"]
+    )
 
 
 @pytest.mark.django_db(transaction=True)
