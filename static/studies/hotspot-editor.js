@@ -140,7 +140,16 @@ function renderControls() {
   }[state.mode];
 }
 
-async function save(obj) {
+// Saves leave one at a time, in the order made: two in flight at once could be stored in the
+// other order, and the picture's last shape would not be what is kept.
+let saving = Promise.resolve();
+
+function save(obj) {
+  saving = saving.then(() => send(obj));
+}
+
+// Send the object's polygon as it is when its turn comes (a later edit is then sent with it).
+async function send(obj) {
   setStatus(`Saving ${obj.label}…`, "saving");
   try {
     const response = await fetch(obj.url, {

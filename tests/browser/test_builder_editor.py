@@ -188,3 +188,36 @@ def test_typed_polygon_zoom_and_warnings(page, login, study):
     after = handle_width(page)
     assert after == pytest.approx(before, abs=1.5)
     assert page.get_by_test_id("editor-canvas").bounding_box()["width"] > 1.5 * 400
+
+
+def test_edits_made_while_a_save_is_answered_are_stored_in_the_order_made(page, login, study):
+    page.set_default_timeout(30_000)
+    login(ResearcherFactory().username)
+    page.goto(f"/studies/{study.slug}/objects/")
+    page.get_by_test_id("editor-canvas").wait_for()
+    sent, held = [], []
+
+    def hold_the_first(route):
+        sent.append(route.request.post_data_json["polygon"])
+        if held:
+            route.continue_()
+        else:
+            held.append(route)
+
+    page.route("**/objects/*/polygon/", hold_the_first)
+    page.get_by_test_id("select-object-box").click()
+    page.get_by_test_id("editor-canvas").focus()
+    page.keyboard.press("Shift+ArrowRight")  # the whole square, 10 px right
+    while not held:
+        page.wait_for_timeout(20)
+    page.keyboard.press("Shift+ArrowDown")  # and 10 px down, while the first save is held
+    page.wait_for_timeout(300)
+    assert len(sent) == 1, "a second save left before the first was answered"
+
+    held[0].continue_()
+    expect(page.get_by_test_id("save-status")).to_have_attribute("data-state", "saved")
+    expect(page.get_by_test_id("save-status")).to_have_text("Saved Box.")
+    assert len(sent) == 2
+    stored = polygon_of("box")
+    assert stored == sent[-1]
+    assert stored[0][0] > SQUARE[0][0] and stored[0][1] > SQUARE[0][1]
