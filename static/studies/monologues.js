@@ -64,9 +64,20 @@ function refocus(focusTarget) {
   if (other) other.focus();
 }
 
-async function save(list, item, position, focusTarget, before) {
+// Moves leave one at a time, in the order made: two in flight at once could be applied in the
+// other order. The page follows the server's order once the last move is answered.
+let moving = Promise.resolve();
+let movesWaiting = 0;
+
+function save(...move) {
+  movesWaiting += 1;
+  moving = moving.then(() => send(...move));
+}
+
+async function send(list, item, position, focusTarget, before) {
   const kind = kindOf(list);
   const answer = await postForm({ action: `${kind}-move`, [kind]: item.dataset.item, position });
+  movesWaiting -= 1;
   if (!answer.ok) {
     applyOrder(list, before);
     refocus(focusTarget);
@@ -74,6 +85,7 @@ async function save(list, item, position, focusTarget, before) {
     return;
   }
   showError("");
+  if (movesWaiting) return;
   applyOrder(list, answer.order);
   const now = answer.order.indexOf(Number(item.dataset.item)) + 1;
   say(`Moved to position ${now} of ${answer.order.length}.`);

@@ -122,6 +122,39 @@ def test_keyboard_moves_keep_the_focus_and_are_saved(page):
     assert texts(study, "m1") == ["Two.", "Three.", "One."]
 
 
+def test_a_move_made_while_the_last_is_answered_leaves_after_it(page):
+    study = built_study()
+    sign_in(page)
+    page.goto("/studies/built/monologues/")
+    three = Utterance.objects.get(monologue__study=study, text="Three.").pk
+    sent, held = [], []
+
+    def hold_the_first_move(route):
+        if route.request.method != "POST" or "utterance-move" not in route.request.post_data:
+            route.continue_()
+            return
+        sent.append(route.request.post_data)
+        if held:
+            route.continue_()
+        else:
+            held.append(route)
+
+    page.route("**/studies/built/monologues/", hold_the_first_move)
+    page.locator(f"#text-{three}").focus()
+    page.keyboard.press("Alt+ArrowUp")
+    while not held:
+        page.wait_for_timeout(20)
+    page.keyboard.press("Alt+ArrowUp")
+    page.wait_for_timeout(300)
+    assert len(sent) == 1, "a second move left before the first was answered"
+
+    held[0].continue_()
+    expect(page.locator("[data-live-status]")).to_have_text("Moved to position 1 of 3.")
+    assert len(sent) == 2
+    assert texts(study, "m1") == ["Three.", "One.", "Two."]
+    expect(page.locator("li[data-item] [data-text]").first).to_have_value("Three.")
+
+
 def test_a_refused_move_shows_why_and_restores_the_order(page, monkeypatch):
     from studies import protection
 
