@@ -40,9 +40,6 @@ MAX_BOOTSTRAP = 20_000
 MAX_SEED = 2**32 - 1
 LINGUISTIC_NAME = "linguistic.csv"
 RESPONSES_NAME = "responses.csv"
-# Seconds between two progress writes of a run or plan: often enough for a progress bar.
-# A working worker writes progress every few seconds at the least; a row running this long
-# without any was left by a worker killed in mid-computation, and no worker will finish it.
 
 logger = logging.getLogger(__name__)
 

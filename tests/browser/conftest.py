@@ -55,9 +55,8 @@ def pytest_configure(config):
     )
 
 
-@pytest.fixture
-def page(request, browser, live_server):
-    """Open a fresh browser context (own cookies) on the live server."""
+def _desktop_page(request, browser, live_server, **options):
+    """Yield a page of a fresh 1280 x 900 context (own cookies) on the live server."""
     # Playwright's wait_for_function polls by evaluating its expression inside the page, which
     # script-src 'self' forbids; tests marked strict_csp keep the policy (and wait otherwise).
     strict = request.node.get_closest_marker("strict_csp") is not None
@@ -67,8 +66,15 @@ def page(request, browser, live_server):
         base_url=live_server.url,
         viewport={"width": 1280, "height": 900},
         bypass_csp=not strict,
+        **options,
     ) as context:
         yield context.new_page()
+
+
+@pytest.fixture
+def page(request, browser, live_server):
+    """Open a fresh browser context (own cookies) on the live server."""
+    yield from _desktop_page(request, browser, live_server)
 
 
 @pytest.fixture
@@ -103,13 +109,4 @@ def recording_browser(browser):
 @pytest.fixture
 def recording_page(request, recording_browser, live_server):
     """Open a page that may record from the fake microphone, under the app's own CSP."""
-    strict = request.node.get_closest_marker("strict_csp") is not None
-    with browser_context(
-        recording_browser,
-        timeout_ms=10_000,
-        base_url=live_server.url,
-        viewport={"width": 1280, "height": 900},
-        bypass_csp=not strict,
-        permissions=["microphone"],
-    ) as context:
-        yield context.new_page()
+    yield from _desktop_page(request, recording_browser, live_server, permissions=["microphone"])

@@ -4,6 +4,7 @@ import pytest
 from playwright.sync_api import expect
 
 from annotator.models import Mention, Submission
+from tests.browser.routes import FirstRequestHeld
 from tests.factories import (
     AnnotatorFactory,
     MonologueFactory,
@@ -72,6 +73,19 @@ def wait_for_pending(page):
     page.wait_for_function(
         "document.querySelector('#hint').textContent.includes('press a number key')"
     )
+
+
+def mentions_stored(page, user, count):
+    """Return user's mentions as (text, start, end) once count are stored (or after 5 s)."""
+    for _ in range(200):
+        stored = [
+            (m.text, m.start, m.end)
+            for m in Mention.objects.filter(annotator=user).order_by("start")
+        ]
+        if len(stored) >= count:
+            break
+        page.wait_for_timeout(25)
+    return stored
 
 
 @pytest.mark.django_db(transaction=True)
@@ -152,27 +166,18 @@ def test_a_save_answered_during_a_drag_leaves_the_selection_where_it_began(page,
     login("ann")
     page.goto("/annotate/tubes/m/m1/")
     page.wait_for_selector("#save-status[data-state=saved]")
-    held = []
-
-    def hold_the_first(route):
-        if held:
-            route.continue_()
-        else:
-            held.append(route)
-
-    page.route("**/api/annotator/mentions/", hold_the_first)
+    save = FirstRequestHeld(page, "**/api/annotator/mentions/")
     select_text(page, 1, "tube")
     wait_for_pending(page)
     page.keyboard.press("1")
-    while not held:
-        page.wait_for_timeout(20)
+    save.wait()
 
     # The next words are being dragged over when the first mention's save is answered.
     (x1, y1), (x2, y2) = text_points(page, 1, "the box")
     page.mouse.move(x1, y1)
     page.mouse.down()
     page.mouse.move((x1 + x2) / 2, y2, steps=3)
-    held[0].continue_()
+    save.release()
     expect(page.locator("#save-status")).to_have_attribute("data-state", "saved")
     page.mouse.move(x2, y2, steps=3)
     page.mouse.up()
@@ -180,16 +185,7 @@ def test_a_save_answered_during_a_drag_leaves_the_selection_where_it_began(page,
     page.keyboard.press("2")
     text = "Take the tube and put it in the box."
     expected = [("tube", 9, 13), ("the box", text.index("the box"), len(text) - 1)]
-    for _ in range(200):
-        stored = list(
-            Mention.objects.filter(annotator=user)
-            .order_by("start")
-            .values_list("text", "start", "end")
-        )
-        if len(stored) == 2:
-            break
-        page.wait_for_timeout(25)
-    assert stored == expected
+    assert mentions_stored(page, user, 2) == expected
     # After the drag the text is drawn from the server's answer: both mentions underlined.
     expect(page.locator(".utterance-text").first.locator(".mention")).to_have_text(
         ["tube", "the box"]
@@ -320,29 +316,16 @@ def test_spans_after_an_emoji_and_a_combining_mark_are_stored_in_code_points(pag
     page.goto("/annotate/tubes/m/m2/")
     page.wait_for_selector("#save-status[data-state=saved]")
 
-    def stored():
-        return [
-            (m.text, m.start, m.end)
-            for m in Mention.objects.filter(annotator=user).order_by("start")
-        ]
-
     def span(text):
         start = EMOJI_TEXT.index(text)
         return (text, start, start + len(text))
 
-    def stored_when_saved(count):
-        # The badge already says "saved" before a new change leaves: wait for the row itself.
-        for _ in range(200):
-            if len(found := stored()) >= count:
-                return found
-            page.wait_for_timeout(25)
-        return stored()
-
+    # The badge already says "saved" before a new change leaves: wait for the rows themselves.
     # With the mouse, the word after the emoji.
     select_text(page, 1, "tube")
     wait_for_pending(page)
     page.keyboard.press("1")
-    assert stored_when_saved(1) == [span("tube")] == [("tube", 12, 16)]
+    assert mentions_stored(page, user, 1) == [span("tube")] == [("tube", 12, 16)]
 
     # With the keyboard, word by word: Take, the, tube, then é, e and its combining accent.
     page.locator(".utterance-text").first.focus()
@@ -350,12 +333,12 @@ def test_spans_after_an_emoji_and_a_combining_mark_are_stored_in_code_points(pag
         page.keyboard.press("ArrowRight")
     page.wait_for_function("document.querySelector('#hint').textContent.startsWith('“e\u0301”')")
     page.keyboard.press("2")
-    assert stored_when_saved(2) == [span("tube"), span("e\u0301")]
+    assert mentions_stored(page, user, 2) == [span("tube"), span("e\u0301")]
 
     select_text(page, 1, "the box")
     wait_for_pending(page)
     page.keyboard.press("2")
-    assert stored_when_saved(3) == [span("tube"), span("e\u0301"), span("the box")]
+    assert mentions_stored(page, user, 3) == [span("tube"), span("e\u0301"), span("the box")]
     assert page.locator("#error-box").is_hidden()
 
     # The server's offsets come back to the page's units: the same words are underlined.

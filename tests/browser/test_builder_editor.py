@@ -6,6 +6,7 @@ import pytest
 from playwright.sync_api import expect
 
 from studies.models import SceneObject
+from tests.browser.routes import FirstRequestHeld
 from tests.factories import (
     SQUARE,
     ResearcherFactory,
@@ -195,29 +196,19 @@ def test_edits_made_while_a_save_is_answered_are_stored_in_the_order_made(page, 
     login(ResearcherFactory().username)
     page.goto(f"/studies/{study.slug}/objects/")
     page.get_by_test_id("editor-canvas").wait_for()
-    sent, held = [], []
-
-    def hold_the_first(route):
-        sent.append(route.request.post_data_json["polygon"])
-        if held:
-            route.continue_()
-        else:
-            held.append(route)
-
-    page.route("**/objects/*/polygon/", hold_the_first)
+    save = FirstRequestHeld(page, "**/objects/*/polygon/")
     page.get_by_test_id("select-object-box").click()
     page.get_by_test_id("editor-canvas").focus()
     page.keyboard.press("Shift+ArrowRight")  # the whole square, 10 px right
-    while not held:
-        page.wait_for_timeout(20)
+    save.wait()
     page.keyboard.press("Shift+ArrowDown")  # and 10 px down, while the first save is held
     page.wait_for_timeout(300)
-    assert len(sent) == 1, "a second save left before the first was answered"
+    assert len(save.sent) == 1, "a second save left before the first was answered"
 
-    held[0].continue_()
+    save.release()
     expect(page.get_by_test_id("save-status")).to_have_attribute("data-state", "saved")
     expect(page.get_by_test_id("save-status")).to_have_text("Saved Box.")
-    assert len(sent) == 2
+    assert len(save.sent) == 2
     stored = polygon_of("box")
-    assert stored == sent[-1]
+    assert stored == save.sent[-1].post_data_json["polygon"]
     assert stored[0][0] > SQUARE[0][0] and stored[0][1] > SQUARE[0][1]

@@ -8,6 +8,7 @@ from playwright.sync_api import expect
 
 from studies.models import Monologue, Utterance
 from studies.monologues import monologues_from_transcript
+from tests.browser.routes import FirstRequestHeld
 from tests.factories import ResearcherFactory, StudyFactory
 from tests.media import wav_silence
 
@@ -127,30 +128,21 @@ def test_a_move_made_while_the_last_is_answered_leaves_after_it(page):
     sign_in(page)
     page.goto("/studies/built/monologues/")
     three = Utterance.objects.get(monologue__study=study, text="Three.").pk
-    sent, held = [], []
-
-    def hold_the_first_move(route):
-        if route.request.method != "POST" or "utterance-move" not in route.request.post_data:
-            route.continue_()
-            return
-        sent.append(route.request.post_data)
-        if held:
-            route.continue_()
-        else:
-            held.append(route)
-
-    page.route("**/studies/built/monologues/", hold_the_first_move)
+    move = FirstRequestHeld(
+        page,
+        "**/studies/built/monologues/",
+        lambda request: request.method == "POST" and "utterance-move" in request.post_data,
+    )
     page.locator(f"#text-{three}").focus()
     page.keyboard.press("Alt+ArrowUp")
-    while not held:
-        page.wait_for_timeout(20)
+    move.wait()
     page.keyboard.press("Alt+ArrowUp")
     page.wait_for_timeout(300)
-    assert len(sent) == 1, "a second move left before the first was answered"
+    assert len(move.sent) == 1, "a second move left before the first was answered"
 
-    held[0].continue_()
+    move.release()
     expect(page.locator("[data-live-status]")).to_have_text("Moved to position 1 of 3.")
-    assert len(sent) == 2
+    assert len(move.sent) == 2
     assert texts(study, "m1") == ["Three.", "One.", "Two."]
     expect(page.locator("li[data-item] [data-text]").first).to_have_value("Three.")
 
