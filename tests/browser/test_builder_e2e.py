@@ -128,6 +128,9 @@ def build_the_study(page, tmp_path: Path) -> None:
 
     # 1. New study: slug, title and guidelines, previewed as annotators will read them.
     page.get_by_role("link", name="New study").click()
+    # The preview follows what is typed once its script has run: typing sooner shows nothing.
+    page.wait_for_url("**/studies/new/")
+    page.wait_for_load_state()
     page.fill("#id_slug", SLUG)
     page.fill("#id_title", "Cups, lamps and boxes")
     page.fill("#id_description", "Which object does a listener take 'it' and 'that' to mean?")
