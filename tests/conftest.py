@@ -53,32 +53,53 @@ def _no_random_cache_cull(monkeypatch):
 _EVALUATIONS: dict = {}
 
 
+def _evaluation_key(linguistic, responses, train, options):
+    """Key an evaluation by what it computes from: its tables, training sets and options.
+
+    The progress callback is left out: each run passes a fresh one, and it only reports.
+    """
+    import pandas as pd
+
+    return (
+        pd.util.hash_pandas_object(linguistic).sum(),
+        pd.util.hash_pandas_object(responses.astype(str)).sum(),
+        tuple(t.fingerprint for t in train),
+        tuple(sorted((k, v) for k, v in options.items() if k != "progress")),
+    )
+
+
 @pytest.fixture
 def _memoised_evaluations(monkeypatch):
     """Compute each distinct evaluation of the demo once per test session.
 
     The engine is a pure function of its two tables, their training sets and its options, and
     the demo's runs are the same in every test that seeds it; the engine's own results are tested
-    by tests/modeling/engine/.
+    by tests/modeling/engine/. A memoised evaluation reports the progress its first one did.
     """
     import copy
-
-    import pandas as pd
 
     from modeling import services
 
     real = services.evaluate
 
-    def evaluate(linguistic, responses, *, train=(), **options):
-        key = (
-            pd.util.hash_pandas_object(linguistic).sum(),
-            pd.util.hash_pandas_object(responses.astype(str)).sum(),
-            tuple(t.fingerprint for t in train),
-            tuple(sorted(options.items())),
-        )
+    def evaluate(linguistic, responses, *, train=(), progress=None, **options):
+        key = _evaluation_key(linguistic, responses, train, options)
         if key not in _EVALUATIONS:
-            _EVALUATIONS[key] = real(linguistic, responses, train=train, **options)
-        return copy.deepcopy(_EVALUATIONS[key])
+            reported = []
+
+            def record(*step):
+                reported.append(step)
+                if progress is not None:
+                    progress(*step)
+
+            result = real(linguistic, responses, train=train, progress=record, **options)
+            _EVALUATIONS[key] = (result, reported)
+            return copy.deepcopy(result)
+        result, reported = _EVALUATIONS[key]
+        if progress is not None:
+            for step in reported:
+                progress(*step)
+        return copy.deepcopy(result)
 
     monkeypatch.setattr(services, "evaluate", evaluate)
 
