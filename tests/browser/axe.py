@@ -6,12 +6,17 @@ BLOCKING_IMPACTS = ("critical", "serious")
 _AXE = Axe()  # reads axe.min.js (bundled with the package) once
 
 
-def serious_violations(page, context=None) -> list[str]:
-    """Run axe-core on the page (or a part of it) and describe each critical or serious violation."""
+def violations(page, context=None, impacts=None) -> list[str]:
+    """Run axe-core on the page (or a part of it) and describe each violation of those impacts."""
     results = _AXE.run(page, context=context)
     return [
         f"{violation['id']} ({violation['impact']}): {violation['help']} at "
         + ", ".join(" ".join(node["target"]) for node in violation["nodes"][:5])
         for violation in results.response["violations"]
-        if violation["impact"] in BLOCKING_IMPACTS
+        if impacts is None or violation["impact"] in impacts
     ]
+
+
+def serious_violations(page, context=None) -> list[str]:
+    """Run axe-core on the page (or a part of it) and describe each critical or serious violation."""
+    return violations(page, context, BLOCKING_IMPACTS)

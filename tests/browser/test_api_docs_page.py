@@ -1,0 +1,15 @@
+"""The API reference page (/api/docs/) as a reader finds it: axe reports nothing there."""
+
+import pytest
+
+from tests.browser.axe import violations
+
+
+@pytest.mark.django_db(transaction=True)
+def test_api_docs_page_has_no_accessibility_violation_of_any_impact(page):
+    page.goto("/api/docs/")
+    # Swagger UI draws the reference from the schema after the page has loaded.
+    page.wait_for_selector(".swagger-ui .opblock")
+    page.wait_for_load_state("networkidle")
+    found = violations(page)
+    assert found == [], "\n".join(found)
