@@ -293,7 +293,9 @@ def export_linguistic(request: HttpRequest, slug: str) -> HttpResponse:
     source = "gold" if request.GET.get("source") == "gold" else "mean"
     out = io.StringIO()
     exports.write_linguistic_csv(study=study, out=out, source=source)
-    return _download(out.getvalue(), f"{study.slug}-linguistic.csv", "text/csv; charset=utf-8")
+    # Both tables may be saved into one folder: the name says which is which.
+    filename = f"{study.slug}-linguistic-{source}.csv"
+    return _download(out.getvalue(), filename, "text/csv; charset=utf-8")
 
 
 @researcher_required

@@ -49,5 +49,4 @@ def write(*, kind: str, study: Study, stream: TextIO) -> int:
         stream,
         columns,
         ([_cell(row[column]) for column in columns] for row in rows),
-        lineterminator="\n",
     )

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import csv
 import io
-import os
 import re
 from collections.abc import Callable, Iterable
 from typing import Any, TextIO
@@ -26,6 +25,7 @@ import pandas as pd
 
 __all__ = [
     "FORMULA_STARTS",
+    "LINE_END",
     "frame_csv",
     "neutralise",
     "neutralise_frame",
@@ -36,6 +36,8 @@ __all__ = [
 ]
 
 FORMULA_STARTS = "=+-@\t\r"
+# Every CSV file of the project ends its lines the same way, whatever the platform.
+LINE_END = "\n"
 _RUNNABLE = re.compile(r"'*[=+\-@\t\r]")
 _NEUTRALISED = re.compile(r"'+[=+\-@\t\r]")
 _RUNNABLE_FIRST = frozenset(FORMULA_STARTS + "'")
@@ -126,16 +128,18 @@ def restore_frame(frame: pd.DataFrame, columns: Iterable[str] | None = None) -> 
 def frame_csv(frame: pd.DataFrame, out: TextIO | None = None, **to_csv: Any) -> str | None:
     """Return frame as CSV text through neutralise, or write it to the stream out.
 
-    Takes pandas' to_csv arguments; the index is left out unless asked for.
+    Takes pandas' to_csv arguments; the index is left out and lines end with LINE_END unless
+    asked otherwise.
 
     A text cell holding a carriage return must be quoted, or a spreadsheet would start a row
     there; the csv module quotes only the characters of its line terminator, so such a frame is
     written with every text cell quoted (QUOTE_NONNUMERIC), which CSV readers read the same.
     """
     to_csv.setdefault("index", False)
+    to_csv.setdefault("lineterminator", LINE_END)
     safe = neutralise_frame(frame)
     text = safe.to_csv(None, **to_csv)
-    if "\r" in text and "\r" not in to_csv.get("lineterminator", os.linesep):
+    if "\r" in text and "\r" not in to_csv["lineterminator"]:
         text = safe.to_csv(None, **{**to_csv, "quoting": csv.QUOTE_NONNUMERIC})
     if out is None:
         return text
@@ -149,9 +153,9 @@ def write_rows(
     """Write header and rows as CSV through neutralise (csv.writer arguments); return rows written.
 
     Each row is formatted with a CRLF terminator, so that the csv module quotes every cell with a
-    carriage return or line feed in it, and then ends with the terminator asked for.
+    carriage return or line feed in it, and then ends with the terminator asked for (LINE_END).
     """
-    terminator = writer.pop("lineterminator", "\r\n")
+    terminator = writer.pop("lineterminator", LINE_END)
     buffer = io.StringIO()
     out = csv.writer(buffer, lineterminator="\r\n", **writer)
 
