@@ -653,22 +653,19 @@ def answer_text(
     n_cells: int,
 ) -> str:
     """Return the plan's one-line answer: the smallest grid size reaching the target power."""
-    test = (
-        f"for {_percent(power)} power of the exact McNemar test of {pair[0]} vs {pair[1]} "
-        f"at alpha = {significance:g}"
-    )
+    test = f"the exact McNemar test of {pair[0]} vs {pair[1]} at alpha = {significance:g}"
     reached = next((p for p in points if p.power >= power), None)
     if reached is not None:
         n = reached.participants_per_cell
         low, high = reached.ci95
         return (
-            f"About {n} participants per cell ({n * n_cells} in all) {test} "
-            f"(estimated power {reached.power:.2f}, 95% MC interval {low:.2f}-{high:.2f})."
+            f"About {n} participants per cell ({n * n_cells} in all) for {_percent(power)} power "
+            f"of {test} (estimated power {reached.power:.2f}, 95% MC interval {low:.2f}-{high:.2f})."
         )
-    largest = points[-1]
+    n = points[-1].participants_per_cell
     return (
-        f"More than the grid's largest, {largest.participants_per_cell} participants per cell, "
-        f"{test}: power there is {largest.power:.2f}."
+        f"Not reached within {n} per cell: power {points[-1].power:.2f} at {n}, "
+        f"below the {_percent(power)} asked of {test}."
     )
 
 

@@ -158,3 +158,61 @@ def test_report_tables_line_up_and_the_predictions_box_scrolls_by_keyboard(page,
     for _ in range(5):
         page.keyboard.press("ArrowDown")
     assert box.evaluate("el => el.scrollTop") > 0
+
+
+def _sim_study(tmp_path, seed, **simulated):
+    """Import a simulated study sim in the engine's format and return it."""
+    from modeling.imports import engine_data_import
+
+    simulated = simulate_study(n_annotators=1, annotator_noise=0.0, seed=seed, **simulated)
+    linguistic, responses = write_engine_csvs(simulated.linguistic, simulated.responses, tmp_path)
+    study, _, _ = engine_data_import(
+        slug="sim",
+        linguistic=read_linguistic(linguistic),
+        responses=read_responses(responses),
+        create=True,
+    )
+    return study
+
+
+@pytest.mark.django_db(transaction=True)
+@pytest.mark.parametrize("viewport", [(1366, 768), (390, 844)], ids=["desktop", "phone"])
+def test_every_select_of_the_run_form_lies_inside_its_card(page, login, tmp_path, viewport):
+    from tests.factories import ResearcherFactory
+
+    _sim_study(tmp_path, seed=9, n_participants=48)
+    page.set_viewport_size({"width": viewport[0], "height": viewport[1]})
+    login(ResearcherFactory().username)
+    page.goto("/modeling/sim/")
+    card = page.locator("section.card", has=page.locator("#run-form")).bounding_box()
+    selects = page.locator("#run-form select:visible")
+    assert selects.count() >= 3  # FSM variant, Q1-only coding, linguistic statuses
+    for k in range(selects.count()):
+        box = selects.nth(k).bounding_box()
+        name = selects.nth(k).get_attribute("name")
+        assert card["x"] <= box["x"] and box["x"] + box["width"] <= card["x"] + card["width"], (
+            name,
+            box,
+            card,
+        )
+    # Nothing of the page is wider than the window, which would scroll it sideways.
+    assert page.evaluate("() => document.documentElement.scrollWidth") <= viewport[0]
+
+
+@pytest.mark.django_db(transaction=True)
+def test_a_plan_short_of_its_power_says_so_plainly(page, login, tmp_path):
+    from modeling.services import plan_create
+    from tests.factories import ResearcherFactory
+
+    study = _sim_study(tmp_path, seed=10, n_participants=48)
+    # One or two participants per cell are too few to tell the two CSFs apart.
+    pair = ["csf_uniform", "csf_informed"]
+    plan = plan_create(study=study, grid=[1, 2], replicates=10, pair=pair)
+    login(ResearcherFactory().username)
+    page.goto(plan.get_absolute_url())
+    power = plan.result["points"][-1]["power"]
+    answer = page.inner_text("#plan-answer")
+    assert power < 0.8
+    assert answer.startswith(f"Not reached within 2 per cell: power {power:.2f} at 2, "), answer
+    assert "below the 80 % asked of the exact McNemar test of csf_uniform vs csf_informed" in answer
+    assert "grid's largest" not in answer

@@ -81,7 +81,9 @@ def test_power_is_at_most_about_alpha_without_an_effect():
         assert point.power <= 0.05 + 0.04  # the exact test is conservative; MC error ~0.015
         assert point.ci95[0] <= 0.05
     assert plan.answer_participants_per_cell is None
-    assert plan.answer.startswith("More than the grid's largest, 4 participants per cell")
+    assert plan.answer.startswith(
+        f"Not reached within 4 per cell: power {plan.points[-1].power:.2f} at 4, "
+    )
 
 
 def test_interval_is_clopper_pearson_and_contains_the_estimate():
