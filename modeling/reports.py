@@ -10,7 +10,7 @@ from django.core.cache import cache
 from django.template.loader import render_to_string
 from django.utils.safestring import mark_safe
 
-from modeling import figures
+from modeling import figures, selectors
 from modeling.engine import paper
 from modeling.engine.cells import frame_csv
 from modeling.engine.filter import INFORMED_PRIOR, UNIFORM_PRIOR, CognitiveStatusFilter
@@ -19,6 +19,7 @@ from modeling.engine.io import comparisons_frame, predictions_frame, table_frame
 from modeling.engine.metrics import SCORE_NAMES, Accuracy
 from modeling.engine.report import label
 from modeling.engine.results import EvaluationResult
+from modeling.engine.sample import small_sample_warnings
 from modeling.engine.statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES, TABLE_ROWS
 from modeling.models import ModelRun
 
@@ -292,12 +293,20 @@ def shown_evaluation(run: ModelRun) -> EvaluationResult:
     )
 
 
+def sample_warnings(run: ModelRun, evaluation: EvaluationResult | None = None) -> list[str]:
+    """Return why the run's accuracies cannot be read beside the paper's, against its study's target."""
+    return small_sample_warnings(
+        evaluation or run.evaluation, selectors.target_per_cell(study=run.study)
+    )
+
+
 def report_context(run: ModelRun) -> dict[str, Any]:
     """Return everything the report templates show for a finished run."""
     evaluation = shown_evaluation(run)
     return {
         "run": run,
         "evaluation": evaluation,
+        "sample_warnings": sample_warnings(run, evaluation),
         "models": [{"model": m, "label": label(m)} for m in evaluation.models],
         "accuracy": accuracy_rows(evaluation),
         "comparisons": comparison_rows(evaluation),
@@ -562,6 +571,11 @@ def compare_context(run_a: ModelRun, run_b: ModelRun) -> dict[str, Any]:
         "run_a": run_a,
         "run_b": run_b,
         "warnings": compare_warnings(run_a, run_b),
+        "sample_warnings": [
+            {"label": f"run {name} #{run.pk}", "warnings": warnings}
+            for name, run, evaluation in (("A", run_a, a), ("B", run_b, b))
+            if (warnings := sample_warnings(run, evaluation))
+        ],
         "options": options,
         "accuracy": accuracy,
         "comparisons": comparisons,

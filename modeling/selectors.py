@@ -15,7 +15,7 @@ from studies.computations import computation_status
 from studies.models import SceneObject, Study
 from studies.roles import role_flags_sql, roles_from_flags
 from survey.models import Participant, State
-from survey.selectors import responses_table
+from survey.selectors import responses_table, survey_settings_for
 
 
 def engine_tables(*, study: Study, source: str = "gold") -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -46,6 +46,11 @@ def default_source(*, study: Study) -> str:
     if ImportedStatus.objects.filter(utterance__monologue__study=study).exists():
         return ModelRun.Source.IMPORTED.value
     return ModelRun.Source.GOLD.value
+
+
+def target_per_cell(*, study: Study) -> int:
+    """Return the participants per monologue x prefix cell that the study's survey aims for."""
+    return survey_settings_for(study=study).target_per_cell
 
 
 def training_studies(*, exclude: Study) -> QuerySet[Study]:

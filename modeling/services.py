@@ -359,7 +359,7 @@ def model_run_create(
         # A run queued from the page that no worker has taken yet is computed here instead.
         run = model_run_execute(run_id=run.pk)
     if out_dir is not None and run.is_finished:
-        write_outputs(run.evaluation, out_dir)
+        write_outputs(run.evaluation, out_dir, selectors.target_per_cell(study=study))
     return run
 
 

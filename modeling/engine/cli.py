@@ -22,6 +22,7 @@ from .plan import (
     DEFAULT_SIGNIFICANCE,
 )
 from .report import format_accuracy_table
+from .sample import small_sample_warnings
 from .statuses import Q1_ONLY_OPTIONS
 
 EXIT_BAD_INPUT = 2
@@ -47,6 +48,12 @@ def _parser() -> argparse.ArgumentParser:
     ev.add_argument("--epsilon", type=float, default=DEFAULT_EPSILON, help="log-loss smoothing")
     ev.add_argument(
         "--ml-alpha", type=float, default=0.0, help="smoothing beta of csf_ml (0: max. likelihood)"
+    )
+    ev.add_argument(
+        "--target-per-cell",
+        type=int,
+        metavar="N",
+        help="participants per monologue x prefix cell the study aimed for (report.md warns below)",
     )
     ev.add_argument(
         "--train-linguistic",
@@ -199,6 +206,8 @@ def _evaluate(args: argparse.Namespace) -> int:
     problems: list[str] = []
     linguistic, responses = _read_pair(args.linguistic, args.responses, problems)
     train = _training_sets(args, problems)
+    if args.target_per_cell is not None and args.target_per_cell < 1:
+        problems.append(f"--target-per-cell must be at least 1, not {args.target_per_cell}")
     if problems:
         return _report_problems(problems)
     try:
@@ -221,8 +230,10 @@ def _evaluate(args: argparse.Namespace) -> int:
     except ValueError as error:
         print(f"error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    write_outputs(evaluation, args.out)
+    write_outputs(evaluation, args.out, target_per_cell=args.target_per_cell)
     print(format_accuracy_table(evaluation))
+    for warning in small_sample_warnings(evaluation, args.target_per_cell):
+        print(f"Small sample: {warning}")
     return 0
 
 

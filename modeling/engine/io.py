@@ -213,8 +213,12 @@ def comparisons_frame(evaluation: EvaluationResult) -> pd.DataFrame:
     return pd.DataFrame([c.to_dict() for c in evaluation.comparisons])
 
 
-def write_outputs(evaluation: EvaluationResult, out_dir: str | os.PathLike) -> list[Path]:
+def write_outputs(
+    evaluation: EvaluationResult, out_dir: str | os.PathLike, target_per_cell: int | None = None
+) -> list[Path]:
     """Write evaluation.json, predictions.csv, table.csv, comparisons.csv and report.md.
+
+    report.md warns of a small sample, below target_per_cell too where given.
 
     Returns
     -------
@@ -228,7 +232,7 @@ def write_outputs(evaluation: EvaluationResult, out_dir: str | os.PathLike) -> l
         "predictions.csv": frame_csv(predictions_frame(evaluation)),
         "table.csv": frame_csv(table_frame(evaluation)),
         "comparisons.csv": frame_csv(comparisons_frame(evaluation)),
-        "report.md": render_markdown(evaluation),
+        "report.md": render_markdown(evaluation, target_per_cell),
     }
     written = []
     for name, text in contents.items():

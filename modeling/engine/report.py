@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from .metrics import SCORE_NAMES
+from .sample import small_sample_warnings
 from .statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES, TABLE_ROWS
 
 if TYPE_CHECKING:
@@ -74,8 +75,11 @@ def _interval(ci: tuple[float, float] | None) -> str:
     return "n/a" if ci is None else f"[{percent(ci[0])}, {percent(ci[1])}]"
 
 
-def render_markdown(evaluation: EvaluationResult) -> str:
-    """Return the evaluation as a Markdown report: the paper's tables, then the extra metrics."""
+def render_markdown(evaluation: EvaluationResult, target_per_cell: int | None = None) -> str:
+    """Return the evaluation as a Markdown report: the paper's tables, then the extra metrics.
+
+    A sample too small to read beside the paper (modeling.engine.sample) is said first.
+    """
     models = evaluation.models
     options = evaluation.options.to_dict()
     out = ["# Cognitive status model evaluation", ""]
@@ -85,6 +89,8 @@ def render_markdown(evaluation: EvaluationResult) -> str:
         f"{len(evaluation.predictions)} predictions (monologue x object x utterance)."
     )
     out.append("")
+    for warning in small_sample_warnings(evaluation, target_per_cell):
+        out += [f"> **Small sample.** {warning}", ""]
     train = evaluation.options.train or ()
     if train:
         out.append(

@@ -216,3 +216,47 @@ def test_a_plan_short_of_its_power_says_so_plainly(page, login, tmp_path):
     assert answer.startswith(f"Not reached within 2 per cell: power {power:.2f} at 2, "), answer
     assert "below the 80 % asked of the exact McNemar test of csf_uniform vs csf_informed" in answer
     assert "grid's largest" not in answer
+
+
+@pytest.mark.django_db(transaction=True)
+def test_a_small_study_is_flagged_on_the_report_and_compare_pages(page, login, tmp_path):
+    from modeling.services import model_run_create
+    from survey.models import SurveySettings
+    from tests.factories import ResearcherFactory
+
+    study = _sim_study(tmp_path, seed=11, n_participants=12, n_monologues=2, n_utterances=3)
+    SurveySettings.objects.update_or_create(study=study, defaults={"target_per_cell": 14})
+    a = model_run_create(study=study, bootstrap=0)
+    b = model_run_create(study=study, bootstrap=0, fsm="D")
+    login(ResearcherFactory().username)
+    page.goto(a.get_absolute_url())
+    banner = page.locator("[data-small-sample]")
+    assert banner.is_visible()
+    text = banner.inner_text()
+    assert "Below the study's target of 14 participants per cell" in text
+    assert "95% Clopper-Pearson intervals are up to" in text
+    # Read before the accuracies that it qualifies.
+    assert banner.bounding_box()["y"] < page.locator("#accuracy-table").bounding_box()["y"]
+    page.goto(f"/modeling/sim/compare/?a={a.pk}&b={b.pk}")
+    banners = page.locator("[data-small-sample]")
+    assert banners.count() == 2
+    assert f"Small sample, run A #{a.pk}" in banners.nth(0).inner_text()
+    assert f"Small sample, run B #{b.pk}" in banners.nth(1).inner_text()
+    assert (
+        banners.nth(1).bounding_box()["y"] < page.locator("#compare-accuracy").bounding_box()["y"]
+    )
+
+
+@pytest.mark.django_db(transaction=True)
+def test_the_demo_study_of_the_paper_s_size_is_not_flagged(page, login, seeded_demo):
+    from modeling.models import ModelRun
+
+    runs = ModelRun.objects.filter(study=seeded_demo, status=ModelRun.Status.FINISHED)
+    pks = sorted(runs.values_list("pk", flat=True))
+    login("researcher", "demo-researcher")
+    page.goto(f"/modeling/{seeded_demo.slug}/runs/{pks[0]}/")
+    assert page.locator("#accuracy-table").is_visible()
+    assert page.locator("[data-small-sample]").count() == 0
+    page.goto(f"/modeling/{seeded_demo.slug}/compare/?a={pks[0]}&b={pks[-1]}")
+    assert page.locator("#compare-accuracy").is_visible()
+    assert page.locator("[data-small-sample]").count() == 0
