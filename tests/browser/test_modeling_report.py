@@ -158,3 +158,105 @@ def test_report_tables_line_up_and_the_predictions_box_scrolls_by_keyboard(page,
     for _ in range(5):
         page.keyboard.press("ArrowDown")
     assert box.evaluate("el => el.scrollTop") > 0
+
+
+def _sim_study(tmp_path, seed, **simulated):
+    """Import a simulated study sim in the engine's format and return it."""
+    from modeling.imports import engine_data_import
+
+    simulated = simulate_study(n_annotators=1, annotator_noise=0.0, seed=seed, **simulated)
+    linguistic, responses = write_engine_csvs(simulated.linguistic, simulated.responses, tmp_path)
+    study, _, _ = engine_data_import(
+        slug="sim",
+        linguistic=read_linguistic(linguistic),
+        responses=read_responses(responses),
+        create=True,
+    )
+    return study
+
+
+@pytest.mark.django_db(transaction=True)
+@pytest.mark.parametrize("viewport", [(1366, 768), (390, 844)], ids=["desktop", "phone"])
+def test_every_select_of_the_run_form_lies_inside_its_card(page, login, tmp_path, viewport):
+    from tests.factories import ResearcherFactory
+
+    _sim_study(tmp_path, seed=9, n_participants=48)
+    page.set_viewport_size({"width": viewport[0], "height": viewport[1]})
+    login(ResearcherFactory().username)
+    page.goto("/modeling/sim/")
+    card = page.locator("section.card", has=page.locator("#run-form")).bounding_box()
+    selects = page.locator("#run-form select:visible")
+    assert selects.count() >= 3  # FSM variant, Q1-only coding, linguistic statuses
+    for k in range(selects.count()):
+        box = selects.nth(k).bounding_box()
+        name = selects.nth(k).get_attribute("name")
+        assert card["x"] <= box["x"] and box["x"] + box["width"] <= card["x"] + card["width"], (
+            name,
+            box,
+            card,
+        )
+    # Nothing of the page is wider than the window, which would scroll it sideways.
+    assert page.evaluate("() => document.documentElement.scrollWidth") <= viewport[0]
+
+
+@pytest.mark.django_db(transaction=True)
+def test_a_plan_short_of_its_power_says_so_plainly(page, login, tmp_path):
+    from modeling.services import plan_create
+    from tests.factories import ResearcherFactory
+
+    study = _sim_study(tmp_path, seed=10, n_participants=48)
+    # One or two participants per cell are too few to tell the two CSFs apart.
+    pair = ["csf_uniform", "csf_informed"]
+    plan = plan_create(study=study, grid=[1, 2], replicates=10, pair=pair)
+    login(ResearcherFactory().username)
+    page.goto(plan.get_absolute_url())
+    power = plan.result["points"][-1]["power"]
+    answer = page.inner_text("#plan-answer")
+    assert power < 0.8
+    assert answer.startswith(f"Not reached within 2 per cell: power {power:.2f} at 2, "), answer
+    assert "below the 80 % asked of the exact McNemar test of csf_uniform vs csf_informed" in answer
+    assert "grid's largest" not in answer
+
+
+@pytest.mark.django_db(transaction=True)
+def test_a_small_study_is_flagged_on_the_report_and_compare_pages(page, login, tmp_path):
+    from modeling.services import model_run_create
+    from survey.models import SurveySettings
+    from tests.factories import ResearcherFactory
+
+    study = _sim_study(tmp_path, seed=11, n_participants=12, n_monologues=2, n_utterances=3)
+    SurveySettings.objects.update_or_create(study=study, defaults={"target_per_cell": 14})
+    a = model_run_create(study=study, bootstrap=0)
+    b = model_run_create(study=study, bootstrap=0, fsm="D")
+    login(ResearcherFactory().username)
+    page.goto(a.get_absolute_url())
+    banner = page.locator("[data-small-sample]")
+    assert banner.is_visible()
+    text = banner.inner_text()
+    assert "Below the study's target of 14 participants per cell" in text
+    assert "95% Clopper-Pearson intervals are up to" in text
+    # Read before the accuracies that it qualifies.
+    assert banner.bounding_box()["y"] < page.locator("#accuracy-table").bounding_box()["y"]
+    page.goto(f"/modeling/sim/compare/?a={a.pk}&b={b.pk}")
+    banners = page.locator("[data-small-sample]")
+    assert banners.count() == 2
+    assert f"Small sample, run A #{a.pk}" in banners.nth(0).inner_text()
+    assert f"Small sample, run B #{b.pk}" in banners.nth(1).inner_text()
+    assert (
+        banners.nth(1).bounding_box()["y"] < page.locator("#compare-accuracy").bounding_box()["y"]
+    )
+
+
+@pytest.mark.django_db(transaction=True)
+def test_the_demo_study_of_the_paper_s_size_is_not_flagged(page, login, seeded_demo):
+    from modeling.models import ModelRun
+
+    runs = ModelRun.objects.filter(study=seeded_demo, status=ModelRun.Status.FINISHED)
+    pks = sorted(runs.values_list("pk", flat=True))
+    login("researcher", "demo-researcher")
+    page.goto(f"/modeling/{seeded_demo.slug}/runs/{pks[0]}/")
+    assert page.locator("#accuracy-table").is_visible()
+    assert page.locator("[data-small-sample]").count() == 0
+    page.goto(f"/modeling/{seeded_demo.slug}/compare/?a={pks[0]}&b={pks[-1]}")
+    assert page.locator("#compare-accuracy").is_visible()
+    assert page.locator("[data-small-sample]").count() == 0
