@@ -153,6 +153,12 @@ def checked(html: str) -> list[str]:
     return re.findall(r'aria-checked="true"\s+aria-label="[^"]*" data-object="([^"]+)"', html)
 
 
+def test_the_question_asks_what_the_speaker_had_said(demo_study):
+    html = re.sub(r"\s+", " ", question_page(walker_at(demo_study, "question")))
+    assert "if the speaker had said <strong>“look at it”</strong>" in html
+    assert "would have said" not in html
+
+
 def test_a_reloaded_question_shows_the_choice_so_far(demo_study):
     walker = walker_at(demo_study, "question")
     assert checked(question_page(walker)) == [] and "Nothing chosen yet." in question_page(walker)
