@@ -19,6 +19,13 @@ DEMO_FILES = {
     "tea-kitchen": DEMO_RESPONSES.with_name("demo_responses_tea-kitchen.csv"),
 }
 
+# The demo studies are live at once, so Prolific participants need codes to be sent back with.
+DEMO_PROLIFIC_CODES = {
+    "prolific_code_valid": "DEMOVALID",
+    "prolific_code_excluded": "DEMOEXCLUDED",
+    "prolific_code_technical": "DEMOTECHNICAL",
+}
+
 
 def demo_rows(slug: str = "ofai-tube") -> list[dict[str, str]]:
     """Return a demo study's committed simulated crowd (made by scripts/make_demo_responses.py)."""
@@ -32,6 +39,12 @@ def seed_demo(*, study: Study, stdout: TextIO) -> None:
         stdout.write(f"Demo survey: no simulated crowd for {study.slug}.")
         return
     settings = survey_settings_ensure(study=study)
+    # Codes a researcher has set are kept; only missing ones are filled in.
+    missing = [field for field in DEMO_PROLIFIC_CODES if not getattr(settings, field)]
+    for field in missing:
+        setattr(settings, field, DEMO_PROLIFIC_CODES[field])
+    if missing:
+        settings.save(update_fields=missing)
     cells = cells_sync(study=study)
     if Participant.objects.filter(study=study, is_simulated=True).exists():
         stdout.write("Demo survey: the simulated participants are already there.")

@@ -12,6 +12,7 @@ from django.core.validators import URLValidator
 
 from studies.bodies import BodyError, decode_json
 from studies.models import Study
+
 from survey.entry import Entry
 from survey.errors import StepError
 from survey.models import Participant, SurveySettings
@@ -275,7 +276,8 @@ class SurveySettingsForm(forms.ModelForm):
             "mturk_mode": "MTurk mode",
         }
         help_texts = {
-            "prolific_completion_url": "Participants are sent here with ?cc=CODE when they finish.",
+            "prolific_completion_url": "Participants are sent here with ?cc=CODE when they finish. "
+            "Leave it empty if the study does not recruit on Prolific.",
             "prolific_code_valid": "From the study's page on Prolific. Without it, Prolific "
             "participants are refused.",
         }
@@ -288,12 +290,14 @@ class SurveySettingsForm(forms.ModelForm):
             max_length=SurveySettings._meta.get_field("prolific_completion_url").max_length,
             label=self.Meta.labels["prolific_completion_url"],
             help_text=self.Meta.help_texts["prolific_completion_url"],
+            required=False,
         )
         self.fields["memorise_seconds"].widget.attrs["max"] = 600
 
     def clean_prolific_completion_url(self) -> str:
         value = self.cleaned_data["prolific_completion_url"]
-        if not value.startswith("https://"):
+        # Empty turns the Prolific entry off.
+        if value and not value.startswith("https://"):
             raise ValidationError("The completion URL must start with https://.")
         return value
 

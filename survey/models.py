@@ -60,7 +60,11 @@ class SurveySettings(models.Model):
         default=False,
         help_text="Balance the question order as part of the cell (else drawn per participant).",
     )
-    prolific_completion_url = models.URLField(default=PROLIFIC_COMPLETE_URL)
+    prolific_completion_url = models.URLField(
+        default=PROLIFIC_COMPLETE_URL,
+        blank=True,
+        help_text="Empty: the study takes no Prolific participants.",
+    )
     prolific_code_valid = models.CharField(max_length=40, blank=True)
     prolific_code_excluded = models.CharField(
         max_length=40, blank=True, help_text="Given to participants who failed the attention check."

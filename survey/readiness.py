@@ -3,9 +3,9 @@
 from django.urls import reverse
 
 from studies.models import Study
-from studies.readiness import ERROR, WARNING, Finding
-from survey.models import PROLIFIC_COMPLETE_URL, SurveySettings
-from survey.selectors import survey_settings_for
+from studies.readiness import ERROR, Finding
+from survey.models import SurveySettings
+from survey.selectors import prolific_entry_on, survey_settings_for
 
 
 def settings_url(study: Study) -> str:
@@ -13,48 +13,44 @@ def settings_url(study: Study) -> str:
     return reverse("survey:settings", args=[study.slug])
 
 
-def prolific_chosen(settings: SurveySettings) -> bool:
-    """Return whether the study is set up for Prolific (any code, or a completion URL of its own)."""
-    return bool(
-        settings.prolific_code_valid
-        or settings.prolific_code_excluded
-        or settings.prolific_code_technical
-        or settings.prolific_completion_url != PROLIFIC_COMPLETE_URL
-    )
+# The codes a Prolific participant may be sent back with, as the settings page names them.
+PROLIFIC_CODES = (
+    ("prolific_code_valid", "completed"),
+    ("prolific_code_excluded", "failed the attention check"),
+    ("prolific_code_technical", "technical problem"),
+)
+
+
+def prolific_findings(settings: SurveySettings, url: str) -> list[Finding]:
+    """Return what keeps Prolific participants from being sent back with their code."""
+    codes = [getattr(settings, field) for field, _ in PROLIFIC_CODES]
+    if not prolific_entry_on(settings):
+        if not any(codes):
+            return []
+        return [
+            Finding(
+                ERROR, "Prolific is set up without a completion URL to send people back to.", url
+            )
+        ]
+    missing = [name for (_, name), code in zip(PROLIFIC_CODES, codes, strict=True) if not code]
+    if not missing:
+        return []
+    return [
+        Finding(
+            ERROR,
+            "Prolific participants would be refused: the Prolific entry is on without its "
+            f"completion codes (missing: {', '.join(missing)}). Set them under Survey settings, "
+            "or clear the Prolific completion URL if the study does not recruit on Prolific.",
+            url,
+        )
+    ]
 
 
 def survey_findings(study: Study) -> list[Finding]:
     """Return what keeps the study's survey settings from recruiting participants."""
     settings = survey_settings_for(study=study)
     url = settings_url(study)
-    findings = []
-    if prolific_chosen(settings):
-        if not settings.prolific_completion_url:
-            findings.append(
-                Finding(
-                    ERROR,
-                    "Prolific is set up without a completion URL to send people back to.",
-                    url,
-                )
-            )
-        if not settings.prolific_code_valid:
-            findings.append(
-                Finding(
-                    ERROR,
-                    "Prolific is set up without a completion code: Prolific participants would "
-                    "be refused.",
-                    url,
-                )
-            )
-        elif not settings.prolific_code_technical:
-            findings.append(
-                Finding(
-                    WARNING,
-                    'Prolific has no "technical problem" code: participants whose audio cannot '
-                    "be played are asked to return the study on Prolific.",
-                    url,
-                )
-            )
+    findings = prolific_findings(settings, url)
     # Every cell shares the study's target; the database keeps it at 1 or more, settings made
     # in memory (or a future per-cell target) are checked here all the same.
     if settings.target_per_cell < 1:

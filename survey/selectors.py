@@ -91,6 +91,11 @@ def survey_settings_for(*, study: Study) -> SurveySettings:
         return SurveySettings(study=study)
 
 
+def prolific_entry_on(settings: SurveySettings) -> bool:
+    """Return whether the study takes Prolific participants: it has a completion URL for them."""
+    return bool(settings.prolific_completion_url)
+
+
 def prolific_codes_missing(*, settings: SurveySettings) -> bool:
     """Return whether the study has no Prolific completion code, so Prolific entries are refused."""
     return not settings.prolific_code_valid
@@ -98,6 +103,8 @@ def prolific_codes_missing(*, settings: SurveySettings) -> bool:
 
 def prolific_warnings(*, settings: SurveySettings) -> list[str]:
     """Return what the researcher must know about the study's Prolific set-up (empty when none)."""
+    if not prolific_entry_on(settings):
+        return []
     if prolific_codes_missing(settings=settings):
         return ["Prolific participants are refused: this study has no Prolific completion codes."]
     if not settings.prolific_code_technical:
@@ -202,8 +209,9 @@ def entry_repeat_check(*, study: Study, entry: Entry) -> Participant | None:
 
 def entry_ready_check(*, study: Study, entry: Entry) -> None:
     """Raise Refused for a Prolific newcomer the study cannot send back with a completion code."""
-    if entry.platform == Participant.Platform.PROLIFIC and prolific_codes_missing(
-        settings=survey_settings_for(study=study)
+    settings = survey_settings_for(study=study)
+    if entry.platform == Participant.Platform.PROLIFIC and (
+        not prolific_entry_on(settings) or prolific_codes_missing(settings=settings)
     ):
         raise Refused(PROLIFIC_NOT_SET_UP)
 

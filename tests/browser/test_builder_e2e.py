@@ -258,6 +258,9 @@ def build_the_study(page, tmp_path: Path) -> None:
     expect(page.locator(".messages")).to_contain_text("Saved.")
     page.goto(f"/survey/{SLUG}/settings/")
     page.fill("#id_memorise_seconds", "1")
+    page.fill("#id_prolific_code_valid", "C1OK")
+    page.fill("#id_prolific_code_excluded", "C1EXCL")
+    page.fill("#id_prolific_code_technical", "C1TECH")
     page.get_by_role("button", name="Save the settings").click()
     expect(page.locator(".messages")).to_contain_text("Survey settings saved")
 

@@ -3,8 +3,9 @@
 import re
 
 import pytest
+from playwright.sync_api import expect
 
-from survey.models import Cell, Event, Participant, State
+from survey.models import Cell, Event, Participant, State, SurveySettings
 from survey.services.cells import cells_sync
 from tests.browser.axe import serious_violations
 from tests.survey.factories import SurveySettingsFactory
@@ -294,3 +295,38 @@ def test_prolific_participant_whose_audio_stalls_returns_with_the_technical_code
     back.wait_for_url(re.compile(r"/ended/$"))
     assert back.locator("[data-completion-code]").inner_text() == "CTECH1"
     assert back.locator("[data-prolific]").get_attribute("href").endswith("cc=CTECH1")
+
+
+def test_a_researcher_sets_the_missing_prolific_codes_and_launches(page, login):
+    from tests.factories import ResearcherFactory
+    from tests.studies.builder_material import clean_study
+
+    ResearcherFactory(username="prolific-researcher")
+    study = clean_study(slug="no-codes")
+    SurveySettings.objects.filter(study=study).update(
+        prolific_code_valid="", prolific_code_excluded="", prolific_code_technical=""
+    )
+    login("prolific-researcher")
+    page.goto(f"/studies/{study.slug}/")
+    line = page.locator(".readiness .finding.error")
+    expect(line).to_have_count(1)
+    expect(line).to_contain_text(
+        "Prolific participants would be refused: the Prolific entry is on without its completion "
+        "codes (missing: completed, failed the attention check, technical problem)."
+    )
+    expect(page.get_by_role("button", name="Launch")).to_be_disabled()
+    assert serious_violations(page) == []
+
+    line.get_by_role("link").click()
+    page.wait_for_url(re.compile(rf"/survey/{study.slug}/settings/$"))
+    page.get_by_label("Prolific code: completed").fill("C1OK")
+    page.get_by_label("Prolific code: failed the attention check").fill("C1EXCL")
+    page.get_by_label("Prolific code: technical problem").fill("C1TECH")
+    page.get_by_role("button", name="Save the settings").click()
+    expect(page.locator(".messages")).to_contain_text("Survey settings saved")
+
+    page.goto(f"/studies/{study.slug}/")
+    expect(page.locator(".readiness-clean")).to_contain_text("Nothing to fix.")
+    page.get_by_role("button", name="Launch").click()
+    expect(page.locator(".study-status")).to_have_attribute("data-status", "live")
+    assert SurveySettings.objects.get(study=study).prolific_code_technical == "C1TECH"

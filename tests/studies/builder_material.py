@@ -11,6 +11,7 @@ from tests.factories import (
     UtteranceFactory,
 )
 from tests.media import mp3_silence
+from tests.survey.factories import prolific_codes
 
 LEFT = [[0.1, 0.1], [0.3, 0.1], [0.3, 0.3], [0.1, 0.3]]
 RIGHT = [[0.6, 0.6], [0.8, 0.6], [0.8, 0.8], [0.6, 0.8]]
@@ -33,4 +34,5 @@ def clean_study(**fields):
     DistractorScene.objects.create(
         study=study, label="Other room", order=1, image=ContentFile(b"<svg/>", name="d.svg")
     )
+    prolific_codes(study)
     return study

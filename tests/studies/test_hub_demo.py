@@ -9,6 +9,7 @@ from django.urls import reverse
 from studies.models import Study
 from studies.readiness import WARNING, study_readiness
 from tests.factories import ResearcherFactory
+from tests.survey.factories import prolific_codes
 
 pytestmark = pytest.mark.django_db
 
@@ -37,6 +38,7 @@ def test_an_imported_bundle_is_a_draft_unless_asked(demo_study):
 
 
 def test_the_demo_page_offers_close_and_lists_its_warnings(client, demo_study):
+    prolific_codes(demo_study)  # as seed_demo leaves it
     client.force_login(ResearcherFactory())
     page = client.get(reverse("study-page", args=[demo_study.slug])).content.decode()
     assert ">Close</button>" in page

@@ -9,6 +9,7 @@ from studies.readiness import ERROR, WARNING, Finding, study_readiness
 from survey.models import SurveySettings
 from tests.factories import AnnotatorFactory, UtteranceFactory
 from tests.studies.builder_material import audio, clean_study
+from tests.survey.factories import PROLIFIC_CODES
 
 pytestmark = pytest.mark.django_db
 
@@ -132,37 +133,68 @@ def test_monologues_of_unequal_length_are_a_warning():
     )
 
 
-def test_prolific_chosen_without_a_completion_code_is_an_error():
+def set_prolific(study, **fields) -> None:
+    SurveySettings.objects.filter(study=study).update(**fields)
+    study.refresh_from_db()
+
+
+SETTINGS_URL = "/survey/{}/settings/"
+
+
+def test_a_study_without_settings_has_the_prolific_entry_on_without_codes():
     study = clean_study()
-    SurveySettings.objects.create(study=study, prolific_code_technical="TECH")
+    SurveySettings.objects.filter(study=study).delete()
+    study.refresh_from_db()
     finding = only(study, ERROR)
-    assert finding.message.startswith("Prolific is set up without a completion code")
-    assert finding.url == f"/survey/{study.slug}/settings/"
+    assert finding.message == (
+        "Prolific participants would be refused: the Prolific entry is on without its completion "
+        "codes (missing: completed, failed the attention check, technical problem). Set them "
+        "under Survey settings, or clear the Prolific completion URL if the study does not "
+        "recruit on Prolific."
+    )
+    assert finding.url == SETTINGS_URL.format(study.slug)
+
+
+@pytest.mark.parametrize(
+    ("field", "name"),
+    [
+        ("prolific_code_valid", "completed"),
+        ("prolific_code_excluded", "failed the attention check"),
+        ("prolific_code_technical", "technical problem"),
+    ],
+)
+def test_each_missing_prolific_code_is_an_error_naming_it(field, name):
+    study = clean_study()
+    set_prolific(study, **{field: ""})
+    finding = only(study, ERROR)
+    assert f"(missing: {name})." in finding.message
+    assert finding.url == SETTINGS_URL.format(study.slug)
+
+
+def test_the_prolific_entry_off_needs_no_codes():
+    study = clean_study()
+    set_prolific(
+        study,
+        prolific_completion_url="",
+        prolific_code_valid="",
+        prolific_code_excluded="",
+        prolific_code_technical="",
+    )
+    assert lines(study) == []
 
 
 def test_prolific_chosen_without_a_completion_url_is_an_error():
     study = clean_study()
-    SurveySettings.objects.create(
-        study=study,
-        prolific_completion_url="",
-        prolific_code_valid="OK",
-        prolific_code_technical="T",
-    )
+    set_prolific(study, prolific_completion_url="", prolific_code_excluded="")
     assert only(study, ERROR).message == (
         "Prolific is set up without a completion URL to send people back to."
     )
 
 
-def test_prolific_without_a_technical_problem_code_is_a_warning():
-    study = clean_study()
-    SurveySettings.objects.create(study=study, prolific_code_valid="OK")
-    assert only(study, WARNING).message.startswith('Prolific has no "technical problem" code')
-
-
 def test_a_target_of_zero_per_cell_is_an_error():
     study = clean_study()
     # The database refuses a target of 0; settings held in memory are checked all the same.
-    study.survey_settings = SurveySettings(study=study, target_per_cell=0)
+    study.survey_settings = SurveySettings(study=study, target_per_cell=0, **PROLIFIC_CODES)
     finding = only(study, ERROR)
     assert finding.message == "Every cell has a target of 0: no participant would be assigned."
 

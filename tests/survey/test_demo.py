@@ -36,3 +36,13 @@ def test_seed_demo_twice_changes_nothing(seeded_demo):
     before = list(Participant.objects.values_list("pk", "cell_id", "attention_passed"))
     call_command("seed_demo", stdout=open("/dev/null", "w"))  # noqa: SIM115
     assert list(Participant.objects.values_list("pk", "cell_id", "attention_passed")) == before
+
+
+def test_seed_demo_leaves_both_demo_studies_ready_for_prolific(seeded_demo):
+    from studies.models import Study
+    from studies.readiness import study_readiness
+
+    for study in Study.objects.filter(slug__in=["ofai-tube", "tea-kitchen"]):
+        assert study.status == Study.LIVE
+        assert [f for f in study_readiness(study=study) if f.level == "error"] == []
+        assert study.survey_settings.prolific_code_technical

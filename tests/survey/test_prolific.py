@@ -37,6 +37,18 @@ def test_a_prolific_entry_without_codes_is_refused_before_consent(demo_study, st
     assert Participant.objects.count() == 0
 
 
+def test_a_prolific_entry_is_refused_while_the_prolific_entry_is_off(
+    demo_study, client, researcher
+):
+    prolific_codes(demo_study, prolific_completion_url="")
+    main = body(Walker(demo_study).entry_page(PROLIFIC))
+    assert "This study is not set up yet." in main and "<form" not in main
+    assert Walker(demo_study).entry_page(MTURK).status_code == 200
+    client.force_login(researcher)
+    page = client.get(reverse("survey:dashboard", args=[demo_study.slug])).content.decode()
+    assert NO_CODES not in page
+
+
 def test_a_consent_signed_before_the_codes_were_removed_is_refused(demo_study):
     prolific_codes(demo_study)
     walker = Walker(demo_study)
