@@ -12,12 +12,11 @@ from django.core.validators import URLValidator
 
 from studies.bodies import BodyError, decode_json
 from studies.models import Study
-
+from survey.audio import AUDIO_CHECK_WORDS
 from survey.entry import Entry
 from survey.errors import StepError
 from survey.models import Participant, SurveySettings
 from survey.services.events import MAX_EVENTS_BODY_BYTES
-from survey.services.participants import AUDIO_CHECK_WORDS
 
 MTURK_PREVIEW = "ASSIGNMENT_ID_NOT_AVAILABLE"
 PLATFORM_ID_RE = re.compile(r"^[A-Za-z0-9_.:-]{1,100}$")

@@ -221,7 +221,10 @@ class Participant(models.Model):
                 name="participant_age_18_to_100",
             ),
             models.CheckConstraint(
-                condition=Q(state__in=[s.value for s in UNASSIGNED_STATES]) | Q(cell__isnull=False),
+                # A technical problem at the sound check ends a participation never assigned.
+                condition=Q(state__in=[s.value for s in UNASSIGNED_STATES])
+                | Q(state=State.TECHNICAL_PROBLEM)
+                | Q(cell__isnull=False),
                 name="participant_assigned_after_consent",
             ),
             models.CheckConstraint(

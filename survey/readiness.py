@@ -4,6 +4,7 @@ from django.urls import reverse
 
 from studies.models import Study
 from studies.readiness import ERROR, Finding
+from survey.audio import AUDIO_CHECK_SUFFIXES, AUDIO_CHECK_WORDS, audio_check_missing
 from survey.models import SurveySettings
 from survey.selectors import prolific_entry_on, survey_settings_for
 
@@ -51,6 +52,18 @@ def survey_findings(study: Study) -> list[Finding]:
     settings = survey_settings_for(study=study)
     url = settings_url(study)
     findings = prolific_findings(settings, url)
+    missing = audio_check_missing() if settings.audio_check else []
+    if missing:
+        findings.append(
+            Finding(
+                ERROR,
+                f"The sound check is on, but {len(missing)} of its "
+                f"{len(AUDIO_CHECK_WORDS) * len(AUDIO_CHECK_SUFFIXES)} recordings are missing "
+                f"({', '.join(missing)}): make them with survey/audio_check/make-audio.sh, or "
+                "turn the sound check off under Survey settings.",
+                url,
+            )
+        )
     # Every cell shares the study's target; the database keeps it at 1 or more, settings made
     # in memory (or a future per-cell target) are checked here all the same.
     if settings.target_per_cell < 1:

@@ -12,7 +12,13 @@ urlpatterns = [
     path("s/<slug:slug>/", views.entry, name="entry"),
     path("s/<slug:slug>/consent/", views.consent, name="consent"),
     path(f"{participant}audio-check/", views.audio_check, name="audio-check"),
+    path(
+        f"{participant}audio-check/word/<str:name>",
+        views.audio_check_word,
+        name="audio-check-word",
+    ),
     path(f"{participant}memorise/", views.memorise, name="memorise"),
+    path(f"{participant}scene/", views.scene_picture, name="scene-picture"),
     path(f"{participant}listen/", views.listen, name="listen"),
     path(
         f"{participant}listen/audio/<int:utterance>/<str:name>",
@@ -22,6 +28,11 @@ urlpatterns = [
     path(f"{participant}listen/problem/", views.technical_problem, name="technical-problem"),
     path(f"{participant}question/<str:which>/", views.question, name="question"),
     path(f"{participant}attention/", views.attention, name="attention"),
+    path(
+        f"{participant}attention/picture/<int:index>/",
+        views.attention_picture,
+        name="attention-picture",
+    ),
     path(f"{participant}about-you/", views.demographics, name="demographics"),
     path(f"{participant}finish/", views.finish, name="finish"),
     path(f"{participant}ended/", views.problem_end, name="problem-end"),

@@ -4,21 +4,29 @@ import random
 import secrets
 from collections.abc import Collection
 from functools import wraps
-from pathlib import PurePosixPath
+from pathlib import Path, PurePosixPath
 
 from django.conf import settings as django_settings
 from django.contrib import messages
-from django.http import Http404, HttpRequest, HttpResponse, HttpResponseRedirect, JsonResponse
+from django.http import (
+    FileResponse,
+    Http404,
+    HttpRequest,
+    HttpResponse,
+    HttpResponseRedirect,
+    JsonResponse,
+)
 from django.shortcuts import get_object_or_404, redirect, render
 from django.urls import reverse
 from django.views.decorators.http import require_GET, require_http_methods, require_POST
 
-from studies.audio import audio_sources
+from studies.audio import AUDIO_TYPES, audio_sources
 from studies.bodies import BodyError
 from studies.models import Study
 from studies.roles import researcher_required
-from studies.views import media
+from studies.views import MEDIA_POLICY, media
 from survey import exports
+from survey.audio import AUDIO_CHECK_WORDS, audio_check_files
 from survey.errors import NotOpen, Refused, StepError
 from survey.forms import (
     AnswerForm,
@@ -64,7 +72,8 @@ from survey.services.answers import answer_record
 from survey.services.cells import survey_settings_update
 from survey.services.events import MAX_EVENTS_BODY_BYTES, events_record
 from survey.services.participants import (
-    AUDIO_CHECK_WORDS,
+    AUDIO_STEPS,
+    MAX_AUDIO_CHECK_ATTEMPTS,
     decline_record,
     participant_attention,
     participant_audio_check,
@@ -170,23 +179,28 @@ def step_error(request: HttpRequest, participant: Participant | None, message: s
     )
 
 
-def participant_step(state: str):
+def token_participant(slug: str, token: str) -> Participant | None:
+    """Return the participant whose signed token is in a participation URL, if it is valid."""
+    raw = token_unsign(token, slug=slug)
+    return participant_by_token(slug=slug, token=raw) if raw else None
+
+
+def participant_step(*states: str):
     """Resolve the participant from the URL token; lead any other step's visitor to their own."""
 
     def decorator(view):
         @wraps(view)
         @participant_page
         def wrapper(request: HttpRequest, slug: str, token: str, **kwargs):
-            raw = token_unsign(token, slug=slug)
-            participant = participant_by_token(slug=slug, token=raw) if raw else None
+            participant = token_participant(slug, token)
             if participant is None:
                 return render(
                     request, "survey/error.html", {"message": "This link is not valid."}, status=404
                 )
-            if participant.state != state:
+            if participant.state not in states:
                 if request.method == "GET":
                     return redirect(step_url(participant))
-                ahead = STATE_ORDER.index(state) > STATE_ORDER.index(participant.state)
+                ahead = STATE_ORDER.index(participant.state) < max(map(STATE_ORDER.index, states))
                 return step_error(
                     request,
                     participant,
@@ -226,6 +240,8 @@ def _scene_context(participant: Participant, *, chosen: Collection[str] = ()) ->
         "participant": participant,
         "study": study,
         "scene": scene,
+        # Through the participation, so that no page names the file the attention check asks for.
+        "scene_url": reverse("survey:scene-picture", args=[study.slug, token_sign(participant)]),
         "objects": objects,
         "progress": progress_of(participant),
     }
@@ -353,6 +369,15 @@ def audio_check(request: HttpRequest, participant: Participant) -> HttpResponse:
         wrong = True
     words = list(AUDIO_CHECK_WORDS)
     random.Random(participant_seed(participant, "audio-check-order")).shuffle(words)
+    args = [participant.study.slug, token_sign(participant)]
+    # Fetched through the participation: neither the page nor the URL names the word.
+    sources = [
+        {
+            "url": reverse("survey:audio-check-word", args=[*args, opaque_name(i, path.name)]),
+            "type": AUDIO_TYPES[path.suffix],
+        }
+        for i, path in enumerate(audio_check_files(participant.audio_check_word))
+    ]
     return render(
         request,
         "survey/audio_check.html",
@@ -360,12 +385,67 @@ def audio_check(request: HttpRequest, participant: Participant) -> HttpResponse:
             "participant": participant,
             "study": participant.study,
             "words": words,
-            "audio": f"survey/audio-check/{participant.audio_check_word}.ogg",
+            "sources": sources,
             "wrong": wrong,
+            # No guess is taken any more: what is left is the way out.
+            "exhausted": participant.audio_check_attempts >= MAX_AUDIO_CHECK_ATTEMPTS,
+            "problem_url": reverse("survey:technical-problem", args=args),
+            "stall_seconds": AUDIO_STALL_SECONDS,
             "progress": progress_of(participant),
         },
         status=200,
     )
+
+
+def opaque_name(index: int, stored_name: str) -> str:
+    """Return the name a participation URL gives a file: its index and suffix, never its name."""
+    # The suffix stays, so that the browser and a proxy see the kind of file it is.
+    return f"{index}{PurePosixPath(stored_name).suffix.lower()}"
+
+
+def opaque_pick(name: str, stored_names: list[str]) -> int | None:
+    """Return the index of the file that opaque_name named name, or None for no such file."""
+    index, _, suffix = name.partition(".")
+    if not index.isdigit() or int(index) >= len(stored_names):
+        return None
+    if PurePosixPath(stored_names[int(index)]).suffix.lower() != f".{suffix}":
+        return None
+    return int(index)
+
+
+def private_file(response: HttpResponse) -> HttpResponse:
+    """Keep a file served through a participation out of caches, and its stored name unsaid."""
+    # Each request asks again, as the answer depends on the step; the file's own name could
+    # tell a check's answer.
+    response["Cache-Control"] = "no-store"
+    if "Content-Disposition" in response:
+        del response["Content-Disposition"]
+    return response
+
+
+def not_served(message: str, status: int) -> HttpResponse:
+    """Answer a participation's file request that is refused, in plain text."""
+    return HttpResponse(message, status=status, content_type="text/plain")
+
+
+@require_GET
+@participant_page
+def audio_check_word(request: HttpRequest, slug: str, token: str, name: str) -> HttpResponse:
+    """Serve a recording of the participant's sound-check word while the sound check is on."""
+    participant = token_participant(slug, token)
+    if participant is None:
+        return not_served("This link is not valid.", 404)
+    if participant.state != State.AUDIO_CHECK:
+        return not_served("The sound check is over.", 403)
+    paths = audio_check_files(participant.audio_check_word)
+    index = opaque_pick(name, [path.name for path in paths])
+    if index is None:
+        return not_served("No such recording.", 404)
+    path: Path = paths[index]
+    response = FileResponse(path.open("rb"), content_type=AUDIO_TYPES[path.suffix])
+    response["X-Content-Type-Options"] = "nosniff"
+    response["Content-Security-Policy"] = MEDIA_POLICY
+    return private_file(response)
 
 
 @require_http_methods(["GET", "POST"])
@@ -425,9 +505,7 @@ def listen(request: HttpRequest, participant: Participant) -> HttpResponse:
 
 def _listen_audio_url(args: list, utterance: int, index: int, stored_url: str) -> str:
     """Return the participation's URL of one source of an utterance, named by its suffix."""
-    # The suffix stays, so that the browser and a proxy see the kind of file it is.
-    name = f"{index}{PurePosixPath(stored_url).suffix.lower()}"
-    return reverse("survey:listen-audio", args=[*args, utterance, name])
+    return reverse("survey:listen-audio", args=[*args, utterance, opaque_name(index, stored_url)])
 
 
 @require_GET
@@ -436,38 +514,27 @@ def listen_audio(
     request: HttpRequest, slug: str, token: str, utterance: int, name: str
 ) -> HttpResponse:
     """Serve a recording of the participant's prefix while the replay policy allows a play."""
-    raw = token_unsign(token, slug=slug)
-    participant = participant_by_token(slug=slug, token=raw) if raw else None
+    participant = token_participant(slug, token)
     if participant is None:
-        return HttpResponse("This link is not valid.", status=404, content_type="text/plain")
+        return not_served("This link is not valid.", 404)
     if participant.state != State.LISTEN:
-        return HttpResponse("The listening step is over.", status=403, content_type="text/plain")
+        return not_served("The listening step is over.", 403)
     if not listening(participant=participant).may_play:
-        return HttpResponse(
-            "The recording was heard as often as the study allows.",
-            status=403,
-            content_type="text/plain",
-        )
+        return not_served("The recording was heard as often as the study allows.", 403)
     found = participant.cell.monologue.utterances.filter(
         order=utterance, order__lte=participant.cell.prefix
     ).first()
     files = [f for f in (found.audio, found.audio_universal) if f] if found else []
-    index, _, suffix = name.partition(".")
-    if not index.isdigit() or int(index) >= len(files):
-        return HttpResponse("No such recording.", status=404, content_type="text/plain")
-    stored = files[int(index)]
-    if PurePosixPath(stored.name).suffix.lower() != f".{suffix}":
-        return HttpResponse("No such recording.", status=404, content_type="text/plain")
-    response = media(request, stored.name)
-    # Kept by no cache: each play asks again, and the answer depends on what was heard.
-    response["Cache-Control"] = "no-store"
-    return response
+    index = opaque_pick(name, [f.name for f in files])
+    if index is None:
+        return not_served("No such recording.", 404)
+    return private_file(media(request, files[index].name))
 
 
 @require_POST
-@participant_step(State.LISTEN)
+@participant_step(*AUDIO_STEPS)
 def technical_problem(request: HttpRequest, participant: Participant) -> HttpResponse:
-    """End the participation when the recording cannot be played; Prolific gets its code."""
+    """End the participation when its audio cannot be played; Prolific gets its code."""
     posted = TechnicalProblemForm.posted(request.POST)
     participant_technical_problem(
         participant=participant, utterance=posted["utterance"], client_ms=posted["t"] or 0.0
@@ -535,10 +602,11 @@ def attention(request: HttpRequest, participant: Participant) -> HttpResponse:
         participant_attention(participant=participant, choice=choice)
         return redirect(step_url(participant))
     study = participant.study
-    distractors = {d.pk: d for d in study.distractors.all()}
+    args = [study.slug, token_sign(participant)]
+    # Fetched through the participation: no URL tells the scene from the distractors.
     options = [
-        {"index": i, "url": study.scene.image.url if pk is None else distractors[pk].image.url}
-        for i, pk in enumerate(attention_options(participant))
+        {"index": i, "url": reverse("survey:attention-picture", args=[*args, i])}
+        for i in range(len(attention_options(participant)))
     ]
     return render(
         request,
@@ -550,6 +618,40 @@ def attention(request: HttpRequest, participant: Participant) -> HttpResponse:
             "progress": progress_of(participant),
         },
     )
+
+
+# The steps whose pages draw the scene.
+SCENE_STEPS = (State.MEMORISE, State.LISTEN, State.QUESTIONS)
+
+
+@require_GET
+@participant_page
+def scene_picture(request: HttpRequest, slug: str, token: str) -> HttpResponse:
+    """Serve the scene's picture to a participant at a step that draws it."""
+    participant = token_participant(slug, token)
+    if participant is None:
+        return not_served("This link is not valid.", 404)
+    if participant.state not in SCENE_STEPS:
+        return not_served("The scene is not shown at this step.", 403)
+    return private_file(media(request, participant.study.scene.image.name))
+
+
+@require_GET
+@participant_page
+def attention_picture(request: HttpRequest, slug: str, token: str, index: int) -> HttpResponse:
+    """Serve one picture of the participant's attention check while the check is open."""
+    participant = token_participant(slug, token)
+    if participant is None:
+        return not_served("This link is not valid.", 404)
+    if participant.state != State.ATTENTION:
+        return not_served("The attention check is over.", 403)
+    options = attention_options(participant)
+    if not 0 <= index < len(options):
+        return not_served("No such picture.", 404)
+    study = participant.study
+    pk = options[index]
+    image = study.scene.image if pk is None else study.distractors.get(pk=pk).image
+    return private_file(media(request, image.name))
 
 
 @require_http_methods(["GET", "POST"])
@@ -629,8 +731,7 @@ def problem_end(request: HttpRequest, participant: Participant) -> HttpResponse:
 @participant_page
 def events(request: HttpRequest, slug: str, token: str) -> JsonResponse:
     """Store a batch of the participant's audio and click events sent by the page."""
-    raw = token_unsign(token, slug=slug)
-    participant = participant_by_token(slug=slug, token=raw) if raw else None
+    participant = token_participant(slug, token)
     if participant is None:
         return JsonResponse({"error": "Unknown participant."}, status=404)
     try:

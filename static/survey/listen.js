@@ -5,27 +5,17 @@
 // part after the last one heard, and no Play at all once the replay policy is used up.
 
 import { EventLog } from "./events.js";
+import { clipFor, onClipError, PlaybackProblem } from "./playback.js";
 
 const player = document.querySelector("[data-player]");
 const playButton = player.querySelector("[data-play]");
 const status = player.querySelector("[data-player-status]");
 const progress = player.querySelector("[data-player-progress]");
 const continueButton = document.querySelector("[data-continue]");
-const problem = document.querySelector("[data-problem]");
-const problemMessage = problem.querySelector("[data-problem-message]");
-const retryButton = problem.querySelector("[data-retry]");
-const exitForm = problem.querySelector("[data-problem-exit]");
 const tracks = JSON.parse(document.getElementById("survey-audio").textContent);
 const runsLeftText = player.dataset.runsLeft;
 const stallMs = Number(player.dataset.stallSeconds) * 1000;
 const log = new EventLog(player.dataset.eventsUrl);
-
-const FIRST_FAILURE =
-  "The recording could not be played. Check that you are online and that your sound is on, " +
-  "then press Try again.";
-const NEXT_FAILURE =
-  "The recording could still not be played. You can try once more, or end the study here: " +
-  "the next page tells you what happens then.";
 
 // Further runs the policy allows (the run cut short included) and where the next one starts.
 let runsLeft = runsLeftText === "" ? Infinity : Number(runsLeftText);
@@ -33,7 +23,6 @@ let resumeIndex = Math.max(0, Number(player.dataset.resumeAt || 1) - 1);
 let index = 0;
 let audio = null;
 let playing = false;
-let failures = 0;
 let segmentStart = null;
 let hiddenAt = null;
 let watchdog = null;
@@ -74,7 +63,6 @@ function fail(track) {
   audio = null;
   disarm();
   playing = false;
-  failures += 1;
   if (clip) {
     const seconds = playedSeconds(clip);
     if (seconds > 0) log.add("pause", { utterance: track.utterance, value: seconds });
@@ -84,11 +72,7 @@ function fail(track) {
   sent = log.flush();
   playButton.disabled = true;
   status.textContent = `Stopped at part ${index + 1} of ${tracks.length}.`;
-  problemMessage.textContent = failures > 1 ? NEXT_FAILURE : FIRST_FAILURE;
-  problem.hidden = false;
-  retryButton.disabled = false;
-  exitForm.hidden = failures < 2;
-  retryButton.focus();
+  problem.show();
 }
 
 function arm(clip, track) {
@@ -107,28 +91,12 @@ function start(clip, track) {
   });
 }
 
-function clipFor(track) {
-  const sources = track.sources || [];
-  if (sources.length < 2) return new Audio(track.url);
-  // The browser tries each source in turn: one that cannot play Ogg or WebM (Safari, iOS), or
-  // fails to load it, falls back to the AAC rendition.
-  const clip = new Audio();
-  for (const source of sources) {
-    const element = document.createElement("source");
-    element.src = source.url;
-    if (source.type) element.type = source.type;
-    clip.append(element);
-  }
-  return clip;
-}
-
 function playTrack(i) {
   index = i;
   const track = tracks[i];
-  const clip = clipFor(track);
+  const clip = clipFor(track.sources || [], track.url);
   audio = clip;
-  // With <source> children, a failure is reported by the last source, not by the clip.
-  clip.querySelector("source:last-of-type")?.addEventListener("error", () => {
+  onClipError(clip, () => {
     if (audio === clip) fail(track);
   });
   clip.preload = "auto";
@@ -164,7 +132,6 @@ function playTrack(i) {
       finishRun();
     }
   });
-  on("error", () => fail(track));
   status.textContent = `Playing part ${i + 1} of ${tracks.length}…`;
   start(clip, track);
 }
@@ -188,23 +155,19 @@ playButton?.addEventListener("click", () => {
   playTrack(from);
 });
 
-retryButton.addEventListener("click", () => {
-  if (playing) return;
-  // The failed part starts again from its beginning; the parts before it were heard.
-  playing = true;
-  problem.hidden = true;
-  retryButton.disabled = true;
-  playTrack(index);
-});
-
-exitForm.addEventListener("submit", (event) => {
-  event.preventDefault();
-  if (exitForm.dataset.sending) return;
-  exitForm.dataset.sending = "true";
-  exitForm.elements.utterance.value = tracks.length ? tracks[index].utterance : "";
-  exitForm.elements.t.value = Math.round(performance.now());
-  // The failures reach the event log before the participation ends and stops taking events.
-  sent.then(() => log.flush()).then(() => exitForm.submit());
+const problem = new PlaybackProblem(document.querySelector("[data-problem]"), {
+  retry() {
+    if (playing) return;
+    // The failed part starts again from its beginning; the parts before it were heard.
+    playing = true;
+    problem.hide();
+    playTrack(index);
+  },
+  beforeExit(form) {
+    form.elements.utterance.value = tracks.length ? tracks[index].utterance : "";
+    // The failures reach the event log before the participation ends and stops taking events.
+    return sent.then(() => log.flush());
+  },
 });
 
 document.addEventListener("visibilitychange", () => {

@@ -10,6 +10,7 @@ from django.db.models import F
 from django.utils import timezone
 
 from studies.models import Study
+from survey.audio import AUDIO_CHECK_WORDS
 from survey.entry import Entry
 from survey.errors import NotOpen, StepError
 from survey.models import DeclineCount, Event, Participant, State, SurveySettings
@@ -23,7 +24,6 @@ from survey.services.cells import cell_assign
 from survey.services.settings import settings_of
 from survey.services.steps import step_advance, step_expect
 
-AUDIO_CHECK_WORDS = ("apple", "river", "candle", "window")
 MAX_AUDIO_CHECK_ATTEMPTS = 5
 # A request takes a moment to travel; a client whose timer fired on time must not be refused.
 CLOCK_TOLERANCE_SECONDS = 1.0
@@ -167,23 +167,33 @@ def participant_listened(*, participant: Participant) -> None:
     step_advance(participant, expected=State.LISTEN, to=State.QUESTIONS, now=now)
 
 
+# The steps whose audio may fail to play, so that the participant may end the study there.
+AUDIO_STEPS = (State.AUDIO_CHECK, State.LISTEN)
+
+
 @transaction.atomic
 def participant_technical_problem(
     *, participant: Participant, utterance: int | None = None, client_ms: float = 0.0
 ) -> Participant:
     """End a participation whose audio cannot be played, free its reservation and log it.
 
-    Only the listen step can be left this way. The participant is never counted; they get a
-    completion code of their own, and on Prolific the study's technical-problem code.
+    Only the sound check and the listen step can be left this way. The participant is never
+    counted; they get a completion code of their own, and on Prolific the study's
+    technical-problem code.
     """
-    step_expect(participant, State.LISTEN)
-    prefix = participant.cell.prefix
+    step = participant.state
+    if step not in AUDIO_STEPS:
+        step_expect(participant, State.LISTEN)
+    # The sound check plays one word and comes before any cell is assigned.
+    prefix = participant.cell.prefix if step == State.LISTEN else 0
     if utterance is not None and not 1 <= utterance <= prefix:
+        if step == State.AUDIO_CHECK:
+            raise StepError("The sound check plays no utterance.")
         raise StepError(f"The utterance must be between 1 and {prefix}.")
     now = timezone.now()
     step_advance(
         participant,
-        expected=State.LISTEN,
+        expected=step,
         to=State.TECHNICAL_PROBLEM,
         reserved_until=None,
         completion_code=completion_codes(1)[0],
@@ -192,7 +202,7 @@ def participant_technical_problem(
     )
     Event.objects.create(
         participant=participant,
-        step=State.LISTEN,
+        step=step,
         kind=Event.Kind.TECHNICAL,
         utterance=utterance,
         client_ms=client_ms,

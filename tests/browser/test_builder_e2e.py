@@ -18,6 +18,7 @@ from studies.bundles import study_to_dict
 from studies.models import SceneObject, Study, Utterance
 from survey.models import Participant, State
 from tests.browser.contexts import browser_context
+from tests.browser.test_survey_flow import the_scene
 from tests.browser.test_touch_targets import PHONE, question_url, tap_every_hotspot
 from tests.factories import ResearcherFactory
 from tests.media import wav_silence
@@ -289,7 +290,7 @@ def take_part(page) -> None:
         page.click(".hotspot[data-object='cup']")
         page.click("[data-submit]")
     page.wait_for_url(re.compile(r"/attention/$"))
-    page.click("label.scene-choice:has(img[src*='table'])")
+    page.click(the_scene(page))
     page.get_by_role("button", name="Continue").click()
     page.wait_for_url(re.compile(r"/about-you/$"))
     page.fill("input[name=age]", "29")

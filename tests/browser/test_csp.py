@@ -6,7 +6,7 @@ import pytest
 from playwright.sync_api import expect
 
 from survey.models import SurveySettings
-from tests.browser.test_survey_flow import answer_by_mouse, only_cell
+from tests.browser.test_survey_flow import answer_by_mouse, only_cell, the_scene
 
 pytestmark = [pytest.mark.django_db(transaction=True), pytest.mark.strict_csp]
 
@@ -145,7 +145,7 @@ def test_a_prolific_participant_runs_the_study_and_returns_without_a_violation(
         page.wait_for_url(re.compile(rf"/question/{question}/$"))
         answer_by_mouse(page, ["tube-1"])
     page.wait_for_url(re.compile(r"/attention/$"))
-    page.click("label.scene-choice:has(img[src*='/scene'])")
+    page.click(the_scene(page))
     page.get_by_role("button", name="Continue").click()
     page.wait_for_url(re.compile(r"/about-you/$"))
     page.fill("input[name=age]", "34")

@@ -5,7 +5,9 @@ import re
 import pytest
 from playwright.sync_api import expect
 
+from survey.forms import token_unsign
 from survey.models import Cell, Event, Participant, State, SurveySettings
+from survey.selectors import attention_options, participant_by_token
 from survey.services.cells import cells_sync
 from tests.browser.axe import serious_violations
 from tests.survey.factories import SurveySettingsFactory
@@ -26,6 +28,13 @@ def check_step(page, step: str) -> None:
     progress = " ".join(page.locator("[data-progress]").text_content().split())
     assert progress == step
     assert serious_violations(page) == []
+
+
+def the_scene(page) -> str:
+    """Return the selector of the attention check's real scene: the page itself does not say."""
+    slug, token = re.search(r"/s/([^/]+)/p/([^/]+)/attention/", page.url).groups()
+    participant = participant_by_token(slug=slug, token=token_unsign(token, slug=slug))
+    return f"label.scene-choice:has(input[value='{attention_options(participant).index(None)}'])"
 
 
 def answer_by_mouse(page, objects: list[str]) -> None:
@@ -85,7 +94,7 @@ def test_prolific_participant_runs_the_whole_study_and_returns(page, demo_study)
 
     page.wait_for_url(re.compile(r"/attention/$"))
     check_step(page, "Step 6 of 8: Which scene")
-    page.click("label.scene-choice:has(img[src*='/scene'])")
+    page.click(the_scene(page))
     page.get_by_role("button", name="Continue").click()
 
     page.wait_for_url(re.compile(r"/about-you/$"))
@@ -153,7 +162,7 @@ def test_keyboard_only_run_on_a_phone_shows_the_code(page, demo_study):
         page.focus("[data-submit]")
         page.keyboard.press("Enter")
     page.wait_for_url(re.compile(r"/attention/$"))
-    page.focus("label.scene-choice:has(img[src*='/scene']) input")
+    page.focus(f"{the_scene(page)} input")
     page.keyboard.press("Space")
     page.get_by_role("button", name="Continue").focus()
     page.keyboard.press("Enter")
@@ -330,3 +339,99 @@ def test_a_researcher_sets_the_missing_prolific_codes_and_launches(page, login):
     page.get_by_role("button", name="Launch").click()
     expect(page.locator(".study-status")).to_have_attribute("data-status", "live")
     assert SurveySettings.objects.get(study=study).prolific_code_technical == "C1TECH"
+
+
+def test_a_sound_check_word_that_cannot_play_offers_a_retry_then_the_technical_code(
+    page, demo_study
+):
+    SurveySettingsFactory(
+        study=demo_study,
+        audio_check=True,
+        prolific_code_valid="CVALID1",
+        prolific_code_excluded="CEXCL1",
+        prolific_code_technical="CTECH1",
+    )
+    page.route(AUDIO, lambda route: route.abort())
+    page.route(re.compile(r".*/audio-check/word/.*"), lambda route: route.abort())
+    page.route(
+        re.compile(r"https://app\.prolific\.com/.*"),
+        lambda route: route.fulfill(status=200, content_type="text/html", body="<h1>Prolific</h1>"),
+    )
+    entry = f"/s/{demo_study.slug}/?PROLIFIC_PID=wordpid&STUDY_ID=s1&SESSION_ID=x1"
+    errors = []
+    page.on("pageerror", errors.append)
+    page.goto(entry)
+    page.get_by_role("button", name="I agree").click()
+    page.wait_for_url(re.compile(r"/audio-check/$"))
+    problem = page.locator("[data-problem]")
+    page.get_by_role("button", name="Play word").click()
+    expect(problem).to_be_visible()
+    expect(problem).to_contain_text("The recording could not be played.")
+    expect(page.get_by_role("button", name="Try again")).to_be_focused()
+    expect(page.locator("[data-problem-exit]")).to_be_hidden()
+    check_step(page, "Step 2 of 9: Sound check")
+
+    page.get_by_role("button", name="Try again").click()
+    expect(problem).to_contain_text("could still not be played")
+    exit_button = page.get_by_role("button", name="The recording does not play: end the study")
+    expect(exit_button).to_be_visible()
+    check_step(page, "Step 2 of 9: Sound check")
+    exit_button.click()
+    page.wait_for_url("https://app.prolific.com/submissions/complete?cc=CTECH1")
+    assert errors == []  # no uncaught "The element has no supported sources"
+    participant = Participant.objects.get(worker_id="wordpid")
+    assert participant.state == State.TECHNICAL_PROBLEM and participant.cell is None
+    assert participant.prolific_code == "CTECH1"
+
+    # The study link again finds the same end and the way back to Prolific.
+    back = page.context.new_page()
+    back.goto(entry)
+    back.wait_for_url(re.compile(r"/ended/$"))
+    assert back.locator("[data-completion-code]").inner_text() == "CTECH1"
+    assert back.locator("[data-prolific]").get_attribute("href").endswith("cc=CTECH1")
+
+
+def test_a_participant_passes_both_checks_through_pages_that_name_no_answer(page, demo_study):
+    SurveySettingsFactory(study=demo_study, memorise_seconds=1, audio_check=True)
+    only_cell(demo_study, "m2", 1)
+    page.goto(f"/s/{demo_study.slug}/")
+    page.get_by_role("button", name="I agree").click()
+    page.wait_for_url(re.compile(r"/audio-check/$"))
+    participant = Participant.objects.get()
+    word = participant.audio_check_word
+    html = page.content()
+    assert f"{word}.ogg" not in html and f"{word}.mp3" not in html
+    with page.expect_response(lambda r: "/audio-check/word/" in r.url) as heard:
+        page.get_by_role("button", name="Play word").click()
+    assert heard.value.status in (200, 206)
+    page.wait_for_timeout(300)
+    expect(page.locator("[data-problem]")).to_be_hidden()
+    page.check(f"input[name=word][value={word}]")
+    page.get_by_role("button", name="Continue").click()
+    page.wait_for_url(re.compile(r"/memorise/$"))
+    page.wait_for_selector("[data-countdown]:enabled")
+    page.click("[data-countdown]")
+    page.wait_for_url(re.compile(r"/listen/$"))
+    page.get_by_role("button", name="Play").click()
+    page.wait_for_selector("[data-continue]:enabled", timeout=30_000)
+    page.click("[data-continue]")
+    for _ in range(2):
+        page.wait_for_url(re.compile(r"/question/q[12]/$"))
+        answer_by_mouse(page, ["tube-1"])
+    page.wait_for_url(re.compile(r"/attention/$"))
+    check_step(page, "Step 7 of 9: Which scene")
+    pictures = page.locator("label.scene-choice img")
+    expect(pictures).to_have_count(1 + demo_study.distractors.count())
+    html = page.content()
+    stored = [demo_study.scene.image.name, *(d.image.name for d in demo_study.distractors.all())]
+    assert [name for name in stored if name.rsplit("/", 1)[-1] in html] == []
+    # Every picture is shown, fetched through the participation.
+    page.wait_for_function(
+        "() => [...document.querySelectorAll('label.scene-choice img')]"
+        ".every((img) => img.complete && img.naturalWidth > 0)"
+    )
+    page.click(the_scene(page))
+    page.get_by_role("button", name="Continue").click()
+    page.wait_for_url(re.compile(r"/about-you/$"))
+    participant.refresh_from_db()
+    assert participant.attention_passed is True and participant.audio_check_attempts == 0

@@ -216,3 +216,22 @@ def test_errors_come_before_warnings():
     study.guidelines = ""
     study.save()
     assert [f.level for f in study_readiness(study=study)] == [ERROR, WARNING]
+
+
+def test_the_sound_check_counts_its_recordings(tmp_path, monkeypatch):
+    study = clean_study()
+    set_prolific(study, audio_check=True)
+    assert lines(study) == []
+    for word in ("apple", "river", "candle", "window"):
+        (tmp_path / f"{word}.ogg").write_bytes(b"OggS")
+    (tmp_path / "apple.mp3").write_bytes(b"ID3")
+    monkeypatch.setattr("survey.audio.AUDIO_CHECK_FOLDER", tmp_path)
+    finding = only(study, ERROR)
+    assert finding.message == (
+        "The sound check is on, but 3 of its 8 recordings are missing (river.mp3, candle.mp3, "
+        "window.mp3): make them with survey/audio_check/make-audio.sh, or turn the sound check "
+        "off under Survey settings."
+    )
+    assert finding.url == SETTINGS_URL.format(study.slug)
+    set_prolific(study, audio_check=False)
+    assert lines(study) == []

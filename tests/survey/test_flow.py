@@ -321,7 +321,10 @@ def test_audio_check_comes_before_assignment(demo_study):
     assert participant.state == State.AUDIO_CHECK and participant.cell is None
     assert response["Location"] == walker.url("audio-check")
     page = walker.client.get(walker.url("audio-check")).content.decode()
-    assert f"audio-check/{participant.audio_check_word}.ogg" in page
+    # The word is fetched through the participation, under a name that does not say it.
+    assert walker.url("audio-check-word", "0.ogg") in page
+    assert walker.url("audio-check-word", "1.mp3") in page
+    assert f"{participant.audio_check_word}." not in page
     wrong = next(
         w for w in ["apple", "river", "candle", "window"] if w != participant.audio_check_word
     )

@@ -2,11 +2,13 @@
 
 import json
 import re
+from pathlib import PurePosixPath
 
 import pytest
 
+from survey.audio import AUDIO_CHECK_FOLDER
 from survey.models import Cell, Event, State, SurveySettings
-from survey.selectors import current_choice, listening, participant_progress
+from survey.selectors import attention_options, current_choice, listening, participant_progress
 from survey.services.cells import cells_sync
 from tests.survey.factories import SurveySettingsFactory, Walker
 
@@ -397,3 +399,88 @@ def test_a_recording_needs_a_valid_participation(demo_study):
     token = url.split("/p/")[1].split("/")[0]
     response = walker.client.get(url.replace(token, token[:-2] + "xx"))
     assert response.status_code == 404
+
+
+WORDS = ("apple", "river", "candle", "window")
+
+
+def file_names(study) -> list[str]:
+    """Return the file names of the scene and the distractors, as stored."""
+    names = [study.scene.image.name, *(d.image.name for d in study.distractors.all())]
+    return [PurePosixPath(name).name for name in names]
+
+
+def test_no_participant_page_names_a_checks_answer(demo_study):
+    one_cell(demo_study, audio_check=True)
+    walker = Walker(demo_study)
+    walker.consent()
+    pages = {"audio-check": walker.client.get(walker.url("audio-check")).content.decode()}
+    word = walker.refresh().audio_check_word
+    walker.client.post(walker.url("audio-check"), {"word": word})
+    pages["memorise"] = walker.client.get(walker.url("memorise")).content.decode()
+    walker.memorise()
+    pages["listen"] = walker.client.get(walker.url("listen")).content.decode()
+    walker.listen()
+    pages["question"] = walker.client.get(walker.url("question", "q1"), follow=True)
+    pages["question"] = pages["question"].content.decode()
+    walker.answer_both()
+    pages["attention"] = walker.client.get(walker.url("attention")).content.decode()
+    secrets = [*file_names(demo_study), *(f"{w}.ogg" for w in WORDS), *(f"{w}.mp3" for w in WORDS)]
+    for step, html in pages.items():
+        assert [s for s in secrets if s in html] == [], step
+        assert "/media/" not in html and "audio-check/" + word not in html, step
+    pictures = re.findall(r'<img src="([^"]+)" alt="Scene \d">', pages["attention"])
+    assert pictures == [walker.url("attention-picture", i) for i in range(len(pictures))]
+    assert len(pictures) == 1 + demo_study.distractors.count()
+
+
+def test_the_attention_pictures_are_served_only_during_the_check(demo_study):
+    walker = walker_at(demo_study, "question")
+    walker.answer_both()
+    options = attention_options(walker.refresh())
+    scene = options.index(None)
+    response = walker.client.get(walker.url("attention-picture", scene))
+    assert response.status_code == 200 and response["Cache-Control"] == "no-store"
+    assert "Content-Disposition" not in response
+    assert b"".join(response.streaming_content) == demo_study.scene.image.open("rb").read()
+    beyond = walker.client.get(walker.url("attention-picture", len(options)))
+    assert beyond.status_code == 404 and beyond.content == b"No such picture."
+    walker.attention()
+    over = walker.client.get(walker.url("attention-picture", scene))
+    assert over.status_code == 403 and over.content == b"The attention check is over."
+
+
+def test_the_scene_is_served_only_at_the_steps_that_draw_it(demo_study):
+    walker = walker_at(demo_study, "listen")
+    url = walker.url("scene-picture")
+    response = walker.client.get(url)
+    assert response.status_code == 200 and "Content-Disposition" not in response
+    walker.listen()
+    walker.answer_both()
+    assert walker.client.get(url).status_code == 403
+
+
+def test_the_sound_check_word_is_served_only_during_the_check(demo_study):
+    one_cell(demo_study, audio_check=True)
+    walker = Walker(demo_study)
+    walker.consent()
+    word = walker.refresh().audio_check_word
+    ogg = walker.client.get(walker.url("audio-check-word", "0.ogg"))
+    assert ogg.status_code == 200 and ogg["Content-Type"] == "audio/ogg"
+    assert ogg["Cache-Control"] == "no-store" and "Content-Disposition" not in ogg
+    expected = (AUDIO_CHECK_FOLDER / f"{word}.ogg").read_bytes()
+    assert b"".join(ogg.streaming_content) == expected
+    mp3 = walker.client.get(walker.url("audio-check-word", "1.mp3"))
+    assert mp3.status_code == 200 and mp3["Content-Type"] == "audio/mpeg"
+    for name in ("1.ogg", "2.mp3", f"{word}.ogg", "x"):
+        assert walker.client.get(walker.url("audio-check-word", name)).status_code == 404
+    walker.client.post(walker.url("audio-check"), {"word": word})
+    over = walker.client.get(walker.url("audio-check-word", "0.ogg"))
+    assert over.status_code == 403 and over.content == b"The sound check is over."
+
+
+def test_every_sound_check_word_ships_as_ogg_and_mp3():
+    for word in WORDS:
+        assert (AUDIO_CHECK_FOLDER / f"{word}.ogg").read_bytes().startswith(b"OggS")
+        mp3 = (AUDIO_CHECK_FOLDER / f"{word}.mp3").read_bytes()
+        assert mp3.startswith(b"ID3") or mp3[0] == 0xFF

@@ -93,7 +93,61 @@ def test_the_exit_is_a_post(demo_study):
     assert walker.refresh().state == State.LISTEN
 
 
-@pytest.mark.parametrize("step", ["audio_check", "memorise"])
+def at_audio_check(study, query: str = "") -> Walker:
+    prolific_codes(study, audio_check=True)
+    walker = Walker(study)
+    assert walker.consent(query).status_code == 302
+    assert walker.refresh().state == State.AUDIO_CHECK
+    return walker
+
+
+def test_the_sound_check_offers_the_same_way_out(demo_study):
+    walker = at_audio_check(demo_study)
+    page = walker.client.get(walker.url("audio-check")).content.decode()
+    assert page.count("data-problem-exit") == 1
+    assert f'action="{walker.url("technical-problem")}"' in page
+    assert "The recording does not play: end the study" in page
+
+
+def test_the_exit_at_the_sound_check_ends_a_participation_never_assigned(demo_study):
+    walker = at_audio_check(demo_study, PROLIFIC)
+    response = walker.client.post(walker.url("technical-problem"), {"utterance": "", "t": 900})
+    assert response.status_code == 302
+    assert response["Location"] == "https://app.prolific.com/submissions/complete?cc=C0TECH"
+    participant = walker.refresh()
+    assert participant.state == State.TECHNICAL_PROBLEM and participant.cell is None
+    assert participant.prolific_code == "C0TECH" and participant.completion_code
+    event = Event.objects.get(participant=participant)
+    assert (event.step, event.kind, event.utterance) == (State.AUDIO_CHECK, "technical", None)
+    # The code is shown again on the end page, after Back or a refresh.
+    page = walker.client.get(walker.url("audio-check"), follow=True).content.decode()
+    assert "C0TECH" in page and "data-technical-problem" in page
+
+
+def test_the_sound_check_exit_refuses_an_utterance(demo_study):
+    walker = at_audio_check(demo_study)
+    response = leave(walker)
+    assert response.status_code == 400
+    assert "The sound check plays no utterance." in response.content.decode()
+    assert walker.refresh().state == State.AUDIO_CHECK and not Event.objects.exists()
+
+
+def test_after_the_last_wrong_word_the_sound_check_offers_only_the_way_out(demo_study):
+    from survey.services.participants import MAX_AUDIO_CHECK_ATTEMPTS
+
+    walker = at_audio_check(demo_study)
+    wrong = next(w for w in ["apple", "river"] if w != walker.participant.audio_check_word)
+    for _ in range(MAX_AUDIO_CHECK_ATTEMPTS):
+        page = walker.client.post(walker.url("audio-check"), {"word": wrong}).content.decode()
+    assert "not recognised after several tries" in page
+    assert 'name="word"' not in page and "data-play-word" not in page
+    exit_form = page.split("data-problem-exit", 1)[1].split(">", 1)[0]
+    assert "hidden" not in exit_form
+    assert walker.client.post(walker.url("technical-problem"), {"t": 1}).status_code == 302
+    assert walker.refresh().state == State.TECHNICAL_PROBLEM
+
+
+@pytest.mark.parametrize("step", ["memorise"])
 def test_the_exit_is_refused_before_the_listen_step(demo_study, step):
     SurveySettingsFactory(study=demo_study, audio_check=step == "audio_check")
     walker = Walker(demo_study)
