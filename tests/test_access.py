@@ -209,7 +209,10 @@ RULES: dict[str, Rule] = {
     "survey:entry": PARTICIPANT_PAGE,
     "survey:consent": Rule(PUBLIC, method="post", ok=FORM_POST),
     "survey:audio-check": PARTICIPANT_PAGE,
+    # The participant's own sound-check word, scene and attention pictures: 403 off their step.
+    "survey:audio-check-word": Rule(PUBLIC, ok=(200, 403, 404), params={"name": "audio_name"}),
     "survey:memorise": PARTICIPANT_PAGE,
+    "survey:scene-picture": Rule(PUBLIC, ok=(200, 403)),
     "survey:listen": PARTICIPANT_PAGE,
     # The participant's own recording: 403 once the replay policy or the step is over.
     "survey:listen-audio": Rule(
@@ -217,6 +220,7 @@ RULES: dict[str, Rule] = {
     ),
     "survey:question": PARTICIPANT_PAGE,
     "survey:attention": PARTICIPANT_PAGE,
+    "survey:attention-picture": Rule(PUBLIC, ok=(200, 403, 404), params={"index": "picture"}),
     "survey:demographics": PARTICIPANT_PAGE,
     "survey:finish": PARTICIPANT_PAGE,
     "survey:technical-problem": Rule(PUBLIC, method="post", ok=FORM_POST),
@@ -332,6 +336,7 @@ def matrix_world(seeded_demo):
         "object": study.scene_objects.first().pk,
         "utterance": monologue.utterances.first().pk,
         "audio_name": "0.ogg",
+        "picture": 0,
     }
     users = {
         NO_ROLE: UserFactory(),
