@@ -183,13 +183,13 @@ def participant_technical_problem(
     """
     step = participant.state
     if step not in AUDIO_STEPS:
-        step_expect(participant, State.LISTEN)
-    # The sound check plays one word and comes before any cell is assigned.
-    prefix = participant.cell.prefix if step == State.LISTEN else 0
-    if utterance is not None and not 1 <= utterance <= prefix:
-        if step == State.AUDIO_CHECK:
+        raise StepError("This step was already answered; nothing was changed.", current=True)
+    if step == State.AUDIO_CHECK:
+        # The sound check plays one word, before any cell is assigned.
+        if utterance is not None:
             raise StepError("The sound check plays no utterance.")
-        raise StepError(f"The utterance must be between 1 and {prefix}.")
+    elif utterance is not None and not 1 <= utterance <= participant.cell.prefix:
+        raise StepError(f"The utterance must be between 1 and {participant.cell.prefix}.")
     now = timezone.now()
     step_advance(
         participant,
