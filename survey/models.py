@@ -60,7 +60,11 @@ class SurveySettings(models.Model):
         default=False,
         help_text="Balance the question order as part of the cell (else drawn per participant).",
     )
-    prolific_completion_url = models.URLField(default=PROLIFIC_COMPLETE_URL)
+    prolific_completion_url = models.URLField(
+        default=PROLIFIC_COMPLETE_URL,
+        blank=True,
+        help_text="Empty: the study takes no Prolific participants.",
+    )
     prolific_code_valid = models.CharField(max_length=40, blank=True)
     prolific_code_excluded = models.CharField(
         max_length=40, blank=True, help_text="Given to participants who failed the attention check."
@@ -217,7 +221,10 @@ class Participant(models.Model):
                 name="participant_age_18_to_100",
             ),
             models.CheckConstraint(
-                condition=Q(state__in=[s.value for s in UNASSIGNED_STATES]) | Q(cell__isnull=False),
+                # A technical problem at the sound check ends a participation never assigned.
+                condition=Q(state__in=[s.value for s in UNASSIGNED_STATES])
+                | Q(state=State.TECHNICAL_PROBLEM)
+                | Q(cell__isnull=False),
                 name="participant_assigned_after_consent",
             ),
             models.CheckConstraint(
