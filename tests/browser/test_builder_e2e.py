@@ -334,3 +334,15 @@ def test_a_researcher_builds_and_launches_a_study_and_a_participant_completes_it
     phone.goto(question_url(study))
     sides = tap_every_hotspot(phone, study)
     assert set(sides) == {"cup", "lamp", "box"}
+
+
+def test_the_dashboards_settings_link_opens_the_builders_survey_settings(page, login):
+    from tests.factories import StudyFactory
+
+    StudyFactory(slug=SLUG, title="Cups, lamps and boxes")
+    login(ResearcherFactory().username)
+    page.goto(f"/survey/{SLUG}/")
+    page.get_by_role("link", name="Settings", exact=True).click()
+    page.wait_for_url(f"**/survey/{SLUG}/settings/")
+    expect(page.get_by_role("heading", level=1)).to_have_text("Survey settings")
+    expect(page.locator("form.survey-settings")).to_be_visible()
