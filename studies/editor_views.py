@@ -12,6 +12,7 @@ from studies import objects as object_services
 from studies import scenes
 from studies.images import MAX_IMAGE_BYTES
 from studies.models import Scene, SceneObject, Study
+from studies.palette import colour_next
 from studies.presenters import scene_drawing
 from studies.protection import MaterialProtected
 from studies.roles import researcher_required
@@ -128,6 +129,7 @@ def study_objects(request: HttpRequest, slug: str) -> HttpResponse:
         objects=objects,
         scene_objects=scene_drawing(scene=scene, objects=objects) if scene else [],
         aliases_max_length=SceneObject._meta.get_field("aliases").max_length,
+        new_colour=colour_next(used=[obj.colour for obj in objects]),
         editor={
             "objects": [
                 {
@@ -158,7 +160,7 @@ def _object_action(request: HttpRequest, study: Study) -> str:
             user=request.user,
             slug=post.get("slug", "").strip(),
             label=post.get("label", "").strip(),
-            colour=post.get("colour", "#1f77b4").strip(),
+            colour=post.get("colour", "").strip(),
             aliases=post.get("aliases", ""),
         )
         return f"Object {created.slug} added: select it and draw its hotspot."

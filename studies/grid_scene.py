@@ -7,11 +7,8 @@ from django.db import transaction
 from django.utils.html import escape
 
 from studies.models import Scene, SceneObject, Study
+from studies.palette import OBJECT_COLOURS
 
-PALETTE = (
-    "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b",
-    "#e377c2", "#7f7f7f", "#bcbd22", "#17becf",
-)  # fmt: skip
 SCENE_WIDTH, SCENE_HEIGHT = 960, 640
 
 
@@ -62,7 +59,7 @@ def grid_scene_svg(labels: list[str], colours: list[str]) -> bytes:
 @transaction.atomic
 def grid_scene_create(*, study: Study, slugs: list[str]) -> None:
     """Give study the generated grid scene and one object per slug, labelled by it, in order."""
-    colours = [PALETTE[k % len(PALETTE)] for k in range(len(slugs))]
+    colours = [OBJECT_COLOURS[k % len(OBJECT_COLOURS)] for k in range(len(slugs))]
     Scene.objects.create(
         study=study,
         image=ContentFile(grid_scene_svg(slugs, colours), name="scene.svg"),

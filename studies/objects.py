@@ -12,6 +12,7 @@ from django.utils import timezone
 
 from studies.geometry import hotspot_warnings
 from studies.models import SceneObject, Study, StudyChange
+from studies.palette import colour_next
 from studies.protection import material_change_merge, material_change_record, material_check
 from studies.validators import SLUG_RE, alias_problems, aliases_normalised, field_problems
 
@@ -50,11 +51,16 @@ def object_create(
     user: AbstractBaseUser,
     slug: str,
     label: str,
-    colour: str = "#1f77b4",
+    colour: str = "",
     aliases: str = "",
     polygon: list | None = None,
 ) -> SceneObject:
-    """Add an object at the end of the study's order; without a polygon it has no hotspot yet."""
+    """Add an object at the end of the study's order; without a polygon it has no hotspot yet.
+
+    Without a colour it gets the first colour of the palette that no object of the study has.
+    """
+    if not colour:
+        colour = colour_next(used=study.scene_objects.values_list("colour", flat=True))
     aliases = aliases_normalised(aliases) if not alias_problems(aliases) else aliases
     values = {"slug": slug, "label": label, "colour": colour, "aliases": aliases}
     if polygon:

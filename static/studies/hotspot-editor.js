@@ -454,4 +454,3 @@ showWarnings(data.warnings);
 const initial = state.objects.findIndex((obj) => obj.id === Number(root.dataset.initialObject));
 if (initial >= 0) state.selected = initial;
 render();
-for (const swatch of document.querySelectorAll("[data-colour]")) swatch.style.background = swatch.dataset.colour;

@@ -1,11 +1,14 @@
 """The hotspot editor in Chromium: draw by clicks and by drag, drag a vertex, undo, keys, delete."""
 
+import io
 import time
 
 import pytest
+from PIL import Image
 from playwright.sync_api import expect
 
 from studies.models import SceneObject
+from studies.palette import OBJECT_COLOURS
 from tests.browser.routes import FirstRequestHeld
 from tests.factories import (
     SQUARE,
@@ -212,3 +215,47 @@ def test_edits_made_while_a_save_is_answered_are_stored_in_the_order_made(page, 
     stored = polygon_of("box")
     assert stored == save.sent[-1].post_data_json["polygon"]
     assert stored[0][0] > SQUARE[0][0] and stored[0][1] > SQUARE[0][1]
+
+
+@pytest.fixture
+def bare_study(transactional_db):
+    study = StudyFactory(slug="bare")
+    SceneFactory(study=study)
+    return study
+
+
+def share_of_colour(locator, colour: str) -> float:
+    """Return the share of the element's pixels on screen that show colour (#rrggbb)."""
+    image = Image.open(io.BytesIO(locator.screenshot())).convert("RGB")
+    target = tuple(int(colour[i : i + 2], 16) for i in (1, 3, 5))
+    pixels = [image.getpixel((x, y)) for x in range(image.width) for y in range(image.height)]
+    near = [p for p in pixels if max(abs(a - b) for a, b in zip(p, target, strict=True)) <= 12]
+    return len(near) / len(pixels)
+
+
+def add_object(page, slug: str, label: str) -> None:
+    page.get_by_test_id("new-label").fill(label)
+    page.get_by_test_id("new-slug").fill(slug)
+    page.get_by_test_id("new-object").click()
+    expect(page.get_by_test_id(f"object-{slug}")).to_be_visible()
+
+
+def test_new_objects_get_distinct_palette_colours_shown_as_swatches(page, login, bare_study):
+    page.set_default_timeout(30_000)
+    login(ResearcherFactory().username)
+    page.goto(f"/studies/{bare_study.slug}/objects/")
+    chooser = page.get_by_test_id("new-colour")
+    offered = chooser.input_value()
+    assert offered in OBJECT_COLOURS
+    # The colour chooser shows its colour, not an empty frame.
+    assert share_of_colour(chooser, offered) > 0.4
+
+    add_object(page, "cup", "Cup")
+    expect(chooser).not_to_have_value(offered)
+    add_object(page, "lamp", "Lamp")
+    cup, lamp = (SceneObject.objects.get(study=bare_study, slug=s).colour for s in ("cup", "lamp"))
+    assert cup == offered and lamp in OBJECT_COLOURS and lamp != cup
+    for slug, colour in (("cup", cup), ("lamp", lamp)):
+        assert share_of_colour(page.get_by_test_id(f"swatch-{slug}"), colour) > 0.4
+    lamp_chooser = page.get_by_test_id("object-lamp").locator("input[type=color]")
+    assert share_of_colour(lamp_chooser, lamp) > 0.4

@@ -14,6 +14,7 @@ from django.utils import timezone
 from studies import objects as object_services
 from studies import protection
 from studies.models import Scene, SceneObject, StudyChange
+from studies.palette import OBJECT_COLOURS, colour_next
 from studies.protection import MaterialProtected
 from tests.factories import (
     SQUARE,
@@ -78,6 +79,26 @@ def test_create_appends_in_order_and_records_the_change(study, researcher):
         "object box added",
         "object cup added",
     ]
+
+
+def test_objects_created_without_a_colour_get_distinct_palette_colours(study, researcher):
+    SceneObjectFactory(study=study, slug="box", colour=OBJECT_COLOURS[0])
+    colours = [
+        object_services.object_create(study=study, user=researcher, slug=s, label=s).colour
+        for s in ("cup", "lamp")
+    ]
+    assert colours == list(OBJECT_COLOURS[1:3])
+    chosen = object_services.object_create(
+        study=study, user=researcher, slug="mug", label="Mug", colour="#123456"
+    )
+    assert chosen.colour == "#123456"
+
+
+def test_the_next_colour_is_the_first_free_one_and_cycles_once_all_are_used():
+    assert colour_next(used=[]) == OBJECT_COLOURS[0]
+    assert colour_next(used=[OBJECT_COLOURS[0].upper(), "#123456"]) == OBJECT_COLOURS[1]
+    assert colour_next(used=[*OBJECT_COLOURS, OBJECT_COLOURS[0]]) == OBJECT_COLOURS[1]
+    assert len(set(OBJECT_COLOURS)) == len(OBJECT_COLOURS) == 8
 
 
 @pytest.mark.parametrize(
@@ -307,6 +328,8 @@ def test_objects_page_hands_the_editor_its_data(study, researcher_client):
     assert data["objects"][0]["url"] == polygon_url(obj)
     assert b'data-testid="select-object-cup"' in response.content
     assert b"hotspot-editor.js" in response.content
+    # The add form offers the next colour of the palette, not the one the cup has.
+    assert response.context["new_colour"] == colour_next(used=[obj.colour])
 
 
 def test_objects_page_without_a_scene_links_to_the_upload(researcher_client):
