@@ -4,9 +4,11 @@ from django.contrib import messages
 from django.core.exceptions import ValidationError
 from django.core.files.base import ContentFile
 from django.core.files.storage import default_storage
-from django.http import HttpRequest, HttpResponse
+from django.http import HttpRequest, HttpResponse, JsonResponse
 from django.shortcuts import get_object_or_404, redirect, render
+from django.template.loader import render_to_string
 from django.urls import reverse
+from django.views.decorators.http import require_POST
 
 from studies import objects as object_services
 from studies import scenes
@@ -131,17 +133,7 @@ def study_objects(request: HttpRequest, slug: str) -> HttpResponse:
         aliases_max_length=SceneObject._meta.get_field("aliases").max_length,
         new_colour=colour_next(used=[obj.colour for obj in objects]),
         editor={
-            "objects": [
-                {
-                    "id": obj.pk,
-                    "slug": obj.slug,
-                    "label": obj.label,
-                    "colour": obj.colour,
-                    "polygon": obj.polygon,
-                    "url": reverse("study-object-polygon", args=[study.slug, obj.pk]),
-                }
-                for obj in objects
-            ],
+            "objects": [_editor_object(study, obj) for obj in objects],
             "width": scene.width if scene else 0,
             "height": scene.height if scene else 0,
             "warnings": object_services.study_hotspot_warnings(study=study),
@@ -150,20 +142,75 @@ def study_objects(request: HttpRequest, slug: str) -> HttpResponse:
     return render(request, "studies/objects.html", context, status=status)
 
 
+def _editor_object(study: Study, obj: SceneObject) -> dict:
+    """Return what the hotspot editor holds of an object: its shape and where to save it."""
+    return {
+        "id": obj.pk,
+        "slug": obj.slug,
+        "label": obj.label,
+        "colour": obj.colour,
+        "polygon": obj.polygon,
+        "url": reverse("study-object-polygon", args=[study.slug, obj.pk]),
+    }
+
+
+def _object_create(request: HttpRequest, study: Study) -> tuple[SceneObject, str]:
+    """Add the object the add form describes; return it and the message saying so."""
+    post = request.POST
+    created = object_services.object_create(
+        study=study,
+        user=request.user,
+        slug=post.get("slug", "").strip(),
+        label=post.get("label", "").strip(),
+        colour=post.get("colour", "").strip(),
+        aliases=post.get("aliases", ""),
+    )
+    return created, f"Object {created.slug} added: select it and draw its hotspot."
+
+
+@researcher_required
+@require_POST
+def study_object_add(request: HttpRequest, slug: str) -> JsonResponse:
+    """Add an object for the objects page's script; answer its list row and editor data."""
+    study = get_object_or_404(Study, slug=slug)
+    try:
+        created, message = _object_create(request, study)
+    except ValidationError as error:
+        problems = _problems(error)
+        return JsonResponse(
+            {"ok": False, "error": " ".join(problems), "problems": problems}, status=400
+        )
+    objects = list(study.scene_objects.order_by("order").only("pk", "colour"))
+    scene = Scene.objects.filter(study=study).first()
+    row = render_to_string(
+        "studies/_object_row.html",
+        {
+            "obj": created,
+            "scene": scene,
+            "first": objects[0].pk == created.pk,
+            "last": True,
+            "aliases_max_length": SceneObject._meta.get_field("aliases").max_length,
+        },
+        request=request,
+    )
+    return JsonResponse(
+        {
+            "ok": True,
+            "message": message,
+            "object": _editor_object(study, created),
+            "row": row,
+            "colour": colour_next(used=[obj.colour for obj in objects]),
+        },
+        status=201,
+    )
+
+
 def _object_action(request: HttpRequest, study: Study) -> str:
     """Run the object service a form of the objects page asks for; return what was done."""
     post = request.POST
     action = post.get("action", "")
     if action == "create":
-        created = object_services.object_create(
-            study=study,
-            user=request.user,
-            slug=post.get("slug", "").strip(),
-            label=post.get("label", "").strip(),
-            colour=post.get("colour", "").strip(),
-            aliases=post.get("aliases", ""),
-        )
-        return f"Object {created.slug} added: select it and draw its hotspot."
+        return _object_create(request, study)[1]
     try:
         scene_object = study.scene_objects.get(pk=int(post.get("object", "")))
     except (ValueError, OverflowError, SceneObject.DoesNotExist):

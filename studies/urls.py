@@ -54,6 +54,9 @@ urlpatterns = [
     path("studies/<slug:slug>/scene/", editor_views.study_scene, name="study-scene"),
     path("studies/<slug:slug>/objects/", editor_views.study_objects, name="study-objects"),
     path(
+        "studies/<slug:slug>/objects/add/", editor_views.study_object_add, name="study-object-add"
+    ),
+    path(
         "studies/<slug:slug>/objects/<int:pk>/polygon/",
         editor_api.ObjectPolygonApi.as_view(),
         name="study-object-polygon",

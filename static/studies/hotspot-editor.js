@@ -442,12 +442,18 @@ q("typed-point").addEventListener("keydown", (event) => {
   }
 });
 
-for (const button of document.querySelectorAll("[data-select-object]")) {
-  button.addEventListener("click", () => {
-    select(state.objects.findIndex((obj) => obj.id === Number(button.dataset.selectObject)));
-    svg.focus();
-  });
-}
+// One listener for the list, so that the rows of objects added in place select too.
+document.querySelector("[data-testid=object-list]").addEventListener("click", (event) => {
+  const button = event.target.closest("[data-select-object]");
+  if (!button) return;
+  select(state.objects.findIndex((obj) => obj.id === Number(button.dataset.selectObject)));
+  svg.focus();
+});
+
+document.addEventListener("object-added", (event) => {
+  state.objects.push({ ...event.detail, polygon: [] });
+  render();
+});
 
 new ResizeObserver(() => render()).observe(svg);
 showWarnings(data.warnings);

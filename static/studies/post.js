@@ -1,18 +1,18 @@
-// Send a builder form's fields (plus extra ones) and read the JSON answer.
+// Send a builder form's fields (plus extra ones) to its page, or to url, and read the JSON answer.
 
 export function csrfToken() {
   const input = document.querySelector("input[name=csrfmiddlewaretoken]");
   return input ? input.value : "";
 }
 
-export async function postForm(fields, file = null) {
+export async function postForm(fields, file = null, url = window.location.pathname) {
   const body = new FormData();
   body.append("csrfmiddlewaretoken", csrfToken());
   for (const [name, value] of Object.entries(fields)) body.append(name, value);
   if (file) body.append(file.name, file.blob, file.filename);
   let response;
   try {
-    response = await fetch(window.location.pathname, {
+    response = await fetch(url, {
       method: "POST",
       body,
       headers: { Accept: "application/json" },

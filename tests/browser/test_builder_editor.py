@@ -259,3 +259,54 @@ def test_new_objects_get_distinct_palette_colours_shown_as_swatches(page, login,
         assert share_of_colour(page.get_by_test_id(f"swatch-{slug}"), colour) > 0.4
     lamp_chooser = page.get_by_test_id("object-lamp").locator("input[type=color]")
     assert share_of_colour(lamp_chooser, lamp) > 0.4
+
+
+def test_objects_are_added_in_place_with_a_slug_from_the_label_and_errors_in_the_form(
+    page, login, bare_study
+):
+    page.set_default_timeout(30_000)
+    login(ResearcherFactory().username)
+    page.goto(f"/studies/{bare_study.slug}/objects/")
+    page.get_by_test_id("editor-canvas").wait_for()
+    loads = []
+    page.on("framenavigated", lambda frame: loads.append(frame.url))
+
+    page.get_by_test_id("new-label").fill("Red Cup")
+    expect(page.get_by_test_id("new-slug")).to_have_value("red-cup")
+    page.get_by_test_id("new-object").click()
+    expect(page.get_by_test_id("object-red-cup")).to_be_visible()
+    status = page.get_by_test_id("object-add-status")
+    expect(status).to_have_text("Object red-cup added: select it and draw its hotspot.")
+    expect(page.get_by_test_id("new-label")).to_have_value("")
+    assert SceneObject.objects.get(study=bare_study).slug == "red-cup"
+
+    # A slug typed in wins over the label's; a taken one is refused in the form, nothing added.
+    page.get_by_test_id("new-label").fill("Lamp")
+    page.get_by_test_id("new-slug").fill("red-cup")
+    page.get_by_test_id("new-label").fill("Lamp shade")
+    expect(page.get_by_test_id("new-slug")).to_have_value("red-cup")
+    page.get_by_test_id("new-object").click()
+    problems = page.get_by_test_id("object-add-problems")
+    expect(problems).to_contain_text("slug: the study already has an object 'red-cup'")
+    assert SceneObject.objects.filter(study=bare_study).count() == 1
+    expect(page.get_by_test_id("new-label")).to_have_value("Lamp shade")
+    assert page.get_by_test_id("object-list").locator("[data-object-row]").count() == 1
+
+    page.get_by_test_id("new-slug").fill("lamp")
+    page.get_by_test_id("new-object").click()
+    expect(page.get_by_test_id("object-lamp")).to_be_visible()
+    expect(problems).to_be_hidden()
+    # The cup's row can now move down, and the new object's hotspot is drawn at once.
+    expect(
+        page.get_by_test_id("object-red-cup").get_by_role("button", name="Move Red Cup down")
+    ).to_be_enabled()
+    page.get_by_test_id("select-object-lamp").click()
+    page.get_by_test_id("mode-rect").click()
+    page.mouse.move(*at(page, 0.2, 0.2))
+    page.mouse.down()
+    page.mouse.move(*at(page, 0.4, 0.4), steps=4)
+    page.mouse.up()
+    wait_for_polygon(
+        page, "lamp", lambda p: close(p, [[0.2, 0.2], [0.4, 0.2], [0.4, 0.4], [0.2, 0.4]])
+    )
+    assert loads == [], f"the page was loaded again: {loads}"

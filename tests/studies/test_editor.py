@@ -380,6 +380,48 @@ def test_objects_page_shows_a_protection_refusal(study, researcher_client, refus
     assert SceneObject.objects.filter(pk=obj.pk).exists()
 
 
+def test_the_add_endpoint_answers_the_new_row_and_the_next_colour(study, researcher_client):
+    SceneObjectFactory(study=study, slug="box", colour=OBJECT_COLOURS[0], order=1)
+    url = reverse("study-object-add", args=[study.slug])
+    response = researcher_client.post(url, {"slug": "cup", "label": "Cup", "aliases": "a ,b"})
+    assert response.status_code == 201
+    body = response.json()
+    cup = SceneObject.objects.get(slug="cup")
+    assert (cup.colour, cup.aliases, cup.order) == (OBJECT_COLOURS[1], "a, b", 2)
+    assert body["ok"] and body["message"] == "Object cup added: select it and draw its hotspot."
+    assert body["object"] == {
+        "id": cup.pk,
+        "slug": "cup",
+        "label": "Cup",
+        "colour": OBJECT_COLOURS[1],
+        "polygon": [],
+        "url": polygon_url(cup),
+    }
+    assert body["colour"] == OBJECT_COLOURS[2]
+    row = body["row"]
+    assert 'data-testid="object-cup"' in row and 'data-testid="select-object-cup"' in row
+    assert 'name="csrfmiddlewaretoken"' in row
+    # The cup is last, not first: it moves up, not down.
+    assert 'aria-label="Move Cup up" >' in row and 'aria-label="Move Cup down" disabled' in row
+    assert StudyChange.objects.get().what == "object cup added"
+
+
+def test_the_add_endpoint_refuses_bad_values_as_the_page_does_and_writes_nothing(
+    study, researcher_client
+):
+    SceneObjectFactory(study=study, slug="cup")
+    url = reverse("study-object-add", args=[study.slug])
+    response = researcher_client.post(url, {"slug": "Bad Slug", "label": ""})
+    assert response.status_code == 400
+    problems = response.json()["problems"]
+    assert "label: This field cannot be blank." in problems
+    assert any(p.startswith("slug: use lower-case letters") for p in problems)
+    response = researcher_client.post(url, {"slug": "cup", "label": "Cup"})
+    assert response.json()["problems"] == ["slug: the study already has an object 'cup'"]
+    assert SceneObject.objects.count() == 1 and not StudyChange.objects.exists()
+    assert researcher_client.get(url).status_code == 405
+
+
 # The scene page
 
 
@@ -508,7 +550,7 @@ def test_the_service_refuses_an_unconfirmed_replacement(study, researcher):
     assert Scene.objects.get(study=study).width == 400
 
 
-@pytest.mark.parametrize("name", ["study-scene", "study-objects"])
+@pytest.mark.parametrize("name", ["study-scene", "study-objects", "study-object-add"])
 def test_builder_pages_refuse_annotators_and_send_anonymous_to_log_in(client, name):
     study = StudyFactory()
     url = reverse(name, args=[study.slug])
