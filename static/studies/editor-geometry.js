@@ -80,3 +80,21 @@ export function parsePolygon(text) {
 }
 
 export const percent = ([x, y]) => `${round(x * 100).toFixed(1)}, ${round(y * 100).toFixed(1)}`;
+
+// The overlap of screen rectangles ({ left, top, right, bottom }); empty when right <= left.
+export function intersect(...rects) {
+  return {
+    left: Math.max(...rects.map((r) => r.left)),
+    top: Math.max(...rects.map((r) => r.top)),
+    right: Math.min(...rects.map((r) => r.right)),
+    bottom: Math.min(...rects.map((r) => r.bottom)),
+  };
+}
+
+export const contains = (rect, x, y) => x >= rect.left && x <= rect.right && y >= rect.top && y <= rect.bottom;
+
+// The largest size of a width x height picture inside a room, in whole pixels.
+export function fitSize(roomWidth, roomHeight, width, height) {
+  const scale = Math.min(roomWidth / width, roomHeight / height);
+  return [Math.floor(width * scale), Math.floor(height * scale)];
+}

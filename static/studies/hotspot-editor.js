@@ -1,20 +1,23 @@
 // Draw and edit the hotspot polygons of a study's objects on its scene; save each finished edit.
 
 import {
-  clampPoint, insertVertex, midpoint, nearestEdge, parsePoint, parsePolygon, percent, rectangle,
-  removeVertex, translate,
+  clampPoint, contains, fitSize, insertVertex, intersect, midpoint, nearestEdge, parsePoint,
+  parsePolygon, percent, rectangle, removeVertex, translate,
 } from "./editor-geometry.js";
 
 const SVG_NS = "http://www.w3.org/2000/svg";
 const HANDLE_PX = 7; // handle radius on screen, whatever the zoom
 const HIT_PX = 8; // how near an edge an Alt/Ctrl-click must be to insert a vertex
 const ZOOMS = [1, 1.5, 2, 3, 4, 6, 8];
+const FIT_MIN_PX = 200; // the least height the picture gets, however small the window
 
 const root = document.querySelector("[data-hotspot-editor]");
 const data = JSON.parse(document.getElementById("editor-data").textContent);
 const csrfToken = document.querySelector("[name=csrfmiddlewaretoken]")?.value || "";
 const svg = root.querySelector("[data-testid=editor-canvas]");
 const frame = root.querySelector("[data-zoom-frame]");
+const scroller = root.querySelector("[data-editor-scroll]");
+const stage = root.querySelector(".editor-stage");
 const statusLine = root.querySelector("[data-testid=save-status]");
 const modeLine = root.querySelector("[data-mode-help]");
 const warningList = document.querySelector("[data-testid=hotspot-warnings]");
@@ -33,6 +36,7 @@ const state = {
   box: null, // [start, end] while dragging a rectangle
   drag: null, // { kind: "vertex" | "polygon", start, before }
   zoom: 0,
+  fitWidth: 0, // the picture's width on screen at zoom 1, when it fits the window
   undo: [],
   redo: [],
 };
@@ -259,10 +263,46 @@ function nudge(dx, dy) {
   });
 }
 
+// The canvas draws itself again when its size changes (see the ResizeObserver below).
+const applyZoom = () => {
+  frame.style.width = `${ZOOMS[state.zoom] * state.fitWidth}px`;
+};
+
 function setZoom(level) {
   state.zoom = Math.max(0, Math.min(ZOOMS.length - 1, level));
-  frame.style.width = `${ZOOMS[state.zoom] * 100}%`;
+  applyZoom();
   render();
+}
+
+// Size the picture so that it fits the window below the page's title with its tools above and
+// its status line below (warnings and typed coordinates may follow out of view): at 1366 x 768
+// a picture as wide as its column would leave its lower part below the fold.
+function fit() {
+  const borders = scroller.offsetHeight - scroller.clientHeight;
+  const box = scroller.getBoundingClientRect();
+  const above = box.top - stage.getBoundingClientRect().top;
+  const below = statusLine.getBoundingClientRect().bottom - box.bottom;
+  const top = root.getBoundingClientRect().top + window.scrollY;
+  const roomHeight = window.innerHeight - top - above - below - borders - 8;
+  const [fitWidth, fitHeight] = fitSize(
+    scroller.offsetWidth - borders, Math.max(FIT_MIN_PX, roomHeight), width, height,
+  );
+  scroller.style.height = `${fitHeight + borders}px`;
+  state.fitWidth = fitWidth;
+  applyZoom();
+}
+
+// The part of the picture a person can see: inside its scrolled box and inside the window.
+function visibleCanvas() {
+  const box = scroller.getBoundingClientRect();
+  const inside = {
+    left: box.left + scroller.clientLeft,
+    top: box.top + scroller.clientTop,
+    right: box.left + scroller.clientLeft + scroller.clientWidth,
+    bottom: box.top + scroller.clientTop + scroller.clientHeight,
+  };
+  const screen = { left: 0, top: 0, right: window.innerWidth, bottom: window.innerHeight };
+  return intersect(svg.getBoundingClientRect(), inside, screen);
 }
 
 svg.addEventListener("pointerdown", (event) => {
@@ -319,7 +359,21 @@ svg.addEventListener("pointermove", (event) => {
   render();
 });
 
-function pointerEnd() {
+// A drag let go where the picture cannot be seen is undone and said, never kept unseen.
+function pointerDropped(reason) {
+  if (state.drag) current().polygon = state.drag.before;
+  state.box = null;
+  state.drag = null;
+  setStatus(`Nothing changed: ${reason}. Scroll the picture or zoom out (Fit), then try again.`, "failed");
+  render();
+}
+
+function pointerEnd(event) {
+  if (!state.box && !state.drag) return;
+  if (event.type === "pointercancel") return pointerDropped("the browser interrupted the drag");
+  if (!contains(visibleCanvas(), event.clientX, event.clientY)) {
+    return pointerDropped("the pointer was let go outside the visible picture");
+  }
   if (state.box) {
     const [start, end] = state.box;
     state.box = null;
@@ -456,7 +510,9 @@ document.addEventListener("object-added", (event) => {
 });
 
 new ResizeObserver(() => render()).observe(svg);
+window.addEventListener("resize", fit);
 showWarnings(data.warnings);
+fit();
 const initial = state.objects.findIndex((obj) => obj.id === Number(root.dataset.initialObject));
 if (initial >= 0) state.selected = initial;
 render();

@@ -310,3 +310,76 @@ def test_objects_are_added_in_place_with_a_slug_from_the_label_and_errors_in_the
         page, "lamp", lambda p: close(p, [[0.2, 0.2], [0.4, 0.2], [0.4, 0.4], [0.2, 0.4]])
     )
     assert loads == [], f"the page was loaded again: {loads}"
+
+
+LAPTOP = {"width": 1366, "height": 768}
+SIX = ("box", "cup", "lamp", "mug", "tray", "vase")
+
+
+@pytest.fixture
+def six_objects(transactional_db):
+    study = StudyFactory(slug="six")
+    SceneFactory(study=study)  # 400 x 300: at the column's width, taller than the window
+    for order, slug in enumerate(SIX, start=1):
+        SceneObjectFactory(study=study, slug=slug, label=slug.title(), order=order, polygon=[])
+    return study
+
+
+def in_view(page, test_id) -> bool:
+    box = page.get_by_test_id(test_id).bounding_box()
+    viewport = page.viewport_size
+    return (
+        box["y"] >= 0
+        and box["x"] >= 0
+        and box["y"] + box["height"] <= viewport["height"] + 0.5
+        and box["x"] + box["width"] <= viewport["width"] + 0.5
+    )
+
+
+def test_at_1366_by_768_the_picture_fits_stays_in_view_and_a_lost_drag_is_said(
+    page, login, six_objects
+):
+    page.set_default_timeout(30_000)
+    page.set_viewport_size(LAPTOP)
+    login(ResearcherFactory().username)
+    page.goto(f"/studies/{six_objects.slug}/objects/")
+    page.get_by_test_id("editor-canvas").wait_for()
+    assert in_view(page, "editor-canvas"), "the picture's lower part is below the fold"
+
+    # Selecting the sixth object scrolls the list, not the picture away.
+    page.get_by_test_id("select-object-vase").click()
+    assert in_view(page, "select-object-vase")
+    assert in_view(page, "editor-canvas"), "the picture scrolled out of view"
+
+    # A box drawn in the picture's lowest part is stored.
+    page.get_by_test_id("mode-rect").click()
+    page.mouse.move(*at(page, 0.6, 0.85))
+    page.mouse.down()
+    page.mouse.move(*at(page, 0.8, 0.92), steps=4)
+    page.mouse.move(*at(page, 0.9, 0.98), steps=4)
+    page.mouse.up()
+    low = [[0.6, 0.85], [0.9, 0.85], [0.9, 0.98], [0.6, 0.98]]
+    wait_for_polygon(page, "vase", lambda p: close(p, low))
+    expect(page.get_by_test_id("save-status")).to_have_text("Saved Vase.")
+
+    # Zoomed in, a box let go outside the part of the picture in view is said and not drawn.
+    page.get_by_test_id("select-object-tray").click()
+    page.get_by_test_id("zoom-in").click()
+    page.get_by_test_id("zoom-in").click()
+    scroll = page.locator("[data-editor-scroll]").bounding_box()
+    page.get_by_test_id("mode-rect").click()
+    page.mouse.move(scroll["x"] + scroll["width"] / 2, scroll["y"] + scroll["height"] / 2)
+    page.mouse.down()
+    page.mouse.move(
+        scroll["x"] + scroll["width"] - 20, scroll["y"] + scroll["height"] - 20, steps=4
+    )
+    page.mouse.move(
+        scroll["x"] + scroll["width"] + 40, scroll["y"] + scroll["height"] + 30, steps=4
+    )
+    page.mouse.up()
+    status = page.get_by_test_id("save-status")
+    expect(status).to_contain_text("let go outside the visible picture")
+    expect(status).to_have_attribute("data-state", "failed")
+    page.wait_for_timeout(300)
+    assert polygon_of("tray") == []
+    expect(page.get_by_test_id("hotspot-tray")).to_have_count(0)
