@@ -142,6 +142,7 @@ RULES: dict[str, Rule] = {
     "api-docs": Rule(PUBLIC),
     "study-scene": Rule(RESEARCHER_PAGE),
     "study-objects": Rule(RESEARCHER_PAGE),
+    "study-object-add": Rule(RESEARCHER_PAGE, method="post", ok=(400,)),  # no label given
     "study-object-polygon": Rule(
         RESEARCHER_API, method="post", ok=API_ANSWERS, data=empty_json, params={"pk": "object"}
     ),

@@ -422,6 +422,16 @@ def test_the_add_endpoint_refuses_bad_values_as_the_page_does_and_writes_nothing
     assert researcher_client.get(url).status_code == 405
 
 
+def test_the_add_endpoint_checks_csrf(study):
+    from django.test import Client
+
+    client = Client(enforce_csrf_checks=True)
+    client.force_login(ResearcherFactory())
+    url = reverse("study-object-add", args=[study.slug])
+    assert client.post(url, {"slug": "cup", "label": "Cup"}).status_code == 403
+    assert not SceneObject.objects.exists()
+
+
 # The scene page
 
 
