@@ -9,6 +9,7 @@ from playwright.sync_api import expect
 
 from studies.models import SceneObject
 from studies.palette import OBJECT_COLOURS
+from tests.browser.axe import serious_violations
 from tests.browser.routes import FirstRequestHeld
 from tests.factories import (
     SQUARE,
@@ -291,6 +292,7 @@ def test_objects_are_added_in_place_with_a_slug_from_the_label_and_errors_in_the
     assert SceneObject.objects.filter(study=bare_study).count() == 1
     expect(page.get_by_test_id("new-label")).to_have_value("Lamp shade")
     assert page.get_by_test_id("object-list").locator("[data-object-row]").count() == 1
+    assert serious_violations(page) == []
 
     page.get_by_test_id("new-slug").fill("lamp")
     page.get_by_test_id("new-object").click()
@@ -350,6 +352,7 @@ def test_at_1366_by_768_the_picture_fits_stays_in_view_and_a_lost_drag_is_said(
     page.get_by_test_id("select-object-vase").click()
     assert in_view(page, "select-object-vase")
     assert in_view(page, "editor-canvas"), "the picture scrolled out of view"
+    assert serious_violations(page) == []
 
     # A box drawn in the picture's lowest part is stored.
     page.get_by_test_id("mode-rect").click()
