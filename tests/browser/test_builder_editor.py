@@ -1,11 +1,15 @@
 """The hotspot editor in Chromium: draw by clicks and by drag, drag a vertex, undo, keys, delete."""
 
+import io
 import time
 
 import pytest
+from PIL import Image
 from playwright.sync_api import expect
 
 from studies.models import SceneObject
+from studies.palette import OBJECT_COLOURS
+from tests.browser.axe import serious_violations
 from tests.browser.routes import FirstRequestHeld
 from tests.factories import (
     SQUARE,
@@ -212,3 +216,173 @@ def test_edits_made_while_a_save_is_answered_are_stored_in_the_order_made(page, 
     stored = polygon_of("box")
     assert stored == save.sent[-1].post_data_json["polygon"]
     assert stored[0][0] > SQUARE[0][0] and stored[0][1] > SQUARE[0][1]
+
+
+@pytest.fixture
+def bare_study(transactional_db):
+    study = StudyFactory(slug="bare")
+    SceneFactory(study=study)
+    return study
+
+
+def share_of_colour(locator, colour: str) -> float:
+    """Return the share of the element's pixels on screen that show colour (#rrggbb)."""
+    image = Image.open(io.BytesIO(locator.screenshot())).convert("RGB")
+    target = tuple(int(colour[i : i + 2], 16) for i in (1, 3, 5))
+    pixels = [image.getpixel((x, y)) for x in range(image.width) for y in range(image.height)]
+    near = [p for p in pixels if max(abs(a - b) for a, b in zip(p, target, strict=True)) <= 12]
+    return len(near) / len(pixels)
+
+
+def add_object(page, slug: str, label: str) -> None:
+    page.get_by_test_id("new-label").fill(label)
+    page.get_by_test_id("new-slug").fill(slug)
+    page.get_by_test_id("new-object").click()
+    expect(page.get_by_test_id(f"object-{slug}")).to_be_visible()
+
+
+def test_new_objects_get_distinct_palette_colours_shown_as_swatches(page, login, bare_study):
+    page.set_default_timeout(30_000)
+    login(ResearcherFactory().username)
+    page.goto(f"/studies/{bare_study.slug}/objects/")
+    chooser = page.get_by_test_id("new-colour")
+    offered = chooser.input_value()
+    assert offered in OBJECT_COLOURS
+    # The colour chooser shows its colour, not an empty frame.
+    assert share_of_colour(chooser, offered) > 0.4
+
+    add_object(page, "cup", "Cup")
+    expect(chooser).not_to_have_value(offered)
+    add_object(page, "lamp", "Lamp")
+    cup, lamp = (SceneObject.objects.get(study=bare_study, slug=s).colour for s in ("cup", "lamp"))
+    assert cup == offered and lamp in OBJECT_COLOURS and lamp != cup
+    for slug, colour in (("cup", cup), ("lamp", lamp)):
+        assert share_of_colour(page.get_by_test_id(f"swatch-{slug}"), colour) > 0.4
+    lamp_chooser = page.get_by_test_id("object-lamp").locator("input[type=color]")
+    assert share_of_colour(lamp_chooser, lamp) > 0.4
+
+
+def test_objects_are_added_in_place_with_a_slug_from_the_label_and_errors_in_the_form(
+    page, login, bare_study
+):
+    page.set_default_timeout(30_000)
+    login(ResearcherFactory().username)
+    page.goto(f"/studies/{bare_study.slug}/objects/")
+    page.get_by_test_id("editor-canvas").wait_for()
+    loads = []
+    page.on("framenavigated", lambda frame: loads.append(frame.url))
+
+    page.get_by_test_id("new-label").fill("Red Cup")
+    expect(page.get_by_test_id("new-slug")).to_have_value("red-cup")
+    page.get_by_test_id("new-object").click()
+    expect(page.get_by_test_id("object-red-cup")).to_be_visible()
+    status = page.get_by_test_id("object-add-status")
+    expect(status).to_have_text("Object red-cup added: select it and draw its hotspot.")
+    expect(page.get_by_test_id("new-label")).to_have_value("")
+    assert SceneObject.objects.get(study=bare_study).slug == "red-cup"
+
+    # A slug typed in wins over the label's; a taken one is refused in the form, nothing added.
+    page.get_by_test_id("new-label").fill("Lamp")
+    page.get_by_test_id("new-slug").fill("red-cup")
+    page.get_by_test_id("new-label").fill("Lamp shade")
+    expect(page.get_by_test_id("new-slug")).to_have_value("red-cup")
+    page.get_by_test_id("new-object").click()
+    problems = page.get_by_test_id("object-add-problems")
+    expect(problems).to_contain_text("slug: the study already has an object 'red-cup'")
+    assert SceneObject.objects.filter(study=bare_study).count() == 1
+    expect(page.get_by_test_id("new-label")).to_have_value("Lamp shade")
+    assert page.get_by_test_id("object-list").locator("[data-object-row]").count() == 1
+    assert serious_violations(page) == []
+
+    page.get_by_test_id("new-slug").fill("lamp")
+    page.get_by_test_id("new-object").click()
+    expect(page.get_by_test_id("object-lamp")).to_be_visible()
+    expect(problems).to_be_hidden()
+    # The cup's row can now move down, and the new object's hotspot is drawn at once.
+    expect(
+        page.get_by_test_id("object-red-cup").get_by_role("button", name="Move Red Cup down")
+    ).to_be_enabled()
+    page.get_by_test_id("select-object-lamp").click()
+    page.get_by_test_id("mode-rect").click()
+    page.mouse.move(*at(page, 0.2, 0.2))
+    page.mouse.down()
+    page.mouse.move(*at(page, 0.4, 0.4), steps=4)
+    page.mouse.up()
+    wait_for_polygon(
+        page, "lamp", lambda p: close(p, [[0.2, 0.2], [0.4, 0.2], [0.4, 0.4], [0.2, 0.4]])
+    )
+    assert loads == [], f"the page was loaded again: {loads}"
+
+
+LAPTOP = {"width": 1366, "height": 768}
+SIX = ("box", "cup", "lamp", "mug", "tray", "vase")
+
+
+@pytest.fixture
+def six_objects(transactional_db):
+    study = StudyFactory(slug="six")
+    SceneFactory(study=study)  # 400 x 300: at the column's width, taller than the window
+    for order, slug in enumerate(SIX, start=1):
+        SceneObjectFactory(study=study, slug=slug, label=slug.title(), order=order, polygon=[])
+    return study
+
+
+def in_view(page, test_id) -> bool:
+    box = page.get_by_test_id(test_id).bounding_box()
+    viewport = page.viewport_size
+    return (
+        box["y"] >= 0
+        and box["x"] >= 0
+        and box["y"] + box["height"] <= viewport["height"] + 0.5
+        and box["x"] + box["width"] <= viewport["width"] + 0.5
+    )
+
+
+def test_at_1366_by_768_the_picture_fits_stays_in_view_and_a_lost_drag_is_said(
+    page, login, six_objects
+):
+    page.set_default_timeout(30_000)
+    page.set_viewport_size(LAPTOP)
+    login(ResearcherFactory().username)
+    page.goto(f"/studies/{six_objects.slug}/objects/")
+    page.get_by_test_id("editor-canvas").wait_for()
+    assert in_view(page, "editor-canvas"), "the picture's lower part is below the fold"
+
+    # Selecting the sixth object scrolls the list, not the picture away.
+    page.get_by_test_id("select-object-vase").click()
+    assert in_view(page, "select-object-vase")
+    assert in_view(page, "editor-canvas"), "the picture scrolled out of view"
+    assert serious_violations(page) == []
+
+    # A box drawn in the picture's lowest part is stored.
+    page.get_by_test_id("mode-rect").click()
+    page.mouse.move(*at(page, 0.6, 0.85))
+    page.mouse.down()
+    page.mouse.move(*at(page, 0.8, 0.92), steps=4)
+    page.mouse.move(*at(page, 0.9, 0.98), steps=4)
+    page.mouse.up()
+    low = [[0.6, 0.85], [0.9, 0.85], [0.9, 0.98], [0.6, 0.98]]
+    wait_for_polygon(page, "vase", lambda p: close(p, low))
+    expect(page.get_by_test_id("save-status")).to_have_text("Saved Vase.")
+
+    # Zoomed in, a box let go outside the part of the picture in view is said and not drawn.
+    page.get_by_test_id("select-object-tray").click()
+    page.get_by_test_id("zoom-in").click()
+    page.get_by_test_id("zoom-in").click()
+    scroll = page.locator("[data-editor-scroll]").bounding_box()
+    page.get_by_test_id("mode-rect").click()
+    page.mouse.move(scroll["x"] + scroll["width"] / 2, scroll["y"] + scroll["height"] / 2)
+    page.mouse.down()
+    page.mouse.move(
+        scroll["x"] + scroll["width"] - 20, scroll["y"] + scroll["height"] - 20, steps=4
+    )
+    page.mouse.move(
+        scroll["x"] + scroll["width"] + 40, scroll["y"] + scroll["height"] + 30, steps=4
+    )
+    page.mouse.up()
+    status = page.get_by_test_id("save-status")
+    expect(status).to_contain_text("let go outside the visible picture")
+    expect(status).to_have_attribute("data-state", "failed")
+    page.wait_for_timeout(300)
+    assert polygon_of("tray") == []
+    expect(page.get_by_test_id("hotspot-tray")).to_have_count(0)

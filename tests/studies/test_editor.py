@@ -14,6 +14,7 @@ from django.utils import timezone
 from studies import objects as object_services
 from studies import protection
 from studies.models import Scene, SceneObject, StudyChange
+from studies.palette import OBJECT_COLOURS, colour_next
 from studies.protection import MaterialProtected
 from tests.factories import (
     SQUARE,
@@ -78,6 +79,26 @@ def test_create_appends_in_order_and_records_the_change(study, researcher):
         "object box added",
         "object cup added",
     ]
+
+
+def test_objects_created_without_a_colour_get_distinct_palette_colours(study, researcher):
+    SceneObjectFactory(study=study, slug="box", colour=OBJECT_COLOURS[0])
+    colours = [
+        object_services.object_create(study=study, user=researcher, slug=s, label=s).colour
+        for s in ("cup", "lamp")
+    ]
+    assert colours == list(OBJECT_COLOURS[1:3])
+    chosen = object_services.object_create(
+        study=study, user=researcher, slug="mug", label="Mug", colour="#123456"
+    )
+    assert chosen.colour == "#123456"
+
+
+def test_the_next_colour_is_the_first_free_one_and_cycles_once_all_are_used():
+    assert colour_next(used=[]) == OBJECT_COLOURS[0]
+    assert colour_next(used=[OBJECT_COLOURS[0].upper(), "#123456"]) == OBJECT_COLOURS[1]
+    assert colour_next(used=[*OBJECT_COLOURS, OBJECT_COLOURS[0]]) == OBJECT_COLOURS[1]
+    assert len(set(OBJECT_COLOURS)) == len(OBJECT_COLOURS) == 8
 
 
 @pytest.mark.parametrize(
@@ -307,6 +328,8 @@ def test_objects_page_hands_the_editor_its_data(study, researcher_client):
     assert data["objects"][0]["url"] == polygon_url(obj)
     assert b'data-testid="select-object-cup"' in response.content
     assert b"hotspot-editor.js" in response.content
+    # The add form offers the next colour of the palette, not the one the cup has.
+    assert response.context["new_colour"] == colour_next(used=[obj.colour])
 
 
 def test_objects_page_without_a_scene_links_to_the_upload(researcher_client):
@@ -355,6 +378,58 @@ def test_objects_page_shows_a_protection_refusal(study, researcher_client, refus
         "object_delete refused: cup has answers. Duplicate the study." in response.content.decode()
     )
     assert SceneObject.objects.filter(pk=obj.pk).exists()
+
+
+def test_the_add_endpoint_answers_the_new_row_and_the_next_colour(study, researcher_client):
+    SceneObjectFactory(study=study, slug="box", colour=OBJECT_COLOURS[0], order=1)
+    url = reverse("study-object-add", args=[study.slug])
+    response = researcher_client.post(url, {"slug": "cup", "label": "Cup", "aliases": "a ,b"})
+    assert response.status_code == 201
+    body = response.json()
+    cup = SceneObject.objects.get(slug="cup")
+    assert (cup.colour, cup.aliases, cup.order) == (OBJECT_COLOURS[1], "a, b", 2)
+    assert body["ok"] and body["message"] == "Object cup added: select it and draw its hotspot."
+    assert body["object"] == {
+        "id": cup.pk,
+        "slug": "cup",
+        "label": "Cup",
+        "colour": OBJECT_COLOURS[1],
+        "polygon": [],
+        "url": polygon_url(cup),
+    }
+    assert body["colour"] == OBJECT_COLOURS[2]
+    row = body["row"]
+    assert 'data-testid="object-cup"' in row and 'data-testid="select-object-cup"' in row
+    assert 'name="csrfmiddlewaretoken"' in row
+    # The cup is last, not first: it moves up, not down.
+    assert 'aria-label="Move Cup up" >' in row and 'aria-label="Move Cup down" disabled' in row
+    assert StudyChange.objects.get().what == "object cup added"
+
+
+def test_the_add_endpoint_refuses_bad_values_as_the_page_does_and_writes_nothing(
+    study, researcher_client
+):
+    SceneObjectFactory(study=study, slug="cup")
+    url = reverse("study-object-add", args=[study.slug])
+    response = researcher_client.post(url, {"slug": "Bad Slug", "label": ""})
+    assert response.status_code == 400
+    problems = response.json()["problems"]
+    assert "label: This field cannot be blank." in problems
+    assert any(p.startswith("slug: use lower-case letters") for p in problems)
+    response = researcher_client.post(url, {"slug": "cup", "label": "Cup"})
+    assert response.json()["problems"] == ["slug: the study already has an object 'cup'"]
+    assert SceneObject.objects.count() == 1 and not StudyChange.objects.exists()
+    assert researcher_client.get(url).status_code == 405
+
+
+def test_the_add_endpoint_checks_csrf(study):
+    from django.test import Client
+
+    client = Client(enforce_csrf_checks=True)
+    client.force_login(ResearcherFactory())
+    url = reverse("study-object-add", args=[study.slug])
+    assert client.post(url, {"slug": "cup", "label": "Cup"}).status_code == 403
+    assert not SceneObject.objects.exists()
 
 
 # The scene page
@@ -485,7 +560,7 @@ def test_the_service_refuses_an_unconfirmed_replacement(study, researcher):
     assert Scene.objects.get(study=study).width == 400
 
 
-@pytest.mark.parametrize("name", ["study-scene", "study-objects"])
+@pytest.mark.parametrize("name", ["study-scene", "study-objects", "study-object-add"])
 def test_builder_pages_refuse_annotators_and_send_anonymous_to_log_in(client, name):
     study = StudyFactory()
     url = reverse(name, args=[study.slug])
