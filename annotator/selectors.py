@@ -1,6 +1,7 @@
 """Read queries of annotation: assignments, mentions, progress, tables for the engine."""
 
 from collections import Counter, defaultdict
+from functools import cached_property
 from typing import Any
 
 import pandas as pd
@@ -257,24 +258,33 @@ def submitted_annotators(*, study: Study) -> dict[str, list[str]]:
     return result
 
 
-def annotation_rows(*, study: Study, submitted_only: bool = True) -> list[dict[str, Any]]:
-    """Return one dict per mention: monologue, utterance, annotator, span, objects, flags, note."""
+def annotation_rows(
+    *, study: Study, submitted_only: bool = True, submitted: dict[str, list[str]] | None = None
+) -> list[dict[str, Any]]:
+    """Return one dict per mention: monologue, utterance, annotator, span, objects, flags, note.
+
+    A caller that already holds submitted_annotators(study) passes it as submitted.
+    """
     mentions = (
         Mention.objects.filter(utterance__monologue__study=study)
         .select_related("utterance__monologue", "annotator")
-        .prefetch_related("objects_linked")
+        .only(
+            *("start", "end", "text", "is_topic", "is_unsure", "note", "suggested"),
+            *("utterance__order", "utterance__monologue__slug", "annotator__username"),
+        )
+        .prefetch_related(Prefetch("objects_linked", queryset=SceneObject.objects.only("slug")))
         .order_by("utterance__monologue__order", "utterance__order", "annotator__username", "start")
     )
-    submitted = {
+    submitted_pairs = {
         (monologue, username)
-        for monologue, usernames in submitted_annotators(study=study).items()
+        for monologue, usernames in (submitted or submitted_annotators(study=study)).items()
         for username in usernames
     }
     rows = []
     for mention in mentions:
         monologue = mention.utterance.monologue.slug
         username = mention.annotator.get_username()
-        if submitted_only and (monologue, username) not in submitted:
+        if submitted_only and (monologue, username) not in submitted_pairs:
             continue
         rows.append(
             {
@@ -294,10 +304,21 @@ def annotation_rows(*, study: Study, submitted_only: bool = True) -> list[dict[s
     return rows
 
 
+MENTION_COLUMNS = [
+    "monologue",
+    "utterance",
+    "annotator",
+    "objects",
+    "topic",
+    "start",
+    "end",
+    "text",
+]
+
+
 def mention_rows(*, study: Study) -> pd.DataFrame:
     """Return the engine's plain mentions table of the submitted annotations of study."""
-    columns = ["monologue", "utterance", "annotator", "objects", "topic", "start", "end", "text"]
-    return pd.DataFrame(annotation_rows(study=study), columns=columns)
+    return pd.DataFrame(annotation_rows(study=study), columns=MENTION_COLUMNS)
 
 
 def gold_statuses(*, study: Study) -> dict[tuple[str, int, str], str]:
@@ -319,23 +340,52 @@ def adjudication_history(*, study: Study) -> QuerySet[Adjudication]:
     )
 
 
-def _engine_inputs(*, study: Study) -> tuple[pd.DataFrame, pd.DataFrame, list[str]]:
-    """Return the engine's mentions table, submitted-utterances table and object ids."""
-    submitted = submitted_annotators(study=study)
-    utterance_rows = [
-        {"monologue": u.monologue.slug, "utterance": u.order, "annotator": username}
-        for u in study_utterances(study=study)
-        for username in submitted[u.monologue.slug]
-    ]
-    utterances = pd.DataFrame(utterance_rows, columns=["monologue", "utterance", "annotator"])
-    objects = list(study.scene_objects.order_by("order").values_list("slug", flat=True))
-    return mention_rows(study=study), utterances, objects
+class SubmittedAnnotations:
+    """A study's submitted annotations, each table read or computed at most once.
+
+    For one request that shows them several ways (the agreement page, agreement.json); made
+    anew for each, so it never outlives the data it read.
+    """
+
+    def __init__(self, study: Study) -> None:
+        self.study = study
+
+    @cached_property
+    def submitted(self) -> dict[str, list[str]]:
+        """Return, per monologue slug, the usernames of annotators who submitted it."""
+        return submitted_annotators(study=self.study)
+
+    @cached_property
+    def rows(self) -> list[dict[str, Any]]:
+        """Return the submitted mentions as annotation_rows gives them."""
+        return annotation_rows(study=self.study, submitted=self.submitted)
+
+    @cached_property
+    def utterances(self) -> list[Utterance]:
+        """Return the study's utterances with their monologues, in order."""
+        return list(study_utterances(study=self.study))
+
+    @cached_property
+    def engine_inputs(self) -> tuple[pd.DataFrame, pd.DataFrame, list[str]]:
+        """Return the engine's mentions table, submitted-utterances table and object ids."""
+        utterance_rows = [
+            {"monologue": u.monologue.slug, "utterance": u.order, "annotator": username}
+            for u in self.utterances
+            for username in self.submitted[u.monologue.slug]
+        ]
+        utterances = pd.DataFrame(utterance_rows, columns=["monologue", "utterance", "annotator"])
+        objects = list(self.study.scene_objects.order_by("order").values_list("slug", flat=True))
+        return pd.DataFrame(self.rows, columns=MENTION_COLUMNS), utterances, objects
+
+    @cached_property
+    def labels(self) -> pd.DataFrame:
+        """Return each submitting annotator's N/M/T label per utterance x object."""
+        return annotator_labels(*self.engine_inputs)
 
 
 def annotator_label_table(*, study: Study) -> pd.DataFrame:
     """Return each submitting annotator's N/M/T label per utterance x object."""
-    mentions, utterances, objects = _engine_inputs(study=study)
-    return annotator_labels(mentions, utterances, objects)
+    return SubmittedAnnotations(study).labels
 
 
 # Where the annotation app's linguistic table comes from: the annotators' mean, or adjudicated
@@ -347,7 +397,7 @@ def linguistic_table(*, study: Study, source: str = "mean") -> pd.DataFrame:
     """Return the study's linguistic.csv table (gold, where set, replaces the mean)."""
     if source not in LINGUISTIC_SOURCES:
         raise ValueError(f"source must be 'mean' or 'gold', not {source!r}")
-    mentions, utterances, objects = _engine_inputs(study=study)
+    mentions, utterances, objects = SubmittedAnnotations(study).engine_inputs
     columns = ["monologue", "utterance", "object", "N", "M", "T"]
     annotated = set(utterances["monologue"])
     gold = gold_statuses(study=study) if source == "gold" else {}
@@ -389,54 +439,68 @@ def linguistic_table(*, study: Study, source: str = "mean") -> pd.DataFrame:
 
 
 def agreement_items(
-    *, study: Study, monologue: str | None = None, scene_object: str | None = None
+    *,
+    study: Study,
+    monologue: str | None = None,
+    scene_object: str | None = None,
+    annotations: SubmittedAnnotations | None = None,
 ) -> list[dict[str, Any]]:
     """Return every utterance x object with each annotator's label, the majority and gold."""
-    labels = annotator_label_table(study=study)
+    annotations = annotations or SubmittedAnnotations(study)
+    labels = annotations.labels
     gold = gold_statuses(study=study)
-    texts = {(u.monologue.slug, u.order): u.text for u in study_utterances(study=study)}
+    texts = {(u.monologue.slug, u.order): u.text for u in annotations.utterances}
     items = []
-    for (m, u, o), group in labels.groupby(["monologue", "utterance", "object"], sort=False):
+    # One pass over the table's columns, items in the order they first appear: a pandas group
+    # per item cost as much as the rest of the agreement page together.
+    grouped: dict[tuple[str, int, str], list[tuple[str, str]]] = {}
+    columns = ("monologue", "utterance", "object", "annotator", "status")
+    for m, u, o, annotator, status in zip(*(labels[c] for c in columns), strict=True):
+        grouped.setdefault((m, int(u), o), []).append((annotator, status))
+    for (m, u, o), group in grouped.items():
         if (monologue and m != monologue) or (scene_object and o != scene_object):
             continue
-        by_annotator = dict(zip(group["annotator"], group["status"], strict=True))
-        counts = group["status"].value_counts()
-        top = counts.index[0]
-        majority = top if counts.iloc[0] * 2 > len(group) else ""
+        counts = Counter(status for _, status in group)
+        top, n_top = counts.most_common(1)[0]
         items.append(
             {
                 "monologue": m,
-                "utterance": int(u),
+                "utterance": u,
                 "object": o,
-                "text": texts[(m, int(u))],
-                "labels": by_annotator,
-                "majority": majority,
+                "text": texts[(m, u)],
+                "labels": dict(group),
+                "majority": top if n_top * 2 > len(group) else "",
                 "unanimous": len(counts) == 1,
-                "gold": gold.get((m, int(u), o), ""),
+                "gold": gold.get((m, u, o), ""),
             }
         )
     return items
 
 
-def agreement_summary(*, study: Study) -> dict[str, Any]:
+def agreement_summary(
+    *, study: Study, annotations: SubmittedAnnotations | None = None
+) -> dict[str, Any]:
     """Return Fleiss' and Cohen's kappa of the complete status table, from modeling.engine."""
-    labels = annotator_label_table(study=study)
+    labels = (annotations or SubmittedAnnotations(study)).labels
     if labels["annotator"].nunique() < 2:
         return {"available": False, "reason": "At least two annotators must submit a monologue."}
     return {"available": True, **agreement(labels).to_dict()}
 
 
-def suggestion_priming(*, study: Study) -> dict[str, Any]:
+def suggestion_priming(
+    *, study: Study, annotations: SubmittedAnnotations | None = None
+) -> dict[str, Any]:
     """Return agreement and accept rate apart for suggested and hand-made submitted mentions.
 
     An item (utterance x object) counts as suggested when any submitted mention linking the
     object there was an accepted suggestion, and as unsuggested when it is mentioned only by
     hand; items nobody mentioned belong to neither.
     """
-    rows = annotation_rows(study=study)
+    annotations = annotations or SubmittedAnnotations(study)
+    rows = annotations.rows
     submitted = {
         (monologue, username)
-        for monologue, usernames in submitted_annotators(study=study).items()
+        for monologue, usernames in annotations.submitted.items()
         for username in usernames
     }
     rejections = Counter(
@@ -453,7 +517,7 @@ def suggestion_priming(*, study: Study) -> dict[str, Any]:
         for slug in row["objects"]:
             items[row["suggested"]].add((row["monologue"], row["utterance"], slug))
     items[False] -= items[True]
-    labels = annotator_label_table(study=study)
+    labels = annotations.labels
     several = labels["annotator"].nunique() >= 2
 
     def kappa(keys: set) -> float | None:
@@ -514,9 +578,11 @@ def submission_table(*, study: Study) -> dict[tuple[int, int], Submission]:
     }
 
 
-def spans_by_item(*, study: Study) -> dict[tuple[str, int, str], list[dict[str, Any]]]:
+def spans_by_item(
+    *, study: Study, annotations: SubmittedAnnotations | None = None
+) -> dict[tuple[str, int, str], list[dict[str, Any]]]:
     """Return the submitted mentions grouped by (monologue, utterance, annotator)."""
     grouped: dict[tuple[str, int, str], list[dict[str, Any]]] = defaultdict(list)
-    for row in annotation_rows(study=study):
+    for row in (annotations or SubmittedAnnotations(study)).rows:
         grouped[(row["monologue"], row["utterance"], row["annotator"])].append(row)
     return grouped

@@ -107,11 +107,13 @@ def agreement(request: HttpRequest, slug: str) -> HttpResponse:
     monologue = request.GET.get("monologue") or None
     scene_object = request.GET.get("object") or None
     show = request.GET.get("show", "disagreements")
-    items = selectors.agreement_items(study=study, monologue=monologue, scene_object=scene_object)
-    spans = selectors.spans_by_item(study=study)
-    annotators = sorted(
-        {name for names in selectors.submitted_annotators(study=study).values() for name in names}
+    # Read once, for the items, the spans, the kappas and the priming figures alike.
+    annotations = selectors.SubmittedAnnotations(study)
+    items = selectors.agreement_items(
+        study=study, monologue=monologue, scene_object=scene_object, annotations=annotations
     )
+    spans = selectors.spans_by_item(study=study, annotations=annotations)
+    annotators = sorted({name for names in annotations.submitted.values() for name in names})
     items = [
         {**item, "columns": presenters.agreement_columns(item, spans, annotators)}
         for item in presenters.agreement_items_shown(items, spans, show)
@@ -121,8 +123,8 @@ def agreement(request: HttpRequest, slug: str) -> HttpResponse:
         "annotator/agreement.html",
         {
             "study": study,
-            "summary": selectors.agreement_summary(study=study),
-            "priming": selectors.suggestion_priming(study=study),
+            "summary": selectors.agreement_summary(study=study, annotations=annotations),
+            "priming": selectors.suggestion_priming(study=study, annotations=annotations),
             "paper_kappa": paper.FLEISS_KAPPA,
             "items": items,
             "annotators": annotators,

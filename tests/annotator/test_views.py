@@ -113,6 +113,18 @@ def test_agreement_page_shows_kappa_and_disagreements_with_spans(demo):
     assert 'data-annotator="annotator1"' in html and '<span class="seg-linked">You</span>' in html
 
 
+def test_agreement_page_reads_the_annotations_once(demo, django_assert_num_queries):
+    client = client_for(demo["researcher"])
+    client.get("/annotate/ofai-tube/agreement/")
+    # Session, user, roles, study; the utterances, monologues, submissions, object slugs,
+    # mentions and their objects, gold and rejected suggestions, each once for the items, the
+    # spans, the kappas and the priming figures; the filters' monologues and objects, the
+    # history (46 when each of those read the annotations again).
+    with django_assert_num_queries(15):
+        response = client.get("/annotate/ofai-tube/agreement/")
+    assert response.status_code == 200 and len(response.context["items"]) > 0
+
+
 def test_adjudication_form_records_gold_and_rejects_bad_input(demo):
     client = client_for(demo["researcher"])
     item = {
