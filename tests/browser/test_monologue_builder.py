@@ -6,7 +6,9 @@ import time
 import pytest
 from playwright.sync_api import expect
 
-from studies.models import Monologue, Utterance
+from studies.bundles import study_import
+from studies.management.commands.seed_demo import DEMO_BUNDLE
+from studies.models import Monologue, Study, Utterance
 from studies.monologues import monologues_from_transcript
 from tests.browser.routes import FirstRequestHeld
 from tests.factories import ResearcherFactory, StudyFactory
@@ -180,12 +182,30 @@ def test_upload_audio_for_an_utterance_and_play_it_in_place(page, tmp_path):
     expect(row.locator("[data-duration]")).to_have_text("1.25 s")
     player = row.locator("audio[data-audio]")
     expect(player).to_have_count(1)
-    # The browser loads the stored file and agrees on its length.
+    # Played, the browser loads the stored file and agrees on its length.
+    player.evaluate("el => el.play()")
     page.wait_for_function(
         "el => el.readyState >= 1 && Math.abs(el.duration - 1.25) < 0.05",
         arg=player.element_handle(),
     )
     assert Utterance.objects.get(monologue__study=study, monologue__slug="m2", order=1).audio
+
+
+def test_the_demo_monologues_page_loads_an_utterance_audio_only_when_it_is_played(page):
+    study_import(directory=DEMO_BUNDLE, status=Study.DRAFT)
+    sign_in(page)
+    fetched = []
+    page.on("request", lambda r: r.url.endswith(".ogg") and fetched.append(r.url.rsplit("/")[-1]))
+    page.goto("/studies/ofai-tube/monologues/")
+    players = page.locator("audio[data-audio]")
+    expect(players).to_have_count(16)
+    page.wait_for_load_state("networkidle")
+    # Sixteen players each asking for their file's metadata made the page's load seconds long.
+    assert fetched == []
+    player = item(page, "[data-utterance='m2-3']").locator("audio[data-audio]")
+    player.evaluate("el => el.play()")
+    page.wait_for_function("el => el.readyState >= 1", arg=player.element_handle())
+    assert set(fetched) == {"m2-3.ogg"}
 
 
 @pytest.mark.strict_csp
