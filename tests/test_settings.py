@@ -112,6 +112,19 @@ def test_the_wsgi_application_loads_every_view_at_start_and_freezes_them():
     assert result.stdout.split() == ["True", "True", "True", "True"]
 
 
+def test_the_wsgi_application_builds_the_url_index_and_templates_at_start():
+    # What the first page of every worker otherwise paid for: the home page after log-in.
+    code = (
+        "import config.wsgi; from django.template import engines; from django.urls import "
+        "get_resolver; loader = engines['django'].engine.template_loaders[0]; "
+        "print(get_resolver()._populated, 'studies/home.html' in loader.get_template_cache, "
+        "'studies/objects.html' in loader.get_template_cache)"
+    )
+    result = run(["-c", code], DEBUG="1")
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.split() == ["True", "True", "True"]
+
+
 def test_gunicorn_runs_one_sync_worker_per_cpu_unless_told_otherwise(monkeypatch):
     import runpy
 
