@@ -344,6 +344,11 @@ def figure_bytes(
     return data
 
 
+def figures_draw(run: ModelRun) -> None:
+    """Draw a finished run's report figures into the cache, as its page and download show them."""
+    _figure_slots(shown_evaluation(run), inline_from=run)
+
+
 def _figure_slots(
     evaluation: EvaluationResult, inline_from: ModelRun | None = None
 ) -> dict[str, Any]:

@@ -16,7 +16,7 @@ from django.utils import timezone
 from django_tasks import task
 from django_tasks.base import Task
 
-from modeling import selectors
+from modeling import reports, selectors
 from modeling.engine.cli import training_fingerprint
 from modeling.engine.evaluation import PROTOCOL_VERSION, TrainingSet, evaluate
 from modeling.engine.fsm import FSM_VARIANTS
@@ -392,8 +392,17 @@ def _task_enqueue(queued_task: Task, row: ModelRun | StudyPlan) -> None:
 
 @task()
 def model_run_task(run_id: int) -> str:
-    """Compute queued run run_id in a worker; return the status it ends in."""
-    return model_run_execute(run_id=run_id).status
+    """Compute queued run run_id in a worker, then draw its report's figures; return its status."""
+    run = model_run_execute(run_id=run_id)
+    if run.is_finished:
+        # Seconds of drawing, done here once rather than in the first request for the report's
+        # figures or its download; the run is already shown as finished meanwhile. A figure
+        # that cannot be drawn is left to its request, which shows why.
+        try:
+            reports.figures_draw(run)
+        except Exception:
+            logger.exception("Run #%s: drawing its report's figures failed", run_id)
+    return run.status
 
 
 def _train_fingerprint(trained_on: list[dict]) -> str:

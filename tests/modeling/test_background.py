@@ -50,6 +50,24 @@ def test_a_queued_run_is_computed_by_the_worker_with_its_progress(database_tasks
     )
 
 
+def test_the_worker_draws_the_report_figures_so_the_download_draws_none(
+    database_tasks, imported_study, client, monkeypatch
+):
+    from modeling import figures
+
+    run = model_run_enqueue(study=imported_study, bootstrap=0)
+    _work()
+    run.refresh_from_db()
+    client.force_login(ResearcherFactory())
+
+    def undrawn(*args, **kwargs):
+        raise AssertionError("a figure was drawn in the request")
+
+    monkeypatch.setattr(figures, "render", undrawn)
+    response = client.get(reverse("modeling:download", args=[imported_study.slug, run.pk]))
+    assert response.status_code == 200 and response.content.count(b"<svg") >= 3
+
+
 def test_the_run_evaluates_the_data_as_it_was_when_it_was_queued(database_tasks, imported_study):
     run = model_run_enqueue(study=imported_study, bootstrap=0)
     Participant.objects.filter(study=imported_study).first().delete()
