@@ -353,12 +353,30 @@ def _figure_slots(
     evaluation: EvaluationResult, inline_from: ModelRun | None = None
 ) -> dict[str, Any]:
     """Return the report's figures by section; inline_from a run, each carries its SVG markup."""
+    monologues = sorted(evaluation.monologues)
+    # The drawn figures are read from the cache together, in one query instead of one each.
+    keys = (
+        {}
+        if inline_from is None
+        else {
+            name: _figure_key(inline_from, name, "svg")
+            for name in (
+                "accuracy",
+                "comparisons",
+                "table",
+                *(f"trajectories-{m}" for m in monologues),
+            )
+        }
+    )
+    cached = cache.get_many(keys.values())
 
     def slot(name: str, title: str) -> dict[str, Any]:
         svg = (
             None
             if inline_from is None
-            else _inline_svg(figure_bytes(inline_from, name, "svg", evaluation))
+            else _inline_svg(
+                cached.get(keys[name]) or figure_bytes(inline_from, name, "svg", evaluation)
+            )
         )
         return {
             "name": name,
@@ -372,8 +390,7 @@ def _figure_slots(
         "comparisons": slot("comparisons", "Both-correct and single-correct counts per pair"),
         "table": slot("table", "Trained table and FSM table"),
         "trajectories": [
-            slot(f"trajectories-{m}", f"Belief trajectories, monologue {m}")
-            for m in sorted(evaluation.monologues)
+            slot(f"trajectories-{m}", f"Belief trajectories, monologue {m}") for m in monologues
         ],
     }
 

@@ -342,6 +342,22 @@ def test_a_figure_is_drawn_once_then_served_from_the_cache(
 
 
 @pytest.mark.django_db
+def test_the_download_reads_its_drawn_figures_in_one_query(
+    client, finished_run, researcher, django_assert_num_queries
+):
+    from modeling import reports
+
+    reports.figures_draw(finished_run)
+    client.force_login(researcher)
+    url = reverse("modeling:download", args=[finished_run.study.slug, finished_run.pk])
+    # Session, user, roles, the study, the run, and every figure from the cache together
+    # (one read per figure before: 12 queries for the demo's 7 figures).
+    with django_assert_num_queries(6):
+        response = client.get(url)
+    assert response.status_code == 200 and response.content.count(b"<svg") >= 7
+
+
+@pytest.mark.django_db
 def test_report_reserves_the_trajectory_figures_room(client, finished_run, researcher):
     """Each trajectory image has the size its SVG has, so the page does not jump as it loads."""
     from modeling import figures
