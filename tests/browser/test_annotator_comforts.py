@@ -4,7 +4,7 @@ import pytest
 
 from annotator import services
 from annotator.models import Mention, Submission
-from tests.browser.axe import serious_violations
+from tests.browser.axe import serious_violations, violations
 from tests.browser.test_annotator_page import select_text, study, wait_for_pending
 from tests.factories import AnnotatorFactory, MonologueFactory, ResearcherFactory, UtteranceFactory
 
@@ -317,3 +317,5 @@ def test_annotation_page_and_monologue_list_have_no_serious_axe_violation(page, 
     page.wait_for_selector("tr[data-monologue]")
     assert page.locator(".badge").all_inner_texts() == ["Submitted", "In progress", "Not started"]
     assert serious_violations(page) == []
+    # Not even a minor one: every column of the list has a header.
+    assert violations(page, context=".progress-table") == []
