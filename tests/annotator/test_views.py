@@ -1,9 +1,11 @@
 """The annotator's and the researcher's pages: roles, blindness, forms and downloads."""
 
+import re
+
 import pytest
 from django.test import Client
 
-from annotator import services
+from annotator import selectors, services
 from annotator.guidelines import render_guidelines
 from annotator.models import Adjudication, Assignment, Submission
 
@@ -293,3 +295,15 @@ def test_adjudicate_sends_the_filters_back_as_a_query_string_only(small_research
         "/annotate/small/agreement/?monologue=m1&show=all%0D%0ASet-Cookie%3A+x%3D1%23%2F%2Fevil.example%2F"
     )
     assert Adjudication.objects.get().status == "M"
+
+
+def test_agreement_page_names_the_objects_of_the_per_object_kappa_by_their_labels(demo):
+    html = client_for(demo["researcher"]).get("/annotate/ofai-tube/agreement/").content.decode()
+    table = html.split("<h3>Per object</h3>", 1)[1].split("</table>", 1)[0]
+    headers = re.findall(r'<th scope="col" class="num">([^<]*)</th>', table)
+    objects = demo["study"].scene_objects.order_by("order")
+    assert headers == [o.label for o in objects]
+    assert "Learner" in headers and "learner" not in headers
+    summary = selectors.agreement_summary(study=demo["study"])
+    learner = re.search(r'<td class="num" data-object="learner">([^<]*)</td>', table).group(1)
+    assert learner == f"{summary['per_object']['learner']:.3f}"
