@@ -395,6 +395,7 @@ def submission_reopen(
 
 
 @transaction.atomic
+@transaction.atomic
 def annotation_settings_update(
     *, study: Study, max_topics: int, assignment_mode: str, suggestions: bool = True
 ) -> AnnotationSettings:
@@ -403,6 +404,20 @@ def annotation_settings_update(
         raise ValidationError("An utterance must be allowed at least one topic.")
     if assignment_mode not in AnnotationSettings.AssignmentMode.values:
         raise ValidationError(f"Unknown assignment mode {assignment_mode!r}.")
+    mode = AnnotationSettings.AssignmentMode
+    switching = (
+        selectors.annotation_settings_for(study=study).assignment_mode == mode.EVERYONE
+        and assignment_mode == mode.EXPLICIT
+    )
+    if switching and not selectors.assignment_pairs(study=study):
+        # Explicit assignment starts from what was true, every annotator on every monologue,
+        # so that nobody loses work by the switch; stored assignments apply again as they were.
+        monologue_ids = list(study.monologues.values_list("id", flat=True))
+        Assignment.objects.bulk_create(
+            Assignment(annotator=user, monologue_id=monologue_id)
+            for user in selectors.annotator_users()
+            for monologue_id in monologue_ids
+        )
     study_settings, _ = AnnotationSettings.objects.update_or_create(
         study=study,
         defaults={

@@ -160,6 +160,7 @@ def test_unassigned_monologue_is_404_in_explicit_mode(small_study, annotator):
     services.annotation_settings_update(
         study=small_study["study"], max_topics=2, assignment_mode="explicit"
     )
+    services.assignments_replace(study=small_study["study"], pairs=[])
     client = client_for(annotator)
     monologue = small_study["monologue"].id
     assert client.get(f"/api/annotator/monologues/{monologue}/mentions/").status_code == 404
@@ -175,6 +176,7 @@ def test_every_write_to_an_unassigned_monologue_is_404_and_names_nothing(small_s
     services.annotation_settings_update(
         study=small_study["study"], max_topics=2, assignment_mode="explicit"
     )
+    services.assignments_replace(study=small_study["study"], pairs=[])
     client = client_for(annotator)
     monologue = small_study["monologue"].id
     span = {key: body(small_study)[key] for key in ("utterance", "start", "end", "text")}

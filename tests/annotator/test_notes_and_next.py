@@ -241,8 +241,10 @@ def test_next_monologue_follows_the_order_skips_submitted_and_wraps(three_monolo
 def test_next_monologue_in_explicit_mode_is_an_assigned_one(three_monologues, annotator):
     study = three_monologues["m1"].study
     services.annotation_settings_update(study=study, max_topics=2, assignment_mode="explicit")
-    for slug in ("m1", "m3"):
-        AssignmentFactory(annotator=annotator, monologue=three_monologues[slug])
+    services.assignments_replace(
+        study=study,
+        pairs=[(annotator.id, three_monologues[slug].id) for slug in ("m1", "m3")],
+    )
     found = selectors.next_monologue(annotator=annotator, monologue=three_monologues["m1"])
     assert found.slug == "m3"
 

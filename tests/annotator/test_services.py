@@ -6,7 +6,7 @@ from django.db import IntegrityError, transaction
 
 from annotator import services
 from annotator.models import Adjudication, Assignment, Mention, MentionAction, Submission
-from tests.factories import SceneObjectFactory, UserFactory
+from tests.factories import MonologueFactory, SceneObjectFactory, UserFactory
 
 TEXT = "Take the tube and put it in the box."
 
@@ -91,10 +91,34 @@ def test_database_refuses_start_not_before_end(small_study, annotator):
         Mention.objects.create(annotator=annotator, utterance=small_study["u1"], start=5, end=5)
 
 
+def test_switching_to_explicit_assignment_keeps_every_annotator_assigned(
+    small_study, annotator, other_annotator
+):
+    study = small_study["study"]
+    m2 = MonologueFactory(study=study, slug="m2", order=2)
+    services.annotation_settings_update(study=study, max_topics=2, assignment_mode="explicit")
+    everyone = {
+        (user.id, monologue.id)
+        for user in (annotator, other_annotator)
+        for monologue in (small_study["monologue"], m2)
+    }
+    assert set(Assignment.objects.values_list("annotator", "monologue")) == everyone
+    create(annotator, small_study, 5, 13)
+    # Saving the settings again in explicit mode, or switching back and forth, adds nothing.
+    services.annotation_settings_update(study=study, max_topics=3, assignment_mode="explicit")
+    assert Assignment.objects.count() == 4
+    # Assignments stored before apply again as they were.
+    services.assignments_replace(study=study, pairs=[(annotator.id, m2.id)])
+    services.annotation_settings_update(study=study, max_topics=2, assignment_mode="everyone")
+    services.annotation_settings_update(study=study, max_topics=2, assignment_mode="explicit")
+    assert list(Assignment.objects.values_list("annotator", "monologue")) == [(annotator.id, m2.id)]
+
+
 def test_unassigned_monologue_is_refused(small_study, annotator):
     services.annotation_settings_update(
         study=small_study["study"], max_topics=2, assignment_mode="explicit"
     )
+    services.assignments_replace(study=small_study["study"], pairs=[])
     with pytest.raises(PermissionDenied):
         create(annotator, small_study, 5, 13)
     Assignment.objects.create(annotator=annotator, monologue=small_study["monologue"])

@@ -95,6 +95,7 @@ def test_unassigned_monologue_page_is_404(demo):
     services.annotation_settings_update(
         study=demo["study"], max_topics=2, assignment_mode="explicit"
     )
+    services.assignments_replace(study=demo["study"], pairs=[])
     assert client_for(demo["a1"]).get("/annotate/ofai-tube/m/m1/").status_code == 404
     Assignment.objects.create(
         annotator=demo["a1"], monologue=demo["study"].monologues.get(slug="m1")

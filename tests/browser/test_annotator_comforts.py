@@ -3,7 +3,7 @@
 import pytest
 
 from annotator import services
-from annotator.models import Mention, Submission
+from annotator.models import Assignment, Mention, Submission
 from tests.browser.axe import serious_violations, violations
 from tests.browser.test_annotator_page import select_text, study, wait_for_pending
 from tests.factories import AnnotatorFactory, MonologueFactory, ResearcherFactory, UtteranceFactory
@@ -277,9 +277,17 @@ def test_setup_page_shows_every_annotator_assigned_in_every_annotator_mode(page,
     page.select_option("#id_assignment_mode", "explicit")
     page.click("text=Save settings")
     page.wait_for_selector(".matrix input[type=checkbox]")
-    assert page.locator(".matrix input[type=checkbox]:checked").count() == 0
+    # The switch starts from what was true: every box ticked, nobody loses a monologue.
+    assert page.locator(".matrix input[type=checkbox]:checked").count() == 6
     assert page.locator(".matrix .assigned-every").count() == 0
     assert page.locator("#everyone-note").count() == 0
+    # Unticking one box and saving takes that one monologue away, and only that one.
+    page.locator(".matrix tr", has_text="ann-b").locator("input[type=checkbox]").first.uncheck()
+    page.click("text=Save assignments")
+    page.wait_for_selector("text=5 assignment(s) saved.")
+    assert page.locator(".matrix input[type=checkbox]:checked").count() == 5
+    assert Assignment.objects.count() == 5
+    assert not Assignment.objects.filter(annotator__username="ann-b", monologue__slug="m1").exists()
 
 
 @pytest.mark.django_db(transaction=True)
