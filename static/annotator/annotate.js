@@ -30,6 +30,9 @@ const state = {
 };
 let localCounter = 0;
 let mouseDown = false;
+// Focus the page itself moves while drawing (the mention list keeping the keyboard's place) is
+// not the annotator going to an utterance.
+let rendering = false;
 // The text waits for the mouse button to be released before it is drawn again (render).
 let textStale = false;
 
@@ -46,6 +49,12 @@ const suggestions = new Suggestions({
   mentions: () => state.mentions,
   // The accepted mention is selected, so T marks it as topic while Enter goes on to the next.
   accept(item, objectIds) { createMention(item, objectIds, true); },
+  // Going to a suggestion leaves the annotator's own selection: the keys act on one thing.
+  onActivate() {
+    state.selected = null;
+    state.pending = null;
+    window.getSelection()?.removeAllRanges();
+  },
   // New suggestions wait while words are being selected: rebuilding the text would drop them.
   onChange() {
     const selection = window.getSelection();
@@ -142,8 +151,8 @@ function createMention(pending, objectIds, suggested = false) {
     suggested,
   };
   enqueue({ kind: "create", method: "POST", url: data.api.mentions, body, localId });
-  // Reading on, the next suggestion is offered to Enter, Esc and the number keys.
-  if (!suggested) suggestions.activateNext(pending, state.mentions, state.readOnly);
+  // Reading on, the next suggestion is pointed out; Enter goes to it.
+  if (!suggested) suggestions.pointNext(pending, state.mentions, state.readOnly);
   state.pending = null;
   state.selected = localId;
   window.getSelection()?.removeAllRanges();
@@ -158,11 +167,21 @@ function updateMention(mention, changes) {
   enqueue({ kind: "update", method: "PATCH", url: data.api.mention, id: mention.id, body: changes });
 }
 
+// Say why a key changed nothing: it acts only on what the annotator selected or went to.
+function nothingSelected(key) {
+  if (state.readOnly) return;
+  const offered = suggestions.activeItem(state.mentions, state.readOnly);
+  if (offered) { hintEl.textContent = `${key} acts on a mention: Enter accepts the suggestion first.`; return; }
+  const next = suggestions.nextItem(state.mentions, state.readOnly) ? " (Enter goes to the suggestion pointed out)" : "";
+  hintEl.textContent = `Nothing is selected, so ${key} changed nothing: select words or click an underline or a suggestion first${next}.`;
+}
+
 function chooseObject(object, { add = false } = {}) {
   if (state.readOnly) return;
   if (state.pending) { createMention(state.pending, [object.id]); return; }
+  if (!add && suggestions.activeItem(state.mentions, state.readOnly)) { suggestions.acceptActive([object.id]); return; }
   const mention = selectedMention();
-  if (!mention) { hintEl.textContent = "Select some words first, then choose the object."; return; }
+  if (!mention) { nothingSelected(object.key ? `key ${object.key}` : "the object"); return; }
   let ids = [object.id];
   if (add) {
     ids = mention.objects.includes(object.id)
@@ -175,12 +194,14 @@ function chooseObject(object, { add = false } = {}) {
 
 function toggleTopic() {
   const mention = selectedMention();
-  if (mention && !state.readOnly) updateMention(mention, { is_topic: !mention.is_topic });
+  if (!mention) nothingSelected("T");
+  else if (!state.readOnly) updateMention(mention, { is_topic: !mention.is_topic });
 }
 
 function toggleUnsure() {
   const mention = selectedMention();
-  if (mention && !state.readOnly) updateMention(mention, { is_unsure: !mention.is_unsure });
+  if (!mention) nothingSelected("U");
+  else if (!state.readOnly) updateMention(mention, { is_unsure: !mention.is_unsure });
 }
 
 function selectById(id) {
@@ -206,6 +227,7 @@ const renderList = setupMentionList({ objects, onSelect: selectById, onChange: u
 function renderHint() {
   const mention = selectedMention();
   const pending = state.pending;
+  const offered = suggestions.activeItem(state.mentions, state.readOnly);
   if (state.readOnly) {
     hintEl.textContent = `${mention ? `${describe(mention, objects)}. ` : ""}Read-only: this monologue is submitted.`;
   } else if (pending) {
@@ -213,6 +235,8 @@ function renderHint() {
     hintEl.textContent = `“${words}”: press a number key or click an object.`;
   } else if (mention) {
     hintEl.textContent = `${describe(mention, objects)}: a number key relinks it, T marks the topic, U unsure, N a note, Delete removes it.`;
+  } else if (offered) {
+    hintEl.textContent = `Suggested ${suggestions.describe(offered)}: Enter accepts it, a number key links it to that object instead, Esc rejects it.`;
   } else {
     hintEl.textContent = firstHint;
   }
@@ -236,9 +260,10 @@ function renderNext() {
   document.getElementById("next-title").textContent = state.next.title;
 }
 
-function deleteSelected() {
+function deleteSelected(key) {
   const mention = selectedMention();
-  if (!mention || state.readOnly) return;
+  if (!mention) { nothingSelected(key); return; }
+  if (state.readOnly) return;
   enqueue({ kind: "delete", method: "DELETE", url: data.api.mention, id: mention.id });
   state.selected = null;
   render();
@@ -362,6 +387,8 @@ function render() {
   // A save answered while words are being dragged over must not rebuild the text: the browser
   // would lose the selection's start and the span would begin at the utterance's start.
   textStale = mouseDown;
+  // Keys act on one thing: the annotator's own selection, or else the suggestion gone to.
+  if (state.pending || selectedMention()) suggestions.active = null;
   if (!mouseDown) document.querySelectorAll(".utterance-text").forEach(renderUtterance);
   const counts = new Map();
   for (const m of state.mentions) for (const id of m.objects) counts.set(id, (counts.get(id) || 0) + 1);
@@ -379,10 +406,10 @@ function render() {
   undoButton.disabled = state.readOnly || !state.canUndo;
   redoButton.disabled = state.readOnly || !state.canRedo;
   submitButton.disabled = state.readOnly;
-  renderList(state);
+  rendering = true;
+  try { renderList(state); } finally { rendering = false; }
   renderHint();
   renderNext();
-  if (state.pending) suggestions.active = null;
   suggestions.renderBar(state.mentions, state.readOnly);
   renderHover();
   renderTip();
@@ -412,9 +439,12 @@ function mentionIdsAt(el) {
   return span.dataset.mentions.split(" ").map((v) => (/^\d+$/.test(v) ? Number(v) : v));
 }
 
+// The parts of the text's section that are not words: their clicks and drags select nothing.
+const BESIDE_WORDS = ".mention-list, .ann-dock";
+
 function setupEvents() {
   const text = document.querySelector(".ann-text");
-  text.addEventListener("mousedown", () => { mouseDown = true; });
+  text.addEventListener("mousedown", (event) => { if (!event.target.closest(".ann-dock")) mouseDown = true; });
   document.addEventListener("mouseup", () => {
     if (!mouseDown) return;
     mouseDown = false;
@@ -425,29 +455,28 @@ function setupEvents() {
     }, 0);
   });
   text.addEventListener("click", (event) => {
-    if (event.target.closest(".mention-list, .mention-editor")) return;
+    if (event.target.closest(BESIDE_WORDS)) return;
     const selection = window.getSelection();
     if (selection && !selection.isCollapsed) return;
     const ids = mentionIdsAt(event.target);
     const suggested = event.target.closest?.("[data-suggestion]");
     // The innermost mention comes first; clicking it again steps out to the enclosing one.
     if (suggested && !ids.length) {
-      state.selected = null;
-      state.pending = null;
-      suggestions.active = suggested.dataset.suggestion;
+      suggestions.activate(suggested.dataset.suggestion);
     } else if (ids.length) {
-      suggestions.active = null;
       const index = ids.indexOf(state.selected);
       state.selected = ids[(index + 1) % ids.length];
       state.pending = null;
     } else {
+      // A click beside the words leaves everything: no key acts until something is chosen.
       state.selected = null;
       state.pending = null;
+      suggestions.active = null;
     }
     render();
   });
   text.addEventListener("mouseover", (event) => {
-    if (event.target.closest(".mention-list, .mention-editor")) return;
+    if (event.target.closest(BESIDE_WORDS)) return;
     const ids = mentionIdsAt(event.target);
     state.hover = ids.length ? { mention: ids[0] } : null;
     renderHover();
@@ -459,7 +488,7 @@ function setupEvents() {
   // start a selection, which rebuilding the text would drop.
   text.addEventListener("focusin", (event) => {
     const paragraph = event.target.closest(".utterance-text");
-    if (!paragraph || state.pending || mouseDown) return;
+    if (!paragraph || state.pending || mouseDown || rendering) return;
     const id = Number(paragraph.dataset.utterance);
     const current = suggestions.activeItem(state.mentions, state.readOnly);
     if (current?.utterance === id) return;
@@ -518,8 +547,14 @@ function onKey(event) {
   if (key === "t" || key === "T") { event.preventDefault(); toggleTopic(); }
   else if (key === "u" || key === "U") { event.preventDefault(); toggleUnsure(); }
   else if (key === "n" || key === "N") { event.preventDefault(); focusNote(); }
-  else if (key === "Delete" || key === "Backspace") { event.preventDefault(); deleteSelected(); }
-  else if (key === "Escape") { state.selected = null; state.pending = null; window.getSelection()?.removeAllRanges(); render(); }
+  else if (key === "Delete" || key === "Backspace") { event.preventDefault(); deleteSelected(key); }
+  else if (key === "Escape") {
+    state.selected = null;
+    state.pending = null;
+    suggestions.next = null;
+    window.getSelection()?.removeAllRanges();
+    render();
+  }
   else if (key === "?") { document.getElementById("help-dialog").showModal(); }
   else if (key === "g" || key === "G") { toggleGuidelines(); }
 }

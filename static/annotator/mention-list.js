@@ -99,8 +99,6 @@ export function setupMentionList({ objects, onSelect, onChange, onHover }) {
     readOnly = state.readOnly;
     current = mention;
     if (!mention) { editor.hidden = true; return; }
-    const home = document.querySelector(`.mention-list[data-utterance="${mention.utterance}"]`);
-    if (editor.previousElementSibling !== home) home.after(editor);
     editor.querySelector("#editor-title").textContent = describe(mention, objects);
     if (document.activeElement !== noteInput) noteInput.value = mention.note || "";
     unsureInput.checked = Boolean(mention.is_unsure);

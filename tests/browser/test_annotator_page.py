@@ -370,3 +370,86 @@ def test_the_offset_conversions_are_inverse_at_every_character_boundary(page, st
     for points, units, back, expected_units in result:
         assert back == points and units == expected_units
         assert units == len(EMOJI_TEXT[:points].encode("utf-16-le")) // 2
+
+
+def word_box(page, utterance_order, word):
+    """Return where a word of an utterance is on the screen: left, top, width, height."""
+    return page.evaluate(
+        """([el, word]) => {
+          const at = el.textContent.indexOf(word);
+          const walker = document.createTreeWalker(el, NodeFilter.SHOW_TEXT);
+          let offset = 0, node;
+          while ((node = walker.nextNode())) {
+            if (offset + node.length > at) break;
+            offset += node.length;
+          }
+          const range = document.createRange();
+          range.setStart(node, at - offset);
+          range.setEnd(node, at - offset + word.length);
+          const r = range.getBoundingClientRect();
+          return [r.left, r.top, r.width, r.height].map((v) => Math.round(v * 10) / 10);
+        }""",
+        [page.locator(".utterance-text").nth(utterance_order - 1).element_handle(), word],
+    )
+
+
+@pytest.mark.django_db(transaction=True)
+@pytest.mark.parametrize(("width", "height"), [(1366, 768), (390, 844)])
+def test_selecting_and_deselecting_never_moves_the_text(page, login, study, width, height):
+    """Nothing the page opens or closes (note row, suggestion bar, hint, error) moves the words."""
+    from annotator import services
+
+    page.set_viewport_size({"width": width, "height": height})
+    user = AnnotatorFactory(username="ann")
+    u1, u2 = study.monologues.get().utterances.order_by("order")
+    tube, box = study.scene_objects.order_by("order")
+    for utterance, text, scene_object in ((u1, "the tube", tube), (u2, "it", box)):
+        start = utterance.text.index(text)
+        services.mention_create(
+            annotator=user,
+            utterance=utterance,
+            start=start,
+            end=start + len(text),
+            text=text,
+            object_ids=[scene_object.id],
+        )
+    login("ann")
+    page.goto("/annotate/tubes/m/m1/")
+    page.wait_for_selector("body[data-suggestions=ready]")
+    page.wait_for_selector(".mention.suggestion")
+    watched = [(1, "the box"), (2, "close")]
+
+    def where():
+        return [word_box(page, order, word) for order, word in watched]
+
+    before = where()
+    # Clicking an underline selects it and opens its note row.
+    page.locator(".utterance-text").first.locator(".mention", has_text="the tube").click()
+    page.locator("#mention-editor").wait_for(state="visible")
+    assert where() == before
+    # A double-click on a word of the next utterance: its first click closes the row, and its
+    # second still lands on that word, which the double-click selects.
+    x, y, w, h = word_box(page, 2, "close")
+    page.mouse.dblclick(x + w / 2, y + h / 2)
+    page.wait_for_function("document.querySelector('#hint').textContent.startsWith('“close”')")
+    assert page.locator("#mention-editor").is_hidden()
+    assert where() == before
+    page.keyboard.press("Escape")
+    page.wait_for_selector(".mention.pending", state="detached")
+    assert where() == before
+    page.locator(".mention-item", has_text="“it”").click()
+    page.wait_for_function("document.querySelector('#editor-title').textContent.includes('“it”')")
+    assert where() == before
+    page.locator(".mention.suggestion", has_text="the box").click()
+    page.locator("#suggestion-bar").wait_for(state="visible")
+    page.locator("#mention-editor").wait_for(state="hidden")
+    assert where() == before
+    page.keyboard.press("Escape")  # rejects it: the bar points out nothing more
+    page.locator("#suggestion-bar").wait_for(state="hidden")
+    assert where() == before
+    # An error shows over the hint line, in its place.
+    select_text(page, 1, "tube and")
+    wait_for_pending(page)
+    page.keyboard.press("1")
+    page.locator("#error-box").wait_for(state="visible")
+    assert where() == before

@@ -6,7 +6,7 @@ from annotator import services
 from annotator.demo import demo_annotations, span_offsets
 from annotator.models import Mention, SuggestionRejection
 from tests.browser.axe import serious_violations
-from tests.browser.test_annotator_page import select_text
+from tests.browser.test_annotator_page import select_text, wait_for_pending
 from tests.factories import (
     AnnotatorFactory,
     MonologueFactory,
@@ -44,6 +44,19 @@ def suggestion(page, text):
     return page.locator(".mention.suggestion", has_text=text)
 
 
+def bar_says(page, text):
+    page.wait_for_function(
+        "(text) => document.querySelector('#suggestion-bar').textContent.includes(text)", arg=text
+    )
+
+
+def go_to_next(page, text):
+    """Press Enter on the suggestion the bar points out next; the keys then act on it."""
+    bar_says(page, f"Next suggestion: “{text}”")
+    page.keyboard.press("Enter")
+    bar_says(page, f"Suggested: “{text}”")
+
+
 def test_accept_by_button_enter_and_number_reject_by_esc(page, login, study):
     user = AnnotatorFactory(username="ann")
     login("ann")
@@ -69,8 +82,9 @@ def test_accept_by_button_enter_and_number_reject_by_esc(page, login, study):
         "the tube", True, ["tube"],
     )  # fmt: skip
 
-    # The next one is offered at once: Enter accepts it, T marks it as topic.
+    # The next one is pointed out at once: Enter goes to it, Enter accepts it, T marks it as topic.
     assert "“the box” → Box" in bar.inner_text()
+    go_to_next(page, "the box")
     page.keyboard.press("Enter")
     page.keyboard.press("t")
     page.wait_for_function("document.querySelectorAll('.mention.topic').length === 1")
@@ -79,13 +93,9 @@ def test_accept_by_button_enter_and_number_reject_by_esc(page, login, study):
     assert box.suggested and box.is_topic
 
     # A number accepts it with that object instead; Esc rejects the last one.
-    page.wait_for_function(
-        "document.querySelector('#suggestion-bar').textContent.includes('“the tube”')"
-    )
+    go_to_next(page, "the tube")
     page.keyboard.press("2")
-    page.wait_for_function(
-        "document.querySelector('#suggestion-bar').textContent.includes('“the crate”')"
-    )
+    go_to_next(page, "the crate")
     page.keyboard.press("Escape")
     page.wait_for_selector("#suggestion-bar", state="hidden")
     page.wait_for_selector("#save-status[data-state=saved]")
@@ -174,7 +184,11 @@ def annotate_like_the_demo(page, study, monologue, target, *, suggestions: bool)
             wanted = mention["objects"]
             offered = page.locator(f'[data-suggestion="{utterance.id}:{start}:{end}"]')
             if suggestions and offered.count():
-                if "suggestion-active" not in (offered.first.get_attribute("class") or ""):
+                classes = offered.first.get_attribute("class") or ""
+                if "suggestion-next" in classes:
+                    page.keyboard.press("Enter")  # goes to the suggestion pointed out
+                    counts["keys"] += 1
+                elif "suggestion-active" not in classes:
                     offered.first.click()
                     counts["pointer"] += 1
                 labels = offered.first.get_attribute("title").removeprefix("Suggested: ")
@@ -251,9 +265,12 @@ def test_measure_keys_and_clicks_with_and_without_suggestions(page, login, demo,
             )
     assert totals["with"]["accepted"] > 0
     assert totals["without"]["accepted"] == 0
+    # Going to a suggestion is an act of its own (a click, or Enter on the one pointed out), so
+    # an accepted one costs two actions as a span by hand does, but no drag across the words.
+    assert totals["with"]["pointer"] < totals["without"]["pointer"]
     assert (
         totals["with"]["keys"] + totals["with"]["pointer"]
-        < totals["without"]["keys"] + totals["without"]["pointer"]
+        <= totals["without"]["keys"] + totals["without"]["pointer"]
     )
     assert (
         Mention.objects.filter(annotator__username="ann-with", suggested=True).count()
@@ -285,9 +302,8 @@ def test_an_alias_set_in_the_builder_is_suggested_and_keys_alone_decide(page, lo
     bar.wait_for(state="visible")
     assert "“the tube” → Tube" in bar.inner_text()
     page.keyboard.press("Escape")
-    page.wait_for_function(
-        "document.querySelector('#suggestion-bar').textContent.includes('“the crate” → Box')"
-    )
+    go_to_next(page, "the crate")
+    assert "“the crate” → Box" in bar.inner_text()
     assert "from the object's alias" in bar.inner_text()
     page.keyboard.press("Enter")
     page.wait_for_selector("#save-status[data-state=saved]")
@@ -298,3 +314,153 @@ def test_an_alias_set_in_the_builder_is_suggested_and_keys_alone_decide(page, lo
         "the crate", True, ["box"],
     )  # fmt: skip
     assert SuggestionRejection.objects.get().text == "the tube"
+
+
+def stored(user):
+    """Return user's mentions as they are stored, with the rejections of suggestions made."""
+    mentions = sorted(
+        (
+            m.utterance.order,
+            m.start,
+            m.end,
+            m.text,
+            sorted(o.slug for o in m.objects_linked.all()),
+            m.is_topic,
+            m.is_unsure,
+            m.note,
+            m.suggested,
+        )
+        for m in Mention.objects.filter(annotator=user)
+    )
+    return mentions, SuggestionRejection.objects.filter(annotator=user).count()
+
+
+def settled(page):
+    """Give a key's change time to leave, then wait until the page has saved everything."""
+    page.wait_for_timeout(300)
+    page.wait_for_selector("#save-status[data-state=saved]")
+
+
+def test_a_number_key_links_the_annotators_own_words_never_the_suggestion_pointed_out(
+    page, login, study
+):
+    user = AnnotatorFactory(username="ann")
+    login("ann")
+    page.goto("/annotate/tubes/m/m1/")
+    page.wait_for_function("document.querySelectorAll('.mention.suggestion').length === 4")
+    # "it" by hand, linked to the box; the bar then points out the next suggestion, "the box".
+    select_text(page, 1, "it")
+    wait_for_pending(page)
+    page.keyboard.press("2")
+    bar_says(page, "“the box” → Box")
+    # A number key relinks "it", which is selected, and leaves the suggestion alone.
+    page.keyboard.press("1")
+    settled(page)
+    assert stored(user) == ([(1, 22, 24, "it", ["tube"], False, False, "", False)], 0)
+    # With nothing selected a number key and T change nothing, and the hint line says why.
+    page.locator(".utterance-number").first.click()
+    page.wait_for_selector(".mention.selected", state="detached")
+    page.keyboard.press("2")
+    hint = page.locator("#hint")
+    assert hint.inner_text().startswith("Nothing is selected, so key 2 changed nothing")
+    assert "Enter goes to the suggestion pointed out" in hint.inner_text()
+    page.keyboard.press("t")
+    settled(page)
+    assert stored(user) == ([(1, 22, 24, "it", ["tube"], False, False, "", False)], 0)
+    # Going to the suggestion is the annotator's own act: Enter, then 2 links "the box" there.
+    go_to_next(page, "the box")
+    assert hint.inner_text().startswith("Suggested “the box” → Box: Enter accepts it")
+    page.keyboard.press("2")
+    page.keyboard.press("t")
+    settled(page)
+    assert stored(user)[0] == [
+        (1, 22, 24, "it", ["tube"], False, False, "", False),
+        (1, 28, 35, "the box", ["box"], True, False, "", True),
+    ]
+
+
+# Every shortcut of the annotation page that could change a mention, in the order pressed;
+# Escape comes last, as it also stops pointing out the next suggestion.
+SHORTCUTS = [
+    *"1239",
+    "Shift+Digit1",
+    "Shift+Digit2",
+    *"tTuUnN",
+    "Delete",
+    "Backspace",
+    "Control+z",
+    "Control+Shift+z",
+    "Control+y",
+    "ArrowRight",
+    "Shift+ArrowRight",
+    "ArrowDown",
+    "g",
+    "g",
+    "?",
+    "Escape",  # closes the help
+    "Escape",
+]
+
+
+def test_no_shortcut_changes_a_mention_the_annotator_did_not_select(page, login, study):
+    from tests.annotator.factories import MentionFactory
+
+    user = AnnotatorFactory(username="ann")
+    third = study.monologues.get().utterances.get(order=3)
+    other = MentionFactory(
+        annotator=user,
+        utterance=third,
+        start=10,
+        end=18,
+        objects=[study.scene_objects.get(slug="tube")],
+        note="the left one?",
+    )
+    assert other.text == "the tube"
+    login("ann")
+    page.goto("/annotate/tubes/m/m1/")
+    page.wait_for_function("document.querySelectorAll('.mention.suggestion').length === 3")
+    before = stored(user)
+
+    def press_every_shortcut(where):
+        for key in SHORTCUTS:
+            page.keyboard.press(key)
+        settled(page)
+        assert stored(user) == before, f"a shortcut changed a mention {where}"
+
+    # Suggestions on offer, the other mention shown, nothing selected.
+    press_every_shortcut("with nothing selected")
+    # A suggestion pointed out as next: the first one rejected (Esc), the bar names the next.
+    suggestion(page, "the tube").first.click()
+    bar_says(page, "Suggested: “the tube”")
+    page.keyboard.press("Escape")
+    bar_says(page, "“the box”")
+    settled(page)
+    before = stored(user)
+    assert before[1] == 1
+    press_every_shortcut("with a suggestion pointed out")
+    # The other mention's list item has the keyboard's focus, but is not selected.
+    page.locator(".mention-item").first.focus()
+    page.locator("#mention-tip").wait_for(state="visible")
+    press_every_shortcut("with the focus on the other mention's list item")
+    # The annotator's own selection takes the keys, and only it changes.
+    select_text(page, 1, "it")
+    wait_for_pending(page)
+    page.keyboard.press("2")
+    for key in ("1", "Shift+Digit2", "t", "u"):
+        page.keyboard.press(key)
+    settled(page)
+    mentions, rejected = stored(user)
+    assert (mentions, rejected) == (
+        [(1, 22, 24, "it", ["box", "tube"], True, True, "", False), before[0][0]],
+        1,
+    )
+    # Delete removes it; undo and redo take back and redo that, the annotator's last change.
+    page.keyboard.press("Delete")
+    settled(page)
+    assert stored(user) == before
+    page.keyboard.press("Control+z")
+    settled(page)
+    assert stored(user) == (mentions, rejected)
+    page.keyboard.press("Control+Shift+z")
+    settled(page)
+    assert stored(user) == before
