@@ -30,9 +30,9 @@ const state = {
 };
 let localCounter = 0;
 let mouseDown = false;
-// Focus the page itself moves while drawing (the mention list keeping the keyboard's place) is
-// not the annotator going to an utterance.
-let rendering = false;
+// Only Tab is the annotator going to an utterance: focus that a closing dialog gives back, or
+// that the page moves while drawing (the mention list keeping the keyboard's place), is not.
+let tabbing = false;
 // The text waits for the mouse button to be released before it is drawn again (render).
 let textStale = false;
 
@@ -406,8 +406,7 @@ function render() {
   undoButton.disabled = state.readOnly || !state.canUndo;
   redoButton.disabled = state.readOnly || !state.canRedo;
   submitButton.disabled = state.readOnly;
-  rendering = true;
-  try { renderList(state); } finally { rendering = false; }
+  renderList(state);
   renderHint();
   renderNext();
   suggestions.renderBar(state.mentions, state.readOnly);
@@ -484,11 +483,12 @@ function setupEvents() {
     if (shown.length) showTip(event.target.closest(".mention"), shown, objects); else renderTip();
   });
   text.addEventListener("mouseleave", () => { state.hover = null; renderHover(); renderTip(); });
-  // Opening an utterance by Tab offers its first suggestion to the keys; a mouse press may
-  // start a selection, which rebuilding the text would drop.
+  // Tab to an utterance goes to its first suggestion: the keys act on it.
+  document.addEventListener("keydown", (event) => { tabbing = event.key === "Tab"; }, true);
+  document.addEventListener("keyup", () => { tabbing = false; }, true);
   text.addEventListener("focusin", (event) => {
     const paragraph = event.target.closest(".utterance-text");
-    if (!paragraph || state.pending || mouseDown || rendering) return;
+    if (!paragraph || !tabbing || state.pending) return;
     const id = Number(paragraph.dataset.utterance);
     const current = suggestions.activeItem(state.mentions, state.readOnly);
     if (current?.utterance === id) return;

@@ -447,9 +447,11 @@ def test_selecting_and_deselecting_never_moves_the_text(page, login, study, widt
     page.keyboard.press("Escape")  # rejects it: the bar points out nothing more
     page.locator("#suggestion-bar").wait_for(state="hidden")
     assert where() == before
-    # An error shows over the hint line, in its place.
-    select_text(page, 1, "tube and")
-    wait_for_pending(page)
+    # An error shows over the hint line, in its place: "tube and" half overlaps "the tube".
+    page.locator(".utterance-text").first.focus()
+    for key in ("ArrowRight", "ArrowRight", "ArrowRight", "Shift+ArrowRight"):
+        page.keyboard.press(key)
+    page.wait_for_function("document.querySelector('#hint').textContent.startsWith('“tube and”')")
     page.keyboard.press("1")
     page.locator("#error-box").wait_for(state="visible")
     assert where() == before

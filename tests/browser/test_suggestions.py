@@ -296,8 +296,9 @@ def test_an_alias_set_in_the_builder_is_suggested_and_keys_alone_decide(page, lo
     login("ann")
     page.goto("/annotate/tubes/m/m1/")
     page.wait_for_selector("body[data-suggestions=ready]")
-    # Keyboard only: Tab to the third utterance offers its first suggestion.
-    page.locator(".utterance-text").nth(2).focus()
+    # Keyboard only: Tab to the third utterance goes to its first suggestion.
+    page.locator(".utterance-text").nth(1).focus()
+    page.keyboard.press("Tab")
     bar = page.locator("#suggestion-bar")
     bar.wait_for(state="visible")
     assert "“the tube” → Tube" in bar.inner_text()
@@ -379,9 +380,12 @@ def test_a_number_key_links_the_annotators_own_words_never_the_suggestion_pointe
     ]
 
 
-# Every shortcut of the annotation page that could change a mention, in the order pressed;
-# Escape comes last, as it also stops pointing out the next suggestion.
+# Every shortcut of the annotation page that could change a mention, in the order pressed: the
+# help first (closing it gives the focus back), Escape last, as it also stops pointing out the
+# next suggestion.
 SHORTCUTS = [
+    "?",
+    "Escape",  # closes the help
     *"1239",
     "Shift+Digit1",
     "Shift+Digit2",
@@ -396,8 +400,6 @@ SHORTCUTS = [
     "ArrowDown",
     "g",
     "g",
-    "?",
-    "Escape",  # closes the help
     "Escape",
 ]
 
@@ -438,6 +440,11 @@ def test_no_shortcut_changes_a_mention_the_annotator_did_not_select(page, login,
     before = stored(user)
     assert before[1] == 1
     press_every_shortcut("with a suggestion pointed out")
+    # A click on a word beside the underlines gives its utterance the focus, which the help
+    # gives back when it closes: that goes to no suggestion.
+    page.locator(".utterance-text").first.click(position={"x": 4, "y": 20})
+    page.wait_for_function("document.activeElement.matches('.utterance-text')")
+    press_every_shortcut("with the focus on an utterance")
     # The other mention's list item has the keyboard's focus, but is not selected.
     page.locator(".mention-item").first.focus()
     page.locator("#mention-tip").wait_for(state="visible")
