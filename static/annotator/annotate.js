@@ -546,7 +546,7 @@ function onKey(event) {
   if (object) { event.preventDefault(); chooseObject(object, { add: event.shiftKey }); return; }
   if (key === "t" || key === "T") { event.preventDefault(); toggleTopic(); }
   else if (key === "u" || key === "U") { event.preventDefault(); toggleUnsure(); }
-  else if (key === "n" || key === "N") { event.preventDefault(); focusNote(); }
+  else if (key === "n" || key === "N") { event.preventDefault(); if (selectedMention()) focusNote(); else nothingSelected("N"); }
   else if (key === "Delete" || key === "Backspace") { event.preventDefault(); deleteSelected(key); }
   else if (key === "Escape") {
     state.selected = null;

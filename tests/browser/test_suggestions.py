@@ -378,6 +378,11 @@ def test_a_number_key_links_the_annotators_own_words_never_the_suggestion_pointe
         (1, 22, 24, "it", ["tube"], False, False, "", False),
         (1, 28, 35, "the box", ["box"], True, False, "", True),
     ]
+    # A click on an object does what its number key does: on the suggestion gone to, links it.
+    go_to_next(page, "the tube")
+    page.locator(".object-panel [data-object]").nth(1).click()
+    settled(page)
+    assert stored(user)[0][2] == (3, 10, 18, "the tube", ["box"], False, False, "", True)
 
 
 # Every shortcut of the annotation page that could change a mention, in the order pressed: the
