@@ -104,7 +104,7 @@ export class Suggestions {
 
   // Go to the suggestion pointed out: from now on the keys act on it.
   goNext() {
-    if (!this.items.some((s) => s.key === this.next)) return false;
+    if (!this.nextItem(this.mentions(), false)) return false;
     this.activate(this.next);
     this.onChange();
     return true;
