@@ -3,8 +3,8 @@
 import pytest
 
 from annotator import services
-from annotator.models import Mention, Submission
-from tests.browser.axe import serious_violations
+from annotator.models import Assignment, Mention, Submission
+from tests.browser.axe import serious_violations, violations
 from tests.browser.test_annotator_page import select_text, study, wait_for_pending
 from tests.factories import AnnotatorFactory, MonologueFactory, ResearcherFactory, UtteranceFactory
 
@@ -277,9 +277,17 @@ def test_setup_page_shows_every_annotator_assigned_in_every_annotator_mode(page,
     page.select_option("#id_assignment_mode", "explicit")
     page.click("text=Save settings")
     page.wait_for_selector(".matrix input[type=checkbox]")
-    assert page.locator(".matrix input[type=checkbox]:checked").count() == 0
+    # The switch starts from what was true: every box ticked, nobody loses a monologue.
+    assert page.locator(".matrix input[type=checkbox]:checked").count() == 6
     assert page.locator(".matrix .assigned-every").count() == 0
     assert page.locator("#everyone-note").count() == 0
+    # Unticking one box and saving takes that one monologue away, and only that one.
+    page.locator(".matrix tr", has_text="ann-b").locator("input[type=checkbox]").first.uncheck()
+    page.click("text=Save assignments")
+    page.wait_for_selector("text=5 assignment(s) saved.")
+    assert page.locator(".matrix input[type=checkbox]:checked").count() == 5
+    assert Assignment.objects.count() == 5
+    assert not Assignment.objects.filter(annotator__username="ann-b", monologue__slug="m1").exists()
 
 
 @pytest.mark.django_db(transaction=True)
@@ -317,3 +325,5 @@ def test_annotation_page_and_monologue_list_have_no_serious_axe_violation(page, 
     page.wait_for_selector("tr[data-monologue]")
     assert page.locator(".badge").all_inner_texts() == ["Submitted", "In progress", "Not started"]
     assert serious_violations(page) == []
+    # Not even a minor one: every column of the list has a header.
+    assert violations(page, context=".progress-table") == []
