@@ -65,10 +65,17 @@ def bundle_unzip(*, upload: IO[bytes], directory: Path) -> Path:
             target = (root / info.filename).resolve()
             if not target.is_relative_to(root):
                 raise BundleError([f"{info.filename!r}: the path leads outside the bundle"])
+            folder = target if info.is_dir() else target.parent
+            try:
+                folder.mkdir(parents=True, exist_ok=True)
+            except (FileExistsError, NotADirectoryError):
+                raise BundleError([_clash(info.filename)]) from None
+            except OSError as error:
+                raise BundleError([f"{info.filename!r} cannot be unpacked ({error})."]) from None
             if info.is_dir():
-                target.mkdir(parents=True, exist_ok=True)
                 continue
-            target.parent.mkdir(parents=True, exist_ok=True)
+            if target.is_dir():
+                raise BundleError([_clash(info.filename)])
             written = 0
             try:
                 with archive.open(info) as source, target.open("xb") as sink:
@@ -86,6 +93,11 @@ def bundle_unzip(*, upload: IO[bytes], directory: Path) -> Path:
             except (zipfile.BadZipFile, OSError, EOFError, NotImplementedError) as error:
                 raise BundleError([f"{info.filename!r} cannot be unpacked ({error})."]) from None
     return _bundle_folder(root)
+
+
+def _clash(name: str) -> str:
+    """Return the problem of a member whose path needs a file and a folder of one name."""
+    return f"{name!r}: the .zip holds a file and a folder of the same name on this path"
 
 
 def _bundle_folder(root: Path) -> Path:

@@ -342,8 +342,29 @@ def symlink(name: str, target: str) -> tuple[zipfile.ZipInfo, bytes]:
         (members([("/etc/evil", b"x")]), "'/etc/evil': an absolute path"),
         (members([symlink("study.json", "/etc/passwd")]), "'study.json': a symbolic link"),
         (members([("media/a.svg", b"<svg/>")]), "The .zip has no study.json at its top level"),
+        (
+            members([("media/x", b"x"), ("media/x/y", b"y")]),
+            "'media/x/y': the .zip holds a file and a folder of the same name on this path",
+        ),
+        (
+            members([("media/x/y", b"y"), ("media/x", b"x")]),
+            "'media/x': the .zip holds a file and a folder of the same name on this path",
+        ),
+        (
+            members([("media/x", b"x"), ("media/x/", b"")]),
+            "'media/x/': the .zip holds a file and a folder of the same name on this path",
+        ),
     ],
-    ids=["not-zip", "dot-dot", "absolute", "symlink", "no-manifest"],
+    ids=[
+        "not-zip",
+        "dot-dot",
+        "absolute",
+        "symlink",
+        "no-manifest",
+        "file-then-folder",
+        "folder-then-file",
+        "file-then-folder-entry",
+    ],
 )
 def test_a_hostile_zip_is_refused_and_writes_nothing(rclient, settings, data, problem):
     response = upload(rclient, data)
