@@ -6,8 +6,8 @@ import warnings
 from pathlib import PurePosixPath
 from xml.etree.ElementTree import ParseError
 
-from defusedxml import DefusedXmlException
-from defusedxml.ElementTree import iterparse
+from defusedxml import DefusedXmlException, DTDForbidden
+from defusedxml.ElementTree import DefusedXMLParser, iterparse
 from PIL import Image, UnidentifiedImageError
 
 # The formats a study's images may have, by file name suffix; the media view serves each with
@@ -77,7 +77,13 @@ def _raster_size(data: bytes, name: str, expected: str) -> tuple[int, int]:
             warnings.simplefilter("ignore", Image.DecompressionBombWarning)
             with Image.open(io.BytesIO(data), formats=[expected]) as image:
                 size = image.size
+                if size[0] * size[1] > MAX_IMAGE_PIXELS:
+                    return size  # The caller refuses it by its size; nothing is decoded.
                 image.verify()
+            # verify() checks the chunks' checksums only: picture data that is cut short or does
+            # not inflate, behind correct checksums, shows only when the pixels are decoded.
+            with Image.open(io.BytesIO(data), formats=[expected]) as image:
+                image.load()
     except Image.DecompressionBombError:
         raise ImageError(
             f"{name}: the image claims more than {MAX_IMAGE_PIXELS:,} pixels, the most accepted"
@@ -89,10 +95,24 @@ def _raster_size(data: bytes, name: str, expected: str) -> tuple[int, int]:
     return size
 
 
+class _SvgParser(DefusedXMLParser):
+    """An XML parser refusing entities and a DOCTYPE that names an external DTD."""
+
+    def __init__(self) -> None:
+        super().__init__(forbid_dtd=True)
+
+    def defused_start_doctype_decl(self, name, sysid, pubid, has_internal_subset) -> None:
+        """Refuse the DOCTYPE if it names an external DTD; a bare <!DOCTYPE svg> is inert."""
+        if sysid or pubid:
+            raise DTDForbidden(name, sysid, pubid)
+
+
 def _svg_size(data: bytes, name: str) -> tuple[float, float]:
     root = None
     try:
-        for event, element in iterparse(io.BytesIO(data), events=("start", "pi")):
+        for event, element in iterparse(
+            io.BytesIO(data), events=("start", "pi"), parser=_SvgParser()
+        ):
             if event == "pi":
                 raise ImageError(
                     f"{name}: the SVG holds a processing instruction <?{element.text}?>; "
@@ -100,6 +120,12 @@ def _svg_size(data: bytes, name: str) -> tuple[float, float]:
                 )
             if root is None:
                 root = element
+    except DTDForbidden as error:
+        reference = error.sysid or error.pubid
+        raise ImageError(
+            f"{name}: the SVG's <!DOCTYPE> refers to the external DTD {reference[:80]!r}; "
+            "an SVG may not load other files (delete the <!DOCTYPE …> line)"
+        ) from None
     except DefusedXmlException:
         raise ImageError(f"{name}: the SVG declares XML entities, which are refused") from None
     except ParseError as error:

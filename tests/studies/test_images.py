@@ -1,5 +1,7 @@
 """Images are checked by their content (PNG, JPEG, SVG without active content) and sized."""
 
+import zlib
+
 import pytest
 
 from studies.images import MAX_IMAGE_PIXELS, ImageError, image_check
@@ -17,6 +19,47 @@ def damaged_png() -> bytes:
     data = bytearray(raster(8, 8, "PNG"))
     data[data.index(b"IDAT") + 6] ^= 0xFF
     return bytes(data)
+
+
+def png_with_picture_data(data: bytes, picture: bytes) -> bytes:
+    """Return the PNG data with its one IDAT chunk's content replaced, its checksum made right."""
+    start = data.index(b"IDAT") - 4
+    length = int.from_bytes(data[start : start + 4], "big")
+    end = start + 12 + length
+    chunk = b"IDAT" + picture
+    return (
+        data[:start]
+        + len(picture).to_bytes(4, "big")
+        + chunk
+        + zlib.crc32(chunk).to_bytes(4, "big")
+        + data[end:]
+    )
+
+
+def png_picture_data(data: bytes) -> bytes:
+    start = data.index(b"IDAT")
+    return data[start + 4 : start + 4 + int.from_bytes(data[start - 4 : start], "big")]
+
+
+@pytest.mark.parametrize(
+    ("damage", "reason"),
+    [
+        (lambda picture: picture[: len(picture) // 2], "image file is truncated"),
+        (lambda picture: b"\x78\x9c" + bytes(range(256)), "broken data stream"),
+    ],
+    ids=["cut-short", "not-deflate"],
+)
+def test_png_whose_checksums_hold_but_whose_pixels_do_not_decode_is_refused(damage, reason):
+    data = raster(64, 64, "PNG")
+    damaged = png_with_picture_data(data, damage(png_picture_data(data)))
+    with pytest.raises(ImageError, match=rf"^x\.png: a damaged PNG image \({reason}"):
+        image_check(damaged, "x.png")
+
+
+def test_jpeg_cut_short_is_refused():
+    data = raster(64, 64, "JPEG")
+    with pytest.raises(ImageError, match=r"^x\.jpg: a damaged JPEG image"):
+        image_check(data[: len(data) // 2], "x.jpg")
 
 
 def test_png_size():
@@ -37,18 +80,39 @@ def test_svg_size_from_viewbox():
 
 
 def test_drawing_programs_svg_is_accepted():
-    """Styles, gradients, local references, inline pictures and an external DTD id are inert."""
+    """Styles, gradients, local references, inline pictures and a bare DOCTYPE are inert."""
     body = (
         "<style>.a{fill:url(#g)}</style><defs><linearGradient id='g'/></defs>"
         "<rect class='a' width='10' height='10' style='fill: url( \"#g\" )'/>"
         "<use xlink:href='#g'/><image href='data:image/png;base64,iVBORw0KGgo='/>"
         "<metadata><rdf:RDF xmlns:rdf='http://www.w3.org/1999/02/22-rdf-syntax-ns#'/></metadata>"
     )
-    data = (
-        b'<?xml version="1.0" encoding="UTF-8"?>\n<!DOCTYPE svg PUBLIC "-//W3C//DTD SVG 1.1//EN"'
-        b' "http://www.w3.org/Graphics/SVG/1.1/DTD/svg11.dtd">\n' + svg(body)
-    )
+    data = b'<?xml version="1.0" encoding="UTF-8"?>\n<!DOCTYPE svg>\n' + svg(body)
     assert image_check(data, "s.svg") == (400, 300)
+
+
+@pytest.mark.parametrize(
+    ("doctype", "reference"),
+    [
+        (
+            '<!DOCTYPE svg PUBLIC "-//W3C//DTD SVG 1.1//EN" '
+            '"http://www.w3.org/Graphics/SVG/1.1/DTD/svg11.dtd">',
+            "http://www.w3.org/Graphics/SVG/1.1/DTD/svg11.dtd",
+        ),
+        ('<!DOCTYPE svg SYSTEM "file:///etc/passwd">', "file:///etc/passwd"),
+        ('<!DOCTYPE svg SYSTEM "other.dtd" [<!ELEMENT svg ANY>]>', "other.dtd"),
+    ],
+    ids=["public", "system", "system-and-internal-subset"],
+)
+def test_svg_naming_an_external_dtd_is_refused(doctype, reference):
+    """A DOCTYPE naming another file is a reference to it, refused like every other."""
+    data = f'<?xml version="1.0"?>\n{doctype}\n'.encode() + svg()
+    with pytest.raises(ImageError) as error:
+        image_check(data, "s.svg")
+    assert str(error.value) == (
+        f"s.svg: the SVG's <!DOCTYPE> refers to the external DTD {reference!r}; "
+        "an SVG may not load other files (delete the <!DOCTYPE …> line)"
+    )
 
 
 @pytest.mark.parametrize(
