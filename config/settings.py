@@ -141,6 +141,9 @@ DATABASES = {
     "default": dj_database_url.parse(
         os.environ.get("DATABASE_URL") or f"sqlite:///{BASE_DIR / 'db.sqlite3'}",
         conn_max_age=int(os.environ.get("CONN_MAX_AGE", "0")),
+        # A connection kept between requests may have died meanwhile (the database restarted,
+        # a proxy dropped it): it is tested before a request reuses it, so no request fails.
+        conn_health_checks=True,
     )
 }
 if DATABASES["default"]["ENGINE"] == "django.db.backends.sqlite3":
@@ -271,6 +274,9 @@ REST_FRAMEWORK = {
     # with none, REMOTE_ADDR. Read by every throttle and by the log-in lock-out alike.
     "NUM_PROXIES": env_int("TRUSTED_PROXIES", 0),
 }
+# The API's schema (/api/schema/) and its reference page (/api/docs/) are for researchers
+# only; API_DOCS_PUBLIC=1 opens both to everyone, signed in or not.
+API_DOCS_PUBLIC = env_bool("API_DOCS_PUBLIC", False)
 SPECTACULAR_SETTINGS = {
     "TITLE": "Givenness API",
     "DESCRIPTION": (

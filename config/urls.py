@@ -1,12 +1,29 @@
 """URL routes of Givenness: each app mounts its own urls module."""
 
+from functools import wraps
+
 from csp.decorators import csp_update
 from django.conf import settings
 from django.contrib import admin
 from django.urls import include, path, re_path
 from drf_spectacular.views import SpectacularAPIView, SpectacularSwaggerSplitView
 
+from studies.roles import researcher_required
 from studies.views import media
+
+
+def api_docs_view(view):
+    """Let researchers open view, and everyone when settings.API_DOCS_PUBLIC is on."""
+    for_researchers = researcher_required(view)
+
+    @wraps(view)
+    def checked(request, *args, **kwargs):
+        # Read per request, so that the setting decides without a new URL configuration.
+        chosen = view if settings.API_DOCS_PUBLIC else for_researchers
+        return chosen(request, *args, **kwargs)
+
+    return checked
+
 
 urlpatterns = [
     # Routes are tried in order: modeling first, for the robots' observe call (its first route),
@@ -16,13 +33,17 @@ urlpatterns = [
     path("", include("annotator.urls")),
     path("", include("survey.urls")),
     path("admin/", admin.site.urls),
-    path("api/schema/", SpectacularAPIView.as_view(), name="schema"),
+    path("api/schema/", api_docs_view(SpectacularAPIView.as_view()), name="schema"),
     # Swagger UI with its start-up script and styles in files of their own, as the CSP requires;
     # its style sheet draws its icons as data: images.
     path(
         "api/docs/",
-        csp_update({"img-src": ["data:"]})(
-            SpectacularSwaggerSplitView.as_view(url_name="schema", template_name="api_docs.html")
+        api_docs_view(
+            csp_update({"img-src": ["data:"]})(
+                SpectacularSwaggerSplitView.as_view(
+                    url_name="schema", template_name="api_docs.html"
+                )
+            )
         ),
         name="api-docs",
     ),

@@ -138,8 +138,9 @@ RULES: dict[str, Rule] = {
     "media": Rule(PUBLIC),
     "study-monologues": Rule(RESEARCHER_PAGE),
     "study-distractors": Rule(RESEARCHER_PAGE),
-    "schema": Rule(PUBLIC),
-    "api-docs": Rule(PUBLIC),
+    # Opened to everyone by API_DOCS_PUBLIC (tests/test_api_docs.py).
+    "schema": Rule(RESEARCHER_PAGE),
+    "api-docs": Rule(RESEARCHER_PAGE),
     "study-scene": Rule(RESEARCHER_PAGE),
     "study-objects": Rule(RESEARCHER_PAGE),
     "study-object-add": Rule(RESEARCHER_PAGE, method="post", ok=(400,)),  # no label given

@@ -1,14 +1,18 @@
-"""The OpenAPI schema and its documentation page are served by the app itself."""
+"""The OpenAPI schema and its documentation page are served by the app itself, to researchers."""
 
 import re
 
 import pytest
 import yaml
+from django.test import Client
+
+from tests.factories import AnnotatorFactory
 
 pytestmark = pytest.mark.django_db
 
 
-def test_docs_page_loads_everything_from_this_server(client):
+def test_docs_page_loads_everything_from_this_server(rclient):
+    client = rclient
     response = client.get("/api/docs/")
     assert response.status_code == 200
     # What the page loads (scripts, style sheets, icon), not the links it offers.
@@ -19,8 +23,8 @@ def test_docs_page_loads_everything_from_this_server(client):
         assert client.get(url).status_code == 200, url
 
 
-def test_schema_documents_every_api(client):
-    response = client.get("/api/schema/")
+def test_schema_documents_every_api(rclient):
+    response = rclient.get("/api/schema/")
     assert response.status_code == 200
     paths = yaml.safe_load(response.content)["paths"]
     assert "/api/engine/observe" in paths
@@ -36,18 +40,18 @@ def test_schema_generates_without_warnings(tmp_path):
     assert (tmp_path / "schema.yml").stat().st_size > 1000
 
 
-def test_docs_page_has_a_title_a_language_and_a_way_back(client):
-    html = client.get("/api/docs/").content.decode()
+def test_docs_page_has_a_title_a_language_and_a_way_back(rclient):
+    html = rclient.get("/api/docs/").content.decode()
     assert '<html lang="en">' in html
     assert "<title>API reference · Givenness</title>" in html
     assert '<a href="/">← Givenness</a>' in html
 
 
-def test_schema_describes_only_endpoints_that_exist(client):
+def test_schema_describes_only_endpoints_that_exist(rclient):
     """Every documented path is routed to a view that answers every documented method."""
     from django.urls import Resolver404, resolve
 
-    schema = yaml.safe_load(client.get("/api/schema/").content)
+    schema = yaml.safe_load(rclient.get("/api/schema/").content)
     for path, operations in schema["paths"].items():
         concrete = re.sub(r"\{(id|pk)\}", "1", path)
         concrete = re.sub(r"\{[^}]+\}", "x", concrete)
@@ -62,3 +66,23 @@ def test_schema_describes_only_endpoints_that_exist(client):
             )
     # The description names no part of the app that the schema does not hold.
     assert "survey" not in schema["info"]["description"].split("Participants")[0].lower()
+
+
+@pytest.mark.parametrize("url", ["/api/schema/", "/api/docs/"])
+def test_schema_and_docs_are_closed_to_everyone_but_researchers_by_default(url, settings):
+    assert settings.API_DOCS_PUBLIC is False
+    response = Client().get(url)
+    assert response.status_code == 302
+    assert response["Location"] == f"/accounts/login/?next={url}"
+    annotator = Client()
+    annotator.force_login(AnnotatorFactory())
+    response = annotator.get(url)
+    assert response.status_code == 403
+    assert "a researcher" in response.content.decode()
+    assert "openapi" not in response.content.decode()
+
+
+@pytest.mark.parametrize("url", ["/api/schema/", "/api/docs/"])
+def test_api_docs_public_opens_schema_and_docs_to_everyone(url, settings):
+    settings.API_DOCS_PUBLIC = True
+    assert Client().get(url).status_code == 200

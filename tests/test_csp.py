@@ -38,20 +38,19 @@ def policy(response) -> dict[str, str]:
 
 def test_staff_pages_run_only_this_servers_script_and_may_not_be_framed(demo_study, researcher):
     client = Client()
+    response = client.get("/accounts/login/")
+    assert response.status_code == 200
+    assert policy(response) == SITE_POLICY
+    assert response["X-Frame-Options"] == "DENY"
+    client.force_login(researcher)
     # Swagger UI's style sheet draws its icons as data: images; no other page may load one.
     docs = {**SITE_POLICY, "img-src": "'self' data:"}
-    pages = {
-        "/accounts/login/": SITE_POLICY,
-        "/api/docs/": docs,
-        "/api/docs/?script=": docs,
-        "/api/schema/": SITE_POLICY,
-    }
+    pages = {"/api/docs/": docs, "/api/docs/?script=": docs, "/api/schema/": SITE_POLICY}
     for url, expected in pages.items():
         response = client.get(url)
         assert response.status_code == 200, url
         assert policy(response) == expected, url
         assert response["X-Frame-Options"] == "DENY", url
-    client.force_login(researcher)
     for url in ["/", f"/survey/{demo_study.slug}/", f"/modeling/{demo_study.slug}/", "/admin/"]:
         response = client.get(url)
         assert response.status_code == 200, url

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from django.db import connection
 
 ROOT = Path(__file__).resolve().parent.parent
 PRINT_SETTINGS = (
@@ -259,3 +260,55 @@ def test_the_import_limits_follow_the_environment():
     refused = run(["-c", PRINT_IMPORT_LIMITS], DEBUG="1", ENGINE_UPLOAD_MAX_BYTES="0")
     assert refused.returncode != 0
     assert "ENGINE_UPLOAD_MAX_BYTES must be a whole number >= 1, not '0'" in refused.stderr
+
+
+def test_api_docs_are_closed_unless_the_environment_opens_them():
+    code = (
+        "import django; django.setup(); from django.conf import settings as s; "
+        "print(s.API_DOCS_PUBLIC)"
+    )
+    assert run(["-c", code], DEBUG="1").stdout.strip() == "False"
+    assert run(["-c", code], DEBUG="1", API_DOCS_PUBLIC="1").stdout.strip() == "True"
+    result = run(["-c", code], DEBUG="1", API_DOCS_PUBLIC="open")
+    assert "API_DOCS_PUBLIC must be a boolean" in result.stderr
+
+
+def wsgi_get(path: str, cookie: str) -> int:
+    """Return the status of a GET through the WSGI handler, which opens and closes connections."""
+    from django.core.handlers.wsgi import WSGIHandler
+    from django.test import RequestFactory
+
+    environ = RequestFactory().get(path, HTTP_COOKIE=cookie).environ
+    statuses = []
+    b"".join(WSGIHandler()(environ, lambda status, headers: statuses.append(status)))
+    return int(statuses[0].split()[0])
+
+
+@pytest.mark.postgres
+@pytest.mark.skipif(connection.vendor != "postgresql", reason="needs PostgreSQL")
+@pytest.mark.django_db(transaction=True)
+def test_a_request_after_the_servers_side_of_a_kept_connection_died_succeeds(monkeypatch):
+    """A kept connection the server ended meanwhile is replaced, not reused to fail."""
+    from django.test import Client
+
+    from tests.factories import ResearcherFactory
+
+    assert connection.settings_dict["CONN_HEALTH_CHECKS"] is True
+    monkeypatch.setitem(connection.settings_dict, "CONN_MAX_AGE", 60)
+    signed_in = Client()
+    signed_in.force_login(ResearcherFactory())
+    cookie = f"sessionid={signed_in.cookies['sessionid'].value}"
+
+    assert wsgi_get("/", cookie) == 200
+    assert connection.connection is not None, "CONN_MAX_AGE keeps the connection"
+    kept = connection.connection.info.backend_pid
+    killer = connection.get_new_connection(connection.get_connection_params())
+    try:
+        with killer.cursor() as cursor:
+            cursor.execute("SELECT pg_terminate_backend(%s)", [kept])
+            assert cursor.fetchone() == (True,)
+    finally:
+        killer.close()
+
+    assert wsgi_get("/", cookie) == 200
+    assert connection.connection.info.backend_pid != kept

@@ -3,10 +3,12 @@
 import pytest
 
 from tests.browser.axe import violations
+from tests.factories import ResearcherFactory
 
 
 @pytest.mark.django_db(transaction=True)
-def test_api_docs_page_has_no_accessibility_violation_of_any_impact(page):
+def test_api_docs_page_has_no_accessibility_violation_of_any_impact(page, login):
+    login(ResearcherFactory().username)
     page.goto("/api/docs/")
     # Swagger UI draws the reference from the schema after the page has loaded.
     page.wait_for_selector(".swagger-ui .opblock")

@@ -44,7 +44,8 @@ def test_fifty_robots_calling_a_few_times_a_second_are_never_throttled(
     assert statuses == {200}
 
 
-def test_a_signed_out_client_is_throttled_by_address(db, throttle_clock):
+def test_a_signed_out_client_is_throttled_by_address(db, throttle_clock, settings):
+    settings.API_DOCS_PUBLIC = True  # the schema is then an API a signed-out client may call
     for _ in range(5):
         assert APIClient().get("/api/schema/").status_code == 200
     assert APIClient().get("/api/schema/").status_code == 429
