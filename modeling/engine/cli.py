@@ -20,6 +20,7 @@ from .plan import (
     DEFAULT_POWER,
     DEFAULT_REPLICATES,
     DEFAULT_SIGNIFICANCE,
+    MAX_PARTICIPANTS_PER_CELL,
 )
 from .report import format_accuracy_table
 from .sample import small_sample_warnings
@@ -27,6 +28,59 @@ from .statuses import Q1_ONLY_OPTIONS
 
 EXIT_BAD_INPUT = 2
 MAX_PROBLEMS_SHOWN = 200
+# Every numeric option is bounded, so that a slip of the keyboard is refused at once rather
+# than asking for memory no machine has (a 10**14-resample bootstrap) or running for years.
+MAX_SEED = 2**32 - 1
+MAX_BOOTSTRAP = 100_000
+MAX_SMOOTHING = 1_000_000.0
+MAX_REPLICATES = 10_000
+MAX_GRID_SIZES = 50
+MAX_REPEATS = 100
+MAX_SIMULATED = 1_000  # monologues, utterances per monologue, objects, annotators
+MAX_PARTICIPANTS = 1_000_000
+MAX_BENCH_PARTICIPANTS = 10_000_000
+# Rows of a simulated responses.csv: participants x monologues x utterances.
+MAX_SIMULATED_ANSWERS = 100_000_000
+
+
+def _whole(low: int, high: int):
+    """Return an argparse type that reads a whole number from low to high."""
+
+    def read(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = None
+        if value is None or not low <= value <= high:
+            raise argparse.ArgumentTypeError(
+                f"must be a whole number from {low} to {high}, not {text!r}"
+            )
+        return value
+
+    return read
+
+
+def _number(low: float, high: float):
+    """Return an argparse type that reads a finite number from low to high."""
+
+    def read(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            value = None
+        # NaN compares false with everything, so it fails the range test too.
+        if value is None or not low <= value <= high:
+            raise argparse.ArgumentTypeError(
+                f"must be a number from {low:g} to {high:g}, not {text!r}"
+            )
+        return value
+
+    return read
+
+
+SEED = _whole(0, MAX_SEED)
+SHARE = _number(0.0, 1.0)
+SIMULATED = _whole(1, MAX_SIMULATED)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -40,14 +94,30 @@ def _parser() -> argparse.ArgumentParser:
     ev.add_argument("--linguistic", required=True, help="linguistic.csv")
     ev.add_argument("--responses", required=True, help="responses.csv")
     ev.add_argument("--out", required=True, help="output folder")
-    ev.add_argument("--seed", type=int, default=0, help="random baseline and bootstrap seed")
-    ev.add_argument("--alpha", type=float, default=0.0, help="additive smoothing of the table")
+    ev.add_argument("--seed", type=SEED, default=0, help="random baseline and bootstrap seed")
+    ev.add_argument(
+        "--alpha",
+        type=_number(0.0, MAX_SMOOTHING),
+        default=0.0,
+        help="additive smoothing of the table",
+    )
     ev.add_argument("--fsm", choices=FSM_VARIANTS, default="W", help="FSM variant")
     ev.add_argument("--q1-only", choices=Q1_ONLY_OPTIONS, default="in_focus")
-    ev.add_argument("--bootstrap", type=int, default=1000, help="bootstrap resamples (0: none)")
-    ev.add_argument("--epsilon", type=float, default=DEFAULT_EPSILON, help="log-loss smoothing")
     ev.add_argument(
-        "--ml-alpha", type=float, default=0.0, help="smoothing beta of csf_ml (0: max. likelihood)"
+        "--bootstrap",
+        type=_whole(0, MAX_BOOTSTRAP),
+        default=1000,
+        help="bootstrap resamples (0: none)",
+    )
+    # Log-loss clips probabilities to [epsilon, 1 - epsilon]: beyond 0.5 the two cross.
+    ev.add_argument(
+        "--epsilon", type=_number(0.0, 0.5), default=DEFAULT_EPSILON, help="log-loss smoothing"
+    )
+    ev.add_argument(
+        "--ml-alpha",
+        type=_number(0.0, MAX_SMOOTHING),
+        default=0.0,
+        help="smoothing beta of csf_ml (0: max. likelihood)",
     )
     ev.add_argument(
         "--target-per-cell",
@@ -83,42 +153,48 @@ def _parser() -> argparse.ArgumentParser:
         default=DEFAULT_GRID,
         help="participants per cell, comma-separated (default %(default)s)",
     )
-    plan.add_argument("--replicates", type=int, default=DEFAULT_REPLICATES)
+    plan.add_argument("--replicates", type=_whole(1, MAX_REPLICATES), default=DEFAULT_REPLICATES)
     plan.add_argument(
         "--pair", type=_pair, default=DEFAULT_PAIR, help="models a:b (default csf_uniform:fsm)"
     )
-    plan.add_argument("--power", type=float, default=DEFAULT_POWER, help="target power")
-    plan.add_argument("--significance", type=float, default=DEFAULT_SIGNIFICANCE)
-    plan.add_argument("--seed", type=int, default=0)
+    plan.add_argument("--power", type=SHARE, default=DEFAULT_POWER, help="target power")
+    plan.add_argument("--significance", type=SHARE, default=DEFAULT_SIGNIFICANCE)
+    plan.add_argument("--seed", type=SEED, default=0)
     plan.add_argument(
         "--crowd",
         choices=CROWD_MODELS,
         default="shares",
         help="a pilot's crowd: its cells' answer shares, or its fitted filter",
     )
-    plan.add_argument("--noise", type=float, default=0.1, help="uniform answers of a filter crowd")
+    plan.add_argument("--noise", type=SHARE, default=0.1, help="uniform answers of a filter crowd")
     plan.add_argument(
-        "--repeat-monologues", type=int, default=1, help="use every monologue this many times"
+        "--repeat-monologues",
+        type=_whole(1, MAX_REPEATS),
+        default=1,
+        help="use every monologue this many times",
     )
-    plan.add_argument("--monologues", type=int, default=4, help="simulator: monologues")
-    plan.add_argument("--utterances", type=int, default=4, help="simulator: utterances each")
-    plan.add_argument("--objects", type=int, default=8, help="simulator: objects")
+    plan.add_argument("--monologues", type=SIMULATED, default=4, help="simulator: monologues")
+    plan.add_argument("--utterances", type=SIMULATED, default=4, help="simulator: utterances each")
+    plan.add_argument("--objects", type=SIMULATED, default=8, help="simulator: objects")
 
     sim = commands.add_parser("simulate", help="write a simulated linguistic.csv + responses.csv")
     sim.add_argument("--out", required=True, help="output folder")
-    sim.add_argument("--seed", type=int, default=0)
-    sim.add_argument("--participants", type=int, default=158)
-    sim.add_argument("--monologues", type=int, default=4)
-    sim.add_argument("--utterances", type=int, default=4, help="utterances per monologue")
-    sim.add_argument("--objects", type=int, default=8)
-    sim.add_argument("--annotators", type=int, default=3)
-    sim.add_argument("--noise", type=float, default=0.1, help="share of random crowd answers")
-    sim.add_argument("--annotator-noise", type=float, default=0.1)
-    sim.add_argument("--attention-fail-rate", type=float, default=0.0125)
+    sim.add_argument("--seed", type=SEED, default=0)
+    sim.add_argument("--participants", type=_whole(1, MAX_PARTICIPANTS), default=158)
+    sim.add_argument("--monologues", type=SIMULATED, default=4)
+    sim.add_argument("--utterances", type=SIMULATED, default=4, help="utterances per monologue")
+    sim.add_argument("--objects", type=SIMULATED, default=8)
+    sim.add_argument("--annotators", type=SIMULATED, default=3)
+    sim.add_argument("--noise", type=SHARE, default=0.1, help="share of random crowd answers")
+    sim.add_argument("--annotator-noise", type=SHARE, default=0.1)
+    sim.add_argument("--attention-fail-rate", type=SHARE, default=0.0125)
 
     bench = commands.add_parser("bench", help="print the benchmark figures")
     bench.add_argument(
-        "--participants", type=int, default=1_000_000, help="participants of the large study"
+        "--participants",
+        type=_whole(1, MAX_BENCH_PARTICIPANTS),
+        default=1_000_000,
+        help="participants of the large study",
     )
     bench.add_argument("--skip-naive", action="store_true", help="skip the naive comparison")
     return parser
@@ -126,11 +202,15 @@ def _parser() -> argparse.ArgumentParser:
 
 def _grid(text: str) -> tuple[int, ...]:
     try:
-        return tuple(int(part) for part in text.split(","))
+        grid = tuple(int(part) for part in text.split(","))
     except ValueError:
         raise argparse.ArgumentTypeError(
             f"not whole numbers separated by commas: {text!r}"
         ) from None
+    # The sizes themselves are checked by check_plan_parameters, their number here.
+    if len(grid) > MAX_GRID_SIZES:
+        raise argparse.ArgumentTypeError(f"at most {MAX_GRID_SIZES} sizes, not {len(grid)}")
+    return grid
 
 
 def _pair(text: str) -> tuple[str, ...]:
@@ -142,6 +222,14 @@ def _report_problems(problems: Sequence[str]) -> int:
         print(line, file=sys.stderr)
     if len(problems) > MAX_PROBLEMS_SHOWN:
         print(f"... and {len(problems) - MAX_PROBLEMS_SHOWN} more problems", file=sys.stderr)
+    return EXIT_BAD_INPUT
+
+
+def _unwritable(error: OSError, out: str) -> int:
+    """Report on one line that the output folder out cannot be written; return the status."""
+    where = "" if error.filename in (None, out) else f" {error.filename}"
+    reason = error.strerror or error
+    print(f"error: --out {out}: cannot write{where} ({reason})", file=sys.stderr)
     return EXIT_BAD_INPUT
 
 
@@ -208,6 +296,11 @@ def _evaluate(args: argparse.Namespace) -> int:
     train = _training_sets(args, problems)
     if args.target_per_cell is not None and args.target_per_cell < 1:
         problems.append(f"--target-per-cell must be at least 1, not {args.target_per_cell}")
+    elif args.target_per_cell is not None and args.target_per_cell > MAX_PARTICIPANTS_PER_CELL:
+        problems.append(
+            f"--target-per-cell must be at most {MAX_PARTICIPANTS_PER_CELL}, "
+            f"not {args.target_per_cell}"
+        )
     if problems:
         return _report_problems(problems)
     try:
@@ -230,7 +323,10 @@ def _evaluate(args: argparse.Namespace) -> int:
     except ValueError as error:
         print(f"error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    write_outputs(evaluation, args.out, target_per_cell=args.target_per_cell)
+    try:
+        write_outputs(evaluation, args.out, target_per_cell=args.target_per_cell)
+    except OSError as error:
+        return _unwritable(error, args.out)
     print(format_accuracy_table(evaluation))
     for warning in small_sample_warnings(evaluation, args.target_per_cell):
         print(f"Small sample: {warning}")
@@ -313,7 +409,11 @@ def _plan(args: argparse.Namespace) -> int:
     if problems:
         return _report_problems(problems)
     plan = plan_power(design, **options)
-    for path in write_plan(plan.to_dict(), plan.curve_frame(), args.out):
+    try:
+        paths = write_plan(plan.to_dict(), plan.curve_frame(), args.out)
+    except OSError as error:
+        return _unwritable(error, args.out)
+    for path in paths:
         print(path)
     print(plan.answer)
     return 0
@@ -322,6 +422,14 @@ def _plan(args: argparse.Namespace) -> int:
 def _simulate(args: argparse.Namespace) -> int:
     from .simulate import simulate_study
 
+    answers = args.participants * args.monologues * args.utterances
+    if answers > MAX_SIMULATED_ANSWERS:
+        return _report_problems(
+            [
+                f"error: --participants x --monologues x --utterances is {answers:,} answers; "
+                f"at most {MAX_SIMULATED_ANSWERS:,} are simulated"
+            ]
+        )
     study = simulate_study(
         n_monologues=args.monologues,
         n_utterances=args.utterances,
@@ -333,7 +441,11 @@ def _simulate(args: argparse.Namespace) -> int:
         attention_fail_rate=args.attention_fail_rate,
         seed=args.seed,
     )
-    for path in write_engine_csvs(study.linguistic, study.responses, args.out):
+    try:
+        paths = write_engine_csvs(study.linguistic, study.responses, args.out)
+    except OSError as error:
+        return _unwritable(error, args.out)
+    for path in paths:
         print(path)
     return 0
 

@@ -245,3 +245,100 @@ def test_missing_file_exits_2(tmp_path, capsys):
     assert status == 2
     assert len(capsys.readouterr().err.splitlines()) == 2
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (
+            ["evaluate", "--bootstrap", "99999999999999"],
+            "argument --bootstrap: must be a whole number from 0 to 100000, not '99999999999999'",
+        ),
+        (["evaluate", "--seed", "-1"], "argument --seed: must be a whole number from 0 to"),
+        (["evaluate", "--alpha", "inf"], "argument --alpha: must be a number from 0 to 1e+06"),
+        (["evaluate", "--epsilon", "0.7"], "argument --epsilon: must be a number from 0 to 0.5"),
+        (["evaluate", "--ml-alpha", "nan"], "argument --ml-alpha: must be a number from 0 to"),
+        (["plan", "--replicates", "10**9"], "argument --replicates: must be a whole number"),
+        (["plan", "--grid", ",".join(map(str, range(1, 52)))], "at most 50 sizes, not 51"),
+        (["plan", "--noise", "-0.1"], "argument --noise: must be a number from 0 to 1"),
+        (["plan", "--monologues", "0"], "argument --monologues: must be a whole number from 1"),
+        (["plan", "--repeat-monologues", "1000"], "argument --repeat-monologues: must be"),
+        (["simulate", "--participants", "0"], "argument --participants: must be a whole number"),
+        (["simulate", "--objects", "1001"], "argument --objects: must be a whole number from 1"),
+        (["simulate", "--attention-fail-rate", "2"], "argument --attention-fail-rate: must be"),
+        (["bench", "--participants", "10**12"], "argument --participants: must be a whole number"),
+    ],
+    ids=lambda value: value[0] if isinstance(value, list) and len(value) > 1 else None,
+)
+def test_every_numeric_option_is_bounded(tmp_path, capsys, args, message):
+    command, *options = args
+    required = {
+        "evaluate": ["--linguistic", "L.csv", "--responses", "R.csv", "--out", str(tmp_path)],
+        "plan": ["--out", str(tmp_path)],
+        "simulate": ["--out", str(tmp_path)],
+        "bench": [],
+    }[command]
+    with pytest.raises(SystemExit) as exit_:
+        main([command, *required, *options])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert message in err.splitlines()[-1], err
+    assert "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_simulation_too_large_for_memory_is_refused(tmp_path, capsys):
+    out = tmp_path / "out"
+    args = ["simulate", "--out", str(out), "--participants", "1000000", "--monologues", "1000"]
+    assert main(args) == 2
+    assert capsys.readouterr().err == (
+        "error: --participants x --monologues x --utterances is 4,000,000,000 answers; "
+        "at most 100,000,000 are simulated\n"
+    )
+    assert not out.exists()
+
+
+def test_an_absurd_bootstrap_through_python_m_exits_2_without_a_traceback(tmp_path, good):
+    (tmp_path / "L.csv").write_text(good[0])
+    (tmp_path / "R.csv").write_text(good[1])
+    result = run(
+        "evaluate",
+        "--linguistic",
+        "L.csv",
+        "--responses",
+        "R.csv",
+        "--out",
+        "out",
+        "--bootstrap",
+        "99999999999999",
+        cwd=tmp_path,
+    )
+    assert result.returncode == 2
+    assert "Traceback" not in result.stderr
+    assert result.stderr.splitlines()[-1].endswith(
+        "error: argument --bootstrap: must be a whole number from 0 to 100000, not '99999999999999'"
+    )
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("command", ["evaluate", "plan", "simulate"])
+def test_an_unwritable_out_is_one_line_and_exit_2(tmp_path, good, capsys, command):
+    (tmp_path / "L.csv").write_text(good[0])
+    (tmp_path / "R.csv").write_text(good[1])
+    (tmp_path / "a-file").write_text("not a folder")
+    out = str(tmp_path / "a-file" / "out")
+    args = {
+        "evaluate": [
+            "--linguistic",
+            str(tmp_path / "L.csv"),
+            "--responses",
+            str(tmp_path / "R.csv"),
+            "--bootstrap",
+            "0",
+        ],
+        "plan": ["--grid", "2", "--replicates", "1"],
+        "simulate": ["--participants", "5"],
+    }[command]
+    assert main([command, "--out", out, *args]) == 2
+    assert capsys.readouterr().err == f"error: --out {out}: cannot write (Not a directory)\n"
+    assert (tmp_path / "a-file").read_text() == "not a folder"
