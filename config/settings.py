@@ -234,12 +234,14 @@ LOGIN_REDIRECT_URL = "home"
 LOGOUT_REDIRECT_URL = "login"
 
 # Log-in lock-out (django-axes, its records in the database): after LOGIN_FAILURE_LIMIT failed
-# log-ins for one account, or from one address, within LOGIN_COOLOFF_MINUTES, every log-in of
-# that account or from that address is refused until LOGIN_COOLOFF_MINUTES have passed without
-# another attempt. `manage.py axes_reset_username NAME` (or axes_reset_ip) lifts one sooner.
+# log-ins for one account from one address within LOGIN_COOLOFF_MINUTES, that account's log-ins
+# from that address are refused until LOGIN_COOLOFF_MINUTES have passed without another attempt.
+# The pair, not the account or the address alone: otherwise anyone could lock a named person out
+# from anywhere, and one address's guesses would lock out the others sharing it (README).
+# `manage.py axes_reset_username NAME` (or axes_reset_ip) lifts one sooner.
 AXES_FAILURE_LIMIT = env_int("LOGIN_FAILURE_LIMIT", 5, minimum=1)
 AXES_COOLOFF_TIME = timedelta(minutes=env_int("LOGIN_COOLOFF_MINUTES", 15, minimum=1))
-AXES_LOCKOUT_PARAMETERS = ["username", "ip_address"]
+AXES_LOCKOUT_PARAMETERS = [["username", "ip_address"]]
 AXES_LOCKOUT_CALLABLE = "studies.lockout.lockout_response"
 AXES_CLIENT_IP_CALLABLE = "studies.lockout.client_address"
 # No banner at every start of a process (management commands print their own output).

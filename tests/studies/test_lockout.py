@@ -1,4 +1,4 @@
-"""Log-in lock-out: a few failures per account or per address lock log-in out, with a page."""
+"""Log-in lock-out: a few failures for an account from one address lock that pair out, with a page."""
 
 from datetime import timedelta
 
@@ -29,7 +29,7 @@ def assert_lockout_page(response) -> None:
     assert response.status_code == 429
     text = response.content.decode()
     assert "Log-in locked for 15 minutes" in text
-    assert f"after {LIMIT} wrong passwords for this account or from this address" in text
+    assert f"after {LIMIT} wrong passwords for this account from this address" in text
     assert "Try again after" in text and "UTC" in text
     assert response["Retry-After"] == "900"
     # The project's page, under the site's policy, not axes' plain text.
@@ -40,7 +40,7 @@ def assert_lockout_page(response) -> None:
 def test_the_defaults_are_five_failures_and_fifteen_minutes():
     assert settings.AXES_FAILURE_LIMIT == 5
     assert timedelta(minutes=15) == settings.AXES_COOLOFF_TIME
-    assert settings.AXES_LOCKOUT_PARAMETERS == ["username", "ip_address"]
+    assert settings.AXES_LOCKOUT_PARAMETERS == [["username", "ip_address"]]
 
 
 @pytest.mark.parametrize("url", LOGIN_URLS)
@@ -55,25 +55,41 @@ def test_wrong_passwords_lock_the_account_and_then_the_right_one_is_refused(clie
     assert not signed_in(client)
 
 
-def test_one_account_is_locked_whatever_address_the_attempts_come_from():
-    researcher = ResearcherFactory()
-    for k in range(LIMIT):
-        attempt(Client(REMOTE_ADDR=f"198.51.100.{k + 1}"), LOGIN_URLS[0], researcher.username)
-    elsewhere = Client(REMOTE_ADDR="198.51.100.200")
-    assert_lockout_page(attempt(elsewhere, LOGIN_URLS[0], researcher.username, PASSWORD))
-    assert not signed_in(elsewhere)
-
-
-def test_one_address_is_locked_whatever_accounts_it_tries():
+def test_wrong_passwords_from_elsewhere_do_not_lock_the_owner_out():
+    """Nobody can lock a named person out: the attempts count per account and address."""
     victim = ResearcherFactory()
-    guesser = Client(REMOTE_ADDR="203.0.113.9")
-    for k in range(LIMIT):
-        attempt(guesser, LOGIN_URLS[0], f"guess{k}")
-    assert_lockout_page(attempt(guesser, LOGIN_URLS[1], victim.username, PASSWORD))
-    # The account itself is not locked: its owner logs in from their own address.
+    attacker = Client(REMOTE_ADDR="203.0.113.9")
+    for _ in range(LIMIT):
+        attempt(attacker, LOGIN_URLS[0], victim.username)
+    # The attacker's attempts renew only their own lock-out.
+    assert_lockout_page(attempt(attacker, LOGIN_URLS[0], victim.username))
+    assert_lockout_page(attempt(attacker, LOGIN_URLS[0], victim.username, PASSWORD))
+    assert not signed_in(attacker)
     owner = Client(REMOTE_ADDR="192.0.2.4")
     assert attempt(owner, LOGIN_URLS[0], victim.username, PASSWORD).status_code == 302
     assert signed_in(owner)
+
+
+def test_wrong_passwords_from_many_addresses_lock_no_one_out():
+    victim = ResearcherFactory()
+    for k in range(LIMIT):
+        attempt(Client(REMOTE_ADDR=f"198.51.100.{k + 1}"), LOGIN_URLS[0], victim.username)
+    elsewhere = Client(REMOTE_ADDR="198.51.100.200")
+    assert attempt(elsewhere, LOGIN_URLS[0], victim.username, PASSWORD).status_code == 302
+    assert signed_in(elsewhere)
+
+
+def test_an_address_locked_for_one_account_still_logs_in_the_others():
+    """Another person behind the same address (a lab's) is not locked out by someone's guesses."""
+    guessed, colleague = ResearcherFactory(), ResearcherFactory()
+    shared = "203.0.113.9"
+    for _ in range(LIMIT):
+        attempt(Client(REMOTE_ADDR=shared), LOGIN_URLS[0], guessed.username)
+    assert_lockout_page(attempt(Client(REMOTE_ADDR=shared), LOGIN_URLS[1], guessed.username))
+    for url in LOGIN_URLS:
+        other = Client(REMOTE_ADDR=shared)
+        assert attempt(other, url, colleague.username, PASSWORD).status_code == 302, url
+        assert signed_in(other)
 
 
 def test_after_the_cool_off_the_right_password_logs_in(client):
