@@ -122,7 +122,12 @@ def _guarded_changes(form: forms.ModelForm, deleted: bool) -> list[tuple[Study, 
                 (study, "utterance_delete", instance),
                 (study, "monologue_length", instance.monologue),
             ]
-        return [(study, "utterance_text", instance)] if "text" in form.changed_data else []
+        fields = {"text": "utterance_text", "audio": "utterance_audio"}
+        return [
+            (study, change, instance)
+            for field, change in fields.items()
+            if field in form.changed_data
+        ]
     if isinstance(instance, Monologue) and deleted:
         return [(instance.study, "monologue_delete", instance)]
     return []

@@ -9,7 +9,7 @@ from django.db.models import F, Max
 
 from studies.audio import KIND_SUFFIXES, NOT_UNIVERSAL, AudioError, audio_duration, audio_kind
 from studies.models import Monologue, Study, Utterance
-from studies.protection import material_change_record, material_check
+from studies.protection import MaterialProtected, material_change_record, material_check
 from studies.renditions import universal_rendition
 
 # One line of a transcript is one utterance, spoken in one breath: longer lines are mistakes
@@ -297,6 +297,8 @@ class AudioRefused(ValueError):
 @transaction.atomic
 def utterance_audio_set(*, utterance: Utterance, data: bytes, name: str, user=None) -> float:
     """Store data as the utterance's audio (and a Safari rendition if needed); return seconds."""
+    study = Study.objects.select_for_update().get(pk=utterance.monologue.study_id)
+    material_check(study=study, change="utterance_audio", target=utterance)
     kind = audio_kind(data)
     if kind is None:
         raise AudioRefused(
@@ -328,22 +330,29 @@ def utterance_audio_set(*, utterance: Utterance, data: bytes, name: str, user=No
         if old_name not in new_names:
             transaction.on_commit(lambda n=old_name: storage.delete(n))
     material_change_record(
-        study=utterance.monologue.study,
-        user=user,
-        what=f"Set the audio of {utterance} ({kind}, {seconds:.2f} s)",
+        study=study, user=user, what=f"Set the audio of {utterance} ({kind}, {seconds:.2f} s)"
     )
     return seconds
 
 
 @transaction.atomic
 def utterance_audio_remove(*, utterance: Utterance, user=None) -> None:
-    """Remove the utterance's audio and its rendition."""
+    """Remove the utterance's audio and its rendition, unless participants need or heard it."""
+    study = Study.objects.select_for_update().get(pk=utterance.monologue.study_id)
+    if study.status == Study.LIVE and utterance.audio:
+        # A live study stays ready: its next participant would be played nothing.
+        raise MaterialProtected(
+            [
+                f"The audio of utterance {utterance.order} of {utterance.monologue.title} cannot "
+                "be removed while the study is live: its participants would hear nothing. "
+                "Upload another recording instead, or close the study first."
+            ]
+        )
+    material_check(study=study, change="utterance_audio", target=utterance)
     _delete_audio_files([utterance])
     Utterance.objects.filter(pk=utterance.pk).update(audio="", audio_universal="")
     utterance.audio = utterance.audio_universal = ""
-    material_change_record(
-        study=utterance.monologue.study, user=user, what=f"Removed the audio of {utterance}"
-    )
+    material_change_record(study=study, user=user, what=f"Removed the audio of {utterance}")
 
 
 def _delete_audio_files(utterances) -> None:

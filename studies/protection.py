@@ -13,6 +13,7 @@ from studies.models import Study, StudyChange
 # Monologue whose utterance count or order changes, a SceneObject).
 CHANGES = (
     "utterance_text",
+    "utterance_audio",
     "utterance_delete",
     "monologue_delete",
     "monologue_length",

@@ -31,6 +31,14 @@ def survey_guard(*, study: Study, change: str, target: Any) -> list[str]:
                 f"{what}: {_participants(n)} {'was' if n == 1 else 'were'} assigned a prefix "
                 f"of it, which would then name other utterances. {DUPLICATE_HINT}"
             ]
+    elif change == "utterance_audio":
+        # Their answers are to the recording they heard: a new one would speak for them.
+        n = real.filter(cell__monologue=target.monologue, cell__prefix__gte=target.order).count()
+        if n:
+            return [
+                f"The audio of utterance {target.order} of {target.monologue.title} cannot "
+                f"change: {_participants(n)} heard it before answering. {DUPLICATE_HINT}"
+            ]
     elif change in ("object_delete", "object_reslug"):
         # Every answer codes every object of the scene (chosen or not), so any answer holds it.
         n = real.filter(pk__in=Answer.objects.values("participant")).count()

@@ -66,6 +66,7 @@ def allowed(study, change, target) -> None:
 
 CHANGES = [
     "utterance_text",
+    "utterance_audio",
     "utterance_delete",
     "monologue_delete",
     "monologue_length",
@@ -79,6 +80,7 @@ CHANGES = [
 def test_material_without_data_may_change(study, change):
     target = {
         "utterance_text": lambda: study.monologues.first().utterances.first(),
+        "utterance_audio": lambda: study.monologues.first().utterances.first(),
         "utterance_delete": lambda: study.monologues.first().utterances.first(),
         "monologue_delete": lambda: study.monologues.first(),
         "monologue_length": lambda: study.monologues.first(),
@@ -123,6 +125,19 @@ def test_an_utterance_of_a_monologue_participants_heard_cannot_be_deleted(study)
     assert message.startswith(
         "Utterance 2 of Monologue 2 cannot be deleted: 1 participant was assigned a prefix"
     )
+
+
+def test_the_audio_of_an_utterance_participants_heard_cannot_change(study):
+    monologue = study.monologues.get(slug="m2")
+    first, second = monologue.utterances.order_by("order")[:2]
+    participant(study, monologue, is_test=True)
+    allowed(study, "utterance_audio", first)
+    participant(study, monologue)  # heard the prefix of utterance 1 only
+    message = refusal(study, "utterance_audio", first)
+    assert message.startswith(
+        "The audio of utterance 1 of Monologue 2 cannot change: 1 participant heard it"
+    )
+    allowed(study, "utterance_audio", second)
 
 
 def test_a_monologue_with_mentions_submissions_or_participants_cannot_be_deleted(study):

@@ -3,7 +3,7 @@
 import html
 import shutil
 import subprocess
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 
 import pytest
 from django.urls import reverse
@@ -11,7 +11,7 @@ from django.urls import reverse
 from studies import renditions
 from studies.audio import AudioError, audio_duration, audio_kind, stored_audio_duration
 from studies.management.commands.seed_demo import DEMO_BUNDLE
-from studies.models import Utterance
+from studies.models import Study, Utterance
 from studies.readiness import study_readiness
 from tests.factories import MonologueFactory, StudyFactory, UtteranceFactory
 from tests.media import m4a_silence, mp3_silence, wav_silence, webm_audio
@@ -33,7 +33,8 @@ FORMATS = {
 
 @pytest.fixture
 def utterance():
-    monologue = MonologueFactory(study=StudyFactory(), slug="m1", order=1)
+    # A draft being built: a live study's audio may be replaced but not removed.
+    monologue = MonologueFactory(study=StudyFactory(status=Study.DRAFT), slug="m1", order=1)
     return UtteranceFactory(monologue=monologue, order=1, text="Look at the tube.")
 
 
@@ -261,3 +262,68 @@ def test_a_damaged_fragment_is_refused():
     data[at - 4 : at] = (2).to_bytes(4, "big")  # a box smaller than its own header
     with pytest.raises(AudioError, match="the duration of this M4A file cannot be read"):
         audio_duration(bytes(data), "take.m4a")
+
+
+def _remove(client, utterance):
+    return client.post(
+        reverse("study-monologues", args=[utterance.monologue.study.slug]),
+        {"action": "audio-remove", "utterance": utterance.pk},
+        HTTP_ACCEPT="application/json",
+    )
+
+
+def test_a_live_studys_audio_cannot_be_removed(
+    client, researcher, utterance, no_ffmpeg, django_capture_on_commit_callbacks
+):
+    client.force_login(researcher)
+    with django_capture_on_commit_callbacks(execute=True):
+        _upload(client, utterance, wav_silence(0.5), "a.wav")
+    Study.objects.filter(pk=utterance.monologue.study_id).update(status=Study.LIVE)
+    utterance.refresh_from_db()
+    stored, storage = utterance.audio.name, utterance.audio.storage
+    with django_capture_on_commit_callbacks(execute=True):
+        response = _remove(client, utterance)
+    assert response.status_code == 409
+    title = utterance.monologue.title
+    assert response.json()["problems"] == [
+        f"The audio of utterance 1 of {title} cannot be removed while the study is live: its "
+        "participants would hear nothing. Upload another recording instead, or close the study "
+        "first."
+    ]
+    assert Utterance.objects.get(pk=utterance.pk).audio.name == stored and storage.exists(stored)
+    assert Study.objects.get(pk=utterance.monologue.study_id).status == Study.LIVE
+    # Replacing it keeps the study playable, so that is allowed.
+    assert _upload(client, utterance, mp3_silence(0.5), "b.mp3").status_code == 302
+
+
+def test_audio_participants_heard_can_be_neither_replaced_nor_removed(
+    client, researcher, utterance, no_ffmpeg, django_capture_on_commit_callbacks
+):
+    from survey.models import Cell, Participant
+
+    client.force_login(researcher)
+    with django_capture_on_commit_callbacks(execute=True):
+        _upload(client, utterance, wav_silence(0.5), "a.wav")
+    study = utterance.monologue.study
+    Study.objects.filter(pk=study.pk).update(status=Study.CLOSED)
+    cell = Cell.objects.create(study=study, monologue=utterance.monologue, prefix=1)
+    Participant.objects.create(
+        study=study, token="heard-it", platform=Participant.Platform.DIRECT, cell=cell
+    )
+    utterance.refresh_from_db()
+    stored, storage = utterance.audio.name, utterance.audio.storage
+    refusal = (
+        f"The audio of utterance 1 of {utterance.monologue.title} cannot change: 1 participant heard it before "
+        "answering. To change it, duplicate the study (its material, without data) and edit the "
+        "copy."
+    )
+    with django_capture_on_commit_callbacks(execute=True):
+        replaced = _upload(
+            client, utterance, mp3_silence(0.5), "b.mp3", HTTP_ACCEPT="application/json"
+        )
+        removed = _remove(client, utterance)
+    for response in (replaced, removed):
+        assert response.status_code == 409
+        assert response.json()["problems"] == [refusal]
+    assert Utterance.objects.get(pk=utterance.pk).audio.name == stored and storage.exists(stored)
+    assert len(storage.listdir(str(PurePosixPath(stored).parent))[1]) == 1
