@@ -2,7 +2,6 @@
 
 from django.contrib import messages
 from django.core.exceptions import ValidationError
-from django.core.files.base import ContentFile
 from django.core.files.storage import default_storage
 from django.http import HttpRequest, HttpResponse, JsonResponse
 from django.shortcuts import get_object_or_404, redirect, render
@@ -32,10 +31,9 @@ def _problems(error: ValidationError | MaterialProtected) -> list[str]:
     return error.messages
 
 
-def _pending_drop(request: HttpRequest, slug: str) -> None:
-    pending = request.session.pop(_PENDING, None)
-    if pending and pending.get("study") == slug:
-        default_storage.delete(pending["name"])
+def _pending_drop(request: HttpRequest, study: Study) -> None:
+    request.session.pop(_PENDING, None)
+    scenes.scene_pending_drop(study=study)
 
 
 @researcher_required
@@ -48,7 +46,7 @@ def study_scene(request: HttpRequest, slug: str) -> HttpResponse:
         return render(request, "studies/scene.html", context)
     action = request.POST.get("action", "upload")
     if action == "cancel":
-        _pending_drop(request, slug)
+        _pending_drop(request, study)
         messages.info(request, "The scene was not replaced.")
         return redirect("study-scene", slug)
     if action == "confirm":
@@ -72,11 +70,8 @@ def study_scene(request: HttpRequest, slug: str) -> HttpResponse:
         scenes.scene_set(study=study, user=request.user, upload=checked)
         messages.success(request, f"Scene saved: {checked.width} x {checked.height} px.")
         return redirect("study-scene", slug)
-    # The upload waits in the storage until the researcher confirms or cancels.
-    _pending_drop(request, slug)
-    name = default_storage.save(
-        f"studies/{study.slug}/pending/{checked.name}", ContentFile(checked.data)
-    )
+    # The upload waits, unserved, until the researcher confirms or cancels.
+    name = scenes.scene_pending_store(study=study, upload=checked)
     request.session[_PENDING] = {"study": slug, "name": name, "original": checked.name}
     context.update(replacement=replacement, pending=checked)
     return render(request, "studies/scene.html", context)
@@ -102,7 +97,7 @@ def _scene_confirm(request: HttpRequest, study: Study, context: dict) -> HttpRes
         )
         return render(request, "studies/scene.html", context, status=400)
     scenes.scene_set(study=study, user=request.user, upload=checked, confirmed=True)
-    _pending_drop(request, study.slug)
+    _pending_drop(request, study)
     messages.success(
         request, f"Scene replaced: {checked.width} x {checked.height} px; hotspots kept."
     )

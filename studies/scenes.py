@@ -1,16 +1,25 @@
 """Write a study's scene image: the first upload, and a replacement that keeps the hotspots."""
 
 from dataclasses import dataclass
+from datetime import timedelta
 from pathlib import PurePosixPath
 
 from django.contrib.auth.models import AbstractBaseUser
 from django.core.exceptions import ValidationError
 from django.core.files.base import ContentFile
+from django.core.files.storage import default_storage
 from django.db import transaction
+from django.utils import timezone
 
 from studies.images import ImageError, image_check
 from studies.models import Scene, Study
 from studies.protection import material_change_record
+
+# A replacement waiting for the researcher's confirmation is not study media yet: it is kept
+# here, a folder the media view never serves, one file per study (named after its id).
+PENDING_FOLDER = "scene-replacements"
+# A replacement nobody confirmed or cancelled within this long is abandoned and deleted.
+PENDING_MAX_AGE = timedelta(days=1)
 
 
 @dataclass(frozen=True)
@@ -108,3 +117,35 @@ def scene_set(
             what=f"scene {upload.name} ({upload.width} x {upload.height} px)",
         )
     return scene
+
+
+def _pending_names(study_id: int | None = None) -> list[str]:
+    """Return the stored names of waiting replacements: the study's, or every study's."""
+    try:
+        _, files = default_storage.listdir(PENDING_FOLDER)
+    except FileNotFoundError:
+        return []
+    prefix = f"{study_id}-" if study_id is not None else ""
+    return [f"{PENDING_FOLDER}/{name}" for name in files if name.startswith(prefix)]
+
+
+def scene_pending_store(*, study: Study, upload: SceneUpload) -> str:
+    """Keep upload until it is confirmed or cancelled; return its stored name.
+
+    It supersedes the study's earlier waiting replacement, and any study's abandoned ones (older
+    than PENDING_MAX_AGE) are deleted on the way.
+    """
+    scene_pending_drop(study=study)
+    stale = timezone.now() - PENDING_MAX_AGE
+    for name in _pending_names():
+        if default_storage.get_modified_time(name) < stale:
+            default_storage.delete(name)
+    return default_storage.save(
+        f"{PENDING_FOLDER}/{study.pk}-{upload.name}", ContentFile(upload.data)
+    )
+
+
+def scene_pending_drop(*, study: Study) -> None:
+    """Delete the study's waiting replacement, if it has one."""
+    for name in _pending_names(study.pk):
+        default_storage.delete(name)

@@ -10,9 +10,11 @@ from django.shortcuts import render
 from studies.audio import AUDIO_TYPES
 from studies.images import IMAGE_TYPES
 from studies.import_jobs import UPLOAD_FOLDER
+from studies.scenes import PENDING_FOLDER
 from studies.selectors import study_list
 
 MEDIA_TYPES = {**IMAGE_TYPES, **AUDIO_TYPES}
+_PRIVATE_FOLDERS = (f"{UPLOAD_FOLDER}/", f"{PENDING_FOLDER}/")
 # A medium opened by its URL is a document of its own: it may show itself and its inline
 # pictures, but run no script, load nothing else and share no origin with the app.
 MEDIA_POLICY = (
@@ -47,8 +49,9 @@ def media(request: HttpRequest, path: str) -> HttpResponse:
     # Through the storage API, so that any backend (a folder, S3) serves the same way; a name
     # that could leave the storage's root is refused before the storage sees it.
     name = stored_media_name(path)
-    # Uploads waiting for an import are the researcher's data, not study media: never served.
-    if name is None or name.startswith(f"{UPLOAD_FOLDER}/") or not default_storage.exists(name):
+    # Uploads waiting for an import, and scenes waiting for confirmation, are the researcher's
+    # data, not study media: never served.
+    if name is None or name.startswith(_PRIVATE_FOLDERS) or not default_storage.exists(name):
         raise Http404("No such medium.")
     suffix = PurePosixPath(name).suffix.lower()
     content_type = MEDIA_TYPES.get(suffix)

@@ -7,6 +7,7 @@ import pytest
 from django.core.exceptions import ValidationError
 from django.core.files.uploadedfile import SimpleUploadedFile
 from django.db import connection
+from django.test import Client
 from django.test.utils import CaptureQueriesContext
 from django.urls import reverse
 from django.utils import timezone
@@ -541,6 +542,66 @@ def test_cancel_keeps_the_scene_and_drops_the_upload(study, researcher_client):
     response = researcher_client.post(url, {"action": "confirm", "confirm": "yes"})
     assert response.status_code == 400
     assert "no upload waiting" in response.content.decode()
+
+
+def pending_upload(client, study, name="wide.png") -> str:
+    """Upload a replacement of the study's scene and return the stored name it waits under."""
+    client.post(
+        reverse("study-scene", args=[study.slug]), {"image": upload(name, raster(800, 300))}
+    )
+    return client.session["studies.scene_pending"]["name"]
+
+
+def test_a_waiting_replacement_is_not_served_to_anyone(study, researcher_client):
+    from django.core.files.storage import default_storage
+
+    pending = pending_upload(researcher_client, study)
+    assert default_storage.exists(pending)
+    assert not pending.startswith(f"studies/{study.slug}/")
+    for who in (Client(), researcher_client):
+        response = who.get(f"/media/{pending}")
+        assert response.status_code == 404, pending
+        assert b"\x89PNG" not in response.content
+    # Confirmed, it is the scene, served as every medium is; the waiting copy is gone.
+    researcher_client.post(
+        reverse("study-scene", args=[study.slug]), {"action": "confirm", "confirm": "yes"}
+    )
+    assert not default_storage.exists(pending)
+    scene = Scene.objects.get(study=study)
+    assert Client().get(scene.image.url).status_code == 200
+
+
+def test_a_newer_replacement_supersedes_the_waiting_one_from_any_session(study, researcher_client):
+    from django.core.files.storage import default_storage
+
+    elsewhere = Client()
+    elsewhere.force_login(ResearcherFactory())
+    first = pending_upload(elsewhere, study, "first.png")
+    second = pending_upload(researcher_client, study, "second.png")
+    assert not default_storage.exists(first) and default_storage.exists(second)
+    response = elsewhere.post(
+        reverse("study-scene", args=[study.slug]), {"action": "confirm", "confirm": "yes"}
+    )
+    assert response.status_code == 400
+    assert "no upload waiting" in response.content.decode()
+    assert Scene.objects.get(study=study).width == 400
+
+
+def test_replacements_abandoned_for_a_day_are_deleted_at_the_next_upload(study, researcher_client):
+    import os
+    import time
+
+    from django.core.files.storage import default_storage
+
+    from studies.scenes import PENDING_MAX_AGE
+
+    abandoned = pending_upload(researcher_client, SceneFactory(study=StudyFactory()).study)
+    waiting = pending_upload(researcher_client, SceneFactory(study=StudyFactory()).study)
+    then = time.time() - PENDING_MAX_AGE.total_seconds() - 60
+    os.utime(default_storage.path(abandoned), (then, then))
+    kept = pending_upload(researcher_client, study)
+    assert not default_storage.exists(abandoned)
+    assert default_storage.exists(waiting) and default_storage.exists(kept)
 
 
 def test_a_bad_replacement_changes_nothing(study, researcher_client):
