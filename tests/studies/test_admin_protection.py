@@ -84,3 +84,35 @@ def test_the_admin_refuses_new_text_for_an_utterance_with_mentions(client, resea
     response = client.post(url, utterance_forms(monologue, {2: "Then the box."}))
     assert response.status_code == 302
     assert Utterance.objects.get(monologue=monologue, order=2).text == "Then the box."
+
+
+def test_the_admin_refuses_new_audio_for_an_utterance_participants_heard(client, researcher, study):
+    from django.core.files.uploadedfile import SimpleUploadedFile
+
+    from survey.models import Cell, Participant
+    from tests.media import wav_silence
+
+    client.force_login(researcher)
+    monologue = study.monologues.get(slug="m1")
+    cell = Cell.objects.create(study=study, monologue=monologue, prefix=1)
+    Participant.objects.create(
+        study=study, token="heard-it", platform=Participant.Platform.DIRECT, cell=cell
+    )
+    url = reverse("admin:studies_monologue_change", args=[monologue.pk])
+    data = utterance_forms(monologue, {})
+    first, second = (u.audio.name for u in monologue.utterances.order_by("order")[:2])
+    response = client.post(
+        url, {**data, "utterances-0-audio": SimpleUploadedFile("new.wav", wav_silence(0.5))}
+    )
+    assert response.status_code == 200
+    assert (
+        "The audio of utterance 1 of Monologue 1 cannot change: 1 participant heard it"
+        in response.content.decode()
+    )
+    assert Utterance.objects.get(monologue=monologue, order=1).audio.name == first
+    # Utterance 2 was not in their prefix: its audio may be set.
+    response = client.post(
+        url, {**data, "utterances-1-audio": SimpleUploadedFile("two.wav", wav_silence(0.5))}
+    )
+    assert response.status_code == 302
+    assert Utterance.objects.get(monologue=monologue, order=2).audio.name != second
