@@ -141,6 +141,9 @@ DATABASES = {
     "default": dj_database_url.parse(
         os.environ.get("DATABASE_URL") or f"sqlite:///{BASE_DIR / 'db.sqlite3'}",
         conn_max_age=int(os.environ.get("CONN_MAX_AGE", "0")),
+        # A connection kept between requests may have died meanwhile (the database restarted,
+        # a proxy dropped it): it is tested before a request reuses it, so no request fails.
+        conn_health_checks=True,
     )
 }
 if DATABASES["default"]["ENGINE"] == "django.db.backends.sqlite3":
@@ -231,12 +234,14 @@ LOGIN_REDIRECT_URL = "home"
 LOGOUT_REDIRECT_URL = "login"
 
 # Log-in lock-out (django-axes, its records in the database): after LOGIN_FAILURE_LIMIT failed
-# log-ins for one account, or from one address, within LOGIN_COOLOFF_MINUTES, every log-in of
-# that account or from that address is refused until LOGIN_COOLOFF_MINUTES have passed without
-# another attempt. `manage.py axes_reset_username NAME` (or axes_reset_ip) lifts one sooner.
+# log-ins for one account from one address within LOGIN_COOLOFF_MINUTES, that account's log-ins
+# from that address are refused until LOGIN_COOLOFF_MINUTES have passed without another attempt.
+# The pair, not the account or the address alone: otherwise anyone could lock a named person out
+# from anywhere, and one address's guesses would lock out the others sharing it (README).
+# `manage.py axes_reset_username NAME` (or axes_reset_ip) lifts one sooner.
 AXES_FAILURE_LIMIT = env_int("LOGIN_FAILURE_LIMIT", 5, minimum=1)
 AXES_COOLOFF_TIME = timedelta(minutes=env_int("LOGIN_COOLOFF_MINUTES", 15, minimum=1))
-AXES_LOCKOUT_PARAMETERS = ["username", "ip_address"]
+AXES_LOCKOUT_PARAMETERS = [["username", "ip_address"]]
 AXES_LOCKOUT_CALLABLE = "studies.lockout.lockout_response"
 AXES_CLIENT_IP_CALLABLE = "studies.lockout.client_address"
 # No banner at every start of a process (management commands print their own output).
@@ -271,6 +276,9 @@ REST_FRAMEWORK = {
     # with none, REMOTE_ADDR. Read by every throttle and by the log-in lock-out alike.
     "NUM_PROXIES": env_int("TRUSTED_PROXIES", 0),
 }
+# The API's schema (/api/schema/) and its reference page (/api/docs/) are for researchers
+# only; API_DOCS_PUBLIC=1 opens both to everyone, signed in or not.
+API_DOCS_PUBLIC = env_bool("API_DOCS_PUBLIC", False)
 SPECTACULAR_SETTINGS = {
     "TITLE": "Givenness API",
     "DESCRIPTION": (
