@@ -95,6 +95,16 @@ def _raster_size(data: bytes, name: str, expected: str) -> tuple[int, int]:
     return size
 
 
+# The W3C's own SVG DTDs, which drawing programs write into every file they save: no browser or
+# parser here loads them (nor any DTD), so naming one loads nothing; any other DTD is refused.
+W3C_SVG_DOCTYPES = frozenset(
+    {
+        ("-//W3C//DTD SVG 1.0//EN", "http://www.w3.org/TR/2001/REC-SVG-20010904/DTD/svg10.dtd"),
+        ("-//W3C//DTD SVG 1.1//EN", "http://www.w3.org/Graphics/SVG/1.1/DTD/svg11.dtd"),
+    }
+)
+
+
 class _SvgParser(DefusedXMLParser):
     """An XML parser refusing entities and a DOCTYPE that names an external DTD."""
 
@@ -102,8 +112,8 @@ class _SvgParser(DefusedXMLParser):
         super().__init__(forbid_dtd=True)
 
     def defused_start_doctype_decl(self, name, sysid, pubid, has_internal_subset) -> None:
-        """Refuse the DOCTYPE if it names an external DTD; a bare <!DOCTYPE svg> is inert."""
-        if sysid or pubid:
+        """Refuse a DOCTYPE naming a DTD other than the W3C's SVG DTDs; <!DOCTYPE svg> is inert."""
+        if (sysid or pubid) and ((pubid, sysid) not in W3C_SVG_DOCTYPES or has_internal_subset):
             raise DTDForbidden(name, sysid, pubid)
 
 

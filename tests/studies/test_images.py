@@ -92,17 +92,37 @@ def test_drawing_programs_svg_is_accepted():
 
 
 @pytest.mark.parametrize(
+    "doctype",
+    [
+        '<!DOCTYPE svg PUBLIC "-//W3C//DTD SVG 1.1//EN" '
+        '"http://www.w3.org/Graphics/SVG/1.1/DTD/svg11.dtd">',
+        '<!DOCTYPE svg PUBLIC "-//W3C//DTD SVG 1.0//EN" '
+        '"http://www.w3.org/TR/2001/REC-SVG-20010904/DTD/svg10.dtd">',
+    ],
+    ids=["svg-1.1", "svg-1.0"],
+)
+def test_the_w3c_svg_doctype_that_drawing_programs_write_is_accepted(doctype):
+    """The W3C's own SVG DTD, which Illustrator and others write, is named but never loaded."""
+    data = f'<?xml version="1.0"?>\n{doctype}\n'.encode() + svg()
+    assert image_check(data, "s.svg") == (400, 300)
+
+
+@pytest.mark.parametrize(
     ("doctype", "reference"),
     [
         (
+            '<!DOCTYPE svg PUBLIC "-//W3C//DTD SVG 1.1//EN" "http://example.org/svg11.dtd">',
+            "http://example.org/svg11.dtd",
+        ),
+        (
             '<!DOCTYPE svg PUBLIC "-//W3C//DTD SVG 1.1//EN" '
-            '"http://www.w3.org/Graphics/SVG/1.1/DTD/svg11.dtd">',
+            '"http://www.w3.org/Graphics/SVG/1.1/DTD/svg11.dtd" [<!ELEMENT svg ANY>]>',
             "http://www.w3.org/Graphics/SVG/1.1/DTD/svg11.dtd",
         ),
         ('<!DOCTYPE svg SYSTEM "file:///etc/passwd">', "file:///etc/passwd"),
         ('<!DOCTYPE svg SYSTEM "other.dtd" [<!ELEMENT svg ANY>]>', "other.dtd"),
     ],
-    ids=["public", "system", "system-and-internal-subset"],
+    ids=["public-elsewhere", "w3c-with-internal-subset", "system", "system-and-internal-subset"],
 )
 def test_svg_naming_an_external_dtd_is_refused(doctype, reference):
     """A DOCTYPE naming another file is a reference to it, refused like every other."""
