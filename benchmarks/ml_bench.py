@@ -1,4 +1,4 @@
-"""Benchmark of csf_ml (DESIGN.md protocol 2): full fit and every leave-one-out fold.
+"""Benchmark of csf_ml (docs/design.md protocol 2): full fit and every leave-one-out fold.
 
 Usage: .venv/bin/python benchmarks/ml_bench.py [--participants 100000] [--skip-large]
 (a) the paper's size, 4 monologues x 4 utterances x 8 objects, 158 participants: 32 folds;

@@ -32,7 +32,7 @@ MAX_PROBLEMS_SHOWN = 200
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="python -m modeling.engine",
-        description="Train and evaluate the Cognitive Status Filter (DESIGN.md protocol v2).",
+        description="Train and evaluate the Cognitive Status Filter (docs/design.md, protocol version 2).",
     )
     commands = parser.add_subparsers(dest="command", required=True)
 

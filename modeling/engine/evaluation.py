@@ -1,4 +1,4 @@
-"""The leave-one-(monologue, object)-out evaluation of DESIGN.md's protocols 1 and 2."""
+"""The leave-one-(monologue, object)-out evaluation of docs/design.md's protocols 1 and 2."""
 
 from __future__ import annotations
 
@@ -278,7 +278,7 @@ def evaluate(
     Parameters
     ----------
     linguistic, responses : DataFrame
-        The two input tables of DESIGN.md "File formats"; q2 may hold lists or ";"-joined text.
+        The two input tables of docs/design.md "File formats"; q2 may hold lists or ";"-joined text.
     seed : int
         Seeds the random baseline (protocol step 9) and, through ``[seed, 1]``, the bootstrap.
     alpha : float

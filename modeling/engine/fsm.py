@@ -9,7 +9,7 @@ from .statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES
 FSM_VARIANTS = ("W", "D")
 FSM_PRIOR = (0.0, 0.0, 1.0)
 
-# next[variant][(previous, linguistic)] — DESIGN.md protocol step 9.
+# next[variant][(previous, linguistic)] — docs/design.md protocol step 9.
 _RULES = {
     # DIARC's GH model: the status depends only on the current utterance.
     "W": {(prev, "T"): "I" for prev in COGNITIVE_STATUSES}

@@ -107,7 +107,7 @@ def _numbers(raw: np.ndarray) -> np.ndarray:
 def parse_linguistic(
     frame: pd.DataFrame, source: str = "linguistic.csv"
 ) -> tuple[LinguisticTable | None, list[str]]:
-    """Check a linguistic table (DESIGN.md "File formats") and turn it into arrays.
+    """Check a linguistic table (docs/design.md "File formats") and turn it into arrays.
 
     Returns
     -------

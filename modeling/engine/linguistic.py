@@ -77,7 +77,7 @@ def linguistic_from_mentions(
     *,
     gold: pd.DataFrame | None = None,
 ) -> pd.DataFrame:
-    """Return the linguistic table ``p_L`` (DESIGN.md protocol step 3).
+    """Return the linguistic table ``p_L`` (docs/design.md protocol step 3).
 
     Parameters
     ----------
@@ -146,7 +146,7 @@ def annotator_labels(
     """Return each annotator's single category per utterance x object, for agreement.
 
     T if any of the annotator's topic-marked mentions links the object, else M if any mention
-    links it, else N (DESIGN.md protocol step 3, last sentence).
+    links it, else N (docs/design.md protocol step 3, last sentence).
 
     Returns
     -------

@@ -1,4 +1,4 @@
-"""The maximum-likelihood CSF (``csf_ml``) of DESIGN.md protocol version 2, steps 13-18.
+"""The maximum-likelihood CSF (``csf_ml``) of docs/design.md protocol version 2, steps 13-18.
 
 The filter is linear, ``b_t = b_{t-1} M_t`` with ``M_t = Σ_l p_L[t][l] · table[·][l][·]``, so the
 log-likelihood of the crowd's answers and its exact gradient come from one forward and one

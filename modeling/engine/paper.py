@@ -1,7 +1,8 @@
 """Pal et al. (2020)'s published results, each from the table of the paper that prints it.
 
-The paper is reference/cognitive-status-filtering-paper.tex; the report, its figures and the
-annotators' agreement page show these beside a study's own numbers, for orientation.
+The paper is Pal, Zhu, Golden-Lasher, Swaminathan & Williams, "Givenness Hierarchy Theoretic
+Cognitive Status Filtering", CogSci 2020 (docs/design.md, "The paper"); the report, its figures
+and the annotators' agreement page show these beside a study's own numbers, for orientation.
 """
 
 # Table 1, "Accuracy measure of each model", of 128 predictions: the paper prints the

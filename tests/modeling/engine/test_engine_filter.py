@@ -30,7 +30,7 @@ def test_fsm_through_the_filter_equals_its_rule_table(variant):
 
 
 def test_fsm_rules_as_written_in_design():
-    # DESIGN.md step 9: W is memoryless T -> I, M -> A, N -> F; D decays I -> A -> F on N.
+    # docs/design.md step 9: W is memoryless T -> I, M -> A, N -> F; D decays I -> A -> F on N.
     assert {fsm_rules("W")[(s, "N")] for s in STATUSES} == {"F"}
     assert [fsm_rules("D")[(s, "N")] for s in STATUSES] == ["A", "F", "F"]
     for variant in "WD":

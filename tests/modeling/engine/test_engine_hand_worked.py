@@ -1,7 +1,7 @@
 """A tiny study worked out by hand: histograms, counts, table, fold beliefs and predictions.
 
 Two monologues (m1: 2 utterances, m2: 3), two objects (a, b), eight included participants and
-one excluded. Every number below was derived on paper from DESIGN.md protocol steps 2-12.
+one excluded. Every number below was derived on paper from docs/design.md protocol steps 2-12.
 """
 
 from fractions import Fraction as Fr

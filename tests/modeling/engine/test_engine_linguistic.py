@@ -1,4 +1,4 @@
-"""Linguistic statuses from mentions (DESIGN.md step 3), annotator labels and agreement."""
+"""Linguistic statuses from mentions (docs/design.md step 3), annotator labels and agreement."""
 
 import pandas as pd
 import pytest

@@ -40,5 +40,5 @@ def test_table_3_rows_sum_to_the_128_predictions():
 
 
 def test_design_example_u_vs_rb():
-    # DESIGN.md protocol step 12: "U vs RB: 71, 8 -> chi2 48.658".
+    # docs/design.md protocol step 12: "U vs RB: 71, 8 -> chi2 48.658".
     assert round(mcnemar_counts(34, 71, 8, 15).chi2, 3) == 48.658

@@ -26,7 +26,7 @@ def test_mcnemar_matches_statsmodels_and_the_design_formula(seed):
     if discordant:
         corrected = mcnemar(table, exact=False, correction=True)
         assert result.chi2 == pytest.approx(corrected.statistic, rel=1e-12)
-        # DESIGN.md step 12, written out independently of statsmodels.
+        # docs/design.md step 12, written out independently of statsmodels.
         assert result.chi2 == pytest.approx((abs(n_sf - n_fs) - 1) ** 2 / discordant, rel=1e-12)
         expected_p = chi2_distribution.sf(result.chi2, 1) if result.chi2 > 0 else 1.0
         assert result.p == pytest.approx(expected_p, rel=1e-9)

@@ -1,4 +1,4 @@
-"""csf_ml (DESIGN.md protocol 2, steps 13-19): gradients, recovery, likelihood, naive agreement."""
+"""csf_ml (docs/design.md protocol 2, steps 13-19): gradients, recovery, likelihood, naive agreement."""
 
 import numpy as np
 import pytest

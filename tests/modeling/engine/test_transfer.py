@@ -1,4 +1,4 @@
-"""Training on one study and testing on another (DESIGN.md protocol 2, step 20), API and CLI."""
+"""Training on one study and testing on another (docs/design.md protocol 2, step 20), API and CLI."""
 
 import hashlib
 import json
