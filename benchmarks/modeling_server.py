@@ -18,7 +18,7 @@ def environment(database_url: str, media: str) -> dict:
         DEBUG="0",
         SECRET_KEY="benchmark-only-secret-key-not-for-production-use-0123456789",
         DATABASE_URL=database_url,
-        CONN_MAX_AGE="60",  # as the deployment in README: no new connection per request
+        CONN_MAX_AGE="60",  # as the deployment in docs/deploy.md: no new connection per request
         MEDIA_ROOT=media,
         SECURE_SSL_REDIRECT="0",
         SESSION_COOKIE_SECURE="0",

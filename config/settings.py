@@ -201,7 +201,7 @@ MEDIA_URL = "media/"
 MEDIA_ROOT = Path(os.environ.get("MEDIA_ROOT", BASE_DIR / "media"))
 STORAGES = {
     # Study media go through the storage API only, so several app servers can share one store:
-    # MEDIA_STORAGE_BACKEND=storages.backends.s3.S3Storage with its options (README).
+    # MEDIA_STORAGE_BACKEND=storages.backends.s3.S3Storage with its options (docs/deploy.md).
     "default": {
         "BACKEND": os.environ.get(
             "MEDIA_STORAGE_BACKEND", "django.core.files.storage.FileSystemStorage"

@@ -1,6 +1,6 @@
 """A study built from an empty database through the pages alone, launched and taken part in.
 
-With SCREENSHOTS=1 the run also writes the README's walk-through pictures to docs/screenshots/.
+With SCREENSHOTS=1 the run also writes docs/studies.md's walk-through pictures to docs/screenshots/.
 """
 
 import io
