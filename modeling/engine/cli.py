@@ -86,7 +86,7 @@ SIMULATED = _whole(1, MAX_SIMULATED)
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="python -m modeling.engine",
-        description="Train and evaluate the Cognitive Status Filter (DESIGN.md protocol v2).",
+        description="Train and evaluate the Cognitive Status Filter (docs/design.md, protocol version 2).",
     )
     commands = parser.add_subparsers(dest="command", required=True)
 
