@@ -161,6 +161,9 @@ DEFAULT_AUTO_FIELD = "django.db.models.BigAutoField"
 # in the database; TASKS_BACKEND=django_tasks.backends.immediate.ImmediateBackend computes them
 # in the request instead.
 TASKS = {"default": {"BACKEND": os.environ.get("TASKS_BACKEND", "django_tasks_db.DatabaseBackend")}}
+# A computation's process marks it alive this often (seconds); one silent for four beats is taken
+# as lost with its worker, failed, and retried when it is asked for again.
+COMPUTATION_HEARTBEAT_SECONDS = env_int("COMPUTATION_HEARTBEAT_SECONDS", 15, minimum=1)
 # Imports from the page (a bundle, a linguistic.csv and responses.csv) larger than this many bytes
 # go to the worker too, with a page that follows them; smaller ones are imported in the request.
 BACKGROUND_IMPORT_BYTES = env_int("BACKGROUND_IMPORT_BYTES", 4 * 1024 * 1024)

@@ -153,6 +153,7 @@ class ModelRun(Computation):
                 outcome_name="model_run_finished_has_results_failed_has_error",
                 progress_name="model_run_progress_within_total",
             ),
+            Computation.heartbeat_constraint("model_run_heartbeat_has_worker"),
         ]
 
     def __str__(self) -> str:
@@ -253,11 +254,14 @@ class StudyPlan(Computation):
     )
 
     class Meta(Computation.Meta):
-        constraints = Computation.status_constraints(
-            finished=Q(status="finished", result__isnull=False),
-            outcome_name="study_plan_finished_has_result_failed_has_error",
-            progress_name="study_plan_progress_within_total",
-        )
+        constraints = [
+            *Computation.status_constraints(
+                finished=Q(status="finished", result__isnull=False),
+                outcome_name="study_plan_finished_has_result_failed_has_error",
+                progress_name="study_plan_progress_within_total",
+            ),
+            Computation.heartbeat_constraint("study_plan_heartbeat_has_worker"),
+        ]
 
     def __str__(self) -> str:
         return f"Plan {self.pk} of {self.study.slug}"

@@ -32,7 +32,13 @@ from modeling.engine.problems import Problems
 from modeling.engine.statuses import Q1_ONLY_OPTIONS
 from modeling.models import ModelRun, StudyPlan
 from modeling.provenance import computed_with
-from studies.computations import STALLED_WHY, computation_claim, progress_writer, stalled
+from studies.computations import (
+    STALLED_WHY,
+    computation_claim,
+    computation_heartbeat,
+    progress_writer,
+    stalled,
+)
 from studies.models import Study
 
 SOURCES = tuple(ModelRun.Source.values)
@@ -273,7 +279,7 @@ def _run_prepare(
 
 @transaction.atomic
 def computations_stalled_fail() -> int:
-    """Mark failed every run and plan left running without progress for STALLED_AFTER.
+    """Mark failed every run and plan left running by a worker that is gone (see stalled).
 
     A failed run is retried by the next request for it, as after any unexpected error.
     Returns how many rows were marked.
@@ -309,6 +315,8 @@ def _run_find_or_queue(
         "progress_done": 0,
         "progress_total": 0,
         "progress_at": timezone.now(),
+        "worker": "",
+        "heartbeat_at": None,
     }
     if existing is not None:
         retried = ModelRun.objects.filter(
@@ -435,7 +443,10 @@ def model_run_execute(*, run_id: int) -> ModelRun:
     run = ModelRun.objects.get(pk=run_id)
     started = time.perf_counter()
     try:
-        with tempfile.TemporaryDirectory(prefix="givenness-run-") as temporary:
+        with (
+            computation_heartbeat(ModelRun, run_id),
+            tempfile.TemporaryDirectory(prefix="givenness-run-") as temporary,
+        ):
             fields = _model_run_compute(
                 run=run, folder=Path(temporary), progress=progress_writer(ModelRun, run_id)
             )
@@ -686,20 +697,21 @@ def plan_execute(*, plan_id: int) -> StudyPlan:
     try:
         if parameters["source"] == "run" and plan.run is None:
             raise ModelingError([f"Its pilot run #{parameters['run']} was deleted."])
-        if plan.run is None:
-            design = design_from_simulator(seed=parameters["seed"])
-        else:
-            design = design_from_evaluation(plan.run.evaluation)
-        result = plan_power(
-            design,
-            grid=parameters["grid"],
-            replicates=parameters["replicates"],
-            pair=parameters["pair"],
-            significance=parameters["significance"],
-            power=parameters["power"],
-            seed=parameters["seed"],
-            progress=progress_writer(StudyPlan, plan_id),
-        )
+        with computation_heartbeat(StudyPlan, plan_id):
+            if plan.run is None:
+                design = design_from_simulator(seed=parameters["seed"])
+            else:
+                design = design_from_evaluation(plan.run.evaluation)
+            result = plan_power(
+                design,
+                grid=parameters["grid"],
+                replicates=parameters["replicates"],
+                pair=parameters["pair"],
+                significance=parameters["significance"],
+                power=parameters["power"],
+                seed=parameters["seed"],
+                progress=progress_writer(StudyPlan, plan_id),
+            )
         fields = {"status": StudyPlan.Status.FINISHED, "result": result.to_dict()}
     except ModelingError as error:
         fields = {"status": StudyPlan.Status.FAILED, "error": "\n".join(error.problems)}

@@ -1,10 +1,17 @@
 """What every background computation shares: its claim, progress, status answer and staleness."""
 
+import logging
 import math
+import os
+import socket
+import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from datetime import timedelta
 
+from django.conf import settings
+from django.db import DatabaseError, connection
 from django.db.models import Q
 from django.utils import timezone
 
@@ -18,19 +25,32 @@ WORKER_START = (
 )
 # Progress is written at most this often (seconds) within a stage.
 PROGRESS_INTERVAL = 0.25
-# A running computation reports progress at least this often (every fold, every 100 bootstrap
-# replicates, every import stage); one silent for longer lost its worker.
+# A running computation without a heartbeat (one claimed before heartbeats were recorded)
+# reports progress at least this often (every fold, every 100 bootstrap replicates, every import
+# stage); one silent for longer lost its worker.
 STALLED_AFTER = timedelta(minutes=10)
-STALLED_WHY = (
-    f"made no progress for {round(STALLED_AFTER.total_seconds() / 60)} minutes: its worker "
-    "was stopped while computing it."
-)
+# A heartbeat older than this many beats means its process is gone.
+HEARTBEATS_MISSED = 4
+STALLED_WHY = "was left unfinished: its worker stopped while computing it."
+
+logger = logging.getLogger(__name__)
+
+
+def heartbeat_stale_after() -> timedelta:
+    """Return how old a running computation's heartbeat may be before it counts as lost."""
+    return timedelta(seconds=HEARTBEATS_MISSED * settings.COMPUTATION_HEARTBEAT_SECONDS)
 
 
 def stalled() -> Q:
-    """Return the filter of computations left running without progress for STALLED_AFTER."""
+    """Return the filter of running computations whose worker is gone.
+
+    Gone: its heartbeat is older than heartbeat_stale_after(), or, without a heartbeat, it made
+    no progress for STALLED_AFTER.
+    """
+    now = timezone.now()
+    silent = Q(progress_at__lt=now - STALLED_AFTER) | Q(progress_at__isnull=True)
     return Q(status=Computation.Status.RUNNING) & (
-        Q(progress_at__lt=timezone.now() - STALLED_AFTER) | Q(progress_at__isnull=True)
+        Q(heartbeat_at__lt=now - heartbeat_stale_after()) | (Q(heartbeat_at__isnull=True) & silent)
     )
 
 
@@ -78,10 +98,54 @@ def progress_writer(model: type[Computation], pk: int) -> Callable[[int, int, st
     return report
 
 
+def worker_name() -> str:
+    """Return the name a computation records of the process computing it (host:pid)."""
+    return f"{socket.gethostname()}:{os.getpid()}"[:100]
+
+
 def computation_claim(model: type[Computation], pk: int) -> bool:
     """Mark queued row pk of model running; return False if it was not queued (taken, or done)."""
+    now = timezone.now()
     return bool(
         model.objects.filter(pk=pk, status=Computation.Status.QUEUED).update(
-            status=Computation.Status.RUNNING, progress_stage="starting", progress_at=timezone.now()
+            status=Computation.Status.RUNNING,
+            progress_stage="starting",
+            progress_at=now,
+            worker=worker_name(),
+            heartbeat_at=now,
         )
     )
+
+
+@contextmanager
+def computation_heartbeat(model: type[Computation], pk: int) -> Iterator[None]:
+    """Refresh claimed row pk's heartbeat every COMPUTATION_HEARTBEAT_SECONDS while the block runs.
+
+    The beats come from a thread of their own, so they go on within a long stage that reports
+    no progress; they stop with the block, or with the process when it is killed.
+    """
+    stop = threading.Event()
+    beating = threading.Thread(
+        target=_beat, args=(model, pk, stop), name=f"heartbeat-{model.__name__}-{pk}", daemon=True
+    )
+    beating.start()
+    try:
+        yield
+    finally:
+        stop.set()
+
+
+def _beat(model: type[Computation], pk: int, stop: threading.Event) -> None:
+    try:
+        while not stop.wait(settings.COMPUTATION_HEARTBEAT_SECONDS):
+            try:
+                model.objects.filter(pk=pk, status=Computation.Status.RUNNING).update(
+                    heartbeat_at=timezone.now()
+                )
+            except DatabaseError as error:
+                # A lost connection (the database restarted, or ended it): the next beat opens
+                # another; the row counts as lost only when beats are missed for a minute.
+                logger.warning("%s #%s: heartbeat not written (%s)", model.__name__, pk, error)
+                connection.close()
+    finally:
+        connection.close()

@@ -21,6 +21,7 @@ from studies.bundle_zip import study_import_zip
 from studies.computations import (
     STALLED_WHY,
     computation_claim,
+    computation_heartbeat,
     computation_status,
     progress_writer,
     stalled,
@@ -60,7 +61,7 @@ def uploads_copy(uploads: Mapping[str, File], folder: Path) -> None:
 
 @transaction.atomic
 def import_jobs_stalled_fail() -> int:
-    """Mark failed every import left running without progress, and drop its stored uploads."""
+    """Mark failed every import left running by a worker that is gone; drop its stored uploads."""
     jobs = list(ImportJob.objects.select_for_update().filter(stalled()))
     for job in jobs:
         _uploads_delete(job.uploads)
@@ -128,7 +129,10 @@ def import_job_execute(*, job_id: int, work: ImportWork) -> ImportJob:
     if not claimed:
         return job
     try:
-        with tempfile.TemporaryDirectory(prefix="givenness-import-") as temporary:
+        with (
+            computation_heartbeat(ImportJob, job_id),
+            tempfile.TemporaryDirectory(prefix="givenness-import-") as temporary,
+        ):
             folder = Path(temporary)
             for role, name in job.uploads.items():
                 with default_storage.open(name, "rb") as stored:

@@ -195,6 +195,9 @@ class Computation(models.Model):
     progress_done = models.PositiveIntegerField(default=0)
     progress_total = models.PositiveIntegerField(default=0)
     progress_at = models.DateTimeField(null=True, blank=True)
+    # The process computing it (host:pid) and when it last said it still was; kept once it ends.
+    worker = models.CharField(max_length=100, blank=True)
+    heartbeat_at = models.DateTimeField(null=True, blank=True)
     duration_ms = models.PositiveIntegerField(default=0)
     created_by = models.ForeignKey(
         settings.AUTH_USER_MODEL, null=True, blank=True, on_delete=models.SET_NULL, related_name="+"
@@ -222,6 +225,15 @@ class Computation(models.Model):
                 condition=Q(progress_done__lte=models.F("progress_total")), name=progress_name
             ),
         ]
+
+    @staticmethod
+    def heartbeat_constraint(name: str) -> models.CheckConstraint:
+        """Return the check: a heartbeat comes with its worker, and a queued row has neither."""
+        return models.CheckConstraint(
+            condition=Q(worker="", heartbeat_at__isnull=True)
+            | (~Q(worker="") & Q(heartbeat_at__isnull=False) & ~Q(status="queued")),
+            name=name,
+        )
 
     @property
     def is_finished(self) -> bool:
@@ -292,6 +304,7 @@ class ImportJob(Computation):
                 condition=~Q(status="finished") | Q(study__isnull=False),
                 name="import_job_finished_has_study",
             ),
+            Computation.heartbeat_constraint("import_job_heartbeat_has_worker"),
         ]
 
     def __str__(self) -> str:

@@ -1,10 +1,13 @@
 """Model runs and plans in the background: queued, running, finished or failed, and who may follow them."""
 
 import logging
+import os
+import socket
 from datetime import timedelta
 
 import pytest
 from django.core.management import call_command
+from django.db import IntegrityError, transaction
 from django.urls import reverse
 from django.utils import timezone
 from django_tasks_db.models import DBTaskResult
@@ -12,7 +15,7 @@ from django_tasks_db.models import DBTaskResult
 from modeling import services
 from modeling.models import ModelRun, StudyPlan
 from modeling.services import model_run_enqueue, model_run_execute, plan_enqueue
-from studies.computations import STALLED_AFTER
+from studies.computations import STALLED_AFTER, computation_claim
 from survey.models import Participant
 from tests.factories import AnnotatorFactory, ResearcherFactory, UserFactory
 from tests.worker import queue_worker
@@ -144,12 +147,46 @@ def test_a_run_left_running_by_a_killed_worker_fails_and_is_retried(database_tas
     run.refresh_from_db()
     assert run.status == "failed" and run.error_unexpected
     assert run.error == (
-        "The run made no progress for 10 minutes: its worker was stopped while computing it. "
+        "The run was left unfinished: its worker stopped while computing it. "
         "Start it again to retry."
     )
     assert ModelRun.objects.get(pk=busy.pk).status == "running"
     again = model_run_enqueue(study=imported_study, bootstrap=0)
     assert again.pk == run.pk and again.status == "queued" and again.error == ""
+
+
+def test_a_running_row_names_its_worker_and_is_failed_once_its_heartbeat_is_a_minute_old(
+    database_tasks, imported_study, settings
+):
+    settings.COMPUTATION_HEARTBEAT_SECONDS = 15
+    run = model_run_enqueue(study=imported_study, bootstrap=0)
+    assert (run.worker, run.heartbeat_at) == ("", None)
+    assert computation_claim(ModelRun, run.pk)
+    run.refresh_from_db()
+    assert run.worker == f"{socket.gethostname()}:{os.getpid()}" and run.heartbeat_at
+    # Progress long ago means nothing while the heartbeat is fresh (a long stage).
+    long_ago = timezone.now() - STALLED_AFTER - timedelta(minutes=1)
+    ModelRun.objects.filter(pk=run.pk).update(progress_at=long_ago)
+    assert services.computations_stalled_fail() == 0
+    ModelRun.objects.filter(pk=run.pk).update(heartbeat_at=timezone.now() - timedelta(seconds=59))
+    assert services.computations_stalled_fail() == 0
+    ModelRun.objects.filter(pk=run.pk).update(heartbeat_at=timezone.now() - timedelta(seconds=61))
+    assert services.computations_stalled_fail() == 1
+    again = model_run_enqueue(study=imported_study, bootstrap=0)
+    assert (again.pk, again.status, again.worker, again.heartbeat_at) == (
+        run.pk,
+        "queued",
+        "",
+        None,
+    )
+
+
+def test_a_queued_row_cannot_have_a_heartbeat(database_tasks, imported_study):
+    run = model_run_enqueue(study=imported_study, bootstrap=0)
+    with pytest.raises(IntegrityError), transaction.atomic():
+        ModelRun.objects.filter(pk=run.pk).update(worker="host:1", heartbeat_at=timezone.now())
+    with pytest.raises(IntegrityError), transaction.atomic():
+        ModelRun.objects.filter(pk=run.pk).update(status="running", heartbeat_at=timezone.now())
 
 
 def test_a_plan_left_running_by_a_killed_worker_fails_when_the_next_is_queued(
@@ -160,7 +197,7 @@ def test_a_plan_left_running_by_a_killed_worker_fails_when_the_next_is_queued(
     StudyPlan.objects.filter(pk=stuck.pk).update(status="running", progress_at=silent)
     plan_enqueue(study=imported_study, grid=[2], replicates=1)
     stuck.refresh_from_db()
-    assert stuck.status == "failed" and stuck.error.startswith("The plan made no progress for 10")
+    assert stuck.status == "failed" and stuck.error.startswith("The plan was left unfinished")
 
 
 def test_a_study_without_data_is_refused_at_once_and_nothing_is_queued(database_tasks):

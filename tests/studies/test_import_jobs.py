@@ -99,7 +99,7 @@ def test_an_import_left_running_by_a_killed_worker_fails_at_the_next_upload(
     busy.refresh_from_db()
     assert (busy.status, busy.uploads) == ("failed", {})
     assert busy.problems == [
-        "The import made no progress for 10 minutes: its worker was stopped while computing it. "
+        "The import was left unfinished: its worker stopped while computing it. "
         "Upload it again to retry."
     ]
     again = ImportJob.objects.exclude(pk=busy.pk).get()
