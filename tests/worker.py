@@ -1,6 +1,6 @@
-"""A queue worker for the tests: django-tasks-db's own, as `manage.py db_worker` runs it."""
+"""A queue worker for the tests: the project's own, as `manage.py worker` runs it."""
 
-from django_tasks_db.management.commands.db_worker import Worker
+from modeling.worker import Worker
 
 
 def queue_worker(*, worker_id: str = "test-worker", batch: bool = True, interval: float = 0.0):

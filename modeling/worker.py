@@ -1,0 +1,67 @@
+"""The background worker: django-tasks-db's, kept going when its database connection drops."""
+
+import logging
+import threading
+import time
+
+from django.conf import settings
+from django.db import DatabaseError, InterfaceError, OperationalError, connection, connections
+from django_tasks_db.management.commands import db_worker
+
+from modeling.services import computations_stalled_fail
+from studies.import_jobs import import_jobs_stalled_fail
+
+# How a lost connection shows: the server ended it, restarts, or cannot be reached.
+CONNECTION_LOST = (OperationalError, InterfaceError)
+# Seconds before connecting again, doubled at each failure up to the last.
+BACKOFF_FIRST = 1.0
+BACKOFF_MAX = 30.0
+
+logger = logging.getLogger(__name__)
+
+
+class Worker(db_worker.Worker):
+    """db_worker's worker that outlives a lost database connection and fails stalled computations."""
+
+    def run(self) -> None:
+        """Take and run tasks as db_worker does; on a lost connection, connect again and go on.
+
+        A long-running worker (not --batch) also fails, every heartbeat interval, the runs,
+        plans and imports whose own worker is gone, so that their pages say so.
+        """
+        if not self.batch:
+            threading.Thread(target=self._stalled_sweep, name="stalled-sweep", daemon=True).start()
+        backoff = BACKOFF_FIRST
+        while True:
+            started = time.monotonic()
+            try:
+                return super().run()
+            except CONNECTION_LOST as error:
+                if not self.running:
+                    return None
+                if time.monotonic() - started > BACKOFF_MAX:
+                    backoff = BACKOFF_FIRST  # it worked for a while: a new outage starts over
+                logger.warning(
+                    "Worker %s lost its database connection (%s); connecting again in %g s",
+                    self.worker_id,
+                    str(error).strip() or type(error).__name__,
+                    backoff,
+                )
+                connections.close_all()
+                time.sleep(backoff)
+                backoff = min(2 * backoff, BACKOFF_MAX)
+
+    def _stalled_sweep(self) -> None:
+        try:
+            while self.running:
+                try:
+                    computations_stalled_fail()
+                    import_jobs_stalled_fail()
+                except DatabaseError as error:
+                    logger.warning(
+                        "Worker %s: stalled computations not checked (%s)", self.worker_id, error
+                    )
+                    connection.close()
+                time.sleep(settings.COMPUTATION_HEARTBEAT_SECONDS)
+        finally:
+            connection.close()
