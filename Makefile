@@ -42,10 +42,16 @@ run: seed
 	@echo "  admin:                            http://$(HOST):$(PORT)/admin/"
 	@echo "  API documentation:                http://$(HOST):$(PORT)/api/docs/"
 	@echo "  demo logins: researcher / demo-researcher, annotator1..3 / demo-annotator1..3"
-	@echo "  background worker (model runs, plans): manage.py db_worker, stopped with the server"
+	@echo "  background worker (runs, plans, imports): manage.py worker, stopped with the server"
 	@echo ""
-	@# The worker computes queued runs and plans; the trap stops it when the server stops.
-	@$(BIN)/python manage.py db_worker & worker=$$!; \
+	@# The worker computes queued runs, plans and imports, and is started again whenever it
+	@# stops (it outlives a lost database connection itself; this covers a crash or a kill).
+	@# The traps stop the loop and its worker when the server stops.
+	@( trap 'kill $$one 2>/dev/null; wait $$one 2>/dev/null; exit 0' INT TERM; \
+	  while :; do \
+	    $(BIN)/python manage.py worker & one=$$!; wait $$one; \
+	    echo "The worker stopped (exit status $$?); starting it again in 2 s."; sleep 2; \
+	  done ) & worker=$$!; \
 	trap 'kill $$worker 2>/dev/null; wait $$worker 2>/dev/null' EXIT INT TERM; \
 	$(BIN)/python manage.py runserver $(HOST):$(PORT)
 

@@ -157,7 +157,7 @@ if DATABASES["default"]["ENGINE"] == "django.db.backends.sqlite3":
 
 DEFAULT_AUTO_FIELD = "django.db.models.BigAutoField"
 
-# Model runs and study plans are computed by a worker (`manage.py db_worker`) from a queue kept
+# Model runs and study plans are computed by a worker (`manage.py worker`) from a queue kept
 # in the database; TASKS_BACKEND=django_tasks.backends.immediate.ImmediateBackend computes them
 # in the request instead.
 TASKS = {"default": {"BACKEND": os.environ.get("TASKS_BACKEND", "django_tasks_db.DatabaseBackend")}}

@@ -20,8 +20,8 @@ from studies.models import Computation
 # A queued computation that no worker has taken after this long says how to start one.
 WORKER_HINT_AFTER = timedelta(seconds=10)
 WORKER_START = (
-    "make run starts one; otherwise start python manage.py db_worker (in a deployment, as a "
-    "process of its own)."
+    "make run starts one; otherwise start python manage.py worker (in a deployment, as a "
+    "process of its own: deploy/givenness-worker.service)."
 )
 # Progress is written at most this often (seconds) within a stage.
 PROGRESS_INTERVAL = 0.25

@@ -212,7 +212,7 @@ def test_a_queued_plan_reports_simulated_studies_done(database_tasks, imported_s
     plan = plan_enqueue(study=imported_study, grid=[2, 4], replicates=3)
     assert (plan.status, plan.progress_done, plan.progress_total) == ("queued", 0, 6)
     assert plan.answer == ""
-    call_command("db_worker", "--batch", stdout=open("/dev/null", "w"))  # noqa: SIM115
+    call_command("worker", "--batch", stdout=open("/dev/null", "w"))  # noqa: SIM115
     plan.refresh_from_db()
     assert (plan.status, plan.progress_done, plan.progress_total) == ("finished", 6, 6)
     assert plan.progress_stage == "4 per cell" and plan.answer
@@ -243,7 +243,7 @@ def test_the_status_says_queued_then_how_to_start_a_worker(database_tasks, clien
     status = _status(client, run)
     assert (status["status"], status["label"], status["hint"]) == ("queued", "Queued", "")
     ModelRun.objects.filter(pk=run.pk).update(progress_at=run.progress_at - timedelta(minutes=1))
-    assert "manage.py db_worker" in _status(client, run)["hint"]
+    assert "manage.py worker" in _status(client, run)["hint"]
     ModelRun.objects.filter(pk=run.pk).update(
         status="running", progress_stage="csf_ml folds", progress_done=12, progress_total=32
     )

@@ -301,7 +301,7 @@ def test_a_queued_job_that_no_worker_takes_says_how_to_start_one(
     url = reverse("import-job-status", args=[job.pk])
     assert rclient.get(url).json()["hint"] == ""
     ImportJob.objects.filter(pk=job.pk).update(progress_at=job.created_at.replace(year=2000))
-    assert "db_worker" in rclient.get(url).json()["hint"]
+    assert "manage.py worker" in rclient.get(url).json()["hint"]
 
 
 # --- who may open the pages --------------------------------------------------------------------
