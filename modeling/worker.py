@@ -3,10 +3,13 @@
 import logging
 import threading
 import time
+from uuid import UUID
 
 from django.conf import settings
 from django.db import DatabaseError, InterfaceError, OperationalError, connection, connections
+from django_tasks_db.compat import TaskResultStatus
 from django_tasks_db.management.commands import db_worker
+from django_tasks_db.models import DBTaskResult
 
 from modeling.services import computations_stalled_fail
 from studies.import_jobs import import_jobs_stalled_fail
@@ -23,6 +26,8 @@ logger = logging.getLogger(__name__)
 class Worker(db_worker.Worker):
     """db_worker's worker that outlives a lost database connection and fails stalled computations."""
 
+    interrupted: UUID | None = None
+
     def run(self) -> None:
         """Take and run tasks as db_worker does; on a lost connection, connect again and go on.
 
@@ -35,6 +40,7 @@ class Worker(db_worker.Worker):
         while True:
             started = time.monotonic()
             try:
+                self._interrupted_requeue()
                 return super().run()
             except CONNECTION_LOST as error:
                 if not self.running:
@@ -51,17 +57,39 @@ class Worker(db_worker.Worker):
                 time.sleep(backoff)
                 backoff = min(2 * backoff, BACKOFF_MAX)
 
-    def _stalled_sweep(self) -> None:
+    def run_task(self, db_task_result: DBTaskResult) -> None:
+        """Run the task as db_worker does; if the connection was lost under it, note it for run()."""
         try:
-            while self.running:
-                try:
-                    computations_stalled_fail()
-                    import_jobs_stalled_fail()
-                except DatabaseError as error:
-                    logger.warning(
-                        "Worker %s: stalled computations not checked (%s)", self.worker_id, error
-                    )
-                    connection.close()
-                time.sleep(settings.COMPUTATION_HEARTBEAT_SECONDS)
-        finally:
-            connection.close()
+            super().run_task(db_task_result)
+        except CONNECTION_LOST:
+            self.interrupted = db_task_result.pk
+            raise
+
+    def _interrupted_requeue(self) -> None:
+        """Queue again the task whose connection was lost, once connected again.
+
+        Otherwise it would show running for good, and a run it had not yet claimed would stay
+        queued. Running it again is safe: each of the project's tasks computes its row only if
+        it claims it (a row already claimed is left to its heartbeat).
+        """
+        if self.interrupted is None:
+            return
+        DBTaskResult.objects.filter(pk=self.interrupted, status=TaskResultStatus.RUNNING).update(
+            status=TaskResultStatus.READY, started_at=None
+        )
+        logger.warning("Task id=%s queued again: its connection was lost", self.interrupted)
+        self.interrupted = None
+
+    def _stalled_sweep(self) -> None:
+        while self.running:
+            try:
+                computations_stalled_fail()
+                import_jobs_stalled_fail()
+            except DatabaseError as error:
+                logger.warning(
+                    "Worker %s: stalled computations not checked (%s)", self.worker_id, error
+                )
+            finally:
+                # Held only while checking: an idle connection would keep the database in use.
+                connection.close()
+            time.sleep(settings.COMPUTATION_HEARTBEAT_SECONDS)

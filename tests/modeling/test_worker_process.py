@@ -120,7 +120,13 @@ def test_the_worker_outlives_its_lost_connections_and_drains_the_queue(
         timeout=120,
         what="not every run finished",
     )
-    assert not DBTaskResult.objects.filter(status="READY").exists()
+    # No task is left waiting, nor shown running: one whose outcome was lost with the connection
+    # is stored failed once the worker has connected again.
+    _until(
+        lambda: not DBTaskResult.objects.filter(status__in=["READY", "RUNNING"]).exists(),
+        timeout=60,
+        what="a task was left waiting or running",
+    )
     assert worker.poll() is None
 
 
