@@ -3,6 +3,7 @@
 import logging
 import os
 import socket
+import time
 from datetime import timedelta
 
 import pytest
@@ -15,7 +16,7 @@ from django_tasks_db.models import DBTaskResult
 from modeling import services
 from modeling.models import ModelRun, StudyPlan
 from modeling.services import model_run_enqueue, model_run_execute, plan_enqueue
-from studies.computations import STALLED_AFTER, computation_claim
+from studies.computations import STALLED_AFTER, computation_claim, computation_heartbeat
 from survey.models import Participant
 from tests.factories import AnnotatorFactory, ResearcherFactory, UserFactory
 from tests.worker import queue_worker
@@ -179,6 +180,24 @@ def test_a_running_row_names_its_worker_and_is_failed_once_its_heartbeat_is_a_mi
         "",
         None,
     )
+
+
+@pytest.mark.django_db(transaction=True)
+def test_the_heartbeat_beats_within_a_stage_that_reports_nothing_and_stops_with_it(
+    database_tasks, imported_study, settings
+):
+    settings.COMPUTATION_HEARTBEAT_SECONDS = 0.05
+    run = model_run_enqueue(study=imported_study, bootstrap=0)
+    assert computation_claim(ModelRun, run.pk)
+    claimed_at = ModelRun.objects.get(pk=run.pk).heartbeat_at
+    with computation_heartbeat(ModelRun, run.pk):
+        time.sleep(0.5)  # a long stage: no progress reported
+        beaten_at = ModelRun.objects.get(pk=run.pk).heartbeat_at
+    assert beaten_at > claimed_at
+    time.sleep(0.2)  # the thread ends at its next beat at the latest
+    last = ModelRun.objects.get(pk=run.pk).heartbeat_at
+    time.sleep(0.3)
+    assert ModelRun.objects.get(pk=run.pk).heartbeat_at == last
 
 
 def test_a_queued_row_cannot_have_a_heartbeat(database_tasks, imported_study):
