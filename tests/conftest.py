@@ -68,8 +68,7 @@ def _evaluation_key(linguistic, responses, train, options):
     )
 
 
-@pytest.fixture
-def _memoised_evaluations(monkeypatch):
+def _memoise_evaluations(monkeypatch):
     """Compute each distinct evaluation of the demo once per test session.
 
     The engine is a pure function of its two tables, their training sets and its options, and
@@ -105,6 +104,12 @@ def _memoised_evaluations(monkeypatch):
 
 
 @pytest.fixture
+def _memoised_evaluations(monkeypatch):
+    """Take the demo's evaluations from the session's memo (see _memoise_evaluations)."""
+    _memoise_evaluations(monkeypatch)
+
+
+@pytest.fixture
 def demo_study(db):
     """Import the demo study ofai-tube from its bundle (no other app's demo data)."""
     from studies.bundles import study_import
@@ -115,13 +120,92 @@ def demo_study(db):
     )
 
 
+# Rows that migrations and their post_migrate signals make in every test database (a flush
+# makes them again, under new keys), and rows of a request: never part of the seeded demo.
+_NOT_DEMO_DATA = ("contenttypes", "auth.permission", "auth.group", "sessions", "admin.logentry")
+
+
+@pytest.fixture(scope="session")
+def _seeded_demo_dump(django_db_setup, django_db_blocker, tmp_path_factory):
+    """Run seed_demo once per session and return its rows (a fixture file) and its media folder.
+
+    It runs in a transaction that is rolled back, so the test database stays empty, with the
+    settings the suite's autouse fixtures give every test.
+    """
+    from django.apps import apps
+    from django.conf import settings
+    from django.db import connection, transaction
+    from django.db.models import AutoField, Max
+    from django.test import override_settings
+
+    from studies import cache
+
+    folder = tmp_path_factory.mktemp("seeded_demo")
+    rows, media = folder / "rows.json", folder / "media"
+    filesystem = {"BACKEND": "django.core.files.storage.FileSystemStorage"}
+    with (
+        django_db_blocker.unblock(),
+        pytest.MonkeyPatch.context() as monkeypatch,
+        override_settings(
+            DEBUG=True,
+            MEDIA_ROOT=media,
+            STORAGES={**settings.STORAGES, "default": filesystem},
+            TASKS=IMMEDIATE_TASKS,
+            PASSWORD_HASHERS=["django.contrib.auth.hashers.MD5PasswordHasher"],
+        ),
+    ):
+        monkeypatch.setattr(cache, "CULL_CHECK_CHANCE", 0.0)
+        _memoise_evaluations(monkeypatch)
+        with transaction.atomic():
+            call_command("seed_demo", stdout=open("/dev/null", "w"))  # noqa: SIM115
+            call_command(
+                "dumpdata",
+                exclude=list(_NOT_DEMO_DATA),
+                natural_foreign=True,
+                use_base_manager=True,
+                output=str(rows),
+                verbosity=0,
+            )
+            tops = {
+                model._meta.db_table: top
+                for model in apps.get_models()
+                if isinstance(model._meta.pk, AutoField)
+                and (top := model._base_manager.aggregate(top=Max("pk"))["top"])
+            }
+            transaction.set_rollback(True)
+        if connection.vendor == "sqlite":
+            # SQLite's key counters roll back with the rows; PostgreSQL's sequences do not. Keep
+            # them past the dump's keys, so that a row a test writes before loading the dump gets
+            # a key of its own instead of being overwritten by a demo row.
+            with transaction.atomic(), connection.cursor() as cursor:
+                for table, top in tops.items():
+                    cursor.execute("DELETE FROM sqlite_sequence WHERE name = %s", [table])
+                    cursor.execute(
+                        "INSERT INTO sqlite_sequence (name, seq) VALUES (%s, %s)", [table, top]
+                    )
+    return rows, media
+
+
 @pytest.fixture
-def seeded_demo(db, settings, _memoised_evaluations):
-    """Run seed_demo with DEBUG on: the demo study, every app's demo data, the accounts."""
+def seeded_demo(db, settings, _seeded_demo_dump, _memoised_evaluations):
+    """Load what seed_demo makes with DEBUG on: the demo study, every app's demo data, the accounts.
+
+    seed_demo runs once per session (_seeded_demo_dump); each test loads its rows and saves its
+    files through the test's own storage.
+    """
+    from django.core.files import File
+    from django.core.files.storage import default_storage
+
     from studies.models import Study
 
     settings.DEBUG = True
-    call_command("seed_demo", stdout=open("/dev/null", "w"))  # noqa: SIM115
+    rows, media = _seeded_demo_dump
+    call_command("loaddata", str(rows), verbosity=0)
+    for path in sorted(p for p in media.rglob("*") if p.is_file()):
+        name = path.relative_to(media).as_posix()
+        with path.open("rb") as content:
+            saved = default_storage.save(name, File(content))
+        assert saved == name, f"the demo's file {name} was saved as {saved}"
     return Study.objects.get(slug=DEMO_SLUG)
 
 
