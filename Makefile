@@ -6,7 +6,7 @@ HOST ?= 127.0.0.1
 PORT ?= 8000
 export DEBUG ?= 1
 
-.PHONY: run install lock migrate seed lint format test test-fast bench clean
+.PHONY: run install lock migrate seed lint format test test-parallel test-browser test-fast bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -58,8 +58,19 @@ format: install
 	$(BIN)/ruff check --fix .
 	$(BIN)/ruff format .
 
-test: lint
-	$(BIN)/python -m pytest
+# pytest-xdist workers for the tests that need no browser: one per CPU unless set.
+WORKERS ?= auto
+
+test: lint test-parallel test-browser
+
+# Every test but the browser ones, spread over the workers, each with its own test database.
+test-parallel: install
+	$(BIN)/python -m pytest -n $(WORKERS) -m "not browser"
+
+# The browser tests in one process, without xdist: each worker would start its own Chromium and
+# live server on the same CPUs, and the tests wait on them with fixed timeouts.
+test-browser: install
+	$(BIN)/python -m pytest tests/browser
 
 test-fast: install
 	$(BIN)/python -m pytest -m "not browser" -x -q
@@ -68,4 +79,4 @@ bench: install
 	$(BIN)/python -m modeling.engine bench
 
 clean:
-	rm -rf $(VENV) db.sqlite3 media staticfiles .pytest_cache .ruff_cache
+	rm -rf $(VENV) db.sqlite3 db.sqlite3-test-* media staticfiles .pytest_cache .ruff_cache

@@ -153,7 +153,12 @@ if DATABASES["default"]["ENGINE"] == "django.db.backends.sqlite3":
     # Tests get a file, not the in-memory default: the browser tests' live server answers
     # concurrent requests (a page's event log beside its form post) in threads, which share one
     # connection to an in-memory database and then fail with "SQL statements in progress".
-    DATABASES["default"]["TEST"] = {"NAME": str(BASE_DIR / "db.sqlite3-test")}
+    # One file per test process: each pytest-xdist worker (gw0, gw1, ...) its own, and two runs
+    # in one checkout never share one. pytest-django deletes it at the end of the run.
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "main")
+    DATABASES["default"]["TEST"] = {
+        "NAME": str(BASE_DIR / f"db.sqlite3-test-{worker}-{os.getpid()}")
+    }
 
 DEFAULT_AUTO_FIELD = "django.db.models.BigAutoField"
 

@@ -64,6 +64,24 @@ def test_sqlite_in_the_project_folder_by_default():
     assert values["name"] == str(ROOT / "db.sqlite3")
 
 
+PRINT_TEST_DATABASE = (
+    "import django; django.setup(); from django.conf import settings as s; "
+    "print(s.DATABASES['default']['TEST']['NAME'])"
+)
+
+
+def test_each_test_process_has_its_own_sqlite_test_database():
+    names = [
+        run(["-c", PRINT_TEST_DATABASE], DEBUG="1", PYTEST_XDIST_WORKER=worker).stdout.strip()
+        for worker in ("gw0", "gw1", "gw0")
+    ]
+    assert all(Path(name).parent == ROOT for name in names), names
+    assert "-gw0-" in names[0] and "-gw1-" in names[1], names
+    # Two runs in one checkout have workers of the same name, but never the same file.
+    assert len(set(names)) == 3, names
+    assert str(ROOT / "db.sqlite3") not in names
+
+
 def test_database_url_is_honoured():
     result = run(
         ["-c", PRINT_SETTINGS],
