@@ -67,10 +67,12 @@ test: lint test-parallel test-browser
 test-parallel: install
 	$(BIN)/python -m pytest -n $(WORKERS) -m "not browser"
 
-# The browser tests in one process, without xdist: each worker would start its own Chromium and
-# live server on the same CPUs, and the tests wait on them with fixed timeouts.
+# The browser tests in their own run: each worker starts its own Chromium and live server, so
+# their number stays at two whatever the CPUs (the tests wait on them with fixed timeouts).
+BROWSER_WORKERS ?= 2
+
 test-browser: install
-	$(BIN)/python -m pytest tests/browser
+	$(BIN)/python -m pytest -n $(BROWSER_WORKERS) tests/browser
 
 test-fast: install
 	$(BIN)/python -m pytest -m "not browser" -x -q
