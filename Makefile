@@ -6,7 +6,7 @@ HOST ?= 127.0.0.1
 PORT ?= 8000
 export DEBUG ?= 1
 
-.PHONY: run install lock migrate seed lint format test test-fast bench clean
+.PHONY: run install lock migrate seed lint format test test-parallel test-browser test-fast bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -64,8 +64,21 @@ format: install
 	$(BIN)/ruff check --fix .
 	$(BIN)/ruff format .
 
-test: lint
-	$(BIN)/python -m pytest
+# pytest-xdist workers for the tests that need no browser: one per CPU unless set.
+WORKERS ?= auto
+
+test: lint test-parallel test-browser
+
+# Every test but the browser ones, spread over the workers, each with its own test database.
+test-parallel: install
+	$(BIN)/python -m pytest -n $(WORKERS) -m "not browser"
+
+# The browser tests in their own run: each worker starts its own Chromium and live server, so
+# their number stays at two whatever the CPUs (the tests wait on them with fixed timeouts).
+BROWSER_WORKERS ?= 2
+
+test-browser: install
+	$(BIN)/python -m pytest -n $(BROWSER_WORKERS) tests/browser
 
 test-fast: install
 	$(BIN)/python -m pytest -m "not browser" -x -q
@@ -74,4 +87,4 @@ bench: install
 	$(BIN)/python -m modeling.engine bench
 
 clean:
-	rm -rf $(VENV) db.sqlite3 media staticfiles .pytest_cache .ruff_cache
+	rm -rf $(VENV) db.sqlite3 db.sqlite3-test-* media staticfiles .pytest_cache .ruff_cache
