@@ -20,6 +20,7 @@ from rest_framework.response import Response
 from annotator import selectors, services
 from annotator.models import Adjudication, Mention
 from modeling.engine.statuses import LINGUISTIC_STATUSES
+from studies.access import study_check
 from studies.api_views import BoundedBodyAPIView
 from studies.models import Monologue, SceneObject, Study, Utterance
 from studies.roles import is_researcher
@@ -442,6 +443,7 @@ class AdjudicationApi(BoundedBodyAPIView):
         responses={201: AdjudicationOutputSerializer, 400: ERROR, 404: ERROR},
     )
     def post(self, request: Request, slug: str) -> Response:
+        study_check(request.user, slug, write=True)
         study = get_object_or_404(Study, slug=slug)
         data = self.AdjudicationInputSerializer(data=request.data)
         data.is_valid(raise_exception=True)
@@ -481,5 +483,6 @@ class AgreementApi(BoundedBodyAPIView):
         responses={200: inline_serializer("Agreement", {"available": serializers.BooleanField()})},
     )
     def get(self, request: Request, slug: str) -> Response:
+        study_check(request.user, slug, write=False)
         study = get_object_or_404(Study, slug=slug)
         return Response(selectors.agreement_summary(study=study))

@@ -16,9 +16,10 @@ from annotator.forms import AdjudicationForm, AnnotationSettingsForm, Assignment
 from annotator.guidelines import render_guidelines
 from annotator.models import AnnotationSettings
 from modeling.engine import paper
+from studies.access import study_required
 from studies.models import Monologue, SceneObject, Study
 from studies.presenters import scene_drawing
-from studies.roles import annotator_required, researcher_required
+from studies.roles import annotator_required
 
 
 def _object_rows(objects: list[SceneObject]) -> list[dict]:
@@ -100,7 +101,7 @@ def annotate(request: HttpRequest, slug: str, monologue: str) -> HttpResponse:
     )
 
 
-@researcher_required
+@study_required
 def agreement(request: HttpRequest, slug: str) -> HttpResponse:
     """Show agreement figures and the disagreement list with adjudication."""
     study = get_object_or_404(Study, slug=slug)
@@ -150,7 +151,7 @@ def _back_to_agreement(request: HttpRequest, study: Study) -> HttpResponse:
 
 
 @require_POST
-@researcher_required
+@study_required
 def adjudicate(request: HttpRequest, slug: str) -> HttpResponse:
     """Record the gold status of one item."""
     study = get_object_or_404(Study, slug=slug)
@@ -171,7 +172,7 @@ def adjudicate(request: HttpRequest, slug: str) -> HttpResponse:
 
 
 @require_POST
-@researcher_required
+@study_required
 def accept_majority(request: HttpRequest, slug: str) -> HttpResponse:
     """Make the majority label gold for every item that has one and no gold yet."""
     study = get_object_or_404(Study, slug=slug)
@@ -180,7 +181,7 @@ def accept_majority(request: HttpRequest, slug: str) -> HttpResponse:
     return _back_to_agreement(request, study)
 
 
-@researcher_required
+@study_required
 def manage(request: HttpRequest, slug: str) -> HttpResponse:
     """Show and change the study's annotation settings, assignments and submissions."""
     study = get_object_or_404(Study, slug=slug)
@@ -231,7 +232,7 @@ def manage(request: HttpRequest, slug: str) -> HttpResponse:
 
 
 @require_POST
-@researcher_required
+@study_required
 def assignments_save(request: HttpRequest, slug: str) -> HttpResponse:
     """Replace the study's explicit assignments with the ticked boxes."""
     study = get_object_or_404(Study, slug=slug)
@@ -250,7 +251,7 @@ def assignments_save(request: HttpRequest, slug: str) -> HttpResponse:
 
 
 @require_POST
-@researcher_required
+@study_required
 def reopen(request: HttpRequest, slug: str) -> HttpResponse:
     """Reopen an annotator's submitted monologue."""
     study = get_object_or_404(Study, slug=slug)
@@ -279,7 +280,7 @@ def _download(content: str, filename: str, content_type: str) -> HttpResponse:
     return response
 
 
-@researcher_required
+@study_required
 def export_annotations(request: HttpRequest, slug: str) -> HttpResponse:
     """Download annotations.csv."""
     study = get_object_or_404(Study, slug=slug)
@@ -288,7 +289,7 @@ def export_annotations(request: HttpRequest, slug: str) -> HttpResponse:
     return _download(out.getvalue(), f"{study.slug}-annotations.csv", "text/csv; charset=utf-8")
 
 
-@researcher_required
+@study_required
 def export_linguistic(request: HttpRequest, slug: str) -> HttpResponse:
     """Download linguistic.csv (the annotators' mean, or with gold where set)."""
     study = get_object_or_404(Study, slug=slug)
@@ -300,7 +301,7 @@ def export_linguistic(request: HttpRequest, slug: str) -> HttpResponse:
     return _download(out.getvalue(), filename, "text/csv; charset=utf-8")
 
 
-@researcher_required
+@study_required
 def export_agreement(request: HttpRequest, slug: str) -> HttpResponse:
     """Download the agreement figures as JSON."""
     study = get_object_or_404(Study, slug=slug)

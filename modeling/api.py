@@ -12,9 +12,10 @@ from modeling import selectors
 from modeling.engine.statuses import COGNITIVE_STATUSES
 from modeling.models import ModelRun
 from modeling.robot import engine_observe
+from studies.access import studies_for
 from studies.api_views import BoundedBodyAPIView
 from studies.authentication import RoleTokenAuthentication
-from studies.roles import IsResearcherOrRobot
+from studies.roles import IsResearcherOrRobot, is_robot
 from studies.validators import integer_bounds
 
 REQUEST_EXAMPLE = {
@@ -189,6 +190,14 @@ class ObserveApi(BoundedBodyAPIView):
             if hasattr(request.auth, "robot_run")
             else selectors.model_run_for_robot(pk=data["run"])
         )
+        # A researcher observes with the runs of their own studies only; a robot account is no
+        # study's member and may use every finished run.
+        if (
+            run is not None
+            and not is_robot(request.user)
+            and not studies_for(request.user).filter(pk=run.study_id).exists()
+        ):
+            run = None
         if run is None:
             return Response(
                 {"detail": f"No finished model run {data['run']}."},

@@ -8,6 +8,7 @@ from django.views.decorators.http import require_http_methods
 from modeling.import_forms import EngineDataNewStudyForm, EngineDataUploadForm
 from modeling.import_jobs import engine_upload_submit
 from modeling.services import ModelingError
+from studies.access import study_required
 from studies.import_jobs import background_import_mb
 from studies.models import ImportJob, Study
 from studies.roles import researcher_required
@@ -59,7 +60,7 @@ def _import(
     )
 
 
-@researcher_required
+@study_required
 @require_http_methods(["GET", "POST"])
 def data_import(request: HttpRequest, slug: str) -> HttpResponse:
     """Import a linguistic.csv and responses.csv into the study, as import_engine_data does."""

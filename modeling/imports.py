@@ -20,6 +20,7 @@ from modeling.engine.statuses import LINGUISTIC_STATUSES
 from modeling.models import ImportedStatus
 from modeling.services import LINGUISTIC_NAME, RESPONSES_NAME, ModelingError
 from studies.grid_scene import grid_scene_create
+from studies.memberships import study_owner_give
 from studies.models import Monologue, SceneObject, Study, Utterance
 from studies.validators import SLUG_RE, field_problems
 from survey.errors import ImportProblems
@@ -281,7 +282,11 @@ def engine_data_import(
         )
     if problems:
         raise ModelingError(problems)
-    study = _study_create_for_data(slug=slug, linguistic=linguistic) if create else existing
+    if create:
+        study = _study_create_for_data(slug=slug, linguistic=linguistic)
+        study_owner_give(study=study, owner=user)
+    else:
+        study = existing
     try:
         n_statuses = _imported_statuses_store(study=study, rows=rows)
         gold_import(study=study, rows=_gold_rows(rows), user=user)

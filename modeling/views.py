@@ -11,8 +11,8 @@ from modeling import figures, reports, selectors
 from modeling.forms import CompareForm, ModelRunForm, PlanForm
 from modeling.models import ModelRun, StudyPlan
 from modeling.services import ModelingError, model_run_enqueue, plan_enqueue
+from studies.access import study_required
 from studies.models import Study
-from studies.roles import researcher_required
 
 # A run never changes, so its files may be cached for as long as the browser likes.
 IMMUTABLE = "private, max-age=31536000, immutable"
@@ -43,7 +43,7 @@ def _study_page(
     )
 
 
-@researcher_required
+@study_required
 @require_GET
 def study_modeling(request: HttpRequest, slug: str) -> HttpResponse:
     """List the study's model runs with the form that starts a new one."""
@@ -51,7 +51,7 @@ def study_modeling(request: HttpRequest, slug: str) -> HttpResponse:
     return _study_page(request, study, ModelRunForm(study=study))
 
 
-@researcher_required
+@study_required(write=False)
 @require_POST
 def run_create(request: HttpRequest, slug: str) -> HttpResponse:
     """Train and evaluate the study's current data, then show the report (or the problems)."""
@@ -74,7 +74,7 @@ def _run(slug: str, pk: int, *, finished: bool = True) -> ModelRun:
     return run
 
 
-@researcher_required
+@study_required
 @require_GET
 def report(request: HttpRequest, slug: str, pk: int) -> HttpResponse:
     """Show a run's report, its progress while it is queued or running, or why it failed."""
@@ -103,7 +103,7 @@ def _status_json(status: dict | None, missing: str) -> JsonResponse:
     return JsonResponse(status, headers={"Cache-Control": "no-store"})
 
 
-@researcher_required
+@study_required
 @require_GET
 def run_status(request: HttpRequest, slug: str, pk: int) -> JsonResponse:
     """Return a run's state and progress as JSON, for its page to follow without reloading."""
@@ -111,7 +111,7 @@ def run_status(request: HttpRequest, slug: str, pk: int) -> JsonResponse:
     return _status_json(selectors.model_run_status(study=study, pk=pk), "No such model run.")
 
 
-@researcher_required
+@study_required
 @require_GET
 def plan_status(request: HttpRequest, slug: str, pk: int) -> JsonResponse:
     """Return a plan's state and progress as JSON, for its page to follow without reloading."""
@@ -119,7 +119,7 @@ def plan_status(request: HttpRequest, slug: str, pk: int) -> JsonResponse:
     return _status_json(selectors.plan_status(study=study, pk=pk), "No such plan.")
 
 
-@researcher_required
+@study_required
 @require_GET
 def report_download(request: HttpRequest, slug: str, pk: int) -> HttpResponse:
     """Download the report as one self-contained HTML file."""
@@ -130,7 +130,7 @@ def report_download(request: HttpRequest, slug: str, pk: int) -> HttpResponse:
     return response
 
 
-@researcher_required
+@study_required
 @require_GET
 # matplotlib styles every element of an SVG inline: allowed where such a figure is opened on
 # its own, a document of the app's making without script.
@@ -149,7 +149,7 @@ def figure(request: HttpRequest, slug: str, pk: int, name: str, fmt: str) -> Htt
     return response
 
 
-@researcher_required
+@study_required
 @require_GET
 def table_csv(request: HttpRequest, slug: str, pk: int, name: str) -> HttpResponse:
     """Return one of the report's tables as CSV."""
@@ -164,7 +164,7 @@ def table_csv(request: HttpRequest, slug: str, pk: int, name: str) -> HttpRespon
     return response
 
 
-@researcher_required
+@study_required
 @require_GET
 def evaluation_json(request: HttpRequest, slug: str, pk: int) -> HttpResponse:
     """Return the run's evaluation.json exactly as the engine wrote it."""
@@ -174,7 +174,7 @@ def evaluation_json(request: HttpRequest, slug: str, pk: int) -> HttpResponse:
     return response
 
 
-@researcher_required
+@study_required
 @require_GET
 def model_json(request: HttpRequest, slug: str, pk: int) -> HttpResponse:
     """Return the trained filter as model.json (uniform prior, or ?prior=informed)."""
@@ -190,7 +190,7 @@ def model_json(request: HttpRequest, slug: str, pk: int) -> HttpResponse:
     return response
 
 
-@researcher_required
+@study_required
 @require_GET
 def compare(request: HttpRequest, slug: str) -> HttpResponse:
     """Show two finished runs of the study side by side."""
@@ -224,7 +224,7 @@ def _plan_page(request: HttpRequest, study: Study, form=None, problems=()) -> Ht
     )
 
 
-@researcher_required
+@study_required(write=False)
 @require_http_methods(["GET", "POST"])
 def plan(request: HttpRequest, slug: str) -> HttpResponse:
     """List the study's plans with the form that simulates a new one (POST: make it)."""
@@ -253,7 +253,7 @@ def _plan(slug: str, pk: int):
     return found
 
 
-@researcher_required
+@study_required
 @require_GET
 def plan_detail(request: HttpRequest, slug: str, pk: int) -> HttpResponse:
     """Show a plan: its one-line answer, the power curve and its table (or its progress)."""
@@ -277,7 +277,7 @@ def plan_detail(request: HttpRequest, slug: str, pk: int) -> HttpResponse:
     )
 
 
-@researcher_required
+@study_required
 @require_GET
 @csp_replace({"style-src": [SELF, UNSAFE_INLINE]})  # as figure: matplotlib's SVG styles inline
 def plan_figure(request: HttpRequest, slug: str, pk: int, fmt: str) -> HttpResponse:

@@ -6,6 +6,8 @@ import zipfile
 from pathlib import Path, PurePosixPath
 from typing import IO
 
+from django.contrib.auth.models import AbstractBaseUser
+
 from studies.bundles import MANIFEST, BundleError, study_export, study_import
 from studies.models import Study
 
@@ -100,11 +102,13 @@ def _bundle_folder(root: Path) -> Path:
     )
 
 
-def study_import_zip(*, upload: IO[bytes], slug: str | None = None) -> Study:
-    """Import the bundle in the .zip upload as a new study; write nothing if anything is wrong."""
+def study_import_zip(
+    *, upload: IO[bytes], slug: str | None = None, owner: AbstractBaseUser | None = None
+) -> Study:
+    """Import the bundle in the .zip upload as a new study owned by owner; write nothing if anything is wrong."""
     with tempfile.TemporaryDirectory(prefix="bundle-import-") as directory:
         folder = bundle_unzip(upload=upload, directory=Path(directory))
-        return study_import(directory=folder, slug=slug)
+        return study_import(directory=folder, slug=slug, owner=owner)
 
 
 def study_export_zip(*, study: Study, stream: IO[bytes]) -> None:

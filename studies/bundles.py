@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 from typing import Any
 
+from django.contrib.auth.models import AbstractBaseUser
 from django.core.files.base import ContentFile
 from django.db import transaction
 from django.db.models import Model
@@ -16,6 +17,7 @@ from modeling.engine.problems import Problems
 from studies.audio import MAX_AUDIO_BYTES, AudioError, audio_duration
 from studies.bodies import BodyError, decode_json
 from studies.images import MAX_IMAGE_BYTES, ImageError, image_check
+from studies.memberships import study_owner_give
 from studies.models import DistractorScene, Monologue, Scene, SceneObject, Study, Utterance
 from studies.validators import (
     RESERVED_STUDY_SLUGS,
@@ -443,12 +445,19 @@ def bundle_read(*, directory: Path, slug: str | None = None) -> dict[str, Any]:
 
 
 @transaction.atomic
-def study_import(*, directory: Path, slug: str | None = None, status: str = Study.DRAFT) -> Study:
-    """Import the bundle in directory as a new study; write nothing if anything is wrong."""
+def study_import(
+    *,
+    directory: Path,
+    slug: str | None = None,
+    status: str = Study.DRAFT,
+    owner: AbstractBaseUser | None = None,
+) -> Study:
+    """Import the bundle in directory as a new study owned by owner; write nothing if anything is wrong."""
     material = bundle_read(directory=directory, slug=slug)
     saved: list = []
     try:
         study = Study.objects.create(**material["study"], status=status)
+        study_owner_give(study=study, owner=owner)
         name, data, width, height = material["scene"]
         scene = Scene(study=study, width=width, height=height)
         scene.image.save(PurePosixPath(name).name, ContentFile(data), save=False)

@@ -6,8 +6,10 @@ from django.db import transaction
 from studies.roles import ANNOTATOR, RESEARCHER
 
 # Fixed and printed, because they only ever exist on a DEBUG installation for trying the app.
+# The demo researcher, who owns the demo studies.
+DEMO_RESEARCHER = "researcher"
 DEMO_ACCOUNTS = (
-    ("researcher", "demo-researcher", RESEARCHER),
+    (DEMO_RESEARCHER, "demo-researcher", RESEARCHER),
     ("annotator1", "demo-annotator1", ANNOTATOR),
     ("annotator2", "demo-annotator2", ANNOTATOR),
     ("annotator3", "demo-annotator3", ANNOTATOR),

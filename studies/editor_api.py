@@ -8,6 +8,7 @@ from rest_framework.request import Request
 from rest_framework.response import Response
 
 from studies import objects as object_services
+from studies.access import study_check
 from studies.api_views import BoundedBodyAPIView
 from studies.models import SceneObject
 from studies.roles import is_researcher
@@ -64,6 +65,7 @@ class ObjectPolygonApi(BoundedBodyAPIView):
         },
     )
     def post(self, request: Request, slug: str, pk: int) -> Response:
+        study_check(request.user, slug, write=True)
         # One query reads, as plain values, the columns the answer and the warnings need: the
         # study's objects (labels and shapes) and the scene's size. Model instances of every
         # object, its study and its scene cost more than the rest of the save.

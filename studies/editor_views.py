@@ -12,12 +12,12 @@ from django.views.decorators.http import require_POST
 
 from studies import objects as object_services
 from studies import scenes
+from studies.access import study_required
 from studies.images import MAX_IMAGE_BYTES
 from studies.models import Scene, SceneObject, Study
 from studies.palette import colour_next
 from studies.presenters import scene_drawing
 from studies.protection import MaterialProtected
-from studies.roles import researcher_required
 
 _PENDING = "studies.scene_pending"
 
@@ -38,7 +38,7 @@ def _pending_drop(request: HttpRequest, slug: str) -> None:
         default_storage.delete(pending["name"])
 
 
-@researcher_required
+@study_required
 def study_scene(request: HttpRequest, slug: str) -> HttpResponse:
     """Upload the scene image, or replace it after a confirmation step."""
     study = get_object_or_404(Study, slug=slug)
@@ -109,7 +109,7 @@ def _scene_confirm(request: HttpRequest, study: Study, context: dict) -> HttpRes
     return redirect("study-scene", study.slug)
 
 
-@researcher_required
+@study_required
 def study_objects(request: HttpRequest, slug: str) -> HttpResponse:
     """Show the scene with every hotspot and edit the objects beside it."""
     study = get_object_or_404(Study.objects.select_related("scene"), slug=slug)
@@ -168,7 +168,7 @@ def _object_create(request: HttpRequest, study: Study) -> tuple[SceneObject, str
     return created, f"Object {created.slug} added: select it and draw its hotspot."
 
 
-@researcher_required
+@study_required
 @require_POST
 def study_object_add(request: HttpRequest, slug: str) -> JsonResponse:
     """Add an object for the objects page's script; answer its list row and editor data."""

@@ -110,3 +110,24 @@ class BundleUploadForm(forms.Form):
 
 class MarkdownPreviewForm(forms.Form):
     text = forms.CharField(required=False, max_length=MAX_MANIFEST_BYTES, strip=False)
+
+
+class PeopleChangeForm(forms.Form):
+    """One change on a study's people page; the membership services check what it asks for."""
+
+    ACTIONS = [
+        ("add", "Add"),
+        ("role", "Change role"),
+        ("remove", "Remove"),
+        ("hand", "Hand ownership"),
+        ("claim", "Claim"),
+    ]
+    action = forms.ChoiceField(choices=ACTIONS)
+    username = forms.CharField(max_length=150, required=False)
+    role = forms.CharField(max_length=20, required=False)
+
+    def clean(self):
+        cleaned = super().clean()
+        if cleaned.get("action") not in (None, "claim") and not cleaned.get("username"):
+            self.add_error("username", "Give the researcher's username.")
+        return cleaned

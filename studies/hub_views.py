@@ -7,10 +7,10 @@ from django.http import HttpRequest, HttpResponse
 from django.shortcuts import get_object_or_404, redirect, render
 from django.views.decorators.http import require_GET, require_POST
 
+from studies.access import study_required
 from studies.lifecycle import LifecycleRefused, study_close, study_launch, study_reopen
 from studies.models import Study
 from studies.readiness import ERROR, study_readiness
-from studies.roles import researcher_required
 from studies.selectors import study_changes
 
 
@@ -34,7 +34,7 @@ def _hub(
     )
 
 
-@researcher_required
+@study_required
 @require_GET
 def study_page(request: HttpRequest, slug: str) -> HttpResponse:
     """Show the study's status, readiness check, recent changes and links to every part."""
@@ -42,7 +42,7 @@ def study_page(request: HttpRequest, slug: str) -> HttpResponse:
 
 
 def _transition(service: Callable[..., Study], done: str):
-    @researcher_required
+    @study_required
     @require_POST
     def view(request: HttpRequest, slug: str) -> HttpResponse:
         study = get_object_or_404(Study, slug=slug)

@@ -179,7 +179,7 @@ def bundle_upload_submit(
     every problem. Queued: returns the job (bundle_import_task imports it).
     """
     if not import_is_large(upload):
-        return study_import_zip(upload=upload, slug=slug)
+        return study_import_zip(upload=upload, slug=slug, owner=user)
     return import_job_queue(
         kind=ImportJob.Kind.BUNDLE,
         uploads={BUNDLE_NAME: upload},
@@ -194,7 +194,7 @@ def _bundle_work(
 ) -> tuple[Study, str]:
     progress(0, 1, "unpacking, checking and storing")
     with (folder / BUNDLE_NAME).open("rb") as upload:
-        study = study_import_zip(upload=upload, slug=job.slug or None)
+        study = study_import_zip(upload=upload, slug=job.slug or None, owner=job.created_by)
     progress(1, 1, "imported")
     return study, reverse("study-page", args=[study.slug])
 

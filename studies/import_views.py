@@ -5,8 +5,8 @@ from django.shortcuts import render
 from django.urls import reverse
 from django.views.decorators.http import require_GET
 
+from studies.access import import_jobs_for
 from studies.import_jobs import import_job_status
-from studies.models import ImportJob
 from studies.roles import researcher_required
 
 
@@ -14,7 +14,7 @@ from studies.roles import researcher_required
 @require_GET
 def import_job_page(request: HttpRequest, pk: int) -> HttpResponse:
     """Show an import's progress while it is queued or running, then its result or problems."""
-    job = ImportJob.objects.select_related("study", "created_by").filter(pk=pk).first()
+    job = import_jobs_for(request.user).select_related("study", "created_by").filter(pk=pk).first()
     if job is None:
         raise Http404("No such import.")
     return render(
@@ -32,7 +32,9 @@ def import_job_page(request: HttpRequest, pk: int) -> HttpResponse:
 @require_GET
 def import_job_status_json(request: HttpRequest, pk: int) -> JsonResponse:
     """Return an import's state and progress as JSON, for its page to follow without reloading."""
-    status = import_job_status(pk=pk)
+    status = (
+        import_job_status(pk=pk) if import_jobs_for(request.user).filter(pk=pk).exists() else None
+    )
     if status is None:
         return JsonResponse({"detail": "No such import."}, status=404)
     return JsonResponse(status, headers={"Cache-Control": "no-store"})

@@ -316,3 +316,37 @@ __all__ = [
     "StudyChange",
     "Utterance",
 ]
+
+
+class StudyMembership(models.Model):
+    """A researcher's place in a study: its one owner, a collaborator, or a read-only analyst."""
+
+    OWNER = "owner"
+    RESEARCHER = "researcher"
+    ANALYST = "analyst"
+    ROLES = [(OWNER, "Owner"), (RESEARCHER, "Collaborator"), (ANALYST, "Analyst (read-only)")]
+    # Who may change the study's material, settings and data; an analyst only reads.
+    WRITERS = (OWNER, RESEARCHER)
+
+    study = models.ForeignKey(Study, on_delete=models.CASCADE, related_name="memberships")
+    user = models.ForeignKey(
+        settings.AUTH_USER_MODEL, on_delete=models.CASCADE, related_name="study_memberships"
+    )
+    role = models.CharField(max_length=10, choices=ROLES)
+    added_at = models.DateTimeField(auto_now_add=True)
+
+    class Meta:
+        ordering = ["study", "user__username"]
+        constraints = [
+            models.UniqueConstraint(fields=["study", "user"], name="study_membership_once"),
+            models.UniqueConstraint(
+                fields=["study"], condition=Q(role="owner"), name="study_membership_one_owner"
+            ),
+            models.CheckConstraint(
+                condition=Q(role__in=["owner", "researcher", "analyst"]),
+                name="study_membership_role_known",
+            ),
+        ]
+
+    def __str__(self) -> str:
+        return f"{self.study.slug}: {self.user} ({self.role})"

@@ -12,11 +12,11 @@ from django.views.decorators.http import require_http_methods
 
 from studies import distractors as distractor_services
 from studies import monologues as services
+from studies.access import study_required
 from studies.audio import AUDIO_TYPES, MAX_AUDIO_BYTES, stored_audio_duration
 from studies.images import MAX_IMAGE_BYTES
 from studies.models import DistractorScene, Monologue, Study, Utterance
 from studies.protection import MaterialProtected
-from studies.roles import researcher_required
 
 _REFUSALS = (
     ValueError,  # TranscriptError, AudioRefused, DistractorRefused and bad titles or texts
@@ -213,7 +213,7 @@ def _media_type(name: str) -> str:
     return AUDIO_TYPES.get(PurePosixPath(name).suffix.lower(), "")
 
 
-@researcher_required
+@study_required
 @require_http_methods(["GET", "POST"])
 # blob: lets the page play back a recording made in the browser before it is kept.
 @csp_update({"media-src": [SELF, "blob:"]})
@@ -262,7 +262,7 @@ def _distractor_remove(study, request, user):
     return {}, f"Removed distractor scene {distractor.label!r}."
 
 
-@researcher_required
+@study_required
 @require_http_methods(["GET", "POST"])
 def distractors(request: HttpRequest, slug: str) -> HttpResponse:
     """Upload, preview and remove the pictures the attention check shows beside the scene."""

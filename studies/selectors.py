@@ -1,13 +1,21 @@
 """Read queries over the study material."""
 
+from django.contrib.auth.models import AbstractBaseUser, AnonymousUser
 from django.db.models import Count, QuerySet
 
-from studies.models import Study, StudyChange
+from studies.access import studies_for
+from studies.models import Study, StudyChange, StudyMembership
+from studies.roles import is_researcher
 
 
-def study_list() -> QuerySet[Study]:
-    """Return every study with its numbers of objects and monologues."""
-    return Study.objects.annotate(
+def study_list(*, user: AbstractBaseUser | AnonymousUser) -> QuerySet[Study]:
+    """Return the studies user's home page lists, with their numbers of objects and monologues.
+
+    A researcher's own (superusers: all); an annotator's page lists every study, whose
+    monologues the annotator's pages then narrow to the ones assigned to them.
+    """
+    studies = studies_for(user) if is_researcher(user) else Study.objects.all()
+    return studies.annotate(
         n_objects=Count("scene_objects", distinct=True),
         n_monologues=Count("monologues", distinct=True),
     ).order_by("slug")
@@ -16,3 +24,10 @@ def study_list() -> QuerySet[Study]:
 def study_changes(*, study: Study, limit: int = 10) -> list[StudyChange]:
     """Return the study's latest recorded changes, newest first, with who made them."""
     return list(study.changes.select_related("user").order_by("-at", "-id")[:limit])
+
+
+def study_members(*, study: Study) -> list[StudyMembership]:
+    """Return study's members, the owner first, then by username."""
+    order = {StudyMembership.OWNER: 0, StudyMembership.RESEARCHER: 1, StudyMembership.ANALYST: 2}
+    members = study.memberships.select_related("user")
+    return sorted(members, key=lambda m: (order[m.role], m.user.get_username()))

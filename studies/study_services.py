@@ -4,10 +4,12 @@ from collections.abc import Callable
 from pathlib import PurePosixPath
 from typing import Any
 
+from django.contrib.auth.models import AbstractBaseUser
 from django.core.files.base import ContentFile
 from django.db import transaction
 from django.db.models.fields.files import FieldFile
 
+from studies.memberships import study_owner_give
 from studies.models import DistractorScene, Monologue, Scene, SceneObject, Study, Utterance
 from studies.protection import material_change_record
 
@@ -39,15 +41,18 @@ def study_create(
     description: str = "",
     consent_text: str = "",
     guidelines: str = "",
+    owner: AbstractBaseUser | None = None,
 ) -> Study:
-    """Create an empty study (a draft) with its texts."""
-    return Study.objects.create(
+    """Create an empty study (a draft) with its texts, owned by owner."""
+    study = Study.objects.create(
         slug=slug,
         title=title,
         description=description,
         consent_text=consent_text,
         guidelines=guidelines,
     )
+    study_owner_give(study=study, owner=owner)
+    return study
 
 
 @transaction.atomic
@@ -77,8 +82,10 @@ def _copy_file(source: FieldFile, target: FieldFile, saved: list[FieldFile]) -> 
 
 
 @transaction.atomic
-def study_duplicate(*, study: Study, slug: str, title: str) -> Study:
-    """Copy study's material and settings into a new draft study; no data comes along."""
+def study_duplicate(
+    *, study: Study, slug: str, title: str, owner: AbstractBaseUser | None = None
+) -> Study:
+    """Copy study's material and settings into a new draft study owned by owner; no data comes along."""
     saved: list[FieldFile] = []
     try:
         copy = Study.objects.create(
@@ -88,6 +95,7 @@ def study_duplicate(*, study: Study, slug: str, title: str) -> Study:
             consent_text=study.consent_text,
             guidelines=study.guidelines,
         )
+        study_owner_give(study=copy, owner=owner)
         scene = getattr(study, "scene", None)
         if scene is not None:
             new_scene = Scene(study=copy, width=scene.width, height=scene.height)

@@ -7,6 +7,7 @@ from django.http import FileResponse, HttpRequest, HttpResponse, JsonResponse
 from django.shortcuts import get_object_or_404, redirect, render
 from django.views.decorators.http import require_GET, require_http_methods, require_POST
 
+from studies.access import study_required
 from studies.bundle_zip import study_export_zip
 from studies.bundles import BundleError
 from studies.forms import (
@@ -29,13 +30,13 @@ def study_new(request: HttpRequest) -> HttpResponse:
     """Create a study (a draft) from its slug and texts."""
     form = StudyNewForm(request.POST or None)
     if request.method == "POST" and form.is_valid():
-        study = study_create(**form.cleaned_data)
+        study = study_create(**form.cleaned_data, owner=request.user)
         messages.success(request, f"Study {study.slug} created as a draft.")
         return redirect("study-page", study.slug)
     return render(request, "studies/study_new.html", {"form": form}, status=_status(form))
 
 
-@researcher_required
+@study_required
 @require_http_methods(["GET", "POST"])
 def study_edit(request: HttpRequest, slug: str) -> HttpResponse:
     """Edit the study's title, description, consent text and guidelines."""
@@ -61,7 +62,7 @@ def study_markdown_preview(request: HttpRequest) -> JsonResponse:
     return JsonResponse({"html": markdown_render(form.cleaned_data["text"])})
 
 
-@researcher_required
+@study_required
 @require_http_methods(["GET", "POST"])
 def study_duplicate_page(request: HttpRequest, slug: str) -> HttpResponse:
     """Start a new draft study from this study's material and settings, without its data."""
@@ -71,7 +72,7 @@ def study_duplicate_page(request: HttpRequest, slug: str) -> HttpResponse:
         initial={"slug": f"{study.slug}-copy", "title": f"{study.title} (copy)"},
     )
     if request.method == "POST" and form.is_valid():
-        copy = study_duplicate(study=study, **form.cleaned_data)
+        copy = study_duplicate(study=study, **form.cleaned_data, owner=request.user)
         messages.success(request, f"Study {copy.slug} created from {study.slug}'s material.")
         return redirect("study-page", copy.slug)
     return render(
@@ -112,7 +113,7 @@ def study_bundle_import(request: HttpRequest) -> HttpResponse:
     )
 
 
-@researcher_required
+@study_required
 @require_GET
 def study_bundle_export(request: HttpRequest, slug: str) -> FileResponse:
     """Download the study's bundle, as study_export writes it, as a .zip."""

@@ -9,6 +9,7 @@ from studies import (
     hub_views,
     import_views,
     monologue_views,
+    people_views,
     study_views,
     token_views,
     views,
@@ -69,6 +70,7 @@ urlpatterns = [
     ),
     # The study's page comes after /studies/new/ and /studies/import/, which look like slugs.
     path("studies/<slug:slug>/", hub_views.study_page, name="study-page"),
+    path("studies/<slug:slug>/people/", people_views.study_people, name="study-people"),
     path("studies/<slug:slug>/launch/", hub_views.launch, name="study-launch"),
     path("studies/<slug:slug>/close/", hub_views.close, name="study-close"),
     path("studies/<slug:slug>/reopen/", hub_views.reopen, name="study-reopen"),

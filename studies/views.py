@@ -24,7 +24,7 @@ MEDIA_POLICY = (
 @login_required
 def home(request: HttpRequest) -> HttpResponse:
     """List the studies with links to each app's pages for them."""
-    return render(request, "studies/home.html", {"studies": study_list()})
+    return render(request, "studies/home.html", {"studies": study_list(user=request.user)})
 
 
 def stored_media_name(path: str) -> str | None:

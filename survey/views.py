@@ -20,10 +20,10 @@ from django.shortcuts import get_object_or_404, redirect, render
 from django.urls import reverse
 from django.views.decorators.http import require_GET, require_http_methods, require_POST
 
+from studies.access import study_required
 from studies.audio import AUDIO_TYPES, audio_sources
 from studies.bodies import BodyError
 from studies.models import Study
-from studies.roles import researcher_required
 from studies.views import MEDIA_POLICY, media
 from survey import exports
 from survey.audio import AUDIO_CHECK_WORDS, audio_check_files
@@ -745,7 +745,7 @@ def events(request: HttpRequest, slug: str, token: str) -> JsonResponse:
     return JsonResponse({"stored": stored})
 
 
-@researcher_required
+@study_required
 @require_GET
 def dashboard(request: HttpRequest, slug: str) -> HttpResponse:
     """Show the live per-cell counts of a study, recent activity and the test-run link."""
@@ -762,7 +762,7 @@ def dashboard(request: HttpRequest, slug: str) -> HttpResponse:
     return render(request, template, context)
 
 
-@researcher_required
+@study_required
 @require_http_methods(["GET", "POST"])
 def settings_page(request: HttpRequest, slug: str) -> HttpResponse:
     """Edit the study's survey settings: targets, procedure and the platforms' codes."""
@@ -776,7 +776,7 @@ def settings_page(request: HttpRequest, slug: str) -> HttpResponse:
     return render(request, "survey/settings.html", {"study": study, "form": form}, status=status)
 
 
-@researcher_required
+@study_required(write=True)
 @require_GET
 def test_run(request: HttpRequest, slug: str) -> HttpResponse:
     """Open the study as a flagged test participant that is never counted."""
@@ -788,7 +788,7 @@ def test_run(request: HttpRequest, slug: str) -> HttpResponse:
     return response
 
 
-@researcher_required
+@study_required
 @require_GET
 def export(request: HttpRequest, slug: str, kind: str) -> HttpResponse:
     """Download one of the study's CSV exports."""

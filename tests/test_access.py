@@ -17,6 +17,8 @@ from rest_framework.authtoken.models import Token
 
 from annotator.models import Mention
 from modeling.models import ModelRun, StudyPlan
+from studies.memberships import ANALYST as ANALYST_ROLE
+from studies.memberships import COLLABORATOR, membership_add
 from studies.models import ImportJob
 from studies.roles import ROBOT
 from studies.tokens import robot_create
@@ -26,16 +28,19 @@ from tests.factories import AnnotatorFactory, ResearcherFactory, UserFactory
 
 pytestmark = pytest.mark.django_db
 
-# The roles a request can come with.
-ANONYMOUS, NO_ROLE, ANNOTATOR, RESEARCHER, ROBOT_TOKEN, SUPERUSER = (
+# The roles a request can come with. The researcher is a collaborator on the demo study; the
+# analyst reads it only; "another researcher's study" is a researcher who is no member of it.
+ANONYMOUS, NO_ROLE, ANNOTATOR, RESEARCHER, ROBOT_TOKEN, SUPERUSER, ANALYST, OTHERS_STUDY = (
     "anonymous",
     "no-role",
     "annotator",
     "researcher",
     "robot-token",
     "superuser",
+    "analyst",
+    "another researcher's study",
 )
-ROLES = (ANONYMOUS, NO_ROLE, ANNOTATOR, RESEARCHER, ROBOT_TOKEN, SUPERUSER)
+ROLES = (ANONYMOUS, NO_ROLE, ANNOTATOR, RESEARCHER, ROBOT_TOKEN, SUPERUSER, ANALYST, OTHERS_STUDY)
 
 # The classes of answer.
 OK = "let through"  # the view answered: a status of the rule's `ok`
@@ -44,6 +49,13 @@ REFUSED = "refused with the 403 page"  # names who is signed in and the role the
 FORBIDDEN = "403"  # any 403 (the admin's own refusals, DRF's JSON)
 UNAUTHENTICATED = "401"  # DRF: no credential, with a WWW-Authenticate header
 ADMIN_LOGIN = "sent to the admin's log-in"
+NOT_FOUND = "404"  # a study (or import) the user may not see: its existence is not revealed
+
+# What a URL does with the study (or import) it names, which the analyst and
+# another-researcher columns follow; None: a URL of no study, where both are researchers.
+READ = "reads the study"  # analysts too
+WRITE = "changes the study"  # owner and collaborators only: the analyst is refused
+OWN = "the researcher's own"  # an import: only who started it follows it
 
 # Access profiles: the class of answer each role gets.
 PUBLIC = dict.fromkeys(ROLES, OK)
@@ -123,6 +135,7 @@ RULES: dict[str, Rule] = {
     "token-new": Rule(RESEARCHER_PAGE, method="post", params={"user_id": "robot_id"}),
     "token-revoke": Rule(RESEARCHER_PAGE, method="post", ok=(302,), params={"user_id": "robot_id"}),
     "study-page": Rule(RESEARCHER_PAGE),
+    "study-people": Rule(RESEARCHER_PAGE),
     # The demo is live: launching it is refused (400), closing and reopening it work (302).
     "study-launch": Rule(RESEARCHER_PAGE, method="post", ok=(302, 400)),
     "study-close": Rule(RESEARCHER_PAGE, method="post", ok=(302, 400)),
@@ -245,6 +258,84 @@ RULES: dict[str, Rule] = {
         TOKEN_ADMIN_OBJECT, params={"object_id": "robot_with_key"}
     ),
 }
+# What each URL naming a study (or an import) does with it; every URL the researcher opens and
+# that names a study must be here, so that no study's page is open to every researcher.
+STUDY_USE: dict[str, str] = {
+    **dict.fromkeys(
+        [
+            "study-page",
+            "study-edit",
+            "study-duplicate",
+            "study-bundle-export",
+            "study-monologues",
+            "study-distractors",
+            "study-scene",
+            "study-objects",
+            "study-people",
+            "modeling:observe",
+            "modeling:study",
+            # Starting a model run is analysis, which analysts may do.
+            "modeling:run_create",
+            "modeling:compare",
+            "modeling:report",
+            "modeling:run_status",
+            "modeling:download",
+            "modeling:figure",
+            "modeling:table",
+            "modeling:evaluation",
+            "modeling:model",
+            "modeling:plan",
+            "modeling:data_import",
+            "modeling:plan_detail",
+            "modeling:plan_status",
+            "modeling:plan_figure",
+            "annotator:agreement",
+            "annotator:manage",
+            "annotator:export-annotations",
+            "annotator:export-linguistic",
+            "annotator:export-agreement",
+            "annotator:api-agreement",
+            "survey:dashboard",
+            "survey:settings",
+            "survey:export",
+        ],
+        READ,
+    ),
+    **dict.fromkeys(
+        [
+            "study-launch",
+            "study-close",
+            "study-reopen",
+            "study-object-add",
+            "study-object-polygon",
+            "annotator:adjudicate",
+            "annotator:accept-majority",
+            "annotator:assignments",
+            "annotator:reopen",
+            "annotator:api-adjudicate",
+            "survey:test-run",  # starts a participation
+        ],
+        WRITE,
+    ),
+    **dict.fromkeys(["import-job", "import-job-status"], OWN),
+}
+
+
+def expected_answer(name: str, rule: Rule, role: str) -> str:
+    """Return the class of answer role gets from the URL name under its rule."""
+    researchers = rule.access[RESEARCHER]
+    if role not in (ANALYST, OTHERS_STUDY):
+        return rule.access[role]
+    use = STUDY_USE.get(name)
+    if researchers != OK or use is None:
+        return researchers
+    if role == OTHERS_STUDY or use == OWN:
+        return NOT_FOUND
+    if use == WRITE:
+        return FORBIDDEN if rule.access is RESEARCHER_API else REFUSED
+    return OK
+
+
 # Every other admin URL: staff only (researchers are staff), the admin's own log-in for the rest;
 # requested for the index and each model's list. Researchers hold no permission on auth's models.
 ADMIN_NAMESPACE = "admin"
@@ -278,6 +369,21 @@ def urls_without_a_rule(urlconf=None) -> list[str]:
         for name, namespace, pattern in url_patterns(urlconf)
         if namespace != ADMIN_NAMESPACE and name not in RULES
     ]
+
+
+def test_every_url_of_a_study_says_what_it_does_with_it():
+    of_a_study = {
+        name
+        for name, _, pattern in url_patterns()
+        if name in RULES
+        and RULES[name].access[RESEARCHER] == OK
+        and RULES[name].access[ANONYMOUS] != OK  # participant pages: their token decides
+        and {"slug", "pk", "run"} & set(pattern.pattern.regex.groupindex)
+    }
+    assert not of_a_study - set(STUDY_USE), (
+        f"{sorted(of_a_study - set(STUDY_USE))} name a study or an import: add each to "
+        "STUDY_USE in tests/test_access.py (READ, WRITE or OWN)."
+    )
 
 
 def test_every_url_has_an_access_rule():
@@ -322,9 +428,6 @@ def matrix_world(seeded_demo):
         "run": run.pk,
         "pk": run.pk,
         "plan": StudyPlan.objects.get(study=study).pk,  # the demo's plan from its run
-        "import_job": ImportJob.objects.create(
-            kind=ImportJob.Kind.BUNDLE, status=ImportJob.Status.FAILED, problems=["a problem"]
-        ).pk,
         # As the participant's pages sign it (the signature is the participant's credential).
         "token": resolve(step_url(participant)).kwargs["token"],
         "which": "q1",
@@ -344,7 +447,18 @@ def matrix_world(seeded_demo):
         ANNOTATOR: annotator,
         RESEARCHER: ResearcherFactory(),
         SUPERUSER: UserFactory(is_superuser=True, is_staff=True),
+        ANALYST: ResearcherFactory(),
+        OTHERS_STUDY: ResearcherFactory(),
     }
+    # seed_demo made the demo researcher the owner.
+    membership_add(study=study, username=users[RESEARCHER].username, role=COLLABORATOR)
+    membership_add(study=study, username=users[ANALYST].username, role=ANALYST_ROLE)
+    samples["import_job"] = ImportJob.objects.create(
+        kind=ImportJob.Kind.BUNDLE,
+        status=ImportJob.Status.FAILED,
+        problems=["a problem"],
+        created_by=users[RESEARCHER],
+    ).pk
     return {"samples": samples, "users": users, "robot_key": robot_key, "run": run}
 
 
@@ -408,8 +522,12 @@ def test_every_url_answers_each_role_as_its_rule_says(matrix_world):
                 if rule.data is not None
                 else call(url)
             )
-            expected = rule.access[role]
-            got = answer_class(response, rule)
+            expected = expected_answer(name, rule, role)
+            got = (
+                NOT_FOUND
+                if expected == NOT_FOUND and response.status_code == 404
+                else answer_class(response, rule)
+            )
             if got != expected:
                 wrong.append(f"{role} {rule.method.upper()} {url} ({name}): {got}, not {expected}")
             if got == REFUSED:
@@ -480,6 +598,8 @@ def test_observe_takes_researchers_only_among_people(
     finished_demo_run, make_user, status, credential
 ):
     user = make_user()
+    if status == 200:  # a researcher observes with their own studies' runs (see the next test)
+        membership_add(study=finished_demo_run.study, username=user.username, role=ANALYST_ROLE)
     if credential == "token":
         client = Client(HTTP_AUTHORIZATION=f"Token {Token.objects.create(user=user).key}")
     else:
@@ -493,6 +613,19 @@ def test_observe_takes_researchers_only_among_people(
         }
     else:
         assert set(response.json()) == {"run", "beliefs", "status", "referring_form"}
+
+
+@pytest.mark.parametrize("credential", ["session", "token"])
+def test_observe_answers_another_researchers_run_as_no_run(finished_demo_run, credential):
+    user = ResearcherFactory()
+    if credential == "token":
+        client = Client(HTTP_AUTHORIZATION=f"Token {Token.objects.create(user=user).key}")
+    else:
+        client = Client()
+        client.force_login(user)
+    response = observe(client, finished_demo_run)
+    assert response.status_code == 404
+    assert response.json() == {"detail": f"No finished model run {finished_demo_run.pk}."}
 
 
 def test_observe_takes_a_robot_accounts_token_and_refuses_anonymous_calls(finished_demo_run):

@@ -6,12 +6,14 @@ from pathlib import Path
 
 from django.apps import apps
 from django.conf import settings
+from django.contrib.auth.models import User
 from django.core.management.base import BaseCommand
 from django.db import transaction
 
 from studies.bundles import study_import
-from studies.demo_accounts import demo_accounts_create
-from studies.models import Study
+from studies.demo_accounts import DEMO_RESEARCHER, demo_accounts_create
+from studies.memberships import study_owner_give
+from studies.models import Study, StudyMembership
 
 DEMO_SLUG = "ofai-tube"
 DEMO_BUNDLE = Path(__file__).resolve().parents[2] / "demo" / DEMO_SLUG
@@ -31,6 +33,9 @@ class Command(BaseCommand):
     def handle(self, *args, **options):
         with transaction.atomic():
             accounts = demo_accounts_create() if settings.DEBUG else []
+            # The demo researcher owns the demo studies; without the accounts nobody does, and
+            # every researcher may open them, as a study nobody has claimed.
+            owner = User.objects.get(username=DEMO_RESEARCHER) if accounts else None
             for slug in DEMO_SLUGS:
                 study = Study.objects.filter(slug=slug).first()
                 if study is None:
@@ -39,6 +44,9 @@ class Command(BaseCommand):
                     self.stdout.write(f"Imported the demo study {study.slug}.")
                 else:
                     self.stdout.write(f"The demo study {study.slug} is already there.")
+                owned = study.memberships.filter(role=StudyMembership.OWNER).exists()
+                if owner is not None and not owned:
+                    study_owner_give(study=study, owner=owner)
                 # Each app adds its own demo data in its demo.py, so studies depends on no app.
                 for app_config in apps.get_app_configs():
                     module_name = f"{app_config.name}.demo"
