@@ -195,7 +195,7 @@ class ObserveApi(BoundedBodyAPIView):
         if (
             run is not None
             and not is_robot(request.user)
-            and not studies_for(request.user).filter(pk=run.study_id).exists()
+            and not ModelRun.objects.filter(pk=run.pk, study__in=studies_for(request.user)).exists()
         ):
             run = None
         if run is None:

@@ -36,14 +36,17 @@ class StudyReadOnly(PermissionDenied):
     """The user may read the study but not change it (an analyst)."""
 
 
-def studies_for(user: AbstractBaseUser | AnonymousUser) -> QuerySet[Study]:
-    """Return the studies user may see: all for a superuser, their own and unclaimed for a researcher."""
+def studies_for(user: AbstractBaseUser | AnonymousUser, *, write: bool = False) -> QuerySet[Study]:
+    """Return the studies user may see (or, with write, change): a researcher's own and unclaimed."""
     if not is_researcher(user):
         return Study.objects.none()
     if user.is_superuser:
         return Study.objects.all()
     members = StudyMembership.objects.filter(study=OuterRef("pk"))
-    return Study.objects.filter(Exists(members.filter(user=user)) | ~Exists(members))
+    mine = members.filter(user=user)
+    if write:
+        mine = mine.filter(role__in=StudyMembership.WRITERS)
+    return Study.objects.filter(Exists(mine) | ~Exists(members))
 
 
 def import_jobs_for(user: AbstractBaseUser | AnonymousUser) -> QuerySet[ImportJob]:

@@ -8,7 +8,7 @@ from rest_framework.request import Request
 from rest_framework.response import Response
 
 from studies import objects as object_services
-from studies.access import study_check
+from studies.access import studies_for, study_check
 from studies.api_views import BoundedBodyAPIView
 from studies.models import SceneObject
 from studies.roles import is_researcher
@@ -65,17 +65,19 @@ class ObjectPolygonApi(BoundedBodyAPIView):
         },
     )
     def post(self, request: Request, slug: str, pk: int) -> Response:
-        study_check(request.user, slug, write=True)
         # One query reads, as plain values, the columns the answer and the warnings need: the
-        # study's objects (labels and shapes) and the scene's size. Model instances of every
-        # object, its study and its scene cost more than the rest of the save.
+        # study's objects (labels and shapes) and the scene's size, if the user may change it.
+        # Model instances of every object, its study and its scene cost more than the save.
         rows = list(
-            SceneObject.objects.filter(study__slug=slug)
+            SceneObject.objects.filter(
+                study__slug=slug, study__in=studies_for(request.user, write=True)
+            )
             .order_by("order")
             .values_list(*_FIELDS, "study__scene__width", "study__scene__height")
         )
         row = next((row for row in rows if row[0] == pk), None)
         if row is None:
+            study_check(request.user, slug, write=True)  # 404 or 403 for a study not theirs
             raise Http404("No such object in this study.")
         scene_object = SceneObject.from_db(SceneObject.objects.db, _FIELDS, row[: len(_FIELDS)])
         data = PolygonInputSerializer(data=request.data)

@@ -116,12 +116,21 @@ def demo_study(db):
 
 
 @pytest.fixture
-def seeded_demo(db, settings, _memoised_evaluations):
-    """Run seed_demo with DEBUG on: the demo study, every app's demo data, the accounts."""
+def seeded_demo(request, db, settings, _memoised_evaluations):
+    """Run seed_demo with DEBUG on: the demo study, every app's demo data, the accounts.
+
+    The demo researcher owns the demo studies; a test's `researcher`, if it has one, is a
+    collaborator on them, as if the owner had added them on the people page.
+    """
+    from studies.memberships import COLLABORATOR, membership_add
     from studies.models import Study
 
     settings.DEBUG = True
     call_command("seed_demo", stdout=open("/dev/null", "w"))  # noqa: SIM115
+    if "researcher" in request.fixturenames:
+        researcher = request.getfixturevalue("researcher")
+        for study in Study.objects.filter(memberships__role="owner"):
+            membership_add(study=study, username=researcher.username, role=COLLABORATOR)
     return Study.objects.get(slug=DEMO_SLUG)
 
 

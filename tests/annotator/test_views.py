@@ -119,11 +119,11 @@ def test_agreement_page_shows_kappa_and_disagreements_with_spans(demo):
 def test_agreement_page_reads_the_annotations_once(demo, django_assert_num_queries):
     client = client_for(demo["researcher"])
     client.get("/annotate/ofai-tube/agreement/")
-    # Session, user, roles, study; the utterances, monologues, submissions, object slugs,
+    # Session, user, roles, the user's access to the study, study; the utterances, monologues, submissions, object slugs,
     # mentions and their objects, gold and rejected suggestions, each once for the items, the
     # spans, the kappas and the priming figures; the filters' monologues and objects, the
-    # history (46 when each of those read the annotations again).
-    with django_assert_num_queries(15):
+    # history (47 when each of those read the annotations again).
+    with django_assert_num_queries(16):
         response = client.get("/annotate/ofai-tube/agreement/")
     assert response.status_code == 200 and len(response.context["items"]) > 0
 

@@ -69,10 +69,11 @@ def test_observe_reads_the_token_and_the_run_in_one_query(
     beliefs = {f"o{k}": [0.2, 0.3, 0.5] for k in range(1, 9)}
     payload = {"run": finished_run.pk, "beliefs": beliefs, "utterance": {"o1": "T"}}
     # A key's first call is checked before its body is read: the token, then the run; two more
-    # statements read and write the throttle's history on every call.
-    with django_assert_num_queries(4):
+    # statements read and write the throttle's history on every call. A researcher's key (this
+    # one) reads one more, whether the run's study is theirs; a robot account's does not.
+    with django_assert_num_queries(5):
         assert robot.post(URL, payload, format="json").status_code == 200
-    with django_assert_num_queries(3):
+    with django_assert_num_queries(4):
         response = robot.post(URL, payload, format="json")
     assert response.status_code == 200
 

@@ -308,8 +308,10 @@ def test_a_queued_job_that_no_worker_takes_says_how_to_start_one(
 
 
 @pytest.fixture
-def a_job(db):
-    return ImportJob.objects.create(kind="engine_data", status="failed", problems=["x"])
+def a_job(researcher):
+    return ImportJob.objects.create(
+        kind="engine_data", status="failed", problems=["x"], created_by=researcher
+    )
 
 
 def test_anonymous_users_are_sent_to_log_in_and_annotators_refused(client, imported_study, a_job):

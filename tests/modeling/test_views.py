@@ -350,9 +350,10 @@ def test_the_download_reads_its_drawn_figures_in_one_query(
     reports.figures_draw(finished_run)
     client.force_login(researcher)
     url = reverse("modeling:download", args=[finished_run.study.slug, finished_run.pk])
-    # Session, user, roles, the study, the run, the survey settings (the small-sample rule's
-    # target), and every figure from the cache together (one read per figure before: 13).
-    with django_assert_num_queries(7):
+    # Session, user, roles, the user's access to the study, the study, the run, the survey
+    # settings (the small-sample rule's target), and every figure from the cache together (one
+    # read per figure before: 14).
+    with django_assert_num_queries(8):
         response = client.get(url)
     assert response.status_code == 200 and response.content.count(b"<svg") >= 7
 
