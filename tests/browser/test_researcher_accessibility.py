@@ -21,6 +21,8 @@ def _plan_pk():
 
 
 def _import_job_url(status: str) -> str:
+    from django.contrib.auth.models import User
+
     from studies.models import ImportJob
 
     problems = ["responses.csv:7: monologue 'm9' is not in linguistic.csv"]
@@ -29,6 +31,7 @@ def _import_job_url(status: str) -> str:
         status=status,
         slug=SLUG,
         problems=problems if status == ImportJob.Status.FAILED else [],
+        created_by=User.objects.get(username="researcher"),  # whose import it is
     )
     return job.get_absolute_url()
 
@@ -41,6 +44,7 @@ PAGES = {
     "import bundle": lambda: "/studies/import/",
     "study texts": lambda: f"/studies/{SLUG}/edit/",
     "duplicate study": lambda: f"/studies/{SLUG}/duplicate/",
+    "people": lambda: f"/studies/{SLUG}/people/",
     "scene": lambda: f"/studies/{SLUG}/scene/",
     "objects": lambda: f"/studies/{SLUG}/objects/",
     "monologues": lambda: f"/studies/{SLUG}/monologues/",
