@@ -37,7 +37,7 @@ class StudyReadOnly(PermissionDenied):
 
 
 def studies_for(user: AbstractBaseUser | AnonymousUser, *, write: bool = False) -> QuerySet[Study]:
-    """Return the studies user may see (or, with write, change): a researcher's own and unclaimed."""
+    """Return the studies user may see (with write: change): their own and the unclaimed ones."""
     if not is_researcher(user):
         return Study.objects.none()
     if user.is_superuser:
@@ -59,7 +59,7 @@ def import_jobs_for(user: AbstractBaseUser | AnonymousUser) -> QuerySet[ImportJo
 
 
 def study_access(user: AbstractBaseUser | AnonymousUser, slug: str) -> StudyAccess | None:
-    """Return what user may do with the study slug, or None if they may not see it (or it is not)."""
+    """Return what user may do with the study slug, or None if they may not see it (or none is)."""
     if not is_researcher(user):
         return None
     members = StudyMembership.objects.filter(study=OuterRef("pk"))
@@ -88,7 +88,7 @@ def study_access(user: AbstractBaseUser | AnonymousUser, slug: str) -> StudyAcce
 
 
 def study_check(user: AbstractBaseUser | AnonymousUser, slug: str, *, write: bool) -> StudyAccess:
-    """Return user's access to study slug; raise Http404 if unseen, StudyReadOnly if write is refused."""
+    """Return user's access to study slug; raise Http404 if unseen, StudyReadOnly if read-only."""
     access = study_access(user, slug)
     if access is None:
         raise Http404("No such study.")

@@ -105,7 +105,7 @@ def _bundle_folder(root: Path) -> Path:
 def study_import_zip(
     *, upload: IO[bytes], slug: str | None = None, owner: AbstractBaseUser | None = None
 ) -> Study:
-    """Import the bundle in the .zip upload as a new study owned by owner; write nothing if anything is wrong."""
+    """Import the bundle in the .zip upload as a new study owned by owner; all or nothing."""
     with tempfile.TemporaryDirectory(prefix="bundle-import-") as directory:
         folder = bundle_unzip(upload=upload, directory=Path(directory))
         return study_import(directory=folder, slug=slug, owner=owner)

@@ -452,7 +452,7 @@ def study_import(
     status: str = Study.DRAFT,
     owner: AbstractBaseUser | None = None,
 ) -> Study:
-    """Import the bundle in directory as a new study owned by owner; write nothing if anything is wrong."""
+    """Import the bundle in directory as a new study owned by owner; all or nothing."""
     material = bundle_read(directory=directory, slug=slug)
     saved: list = []
     try:

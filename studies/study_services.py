@@ -85,7 +85,7 @@ def _copy_file(source: FieldFile, target: FieldFile, saved: list[FieldFile]) -> 
 def study_duplicate(
     *, study: Study, slug: str, title: str, owner: AbstractBaseUser | None = None
 ) -> Study:
-    """Copy study's material and settings into a new draft study owned by owner; no data comes along."""
+    """Copy study's material and settings into a new draft owned by owner; no data comes along."""
     saved: list[FieldFile] = []
     try:
         copy = Study.objects.create(

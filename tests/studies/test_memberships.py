@@ -1,4 +1,4 @@
-"""Studies belong to their researchers: the membership services, the access rule, the people page."""
+"""Studies belong to their researchers: the membership services, the rule, the people page."""
 
 import io
 import re
