@@ -29,6 +29,8 @@ def _hub(
             "warnings": [f for f in findings if f.level != ERROR],
             "changes": study_changes(study=study),
             "refusal": refusal or [],
+            # An analyst reads the page; the buttons that change the study are not theirs.
+            "may_write": request.study_access.may_write,
         },
         status=status,
     )

@@ -300,3 +300,13 @@ def test_an_unclaimed_study_is_claimed_on_its_people_page():
     assert signed_in(first).post(people("old"), {"action": "claim"}).status_code == 302
     assert roles(Study.objects.get(slug="old")) == {first.username: OWNER}
     assert signed_in(second).get(people("old")).status_code == 404
+
+
+def test_an_analyst_reads_the_study_page_without_its_buttons_that_change_it(study):
+    analyst = ResearcherFactory()
+    membership_add(study=study, username=analyst.username, role=ANALYST)
+    page = signed_in(analyst).get(reverse("study-page", args=["owned"])).content.decode()
+    assert "You are an analyst of this study" in page
+    assert reverse("study-close", args=["owned"]) not in page
+    assert reverse("survey:test-run", args=["owned"]) not in page
+    assert reverse("survey:dashboard", args=["owned"]) in page
