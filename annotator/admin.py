@@ -10,21 +10,24 @@ from annotator.models import (
     MentionAction,
     Submission,
 )
+from studies.access import StudyScopedAdmin
 
 
 @admin.register(AnnotationSettings)
-class AnnotationSettingsAdmin(admin.ModelAdmin):
+class AnnotationSettingsAdmin(StudyScopedAdmin, admin.ModelAdmin):
     list_display = ["study", "max_topics", "assignment_mode"]
 
 
 @admin.register(Assignment)
-class AssignmentAdmin(admin.ModelAdmin):
+class AssignmentAdmin(StudyScopedAdmin, admin.ModelAdmin):
+    study_path = "monologue__study"
     list_display = ["monologue", "annotator", "created_at"]
     list_filter = ["monologue__study"]
 
 
 @admin.register(Mention)
-class MentionAdmin(admin.ModelAdmin):
+class MentionAdmin(StudyScopedAdmin, admin.ModelAdmin):
+    study_path = "utterance__monologue__study"
     list_display = ["text", "utterance", "annotator", "start", "end", "is_topic", "is_unsure"]
     list_filter = ["utterance__monologue__study", "annotator", "is_topic", "is_unsure"]
     search_fields = ["text", "note"]
@@ -32,18 +35,21 @@ class MentionAdmin(admin.ModelAdmin):
 
 
 @admin.register(Submission)
-class SubmissionAdmin(admin.ModelAdmin):
+class SubmissionAdmin(StudyScopedAdmin, admin.ModelAdmin):
+    study_path = "monologue__study"
     list_display = ["monologue", "annotator", "state", "submitted_at", "reopened_at"]
     list_filter = ["state", "monologue__study"]
 
 
 @admin.register(Adjudication)
-class AdjudicationAdmin(admin.ModelAdmin):
+class AdjudicationAdmin(StudyScopedAdmin, admin.ModelAdmin):
+    study_path = "utterance__monologue__study"
     list_display = ["utterance", "scene_object", "status", "is_current", "decided_by", "decided_at"]
     list_filter = ["is_current", "status", "utterance__monologue__study"]
 
 
 @admin.register(MentionAction)
-class MentionActionAdmin(admin.ModelAdmin):
+class MentionActionAdmin(StudyScopedAdmin, admin.ModelAdmin):
+    study_path = "monologue__study"
     list_display = ["monologue", "annotator", "seq", "kind", "undone", "created_at"]
     list_filter = ["kind", "undone"]

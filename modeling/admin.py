@@ -3,10 +3,11 @@
 from django.contrib import admin
 
 from modeling.models import ModelRun
+from studies.access import StudyScopedAdmin
 
 
 @admin.register(ModelRun)
-class ModelRunAdmin(admin.ModelAdmin):
+class ModelRunAdmin(StudyScopedAdmin, admin.ModelAdmin):
     list_display = (
         "id",
         "study",

@@ -134,3 +134,38 @@ def study_required(view=None, *, write: bool | None = None):
         return checked
 
     return decorator(view) if view is not None else decorator
+
+
+class StudyScopedAdmin:
+    """Narrow a model's admin to the studies the user may see, and its changes to theirs to change.
+
+    Researchers are staff with every permission of the project's apps; this keeps the admin to
+    the same rule as the pages. Put it before admin.ModelAdmin among the bases.
+    """
+
+    # The lookup from the admin's model to its study; "" for the study itself.
+    study_path = "study"
+
+    def _in_studies(self, queryset, request, *, write: bool = False):
+        key = f"{self.study_path}__in" if self.study_path else "pk__in"
+        return queryset.filter(**{key: studies_for(request.user, write=write)})
+
+    def _may_write(self, request, obj) -> bool:
+        if obj is None:
+            return True
+        rows = type(obj)._default_manager.filter(pk=obj.pk)
+        return self._in_studies(rows, request, write=True).exists()
+
+    def get_queryset(self, request):
+        return self._in_studies(super().get_queryset(request), request)
+
+    def has_change_permission(self, request, obj=None) -> bool:
+        return super().has_change_permission(request, obj) and self._may_write(request, obj)
+
+    def has_delete_permission(self, request, obj=None) -> bool:
+        return super().has_delete_permission(request, obj) and self._may_write(request, obj)
+
+    def formfield_for_foreignkey(self, db_field, request, **kwargs):
+        if db_field.related_model is Study:
+            kwargs["queryset"] = studies_for(request.user, write=True)
+        return super().formfield_for_foreignkey(db_field, request, **kwargs)

@@ -5,6 +5,7 @@ from django.contrib import admin
 from django.template.loader import render_to_string
 from django.utils.safestring import SafeString
 
+from studies.access import StudyScopedAdmin
 from studies.audio import AUDIO_TYPES, MAX_AUDIO_BYTES, AudioError, audio_duration
 from studies.images import IMAGE_TYPES, MAX_IMAGE_BYTES, ImageError, image_check
 from studies.models import DistractorScene, Monologue, Scene, SceneObject, Study, Utterance
@@ -201,7 +202,8 @@ class DistractorInline(admin.TabularInline):
 
 
 @admin.register(Study)
-class StudyAdmin(admin.ModelAdmin):
+class StudyAdmin(StudyScopedAdmin, admin.ModelAdmin):
+    study_path = ""
     list_display = ("slug", "title", "status", "created_at")
     search_fields = ("slug", "title")
     # Launching and closing go through the study's page, which checks readiness first.
@@ -222,7 +224,7 @@ class StudyAdmin(admin.ModelAdmin):
 
 
 @admin.register(Scene)
-class SceneAdmin(admin.ModelAdmin):
+class SceneAdmin(StudyScopedAdmin, admin.ModelAdmin):
     form = SceneForm
     list_display = ("study", "width", "height")
     readonly_fields = ("hotspots",)
@@ -236,7 +238,7 @@ class SceneAdmin(admin.ModelAdmin):
 
 
 @admin.register(SceneObject)
-class SceneObjectAdmin(admin.ModelAdmin):
+class SceneObjectAdmin(StudyScopedAdmin, admin.ModelAdmin):
     form = GuardedObjectForm
     list_display = ("label", "slug", "study", "order", "colour")
     list_filter = ("study",)
@@ -251,14 +253,14 @@ class UtteranceInline(admin.TabularInline):
 
 
 @admin.register(Monologue)
-class MonologueAdmin(admin.ModelAdmin):
+class MonologueAdmin(StudyScopedAdmin, admin.ModelAdmin):
     list_display = ("title", "slug", "study", "order")
     list_filter = ("study",)
     inlines = (UtteranceInline,)
 
 
 @admin.register(DistractorScene)
-class DistractorSceneAdmin(admin.ModelAdmin):
+class DistractorSceneAdmin(StudyScopedAdmin, admin.ModelAdmin):
     form = DistractorForm
     list_display = ("label", "study", "order")
     list_filter = ("study",)

@@ -4,12 +4,13 @@ from django import forms
 from django.contrib import admin
 from django.db import models
 
+from studies.access import StudyScopedAdmin
 from survey.models import Answer, Cell, DeclineCount, ExclusionGroup, Participant, SurveySettings
 from survey.services.cells import cells_sync
 
 
 @admin.register(SurveySettings)
-class SurveySettingsAdmin(admin.ModelAdmin):
+class SurveySettingsAdmin(StudyScopedAdmin, admin.ModelAdmin):
     # Completion URLs are https; a bare host typed in the admin means https too.
     formfield_overrides = {
         models.URLField: {"form_class": forms.URLField, "assume_scheme": "https"}
@@ -66,7 +67,7 @@ class ExclusionGroupAdmin(admin.ModelAdmin):
 
 
 @admin.register(Cell)
-class CellAdmin(admin.ModelAdmin):
+class CellAdmin(StudyScopedAdmin, admin.ModelAdmin):
     list_display = ["__str__", "study", "active", "audio_seconds"]
     list_filter = ["study", "active"]
     readonly_fields = ["study", "monologue", "prefix", "question_order", "audio_seconds"]
@@ -80,7 +81,7 @@ class AnswerInline(admin.TabularInline):
 
 
 @admin.register(Participant)
-class ParticipantAdmin(admin.ModelAdmin):
+class ParticipantAdmin(StudyScopedAdmin, admin.ModelAdmin):
     list_display = [
         "pk",
         "study",

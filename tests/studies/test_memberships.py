@@ -310,3 +310,21 @@ def test_an_analyst_reads_the_study_page_without_its_buttons_that_change_it(stud
     assert reverse("study-close", args=["owned"]) not in page
     assert reverse("survey:test-run", args=["owned"]) not in page
     assert reverse("survey:dashboard", args=["owned"]) in page
+
+
+def test_the_admin_keeps_to_the_same_rule(study, owner):
+    stranger, analyst = ResearcherFactory(is_staff=True), ResearcherFactory(is_staff=True)
+    membership_add(study=study, username=analyst.username, role=ANALYST)
+    owner.is_staff = True
+    owner.save(update_fields=["is_staff"])
+    change = reverse("admin:studies_study_change", args=[study.pk])
+    delete = reverse("admin:studies_study_delete", args=[study.pk])
+    listed = signed_in(stranger).get(reverse("admin:studies_study_changelist")).content.decode()
+    assert "owned" not in listed
+    assert signed_in(stranger).get(change).status_code == 302  # "does not exist", to the index
+    assert signed_in(stranger).post(delete, {"post": "yes"}).status_code == 302
+    assert signed_in(analyst).get(change).status_code == 200  # to read, without a save button
+    assert 'name="_save"' not in signed_in(analyst).get(change).content.decode()
+    assert signed_in(analyst).post(delete, {"post": "yes"}).status_code == 403
+    assert Study.objects.filter(pk=study.pk).exists()
+    assert 'name="_save"' in signed_in(owner).get(change).content.decode()
