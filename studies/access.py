@@ -27,7 +27,7 @@ class StudyAccess:
     """What a user may do with one study: read it, change it, change its people."""
 
     study_id: int
-    role: str | None  # the user's membership role, None for a superuser or an unclaimed study
+    role: str | None  # the user's membership role; None for a non-member (superuser, unclaimed)
     may_write: bool
     may_manage_people: bool
 
