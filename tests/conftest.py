@@ -187,15 +187,18 @@ def _seeded_demo_dump(django_db_setup, django_db_blocker, tmp_path_factory):
 
 
 @pytest.fixture
-def seeded_demo(db, settings, _seeded_demo_dump, _memoised_evaluations):
+def seeded_demo(request, db, settings, _seeded_demo_dump, _memoised_evaluations):
     """Load what seed_demo makes with DEBUG on: the demo study, every app's demo data, the accounts.
 
     seed_demo runs once per session (_seeded_demo_dump); each test loads its rows and saves its
-    files through the test's own storage.
+    files through the test's own storage. The demo researcher owns the demo studies; a test's
+    `researcher`, if it has one, is a collaborator on them, as if the owner had added them on the
+    people page.
     """
     from django.core.files import File
     from django.core.files.storage import default_storage
 
+    from studies.memberships import COLLABORATOR, membership_add
     from studies.models import Study
 
     settings.DEBUG = True
@@ -206,6 +209,10 @@ def seeded_demo(db, settings, _seeded_demo_dump, _memoised_evaluations):
         with path.open("rb") as content:
             saved = default_storage.save(name, File(content))
         assert saved == name, f"the demo's file {name} was saved as {saved}"
+    if "researcher" in request.fixturenames:
+        researcher = request.getfixturevalue("researcher")
+        for study in Study.objects.filter(memberships__role="owner"):
+            membership_add(study=study, username=researcher.username, role=COLLABORATOR)
     return Study.objects.get(slug=DEMO_SLUG)
 
 
