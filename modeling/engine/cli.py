@@ -153,12 +153,14 @@ def _parser() -> argparse.ArgumentParser:
         default=DEFAULT_GRID,
         help="participants per cell, comma-separated (default %(default)s)",
     )
-    plan.add_argument("--replicates", type=_whole(1, MAX_REPLICATES), default=DEFAULT_REPLICATES)
+    # The bound keeps memory in check; the plan's own check (check_plan_parameters) refuses 0
+    # replicates and a power or significance outside (0, 1) with its reasons, as the API does.
+    plan.add_argument("--replicates", type=_whole(0, MAX_REPLICATES), default=DEFAULT_REPLICATES)
     plan.add_argument(
         "--pair", type=_pair, default=DEFAULT_PAIR, help="models a:b (default csf_uniform:fsm)"
     )
-    plan.add_argument("--power", type=SHARE, default=DEFAULT_POWER, help="target power")
-    plan.add_argument("--significance", type=SHARE, default=DEFAULT_SIGNIFICANCE)
+    plan.add_argument("--power", type=float, default=DEFAULT_POWER, help="target power")
+    plan.add_argument("--significance", type=float, default=DEFAULT_SIGNIFICANCE)
     plan.add_argument("--seed", type=SEED, default=0)
     plan.add_argument(
         "--crowd",
