@@ -6,9 +6,8 @@ from django.db.models import F, Q
 from django.db.models.functions import Length
 from django.db.models.lookups import LessThanOrEqual
 
+from modeling.engine.statuses import LINGUISTIC_STATUSES
 from studies.models import Monologue, SceneObject, Study, Utterance
-
-LINGUISTIC_STATUSES = ("N", "M", "T")
 
 
 class AnnotationSettings(models.Model):

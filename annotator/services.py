@@ -11,7 +11,6 @@ from django.utils import timezone
 
 from annotator import selectors
 from annotator.models import (
-    LINGUISTIC_STATUSES,
     Adjudication,
     AnnotationSettings,
     Assignment,
@@ -20,6 +19,7 @@ from annotator.models import (
     Submission,
     SuggestionRejection,
 )
+from modeling.engine.statuses import LINGUISTIC_STATUSES
 from studies.models import Monologue, SceneObject, Study, Utterance
 
 READ_ONLY_MESSAGE = "This monologue is submitted and read-only until a researcher reopens it."
