@@ -428,15 +428,29 @@ def not_served(message: str, status: int) -> HttpResponse:
     return HttpResponse(message, status=status, content_type="text/plain")
 
 
-@require_GET
-@participant_page
-def audio_check_word(request: HttpRequest, slug: str, token: str, name: str) -> HttpResponse:
+def participation_file(*states: str, over: str):
+    """Resolve a participation file's participant from the URL token, served only at states."""
+
+    def decorator(view):
+        @require_GET
+        @participant_page
+        @wraps(view)
+        def wrapper(request: HttpRequest, slug: str, token: str, **kwargs) -> HttpResponse:
+            participant = token_participant(slug, token)
+            if participant is None:
+                return not_served("This link is not valid.", 404)
+            if participant.state not in states:
+                return not_served(over, 403)
+            return view(request, participant, **kwargs)
+
+        return wrapper
+
+    return decorator
+
+
+@participation_file(State.AUDIO_CHECK, over="The sound check is over.")
+def audio_check_word(request: HttpRequest, participant: Participant, name: str) -> HttpResponse:
     """Serve a recording of the participant's sound-check word while the sound check is on."""
-    participant = token_participant(slug, token)
-    if participant is None:
-        return not_served("This link is not valid.", 404)
-    if participant.state != State.AUDIO_CHECK:
-        return not_served("The sound check is over.", 403)
     paths = audio_check_files(participant.audio_check_word)
     index = opaque_pick(name, [path.name for path in paths])
     if index is None:
@@ -508,17 +522,11 @@ def _listen_audio_url(args: list, utterance: int, index: int, stored_url: str) -
     return reverse("survey:listen-audio", args=[*args, utterance, opaque_name(index, stored_url)])
 
 
-@require_GET
-@participant_page
+@participation_file(State.LISTEN, over="The listening step is over.")
 def listen_audio(
-    request: HttpRequest, slug: str, token: str, utterance: int, name: str
+    request: HttpRequest, participant: Participant, utterance: int, name: str
 ) -> HttpResponse:
     """Serve a recording of the participant's prefix while the replay policy allows a play."""
-    participant = token_participant(slug, token)
-    if participant is None:
-        return not_served("This link is not valid.", 404)
-    if participant.state != State.LISTEN:
-        return not_served("The listening step is over.", 403)
     if not listening(participant=participant).may_play:
         return not_served("The recording was heard as often as the study allows.", 403)
     found = participant.cell.monologue.utterances.filter(
@@ -624,27 +632,15 @@ def attention(request: HttpRequest, participant: Participant) -> HttpResponse:
 SCENE_STEPS = (State.MEMORISE, State.LISTEN, State.QUESTIONS)
 
 
-@require_GET
-@participant_page
-def scene_picture(request: HttpRequest, slug: str, token: str) -> HttpResponse:
+@participation_file(*SCENE_STEPS, over="The scene is not shown at this step.")
+def scene_picture(request: HttpRequest, participant: Participant) -> HttpResponse:
     """Serve the scene's picture to a participant at a step that draws it."""
-    participant = token_participant(slug, token)
-    if participant is None:
-        return not_served("This link is not valid.", 404)
-    if participant.state not in SCENE_STEPS:
-        return not_served("The scene is not shown at this step.", 403)
     return private_file(media(request, participant.study.scene.image.name))
 
 
-@require_GET
-@participant_page
-def attention_picture(request: HttpRequest, slug: str, token: str, index: int) -> HttpResponse:
+@participation_file(State.ATTENTION, over="The attention check is over.")
+def attention_picture(request: HttpRequest, participant: Participant, index: int) -> HttpResponse:
     """Serve one picture of the participant's attention check while the check is open."""
-    participant = token_participant(slug, token)
-    if participant is None:
-        return not_served("This link is not valid.", 404)
-    if participant.state != State.ATTENTION:
-        return not_served("The attention check is over.", 403)
     options = attention_options(participant)
     if not 0 <= index < len(options):
         return not_served("No such picture.", 404)
