@@ -363,23 +363,17 @@ def _figure_slots(
 ) -> dict[str, Any]:
     """Return the report's figures by section; inline_from a run, each carries its SVG markup."""
     monologues = sorted(evaluation.monologues)
+    titles = {
+        "accuracy": "Accuracy with 95% intervals",
+        "comparisons": "Both-correct and single-correct counts per pair",
+        "table": "Trained table and FSM table",
+        **{f"trajectories-{m}": f"Belief trajectories, monologue {m}" for m in monologues},
+    }
     # The drawn figures are read from the cache together, in one query instead of one each.
-    keys = (
-        {}
-        if inline_from is None
-        else {
-            name: _figure_key(inline_from, name, "svg")
-            for name in (
-                "accuracy",
-                "comparisons",
-                "table",
-                *(f"trajectories-{m}" for m in monologues),
-            )
-        }
-    )
+    keys = {} if inline_from is None else {n: _figure_key(inline_from, n, "svg") for n in titles}
     cached = cache.get_many(keys.values())
 
-    def slot(name: str, title: str) -> dict[str, Any]:
+    def slot(name: str) -> dict[str, Any]:
         svg = (
             None
             if inline_from is None
@@ -389,18 +383,16 @@ def _figure_slots(
         )
         return {
             "name": name,
-            "title": title,
+            "title": titles[name],
             "svg": None if svg is None else mark_safe(svg),
             "size": figures.fixed_size(evaluation, name),
         }
 
     return {
-        "accuracy": slot("accuracy", "Accuracy with 95% intervals"),
-        "comparisons": slot("comparisons", "Both-correct and single-correct counts per pair"),
-        "table": slot("table", "Trained table and FSM table"),
-        "trajectories": [
-            slot(f"trajectories-{m}", f"Belief trajectories, monologue {m}") for m in monologues
-        ],
+        "accuracy": slot("accuracy"),
+        "comparisons": slot("comparisons"),
+        "table": slot("table"),
+        "trajectories": [slot(f"trajectories-{m}") for m in monologues],
     }
 
 
