@@ -268,8 +268,10 @@ def test_relinking_onto_an_identical_span_with_that_object_is_refused(small_stud
 
 
 def test_creating_a_mention_takes_a_fixed_handful_of_queries(
-    small_study, annotator, django_assert_num_queries
+    small_study, annotator, django_assert_num_queries, throttle_clock
 ):
+    # The stopped throttle clock keeps the throttle's history in the cache however slowly the
+    # test runs: expired, it is deleted on read, one statement more.
     client = client_for(annotator)
     assert client.post(CREATE, body(small_study), format="json").status_code == 201
     # Session, the user, their roles (once for the request), the utterance with its monologue,
