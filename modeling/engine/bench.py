@@ -12,6 +12,8 @@ import time
 import tracemalloc
 from collections.abc import Callable
 
+from threadpoolctl import threadpool_limits
+
 from .counts import leave_one_out_counts, sequence_counts
 from .evaluation import evaluate
 from .filter import CognitiveStatusFilter, table_from_counts
@@ -20,6 +22,10 @@ from .io import write_engine_csvs
 from .reference import evaluate_naive
 from .simulate import simulate_study
 from .study import study_arrays
+
+# The engine's figures are for one core: BLAS's own threads would add their spinning to the
+# process's CPU time on a loaded machine and make equal work look unequal.
+ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
 def _timed(function: Callable[[], object], repeat: int = 1) -> tuple[float, object]:
@@ -70,6 +76,11 @@ def _study_figures(title: str, study, repeat: int) -> None:
     fit_time, _ = _timed(lambda: CognitiveStatusFilter().fit(histograms, arrays.p_l), repeat)
     pass_time, per_sequence = _timed(lambda: sequence_counts(histograms, arrays.p_l), repeat)
     folds_time, _ = _timed(lambda: table_from_counts(leave_one_out_counts(per_sequence)), repeat)
+    # Each model family on its own, so that a figure names the work it measures: the paper's
+    # five models (protocol 1, what the naive path computes too), then what protocol 2 adds.
+    paper_time, _ = _timed(lambda: evaluate(linguistic, responses, ml=False, bootstrap=0), repeat)
+    ml_time, _ = _timed(lambda: evaluate(linguistic, responses, bootstrap=0), repeat)
+    bootstrap_time, _ = _timed(lambda: evaluate(linguistic, responses, ml=False), repeat)
     whole_time, evaluation = _timed(lambda: evaluate(linguistic, responses), repeat)
     wall_start = time.perf_counter()
     evaluate(linguistic, responses)
@@ -82,15 +93,23 @@ def _study_figures(title: str, study, repeat: int) -> None:
         f"{len(responses):,} participants, {n_folds:,} folds, "
         f"{evaluation.n_predictions:,} predictions"
     )
-    print(f"    parse + histograms          {parse_time * 1000:10.1f} ms")
-    print(f"    training (fit, all data)    {fit_time * 1000:10.1f} ms")
-    print(f"    one training pass (counts)  {pass_time * 1000:10.1f} ms")
-    print(
-        f"    all {n_folds:,} leave-one-out tables {folds_time * 1000:8.1f} ms "
-        f"(= {folds_time / pass_time:.2f} training passes)"
+    lines = (
+        ("parse + histograms", parse_time, ""),
+        ("training (fit, all data)", fit_time, ""),
+        ("one training pass (counts)", pass_time, ""),
+        (
+            f"all {n_folds:,} leave-one-out tables",
+            folds_time,
+            f" (= {folds_time / pass_time:.2f} training passes)",
+        ),
+        ("paper's five models", paper_time, " (no csf_ml, no bootstrap)"),
+        (f"+ csf_ml's {n_folds:,} folds", ml_time - paper_time, ""),
+        ("+ bootstrap, 1,000 resamples", bootstrap_time - paper_time, ""),
+        ("whole evaluation", whole_time, f" (wall {wall_time:.2f} s)"),
     )
-    print(f"    whole evaluation            {whole_time * 1000:10.1f} ms (wall {wall_time:.2f} s)")
-    print(f"    peak traced memory          {peak / 2**20:10.1f} MiB")
+    for label, seconds, note in lines:
+        print(f"    {label:<34}{seconds * 1000:10.1f} ms{note}")
+    print(f"    {'peak traced memory':<34}{peak / 2**20:10.1f} MiB")
 
 
 _CHILD = """
@@ -117,7 +136,8 @@ def _cli_figures(study) -> None:
             "--out", os.path.join(folder, "out"),
         ]  # fmt: skip
         start = time.perf_counter()
-        done = subprocess.run(command, capture_output=True, text=True, check=False)
+        env = {**os.environ, **ONE_THREAD}
+        done = subprocess.run(command, capture_output=True, text=True, check=False, env=env)
         wall = time.perf_counter() - start
         size = os.path.getsize(responses) / 2**20
     line = next((x for x in done.stderr.splitlines() if x.startswith("BENCH ")), None)
@@ -134,9 +154,15 @@ def _cli_figures(study) -> None:
 
 def run_benchmark(*, large_participants: int = 1_000_000, naive: bool = True) -> None:
     """Print the benchmark figures: (a) paper size, (b) large study, (c) ratio to the naive path."""
+    with threadpool_limits(limits=1):
+        _run_benchmark(large_participants=large_participants, naive=naive)
+
+
+def _run_benchmark(*, large_participants: int, naive: bool) -> None:
     print(f"machine: {_machine()}")
-    print("evaluation = evaluate(linguistic, responses): validation, histograms, 32+ folds,")
-    print("five models, statistics and a 1,000-resample bootstrap; CPU times, best of runs.")
+    print("whole evaluation = evaluate(linguistic, responses): validation, histograms, the paper's")
+    print("five models and csf_ml on their folds, statistics and a 1,000-resample bootstrap;")
+    print("each family's share on its own line; CPU times on one thread, best of runs.")
     print()
     paper = simulate_study(seed=0)
     _study_figures("a", paper, repeat=5)
@@ -155,11 +181,16 @@ def run_benchmark(*, large_participants: int = 1_000_000, naive: bool = True) ->
     del large
     print()
     if naive:
+        # Equal work on both sides: the naive path computes the paper's five models and no
+        # bootstrap, so the fast path is timed doing exactly that.
         medium = simulate_study(n_monologues=4, n_utterances=4, n_objects=8, n_participants=1000)
-        fast_time, _ = _timed(lambda: evaluate(medium.linguistic, medium.responses), 3)
+        fast_time, _ = _timed(
+            lambda: evaluate(medium.linguistic, medium.responses, ml=False, bootstrap=0), 3
+        )
         naive_time, _ = _timed(lambda: evaluate_naive(medium.linguistic, medium.responses))
         print(
-            "(c) medium study 4 monologues x 4 utterances x 8 objects, 1,000 participants: "
+            "(c) medium study 4 monologues x 4 utterances x 8 objects, 1,000 participants, "
+            "the paper's five models on both sides: "
             f"naive {naive_time:.2f} s, fast {fast_time * 1000:.1f} ms, "
             f"ratio {naive_time / fast_time:,.0f}x"
         )

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 from scipy.optimize import check_grad, minimize
+from scipy.stats import chi2
 
 from modeling.engine import ml, simulate_study
 from modeling.engine.counts import transition_counts
@@ -83,11 +84,17 @@ def test_log_likelihood_of_an_impossible_report_is_minus_infinity():
     assert log_likelihood(table, UNIFORM_PRIOR, histograms, p_l) == -np.inf
 
 
-def test_recovers_the_generating_table_and_prior_where_the_papers_estimator_does_not():
+@pytest.mark.parametrize("seed", range(8))
+def test_recovers_the_generating_table_and_prior_where_the_papers_estimator_does_not(seed):
     """16 monologues x 6 utterances x 6 objects, 20,000 participants, no crowd noise.
 
-    Tolerance 0.1 for every cell of the table and 0.05 for the prior; the paper's estimator
-    (step 5) pairs answers of different participants and is off by more than 0.25.
+    How close the fit must come follows from the sample size through the likelihood: twice the
+    log-likelihood ratio of the fit over the generating parameters is asymptotically chi-squared
+    with one degree of freedom per free parameter (two per row with data, two for the prior), so
+    it stays below that distribution's 0.9999 quantile. A fixed tolerance on the prior does not
+    follow the sample: its standard error here is 0.02-0.07, and on some seeds the fit's prior
+    lies on the simplex's boundary. The paper's estimator (step 5) pairs answers of different
+    participants and is off by more than 0.2, at least twice the fit's error.
     """
     study = simulate_study(
         n_monologues=16,
@@ -97,21 +104,23 @@ def test_recovers_the_generating_table_and_prior_where_the_papers_estimator_does
         table=MEMORY_TABLE,
         noise=0.0,
         attention_fail_rate=0.0,
-        seed=3,
+        seed=seed,
     )
     histograms, p_l, lengths = arrays(study)
     # Where a cell's in-focus mass would exceed 1 (Q1 names one object) the simulator scales it
-    # down, and there the crowd does not report the filter's belief; with this table it does not happen.
+    # down, and there the crowd does not report the filter's belief; with this table that happens
+    # in a few cells at most (3 of 96 on one seed).
     focus = study.cell_probabilities[..., 0].sum(axis=2)
-    assert np.mean(focus >= 1 - 1e-9) < 0.02
+    assert np.mean(focus >= 1 - 1e-9) < 0.05
     fit = MaximumLikelihoodFilter().fit(histograms, p_l, lengths)
     assert fit.converged_
+    truth = log_likelihood(MEMORY_TABLE, study.prior, histograms, p_l, lengths)
+    free_parameters = 2 * int(fit.active_rows_.sum()) + 2
+    assert 0 <= 2 * (fit.log_likelihood_ - truth) < chi2.ppf(0.9999, free_parameters)
     paper = table_from_counts(transition_counts(histograms, p_l))
     ml_error = np.abs(fit.table_ - MEMORY_TABLE).max()
     paper_error = np.abs(paper - MEMORY_TABLE).max()
-    assert ml_error < 0.1
-    assert np.abs(fit.prior_ - study.prior).max() < 0.05
-    assert paper_error > 0.25 and paper_error > 3 * ml_error
+    assert paper_error > 0.2 and paper_error > 2 * ml_error
 
 
 @pytest.mark.parametrize("seed", range(3))
