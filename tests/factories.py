@@ -97,3 +97,26 @@ class UtteranceFactory(factory.django.DjangoModelFactory):
     monologue = factory.SubFactory(MonologueFactory)
     order = factory.Sequence(lambda n: n + 1)
     text = "Take the tube with your right hand."
+
+
+TUBES_UTTERANCES = ("Take the tube and put it in the box.", "Now close it.")
+
+
+def tubes_study(*, utterances=TUBES_UTTERANCES, box_aliases="", **study_fields):
+    """Return the small study of the annotation page's tests: a tube, a box, one monologue."""
+    study = StudyFactory(slug="tubes", **study_fields)
+    SceneFactory(study=study)
+    SceneObjectFactory(study=study, slug="tube", label="Tube", colour="#1f77b4", order=1)
+    SceneObjectFactory(
+        study=study,
+        slug="box",
+        label="Box",
+        colour="#8c564b",
+        order=2,
+        aliases=box_aliases,
+        polygon=[[0.6, 0.6], [0.9, 0.6], [0.9, 0.9], [0.6, 0.9]],
+    )
+    monologue = MonologueFactory(study=study, slug="m1", title="First monologue", order=1)
+    for order, text in enumerate(utterances, start=1):
+        UtteranceFactory(monologue=monologue, order=order, text=text)
+    return study

@@ -70,4 +70,5 @@ def test_demo_file_spans_are_in_the_text(demo_study):
             for order, mentions in per_utterance.items():
                 text = monologues[slug].utterances.get(order=int(order)).text
                 for mention in mentions:
-                    span_offsets(text, mention["text"], mention.get("occurrence", 1))
+                    start, end = span_offsets(text, mention["text"], mention.get("occurrence", 1))
+                    assert text[start:end] == mention["text"]

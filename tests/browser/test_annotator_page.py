@@ -8,30 +8,14 @@ from tests.browser.routes import FirstRequestHeld
 from tests.factories import (
     AnnotatorFactory,
     MonologueFactory,
-    SceneFactory,
-    SceneObjectFactory,
-    StudyFactory,
     UtteranceFactory,
+    tubes_study,
 )
 
 
 @pytest.fixture
 def study(transactional_db):
-    study = StudyFactory(slug="tubes", guidelines="# Guide\n\nUnderline **every** mention.")
-    SceneFactory(study=study)
-    SceneObjectFactory(study=study, slug="tube", label="Tube", colour="#1f77b4", order=1)
-    SceneObjectFactory(
-        study=study,
-        slug="box",
-        label="Box",
-        colour="#8c564b",
-        order=2,
-        polygon=[[0.6, 0.6], [0.9, 0.6], [0.9, 0.9], [0.6, 0.9]],
-    )
-    monologue = MonologueFactory(study=study, slug="m1", title="First monologue", order=1)
-    UtteranceFactory(monologue=monologue, order=1, text="Take the tube and put it in the box.")
-    UtteranceFactory(monologue=monologue, order=2, text="Now close it.")
-    return study
+    return tubes_study(guidelines="# Guide\n\nUnderline **every** mention.")
 
 
 def text_points(page, utterance_order, text):

@@ -8,12 +8,9 @@ from annotator.models import Mention, SuggestionRejection
 from tests.browser.axe import serious_violations
 from tests.browser.test_annotator_page import select_text, wait_for_pending
 from tests.factories import (
+    TUBES_UTTERANCES,
     AnnotatorFactory,
-    MonologueFactory,
-    SceneFactory,
-    SceneObjectFactory,
-    StudyFactory,
-    UtteranceFactory,
+    tubes_study,
 )
 
 pytestmark = pytest.mark.django_db(transaction=True)
@@ -21,23 +18,10 @@ pytestmark = pytest.mark.django_db(transaction=True)
 
 @pytest.fixture
 def study(transactional_db):
-    study = StudyFactory(slug="tubes")
-    SceneFactory(study=study)
-    SceneObjectFactory(study=study, slug="tube", label="Tube", colour="#1f77b4", order=1)
-    SceneObjectFactory(
-        study=study,
-        slug="box",
-        label="Box",
-        colour="#8c564b",
-        order=2,
-        aliases="the crate",
-        polygon=[[0.6, 0.6], [0.9, 0.6], [0.9, 0.9], [0.6, 0.9]],
+    return tubes_study(
+        utterances=(*TUBES_UTTERANCES, "Then lift the tube onto the crate."),
+        box_aliases="the crate",
     )
-    monologue = MonologueFactory(study=study, slug="m1", title="First monologue", order=1)
-    UtteranceFactory(monologue=monologue, order=1, text="Take the tube and put it in the box.")
-    UtteranceFactory(monologue=monologue, order=2, text="Now close it.")
-    UtteranceFactory(monologue=monologue, order=3, text="Then lift the tube onto the crate.")
-    return study
 
 
 def suggestion(page, text):

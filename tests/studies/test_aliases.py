@@ -10,7 +10,7 @@ from studies import objects as object_services
 from studies.bundles import BundleError, study_export, study_import, study_to_dict
 from studies.management.commands.seed_demo import DEMO_BUNDLE
 from studies.models import SceneObject, Study
-from tests.factories import ResearcherFactory, SceneFactory, StudyFactory
+from tests.factories import ResearcherFactory
 
 pytestmark = pytest.mark.django_db
 
@@ -19,13 +19,6 @@ pytestmark = pytest.mark.django_db
 def researcher_client(client):
     client.force_login(ResearcherFactory())
     return client
-
-
-@pytest.fixture
-def study():
-    study = StudyFactory()
-    SceneFactory(study=study)
-    return study
 
 
 def test_aliases_are_trimmed_and_kept_comma_separated(study):

@@ -34,13 +34,6 @@ TRIANGLE = [[0.5, 0.1], [0.9, 0.9], [0.1, 0.9]]
 
 
 @pytest.fixture
-def study():
-    study = StudyFactory()
-    SceneFactory(study=study)
-    return study
-
-
-@pytest.fixture
 def researcher_client(client):
     client.force_login(ResearcherFactory())
     return client

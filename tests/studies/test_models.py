@@ -83,8 +83,12 @@ def test_bad_polygon_fails_model_validation():
     assert not SceneObject.objects.exists()
 
 
-def test_valid_polygon_passes():
-    validate_polygon([[0, 0], [1, 0], [0.5, 1]])
+def test_valid_polygon_passes_model_validation_and_is_stored():
+    polygon = [[0, 0], [1, 0], [0.5, 1]]
+    scene_object = SceneObjectFactory.build(study=StudyFactory(), polygon=polygon)
+    scene_object.full_clean()
+    scene_object.save()
+    assert SceneObject.objects.get(pk=scene_object.pk).polygon == polygon
 
 
 @pytest.mark.parametrize("colour", ["red", "#12345", "#gggggg", ""])

@@ -61,7 +61,11 @@ def refusal(study, change, target) -> str:
 
 
 def allowed(study, change, target) -> None:
-    material_check(study=study, change=change, target=target)
+    """Assert that no guard refuses the change."""
+    try:
+        material_check(study=study, change=change, target=target)
+    except MaterialProtected as refused:
+        pytest.fail(f"{change} was refused: {refused.problems}")
 
 
 CHANGES = [
