@@ -6,6 +6,8 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from sklearn.base import BaseEstimator
+from sklearn.exceptions import NotFittedError
 
 from .counts import as_padded, transition_counts
 from .statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES, argmax_first
@@ -102,7 +104,7 @@ def linguistic_sequence(p_l_sequence: Any) -> np.ndarray:
     return array
 
 
-class CognitiveStatusFilter:
+class CognitiveStatusFilter(BaseEstimator):
     """Estimate and run the Cognitive Status Filter of Pal et al. (CogSci 2020).
 
     Parameters
@@ -229,7 +231,7 @@ class CognitiveStatusFilter:
 
     def _check_fitted(self) -> None:
         if not hasattr(self, "table_"):
-            raise RuntimeError("this CognitiveStatusFilter is not fitted yet; call fit first")
+            raise NotFittedError("this CognitiveStatusFilter is not fitted yet; call fit first")
 
     def __repr__(self) -> str:
         return f"CognitiveStatusFilter(alpha={self.alpha!r}, prior={tuple(self.prior)!r})"

@@ -37,6 +37,8 @@ from typing import Any
 import numpy as np
 from scipy.optimize import minimize
 from scipy.sparse import csr_matrix
+from sklearn.base import BaseEstimator
+from sklearn.exceptions import NotFittedError
 
 from .counts import as_padded
 from .filter import filter_beliefs, linguistic_sequence
@@ -522,7 +524,7 @@ def _fit_logits(
     return result.x, -float(result.fun), int(result.nit), ok
 
 
-class MaximumLikelihoodFilter:
+class MaximumLikelihoodFilter(BaseEstimator):
     """Estimate the CSF table and prior by maximum likelihood of the crowd's reported statuses.
 
     Parameters
@@ -613,7 +615,7 @@ class MaximumLikelihoodFilter:
     def predict_proba(self, p_l_sequence: Any) -> np.ndarray:
         """Return the belief over (I, A, F) after each utterance, as CognitiveStatusFilter does."""
         if not hasattr(self, "table_"):
-            raise RuntimeError("this MaximumLikelihoodFilter is not fitted yet; call fit first")
+            raise NotFittedError("this MaximumLikelihoodFilter is not fitted yet; call fit first")
         sequence = linguistic_sequence(p_l_sequence)
         single = sequence.ndim == 2
         batch = sequence[:, None, :] if single else sequence.reshape(sequence.shape[0], -1, 3)

@@ -5,10 +5,13 @@ import json
 
 import numpy as np
 import pytest
+from sklearn.base import clone
+from sklearn.exceptions import NotFittedError
 
 from modeling.engine import CognitiveStatusFilter, evaluate, fsm_table, simulate_study
 from modeling.engine.filter import check_distribution, check_distributions, table_from_counts
 from modeling.engine.fsm import FSM_PRIOR, fsm_rules
+from modeling.engine.ml import MaximumLikelihoodFilter
 
 STATUSES, LINGUISTIC = "IAF", "NMT"
 
@@ -70,8 +73,28 @@ def test_fit_predict_and_round_trip():
     assert restored.to_dict() == estimator.to_dict()
     with pytest.raises(ValueError):
         CognitiveStatusFilter.from_dict({**estimator.to_dict(), "schema": "other/1"})
-    with pytest.raises(RuntimeError):
+    with pytest.raises(NotFittedError):
         CognitiveStatusFilter().predict_proba("NMT")
+
+
+@pytest.mark.parametrize(
+    "estimator",
+    [CognitiveStatusFilter(alpha=0.5, prior=(0.2, 0.3, 0.5)), MaximumLikelihoodFilter()],
+)
+def test_estimators_follow_scikit_learns_contract(estimator):
+    """Parameters can be read, set and cloned; unfitted use raises scikit-learn's error."""
+    params = estimator.get_params()
+    copy = clone(estimator)
+    assert copy is not estimator and copy.get_params() == params
+    first = next(iter(params))
+    assert copy.set_params(**{first: params[first]}) is copy
+    with pytest.raises(ValueError, match="Invalid parameter"):
+        copy.set_params(no_such_parameter=1)
+    # NotFittedError is both a ValueError and an AttributeError, as scikit-learn's callers expect.
+    with pytest.raises(ValueError, match="not fitted"):
+        clone(estimator).predict_proba("N")
+    with pytest.raises(AttributeError, match="not fitted"):
+        clone(estimator).predict("N")
 
 
 def test_predict_ties_go_to_the_first_status():

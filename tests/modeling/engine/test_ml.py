@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from scipy.optimize import check_grad, minimize
 from scipy.stats import chi2
+from sklearn.exceptions import NotFittedError
 
 from modeling.engine import ml, simulate_study
 from modeling.engine.counts import transition_counts
@@ -204,7 +205,7 @@ def test_estimator_contract():
     assert list(estimator.predict("NMTN")) == ["IAF"[k] for k in beliefs.argmax(axis=1)]
     warm = MaximumLikelihoodFilter(ml_alpha=0.5).fit(histograms, p_l, lengths, start=estimator)
     assert warm.objective_ == pytest.approx(estimator.objective_, rel=1e-8)
-    with pytest.raises(RuntimeError, match="not fitted"):
+    with pytest.raises(NotFittedError, match="not fitted"):
         MaximumLikelihoodFilter().predict_proba("N")
 
 
