@@ -22,7 +22,6 @@ from .plan import (
     DEFAULT_SIGNIFICANCE,
     MAX_PARTICIPANTS_PER_CELL,
 )
-from .report import format_accuracy_table
 from .sample import small_sample_warnings
 from .statuses import Q1_ONLY_OPTIONS
 
@@ -329,7 +328,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         write_outputs(evaluation, args.out, target_per_cell=args.target_per_cell)
     except OSError as error:
         return _unwritable(error, args.out)
-    print(format_accuracy_table(evaluation))
+    print(evaluation.summary(args.target_per_cell).as_text())
     for warning in small_sample_warnings(evaluation, args.target_per_cell):
         print(f"Small sample: {warning}")
     return 0

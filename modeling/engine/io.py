@@ -22,7 +22,6 @@ from .inputs import (
     parse_linguistic,
     validate_inputs,
 )
-from .report import render_markdown
 from .results import EvaluationResult
 from .statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES
 
@@ -232,7 +231,7 @@ def write_outputs(
         "predictions.csv": frame_csv(predictions_frame(evaluation)),
         "table.csv": frame_csv(table_frame(evaluation)),
         "comparisons.csv": frame_csv(comparisons_frame(evaluation)),
-        "report.md": render_markdown(evaluation, target_per_cell),
+        "report.md": evaluation.summary(target_per_cell).as_markdown(),
     }
     written = []
     for name, text in contents.items():

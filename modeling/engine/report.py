@@ -1,8 +1,10 @@
-"""Formatting of an evaluation as Markdown (report.md) and as the CLI's plain-text table."""
+"""Formatting of an evaluation as Markdown (report.md), HTML and the CLI's plain-text table."""
 
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
+
+from markdown_it import MarkdownIt
 
 from .metrics import SCORE_NAMES
 from .sample import small_sample_warnings
@@ -276,3 +278,34 @@ def _extras(evaluation: EvaluationResult) -> list[str]:
     else:
         out.append("Not computed (bootstrap = 0).")
     return out
+
+
+class Summary:
+    """An evaluation's summary in three renderings, as statsmodels' results give one.
+
+    ``as_text()`` is the accuracy table the CLI prints, ``as_markdown()`` is report.md and
+    ``as_html()`` the same report as an HTML fragment (raw HTML in the Markdown is not passed on).
+    """
+
+    def __init__(self, evaluation: EvaluationResult, target_per_cell: int | None = None):
+        self.evaluation = evaluation
+        self.target_per_cell = target_per_cell
+
+    def as_text(self) -> str:
+        """Return the accuracy of each model as an aligned plain-text table."""
+        return format_accuracy_table(self.evaluation)
+
+    def as_markdown(self) -> str:
+        """Return the Markdown report (report.md)."""
+        return render_markdown(self.evaluation, self.target_per_cell)
+
+    def as_html(self) -> str:
+        """Return the Markdown report rendered as an HTML fragment."""
+        renderer = MarkdownIt("commonmark", {"html": False}).enable("table")
+        return renderer.render(self.as_markdown())
+
+    def __str__(self) -> str:
+        return self.as_text()
+
+    def _repr_html_(self) -> str:
+        return self.as_html()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -10,6 +11,9 @@ from .bootstrap import SequenceBootstrap
 from .comparison import Comparison
 from .metrics import Accuracy, ProbabilisticScores, StatusScores
 from .statuses import COGNITIVE_STATUSES
+
+if TYPE_CHECKING:
+    from .report import Summary
 
 SCHEMA = "givenness.evaluation/1"
 SCORING_NOTE = "log-loss scores (1 - epsilon) * belief + epsilon / 3; Brier the raw belief"
@@ -206,6 +210,13 @@ class EvaluationResult:
     accuracy_by_utterance: dict[str, tuple[Accuracy, ...]]
     accuracy_by_linguistic: dict[str, dict[str, Accuracy]]
     bootstrap: SequenceBootstrap
+
+    def summary(self, target_per_cell: int | None = None) -> Summary:
+        """Return the summary: ``as_text()``, ``as_markdown()`` (report.md) and ``as_html()``."""
+        # report.py formats this class's fields, so it is imported where it is used.
+        from .report import Summary
+
+        return Summary(self, target_per_cell)
 
     def to_dict(self) -> dict:
         """Return the content of evaluation.json."""

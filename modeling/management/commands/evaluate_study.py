@@ -7,7 +7,6 @@ from django.core.management.base import BaseCommand, CommandError
 from modeling import selectors
 from modeling.commands import source_argument_add
 from modeling.engine.fsm import FSM_VARIANTS
-from modeling.engine.report import format_accuracy_table
 from modeling.engine.statuses import Q1_ONLY_OPTIONS
 from modeling.services import model_run_create
 from studies.commands import problems_reported, study_or_error
@@ -61,6 +60,6 @@ class Command(BaseCommand):
             f"{run.n_participants} participants, {run.n_excluded} excluded, "
             f"{run.n_predictions} predictions."
         )
-        self.stdout.write(format_accuracy_table(evaluation))
+        self.stdout.write(evaluation.summary().as_text())
         if options["out"]:
             self.stdout.write(f"Wrote the engine's output files to {options['out']}.")

@@ -8,6 +8,7 @@ import pytest
 
 from modeling.engine.evaluation import TrainingSet, evaluate
 from modeling.engine.io import write_outputs
+from modeling.engine.report import format_accuracy_table, render_markdown
 from modeling.engine.results import EvaluationResult
 from modeling.engine.simulate import simulate_study
 
@@ -74,3 +75,15 @@ def test_a_result_is_read_by_attribute_and_cannot_be_changed(studies):
 def test_another_schema_is_refused():
     with pytest.raises(ValueError, match=r"schema 'givenness\.plan/1' is not"):
         EvaluationResult.from_dict({"schema": "givenness.plan/1"})
+
+
+def test_summary_gives_the_cli_table_the_markdown_report_and_its_html(studies):
+    test, _ = studies
+    evaluation = evaluate(test.linguistic, test.responses, bootstrap=0)
+    summary = evaluation.summary(target_per_cell=40)
+    assert summary.as_text() == format_accuracy_table(evaluation) == str(summary)
+    assert summary.as_markdown() == render_markdown(evaluation, 40)
+    html = summary.as_html()
+    assert html.startswith("<h1>Cognitive status model evaluation</h1>")
+    assert "<table>" in html and "<th>Model</th>" in html
+    assert summary._repr_html_() == html
