@@ -146,25 +146,39 @@ def _polygon_store_in_one_statement(
 
     The editor saves after every drag, so each round trip counts: one statement is atomic by
     itself and needs neither BEGIN nor COMMIT. It does what the other branch of
-    object_polygon_set does with the ORM: the log row is added only if no row of the same
-    edit by the same user is younger than POLYGON_EDIT_MERGE, which is moved to now instead.
+    object_polygon_set does with the ORM (studies.protection.material_change_merge): the log
+    row is added only if no row of the same edit by the same user is younger than
+    POLYGON_EDIT_MERGE, which is moved to now instead. Written out because
+    benchmarks/builder_save.py needs it: its p95 was 41-65 ms against the 50 ms budget with
+    the ORM's statements in a transaction, 24-40 ms with this one.
     """
-    objects, changes = SceneObject._meta.db_table, StudyChange._meta.db_table
+    quote = connection.ops.quote_name
+
+    def column(model, name: str) -> str:
+        return quote(model._meta.get_field(name).column)
+
+    objects, changes = quote(SceneObject._meta.db_table), quote(StudyChange._meta.db_table)
+    object_id, polygon = column(SceneObject, "id"), column(SceneObject, "polygon")
+    change_id, study, change_user, change_what, at = (
+        column(StudyChange, name) for name in ("id", "study", "user", "what", "at")
+    )
     sql = f"""
         WITH moved AS (
-            UPDATE "{objects}" SET "polygon" = %(polygon)s::jsonb WHERE "id" = %(object)s
-            RETURNING "id"
+            UPDATE {objects} SET {polygon} = %(polygon)s::jsonb WHERE {object_id} = %(object)s
+            RETURNING {object_id}
         ), merged AS (
-            UPDATE "{changes}" SET "at" = %(now)s WHERE "id" = (
-                SELECT "id" FROM "{changes}" WHERE "study_id" = %(study)s AND "user_id" = %(user)s
-                AND "what" = %(what)s AND "at" >= %(since)s ORDER BY "at" DESC, "id" DESC LIMIT 1
+            UPDATE {changes} SET {at} = %(now)s WHERE {change_id} = (
+                SELECT {change_id} FROM {changes}
+                WHERE {study} = %(study)s AND {change_user} = %(user)s
+                AND {change_what} = %(what)s AND {at} >= %(since)s
+                ORDER BY {at} DESC, {change_id} DESC LIMIT 1
             ) AND EXISTS (SELECT 1 FROM moved)
-            RETURNING "id"
+            RETURNING {change_id}
         ), added AS (
-            INSERT INTO "{changes}" ("study_id", "user_id", "what", "at")
+            INSERT INTO {changes} ({study}, {change_user}, {change_what}, {at})
             SELECT %(study)s, %(user)s, %(what)s, %(now)s
             WHERE EXISTS (SELECT 1 FROM moved) AND NOT EXISTS (SELECT 1 FROM merged)
-            RETURNING "id"
+            RETURNING {change_id}
         )
         SELECT count(*) FROM moved
     """

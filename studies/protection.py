@@ -4,7 +4,7 @@ from collections.abc import Callable
 from datetime import timedelta
 from typing import Any
 
-from django.db import connection
+from django.db.models import Subquery
 from django.utils import timezone
 
 from studies.models import Study, StudyChange
@@ -72,19 +72,11 @@ def material_change_merge(*, study_id: int, user: Any, what: str, within: timede
     if user is not None and user.is_authenticated:
         # One UPDATE finds the latest such row (the index on study and time serves it) and
         # moves it to now: a run of saves shows as one change, made when the run last saved.
-        # Written out, since composing it with the ORM cost more than running it.
-        table, quote = StudyChange._meta.db_table, connection.ops.quote_name
-        at = connection.ops.adapt_datetimefield_value
-        sql = (
-            f"UPDATE {quote(table)} SET {quote('at')} = %s WHERE {quote('id')} = ("
-            f"SELECT {quote('id')} FROM {quote(table)} WHERE {quote('study_id')} = %s "
-            f"AND {quote('user_id')} = %s AND {quote('what')} = %s AND {quote('at')} >= %s "
-            f"ORDER BY {quote('at')} DESC, {quote('id')} DESC LIMIT 1)"
-        )
-        with connection.cursor() as cursor:
-            cursor.execute(sql, [at(now), study_id, user.pk, what, at(now - within)])
-            if cursor.rowcount:
-                return
+        latest = StudyChange.objects.filter(
+            study_id=study_id, user_id=user.pk, what=what, at__gte=now - within
+        ).order_by("-at", "-id")
+        if StudyChange.objects.filter(pk=Subquery(latest.values("pk")[:1])).update(at=now):
+            return
     StudyChange.objects.create(
         study_id=study_id,
         user=user if user is not None and user.is_authenticated else None,
