@@ -131,8 +131,8 @@ def token_with_robot_run(*, key: str, run: object) -> Token | None:
 
     What a robot's observe call needs, its credential, the user's roles and the run it names, in
     one statement written out: the observe target (p95 < 10 ms with 50 robots,
-    benchmarks/modeling_api.py) is met in server time only this way; composing it with the ORM cost more than running it. Every
-    table and column name comes from the models.
+    benchmarks/modeling_api.py) is met in server time only this way; composing it with the ORM
+    cost more than running it. Every table and column name comes from the models.
     """
     look_up_run = isinstance(run, int) and not isinstance(run, bool)
     User = get_user_model()
