@@ -179,11 +179,10 @@ BACKGROUND_IMPORT_BYTES = env_int("BACKGROUND_IMPORT_BYTES", 4 * 1024 * 1024)
 ENGINE_UPLOAD_MAX_BYTES = env_int("ENGINE_UPLOAD_MAX_BYTES", 100 * 1024 * 1024, minimum=1)
 
 # The throttles count requests in the cache, which every app process must share: a table of the
-# database they already share, written in one statement per set. `migrate` creates it.
+# database they already share (studies.CacheEntry), written in one statement per set.
 CACHES = {
     "default": {
-        "BACKEND": "studies.cache.UpsertDatabaseCache",
-        "LOCATION": "givenness_cache",
+        "BACKEND": "studies.cache.ModelCache",
         # Room for every active client's throttle history; expired entries go first when culled.
         "OPTIONS": {"MAX_ENTRIES": 10_000},
     }

@@ -9,15 +9,11 @@ class StudiesConfig(AppConfig):
     verbose_name = "Study material"
 
     def ready(self) -> None:
-        from studies.cache import cache_table_create
         from studies.roles import researcher_permissions_sync
 
         # Each app's permissions are created in its own post_migrate, so the researcher group is
         # brought up to date after every app's, not just this one's.
         post_migrate.connect(researcher_permissions_sync, dispatch_uid="researcher_permissions")
-        # The throttles keep their counts in the cache's table: every way of migrating (make,
-        # CI, a deployment, the benchmarks) leaves it in place, as Django does for test databases.
-        post_migrate.connect(cache_table_create, sender=self, dispatch_uid="cache_table")
 
         from studies.readiness import register_check
         from studies.renditions import safari_readiness

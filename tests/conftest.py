@@ -122,7 +122,15 @@ def demo_study(db):
 
 # Rows that migrations and their post_migrate signals make in every test database (a flush
 # makes them again, under new keys), and rows of a request: never part of the seeded demo.
-_NOT_DEMO_DATA = ("contenttypes", "auth.permission", "auth.group", "sessions", "admin.logentry")
+# The cache (drawn figures) is not demo data: each test starts with it empty, as before.
+_NOT_DEMO_DATA = (
+    "contenttypes",
+    "auth.permission",
+    "auth.group",
+    "sessions",
+    "admin.logentry",
+    "studies.cacheentry",
+)
 
 
 @pytest.fixture(scope="session")

@@ -8,6 +8,7 @@ from rest_framework.test import APIClient
 
 from annotator import selectors, services, suggester
 from annotator.models import AnnotationSettings, Mention, SuggestionRejection
+from studies.models import CacheEntry
 from tests.factories import AnnotatorFactory, ResearcherFactory, UtteranceFactory
 
 pytestmark = pytest.mark.django_db
@@ -233,7 +234,8 @@ def test_suggestions_take_a_fixed_number_of_queries(tubes, annotator):
         assert client.get(suggestions_url(tubes["monologue"])).status_code == 200
     # The throttle reads and writes its history in the cache, which lives one second: on a slow
     # run it expires between the two calls and is deleted on read, which is not the view's work.
-    sql = [q["sql"] for q in queries if "givenness_cache" not in q["sql"]]
+    cache_table = CacheEntry._meta.db_table
+    sql = [q["sql"] for q in queries if cache_table not in q["sql"]]
     assert len(sql) <= 8, sql
 
 
