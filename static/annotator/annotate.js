@@ -2,6 +2,7 @@
 
 import { mentionFromServer, spanForServer } from "./offsets.js";
 import { WORDS, overlapProblem, segments, snapToWords, textOffset } from "./spans.js";
+import { sendJson } from "../common/http.js";
 import { SaveQueue } from "./sync.js";
 import { setupGuidelines } from "./panel.js";
 import { describe, focusNote, setupMentionList, showTip } from "./mention-list.js";
@@ -11,7 +12,6 @@ const data = JSON.parse(document.getElementById("annotator-data").textContent);
 const objects = new Map(data.objects.map((o) => [o.id, o]));
 const objectByCode = new Map(data.objects.filter((o) => o.key).map((o) => [`Digit${o.key}`, o]));
 const utterances = new Map(data.utterances.map((u) => [u.id, u]));
-const csrfToken = document.querySelector("[name=csrfmiddlewaretoken]")?.value || "";
 
 // The page keeps offsets in UTF-16 code units; the server's are code points (offsets.js).
 function fromServer(mention) {
@@ -45,7 +45,7 @@ const submitButton = document.getElementById("submit-button");
 const toggleGuidelines = setupGuidelines();
 const firstHint = hintEl.textContent;
 const suggestions = new Suggestions({
-  data, utterances, objects, csrfToken,
+  data, utterances, objects,
   mentions: () => state.mentions,
   // The accepted mention is selected, so T marks it as topic while Enter goes on to the next.
   accept(item, objectIds) { createMention(item, objectIds, true); },
@@ -70,7 +70,6 @@ function showError(message) {
 
 const queue = new SaveQueue({
   storageKey: `givenness.annotator.queue.${data.user}.${data.monologue}`,
-  csrfToken,
   onStatus(kind, text) {
     statusEl.dataset.state = kind;
     statusEl.textContent = text;
@@ -114,7 +113,7 @@ function resync(serverState) {
   state.readOnly = serverState.state === "submitted";
   state.canUndo = serverState.can_undo;
   state.canRedo = serverState.can_redo;
-  queue.ops.forEach(applyLocally);
+  queue.items.forEach(applyLocally);
   if (!state.mentions.some((m) => m.id === state.selected)) state.selected = null;
 }
 
@@ -603,10 +602,7 @@ function setupSubmit() {
   confirm.addEventListener("click", async () => {
     confirm.disabled = true;
     try {
-      const response = await fetch(data.api.submit, {
-        method: "POST", credentials: "same-origin",
-        headers: { "X-CSRFToken": csrfToken, Accept: "application/json" },
-      });
+      const response = await sendJson(data.api.submit);
       const payload = await response.json().catch(() => ({}));
       if (response.ok) {
         state.next = payload.next ?? null;
@@ -625,7 +621,7 @@ function setupSubmit() {
   });
 }
 
-queue.ops.forEach(applyLocally);
+queue.items.forEach(applyLocally);
 setupEvents();
 // Coming back with the Back button may show a cached page; ask the server what is saved.
 window.addEventListener("pageshow", (event) => { if (event.persisted) refresh(); });

@@ -3,16 +3,16 @@
 // suggestion the annotator went to (a click, Tab to its utterance, Enter on the one pointed out
 // next): pointing one out changes nothing.
 
+import { sendJson } from "../common/http.js";
 import { mentionFromServer, spanForServer } from "./offsets.js";
 
 export class Suggestions {
-  constructor({ data, utterances, objects, csrfToken, mentions, accept, onActivate, onChange }) {
+  constructor({ data, utterances, objects, mentions, accept, onActivate, onChange }) {
     this.url = data.api.suggestions;
     this.rejectUrl = data.api.reject;
     this.enabled = Boolean(data.suggestions);
     this.utterances = utterances;
     this.objects = objects;
-    this.csrfToken = csrfToken;
     this.mentions = mentions;
     this.accept = accept;
     this.onActivate = onActivate;
@@ -130,13 +130,8 @@ export class Suggestions {
     this.onChange();
     const text = this.utterances.get(item.utterance).text;
     try {
-      await fetch(this.rejectUrl, {
-        method: "POST",
-        credentials: "same-origin",
-        headers: { "Content-Type": "application/json", "X-CSRFToken": this.csrfToken, Accept: "application/json" },
-        body: JSON.stringify({
-          utterance: item.utterance, ...spanForServer(text, item.start, item.end), text: item.text,
-        }),
+      await sendJson(this.rejectUrl, {
+        body: { utterance: item.utterance, ...spanForServer(text, item.start, item.end), text: item.text },
       });
     } catch {
       // Offline: it stays hidden on this page and comes back after a reload, still unaccepted.

@@ -1,5 +1,6 @@
 // Draw and edit the hotspot polygons of a study's objects on its scene; save each finished edit.
 
+import { SendQueue, sendJson } from "../common/http.js";
 import {
   clampPoint, contains, fitSize, insertVertex, intersect, midpoint, nearestEdge, parsePoint,
   parsePolygon, percent, rectangle, removeVertex, translate,
@@ -13,7 +14,6 @@ const FIT_MIN_PX = 200; // the least height the picture gets, however small the 
 
 const root = document.querySelector("[data-hotspot-editor]");
 const data = JSON.parse(document.getElementById("editor-data").textContent);
-const csrfToken = document.querySelector("[name=csrfmiddlewaretoken]")?.value || "";
 const svg = root.querySelector("[data-testid=editor-canvas]");
 const frame = root.querySelector("[data-zoom-frame]");
 const scroller = root.querySelector("[data-editor-scroll]");
@@ -144,38 +144,36 @@ function renderControls() {
   }[state.mode];
 }
 
-// Saves leave one at a time, in the order made: two in flight at once could be stored in the
-// other order, and the picture's last shape would not be what is kept.
-let saving = Promise.resolve();
+// Saves leave one at a time, in the order made (the queue's rule), each tried again while the
+// server cannot be reached. The object's polygon is read when its turn comes, so a later edit is
+// sent with it.
+const saves = new SendQueue({
+  send(obj) {
+    setStatus(`Saving ${obj.label}…`, "saving");
+    return sendJson(obj.url, { body: { polygon: obj.polygon } });
+  },
+  answered: showSaved,
+  onStatus(pending, failures) {
+    if (failures) setStatus(`Not saved yet: the server cannot be reached; ${pending} save(s) wait and are tried again.`, "failed");
+  },
+});
 
 function save(obj) {
-  saving = saving.then(() => send(obj));
+  saves.push(obj);
 }
 
-// Send the object's polygon as it is when its turn comes (a later edit is then sent with it).
-async function send(obj) {
-  setStatus(`Saving ${obj.label}…`, "saving");
-  try {
-    const response = await fetch(obj.url, {
-      method: "POST",
-      headers: { "Content-Type": "application/json", "X-CSRFToken": csrfToken, Accept: "application/json" },
-      body: JSON.stringify({ polygon: obj.polygon }),
-      credentials: "same-origin",
-    });
-    const body = await response.json().catch(() => ({}));
-    if (!response.ok) {
-      const detail = body.detail || body.polygon || `HTTP ${response.status}`;
-      setStatus(`Not saved: ${detail}`, "failed");
-      return;
-    }
-    showWarnings(body.hotspot_warnings || []);
-    // The badge says what is stored, so it follows each save (an empty polygon removes the hotspot).
-    const badge = document.querySelector(`[data-no-hotspot="${obj.id}"]`);
-    if (badge) badge.hidden = obj.polygon.length > 0;
-    setStatus(`Saved ${obj.label}.`, "saved");
-  } catch (error) {
-    setStatus(`Not saved: ${error.message}. Check the connection and try again.`, "failed");
+async function showSaved(obj, response) {
+  const body = await response.json().catch(() => ({}));
+  if (!response.ok) {
+    const detail = body.detail || body.polygon || `HTTP ${response.status}`;
+    setStatus(`Not saved: ${detail}`, "failed");
+    return;
   }
+  showWarnings(body.hotspot_warnings || []);
+  // The badge says what is stored, so it follows each save (an empty polygon removes the hotspot).
+  const badge = document.querySelector(`[data-no-hotspot="${obj.id}"]`);
+  if (badge) badge.hidden = obj.polygon.length > 0;
+  setStatus(`Saved ${obj.label}.`, "saved");
 }
 
 function showWarnings(warnings) {

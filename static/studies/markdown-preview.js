@@ -1,10 +1,11 @@
 // Live preview of a study's Markdown texts, rendered by the server's one renderer.
 
+import { csrfToken } from "../common/http.js";
+
 const DELAY_MS = 300;
 
 const form = document.querySelector("[data-markdown-preview]");
 const url = form?.dataset.markdownPreview;
-const token = form?.querySelector("input[name=csrfmiddlewaretoken]")?.value;
 
 function watch(textarea, target) {
   let timer = null;
@@ -12,7 +13,7 @@ function watch(textarea, target) {
   async function refresh() {
     const ticket = ++sent;
     const body = new FormData();
-    body.append("csrfmiddlewaretoken", token);
+    body.append("csrfmiddlewaretoken", csrfToken());
     body.append("text", textarea.value);
     target.setAttribute("aria-busy", "true");
     try {

@@ -9,7 +9,13 @@ globalThis.localStorage = {
   setItem: (key, value) => stored.set(key, String(value)),
   removeItem: (key) => stored.delete(key),
 };
-globalThis.window = { addEventListener() {} };
+// Looked up at each call, so that node's mock timers stand in for the page's.
+globalThis.window = {
+  addEventListener() {},
+  setTimeout: (...args) => globalThis.setTimeout(...args),
+  clearTimeout: (...args) => globalThis.clearTimeout(...args),
+};
+globalThis.document = { querySelector: () => ({ value: "token" }) };
 
 const { SaveQueue } = await import("../../static/annotator/sync.js");
 
@@ -26,7 +32,6 @@ function queue(responses) {
   };
   const q = new SaveQueue({
     storageKey: "queue",
-    csrfToken: "token",
     onStatus: (state) => seen.statuses.push(state),
     onDone: (op, payload) => seen.done.push([op.kind, payload]),
     onRejected: (op, message) => seen.rejected.push([op.kind, message]),
@@ -94,4 +99,18 @@ test("a refused change is dropped with the server's words, the next one still go
   assert.deepEqual(seen.rejected, [["update", "The note is too long."]]);
   assert.equal(sent.length, 2);
   assert.equal(q.pending, 0);
+});
+
+test("push resolves once its item was tried, answered or waiting for its next try", async () => {
+  mock.timers.enable({ apis: ["setTimeout"] });
+  try {
+    const { q, sent } = queue([answer(201, {}), new TypeError("offline")]);
+    await q.push({ kind: "create", url: "/a/", method: "POST" });
+    assert.equal(sent.length, 1);
+    await q.push({ kind: "create", url: "/b/", method: "POST" });
+    assert.equal(sent.length, 2);
+    assert.equal(q.pending, 1, "the failed one waits for its next try");
+  } finally {
+    mock.timers.reset();
+  }
 });
