@@ -127,6 +127,11 @@ class Utterance(models.Model):
         help_text="AAC (M4A) rendition of Ogg or WebM audio, for browsers that cannot play it.",
     )
 
+    # Where the utterance is spoken in its monologue's recording: its first word's start and its
+    # last word's end, kept equal to them by the services that write words.
+    start_seconds = models.FloatField(null=True, blank=True)
+    end_seconds = models.FloatField(null=True, blank=True)
+
     class Meta:
         ordering = ["monologue", "order"]
         constraints = [
@@ -135,10 +140,68 @@ class Utterance(models.Model):
             ),
             models.CheckConstraint(condition=Q(order__gte=1), name="utterance_order_from_1"),
             models.CheckConstraint(condition=~Q(text=""), name="utterance_text_not_empty"),
+            models.CheckConstraint(
+                condition=Q(start_seconds__isnull=True, end_seconds__isnull=True)
+                | Q(
+                    start_seconds__isnull=False,
+                    end_seconds__isnull=False,
+                    start_seconds__gte=0,
+                    end_seconds__gte=models.F("start_seconds"),
+                ),
+                name="utterance_times_ordered",
+            ),
         ]
 
     def __str__(self) -> str:
         return f"{self.monologue.slug} U{self.order}"
+
+
+class Word(models.Model):
+    """One word of an utterance's text and, once aligned, when the recording speaks it."""
+
+    utterance = models.ForeignKey(Utterance, on_delete=models.CASCADE, related_name="words")
+    index = models.PositiveIntegerField(help_text="1-based position in the utterance.")
+    text = models.CharField(max_length=100)
+    char_start = models.PositiveIntegerField(help_text="Where the word starts in the text.")
+    char_end = models.PositiveIntegerField(help_text="Where the word ends in the text (after it).")
+    # Seconds into the monologue's recording; empty when alignment did not find the word.
+    start_seconds = models.FloatField(null=True, blank=True)
+    end_seconds = models.FloatField(null=True, blank=True)
+    # Set by hand on the waveform view: re-alignment keeps such a boundary.
+    start_corrected = models.BooleanField(default=False)
+    end_corrected = models.BooleanField(default=False)
+
+    class Meta:
+        ordering = ["utterance", "index"]
+        constraints = [
+            models.UniqueConstraint(fields=["utterance", "index"], name="word_index_unique"),
+            models.CheckConstraint(condition=Q(index__gte=1), name="word_index_from_1"),
+            models.CheckConstraint(condition=~Q(text=""), name="word_text_not_empty"),
+            models.CheckConstraint(
+                condition=Q(char_end__gt=models.F("char_start")), name="word_chars_ordered"
+            ),
+            models.CheckConstraint(
+                condition=Q(start_seconds__isnull=True, end_seconds__isnull=True)
+                | Q(
+                    start_seconds__isnull=False,
+                    end_seconds__isnull=False,
+                    start_seconds__gte=0,
+                    end_seconds__gte=models.F("start_seconds"),
+                ),
+                name="word_times_ordered",
+            ),
+            models.CheckConstraint(
+                condition=Q(start_corrected=False) | Q(start_seconds__isnull=False),
+                name="word_corrected_start_has_time",
+            ),
+            models.CheckConstraint(
+                condition=Q(end_corrected=False) | Q(end_seconds__isnull=False),
+                name="word_corrected_end_has_time",
+            ),
+        ]
+
+    def __str__(self) -> str:
+        return f"{self.utterance} w{self.index} {self.text}"
 
 
 def distractor_upload_to(instance: "DistractorScene", filename: str) -> str:
@@ -319,15 +382,111 @@ class ImportJob(Computation):
         return self.status in (self.Status.QUEUED, self.Status.RUNNING)
 
 
+def recording_upload_to(instance: "Recording", filename: str) -> str:
+    return f"studies/{instance.monologue.study.slug}/recordings/{filename}"
+
+
+class Recording(Computation):
+    """A monologue's recording in one take, and its alignment to the transcript (a computation)."""
+
+    AUDIO = "audio"
+    VIDEO = "video"
+    KINDS = [(AUDIO, "Audio"), (VIDEO, "Video")]
+
+    class Source(models.TextChoices):
+        ALIGNER = "aligner", "Forced alignment"
+        TEXTGRID = "textgrid", "Praat TextGrid"
+        EAF = "eaf", "ELAN"
+
+    monologue = models.OneToOneField(Monologue, on_delete=models.CASCADE, related_name="recording")
+    file = models.FileField(upload_to=recording_upload_to)
+    kind = models.CharField(max_length=5, choices=KINDS)
+    duration_seconds = models.FloatField()
+    # The alignment: queued when the file is stored, finished with the words' times written.
+    status = models.CharField(
+        max_length=10, choices=Computation.Status.choices, default=Computation.Status.QUEUED
+    )
+    source = models.CharField(max_length=10, choices=Source.choices, blank=True)
+    beam = models.FloatField(
+        null=True, blank=True, help_text="The decoder's beam that aligned it (wider: smaller)."
+    )
+    score = models.FloatField(
+        null=True, blank=True, help_text="Acoustic log-likelihood per frame of the alignment."
+    )
+    error = models.TextField(blank=True, help_text="Why alignment failed.")
+    problems = models.JSONField(
+        default=list,
+        blank=True,
+        help_text="How a finished alignment fits badly: [{first, last, what}], words 1-based.",
+    )
+    task_id = models.CharField(max_length=64, blank=True)
+    aligned_at = models.DateTimeField(null=True, blank=True)
+
+    class Meta:
+        ordering = ["monologue"]
+        constraints = [
+            models.CheckConstraint(
+                condition=Q(kind__in=["audio", "video"]), name="recording_kind_known"
+            ),
+            models.CheckConstraint(
+                condition=Q(duration_seconds__gt=0), name="recording_duration_positive"
+            ),
+            models.CheckConstraint(
+                condition=Q(status__in=["queued", "running", "finished", "failed"]),
+                name="recording_status_known",
+            ),
+            models.CheckConstraint(
+                condition=Q(source__in=["", "aligner", "textgrid", "eaf"]),
+                name="recording_source_known",
+            ),
+            *Computation.status_constraints(
+                finished=Q(status="finished") & ~Q(source=""),
+                outcome_name="recording_finished_has_source",
+                progress_name="recording_progress_within_total",
+            ),
+            Computation.heartbeat_constraint("recording_heartbeat_has_worker"),
+        ]
+
+    def __str__(self) -> str:
+        return f"Recording of {self.monologue}"
+
+
+class LexiconEntry(models.Model):
+    """How a word the aligner's dictionary lacks is pronounced in one study (ARPAbet)."""
+
+    study = models.ForeignKey(Study, on_delete=models.CASCADE, related_name="lexicon")
+    word = models.CharField(max_length=100, help_text="Lower case, as it is written.")
+    pronunciation = models.CharField(
+        max_length=300, help_text="ARPAbet phones separated by spaces: “T UW1 B”."
+    )
+
+    class Meta:
+        ordering = ["study", "word"]
+        verbose_name_plural = "lexicon entries"
+        constraints = [
+            models.UniqueConstraint(fields=["study", "word"], name="lexicon_word_unique_in_study"),
+            models.CheckConstraint(condition=~Q(word=""), name="lexicon_word_not_empty"),
+            models.CheckConstraint(
+                condition=~Q(pronunciation=""), name="lexicon_pronunciation_not_empty"
+            ),
+        ]
+
+    def __str__(self) -> str:
+        return f"{self.word} /{self.pronunciation}/"
+
+
 __all__ = [
     "DistractorScene",
     "ImportJob",
+    "LexiconEntry",
     "Monologue",
+    "Recording",
     "Scene",
     "SceneObject",
     "Study",
     "StudyChange",
     "Utterance",
+    "Word",
 ]
 
 
