@@ -1,4 +1,6 @@
 """Pronunciations in ARPAbet: the aligner's dictionary, a study's lexicon, espeak-ng's suggestion."""
+# The IPA symbols below are meant: they are what espeak-ng writes, not look-alike letters.
+# ruff: noqa: RUF001
 
 import functools
 import re
@@ -12,10 +14,13 @@ from studies.transcript import dictionary_spelling
 
 # The phones of the US-English acoustic model (CMUdict's set); vowels may carry CMUdict's stress
 # digit (0 none, 1 primary, 2 secondary), which the model ignores.
-CONSONANTS = frozenset(
-    "B CH D DH F G HH JH K L M N NG P R S SH T TH V W Y Z ZH".split()
-)  # fmt: skip
-VOWELS = frozenset("AA AE AH AO AW AY EH ER EY IH IY OW OY UH UW".split())
+CONSONANTS = frozenset({
+    "B", "CH", "D", "DH", "F", "G", "HH", "JH", "K", "L", "M", "N", "NG", "P", "R", "S", "SH",
+    "T", "TH", "V", "W", "Y", "Z", "ZH",
+})  # fmt: skip
+VOWELS = frozenset({
+    "AA", "AE", "AH", "AO", "AW", "AY", "EH", "ER", "EY", "IH", "IY", "OW", "OY", "UH", "UW",
+})  # fmt: skip
 PHONES = CONSONANTS | VOWELS
 EXAMPLE = "sprocket: S P R AA1 K AH0 T"
 MAX_PHONES = 40
