@@ -23,11 +23,13 @@ FRAME_SECONDS = 0.01  # the decoder's frame rate: 100 per second
 # transitions, word exits and last phones. A wider beam finds alignments of faster or less
 # clear speech, at more time and memory; past the last the audio does not match the text.
 BEAMS = (1e-48, 1e-64, 1e-80)
-# Audio is fed in blocks of this many seconds, progress reported after each.
-BLOCK_SECONDS = 5.0
-# A run of words the whole alignment missed is aligned again on its own, between the words
-# around it, with this much audio either side.
+# A run of words the whole alignment missed is aligned again with CONTEXT_WORDS timed words on
+# either side, in their audio and this much more.
 GAP_MARGIN_SECONDS = 0.15
+CONTEXT_WORDS = 2
+# Silence after the end: without it the decoder often passes over the last words when they run
+# to the end of the audio.
+_TAIL = np.zeros(round(0.3 * RATE), dtype=np.float32)
 _FILLERS = ("<s>", "</s>", "<sil>", "[")
 _BEAM_OPTIONS = ("beam", "pbeam", "wbeam", "lpbeam", "lponlybeam")
 
@@ -75,7 +77,9 @@ def _decoder(beam: float, dictionary_path: str) -> Decoder:
     """
     # The first rung is pocketsphinx's own configuration; the wider ones widen every beam.
     beams = {} if beam == BEAMS[0] else dict.fromkeys(_BEAM_OPTIONS, beam)
-    return Decoder(samprate=RATE, loglevel="FATAL", lm=None, dict=dictionary_path, **beams)
+    return Decoder(
+        samprate=RATE, loglevel="FATAL", lm=None, dict=dictionary_path, dither=True, seed=1, **beams
+    )
 
 
 def pronunciations_needed(
@@ -106,18 +110,17 @@ def _pcm(samples: np.ndarray) -> bytes:
 
 
 def _decode(
-    decoder: Decoder, samples: np.ndarray, words: Sequence[str], progress: Callable[[float], None]
+    decoder: Decoder, samples: np.ndarray, words: Sequence[str]
 ) -> list[tuple[str, int, int, float]] | None:
     """Return the decoder's word segments (word, first frame, last frame, log score) or None."""
     try:
         decoder.set_align_text(" ".join(words))
     except RuntimeError as error:
         raise AlignmentError(f"the words cannot be aligned ({error})") from None
-    block = round(BLOCK_SECONDS * RATE)
     decoder.start_utt()
-    for begin in range(0, len(samples), block):
-        decoder.process_raw(_pcm(samples[begin : begin + block]), False, False)
-        progress(min(len(samples), begin + block) / RATE)
+    # The whole recording in one call: its cepstral mean is then the recording's own, which
+    # aligns where a running estimate from the default starting values does not.
+    decoder.process_raw(_pcm(np.concatenate([samples, _TAIL])), False, True)
     decoder.end_utt()
     if decoder.hyp() is None:
         return None
@@ -176,8 +179,6 @@ def align(
     pronunciations, unknown = pronunciations_needed(spellings, lexicon or {})
     if unknown:
         raise AlignmentError(f"no pronunciation for {', '.join(unknown)}")
-    seconds = len(samples) / RATE
-    total = max(1, math.ceil(seconds)) * len(beams)
     best: Alignment | None = None
     with tempfile.TemporaryDirectory(prefix="givenness-align-") as folder:
         dictionary_path = os.path.join(folder, "words.dict")
@@ -186,12 +187,9 @@ def align(
         for rung, beam in enumerate(beams):
             decoder = _decoder(beam, dictionary_path)
 
-            def report(done: float, rung=rung, beam=beam) -> None:
-                if progress is not None:
-                    base = rung * max(1, math.ceil(seconds))
-                    progress(min(total, base + math.ceil(done)), total, f"aligning (beam {beam:g})")
-
-            segments = _decode(decoder, samples, spellings, report)
+            if progress is not None:
+                progress(rung, len(beams), f"aligning (beam {beam:g})")
+            segments = _decode(decoder, samples, spellings)
             if segments is None:
                 continue
             timed = _matched(segments, spellings)
@@ -207,40 +205,72 @@ def align(
                 "the recording does not match the transcript: no alignment was found, even with "
                 f"the widest beam ({beams[-1]:g})"
             )
+        if progress is not None:
+            progress(len(beams), len(beams), "aligned")
         if best.found < len(spellings):
-            _gaps_realign(best, samples, spellings, _decoder(best.beam, dictionary_path))
+            _gaps_realign(best, samples, spellings, dictionary_path, beams)
     return best
 
 
 def _gaps_realign(
-    result: Alignment, samples: np.ndarray, words: Sequence[str], decoder: Decoder
+    result: Alignment,
+    samples: np.ndarray,
+    words: Sequence[str],
+    dictionary_path: str,
+    beams: Sequence[float],
 ) -> None:
-    """Align each run of missed words again within the audio between the words around it."""
+    """Align each run of missed words again, with the timed words around it, in their audio.
+
+    The decoder sometimes passes over the last words of a long recording although they are
+    there; aligned with a few neighbours in the audio between them, they are found. Each rung of
+    the ladder is tried until one times every word of the window.
+    """
     seconds = len(samples) / RATE
     missing = [i for i, t in enumerate(result.words) if t is None]
+    decoders: dict[float, Decoder] = {}
     for first, last in _runs(missing):
-        before = result.words[first - 1] if first > 0 else None
-        after = result.words[last + 1] if last + 1 < len(words) else None
-        begin = max(0.0, (before.end if before else 0.0) - GAP_MARGIN_SECONDS)
-        end = min(seconds, (after.start if after else seconds) + GAP_MARGIN_SECONDS)
+        low_index = first
+        while low_index > 0 and first - low_index < CONTEXT_WORDS and result.words[low_index - 1]:
+            low_index -= 1
+        high_index = last
+        while (
+            high_index + 1 < len(words)
+            and high_index - last < CONTEXT_WORDS
+            and result.words[high_index + 1]
+        ):
+            high_index += 1
+        begin = result.words[low_index].start if low_index < first else 0.0
+        if low_index == first and first > 0 and result.words[first - 1]:
+            begin = result.words[first - 1].end
+        end = result.words[high_index].end if high_index > last else seconds
+        begin, end = max(0.0, begin - GAP_MARGIN_SECONDS), min(seconds, end + GAP_MARGIN_SECONDS)
         window = samples[round(begin * RATE) : round(end * RATE)]
         if len(window) < RATE * 0.05:
             continue
-        segments = _decode(decoder, window, words[first : last + 1], lambda done: None)
-        if segments is None:
+        span = words[low_index : high_index + 1]
+        for beam in beams:
+            if beam not in decoders:
+                decoders[beam] = _decoder(beam, dictionary_path)
+            segments = _decode(decoders[beam], window, span)
+            timed = _matched(segments, span, offset=begin) if segments is not None else [None]
+            if all(t is not None for t in timed):
+                break
+        else:
             continue
-        timed = _matched(segments, words[first : last + 1], offset=begin)
-        if any(t is None for t in timed):
-            continue
-        # Within the window, the margins belong to the neighbours: keep the words in order.
-        low = before.end if before else 0.0
-        high = after.start if after else seconds
-        for k, word in enumerate(timed):
+        # The run's words only: its neighbours keep the times the whole alignment gave them.
+        low = result.words[first - 1].end if first > 0 and result.words[first - 1] else 0.0
+        high = (
+            result.words[last + 1].start
+            if last + 1 < len(words) and result.words[last + 1]
+            else seconds
+        )
+        for index in range(first, last + 1):
+            word = timed[index - low_index]
             start, stop = max(low, word.start), min(high, word.end)
             if stop <= start:
                 break
-            result.words[first + k] = TimedWord(start=start, end=stop, score=word.score)
-            result.realigned.append(first + k)
+            result.words[index] = TimedWord(start=start, end=stop, score=word.score)
+            result.realigned.append(index)
             low = stop
 
 
@@ -258,7 +288,10 @@ _SPEECH_LEVEL = 0.1  # of the loud frames' level (95th percentile)
 
 @dataclass(frozen=True)
 class FitProblem:
-    """Words first..last (1-based, in the whole monologue) that do not fit the recording."""
+    """Words first..last (1-based, in the whole monologue) that do not fit the recording.
+
+    what follows "Words 3 to 5 of monologue 2": a phrase, or a colon and a clause.
+    """
 
     first: int
     last: int
@@ -279,12 +312,16 @@ def _speech_frames(samples: np.ndarray) -> np.ndarray:
     return rms > max(loud * _SPEECH_LEVEL, 1e-4)
 
 
-def _longest_run(flags: np.ndarray) -> int:
-    best = run = 0
-    for flag in flags:
-        run = run + 1 if flag else 0
-        best = max(best, run)
-    return best
+def _speech_total(flags: np.ndarray) -> int:
+    """Return how many frames are speech, counting only runs of 50 ms or more (not clicks)."""
+    total = run = 0
+    for flag in [*flags, False]:
+        if flag:
+            run += 1
+            continue
+        total += run if run >= 5 else 0
+        run = 0
+    return total
 
 
 def fit_problems(
@@ -304,7 +341,9 @@ def fit_problems(
         if None not in window and np.mean(window) < LOW_SCORE_PER_FRAME:
             low.update(range(begin, begin + LOW_SCORE_WINDOW))
     problems += [
-        FitProblem(first + 1, last + 1, "do not sound like the transcript")
+        FitProblem(
+            first + 1, last + 1, ": low acoustic score, the recording may say something else there"
+        )
         for first, last in _runs(sorted(low))
     ]
     long = [
@@ -314,7 +353,7 @@ def fit_problems(
         and w.end - w.start > max(LONGEST_WORD_SECONDS, SECONDS_PER_PHONE * phones[i])
     ]
     problems += [
-        FitProblem(first + 1, last + 1, "last implausibly long in the recording")
+        FitProblem(first + 1, last + 1, ": implausibly long in the recording")
         for first, last in _runs(long)
     ]
     speech = _speech_frames(samples)
@@ -324,19 +363,23 @@ def fit_problems(
     starts = [w.start for _, w in timed] + [len(samples) / RATE]
     for (index, gap_start), gap_end in zip(edges, starts, strict=True):
         frames = speech[round(gap_start / FRAME_SECONDS) : round(gap_end / FRAME_SECONDS)]
-        if _longest_run(frames) >= limit:
+        if _speech_total(frames) >= limit:
             after = index + 1  # 0-based index of the next word, len(words) at the end
             first, last = max(1, after), min(len(words), after + 1)
             where = (
-                "the recording has speech before them that the transcript lacks"
+                ": the recording has speech before them that the transcript lacks"
                 if index < 0
-                else "the recording has speech after them that the transcript lacks"
+                else ": the recording has speech after them that the transcript lacks"
                 if after >= len(words)
-                else "the recording has speech between them that the transcript lacks"
+                else ": the recording has speech between them that the transcript lacks"
             )
             problems.append(FitProblem(first, last, where))
     if timed and alignment.score < LOW_MEAN_PER_FRAME:
         problems.append(
-            FitProblem(1, len(words), "fit the recording poorly as a whole (low acoustic score)")
+            FitProblem(
+                1,
+                len(words),
+                ": the whole transcript fits the recording poorly (low acoustic score)",
+            )
         )
     return sorted(problems, key=lambda p: (p.first, p.last))

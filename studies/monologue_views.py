@@ -6,20 +6,22 @@ from pathlib import PurePosixPath
 from csp.constants import SELF
 from csp.decorators import csp_update
 from django.contrib import messages
-from django.http import HttpRequest, HttpResponse, JsonResponse
+from django.http import Http404, HttpRequest, HttpResponse, JsonResponse
 from django.shortcuts import get_object_or_404, redirect, render
 from django.views.decorators.http import require_http_methods
 
+from studies import alignment, timing_files
 from studies import distractors as distractor_services
 from studies import monologues as services
 from studies.access import study_required
 from studies.audio import AUDIO_TYPES, MAX_AUDIO_BYTES, stored_audio_duration
 from studies.images import MAX_IMAGE_BYTES
-from studies.models import DistractorScene, Monologue, Study, Utterance
+from studies.models import DistractorScene, Monologue, Recording, Study, Utterance, Word
 from studies.protection import MaterialProtected
 
+MAX_TIMING_BYTES = timing_files.MAX_TIMING_BYTES
 _REFUSALS = (
-    ValueError,  # TranscriptError, AudioRefused, DistractorRefused and bad titles or texts
+    ValueError,  # also RecordingRefused and TimingRefused  # TranscriptError, AudioRefused, DistractorRefused and bad titles or texts
     MaterialProtected,
 )
 
@@ -132,6 +134,49 @@ def _audio_upload(study, request, user):
     )
 
 
+def _recording_upload(study, request, user):
+    monologue = _monologue(study, request)
+    upload = request.FILES.get("recording")
+    if upload is None:
+        raise ValueError("Choose a recording to upload.")
+    recording = alignment.recording_set(monologue=monologue, upload=upload, user=user)
+    recording.refresh_from_db()
+    return (
+        {"recording": recording.pk, "status": recording.status},
+        f"Recording of {monologue.title} saved ({recording.duration_seconds:.1f} s): "
+        f"{_alignment_said(recording)}",
+    )
+
+
+def _alignment_said(recording) -> str:
+    if recording.is_pending:
+        return "its alignment is queued."
+    if recording.status == recording.Status.FAILED:
+        return f"it could not be aligned: {recording.error}"
+    problems = len(recording.problems)
+    return "aligned." if not problems else f"aligned, with {problems} problem(s) to check."
+
+
+def _recording_align(study, request, user):
+    monologue = _monologue(study, request)
+    recording = get_object_or_404(Recording, monologue=monologue)
+    recording = alignment.recording_align_queue(recording=recording, user=user)
+    return {"status": recording.status}, f"{monologue.title}: {_alignment_said(recording)}"
+
+
+def _recording_remove(study, request, user):
+    monologue = _monologue(study, request)
+    alignment.recording_remove(monologue=monologue, user=user)
+    return {}, f"Removed the recording of {monologue.title}."
+
+
+def _timing_import(study, request, user):
+    monologue = _monologue(study, request)
+    data, name = _upload(request, "timing", MAX_TIMING_BYTES)
+    alignment.timing_import(monologue=monologue, data=data, name=name, user=user)
+    return {}, f"Imported the timing of {monologue.title} from {name}."
+
+
 def _audio_remove(study, request, user):
     services.utterance_audio_remove(utterance=_utterance(study, request), user=user)
     return {}, "Audio removed."
@@ -149,6 +194,10 @@ _ACTIONS: dict[str, Callable] = {
     "utterance-move": _utterance_move,
     "audio-upload": _audio_upload,
     "audio-remove": _audio_remove,
+    "recording-upload": _recording_upload,
+    "recording-align": _recording_align,
+    "recording-remove": _recording_remove,
+    "timing-import": _timing_import,
 }
 
 
@@ -199,11 +248,18 @@ def monologue_rows(study: Study) -> list[dict]:
                     "unreadable": bool(utterance.audio) and seconds is None,
                 }
             )
+        recording = Recording.objects.filter(monologue=monologue).first()
+        words = Word.objects.filter(utterance__monologue=monologue)
         rows.append(
             {
                 "monologue": monologue,
                 "utterances": utterances,
-                "seconds": sum(u["seconds"] or 0 for u in utterances),
+                "seconds": recording.duration_seconds
+                if recording
+                else sum(u["seconds"] or 0 for u in utterances),
+                "recording": recording,
+                "words": words.count(),
+                "timed": words.filter(start_seconds__isnull=False).count(),
             }
         )
     return rows
@@ -242,6 +298,7 @@ def monologues(request: HttpRequest, slug: str) -> HttpResponse:
             "transcript": transcript,
             "max_chars": services.MAX_UTTERANCE_CHARS,
             "max_audio_mb": MAX_AUDIO_BYTES // 2**20,
+            "max_recording_mb": alignment.MAX_RECORDING_BYTES // 2**20,
         },
     )
 
@@ -279,3 +336,20 @@ def distractors(request: HttpRequest, slug: str) -> HttpResponse:
             "max_image_mb": MAX_IMAGE_BYTES // 2**20,
         },
     )
+
+
+@study_required
+@require_http_methods(["GET"])
+def monologue_timing(request: HttpRequest, slug: str, pk: int, kind: str) -> HttpResponse:
+    """Download a monologue's timing as a Praat TextGrid or an ELAN .eaf file."""
+    study = get_object_or_404(Study, slug=slug)
+    monologue = get_object_or_404(Monologue, study=study, pk=pk)
+    if kind not in timing_files.FORMATS:
+        raise Http404("no such timing format")
+    try:
+        data, name = alignment.timing_export(monologue=monologue, kind=kind)
+    except ValueError as error:
+        return HttpResponse(str(error), status=404, content_type="text/plain")
+    response = HttpResponse(data, content_type=timing_files.CONTENT_TYPES[kind])
+    response["Content-Disposition"] = f'attachment; filename="{name}"'
+    return response

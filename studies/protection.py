@@ -14,6 +14,7 @@ from studies.models import Study, StudyChange
 CHANGES = (
     "utterance_text",
     "utterance_audio",
+    "monologue_recording",
     "utterance_delete",
     "monologue_delete",
     "monologue_length",

@@ -53,6 +53,7 @@ def material_findings(study: Study) -> list[Finding]:
     return [
         *_scene_findings(study),
         *_utterance_findings(study),
+        *recording_findings(study),
         *_distractor_findings(study),
         *_text_findings(study),
     ]
@@ -87,7 +88,11 @@ def _scene_findings(study: Study) -> list[Finding]:
 
 def _utterance_findings(study: Study) -> list[Finding]:
     url = builder_url(study, "monologues")
-    monologues = list(study.monologues.prefetch_related("utterances").order_by("order"))
+    monologues = list(
+        study.monologues.prefetch_related("utterances")
+        .select_related("recording")
+        .order_by("order")
+    )
     if not monologues:
         return [Finding(ERROR, "The study has no monologue.", url)]
     findings = []
@@ -97,8 +102,12 @@ def _utterance_findings(study: Study) -> list[Finding]:
         lengths[monologue.title] = len(utterances)
         if not utterances:
             findings.append(Finding(ERROR, f"Monologue {monologue.title} has no utterance.", url))
+        # With a recording of the whole monologue, an utterance needs no file of its own.
+        recorded = hasattr(monologue, "recording")
         for utterance in utterances:
             name = f"Utterance {utterance.order} of {monologue.title}"
+            if not utterance.audio and recorded:
+                continue
             if not utterance.audio:
                 findings.append(Finding(ERROR, f"{name} has no audio.", url))
             elif stored_audio_duration(utterance.audio) is None:
@@ -120,6 +129,76 @@ def _utterance_findings(study: Study) -> list[Finding]:
                 url,
             )
         )
+    return findings
+
+
+def words_span(first: int, last: int) -> str:
+    """Return "Word 5", or "Words 31" and an en dash and "35"."""
+    return f"Word {first}" if first == last else f"Words {first}\u2013{last}"
+
+
+def recording_findings(study: Study) -> list[Finding]:
+    """Return what blocks the monologues' recordings: alignment unfinished, failed or fitting
+    badly, a transcript changed since, words without a pronunciation."""
+    from studies.alignment import monologue_lexicon, monologue_tokens, monologue_unknown_words
+    from studies.models import Recording, Word
+
+    url = builder_url(study, "monologues")
+    lexicon_url = builder_url(study, "lexicon")
+    lexicon = monologue_lexicon(study)
+    findings = []
+    recordings = Recording.objects.filter(monologue__study=study).select_related("monologue")
+    for recording in recordings.order_by("monologue__order"):
+        monologue = recording.monologue
+        name = f"monologue {monologue.order} ({monologue.title})"
+        unknown = monologue_unknown_words(monologue, lexicon)
+        if unknown:
+            findings.append(
+                Finding(
+                    ERROR,
+                    f"The aligner has no pronunciation for {len(unknown)} word(s) of {name}: "
+                    f"{', '.join(unknown)}. Add them to the study's lexicon, then align again.",
+                    lexicon_url,
+                )
+            )
+        if recording.is_pending:
+            findings.append(
+                Finding(ERROR, f"The recording of {name} is {recording.status} for alignment.", url)
+            )
+            continue
+        if recording.status == Recording.Status.FAILED:
+            findings.append(
+                Finding(
+                    ERROR, f"The recording of {name} could not be aligned: {recording.error}", url
+                )
+            )
+            continue
+        stored = list(
+            Word.objects.filter(utterance__monologue=monologue)
+            .order_by("utterance__order", "index")
+            .values_list("utterance_id", "char_start", "char_end")
+        )
+        current = [(u.pk, t.start, t.end) for u, _, t in monologue_tokens(monologue)]
+        if stored != current:
+            findings.append(
+                Finding(
+                    ERROR,
+                    f"The transcript of {name} changed since its recording was aligned: align "
+                    "it again.",
+                    url,
+                )
+            )
+            continue
+        for problem in recording.problems:
+            what = problem["what"]
+            findings.append(
+                Finding(
+                    ERROR,
+                    f"{words_span(problem['first'], problem['last'])} of {name}"
+                    f"{'' if what.startswith(':') else ' '}{what}.",
+                    url,
+                )
+            )
     return findings
 
 

@@ -8,6 +8,7 @@ from studies import (
     editor_views,
     hub_views,
     import_views,
+    lexicon_views,
     monologue_views,
     people_views,
     study_views,
@@ -63,6 +64,12 @@ urlpatterns = [
         name="study-object-polygon",
     ),
     path("studies/<slug:slug>/monologues/", monologue_views.monologues, name="study-monologues"),
+    path(
+        "studies/<slug:slug>/monologues/<int:pk>/timing/<str:kind>/",
+        monologue_views.monologue_timing,
+        name="study-monologue-timing",
+    ),
+    path("studies/<slug:slug>/lexicon/", lexicon_views.lexicon, name="study-lexicon"),
     path(
         "studies/<slug:slug>/distractors/",
         monologue_views.distractors,

@@ -39,6 +39,14 @@ def survey_guard(*, study: Study, change: str, target: Any) -> list[str]:
                 f"The audio of utterance {target.order} of {target.monologue.title} cannot "
                 f"change: {_participants(n)} heard it before answering. {DUPLICATE_HINT}"
             ]
+    elif change == "monologue_recording":
+        # A monologue's recording (and its timing) is what its participants heard.
+        n = real.filter(cell__monologue=target).count()
+        if n:
+            return [
+                f"The recording of {target.title} cannot change: {_participants(n)} heard it "
+                f"before answering. {DUPLICATE_HINT}"
+            ]
     elif change in ("object_delete", "object_reslug"):
         # Every answer codes every object of the scene (chosen or not), so any answer holds it.
         n = real.filter(pk__in=Answer.objects.values("participant")).count()

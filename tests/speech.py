@@ -8,7 +8,8 @@ from pathlib import Path
 import pytest
 
 RATE = 22050  # espeak-ng's own output rate
-# espeak-ng's default speed is too fast for the aligner's default beams; this one aligns.
+# The US-English voice, as the aligner's acoustic model; espeak-ng's default speed (175) is
+# too fast for its default beams, this one aligns.
 WORDS_PER_MINUTE = 140
 
 
@@ -25,7 +26,9 @@ def espeak_ng() -> str:
 def speak(text: str, path: Path, *, wpm: int = WORDS_PER_MINUTE) -> Path:
     """Write text spoken by espeak-ng as a WAV file at path."""
     subprocess.run(
-        [espeak_ng(), "-s", str(wpm), "-w", str(path), "--", text], check=True, capture_output=True
+        [espeak_ng(), "-v", "en-us", "-s", str(wpm), "-w", str(path), "--", text],
+        check=True,
+        capture_output=True,
     )
     return path
 
