@@ -21,7 +21,6 @@ from studies.computations import (
     progress_writer,
     stalled,
 )
-from studies.import_jobs import CHUNK
 from studies.models import LexiconEntry, Monologue, Recording, Study, Utterance, Word
 from studies.pronunciations import pronunciations_of
 from studies.protection import material_change_record, material_check
@@ -35,6 +34,7 @@ MAX_RECORDING_SECONDS = 30 * 60
 AUDIO_CONTAINERS = {"wav", "mp3", "ogg", "mp4", "webm", "mov"}
 VIDEO_CONTAINERS = {"mp4", "webm", "mov"}
 _WORD_CHARS = Word._meta.get_field("text").max_length
+CHUNK = 1024 * 1024
 
 logger = logging.getLogger(__name__)
 
@@ -129,7 +129,8 @@ def monologue_unknown_words(monologue: Monologue, lexicon: dict[str, str]) -> li
     return list(seen)
 
 
-def _probe_upload(upload: File) -> media.MediaInfo:
+def recording_probe(upload: File) -> media.MediaInfo:
+    """Return what an uploaded recording holds, or raise RecordingRefused saying why it is not one."""
     if upload.size is not None and upload.size > MAX_RECORDING_BYTES:
         raise RecordingRefused(
             f"{upload.name}: the file is larger than {MAX_RECORDING_BYTES // 2**20} MB"
@@ -160,12 +161,15 @@ def _probe_upload(upload: File) -> media.MediaInfo:
 
 
 @transaction.atomic
-def recording_set(*, monologue: Monologue, upload: File, user=None) -> Recording:
+def recording_set(
+    *, monologue: Monologue, upload: File, user=None, align: bool = True
+) -> Recording:
     """Store upload as the monologue's recording (checked by content), replacing any, and queue
-    its alignment. Raise RecordingRefused for a file that is not such a recording."""
+    its alignment (align False: the caller imports its timing at once). Raise RecordingRefused
+    for a file that is not such a recording."""
     study = Study.objects.select_for_update().get(pk=monologue.study_id)
     material_check(study=study, change="monologue_recording", target=monologue)
-    info = _probe_upload(upload)
+    info = recording_probe(upload)
     old = Recording.objects.filter(monologue=monologue).first()
     if old is not None:
         old_name = old.file.name
@@ -192,7 +196,8 @@ def recording_set(*, monologue: Monologue, upload: File, user=None) -> Recording
         user=user,
         what=f"Set the recording of {monologue.slug} ({info.kind}, {info.duration:.1f} s)",
     )
-    _enqueue(recording)
+    if align:
+        _enqueue(recording)
     return recording
 
 

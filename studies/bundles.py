@@ -14,11 +14,24 @@ from django.db import transaction
 from django.db.models import Model
 
 from modeling.engine.problems import Problems
+from studies import alignment
 from studies.audio import MAX_AUDIO_BYTES, AudioError, audio_duration
 from studies.bodies import BodyError, decode_json
 from studies.images import MAX_IMAGE_BYTES, ImageError, image_check
+from studies.lexicon import LexiconRefused, lexicon_word_checked
 from studies.memberships import study_owner_give
-from studies.models import DistractorScene, Monologue, Scene, SceneObject, Study, Utterance
+from studies.models import (
+    DistractorScene,
+    LexiconEntry,
+    Monologue,
+    Recording,
+    Scene,
+    SceneObject,
+    Study,
+    Utterance,
+)
+from studies.pronunciations import PronunciationError, pronunciation_clean
+from studies.timing_files import MAX_TIMING_BYTES, TimingRefused
 from studies.validators import (
     RESERVED_STUDY_SLUGS,
     SLUG_RE,
@@ -78,6 +91,7 @@ def study_to_dict(study: Study) -> dict[str, Any]:
                 "title": m.title,
                 "description": m.description,
                 "order": m.order,
+                **_recording_entry(m),
                 "utterances": [
                     {
                         "order": u.order,
@@ -101,7 +115,28 @@ def study_to_dict(study: Study) -> dict[str, Any]:
             }
             for d in study.distractors.order_by("order")
         ],
+        "lexicon": _lexicon_entries(study),
     }
+
+
+def _recording_entry(monologue: Monologue) -> dict[str, Any]:
+    """Return a monologue's recording and timing entries: its file, and a TextGrid when aligned."""
+    recording = Recording.objects.filter(monologue=monologue).first()
+    if recording is None:
+        return {}
+    entry: dict[str, Any] = {
+        "recording": _media_name(f"recordings/{monologue.slug}", recording.file.name)
+    }
+    if recording.is_finished:
+        entry["timing"] = f"media/timing/{monologue.slug}.TextGrid"
+    return entry
+
+
+def _lexicon_entries(study: Study) -> list[dict[str, str]]:
+    return [
+        {"word": e.word, "pronunciation": e.pronunciation}
+        for e in LexiconEntry.objects.filter(study=study).order_by("word")
+    ]
 
 
 def _media_name(stem: str, stored_name: str) -> str:
@@ -124,6 +159,13 @@ def study_export(*, study: Study, directory: Path) -> Path:
         ):
             if u_entry["audio"]:
                 files.append((u_entry["audio"], utterance.audio))
+        if entry.get("recording"):
+            files.append((entry["recording"], monologue.recording.file))
+        if entry.get("timing"):
+            data, _ = alignment.timing_export(monologue=monologue, kind="textgrid")
+            target = directory / entry["timing"]
+            target.parent.mkdir(parents=True, exist_ok=True)
+            target.write_bytes(data)
     for distractor, entry in zip(
         study.distractors.order_by("order"), manifest["distractors"], strict=True
     ):
@@ -216,6 +258,17 @@ class _Checker:
             self.add(where, str(error))
             return None
         return data, width, height
+
+    def recording(self, relative: object, where: str) -> bytes | None:
+        data = self.file(relative, where, alignment.MAX_RECORDING_BYTES)
+        if data is None:
+            return None
+        try:
+            alignment.recording_probe(ContentFile(data, name=PurePosixPath(str(relative)).name))
+        except alignment.RecordingRefused as error:
+            self.add(where, str(error))
+            return None
+        return data
 
     def audio(self, relative: object, where: str) -> bytes | None:
         data = self.file(relative, where, MAX_AUDIO_BYTES)
@@ -407,6 +460,9 @@ def bundle_read(*, directory: Path, slug: str | None = None) -> dict[str, Any]:
         orders = sorted(u["order"] for u in utterances if u["order"] is not None)
         if orders and orders != list(range(1, len(utterances) + 1)):
             checker.add(where, f"utterance orders must be 1..{len(utterances)}, found {orders}")
+        recording, timing = entry.get("recording"), entry.get("timing")
+        if timing and not recording:
+            checker.add(f"{where}.timing", "timing needs the monologue's recording")
         monologues.append(
             {
                 "slug": checker.slug(entry, where, Monologue),
@@ -414,6 +470,16 @@ def bundle_read(*, directory: Path, slug: str | None = None) -> dict[str, Any]:
                 "description": checker.text(entry, "description", where, Monologue),
                 "order": checker.integer(entry, "order", where, Monologue),
                 "utterances": utterances,
+                "recording": (
+                    (recording, checker.recording(recording, f"{where}.recording"))
+                    if recording
+                    else None
+                ),
+                "timing": (
+                    (timing, checker.file(timing, f"{where}.timing", MAX_TIMING_BYTES))
+                    if timing and recording
+                    else None
+                ),
             }
         )
     if not monologues:
@@ -433,15 +499,59 @@ def bundle_read(*, directory: Path, slug: str | None = None) -> dict[str, Any]:
         )
     _check_unique(checker, [d["order"] for d in distractors], "distractors", "distractor order")
 
+    lexicon = _lexicon_read(checker, manifest)
+
     if checker.problems:
         raise BundleError(checker.problems)
     return {
+        "lexicon": lexicon,
         "study": study,
         "scene": (scene_data["image"], *scene),
         "objects": objects,
         "monologues": monologues,
         "distractors": distractors,
     }
+
+
+def _lexicon_read(checker: _Checker, manifest: dict) -> list[dict[str, str]]:
+    raw = manifest.get("lexicon", [])
+    if not isinstance(raw, list):
+        checker.add("lexicon", "must be a list of {word, pronunciation}")
+        return []
+    entries = []
+    for index, entry in enumerate(raw):
+        where = f"lexicon[{index}]"
+        if not isinstance(entry, dict):
+            checker.add(where, "must be an object")
+            continue
+        try:
+            word = lexicon_word_checked(str(entry.get("word", "")))
+            phones = pronunciation_clean(str(entry.get("pronunciation", "")))
+        except (LexiconRefused, PronunciationError) as error:
+            checker.add(where, str(error))
+            continue
+        if checker.fits(LexiconEntry, "pronunciation", phones, where):
+            entries.append({"word": word, "pronunciation": phones})
+    _check_unique(checker, [e["word"] for e in entries], "lexicon", "word")
+    return entries
+
+
+def _recording_import(monologue: Monologue, entry: dict, saved: list) -> None:
+    """Store a monologue's recording from a bundle, with its timing if the bundle has it."""
+    if not entry["recording"]:
+        return
+    name, data = entry["recording"]
+    upload = ContentFile(data, name=PurePosixPath(name).name)
+    recording = alignment.recording_set(
+        monologue=monologue, upload=upload, align=entry["timing"] is None
+    )
+    saved.append(recording.file)
+    if entry["timing"] is not None:
+        timing_name, timing_data = entry["timing"]
+        try:
+            alignment.timing_import(monologue=monologue, data=timing_data, name=timing_name)
+        except TimingRefused as error:
+            raise BundleError([f"{MANIFEST}: {monologue.slug}.timing: {error}"]) from None
 
 
 @transaction.atomic
@@ -466,10 +576,18 @@ def study_import(
         SceneObject.objects.bulk_create(
             SceneObject(study=study, **entry) for entry in material["objects"]
         )
+        LexiconEntry.objects.bulk_create(
+            LexiconEntry(study=study, **entry) for entry in material["lexicon"]
+        )
+        recorded = []
         for entry in material["monologues"]:
             monologue = Monologue.objects.create(
-                study=study, **{k: v for k, v in entry.items() if k != "utterances"}
+                study=study,
+                **{
+                    k: v for k, v in entry.items() if k not in ("utterances", "recording", "timing")
+                },
             )
+            recorded.append((monologue, entry))
             for u_entry in entry["utterances"]:
                 utterance = Utterance(
                     monologue=monologue, order=u_entry["order"], text=u_entry["text"]
@@ -481,6 +599,9 @@ def study_import(
                     )
                     saved.append(utterance.audio)
                 utterance.save()
+        # Aligned once every utterance is written (the task reads the whole transcript).
+        for monologue, entry in recorded:
+            _recording_import(monologue, entry, saved)
         for entry in material["distractors"]:
             distractor = DistractorScene(study=study, label=entry["label"], order=entry["order"])
             image_name, (image_data, _, _) = entry["image"]

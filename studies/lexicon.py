@@ -16,7 +16,8 @@ class LexiconRefused(ValueError):
     """A lexicon entry that cannot be stored; the message says why."""
 
 
-def _word_checked(word: str) -> str:
+def lexicon_word_checked(word: str) -> str:
+    """Return word as the lexicon stores it, or raise LexiconRefused saying why it cannot be."""
     spelling = dictionary_spelling(word.strip())
     if not spelling:
         raise LexiconRefused("Write the word as the transcript spells it.")
@@ -48,7 +49,7 @@ def lexicon_entry_set(*, study: Study, word: str, pronunciation: str, user=None)
 
     Raise LexiconRefused (the word) or PronunciationError (the phones); nothing is written then.
     """
-    spelling = _word_checked(word)
+    spelling = lexicon_word_checked(word)
     phones = pronunciation_clean(pronunciation)
     if len(phones) > MAX_PRONUNCIATION_CHARS:
         raise PronunciationError(

@@ -73,8 +73,13 @@ def _open(source, mode: str = "r", **kwargs):
         return av.open(source, mode, **kwargs)
     except av.error.InvalidDataError:
         raise MediaError("the file's content is not a recording this app can read") from None
+    except FileNotFoundError:
+        raise MediaError("the file cannot be found") from None
     except (av.error.FFmpegError, OSError, ValueError) as error:
-        raise MediaError(f"the file cannot be opened as a recording ({_reason(error)})") from None
+        if mode == "r":
+            # Also a format FFmpeg knows but that is no recording (a picture, a playlist).
+            raise MediaError("the file's content is not a recording this app can read") from None
+        raise MediaError(f"the file cannot be written as media ({_reason(error)})") from None
 
 
 def _reason(error: Exception) -> str:
@@ -177,7 +182,7 @@ def _suffix(out_path) -> str:
     return PurePosixPath(os.fspath(out_path)).suffix.lower()
 
 
-def _audio_encoder(output, suffix: str, source_stream):
+def _audio_encoder(output, suffix: str, source_stream, bit_rate: int = AUDIO_BIT_RATE):
     codec = av.Codec(_AUDIO_ENCODERS[suffix], "w")
     rate = source_stream.codec_context.sample_rate or 48000
     if codec.audio_rates and rate not in codec.audio_rates:
@@ -185,7 +190,7 @@ def _audio_encoder(output, suffix: str, source_stream):
     layout = "mono" if source_stream.codec_context.channels == 1 else "stereo"
     stream = output.add_stream(codec.name, rate=rate, layout=layout)
     if codec.name != "pcm_s16le":
-        stream.codec_context.bit_rate = AUDIO_BIT_RATE
+        stream.codec_context.bit_rate = bit_rate
     stream.codec_context.format = codec.audio_formats[0].name
     return stream
 
@@ -282,18 +287,22 @@ def cut(src_path, out_path, *, end: float, start: float = 0.0) -> MediaInfo:
     return probe(out_path)
 
 
-def aac_rendition(src_path, out_path) -> MediaInfo:
+def aac_rendition(src_path, out_path, *, bit_rate: int = AUDIO_BIT_RATE) -> MediaInfo:
     """Write the recording's audio as AAC in M4A (what Safari and iOS play) to out_path."""
     source_info = probe(src_path)
     if not source_info.has_audio:
         raise MediaError("the file has no audio track")
     if _suffix(out_path) != ".m4a":
         raise MediaError("an AAC rendition is written as .m4a")
-    _transcode(src_path, out_path, start=0.0, end=source_info.duration, video=False)
+    _transcode(
+        src_path, out_path, start=0.0, end=source_info.duration, video=False, bit_rate=bit_rate
+    )
     return probe(out_path)
 
 
-def _transcode(src_path, out_path, *, start: float, end: float, video: bool) -> None:
+def _transcode(
+    src_path, out_path, *, start: float, end: float, video: bool, bit_rate: int = AUDIO_BIT_RATE
+) -> None:
     suffix = _suffix(out_path)
     source = _open(src_path)
     try:
@@ -306,7 +315,9 @@ def _transcode(src_path, out_path, *, start: float, end: float, video: bool) -> 
     try:
         audio_in = next(iter(source.streams.audio), None)
         video_in = next(iter(source.streams.video), None) if video else None
-        audio_out = _audio_encoder(output, suffix, audio_in) if audio_in is not None else None
+        audio_out = (
+            _audio_encoder(output, suffix, audio_in, bit_rate) if audio_in is not None else None
+        )
         video_out = _video_encoder(output, suffix, video_in) if video_in is not None else None
         trim = _AudioTrim(audio_out, start=start, end=end) if audio_out is not None else None
         last_pts = -1

@@ -151,6 +151,11 @@ RULES: dict[str, Rule] = {
     "media": Rule(PUBLIC),
     "study-monologues": Rule(RESEARCHER_PAGE),
     "study-distractors": Rule(RESEARCHER_PAGE),
+    "study-lexicon": Rule(RESEARCHER_PAGE),
+    # The demo's monologues have aligned recordings: their timing downloads.
+    "study-monologue-timing": Rule(
+        RESEARCHER_PAGE, params={"pk": "monologue_id", "kind": "timing_format"}
+    ),
     # Opened to everyone by API_DOCS_PUBLIC (tests/test_api_docs.py).
     "schema": Rule(RESEARCHER_PAGE),
     "api-docs": Rule(RESEARCHER_PAGE),
@@ -270,6 +275,8 @@ STUDY_USE: dict[str, str] = {
             "study-bundle-export",
             "study-monologues",
             "study-distractors",
+            "study-lexicon",
+            "study-monologue-timing",
             "study-scene",
             "study-objects",
             "study-people",
@@ -435,6 +442,7 @@ def matrix_world(seeded_demo):
         "kind": "participants",
         "name": "accuracy",
         "fmt": "svg",
+        "timing_format": "textgrid",
         "robot_id": target.pk,
         "robot_with_key": robot.pk,  # whose token nothing in the matrix changes
         "path": study.scene.image.name,

@@ -57,7 +57,8 @@ def test_round_trip_gives_the_same_study(tmp_path, bundle):
         for p in (re_exported / "media").rglob("*")
         if p.is_file()
     } == files
-    assert len(files) == 1 + 16 + 3  # scene, one audio per utterance, distractors
+    # scene, one audio per utterance, a recording and its TextGrid per monologue, distractors
+    assert len(files) == 1 + 16 + 4 + 4 + 3
 
 
 def test_demo_bundle_imports_the_papers_task(bundle):

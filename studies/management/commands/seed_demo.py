@@ -10,10 +10,11 @@ from django.contrib.auth.models import User
 from django.core.management.base import BaseCommand
 from django.db import transaction
 
+from studies.alignment import recording_align_execute
 from studies.bundles import study_import
 from studies.demo_accounts import DEMO_RESEARCHER, demo_accounts_create
 from studies.memberships import study_owner_give
-from studies.models import Study, StudyMembership
+from studies.models import Recording, Study, StudyMembership
 
 DEMO_SLUG = "ofai-tube"
 DEMO_BUNDLE = Path(__file__).resolve().parents[2] / "demo" / DEMO_SLUG
@@ -30,6 +31,15 @@ class Command(BaseCommand):
         "create the demo accounts when DEBUG is on. Running it again changes nothing."
     )
 
+    def _align(self, study: Study) -> None:
+        """Align the demo's recordings now, whether or not a worker runs beside (seed time)."""
+        for recording in Recording.objects.filter(
+            monologue__study=study, status=Recording.Status.QUEUED
+        ):
+            recording = recording_align_execute(recording_id=recording.pk)
+            outcome = recording.error or f"{len(recording.problems)} problem(s)"
+            self.stdout.write(f"Aligned the recording of {recording.monologue.slug}: {outcome}.")
+
     def handle(self, *args, **options):
         with transaction.atomic():
             accounts = demo_accounts_create() if settings.DEBUG else []
@@ -42,6 +52,7 @@ class Command(BaseCommand):
                     # The demo is ready to take part in at once, as it always was.
                     study = study_import(directory=DEMO_BUNDLE.with_name(slug), status=Study.LIVE)
                     self.stdout.write(f"Imported the demo study {study.slug}.")
+                    self._align(study)
                 else:
                     self.stdout.write(f"The demo study {study.slug} is already there.")
                 owned = study.memberships.filter(role=StudyMembership.OWNER).exists()
