@@ -1,4 +1,6 @@
 """ARPAbet: what the lexicon accepts, espeak-ng's suggestion, and what the dictionary knows."""
+# The IPA symbols are meant: they are what espeak-ng writes.
+# ruff: noqa: RUF001
 
 import pytest
 
