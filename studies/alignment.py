@@ -162,11 +162,12 @@ def recording_probe(upload: File) -> media.MediaInfo:
 
 @transaction.atomic
 def recording_set(
-    *, monologue: Monologue, upload: File, user=None, align: bool = True
+    *, monologue: Monologue, upload: File, user=None, align: bool = True, log: bool = True
 ) -> Recording:
     """Store upload as the monologue's recording (checked by content), replacing any, and queue
-    its alignment (align False: the caller imports its timing at once). Raise RecordingRefused
-    for a file that is not such a recording."""
+    its alignment (align False: the caller imports its timing at once; log False: an import,
+    which the study's change log does not list). Raise RecordingRefused for a file that is not
+    such a recording."""
     study = Study.objects.select_for_update().get(pk=monologue.study_id)
     material_check(study=study, change="monologue_recording", target=monologue)
     info = recording_probe(upload)
@@ -191,11 +192,12 @@ def recording_set(
     upload.seek(0)
     recording.file.save(f"{monologue.slug}{info.suffix}", upload, save=False)
     recording.save()
-    material_change_record(
-        study=study,
-        user=user,
-        what=f"Set the recording of {monologue.slug} ({info.kind}, {info.duration:.1f} s)",
-    )
+    if log:
+        material_change_record(
+            study=study,
+            user=user,
+            what=f"Set the recording of {monologue.slug} ({info.kind}, {info.duration:.1f} s)",
+        )
     if align:
         _enqueue(recording)
     return recording
@@ -448,7 +450,9 @@ def timing_export(*, monologue: Monologue, kind: str) -> tuple[bytes, str]:
 
 
 @transaction.atomic
-def timing_import(*, monologue: Monologue, data: bytes, name: str, user=None) -> Recording:
+def timing_import(
+    *, monologue: Monologue, data: bytes, name: str, user=None, log: bool = True
+) -> Recording:
     """Replace the monologue's alignment with the times of a TextGrid or .eaf file.
 
     Raise TimingRefused (studies.timing_files) naming what is wrong; nothing is written then.
@@ -478,8 +482,11 @@ def timing_import(*, monologue: Monologue, data: bytes, name: str, user=None) ->
         aligned_at=timezone.now(),
         progress_at=timezone.now(),
     )
-    material_change_record(
-        study=study, user=user, what=f"Imported the timing of {monologue.slug} from {name[:100]}"
-    )
+    if log:
+        material_change_record(
+            study=study,
+            user=user,
+            what=f"Imported the timing of {monologue.slug} from {name[:100]}",
+        )
     recording.refresh_from_db()
     return recording

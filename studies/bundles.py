@@ -543,13 +543,15 @@ def _recording_import(monologue: Monologue, entry: dict, saved: list) -> None:
     name, data = entry["recording"]
     upload = ContentFile(data, name=PurePosixPath(name).name)
     recording = alignment.recording_set(
-        monologue=monologue, upload=upload, align=entry["timing"] is None
+        monologue=monologue, upload=upload, align=entry["timing"] is None, log=False
     )
     saved.append(recording.file)
     if entry["timing"] is not None:
         timing_name, timing_data = entry["timing"]
         try:
-            alignment.timing_import(monologue=monologue, data=timing_data, name=timing_name)
+            alignment.timing_import(
+                monologue=monologue, data=timing_data, name=timing_name, log=False
+            )
         except TimingRefused as error:
             raise BundleError([f"{MANIFEST}: {monologue.slug}.timing: {error}"]) from None
 

@@ -10,7 +10,17 @@ from django.db import transaction
 from django.db.models.fields.files import FieldFile
 
 from studies.memberships import study_owner_give
-from studies.models import DistractorScene, Monologue, Scene, SceneObject, Study, Utterance
+from studies.models import (
+    DistractorScene,
+    LexiconEntry,
+    Monologue,
+    Recording,
+    Scene,
+    SceneObject,
+    Study,
+    Utterance,
+    Word,
+)
 from studies.protection import material_change_record
 
 # The texts a researcher edits on the study's page, in the order the form shows them.
@@ -81,6 +91,35 @@ def _copy_file(source: FieldFile, target: FieldFile, saved: list[FieldFile]) -> 
     saved.append(target)
 
 
+_WORD_FIELDS = (
+    "index", "text", "char_start", "char_end", "start_seconds", "end_seconds",
+    "start_corrected", "end_corrected",
+)  # fmt: skip
+# What a copied recording keeps: its file's kind and length, and its alignment's outcome.
+_RECORDING_FIELDS = (
+    "kind", "duration_seconds", "status", "source", "beam", "score", "error", "problems",
+    "aligned_at", "duration_ms",
+)  # fmt: skip
+
+
+def _word_fields(word: Word) -> dict[str, Any]:
+    return {name: getattr(word, name) for name in _WORD_FIELDS}
+
+
+def _recording_copy(monologue: Monologue, copy: Monologue, saved: list[FieldFile]) -> None:
+    """Copy a monologue's recording with its alignment (its words are copied with them)."""
+    recording = Recording.objects.filter(monologue=monologue).first()
+    if recording is None:
+        return
+    fields = {name: getattr(recording, name) for name in _RECORDING_FIELDS}
+    if recording.is_pending:
+        # Its worker aligns the original: the copy's alignment is left to Align again.
+        fields |= {"status": Recording.Status.FAILED, "error": "Copied before it was aligned."}
+    new = Recording(monologue=copy, **fields)
+    _copy_file(recording.file, new.file, saved)
+    new.save()
+
+
 @transaction.atomic
 def study_duplicate(
     *, study: Study, slug: str, title: str, owner: AbstractBaseUser | None = None
@@ -129,7 +168,18 @@ def study_duplicate(
                     _copy_file(utterance.audio, new_utterance.audio, saved)
                 if utterance.audio_universal:
                     _copy_file(utterance.audio_universal, new_utterance.audio_universal, saved)
+                new_utterance.start_seconds = utterance.start_seconds
+                new_utterance.end_seconds = utterance.end_seconds
                 new_utterance.save()
+                Word.objects.bulk_create(
+                    Word(utterance=new_utterance, **_word_fields(word))
+                    for word in utterance.words.all()
+                )
+            _recording_copy(monologue, new_monologue, saved)
+        LexiconEntry.objects.bulk_create(
+            LexiconEntry(study=copy, word=e.word, pronunciation=e.pronunciation)
+            for e in study.lexicon.all()
+        )
         for distractor in study.distractors.order_by("order"):
             new_distractor = DistractorScene(
                 study=copy, label=distractor.label, order=distractor.order
