@@ -67,6 +67,7 @@ def allowed(study, change, target) -> None:
 CHANGES = [
     "utterance_text",
     "utterance_audio",
+    "monologue_recording",
     "utterance_delete",
     "monologue_delete",
     "monologue_length",
@@ -81,6 +82,7 @@ def test_material_without_data_may_change(study, change):
     target = {
         "utterance_text": lambda: study.monologues.first().utterances.first(),
         "utterance_audio": lambda: study.monologues.first().utterances.first(),
+        "monologue_recording": lambda: study.monologues.first(),
         "utterance_delete": lambda: study.monologues.first().utterances.first(),
         "monologue_delete": lambda: study.monologues.first(),
         "monologue_length": lambda: study.monologues.first(),
@@ -138,6 +140,18 @@ def test_the_audio_of_an_utterance_participants_heard_cannot_change(study):
         "The audio of utterance 1 of Monologue 2 cannot change: 1 participant heard it"
     )
     allowed(study, "utterance_audio", second)
+
+
+def test_the_recording_of_a_monologue_participants_heard_cannot_change(study):
+    monologue = study.monologues.get(slug="m2")
+    participant(study, monologue, is_test=True)
+    allowed(study, "monologue_recording", monologue)
+    participant(study, monologue)
+    message = refusal(study, "monologue_recording", monologue)
+    assert message.startswith(
+        "The recording of Monologue 2 cannot change: 1 participant heard it before answering."
+    )
+    allowed(study, "monologue_recording", study.monologues.get(slug="m1"))
 
 
 def test_a_monologue_with_mentions_submissions_or_participants_cannot_be_deleted(study):
