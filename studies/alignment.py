@@ -10,6 +10,7 @@ from pathlib import Path
 from django.core.files import File
 from django.db import transaction
 from django.db.models import Max, Min
+from django.urls import reverse
 from django.utils import timezone
 from django_tasks import task
 
@@ -18,6 +19,7 @@ from studies.computations import (
     STALLED_WHY,
     computation_claim,
     computation_heartbeat,
+    computation_status,
     progress_writer,
     stalled,
 )
@@ -490,3 +492,14 @@ def timing_import(
         )
     recording.refresh_from_db()
     return recording
+
+
+def recording_status(*, recording: Recording) -> dict:
+    """Return what the alignment's status endpoint and the monologues page show of it."""
+    stage, done, total = recording.progress_stage, recording.progress_done, recording.progress_total
+    return computation_status(
+        recording,
+        progress=f"{stage} ({done} of {total} beams tried)" if total else stage or "waiting",
+        hint="Alignment is done by a worker beside the web server:",
+        url=reverse("study-monologues", args=[recording.monologue.study.slug]),
+    ) | {"error": recording.error, "problems": len(recording.problems)}

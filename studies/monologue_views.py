@@ -353,3 +353,16 @@ def monologue_timing(request: HttpRequest, slug: str, pk: int, kind: str) -> Htt
     response = HttpResponse(data, content_type=timing_files.CONTENT_TYPES[kind])
     response["Content-Disposition"] = f'attachment; filename="{name}"'
     return response
+
+
+@study_required
+@require_http_methods(["GET"])
+def monologue_alignment(request: HttpRequest, slug: str, pk: int) -> JsonResponse:
+    """Return the alignment's state and progress as JSON, for the page to follow it."""
+    recording = get_object_or_404(
+        Recording.objects.select_related("monologue__study"), monologue__study__slug=slug,
+        monologue__pk=pk,
+    )  # fmt: skip
+    return JsonResponse(
+        alignment.recording_status(recording=recording), headers={"Cache-Control": "no-store"}
+    )

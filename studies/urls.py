@@ -69,6 +69,11 @@ urlpatterns = [
         monologue_views.monologue_timing,
         name="study-monologue-timing",
     ),
+    path(
+        "studies/<slug:slug>/monologues/<int:pk>/alignment/",
+        monologue_views.monologue_alignment,
+        name="study-monologue-alignment",
+    ),
     path("studies/<slug:slug>/lexicon/", lexicon_views.lexicon, name="study-lexicon"),
     path(
         "studies/<slug:slug>/distractors/",

@@ -152,6 +152,7 @@ RULES: dict[str, Rule] = {
     "study-monologues": Rule(RESEARCHER_PAGE),
     "study-distractors": Rule(RESEARCHER_PAGE),
     "study-lexicon": Rule(RESEARCHER_PAGE),
+    "study-monologue-alignment": Rule(RESEARCHER_PAGE, params={"pk": "monologue_id"}),
     # The demo's monologues have aligned recordings: their timing downloads.
     "study-monologue-timing": Rule(
         RESEARCHER_PAGE, params={"pk": "monologue_id", "kind": "timing_format"}
@@ -277,6 +278,7 @@ STUDY_USE: dict[str, str] = {
             "study-distractors",
             "study-lexicon",
             "study-monologue-timing",
+            "study-monologue-alignment",
             "study-scene",
             "study-objects",
             "study-people",

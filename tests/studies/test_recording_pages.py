@@ -234,3 +234,28 @@ def test_a_recording_is_removed_with_its_times(rclient, monologue, aligned):
     assert not Recording.objects.exists()
     assert not Word.objects.filter(start_seconds__isnull=False).exists()
     assert not monologue.utterances.filter(start_seconds__isnull=False).exists()
+
+
+def test_a_queued_alignment_is_followed_until_a_worker_takes_it(
+    rclient, monologue, take, database_tasks
+):
+    _post(
+        rclient,
+        monologue,
+        action="recording-upload",
+        recording=SimpleUploadedFile("take.wav", take),
+    )
+    recording = Recording.objects.get(monologue=monologue)
+    assert recording.status == "queued" and recording.task_id
+    page = _page(rclient.get(reverse("study-monologues", args=[monologue.study.slug])))
+    url = reverse("study-monologue-alignment", args=[monologue.study.slug, monologue.pk])
+    assert f'data-status-url="{url}"' in page and "Alignment queued" in page
+    status = rclient.get(url).json()
+    assert (status["status"], status["label"], status["error"]) == ("queued", "Queued", "")
+    other = MonologueFactory(study=monologue.study, slug="m2", order=2)
+    assert (
+        rclient.get(
+            reverse("study-monologue-alignment", args=[monologue.study.slug, other.pk])
+        ).status_code
+        == 404
+    )
