@@ -24,6 +24,14 @@ _REFUSALS = (
 )
 
 
+BULK_AUDIO_HELP = (
+    "A file named m1u2 (the first monologue's second utterance, as listed below) or m1-2 (the "
+    "monologue's slug, a hyphen, the utterance's number), with any suffix, goes to that "
+    "utterance. When no name fits and there are as many files as utterances, they go in the "
+    "order of their names. A file that fits nothing is listed and not uploaded."
+)
+
+
 class _BadRequest(Exception):
     """The request lacks a field or names a row of another study."""
 
@@ -242,6 +250,8 @@ def monologues(request: HttpRequest, slug: str) -> HttpResponse:
             "transcript": transcript,
             "max_chars": services.MAX_UTTERANCE_CHARS,
             "max_audio_mb": MAX_AUDIO_BYTES // 2**20,
+            "max_audio_bytes": MAX_AUDIO_BYTES,
+            "bulk_help": BULK_AUDIO_HELP,
         },
     )
 
@@ -251,7 +261,10 @@ def _distractor_add(study, request, user):
     distractor = distractor_services.distractor_create(
         study=study, data=data, name=name, label=request.POST.get("label", ""), user=user
     )
-    return {"distractor": distractor.pk}, f"Added distractor scene {distractor.label!r}."
+    return (
+        {"distractor": distractor.pk, "url": distractor.image.url, "label": distractor.label},
+        f"Added distractor scene {distractor.label!r}.",
+    )
 
 
 def _distractor_remove(study, request, user):
@@ -277,5 +290,6 @@ def distractors(request: HttpRequest, slug: str) -> HttpResponse:
             "study": study,
             "distractors": list(study.distractors.order_by("order")),
             "max_image_mb": MAX_IMAGE_BYTES // 2**20,
+            "max_image_bytes": MAX_IMAGE_BYTES,
         },
     )

@@ -1,4 +1,4 @@
-"""The builder's and the annotation page's own front ends stay small: JS + CSS under 60 KB each."""
+"""The builder's, the annotation page's and the media pages' own front ends stay small: JS + CSS under 60 KB each."""
 
 from pathlib import Path
 
@@ -9,7 +9,8 @@ BUDGET_BYTES = 60 * 1024
 
 
 @pytest.mark.parametrize(
-    ("folder", "main_module"), [("studies", "hotspot-editor.js"), ("annotator", "annotate.js")]
+    ("folder", "main_module"),
+    [("studies", "hotspot-editor.js"), ("annotator", "annotate.js"), ("media", "bulk-upload.js")],
 )
 def test_the_scripts_and_styles_fit_the_budget(folder, main_module):
     files = sorted(

@@ -3,6 +3,7 @@
 
 import "./confirm.js";
 import { postForm } from "./post.js";
+import { setUpBulkUploads } from "../media/bulk-upload.js";
 import { setUpRecorders } from "./recorder.js";
 
 const status = document.querySelector("[data-live-status]");
@@ -180,4 +181,25 @@ document.addEventListener("dragend", () => {
   save(list, item, position, null, dragStartOrder);
 });
 
+// A file stored by the bulk upload shows in its utterance's row at once: duration and player.
+function stored(kind, target, answer) {
+  if (kind !== "utterance") return;
+  const item = document.querySelector(`li[data-utterance][data-item="${target.id}"]`);
+  if (!item) return;
+  const badge = item.querySelector("[data-duration]");
+  badge.className = "badge ok";
+  badge.textContent = `${answer.seconds.toFixed(2)} s`;
+  let audio = item.querySelector("audio[data-audio]");
+  if (!audio) {
+    audio = document.createElement("audio");
+    audio.controls = true;
+    audio.preload = "none";
+    audio.dataset.audio = "";
+    item.querySelector(".audio-row").prepend(audio);
+  }
+  audio.replaceChildren();
+  audio.src = answer.url;
+}
+
 setUpRecorders({ say, showError });
+setUpBulkUploads({ say, stored });
