@@ -1,18 +1,9 @@
-"""Check utterance recordings by their content and read their duration (mutagen; EBML for WebM)."""
+"""Check utterance recordings by their content and read their duration (studies.media, PyAV)."""
 
 import io
-import math
 from pathlib import PurePosixPath
 
-from mutagen.mp3 import MP3
-from mutagen.mp4 import MP4
-from mutagen.oggflac import OggFLAC
-from mutagen.oggopus import OggOpus
-from mutagen.oggvorbis import OggVorbis
-from mutagen.wave import WAVE
-
-from studies.mp4 import Mp4Error, fragmented_mp4_duration
-from studies.webm import EBML_MAGIC, WebmError, webm_duration
+from studies.media import MediaError, probe
 
 # The formats an utterance's audio may have, by file name suffix, with the type the media view
 # serves them as. The survey needs every duration, to tell whether a participant listened to
@@ -25,15 +16,6 @@ AUDIO_TYPES = {
     ".m4a": "audio/mp4",
     ".wav": "audio/wav",
     ".webm": "audio/webm",
-}
-_READERS = {
-    ".ogg": (OggVorbis, OggOpus, OggFLAC),
-    ".oga": (OggVorbis, OggOpus, OggFLAC),
-    ".opus": (OggOpus,),
-    ".mp3": (MP3,),
-    ".m4a": (MP4,),
-    ".wav": (WAVE,),
-    ".webm": (),  # mutagen reads no Matroska: studies.webm does
 }
 # What each container's first bytes are, so that a file is judged by its content, not its name.
 _KINDS = {
@@ -50,6 +32,7 @@ KIND_SUFFIXES = {"Ogg": ".ogg", "MP3": ".mp3", "MP4": ".m4a", "WAV": ".wav", "We
 # Safari and iOS play none of these reliably (Ogg not at all, WebM recordings not everywhere).
 NOT_UNIVERSAL = {"Ogg", "WebM"}
 MAX_AUDIO_BYTES = 50 * 1024 * 1024
+EBML_MAGIC = b"\x1a\x45\xdf\xa3"
 
 
 class AudioError(ValueError):
@@ -74,7 +57,7 @@ def audio_kind(data: bytes) -> str | None:
 def audio_duration(data: bytes, name: str = "audio") -> float:
     """Return the duration in seconds of an accepted audio file, or raise AudioError."""
     suffix = PurePosixPath(name).suffix.lower()
-    if suffix not in _READERS:
+    if suffix not in _KINDS:
         raise AudioError(f"{name}: audio must be one of {', '.join(sorted(AUDIO_TYPES))}")
     if len(data) > MAX_AUDIO_BYTES:
         raise AudioError(f"{name}: the file is larger than {MAX_AUDIO_BYTES // 2**20} MB")
@@ -83,36 +66,18 @@ def audio_duration(data: bytes, name: str = "audio") -> float:
         if kind is None:
             raise AudioError(f"{name}: the file's content is not {_KINDS[suffix]} audio")
         raise AudioError(f"{name}: the file's content is {kind} audio, not {_KINDS[suffix]}")
-    if kind == "WebM":
-        try:
-            return webm_duration(data)
-        except WebmError as error:
-            raise AudioError(
-                f"{name}: the duration of this WEBM file cannot be read ({error}), so the survey "
-                "could not tell whether a participant listened to the end"
-            ) from None
-    if kind == "MP4":
-        # Recorded in a browser, an MP4 is fragmented: its header states no real duration.
-        try:
-            seconds = fragmented_mp4_duration(data)
-        except Mp4Error as error:
-            raise AudioError(
-                f"{name}: the duration of this M4A file cannot be read ({error}), so the survey "
-                "could not tell whether a participant listened to the end"
-            ) from None
-        if seconds is not None and math.isfinite(seconds) and seconds > 0:
-            return seconds
-    for reader in _READERS[suffix]:
-        try:
-            seconds = reader(io.BytesIO(data)).info.length
-        except Exception:  # a damaged file may raise more than MutagenError
-            continue
-        if seconds and math.isfinite(seconds) and seconds > 0:
-            return float(seconds)
-    raise AudioError(
-        f"{name}: the duration of this {suffix[1:].upper()} file cannot be read, so the survey "
-        "could not tell whether a participant listened to the end"
-    )
+    try:
+        # A browser's recording states no duration (WebM) or a wrong one (fragmented MP4):
+        # probe then reads it from the packets' timestamps.
+        info = probe(io.BytesIO(data))
+    except MediaError as error:
+        raise AudioError(
+            f"{name}: the duration of this {suffix[1:].upper()} file cannot be read ({error}), "
+            "so the survey could not tell whether a participant listened to the end"
+        ) from None
+    if not info.has_audio:
+        raise AudioError(f"{name}: the file has no audio track")
+    return info.duration
 
 
 def stored_audio_duration(field_file) -> float | None:

@@ -1,42 +1,22 @@
-"""Make a rendition of Ogg or WebM audio that Safari and iOS play (AAC in M4A), when ffmpeg is installed."""
+"""Make a rendition of Ogg or WebM audio that Safari and iOS play (AAC in M4A, studies.media)."""
 
-import shutil
-import subprocess
 import tempfile
 from pathlib import Path
 
-from studies.audio import AudioError, audio_duration
-
-# ffmpeg is optional: without it the readiness check warns that such audio will not play on
-# Safari and iOS, instead of the app refusing it.
-FFMPEG_SECONDS = 120
-
-
-def ffmpeg_path() -> str | None:
-    """Return the ffmpeg executable on PATH, or None when it is not installed."""
-    return shutil.which("ffmpeg")
+from studies.media import MediaError, aac_rendition
 
 
 def universal_rendition(data: bytes, suffix: str) -> bytes | None:
-    """Return data transcoded to AAC in M4A, or None when ffmpeg is missing or fails."""
-    ffmpeg = ffmpeg_path()
-    if ffmpeg is None:
-        return None
+    """Return data transcoded to AAC in M4A, or None when the transcoding fails."""
     with tempfile.TemporaryDirectory(prefix="givenness-audio-") as folder:
         source, target = Path(folder, f"in{suffix}"), Path(folder, "out.m4a")
         source.write_bytes(data)
-        command = [
-            ffmpeg, "-nostdin", "-hide_banner", "-loglevel", "error", "-y", "-i", str(source),
-            "-vn", "-map_metadata", "-1", "-c:a", "aac", "-b:a", "128k",
-            "-movflags", "+faststart", str(target),
-        ]  # fmt: skip
         try:
-            subprocess.run(command, check=True, capture_output=True, timeout=FFMPEG_SECONDS)
-            rendition = target.read_bytes()
-            audio_duration(rendition, "rendition.m4a")
-        except (OSError, subprocess.SubprocessError, AudioError):
+            aac_rendition(source, target)
+        except MediaError:
+            # The original was checked and plays elsewhere; the readiness check names the gap.
             return None
-    return rendition
+        return target.read_bytes()
 
 
 def safari_readiness(study) -> list:
@@ -58,9 +38,8 @@ def safari_readiness(study) -> list:
             level=WARNING,
             message=(
                 f"{len(unplayable)} utterance(s) have Ogg or WebM audio, which Safari and iOS do "
-                "not play: participants there could not listen. Upload MP3 or M4A instead, or "
-                "install ffmpeg on the server (apt-get install ffmpeg) and upload them again, "
-                "which adds a rendition every browser plays."
+                "not play: participants there could not listen. Upload them again (an upload "
+                "adds a rendition every browser plays), or upload MP3 or M4A instead."
             ),
             url=reverse("study-monologues", args=[study.slug]),
         )

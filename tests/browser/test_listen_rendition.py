@@ -1,7 +1,6 @@
 """A participant whose browser cannot load the Ogg original hears the AAC rendition instead."""
 
 import re
-import shutil
 
 import pytest
 
@@ -10,14 +9,11 @@ from survey.models import Cell, Event, Participant
 from survey.services.cells import cells_sync
 from tests.survey.factories import SurveySettingsFactory
 
-pytestmark = [
-    pytest.mark.django_db(transaction=True),
-    pytest.mark.skipif(shutil.which("ffmpeg") is None, reason="ffmpeg is not installed"),
-]
+pytestmark = pytest.mark.django_db(transaction=True)
 
 
 def test_listen_falls_back_to_the_rendition_when_the_ogg_fails(page, demo_study):
-    page.set_default_timeout(30_000)  # ffmpeg has just run on a shared machine
+    page.set_default_timeout(30_000)  # a rendition has just been transcoded on a shared machine
     for utterance in demo_study.monologues.get(slug="m1").utterances.filter(order__lte=2):
         with utterance.audio.open("rb") as stream:
             data = stream.read()

@@ -362,10 +362,11 @@ def test_audio_whose_duration_cannot_be_read_is_refused(bundle, settings):
         bundle,
         settings,
         "monologues[0].utterances[0].audio: media/audio/m1-1.mp3: the duration of this MP3 file "
-        "cannot be read, so the survey could not tell whether a participant listened to the end",
+        "cannot be read (the file's content is not a recording this app can read), so the survey "
+        "could not tell whether a participant listened to the end",
         "monologues[0].utterances[1].audio: media/audio/m1-2.webm: the duration of this WEBM "
-        "file cannot be read (the file is EBML but not WebM or Matroska), so the survey could "
-        "not tell whether a participant listened to the end",
+        "file cannot be read (the file's content is not a recording this app can read), so the "
+        "survey could not tell whether a participant listened to the end",
     )
 
 

@@ -11,6 +11,7 @@ from django.urls import reverse
 from studies import renditions
 from studies.audio import AudioError, audio_duration, audio_kind, stored_audio_duration
 from studies.management.commands.seed_demo import DEMO_BUNDLE
+from studies.media import MediaError
 from studies.models import Study, Utterance
 from studies.readiness import study_readiness
 from tests.factories import MonologueFactory, StudyFactory, UtteranceFactory
@@ -21,6 +22,7 @@ pytestmark = pytest.mark.django_db
 OGG = (Path(DEMO_BUNDLE) / "media" / "audio" / "m1-1.ogg").read_bytes()
 HAS_FFMPEG = shutil.which("ffmpeg") is not None
 needs_ffmpeg = pytest.mark.skipif(not HAS_FFMPEG, reason="ffmpeg is not installed")
+RECORDINGS = Path(__file__).parent / "recordings"
 
 FORMATS = {
     "ogg": (OGG, 2.81),
@@ -38,10 +40,14 @@ def utterance():
     return UtteranceFactory(monologue=monologue, order=1, text="Look at the tube.")
 
 
+def _failing_rendition(source, target):
+    raise MediaError("the recording cannot be transcoded (test)")
+
+
 @pytest.fixture
 def no_ffmpeg(monkeypatch):
-    """Run as on a server without ffmpeg."""
-    monkeypatch.setattr(renditions.shutil, "which", lambda name: None)
+    """Run as where no rendition can be made (and faster: nothing is transcoded)."""
+    monkeypatch.setattr(renditions, "aac_rendition", _failing_rendition)
 
 
 def _upload(client, utterance, data, name, **headers):
@@ -154,7 +160,7 @@ def _safari_warnings(study):
     return [f.message for f in study_readiness(study=study) if "Safari" in f.message]
 
 
-def test_without_ffmpeg_ogg_and_webm_get_no_rendition_and_a_readiness_warning(
+def test_without_a_rendition_ogg_and_webm_get_a_readiness_warning(
     client, researcher, utterance, no_ffmpeg
 ):
     client.force_login(researcher)
@@ -165,7 +171,7 @@ def test_without_ffmpeg_ogg_and_webm_get_no_rendition_and_a_readiness_warning(
     assert not any(u.audio_universal for u in Utterance.objects.filter(monologue__study=study))
     (warning,) = _safari_warnings(study)
     assert warning.startswith("2 utterance(s) have Ogg or WebM audio")
-    assert "apt-get install ffmpeg" in warning
+    assert "Upload them again (an upload adds a rendition every browser plays)" in warning
     finding = next(f for f in study_readiness(study=study) if "Safari" in f.message)
     assert finding.level == "warning"
     assert finding.url == reverse("study-monologues", args=[study.slug])
@@ -174,22 +180,10 @@ def test_without_ffmpeg_ogg_and_webm_get_no_rendition_and_a_readiness_warning(
     assert _safari_warnings(study) == []
 
 
-@needs_ffmpeg
 @pytest.mark.parametrize("suffix", ["ogg", "webm"])
-def test_with_ffmpeg_ogg_and_webm_get_an_aac_rendition(
-    client, researcher, utterance, tmp_path, suffix
-):
-    if suffix == "webm":  # a real Opus stream: ffmpeg cannot decode the hand-built frames
-        target = tmp_path / "tone.webm"
-        subprocess.run(
-            ["ffmpeg", "-v", "error", "-f", "lavfi", "-i", "sine=duration=1.5", "-c:a",
-             "libopus", "-live", "1", str(target)],
-            check=True,
-            timeout=60,
-        )  # fmt: skip
-        data = target.read_bytes()
-    else:
-        data = OGG
+def test_ogg_and_webm_get_an_aac_rendition(client, researcher, utterance, suffix):
+    # A browser's real Opus recording: the hand-built WebM frames do not decode.
+    data = (RECORDINGS / "chromium-156.webm").read_bytes() if suffix == "webm" else OGG
     client.force_login(researcher)
     response = _upload(client, utterance, data, f"take.{suffix}", follow=True)
     assert "(with a rendition for Safari and iOS)" in response.content.decode()
@@ -205,7 +199,6 @@ def test_with_ffmpeg_ogg_and_webm_get_an_aac_rendition(
     )
 
 
-@needs_ffmpeg
 def test_mp3_needs_no_rendition(client, researcher, utterance):
     client.force_login(researcher)
     _upload(client, utterance, mp3_silence(1.0), "take.mp3")
@@ -213,8 +206,8 @@ def test_mp3_needs_no_rendition(client, researcher, utterance):
     assert utterance.audio and not utterance.audio_universal
 
 
-def test_a_failing_ffmpeg_leaves_the_original_alone(client, researcher, utterance, monkeypatch):
-    monkeypatch.setattr(renditions.shutil, "which", lambda name: "/bin/false")
+def test_a_failing_rendition_leaves_the_original_alone(client, researcher, utterance, monkeypatch):
+    monkeypatch.setattr(renditions, "aac_rendition", _failing_rendition)
     client.force_login(researcher)
     _upload(client, utterance, OGG, "take.ogg")
     utterance.refresh_from_db()
@@ -228,9 +221,6 @@ def test_survey_reads_durations_through_the_one_reader(utterance, no_ffmpeg, cli
     _upload(client, utterance, webm_audio(2.2), "take.webm")
     utterance.refresh_from_db()
     assert survey_duration(utterance.audio) == pytest.approx(2.2, abs=0.01)
-
-
-RECORDINGS = Path(__file__).parent / "recordings"
 
 
 @pytest.mark.parametrize(
@@ -256,9 +246,9 @@ def test_fragmented_aac_is_timed_by_its_fragments(tmp_path):
     assert audio_duration(target.read_bytes(), "fragments.m4a") == pytest.approx(2.2, abs=0.05)
 
 
-def test_a_damaged_fragment_is_refused():
+def test_a_damaged_header_is_refused():
     data = bytearray((RECORDINGS / "chromium-156.m4a").read_bytes())
-    at = data.index(b"tfdt")
+    at = data.index(b"moov")
     data[at - 4 : at] = (2).to_bytes(4, "big")  # a box smaller than its own header
     with pytest.raises(AudioError, match="the duration of this M4A file cannot be read"):
         audio_duration(bytes(data), "take.m4a")

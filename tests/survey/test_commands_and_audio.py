@@ -91,7 +91,7 @@ def test_ogg_duration_of_the_demo_audio():
     ],
 )
 def test_durations_of_every_accepted_format(name, data, seconds):
-    """mutagen reads the duration of tiny real MP3, M4A and WAV files (Chromium plays them)."""
+    """The media library reads the duration of tiny real MP3, M4A and WAV files (Chromium plays them)."""
     assert recording_duration(data, name) == pytest.approx(seconds, abs=0.01)
 
 

@@ -1,16 +1,19 @@
-"""WebM durations read from EBML: stated, from cluster and block timestamps, and refusals."""
+"""WebM durations read through studies.media: stated, from the blocks' timestamps, and refusals."""
 
-import re
 import shutil
 import subprocess
 
 import pytest
 
-from studies.webm import WebmError, webm_duration
+from studies.audio import AudioError, audio_duration
 from tests.media import webm_audio
 
 # TrackType (0x83), its 8-byte size 1, and 1: a video track.
 VIDEO_TYPE = b"\x83\x01\x00\x00\x00\x00\x00\x00\x01\x01"
+
+
+def webm_duration(data: bytes) -> float:
+    return audio_duration(data, "take.webm")
 
 
 @pytest.mark.parametrize("seconds", [0.04, 0.5, 1.0, 2.48, 7.3])
@@ -34,33 +37,36 @@ def test_a_recording_cut_short_keeps_the_blocks_before_the_cut():
 
 
 @pytest.mark.parametrize(
-    ("data", "message"),
+    ("data", "reason"),
     [
-        (b"OggS\0\0\0\0", "not WebM (no EBML header)"),
-        (b"\x1a\x45\xdf\xa3", "EBML but not WebM or Matroska"),
-        (b"\x1a\x45\xdf\xa3\x00", "a malformed element header at byte 4"),
-        (webm_audio(1.0).replace(b"webm", b"avix", 1), "EBML but not WebM or Matroska"),
-        (webm_audio(1.0).replace(VIDEO_TYPE[:-1] + b"\x02", VIDEO_TYPE, 1), "has no audio track"),
+        (b"\x1a\x45\xdf\xa3", "the file's content is not a recording this app can read"),
+        (b"\x1a\x45\xdf\xa3\x00", "the file's content is not a recording this app can read"),
+        (
+            webm_audio(1.0).replace(VIDEO_TYPE[:-1] + b"\x02", VIDEO_TYPE, 1),
+            "the file holds neither audio nor video",
+        ),
+        (webm_audio(0.0), "the file cannot be opened as a recording"),
     ],
 )
-def test_what_is_not_a_webm_audio_file_is_refused(data, message):
-    with pytest.raises(WebmError, match=re.escape(message)):
+def test_what_is_not_a_webm_audio_file_is_refused_with_the_reason(data, reason):
+    with pytest.raises(AudioError) as refusal:
         webm_duration(data)
+    assert str(refusal.value).startswith(
+        f"take.webm: the duration of this WEBM file cannot be read ({reason}"
+    )
 
 
-def test_a_file_without_blocks_is_refused():
-    header = webm_audio(0.0)
-    with pytest.raises(WebmError, match="no timed audio blocks"):
-        webm_duration(header)
+def test_ogg_content_under_a_webm_name_is_refused():
+    with pytest.raises(AudioError, match="the file's content is Ogg audio, not WebM"):
+        webm_duration(b"OggS\0\0\0\0")
 
 
 @pytest.mark.skipif(shutil.which("ffmpeg") is None, reason="ffmpeg is not installed")
 @pytest.mark.parametrize("live", [False, True])
-def test_agrees_with_ffprobe_on_a_real_opus_recording(tmp_path, live):
+def test_agrees_with_ffmpeg_on_a_real_opus_recording(tmp_path, live):
     target = tmp_path / "tone.webm"
     command = ["ffmpeg", "-v", "error", "-f", "lavfi", "-i", "sine=frequency=440:duration=2.3"]
     # -live 1 writes no Duration and unknown-size clusters, as browsers do.
     command += ["-c:a", "libopus", *(["-live", "1"] if live else []), str(target)]
     subprocess.run(command, check=True, timeout=60)
-    ours = webm_duration(target.read_bytes())
-    assert ours == pytest.approx(2.3, abs=0.05)
+    assert webm_duration(target.read_bytes()) == pytest.approx(2.3, abs=0.05)
