@@ -4,7 +4,7 @@ from django.contrib.auth.models import AbstractBaseUser, AnonymousUser
 from django.db.models import Count, QuerySet
 
 from studies.access import studies_for
-from studies.models import Study, StudyChange, StudyMembership
+from studies.models import Monologue, Recording, Study, StudyChange, StudyMembership
 from studies.roles import is_researcher
 
 
@@ -31,3 +31,48 @@ def study_members(*, study: Study) -> list[StudyMembership]:
     order = {StudyMembership.OWNER: 0, StudyMembership.RESEARCHER: 1, StudyMembership.ANALYST: 2}
     members = study.memberships.select_related("user")
     return sorted(members, key=lambda m: (order[m.role], m.user.get_username()))
+
+
+def monologue_timing(*, monologue: Monologue) -> dict | None:
+    """Return the monologue's recording and its words' times per utterance, or None without any."""
+    recording = Recording.objects.filter(monologue=monologue).first()
+    if recording is None:
+        return None
+    utterances = []
+    timed = False
+    for utterance in monologue.utterances.order_by("order").prefetch_related("words"):
+        words = []
+        for word in sorted(utterance.words.all(), key=lambda w: w.index):
+            timed = timed or word.start_seconds is not None
+            words.append(
+                {
+                    "id": word.pk,
+                    "index": word.index,
+                    "text": word.text,
+                    "charStart": word.char_start,
+                    "charEnd": word.char_end,
+                    "start": word.start_seconds,
+                    "end": word.end_seconds,
+                    "startCorrected": word.start_corrected,
+                    "endCorrected": word.end_corrected,
+                }
+            )
+        utterances.append(
+            {
+                "id": utterance.pk,
+                "order": utterance.order,
+                "start": utterance.start_seconds,
+                "end": utterance.end_seconds,
+                "words": words,
+            }
+        )
+    if not timed:
+        return None
+    return {
+        "recording": {
+            "url": recording.file.url,
+            "kind": recording.kind,
+            "duration": recording.duration_seconds,
+        },
+        "utterances": utterances,
+    }

@@ -11,6 +11,7 @@ from studies import (
     monologue_views,
     people_views,
     study_views,
+    timing_views,
     token_views,
     views,
 )
@@ -63,6 +64,21 @@ urlpatterns = [
         name="study-object-polygon",
     ),
     path("studies/<slug:slug>/monologues/", monologue_views.monologues, name="study-monologues"),
+    path(
+        "studies/<slug:slug>/monologues/<slug:monologue>/timing/",
+        timing_views.monologue_timing_page,
+        name="study-monologue-timing",
+    ),
+    path(
+        "studies/<slug:slug>/monologues/<slug:monologue>/waveform/",
+        timing_views.monologue_waveform,
+        name="study-monologue-waveform",
+    ),
+    path(
+        "studies/<slug:slug>/monologues/<slug:monologue>/boundary/",
+        timing_views.monologue_boundary,
+        name="study-monologue-boundary",
+    ),
     path(
         "studies/<slug:slug>/distractors/",
         monologue_views.distractors,
