@@ -1,5 +1,7 @@
 """Correcting a boundary by hand: kept between its neighbours, marked, utterance times follow."""
 
+import re
+
 import pytest
 from django.urls import reverse
 
@@ -99,12 +101,14 @@ def test_an_untimed_word_or_a_monologue_without_recording_is_refused(monologue):
     Word.objects.filter(pk=lost.pk).update(start_seconds=None, end_seconds=None)
     lost.refresh_from_db()
     with pytest.raises(
-        BoundaryRefused, match="“insert” has no time yet: align the recording first."
+        BoundaryRefused, match=re.escape("“insert” has no time yet: align the recording first.")
     ):
         word_boundary_set(word=lost, edge="start", seconds=2.3)
     monologue.recording.delete()
     take = word(monologue, 1, 1)
-    with pytest.raises(BoundaryRefused, match="Monologue 1 has no recording: upload one first."):
+    with pytest.raises(
+        BoundaryRefused, match=re.escape("Monologue 1 has no recording: upload one first.")
+    ):
         word_boundary_set(word=take, edge="start", seconds=0.2)
 
 

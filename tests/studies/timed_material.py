@@ -11,7 +11,7 @@ from studies.models import Monologue, Recording, Study, Utterance, Word
 from tests.factories import StudyFactory
 
 RATE = 8000
-WORD = re.compile(r"[\w'’-]+")
+WORD = re.compile(r"[\w'\u2019-]+")  # letters, digits, apostrophes, hyphens
 
 
 def tone_bursts(spans: list[tuple[float, float]], duration: float) -> bytes:
