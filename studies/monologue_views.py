@@ -195,7 +195,11 @@ def _run(request: HttpRequest, study: Study, actions: dict[str, Callable], page:
 def monologue_rows(study: Study) -> list[dict]:
     """Return the study's monologues, each with its utterances, their audio and duration."""
     rows = []
-    for monologue in study.monologues.order_by("order").prefetch_related("utterances"):
+    for monologue in (
+        study.monologues.order_by("order")
+        .select_related("recording")
+        .prefetch_related("utterances")
+    ):
         utterances = []
         for utterance in sorted(monologue.utterances.all(), key=lambda u: u.order):
             seconds = stored_audio_duration(utterance.audio)
@@ -210,6 +214,7 @@ def monologue_rows(study: Study) -> list[dict]:
         rows.append(
             {
                 "monologue": monologue,
+                "recording": getattr(monologue, "recording", None),
                 "utterances": utterances,
                 "seconds": sum(u["seconds"] or 0 for u in utterances),
             }

@@ -61,6 +61,7 @@ def monologue_timing(*, monologue: Monologue) -> dict | None:
             {
                 "id": utterance.pk,
                 "order": utterance.order,
+                "text": utterance.text,
                 "start": utterance.start_seconds,
                 "end": utterance.end_seconds,
                 "words": words,
