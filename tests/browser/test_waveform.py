@@ -89,7 +89,7 @@ def test_a_boundary_is_dragged_then_keyed_and_saved_as_corrected(page, timed):
     expect(page.get_by_role("slider", name="Start of “Now” (utterance 2 starts)")).to_be_focused()
     second = Utterance.objects.get(monologue=timed, order=2)
     assert second.start_seconds == 1.77
-    expect(page.locator(f"[data-utterance-times='{second.pk}']")).to_have_text("1.770–3.000 s")
+    expect(page.locator(f"[data-utterance-times='{second.pk}']")).to_have_text("1.770\u20133.000 s")
     # A handle stops at its neighbour: the end of "tube" at 1.300 s.
     start.focus()
     for _ in range(6):
