@@ -20,6 +20,7 @@ from studies.access import study_required
 from studies.models import Monologue, SceneObject, Study
 from studies.presenters import scene_drawing
 from studies.roles import annotator_required
+from studies.selectors import monologue_timing
 
 
 def _object_rows(objects: list[SceneObject]) -> list[dict]:
@@ -97,6 +98,7 @@ def annotate(request: HttpRequest, slug: str, monologue: str) -> HttpResponse:
             "guidelines": render_guidelines(study.guidelines),
             "progress_url": reverse("annotator:progress", args=[study.slug]),
             "note_max_length": services.NOTE_MAX_LENGTH,
+            "timing": monologue_timing(monologue=found),
         },
     )
 

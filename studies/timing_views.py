@@ -1,7 +1,5 @@
 """The builder's timing view of a monologue: its recording's waveform, boundaries to correct."""
 
-from csp.constants import SELF
-from csp.decorators import csp_update
 from django.http import HttpRequest, HttpResponse, JsonResponse
 from django.shortcuts import get_object_or_404, render
 from django.views.decorators.http import require_GET, require_POST
@@ -22,7 +20,6 @@ def _monologue(slug: str, monologue: str) -> tuple[Study, Monologue]:
 
 @study_required
 @require_GET
-@csp_update({"media-src": [SELF]})
 def monologue_timing_page(request: HttpRequest, slug: str, monologue: str) -> HttpResponse:
     """Show the monologue's words lighting up as they play, and its waveform to correct them."""
     study, found = _monologue(slug, monologue)

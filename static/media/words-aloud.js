@@ -85,7 +85,7 @@ export function setUpWordsAloud({ timing, audio, textOf, onWord = () => {} }) {
     const words = utterance.words.filter((w) => w.start != null);
     playing = { utterance, button, element: textOf(utterance.id), words, index: -2, label: button.textContent };
     button.setAttribute("aria-pressed", "true");
-    button.textContent = "Stop";
+    button.textContent = button.dataset.stopLabel || "Stop";
     audio.currentTime = utterance.start;
     try {
       await audio.play();
