@@ -151,6 +151,10 @@ RULES: dict[str, Rule] = {
     "media": Rule(PUBLIC),
     "study-monologues": Rule(RESEARCHER_PAGE),
     "study-distractors": Rule(RESEARCHER_PAGE),
+    "study-monologue-timing": Rule(RESEARCHER_PAGE),
+    # 404 while the monologue has no recording.
+    "study-monologue-waveform": Rule(RESEARCHER_PAGE, ok=(200, 404)),
+    "study-monologue-boundary": Rule(RESEARCHER_PAGE, method="post", ok=(404,)),  # no word given
     # Opened to everyone by API_DOCS_PUBLIC (tests/test_api_docs.py).
     "schema": Rule(RESEARCHER_PAGE),
     "api-docs": Rule(RESEARCHER_PAGE),
@@ -270,6 +274,8 @@ STUDY_USE: dict[str, str] = {
             "study-bundle-export",
             "study-monologues",
             "study-distractors",
+            "study-monologue-timing",
+            "study-monologue-waveform",
             "study-scene",
             "study-objects",
             "study-people",
@@ -309,6 +315,7 @@ STUDY_USE: dict[str, str] = {
             "study-reopen",
             "study-object-add",
             "study-object-polygon",
+            "study-monologue-boundary",
             "annotator:adjudicate",
             "annotator:accept-majority",
             "annotator:assignments",
