@@ -4,7 +4,8 @@ import math
 
 from django.db import transaction
 
-from studies.models import Monologue, Study, Utterance, Word
+from studies.alignment import utterance_times_update
+from studies.models import Monologue, Study, Word
 from studies.protection import material_change_record, material_check
 
 EDGES = ("start", "end")
@@ -67,18 +68,6 @@ def _moves(words: list[Word], at: int, edge: str, duration: float):
     return moves, word.start_seconds, high, "its start", high_why
 
 
-def utterance_times_sync(*, utterance: Utterance) -> None:
-    """Set the utterance's start and end to its first timed word's start and last one's end."""
-    timed = list(
-        utterance.words.filter(start_seconds__isnull=False)
-        .order_by("index")
-        .values_list("start_seconds", "end_seconds")
-    )
-    start, end = (timed[0][0], timed[-1][1]) if timed else (None, None)
-    Utterance.objects.filter(pk=utterance.pk).update(start_seconds=start, end_seconds=end)
-    utterance.start_seconds, utterance.end_seconds = start, end
-
-
 @transaction.atomic
 def word_boundary_set(*, word: Word, edge: str, seconds: object, user=None) -> Word:
     """Move the word's start or end to seconds, kept between its neighbours; mark it corrected."""
@@ -111,8 +100,9 @@ def word_boundary_set(*, word: Word, edge: str, seconds: object, user=None) -> W
         setattr(moved, f"{moved_edge}_seconds", value)
         setattr(moved, f"{moved_edge}_corrected", True)
         moved.save(update_fields=[f"{moved_edge}_seconds", f"{moved_edge}_corrected"])
+    utterance_times_update(utterances=list(touched.values()))
     for other in touched.values():
-        utterance_times_sync(utterance=other)
+        other.refresh_from_db(fields=["start_seconds", "end_seconds"])
     word = words[at]
     material_change_record(
         study=study,

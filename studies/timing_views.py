@@ -20,13 +20,13 @@ def _monologue(slug: str, monologue: str) -> tuple[Study, Monologue]:
 
 @study_required
 @require_GET
-def monologue_timing_page(request: HttpRequest, slug: str, monologue: str) -> HttpResponse:
+def monologue_page(request: HttpRequest, slug: str, monologue: str) -> HttpResponse:
     """Show the monologue's words lighting up as they play, and its waveform to correct them."""
     study, found = _monologue(slug, monologue)
     timing = monologue_timing(monologue=found)
     return render(
         request,
-        "studies/monologue_timing.html",
+        "studies/monologue.html",
         {
             "study": study,
             "monologue": found,

@@ -8,6 +8,7 @@ from studies import (
     editor_views,
     hub_views,
     import_views,
+    lexicon_views,
     monologue_views,
     people_views,
     study_views,
@@ -65,9 +66,15 @@ urlpatterns = [
     ),
     path("studies/<slug:slug>/monologues/", monologue_views.monologues, name="study-monologues"),
     path(
-        "studies/<slug:slug>/monologues/<slug:monologue>/timing/",
-        timing_views.monologue_timing_page,
+        "studies/<slug:slug>/monologues/<int:pk>/timing/<str:kind>/",
+        monologue_views.monologue_timing,
         name="study-monologue-timing",
+    ),
+    path("studies/<slug:slug>/lexicon/", lexicon_views.lexicon, name="study-lexicon"),
+    path(
+        "studies/<slug:slug>/monologues/<slug:monologue>/",
+        timing_views.monologue_page,
+        name="study-monologue",
     ),
     path(
         "studies/<slug:slug>/monologues/<slug:monologue>/waveform/",

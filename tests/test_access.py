@@ -151,7 +151,7 @@ RULES: dict[str, Rule] = {
     "media": Rule(PUBLIC),
     "study-monologues": Rule(RESEARCHER_PAGE),
     "study-distractors": Rule(RESEARCHER_PAGE),
-    "study-monologue-timing": Rule(RESEARCHER_PAGE),
+    "study-monologue": Rule(RESEARCHER_PAGE),
     # 404 while the monologue has no recording.
     "study-monologue-waveform": Rule(RESEARCHER_PAGE, ok=(200, 404)),
     "study-monologue-boundary": Rule(RESEARCHER_PAGE, method="post", ok=(404,)),  # no word given
@@ -274,7 +274,7 @@ STUDY_USE: dict[str, str] = {
             "study-bundle-export",
             "study-monologues",
             "study-distractors",
-            "study-monologue-timing",
+            "study-monologue",
             "study-monologue-waveform",
             "study-scene",
             "study-objects",

@@ -1,4 +1,4 @@
-"""The timing page in Chromium: words light up while they play; boundaries dragged and keyed."""
+"""The monologue's page in Chromium: words light up while they play; boundaries dragged and keyed."""
 
 import pytest
 from playwright.sync_api import expect
@@ -34,7 +34,7 @@ def timed(db):
 
 def open_timing(page, monologue):
     sign_in(page)
-    page.goto(f"/studies/{monologue.study.slug}/monologues/{monologue.slug}/timing/")
+    page.goto(f"/studies/{monologue.study.slug}/monologues/{monologue.slug}/")
     page.wait_for_selector("[data-waveform][data-drawn]")
 
 
