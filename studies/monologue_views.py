@@ -27,10 +27,18 @@ _REFUSALS = (
 
 
 BULK_AUDIO_HELP = (
-    "A file named m1u2 (the first monologue's second utterance, as listed below) or m1-2 (the "
-    "monologue's slug, a hyphen, the utterance's number), with any suffix, goes to that "
-    "utterance. When no name fits and there are as many files as utterances, they go in the "
-    "order of their names. A file that fits nothing is listed and not uploaded."
+    "Audio per utterance: a file named m1u2 (the first monologue's second utterance, as listed "
+    "below) or m1-2 (the monologue's slug, a hyphen, the utterance's number), with any suffix, "
+    "goes to that utterance.",
+    "One recording per monologue: a file named after a monologue's slug (m1.wav), or m2 for the "
+    "second monologue listed, goes to that monologue and is aligned to its transcript.",
+    "When no name fits and there are as many files as places, they go in the order of their "
+    "names. A file that fits nothing is listed and not uploaded; nothing is stored before you "
+    "confirm.",
+)
+BULK_PICTURES_HELP = (
+    "Every picture becomes a distractor scene, labelled with its file name, in the order of the "
+    "names; nothing is stored before you confirm.",
 )
 
 
@@ -308,6 +316,18 @@ def monologues(request: HttpRequest, slug: str) -> HttpResponse:
             "max_audio_mb": MAX_AUDIO_BYTES // 2**20,
             "max_audio_bytes": MAX_AUDIO_BYTES,
             "bulk_help": BULK_AUDIO_HELP,
+            "bulk_kinds": [
+                {
+                    "value": "utterance",
+                    "label": "audio, one file per utterance",
+                    "max_bytes": MAX_AUDIO_BYTES,
+                },
+                {
+                    "value": "monologue",
+                    "label": "one recording per monologue",
+                    "max_bytes": alignment.MAX_RECORDING_BYTES,
+                },
+            ],  # fmt: skip
             "max_recording_mb": alignment.MAX_RECORDING_BYTES // 2**20,
         },
     )
@@ -348,6 +368,7 @@ def distractors(request: HttpRequest, slug: str) -> HttpResponse:
             "distractors": list(study.distractors.order_by("order")),
             "max_image_mb": MAX_IMAGE_BYTES // 2**20,
             "max_image_bytes": MAX_IMAGE_BYTES,
+            "bulk_help": BULK_PICTURES_HELP,
         },
     )
 

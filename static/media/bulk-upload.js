@@ -41,13 +41,17 @@ function setUp(box, hooks) {
   const start = box.querySelector("[data-bulk-start]");
   const clear = box.querySelector("[data-bulk-clear]");
   const summary = box.querySelector("[data-bulk-summary]");
-  const limit = Number(box.dataset.maxBytes);
   let rows = [];
   let busy = false;
 
   function kind() {
     const checked = box.querySelector("input[name=bulk-kind]:checked");
     return checked ? checked.value : box.dataset.bulk;
+  }
+
+  function limit() {
+    const checked = box.querySelector("input[name=bulk-kind]:checked");
+    return Number(checked ? checked.dataset.maxBytes : box.dataset.maxBytes);
   }
 
   function matchAll(files) {
@@ -65,7 +69,8 @@ function setUp(box, hooks) {
     if (busy) return;
     const result = matchAll(files);
     rows = result.rows.map((row) => {
-      const problem = row.target && row.file.size > limit ? `${row.file.name}: the file is larger than ${Math.floor(limit / 2 ** 20)} MB` : "";
+      const most = limit();
+      const problem = row.target && row.file.size > most ? `${row.file.name}: the file is larger than ${Math.floor(most / 2 ** 20)} MB` : "";
       return problem ? { ...row, target: null, problem } : row;
     });
     body.replaceChildren();

@@ -183,6 +183,19 @@ document.addEventListener("dragend", () => {
 
 // A file stored by the bulk upload shows in its utterance's row at once: duration and player.
 function stored(kind, target, answer) {
+  if (kind === "monologue") {
+    const block = document.querySelector(`li[data-item="${target.id}"] [data-recording]`);
+    if (!block) return;
+    let note = block.querySelector("[data-recording-saved]");
+    if (!note) {
+      note = document.createElement("p");
+      note.className = "notice";
+      note.dataset.recordingSaved = "";
+      block.prepend(note);
+    }
+    note.textContent = answer.message;
+    return;
+  }
   if (kind !== "utterance") return;
   const item = document.querySelector(`li[data-utterance][data-item="${target.id}"]`);
   if (!item) return;

@@ -5,11 +5,14 @@ import base64
 import pytest
 from playwright.sync_api import expect
 
-from studies.models import DistractorScene, Utterance
+from studies.alignment import recording_align_execute
+from studies.models import DistractorScene, Recording, Study, Utterance, Word
+from studies.monologues import monologues_from_transcript
 from tests.browser.axe import violations
 from tests.browser.test_monologue_builder import built_study, sign_in
 from tests.factories import StudyFactory
 from tests.media import raster, wav_silence
+from tests.speech import spoken_monologue
 
 pytestmark = pytest.mark.django_db(transaction=True)
 
@@ -147,3 +150,56 @@ def test_dropped_pictures_become_distractor_scenes_and_a_bad_one_is_refused(page
         .values_list("label", flat=True)
     )
     assert labels == ["garden", "kitchen"]  # in the order of their names
+
+
+MONOLOGUES = [
+    ["Take the tube.", "Now insert it."],
+    ["Open the box.", "Put it down."],
+]
+
+
+@pytest.mark.strict_csp
+def test_a_study_is_built_from_one_recording_per_monologue_by_dropping_files(page, tmp_path):
+    study = StudyFactory(slug="recorded", status=Study.DRAFT)
+    transcript = "\n\n".join("\n".join(texts) for texts in MONOLOGUES)
+    monologues_from_transcript(study=study, text=transcript)
+    files = {}
+    for number, texts in enumerate(MONOLOGUES, start=1):
+        path, _ = spoken_monologue(texts, tmp_path / f"m{number}.wav")
+        files[f"m{number}.wav"] = path.read_bytes()
+    files["m3.wav"] = files["m1.wav"]  # no third monologue
+    sign_in(page)
+    page.goto("/studies/recorded/monologues/")
+    page.evaluate("window.notReloaded = true")
+    page.get_by_label("one recording per monologue").check()
+    drop(page, "[data-drop-zone]", files)
+    expect(page.locator("[data-bulk-summary]")).to_have_text(
+        "3 files, 2 matched. Nothing is stored until you upload."
+    )
+    expect(row(page, "m2.wav")).to_contain_text("m2")
+    expect(row(page, "m3.wav")).to_contain_text(
+        "Not uploaded: its name fits no place on this page."
+    )
+    assert not Recording.objects.filter(monologue__study=study).exists()
+    page.get_by_role("button", name="Upload 2 files").click()
+    expect(page.locator("[data-bulk-summary]")).to_have_text("2 files stored.")
+    expect(row(page, "m1.wav").locator("[data-bulk-status]")).to_contain_text("Recording of")
+    expect(page.locator("li[data-monologue='m2'] [data-recording-saved]")).to_contain_text(
+        "Recording of"
+    )
+    assert page.evaluate("window.notReloaded") is True
+    recordings = Recording.objects.filter(monologue__study=study).order_by("monologue__order")
+    assert [r.monologue.slug for r in recordings] == ["m1", "m2"]
+    # The worker aligns them (here, in the test's process), and the words light up.
+    for recording in recordings:
+        if recording.is_pending:
+            recording_align_execute(recording_id=recording.pk)
+    assert not Word.objects.filter(
+        utterance__monologue__study=study, start_seconds__isnull=True
+    ).exists()
+    page.goto("/studies/recorded/monologues/m2/")
+    page.get_by_role("button", name="Play 2").click()
+    page.wait_for_function(
+        """() => { const found = CSS.highlights.get("spoken-word");
+          return found && [...found].some((range) => range.toString() === "down"); }"""
+    )
