@@ -36,6 +36,14 @@ BULK_AUDIO_HELP = (
     "names. A file that fits nothing is listed and not uploaded; nothing is stored before you "
     "confirm.",
 )
+BULK_KINDS = [
+    {"value": "utterance", "label": "audio, one file per utterance", "max_bytes": MAX_AUDIO_BYTES},
+    {
+        "value": "monologue",
+        "label": "one recording per monologue",
+        "max_bytes": alignment.MAX_RECORDING_BYTES,
+    },
+]
 BULK_PICTURES_HELP = (
     "Every picture becomes a distractor scene, labelled with its file name, in the order of the "
     "names; nothing is stored before you confirm.",
@@ -316,18 +324,7 @@ def monologues(request: HttpRequest, slug: str) -> HttpResponse:
             "max_audio_mb": MAX_AUDIO_BYTES // 2**20,
             "max_audio_bytes": MAX_AUDIO_BYTES,
             "bulk_help": BULK_AUDIO_HELP,
-            "bulk_kinds": [
-                {
-                    "value": "utterance",
-                    "label": "audio, one file per utterance",
-                    "max_bytes": MAX_AUDIO_BYTES,
-                },
-                {
-                    "value": "monologue",
-                    "label": "one recording per monologue",
-                    "max_bytes": alignment.MAX_RECORDING_BYTES,
-                },
-            ],  # fmt: skip
+            "bulk_kinds": BULK_KINDS,
             "max_recording_mb": alignment.MAX_RECORDING_BYTES // 2**20,
         },
     )
