@@ -214,5 +214,5 @@ function stored(kind, target, answer) {
   audio.src = answer.url;
 }
 
-setUpRecorders({ say, showError });
+setUpRecorders({ say, showError, stored });
 setUpBulkUploads({ say, stored });

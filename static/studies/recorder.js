@@ -14,7 +14,7 @@ function suffixOf(type) {
   return SUFFIXES[type.split(";")[0].trim()] || ".webm";
 }
 
-function setUp(box, { say, showError }) {
+function setUp(box, { say, showError, stored }) {
   const recordButton = box.querySelector("[data-record]");
   const stopButton = box.querySelector("[data-stop]");
   const keepButton = box.querySelector("[data-keep]");
@@ -90,7 +90,10 @@ function setUp(box, { say, showError }) {
       return;
     }
     say(answer.message);
-    window.location.reload();
+    note.textContent = answer.message;
+    keepButton.hidden = true;
+    take.hidden = true;
+    stored("utterance", { id: utterance }, answer);
   });
 }
 

@@ -214,6 +214,7 @@ def test_record_play_back_record_again_and_keep(recording_page):
     study = built_study()
     sign_in(page)
     page.goto("/studies/built/monologues/")
+    page.evaluate("window.notReloaded = true")
     row = item(page, "[data-utterance='m1-2']")
     recorder = row.locator("[data-recorder]")
     expect(recorder).to_be_visible()
@@ -239,6 +240,8 @@ def test_record_play_back_record_again_and_keep(recording_page):
     page.wait_for_load_state("load")
     row = item(page, "[data-utterance='m1-2']")
     expect(row.locator("[data-duration]")).to_have_text(re.compile(r"^1\.[4-9]\d s$"))
+    # Kept without a reload: the row shows the stored take at once.
+    assert page.evaluate("window.notReloaded") is True
     utterance = Utterance.objects.get(monologue__study=study, monologue__slug="m1", order=2)
     # Chromium records MP4 (Opus) when asked for audio/mp4, the first type the page tries.
     assert utterance.audio.name.endswith(("m1-2.m4a", "m1-2.webm"))

@@ -8,6 +8,7 @@ from django.urls import reverse
 from studies.boundaries import BoundaryRefused, word_boundary_set
 from studies.models import Study, StudyChange, Utterance, Word
 from studies.protection import MaterialProtected
+from tests.factories import StudyFactory
 from tests.studies.timed_material import TWO_UTTERANCES, timed_monologue
 
 pytestmark = pytest.mark.django_db
@@ -177,3 +178,39 @@ def test_the_waveform_is_the_recordings_peaks(client, researcher, monologue):
     assert max(data["peaks"][:29]) == 0
     assert min(data["peaks"][31:59]) > 200
     assert max(data["peaks"][131:189]) == 0
+
+
+def _page(client, monologue):
+    return client.get(reverse("study-monologue", args=[monologue.study.slug, monologue.slug]))
+
+
+def test_the_monologue_page_says_what_is_missing_without_timing(client, researcher):
+    from tests.factories import MonologueFactory, UtteranceFactory
+
+    bare = MonologueFactory(study=StudyFactory(status=Study.DRAFT), slug="m1")
+    UtteranceFactory(monologue=bare, order=1, text="Take it.")
+    client.force_login(researcher)
+    page = _page(client, bare).content.decode()
+    assert "This monologue has no recording yet" in page
+    assert "data-play-utterance" not in page and "data-waveform" not in page
+    timed = timed_monologue(TWO_UTTERANCES, slug="m2")
+    Word.objects.filter(utterance__monologue=timed).update(start_seconds=None, end_seconds=None)
+    page = _page(client, timed).content.decode()
+    assert "The recording is not aligned to the transcript yet" in page
+    assert "data-play-utterance" not in page
+
+
+def test_an_analyst_hears_the_words_but_gets_no_handles(client, monologue):
+    from studies.memberships import ANALYST, OWNER
+    from studies.models import StudyMembership
+    from tests.factories import ResearcherFactory
+
+    owner, analyst = ResearcherFactory(username="olga"), ResearcherFactory(username="ann")
+    StudyMembership.objects.create(study=monologue.study, user=owner, role=OWNER)
+    StudyMembership.objects.create(study=monologue.study, user=analyst, role=ANALYST)
+    client.force_login(analyst)
+    page = _page(client, monologue).content.decode()
+    assert "data-play-utterance" in page and "data-waveform" not in page
+    take = word(monologue, 1, 1)
+    assert _post(client, monologue, word=take.pk, edge="end", seconds="0.7").status_code == 403
+    assert word(monologue, 1, 1).end_seconds == 0.6
