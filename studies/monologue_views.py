@@ -26,6 +26,30 @@ _REFUSALS = (
 )
 
 
+BULK_AUDIO_HELP = (
+    "Audio per utterance: a file named m1u2 (the first monologue's second utterance, as listed "
+    "below) or m1-2 (the monologue's slug, a hyphen, the utterance's number), with any suffix, "
+    "goes to that utterance.",
+    "One recording per monologue: a file named after a monologue's slug (m1.wav), or m2 for the "
+    "second monologue listed, goes to that monologue and is aligned to its transcript.",
+    "When no name fits and there are as many files as places, they go in the order of their "
+    "names. A file that fits nothing is listed and not uploaded; nothing is stored before you "
+    "confirm.",
+)
+BULK_KINDS = [
+    {"value": "utterance", "label": "audio, one file per utterance", "max_bytes": MAX_AUDIO_BYTES},
+    {
+        "value": "monologue",
+        "label": "one recording per monologue",
+        "max_bytes": alignment.MAX_RECORDING_BYTES,
+    },
+]
+BULK_PICTURES_HELP = (
+    "Every picture becomes a distractor scene, labelled with its file name, in the order of the "
+    "names; nothing is stored before you confirm.",
+)
+
+
 class _BadRequest(Exception):
     """The request lacks a field or names a row of another study."""
 
@@ -298,6 +322,9 @@ def monologues(request: HttpRequest, slug: str) -> HttpResponse:
             "transcript": transcript,
             "max_chars": services.MAX_UTTERANCE_CHARS,
             "max_audio_mb": MAX_AUDIO_BYTES // 2**20,
+            "max_audio_bytes": MAX_AUDIO_BYTES,
+            "bulk_help": BULK_AUDIO_HELP,
+            "bulk_kinds": BULK_KINDS,
             "max_recording_mb": alignment.MAX_RECORDING_BYTES // 2**20,
         },
     )
@@ -308,7 +335,10 @@ def _distractor_add(study, request, user):
     distractor = distractor_services.distractor_create(
         study=study, data=data, name=name, label=request.POST.get("label", ""), user=user
     )
-    return {"distractor": distractor.pk}, f"Added distractor scene {distractor.label!r}."
+    return (
+        {"distractor": distractor.pk, "url": distractor.image.url, "label": distractor.label},
+        f"Added distractor scene {distractor.label!r}.",
+    )
 
 
 def _distractor_remove(study, request, user):
@@ -334,6 +364,8 @@ def distractors(request: HttpRequest, slug: str) -> HttpResponse:
             "study": study,
             "distractors": list(study.distractors.order_by("order")),
             "max_image_mb": MAX_IMAGE_BYTES // 2**20,
+            "max_image_bytes": MAX_IMAGE_BYTES,
+            "bulk_help": BULK_PICTURES_HELP,
         },
     )
 

@@ -12,6 +12,7 @@ from studies import (
     monologue_views,
     people_views,
     study_views,
+    timing_views,
     token_views,
     views,
 )
@@ -75,6 +76,21 @@ urlpatterns = [
         name="study-monologue-alignment",
     ),
     path("studies/<slug:slug>/lexicon/", lexicon_views.lexicon, name="study-lexicon"),
+    path(
+        "studies/<slug:slug>/monologues/<slug:monologue>/",
+        timing_views.monologue_page,
+        name="study-monologue",
+    ),
+    path(
+        "studies/<slug:slug>/monologues/<slug:monologue>/waveform/",
+        timing_views.monologue_waveform,
+        name="study-monologue-waveform",
+    ),
+    path(
+        "studies/<slug:slug>/monologues/<slug:monologue>/boundary/",
+        timing_views.monologue_boundary,
+        name="study-monologue-boundary",
+    ),
     path(
         "studies/<slug:slug>/distractors/",
         monologue_views.distractors,

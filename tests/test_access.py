@@ -157,6 +157,10 @@ RULES: dict[str, Rule] = {
     "study-monologue-timing": Rule(
         RESEARCHER_PAGE, params={"pk": "monologue_id", "kind": "timing_format"}
     ),
+    "study-monologue": Rule(RESEARCHER_PAGE),
+    # 404 while the monologue has no recording.
+    "study-monologue-waveform": Rule(RESEARCHER_PAGE, ok=(200, 404)),
+    "study-monologue-boundary": Rule(RESEARCHER_PAGE, method="post", ok=(404,)),  # no word given
     # Opened to everyone by API_DOCS_PUBLIC (tests/test_api_docs.py).
     "schema": Rule(RESEARCHER_PAGE),
     "api-docs": Rule(RESEARCHER_PAGE),
@@ -279,6 +283,8 @@ STUDY_USE: dict[str, str] = {
             "study-lexicon",
             "study-monologue-timing",
             "study-monologue-alignment",
+            "study-monologue",
+            "study-monologue-waveform",
             "study-scene",
             "study-objects",
             "study-people",
@@ -318,6 +324,7 @@ STUDY_USE: dict[str, str] = {
             "study-reopen",
             "study-object-add",
             "study-object-polygon",
+            "study-monologue-boundary",
             "annotator:adjudicate",
             "annotator:accept-majority",
             "annotator:assignments",
