@@ -20,9 +20,14 @@ from annotator.models import (
     SuggestionRejection,
 )
 from modeling.engine.agreement import agreement
-from modeling.engine.linguistic import annotator_labels, linguistic_from_mentions
+from modeling.engine.linguistic import (
+    annotator_labels,
+    linguistic_from_mentions,
+    linguistic_from_steps,
+)
 from studies.models import Monologue, SceneObject, Study, Utterance
 from studies.roles import ANNOTATOR, is_annotator
+from studies.steps import step_frame, study_has_inner_probe_points, study_steps
 from studies.validators import alias_list
 
 NOT_STARTED = "not_started"
@@ -405,7 +410,14 @@ def linguistic_table(*, study: Study, source: str = "mean") -> pd.DataFrame:
         [(m, u, o, s) for (m, u, o), s in gold.items() if m in annotated],
         columns=["monologue", "utterance", "object", "status"],
     )
-    if len(utterances):
+    # Probe points inside utterances make the engine's utterances the steps (protocol 3);
+    # without them the table is the paper's, computed exactly as before.
+    steps = study_steps(study=study) if study_has_inner_probe_points(study=study) else None
+    if len(utterances) and steps is not None:
+        table = linguistic_from_steps(
+            mentions, utterances, objects, step_frame(steps), gold=gold_frame
+        )
+    elif len(utterances):
         table = linguistic_from_mentions(mentions, utterances, objects, gold=gold_frame)
     else:
         table = pd.DataFrame(columns=columns)
@@ -415,21 +427,29 @@ def linguistic_table(*, study: Study, source: str = "mean") -> pd.DataFrame:
     for monologue in study.monologues.order_by("order"):
         if monologue.slug in annotated:
             continue
-        keys = [
-            (monologue.slug, u, o)
-            for u in monologue.utterances.values_list("order", flat=True)
-            for o in objects
-        ]
-        if keys and all(key in gold for key in keys):
-            extra.extend(
-                {
-                    "monologue": m,
-                    "utterance": u,
-                    "object": o,
-                    **{s: float(gold[(m, u, o)] == s) for s in "NMT"},
-                }
-                for m, u, o in keys
+        orders = list(monologue.utterances.values_list("order", flat=True))
+        keys = [(monologue.slug, u, o) for u in orders for o in objects]
+        if not keys or not all(key in gold for key in keys):
+            continue
+        # Per step: gold N throughout, M or T at the utterance's last step (nobody annotated).
+        cuts = steps[monologue.slug] if steps is not None else None
+        for m, u, o in keys:
+            status = gold[(m, u, o)]
+            rows = (
+                [(u, True)]
+                if cuts is None
+                else [(step.number, step.ends_utterance) for step in cuts if step.utterance == u]
             )
+            for number, last in rows:
+                here = status if last or status == "N" else "N"
+                extra.append(
+                    {
+                        "monologue": m,
+                        "utterance": number,
+                        "object": o,
+                        **{s: float(here == s) for s in "NMT"},
+                    }
+                )
     if extra:
         table = pd.concat([table, pd.DataFrame(extra, columns=columns)], ignore_index=True)
     table["utterance"] = table["utterance"].astype(int)

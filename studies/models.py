@@ -141,6 +141,35 @@ class Utterance(models.Model):
         return f"{self.monologue.slug} U{self.order}"
 
 
+class ProbePoint(models.Model):
+    """A place inside an utterance where a prefix may end: the end of the word before offset.
+
+    The end of every utterance is a probe point without a row; a monologue without rows has
+    one step per utterance, the paper's design.
+    """
+
+    utterance = models.ForeignKey(Utterance, on_delete=models.CASCADE, related_name="probe_points")
+    offset = models.PositiveIntegerField(
+        help_text="Character offset in the utterance's text where the step ends (a word's end)."
+    )
+
+    class Meta:
+        ordering = ["utterance", "offset"]
+        constraints = [
+            models.UniqueConstraint(
+                fields=["utterance", "offset"], name="probe_point_once_per_offset"
+            ),
+            models.CheckConstraint(condition=Q(offset__gte=1), name="probe_point_after_a_word"),
+        ]
+
+    def __str__(self) -> str:
+        return f"{self.utterance} at {self.offset}"
+
+    @property
+    def monologue(self) -> Monologue:
+        return self.utterance.monologue
+
+
 def distractor_upload_to(instance: "DistractorScene", filename: str) -> str:
     return f"studies/{instance.study.slug}/distractors/{filename}"
 
@@ -323,6 +352,7 @@ __all__ = [
     "DistractorScene",
     "ImportJob",
     "Monologue",
+    "ProbePoint",
     "Scene",
     "SceneObject",
     "Study",

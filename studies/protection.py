@@ -21,6 +21,7 @@ CHANGES = (
     "object_delete",
     "object_reslug",
     "distractor_delete",
+    "probe_points",
 )
 
 # The end of every refusal: what the researcher can do instead.

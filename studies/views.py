@@ -10,11 +10,12 @@ from django.shortcuts import render
 from studies.audio import AUDIO_TYPES
 from studies.images import IMAGE_TYPES
 from studies.import_jobs import UPLOAD_FOLDER
+from studies.prefixes import PREFIX_FOLDER
 from studies.scenes import PENDING_FOLDER
 from studies.selectors import study_list
 
 MEDIA_TYPES = {**IMAGE_TYPES, **AUDIO_TYPES}
-_PRIVATE_FOLDERS = (f"{UPLOAD_FOLDER}/", f"{PENDING_FOLDER}/")
+_PRIVATE_FOLDERS = (f"{UPLOAD_FOLDER}/", f"{PENDING_FOLDER}/", f"{PREFIX_FOLDER}/")
 # A medium opened by its URL is a document of its own: it may show itself and its inline
 # pictures, but run no script, load nothing else and share no origin with the app.
 MEDIA_POLICY = (

@@ -4,6 +4,7 @@ from django.db import models
 from django.db.models import Q
 
 from studies.models import Monologue, Study
+from studies.prefixes import PREFIX_FOLDER
 
 PROLIFIC_COMPLETE_URL = "https://app.prolific.com/submissions/complete"
 
@@ -106,10 +107,16 @@ class SurveySettings(models.Model):
         return f"Survey settings of {self.study}"
 
 
+def cell_media_upload_to(instance: "Cell", filename: str) -> str:
+    return f"{PREFIX_FOLDER}/{instance.study.slug}/{filename}"
+
+
 class Cell(models.Model):
     study = models.ForeignKey(Study, on_delete=models.CASCADE, related_name="survey_cells")
     monologue = models.ForeignKey(Monologue, on_delete=models.CASCADE, related_name="survey_cells")
-    prefix = models.PositiveIntegerField(help_text="Utterances 1..prefix are played.")
+    prefix = models.PositiveIntegerField(
+        help_text="Steps 1..prefix are played: utterances, unless probe points cut inside them."
+    )
     question_order = models.CharField(
         max_length=10,
         choices=QuestionOrder.choices,
@@ -119,6 +126,18 @@ class Cell(models.Model):
     active = models.BooleanField(default=True)
     audio_seconds = models.FloatField(
         default=0.0, help_text="Total duration of the prefix's audio (0 when unknown)."
+    )
+    # Cut from the monologue's one recording where it has one: the participant is handed
+    # this file, which ends where the prefix ends, never the recording itself.
+    media = models.FileField(
+        upload_to=cell_media_upload_to,
+        blank=True,
+        help_text="The prefix's own rendition, made once from the recording and kept.",
+    )
+    media_key = models.CharField(
+        max_length=64,
+        blank=True,
+        help_text="What the rendition was cut from (recording and end), to remake it on a change.",
     )
 
     class Meta:

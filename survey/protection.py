@@ -4,6 +4,7 @@ from typing import Any
 
 from studies.models import Study
 from studies.protection import DUPLICATE_HINT
+from studies.steps import monologue_steps
 from survey.models import Answer, Participant
 
 
@@ -15,7 +16,13 @@ def survey_guard(*, study: Study, change: str, target: Any) -> list[str]:
     """Return why change to target would corrupt the study's survey data (empty when it would not)."""
     # A researcher's test runs are never counted, so they do not freeze the material.
     real = Participant.objects.filter(study=study, is_test=False)
-    if change in ("monologue_delete", "monologue_length", "utterance_order", "utterance_delete"):
+    if change in (
+        "monologue_delete",
+        "monologue_length",
+        "utterance_order",
+        "utterance_delete",
+        "probe_points",
+    ):
         monologue = target if change != "utterance_delete" else target.monologue
         n = real.filter(cell__monologue=monologue).count()
         if n:
@@ -26,6 +33,7 @@ def survey_guard(*, study: Study, change: str, target: Any) -> list[str]:
                 "utterance_delete": (
                     f"Utterance {target.order} of {monologue.title} cannot be deleted"
                 ),
+                "probe_points": f"The probe points of {monologue.title} cannot change",
             }[change]
             return [
                 f"{what}: {_participants(n)} {'was' if n == 1 else 'were'} assigned a prefix "
@@ -33,7 +41,16 @@ def survey_guard(*, study: Study, change: str, target: Any) -> list[str]:
             ]
     elif change == "utterance_audio":
         # Their answers are to the recording they heard: a new one would speak for them.
-        n = real.filter(cell__monologue=target.monologue, cell__prefix__gte=target.order).count()
+        # A cell's prefix counts steps: the utterance is heard from its first step on.
+        first = next(
+            (
+                s.number
+                for s in monologue_steps(monologue=target.monologue)
+                if s.utterance_id == target.pk
+            ),
+            target.order,
+        )
+        n = real.filter(cell__monologue=target.monologue, cell__prefix__gte=first).count()
         if n:
             return [
                 f"The audio of utterance {target.order} of {target.monologue.title} cannot "

@@ -8,6 +8,8 @@ from django.db import transaction
 from django.utils import timezone
 
 from studies.models import Study
+from studies.prefixes import step_end_seconds
+from studies.steps import study_steps
 from survey.audio import audio_duration
 from survey.errors import StepError
 from survey.models import Cell, Participant, QuestionOrder, State, SurveySettings
@@ -35,22 +37,29 @@ def survey_settings_update(*, study: Study, **fields: Any) -> SurveySettings:
 
 @transaction.atomic
 def cells_sync(*, study: Study) -> list[Cell]:
-    """Create the study's condition cells (monologue x prefix [x order]) and return the active ones."""
+    """Create the study's condition cells (monologue x step [x order]) and return the active ones."""
     settings = survey_settings_ensure(study=study)
     orders = [o.value for o in QuestionOrder] if settings.counterbalance_order else [""]
     wanted: set[int] = set()
+    steps = study_steps(study=study)
     for monologue in study.monologues.prefetch_related("utterances"):
-        utterances = sorted(monologue.utterances.all(), key=lambda u: u.order)
+        utterances = {u.id: u for u in monologue.utterances.all()}
         seconds = 0.0
-        for prefix, utterance in enumerate(utterances, start=1):
-            seconds += audio_duration(utterance.audio) or 0.0
+        for step in steps[monologue.slug]:
+            if step.ends_utterance:
+                seconds += audio_duration(utterances[step.utterance_id].audio) or 0.0
+            # A prefix cut from the monologue's recording lasts until its last word ends; one
+            # inside an utterance without a recording has no known end (0).
+            end = step_end_seconds(monologue, step)
+            played = end if end is not None else (seconds if step.ends_utterance else 0.0)
+            prefix = step.number
             for order in orders:
                 cell, _ = Cell.objects.update_or_create(
                     study=study,
                     monologue=monologue,
                     prefix=prefix,
                     question_order=order,
-                    defaults={"active": True, "audio_seconds": round(seconds, 3)},
+                    defaults={"active": True, "audio_seconds": round(played, 3)},
                 )
                 wanted.add(cell.pk)
     Cell.objects.filter(study=study).exclude(pk__in=wanted).update(active=False)
