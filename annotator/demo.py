@@ -1,7 +1,6 @@
 """Demo annotations: three annotators' hand-made, submitted mentions of the demo monologues."""
 
 import json
-import re
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -10,6 +9,7 @@ from django.db import transaction
 
 from annotator import services
 from annotator.models import MentionAction, Submission
+from annotator.suggester import span_offsets
 from studies.models import Study
 
 DEMO_FILE = Path(__file__).resolve().parent / "demo_annotations.json"
@@ -18,15 +18,6 @@ DEMO_FILES = {
     "ofai-tube": DEMO_FILE,
     "tea-kitchen": DEMO_FILE.with_name("demo_annotations_tea-kitchen.json"),
 }
-
-
-def span_offsets(text: str, span: str, occurrence: int = 1) -> tuple[int, int]:
-    """Return the offsets of the occurrence-th whole-word occurrence of span in text."""
-    matches = list(re.finditer(rf"(?<!\w){re.escape(span)}(?!\w)", text))
-    if len(matches) < occurrence:
-        raise ValueError(f"{span!r} does not occur {occurrence} time(s) in {text!r}")
-    match = matches[occurrence - 1]
-    return match.start(), match.end()
 
 
 def demo_annotations(slug: str = "ofai-tube") -> dict[str, Any]:

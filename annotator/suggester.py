@@ -288,3 +288,12 @@ def _left_edge(text: str, tokens: Sequence[Token], head: int) -> int | None:
     if head_token.text[:1].isupper() and head > 0 and head_token.text.lower() not in DETERMINERS:
         return head
     return None
+
+
+def span_offsets(text: str, span: str, occurrence: int = 1) -> tuple[int, int]:
+    """Return the offsets of the occurrence-th whole-word occurrence of span in text."""
+    matches = list(re.finditer(rf"(?<!\w){re.escape(span)}(?!\w)", text))
+    if len(matches) < occurrence:
+        raise ValueError(f"{span!r} does not occur {occurrence} time(s) in {text!r}")
+    match = matches[occurrence - 1]
+    return match.start(), match.end()

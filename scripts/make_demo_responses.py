@@ -17,7 +17,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from modeling.engine.cells import frame_csv  # noqa: E402
-from modeling.engine.linguistic import linguistic_from_mentions  # noqa: E402
+from annotator.suggester import span_offsets  # noqa: E402
+from modeling.engine.linguistic import linguistic_from_mentions, linguistic_from_steps  # noqa: E402
 from modeling.engine.simulate import simulate_responses  # noqa: E402
 
 BUNDLE = ROOT / "studies" / "demo" / "ofai-tube" / "study.json"
@@ -29,12 +30,13 @@ FIRST_SEED = 2020
 # slug: (bundle, annotations, output, recruited, excluded, first seed)
 DEMOS = {
     "ofai-tube": (BUNDLE, ANNOTATIONS, OUT, RECRUITED, EXCLUDED, FIRST_SEED),
-    # Smaller: ten per cell of its 3 monologues x 3 prefixes, one excluded.
+    # Smaller: about ten per cell of its 3 monologues x 3 or 4 steps (a probe point inside
+    # the first utterance of m1), one excluded.
     "tea-kitchen": (
         ROOT / "studies" / "demo" / "tea-kitchen" / "study.json",
         ROOT / "annotator" / "demo_annotations_tea-kitchen.json",
         ROOT / "survey" / "demo_responses_tea-kitchen.csv",
-        90,
+        100,
         1,
         2026,
     ),
@@ -42,11 +44,22 @@ DEMOS = {
 
 
 def demo_linguistic(slug: str = "ofai-tube") -> pd.DataFrame:
-    """Return the linguistic table of a demo study's annotations (every annotator submitted all)."""
+    """Return the linguistic table of a demo study's annotations (every annotator submitted all).
+
+    Where the bundle places probe points inside utterances, its rows are the steps.
+    """
     bundle, annotations = DEMOS[slug][:2]
     study = json.loads(bundle.read_text(encoding="utf-8"))
     objects = [o["slug"] for o in study["objects"]]
+    texts = {
+        (m["slug"], u["order"]): u["text"] for m in study["monologues"] for u in m["utterances"]
+    }
     lengths = {m["slug"]: len(m["utterances"]) for m in study["monologues"]}
+    steps = []
+    for m in study["monologues"]:
+        for u in m["utterances"]:
+            for end in [*u.get("probe_points", []), len(u["text"])]:
+                steps.append((m["slug"], u["order"], len(steps) + 1, end))
     annotators = json.loads(annotations.read_text(encoding="utf-8"))["annotators"]
     mentions, utterances = [], []
     for annotator, per_monologue in annotators.items():
@@ -54,6 +67,11 @@ def demo_linguistic(slug: str = "ofai-tube") -> pd.DataFrame:
             for utterance in range(1, lengths[monologue] + 1):
                 utterances.append((monologue, utterance, annotator))
                 for mention in per_utterance.get(str(utterance), []):
+                    start, end = span_offsets(
+                        texts[(monologue, utterance)],
+                        mention["text"],
+                        mention.get("occurrence", 1),
+                    )
                     mentions.append(
                         (
                             monologue,
@@ -61,13 +79,19 @@ def demo_linguistic(slug: str = "ofai-tube") -> pd.DataFrame:
                             annotator,
                             mention["objects"],
                             mention.get("topic", False),
+                            start,
+                            end,
                         )
                     )
-    return linguistic_from_mentions(
-        pd.DataFrame(mentions, columns=["monologue", "utterance", "annotator", "objects", "topic"]),
-        pd.DataFrame(utterances, columns=["monologue", "utterance", "annotator"]),
-        objects,
-    )
+    columns = ["monologue", "utterance", "annotator", "objects", "topic", "start", "end"]
+    mentions = pd.DataFrame(mentions, columns=columns)
+    utterances = pd.DataFrame(utterances, columns=["monologue", "utterance", "annotator"])
+    if any(u.get("probe_points") for m in study["monologues"] for u in m["utterances"]):
+        # Steps restart per monologue, as the engine numbers a monologue's utterances.
+        frame = pd.DataFrame(steps, columns=["monologue", "utterance", "step", "end"])
+        frame["step"] = frame.groupby("monologue").cumcount() + 1
+        return linguistic_from_steps(mentions, utterances, objects, frame)
+    return linguistic_from_mentions(mentions, utterances, objects)
 
 
 def demo_crowd(slug: str = "ofai-tube") -> tuple[pd.DataFrame, int]:

@@ -18,7 +18,16 @@ from studies.audio import MAX_AUDIO_BYTES, AudioError, audio_duration
 from studies.bodies import BodyError, decode_json
 from studies.images import MAX_IMAGE_BYTES, ImageError, image_check
 from studies.memberships import study_owner_give
-from studies.models import DistractorScene, Monologue, Scene, SceneObject, Study, Utterance
+from studies.models import (
+    DistractorScene,
+    Monologue,
+    ProbePoint,
+    Scene,
+    SceneObject,
+    Study,
+    Utterance,
+)
+from studies.steps import inner_word_ends, probe_offsets
 from studies.validators import (
     RESERVED_STUDY_SLUGS,
     SLUG_RE,
@@ -42,6 +51,7 @@ def study_to_dict(study: Study) -> dict[str, Any]:
     """Return the study's material as the JSON-safe manifest of a bundle."""
     objects = list(study.scene_objects.order_by("order"))
     monologues = list(study.monologues.order_by("order").prefetch_related("utterances"))
+    probes = probe_offsets(study=study)
     scene = getattr(study, "scene", None)
     return {
         "schema": SCHEMA,
@@ -87,6 +97,8 @@ def study_to_dict(study: Study) -> dict[str, Any]:
                             if u.audio
                             else None
                         ),
+                        # Only where there are some: a bundle of the paper's design is unchanged.
+                        **({"probe_points": probes[u.id]} if probes.get(u.id) else {}),
                     }
                     for u in sorted(m.utterances.all(), key=lambda u: u.order)
                 ],
@@ -298,6 +310,29 @@ def _aliases(checker: _Checker, entry: dict, where: str) -> str:
     return joined
 
 
+def _probe_points(checker: _Checker, entry: dict, text: str, where: str) -> list[int]:
+    """Return an utterance's probe points (offsets at word ends inside it), or note why not."""
+    raw = entry.get("probe_points", [])
+    allowed = set(inner_word_ends(text))
+    if not isinstance(raw, list) or not all(
+        isinstance(o, int) and not isinstance(o, bool) for o in raw
+    ):
+        checker.add(where, "'probe_points' must be a list of character offsets")
+        return []
+    wrong = [o for o in raw if o not in allowed]
+    if wrong:
+        checker.add(
+            where,
+            f"probe points {wrong} are not the end of a word inside the utterance "
+            f"(allowed: {sorted(allowed)})",
+        )
+        return []
+    if len(set(raw)) != len(raw):
+        checker.add(where, "a probe point is listed twice")
+        return []
+    return sorted(raw)
+
+
 def _check_unique(checker: _Checker, values: list, where: str, what: str) -> None:
     seen = set()
     for value in values:
@@ -397,11 +432,13 @@ def bundle_read(*, directory: Path, slug: str | None = None) -> dict[str, Any]:
                 checker.add(u_where, "must be an object")
                 continue
             audio = u_entry.get("audio")
+            text = checker.text(u_entry, "text", u_where, Utterance)
             utterances.append(
                 {
                     "order": checker.integer(u_entry, "order", u_where, Utterance),
-                    "text": checker.text(u_entry, "text", u_where, Utterance),
+                    "text": text,
                     "audio": (audio, checker.audio(audio, f"{u_where}.audio")) if audio else None,
+                    "probe_points": _probe_points(checker, u_entry, text, u_where),
                 }
             )
         orders = sorted(u["order"] for u in utterances if u["order"] is not None)
@@ -481,6 +518,10 @@ def study_import(
                     )
                     saved.append(utterance.audio)
                 utterance.save()
+                ProbePoint.objects.bulk_create(
+                    ProbePoint(utterance=utterance, offset=offset)
+                    for offset in u_entry["probe_points"]
+                )
         for entry in material["distractors"]:
             distractor = DistractorScene(study=study, label=entry["label"], order=entry["order"])
             image_name, (image_data, _, _) = entry["image"]

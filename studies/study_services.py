@@ -10,8 +10,17 @@ from django.db import transaction
 from django.db.models.fields.files import FieldFile
 
 from studies.memberships import study_owner_give
-from studies.models import DistractorScene, Monologue, Scene, SceneObject, Study, Utterance
+from studies.models import (
+    DistractorScene,
+    Monologue,
+    ProbePoint,
+    Scene,
+    SceneObject,
+    Study,
+    Utterance,
+)
 from studies.protection import material_change_record
+from studies.steps import probe_offsets
 
 # The texts a researcher edits on the study's page, in the order the form shows them.
 TEXT_FIELDS = ("title", "description", "consent_text", "guidelines")
@@ -113,6 +122,7 @@ def study_duplicate(
             )
             for o in study.scene_objects.order_by("order")
         )
+        probes = probe_offsets(study=study)
         for monologue in study.monologues.order_by("order").prefetch_related("utterances"):
             new_monologue = Monologue.objects.create(
                 study=copy,
@@ -130,6 +140,10 @@ def study_duplicate(
                 if utterance.audio_universal:
                     _copy_file(utterance.audio_universal, new_utterance.audio_universal, saved)
                 new_utterance.save()
+                ProbePoint.objects.bulk_create(
+                    ProbePoint(utterance=new_utterance, offset=offset)
+                    for offset in probes.get(utterance.id, [])
+                )
         for distractor in study.distractors.order_by("order"):
             new_distractor = DistractorScene(
                 study=copy, label=distractor.label, order=distractor.order

@@ -9,11 +9,11 @@ from typing import Any
 import numpy as np
 import pandas as pd
 from django.db import connection, connections, models, transaction
-from django.db.models import Count
 from django.utils import timezone
 
 from modeling.engine.inputs import LinguisticTable, line_order, parse_responses, row_lines
-from studies.models import Monologue, Study
+from studies.models import Study
+from studies.steps import study_steps
 from survey.errors import ImportProblems, shown
 from survey.models import Answer, Cell, Participant, Question, QuestionOrder, State
 from survey.selectors import cell_loads
@@ -32,13 +32,9 @@ def _cell_for(
 
 
 def _study_ids(study: Study) -> LinguisticTable:
-    """Return the study's monologues, utterance counts and objects as the engine checks ids."""
-    lengths = dict(
-        Monologue.objects.filter(study=study)
-        .annotate(n=Count("utterances"))
-        .order_by("slug")
-        .values_list("slug", "n")
-    )
+    """Return the study's monologues, step counts and objects as the engine checks ids."""
+    steps = study_steps(study=study)
+    lengths = {slug: len(steps[slug]) for slug in sorted(steps)}
     objects = tuple(study.scene_objects.order_by("slug").values_list("slug", flat=True))
     return LinguisticTable(
         monologues=tuple(lengths),

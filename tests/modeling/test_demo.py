@@ -91,7 +91,9 @@ def test_the_second_demo_study_seeds_and_runs_trained_on_the_first(client, seede
     assert second.scene_objects.count() == 5 and second.monologues.count() == 3
     runs = {run.train_on: run for run in ModelRun.objects.filter(study=second)}
     assert set(runs) == {"this", "both"} and all(run.is_finished for run in runs.values())
-    assert runs["this"].n_predictions == 5 * 3 * 3 and runs["this"].agreement["n_annotators"] == 3
+    # Five objects in ten steps: the probe point inside m1's first utterance gives m1 four.
+    assert runs["this"].n_predictions == 5 * (4 + 3 + 3)
+    assert runs["this"].agreement["n_annotators"] == 3
     [entry] = runs["both"].trained_on
     assert entry["study"] == seeded_demo.slug
     assert (
