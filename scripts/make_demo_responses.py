@@ -16,8 +16,8 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from modeling.engine.cells import frame_csv  # noqa: E402
 from annotator.suggester import span_offsets  # noqa: E402
+from modeling.engine.cells import frame_csv  # noqa: E402
 from modeling.engine.linguistic import linguistic_from_mentions, linguistic_from_steps  # noqa: E402
 from modeling.engine.simulate import simulate_responses  # noqa: E402
 
