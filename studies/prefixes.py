@@ -8,11 +8,14 @@ from pathlib import Path, PurePosixPath
 
 from django.core.files.base import File
 
-from studies.models import Monologue
+from studies.media import MediaInfo, cut
+from studies.models import Monologue, Word
 from studies.steps import Step
 
 # Cut renditions are the survey's, handed out per participant: the media view serves none.
 PREFIX_FOLDER = "prefixes"
+# What a rendition is served as, by its suffix.
+RENDITION_TYPES = {".m4a": "audio/mp4", ".mp4": "video/mp4"}
 
 
 @dataclass(frozen=True)
@@ -31,7 +34,13 @@ class PrefixSource:
 
     @property
     def suffix(self) -> str:
+        """Return the recording's own suffix, as its stored name has it."""
         return PurePosixPath(self.file.name).suffix.lower()
+
+    @property
+    def rendition_suffix(self) -> str:
+        """Return what the cut is written as: AAC audio or H.264 video, which every browser plays."""
+        return ".mp4" if self.kind == "video" else ".m4a"
 
 
 def monologue_recording(monologue: Monologue):
@@ -50,8 +59,6 @@ def step_end_seconds(monologue: Monologue, step: Step) -> float | None:
         return None
     # The step's last word is the last one that starts before the cut (a word's offsets
     # may leave out the punctuation a probe point follows).
-    from studies.models import Word
-
     last = (
         Word.objects.filter(utterance_id=step.utterance_id, char_start__lt=step.end)
         .order_by("-index")
@@ -61,33 +68,44 @@ def step_end_seconds(monologue: Monologue, step: Step) -> float | None:
     return float(last) if last is not None else None
 
 
-def prefix_source(monologue: Monologue, step: Step) -> PrefixSource | None:
-    """Return what the prefix ending with step is cut from, or None when it is not cut."""
-    recording = monologue_recording(monologue)
-    if recording is None:
+def cuts_prefixes(monologue: Monologue, steps: list[Step]) -> bool:
+    """Return whether the monologue's prefixes are cut from its recording.
+
+    They are where a probe point lies inside an utterance (no utterance file ends there) or
+    the monologue has no utterance files; otherwise its utterance files are played one after
+    another, as they always were, each ending exactly where its step does.
+    """
+    if monologue_recording(monologue) is None:
+        return False
+    inner = any(not step.ends_utterance for step in steps)
+    return inner or not monologue.utterances.exclude(audio="").exists()
+
+
+def prefix_source(monologue: Monologue, steps: list[Step], number: int) -> PrefixSource | None:
+    """Return what prefix number of monologue (of steps) is cut from, or None when it is not cut."""
+    if not cuts_prefixes(monologue, steps):
         return None
-    end = step_end_seconds(monologue, step)
+    end = step_end_seconds(monologue, steps[number - 1])
     if end is None:
         return None
+    recording = monologue.recording
     return PrefixSource(file=recording.file, end=end, kind=recording.kind)
 
 
-def prefix_cut(source: PrefixSource) -> tuple[File, float]:
-    """Return the rendition of source's prefix as a file to store, and its duration in seconds.
+def prefix_cut(source: PrefixSource) -> tuple[File, MediaInfo]:
+    """Return the rendition of source's prefix as an open file to store, and what it holds.
 
-    The recording is read through its storage (a folder or S3) into a temporary file, cut by
-    the media library to end at source.end, and the cut is handed back open.
+    The recording is read through its storage (a folder or S3) into a temporary file and cut by
+    the media library to end at source.end.
     """
-    from studies.media import cut
-
     folder = Path(tempfile.mkdtemp(prefix="givenness-prefix-"))
     try:
         original = folder / f"recording{source.suffix}"
         with source.file.open("rb") as stored, original.open("wb") as local:
             shutil.copyfileobj(stored, local)
-        target = folder / f"prefix{source.suffix}"
+        target = folder / f"prefix{source.rendition_suffix}"
         info = cut(original, target, end=source.end)
-        return File(open(target, "rb"), name=target.name), info.duration
+        # Opened before the folder goes: on POSIX the handle keeps the cut readable.
+        return File(target.open("rb"), name=target.name), info
     finally:
-        # The open handle keeps the cut readable on POSIX until the caller closes it.
         shutil.rmtree(folder, ignore_errors=True)

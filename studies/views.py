@@ -54,8 +54,13 @@ def media(request: HttpRequest, path: str) -> HttpResponse:
     # data, not study media: never served.
     if name is None or name.startswith(_PRIVATE_FOLDERS) or not default_storage.exists(name):
         raise Http404("No such medium.")
-    suffix = PurePosixPath(name).suffix.lower()
-    content_type = MEDIA_TYPES.get(suffix)
+    response = stored_file(name, MEDIA_TYPES.get(PurePosixPath(name).suffix.lower()))
+    response["Cache-Control"] = "public, max-age=3600"
+    return response
+
+
+def stored_file(name: str, content_type: str | None) -> FileResponse:
+    """Return a response streaming stored file name, inert (as an attachment without a type)."""
     response = FileResponse(
         default_storage.open(name, "rb"),
         as_attachment=content_type is None,
@@ -64,5 +69,4 @@ def media(request: HttpRequest, path: str) -> HttpResponse:
     )
     response["X-Content-Type-Options"] = "nosniff"
     response["Content-Security-Policy"] = MEDIA_POLICY
-    response["Cache-Control"] = "public, max-age=3600"
     return response

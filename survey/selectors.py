@@ -15,6 +15,7 @@ from django.db.models.functions import Cast
 from django.utils import timezone
 
 from studies.models import SceneObject, Study, Utterance
+from studies.steps import monologue_steps
 from survey.entry import Entry
 from survey.errors import Refused
 from survey.models import (
@@ -659,3 +660,8 @@ def events_long(*, study: Study) -> Iterator[dict[str, Any]]:
             "client_ms": event.client_ms,
             "server_at": event.server_at.isoformat(),
         }
+
+
+def plays_utterance_files(cell: Cell) -> bool:
+    """Return whether cell's prefix is played as its utterance files (steps are utterances)."""
+    return all(step.ends_utterance for step in monologue_steps(monologue=cell.monologue))

@@ -1,5 +1,6 @@
 """Participant pages of the listening study and the researcher's dashboard and exports."""
 
+import contextlib
 import random
 import secrets
 from collections.abc import Collection
@@ -23,8 +24,10 @@ from django.views.decorators.http import require_GET, require_http_methods, requ
 from studies.access import study_required
 from studies.audio import AUDIO_TYPES, audio_sources
 from studies.bodies import BodyError
+from studies.media import MediaError
 from studies.models import Study
-from studies.views import MEDIA_POLICY, media
+from studies.prefixes import RENDITION_TYPES
+from studies.views import MEDIA_POLICY, media, stored_file
 from survey import exports
 from survey.audio import AUDIO_CHECK_WORDS, audio_check_files
 from survey.errors import NotOpen, Refused, StepError
@@ -62,6 +65,7 @@ from survey.selectors import (
     participant_of_worker,
     participant_progress,
     participant_seed,
+    plays_utterance_files,
     question_sequence,
     study_for_participants,
     study_problems,
@@ -69,7 +73,7 @@ from survey.selectors import (
 )
 from survey.selectors import dashboard as dashboard_data
 from survey.services.answers import answer_record
-from survey.services.cells import survey_settings_update
+from survey.services.cells import cell_rendition_ensure, survey_settings_update
 from survey.services.events import MAX_EVENTS_BODY_BYTES, events_record
 from survey.services.participants import (
     AUDIO_STEPS,
@@ -484,24 +488,37 @@ def listen(request: HttpRequest, participant: Participant) -> HttpResponse:
     if request.method == "POST":
         participant_listened(participant=participant)
         return redirect(step_url(participant))
-    cell = participant.cell
     heard = listening(participant=participant)
+    args = [participant.study.slug, token_sign(participant)]
+    cell = participant.cell
+    # Without a file to play, the page's failure exit ends the participation, uncounted.
+    with contextlib.suppress(MediaError):
+        cell = cell_rendition_ensure(cell=cell)
     # The page offers what the replay policy still allows: a reload resumes a run cut short
     # (at heard.resume_at), and a recording heard as often as allowed is not handed over again.
-    last = cell.prefix if heard.may_play else 0
-    utterances = cell.monologue.utterances.filter(order__lte=last).order_by("order")
-    args = [participant.study.slug, token_sign(participant)]
     audio = []
-    for u in utterances:
-        # With a rendition the browser picks what it plays (Safari skips Ogg for the AAC).
-        # Each source is fetched through the participation, which refuses a replay.
-        sources = [
-            {**source, "url": _listen_audio_url(args, u.order, i, source["url"])}
-            for i, source in enumerate(audio_sources(u.audio, u.audio_universal))
-        ]
+    if cell.media and heard.may_play:
+        # One file, cut to end with the prefix: it plays as the prefix's last part.
+        url = _listen_audio_url(args, cell.prefix, 0, cell.media.name)
+        kind = RENDITION_TYPES.get(PurePosixPath(cell.media.name).suffix, "")
         audio.append(
-            {"utterance": u.order, "url": sources[0]["url"] if sources else "", "sources": sources}
+            {"utterance": cell.prefix, "url": url, "sources": [{"url": url, "type": kind}]}
         )
+    elif heard.may_play and plays_utterance_files(cell):
+        for u in cell.monologue.utterances.filter(order__lte=cell.prefix).order_by("order"):
+            # With a rendition the browser picks what it plays (Safari skips Ogg for the AAC).
+            # Each source is fetched through the participation, which refuses a replay.
+            sources = [
+                {**source, "url": _listen_audio_url(args, u.order, i, source["url"])}
+                for i, source in enumerate(audio_sources(u.audio, u.audio_universal))
+            ]
+            audio.append(
+                {
+                    "utterance": u.order,
+                    "url": sources[0]["url"] if sources else "",
+                    "sources": sources,
+                }
+            )
     return render(
         request,
         "survey/listen.html",
@@ -529,6 +546,16 @@ def listen_audio(
     """Serve a recording of the participant's prefix while the replay policy allows a play."""
     if not listening(participant=participant).may_play:
         return not_served("The recording was heard as often as the study allows.", 403)
+    cell = participant.cell
+    if cell.media:
+        # The prefix's own rendition is the only file of such a cell, never the recording.
+        if utterance != cell.prefix or opaque_pick(name, [cell.media.name]) is None:
+            return not_served("No such recording.", 404)
+        suffix = PurePosixPath(cell.media.name).suffix
+        return private_file(stored_file(cell.media.name, RENDITION_TYPES.get(suffix)))
+    if not plays_utterance_files(cell):
+        # An utterance file would say more than a prefix that ends inside it.
+        return not_served("No such recording.", 404)
     found = participant.cell.monologue.utterances.filter(
         order=utterance, order__lte=participant.cell.prefix
     ).first()

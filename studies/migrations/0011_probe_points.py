@@ -5,22 +5,45 @@ from django.db import migrations, models
 
 
 class Migration(migrations.Migration):
-
     dependencies = [
-        ('studies', '0010_recordings_words_lexicon'),
+        ("studies", "0010_recordings_words_lexicon"),
     ]
 
     operations = [
         migrations.CreateModel(
-            name='ProbePoint',
+            name="ProbePoint",
             fields=[
-                ('id', models.BigAutoField(auto_created=True, primary_key=True, serialize=False, verbose_name='ID')),
-                ('offset', models.PositiveIntegerField(help_text="Character offset in the utterance's text where the step ends (a word's end).")),
-                ('utterance', models.ForeignKey(on_delete=django.db.models.deletion.CASCADE, related_name='probe_points', to='studies.utterance')),
+                (
+                    "id",
+                    models.BigAutoField(
+                        auto_created=True, primary_key=True, serialize=False, verbose_name="ID"
+                    ),
+                ),
+                (
+                    "offset",
+                    models.PositiveIntegerField(
+                        help_text="Character offset in the utterance's text where the step ends (a word's end)."
+                    ),
+                ),
+                (
+                    "utterance",
+                    models.ForeignKey(
+                        on_delete=django.db.models.deletion.CASCADE,
+                        related_name="probe_points",
+                        to="studies.utterance",
+                    ),
+                ),
             ],
             options={
-                'ordering': ['utterance', 'offset'],
-                'constraints': [models.UniqueConstraint(fields=('utterance', 'offset'), name='probe_point_once_per_offset'), models.CheckConstraint(condition=models.Q(('offset__gte', 1)), name='probe_point_after_a_word')],
+                "ordering": ["utterance", "offset"],
+                "constraints": [
+                    models.UniqueConstraint(
+                        fields=("utterance", "offset"), name="probe_point_once_per_offset"
+                    ),
+                    models.CheckConstraint(
+                        condition=models.Q(("offset__gte", 1)), name="probe_point_after_a_word"
+                    ),
+                ],
             },
         ),
     ]

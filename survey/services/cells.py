@@ -2,13 +2,14 @@
 
 import random
 from datetime import timedelta
+from pathlib import PurePosixPath
 from typing import Any
 
 from django.db import transaction
 from django.utils import timezone
 
 from studies.models import Study
-from studies.prefixes import step_end_seconds
+from studies.prefixes import prefix_cut, prefix_source, step_end_seconds
 from studies.steps import study_steps
 from survey.audio import audio_duration
 from survey.errors import StepError
@@ -99,3 +100,38 @@ def cell_assign(
         now=now,
         **fields,
     )
+
+
+@transaction.atomic
+def cell_rendition_ensure(*, cell: Cell) -> Cell:
+    """Return cell with its prefix's own rendition, cut once from the recording and kept.
+
+    A cell whose monologue has no timed recording has none (its utterance files are played);
+    a rendition cut from an older recording or boundary is made again.
+    """
+    steps = study_steps(study=cell.study)[cell.monologue.slug]
+    source = prefix_source(cell.monologue, steps, cell.prefix)
+    key = source.key if source is not None else ""
+    if cell.media_key == key and (not key or cell.media):
+        return cell
+    # The row lock makes two first participants of a cell cut it once between them.
+    locked = Cell.objects.select_for_update().select_related("study", "monologue").get(pk=cell.pk)
+    if locked.media_key == key and (not key or locked.media):
+        return locked
+    old = locked.media.name if locked.media else ""
+    locked.media, locked.media_key = "", ""
+    if source is not None:
+        rendition, info = prefix_cut(source)
+        with rendition:
+            locked.media.save(
+                f"{locked.monologue.slug}-prefix-{locked.prefix}{PurePosixPath(rendition.name).suffix}",
+                rendition,
+                save=False,
+            )
+        locked.media_key = key
+        locked.audio_seconds = round(info.duration, 3)
+    locked.save(update_fields=["media", "media_key", "audio_seconds"])
+    if old and old != locked.media.name:
+        storage = locked.media.storage
+        transaction.on_commit(lambda: storage.delete(old))
+    return locked
