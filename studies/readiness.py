@@ -7,7 +7,9 @@ from django.urls import reverse
 
 from studies.audio import stored_audio_duration
 from studies.geometry import hotspot_warnings, polygon_outside
-from studies.models import Study
+from studies.models import ProbePoint, Study
+from studies.prefixes import monologue_recording, step_end_seconds
+from studies.steps import inner_word_ends, study_steps
 
 ERROR = "error"
 WARNING = "warning"
@@ -53,6 +55,7 @@ def material_findings(study: Study) -> list[Finding]:
     return [
         *_scene_findings(study),
         *_utterance_findings(study),
+        *probe_point_findings(study),
         *_distractor_findings(study),
         *_text_findings(study),
     ]
@@ -144,4 +147,55 @@ def _text_findings(study: Study) -> list[Finding]:
         findings.append(
             Finding(WARNING, "The study has no annotation guidelines for annotators.", url)
         )
+    return findings
+
+
+def probe_point_findings(study: Study) -> list[Finding]:
+    """Return what is wrong with the study's probe points: inside a word, or nothing to cut."""
+    url = builder_url(study, "probe-points")
+    findings = []
+    rows = ProbePoint.objects.filter(utterance__monologue__study=study).select_related(
+        "utterance__monologue"
+    )
+    for point in rows.order_by("utterance__monologue__order", "utterance__order", "offset"):
+        utterance = point.utterance
+        if point.offset not in inner_word_ends(utterance.text):
+            before = utterance.text[max(0, point.offset - 12) : point.offset]
+            after = utterance.text[point.offset : point.offset + 12]
+            findings.append(
+                Finding(
+                    WARNING,
+                    f"The probe point of utterance {utterance.order} of "
+                    f"{utterance.monologue.title} is not at the end of a word (“…{before}|"
+                    f"{after}…”): its prefix would stop mid-word. Move it to a word's end.",
+                    url,
+                )
+            )
+    steps = study_steps(study=study)
+    for monologue in study.monologues.order_by("order").select_related("recording"):
+        inner = [s for s in steps[monologue.slug] if not s.ends_utterance]
+        if not inner:
+            continue
+        if monologue_recording(monologue) is None:
+            findings.append(
+                Finding(
+                    ERROR,
+                    f"{monologue.title} has probe points inside utterances but no recording: "
+                    "a prefix that ends inside an utterance is cut from the monologue's one "
+                    "recording. Upload it, or remove the probe points.",
+                    url,
+                )
+            )
+            continue
+        untimed = [s for s in steps[monologue.slug] if step_end_seconds(monologue, s) is None]
+        if untimed:
+            shown = ", ".join(str(s.number) for s in untimed[:10])
+            findings.append(
+                Finding(
+                    ERROR,
+                    f"Steps {shown} of {monologue.title} have no audio yet: the last word of "
+                    "each has no time in the recording (align it, or correct the word's end).",
+                    url,
+                )
+            )
     return findings

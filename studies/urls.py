@@ -10,6 +10,7 @@ from studies import (
     import_views,
     monologue_views,
     people_views,
+    probe_views,
     study_views,
     token_views,
     views,
@@ -63,6 +64,11 @@ urlpatterns = [
         name="study-object-polygon",
     ),
     path("studies/<slug:slug>/monologues/", monologue_views.monologues, name="study-monologues"),
+    path(
+        "studies/<slug:slug>/probe-points/",
+        probe_views.probe_points,
+        name="study-probe-points",
+    ),
     path(
         "studies/<slug:slug>/distractors/",
         monologue_views.distractors,

@@ -150,6 +150,7 @@ RULES: dict[str, Rule] = {
     "study-markdown-preview": Rule(RESEARCHER_PAGE, method="post"),
     "media": Rule(PUBLIC),
     "study-monologues": Rule(RESEARCHER_PAGE),
+    "study-probe-points": Rule(RESEARCHER_PAGE),
     "study-distractors": Rule(RESEARCHER_PAGE),
     # Opened to everyone by API_DOCS_PUBLIC (tests/test_api_docs.py).
     "schema": Rule(RESEARCHER_PAGE),
@@ -269,6 +270,7 @@ STUDY_USE: dict[str, str] = {
             "study-duplicate",
             "study-bundle-export",
             "study-monologues",
+            "study-probe-points",
             "study-distractors",
             "study-scene",
             "study-objects",

@@ -1,0 +1,66 @@
+"""A monologue's recording with every word timed, written at test time (a tone, no aligner)."""
+
+import io
+import math
+import re
+import struct
+import wave
+
+from django.core.files.base import ContentFile
+
+from studies.models import Monologue, Recording, Utterance, Word
+
+RATE = 16000
+
+
+def tone_wav(seconds: float, *, hz: float = 220.0) -> bytes:
+    """Return a mono 16-bit WAV of a quiet tone lasting seconds."""
+    samples = round(seconds * RATE)
+    frames = b"".join(
+        struct.pack("<h", round(3000 * math.sin(2 * math.pi * hz * n / RATE)))
+        for n in range(samples)
+    )
+    out = io.BytesIO()
+    with wave.open(out, "wb") as file:
+        file.setnchannels(1)
+        file.setsampwidth(2)
+        file.setframerate(RATE)
+        file.writeframes(frames)
+    return out.getvalue()
+
+
+def timed_recording(
+    monologue: Monologue, *, word_seconds: float = 0.25, pause: float = 0.3
+) -> Recording:
+    """Store a recording of monologue whose words last word_seconds each, pause between utterances."""
+    at, words = pause, []
+    for utterance in monologue.utterances.order_by("order"):
+        first = at
+        for index, match in enumerate(re.finditer(r"\S+", utterance.text), start=1):
+            words.append(
+                Word(
+                    utterance=utterance,
+                    index=index,
+                    text=match.group(),
+                    char_start=match.start(),
+                    char_end=match.end(),
+                    start_seconds=round(at, 3),
+                    end_seconds=round(at + word_seconds, 3),
+                )
+            )
+            at += word_seconds
+        Utterance.objects.filter(pk=utterance.pk).update(
+            start_seconds=round(first, 3), end_seconds=round(at, 3)
+        )
+        at += pause
+    Word.objects.bulk_create(words)
+    recording = Recording(
+        monologue=monologue,
+        kind=Recording.AUDIO,
+        duration_seconds=round(at, 3),
+        status=Recording.Status.FINISHED,
+        source=Recording.Source.ALIGNER,
+    )
+    recording.file.save(f"{monologue.slug}.wav", ContentFile(tone_wav(at)), save=False)
+    recording.save()
+    return recording
