@@ -527,6 +527,8 @@ def listen(request: HttpRequest, participant: Participant) -> HttpResponse:
             "audio": audio,
             "heard": heard,
             "prefix": cell.prefix,
+            # A cut prefix is one part; utterance files are one part each.
+            "parts": 1 if cell.media else cell.prefix,
             "stall_seconds": AUDIO_STALL_SECONDS,
             "events_url": reverse("survey:events", args=args),
             "problem_url": reverse("survey:technical-problem", args=args),
