@@ -70,6 +70,7 @@ urlpatterns = [
         probe_views.probe_points,
         name="study-probe-points",
     ),
+    path(
         "studies/<slug:slug>/monologues/<int:pk>/timing/<str:kind>/",
         monologue_views.monologue_timing,
         name="study-monologue-timing",
