@@ -8,6 +8,7 @@ import pytest
 from studies import prefixes
 from studies.media import probe
 from studies.models import ProbePoint, Word
+from studies.readiness import ERROR, study_readiness
 from studies.steps import monologue_steps
 from survey.models import Cell
 from survey.services.cells import cell_rendition_ensure, cells_sync
@@ -134,3 +135,21 @@ def test_an_inner_probe_point_without_a_recording_plays_nothing(demo_study):
     assert tracks(html) == []
     url = walker.url("listen-audio", 2, "0.ogg")
     assert walker.client.get(url).status_code == 404
+
+
+def test_the_second_demo_plays_its_prefix_that_ends_after_fill_it(seeded_demo, tmp_path):
+    study = seeded_demo.__class__.objects.get(slug="tea-kitchen")
+    m1 = study.monologues.get(slug="m1")
+    assert m1.recording.status == "finished" and m1.recording.kind == "audio"
+    assert [e.level for e in study_readiness(study=study) if e.level == ERROR] == []
+    steps = monologue_steps(monologue=m1)
+    assert [s.words for s in steps[:2]] == ["Take the kettle and fill it", "with water."]
+    cell = Cell.objects.get(study=study, monologue=m1, prefix=1, question_order="")
+    cut = cell_rendition_ensure(cell=cell)
+    it = Word.objects.get(utterance__monologue=m1, utterance__order=1, text="it")
+    path = tmp_path / "prefix.m4a"
+    with cut.media.open("rb") as stored:
+        path.write_bytes(stored.read())
+    # It ends where "it" ends in the joined recording, before "with water".
+    assert probe(path).duration == pytest.approx(it.end_seconds, abs=0.03)
+    assert cut.audio_seconds == pytest.approx(it.end_seconds, abs=0.03)

@@ -12,6 +12,7 @@ from django.db import transaction
 
 from studies.bundles import study_import
 from studies.demo_accounts import DEMO_RESEARCHER, demo_accounts_create
+from studies.demo_recordings import demo_recordings_make
 from studies.memberships import study_owner_give
 from studies.models import Study, StudyMembership
 
@@ -42,6 +43,11 @@ class Command(BaseCommand):
                     # The demo is ready to take part in at once, as it always was.
                     study = study_import(directory=DEMO_BUNDLE.with_name(slug), status=Study.LIVE)
                     self.stdout.write(f"Imported the demo study {study.slug}.")
+                    for recording in demo_recordings_make(study=study):
+                        self.stdout.write(
+                            f"Aligned the recording of {recording.monologue.slug} "
+                            f"({recording.status}{': ' + recording.error if recording.error else ''})."
+                        )
                 else:
                     self.stdout.write(f"The demo study {study.slug} is already there.")
                 owned = study.memberships.filter(role=StudyMembership.OWNER).exists()
