@@ -1,5 +1,6 @@
 """Pages shared by every app: the staff home page and the study media files."""
 
+import re
 from pathlib import PurePosixPath
 
 from django.contrib.auth.decorators import login_required
@@ -16,6 +17,9 @@ from studies.selectors import study_list
 
 MEDIA_TYPES = {**IMAGE_TYPES, **AUDIO_TYPES}
 _PRIVATE_FOLDERS = (f"{UPLOAD_FOLDER}/", f"{PENDING_FOLDER}/", f"{PREFIX_FOLDER}/")
+# Utterance audio and monologue recordings (the folders of their models' upload_to): for the
+# signed-in (researchers, annotators) only.
+_SIGNED_IN_ONLY = re.compile(r"studies/[^/]+/(audio|recordings)/")
 # A medium opened by its URL is a document of its own: it may show itself and its inline
 # pictures, but run no script, load nothing else and share no origin with the app.
 MEDIA_POLICY = (
@@ -47,9 +51,18 @@ def stored_media_name(path: str) -> str | None:
 
 def media(request: HttpRequest, path: str) -> HttpResponse:
     """Serve an uploaded study file (scene image, audio) from the media storage, inert."""
+    name = stored_media_name(path)
+    # A participant never signs in: they are handed the parts they may hear through their
+    # participation, and an utterance or a whole recording says more than a prefix cut inside it.
+    if name is not None and _SIGNED_IN_ONLY.match(name) and not request.user.is_authenticated:
+        raise Http404("No such medium.")
+    return study_medium(name)
+
+
+def study_medium(name: str | None) -> HttpResponse:
+    """Return stored study file name as the media view serves it, or raise Http404."""
     # Through the storage API, so that any backend (a folder, S3) serves the same way; a name
     # that could leave the storage's root is refused before the storage sees it.
-    name = stored_media_name(path)
     # Uploads waiting for an import, and scenes waiting for confirmation, are the researcher's
     # data, not study media: never served.
     if name is None or name.startswith(_PRIVATE_FOLDERS) or not default_storage.exists(name):

@@ -27,7 +27,7 @@ from studies.bodies import BodyError
 from studies.media import MediaError
 from studies.models import Study
 from studies.prefixes import RENDITION_TYPES
-from studies.views import MEDIA_POLICY, media, stored_file
+from studies.views import MEDIA_POLICY, stored_file, study_medium
 from survey import exports
 from survey.audio import AUDIO_CHECK_WORDS, audio_check_files
 from survey.errors import NotOpen, Refused, StepError
@@ -565,7 +565,7 @@ def listen_audio(
     index = opaque_pick(name, [f.name for f in files])
     if index is None:
         return not_served("No such recording.", 404)
-    return private_file(media(request, files[index].name))
+    return private_file(study_medium(files[index].name))
 
 
 @require_POST
@@ -664,7 +664,7 @@ SCENE_STEPS = (State.MEMORISE, State.LISTEN, State.QUESTIONS)
 @participation_file(*SCENE_STEPS, over="The scene is not shown at this step.")
 def scene_picture(request: HttpRequest, participant: Participant) -> HttpResponse:
     """Serve the scene's picture to a participant at a step that draws it."""
-    return private_file(media(request, participant.study.scene.image.name))
+    return private_file(study_medium(participant.study.scene.image.name))
 
 
 @participation_file(State.ATTENTION, over="The attention check is over.")
@@ -676,7 +676,7 @@ def attention_picture(request: HttpRequest, participant: Participant, index: int
     study = participant.study
     pk = options[index]
     image = study.scene.image if pk is None else study.distractors.get(pk=pk).image
-    return private_file(media(request, image.name))
+    return private_file(study_medium(image.name))
 
 
 @require_http_methods(["GET", "POST"])

@@ -60,7 +60,8 @@ def test_a_bundle_is_imported_exported_duplicated_and_reported_through_the_stora
     # demo_study was imported from the shipped bundle folder into the in-memory storage.
     assert type(demo_study.scene.image.storage._wrapped).__name__ == "InMemoryStorage"
     audio = demo_study.monologues.first().utterances.first().audio
-    served = Client().get(audio.url)
+    assert Client().get(audio.url).status_code == 404  # for the signed-in only
+    served = rclient.get(audio.url)
     assert served.status_code == 200 and body(served) == audio.open("rb").read()
 
     exported = rclient.get(reverse("study-bundle-export", args=[demo_study.slug]))

@@ -68,9 +68,24 @@ def test_media_files_are_served_by_the_app(client, demo_study):
     assert b"<svg" in b"".join(response.streaming_content)
 
 
-def test_media_are_served_inert(client, demo_study):
+def test_utterance_audio_and_recordings_are_for_the_signed_in_only(client, demo_study, annotator):
+    """A participant (never signed in) gets no whole utterance nor recording by its name."""
+    from tests.studies.timed import timed_recording
+
+    monologue = demo_study.monologues.first()
+    recording = timed_recording(monologue)
+    audio = monologue.utterances.first().audio
+    for url in (audio.url, recording.file.url):
+        assert client.get(url).status_code == 404
+    client.force_login(annotator)
+    for url in (audio.url, recording.file.url):
+        assert client.get(url).status_code == 200
+
+
+def test_media_are_served_inert(client, demo_study, researcher):
     """Every medium: its own type, no sniffing, and a sandbox that runs no script."""
     audio = demo_study.monologues.first().utterances.first().audio
+    client.force_login(researcher)
     for url, content_type in [
         (demo_study.scene.image.url, "image/svg+xml"),
         (audio.url, "audio/ogg"),
