@@ -15,7 +15,7 @@ from django.db.models.functions import Cast
 from django.utils import timezone
 
 from studies.models import SceneObject, Study, Utterance
-from studies.steps import monologue_steps
+from studies.steps import Step, monologue_steps, study_steps
 from survey.entry import Entry
 from survey.errors import Refused
 from survey.models import (
@@ -415,10 +415,18 @@ def cell_table(*, study: Study, now: datetime | None = None) -> list[dict[str, A
             ),
         )
     )
+    # Where a prefix ends inside an utterance, the dashboard says after which words.
+    inner = {
+        (slug, step.number): step
+        for slug, steps in study_steps(study=study).items()
+        if not all(s.ends_utterance for s in steps)
+        for step in steps
+    }
     return [
         {
             "cell": cell,
             "label": str(cell),
+            "ends": _step_end_words(inner.get((cell.monologue.slug, cell.prefix))),
             "target": settings.target_per_cell,
             "valid": cell.valid,
             "excluded": cell.excluded,
@@ -429,6 +437,15 @@ def cell_table(*, study: Study, now: datetime | None = None) -> list[dict[str, A
         }
         for cell in cells
     ]
+
+
+def _step_end_words(step: Step | None, words: int = 3) -> str:
+    """Return the last words of the prefix ending with step ("…fill it"), or "" for none."""
+    if step is None:
+        return ""
+    before = step.text[: step.end].split()
+    more = len(before) > words or step.number > 1  # earlier words or steps come before
+    return ("…" if more else "") + " ".join(before[-words:])
 
 
 def dashboard(*, study: Study, now: datetime | None = None) -> dict[str, Any]:

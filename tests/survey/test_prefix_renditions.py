@@ -153,3 +153,18 @@ def test_the_second_demo_plays_its_prefix_that_ends_after_fill_it(seeded_demo, t
     # It ends where "it" ends in the joined recording, before "with water".
     assert probe(path).duration == pytest.approx(it.end_seconds, abs=0.03)
     assert cut.audio_seconds == pytest.approx(it.end_seconds, abs=0.03)
+
+
+def test_the_dashboard_says_after_which_words_a_cell_inside_an_utterance_ends(cut_study, rclient):
+    from django.urls import reverse
+
+    from studies.memberships import study_owner_give
+    from tests.factories import ResearcherFactory
+
+    owner = ResearcherFactory()
+    study_owner_give(study=cut_study, owner=owner)
+    rclient.force_login(owner)
+    page = rclient.get(reverse("survey:dashboard", args=[cut_study.slug])).content.decode()
+    assert 'm1 prefix 2 <span class="muted">(ends “…And insert it”)</span>' in page
+    assert 'm1 prefix 3 <span class="muted">(ends “…yellow-green connection here.”)</span>' in page
+    assert "m2 prefix 1</td>" in page
