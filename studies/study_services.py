@@ -14,6 +14,7 @@ from studies.models import (
     DistractorScene,
     LexiconEntry,
     Monologue,
+    ProbePoint,
     Recording,
     Scene,
     SceneObject,
@@ -22,6 +23,7 @@ from studies.models import (
     Word,
 )
 from studies.protection import material_change_record
+from studies.steps import probe_offsets
 
 # The texts a researcher edits on the study's page, in the order the form shows them.
 TEXT_FIELDS = ("title", "description", "consent_text", "guidelines")
@@ -152,6 +154,7 @@ def study_duplicate(
             )
             for o in study.scene_objects.order_by("order")
         )
+        probes = probe_offsets(study=study)
         for monologue in study.monologues.order_by("order").prefetch_related("utterances"):
             new_monologue = Monologue.objects.create(
                 study=copy,
@@ -174,6 +177,10 @@ def study_duplicate(
                 Word.objects.bulk_create(
                     Word(utterance=new_utterance, **_word_fields(word))
                     for word in utterance.words.all()
+                )
+                ProbePoint.objects.bulk_create(
+                    ProbePoint(utterance=new_utterance, offset=offset)
+                    for offset in probes.get(utterance.id, [])
                 )
             _recording_copy(monologue, new_monologue, saved)
         LexiconEntry.objects.bulk_create(

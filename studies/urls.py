@@ -11,6 +11,7 @@ from studies import (
     lexicon_views,
     monologue_views,
     people_views,
+    probe_views,
     study_views,
     timing_views,
     token_views,
@@ -65,6 +66,11 @@ urlpatterns = [
         name="study-object-polygon",
     ),
     path("studies/<slug:slug>/monologues/", monologue_views.monologues, name="study-monologues"),
+    path(
+        "studies/<slug:slug>/probe-points/",
+        probe_views.probe_points,
+        name="study-probe-points",
+    ),
     path(
         "studies/<slug:slug>/monologues/<int:pk>/timing/<str:kind>/",
         monologue_views.monologue_timing,

@@ -2,12 +2,15 @@
 
 import random
 from datetime import timedelta
+from pathlib import PurePosixPath
 from typing import Any
 
 from django.db import transaction
 from django.utils import timezone
 
 from studies.models import Study
+from studies.prefixes import prefix_cut, prefix_source, step_end_seconds
+from studies.steps import study_steps
 from survey.audio import audio_duration
 from survey.errors import StepError
 from survey.models import Cell, Participant, QuestionOrder, State, SurveySettings
@@ -35,22 +38,29 @@ def survey_settings_update(*, study: Study, **fields: Any) -> SurveySettings:
 
 @transaction.atomic
 def cells_sync(*, study: Study) -> list[Cell]:
-    """Create the study's condition cells (monologue x prefix [x order]) and return the active ones."""
+    """Create the study's condition cells (monologue x step [x order]) and return the active ones."""
     settings = survey_settings_ensure(study=study)
     orders = [o.value for o in QuestionOrder] if settings.counterbalance_order else [""]
     wanted: set[int] = set()
+    steps = study_steps(study=study)
     for monologue in study.monologues.prefetch_related("utterances"):
-        utterances = sorted(monologue.utterances.all(), key=lambda u: u.order)
+        utterances = {u.id: u for u in monologue.utterances.all()}
         seconds = 0.0
-        for prefix, utterance in enumerate(utterances, start=1):
-            seconds += audio_duration(utterance.audio) or 0.0
+        for step in steps[monologue.slug]:
+            if step.ends_utterance:
+                seconds += audio_duration(utterances[step.utterance_id].audio) or 0.0
+            # A prefix cut from the monologue's recording lasts until its last word ends; one
+            # inside an utterance without a recording has no known end (0).
+            end = step_end_seconds(monologue, step)
+            played = end if end is not None else (seconds if step.ends_utterance else 0.0)
+            prefix = step.number
             for order in orders:
                 cell, _ = Cell.objects.update_or_create(
                     study=study,
                     monologue=monologue,
                     prefix=prefix,
                     question_order=order,
-                    defaults={"active": True, "audio_seconds": round(seconds, 3)},
+                    defaults={"active": True, "audio_seconds": round(played, 3)},
                 )
                 wanted.add(cell.pk)
     Cell.objects.filter(study=study).exclude(pk__in=wanted).update(active=False)
@@ -90,3 +100,38 @@ def cell_assign(
         now=now,
         **fields,
     )
+
+
+@transaction.atomic
+def cell_rendition_ensure(*, cell: Cell) -> Cell:
+    """Return cell with its prefix's own rendition, cut once from the recording and kept.
+
+    A cell whose monologue has no timed recording has none (its utterance files are played);
+    a rendition cut from an older recording or boundary is made again.
+    """
+    steps = study_steps(study=cell.study)[cell.monologue.slug]
+    source = prefix_source(cell.monologue, steps, cell.prefix)
+    key = source.key if source is not None else ""
+    if cell.media_key == key and (not key or cell.media):
+        return cell
+    # The row lock makes two first participants of a cell cut it once between them.
+    locked = Cell.objects.select_for_update().select_related("study", "monologue").get(pk=cell.pk)
+    if locked.media_key == key and (not key or locked.media):
+        return locked
+    old = locked.media.name if locked.media else ""
+    locked.media, locked.media_key = "", ""
+    if source is not None:
+        rendition, info = prefix_cut(source)
+        with rendition:
+            locked.media.save(
+                f"{locked.monologue.slug}-prefix-{locked.prefix}{PurePosixPath(rendition.name).suffix}",
+                rendition,
+                save=False,
+            )
+        locked.media_key = key
+        locked.audio_seconds = round(info.duration, 3)
+    locked.save(update_fields=["media", "media_key", "audio_seconds"])
+    if old and old != locked.media.name:
+        storage = locked.media.storage
+        transaction.on_commit(lambda: storage.delete(old))
+    return locked
