@@ -20,7 +20,7 @@ def unlogged_and_old_table_gone(apps, schema_editor):
 
 class Migration(migrations.Migration):
     dependencies = [
-        ("studies", "0009_study_membership"),
+        ("studies", "0011_probe_points"),
     ]
 
     operations = [
