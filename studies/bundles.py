@@ -32,8 +32,8 @@ from studies.models import (
     Utterance,
 )
 from studies.pronunciations import PronunciationError, pronunciation_clean
-from studies.timing_files import MAX_TIMING_BYTES, TimingRefused
 from studies.steps import inner_word_ends, probe_offsets
+from studies.timing_files import MAX_TIMING_BYTES, TimingRefused
 from studies.validators import (
     RESERVED_STUDY_SLUGS,
     SLUG_RE,
