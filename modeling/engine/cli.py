@@ -12,7 +12,14 @@ from pathlib import Path
 from .evaluation import DEFAULT_EPSILON, TrainingSet, evaluate
 from .fsm import FSM_VARIANTS
 from .inputs import InputError
-from .io import read_linguistic, read_responses, write_engine_csvs, write_outputs, write_plan
+from .io import (
+    read_forms,
+    read_linguistic,
+    read_responses,
+    write_engine_csvs,
+    write_outputs,
+    write_plan,
+)
 from .plan import (
     CROWD_MODELS,
     DEFAULT_GRID,
@@ -124,6 +131,11 @@ def _parser() -> argparse.ArgumentParser:
         type=int,
         metavar="N",
         help="participants per monologue x prefix cell the study aimed for (report.md warns below)",
+    )
+    ev.add_argument(
+        "--forms",
+        metavar="CSV",
+        help="forms.csv: the counted referring expressions (adds the form models, protocol 3)",
     )
     ev.add_argument(
         "--train-linguistic",
@@ -296,6 +308,12 @@ def _evaluate(args: argparse.Namespace) -> int:
     problems: list[str] = []
     linguistic, responses = _read_pair(args.linguistic, args.responses, problems)
     train = _training_sets(args, problems)
+    forms = None
+    if args.forms is not None:
+        try:
+            forms = read_forms(args.forms)
+        except InputError as error:
+            problems += error.problems
     if args.target_per_cell is not None and args.target_per_cell < 1:
         problems.append(f"--target-per-cell must be at least 1, not {args.target_per_cell}")
     elif args.target_per_cell is not None and args.target_per_cell > MAX_PARTICIPANTS_PER_CELL:
@@ -319,6 +337,8 @@ def _evaluate(args: argparse.Namespace) -> int:
             train=train,
             linguistic_source=args.linguistic,
             responses_source=args.responses,
+            forms=forms,
+            forms_source=args.forms or "forms.csv",
         )
     except InputError as error:
         return _report_problems(error.problems)

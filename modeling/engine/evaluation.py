@@ -13,8 +13,9 @@ from .bootstrap import sequence_bootstrap
 from .comparison import compare_all
 from .counts import leave_one_out_counts, sequence_counts
 from .filter import INFORMED_PRIOR, UNIFORM_PRIOR, filter_beliefs, table_from_counts
+from .form_models import referring_forms
 from .fsm import FSM_PRIOR, fsm_table
-from .inputs import InputError, parse_inputs
+from .inputs import FormsTable, InputError, parse_forms, parse_inputs
 from .metrics import (
     accuracies,
     accuracy,
@@ -35,6 +36,8 @@ from .statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES, argmax_first, che
 from .study import StudyArrays, study_arrays
 
 PROTOCOL_VERSION = 2
+# Protocol 3 is recorded only when one of its inputs (here: forms) is used.
+FORMS_PROTOCOL_VERSION = 3
 PAPER_MODELS = ("csf_uniform", "csf_informed", "fsm", "random", "always_f")
 MODELS = (*PAPER_MODELS, "csf_ml")
 TRANSFER_MODELS = (*MODELS, "csf_uniform_loo", "csf_informed_loo", "csf_ml_loo")
@@ -272,6 +275,8 @@ def evaluate(
     progress: Progress | None = None,
     linguistic_source: str = "linguistic.csv",
     responses_source: str = "responses.csv",
+    forms: pd.DataFrame | None = None,
+    forms_source: str = "forms.csv",
 ) -> EvaluationResult:
     """Evaluate the models on a study and return the result ``evaluation.json`` holds.
 
@@ -302,6 +307,9 @@ def evaluate(
     progress : callable(done, total, stage), optional
         Called after each batch of csf_ml folds (stage "csf_ml folds") and each chunk of
         bootstrap replicates ("bootstrap replicates"); it changes no number.
+    forms : DataFrame, optional
+        The counted referring expressions (forms.csv); given, the result holds the form models
+        of protocol 3 (``referring_forms``) and records protocol 3.
 
     Returns
     -------
@@ -344,10 +352,14 @@ def evaluate(
         )
     except InputError as error:
         problems = error.problems + problems
+    forms_table = None
+    if forms is not None and not problems:
+        forms_table, forms_problems = parse_forms(forms, table, forms_source)
+        problems += forms_problems
     if problems:
         raise InputError(problems)
     options = Options(
-        protocol=PROTOCOL_VERSION,
+        protocol=PROTOCOL_VERSION if forms is None else FORMS_PROTOCOL_VERSION,
         seed=int(seed),
         alpha=float(alpha),
         fsm=fsm,
@@ -358,7 +370,15 @@ def evaluate(
         train=tuple(t.record() for t in train) if train else None,
     )
     study = study_arrays(table, parsed, q1_only=q1_only)
-    return evaluate_study(study, options=options, ml=ml, train=train_arrays, progress=progress)
+    return evaluate_study(
+        study,
+        options=options,
+        ml=ml,
+        train=train_arrays,
+        progress=progress,
+        forms=forms_table,
+        forms_source=forms_source,
+    )
 
 
 def training_sources(training: TrainingSet) -> tuple[str, str]:
@@ -379,8 +399,21 @@ def evaluate_study(
     ml: bool = True,
     train: Sequence[StudyArrays] = (),
     progress: Progress | None = None,
+    forms: FormsTable | None = None,
+    forms_source: str = "forms.csv",
 ) -> EvaluationResult:
     """Evaluate already-built study arrays with the options it records; see :func:`evaluate`."""
+    form_result = None
+    if forms is not None:
+        form_result = referring_forms(
+            monologues=study.monologues,
+            objects=study.objects,
+            lengths=study.lengths,
+            p_l=study.p_l,
+            beliefs=uniform_fold_beliefs(study, alpha=options.alpha),
+            forms=forms,
+            source=forms_source,
+        )
     predictions, _ = predict_study(
         study,
         seed=options.seed,
@@ -408,7 +441,20 @@ def evaluate_study(
         prior_ml=fits.prior_ml,
         log_likelihood=fits.log_likelihood,
         **_beyond_the_paper(study, predictions, hits, options, progress=progress),
+        referring_forms=form_result,
     )
+
+
+def uniform_fold_beliefs(study: StudyArrays, *, alpha: float) -> np.ndarray:
+    """Return csf_uniform's leave-one-out belief after every step, shape (M, T, O, 3)."""
+    n_monologues, t_max, n_objects, _ = study.p_l.shape
+    per_sequence = sequence_counts(study.histograms.astype(float), study.p_l)
+    tables = table_from_counts(leave_one_out_counts(per_sequence), alpha)
+    sequences = study.p_l.transpose(0, 2, 1, 3).reshape(n_monologues * n_objects, t_max, 3)
+    beliefs = filter_beliefs(
+        tables.reshape(-1, 3, 3, 3), sequences, np.asarray(UNIFORM_PRIOR)
+    )  # fmt: skip
+    return beliefs.reshape(n_monologues, n_objects, t_max, 3).transpose(0, 2, 1, 3)
 
 
 def _prediction_rows(study: StudyArrays, predictions: Predictions) -> tuple[PredictionRow, ...]:

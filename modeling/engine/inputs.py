@@ -7,11 +7,13 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from .forms import FORMS
 from .problems import Problems
 from .statuses import LINGUISTIC_STATUSES
 
 LINGUISTIC_COLUMNS = ("monologue", "utterance", "object", *LINGUISTIC_STATUSES)
 RESPONSES_COLUMNS = ("participant", "monologue", "prefix", "q1", "q2", "attention_passed")
+FORMS_COLUMNS = ("monologue", "utterance", "object", "form")
 SUM_TOLERANCE = 1e-6
 
 # The one definition of a true/false cell (attention_passed); writers write "true"/"false".
@@ -199,6 +201,75 @@ def parse_linguistic(
     p_l = np.zeros((len(monologues), int(lengths.max()), len(objects), 3))
     p_l[m_index, utterance - 1, o_index] = probabilities / totals[:, None]
     return LinguisticTable(monologues, objects, lengths, p_l), []
+
+
+@dataclass(frozen=True)
+class FormsTable:
+    """Counted referring expressions as arrays, indices into a LinguisticTable, in file order.
+
+    ``utterance`` is the step t (1-based) and ``form`` an index into FORMS.
+    """
+
+    monologue: np.ndarray
+    utterance: np.ndarray
+    object: np.ndarray
+    form: np.ndarray
+
+
+def check_forms(frame: pd.DataFrame, source: str = "forms.csv") -> list[str]:
+    """Return the problems a forms table has on its own: ids, steps and forms (empty if none)."""
+    problems = _missing_columns(frame, FORMS_COLUMNS, source)
+    if problems:
+        return problems
+    lines = row_lines(frame)
+    for column in ("monologue", "object"):
+        for i in np.flatnonzero(_text(frame[column]) == ""):
+            problems.append(f"{source}:{lines[i]}: empty {column}")
+    raw_utterance = _text(frame["utterance"])
+    utterance, ok = _integers(raw_utterance)
+    for i in np.flatnonzero(~(ok & (utterance >= 1))):
+        problems.append(
+            f"{source}:{lines[i]}: utterance {raw_utterance[i]!r} is not a positive integer"
+        )
+    form = _text(frame["form"])
+    known = pd.Index(FORMS, dtype=object).get_indexer(form) >= 0
+    for i in np.flatnonzero(~known):
+        problems.append(f"{source}:{lines[i]}: form {form[i]!r} is not one of {', '.join(FORMS)}")
+    return sorted(problems, key=line_order)
+
+
+def parse_forms(
+    frame: pd.DataFrame, linguistic: LinguisticTable, source: str = "forms.csv"
+) -> tuple[FormsTable | None, list[str]]:
+    """Check a forms table against a parsed linguistic table and turn it into arrays.
+
+    Returns
+    -------
+    (table, problems)
+        ``table`` is None whenever ``problems`` is not empty.
+    """
+    problems = check_forms(frame, source)
+    if problems:
+        return None, problems
+    lines = row_lines(frame)
+    monologue, monologue_text = _lookup(frame["monologue"], linguistic.monologues)
+    obj, object_text = _lookup(frame["object"], linguistic.objects)
+    utterance = _integers(_text(frame["utterance"]))[0]
+    for i in np.flatnonzero(monologue < 0):
+        problems.append(f"{source}:{lines[i]}: unknown monologue {monologue_text[i]!r}")
+    for i in np.flatnonzero(obj < 0):
+        problems.append(f"{source}:{lines[i]}: unknown object {object_text[i]!r}")
+    known = monologue >= 0
+    length = np.where(known, linguistic.lengths[np.maximum(monologue, 0)], 0)
+    for i in np.flatnonzero(known & (utterance > length)):
+        problems.append(
+            f"{source}:{lines[i]}: utterance {utterance[i]} out of range 1..{length[i]} for "
+            f"monologue {monologue_text[i]!r}"
+        )
+    if problems:
+        return None, sorted(problems, key=line_order)
+    form = pd.Index(FORMS, dtype=object).get_indexer(_text(frame["form"]))
+    return FormsTable(monologue, utterance, obj, form.astype(np.int64)), []
 
 
 _VALUE_MARK = "\x1e"

@@ -15,9 +15,11 @@ import pandas as pd
 
 from .cells import frame_csv, restore_frame
 from .inputs import (
+    FORMS_COLUMNS,
     LINGUISTIC_COLUMNS,
     RESPONSES_COLUMNS,
     InputError,
+    check_forms,
     parse_flag,
     parse_linguistic,
     validate_inputs,
@@ -28,7 +30,9 @@ from .statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES
 
 __all__ = [
     "InputError",
+    "forms_csv",
     "linguistic_csv",
+    "read_forms",
     "read_linguistic",
     "read_responses",
     "read_table",
@@ -161,6 +165,15 @@ def read_responses(path: str | os.PathLike) -> pd.DataFrame:
     return read_table(path, RESPONSES_COLUMNS)
 
 
+def read_forms(path: str | os.PathLike) -> pd.DataFrame:
+    """Read and check a forms.csv on its own; evaluate checks its ids against linguistic.csv."""
+    frame = read_table(path, FORMS_COLUMNS)
+    problems = check_forms(frame, str(path))
+    if problems:
+        raise InputError(problems)
+    return frame
+
+
 def _atomic_write(path: Path, text: str) -> None:
     """Write text through a temporary file in the same folder, so readers never see half a file."""
     fd, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
@@ -256,6 +269,11 @@ def linguistic_csv(linguistic: pd.DataFrame) -> str:
     float), so a table read, stored and written again gives the same bytes.
     """
     return frame_csv(linguistic[list(LINGUISTIC_COLUMNS)])
+
+
+def forms_csv(forms: pd.DataFrame) -> str:
+    """Return a forms table as forms.csv text, rows in the order given: the one writer of the format."""
+    return frame_csv(forms[list(FORMS_COLUMNS)])
 
 
 def responses_csv(responses: pd.DataFrame) -> str:

@@ -8,6 +8,7 @@ import numpy as np
 
 from .bootstrap import SequenceBootstrap
 from .comparison import Comparison
+from .form_models import ReferringForms
 from .metrics import Accuracy, ProbabilisticScores, StatusScores
 from .statuses import COGNITIVE_STATUSES
 
@@ -206,6 +207,7 @@ class EvaluationResult:
     accuracy_by_utterance: dict[str, tuple[Accuracy, ...]]
     accuracy_by_linguistic: dict[str, dict[str, Accuracy]]
     bootstrap: SequenceBootstrap
+    referring_forms: ReferringForms | None = None
 
     def to_dict(self) -> dict:
         """Return the content of evaluation.json."""
@@ -227,7 +229,7 @@ class EvaluationResult:
             out["prior_ml"] = self.prior_ml.tolist()
         if self.log_likelihood is not None:
             out["log_likelihood"] = dict(self.log_likelihood)
-        return out | {
+        out |= {
             "n_predictions": self.n_predictions,
             "n_datapoints_dropped": self.n_datapoints_dropped,
             "monologues": dict(self.monologues),
@@ -254,6 +256,9 @@ class EvaluationResult:
             },
             "bootstrap": self.bootstrap.to_dict(),
         }
+        if self.referring_forms is not None:
+            out["referring_forms"] = self.referring_forms.to_dict()
+        return out
 
     @classmethod
     def from_dict(cls, data: dict) -> EvaluationResult:
@@ -300,4 +305,7 @@ class EvaluationResult:
                 for m, by in data["accuracy_by_linguistic"].items()
             },
             bootstrap=SequenceBootstrap.from_dict(data["bootstrap"]),
+            referring_forms=None
+            if data.get("referring_forms") is None
+            else ReferringForms.from_dict(data["referring_forms"]),
         )
