@@ -8,8 +8,14 @@ from django.urls import reverse
 from rest_framework.authtoken.models import Token
 
 from annotator.models import Adjudication, Submission
-from annotator.selectors import agreement_summary, linguistic_table
-from modeling.engine.inputs import LINGUISTIC_COLUMNS
+from annotator.selectors import (
+    SubmittedAnnotations,
+    agreement_summary,
+    gold_statuses,
+    linguistic_table,
+)
+from modeling.engine.forms import forms_from_mentions
+from modeling.engine.inputs import FORMS_COLUMNS, LINGUISTIC_COLUMNS
 from modeling.models import ImportedStatus, ModelRun, StudyPlan
 from studies.computations import computation_status
 from studies.models import SceneObject, Study
@@ -23,6 +29,24 @@ def engine_tables(*, study: Study, source: str = "gold") -> tuple[pd.DataFrame, 
     if source == ModelRun.Source.IMPORTED:
         return imported_linguistic_table(study=study), responses_table(study=study)
     return linguistic_table(study=study, source=source), responses_table(study=study)
+
+
+def forms_table(*, study: Study, source: str = "gold") -> pd.DataFrame:
+    """Return the study's counted referring expressions with their forms, as forms.csv rows.
+
+    Step 24's rule over the submitted annotations (half of a monologue's submitting annotators
+    marked the span for the object); with source "gold" an adjudicated status decides whether
+    the object is mentioned. An imported study has no mentions, hence no rows.
+    """
+    if source == ModelRun.Source.IMPORTED:
+        return pd.DataFrame(columns=list(FORMS_COLUMNS))
+    mentions, utterances, _ = SubmittedAnnotations(study).engine_inputs
+    gold = gold_statuses(study=study) if source == ModelRun.Source.GOLD else {}
+    gold_frame = pd.DataFrame(
+        [(m, u, o, status) for (m, u, o), status in gold.items()],
+        columns=["monologue", "utterance", "object", "status"],
+    )
+    return forms_from_mentions(mentions, utterances, gold=gold_frame)
 
 
 def imported_linguistic_table(*, study: Study) -> pd.DataFrame:

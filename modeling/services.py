@@ -18,10 +18,22 @@ from django_tasks.base import Task
 
 from modeling import reports, selectors
 from modeling.engine.cli import training_fingerprint
-from modeling.engine.evaluation import PROTOCOL_VERSION, TrainingSet, evaluate
+from modeling.engine.evaluation import (
+    FORMS_PROTOCOL_VERSION,
+    PROTOCOL_VERSION,
+    TrainingSet,
+    evaluate,
+)
 from modeling.engine.fsm import FSM_VARIANTS
 from modeling.engine.inputs import InputError
-from modeling.engine.io import read_linguistic, read_responses, write_engine_csvs, write_outputs
+from modeling.engine.io import (
+    forms_csv,
+    read_forms,
+    read_linguistic,
+    read_responses,
+    write_engine_csvs,
+    write_outputs,
+)
 from modeling.engine.plan import (
     check_plan_parameters,
     design_from_evaluation,
@@ -46,6 +58,10 @@ MAX_BOOTSTRAP = 20_000
 MAX_SEED = 2**32 - 1
 LINGUISTIC_NAME = "linguistic.csv"
 RESPONSES_NAME = "responses.csv"
+FORMS_NAME = "forms.csv"
+# The form models leave one monologue out: with counted expressions in fewer monologues a run
+# goes without them (the engine would refuse its forms.csv).
+FORMS_MIN_MONOLOGUES = 2
 
 logger = logging.getLogger(__name__)
 
@@ -125,17 +141,46 @@ def _is_whole(value: Any) -> bool:
 
 
 def engine_data_export(*, study: Study, directory: Path, source: str = "gold") -> list[Path]:
-    """Write the study's linguistic.csv and responses.csv into directory with the engine's writer."""
+    """Write the study's engine CSVs into directory with the engine's writers.
+
+    linguistic.csv and responses.csv always; forms.csv when a run passes forms to the engine
+    (counted expressions in at least two monologues), so the folder evaluates as a run does.
+    """
     if source not in SOURCES:
         raise ModelingError([f"source must be one of {', '.join(SOURCES)}, not {source!r}."])
     linguistic, responses = selectors.engine_tables(study=study, source=source)
-    return write_engine_csvs(linguistic, responses, directory)
+    paths = write_engine_csvs(linguistic, responses, directory)
+    forms = run_forms(study=study, source=source)
+    if forms is not None:
+        paths.append(Path(directory) / FORMS_NAME)
+        paths[-1].write_text(forms, encoding="utf-8", newline="")
+    return paths
 
 
-def data_fingerprint(linguistic_csv: bytes, responses_csv: bytes) -> str:
-    """Return the sha256 of the two engine CSVs (each length-prefixed, so their split counts)."""
+def forms_export(*, study: Study, source: str = "gold") -> str:
+    """Return the study's forms.csv text, written by the engine's one writer."""
+    if source not in SOURCES:
+        raise ModelingError([f"source must be one of {', '.join(SOURCES)}, not {source!r}."])
+    return forms_csv(selectors.forms_table(study=study, source=source))
+
+
+def run_forms(*, study: Study, source: str) -> str | None:
+    """Return the forms.csv a run of study passes to the engine, or None when it has too few."""
+    forms = selectors.forms_table(study=study, source=source)
+    if forms["monologue"].nunique() < FORMS_MIN_MONOLOGUES:
+        return None
+    return forms_csv(forms)
+
+
+def data_fingerprint(
+    linguistic_csv: bytes, responses_csv: bytes, forms_bytes: bytes | None = None
+) -> str:
+    """Return the sha256 of the engine CSVs (each length-prefixed, so their split counts).
+
+    A run without forms has the fingerprint of its two CSVs alone, as before forms existed.
+    """
     digest = hashlib.sha256()
-    for data in (linguistic_csv, responses_csv):
+    for data in (linguistic_csv, responses_csv, *(() if forms_bytes is None else (forms_bytes,))):
         digest.update(f"{len(data)}\n".encode())
         digest.update(data)
     return digest.hexdigest()
@@ -248,7 +293,9 @@ def _run_prepare(
         )
         ling_path, resp_path = write_engine_csvs(linguistic, responses, folder)
         ling_bytes, resp_bytes = ling_path.read_bytes(), resp_path.read_bytes()
+        forms = run_forms(study=study, source=parameters["source"])
         inputs = {
+            **({} if forms is None else {FORMS_NAME: forms}),
             LINGUISTIC_NAME: ling_bytes.decode("utf-8"),
             RESPONSES_NAME: resp_bytes.decode("utf-8"),
             "train": [
@@ -269,10 +316,12 @@ def _run_prepare(
         "training_fields": {
             "train_on": train_on,
             "train_fingerprint": _train_fingerprint(trained_on),
-            "protocol": PROTOCOL_VERSION,
+            "protocol": PROTOCOL_VERSION if forms is None else FORMS_PROTOCOL_VERSION,
         },
         "trained_on": trained_on,
-        "fingerprint": data_fingerprint(ling_bytes, resp_bytes),
+        "fingerprint": data_fingerprint(
+            ling_bytes, resp_bytes, None if forms is None else forms.encode("utf-8")
+        ),
         "inputs": inputs,
     }
 
@@ -485,8 +534,13 @@ def _model_run_compute(
             )
         )
     ling_path, resp_path = _write_inputs(inputs, folder)
+    forms_path = None
+    if FORMS_NAME in inputs:
+        forms_path = folder / FORMS_NAME
+        forms_path.write_bytes(inputs[FORMS_NAME].encode("utf-8"))
     parameters = run.parameters
     try:
+        forms = None if forms_path is None else read_forms(forms_path)
         # Through the module attribute, which the test suite may replace by a memoised one.
         evaluation = evaluate(
             read_linguistic(ling_path),
@@ -499,6 +553,7 @@ def _model_run_compute(
             ml_alpha=parameters["ml_alpha"],
             train=train,
             progress=progress,
+            **({} if forms is None else {"forms": forms, "forms_source": FORMS_NAME}),
         )
     except InputError as error:
         prefix = f"{folder}/"

@@ -27,6 +27,7 @@ urlpatterns = [
     path("modeling/<slug:slug>/", views.study_modeling, name="study"),
     path("modeling/<slug:slug>/import/", import_views.data_import, name="data_import"),
     path("modeling/<slug:slug>/runs/", views.run_create, name="run_create"),
+    path("modeling/<slug:slug>/export/forms.csv", views.export_forms, name="export_forms"),
     path("modeling/<slug:slug>/compare/", views.compare, name="compare"),
     path("modeling/<slug:slug>/runs/<int:pk>/", views.report, name="report"),
     path("modeling/<slug:slug>/runs/<int:pk>/status.json", views.run_status, name="run_status"),

@@ -10,7 +10,7 @@ from django.views.decorators.http import require_GET, require_http_methods, requ
 from modeling import figures, reports, selectors
 from modeling.forms import CompareForm, ModelRunForm, PlanForm
 from modeling.models import ModelRun, StudyPlan
-from modeling.services import ModelingError, model_run_enqueue, plan_enqueue
+from modeling.services import ModelingError, forms_export, model_run_enqueue, plan_enqueue
 from studies.access import study_required
 from studies.models import Study
 
@@ -41,6 +41,19 @@ def _study_page(
         },
         status=400 if problems or form.errors else 200,
     )
+
+
+@study_required
+@require_GET
+def export_forms(request: HttpRequest, slug: str) -> HttpResponse:
+    """Download forms.csv: the counted referring expressions (with gold where set, or without)."""
+    study = get_object_or_404(Study, slug=slug)
+    source = "mean" if request.GET.get("source") == "mean" else "gold"
+    response = HttpResponse(
+        forms_export(study=study, source=source), content_type="text/csv; charset=utf-8"
+    )
+    response["Content-Disposition"] = f'attachment; filename="{study.slug}-forms-{source}.csv"'
+    return response
 
 
 @study_required

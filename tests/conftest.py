@@ -60,11 +60,13 @@ def _evaluation_key(linguistic, responses, train, options):
     """
     import pandas as pd
 
+    forms = options.get("forms")
     return (
         pd.util.hash_pandas_object(linguistic).sum(),
         pd.util.hash_pandas_object(responses.astype(str)).sum(),
+        None if forms is None else pd.util.hash_pandas_object(forms).sum(),
         tuple(t.fingerprint for t in train),
-        tuple(sorted((k, v) for k, v in options.items() if k != "progress")),
+        tuple(sorted((k, v) for k, v in options.items() if k not in ("progress", "forms"))),
     )
 
 

@@ -180,6 +180,7 @@ RULES: dict[str, Rule] = {
     "modeling:plan_detail": Rule(RESEARCHER_PAGE, params={"pk": "plan"}),
     "modeling:plan_status": Rule(RESEARCHER_PAGE, params={"pk": "plan"}),
     "modeling:plan_figure": Rule(RESEARCHER_PAGE, params={"pk": "plan"}),
+    "modeling:export_forms": Rule(RESEARCHER_PAGE),
     # annotator pages
     "annotator:progress": Rule(ANNOTATOR_PAGE),
     "annotator:annotate": Rule(ANNOTATOR_PAGE),
@@ -290,6 +291,7 @@ STUDY_USE: dict[str, str] = {
             "modeling:plan_detail",
             "modeling:plan_status",
             "modeling:plan_figure",
+            "modeling:export_forms",
             "annotator:agreement",
             "annotator:manage",
             "annotator:export-annotations",

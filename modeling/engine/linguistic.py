@@ -12,7 +12,7 @@ from .statuses import LINGUISTIC_STATUSES
 _KEYS = ["monologue", "utterance", "annotator"]
 
 
-def _object_lists(values: pd.Series) -> pd.Series:
+def object_lists(values: pd.Series) -> pd.Series:
     """Return mention links as lists of object ids (lists, tuples or ";"-joined text)."""
 
     def as_list(value):
@@ -48,7 +48,7 @@ def _per_annotator(
     rows["utterance"] = rows["utterance"].astype(np.int64)
     rows["topic"] = rows["topic"].astype(bool)
     rows["mention"] = np.arange(len(rows))
-    rows["objects"] = _object_lists(rows["objects"])
+    rows["objects"] = object_lists(rows["objects"])
     rows = rows.merge(submitted, on=_KEYS, how="inner")
 
     topic_total = rows[rows["topic"]].groupby(_KEYS).size().rename("topic_total")

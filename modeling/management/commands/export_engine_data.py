@@ -1,4 +1,4 @@
-"""Write a study's linguistic.csv and responses.csv, the engine's two input files."""
+"""Write a study's linguistic.csv and responses.csv (and forms.csv), the engine's input files."""
 
 from pathlib import Path
 
@@ -12,8 +12,9 @@ from studies.commands import problems_reported, study_or_error
 
 class Command(BaseCommand):
     help = (
-        "Write the study's linguistic.csv and responses.csv into DIR, in the format "
-        "`python -m modeling.engine evaluate` reads."
+        "Write the study's linguistic.csv and responses.csv into DIR, and its forms.csv when "
+        "its runs evaluate the form models, in the format `python -m modeling.engine evaluate` "
+        "reads."
     )
 
     def add_arguments(self, parser):

@@ -1,0 +1,134 @@
+"""Referring forms in the app: read from the annotations, exported as forms.csv, given to runs."""
+
+import json
+import subprocess
+import sys
+from io import StringIO
+from pathlib import Path
+
+import pytest
+from django.core.management import call_command
+from django.test import Client
+
+from annotator.demo import demo_annotations, span_offsets
+from modeling.engine.forms import FORMS, form_of
+from modeling.engine.io import forms_csv, read_forms
+from modeling.models import ModelRun
+from modeling.selectors import forms_table
+from studies.models import Study
+
+ROOT = Path(__file__).resolve().parents[2]
+DEMOS = ("ofai-tube", "tea-kitchen")
+
+
+def _run(*args) -> str:
+    out = StringIO()
+    call_command(*args, stdout=out)
+    return out.getvalue()
+
+
+def _marked_by_all(slug: str) -> dict[tuple[str, int, str, int], str]:
+    """Return each demo span that all of its annotators marked for an object, with its text."""
+    study = Study.objects.get(slug=slug)
+    texts = {
+        (u.monologue.slug, u.order): u.text
+        for u in study.monologues.all()
+        for u in u.utterances.select_related("monologue")
+    }
+    marked: dict[tuple, set] = {}
+    annotators = demo_annotations(slug)
+    for annotator, monologues in annotators.items():
+        for monologue, utterances in monologues.items():
+            for order, mentions in utterances.items():
+                for mention in mentions:
+                    text = texts[(monologue, int(order))]
+                    start, _ = span_offsets(text, mention["text"], mention.get("occurrence", 1))
+                    for obj in mention["objects"]:
+                        key = (monologue, int(order), obj, start, mention["text"])
+                        marked.setdefault(key, set()).add(annotator)
+    return {key[:4]: key[4] for key, who in marked.items() if len(who) == len(annotators)}
+
+
+@pytest.mark.django_db
+@pytest.mark.parametrize("slug", DEMOS)
+def test_every_mention_of_the_demo_studies_gets_a_form(seeded_demo, slug):
+    study = Study.objects.get(slug=slug)
+    table = forms_table(study=study, source="mean")
+    assert set(table["form"]) <= set(FORMS)
+    everyone = _marked_by_all(slug)
+    assert everyone, "the demo has spans every annotator marked"
+    counted = {}
+    for row in table.itertuples():
+        counted.setdefault((row.monologue, row.utterance, row.object), []).append(row.form)
+    for (monologue, order, obj, _), text in everyone.items():
+        assert form_of(text) in counted[(monologue, order, obj)], (monologue, order, obj, text)
+    assert table["monologue"].nunique() >= 2
+
+
+@pytest.mark.django_db
+def test_forms_csv_downloads_and_round_trips_byte_for_byte(seeded_demo, researcher, tmp_path):
+    client = Client()
+    client.force_login(researcher)
+    for source in ("gold", "mean"):
+        page = client.get(f"/modeling/{seeded_demo.slug}/export/forms.csv?source={source}")
+        assert page.status_code == 200
+        assert page["Content-Type"] == "text/csv; charset=utf-8"
+        assert page.content.startswith(b"monologue,utterance,object,form\n")
+        path = tmp_path / f"forms-{source}.csv"
+        path.write_bytes(page.content)
+        assert forms_csv(read_forms(path)).encode("utf-8") == page.content
+    _run("export_engine_data", seeded_demo.slug, str(tmp_path / "export"))
+    assert (tmp_path / "export" / "forms.csv").read_bytes() == (
+        tmp_path / "forms-gold.csv"
+    ).read_bytes()
+
+
+@pytest.mark.django_db
+def test_an_adjudicated_status_decides_whether_an_object_is_mentioned(seeded_demo, researcher):
+    from annotator.models import Adjudication
+
+    before = forms_table(study=seeded_demo, source="gold")
+    first = before.iloc[0]
+    utterance = seeded_demo.monologues.get(slug=first["monologue"]).utterances.get(
+        order=first["utterance"]
+    )
+    scene_object = seeded_demo.scene_objects.get(slug=first["object"])
+    Adjudication.objects.filter(utterance=utterance, scene_object=scene_object).update(
+        is_current=False
+    )
+    Adjudication.objects.create(
+        utterance=utterance, scene_object=scene_object, status="N", decided_by=researcher
+    )
+    after = forms_table(study=seeded_demo, source="gold")
+    key = ["monologue", "utterance", "object"]
+    gone = (after[key] == first[key].to_numpy()).all(axis=1)
+    assert not gone.any()
+    assert len(after) < len(before)
+    # The annotators' own table ignores adjudications.
+    assert len(forms_table(study=seeded_demo, source="mean")) >= len(before)
+
+
+@pytest.mark.django_db
+def test_the_run_equals_the_command_line_with_forms(seeded_demo, tmp_path):
+    """evaluate_study on a study with mentions equals evaluate --forms on its export."""
+    _run("evaluate_study", seeded_demo.slug, "--bootstrap", "20", "--out", str(tmp_path / "app"))
+    _run("export_engine_data", seeded_demo.slug, str(tmp_path / "export"))
+    export = tmp_path / "export"
+    subprocess.run(
+        [
+            sys.executable, "-m", "modeling.engine", "evaluate",
+            "--linguistic", str(export / "linguistic.csv"),
+            "--responses", str(export / "responses.csv"),
+            "--forms", str(export / "forms.csv"),
+            "--bootstrap", "20", "--out", str(tmp_path / "cli"),
+        ],
+        check=True, cwd=ROOT, capture_output=True,
+    )  # fmt: skip
+    cli = (tmp_path / "cli" / "evaluation.json").read_bytes()
+    assert (tmp_path / "app" / "evaluation.json").read_bytes() == cli
+    run = ModelRun.objects.filter(study=seeded_demo, bootstrap=20).get()
+    assert run.evaluation_json.encode() == cli
+    assert run.protocol == 3
+    data = json.loads(cli)
+    assert data["options"]["protocol"] == 3
+    assert data["referring_forms"]["n"] == len(read_forms(export / "forms.csv"))
