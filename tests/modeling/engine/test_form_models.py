@@ -192,7 +192,7 @@ def test_leave_one_monologue_out_equals_a_naive_refit_per_fold(evaluated):
 
 def test_choices_carry_the_human_form_of_the_next_step(evaluated):
     result, study, forms_table = evaluated
-    grids, m, t, o, human = _expressions(study, forms_table)
+    _grids, m, t, o, human = _expressions(study, forms_table)
     first = {}
     for key, form in zip(zip(m, t, o, strict=True), human, strict=True):
         first.setdefault(key, form)
