@@ -40,11 +40,15 @@ class UnknownFigure(LookupError):
     """A figure name the report does not draw."""
 
 
+FORM_TREE = "form-tree"
+
+
 def figure_names(evaluation: EvaluationResult) -> list[str]:
     """Return the names of every figure of an evaluation, in report order."""
-    return ["accuracy", "comparisons", "table"] + [
+    names = ["accuracy", "comparisons", "table"] + [
         f"trajectories-{m}" for m in sorted(evaluation.monologues)
     ]
+    return names + ([FORM_TREE] if evaluation.referring_forms is not None else [])
 
 
 def render(evaluation: EvaluationResult, name: str, fmt: str) -> bytes:
@@ -57,6 +61,8 @@ def render(evaluation: EvaluationResult, name: str, fmt: str) -> bytes:
         figure = comparisons_figure(evaluation)
     elif name == "table":
         figure = table_figure(evaluation)
+    elif name == FORM_TREE and evaluation.referring_forms is not None:
+        figure = form_tree_figure(evaluation.referring_forms.tree)
     elif name.startswith("trajectories-") and name[13:] in evaluation.monologues:
         return _save(trajectories_figure(evaluation, name[13:]), fmt, tight=False)
     else:
@@ -261,6 +267,74 @@ def trajectories_figure(
     )
     figure.supxlabel("utterance", fontsize=9, y=0.06)
     figure.subplots_adjust(bottom=0.2)
+    return figure
+
+
+# How the tree's feature names read in its drawing.
+FEATURE_TEXT = {
+    "belief_I": "belief in focus",
+    "belief_A": "belief activated",
+    "belief_F": "belief familiar",
+    "L_N": "last step: not mentioned",
+    "L_M": "last step: mentioned",
+    "L_T": "last step: topic",
+    "steps_since_mention": "steps since mention",
+    "others_I_or_A": "other objects I or A",
+}
+
+
+def form_tree_figure(tree: dict) -> Figure:
+    """Draw the form tree (fitted on all data) top-down: a test in each inner box, a form in each leaf.
+
+    Leaves are spread evenly in their left-to-right order and each test sits above the middle
+    of its two branches; the left branch is the test's "yes".
+    """
+    left, right = tree["left"], tree["right"]
+    x: dict[int, float] = {}
+    depth: dict[int, int] = {}
+    leaves = 0
+
+    def place(node: int, level: int) -> None:
+        nonlocal leaves
+        depth[node] = level
+        if left[node] == -1:
+            x[node] = leaves
+            leaves += 1
+            return
+        place(left[node], level + 1)
+        place(right[node], level + 1)
+        x[node] = (x[left[node]] + x[right[node]]) / 2
+
+    place(0, 0)
+    levels = max(depth.values()) + 1
+    figure = Figure(figsize=(max(4.0, 1.25 * leaves), 1.1 * levels + 0.6))
+    axes = figure.add_subplot()
+    axes.set_axis_off()
+    axes.set_xlim(-0.7, leaves - 0.3)
+    axes.set_ylim(-levels + 0.4, 0.6)
+    for node in x:
+        y = -depth[node]
+        if left[node] != -1:
+            for child, answer in ((left[node], "yes"), (right[node], "no")):
+                axes.plot([x[node], x[child]], [y, y + (-1)], color="#888", lw=1, zorder=1)
+                axes.text(
+                    (x[node] + x[child]) / 2, y - 0.5, answer, fontsize=7, color="#555",
+                    ha="center", va="center", backgroundcolor="white", zorder=2,
+                )  # fmt: skip
+            feature = tree["features"][tree["feature"][node]]
+            text = f"{FEATURE_TEXT.get(feature, feature)}\n≤ {tree['threshold'][node]:.3g}?"
+            colour, weight = "#eef2f8", "normal"
+        else:
+            text = f"{tree['form'][node].replace('_', ' ')}\n({tree['samples'][node]})"
+            colour, weight = "#fdf0e2", "bold"
+        axes.text(
+            x[node], y, text, ha="center", va="center", fontsize=7.5, fontweight=weight,
+            bbox={"boxstyle": "round,pad=0.3", "fc": colour, "ec": "#666", "lw": 0.8}, zorder=3,
+        )  # fmt: skip
+    axes.set_title(
+        "Form tree on all counted expressions (leaf: the form chosen, expressions in it)",
+        fontsize=9,
+    )
     return figure
 
 

@@ -167,6 +167,7 @@ class FormTree(BaseEstimator):
             "right": tree.children_right.tolist(),
             "feature": tree.feature.tolist(),
             "threshold": tree.threshold.tolist(),
+            "samples": tree.n_node_samples.tolist(),
             "form": [str(self.classes_[c]) for c in leaf_class],
         }
 

@@ -21,6 +21,10 @@ MODEL_LABELS = {
     "csf_uniform_loo": "U-model, leave-one-out on the test study",
     "csf_informed_loo": "I-model, leave-one-out on the test study",
     "csf_ml_loo": "ML-model, leave-one-out on the test study",
+    "rfs_tree": "Decision tree on the status features",
+    "rfs_gh": "Givenness Hierarchy rule (I it, A that, F the N)",
+    "rfs_majority": "Most common form",
+    "rfs_indefinite": "Always indefinite (a N)",
 }
 
 

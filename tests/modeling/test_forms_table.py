@@ -132,3 +132,38 @@ def test_the_run_equals_the_command_line_with_forms(seeded_demo, tmp_path):
     data = json.loads(cli)
     assert data["options"]["protocol"] == 3
     assert data["referring_forms"]["n"] == len(read_forms(export / "forms.csv"))
+
+
+@pytest.mark.django_db
+def test_the_report_shows_the_form_models_and_the_tree(seeded_demo, researcher):
+    from modeling.engine.form_models import FORM_MODELS
+    from modeling.engine.report import label
+
+    run = ModelRun.objects.filter(study=seeded_demo, status=ModelRun.Status.FINISHED).first()
+    forms = run.evaluation.referring_forms
+    assert forms is not None and forms.n > 0
+    client = Client()
+    client.force_login(researcher)
+    page = client.get(f"/modeling/{seeded_demo.slug}/runs/{run.pk}/").content.decode()
+    assert "Which form should a robot use?" in page
+    for model in FORM_MODELS:
+        assert f'data-model="{model}"' in page
+        assert label(model).replace("(", "").split()[0] in page
+    assert "Han &amp; Williams, CogSci 2023" in page
+    assert 'id="forms-verdict"' in page and "Here the status-informed models" in page
+    figure = client.get(f"/modeling/{seeded_demo.slug}/runs/{run.pk}/figures/form-tree.svg")
+    assert figure.status_code == 200 and b"<svg" in figure.content
+
+
+@pytest.mark.django_db
+def test_a_run_without_forms_has_no_form_section(imported_study, researcher):
+    from modeling.services import model_run_create
+
+    run = model_run_create(study=imported_study, bootstrap=0)
+    assert run.evaluation.referring_forms is None and run.protocol == 2
+    client = Client()
+    client.force_login(researcher)
+    page = client.get(f"/modeling/{imported_study.slug}/runs/{run.pk}/").content.decode()
+    assert "Which form should a robot use?" not in page
+    figure = client.get(f"/modeling/{imported_study.slug}/runs/{run.pk}/figures/form-tree.svg")
+    assert figure.status_code == 404
