@@ -9,6 +9,8 @@ from rest_framework.authtoken.models import Token
 from rest_framework.response import Response
 
 from modeling import selectors
+from modeling.engine.form_models import MAX_STEPS_SINCE
+from modeling.engine.forms import FORMS
 from modeling.engine.statuses import COGNITIVE_STATUSES
 from modeling.models import ModelRun
 from modeling.robot import engine_observe
@@ -26,6 +28,7 @@ REQUEST_EXAMPLE = {
 NEXT_EXAMPLE = {
     "run": 1,
     "beliefs": {"tube-1": [0.62, 0.3, 0.08], "box": [0.1, 0.55, 0.35]},
+    "steps_since_mention": {"tube-1": 1, "box": 1},
     "utterance": {"box": "M"},
 }
 RESPONSE_EXAMPLE = {
@@ -33,6 +36,8 @@ RESPONSE_EXAMPLE = {
     "beliefs": {"tube-1": [0.62, 0.30, 0.08], "box": [0.10, 0.55, 0.35]},
     "status": {"tube-1": "I", "box": "A"},
     "referring_form": {"tube-1": "it", "box": "that"},
+    "form": {"tube-1": "it", "box": "the_N"},
+    "steps_since_mention": {"tube-1": 2, "box": 1},
 }
 
 
@@ -42,6 +47,17 @@ RUN_IDS = integer_bounds(ModelRun)
 def _is_run_id(value: object) -> bool:
     """Whether value is an int the run id column can hold (a larger one overflows SQLite)."""
     return type(value) is int and RUN_IDS["min_value"] <= value <= RUN_IDS["max_value"]
+
+
+def _flat_errors(where: str, errors: object) -> list[tuple[str, object]]:
+    """Return a serializer's (possibly nested, per key) errors as (place, message) pairs."""
+    if isinstance(errors, dict):
+        return [
+            pair
+            for key, inner in errors.items()
+            for pair in _flat_errors(f"{where}[{str(key)!r}]", inner)
+        ]
+    return [(where, message) for message in (errors if isinstance(errors, list) else [errors])]
 
 
 class RobotTokenAuthentication(RoleTokenAuthentication):
@@ -129,6 +145,16 @@ class ObserveApi(BoundedBodyAPIView):
                 '[pN, pM, pT] or {"N": .., "M": .., "T": ..}; objects left out are N.'
             ),
         )
+        steps_since_mention = serializers.DictField(
+            child=serializers.IntegerField(min_value=1, max_value=MAX_STEPS_SINCE),
+            allow_null=True,
+            required=False,
+            help_text=(
+                "Steps since each object was last mentioned, as the previous answer gave them "
+                f"(1..{MAX_STEPS_SINCE}); objects left out count as never mentioned "
+                f"({MAX_STEPS_SINCE}). Read only by runs with a form tree."
+            ),
+        )
         prior = serializers.ChoiceField(
             choices=["uniform", "informed"],
             default="uniform",
@@ -142,6 +168,18 @@ class ObserveApi(BoundedBodyAPIView):
             child=serializers.ChoiceField(choices=list(COGNITIVE_STATUSES))
         )
         referring_form = serializers.DictField(child=serializers.CharField())
+        form = serializers.DictField(
+            child=serializers.ChoiceField(choices=list(FORMS)),
+            required=False,
+            help_text="The form the study's form tree (rfs_tree, fitted on all its counted "
+            "expressions) chooses for each object; only for runs of a study with forms.",
+        )
+        steps_since_mention = serializers.DictField(
+            child=serializers.IntegerField(),
+            required=False,
+            help_text="Steps since each object was last mentioned, to send with the next "
+            "utterance; only with form.",
+        )
 
     @extend_schema(
         operation_id="engine_observe",
@@ -150,8 +188,11 @@ class ObserveApi(BoundedBodyAPIView):
             "Send the run, the objects' current beliefs (or null to start) and one utterance's "
             "linguistic status per object; get the new beliefs, each object's most probable "
             "status (I in focus, A activated, F familiar) and the Givenness-Hierarchy referring "
-            "form it licenses. Nothing is stored, so the robot keeps the beliefs and sends "
-            "them with the next utterance. Machine clients authenticate with a DRF token "
+            "form it licenses; for a run of a study with referring forms also the form its "
+            "trained form tree chooses (`form`: it, this, that, this_N, that_N, the_N, a_N, "
+            "other) and the steps since each object's last mention. Nothing is stored, so the "
+            "robot keeps the beliefs (and steps_since_mention) and sends them with the next "
+            "utterance. Machine clients authenticate with a DRF token "
             "(`Authorization: Token <key>`) of a robot account or a researcher, which "
             "researchers create on their Tokens page (/tokens/)."
         ),
@@ -176,9 +217,9 @@ class ObserveApi(BoundedBodyAPIView):
         serializer = self.InputSerializer(data=request.data)
         if not serializer.is_valid():
             problems = [
-                f"{field}: {message}"
+                f"{where}: {message}"
                 for field, messages in serializer.errors.items()
-                for message in (messages if isinstance(messages, list) else [messages])
+                for where, message in _flat_errors(field, messages)
             ]
             return Response(
                 {"detail": "Invalid request.", "problems": problems},
@@ -204,6 +245,10 @@ class ObserveApi(BoundedBodyAPIView):
                 status=status.HTTP_404_NOT_FOUND,
             )
         result = engine_observe(
-            run=run, beliefs=data.get("beliefs"), utterance=data["utterance"], prior=data["prior"]
+            run=run,
+            beliefs=data.get("beliefs"),
+            utterance=data["utterance"],
+            prior=data["prior"],
+            steps_since_mention=data.get("steps_since_mention"),
         )
         return Response({"run": run.pk, **result})

@@ -85,6 +85,12 @@ class ModelRun(Computation):
         null=True, blank=True, help_text="table[s'][l][s], trained on all data."
     )
     counts = models.JSONField(null=True, blank=True, help_text="C[s'][l][s] of protocol step 4.")
+    form_tree = models.JSONField(
+        null=True,
+        blank=True,
+        help_text="The form tree (rfs_tree) fitted on all counted expressions, for observe; "
+        "empty when the run had no forms.",
+    )
     object_slugs = models.JSONField(
         default=list,
         blank=True,

@@ -592,11 +592,18 @@ def csv_table(evaluation: EvaluationResult, name: str) -> str:
 
 
 def model_dict(run: ModelRun, prior: str = "uniform") -> dict:
-    """Return the run's trained filter as the engine's model.json (to_dict), with the given prior."""
+    """Return the run's trained filter as the engine's model.json (to_dict), with the given prior.
+
+    A run with forms keeps its form tree beside the filter (``form_tree``), which the filter's
+    reader ignores and a robot's form choice reads (form_models.predict_tree).
+    """
     estimator = CognitiveStatusFilter.from_table(
         run.table, prior=PRIORS[prior], counts=run.counts, alpha=run.alpha
     )
-    return estimator.to_dict()
+    model = estimator.to_dict()
+    if run.form_tree is not None:
+        model["form_tree"] = run.form_tree
+    return model
 
 
 def _inline_svg(data: bytes) -> str:

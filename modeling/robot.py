@@ -2,7 +2,10 @@
 
 from typing import Any
 
+import numpy as np
+
 from modeling.engine.filter import INFORMED_PRIOR, UNIFORM_PRIOR, CognitiveStatusFilter
+from modeling.engine.form_models import MAX_STEPS_SINCE, form_choices
 from modeling.engine.problems import Problems
 from modeling.engine.robot import CognitiveStatusEngine, linguistic_distribution
 from modeling.models import ModelRun
@@ -14,12 +17,16 @@ def engine_observe(
     beliefs: dict[str, Any] | None,
     utterance: dict[str, Any],
     prior: str = "uniform",
+    steps_since_mention: dict[str, Any] | None = None,
 ) -> dict[str, dict]:
     """Return beliefs, most probable status and licensed referring form after one utterance.
 
     Without beliefs every object the run was trained on starts at the prior; with beliefs only
-    those objects (and any the utterance names) are tracked. Raises Problems naming each
-    unknown object and each bad status or distribution.
+    those objects (and any the utterance names) are tracked. A run with a form tree also
+    returns the form the tree chooses for each object (``form``) and the steps since each was
+    last mentioned (``steps_since_mention``), which the robot sends back with the next
+    utterance as it does the beliefs. Raises Problems naming each unknown object and each bad
+    status, distribution or step count.
     """
     objects = run.object_slugs
     known = set(objects)
@@ -35,6 +42,14 @@ def engine_observe(
             linguistic_distribution(value)
         except (ValueError, TypeError) as error:
             problems.append(f"utterance[{obj!r}]: {error}")
+    for obj, value in (steps_since_mention or {}).items():
+        if obj not in known:
+            problems.append(f"steps_since_mention: unknown object {obj!r}")
+        elif type(value) is not int or not 1 <= value <= MAX_STEPS_SINCE:
+            problems.append(
+                f"steps_since_mention[{obj!r}]: must be a whole number from 1 to "
+                f"{MAX_STEPS_SINCE}, not {value!r}"
+            )
     estimator = CognitiveStatusFilter.from_table(
         run.table, prior=UNIFORM_PRIOR if prior == "uniform" else INFORMED_PRIOR
     )
@@ -50,8 +65,17 @@ def engine_observe(
                 problems.append(f"beliefs[{obj!r}]: {error}")
     if problems:
         raise Problems(problems)
-    return {
+    result = {
         "beliefs": engine.observe(utterance),
         "status": engine.statuses(),
         "referring_form": engine.referring_forms(),
     }
+    if run.form_tree is not None:
+        forms, since = form_choices(
+            run.form_tree,
+            {obj: np.asarray(b) for obj, b in result["beliefs"].items()},
+            {obj: linguistic_distribution(v) for obj, v in utterance.items()},
+            steps_since_mention or {},
+        )
+        result |= {"form": forms, "steps_since_mention": since}
+    return result

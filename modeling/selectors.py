@@ -144,7 +144,7 @@ def model_run_for_robot(*, pk: int) -> ModelRun | None:
     """Return finished run pk with only the fields a robot's observe call needs, or None."""
     return (
         ModelRun.objects.filter(pk=pk, status=ModelRun.Status.FINISHED)
-        .only("id", "table", "object_slugs")
+        .only("id", "table", "object_slugs", "form_tree")
         .order_by()  # the default ordering would join the study to order a single row
         .first()
     )
@@ -167,9 +167,10 @@ def token_with_robot_run(*, key: str, run: object) -> Token | None:
         return quote(meta.get_field(name).column)
 
     run_columns = (
-        f"r.{column(runs, 'table')} AS run_table, r.{column(runs, 'object_slugs')} AS run_objects"
+        f"r.{column(runs, 'table')} AS run_table, r.{column(runs, 'object_slugs')} AS run_objects, "
+        f"r.{column(runs, 'form_tree')} AS run_form_tree"
         if look_up_run
-        else "NULL AS run_table, NULL AS run_objects"
+        else "NULL AS run_table, NULL AS run_objects, NULL AS run_form_tree"
     )
     flags, flag_params = role_flags_sql("u")  # the observe permission's roles, in the same row
     found = list(
@@ -192,18 +193,25 @@ def token_with_robot_run(*, key: str, run: object) -> Token | None:
     if look_up_run:
         # Extra columns of a raw query come as the database sends them: decode them as the
         # fields would.
+        # from_db takes the values in the model's field order, whatever order the names are in.
+        read = {
+            "id": run,
+            "table": user.run_table,
+            "object_slugs": user.run_objects,
+            "form_tree": user.run_form_tree,
+        }
+        names = [f.attname for f in runs.concrete_fields if f.attname in read]
         token.robot_run = (
             None
             if user.run_table is None
             else ModelRun.from_db(
                 User.objects.db,
-                ["id", "table", "object_slugs"],
+                names,
                 [
-                    run,
-                    runs.get_field("table").from_db_value(user.run_table, None, connection),
-                    runs.get_field("object_slugs").from_db_value(
-                        user.run_objects, None, connection
-                    ),
+                    read[name]
+                    if name == "id"
+                    else runs.get_field(name).from_db_value(read[name], None, connection)
+                    for name in names
                 ],
             )
         )

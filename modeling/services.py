@@ -569,6 +569,9 @@ def _model_run_compute(
         "evaluation_json": (out / "evaluation.json").read_text(encoding="utf-8"),
         "table": evaluation.table.tolist(),
         "counts": evaluation.counts.tolist(),
+        "form_tree": None
+        if evaluation.referring_forms is None
+        else evaluation.referring_forms.tree,
         "n_participants": evaluation.n_participants,
         "n_excluded": evaluation.n_excluded,
         "n_predictions": len(evaluation.predictions),

@@ -183,6 +183,38 @@ def predict_tree(tree: dict, row: np.ndarray) -> str:
     return tree["form"][node]
 
 
+def form_choices(
+    tree: dict,
+    beliefs: dict[str, np.ndarray],
+    linguistic: dict[str, np.ndarray],
+    steps_since: dict[str, int],
+) -> tuple[dict[str, str], dict[str, int]]:
+    """Return the form the tree chooses for each tracked object right after an utterance.
+
+    The features are step 25's at the next step: ``beliefs`` after the utterance,
+    ``linguistic`` its p_L per object (N where absent), ``steps_since`` the steps since each
+    object was last mentioned before it (5 where absent or more). An object is mentioned when
+    its linguistic status is M or T. Returns the forms and the steps since mention to send
+    with the next utterance.
+    """
+    names = list(beliefs)
+    if not names:
+        return {}, {}
+    belief = np.stack([beliefs[o] for o in names])
+    status = argmax_first(belief)
+    p_l = np.stack([linguistic.get(o, np.eye(3)[0]) for o in names])
+    heard = argmax_first(p_l)
+    before = np.array(
+        [min(int(steps_since.get(o, MAX_STEPS_SINCE)), MAX_STEPS_SINCE) for o in names]
+    )
+    since = np.where(heard != 0, 1, np.minimum(before + 1, MAX_STEPS_SINCE))
+    active = status != FAMILIAR
+    others = active.sum() - active
+    matrix = np.column_stack([belief, np.eye(3)[heard], since, others]).astype(float)
+    forms = {o: predict_tree(tree, row) for o, row in zip(names, matrix, strict=True)}
+    return forms, dict(zip(names, since.tolist(), strict=True))
+
+
 class HierarchyRule(BaseEstimator):
     """``rfs_gh``: the hierarchy's form for the predicted status, I -> it, A -> that, F -> the_N."""
 
