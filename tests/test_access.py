@@ -615,7 +615,10 @@ def test_observe_takes_researchers_only_among_people(
             "detail": "Only researchers and robot accounts may call the engine."
         }
     else:
-        assert set(response.json()) == {"run", "beliefs", "status", "referring_form"}
+        # The demo study has referring forms: its run's tree chooses a form too.
+        assert set(response.json()) == {
+            "run", "beliefs", "status", "referring_form", "form", "steps_since_mention",
+        }  # fmt: skip
 
 
 @pytest.mark.parametrize("credential", ["session", "token"])

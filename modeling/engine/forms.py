@@ -1,4 +1,4 @@
-"""Referring forms read from a mention's words (DESIGN.md protocol 3, step 24)."""
+"""Referring forms read from a mention's words, and which expressions count (docs/design.md, protocol 3, step 24)."""
 
 from __future__ import annotations
 
