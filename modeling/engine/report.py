@@ -154,7 +154,39 @@ def render_markdown(evaluation: EvaluationResult, target_per_cell: int | None = 
     if evaluation.table_ml is not None:
         out += _maximum_likelihood(evaluation)
     out += _extras(evaluation)
+    if evaluation.referring_forms is not None:
+        out += _referring_forms(evaluation.referring_forms)
     return "\n".join(out) + "\n"
+
+
+def _referring_forms(forms) -> list[str]:
+    """Return the section on the form models (protocol 3): scores, tests and the tree's rules."""
+    out = [
+        "",
+        "## Which form should a speaker use? (form models, leave-one-monologue-out)",
+        "",
+        f"{forms.n} counted referring expressions.",
+        "",
+    ]
+    rows = [
+        [
+            label(m),
+            f"{a.correct}/{a.n}",
+            percent(a.accuracy),
+            "n/a" if a.ci95 is None else f"[{percent(a.ci95[0])}, {percent(a.ci95[1])}]",
+            fixed(forms.macro_f1[m]),
+        ]
+        for m, a in forms.accuracy.items()
+    ]
+    out += _table(["Form model", "correct", "accuracy %", "95% CI", "macro-F1"], rows)
+    out += ["", "Exact McNemar tests, Holm-adjusted over the form models' pairs:", ""]
+    rows = [
+        [label(c.a), label(c.b), pvalue(c.p_exact), pvalue(c.p_exact_holm)]
+        for c in forms.comparisons
+    ]
+    out += _table(["a", "b", "exact p", "exact p (Holm)"], rows)
+    out += ["", "The tree fitted on all expressions:", "", "```", forms.tree_rules.rstrip(), "```"]
+    return out
 
 
 def _maximum_likelihood(evaluation: EvaluationResult) -> list[str]:

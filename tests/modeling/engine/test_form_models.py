@@ -27,6 +27,7 @@ from modeling.engine.form_models import (
 from modeling.engine.forms import FORMS
 from modeling.engine.inputs import FormsTable, parse_forms, parse_inputs
 from modeling.engine.io import forms_csv, read_forms, read_linguistic, read_responses
+from modeling.engine.report import render_markdown
 from modeling.engine.study import study_arrays
 
 SIM = {"n_participants": 120, "n_monologues": 4, "n_utterances": 5, "n_objects": 4}
@@ -274,6 +275,7 @@ def test_forms_change_nothing_else_and_record_protocol_3(files, evaluated, tmp_p
     assert without["options"].pop("protocol") == 2
     assert with_forms == without
     assert "referring_forms" not in without
+    assert "Which form" not in render_markdown(evaluate(linguistic, responses, bootstrap=0))
     assert set(referring) >= {"n", "accuracy", "macro_f1", "confusion", "comparisons", "choices"}
 
 
@@ -310,6 +312,8 @@ def test_the_cli_writes_referring_forms(files, tmp_path, capsys):
     assert status == 0, capsys.readouterr().err
     data = json.loads((tmp_path / "out" / "evaluation.json").read_text())
     assert data["options"]["protocol"] == 3
+    report = (tmp_path / "out" / "report.md").read_text()
+    assert "## Which form should a speaker use?" in report and "class:" in report
     assert [c["forms"]["rfs_indefinite"] for c in data["referring_forms"]["choices"]] == [
         "a_N"
     ] * len(data["referring_forms"]["choices"])
