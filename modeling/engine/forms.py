@@ -14,6 +14,8 @@ FORMS = ("it", "this", "that", "this_N", "that_N", "the_N", "a_N", "other")
 IT_WORDS = frozenset({"it", "its", "itself"})
 INDEFINITE_WORDS = frozenset({"a", "an", "some", "one"})
 WORD = re.compile(r"[\w']+")
+# The columns of forms.csv: one row per counted referring expression.
+FORMS_COLUMNS = ("monologue", "utterance", "object", "form")
 
 
 def form_of(text: str) -> str:
@@ -33,7 +35,6 @@ def form_of(text: str) -> str:
     return "other"
 
 
-FORMS_TABLE_COLUMNS = ("monologue", "utterance", "object", "form")
 _SPAN = ["monologue", "utterance", "start", "end", "object"]
 
 
@@ -95,7 +96,7 @@ def forms_from_mentions(
             "object": counted["object"].to_numpy(dtype=object),
             "form": [form_of(text) for text in counted["text"]],
         },
-        columns=list(FORMS_TABLE_COLUMNS),
+        columns=list(FORMS_COLUMNS),
     )
     return out.astype({"utterance": np.int64})
 

@@ -7,13 +7,12 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .forms import FORMS
+from .forms import FORMS, FORMS_COLUMNS
 from .problems import Problems
 from .statuses import LINGUISTIC_STATUSES
 
 LINGUISTIC_COLUMNS = ("monologue", "utterance", "object", *LINGUISTIC_STATUSES)
 RESPONSES_COLUMNS = ("participant", "monologue", "prefix", "q1", "q2", "attention_passed")
-FORMS_COLUMNS = ("monologue", "utterance", "object", "form")
 SUM_TOLERANCE = 1e-6
 
 # The one definition of a true/false cell (attention_passed); writers write "true"/"false".
