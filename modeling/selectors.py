@@ -8,8 +8,14 @@ from django.urls import reverse
 from rest_framework.authtoken.models import Token
 
 from annotator.models import Adjudication, Submission
-from annotator.selectors import agreement_summary, linguistic_table
-from modeling.engine.inputs import LINGUISTIC_COLUMNS
+from annotator.selectors import (
+    SubmittedAnnotations,
+    agreement_summary,
+    gold_statuses,
+    linguistic_table,
+)
+from modeling.engine.forms import forms_from_mentions
+from modeling.engine.inputs import FORMS_COLUMNS, LINGUISTIC_COLUMNS
 from modeling.models import ImportedStatus, ModelRun, StudyPlan
 from studies.computations import computation_status
 from studies.models import SceneObject, Study
@@ -23,6 +29,24 @@ def engine_tables(*, study: Study, source: str = "gold") -> tuple[pd.DataFrame, 
     if source == ModelRun.Source.IMPORTED:
         return imported_linguistic_table(study=study), responses_table(study=study)
     return linguistic_table(study=study, source=source), responses_table(study=study)
+
+
+def forms_table(*, study: Study, source: str = "gold") -> pd.DataFrame:
+    """Return the study's counted referring expressions with their forms, as forms.csv rows.
+
+    Step 24's rule over the submitted annotations (half of a monologue's submitting annotators
+    marked the span for the object); with source "gold" an adjudicated status decides whether
+    the object is mentioned. An imported study has no mentions, hence no rows.
+    """
+    if source == ModelRun.Source.IMPORTED:
+        return pd.DataFrame(columns=list(FORMS_COLUMNS))
+    mentions, utterances, _ = SubmittedAnnotations(study).engine_inputs
+    gold = gold_statuses(study=study) if source == ModelRun.Source.GOLD else {}
+    gold_frame = pd.DataFrame(
+        [(m, u, o, status) for (m, u, o), status in gold.items()],
+        columns=["monologue", "utterance", "object", "status"],
+    )
+    return forms_from_mentions(mentions, utterances, gold=gold_frame)
 
 
 def imported_linguistic_table(*, study: Study) -> pd.DataFrame:
@@ -120,7 +144,7 @@ def model_run_for_robot(*, pk: int) -> ModelRun | None:
     """Return finished run pk with only the fields a robot's observe call needs, or None."""
     return (
         ModelRun.objects.filter(pk=pk, status=ModelRun.Status.FINISHED)
-        .only("id", "table", "object_slugs")
+        .only("id", "table", "object_slugs", "form_tree")
         .order_by()  # the default ordering would join the study to order a single row
         .first()
     )
@@ -143,9 +167,10 @@ def token_with_robot_run(*, key: str, run: object) -> Token | None:
         return quote(meta.get_field(name).column)
 
     run_columns = (
-        f"r.{column(runs, 'table')} AS run_table, r.{column(runs, 'object_slugs')} AS run_objects"
+        f"r.{column(runs, 'table')} AS run_table, r.{column(runs, 'object_slugs')} AS run_objects, "
+        f"r.{column(runs, 'form_tree')} AS run_form_tree"
         if look_up_run
-        else "NULL AS run_table, NULL AS run_objects"
+        else "NULL AS run_table, NULL AS run_objects, NULL AS run_form_tree"
     )
     flags, flag_params = role_flags_sql("u")  # the observe permission's roles, in the same row
     found = list(
@@ -168,18 +193,25 @@ def token_with_robot_run(*, key: str, run: object) -> Token | None:
     if look_up_run:
         # Extra columns of a raw query come as the database sends them: decode them as the
         # fields would.
+        # from_db takes the values in the model's field order, whatever order the names are in.
+        read = {
+            "id": run,
+            "table": user.run_table,
+            "object_slugs": user.run_objects,
+            "form_tree": user.run_form_tree,
+        }
+        names = [f.attname for f in runs.concrete_fields if f.attname in read]
         token.robot_run = (
             None
             if user.run_table is None
             else ModelRun.from_db(
                 User.objects.db,
-                ["id", "table", "object_slugs"],
+                names,
                 [
-                    run,
-                    runs.get_field("table").from_db_value(user.run_table, None, connection),
-                    runs.get_field("object_slugs").from_db_value(
-                        user.run_objects, None, connection
-                    ),
+                    read[name]
+                    if name == "id"
+                    else runs.get_field(name).from_db_value(read[name], None, connection)
+                    for name in names
                 ],
             )
         )

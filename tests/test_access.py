@@ -191,6 +191,7 @@ RULES: dict[str, Rule] = {
     "modeling:plan_detail": Rule(RESEARCHER_PAGE, params={"pk": "plan"}),
     "modeling:plan_status": Rule(RESEARCHER_PAGE, params={"pk": "plan"}),
     "modeling:plan_figure": Rule(RESEARCHER_PAGE, params={"pk": "plan"}),
+    "modeling:export_forms": Rule(RESEARCHER_PAGE),
     # annotator pages
     "annotator:progress": Rule(ANNOTATOR_PAGE),
     "annotator:annotate": Rule(ANNOTATOR_PAGE),
@@ -307,6 +308,7 @@ STUDY_USE: dict[str, str] = {
             "modeling:plan_detail",
             "modeling:plan_status",
             "modeling:plan_figure",
+            "modeling:export_forms",
             "annotator:agreement",
             "annotator:manage",
             "annotator:export-annotations",
@@ -632,7 +634,10 @@ def test_observe_takes_researchers_only_among_people(
             "detail": "Only researchers and robot accounts may call the engine."
         }
     else:
-        assert set(response.json()) == {"run", "beliefs", "status", "referring_form"}
+        # The demo study has referring forms: its run's tree chooses a form too.
+        assert set(response.json()) == {
+            "run", "beliefs", "status", "referring_form", "form", "steps_since_mention",
+        }  # fmt: skip
 
 
 @pytest.mark.parametrize("credential", ["session", "token"])
