@@ -20,6 +20,7 @@ from modeling.models import ImportedStatus, ModelRun, StudyPlan
 from studies.computations import computation_status
 from studies.models import SceneObject, Study
 from studies.roles import role_flags_sql, roles_from_flags
+from studies.steps import step_frame, study_has_inner_probe_points, study_steps
 from survey.models import Participant, State
 from survey.selectors import responses_table, survey_settings_for
 
@@ -46,7 +47,11 @@ def forms_table(*, study: Study, source: str = "gold") -> pd.DataFrame:
         [(m, u, o, status) for (m, u, o), status in gold.items()],
         columns=["monologue", "utterance", "object", "status"],
     )
-    return forms_from_mentions(mentions, utterances, gold=gold_frame)
+    # With probe points inside utterances an expression belongs to the step its span ends in.
+    steps = (
+        step_frame(study_steps(study=study)) if study_has_inner_probe_points(study=study) else None
+    )
+    return forms_from_mentions(mentions, utterances, gold=gold_frame, steps=steps)
 
 
 def imported_linguistic_table(*, study: Study) -> pd.DataFrame:

@@ -7,7 +7,7 @@ import re
 import numpy as np
 import pandas as pd
 
-from .linguistic import object_lists
+from .linguistic import mention_steps, object_lists
 
 # The forms in their fixed order: ties between forms (the majority model) break by it.
 FORMS = ("it", "this", "that", "this_N", "that_N", "the_N", "a_N", "other")
@@ -39,7 +39,11 @@ _SPAN = ["monologue", "utterance", "start", "end", "object"]
 
 
 def forms_from_mentions(
-    mentions: pd.DataFrame, utterances: pd.DataFrame, *, gold: pd.DataFrame | None = None
+    mentions: pd.DataFrame,
+    utterances: pd.DataFrame,
+    *,
+    gold: pd.DataFrame | None = None,
+    steps: pd.DataFrame | None = None,
 ) -> pd.DataFrame:
     """Return the counted referring expressions of step 24, one row each, with their forms.
 
@@ -56,6 +60,10 @@ def forms_from_mentions(
         object has no counted expression in that utterance; where it says M or T and no span
         reaches half of the annotators, the span most of them marked (the earliest of equals)
         counts, so that an adjudicated mention always has a form.
+    steps : DataFrame, optional
+        monologue, utterance, step, end, for probe points inside utterances (step 21): an
+        expression is counted in its utterance as above and then belongs to the step in which
+        its span ends, so that the ``utterance`` column holds steps, as linguistic.csv's does.
 
     Returns
     -------
@@ -86,7 +94,10 @@ def forms_from_mentions(
     spans["counted"] = spans["marked"] * 2 >= spans["monologue"].map(n_annotators).to_numpy()
     if gold is not None and len(gold):
         spans = _with_gold(spans, gold)
-    counted = spans[spans["counted"]].sort_values(
+    counted = spans[spans["counted"]]
+    if steps is not None and len(counted):
+        counted = counted.assign(utterance=mention_steps(counted, steps))
+    counted = counted.sort_values(
         ["monologue", "utterance", "object", "start", "end"], kind="mergesort"
     )
     out = pd.DataFrame(

@@ -105,3 +105,37 @@ def test_no_mentions_give_an_empty_forms_table():
     table = forms_from_mentions(_mentions([]), _submitted("ab"))
     assert list(table.columns) == ["monologue", "utterance", "object", "form"]
     assert len(table) == 0
+
+
+def test_with_probe_points_inside_an_utterance_an_expression_belongs_to_the_step_its_span_ends_in():
+    import pandas as pd
+
+    from modeling.engine.forms import forms_from_mentions
+
+    text = "Take the tube and insert it there"
+    mentions = pd.DataFrame(
+        [
+            # Both annotators mark "the tube" (ends at 13) and "it" (ends at 27).
+            {"monologue": "m1", "utterance": 1, "annotator": a, "objects": "tube", **span}
+            for a in ("a1", "a2")
+            for span in (
+                {"start": 5, "end": 13, "text": "the tube"},
+                {"start": 25, "end": 27, "text": "it"},
+            )
+        ]
+    )
+    utterances = pd.DataFrame(
+        [{"monologue": "m1", "utterance": u, "annotator": a} for a in ("a1", "a2") for u in (1, 2)]
+    )
+    # A probe point after "insert it" (offset 27) cuts utterance 1 into steps 1 and 2.
+    steps = pd.DataFrame(
+        [("m1", 1, 1, 27), ("m1", 1, 2, len(text)), ("m1", 2, 3, 10)],
+        columns=["monologue", "utterance", "step", "end"],
+    )
+    plain = forms_from_mentions(mentions, utterances)
+    assert plain[["utterance", "form"]].values.tolist() == [[1, "the_N"], [1, "it"]]
+    stepped = forms_from_mentions(mentions, utterances, steps=steps)
+    assert stepped[["utterance", "form"]].values.tolist() == [[1, "the_N"], [1, "it"]]
+    later = steps.assign(end=[20, len(text), 10])
+    moved = forms_from_mentions(mentions, utterances, steps=later)
+    assert moved[["utterance", "form"]].values.tolist() == [[1, "the_N"], [2, "it"]]
