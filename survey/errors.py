@@ -38,3 +38,7 @@ def shown(value: Any) -> str:
     """Return a value sent by a client or a file as a refusal quotes it: repr, cut short."""
     text = repr(value)
     return text if len(text) <= 40 else text[:37] + "..."
+
+
+class RatingProblems(Problems):
+    """A rating item's set-up that cannot be stored; ``problems`` holds one line per fault."""

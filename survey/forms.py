@@ -197,6 +197,13 @@ class AnswerForm(StepForm):
     none = forms.BooleanField(required=False)
 
 
+class RatingForm(StepForm):
+    refusal = "Choose a rating from 1 to 7."
+
+    # The service checks the range, so that a form and a direct call say the same.
+    value = forms.IntegerField(error_messages={"required": "Choose a rating from 1 to 7."})
+
+
 class AttentionForm(StepForm):
     refusal = "Choose one of the pictures."
 

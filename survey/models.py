@@ -3,7 +3,8 @@
 from django.db import models
 from django.db.models import Q
 
-from studies.models import Monologue, Study
+from modeling.engine.forms import FORMS
+from studies.models import Monologue, SceneObject, Study
 
 PROLIFIC_COMPLETE_URL = "https://app.prolific.com/submissions/complete"
 
@@ -16,6 +17,26 @@ class Question(models.TextChoices):
 class QuestionOrder(models.TextChoices):
     Q1_FIRST = "q1-first", "Q1 first"
     Q2_FIRST = "q2-first", "Q2 first"
+
+
+class SurveyItems(models.TextChoices):
+    STATUS = "status", "Status questions (Q1 and Q2)"
+    RATING = "rating", "Naturalness rating only"
+    BOTH = "both", "Status questions, then the naturalness rating"
+
+
+class RatingSource(models.TextChoices):
+    """Where a continuation's form comes from: a form model of a run, or the speaker."""
+
+    RFS_TREE = "rfs_tree", "Decision tree (rfs_tree)"
+    RFS_GH = "rfs_gh", "Givenness Hierarchy rule (rfs_gh)"
+    RFS_MAJORITY = "rfs_majority", "Most common form (rfs_majority)"
+    RFS_INDEFINITE = "rfs_indefinite", "Always indefinite (rfs_indefinite)"
+    HUMAN = "human", "The speaker's own form (human)"
+
+
+RATING_MIN, RATING_MAX = 1, 7
+FORM_PLACEHOLDER = "{form}"
 
 
 class ExclusionGroup(models.Model):
@@ -76,6 +97,18 @@ class SurveySettings(models.Model):
     )
     mturk_mode = models.CharField(
         max_length=10, choices=MTurkMode.choices, default=MTurkMode.SANDBOX
+    )
+    items = models.CharField(
+        max_length=10,
+        choices=SurveyItems.choices,
+        default=SurveyItems.STATUS,
+        help_text="What participants answer after the prefix: the status questions, the "
+        "naturalness rating of a continuation, or both.",
+    )
+    rating_sources = models.JSONField(
+        default=list,
+        blank=True,
+        help_text="The form sources the rating compares, one per participant per cell.",
     )
     exclusion_group = models.ForeignKey(
         ExclusionGroup,
@@ -141,6 +174,7 @@ class State(models.TextChoices):
     MEMORISE = "memorise", "Memorise"
     LISTEN = "listen", "Listen"
     QUESTIONS = "questions", "Questions"
+    RATING = "rating", "Rating"
     ATTENTION = "attention", "Attention check"
     DEMOGRAPHICS = "demographics", "Demographics"
     COMPLETED = "completed", "Completed"
@@ -181,6 +215,12 @@ class Participant(models.Model):
         Cell, null=True, blank=True, on_delete=models.PROTECT, related_name="participants"
     )
     question_order = models.CharField(max_length=10, choices=QuestionOrder.choices, blank=True)
+    rating_source = models.CharField(
+        max_length=20,
+        choices=RatingSource.choices,
+        blank=True,
+        help_text="The form source of the continuation this participant rates (empty: none).",
+    )
     reserved_until = models.DateTimeField(null=True, blank=True)
     audio_check_word = models.CharField(max_length=20, blank=True)
     audio_check_attempts = models.PositiveIntegerField(default=0)
@@ -302,3 +342,95 @@ class DeclineCount(models.Model):
 
     def __str__(self) -> str:
         return f"{self.count} declined {self.study}"
+
+
+class Continuation(models.Model):
+    """What the speaker says next after a cell's prefix, with a placeholder for the form."""
+
+    study = models.ForeignKey(Study, on_delete=models.CASCADE, related_name="continuations")
+    monologue = models.ForeignKey(Monologue, on_delete=models.CASCADE, related_name="continuations")
+    prefix = models.PositiveIntegerField(help_text="The continuation follows utterances 1..prefix.")
+    target = models.ForeignKey(
+        SceneObject,
+        on_delete=models.CASCADE,
+        related_name="continuations",
+        help_text="The object the continuation refers to.",
+    )
+    noun = models.CharField(
+        max_length=50, help_text="The object's name in a noun phrase: “tube” in “that tube”."
+    )
+    template = models.CharField(
+        max_length=200, help_text="The sentence with {form} where the form goes."
+    )
+
+    class Meta:
+        ordering = ["study", "monologue__order", "prefix"]
+        constraints = [
+            models.UniqueConstraint(
+                fields=["monologue", "prefix"], name="continuation_once_per_cell"
+            ),
+            models.CheckConstraint(condition=Q(prefix__gte=1), name="continuation_prefix_from_1"),
+            models.CheckConstraint(
+                condition=Q(template__contains=FORM_PLACEHOLDER),
+                name="continuation_has_placeholder",
+            ),
+            models.CheckConstraint(condition=~Q(noun=""), name="continuation_noun_not_empty"),
+        ]
+
+    def __str__(self) -> str:
+        return f"{self.monologue.slug} prefix {self.prefix}: {self.template}"
+
+
+class SourceForm(models.Model):
+    """The form one source chooses for an object right after a cell's prefix."""
+
+    study = models.ForeignKey(Study, on_delete=models.CASCADE, related_name="source_forms")
+    monologue = models.ForeignKey(Monologue, on_delete=models.CASCADE, related_name="source_forms")
+    prefix = models.PositiveIntegerField()
+    target = models.ForeignKey(SceneObject, on_delete=models.CASCADE, related_name="source_forms")
+    source = models.CharField(max_length=20, choices=RatingSource.choices)
+    form = models.CharField(max_length=10, choices=[(f, f) for f in FORMS])
+    taken_from = models.CharField(
+        max_length=100, help_text="Where the form was taken from: “model run 12”."
+    )
+
+    class Meta:
+        ordering = ["study", "monologue__order", "prefix", "target__order", "source"]
+        constraints = [
+            models.UniqueConstraint(
+                fields=["monologue", "prefix", "target", "source"], name="source_form_unique"
+            ),
+            models.CheckConstraint(condition=Q(prefix__gte=1), name="source_form_prefix_from_1"),
+            models.CheckConstraint(
+                condition=Q(source__in=RatingSource.values), name="source_form_known_source"
+            ),
+            models.CheckConstraint(condition=Q(form__in=FORMS), name="source_form_known_form"),
+        ]
+
+    def __str__(self) -> str:
+        return f"{self.monologue.slug} prefix {self.prefix} {self.target.slug} {self.source}"
+
+
+class Rating(models.Model):
+    """A participant's rating of how natural the continuation they read sounds."""
+
+    participant = models.OneToOneField(Participant, on_delete=models.CASCADE, related_name="rating")
+    source = models.CharField(max_length=20, choices=RatingSource.choices)
+    form = models.CharField(max_length=10, choices=[(f, f) for f in FORMS])
+    target_slug = models.CharField(max_length=50)
+    sentence = models.CharField(max_length=300, help_text="The continuation as it was shown.")
+    value = models.PositiveSmallIntegerField(help_text="1 (very unnatural) to 7 (very natural).")
+    answered_at = models.DateTimeField()
+    seconds_taken = models.FloatField(null=True, blank=True)
+
+    class Meta:
+        ordering = ["participant"]
+        constraints = [
+            models.CheckConstraint(
+                condition=Q(value__gte=RATING_MIN, value__lte=RATING_MAX),
+                name="rating_value_1_to_7",
+            ),
+        ]
+
+    def __str__(self) -> str:
+        return f"{self.participant} rated {self.value}"

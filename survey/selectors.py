@@ -262,15 +262,34 @@ PROGRESS_STEPS = [
     (State.LISTEN, "Listen"),
     ("question-1", "Question 1"),
     ("question-2", "Question 2"),
+    (State.RATING, "How natural"),
     (State.ATTENTION, "Which scene"),
     (State.DEMOGRAPHICS, "About you"),
     (State.COMPLETED, "Done"),
 ]
 
 
-def participant_progress(*, state: str, audio_check: bool, question: int = 1) -> Progress:
-    """Return step k of n of a participant at state (question 1 or 2 within the questions)."""
-    steps = [key for key, _ in PROGRESS_STEPS if audio_check or key != State.AUDIO_CHECK]
+def participant_progress(
+    *,
+    state: str,
+    audio_check: bool,
+    question: int = 1,
+    questions: bool = True,
+    rating: bool = False,
+) -> Progress:
+    """Return step k of n of a participant at state (question 1 or 2 within the questions).
+
+    questions and rating say whether the participant answers the status questions and rates a
+    continuation.
+    """
+    left_out = set()
+    if not audio_check:
+        left_out.add(State.AUDIO_CHECK)
+    if not questions:
+        left_out |= {"question-1", "question-2"}
+    if not rating:
+        left_out.add(State.RATING)
+    steps = [key for key, _ in PROGRESS_STEPS if key not in left_out]
     if state == State.QUESTIONS:
         if question not in (1, 2):
             raise ValueError(f"question must be 1 or 2, not {question!r}")
@@ -499,8 +518,11 @@ def responses_rows(*, study: Study) -> list[dict[str, Any]]:
     Read as values in two queries, without model instances: a study may hold 100,000 people.
     """
     included = Q(study=study, state=State.COMPLETED, is_test=False)
+    # A participant who only rated a continuation answered no status question: no response.
+    answered = Exists(Answer.objects.filter(participant=OuterRef("pk")))
     participants = (
         Participant.objects.filter(included)
+        .filter(answered | Q(rating_source=""))
         .order_by("pk")
         .values_list(
             "pk",

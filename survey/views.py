@@ -35,6 +35,7 @@ from survey.forms import (
     ConsentForm,
     DemographicsForm,
     EntryError,
+    RatingForm,
     SurveySettingsForm,
     TechnicalProblemForm,
     cookie_sign,
@@ -49,8 +50,9 @@ from survey.forms import (
     token_unsign,
 )
 from survey.framing import participant_page
-from survey.models import Participant, Question, State, SurveySettings
+from survey.models import RATING_MAX, RATING_MIN, Participant, Question, State, SurveySettings
 from survey.presenters import object_drawings
+from survey.rating_selectors import participant_offer, rating_on, status_on
 from survey.selectors import (
     Progress,
     attention_options,
@@ -83,6 +85,7 @@ from survey.services.participants import (
     participant_memorised,
     participant_technical_problem,
 )
+from survey.services.ratings import rating_record
 from survey.throttles import entry_throttled
 
 COOKIE_MAX_AGE = 30 * 24 * 3600
@@ -143,6 +146,7 @@ def step_url(participant: Participant) -> str:
         State.AUDIO_CHECK: "survey:audio-check",
         State.MEMORISE: "survey:memorise",
         State.LISTEN: "survey:listen",
+        State.RATING: "survey:rating",
         State.ATTENTION: "survey:attention",
         State.DEMOGRAPHICS: "survey:demographics",
         State.COMPLETED: "survey:finish",
@@ -159,8 +163,13 @@ def progress_of(participant: Participant) -> Progress:
     """Return step k of n of the participant's current step."""
     question = 2 if first_question_answered(participant) else 1
     # Whoever was given the sound check has it among their steps, whatever the setting now says.
+    rates = bool(participant.rating_source)
     return participant_progress(
-        state=participant.state, audio_check=bool(participant.audio_check_word), question=question
+        state=participant.state,
+        audio_check=bool(participant.audio_check_word),
+        question=question,
+        questions=not rates or status_on(study=participant.study),
+        rating=rates,
     )
 
 
@@ -286,7 +295,10 @@ def entry(request: HttpRequest, slug: str) -> HttpResponse:
             "form": ConsentForm(initial={"entry": signed}),
             "entry": entry_data,
             "progress": participant_progress(
-                state=State.CONSENT, audio_check=survey_settings_for(study=study).audio_check
+                state=State.CONSENT,
+                audio_check=survey_settings_for(study=study).audio_check,
+                questions=status_on(study=study),
+                rating=rating_on(study=study),
             ),
         },
     )
@@ -601,6 +613,37 @@ def question(request: HttpRequest, participant: Participant, which: str) -> Http
     )
 
 
+# The rating scale's points, its two ends named.
+RATING_ENDS = {RATING_MIN: "Very unnatural", RATING_MAX: "Very natural"}
+
+
+@require_http_methods(["GET", "POST"])
+@participant_step(State.RATING)
+def rating(request: HttpRequest, participant: Participant) -> HttpResponse:
+    """Show the continuation filled with the participant's form and take its 1-7 rating."""
+    if request.method == "POST":
+        posted = RatingForm.posted(request.POST)
+        rating_record(participant=participant, value=posted["value"])
+        return redirect(step_url(participant))
+    offered = participant_offer(participant=participant)
+    if offered is None:
+        raise StepError("There is no continuation to rate here; please try again later.")
+    _, offer = offered
+    return render(
+        request,
+        "survey/rating.html",
+        {
+            **_scene_context(participant),
+            "sentence": offer.sentence,
+            "points": [
+                {"value": v, "end": RATING_ENDS.get(v, "")}
+                for v in range(RATING_MIN, RATING_MAX + 1)
+            ],
+            "ends": RATING_ENDS,
+        },
+    )
+
+
 @require_http_methods(["GET", "POST"])
 @participant_step(State.ATTENTION)
 def attention(request: HttpRequest, participant: Participant) -> HttpResponse:
@@ -629,7 +672,7 @@ def attention(request: HttpRequest, participant: Participant) -> HttpResponse:
 
 
 # The steps whose pages draw the scene.
-SCENE_STEPS = (State.MEMORISE, State.LISTEN, State.QUESTIONS)
+SCENE_STEPS = (State.MEMORISE, State.LISTEN, State.QUESTIONS, State.RATING)
 
 
 @participation_file(*SCENE_STEPS, over="The scene is not shown at this step.")

@@ -40,7 +40,7 @@ def answer_problems(
 def answer_record(
     *, participant: Participant, question: str, chosen: Sequence[str], none: bool = False
 ) -> Answer:
-    """Store the participant's answer to question; the second answer moves on to attention."""
+    """Store the participant's answer to question; the second moves on to the rating or attention."""
     step_expect(participant, State.QUESTIONS)
     if question not in Question.values:
         raise StepError("Unknown question.")
@@ -66,9 +66,11 @@ def _answer_store(participant: Participant, question: str, chosen: list[str], no
         fields = {"step_times": {**participant.step_times, second: now.isoformat()}}
     else:
         rows = rows.filter(step_times__has_key=second)
+        # A participant given a continuation to rate rates it after the two questions.
+        after = State.RATING if participant.rating_source else State.ATTENTION
         fields = {
-            "state": State.ATTENTION,
-            "step_times": {**participant.step_times, State.ATTENTION: now.isoformat()},
+            "state": after,
+            "step_times": {**participant.step_times, after: now.isoformat()},
         }
     if rows.update(step_started_at=now, last_seen_at=now, **fields) != 1:
         _refuse_answer(participant, question)

@@ -10,8 +10,9 @@ from django.utils import timezone
 from studies.models import Study
 from survey.audio import audio_duration
 from survey.errors import StepError
-from survey.models import Cell, Participant, QuestionOrder, State, SurveySettings
+from survey.models import Cell, Participant, QuestionOrder, State, SurveyItems, SurveySettings
 from survey.selectors import cell_loads, participant_seed
+from survey.services.ratings import rating_source_pick
 from survey.services.settings import survey_settings_ensure
 from survey.services.steps import step_advance
 
@@ -80,6 +81,8 @@ def cell_assign(
     rng = random.Random(participant_seed(participant, "cell"))
     cell = rng.choice(candidates)
     order = cell.question_order or rng.choice([o.value for o in QuestionOrder])
+    if settings.items != SurveyItems.STATUS:
+        fields["rating_source"] = rating_source_pick(participant=participant, cell=cell, now=now)
     step_advance(
         participant,
         expected=expected,

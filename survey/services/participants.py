@@ -13,7 +13,7 @@ from studies.models import Study
 from survey.audio import AUDIO_CHECK_WORDS
 from survey.entry import Entry
 from survey.errors import NotOpen, StepError
-from survey.models import DeclineCount, Event, Participant, State, SurveySettings
+from survey.models import DeclineCount, Event, Participant, State, SurveyItems, SurveySettings
 from survey.selectors import (
     attention_options,
     entry_ready_check,
@@ -164,7 +164,10 @@ def participant_listened(*, participant: Participant) -> None:
     needed = participant.cell.audio_seconds * LISTEN_FRACTION
     if _seconds_since(participant.step_started_at, now) + CLOCK_TOLERANCE_SECONDS < needed:
         raise StepError("The recording has not finished yet; please listen to it to the end.")
-    step_advance(participant, expected=State.LISTEN, to=State.QUESTIONS, now=now)
+    # Rating alone skips the status questions; the participant rates right after listening.
+    rating_only = settings_of(participant.study).items == SurveyItems.RATING
+    to = State.RATING if rating_only and participant.rating_source else State.QUESTIONS
+    step_advance(participant, expected=State.LISTEN, to=to, now=now)
 
 
 # The steps whose audio may fail to play, so that the participant may end the study there.
