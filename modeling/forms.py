@@ -172,3 +172,9 @@ class PlanForm(forms.Form):
 
     def clean_pair(self) -> list[str]:
         return self.cleaned_data["pair"].split(":")
+
+
+class RatingFormsForm(forms.Form):
+    """The model run whose form choices the rating item takes."""
+
+    run = forms.IntegerField(min_value=1)

@@ -2,7 +2,7 @@
 
 from django.urls import path, register_converter
 
-from modeling import api, import_views, views
+from modeling import api, import_views, rating_views, views
 
 
 class FigureFormat:
@@ -46,6 +46,7 @@ urlpatterns = [
     ),
     path("modeling/<slug:slug>/runs/<int:pk>/model.json", views.model_json, name="model"),
     path("modeling/<slug:slug>/plan/", views.plan, name="plan"),
+    path("modeling/<slug:slug>/rating-forms/", rating_views.rating_forms, name="rating_forms"),
     path("modeling/<slug:slug>/plans/<int:pk>/", views.plan_detail, name="plan_detail"),
     path("modeling/<slug:slug>/plans/<int:pk>/status.json", views.plan_status, name="plan_status"),
     path(

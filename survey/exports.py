@@ -1,10 +1,11 @@
-"""CSV exports of a study's survey data: wide per participant, long events, responses.csv."""
+"""CSV exports of a study's survey data: wide per participant, long events, responses, ratings."""
 
 from typing import TextIO
 
 from modeling.engine.cells import write_rows
 from modeling.engine.io import responses_csv
 from studies.models import Study
+from survey.rating_selectors import RATINGS_COLUMNS, ratings_rows
 from survey.selectors import (
     EVENT_COLUMNS,
     WIDE_COLUMNS,
@@ -17,6 +18,7 @@ KINDS = {
     "participants": "participants.csv",
     "events": "events.csv",
     "responses": "responses.csv",
+    "ratings": "ratings.csv",
 }
 
 
@@ -38,6 +40,8 @@ def write(*, kind: str, study: Study, stream: TextIO) -> int:
         columns, rows = WIDE_COLUMNS, participants_wide(study=study)
     elif kind == "events":
         columns, rows = EVENT_COLUMNS, events_long(study=study)
+    elif kind == "ratings":
+        columns, rows = RATINGS_COLUMNS, ratings_rows(study=study)
     elif kind == "responses":
         # The engine's one writer of responses.csv, so this file equals export_engine_data's.
         table = responses_table(study=study)

@@ -15,7 +15,7 @@ from studies.models import Study
 from survey.audio import AUDIO_CHECK_WORDS
 from survey.entry import Entry
 from survey.errors import StepError
-from survey.models import Participant, SurveySettings
+from survey.models import Participant, RatingSource, SurveyItems, SurveySettings
 from survey.services.events import MAX_EVENTS_BODY_BYTES
 
 MTURK_PREVIEW = "ASSIGNMENT_ID_NOT_AVAILABLE"
@@ -252,6 +252,31 @@ class DemographicsForm(forms.Form):
 
 PROLIFIC_CODE_RE = re.compile(r"^[A-Za-z0-9_-]+\Z")
 PROLIFIC_CODE_FIELDS = ("prolific_code_valid", "prolific_code_excluded", "prolific_code_technical")
+
+
+class RatingSetupForm(forms.Form):
+    """What participants answer and which form sources the rating compares."""
+
+    items = forms.ChoiceField(
+        choices=SurveyItems.choices, label="Participants answer", widget=forms.RadioSelect
+    )
+    sources = forms.MultipleChoiceField(
+        choices=RatingSource.choices,
+        required=False,
+        label="Form sources to compare",
+        widget=forms.CheckboxSelectMultiple,
+        help_text="Each participant rates one of them per cell, in balanced numbers.",
+    )
+
+
+class ContinuationForm(forms.Form):
+    """One cell's continuation as the rating page posts it; the service checks the rest."""
+
+    monologue = forms.CharField(max_length=50)
+    prefix = forms.IntegerField(label="Prefix")
+    target = forms.CharField(max_length=50, label="Object")
+    noun = forms.CharField(max_length=200, label="Its name", required=False)
+    template = forms.CharField(max_length=1000, label="Continuation", required=False)
 
 
 class SurveySettingsForm(forms.ModelForm):

@@ -8,7 +8,7 @@ from typing import Any
 from django.db.models import Count, Q
 
 from modeling.engine.wording import continuation_text
-from studies.models import Study
+from studies.models import Monologue, Study
 from survey.models import (
     FINISHED_STATES,
     Cell,
@@ -68,37 +68,38 @@ def _offers(continuation: Continuation, forms: dict[str, str], sources: list[str
 
 
 def rating_cells(*, study: Study) -> list[dict[str, Any]]:
-    """Return per active cell (monologue x prefix) its continuation and every source's offer."""
+    """Return per cell (monologue x prefix) its continuation and every source's offer."""
     settings = survey_settings_for(study=study)
     continuations = {
         (c.monologue_id, c.prefix): c
         for c in Continuation.objects.filter(study=study).select_related("target")
     }
     forms = _forms_by_cell(study)
-    seen = set()
     rows = []
-    for cell in Cell.objects.filter(study=study, active=True).select_related("monologue"):
-        key = (cell.monologue_id, cell.prefix)
-        if key in seen:
-            continue
-        seen.add(key)
-        continuation = continuations.get(key)
-        offers = (
-            _offers(
-                continuation, forms.get((*key, continuation.target_id), {}), settings.rating_sources
+    # The cells as cells_sync makes them (every prefix of every monologue), before any exists.
+    monologues = Monologue.objects.filter(study=study).annotate(n=Count("utterances"))
+    for monologue in monologues.order_by("order"):
+        for prefix in range(1, monologue.n + 1):
+            key = (monologue.pk, prefix)
+            continuation = continuations.get(key)
+            offers = (
+                _offers(
+                    continuation,
+                    forms.get((*key, continuation.target_id), {}),
+                    settings.rating_sources,
+                )
+                if continuation
+                else []
             )
-            if continuation
-            else []
-        )
-        rows.append(
-            {
-                "monologue": cell.monologue,
-                "prefix": cell.prefix,
-                "continuation": continuation,
-                "offers": offers,
-                "available": [o.source for o in offers if o.form],
-            }
-        )
+            rows.append(
+                {
+                    "monologue": monologue,
+                    "prefix": prefix,
+                    "continuation": continuation,
+                    "offers": offers,
+                    "available": [o.source for o in offers if o.form],
+                }
+            )
     return rows
 
 
@@ -240,3 +241,8 @@ def rating_readiness(*, study: Study) -> list[str]:
             "a model run."
         )
     return problems
+
+
+def forms_taken_from(*, study: Study) -> str:
+    """Return where the study's rating forms were taken from ('' before any were taken)."""
+    return SourceForm.objects.filter(study=study).values_list("taken_from", flat=True).first() or ""

@@ -6,6 +6,7 @@ from studies.models import Study
 from studies.readiness import ERROR, Finding
 from survey.audio import AUDIO_CHECK_SUFFIXES, AUDIO_CHECK_WORDS, audio_check_missing
 from survey.models import SurveySettings
+from survey.rating_selectors import rating_readiness
 from survey.selectors import prolific_entry_on, survey_settings_for
 
 
@@ -64,6 +65,8 @@ def survey_findings(study: Study) -> list[Finding]:
                 url,
             )
         )
+    rating_url = reverse("survey:rating", args=[study.slug])
+    findings += [Finding(ERROR, problem, rating_url) for problem in rating_readiness(study=study)]
     # Every cell shares the study's target; the database keeps it at 1 or more, settings made
     # in memory (or a future per-cell target) are checked here all the same.
     if settings.target_per_cell < 1:

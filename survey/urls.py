@@ -40,6 +40,12 @@ urlpatterns = [
     path(f"{participant}events/", views.events, name="events"),
     path("survey/<slug:slug>/", views.dashboard, name="dashboard"),
     path("survey/<slug:slug>/settings/", views.settings_page, name="settings"),
+    path("survey/<slug:slug>/rating/", views.rating_setup, name="rating"),
+    path(
+        "survey/<slug:slug>/rating/continuation/",
+        views.rating_continuation,
+        name="rating-continuation",
+    ),
     path("survey/<slug:slug>/test-run/", views.test_run, name="test-run"),
     path("survey/<slug:slug>/export/<str:kind>/", views.export, name="export"),
 ]

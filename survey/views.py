@@ -27,15 +27,17 @@ from studies.models import Study
 from studies.views import MEDIA_POLICY, media
 from survey import exports
 from survey.audio import AUDIO_CHECK_WORDS, audio_check_files
-from survey.errors import NotOpen, Refused, StepError
+from survey.errors import NotOpen, RatingProblems, Refused, StepError
 from survey.forms import (
     AnswerForm,
     AttentionForm,
     AudioCheckForm,
     ConsentForm,
+    ContinuationForm,
     DemographicsForm,
     EntryError,
     RatingForm,
+    RatingSetupForm,
     SurveySettingsForm,
     TechnicalProblemForm,
     cookie_sign,
@@ -52,7 +54,14 @@ from survey.forms import (
 from survey.framing import participant_page
 from survey.models import RATING_MAX, RATING_MIN, Participant, Question, State, SurveySettings
 from survey.presenters import object_drawings
-from survey.rating_selectors import participant_offer, rating_on, status_on
+from survey.rating_selectors import (
+    forms_taken_from,
+    participant_offer,
+    rating_cells,
+    rating_counts,
+    rating_on,
+    status_on,
+)
 from survey.selectors import (
     Progress,
     attention_options,
@@ -72,6 +81,7 @@ from survey.selectors import (
 from survey.selectors import dashboard as dashboard_data
 from survey.services.answers import answer_record
 from survey.services.cells import survey_settings_update
+from survey.services.continuations import continuation_set, rating_setup_update
 from survey.services.events import MAX_EVENTS_BODY_BYTES, events_record
 from survey.services.participants import (
     AUDIO_STEPS,
@@ -794,6 +804,7 @@ def dashboard(request: HttpRequest, slug: str) -> HttpResponse:
         "data": dashboard_data(study=study),
         "settings": survey_settings_for(study=study),
         "exports": exports.KINDS,
+        "ratings": rating_counts(study=study) if rating_on(study=study) else None,
     }
     template = (
         "survey/_dashboard_stats.html" if request.GET.get("fragment") else "survey/dashboard.html"
@@ -813,6 +824,66 @@ def settings_page(request: HttpRequest, slug: str) -> HttpResponse:
         return redirect("survey:settings", study.slug)
     status = 400 if form.is_bound else 200
     return render(request, "survey/settings.html", {"study": study, "form": form}, status=status)
+
+
+def _rating_page(
+    request: HttpRequest, study: Study, *, setup=None, problems=(), status: int = 200
+) -> HttpResponse:
+    """Render the rating set-up: what participants answer, the sources, every cell's continuation."""
+    settings = survey_settings_for(study=study)
+    setup = setup or RatingSetupForm(
+        initial={"items": settings.items, "sources": settings.rating_sources}
+    )
+    context = {
+        "study": study,
+        "setup": setup,
+        "problems": problems,
+        "cells": rating_cells(study=study),
+        "objects": list(study.scene_objects.order_by("order")),
+        "sources": settings.rating_sources,
+        "taken_from": forms_taken_from(study=study),
+    }
+    return render(request, "survey/rating_setup.html", context, status=status)
+
+
+@study_required
+@require_http_methods(["GET", "POST"])
+def rating_setup(request: HttpRequest, slug: str) -> HttpResponse:
+    """Set up the rating item: what participants answer and which form sources it compares."""
+    study = get_object_or_404(Study, slug=slug)
+    if request.method == "GET":
+        return _rating_page(request, study)
+    setup = RatingSetupForm(request.POST)
+    if not setup.is_valid():
+        return _rating_page(request, study, setup=setup, status=400)
+    try:
+        rating_setup_update(study=study, **setup.cleaned_data)
+    except RatingProblems as error:
+        return _rating_page(request, study, setup=setup, problems=error.problems, status=400)
+    messages.success(request, "Rating settings saved.")
+    return redirect("survey:rating", study.slug)
+
+
+@study_required
+@require_POST
+def rating_continuation(request: HttpRequest, slug: str) -> HttpResponse:
+    """Store one cell's continuation: its object, the object's name and the sentence."""
+    study = get_object_or_404(Study, slug=slug)
+    form = ContinuationForm(request.POST)
+    if not form.is_valid():
+        problems = [
+            f"{form[name].label}: {' '.join(errors)}" for name, errors in form.errors.items()
+        ]
+        return _rating_page(request, study, problems=problems, status=400)
+    try:
+        continuation_set(study=study, **form.cleaned_data)
+    except RatingProblems as error:
+        return _rating_page(request, study, problems=error.problems, status=400)
+    data = form.cleaned_data
+    messages.success(request, f"Continuation of {data['monologue']} prefix {data['prefix']} saved.")
+    return redirect(
+        f"{reverse('survey:rating', args=[study.slug])}#cell-{data['monologue']}-{data['prefix']}"
+    )
 
 
 @study_required(write=True)

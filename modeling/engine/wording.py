@@ -6,7 +6,7 @@ from modeling.engine.forms import FORMS
 
 # English picks "a" or "an" by the first sound, not the first letter: "a unit", "an hour".
 AN_BEFORE = ("hour", "honest", "honour", "honor", "heir", "herb")
-A_BEFORE = ("uni", "use", "usu", "uti", "eu", "ewe", "one", "once", "ur", "uk")
+A_BEFORE = ("uni", "use", "usu", "uti", "eu", "ewe", "one", "once")
 VOWELS = "aeiou"
 # "other" is whatever a speaker said that is none of the forms: it has no words of its own.
 SAYABLE = tuple(f for f in FORMS if f != "other")

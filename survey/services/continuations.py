@@ -10,7 +10,14 @@ from modeling.engine.forms import FORMS
 from modeling.engine.wording import SAYABLE
 from studies.models import Monologue, SceneObject, Study
 from survey.errors import RatingProblems, shown
-from survey.models import FORM_PLACEHOLDER, Continuation, RatingSource, SourceForm
+from survey.models import (
+    FORM_PLACEHOLDER,
+    Continuation,
+    RatingSource,
+    SourceForm,
+    SurveyItems,
+    SurveySettings,
+)
 from survey.services.settings import survey_settings_ensure
 
 TEMPLATE_MAX = Continuation._meta.get_field("template").max_length
@@ -86,22 +93,24 @@ def continuation_delete(*, study: Study, monologue: str, prefix: int) -> int:
 
 
 @transaction.atomic
-def rating_sources_set(*, study: Study, sources: Iterable[str]) -> list[str]:
-    """Store which form sources the study's rating compares, in the fixed order of the sources."""
+def rating_setup_update(*, study: Study, items: str, sources: Iterable[str]) -> SurveySettings:
+    """Store what the study's participants answer and which form sources the rating compares."""
     chosen = list(sources)
-    unknown = sorted(set(chosen) - set(RatingSource.values))
     problems = []
+    if items not in SurveyItems.values:
+        problems.append(f"Choose what participants answer, not {shown(items)}.")
+    unknown = sorted(set(chosen) - set(RatingSource.values))
     if unknown:
         problems.append(f"Unknown form source: {', '.join(shown(s) for s in unknown)}.")
-    if len(set(chosen)) < 2:
-        problems.append("Choose at least two form sources to compare.")
+    if items in (SurveyItems.RATING, SurveyItems.BOTH) and len(set(chosen)) < 2:
+        problems.append("Choose at least two form sources for the rating to compare.")
     if problems:
         raise RatingProblems(problems)
-    ordered = [s for s in RatingSource.values if s in chosen]
     settings = survey_settings_ensure(study=study)
-    settings.rating_sources = ordered
-    settings.save(update_fields=["rating_sources"])
-    return ordered
+    settings.items = items
+    settings.rating_sources = [s for s in RatingSource.values if s in chosen]
+    settings.save(update_fields=["items", "rating_sources"])
+    return settings
 
 
 def _choice_problems(index: int, choice: Any, monologues: Mapping, objects: Mapping) -> list[str]:
