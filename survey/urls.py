@@ -27,7 +27,7 @@ urlpatterns = [
     ),
     path(f"{participant}listen/problem/", views.technical_problem, name="technical-problem"),
     path(f"{participant}question/<str:which>/", views.question, name="question"),
-    path(f"{participant}rating/", views.rating, name="rating"),
+    path(f"{participant}rate/", views.rate, name="rate"),
     path(f"{participant}attention/", views.attention, name="attention"),
     path(
         f"{participant}attention/picture/<int:index>/",

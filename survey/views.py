@@ -156,7 +156,7 @@ def step_url(participant: Participant) -> str:
         State.AUDIO_CHECK: "survey:audio-check",
         State.MEMORISE: "survey:memorise",
         State.LISTEN: "survey:listen",
-        State.RATING: "survey:rating",
+        State.RATING: "survey:rate",
         State.ATTENTION: "survey:attention",
         State.DEMOGRAPHICS: "survey:demographics",
         State.COMPLETED: "survey:finish",
@@ -629,7 +629,7 @@ RATING_ENDS = {RATING_MIN: "Very unnatural", RATING_MAX: "Very natural"}
 
 @require_http_methods(["GET", "POST"])
 @participant_step(State.RATING)
-def rating(request: HttpRequest, participant: Participant) -> HttpResponse:
+def rate(request: HttpRequest, participant: Participant) -> HttpResponse:
     """Show the continuation filled with the participant's form and take its 1-7 rating."""
     if request.method == "POST":
         posted = RatingForm.posted(request.POST)

@@ -166,6 +166,8 @@ RULES: dict[str, Rule] = {
     ),
     "modeling:study": Rule(RESEARCHER_PAGE),
     "modeling:run_create": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
+    # Takes a run's forms into the survey's rating item: a change of the study.
+    "modeling:rating_forms": Rule(RESEARCHER_PAGE, method="post", ok=(302,)),
     "modeling:compare": Rule(RESEARCHER_PAGE),
     "modeling:report": Rule(RESEARCHER_PAGE, params={"pk": "run"}),
     "modeling:run_status": Rule(RESEARCHER_PAGE, params={"pk": "run"}),
@@ -234,6 +236,7 @@ RULES: dict[str, Rule] = {
         PUBLIC, ok=(200, 403, 404), params={"utterance": "utterance", "name": "audio_name"}
     ),
     "survey:question": PARTICIPANT_PAGE,
+    "survey:rate": PARTICIPANT_PAGE,
     "survey:attention": PARTICIPANT_PAGE,
     "survey:attention-picture": Rule(PUBLIC, ok=(200, 403, 404), params={"index": "picture"}),
     "survey:demographics": PARTICIPANT_PAGE,
@@ -244,6 +247,8 @@ RULES: dict[str, Rule] = {
     # survey: researcher pages
     "survey:dashboard": Rule(RESEARCHER_PAGE),
     "survey:settings": Rule(RESEARCHER_PAGE),
+    "survey:rating": Rule(RESEARCHER_PAGE),
+    "survey:rating-continuation": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
     "survey:test-run": Rule(RESEARCHER_PAGE, ok=(302,)),  # starts a flagged participation
     "survey:export": Rule(RESEARCHER_PAGE),
     # The token admin, explicitly: its list (without keys) for staff, no page of one token.
@@ -298,6 +303,7 @@ STUDY_USE: dict[str, str] = {
             "annotator:api-agreement",
             "survey:dashboard",
             "survey:settings",
+            "survey:rating",
             "survey:export",
         ],
         READ,
@@ -315,6 +321,8 @@ STUDY_USE: dict[str, str] = {
             "annotator:reopen",
             "annotator:api-adjudicate",
             "survey:test-run",  # starts a participation
+            "survey:rating-continuation",
+            "modeling:rating_forms",
         ],
         WRITE,
     ),

@@ -177,7 +177,7 @@ def walk_to_rating(study, *, items=SurveyItems.BOTH) -> Walker:
 def test_with_both_the_participant_rates_after_the_two_questions(demo_study):
     rating_set_up(demo_study)
     walker = walk_to_rating(demo_study)
-    page = walker.client.get(walker.url("rating"))
+    page = walker.client.get(walker.url("rate"))
     assert page.status_code == 200
     text = page.content.decode()
     source = walker.participant.rating_source
@@ -186,7 +186,7 @@ def test_with_both_the_participant_rates_after_the_two_questions(demo_study):
     assert "Very unnatural" in text and "Very natural" in text
     # Consent, scene, listen, Q1, Q2, the rating, which scene, about you, done.
     assert "Step 6 of 9" in text
-    response = walker.client.post(walker.url("rating"), {"value": "6"})
+    response = walker.client.post(walker.url("rate"), {"value": "6"})
     assert response["Location"] == walker.url("attention")
     rating = Rating.objects.get(participant=walker.participant)
     assert (rating.value, rating.source, rating.target_slug) == (6, source, "tube-1")
@@ -198,9 +198,9 @@ def test_with_both_the_participant_rates_after_the_two_questions(demo_study):
 def test_rating_alone_follows_the_listening_step(demo_study):
     rating_set_up(demo_study, items=SurveyItems.RATING)
     walker = walk_to_rating(demo_study, items=SurveyItems.RATING)
-    page = walker.client.get(walker.url("rating")).content.decode()
+    page = walker.client.get(walker.url("rate")).content.decode()
     assert "Step 4 of 7" in page
-    walker.client.post(walker.url("rating"), {"value": "1"})
+    walker.client.post(walker.url("rate"), {"value": "1"})
     assert walker.attention().status_code == 302
     assert walker.demographics().status_code == 302
     assert walker.refresh().state == State.COMPLETED
@@ -221,7 +221,7 @@ def test_rating_alone_follows_the_listening_step(demo_study):
 def test_a_bad_rating_is_refused_with_its_message_and_nothing_changes(demo_study, value, message):
     rating_set_up(demo_study)
     walker = walk_to_rating(demo_study)
-    response = walker.client.post(walker.url("rating"), {"value": value})
+    response = walker.client.post(walker.url("rate"), {"value": value})
     assert response.status_code == 400
     assert message in response.content.decode()
     assert not Rating.objects.exists()
@@ -231,13 +231,13 @@ def test_a_bad_rating_is_refused_with_its_message_and_nothing_changes(demo_study
 def test_a_second_post_back_or_refresh_changes_nothing(demo_study):
     rating_set_up(demo_study)
     walker = walk_to_rating(demo_study)
-    assert walker.client.post(walker.url("rating"), {"value": "5"}).status_code == 302
-    again = walker.client.post(walker.url("rating"), {"value": "2"})
+    assert walker.client.post(walker.url("rate"), {"value": "5"}).status_code == 302
+    again = walker.client.post(walker.url("rate"), {"value": "2"})
     assert again.status_code == 400
     assert "already answered" in again.content.decode()
     assert list(Rating.objects.values_list("value", flat=True)) == [5]
     # Back to the rating page: the participant is led to their current step.
-    assert walker.client.get(walker.url("rating"))["Location"] == walker.url("attention")
+    assert walker.client.get(walker.url("rate"))["Location"] == walker.url("attention")
 
 
 def test_each_cell_shows_every_source_to_as_many_participants(demo_study):
@@ -276,11 +276,11 @@ def test_ratings_csv_and_the_dashboard_count_valid_participants_per_cell_and_sou
 ):
     rating_set_up(demo_study)
     walker = walk_to_rating(demo_study)
-    walker.client.post(walker.url("rating"), {"value": "4"})
+    walker.client.post(walker.url("rate"), {"value": "4"})
     walker.attention()
     walker.demographics()
     excluded = walk_to_rating(demo_study)
-    excluded.client.post(excluded.url("rating"), {"value": "7"})
+    excluded.client.post(excluded.url("rate"), {"value": "7"})
     excluded.attention(passed=False)
     excluded.demographics()
     stream = io.StringIO()
