@@ -8,7 +8,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import pandas as pd
 
-from .comparison import compare
+from .comparison import compare, holm
 from .counts import leave_one_out_counts, sequence_counts, transition_counts
 from .evaluation import MODELS, predict_study
 from .filter import (
@@ -22,6 +22,7 @@ from .fsm import FSM_PRIOR, fsm_table
 from .inputs import LinguisticTable, parse_inputs
 from .metrics import accuracies
 from .ml import MaximumLikelihoodFilter
+from .ratings import SCALE, signed_rank
 from .results import EvaluationResult
 from .simulate import _answers, cell_probabilities, simulate_study
 from .statuses import argmax_first
@@ -672,3 +673,188 @@ def answer_text(
 def _percent(value: float) -> str:
     text = f"{100 * value:.1f}".rstrip("0").rstrip(".")
     return f"{text} %"
+
+
+# The rating comparison (survey's naturalness item): ratings simulated from a pilot.
+RATING_DEFAULT_GRID = (3, 6, 9, 12, 18, 24, 36)
+
+
+@dataclass(frozen=True)
+class RatingPowerPoint:
+    """The power of every pair of sources at one number of participants per cell."""
+
+    participants_per_cell: int
+    participants: int
+    replicates: int
+    power: dict[str, float]
+
+
+@dataclass(frozen=True)
+class RatingPlan:
+    """The power curve of the rating comparison and its one-line answer for the pair asked."""
+
+    means: dict[str, float]
+    sd: float
+    cell_sd: float
+    n_cells: int
+    pair: tuple[str, str]
+    significance: float
+    target_power: float
+    seed: int
+    points: tuple[RatingPowerPoint, ...]
+    answer_participants_per_cell: int | None
+    answer: str
+
+    def to_dict(self) -> dict:
+        """Return a JSON-safe dict."""
+        return {
+            **{k: v for k, v in self.__dict__.items() if k != "points"},
+            "pair": list(self.pair),
+            "points": [p.__dict__ for p in self.points],
+        }
+
+
+def pair_name(a: str, b: str) -> str:
+    """Return how a pair of sources is named in a rating plan: "a vs b"."""
+    return f"{a} vs {b}"
+
+
+def rating_plan_problems(
+    *,
+    means: Mapping[str, float],
+    sd: float,
+    cell_sd: float,
+    n_cells: int,
+    grid: Sequence[int],
+    replicates: int,
+    pair: Sequence[str],
+    significance: float,
+    power: float,
+) -> list[str]:
+    """Return what is wrong with the parameters of a rating plan (empty when they are valid)."""
+    problems = []
+    if len(means) < 2:
+        problems.append("the pilot needs the mean rating of at least two sources")
+    for source, mean in means.items():
+        if not SCALE[0] <= mean <= SCALE[1]:
+            problems.append(f"the mean rating of {source} must be within 1-7, not {mean}")
+    if not 0 < sd <= 6:
+        problems.append(f"the spread of the ratings must be above 0 and at most 6, not {sd}")
+    if not 0 <= cell_sd <= 6:
+        problems.append(f"the spread between cells must be 0 to 6, not {cell_sd}")
+    if not 2 <= n_cells <= 1000:
+        problems.append(f"the number of cells must be 2 to 1000, not {n_cells}")
+    if not grid or any(not 1 <= n <= MAX_PARTICIPANTS_PER_CELL for n in grid):
+        problems.append(f"participants per cell must be 1 to {MAX_PARTICIPANTS_PER_CELL}")
+    if not 1 <= replicates <= 10_000:
+        problems.append(f"replicates must be 1 to 10000, not {replicates}")
+    if len(pair) != 2 or pair[0] == pair[1] or any(s not in means for s in pair):
+        problems.append("the pair must be two different sources of the pilot")
+    if not 0 < significance < 1:
+        problems.append(f"the significance level must be between 0 and 1, not {significance}")
+    if not 0 < power < 1:
+        problems.append(f"the target power must be between 0 and 1, not {power}")
+    return problems
+
+
+def plan_rating_power(
+    means: Mapping[str, float],
+    *,
+    sd: float,
+    n_cells: int,
+    cell_sd: float = 0.0,
+    grid: Sequence[int] = RATING_DEFAULT_GRID,
+    replicates: int = DEFAULT_REPLICATES,
+    pair: Sequence[str] | None = None,
+    significance: float = DEFAULT_SIGNIFICANCE,
+    power: float = DEFAULT_POWER,
+    seed: int = 0,
+) -> RatingPlan:
+    """Simulate rating studies from a pilot and return the power of the paired comparison.
+
+    Each replicate draws, for every one of n_cells cells, a cell effect (normal, cell_sd) and
+    n participants split over the sources as the survey assigns them (balanced, one source each):
+    a rating is the source's pilot mean plus the cell effect plus normal noise (sd), rounded and
+    kept within 1-7. The analysis is the report's (modeling.engine.ratings): the signed-rank
+    test of every pair over the cells' mean ratings, Holm over the pairs; a pair's power is the
+    share of replicates with its Holm-adjusted p <= significance. Replicate r draws from
+    ``SeedSequence(seed, spawn_key=(r,))`` at every size, as plan_power does.
+    """
+    sources = list(means)
+    pair = tuple(pair) if pair is not None else (sources[0], sources[1])
+    problems = rating_plan_problems(
+        means=means,
+        sd=sd,
+        cell_sd=cell_sd,
+        n_cells=n_cells,
+        grid=grid,
+        replicates=replicates,
+        pair=pair,
+        significance=significance,
+        power=power,
+    )
+    if problems:
+        raise ValueError("\n".join(problems))
+    k = len(sources)
+    centre = np.array([means[s] for s in sources], dtype=float)
+    pairs = [(i, j) for i in range(k) for j in range(i + 1, k)]
+    names = [pair_name(sources[i], sources[j]) for i, j in pairs]
+    points = []
+    for n in grid:
+        # Balanced as the survey balances: the first n % k sources get one rater more.
+        raters = np.array([n // k + (s < n % k) for s in range(k)])
+        rejections = np.zeros(len(pairs))
+        for r in range(replicates):
+            rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(r,)))
+            cell_effect = rng.normal(0.0, cell_sd, size=(n_cells, 1)) if cell_sd else 0.0
+            cell_mean = np.full((n_cells, k), np.nan)
+            for s in range(k):
+                if raters[s]:
+                    latent = centre[s] + cell_effect + rng.normal(0.0, sd, (n_cells, raters[s]))
+                    cell_mean[:, s] = np.clip(np.rint(latent), *SCALE).mean(axis=1)
+            p = []
+            for i, j in pairs:
+                d = cell_mean[:, i] - cell_mean[:, j]
+                d = d[~np.isnan(d)]
+                p.append(signed_rank(d)[1] if np.any(d != 0) else 1.0)
+            rejections += holm(p) <= significance
+        points.append(
+            RatingPowerPoint(
+                participants_per_cell=int(n),
+                participants=int(n) * n_cells,
+                replicates=replicates,
+                power={
+                    name: float(x / replicates) for name, x in zip(names, rejections, strict=True)
+                },
+            )
+        )
+    asked = pair_name(*pair) if pair_name(*pair) in names else pair_name(pair[1], pair[0])
+    reached = next((pt for pt in points if pt.power[asked] >= power), None)
+    test = (
+        f"the signed-rank test of {asked} (Holm over {len(pairs)} pairs, alpha = {significance:g})"
+    )
+    if reached is not None:
+        answer = (
+            f"About {reached.participants_per_cell} participants per cell "
+            f"({reached.participants} in all) for {_percent(power)} power of {test} "
+            f"(estimated power {reached.power[asked]:.2f})."
+        )
+    else:
+        last = points[-1]
+        answer = (
+            f"Not reached within {last.participants_per_cell} per cell: power "
+            f"{last.power[asked]:.2f} there, below the {_percent(power)} asked of {test}."
+        )
+    return RatingPlan(
+        means={s: float(means[s]) for s in sources},
+        sd=float(sd),
+        cell_sd=float(cell_sd),
+        n_cells=int(n_cells),
+        pair=(pair[0], pair[1]),
+        significance=float(significance),
+        target_power=float(power),
+        seed=int(seed),
+        points=tuple(points),
+        answer_participants_per_cell=None if reached is None else reached.participants_per_cell,
+        answer=answer,
+    )
