@@ -22,6 +22,7 @@ from modeling.engine.results import EvaluationResult
 from modeling.engine.sample import small_sample_warnings
 from modeling.engine.statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES, TABLE_ROWS
 from modeling.models import ModelRun
+from modeling.rating_report import rating_section
 
 PRIORS = {"uniform": UNIFORM_PRIOR, "informed": INFORMED_PRIOR}
 CSV_TABLES = (
@@ -323,6 +324,7 @@ def report_context(run: ModelRun) -> dict[str, Any]:
         "figures": _figure_slots(evaluation),
         "csv_tables": CSV_TABLES,
         "paper_kappa": paper.FLEISS_KAPPA,
+        "ratings": rating_section(study=run.study),
     }
 
 
