@@ -4,6 +4,7 @@ from django import forms
 
 from modeling import selectors
 from modeling.engine.evaluation import MODELS
+from modeling.engine.plan import RATING_DEFAULT_GRID
 from modeling.models import ModelRun
 from modeling.services import (
     MAX_BOOTSTRAP,
@@ -16,6 +17,7 @@ from modeling.services import (
     PLAN_MAX_SIMULATIONS,
 )
 from studies.models import Study
+from survey.models import RatingSource
 
 
 class ModelRunForm(forms.Form):
@@ -178,3 +180,72 @@ class RatingFormsForm(forms.Form):
     """The model run whose form choices the rating item takes."""
 
     run = forms.IntegerField(min_value=1)
+
+
+RATING_PLAN_MAX_REPLICATES = 200
+RATING_PLAN_MAX_GRID_POINTS = 8
+RATING_PLAN_MAX_PER_CELL = 200
+
+
+class RatingPlanForm(forms.Form):
+    """The rating comparison's plan: a pilot's mean per source and spread, the sizes to try."""
+
+    grid = forms.CharField(
+        initial=", ".join(map(str, RATING_DEFAULT_GRID)),
+        label="Participants per cell",
+        help_text=(
+            f"Sizes to simulate, comma-separated (at most {RATING_PLAN_MAX_GRID_POINTS}, each at "
+            f"most {RATING_PLAN_MAX_PER_CELL}); they are split over the sources."
+        ),
+    )
+    sd = forms.FloatField(
+        min_value=0.1, max_value=6, initial=1.5, label="Spread of the ratings (SD)"
+    )
+    cell_sd = forms.FloatField(
+        min_value=0, max_value=6, initial=0.0, label="Spread between cells (SD)"
+    )
+    a = forms.ChoiceField(choices=RatingSource.choices, label="Source a")
+    b = forms.ChoiceField(choices=RatingSource.choices, label="Source b")
+    replicates = forms.IntegerField(min_value=1, max_value=RATING_PLAN_MAX_REPLICATES, initial=100)
+    power = forms.FloatField(min_value=0.5, max_value=0.99, initial=0.8, label="Target power")
+    seed = forms.IntegerField(min_value=0, max_value=MAX_SEED, initial=0)
+
+    def __init__(self, *args, pilot: dict, **kwargs):
+        super().__init__(*args, **kwargs)
+        # One mean per source the study compares, from its ratings so far where it has some.
+        for source, mean in pilot["means"].items():
+            self.fields[f"mean_{source}"] = forms.FloatField(
+                min_value=1, max_value=7, initial=round(mean, 2), label=f"Mean rating of {source}"
+            )
+        self.fields["sd"].initial = round(pilot["sd"], 2)
+        sources = list(pilot["means"])
+        if len(sources) >= 2:
+            self.fields["a"].initial, self.fields["b"].initial = sources[0], sources[1]
+
+    def clean_grid(self) -> list[int]:
+        text = self.cleaned_data["grid"]
+        try:
+            grid = [int(part) for part in text.replace(" ", "").split(",") if part]
+        except ValueError:
+            raise forms.ValidationError(
+                "Give whole numbers separated by commas, e.g. 3, 6, 12."
+            ) from None
+        if not grid or len(grid) > RATING_PLAN_MAX_GRID_POINTS:
+            raise forms.ValidationError(
+                f"Give 1 to {RATING_PLAN_MAX_GRID_POINTS} numbers of participants per cell."
+            )
+        if min(grid) < 1 or max(grid) > RATING_PLAN_MAX_PER_CELL:
+            raise forms.ValidationError(
+                f"Every size must be 1 to {RATING_PLAN_MAX_PER_CELL} participants per cell."
+            )
+        if sorted(set(grid)) != grid:
+            raise forms.ValidationError("Give the sizes in increasing order, without repeats.")
+        return grid
+
+    def means(self) -> dict[str, float]:
+        """Return the pilot's mean rating per source, as cleaned."""
+        return {
+            name.removeprefix("mean_"): value
+            for name, value in self.cleaned_data.items()
+            if name.startswith("mean_")
+        }

@@ -47,6 +47,7 @@ urlpatterns = [
     path("modeling/<slug:slug>/runs/<int:pk>/model.json", views.model_json, name="model"),
     path("modeling/<slug:slug>/plan/", views.plan, name="plan"),
     path("modeling/<slug:slug>/rating-forms/", rating_views.rating_forms, name="rating_forms"),
+    path("modeling/<slug:slug>/plan/ratings/", rating_views.rating_plan, name="rating_plan"),
     path("modeling/<slug:slug>/plans/<int:pk>/", views.plan_detail, name="plan_detail"),
     path("modeling/<slug:slug>/plans/<int:pk>/status.json", views.plan_status, name="plan_status"),
     path(

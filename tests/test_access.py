@@ -168,6 +168,7 @@ RULES: dict[str, Rule] = {
     "modeling:run_create": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
     # Takes a run's forms into the survey's rating item: a change of the study.
     "modeling:rating_forms": Rule(RESEARCHER_PAGE, method="post", ok=(302,)),
+    "modeling:rating_plan": Rule(RESEARCHER_PAGE),
     "modeling:compare": Rule(RESEARCHER_PAGE),
     "modeling:report": Rule(RESEARCHER_PAGE, params={"pk": "run"}),
     "modeling:run_status": Rule(RESEARCHER_PAGE, params={"pk": "run"}),
@@ -295,6 +296,7 @@ STUDY_USE: dict[str, str] = {
             "modeling:plan_detail",
             "modeling:plan_status",
             "modeling:plan_figure",
+            "modeling:rating_plan",
             "annotator:agreement",
             "annotator:manage",
             "annotator:export-annotations",
