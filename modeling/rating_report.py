@@ -39,10 +39,11 @@ def rating_verdict(analysis: RatingAnalysis, *, alpha: float = 0.05) -> str:
 
 def rating_section(*, study: Study) -> dict[str, Any] | None:
     """Return what the report's rating section shows, or None when the study has no ratings."""
-    table = ratings_table(study=study)
+    # A study that never chose sources to compare has no ratings: no need to read them.
     chosen = survey_settings_for(study=study).rating_sources
-    if table.empty and not chosen:
+    if not chosen:
         return None
+    table = ratings_table(study=study)
     models = list(dict.fromkeys([*chosen, *table["model"]]))
     analysis = analyse_ratings(table, models=models)
     return {"analysis": analysis, "verdict": rating_verdict(analysis)}

@@ -67,7 +67,7 @@ def test_every_csv_export_ends_its_lines_with_a_line_feed_only(seeded_demo, tmp_
     )  # fmt: skip
     for path in sorted(tmp_path.rglob("*.csv")):
         files[str(path.relative_to(tmp_path))] = path.read_bytes()
-    assert len(files) == 3 + 3 + 9 + 2 + 2 + 3, sorted(files)
+    assert len(files) == 3 + 4 + 9 + 2 + 2 + 3, sorted(files)
     for name, data in files.items():
         assert data.endswith(b"\n"), name
         assert b"\r" not in data, f"{name} ends a line with CRLF"

@@ -51,6 +51,7 @@ PAGES = {
     "distractors": lambda: f"/studies/{SLUG}/distractors/",
     "survey dashboard": lambda: f"/survey/{SLUG}/",
     "survey settings": lambda: f"/survey/{SLUG}/settings/",
+    "rating item": lambda: f"/survey/{SLUG}/rating/",
     "annotation set-up": lambda: f"/annotate/{SLUG}/manage/",
     "agreement and disagreements": lambda: f"/annotate/{SLUG}/agreement/",
     # The demo's second study has three annotators' work: its list of disagreements is full.
@@ -67,6 +68,7 @@ PAGES = {
     "failed import": lambda: _import_job_url("failed"),
     "plans": lambda: f"/modeling/{SLUG}/plan/",
     "plan": lambda: f"/modeling/{SLUG}/plans/{_plan_pk()}/",
+    "rating plan": lambda: f"/modeling/{SLUG}/plan/ratings/",
     "API tokens": lambda: "/tokens/",
     "API docs": lambda: "/api/docs/",
     "invalid link": lambda: f"/s/{SLUG}/p/not-a-token/listen/",
