@@ -1,4 +1,4 @@
-"""Write one of a study's survey exports (participants, events, responses) as CSV."""
+"""Write one of a study's survey exports (participants, events, responses, ratings) as CSV."""
 
 import sys
 
@@ -9,7 +9,10 @@ from survey import exports
 
 
 class Command(BaseCommand):
-    help = "Write a study's survey export as CSV: participants (wide), events (long) or responses."
+    help = (
+        "Write a study's survey export as CSV: participants (wide), events (long), responses "
+        "or ratings."
+    )
 
     def add_arguments(self, parser):
         parser.add_argument("study", help="Slug of the study.")
