@@ -95,7 +95,7 @@ from survey.services.participants import (
     participant_memorised,
     participant_technical_problem,
 )
-from survey.services.ratings import rating_record
+from survey.services.ratings import rating_record, rating_skip
 from survey.throttles import entry_throttled
 
 COOKIE_MAX_AGE = 30 * 24 * 3600
@@ -637,7 +637,8 @@ def rate(request: HttpRequest, participant: Participant) -> HttpResponse:
         return redirect(step_url(participant))
     offered = participant_offer(participant=participant)
     if offered is None:
-        raise StepError("There is no continuation to rate here; please try again later.")
+        rating_skip(participant=participant)
+        return redirect(step_url(participant))
     _, offer = offered
     return render(
         request,

@@ -70,3 +70,16 @@ def rating_record(*, participant: Participant, value: int) -> Rating:
         raise StepError(
             "This step was already answered; nothing was changed.", current=True
         ) from error
+
+
+@transaction.atomic
+def rating_skip(*, participant: Participant) -> None:
+    """Move on to the attention check when the participant's continuation lost its form.
+
+    The researcher may take other forms while someone is at the rating: a source without a
+    form there any more cannot be shown, and the participant must not be stuck on its page.
+    """
+    step_expect(participant, State.RATING)
+    if participant_offer(participant=participant) is not None:
+        raise StepError("Rate the continuation before you continue.")
+    step_advance(participant, expected=State.RATING, to=State.ATTENTION)

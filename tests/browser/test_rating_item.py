@@ -145,6 +145,12 @@ def test_a_researcher_sets_up_continuations_and_takes_a_runs_forms(page, login, 
     cell.locator("input[name=template]").fill("Now put {form} in the holder.")
     cell.locator("button:has-text('Save')").click()
     page.wait_for_selector("text=Continuation of m1 prefix 1 saved.")
+    # Another run chosen renames the button; the researcher's own run is taken.
+    other = finished(demo_study, ResearcherFactory(), choices=[])
+    page.reload()
+    page.select_option("#rating-forms-run", str(other.pk))
+    assert page.inner_text(".rating-forms-take button") == f"Take forms from run {other.pk}"
+    page.select_option("#rating-forms-run", str(run.pk))
     page.click(f"button:has-text('Take forms from run {run.pk}')")
     page.wait_for_selector(f"text=forms taken from model run {run.pk}.")
     assert SourceForm.objects.filter(taken_from=f"model run {run.pk}").exists()

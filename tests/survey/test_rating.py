@@ -348,3 +348,15 @@ def test_the_rating_page_sets_up_the_item_and_says_what_is_wrong(demo_study, rcl
     page = rclient.get(url).content.decode()
     assert 'value="Now open {form}."' in page
     assert "no form here: skipped in this cell" in page
+
+
+def test_a_participant_whose_form_was_taken_away_moves_on_without_a_rating(demo_study):
+    rating_set_up(demo_study)
+    walker = walk_to_rating(demo_study)
+    SourceForm.objects.filter(source=walker.participant.rating_source).delete()
+    refused = walker.client.post(walker.url("rate"), {"value": "3"})
+    assert refused.status_code == 400
+    assert "There is no continuation to rate here" in refused.content.decode()
+    assert walker.client.get(walker.url("rate"))["Location"] == walker.url("attention")
+    assert walker.refresh().state == State.ATTENTION
+    assert not Rating.objects.exists()
