@@ -26,6 +26,7 @@ from survey.models import (
     Participant,
     Question,
     QuestionOrder,
+    Rating,
     State,
     SurveySettings,
 )
@@ -51,6 +52,10 @@ WIDE_COLUMNS = [
     "q2",
     "q1_seconds",
     "q2_seconds",
+    "rating_source",
+    "rating_form",
+    "rating",
+    "rating_seconds",
     "attention_passed",
     "completion_code",
     "age",
@@ -616,6 +621,7 @@ def participants_wide(*, study: Study) -> list[dict[str, Any]]:
         Participant.objects.filter(study=study).select_related("cell__monologue").order_by("pk")
     )
     answers = _answers_by_participant(participants)
+    ratings = {r.participant_id: r for r in Rating.objects.filter(participant__study=study)}
     evidence = listening_evidence(participants=participants)
     order = _object_order(study)
     rows = []
@@ -623,6 +629,7 @@ def participants_wide(*, study: Study) -> list[dict[str, Any]]:
         mine = answers.get(p.pk, {})
         heard = evidence.get(p.pk, {})
         q1, q2 = mine.get(Question.Q1), mine.get(Question.Q2)
+        rated = ratings.get(p.pk)
         rows.append(
             {
                 "participant": participant_label(p),
@@ -643,6 +650,12 @@ def participants_wide(*, study: Study) -> list[dict[str, Any]]:
                 "q2": "none" if q2 and q2.none_chosen else _joined(q2, order),
                 "q1_seconds": q1.seconds_taken if q1 and q1.seconds_taken is not None else "",
                 "q2_seconds": q2.seconds_taken if q2 and q2.seconds_taken is not None else "",
+                "rating_source": p.rating_source,
+                "rating_form": rated.form if rated else "",
+                "rating": rated.value if rated else "",
+                "rating_seconds": rated.seconds_taken
+                if rated and rated.seconds_taken is not None
+                else "",
                 "attention_passed": "" if p.attention_passed is None else p.attention_passed,
                 "completion_code": p.completion_code or "",
                 "age": p.age or "",

@@ -309,6 +309,13 @@ def test_ratings_csv_and_the_dashboard_count_valid_participants_per_cell_and_sou
     page = rclient.get(reverse("survey:dashboard", args=[demo_study.slug])).content.decode()
     assert "Ratings per cell and source" in page
     assert f'data-rating-cell="{cell}"' in page
+    wide = io.StringIO()
+    exports.write(kind="participants", study=demo_study, stream=wide)
+    mine = next(
+        r for r in csv.DictReader(io.StringIO(wide.getvalue())) if r["participant"] == f"P{p.pk}"
+    )
+    assert (mine["rating_source"], mine["rating"]) == (p.rating_source, "4")
+    assert mine["rating_form"] == rows[0]["form"] and float(mine["rating_seconds"]) >= 0
     download = rclient.get(reverse("survey:export", args=[demo_study.slug, "ratings"]))
     assert download.status_code == 200
     assert download.content.decode().startswith("participant,monologue,prefix,object,model,form")
