@@ -279,6 +279,15 @@ class ContinuationForm(forms.Form):
     template = forms.CharField(max_length=1000, label="Continuation", required=False)
 
 
+class ContinuationsFillForm(forms.Form):
+    """One continuation for every cell, as the rating page posts it."""
+
+    target = forms.CharField(max_length=50, label="Object")
+    noun = forms.CharField(max_length=200, label="Its name", required=False)
+    template = forms.CharField(max_length=1000, label="Continuation", required=False)
+    replace = forms.BooleanField(required=False, label="Replace the cells' own continuations")
+
+
 class SurveySettingsForm(forms.ModelForm):
     """The survey settings of a study, as the researcher edits them on its settings page."""
 

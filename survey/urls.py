@@ -46,6 +46,11 @@ urlpatterns = [
         views.rating_continuation,
         name="rating-continuation",
     ),
+    path(
+        "survey/<slug:slug>/rating/every-cell/",
+        views.rating_continuations_fill,
+        name="rating-every-cell",
+    ),
     path("survey/<slug:slug>/test-run/", views.test_run, name="test-run"),
     path("survey/<slug:slug>/export/<str:kind>/", views.export, name="export"),
 ]

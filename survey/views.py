@@ -34,6 +34,7 @@ from survey.forms import (
     AudioCheckForm,
     ConsentForm,
     ContinuationForm,
+    ContinuationsFillForm,
     DemographicsForm,
     EntryError,
     RatingForm,
@@ -81,7 +82,11 @@ from survey.selectors import (
 from survey.selectors import dashboard as dashboard_data
 from survey.services.answers import answer_record
 from survey.services.cells import survey_settings_update
-from survey.services.continuations import continuation_set, rating_setup_update
+from survey.services.continuations import (
+    continuation_set,
+    continuations_fill,
+    rating_setup_update,
+)
 from survey.services.events import MAX_EVENTS_BODY_BYTES, events_record
 from survey.services.participants import (
     AUDIO_STEPS,
@@ -646,10 +651,7 @@ def rate(request: HttpRequest, participant: Participant) -> HttpResponse:
         {
             **_scene_context(participant),
             "sentence": offer.sentence,
-            "points": [
-                {"value": v, "end": RATING_ENDS.get(v, "")}
-                for v in range(RATING_MIN, RATING_MAX + 1)
-            ],
+            "points": [{"value": v} for v in range(RATING_MIN, RATING_MAX + 1)],
             "ends": RATING_ENDS,
         },
     )
@@ -885,6 +887,25 @@ def rating_continuation(request: HttpRequest, slug: str) -> HttpResponse:
     return redirect(
         f"{reverse('survey:rating', args=[study.slug])}#cell-{data['monologue']}-{data['prefix']}"
     )
+
+
+@study_required
+@require_POST
+def rating_continuations_fill(request: HttpRequest, slug: str) -> HttpResponse:
+    """Give every cell the same continuation (those without one, or all of them)."""
+    study = get_object_or_404(Study, slug=slug)
+    form = ContinuationsFillForm(request.POST)
+    if not form.is_valid():
+        problems = [
+            f"{form[name].label}: {' '.join(errors)}" for name, errors in form.errors.items()
+        ]
+        return _rating_page(request, study, problems=problems, status=400)
+    try:
+        filled = continuations_fill(study=study, **form.cleaned_data)
+    except RatingProblems as error:
+        return _rating_page(request, study, problems=error.problems, status=400)
+    messages.success(request, f"Continuation given to {filled} cells.")
+    return redirect("survey:rating", study.slug)
 
 
 @study_required(write=True)

@@ -250,6 +250,7 @@ RULES: dict[str, Rule] = {
     "survey:settings": Rule(RESEARCHER_PAGE),
     "survey:rating": Rule(RESEARCHER_PAGE),
     "survey:rating-continuation": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
+    "survey:rating-every-cell": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
     "survey:test-run": Rule(RESEARCHER_PAGE, ok=(302,)),  # starts a flagged participation
     "survey:export": Rule(RESEARCHER_PAGE),
     # The token admin, explicitly: its list (without keys) for staff, no page of one token.
@@ -324,6 +325,7 @@ STUDY_USE: dict[str, str] = {
             "annotator:api-adjudicate",
             "survey:test-run",  # starts a participation
             "survey:rating-continuation",
+            "survey:rating-every-cell",
             "modeling:rating_forms",
         ],
         WRITE,

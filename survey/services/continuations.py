@@ -37,6 +37,12 @@ def continuation_problems(
             f"The prefix must be between 1 and {monologue.utterances.count()} "
             f"(the utterances of {monologue.slug}), not {shown(prefix)}."
         )
+    return problems + wording_problems(study=study, target=target, noun=noun, template=template)
+
+
+def wording_problems(*, study: Study, target: str, noun: str, template: str) -> list[str]:
+    """Return what is wrong with a continuation's object, its name and its sentence."""
+    problems = []
     if not study.scene_objects.filter(slug=target).exists():
         problems.append(f"The object must be one of the study's objects, not {shown(target)}.")
     if not noun.strip():
@@ -181,3 +187,32 @@ def source_forms_replace(*, study: Study, choices: Iterable[Any], taken_from: st
     SourceForm.objects.filter(study=study).delete()
     SourceForm.objects.bulk_create(rows.values(), batch_size=1000)
     return len(rows)
+
+
+@transaction.atomic
+def continuations_fill(
+    *, study: Study, target: str, noun: str, template: str, replace: bool = False
+) -> int:
+    """Give every cell of study the same continuation (only those without one, unless replace).
+
+    Return how many cells got it; a continuation that breaks a rule is refused for all of them.
+    """
+    problems = wording_problems(study=study, target=target, noun=noun, template=template)
+    if problems:
+        raise RatingProblems(problems)
+    have = set(Continuation.objects.filter(study=study).values_list("monologue_id", "prefix"))
+    filled = 0
+    monologues = Monologue.objects.filter(study=study).annotate(n=Count("utterances"))
+    for monologue in monologues:
+        for prefix in range(1, monologue.n + 1):
+            if replace or (monologue.pk, prefix) not in have:
+                continuation_set(
+                    study=study,
+                    monologue=monologue.slug,
+                    prefix=prefix,
+                    target=target,
+                    noun=noun,
+                    template=template,
+                )
+                filled += 1
+    return filled

@@ -367,3 +367,21 @@ def test_a_participant_whose_form_was_taken_away_moves_on_without_a_rating(demo_
     assert walker.client.get(walker.url("rate"))["Location"] == walker.url("attention")
     assert walker.refresh().state == State.ATTENTION
     assert not Rating.objects.exists()
+
+
+def test_one_continuation_goes_to_every_cell_without_one_or_replaces_them(demo_study, rclient):
+    continuation(demo_study, prefix=3, template="Then {form} goes in the box.")
+    url = reverse("survey:rating-every-cell", args=[demo_study.slug])
+    data = {"target": "tube-2", "noun": "tube", "template": "Now put {form} in the holder."}
+    bad = rclient.post(url, {**data, "template": "Now {form} and {form}."})
+    assert bad.status_code == 400
+    assert "(it holds it 2 times)" in bad.content.decode()
+    assert Continuation.objects.count() == 1
+    assert rclient.post(url, data).status_code == 302
+    assert Continuation.objects.count() == 16
+    kept = Continuation.objects.get(monologue__slug="m1", prefix=3)
+    assert kept.template == "Then {form} goes in the box."
+    assert rclient.post(url, {**data, "replace": "on"}).status_code == 302
+    assert set(Continuation.objects.values_list("template", "target__slug")) == {
+        ("Now put {form} in the holder.", "tube-2")
+    }
