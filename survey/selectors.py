@@ -27,6 +27,7 @@ from survey.models import (
     Participant,
     Question,
     QuestionOrder,
+    Rating,
     State,
     SurveySettings,
 )
@@ -52,6 +53,10 @@ WIDE_COLUMNS = [
     "q2",
     "q1_seconds",
     "q2_seconds",
+    "rating_source",
+    "rating_form",
+    "rating",
+    "rating_seconds",
     "attention_passed",
     "completion_code",
     "age",
@@ -263,15 +268,34 @@ PROGRESS_STEPS = [
     (State.LISTEN, "Listen"),
     ("question-1", "Question 1"),
     ("question-2", "Question 2"),
+    (State.RATING, "How natural"),
     (State.ATTENTION, "Which scene"),
     (State.DEMOGRAPHICS, "About you"),
     (State.COMPLETED, "Done"),
 ]
 
 
-def participant_progress(*, state: str, audio_check: bool, question: int = 1) -> Progress:
-    """Return step k of n of a participant at state (question 1 or 2 within the questions)."""
-    steps = [key for key, _ in PROGRESS_STEPS if audio_check or key != State.AUDIO_CHECK]
+def participant_progress(
+    *,
+    state: str,
+    audio_check: bool,
+    question: int = 1,
+    questions: bool = True,
+    rating: bool = False,
+) -> Progress:
+    """Return step k of n of a participant at state (question 1 or 2 within the questions).
+
+    questions and rating say whether the participant answers the status questions and rates a
+    continuation.
+    """
+    left_out = set()
+    if not audio_check:
+        left_out.add(State.AUDIO_CHECK)
+    if not questions:
+        left_out |= {"question-1", "question-2"}
+    if not rating:
+        left_out.add(State.RATING)
+    steps = [key for key, _ in PROGRESS_STEPS if key not in left_out]
     if state == State.QUESTIONS:
         if question not in (1, 2):
             raise ValueError(f"question must be 1 or 2, not {question!r}")
@@ -517,8 +541,11 @@ def responses_rows(*, study: Study) -> list[dict[str, Any]]:
     Read as values in two queries, without model instances: a study may hold 100,000 people.
     """
     included = Q(study=study, state=State.COMPLETED, is_test=False)
+    # A participant who only rated a continuation answered no status question: no response.
+    answered = Exists(Answer.objects.filter(participant=OuterRef("pk")))
     participants = (
         Participant.objects.filter(included)
+        .filter(answered | Q(rating_source=""))
         .order_by("pk")
         .values_list(
             "pk",
@@ -612,6 +639,7 @@ def participants_wide(*, study: Study) -> list[dict[str, Any]]:
         Participant.objects.filter(study=study).select_related("cell__monologue").order_by("pk")
     )
     answers = _answers_by_participant(participants)
+    ratings = {r.participant_id: r for r in Rating.objects.filter(participant__study=study)}
     evidence = listening_evidence(participants=participants)
     order = _object_order(study)
     rows = []
@@ -619,6 +647,7 @@ def participants_wide(*, study: Study) -> list[dict[str, Any]]:
         mine = answers.get(p.pk, {})
         heard = evidence.get(p.pk, {})
         q1, q2 = mine.get(Question.Q1), mine.get(Question.Q2)
+        rated = ratings.get(p.pk)
         rows.append(
             {
                 "participant": participant_label(p),
@@ -639,6 +668,12 @@ def participants_wide(*, study: Study) -> list[dict[str, Any]]:
                 "q2": "none" if q2 and q2.none_chosen else _joined(q2, order),
                 "q1_seconds": q1.seconds_taken if q1 and q1.seconds_taken is not None else "",
                 "q2_seconds": q2.seconds_taken if q2 and q2.seconds_taken is not None else "",
+                "rating_source": p.rating_source,
+                "rating_form": rated.form if rated else "",
+                "rating": rated.value if rated else "",
+                "rating_seconds": rated.seconds_taken
+                if rated and rated.seconds_taken is not None
+                else "",
                 "attention_passed": "" if p.attention_passed is None else p.attention_passed,
                 "completion_code": p.completion_code or "",
                 "age": p.age or "",

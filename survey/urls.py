@@ -27,6 +27,7 @@ urlpatterns = [
     ),
     path(f"{participant}listen/problem/", views.technical_problem, name="technical-problem"),
     path(f"{participant}question/<str:which>/", views.question, name="question"),
+    path(f"{participant}rate/", views.rate, name="rate"),
     path(f"{participant}attention/", views.attention, name="attention"),
     path(
         f"{participant}attention/picture/<int:index>/",
@@ -39,6 +40,17 @@ urlpatterns = [
     path(f"{participant}events/", views.events, name="events"),
     path("survey/<slug:slug>/", views.dashboard, name="dashboard"),
     path("survey/<slug:slug>/settings/", views.settings_page, name="settings"),
+    path("survey/<slug:slug>/rating/", views.rating_setup, name="rating"),
+    path(
+        "survey/<slug:slug>/rating/continuation/",
+        views.rating_continuation,
+        name="rating-continuation",
+    ),
+    path(
+        "survey/<slug:slug>/rating/every-cell/",
+        views.rating_continuations_fill,
+        name="rating-every-cell",
+    ),
     path("survey/<slug:slug>/test-run/", views.test_run, name="test-run"),
     path("survey/<slug:slug>/export/<str:kind>/", views.export, name="export"),
 ]

@@ -30,14 +30,18 @@ from studies.prefixes import RENDITION_TYPES
 from studies.views import MEDIA_POLICY, stored_file, study_medium
 from survey import exports
 from survey.audio import AUDIO_CHECK_WORDS, audio_check_files
-from survey.errors import NotOpen, Refused, StepError
+from survey.errors import NotOpen, RatingProblems, Refused, StepError
 from survey.forms import (
     AnswerForm,
     AttentionForm,
     AudioCheckForm,
     ConsentForm,
+    ContinuationForm,
+    ContinuationsFillForm,
     DemographicsForm,
     EntryError,
+    RatingForm,
+    RatingSetupForm,
     SurveySettingsForm,
     TechnicalProblemForm,
     cookie_sign,
@@ -52,8 +56,16 @@ from survey.forms import (
     token_unsign,
 )
 from survey.framing import participant_page
-from survey.models import Participant, Question, State, SurveySettings
+from survey.models import RATING_MAX, RATING_MIN, Participant, Question, State, SurveySettings
 from survey.presenters import object_drawings
+from survey.rating_selectors import (
+    forms_taken_from,
+    participant_offer,
+    rating_cells,
+    rating_counts,
+    rating_on,
+    status_on,
+)
 from survey.selectors import (
     Progress,
     attention_options,
@@ -74,6 +86,11 @@ from survey.selectors import (
 from survey.selectors import dashboard as dashboard_data
 from survey.services.answers import answer_record
 from survey.services.cells import cell_rendition_ensure, survey_settings_update
+from survey.services.continuations import (
+    continuation_set,
+    continuations_fill,
+    rating_setup_update,
+)
 from survey.services.events import MAX_EVENTS_BODY_BYTES, events_record
 from survey.services.participants import (
     AUDIO_STEPS,
@@ -87,6 +104,7 @@ from survey.services.participants import (
     participant_memorised,
     participant_technical_problem,
 )
+from survey.services.ratings import rating_record, rating_skip
 from survey.throttles import entry_throttled
 
 COOKIE_MAX_AGE = 30 * 24 * 3600
@@ -147,6 +165,7 @@ def step_url(participant: Participant) -> str:
         State.AUDIO_CHECK: "survey:audio-check",
         State.MEMORISE: "survey:memorise",
         State.LISTEN: "survey:listen",
+        State.RATING: "survey:rate",
         State.ATTENTION: "survey:attention",
         State.DEMOGRAPHICS: "survey:demographics",
         State.COMPLETED: "survey:finish",
@@ -163,8 +182,13 @@ def progress_of(participant: Participant) -> Progress:
     """Return step k of n of the participant's current step."""
     question = 2 if first_question_answered(participant) else 1
     # Whoever was given the sound check has it among their steps, whatever the setting now says.
+    rates = bool(participant.rating_source)
     return participant_progress(
-        state=participant.state, audio_check=bool(participant.audio_check_word), question=question
+        state=participant.state,
+        audio_check=bool(participant.audio_check_word),
+        question=question,
+        questions=not rates or status_on(study=participant.study),
+        rating=rates,
     )
 
 
@@ -290,7 +314,10 @@ def entry(request: HttpRequest, slug: str) -> HttpResponse:
             "form": ConsentForm(initial={"entry": signed}),
             "entry": entry_data,
             "progress": participant_progress(
-                state=State.CONSENT, audio_check=survey_settings_for(study=study).audio_check
+                state=State.CONSENT,
+                audio_check=survey_settings_for(study=study).audio_check,
+                questions=status_on(study=study),
+                rating=rating_on(study=study),
             ),
         },
     )
@@ -630,6 +657,35 @@ def question(request: HttpRequest, participant: Participant, which: str) -> Http
     )
 
 
+# The rating scale's points, its two ends named.
+RATING_ENDS = {RATING_MIN: "Very unnatural", RATING_MAX: "Very natural"}
+
+
+@require_http_methods(["GET", "POST"])
+@participant_step(State.RATING)
+def rate(request: HttpRequest, participant: Participant) -> HttpResponse:
+    """Show the continuation filled with the participant's form and take its 1-7 rating."""
+    if request.method == "POST":
+        posted = RatingForm.posted(request.POST)
+        rating_record(participant=participant, value=posted["value"])
+        return redirect(step_url(participant))
+    offered = participant_offer(participant=participant)
+    if offered is None:
+        rating_skip(participant=participant)
+        return redirect(step_url(participant))
+    _, offer = offered
+    return render(
+        request,
+        "survey/rating.html",
+        {
+            **_scene_context(participant),
+            "sentence": offer.sentence,
+            "points": [{"value": v} for v in range(RATING_MIN, RATING_MAX + 1)],
+            "ends": RATING_ENDS,
+        },
+    )
+
+
 @require_http_methods(["GET", "POST"])
 @participant_step(State.ATTENTION)
 def attention(request: HttpRequest, participant: Participant) -> HttpResponse:
@@ -658,7 +714,7 @@ def attention(request: HttpRequest, participant: Participant) -> HttpResponse:
 
 
 # The steps whose pages draw the scene.
-SCENE_STEPS = (State.MEMORISE, State.LISTEN, State.QUESTIONS)
+SCENE_STEPS = (State.MEMORISE, State.LISTEN, State.QUESTIONS, State.RATING)
 
 
 @participation_file(*SCENE_STEPS, over="The scene is not shown at this step.")
@@ -780,6 +836,7 @@ def dashboard(request: HttpRequest, slug: str) -> HttpResponse:
         "data": dashboard_data(study=study),
         "settings": survey_settings_for(study=study),
         "exports": exports.KINDS,
+        "ratings": rating_counts(study=study) if rating_on(study=study) else None,
     }
     template = (
         "survey/_dashboard_stats.html" if request.GET.get("fragment") else "survey/dashboard.html"
@@ -799,6 +856,85 @@ def settings_page(request: HttpRequest, slug: str) -> HttpResponse:
         return redirect("survey:settings", study.slug)
     status = 400 if form.is_bound else 200
     return render(request, "survey/settings.html", {"study": study, "form": form}, status=status)
+
+
+def _rating_page(
+    request: HttpRequest, study: Study, *, setup=None, problems=(), status: int = 200
+) -> HttpResponse:
+    """Render the rating set-up: what participants answer, the sources, every cell's continuation."""
+    settings = survey_settings_for(study=study)
+    setup = setup or RatingSetupForm(
+        initial={"items": settings.items, "sources": settings.rating_sources}
+    )
+    context = {
+        "study": study,
+        "setup": setup,
+        "problems": problems,
+        "cells": rating_cells(study=study),
+        "objects": list(study.scene_objects.order_by("order")),
+        "sources": settings.rating_sources,
+        "taken_from": forms_taken_from(study=study),
+    }
+    return render(request, "survey/rating_setup.html", context, status=status)
+
+
+@study_required
+@require_http_methods(["GET", "POST"])
+def rating_setup(request: HttpRequest, slug: str) -> HttpResponse:
+    """Set up the rating item: what participants answer and which form sources it compares."""
+    study = get_object_or_404(Study, slug=slug)
+    if request.method == "GET":
+        return _rating_page(request, study)
+    setup = RatingSetupForm(request.POST)
+    if not setup.is_valid():
+        return _rating_page(request, study, setup=setup, status=400)
+    try:
+        rating_setup_update(study=study, **setup.cleaned_data)
+    except RatingProblems as error:
+        return _rating_page(request, study, setup=setup, problems=error.problems, status=400)
+    messages.success(request, "Rating settings saved.")
+    return redirect("survey:rating", study.slug)
+
+
+@study_required
+@require_POST
+def rating_continuation(request: HttpRequest, slug: str) -> HttpResponse:
+    """Store one cell's continuation: its object, the object's name and the sentence."""
+    study = get_object_or_404(Study, slug=slug)
+    form = ContinuationForm(request.POST)
+    if not form.is_valid():
+        problems = [
+            f"{form[name].label}: {' '.join(errors)}" for name, errors in form.errors.items()
+        ]
+        return _rating_page(request, study, problems=problems, status=400)
+    try:
+        continuation_set(study=study, **form.cleaned_data)
+    except RatingProblems as error:
+        return _rating_page(request, study, problems=error.problems, status=400)
+    data = form.cleaned_data
+    messages.success(request, f"Continuation of {data['monologue']} prefix {data['prefix']} saved.")
+    return redirect(
+        f"{reverse('survey:rating', args=[study.slug])}#cell-{data['monologue']}-{data['prefix']}"
+    )
+
+
+@study_required
+@require_POST
+def rating_continuations_fill(request: HttpRequest, slug: str) -> HttpResponse:
+    """Give every cell the same continuation (those without one, or all of them)."""
+    study = get_object_or_404(Study, slug=slug)
+    form = ContinuationsFillForm(request.POST)
+    if not form.is_valid():
+        problems = [
+            f"{form[name].label}: {' '.join(errors)}" for name, errors in form.errors.items()
+        ]
+        return _rating_page(request, study, problems=problems, status=400)
+    try:
+        filled = continuations_fill(study=study, **form.cleaned_data)
+    except RatingProblems as error:
+        return _rating_page(request, study, problems=error.problems, status=400)
+    messages.success(request, f"Continuation given to {filled} cells.")
+    return redirect("survey:rating", study.slug)
 
 
 @study_required(write=True)

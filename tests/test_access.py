@@ -177,6 +177,9 @@ RULES: dict[str, Rule] = {
     ),
     "modeling:study": Rule(RESEARCHER_PAGE),
     "modeling:run_create": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
+    # Takes a run's forms into the survey's rating item: a change of the study.
+    "modeling:rating_forms": Rule(RESEARCHER_PAGE, method="post", ok=(302,)),
+    "modeling:rating_plan": Rule(RESEARCHER_PAGE),
     "modeling:compare": Rule(RESEARCHER_PAGE),
     "modeling:report": Rule(RESEARCHER_PAGE, params={"pk": "run"}),
     "modeling:run_status": Rule(RESEARCHER_PAGE, params={"pk": "run"}),
@@ -246,6 +249,7 @@ RULES: dict[str, Rule] = {
         PUBLIC, ok=(200, 403, 404), params={"utterance": "utterance", "name": "audio_name"}
     ),
     "survey:question": PARTICIPANT_PAGE,
+    "survey:rate": PARTICIPANT_PAGE,
     "survey:attention": PARTICIPANT_PAGE,
     "survey:attention-picture": Rule(PUBLIC, ok=(200, 403, 404), params={"index": "picture"}),
     "survey:demographics": PARTICIPANT_PAGE,
@@ -256,6 +260,9 @@ RULES: dict[str, Rule] = {
     # survey: researcher pages
     "survey:dashboard": Rule(RESEARCHER_PAGE),
     "survey:settings": Rule(RESEARCHER_PAGE),
+    "survey:rating": Rule(RESEARCHER_PAGE),
+    "survey:rating-continuation": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
+    "survey:rating-every-cell": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
     "survey:test-run": Rule(RESEARCHER_PAGE, ok=(302,)),  # starts a flagged participation
     "survey:export": Rule(RESEARCHER_PAGE),
     # The token admin, explicitly: its list (without keys) for staff, no page of one token.
@@ -309,6 +316,7 @@ STUDY_USE: dict[str, str] = {
             "modeling:plan_status",
             "modeling:plan_figure",
             "modeling:export_forms",
+            "modeling:rating_plan",
             "annotator:agreement",
             "annotator:manage",
             "annotator:export-annotations",
@@ -317,6 +325,7 @@ STUDY_USE: dict[str, str] = {
             "annotator:api-agreement",
             "survey:dashboard",
             "survey:settings",
+            "survey:rating",
             "survey:export",
         ],
         READ,
@@ -335,6 +344,9 @@ STUDY_USE: dict[str, str] = {
             "annotator:reopen",
             "annotator:api-adjudicate",
             "survey:test-run",  # starts a participation
+            "survey:rating-continuation",
+            "survey:rating-every-cell",
+            "modeling:rating_forms",
         ],
         WRITE,
     ),
