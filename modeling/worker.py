@@ -13,12 +13,15 @@ from django_tasks_db.models import DBTaskResult
 
 from modeling.services import computations_stalled_fail
 from studies.import_jobs import import_jobs_stalled_fail
+from survey.services.retention import platform_ids_pseudonymise
 
 # How a lost connection shows: the server ended it, restarts, or cannot be reached.
 CONNECTION_LOST = (OperationalError, InterfaceError)
 # Seconds before connecting again, doubled at each failure up to the last.
 BACKOFF_FIRST = 1.0
 BACKOFF_MAX = 30.0
+# How often a long-running worker pseudonymises the platform ids past their studies' limits.
+RETENTION_SECONDS = 3600.0
 
 logger = logging.getLogger(__name__)
 
@@ -27,12 +30,14 @@ class Worker(db_worker.Worker):
     """db_worker's worker that outlives a lost database connection and fails stalled computations."""
 
     interrupted: UUID | None = None
+    retention_at: float | None = None  # monotonic time of the last retention run
 
     def run(self) -> None:
         """Take and run tasks as db_worker does; on a lost connection, connect again and go on.
 
         A long-running worker (not --batch) also fails, every heartbeat interval, the runs,
-        plans and imports whose own worker is gone, so that their pages say so.
+        plans and imports whose own worker is gone, so that their pages say so, and every hour
+        pseudonymises the platform ids past their studies' retention limits.
         """
         if not self.batch:
             threading.Thread(target=self._stalled_sweep, name="stalled-sweep", daemon=True).start()
@@ -80,11 +85,21 @@ class Worker(db_worker.Worker):
         logger.warning("Task id=%s queued again: its connection was lost", self.interrupted)
         self.interrupted = None
 
+    def _retention_due(self) -> None:
+        """Pseudonymise the platform ids that are due, at most once per RETENTION_SECONDS."""
+        now = time.monotonic()
+        if self.retention_at is not None and now - self.retention_at < RETENTION_SECONDS:
+            return
+        self.retention_at = now
+        for done in platform_ids_pseudonymise():
+            logger.info("%s: %d participation(s) pseudonymised", done.study, done.participants)
+
     def _stalled_sweep(self) -> None:
         while self.running:
             try:
                 computations_stalled_fail()
                 import_jobs_stalled_fail()
+                self._retention_due()
             except DatabaseError as error:
                 logger.warning(
                     "Worker %s: stalled computations not checked (%s)", self.worker_id, error

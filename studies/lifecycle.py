@@ -7,6 +7,9 @@ from django.db import transaction
 from studies.models import Study, StudyChange
 from studies.readiness import readiness_errors
 
+# How the study's history names a reopening (survey's audit log shows these too).
+REOPENED = "Reopened the study."
+
 
 class LifecycleRefused(Exception):
     """A launch, close or reopen that is not possible now; problems say why."""
@@ -69,4 +72,4 @@ def study_reopen(*, study: Study, user: Any = None) -> Study:
         raise LifecycleRefused(["Only a closed study can be reopened."])
     # The material may have changed while the study was closed, so it is checked again.
     _refuse_unready(locked, "reopened")
-    return _move(study=study, locked=locked, to=Study.LIVE, user=user, what="Reopened the study.")
+    return _move(study=study, locked=locked, to=Study.LIVE, user=user, what=REOPENED)

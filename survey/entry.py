@@ -15,3 +15,5 @@ class Entry:
     hit_id: str = ""
     turk_submit_to: str = ""
     is_test: bool = False
+    # The SHA-256 of the consent text the page showed ("" when no consent page was shown).
+    consent_sha256: str = ""

@@ -26,6 +26,7 @@ ENTRY = "entry"
 TEST_RUN = "test-run"
 PARTICIPANT_URL = "participant-url"
 PARTICIPANT_COOKIE = "participant-cookie"
+WITHDRAWAL = "withdrawal"
 SIGNED_MAX_AGE = 24 * 3600
 
 
@@ -148,6 +149,16 @@ def token_unsign(value: str, *, slug: str) -> str | None:
     return _token_unsign(PARTICIPANT_URL, value, slug)
 
 
+def withdrawal_sign(participant: Participant) -> str:
+    """Return the participant's token as their withdrawal link carries it (it never expires)."""
+    return _token_sign(WITHDRAWAL, participant)
+
+
+def withdrawal_unsign(value: str, *, slug: str) -> str | None:
+    """Return the token of a withdrawal link's value for the study slug, or None."""
+    return _token_unsign(WITHDRAWAL, value, slug)
+
+
 def cookie_sign(participant: Participant) -> str:
     """Return the value of the cookie that brings the participant's browser back."""
     return _token_sign(PARTICIPANT_COOKIE, participant)
@@ -243,6 +254,8 @@ class DemographicsForm(forms.Form):
     )
 
 
+# Ten years: longer than any ethics board keeps an id it can pseudonymise.
+MAX_RETENTION_DAYS = 3650
 PROLIFIC_CODE_RE = re.compile(r"^[A-Za-z0-9_-]+\Z")
 PROLIFIC_CODE_FIELDS = ("prolific_code_valid", "prolific_code_excluded", "prolific_code_technical")
 
@@ -266,8 +279,10 @@ class SurveySettingsForm(forms.ModelForm):
             "prolific_code_excluded",
             "prolific_code_technical",
             "mturk_mode",
+            "pseudonymise_after_days",
         ]
         labels = {
+            "pseudonymise_after_days": "Pseudonymise platform ids after (days)",
             "prolific_completion_url": "Prolific completion URL",
             "prolific_code_valid": "Prolific code: completed",
             "prolific_code_excluded": "Prolific code: failed the attention check",
@@ -292,6 +307,15 @@ class SurveySettingsForm(forms.ModelForm):
             required=False,
         )
         self.fields["memorise_seconds"].widget.attrs["max"] = 600
+        self.fields["pseudonymise_after_days"].widget.attrs.update(min=1, max=MAX_RETENTION_DAYS)
+
+    def clean_pseudonymise_after_days(self) -> int | None:
+        value = self.cleaned_data["pseudonymise_after_days"]
+        if value is not None and not 1 <= value <= MAX_RETENTION_DAYS:
+            raise ValidationError(
+                f"Keep platform ids between 1 and {MAX_RETENTION_DAYS} days, or leave it empty."
+            )
+        return value
 
     def clean_prolific_completion_url(self) -> str:
         value = self.cleaned_data["prolific_completion_url"]
@@ -329,3 +353,17 @@ class SurveySettingsForm(forms.ModelForm):
         ) and not (cleaned.get("prolific_code_valid")):
             self.add_error("prolific_code_valid", "Set the completion code before the others.")
         return cleaned
+
+
+class PlatformIdForm(forms.Form):
+    """The Prolific PID or MTurk workerId of a participant whose data is asked for or erased."""
+
+    platform_id = forms.CharField(
+        label="Prolific or MTurk id",
+        max_length=Participant._meta.get_field("worker_id").max_length,
+        error_messages={
+            "required": "Enter the participant's Prolific or MTurk id.",
+            "max_length": "A platform id has at most %(limit_value)d characters.",
+        },
+    )
+    confirm = forms.BooleanField(required=False)

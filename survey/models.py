@@ -1,7 +1,9 @@
 """The listening survey's data: settings, condition cells, participants, answers and events."""
 
+from django.conf import settings
 from django.db import models
 from django.db.models import Q
+from django.utils import timezone
 
 from studies.models import Monologue, Study
 
@@ -85,6 +87,12 @@ class SurveySettings(models.Model):
         related_name="settings",
         help_text="A worker who took part in any study of the group is refused.",
     )
+    pseudonymise_after_days = models.PositiveIntegerField(
+        null=True,
+        blank=True,
+        help_text="Replace participants' platform ids with random tokens this many days after "
+        "they entered (empty: keep them).",
+    )
 
     class Meta:
         verbose_name = "survey settings"
@@ -99,6 +107,12 @@ class SurveySettings(models.Model):
                 condition=Q(reservation_minutes__gte=1),
                 name="survey_reservation_at_least_1",
                 violation_error_message="A reservation must last at least 1 minute.",
+            ),
+            models.CheckConstraint(
+                condition=Q(pseudonymise_after_days__isnull=True)
+                | Q(pseudonymise_after_days__gte=1),
+                name="survey_pseudonymise_after_at_least_1_day",
+                violation_error_message="Platform ids are kept at least 1 day.",
             ),
         ]
 
@@ -145,6 +159,27 @@ class State(models.TextChoices):
     DEMOGRAPHICS = "demographics", "Demographics"
     COMPLETED = "completed", "Completed"
     TECHNICAL_PROBLEM = "technical_problem", "Technical problem"
+
+
+class ConsentVersion(models.Model):
+    """One wording of a study's consent text, kept as participants agreed to it."""
+
+    study = models.ForeignKey(Study, on_delete=models.CASCADE, related_name="consent_versions")
+    version = models.PositiveIntegerField(help_text="1 for the first wording agreed to, and so on.")
+    text = models.TextField()
+    sha256 = models.CharField(max_length=64, help_text="SHA-256 of the text (UTF-8), in hex.")
+    created_at = models.DateTimeField(auto_now_add=True)
+
+    class Meta:
+        ordering = ["study", "version"]
+        constraints = [
+            models.UniqueConstraint(fields=["study", "version"], name="consent_version_once"),
+            models.UniqueConstraint(fields=["study", "sha256"], name="consent_text_once"),
+            models.CheckConstraint(condition=Q(version__gte=1), name="consent_version_from_1"),
+        ]
+
+    def __str__(self) -> str:
+        return f"{self.study.slug} consent v{self.version}"
 
 
 UNASSIGNED_STATES = (State.CONSENT, State.AUDIO_CHECK)
@@ -204,6 +239,17 @@ class Participant(models.Model):
     )
     created_at = models.DateTimeField(auto_now_add=True)
     consent_at = models.DateTimeField(null=True, blank=True)
+    consent_version = models.ForeignKey(
+        ConsentVersion,
+        null=True,
+        blank=True,
+        on_delete=models.PROTECT,
+        related_name="participants",
+        help_text="The consent text the participant agreed to.",
+    )
+    pseudonymised_at = models.DateTimeField(
+        null=True, blank=True, help_text="When the platform ids were replaced with random tokens."
+    )
     step_started_at = models.DateTimeField(null=True, blank=True)
     completed_at = models.DateTimeField(null=True, blank=True)
     last_seen_at = models.DateTimeField(auto_now=True)
@@ -302,3 +348,33 @@ class DeclineCount(models.Model):
 
     def __str__(self) -> str:
         return f"{self.count} declined {self.study}"
+
+
+class DataAudit(models.Model):
+    """One action on a study's participant data: who did it and when, never whose data it was."""
+
+    class Action(models.TextChoices):
+        EXPORT = "export", "Downloaded an export"
+        PARTICIPANT_EXPORT = "participant-export", "Downloaded one participant's data"
+        ERASURE = "erasure", "Erased a participant's data"
+        WITHDRAWAL = "withdrawal", "A participant withdrew"
+        PSEUDONYMISATION = "pseudonymisation", "Pseudonymised platform ids"
+
+    study = models.ForeignKey(Study, on_delete=models.CASCADE, related_name="data_audit")
+    action = models.CharField(max_length=20, choices=Action.choices)
+    user = models.ForeignKey(
+        settings.AUTH_USER_MODEL, on_delete=models.SET_NULL, null=True, blank=True, related_name="+"
+    )
+    # Kept beside the user: the record still says who after the account is deleted.
+    actor = models.CharField(
+        max_length=150, help_text="The researcher's user name, or who else acted."
+    )
+    detail = models.CharField(max_length=300, blank=True)
+    at = models.DateTimeField(default=timezone.now)
+
+    class Meta:
+        ordering = ["-at", "-pk"]
+        indexes = [models.Index(fields=["study", "-at"], name="data_audit_recent")]
+
+    def __str__(self) -> str:
+        return f"{self.study.slug}: {self.get_action_display()} by {self.actor}"

@@ -2,7 +2,7 @@
 
 from django.urls import path
 
-from survey import views
+from survey import data_rights_views, views
 
 app_name = "survey"
 
@@ -37,8 +37,17 @@ urlpatterns = [
     path(f"{participant}finish/", views.finish, name="finish"),
     path(f"{participant}ended/", views.problem_end, name="problem-end"),
     path(f"{participant}events/", views.events, name="events"),
+    path("s/<slug:slug>/withdraw/<str:signed>/", data_rights_views.withdraw, name="withdraw"),
     path("survey/<slug:slug>/", views.dashboard, name="dashboard"),
     path("survey/<slug:slug>/settings/", views.settings_page, name="settings"),
     path("survey/<slug:slug>/test-run/", views.test_run, name="test-run"),
     path("survey/<slug:slug>/export/<str:kind>/", views.export, name="export"),
+    path("survey/<slug:slug>/data-rights/", data_rights_views.data_rights, name="data-rights"),
+    path(
+        "survey/<slug:slug>/data-rights/export/",
+        data_rights_views.participant_download,
+        name="participant-export",
+    ),
+    path("survey/<slug:slug>/data-rights/erase/", data_rights_views.erase, name="erase"),
+    path("survey/<slug:slug>/audit/", data_rights_views.audit_log, name="audit"),
 ]

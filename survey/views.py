@@ -3,6 +3,7 @@
 import random
 import secrets
 from collections.abc import Collection
+from dataclasses import replace
 from functools import wraps
 from pathlib import Path, PurePosixPath
 
@@ -27,6 +28,8 @@ from studies.models import Study
 from studies.views import MEDIA_POLICY, media
 from survey import exports
 from survey.audio import AUDIO_CHECK_WORDS, audio_check_files
+from survey.audit import audit_record
+from survey.entry import Entry
 from survey.errors import NotOpen, Refused, StepError
 from survey.forms import (
     AnswerForm,
@@ -47,9 +50,10 @@ from survey.forms import (
     test_run_value,
     token_sign,
     token_unsign,
+    withdrawal_sign,
 )
 from survey.framing import participant_page
-from survey.models import Participant, Question, State, SurveySettings
+from survey.models import DataAudit, Participant, Question, State, SurveySettings
 from survey.presenters import object_drawings
 from survey.selectors import (
     Progress,
@@ -70,6 +74,7 @@ from survey.selectors import (
 from survey.selectors import dashboard as dashboard_data
 from survey.services.answers import answer_record
 from survey.services.cells import survey_settings_update
+from survey.services.consent import ConsentChanged, consent_sha256
 from survey.services.events import MAX_EVENTS_BODY_BYTES, events_record
 from survey.services.participants import (
     AUDIO_STEPS,
@@ -153,6 +158,11 @@ def step_url(participant: Participant) -> str:
     if participant.state == State.CONSENT:
         return reverse("survey:entry", args=[participant.study.slug])
     return reverse(names[participant.state], args=args)
+
+
+def withdrawal_url(participant: Participant) -> str:
+    """Return the participant's own withdrawal link (a path; it works after the study ended)."""
+    return reverse("survey:withdraw", args=[participant.study.slug, withdrawal_sign(participant)])
 
 
 def progress_of(participant: Participant) -> Progress:
@@ -277,6 +287,15 @@ def entry(request: HttpRequest, slug: str) -> HttpResponse:
         return render(request, "survey/refused.html", {"study": study, "message": refusal.message})
     if existing is not None:
         return remember(redirect(step_url(existing)), existing)
+    return consent_page(request, study, entry_data)
+
+
+def consent_page(
+    request: HttpRequest, study: Study, entry_data: Entry, *, changed: str = ""
+) -> HttpResponse:
+    """Render the consent page, its form signed with the text it shows (changed: why again)."""
+    # The signed hash lets the agreement record exactly the wording this page showed.
+    entry_data = replace(entry_data, consent_sha256=consent_sha256(study.consent_text))
     signed = entry_sign(entry_data, secrets.token_urlsafe(24), study=study)
     return render(
         request,
@@ -285,10 +304,12 @@ def entry(request: HttpRequest, slug: str) -> HttpResponse:
             "study": study,
             "form": ConsentForm(initial={"entry": signed}),
             "entry": entry_data,
+            "changed": changed,
             "progress": participant_progress(
                 state=State.CONSENT, audio_check=survey_settings_for(study=study).audio_check
             ),
         },
+        status=409 if changed else 200,
     )
 
 
@@ -348,6 +369,8 @@ def consent(request: HttpRequest, slug: str) -> HttpResponse:
         return render(request, "survey/declined.html", {"study": study})
     try:
         participant = participant_join(study=study, entry=entry_data, token=token)
+    except ConsentChanged as changed:
+        return consent_page(request, study, entry_data, changed=changed.message)
     except NotOpen as refusal:
         return not_open(request, study, status=refusal.status, platform=entry_data.platform)
     except Refused as refusal:
@@ -681,6 +704,8 @@ def _demographics_page(
             "study": participant.study,
             "form": form,
             "progress": progress_of(participant),
+            # Prolific participants go straight back to Prolific: this page shows them the link.
+            "withdrawal_url": withdrawal_url(participant),
         },
         status=status,
     )
@@ -706,6 +731,7 @@ def _end_context(participant: Participant) -> dict:
         "mturk_submit": MTURK_SUBMIT[settings.mturk_mode]
         if participant.platform == Participant.Platform.MTURK
         else "",
+        "withdrawal_url": withdrawal_url(participant),
     }
 
 
@@ -793,5 +819,11 @@ def export(request: HttpRequest, slug: str, kind: str) -> HttpResponse:
         return HttpResponse("Unknown export.", status=404, content_type="text/plain")
     response = HttpResponse(content_type="text/csv; charset=utf-8")
     response["Content-Disposition"] = f'attachment; filename="{study.slug}-{exports.KINDS[kind]}"'
-    exports.write(kind=kind, study=study, stream=response)
+    rows = exports.write(kind=kind, study=study, stream=response)
+    audit_record(
+        study=study,
+        action=DataAudit.Action.EXPORT,
+        user=request.user,
+        detail=f"{exports.KINDS[kind]}: {rows} row(s).",
+    )
     return response

@@ -21,6 +21,7 @@ from survey.selectors import (
     participant_seed,
 )
 from survey.services.cells import cell_assign
+from survey.services.consent import ConsentChanged, consent_sha256, consent_version_current
 from survey.services.settings import settings_of
 from survey.services.steps import step_advance, step_expect
 
@@ -82,6 +83,8 @@ def participant_join(*, study: Study, entry: Entry, token: str) -> Participant:
     entry_ready_check(study=study, entry=entry)
     if not hasattr(study, "scene"):
         raise StepError("This study is not open yet. Please try again later.")
+    if entry.consent_sha256 and entry.consent_sha256 != consent_sha256(study.consent_text):
+        raise ConsentChanged()
     participant = _create(study=study, entry=entry, token=token)
     if participant.state != State.CONSENT:
         return participant
@@ -100,6 +103,7 @@ def _consent(participant: Participant) -> Participant:
     step_expect(participant, State.CONSENT)
     settings = settings_of(participant.study)
     now = timezone.now()
+    version = consent_version_current(study=participant.study)
     if settings.audio_check:
         word = random.Random(participant_seed(participant, "audio-check")).choice(AUDIO_CHECK_WORDS)
         step_advance(
@@ -107,11 +111,18 @@ def _consent(participant: Participant) -> Participant:
             expected=State.CONSENT,
             to=State.AUDIO_CHECK,
             consent_at=now,
+            consent_version=version,
             audio_check_word=word,
             now=now,
         )
         return participant
-    cell_assign(participant=participant, settings=settings, expected=State.CONSENT, consent_at=now)
+    cell_assign(
+        participant=participant,
+        settings=settings,
+        expected=State.CONSENT,
+        consent_at=now,
+        consent_version=version,
+    )
     return participant
 
 
