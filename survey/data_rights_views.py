@@ -16,7 +16,12 @@ from survey.framing import participant_page
 from survey.models import DataAudit
 from survey.participant_data import participant_export, participants_of_platform_id
 from survey.selectors import participant_by_token
-from survey.services.erasure import ErasureError, participant_withdraw, participants_erase
+from survey.services.erasure import (
+    NOT_FOUND,
+    ErasureError,
+    participant_withdraw,
+    participants_erase,
+)
 from survey.views import cookie_name
 
 AUDIT_PAGE_ROWS = 200
@@ -86,7 +91,7 @@ def participant_download(request: HttpRequest, slug: str) -> HttpResponse:
     platform_id = form.cleaned_data["platform_id"].strip()
     participants = participants_of_platform_id(study=study, platform_id=platform_id)
     if not participants:
-        return _refused(request, study, form, "No participant of this study has this platform id.")
+        return _refused(request, study, form, NOT_FOUND)
     document = participant_export(study=study, participants=participants)
     audit_record(
         study=study,
@@ -113,9 +118,7 @@ def erase(request: HttpRequest, slug: str) -> HttpResponse:
     if not form.cleaned_data["confirm"]:
         participants = participants_of_platform_id(study=study, platform_id=platform_id)
         if not participants:
-            return _refused(
-                request, study, form, "No participant of this study has this platform id."
-            )
+            return _refused(request, study, form, NOT_FOUND)
         return render(
             request,
             "survey/erase_confirm.html",

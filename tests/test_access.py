@@ -22,6 +22,7 @@ from studies.memberships import COLLABORATOR, membership_add
 from studies.models import ImportJob
 from studies.roles import ROBOT
 from studies.tokens import robot_create
+from survey.forms import withdrawal_sign
 from survey.models import Participant
 from survey.views import step_url
 from tests.factories import AnnotatorFactory, ResearcherFactory, UserFactory
@@ -241,11 +242,17 @@ RULES: dict[str, Rule] = {
     "survey:technical-problem": Rule(PUBLIC, method="post", ok=FORM_POST),
     "survey:problem-end": PARTICIPANT_PAGE,
     "survey:events": Rule(PUBLIC, method="post", ok=(200, 400, 404, 409)),
+    # The participant's withdrawal link: its signature is the credential; GET only confirms.
+    "survey:withdraw": Rule(PUBLIC, ok=(200, 404, 410)),
     # survey: researcher pages
     "survey:dashboard": Rule(RESEARCHER_PAGE),
     "survey:settings": Rule(RESEARCHER_PAGE),
     "survey:test-run": Rule(RESEARCHER_PAGE, ok=(302,)),  # starts a flagged participation
     "survey:export": Rule(RESEARCHER_PAGE),
+    "survey:data-rights": Rule(RESEARCHER_PAGE),
+    "survey:participant-export": Rule(RESEARCHER_PAGE, method="post", ok=(400,)),  # no id given
+    "survey:erase": Rule(RESEARCHER_PAGE, method="post", ok=(400,)),  # no id given
+    "survey:audit": Rule(RESEARCHER_PAGE),
     # The token admin, explicitly: its list (without keys) for staff, no page of one token.
     "admin:authtoken_tokenproxy_changelist": Rule(STAFF_ADMIN),
     "admin:authtoken_tokenproxy_add": Rule(TOKEN_ADMIN_OBJECT),
@@ -299,6 +306,9 @@ STUDY_USE: dict[str, str] = {
             "survey:dashboard",
             "survey:settings",
             "survey:export",
+            "survey:data-rights",
+            "survey:participant-export",  # a read an analyst may make
+            "survey:audit",
         ],
         READ,
     ),
@@ -315,6 +325,7 @@ STUDY_USE: dict[str, str] = {
             "annotator:reopen",
             "annotator:api-adjudicate",
             "survey:test-run",  # starts a participation
+            "survey:erase",
         ],
         WRITE,
     ),
@@ -431,6 +442,7 @@ def matrix_world(seeded_demo):
         "plan": StudyPlan.objects.get(study=study).pk,  # the demo's plan from its run
         # As the participant's pages sign it (the signature is the participant's credential).
         "token": resolve(step_url(participant)).kwargs["token"],
+        "signed": withdrawal_sign(participant),
         "which": "q1",
         "kind": "participants",
         "name": "accuracy",

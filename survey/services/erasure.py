@@ -12,6 +12,7 @@ from survey.errors import StepError
 from survey.models import Answer, Cell, DataAudit, Event, Participant, State
 
 PLATFORM_ID_LENGTH = Participant._meta.get_field("worker_id").max_length
+NOT_FOUND = "No participant of this study has this platform id."
 
 
 class ErasureError(Exception):
@@ -81,7 +82,7 @@ def participants_erase(*, study: Study, platform_id: str, user: Any) -> Erasure:
     cleaned = platform_id_clean(platform_id)
     erasure = _erase(study=study, rows=Q(worker_id=cleaned))
     if not erasure.participants:
-        raise ErasureError("No participant of this study has this platform id; nothing was erased.")
+        raise ErasureError(NOT_FOUND)
     audit_record(study=study, action=DataAudit.Action.ERASURE, user=user, detail=erasure.summary())
     return erasure
 
