@@ -14,6 +14,13 @@ class StepError(Exception):
         self.current = current
 
 
+class Withdrawn(StepError):
+    """A post of a participation that was withdrawn and erased meanwhile; nothing was stored."""
+
+    def __init__(self) -> None:
+        super().__init__("This participation was withdrawn: its data is erased.")
+
+
 class Refused(Exception):
     """An entry that is turned away politely (for example a repeat worker)."""
 

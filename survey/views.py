@@ -221,6 +221,11 @@ def participant_step(*states: str):
             try:
                 return view(request, participant, **kwargs)
             except StepError as error:
+                if not Participant.objects.filter(pk=participant.pk).exists():
+                    # Withdrawn while this step was on its way: there is no step to go back to.
+                    return render(
+                        request, "survey/withdrawn.html", {"study": participant.study}, status=410
+                    )
                 return step_error(request, participant, error.message)
 
         return wrapper

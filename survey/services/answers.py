@@ -6,7 +6,7 @@ from typing import NoReturn
 from django.db import IntegrityError, transaction
 from django.utils import timezone
 
-from survey.errors import StepError
+from survey.errors import StepError, Withdrawn
 from survey.models import Answer, Participant, Question, State
 from survey.selectors import question_sequence
 from survey.services.settings import settings_of
@@ -97,7 +97,9 @@ def _answer_store(participant: Participant, question: str, chosen: list[str], no
 
 def _refuse_answer(participant: Participant, question: str) -> NoReturn:
     """Raise the StepError that says why the guarded update of an answer found no row."""
-    state = Participant.objects.values_list("state", flat=True).get(pk=participant.pk)
+    state = Participant.objects.values_list("state", flat=True).filter(pk=participant.pk).first()
+    if state is None:
+        raise Withdrawn()
     if state != State.QUESTIONS:
         raise StepError("This step was already answered; nothing was changed.", current=True)
     # Still at the questions, so the turn was wrong: the first was answered already, or the

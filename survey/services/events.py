@@ -6,7 +6,7 @@ from typing import Any
 from django.db import transaction
 from django.utils import timezone
 
-from survey.errors import StepError, shown
+from survey.errors import StepError, Withdrawn, shown
 from survey.models import FINISHED_STATES, Event, Participant, Question, State
 from survey.selectors import listening
 
@@ -124,9 +124,11 @@ def events_record(*, participant: Participant, events: Any) -> int:
     """Store a batch of the participant's client events (audio and clicks); return the count."""
     if participant.state in FINISHED_STATES:
         raise StepError("The study is finished; no more events are recorded.")
-    if participant.state == State.LISTEN:
-        # Two batches at once must not both pass the replay policy on the same count of runs.
-        Participant.objects.select_for_update().filter(pk=participant.pk).first()
+    # Two batches at once must not both pass the replay policy on the same count of runs, and
+    # an erasure of the participant must not leave a batch behind: the row lock orders them.
+    locked = Participant.objects.select_for_update().filter(pk=participant.pk).values_list("pk")
+    if locked.first() is None:
+        raise Withdrawn()
     slugs = participant.study.scene_objects.values_list("slug", flat=True)
     problems = event_problems(participant=participant, events=events, slugs=slugs)
     if problems:
