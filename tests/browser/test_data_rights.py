@@ -2,6 +2,7 @@
 
 import json
 import re
+from pathlib import Path
 
 import pytest
 
@@ -85,7 +86,7 @@ def test_a_researcher_exports_then_erases_a_participant_by_prolific_id(page, log
     page.get_by_label("Prolific or MTurk id").fill(PID)
     with page.expect_download() as download:
         page.get_by_role("button", name="Download their data (JSON)").click()
-    document = json.loads(open(download.value.path(), encoding="utf-8").read())
+    document = json.loads(Path(download.value.path()).read_text(encoding="utf-8"))
     assert document["participations"][0]["platform_ids"]["worker_id"] == PID
 
     page.get_by_label("Prolific or MTurk id").fill(PID)
