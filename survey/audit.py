@@ -13,6 +13,7 @@ from survey.models import DataAudit
 # Who acted when no researcher did.
 PARTICIPANT = "the participant"
 SCHEDULE = "the retention schedule"
+COMMAND_LINE = "the command line"
 
 
 @transaction.atomic

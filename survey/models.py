@@ -243,7 +243,8 @@ class Participant(models.Model):
         ConsentVersion,
         null=True,
         blank=True,
-        on_delete=models.PROTECT,
+        # A wording is kept while anyone agreed to it; a study deleted takes both along.
+        on_delete=models.RESTRICT,
         related_name="participants",
         help_text="The consent text the participant agreed to.",
     )

@@ -6,6 +6,7 @@ import json
 
 import pytest
 from django.apps import apps
+from django.core.management import call_command
 from django.db import models
 from django.db.models import TextField
 from django.db.models.functions import Cast
@@ -16,10 +17,13 @@ from studies.lifecycle import study_close, study_reopen
 from studies.memberships import ANALYST, membership_add, study_owner_give
 from studies.study_services import study_duplicate
 from survey import exports
+from survey.entry import Entry
 from survey.models import Answer, ConsentVersion, DataAudit, Event, Participant, State
-from survey.selectors import cell_loads, cell_table
+from survey.selectors import cell_loads, cell_table, responses_table
+from survey.services.cells import cells_sync
 from survey.services.consent import consent_sha256
 from survey.services.erasure import ErasureError, participants_erase
+from survey.services.participants import participant_join
 from survey.views import withdrawal_url
 from tests.factories import ResearcherFactory
 from tests.survey.factories import ENTRY_RE, Walker, prolific_codes
@@ -146,6 +150,8 @@ def test_erasure_asks_to_confirm_then_erases_every_row_and_export_line(demo_stud
     assert rows_holding(PID) == []
     assert PID not in export_text(demo_study)
     assert "other-pid" in export_text(demo_study)
+    # The engine's input, which every later model run reads, holds only the other participant.
+    assert list(responses_table(study=demo_study)["participant"]) == [f"P{other.participant.pk}"]
     # The valid complete reopened its place: the cell counts it no more.
     assert {row["cell"].pk: row["valid"] for row in cell_table(study=demo_study)}[cell] == (
         1 if other.participant.cell_id == cell else 0
@@ -187,6 +193,31 @@ def test_a_bad_platform_id_erases_nothing(demo_study, rclient, platform_id, mess
     assert Participant.objects.filter(worker_id=PID).exists()
     assert Answer.objects.count() == 2
     assert not DataAudit.objects.exists()
+
+
+def test_a_withdrawn_valid_complete_reopens_its_place_for_the_next_participant(demo_study):
+    prolific_codes(demo_study)
+    cells = cells_sync(study=demo_study)
+    now = timezone.now()
+    for i, cell in enumerate(cells):  # every cell one valid complete: all equally full
+        Participant.objects.create(
+            study=demo_study,
+            token=f"full-{i}",
+            platform="prolific",
+            worker_id=f"full-{i}",
+            state=State.COMPLETED,
+            cell=cell,
+            attention_passed=True,
+            completion_code=f"GVFULL{i:02d}",
+            completed_at=now,
+        )
+    freed = cells[5]
+    participants_erase(study=demo_study, platform_id="full-5", user=ResearcherFactory())
+    assert cell_loads(study=demo_study, now=timezone.now()).get(freed.pk, 0) == 0
+    newcomer = participant_join(
+        study=demo_study, entry=Entry(platform="prolific", worker_id="next"), token="next"
+    )
+    assert newcomer.cell_id == freed.pk
 
 
 def test_the_service_refuses_what_the_page_refuses(demo_study, researcher):
@@ -284,6 +315,15 @@ def test_the_demographics_page_shows_the_link_to_participants_who_leave_for_prol
     assert withdrawal_url(walker.participant) in page
 
 
+def test_the_technical_problem_page_shows_the_withdrawal_link(demo_study):
+    walker = Walker(demo_study)
+    walker.consent()
+    walker.memorise()
+    assert walker.client.post(walker.url("technical-problem")).status_code == 302
+    page = walker.client.get(walker.url("problem-end")).content.decode()
+    assert withdrawal_url(walker.participant) in page
+
+
 def test_a_tampered_or_foreign_withdrawal_link_erases_nothing(demo_study):
     walker = completed(demo_study)
     link = withdrawal_url(walker.participant)
@@ -373,3 +413,14 @@ def test_an_audit_record_outlives_the_researchers_account(demo_study, researcher
     researcher.delete()
     audit = DataAudit.objects.get()
     assert audit.user is None and audit.actor == researcher.username
+
+
+def test_an_export_from_the_command_line_is_in_the_audit_log(demo_study, tmp_path):
+    completed(demo_study)
+    call_command("survey_export", demo_study.slug, "responses", out=str(tmp_path / "r.csv"))
+    audit = DataAudit.objects.get()
+    assert (audit.action, audit.actor, audit.detail) == (
+        DataAudit.Action.EXPORT,
+        "the command line",
+        "responses.csv: 1 row(s).",
+    )

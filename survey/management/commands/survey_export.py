@@ -6,6 +6,8 @@ from django.core.management.base import BaseCommand
 
 from studies.commands import study_or_error
 from survey import exports
+from survey.audit import COMMAND_LINE, audit_record
+from survey.models import DataAudit
 
 
 class Command(BaseCommand):
@@ -24,3 +26,9 @@ class Command(BaseCommand):
             self.stderr.write(f"Wrote {n} rows to {options['out']}.")
         else:
             n = exports.write(kind=options["kind"], study=study, stream=sys.stdout)
+        audit_record(
+            study=study,
+            action=DataAudit.Action.EXPORT,
+            actor=COMMAND_LINE,
+            detail=f"{exports.KINDS[options['kind']]}: {n} row(s).",
+        )
