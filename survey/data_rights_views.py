@@ -9,19 +9,19 @@ from django.views.decorators.http import require_GET, require_http_methods, requ
 
 from studies.access import study_required
 from studies.models import Study
-from survey.audit import audit_entries, audit_record
+from survey.audit import audit_entries
 from survey.errors import StepError
 from survey.forms import PlatformIdForm, withdrawal_unsign
 from survey.framing import participant_page
-from survey.models import DataAudit
-from survey.participant_data import participant_export, participants_of_platform_id
+from survey.participant_data import participants_of_platform_id
 from survey.selectors import participant_by_token
 from survey.services.erasure import (
     NOT_FOUND,
-    ErasureError,
+    RequestRefused,
     participant_withdraw,
     participants_erase,
 )
+from survey.services.subject_access import participant_data_export
 from survey.views import cookie_name
 
 AUDIT_PAGE_ROWS = 200
@@ -88,17 +88,12 @@ def participant_download(request: HttpRequest, slug: str) -> HttpResponse:
     form = PlatformIdForm(request.POST)
     if not form.is_valid():
         return _refused(request, study, form)
-    platform_id = form.cleaned_data["platform_id"].strip()
-    participants = participants_of_platform_id(study=study, platform_id=platform_id)
-    if not participants:
-        return _refused(request, study, form, NOT_FOUND)
-    document = participant_export(study=study, participants=participants)
-    audit_record(
-        study=study,
-        action=DataAudit.Action.PARTICIPANT_EXPORT,
-        user=request.user,
-        detail=f"{len(participants)} participation(s) exported as JSON.",
-    )
+    try:
+        document = participant_data_export(
+            study=study, platform_id=form.cleaned_data["platform_id"], user=request.user
+        )
+    except RequestRefused as error:
+        return _refused(request, study, form, error.message)
     response = HttpResponse(
         json.dumps(document, indent=2, ensure_ascii=False), content_type="application/json"
     )
@@ -126,7 +121,7 @@ def erase(request: HttpRequest, slug: str) -> HttpResponse:
         )
     try:
         erasure = participants_erase(study=study, platform_id=platform_id, user=request.user)
-    except ErasureError as error:
+    except RequestRefused as error:
         return _refused(request, study, form, error.message)
     messages.success(request, f"Erased: {erasure.summary()}")
     return redirect("survey:data-rights", study.slug)

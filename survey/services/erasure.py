@@ -15,8 +15,8 @@ PLATFORM_ID_LENGTH = Participant._meta.get_field("worker_id").max_length
 NOT_FOUND = "No participant of this study has this platform id."
 
 
-class ErasureError(Exception):
-    """An erasure that cannot be done as asked; nothing was erased."""
+class RequestRefused(Exception):
+    """A data-rights request (an erasure, an export) that cannot be done as asked; nothing changed."""
 
     def __init__(self, message: str):
         super().__init__(message)
@@ -42,12 +42,12 @@ class Erasure:
 
 
 def platform_id_clean(platform_id: str) -> str:
-    """Return a platform id as typed, stripped, or raise ErasureError saying what is wrong."""
+    """Return a platform id as typed, stripped, or raise RequestRefused saying what is wrong."""
     cleaned = (platform_id or "").strip()
     if not cleaned:
-        raise ErasureError("Enter the participant's Prolific or MTurk id.")
+        raise RequestRefused("Enter the participant's Prolific or MTurk id.")
     if len(cleaned) > PLATFORM_ID_LENGTH:
-        raise ErasureError(f"A platform id has at most {PLATFORM_ID_LENGTH} characters.")
+        raise RequestRefused(f"A platform id has at most {PLATFORM_ID_LENGTH} characters.")
     return cleaned
 
 
@@ -82,7 +82,7 @@ def participants_erase(*, study: Study, platform_id: str, user: Any) -> Erasure:
     cleaned = platform_id_clean(platform_id)
     erasure = _erase(study=study, rows=Q(worker_id=cleaned))
     if not erasure.participants:
-        raise ErasureError(NOT_FOUND)
+        raise RequestRefused(NOT_FOUND)
     audit_record(study=study, action=DataAudit.Action.ERASURE, user=user, detail=erasure.summary())
     return erasure
 

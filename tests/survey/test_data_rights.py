@@ -22,7 +22,7 @@ from survey.models import Answer, ConsentVersion, DataAudit, Event, Participant,
 from survey.selectors import cell_loads, cell_table, responses_table
 from survey.services.cells import cells_sync
 from survey.services.consent import consent_sha256
-from survey.services.erasure import ErasureError, participants_erase
+from survey.services.erasure import RequestRefused, participants_erase
 from survey.services.participants import participant_join
 from survey.views import withdrawal_url
 from tests.factories import ResearcherFactory
@@ -227,7 +227,7 @@ def test_the_service_refuses_what_the_page_refuses(demo_study, researcher):
         ("y" * 101, "at most 100"),
         ("none", "No participant"),
     ]:
-        with pytest.raises(ErasureError, match=message):
+        with pytest.raises(RequestRefused, match=message):
             participants_erase(study=demo_study, platform_id=bad, user=researcher)
     assert Participant.objects.count() == 1
     assert not DataAudit.objects.exists()
