@@ -113,3 +113,9 @@ def test_a_researcher_exports_then_erases_a_participant_by_prolific_id(page, log
         "participant-export",
     ]
     assert serious_violations(page) == []
+    fits(page, 1280)
+    # On a phone too, no page of it needs sideways scrolling.
+    page.set_viewport_size({"width": 390, "height": 844})
+    for path in ("audit/", "data-rights/"):
+        page.goto(f"/survey/{demo_study.slug}/{path}")
+        fits(page, 390)
