@@ -125,3 +125,13 @@ def test_a_bad_retention_is_refused_and_nothing_is_written(rclient, demo_study, 
     assert response.status_code == 400
     assert message in response.context["form"].errors["pseudonymise_after_days"]
     assert not SurveySettings.objects.filter(study=demo_study).exists()
+
+
+def test_the_database_refuses_a_retention_shorter_than_a_day(demo_study):
+    from django.db import IntegrityError, transaction
+
+    settings = SurveySettingsFactory(study=demo_study)
+    with pytest.raises(IntegrityError), transaction.atomic():
+        SurveySettings.objects.filter(pk=settings.pk).update(pseudonymise_after_days=0)
+    settings.refresh_from_db()
+    assert settings.pseudonymise_after_days is None
