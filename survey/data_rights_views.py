@@ -10,7 +10,7 @@ from django.views.decorators.http import require_GET, require_http_methods, requ
 from studies.access import study_required
 from studies.models import Study
 from survey.audit import audit_entries
-from survey.errors import StepError
+from survey.errors import Withdrawn
 from survey.forms import PlatformIdForm, withdrawal_unsign
 from survey.framing import participant_page
 from survey.participant_data import participants_of_platform_id
@@ -44,7 +44,7 @@ def withdraw(request: HttpRequest, slug: str, signed: str) -> HttpResponse:
         return render(request, "survey/withdraw.html", {"study": study, "signed": signed})
     try:
         participant_withdraw(participant=participant)
-    except StepError:  # a second tab withdrew a moment ago
+    except Withdrawn:  # a second tab withdrew a moment ago
         return render(request, "survey/withdrawn.html", {"study": study}, status=410)
     response = render(request, "survey/withdrawn.html", {"study": study, "just_now": True})
     # The browser must not lead back to a participation that no longer exists.

@@ -8,7 +8,7 @@ from django.db.models import Q
 
 from studies.models import Study
 from survey.audit import PARTICIPANT, audit_record
-from survey.errors import StepError
+from survey.errors import Withdrawn
 from survey.models import Answer, Cell, DataAudit, Event, Participant, State
 
 PLATFORM_ID_LENGTH = Participant._meta.get_field("worker_id").max_length
@@ -92,7 +92,7 @@ def participant_withdraw(*, participant: Participant) -> Erasure:
     """Erase the participation of a participant who withdrew through their own link."""
     erasure = _erase(study=participant.study, rows=Q(pk=participant.pk))
     if not erasure.participants:
-        raise StepError("This participation was withdrawn already; its data is erased.")
+        raise Withdrawn()
     audit_record(
         study=participant.study,
         action=DataAudit.Action.WITHDRAWAL,
