@@ -2,6 +2,7 @@
 
 import json
 
+from django.conf import settings as django_settings
 from django.contrib import messages
 from django.http import HttpRequest, HttpResponse
 from django.shortcuts import get_object_or_404, redirect, render
@@ -48,7 +49,8 @@ def withdraw(request: HttpRequest, slug: str, signed: str) -> HttpResponse:
         return render(request, "survey/withdrawn.html", {"study": study}, status=410)
     response = render(request, "survey/withdrawn.html", {"study": study, "just_now": True})
     # The browser must not lead back to a participation that no longer exists.
-    response.delete_cookie(cookie_name(study))
+    # With the cookie's SameSite, so that a framed (MTurk) browser accepts the deletion.
+    response.delete_cookie(cookie_name(study), samesite=django_settings.SESSION_COOKIE_SAMESITE)
     return response
 
 
