@@ -4,6 +4,7 @@ import contextlib
 import random
 import secrets
 from collections.abc import Collection
+from dataclasses import replace
 from functools import wraps
 from pathlib import Path, PurePosixPath
 
@@ -30,6 +31,8 @@ from studies.prefixes import RENDITION_TYPES
 from studies.views import MEDIA_POLICY, stored_file, study_medium
 from survey import exports
 from survey.audio import AUDIO_CHECK_WORDS, audio_check_files
+from survey.audit import audit_record
+from survey.entry import Entry
 from survey.errors import NotOpen, RatingProblems, Refused, StepError
 from survey.forms import (
     AnswerForm,
@@ -54,9 +57,18 @@ from survey.forms import (
     test_run_value,
     token_sign,
     token_unsign,
+    withdrawal_sign,
 )
 from survey.framing import participant_page
-from survey.models import RATING_MAX, RATING_MIN, Participant, Question, State, SurveySettings
+from survey.models import (
+    RATING_MAX,
+    RATING_MIN,
+    DataAudit,
+    Participant,
+    Question,
+    State,
+    SurveySettings,
+)
 from survey.presenters import object_drawings
 from survey.rating_selectors import (
     forms_taken_from,
@@ -86,6 +98,7 @@ from survey.selectors import (
 from survey.selectors import dashboard as dashboard_data
 from survey.services.answers import answer_record
 from survey.services.cells import cell_rendition_ensure, survey_settings_update
+from survey.services.consent import ConsentChanged, consent_sha256
 from survey.services.continuations import (
     continuation_set,
     continuations_fill,
@@ -178,6 +191,11 @@ def step_url(participant: Participant) -> str:
     return reverse(names[participant.state], args=args)
 
 
+def withdrawal_url(participant: Participant) -> str:
+    """Return the participant's own withdrawal link (a path; it works after the study ended)."""
+    return reverse("survey:withdraw", args=[participant.study.slug, withdrawal_sign(participant)])
+
+
 def progress_of(participant: Participant) -> Progress:
     """Return step k of n of the participant's current step."""
     question = 2 if first_question_answered(participant) else 1
@@ -239,6 +257,11 @@ def participant_step(*states: str):
             try:
                 return view(request, participant, **kwargs)
             except StepError as error:
+                if not Participant.objects.filter(pk=participant.pk).exists():
+                    # Withdrawn while this step was on its way: there is no step to go back to.
+                    return render(
+                        request, "survey/withdrawn.html", {"study": participant.study}, status=410
+                    )
                 return step_error(request, participant, error.message)
 
         return wrapper
@@ -305,6 +328,15 @@ def entry(request: HttpRequest, slug: str) -> HttpResponse:
         return render(request, "survey/refused.html", {"study": study, "message": refusal.message})
     if existing is not None:
         return remember(redirect(step_url(existing)), existing)
+    return consent_page(request, study, entry_data)
+
+
+def consent_page(
+    request: HttpRequest, study: Study, entry_data: Entry, *, changed: str = ""
+) -> HttpResponse:
+    """Render the consent page, its form signed with the text it shows (changed: why again)."""
+    # The signed hash lets the agreement record exactly the wording this page showed.
+    entry_data = replace(entry_data, consent_sha256=consent_sha256(study.consent_text))
     signed = entry_sign(entry_data, secrets.token_urlsafe(24), study=study)
     return render(
         request,
@@ -313,6 +345,7 @@ def entry(request: HttpRequest, slug: str) -> HttpResponse:
             "study": study,
             "form": ConsentForm(initial={"entry": signed}),
             "entry": entry_data,
+            "changed": changed,
             "progress": participant_progress(
                 state=State.CONSENT,
                 audio_check=survey_settings_for(study=study).audio_check,
@@ -320,6 +353,7 @@ def entry(request: HttpRequest, slug: str) -> HttpResponse:
                 rating=rating_on(study=study),
             ),
         },
+        status=409 if changed else 200,
     )
 
 
@@ -379,6 +413,8 @@ def consent(request: HttpRequest, slug: str) -> HttpResponse:
         return render(request, "survey/declined.html", {"study": study})
     try:
         participant = participant_join(study=study, entry=entry_data, token=token)
+    except ConsentChanged as changed:
+        return consent_page(request, study, entry_data, changed=changed.message)
     except NotOpen as refusal:
         return not_open(request, study, status=refusal.status, platform=entry_data.platform)
     except Refused as refusal:
@@ -766,6 +802,8 @@ def _demographics_page(
             "study": participant.study,
             "form": form,
             "progress": progress_of(participant),
+            # Prolific participants go straight back to Prolific: this page shows them the link.
+            "withdrawal_url": withdrawal_url(participant),
         },
         status=status,
     )
@@ -791,6 +829,7 @@ def _end_context(participant: Participant) -> dict:
         "mturk_submit": MTURK_SUBMIT[settings.mturk_mode]
         if participant.platform == Participant.Platform.MTURK
         else "",
+        "withdrawal_url": withdrawal_url(participant),
     }
 
 
@@ -958,5 +997,11 @@ def export(request: HttpRequest, slug: str, kind: str) -> HttpResponse:
         return HttpResponse("Unknown export.", status=404, content_type="text/plain")
     response = HttpResponse(content_type="text/csv; charset=utf-8")
     response["Content-Disposition"] = f'attachment; filename="{study.slug}-{exports.KINDS[kind]}"'
-    exports.write(kind=kind, study=study, stream=response)
+    rows = exports.write(kind=kind, study=study, stream=response)
+    audit_record(
+        study=study,
+        action=DataAudit.Action.EXPORT,
+        user=request.user,
+        detail=f"{exports.KINDS[kind]}: {rows} row(s).",
+    )
     return response

@@ -52,6 +52,8 @@ PAGES = {
     "survey dashboard": lambda: f"/survey/{SLUG}/",
     "survey settings": lambda: f"/survey/{SLUG}/settings/",
     "rating item": lambda: f"/survey/{SLUG}/rating/",
+    "data rights": lambda: f"/survey/{SLUG}/data-rights/",
+    "audit log": lambda: f"/survey/{SLUG}/audit/",
     "annotation set-up": lambda: f"/annotate/{SLUG}/manage/",
     "agreement and disagreements": lambda: f"/annotate/{SLUG}/agreement/",
     # The demo's second study has three annotators' work: its list of disagreements is full.
