@@ -7,8 +7,8 @@ from modeling.engine.io import responses_csv
 from studies.models import Study
 from survey.selectors import (
     EVENT_COLUMNS,
-    WIDE_COLUMNS,
     events_long,
+    participants_columns,
     participants_wide,
     responses_table,
 )
@@ -35,7 +35,7 @@ def write(*, kind: str, study: Study, stream: TextIO) -> int:
     "=", "+", "-", "@", tab or CR) get an apostrophe in front (modeling.engine.cells).
     """
     if kind == "participants":
-        columns, rows = WIDE_COLUMNS, participants_wide(study=study)
+        columns, rows = participants_columns(study=study), participants_wide(study=study)
     elif kind == "events":
         columns, rows = EVENT_COLUMNS, events_long(study=study)
     elif kind == "responses":
@@ -48,5 +48,6 @@ def write(*, kind: str, study: Study, stream: TextIO) -> int:
     return write_rows(
         stream,
         columns,
-        ([_cell(row[column]) for column in columns] for row in rows),
+        # A participant who took no headphone test has none of its columns.
+        ([_cell(row.get(column, "")) for column in columns] for row in rows),
     )

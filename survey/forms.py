@@ -15,7 +15,7 @@ from studies.models import Study
 from survey.audio import AUDIO_CHECK_WORDS
 from survey.entry import Entry
 from survey.errors import StepError
-from survey.models import Participant, SurveySettings
+from survey.models import MAX_SCREEN_TRIALS, Participant, SurveySettings
 from survey.services.events import MAX_EVENTS_BODY_BYTES
 
 MTURK_PREVIEW = "ASSIGNMENT_ID_NOT_AVAILABLE"
@@ -185,6 +185,15 @@ class AudioCheckForm(StepForm):
     word = forms.ChoiceField(choices=[(w, w) for w in AUDIO_CHECK_WORDS])
 
 
+class ScreenAnswerForm(StepForm):
+    """One answer of a headphone test: the trial it answers and the sound chosen (1-3)."""
+
+    refusal = "Choose the first, second or third sound."
+
+    trial = forms.IntegerField(min_value=1)
+    answer = forms.TypedChoiceField(choices=[(n, n) for n in (1, 2, 3)], coerce=int)
+
+
 class ObjectSlugsField(forms.MultipleChoiceField):
     """A list of object slugs; the service checks them against the study's objects."""
 
@@ -244,7 +253,15 @@ class DemographicsForm(forms.Form):
 
 
 PROLIFIC_CODE_RE = re.compile(r"^[A-Za-z0-9_-]+\Z")
-PROLIFIC_CODE_FIELDS = ("prolific_code_valid", "prolific_code_excluded", "prolific_code_technical")
+PROLIFIC_CODE_FIELDS = (
+    "prolific_code_valid",
+    "prolific_code_excluded",
+    "prolific_code_technical",
+    "prolific_code_screened_out",
+)
+
+
+SCREEN_FIELDS = ("headphone_screen", "screen_trials", "screen_pass_mark", "screen_fail")
 
 
 class SurveySettingsForm(forms.ModelForm):
@@ -259,12 +276,17 @@ class SurveySettingsForm(forms.ModelForm):
             "memorise_seconds",
             "replay_policy",
             "audio_check",
+            "headphone_screen",
+            "screen_trials",
+            "screen_pass_mark",
+            "screen_fail",
             "none_option",
             "counterbalance_order",
             "prolific_completion_url",
             "prolific_code_valid",
             "prolific_code_excluded",
             "prolific_code_technical",
+            "prolific_code_screened_out",
             "mturk_mode",
         ]
         labels = {
@@ -272,6 +294,10 @@ class SurveySettingsForm(forms.ModelForm):
             "prolific_code_valid": "Prolific code: completed",
             "prolific_code_excluded": "Prolific code: failed the attention check",
             "prolific_code_technical": "Prolific code: technical problem",
+            "prolific_code_screened_out": "Prolific code: screened out (headphone test)",
+            "screen_trials": "Trials per headphone test",
+            "screen_pass_mark": "Pass mark (correct answers)",
+            "screen_fail": "A participant who fails",
             "mturk_mode": "MTurk mode",
         }
         help_texts = {
@@ -292,6 +318,17 @@ class SurveySettingsForm(forms.ModelForm):
             required=False,
         )
         self.fields["memorise_seconds"].widget.attrs["max"] = 600
+        self.fields["screen_trials"].widget.attrs.update(min=1, max=MAX_SCREEN_TRIALS)
+        self.fields["screen_pass_mark"].widget.attrs["min"] = 1
+        # A post that leaves the screening out (an older form, a script) keeps it as it was.
+        for name in SCREEN_FIELDS:
+            self.fields[name].required = False
+
+    def _clean_fields(self):
+        super()._clean_fields()
+        for name in SCREEN_FIELDS:
+            if self.cleaned_data.get(name) in (None, "") and not self.has_error(name):
+                self.cleaned_data[name] = getattr(self.instance, name)
 
     def clean_prolific_completion_url(self) -> str:
         value = self.cleaned_data["prolific_completion_url"]
@@ -324,8 +361,15 @@ class SurveySettingsForm(forms.ModelForm):
                 )
             else:
                 seen[code] = name
-        if (
-            cleaned.get("prolific_code_excluded") or cleaned.get("prolific_code_technical")
-        ) and not (cleaned.get("prolific_code_valid")):
+        trials, mark = cleaned.get("screen_trials"), cleaned.get("screen_pass_mark")
+        if trials is not None and not 1 <= trials <= MAX_SCREEN_TRIALS:
+            self.add_error(
+                "screen_trials", f"A headphone test has 1 to {MAX_SCREEN_TRIALS} trials."
+            )
+        elif trials is not None and mark is not None and not 1 <= mark <= trials:
+            self.add_error("screen_pass_mark", f"The pass mark must be between 1 and {trials}.")
+        if any(cleaned.get(name) for name in PROLIFIC_CODE_FIELDS[1:]) and not (
+            cleaned.get("prolific_code_valid")
+        ):
             self.add_error("prolific_code_valid", "Set the completion code before the others.")
         return cleaned

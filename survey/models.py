@@ -1,7 +1,7 @@
 """The listening survey's data: settings, condition cells, participants, answers and events."""
 
 from django.db import models
-from django.db.models import Q
+from django.db.models import F, Q
 
 from studies.models import Monologue, Study
 
@@ -29,7 +29,36 @@ class ExclusionGroup(models.Model):
         return self.name
 
 
+class HeadphoneScreen(models.TextChoices):
+    OFF = "off", "Off"
+    ANTIPHASE = "antiphase", "Antiphase test (which tone was quietest)"
+    HUGGINS = "huggins", "Huggins-pitch test (which noise held a beep)"
+    BOTH = "both", "Both: antiphase, then Huggins pitch"
+
+
+class Screen(models.TextChoices):
+    """The sounds of the headphone screening: the calibration sound and the two screens' trials."""
+
+    CALIBRATION = "calibration", "Calibration"
+    ANTIPHASE = "antiphase", "Antiphase test"
+    HUGGINS = "huggins", "Huggins-pitch test"
+
+
+# The screens a setting runs, in the order they are taken.
+SCREENS_OF = {
+    HeadphoneScreen.OFF: (),
+    HeadphoneScreen.ANTIPHASE: (Screen.ANTIPHASE,),
+    HeadphoneScreen.HUGGINS: (Screen.HUGGINS,),
+    HeadphoneScreen.BOTH: (Screen.ANTIPHASE, Screen.HUGGINS),
+}
+MAX_SCREEN_TRIALS = 12
+
+
 class SurveySettings(models.Model):
+    class ScreenFail(models.TextChoices):
+        SCREEN_OUT = "screen-out", "Screened out (Prolific's screen-out code)"
+        EXCLUDED_PAID = "excluded-paid", "Excluded but paid (the excluded code)"
+
     class Replay(models.TextChoices):
         NONE = "none", "No replay"
         ONCE = "once", "One replay"
@@ -53,6 +82,25 @@ class SurveySettings(models.Model):
     audio_check = models.BooleanField(
         default=False, help_text="Ask participants to recognise a spoken word before assignment."
     )
+    headphone_screen = models.CharField(
+        max_length=10,
+        choices=HeadphoneScreen.choices,
+        default=HeadphoneScreen.OFF,
+        help_text="A level calibration, then the headphone test(s), before any cell is assigned.",
+    )
+    screen_trials = models.PositiveIntegerField(
+        default=6, help_text=f"Trials per headphone test (1 to {MAX_SCREEN_TRIALS})."
+    )
+    screen_pass_mark = models.PositiveIntegerField(
+        default=5, help_text="Correct answers a participant needs in each test to pass it."
+    )
+    screen_fail = models.CharField(
+        max_length=15,
+        choices=ScreenFail.choices,
+        default=ScreenFail.SCREEN_OUT,
+        help_text="What happens to a participant who fails a headphone test: either way they "
+        "leave before the study proper and are never counted.",
+    )
     none_option = models.BooleanField(
         default=False, help_text='Offer "none of these" in Q1 and Q2.'
     )
@@ -73,6 +121,11 @@ class SurveySettings(models.Model):
         max_length=40,
         blank=True,
         help_text="Given to participants whose audio could not be played (a technical problem).",
+    )
+    prolific_code_screened_out = models.CharField(
+        max_length=40,
+        blank=True,
+        help_text="Given to participants who failed the headphone test (a screen-out).",
     )
     mturk_mode = models.CharField(
         max_length=10, choices=MTurkMode.choices, default=MTurkMode.SANDBOX
@@ -99,6 +152,16 @@ class SurveySettings(models.Model):
                 condition=Q(reservation_minutes__gte=1),
                 name="survey_reservation_at_least_1",
                 violation_error_message="A reservation must last at least 1 minute.",
+            ),
+            models.CheckConstraint(
+                condition=Q(screen_trials__gte=1, screen_trials__lte=MAX_SCREEN_TRIALS),
+                name="survey_screen_trials_1_to_max",
+                violation_error_message=f"A headphone test has 1 to {MAX_SCREEN_TRIALS} trials.",
+            ),
+            models.CheckConstraint(
+                condition=Q(screen_pass_mark__gte=1, screen_pass_mark__lte=F("screen_trials")),
+                name="survey_screen_pass_mark_within_trials",
+                violation_error_message="The pass mark must be between 1 and the trials.",
             ),
         ]
 
@@ -138,6 +201,9 @@ class Cell(models.Model):
 class State(models.TextChoices):
     CONSENT = "consent", "Consent"
     AUDIO_CHECK = "audio_check", "Audio check"
+    CALIBRATION = "calibration", "Level calibration"
+    SCREEN_ANTIPHASE = "screen_antiphase", "Headphone test (antiphase)"
+    SCREEN_HUGGINS = "screen_huggins", "Headphone test (Huggins pitch)"
     MEMORISE = "memorise", "Memorise"
     LISTEN = "listen", "Listen"
     QUESTIONS = "questions", "Questions"
@@ -145,11 +211,21 @@ class State(models.TextChoices):
     DEMOGRAPHICS = "demographics", "Demographics"
     COMPLETED = "completed", "Completed"
     TECHNICAL_PROBLEM = "technical_problem", "Technical problem"
+    SCREENED_OUT = "screened_out", "Failed the headphone test"
 
 
-UNASSIGNED_STATES = (State.CONSENT, State.AUDIO_CHECK)
+# The headphone screens' steps, by screen.
+SCREEN_STATES = {Screen.ANTIPHASE: State.SCREEN_ANTIPHASE, Screen.HUGGINS: State.SCREEN_HUGGINS}
+# Before a cell is assigned: nobody at these steps holds or fills a place.
+UNASSIGNED_STATES = (
+    State.CONSENT,
+    State.AUDIO_CHECK,
+    State.CALIBRATION,
+    State.SCREEN_ANTIPHASE,
+    State.SCREEN_HUGGINS,
+)
 # The participation is over: the participant holds no reservation and has nothing left to do.
-FINISHED_STATES = (State.COMPLETED, State.TECHNICAL_PROBLEM)
+FINISHED_STATES = (State.COMPLETED, State.TECHNICAL_PROBLEM, State.SCREENED_OUT)
 
 
 class Participant(models.Model):
@@ -184,6 +260,12 @@ class Participant(models.Model):
     reserved_until = models.DateTimeField(null=True, blank=True)
     audio_check_word = models.CharField(max_length=20, blank=True)
     audio_check_attempts = models.PositiveIntegerField(default=0)
+    headphone_screen = models.CharField(
+        max_length=10,
+        choices=HeadphoneScreen.choices,
+        default=HeadphoneScreen.OFF,
+        help_text="The headphone screening the participant was given at consent.",
+    )
     attention_passed = models.BooleanField(null=True, blank=True)
     is_test = models.BooleanField(
         default=False, help_text="A researcher's test run: never counted."
@@ -223,7 +305,7 @@ class Participant(models.Model):
             models.CheckConstraint(
                 # A technical problem at the sound check ends a participation never assigned.
                 condition=Q(state__in=[s.value for s in UNASSIGNED_STATES])
-                | Q(state=State.TECHNICAL_PROBLEM)
+                | Q(state__in=[State.TECHNICAL_PROBLEM, State.SCREENED_OUT])
                 | Q(cell__isnull=False),
                 name="participant_assigned_after_consent",
             ),
@@ -235,6 +317,12 @@ class Participant(models.Model):
             models.CheckConstraint(
                 condition=~Q(state=State.TECHNICAL_PROBLEM) | Q(completion_code__isnull=False),
                 name="participant_technical_problem_has_code",
+            ),
+            models.CheckConstraint(
+                # Screened out before any cell: the participant holds and fills no place.
+                condition=~Q(state=State.SCREENED_OUT)
+                | (Q(completion_code__isnull=False) & Q(cell__isnull=True)),
+                name="participant_screened_out_has_code_no_cell",
             ),
         ]
         indexes = [models.Index(fields=["study", "state"]), models.Index(fields=["worker_id"])]
@@ -261,6 +349,80 @@ class Answer(models.Model):
 
     def __str__(self) -> str:
         return f"{self.participant} {self.question}"
+
+
+class ScreenStimulus(models.Model):
+    """One stored sound of a study's headphone screening: the calibration sound or a trial."""
+
+    study = models.ForeignKey(Study, on_delete=models.CASCADE, related_name="screen_stimuli")
+    screen = models.CharField(max_length=12, choices=Screen.choices)
+    index = models.PositiveIntegerField()
+    answer = models.PositiveIntegerField(
+        default=0, help_text="The interval (1-3) that answers the trial; 0 for calibration."
+    )
+    # A random name: neither the file nor its URL tells the answer.
+    audio = models.FileField(upload_to="screens/", max_length=200)
+    seconds = models.FloatField()
+    created_at = models.DateTimeField(auto_now_add=True)
+
+    class Meta:
+        ordering = ["study", "screen", "index"]
+        constraints = [
+            models.UniqueConstraint(
+                fields=["study", "screen", "index"], name="screen_stimulus_unique"
+            ),
+            models.CheckConstraint(
+                condition=(Q(screen=Screen.CALIBRATION) & Q(answer=0, index=0))
+                | (~Q(screen=Screen.CALIBRATION) & Q(answer__gte=1, answer__lte=3)),
+                name="screen_stimulus_answer_1_to_3",
+            ),
+        ]
+
+    def __str__(self) -> str:
+        return f"{self.study.slug} {self.screen} {self.index}"
+
+
+class ScreenTrial(models.Model):
+    """One trial of a participant's headphone test, in their order, and the answer given."""
+
+    participant = models.ForeignKey(
+        Participant, on_delete=models.CASCADE, related_name="screen_trials"
+    )
+    screen = models.CharField(max_length=12, choices=Screen.choices)
+    position = models.PositiveIntegerField(help_text="1 for the first trial the participant hears.")
+    stimulus = models.ForeignKey(ScreenStimulus, on_delete=models.PROTECT, related_name="trials")
+    answer = models.PositiveIntegerField(null=True, blank=True)
+    correct = models.BooleanField(null=True, blank=True)
+    answered_at = models.DateTimeField(null=True, blank=True)
+    seconds_taken = models.FloatField(
+        null=True, blank=True, help_text="From the trial's start to its answer."
+    )
+
+    class Meta:
+        ordering = ["participant", "screen", "position"]
+        constraints = [
+            models.UniqueConstraint(
+                fields=["participant", "screen", "position"], name="screen_trial_unique"
+            ),
+            models.CheckConstraint(
+                condition=~Q(screen=Screen.CALIBRATION), name="screen_trial_not_calibration"
+            ),
+            models.CheckConstraint(
+                condition=(
+                    Q(answer__isnull=True, correct__isnull=True, answered_at__isnull=True)
+                    | Q(
+                        answer__gte=1,
+                        answer__lte=3,
+                        correct__isnull=False,
+                        answered_at__isnull=False,
+                    )
+                ),
+                name="screen_trial_answered_whole",
+            ),
+        ]
+
+    def __str__(self) -> str:
+        return f"{self.participant} {self.screen} {self.position}"
 
 
 class Event(models.Model):

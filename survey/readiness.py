@@ -6,7 +6,8 @@ from studies.models import Study
 from studies.readiness import ERROR, Finding
 from survey.audio import AUDIO_CHECK_SUFFIXES, AUDIO_CHECK_WORDS, audio_check_missing
 from survey.models import SurveySettings
-from survey.selectors import prolific_entry_on, survey_settings_for
+from survey.screens import screen_files_problems
+from survey.selectors import prolific_entry_on, screen_out_code_missing, survey_settings_for
 
 
 def settings_url(study: Study) -> str:
@@ -34,6 +35,8 @@ def prolific_findings(settings: SurveySettings, url: str) -> list[Finding]:
             )
         ]
     missing = [name for (_, name), code in zip(PROLIFIC_CODES, codes, strict=True) if not code]
+    if screen_out_code_missing(settings):
+        missing.append("screened out by the headphone test")
     if not missing:
         return []
     return [
@@ -61,6 +64,16 @@ def survey_findings(study: Study) -> list[Finding]:
                 f"{len(AUDIO_CHECK_WORDS) * len(AUDIO_CHECK_SUFFIXES)} recordings are missing "
                 f"({', '.join(missing)}): make them with survey/audio_check/make-audio.sh, or "
                 "turn the sound check off under Survey settings.",
+                url,
+            )
+        )
+    problems = screen_files_problems(study=study, settings=settings)
+    if problems:
+        findings.append(
+            Finding(
+                ERROR,
+                f"The headphone test is on, but its sounds are not ready ({'; '.join(problems)}): "
+                "save the survey settings to make them again, or turn the test off.",
                 url,
             )
         )

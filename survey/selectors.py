@@ -19,6 +19,8 @@ from survey.entry import Entry
 from survey.errors import Refused
 from survey.models import (
     FINISHED_STATES,
+    SCREEN_STATES,
+    SCREENS_OF,
     Answer,
     Cell,
     DeclineCount,
@@ -26,9 +28,11 @@ from survey.models import (
     Participant,
     Question,
     QuestionOrder,
+    Screen,
     State,
     SurveySettings,
 )
+from survey.screens import screen_cells, screen_columns, screen_outcomes
 
 RESPONSES_COLUMNS = ["participant", "monologue", "prefix", "q1", "q2", "attention_passed"]
 STEP_ORDER = [s.value for s in State]
@@ -57,6 +61,7 @@ WIDE_COLUMNS = [
     "gender",
     "native_language",
     "audio_check_attempts",
+    "headphone_screen",
     "plays",
     "seconds_played",
     "hidden_seconds",
@@ -96,15 +101,29 @@ def prolific_entry_on(settings: SurveySettings) -> bool:
     return bool(settings.prolific_completion_url)
 
 
+def screen_out_code_missing(settings: SurveySettings) -> bool:
+    """Return whether a headphone test is on, screening out, without Prolific's screen-out code."""
+    return (
+        bool(SCREENS_OF[settings.headphone_screen])
+        and settings.screen_fail == SurveySettings.ScreenFail.SCREEN_OUT
+        and not settings.prolific_code_screened_out
+    )
+
+
 def prolific_codes_missing(*, settings: SurveySettings) -> bool:
-    """Return whether the study has no Prolific completion code, so Prolific entries are refused."""
-    return not settings.prolific_code_valid
+    """Return whether a Prolific participant could end without a code, so entries are refused."""
+    return not settings.prolific_code_valid or screen_out_code_missing(settings)
 
 
 def prolific_warnings(*, settings: SurveySettings) -> list[str]:
     """Return what the researcher must know about the study's Prolific set-up (empty when none)."""
     if not prolific_entry_on(settings):
         return []
+    if screen_out_code_missing(settings):
+        return [
+            "Prolific participants are refused: the headphone test screens out, and this study "
+            "has no Prolific screen-out code."
+        ]
     if prolific_codes_missing(settings=settings):
         return ["Prolific participants are refused: this study has no Prolific completion codes."]
     if not settings.prolific_code_technical:
@@ -254,10 +273,14 @@ class Progress:
     name: str
 
 
-# The participant's steps in the order they are met; the sound check only where it is on.
+# The participant's steps in the order they are met; the sound check and the headphone
+# screening only where they are on.
 PROGRESS_STEPS = [
     (State.CONSENT, "Consent"),
     (State.AUDIO_CHECK, "Sound check"),
+    (State.CALIBRATION, "Sound level"),
+    (State.SCREEN_ANTIPHASE, "Headphone check"),
+    (State.SCREEN_HUGGINS, "Headphone check"),
     (State.MEMORISE, "Look at the scene"),
     (State.LISTEN, "Listen"),
     ("question-1", "Question 1"),
@@ -268,15 +291,24 @@ PROGRESS_STEPS = [
 ]
 
 
-def participant_progress(*, state: str, audio_check: bool, question: int = 1) -> Progress:
+def participant_progress(
+    *, state: str, audio_check: bool, question: int = 1, headphone_screen: str = "off"
+) -> Progress:
     """Return step k of n of a participant at state (question 1 or 2 within the questions)."""
-    steps = [key for key, _ in PROGRESS_STEPS if audio_check or key != State.AUDIO_CHECK]
+    screens = SCREENS_OF[headphone_screen]
+    skipped = set() if audio_check else {State.AUDIO_CHECK}
+    if not screens:
+        skipped.add(State.CALIBRATION)
+    skipped |= {state for screen, state in SCREEN_STATES.items() if screen not in screens}
+    steps = [key for key, _ in PROGRESS_STEPS if key not in skipped]
     if state == State.QUESTIONS:
         if question not in (1, 2):
             raise ValueError(f"question must be 1 or 2, not {question!r}")
         key = f"question-{question}"
     elif state == State.TECHNICAL_PROBLEM:
-        key = State.LISTEN  # the only step that ends this way
+        key = State.LISTEN  # the step that ends this way, or one before it
+    elif state == State.SCREENED_OUT:
+        key = State.COMPLETED  # the participation is over
     else:
         key = state
     if key not in steps:
@@ -454,6 +486,11 @@ def dashboard(*, study: Study, now: datetime | None = None) -> dict[str, Any]:
         exclusion_reasons.append(
             ("Technical problem (the recording could not be played)", technical)
         )
+    screened_out = people.filter(is_test=False, state=State.SCREENED_OUT).count()
+    if screened_out:
+        exclusion_reasons.append(
+            ("Failed the headphone test (left before the study, never counted)", screened_out)
+        )
     test_runs = people.filter(is_test=True).count()
     if test_runs:
         exclusion_reasons.append(("Researcher test runs (never counted)", test_runs))
@@ -462,6 +499,16 @@ def dashboard(*, study: Study, now: datetime | None = None) -> dict[str, Any]:
         "totals": totals,
         "at_consent": people.filter(is_test=False, state=State.CONSENT).count(),
         "audio_check": people.filter(is_test=False, state=State.AUDIO_CHECK).count(),
+        "screening": people.filter(
+            is_test=False, state__in=[State.CALIBRATION, *SCREEN_STATES.values()]
+        ).count(),
+        "screens": [
+            {"screen": Screen(screen).label, "key": screen, **counts}
+            for screen, counts in screen_outcomes(study=study).items()
+            if screen in SCREENS_OF[survey_settings_for(study=study).headphone_screen]
+            or counts["passed"]
+            or counts["failed"]
+        ],
         "declines": declines or 0,
         "simulated": people.filter(is_simulated=True).count(),
         "imported": people.filter(is_imported=True).count(),
@@ -595,6 +642,7 @@ def participants_wide(*, study: Study) -> list[dict[str, Any]]:
     )
     answers = _answers_by_participant(participants)
     evidence = listening_evidence(participants=participants)
+    screening = screen_cells(participants=participants)
     order = _object_order(study)
     rows = []
     for p in participants:
@@ -627,6 +675,7 @@ def participants_wide(*, study: Study) -> list[dict[str, Any]]:
                 "gender": p.gender,
                 "native_language": p.native_language,
                 "audio_check_attempts": p.audio_check_attempts,
+                "headphone_screen": p.headphone_screen,
                 "plays": heard.get("plays", 0),
                 "seconds_played": heard.get("seconds_played", 0.0),
                 "hidden_seconds": heard.get("hidden_seconds", 0.0),
@@ -635,9 +684,15 @@ def participants_wide(*, study: Study) -> list[dict[str, Any]]:
                 "consent_at": _iso(p.consent_at),
                 "completed_at": _iso(p.completed_at),
                 **{f"entered_{step}": p.step_times.get(step, "") for step in STEP_ORDER},
+                **screening.get(p.pk, {}),
             }
         )
     return rows
+
+
+def participants_columns(*, study: Study) -> list[str]:
+    """Return participants.csv's columns: every recorded field, then the screening's trials."""
+    return [*WIDE_COLUMNS, *screen_columns(study=study, settings=survey_settings_for(study=study))]
 
 
 def events_long(*, study: Study) -> Iterator[dict[str, Any]]:

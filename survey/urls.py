@@ -2,7 +2,7 @@
 
 from django.urls import path
 
-from survey import views
+from survey import screen_views, views
 
 app_name = "survey"
 
@@ -17,6 +17,19 @@ urlpatterns = [
         views.audio_check_word,
         name="audio-check-word",
     ),
+    path(f"{participant}calibration/", screen_views.calibration, name="calibration"),
+    path(
+        f"{participant}calibration/sound/<str:name>",
+        screen_views.calibration_sound,
+        name="calibration-sound",
+    ),
+    path(f"{participant}headphones/", screen_views.screen, name="screen"),
+    path(
+        f"{participant}headphones/<int:trial>/<str:name>",
+        screen_views.screen_sound,
+        name="screen-sound",
+    ),
+    path(f"{participant}screened-out/", screen_views.screened_out, name="screened-out"),
     path(f"{participant}memorise/", views.memorise, name="memorise"),
     path(f"{participant}scene/", views.scene_picture, name="scene-picture"),
     path(f"{participant}listen/", views.listen, name="listen"),

@@ -141,6 +141,10 @@ def step_url(participant: Participant) -> str:
     args = [participant.study.slug, token_sign(participant)]
     names = {
         State.AUDIO_CHECK: "survey:audio-check",
+        State.CALIBRATION: "survey:calibration",
+        State.SCREEN_ANTIPHASE: "survey:screen",
+        State.SCREEN_HUGGINS: "survey:screen",
+        State.SCREENED_OUT: "survey:screened-out",
         State.MEMORISE: "survey:memorise",
         State.LISTEN: "survey:listen",
         State.ATTENTION: "survey:attention",
@@ -160,7 +164,10 @@ def progress_of(participant: Participant) -> Progress:
     question = 2 if first_question_answered(participant) else 1
     # Whoever was given the sound check has it among their steps, whatever the setting now says.
     return participant_progress(
-        state=participant.state, audio_check=bool(participant.audio_check_word), question=question
+        state=participant.state,
+        audio_check=bool(participant.audio_check_word),
+        question=question,
+        headphone_screen=participant.headphone_screen,
     )
 
 
@@ -286,7 +293,9 @@ def entry(request: HttpRequest, slug: str) -> HttpResponse:
             "form": ConsentForm(initial={"entry": signed}),
             "entry": entry_data,
             "progress": participant_progress(
-                state=State.CONSENT, audio_check=survey_settings_for(study=study).audio_check
+                state=State.CONSENT,
+                audio_check=survey_settings_for(study=study).audio_check,
+                headphone_screen=survey_settings_for(study=study).headphone_screen,
             ),
         },
     )

@@ -30,6 +30,11 @@ def survey_settings_update(*, study: Study, **fields: Any) -> SurveySettings:
         setattr(settings, name, value)
     settings.save()
     cells_sync(study=study)
+    # Imported here: the screening assigns cells, so it imports this module.
+    from survey.services.screening import screen_stimuli_ensure
+
+    # Switching a headphone test on (or adding trials) makes its sounds at once.
+    screen_stimuli_ensure(study=study)
     return settings
 
 

@@ -1,9 +1,6 @@
 """Writes of a participant's way through the study: join, consent, the steps, and completion."""
 
-import math
 import random
-import secrets
-from datetime import datetime
 
 from django.db import IntegrityError, transaction
 from django.db.models import F
@@ -20,15 +17,18 @@ from survey.selectors import (
     entry_repeat_check,
     participant_seed,
 )
-from survey.services.cells import cell_assign
+from survey.services.codes import completion_codes
+from survey.services.screening import SCREENING_STEPS, screening_or_assign
 from survey.services.settings import settings_of
-from survey.services.steps import step_advance, step_expect
+from survey.services.steps import (
+    CLOCK_TOLERANCE_SECONDS,
+    LISTEN_FRACTION,
+    seconds_since,
+    step_advance,
+    step_expect,
+)
 
 MAX_AUDIO_CHECK_ATTEMPTS = 5
-# A request takes a moment to travel; a client whose timer fired on time must not be refused.
-CLOCK_TOLERANCE_SECONDS = 1.0
-# Audio decoders and players differ by a few per cent in speed and in where they start.
-LISTEN_FRACTION = 0.9
 
 
 def _create(*, study: Study, entry: Entry, token: str) -> Participant:
@@ -100,6 +100,8 @@ def _consent(participant: Participant) -> Participant:
     step_expect(participant, State.CONSENT)
     settings = settings_of(participant.study)
     now = timezone.now()
+    # The screening given at consent stays the participant's, whatever the setting says later.
+    screen = settings.headphone_screen
     if settings.audio_check:
         word = random.Random(participant_seed(participant, "audio-check")).choice(AUDIO_CHECK_WORDS)
         step_advance(
@@ -108,10 +110,17 @@ def _consent(participant: Participant) -> Participant:
             to=State.AUDIO_CHECK,
             consent_at=now,
             audio_check_word=word,
+            headphone_screen=screen,
             now=now,
         )
         return participant
-    cell_assign(participant=participant, settings=settings, expected=State.CONSENT, consent_at=now)
+    screening_or_assign(
+        participant=participant,
+        settings=settings,
+        expected=State.CONSENT,
+        consent_at=now,
+        headphone_screen=screen,
+    )
     return participant
 
 
@@ -133,12 +142,8 @@ def participant_audio_check(*, participant: Participant, word: str) -> bool:
         participant.audio_check_attempts += 1
         return False
     settings = settings_of(participant.study)
-    cell_assign(participant=participant, settings=settings, expected=State.AUDIO_CHECK)
+    screening_or_assign(participant=participant, settings=settings, expected=State.AUDIO_CHECK)
     return True
-
-
-def _seconds_since(start: datetime | None, now: datetime) -> float:
-    return (now - start).total_seconds() if start else math.inf
 
 
 @transaction.atomic
@@ -147,7 +152,7 @@ def participant_memorised(*, participant: Participant) -> None:
     step_expect(participant, State.MEMORISE)
     settings = settings_of(participant.study)
     now = timezone.now()
-    shown = _seconds_since(participant.step_started_at, now)
+    shown = seconds_since(participant.step_started_at, now)
     if shown + CLOCK_TOLERANCE_SECONDS < settings.memorise_seconds:
         raise StepError(
             f"Please look at the scene for at least {settings.memorise_seconds} seconds "
@@ -162,13 +167,13 @@ def participant_listened(*, participant: Participant) -> None:
     step_expect(participant, State.LISTEN)
     now = timezone.now()
     needed = participant.cell.audio_seconds * LISTEN_FRACTION
-    if _seconds_since(participant.step_started_at, now) + CLOCK_TOLERANCE_SECONDS < needed:
+    if seconds_since(participant.step_started_at, now) + CLOCK_TOLERANCE_SECONDS < needed:
         raise StepError("The recording has not finished yet; please listen to it to the end.")
     step_advance(participant, expected=State.LISTEN, to=State.QUESTIONS, now=now)
 
 
 # The steps whose audio may fail to play, so that the participant may end the study there.
-AUDIO_STEPS = (State.AUDIO_CHECK, State.LISTEN)
+AUDIO_STEPS = (*SCREENING_STEPS, State.LISTEN)
 
 
 @transaction.atomic
@@ -184,8 +189,8 @@ def participant_technical_problem(
     step = participant.state
     if step not in AUDIO_STEPS:
         raise StepError("This step was already answered; nothing was changed.", current=True)
-    if step == State.AUDIO_CHECK:
-        # The sound check plays one word, before any cell is assigned.
+    if step in SCREENING_STEPS:
+        # The sound check and the headphone screening come before any cell is assigned.
         if utterance is not None:
             raise StepError("The sound check plays no utterance.")
     elif utterance is not None and not 1 <= utterance <= participant.cell.prefix:
@@ -223,20 +228,6 @@ def participant_attention(*, participant: Participant, choice: int) -> bool:
         participant, expected=State.ATTENTION, to=State.DEMOGRAPHICS, attention_passed=passed
     )
     return passed
-
-
-def completion_codes(n: int) -> list[str]:
-    """Return n distinct completion codes that no participant holds yet, in few queries."""
-    codes: list[str] = []
-    while len(codes) < n:
-        fresh = {"GV" + secrets.token_hex(4).upper() for _ in range(n - len(codes))} - set(codes)
-        taken = set(
-            Participant.objects.filter(completion_code__in=fresh).values_list(
-                "completion_code", flat=True
-            )
-        )
-        codes += sorted(fresh - taken)
-    return codes
 
 
 def _prolific_code(

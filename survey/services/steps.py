@@ -1,11 +1,23 @@
 """Moves of a participant from one step to the next, guarded against a step answered twice."""
 
+import math
+from datetime import datetime
 from typing import Any
 
 from django.utils import timezone
 
 from survey.errors import StepError
 from survey.models import Participant
+
+# A request takes a moment to travel; a client whose timer fired on time must not be refused.
+CLOCK_TOLERANCE_SECONDS = 1.0
+# Audio decoders and players differ by a few per cent in speed and in where they start.
+LISTEN_FRACTION = 0.9
+
+
+def seconds_since(start: datetime | None, now: datetime) -> float:
+    """Return the seconds from start to now (infinite without a start)."""
+    return (now - start).total_seconds() if start else math.inf
 
 
 def step_advance(participant: Participant, *, expected: str, to: str, **fields: Any) -> None:
