@@ -226,6 +226,14 @@ RULES: dict[str, Rule] = {
     "survey:audio-check": PARTICIPANT_PAGE,
     # The participant's own sound-check word, scene and attention pictures: 403 off their step.
     "survey:audio-check-word": Rule(PUBLIC, ok=(200, 403, 404), params={"name": "audio_name"}),
+    "survey:calibration": PARTICIPANT_PAGE,
+    "survey:screen": PARTICIPANT_PAGE,
+    "survey:screened-out": PARTICIPANT_PAGE,
+    # The headphone screening's sounds, through the participation: 403 off their step.
+    "survey:calibration-sound": Rule(PUBLIC, ok=(200, 403, 404), params={"name": "audio_name"}),
+    "survey:screen-sound": Rule(
+        PUBLIC, ok=(200, 403, 404), params={"trial": "trial", "name": "audio_name"}
+    ),
     "survey:memorise": PARTICIPANT_PAGE,
     "survey:scene-picture": Rule(PUBLIC, ok=(200, 403)),
     "survey:listen": PARTICIPANT_PAGE,
@@ -442,6 +450,7 @@ def matrix_world(seeded_demo):
         "utterance": monologue.utterances.first().pk,
         "audio_name": "0.ogg",
         "picture": 0,
+        "trial": 1,
     }
     users = {
         NO_ROLE: UserFactory(),

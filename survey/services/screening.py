@@ -95,6 +95,8 @@ def screening_or_assign(
     if not SCREENS_OF[plan]:
         cell_assign(participant=participant, settings=settings, expected=expected, **fields)
         return
+    # Sounds a setting made outside the settings page (an import, a copy) lacks are made now.
+    screen_stimuli_ensure(study=participant.study)
     step_advance(participant, expected=expected, to=State.CALIBRATION, **fields)
 
 
