@@ -1,0 +1,176 @@
+"""The headphone screening in Chromium: calibration and both tests, passed and failed, on a
+laptop (1366 x 768) and a phone, with axe-core; and how long the whole screening takes."""
+
+import re
+import time
+
+import pytest
+
+from survey.forms import token_unsign
+from survey.models import Participant, ScreenTrial, State
+from survey.selectors import participant_by_token
+from survey.services.cells import survey_settings_update
+from tests.browser.axe import violations
+from tests.browser.test_survey_flow import only_cell
+from tests.survey.factories import SurveySettingsFactory, prolific_codes
+
+pytestmark = pytest.mark.django_db(transaction=True)
+
+LAPTOP = {"width": 1366, "height": 768}
+PHONE = {"width": 375, "height": 740}
+PROLIFIC = "?PROLIFIC_PID=hppid&STUDY_ID=s1&SESSION_ID=x1"
+# A participant's time to choose an answer once the sounds have ended, for the measure.
+THINK_SECONDS = 2.0
+
+
+def screened(study, **fields) -> None:
+    SurveySettingsFactory(study=study, memorise_seconds=1)
+    survey_settings_update(study=study, headphone_screen="both", **fields)
+    only_cell(study, "m2", 1)
+
+
+def participant_of(page) -> Participant:
+    slug, token = re.search(r"/s/([^/]+)/p/([^/]+)/", page.url).groups()
+    return participant_by_token(slug=slug, token=token_unsign(token, slug=slug))
+
+
+def fits(page) -> None:
+    """Assert the page fits its viewport: no scrolling either way, the answers in view."""
+    size = page.viewport_size
+    width, height = page.evaluate(
+        "() => [document.documentElement.scrollWidth, document.documentElement.scrollHeight]"
+    )
+    assert width <= size["width"] and height <= size["height"], (width, height, size)
+
+
+def check(page, progress: str) -> None:
+    line = " ".join(page.locator("[data-progress]").text_content().split())
+    assert line == progress
+    fits(page)
+    assert violations(page) == []
+
+
+def calibrate(page, progress: str) -> None:
+    page.wait_for_url(re.compile(r"/calibration/$"))
+    check(page, progress)
+    assert page.locator("[data-continue]").is_disabled()
+    page.get_by_role("button", name="Play sound").click()
+    page.wait_for_selector("[data-continue]:enabled")
+    assert page.locator("[data-play-sound]").get_attribute("aria-pressed") == "true"
+    page.get_by_role("button", name="The level is comfortable: continue").click()
+
+
+def take_test(page, *, wrong: int = 0, progress: str = "", think: float = 0.0) -> None:
+    """Hear and answer one test's six trials in the page, the first `wrong` ones wrongly."""
+    page.wait_for_url(re.compile(r"/headphones/$"))
+    for i in range(6):
+        page.wait_for_selector(f"[data-trial]:text('Sound {i + 1} of 6')")
+        if i == 0 and progress:
+            check(page, progress)
+        participant = participant_of(page)
+        trial = (
+            ScreenTrial.objects.filter(participant=participant, answer__isnull=True)
+            .select_related("stimulus")
+            .order_by("screen", "position")
+            .first()
+        )
+        assert trial.position == i + 1
+        assert page.locator("[data-answer]:enabled").count() == 0  # not before the sounds
+        page.get_by_role("button", name="Play", exact=True).click()
+        page.wait_for_selector("[data-answer]:enabled", timeout=20_000)
+        if think:
+            page.wait_for_timeout(think * 1000)
+        right = trial.stimulus.answer
+        given = right if i >= wrong else right % 3 + 1
+        page.click(f"[data-answer][value='{given}']")
+        if i < 5:
+            page.wait_for_selector(f"[data-trial]:text('Sound {i + 2} of 6')")
+
+
+def test_laptop_calibration_and_both_tests_passed(page, demo_study):
+    screened(demo_study)
+    page.set_viewport_size(LAPTOP)
+    page.goto(f"/s/{demo_study.slug}/")
+    page.get_by_role("button", name="I agree").click()
+    calibrate(page, "Step 2 of 11: Sound level")
+    take_test(page, wrong=1, progress="Step 3 of 11: Headphone check")
+    take_test(page, progress="Step 4 of 11: Headphone check")
+    page.wait_for_url(re.compile(r"/memorise/$"))
+    participant = Participant.objects.get()
+    assert participant.state == State.MEMORISE and participant.cell is not None
+    assert participant.screen_trials.filter(answer__isnull=False).count() == 12
+    # Back and reload never reopen a test that is over.
+    page.go_back()
+    page.wait_for_url(re.compile(r"/memorise/$"))
+
+
+def test_laptop_huggins_failed_ends_before_the_study(page, demo_study):
+    screened(demo_study)
+    page.set_viewport_size(LAPTOP)
+    page.goto(f"/s/{demo_study.slug}/")
+    page.get_by_role("button", name="I agree").click()
+    calibrate(page, "Step 2 of 11: Sound level")
+    take_test(page)
+    take_test(page, wrong=2)
+    page.wait_for_url(re.compile(r"/screened-out/$"))
+    check(page, "Step 11 of 11: Done")
+    participant = Participant.objects.get()
+    assert participant.state == State.SCREENED_OUT and participant.cell is None
+    code = page.locator("[data-completion-code]").inner_text()
+    assert code == participant.completion_code
+    page.reload()
+    assert page.url.endswith("/screened-out/")
+
+
+def test_phone_calibration_and_both_tests_passed(page, demo_study):
+    screened(demo_study)
+    page.set_viewport_size(PHONE)
+    page.goto(f"/s/{demo_study.slug}/")
+    page.get_by_role("button", name="I agree").click()
+    calibrate(page, "Step 2 of 11: Sound level")
+    take_test(page, progress="Step 3 of 11: Headphone check")
+    take_test(page, wrong=1, progress="Step 4 of 11: Headphone check")
+    page.wait_for_url(re.compile(r"/memorise/$"))
+    assert Participant.objects.get().cell is not None
+
+
+def test_phone_antiphase_failed_goes_back_to_prolific_with_the_screen_out_code(page, demo_study):
+    prolific_codes(demo_study, prolific_code_screened_out="CSCREEN1")
+    screened(demo_study)
+    page.set_viewport_size(PHONE)
+    page.goto(f"/s/{demo_study.slug}/{PROLIFIC}")
+    page.get_by_role("button", name="I agree").click()
+    calibrate(page, "Step 2 of 11: Sound level")
+    take_test(page, wrong=3)
+    page.wait_for_url(re.compile(r"/screened-out/$"))
+    check(page, "Step 11 of 11: Done")
+    assert page.locator("[data-prolific]").get_attribute("href").endswith("cc=CSCREEN1")
+    participant = Participant.objects.get()
+    assert participant.state == State.SCREENED_OUT
+    assert not participant.screen_trials.filter(screen="huggins").exists()
+
+
+def test_measure_the_screenings_duration(page, demo_study, capsys):
+    """Time calibration and both tests at 2 s per answer; the figure is docs/performance.md's."""
+    screened(demo_study)
+    page.set_viewport_size(LAPTOP)
+    page.goto(f"/s/{demo_study.slug}/")
+    page.get_by_role("button", name="I agree").click()
+    page.wait_for_url(re.compile(r"/calibration/$"))
+    start = time.monotonic()
+    page.get_by_role("button", name="Play sound").click()
+    page.wait_for_selector("[data-continue]:enabled")
+    page.wait_for_timeout(5000)  # setting the volume on the steady sound
+    page.get_by_role("button", name="The level is comfortable: continue").click()
+    take_test(page, think=THINK_SECONDS)
+    take_test(page, think=THINK_SECONDS)
+    page.wait_for_url(re.compile(r"/memorise/$"))
+    seconds = time.monotonic() - start
+    participant = Participant.objects.get()
+    sounds = sum(t.stimulus.seconds for t in participant.screen_trials.select_related("stimulus"))
+    with capsys.disabled():
+        print(
+            f"\nheadphone screening: {seconds:.1f} s in Chromium "
+            f"(sounds {sounds:.1f} s, 12 answers at {THINK_SECONDS:.0f} s, 5 s of calibration)"
+        )
+    assert seconds < 180
