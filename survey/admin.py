@@ -5,8 +5,17 @@ from django.contrib import admin
 from django.db import models
 
 from studies.access import StudyScopedAdmin
-from survey.models import Answer, Cell, DeclineCount, ExclusionGroup, Participant, SurveySettings
+from survey.models import (
+    Answer,
+    Cell,
+    DeclineCount,
+    ExclusionGroup,
+    Participant,
+    ScreenTrial,
+    SurveySettings,
+)
 from survey.services.cells import cells_sync
+from survey.services.screening import screen_stimuli_ensure
 
 
 @admin.register(SurveySettings)
@@ -48,6 +57,7 @@ class SurveySettingsAdmin(StudyScopedAdmin, admin.ModelAdmin):
                     "prolific_code_valid",
                     "prolific_code_excluded",
                     "prolific_code_technical",
+                    "prolific_code_screened_out",
                     "mturk_mode",
                 ]
             },
@@ -58,6 +68,7 @@ class SurveySettingsAdmin(StudyScopedAdmin, admin.ModelAdmin):
         """Save, then rebuild the cells from the study's current monologues and audio."""
         super().save_model(request, obj, form, change)
         cells = cells_sync(study=obj.study)
+        screen_stimuli_ensure(study=obj.study)
         self.message_user(request, f"{len(cells)} condition cells are active.")
 
 
@@ -80,6 +91,14 @@ class AnswerInline(admin.TabularInline):
     readonly_fields = ["question", "chosen", "none_chosen", "answered_at", "seconds_taken"]
 
 
+class ScreenTrialInline(admin.TabularInline):
+    model = ScreenTrial
+    extra = 0
+    can_delete = False
+    fields = ["screen", "position", "answer", "correct", "answered_at", "seconds_taken"]
+    readonly_fields = fields
+
+
 @admin.register(Participant)
 class ParticipantAdmin(StudyScopedAdmin, admin.ModelAdmin):
     list_display = [
@@ -99,7 +118,7 @@ class ParticipantAdmin(StudyScopedAdmin, admin.ModelAdmin):
     # Each row names its study and its cell's monologue: read them with the page, not per row.
     list_select_related = ["study", "cell__monologue"]
     search_fields = ["worker_id", "completion_code"]
-    inlines = [AnswerInline]
+    inlines = [AnswerInline, ScreenTrialInline]
     readonly_fields = [f.name for f in Participant._meta.fields if f.name not in {"id"}]
 
 

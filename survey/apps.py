@@ -14,6 +14,7 @@ class SurveyConfig(AppConfig):
         from survey.distractor_guard import distractor_guard
         from survey.protection import survey_guard
         from survey.readiness import survey_findings
+        from survey.services.screening import screen_stimuli_copy
         from survey.services.settings import survey_settings_copy
 
         # studies may not import survey, so survey hands it what only survey knows.
@@ -21,3 +22,5 @@ class SurveyConfig(AppConfig):
         register_guard(distractor_guard)
         register_check(survey_findings)
         register_duplicate_copier(survey_settings_copy)
+        # After the settings: the copy's screening sounds follow its copied setting.
+        register_duplicate_copier(screen_stimuli_copy)

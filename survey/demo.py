@@ -10,6 +10,7 @@ from studies.models import Study
 from survey.models import Participant
 from survey.services.cells import cells_sync
 from survey.services.imports import participants_import
+from survey.services.screening import screen_stimuli_ensure
 from survey.services.settings import survey_settings_ensure
 
 DEMO_RESPONSES = Path(__file__).resolve().parent / "demo_responses.csv"
@@ -46,6 +47,10 @@ def seed_demo(*, study: Study, stdout: TextIO) -> None:
     if missing:
         settings.save(update_fields=missing)
     cells = cells_sync(study=study)
+    # A demo whose headphone screening a researcher switched on gets its sounds at seed time.
+    made = screen_stimuli_ensure(study=study)
+    if made:
+        stdout.write(f"Demo survey: {made} headphone-screening sounds made.")
     if Participant.objects.filter(study=study, is_simulated=True).exists():
         stdout.write("Demo survey: the simulated participants are already there.")
         return

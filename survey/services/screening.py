@@ -87,6 +87,12 @@ def screen_stimuli_ensure(*, study: Study) -> int:
     return made
 
 
+@transaction.atomic
+def screen_stimuli_copy(*, source: Study, copy: Study) -> None:
+    """Make the sounds of a copied study's screening (registered for study_duplicate)."""
+    screen_stimuli_ensure(study=copy)
+
+
 def screening_or_assign(
     *, participant: Participant, settings: SurveySettings, expected: str, **fields: Any
 ) -> None:

@@ -7,11 +7,13 @@ from datetime import timedelta
 
 import pytest
 from django.core.files.storage import default_storage
+from django.db import IntegrityError, transaction
 from django.db.models import F
 from django.test import Client
 from django.urls import reverse
 
 from studies.readiness import study_readiness
+from studies.study_services import study_duplicate
 from survey import exports
 from survey.headphones import wav_signal
 from survey.models import Participant, Screen, ScreenStimulus, ScreenTrial, State, SurveySettings
@@ -430,3 +432,21 @@ def test_the_dashboard_shows_passed_and_failed_per_test(demo_study, researcher):
         'data-screen="antiphase"><td>Antiphase test</td><td class="num">1</td><td class="num">1</td>'
         in page
     )
+
+
+def test_a_copied_study_gets_sounds_of_its_own(demo_study):
+    screened(demo_study, "huggins", screen_trials=3, screen_pass_mark=2)
+    copy = study_duplicate(study=demo_study, slug="screen-copy", title="Copy")
+    settings = SurveySettings.objects.get(study=copy)
+    assert (settings.headphone_screen, settings.screen_trials) == ("huggins", 3)
+    assert screen_files_problems(study=copy, settings=settings) == []
+    mine = set(ScreenStimulus.objects.filter(study=demo_study).values_list("audio", flat=True))
+    theirs = set(ScreenStimulus.objects.filter(study=copy).values_list("audio", flat=True))
+    assert len(theirs) == 4 and not mine & theirs
+
+
+def test_the_database_keeps_the_pass_mark_within_the_trials(demo_study):
+    SurveySettingsFactory(study=demo_study)
+    for fields in ({"screen_trials": 0}, {"screen_trials": 13}, {"screen_pass_mark": 7}):
+        with pytest.raises(IntegrityError), transaction.atomic():
+            SurveySettings.objects.filter(study=demo_study).update(**fields)
