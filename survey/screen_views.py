@@ -100,12 +100,17 @@ def screen(request: HttpRequest, participant: Participant) -> HttpResponse:
 def screen_sound(
     request: HttpRequest, participant: Participant, trial: int, name: str
 ) -> HttpResponse:
-    """Serve the sound of one trial of the participant's current headphone test."""
+    """Serve the sound of the trial the participant is at, and of no other trial."""
     found = (
-        participant.screen_trials.filter(screen=screen_of_state(participant.state), position=trial)
+        participant.screen_trials.filter(
+            screen=screen_of_state(participant.state), answer__isnull=True
+        )
         .select_related("stimulus")
+        .order_by("position")
         .first()
     )
+    if found is not None and found.position != trial:
+        return not_served("This trial is not the one being played.", 403)
     if found is None or opaque_pick(name, [found.stimulus.audio.name]) is None:
         return not_served("No such sound.", 404)
     return private_file(media(request, found.stimulus.audio.name))

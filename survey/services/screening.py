@@ -61,11 +61,20 @@ def _store(*, study: Study, screen: str, index: int, answer: int, signal: np.nda
 
 
 @transaction.atomic
-def screen_stimuli_ensure(*, study: Study) -> int:
-    """Make and store the sounds the study's headphone screening lacks; return how many."""
+def screen_stimuli_ensure(
+    *, study: Study, screens: tuple[str, ...] | None = None, trials: int | None = None
+) -> int:
+    """Make and store the sounds the study's headphone screening lacks; return how many.
+
+    screens and trials default to the study's setting; a participant's own screening (given at
+    consent, the setting changed since) passes its own.
+    """
     # Locking the settings row keeps two requests from making the same sound at once.
     settings = SurveySettings.objects.select_for_update().filter(study=study).first()
-    screens = SCREENS_OF[settings.headphone_screen] if settings else ()
+    if screens is None:
+        screens = SCREENS_OF[settings.headphone_screen] if settings else ()
+    if trials is None:
+        trials = settings.screen_trials if settings else 0
     if not screens:
         return 0
     have = set(ScreenStimulus.objects.filter(study=study).values_list("screen", "index"))
@@ -75,9 +84,7 @@ def screen_stimuli_ensure(*, study: Study) -> int:
         _store(study=study, screen=Screen.CALIBRATION, index=0, answer=0, signal=signal)
         made += 1
     for screen in screens:
-        answers = headphones.balanced_answers(
-            settings.screen_trials, _rng(study, screen, "answers")
-        )
+        answers = headphones.balanced_answers(trials, _rng(study, screen, "answers"))
         for index, answer in enumerate(answers):
             if (screen, index) in have:
                 continue
@@ -101,8 +108,8 @@ def screening_or_assign(
     if not SCREENS_OF[plan]:
         cell_assign(participant=participant, settings=settings, expected=expected, **fields)
         return
-    # Sounds a setting made outside the settings page (an import, a copy) lacks are made now.
-    screen_stimuli_ensure(study=participant.study)
+    # Sounds a setting made outside the settings page (an import) lacks are made now.
+    screen_stimuli_ensure(study=participant.study, screens=SCREENS_OF[plan])
     step_advance(participant, expected=expected, to=State.CALIBRATION, **fields)
 
 
@@ -111,18 +118,13 @@ def _screen_begin(
 ) -> None:
     """Enter a headphone test: store its trials in the participant's own (seeded) order."""
     wanted = settings.screen_trials
+    # The participant's own screening, whatever the setting says now.
+    screen_stimuli_ensure(study=participant.study, screens=(screen,), trials=wanted)
     stimuli = list(
         ScreenStimulus.objects.filter(
             study=participant.study, screen=screen, index__lt=wanted
         ).order_by("index")
     )
-    if len(stimuli) < wanted:
-        screen_stimuli_ensure(study=participant.study)
-        stimuli = list(
-            ScreenStimulus.objects.filter(
-                study=participant.study, screen=screen, index__lt=wanted
-            ).order_by("index")
-        )
     random.Random(participant_seed(participant, f"screen-{screen}")).shuffle(stimuli)
     # The step moves first, so that a second post of the same answer creates no trials.
     step_advance(participant, expected=expected, to=SCREEN_STATES[screen])

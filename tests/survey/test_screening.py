@@ -293,7 +293,9 @@ def test_the_trial_sound_is_the_current_trials_and_only_during_the_test(demo_stu
         == default_storage.open(trial.stimulus.audio.name).read()
     )
     assert trial.stimulus.audio.name.split("/")[-1] not in page
-    assert walker.client.get(walker.url("screen-sound", 7, "0.wav")).status_code == 404
+    # Only the trial being played: the next ones are not handed out ahead.
+    assert walker.client.get(walker.url("screen-sound", 2, "0.wav")).status_code == 403
+    assert walker.client.get(walker.url("screen-sound", 7, "0.wav")).status_code == 403
     assert walker.client.get(walker.url("screen-sound", 1, "0.mp3")).status_code == 404
 
 
@@ -450,3 +452,21 @@ def test_the_database_keeps_the_pass_mark_within_the_trials(demo_study):
     for fields in ({"screen_trials": 0}, {"screen_trials": 13}, {"screen_pass_mark": 7}):
         with pytest.raises(IntegrityError), transaction.atomic():
             SurveySettings.objects.filter(study=demo_study).update(**fields)
+
+
+def test_a_participant_keeps_the_screening_given_at_consent(demo_study):
+    # Settings stored without the settings page: no sound was made yet.
+    SurveySettingsFactory(study=demo_study, headphone_screen="antiphase")
+    walker = at_calibration(demo_study)
+    assert walker.client.get(walker.url("calibration-sound", "0.wav")).status_code == 200
+    SurveySettings.objects.filter(study=demo_study).update(headphone_screen="off")
+    assert walker.client.post(walker.url("calibration")).status_code == 302
+    participant = walker.refresh()
+    assert participant.state == State.SCREEN_ANTIPHASE
+    assert participant.screen_trials.count() == 6
+    take_screen(walker)
+    assert walker.refresh().state == State.MEMORISE
+    # A newcomer now goes straight to the study.
+    newcomer = Walker(demo_study)
+    newcomer.consent()
+    assert newcomer.refresh().state == State.MEMORISE
