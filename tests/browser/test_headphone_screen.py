@@ -60,8 +60,13 @@ def calibrate(page, progress: str) -> None:
     page.get_by_role("button", name="The level is comfortable: continue").click()
 
 
-def take_test(page, *, wrong: int = 0, progress: str = "", think: float = 0.0) -> None:
-    """Hear and answer one test's six trials in the page, the first `wrong` ones wrongly."""
+def take_test(
+    page, *, wrong: int = 0, progress: str = "", think: float = 0.0, double: bool = False
+) -> None:
+    """Hear and answer one test's six trials in the page, the first `wrong` ones wrongly.
+
+    With double, every answer is a double click: each is stored once all the same.
+    """
     page.wait_for_url(re.compile(r"/headphones/$"))
     for i in range(6):
         page.wait_for_selector(f"[data-trial]:text('Sound {i + 1} of 6')")
@@ -82,9 +87,14 @@ def take_test(page, *, wrong: int = 0, progress: str = "", think: float = 0.0) -
             page.wait_for_timeout(think * 1000)
         right = trial.stimulus.answer
         given = right if i >= wrong else right % 3 + 1
-        page.click(f"[data-answer][value='{given}']")
+        if double:
+            page.dblclick(f"[data-answer][value='{given}']")
+        else:
+            page.click(f"[data-answer][value='{given}']")
         if i < 5:
             page.wait_for_selector(f"[data-trial]:text('Sound {i + 2} of 6')")
+            answered = ScreenTrial.objects.filter(participant=participant, screen=trial.screen)
+            assert answered.filter(answer__isnull=False).count() == i + 1
 
 
 def test_laptop_calibration_and_both_tests_passed(page, demo_study):
@@ -93,7 +103,7 @@ def test_laptop_calibration_and_both_tests_passed(page, demo_study):
     page.goto(f"/s/{demo_study.slug}/")
     page.get_by_role("button", name="I agree").click()
     calibrate(page, "Step 2 of 11: Sound level")
-    take_test(page, wrong=1, progress="Step 3 of 11: Headphone check")
+    take_test(page, wrong=1, progress="Step 3 of 11: Headphone check", double=True)
     take_test(page, progress="Step 4 of 11: Headphone check")
     page.wait_for_url(re.compile(r"/memorise/$"))
     participant = Participant.objects.get()
@@ -134,6 +144,7 @@ def test_phone_calibration_and_both_tests_passed(page, demo_study):
     assert Participant.objects.get().cell is not None
 
 
+@pytest.mark.strict_csp  # the pages' own scripts, under the app's Content-Security-Policy
 def test_phone_antiphase_failed_goes_back_to_prolific_with_the_screen_out_code(page, demo_study):
     prolific_codes(demo_study, prolific_code_screened_out="CSCREEN1")
     screened(demo_study)

@@ -16,9 +16,17 @@ from studies.readiness import study_readiness
 from studies.study_services import study_duplicate
 from survey import exports
 from survey.headphones import wav_signal
-from survey.models import Participant, Screen, ScreenStimulus, ScreenTrial, State, SurveySettings
+from survey.models import (
+    SCREENS_OF,
+    Participant,
+    Screen,
+    ScreenStimulus,
+    ScreenTrial,
+    State,
+    SurveySettings,
+)
 from survey.screens import screen_files_problems
-from survey.selectors import cell_loads, cell_table, dashboard
+from survey.selectors import cell_loads, cell_table, dashboard, participant_progress
 from survey.services.cells import survey_settings_update
 from tests.survey.factories import SurveySettingsFactory, Walker, prolific_codes
 
@@ -470,3 +478,43 @@ def test_a_participant_keeps_the_screening_given_at_consent(demo_study):
     newcomer = Walker(demo_study)
     newcomer.consent()
     assert newcomer.refresh().state == State.MEMORISE
+
+
+@pytest.mark.parametrize(
+    ("screen", "audio_check", "steps"),
+    [
+        ("antiphase", False, ["Consent", "Sound level", "Headphone check", "Look at the scene"]),
+        (
+            "both",
+            True,
+            ["Consent", "Sound check", "Sound level", "Headphone check", "Headphone check"],
+        ),
+        ("off", False, ["Consent", "Look at the scene"]),
+    ],
+)
+def test_the_progress_line_counts_the_screening_given(screen, audio_check, steps):
+    states = [
+        State.CONSENT,
+        State.AUDIO_CHECK,
+        State.CALIBRATION,
+        State.SCREEN_ANTIPHASE,
+        State.SCREEN_HUGGINS,
+        State.MEMORISE,
+    ]
+    shown = []
+    for state in states:
+        try:
+            progress = participant_progress(
+                state=state, audio_check=audio_check, headphone_screen=screen
+            )
+        except ValueError:
+            continue
+        shown.append(progress.name)
+        assert progress.step == len(shown)
+    assert shown[: len(steps)] == steps
+    total = 8 + audio_check + (1 + len(SCREENS_OF[screen]) if SCREENS_OF[screen] else 0)
+    assert progress.total == total
+    done = participant_progress(
+        state=State.SCREENED_OUT, audio_check=audio_check, headphone_screen=screen
+    )
+    assert (done.step, done.name) == (total, "Done")
