@@ -60,6 +60,10 @@ def _store(*, study: Study, screen: str, index: int, answer: int, signal: np.nda
     stimulus.save()
 
 
+def _stored(study: Study) -> set[tuple[str, int]]:
+    return set(ScreenStimulus.objects.filter(study=study).values_list("screen", "index"))
+
+
 @transaction.atomic
 def screen_stimuli_ensure(
     *, study: Study, screens: tuple[str, ...] | None = None, trials: int | None = None
@@ -69,15 +73,19 @@ def screen_stimuli_ensure(
     screens and trials default to the study's setting; a participant's own screening (given at
     consent, the setting changed since) passes its own.
     """
-    # Locking the settings row keeps two requests from making the same sound at once.
-    settings = SurveySettings.objects.select_for_update().filter(study=study).first()
+    settings = SurveySettings.objects.filter(study=study).first()
     if screens is None:
         screens = SCREENS_OF[settings.headphone_screen] if settings else ()
     if trials is None:
         trials = settings.screen_trials if settings else 0
     if not screens:
         return 0
-    have = set(ScreenStimulus.objects.filter(study=study).values_list("screen", "index"))
+    wanted = {(Screen.CALIBRATION, 0), *((s, i) for s in screens for i in range(trials))}
+    if wanted <= _stored(study):
+        return 0  # the usual case, without a lock: every participant entering passes here
+    # Locking the settings row keeps two requests from making the same sound at once.
+    SurveySettings.objects.select_for_update().filter(study=study).first()
+    have = _stored(study)
     made = 0
     if (Screen.CALIBRATION, 0) not in have:
         signal = headphones.calibration_sound(_rng(study, Screen.CALIBRATION))
