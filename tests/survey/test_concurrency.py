@@ -8,14 +8,15 @@ from django.db import connection, connections
 
 from survey.entry import Entry
 from survey.errors import StepError
-from survey.models import Answer, Participant, State
+from survey.models import Answer, Participant, ScreenTrial, State, SurveySettings
 from survey.services.answers import answer_record
-from survey.services.cells import cells_sync
+from survey.services.cells import cells_sync, survey_settings_update
 from survey.services.participants import (
     participant_join,
     participant_listened,
     participant_memorised,
 )
+from survey.services.screening import participant_calibrated, screen_answer
 from tests.survey.factories import backdate, prolific_codes
 
 THREADS = 40
@@ -167,3 +168,44 @@ def test_the_second_question_posted_with_the_first_waits_its_turn(demo_study):
     assert participant.state == (State.ATTENTION if "q2" in stored else State.QUESTIONS)
     if refused:
         assert refused == ["Answer the first question before the second."]
+
+
+def _answer_trials_at_once(participant_pk: int, answers: list[int]) -> tuple[int, list[str]]:
+    """Answer the current trial from as many connections at once; return stored, refusals."""
+    barrier = threading.Barrier(len(answers))
+    stored: list[int] = []
+    refused: list[str] = []
+
+    def post(given: int) -> None:
+        try:
+            participant = Participant.objects.select_related("study").get(pk=participant_pk)
+            barrier.wait()
+            screen_answer(participant=participant, position=1, answer=given)
+            stored.append(given)
+        except StepError as error:
+            refused.append(error.message)
+        finally:
+            connections.close_all()
+
+    threads = [threading.Thread(target=post, args=(a,)) for a in answers]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    return len(stored), refused
+
+
+@pytest.mark.django_db(transaction=True)
+def test_a_headphone_trial_answered_from_four_tabs_at_once_is_stored_once(demo_study):
+    SurveySettings.objects.get_or_create(study=demo_study)
+    survey_settings_update(study=demo_study, headphone_screen="antiphase")
+    demo_study.refresh_from_db()
+    participant = participant_join(study=demo_study, entry=Entry(platform="direct"), token="hp")
+    participant_calibrated(participant=participant)
+    backdate(participant)
+    stored, refused = _answer_trials_at_once(participant.pk, [1, 2, 3, 1])
+    assert stored == 1
+    assert refused == ["This trial was already answered; nothing was changed."] * 3
+    trials = ScreenTrial.objects.filter(participant=participant)
+    assert trials.filter(answer__isnull=False).count() == 1
+    assert trials.get(position=1).answer in (1, 2, 3)

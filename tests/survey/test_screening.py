@@ -398,6 +398,11 @@ def settings_post(client: Client, study, **fields):
         ({"headphone_screen": "loud"}, "Select a valid choice."),
         ({"screen_fail": "reject"}, "Select a valid choice."),
         ({"prolific_code_screened_out": "A B"}, "A Prolific code holds only letters"),
+        (
+            {"prolific_code_valid": "C1", "prolific_code_screened_out": "C1"},
+            "The same code as &#x27;Prolific code: completed&#x27;",
+        ),
+        ({"prolific_code_screened_out": "C2"}, "Set the completion code before the others."),
     ],
 )
 def test_bad_screening_settings_are_refused_and_change_nothing(
@@ -518,3 +523,11 @@ def test_the_progress_line_counts_the_screening_given(screen, audio_check, steps
         state=State.SCREENED_OUT, audio_check=audio_check, headphone_screen=screen
     )
     assert (done.step, done.name) == (total, "Done")
+
+
+def test_excluded_but_paid_needs_no_screen_out_code(demo_study):
+    prolific_codes(demo_study)
+    screened(demo_study, "both", screen_fail="excluded-paid")
+    messages = " ".join(f.message for f in study_readiness(study=demo_study))
+    assert "screened out" not in messages
+    assert Walker(demo_study).consent(PROLIFIC).status_code == 302
