@@ -69,7 +69,7 @@ def take_test(
     """
     page.wait_for_url(re.compile(r"/headphones/$"))
     for i in range(6):
-        page.wait_for_selector(f"[data-trial]:text('Sound {i + 1} of 6')")
+        page.wait_for_selector(f"[data-trial]:text('Trial {i + 1} of 6')")
         if i == 0 and progress:
             check(page, progress)
         participant = participant_of(page)
@@ -92,7 +92,7 @@ def take_test(
         else:
             page.click(f"[data-answer][value='{given}']")
         if i < 5:
-            page.wait_for_selector(f"[data-trial]:text('Sound {i + 2} of 6')")
+            page.wait_for_selector(f"[data-trial]:text('Trial {i + 2} of 6')")
             answered = ScreenTrial.objects.filter(participant=participant, screen=trial.screen)
             assert answered.filter(answer__isnull=False).count() == i + 1
 

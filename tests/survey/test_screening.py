@@ -280,7 +280,7 @@ def test_a_double_post_or_a_stale_page_stores_the_answer_once(demo_study):
     assert "This trial is not open yet; nothing was changed." in ahead.content.decode()
     assert ScreenTrial.objects.filter(answer__isnull=False).count() == 1
     # A reload shows the next trial; the calibration is over and leads there.
-    assert "Sound 2 of 6" in walker.client.get(walker.url("screen")).content.decode()
+    assert "Trial 2 of 6" in walker.client.get(walker.url("screen")).content.decode()
     assert walker.client.get(walker.url("calibration"))["Location"] == walker.url("screen")
     late = walker.client.post(walker.url("calibration"))
     assert "already answered" in late.content.decode()
