@@ -8,8 +8,8 @@ from studies.models import Study
 from survey.rating_selectors import RATINGS_COLUMNS, ratings_rows
 from survey.selectors import (
     EVENT_COLUMNS,
-    WIDE_COLUMNS,
     events_long,
+    participants_columns,
     participants_wide,
     responses_table,
 )
@@ -37,7 +37,7 @@ def write(*, kind: str, study: Study, stream: TextIO) -> int:
     "=", "+", "-", "@", tab or CR) get an apostrophe in front (modeling.engine.cells).
     """
     if kind == "participants":
-        columns, rows = WIDE_COLUMNS, participants_wide(study=study)
+        columns, rows = participants_columns(study=study), participants_wide(study=study)
     elif kind == "events":
         columns, rows = EVENT_COLUMNS, events_long(study=study)
     elif kind == "ratings":
@@ -52,5 +52,6 @@ def write(*, kind: str, study: Study, stream: TextIO) -> int:
     return write_rows(
         stream,
         columns,
-        ([_cell(row[column]) for column in columns] for row in rows),
+        # A participant who took no headphone test has none of its columns.
+        ([_cell(row.get(column, "")) for column in columns] for row in rows),
     )

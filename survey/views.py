@@ -176,6 +176,10 @@ def step_url(participant: Participant) -> str:
     args = [participant.study.slug, token_sign(participant)]
     names = {
         State.AUDIO_CHECK: "survey:audio-check",
+        State.CALIBRATION: "survey:calibration",
+        State.SCREEN_ANTIPHASE: "survey:screen",
+        State.SCREEN_HUGGINS: "survey:screen",
+        State.SCREENED_OUT: "survey:screened-out",
         State.MEMORISE: "survey:memorise",
         State.LISTEN: "survey:listen",
         State.RATING: "survey:rate",
@@ -207,6 +211,7 @@ def progress_of(participant: Participant) -> Progress:
         question=question,
         questions=not rates or status_on(study=participant.study),
         rating=rates,
+        headphone_screen=participant.headphone_screen,
     )
 
 
@@ -351,6 +356,7 @@ def consent_page(
                 audio_check=survey_settings_for(study=study).audio_check,
                 questions=status_on(study=study),
                 rating=rating_on(study=study),
+                headphone_screen=survey_settings_for(study=study).headphone_screen,
             ),
         },
         status=409 if changed else 200,
