@@ -178,6 +178,23 @@ BACKGROUND_IMPORT_BYTES = env_int("BACKGROUND_IMPORT_BYTES", 4 * 1024 * 1024)
 # The largest linguistic.csv or responses.csv the import page accepts, in bytes.
 ENGINE_UPLOAD_MAX_BYTES = env_int("ENGINE_UPLOAD_MAX_BYTES", 100 * 1024 * 1024, minimum=1)
 
+# Prolific API tokens are stored encrypted with this Fernet key (44 url-safe base64 characters:
+# `python -c "from cryptography.fernet import Fernet; print(Fernet.generate_key().decode())"`).
+# Without it a deployment takes no token and recruits by hand as before; with DEBUG on, a key is
+# derived from SECRET_KEY so that development needs none.
+PROLIFIC_TOKEN_KEY = os.environ.get("PROLIFIC_TOKEN_KEY", "")
+if PROLIFIC_TOKEN_KEY:
+    from cryptography.fernet import Fernet
+
+    try:
+        Fernet(PROLIFIC_TOKEN_KEY)
+    except ValueError:
+        raise ImproperlyConfigured(
+            "PROLIFIC_TOKEN_KEY must be a Fernet key: 32 bytes in url-safe base64 (44 characters)."
+        ) from None
+# Where the app reaches Prolific's researcher API (the tests point it at their own server).
+PROLIFIC_API_URL = os.environ.get("PROLIFIC_API_URL", "https://api.prolific.com/api/v1/")
+
 # The throttles count requests in the cache, which every app process must share: a table of the
 # database they already share, written in one statement per set. `migrate` creates it.
 CACHES = {

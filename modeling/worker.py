@@ -13,6 +13,7 @@ from django_tasks_db.models import DBTaskResult
 
 from modeling.services import computations_stalled_fail
 from studies.import_jobs import import_jobs_stalled_fail
+from survey.prolific.services import prolific_tasks_stalled_fail
 
 # How a lost connection shows: the server ended it, restarts, or cannot be reached.
 CONNECTION_LOST = (OperationalError, InterfaceError)
@@ -32,7 +33,7 @@ class Worker(db_worker.Worker):
         """Take and run tasks as db_worker does; on a lost connection, connect again and go on.
 
         A long-running worker (not --batch) also fails, every heartbeat interval, the runs,
-        plans and imports whose own worker is gone, so that their pages say so.
+        plans, imports and Prolific work whose own worker is gone, so that their pages say so.
         """
         if not self.batch:
             threading.Thread(target=self._stalled_sweep, name="stalled-sweep", daemon=True).start()
@@ -85,6 +86,7 @@ class Worker(db_worker.Worker):
             try:
                 computations_stalled_fail()
                 import_jobs_stalled_fail()
+                prolific_tasks_stalled_fail()
             except DatabaseError as error:
                 logger.warning(
                     "Worker %s: stalled computations not checked (%s)", self.worker_id, error

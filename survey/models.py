@@ -302,3 +302,13 @@ class DeclineCount(models.Model):
 
     def __str__(self) -> str:
         return f"{self.count} declined {self.study}"
+
+
+# The Prolific link's models live beside its client and services; importing them here is what
+# registers them with the survey app.
+from survey.prolific.models import (  # noqa: E402, F401
+    ProlificAction,
+    ProlificLink,
+    ProlificSubmission,
+    ProlificTask,
+)

@@ -3,6 +3,7 @@
 from django.urls import path
 
 from survey import views
+from survey.prolific import views as prolific_views
 
 app_name = "survey"
 
@@ -41,4 +42,16 @@ urlpatterns = [
     path("survey/<slug:slug>/settings/", views.settings_page, name="settings"),
     path("survey/<slug:slug>/test-run/", views.test_run, name="test-run"),
     path("survey/<slug:slug>/export/<str:kind>/", views.export, name="export"),
+    path("survey/<slug:slug>/prolific/", prolific_views.prolific_page, name="prolific"),
+    path(
+        "survey/<slug:slug>/prolific/token/", prolific_views.prolific_token, name="prolific-token"
+    ),
+    path(
+        "survey/<slug:slug>/prolific/setup/", prolific_views.prolific_setup, name="prolific-setup"
+    ),
+    path(
+        "survey/<slug:slug>/prolific/work/<str:kind>/",
+        prolific_views.prolific_work,
+        name="prolific-work",
+    ),
 ]

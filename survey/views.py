@@ -51,6 +51,7 @@ from survey.forms import (
 from survey.framing import participant_page
 from survey.models import Participant, Question, State, SurveySettings
 from survey.presenters import object_drawings
+from survey.prolific.selectors import prolific_link_for, prolific_token_set
 from survey.selectors import (
     Progress,
     attention_options,
@@ -769,7 +770,14 @@ def settings_page(request: HttpRequest, slug: str) -> HttpResponse:
         messages.success(request, "Survey settings saved; the condition cells follow them.")
         return redirect("survey:settings", study.slug)
     status = 400 if form.is_bound else 200
-    return render(request, "survey/settings.html", {"study": study, "form": form}, status=status)
+    link = prolific_link_for(study=study)
+    context = {
+        "study": study,
+        "form": form,
+        "prolific_link": link,
+        "prolific_token_set": prolific_token_set(link),
+    }
+    return render(request, "survey/settings.html", context, status=status)
 
 
 @study_required(write=True)

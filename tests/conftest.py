@@ -42,6 +42,16 @@ def database_tasks(settings, monkeypatch):
     monkeypatch.setattr(db_worker, "close_old_connections", lambda: None)
 
 
+@pytest.fixture
+def fake_prolific(settings):
+    """Serve a fake Prolific on 127.0.0.1 for the test; the app's API URL points at it."""
+    from survey.prolific.fake import fake_prolific_serving
+
+    with fake_prolific_serving() as (fake, url):
+        settings.PROLIFIC_API_URL = url
+        yield fake
+
+
 @pytest.fixture(autouse=True)
 def _no_random_cache_cull(monkeypatch):
     """Never check the cache's size at random: counted-query tests would fail one write in 100."""
