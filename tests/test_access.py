@@ -246,6 +246,14 @@ RULES: dict[str, Rule] = {
     "survey:settings": Rule(RESEARCHER_PAGE),
     "survey:test-run": Rule(RESEARCHER_PAGE, ok=(302,)),  # starts a flagged participation
     "survey:export": Rule(RESEARCHER_PAGE),
+    "survey:prolific": Rule(RESEARCHER_PAGE),
+    # An empty token is refused with a message on the settings page it redirects to.
+    "survey:prolific-token": Rule(RESEARCHER_PAGE, method="post", ok=(302,)),
+    "survey:prolific-setup": Rule(RESEARCHER_PAGE, method="post", ok=(400,)),  # nothing given
+    # The demo has no token: the work is refused with a message on the page it redirects to.
+    "survey:prolific-work": Rule(
+        RESEARCHER_PAGE, method="post", ok=(302,), params={"kind": "prolific_kind"}
+    ),
     # The token admin, explicitly: its list (without keys) for staff, no page of one token.
     "admin:authtoken_tokenproxy_changelist": Rule(STAFF_ADMIN),
     "admin:authtoken_tokenproxy_add": Rule(TOKEN_ADMIN_OBJECT),
@@ -299,6 +307,7 @@ STUDY_USE: dict[str, str] = {
             "survey:dashboard",
             "survey:settings",
             "survey:export",
+            "survey:prolific",
         ],
         READ,
     ),
@@ -315,6 +324,9 @@ STUDY_USE: dict[str, str] = {
             "annotator:reopen",
             "annotator:api-adjudicate",
             "survey:test-run",  # starts a participation
+            "survey:prolific-token",
+            "survey:prolific-setup",
+            "survey:prolific-work",
         ],
         WRITE,
     ),
@@ -433,6 +445,7 @@ def matrix_world(seeded_demo):
         "token": resolve(step_url(participant)).kwargs["token"],
         "which": "q1",
         "kind": "participants",
+        "prolific_kind": "review",
         "name": "accuracy",
         "fmt": "svg",
         "robot_id": target.pk,

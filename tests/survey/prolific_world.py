@@ -8,6 +8,7 @@ from django.utils import timezone
 
 from survey.models import Cell, Participant, State
 from survey.prolific.fake import FakeProlific
+from survey.prolific.models import ProlificLink
 from survey.prolific.services import prolific_setup_update, prolific_token_store
 from survey.services.cells import cells_sync
 from tests.factories import MonologueFactory, StudyFactory, UtteranceFactory
@@ -48,7 +49,7 @@ def take_part(fake: FakeProlific, study, outcome: str = "valid", *, cell: Cell |
     (still in the study, reservation live), expired (reservation lapsed, still active on
     Prolific). Returns (participant, submission).
     """
-    link = study.prolific_link
+    link = ProlificLink.objects.get(study=study)
     pid = secrets.token_hex(12)
     submission = fake.join(link.prolific_study_id, pid)
     cell = cell or Cell.objects.filter(study=study, active=True).order_by("pk").first()
