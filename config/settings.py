@@ -192,6 +192,9 @@ if PROLIFIC_TOKEN_KEY:
         raise ImproperlyConfigured(
             "PROLIFIC_TOKEN_KEY must be a Fernet key: 32 bytes in url-safe base64 (44 characters)."
         ) from None
+# While a Prolific study recruits, the worker reviews its submissions this often (minutes; 0: only
+# when the researcher asks), so that completes are approved and lapsed places made up unattended.
+PROLIFIC_REVIEW_MINUTES = env_int("PROLIFIC_REVIEW_MINUTES", 10, minimum=0)
 # Where the app reaches Prolific's researcher API (the tests point it at their own server).
 PROLIFIC_API_URL = os.environ.get("PROLIFIC_API_URL", "https://api.prolific.com/api/v1/")
 

@@ -184,6 +184,9 @@ class ProlificTask(Computation):
         max_length=500, blank=True, help_text="The participants' link Prolific opens (a draft's)."
     )
     task_id = models.CharField(max_length=64, blank=True)
+    scheduled_for = models.DateTimeField(
+        null=True, blank=True, help_text="A review the worker does on its own, not before then."
+    )
     error = models.TextField(blank=True)
     finished_at = models.DateTimeField(null=True, blank=True)
 

@@ -3,7 +3,7 @@
 from collections import Counter
 from typing import Any
 
-from django.db.models import Count
+from django.db.models import Count, Q
 from django.utils import timezone
 
 from studies.models import Computation, Study
@@ -74,6 +74,7 @@ def prolific_dashboard(*, study: Study) -> dict[str, Any]:
         "decisions": {},
         "actions": [],
         "task": None,
+        "next_review": None,
         "pending": False,
         "needs_review": 0,
     }
@@ -93,8 +94,11 @@ def prolific_dashboard(*, study: Study) -> dict[str, Any]:
     )
     data["needs_review"] = submissions.filter(status="AWAITING REVIEW", decision="").count()
     data["actions"] = list(ProlificAction.objects.filter(link=link).select_related("user")[:40])
-    task = ProlificTask.objects.filter(link=link).first()
+    tasks = ProlificTask.objects.filter(link=link)
+    upcoming = Q(status=Computation.Status.QUEUED, scheduled_for__isnull=False)
+    task = tasks.exclude(upcoming).first()
     data["task"] = task
+    data["next_review"] = tasks.filter(upcoming).values_list("scheduled_for", flat=True).first()
     data["pending"] = bool(
         task and task.status in (Computation.Status.QUEUED, Computation.Status.RUNNING)
     )

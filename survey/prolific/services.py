@@ -8,9 +8,11 @@ added only for what the cells still lack.
 
 import logging
 import string
+from datetime import timedelta
 from decimal import Decimal
 from typing import Any
 
+from django.conf import settings as project_settings
 from django.contrib.auth.models import AbstractBaseUser
 from django.core.exceptions import ValidationError
 from django.db import transaction
@@ -202,9 +204,13 @@ def _task_problems(link: ProlificLink, kind: str) -> list[str]:
     """Return why kind cannot be started on link now (empty: it can)."""
     if not prolific_token_set(link):
         return ["Paste a Prolific API token on the survey settings page first."]
-    if ProlificTask.objects.filter(
-        link=link, status__in=[Computation.Status.QUEUED, Computation.Status.RUNNING]
-    ).exists():
+    if (
+        ProlificTask.objects.filter(
+            link=link, status__in=[Computation.Status.QUEUED, Computation.Status.RUNNING]
+        )
+        .exclude(scheduled_for__isnull=False, status=Computation.Status.QUEUED)
+        .exists()
+    ):
         return ["The app is already working on Prolific for this study; wait until it is done."]
     settings = survey_settings_for(study=link.study)
     if kind == ProlificTask.Kind.CREATE:
@@ -245,6 +251,18 @@ def prolific_task_queue(
         raise ProlificSetupError(problems)
     if len(study_url) > 500:
         raise ProlificSetupError("The participants' link is longer than 500 characters.")
+    scheduled = ProlificTask.objects.filter(
+        link=link, status=Computation.Status.QUEUED, scheduled_for__isnull=False
+    ).first()
+    if scheduled is not None and kind == ProlificTask.Kind.REVIEW:
+        # The review the worker would do later is done now; its later turn then finds it done.
+        ProlificTask.objects.filter(pk=scheduled.pk).update(
+            scheduled_for=None, created_by=user, progress_at=timezone.now()
+        )
+        result = prolific_task.enqueue(scheduled.pk)
+        ProlificTask.objects.filter(pk=scheduled.pk).update(task_id=result.id)
+        scheduled.refresh_from_db()
+        return scheduled
     row = ProlificTask.objects.create(
         link=link, kind=kind, study_url=study_url, created_by=user, progress_at=timezone.now()
     )
@@ -292,6 +310,8 @@ def prolific_task_execute(*, task_id: int, client: ProlificClient | None = None)
             "error": f"The work on Prolific stopped with an unexpected error ({type(error).__name__}); "
             "the server's log has the details. What was done before is kept.",
         }
+    if fields["status"] == Computation.Status.FINISHED and row.kind != ProlificTask.Kind.CREATE:
+        _next_review_schedule(link)
     if fields["status"] == Computation.Status.FAILED:
         _log(
             link,
@@ -307,6 +327,36 @@ def prolific_task_execute(*, task_id: int, client: ProlificClient | None = None)
         duration_ms=int((now - started).total_seconds() * 1000),
     )
     row.refresh_from_db()
+    return row
+
+
+def _next_review_schedule(link: ProlificLink) -> ProlificTask | None:
+    """Queue the next review PROLIFIC_REVIEW_MINUTES from now while the study still recruits.
+
+    It recruits while its Prolific study takes participants and the cells lack completes or
+    participants are still in it. Nothing is scheduled where the queue cannot wait (the
+    immediate backend), or when a review is scheduled already.
+    """
+    minutes = project_settings.PROLIFIC_REVIEW_MINUTES
+    if not minutes or not prolific_task.get_backend().supports_defer:
+        return None
+    link.refresh_from_db()
+    if not prolific_token_set(link) or link.status not in RECRUITING:
+        return None
+    shortfall, _ = cells_shortfall(study=link.study)
+    if not shortfall and not link.submissions.filter(status="ACTIVE").exists():
+        return None
+    with transaction.atomic():
+        if ProlificTask.objects.filter(
+            link=link, status=Computation.Status.QUEUED, scheduled_for__isnull=False
+        ).exists():
+            return None
+        when = timezone.now() + timedelta(minutes=minutes)
+        row = ProlificTask.objects.create(
+            link=link, kind=ProlificTask.Kind.REVIEW, scheduled_for=when, progress_at=timezone.now()
+        )
+        result = prolific_task.using(run_after=when).enqueue(row.pk)
+        ProlificTask.objects.filter(pk=row.pk).update(task_id=result.id)
     return row
 
 

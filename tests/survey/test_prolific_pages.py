@@ -200,3 +200,33 @@ def test_the_page_shows_submissions_by_status_and_the_log(rclient, study, fake_p
     assert "6 submissions approved." in page
     assert "Bonuses paid to 6 participants (0.10 each)." in page
     assert "Every cell has reached its target" in page
+
+
+def test_the_worker_reviews_again_on_its_own_while_the_study_recruits(
+    rclient, study, fake_prolific, database_tasks, settings
+):
+    from django_tasks_db.models import DBTaskResult
+
+    settings.PROLIFIC_REVIEW_MINUTES = 7
+    linked(study, fake_prolific)
+    for kind in ("create", "publish"):
+        rclient.post(reverse("survey:prolific-work", args=[study.slug, kind]))
+        queue_worker().run()
+    scheduled = ProlificTask.objects.get(scheduled_for__isnull=False)
+    assert scheduled.status == "queued" and scheduled.kind == "review"
+    result = DBTaskResult.objects.get(id=scheduled.task_id)
+    assert abs((result.run_after - scheduled.scheduled_for).total_seconds()) < 1
+    page = rclient.get(reverse("survey:prolific", args=[study.slug])).content.decode()
+    assert "The worker reviews the submissions again at" in page
+    fill_cells(fake_prolific, study, 3)
+
+    # Asked for now, the scheduled review is the one done: no second review is queued.
+    rclient.post(reverse("survey:prolific-work", args=[study.slug, "review"]))
+    queue_worker().run()
+
+    scheduled.refresh_from_db()
+    assert scheduled.status == "finished" and scheduled.scheduled_for is None
+    link = ProlificLink.objects.get(study=study)
+    assert len(fake_prolific.of_study(link.prolific_study_id, "APPROVED")) == 6
+    # Every cell is full and nobody is still in the study: the worker stops reviewing.
+    assert not ProlificTask.objects.filter(status="queued").exists()
