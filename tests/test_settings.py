@@ -54,6 +54,12 @@ def test_debug_on_needs_no_secret_key():
     assert json.loads(result.stdout)["debug"] is True
 
 
+def test_a_prolific_token_key_that_is_no_fernet_key_is_refused():
+    result = run(["-c", PRINT_SETTINGS], DEBUG="1", PROLIFIC_TOKEN_KEY="not-a-key")
+    assert result.returncode != 0
+    assert "PROLIFIC_TOKEN_KEY must be a Fernet key" in result.stderr
+
+
 def test_bad_boolean_is_refused():
     result = run(["-c", PRINT_SETTINGS], DEBUG="maybe")
     assert "DEBUG must be a boolean" in result.stderr
