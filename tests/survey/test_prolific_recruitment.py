@@ -218,13 +218,13 @@ def test_rate_limits_are_waited_out_and_5xx_retried_with_backoff(fake_prolific):
     assert sleeps == [2.0, 0.5, 1.0]
 
 
-def test_calls_are_bounded_and_the_failure_said_in_plain_words(fake_prolific):
+def test_calls_are_bounded_and_the_failure_said_in_plain_words(fake_prolific, settings):
     study = published(fake_prolific)
     fake_prolific.fail(429, retry_after="1", times=20)
     client = client_of(fake_prolific)
+    settings.TASKS = {"default": {"BACKEND": "django_tasks.backends.dummy.DummyBackend"}}
 
     task = prolific_task_queue(study=study, kind="review", user=None, study_url=URL)
-    ProlificTask.objects.filter(pk=task.pk).update(status="queued", worker="", heartbeat_at=None)
     task = prolific_task_execute(task_id=task.pk, client=client)
 
     assert client.calls == 5
@@ -274,3 +274,75 @@ def test_work_out_of_order_is_refused_and_nothing_queued(fake_prolific, kind, me
     assert raised.value.messages == [message]
     assert not ProlificTask.objects.exists()
     assert fake_prolific.calls == []
+
+
+def _no_codes(study):
+    from survey.models import SurveySettings
+
+    SurveySettings.objects.filter(study=study).update(prolific_code_technical="")
+
+
+def _entry_off(study):
+    from survey.models import SurveySettings
+
+    SurveySettings.objects.filter(study=study).update(prolific_completion_url="")
+
+
+def _no_cells(study):
+    Cell.objects.filter(study=study).update(active=False)
+
+
+def _no_setup(study):
+    ProlificLink.objects.filter(study=study).update(reward_minor=0)
+
+
+@pytest.mark.parametrize(
+    ("spoil", "message"),
+    [
+        (
+            _no_codes,
+            "Set the three Prolific completion codes (completed, excluded, technical problem).",
+        ),
+        (_entry_off, "The Prolific entry is off: set the Prolific completion URL."),
+        (_no_cells, "The study has no condition cells yet: add its monologues."),
+        (_no_setup, "Save the recruitment settings (title, description, reward) first."),
+    ],
+)
+def test_a_draft_is_refused_until_the_study_is_ready_for_it(fake_prolific, spoil, message):
+    from survey.prolific.services import ProlificSetupError
+
+    study = study_with_cells()
+    linked(study, fake_prolific)
+    spoil(study)
+
+    with pytest.raises(ProlificSetupError) as raised:
+        prolific_task_queue(study=study, kind="create", user=None)
+
+    assert raised.value.messages == [message]
+    assert not ProlificTask.objects.exists() and fake_prolific.calls == []
+
+
+def test_a_second_draft_or_a_second_publish_is_refused(fake_prolific):
+    from survey.prolific.services import ProlificSetupError
+
+    study = published(fake_prolific)
+    for kind, message in (
+        ("create", "This study already has its Prolific study."),
+        ("publish", "The Prolific study is already published."),
+    ):
+        with pytest.raises(ProlificSetupError) as raised:
+            prolific_task_queue(study=study, kind=kind, user=None)
+        assert raised.value.messages == [message]
+    assert len(fake_prolific.studies) == 1
+
+
+def test_an_id_from_prolific_that_does_not_fit_is_refused_before_writing(fake_prolific):
+    study = study_with_cells()
+    linked(study, fake_prolific)
+    fake_prolific._id = lambda: "f" * 65
+
+    task = run(study, "create")
+
+    assert task.status == "failed"
+    assert task.error.startswith("Prolific answered a study id the app cannot store")
+    assert ProlificLink.objects.get(study=study).prolific_study_id == ""
