@@ -596,10 +596,12 @@ def submissions_review(
     progress(1, 4, "approving and marking")
     if plan[Decision.APPROVE]:
         counts["approved"] = _approve(link, client, plan[Decision.APPROVE])
+        others = sum(1 for r in plan[Decision.APPROVE] if outcomes.get(r.participant_id) != VALID)
+        why = f" ({others} of them excluded or with a technical problem, as set)" if others else ""
         _log(
             link,
             ProlificAction.Kind.APPROVE,
-            f"{counts['approved']} submissions approved.",
+            f"{counts['approved']} submissions approved{why}.",
             count=counts["approved"],
             user=user,
         )

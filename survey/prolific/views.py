@@ -27,13 +27,18 @@ PROLIFIC_PARAMETERS = (
 )
 
 
+def _amount(minor: int) -> Decimal:
+    """Return an amount in pence or cents as pounds or dollars with two decimals."""
+    return (Decimal(minor) / 100).quantize(Decimal("0.01"))
+
+
 def _setup_initial(link) -> dict:
     return {
         "name": link.name,
         "description": link.description,
         "estimated_minutes": link.estimated_minutes,
-        "reward": Decimal(link.reward_minor) / 100 if link.reward_minor else None,
-        "bonus": Decimal(link.bonus_minor) / 100,
+        "reward": _amount(link.reward_minor) if link.reward_minor else None,
+        "bonus": _amount(link.bonus_minor),
         "excluded_action": link.excluded_action,
         "technical_action": link.technical_action,
     }

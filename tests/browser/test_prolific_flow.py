@@ -82,7 +82,7 @@ def test_the_prolific_flow_from_draft_to_every_cell_full(
     assert page.inner_text("[data-prolific-places]") == "6 taken of 8"
     assert "The cells still lack 2 valid completes" in page.inner_text("[data-shortfall]")
     log = page.inner_text("[data-actions]")
-    assert "5 submissions approved." in log
+    assert "5 submissions approved (1 of them excluded or with a technical problem, as set)." in log
     assert "2 places added (now 8)" in log
     assert "Bonuses paid to 4 participants (0.20 each)." in log
 
