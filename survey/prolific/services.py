@@ -6,6 +6,8 @@ acted on only while Prolific says it awaits review, a bonus batch is paid once, 
 added only for what the cells still lack.
 """
 
+import hashlib
+import hmac
 import logging
 import string
 from datetime import timedelta
@@ -442,12 +444,46 @@ def study_publish(*, link: ProlificLink, client: ProlificClient, user=None) -> N
     _study_store(link, study)
 
 
+def erased_key(value: str) -> str:
+    """Return what stands for a forgotten participant's Prolific id: a keyed hash, not the id."""
+    digest = hmac.new(project_settings.SECRET_KEY.encode(), value.encode(), hashlib.sha256)
+    return f"erased:{digest.hexdigest()[:40]}"
+
+
+@transaction.atomic
+def prolific_participant_forget(*, study: Study, participant_id: str) -> int:
+    """Replace a withdrawn participant's Prolific ids in the study's submissions by keyed hashes.
+
+    The next reviews recognise the submission by its hash and leave it alone, so the ids are
+    never stored again; the log says only that a submission was forgotten. Returns how many.
+    """
+    link = ProlificLink.objects.filter(study=study).first()
+    if link is None or not participant_id:
+        return 0
+    rows = list(link.submissions.select_for_update().filter(participant_id=participant_id))
+    for row in rows:
+        row.participant_id = erased_key(row.participant_id)
+        row.submission_id = erased_key(row.submission_id)
+        row.study_code = ""
+    ProlificSubmission.objects.bulk_update(rows, ["participant_id", "submission_id", "study_code"])
+    if rows:
+        _log(
+            link, ProlificAction.Kind.REVIEW, "A withdrawn participant's submission was forgotten."
+        )
+    return len(rows)
+
+
 def _submissions_store(link: ProlificLink, listed: list[dict]) -> dict[str, ProlificSubmission]:
-    """Store Prolific's submissions (new rows, changed statuses); return them by submission id."""
+    """Store Prolific's submissions (new rows, changed statuses); return them by submission id.
+
+    A forgotten participant's submission (see prolific_participant_forget) is left out.
+    """
     rows = {row.submission_id: row for row in link.submissions.all()}
     new, changed = [], []
     for item in listed:
         sid = _prolific_id(item.get("id"), "a submission id")
+        if sid not in rows and erased_key(sid) in rows:
+            continue
         status = str(item.get("status") or "")[:20]
         code = str(item.get("study_code") or "")[:40]
         row = rows.get(sid)

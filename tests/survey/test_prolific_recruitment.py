@@ -346,3 +346,23 @@ def test_an_id_from_prolific_that_does_not_fit_is_refused_before_writing(fake_pr
     assert task.status == "failed"
     assert task.error.startswith("Prolific answered a study id the app cannot store")
     assert ProlificLink.objects.get(study=study).prolific_study_id == ""
+
+
+def test_a_withdrawn_participants_prolific_ids_are_forgotten_and_never_stored_again(
+    fake_prolific,
+):
+    from survey.prolific.services import prolific_participant_forget
+
+    study = published(fake_prolific)
+    (gone, submission), _ = fill_cells(fake_prolific, study, 1)
+    run(study, "review")
+    link = ProlificLink.objects.get(study=study)
+
+    assert prolific_participant_forget(study=study, participant_id=gone.worker_id) == 1
+    gone.delete()  # as the participant's own erasure does
+    run(study, "review")
+
+    stored = list(ProlificSubmission.objects.values_list("participant_id", "submission_id"))
+    stored += list(ProlificAction.objects.values_list("detail", "kind"))
+    assert not [row for row in stored if gone.worker_id in str(row) or submission["id"] in str(row)]
+    assert link.submissions.count() == 2
