@@ -51,6 +51,7 @@ from survey.forms import (
 from survey.framing import participant_page
 from survey.models import Participant, Question, State, SurveySettings
 from survey.presenters import object_drawings
+from survey.prolific.forms import ProlificTokenForm
 from survey.prolific.selectors import prolific_link_for, prolific_token_set
 from survey.selectors import (
     Progress,
@@ -776,6 +777,7 @@ def settings_page(request: HttpRequest, slug: str) -> HttpResponse:
         "form": form,
         "prolific_link": link,
         "prolific_token_set": prolific_token_set(link),
+        "prolific_token_form": ProlificTokenForm(),
     }
     return render(request, "survey/settings.html", context, status=status)
 

@@ -9,6 +9,8 @@ from survey.prolific.services import DESCRIPTION_MAX, MINUTES_MAX, TOKEN_MAX
 
 
 class ProlificTokenForm(forms.Form):
+    prefix = "prolific"
+
     token = forms.CharField(
         label="Prolific API token",
         max_length=TOKEN_MAX,

@@ -14,6 +14,7 @@ from survey.prolific.forms import ProlificSetupForm, ProlificTokenForm
 from survey.prolific.models import ProlificTask
 from survey.prolific.selectors import prolific_dashboard
 from survey.prolific.services import (
+    TOKEN_MAX,
     ProlificSetupError,
     prolific_setup_update,
     prolific_task_queue,
@@ -76,7 +77,8 @@ def prolific_token(request: HttpRequest, slug: str) -> HttpResponse:
             form = ProlificTokenForm(request.POST)
             if not form.is_valid():
                 raise ProlificSetupError(
-                    "Paste the API token from Prolific (Settings, API tokens), at most 200 characters."
+                    "Paste the API token from Prolific (Settings, API tokens), at most "
+                    f"{TOKEN_MAX} characters."
                 )
             prolific_token_store(study=study, token=form.cleaned_data["token"], user=request.user)
             messages.success(

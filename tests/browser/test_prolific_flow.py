@@ -47,7 +47,7 @@ def test_the_prolific_flow_from_draft_to_every_cell_full(
     login(ResearcherFactory().username)
 
     page.goto(f"/survey/{study.slug}/settings/")
-    page.fill("#id_prolific_token", fake_prolific.token)
+    page.fill("#id_prolific-token", fake_prolific.token)
     page.click("button:has-text('Store the token')")
     assert "A token is set" in page.inner_text("[data-token-state]")
     assert fake_prolific.token not in page.content()

@@ -33,7 +33,10 @@ def settings_page(rclient, study) -> str:
 
 
 def post_token(rclient, study, **data):
-    return rclient.post(reverse("survey:prolific-token", args=[study.slug]), data, follow=True)
+    fields = {
+        f"prolific-{name}" if name == "token" else name: value for name, value in data.items()
+    }
+    return rclient.post(reverse("survey:prolific-token", args=[study.slug]), fields, follow=True)
 
 
 def test_a_pasted_token_is_stored_encrypted_and_never_shown_again(rclient, study):
