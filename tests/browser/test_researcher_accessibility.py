@@ -51,6 +51,7 @@ PAGES = {
     "distractors": lambda: f"/studies/{SLUG}/distractors/",
     "survey dashboard": lambda: f"/survey/{SLUG}/",
     "survey settings": lambda: f"/survey/{SLUG}/settings/",
+    "survey on Prolific": lambda: f"/survey/{SLUG}/prolific/",
     "annotation set-up": lambda: f"/annotate/{SLUG}/manage/",
     "agreement and disagreements": lambda: f"/annotate/{SLUG}/agreement/",
     # The demo's second study has three annotators' work: its list of disagreements is full.
