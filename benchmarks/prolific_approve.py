@@ -56,14 +56,10 @@ def main() -> None:
     from survey.prolific.client import ProlificClient
     from survey.prolific.fake import fake_prolific_serving
     from survey.prolific.models import ProlificLink, ProlificTask
+    from survey.prolific.recruiting import study_create, study_publish
     from survey.prolific.selectors import cells_shortfall
-    from survey.prolific.services import (
-        prolific_setup_update,
-        prolific_task_queue,
-        prolific_token_store,
-        study_create,
-        study_publish,
-    )
+    from survey.prolific.setup import prolific_setup_update, prolific_token_store
+    from survey.prolific.tasks import prolific_task_queue
     from survey.services.cells import cells_sync
 
     study = Study.objects.create(slug="prolific-bench", title="Prolific bench", status=Study.LIVE)

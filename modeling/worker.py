@@ -13,7 +13,7 @@ from django_tasks_db.models import DBTaskResult
 
 from modeling.services import computations_stalled_fail
 from studies.import_jobs import import_jobs_stalled_fail
-from survey.prolific.services import prolific_tasks_stalled_fail
+from survey.prolific.tasks import prolific_tasks_stalled_fail
 
 # How a lost connection shows: the server ended it, restarts, or cannot be reached.
 CONNECTION_LOST = (OperationalError, InterfaceError)

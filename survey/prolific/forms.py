@@ -5,7 +5,7 @@ from decimal import Decimal
 from django import forms
 
 from survey.prolific.models import Decision
-from survey.prolific.services import DESCRIPTION_MAX, MINUTES_MAX, TOKEN_MAX
+from survey.prolific.setup import DESCRIPTION_MAX, MINUTES_MAX, TOKEN_MAX
 
 
 class ProlificTokenForm(forms.Form):

@@ -13,14 +13,14 @@ from studies.models import Study
 from survey.prolific.forms import ProlificSetupForm, ProlificTokenForm
 from survey.prolific.models import ProlificTask
 from survey.prolific.selectors import prolific_dashboard
-from survey.prolific.services import (
+from survey.prolific.setup import (
     TOKEN_MAX,
     ProlificSetupError,
     prolific_setup_update,
-    prolific_task_queue,
     prolific_token_remove,
     prolific_token_store,
 )
+from survey.prolific.tasks import prolific_task_queue
 
 # What Prolific puts in the participants' link (its own placeholders, kept literally).
 PROLIFIC_PARAMETERS = (

@@ -9,7 +9,7 @@ from django.utils import timezone
 from survey.models import Cell, Participant, State
 from survey.prolific.fake import FakeProlific
 from survey.prolific.models import ProlificLink
-from survey.prolific.services import prolific_setup_update, prolific_token_store
+from survey.prolific.setup import prolific_setup_update, prolific_token_store
 from survey.services.cells import cells_sync
 from tests.factories import MonologueFactory, StudyFactory, UtteranceFactory
 from tests.survey.factories import PROLIFIC_CODES, SurveySettingsFactory, prolific_codes

@@ -7,12 +7,9 @@ import pytest
 from survey.models import Cell
 from survey.prolific.client import ProlificClient
 from survey.prolific.models import ProlificAction, ProlificLink, ProlificSubmission, ProlificTask
-from survey.prolific.services import (
-    prolific_task_execute,
-    prolific_task_queue,
-    study_create,
-    submissions_review,
-)
+from survey.prolific.recruiting import study_create, submissions_review
+from survey.prolific.setup import ProlificSetupError
+from survey.prolific.tasks import prolific_task_execute, prolific_task_queue
 from tests.survey.prolific_world import (
     fill_cells,
     linked,
@@ -265,8 +262,6 @@ def test_submissions_are_read_across_pages(fake_prolific):
     ],
 )
 def test_work_out_of_order_is_refused_and_nothing_queued(fake_prolific, kind, message):
-    from survey.prolific.services import ProlificSetupError
-
     study = study_with_cells()
     linked(study, fake_prolific)
     with pytest.raises(ProlificSetupError) as raised:
@@ -309,8 +304,6 @@ def _no_setup(study):
     ],
 )
 def test_a_draft_is_refused_until_the_study_is_ready_for_it(fake_prolific, spoil, message):
-    from survey.prolific.services import ProlificSetupError
-
     study = study_with_cells()
     linked(study, fake_prolific)
     spoil(study)
@@ -323,8 +316,6 @@ def test_a_draft_is_refused_until_the_study_is_ready_for_it(fake_prolific, spoil
 
 
 def test_a_second_draft_or_a_second_publish_is_refused(fake_prolific):
-    from survey.prolific.services import ProlificSetupError
-
     study = published(fake_prolific)
     for kind, message in (
         ("create", "This study already has its Prolific study."),
@@ -351,7 +342,7 @@ def test_an_id_from_prolific_that_does_not_fit_is_refused_before_writing(fake_pr
 def test_a_withdrawn_participants_prolific_ids_are_forgotten_and_never_stored_again(
     fake_prolific,
 ):
-    from survey.prolific.services import prolific_participant_forget
+    from survey.prolific.recruiting import prolific_participant_forget
 
     study = published(fake_prolific)
     (gone, submission), _ = fill_cells(fake_prolific, study, 1)
