@@ -357,3 +357,63 @@ def test_a_withdrawn_participants_prolific_ids_are_forgotten_and_never_stored_ag
     stored += list(ProlificAction.objects.values_list("detail", "kind"))
     assert not [row for row in stored if gone.worker_id in str(row) or submission["id"] in str(row)]
     assert link.submissions.count() == 2
+
+
+def test_a_submission_the_app_cannot_match_to_a_finished_participation_is_left_to_review(
+    fake_prolific, rclient
+):
+    from django.urls import reverse
+
+    study = published(fake_prolific)
+    link = ProlificLink.objects.get(study=study)
+    stranger = fake_prolific.join(link.prolific_study_id, "5f" * 12)  # never came to the app
+    fake_prolific.submit(stranger["id"], "WRONGCODE")
+    _, submission = take_part(fake_prolific, study, "active")
+    fake_prolific.submit(submission["id"], "C0VALID")  # claims a code the app never gave
+
+    counts = submissions_review(link=link, client=client_of(fake_prolific))
+
+    assert counts["left"] == 2 and "approved" not in counts
+    assert len(fake_prolific.of_study(link.prolific_study_id, "AWAITING REVIEW")) == 2
+    page = rclient.get(reverse("survey:prolific", args=[study.slug])).content.decode()
+    assert "2 awaiting review are left for you on Prolific." in page
+
+
+def test_prolifics_own_refusal_is_passed_on_in_its_words(fake_prolific):
+    study = published(fake_prolific)
+    client = client_of(fake_prolific)
+    from survey.prolific.client import ProlificError
+
+    with pytest.raises(ProlificError) as raised:
+        client.study_transition(study.prolific_link.prolific_study_id, "PUBLISH")
+
+    assert raised.value.status == 400
+    assert str(raised.value) == (
+        "Prolific refused the request while asking Prolific to publish the study: "
+        "A study in status ACTIVE cannot publish."
+    )
+
+
+def test_work_left_running_by_a_lost_worker_is_failed_and_may_be_started_again(fake_prolific):
+    from datetime import timedelta
+
+    from django.utils import timezone
+
+    from survey.prolific.tasks import prolific_tasks_stalled_fail
+
+    study = published(fake_prolific)
+    link = ProlificLink.objects.get(study=study)
+    lost = ProlificTask.objects.create(
+        link=link,
+        kind="review",
+        status="running",
+        worker="gone:1",
+        heartbeat_at=timezone.now() - timedelta(hours=1),
+    )
+
+    assert prolific_tasks_stalled_fail() == 1
+
+    lost.refresh_from_db()
+    assert lost.status == "failed"
+    assert lost.error.startswith("The work on Prolific was left unfinished: its worker stopped")
+    assert run(study, "review").status == "finished"
