@@ -753,6 +753,7 @@ def dashboard(request: HttpRequest, slug: str) -> HttpResponse:
         "data": dashboard_data(study=study),
         "settings": survey_settings_for(study=study),
         "exports": exports.KINDS,
+        "prolific": prolific_link_for(study=study),
     }
     template = (
         "survey/_dashboard_stats.html" if request.GET.get("fragment") else "survey/dashboard.html"

@@ -203,6 +203,8 @@ def test_the_page_shows_submissions_by_status_and_the_log(rclient, study, fake_p
     assert "6 submissions approved." in page
     assert "Bonuses paid to 6 participants (0.10 each)." in page
     assert "Every cell has reached its target" in page
+    dashboard = rclient.get(reverse("survey:dashboard", args=[study.slug])).content.decode()
+    assert "AWAITING REVIEW, 6 taken of 6 places" in " ".join(dashboard.split())
 
 
 def test_the_worker_reviews_again_on_its_own_while_the_study_recruits(
