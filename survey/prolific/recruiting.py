@@ -69,7 +69,8 @@ def _study_store(link: ProlificLink, study: dict) -> None:
 
 
 def _study_fields(link: ProlificLink, study_url: str, places: int) -> dict:
-    settings = survey_settings_for(study=link.study)
+    """Return the draft study Prolific is asked to create, with the study's three codes."""
+    codes = survey_settings_for(study=link.study)
     review = [{"action": "MANUALLY_REVIEW"}]
     return {
         "name": link.name,
@@ -78,9 +79,9 @@ def _study_fields(link: ProlificLink, study_url: str, places: int) -> dict:
         "external_study_url": study_url,
         "prolific_id_option": "url_parameters",
         "completion_codes": [
-            {"code": settings.prolific_code_valid, "code_type": "COMPLETED", "actions": review},
-            {"code": settings.prolific_code_excluded, "code_type": "OTHER", "actions": review},
-            {"code": settings.prolific_code_technical, "code_type": "OTHER", "actions": review},
+            {"code": codes.prolific_code_valid, "code_type": "COMPLETED", "actions": review},
+            {"code": codes.prolific_code_excluded, "code_type": "OTHER", "actions": review},
+            {"code": codes.prolific_code_technical, "code_type": "OTHER", "actions": review},
         ],
         "total_available_places": places,
         "estimated_completion_time": link.estimated_minutes,

@@ -62,15 +62,15 @@ def _task_problems(link: ProlificLink, kind: str) -> list[str]:
         .exists()
     ):
         return ["The app is already working on Prolific for this study; wait until it is done."]
-    settings = survey_settings_for(study=link.study)
+    codes = survey_settings_for(study=link.study)
     if kind == ProlificTask.Kind.CREATE:
         problems = []
         if link.prolific_study_id:
             problems.append("This study already has its Prolific study.")
-        if not settings.prolific_completion_url:
+        if not codes.prolific_completion_url:
             problems.append("The Prolific entry is off: set the Prolific completion URL.")
-        if prolific_codes_missing(settings=settings) or not (
-            settings.prolific_code_excluded and settings.prolific_code_technical
+        if prolific_codes_missing(settings=codes) or not (
+            codes.prolific_code_excluded and codes.prolific_code_technical
         ):
             problems.append(
                 "Set the three Prolific completion codes (completed, excluded, technical problem)."
