@@ -12,6 +12,7 @@ import json
 import re
 import secrets
 import threading
+import time
 from collections import Counter
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -71,6 +72,10 @@ class FakeProlific:
 
     token: str = field(default_factory=lambda: secrets.token_urlsafe(24))
     page_size_max: int = 200
+    # At most this many calls per rate_window seconds, as Prolific limits a token; 0: no limit.
+    rate_limit: int = 0
+    rate_window: float = 1.0
+    _recent: list[float] = field(default_factory=list)
     studies: dict[str, dict] = field(default_factory=dict)
     submissions: dict[str, dict] = field(default_factory=dict)
     bonuses: dict[str, dict] = field(default_factory=dict)
@@ -174,6 +179,7 @@ class FakeProlific:
                     self.failures.remove(failure)
                     extra = [("Retry-After", failure.retry_after)] if failure.retry_after else []
                     raise ApiError(failure.status, "Injected failure.", extra)
+                self._rate_check()
                 if environ.get("HTTP_AUTHORIZATION") != f"Token {self.token}":
                     raise ApiError(401, "Invalid token.")
                 body = _body(environ)
@@ -198,6 +204,19 @@ class FakeProlific:
         payload = b"" if answer is None else json.dumps(answer).encode()
         start_response(f"{status} {_REASONS.get(status, 'Status')}", headers)
         return [payload]
+
+    def _rate_check(self) -> None:
+        """Refuse a call beyond rate_limit in the window with 429 and when to call again."""
+        if not self.rate_limit:
+            return
+        now = time.monotonic()
+        self._recent = [at for at in self._recent if now - at < self.rate_window]
+        if len(self._recent) >= self.rate_limit:
+            wait = self.rate_window - (now - self._recent[0])
+            raise ApiError(
+                429, "Request was throttled.", [("Retry-After", f"{max(wait, 0.01):.2f}")]
+            )
+        self._recent.append(now)
 
     def _route(self, method, path, query, body, environ):
         match = re.fullmatch(r"/api/v1/(.*?)/?", path)

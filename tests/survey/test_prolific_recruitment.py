@@ -1,5 +1,6 @@
 """Recruitment on Prolific from the app, against the fake Prolific server on 127.0.0.1."""
 
+import time
 from decimal import Decimal
 
 import pytest
@@ -417,3 +418,22 @@ def test_work_left_running_by_a_lost_worker_is_failed_and_may_be_started_again(f
     assert lost.status == "failed"
     assert lost.error.startswith("The work on Prolific was left unfinished: its worker stopped")
     assert run(study, "review").status == "finished"
+
+
+def test_prolifics_rate_limit_is_kept_to_by_waiting_as_it_says(fake_prolific):
+    study = published(fake_prolific)
+    fill_cells(fake_prolific, study, 3)
+    fake_prolific.page_size_max = 1  # six pages to read, and more calls than the limit allows
+    fake_prolific.rate_limit, fake_prolific.rate_window = 3, 0.5
+    sleeps: list[float] = []
+
+    def sleep(seconds: float) -> None:
+        sleeps.append(seconds)
+        time.sleep(seconds)
+
+    client = ProlificClient(token=fake_prolific.token, sleep=sleep)
+
+    counts = submissions_review(link=study.prolific_link, client=client)
+
+    assert counts["approved"] == 6
+    assert sleeps and all(0 < s <= 0.5 for s in sleeps)
