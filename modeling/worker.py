@@ -14,6 +14,7 @@ from django_tasks_db.models import DBTaskResult
 from modeling.services import computations_stalled_fail
 from studies.alignment import recordings_stalled_fail
 from studies.import_jobs import import_jobs_stalled_fail
+from survey.prolific.tasks import prolific_tasks_stalled_fail
 from survey.services.retention import platform_ids_pseudonymise
 
 # How a lost connection shows: the server ended it, restarts, or cannot be reached.
@@ -37,8 +38,8 @@ class Worker(db_worker.Worker):
         """Take and run tasks as db_worker does; on a lost connection, connect again and go on.
 
         A long-running worker (not --batch) also fails, every heartbeat interval, the runs,
-        plans, imports and alignments whose own worker is gone, so that their pages say so, and
-        every hour pseudonymises the platform ids past their studies' retention limits.
+        plans, imports, alignments and Prolific work whose own worker is gone, so that their pages
+        say so, and every hour pseudonymises the platform ids past their studies' retention limits.
         """
         if not self.batch:
             threading.Thread(target=self._stalled_sweep, name="stalled-sweep", daemon=True).start()
@@ -102,6 +103,7 @@ class Worker(db_worker.Worker):
                 import_jobs_stalled_fail()
                 recordings_stalled_fail()
                 self._retention_due()
+                prolific_tasks_stalled_fail()
             except DatabaseError as error:
                 logger.warning(
                     "Worker %s: stalled computations not checked (%s)", self.worker_id, error

@@ -692,3 +692,13 @@ class DataAudit(models.Model):
 
     def __str__(self) -> str:
         return f"{self.study.slug}: {self.get_action_display()} by {self.actor}"
+
+
+# The Prolific link's models live beside its client and services; importing them here is what
+# registers them with the survey app.
+from survey.prolific.models import (  # noqa: E402, F401
+    ProlificAction,
+    ProlificLink,
+    ProlificSubmission,
+    ProlificTask,
+)

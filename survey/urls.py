@@ -3,6 +3,7 @@
 from django.urls import path
 
 from survey import data_rights_views, screen_views, views
+from survey.prolific import views as prolific_views
 
 app_name = "survey"
 
@@ -75,4 +76,16 @@ urlpatterns = [
     ),
     path("survey/<slug:slug>/data-rights/erase/", data_rights_views.erase, name="erase"),
     path("survey/<slug:slug>/audit/", data_rights_views.audit_log, name="audit"),
+    path("survey/<slug:slug>/prolific/", prolific_views.prolific_page, name="prolific"),
+    path(
+        "survey/<slug:slug>/prolific/token/", prolific_views.prolific_token, name="prolific-token"
+    ),
+    path(
+        "survey/<slug:slug>/prolific/setup/", prolific_views.prolific_setup, name="prolific-setup"
+    ),
+    path(
+        "survey/<slug:slug>/prolific/work/<str:kind>/",
+        prolific_views.prolific_work,
+        name="prolific-work",
+    ),
 ]

@@ -70,6 +70,8 @@ from survey.models import (
     SurveySettings,
 )
 from survey.presenters import object_drawings
+from survey.prolific.forms import ProlificTokenForm
+from survey.prolific.selectors import prolific_link_for, prolific_token_set
 from survey.rating_selectors import (
     forms_taken_from,
     participant_offer,
@@ -882,6 +884,7 @@ def dashboard(request: HttpRequest, slug: str) -> HttpResponse:
         "settings": survey_settings_for(study=study),
         "exports": exports.KINDS,
         "ratings": rating_counts(study=study) if rating_on(study=study) else None,
+        "prolific": prolific_link_for(study=study),
     }
     template = (
         "survey/_dashboard_stats.html" if request.GET.get("fragment") else "survey/dashboard.html"
@@ -900,7 +903,15 @@ def settings_page(request: HttpRequest, slug: str) -> HttpResponse:
         messages.success(request, "Survey settings saved; the condition cells follow them.")
         return redirect("survey:settings", study.slug)
     status = 400 if form.is_bound else 200
-    return render(request, "survey/settings.html", {"study": study, "form": form}, status=status)
+    link = prolific_link_for(study=study)
+    context = {
+        "study": study,
+        "form": form,
+        "prolific_link": link,
+        "prolific_token_set": prolific_token_set(link),
+        "prolific_token_form": ProlificTokenForm(),
+    }
+    return render(request, "survey/settings.html", context, status=status)
 
 
 def _rating_page(

@@ -280,6 +280,14 @@ RULES: dict[str, Rule] = {
     "survey:participant-export": Rule(RESEARCHER_PAGE, method="post", ok=(400,)),  # no id given
     "survey:erase": Rule(RESEARCHER_PAGE, method="post", ok=(400,)),  # no id given
     "survey:audit": Rule(RESEARCHER_PAGE),
+    "survey:prolific": Rule(RESEARCHER_PAGE),
+    # An empty token is refused with a message on the settings page it redirects to.
+    "survey:prolific-token": Rule(RESEARCHER_PAGE, method="post", ok=(302,)),
+    "survey:prolific-setup": Rule(RESEARCHER_PAGE, method="post", ok=(400,)),  # nothing given
+    # The demo has no token: the work is refused with a message on the page it redirects to.
+    "survey:prolific-work": Rule(
+        RESEARCHER_PAGE, method="post", ok=(302,), params={"kind": "prolific_kind"}
+    ),
     # The token admin, explicitly: its list (without keys) for staff, no page of one token.
     "admin:authtoken_tokenproxy_changelist": Rule(STAFF_ADMIN),
     "admin:authtoken_tokenproxy_add": Rule(TOKEN_ADMIN_OBJECT),
@@ -345,6 +353,7 @@ STUDY_USE: dict[str, str] = {
             "survey:data-rights",
             "survey:participant-export",  # a read an analyst may make
             "survey:audit",
+            "survey:prolific",
         ],
         READ,
     ),
@@ -366,6 +375,9 @@ STUDY_USE: dict[str, str] = {
             "survey:rating-every-cell",
             "modeling:rating_forms",
             "survey:erase",
+            "survey:prolific-token",
+            "survey:prolific-setup",
+            "survey:prolific-work",
         ],
         WRITE,
     ),
@@ -485,6 +497,7 @@ def matrix_world(seeded_demo):
         "signed": withdrawal_sign(participant),
         "which": "q1",
         "kind": "participants",
+        "prolific_kind": "review",
         "name": "accuracy",
         "fmt": "svg",
         "timing_format": "textgrid",

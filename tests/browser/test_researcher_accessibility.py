@@ -54,6 +54,7 @@ PAGES = {
     "rating item": lambda: f"/survey/{SLUG}/rating/",
     "data rights": lambda: f"/survey/{SLUG}/data-rights/",
     "audit log": lambda: f"/survey/{SLUG}/audit/",
+    "survey on Prolific": lambda: f"/survey/{SLUG}/prolific/",
     "annotation set-up": lambda: f"/annotate/{SLUG}/manage/",
     "agreement and disagreements": lambda: f"/annotate/{SLUG}/agreement/",
     # The demo's second study has three annotators' work: its list of disagreements is full.
