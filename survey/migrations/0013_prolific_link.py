@@ -9,7 +9,7 @@ from django.db import migrations, models
 class Migration(migrations.Migration):
     dependencies = [
         ("studies", "0009_study_membership"),
-        ("survey", "0007_technical_problem_at_the_sound_check"),
+        ("survey", "0012_participant_states"),
         migrations.swappable_dependency(settings.AUTH_USER_MODEL),
     ]
 
