@@ -69,7 +69,7 @@ def _study_store(link: ProlificLink, study: dict) -> None:
 
 
 def _study_fields(link: ProlificLink, study_url: str, places: int) -> dict:
-    """Return the draft study Prolific is asked to create, with the study's three codes."""
+    """Return the draft study Prolific is asked to create, with the study's completion codes."""
     codes = survey_settings_for(study=link.study)
     review = [{"action": "MANUALLY_REVIEW"}]
     return {
@@ -82,6 +82,19 @@ def _study_fields(link: ProlificLink, study_url: str, places: int) -> dict:
             {"code": codes.prolific_code_valid, "code_type": "COMPLETED", "actions": review},
             {"code": codes.prolific_code_excluded, "code_type": "OTHER", "actions": review},
             {"code": codes.prolific_code_technical, "code_type": "OTHER", "actions": review},
+            # Prolific asks for a code of its own for participants screened out (the headphone
+            # test); it is sent only when the study has one.
+            *(
+                [
+                    {
+                        "code": codes.prolific_code_screened_out,
+                        "code_type": "SCREENED_OUT",
+                        "actions": review,
+                    }
+                ]
+                if codes.prolific_code_screened_out
+                else []
+            ),
         ],
         "total_available_places": places,
         "estimated_completion_time": link.estimated_minutes,

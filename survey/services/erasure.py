@@ -10,6 +10,7 @@ from studies.models import Study
 from survey.audit import PARTICIPANT, audit_record
 from survey.errors import Withdrawn
 from survey.models import Answer, Cell, DataAudit, Event, Participant, State
+from survey.prolific.recruiting import prolific_participant_forget
 
 PLATFORM_ID_LENGTH = Participant._meta.get_field("worker_id").max_length
 NOT_FOUND = "No participant of this study has this platform id."
@@ -62,14 +63,18 @@ def _erase(*, study: Study, rows: Q) -> Erasure:
         Participant.objects.select_for_update()
         .filter(rows, study=study)
         .order_by("pk")
-        .values_list("pk", "state", "attention_passed", "is_test")
+        .values_list("pk", "state", "attention_passed", "is_test", "platform", "worker_id")
     )
     pks = [pk for pk, *_ in found]
     valid = sum(
         1
-        for _, state, passed, is_test in found
+        for _, state, passed, is_test, *_ in found
         if state == State.COMPLETED and passed and not is_test
     )
+    # Submissions fetched from Prolific name the participant too: their ids become keyed
+    # hashes, so that no later review stores them again.
+    for worker_id in {w for *_, platform, w in found if platform == Participant.Platform.PROLIFIC}:
+        prolific_participant_forget(study=study, participant_id=worker_id)
     answers, _ = Answer.objects.filter(participant_id__in=pks).delete()
     events, _ = Event.objects.filter(participant_id__in=pks).delete()
     Participant.objects.filter(pk__in=pks).delete()

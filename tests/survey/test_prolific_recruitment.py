@@ -437,3 +437,37 @@ def test_prolifics_rate_limit_is_kept_to_by_waiting_as_it_says(fake_prolific):
 
     assert counts["approved"] == 6
     assert sleeps and all(0 < s <= 0.5 for s in sleeps)
+
+
+def test_a_researchers_erasure_forgets_the_participants_prolific_submission_too(
+    fake_prolific, researcher
+):
+    from survey.services.erasure import participants_erase
+
+    study = published(fake_prolific)
+    (gone, submission), _ = fill_cells(fake_prolific, study, 1)
+    run(study, "review")
+
+    participants_erase(study=study, platform_id=gone.worker_id, user=researcher)
+    run(study, "review")
+
+    stored = list(ProlificSubmission.objects.values_list("participant_id", "submission_id"))
+    assert not [row for row in stored if gone.worker_id in str(row) or submission["id"] in str(row)]
+
+
+def test_the_draft_carries_the_screen_out_code_when_the_study_has_one(fake_prolific):
+    from survey.prolific.recruiting import _study_fields
+
+    study = published(fake_prolific)
+    settings = study.survey_settings
+    link = ProlificLink.objects.get(study=study)
+    assert "SCREENED_OUT" not in str(_study_fields(link, "https://x.test/s/", 10))
+    settings.prolific_code_screened_out = "C0SCREEN"
+    settings.save()
+    link = ProlificLink.objects.get(study=study)
+    codes = _study_fields(link, "https://x.test/s/", 10)["completion_codes"]
+    assert {
+        "code": "C0SCREEN",
+        "code_type": "SCREENED_OUT",
+        "actions": codes[0]["actions"],
+    } in codes
