@@ -41,6 +41,7 @@ def test_a_participant_withdraws_through_the_link_on_the_finish_page(
         link = page.locator("[data-withdrawal-link]")
         assert link.is_visible()
         assert serious_violations(page) == []
+        fits(page, width)  # the link is shown in full, and wraps
         link.click()
         page.wait_for_url(re.compile(r"/withdraw/"))
         assert page.locator("h1").inner_text() == "Withdraw from this study"
