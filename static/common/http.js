@@ -1,5 +1,5 @@
 // The one way the pages talk to the server: the CSRF token, JSON requests, and one serial send
-// queue with one retry policy.
+// queue with one retry policy (form-post.js posts a builder form's fields with this token).
 
 export function csrfToken() {
   const input = document.querySelector("input[name=csrfmiddlewaretoken]");

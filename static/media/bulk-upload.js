@@ -3,7 +3,7 @@
 // Each file goes through the page's own single-file action, so it is checked the same way.
 
 import { matchFiles, monologueTargets, naturalCompare, stemOf, unmatchedTargets, utteranceTargets } from "./file-match.js";
-import { postFormWithProgress } from "../studies/post.js";
+import { postFormWithProgress } from "../common/form-post.js";
 
 function pageMonologues() {
   return [...document.querySelectorAll("li[data-monologue]")].map((item) => ({

@@ -2,7 +2,7 @@
 // handle, or focus it and press ← → (Shift: larger steps); P plays the words around it. Each
 // change is saved at once; the server keeps it between its neighbours, as the handle does here.
 
-import { postForm } from "../studies/post.js";
+import { postForm } from "../common/form-post.js";
 import {
   aroundBoundary,
   boundaries,

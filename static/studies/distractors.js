@@ -2,7 +2,7 @@
 
 import "./confirm.js";
 import { setUpBulkUploads } from "../media/bulk-upload.js";
-import { csrfToken } from "./post.js";
+import { csrfToken } from "../common/http.js";
 
 const list = document.querySelector(".distractor-list");
 const count = document.querySelector("[data-distractor-count]");

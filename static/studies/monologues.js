@@ -2,7 +2,7 @@
 // the server; the same forms work without this script.
 
 import "./confirm.js";
-import { postForm } from "./post.js";
+import { postForm } from "../common/form-post.js";
 import { setUpBulkUploads } from "../media/bulk-upload.js";
 import { setUpRecorders } from "./recorder.js";
 

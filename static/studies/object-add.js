@@ -1,6 +1,6 @@
 // Add an object on the objects page in place: the slug follows the label, errors show in the form.
 
-import { postForm } from "./post.js";
+import { postForm } from "../common/form-post.js";
 
 const form = document.querySelector("[data-object-add]");
 const list = document.querySelector("[data-testid=object-list]");

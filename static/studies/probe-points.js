@@ -1,7 +1,7 @@
 // Place and remove probe points by clicking (or pressing) the gaps between words, saved on the
 // server without a reload; the same buttons post the form without this script.
 
-import { postForm } from "./post.js";
+import { postForm } from "../common/form-post.js";
 
 const status = document.querySelector("[data-live-status]");
 const pageError = document.querySelector("[data-page-error]");

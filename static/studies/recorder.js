@@ -1,6 +1,6 @@
 // Record an utterance in the browser (MediaRecorder), play the take back, re-record or keep it.
 
-import { postForm } from "./post.js";
+import { postForm } from "../common/form-post.js";
 
 // Safari records MP4 (AAC); Chromium WebM; Firefox Ogg or WebM. MP4 first: it plays everywhere.
 const TYPES = ["audio/mp4", "audio/webm;codecs=opus", "audio/ogg;codecs=opus"];

@@ -1,9 +1,7 @@
-// Send a builder form's fields (plus extra ones) to its page, or to url, and read the JSON answer.
+// Send a builder form's fields (plus extra ones, and a file) to its page, or to url, and read the
+// JSON answer.
 
-export function csrfToken() {
-  const input = document.querySelector("input[name=csrfmiddlewaretoken]");
-  return input ? input.value : "";
-}
+import { csrfToken } from "./http.js";
 
 function formBody(fields, file) {
   const body = new FormData();
