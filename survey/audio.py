@@ -1,10 +1,6 @@
-"""Durations of stored utterance audio, and the recordings of the sound check's spoken words."""
+"""The recordings of the sound check's spoken words."""
 
 from pathlib import Path
-
-from studies.audio import stored_audio_duration as audio_duration
-
-__all__ = ["audio_duration"]
 
 AUDIO_CHECK_WORDS = ("apple", "river", "candle", "window")
 # Kept out of the static files, so that no public URL names the word a recording says.

@@ -8,10 +8,10 @@ from typing import Any
 from django.db import transaction
 from django.utils import timezone
 
+from studies.audio import stored_audio_duration
 from studies.models import Study
 from studies.prefixes import prefix_cut, prefix_source, step_end_seconds
 from studies.steps import study_steps
-from survey.audio import audio_duration
 from survey.errors import StepError
 from survey.models import Cell, Participant, QuestionOrder, State, SurveyItems, SurveySettings
 from survey.selectors import cell_loads, participant_seed
@@ -54,7 +54,7 @@ def cells_sync(*, study: Study) -> list[Cell]:
         seconds = 0.0
         for step in steps[monologue.slug]:
             if step.ends_utterance:
-                seconds += audio_duration(utterances[step.utterance_id].audio) or 0.0
+                seconds += stored_audio_duration(utterances[step.utterance_id].audio) or 0.0
             # A prefix cut from the monologue's recording lasts until its last word ends; one
             # inside an utterance without a recording has no known end (0).
             end = step_end_seconds(monologue, step)

@@ -9,9 +9,8 @@ import pytest
 from django.core.management import call_command
 from django.core.management.base import CommandError
 
-from studies.audio import AudioError
+from studies.audio import AudioError, stored_audio_duration
 from studies.audio import audio_duration as recording_duration
-from survey.audio import audio_duration
 from survey.demo import DEMO_RESPONSES
 from survey.models import Cell, Participant
 from survey.services.cells import cells_sync
@@ -131,4 +130,6 @@ def test_cells_count_the_seconds_of_mp3_and_m4a(settings):
     )
     assert seconds[0] == (1, pytest.approx(3.0, abs=0.01))
     assert seconds[-1] == (2, pytest.approx(5.0, abs=0.01))
-    assert audio_duration(Utterance.objects.get(order=2).audio) == pytest.approx(2.0, abs=0.01)
+    assert stored_audio_duration(Utterance.objects.get(order=2).audio) == pytest.approx(
+        2.0, abs=0.01
+    )
