@@ -239,13 +239,24 @@ def test_excluded_but_paid_leaves_with_the_excluded_code(demo_study):
     assert "you are paid for the time you gave" in page
 
 
-@pytest.mark.parametrize("bad", [{"answer": "0"}, {"answer": "4"}, {"answer": "x"}, {}])
+@pytest.mark.parametrize(
+    "bad",
+    [
+        {"trial": "1", "answer": "0"},
+        {"trial": "1", "answer": "4"},
+        {"trial": "1", "answer": "x"},
+        {"trial": "1"},
+        {"trial": "0", "answer": "1"},
+        {"trial": "x", "answer": "1"},
+        {"answer": "1"},
+    ],
+)
 def test_an_answer_that_is_not_1_2_or_3_is_refused_and_changes_nothing(demo_study, bad):
     screened(demo_study, "antiphase")
     walker = at_calibration(demo_study)
     walker.client.post(walker.url("calibration"))
     rewind(walker.participant)
-    response = walker.client.post(walker.url("screen"), {"trial": 1, **bad})
+    response = walker.client.post(walker.url("screen"), bad)
     assert response.status_code == 400
     assert "Choose the first, second or third sound." in response.content.decode()
     assert not ScreenTrial.objects.filter(answer__isnull=False).exists()
@@ -531,3 +542,22 @@ def test_excluded_but_paid_needs_no_screen_out_code(demo_study):
     messages = " ".join(f.message for f in study_readiness(study=demo_study))
     assert "screened out" not in messages
     assert Walker(demo_study).consent(PROLIFIC).status_code == 302
+
+
+def test_the_database_keeps_answers_whole_and_within_1_to_3(demo_study):
+    screened(demo_study, "antiphase")
+    walker = at_calibration(demo_study)
+    walker.client.post(walker.url("calibration"))
+    trial = ScreenTrial.objects.filter(participant=walker.participant).first()
+    for fields in (
+        {"answer": 4, "correct": False, "answered_at": trial.participant.created_at},
+        {"answer": 1},  # an answer without its correctness and time
+        {"correct": True},
+    ):
+        with pytest.raises(IntegrityError), transaction.atomic():
+            ScreenTrial.objects.filter(pk=trial.pk).update(**fields)
+    stimulus = ScreenStimulus.objects.filter(study=demo_study, screen=Screen.ANTIPHASE).first()
+    with pytest.raises(IntegrityError), transaction.atomic():
+        ScreenStimulus.objects.filter(pk=stimulus.pk).update(answer=0)
+    with pytest.raises(IntegrityError), transaction.atomic():
+        Participant.objects.filter(pk=walker.participant.pk).update(state=State.SCREENED_OUT)
