@@ -173,11 +173,16 @@ def wav_signal(data: bytes) -> tuple[np.ndarray, int]:
     return pcm.astype(np.float64) / 32767, rate
 
 
-def interval_starts() -> list[float]:
-    """Return when each of a trial's three intervals starts, in seconds (both screens alike)."""
-    return [i * (ANTIPHASE_TONE_SECONDS + GAP_SECONDS) for i in range(INTERVALS)]
+def interval_seconds(screen: str) -> float:
+    """Return how long each of a trial's three sounds lasts in a screen (antiphase, huggins)."""
+    return {"antiphase": ANTIPHASE_TONE_SECONDS, "huggins": HUGGINS_BURST_SECONDS}[screen]
 
 
-def trial_seconds() -> float:
-    """Return the duration of one trial of either screen (both have three 1 s intervals)."""
-    return INTERVALS * ANTIPHASE_TONE_SECONDS + (INTERVALS - 1) * GAP_SECONDS
+def interval_starts(screen: str) -> list[float]:
+    """Return when each of a trial's three sounds starts, in seconds."""
+    return [i * (interval_seconds(screen) + GAP_SECONDS) for i in range(INTERVALS)]
+
+
+def trial_seconds(screen: str) -> float:
+    """Return the duration of one trial of a screen: three sounds and the gaps between them."""
+    return INTERVALS * interval_seconds(screen) + (INTERVALS - 1) * GAP_SECONDS

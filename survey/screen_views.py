@@ -8,7 +8,7 @@ from django.views.decorators.http import require_GET, require_http_methods
 from studies.views import media
 from survey.forms import ScreenAnswerForm, token_sign
 from survey.models import SCREEN_STATES, Participant, State
-from survey.screens import calibration_stimulus, trial_page, trials_of
+from survey.screens import calibration_stimulus, trial_timing, trials_of
 from survey.selectors import survey_settings_for
 from survey.services.screening import participant_calibrated, screen_answer, screen_of_state
 from survey.views import (
@@ -84,7 +84,7 @@ def screen(request: HttpRequest, participant: Participant) -> HttpResponse:
             "screen": which,
             "trial": current,
             "trials": len(trials),
-            "timing": trial_page(current),
+            "timing": trial_timing(which),
             "ordinals": ORDINALS,
             "sound_url": reverse(
                 "survey:screen-sound", args=[*_args(participant), current.position, name]

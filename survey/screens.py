@@ -158,10 +158,9 @@ def screen_cells(*, participants: list[Participant]) -> dict[int, dict[str, Any]
     return cells
 
 
-def trial_page(trial: ScreenTrial) -> dict[str, Any]:
-    """Return what a trial's page needs of the sounds: its length and when each interval starts."""
+def trial_timing(screen: str) -> dict[str, Any]:
+    """Return what a trial's page needs to light each sound: when each starts, how long it lasts."""
     return {
-        "seconds": trial.stimulus.seconds,
-        "starts": headphones.interval_starts(),
-        "length": headphones.ANTIPHASE_TONE_SECONDS,
+        "starts": headphones.interval_starts(screen),
+        "length": headphones.interval_seconds(screen),
     }

@@ -10,9 +10,11 @@ TONE = round(hp.ANTIPHASE_TONE_SECONDS * RATE)
 STEP = round((hp.ANTIPHASE_TONE_SECONDS + hp.GAP_SECONDS) * RATE)
 
 
-def intervals(signal: np.ndarray) -> list[np.ndarray]:
-    """Return a trial's three intervals (samples x 2), cut where the generator placed them."""
-    return [signal[i * STEP : i * STEP + TONE] for i in range(hp.INTERVALS)]
+def intervals(signal: np.ndarray, screen: str = "antiphase") -> list[np.ndarray]:
+    """Return a trial's three intervals (samples x 2), cut where the page says they start."""
+    starts = [round(start * RATE) for start in hp.interval_starts(screen)]
+    length = round(hp.interval_seconds(screen) * RATE)
+    return [signal[start : start + length] for start in starts]
 
 
 def level_db(signal: np.ndarray) -> float:
@@ -30,7 +32,7 @@ def kind(interval: np.ndarray) -> str:
 @pytest.mark.parametrize("answer", [1, 2, 3])
 def test_the_antiphase_trial_has_one_tone_in_antiphase_and_the_quiet_tone_at_the_answer(answer):
     signal = hp.antiphase_trial(answer, np.random.default_rng(answer))
-    assert signal.shape == (round(hp.trial_seconds() * RATE), 2)
+    assert signal.shape == (round(hp.trial_seconds("antiphase") * RATE), 2)
     parts = intervals(signal)
     kinds = [kind(part) for part in parts]
     assert kinds.count("antiphase") == 1
@@ -90,7 +92,8 @@ def test_the_huggins_channels_have_equal_magnitude_spectra():
 @pytest.mark.parametrize("answer", [1, 2, 3])
 def test_the_huggins_trial_holds_the_beep_in_the_answer_interval_only(answer):
     signal = hp.huggins_trial(answer, np.random.default_rng(10 + answer))
-    parts = intervals(signal)
+    assert len(signal) == round(hp.trial_seconds("huggins") * RATE)
+    parts = intervals(signal, "huggins")
     for position, part in enumerate(parts, start=1):
         left, right = part.T
         if position == answer:
