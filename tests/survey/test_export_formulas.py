@@ -100,3 +100,25 @@ def test_responses_export_round_trips_through_survey_import(demo_study, client, 
     call_command("survey_import", demo_study.slug, str(path), stdout=io.StringIO())
     back = Participant.objects.filter(study=demo_study).order_by("pk")
     assert [p.worker_id for p in back] == IDS
+
+
+def test_ratings_export_neutralises_imported_ids_and_keeps_ratings_numbers(
+    demo_study, client, researcher
+):
+    from survey.models import Rating
+
+    participants_import(study=demo_study, rows=_rows(demo_study)[:3])
+    for value, participant in enumerate(Participant.objects.order_by("pk"), start=1):
+        Rating.objects.create(
+            participant=participant,
+            source="rfs_tree",
+            form="that_N",
+            target_slug="tube-1",
+            sentence="Now put that tube in the holder.",
+            value=value,
+            answered_at=timezone.now(),
+        )
+    client.force_login(researcher)
+    rows = _download(client, demo_study, "ratings")
+    assert [r["participant"] for r in rows] == ["'=x", "'-3", "'+1"]
+    assert [r["rating"] for r in rows] == ["1", "2", "3"]
