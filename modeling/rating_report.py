@@ -24,7 +24,8 @@ def rating_verdict(analysis: RatingAnalysis, *, alpha: float = 0.05) -> str:
     if not found:
         return (
             f"No source was rated more natural than another (Wilcoxon signed-rank over cells, "
-            f"Holm-adjusted p > {alpha:g} for all {len(tested)} pairs)."
+            f"Holm-adjusted p > {alpha:g} for "
+            f"{'the one pair' if len(tested) == 1 else f'all {len(tested)} pairs'})."
         )
     lines = []
     for pair in found:

@@ -830,9 +830,8 @@ def plan_rating_power(
         )
     asked = pair_name(*pair) if pair_name(*pair) in names else pair_name(pair[1], pair[0])
     reached = next((pt for pt in points if pt.power[asked] >= power), None)
-    test = (
-        f"the signed-rank test of {asked} (Holm over {len(pairs)} pairs, alpha = {significance:g})"
-    )
+    family = f"Holm over {len(pairs)} pairs, " if len(pairs) > 1 else ""
+    test = f"the signed-rank test of {asked} ({family}alpha = {significance:g})"
     if reached is not None:
         answer = (
             f"About {reached.participants_per_cell} participants per cell "

@@ -86,5 +86,5 @@ def test_the_verdict_says_when_no_pair_differs():
     verdict = rating_verdict(analyse_ratings(pd.DataFrame(rows), models=["a", "b"]))
     assert verdict == (
         "No source was rated more natural than another (Wilcoxon signed-rank over cells, "
-        "Holm-adjusted p > 0.05 for all 1 pairs)."
+        "Holm-adjusted p > 0.05 for the one pair)."
     )

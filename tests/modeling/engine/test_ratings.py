@@ -136,6 +136,7 @@ def test_the_rating_plan_gains_power_with_participants_and_is_reproducible():
     again = plan_rating_power(means, sd=1.5, n_cells=16, grid=(2, 8, 32), replicates=60, seed=1)
     assert again == plan
     assert plan.answer.startswith("About ")
+    assert "(alpha = 0.05)" in plan.answer  # one pair: no Holm family to name
     assert plan.points[1].participants == 8 * 16
 
 
@@ -145,6 +146,7 @@ def test_without_a_difference_the_rating_plan_rejects_at_most_about_alpha():
     # Holm over three pairs keeps every pair's rejections near or under alpha = 0.05.
     assert all(p <= 0.08 for p in plan.points[0].power.values())
     assert plan.answer.startswith("Not reached within 12 per cell")
+    assert "(Holm over 3 pairs, alpha = 0.05)" in plan.answer
 
 
 def test_rating_plan_parameters_are_checked():
