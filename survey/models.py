@@ -314,6 +314,7 @@ class Event(models.Model):
         UNSELECT = "unselect", "Object unselected"
         NONE = "none", "None of these chosen"
         NONE_OFF = "none-off", "None of these unchosen"
+        RATE = "rate", "Rating point chosen"
         ERROR = "error", "Audio error"
         TECHNICAL = "technical", "Left after a technical problem"
 
@@ -324,7 +325,9 @@ class Event(models.Model):
     object_slug = models.CharField(max_length=50, blank=True)
     utterance = models.PositiveIntegerField(null=True, blank=True)
     value = models.FloatField(
-        null=True, blank=True, help_text="Seconds played (pause/ended) or hidden (visible)."
+        null=True,
+        blank=True,
+        help_text="Seconds played (pause/ended) or hidden (visible); the point chosen (rate).",
     )
     client_ms = models.FloatField(help_text="Client clock, milliseconds since the page loaded.")
     server_at = models.DateTimeField()

@@ -13,6 +13,7 @@ from survey.models import (
     FINISHED_STATES,
     Cell,
     Continuation,
+    Event,
     Participant,
     Rating,
     RatingSource,
@@ -246,3 +247,14 @@ def rating_readiness(*, study: Study) -> list[str]:
 def forms_taken_from(*, study: Study) -> str:
     """Return where the study's rating forms were taken from ('' before any were taken)."""
     return SourceForm.objects.filter(study=study).values_list("taken_from", flat=True).first() or ""
+
+
+def current_point(*, participant: Participant) -> int | None:
+    """Return the rating point chosen on the page so far: each choice is logged as it is given."""
+    value = (
+        Event.objects.filter(participant=participant, step=State.RATING, kind=Event.Kind.RATE)
+        .order_by("-server_at", "-pk")
+        .values_list("value", flat=True)
+        .first()
+    )
+    return int(value) if value is not None else None

@@ -56,6 +56,7 @@ from survey.framing import participant_page
 from survey.models import RATING_MAX, RATING_MIN, Participant, Question, State, SurveySettings
 from survey.presenters import object_drawings
 from survey.rating_selectors import (
+    current_point,
     forms_taken_from,
     participant_offer,
     rating_cells,
@@ -651,7 +652,12 @@ def rate(request: HttpRequest, participant: Participant) -> HttpResponse:
         {
             **_scene_context(participant),
             "sentence": offer.sentence,
-            "points": [{"value": v} for v in range(RATING_MIN, RATING_MAX + 1)],
+            "points": range(RATING_MIN, RATING_MAX + 1),
+            # A reload shows the point chosen so far: every choice was logged as it was given.
+            "chosen": current_point(participant=participant),
+            "events_url": reverse(
+                "survey:events", args=[participant.study.slug, token_sign(participant)]
+            ),
             "ends": RATING_ENDS,
         },
     )

@@ -7,14 +7,25 @@ from django.db import transaction
 from django.utils import timezone
 
 from survey.errors import StepError, shown
-from survey.models import FINISHED_STATES, Event, Participant, Question, State
+from survey.models import (
+    FINISHED_STATES,
+    RATING_MAX,
+    RATING_MIN,
+    Event,
+    Participant,
+    Question,
+    State,
+)
 from survey.selectors import listening
 
 MAX_EVENTS_PER_POST = 100
 # A page sends its events with fetch(keepalive), which browsers cap at 64 KB per request.
 MAX_EVENTS_BODY_BYTES = 64 * 1024
 MAX_EVENTS_PER_PARTICIPANT = 5000
-EVENT_STEPS = {State.LISTEN: {"play", "pause", "ended", "hidden", "visible", "error"}}
+EVENT_STEPS = {
+    State.LISTEN: {"play", "pause", "ended", "hidden", "visible", "error"},
+    State.RATING: {"rate", "hidden", "visible"},
+}
 QUESTION_EVENTS = {"select", "unselect", "none", "none-off", "hidden", "visible"}
 # The fields each kind of event carries besides kind and t (required when True), as the pages
 # send them: listen.js logs the utterance (the played recording) and the seconds played or
@@ -30,6 +41,8 @@ EVENT_FIELDS: dict[str, dict[str, bool]] = {
     Event.Kind.UNSELECT: {"question": True, "object": True},
     Event.Kind.NONE: {"question": True},
     Event.Kind.NONE_OFF: {"question": True},
+    # rating.js: the point of the scale chosen, as it is chosen.
+    Event.Kind.RATE: {"value": True},
 }
 # A page open for a day is already far beyond any participation.
 MAX_EVENT_SECONDS = 24 * 3600
@@ -64,7 +77,16 @@ def _event_problems(event: Any, *, step: str, prefix: int, slugs: set[str]) -> l
     if not _number_in(event.get("t"), 0, MAX_EVENT_SECONDS * 1000):
         problems.append(f"t must be milliseconds between 0 and {MAX_EVENT_SECONDS * 1000}.")
     value, utterance = event.get("value"), event.get("utterance")
-    if value is not None and not _number_in(value, 0, MAX_EVENT_SECONDS):
+    if kind == Event.Kind.RATE:
+        if value is not None and (
+            not isinstance(value, int)
+            or isinstance(value, bool)
+            or not RATING_MIN <= value <= RATING_MAX
+        ):
+            problems.append(
+                f"a rate event's value must be a point from {RATING_MIN} to {RATING_MAX}."
+            )
+    elif value is not None and not _number_in(value, 0, MAX_EVENT_SECONDS):
         problems.append(f"value must be seconds between 0 and {MAX_EVENT_SECONDS}.")
     if utterance is not None and (
         not isinstance(utterance, int)

@@ -52,11 +52,17 @@ def test_a_participant_rates_the_continuation_by_keyboard_on_a_laptop(page, demo
     for selector in ("h1", "#continuation", ".scene", ".rating-points", "button[type=submit]"):
         inside(page, selector)
     assert page.locator(".rating-end").all_inner_texts() == ["Very unnatural", "Very natural"]
-    # The keyboard alone: into the scale, arrows to 5, Enter sends it.
+    # The keyboard alone: into the scale, arrows to 5; each point is logged as it is chosen,
+    # so a reload shows 5 again; Enter sends it.
     page.locator("input[name=value][value='1']").focus()
     for _ in range(4):
-        page.keyboard.press("ArrowRight")
+        with page.expect_request(lambda r: "/events/" in r.url) as sent:
+            page.keyboard.press("ArrowRight")
+        assert sent.value.response().status == 200
     assert page.locator("input[name=value]:checked").get_attribute("value") == "5"
+    page.reload()
+    assert page.locator("input[name=value]:checked").get_attribute("value") == "5"
+    page.locator("input[name=value]:checked").focus()
     page.keyboard.press("Enter")
     page.wait_for_url(re.compile(r"/attention/$"))
     rating = Rating.objects.get(participant=walker.participant)

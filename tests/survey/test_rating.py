@@ -2,6 +2,7 @@
 
 import csv
 import io
+import json
 
 import pytest
 from django.urls import reverse
@@ -385,3 +386,52 @@ def test_one_continuation_goes_to_every_cell_without_one_or_replaces_them(demo_s
     assert set(Continuation.objects.values_list("template", "target__slug")) == {
         ("Now put {form} in the holder.", "tube-2")
     }
+
+
+def post_events(walker, events):
+    return walker.client.post(
+        walker.url("events"), data=json.dumps({"events": events}), content_type="application/json"
+    )
+
+
+def test_the_point_chosen_is_logged_as_it_is_given_and_a_reload_shows_it(demo_study):
+    rating_set_up(demo_study)
+    walker = walk_to_rating(demo_study)
+    assert (
+        "checked"
+        not in walker.client.get(walker.url("rate")).content.decode().split('name="value"')[3]
+    )
+    assert post_events(walker, [{"kind": "rate", "t": 10, "value": 2}]).status_code == 200
+    assert post_events(walker, [{"kind": "rate", "t": 20, "value": 6}]).status_code == 200
+    page = walker.client.get(walker.url("rate")).content.decode()
+    assert 'value="6" required checked' in page
+    assert 'value="2" required checked' not in page
+
+
+@pytest.mark.parametrize(
+    ("event", "message"),
+    [
+        ({"kind": "rate", "t": 1, "value": 8}, "a rate event's value must be a point from 1 to 7."),
+        ({"kind": "rate", "t": 1, "value": 2.5}, "a rate event's value must be a point from 1"),
+        ({"kind": "rate", "t": 1}, "a rate event needs value."),
+        ({"kind": "select", "t": 1, "question": "q1", "object": "box"}, "is not expected"),
+    ],
+)
+def test_a_bad_rating_event_is_refused_and_nothing_is_stored(demo_study, event, message):
+    rating_set_up(demo_study)
+    walker = walk_to_rating(demo_study)
+    before = walker.participant.events.count()
+    response = post_events(walker, [event])
+    assert response.status_code == 400
+    assert message in response.json()["error"]
+    assert walker.participant.events.count() == before
+
+
+def test_a_rating_event_is_refused_outside_the_rating_step(demo_study):
+    rating_set_up(demo_study)
+    walker = Walker(demo_study)
+    walker.consent()
+    walker.memorise()
+    response = post_events(walker, [{"kind": "rate", "t": 1, "value": 3}])
+    assert response.status_code == 400
+    assert "is not expected at step listen" in response.json()["error"]
