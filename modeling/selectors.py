@@ -8,12 +8,19 @@ from django.urls import reverse
 from rest_framework.authtoken.models import Token
 
 from annotator.models import Adjudication, Submission
-from annotator.selectors import agreement_summary, linguistic_table
-from modeling.engine.inputs import LINGUISTIC_COLUMNS
+from annotator.selectors import (
+    SubmittedAnnotations,
+    agreement_summary,
+    gold_statuses,
+    linguistic_table,
+)
+from modeling.engine.forms import forms_from_mentions
+from modeling.engine.inputs import FORMS_COLUMNS, LINGUISTIC_COLUMNS
 from modeling.models import ImportedStatus, ModelRun, StudyPlan
 from studies.computations import computation_status
 from studies.models import SceneObject, Study
 from studies.roles import role_flags_sql, roles_from_flags
+from studies.steps import step_frame, study_has_inner_probe_points, study_steps
 from survey.models import Participant, State
 from survey.selectors import responses_table, survey_settings_for
 
@@ -23,6 +30,28 @@ def engine_tables(*, study: Study, source: str = "gold") -> tuple[pd.DataFrame, 
     if source == ModelRun.Source.IMPORTED:
         return imported_linguistic_table(study=study), responses_table(study=study)
     return linguistic_table(study=study, source=source), responses_table(study=study)
+
+
+def forms_table(*, study: Study, source: str = "gold") -> pd.DataFrame:
+    """Return the study's counted referring expressions with their forms, as forms.csv rows.
+
+    Step 24's rule over the submitted annotations (half of a monologue's submitting annotators
+    marked the span for the object); with source "gold" an adjudicated status decides whether
+    the object is mentioned. An imported study has no mentions, hence no rows.
+    """
+    if source == ModelRun.Source.IMPORTED:
+        return pd.DataFrame(columns=list(FORMS_COLUMNS))
+    mentions, utterances, _ = SubmittedAnnotations(study).engine_inputs
+    gold = gold_statuses(study=study) if source == ModelRun.Source.GOLD else {}
+    gold_frame = pd.DataFrame(
+        [(m, u, o, status) for (m, u, o), status in gold.items()],
+        columns=["monologue", "utterance", "object", "status"],
+    )
+    # With probe points inside utterances an expression belongs to the step its span ends in.
+    steps = (
+        step_frame(study_steps(study=study)) if study_has_inner_probe_points(study=study) else None
+    )
+    return forms_from_mentions(mentions, utterances, gold=gold_frame, steps=steps)
 
 
 def imported_linguistic_table(*, study: Study) -> pd.DataFrame:
@@ -120,7 +149,7 @@ def model_run_for_robot(*, pk: int) -> ModelRun | None:
     """Return finished run pk with only the fields a robot's observe call needs, or None."""
     return (
         ModelRun.objects.filter(pk=pk, status=ModelRun.Status.FINISHED)
-        .only("id", "table", "object_slugs")
+        .only("id", "table", "object_slugs", "form_tree")
         .order_by()  # the default ordering would join the study to order a single row
         .first()
     )
@@ -130,9 +159,9 @@ def token_with_robot_run(*, key: str, run: object) -> Token | None:
     """Return token key with its user and, if run is an id, finished run `run` or None as robot_run.
 
     What a robot's observe call needs, its credential, the user's roles and the run it names, in
-    one statement written out: the observe target (p95 < 10 ms with 50 robots, docs/performance.md) is met
-    in server time only this way; composing it with the ORM cost more than running it. Every
-    table and column name comes from the models.
+    one statement written out: the observe target (p95 < 10 ms with 50 robots,
+    benchmarks/modeling_api.py) is met in server time only this way; composing it with the ORM
+    cost more than running it. Every table and column name comes from the models.
     """
     look_up_run = isinstance(run, int) and not isinstance(run, bool)
     User = get_user_model()
@@ -143,9 +172,10 @@ def token_with_robot_run(*, key: str, run: object) -> Token | None:
         return quote(meta.get_field(name).column)
 
     run_columns = (
-        f"r.{column(runs, 'table')} AS run_table, r.{column(runs, 'object_slugs')} AS run_objects"
+        f"r.{column(runs, 'table')} AS run_table, r.{column(runs, 'object_slugs')} AS run_objects, "
+        f"r.{column(runs, 'form_tree')} AS run_form_tree"
         if look_up_run
-        else "NULL AS run_table, NULL AS run_objects"
+        else "NULL AS run_table, NULL AS run_objects, NULL AS run_form_tree"
     )
     flags, flag_params = role_flags_sql("u")  # the observe permission's roles, in the same row
     found = list(
@@ -168,18 +198,25 @@ def token_with_robot_run(*, key: str, run: object) -> Token | None:
     if look_up_run:
         # Extra columns of a raw query come as the database sends them: decode them as the
         # fields would.
+        # from_db takes the values in the model's field order, whatever order the names are in.
+        read = {
+            "id": run,
+            "table": user.run_table,
+            "object_slugs": user.run_objects,
+            "form_tree": user.run_form_tree,
+        }
+        names = [f.attname for f in runs.concrete_fields if f.attname in read]
         token.robot_run = (
             None
             if user.run_table is None
             else ModelRun.from_db(
                 User.objects.db,
-                ["id", "table", "object_slugs"],
+                names,
                 [
-                    run,
-                    runs.get_field("table").from_db_value(user.run_table, None, connection),
-                    runs.get_field("object_slugs").from_db_value(
-                        user.run_objects, None, connection
-                    ),
+                    read[name]
+                    if name == "id"
+                    else runs.get_field(name).from_db_value(read[name], None, connection)
+                    for name in names
                 ],
             )
         )

@@ -7,7 +7,9 @@ from django.urls import reverse
 
 from studies.audio import stored_audio_duration
 from studies.geometry import hotspot_warnings, polygon_outside
-from studies.models import Study
+from studies.models import ProbePoint, Study
+from studies.prefixes import monologue_recording, step_end_seconds
+from studies.steps import inner_word_ends, study_steps
 
 ERROR = "error"
 WARNING = "warning"
@@ -53,6 +55,8 @@ def material_findings(study: Study) -> list[Finding]:
     return [
         *_scene_findings(study),
         *_utterance_findings(study),
+        *probe_point_findings(study),
+        *recording_findings(study),
         *_distractor_findings(study),
         *_text_findings(study),
     ]
@@ -87,7 +91,11 @@ def _scene_findings(study: Study) -> list[Finding]:
 
 def _utterance_findings(study: Study) -> list[Finding]:
     url = builder_url(study, "monologues")
-    monologues = list(study.monologues.prefetch_related("utterances").order_by("order"))
+    monologues = list(
+        study.monologues.prefetch_related("utterances")
+        .select_related("recording")
+        .order_by("order")
+    )
     if not monologues:
         return [Finding(ERROR, "The study has no monologue.", url)]
     findings = []
@@ -97,8 +105,12 @@ def _utterance_findings(study: Study) -> list[Finding]:
         lengths[monologue.title] = len(utterances)
         if not utterances:
             findings.append(Finding(ERROR, f"Monologue {monologue.title} has no utterance.", url))
+        # With a recording of the whole monologue, an utterance needs no file of its own.
+        recorded = hasattr(monologue, "recording")
         for utterance in utterances:
             name = f"Utterance {utterance.order} of {monologue.title}"
+            if not utterance.audio and recorded:
+                continue
             if not utterance.audio:
                 findings.append(Finding(ERROR, f"{name} has no audio.", url))
             elif stored_audio_duration(utterance.audio) is None:
@@ -123,6 +135,76 @@ def _utterance_findings(study: Study) -> list[Finding]:
     return findings
 
 
+def words_span(first: int, last: int) -> str:
+    """Return "Word 5", or "Words 31" and an en dash and "35"."""
+    return f"Word {first}" if first == last else f"Words {first}\u2013{last}"
+
+
+def recording_findings(study: Study) -> list[Finding]:
+    """Return what blocks the monologues' recordings: alignment unfinished, failed or fitting
+    badly, a transcript changed since, words without a pronunciation."""
+    from studies.alignment import monologue_lexicon, monologue_tokens, monologue_unknown_words
+    from studies.models import Recording, Word
+
+    url = builder_url(study, "monologues")
+    lexicon_url = builder_url(study, "lexicon")
+    lexicon = monologue_lexicon(study)
+    findings = []
+    recordings = Recording.objects.filter(monologue__study=study).select_related("monologue")
+    for recording in recordings.order_by("monologue__order"):
+        monologue = recording.monologue
+        name = f"monologue {monologue.order} ({monologue.title})"
+        unknown = monologue_unknown_words(monologue, lexicon)
+        if unknown:
+            findings.append(
+                Finding(
+                    ERROR,
+                    f"The aligner has no pronunciation for {len(unknown)} word(s) of {name}: "
+                    f"{', '.join(unknown)}. Add them to the study's lexicon, then align again.",
+                    lexicon_url,
+                )
+            )
+        if recording.is_pending:
+            findings.append(
+                Finding(ERROR, f"The recording of {name} is {recording.status} for alignment.", url)
+            )
+            continue
+        if recording.status == Recording.Status.FAILED:
+            findings.append(
+                Finding(
+                    ERROR, f"The recording of {name} could not be aligned: {recording.error}", url
+                )
+            )
+            continue
+        stored = list(
+            Word.objects.filter(utterance__monologue=monologue)
+            .order_by("utterance__order", "index")
+            .values_list("utterance_id", "char_start", "char_end")
+        )
+        current = [(u.pk, t.start, t.end) for u, _, t in monologue_tokens(monologue)]
+        if stored != current:
+            findings.append(
+                Finding(
+                    ERROR,
+                    f"The transcript of {name} changed since its recording was aligned: align "
+                    "it again.",
+                    url,
+                )
+            )
+            continue
+        for problem in recording.problems:
+            what = problem["what"]
+            findings.append(
+                Finding(
+                    ERROR,
+                    f"{words_span(problem['first'], problem['last'])} of {name}"
+                    f"{'' if what.startswith(':') else ' '}{what}.",
+                    url,
+                )
+            )
+    return findings
+
+
 def _distractor_findings(study: Study) -> list[Finding]:
     if study.distractors.exists():
         return []
@@ -144,4 +226,55 @@ def _text_findings(study: Study) -> list[Finding]:
         findings.append(
             Finding(WARNING, "The study has no annotation guidelines for annotators.", url)
         )
+    return findings
+
+
+def probe_point_findings(study: Study) -> list[Finding]:
+    """Return what is wrong with the study's probe points: inside a word, or nothing to cut."""
+    url = builder_url(study, "probe-points")
+    findings = []
+    rows = ProbePoint.objects.filter(utterance__monologue__study=study).select_related(
+        "utterance__monologue"
+    )
+    for point in rows.order_by("utterance__monologue__order", "utterance__order", "offset"):
+        utterance = point.utterance
+        if point.offset not in inner_word_ends(utterance.text):
+            before = utterance.text[max(0, point.offset - 12) : point.offset]
+            after = utterance.text[point.offset : point.offset + 12]
+            findings.append(
+                Finding(
+                    WARNING,
+                    f"The probe point of utterance {utterance.order} of "
+                    f"{utterance.monologue.title} is not at the end of a word (“…{before}|"
+                    f"{after}…”): its prefix would stop mid-word. Move it to a word's end.",
+                    url,
+                )
+            )
+    steps = study_steps(study=study)
+    for monologue in study.monologues.order_by("order").select_related("recording"):
+        inner = [s for s in steps[monologue.slug] if not s.ends_utterance]
+        if not inner:
+            continue
+        if monologue_recording(monologue) is None:
+            findings.append(
+                Finding(
+                    ERROR,
+                    f"{monologue.title} has probe points inside utterances but no recording: "
+                    "a prefix that ends inside an utterance is cut from the monologue's one "
+                    "recording. Upload it, or remove the probe points.",
+                    url,
+                )
+            )
+            continue
+        untimed = [s for s in steps[monologue.slug] if step_end_seconds(monologue, s) is None]
+        if untimed:
+            shown = ", ".join(str(s.number) for s in untimed[:10])
+            findings.append(
+                Finding(
+                    ERROR,
+                    f"Steps {shown} of {monologue.title} have no audio yet: the last word of "
+                    "each has no time in the recording (align it, or correct the word's end).",
+                    url,
+                )
+            )
     return findings

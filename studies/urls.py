@@ -8,9 +8,12 @@ from studies import (
     editor_views,
     hub_views,
     import_views,
+    lexicon_views,
     monologue_views,
     people_views,
+    probe_views,
     study_views,
+    timing_views,
     token_views,
     views,
 )
@@ -63,6 +66,37 @@ urlpatterns = [
         name="study-object-polygon",
     ),
     path("studies/<slug:slug>/monologues/", monologue_views.monologues, name="study-monologues"),
+    path(
+        "studies/<slug:slug>/probe-points/",
+        probe_views.probe_points,
+        name="study-probe-points",
+    ),
+    path(
+        "studies/<slug:slug>/monologues/<int:pk>/timing/<str:kind>/",
+        monologue_views.monologue_timing,
+        name="study-monologue-timing",
+    ),
+    path(
+        "studies/<slug:slug>/monologues/<int:pk>/alignment/",
+        monologue_views.monologue_alignment,
+        name="study-monologue-alignment",
+    ),
+    path("studies/<slug:slug>/lexicon/", lexicon_views.lexicon, name="study-lexicon"),
+    path(
+        "studies/<slug:slug>/monologues/<slug:monologue>/",
+        timing_views.monologue_page,
+        name="study-monologue",
+    ),
+    path(
+        "studies/<slug:slug>/monologues/<slug:monologue>/waveform/",
+        timing_views.monologue_waveform,
+        name="study-monologue-waveform",
+    ),
+    path(
+        "studies/<slug:slug>/monologues/<slug:monologue>/boundary/",
+        timing_views.monologue_boundary,
+        name="study-monologue-boundary",
+    ),
     path(
         "studies/<slug:slug>/distractors/",
         monologue_views.distractors,

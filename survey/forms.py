@@ -15,7 +15,7 @@ from studies.models import Study
 from survey.audio import AUDIO_CHECK_WORDS
 from survey.entry import Entry
 from survey.errors import StepError
-from survey.models import Participant, RatingSource, SurveyItems, SurveySettings
+from survey.models import MAX_SCREEN_TRIALS, Participant, RatingSource, SurveyItems, SurveySettings
 from survey.services.events import MAX_EVENTS_BODY_BYTES
 
 MTURK_PREVIEW = "ASSIGNMENT_ID_NOT_AVAILABLE"
@@ -26,6 +26,7 @@ ENTRY = "entry"
 TEST_RUN = "test-run"
 PARTICIPANT_URL = "participant-url"
 PARTICIPANT_COOKIE = "participant-cookie"
+WITHDRAWAL = "withdrawal"
 SIGNED_MAX_AGE = 24 * 3600
 
 
@@ -148,6 +149,16 @@ def token_unsign(value: str, *, slug: str) -> str | None:
     return _token_unsign(PARTICIPANT_URL, value, slug)
 
 
+def withdrawal_sign(participant: Participant) -> str:
+    """Return the participant's token as their withdrawal link carries it (it never expires)."""
+    return _token_sign(WITHDRAWAL, participant)
+
+
+def withdrawal_unsign(value: str, *, slug: str) -> str | None:
+    """Return the token of a withdrawal link's value for the study slug, or None."""
+    return _token_unsign(WITHDRAWAL, value, slug)
+
+
 def cookie_sign(participant: Participant) -> str:
     """Return the value of the cookie that brings the participant's browser back."""
     return _token_sign(PARTICIPANT_COOKIE, participant)
@@ -183,6 +194,15 @@ class AudioCheckForm(StepForm):
     refusal = "Choose one of the four words."
 
     word = forms.ChoiceField(choices=[(w, w) for w in AUDIO_CHECK_WORDS])
+
+
+class ScreenAnswerForm(StepForm):
+    """One answer of a headphone test: the trial it answers and the sound chosen (1-3)."""
+
+    refusal = "Choose the first, second or third sound."
+
+    trial = forms.IntegerField(min_value=1)
+    answer = forms.TypedChoiceField(choices=[(n, n) for n in (1, 2, 3)], coerce=int)
 
 
 class ObjectSlugsField(forms.MultipleChoiceField):
@@ -250,8 +270,18 @@ class DemographicsForm(forms.Form):
     )
 
 
+# Ten years: longer than any ethics board keeps an id it can pseudonymise.
+MAX_RETENTION_DAYS = 3650
 PROLIFIC_CODE_RE = re.compile(r"^[A-Za-z0-9_-]+\Z")
-PROLIFIC_CODE_FIELDS = ("prolific_code_valid", "prolific_code_excluded", "prolific_code_technical")
+PROLIFIC_CODE_FIELDS = (
+    "prolific_code_valid",
+    "prolific_code_excluded",
+    "prolific_code_technical",
+    "prolific_code_screened_out",
+)
+
+
+SCREEN_FIELDS = ("headphone_screen", "screen_trials", "screen_pass_mark", "screen_fail")
 
 
 class RatingSetupForm(forms.Form):
@@ -300,19 +330,30 @@ class SurveySettingsForm(forms.ModelForm):
             "memorise_seconds",
             "replay_policy",
             "audio_check",
+            "headphone_screen",
+            "screen_trials",
+            "screen_pass_mark",
+            "screen_fail",
             "none_option",
             "counterbalance_order",
             "prolific_completion_url",
             "prolific_code_valid",
             "prolific_code_excluded",
             "prolific_code_technical",
+            "prolific_code_screened_out",
             "mturk_mode",
+            "pseudonymise_after_days",
         ]
         labels = {
+            "pseudonymise_after_days": "Pseudonymise platform ids after (days)",
             "prolific_completion_url": "Prolific completion URL",
             "prolific_code_valid": "Prolific code: completed",
             "prolific_code_excluded": "Prolific code: failed the attention check",
             "prolific_code_technical": "Prolific code: technical problem",
+            "prolific_code_screened_out": "Prolific code: screened out (headphone test)",
+            "screen_trials": "Trials per headphone test",
+            "screen_pass_mark": "Pass mark (correct answers)",
+            "screen_fail": "A participant who fails",
             "mturk_mode": "MTurk mode",
         }
         help_texts = {
@@ -333,6 +374,26 @@ class SurveySettingsForm(forms.ModelForm):
             required=False,
         )
         self.fields["memorise_seconds"].widget.attrs["max"] = 600
+        self.fields["pseudonymise_after_days"].widget.attrs.update(min=1, max=MAX_RETENTION_DAYS)
+        self.fields["screen_trials"].widget.attrs.update(min=1, max=MAX_SCREEN_TRIALS)
+        self.fields["screen_pass_mark"].widget.attrs["min"] = 1
+        # A post that leaves the screening out (an older form, a script) keeps it as it was.
+        for name in SCREEN_FIELDS:
+            self.fields[name].required = False
+
+    def clean_pseudonymise_after_days(self) -> int | None:
+        value = self.cleaned_data["pseudonymise_after_days"]
+        if value is not None and not 1 <= value <= MAX_RETENTION_DAYS:
+            raise ValidationError(
+                f"Keep platform ids between 1 and {MAX_RETENTION_DAYS} days, or leave it empty."
+            )
+        return value
+
+    def _clean_fields(self):
+        super()._clean_fields()
+        for name in SCREEN_FIELDS:
+            if self.cleaned_data.get(name) in (None, "") and not self.has_error(name):
+                self.cleaned_data[name] = getattr(self.instance, name)
 
     def clean_prolific_completion_url(self) -> str:
         value = self.cleaned_data["prolific_completion_url"]
@@ -365,8 +426,29 @@ class SurveySettingsForm(forms.ModelForm):
                 )
             else:
                 seen[code] = name
-        if (
-            cleaned.get("prolific_code_excluded") or cleaned.get("prolific_code_technical")
-        ) and not (cleaned.get("prolific_code_valid")):
+        trials, mark = cleaned.get("screen_trials"), cleaned.get("screen_pass_mark")
+        if trials is not None and not 1 <= trials <= MAX_SCREEN_TRIALS:
+            self.add_error(
+                "screen_trials", f"A headphone test has 1 to {MAX_SCREEN_TRIALS} trials."
+            )
+        elif trials is not None and mark is not None and not 1 <= mark <= trials:
+            self.add_error("screen_pass_mark", f"The pass mark must be between 1 and {trials}.")
+        if any(cleaned.get(name) for name in PROLIFIC_CODE_FIELDS[1:]) and not (
+            cleaned.get("prolific_code_valid")
+        ):
             self.add_error("prolific_code_valid", "Set the completion code before the others.")
         return cleaned
+
+
+class PlatformIdForm(forms.Form):
+    """The Prolific PID or MTurk workerId of a participant whose data is asked for or erased."""
+
+    platform_id = forms.CharField(
+        label="Prolific or MTurk id",
+        max_length=Participant._meta.get_field("worker_id").max_length,
+        error_messages={
+            "required": "Enter the participant's Prolific or MTurk id.",
+            "max_length": "A platform id has at most %(limit_value)d characters.",
+        },
+    )
+    confirm = forms.BooleanField(required=False)

@@ -7,7 +7,8 @@ from studies.readiness import ERROR, Finding
 from survey.audio import AUDIO_CHECK_SUFFIXES, AUDIO_CHECK_WORDS, audio_check_missing
 from survey.models import SurveySettings
 from survey.rating_selectors import rating_readiness
-from survey.selectors import prolific_entry_on, survey_settings_for
+from survey.screens import screen_files_problems
+from survey.selectors import prolific_entry_on, screen_out_code_missing, survey_settings_for
 
 
 def settings_url(study: Study) -> str:
@@ -35,6 +36,8 @@ def prolific_findings(settings: SurveySettings, url: str) -> list[Finding]:
             )
         ]
     missing = [name for (_, name), code in zip(PROLIFIC_CODES, codes, strict=True) if not code]
+    if screen_out_code_missing(settings):
+        missing.append("screened out by the headphone test")
     if not missing:
         return []
     return [
@@ -67,6 +70,16 @@ def survey_findings(study: Study) -> list[Finding]:
         )
     rating_url = reverse("survey:rating", args=[study.slug])
     findings += [Finding(ERROR, problem, rating_url) for problem in rating_readiness(study=study)]
+    problems = screen_files_problems(study=study, settings=settings)
+    if problems:
+        findings.append(
+            Finding(
+                ERROR,
+                f"The headphone test is on, but its sounds are not ready ({'; '.join(problems)}): "
+                "save the survey settings to make them again, or turn the test off.",
+                url,
+            )
+        )
     # Every cell shares the study's target; the database keeps it at 1 or more, settings made
     # in memory (or a future per-cell target) are checked here all the same.
     if settings.target_per_cell < 1:

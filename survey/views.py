@@ -1,8 +1,10 @@
 """Participant pages of the listening study and the researcher's dashboard and exports."""
 
+import contextlib
 import random
 import secrets
 from collections.abc import Collection
+from dataclasses import replace
 from functools import wraps
 from pathlib import Path, PurePosixPath
 
@@ -23,10 +25,14 @@ from django.views.decorators.http import require_GET, require_http_methods, requ
 from studies.access import study_required
 from studies.audio import AUDIO_TYPES, audio_sources
 from studies.bodies import BodyError
+from studies.media import MediaError
 from studies.models import Study
-from studies.views import MEDIA_POLICY, media
+from studies.prefixes import RENDITION_TYPES
+from studies.views import MEDIA_POLICY, stored_file, study_medium
 from survey import exports
 from survey.audio import AUDIO_CHECK_WORDS, audio_check_files
+from survey.audit import audit_record
+from survey.entry import Entry
 from survey.errors import NotOpen, RatingProblems, Refused, StepError
 from survey.forms import (
     AnswerForm,
@@ -51,10 +57,21 @@ from survey.forms import (
     test_run_value,
     token_sign,
     token_unsign,
+    withdrawal_sign,
 )
 from survey.framing import participant_page
-from survey.models import RATING_MAX, RATING_MIN, Participant, Question, State, SurveySettings
+from survey.models import (
+    RATING_MAX,
+    RATING_MIN,
+    DataAudit,
+    Participant,
+    Question,
+    State,
+    SurveySettings,
+)
 from survey.presenters import object_drawings
+from survey.prolific.forms import ProlificTokenForm
+from survey.prolific.selectors import prolific_link_for, prolific_token_set
 from survey.rating_selectors import (
     current_point,
     forms_taken_from,
@@ -75,6 +92,7 @@ from survey.selectors import (
     participant_of_worker,
     participant_progress,
     participant_seed,
+    plays_utterance_files,
     question_sequence,
     study_for_participants,
     study_problems,
@@ -82,7 +100,8 @@ from survey.selectors import (
 )
 from survey.selectors import dashboard as dashboard_data
 from survey.services.answers import answer_record
-from survey.services.cells import survey_settings_update
+from survey.services.cells import cell_rendition_ensure, survey_settings_update
+from survey.services.consent import ConsentChanged, consent_sha256
 from survey.services.continuations import (
     continuation_set,
     continuations_fill,
@@ -160,6 +179,10 @@ def step_url(participant: Participant) -> str:
     args = [participant.study.slug, token_sign(participant)]
     names = {
         State.AUDIO_CHECK: "survey:audio-check",
+        State.CALIBRATION: "survey:calibration",
+        State.SCREEN_ANTIPHASE: "survey:screen",
+        State.SCREEN_HUGGINS: "survey:screen",
+        State.SCREENED_OUT: "survey:screened-out",
         State.MEMORISE: "survey:memorise",
         State.LISTEN: "survey:listen",
         State.RATING: "survey:rate",
@@ -175,6 +198,11 @@ def step_url(participant: Participant) -> str:
     return reverse(names[participant.state], args=args)
 
 
+def withdrawal_url(participant: Participant) -> str:
+    """Return the participant's own withdrawal link (a path; it works after the study ended)."""
+    return reverse("survey:withdraw", args=[participant.study.slug, withdrawal_sign(participant)])
+
+
 def progress_of(participant: Participant) -> Progress:
     """Return step k of n of the participant's current step."""
     question = 2 if first_question_answered(participant) else 1
@@ -186,6 +214,7 @@ def progress_of(participant: Participant) -> Progress:
         question=question,
         questions=not rates or status_on(study=participant.study),
         rating=rates,
+        headphone_screen=participant.headphone_screen,
     )
 
 
@@ -236,6 +265,11 @@ def participant_step(*states: str):
             try:
                 return view(request, participant, **kwargs)
             except StepError as error:
+                if not Participant.objects.filter(pk=participant.pk).exists():
+                    # Withdrawn while this step was on its way: there is no step to go back to.
+                    return render(
+                        request, "survey/withdrawn.html", {"study": participant.study}, status=410
+                    )
                 return step_error(request, participant, error.message)
 
         return wrapper
@@ -302,6 +336,15 @@ def entry(request: HttpRequest, slug: str) -> HttpResponse:
         return render(request, "survey/refused.html", {"study": study, "message": refusal.message})
     if existing is not None:
         return remember(redirect(step_url(existing)), existing)
+    return consent_page(request, study, entry_data)
+
+
+def consent_page(
+    request: HttpRequest, study: Study, entry_data: Entry, *, changed: str = ""
+) -> HttpResponse:
+    """Render the consent page, its form signed with the text it shows (changed: why again)."""
+    # The signed hash lets the agreement record exactly the wording this page showed.
+    entry_data = replace(entry_data, consent_sha256=consent_sha256(study.consent_text))
     signed = entry_sign(entry_data, secrets.token_urlsafe(24), study=study)
     return render(
         request,
@@ -310,13 +353,16 @@ def entry(request: HttpRequest, slug: str) -> HttpResponse:
             "study": study,
             "form": ConsentForm(initial={"entry": signed}),
             "entry": entry_data,
+            "changed": changed,
             "progress": participant_progress(
                 state=State.CONSENT,
                 audio_check=survey_settings_for(study=study).audio_check,
                 questions=status_on(study=study),
                 rating=rating_on(study=study),
+                headphone_screen=survey_settings_for(study=study).headphone_screen,
             ),
         },
+        status=409 if changed else 200,
     )
 
 
@@ -376,6 +422,8 @@ def consent(request: HttpRequest, slug: str) -> HttpResponse:
         return render(request, "survey/declined.html", {"study": study})
     try:
         participant = participant_join(study=study, entry=entry_data, token=token)
+    except ConsentChanged as changed:
+        return consent_page(request, study, entry_data, changed=changed.message)
     except NotOpen as refusal:
         return not_open(request, study, status=refusal.status, platform=entry_data.platform)
     except Refused as refusal:
@@ -512,24 +560,37 @@ def listen(request: HttpRequest, participant: Participant) -> HttpResponse:
     if request.method == "POST":
         participant_listened(participant=participant)
         return redirect(step_url(participant))
-    cell = participant.cell
     heard = listening(participant=participant)
+    args = [participant.study.slug, token_sign(participant)]
+    cell = participant.cell
+    # Without a file to play, the page's failure exit ends the participation, uncounted.
+    with contextlib.suppress(MediaError):
+        cell = cell_rendition_ensure(cell=cell)
     # The page offers what the replay policy still allows: a reload resumes a run cut short
     # (at heard.resume_at), and a recording heard as often as allowed is not handed over again.
-    last = cell.prefix if heard.may_play else 0
-    utterances = cell.monologue.utterances.filter(order__lte=last).order_by("order")
-    args = [participant.study.slug, token_sign(participant)]
     audio = []
-    for u in utterances:
-        # With a rendition the browser picks what it plays (Safari skips Ogg for the AAC).
-        # Each source is fetched through the participation, which refuses a replay.
-        sources = [
-            {**source, "url": _listen_audio_url(args, u.order, i, source["url"])}
-            for i, source in enumerate(audio_sources(u.audio, u.audio_universal))
-        ]
+    if cell.media and heard.may_play:
+        # One file, cut to end with the prefix: it plays as the prefix's last part.
+        url = _listen_audio_url(args, cell.prefix, 0, cell.media.name)
+        kind = RENDITION_TYPES.get(PurePosixPath(cell.media.name).suffix, "")
         audio.append(
-            {"utterance": u.order, "url": sources[0]["url"] if sources else "", "sources": sources}
+            {"utterance": cell.prefix, "url": url, "sources": [{"url": url, "type": kind}]}
         )
+    elif heard.may_play and plays_utterance_files(cell):
+        for u in cell.monologue.utterances.filter(order__lte=cell.prefix).order_by("order"):
+            # With a rendition the browser picks what it plays (Safari skips Ogg for the AAC).
+            # Each source is fetched through the participation, which refuses a replay.
+            sources = [
+                {**source, "url": _listen_audio_url(args, u.order, i, source["url"])}
+                for i, source in enumerate(audio_sources(u.audio, u.audio_universal))
+            ]
+            audio.append(
+                {
+                    "utterance": u.order,
+                    "url": sources[0]["url"] if sources else "",
+                    "sources": sources,
+                }
+            )
     return render(
         request,
         "survey/listen.html",
@@ -538,6 +599,8 @@ def listen(request: HttpRequest, participant: Participant) -> HttpResponse:
             "audio": audio,
             "heard": heard,
             "prefix": cell.prefix,
+            # A cut prefix is one part; utterance files are one part each.
+            "parts": 1 if cell.media else cell.prefix,
             "stall_seconds": AUDIO_STALL_SECONDS,
             "events_url": reverse("survey:events", args=args),
             "problem_url": reverse("survey:technical-problem", args=args),
@@ -557,6 +620,16 @@ def listen_audio(
     """Serve a recording of the participant's prefix while the replay policy allows a play."""
     if not listening(participant=participant).may_play:
         return not_served("The recording was heard as often as the study allows.", 403)
+    cell = participant.cell
+    if cell.media:
+        # The prefix's own rendition is the only file of such a cell, never the recording.
+        if utterance != cell.prefix or opaque_pick(name, [cell.media.name]) is None:
+            return not_served("No such recording.", 404)
+        suffix = PurePosixPath(cell.media.name).suffix
+        return private_file(stored_file(cell.media.name, RENDITION_TYPES.get(suffix)))
+    if not plays_utterance_files(cell):
+        # An utterance file would say more than a prefix that ends inside it.
+        return not_served("No such recording.", 404)
     found = participant.cell.monologue.utterances.filter(
         order=utterance, order__lte=participant.cell.prefix
     ).first()
@@ -564,7 +637,7 @@ def listen_audio(
     index = opaque_pick(name, [f.name for f in files])
     if index is None:
         return not_served("No such recording.", 404)
-    return private_file(media(request, files[index].name))
+    return private_file(study_medium(files[index].name))
 
 
 @require_POST
@@ -697,7 +770,7 @@ SCENE_STEPS = (State.MEMORISE, State.LISTEN, State.QUESTIONS, State.RATING)
 @participation_file(*SCENE_STEPS, over="The scene is not shown at this step.")
 def scene_picture(request: HttpRequest, participant: Participant) -> HttpResponse:
     """Serve the scene's picture to a participant at a step that draws it."""
-    return private_file(media(request, participant.study.scene.image.name))
+    return private_file(study_medium(participant.study.scene.image.name))
 
 
 @participation_file(State.ATTENTION, over="The attention check is over.")
@@ -709,7 +782,7 @@ def attention_picture(request: HttpRequest, participant: Participant, index: int
     study = participant.study
     pk = options[index]
     image = study.scene.image if pk is None else study.distractors.get(pk=pk).image
-    return private_file(media(request, image.name))
+    return private_file(study_medium(image.name))
 
 
 @require_http_methods(["GET", "POST"])
@@ -743,6 +816,8 @@ def _demographics_page(
             "study": participant.study,
             "form": form,
             "progress": progress_of(participant),
+            # Prolific participants go straight back to Prolific: this page shows them the link.
+            "withdrawal_url": withdrawal_url(participant),
         },
         status=status,
     )
@@ -768,6 +843,7 @@ def _end_context(participant: Participant) -> dict:
         "mturk_submit": MTURK_SUBMIT[settings.mturk_mode]
         if participant.platform == Participant.Platform.MTURK
         else "",
+        "withdrawal_url": withdrawal_url(participant),
     }
 
 
@@ -814,6 +890,7 @@ def dashboard(request: HttpRequest, slug: str) -> HttpResponse:
         "settings": survey_settings_for(study=study),
         "exports": exports.KINDS,
         "ratings": rating_counts(study=study) if rating_on(study=study) else None,
+        "prolific": prolific_link_for(study=study),
     }
     template = (
         "survey/_dashboard_stats.html" if request.GET.get("fragment") else "survey/dashboard.html"
@@ -832,7 +909,15 @@ def settings_page(request: HttpRequest, slug: str) -> HttpResponse:
         messages.success(request, "Survey settings saved; the condition cells follow them.")
         return redirect("survey:settings", study.slug)
     status = 400 if form.is_bound else 200
-    return render(request, "survey/settings.html", {"study": study, "form": form}, status=status)
+    link = prolific_link_for(study=study)
+    context = {
+        "study": study,
+        "form": form,
+        "prolific_link": link,
+        "prolific_token_set": prolific_token_set(link),
+        "prolific_token_form": ProlificTokenForm(),
+    }
+    return render(request, "survey/settings.html", context, status=status)
 
 
 def _rating_page(
@@ -935,5 +1020,11 @@ def export(request: HttpRequest, slug: str, kind: str) -> HttpResponse:
         return HttpResponse("Unknown export.", status=404, content_type="text/plain")
     response = HttpResponse(content_type="text/csv; charset=utf-8")
     response["Content-Disposition"] = f'attachment; filename="{study.slug}-{exports.KINDS[kind]}"'
-    exports.write(kind=kind, study=study, stream=response)
+    rows = exports.write(kind=kind, study=study, stream=response)
+    audit_record(
+        study=study,
+        action=DataAudit.Action.EXPORT,
+        user=request.user,
+        detail=f"{exports.KINDS[kind]}: {rows} row(s).",
+    )
     return response

@@ -42,6 +42,16 @@ def database_tasks(settings, monkeypatch):
     monkeypatch.setattr(db_worker, "close_old_connections", lambda: None)
 
 
+@pytest.fixture
+def fake_prolific(settings):
+    """Serve a fake Prolific on 127.0.0.1 for the test; the app's API URL points at it."""
+    from survey.prolific.fake import fake_prolific_serving
+
+    with fake_prolific_serving() as (fake, url):
+        settings.PROLIFIC_API_URL = url
+        yield fake
+
+
 @pytest.fixture(autouse=True)
 def _no_random_cache_cull(monkeypatch):
     """Never check the cache's size at random: counted-query tests would fail one write in 100."""
@@ -60,11 +70,13 @@ def _evaluation_key(linguistic, responses, train, options):
     """
     import pandas as pd
 
+    forms = options.get("forms")
     return (
         pd.util.hash_pandas_object(linguistic).sum(),
         pd.util.hash_pandas_object(responses.astype(str)).sum(),
+        None if forms is None else pd.util.hash_pandas_object(forms).sum(),
         tuple(t.fingerprint for t in train),
-        tuple(sorted((k, v) for k, v in options.items() if k != "progress")),
+        tuple(sorted((k, v) for k, v in options.items() if k not in ("progress", "forms"))),
     )
 
 
@@ -122,7 +134,15 @@ def demo_study(db):
 
 # Rows that migrations and their post_migrate signals make in every test database (a flush
 # makes them again, under new keys), and rows of a request: never part of the seeded demo.
-_NOT_DEMO_DATA = ("contenttypes", "auth.permission", "auth.group", "sessions", "admin.logentry")
+# The cache (drawn figures) is not demo data: each test starts with it empty, as before.
+_NOT_DEMO_DATA = (
+    "contenttypes",
+    "auth.permission",
+    "auth.group",
+    "sessions",
+    "admin.logentry",
+    "studies.cacheentry",
+)
 
 
 @pytest.fixture(scope="session")

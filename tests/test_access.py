@@ -22,6 +22,7 @@ from studies.memberships import COLLABORATOR, membership_add
 from studies.models import ImportJob
 from studies.roles import ROBOT
 from studies.tokens import robot_create
+from survey.forms import withdrawal_sign
 from survey.models import Participant
 from survey.views import step_url
 from tests.factories import AnnotatorFactory, ResearcherFactory, UserFactory
@@ -150,7 +151,18 @@ RULES: dict[str, Rule] = {
     "study-markdown-preview": Rule(RESEARCHER_PAGE, method="post"),
     "media": Rule(PUBLIC),
     "study-monologues": Rule(RESEARCHER_PAGE),
+    "study-probe-points": Rule(RESEARCHER_PAGE),
     "study-distractors": Rule(RESEARCHER_PAGE),
+    "study-lexicon": Rule(RESEARCHER_PAGE),
+    "study-monologue-alignment": Rule(RESEARCHER_PAGE, params={"pk": "monologue_id"}),
+    # The demo's monologues have aligned recordings: their timing downloads.
+    "study-monologue-timing": Rule(
+        RESEARCHER_PAGE, params={"pk": "monologue_id", "kind": "timing_format"}
+    ),
+    "study-monologue": Rule(RESEARCHER_PAGE),
+    # 404 while the monologue has no recording.
+    "study-monologue-waveform": Rule(RESEARCHER_PAGE, ok=(200, 404)),
+    "study-monologue-boundary": Rule(RESEARCHER_PAGE, method="post", ok=(404,)),  # no word given
     # Opened to everyone by API_DOCS_PUBLIC (tests/test_api_docs.py).
     "schema": Rule(RESEARCHER_PAGE),
     "api-docs": Rule(RESEARCHER_PAGE),
@@ -183,6 +195,7 @@ RULES: dict[str, Rule] = {
     "modeling:plan_detail": Rule(RESEARCHER_PAGE, params={"pk": "plan"}),
     "modeling:plan_status": Rule(RESEARCHER_PAGE, params={"pk": "plan"}),
     "modeling:plan_figure": Rule(RESEARCHER_PAGE, params={"pk": "plan"}),
+    "modeling:export_forms": Rule(RESEARCHER_PAGE),
     # annotator pages
     "annotator:progress": Rule(ANNOTATOR_PAGE),
     "annotator:annotate": Rule(ANNOTATOR_PAGE),
@@ -229,6 +242,14 @@ RULES: dict[str, Rule] = {
     "survey:audio-check": PARTICIPANT_PAGE,
     # The participant's own sound-check word, scene and attention pictures: 403 off their step.
     "survey:audio-check-word": Rule(PUBLIC, ok=(200, 403, 404), params={"name": "audio_name"}),
+    "survey:calibration": PARTICIPANT_PAGE,
+    "survey:screen": PARTICIPANT_PAGE,
+    "survey:screened-out": PARTICIPANT_PAGE,
+    # The headphone screening's sounds, through the participation: 403 off their step.
+    "survey:calibration-sound": Rule(PUBLIC, ok=(200, 403, 404), params={"name": "audio_name"}),
+    "survey:screen-sound": Rule(
+        PUBLIC, ok=(200, 403, 404), params={"trial": "trial", "name": "audio_name"}
+    ),
     "survey:memorise": PARTICIPANT_PAGE,
     "survey:scene-picture": Rule(PUBLIC, ok=(200, 403)),
     "survey:listen": PARTICIPANT_PAGE,
@@ -245,6 +266,8 @@ RULES: dict[str, Rule] = {
     "survey:technical-problem": Rule(PUBLIC, method="post", ok=FORM_POST),
     "survey:problem-end": PARTICIPANT_PAGE,
     "survey:events": Rule(PUBLIC, method="post", ok=(200, 400, 404, 409)),
+    # The participant's withdrawal link: its signature is the credential; GET only confirms.
+    "survey:withdraw": Rule(PUBLIC, ok=(200, 404, 410)),
     # survey: researcher pages
     "survey:dashboard": Rule(RESEARCHER_PAGE),
     "survey:settings": Rule(RESEARCHER_PAGE),
@@ -253,6 +276,18 @@ RULES: dict[str, Rule] = {
     "survey:rating-every-cell": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
     "survey:test-run": Rule(RESEARCHER_PAGE, ok=(302,)),  # starts a flagged participation
     "survey:export": Rule(RESEARCHER_PAGE),
+    "survey:data-rights": Rule(RESEARCHER_PAGE),
+    "survey:participant-export": Rule(RESEARCHER_PAGE, method="post", ok=(400,)),  # no id given
+    "survey:erase": Rule(RESEARCHER_PAGE, method="post", ok=(400,)),  # no id given
+    "survey:audit": Rule(RESEARCHER_PAGE),
+    "survey:prolific": Rule(RESEARCHER_PAGE),
+    # An empty token is refused with a message on the settings page it redirects to.
+    "survey:prolific-token": Rule(RESEARCHER_PAGE, method="post", ok=(302,)),
+    "survey:prolific-setup": Rule(RESEARCHER_PAGE, method="post", ok=(400,)),  # nothing given
+    # The demo has no token: the work is refused with a message on the page it redirects to.
+    "survey:prolific-work": Rule(
+        RESEARCHER_PAGE, method="post", ok=(302,), params={"kind": "prolific_kind"}
+    ),
     # The token admin, explicitly: its list (without keys) for staff, no page of one token.
     "admin:authtoken_tokenproxy_changelist": Rule(STAFF_ADMIN),
     "admin:authtoken_tokenproxy_add": Rule(TOKEN_ADMIN_OBJECT),
@@ -276,7 +311,13 @@ STUDY_USE: dict[str, str] = {
             "study-duplicate",
             "study-bundle-export",
             "study-monologues",
+            "study-probe-points",
             "study-distractors",
+            "study-lexicon",
+            "study-monologue-timing",
+            "study-monologue-alignment",
+            "study-monologue",
+            "study-monologue-waveform",
             "study-scene",
             "study-objects",
             "study-people",
@@ -297,6 +338,7 @@ STUDY_USE: dict[str, str] = {
             "modeling:plan_detail",
             "modeling:plan_status",
             "modeling:plan_figure",
+            "modeling:export_forms",
             "modeling:rating_plan",
             "annotator:agreement",
             "annotator:manage",
@@ -308,6 +350,10 @@ STUDY_USE: dict[str, str] = {
             "survey:settings",
             "survey:rating",
             "survey:export",
+            "survey:data-rights",
+            "survey:participant-export",  # a read an analyst may make
+            "survey:audit",
+            "survey:prolific",
         ],
         READ,
     ),
@@ -318,6 +364,7 @@ STUDY_USE: dict[str, str] = {
             "study-reopen",
             "study-object-add",
             "study-object-polygon",
+            "study-monologue-boundary",
             "annotator:adjudicate",
             "annotator:accept-majority",
             "annotator:assignments",
@@ -327,6 +374,10 @@ STUDY_USE: dict[str, str] = {
             "survey:rating-continuation",
             "survey:rating-every-cell",
             "modeling:rating_forms",
+            "survey:erase",
+            "survey:prolific-token",
+            "survey:prolific-setup",
+            "survey:prolific-work",
         ],
         WRITE,
     ),
@@ -443,10 +494,13 @@ def matrix_world(seeded_demo):
         "plan": StudyPlan.objects.get(study=study).pk,  # the demo's plan from its run
         # As the participant's pages sign it (the signature is the participant's credential).
         "token": resolve(step_url(participant)).kwargs["token"],
+        "signed": withdrawal_sign(participant),
         "which": "q1",
         "kind": "participants",
+        "prolific_kind": "review",
         "name": "accuracy",
         "fmt": "svg",
+        "timing_format": "textgrid",
         "robot_id": target.pk,
         "robot_with_key": robot.pk,  # whose token nothing in the matrix changes
         "path": study.scene.image.name,
@@ -454,6 +508,7 @@ def matrix_world(seeded_demo):
         "utterance": monologue.utterances.first().pk,
         "audio_name": "0.ogg",
         "picture": 0,
+        "trial": 1,
     }
     users = {
         NO_ROLE: UserFactory(),
@@ -625,7 +680,10 @@ def test_observe_takes_researchers_only_among_people(
             "detail": "Only researchers and robot accounts may call the engine."
         }
     else:
-        assert set(response.json()) == {"run", "beliefs", "status", "referring_form"}
+        # The demo study has referring forms: its run's tree chooses a form too.
+        assert set(response.json()) == {
+            "run", "beliefs", "status", "referring_form", "form", "steps_since_mention",
+        }  # fmt: skip
 
 
 @pytest.mark.parametrize("credential", ["session", "token"])

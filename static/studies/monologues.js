@@ -2,7 +2,8 @@
 // the server; the same forms work without this script.
 
 import "./confirm.js";
-import { postForm } from "./post.js";
+import { postForm } from "../common/form-post.js";
+import { setUpBulkUploads } from "../media/bulk-upload.js";
 import { setUpRecorders } from "./recorder.js";
 
 const status = document.querySelector("[data-live-status]");
@@ -180,4 +181,38 @@ document.addEventListener("dragend", () => {
   save(list, item, position, null, dragStartOrder);
 });
 
-setUpRecorders({ say, showError });
+// A file stored by the bulk upload shows in its utterance's row at once: duration and player.
+function stored(kind, target, answer) {
+  if (kind === "monologue") {
+    const block = document.querySelector(`li[data-item="${target.id}"] [data-recording]`);
+    if (!block) return;
+    let note = block.querySelector("[data-recording-saved]");
+    if (!note) {
+      note = document.createElement("p");
+      note.className = "notice";
+      note.dataset.recordingSaved = "";
+      block.prepend(note);
+    }
+    note.textContent = answer.message;
+    return;
+  }
+  if (kind !== "utterance") return;
+  const item = document.querySelector(`li[data-utterance][data-item="${target.id}"]`);
+  if (!item) return;
+  const badge = item.querySelector("[data-duration]");
+  badge.className = "badge ok";
+  badge.textContent = `${answer.seconds.toFixed(2)} s`;
+  let audio = item.querySelector("audio[data-audio]");
+  if (!audio) {
+    audio = document.createElement("audio");
+    audio.controls = true;
+    audio.preload = "none";
+    audio.dataset.audio = "";
+    item.querySelector(".audio-row").prepend(audio);
+  }
+  audio.replaceChildren();
+  audio.src = answer.url;
+}
+
+setUpRecorders({ say, showError, stored });
+setUpBulkUploads({ say, stored });

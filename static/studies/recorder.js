@@ -1,6 +1,6 @@
 // Record an utterance in the browser (MediaRecorder), play the take back, re-record or keep it.
 
-import { postForm } from "./post.js";
+import { postForm } from "../common/form-post.js";
 
 // Safari records MP4 (AAC); Chromium WebM; Firefox Ogg or WebM. MP4 first: it plays everywhere.
 const TYPES = ["audio/mp4", "audio/webm;codecs=opus", "audio/ogg;codecs=opus"];
@@ -14,7 +14,7 @@ function suffixOf(type) {
   return SUFFIXES[type.split(";")[0].trim()] || ".webm";
 }
 
-function setUp(box, { say, showError }) {
+function setUp(box, { say, showError, stored }) {
   const recordButton = box.querySelector("[data-record]");
   const stopButton = box.querySelector("[data-stop]");
   const keepButton = box.querySelector("[data-keep]");
@@ -90,7 +90,10 @@ function setUp(box, { say, showError }) {
       return;
     }
     say(answer.message);
-    window.location.reload();
+    note.textContent = answer.message;
+    keepButton.hidden = true;
+    take.hidden = true;
+    stored("utterance", { id: utterance }, answer);
   });
 }
 

@@ -1,9 +1,6 @@
 """Writes of a participant's way through the study: join, consent, the steps, and completion."""
 
-import math
 import random
-import secrets
-from datetime import datetime
 
 from django.db import IntegrityError, transaction
 from django.db.models import F
@@ -20,15 +17,19 @@ from survey.selectors import (
     entry_repeat_check,
     participant_seed,
 )
-from survey.services.cells import cell_assign
+from survey.services.codes import completion_codes
+from survey.services.consent import ConsentChanged, consent_sha256, consent_version_current
+from survey.services.screening import SCREENING_STEPS, screening_or_assign
 from survey.services.settings import settings_of
-from survey.services.steps import step_advance, step_expect
+from survey.services.steps import (
+    CLOCK_TOLERANCE_SECONDS,
+    LISTEN_FRACTION,
+    seconds_since,
+    step_advance,
+    step_expect,
+)
 
 MAX_AUDIO_CHECK_ATTEMPTS = 5
-# A request takes a moment to travel; a client whose timer fired on time must not be refused.
-CLOCK_TOLERANCE_SECONDS = 1.0
-# Audio decoders and players differ by a few per cent in speed and in where they start.
-LISTEN_FRACTION = 0.9
 
 
 def _create(*, study: Study, entry: Entry, token: str) -> Participant:
@@ -82,6 +83,8 @@ def participant_join(*, study: Study, entry: Entry, token: str) -> Participant:
     entry_ready_check(study=study, entry=entry)
     if not hasattr(study, "scene"):
         raise StepError("This study is not open yet. Please try again later.")
+    if entry.consent_sha256 and entry.consent_sha256 != consent_sha256(study.consent_text):
+        raise ConsentChanged()
     participant = _create(study=study, entry=entry, token=token)
     if participant.state != State.CONSENT:
         return participant
@@ -100,6 +103,9 @@ def _consent(participant: Participant) -> Participant:
     step_expect(participant, State.CONSENT)
     settings = settings_of(participant.study)
     now = timezone.now()
+    version = consent_version_current(study=participant.study)
+    # The screening given at consent stays the participant's, whatever the setting says later.
+    screen = settings.headphone_screen
     if settings.audio_check:
         word = random.Random(participant_seed(participant, "audio-check")).choice(AUDIO_CHECK_WORDS)
         step_advance(
@@ -107,11 +113,20 @@ def _consent(participant: Participant) -> Participant:
             expected=State.CONSENT,
             to=State.AUDIO_CHECK,
             consent_at=now,
+            consent_version=version,
             audio_check_word=word,
+            headphone_screen=screen,
             now=now,
         )
         return participant
-    cell_assign(participant=participant, settings=settings, expected=State.CONSENT, consent_at=now)
+    screening_or_assign(
+        participant=participant,
+        settings=settings,
+        expected=State.CONSENT,
+        consent_at=now,
+        consent_version=version,
+        headphone_screen=screen,
+    )
     return participant
 
 
@@ -133,12 +148,8 @@ def participant_audio_check(*, participant: Participant, word: str) -> bool:
         participant.audio_check_attempts += 1
         return False
     settings = settings_of(participant.study)
-    cell_assign(participant=participant, settings=settings, expected=State.AUDIO_CHECK)
+    screening_or_assign(participant=participant, settings=settings, expected=State.AUDIO_CHECK)
     return True
-
-
-def _seconds_since(start: datetime | None, now: datetime) -> float:
-    return (now - start).total_seconds() if start else math.inf
 
 
 @transaction.atomic
@@ -147,7 +158,7 @@ def participant_memorised(*, participant: Participant) -> None:
     step_expect(participant, State.MEMORISE)
     settings = settings_of(participant.study)
     now = timezone.now()
-    shown = _seconds_since(participant.step_started_at, now)
+    shown = seconds_since(participant.step_started_at, now)
     if shown + CLOCK_TOLERANCE_SECONDS < settings.memorise_seconds:
         raise StepError(
             f"Please look at the scene for at least {settings.memorise_seconds} seconds "
@@ -162,7 +173,7 @@ def participant_listened(*, participant: Participant) -> None:
     step_expect(participant, State.LISTEN)
     now = timezone.now()
     needed = participant.cell.audio_seconds * LISTEN_FRACTION
-    if _seconds_since(participant.step_started_at, now) + CLOCK_TOLERANCE_SECONDS < needed:
+    if seconds_since(participant.step_started_at, now) + CLOCK_TOLERANCE_SECONDS < needed:
         raise StepError("The recording has not finished yet; please listen to it to the end.")
     # Rating alone skips the status questions; the participant rates right after listening.
     rating_only = settings_of(participant.study).items == SurveyItems.RATING
@@ -171,7 +182,7 @@ def participant_listened(*, participant: Participant) -> None:
 
 
 # The steps whose audio may fail to play, so that the participant may end the study there.
-AUDIO_STEPS = (State.AUDIO_CHECK, State.LISTEN)
+AUDIO_STEPS = (*SCREENING_STEPS, State.LISTEN)
 
 
 @transaction.atomic
@@ -187,8 +198,8 @@ def participant_technical_problem(
     step = participant.state
     if step not in AUDIO_STEPS:
         raise StepError("This step was already answered; nothing was changed.", current=True)
-    if step == State.AUDIO_CHECK:
-        # The sound check plays one word, before any cell is assigned.
+    if step in SCREENING_STEPS:
+        # The sound check and the headphone screening come before any cell is assigned.
         if utterance is not None:
             raise StepError("The sound check plays no utterance.")
     elif utterance is not None and not 1 <= utterance <= participant.cell.prefix:
@@ -226,20 +237,6 @@ def participant_attention(*, participant: Participant, choice: int) -> bool:
         participant, expected=State.ATTENTION, to=State.DEMOGRAPHICS, attention_passed=passed
     )
     return passed
-
-
-def completion_codes(n: int) -> list[str]:
-    """Return n distinct completion codes that no participant holds yet, in few queries."""
-    codes: list[str] = []
-    while len(codes) < n:
-        fresh = {"GV" + secrets.token_hex(4).upper() for _ in range(n - len(codes))} - set(codes)
-        taken = set(
-            Participant.objects.filter(completion_code__in=fresh).values_list(
-                "completion_code", flat=True
-            )
-        )
-        codes += sorted(fresh - taken)
-    return codes
 
 
 def _prolific_code(

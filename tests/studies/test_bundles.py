@@ -57,7 +57,8 @@ def test_round_trip_gives_the_same_study(tmp_path, bundle):
         for p in (re_exported / "media").rglob("*")
         if p.is_file()
     } == files
-    assert len(files) == 1 + 16 + 3  # scene, one audio per utterance, distractors
+    # scene, one audio per utterance, a recording and its TextGrid per monologue, distractors
+    assert len(files) == 1 + 16 + 4 + 4 + 3
 
 
 def test_demo_bundle_imports_the_papers_task(bundle):
@@ -362,10 +363,11 @@ def test_audio_whose_duration_cannot_be_read_is_refused(bundle, settings):
         bundle,
         settings,
         "monologues[0].utterances[0].audio: media/audio/m1-1.mp3: the duration of this MP3 file "
-        "cannot be read, so the survey could not tell whether a participant listened to the end",
+        "cannot be read (the file's content is not a recording this app can read), so the survey "
+        "could not tell whether a participant listened to the end",
         "monologues[0].utterances[1].audio: media/audio/m1-2.webm: the duration of this WEBM "
-        "file cannot be read (the file is EBML but not WebM or Matroska), so the survey could "
-        "not tell whether a participant listened to the end",
+        "file cannot be read (the file's content is not a recording this app can read), so the "
+        "survey could not tell whether a participant listened to the end",
     )
 
 
