@@ -78,3 +78,23 @@ def test_a_run_without_forms_or_of_another_study_changes_nothing(demo_study, rcl
     assert "Choose one of the study&#x27;s model runs." in page
     assert SourceForm.objects.count() == before
     assert set(SourceForm.objects.values_list("taken_from", flat=True)) == {f"model run {taken.pk}"}
+
+
+def test_the_demos_run_gives_a_form_of_every_model_for_every_cell_and_object(seeded_demo):
+    from modeling.rating_forms import rating_forms_take
+
+    run = (
+        ModelRun.objects.filter(study=seeded_demo, status=ModelRun.Status.FINISHED)
+        .order_by("-pk")
+        .first()
+    )
+    stored = rating_forms_take(run=run)
+    cells = 16 * seeded_demo.scene_objects.count()
+    forms = SourceForm.objects.filter(study=seeded_demo)
+    assert stored == forms.count()
+    for model in ("rfs_tree", "rfs_gh", "rfs_majority", "rfs_indefinite"):
+        # Every model chooses a form everywhere; only one without words (other) is left out.
+        assert 0 < forms.filter(source=model).count() <= cells
+    assert set(forms.filter(source="rfs_indefinite").values_list("form", flat=True)) == {"a_N"}
+    # The speaker referred to few objects right after a prefix: human is there only then.
+    assert 0 < forms.filter(source="human").count() < cells
