@@ -73,6 +73,7 @@ from survey.presenters import object_drawings
 from survey.prolific.forms import ProlificTokenForm
 from survey.prolific.selectors import prolific_link_for, prolific_token_set
 from survey.rating_selectors import (
+    current_point,
     forms_taken_from,
     participant_offer,
     rating_cells,
@@ -724,7 +725,12 @@ def rate(request: HttpRequest, participant: Participant) -> HttpResponse:
         {
             **_scene_context(participant),
             "sentence": offer.sentence,
-            "points": [{"value": v} for v in range(RATING_MIN, RATING_MAX + 1)],
+            "points": range(RATING_MIN, RATING_MAX + 1),
+            # A reload shows the point chosen so far: every choice was logged as it was given.
+            "chosen": current_point(participant=participant),
+            "events_url": reverse(
+                "survey:events", args=[participant.study.slug, token_sign(participant)]
+            ),
             "ends": RATING_ENDS,
         },
     )
