@@ -5,6 +5,7 @@ import math
 import re
 import struct
 import wave
+from collections.abc import Callable
 
 from django.core.files.base import ContentFile
 
@@ -30,9 +31,16 @@ def tone_wav(seconds: float, *, hz: float = 220.0) -> bytes:
 
 
 def timed_recording(
-    monologue: Monologue, *, word_seconds: float = 0.25, pause: float = 0.3
+    monologue: Monologue,
+    *,
+    word_seconds: float = 0.25,
+    pause: float = 0.3,
+    video: Callable[[bytes], bytes] | None = None,
 ) -> Recording:
-    """Store a recording of monologue whose words last word_seconds each, pause between utterances."""
+    """Store a recording of monologue whose words last word_seconds each, pause between utterances.
+
+    With video, the tone is turned into a WebM video of that sound by video(wav).
+    """
     at, words = pause, []
     for utterance in monologue.utterances.order_by("order"):
         first = at
@@ -56,11 +64,15 @@ def timed_recording(
     Word.objects.bulk_create(words)
     recording = Recording(
         monologue=monologue,
-        kind=Recording.AUDIO,
+        kind=Recording.VIDEO if video else Recording.AUDIO,
         duration_seconds=round(at, 3),
         status=Recording.Status.FINISHED,
         source=Recording.Source.ALIGNER,
     )
-    recording.file.save(f"{monologue.slug}.wav", ContentFile(tone_wav(at)), save=False)
+    sound = tone_wav(at)
+    name, data = (
+        (f"{monologue.slug}.webm", video(sound)) if video else (f"{monologue.slug}.wav", sound)
+    )
+    recording.file.save(name, ContentFile(data), save=False)
     recording.save()
     return recording

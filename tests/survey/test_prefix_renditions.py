@@ -2,6 +2,10 @@
 
 import json
 import re
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
 
 import pytest
 
@@ -168,3 +172,38 @@ def test_the_dashboard_says_after_which_words_a_cell_inside_an_utterance_ends(cu
     assert 'm1 prefix 2 <span class="muted">(ends “…And insert it”)</span>' in page
     assert 'm1 prefix 3 <span class="muted">(ends “…yellow-green connection here.”)</span>' in page
     assert "m2 prefix 1</td>" in page
+
+
+def webm_video(wav: bytes) -> bytes:
+    """Return a small WebM video (VP8, Opus) of a test pattern with the sound of wav."""
+    ffmpeg = shutil.which("ffmpeg")
+    if ffmpeg is None:
+        pytest.skip("ffmpeg is not installed (apt-get install ffmpeg): it makes the test video")
+    with tempfile.TemporaryDirectory() as folder:
+        sound, out = Path(folder, "in.wav"), Path(folder, "out.webm")
+        sound.write_bytes(wav)
+        command = [
+            ffmpeg, "-nostdin", "-loglevel", "error", "-f", "lavfi",
+            "-i", "testsrc=size=64x48:rate=10", "-i", str(sound), "-shortest",
+            "-c:v", "libvpx", "-c:a", "libopus", str(out),
+        ]  # fmt: skip
+        subprocess.run(command, check=True, capture_output=True)
+        return out.read_bytes()
+
+
+def test_a_video_recording_gives_each_cell_a_video_that_ends_with_its_prefix(demo_study, tmp_path):
+    m1 = demo_study.monologues.get(slug="m1")
+    ProbePoint.objects.create(utterance=m1.utterances.get(order=2), offset=INSERT_IT)
+    timed_recording(m1, video=webm_video)
+    SurveySettingsFactory(study=demo_study, memorise_seconds=1)
+    cells_sync(study=demo_study)
+    walker = listening_walker(demo_study, prefix=2)
+    [track] = tracks(walker.client.get(walker.url("listen")).content.decode())
+    assert track["url"].endswith("/2/0.mp4") and track["sources"][0]["type"] == "video/mp4"
+    response = walker.client.get(track["url"])
+    assert response.status_code == 200 and response["Content-Type"] == "video/mp4"
+    served = tmp_path / "served.mp4"
+    served.write_bytes(b"".join(response.streaming_content))
+    info = probe(served)
+    assert info.kind == "video" and info.has_audio
+    assert info.duration == pytest.approx(boundary(demo_study, 2), abs=0.12)
