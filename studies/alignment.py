@@ -10,6 +10,7 @@ from pathlib import Path
 from django.core.files import File
 from django.db import transaction
 from django.db.models import Max, Min
+from django.urls import reverse
 from django.utils import timezone
 from django_tasks import task
 
@@ -18,10 +19,10 @@ from studies.computations import (
     STALLED_WHY,
     computation_claim,
     computation_heartbeat,
+    computation_status,
     progress_writer,
     stalled,
 )
-from studies.import_jobs import CHUNK
 from studies.models import LexiconEntry, Monologue, Recording, Study, Utterance, Word
 from studies.pronunciations import pronunciations_of
 from studies.protection import material_change_record, material_check
@@ -35,6 +36,7 @@ MAX_RECORDING_SECONDS = 30 * 60
 AUDIO_CONTAINERS = {"wav", "mp3", "ogg", "mp4", "webm", "mov"}
 VIDEO_CONTAINERS = {"mp4", "webm", "mov"}
 _WORD_CHARS = Word._meta.get_field("text").max_length
+CHUNK = 1024 * 1024
 
 logger = logging.getLogger(__name__)
 
@@ -129,7 +131,8 @@ def monologue_unknown_words(monologue: Monologue, lexicon: dict[str, str]) -> li
     return list(seen)
 
 
-def _probe_upload(upload: File) -> media.MediaInfo:
+def recording_probe(upload: File) -> media.MediaInfo:
+    """Return what an uploaded recording holds, or raise RecordingRefused saying why it is not one."""
     if upload.size is not None and upload.size > MAX_RECORDING_BYTES:
         raise RecordingRefused(
             f"{upload.name}: the file is larger than {MAX_RECORDING_BYTES // 2**20} MB"
@@ -160,12 +163,16 @@ def _probe_upload(upload: File) -> media.MediaInfo:
 
 
 @transaction.atomic
-def recording_set(*, monologue: Monologue, upload: File, user=None) -> Recording:
+def recording_set(
+    *, monologue: Monologue, upload: File, user=None, align: bool = True, log: bool = True
+) -> Recording:
     """Store upload as the monologue's recording (checked by content), replacing any, and queue
-    its alignment. Raise RecordingRefused for a file that is not such a recording."""
+    its alignment (align False: the caller imports its timing at once; log False: an import,
+    which the study's change log does not list). Raise RecordingRefused for a file that is not
+    such a recording."""
     study = Study.objects.select_for_update().get(pk=monologue.study_id)
     material_check(study=study, change="monologue_recording", target=monologue)
-    info = _probe_upload(upload)
+    info = recording_probe(upload)
     old = Recording.objects.filter(monologue=monologue).first()
     if old is not None:
         old_name = old.file.name
@@ -187,12 +194,14 @@ def recording_set(*, monologue: Monologue, upload: File, user=None) -> Recording
     upload.seek(0)
     recording.file.save(f"{monologue.slug}{info.suffix}", upload, save=False)
     recording.save()
-    material_change_record(
-        study=study,
-        user=user,
-        what=f"Set the recording of {monologue.slug} ({info.kind}, {info.duration:.1f} s)",
-    )
-    _enqueue(recording)
+    if log:
+        material_change_record(
+            study=study,
+            user=user,
+            what=f"Set the recording of {monologue.slug} ({info.kind}, {info.duration:.1f} s)",
+        )
+    if align:
+        _enqueue(recording)
     return recording
 
 
@@ -443,7 +452,9 @@ def timing_export(*, monologue: Monologue, kind: str) -> tuple[bytes, str]:
 
 
 @transaction.atomic
-def timing_import(*, monologue: Monologue, data: bytes, name: str, user=None) -> Recording:
+def timing_import(
+    *, monologue: Monologue, data: bytes, name: str, user=None, log: bool = True
+) -> Recording:
     """Replace the monologue's alignment with the times of a TextGrid or .eaf file.
 
     Raise TimingRefused (studies.timing_files) naming what is wrong; nothing is written then.
@@ -473,8 +484,22 @@ def timing_import(*, monologue: Monologue, data: bytes, name: str, user=None) ->
         aligned_at=timezone.now(),
         progress_at=timezone.now(),
     )
-    material_change_record(
-        study=study, user=user, what=f"Imported the timing of {monologue.slug} from {name[:100]}"
-    )
+    if log:
+        material_change_record(
+            study=study,
+            user=user,
+            what=f"Imported the timing of {monologue.slug} from {name[:100]}",
+        )
     recording.refresh_from_db()
     return recording
+
+
+def recording_status(*, recording: Recording) -> dict:
+    """Return what the alignment's status endpoint and the monologues page show of it."""
+    stage, done, total = recording.progress_stage, recording.progress_done, recording.progress_total
+    return computation_status(
+        recording,
+        progress=f"{stage} ({done} of {total} beams tried)" if total else stage or "waiting",
+        hint="Alignment is done by a worker beside the web server:",
+        url=reverse("study-monologues", args=[recording.monologue.study.slug]),
+    ) | {"error": recording.error, "problems": len(recording.problems)}

@@ -41,6 +41,9 @@ def timed_recording(
 
     With video, the tone is turned into a WebM video of that sound by video(wav).
     """
+    # In place of the one it may have (the demo's are aligned when they are imported).
+    Recording.objects.filter(monologue=monologue).delete()
+    Word.objects.filter(utterance__monologue=monologue).delete()
     at, words = pause, []
     for utterance in monologue.utterances.order_by("order"):
         first = at
