@@ -11,7 +11,7 @@ import pytest
 
 from studies import prefixes
 from studies.media import probe
-from studies.models import ProbePoint, Word
+from studies.models import ProbePoint, Recording, Word
 from studies.readiness import ERROR, study_readiness
 from studies.steps import monologue_steps
 from survey.models import Cell
@@ -131,6 +131,7 @@ def test_without_inner_probe_points_the_utterance_files_play_as_before(demo_stud
 
 def test_an_inner_probe_point_without_a_recording_plays_nothing(demo_study):
     m1 = demo_study.monologues.get(slug="m1")
+    Recording.objects.filter(monologue=m1).delete()
     ProbePoint.objects.create(utterance=m1.utterances.get(order=2), offset=INSERT_IT)
     SurveySettingsFactory(study=demo_study, memorise_seconds=1)
     cells_sync(study=demo_study)
