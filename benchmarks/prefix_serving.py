@@ -96,7 +96,8 @@ def main() -> None:
     spoken_url = spoken.url("listen-audio", 1, "0.ogg")
     with cut_cell.media.open("rb") as rendition:
         data = rendition.read()
-    stored = default_storage.save("studies/ofai-tube/audio/stored-copy.m4a", ContentFile(data))
+    # Beside the scene (public): audio folders are for the signed-in only.
+    stored = default_storage.save("studies/ofai-tube/stored-copy.m4a", ContentFile(data))
     plain = Client(HTTP_HOST="127.0.0.1")
 
     def fetch(client: Client, url: str) -> tuple[float, int, int]:
