@@ -9,7 +9,7 @@ from django.db import transaction
 from django.utils import timezone
 
 from studies.models import Study
-from studies.prefixes import prefix_cut, prefix_source, step_end_seconds
+from studies.prefixes import cuts_prefixes, prefix_cut, prefix_source, step_end_seconds
 from studies.steps import study_steps
 from survey.audio import audio_duration
 from survey.errors import StepError
@@ -45,14 +45,15 @@ def cells_sync(*, study: Study) -> list[Cell]:
     steps = study_steps(study=study)
     for monologue in study.monologues.prefetch_related("utterances"):
         utterances = {u.id: u for u in monologue.utterances.all()}
+        cut = cuts_prefixes(monologue, steps[monologue.slug])
         seconds = 0.0
         for step in steps[monologue.slug]:
             if step.ends_utterance:
                 seconds += audio_duration(utterances[step.utterance_id].audio) or 0.0
-            # A prefix cut from the monologue's recording lasts until its last word ends; one
-            # inside an utterance without a recording has no known end (0).
-            end = step_end_seconds(monologue, step)
-            played = end if end is not None else (seconds if step.ends_utterance else 0.0)
+            # A prefix cut from the monologue's recording lasts until its last word ends (0
+            # while that is not known); utterance files last as long as they do.
+            end = step_end_seconds(monologue, step) if cut else None
+            played = end if end is not None else (0.0 if cut else seconds)
             prefix = step.number
             for order in orders:
                 cell, _ = Cell.objects.update_or_create(

@@ -14,6 +14,7 @@ from studies.media import probe
 from studies.models import ProbePoint, Recording, Word
 from studies.readiness import ERROR, study_readiness
 from studies.steps import monologue_steps
+from survey.audio import audio_duration
 from survey.models import Cell
 from survey.services.cells import cell_rendition_ensure, cells_sync
 from tests.studies.timed import timed_recording
@@ -127,6 +128,11 @@ def test_without_inner_probe_points_the_utterance_files_play_as_before(demo_stud
     html = walker.client.get(walker.url("listen")).content.decode()
     assert [t["utterance"] for t in tracks(html)] == [1, 2]
     assert not Cell.objects.exclude(media="").exists()
+    # The listening time is the files', not the recording's (whose pauses make it longer).
+    m1 = demo_study.monologues.get(slug="m1")
+    files = sum(audio_duration(u.audio) for u in m1.utterances.filter(order__lte=2))
+    cell = Cell.objects.get(study=demo_study, monologue=m1, prefix=2, question_order="")
+    assert cell.audio_seconds == pytest.approx(files, abs=0.001)
 
 
 def test_an_inner_probe_point_without_a_recording_plays_nothing(demo_study):
