@@ -83,7 +83,8 @@ def cuts_prefixes(monologue: Monologue, steps: list[Step]) -> bool:
 
 def prefix_source(monologue: Monologue, steps: list[Step], number: int) -> PrefixSource | None:
     """Return what prefix number of monologue (of steps) is cut from, or None when it is not cut."""
-    if not cuts_prefixes(monologue, steps):
+    # A cell left from steps since removed (a researcher's test run in it) has nothing to cut.
+    if not 1 <= number <= len(steps) or not cuts_prefixes(monologue, steps):
         return None
     end = step_end_seconds(monologue, steps[number - 1])
     if end is None:
