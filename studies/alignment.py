@@ -75,28 +75,30 @@ def _words_current(monologue: Monologue) -> list[Word]:
     }
     wanted = {(u.pk, index) for u, index, _ in tokens}
     Word.objects.filter(pk__in=[w.pk for key, w in existing.items() if key not in wanted]).delete()
-    words = []
+    words: list[Word] = []
+    changed, new = [], []
     for utterance, index, token in tokens:
         text = token.text[:_WORD_CHARS]
         word = existing.get((utterance.pk, index))
-        if word is not None and (word.text, word.char_start, word.char_end) == (
+        if word is None or (word.text, word.char_start, word.char_end) != (
             text,
             token.start,
             token.end,
         ):
-            words.append(word)
-            continue
-        if word is not None:
-            word.delete()
-        words.append(
-            Word.objects.create(
+            if word is not None:
+                changed.append(word.pk)
+            word = Word(
                 utterance=utterance,
                 index=index,
                 text=text,
                 char_start=token.start,
                 char_end=token.end,
             )
-        )
+            new.append(word)
+        words.append(word)
+    # In bulk: a long take has thousands of words.
+    Word.objects.filter(pk__in=changed).delete()
+    Word.objects.bulk_create(new, batch_size=500)
     return words
 
 
@@ -296,10 +298,14 @@ def word_times_store(
             start, end = (start, start) if word.start_corrected else (end, end)
         if start is None or end is None:
             start = end = None
-        fields = {"start_seconds": start, "end_seconds": end}
+        word.start_seconds, word.end_seconds = start, end
         if not keep_corrections or start is None:
-            fields |= {"start_corrected": False, "end_corrected": False}
-        Word.objects.filter(pk=word.pk).update(**fields)
+            word.start_corrected = word.end_corrected = False
+    Word.objects.bulk_update(
+        words,
+        ["start_seconds", "end_seconds", "start_corrected", "end_corrected"],
+        batch_size=500,
+    )
     utterance_times_update(utterances=list(monologue.utterances.all()))
     return list(
         Word.objects.filter(utterance__monologue=monologue).order_by("utterance__order", "index")

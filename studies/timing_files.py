@@ -85,8 +85,8 @@ def _textgrid_words(path: Path) -> list[Interval]:
 
 
 def _eaf_words(path: Path) -> list[Interval]:
-    head = path.read_bytes()[:4096].upper()
-    if b"<!DOCTYPE" in head or b"<!ENTITY" in head:
+    content = path.read_bytes().upper()
+    if b"<!DOCTYPE" in content or b"<!ENTITY" in content:
         raise TimingRefused(
             "the ELAN file declares a document type or entities, which it never does"
         )
