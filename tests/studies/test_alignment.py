@@ -195,3 +195,25 @@ def test_a_file_that_is_no_recording_is_refused(tmp_path, content, message):
     with pytest.raises(alignment.RecordingRefused, match=message):
         alignment.recording_set(monologue=monologue, upload=upload)
     assert not Recording.objects.exists() and not Word.objects.exists()
+
+
+def test_an_alignment_whose_worker_is_gone_fails_with_the_reason(spoken, settings):
+    from datetime import timedelta
+
+    from django.utils import timezone
+
+    path, _ = spoken
+    monologue = _monologue(TEXTS)
+    settings.TASKS = {"default": {"BACKEND": "django_tasks.backends.dummy.DummyBackend"}}
+    recording = alignment.recording_set(monologue=monologue, upload=_upload(path))
+    long_ago = timezone.now() - timedelta(hours=1)
+    Recording.objects.filter(pk=recording.pk).update(
+        status="running", worker="gone:1", heartbeat_at=long_ago, progress_at=long_ago
+    )
+    assert alignment.recordings_stalled_fail() == 1
+    recording.refresh_from_db()
+    assert recording.status == "failed" and "its worker stopped" in recording.error
+    # Align again queues it afresh, and it aligns.
+    settings.TASKS = {"default": {"BACKEND": "django_tasks.backends.immediate.ImmediateBackend"}}
+    recording = alignment.recording_align_queue(recording=recording)
+    assert recording.status == "finished" and recording.worker
