@@ -18,6 +18,14 @@ TEXTS = ["Take the zorbly tube with your right hand.", "Put it on the box."]
 expect.set_options(timeout=20_000)
 
 
+def fits(page):
+    """Check the page fits a laptop's screen and a phone's without sideways scrolling."""
+    for width, height in ((1366, 768), (390, 844)):
+        page.set_viewport_size({"width": width, "height": height})
+        assert page.evaluate("() => document.documentElement.scrollWidth") <= width
+    page.set_viewport_size({"width": 1366, "height": 768})
+
+
 @pytest.mark.strict_csp
 def test_upload_a_recording_add_a_pronunciation_and_download_its_timing(page, tmp_path):
     study = StudyFactory(slug="recorded")
@@ -48,6 +56,7 @@ def test_upload_a_recording_add_a_pronunciation_and_download_its_timing(page, tm
     page.locator("[data-lexicon-missing='zorbly']").get_by_role("button", name="Save").click()
     expect(page.locator(".messages")).to_contain_text("Saved: zorbly is said Z AO1 R B L IY0.")
     expect(page.locator("[data-lexicon-entry='zorbly']")).to_have_count(1)
+    fits(page)
 
     page.goto("/studies/recorded/monologues/")
     status = page.locator("[data-recording='m1'] [data-alignment-status]")
@@ -60,6 +69,8 @@ def test_upload_a_recording_add_a_pronunciation_and_download_its_timing(page, tm
         page.locator("[data-recording='m1']").get_by_role("link", name="TextGrid").click()
     grid = download.value.path().read_text()
     assert '"words"' in grid and '"zorbly"' in grid and '"Put it on the box."' in grid
+
+    fits(page)
 
     # The recording plays in place; the browser agrees on its length.
     player = page.locator("[data-recording='m1'] [data-recording-player]")
