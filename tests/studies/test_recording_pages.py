@@ -259,3 +259,54 @@ def test_a_queued_alignment_is_followed_until_a_worker_takes_it(
         ).status_code
         == 404
     )
+
+
+@pytest.mark.parametrize(
+    ("limit", "value", "message"),
+    [
+        ("MAX_RECORDING_BYTES", 1000, "take.wav: the file is larger than 0 MB"),
+        ("MAX_RECORDING_SECONDS", 1, "take.wav: the recording lasts 0 minutes; at most 0 minutes"),
+    ],
+)
+def test_a_recording_over_a_limit_is_refused(
+    rclient, monologue, take, monkeypatch, limit, value, message
+):
+    from studies import alignment
+
+    monkeypatch.setattr(alignment, limit, value)
+    page = _page(
+        _post(
+            rclient,
+            monologue,
+            action="recording-upload",
+            recording=SimpleUploadedFile("take.wav", take),
+        )
+    )
+    assert message in page
+    assert not Recording.objects.exists()
+
+
+def test_a_video_in_a_container_browsers_do_not_play_is_refused(rclient, monologue, tmp_path):
+    import shutil
+    import subprocess
+
+    if shutil.which("ffmpeg") is None:
+        pytest.skip("ffmpeg is not installed (apt-get install ffmpeg): it makes the test video")
+    video = tmp_path / "take.mkv"
+    subprocess.run(
+        ["ffmpeg", "-loglevel", "error", "-f", "lavfi", "-i", "testsrc=size=64x48:rate=10", "-f", "lavfi",
+         "-i", "sine=frequency=440", "-t", "1", "-c:v", "mpeg4", "-c:a", "pcm_s16le", str(video)],
+        check=True,
+    )  # fmt: skip
+    page = _page(
+        _post(
+            rclient,
+            monologue,
+            action="recording-upload",
+            recording=SimpleUploadedFile("take.mkv", video.read_bytes()),
+        )
+    )
+    assert (
+        "the content is matroska video; a monologue's recording is MP4, WebM or MOV video" in page
+    )
+    assert not Recording.objects.exists()
