@@ -215,7 +215,7 @@ def _enqueue(recording: Recording) -> None:
 
 
 @transaction.atomic
-def recording_align_queue(*, recording: Recording, user=None) -> Recording:
+def recording_align_queue(*, recording: Recording, user=None, log: bool = True) -> Recording:
     """Queue the recording's alignment again (after a transcript or lexicon change)."""
     Recording.objects.filter(pk=recording.pk).update(
         status=Recording.Status.QUEUED,
@@ -228,13 +228,21 @@ def recording_align_queue(*, recording: Recording, user=None) -> Recording:
         progress_at=timezone.now(),
     )
     _enqueue(recording)
-    material_change_record(
-        study=recording.monologue.study,
-        user=user,
-        what=f"Queued the alignment of {recording.monologue.slug}",
-    )
+    if log:
+        material_change_record(
+            study=recording.monologue.study,
+            user=user,
+            what=f"Queued the alignment of {recording.monologue.slug}",
+        )
     recording.refresh_from_db()
     return recording
+
+
+def recording_transcript_changed(*, monologue: Monologue, user=None) -> None:
+    """Align the monologue's recording again after its transcript changed (the edit is logged)."""
+    recording = Recording.objects.filter(monologue=monologue).first()
+    if recording is not None and not recording.is_pending:
+        recording_align_queue(recording=recording, user=user, log=False)
 
 
 @transaction.atomic

@@ -7,6 +7,7 @@ from django.core.files.base import ContentFile
 from django.db import transaction
 from django.db.models import F, Max
 
+from studies.alignment import recording_transcript_changed
 from studies.audio import KIND_SUFFIXES, NOT_UNIVERSAL, AudioError, audio_duration, audio_kind
 from studies.models import Monologue, Study, Utterance
 from studies.protection import MaterialProtected, material_change_record, material_check
@@ -201,6 +202,7 @@ def utterance_create(*, monologue: Monologue, text: str, user=None) -> Utterance
     order = (monologue.utterances.aggregate(last=Max("order"))["last"] or 0) + 1
     utterance = Utterance.objects.create(monologue=monologue, order=order, text=text)
     material_change_record(study=study, user=user, what=f"Added utterance {utterance}")
+    recording_transcript_changed(monologue=monologue, user=user)
     return utterance
 
 
@@ -215,6 +217,7 @@ def utterance_update(*, utterance: Utterance, text: str, user=None) -> Utterance
     Utterance.objects.filter(pk=utterance.pk).update(text=text)
     utterance.text = text
     material_change_record(study=study, user=user, what=f"Changed the text of {utterance}")
+    recording_transcript_changed(monologue=utterance.monologue, user=user)
     return utterance
 
 
@@ -230,6 +233,7 @@ def utterance_delete(*, utterance: Utterance, user=None) -> None:
     utterance.delete()
     _close_gap(Utterance.objects.filter(monologue=monologue), order)
     material_change_record(study=study, user=user, what=f"Deleted utterance {name}")
+    recording_transcript_changed(monologue=monologue, user=user)
 
 
 def _close_gap(rows, order: int) -> None:
@@ -287,6 +291,7 @@ def utterance_move(*, utterance: Utterance, position: int, user=None) -> list[in
         user=user,
         what=f"Moved utterance {utterance.text[:40]!r} of {monologue.slug} to {pks.index(utterance.pk) + 1}",
     )
+    recording_transcript_changed(monologue=monologue, user=user)
     return pks
 
 

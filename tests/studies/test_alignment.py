@@ -217,3 +217,25 @@ def test_an_alignment_whose_worker_is_gone_fails_with_the_reason(spoken, setting
     settings.TASKS = {"default": {"BACKEND": "django_tasks.backends.immediate.ImmediateBackend"}}
     recording = alignment.recording_align_queue(recording=recording)
     assert recording.status == "finished" and recording.worker
+
+
+def test_editing_the_transcript_aligns_the_recording_again(spoken):
+    from studies.monologues import utterance_update
+
+    path, _ = spoken
+    monologue = _monologue(TEXTS)
+    alignment.recording_set(monologue=monologue, upload=_upload(path))
+    utterance = monologue.utterances.get(order=3)
+    utterance_update(utterance=utterance, text="Put it on the red tube.")
+    recording = Recording.objects.get(monologue=monologue)
+    assert recording.status == Recording.Status.FINISHED
+    assert [w.text for w in utterance.words.order_by("index")] == [
+        "Put",
+        "it",
+        "on",
+        "the",
+        "red",
+        "tube",
+    ]
+    # "red" was never said: the fit is no longer clean, and readiness says so.
+    assert recording_findings(monologue.study) != [] or recording.problems != []
