@@ -195,3 +195,47 @@ def test_a_file_that_is_no_recording_is_refused(tmp_path, content, message):
     with pytest.raises(alignment.RecordingRefused, match=message):
         alignment.recording_set(monologue=monologue, upload=upload)
     assert not Recording.objects.exists() and not Word.objects.exists()
+
+
+def test_an_alignment_whose_worker_is_gone_fails_with_the_reason(spoken, settings):
+    from datetime import timedelta
+
+    from django.utils import timezone
+
+    path, _ = spoken
+    monologue = _monologue(TEXTS)
+    settings.TASKS = {"default": {"BACKEND": "django_tasks.backends.dummy.DummyBackend"}}
+    recording = alignment.recording_set(monologue=monologue, upload=_upload(path))
+    long_ago = timezone.now() - timedelta(hours=1)
+    Recording.objects.filter(pk=recording.pk).update(
+        status="running", worker="gone:1", heartbeat_at=long_ago, progress_at=long_ago
+    )
+    assert alignment.recordings_stalled_fail() == 1
+    recording.refresh_from_db()
+    assert recording.status == "failed" and "its worker stopped" in recording.error
+    # Align again queues it afresh, and it aligns.
+    settings.TASKS = {"default": {"BACKEND": "django_tasks.backends.immediate.ImmediateBackend"}}
+    recording = alignment.recording_align_queue(recording=recording)
+    assert recording.status == "finished" and recording.worker
+
+
+def test_editing_the_transcript_aligns_the_recording_again(spoken):
+    from studies.monologues import utterance_update
+
+    path, _ = spoken
+    monologue = _monologue(TEXTS)
+    alignment.recording_set(monologue=monologue, upload=_upload(path))
+    utterance = monologue.utterances.get(order=3)
+    utterance_update(utterance=utterance, text="Put it on the red tube.")
+    recording = Recording.objects.get(monologue=monologue)
+    assert recording.status == Recording.Status.FINISHED
+    assert [w.text for w in utterance.words.order_by("index")] == [
+        "Put",
+        "it",
+        "on",
+        "the",
+        "red",
+        "tube",
+    ]
+    # "red" was never said: the fit is no longer clean, and readiness says so.
+    assert recording_findings(monologue.study) != [] or recording.problems != []
