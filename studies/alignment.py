@@ -75,28 +75,30 @@ def _words_current(monologue: Monologue) -> list[Word]:
     }
     wanted = {(u.pk, index) for u, index, _ in tokens}
     Word.objects.filter(pk__in=[w.pk for key, w in existing.items() if key not in wanted]).delete()
-    words = []
+    words: list[Word] = []
+    changed, new = [], []
     for utterance, index, token in tokens:
         text = token.text[:_WORD_CHARS]
         word = existing.get((utterance.pk, index))
-        if word is not None and (word.text, word.char_start, word.char_end) == (
+        if word is None or (word.text, word.char_start, word.char_end) != (
             text,
             token.start,
             token.end,
         ):
-            words.append(word)
-            continue
-        if word is not None:
-            word.delete()
-        words.append(
-            Word.objects.create(
+            if word is not None:
+                changed.append(word.pk)
+            word = Word(
                 utterance=utterance,
                 index=index,
                 text=text,
                 char_start=token.start,
                 char_end=token.end,
             )
-        )
+            new.append(word)
+        words.append(word)
+    # In bulk: a long take has thousands of words.
+    Word.objects.filter(pk__in=changed).delete()
+    Word.objects.bulk_create(new, batch_size=500)
     return words
 
 
@@ -213,7 +215,7 @@ def _enqueue(recording: Recording) -> None:
 
 
 @transaction.atomic
-def recording_align_queue(*, recording: Recording, user=None) -> Recording:
+def recording_align_queue(*, recording: Recording, user=None, log: bool = True) -> Recording:
     """Queue the recording's alignment again (after a transcript or lexicon change)."""
     Recording.objects.filter(pk=recording.pk).update(
         status=Recording.Status.QUEUED,
@@ -226,13 +228,21 @@ def recording_align_queue(*, recording: Recording, user=None) -> Recording:
         progress_at=timezone.now(),
     )
     _enqueue(recording)
-    material_change_record(
-        study=recording.monologue.study,
-        user=user,
-        what=f"Queued the alignment of {recording.monologue.slug}",
-    )
+    if log:
+        material_change_record(
+            study=recording.monologue.study,
+            user=user,
+            what=f"Queued the alignment of {recording.monologue.slug}",
+        )
     recording.refresh_from_db()
     return recording
+
+
+def recording_transcript_changed(*, monologue: Monologue, user=None) -> None:
+    """Align the monologue's recording again after its transcript changed (the edit is logged)."""
+    recording = Recording.objects.filter(monologue=monologue).first()
+    if recording is not None and not recording.is_pending:
+        recording_align_queue(recording=recording, user=user, log=False)
 
 
 @transaction.atomic
@@ -296,10 +306,14 @@ def word_times_store(
             start, end = (start, start) if word.start_corrected else (end, end)
         if start is None or end is None:
             start = end = None
-        fields = {"start_seconds": start, "end_seconds": end}
+        word.start_seconds, word.end_seconds = start, end
         if not keep_corrections or start is None:
-            fields |= {"start_corrected": False, "end_corrected": False}
-        Word.objects.filter(pk=word.pk).update(**fields)
+            word.start_corrected = word.end_corrected = False
+    Word.objects.bulk_update(
+        words,
+        ["start_seconds", "end_seconds", "start_corrected", "end_corrected"],
+        batch_size=500,
+    )
     utterance_times_update(utterances=list(monologue.utterances.all()))
     return list(
         Word.objects.filter(utterance__monologue=monologue).order_by("utterance__order", "index")

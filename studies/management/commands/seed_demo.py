@@ -13,7 +13,6 @@ from django.db import transaction
 from studies.alignment import recording_align_execute
 from studies.bundles import study_import
 from studies.demo_accounts import DEMO_RESEARCHER, demo_accounts_create
-from studies.demo_recordings import demo_recordings_make
 from studies.memberships import study_owner_give
 from studies.models import Recording, Study, StudyMembership
 
@@ -54,11 +53,6 @@ class Command(BaseCommand):
                     study = study_import(directory=DEMO_BUNDLE.with_name(slug), status=Study.LIVE)
                     self.stdout.write(f"Imported the demo study {study.slug}.")
                     self._align(study)
-                    for recording in demo_recordings_make(study=study):
-                        self.stdout.write(
-                            f"Aligned the recording of {recording.monologue.slug} "
-                            f"({recording.status}{': ' + recording.error if recording.error else ''})."
-                        )
                 else:
                     self.stdout.write(f"The demo study {study.slug} is already there.")
                 owned = study.memberships.filter(role=StudyMembership.OWNER).exists()
