@@ -152,9 +152,14 @@ RULES: dict[str, Rule] = {
     "study-monologues": Rule(RESEARCHER_PAGE),
     "study-distractors": Rule(RESEARCHER_PAGE),
     "study-monologue": Rule(RESEARCHER_PAGE),
-    # 404 while the monologue has no recording.
-    "study-monologue-waveform": Rule(RESEARCHER_PAGE, ok=(200, 404)),
+    "study-monologue-waveform": Rule(RESEARCHER_PAGE),
     "study-monologue-boundary": Rule(RESEARCHER_PAGE, method="post", ok=(404,)),  # no word given
+    "study-lexicon": Rule(RESEARCHER_PAGE),
+    "study-monologue-alignment": Rule(RESEARCHER_PAGE, params={"pk": "monologue_id"}),
+    # The demo's monologues have aligned recordings: their timing downloads.
+    "study-monologue-timing": Rule(
+        RESEARCHER_PAGE, params={"pk": "monologue_id", "kind": "timing_format"}
+    ),
     # Opened to everyone by API_DOCS_PUBLIC (tests/test_api_docs.py).
     "schema": Rule(RESEARCHER_PAGE),
     "api-docs": Rule(RESEARCHER_PAGE),
@@ -276,6 +281,9 @@ STUDY_USE: dict[str, str] = {
             "study-distractors",
             "study-monologue",
             "study-monologue-waveform",
+            "study-lexicon",
+            "study-monologue-timing",
+            "study-monologue-alignment",
             "study-scene",
             "study-objects",
             "study-people",
@@ -442,6 +450,7 @@ def matrix_world(seeded_demo):
         "kind": "participants",
         "name": "accuracy",
         "fmt": "svg",
+        "timing_format": "textgrid",
         "robot_id": target.pk,
         "robot_with_key": robot.pk,  # whose token nothing in the matrix changes
         "path": study.scene.image.name,
