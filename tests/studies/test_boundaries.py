@@ -214,3 +214,32 @@ def test_an_analyst_hears_the_words_but_gets_no_handles(client, monologue):
     take = word(monologue, 1, 1)
     assert _post(client, monologue, word=take.pk, edge="end", seconds="0.7").status_code == 403
     assert word(monologue, 1, 1).end_seconds == 0.6
+
+
+def test_a_corrected_boundary_survives_aligning_again(tmp_path):
+    from django.core.files.uploadedfile import SimpleUploadedFile
+
+    from studies import alignment
+    from tests.factories import MonologueFactory, UtteranceFactory
+    from tests.speech import spoken_monologue
+
+    texts = ["Take the tube.", "Now insert it."]
+    monologue = MonologueFactory(study=StudyFactory(status=Study.DRAFT))
+    for order, text in enumerate(texts, start=1):
+        UtteranceFactory(monologue=monologue, order=order, text=text)
+    path, _ = spoken_monologue(texts, tmp_path / "take.wav")
+    upload = SimpleUploadedFile("take.wav", path.read_bytes())
+    recording = alignment.recording_set(monologue=monologue, upload=upload)
+    now = word(monologue, 2, 1)
+    moved_to = round(now.start_seconds - 0.04, 3)
+    word_boundary_set(word=now, edge="start", seconds=moved_to)
+    recording.refresh_from_db()
+    first_aligned = recording.aligned_at
+    # Queued again, it is aligned at once (the tests' task backend runs tasks immediately).
+    recording = alignment.recording_align_queue(recording=recording)
+    if recording.is_pending:
+        recording = alignment.recording_align_execute(recording_id=recording.pk)
+    assert recording.status == "finished" and recording.aligned_at > first_aligned
+    now = word(monologue, 2, 1)
+    assert (now.start_seconds, now.start_corrected) == (moved_to, True)
+    assert Utterance.objects.get(monologue=monologue, order=2).start_seconds == moved_to
