@@ -153,16 +153,15 @@ RULES: dict[str, Rule] = {
     "study-monologues": Rule(RESEARCHER_PAGE),
     "study-probe-points": Rule(RESEARCHER_PAGE),
     "study-distractors": Rule(RESEARCHER_PAGE),
+    "study-monologue": Rule(RESEARCHER_PAGE),
+    "study-monologue-waveform": Rule(RESEARCHER_PAGE),
+    "study-monologue-boundary": Rule(RESEARCHER_PAGE, method="post", ok=(404,)),  # no word given
     "study-lexicon": Rule(RESEARCHER_PAGE),
     "study-monologue-alignment": Rule(RESEARCHER_PAGE, params={"pk": "monologue_id"}),
     # The demo's monologues have aligned recordings: their timing downloads.
     "study-monologue-timing": Rule(
         RESEARCHER_PAGE, params={"pk": "monologue_id", "kind": "timing_format"}
     ),
-    "study-monologue": Rule(RESEARCHER_PAGE),
-    # 404 while the monologue has no recording.
-    "study-monologue-waveform": Rule(RESEARCHER_PAGE, ok=(200, 404)),
-    "study-monologue-boundary": Rule(RESEARCHER_PAGE, method="post", ok=(404,)),  # no word given
     # Opened to everyone by API_DOCS_PUBLIC (tests/test_api_docs.py).
     "schema": Rule(RESEARCHER_PAGE),
     "api-docs": Rule(RESEARCHER_PAGE),
