@@ -391,40 +391,6 @@ def recordings_stalled_fail() -> int:
     )
 
 
-@transaction.atomic
-def word_times_correct(
-    *, word: Word, start: float | None = None, end: float | None = None, user=None
-) -> Word:
-    """Set a word's start and/or end by hand, marked corrected so that re-alignment keeps them.
-
-    Raise ValueError when a time is outside the recording or the word would end before it
-    starts; nothing is written then.
-    """
-    word = Word.objects.select_for_update().select_related("utterance__monologue").get(pk=word.pk)
-    monologue = word.utterance.monologue
-    recording = Recording.objects.filter(monologue=monologue).first()
-    if recording is None:
-        raise ValueError(f"{monologue.title} has no recording to time its words in.")
-    new_start = word.start_seconds if start is None else float(start)
-    new_end = word.end_seconds if end is None else float(end)
-    if new_start is None or new_end is None:
-        raise ValueError(f"Give both the start and the end of “{word.text}”: it has no times yet.")
-    for value in (new_start, new_end):
-        if not 0 <= value <= recording.duration_seconds:
-            raise ValueError(
-                f"{value:.3f} s is outside the recording (0 to {recording.duration_seconds:.3f} s)."
-            )
-    if new_end < new_start:
-        raise ValueError(f"“{word.text}” would end ({new_end:.3f} s) before it starts.")
-    word.start_seconds, word.end_seconds = new_start, new_end
-    word.start_corrected = word.start_corrected or start is not None
-    word.end_corrected = word.end_corrected or end is not None
-    word.save(update_fields=["start_seconds", "end_seconds", "start_corrected", "end_corrected"])
-    utterance_times_update(utterances=[word.utterance])
-    material_change_record(study=monologue.study, user=user, what=f"Corrected the times of {word}")
-    return word
-
-
 def _intervals(monologue: Monologue):
     from studies.timing_files import Interval
 

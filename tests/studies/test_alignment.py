@@ -93,43 +93,6 @@ def test_missing_transcript_words_are_located(spoken):
     assert any("speech after them that the transcript lacks" in m for m in findings), findings
 
 
-def test_corrected_boundaries_survive_realignment(spoken):
-    path, _ = spoken
-    monologue = _monologue(TEXTS)
-    recording = alignment.recording_set(monologue=monologue, upload=_upload(path))
-    word = Word.objects.get(utterance__monologue=monologue, utterance__order=2, index=1)
-    aligned_end = word.end_seconds
-    corrected = alignment.word_times_correct(word=word, start=word.start_seconds - 0.05)
-    assert corrected.start_corrected and not corrected.end_corrected
-    alignment.recording_align_queue(recording=recording)
-    word.refresh_from_db()
-    assert word.start_seconds == pytest.approx(corrected.start_seconds)
-    assert word.start_corrected and word.end_seconds == pytest.approx(aligned_end)
-    assert word.utterance.__class__.objects.get(
-        pk=word.utterance_id
-    ).start_seconds == pytest.approx(corrected.start_seconds)
-
-
-@pytest.mark.parametrize(
-    ("start", "end", "message"),
-    [
-        (-1.0, None, "outside the recording"),
-        (None, 999.0, "outside the recording"),
-        (2.0, 1.0, "before it starts"),
-    ],
-)
-def test_a_correction_out_of_bounds_is_refused(spoken, start, end, message):
-    path, _ = spoken
-    monologue = _monologue(TEXTS)
-    alignment.recording_set(monologue=monologue, upload=_upload(path))
-    word = Word.objects.get(utterance__monologue=monologue, utterance__order=1, index=2)
-    before = (word.start_seconds, word.end_seconds)
-    with pytest.raises(ValueError, match=message):
-        alignment.word_times_correct(word=word, start=start, end=end)
-    word.refresh_from_db()
-    assert (word.start_seconds, word.end_seconds) == before and not word.start_corrected
-
-
 def test_unknown_words_are_listed_and_the_lexicon_pronounces_them(tmp_path):
     texts = ["Take the zorbly tube.", "Put the zorbly tube in the box."]
     path, _ = spoken_monologue(texts, tmp_path / "zorbly.wav")
