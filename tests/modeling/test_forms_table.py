@@ -16,6 +16,7 @@ from modeling.engine.io import forms_csv, read_forms
 from modeling.models import ModelRun
 from modeling.selectors import forms_table
 from studies.models import Study
+from studies.steps import step_of_offset, study_steps
 
 ROOT = Path(__file__).resolve().parents[2]
 DEMOS = ("ofai-tube", "tea-kitchen")
@@ -60,8 +61,12 @@ def test_every_mention_of_the_demo_studies_gets_a_form(seeded_demo, slug):
     counted = {}
     for row in table.itertuples():
         counted.setdefault((row.monologue, row.utterance, row.object), []).append(row.form)
-    for (monologue, order, obj, _), text in everyone.items():
-        assert form_of(text) in counted[(monologue, order, obj)], (monologue, order, obj, text)
+    # With probe points inside utterances (tea-kitchen) an expression counts in the step its
+    # span ends in.
+    steps = study_steps(study=study)
+    for (monologue, order, obj, start), text in everyone.items():
+        step = step_of_offset(steps[monologue], order, start + len(text))
+        assert form_of(text) in counted[(monologue, step, obj)], (monologue, order, obj, text)
     assert table["monologue"].nunique() >= 2
 
 

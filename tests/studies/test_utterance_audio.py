@@ -215,12 +215,14 @@ def test_a_failing_rendition_leaves_the_original_alone(client, researcher, utter
 
 
 def test_survey_reads_durations_through_the_one_reader(utterance, no_ffmpeg, client, researcher):
-    from survey.audio import audio_duration as survey_duration
+    from survey.services import cells
 
     client.force_login(researcher)
     _upload(client, utterance, webm_audio(2.2), "take.webm")
     utterance.refresh_from_db()
-    assert survey_duration(utterance.audio) == pytest.approx(2.2, abs=0.01)
+    # The survey's cells time their audio with the studies' one reader, not one of their own.
+    assert cells.stored_audio_duration is stored_audio_duration
+    assert cells.stored_audio_duration(utterance.audio) == pytest.approx(2.2, abs=0.01)
 
 
 @pytest.mark.parametrize(

@@ -10,11 +10,11 @@ from pathlib import Path
 import pytest
 
 from studies import prefixes
+from studies.audio import stored_audio_duration
 from studies.media import probe
 from studies.models import ProbePoint, Recording, Word
 from studies.readiness import ERROR, study_readiness
 from studies.steps import monologue_steps
-from survey.audio import audio_duration
 from survey.models import Cell
 from survey.services.cells import cell_rendition_ensure, cells_sync
 from tests.studies.timed import timed_recording
@@ -130,7 +130,7 @@ def test_without_inner_probe_points_the_utterance_files_play_as_before(demo_stud
     assert not Cell.objects.exclude(media="").exists()
     # The listening time is the files', not the recording's (whose pauses make it longer).
     m1 = demo_study.monologues.get(slug="m1")
-    files = sum(audio_duration(u.audio) for u in m1.utterances.filter(order__lte=2))
+    files = sum(stored_audio_duration(u.audio) for u in m1.utterances.filter(order__lte=2))
     cell = Cell.objects.get(study=demo_study, monologue=m1, prefix=2, question_order="")
     assert cell.audio_seconds == pytest.approx(files, abs=0.001)
 
