@@ -261,13 +261,16 @@ def test_each_cell_shows_every_source_to_as_many_participants(demo_study):
 
 def test_an_expired_reservation_frees_its_source(demo_study):
     rating_set_up(demo_study, sources=("rfs_tree", "human"))
-    for _ in range(16):
+    # Two in every one of the 16 cells, one per source: no tie is left for the seed to break.
+    for _ in range(32):
         Walker(demo_study).consent()
     first = Participant.objects.order_by("pk").first()
+    in_its_cell = Participant.objects.filter(cell_id=first.cell_id)
+    assert sorted(in_its_cell.values_list("rating_source", flat=True)) == ["human", "rfs_tree"]
     Participant.objects.filter(pk=first.pk).update(reserved_until=first.created_at)
     Walker(demo_study).consent()
     latest = Participant.objects.order_by("pk").last()
-    # The cell whose only reservation lapsed is the emptiest again, and so is its source.
+    # The cell whose reservation lapsed is the emptiest again, and so is the lapsed one's source.
     assert latest.cell_id == first.cell_id
     assert latest.rating_source == first.rating_source
 
