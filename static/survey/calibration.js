@@ -50,4 +50,6 @@ const problem = new PlaybackProblem(box.querySelector("[data-problem]"), {
   beforeExit: stop,
 });
 button.addEventListener("click", () => (clip && !clip.paused ? stop() : start()));
+// The button comes disabled, so that a click before this script ran is not lost on nothing.
+button.disabled = false;
 box.querySelector("[data-calibrated]").addEventListener("submit", stop);

@@ -66,3 +66,5 @@ const problem = new PlaybackProblem(box.querySelector("[data-problem]"), {
   beforeExit: () => clip?.pause(),
 });
 play.addEventListener("click", start);
+// The button comes disabled, so that a click before this script ran is not lost on nothing.
+play.disabled = false;
