@@ -6,6 +6,7 @@ from django.db.models import F, Q
 from django.utils import timezone
 
 from modeling.engine.forms import FORMS
+from modeling.engine.wording import FORM_PLACEHOLDER
 from studies.models import Monologue, SceneObject, Study
 from studies.prefixes import PREFIX_FOLDER
 
@@ -39,7 +40,6 @@ class RatingSource(models.TextChoices):
 
 
 RATING_MIN, RATING_MAX = 1, 7
-FORM_PLACEHOLDER = "{form}"
 
 
 class ExclusionGroup(models.Model):

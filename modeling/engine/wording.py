@@ -10,6 +10,8 @@ A_BEFORE = ("uni", "use", "usu", "uti", "eu", "ewe", "one", "once")
 VOWELS = "aeiou"
 # "other" is whatever a speaker said that is none of the forms: it has no words of its own.
 SAYABLE = tuple(f for f in FORMS if f != "other")
+# Where a continuation's form goes: "Now put {form} in the holder."
+FORM_PLACEHOLDER = "{form}"
 
 
 def indefinite_article(noun: str) -> str:
@@ -36,10 +38,10 @@ def form_words(form: str, noun: str) -> str:
     return f"{form.removesuffix('_N')} {noun}"
 
 
-def continuation_text(template: str, form: str, noun: str, *, placeholder: str = "{form}") -> str:
+def continuation_text(template: str, form: str, noun: str) -> str:
     """Return template with its placeholder replaced by the form's words, capitalised first."""
     words = form_words(form, noun)
-    before, _, after = template.partition(placeholder)
+    before, _, after = template.partition(FORM_PLACEHOLDER)
     if not before.strip():
         # The form opens the sentence: "{form} goes in the holder." -> "It goes in the holder."
         words = words[:1].upper() + words[1:]

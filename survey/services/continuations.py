@@ -7,11 +7,10 @@ from django.db import transaction
 from django.db.models import Count
 
 from modeling.engine.forms import FORMS
-from modeling.engine.wording import SAYABLE
+from modeling.engine.wording import FORM_PLACEHOLDER, SAYABLE
 from studies.models import Monologue, SceneObject, Study
 from survey.errors import RatingProblems, shown
 from survey.models import (
-    FORM_PLACEHOLDER,
     Continuation,
     RatingSource,
     SourceForm,
