@@ -8,6 +8,7 @@ class AnnotatorConfig(AppConfig):
     verbose_name = "Annotation"
 
     def ready(self) -> None:
+        from annotator.cues import cue_kinds_copy
         from annotator.protection import annotation_guard
         from annotator.readiness import annotation_findings
         from annotator.services import annotation_settings_copy
@@ -19,3 +20,5 @@ class AnnotatorConfig(AppConfig):
         register_guard(annotation_guard)
         register_check(annotation_findings)
         register_duplicate_copier(annotation_settings_copy)
+        # After the settings' copy, which the cue annotators are added to.
+        register_duplicate_copier(cue_kinds_copy)

@@ -1,4 +1,4 @@
-"""Mentions, assignments, submissions, adjudicated gold and the undo log of annotation."""
+"""Mentions, cues, assignments, submissions, adjudicated gold and the undo log of annotation."""
 
 from django.conf import settings
 from django.db import models
@@ -31,6 +31,24 @@ class AnnotationSettings(models.Model):
         "objects' labels and aliases; off for unprimed annotators.",
     )
 
+    class Layers(models.TextChoices):
+        MENTIONS = "mentions", "Mentions"
+        CUES = "cues", "Cues (gaze and gesture on the recording)"
+        BOTH = "both", "Mentions and cues"
+
+    class CueAnnotators(models.TextChoices):
+        ASSIGNED = "assigned", "Every annotator of the monologue"
+        CHOSEN = "chosen", "Only the chosen annotators"
+
+    layers = models.CharField(max_length=8, choices=Layers.choices, default=Layers.MENTIONS)
+    cue_annotators_mode = models.CharField(
+        max_length=8, choices=CueAnnotators.choices, default=CueAnnotators.ASSIGNED
+    )
+    # Read only when cue_annotators_mode is "chosen"; each still needs the monologue assigned.
+    cue_annotators = models.ManyToManyField(
+        settings.AUTH_USER_MODEL, blank=True, related_name="cue_annotation_settings"
+    )
+
     class Meta:
         verbose_name_plural = "annotation settings"
         constraints = [
@@ -38,6 +56,13 @@ class AnnotationSettings(models.Model):
             models.CheckConstraint(
                 condition=Q(assignment_mode__in=["everyone", "explicit"]),
                 name="assignment_mode_known",
+            ),
+            models.CheckConstraint(
+                condition=Q(layers__in=["mentions", "cues", "both"]), name="annotation_layers_known"
+            ),
+            models.CheckConstraint(
+                condition=Q(cue_annotators_mode__in=["assigned", "chosen"]),
+                name="cue_annotators_mode_known",
             ),
         ]
 
@@ -197,6 +222,108 @@ class Adjudication(models.Model):
         return f"{self.utterance} {self.scene_object.slug}: {self.status or '(cleared)'}"
 
 
+class CueKind(models.Model):
+    """A kind of cue a study's annotators mark ("holds up"), and which engine kind it counts as."""
+
+    class CountsAs(models.TextChoices):
+        GAZE = "gaze", "Gaze"
+        GESTURE = "gesture", "Gesture"
+
+    study = models.ForeignKey(Study, on_delete=models.CASCADE, related_name="cue_kinds")
+    name = models.CharField(max_length=40)
+    counts_as = models.CharField(max_length=7, choices=CountsAs.choices)
+    position = models.PositiveSmallIntegerField(default=0)
+
+    class Meta:
+        ordering = ["study", "position", "id"]
+        constraints = [
+            models.UniqueConstraint(fields=["study", "name"], name="cue_kind_name_unique_in_study"),
+            models.CheckConstraint(
+                condition=Q(counts_as__in=["gaze", "gesture"]), name="cue_kind_counts_as_known"
+            ),
+            models.CheckConstraint(condition=~Q(name=""), name="cue_kind_name_not_empty"),
+            models.CheckConstraint(
+                condition=LessThanOrEqual(Length("name"), 40), name="cue_kind_name_max_length"
+            ),
+        ]
+
+    def __str__(self) -> str:
+        return f"{self.name} ({self.counts_as})"
+
+
+class CueSource(models.Model):
+    """One cue annotator of a monologue: an annotator's own marks or an imported tier set."""
+
+    monologue = models.ForeignKey(Monologue, on_delete=models.CASCADE, related_name="cue_sources")
+    annotator = models.ForeignKey(
+        settings.AUTH_USER_MODEL,
+        null=True,
+        blank=True,
+        on_delete=models.CASCADE,
+        related_name="cue_sources",
+    )
+    imported_name = models.CharField(
+        max_length=255, blank=True, help_text="The imported file's name (an ELAN or TextGrid file)."
+    )
+    imported_by = models.ForeignKey(
+        settings.AUTH_USER_MODEL, null=True, blank=True, on_delete=models.SET_NULL, related_name="+"
+    )
+    imported_at = models.DateTimeField(null=True, blank=True)
+
+    class Meta:
+        ordering = ["monologue", "id"]
+        constraints = [
+            models.CheckConstraint(
+                condition=(Q(annotator__isnull=False) & Q(imported_name=""))
+                | (Q(annotator__isnull=True) & ~Q(imported_name="")),
+                name="cue_source_annotator_or_import",
+            ),
+            models.UniqueConstraint(
+                fields=["monologue", "annotator"],
+                condition=Q(annotator__isnull=False),
+                name="one_cue_source_per_annotator_monologue",
+            ),
+        ]
+
+    def __str__(self) -> str:
+        return f"Cues of {self.monologue.slug} by {self.key}"
+
+    @property
+    def key(self) -> str:
+        """Return the name the source goes by in exports and the engine's intervals."""
+        if self.annotator_id is not None:
+            return self.annotator.get_username()
+        return f"import:{self.imported_name}"
+
+
+class Cue(models.Model):
+    """An interval [start, end) of the monologue's recording in which the speaker cues an object."""
+
+    source = models.ForeignKey(CueSource, on_delete=models.CASCADE, related_name="cues")
+    kind = models.ForeignKey(CueKind, on_delete=models.PROTECT, related_name="cues")
+    scene_object = models.ForeignKey(SceneObject, on_delete=models.CASCADE, related_name="cues")
+    start_seconds = models.FloatField()
+    end_seconds = models.FloatField()
+    created_at = models.DateTimeField(auto_now_add=True)
+    updated_at = models.DateTimeField(auto_now=True)
+
+    class Meta:
+        ordering = ["source", "start_seconds", "end_seconds", "id"]
+        constraints = [
+            models.CheckConstraint(
+                condition=Q(start_seconds__gte=0), name="cue_start_not_negative"
+            ),
+            models.CheckConstraint(
+                condition=Q(start_seconds__lt=F("end_seconds")), name="cue_start_before_end"
+            ),
+        ]
+
+    def __str__(self) -> str:
+        return (
+            f"{self.kind.name} at {self.scene_object.slug} {self.start_seconds}-{self.end_seconds}"
+        )
+
+
 class MentionAction(models.Model):
     """One change an annotator made to a monologue, kept so undo and redo survive reloads."""
 
@@ -204,6 +331,10 @@ class MentionAction(models.Model):
         CREATE = "create", "Create"
         UPDATE = "update", "Update"
         DELETE = "delete", "Delete"
+
+    class Layer(models.TextChoices):
+        MENTION = "mention", "Mention"
+        CUE = "cue", "Cue"
 
     annotator = models.ForeignKey(
         settings.AUTH_USER_MODEL, on_delete=models.CASCADE, related_name="mention_actions"
@@ -213,8 +344,11 @@ class MentionAction(models.Model):
     )
     seq = models.PositiveIntegerField()
     kind = models.CharField(max_length=6, choices=Kind.choices)
+    # Mentions and cues share one history, so that undo takes back the latest change of either.
+    layer = models.CharField(max_length=7, choices=Layer.choices, default=Layer.MENTION)
     # Snapshots of the mention ({id, utterance, start, end, text, is_topic, note, is_unsure,
-    # objects}); older ones lack note and is_unsure.
+    # objects}; older ones lack note and is_unsure) or of the cue ({id, kind, object, start,
+    # end}).
     before = models.JSONField(null=True, blank=True)
     after = models.JSONField(null=True, blank=True)
     undone = models.BooleanField(default=False)
@@ -228,6 +362,9 @@ class MentionAction(models.Model):
             ),
             models.CheckConstraint(
                 condition=Q(kind__in=["create", "update", "delete"]), name="mention_action_kind"
+            ),
+            models.CheckConstraint(
+                condition=Q(layer__in=["mention", "cue"]), name="mention_action_layer_known"
             ),
         ]
 

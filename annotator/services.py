@@ -9,11 +9,14 @@ from django.db import transaction
 from django.db.models import Count, Max
 from django.utils import timezone
 
-from annotator import selectors
+from annotator import cue_selectors, selectors
 from annotator.models import (
     Adjudication,
     AnnotationSettings,
     Assignment,
+    Cue,
+    CueKind,
+    CueSource,
     Mention,
     MentionAction,
     Submission,
@@ -148,6 +151,7 @@ def _log(
     kind: str,
     before: dict | None,
     after: dict | None,
+    layer: str = MentionAction.Layer.MENTION,
 ) -> MentionAction:
     """Append an action to the annotator's history of monologue, dropping what was undone."""
     history = MentionAction.objects.filter(annotator=annotator, monologue=monologue)
@@ -162,6 +166,7 @@ def _log(
         monologue=monologue,
         seq=last_done + 1,
         kind=kind,
+        layer=layer,
         before=before,
         after=after,
     )
@@ -331,6 +336,30 @@ def _remove(*, annotator: AbstractBaseUser, state: dict) -> None:
     Mention.objects.filter(id=state["id"], annotator=annotator).delete()
 
 
+def _restore_cue(*, annotator: AbstractBaseUser, state: dict) -> None:
+    """Make the cue look exactly like the snapshot state, creating it if needed."""
+    source = CueSource.objects.filter(id=state["source"], annotator=annotator).first()
+    kind = CueKind.objects.filter(id=state["kind"]).first()
+    found = SceneObject.objects.filter(id=state["object"]).exists()
+    if source is None or kind is None or not found:
+        # A researcher may remove a kind or an object after the cue was deleted.
+        raise ValidationError("The cue's kind or object no longer exists; it cannot come back.")
+    Cue.objects.update_or_create(
+        id=state["id"],
+        defaults={
+            "source": source,
+            "kind": kind,
+            "scene_object_id": state["object"],
+            "start_seconds": state["start"],
+            "end_seconds": state["end"],
+        },
+    )
+
+
+def _remove_cue(*, annotator: AbstractBaseUser, state: dict) -> None:
+    Cue.objects.filter(id=state["id"], source__annotator=annotator).delete()
+
+
 def _history_step(
     *, annotator: AbstractBaseUser, monologue: Monologue, undo: bool
 ) -> MentionAction:
@@ -343,11 +372,14 @@ def _history_step(
     )
     if action is None:
         raise ValidationError("Nothing to undo." if undo else "Nothing to redo.")
+    cue = action.layer == MentionAction.Layer.CUE
     # Undoing a create and redoing a delete both remove the mention; the rest restore a state.
     if action.kind == (MentionAction.Kind.CREATE if undo else MentionAction.Kind.DELETE):
-        _remove(annotator=annotator, state=action.after if undo else action.before)
+        remove = _remove_cue if cue else _remove
+        remove(annotator=annotator, state=action.after if undo else action.before)
     else:
-        _restore(annotator=annotator, state=action.before if undo else action.after)
+        restore = _restore_cue if cue else _restore
+        restore(annotator=annotator, state=action.before if undo else action.after)
     action.undone = undo
     action.save(update_fields=["undone"])
     return action
@@ -369,6 +401,9 @@ def action_redo(*, annotator: AbstractBaseUser, monologue: Monologue) -> Mention
 def submission_submit(*, annotator: AbstractBaseUser, monologue: Monologue) -> Submission:
     """Mark the annotator's work on monologue as submitted (read-only from then on)."""
     submission = _open_submission(annotator=annotator, monologue=monologue)
+    if cue_selectors.monologue_cues_allowed(annotator=annotator, monologue=monologue):
+        # A cue annotator who marked nothing still counts in step 22, as "none" everywhere.
+        CueSource.objects.get_or_create(monologue=monologue, annotator=annotator)
     submission.state = Submission.State.SUBMITTED
     submission.submitted_at = timezone.now()
     submission.save(update_fields=["state", "submitted_at"])
