@@ -17,7 +17,7 @@ from rest_framework.permissions import BasePermission
 from rest_framework.request import Request
 from rest_framework.response import Response
 
-from annotator import selectors, services
+from annotator import cue_selectors, selectors, services
 from annotator.models import Adjudication, Mention
 from modeling.engine.statuses import LINGUISTIC_STATUSES
 from studies.access import study_check
@@ -123,20 +123,31 @@ class MentionOutputSerializer(serializers.ModelSerializer):
         return sorted(obj.id for obj in mention.objects_linked.all())
 
 
+class CueStateSerializer(serializers.Serializer):
+    id = serializers.IntegerField()
+    kind = serializers.IntegerField(source="kind_id")
+    object = serializers.IntegerField(source="scene_object_id")
+    start = serializers.FloatField(source="start_seconds")
+    end = serializers.FloatField(source="end_seconds")
+
+
 class MonologueStateSerializer(serializers.Serializer):
     state = serializers.CharField()
     can_undo = serializers.IntegerField()
     can_redo = serializers.IntegerField()
     mentions = MentionOutputSerializer(many=True)
+    cues = CueStateSerializer(many=True, help_text="The user's own cues (gaze, gesture, …).")
 
 
 def monologue_state(*, annotator, monologue: Monologue) -> dict[str, Any]:
-    """Return the annotator's mentions of monologue with the submission and history state."""
+    """Return the annotator's mentions and cues of monologue with submission and history state."""
     mentions = selectors.mentions_for_monologue(annotator=annotator, monologue=monologue)
+    found = cue_selectors.cues_for_monologue(annotator=annotator, monologue=monologue)
     return {
         "state": selectors.submission_state(annotator=annotator, monologue=monologue),
         **selectors.history_state(annotator=annotator, monologue=monologue),
         "mentions": MentionOutputSerializer(mentions, many=True).data,
+        "cues": CueStateSerializer(found, many=True).data,
     }
 
 

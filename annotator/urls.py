@@ -2,7 +2,7 @@
 
 from django.urls import path
 
-from annotator import api, views
+from annotator import api, cue_api, views
 
 app_name = "annotator"
 
@@ -37,6 +37,12 @@ urlpatterns = [
         api.MonologueMentionsApi.as_view(),
         name="api-monologue-mentions",
     ),
+    path(
+        "api/annotator/monologues/<int:pk>/cues/",
+        cue_api.MonologueCuesApi.as_view(),
+        name="api-monologue-cues",
+    ),
+    path("api/annotator/cues/<int:pk>/", cue_api.CueDetailApi.as_view(), name="api-cue"),
     path(
         "api/annotator/monologues/<int:pk>/undo/", api.MonologueUndoApi.as_view(), name="api-undo"
     ),

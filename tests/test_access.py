@@ -15,7 +15,8 @@ from django.test import Client
 from django.urls import URLPattern, URLResolver, get_resolver, path, resolve, reverse
 from rest_framework.authtoken.models import Token
 
-from annotator.models import Mention
+from annotator.cues import cue_kinds_ensure
+from annotator.models import Cue, CueSource, Mention
 from modeling.models import ModelRun, StudyPlan
 from studies.memberships import ANALYST as ANALYST_ROLE
 from studies.memberships import COLLABORATOR, membership_add
@@ -216,6 +217,12 @@ RULES: dict[str, Rule] = {
     ),
     "annotator:api-monologue-mentions": Rule(
         ANNOTATOR_API, ok=API_ANSWERS, params={"pk": "monologue_id"}
+    ),
+    "annotator:api-monologue-cues": Rule(
+        ANNOTATOR_API, ok=API_ANSWERS, params={"pk": "monologue_id"}
+    ),
+    "annotator:api-cue": Rule(
+        ANNOTATOR_API, method="patch", ok=API_ANSWERS, data=empty_json, params={"pk": "cue"}
     ),
     "annotator:api-undo": Rule(
         ANNOTATOR_API, method="post", ok=API_ANSWERS, data=empty_json, params={"pk": "monologue_id"}
@@ -520,6 +527,15 @@ def matrix_world(seeded_demo):
     # seed_demo made the demo researcher the owner.
     membership_add(study=study, username=users[RESEARCHER].username, role=COLLABORATOR)
     membership_add(study=study, username=users[ANALYST].username, role=ANALYST_ROLE)
+    # A cue of the demo annotator, who marks none in the demo.
+    source = CueSource.objects.create(monologue=monologue, annotator=annotator)
+    samples["cue"] = Cue.objects.create(
+        source=source,
+        kind=cue_kinds_ensure(study=study)[0],
+        scene_object=study.scene_objects.first(),
+        start_seconds=0.0,
+        end_seconds=0.5,
+    ).pk
     samples["import_job"] = ImportJob.objects.create(
         kind=ImportJob.Kind.BUNDLE,
         status=ImportJob.Status.FAILED,

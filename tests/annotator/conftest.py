@@ -2,6 +2,8 @@
 
 import pytest
 
+from annotator.cues import cue_kinds_ensure
+from annotator.models import AnnotationSettings
 from tests.factories import (
     AnnotatorFactory,
     MonologueFactory,
@@ -9,6 +11,7 @@ from tests.factories import (
     StudyFactory,
     UtteranceFactory,
 )
+from tests.studies.timed import timed_recording
 
 
 @pytest.fixture
@@ -21,6 +24,20 @@ def small_study(db):
     u1 = UtteranceFactory(monologue=monologue, order=1, text="Take the tube and put it in the box.")
     u2 = UtteranceFactory(monologue=monologue, order=2, text="Now close it.")
     return {"study": study, "tube": tube, "box": box, "monologue": monologue, "u1": u1, "u2": u2}
+
+
+@pytest.fixture
+def cue_study(small_study):
+    """Return small_study with both layers and a recording: words of 0.25 s, 0.3 s pauses.
+
+    Utterance 1 (9 words) is spoken from 0.3 to 2.55 s, utterance 2 (3 words) from 2.85 to
+    3.6 s; the recording lasts 3.9 s.
+    """
+    study = small_study["study"]
+    AnnotationSettings.objects.create(study=study, layers="both")
+    timed_recording(small_study["monologue"])
+    kinds = {kind.name: kind for kind in cue_kinds_ensure(study=study)}
+    return {**small_study, "kinds": kinds}
 
 
 @pytest.fixture

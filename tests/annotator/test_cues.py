@@ -7,23 +7,8 @@ from annotator import cue_selectors, cues, services
 from annotator.models import AnnotationSettings, Cue, CueKind, CueSource, MentionAction
 from studies.models import ProbePoint
 from tests.factories import AnnotatorFactory, SceneObjectFactory, StudyFactory
-from tests.studies.timed import timed_recording
 
 pytestmark = pytest.mark.django_db
-
-
-@pytest.fixture
-def cue_study(small_study):
-    """Return small_study with both layers and a recording: words of 0.25 s, 0.3 s pauses.
-
-    Utterance 1 (9 words) is spoken from 0.3 to 2.55 s, utterance 2 (3 words) from 2.85 to
-    3.6 s; the recording lasts 3.9 s.
-    """
-    study = small_study["study"]
-    AnnotationSettings.objects.create(study=study, layers="both")
-    timed_recording(small_study["monologue"])
-    kinds = {kind.name: kind for kind in cues.cue_kinds_ensure(study=study)}
-    return {**small_study, "kinds": kinds}
 
 
 def mark(annotator, data, *, kind="gesture", obj="tube", start=0.5, end=1.0):
