@@ -29,6 +29,7 @@ READ_ONLY_MESSAGE = "This monologue is submitted and read-only until a researche
 NOTE_MAX_LENGTH = Mention._meta.get_field("note").max_length
 NOTE_TOO_LONG = f"A note may be at most {NOTE_MAX_LENGTH} characters."
 SUGGESTIONS_OFF_MESSAGE = "Suggestions are turned off for this study."
+NO_MENTION_LAYER = "Mentions are not annotated in this study: it annotates cues only."
 
 
 def mention_snapshot(mention: Mention, object_ids: Sequence[int] | None = None) -> dict[str, Any]:
@@ -190,6 +191,8 @@ def mention_create(
     """Store a new mention after checking span, objects, assignment and submission state."""
     monologue = utterance.monologue
     _open_submission(annotator=annotator, monologue=monologue)
+    if not cue_selectors.study_has_mention_layer(study=monologue.study):
+        raise ValidationError(NO_MENTION_LAYER)
     if suggested and not selectors.annotation_settings_for(study=monologue.study).suggestions:
         raise ValidationError(SUGGESTIONS_OFF_MESSAGE)
     object_ids = _checked_objects(study_id=monologue.study_id, object_ids=object_ids)

@@ -10,7 +10,7 @@ from django.shortcuts import get_object_or_404, redirect, render
 from django.urls import reverse
 from django.views.decorators.http import require_POST
 
-from annotator import exports, presenters, selectors, services
+from annotator import cue_selectors, cues, exports, presenters, selectors, services
 from annotator.api import monologue_state, next_monologue_link
 from annotator.forms import AdjudicationForm, AnnotationSettingsForm, AssignmentsForm, ReopenForm
 from annotator.guidelines import render_guidelines
@@ -38,6 +38,25 @@ def _object_rows(objects: list[SceneObject]) -> list[dict]:
     ]
 
 
+def _cue_layer(*, user, monologue: Monologue, timing: dict | None) -> dict | None:
+    """Return what the page's cue lane needs, or None when the user marks no cues here."""
+    if not cue_selectors.monologue_cues_allowed(annotator=user, monologue=monologue):
+        return None
+    kinds = cues.cue_kinds_ensure(study=monologue.study)
+    return {
+        # Without word timing there is nothing to snap to, and readiness says so.
+        "ready": timing is not None,
+        "kinds": [{"id": k.id, "name": k.name, "countsAs": k.counts_as} for k in kinds],
+        "duration": timing["recording"]["duration"] if timing else 0,
+        "media": timing["recording"] if timing else None,
+        "utterances": timing["utterances"] if timing else [],
+        "api": {
+            "cues": reverse("annotator:api-monologue-cues", args=[monologue.id]),
+            "cue": reverse("annotator:api-cue", args=[0]).replace("/0/", "/{id}/"),
+        },
+    }
+
+
 @annotator_required
 def progress(request: HttpRequest, slug: str) -> HttpResponse:
     """List the annotator's monologues of a study with their states."""
@@ -60,11 +79,15 @@ def annotate(request: HttpRequest, slug: str, monologue: str) -> HttpResponse:
     scene = getattr(study, "scene", None)
     objects = list(study.scene_objects.order_by("order"))
     settings_ = selectors.annotation_settings_for(study=study)
+    timing = monologue_timing(monologue=found)
+    mentions_on = cue_selectors.study_has_mention_layer(study=study)
     data = {
         "monologue": found.id,
         "user": request.user.pk,
         "maxTopics": settings_.max_topics,
-        "suggestions": settings_.suggestions,
+        "suggestions": settings_.suggestions and mentions_on,
+        "mentionsLayer": mentions_on,
+        "cueLayer": _cue_layer(user=request.user, monologue=found, timing=timing),
         "objects": _object_rows(objects),
         "utterances": [
             {"id": u.id, "order": u.order, "text": u.text}
@@ -98,7 +121,9 @@ def annotate(request: HttpRequest, slug: str, monologue: str) -> HttpResponse:
             "guidelines": render_guidelines(study.guidelines),
             "progress_url": reverse("annotator:progress", args=[study.slug]),
             "note_max_length": services.NOTE_MAX_LENGTH,
-            "timing": monologue_timing(monologue=found),
+            "timing": timing,
+            "cue_layer": data["cueLayer"],
+            "cues_only": not mentions_on,
         },
     )
 

@@ -7,6 +7,7 @@ import { SaveQueue } from "./sync.js";
 import { setupGuidelines } from "./panel.js";
 import { describe, focusNote, setupMentionList, showTip } from "./mention-list.js";
 import { Suggestions } from "./suggestions.js";
+import { CueLane } from "./cue-lane.js";
 
 const data = JSON.parse(document.getElementById("annotator-data").textContent);
 const objects = new Map(data.objects.map((o) => [o.id, o]));
@@ -63,6 +64,22 @@ const suggestions = new Suggestions({
   },
 });
 
+function nextLocalId() {
+  localCounter += 1;
+  return `new-${Date.now()}-${localCounter}`;
+}
+
+// The cue lane, where the annotator marks cues on this monologue's recording.
+const cueLane = data.cueLayer?.ready ? new CueLane({
+  layer: data.cueLayer,
+  objects,
+  objectByCode,
+  enqueue: (op) => enqueue(op),
+  readOnly: () => state.readOnly,
+  nextId: nextLocalId,
+}) : null;
+cueLane?.setCues(data.initial.cues);
+
 function showError(message) {
   errorEl.textContent = message;
   errorEl.hidden = !message;
@@ -75,6 +92,7 @@ const queue = new SaveQueue({
     statusEl.textContent = text;
   },
   onDone(op, payload) {
+    if (op.layer === "cue" && op.kind === "create" && payload?.cue) cueLane?.confirm(op.localId, payload.cue.id);
     if (op.kind === "create" && payload?.mention) {
       const local = state.mentions.find((m) => m.id === op.localId);
       if (local) local.id = payload.mention.id;
@@ -97,6 +115,10 @@ const queue = new SaveQueue({
 
 // Apply a queued change to the page's copy of the mentions, before the server confirms it.
 function applyLocally(op) {
+  if (op.layer === "cue") {
+    cueLane?.applyLocally(op, (id) => queue.resolve(id));
+    return;
+  }
   if (op.kind === "create") {
     // A queued body is the server's, offsets in code points (it may come from localStorage).
     state.mentions.push({ ...fromServer(op.body), objects: [...op.body.objects], id: op.localId });
@@ -113,6 +135,7 @@ function resync(serverState) {
   state.readOnly = serverState.state === "submitted";
   state.canUndo = serverState.can_undo;
   state.canRedo = serverState.can_redo;
+  cueLane?.setCues(serverState.cues ?? []);
   queue.items.forEach(applyLocally);
   if (!state.mentions.some((m) => m.id === state.selected)) state.selected = null;
 }
@@ -139,8 +162,7 @@ function createMention(pending, objectIds, suggested = false) {
   const utterance = utterances.get(pending.utterance);
   const problem = overlapProblem(state.mentions, pending.utterance, pending.start, pending.end);
   if (problem) { showError(problem); return; }
-  localCounter += 1;
-  const localId = `new-${Date.now()}-${localCounter}`;
+  const localId = nextLocalId();
   const body = {
     utterance: pending.utterance,
     ...spanForServer(utterance.text, pending.start, pending.end),
@@ -177,6 +199,7 @@ function nothingSelected(key) {
 
 function chooseObject(object, { add = false } = {}) {
   if (state.readOnly) return;
+  if (cueLane?.takesObject()) { cueLane.chooseObject(object); return; }
   if (state.pending) { createMention(state.pending, [object.id]); return; }
   if (!add && suggestions.activeItem(state.mentions, state.readOnly)) { suggestions.acceptActive([object.id]); return; }
   const mention = selectedMention();
@@ -276,7 +299,7 @@ function history(kind) {
 
 // Turn the browser selection into a pending span snapped to whole words.
 function captureSelection() {
-  if (state.readOnly) return;
+  if (state.readOnly || !data.mentionsLayer) return;
   const selection = window.getSelection();
   if (!selection || selection.isCollapsed || !selection.rangeCount) return;
   const range = selection.getRangeAt(0);
@@ -303,7 +326,7 @@ function captureSelection() {
 
 // Keyboard selection: arrows move a one-word span, Shift+arrows grow or shrink it by words.
 function moveWordCursor(paragraph, key, extend) {
-  if (state.readOnly) return;
+  if (state.readOnly || !data.mentionsLayer) return;
   let id = Number(paragraph.dataset.utterance);
   if (key === "ArrowUp" || key === "ArrowDown") {
     const all = [...document.querySelectorAll(".utterance-text")];
@@ -411,6 +434,7 @@ function render() {
   suggestions.renderBar(state.mentions, state.readOnly);
   renderHover();
   renderTip();
+  cueLane?.render();
 }
 
 // Cross-highlight without rebuilding the text, so a selection being dragged survives.
@@ -438,11 +462,11 @@ function mentionIdsAt(el) {
 }
 
 // The parts of the text's section that are not words: their clicks and drags select nothing.
-const BESIDE_WORDS = ".mention-list, .ann-dock";
+const BESIDE_WORDS = ".mention-list, .ann-dock, .cue-layer";
 
 function setupEvents() {
   const text = document.querySelector(".ann-text");
-  text.addEventListener("mousedown", (event) => { if (!event.target.closest(".ann-dock")) mouseDown = true; });
+  text.addEventListener("mousedown", (event) => { if (!event.target.closest(".ann-dock, .cue-layer")) mouseDown = true; });
   document.addEventListener("mouseup", () => {
     if (!mouseDown) return;
     mouseDown = false;
@@ -532,6 +556,8 @@ function onKey(event) {
     history("redo");
     return;
   }
+  // On the cue lane its own keys come first ([ ] G H, numbers for the cue's object).
+  if (cueLane && event.target.closest("#cue-layer") && !event.target.closest("audio, video") && cueLane.onKey(event)) return;
   if (event.ctrlKey || event.metaKey || event.altKey) return;
   if (key.startsWith("Arrow") && event.target.closest(".utterance-text")) {
     event.preventDefault();

@@ -27,7 +27,8 @@ export class SaveQueue extends SendQueue {
   async answer(op, response) {
     const payload = response.status === 204 ? null : await response.json().catch(() => null);
     if (response.ok) {
-      if (op.kind === "create" && payload?.mention) this.ids.set(op.localId, payload.mention.id);
+      const created = payload?.mention || payload?.cue;
+      if (op.kind === "create" && created) this.ids.set(op.localId, created.id);
       this.onDone(op, payload);
     } else {
       // A field's refusal ({"note": ["…"]}) is as clear as a detail, so it is shown as one.
