@@ -2,7 +2,7 @@
 
 from django.urls import path
 
-from annotator import api, cue_api, views
+from annotator import api, cue_api, cue_views, views
 
 app_name = "annotator"
 
@@ -15,6 +15,13 @@ urlpatterns = [
     path("annotate/<slug:slug>/manage/", views.manage, name="manage"),
     path("annotate/<slug:slug>/manage/assignments/", views.assignments_save, name="assignments"),
     path("annotate/<slug:slug>/manage/reopen/", views.reopen, name="reopen"),
+    path("annotate/<slug:slug>/manage/layers/", cue_views.layers_save, name="layers"),
+    path("annotate/<slug:slug>/manage/cue-kinds/", cue_views.kind_add, name="cue-kind-add"),
+    path(
+        "annotate/<slug:slug>/manage/cue-kinds/remove/",
+        cue_views.kind_remove,
+        name="cue-kind-remove",
+    ),
     path(
         "annotate/<slug:slug>/export/annotations.csv",
         views.export_annotations,

@@ -12,6 +12,7 @@ from django.views.decorators.http import require_POST
 
 from annotator import cue_selectors, cues, exports, presenters, selectors, services
 from annotator.api import monologue_state, next_monologue_link
+from annotator.cue_forms import CueKindForm, CueLayersForm
 from annotator.forms import AdjudicationForm, AnnotationSettingsForm, AssignmentsForm, ReopenForm
 from annotator.guidelines import render_guidelines
 from annotator.models import AnnotationSettings
@@ -254,6 +255,16 @@ def manage(request: HttpRequest, slug: str) -> HttpResponse:
             "settings": current,
             "n_explicit": len(assigned),
             "explicit_label": AnnotationSettings.AssignmentMode.EXPLICIT.label,
+            "layers_form": CueLayersForm(
+                initial={
+                    "layers": current.layers,
+                    "cue_annotators_mode": current.cue_annotators_mode,
+                    "cue_annotators": list(current.cue_annotators.all()) if current.pk else [],
+                }
+            ),
+            "kind_form": CueKindForm(),
+            "cue_kinds": cues.cue_kinds_ensure(study=study),
+            "default_kinds": dict(cue_selectors.DEFAULT_CUE_KINDS),
         },
     )
 
