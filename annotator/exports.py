@@ -1,12 +1,18 @@
-"""The annotator app's exports: annotations.csv, linguistic.csv and the agreement JSON."""
+"""The annotator app's exports: annotations.csv, linguistic.csv, cues.csv, the raw cue
+intervals and the agreement JSON."""
 
 import json
 from typing import Any, TextIO
 
-from annotator import selectors
-from modeling.engine.cells import write_rows
+import pandas as pd
+
+from annotator import cue_selectors, selectors
+from modeling.engine.cells import frame_csv, write_rows
+from modeling.engine.cues import CUES_COLUMNS
 from modeling.engine.io import linguistic_csv
 from studies.models import Study
+
+CUE_INTERVAL_COLUMNS = ["monologue", "source", "kind", "counts_as", "object", "start", "end"]
 
 ANNOTATION_COLUMNS = [
     "monologue",
@@ -59,6 +65,33 @@ def write_linguistic_csv(*, study: Study, out: TextIO, source: str = "mean") -> 
     table = selectors.linguistic_table(study=study, source=source)
     out.write(linguistic_csv(table))
     return len(table)
+
+
+def write_cues_csv(*, study: Study, out: TextIO) -> int:
+    """Write the engine's cues.csv of study (p_C per monologue x step x object); return the rows.
+
+    Written as linguistic.csv is, numbers at full precision, through the engine's one CSV writer.
+    """
+    table = pd.DataFrame(cue_selectors.cue_table(study=study), columns=list(CUES_COLUMNS))
+    out.write(frame_csv(table))
+    return len(table)
+
+
+def write_cue_intervals_csv(*, study: Study, out: TextIO) -> int:
+    """Write one row per interval of the counting cue sources; return the row count.
+
+    source is the annotator's username or the imported file's name with its number; kind is
+    the study's name of the kind, counts_as what the engine sees. Text cells that a
+    spreadsheet would run are neutralised.
+    """
+    return write_rows(
+        out,
+        CUE_INTERVAL_COLUMNS,
+        (
+            [row.monologue, row.source, row.kind, row.counts_as, row.object, row.start, row.end]
+            for row in cue_selectors.cue_rows(study=study)
+        ),
+    )
 
 
 def agreement_document(*, study: Study) -> dict[str, Any]:

@@ -32,6 +32,12 @@ urlpatterns = [
         views.export_linguistic,
         name="export-linguistic",
     ),
+    path("annotate/<slug:slug>/export/cues.csv", views.export_cues, name="export-cues"),
+    path(
+        "annotate/<slug:slug>/export/cue_intervals.csv",
+        views.export_cue_intervals,
+        name="export-cue-intervals",
+    ),
     path(
         "annotate/<slug:slug>/export/agreement.json",
         views.export_agreement,

@@ -340,6 +340,24 @@ def export_linguistic(request: HttpRequest, slug: str) -> HttpResponse:
 
 
 @study_required
+def export_cues(request: HttpRequest, slug: str) -> HttpResponse:
+    """Download cues.csv (step 22's cue distributions of the submitted cue annotators)."""
+    study = get_object_or_404(Study, slug=slug)
+    out = io.StringIO()
+    exports.write_cues_csv(study=study, out=out)
+    return _download(out.getvalue(), f"{study.slug}-cues.csv", "text/csv; charset=utf-8")
+
+
+@study_required
+def export_cue_intervals(request: HttpRequest, slug: str) -> HttpResponse:
+    """Download cue_intervals.csv (every counting interval, per annotator or import)."""
+    study = get_object_or_404(Study, slug=slug)
+    out = io.StringIO()
+    exports.write_cue_intervals_csv(study=study, out=out)
+    return _download(out.getvalue(), f"{study.slug}-cue_intervals.csv", "text/csv; charset=utf-8")
+
+
+@study_required
 def export_agreement(request: HttpRequest, slug: str) -> HttpResponse:
     """Download the agreement figures as JSON."""
     study = get_object_or_404(Study, slug=slug)

@@ -210,6 +210,8 @@ RULES: dict[str, Rule] = {
     "annotator:cue-kind-remove": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
     "annotator:export-annotations": Rule(RESEARCHER_PAGE),
     "annotator:export-linguistic": Rule(RESEARCHER_PAGE),
+    "annotator:export-cues": Rule(RESEARCHER_PAGE),
+    "annotator:export-cue-intervals": Rule(RESEARCHER_PAGE),
     "annotator:export-agreement": Rule(RESEARCHER_PAGE),
     # annotator API
     "annotator:api-mention-create": Rule(
@@ -353,6 +355,8 @@ STUDY_USE: dict[str, str] = {
             "annotator:manage",
             "annotator:export-annotations",
             "annotator:export-linguistic",
+            "annotator:export-cues",
+            "annotator:export-cue-intervals",
             "annotator:export-agreement",
             "annotator:api-agreement",
             "survey:dashboard",

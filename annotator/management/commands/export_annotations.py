@@ -1,4 +1,5 @@
-"""Write a study's annotations.csv, linguistic.csv and agreement.json into a folder."""
+"""Write a study's annotations.csv, linguistic.csv, cues.csv, cue_intervals.csv and
+agreement.json into a folder."""
 
 from pathlib import Path
 
@@ -11,7 +12,9 @@ from studies.commands import study_or_error
 class Command(BaseCommand):
     help = (
         "Write annotations.csv (one row per submitted mention), linguistic.csv (the engine's "
-        "utterance x object N/M/T table) and agreement.json of study SLUG into DIR."
+        "utterance x object N/M/T table), cues.csv (the engine's step x object cue table), "
+        "cue_intervals.csv (every submitted cue interval) and agreement.json of study SLUG "
+        "into DIR."
     )
 
     def add_arguments(self, parser):
@@ -32,9 +35,13 @@ class Command(BaseCommand):
             n_mentions = exports.write_annotations_csv(study=study, out=out)
         with open(directory / "linguistic.csv", "w", encoding="utf-8", newline="") as out:
             n_rows = exports.write_linguistic_csv(study=study, out=out, source=source)
+        with open(directory / "cues.csv", "w", encoding="utf-8", newline="") as out:
+            n_cue_rows = exports.write_cues_csv(study=study, out=out)
+        with open(directory / "cue_intervals.csv", "w", encoding="utf-8", newline="") as out:
+            n_intervals = exports.write_cue_intervals_csv(study=study, out=out)
         with open(directory / "agreement.json", "w", encoding="utf-8") as out:
             exports.write_agreement_json(study=study, out=out)
         self.stdout.write(
-            f"Wrote {n_mentions} mentions, {n_rows} linguistic rows ({source}) and the "
-            f"agreement figures to {directory}."
+            f"Wrote {n_mentions} mentions, {n_rows} linguistic rows ({source}), {n_cue_rows} "
+            f"cue rows, {n_intervals} cue intervals and the agreement figures to {directory}."
         )
