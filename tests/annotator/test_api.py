@@ -316,7 +316,7 @@ ENDPOINTS = api_endpoints()
 def test_the_endpoints_are_found():
     names = {name for name, _, _ in ENDPOINTS}
     assert {"api-mention-create", "api-mention", "api-adjudicate", "api-agreement"} <= names
-    assert len(ENDPOINTS) == 12
+    assert len(ENDPOINTS) == 16
 
 
 @pytest.fixture
