@@ -20,7 +20,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from modeling.engine import simulate_study  # noqa: E402
 from modeling.engine.inputs import parse_inputs  # noqa: E402
-from modeling.engine.ml import MaximumLikelihoodFilter, leave_one_out_fits  # noqa: E402
+from modeling.engine.leave_one_out import leave_one_out_fits  # noqa: E402
+from modeling.engine.ml import MaximumLikelihoodFilter  # noqa: E402
 from modeling.engine.study import study_arrays  # noqa: E402
 
 

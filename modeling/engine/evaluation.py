@@ -16,6 +16,7 @@ from .filter import INFORMED_PRIOR, UNIFORM_PRIOR, filter_beliefs, table_from_co
 from .form_models import referring_forms
 from .fsm import FSM_PRIOR, fsm_table
 from .inputs import FormsTable, InputError, parse_forms, parse_inputs
+from .leave_one_out import leave_one_out_fits
 from .metrics import (
     accuracies,
     accuracy,
@@ -24,7 +25,7 @@ from .metrics import (
     probabilistic_scores,
     status_scores,
 )
-from .ml import MaximumLikelihoodFilter, leave_one_out_fits, log_likelihood
+from .ml import MaximumLikelihoodFilter, log_likelihood
 from .results import (
     EvaluationResult,
     Options,

@@ -6,12 +6,13 @@ from scipy.optimize import check_grad, minimize
 from scipy.stats import chi2
 from sklearn.exceptions import NotFittedError
 
-from modeling.engine import ml, simulate_study
+from modeling.engine import leave_one_out, ml, simulate_study
 from modeling.engine.counts import transition_counts
 from modeling.engine.evaluation import MODELS, evaluate
 from modeling.engine.filter import INFORMED_PRIOR, UNIFORM_PRIOR, filter_beliefs, table_from_counts
 from modeling.engine.inputs import parse_inputs
-from modeling.engine.ml import MaximumLikelihoodFilter, leave_one_out_fits, log_likelihood
+from modeling.engine.leave_one_out import leave_one_out_fits
+from modeling.engine.ml import MaximumLikelihoodFilter, log_likelihood
 from modeling.engine.reference import ml_folds_naive, ml_log_likelihood_naive
 from modeling.engine.simulate import MEMORY_TABLE
 from modeling.engine.study import study_arrays
@@ -155,7 +156,7 @@ def test_fold_objective_on_the_prefix_tree_equals_the_weighted_pass_over_every_s
     lengths[2] = 4
     data = ml._sequences(histograms, p_l, lengths)
     rows = ml._active_rows(data.p_l)
-    prefixes = ml._prefixes(data, 4, 3)
+    prefixes = leave_one_out._prefixes(data, 4, 3)
     assert prefixes.n_nodes < data.counts.shape[0] * data.counts.shape[1]
     assert any(padding.max() == 1 for padding in prefixes.padding)
     folds = np.arange(12)
@@ -166,7 +167,9 @@ def test_fold_objective_on_the_prefix_tree_equals_the_weighted_pass_over_every_s
     ).astype(float)
     theta = np.random.default_rng(seed).normal(size=(12, 3 * int(rows.sum()) + 3))
     expected = ml._objective(theta, rows, data, weights, 0.4)
-    got = ml._fold_objective(theta, rows, prefixes, prefixes.fold_counts(monologue, obj), 0.4)
+    got = leave_one_out._fold_objective(
+        theta, rows, prefixes, prefixes.fold_counts(monologue, obj), 0.4
+    )
     np.testing.assert_allclose(got[0], expected[0], rtol=1e-12)
     np.testing.assert_allclose(got[1], expected[1], rtol=1e-9, atol=1e-9)
 
