@@ -1,15 +1,15 @@
 """The leave-one-(monologue, object)-out folds of ``csf_ml``: docs/design.md version 2, step 18.
 
 The folds start from the full-data fit (``modeling.engine.ml``) and take Newton steps with the
-fold's exact Hessian at that fit: the fold's objective is the full one minus the terms of monologue m
-and object o, so its value, gradient and Hessian at the start are sums of per-sequence terms
-computed once (total - monologue - object + cell). Every later iterate is evaluated exactly on
-the fold's data (many folds per vectorised pass) over the tree of the sequences' distinct
-prefixes of p_l: sequences with the same prefix share its beliefs, so a pass visits each
-prefix once, with the fold's counts on it again total - monologue - object + cell (about a
-fifth of the work of a pass over every sequence and step in a large study). The fold stops by
-the same rule as the full fit: relative change of the objective below ``tol`` between iterates, or gradient max-norm
-below ``gtol``. A fold that does not get there in a few steps is finished by L-BFGS-B.
+fold's exact Hessian at that fit: the fold's objective is the full one minus the terms of monologue
+m and object o, so its value, gradient and Hessian at the start are sums of per-sequence terms
+computed once (total - monologue - object + cell). Every later iterate is evaluated exactly on the
+fold's data (many folds per vectorised pass) over the tree of the sequences' distinct prefixes of
+p_l: sequences with the same prefix share its beliefs, so a pass visits each prefix once, with the
+fold's counts on it again total - monologue - object + cell (about a fifth of the work of a pass
+over every sequence and step in a large study). The fold stops by the same rule as the full fit:
+relative change of the objective below ``tol`` between iterates, or gradient max-norm below
+``gtol``. A fold that does not get there in a few steps is finished by L-BFGS-B.
 """
 
 from __future__ import annotations
