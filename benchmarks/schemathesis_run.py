@@ -58,7 +58,7 @@ def prepare() -> dict[str, str]:
     from rest_framework.authtoken.models import Token
 
     from modeling.models import ModelRun
-    from modeling.services import model_run_create
+    from modeling.services.runs import model_run_create
     from studies.models import Study
     from studies.roles import ANNOTATOR, RESEARCHER
 

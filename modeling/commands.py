@@ -2,7 +2,7 @@
 
 from argparse import ArgumentParser
 
-from modeling.services import SOURCES
+from modeling.services.data import SOURCES
 
 
 def source_argument_add(parser: ArgumentParser) -> None:

@@ -3,7 +3,9 @@
 from typing import TextIO
 
 from modeling.models import ModelRun, StudyPlan
-from modeling.services import ModelingError, model_run_create, plan_create
+from modeling.services.errors import ModelingError
+from modeling.services.plans import plan_create
+from modeling.services.runs import model_run_create
 from studies.models import Study
 
 # The second demo study is also tested with tables trained on the first (a one-click try of

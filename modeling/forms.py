@@ -6,9 +6,7 @@ from modeling import selectors
 from modeling.engine.evaluation import MODELS
 from modeling.engine.plan import RATING_DEFAULT_GRID
 from modeling.models import ModelRun
-from modeling.services import (
-    MAX_BOOTSTRAP,
-    MAX_SEED,
+from modeling.services.plans import (
     PLAN_DEFAULT_GRID,
     PLAN_DEFAULT_REPLICATES,
     PLAN_MAX_GRID_POINTS,
@@ -16,6 +14,7 @@ from modeling.services import (
     PLAN_MAX_REPLICATES,
     PLAN_MAX_SIMULATIONS,
 )
+from modeling.services.runs import MAX_BOOTSTRAP, MAX_SEED
 from studies.models import Study
 from survey.models import RatingSource
 

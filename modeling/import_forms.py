@@ -6,7 +6,7 @@ from django import forms
 from django.conf import settings
 from django.core.files import File
 
-from modeling.services import LINGUISTIC_NAME, RESPONSES_NAME
+from modeling.services.data import LINGUISTIC_NAME, RESPONSES_NAME
 from studies.forms import StudyNewForm
 
 CHUNK = 1024 * 1024

@@ -10,7 +10,7 @@ from django.urls import reverse
 from django_tasks import task
 
 from modeling.imports import NamedPath, engine_data_import, engine_files_read
-from modeling.services import LINGUISTIC_NAME, RESPONSES_NAME
+from modeling.services.data import LINGUISTIC_NAME, RESPONSES_NAME
 from studies.import_jobs import import_is_large, import_job_execute, import_job_queue, uploads_copy
 from studies.models import ImportJob, Study
 

@@ -7,7 +7,7 @@ from django.views.decorators.http import require_http_methods
 
 from modeling.import_forms import EngineDataNewStudyForm, EngineDataUploadForm
 from modeling.import_jobs import engine_upload_submit
-from modeling.services import ModelingError
+from modeling.services.errors import ModelingError
 from studies.access import study_required
 from studies.import_jobs import background_import_mb
 from studies.models import ImportJob, Study

@@ -18,7 +18,8 @@ from modeling.engine.inputs import InputError, linguistic_rows, validate_inputs
 from modeling.engine.io import read_linguistic, read_responses
 from modeling.engine.statuses import LINGUISTIC_STATUSES
 from modeling.models import ImportedStatus
-from modeling.services import LINGUISTIC_NAME, RESPONSES_NAME, ModelingError
+from modeling.services.data import LINGUISTIC_NAME, RESPONSES_NAME
+from modeling.services.errors import ModelingError
 from studies.grid_scene import grid_scene_create
 from studies.memberships import study_owner_give
 from studies.models import Monologue, SceneObject, Study, Utterance

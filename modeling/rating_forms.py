@@ -5,7 +5,7 @@ import json
 from django.db import transaction
 
 from modeling.models import ModelRun
-from modeling.services import ModelingError
+from modeling.services.errors import ModelingError
 from survey.services.continuations import source_forms_replace
 
 

@@ -4,7 +4,7 @@ from typing import Any
 
 from modeling.engine.plan import RatingPlan, plan_rating_power
 from modeling.rating_report import rating_section
-from modeling.services import ModelingError
+from modeling.services.errors import ModelingError
 from studies.models import Study
 from survey.rating_selectors import rating_cells
 from survey.selectors import survey_settings_for

@@ -10,7 +10,7 @@ from modeling.engine.problems import Problems
 from modeling.forms import RatingFormsForm, RatingPlanForm
 from modeling.rating_forms import rating_forms_take
 from modeling.rating_plans import rating_pilot, rating_plan_make
-from modeling.services import ModelingError
+from modeling.services.errors import ModelingError
 from studies.access import study_required
 from studies.models import Study
 

@@ -10,7 +10,10 @@ from django.views.decorators.http import require_GET, require_http_methods, requ
 from modeling import figures, reports, selectors
 from modeling.forms import CompareForm, ModelRunForm, PlanForm
 from modeling.models import ModelRun, StudyPlan
-from modeling.services import ModelingError, forms_export, model_run_enqueue, plan_enqueue
+from modeling.services.data import forms_export
+from modeling.services.errors import ModelingError
+from modeling.services.plans import plan_enqueue
+from modeling.services.runs import model_run_enqueue
 from studies.access import study_required
 from studies.models import Study
 

@@ -11,7 +11,7 @@ from django_tasks_db.compat import TaskResultStatus
 from django_tasks_db.management.commands import db_worker
 from django_tasks_db.models import DBTaskResult
 
-from modeling.services import computations_stalled_fail
+from modeling.services.computations import computations_stalled_fail
 from studies.alignment import recordings_stalled_fail
 from studies.import_jobs import import_jobs_stalled_fail
 from survey.prolific.tasks import prolific_tasks_stalled_fail

@@ -89,9 +89,9 @@ def _memoise_evaluations(monkeypatch):
     """
     import copy
 
-    from modeling import services
+    from modeling.services import runs
 
-    real = services.evaluate
+    real = runs.evaluate
 
     def evaluate(linguistic, responses, *, train=(), progress=None, **options):
         key = _evaluation_key(linguistic, responses, train, options)
@@ -112,7 +112,7 @@ def _memoise_evaluations(monkeypatch):
                 progress(*step)
         return copy.deepcopy(result)
 
-    monkeypatch.setattr(services, "evaluate", evaluate)
+    monkeypatch.setattr(runs, "evaluate", evaluate)
 
 
 @pytest.fixture

@@ -5,11 +5,11 @@ import threading
 import pytest
 from django.db import connections
 
-from modeling import services
 from modeling.engine.io import read_linguistic, read_responses, write_engine_csvs
 from modeling.engine.simulate import simulate_study
 from modeling.imports import engine_data_import
 from modeling.models import ModelRun, StudyPlan
+from modeling.services import runs
 from tests.browser.test_csp import violations  # noqa: F401  (the fixture)
 from tests.worker import queue_worker
 
@@ -54,7 +54,7 @@ def slow_bootstrap(monkeypatch):
     The paper-size study's 20,000 replicates take a fraction of a second; a large study would
     take as long as this without making the test import one.
     """
-    real = services.evaluate
+    real = runs.evaluate
 
     def evaluate(*args, progress=None, **kwargs):
         def slowed(done, total, stage):
@@ -64,7 +64,7 @@ def slow_bootstrap(monkeypatch):
 
         return real(*args, progress=slowed if progress else None, **kwargs)
 
-    monkeypatch.setattr(services, "evaluate", evaluate)
+    monkeypatch.setattr(runs, "evaluate", evaluate)
 
 
 def test_a_background_run_shows_its_progress_then_the_report(
@@ -135,7 +135,7 @@ def test_the_progress_page_follows_the_run_under_the_apps_policy(
 ):
     from tests.factories import ResearcherFactory
 
-    run = services.model_run_enqueue(study=sim_study, bootstrap=0)  # no worker takes it
+    run = runs.model_run_enqueue(study=sim_study, bootstrap=0)  # no worker takes it
     login(ResearcherFactory().username)
     page.goto(run.get_absolute_url())
     page.wait_for_selector("[data-status-label]:has-text('Queued')")

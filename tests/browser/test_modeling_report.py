@@ -47,7 +47,7 @@ def test_researcher_starts_a_run_and_sees_table_and_figure(page, login, tmp_path
 @pytest.mark.django_db(transaction=True)
 def test_compare_warns_before_showing_a_difference_on_other_data(page, login, tmp_path):
     from modeling.imports import engine_data_import
-    from modeling.services import model_run_create
+    from modeling.services.runs import model_run_create
     from survey.models import Participant
     from tests.factories import ResearcherFactory
 
@@ -82,7 +82,7 @@ def test_compare_warns_before_showing_a_difference_on_other_data(page, login, tm
 @pytest.mark.django_db(transaction=True)
 def test_trajectory_figures_keep_their_room_while_they_are_drawn(page, login, tmp_path):
     from modeling.imports import engine_data_import
-    from modeling.services import model_run_create
+    from modeling.services.runs import model_run_create
     from tests.factories import ResearcherFactory
 
     simulated = simulate_study(n_annotators=1, annotator_noise=0.0, n_participants=96, seed=7)
@@ -122,7 +122,7 @@ def test_trajectory_figures_keep_their_room_while_they_are_drawn(page, login, tm
 @pytest.mark.django_db(transaction=True)
 def test_report_tables_line_up_and_the_predictions_box_scrolls_by_keyboard(page, login, tmp_path):
     from modeling.imports import engine_data_import
-    from modeling.services import model_run_create
+    from modeling.services.runs import model_run_create
     from tests.factories import ResearcherFactory
 
     simulated = simulate_study(n_annotators=1, annotator_noise=0.0, n_participants=96, seed=8)
@@ -201,7 +201,7 @@ def test_every_select_of_the_run_form_lies_inside_its_card(page, login, tmp_path
 
 @pytest.mark.django_db(transaction=True)
 def test_a_plan_short_of_its_power_says_so_plainly(page, login, tmp_path):
-    from modeling.services import plan_create
+    from modeling.services.plans import plan_create
     from tests.factories import ResearcherFactory
 
     study = _sim_study(tmp_path, seed=10, n_participants=48)
@@ -220,7 +220,7 @@ def test_a_plan_short_of_its_power_says_so_plainly(page, login, tmp_path):
 
 @pytest.mark.django_db(transaction=True)
 def test_a_small_study_is_flagged_on_the_report_and_compare_pages(page, login, tmp_path):
-    from modeling.services import model_run_create
+    from modeling.services.runs import model_run_create
     from survey.models import SurveySettings
     from tests.factories import ResearcherFactory
 

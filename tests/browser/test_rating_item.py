@@ -173,7 +173,7 @@ def finished_run(transactional_db, researcher, _memoised_evaluations, tmp_path):
     from modeling.engine.io import read_linguistic, read_responses, write_engine_csvs
     from modeling.engine.simulate import simulate_study
     from modeling.imports import engine_data_import
-    from modeling.services import model_run_create
+    from modeling.services.runs import model_run_create
 
     simulated = simulate_study(n_annotators=1, annotator_noise=0.0, n_participants=158, seed=3)
     linguistic, responses = write_engine_csvs(simulated.linguistic, simulated.responses, tmp_path)

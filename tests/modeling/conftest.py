@@ -37,6 +37,6 @@ def imported_study(db, engine_csvs):
 @pytest.fixture
 def finished_run(imported_study, researcher, _memoised_evaluations):
     """Return a finished run of the imported study (bootstrap small, evaluated once a session)."""
-    from modeling.services import model_run_create
+    from modeling.services.runs import model_run_create
 
     return model_run_create(study=imported_study, user=researcher, bootstrap=200)

@@ -13,9 +13,10 @@ from django.urls import reverse
 from django.utils import timezone
 from django_tasks_db.models import DBTaskResult
 
-from modeling import services
 from modeling.models import ModelRun, StudyPlan
-from modeling.services import model_run_enqueue, model_run_execute, plan_enqueue
+from modeling.services import computations, errors, runs
+from modeling.services.plans import plan_enqueue
+from modeling.services.runs import model_run_enqueue, model_run_execute
 from studies.computations import STALLED_AFTER, computation_claim, computation_heartbeat
 from survey.models import Participant
 from tests.factories import AnnotatorFactory, ResearcherFactory, UserFactory
@@ -118,8 +119,8 @@ def test_an_unexpected_error_fails_with_a_plain_message_and_is_retried(
     def broken(*args, **kwargs):
         raise RuntimeError("disk full")
 
-    working = services.evaluate
-    monkeypatch.setattr(services, "evaluate", broken)
+    working = runs.evaluate
+    monkeypatch.setattr(runs, "evaluate", broken)
     run = model_run_enqueue(study=imported_study, bootstrap=0)
     with caplog.at_level(logging.ERROR, logger="modeling.services"):
         _work()
@@ -129,7 +130,7 @@ def test_an_unexpected_error_fails_with_a_plain_message_and_is_retried(
         "unexpected error (RuntimeError: disk full)" in run.error and "Traceback" not in run.error
     )
     assert any(r.exc_info and "disk full" in str(r.exc_info[1]) for r in caplog.records)
-    monkeypatch.setattr(services, "evaluate", working)
+    monkeypatch.setattr(runs, "evaluate", working)
     again = model_run_enqueue(study=imported_study, bootstrap=0)
     assert again.pk == run.pk and again.status == "queued" and again.error == ""
     _work()
@@ -144,7 +145,7 @@ def test_a_run_left_running_by_a_killed_worker_fails_and_is_retried(database_tas
     # A worker took it, then was killed: the row says running and its progress stops.
     silent = timezone.now() - STALLED_AFTER - timedelta(seconds=1)
     ModelRun.objects.filter(pk=run.pk).update(status="running", progress_at=silent)
-    assert services.computations_stalled_fail() == 1
+    assert computations.computations_stalled_fail() == 1
     run.refresh_from_db()
     assert run.status == "failed" and run.error_unexpected
     assert run.error == (
@@ -168,11 +169,11 @@ def test_a_running_row_names_its_worker_and_is_failed_once_its_heartbeat_is_a_mi
     # Progress long ago means nothing while the heartbeat is fresh (a long stage).
     long_ago = timezone.now() - STALLED_AFTER - timedelta(minutes=1)
     ModelRun.objects.filter(pk=run.pk).update(progress_at=long_ago)
-    assert services.computations_stalled_fail() == 0
+    assert computations.computations_stalled_fail() == 0
     ModelRun.objects.filter(pk=run.pk).update(heartbeat_at=timezone.now() - timedelta(seconds=59))
-    assert services.computations_stalled_fail() == 0
+    assert computations.computations_stalled_fail() == 0
     ModelRun.objects.filter(pk=run.pk).update(heartbeat_at=timezone.now() - timedelta(seconds=61))
-    assert services.computations_stalled_fail() == 1
+    assert computations.computations_stalled_fail() == 1
     again = model_run_enqueue(study=imported_study, bootstrap=0)
     assert (again.pk, again.status, again.worker, again.heartbeat_at) == (
         run.pk,
@@ -222,7 +223,7 @@ def test_a_plan_left_running_by_a_killed_worker_fails_when_the_next_is_queued(
 def test_a_study_without_data_is_refused_at_once_and_nothing_is_queued(database_tasks):
     from tests.factories import StudyFactory
 
-    with pytest.raises(services.ModelingError, match="no survey responses"):
+    with pytest.raises(errors.ModelingError, match="no survey responses"):
         model_run_enqueue(study=StudyFactory())
     assert not ModelRun.objects.exists() and not DBTaskResult.objects.exists()
 
@@ -238,7 +239,7 @@ def test_a_queued_plan_reports_simulated_studies_done(database_tasks, imported_s
 
 
 def test_a_plan_whose_pilot_was_deleted_fails_and_says_why(database_tasks, imported_study):
-    from modeling.services import model_run_create
+    from modeling.services.runs import model_run_create
 
     pilot = model_run_create(study=imported_study, bootstrap=0)
     plan = plan_enqueue(study=imported_study, run=pilot, grid=[2], replicates=1)
@@ -281,7 +282,7 @@ def test_pages_show_each_state(database_tasks, client, imported_study, monkeypat
     assert "modeling/progress.js" in page
     listing = client.get(reverse("modeling:study", args=[imported_study.slug])).content.decode()
     assert 'data-state="queued"' in listing
-    monkeypatch.setattr(services, "evaluate", lambda *a, **k: 1 / 0)
+    monkeypatch.setattr(runs, "evaluate", lambda *a, **k: 1 / 0)
     _work()
     page = client.get(run.get_absolute_url()).content.decode()
     assert "ZeroDivisionError" in page and "data-status-url" not in page
@@ -328,7 +329,7 @@ def test_the_command_line_computes_a_queued_run_itself_and_leaves_a_running_one(
 ):
     from django.core.management.base import CommandError
 
-    from modeling.services import model_run_create
+    from modeling.services.runs import model_run_create
 
     queued = model_run_enqueue(study=imported_study, bootstrap=0, alpha=1)
     run = model_run_create(study=imported_study, bootstrap=0, alpha=1)

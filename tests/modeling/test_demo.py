@@ -50,7 +50,7 @@ def test_the_demo_run_records_and_reports_the_annotators_agreement(client, seede
 
 @pytest.mark.django_db
 def test_compare_shows_each_runs_own_kappa(client, seeded_demo):
-    from modeling.services import model_run_create
+    from modeling.services.runs import model_run_create
 
     a = ModelRun.objects.get(study=seeded_demo)
     b = model_run_create(study=seeded_demo, alpha=1, bootstrap=0)

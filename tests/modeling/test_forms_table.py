@@ -162,7 +162,7 @@ def test_the_report_shows_the_form_models_and_the_tree(seeded_demo, researcher):
 
 @pytest.mark.django_db
 def test_a_run_without_forms_has_no_form_section(imported_study, researcher):
-    from modeling.services import model_run_create
+    from modeling.services.runs import model_run_create
 
     run = model_run_create(study=imported_study, bootstrap=0)
     assert run.evaluation.referring_forms is None and run.protocol == 2

@@ -7,16 +7,14 @@ from tests import conftest
 def test_an_equal_evaluation_is_served_from_the_memo_with_its_progress(
     engine_csvs, _memoised_evaluations
 ):
-    from modeling import services
+    from modeling.services import runs
 
     linguistic_path, responses_path = engine_csvs
     linguistic, responses = read_linguistic(linguistic_path), read_responses(responses_path)
     first, second = [], []
-    kept = services.evaluate(
-        linguistic, responses, bootstrap=200, progress=lambda *s: first.append(s)
-    )
+    kept = runs.evaluate(linguistic, responses, bootstrap=200, progress=lambda *s: first.append(s))
     memoised = len(conftest._EVALUATIONS)
-    again = services.evaluate(
+    again = runs.evaluate(
         linguistic, responses, bootstrap=200, progress=lambda *s: second.append(s)
     )
 

@@ -5,7 +5,8 @@ from django.urls import reverse
 from django.utils.html import escape
 
 from modeling.models import StudyPlan
-from modeling.services import ModelingError, plan_create
+from modeling.services.errors import ModelingError
+from modeling.services.plans import plan_create
 from tests.factories import UserFactory
 from tests.modeling.factories import FailedModelRunFactory
 

@@ -6,7 +6,7 @@ import pytest
 from django.urls import reverse
 
 from modeling import provenance
-from modeling.services import model_run_create
+from modeling.services.runs import model_run_create
 
 
 @pytest.fixture

@@ -9,7 +9,9 @@ from django.urls import reverse
 from modeling.engine.io import read_linguistic, read_responses, write_engine_csvs
 from modeling.engine.simulate import simulate_study
 from modeling.models import ModelRun
-from modeling.services import ModelingError, engine_data_export, model_run_create
+from modeling.services.data import engine_data_export
+from modeling.services.errors import ModelingError
+from modeling.services.runs import model_run_create
 
 RUN_FORM = {
     "alpha": 0,

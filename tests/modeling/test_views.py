@@ -232,7 +232,7 @@ def test_standalone_report_is_self_contained(client, finished_run, researcher):
 
 @pytest.mark.django_db
 def test_compare_two_runs(client, imported_study, researcher):
-    from modeling.services import model_run_create
+    from modeling.services.runs import model_run_create
 
     a = model_run_create(study=imported_study, alpha=0, bootstrap=0)
     b = model_run_create(study=imported_study, alpha=1, bootstrap=0)
@@ -294,7 +294,7 @@ def test_compare_warns_about_different_data_and_a_run_against_itself(
     client, imported_study, researcher
 ):
     """Runs on the same data compare silently; different data and a run with itself say so."""
-    from modeling.services import model_run_create
+    from modeling.services.runs import model_run_create
     from survey.models import Participant
 
     a = model_run_create(study=imported_study, alpha=0, bootstrap=0)

@@ -12,9 +12,9 @@ import pytest
 from django.db import connection
 from django_tasks_db.models import DBTaskResult
 
-from modeling import services
 from modeling.models import ModelRun
-from modeling.services import model_run_enqueue
+from modeling.services import computations
+from modeling.services.runs import model_run_enqueue
 
 ROOT = Path(__file__).resolve().parent.parent.parent
 
@@ -145,7 +145,7 @@ def test_a_run_whose_worker_was_killed_is_failed_after_missed_heartbeats_and_ret
     run.refresh_from_db()
     assert run.status == "running" and run.worker == f"{socket.gethostname()}:{killed.pid}"
     # Its heartbeat is fresh: nothing is failed yet (four missed beats of 1 s are needed).
-    assert services.computations_stalled_fail() == 0
+    assert computations.computations_stalled_fail() == 0
 
     # A worker that is alive notices, without any request, and the page then says so.
     survivor = start_worker("survivor")

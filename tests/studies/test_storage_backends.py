@@ -9,7 +9,7 @@ from django.core.files.uploadedfile import SimpleUploadedFile
 from django.test import Client
 from django.urls import reverse
 
-from modeling.services import model_run_create
+from modeling.services.runs import model_run_create
 from studies.models import Scene, Study
 from tests.factories import StudyFactory
 from tests.media import raster

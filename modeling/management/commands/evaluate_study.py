@@ -8,7 +8,7 @@ from modeling import selectors
 from modeling.commands import source_argument_add
 from modeling.engine.fsm import FSM_VARIANTS
 from modeling.engine.statuses import Q1_ONLY_OPTIONS
-from modeling.services import model_run_create
+from modeling.services.runs import model_run_create
 from studies.commands import problems_reported, study_or_error
 
 

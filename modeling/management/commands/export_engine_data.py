@@ -6,7 +6,7 @@ from django.core.management.base import BaseCommand
 
 from modeling import selectors
 from modeling.commands import source_argument_add
-from modeling.services import engine_data_export
+from modeling.services.data import engine_data_export
 from studies.commands import problems_reported, study_or_error
 
 

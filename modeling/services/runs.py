@@ -1,4 +1,4 @@
-"""Write operations of modeling: model runs, plans, and engine data sets exported from a study."""
+"""Model runs: check a run's parameters, capture its data, queue it and compute it."""
 
 import hashlib
 import logging
@@ -9,15 +9,12 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, TypedDict, Unpack
 
-import pandas as pd
 from django.contrib.auth.models import AbstractBaseUser
 from django.db import IntegrityError, transaction
 from django.utils import timezone
 from django_tasks import task
-from django_tasks.base import Task
 
 from modeling import reports, selectors
-from modeling.engine.cli import training_fingerprint
 from modeling.engine.evaluation import (
     FORMS_PROTOCOL_VERSION,
     PROTOCOL_VERSION,
@@ -27,47 +24,38 @@ from modeling.engine.evaluation import (
 from modeling.engine.fsm import FSM_VARIANTS
 from modeling.engine.inputs import InputError
 from modeling.engine.io import (
-    forms_csv,
     read_forms,
     read_linguistic,
     read_responses,
     write_engine_csvs,
     write_outputs,
 )
-from modeling.engine.plan import (
-    check_plan_parameters,
-    design_from_evaluation,
-    design_from_simulator,
-    plan_power,
-)
-from modeling.engine.problems import Problems
 from modeling.engine.statuses import Q1_ONLY_OPTIONS
-from modeling.models import ModelRun, StudyPlan
+from modeling.models import ModelRun
 from modeling.provenance import computed_with
+from modeling.services.computations import _task_enqueue, _unexpected, computations_stalled_fail
+from modeling.services.data import (
+    FORMS_NAME,
+    LINGUISTIC_NAME,
+    RESPONSES_NAME,
+    SOURCES,
+    _no_data_problems,
+    _training_data,
+    data_fingerprint,
+    run_forms,
+)
+from modeling.services.errors import ModelingError
 from studies.computations import (
-    STALLED_WHY,
     computation_claim,
     computation_heartbeat,
     progress_writer,
-    stalled,
 )
 from studies.models import Study
 
-SOURCES = tuple(ModelRun.Source.values)
-MAX_BOOTSTRAP = 20_000
-MAX_SEED = 2**32 - 1
-LINGUISTIC_NAME = "linguistic.csv"
-RESPONSES_NAME = "responses.csv"
-FORMS_NAME = "forms.csv"
-# The form models leave one monologue out: with counted expressions in fewer monologues a run
-# goes without them (the engine would refuse its forms.csv).
-FORMS_MIN_MONOLOGUES = 2
-
 logger = logging.getLogger(__name__)
 
-
-class ModelingError(Problems):
-    """A run or import that cannot be done; ``problems`` holds one line per fault."""
+MAX_BOOTSTRAP = 20_000
+MAX_SEED = 2**32 - 1
 
 
 def run_parameters_check(
@@ -138,106 +126,6 @@ def _is_whole(value: Any) -> bool:
         return float(value) == int(float(value))
     except (TypeError, ValueError, OverflowError):
         return False
-
-
-def engine_data_export(*, study: Study, directory: Path, source: str = "gold") -> list[Path]:
-    """Write the study's engine CSVs into directory with the engine's writers.
-
-    linguistic.csv and responses.csv always; forms.csv when a run passes forms to the engine
-    (counted expressions in at least two monologues), so the folder evaluates as a run does.
-    """
-    if source not in SOURCES:
-        raise ModelingError([f"source must be one of {', '.join(SOURCES)}, not {source!r}."])
-    linguistic, responses = selectors.engine_tables(study=study, source=source)
-    paths = write_engine_csvs(linguistic, responses, directory)
-    forms = run_forms(study=study, source=source)
-    if forms is not None:
-        paths.append(Path(directory) / FORMS_NAME)
-        paths[-1].write_text(forms, encoding="utf-8", newline="")
-    return paths
-
-
-def forms_export(*, study: Study, source: str = "gold") -> str:
-    """Return the study's forms.csv text, written by the engine's one writer."""
-    if source not in SOURCES:
-        raise ModelingError([f"source must be one of {', '.join(SOURCES)}, not {source!r}."])
-    return forms_csv(selectors.forms_table(study=study, source=source))
-
-
-def run_forms(*, study: Study, source: str) -> str | None:
-    """Return the forms.csv a run of study passes to the engine, or None when it has too few."""
-    forms = selectors.forms_table(study=study, source=source)
-    if forms["monologue"].nunique() < FORMS_MIN_MONOLOGUES:
-        return None
-    return forms_csv(forms)
-
-
-def data_fingerprint(
-    linguistic_csv: bytes, responses_csv: bytes, forms_bytes: bytes | None = None
-) -> str:
-    """Return the sha256 of the engine CSVs (each length-prefixed, so their split counts).
-
-    A run without forms has the fingerprint of its two CSVs alone, as before forms existed.
-    """
-    digest = hashlib.sha256()
-    for data in (linguistic_csv, responses_csv, *(() if forms_bytes is None else (forms_bytes,))):
-        digest.update(f"{len(data)}\n".encode())
-        digest.update(data)
-    return digest.hexdigest()
-
-
-def _no_data_problems(
-    linguistic: pd.DataFrame, responses: pd.DataFrame, *, name: str = "The study"
-) -> list[str]:
-    problems = []
-    if len(linguistic) == 0:
-        problems.append(
-            f"{name} has no linguistic statuses yet: no annotator has submitted a monologue "
-            "and nothing is adjudicated."
-        )
-    if len(responses) == 0:
-        problems.append(f"{name} has no survey responses yet.")
-    return problems
-
-
-def _training_data(*, studies: list[Study], source: str, folder: Path) -> list[dict]:
-    """Write each training study's engine CSVs under folder and return their records.
-
-    Each record holds what the run keeps in trained_on (study, title and the fingerprints the
-    command line gives the same files) and the paths the engine reads.
-    """
-    records, problems = [], []
-    for other in studies:
-        linguistic, responses = selectors.engine_tables(study=other, source=source)
-        found = _no_data_problems(
-            linguistic, responses, name=f"Study {other.slug}, chosen to train on,"
-        )
-        if found:
-            problems += found
-            continue
-        ling_path, resp_path = write_engine_csvs(linguistic, responses, folder / other.slug)
-        records.append(
-            {
-                "study": other.slug,
-                "title": other.title,
-                **training_fingerprints(ling_path.read_bytes(), resp_path.read_bytes()),
-                "paths": (ling_path, resp_path),
-            }
-        )
-    if problems:
-        raise ModelingError(problems)
-    return records
-
-
-def training_fingerprints(linguistic_csv: bytes, responses_csv: bytes) -> dict[str, str]:
-    """Return a training set's fingerprints as the engine's command line computes them."""
-    linguistic_sha256 = hashlib.sha256(linguistic_csv).hexdigest()
-    responses_sha256 = hashlib.sha256(responses_csv).hexdigest()
-    return {
-        "fingerprint": training_fingerprint(linguistic_sha256, responses_sha256),
-        "linguistic_sha256": linguistic_sha256,
-        "responses_sha256": responses_sha256,
-    }
 
 
 class RunRequest(TypedDict, total=False):
@@ -324,21 +212,6 @@ def _run_prepare(
         ),
         "inputs": inputs,
     }
-
-
-@transaction.atomic
-def computations_stalled_fail() -> int:
-    """Mark failed every run and plan left running by a worker that is gone (see stalled).
-
-    A failed run is retried by the next request for it, as after any unexpected error.
-    Returns how many rows were marked.
-    """
-    why = f"{STALLED_WHY} Start it again to retry."
-    failed = ModelRun.Status.FAILED
-    runs = ModelRun.objects.filter(stalled()).update(
-        status=failed, error=f"The run {why}", error_unexpected=True
-    )
-    return runs + StudyPlan.objects.filter(stalled()).update(status=failed, error=f"The plan {why}")
 
 
 def _run_find_or_queue(
@@ -441,12 +314,6 @@ def model_run_enqueue(
     return run
 
 
-def _task_enqueue(queued_task: Task, row: ModelRun | StudyPlan) -> None:
-    """Queue the task computing row and note its id on the row, in the caller's transaction."""
-    result = queued_task.enqueue(row.pk)
-    type(row).objects.filter(pk=row.pk).update(task_id=result.id)
-
-
 @task()
 def model_run_task(run_id: int) -> str:
     """Compute queued run run_id in a worker, then draw its report's figures; return its status."""
@@ -468,15 +335,6 @@ def _train_fingerprint(trained_on: list[dict]) -> str:
         return ""
     joined = "\n".join(f"{entry['study']} {entry['fingerprint']}" for entry in trained_on)
     return hashlib.sha256(joined.encode()).hexdigest()
-
-
-def _unexpected(error: Exception, what: str) -> str:
-    """Log an unexpected failure and return the plain message stored with the row."""
-    logger.exception("%s stopped with an unexpected error", what)
-    return (
-        f"{what} stopped with an unexpected error ({type(error).__name__}: {error}); the "
-        "server's log has the details. Start it again to retry."
-    )
 
 
 def model_run_execute(*, run_id: int) -> ModelRun:
@@ -585,200 +443,3 @@ def _write_inputs(inputs: dict, folder: Path) -> tuple[Path, Path]:
     for path in paths:
         path.write_bytes(inputs[path.name].encode("utf-8"))
     return paths
-
-
-PLAN_SOURCES = ("simulator", "run")
-PLAN_DEFAULT_GRID = (2, 4, 8, 16, 32)
-PLAN_DEFAULT_REPLICATES = 100
-PLAN_MAX_REPLICATES = 400
-PLAN_MAX_GRID_POINTS = 10
-PLAN_MAX_PER_CELL = 200
-# Grid points x replicates bounds a plan's time in the worker: about 5 ms a simulated study,
-# some 0.6 s with csf_ml (which refits every fold), so at most about 20 minutes.
-PLAN_MAX_SIMULATIONS = 2_000
-
-
-def plan_parameters_check(
-    *, run: ModelRun | None, grid: Any, replicates: Any, pair: Any, power: Any, seed: Any
-) -> dict:
-    """Return the plan parameters normalised, or raise ModelingError naming each bad one."""
-    problems = []
-    if run is not None and not run.is_finished:
-        problems.append(f"Run #{run.pk} failed: a plan needs a finished run as its pilot.")
-    try:
-        grid = [int(n) for n in grid]
-        if any(isinstance(n, bool) for n in grid):
-            raise ValueError
-    except (TypeError, ValueError):
-        problems.append(f"grid must be whole numbers of participants per cell, not {grid!r}.")
-        grid = None
-    if grid is not None:
-        if len(grid) > PLAN_MAX_GRID_POINTS:
-            problems.append(f"grid may have at most {PLAN_MAX_GRID_POINTS} sizes, not {len(grid)}.")
-        if grid and max(grid) > PLAN_MAX_PER_CELL:
-            problems.append(
-                f"grid sizes may be at most {PLAN_MAX_PER_CELL} participants per cell here; "
-                "the command line plans larger studies."
-            )
-    if isinstance(replicates, bool) or not _is_whole(replicates):
-        problems.append(f"replicates must be a whole number, not {replicates!r}.")
-    else:
-        replicates = int(replicates)
-        if not 1 <= replicates <= PLAN_MAX_REPLICATES:
-            problems.append(
-                f"replicates must be from 1 to {PLAN_MAX_REPLICATES}, not {replicates}."
-            )
-        elif grid and len(grid) * replicates > PLAN_MAX_SIMULATIONS:
-            problems.append(
-                f"grid sizes times replicates must be at most {PLAN_MAX_SIMULATIONS} here, not "
-                f"{len(grid) * replicates}; the command line plans without this bound."
-            )
-    if isinstance(seed, bool) or not _is_whole(seed) or not 0 <= int(seed) <= MAX_SEED:
-        problems.append(f"seed must be a whole number from 0 to {MAX_SEED}, not {seed!r}.")
-    if problems:
-        raise ModelingError(problems)
-    engine_problems = check_plan_parameters(
-        grid=grid,
-        replicates=replicates,
-        pair=list(pair) if isinstance(pair, list | tuple) else [pair],
-        significance=0.05,
-        power=power,
-        seed=int(seed),
-    )
-    if engine_problems:
-        raise ModelingError([f"{p[0].upper()}{p[1:]}." for p in engine_problems])
-    return {
-        "source": "run" if run is not None else "simulator",
-        "run": run.pk if run is not None else None,
-        "grid": grid,
-        "replicates": replicates,
-        "pair": list(pair),
-        "power": float(power),
-        "significance": 0.05,
-        "seed": int(seed),
-    }
-
-
-class PlanRequest(TypedDict, total=False):
-    """What a plan may be asked for besides its study; what is left out takes _plan_queue's default."""
-
-    run: ModelRun | None
-    grid: Any
-    replicates: Any
-    pair: Any
-    power: Any
-    seed: Any
-    note: str
-
-
-def _plan_queue(
-    *,
-    study: Study,
-    user: AbstractBaseUser | None,
-    run: ModelRun | None = None,
-    grid: Any = PLAN_DEFAULT_GRID,
-    replicates: Any = PLAN_DEFAULT_REPLICATES,
-    pair: Any = ("csf_uniform", "fsm"),
-    power: Any = 0.8,
-    seed: Any = 0,
-    note: str = "",
-) -> StudyPlan:
-    """Check a plan's parameters and store it queued (and fail the plans no worker will finish)."""
-    computations_stalled_fail()
-    if run is not None and run.study_id != study.pk:
-        raise ModelingError([f"Run #{run.pk} is not a run of {study.slug}."])
-    parameters = plan_parameters_check(
-        run=run, grid=grid, replicates=replicates, pair=pair, power=power, seed=seed
-    )
-    if run is not None:
-        try:
-            design_from_evaluation(run.evaluation)
-        except ValueError as error:
-            raise ModelingError([f"Run #{run.pk} cannot be a pilot: {error}."]) from None
-    return StudyPlan.objects.create(
-        study=study,
-        run=run,
-        parameters=parameters | ({"note": note} if note else {}),
-        status=StudyPlan.Status.QUEUED,
-        progress_total=len(parameters["grid"]) * parameters["replicates"],
-        created_by=user,
-    )
-
-
-def plan_create(
-    *,
-    study: Study,
-    user: AbstractBaseUser | None = None,
-    **request: Unpack[PlanRequest],
-) -> StudyPlan:
-    """Simulate the power curve of a study from a pilot run (or the simulator) now and store it.
-
-    With a run, studies of the run's shape are drawn from its cells' answer shares; without,
-    from the simulator's defaults (the paper's shape). The same computation as plan_enqueue's
-    background task, done in this process. ``note`` is shown with the plan.
-    """
-    with transaction.atomic():
-        queued = _plan_queue(study=study, user=user, **request)
-    return plan_execute(plan_id=queued.pk)
-
-
-@transaction.atomic
-def plan_enqueue(
-    *,
-    study: Study,
-    user: AbstractBaseUser | None = None,
-    **request: Unpack[PlanRequest],
-) -> StudyPlan:
-    """Queue a plan for a background worker (plan_task); bad parameters raise ModelingError now.
-
-    The task is queued in the transaction that stores the queued plan.
-    """
-    queued = _plan_queue(study=study, user=user, **request)
-    _task_enqueue(plan_task, queued)
-    queued.refresh_from_db()
-    return queued
-
-
-@task()
-def plan_task(plan_id: int) -> str:
-    """Compute queued plan plan_id in a worker; return the status it ends in."""
-    return plan_execute(plan_id=plan_id).status
-
-
-def plan_execute(*, plan_id: int) -> StudyPlan:
-    """Compute queued plan plan_id, reporting simulated studies done, and store the outcome."""
-    if not computation_claim(StudyPlan, plan_id):
-        return StudyPlan.objects.get(pk=plan_id)
-    plan = StudyPlan.objects.select_related("run").get(pk=plan_id)
-    parameters = plan.parameters
-    started = time.perf_counter()
-    try:
-        if parameters["source"] == "run" and plan.run is None:
-            raise ModelingError([f"Its pilot run #{parameters['run']} was deleted."])
-        with computation_heartbeat(StudyPlan, plan_id):
-            if plan.run is None:
-                design = design_from_simulator(seed=parameters["seed"])
-            else:
-                design = design_from_evaluation(plan.run.evaluation)
-            result = plan_power(
-                design,
-                grid=parameters["grid"],
-                replicates=parameters["replicates"],
-                pair=parameters["pair"],
-                significance=parameters["significance"],
-                power=parameters["power"],
-                seed=parameters["seed"],
-                progress=progress_writer(StudyPlan, plan_id),
-            )
-        fields = {"status": StudyPlan.Status.FINISHED, "result": result.to_dict()}
-    except ModelingError as error:
-        fields = {"status": StudyPlan.Status.FAILED, "error": "\n".join(error.problems)}
-    except Exception as error:
-        fields = {
-            "status": StudyPlan.Status.FAILED,
-            "error": _unexpected(error, f"Plan #{plan_id}"),
-        }
-    fields["duration_ms"] = round(1000 * (time.perf_counter() - started))
-    StudyPlan.objects.filter(pk=plan_id).update(**fields)
-    plan.refresh_from_db()
-    return plan

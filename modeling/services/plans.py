@@ -1,0 +1,221 @@
+"""Study plans: the power curve of a study simulated from a pilot run or the simulator."""
+
+import time
+from typing import Any, TypedDict, Unpack
+
+from django.contrib.auth.models import AbstractBaseUser
+from django.db import transaction
+from django_tasks import task
+
+from modeling.engine.plan import (
+    check_plan_parameters,
+    design_from_evaluation,
+    design_from_simulator,
+    plan_power,
+)
+from modeling.models import ModelRun, StudyPlan
+from modeling.services.computations import _task_enqueue, _unexpected, computations_stalled_fail
+from modeling.services.errors import ModelingError
+from modeling.services.runs import MAX_SEED, _is_whole
+from studies.computations import (
+    computation_claim,
+    computation_heartbeat,
+    progress_writer,
+)
+from studies.models import Study
+
+PLAN_SOURCES = ("simulator", "run")
+PLAN_DEFAULT_GRID = (2, 4, 8, 16, 32)
+PLAN_DEFAULT_REPLICATES = 100
+PLAN_MAX_REPLICATES = 400
+PLAN_MAX_GRID_POINTS = 10
+PLAN_MAX_PER_CELL = 200
+# Grid points x replicates bounds a plan's time in the worker: about 5 ms a simulated study,
+# some 0.6 s with csf_ml (which refits every fold), so at most about 20 minutes.
+PLAN_MAX_SIMULATIONS = 2_000
+
+
+def plan_parameters_check(
+    *, run: ModelRun | None, grid: Any, replicates: Any, pair: Any, power: Any, seed: Any
+) -> dict:
+    """Return the plan parameters normalised, or raise ModelingError naming each bad one."""
+    problems = []
+    if run is not None and not run.is_finished:
+        problems.append(f"Run #{run.pk} failed: a plan needs a finished run as its pilot.")
+    try:
+        grid = [int(n) for n in grid]
+        if any(isinstance(n, bool) for n in grid):
+            raise ValueError
+    except (TypeError, ValueError):
+        problems.append(f"grid must be whole numbers of participants per cell, not {grid!r}.")
+        grid = None
+    if grid is not None:
+        if len(grid) > PLAN_MAX_GRID_POINTS:
+            problems.append(f"grid may have at most {PLAN_MAX_GRID_POINTS} sizes, not {len(grid)}.")
+        if grid and max(grid) > PLAN_MAX_PER_CELL:
+            problems.append(
+                f"grid sizes may be at most {PLAN_MAX_PER_CELL} participants per cell here; "
+                "the command line plans larger studies."
+            )
+    if isinstance(replicates, bool) or not _is_whole(replicates):
+        problems.append(f"replicates must be a whole number, not {replicates!r}.")
+    else:
+        replicates = int(replicates)
+        if not 1 <= replicates <= PLAN_MAX_REPLICATES:
+            problems.append(
+                f"replicates must be from 1 to {PLAN_MAX_REPLICATES}, not {replicates}."
+            )
+        elif grid and len(grid) * replicates > PLAN_MAX_SIMULATIONS:
+            problems.append(
+                f"grid sizes times replicates must be at most {PLAN_MAX_SIMULATIONS} here, not "
+                f"{len(grid) * replicates}; the command line plans without this bound."
+            )
+    if isinstance(seed, bool) or not _is_whole(seed) or not 0 <= int(seed) <= MAX_SEED:
+        problems.append(f"seed must be a whole number from 0 to {MAX_SEED}, not {seed!r}.")
+    if problems:
+        raise ModelingError(problems)
+    engine_problems = check_plan_parameters(
+        grid=grid,
+        replicates=replicates,
+        pair=list(pair) if isinstance(pair, list | tuple) else [pair],
+        significance=0.05,
+        power=power,
+        seed=int(seed),
+    )
+    if engine_problems:
+        raise ModelingError([f"{p[0].upper()}{p[1:]}." for p in engine_problems])
+    return {
+        "source": "run" if run is not None else "simulator",
+        "run": run.pk if run is not None else None,
+        "grid": grid,
+        "replicates": replicates,
+        "pair": list(pair),
+        "power": float(power),
+        "significance": 0.05,
+        "seed": int(seed),
+    }
+
+
+class PlanRequest(TypedDict, total=False):
+    """What a plan may be asked for besides its study; what is left out takes _plan_queue's default."""
+
+    run: ModelRun | None
+    grid: Any
+    replicates: Any
+    pair: Any
+    power: Any
+    seed: Any
+    note: str
+
+
+def _plan_queue(
+    *,
+    study: Study,
+    user: AbstractBaseUser | None,
+    run: ModelRun | None = None,
+    grid: Any = PLAN_DEFAULT_GRID,
+    replicates: Any = PLAN_DEFAULT_REPLICATES,
+    pair: Any = ("csf_uniform", "fsm"),
+    power: Any = 0.8,
+    seed: Any = 0,
+    note: str = "",
+) -> StudyPlan:
+    """Check a plan's parameters and store it queued (and fail the plans no worker will finish)."""
+    computations_stalled_fail()
+    if run is not None and run.study_id != study.pk:
+        raise ModelingError([f"Run #{run.pk} is not a run of {study.slug}."])
+    parameters = plan_parameters_check(
+        run=run, grid=grid, replicates=replicates, pair=pair, power=power, seed=seed
+    )
+    if run is not None:
+        try:
+            design_from_evaluation(run.evaluation)
+        except ValueError as error:
+            raise ModelingError([f"Run #{run.pk} cannot be a pilot: {error}."]) from None
+    return StudyPlan.objects.create(
+        study=study,
+        run=run,
+        parameters=parameters | ({"note": note} if note else {}),
+        status=StudyPlan.Status.QUEUED,
+        progress_total=len(parameters["grid"]) * parameters["replicates"],
+        created_by=user,
+    )
+
+
+def plan_create(
+    *,
+    study: Study,
+    user: AbstractBaseUser | None = None,
+    **request: Unpack[PlanRequest],
+) -> StudyPlan:
+    """Simulate the power curve of a study from a pilot run (or the simulator) now and store it.
+
+    With a run, studies of the run's shape are drawn from its cells' answer shares; without,
+    from the simulator's defaults (the paper's shape). The same computation as plan_enqueue's
+    background task, done in this process. ``note`` is shown with the plan.
+    """
+    with transaction.atomic():
+        queued = _plan_queue(study=study, user=user, **request)
+    return plan_execute(plan_id=queued.pk)
+
+
+@transaction.atomic
+def plan_enqueue(
+    *,
+    study: Study,
+    user: AbstractBaseUser | None = None,
+    **request: Unpack[PlanRequest],
+) -> StudyPlan:
+    """Queue a plan for a background worker (plan_task); bad parameters raise ModelingError now.
+
+    The task is queued in the transaction that stores the queued plan.
+    """
+    queued = _plan_queue(study=study, user=user, **request)
+    _task_enqueue(plan_task, queued)
+    queued.refresh_from_db()
+    return queued
+
+
+@task()
+def plan_task(plan_id: int) -> str:
+    """Compute queued plan plan_id in a worker; return the status it ends in."""
+    return plan_execute(plan_id=plan_id).status
+
+
+def plan_execute(*, plan_id: int) -> StudyPlan:
+    """Compute queued plan plan_id, reporting simulated studies done, and store the outcome."""
+    if not computation_claim(StudyPlan, plan_id):
+        return StudyPlan.objects.get(pk=plan_id)
+    plan = StudyPlan.objects.select_related("run").get(pk=plan_id)
+    parameters = plan.parameters
+    started = time.perf_counter()
+    try:
+        if parameters["source"] == "run" and plan.run is None:
+            raise ModelingError([f"Its pilot run #{parameters['run']} was deleted."])
+        with computation_heartbeat(StudyPlan, plan_id):
+            if plan.run is None:
+                design = design_from_simulator(seed=parameters["seed"])
+            else:
+                design = design_from_evaluation(plan.run.evaluation)
+            result = plan_power(
+                design,
+                grid=parameters["grid"],
+                replicates=parameters["replicates"],
+                pair=parameters["pair"],
+                significance=parameters["significance"],
+                power=parameters["power"],
+                seed=parameters["seed"],
+                progress=progress_writer(StudyPlan, plan_id),
+            )
+        fields = {"status": StudyPlan.Status.FINISHED, "result": result.to_dict()}
+    except ModelingError as error:
+        fields = {"status": StudyPlan.Status.FAILED, "error": "\n".join(error.problems)}
+    except Exception as error:
+        fields = {
+            "status": StudyPlan.Status.FAILED,
+            "error": _unexpected(error, f"Plan #{plan_id}"),
+        }
+    fields["duration_ms"] = round(1000 * (time.perf_counter() - started))
+    StudyPlan.objects.filter(pk=plan_id).update(**fields)
+    plan.refresh_from_db()
+    return plan
