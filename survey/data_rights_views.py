@@ -23,7 +23,7 @@ from survey.services.erasure import (
     participants_erase,
 )
 from survey.services.subject_access import participant_data_export
-from survey.views import cookie_name
+from survey.views.participation import cookie_name
 
 AUDIT_PAGE_ROWS = 200
 

@@ -11,8 +11,7 @@ from survey.models import SCREEN_STATES, Participant, State
 from survey.screens import calibration_stimulus, trial_timing, trials_of
 from survey.selectors import survey_settings_for
 from survey.services.screening import participant_calibrated, screen_answer, screen_of_state
-from survey.views import (
-    AUDIO_STALL_SECONDS,
+from survey.views.participation import (
     _end_context,
     not_served,
     opaque_name,
@@ -23,6 +22,7 @@ from survey.views import (
     progress_of,
     step_url,
 )
+from survey.views.steps import AUDIO_STALL_SECONDS
 
 ORDINALS = ("first", "second", "third")
 

@@ -2,20 +2,21 @@
 
 from django.urls import path
 
-from survey import data_rights_views, screen_views, views
+from survey import data_rights_views, screen_views
 from survey.prolific import views as prolific_views
+from survey.views import joining, research, steps
 
 app_name = "survey"
 
 participant = "s/<slug:slug>/p/<str:token>/"
 
 urlpatterns = [
-    path("s/<slug:slug>/", views.entry, name="entry"),
-    path("s/<slug:slug>/consent/", views.consent, name="consent"),
-    path(f"{participant}audio-check/", views.audio_check, name="audio-check"),
+    path("s/<slug:slug>/", joining.entry, name="entry"),
+    path("s/<slug:slug>/consent/", joining.consent, name="consent"),
+    path(f"{participant}audio-check/", steps.audio_check, name="audio-check"),
     path(
         f"{participant}audio-check/word/<str:name>",
-        views.audio_check_word,
+        steps.audio_check_word,
         name="audio-check-word",
     ),
     path(f"{participant}calibration/", screen_views.calibration, name="calibration"),
@@ -31,43 +32,43 @@ urlpatterns = [
         name="screen-sound",
     ),
     path(f"{participant}screened-out/", screen_views.screened_out, name="screened-out"),
-    path(f"{participant}memorise/", views.memorise, name="memorise"),
-    path(f"{participant}scene/", views.scene_picture, name="scene-picture"),
-    path(f"{participant}listen/", views.listen, name="listen"),
+    path(f"{participant}memorise/", steps.memorise, name="memorise"),
+    path(f"{participant}scene/", steps.scene_picture, name="scene-picture"),
+    path(f"{participant}listen/", steps.listen, name="listen"),
     path(
         f"{participant}listen/audio/<int:utterance>/<str:name>",
-        views.listen_audio,
+        steps.listen_audio,
         name="listen-audio",
     ),
-    path(f"{participant}listen/problem/", views.technical_problem, name="technical-problem"),
-    path(f"{participant}question/<str:which>/", views.question, name="question"),
-    path(f"{participant}rate/", views.rate, name="rate"),
-    path(f"{participant}attention/", views.attention, name="attention"),
+    path(f"{participant}listen/problem/", steps.technical_problem, name="technical-problem"),
+    path(f"{participant}question/<str:which>/", steps.question, name="question"),
+    path(f"{participant}rate/", steps.rate, name="rate"),
+    path(f"{participant}attention/", steps.attention, name="attention"),
     path(
         f"{participant}attention/picture/<int:index>/",
-        views.attention_picture,
+        steps.attention_picture,
         name="attention-picture",
     ),
-    path(f"{participant}about-you/", views.demographics, name="demographics"),
-    path(f"{participant}finish/", views.finish, name="finish"),
-    path(f"{participant}ended/", views.problem_end, name="problem-end"),
-    path(f"{participant}events/", views.events, name="events"),
+    path(f"{participant}about-you/", steps.demographics, name="demographics"),
+    path(f"{participant}finish/", steps.finish, name="finish"),
+    path(f"{participant}ended/", steps.problem_end, name="problem-end"),
+    path(f"{participant}events/", steps.events, name="events"),
     path("s/<slug:slug>/withdraw/<str:signed>/", data_rights_views.withdraw, name="withdraw"),
-    path("survey/<slug:slug>/", views.dashboard, name="dashboard"),
-    path("survey/<slug:slug>/settings/", views.settings_page, name="settings"),
-    path("survey/<slug:slug>/rating/", views.rating_setup, name="rating"),
+    path("survey/<slug:slug>/", research.dashboard, name="dashboard"),
+    path("survey/<slug:slug>/settings/", research.settings_page, name="settings"),
+    path("survey/<slug:slug>/rating/", research.rating_setup, name="rating"),
     path(
         "survey/<slug:slug>/rating/continuation/",
-        views.rating_continuation,
+        research.rating_continuation,
         name="rating-continuation",
     ),
     path(
         "survey/<slug:slug>/rating/every-cell/",
-        views.rating_continuations_fill,
+        research.rating_continuations_fill,
         name="rating-every-cell",
     ),
-    path("survey/<slug:slug>/test-run/", views.test_run, name="test-run"),
-    path("survey/<slug:slug>/export/<str:kind>/", views.export, name="export"),
+    path("survey/<slug:slug>/test-run/", research.test_run, name="test-run"),
+    path("survey/<slug:slug>/export/<str:kind>/", research.export, name="export"),
     path("survey/<slug:slug>/data-rights/", data_rights_views.data_rights, name="data-rights"),
     path(
         "survey/<slug:slug>/data-rights/export/",

@@ -24,7 +24,7 @@ from studies.roles import ROBOT
 from studies.tokens import robot_create
 from survey.forms import withdrawal_sign
 from survey.models import Participant
-from survey.views import step_url
+from survey.views.participation import step_url
 from tests.factories import AnnotatorFactory, ResearcherFactory, UserFactory
 
 pytestmark = pytest.mark.django_db

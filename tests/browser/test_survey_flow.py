@@ -271,7 +271,7 @@ def test_audio_that_cannot_play_offers_a_retry_then_a_way_out(page, demo_study):
 def test_prolific_participant_whose_audio_stalls_returns_with_the_technical_code(
     page, demo_study, monkeypatch
 ):
-    monkeypatch.setattr("survey.views.AUDIO_STALL_SECONDS", 1)
+    monkeypatch.setattr("survey.views.steps.AUDIO_STALL_SECONDS", 1)
     SurveySettingsFactory(
         study=demo_study,
         memorise_seconds=1,

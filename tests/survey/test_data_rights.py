@@ -24,7 +24,7 @@ from survey.services.cells import cells_sync
 from survey.services.consent import consent_sha256
 from survey.services.erasure import RequestRefused, participants_erase
 from survey.services.participants import participant_join
-from survey.views import withdrawal_url
+from survey.views.participation import withdrawal_url
 from tests.factories import ResearcherFactory
 from tests.survey.factories import ENTRY_RE, Walker, prolific_codes
 

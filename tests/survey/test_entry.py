@@ -18,7 +18,7 @@ from survey.forms import (
     token_unsign,
 )
 from survey.models import Participant
-from survey.views import cookie_name
+from survey.views.participation import cookie_name
 from tests.survey.factories import Walker
 
 pytestmark = pytest.mark.django_db
