@@ -7,7 +7,7 @@ from modeling.rating_report import rating_section
 from modeling.services.errors import ModelingError
 from studies.models import Study
 from survey.rating_selectors import rating_cells
-from survey.selectors import survey_settings_for
+from survey.selectors.settings import survey_settings_for
 
 # Without ratings yet, the pilot is a guess: every source alike, with a typical spread.
 DEFAULT_MEAN, DEFAULT_SD = 4.0, 1.5

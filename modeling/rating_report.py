@@ -7,7 +7,7 @@ import pandas as pd
 from modeling.engine.ratings import RATING_COLUMNS, RatingAnalysis, analyse_ratings
 from studies.models import Study
 from survey.rating_selectors import ratings_rows
-from survey.selectors import survey_settings_for
+from survey.selectors.settings import survey_settings_for
 
 
 def ratings_table(*, study: Study) -> pd.DataFrame:

@@ -22,7 +22,8 @@ from studies.models import SceneObject, Study
 from studies.roles import role_flags_sql, roles_from_flags
 from studies.steps import step_frame, study_has_inner_probe_points, study_steps
 from survey.models import Participant, State
-from survey.selectors import responses_table, survey_settings_for
+from survey.selectors.exports import responses_table
+from survey.selectors.settings import survey_settings_for
 
 
 def engine_tables(*, study: Study, source: str = "gold") -> tuple[pd.DataFrame, pd.DataFrame]:

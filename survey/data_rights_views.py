@@ -15,7 +15,7 @@ from survey.errors import Withdrawn
 from survey.forms import PlatformIdForm, withdrawal_unsign
 from survey.framing import participant_page
 from survey.participant_data import participants_of_platform_id
-from survey.selectors import participant_by_token
+from survey.selectors.participants import participant_by_token
 from survey.services.erasure import (
     NOT_FOUND,
     RequestRefused,

@@ -6,7 +6,7 @@ from modeling.engine.cells import write_rows
 from modeling.engine.io import responses_csv
 from studies.models import Study
 from survey.rating_selectors import RATINGS_COLUMNS, ratings_rows
-from survey.selectors import (
+from survey.selectors.exports import (
     EVENT_COLUMNS,
     events_long,
     participants_columns,

@@ -6,7 +6,7 @@ from django.utils import timezone
 
 from studies.models import Study
 from survey.models import Participant
-from survey.selectors import participant_label
+from survey.selectors.participants import participant_label
 
 
 def participants_of_platform_id(*, study: Study, platform_id: str) -> list[Participant]:

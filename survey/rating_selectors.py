@@ -21,7 +21,8 @@ from survey.models import (
     State,
     SurveyItems,
 )
-from survey.selectors import participant_label, survey_settings_for
+from survey.selectors.participants import participant_label
+from survey.selectors.settings import survey_settings_for
 
 RATINGS_COLUMNS = ["participant", "monologue", "prefix", "object", "model", "form", "rating"]
 SOURCE_LABELS = dict(RatingSource.choices)

@@ -8,7 +8,11 @@ from survey.audio import AUDIO_CHECK_SUFFIXES, AUDIO_CHECK_WORDS, audio_check_mi
 from survey.models import SurveySettings
 from survey.rating_selectors import rating_readiness
 from survey.screens import screen_files_problems
-from survey.selectors import prolific_entry_on, screen_out_code_missing, survey_settings_for
+from survey.selectors.settings import (
+    prolific_entry_on,
+    screen_out_code_missing,
+    survey_settings_for,
+)
 
 
 def settings_url(study: Study) -> str:

@@ -9,7 +9,7 @@ from studies.views import media
 from survey.forms import ScreenAnswerForm, token_sign
 from survey.models import SCREEN_STATES, Participant, State
 from survey.screens import calibration_stimulus, trial_timing, trials_of
-from survey.selectors import survey_settings_for
+from survey.selectors.settings import survey_settings_for
 from survey.services.screening import participant_calibrated, screen_answer, screen_of_state
 from survey.views.participation import (
     _end_context,

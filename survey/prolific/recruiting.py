@@ -33,7 +33,7 @@ from survey.prolific.selectors import (
     prolific_outcomes,
 )
 from survey.prolific.setup import action_log
-from survey.selectors import survey_settings_for
+from survey.selectors.settings import survey_settings_for
 
 REJECTION_MESSAGE = (
     "Thank you for taking part. Your submission is rejected because the study's check was not "

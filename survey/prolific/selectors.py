@@ -9,7 +9,8 @@ from django.utils import timezone
 from studies.models import Computation, Study
 from survey.models import Cell, Participant, State
 from survey.prolific.models import ProlificAction, ProlificLink, ProlificTask
-from survey.selectors import cell_loads, survey_settings_for
+from survey.selectors.dashboard import cell_loads
+from survey.selectors.settings import survey_settings_for
 
 # Submissions that hold one of the Prolific study's places; returned, timed-out and rejected
 # ones gave theirs back.

@@ -30,7 +30,7 @@ from survey.prolific.recruiting import study_create, study_publish, submissions_
 from survey.prolific.secrets import TokenKeyMissing, token_decrypt
 from survey.prolific.selectors import RECRUITING, cells_shortfall, prolific_token_set
 from survey.prolific.setup import ProlificSetupError, action_log, link_locked
-from survey.selectors import prolific_codes_missing, survey_settings_for
+from survey.selectors.settings import prolific_codes_missing, survey_settings_for
 
 KIND_WORDS = {
     ProlificTask.Kind.CREATE: "Creating the draft",

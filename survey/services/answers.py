@@ -8,7 +8,7 @@ from django.utils import timezone
 
 from survey.errors import StepError, Withdrawn
 from survey.models import Answer, Participant, Question, State
-from survey.selectors import question_sequence
+from survey.selectors.steps import question_sequence
 from survey.services.settings import settings_of
 from survey.services.steps import step_expect
 

@@ -14,7 +14,8 @@ from studies.prefixes import cuts_prefixes, prefix_cut, prefix_source, step_end_
 from studies.steps import study_steps
 from survey.errors import StepError
 from survey.models import Cell, Participant, QuestionOrder, State, SurveyItems, SurveySettings
-from survey.selectors import cell_loads, participant_seed
+from survey.selectors.dashboard import cell_loads
+from survey.selectors.participants import participant_seed
 from survey.services.ratings import rating_source_pick
 from survey.services.settings import survey_settings_ensure
 from survey.services.steps import step_advance

@@ -16,7 +16,7 @@ from survey.models import (
     Question,
     State,
 )
-from survey.selectors import listening
+from survey.selectors.steps import listening
 
 MAX_EVENTS_PER_POST = 100
 # A page sends its events with fetch(keepalive), which browsers cap at 64 KB per request.

@@ -16,7 +16,7 @@ from studies.models import Study
 from studies.steps import study_steps
 from survey.errors import ImportProblems, shown
 from survey.models import Answer, Cell, Participant, Question, QuestionOrder, State
-from survey.selectors import cell_loads
+from survey.selectors.dashboard import cell_loads
 from survey.services.cells import cells_sync
 from survey.services.participants import completion_codes
 

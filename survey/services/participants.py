@@ -11,12 +11,8 @@ from survey.audio import AUDIO_CHECK_WORDS
 from survey.entry import Entry
 from survey.errors import NotOpen, StepError
 from survey.models import DeclineCount, Event, Participant, State, SurveyItems, SurveySettings
-from survey.selectors import (
-    attention_options,
-    entry_ready_check,
-    entry_repeat_check,
-    participant_seed,
-)
+from survey.selectors.participants import entry_ready_check, entry_repeat_check, participant_seed
+from survey.selectors.steps import attention_options
 from survey.services.codes import completion_codes
 from survey.services.consent import ConsentChanged, consent_sha256, consent_version_current
 from survey.services.screening import SCREENING_STEPS, screening_or_assign

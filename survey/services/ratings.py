@@ -9,7 +9,7 @@ from django.utils import timezone
 from survey.errors import StepError
 from survey.models import RATING_MAX, RATING_MIN, Cell, Participant, Rating, State
 from survey.rating_selectors import cell_offers, participant_offer, source_loads
-from survey.selectors import participant_seed
+from survey.selectors.participants import participant_seed
 from survey.services.steps import step_advance, step_expect
 
 

@@ -23,7 +23,7 @@ from survey.models import (
     State,
     SurveySettings,
 )
-from survey.selectors import participant_seed
+from survey.selectors.participants import participant_seed
 from survey.services.cells import cell_assign
 from survey.services.codes import completion_codes
 from survey.services.steps import (

@@ -31,14 +31,9 @@ from survey.rating_selectors import (
     rating_on,
     status_on,
 )
-from survey.selectors import (
-    entry_check,
-    participant_of_worker,
-    participant_progress,
-    study_for_participants,
-    study_problems,
-    survey_settings_for,
-)
+from survey.selectors.participants import entry_check, participant_of_worker
+from survey.selectors.settings import study_for_participants, study_problems, survey_settings_for
+from survey.selectors.steps import participant_progress
 from survey.services.consent import ConsentChanged, consent_sha256
 from survey.services.participants import (
     decline_record,

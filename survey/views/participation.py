@@ -30,13 +30,13 @@ from survey.models import (
 from survey.rating_selectors import (
     status_on,
 )
-from survey.selectors import (
+from survey.selectors.participants import participant_by_token
+from survey.selectors.settings import survey_settings_for
+from survey.selectors.steps import (
     Progress,
     first_question_answered,
-    participant_by_token,
     participant_progress,
     question_sequence,
-    survey_settings_for,
 )
 
 COOKIE_MAX_AGE = 30 * 24 * 3600

@@ -32,10 +32,8 @@ from survey.rating_selectors import (
     rating_counts,
     rating_on,
 )
-from survey.selectors import dashboard as dashboard_data
-from survey.selectors import (
-    survey_settings_for,
-)
+from survey.selectors.dashboard import dashboard as dashboard_data
+from survey.selectors.settings import survey_settings_for
 from survey.services.cells import survey_settings_update
 from survey.services.continuations import (
     continuation_set,

@@ -46,14 +46,14 @@ from survey.rating_selectors import (
     current_point,
     participant_offer,
 )
-from survey.selectors import (
+from survey.selectors.participants import participant_seed
+from survey.selectors.settings import survey_settings_for
+from survey.selectors.steps import (
     attention_options,
     current_choice,
     listening,
-    participant_seed,
     plays_utterance_files,
     question_sequence,
-    survey_settings_for,
 )
 from survey.services.answers import answer_record
 from survey.services.cells import cell_rendition_ensure

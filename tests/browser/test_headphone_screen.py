@@ -8,7 +8,7 @@ import pytest
 
 from survey.forms import token_unsign
 from survey.models import Participant, ScreenTrial, State
-from survey.selectors import participant_by_token
+from survey.selectors.participants import participant_by_token
 from survey.services.cells import survey_settings_update
 from tests.browser.axe import violations
 from tests.browser.test_survey_flow import only_cell

@@ -121,7 +121,7 @@ class Walker:
         return response
 
     def attention(self, passed: bool = True):
-        from survey.selectors import attention_options
+        from survey.selectors.steps import attention_options
 
         options = attention_options(self.refresh())
         index = options.index(None) if passed else next(i for i, o in enumerate(options) if o)

@@ -8,7 +8,7 @@ from django.utils import timezone
 
 from survey.entry import Entry
 from survey.models import Cell, Participant, State
-from survey.selectors import cell_loads
+from survey.selectors.dashboard import cell_loads
 from survey.services.cells import cells_sync
 from survey.services.participants import participant_join
 from tests.survey.factories import SurveySettingsFactory
@@ -109,7 +109,7 @@ def test_tie_break_is_reproducible_from_study_and_participant(demo_study):
     Participant.objects.all().delete()
     # With the same primary key again the seeded draw picks the same cell.
     b = Participant(study=demo_study, pk=a.pk)
-    from survey.selectors import participant_seed
+    from survey.selectors.participants import participant_seed
 
     assert participant_seed(a, "cell") == participant_seed(b, "cell")
     assert Cell.objects.filter(pk=chosen).exists()

@@ -19,7 +19,8 @@ from studies.study_services import study_duplicate
 from survey import exports
 from survey.entry import Entry
 from survey.models import Answer, ConsentVersion, DataAudit, Event, Participant, State
-from survey.selectors import cell_loads, cell_table, responses_table
+from survey.selectors.dashboard import cell_loads, cell_table
+from survey.selectors.exports import responses_table
 from survey.services.cells import cells_sync
 from survey.services.consent import consent_sha256
 from survey.services.erasure import RequestRefused, participants_erase

@@ -8,7 +8,7 @@ from django.core.management import call_command
 
 from survey.demo import demo_rows
 from survey.models import Answer, Participant
-from survey.selectors import responses_table
+from survey.selectors.exports import responses_table
 
 pytestmark = pytest.mark.django_db
 

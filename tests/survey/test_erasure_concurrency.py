@@ -10,7 +10,7 @@ from django.utils import timezone
 from survey.entry import Entry
 from survey.errors import StepError
 from survey.models import Answer, DataAudit, Event, Participant, State
-from survey.selectors import cell_loads
+from survey.selectors.dashboard import cell_loads
 from survey.services.answers import answer_record
 from survey.services.cells import cells_sync
 from survey.services.erasure import participants_erase

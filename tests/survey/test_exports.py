@@ -11,7 +11,7 @@ from django.utils import timezone
 
 from survey.errors import ImportProblems
 from survey.models import Event, Participant
-from survey.selectors import responses_table
+from survey.selectors.exports import responses_table
 from survey.services.imports import participants_import
 from tests.factories import AnnotatorFactory
 from tests.survey.factories import Walker, prolific_codes

@@ -521,7 +521,7 @@ def test_listen_page_hands_the_prefix_and_replay_policy_to_the_player(demo_study
 @pytest.mark.parametrize("lookup", ["annotated", "plain"])
 def test_study_problems_name_what_is_missing_however_the_study_was_read(db, lookup):
     from studies.models import Study
-    from survey.selectors import study_for_participants, study_problems
+    from survey.selectors.settings import study_for_participants, study_problems
     from tests.factories import MonologueFactory, SceneFactory, SceneObjectFactory, StudyFactory
 
     study = StudyFactory()

@@ -9,7 +9,7 @@ from django.utils import timezone
 
 from survey.errors import ImportProblems
 from survey.models import Cell, Participant
-from survey.selectors import cell_loads
+from survey.selectors.dashboard import cell_loads
 from survey.services.imports import participants_import
 from tests.survey.factories import SurveySettingsFactory
 from tests.survey.test_assignment import join

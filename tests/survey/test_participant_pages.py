@@ -8,7 +8,12 @@ import pytest
 
 from survey.audio import AUDIO_CHECK_FOLDER
 from survey.models import Cell, Event, State, SurveySettings
-from survey.selectors import attention_options, current_choice, listening, participant_progress
+from survey.selectors.steps import (
+    attention_options,
+    current_choice,
+    listening,
+    participant_progress,
+)
 from survey.services.cells import cells_sync
 from tests.survey.factories import SurveySettingsFactory, Walker
 

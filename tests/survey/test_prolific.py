@@ -7,7 +7,7 @@ from django.apps import apps
 from django.urls import reverse
 
 from survey.models import Participant, State, SurveySettings
-from survey.selectors import dashboard
+from survey.selectors.dashboard import dashboard
 from tests.survey.factories import SurveySettingsFactory, Walker, prolific_codes
 
 pytestmark = pytest.mark.django_db

@@ -26,7 +26,8 @@ from survey.models import (
     SurveySettings,
 )
 from survey.screens import screen_files_problems
-from survey.selectors import cell_loads, cell_table, dashboard, participant_progress
+from survey.selectors.dashboard import cell_loads, cell_table, dashboard
+from survey.selectors.steps import participant_progress
 from survey.services.cells import survey_settings_update
 from tests.survey.factories import SurveySettingsFactory, Walker, prolific_codes
 

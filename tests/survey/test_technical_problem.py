@@ -12,7 +12,8 @@ from django.utils import timezone
 from survey.entry import Entry
 from survey.errors import StepError
 from survey.models import Event, Participant, State
-from survey.selectors import cell_loads, cell_table, dashboard, responses_rows
+from survey.selectors.dashboard import cell_loads, cell_table, dashboard
+from survey.selectors.exports import responses_rows
 from survey.services.participants import participant_join, participant_technical_problem
 from tests.survey.factories import SurveySettingsFactory, Walker, backdate, prolific_codes
 from tests.survey.test_assignment import join
