@@ -49,8 +49,8 @@ def prepare(database_url: str) -> float:
     from django.core.management import call_command
     from django.test.utils import override_settings
 
-    from modeling import reports
     from modeling.models import ModelRun
+    from modeling.reports import figure_files
 
     call_command("migrate", verbosity=0)
     with override_settings(DEBUG=True):  # the demo accounts exist only on a DEBUG installation
@@ -59,7 +59,7 @@ def prepare(database_url: str) -> float:
     runs = list(ModelRun.objects.filter(status=ModelRun.Status.FINISHED))
     started = time.perf_counter()
     for run in runs:
-        reports.figures_draw(run)
+        figure_files.figures_draw(run)
     return 1000 * (time.perf_counter() - started) / len(runs)
 
 

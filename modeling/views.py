@@ -7,9 +7,10 @@ from django.shortcuts import get_object_or_404, redirect, render
 from django.urls import reverse
 from django.views.decorators.http import require_GET, require_http_methods, require_POST
 
-from modeling import figures, reports, selectors
+from modeling import figures, selectors
 from modeling.forms import CompareForm, ModelRunForm, PlanForm
 from modeling.models import ModelRun, StudyPlan
+from modeling.reports import comparison, downloads, figure_files, page, shown
 from modeling.services.data import forms_export
 from modeling.services.errors import ModelingError
 from modeling.services.plans import plan_enqueue
@@ -104,7 +105,7 @@ def report(request: HttpRequest, slug: str, pk: int) -> HttpResponse:
         )
     if not run.is_finished:
         return render(request, "modeling/run_failed.html", {"run": run, "study": run.study})
-    return render(request, "modeling/report.html", reports.report_context(run))
+    return render(request, "modeling/report.html", page.report_context(run))
 
 
 def _status_url(row) -> str:
@@ -140,7 +141,7 @@ def plan_status(request: HttpRequest, slug: str, pk: int) -> JsonResponse:
 def report_download(request: HttpRequest, slug: str, pk: int) -> HttpResponse:
     """Download the report as one self-contained HTML file."""
     run = _run(slug, pk)
-    response = HttpResponse(reports.standalone_html(run), content_type="text/html; charset=utf-8")
+    response = HttpResponse(page.standalone_html(run), content_type="text/html; charset=utf-8")
     response["Content-Disposition"] = f'attachment; filename="{slug}-run-{pk}-report.html"'
     response["Cache-Control"] = IMMUTABLE
     return response
@@ -155,7 +156,7 @@ def figure(request: HttpRequest, slug: str, pk: int, name: str, fmt: str) -> Htt
     """Return one of the report's figures as SVG, PNG or PDF."""
     run = _run(slug, pk)
     try:
-        data = reports.figure_bytes(run, name, fmt)
+        data = figure_files.figure_bytes(run, name, fmt)
     except figures.UnknownFigure as error:
         raise Http404(str(error)) from None
     response = HttpResponse(data, content_type=figures.FORMATS[fmt])
@@ -170,10 +171,10 @@ def figure(request: HttpRequest, slug: str, pk: int, name: str, fmt: str) -> Htt
 def table_csv(request: HttpRequest, slug: str, pk: int, name: str) -> HttpResponse:
     """Return one of the report's tables as CSV."""
     run = _run(slug, pk)
-    if name not in reports.CSV_TABLES:
+    if name not in downloads.CSV_TABLES:
         raise Http404(f"unknown table {name!r}")
     response = HttpResponse(
-        reports.csv_table(reports.shown_evaluation(run), name),
+        downloads.csv_table(shown.shown_evaluation(run), name),
         content_type="text/csv; charset=utf-8",
     )
     response["Content-Disposition"] = f'attachment; filename="{slug}-run-{pk}-{name}.csv"'
@@ -196,9 +197,9 @@ def model_json(request: HttpRequest, slug: str, pk: int) -> HttpResponse:
     """Return the trained filter as model.json (uniform prior, or ?prior=informed)."""
     run = _run(slug, pk)
     prior = request.GET.get("prior", "uniform")
-    if prior not in reports.PRIORS:
+    if prior not in downloads.PRIORS:
         return JsonResponse({"detail": "prior must be 'uniform' or 'informed'."}, status=400)
-    response = JsonResponse(reports.model_dict(run, prior), json_dumps_params={"indent": 1})
+    response = JsonResponse(downloads.model_dict(run, prior), json_dumps_params={"indent": 1})
     # Both priors' files may be saved into one folder: the name says which is which.
     response["Content-Disposition"] = (
         f'attachment; filename="{slug}-run-{pk}-model-{prior}-prior.json"'
@@ -220,7 +221,7 @@ def compare(request: HttpRequest, slug: str) -> HttpResponse:
         return render(request, "modeling/compare.html", {"study": study, "form": form}, status=400)
     run_a = selectors.model_run_get(study=study, pk=form.cleaned_data["a"])
     run_b = selectors.model_run_get(study=study, pk=form.cleaned_data["b"])
-    context = reports.compare_context(run_a, run_b) | {"study": study, "form": form}
+    context = comparison.compare_context(run_a, run_b) | {"study": study, "form": form}
     return render(request, "modeling/compare.html", context)
 
 

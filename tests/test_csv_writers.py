@@ -26,7 +26,7 @@ def _csv_downloads(study, run) -> list[str]:
     """Return the URL of every CSV download a researcher has of the study and one of its runs."""
     from django.urls import reverse
 
-    from modeling.reports import CSV_TABLES
+    from modeling.reports.downloads import CSV_TABLES
     from survey.exports import KINDS
 
     slug = study.slug

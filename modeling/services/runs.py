@@ -14,7 +14,7 @@ from django.db import IntegrityError, transaction
 from django.utils import timezone
 from django_tasks import task
 
-from modeling import reports, selectors
+from modeling import selectors
 from modeling.engine.evaluation import (
     FORMS_PROTOCOL_VERSION,
     PROTOCOL_VERSION,
@@ -33,6 +33,7 @@ from modeling.engine.io import (
 from modeling.engine.statuses import Q1_ONLY_OPTIONS
 from modeling.models import ModelRun
 from modeling.provenance import computed_with
+from modeling.reports import figure_files
 from modeling.services.computations import _task_enqueue, _unexpected, computations_stalled_fail
 from modeling.services.data import (
     FORMS_NAME,
@@ -323,7 +324,7 @@ def model_run_task(run_id: int) -> str:
         # figures or its download; the run is already shown as finished meanwhile. A figure
         # that cannot be drawn is left to its request, which shows why.
         try:
-            reports.figures_draw(run)
+            figure_files.figures_draw(run)
         except Exception:
             logger.exception("Run #%s: drawing its report's figures failed", run_id)
     return run.status

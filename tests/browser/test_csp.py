@@ -52,7 +52,7 @@ def visit(page, url: str, ready: str) -> None:
 def test_staff_pages_report_admin_and_api_docs_run_without_a_violation(
     page, login, violations, seeded_demo, tmp_path
 ):
-    from modeling.reports import standalone_html
+    from modeling.reports.page import standalone_html
 
     slug = seeded_demo.slug
     run = seeded_demo.model_runs.get()

@@ -8,7 +8,7 @@ from rest_framework.views import APIView
 
 from modeling import selectors
 from modeling.engine.robot import observe
-from modeling.reports import model_dict
+from modeling.reports.downloads import model_dict
 from studies.bodies import MAX_BODY_BYTES, BoundedJSONParser
 from studies.models import SceneObject
 from studies.roles import is_researcher, is_robot

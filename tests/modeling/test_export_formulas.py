@@ -9,7 +9,7 @@ from django.core.management import call_command
 from django.urls import reverse
 
 from modeling.engine.io import read_linguistic, read_responses, write_engine_csvs
-from modeling.reports import CSV_TABLES, csv_table
+from modeling.reports.downloads import CSV_TABLES, csv_table
 from survey.models import Participant
 
 pytestmark = pytest.mark.django_db

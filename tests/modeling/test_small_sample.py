@@ -141,7 +141,7 @@ def _banner_items(html: str) -> list[str]:
 
 
 def test_report_page_and_standalone_report_show_the_rule_s_warnings(small_study, rclient):
-    from modeling.reports import sample_warnings
+    from modeling.reports.shown import sample_warnings
     from modeling.services.runs import model_run_create
 
     run = model_run_create(study=small_study, bootstrap=0)
@@ -155,7 +155,7 @@ def test_report_page_and_standalone_report_show_the_rule_s_warnings(small_study,
 
 
 def test_compare_page_shows_each_small_run_s_warnings(small_study, rclient):
-    from modeling.reports import sample_warnings
+    from modeling.reports.shown import sample_warnings
     from modeling.services.runs import model_run_create
 
     a = model_run_create(study=small_study, bootstrap=0)

@@ -171,7 +171,7 @@ def test_figures_download_as_svg_png_pdf(client, finished_run, researcher):
 
 @pytest.mark.django_db
 def test_tables_download_as_csv(client, finished_run, researcher):
-    from modeling.reports import CSV_TABLES
+    from modeling.reports.downloads import CSV_TABLES
 
     client.force_login(researcher)
     slug, pk = finished_run.study.slug, finished_run.pk
@@ -345,9 +345,9 @@ def test_a_figure_is_drawn_once_then_served_from_the_cache(
 def test_the_download_reads_its_drawn_figures_in_one_query(
     client, finished_run, researcher, django_assert_num_queries
 ):
-    from modeling import reports
+    from modeling.reports import figure_files
 
-    reports.figures_draw(finished_run)
+    figure_files.figures_draw(finished_run)
     client.force_login(researcher)
     url = reverse("modeling:download", args=[finished_run.study.slug, finished_run.pk])
     # Session, user, roles, the user's access to the study, the study, the run, the survey
