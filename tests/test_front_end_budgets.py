@@ -1,4 +1,5 @@
-"""The builder's, the annotation page's and the media pages' own front ends stay small: JS + CSS under 60 KB each."""
+"""The builder's, the annotation page's (and its cue lane's) and the media pages' own front ends
+stay small: JS + CSS under 60 KB each."""
 
 import re
 from pathlib import Path
@@ -26,7 +27,12 @@ def loaded_modules(main: Path) -> set[Path]:
 
 @pytest.mark.parametrize(
     ("folder", "main_module"),
-    [("studies", "hotspot-editor.js"), ("annotator", "annotate.js"), ("media", "bulk-upload.js")],
+    [
+        ("studies", "hotspot-editor.js"),
+        ("annotator", "annotate.js"),
+        ("cues", "cue-page.js"),
+        ("media", "bulk-upload.js"),
+    ],
 )
 def test_the_scripts_and_styles_fit_the_budget(folder, main_module):
     # The folder's own scripts and styles, and whatever else the main module imports (the

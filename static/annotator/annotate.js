@@ -7,7 +7,7 @@ import { SaveQueue } from "./sync.js";
 import { setupGuidelines } from "./panel.js";
 import { describe, focusNote, setupMentionList, showTip } from "./mention-list.js";
 import { Suggestions } from "./suggestions.js";
-import { CueLane } from "./cue-lane.js";
+import { layerFactories } from "./layers.js";
 
 const data = JSON.parse(document.getElementById("annotator-data").textContent);
 const objects = new Map(data.objects.map((o) => [o.id, o]));
@@ -64,21 +64,9 @@ const suggestions = new Suggestions({
   },
 });
 
-function nextLocalId() {
-  localCounter += 1;
-  return `new-${Date.now()}-${localCounter}`;
-}
-
-// The cue lane, where the annotator marks cues on this monologue's recording.
-const cueLane = data.cueLayer?.ready ? new CueLane({
-  layer: data.cueLayer,
-  objects,
-  objectByCode,
-  enqueue: (op) => enqueue(op),
-  readOnly: () => state.readOnly,
-  nextId: nextLocalId,
-}) : null;
-cueLane?.setCues(data.initial.cues);
+// The cue lane (static/cues/), on the pages that have one.
+const makeCueLane = data.cueLayer?.ready && layerFactories.get("cue");
+const cueLane = makeCueLane ? makeCueLane({ data, objects, objectByCode, enqueue, state }) : null;
 
 function showError(message) {
   errorEl.textContent = message;
@@ -92,7 +80,6 @@ const queue = new SaveQueue({
     statusEl.textContent = text;
   },
   onDone(op, payload) {
-    if (op.layer === "cue" && op.kind === "create" && payload?.cue) cueLane?.confirm(op.localId, payload.cue.id);
     if (op.kind === "create" && payload?.mention) {
       const local = state.mentions.find((m) => m.id === op.localId);
       if (local) local.id = payload.mention.id;
@@ -115,10 +102,7 @@ const queue = new SaveQueue({
 
 // Apply a queued change to the page's copy of the mentions, before the server confirms it.
 function applyLocally(op) {
-  if (op.layer === "cue") {
-    cueLane?.applyLocally(op, (id) => queue.resolve(id));
-    return;
-  }
+  if (op.layer) return cueLane?.applyLocally(op, queue);
   if (op.kind === "create") {
     // A queued body is the server's, offsets in code points (it may come from localStorage).
     state.mentions.push({ ...fromServer(op.body), objects: [...op.body.objects], id: op.localId });
@@ -135,7 +119,7 @@ function resync(serverState) {
   state.readOnly = serverState.state === "submitted";
   state.canUndo = serverState.can_undo;
   state.canRedo = serverState.can_redo;
-  cueLane?.setCues(serverState.cues ?? []);
+  cueLane?.setCues(serverState.cues);
   queue.items.forEach(applyLocally);
   if (!state.mentions.some((m) => m.id === state.selected)) state.selected = null;
 }
@@ -162,7 +146,8 @@ function createMention(pending, objectIds, suggested = false) {
   const utterance = utterances.get(pending.utterance);
   const problem = overlapProblem(state.mentions, pending.utterance, pending.start, pending.end);
   if (problem) { showError(problem); return; }
-  const localId = nextLocalId();
+  localCounter += 1;
+  const localId = `new-${Date.now()}-${localCounter}`;
   const body = {
     utterance: pending.utterance,
     ...spanForServer(utterance.text, pending.start, pending.end),
@@ -556,8 +541,7 @@ function onKey(event) {
     history("redo");
     return;
   }
-  // On the cue lane its own keys come first ([ ] G H, numbers for the cue's object).
-  if (cueLane && event.target.closest("#cue-layer") && !event.target.closest("audio, video") && cueLane.onKey(event)) return;
+  if (cueLane?.onKey(event)) return; // on the lane its keys come first
   if (event.ctrlKey || event.metaKey || event.altKey) return;
   if (key.startsWith("Arrow") && event.target.closest(".utterance-text")) {
     event.preventDefault();

@@ -13,7 +13,7 @@ import {
   stepBoundary,
   timeToX,
   xToTime,
-} from "../../static/annotator/cue-geometry.js";
+} from "../../static/cues/cue-geometry.js";
 
 const UTTERANCES = [
   { words: [{ start: 0.3, end: 0.55 }, { start: 0.55, end: 0.8 }] },

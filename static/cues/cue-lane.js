@@ -1,4 +1,4 @@
-// The cue lane of the annotation page: mark intervals of the recording as gaze, gesture or a
+// The cue lane of the annotation page (made through annotator/layers.js): mark intervals of the recording as gaze, gesture or a
 // study's own kind at an object, by keyboard ([ ] at the playhead, a kind key, a number key)
 // or by dragging; drawn one row per kind under the words. Saving and undo are the page's.
 
@@ -21,16 +21,17 @@ const PX_PER_SECOND = 120;
 const FINE_STEP = 0.05;
 
 export class CueLane {
-  // layer: the page data's cueLayer ({kinds, duration, utterances, api}); objects: Map id ->
-  // {label, colour, key}; objectByCode: Map "Digit1" -> object; enqueue(op): the page's save;
-  // readOnly(): whether the monologue is submitted; nextId(): a local id for a new cue.
-  constructor({ layer, objects, objectByCode, enqueue, readOnly, nextId }) {
+  // data: the page's data (cueLayer: {kinds, duration, utterances, api}, initial.cues);
+  // objects: Map id -> {label, colour, key}; objectByCode: Map "Digit1" -> object;
+  // enqueue(op): the page's saving; state.readOnly: whether the monologue is submitted.
+  constructor({ data, objects, objectByCode, enqueue, state }) {
+    const layer = data.cueLayer;
     this.layer = layer;
     this.objects = objects;
     this.objectByCode = objectByCode;
     this.enqueue = enqueue;
-    this.readOnly = readOnly;
-    this.nextId = nextId;
+    this.readOnly = () => state.readOnly;
+    this.created = 0;
     this.kinds = layer.kinds;
     this.keys = kindKeys(this.kinds);
     this.kindByKey = new Map([...this.keys].map(([id, key]) => [key, id]));
@@ -51,6 +52,7 @@ export class CueLane {
     this.message = "";
     this.position = 0;
     this.setUp();
+    this.setCues(data.initial.cues);
   }
 
   get width() {
@@ -81,23 +83,18 @@ export class CueLane {
   }
 
   // The cues as the server sends them ({id, kind, object, start, end}).
-  setCues(cues) {
+  setCues(cues = []) {
     this.cues = cues.map((c) => ({ ...c }));
     if (!this.cues.some((c) => c.id === this.selected)) this.selected = null;
   }
 
-  // Apply a queued change to the lane's copy before the server confirms it.
-  applyLocally(op, resolve) {
-    const same = (c) => c.id === op.id || c.id === resolve(op.id);
+  // Apply a queued change to the lane's copy before the server confirms it. A new cue keeps
+  // its local id until the page reloads the state: the queue sends the server's in its place.
+  applyLocally(op, queue) {
+    const same = (c) => c.id === op.id || c.id === queue.resolve(op.id);
     if (op.kind === "create") this.cues.push({ ...op.body, id: op.localId });
     else if (op.kind === "update") Object.assign(this.cues.find(same) || {}, op.body);
     else if (op.kind === "delete") this.cues = this.cues.filter((c) => !same(c));
-  }
-
-  confirm(localId, id) {
-    const cue = this.cues.find((c) => c.id === localId);
-    if (cue) cue.id = id;
-    if (this.selected === localId) this.selected = id;
   }
 
   selectedCue() {
@@ -156,7 +153,8 @@ export class CueLane {
     }
     const span = interval(this.mark.start, this.mark.end);
     if (!span) { this.say("Mark the cue first: [ at its start, ] at its end (or drag on the lane)."); return; }
-    const localId = this.nextId();
+    this.created += 1;
+    const localId = `cue-${Date.now()}-${this.created}`;
     const body = { kind: this.kind, object: object.id, start: span.start, end: span.end };
     this.enqueue({ layer: "cue", kind: "create", method: "POST", url: this.layer.api.cues, body, localId });
     this.mark = { start: null, end: null };
@@ -186,8 +184,9 @@ export class CueLane {
     this.render();
   }
 
-  // Keys pressed in the lane; returns whether the lane took the key.
+  // Keys pressed in the lane (its player's own aside); returns whether the lane took the key.
   onKey(event) {
+    if (!this.root.contains(event.target) || event.target.closest("audio, video")) return false;
     const key = event.key;
     const code = event.code;
     if (key === " " && !event.target.closest("button")) {
