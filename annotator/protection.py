@@ -4,7 +4,7 @@ from typing import Any
 
 from django.db.models import QuerySet
 
-from annotator.models import Adjudication, Mention, Submission
+from annotator.models import Adjudication, Cue, Mention, Submission
 from studies.models import Study
 from studies.protection import DUPLICATE_HINT
 
@@ -29,8 +29,23 @@ def _holders(others: QuerySet, otherwise: str, words: tuple[str, str], **mention
 
 def annotation_guard(*, study: Study, change: str, target: Any) -> list[str]:
     """Return why change to target would corrupt the study's annotations (empty when it would not)."""
-    reason = _refusal(change, target)
+    reason = _refusal(change, target) or _cue_refusal(change, target)
     return [f"{reason} {DUPLICATE_HINT}"] if reason else []
+
+
+def _cue_refusal(change: str, target: Any) -> str:
+    """Return why change to target is refused for the cues marked on it, or an empty string."""
+    if change == "monologue_delete":
+        n = Cue.objects.filter(source__monologue=target).count()
+        if n:
+            return f"Monologue {target.title} cannot be deleted: it has {_count(n, 'cue', 'cues')}."
+    elif change in ("object_delete", "object_reslug"):
+        n = Cue.objects.filter(scene_object=target).count()
+        if n:
+            verb = "deleted" if change == "object_delete" else "given another slug"
+            what = _count(n, "cue points", "cues point")
+            return f"Object {target.label} cannot be {verb}: {what} at it."
+    return ""
 
 
 def _refusal(change: str, target: Any) -> str:

@@ -4,7 +4,14 @@ import pytest
 from django.core.exceptions import PermissionDenied, ValidationError
 
 from annotator import cue_selectors, cues, services
-from annotator.models import AnnotationSettings, Cue, CueKind, CueSource, MentionAction
+from annotator.models import (
+    AnnotationSettings,
+    Cue,
+    CueKind,
+    CueSource,
+    MentionAction,
+    Submission,
+)
 from studies.models import ProbePoint
 from tests.factories import AnnotatorFactory, SceneObjectFactory, StudyFactory
 
@@ -261,3 +268,18 @@ def test_a_monologue_without_timing_has_no_word_timing(cue_study, small_study):
     assert cue_selectors.monologue_has_word_timing(monologue=cue_study["monologue"])
     cue_study["u2"].words.update(start_seconds=None, end_seconds=None)
     assert not cue_selectors.monologue_has_word_timing(monologue=cue_study["monologue"])
+
+
+def test_an_object_or_monologue_with_cues_is_protected(cue_study):
+    from studies.monologues import monologue_delete
+    from studies.objects import object_delete
+    from studies.protection import MaterialProtected
+
+    mark(AnnotatorFactory(), cue_study)
+    with pytest.raises(MaterialProtected, match="cannot be deleted: 1 cue points at it"):
+        object_delete(scene_object=cue_study["tube"], user=None)
+    # Marking made the annotator's submission row, which protects the monologue too.
+    Submission.objects.all().delete()
+    with pytest.raises(MaterialProtected, match=r"cannot be deleted: it has 1 cue\."):
+        monologue_delete(monologue=cue_study["monologue"])
+    assert Cue.objects.count() == 1

@@ -3,6 +3,7 @@
 import pytest
 from playwright.sync_api import expect
 
+from annotator.cues import cue_kind_add
 from annotator.models import AnnotationSettings, Cue
 from tests.browser.axe import violations
 from tests.factories import AnnotatorFactory, SceneFactory, SceneObjectFactory, StudyFactory
@@ -93,20 +94,25 @@ def test_a_gesture_marked_by_keyboard_snaps_to_words_unless_alt_is_held(page, lo
 
 
 def test_a_selected_cue_is_relinked_and_deleted_by_keyboard(page, login, study):
+    cue_kind_add(study=study, name="holds up", counts_as="gesture")
     AnnotatorFactory(username="ann")
     login("ann")
     page.goto("/annotate/cued/m/m1/")
     saved(page)
+    # The study's own kind has the first free letter of its name (h is gesture's).
+    expect(page.locator("[data-cue-kind]").nth(2)).to_have_text("O holds up")
     page.locator("#cue-track").focus()
     keys = page.keyboard
     keys.press("ArrowRight")
     keys.press("BracketLeft")
     keys.press("ArrowRight")
     keys.press("BracketRight")
+    keys.press("o")
     keys.press("1")
     saved(page)
     cue = Cue.objects.get()
-    assert (cue.kind.name, cue.start_seconds, cue.end_seconds) == ("gaze", 0.3, 0.6)
+    assert (cue.kind.name, cue.start_seconds, cue.end_seconds) == ("holds up", 0.3, 0.6)
+    assert cue.kind.counts_as == "gesture"
     keys.press("Tab")  # to the cue: it is selected
     expect(page.locator(".cue[aria-pressed=true]")).to_have_count(1)
     keys.press("2")
