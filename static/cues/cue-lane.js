@@ -67,8 +67,6 @@ export class CueLane {
 
   set time(t) {
     this.position = clamp(t, this.layer.duration);
-    // The seek this causes is the lane's own, not the player's scrubbing (it may land at 0).
-    this.ownSeek = true;
     try {
       this.media.currentTime = this.position;
     } catch {
@@ -226,9 +224,11 @@ export class CueLane {
     });
     this.renderWords();
     this.media.addEventListener("timeupdate", () => { if (!this.media.paused) this.fromMedia(); });
+    // Scrubbing the player moves the playhead; a recording that cannot seek lands at 0 after
+    // each of the lane's own moves, which must not take the playhead back with it.
     this.media.addEventListener("seeked", () => {
-      if (this.ownSeek) this.ownSeek = false;
-      else this.fromMedia();
+      const ranges = this.media.seekable;
+      if (!this.media.seeking && ranges.length && ranges.end(ranges.length - 1) > 0) this.fromMedia();
     });
     this.media.addEventListener("play", () => this.follow());
     this.kindButtons.forEach((button) => {
