@@ -155,9 +155,10 @@ export class CueLane {
     const localId = `cue-${Date.now()}-${this.created}`;
     const body = { kind: this.kind, object: object.id, start: span.start, end: span.end };
     this.enqueue({ layer: "cue", kind: "create", method: "POST", url: this.layer.api.cues, body, localId });
+    // Nothing stays selected, so that [ goes on to mark the next cue rather than move this one.
     this.mark = { start: null, end: null };
-    this.selected = localId;
-    this.message = "";
+    this.selected = null;
+    this.message = `Stored: ${this.describe({ ...body, id: localId })}. [ starts the next cue.`;
     this.render();
   }
 
@@ -194,6 +195,7 @@ export class CueLane {
     }
     if (key === "ArrowLeft" || key === "ArrowRight") {
       event.preventDefault();
+      this.message = "";
       const step = key === "ArrowRight" ? 1 : -1;
       this.time = event.shiftKey ? this.time + step * FINE_STEP : stepBoundary(this.time, this.times, step);
       return true;

@@ -65,10 +65,11 @@ def test_a_gesture_marked_by_keyboard_snaps_to_words_unless_alt_is_held(page, lo
     assert (cue.kind.name, cue.scene_object.slug) == ("gesture", "tube")
     assert (cue.start_seconds, cue.end_seconds) == (0.6, 1.3)
     expect(page.get_by_role("button", name="gesture at Tube, 0.60 s to 1.30 s")).to_be_visible()
+    expect(page.locator("#cue-status")).to_contain_text("Stored: gesture at Tube")
 
     # With Alt held the edges stay where the playhead is: 1.35 to 2.25, a gaze at the box.
-    track.focus()
-    page.keyboard.press("Escape")
+    # The stored cue is not selected, so [ starts the next one.
+    expect(page.locator(".cue[aria-pressed=true]")).to_have_count(0)
     keys.press("Alt+BracketLeft")
     keys.press("ArrowRight")
     keys.press("ArrowRight")
