@@ -7,22 +7,28 @@ from collections.abc import Sequence
 import numpy as np
 
 
-def as_padded(arrays: np.ndarray | Sequence[np.ndarray], name: str) -> np.ndarray:
-    """Return per-monologue (T_m, O, 3) arrays as one zero-padded (M, T_max, O, 3) array."""
+def as_padded(
+    arrays: np.ndarray | Sequence[np.ndarray], name: str, width: int | None = 3
+) -> np.ndarray:
+    """Return per-monologue (T_m, O, W) arrays as one zero-padded (M, T_max, O, W) array.
+
+    ``width`` is the last axis's length (3 statuses); None takes any (a table's symbols).
+    """
     if isinstance(arrays, np.ndarray) and arrays.ndim == 4:
         padded = arrays.astype(float, copy=False)
     else:
         parts = [np.asarray(a, dtype=float) for a in arrays]
-        if not parts or any(p.ndim != 3 or p.shape[-1] != 3 for p in parts):
+        size = parts[0].shape[-1] if width is None and parts and parts[0].ndim == 3 else width
+        if not parts or any(p.ndim != 3 or p.shape[-1] != size for p in parts):
             raise ValueError(f"{name} must be a (M, T, O, 3) array or a list of (T_m, O, 3) arrays")
         n_objects = parts[0].shape[1]
         if any(p.shape[1] != n_objects for p in parts):
             raise ValueError(f"every monologue of {name} must have the same objects")
         t_max = max(p.shape[0] for p in parts)
-        padded = np.zeros((len(parts), t_max, n_objects, 3))
+        padded = np.zeros((len(parts), t_max, n_objects, size))
         for i, part in enumerate(parts):
             padded[i, : part.shape[0]] = part
-    if padded.shape[-1] != 3:
+    if width is not None and padded.shape[-1] != width:
         raise ValueError(f"the last axis of {name} must hold 3 statuses")
     return padded
 
@@ -31,10 +37,11 @@ def sequence_counts(histograms: np.ndarray, p_l: np.ndarray) -> np.ndarray:
     """Return step-4 counts per (monologue, object) sequence, shape (M, O, 3, 3, 3).
 
     ``histograms[m, t, o, s]`` is the number of participants who heard prefix t+1 of m and were
-    coded s for o; ``p_l[m, t, o, l]`` the linguistic status of o in utterance t+1. Both are
+    coded s for o; ``p_l[m, t, o, l]`` the linguistic status of o in utterance t+1 (or any
+    observed symbol, e.g. the nine of protocol step 23, which gives (M, O, 3, L, 3)). Both are
     zero-padded beyond a monologue's last utterance, which makes padded steps contribute nothing.
     """
-    if histograms.shape != p_l.shape:
+    if histograms.shape[:3] != p_l.shape[:3] or histograms.shape[-1] != 3:
         raise ValueError(f"histograms {histograms.shape} and p_l {p_l.shape} differ in shape")
     previous, observed, following = histograms[:, :-1], p_l[:, 1:], histograms[:, 1:]
     return np.einsum("mtoa,mtol,mtos->moals", previous, observed, following, optimize=True)

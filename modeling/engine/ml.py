@@ -53,7 +53,6 @@ __all__ = [
 
 Progress = Callable[[int, int, str], None]
 
-_N_ROWS = 9
 _TINY = 1e-300
 # Quasi-Newton iterations per fold before L-BFGS-B takes over, and the largest logit step in one.
 _QUASI_NEWTON_STEPS = 200
@@ -100,10 +99,10 @@ class _Sequences:
 def _sequences(histograms: Any, p_l: Any, lengths: Any = None) -> _Sequences:
     """Return the sequences of a study in protocol order (monologue-major), see _Sequences."""
     counts = as_padded(histograms, "histograms")
-    p_l = as_padded(p_l, "p_l")
-    if counts.shape != p_l.shape:
+    p_l = as_padded(p_l, "p_l", width=None)
+    if counts.shape[:3] != p_l.shape[:3]:
         raise ValueError(f"histograms {counts.shape} and p_l {p_l.shape} differ in shape")
-    n_monologues, t_max, n_objects, _ = p_l.shape
+    n_monologues, t_max, n_objects, n_symbols = p_l.shape
     if lengths is not None:
         lengths = np.asarray(lengths, dtype=int)
         if lengths.shape != (n_monologues,):
@@ -114,7 +113,7 @@ def _sequences(histograms: Any, p_l: Any, lengths: Any = None) -> _Sequences:
     if np.any(counts < 0) or not np.all(np.isfinite(counts)):
         raise ValueError("histograms must hold non-negative counts")
     counts = counts.transpose(0, 2, 1, 3).reshape(n_monologues * n_objects, t_max, 3)
-    p_l = p_l.transpose(0, 2, 1, 3).reshape(n_monologues * n_objects, t_max, 3)
+    p_l = p_l.transpose(0, 2, 1, 3).reshape(n_monologues * n_objects, t_max, n_symbols)
     return _trimmed(counts, p_l)
 
 
@@ -134,7 +133,7 @@ def _trimmed(counts: np.ndarray, p_l: np.ndarray) -> _Sequences:
 def _active_rows(p_l: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
     """Return the (9,) mask of rows (s', l) whose l occurs in a step that enters the likelihood."""
     if weights is None:
-        present = p_l.reshape(-1, 3).max(axis=0, initial=0.0) > 0
+        present = p_l.reshape(-1, p_l.shape[-1]).max(axis=0, initial=0.0) > 0
     else:
         present = np.einsum("s,stl->l", weights, (p_l > 0).astype(float)) > 0
     return np.tile(present, 3)
@@ -158,19 +157,17 @@ def _logits(probabilities: np.ndarray) -> np.ndarray:
 
 
 def _unpack(theta: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Return (tables (F, 9, 3), priors (F, 3)) from logits (F, P); inactive rows uniform."""
+    """Return (tables (F, R, 3), priors (F, 3)) from logits (F, P); inactive rows uniform."""
     n_batch = theta.shape[0]
     n_active = int(rows.sum())
-    tables = np.full((n_batch, _N_ROWS, 3), 1 / 3)
+    tables = np.full((n_batch, rows.size, 3), 1 / 3)
     tables[:, rows] = _softmax(theta[:, : 3 * n_active].reshape(n_batch, n_active, 3))
     return tables, _softmax(theta[:, 3 * n_active :])
 
 
 def _pack(table: np.ndarray, prior: np.ndarray, rows: np.ndarray) -> np.ndarray:
-    """Return the logits (P,) of a table (3, 3, 3) and a prior (3,)."""
-    return np.concatenate(
-        [_logits(np.asarray(table).reshape(_N_ROWS, 3)[rows]).ravel(), _logits(prior)]
-    )
+    """Return the logits (P,) of a table (3, L, 3) and a prior (3,)."""
+    return np.concatenate([_logits(np.asarray(table).reshape(-1, 3)[rows]).ravel(), _logits(prior)])
 
 
 def _to_logits(grad: np.ndarray, probabilities: np.ndarray) -> np.ndarray:
@@ -214,10 +211,14 @@ def _forward_backward(
     of sequences: ``M_t`` for all sequences is one matrix product of the table with p_L.
     """
     p_steps, n_steps_counts, padding = data.layout()
-    n_steps, _, n_seq = p_steps.shape
+    n_steps, n_symbols, n_seq = p_steps.shape
     n_batch = tables.shape[0]
     # by_l[f, (s', s), l] = table[f][s'][l][s]
-    by_l = tables.reshape(n_batch, 3, 3, 3).transpose(0, 1, 3, 2).reshape(n_batch * 9, 3)
+    by_l = (
+        tables.reshape(n_batch, 3, n_symbols, 3)
+        .transpose(0, 1, 3, 2)
+        .reshape(n_batch * 9, n_symbols)
+    )
     belief = np.repeat(priors[:, :, None], n_seq, axis=2)
     transitions, beliefs = [], [belief]
     for t in range(n_steps):
@@ -242,7 +243,8 @@ def _forward_backward(
     if weights is not None:
         scores *= weights[:, None, None, :]
     adjoint = np.zeros((n_batch, 3, n_seq))
-    grad_table = np.zeros((n_seq, 3, 3, 3) if per_sequence else (n_batch, 3, 3, 3))
+    grad_shape = (n_seq if per_sequence else n_batch, 3, n_symbols, 3)
+    grad_table = np.zeros(grad_shape)
     for t in range(n_steps - 1, -1, -1):
         adjoint += scores[:, t]
         outer = beliefs[t][:, :, None, :] * adjoint[:, None, :, :]  # (F, s', s, S)
@@ -251,11 +253,11 @@ def _forward_backward(
         else:
             grad_table += (
                 (outer.reshape(n_batch * 9, n_seq) @ p_steps[t].T)
-                .reshape(n_batch, 3, 3, 3)
+                .reshape(n_batch, 3, 3, n_symbols)
                 .transpose(0, 1, 3, 2)
             )
         adjoint = np.einsum("fijs,fjs->fis", transitions[t], adjoint)
-    grad_table = grad_table.reshape(-1, 9, 3)
+    grad_table = grad_table.reshape(-1, 3 * n_symbols, 3)
     grad_prior = adjoint[0].T if per_sequence else adjoint.sum(axis=2)
     return ll, grad_table, grad_prior
 
@@ -411,25 +413,25 @@ def _prefix_pass(
     ``b = tableᵀ x`` and the table's gradient ``x · adjointᵀ``, so nothing of size 27 per node
     is formed.
     """
-    n_batch = tables.shape[0]
+    n_batch, n_rows, _ = tables.shape
     belief = priors[:, :, None]
     ll = np.zeros(n_batch)
     inputs, scores = [], []
     for t, p_t in enumerate(prefixes.p_l):
         before = belief[:, :, prefixes.parent[t]]
-        x = (before[:, :, None, :] * p_t[None, None]).reshape(n_batch, 9, -1)
+        x = (before[:, :, None, :] * p_t[None, None]).reshape(n_batch, n_rows, -1)
         belief = tables.transpose(0, 2, 1) @ x + prefixes.padding[t] * before
         safe = np.maximum(belief, _TINY)
         ll += np.einsum("fks,fks->f", counts[t], np.log(safe))
         inputs.append(x)
         scores.append(counts[t] / safe)
-    grad_table = np.zeros((n_batch, 9, 3))
+    grad_table = np.zeros((n_batch, n_rows, 3))
     grad_prior = np.zeros((n_batch, 3))
     carry = None
     for t in range(len(prefixes.p_l) - 1, -1, -1):
         adjoint = scores[t] if carry is None else scores[t] + carry
         grad_table += inputs[t] @ adjoint.transpose(0, 2, 1)
-        spread = (tables @ adjoint).reshape(n_batch, 3, 3, -1)
+        spread = (tables @ adjoint).reshape(n_batch, 3, n_rows // 3, -1)
         back = np.einsum("fils,ls->fis", spread, prefixes.p_l[t])
         back += prefixes.padding[t] * adjoint
         if t == 0:
@@ -470,7 +472,7 @@ def log_likelihood(table: Any, prior: Any, histograms: Any, p_l: Any, lengths: A
     data = _sequences(histograms, p_l, lengths)
     if data.n_sequences == 0 or data.counts.shape[1] == 0:
         return 0.0
-    tables = np.asarray(table, dtype=float).reshape(1, _N_ROWS, 3)
+    tables = np.asarray(table, dtype=float).reshape(1, -1, 3)
     priors = np.asarray(prior, dtype=float).reshape(1, 3)
     with np.errstate(divide="ignore"):
         return _exact_log_likelihood(tables, priors, data)
@@ -482,7 +484,7 @@ def _exact_log_likelihood(tables: np.ndarray, priors: np.ndarray, data: _Sequenc
     total = 0.0
     padding = 1.0 - data.p_l.sum(axis=-1)
     for t in range(data.counts.shape[1]):
-        x = (belief[:, :, None] * data.p_l[:, t, None, :]).reshape(-1, 9)
+        x = (belief[:, :, None] * data.p_l[:, t, None, :]).reshape(len(belief), -1)
         belief = x @ tables[0] + padding[:, t, None] * belief
         n_t = data.counts[:, t]
         positive = n_t > 0
@@ -601,9 +603,9 @@ class MaximumLikelihoodFilter(BaseEstimator):
         )
         tables, priors = _unpack(theta[None], rows)
         self.theta_ = theta
-        self.table_ = tables[0].reshape(3, 3, 3)
+        self.table_ = tables[0].reshape(3, -1, 3)
         self.prior_ = priors[0]
-        self.active_rows_ = rows.reshape(3, 3)
+        self.active_rows_ = rows.reshape(3, -1)
         self.objective_ = objective
         self.log_likelihood_ = objective - float(_smoothing(theta[None], rows, self.ml_alpha)[0][0])
         self.n_iter_ = n_iter
@@ -716,7 +718,8 @@ def leave_one_out_fits(
     obj = np.tile(np.arange(n_objects), n_monologues)
     has_data = data.counts.sum(axis=(1, 2)) > 0
 
-    tables = np.full((n_folds, _N_ROWS, 3), 1 / 3)
+    n_symbols = data.p_l.shape[-1]
+    tables = np.full((n_folds, 3 * n_symbols, 3), 1 / 3)
     priors = np.full((n_folds, 3), 1 / 3)
     objective = np.zeros(n_folds)
     iterations = np.zeros(n_folds, dtype=int)
@@ -726,9 +729,9 @@ def leave_one_out_fits(
     theta_full = full.theta_
     # A fold's rows: the linguistic statuses present in the sequences with data it keeps.
     present = ((data.p_l > 0).any(axis=1) & has_data[:, None]).astype(float)
-    present = present.reshape(n_monologues, n_objects, 3)
+    present = present.reshape(n_monologues, n_objects, n_symbols)
     fold_present = _fold_sums(present) > 0.5
-    fold_rows = np.tile(fold_present.reshape(n_folds, 3), (1, 3))
+    fold_rows = np.tile(fold_present.reshape(n_folds, n_symbols), (1, 3))
     with_data = has_data.reshape(n_monologues, n_objects).astype(float)
     trained = _fold_sums(with_data).ravel() > 0.5
     if theta_full.size and trained.any():
@@ -755,7 +758,7 @@ def leave_one_out_fits(
         start_hess -= frozen[:, :, None] * eye[None]
 
         prefixes = _prefixes(data, n_monologues, n_objects)
-        per_batch = max(1, _BATCH_FLOATS // max(1, prefixes.n_nodes * 9))
+        per_batch = max(1, _BATCH_FLOATS // max(1, prefixes.n_nodes * 3 * n_symbols))
         pending = np.flatnonzero(trained)
         done_count = n_folds - len(pending)
         for begin in range(0, len(pending), per_batch):
@@ -800,7 +803,7 @@ def leave_one_out_fits(
     elif progress is not None:
         progress(n_folds, n_folds, "csf_ml folds")
     return LeaveOneOutFits(
-        tables=tables.reshape(n_monologues, n_objects, 3, 3, 3),
+        tables=tables.reshape(n_monologues, n_objects, 3, n_symbols, 3),
         priors=priors.reshape(n_monologues, n_objects, 3),
         objective=objective.reshape(n_monologues, n_objects),
         iterations=iterations.reshape(n_monologues, n_objects),
