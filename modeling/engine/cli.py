@@ -13,6 +13,7 @@ from .evaluation import DEFAULT_EPSILON, TrainingSet, evaluate
 from .fsm import FSM_VARIANTS
 from .inputs import InputError
 from .io import (
+    read_cues,
     read_forms,
     read_linguistic,
     read_responses,
@@ -135,6 +136,12 @@ def _parser() -> argparse.ArgumentParser:
         "--forms",
         metavar="CSV",
         help="forms.csv: the counted referring expressions (adds the form models, protocol 3)",
+    )
+    ev.add_argument(
+        "--cues",
+        metavar="CSV",
+        help="cues.csv: gaze and gesture per step and object (adds the multimodal models, "
+        "protocol 3)",
     )
     ev.add_argument(
         "--train-linguistic",
@@ -313,6 +320,12 @@ def _evaluate(args: argparse.Namespace) -> int:
             forms = read_forms(args.forms)
         except InputError as error:
             problems += error.problems
+    cues = None
+    if args.cues is not None:
+        try:
+            cues = read_cues(args.cues)
+        except InputError as error:
+            problems += error.problems
     if args.target_per_cell is not None and args.target_per_cell < 1:
         problems.append(f"--target-per-cell must be at least 1, not {args.target_per_cell}")
     elif args.target_per_cell is not None and args.target_per_cell > MAX_PARTICIPANTS_PER_CELL:
@@ -338,6 +351,8 @@ def _evaluate(args: argparse.Namespace) -> int:
             responses_source=args.responses,
             forms=forms,
             forms_source=args.forms or "forms.csv",
+            cues=cues,
+            cues_source=args.cues or "cues.csv",
         )
     except InputError as error:
         return _report_problems(error.problems)

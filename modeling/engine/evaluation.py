@@ -15,7 +15,7 @@ from .counts import leave_one_out_counts, sequence_counts
 from .filter import INFORMED_PRIOR, UNIFORM_PRIOR, filter_beliefs, table_from_counts
 from .form_models import referring_forms
 from .fsm import FSM_PRIOR, fsm_table
-from .inputs import FormsTable, InputError, parse_forms, parse_inputs
+from .inputs import FormsTable, InputError, parse_cues, parse_forms, parse_inputs
 from .metrics import (
     accuracies,
     accuracy,
@@ -25,6 +25,7 @@ from .metrics import (
     status_scores,
 )
 from .ml import MaximumLikelihoodFilter, leave_one_out_fits, log_likelihood
+from .multimodal import MultimodalFits, multimodal_fits
 from .results import (
     EvaluationResult,
     Options,
@@ -36,7 +37,7 @@ from .statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES, argmax_first, che
 from .study import StudyArrays, study_arrays
 
 PROTOCOL_VERSION = 2
-# Protocol 3 is recorded only when one of its inputs (here: forms) is used.
+# Protocol 3 is recorded only when one of its inputs (forms, cues) is used.
 FORMS_PROTOCOL_VERSION = 3
 PAPER_MODELS = ("csf_uniform", "csf_informed", "fsm", "random", "always_f")
 MODELS = (*PAPER_MODELS, "csf_ml")
@@ -80,6 +81,7 @@ class Fits:
     table_ml: np.ndarray | None
     prior_ml: np.ndarray | None
     log_likelihood: dict[str, float | None]
+    multimodal: MultimodalFits | None = None
 
 
 @dataclass(frozen=True)
@@ -152,7 +154,10 @@ def predict_study(
     train: Sequence[StudyArrays] = (),
     progress: Progress | None = None,
 ) -> tuple[Predictions, np.ndarray]:
-    """Run the models over a study by protocol steps 4-10, 13-18 and, with train, step 20.
+    """Run the models over a study by protocol steps 4-10, 13-18, with train 20, with cues 23.
+
+    The multimodal models (the study's ``p_c`` given) follow the others, leave-one-out on the
+    study itself even with training studies (those have no cues).
 
     Parameters
     ----------
@@ -226,6 +231,21 @@ def predict_study(
             prior_ml=None if full_ml is None else full_ml.prior_,
             log_likelihood=_log_likelihoods(table, full_ml, [study]),
         )
+    if study.p_c is not None:
+        multimodal = multimodal_fits(
+            histograms, study.p_l, study.p_c, study.lengths, alpha=alpha, ml_alpha=ml_alpha,
+            ml=ml, progress=progress,
+        )  # fmt: skip
+        beliefs_grid |= multimodal.beliefs
+        models = (*models, *multimodal.models)
+        fits = Fits(
+            table=fits.table,
+            counts=fits.counts,
+            table_ml=fits.table_ml,
+            prior_ml=fits.prior_ml,
+            log_likelihood=fits.log_likelihood | multimodal.log_likelihood,
+            multimodal=multimodal,
+        )
 
     counts = study.histograms.transpose(0, 2, 1, 3).reshape(n_monologues * n_objects, t_max, 3)
     size = counts.sum(axis=-1)
@@ -277,6 +297,8 @@ def evaluate(
     responses_source: str = "responses.csv",
     forms: pd.DataFrame | None = None,
     forms_source: str = "forms.csv",
+    cues: pd.DataFrame | None = None,
+    cues_source: str = "cues.csv",
 ) -> EvaluationResult:
     """Evaluate the models on a study and return the result ``evaluation.json`` holds.
 
@@ -310,6 +332,9 @@ def evaluate(
     forms : DataFrame, optional
         The counted referring expressions (forms.csv); given, the result holds the form models
         of protocol 3 (``referring_forms``) and records protocol 3.
+    cues : DataFrame, optional
+        The cues per monologue x step x object (cues.csv); given, the multimodal models of
+        protocol 3 step 23 follow the others and protocol 3 is recorded.
 
     Returns
     -------
@@ -356,10 +381,14 @@ def evaluate(
     if forms is not None and not problems:
         forms_table, forms_problems = parse_forms(forms, table, forms_source)
         problems += forms_problems
+    p_c = None
+    if cues is not None and not problems:
+        p_c, cue_problems = parse_cues(cues, table, cues_source)
+        problems += cue_problems
     if problems:
         raise InputError(problems)
     options = Options(
-        protocol=PROTOCOL_VERSION if forms is None else FORMS_PROTOCOL_VERSION,
+        protocol=PROTOCOL_VERSION if forms is None and cues is None else FORMS_PROTOCOL_VERSION,
         seed=int(seed),
         alpha=float(alpha),
         fsm=fsm,
@@ -369,7 +398,7 @@ def evaluate(
         ml_alpha=float(ml_alpha),
         train=tuple(t.record() for t in train) if train else None,
     )
-    study = study_arrays(table, parsed, q1_only=q1_only)
+    study = study_arrays(table, parsed, q1_only=q1_only, p_c=p_c)
     return evaluate_study(
         study,
         options=options,
@@ -440,6 +469,10 @@ def evaluate_study(
         table_ml=fits.table_ml,
         prior_ml=fits.prior_ml,
         log_likelihood=fits.log_likelihood,
+        table_mm=None if fits.multimodal is None else fits.multimodal.table_mm,
+        counts_mm=None if fits.multimodal is None else fits.multimodal.counts_mm,
+        table_mm_ml=None if fits.multimodal is None else fits.multimodal.table_mm_ml,
+        prior_mm_ml=None if fits.multimodal is None else fits.multimodal.prior_mm_ml,
         **_beyond_the_paper(study, predictions, hits, options, progress=progress),
         referring_forms=form_result,
     )
@@ -470,6 +503,12 @@ def _prediction_rows(study: StudyArrays, predictions: Predictions) -> tuple[Pred
     beliefs = {m: predictions.beliefs[m].tolist() for m in models}
     p_l = predictions.p_l.tolist()
     utterance = predictions.utterance.tolist()
+    cues = [None] * len(utterance)
+    if study.p_c is not None:
+        n_objects = len(study.objects)
+        cues = study.p_c[
+            predictions.monologue, predictions.utterance - 1, predictions.sequence % n_objects
+        ].tolist()
     return tuple(
         PredictionRow(
             monologue=monologue[i],
@@ -481,6 +520,7 @@ def _prediction_rows(study: StudyArrays, predictions: Predictions) -> tuple[Pred
             beliefs={m: beliefs[m][i] for m in models},
             crowd=crowd_counts[i],
             linguistic=p_l[i],
+            cues=cues[i],
         )
         for i in range(len(utterance))
     )

@@ -7,11 +7,13 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from .cues import CUE_STATUSES
 from .forms import FORMS, FORMS_COLUMNS
 from .problems import Problems
 from .statuses import LINGUISTIC_STATUSES
 
-LINGUISTIC_COLUMNS = ("monologue", "utterance", "object", *LINGUISTIC_STATUSES)
+KEY_COLUMNS = ("monologue", "utterance", "object")
+LINGUISTIC_COLUMNS = (*KEY_COLUMNS, *LINGUISTIC_STATUSES)
 RESPONSES_COLUMNS = ("participant", "monologue", "prefix", "q1", "q2", "attention_passed")
 SUM_TOLERANCE = 1e-6
 
@@ -115,9 +117,21 @@ def parse_linguistic(
     (table, problems)
         ``table`` is None whenever ``problems`` is not empty.
     """
-    problems = _missing_columns(frame, LINGUISTIC_COLUMNS, source)
+    table, problems, _ = _complete_table(frame, source, LINGUISTIC_STATUSES)
+    return table, problems
+
+
+def _complete_table(
+    frame: pd.DataFrame, source: str, columns: tuple[str, ...]
+) -> tuple[LinguisticTable | None, list[str], pd.Series | None]:
+    """Check a complete monologue x utterance x object table of distributions over columns.
+
+    Returns the table (its ``p_l`` holding the distributions), the problems and each
+    monologue's first line (None with the table whenever there are problems).
+    """
+    problems = _missing_columns(frame, (*KEY_COLUMNS, *columns), source)
     if problems:
-        return None, problems
+        return None, problems, None
     if len(frame) == 0:
         return None, [f"{source}:2: no data rows"]
     lines = row_lines(frame)
@@ -135,8 +149,8 @@ def parse_linguistic(
         problems.append(
             f"{source}:{lines[i]}: utterance {raw_utterance[i]!r} is not a positive integer"
         )
-    probabilities = np.zeros((len(frame), 3))
-    for k, status in enumerate(LINGUISTIC_STATUSES):
+    probabilities = np.zeros((len(frame), len(columns)))
+    for k, status in enumerate(columns):
         raw = _text(frame[status])
         numbers = _numbers(raw)
         bad = ~np.isfinite(numbers)
@@ -151,11 +165,12 @@ def parse_linguistic(
     off = row_ok & (np.abs(totals - 1.0) > SUM_TOLERANCE)
     for i in np.flatnonzero(off):
         problems.append(
-            f"{source}:{lines[i]}: N + M + T = {totals[i]:.9g}, not 1 (within {SUM_TOLERANCE:g})"
+            f"{source}:{lines[i]}: {' + '.join(columns)} = {totals[i]:.9g}, not 1 "
+            f"(within {SUM_TOLERANCE:g})"
         )
     row_ok &= (monologue != "") & (obj != "")
     if problems:
-        return None, sorted(problems, key=line_order)
+        return None, sorted(problems, key=line_order), None
 
     keys = pd.DataFrame({"monologue": monologue, "utterance": utterance, "object": obj})
     duplicated = keys.duplicated(keep="first").to_numpy()
@@ -167,7 +182,7 @@ def parse_linguistic(
                 f"{source}:{lines[i]}: duplicate row for monologue {key[0]!r} utterance "
                 f"{key[1]} object {key[2]!r} (first on line {lines[first[key]]})"
             )
-        return None, problems
+        return None, problems, None
 
     monologues = tuple(sorted(set(monologue)))
     objects = tuple(sorted(set(obj)))
@@ -193,13 +208,63 @@ def parse_linguistic(
                 f"row for object(s) {shown} (the table must list every object in every utterance)"
             )
     if problems:
-        return None, problems
+        return None, problems, None
 
     m_index = pd.Index(monologues, dtype=object).get_indexer(monologue)
     o_index = pd.Index(objects, dtype=object).get_indexer(obj)
-    p_l = np.zeros((len(monologues), int(lengths.max()), len(objects), 3))
-    p_l[m_index, utterance - 1, o_index] = probabilities / totals[:, None]
-    return LinguisticTable(monologues, objects, lengths, p_l), []
+    values = np.zeros((len(monologues), int(lengths.max()), len(objects), len(columns)))
+    values[m_index, utterance - 1, o_index] = probabilities / totals[:, None]
+    first_rows = first_line.groupby(level=0).min()
+    return LinguisticTable(monologues, objects, lengths, values), [], first_rows
+
+
+def parse_cues(
+    frame: pd.DataFrame, linguistic: LinguisticTable, source: str = "cues.csv"
+) -> tuple[np.ndarray | None, list[str]]:
+    """Check a cues table (protocol step 22) against a parsed linguistic table.
+
+    The table must be complete like linguistic.csv and cover exactly its monologues, steps and
+    objects.
+
+    Returns
+    -------
+    (p_c, problems)
+        ``p_c[m, t, o]`` = (p_none, p_gaze, p_gesture), zero-padded like ``linguistic.p_l``;
+        None whenever ``problems`` is not empty.
+    """
+    table, problems, first_lines = _complete_table(frame, source, CUE_STATUSES)
+    if table is None:
+        return None, problems
+    known = set(linguistic.monologues)
+    for name in table.monologues:
+        if name not in known:
+            problems.append(f"{source}:{first_lines[name]}: unknown monologue {name!r}")
+    for name in sorted(known - set(table.monologues)):
+        problems.append(
+            f"{source}:2: no rows for monologue {name!r} (the table must list every monologue "
+            "of the linguistic table)"
+        )
+    objects = set(linguistic.objects)
+    if set(table.objects) != objects:
+        unknown = ", ".join(repr(o) for o in sorted(set(table.objects) - objects))
+        absent = ", ".join(repr(o) for o in sorted(objects - set(table.objects)))
+        if unknown:
+            problems.append(f"{source}:2: unknown object(s) {unknown}")
+        if absent:
+            problems.append(
+                f"{source}:2: no rows for object(s) {absent} (the table must list every object "
+                "of the linguistic table)"
+            )
+    lengths = dict(zip(linguistic.monologues, linguistic.lengths.tolist(), strict=True))
+    for name, length in zip(table.monologues, table.lengths.tolist(), strict=True):
+        if name in lengths and length != lengths[name]:
+            problems.append(
+                f"{source}:{first_lines[name]}: monologue {name!r} has {length} step(s) here and "
+                f"{lengths[name]} in the linguistic table"
+            )
+    if problems:
+        return None, sorted(problems, key=line_order)
+    return table.p_l, []
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from .cells import frame_csv, restore_frame
+from .cues import CUE_STATUSES, CUES_COLUMNS
 from .inputs import (
     FORMS_COLUMNS,
     LINGUISTIC_COLUMNS,
@@ -24,13 +25,16 @@ from .inputs import (
     parse_linguistic,
     validate_inputs,
 )
+from .multimodal import MULTIMODAL_ROWS
 from .results import EvaluationResult
 from .statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES
 
 __all__ = [
     "InputError",
+    "cues_csv",
     "forms_csv",
     "linguistic_csv",
+    "read_cues",
     "read_forms",
     "read_linguistic",
     "read_responses",
@@ -173,6 +177,11 @@ def read_forms(path: str | os.PathLike) -> pd.DataFrame:
     return frame
 
 
+def read_cues(path: str | os.PathLike) -> pd.DataFrame:
+    """Read a cues.csv (protocol step 22); evaluate checks it against linguistic.csv."""
+    return read_table(path, CUES_COLUMNS)
+
+
 def _atomic_write(path: Path, text: str) -> None:
     """Write text through a temporary file in the same folder, so readers never see half a file."""
     fd, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
@@ -200,6 +209,9 @@ def predictions_frame(evaluation: EvaluationResult) -> pd.DataFrame:
         data[f"n_{status}"] = [r.crowd[k] for r in rows]
     for k, status in enumerate(LINGUISTIC_STATUSES):
         data[f"p_{status}"] = [r.linguistic[k] for r in rows]
+    if rows and rows[0].cues is not None:
+        for k, cue in enumerate(CUE_STATUSES):
+            data[f"p_{cue}"] = [r.cues[k] for r in rows]
     for model in models:
         data[f"{model}"] = [r.predicted[model] for r in rows]
         for k, status in enumerate(COGNITIVE_STATUSES):
@@ -220,6 +232,26 @@ def table_frame(evaluation: EvaluationResult) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def multimodal_table_frame(evaluation: EvaluationResult) -> pd.DataFrame:
+    """Return the multimodal table (protocol step 23) and its counts, 27 rows of (S', L, C)."""
+    rows = []
+    for i, j, previous, linguistic, cue in MULTIMODAL_ROWS:
+        row = {"previous": previous, "linguistic": linguistic, "cue": cue}
+        row.update({s: evaluation.table_mm[i, j, k] for k, s in enumerate(COGNITIVE_STATUSES)})
+        row.update(
+            {f"count_{s}": evaluation.counts_mm[i, j, k] for k, s in enumerate(COGNITIVE_STATUSES)}
+        )
+        if evaluation.table_mm_ml is not None:
+            row.update(
+                {
+                    f"ml_{s}": evaluation.table_mm_ml[i, j, k]
+                    for k, s in enumerate(COGNITIVE_STATUSES)
+                }
+            )
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
 def comparisons_frame(evaluation: EvaluationResult) -> pd.DataFrame:
     """Return the evaluation's McNemar comparisons as the comparisons.csv table."""
     return pd.DataFrame([c.to_dict() for c in evaluation.comparisons])
@@ -229,6 +261,8 @@ def write_outputs(
     evaluation: EvaluationResult, out_dir: str | os.PathLike, target_per_cell: int | None = None
 ) -> list[Path]:
     """Write evaluation.json, predictions.csv, table.csv, comparisons.csv and report.md.
+
+    With cues, table_mm.csv too (the multimodal tables, protocol step 23).
 
     report.md warns of a small sample, below target_per_cell too where given.
 
@@ -246,6 +280,8 @@ def write_outputs(
         "comparisons.csv": frame_csv(comparisons_frame(evaluation)),
         "report.md": evaluation.summary(target_per_cell).as_markdown(),
     }
+    if evaluation.table_mm is not None:
+        contents["table_mm.csv"] = frame_csv(multimodal_table_frame(evaluation))
     written = []
     for name, text in contents.items():
         _atomic_write(folder / name, text)
@@ -273,6 +309,14 @@ def linguistic_csv(linguistic: pd.DataFrame) -> str:
 def forms_csv(forms: pd.DataFrame) -> str:
     """Return a forms table as forms.csv text, rows in the order given: the one writer of the format."""
     return frame_csv(forms[list(FORMS_COLUMNS)])
+
+
+def cues_csv(cues: pd.DataFrame) -> str:
+    """Return a cues table as cues.csv text: the one writer of the format.
+
+    Numbers are written at full precision, as linguistic.csv's are.
+    """
+    return frame_csv(cues[list(CUES_COLUMNS)])
 
 
 def responses_csv(responses: pd.DataFrame) -> str:

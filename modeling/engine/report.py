@@ -23,6 +23,10 @@ MODEL_LABELS = {
     "csf_uniform_loo": "U-model, leave-one-out on the test study",
     "csf_informed_loo": "I-model, leave-one-out on the test study",
     "csf_ml_loo": "ML-model, leave-one-out on the test study",
+    "csf_mm_uniform": "U-model with cues",
+    "csf_mm_informed": "I-model with cues",
+    "csf_mm_ml": "ML-model with cues",
+    "fsm_mm": "FSM with cues",
     "rfs_tree": "Decision tree on the status features",
     "rfs_gh": "Givenness Hierarchy rule (I it, A that, F the N)",
     "rfs_majority": "Most common form",
@@ -155,6 +159,8 @@ def render_markdown(evaluation: EvaluationResult, target_per_cell: int | None = 
     out += _table(header, rows)
     if evaluation.table_ml is not None:
         out += _maximum_likelihood(evaluation)
+    if evaluation.table_mm is not None:
+        out += _cues(evaluation)
     out += _extras(evaluation)
     if evaluation.referring_forms is not None:
         out += _referring_forms(evaluation.referring_forms)
@@ -211,7 +217,10 @@ def _maximum_likelihood(evaluation: EvaluationResult) -> list[str]:
         "",
     ]
     names = {"csf_uniform": "paper's table, uniform prior", "csf_informed": "paper's table, "
-             "informed prior", "csf_ml": "ML table and prior"}  # fmt: skip
+             "informed prior", "csf_ml": "ML table and prior",
+             "csf_mm_uniform": "paper's table with cues, uniform prior",
+             "csf_mm_informed": "paper's table with cues, informed prior",
+             "csf_mm_ml": "ML table and prior with cues"}  # fmt: skip
     rows = [
         [names.get(k, k), "-inf" if v is None else f"{v:.3f}"]
         for k, v in (evaluation.log_likelihood or {}).items()
@@ -227,6 +236,74 @@ def _maximum_likelihood(evaluation: EvaluationResult) -> list[str]:
         "belief after each prefix matches the share of participants reporting each status, "
         "which is the filter's own assumption; rows the data never reach stay uniform.",
     ]
+    return out
+
+
+def _cues(evaluation: EvaluationResult) -> list[str]:
+    """Return the section on the multimodal models (protocol 3, step 23) beside their twins."""
+    from .multimodal import MULTIMODAL_ROWS, WITHOUT_CUES
+
+    out = [
+        "",
+        "## Does adding cues help?",
+        "",
+        "Each model with cues sees, at every step, the object's cue (none, gaze or gesture) "
+        "together with its linguistic status: nine observations instead of three "
+        "(protocol 3, step 23). Each is scored on the same predictions and folds as its twin "
+        "without cues.",
+        "",
+    ]
+    comparisons = {(c.a, c.b): c for c in evaluation.comparisons}
+    scores = evaluation.probabilistic.scores
+    pairs = [(w, m) for m, w in WITHOUT_CUES.items() if m in evaluation.models]
+    rows = []
+    for without, with_cues in pairs:
+        a, b = evaluation.accuracy[without], evaluation.accuracy[with_cues]
+        rows.append(
+            [
+                label(without),
+                percent(a.accuracy),
+                percent(b.accuracy),
+                fixed(scores[without].log_loss_majority),
+                fixed(scores[with_cues].log_loss_majority),
+            ]
+        )
+    header = ["Model", "accuracy % without", "with cues", "log-loss without", "with cues"]
+    out += _table(header, rows)
+    out += ["", "Log-loss against the majority status (lower is better).", ""]
+    for without, with_cues in pairs:
+        c = comparisons.get((without, with_cues))
+        if c is None:
+            continue
+        verdict = (
+            "a significant difference at the 5 % level"
+            if c.p_exact_holm is not None and c.p_exact_holm <= 0.05
+            else "not a significant difference at the 5 % level"
+        )
+        out.append(
+            f"- {label(without)}: with cues it was right in {c.n_fs} predictions it got wrong "
+            f"without them, and wrong in {c.n_sf} it got right (exact McNemar p "
+            f"{pvalue(c.p_exact)}, {pvalue(c.p_exact_holm)} after Holm's adjustment over all "
+            f"pairs): {verdict}."
+        )
+    out += ["", "The table with cues (all data):", ""]
+    with_ml = evaluation.table_mm_ml is not None
+    rows = []
+    for i, j, previous, linguistic, cue in MULTIMODAL_ROWS:
+        row = [f"({previous}, {linguistic}, {cue})"]
+        row += [f"{p:.3f}" for p in evaluation.table_mm[i, j]]
+        row += [f"{c:.1f}" for c in evaluation.counts_mm[i, j]]
+        if with_ml:
+            row += [f"{p:.3f}" for p in evaluation.table_mm_ml[i, j]]
+        rows.append(row)
+    header = ["(S_t-1, L_t, C_t)", "I", "A", "F", "count I", "count A", "count F"]
+    if with_ml:
+        header += ["ML I", "ML A", "ML F"]
+    out += _table(header, rows)
+    out += ["", "Rows without counts are uniform."]
+    if with_ml:
+        prior = evaluation.prior_mm_ml
+        out.append(f"ML prior with cues: I {prior[0]:.3f}, A {prior[1]:.3f}, F {prior[2]:.3f}.")
     return out
 
 

@@ -95,8 +95,9 @@ class Options:
 class PredictionRow:
     """One evaluated (monologue, object, utterance): the crowd's truth and each model's output.
 
-    ``crowd`` holds the counts of I, A and F answers, ``linguistic`` p_L, and ``beliefs[model]``
-    the model's belief over (I, A, F).
+    ``crowd`` holds the counts of I, A and F answers, ``linguistic`` p_L, ``cues`` p_C (none,
+    gaze, gesture) where the study has cues, and ``beliefs[model]`` the model's belief over
+    (I, A, F).
     """
 
     monologue: str
@@ -108,10 +109,11 @@ class PredictionRow:
     beliefs: dict[str, list[float]]
     crowd: list[int]
     linguistic: list[float]
+    cues: list[float] | None = None
 
     def to_dict(self) -> dict:
         """Return the record of evaluation.json's predictions."""
-        return {
+        out = {
             "monologue": self.monologue,
             "object": self.object,
             "utterance": self.utterance,
@@ -122,6 +124,9 @@ class PredictionRow:
             "crowd": self.crowd,
             "linguistic": self.linguistic,
         }
+        if self.cues is not None:
+            out["cues"] = self.cues
+        return out
 
     @classmethod
     def from_dict(cls, data: dict) -> PredictionRow:
@@ -179,6 +184,9 @@ class EvaluationResult:
         csf_ml's table and prior trained on all the data, when csf_ml was evaluated.
     log_likelihood : dict of model -> float or None, or None
         Step 19's data term of each CSF; a None value stands for minus infinity.
+    table_mm, counts_mm : ndarray (3, 9, 3) or None
+        With cues (protocol step 23): the table trained on all the data with p_LC, and its
+        counts; ``table_mm_ml`` and ``prior_mm_ml`` csf_mm_ml's.
     monologues : dict of monologue -> number of utterances
     confusion : dict of model -> ndarray (3, 3)
         Counts, rows the true status and columns the predicted one.
@@ -212,6 +220,10 @@ class EvaluationResult:
     accuracy_by_linguistic: dict[str, dict[str, Accuracy]]
     bootstrap: SequenceBootstrap
     referring_forms: ReferringForms | None = None
+    table_mm: np.ndarray | None = None
+    counts_mm: np.ndarray | None = None
+    table_mm_ml: np.ndarray | None = None
+    prior_mm_ml: np.ndarray | None = None
 
     def summary(self, target_per_cell: int | None = None) -> Summary:
         """Return the summary: ``as_text()``, ``as_markdown()`` (report.md) and ``as_html()``."""
@@ -230,6 +242,11 @@ class EvaluationResult:
             "comparisons": [c.to_dict() for c in self.comparisons],
             "table": self.table.tolist(),
             "counts": self.counts.tolist(),
+        }
+        if self.table_mm is not None:
+            out["table_mm"] = self.table_mm.reshape(27, 3).tolist()
+            out["counts_mm"] = self.counts_mm.reshape(27, 3).tolist()
+        out |= {
             "n_participants": self.n_participants,
             "n_excluded": self.n_excluded,
             "options": self.options.to_dict(),
@@ -238,6 +255,9 @@ class EvaluationResult:
             out["table_ml"] = self.table_ml.reshape(9, 3).tolist()
         if self.prior_ml is not None:
             out["prior_ml"] = self.prior_ml.tolist()
+        if self.table_mm_ml is not None:
+            out["table_mm_ml"] = self.table_mm_ml.reshape(27, 3).tolist()
+            out["prior_mm_ml"] = self.prior_mm_ml.tolist()
         if self.log_likelihood is not None:
             out["log_likelihood"] = dict(self.log_likelihood)
         out |= {
@@ -283,6 +303,10 @@ class EvaluationResult:
         if data["schema"] != SCHEMA:
             raise ValueError(f"schema {data['schema']!r} is not {SCHEMA!r}")
         table_ml, prior_ml = data.get("table_ml"), data.get("prior_ml")
+
+        def optional(key: str, shape: tuple[int, ...]) -> np.ndarray | None:
+            return None if data.get(key) is None else _frozen(data[key]).reshape(shape)
+
         return cls(
             models=tuple(data["models"]),
             predictions=tuple(PredictionRow.from_dict(p) for p in data["predictions"]),
@@ -319,4 +343,8 @@ class EvaluationResult:
             referring_forms=None
             if data.get("referring_forms") is None
             else ReferringForms.from_dict(data["referring_forms"]),
+            table_mm=optional("table_mm", (3, 9, 3)),
+            counts_mm=optional("counts_mm", (3, 9, 3)),
+            table_mm_ml=optional("table_mm_ml", (3, 9, 3)),
+            prior_mm_ml=optional("prior_mm_ml", (3,)),
         )

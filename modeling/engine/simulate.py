@@ -9,9 +9,11 @@ import numpy as np
 import pandas as pd
 
 from .counts import transition_counts
+from .cues import CUE_STATUSES, CueInterval, cue_distributions
 from .filter import INFORMED_PRIOR, check_distribution, filter_beliefs, table_from_counts
 from .inputs import InputError, LinguisticTable, parse_linguistic
 from .linguistic import linguistic_from_mentions
+from .multimodal import SYMBOLS, joint_observations
 
 # A GH-plausible table: topic mentions focus, mentions activate, silence decays.
 DEFAULT_TABLE = np.array(
@@ -42,6 +44,31 @@ MEMORY_TABLE = np.array(
 )
 
 
+# What a crowd that reacts to cues reports after a gaze at or a gesture to an object that was not
+# the topic (protocol step 23's symbols (N or M, gaze or gesture)): activated, sometimes in focus.
+CUE_ROWS = {"gaze": (0.15, 0.75, 0.10), "gesture": (0.35, 0.60, 0.05)}
+# Chance that the speaker looks at or points to an object during a step, and a step's duration.
+GAZE_RATE, GESTURE_RATE = 0.2, 0.1
+STEP_SECONDS = (1.5, 4.0)
+
+
+def multimodal_table(table: np.ndarray, strength: float) -> np.ndarray:
+    """Return the (3, 9, 3) table of a crowd reacting to cues with strength in [0, 1].
+
+    A cue leaves a topic's rows as they are and moves the rows of N and M towards CUE_ROWS by
+    ``strength``; 0 is a crowd that ignores cues (every cue's row is the table's).
+    """
+    if not 0 <= strength <= 1:
+        raise ValueError("cue strength must be in [0, 1]")
+    out = np.empty((3, len(SYMBOLS), 3))
+    for j, (linguistic, cue) in enumerate(SYMBOLS):
+        row = table[:, "NMT".index(linguistic)]
+        if cue != "none" and linguistic != "T":
+            row = (1 - strength) * row + strength * np.asarray(CUE_ROWS[cue])
+        out[:, j] = row
+    return out
+
+
 @dataclass(frozen=True)
 class SimulatedStudy:
     """A synthetic study and the truth it was generated from.
@@ -58,6 +85,11 @@ class SimulatedStudy:
         The exact probability of each coded status in each (monologue, prefix, object) cell.
     expected_table : ndarray (3, 3, 3)
         What the protocol's training converges to with infinitely many participants.
+    cues, cue_intervals : DataFrame or None
+        With cues: the cues.csv frame (protocol step 22) and the annotators' intervals
+        (monologue, annotator, object, kind, start, end) it was computed from.
+    table_mm : ndarray (3, 9, 3) or None
+        With cues: the table the crowd followed (see :func:`multimodal_table`).
     """
 
     linguistic: pd.DataFrame
@@ -68,6 +100,9 @@ class SimulatedStudy:
     prior: np.ndarray
     cell_probabilities: np.ndarray
     expected_table: np.ndarray
+    cues: pd.DataFrame | None = None
+    cue_intervals: pd.DataFrame | None = None
+    table_mm: np.ndarray | None = None
 
 
 def _ids(prefix: str, n: int) -> list[str]:
@@ -83,16 +118,22 @@ def _check_table(table: np.ndarray | None) -> np.ndarray:
 
 
 def cell_probabilities(
-    linguistic: LinguisticTable, table: np.ndarray, prior: np.ndarray, noise: float
+    linguistic: LinguisticTable,
+    table: np.ndarray,
+    prior: np.ndarray,
+    noise: float,
+    p_c: np.ndarray | None = None,
 ) -> np.ndarray:
     """Return the probability of each coded status per (monologue, prefix, object) cell.
 
     The crowd's status distribution after prefix t is the filter's belief under the generating
     table, mixed with ``noise`` of uniform answers. Q1 admits one object, so where the in-focus
     mass of a cell's objects exceeds 1 it is scaled down and the excess moves to activated.
+    With cues ``p_c`` (shaped as p_l) the table is (3, 9, 3) over step 23's symbols.
     """
     n_monologues, t_max, n_objects, _ = linguistic.p_l.shape
-    sequences = linguistic.p_l.transpose(0, 2, 1, 3).reshape(-1, t_max, 3)
+    observed = linguistic.p_l if p_c is None else joint_observations(linguistic.p_l, p_c)
+    sequences = observed.transpose(0, 2, 1, 3).reshape(-1, t_max, observed.shape[-1])
     beliefs = filter_beliefs(table, sequences, prior)
     beliefs = beliefs.reshape(n_monologues, n_objects, t_max, 3).transpose(0, 2, 1, 3)
     probs = (1 - noise) * beliefs + noise / 3
@@ -253,6 +294,9 @@ def simulate_study(
     annotator_noise: float = 0.1,
     mention_rate: float = 0.15,
     attention_fail_rate: float = 0.0125,
+    cues: bool = False,
+    cue_strength: float = 0.0,
+    n_cue_annotators: int = 2,
 ) -> SimulatedStudy:
     """Simulate annotations and crowd answers from a known table, prior and noise.
 
@@ -272,6 +316,14 @@ def simulate_study(
     mention_rate : float
         Chance that a non-topic object is mentioned in an utterance.
     attention_fail_rate : float
+    cues : bool
+        Draw the speaker's gaze and gestures (intervals on a time line of steps) and the cue
+        annotators' intervals, and let the crowd react to the true cues.
+    cue_strength : float
+        How strongly the crowd reacts to cues, 0 (ignores them) to 1 (see multimodal_table).
+    n_cue_annotators : int
+        Annotators who mark the cues (each misses a cue or marks a spurious one with chance
+        ``annotator_noise``).
 
     Returns
     -------
@@ -295,7 +347,15 @@ def simulate_study(
         raise InputError(problems)
     table = _check_table(table)
     prior = check_distribution(prior, "prior")
-    probs = cell_probabilities(parsed, table, prior, noise)
+    drawn = None
+    table_mm = None
+    if cues:
+        # A stream of its own, so that a study without cues draws exactly what it always did.
+        drawn = _cues(parsed, n_cue_annotators, annotator_noise, np.random.default_rng([seed, 22]))
+        table_mm = multimodal_table(table, cue_strength)
+        probs = cell_probabilities(parsed, table_mm, prior, noise, p_c=drawn[2])
+    else:
+        probs = cell_probabilities(parsed, table, prior, noise)
     responses = _responses(parsed, probs, n_participants, attention_fail_rate, rng)
     return SimulatedStudy(
         linguistic=linguistic,
@@ -306,7 +366,70 @@ def simulate_study(
         prior=prior,
         cell_probabilities=probs,
         expected_table=expected_table(parsed, probs, responses),
+        cues=None if drawn is None else drawn[0],
+        cue_intervals=None if drawn is None else drawn[1],
+        table_mm=table_mm,
     )
+
+
+def _cues(
+    parsed: LinguisticTable, n_annotators: int, annotator_noise: float, rng: np.random.Generator
+) -> tuple[pd.DataFrame, pd.DataFrame, np.ndarray]:
+    """Draw the speaker's cues and the annotators' intervals; return cues.csv, intervals, true p_C.
+
+    Steps last STEP_SECONDS; in each, the speaker looks at an object with chance GAZE_RATE or
+    points to it with chance GESTURE_RATE, for 0.3 to 1.5 s from a moment inside the step (a
+    cue may run into the next step). Step 22 turns intervals into cues, the true ones with the
+    speaker as the only annotator.
+    """
+    n_monologues, t_max, n_objects, _ = parsed.p_l.shape
+    annotators = _ids("c", n_annotators)
+    p_c = np.zeros((n_monologues, t_max, n_objects, 3))
+    rows, interval_rows = [], []
+    for m, (monologue, length) in enumerate(zip(parsed.monologues, parsed.lengths, strict=True)):
+        bounds = np.concatenate([[0.0], np.cumsum(rng.uniform(*STEP_SECONDS, size=length))])
+        steps = list(zip(bounds[:-1].tolist(), bounds[1:].tolist(), strict=True))
+        true, marked = [], []
+        for start, end in steps:
+            draw = rng.random(n_objects)
+            kinds = np.where(draw < GESTURE_RATE, "gesture", "")
+            kinds = np.where(
+                (draw >= GESTURE_RATE) & (draw < GESTURE_RATE + GAZE_RATE), "gaze", kinds
+            )
+            for o in np.flatnonzero(kinds != ""):
+                begin = float(rng.uniform(start, end))
+                finish = min(begin + float(rng.uniform(0.3, 1.5)), float(bounds[-1]))
+                if finish <= begin:
+                    continue
+                cue = (parsed.objects[o], str(kinds[o]), begin, finish)
+                true.append(CueInterval("speaker", *cue))
+                for annotator in annotators:
+                    if rng.random() >= annotator_noise:
+                        marked.append(CueInterval(annotator, *cue))
+            for annotator in annotators:
+                if rng.random() < annotator_noise:
+                    o = int(rng.integers(n_objects))
+                    kind = ("gaze", "gesture")[int(rng.integers(2))]
+                    begin = float(rng.uniform(start, end))
+                    marked.append(
+                        CueInterval(
+                            annotator, parsed.objects[o], kind, begin, min(begin + 0.5, end)
+                        )
+                    )
+        truth = cue_distributions(true, annotators=["speaker"], objects=parsed.objects, steps=steps)
+        seen = cue_distributions(marked, annotators=annotators, objects=parsed.objects, steps=steps)
+        for (t, obj), p in truth.items():
+            p_c[m, t - 1, parsed.objects.index(obj)] = p
+        for (t, obj), p in sorted(seen.items()):
+            rows.append((monologue, t, obj, *p))
+        interval_rows += [
+            (monologue, i.annotator, i.object, i.kind, i.start, i.end) for i in marked
+        ]
+    cues = pd.DataFrame(rows, columns=["monologue", "utterance", "object", *CUE_STATUSES])
+    intervals = pd.DataFrame(
+        interval_rows, columns=["monologue", "annotator", "object", "kind", "start", "end"]
+    )
+    return cues, intervals, p_c
 
 
 def expected_table(

@@ -15,7 +15,8 @@ class StudyArrays:
     """Everything the protocol needs, indexed [monologue, utterance - 1, object, status].
 
     ``histograms[m, t, o, s]`` counts included participants who heard prefix t+1 of monologue m
-    and were coded s for object o (protocol steps 1-2); ``p_l`` is zero-padded the same way.
+    and were coded s for object o (protocol steps 1-2); ``p_l`` is zero-padded the same way,
+    and so is ``p_c``, the cues (p_none, p_gaze, p_gesture) of step 22 where the study has them.
     """
 
     monologues: tuple[str, ...]
@@ -26,10 +27,15 @@ class StudyArrays:
     n_participants: int
     n_excluded: int
     n_dropped: int
+    p_c: np.ndarray | None = None
 
 
 def study_arrays(
-    linguistic: LinguisticTable, responses: ResponseTable, *, q1_only: str = "in_focus"
+    linguistic: LinguisticTable,
+    responses: ResponseTable,
+    *,
+    q1_only: str = "in_focus",
+    p_c: np.ndarray | None = None,
 ) -> StudyArrays:
     """Build the status histograms from parsed responses without looping over participants."""
     check_q1_only(q1_only)
@@ -68,4 +74,5 @@ def study_arrays(
         n_participants=int(included.sum()),
         n_excluded=int((~included).sum()),
         n_dropped=dropped,
+        p_c=p_c,
     )
