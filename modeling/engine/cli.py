@@ -17,6 +17,7 @@ from .io import (
     read_forms,
     read_linguistic,
     read_responses,
+    write_cues,
     write_engine_csvs,
     write_outputs,
     write_plan,
@@ -208,6 +209,15 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--noise", type=SHARE, default=0.1, help="share of random crowd answers")
     sim.add_argument("--annotator-noise", type=SHARE, default=0.1)
     sim.add_argument("--attention-fail-rate", type=SHARE, default=0.0125)
+    sim.add_argument(
+        "--cues", action="store_true", help="draw gaze and gestures too and write cues.csv"
+    )
+    sim.add_argument(
+        "--cue-strength",
+        type=SHARE,
+        default=0.0,
+        help="how strongly the crowd reacts to cues, 0 (ignores them) to 1 (with --cues)",
+    )
 
     bench = commands.add_parser("bench", help="print the benchmark figures")
     bench.add_argument(
@@ -476,9 +486,13 @@ def _simulate(args: argparse.Namespace) -> int:
         annotator_noise=args.annotator_noise,
         attention_fail_rate=args.attention_fail_rate,
         seed=args.seed,
+        cues=args.cues,
+        cue_strength=args.cue_strength,
     )
     try:
         paths = write_engine_csvs(study.linguistic, study.responses, args.out)
+        if study.cues is not None:
+            paths.append(write_cues(study.cues, args.out))
     except OSError as error:
         return _unwritable(error, args.out)
     for path in paths:

@@ -133,7 +133,7 @@ def _complete_table(
     if problems:
         return None, problems, None
     if len(frame) == 0:
-        return None, [f"{source}:2: no data rows"]
+        return None, [f"{source}:2: no data rows"], None
     lines = row_lines(frame)
     monologue = _text(frame["monologue"])
     obj = _text(frame["object"])

@@ -41,6 +41,7 @@ __all__ = [
     "read_table",
     "responses_csv",
     "validate_inputs",
+    "write_cues",
     "write_engine_csvs",
     "write_outputs",
 ]
@@ -346,6 +347,14 @@ def write_engine_csvs(
     _atomic_write(paths[0], linguistic_csv(linguistic))
     _atomic_write(paths[1], responses_csv(responses))
     return paths
+
+
+def write_cues(cues: pd.DataFrame, out_dir: str | os.PathLike) -> Path:
+    """Write a cues table as cues.csv in out_dir; return the file."""
+    path = Path(out_dir) / "cues.csv"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    _atomic_write(path, cues_csv(cues))
+    return path
 
 
 def write_plan(plan: dict, curve: pd.DataFrame, out_dir: str | os.PathLike) -> list[Path]:
