@@ -6,6 +6,9 @@ utterances x 8 objects, 158 participants) and with a 10x crowd, csf_mm_ml's held
 (leave-one-out) log-loss against csf_ml's (target: >= 5 % lower at 10x in every seed, LOO
 accuracy not lower), and where the crowd ignores cues (strength 0) whether the multimodal
 models are worse by more than the sequence bootstrap's interval of the accuracy difference.
+The log-loss is the report's (against the majority status, beliefs smoothed by epsilon 0.01);
+the cross-entropy against the crowd's answer shares is shown beside it (its floor is the
+crowd's own entropy, so its relative changes are smaller).
 
 (b) Cost: the whole evaluation (bootstrap off) of a 200 monologues x 6 utterances x 20 objects
 study with 1,000,000 participants, with and without its cues, in the same run, CPU time on one
@@ -66,7 +69,7 @@ def quality(seeds: int, strength: float) -> int:
     ):
         print(f"\n### {crowd_label} (cue strength {react:g}, {crowd} participants)\n")
         print(
-            "| seed | log-loss (crowd) csf_ml | csf_mm_ml | gain % | log-loss (majority) "
+            "| seed | log-loss csf_ml | csf_mm_ml | gain % | cross-entropy (crowd) "
             "csf_ml | csf_mm_ml | accuracy csf_ml | csf_mm_ml | accuracy difference 95 % CI |"
         )
         print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |")
@@ -75,7 +78,7 @@ def quality(seeds: int, strength: float) -> int:
         for seed in range(seeds):
             r = _one(seed, crowd, react, bootstrap=1000 if react == 0 else 0)
             ml, mm = r["csf_ml"], r["csf_mm_ml"]
-            gain = 1 - mm["log_loss_crowd"] / ml["log_loss_crowd"]
+            gain = 1 - mm["log_loss_majority"] / ml["log_loss_majority"]
             gains.append(gain)
             ci = r["difference_ci"]
             # Worse by more than the interval: csf_ml - csf_mm_ml's interval lies above 0.
@@ -86,9 +89,9 @@ def quality(seeds: int, strength: float) -> int:
                 failures += 1
             shown = "" if ci is None else f"[{100 * ci[0]:.1f}, {100 * ci[1]:.1f}]"
             print(
-                f"| {seed} | {ml['log_loss_crowd']:.4f} | {mm['log_loss_crowd']:.4f} | "
-                f"{100 * gain:.1f} | {ml['log_loss_majority']:.4f} | "
-                f"{mm['log_loss_majority']:.4f} | {100 * ml['accuracy']:.1f} | "
+                f"| {seed} | {ml['log_loss_majority']:.4f} | {mm['log_loss_majority']:.4f} | "
+                f"{100 * gain:.1f} | {ml['log_loss_crowd']:.4f} | "
+                f"{mm['log_loss_crowd']:.4f} | {100 * ml['accuracy']:.1f} | "
                 f"{100 * mm['accuracy']:.1f} | {shown} |"
             )
         print(

@@ -22,6 +22,7 @@ from .io import (
     write_outputs,
     write_plan,
 )
+from .multimodal import MULTIMODAL_MODELS
 from .plan import (
     CROWD_MODELS,
     DEFAULT_GRID,
@@ -197,6 +198,17 @@ def _parser() -> argparse.ArgumentParser:
     plan.add_argument("--monologues", type=SIMULATED, default=4, help="simulator: monologues")
     plan.add_argument("--utterances", type=SIMULATED, default=4, help="simulator: utterances each")
     plan.add_argument("--objects", type=SIMULATED, default=8, help="simulator: objects")
+    plan.add_argument(
+        "--cues",
+        action="store_true",
+        help="simulator: draw gaze and gestures (to plan e.g. --pair csf_mm_ml:csf_ml)",
+    )
+    plan.add_argument(
+        "--cue-strength",
+        type=SHARE,
+        default=0.5,
+        help="simulator: how strongly the crowd reacts to cues, 0 to 1 (default %(default)s)",
+    )
 
     sim = commands.add_parser("simulate", help="write a simulated linguistic.csv + responses.csv")
     sim.add_argument("--out", required=True, help="output folder")
@@ -429,6 +441,8 @@ def _plan_design(args: argparse.Namespace) -> tuple:
                 n_objects=args.objects,
                 noise=args.noise,
                 seed=args.seed,
+                cues=args.cues,
+                cue_strength=args.cue_strength,
             )
         return design.repeated(args.repeat_monologues), []
     except InputError as error:
@@ -454,6 +468,10 @@ def _plan(args: argparse.Namespace) -> int:
     design, problems = _plan_design(args)
     if problems:
         return _report_problems(problems)
+    if design.p_c is None and any(m in MULTIMODAL_MODELS for m in args.pair):
+        return _report_problems(
+            [f"error: --pair {':'.join(args.pair)}: the multimodal models need cues (--cues)"]
+        )
     plan = plan_power(design, **options)
     try:
         paths = write_plan(plan.to_dict(), plan.curve_frame(), args.out)

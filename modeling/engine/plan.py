@@ -19,9 +19,10 @@ from .filter import (
     table_from_counts,
 )
 from .fsm import FSM_PRIOR, fsm_table
-from .inputs import LinguisticTable, parse_inputs
+from .inputs import LinguisticTable, parse_cues, parse_inputs
 from .metrics import accuracies
 from .ml import MaximumLikelihoodFilter
+from .multimodal import MULTIMODAL_MODELS
 from .ratings import SCALE, signed_rank
 from .results import EvaluationResult
 from .simulate import _answers, cell_probabilities, simulate_study
@@ -47,7 +48,9 @@ class PlanDesign:
     """The shape of the study to plan and the crowd that answers it.
 
     ``cell_probabilities[m, t, o]`` is the chance that a participant who heard prefix t+1 of
-    monologue m is coded (I, A, F) for object o; ``p_l`` the linguistic statuses, zero-padded.
+    monologue m is coded (I, A, F) for object o; ``p_l`` the linguistic statuses, zero-padded,
+    and ``p_c`` the cues (protocol step 22) where the design has them (the multimodal models
+    need them).
     """
 
     monologues: tuple[str, ...]
@@ -62,6 +65,7 @@ class PlanDesign:
     fsm: str = "W"
     ml_alpha: float = 0.0
     repeat_monologues: int = 1
+    p_c: np.ndarray | None = None
 
     @property
     def n_cells(self) -> int:
@@ -82,11 +86,12 @@ class PlanDesign:
             p_l=np.tile(self.p_l, (times, 1, 1, 1)),
             cell_probabilities=np.tile(self.cell_probabilities, (times, 1, 1, 1)),
             repeat_monologues=self.repeat_monologues * times,
+            p_c=None if self.p_c is None else np.tile(self.p_c, (times, 1, 1, 1)),
         )
 
     def summary(self) -> dict:
         """Return the design's shape and crowd model as a JSON-safe dict."""
-        return {
+        out = {
             "source": self.source,
             "crowd": self.crowd,
             "monologues": len(self.monologues),
@@ -99,6 +104,9 @@ class PlanDesign:
             "ml_alpha": float(self.ml_alpha),
             "repeat_monologues": int(self.repeat_monologues),
         }
+        if self.p_c is not None:
+            out["cues"] = True
+        return out
 
 
 def _filter_probabilities(
@@ -314,11 +322,15 @@ def design_from_simulator(
     noise: float = 0.1,
     seed: int = 0,
     attention_fail_rate: float = 0.0125,
+    cues: bool = False,
+    cue_strength: float = 0.0,
 ) -> PlanDesign:
     """Return the simulator's design: its annotations and its generating table as the crowd.
 
     The defaults are the paper's shape (4 monologues of 4 utterances, 8 objects) and the
-    simulator's GH-plausible table (``simulate.DEFAULT_TABLE``).
+    simulator's GH-plausible table (``simulate.DEFAULT_TABLE``). With ``cues`` the simulator
+    draws gaze and gestures and the crowd reacts to them with ``cue_strength`` (0 to 1), so
+    that the multimodal models (e.g. ``csf_mm_ml`` against ``csf_ml``) can be planned.
     """
     study = simulate_study(
         n_monologues=n_monologues,
@@ -329,8 +341,11 @@ def design_from_simulator(
         prior=prior,
         noise=noise,
         seed=seed,
+        cues=cues,
+        cue_strength=cue_strength,
     )
     linguistic_arrays, _ = parse_inputs(study.linguistic, study.responses)
+    p_c = None if study.cues is None else parse_cues(study.cues, linguistic_arrays)[0]
     return PlanDesign(
         monologues=linguistic_arrays.monologues,
         objects=linguistic_arrays.objects,
@@ -340,6 +355,7 @@ def design_from_simulator(
         exclusion_rate=float(attention_fail_rate),
         source="simulator",
         crowd="filter",
+        p_c=p_c,
     )
 
 
@@ -473,8 +489,9 @@ def check_plan_parameters(
     if isinstance(replicates, bool) or not isinstance(replicates, int) or replicates < 1:
         problems.append(f"replicates must be a whole number ≥ 1, not {replicates!r}")
     pair = list(pair)
-    if len(pair) != 2 or any(m not in MODELS for m in pair) or pair[0] == pair[1]:
-        problems.append(f"pair must be two different models of {', '.join(MODELS)}, not {pair!r}")
+    known = (*MODELS, *MULTIMODAL_MODELS)
+    if len(pair) != 2 or any(m not in known for m in pair) or pair[0] == pair[1]:
+        problems.append(f"pair must be two different models of {', '.join(known)}, not {pair!r}")
     for name, value in (("significance", significance), ("power", power)):
         if not isinstance(value, int | float) or not 0 < value < 1:
             problems.append(f"{name} must be a number strictly between 0 and 1, not {value!r}")
@@ -504,6 +521,7 @@ def _simulated_study(design: PlanDesign, n: int, rng: np.random.Generator) -> St
         n_participants=int(included.sum()),
         n_excluded=int((~included).sum()),
         n_dropped=0,
+        p_c=design.p_c,
     )
 
 
@@ -551,7 +569,7 @@ def _pair_hits(
         truth, predicted = lean_predictions(
             study, pair, seed=seed, smoothing=design.smoothing, fsm=design.fsm
         )
-    else:  # csf_ml: its leave-one-out refits, as the evaluation makes them
+    else:  # csf_ml, the multimodal models: their leave-one-out fits, as the evaluation's
         predictions, _ = predict_study(
             study, seed=seed, alpha=design.smoothing, fsm=design.fsm, ml_alpha=design.ml_alpha
         )
@@ -597,6 +615,8 @@ def plan_power(
     )
     if problems:
         raise ValueError("\n".join(problems))
+    if design.p_c is None and any(m in MULTIMODAL_MODELS for m in pair):
+        raise ValueError(f"{' and '.join(pair)}: the multimodal models need a design with cues")
     pair = (pair[0], pair[1])
     total = len(grid) * replicates
     points = []

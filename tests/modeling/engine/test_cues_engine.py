@@ -384,3 +384,37 @@ def test_cli_simulate_writes_cues_csv(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["simulate", "--out", str(out), "--cues", "--cue-strength", "2"])
     assert "--cue-strength" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------------------------
+# The planner
+
+
+def test_plan_csf_mm_ml_vs_csf_ml_with_a_crowd_reacting_to_cues():
+    from modeling.engine.plan import design_from_simulator, plan_power
+
+    design = design_from_simulator(cues=True, cue_strength=1.0)
+    assert design.p_c is not None and design.summary()["cues"] is True
+    plan = plan_power(design, grid=(6,), replicates=2, pair=("csf_mm_ml", "csf_ml"))
+    assert plan.pair == ("csf_mm_ml", "csf_ml")
+    assert "csf_mm_ml vs csf_ml" in plan.answer
+    assert plan.points[-1].mean_accuracy_a > plan.points[-1].mean_accuracy_b
+    plain = design_from_simulator()
+    assert "cues" not in plain.summary()
+    with pytest.raises(ValueError, match="the multimodal models need a design with cues"):
+        plan_power(plain, grid=(2,), replicates=1, pair=("csf_mm_ml", "csf_ml"))
+
+
+def test_cli_plans_csf_mm_ml_vs_csf_ml_and_refuses_it_without_cues(tmp_path, capsys):
+    out = tmp_path / "plan"
+    args = ["plan", "--out", str(out), "--grid", "2", "--replicates", "1"]
+    assert main([*args, "--pair", "csf_mm_ml:csf_ml", "--cues", "--cue-strength", "1"]) == 0
+    plan = json.loads((out / "plan.json").read_text())
+    assert plan["pair"] == ["csf_mm_ml", "csf_ml"]
+    assert "csf_mm_ml vs csf_ml" in plan["answer"]
+    capsys.readouterr()
+    empty = tmp_path / "refused"
+    assert main(["plan", "--out", str(empty), "--grid", "2", "--replicates", "2",
+                 "--pair", "csf_mm_ml:csf_ml"]) == 2  # fmt: skip
+    assert "the multimodal models need cues (--cues)" in capsys.readouterr().err
+    assert not empty.exists()
