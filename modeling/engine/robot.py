@@ -7,10 +7,59 @@ from typing import Any
 
 import numpy as np
 
+from .cues import CUE_STATUSES
 from .filter import CognitiveStatusFilter, check_distribution, check_distributions
+from .multimodal import N_SYMBOLS, joint_observations
 from .statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES, argmax_first
 
 NOT_MENTIONED = np.array([1.0, 0.0, 0.0])
+NO_CUE = np.array([1.0, 0.0, 0.0])
+
+Cue = str | Sequence[float] | Mapping[str, float]
+
+
+def cue_distribution(value: Cue) -> np.ndarray:
+    """Return a cue given as "none"/"gaze"/"gesture", [p_none, p_gaze, p_gesture] or a dict."""
+    if isinstance(value, str):
+        if value not in CUE_STATUSES:
+            raise ValueError(f"cue must be one of {CUE_STATUSES}, not {value!r}")
+        return np.eye(3)[CUE_STATUSES.index(value)]
+    if isinstance(value, Mapping):
+        unknown = set(value) - set(CUE_STATUSES)
+        if unknown:
+            raise ValueError(f"unknown cue(s) {sorted(unknown)}")
+        value = [float(value.get(c, 0.0)) for c in CUE_STATUSES]
+    return check_distribution(value, "cue")
+
+
+def check_table_mm(table: Any) -> np.ndarray:
+    """Return a multimodal table (27 x 3 rows or 3 x 9 x 3) as (3, 9, 3), raising ValueError."""
+    try:
+        array = np.asarray(table, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError("table_mm must be 27 rows of 3 probabilities") from None
+    if array.size != 3 * N_SYMBOLS * 3 or array.ndim not in (2, 3):
+        raise ValueError("table_mm must be 27 rows of 3 probabilities")
+    array = array.reshape(3, N_SYMBOLS, 3)
+    if not np.isfinite(array).all() or (array < 0).any():
+        raise ValueError("table_mm must hold probabilities")
+    if not np.allclose(array.sum(axis=-1), 1.0, atol=1e-6):
+        raise ValueError("every row of table_mm must sum to 1")
+    return array
+
+
+def with_cues(model: Mapping[str, Any], table_mm: Any) -> dict:
+    """Return a model.json dict with the multimodal table of a run with cues (protocol step 23).
+
+    ``table_mm`` (27 x 3, rows (S', L, C) in evaluation.json's order) and ``cue_statuses`` are
+    added beside the filter's keys; :meth:`CognitiveStatusFilter.from_dict` ignores them, so the
+    file still loads as a plain filter.
+    """
+    return {
+        **dict(model),
+        "cue_statuses": list(CUE_STATUSES),
+        "table_mm": check_table_mm(table_mm).reshape(3 * N_SYMBOLS, 3).tolist(),
+    }
 
 
 def linguistic_distribution(value: str | Sequence[float] | Mapping[str, float]) -> np.ndarray:
@@ -61,11 +110,19 @@ class CognitiveStatusEngine:
         A fitted filter (table and prior).
     objects : iterable of str, optional
         Objects familiar from the start; they begin at the filter's prior.
+    table_mm : array (27, 3) or (3, 9, 3), optional
+        The multimodal table of a run with cues; :meth:`observe` then takes a cue per object.
     """
 
-    def __init__(self, estimator: CognitiveStatusFilter, objects: Iterable[str] = ()):
+    def __init__(
+        self,
+        estimator: CognitiveStatusFilter,
+        objects: Iterable[str] = (),
+        table_mm: Any = None,
+    ):
         estimator._check_fitted()
         self.estimator = estimator
+        self.table_mm = None if table_mm is None else check_table_mm(table_mm)
         self._beliefs: dict[str, np.ndarray] = {}
         self.add_objects(dict.fromkeys(objects, estimator.prior))
 
@@ -73,8 +130,12 @@ class CognitiveStatusEngine:
     def from_dict(
         cls, model: Mapping[str, Any], objects: Iterable[str] = ()
     ) -> CognitiveStatusEngine:
-        """Build an engine from :meth:`CognitiveStatusFilter.to_dict` output."""
-        return cls(CognitiveStatusFilter.from_dict(dict(model)), objects)
+        """Build an engine from a model.json dict (and its ``table_mm``, see :func:`with_cues`)."""
+        if model.get("cue_statuses", list(CUE_STATUSES)) != list(CUE_STATUSES):
+            raise ValueError(f"cue_statuses must be {list(CUE_STATUSES)}")
+        return cls(
+            CognitiveStatusFilter.from_dict(dict(model)), objects, table_mm=model.get("table_mm")
+        )
 
     def add_object(
         self, obj: str, belief: Sequence[float] | Mapping[str, float] | None = None
@@ -88,7 +149,11 @@ class CognitiveStatusEngine:
         vectors = check_distributions(rows, "belief")
         self._beliefs.update(zip(map(str, beliefs), vectors, strict=True))
 
-    def observe(self, utterance: Mapping[str, str | Sequence[float] | Mapping[str, float]]) -> dict:
+    def observe(
+        self,
+        utterance: Mapping[str, str | Sequence[float] | Mapping[str, float]],
+        cues: Mapping[str, Cue] | None = None,
+    ) -> dict:
         """Update every belief with one utterance and return the new beliefs.
 
         Parameters
@@ -97,20 +162,37 @@ class CognitiveStatusEngine:
             ``{object: status}`` for the objects the utterance refers to, a status being "M"/"T",
             a distribution [pN, pM, pT] or {"N": .., "M": .., "T": ..}. Known objects not listed
             are not mentioned (N); listed objects not yet known become familiar first.
+        cues : mapping, optional
+            ``{object: cue}`` during the utterance, a cue being "none"/"gaze"/"gesture", a
+            distribution [p_none, p_gaze, p_gesture] or a dict of them; objects not listed had
+            none. Only for a model fitted with cues (``table_mm``), whose table is then used
+            (protocol step 23); cued objects not yet known become familiar first.
 
         Returns
         -------
         dict
             ``{object: [pI, pA, pF]}`` for every known object.
+
+        Raises
+        ------
+        ValueError
+            For an unknown status or cue, or cues given to a model fitted without them.
         """
         observed = {str(obj): linguistic_distribution(v) for obj, v in utterance.items()}
-        new = (obj for obj in observed if obj not in self._beliefs)
+        if cues is not None and self.table_mm is None:
+            raise ValueError("this model was fitted without cues (it has no table_mm)")
+        cued = {str(obj): cue_distribution(v) for obj, v in (cues or {}).items()}
+        new = (obj for obj in [*observed, *cued] if obj not in self._beliefs)
         self.add_objects(dict.fromkeys(new, self.estimator.prior))
         names = list(self._beliefs)
         if names:
             beliefs = np.stack([self._beliefs[o] for o in names])
             p_l = np.stack([observed.get(o, NOT_MENTIONED) for o in names])
             table = self.estimator.table_
+            if self.table_mm is not None:
+                # Without a cue every object had none: the nine symbols' (l, none) rows.
+                p_c = np.stack([cued.get(o, NO_CUE) for o in names])
+                p_l, table = joint_observations(p_l, p_c), self.table_mm
             raw = np.einsum("bi,bl,ils->bs", beliefs, p_l, table)
             updated = raw / raw.sum(axis=1, keepdims=True)
             self._beliefs = dict(zip(names, updated, strict=True))
@@ -151,6 +233,7 @@ def observe(
     model: Mapping[str, Any] | CognitiveStatusFilter,
     beliefs: Mapping[str, Sequence[float] | Mapping[str, float]] | None,
     utterance: Mapping[str, str | Sequence[float] | Mapping[str, float]],
+    cues: Mapping[str, Cue] | None = None,
 ) -> dict:
     """Return the beliefs after one utterance, without keeping state between calls.
 
@@ -160,20 +243,19 @@ def observe(
         A fitted filter or its :meth:`CognitiveStatusFilter.to_dict` output.
     beliefs : mapping or None
         ``{object: [pI, pA, pF]}`` before the utterance (None: no object is familiar yet).
-    utterance : mapping
-        As for :meth:`CognitiveStatusEngine.observe`.
+    utterance, cues : mapping
+        As for :meth:`CognitiveStatusEngine.observe`; cues need a model with ``table_mm``.
 
     Returns
     -------
     dict
         ``{object: [pI, pA, pF]}`` after the utterance.
     """
-    estimator = (
-        model
+    engine = (
+        CognitiveStatusEngine(model)
         if isinstance(model, CognitiveStatusFilter)
-        else CognitiveStatusFilter.from_dict(dict(model))
+        else CognitiveStatusEngine.from_dict(model)
     )
-    engine = CognitiveStatusEngine(estimator)
     for obj, belief in (beliefs or {}).items():
         engine.add_object(obj, belief)
-    return engine.observe(utterance)
+    return engine.observe(utterance, cues)

@@ -418,3 +418,68 @@ def test_cli_plans_csf_mm_ml_vs_csf_ml_and_refuses_it_without_cues(tmp_path, cap
                  "--pair", "csf_mm_ml:csf_ml"]) == 2  # fmt: skip
     assert "the multimodal models need cues (--cues)" in capsys.readouterr().err
     assert not empty.exists()
+
+
+# --------------------------------------------------------------------------------------------
+# The robot
+
+
+def _robot_model():
+    from modeling.engine import CognitiveStatusFilter
+    from modeling.engine.robot import with_cues
+
+    study = simulate_study(seed=6, cues=True, cue_strength=1.0, n_participants=600)
+    result = evaluate(study.linguistic, study.responses, cues=study.cues, bootstrap=0, ml=False)
+    plain = CognitiveStatusFilter.from_table(result.table, counts=result.counts).to_dict()
+    return plain, with_cues(plain, result.to_dict()["table_mm"]), result
+
+
+def test_robot_observes_cues_with_the_multimodal_table():
+    from modeling.engine.robot import CognitiveStatusEngine, observe
+
+    _, model, result = _robot_model()
+    assert json.loads(json.dumps(model))["table_mm"] == result.to_dict()["table_mm"]
+    engine = CognitiveStatusEngine.from_dict(model, objects=["o1", "o2"])
+    after = engine.observe({"o1": "M"}, cues={"o2": "gesture"})
+    # By hand: o2 is not mentioned, with a gesture, from the prior: symbol (N, gesture) = 2.
+    prior = np.asarray(model["prior"])
+    expected = prior @ result.table_mm[:, 2, :]
+    assert after["o2"] == pytest.approx((expected / expected.sum()).tolist(), abs=1e-12)
+    mentioned = prior @ result.table_mm[:, 3, :]  # (M, none)
+    assert after["o1"] == pytest.approx((mentioned / mentioned.sum()).tolist(), abs=1e-12)
+    # A soft cue, and the stateless observe, agree with the engine.
+    soft = observe(model, {"o1": [0.2, 0.3, 0.5]}, {"o1": "T"}, {"o1": {"gaze": 0.5, "none": 0.5}})
+    p_lc = joint_observations(np.array([0, 0, 1.0]), np.array([0.5, 0.5, 0]))
+    raw = np.einsum("i,l,ils->s", [0.2, 0.3, 0.5], p_lc, result.table_mm)
+    assert soft["o1"] == pytest.approx((raw / raw.sum()).tolist(), abs=1e-12)
+    # Without cues the multimodal table's (l, none) rows are used.
+    again = CognitiveStatusEngine.from_dict(model, objects=["o1"]).observe({"o1": "T"})
+    top = prior @ result.table_mm[:, 6, :]
+    assert again["o1"] == pytest.approx((top / top.sum()).tolist(), abs=1e-12)
+
+
+def test_robot_model_with_cues_still_loads_as_a_filter_and_bad_cues_are_refused():
+    from modeling.engine import CognitiveStatusFilter
+    from modeling.engine.robot import CognitiveStatusEngine, observe, with_cues
+
+    plain, model, _ = _robot_model()
+    np.testing.assert_array_equal(
+        CognitiveStatusFilter.from_dict(model).table_, CognitiveStatusFilter.from_dict(plain).table_
+    )
+    with pytest.raises(ValueError, match="fitted without cues"):
+        observe(plain, None, {"o1": "M"}, {"o1": "gaze"})
+    engine = CognitiveStatusEngine.from_dict(model, objects=["o1"])
+    before = engine.beliefs
+    with pytest.raises(ValueError, match="cue must be one of"):
+        engine.observe({"o1": "M"}, {"o1": "wink"})
+    with pytest.raises(ValueError, match=r"unknown cue\(s\) \['wink'\]"):
+        engine.observe({}, {"o1": {"wink": 1.0}})
+    with pytest.raises(ValueError, match="cue must sum to 1"):
+        engine.observe({}, {"o1": [0.5, 0.1, 0.1]})
+    assert engine.beliefs == before  # bad input changes nothing
+    with pytest.raises(ValueError, match="27 rows of 3"):
+        with_cues(plain, [[1, 0, 0]] * 9)
+    with pytest.raises(ValueError, match="must sum to 1"):
+        with_cues(plain, [[0.5, 0, 0]] * 27)
+    with pytest.raises(ValueError, match="cue_statuses must be"):
+        CognitiveStatusEngine.from_dict({**model, "cue_statuses": ["gaze", "none", "gesture"]})
