@@ -82,6 +82,9 @@ def _study_figures(title: str, study, repeat: int) -> None:
     ml_time, _ = _timed(lambda: evaluate(linguistic, responses, bootstrap=0), repeat)
     bootstrap_time, _ = _timed(lambda: evaluate(linguistic, responses, ml=False), repeat)
     whole_time, evaluation = _timed(lambda: evaluate(linguistic, responses), repeat)
+    cues = study.cues
+    # Protocol 3's multimodal family on the same study and its cues, in the same run.
+    cues_time, _ = _timed(lambda: evaluate(linguistic, responses, cues=cues, bootstrap=0), repeat)
     wall_start = time.perf_counter()
     evaluate(linguistic, responses)
     wall_time = time.perf_counter() - wall_start
@@ -106,6 +109,12 @@ def _study_figures(title: str, study, repeat: int) -> None:
         (f"+ csf_ml's {n_folds:,} folds", ml_time - paper_time, ""),
         ("+ bootstrap, 1,000 resamples", bootstrap_time - paper_time, ""),
         ("whole evaluation", whole_time, f" (wall {wall_time:.2f} s)"),
+        (
+            f"+ the multimodal family ({n_folds:,} folds)",
+            cues_time - ml_time,
+            f" (4 models with cues; whole evaluation with cues, no bootstrap: {cues_time:.2f} s"
+            f" = {cues_time / ml_time:.2f}x without)",
+        ),
     )
     for label, seconds, note in lines:
         print(f"    {label:<34}{seconds * 1000:10.1f} ms{note}")
@@ -164,7 +173,9 @@ def _run_benchmark(*, large_participants: int, naive: bool) -> None:
     print("five models and csf_ml on their folds, statistics and a 1,000-resample bootstrap;")
     print("each family's share on its own line; CPU times on one thread, best of runs.")
     print()
-    paper = simulate_study(seed=0)
+    # With cues, so that the multimodal family is timed on the same study; the crowd reacts to
+    # them (strength 0.5).
+    paper = simulate_study(seed=0, cues=True, cue_strength=0.5)
     _study_figures("a", paper, repeat=5)
     print()
     start = time.perf_counter()
@@ -174,6 +185,8 @@ def _run_benchmark(*, large_participants: int, naive: bool) -> None:
         n_objects=20,
         n_participants=large_participants,
         seed=1,
+        cues=True,
+        cue_strength=0.5,
     )
     print(f"    (simulating the large study took {time.perf_counter() - start:.1f} s)")
     _study_figures("b", large, repeat=1)
