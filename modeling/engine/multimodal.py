@@ -17,7 +17,8 @@ from .counts import leave_one_out_counts, sequence_counts
 from .cues import CUE_STATUSES
 from .filter import INFORMED_PRIOR, UNIFORM_PRIOR, filter_beliefs, table_from_counts
 from .fsm import FSM_PRIOR
-from .ml import MaximumLikelihoodFilter, leave_one_out_fits, log_likelihood
+from .leave_one_out import leave_one_out_fits
+from .ml import MaximumLikelihoodFilter, log_likelihood
 from .statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES
 
 MULTIMODAL_MODELS = ("csf_mm_uniform", "csf_mm_informed", "csf_mm_ml", "fsm_mm")

@@ -255,7 +255,14 @@ def _cues(evaluation: EvaluationResult) -> list[str]:
     ]
     comparisons = {(c.a, c.b): c for c in evaluation.comparisons}
     scores = evaluation.probabilistic.scores
-    pairs = [(w, m) for m, w in WITHOUT_CUES.items() if m in evaluation.models]
+    # With training studies the multimodal models are leave-one-out on this study, as the
+    # *_loo models are: those are their twins.
+    models = evaluation.models
+    pairs = [
+        (f"{w}_loo" if f"{w}_loo" in models else w, m)
+        for m, w in WITHOUT_CUES.items()
+        if m in models
+    ]
     rows = []
     for without, with_cues in pairs:
         a, b = evaluation.accuracy[without], evaluation.accuracy[with_cues]
