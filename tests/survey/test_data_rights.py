@@ -19,12 +19,13 @@ from studies.study_services import study_duplicate
 from survey import exports
 from survey.entry import Entry
 from survey.models import Answer, ConsentVersion, DataAudit, Event, Participant, State
-from survey.selectors import cell_loads, cell_table, responses_table
+from survey.selectors.dashboard import cell_loads, cell_table
+from survey.selectors.exports import responses_table
 from survey.services.cells import cells_sync
 from survey.services.consent import consent_sha256
 from survey.services.erasure import RequestRefused, participants_erase
 from survey.services.participants import participant_join
-from survey.views import withdrawal_url
+from survey.views.participation import withdrawal_url
 from tests.factories import ResearcherFactory
 from tests.survey.factories import ENTRY_RE, Walker, prolific_codes
 
