@@ -19,11 +19,11 @@ from rest_framework.response import Response
 
 from annotator import selectors, services
 from annotator.models import Adjudication, Mention
+from core.api_views import BoundedBodyAPIView
+from core.roles import is_researcher
 from modeling.engine.statuses import LINGUISTIC_STATUSES
 from studies.access import study_check
-from studies.api_views import BoundedBodyAPIView
 from studies.models import Monologue, SceneObject, Study, Utterance
-from studies.roles import is_researcher
 from studies.validators import integer_bounds
 
 ERROR = inline_serializer("AnnotationError", {"detail": serializers.CharField()})

@@ -19,6 +19,7 @@ from annotator.models import (
     Submission,
     SuggestionRejection,
 )
+from core.roles import ANNOTATOR, is_annotator
 from modeling.engine.agreement import agreement
 from modeling.engine.linguistic import (
     annotator_labels,
@@ -26,7 +27,6 @@ from modeling.engine.linguistic import (
     linguistic_from_steps,
 )
 from studies.models import Monologue, SceneObject, Study, Utterance
-from studies.roles import ANNOTATOR, is_annotator
 from studies.steps import step_frame, study_has_inner_probe_points, study_steps
 from studies.validators import alias_list
 

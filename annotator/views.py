@@ -15,11 +15,11 @@ from annotator.api import monologue_state, next_monologue_link
 from annotator.forms import AdjudicationForm, AnnotationSettingsForm, AssignmentsForm, ReopenForm
 from annotator.guidelines import render_guidelines
 from annotator.models import AnnotationSettings
+from core.roles import annotator_required
 from modeling.engine import paper
 from studies.access import study_required
 from studies.models import Monologue, SceneObject, Study
 from studies.presenters import scene_drawing
-from studies.roles import annotator_required
 from studies.selectors import monologue_timing
 
 

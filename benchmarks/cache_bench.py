@@ -5,7 +5,7 @@ Usage: .venv/bin/python benchmarks/cache_bench.py [--operations 3000] [--rounds 
 migrated; then each backend does what a throttle does at every API call, a read of the
 client's history and a write of it with a new entry (a list of up to 60 floats, 60 s), over a
 few hundred clients. The three backends are timed in interleaved rounds, so that the machine's
-drift hits them alike: the project's `studies.cache.ModelCache` (the ORM's public API, one
+drift hits them alike: the project's `core.cache.ModelCache` (the ORM's public API, one
 INSERT ... ON CONFLICT per write), Django's own `DatabaseCache` (the naive way: it counts the
 table, reads the key and updates or inserts in a transaction at every write) and the backend
 the project used before, which overrode `DatabaseCache.set` with its private attributes
@@ -73,7 +73,7 @@ def main() -> None:
     from django.db import connection
     from django.test.utils import CaptureQueriesContext
 
-    from studies import cache as project_cache
+    from core import cache as project_cache
 
     call_command("migrate", verbosity=0)
     call_command("createcachetable", "bench_django_cache", verbosity=0)

@@ -57,10 +57,10 @@ def prepare() -> dict[str, str]:
     from django.db import connections
     from rest_framework.authtoken.models import Token
 
+    from core.roles import ANNOTATOR, RESEARCHER
     from modeling.models import ModelRun
     from modeling.services.runs import model_run_create
     from studies.models import Study
-    from studies.roles import ANNOTATOR, RESEARCHER
 
     call_command("migrate", verbosity=0)
     settings.DEBUG = True  # seed_demo creates the demo accounts only with DEBUG on

@@ -132,7 +132,7 @@ def annotators_at_work(study, n: int, prefix: str) -> dict:
     """Create n annotators signed in, with the study's words to underline and its object ids."""
     from django.contrib.auth.models import Group, User
 
-    from studies.roles import ANNOTATOR
+    from core.roles import ANNOTATOR
 
     group = Group.objects.get(name=ANNOTATOR)
     logins = []

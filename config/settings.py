@@ -98,6 +98,7 @@ INSTALLED_APPS = [
     "axes",
     "django_tasks",
     "django_tasks_db",
+    "core",
     "studies",
     "annotator",
     "survey",
@@ -131,7 +132,7 @@ TEMPLATES = [
                 "django.template.context_processors.request",
                 "django.contrib.auth.context_processors.auth",
                 "django.contrib.messages.context_processors.messages",
-                "studies.context_processors.roles",
+                "core.context_processors.roles",
             ],
         },
     },
@@ -199,17 +200,17 @@ PROLIFIC_REVIEW_MINUTES = env_int("PROLIFIC_REVIEW_MINUTES", 10, minimum=0)
 PROLIFIC_API_URL = os.environ.get("PROLIFIC_API_URL", "https://api.prolific.com/api/v1/")
 
 # The throttles count requests in the cache, which every app process must share: a table of the
-# database they already share (studies.CacheEntry), written in one statement per set.
+# database they already share (core.CacheEntry), written in one statement per set.
 CACHES = {
     "default": {
-        "BACKEND": "studies.cache.ModelCache",
+        "BACKEND": "core.cache.ModelCache",
         # Room for every active client's throttle history; expired entries go first when culled.
         "OPTIONS": {"MAX_ENTRIES": 10_000},
     }
 }
 
 # No form or JSON body the app takes comes near this (the JSON APIs stop at 256 KB, see
-# studies/bodies.py); uploaded files are streamed to disk and do not count.
+# core/bodies.py); uploaded files are streamed to disk and do not count.
 DATA_UPLOAD_MAX_MEMORY_SIZE = 1024 * 1024
 
 AUTH_PASSWORD_VALIDATORS = [
@@ -269,23 +270,23 @@ LOGOUT_REDIRECT_URL = "login"
 AXES_FAILURE_LIMIT = env_int("LOGIN_FAILURE_LIMIT", 5, minimum=1)
 AXES_COOLOFF_TIME = timedelta(minutes=env_int("LOGIN_COOLOFF_MINUTES", 15, minimum=1))
 AXES_LOCKOUT_PARAMETERS = [["username", "ip_address"]]
-AXES_LOCKOUT_CALLABLE = "studies.lockout.lockout_response"
-AXES_CLIENT_IP_CALLABLE = "studies.lockout.client_address"
+AXES_LOCKOUT_CALLABLE = "core.lockout.lockout_response"
+AXES_CLIENT_IP_CALLABLE = "core.lockout.client_address"
 # No banner at every start of a process (management commands print their own output).
 AXES_VERBOSE = False
 
 REST_FRAMEWORK = {
     "DEFAULT_AUTHENTICATION_CLASSES": [
         "rest_framework.authentication.SessionAuthentication",
-        "studies.authentication.RoleTokenAuthentication",
+        "core.authentication.RoleTokenAuthentication",
     ],
     "DEFAULT_PERMISSION_CLASSES": ["rest_framework.permissions.IsAuthenticated"],
     "DEFAULT_SCHEMA_CLASS": "drf_spectacular.openapi.AutoSchema",
     "DEFAULT_RENDERER_CLASSES": ["rest_framework.renderers.JSONRenderer"],
     # The project's one JSON decoder, with its size and depth limits; every API takes JSON only.
-    "DEFAULT_PARSER_CLASSES": ["studies.bodies.BoundedJSONParser"],
+    "DEFAULT_PARSER_CLASSES": ["core.bodies.BoundedJSONParser"],
     # A service's ValidationError or Problems is a 400, so that views call services directly.
-    "EXCEPTION_HANDLER": "studies.api_errors.exception_handler",
+    "EXCEPTION_HANDLER": "core.api_errors.exception_handler",
     # Per user (a robot's token is its own user) or, signed out, per address: one client's flood
     # is answered 429 while everyone else goes on. Per second, so that the history DRF keeps per
     # client stays short; robots call a few times a second, an annotator's page once per action.

@@ -8,7 +8,7 @@ from django.contrib import admin
 from django.urls import include, path, re_path
 from drf_spectacular.views import SpectacularAPIView, SpectacularSwaggerSplitView
 
-from studies.roles import researcher_required
+from core.roles import researcher_required
 from studies.views import media
 
 

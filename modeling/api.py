@@ -8,6 +8,9 @@ from rest_framework.authentication import SessionAuthentication
 from rest_framework.authtoken.models import Token
 from rest_framework.response import Response
 
+from core.api_views import BoundedBodyAPIView
+from core.authentication import RoleTokenAuthentication
+from core.roles import IsResearcherOrRobot, is_robot
 from modeling import selectors
 from modeling.engine.form_models import MAX_STEPS_SINCE
 from modeling.engine.forms import FORMS
@@ -15,9 +18,6 @@ from modeling.engine.statuses import COGNITIVE_STATUSES
 from modeling.models import ModelRun
 from modeling.robot import engine_observe
 from studies.access import studies_for
-from studies.api_views import BoundedBodyAPIView
-from studies.authentication import RoleTokenAuthentication
-from studies.roles import IsResearcherOrRobot, is_robot
 from studies.validators import integer_bounds
 
 REQUEST_EXAMPLE = {

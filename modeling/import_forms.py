@@ -7,7 +7,7 @@ from django.conf import settings
 from django.core.files import File
 
 from modeling.services.data import LINGUISTIC_NAME, RESPONSES_NAME
-from studies.forms import StudyNewForm
+from studies.builder.forms import StudyNewForm
 
 CHUNK = 1024 * 1024
 NEWLINE = b"\n"

@@ -5,13 +5,13 @@ from django.http import HttpRequest, HttpResponse
 from django.shortcuts import get_object_or_404, redirect, render
 from django.views.decorators.http import require_http_methods
 
+from core.roles import researcher_required
 from modeling.import_forms import EngineDataNewStudyForm, EngineDataUploadForm
 from modeling.import_jobs import engine_upload_submit
 from modeling.services.errors import ModelingError
 from studies.access import study_required
 from studies.import_jobs import background_import_mb
 from studies.models import ImportJob, Study
-from studies.roles import researcher_required
 
 
 def _posted(request: HttpRequest) -> tuple:

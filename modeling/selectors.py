@@ -14,12 +14,12 @@ from annotator.selectors import (
     gold_statuses,
     linguistic_table,
 )
+from core.roles import role_flags_sql, roles_from_flags
 from modeling.engine.forms import forms_from_mentions
 from modeling.engine.inputs import FORMS_COLUMNS, LINGUISTIC_COLUMNS
 from modeling.models import ImportedStatus, ModelRun, StudyPlan
 from studies.computations import computation_status
 from studies.models import SceneObject, Study
-from studies.roles import role_flags_sql, roles_from_flags
 from studies.steps import step_frame, study_has_inner_probe_points, study_steps
 from survey.models import Participant, State
 from survey.selectors.exports import responses_table

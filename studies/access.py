@@ -16,8 +16,8 @@ from django.db.models import Exists, OuterRef, QuerySet, Subquery
 from django.http import Http404
 from django.template.response import TemplateResponse
 
+from core.roles import is_researcher, researcher_required
 from studies.models import ImportJob, Study, StudyMembership
-from studies.roles import is_researcher, researcher_required
 
 SAFE_METHODS = ("GET", "HEAD", "OPTIONS")
 

@@ -269,7 +269,3 @@ class DistractorSceneAdmin(StudyScopedAdmin, admin.ModelAdmin):
     form = DistractorForm
     list_display = ("label", "study", "order")
     list_filter = ("study",)
-
-
-# The API-token admin, restricted, in a module of its own.
-from studies import token_admin  # noqa: E402, F401

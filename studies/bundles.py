@@ -13,10 +13,10 @@ from django.core.files.base import ContentFile
 from django.db import transaction
 from django.db.models import Model
 
+from core.bodies import BodyError, decode_json
 from modeling.engine.problems import Problems
 from studies import alignment
 from studies.audio import MAX_AUDIO_BYTES, AudioError, audio_duration
-from studies.bodies import BodyError, decode_json
 from studies.images import MAX_IMAGE_BYTES, ImageError, image_check
 from studies.lexicon import LexiconRefused, lexicon_word_checked
 from studies.memberships import study_owner_give

@@ -3,7 +3,7 @@
 from django.contrib.auth.models import Group, User
 from django.db import transaction
 
-from studies.roles import ANNOTATOR, RESEARCHER
+from core.roles import ANNOTATOR, RESEARCHER
 
 # Fixed and printed, because they only ever exist on a DEBUG installation for trying the app.
 # The demo researcher, who owns the demo studies.

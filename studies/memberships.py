@@ -4,8 +4,8 @@ from django.contrib.auth import get_user_model
 from django.contrib.auth.models import AbstractBaseUser
 from django.db import transaction
 
+from core.roles import is_researcher
 from studies.models import Study, StudyMembership
-from studies.roles import is_researcher
 
 OWNER, COLLABORATOR, ANALYST = (
     StudyMembership.OWNER,

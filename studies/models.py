@@ -8,20 +8,6 @@ from django.urls import reverse
 from studies.validators import validate_colour, validate_polygon
 
 
-class CacheEntry(models.Model):
-    """One entry of the project's cache (studies.cache): throttle histories and report figures."""
-
-    key = models.CharField(max_length=255, primary_key=True)
-    value = models.TextField(help_text="The pickled value, base64-encoded.")
-    expires = models.DateTimeField(db_index=True)
-
-    class Meta:
-        verbose_name_plural = "cache entries"
-
-    def __str__(self) -> str:
-        return self.key
-
-
 class Study(models.Model):
     DRAFT = "draft"
     LIVE = "live"

@@ -3,9 +3,9 @@
 from django.contrib.auth.models import AbstractBaseUser, AnonymousUser
 from django.db.models import Count, QuerySet
 
+from core.roles import is_researcher
 from studies.access import studies_for
 from studies.models import Monologue, Recording, Study, StudyChange, StudyMembership
-from studies.roles import is_researcher
 
 
 def study_list(*, user: AbstractBaseUser | AnonymousUser) -> QuerySet[Study]:

@@ -3,7 +3,9 @@
 from django.contrib.auth import views as auth_views
 from django.urls import path
 
-from studies import (
+from core import token_views
+from studies import views
+from studies.builder import (
     editor_api,
     editor_views,
     hub_views,
@@ -14,8 +16,6 @@ from studies import (
     probe_views,
     study_views,
     timing_views,
-    token_views,
-    views,
 )
 
 urlpatterns = [

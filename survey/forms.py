@@ -10,7 +10,7 @@ from django.core import signing
 from django.core.exceptions import ValidationError
 from django.core.validators import URLValidator
 
-from studies.bodies import BodyError, decode_json
+from core.bodies import BodyError, decode_json
 from studies.models import Study
 from survey.audio import AUDIO_CHECK_WORDS
 from survey.entry import Entry

@@ -55,7 +55,7 @@ def fake_prolific(settings):
 @pytest.fixture(autouse=True)
 def _no_random_cache_cull(monkeypatch):
     """Never check the cache's size at random: counted-query tests would fail one write in 100."""
-    from studies import cache
+    from core import cache
 
     monkeypatch.setattr(cache, "CULL_CHECK_CHANCE", 0.0)
 
@@ -158,7 +158,7 @@ def _seeded_demo_dump(django_db_setup, django_db_blocker, tmp_path_factory):
     from django.db.models import AutoField, Max
     from django.test import override_settings
 
-    from studies import cache
+    from core import cache
 
     folder = tmp_path_factory.mktemp("seeded_demo")
     rows, media = folder / "rows.json", folder / "media"

@@ -3,8 +3,8 @@
 import factory
 from django.contrib.auth.models import Group, User
 
+from core.roles import ANNOTATOR, RESEARCHER
 from studies.models import Monologue, Scene, SceneObject, Study, Utterance
-from studies.roles import ANNOTATOR, RESEARCHER
 
 SQUARE = [[0.1, 0.1], [0.3, 0.1], [0.3, 0.3], [0.1, 0.3]]
 SVG = b'<svg xmlns="http://www.w3.org/2000/svg" width="400" height="300"><rect width="400" height="300" fill="#eee"/></svg>'

@@ -16,12 +16,12 @@ from django.urls import URLPattern, URLResolver, get_resolver, path, resolve, re
 from rest_framework.authtoken.models import Token
 
 from annotator.models import Mention
+from core.roles import ROBOT
+from core.tokens import robot_create
 from modeling.models import ModelRun, StudyPlan
 from studies.memberships import ANALYST as ANALYST_ROLE
 from studies.memberships import COLLABORATOR, membership_add
 from studies.models import ImportJob
-from studies.roles import ROBOT
-from studies.tokens import robot_create
 from survey.forms import withdrawal_sign
 from survey.models import Participant
 from survey.views.participation import step_url

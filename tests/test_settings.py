@@ -201,7 +201,7 @@ def test_lockout_throttles_and_proxies_have_safe_defaults():
     # A forged X-Forwarded-For counts for nothing unless a proxy is declared.
     assert values["proxies"] == 0
     # Shared by every app process: the database's.
-    assert values["cache"] == "studies.cache.ModelCache"
+    assert values["cache"] == "core.cache.ModelCache"
     assert values["backends"][0] == "axes.backends.AxesStandaloneBackend"
 
 

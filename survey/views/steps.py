@@ -16,8 +16,8 @@ from django.shortcuts import redirect, render
 from django.urls import reverse
 from django.views.decorators.http import require_GET, require_http_methods, require_POST
 
+from core.bodies import BodyError
 from studies.audio import AUDIO_TYPES, audio_sources
-from studies.bodies import BodyError
 from studies.media import MediaError
 from studies.prefixes import RENDITION_TYPES
 from studies.views import MEDIA_POLICY, stored_file, study_medium

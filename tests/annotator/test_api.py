@@ -10,7 +10,7 @@ from rest_framework.views import APIView
 
 from annotator import services
 from annotator.models import Mention
-from studies.bodies import MAX_BODY_BYTES
+from core.bodies import MAX_BODY_BYTES
 from tests.annotator.factories import MentionFactory
 from tests.factories import UserFactory
 

@@ -8,7 +8,7 @@ from rest_framework.test import APIClient
 
 from annotator import selectors, services, suggester
 from annotator.models import AnnotationSettings, Mention, SuggestionRejection
-from studies.models import CacheEntry
+from core.models import CacheEntry
 from tests.factories import AnnotatorFactory, ResearcherFactory, UtteranceFactory
 
 pytestmark = pytest.mark.django_db

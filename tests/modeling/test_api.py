@@ -6,12 +6,12 @@ from rest_framework.authtoken.models import Token
 from rest_framework.test import APIClient
 from rest_framework.views import APIView
 
+from core.bodies import MAX_BODY_BYTES, BoundedJSONParser
+from core.roles import is_researcher, is_robot
 from modeling import selectors
 from modeling.engine.robot import observe
 from modeling.reports.downloads import model_dict
-from studies.bodies import MAX_BODY_BYTES, BoundedJSONParser
 from studies.models import SceneObject
-from studies.roles import is_researcher, is_robot
 from tests.factories import SceneObjectFactory
 from tests.modeling.factories import FailedModelRunFactory
 

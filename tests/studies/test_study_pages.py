@@ -12,7 +12,8 @@ from django.test import Client
 from django.urls import reverse
 
 from annotator.models import AnnotationSettings, Mention
-from studies import bundle_zip, forms
+from studies import bundle_zip
+from studies.builder import forms
 from studies.bundles import study_to_dict
 from studies.management.commands.seed_demo import DEMO_BUNDLE
 from studies.markdown import markdown_render

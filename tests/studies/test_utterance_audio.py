@@ -117,7 +117,7 @@ def test_bad_uploads_are_refused_with_the_reason_and_nothing_is_stored(
 
 
 def test_uploads_over_the_size_cap_are_refused_unread(client, researcher, utterance, monkeypatch):
-    from studies import monologue_views
+    from studies.builder import monologue_views
 
     monkeypatch.setattr(monologue_views, "MAX_AUDIO_BYTES", 1024 * 1024)
     client.force_login(researcher)

@@ -270,7 +270,7 @@ def test_admin_refuses_an_unreadable_scene(client, researcher):
 def test_researchers_hold_every_permission_of_the_project_apps(researcher):
     from django.contrib.auth.models import Permission
 
-    from studies.roles import RESEARCHER_APPS
+    from core.roles import RESEARCHER_APPS
 
     expected = {
         f"{p.content_type.app_label}.{p.codename}"

@@ -5,9 +5,9 @@ from pathlib import Path
 from django.contrib.auth.models import User
 from django.core.management.base import BaseCommand, CommandError
 
+from core.roles import is_researcher
 from studies.bundles import BundleError, study_import
 from studies.models import Study
-from studies.roles import is_researcher
 
 
 class Command(BaseCommand):

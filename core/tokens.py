@@ -9,7 +9,7 @@ from django.core.exceptions import ValidationError
 from django.db import transaction
 from rest_framework.authtoken.models import Token
 
-from studies.roles import ROBOT
+from core.roles import ROBOT
 
 # Enough of a key to tell two apart in a list, far too little to use one.
 KEY_PREFIX_LENGTH = 6

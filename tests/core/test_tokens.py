@@ -5,8 +5,8 @@ from django.contrib.auth.models import User
 from django.urls import reverse
 from rest_framework.authtoken.models import Token
 
-from studies.roles import ROBOT
-from studies.tokens import robot_create
+from core.roles import ROBOT
+from core.tokens import robot_create
 from tests.factories import AnnotatorFactory, ResearcherFactory, UserFactory
 
 pytestmark = pytest.mark.django_db

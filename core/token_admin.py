@@ -5,8 +5,8 @@ from django.db.models import Q
 from rest_framework.authtoken.admin import TokenAdmin
 from rest_framework.authtoken.models import TokenProxy
 
-from studies.roles import ROBOT
-from studies.tokens import key_prefix
+from core.roles import ROBOT
+from core.tokens import key_prefix
 
 admin.site.unregister(TokenProxy)
 

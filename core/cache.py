@@ -9,7 +9,7 @@ from django.core.cache.backends.base import DEFAULT_TIMEOUT, BaseCache
 from django.db import IntegrityError, transaction
 from django.utils.timezone import now
 
-from studies.models import CacheEntry
+from core.models import CacheEntry
 
 # How often a write checks whether the table holds more than MAX_ENTRIES; Django's own database
 # cache counts the table at every write.

@@ -7,11 +7,11 @@ from rest_framework.permissions import BasePermission
 from rest_framework.request import Request
 from rest_framework.response import Response
 
+from core.api_views import BoundedBodyAPIView
+from core.roles import is_researcher
 from studies import objects as object_services
 from studies.access import studies_for, study_check
-from studies.api_views import BoundedBodyAPIView
 from studies.models import SceneObject
-from studies.roles import is_researcher
 
 # More vertices than anyone draws by hand; the body's size limit alone would allow thousands.
 MAX_VERTICES = 500

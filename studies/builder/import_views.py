@@ -5,9 +5,9 @@ from django.shortcuts import render
 from django.urls import reverse
 from django.views.decorators.http import require_GET
 
+from core.roles import researcher_required
 from studies.access import import_jobs_for
 from studies.import_jobs import import_job_status
-from studies.roles import researcher_required
 
 
 @researcher_required

@@ -2,7 +2,7 @@
 
 from django.http import HttpRequest
 
-from studies.roles import is_annotator, is_researcher
+from core.roles import is_annotator, is_researcher
 
 
 def roles(request: HttpRequest) -> dict[str, bool]:

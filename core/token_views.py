@@ -9,8 +9,8 @@ from django.shortcuts import redirect, render
 from django.views.decorators.cache import never_cache
 from django.views.decorators.http import require_POST
 
-from studies import tokens
-from studies.roles import researcher_required
+from core import tokens
+from core.roles import researcher_required
 
 
 class RobotForm(forms.Form):

@@ -6,7 +6,7 @@ from django.shortcuts import get_object_or_404, redirect, render
 from django.views.decorators.http import require_http_methods
 
 from studies.access import study_refusal, study_required
-from studies.forms import PeopleChangeForm
+from studies.builder.forms import PeopleChangeForm
 from studies.memberships import (
     ADDED_ROLES,
     ROLE_NAMES,

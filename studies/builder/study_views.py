@@ -7,20 +7,20 @@ from django.http import FileResponse, HttpRequest, HttpResponse, JsonResponse
 from django.shortcuts import get_object_or_404, redirect, render
 from django.views.decorators.http import require_GET, require_http_methods, require_POST
 
+from core.roles import researcher_required
 from studies.access import study_required
-from studies.bundle_zip import study_export_zip
-from studies.bundles import BundleError
-from studies.forms import (
+from studies.builder.forms import (
     BundleUploadForm,
     MarkdownPreviewForm,
     StudyDuplicateForm,
     StudyNewForm,
     StudyTextsForm,
 )
+from studies.bundle_zip import study_export_zip
+from studies.bundles import BundleError
 from studies.import_jobs import background_import_mb, bundle_upload_submit
 from studies.markdown import markdown_render
 from studies.models import ImportJob, Study
-from studies.roles import researcher_required
 from studies.study_services import TEXT_FIELDS, study_create, study_duplicate, study_texts_update
 
 

@@ -6,8 +6,8 @@ from django.views.decorators.http import require_http_methods
 
 from studies import probe_points as services
 from studies.access import study_required
+from studies.builder.monologue_views import _BadRequest, _run, _utterance
 from studies.models import Study
-from studies.monologue_views import _BadRequest, _run, _utterance
 from studies.prefixes import step_end_seconds
 from studies.steps import monologue_steps, study_steps, word_ends
 

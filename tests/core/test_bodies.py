@@ -2,8 +2,8 @@
 
 import pytest
 
-from studies.api_views import BoundedBodyAPIView
-from studies.bodies import MAX_BODY_BYTES, MAX_DEPTH, BodyError, decode_json
+from core.api_views import BoundedBodyAPIView
+from core.bodies import MAX_BODY_BYTES, MAX_DEPTH, BodyError, decode_json
 
 
 def test_a_small_body_decodes():

@@ -10,8 +10,8 @@ import pytest
 from django.core.cache import cache
 from django.db import connection
 
-from studies import cache as project_cache
-from studies.models import CacheEntry
+from core import cache as project_cache
+from core.models import CacheEntry
 
 pytestmark = pytest.mark.django_db
 

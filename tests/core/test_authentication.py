@@ -6,8 +6,8 @@ from django.contrib.auth.models import Group
 from rest_framework.authtoken.models import Token
 from rest_framework.exceptions import AuthenticationFailed
 
-from studies.authentication import RoleTokenAuthentication
-from studies.roles import ANNOTATOR, RESEARCHER, has_role, is_annotator, is_researcher, is_robot
+from core.authentication import RoleTokenAuthentication
+from core.roles import ANNOTATOR, RESEARCHER, has_role, is_annotator, is_researcher, is_robot
 from tests.factories import AnnotatorFactory, ResearcherFactory, UserFactory
 
 
