@@ -141,7 +141,7 @@ _NOT_DEMO_DATA = (
     "auth.group",
     "sessions",
     "admin.logentry",
-    "studies.cacheentry",
+    "core.cacheentry",
 )
 
 
