@@ -255,12 +255,12 @@ def prepare_answerers(slug: str, n: int) -> list[tuple[str, str]]:
 
     from studies.models import Study
     from survey.entry import Entry
-    from survey.forms import token_sign
     from survey.services.participants import (
         participant_join,
         participant_listened,
         participant_memorised,
     )
+    from survey.signatures import token_sign
 
     study = Study.objects.get(slug=slug)
     urls = []

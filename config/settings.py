@@ -10,6 +10,8 @@ import dj_database_url
 from csp.constants import NONE, SELF
 from django.core.exceptions import ImproperlyConfigured
 
+from modeling.engine.flags import SWITCH_FALSE_TEXTS, SWITCH_TRUE_TEXTS
+
 BASE_DIR = Path(__file__).resolve().parent.parent
 
 
@@ -18,9 +20,9 @@ def env_bool(name: str, default: bool) -> bool:
     value = os.environ.get(name)
     if value is None or value == "":
         return default
-    if value.lower() in {"1", "true", "yes", "on"}:
+    if value.lower() in SWITCH_TRUE_TEXTS:
         return True
-    if value.lower() in {"0", "false", "no", "off"}:
+    if value.lower() in SWITCH_FALSE_TEXTS:
         return False
     raise ImproperlyConfigured(f"{name} must be a boolean (1/0, true/false), not {value!r}")
 

@@ -12,7 +12,7 @@ from studies.access import study_required
 from studies.models import Study
 from survey.audit import audit_entries
 from survey.errors import Withdrawn
-from survey.forms import PlatformIdForm, withdrawal_unsign
+from survey.forms import PlatformIdForm
 from survey.framing import participant_page
 from survey.participant_data import participants_of_platform_id
 from survey.selectors.participants import participant_by_token
@@ -23,6 +23,7 @@ from survey.services.erasure import (
     participants_erase,
 )
 from survey.services.subject_access import participant_data_export
+from survey.signatures import withdrawal_unsign
 from survey.views.participation import cookie_name
 
 AUDIT_PAGE_ROWS = 200

@@ -5,6 +5,10 @@ from typing import Any
 from modeling.engine.problems import Problems
 
 
+class EntryError(ValueError):
+    """A participant link whose parameters are incomplete or malformed."""
+
+
 class StepError(Exception):
     """A participant's post that does not fit their current step; nothing was changed."""
 

@@ -6,11 +6,12 @@ from django.urls import reverse
 from django.views.decorators.http import require_GET, require_http_methods
 
 from studies.views import media
-from survey.forms import ScreenAnswerForm, token_sign
+from survey.forms import ScreenAnswerForm
 from survey.models import SCREEN_STATES, Participant, State
 from survey.screens import calibration_stimulus, trial_timing, trials_of
 from survey.selectors.settings import survey_settings_for
 from survey.services.screening import participant_calibrated, screen_answer, screen_of_state
+from survey.signatures import token_sign
 from survey.views.participation import (
     _end_context,
     not_served,

@@ -22,8 +22,8 @@ from modeling.models import ModelRun, StudyPlan
 from studies.memberships import ANALYST as ANALYST_ROLE
 from studies.memberships import COLLABORATOR, membership_add
 from studies.models import ImportJob
-from survey.forms import withdrawal_sign
 from survey.models import Participant
+from survey.signatures import withdrawal_sign
 from survey.views.participation import step_url
 from tests.factories import AnnotatorFactory, ResearcherFactory, UserFactory
 

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from .flags import CELL_FALSE_TEXTS, CELL_TRUE_TEXTS
 from .forms import FORMS, FORMS_COLUMNS
 from .problems import Problems
 from .statuses import LINGUISTIC_STATUSES
@@ -15,17 +16,14 @@ LINGUISTIC_COLUMNS = ("monologue", "utterance", "object", *LINGUISTIC_STATUSES)
 RESPONSES_COLUMNS = ("participant", "monologue", "prefix", "q1", "q2", "attention_passed")
 SUM_TOLERANCE = 1e-6
 
-# The one definition of a true/false cell (attention_passed); writers write "true"/"false".
-TRUE_TEXTS = frozenset({"true", "1", "yes", "1.0"})
-FALSE_TEXTS = frozenset({"false", "0", "no", "0.0"})
-
 
 def parse_flag(value: object) -> bool | None:
     """Return a true/false cell (text, number or bool) as a bool, or None if it is neither."""
     if isinstance(value, bool | np.bool_):
         return bool(value)
     text = "" if value is None else str(value).strip().lower()
-    return True if text in TRUE_TEXTS else False if text in FALSE_TEXTS else None
+    # The engine's writers write "true"/"false"; what they read is the texts of .flags.
+    return True if text in CELL_TRUE_TEXTS else False if text in CELL_FALSE_TEXTS else None
 
 
 class InputError(Problems):

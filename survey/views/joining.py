@@ -13,15 +13,8 @@ from django.views.decorators.http import require_GET, require_POST
 
 from studies.models import Study
 from survey.entry import Entry
-from survey.errors import NotOpen, Refused, StepError
-from survey.forms import (
-    ConsentForm,
-    EntryError,
-    entry_from_query,
-    entry_sign,
-    entry_unsign,
-    is_mturk_preview,
-)
+from survey.errors import EntryError, NotOpen, Refused, StepError
+from survey.forms import ConsentForm, entry_from_query, is_mturk_preview
 from survey.framing import participant_page
 from survey.models import (
     Participant,
@@ -39,6 +32,7 @@ from survey.services.participants import (
     decline_record,
     participant_join,
 )
+from survey.signatures import entry_sign, entry_unsign
 from survey.throttles import entry_throttled
 from survey.views.participation import remember, remembered, step_url
 

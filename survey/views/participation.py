@@ -14,13 +14,6 @@ from django.views.decorators.http import require_GET
 
 from studies.models import Study
 from survey.errors import StepError
-from survey.forms import (
-    cookie_sign,
-    cookie_unsign,
-    token_sign,
-    token_unsign,
-    withdrawal_sign,
-)
 from survey.framing import participant_page
 from survey.models import (
     Participant,
@@ -38,6 +31,7 @@ from survey.selectors.steps import (
     participant_progress,
     question_sequence,
 )
+from survey.signatures import cookie_sign, cookie_unsign, token_sign, token_unsign, withdrawal_sign
 
 COOKIE_MAX_AGE = 30 * 24 * 3600
 

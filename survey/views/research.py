@@ -19,7 +19,6 @@ from survey.forms import (
     ContinuationsFillForm,
     RatingSetupForm,
     SurveySettingsForm,
-    test_run_value,
 )
 from survey.models import (
     DataAudit,
@@ -40,6 +39,7 @@ from survey.services.continuations import (
     continuations_fill,
     rating_setup_update,
 )
+from survey.signatures import test_run_value
 from survey.views.participation import _cookie_flags, cookie_name
 
 

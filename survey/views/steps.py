@@ -31,7 +31,6 @@ from survey.forms import (
     RatingForm,
     TechnicalProblemForm,
     events_posted,
-    token_sign,
 )
 from survey.framing import participant_page
 from survey.models import (
@@ -69,6 +68,7 @@ from survey.services.participants import (
     participant_technical_problem,
 )
 from survey.services.ratings import rating_record, rating_skip
+from survey.signatures import token_sign
 from survey.views.participation import (
     _end_context,
     current_question,

@@ -6,10 +6,10 @@ import time
 
 import pytest
 
-from survey.forms import token_unsign
 from survey.models import Participant, ScreenTrial, State
 from survey.selectors.participants import participant_by_token
 from survey.services.cells import survey_settings_update
+from survey.signatures import token_unsign
 from tests.browser.axe import violations
 from tests.browser.test_survey_flow import only_cell
 from tests.survey.factories import SurveySettingsFactory, prolific_codes

@@ -5,11 +5,11 @@ import re
 import pytest
 from playwright.sync_api import expect
 
-from survey.forms import token_unsign
 from survey.models import Cell, Event, Participant, State, SurveySettings
 from survey.selectors.participants import participant_by_token
 from survey.selectors.steps import attention_options
 from survey.services.cells import cells_sync
+from survey.signatures import token_unsign
 from tests.browser.axe import serious_violations
 from tests.survey.factories import SurveySettingsFactory
 

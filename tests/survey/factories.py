@@ -7,8 +7,8 @@ import factory
 from django.test import Client
 from django.urls import reverse
 
-from survey.forms import token_sign, token_unsign
 from survey.models import ExclusionGroup, Participant, State, SurveySettings
+from survey.signatures import token_sign, token_unsign
 
 
 class ExclusionGroupFactory(factory.django.DjangoModelFactory):

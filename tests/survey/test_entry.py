@@ -5,19 +5,19 @@ from django.urls import reverse
 
 from studies.bundles import study_import
 from studies.management.commands.seed_demo import DEMO_BUNDLE
-from survey import forms
+from survey import signatures
 from survey.entry import Entry
-from survey.forms import (
-    EntryError,
+from survey.errors import EntryError
+from survey.forms import entry_from_query
+from survey.models import Participant
+from survey.signatures import (
     cookie_sign,
     cookie_unsign,
-    entry_from_query,
     entry_sign,
     entry_unsign,
     token_sign,
     token_unsign,
 )
-from survey.models import Participant
 from survey.views.participation import cookie_name
 from tests.survey.factories import Walker
 
@@ -45,9 +45,9 @@ def test_each_signed_value_verifies_only_for_its_study(demo_study, other_study):
     assert entry_unsign(signed, study=demo_study) == (entry, "tok")
     with pytest.raises(EntryError):
         entry_unsign(signed, study=other_study)
-    assert entry_from_query({"test": forms.test_run_value(demo_study)}, study=demo_study).is_test
+    assert entry_from_query({"test": signatures.test_run_value(demo_study)}, study=demo_study).is_test
     with pytest.raises(EntryError, match="not valid for this study"):
-        entry_from_query({"test": forms.test_run_value(demo_study)}, study=other_study)
+        entry_from_query({"test": signatures.test_run_value(demo_study)}, study=other_study)
 
 
 def test_each_signed_value_verifies_only_for_its_purpose(demo_study):
@@ -62,7 +62,7 @@ def test_each_signed_value_verifies_only_for_its_purpose(demo_study):
     with pytest.raises(EntryError):
         entry_from_query({"test": entry}, study=demo_study)
     with pytest.raises(EntryError):
-        entry_unsign(forms.test_run_value(demo_study), study=demo_study)
+        entry_unsign(signatures.test_run_value(demo_study), study=demo_study)
 
 
 def test_a_test_run_link_of_one_study_is_refused_by_another(
