@@ -10,6 +10,7 @@ from django.db import transaction
 from annotator import services
 from annotator.models import MentionAction, Submission
 from annotator.suggester import span_offsets
+from studies.demo_seeders import demo_seeder
 from studies.models import Study
 
 DEMO_FILE = Path(__file__).resolve().parent / "demo_annotations.json"
@@ -25,6 +26,7 @@ def demo_annotations(slug: str = "ofai-tube") -> dict[str, Any]:
     return json.loads(DEMO_FILES[slug].read_text(encoding="utf-8"))["annotators"]
 
 
+@demo_seeder
 @transaction.atomic
 def seed_demo(*, study: Study, stdout: TextIO) -> None:
     """Create the demo annotators' mentions and submissions unless they already exist."""

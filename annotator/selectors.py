@@ -61,13 +61,8 @@ def annotator_users() -> QuerySet:
 
 def user_is_annotator(user: AbstractBaseUser) -> bool:
     """Return whether user has the annotator role, asking the database once per request."""
-    # Several checks of one request ask this; the user object lives as long as the request.
-    cached = getattr(user, "_givenness_is_annotator", None)
-    if cached is None:
-        cached = is_annotator(user)
-        if user.is_authenticated:
-            user._givenness_is_annotator = cached
-    return cached
+    # core.roles reads a user's roles once per user object, which lives as long as the request.
+    return is_annotator(user)
 
 
 def monologue_is_assigned(*, annotator: AbstractBaseUser, monologue: Monologue) -> bool:

@@ -6,6 +6,7 @@ from modeling.models import ModelRun, StudyPlan
 from modeling.services.errors import ModelingError
 from modeling.services.plans import plan_create
 from modeling.services.runs import model_run_create
+from studies.demo_seeders import demo_seeder
 from studies.models import Study
 
 # The second demo study is also tested with tables trained on the first (a one-click try of
@@ -21,6 +22,7 @@ DEMO_PLAN_NOTE = (
 )
 
 
+@demo_seeder
 def seed_demo(*, study: Study, stdout: TextIO) -> None:
     """Evaluate a demo study once with the default parameters, and plan from that run."""
     run = ModelRun.objects.filter(study=study, status=ModelRun.Status.FINISHED).first()

@@ -6,6 +6,7 @@ from typing import TextIO
 from django.db import transaction
 
 from modeling.engine.io import read_responses
+from studies.demo_seeders import demo_seeder
 from studies.models import Study
 from survey.models import Participant
 from survey.services.cells import cells_sync
@@ -33,6 +34,7 @@ def demo_rows(slug: str = "ofai-tube") -> list[dict[str, str]]:
     return read_responses(DEMO_FILES[slug]).to_dict("records")
 
 
+@demo_seeder
 @transaction.atomic
 def seed_demo(*, study: Study, stdout: TextIO) -> None:
     """Store the simulated participants of a demo study unless they are already there."""

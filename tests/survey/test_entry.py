@@ -45,7 +45,9 @@ def test_each_signed_value_verifies_only_for_its_study(demo_study, other_study):
     assert entry_unsign(signed, study=demo_study) == (entry, "tok")
     with pytest.raises(EntryError):
         entry_unsign(signed, study=other_study)
-    assert entry_from_query({"test": signatures.test_run_value(demo_study)}, study=demo_study).is_test
+    assert entry_from_query(
+        {"test": signatures.test_run_value(demo_study)}, study=demo_study
+    ).is_test
     with pytest.raises(EntryError, match="not valid for this study"):
         entry_from_query({"test": signatures.test_run_value(demo_study)}, study=other_study)
 

@@ -1,10 +1,7 @@
 """Load the demo study and, with DEBUG on, the demo accounts; safe to run again."""
 
-from importlib import import_module
-from importlib.util import find_spec
 from pathlib import Path
 
-from django.apps import apps
 from django.conf import settings
 from django.contrib.auth.models import User
 from django.core.management.base import BaseCommand
@@ -13,6 +10,7 @@ from django.db import transaction
 from studies.alignment import recording_align_execute
 from studies.bundles import study_import
 from studies.demo_accounts import DEMO_RESEARCHER, demo_accounts_create
+from studies.demo_seeders import demo_seeders
 from studies.memberships import study_owner_give
 from studies.models import Recording, Study, StudyMembership
 
@@ -58,11 +56,8 @@ class Command(BaseCommand):
                 owned = study.memberships.filter(role=StudyMembership.OWNER).exists()
                 if owner is not None and not owned:
                     study_owner_give(study=study, owner=owner)
-                # Each app adds its own demo data in its demo.py, so studies depends on no app.
-                for app_config in apps.get_app_configs():
-                    module_name = f"{app_config.name}.demo"
-                    if app_config.name != "studies" and find_spec(module_name):
-                        import_module(module_name).seed_demo(study=study, stdout=self.stdout)
+                for seed in demo_seeders():
+                    seed(study=study, stdout=self.stdout)
         if accounts:
             self.stdout.write("Demo accounts (username / password):")
             for username, password, role in accounts:
