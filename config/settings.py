@@ -229,15 +229,49 @@ STATIC_ROOT = BASE_DIR / "staticfiles"
 STATICFILES_DIRS = [BASE_DIR / "static"]
 MEDIA_URL = "media/"
 MEDIA_ROOT = Path(os.environ.get("MEDIA_ROOT", BASE_DIR / "media"))
+# Study media go through the storage API only, so several app servers can share one store.
+# MEDIA_STORAGE=s3 keeps them in an S3 bucket (AWS_* below; docs/deploy.md); local, the
+# default, in MEDIA_ROOT. MEDIA_STORAGE_BACKEND and MEDIA_STORAGE_OPTIONS name any other backend.
+MEDIA_STORAGE = os.environ.get("MEDIA_STORAGE") or "local"
+if MEDIA_STORAGE not in {"local", "s3"}:
+    raise ImproperlyConfigured(f"MEDIA_STORAGE must be local or s3, not {MEDIA_STORAGE!r}")
+
+
+def s3_media_storage() -> dict:
+    """Return the S3 media store's settings from the environment; the bucket is required."""
+    bucket = os.environ.get("AWS_STORAGE_BUCKET_NAME")
+    if not bucket:
+        raise ImproperlyConfigured("AWS_STORAGE_BUCKET_NAME is required when MEDIA_STORAGE=s3")
+    options = {
+        "bucket_name": bucket,
+        # Objects are private: the app reads them and serves them itself (studies/storage.py).
+        "default_acl": "private",
+        "querystring_auth": True,
+        "file_overwrite": False,
+    }
+    for option, variable in [
+        ("endpoint_url", "AWS_S3_ENDPOINT_URL"),
+        ("region_name", "AWS_S3_REGION_NAME"),
+        ("access_key", "AWS_ACCESS_KEY_ID"),
+        ("secret_key", "AWS_SECRET_ACCESS_KEY"),
+        ("location", "AWS_LOCATION"),
+    ]:
+        if os.environ.get(variable):
+            options[option] = os.environ[variable]
+    return {"BACKEND": "studies.storage.S3MediaStorage", "OPTIONS": options}
+
+
 STORAGES = {
-    # Study media go through the storage API only, so several app servers can share one store:
-    # MEDIA_STORAGE_BACKEND=storages.backends.s3.S3Storage with its options (docs/deploy.md).
-    "default": {
-        "BACKEND": os.environ.get(
-            "MEDIA_STORAGE_BACKEND", "django.core.files.storage.FileSystemStorage"
-        ),
-        "OPTIONS": env_json_object("MEDIA_STORAGE_OPTIONS"),
-    },
+    "default": (
+        s3_media_storage()
+        if MEDIA_STORAGE == "s3"
+        else {
+            "BACKEND": os.environ.get(
+                "MEDIA_STORAGE_BACKEND", "django.core.files.storage.FileSystemStorage"
+            ),
+            "OPTIONS": env_json_object("MEDIA_STORAGE_OPTIONS"),
+        }
+    ),
     "staticfiles": {
         "BACKEND": (
             "django.contrib.staticfiles.storage.StaticFilesStorage"

@@ -11,6 +11,7 @@ from studies.images import IMAGE_TYPES, MAX_IMAGE_BYTES, ImageError, image_check
 from studies.models import DistractorScene, Monologue, Scene, SceneObject, Study, Utterance
 from studies.presenters import scene_drawing
 from studies.protection import MaterialProtected, material_check
+from studies.study_services import study_delete
 
 
 def hotspot_preview(study: Study) -> SafeString | str:
@@ -222,6 +223,14 @@ class StudyAdmin(StudyScopedAdmin, admin.ModelAdmin):
 
     class Media:
         css = {"all": ("studies/admin.css",)}
+
+    def delete_model(self, request, obj: Study) -> None:
+        study_delete(study=obj)
+
+    def delete_queryset(self, request, queryset) -> None:
+        # One by one, so that each study's stored files go with it.
+        for study in queryset:
+            study_delete(study=study)
 
     @admin.display(description="Scene and hotspots")
     def scene_with_hotspots(self, study: Study):

@@ -1,4 +1,4 @@
-"""Writes of a study as a whole: create, edit its texts, duplicate its material."""
+"""Writes of a study as a whole: create, edit its texts, duplicate its material, delete it."""
 
 from collections.abc import Callable
 from pathlib import PurePosixPath
@@ -7,6 +7,8 @@ from typing import Any
 from django.contrib.auth.models import AbstractBaseUser
 from django.core.files.base import ContentFile
 from django.db import transaction
+from django.db.models import FileField
+from django.db.models.deletion import Collector
 from django.db.models.fields.files import FieldFile
 
 from studies.memberships import study_owner_give
@@ -201,3 +203,35 @@ def study_duplicate(
             field_file.storage.delete(field_file.name)
         raise
     return copy
+
+
+def study_files(study: Study) -> list[tuple[Any, str]]:
+    """Return (storage, name) of every file stored for study's rows and the rows they cascade to."""
+    # The deletion collector finds every row of every app that goes with the study, so this
+    # module needs to know none of the other apps' models (cells' cut prefixes, screen sounds).
+    collector = Collector(using="default")
+    collector.collect([study])
+    rows: list[Any] = [row for instances in collector.data.values() for row in instances]
+    rows += [row for queryset in collector.fast_deletes for row in queryset]
+    files = []
+    for row in rows:
+        for field in row._meta.fields:
+            if isinstance(field, FileField):
+                field_file = getattr(row, field.attname)
+                if field_file:
+                    files.append((field_file.storage, field_file.name))
+    return files
+
+
+@transaction.atomic
+def study_delete(*, study: Study) -> int:
+    """Delete study with every row that belongs to it, and its stored files once committed."""
+    files = study_files(study)
+    study.delete()
+
+    def delete_files() -> None:
+        for storage, name in files:
+            storage.delete(name)
+
+    transaction.on_commit(delete_files)
+    return len(files)

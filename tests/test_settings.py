@@ -336,3 +336,41 @@ def test_a_request_after_the_servers_side_of_a_kept_connection_died_succeeds(mon
 
     assert wsgi_get("/", cookie) == 200
     assert connection.connection.info.backend_pid != kept
+
+
+def test_media_storage_s3_takes_its_bucket_from_the_environment():
+    result = run(
+        ["-c", PRINT_STORAGE],
+        DEBUG="1",
+        MEDIA_STORAGE="s3",
+        AWS_STORAGE_BUCKET_NAME="givenness-media",
+        AWS_S3_ENDPOINT_URL="https://s3.example.org",
+        AWS_S3_REGION_NAME="eu-central-1",
+        AWS_ACCESS_KEY_ID="key",
+        AWS_SECRET_ACCESS_KEY="secret",
+    )
+    storage = json.loads(result.stdout)
+    assert storage["BACKEND"] == "studies.storage.S3MediaStorage"
+    assert storage["OPTIONS"] == {
+        "bucket_name": "givenness-media",
+        "default_acl": "private",
+        "querystring_auth": True,
+        "file_overwrite": False,
+        "endpoint_url": "https://s3.example.org",
+        "region_name": "eu-central-1",
+        "access_key": "key",
+        "secret_key": "secret",
+    }
+
+
+@pytest.mark.parametrize(
+    ("env", "message"),
+    [
+        ({"MEDIA_STORAGE": "s3"}, "AWS_STORAGE_BUCKET_NAME is required when MEDIA_STORAGE=s3"),
+        ({"MEDIA_STORAGE": "ftp"}, "MEDIA_STORAGE must be local or s3, not 'ftp'"),
+    ],
+)
+def test_a_bad_media_storage_is_refused(env, message):
+    result = run(["-c", PRINT_STORAGE], DEBUG="1", **env)
+    assert result.returncode != 0
+    assert message in result.stderr
