@@ -6,7 +6,7 @@ HOST ?= 127.0.0.1
 PORT ?= 8000
 export DEBUG ?= 1
 
-.PHONY: run install lock migrate seed lint format test test-parallel test-browser test-fast bench clean
+.PHONY: run install lock migrate seed lint format test test-parallel test-browser test-deploy test-fast bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -71,7 +71,7 @@ test: lint test-parallel test-browser
 
 # Every test but the browser ones, spread over the workers, each with its own test database.
 test-parallel: install
-	$(BIN)/python -m pytest -n $(WORKERS) -m "not browser"
+	$(BIN)/python -m pytest -n $(WORKERS) -m "not browser and not deploy"
 
 # The browser tests in their own run: each worker starts its own Chromium and live server, so
 # their number stays at two whatever the CPUs (the tests wait on them with fixed timeouts).
@@ -80,8 +80,13 @@ BROWSER_WORKERS ?= 2
 test-browser: install
 	$(BIN)/python -m pytest -n $(BROWSER_WORKERS) tests/browser
 
+# The deployment of docs/deploy.md on loopback (tests/deploy): nginx, two gunicorn instances,
+# two workers and moto's S3 server on PostgreSQL (DATABASE_URL); killed mid-run, nothing lost.
+test-deploy: install
+	$(BIN)/python -m pytest -n 0 -m deploy -rP tests/deploy
+
 test-fast: install
-	$(BIN)/python -m pytest -m "not browser" -x -q
+	$(BIN)/python -m pytest -m "not browser and not deploy" -x -q
 
 bench: install
 	$(BIN)/python -m modeling.engine bench
