@@ -146,6 +146,12 @@ DATABASES = {
         conn_health_checks=True,
     )
 }
+# Behind PgBouncer in transaction mode, consecutive transactions of one connection may reach
+# different server sessions: no server-side cursor (QuerySet.iterator() declares one) may span
+# them. The app keeps no other session state (docs/deploy.md).
+DATABASES["default"]["DISABLE_SERVER_SIDE_CURSORS"] = env_bool(
+    "PGBOUNCER_TRANSACTION_POOLING", False
+)
 if DATABASES["default"]["ENGINE"] == "django.db.backends.sqlite3":
     # Waiting on a lock beats failing with "database is locked" under a few concurrent writers;
     # IMMEDIATE takes the write lock when a transaction starts, so concurrent transactions queue

@@ -110,6 +110,27 @@ def test_deploy_check_is_clean_with_production_settings():
     assert "no issues" in result.stdout
 
 
+def test_deploy_check_is_clean_with_the_settings_of_several_hosts():
+    # docs/deploy.md's .env for app hosts behind nginx, media in S3, PostgreSQL via PgBouncer.
+    result = run(
+        ["manage.py", "check", "--deploy", "--fail-level", "WARNING"],
+        SECRET_KEY="a-long-random-production-secret-" + "k3y" * 20,
+        ALLOWED_HOSTS="givenness.example.org",
+        CSRF_TRUSTED_ORIGINS="https://givenness.example.org",
+        CONN_MAX_AGE="60",
+        TRUSTED_PROXIES="1",
+        PGBOUNCER_TRANSACTION_POOLING="1",
+        MEDIA_STORAGE="s3",
+        AWS_STORAGE_BUCKET_NAME="givenness-media",
+        AWS_S3_ENDPOINT_URL="https://s3.example.org",
+        AWS_S3_REGION_NAME="eu-central-1",
+        AWS_ACCESS_KEY_ID="key",
+        AWS_SECRET_ACCESS_KEY="secret",
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "no issues" in result.stdout
+
+
 def test_samesite_can_be_relaxed_for_framed_studies_and_is_checked():
     code = "import django; django.setup(); from django.conf import settings as s; print(s.CSRF_COOKIE_SAMESITE)"
     assert run(["-c", code], DEBUG="1", CSRF_COOKIE_SAMESITE="None").stdout.strip() == "None"
@@ -374,3 +395,17 @@ def test_a_bad_media_storage_is_refused(env, message):
     result = run(["-c", PRINT_STORAGE], DEBUG="1", **env)
     assert result.returncode != 0
     assert message in result.stderr
+
+
+PRINT_CURSORS = (
+    "import django; django.setup(); from django.conf import settings as s; "
+    "print(s.DATABASES['default']['DISABLE_SERVER_SIDE_CURSORS'])"
+)
+
+
+def test_pgbouncer_transaction_pooling_turns_server_side_cursors_off():
+    assert run(["-c", PRINT_CURSORS], DEBUG="1").stdout.strip() == "False"
+    pooled = run(["-c", PRINT_CURSORS], DEBUG="1", PGBOUNCER_TRANSACTION_POOLING="1")
+    assert pooled.stdout.strip() == "True"
+    refused = run(["-c", PRINT_CURSORS], DEBUG="1", PGBOUNCER_TRANSACTION_POOLING="maybe")
+    assert "PGBOUNCER_TRANSACTION_POOLING must be a boolean" in refused.stderr
