@@ -3,7 +3,7 @@
 The deployment of docs/deploy.md on loopback: moto's S3 server as the object store, the site
 file deploy/nginx-givenness.conf in front of two gunicorn instances (each with a temporary and
 a media folder of its own, which stay empty), two `manage.py worker` processes, all with
-MEDIA_STORAGE=s3 on the test database. Participants, annotators and a researcher's model run
+MEDIA_STORAGE=s3 on the test database, through PgBouncer in transaction mode where installed. Participants, annotators and a researcher's model run
 go through nginx while one gunicorn and the worker computing the run are killed with SIGKILL.
 """
 
@@ -16,12 +16,13 @@ import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
-from urllib.parse import urlencode
+from urllib.parse import urlencode, urlsplit
 
 import pytest
 from django.db import connection, connections
@@ -35,6 +36,9 @@ import sigkill_flows  # noqa: E402
 
 NGINX = shutil.which("nginx") or next(
     (p for p in ("/usr/sbin/nginx", "/usr/local/sbin/nginx") if Path(p).exists()), None
+)
+PGBOUNCER = shutil.which("pgbouncer") or next(
+    (p for p in ("/usr/sbin/pgbouncer", "/usr/local/bin/pgbouncer") if Path(p).exists()), None
 )
 MOTO = shutil.which("moto_server", path=f"{Path(sys.executable).parent}:{os.environ['PATH']}")
 BUCKET = "givenness-deploy-test"
@@ -103,6 +107,45 @@ def site_for_test(port: int, upstreams: list[int], static_root: Path) -> str:
     return site
 
 
+def pgbouncer_start(database_url: str, folder: Path) -> tuple[subprocess.Popen, str]:
+    """Start PgBouncer in transaction mode before the database; return it and its URL."""
+    url = urlsplit(database_url)
+    # A folder its own user may read (PgBouncer refuses to run as root).
+    folder.chmod(0o755)
+    port = serving.free_port()
+    (folder / "users.txt").write_text(f'"{url.username}" "{url.password or ""}"\n')
+    (folder / "pgbouncer.ini").write_text(
+        f"[databases]\n* = host={url.hostname} port={url.port or 5432}\n"
+        f"[pgbouncer]\nlisten_addr = 127.0.0.1\nlisten_port = {port}\nunix_socket_dir =\n"
+        f"auth_type = trust\nauth_file = {folder}/users.txt\npool_mode = transaction\n"
+        "max_client_conn = 200\ndefault_pool_size = 8\n"
+        "ignore_startup_parameters = extra_float_digits,options\n"
+    )
+    for name in ("users.txt", "pgbouncer.ini"):
+        (folder / name).chmod(0o644)
+    user = []
+    if os.geteuid() == 0:
+        user = ["-u", "postgres" if _has_user("postgres") else "nobody"]
+    process = subprocess.Popen(
+        [PGBOUNCER, *user, str(folder / "pgbouncer.ini")],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    _until(lambda: _listening(port), timeout=20, what="PgBouncer did not listen")
+    return process, url._replace(netloc=url.netloc.rsplit(":", 1)[0] + f":{port}").geturl()
+
+
+def _has_user(name: str) -> bool:
+    import pwd
+
+    try:
+        pwd.getpwnam(name)
+    except KeyError:
+        return False
+    return True
+
+
 def nginx_start(folder: Path, port: int, upstreams: list[int], static_root: Path):
     """Start nginx in the foreground with the site file; return its process once it listens."""
     (folder / "site.conf").write_text(site_for_test(port, upstreams, static_root))
@@ -169,6 +212,7 @@ def deployment(transactional_db, settings, tmp_path):
     import boto3
 
     processes: list[subprocess.Popen] = []
+    pgbouncer_folder = None
 
     def stop_all() -> None:
         for process in processes:
@@ -221,9 +265,18 @@ def deployment(transactional_db, settings, tmp_path):
         }
         material = _material(tmp_path)
 
+        # The hosts and workers reach PostgreSQL through PgBouncer in transaction mode where it
+        # is installed, as docs/deploy.md allows; the test itself connects directly.
+        database_url, pooled = _database_url(), {}
+        if PGBOUNCER is not None:
+            pgbouncer_folder = Path(tempfile.mkdtemp(prefix="givenness-pgbouncer-"))
+            bouncer, database_url = pgbouncer_start(database_url, pgbouncer_folder)
+            processes.append(bouncer)
+            pooled = {"PGBOUNCER_TRANSACTION_POOLING": "1"}
         static_root = tmp_path / "static"
         environment = serving.server_env(
-            _database_url(),
+            database_url,
+            **pooled,
             **s3_env,
             DJANGO_SETTINGS_MODULE="config.settings",
             # The sessions the test signs in are the hosts' sessions.
@@ -291,10 +344,13 @@ def deployment(transactional_db, settings, tmp_path):
             "s3": s3,
             "material": material,
             "logs": tmp_path,
+            "pgbouncer": PGBOUNCER is not None,
         }
     finally:
         stop_all()
         connections.close_all()
+        if pgbouncer_folder is not None:
+            shutil.rmtree(pgbouncer_folder, ignore_errors=True)
 
 
 def _material(folder: Path) -> dict:
@@ -335,6 +391,7 @@ def _material(folder: Path) -> dict:
         create=True,
     )
     study_owner_give(study=modelled, owner=researcher)
+    study_owner_give(study=demo, owner=researcher)
     return {
         "demo": demo,
         "modelled": modelled,
@@ -477,6 +534,12 @@ def test_two_hosts_lose_nothing_when_a_host_and_a_worker_are_killed(deployment, 
     report = f"/modeling/{modelled.slug}/runs/{run.pk}/"
     status, _, _ = _get(port, report, material["researcher"])
     assert status == 200
+
+    # The researcher's export reads the answers with QuerySet.iterator(): a client-side
+    # cursor behind PgBouncer, whose rows are every completed participant's.
+    status, _, csv = _get(port, f"/survey/{demo.slug}/export/responses/", material["researcher"])
+    assert status == 200
+    assert len({line.split(",")[0] for line in csv.decode().splitlines()[1:]}) == FLOWS
 
     # Media went to the bucket, and no host kept anything on its own disk.
     keys = {
