@@ -149,3 +149,20 @@ def test_a_deleted_study_takes_its_objects_from_the_bucket(
     assert deleted == len(owned)
     assert keys(bucket) == kept - owned
     assert Study.objects.filter(pk=other.pk).exists()
+
+
+def test_the_admins_delete_takes_the_studys_objects_too(
+    bucket, demo_study, django_capture_on_commit_callbacks
+):
+    from django.contrib.auth.models import User
+
+    admin = Client()
+    admin.force_login(User.objects.create_superuser("root", password=None))
+    scene = demo_study.scene.image.name
+    assert scene in keys(bucket)
+    delete = reverse("admin:studies_study_delete", args=[demo_study.pk])
+    with django_capture_on_commit_callbacks(execute=True):
+        assert admin.post(delete, {"post": "yes"}).status_code == 302
+    assert not Study.objects.filter(pk=demo_study.pk).exists()
+    assert keys(bucket, f"studies/{demo_study.slug}/") == set()
+    assert scene not in keys(bucket)
