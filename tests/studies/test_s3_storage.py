@@ -4,12 +4,10 @@ import json
 import re
 from pathlib import Path
 
-import boto3
 import pytest
 from django.core.files.uploadedfile import SimpleUploadedFile
 from django.test import Client
 from django.urls import reverse
-from moto import mock_aws
 
 from studies.management.commands.seed_demo import DEMO_BUNDLE
 from studies.models import ProbePoint, Scene, Study
@@ -18,44 +16,24 @@ from survey.models import Cell
 from survey.services.cells import cell_rendition_ensure, cells_sync
 from tests.factories import MonologueFactory, StudyFactory, UtteranceFactory
 from tests.media import raster
+from tests.s3 import BUCKET, bucket_keys, media_bucket
 from tests.studies.timed import timed_recording
 from tests.survey.factories import SurveySettingsFactory, Walker
 
 pytestmark = pytest.mark.django_db
 
-BUCKET = "givenness-test-media"
 OGG = (Path(DEMO_BUNDLE) / "media" / "audio" / "m1-1.ogg").read_bytes()
 
 
 @pytest.fixture
 def bucket(settings):
     """Keep media in a private S3 bucket, as MEDIA_STORAGE=s3 does; return the bucket's client."""
-    with mock_aws():
-        s3 = boto3.client("s3", region_name="us-east-1")
-        s3.create_bucket(Bucket=BUCKET)
-        settings.STORAGES = {
-            **settings.STORAGES,
-            "default": {
-                "BACKEND": "studies.storage.S3MediaStorage",
-                "OPTIONS": {
-                    "bucket_name": BUCKET,
-                    "region_name": "us-east-1",
-                    "access_key": "test",
-                    "secret_key": "test",
-                    "default_acl": "private",
-                    "file_overwrite": False,
-                },
-            },
-        }
+    with media_bucket(settings) as s3:
         yield s3
-    files = [p for p in Path(settings.MEDIA_ROOT).rglob("*") if p.is_file()]
-    assert files == [], f"written to the media folder past the storage: {files}"
 
 
 def keys(s3, prefix: str = "") -> set[str]:
-    """Return the names of the bucket's objects under prefix."""
-    listed = s3.list_objects_v2(Bucket=BUCKET, Prefix=prefix)
-    return {item["Key"] for item in listed.get("Contents", [])}
+    return bucket_keys(s3, prefix)
 
 
 def body(response) -> bytes:
