@@ -473,11 +473,14 @@ def test_two_hosts_lose_nothing_when_a_host_and_a_worker_are_killed(deployment, 
     killed: list[str] = []
 
     def chaos() -> None:
-        time.sleep(3)
-        # The computing worker first: its run must end on the other one.
+        time.sleep(0.5)
+        # The computing worker first, while its run computes: the run must end on the other.
         os.killpg(computing.pid, signal.SIGKILL)
-        killed.append(f"worker {computing.pid}")
-        time.sleep(2)
+        computing.wait(timeout=10)
+        status = ModelRun.objects.get(pk=run.pk).status
+        connections.close_all()
+        killed.append(f"worker {computing.pid} ({status})")
+        time.sleep(2.5)
         host = deployment["hosts"][0]
         os.killpg(host["process"].pid, signal.SIGKILL)
         killed.append(f"host {host['name']}")
@@ -498,7 +501,7 @@ def test_two_hosts_lose_nothing_when_a_host_and_a_worker_are_killed(deployment, 
         for future in futures:
             future.result()
     killer.join()
-    assert killed == [f"worker {computing.pid}", "host a"]
+    assert killed == [f"worker {computing.pid} (running)", "host a"]
 
     # Every acknowledged answer, finished flow and mention is stored, once.
     problems, facts = sigkill_flows.compare(acks)
@@ -549,3 +552,47 @@ def test_two_hosts_lose_nothing_when_a_host_and_a_worker_are_killed(deployment, 
     for host in deployment["hosts"]:
         for folder in host["disk"].values():
             assert [p for p in folder.rglob("*") if p.is_file()] == [], folder
+
+    # The backup of docs/deploy.md: pg_dump's archive restores into an empty database with
+    # every answer and mention, and the media its rows name are in the bucket.
+    _backup_restores(deployment["logs"] / "givenness.dump", keys)
+
+
+def _backup_restores(dump: Path, keys: set[str]) -> None:
+    """Dump the database with pg_dump, restore it into a new one, compare its rows."""
+    import psycopg
+
+    from annotator.models import Mention
+    from studies.models import Scene, Utterance
+    from survey.models import Answer
+
+    if shutil.which("pg_dump") is None or shutil.which("pg_restore") is None:
+        pytest.skip("pg_dump and pg_restore are not installed (postgresql-client)")
+    source = _database_url()
+    subprocess.run(["pg_dump", "--format=custom", f"--file={dump}", source], check=True)
+    name = f"{connection.settings_dict['NAME']}_restored"
+    server = source.rsplit("/", 1)[0]
+    with psycopg.connect(f"{server}/postgres", autocommit=True) as admin:
+        admin.execute(f'DROP DATABASE IF EXISTS "{name}"')
+        admin.execute(f'CREATE DATABASE "{name}"')
+    try:
+        subprocess.run(
+            ["pg_restore", "--no-owner", f"--dbname={server}/{name}", str(dump)], check=True
+        )
+        with psycopg.connect(f"{server}/{name}") as restored:
+            for model in (Answer, Mention):
+                table = model._meta.db_table
+                [count] = restored.execute(f'SELECT count(*) FROM "{table}"').fetchone()
+                assert count == model.objects.count(), table
+            names = [
+                row[0]
+                for model, column in ((Scene, "image"), (Utterance, "audio"))
+                for row in restored.execute(
+                    f'SELECT "{column}" FROM "{model._meta.db_table}" WHERE "{column}" <> %s',
+                    [""],
+                )
+            ]
+        assert names and set(names) <= keys
+    finally:
+        with psycopg.connect(f"{server}/postgres", autocommit=True) as admin:
+            admin.execute(f'DROP DATABASE IF EXISTS "{name}"')
