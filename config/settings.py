@@ -248,14 +248,11 @@ def s3_media_storage() -> dict:
     bucket = os.environ.get("AWS_STORAGE_BUCKET_NAME")
     if not bucket:
         raise ImproperlyConfigured("AWS_STORAGE_BUCKET_NAME is required when MEDIA_STORAGE=s3")
-    options = {
-        "bucket_name": bucket,
-        # Objects are private: the app reads them and serves them itself (studies/storage.py).
-        "default_acl": "private",
-        "querystring_auth": True,
-        "file_overwrite": False,
-    }
+    # No object is public: the app reads them and serves them itself (studies/storage.py). No
+    # ACL is sent unless asked for: buckets without ACLs (AWS's default now) refuse any.
+    options = {"bucket_name": bucket, "file_overwrite": False}
     for option, variable in [
+        ("default_acl", "AWS_DEFAULT_ACL"),
         ("endpoint_url", "AWS_S3_ENDPOINT_URL"),
         ("region_name", "AWS_S3_REGION_NAME"),
         ("access_key", "AWS_ACCESS_KEY_ID"),

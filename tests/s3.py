@@ -27,7 +27,6 @@ def media_bucket(settings):
                     "region_name": "us-east-1",
                     "access_key": "test",
                     "secret_key": "test",
-                    "default_acl": "private",
                     "file_overwrite": False,
                 },
             },

@@ -369,14 +369,14 @@ def test_media_storage_s3_takes_its_bucket_from_the_environment():
         AWS_S3_REGION_NAME="eu-central-1",
         AWS_ACCESS_KEY_ID="key",
         AWS_SECRET_ACCESS_KEY="secret",
+        AWS_DEFAULT_ACL="private",
     )
     storage = json.loads(result.stdout)
     assert storage["BACKEND"] == "studies.storage.S3MediaStorage"
     assert storage["OPTIONS"] == {
         "bucket_name": "givenness-media",
-        "default_acl": "private",
-        "querystring_auth": True,
         "file_overwrite": False,
+        "default_acl": "private",
         "endpoint_url": "https://s3.example.org",
         "region_name": "eu-central-1",
         "access_key": "key",

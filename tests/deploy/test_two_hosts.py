@@ -258,7 +258,6 @@ def deployment(transactional_db, settings, tmp_path):
                     "region_name": "us-east-1",
                     "access_key": "deploy-test",
                     "secret_key": "deploy-test",
-                    "default_acl": "private",
                     "file_overwrite": False,
                 },
             },
