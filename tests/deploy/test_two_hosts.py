@@ -196,8 +196,8 @@ class Client(sigkill_flows.Browser):
 
 def _recognised(url: str) -> int:
     """Return the attention check's answer that passes at url: where the real scene is shown."""
-    from survey.selectors import attention_options
-    from survey.views import token_participant
+    from survey.selectors.steps import attention_options
+    from survey.views.participation import token_participant
 
     _, slug, _, token = url.strip("/").split("/")[:4]
     try:
@@ -442,7 +442,7 @@ def test_two_hosts_lose_nothing_when_a_host_and_a_worker_are_killed(deployment, 
     from annotator.models import Mention
     from modeling.models import ModelRun
     from survey.models import Participant
-    from survey.selectors import cell_loads
+    from survey.selectors.dashboard import cell_loads
 
     port, material = deployment["port"], deployment["material"]
     demo, modelled = material["demo"], material["modelled"]
