@@ -144,3 +144,22 @@ def test_the_admins_delete_takes_the_studys_objects_too(
     assert not Study.objects.filter(pk=demo_study.pk).exists()
     assert keys(bucket, f"studies/{demo_study.slug}/") == set()
     assert scene not in keys(bucket)
+
+
+def test_the_admins_bulk_delete_takes_each_studys_objects(
+    bucket, demo_study, django_capture_on_commit_callbacks
+):
+    from django.contrib.auth.models import User
+
+    admin = Client()
+    admin.force_login(User.objects.create_superuser("root", password=None))
+    assert keys(bucket, f"studies/{demo_study.slug}/")
+    changelist = reverse("admin:studies_study_changelist")
+    with django_capture_on_commit_callbacks(execute=True):
+        response = admin.post(
+            changelist,
+            {"action": "delete_selected", "_selected_action": [demo_study.pk], "post": "yes"},
+        )
+    assert response.status_code == 302
+    assert not Study.objects.filter(pk=demo_study.pk).exists()
+    assert keys(bucket, f"studies/{demo_study.slug}/") == set()
