@@ -250,7 +250,9 @@ def s3_media_storage() -> dict:
         raise ImproperlyConfigured("AWS_STORAGE_BUCKET_NAME is required when MEDIA_STORAGE=s3")
     # No object is public: the app reads them and serves them itself (studies/storage.py). No
     # ACL is sent unless asked for: buckets without ACLs (AWS's default now) refuse any.
-    options = {"bucket_name": bucket, "file_overwrite": False}
+    # A file read from the bucket is held in memory up to 16 MB, and in a temporary file past
+    # that (a recording may be 500 MB), for the length of the request only.
+    options = {"bucket_name": bucket, "file_overwrite": False, "max_memory_size": 16 * 1024 * 1024}
     for option, variable in [
         ("default_acl", "AWS_DEFAULT_ACL"),
         ("endpoint_url", "AWS_S3_ENDPOINT_URL"),

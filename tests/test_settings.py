@@ -376,6 +376,7 @@ def test_media_storage_s3_takes_its_bucket_from_the_environment():
     assert storage["OPTIONS"] == {
         "bucket_name": "givenness-media",
         "file_overwrite": False,
+        "max_memory_size": 16 * 1024 * 1024,
         "default_acl": "private",
         "endpoint_url": "https://s3.example.org",
         "region_name": "eu-central-1",
