@@ -356,13 +356,13 @@ def _material(folder: Path) -> dict:
     """Import the demo study (live, for participants and annotators) and a data set to model."""
     from django.contrib.auth.models import Group, User
 
+    from core.roles import RESEARCHER
     from modeling.engine.io import read_linguistic, read_responses, write_engine_csvs
     from modeling.engine.simulate import simulate_study
     from modeling.imports import engine_data_import
     from studies.bundles import study_import
     from studies.management.commands.seed_demo import DEMO_BUNDLE
     from studies.memberships import study_owner_give
-    from studies.roles import RESEARCHER
     from survey.models import Cell, SurveySettings
     from survey.services.cells import cells_sync
 
