@@ -259,7 +259,9 @@ def listen_audio(
         if utterance != cell.prefix or opaque_pick(name, [cell.media.name]) is None:
             return not_served("No such recording.", 404)
         suffix = PurePosixPath(cell.media.name).suffix
-        return private_file(stored_file(cell.media.name, RENDITION_TYPES.get(suffix)))
+        return private_file(
+            stored_file(cell.media.name, RENDITION_TYPES.get(suffix), request.headers.get("Range"))
+        )
     if not plays_utterance_files(cell):
         # An utterance file would say more than a prefix that ends inside it.
         return not_served("No such recording.", 404)
@@ -270,7 +272,7 @@ def listen_audio(
     index = opaque_pick(name, [f.name for f in files])
     if index is None:
         return not_served("No such recording.", 404)
-    return private_file(study_medium(files[index].name))
+    return private_file(study_medium(files[index].name, range_header=request.headers.get("Range")))
 
 
 @require_POST

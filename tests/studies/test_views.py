@@ -113,6 +113,35 @@ def test_media_of_another_type_are_downloads(client, settings):
     assert response["Content-Security-Policy"].startswith("sandbox;")
 
 
+def test_media_are_served_in_byte_ranges(client, demo_study, researcher):
+    """A player seeking, or Safari starting, gets the part it asks for; one it cannot get, 416."""
+    audio = demo_study.monologues.first().utterances.first().audio
+    whole = audio.read()
+    audio.close()
+    client.force_login(researcher)
+    full = client.get(audio.url)
+    assert full["Accept-Ranges"] == "bytes"
+    for header, first, last in [
+        ("bytes=0-1", 0, 1),
+        ("bytes=10-", 10, len(whole) - 1),
+        ("bytes=-5", len(whole) - 5, len(whole) - 1),
+        (f"bytes=3-{len(whole) + 100}", 3, len(whole) - 1),
+    ]:
+        response = client.get(audio.url, headers={"Range": header})
+        assert response.status_code == 206, header
+        assert b"".join(response.streaming_content) == whole[first : last + 1]
+        assert response["Content-Range"] == f"bytes {first}-{last}/{len(whole)}"
+        assert response["Content-Length"] == str(last - first + 1)
+        assert response["Content-Type"] == "audio/ogg"
+        assert response["Content-Security-Policy"].startswith("sandbox;")
+    for header in ("bytes=0-1,5-9", "items=0-1", "bytes=9-3"):
+        response = client.get(audio.url, headers={"Range": header})
+        assert response.status_code == 200, header  # answered whole, as RFC 9110 allows
+    response = client.get(audio.url, headers={"Range": f"bytes={len(whole)}-"})
+    assert response.status_code == 416
+    assert response["Content-Range"] == f"bytes */{len(whole)}"
+
+
 @pytest.mark.parametrize(
     "path", ["../../etc/passwd", "/etc/passwd", "%2e%2e/%2e%2e/etc/passwd", "..%2f..%2fetc/passwd"]
 )
