@@ -67,50 +67,78 @@ def _stored(data: bytes, suffix: str, folder: str) -> Path:
     return path
 
 
-def _textgrid_words(path: Path) -> list[Interval]:
+def _textgrid_open(path: Path) -> textgrid.Textgrid:
     try:
-        grid = textgrid.openTextgrid(str(path), includeEmptyIntervals=False, reportingMode="error")
+        return textgrid.openTextgrid(str(path), includeEmptyIntervals=False, reportingMode="error")
     except Exception as error:  # praatio raises many kinds on a damaged file
         raise TimingRefused(f"the file is not a Praat TextGrid it can read ({error})") from None
+
+
+def _textgrid_intervals(grid: textgrid.Textgrid, name: str) -> list[Interval]:
+    tier = grid.getTier(name)
+    if not isinstance(tier, IntervalTier):
+        raise TimingRefused(f"the tier “{name}” holds points, not intervals")
+    return [Interval(float(e.start), float(e.end), e.label.strip()) for e in tier.entries
+            if e.label.strip()]  # fmt: skip
+
+
+def _textgrid_words(path: Path) -> list[Interval]:
+    grid = _textgrid_open(path)
     names = grid.tierNames
     if WORDS_TIER not in names:
         raise TimingRefused(
             f"the TextGrid has no tier named “{WORDS_TIER}” (its tiers: {', '.join(names) or 'none'})"
         )
-    tier = grid.getTier(WORDS_TIER)
-    if not isinstance(tier, IntervalTier):
-        raise TimingRefused(f"the tier “{WORDS_TIER}” holds points, not intervals")
-    return [Interval(float(e.start), float(e.end), e.label.strip()) for e in tier.entries
-            if e.label.strip()]  # fmt: skip
+    return _textgrid_intervals(grid, WORDS_TIER)
 
 
-def _eaf_words(path: Path) -> list[Interval]:
-    content = path.read_bytes().upper()
-    if b"<!DOCTYPE" in content or b"<!ENTITY" in content:
+def _eaf_open(path: Path) -> pympi.Eaf:
+    content = path.read_bytes()
+    if b"<!DOCTYPE" in content.upper() or b"<!ENTITY" in content.upper():
         raise TimingRefused(
             "the ELAN file declares a document type or entities, which it never does"
         )
+    # ELAN writes UTF-8; another encoding (UTF-16) would hide a declaration from the check above.
+    if b"\x00" in content:
+        raise TimingRefused("the ELAN file is not UTF-8 text, which ELAN always writes")
     try:
-        eaf = pympi.Eaf(str(path), suppress_version_warning=True)
+        return pympi.Eaf(str(path), suppress_version_warning=True)
     except Exception as error:  # ElementTree and pympi raise many kinds on a damaged file
         raise TimingRefused(f"the file is not an ELAN .eaf file it can read ({error})") from None
+
+
+def _eaf_intervals(eaf: pympi.Eaf, name: str) -> list[Interval]:
+    try:
+        annotations = eaf.get_annotation_data_for_tier(name)
+    except Exception as error:
+        raise TimingRefused(f"the tier “{name}” cannot be read ({error})") from None
+    rows = []
+    for annotation in sorted(annotations, key=lambda a: (a[0] is None, a[0] or 0, a[1] or 0)):
+        start, end, value = annotation[0], annotation[1], annotation[2]
+        if start is None or end is None:
+            raise TimingRefused(f"the annotation “{value}” of “{name}” has no time")
+        if str(value).strip():
+            rows.append(Interval(start / 1000, end / 1000, str(value).strip()))
+    return rows
+
+
+def _eaf_words(path: Path) -> list[Interval]:
+    eaf = _eaf_open(path)
     names = list(eaf.get_tier_names())
     if WORDS_TIER not in names:
         raise TimingRefused(
             f"the ELAN file has no tier named “{WORDS_TIER}” (its tiers: {', '.join(names) or 'none'})"
         )
-    try:
-        annotations = eaf.get_annotation_data_for_tier(WORDS_TIER)
-    except Exception as error:
-        raise TimingRefused(f"the tier “{WORDS_TIER}” cannot be read ({error})") from None
-    rows = []
-    for annotation in sorted(annotations, key=lambda a: (a[0], a[1])):
-        start, end, value = annotation[0], annotation[1], annotation[2]
-        if start is None or end is None:
-            raise TimingRefused(f"the annotation “{value}” of “{WORDS_TIER}” has no time")
-        if str(value).strip():
-            rows.append(Interval(start / 1000, end / 1000, str(value).strip()))
-    return rows
+    return _eaf_intervals(eaf, WORDS_TIER)
+
+
+def _checked_suffix(data: bytes, name: str) -> str:
+    suffix = PurePosixPath(name).suffix.lower()
+    if len(data) > MAX_TIMING_BYTES:
+        raise TimingRefused(f"the file is larger than {MAX_TIMING_BYTES // 2**20} MB")
+    if suffix not in (".textgrid", ".eaf"):
+        raise TimingRefused("a timing file is a Praat .TextGrid or an ELAN .eaf")
+    return suffix
 
 
 def timing_read(
@@ -121,11 +149,7 @@ def timing_read(
     The words tier must hold the transcript's words in order, each once, inside the recording;
     raise TimingRefused naming the first that does not.
     """
-    suffix = PurePosixPath(name).suffix.lower()
-    if len(data) > MAX_TIMING_BYTES:
-        raise TimingRefused(f"the file is larger than {MAX_TIMING_BYTES // 2**20} MB")
-    if suffix not in (".textgrid", ".eaf"):
-        raise TimingRefused("a timing file is a Praat .TextGrid or an ELAN .eaf")
+    suffix = _checked_suffix(data, name)
     with tempfile.TemporaryDirectory(prefix="givenness-timing-") as folder:
         path = _stored(data, suffix, folder)
         intervals = _textgrid_words(path) if suffix == ".textgrid" else _eaf_words(path)
@@ -152,3 +176,70 @@ def timing_read(
         previous_end = interval.end
         times.append((round(interval.start, 3), round(min(interval.end, duration), 3)))
     return times
+
+
+# Bounds on what a file of annotation tiers may hold, so that its mapping stays a page.
+MAX_TIERS = 50
+MAX_TIER_NAME_CHARS = 100
+MAX_VALUE_CHARS = 200
+
+
+@dataclass(frozen=True)
+class Tier:
+    """One interval tier of an annotation file: its name and its non-empty intervals in order."""
+
+    name: str
+    intervals: tuple[Interval, ...]
+
+    @property
+    def values(self) -> list[str]:
+        """Return the tier's distinct values in the order they first occur."""
+        return list(dict.fromkeys(interval.text for interval in self.intervals))
+
+
+def _checked_tier(name: str, intervals: Sequence[Interval]) -> Tier:
+    if len(name) > MAX_TIER_NAME_CHARS:
+        raise TimingRefused(f"a tier's name is longer than {MAX_TIER_NAME_CHARS} characters")
+    for interval in intervals:
+        where = f"“{interval.text[:40]}” of the tier “{name}”"
+        if not (math.isfinite(interval.start) and math.isfinite(interval.end)):
+            raise TimingRefused(f"the annotation {where} has no finite time")
+        if interval.start < 0:
+            raise TimingRefused(f"the annotation {where} starts before 0 s")
+        if interval.end <= interval.start:
+            raise TimingRefused(
+                f"the annotation {where} ends before it starts "
+                f"({interval.start:.3f}\u2013{interval.end:.3f} s)"
+            )
+        if len(interval.text) > MAX_VALUE_CHARS:
+            raise TimingRefused(
+                f"an annotation of the tier “{name}” is longer than {MAX_VALUE_CHARS} characters"
+            )
+    return Tier(name, tuple(sorted(intervals, key=lambda i: (i.start, i.end, i.text))))
+
+
+def tiers_read(*, data: bytes, name: str) -> list[Tier]:
+    """Return every interval tier of a TextGrid or .eaf upload, in the file's order.
+
+    Point tiers are left out (an annotation needs a duration); raise TimingRefused for a file
+    that cannot be read, too many tiers, or an annotation whose time is not finite, negative
+    or empty.
+    """
+    suffix = _checked_suffix(data, name)
+    with tempfile.TemporaryDirectory(prefix="givenness-tiers-") as folder:
+        path = _stored(data, suffix, folder)
+        if suffix == ".textgrid":
+            grid = _textgrid_open(path)
+            names = [n for n in grid.tierNames if isinstance(grid.getTier(n), IntervalTier)]
+            if len(names) > MAX_TIERS:
+                raise TimingRefused(f"the file has more than {MAX_TIERS} tiers")
+            tiers = [_checked_tier(n, _textgrid_intervals(grid, n)) for n in names]
+        else:
+            eaf = _eaf_open(path)
+            names = list(eaf.get_tier_names())
+            if len(names) > MAX_TIERS:
+                raise TimingRefused(f"the file has more than {MAX_TIERS} tiers")
+            tiers = [_checked_tier(n, _eaf_intervals(eaf, n)) for n in names]
+    if not any(tier.intervals for tier in tiers):
+        raise TimingRefused("the file has no tier with an annotated interval")
+    return tiers
