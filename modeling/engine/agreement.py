@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from itertools import combinations
 
@@ -68,7 +69,9 @@ def fleiss(table: np.ndarray) -> float | None:
         return _finite((p_item.mean() - expected) / (1 - expected))
 
 
-def agreement(labels: pd.DataFrame) -> Agreement:
+def agreement(
+    labels: pd.DataFrame, *, categories: Sequence[str] = LINGUISTIC_STATUSES
+) -> Agreement:
     """Return Fleiss' kappa (overall, per category, per object) and pairwise Cohen's kappa.
 
     Parameters
@@ -76,23 +79,25 @@ def agreement(labels: pd.DataFrame) -> Agreement:
     labels : DataFrame
         monologue, utterance, object, annotator, status (N/M/T): one row per annotator and
         utterance x object, as :func:`annotator_labels` gives.
+    categories : the statuses a label may have, in order (the cue statuses for step 22's).
     """
+    categories = list(categories)
     labels = labels[[*_ITEM, "annotator", "status"]].copy()
     for column in ("monologue", "object", "annotator"):
         labels[column] = labels[column].astype(str)
-    bad = sorted(set(labels["status"]) - set(LINGUISTIC_STATUSES))
+    bad = sorted(set(labels["status"]) - set(categories))
     if bad:
-        raise ValueError(f"status must be one of {LINGUISTIC_STATUSES}, got {bad}")
+        raise ValueError(f"status must be one of {tuple(categories)}, got {bad}")
     counts = (
         pd.crosstab([labels[c] for c in _ITEM], labels["status"])
-        .reindex(columns=list(LINGUISTIC_STATUSES), fill_value=0)
+        .reindex(columns=categories, fill_value=0)
         .sort_index()
     )
     table = counts.to_numpy(dtype=float)
     raters = table.sum(axis=1, keepdims=True)
     per_category = {
         status: fleiss(np.hstack([table[:, [k]], raters - table[:, [k]]]))
-        for k, status in enumerate(LINGUISTIC_STATUSES)
+        for k, status in enumerate(categories)
     }
     objects = counts.index.get_level_values("object")
     per_object = {obj: fleiss(table[np.asarray(objects == obj)]) for obj in sorted(set(objects))}
@@ -107,7 +112,7 @@ def agreement(labels: pd.DataFrame) -> Agreement:
             continue
         square = (
             pd.crosstab(both[a], both[b])
-            .reindex(index=list(LINGUISTIC_STATUSES), columns=list(LINGUISTIC_STATUSES))
+            .reindex(index=categories, columns=categories)
             .fillna(0)
             .to_numpy()
         )
