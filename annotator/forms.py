@@ -5,6 +5,7 @@ import re
 from django import forms
 
 from annotator.models import AnnotationSettings, Assignment, Submission
+from modeling.engine.cues import CUE_STATUSES
 from studies.models import Monologue, SceneObject, Study, Utterance
 from studies.validators import integer_bounds
 
@@ -93,3 +94,34 @@ class AssignmentPairsField(forms.Field):
 
 class AssignmentsForm(forms.Form):
     pair = AssignmentPairsField(required=False)
+
+
+class CueAdjudicationForm(forms.Form):
+    """A decided cue status of one step x object, the monologue and object named by slug."""
+
+    monologue = forms.SlugField(max_length=Monologue._meta.get_field("slug").max_length)
+    step = forms.IntegerField(min_value=1, max_value=2**31 - 1)
+    object = forms.SlugField(max_length=SceneObject._meta.get_field("slug").max_length)
+    status = forms.ChoiceField(
+        choices=[(s, s) for s in CUE_STATUSES] + [("", "no decision")], required=False
+    )
+
+    def __init__(self, *args, study: Study, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.study = study
+
+    def clean(self):
+        data = super().clean()
+        if self.errors:
+            return data
+        data["monologue_obj"] = Monologue.objects.filter(
+            study=self.study, slug=data["monologue"]
+        ).first()
+        if data["monologue_obj"] is None:
+            raise forms.ValidationError("No such monologue in this study.")
+        data["object_obj"] = SceneObject.objects.filter(
+            study=self.study, slug=data["object"]
+        ).first()
+        if data["object_obj"] is None:
+            raise forms.ValidationError("No such object in this study.")
+        return data

@@ -6,6 +6,7 @@ from django.db.models import F, Q
 from django.db.models.functions import Length
 from django.db.models.lookups import LessThanOrEqual
 
+from modeling.engine.cues import CUE_STATUSES
 from modeling.engine.statuses import LINGUISTIC_STATUSES
 from studies.models import Monologue, SceneObject, Study, Utterance
 
@@ -370,3 +371,60 @@ class MentionAction(models.Model):
 
     def __str__(self) -> str:
         return f"{self.kind} #{self.seq} in {self.monologue.slug} by {self.annotator}"
+
+
+class CueImportDraft(models.Model):
+    """An uploaded file of cue tiers, kept between its upload and its confirmed mapping."""
+
+    monologue = models.ForeignKey(Monologue, on_delete=models.CASCADE, related_name="+")
+    uploaded_by = models.ForeignKey(
+        settings.AUTH_USER_MODEL, on_delete=models.CASCADE, related_name="+"
+    )
+    file_name = models.CharField(max_length=255)
+    # In the database, not in media storage: the file is never served, and goes with the draft.
+    content = models.BinaryField()
+    created_at = models.DateTimeField(auto_now_add=True)
+
+    class Meta:
+        constraints = [
+            models.CheckConstraint(condition=~Q(file_name=""), name="cue_import_draft_named"),
+        ]
+
+    def __str__(self) -> str:
+        return f"{self.file_name} for {self.monologue.slug}, not yet mapped"
+
+
+class CueAdjudication(models.Model):
+    """A researcher's decision of the cue status of a step x object; the newest one holds."""
+
+    monologue = models.ForeignKey(
+        Monologue, on_delete=models.CASCADE, related_name="cue_adjudications"
+    )
+    step = models.PositiveIntegerField(help_text="The step's number in its monologue, from 1.")
+    scene_object = models.ForeignKey(
+        SceneObject, on_delete=models.CASCADE, related_name="cue_adjudications"
+    )
+    # An empty status withdraws the decision, so that the cue annotators' mean applies again.
+    status = models.CharField(max_length=7, blank=True)
+    is_current = models.BooleanField(default=True)
+    decided_by = models.ForeignKey(
+        settings.AUTH_USER_MODEL, null=True, blank=True, on_delete=models.SET_NULL, related_name="+"
+    )
+    decided_at = models.DateTimeField(auto_now_add=True)
+
+    class Meta:
+        ordering = ["-decided_at", "-id"]
+        constraints = [
+            models.CheckConstraint(
+                condition=Q(status__in=["", *CUE_STATUSES]), name="cue_adjudication_status_known"
+            ),
+            models.CheckConstraint(condition=Q(step__gte=1), name="cue_adjudication_step_from_1"),
+            models.UniqueConstraint(
+                fields=["monologue", "step", "scene_object"],
+                condition=Q(is_current=True),
+                name="one_current_cue_adjudication_per_item",
+            ),
+        ]
+
+    def __str__(self) -> str:
+        return f"{self.monologue.slug} step {self.step} {self.scene_object.slug}: {self.status}"

@@ -2,7 +2,7 @@
 
 from django.urls import path
 
-from annotator import api, views
+from annotator import api, cue_agreement_views, cue_import_views, views
 
 app_name = "annotator"
 
@@ -12,6 +12,22 @@ urlpatterns = [
     path("annotate/<slug:slug>/agreement/", views.agreement, name="agreement"),
     path("annotate/<slug:slug>/agreement/adjudicate/", views.adjudicate, name="adjudicate"),
     path("annotate/<slug:slug>/agreement/majority/", views.accept_majority, name="accept-majority"),
+    path(
+        "annotate/<slug:slug>/agreement/cues/adjudicate/",
+        cue_agreement_views.cue_adjudicate,
+        name="cue-adjudicate",
+    ),
+    path("annotate/<slug:slug>/cues/import/", cue_import_views.cue_imports, name="cue-imports"),
+    path(
+        "annotate/<slug:slug>/cues/import/<int:pk>/",
+        cue_import_views.cue_import_map,
+        name="cue-import-map",
+    ),
+    path(
+        "annotate/<slug:slug>/cues/sources/<int:pk>/remove/",
+        cue_import_views.cue_import_remove,
+        name="cue-import-remove",
+    ),
     path("annotate/<slug:slug>/manage/", views.manage, name="manage"),
     path("annotate/<slug:slug>/manage/assignments/", views.assignments_save, name="assignments"),
     path("annotate/<slug:slug>/manage/reopen/", views.reopen, name="reopen"),

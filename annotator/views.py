@@ -10,12 +10,13 @@ from django.shortcuts import get_object_or_404, redirect, render
 from django.urls import reverse
 from django.views.decorators.http import require_POST
 
-from annotator import exports, presenters, selectors, services
+from annotator import cue_agreement, exports, presenters, selectors, services
 from annotator.api import monologue_state, next_monologue_link
 from annotator.forms import AdjudicationForm, AnnotationSettingsForm, AssignmentsForm, ReopenForm
 from annotator.guidelines import render_guidelines
 from annotator.models import AnnotationSettings
 from modeling.engine import paper
+from modeling.engine.cues import CUE_STATUSES
 from studies.access import study_required
 from studies.models import Monologue, SceneObject, Study
 from studies.presenters import scene_drawing
@@ -136,20 +137,32 @@ def agreement(request: HttpRequest, slug: str) -> HttpResponse:
             "filters": {"monologue": monologue or "", "object": scene_object or "", "show": show},
             "query": request.GET.urlencode(),
             "history": selectors.adjudication_history(study=study)[:50],
+            **_cue_agreement_context(study, monologue),
         },
     )
+
+
+def _cue_agreement_context(study: Study, monologue: str | None) -> dict:
+    cues = cue_agreement.StudyCues(study)
+    return {
+        "cue_summary": cue_agreement.cue_agreement_summary(study=study, cues=cues),
+        "cue_items": cue_agreement.cue_disagreements(study=study, cues=cues, monologue=monologue),
+        "cue_statuses": CUE_STATUSES,
+        "cue_history": cue_agreement.cue_adjudication_history(study=study)[:50],
+    }
 
 
 def _form_errors(form) -> str:
     return " ".join(e for errors in form.errors.values() for e in errors)
 
 
-def _back_to_agreement(request: HttpRequest, study: Study) -> HttpResponse:
+def _back_to_agreement(request: HttpRequest, study: Study, *, anchor: str = "") -> HttpResponse:
     # The page's filters, sent back as they came; decoded and encoded again, so that the
     # redirect carries nothing but a query string.
     query = QueryDict(request.POST.get("query", "")).urlencode()
     url = reverse("annotator:agreement", args=[study.slug])
-    return redirect(f"{url}?{query}" if query else url)
+    url = f"{url}?{query}" if query else url
+    return redirect(f"{url}#{anchor}" if anchor else url)
 
 
 @require_POST

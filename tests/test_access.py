@@ -207,6 +207,11 @@ RULES: dict[str, Rule] = {
     "annotator:export-annotations": Rule(RESEARCHER_PAGE),
     "annotator:export-linguistic": Rule(RESEARCHER_PAGE),
     "annotator:export-agreement": Rule(RESEARCHER_PAGE),
+    "annotator:cue-adjudicate": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
+    "annotator:cue-imports": Rule(RESEARCHER_PAGE),
+    # Nobody has an upload waiting for its mapping in the matrix: every researcher gets 404.
+    "annotator:cue-import-map": Rule(RESEARCHER_PAGE, ok=(404,)),
+    "annotator:cue-import-remove": Rule(RESEARCHER_PAGE, method="post", ok=(404,)),
     # annotator API
     "annotator:api-mention-create": Rule(
         ANNOTATOR_API, method="post", ok=API_ANSWERS, data=empty_json
@@ -345,6 +350,8 @@ STUDY_USE: dict[str, str] = {
             "annotator:export-linguistic",
             "annotator:export-agreement",
             "annotator:api-agreement",
+            "annotator:cue-imports",
+            "annotator:cue-import-map",
             "survey:dashboard",
             "survey:settings",
             "survey:rating",
@@ -369,6 +376,8 @@ STUDY_USE: dict[str, str] = {
             "annotator:assignments",
             "annotator:reopen",
             "annotator:api-adjudicate",
+            "annotator:cue-adjudicate",
+            "annotator:cue-import-remove",
             "survey:test-run",  # starts a participation
             "survey:rating-continuation",
             "survey:rating-every-cell",
