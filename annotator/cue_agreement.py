@@ -9,7 +9,7 @@ import pandas as pd
 from django.db.models import QuerySet
 
 from annotator import cue_selectors
-from annotator.models import Cue, CueAdjudication
+from annotator.models import Cue, CueAdjudication, CueSource
 from modeling.engine.cue_agreement import (
     LABEL_COLUMNS,
     KindInterval,
@@ -62,32 +62,49 @@ class StudyCues:
     @cached_property
     def monologues(self) -> list[MonologueCues]:
         """Return every monologue with at least one counting cue source."""
+        # One read of the study's counting sources and one of their cues, whatever the number
+        # of monologues: the agreement page reads this beside the mentions' tables.
+        sources = list(
+            cue_selectors._counting(CueSource.objects.filter(monologue__study=self.study))
+            .select_related("annotator", "monologue")
+            .order_by("monologue__order", "id")
+        )
+        if not sources:
+            return []
+        keys = {source.pk: cue_selectors.source_key(source) for source in sources}
+        intervals: dict[int, list[KindInterval]] = {}
+        rows = (
+            Cue.objects.filter(source_id__in=keys)
+            .order_by("source_id", "start_seconds", "end_seconds", "id")
+            .values_list(
+                "source__monologue_id",
+                "source_id",
+                "kind__name",
+                "scene_object__slug",
+                "start_seconds",
+                "end_seconds",
+            )
+        )
+        slugs = {source.monologue_id: source.monologue.slug for source in sources}
+        for monologue_id, source_id, kind, obj, start, end in rows:
+            intervals.setdefault(monologue_id, []).append(
+                KindInterval(slugs[monologue_id], keys[source_id], kind, obj, start, end)
+            )
         steps = study_steps(study=self.study)
         counts_as = dict(self.kinds)
+        by_monologue: dict[int, list[CueSource]] = {}
+        for source in sources:
+            by_monologue.setdefault(source.monologue_id, []).append(source)
         found = []
-        for monologue in self.study.monologues.order_by("order"):
-            sources = cue_selectors.counting_sources(monologue=monologue)
-            if not sources:
-                continue
-            keys = {source.pk: cue_selectors.source_key(source) for source in sources}
-            rows = (
-                Cue.objects.filter(source_id__in=keys)
-                .order_by("source_id", "start_seconds", "end_seconds", "id")
-                .values_list(
-                    "source_id", "kind__name", "scene_object__slug", "start_seconds", "end_seconds"
-                )
-            )
-            intervals = tuple(
-                KindInterval(monologue.slug, keys[s], kind, obj, start, end)
-                for s, kind, obj, start, end in rows
-            )
+        for monologue_id, own in by_monologue.items():
+            monologue = own[0].monologue
             bounds = cue_selectors.step_bounds(monologue=monologue, steps=steps[monologue.slug])
             found.append(
                 MonologueCues(
                     slug=monologue.slug,
                     title=monologue.title,
-                    annotators=tuple(keys[source.pk] for source in sources),
-                    intervals=intervals,
+                    annotators=tuple(keys[source.pk] for source in own),
+                    intervals=tuple(intervals.get(monologue_id, [])),
                     counts_as=counts_as,
                     steps=tuple(bounds),
                 )
@@ -181,7 +198,11 @@ def cue_rows_decided(rows: list[tuple], decisions: dict[tuple[str, int, str], st
 
 
 def cue_disagreements(
-    *, study: Study, cues: StudyCues | None = None, monologue: str | None = None
+    *,
+    study: Study,
+    cues: StudyCues | None = None,
+    monologue: str | None = None,
+    scene_object: str | None = None,
 ) -> list[dict[str, Any]]:
     """Return every step x object the cue sources label differently, or that has a decision.
 
@@ -189,6 +210,8 @@ def cue_disagreements(
     (more than half) and the decision.
     """
     cues = cues or StudyCues(study)
+    if not cues.compared:
+        return []
     decisions = cue_adjudications(study=study)
     by_slug = {m.slug: m for m in cues.compared}
     grouped: dict[tuple[str, int, str], list[tuple[str, str]]] = {}
@@ -197,7 +220,7 @@ def cue_disagreements(
         grouped.setdefault((m, int(t), o), []).append((annotator, status))
     items = []
     for (m, t, o), group in grouped.items():
-        if monologue and m != monologue:
+        if (monologue and m != monologue) or (scene_object and o != scene_object):
             continue
         counts = Counter(status for _, status in group)
         decided = decisions.get((m, t, o), "")

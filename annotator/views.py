@@ -137,16 +137,18 @@ def agreement(request: HttpRequest, slug: str) -> HttpResponse:
             "filters": {"monologue": monologue or "", "object": scene_object or "", "show": show},
             "query": request.GET.urlencode(),
             "history": selectors.adjudication_history(study=study)[:50],
-            **_cue_agreement_context(study, monologue),
+            **_cue_agreement_context(study, monologue, scene_object),
         },
     )
 
 
-def _cue_agreement_context(study: Study, monologue: str | None) -> dict:
+def _cue_agreement_context(study: Study, monologue: str | None, scene_object: str | None) -> dict:
     cues = cue_agreement.StudyCues(study)
     return {
         "cue_summary": cue_agreement.cue_agreement_summary(study=study, cues=cues),
-        "cue_items": cue_agreement.cue_disagreements(study=study, cues=cues, monologue=monologue),
+        "cue_items": cue_agreement.cue_disagreements(
+            study=study, cues=cues, monologue=monologue, scene_object=scene_object
+        ),
         "cue_statuses": CUE_STATUSES,
         "cue_history": cue_agreement.cue_adjudication_history(study=study)[:50],
     }

@@ -122,8 +122,9 @@ def test_agreement_page_reads_the_annotations_once(demo, django_assert_num_queri
     # Session, user, roles, the user's access to the study, study; the utterances, monologues, submissions, object slugs,
     # mentions and their objects, gold and rejected suggestions, each once for the items, the
     # spans, the kappas and the priming figures; the filters' monologues and objects, the
-    # history (47 when each of those read the annotations again).
-    with django_assert_num_queries(16):
+    # history (47 when each of those read the annotations again); the cues' counting sources
+    # (the demo has none, so nothing more of cues) and the cue decisions' history.
+    with django_assert_num_queries(18):
         response = client.get("/annotate/ofai-tube/agreement/")
     assert response.status_code == 200 and len(response.context["items"]) > 0
 
