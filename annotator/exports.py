@@ -3,7 +3,7 @@
 import json
 from typing import Any, TextIO
 
-from annotator import selectors
+from annotator import cue_agreement, selectors
 from modeling.engine.cells import write_rows
 from modeling.engine.io import linguistic_csv
 from studies.models import Study
@@ -69,6 +69,7 @@ def agreement_document(*, study: Study) -> dict[str, Any]:
         "annotators": selectors.submitted_annotators(study=study),
         **selectors.agreement_summary(study=study),
         "suggestions": selectors.suggestion_priming(study=study),
+        "cues": cue_agreement.cue_agreement_summary(study=study),
     }
 
 

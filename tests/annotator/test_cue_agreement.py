@@ -175,3 +175,12 @@ def test_an_annotator_cannot_decide(two_sources, client):
     )
     assert response.status_code == 403
     assert not CueAdjudication.objects.exists()
+
+
+def test_agreement_json_holds_the_cue_agreement(two_sources, rclient):
+    import json
+
+    response = rclient.get(reverse("annotator:export-agreement", args=["small"]))
+    cues = json.loads(response.content)["cues"]
+    assert cues["fleiss_kappa"] == pytest.approx(11 / 19)
+    assert cues["overlap"][0]["mean_iou"] == pytest.approx(2 / 3)
