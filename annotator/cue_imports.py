@@ -20,6 +20,8 @@ FILE_NAME_MAX_LENGTH = CueSource._meta.get_field("imported_name").max_length
 # A tier with more different values than this is no cue tier (a words tier): it can only be
 # ignored, which keeps the mapping page one a person can fill in.
 MAX_CUE_TIER_VALUES = 60
+# More cues than this from one file is no annotation of one monologue by hand.
+MAX_IMPORTED_CUES = 10_000
 # A draft nobody confirmed is removed when the next upload comes, after this long.
 DRAFT_LIFETIME = timedelta(days=1)
 
@@ -293,6 +295,10 @@ def cue_import_confirm(
         raise ValidationError(problems[:10])
     if not cues:
         raise ValidationError("Nothing to import: every value of the tiers used is ignored.")
+    if len(cues) > MAX_IMPORTED_CUES:
+        raise ValidationError(
+            f"The tiers used hold {len(cues)} intervals to import; at most {MAX_IMPORTED_CUES}."
+        )
     replaced = plan.replaces is not None
     if replaced:
         plan.replaces.delete()

@@ -211,6 +211,14 @@ def test_a_kind_or_object_of_another_study_is_refused(cue_study):
     assert messages == ["The value “the cup” is mapped to an object of another study."]
 
 
+def test_more_cues_than_one_import_takes_are_refused(cue_study, monkeypatch):
+    monkeypatch.setattr(cue_imports, "MAX_IMPORTED_CUES", 2)
+    messages = refused(
+        cue_study, kinds_of(cue_study, words=None), objects_of(cue_study, **{"the cup": None})
+    )
+    assert messages == ["The tiers used hold 3 intervals to import; at most 2."]
+
+
 def test_an_interval_past_the_recordings_end_is_refused(cue_study):
     late = eaf({"gaze": [(500, 1000, "tube"), (3500, 4200, "tube")]})
     messages = refused(

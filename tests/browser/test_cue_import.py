@@ -83,6 +83,11 @@ def test_an_unknown_value_must_be_mapped_before_the_import_and_agreement_follows
     tube = SceneObject.objects.get(study__slug="cued", slug="tube")
     expect(page.get_by_label("Object of the value tube")).to_have_value(str(tube.pk))
     assert violations(page) == []
+    # A value whose tiers are all ignored needs no object: its row is dimmed meanwhile.
+    page.get_by_label("Cue kind of the tier gaze").select_option("ignore")
+    expect(page.locator("tr[data-value='the cup']")).to_have_class("unmatched unused")
+    page.get_by_label("Cue kind of the tier gaze").select_option(str(gaze.pk))
+    expect(page.locator("tr[data-value='the cup']")).to_have_class("unmatched")
     page.get_by_role("button", name="Import the cues").click()
     expect(page.locator("#mapping-errors")).to_contain_text(
         "Choose an object or “ignore” for every value of the tiers used; not yet: “the cup”."
