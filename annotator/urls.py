@@ -2,7 +2,7 @@
 
 from django.urls import path
 
-from annotator import api, cue_agreement_views, cue_import_views, views
+from annotator import api, cue_agreement_views, cue_api, cue_import_views, cue_views, views
 
 app_name = "annotator"
 
@@ -31,6 +31,13 @@ urlpatterns = [
     path("annotate/<slug:slug>/manage/", views.manage, name="manage"),
     path("annotate/<slug:slug>/manage/assignments/", views.assignments_save, name="assignments"),
     path("annotate/<slug:slug>/manage/reopen/", views.reopen, name="reopen"),
+    path("annotate/<slug:slug>/manage/layers/", cue_views.layers_save, name="layers"),
+    path("annotate/<slug:slug>/manage/cue-kinds/", cue_views.kind_add, name="cue-kind-add"),
+    path(
+        "annotate/<slug:slug>/manage/cue-kinds/remove/",
+        cue_views.kind_remove,
+        name="cue-kind-remove",
+    ),
     path(
         "annotate/<slug:slug>/export/annotations.csv",
         views.export_annotations,
@@ -53,6 +60,12 @@ urlpatterns = [
         api.MonologueMentionsApi.as_view(),
         name="api-monologue-mentions",
     ),
+    path(
+        "api/annotator/monologues/<int:pk>/cues/",
+        cue_api.MonologueCuesApi.as_view(),
+        name="api-monologue-cues",
+    ),
+    path("api/annotator/cues/<int:pk>/", cue_api.CueDetailApi.as_view(), name="api-cue"),
     path(
         "api/annotator/monologues/<int:pk>/undo/", api.MonologueUndoApi.as_view(), name="api-undo"
     ),

@@ -15,7 +15,8 @@ from django.test import Client
 from django.urls import URLPattern, URLResolver, get_resolver, path, resolve, reverse
 from rest_framework.authtoken.models import Token
 
-from annotator.models import Mention
+from annotator.cues import cue_kinds_ensure
+from annotator.models import Cue, CueSource, Mention
 from modeling.models import ModelRun, StudyPlan
 from studies.memberships import ANALYST as ANALYST_ROLE
 from studies.memberships import COLLABORATOR, membership_add
@@ -204,6 +205,9 @@ RULES: dict[str, Rule] = {
     "annotator:manage": Rule(RESEARCHER_PAGE),
     "annotator:assignments": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
     "annotator:reopen": Rule(RESEARCHER_PAGE, method="post", ok=(*FORM_POST, 404)),
+    "annotator:layers": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
+    "annotator:cue-kind-add": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
+    "annotator:cue-kind-remove": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
     "annotator:export-annotations": Rule(RESEARCHER_PAGE),
     "annotator:export-linguistic": Rule(RESEARCHER_PAGE),
     "annotator:export-agreement": Rule(RESEARCHER_PAGE),
@@ -221,6 +225,12 @@ RULES: dict[str, Rule] = {
     ),
     "annotator:api-monologue-mentions": Rule(
         ANNOTATOR_API, ok=API_ANSWERS, params={"pk": "monologue_id"}
+    ),
+    "annotator:api-monologue-cues": Rule(
+        ANNOTATOR_API, ok=API_ANSWERS, params={"pk": "monologue_id"}
+    ),
+    "annotator:api-cue": Rule(
+        ANNOTATOR_API, method="patch", ok=API_ANSWERS, data=empty_json, params={"pk": "cue"}
     ),
     "annotator:api-undo": Rule(
         ANNOTATOR_API, method="post", ok=API_ANSWERS, data=empty_json, params={"pk": "monologue_id"}
@@ -375,6 +385,9 @@ STUDY_USE: dict[str, str] = {
             "annotator:accept-majority",
             "annotator:assignments",
             "annotator:reopen",
+            "annotator:layers",
+            "annotator:cue-kind-add",
+            "annotator:cue-kind-remove",
             "annotator:api-adjudicate",
             "annotator:cue-adjudicate",
             "annotator:cue-import-remove",
@@ -529,6 +542,15 @@ def matrix_world(seeded_demo):
     # seed_demo made the demo researcher the owner.
     membership_add(study=study, username=users[RESEARCHER].username, role=COLLABORATOR)
     membership_add(study=study, username=users[ANALYST].username, role=ANALYST_ROLE)
+    # A cue of the demo annotator, who marks none in the demo.
+    source = CueSource.objects.create(monologue=monologue, annotator=annotator)
+    samples["cue"] = Cue.objects.create(
+        source=source,
+        kind=cue_kinds_ensure(study=study)[0],
+        scene_object=study.scene_objects.first(),
+        start_seconds=0.0,
+        end_seconds=0.5,
+    ).pk
     samples["import_job"] = ImportJob.objects.create(
         kind=ImportJob.Kind.BUNDLE,
         status=ImportJob.Status.FAILED,
