@@ -73,6 +73,7 @@ def test_an_unknown_value_must_be_mapped_before_the_import_and_agreement_follows
     page.goto("/annotate/cued/manage/")
     page.get_by_role("link", name="Import cue tiers").click()
     row = page.locator("tr[data-monologue='m1']")
+    assert violations(page) == []
     row.get_by_label("Cue tiers of m1").set_input_files(str(eaf_file(tmp_path / "take.eaf")))
     row.get_by_role("button", name="Upload and map").click()
 
