@@ -177,11 +177,11 @@ def agreement(request: HttpRequest, slug: str) -> HttpResponse:
 
 
 def _cue_agreement_context(study: Study, monologue: str | None, scene_object: str | None) -> dict:
-    cues = cue_agreement.StudyCues(study)
+    study_cues = cue_agreement.StudyCues(study)
     return {
-        "cue_summary": cue_agreement.cue_agreement_summary(study=study, cues=cues),
+        "cue_summary": cue_agreement.cue_agreement_summary(study=study, cues=study_cues),
         "cue_items": cue_agreement.cue_disagreements(
-            study=study, cues=cues, monologue=monologue, scene_object=scene_object
+            study=study, cues=study_cues, monologue=monologue, scene_object=scene_object
         ),
         "cue_statuses": CUE_STATUSES,
         "cue_history": cue_agreement.cue_adjudication_history(study=study)[:50],
@@ -360,6 +360,26 @@ def export_linguistic(request: HttpRequest, slug: str) -> HttpResponse:
     # Both tables may be saved into one folder: the name says which is which.
     filename = f"{study.slug}-linguistic-{source}.csv"
     return _download(out.getvalue(), filename, "text/csv; charset=utf-8")
+
+
+@study_required
+def export_cues(request: HttpRequest, slug: str) -> HttpResponse:
+    """Download cues.csv (step 22's cue distributions; with source=gold, decisions one-hot)."""
+    study = get_object_or_404(Study, slug=slug)
+    gold = request.GET.get("source") == "gold"
+    out = io.StringIO()
+    exports.write_cues_csv(study=study, out=out, source="gold" if gold else "mean")
+    filename = f"{study.slug}-cues-gold.csv" if gold else f"{study.slug}-cues.csv"
+    return _download(out.getvalue(), filename, "text/csv; charset=utf-8")
+
+
+@study_required
+def export_cue_intervals(request: HttpRequest, slug: str) -> HttpResponse:
+    """Download cue_intervals.csv (every counting interval, per annotator or import)."""
+    study = get_object_or_404(Study, slug=slug)
+    out = io.StringIO()
+    exports.write_cue_intervals_csv(study=study, out=out)
+    return _download(out.getvalue(), f"{study.slug}-cue_intervals.csv", "text/csv; charset=utf-8")
 
 
 @study_required

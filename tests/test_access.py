@@ -25,7 +25,7 @@ from studies.roles import ROBOT
 from studies.tokens import robot_create
 from survey.forms import withdrawal_sign
 from survey.models import Participant
-from survey.views import step_url
+from survey.views.participation import step_url
 from tests.factories import AnnotatorFactory, ResearcherFactory, UserFactory
 
 pytestmark = pytest.mark.django_db
@@ -210,6 +210,8 @@ RULES: dict[str, Rule] = {
     "annotator:cue-kind-remove": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
     "annotator:export-annotations": Rule(RESEARCHER_PAGE),
     "annotator:export-linguistic": Rule(RESEARCHER_PAGE),
+    "annotator:export-cues": Rule(RESEARCHER_PAGE),
+    "annotator:export-cue-intervals": Rule(RESEARCHER_PAGE),
     "annotator:export-agreement": Rule(RESEARCHER_PAGE),
     "annotator:cue-adjudicate": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
     "annotator:cue-imports": Rule(RESEARCHER_PAGE),
@@ -358,6 +360,8 @@ STUDY_USE: dict[str, str] = {
             "annotator:manage",
             "annotator:export-annotations",
             "annotator:export-linguistic",
+            "annotator:export-cues",
+            "annotator:export-cue-intervals",
             "annotator:export-agreement",
             "annotator:api-agreement",
             "annotator:cue-imports",

@@ -1,7 +1,12 @@
 """Agreement on cues on the agreement page: kappas, overlap, disagreements and decisions."""
 
+import io
+import json
+
+import pandas as pd
 import pytest
 from django.core.exceptions import ValidationError
+from django.core.management import call_command
 from django.urls import reverse
 
 from annotator import cue_agreement
@@ -178,9 +183,32 @@ def test_an_annotator_cannot_decide(two_sources, client):
 
 
 def test_agreement_json_holds_the_cue_agreement(two_sources, rclient):
-    import json
-
     response = rclient.get(reverse("annotator:export-agreement", args=["small"]))
     cues = json.loads(response.content)["cues"]
     assert cues["fleiss_kappa"] == pytest.approx(11 / 19)
     assert cues["overlap"][0]["mean_iou"] == pytest.approx(2 / 3)
+
+
+def test_cues_csv_with_decisions_has_the_decided_item_one_hot(two_sources, rclient, tmp_path):
+    cue_adjudication_set(
+        monologue=two_sources["monologue"],
+        step=1,
+        scene_object=two_sources["tube"],
+        status="gesture",
+        user=None,
+    )
+    url = reverse("annotator:export-cues", args=["small"])
+    mean = rclient.get(url)
+    gold = rclient.get(url, {"source": "gold"})
+    assert gold["Content-Disposition"].endswith('small-cues-gold.csv"')
+
+    def tube_step_1(content: str) -> list[float]:
+        table = pd.read_csv(io.StringIO(content))
+        row = table[(table.utterance == 1) & (table.object == "tube")]
+        return row[["none", "gaze", "gesture"]].to_numpy().tolist()[0]
+
+    # The annotator's gesture and the import's gaze: half each; decided, gesture alone.
+    assert tube_step_1(mean.content.decode()) == [0.0, 0.5, 0.5]
+    assert tube_step_1(gold.content.decode()) == [0.0, 0.0, 1.0]
+    call_command("export_annotations", "small", str(tmp_path), stdout=io.StringIO())
+    assert tube_step_1((tmp_path / "cues.csv").read_text()) == [0.0, 0.0, 1.0]
