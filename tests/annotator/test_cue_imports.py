@@ -352,3 +352,24 @@ def test_removing_an_imported_source_deletes_its_cues(cue_study, signed_in):
     response = signed_in.post(page_url(cue_study["study"], "cue-import-remove", source.pk))
     assert response.status_code == 302
     assert not CueSource.objects.exists() and not Cue.objects.exists()
+
+
+def test_an_upload_for_a_monologue_of_another_study_or_too_large_is_refused(
+    cue_study, signed_in, monkeypatch
+):
+    from django.core.files.uploadedfile import SimpleUploadedFile
+
+    from tests.factories import MonologueFactory
+
+    foreign = MonologueFactory(study=StudyFactory(slug="foreign"), slug="m1", order=1)
+    response = signed_in.post(
+        page_url(cue_study["study"], "cue-imports"),
+        {"monologue": foreign.pk, "file": SimpleUploadedFile("a.eaf", eaf(FILE))},
+    )
+    assert response.status_code == 400
+    assert "Choose a monologue of this study." in response.content.decode()
+    monkeypatch.setattr("annotator.cue_import_views.MAX_TIMING_BYTES", 100)
+    response = post_file(signed_in, cue_study, eaf(FILE))
+    assert response.status_code == 400
+    assert "The file is larger than 0 MB." in response.content.decode()
+    assert not CueImportDraft.objects.exists()
