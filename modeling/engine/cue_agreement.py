@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from bisect import bisect_left
 from collections import defaultdict
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -99,12 +100,19 @@ def iou(a: tuple[float, float], b: tuple[float, float]) -> float:
 def _matched(
     left: list[tuple[float, float]], right: list[tuple[float, float]]
 ) -> list[tuple[int, int, float]]:
+    """Return the one-to-one matches (i, j, IoU) of two lists of intervals, each sorted."""
     # Greedy one-to-one matching, the most overlapping pair first (ties by position), so an
     # interval split in two by one annotator matches the larger part.
-    candidates = sorted(
-        ((iou(a, b), i, j) for i, a in enumerate(left) for j, b in enumerate(right)),
-        key=lambda c: (-c[0], c[1], c[2]),
+    # Only the pairs that overlap are candidates: right is sorted by start, so those of a lie
+    # between the starts from a.start - the longest right interval up to a.end.
+    starts = [b[0] for b in right]
+    longest = max((b[1] - b[0] for b in right), default=0.0)
+    overlapping = (
+        (iou(a, right[j]), i, j)
+        for i, a in enumerate(left)
+        for j in range(bisect_left(starts, a[0] - longest), bisect_left(starts, a[1]))
     )
+    candidates = sorted(overlapping, key=lambda c: (-c[0], c[1], c[2]))
     used_left, used_right, pairs = set(), set(), []
     for value, i, j in candidates:
         if value <= 0:

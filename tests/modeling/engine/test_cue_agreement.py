@@ -110,3 +110,33 @@ def test_overlap_matches_one_to_one_the_largest_overlap_first():
 def test_an_interval_of_someone_who_is_no_cue_annotator_is_refused():
     with pytest.raises(ValueError, match="not a cue annotator"):
         cue_labels(X, monologue="m1", annotators=["y"], objects=["tube"], steps=STEPS)
+
+
+def test_the_matching_finds_what_comparing_every_pair_finds():
+    import random
+
+    from modeling.engine.cue_agreement import _matched
+
+    def every_pair(left, right):
+        candidates = sorted(
+            ((iou(a, b), i, j) for i, a in enumerate(left) for j, b in enumerate(right)),
+            key=lambda c: (-c[0], c[1], c[2]),
+        )
+        used_left, used_right, pairs = set(), set(), []
+        for value, i, j in candidates:
+            if value > 0 and i not in used_left and j not in used_right:
+                used_left.add(i)
+                used_right.add(j)
+                pairs.append((i, j, value))
+        return pairs
+
+    rng = random.Random(7)
+    for _ in range(200):
+        left, right = (
+            sorted(
+                (s, s + rng.uniform(0.05, 3.0))
+                for s in (rng.uniform(0, 20) for _ in range(rng.randint(0, 12)))
+            )
+            for _ in range(2)
+        )
+        assert sorted(_matched(left, right)) == sorted(every_pair(left, right))
