@@ -1,7 +1,8 @@
 """A monologue's timing as Praat TextGrid (praatio) and ELAN .eaf (pympi-ling): written and read.
 
 One file per monologue, two tiers: "words" (an interval per word) and "utterances" (one per
-utterance), in seconds of the monologue's recording.
+utterance), in seconds of the monologue's recording. Every interval tier of such a file is read
+too (tiers_read), for importing cue tiers.
 """
 
 import math
