@@ -19,6 +19,7 @@ from annotator.models import (
     Submission,
     SuggestionRejection,
 )
+from core.roles import ANNOTATOR, is_annotator
 from modeling.engine.agreement import agreement
 from modeling.engine.linguistic import (
     annotator_labels,
@@ -26,7 +27,6 @@ from modeling.engine.linguistic import (
     linguistic_from_steps,
 )
 from studies.models import Monologue, SceneObject, Study, Utterance
-from studies.roles import ANNOTATOR, is_annotator
 from studies.steps import step_frame, study_has_inner_probe_points, study_steps
 from studies.validators import alias_list
 
@@ -61,13 +61,8 @@ def annotator_users() -> QuerySet:
 
 def user_is_annotator(user: AbstractBaseUser) -> bool:
     """Return whether user has the annotator role, asking the database once per request."""
-    # Several checks of one request ask this; the user object lives as long as the request.
-    cached = getattr(user, "_givenness_is_annotator", None)
-    if cached is None:
-        cached = is_annotator(user)
-        if user.is_authenticated:
-            user._givenness_is_annotator = cached
-    return cached
+    # core.roles reads a user's roles once per user object, which lives as long as the request.
+    return is_annotator(user)
 
 
 def monologue_is_assigned(*, annotator: AbstractBaseUser, monologue: Monologue) -> bool:
