@@ -7,9 +7,9 @@ from typing import Any, TextIO
 import pandas as pd
 
 from annotator import cue_agreement, cue_selectors, selectors
-from modeling.engine.cells import frame_csv, write_rows
+from modeling.engine.cells import write_rows
 from modeling.engine.cues import CUES_COLUMNS
-from modeling.engine.io import linguistic_csv
+from modeling.engine.io import cues_csv, linguistic_csv
 from studies.models import Study
 
 CUE_INTERVAL_COLUMNS = ["monologue", "source", "kind", "counts_as", "object", "start", "end"]
@@ -70,7 +70,7 @@ def write_linguistic_csv(*, study: Study, out: TextIO, source: str = "mean") -> 
 def write_cues_csv(*, study: Study, out: TextIO, source: str = "mean") -> int:
     """Write the engine's cues.csv of study (p_C per monologue x step x object); return the rows.
 
-    Written as linguistic.csv is, numbers at full precision, through the engine's one CSV writer;
+    Written with the engine's one writer of the format, numbers at full precision;
     with source "gold", a researcher's decision replaces the cue annotators' mean, one-hot.
     """
     if source not in selectors.LINGUISTIC_SOURCES:
@@ -79,7 +79,7 @@ def write_cues_csv(*, study: Study, out: TextIO, source: str = "mean") -> int:
     if source == "gold":
         rows = cue_agreement.cue_rows_decided(rows, cue_agreement.cue_adjudications(study=study))
     table = pd.DataFrame(rows, columns=list(CUES_COLUMNS))
-    out.write(frame_csv(table))
+    out.write(cues_csv(table))
     return len(table)
 
 

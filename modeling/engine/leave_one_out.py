@@ -23,7 +23,6 @@ from scipy.sparse import csr_matrix
 
 from .counts import as_padded
 from .ml import (
-    _N_ROWS,
     _TINY,
     MaximumLikelihoodFilter,
     Progress,
@@ -146,25 +145,25 @@ def _prefix_pass(
     ``b = tableᵀ x`` and the table's gradient ``x · adjointᵀ``, so nothing of size 27 per node
     is formed.
     """
-    n_batch = tables.shape[0]
+    n_batch, n_rows, _ = tables.shape
     belief = priors[:, :, None]
     ll = np.zeros(n_batch)
     inputs, scores = [], []
     for t, p_t in enumerate(prefixes.p_l):
         before = belief[:, :, prefixes.parent[t]]
-        x = (before[:, :, None, :] * p_t[None, None]).reshape(n_batch, 9, -1)
+        x = (before[:, :, None, :] * p_t[None, None]).reshape(n_batch, n_rows, -1)
         belief = tables.transpose(0, 2, 1) @ x + prefixes.padding[t] * before
         safe = np.maximum(belief, _TINY)
         ll += np.einsum("fks,fks->f", counts[t], np.log(safe))
         inputs.append(x)
         scores.append(counts[t] / safe)
-    grad_table = np.zeros((n_batch, 9, 3))
+    grad_table = np.zeros((n_batch, n_rows, 3))
     grad_prior = np.zeros((n_batch, 3))
     carry = None
     for t in range(len(prefixes.p_l) - 1, -1, -1):
         adjoint = scores[t] if carry is None else scores[t] + carry
         grad_table += inputs[t] @ adjoint.transpose(0, 2, 1)
-        spread = (tables @ adjoint).reshape(n_batch, 3, 3, -1)
+        spread = (tables @ adjoint).reshape(n_batch, 3, n_rows // 3, -1)
         back = np.einsum("fils,ls->fis", spread, prefixes.p_l[t])
         back += prefixes.padding[t] * adjoint
         if t == 0:
@@ -269,7 +268,8 @@ def leave_one_out_fits(
     obj = np.tile(np.arange(n_objects), n_monologues)
     has_data = data.counts.sum(axis=(1, 2)) > 0
 
-    tables = np.full((n_folds, _N_ROWS, 3), 1 / 3)
+    n_symbols = data.p_l.shape[-1]
+    tables = np.full((n_folds, 3 * n_symbols, 3), 1 / 3)
     priors = np.full((n_folds, 3), 1 / 3)
     objective = np.zeros(n_folds)
     iterations = np.zeros(n_folds, dtype=int)
@@ -279,9 +279,9 @@ def leave_one_out_fits(
     theta_full = full.theta_
     # A fold's rows: the linguistic statuses present in the sequences with data it keeps.
     present = ((data.p_l > 0).any(axis=1) & has_data[:, None]).astype(float)
-    present = present.reshape(n_monologues, n_objects, 3)
+    present = present.reshape(n_monologues, n_objects, n_symbols)
     fold_present = _fold_sums(present) > 0.5
-    fold_rows = np.tile(fold_present.reshape(n_folds, 3), (1, 3))
+    fold_rows = np.tile(fold_present.reshape(n_folds, n_symbols), (1, 3))
     with_data = has_data.reshape(n_monologues, n_objects).astype(float)
     trained = _fold_sums(with_data).ravel() > 0.5
     if theta_full.size and trained.any():
@@ -308,7 +308,7 @@ def leave_one_out_fits(
         start_hess -= frozen[:, :, None] * eye[None]
 
         prefixes = _prefixes(data, n_monologues, n_objects)
-        per_batch = max(1, _BATCH_FLOATS // max(1, prefixes.n_nodes * 9))
+        per_batch = max(1, _BATCH_FLOATS // max(1, prefixes.n_nodes * 3 * n_symbols))
         pending = np.flatnonzero(trained)
         done_count = n_folds - len(pending)
         for begin in range(0, len(pending), per_batch):
@@ -353,7 +353,7 @@ def leave_one_out_fits(
     elif progress is not None:
         progress(n_folds, n_folds, "csf_ml folds")
     return LeaveOneOutFits(
-        tables=tables.reshape(n_monologues, n_objects, 3, 3, 3),
+        tables=tables.reshape(n_monologues, n_objects, 3, n_symbols, 3),
         priors=priors.reshape(n_monologues, n_objects, 3),
         objective=objective.reshape(n_monologues, n_objects),
         iterations=iterations.reshape(n_monologues, n_objects),

@@ -3,6 +3,7 @@
 import pytest
 from playwright.sync_api import expect
 
+from annotator.cues import cue_kind_add
 from annotator.models import AnnotationSettings, Cue
 from tests.browser.axe import violations
 from tests.factories import AnnotatorFactory, SceneFactory, SceneObjectFactory, StudyFactory
@@ -64,10 +65,11 @@ def test_a_gesture_marked_by_keyboard_snaps_to_words_unless_alt_is_held(page, lo
     assert (cue.kind.name, cue.scene_object.slug) == ("gesture", "tube")
     assert (cue.start_seconds, cue.end_seconds) == (0.6, 1.3)
     expect(page.get_by_role("button", name="gesture at Tube, 0.60 s to 1.30 s")).to_be_visible()
+    expect(page.locator("#cue-status")).to_contain_text("Stored: gesture at Tube")
 
     # With Alt held the edges stay where the playhead is: 1.35 to 2.25, a gaze at the box.
-    track.focus()
-    page.keyboard.press("Escape")
+    # The stored cue is not selected, so [ starts the next one.
+    expect(page.locator(".cue[aria-pressed=true]")).to_have_count(0)
     keys.press("Alt+BracketLeft")
     keys.press("ArrowRight")
     keys.press("ArrowRight")
@@ -93,20 +95,25 @@ def test_a_gesture_marked_by_keyboard_snaps_to_words_unless_alt_is_held(page, lo
 
 
 def test_a_selected_cue_is_relinked_and_deleted_by_keyboard(page, login, study):
+    cue_kind_add(study=study, name="holds up", counts_as="gesture")
     AnnotatorFactory(username="ann")
     login("ann")
     page.goto("/annotate/cued/m/m1/")
     saved(page)
+    # The study's own kind has the first free letter of its name (h is gesture's).
+    expect(page.locator("[data-cue-kind]").nth(2)).to_have_text("O holds up")
     page.locator("#cue-track").focus()
     keys = page.keyboard
     keys.press("ArrowRight")
     keys.press("BracketLeft")
     keys.press("ArrowRight")
     keys.press("BracketRight")
+    keys.press("o")
     keys.press("1")
     saved(page)
     cue = Cue.objects.get()
-    assert (cue.kind.name, cue.start_seconds, cue.end_seconds) == ("gaze", 0.3, 0.6)
+    assert (cue.kind.name, cue.start_seconds, cue.end_seconds) == ("holds up", 0.3, 0.6)
+    assert cue.kind.counts_as == "gesture"
     keys.press("Tab")  # to the cue: it is selected
     expect(page.locator(".cue[aria-pressed=true]")).to_have_count(1)
     keys.press("2")
