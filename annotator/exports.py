@@ -6,7 +6,7 @@ from typing import Any, TextIO
 
 import pandas as pd
 
-from annotator import cue_selectors, selectors
+from annotator import cue_agreement, cue_selectors, selectors
 from modeling.engine.cells import write_rows
 from modeling.engine.cues import CUES_COLUMNS
 from modeling.engine.io import cues_csv, linguistic_csv
@@ -67,12 +67,18 @@ def write_linguistic_csv(*, study: Study, out: TextIO, source: str = "mean") -> 
     return len(table)
 
 
-def write_cues_csv(*, study: Study, out: TextIO) -> int:
+def write_cues_csv(*, study: Study, out: TextIO, source: str = "mean") -> int:
     """Write the engine's cues.csv of study (p_C per monologue x step x object); return the rows.
 
-    Written with the engine's one writer of the format, numbers at full precision.
+    Written with the engine's one writer of the format, numbers at full precision;
+    with source "gold", a researcher's decision replaces the cue annotators' mean, one-hot.
     """
-    table = pd.DataFrame(cue_selectors.cue_table(study=study), columns=list(CUES_COLUMNS))
+    if source not in selectors.LINGUISTIC_SOURCES:
+        raise ValueError(f"source must be 'mean' or 'gold', not {source!r}")
+    rows = cue_selectors.cue_table(study=study)
+    if source == "gold":
+        rows = cue_agreement.cue_rows_decided(rows, cue_agreement.cue_adjudications(study=study))
+    table = pd.DataFrame(rows, columns=list(CUES_COLUMNS))
     out.write(cues_csv(table))
     return len(table)
 
@@ -102,6 +108,7 @@ def agreement_document(*, study: Study) -> dict[str, Any]:
         "annotators": selectors.submitted_annotators(study=study),
         **selectors.agreement_summary(study=study),
         "suggestions": selectors.suggestion_priming(study=study),
+        "cues": cue_agreement.cue_agreement_summary(study=study),
     }
 
 

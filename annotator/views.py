@@ -10,7 +10,15 @@ from django.shortcuts import get_object_or_404, redirect, render
 from django.urls import reverse
 from django.views.decorators.http import require_POST
 
-from annotator import cue_selectors, cues, exports, presenters, selectors, services
+from annotator import (
+    cue_agreement,
+    cue_selectors,
+    cues,
+    exports,
+    presenters,
+    selectors,
+    services,
+)
 from annotator.api import monologue_state, next_monologue_link
 from annotator.cue_forms import CueKindForm, CueLayersForm
 from annotator.forms import AdjudicationForm, AnnotationSettingsForm, AssignmentsForm, ReopenForm
@@ -18,6 +26,7 @@ from annotator.guidelines import render_guidelines
 from annotator.models import AnnotationSettings
 from core.roles import annotator_required
 from modeling.engine import paper
+from modeling.engine.cues import CUE_STATUSES
 from studies.access import study_required
 from studies.models import Monologue, SceneObject, Study
 from studies.presenters import scene_drawing
@@ -162,20 +171,34 @@ def agreement(request: HttpRequest, slug: str) -> HttpResponse:
             "filters": {"monologue": monologue or "", "object": scene_object or "", "show": show},
             "query": request.GET.urlencode(),
             "history": selectors.adjudication_history(study=study)[:50],
+            **_cue_agreement_context(study, monologue, scene_object),
         },
     )
+
+
+def _cue_agreement_context(study: Study, monologue: str | None, scene_object: str | None) -> dict:
+    study_cues = cue_agreement.StudyCues(study)
+    return {
+        "cue_summary": cue_agreement.cue_agreement_summary(study=study, cues=study_cues),
+        "cue_items": cue_agreement.cue_disagreements(
+            study=study, cues=study_cues, monologue=monologue, scene_object=scene_object
+        ),
+        "cue_statuses": CUE_STATUSES,
+        "cue_history": cue_agreement.cue_adjudication_history(study=study)[:50],
+    }
 
 
 def _form_errors(form) -> str:
     return " ".join(e for errors in form.errors.values() for e in errors)
 
 
-def _back_to_agreement(request: HttpRequest, study: Study) -> HttpResponse:
+def _back_to_agreement(request: HttpRequest, study: Study, *, anchor: str = "") -> HttpResponse:
     # The page's filters, sent back as they came; decoded and encoded again, so that the
     # redirect carries nothing but a query string.
     query = QueryDict(request.POST.get("query", "")).urlencode()
     url = reverse("annotator:agreement", args=[study.slug])
-    return redirect(f"{url}?{query}" if query else url)
+    url = f"{url}?{query}" if query else url
+    return redirect(f"{url}#{anchor}" if anchor else url)
 
 
 @require_POST
@@ -341,11 +364,13 @@ def export_linguistic(request: HttpRequest, slug: str) -> HttpResponse:
 
 @study_required
 def export_cues(request: HttpRequest, slug: str) -> HttpResponse:
-    """Download cues.csv (step 22's cue distributions of the submitted cue annotators)."""
+    """Download cues.csv (step 22's cue distributions; with source=gold, decisions one-hot)."""
     study = get_object_or_404(Study, slug=slug)
+    gold = request.GET.get("source") == "gold"
     out = io.StringIO()
-    exports.write_cues_csv(study=study, out=out)
-    return _download(out.getvalue(), f"{study.slug}-cues.csv", "text/csv; charset=utf-8")
+    exports.write_cues_csv(study=study, out=out, source="gold" if gold else "mean")
+    filename = f"{study.slug}-cues-gold.csv" if gold else f"{study.slug}-cues.csv"
+    return _download(out.getvalue(), filename, "text/csv; charset=utf-8")
 
 
 @study_required
