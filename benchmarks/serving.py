@@ -28,21 +28,31 @@ def gunicorn_start(
     env: dict,
     *,
     port: int,
-    workers: int,
+    workers: int | None,
     threads: int = 1,
     access_log: str | Path | None = None,
 ) -> subprocess.Popen:
-    """Start gunicorn on 127.0.0.1:port in a session of its own; return once it accepts."""
+    """Start gunicorn on 127.0.0.1:port in a session of its own; return once it accepts.
+
+    With workers None, gunicorn.conf.py alone sets the workers, threads, backlog and keep-alive.
+    """
     logging = (
         ["--access-logfile", str(access_log), "--access-logformat", ACCESS_LOG_FORMAT]
         if access_log
         else []
     )
+    concurrency = (
+        []
+        if workers is None
+        else [
+            "--workers", str(workers), "--threads", str(threads),
+            "--worker-class", "gthread" if threads > 1 else "sync",
+        ]
+    )  # fmt: skip
     process = subprocess.Popen(
         [
             sys.executable, "-m", "gunicorn", "config.wsgi:application",
-            "--bind", f"127.0.0.1:{port}", "--workers", str(workers),
-            "--worker-class", "gthread" if threads > 1 else "sync", "--threads", str(threads),
+            "--bind", f"127.0.0.1:{port}", *concurrency,
             "--log-level", "warning", "--graceful-timeout", "5", *logging,
         ],
         cwd=ROOT, env=env, start_new_session=True,
@@ -71,7 +81,7 @@ def gunicorn_stop(process: subprocess.Popen) -> None:
 def gunicorn(
     env: dict,
     *,
-    workers: int,
+    workers: int | None,
     threads: int = 4,
     timeout: float = 600,
     access_log: str | Path | None = None,

@@ -78,7 +78,11 @@ def probe_offsets(*, study: Study | None = None, monologue: Monologue | None = N
 
 def monologue_steps(*, monologue: Monologue) -> list[Step]:
     """Return the steps of monologue: one per utterance unless probe points cut inside them."""
-    utterances = list(monologue.utterances.order_by("order").only("id", "order", "text"))
+    # With the monologue's key among the columns: the related manager checks it on every row,
+    # and a deferred key would be read back one query per utterance.
+    utterances = list(
+        monologue.utterances.order_by("order").only("id", "order", "text", "monologue_id")
+    )
     return steps_of(utterances, probe_offsets(monologue=monologue))
 
 

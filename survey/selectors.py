@@ -174,14 +174,15 @@ def study_problems(*, study: Study) -> list[str]:
 
 def participant_by_token(*, slug: str, token: str) -> Participant | None:
     """Return the participant with token in the study slug (with study, settings and cell)."""
-    return (
+    # Every participant request makes this look-up. The token is unique, so the row is found by
+    # it alone and its study's slug compared here: the same answer without a join in the
+    # filter, and no ordering or deferred columns to compile (the texts are short enough).
+    found = list(
         Participant.objects.select_related("study__survey_settings", "cell__monologue")
-        # The long texts are shown on the consent page only, which loads the study itself.
-        .defer("study__consent_text", "study__guidelines", "study__description")
-        .filter(study__slug=slug, token=token)
-        .order_by()
-        .first()
+        .filter(token=token)
+        .order_by()[:1]
     )
+    return found[0] if found and found[0].study.slug == slug else None
 
 
 def participant_of_worker(*, study: Study, platform: str, worker_id: str) -> Participant | None:
@@ -339,10 +340,19 @@ def participant_progress(
     return Progress(step=steps.index(key) + 1, total=len(steps), name=dict(PROGRESS_STEPS)[key])
 
 
-def current_choice(*, participant: Participant, question: str) -> tuple[list[str], bool]:
+def scene_object_slugs(*, study: Study) -> list[str]:
+    """Return the slugs of the study's scene objects (in no particular order)."""
+    # Without the model's ordering, which joins the study for its slug.
+    return list(SceneObject.objects.filter(study=study).order_by().values_list("slug", flat=True))
+
+
+def current_choice(
+    *, participant: Participant, question: str, known: Iterable[str] | None = None
+) -> tuple[list[str], bool]:
     """Return the objects chosen for question on its page so far, and whether "none" is ticked.
 
-    The page logs every click the moment it is given, so the event log is the choice.
+    The page logs every click the moment it is given, so the event log is the choice. known
+    are the study's object slugs, when the caller has read the objects already.
     """
     chosen: list[str] = []
     none = False
@@ -363,7 +373,7 @@ def current_choice(*, participant: Participant, question: str) -> tuple[list[str
             none = kind == Event.Kind.NONE
             if none:
                 chosen = []
-    known = set(participant.study.scene_objects.values_list("slug", flat=True))
+    known = set(scene_object_slugs(study=participant.study) if known is None else known)
     return [c for c in chosen if c in known], none
 
 
@@ -767,6 +777,8 @@ def events_long(*, study: Study) -> Iterator[dict[str, Any]]:
         }
 
 
-def plays_utterance_files(cell: Cell) -> bool:
+def plays_utterance_files(cell: Cell, steps: list[Step] | None = None) -> bool:
     """Return whether cell's prefix is played as its utterance files (steps are utterances)."""
-    return all(step.ends_utterance for step in monologue_steps(monologue=cell.monologue))
+    if steps is None:
+        steps = monologue_steps(monologue=cell.monologue)
+    return all(step.ends_utterance for step in steps)

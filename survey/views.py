@@ -28,6 +28,7 @@ from studies.bodies import BodyError
 from studies.media import MediaError
 from studies.models import Study
 from studies.prefixes import RENDITION_TYPES
+from studies.steps import monologue_steps
 from studies.views import MEDIA_POLICY, stored_file, study_medium
 from survey import exports
 from survey.audio import AUDIO_CHECK_WORDS, audio_check_files
@@ -285,12 +286,17 @@ def _participants_study(slug: str) -> Study:
     return study
 
 
-def _scene_context(participant: Participant, *, chosen: Collection[str] = ()) -> dict:
-    """Return what every page that draws the scene shows: the study, its scene and objects."""
+def _scene_context(
+    participant: Participant, *, chosen: Collection[str] = (), objects: list | None = None
+) -> dict:
+    """Return what every page that draws the scene shows: the study, its scene and objects.
+
+    objects are the study's scene objects in order, when the caller has read them already.
+    """
     study = participant.study
     scene = study.scene
     objects = object_drawings(
-        list(study.scene_objects.order_by("order")),
+        list(study.scene_objects.order_by("order")) if objects is None else objects,
         width=scene.width,
         height=scene.height,
         chosen=chosen,
@@ -563,9 +569,11 @@ def listen(request: HttpRequest, participant: Participant) -> HttpResponse:
     heard = listening(participant=participant)
     args = [participant.study.slug, token_sign(participant)]
     cell = participant.cell
+    # The monologue's steps, read once: the rendition's check and the files' both need them.
+    steps = monologue_steps(monologue=cell.monologue)
     # Without a file to play, the page's failure exit ends the participation, uncounted.
     with contextlib.suppress(MediaError):
-        cell = cell_rendition_ensure(cell=cell)
+        cell = cell_rendition_ensure(cell=cell, steps=steps)
     # The page offers what the replay policy still allows: a reload resumes a run cut short
     # (at heard.resume_at), and a recording heard as often as allowed is not handed over again.
     audio = []
@@ -576,7 +584,7 @@ def listen(request: HttpRequest, participant: Participant) -> HttpResponse:
         audio.append(
             {"utterance": cell.prefix, "url": url, "sources": [{"url": url, "type": kind}]}
         )
-    elif heard.may_play and plays_utterance_files(cell):
+    elif heard.may_play and plays_utterance_files(cell, steps):
         for u in cell.monologue.utterances.filter(order__lte=cell.prefix).order_by("order"):
             # With a rendition the browser picks what it plays (Safari skips Ogg for the AAC).
             # Each source is fetched through the participation, which refuses a replay.
@@ -680,8 +688,12 @@ def question(request: HttpRequest, participant: Participant, which: str) -> Http
     first, _ = question_sequence(participant)
     number = 1 if which == first else 2
     # A reload shows the choice made so far: every click was logged as it was given.
-    chosen, none = current_choice(participant=participant, question=which)
-    scene = _scene_context(participant, chosen=chosen)
+    # The objects once: the choice so far is checked against them, and the scene draws them.
+    objects = list(participant.study.scene_objects.order_by("order"))
+    chosen, none = current_choice(
+        participant=participant, question=which, known=[o.slug for o in objects]
+    )
+    scene = _scene_context(participant, chosen=chosen, objects=objects)
     return render(
         request,
         "survey/question.html",

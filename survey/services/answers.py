@@ -8,7 +8,7 @@ from django.utils import timezone
 
 from survey.errors import StepError, Withdrawn
 from survey.models import Answer, Participant, Question, State
-from survey.selectors import question_sequence
+from survey.selectors import question_sequence, scene_object_slugs
 from survey.services.settings import settings_of
 from survey.services.steps import step_expect
 
@@ -78,7 +78,7 @@ def _answer_store(participant: Participant, question: str, chosen: list[str], no
         question=question,
         chosen=chosen,
         none=none,
-        slugs=participant.study.scene_objects.values_list("slug", flat=True),
+        slugs=scene_object_slugs(study=participant.study),
         none_allowed=settings_of(participant.study).none_option,
     )
     if problems:

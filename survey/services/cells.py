@@ -11,7 +11,7 @@ from django.utils import timezone
 from studies.audio import stored_audio_duration
 from studies.models import Study
 from studies.prefixes import cuts_prefixes, prefix_cut, prefix_source, step_end_seconds
-from studies.steps import study_steps
+from studies.steps import Step, monologue_steps, study_steps
 from survey.errors import StepError
 from survey.models import Cell, Participant, QuestionOrder, State, SurveyItems, SurveySettings
 from survey.selectors import cell_loads, participant_seed
@@ -74,7 +74,9 @@ def cells_sync(*, study: Study) -> list[Cell]:
     return list(Cell.objects.filter(study=study, active=True))
 
 
-@transaction.atomic
+# Without a savepoint of its own inside a caller's transaction: a refusal here is never caught
+# to carry on in that transaction, so the savepoint's two statements would buy nothing.
+@transaction.atomic(savepoint=False)
 def cell_assign(
     *, participant: Participant, settings: SurveySettings, expected: str, **fields: Any
 ) -> None:
@@ -111,18 +113,27 @@ def cell_assign(
     )
 
 
-@transaction.atomic
-def cell_rendition_ensure(*, cell: Cell) -> Cell:
+def cell_rendition_ensure(*, cell: Cell, steps: list[Step] | None = None) -> Cell:
     """Return cell with its prefix's own rendition, cut once from the recording and kept.
 
     A cell whose monologue has no timed recording has none (its utterance files are played);
-    a rendition cut from an older recording or boundary is made again.
+    a rendition cut from an older recording or boundary is made again. steps are the cell's
+    monologue's, when the caller has read them already.
     """
-    steps = study_steps(study=cell.study)[cell.monologue.slug]
+    if steps is None:
+        steps = monologue_steps(monologue=cell.monologue)
     source = prefix_source(cell.monologue, steps, cell.prefix)
     key = source.key if source is not None else ""
+    # Every listening participant passes here: a rendition that is up to date costs no
+    # transaction, only the reads that tell so.
     if cell.media_key == key and (not key or cell.media):
         return cell
+    with transaction.atomic():
+        return _rendition_cut(cell, source, key)
+
+
+def _rendition_cut(cell: Cell, source, key: str) -> Cell:
+    """Cut and store the cell's rendition under its row lock, unless another request just did."""
     # The row lock makes two first participants of a cell cut it once between them.
     locked = Cell.objects.select_for_update().select_related("study", "monologue").get(pk=cell.pk)
     if locked.media_key == key and (not key or locked.media):

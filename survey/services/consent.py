@@ -28,11 +28,20 @@ def consent_sha256(text: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-@transaction.atomic
 def consent_version_current(*, study: Study) -> ConsentVersion:
     """Return the version of the study's consent text as it reads now, numbering a new wording."""
     text = study.consent_text
     sha256 = consent_sha256(text)
+    # Every consent but a new wording's first finds its version: one read, no transaction.
+    found = ConsentVersion.objects.filter(study=study, sha256=sha256).order_by().first()
+    if found is not None:
+        return found
+    return _consent_version_create(study=study, text=text, sha256=sha256)
+
+
+@transaction.atomic
+def _consent_version_create(*, study: Study, text: str, sha256: str) -> ConsentVersion:
+    """Number a new wording of the consent text, or return the version a racing consent made."""
     for _ in range(CREATE_ATTEMPTS):
         found = ConsentVersion.objects.filter(study=study, sha256=sha256).first()
         if found is not None:

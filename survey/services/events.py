@@ -16,7 +16,7 @@ from survey.models import (
     Question,
     State,
 )
-from survey.selectors import listening
+from survey.selectors import listening, scene_object_slugs
 
 MAX_EVENTS_PER_POST = 100
 # A page sends its events with fetch(keepalive), which browsers cap at 64 KB per request.
@@ -151,7 +151,11 @@ def events_record(*, participant: Participant, events: Any) -> int:
     locked = Participant.objects.select_for_update().filter(pk=participant.pk).values_list("pk")
     if locked.first() is None:
         raise Withdrawn()
-    slugs = participant.study.scene_objects.values_list("slug", flat=True)
+    # Only an event that names an object is checked against the objects: audio events name none.
+    names_objects = not isinstance(events, list) or any(
+        not isinstance(event, dict) or event.get("object") is not None for event in events
+    )
+    slugs = scene_object_slugs(study=participant.study) if names_objects else []
     problems = event_problems(participant=participant, events=events, slugs=slugs)
     if problems:
         raise StepError(" ".join(problems))

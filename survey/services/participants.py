@@ -67,7 +67,7 @@ def _create(*, study: Study, entry: Entry, token: str) -> Participant:
 def _refuse_not_live(*, study: Study, entry: Entry) -> None:
     """Refuse a newcomer to a draft or closed study; a researcher's test run may enter a draft."""
     # Read afresh: the consent page may have been shown before the study was closed.
-    status = Study.objects.filter(pk=study.pk).values_list("status", flat=True).first()
+    status = Study.objects.filter(pk=study.pk).order_by().values_list("status", flat=True).first()
     if status != Study.LIVE and not entry.is_test:
         raise NotOpen(status or Study.CLOSED)
 
