@@ -150,15 +150,19 @@ def test_the_wsgi_application_builds_the_url_index_and_templates_at_start():
     assert result.stdout.split() == ["True", "True", "True"]
 
 
-def test_gunicorn_runs_one_sync_worker_per_cpu_unless_told_otherwise(monkeypatch):
+def test_gunicorn_runs_one_threaded_worker_per_cpu_unless_told_otherwise(monkeypatch):
     import runpy
 
     monkeypatch.delenv("WEB_CONCURRENCY", raising=False)
+    monkeypatch.delenv("GUNICORN_THREADS", raising=False)
+    monkeypatch.delenv("BACKLOG", raising=False)
     config = runpy.run_path(str(ROOT / "gunicorn.conf.py"))
     assert config["workers"] == len(os.sched_getaffinity(0))
-    assert config["worker_class"] == "sync"
+    assert (config["worker_class"], config["threads"], config["backlog"]) == ("gthread", 4, 4096)
     monkeypatch.setenv("WEB_CONCURRENCY", "7")
-    assert runpy.run_path(str(ROOT / "gunicorn.conf.py"))["workers"] == 7
+    monkeypatch.setenv("GUNICORN_THREADS", "1")
+    config = runpy.run_path(str(ROOT / "gunicorn.conf.py"))
+    assert (config["workers"], config["worker_class"]) == (7, "sync")
 
 
 def test_gunicorn_reads_its_settings_from_the_project_folder():
