@@ -4,7 +4,8 @@ import random
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from studies.steps import monologue_steps
+from studies.models import SceneObject, Study
+from studies.steps import Step, monologue_steps
 from survey.models import (
     SCREEN_STATES,
     SCREENS_OF,
@@ -110,10 +111,19 @@ def participant_progress(
     return Progress(step=steps.index(key) + 1, total=len(steps), name=dict(PROGRESS_STEPS)[key])
 
 
-def current_choice(*, participant: Participant, question: str) -> tuple[list[str], bool]:
+def scene_object_slugs(*, study: Study) -> list[str]:
+    """Return the slugs of the study's scene objects (in no particular order)."""
+    # Without the model's ordering, which joins the study for its slug.
+    return list(SceneObject.objects.filter(study=study).order_by().values_list("slug", flat=True))
+
+
+def current_choice(
+    *, participant: Participant, question: str, known: Iterable[str] | None = None
+) -> tuple[list[str], bool]:
     """Return the objects chosen for question on its page so far, and whether "none" is ticked.
 
-    The page logs every click the moment it is given, so the event log is the choice.
+    The page logs every click the moment it is given, so the event log is the choice. known
+    are the study's object slugs, when the caller has read the objects already.
     """
     chosen: list[str] = []
     none = False
@@ -134,7 +144,7 @@ def current_choice(*, participant: Participant, question: str) -> tuple[list[str
             none = kind == Event.Kind.NONE
             if none:
                 chosen = []
-    known = set(participant.study.scene_objects.values_list("slug", flat=True))
+    known = set(scene_object_slugs(study=participant.study) if known is None else known)
     return [c for c in chosen if c in known], none
 
 
@@ -191,6 +201,8 @@ def listening(
     return Listening(heard=heard, runs_left=runs_left, resume_at=resume_at)
 
 
-def plays_utterance_files(cell: Cell) -> bool:
+def plays_utterance_files(cell: Cell, steps: list[Step] | None = None) -> bool:
     """Return whether cell's prefix is played as its utterance files (steps are utterances)."""
-    return all(step.ends_utterance for step in monologue_steps(monologue=cell.monologue))
+    if steps is None:
+        steps = monologue_steps(monologue=cell.monologue)
+    return all(step.ends_utterance for step in steps)
