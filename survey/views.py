@@ -574,7 +574,13 @@ def listen(request: HttpRequest, participant: Participant) -> HttpResponse:
         url = _listen_audio_url(args, cell.prefix, 0, cell.media.name)
         kind = RENDITION_TYPES.get(PurePosixPath(cell.media.name).suffix, "")
         audio.append(
-            {"utterance": cell.prefix, "url": url, "sources": [{"url": url, "type": kind}]}
+            {
+                "utterance": cell.prefix,
+                "url": url,
+                "sources": [{"url": url, "type": kind}],
+                # A video recording's prefix is watched: the speaker's gaze and gestures show.
+                "video": kind.startswith("video/"),
+            }
         )
     elif heard.may_play and plays_utterance_files(cell):
         for u in cell.monologue.utterances.filter(order__lte=cell.prefix).order_by("order"):
@@ -597,6 +603,7 @@ def listen(request: HttpRequest, participant: Participant) -> HttpResponse:
         {
             **_scene_context(participant),
             "audio": audio,
+            "video": any(track.get("video") for track in audio),
             "heard": heard,
             "prefix": cell.prefix,
             # A cut prefix is one part; utterance files are one part each.

@@ -1,17 +1,19 @@
-// Play the prefix's utterances in sequence from a user gesture, without seeking, and log it.
+// Play the prefix's utterances in sequence from a user gesture, without seeking, and log it;
+// a prefix cut from a video recording is one part, watched in the page's video frame.
 // A recording that fails or stalls is reported with a retry; after a second failure the
 // participant may end the study, which the server records as a technical problem.
 // The server renders what its event log allows: a run cut short by a reload resumes at the
 // part after the last one heard, and no Play at all once the replay policy is used up.
 
 import { EventLog } from "./events.js";
-import { clipFor, onClipError, PlaybackProblem } from "./playback.js";
+import { clipFor, onClipError, PlaybackProblem, videoFor } from "./playback.js";
 
 const player = document.querySelector("[data-player]");
 const playButton = player.querySelector("[data-play]");
 const status = player.querySelector("[data-player-status]");
 const progress = player.querySelector("[data-player-progress]");
 const continueButton = document.querySelector("[data-continue]");
+const videoFrame = document.querySelector("[data-video-frame]");
 const tracks = JSON.parse(document.getElementById("survey-audio").textContent);
 const runsLeftText = player.dataset.runsLeft;
 const stallMs = Number(player.dataset.stallSeconds) * 1000;
@@ -94,7 +96,10 @@ function start(clip, track) {
 function playTrack(i) {
   index = i;
   const track = tracks[i];
-  const clip = clipFor(track.sources || [], track.url);
+  const clip =
+    track.video && videoFrame
+      ? videoFor(videoFrame, track.sources || [])
+      : clipFor(track.sources || [], track.url);
   audio = clip;
   onClipError(clip, () => {
     if (audio === clip) fail(track);

@@ -1,6 +1,7 @@
-// What the listen step and the sound check share: a clip of several sources, and the failure box
-// with Try again and, after a second failure, the way out that ends the study as a technical
-// problem (the server answers with the participant's code or the way back to their platform).
+// What the listen step and the sound check share: a clip of several sources (or the listen
+// step's video), and the failure box with Try again and, after a second failure, the way out
+// that ends the study as a technical problem (the server answers with the participant's code
+// or the way back to their platform).
 
 const FIRST_FAILURE =
   "The recording could not be played. Check that you are online and that your sound is on, " +
@@ -20,6 +21,23 @@ export function clipFor(sources, url = "") {
     if (source.type) element.type = source.type;
     clip.append(element);
   }
+  return clip;
+}
+
+export function videoFor(frame, sources) {
+  // A fresh element each time, in place of the last: a given-up clip's late events stay its own.
+  const shown = frame.querySelector("video");
+  const clip = shown.cloneNode(false);
+  for (const source of sources) {
+    const element = document.createElement("source");
+    element.src = source.url;
+    if (source.type) element.type = source.type;
+    clip.append(element);
+  }
+  // No seeking: no controls, and no menu that offers them (the server serves no byte ranges,
+  // so the file is not seekable either).
+  clip.addEventListener("contextmenu", (event) => event.preventDefault());
+  shown.replaceWith(clip);
   return clip;
 }
 
