@@ -13,13 +13,16 @@ from .evaluation import DEFAULT_EPSILON, TrainingSet, evaluate
 from .fsm import FSM_VARIANTS
 from .inputs import InputError
 from .io import (
+    read_cues,
     read_forms,
     read_linguistic,
     read_responses,
+    write_cues,
     write_engine_csvs,
     write_outputs,
     write_plan,
 )
+from .multimodal import MULTIMODAL_MODELS
 from .plan import (
     CROWD_MODELS,
     DEFAULT_GRID,
@@ -137,6 +140,12 @@ def _parser() -> argparse.ArgumentParser:
         help="forms.csv: the counted referring expressions (adds the form models, protocol 3)",
     )
     ev.add_argument(
+        "--cues",
+        metavar="CSV",
+        help="cues.csv: gaze and gesture per step and object (adds the multimodal models, "
+        "protocol 3)",
+    )
+    ev.add_argument(
         "--train-linguistic",
         action="append",
         default=[],
@@ -189,6 +198,17 @@ def _parser() -> argparse.ArgumentParser:
     plan.add_argument("--monologues", type=SIMULATED, default=4, help="simulator: monologues")
     plan.add_argument("--utterances", type=SIMULATED, default=4, help="simulator: utterances each")
     plan.add_argument("--objects", type=SIMULATED, default=8, help="simulator: objects")
+    plan.add_argument(
+        "--cues",
+        action="store_true",
+        help="simulator: draw gaze and gestures (to plan e.g. --pair csf_mm_ml:csf_ml)",
+    )
+    plan.add_argument(
+        "--cue-strength",
+        type=SHARE,
+        default=0.5,
+        help="simulator: how strongly the crowd reacts to cues, 0 to 1 (default %(default)s)",
+    )
 
     sim = commands.add_parser("simulate", help="write a simulated linguistic.csv + responses.csv")
     sim.add_argument("--out", required=True, help="output folder")
@@ -201,6 +221,15 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--noise", type=SHARE, default=0.1, help="share of random crowd answers")
     sim.add_argument("--annotator-noise", type=SHARE, default=0.1)
     sim.add_argument("--attention-fail-rate", type=SHARE, default=0.0125)
+    sim.add_argument(
+        "--cues", action="store_true", help="draw gaze and gestures too and write cues.csv"
+    )
+    sim.add_argument(
+        "--cue-strength",
+        type=SHARE,
+        default=0.0,
+        help="how strongly the crowd reacts to cues, 0 (ignores them) to 1 (with --cues)",
+    )
 
     bench = commands.add_parser("bench", help="print the benchmark figures")
     bench.add_argument(
@@ -313,6 +342,12 @@ def _evaluate(args: argparse.Namespace) -> int:
             forms = read_forms(args.forms)
         except InputError as error:
             problems += error.problems
+    cues = None
+    if args.cues is not None:
+        try:
+            cues = read_cues(args.cues)
+        except InputError as error:
+            problems += error.problems
     if args.target_per_cell is not None and args.target_per_cell < 1:
         problems.append(f"--target-per-cell must be at least 1, not {args.target_per_cell}")
     elif args.target_per_cell is not None and args.target_per_cell > MAX_PARTICIPANTS_PER_CELL:
@@ -338,6 +373,8 @@ def _evaluate(args: argparse.Namespace) -> int:
             responses_source=args.responses,
             forms=forms,
             forms_source=args.forms or "forms.csv",
+            cues=cues,
+            cues_source=args.cues or "cues.csv",
         )
     except InputError as error:
         return _report_problems(error.problems)
@@ -404,6 +441,8 @@ def _plan_design(args: argparse.Namespace) -> tuple:
                 n_objects=args.objects,
                 noise=args.noise,
                 seed=args.seed,
+                cues=args.cues,
+                cue_strength=args.cue_strength,
             )
         return design.repeated(args.repeat_monologues), []
     except InputError as error:
@@ -429,6 +468,10 @@ def _plan(args: argparse.Namespace) -> int:
     design, problems = _plan_design(args)
     if problems:
         return _report_problems(problems)
+    if design.p_c is None and any(m in MULTIMODAL_MODELS for m in args.pair):
+        return _report_problems(
+            [f"error: --pair {':'.join(args.pair)}: the multimodal models need cues (--cues)"]
+        )
     plan = plan_power(design, **options)
     try:
         paths = write_plan(plan.to_dict(), plan.curve_frame(), args.out)
@@ -461,9 +504,13 @@ def _simulate(args: argparse.Namespace) -> int:
         annotator_noise=args.annotator_noise,
         attention_fail_rate=args.attention_fail_rate,
         seed=args.seed,
+        cues=args.cues,
+        cue_strength=args.cue_strength,
     )
     try:
         paths = write_engine_csvs(study.linguistic, study.responses, args.out)
+        if study.cues is not None:
+            paths.append(write_cues(study.cues, args.out))
     except OSError as error:
         return _unwritable(error, args.out)
     for path in paths:
