@@ -1,4 +1,8 @@
-"""Demo annotations: three annotators' hand-made, submitted mentions of the demo monologues."""
+"""Demo annotations: three annotators' hand-made, submitted mentions of the demo monologues.
+
+A demo study with simulated gaze and gesture tiers (annotator/demo_cues_*.json) gets them as one
+imported cue source per monologue.
+"""
 
 import json
 from pathlib import Path
@@ -6,9 +10,13 @@ from typing import Any, TextIO
 
 from django.contrib.auth import get_user_model
 from django.db import transaction
+from django.utils import timezone
 
 from annotator import services
-from annotator.models import MentionAction, Submission
+from annotator.cue_selectors import step_bounds
+from annotator.cues import cue_kinds_ensure
+from annotator.demo_cues import DEMO_CUE_FILES, demo_cue_intervals, demo_cues
+from annotator.models import Cue, CueSource, MentionAction, Submission
 from annotator.suggester import span_offsets
 from studies.models import Study
 
@@ -51,6 +59,41 @@ def seed_demo(*, study: Study, stdout: TextIO) -> None:
             # The demo is a starting point, not a history to undo after a reopen.
             MentionAction.objects.filter(annotator=annotator, monologue=monologue).delete()
     stdout.write(f"Demo annotations: {created} mentions created.")
+    if study.slug in DEMO_CUE_FILES:
+        seed_demo_cues(study=study, stdout=stdout)
+
+
+@transaction.atomic
+def seed_demo_cues(*, study: Study, stdout: TextIO) -> None:
+    """Import the demo's simulated cue tiers, one source per monologue, unless already there."""
+    kinds = {kind.name: kind for kind in cue_kinds_ensure(study=study)}
+    objects = {o.slug: o for o in study.scene_objects.all()}
+    monologues = {m.slug: m for m in study.monologues.select_related("recording")}
+    created = 0
+    for slug, tier_set in demo_cues(study.slug).items():
+        monologue = monologues[slug]
+        if CueSource.objects.filter(monologue=monologue, imported_name=tier_set["file"]).exists():
+            continue
+        # Placed by the step bounds of the aligned recording: without word times, no cues.
+        intervals = demo_cue_intervals(tier_set["tiers"], step_bounds(monologue=monologue))
+        if not intervals:
+            stdout.write(f"No demo cues for {slug}: its recording is not aligned.")
+            continue
+        source = CueSource.objects.create(
+            monologue=monologue, imported_name=tier_set["file"], imported_at=timezone.now()
+        )
+        Cue.objects.bulk_create(
+            Cue(
+                source=source,
+                kind=kinds[kind],
+                scene_object=objects[obj],
+                start_seconds=start,
+                end_seconds=end,
+            )
+            for kind, obj, start, end in intervals
+        )
+        created += len(intervals)
+    stdout.write(f"Demo cues: {created} gaze and gesture intervals imported.")
 
 
 def demo_mentions_create(

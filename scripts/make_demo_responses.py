@@ -2,7 +2,8 @@
 
 Each crowd is drawn once by the engine's simulator from the linguistic table of the study's
 hand-made demo annotations (annotator/demo_annotations*.json) and committed, so the survey app
-loads a fixed file and never depends on the annotator app. Run from the project folder:
+loads a fixed file and never depends on the annotator app. A study with simulated cue tiers
+(annotator/demo_cues_*.json) gets a crowd that reacts to them. Run from the project folder:
 
     .venv/bin/python scripts/make_demo_responses.py
 """
@@ -16,8 +17,10 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from annotator.demo_cues import DEMO_CUE_FILES, demo_cue_intervals, demo_cues  # noqa: E402
 from annotator.suggester import span_offsets  # noqa: E402
 from modeling.engine.cells import frame_csv  # noqa: E402
+from modeling.engine.cues import CUES_COLUMNS, CueInterval, cue_distributions  # noqa: E402
 from modeling.engine.linguistic import linguistic_from_mentions, linguistic_from_steps  # noqa: E402
 from modeling.engine.simulate import simulate_responses  # noqa: E402
 
@@ -27,6 +30,8 @@ OUT = ROOT / "survey" / "demo_responses.csv"
 RECRUITED = 160  # the paper's Task 3 recruited 160 participants ...
 EXCLUDED = 2  # ... and excluded 2 who failed the attention check.
 FIRST_SEED = 2020
+# How strongly a demo crowd reacts to its study's cues (0 ignores them, 1 follows CUE_ROWS).
+CUE_STRENGTH = 0.8
 # slug: (bundle, annotations, output, recruited, excluded, first seed)
 DEMOS = {
     "ofai-tube": (BUNDLE, ANNOTATIONS, OUT, RECRUITED, EXCLUDED, FIRST_SEED),
@@ -94,12 +99,36 @@ def demo_linguistic(slug: str = "ofai-tube") -> pd.DataFrame:
     return linguistic_from_mentions(mentions, utterances, objects)
 
 
+def demo_cue_table(slug: str, linguistic: pd.DataFrame) -> pd.DataFrame | None:
+    """Return the cues.csv table of a demo study's simulated tiers, or None without tiers.
+
+    Each step is laid out as one second, so that step 22 sees the cues the seeded study's
+    aligned recording will (every cue lies inside its step).
+    """
+    if slug not in DEMO_CUE_FILES:
+        return None
+    objects = sorted(linguistic["object"].unique())
+    lengths = linguistic.groupby("monologue")["utterance"].max().to_dict()
+    rows = []
+    for monologue, tier_set in demo_cues(slug).items():
+        bounds = [(float(t), float(t + 1)) for t in range(lengths[monologue])]
+        intervals = [
+            CueInterval("tiers", obj, kind, start, end)
+            for kind, obj, start, end in demo_cue_intervals(tier_set["tiers"], bounds)
+        ]
+        found = cue_distributions(intervals, annotators=["tiers"], objects=objects, steps=bounds)
+        rows += [(monologue, t, obj, *p) for (t, obj), p in sorted(found.items())]
+    return pd.DataFrame(rows, columns=list(CUES_COLUMNS))
+
+
 def demo_crowd(slug: str = "ofai-tube") -> tuple[pd.DataFrame, int]:
     """Return a simulated crowd and its seed: the first with the wanted number of failures."""
     recruited, excluded, first_seed = DEMOS[slug][3:]
     linguistic = demo_linguistic(slug)
+    cues = demo_cue_table(slug, linguistic)
+    reacting = {} if cues is None else {"cues": cues, "cue_strength": CUE_STRENGTH}
     for seed in range(first_seed, first_seed + 1000):
-        crowd = simulate_responses(linguistic, n_participants=recruited, seed=seed)
+        crowd = simulate_responses(linguistic, n_participants=recruited, seed=seed, **reacting)
         if int((~crowd["attention_passed"]).sum()) == excluded:
             return crowd, seed
     raise SystemExit("no seed gave exactly the wanted number of attention failures")

@@ -11,7 +11,7 @@ import pandas as pd
 from .counts import transition_counts
 from .cues import CUE_STATUSES, CueInterval, cue_distributions
 from .filter import INFORMED_PRIOR, check_distribution, filter_beliefs, table_from_counts
-from .inputs import InputError, LinguisticTable, parse_linguistic
+from .inputs import InputError, LinguisticTable, parse_cues, parse_linguistic
 from .linguistic import linguistic_from_mentions
 from .multimodal import SYMBOLS, joint_observations
 
@@ -183,11 +183,14 @@ def simulate_responses(
     noise: float = 0.1,
     seed: int | np.random.Generator = 0,
     attention_fail_rate: float = 0.0125,
+    cues: pd.DataFrame | None = None,
+    cue_strength: float = 0.0,
 ) -> pd.DataFrame:
     """Return a simulated crowd (responses.csv frame) for a given linguistic table.
 
     Participants are spread evenly over the monologue x prefix cells (cell sizes differ by at
-    most one); those failing the attention check answer at random.
+    most one); those failing the attention check answer at random. With a cues table (cues.csv
+    frame) the crowd reacts to its cues with ``cue_strength`` (see multimodal_table).
 
     Parameters
     ----------
@@ -201,14 +204,25 @@ def simulate_responses(
         Share of each cell's answers that are uniform over (I, A, F).
     seed : int or numpy.random.Generator
     attention_fail_rate : float
+    cues : DataFrame, optional
+        A cues table (cues.csv) of the same monologues, steps and objects.
+    cue_strength : float
+        How strongly the crowd reacts to the cues, 0 (ignores them) to 1.
     """
     parsed, problems = parse_linguistic(linguistic)
     if parsed is None:
         raise InputError(problems)
     rng = np.random.default_rng(seed)
-    probs = cell_probabilities(
-        parsed, _check_table(table), check_distribution(prior, "prior"), noise
-    )
+    table, prior = _check_table(table), check_distribution(prior, "prior")
+    if cues is None:
+        probs = cell_probabilities(parsed, table, prior, noise)
+    else:
+        p_c, problems = parse_cues(cues, parsed)
+        if p_c is None:
+            raise InputError(problems)
+        probs = cell_probabilities(
+            parsed, multimodal_table(table, cue_strength), prior, noise, p_c=p_c
+        )
     return _responses(parsed, probs, n_participants, attention_fail_rate, rng)
 
 
