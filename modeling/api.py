@@ -31,6 +31,12 @@ NEXT_EXAMPLE = {
     "steps_since_mention": {"tube-1": 1, "box": 1},
     "utterance": {"box": "M"},
 }
+CUES_EXAMPLE = {
+    "run": 1,
+    "beliefs": None,
+    "utterance": {"tube-1": "T"},
+    "cues": {"box": "gaze", "holder-1": [0.5, 0.0, 0.5]},
+}
 RESPONSE_EXAMPLE = {
     "run": 1,
     "beliefs": {"tube-1": [0.62, 0.30, 0.08], "box": [0.10, 0.55, 0.35]},
@@ -155,6 +161,17 @@ class ObserveApi(BoundedBodyAPIView):
                 f"({MAX_STEPS_SINCE}). Read only by runs with a form tree."
             ),
         )
+        cues = serializers.DictField(
+            allow_null=True,
+            required=False,
+            help_text=(
+                "Where the speaker looked or pointed during the utterance, per object: "
+                '"none", "gaze" or "gesture", [p_none, p_gaze, p_gesture] or '
+                '{"none": .., "gaze": .., "gesture": ..}; objects left out had none. Only for '
+                "runs of a study with cues (their table with cues is then used); absent, the "
+                "run's linguistic-only table is used."
+            ),
+        )
         prior = serializers.ChoiceField(
             choices=["uniform", "informed"],
             default="uniform",
@@ -192,7 +209,9 @@ class ObserveApi(BoundedBodyAPIView):
             "trained form tree chooses (`form`: it, this, that, this_N, that_N, the_N, a_N, "
             "other) and the steps since each object's last mention. Nothing is stored, so the "
             "robot keeps the beliefs (and steps_since_mention) and sends them with the next "
-            "utterance. Machine clients authenticate with a DRF token "
+            "utterance. A run of a study with gaze and gesture cues also takes `cues`, where "
+            "the speaker looked or pointed during the utterance, and then uses its table with "
+            "cues (protocol 3, step 23). Machine clients authenticate with a DRF token "
             "(`Authorization: Token <key>`) of a robot account or a researcher, which "
             "researchers create on their Tokens page (/tokens/)."
         ),
@@ -209,6 +228,7 @@ class ObserveApi(BoundedBodyAPIView):
         examples=[
             OpenApiExample("First utterance", value=REQUEST_EXAMPLE, request_only=True),
             OpenApiExample("Next utterance", value=NEXT_EXAMPLE, request_only=True),
+            OpenApiExample("With cues", value=CUES_EXAMPLE, request_only=True),
             OpenApiExample("Answer", value=RESPONSE_EXAMPLE, response_only=True),
         ],
         tags=["engine"],
@@ -250,5 +270,6 @@ class ObserveApi(BoundedBodyAPIView):
             utterance=data["utterance"],
             prior=data["prior"],
             steps_since_mention=data.get("steps_since_mention"),
+            cues=data.get("cues"),
         )
         return Response({"run": run.pk, **result})

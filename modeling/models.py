@@ -91,6 +91,12 @@ class ModelRun(Computation):
         help_text="The form tree (rfs_tree) fitted on all counted expressions, for observe; "
         "empty when the run had no forms.",
     )
+    table_mm = models.JSONField(
+        null=True,
+        blank=True,
+        help_text="table_mm[s'][(l, c)][s] with cues (protocol step 23), trained on all data, for "
+        "observe with cues; empty when the run had no cues.",
+    )
     object_slugs = models.JSONField(
         default=list,
         blank=True,

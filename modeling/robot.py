@@ -7,7 +7,12 @@ import numpy as np
 from modeling.engine.filter import INFORMED_PRIOR, UNIFORM_PRIOR, CognitiveStatusFilter
 from modeling.engine.form_models import MAX_STEPS_SINCE, form_choices
 from modeling.engine.problems import Problems
-from modeling.engine.robot import CognitiveStatusEngine, linguistic_distribution
+from modeling.engine.robot import (
+    CognitiveStatusEngine,
+    check_table_mm,
+    cue_distribution,
+    linguistic_distribution,
+)
 from modeling.models import ModelRun
 
 
@@ -18,8 +23,13 @@ def engine_observe(
     utterance: dict[str, Any],
     prior: str = "uniform",
     steps_since_mention: dict[str, Any] | None = None,
+    cues: dict[str, Any] | None = None,
 ) -> dict[str, dict]:
     """Return beliefs, most probable status and licensed referring form after one utterance.
+
+    With cues (an object's gaze or gesture during the utterance; objects left out had none) the
+    run's table with cues is used, which only a run of a study with cues has; without, the
+    linguistic-only table, as for every run.
 
     Without beliefs every object the run was trained on starts at the prior; with beliefs only
     those objects (and any the utterance names) are tracked. A run with a form tree also
@@ -42,6 +52,21 @@ def engine_observe(
             linguistic_distribution(value)
         except (ValueError, TypeError) as error:
             problems.append(f"utterance[{obj!r}]: {error}")
+    if cues is not None and run.table_mm is None:
+        problems.append(
+            f"cues: run {run.pk} was evaluated without cues (its study had none), so it has no "
+            "table with cues; leave cues out"
+        )
+    for obj, value in (cues or {}).items():
+        if obj not in known:
+            problems.append(
+                f"cues: unknown object {obj!r} (run {run.pk} knows {', '.join(objects)})"
+            )
+            continue
+        try:
+            cue_distribution(value)
+        except (ValueError, TypeError) as error:
+            problems.append(f"cues[{obj!r}]: {error}")
     for obj, value in (steps_since_mention or {}).items():
         if obj not in known:
             problems.append(f"steps_since_mention: unknown object {obj!r}")
@@ -53,7 +78,12 @@ def engine_observe(
     estimator = CognitiveStatusFilter.from_table(
         run.table, prior=UNIFORM_PRIOR if prior == "uniform" else INFORMED_PRIOR
     )
-    engine = CognitiveStatusEngine(estimator, objects if beliefs is None else ())
+    with_cues = cues is not None and run.table_mm is not None
+    engine = CognitiveStatusEngine(
+        estimator,
+        objects if beliefs is None else (),
+        table_mm=check_table_mm(run.table_mm) if with_cues else None,
+    )
     try:
         engine.add_objects(beliefs or {})
     except (ValueError, TypeError):
@@ -66,7 +96,7 @@ def engine_observe(
     if problems:
         raise Problems(problems)
     result = {
-        "beliefs": engine.observe(utterance),
+        "beliefs": engine.observe(utterance, cues) if with_cues else engine.observe(utterance),
         "status": engine.statuses(),
         "referring_form": engine.referring_forms(),
     }

@@ -149,7 +149,7 @@ def model_run_for_robot(*, pk: int) -> ModelRun | None:
     """Return finished run pk with only the fields a robot's observe call needs, or None."""
     return (
         ModelRun.objects.filter(pk=pk, status=ModelRun.Status.FINISHED)
-        .only("id", "table", "object_slugs", "form_tree")
+        .only("id", "table", "object_slugs", "form_tree", "table_mm")
         .order_by()  # the default ordering would join the study to order a single row
         .first()
     )
@@ -173,9 +173,10 @@ def token_with_robot_run(*, key: str, run: object) -> Token | None:
 
     run_columns = (
         f"r.{column(runs, 'table')} AS run_table, r.{column(runs, 'object_slugs')} AS run_objects, "
-        f"r.{column(runs, 'form_tree')} AS run_form_tree"
+        f"r.{column(runs, 'form_tree')} AS run_form_tree, "
+        f"r.{column(runs, 'table_mm')} AS run_table_mm"
         if look_up_run
-        else "NULL AS run_table, NULL AS run_objects, NULL AS run_form_tree"
+        else "NULL AS run_table, NULL AS run_objects, NULL AS run_form_tree, NULL AS run_table_mm"
     )
     flags, flag_params = role_flags_sql("u")  # the observe permission's roles, in the same row
     found = list(
@@ -204,6 +205,7 @@ def token_with_robot_run(*, key: str, run: object) -> Token | None:
             "table": user.run_table,
             "object_slugs": user.run_objects,
             "form_tree": user.run_form_tree,
+            "table_mm": user.run_table_mm,
         }
         names = [f.attname for f in runs.concrete_fields if f.attname in read]
         token.robot_run = (
