@@ -12,6 +12,7 @@ from matplotlib.figure import Figure
 
 from modeling.engine import paper
 from modeling.engine.fsm import fsm_table
+from modeling.engine.multimodal import MULTIMODAL_ROWS, fsm_mm_table
 from modeling.engine.report import label
 from modeling.engine.results import EvaluationResult
 from modeling.engine.statuses import COGNITIVE_STATUSES, TABLE_ROWS
@@ -27,6 +28,10 @@ SHORT = {
     "csf_uniform_loo": "U (LOO)",
     "csf_informed_loo": "I (LOO)",
     "csf_ml_loo": "ML (LOO)",
+    "csf_mm_uniform": "U+cues",
+    "csf_mm_informed": "I+cues",
+    "csf_mm_ml": "ML+cues",
+    "fsm_mm": "FSM+cues",
 }
 STATUS_COLOURS = {"I": "#d62728", "A": "#ff7f0e", "F": "#1f77b4"}
 BOTH, SINGLE = "#4c72b0", "#dd8452"
@@ -34,6 +39,7 @@ ROW_LABELS = [row_label for _, _, row_label in TABLE_ROWS]
 # Statuses typeset with matplotlib's mathtext, as the paper writes them.
 S_T = "$S_t$"
 ROW_HEADER = "$(S_{t-1}, L_t)$"
+CUE_ROW_HEADER = "$(S_{t-1}, L_t, C_t)$"
 
 
 class UnknownFigure(LookupError):
@@ -41,6 +47,8 @@ class UnknownFigure(LookupError):
 
 
 FORM_TREE = "form-tree"
+# The tables with cues (protocol 3, step 23), where the run used a study's cues.
+CUE_TABLE = "table-mm"
 
 
 def figure_names(evaluation: EvaluationResult) -> list[str]:
@@ -48,7 +56,8 @@ def figure_names(evaluation: EvaluationResult) -> list[str]:
     names = ["accuracy", "comparisons", "table"] + [
         f"trajectories-{m}" for m in sorted(evaluation.monologues)
     ]
-    return names + ([FORM_TREE] if evaluation.referring_forms is not None else [])
+    names += [FORM_TREE] if evaluation.referring_forms is not None else []
+    return names + ([CUE_TABLE] if evaluation.table_mm is not None else [])
 
 
 def render(evaluation: EvaluationResult, name: str, fmt: str) -> bytes:
@@ -61,6 +70,8 @@ def render(evaluation: EvaluationResult, name: str, fmt: str) -> bytes:
         figure = comparisons_figure(evaluation)
     elif name == "table":
         figure = table_figure(evaluation)
+    elif name == CUE_TABLE and evaluation.table_mm is not None:
+        figure = cue_table_figure(evaluation)
     elif name == FORM_TREE and evaluation.referring_forms is not None:
         figure = form_tree_figure(evaluation.referring_forms.tree)
     elif name.startswith("trajectories-") and name[13:] in evaluation.monologues:
@@ -220,6 +231,48 @@ def table_figure(evaluation: EvaluationResult) -> Figure:
     axes[-1].set_yticklabels([])
     axes[-1].set_ylabel("")
     figure.colorbar(image, ax=list(axes), shrink=0.8, label=r"$p(S_t \mid S_{t-1}, L_t)$")
+    return figure
+
+
+def _heat_27(axes, table: np.ndarray, counts: np.ndarray | None, title: str):
+    """Draw a (3, 9, 3) table with cues as a 27-row heat map, labelled as _heat labels its cells."""
+    rows = table.reshape(27, 3)
+    image = axes.imshow(rows, cmap="Blues", vmin=0, vmax=1, aspect="auto")
+    for i in range(27):
+        for j in range(3):
+            text = f"{rows[i, j]:.2f}"
+            if counts is not None:
+                text += f" ({counts.reshape(27, 3)[i, j]:.3g})"
+            colour = "white" if rows[i, j] > 0.6 else "#222"
+            axes.text(j, i, text, ha="center", va="center", fontsize=6, color=colour)
+    axes.set_xticks(range(3), COGNITIVE_STATUSES)
+    axes.set_xlabel(S_T)
+    axes.set_yticks(range(27), [f"({s}, {ling}, {c})" for _, _, s, ling, c in MULTIMODAL_ROWS])
+    axes.tick_params(axis="y", labelsize=7)
+    axes.set_ylabel(CUE_ROW_HEADER)
+    axes.set_title(title, fontsize=10)
+    return image
+
+
+def cue_table_figure(evaluation: EvaluationResult) -> Figure:
+    """Draw the 27-row tables with cues: trained with counts, maximum-likelihood, and fsm_mm's."""
+    panels = [(evaluation.table_mm, evaluation.counts_mm, "Trained CSF with cues; counts")]
+    if evaluation.table_mm_ml is not None:
+        prior = ", ".join(
+            f"{s} {p:.2f}" for s, p in zip(COGNITIVE_STATUSES, evaluation.prior_mm_ml, strict=False)
+        )
+        panels.append(
+            (evaluation.table_mm_ml, None, f"Maximum-likelihood CSF with cues\nprior {prior}")
+        )
+    panels.append((fsm_mm_table(), None, "FSM with cues"))
+    figure = Figure(figsize=(4.2 * len(panels) + 1.4, 9.0))
+    axes = figure.subplots(1, len(panels))
+    for index, (table, counts, title) in enumerate(panels):
+        image = _heat_27(axes[index], table, counts, title)
+        if index:
+            axes[index].set_yticklabels([])
+            axes[index].set_ylabel("")
+    figure.colorbar(image, ax=list(axes), shrink=0.6, label=r"$p(S_t \mid S_{t-1}, L_t, C_t)$")
     return figure
 
 

@@ -12,16 +12,23 @@ from django.template.loader import render_to_string
 from django.utils.safestring import mark_safe
 
 from modeling import figures, selectors
+from modeling.cue_report import cue_section
 from modeling.engine import paper
 from modeling.engine.cells import frame_csv
 from modeling.engine.filter import INFORMED_PRIOR, UNIFORM_PRIOR, CognitiveStatusFilter
 from modeling.engine.form_models import FORM_MODELS
 from modeling.engine.forms import FORMS
 from modeling.engine.fsm import fsm_table
-from modeling.engine.io import comparisons_frame, predictions_frame, table_frame
+from modeling.engine.io import (
+    comparisons_frame,
+    multimodal_table_frame,
+    predictions_frame,
+    table_frame,
+)
 from modeling.engine.metrics import SCORE_NAMES, Accuracy
 from modeling.engine.report import label
 from modeling.engine.results import EvaluationResult
+from modeling.engine.robot import with_cues
 from modeling.engine.sample import small_sample_warnings
 from modeling.engine.statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES, TABLE_ROWS
 from modeling.models import ModelRun
@@ -39,6 +46,8 @@ CSV_TABLES = (
     "by_linguistic",
     "bootstrap",
 )
+# Tables only a run with cues has (protocol 3, step 23).
+CUE_CSV_TABLES = ("table_mm",)
 
 
 def _paper_fsm(*models: str) -> str:
@@ -430,6 +439,7 @@ def report_context(run: ModelRun) -> dict[str, Any]:
         "csv_tables": CSV_TABLES,
         "paper_kappa": paper.FLEISS_KAPPA,
         "forms": forms_section(evaluation),
+        "cues": cue_section(evaluation),
         "ratings": rating_section(study=run.study),
     }
 
@@ -479,6 +489,8 @@ def _figure_slots(
     }
     if evaluation.referring_forms is not None:
         titles[figures.FORM_TREE] = "The form tree, fitted on all counted expressions"
+    if evaluation.table_mm is not None:
+        titles[figures.CUE_TABLE] = "The tables with cues: trained, maximum-likelihood and FSM"
     # The drawn figures are read from the cache together, in one query instead of one each.
     keys = {} if inline_from is None else {n: _figure_key(inline_from, n, "svg") for n in titles}
     cached = cache.get_many(keys.values())
@@ -504,6 +516,7 @@ def _figure_slots(
         "table": slot("table"),
         "trajectories": [slot(f"trajectories-{m}") for m in monologues],
         "form_tree": slot(figures.FORM_TREE) if figures.FORM_TREE in titles else None,
+        "cue_table": slot(figures.CUE_TABLE) if figures.CUE_TABLE in titles else None,
     }
 
 
@@ -544,6 +557,8 @@ def csv_table(evaluation: EvaluationResult, name: str) -> str:
         frame = predictions_frame(evaluation)
     elif name == "table":
         frame = table_frame(evaluation)
+    elif name == "table_mm" and evaluation.table_mm is not None:
+        frame = multimodal_table_frame(evaluation)
     elif name == "comparisons":
         frame = comparisons_frame(evaluation)
     elif name == "accuracy":
@@ -597,7 +612,8 @@ def model_dict(run: ModelRun, prior: str = "uniform") -> dict:
     """Return the run's trained filter as the engine's model.json (to_dict), with the given prior.
 
     A run with forms keeps its form tree beside the filter (``form_tree``), which the filter's
-    reader ignores and a robot's form choice reads (form_models.predict_tree).
+    reader ignores and a robot's form choice reads (form_models.predict_tree); a run with cues
+    its table with cues (``table_mm``, robot.with_cues), which the robot engine reads.
     """
     estimator = CognitiveStatusFilter.from_table(
         run.table, prior=PRIORS[prior], counts=run.counts, alpha=run.alpha
@@ -605,6 +621,8 @@ def model_dict(run: ModelRun, prior: str = "uniform") -> dict:
     model = estimator.to_dict()
     if run.form_tree is not None:
         model["form_tree"] = run.form_tree
+    if run.table_mm is not None:
+        model = with_cues(model, run.table_mm)
     return model
 
 

@@ -17,6 +17,7 @@ from django_tasks import task
 from django_tasks.base import Task
 
 from modeling import reports, selectors
+from modeling.cue_data import CUES_NAME, run_cues
 from modeling.engine.cli import training_fingerprint
 from modeling.engine.evaluation import (
     FORMS_PROTOCOL_VERSION,
@@ -28,6 +29,7 @@ from modeling.engine.fsm import FSM_VARIANTS
 from modeling.engine.inputs import InputError
 from modeling.engine.io import (
     forms_csv,
+    read_cues,
     read_forms,
     read_linguistic,
     read_responses,
@@ -144,7 +146,8 @@ def engine_data_export(*, study: Study, directory: Path, source: str = "gold") -
     """Write the study's engine CSVs into directory with the engine's writers.
 
     linguistic.csv and responses.csv always; forms.csv when a run passes forms to the engine
-    (counted expressions in at least two monologues), so the folder evaluates as a run does.
+    (counted expressions in at least two monologues) and cues.csv when the study has cues, so
+    the folder evaluates as a run does.
     """
     if source not in SOURCES:
         raise ModelingError([f"source must be one of {', '.join(SOURCES)}, not {source!r}."])
@@ -154,6 +157,10 @@ def engine_data_export(*, study: Study, directory: Path, source: str = "gold") -
     if forms is not None:
         paths.append(Path(directory) / FORMS_NAME)
         paths[-1].write_text(forms, encoding="utf-8", newline="")
+    cues = run_cues(study=study, linguistic=linguistic)
+    if cues is not None:
+        paths.append(Path(directory) / CUES_NAME)
+        paths[-1].write_text(cues, encoding="utf-8", newline="")
     return paths
 
 
@@ -173,16 +180,23 @@ def run_forms(*, study: Study, source: str) -> str | None:
 
 
 def data_fingerprint(
-    linguistic_csv: bytes, responses_csv: bytes, forms_bytes: bytes | None = None
+    linguistic_csv: bytes,
+    responses_csv: bytes,
+    forms_bytes: bytes | None = None,
+    cues_bytes: bytes | None = None,
 ) -> str:
     """Return the sha256 of the engine CSVs (each length-prefixed, so their split counts).
 
-    A run without forms has the fingerprint of its two CSVs alone, as before forms existed.
+    A run without forms has the fingerprint of its two CSVs alone, as before forms existed; a
+    run's cues.csv comes after its name, so that it never reads as a forms.csv.
     """
     digest = hashlib.sha256()
     for data in (linguistic_csv, responses_csv, *(() if forms_bytes is None else (forms_bytes,))):
         digest.update(f"{len(data)}\n".encode())
         digest.update(data)
+    if cues_bytes is not None:
+        digest.update(f"{CUES_NAME} {len(cues_bytes)}\n".encode())
+        digest.update(cues_bytes)
     return digest.hexdigest()
 
 
@@ -294,8 +308,10 @@ def _run_prepare(
         ling_path, resp_path = write_engine_csvs(linguistic, responses, folder)
         ling_bytes, resp_bytes = ling_path.read_bytes(), resp_path.read_bytes()
         forms = run_forms(study=study, source=parameters["source"])
+        cues = run_cues(study=study, linguistic=linguistic)
         inputs = {
             **({} if forms is None else {FORMS_NAME: forms}),
+            **({} if cues is None else {CUES_NAME: cues}),
             LINGUISTIC_NAME: ling_bytes.decode("utf-8"),
             RESPONSES_NAME: resp_bytes.decode("utf-8"),
             "train": [
@@ -316,11 +332,16 @@ def _run_prepare(
         "training_fields": {
             "train_on": train_on,
             "train_fingerprint": _train_fingerprint(trained_on),
-            "protocol": PROTOCOL_VERSION if forms is None else FORMS_PROTOCOL_VERSION,
+            "protocol": PROTOCOL_VERSION
+            if forms is None and cues is None
+            else FORMS_PROTOCOL_VERSION,
         },
         "trained_on": trained_on,
         "fingerprint": data_fingerprint(
-            ling_bytes, resp_bytes, None if forms is None else forms.encode("utf-8")
+            ling_bytes,
+            resp_bytes,
+            None if forms is None else forms.encode("utf-8"),
+            None if cues is None else cues.encode("utf-8"),
         ),
         "inputs": inputs,
     }
@@ -538,9 +559,14 @@ def _model_run_compute(
     if FORMS_NAME in inputs:
         forms_path = folder / FORMS_NAME
         forms_path.write_bytes(inputs[FORMS_NAME].encode("utf-8"))
+    cues_path = None
+    if CUES_NAME in inputs:
+        cues_path = folder / CUES_NAME
+        cues_path.write_bytes(inputs[CUES_NAME].encode("utf-8"))
     parameters = run.parameters
     try:
         forms = None if forms_path is None else read_forms(forms_path)
+        cues = None if cues_path is None else read_cues(cues_path)
         # Through the module attribute, which the test suite may replace by a memoised one.
         evaluation = evaluate(
             read_linguistic(ling_path),
@@ -554,6 +580,7 @@ def _model_run_compute(
             train=train,
             progress=progress,
             **({} if forms is None else {"forms": forms, "forms_source": FORMS_NAME}),
+            **({} if cues is None else {"cues": cues, "cues_source": CUES_NAME}),
         )
     except InputError as error:
         prefix = f"{folder}/"
@@ -572,6 +599,7 @@ def _model_run_compute(
         "form_tree": None
         if evaluation.referring_forms is None
         else evaluation.referring_forms.tree,
+        "table_mm": None if evaluation.table_mm is None else evaluation.table_mm.tolist(),
         "n_participants": evaluation.n_participants,
         "n_excluded": evaluation.n_excluded,
         "n_predictions": len(evaluation.predictions),

@@ -167,11 +167,13 @@ def figure(request: HttpRequest, slug: str, pk: int, name: str, fmt: str) -> Htt
 def table_csv(request: HttpRequest, slug: str, pk: int, name: str) -> HttpResponse:
     """Return one of the report's tables as CSV."""
     run = _run(slug, pk)
-    if name not in reports.CSV_TABLES:
+    if name not in reports.CSV_TABLES and name not in reports.CUE_CSV_TABLES:
         raise Http404(f"unknown table {name!r}")
+    evaluation = reports.shown_evaluation(run)
+    if name in reports.CUE_CSV_TABLES and evaluation.table_mm is None:
+        raise Http404(f"run {pk} has no table {name!r}: it was evaluated without cues")
     response = HttpResponse(
-        reports.csv_table(reports.shown_evaluation(run), name),
-        content_type="text/csv; charset=utf-8",
+        reports.csv_table(evaluation, name), content_type="text/csv; charset=utf-8"
     )
     response["Content-Disposition"] = f'attachment; filename="{slug}-run-{pk}-{name}.csv"'
     return response

@@ -70,13 +70,16 @@ def _evaluation_key(linguistic, responses, train, options):
     """
     import pandas as pd
 
-    forms = options.get("forms")
+    forms, cues = options.get("forms"), options.get("cues")
     return (
         pd.util.hash_pandas_object(linguistic).sum(),
         pd.util.hash_pandas_object(responses.astype(str)).sum(),
         None if forms is None else pd.util.hash_pandas_object(forms).sum(),
+        None if cues is None else pd.util.hash_pandas_object(cues).sum(),
         tuple(t.fingerprint for t in train),
-        tuple(sorted((k, v) for k, v in options.items() if k not in ("progress", "forms"))),
+        tuple(
+            sorted((k, v) for k, v in options.items() if k not in ("progress", "forms", "cues"))
+        ),
     )
 
 
