@@ -77,9 +77,7 @@ def _evaluation_key(linguistic, responses, train, options):
         None if forms is None else pd.util.hash_pandas_object(forms).sum(),
         None if cues is None else pd.util.hash_pandas_object(cues).sum(),
         tuple(t.fingerprint for t in train),
-        tuple(
-            sorted((k, v) for k, v in options.items() if k not in ("progress", "forms", "cues"))
-        ),
+        tuple(sorted((k, v) for k, v in options.items() if k not in ("progress", "forms", "cues"))),
     )
 
 
