@@ -3,6 +3,7 @@
 from django import forms
 
 from modeling import selectors
+from modeling.cue_plans import CUE_PAIR, DEFAULT_CUE_STRENGTH
 from modeling.engine.evaluation import MODELS
 from modeling.engine.plan import RATING_DEFAULT_GRID
 from modeling.models import ModelRun
@@ -115,6 +116,8 @@ def _pairs() -> list[tuple[str, str]]:
     # The filters first, so that a pair reads "filter vs baseline" (csf_ml vs fsm).
     models = sorted(MODELS, key=lambda m: not m.startswith("csf"))
     pairs = [f"{a}:{b}" for i, a in enumerate(models) for b in models[i + 1 :]]
+    # Does adding cues help? The simulator draws cues; a pilot run needs a study with cues.
+    pairs.append(":".join(CUE_PAIR))
     return [(p, p.replace(":", " vs ")) for p in pairs]
 
 
@@ -146,6 +149,17 @@ class PlanForm(forms.Form):
     power = forms.FloatField(
         min_value=0.5, max_value=0.99, initial=0.8, label="Target power", help_text="0.5 to 0.99."
     )
+    cue_strength = forms.FloatField(
+        min_value=0,
+        max_value=1,
+        required=False,
+        initial=DEFAULT_CUE_STRENGTH,
+        label="How strongly the crowd reacts to cues",
+        help_text=(
+            "For csf_mm_ml vs csf_ml from the simulator: 0 (the crowd ignores gaze and "
+            "gestures) to 1; a pilot run's crowd reacted as it did."
+        ),
+    )
     seed = forms.IntegerField(min_value=0, max_value=MAX_SEED, initial=0)
 
     def __init__(self, *args, runs, **kwargs):
@@ -174,6 +188,10 @@ class PlanForm(forms.Form):
 
     def clean_pair(self) -> list[str]:
         return self.cleaned_data["pair"].split(":")
+
+    def clean_cue_strength(self) -> float:
+        strength = self.cleaned_data["cue_strength"]
+        return DEFAULT_CUE_STRENGTH if strength is None else strength
 
 
 class RatingFormsForm(forms.Form):

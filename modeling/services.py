@@ -18,6 +18,12 @@ from django_tasks.base import Task
 
 from modeling import reports, selectors
 from modeling.cue_data import CUES_NAME, run_cues
+from modeling.cue_plans import (
+    DEFAULT_CUE_STRENGTH,
+    design_with_cues,
+    evaluation_has_cues,
+    pair_uses_cues,
+)
 from modeling.engine.cli import training_fingerprint
 from modeling.engine.evaluation import (
     FORMS_PROTOCOL_VERSION,
@@ -627,10 +633,42 @@ PLAN_MAX_SIMULATIONS = 2_000
 
 
 def plan_parameters_check(
-    *, run: ModelRun | None, grid: Any, replicates: Any, pair: Any, power: Any, seed: Any
+    *,
+    run: ModelRun | None,
+    grid: Any,
+    replicates: Any,
+    pair: Any,
+    power: Any,
+    seed: Any,
+    cue_strength: Any = DEFAULT_CUE_STRENGTH,
 ) -> dict:
-    """Return the plan parameters normalised, or raise ModelingError naming each bad one."""
+    """Return the plan parameters normalised, or raise ModelingError naming each bad one.
+
+    A pair with a model with cues is planned from a pilot run with cues, or from the simulator
+    drawing cues and a crowd that reacts to them with cue_strength (0 to 1).
+    """
     problems = []
+    with_cues = isinstance(pair, list | tuple) and pair_uses_cues(pair)
+    if (
+        with_cues
+        and run is not None
+        and run.is_finished
+        and not evaluation_has_cues(run.evaluation)
+    ):
+        problems.append(
+            f"Run #{run.pk} was evaluated without cues: plan {' vs '.join(pair)} from a run of "
+            "a study with cues, or from the simulator."
+        )
+    if (
+        with_cues
+        and run is None
+        and (
+            isinstance(cue_strength, bool)
+            or not isinstance(cue_strength, int | float)
+            or not 0 <= cue_strength <= 1
+        )
+    ):
+        problems.append(f"cue strength must be a number from 0 to 1, not {cue_strength!r}.")
     if run is not None and not run.is_finished:
         problems.append(f"Run #{run.pk} failed: a plan needs a finished run as its pilot.")
     try:
@@ -684,6 +722,8 @@ def plan_parameters_check(
         "power": float(power),
         "significance": 0.05,
         "seed": int(seed),
+        # The simulator's crowd reacts to its cues this strongly (a pilot's crowd did already).
+        **({"cue_strength": float(cue_strength)} if with_cues and run is None else {}),
     }
 
 
@@ -696,6 +736,7 @@ class PlanRequest(TypedDict, total=False):
     pair: Any
     power: Any
     seed: Any
+    cue_strength: Any
     note: str
 
 
@@ -709,6 +750,7 @@ def _plan_queue(
     pair: Any = ("csf_uniform", "fsm"),
     power: Any = 0.8,
     seed: Any = 0,
+    cue_strength: Any = DEFAULT_CUE_STRENGTH,
     note: str = "",
 ) -> StudyPlan:
     """Check a plan's parameters and store it queued (and fail the plans no worker will finish)."""
@@ -716,7 +758,13 @@ def _plan_queue(
     if run is not None and run.study_id != study.pk:
         raise ModelingError([f"Run #{run.pk} is not a run of {study.slug}."])
     parameters = plan_parameters_check(
-        run=run, grid=grid, replicates=replicates, pair=pair, power=power, seed=seed
+        run=run,
+        grid=grid,
+        replicates=replicates,
+        pair=pair,
+        power=power,
+        seed=seed,
+        cue_strength=cue_strength,
     )
     if run is not None:
         try:
@@ -784,10 +832,17 @@ def plan_execute(*, plan_id: int) -> StudyPlan:
         if parameters["source"] == "run" and plan.run is None:
             raise ModelingError([f"Its pilot run #{parameters['run']} was deleted."])
         with computation_heartbeat(StudyPlan, plan_id):
-            if plan.run is None:
+            with_cues = pair_uses_cues(parameters["pair"])
+            if plan.run is None and with_cues:
+                design = design_from_simulator(
+                    seed=parameters["seed"], cues=True, cue_strength=parameters["cue_strength"]
+                )
+            elif plan.run is None:
                 design = design_from_simulator(seed=parameters["seed"])
             else:
                 design = design_from_evaluation(plan.run.evaluation)
+                if with_cues:
+                    design = design_with_cues(design, plan.run.evaluation)
             result = plan_power(
                 design,
                 grid=parameters["grid"],
