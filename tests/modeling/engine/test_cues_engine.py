@@ -483,3 +483,32 @@ def test_robot_model_with_cues_still_loads_as_a_filter_and_bad_cues_are_refused(
         with_cues(plain, [[0.5, 0, 0]] * 27)
     with pytest.raises(ValueError, match="cue_statuses must be"):
         CognitiveStatusEngine.from_dict({**model, "cue_statuses": ["gaze", "none", "gesture"]})
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_with_a_10x_crowd_reacting_to_cues_csf_mm_ml_beats_csf_ml(seed):
+    # benchmarks/cues_bench.py measures this on 12 seeds (docs/performance.md); the margin
+    # there is 8 % or more in every seed at cue strength 0.5.
+    study = simulate_study(seed=seed, n_participants=1580, cues=True, cue_strength=0.5)
+    result = evaluate(study.linguistic, study.responses, cues=study.cues, bootstrap=0)
+    scores = result.probabilistic.scores
+    assert scores["csf_mm_ml"].log_loss_majority <= 0.95 * scores["csf_ml"].log_loss_majority
+    assert result.accuracy["csf_mm_ml"].accuracy >= result.accuracy["csf_ml"].accuracy
+
+
+def test_with_training_studies_the_multimodal_models_are_compared_with_the_loo_twins():
+    from modeling.engine.evaluation import TrainingSet
+
+    train = simulate_study(seed=1)
+    study = simulate_study(seed=2, cues=True, cue_strength=0.5)
+    result = evaluate(
+        study.linguistic,
+        study.responses,
+        cues=study.cues,
+        bootstrap=0,
+        train=[TrainingSet(train.linguistic, train.responses, "a", "x")],
+    )
+    assert result.models[-4:] == MULTIMODAL_MODELS
+    section = result.summary().as_markdown().split("## Does adding cues help?")[1]
+    assert "| ML-model, leave-one-out on the test study |" in section
+    assert "| ML-model (CSF, maximum likelihood) |" not in section.split("The table with cues")[0]
