@@ -18,6 +18,7 @@ from annotator.cues import cue_kinds_ensure
 from annotator.demo_cues import DEMO_CUE_FILES, demo_cue_intervals, demo_cues
 from annotator.models import Cue, CueSource, MentionAction, Submission
 from annotator.suggester import span_offsets
+from studies.demo_seeders import demo_seeder
 from studies.models import Study
 
 DEMO_FILE = Path(__file__).resolve().parent / "demo_annotations.json"
@@ -33,6 +34,7 @@ def demo_annotations(slug: str = "ofai-tube") -> dict[str, Any]:
     return json.loads(DEMO_FILES[slug].read_text(encoding="utf-8"))["annotators"]
 
 
+@demo_seeder
 @transaction.atomic
 def seed_demo(*, study: Study, stdout: TextIO) -> None:
     """Create the demo annotators' mentions and submissions unless they already exist."""

@@ -10,6 +10,8 @@ import dj_database_url
 from csp.constants import NONE, SELF
 from django.core.exceptions import ImproperlyConfigured
 
+from modeling.engine.flags import SWITCH_FALSE_TEXTS, SWITCH_TRUE_TEXTS
+
 BASE_DIR = Path(__file__).resolve().parent.parent
 
 
@@ -18,9 +20,9 @@ def env_bool(name: str, default: bool) -> bool:
     value = os.environ.get(name)
     if value is None or value == "":
         return default
-    if value.lower() in {"1", "true", "yes", "on"}:
+    if value.lower() in SWITCH_TRUE_TEXTS:
         return True
-    if value.lower() in {"0", "false", "no", "off"}:
+    if value.lower() in SWITCH_FALSE_TEXTS:
         return False
     raise ImproperlyConfigured(f"{name} must be a boolean (1/0, true/false), not {value!r}")
 
@@ -98,6 +100,7 @@ INSTALLED_APPS = [
     "axes",
     "django_tasks",
     "django_tasks_db",
+    "core",
     "studies",
     "annotator",
     "survey",
@@ -131,7 +134,7 @@ TEMPLATES = [
                 "django.template.context_processors.request",
                 "django.contrib.auth.context_processors.auth",
                 "django.contrib.messages.context_processors.messages",
-                "studies.context_processors.roles",
+                "core.context_processors.roles",
             ],
         },
     },
@@ -146,6 +149,12 @@ DATABASES = {
         conn_health_checks=True,
     )
 }
+# Behind PgBouncer in transaction mode, consecutive transactions of one connection may reach
+# different server sessions: no server-side cursor (QuerySet.iterator() declares one) may span
+# them. The app keeps no other session state (docs/deploy.md).
+DATABASES["default"]["DISABLE_SERVER_SIDE_CURSORS"] = env_bool(
+    "PGBOUNCER_TRANSACTION_POOLING", False
+)
 if DATABASES["default"]["ENGINE"] == "django.db.backends.sqlite3":
     # Waiting on a lock beats failing with "database is locked" under a few concurrent writers;
     # IMMEDIATE takes the write lock when a transaction starts, so concurrent transactions queue
@@ -199,17 +208,17 @@ PROLIFIC_REVIEW_MINUTES = env_int("PROLIFIC_REVIEW_MINUTES", 10, minimum=0)
 PROLIFIC_API_URL = os.environ.get("PROLIFIC_API_URL", "https://api.prolific.com/api/v1/")
 
 # The throttles count requests in the cache, which every app process must share: a table of the
-# database they already share (studies.CacheEntry), written in one statement per set.
+# database they already share (core.CacheEntry), written in one statement per set.
 CACHES = {
     "default": {
-        "BACKEND": "studies.cache.ModelCache",
+        "BACKEND": "core.cache.ModelCache",
         # Room for every active client's throttle history; expired entries go first when culled.
         "OPTIONS": {"MAX_ENTRIES": 10_000},
     }
 }
 
 # No form or JSON body the app takes comes near this (the JSON APIs stop at 256 KB, see
-# studies/bodies.py); uploaded files are streamed to disk and do not count.
+# core/bodies.py); uploaded files are streamed to disk and do not count.
 DATA_UPLOAD_MAX_MEMORY_SIZE = 1024 * 1024
 
 AUTH_PASSWORD_VALIDATORS = [
@@ -225,19 +234,52 @@ USE_I18N = True
 USE_TZ = True
 
 STATIC_URL = "static/"
-STATIC_ROOT = BASE_DIR / "staticfiles"
+STATIC_ROOT = Path(os.environ.get("STATIC_ROOT", BASE_DIR / "staticfiles"))
 STATICFILES_DIRS = [BASE_DIR / "static"]
 MEDIA_URL = "media/"
 MEDIA_ROOT = Path(os.environ.get("MEDIA_ROOT", BASE_DIR / "media"))
+# Study media go through the storage API only, so several app servers can share one store.
+# MEDIA_STORAGE=s3 keeps them in an S3 bucket (AWS_* below; docs/deploy.md); local, the
+# default, in MEDIA_ROOT. MEDIA_STORAGE_BACKEND and MEDIA_STORAGE_OPTIONS name any other backend.
+MEDIA_STORAGE = os.environ.get("MEDIA_STORAGE") or "local"
+if MEDIA_STORAGE not in {"local", "s3"}:
+    raise ImproperlyConfigured(f"MEDIA_STORAGE must be local or s3, not {MEDIA_STORAGE!r}")
+
+
+def s3_media_storage() -> dict:
+    """Return the S3 media store's settings from the environment; the bucket is required."""
+    bucket = os.environ.get("AWS_STORAGE_BUCKET_NAME")
+    if not bucket:
+        raise ImproperlyConfigured("AWS_STORAGE_BUCKET_NAME is required when MEDIA_STORAGE=s3")
+    # No object is public: the app reads them and serves them itself (studies/storage.py). No
+    # ACL is sent unless asked for: buckets without ACLs (AWS's default now) refuse any.
+    # A file read from the bucket is held in memory up to 16 MB, and in a temporary file past
+    # that (a recording may be 500 MB), for the length of the request only.
+    options = {"bucket_name": bucket, "file_overwrite": False, "max_memory_size": 16 * 1024 * 1024}
+    for option, variable in [
+        ("default_acl", "AWS_DEFAULT_ACL"),
+        ("endpoint_url", "AWS_S3_ENDPOINT_URL"),
+        ("region_name", "AWS_S3_REGION_NAME"),
+        ("access_key", "AWS_ACCESS_KEY_ID"),
+        ("secret_key", "AWS_SECRET_ACCESS_KEY"),
+        ("location", "AWS_LOCATION"),
+    ]:
+        if os.environ.get(variable):
+            options[option] = os.environ[variable]
+    return {"BACKEND": "studies.storage.S3MediaStorage", "OPTIONS": options}
+
+
 STORAGES = {
-    # Study media go through the storage API only, so several app servers can share one store:
-    # MEDIA_STORAGE_BACKEND=storages.backends.s3.S3Storage with its options (docs/deploy.md).
-    "default": {
-        "BACKEND": os.environ.get(
-            "MEDIA_STORAGE_BACKEND", "django.core.files.storage.FileSystemStorage"
-        ),
-        "OPTIONS": env_json_object("MEDIA_STORAGE_OPTIONS"),
-    },
+    "default": (
+        s3_media_storage()
+        if MEDIA_STORAGE == "s3"
+        else {
+            "BACKEND": os.environ.get(
+                "MEDIA_STORAGE_BACKEND", "django.core.files.storage.FileSystemStorage"
+            ),
+            "OPTIONS": env_json_object("MEDIA_STORAGE_OPTIONS"),
+        }
+    ),
     "staticfiles": {
         "BACKEND": (
             "django.contrib.staticfiles.storage.StaticFilesStorage"
@@ -269,23 +311,23 @@ LOGOUT_REDIRECT_URL = "login"
 AXES_FAILURE_LIMIT = env_int("LOGIN_FAILURE_LIMIT", 5, minimum=1)
 AXES_COOLOFF_TIME = timedelta(minutes=env_int("LOGIN_COOLOFF_MINUTES", 15, minimum=1))
 AXES_LOCKOUT_PARAMETERS = [["username", "ip_address"]]
-AXES_LOCKOUT_CALLABLE = "studies.lockout.lockout_response"
-AXES_CLIENT_IP_CALLABLE = "studies.lockout.client_address"
+AXES_LOCKOUT_CALLABLE = "core.lockout.lockout_response"
+AXES_CLIENT_IP_CALLABLE = "core.lockout.client_address"
 # No banner at every start of a process (management commands print their own output).
 AXES_VERBOSE = False
 
 REST_FRAMEWORK = {
     "DEFAULT_AUTHENTICATION_CLASSES": [
         "rest_framework.authentication.SessionAuthentication",
-        "studies.authentication.RoleTokenAuthentication",
+        "core.authentication.RoleTokenAuthentication",
     ],
     "DEFAULT_PERMISSION_CLASSES": ["rest_framework.permissions.IsAuthenticated"],
     "DEFAULT_SCHEMA_CLASS": "drf_spectacular.openapi.AutoSchema",
     "DEFAULT_RENDERER_CLASSES": ["rest_framework.renderers.JSONRenderer"],
     # The project's one JSON decoder, with its size and depth limits; every API takes JSON only.
-    "DEFAULT_PARSER_CLASSES": ["studies.bodies.BoundedJSONParser"],
+    "DEFAULT_PARSER_CLASSES": ["core.bodies.BoundedJSONParser"],
     # A service's ValidationError or Problems is a 400, so that views call services directly.
-    "EXCEPTION_HANDLER": "studies.api_errors.exception_handler",
+    "EXCEPTION_HANDLER": "core.api_errors.exception_handler",
     # Per user (a robot's token is its own user) or, signed out, per address: one client's flood
     # is answered 429 while everyone else goes on. Per second, so that the history DRF keeps per
     # client stays short; robots call a few times a second, an annotator's page once per action.

@@ -16,8 +16,8 @@ from django.shortcuts import redirect, render
 from django.urls import reverse
 from django.views.decorators.http import require_GET, require_http_methods, require_POST
 
+from core.bodies import BodyError
 from studies.audio import AUDIO_TYPES, audio_sources
-from studies.bodies import BodyError
 from studies.media import MediaError
 from studies.prefixes import RENDITION_TYPES
 from studies.views import MEDIA_POLICY, stored_file, study_medium
@@ -31,7 +31,6 @@ from survey.forms import (
     RatingForm,
     TechnicalProblemForm,
     events_posted,
-    token_sign,
 )
 from survey.framing import participant_page
 from survey.models import (
@@ -69,6 +68,7 @@ from survey.services.participants import (
     participant_technical_problem,
 )
 from survey.services.ratings import rating_record, rating_skip
+from survey.signatures import token_sign
 from survey.views.participation import (
     _end_context,
     current_question,
