@@ -11,7 +11,7 @@ from annotator import cue_selectors, cues, selectors
 from annotator.api import ERROR, IsAnnotator, assigned_monologue_or_404
 from annotator.api import CueStateSerializer as CueOutputSerializer
 from annotator.models import Cue, CueKind
-from studies.api_views import BoundedBodyAPIView
+from core.api_views import BoundedBodyAPIView
 from studies.models import SceneObject
 from studies.validators import integer_bounds
 

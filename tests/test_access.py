@@ -17,7 +17,6 @@ from rest_framework.authtoken.models import Token
 
 from annotator.cues import cue_kinds_ensure
 from annotator.models import Cue, CueSource, Mention
-from annotator.models import Mention
 from core.roles import ROBOT
 from core.tokens import robot_create
 from modeling.models import ModelRun, StudyPlan

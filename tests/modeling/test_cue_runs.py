@@ -15,7 +15,7 @@ from modeling.engine.io import read_cues
 from modeling.engine.multimodal import MULTIMODAL_MODELS
 from modeling.models import ModelRun
 from modeling.selectors import engine_tables
-from modeling.services import data_fingerprint, engine_data_export
+from modeling.services.data import data_fingerprint, engine_data_export
 from studies.models import Study
 
 pytestmark = pytest.mark.django_db

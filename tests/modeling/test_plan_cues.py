@@ -5,7 +5,8 @@ from django.urls import reverse
 from django.utils.html import escape
 
 from modeling.models import ModelRun, StudyPlan
-from modeling.services import ModelingError, plan_create
+from modeling.services.errors import ModelingError
+from modeling.services.plans import plan_create
 from studies.models import Study
 
 pytestmark = pytest.mark.django_db
