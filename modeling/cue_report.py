@@ -95,7 +95,10 @@ def cue_section(evaluation: EvaluationResult) -> dict[str, Any] | None:
     comparisons = {(c.a, c.b): c for c in evaluation.comparisons}
     scores = evaluation.probabilistic.scores
     pairs = []
-    for with_cues, without in WITHOUT_CUES.items():
+    for with_cues, base in WITHOUT_CUES.items():
+        # With training studies the models with cues are leave-one-out on this study, as the
+        # *_loo models are: those are their twins.
+        without = f"{base}_loo" if f"{base}_loo" in evaluation.models else base
         if with_cues not in evaluation.models or without not in evaluation.models:
             continue
         a, b = evaluation.accuracy[without], evaluation.accuracy[with_cues]
@@ -103,6 +106,7 @@ def cue_section(evaluation: EvaluationResult) -> dict[str, Any] | None:
         holm = None if comparison is None else comparison.p_exact_holm
         pairs.append(
             {
+                "base": base,
                 "without": without,
                 "with": with_cues,
                 "label": label(without),
@@ -120,7 +124,7 @@ def cue_section(evaluation: EvaluationResult) -> dict[str, Any] | None:
                 "plain": _plain(without, with_cues, comparison, a.n),
             }
         )
-    by_model = {p["without"]: p for p in pairs}
+    by_model = {p["base"]: p for p in pairs}
     headline = next((by_model[w] for w, _ in HEADLINE_PAIRS if w in by_model), None)
     cued = sum(1 for row in evaluation.predictions if row.cues is not None and row.cues[0] < 1)
     log_likelihood = evaluation.log_likelihood or {}

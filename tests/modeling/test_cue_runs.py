@@ -124,3 +124,20 @@ def test_the_model_json_and_the_robot_carry_the_table_with_cues(client, tea, tea
     response = robot.post("/api/engine/observe", body, format="json")
     assert response.status_code == 200, response.content
     assert set(response.json()["beliefs"]) == set(tea_run.object_slugs)
+
+
+def test_a_run_trained_on_another_study_compares_the_cues_with_its_leave_one_out_twins(client, tea):
+    from modeling.cue_report import cue_section
+
+    both = ModelRun.objects.get(study=tea, train_on="both")
+    section = cue_section(both.evaluation)
+    assert [(p["without"], p["with"]) for p in section["pairs"]] == [
+        ("csf_uniform_loo", "csf_mm_uniform"),
+        ("csf_informed_loo", "csf_mm_informed"),
+        ("csf_ml_loo", "csf_mm_ml"),
+        ("fsm", "fsm_mm"),
+    ]
+    assert section["headline"]["with"] == "csf_mm_ml"
+    client.force_login(User.objects.get(username="researcher"))
+    page = client.get(both.get_absolute_url()).content.decode()
+    assert "ML-model, leave-one-out on the test study" in page.split('id="cues"')[1]
