@@ -205,8 +205,13 @@ RULES: dict[str, Rule] = {
     "annotator:manage": Rule(RESEARCHER_PAGE),
     "annotator:assignments": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
     "annotator:reopen": Rule(RESEARCHER_PAGE, method="post", ok=(*FORM_POST, 404)),
+    "annotator:layers": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
+    "annotator:cue-kind-add": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
+    "annotator:cue-kind-remove": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
     "annotator:export-annotations": Rule(RESEARCHER_PAGE),
     "annotator:export-linguistic": Rule(RESEARCHER_PAGE),
+    "annotator:export-cues": Rule(RESEARCHER_PAGE),
+    "annotator:export-cue-intervals": Rule(RESEARCHER_PAGE),
     "annotator:export-agreement": Rule(RESEARCHER_PAGE),
     # annotator API
     "annotator:api-mention-create": Rule(
@@ -350,6 +355,8 @@ STUDY_USE: dict[str, str] = {
             "annotator:manage",
             "annotator:export-annotations",
             "annotator:export-linguistic",
+            "annotator:export-cues",
+            "annotator:export-cue-intervals",
             "annotator:export-agreement",
             "annotator:api-agreement",
             "survey:dashboard",
@@ -375,6 +382,9 @@ STUDY_USE: dict[str, str] = {
             "annotator:accept-majority",
             "annotator:assignments",
             "annotator:reopen",
+            "annotator:layers",
+            "annotator:cue-kind-add",
+            "annotator:cue-kind-remove",
             "annotator:api-adjudicate",
             "survey:test-run",  # starts a participation
             "survey:rating-continuation",
