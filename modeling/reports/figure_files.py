@@ -55,6 +55,8 @@ def _figure_slots(
     }
     if evaluation.referring_forms is not None:
         titles[figures.FORM_TREE] = "The form tree, fitted on all counted expressions"
+    if evaluation.table_mm is not None:
+        titles[figures.CUE_TABLE] = "The tables with cues: trained, maximum-likelihood and FSM"
     # The drawn figures are read from the cache together, in one query instead of one each.
     keys = {} if inline_from is None else {n: _figure_key(inline_from, n, "svg") for n in titles}
     cached = cache.get_many(keys.values())
@@ -80,6 +82,7 @@ def _figure_slots(
         "table": slot("table"),
         "trajectories": [slot(f"trajectories-{m}") for m in monologues],
         "form_tree": slot(figures.FORM_TREE) if figures.FORM_TREE in titles else None,
+        "cue_table": slot(figures.CUE_TABLE) if figures.CUE_TABLE in titles else None,
     }
 
 

@@ -15,6 +15,7 @@ from django.utils import timezone
 from django_tasks import task
 
 from modeling import selectors
+from modeling.cue_data import CUES_NAME, run_cues
 from modeling.engine.evaluation import (
     FORMS_PROTOCOL_VERSION,
     PROTOCOL_VERSION,
@@ -24,6 +25,7 @@ from modeling.engine.evaluation import (
 from modeling.engine.fsm import FSM_VARIANTS
 from modeling.engine.inputs import InputError
 from modeling.engine.io import (
+    read_cues,
     read_forms,
     read_linguistic,
     read_responses,
@@ -183,8 +185,10 @@ def _run_prepare(
         ling_path, resp_path = write_engine_csvs(linguistic, responses, folder)
         ling_bytes, resp_bytes = ling_path.read_bytes(), resp_path.read_bytes()
         forms = run_forms(study=study, source=parameters["source"])
+        cues = run_cues(study=study, linguistic=linguistic)
         inputs = {
             **({} if forms is None else {FORMS_NAME: forms}),
+            **({} if cues is None else {CUES_NAME: cues}),
             LINGUISTIC_NAME: ling_bytes.decode("utf-8"),
             RESPONSES_NAME: resp_bytes.decode("utf-8"),
             "train": [
@@ -205,11 +209,16 @@ def _run_prepare(
         "training_fields": {
             "train_on": train_on,
             "train_fingerprint": _train_fingerprint(trained_on),
-            "protocol": PROTOCOL_VERSION if forms is None else FORMS_PROTOCOL_VERSION,
+            "protocol": PROTOCOL_VERSION
+            if forms is None and cues is None
+            else FORMS_PROTOCOL_VERSION,
         },
         "trained_on": trained_on,
         "fingerprint": data_fingerprint(
-            ling_bytes, resp_bytes, None if forms is None else forms.encode("utf-8")
+            ling_bytes,
+            resp_bytes,
+            None if forms is None else forms.encode("utf-8"),
+            None if cues is None else cues.encode("utf-8"),
         ),
         "inputs": inputs,
     }
@@ -397,9 +406,14 @@ def _model_run_compute(
     if FORMS_NAME in inputs:
         forms_path = folder / FORMS_NAME
         forms_path.write_bytes(inputs[FORMS_NAME].encode("utf-8"))
+    cues_path = None
+    if CUES_NAME in inputs:
+        cues_path = folder / CUES_NAME
+        cues_path.write_bytes(inputs[CUES_NAME].encode("utf-8"))
     parameters = run.parameters
     try:
         forms = None if forms_path is None else read_forms(forms_path)
+        cues = None if cues_path is None else read_cues(cues_path)
         # Through the module attribute, which the test suite may replace by a memoised one.
         evaluation = evaluate(
             read_linguistic(ling_path),
@@ -413,6 +427,7 @@ def _model_run_compute(
             train=train,
             progress=progress,
             **({} if forms is None else {"forms": forms, "forms_source": FORMS_NAME}),
+            **({} if cues is None else {"cues": cues, "cues_source": CUES_NAME}),
         )
     except InputError as error:
         prefix = f"{folder}/"
@@ -431,6 +446,7 @@ def _model_run_compute(
         "form_tree": None
         if evaluation.referring_forms is None
         else evaluation.referring_forms.tree,
+        "table_mm": None if evaluation.table_mm is None else evaluation.table_mm.tolist(),
         "n_participants": evaluation.n_participants,
         "n_excluded": evaluation.n_excluded,
         "n_predictions": len(evaluation.predictions),
