@@ -57,10 +57,14 @@ def media(request: HttpRequest, path: str) -> HttpResponse:
     # participation, and an utterance or a whole recording says more than a prefix cut inside it.
     if name is not None and _SIGNED_IN_ONLY.match(name) and not request.user.is_authenticated:
         raise Http404("No such medium.")
-    return study_medium(name, range_header=request.headers.get("Range"))
+    # Signed-in players seek in byte ranges; a participant's files are served whole
+    # (survey/views/steps.py), since a byte range is what a seek asks for.
+    return study_medium(name, ranges=True, range_header=request.headers.get("Range"))
 
 
-def study_medium(name: str | None, *, range_header: str | None = None) -> HttpResponse:
+def study_medium(
+    name: str | None, *, ranges: bool = False, range_header: str | None = None
+) -> HttpResponse:
     """Return stored study file name (or the byte range asked) as media are served, or 404."""
     # Through the storage API, so that any backend (a folder, S3) serves the same way; a name
     # that could leave the storage's root is refused before the storage sees it.
@@ -68,7 +72,11 @@ def study_medium(name: str | None, *, range_header: str | None = None) -> HttpRe
     # data, not study media: never served.
     if name is None or name.startswith(_PRIVATE_FOLDERS) or not default_storage.exists(name):
         raise Http404("No such medium.")
-    response = stored_file(name, MEDIA_TYPES.get(PurePosixPath(name).suffix.lower()), range_header)
+    response = stored_file(
+        name, MEDIA_TYPES.get(PurePosixPath(name).suffix.lower()), range_header if ranges else None
+    )
+    if ranges:
+        response["Accept-Ranges"] = "bytes"
     response["Cache-Control"] = "public, max-age=3600"
     return response
 
@@ -104,7 +112,6 @@ def stored_file(
         response["Content-Range"] = f"bytes {first}-{last}/{size}"
         if content_type is None:
             response["Content-Disposition"] = "attachment"
-    response["Accept-Ranges"] = "bytes"
     response["X-Content-Type-Options"] = "nosniff"
     response["Content-Security-Policy"] = MEDIA_POLICY
     return response

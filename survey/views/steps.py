@@ -274,9 +274,7 @@ def listen_audio(
         if utterance != cell.prefix or opaque_pick(name, [cell.media.name]) is None:
             return not_served("No such recording.", 404)
         suffix = PurePosixPath(cell.media.name).suffix
-        return private_file(
-            stored_file(cell.media.name, RENDITION_TYPES.get(suffix), request.headers.get("Range"))
-        )
+        return private_file(stored_file(cell.media.name, RENDITION_TYPES.get(suffix)))
     if not plays_utterance_files(cell):
         # An utterance file would say more than a prefix that ends inside it.
         return not_served("No such recording.", 404)
@@ -287,7 +285,7 @@ def listen_audio(
     index = opaque_pick(name, [f.name for f in files])
     if index is None:
         return not_served("No such recording.", 404)
-    return private_file(study_medium(files[index].name, range_header=request.headers.get("Range")))
+    return private_file(study_medium(files[index].name))
 
 
 @require_POST

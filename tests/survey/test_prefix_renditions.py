@@ -84,10 +84,9 @@ def test_a_participant_is_served_exactly_the_prefix_and_never_more(cut_study, tm
     served = tmp_path / "served.m4a"
     served.write_bytes(b"".join(response.streaming_content))
     assert probe(served).duration == pytest.approx(boundary(cut_study, 2), abs=0.03)
-    # Safari plays nothing it cannot fetch in parts: the first two bytes come as a 206.
-    part = walker.client.get(track["url"], headers={"Range": "bytes=0-1"})
-    assert part.status_code == 206 and part["Cache-Control"] == "no-store"
-    assert b"".join(part.streaming_content) == served.read_bytes()[:2]
+    # Whole, never in parts: a byte range is what a seek asks for.
+    whole = walker.client.get(track["url"], headers={"Range": "bytes=0-1"})
+    assert whole.status_code == 200 and "Accept-Ranges" not in whole
     # The utterance files say more than the prefix: none is served for this cell.
     u2 = track["url"].replace("/2/0.m4a", "/2/0.ogg")
     assert walker.client.get(u2).status_code == 404
