@@ -27,6 +27,7 @@ from .plan import (
     DEFAULT_POWER,
     DEFAULT_REPLICATES,
     DEFAULT_SIGNIFICANCE,
+    MAX_DESIGNS,
     MAX_PARTICIPANTS_PER_CELL,
 )
 from .sample import small_sample_warnings
@@ -172,7 +173,19 @@ def _parser() -> argparse.ArgumentParser:
     )
     plan.add_argument("--power", type=float, default=DEFAULT_POWER, help="target power")
     plan.add_argument("--significance", type=float, default=DEFAULT_SIGNIFICANCE)
-    plan.add_argument("--seed", type=SEED, default=0)
+    plan.add_argument("--seed", type=SEED, default=0, help="seed of the simulated crowds")
+    plan.add_argument(
+        "--design-seed",
+        type=SEED,
+        default=None,
+        help="simulator: seed of the (first) simulated design (default 0)",
+    )
+    plan.add_argument(
+        "--designs",
+        type=_whole(1, MAX_DESIGNS),
+        default=1,
+        help="simulator: average over this many designs, of design seeds d, d+1, … (default 1)",
+    )
     plan.add_argument(
         "--crowd",
         choices=CROWD_MODELS,
@@ -368,9 +381,15 @@ def _read_evaluation(path: str) -> tuple[dict | None, list[str]]:
 
 def _plan_design(args: argparse.Namespace) -> tuple:
     """Return the design args name (pilot or simulator) and the problems of making it."""
-    from .plan import design_from_evaluation, design_from_inputs, design_from_simulator
+    from .plan import design_from_evaluation, design_from_inputs, designs_from_simulator
 
     pilot_csvs = args.linguistic is not None or args.responses is not None
+    pilot = pilot_csvs or args.from_evaluation is not None
+    if pilot and (args.design_seed is not None or args.designs != 1):
+        return None, [
+            "error: --design-seed and --designs vary the simulator's design; a pilot's design "
+            "is its own"
+        ]
     if pilot_csvs and args.from_evaluation is not None:
         return None, ["error: give --linguistic/--responses or --from-evaluation, not both"]
     if pilot_csvs and (args.linguistic is None or args.responses is None):
@@ -398,13 +417,15 @@ def _plan_design(args: argparse.Namespace) -> tuple:
             except (ValueError, AttributeError) as error:
                 return None, [f"{args.from_evaluation}: {error}"]
         else:
-            design = design_from_simulator(
+            designs = designs_from_simulator(
+                designs=args.designs,
+                design_seed=0 if args.design_seed is None else args.design_seed,
                 n_monologues=args.monologues,
                 n_utterances=args.utterances,
                 n_objects=args.objects,
                 noise=args.noise,
-                seed=args.seed,
             )
+            return [d.repeated(args.repeat_monologues) for d in designs], []
         return design.repeated(args.repeat_monologues), []
     except InputError as error:
         return None, error.problems
@@ -437,6 +458,7 @@ def _plan(args: argparse.Namespace) -> int:
     for path in paths:
         print(path)
     print(plan.answer)
+    print(plan.interval)
     return 0
 
 

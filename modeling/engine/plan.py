@@ -4,9 +4,11 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 import pandas as pd
+from scipy.stats import t as student_t
 
 from .comparison import compare, holm
 from .counts import leave_one_out_counts, sequence_counts, transition_counts
@@ -38,6 +40,7 @@ CROWD_MODELS = ("shares", "filter")
 # The models lean_predictions runs; the others go through the evaluation's predict_study.
 LEAN_MODELS = ("csf_uniform", "csf_informed", "fsm", "random", "always_f")
 MAX_PARTICIPANTS_PER_CELL = 10_000
+MAX_DESIGNS = 1_000
 
 Progress = Callable[[int, int, str], None]
 
@@ -48,6 +51,7 @@ class PlanDesign:
 
     ``cell_probabilities[m, t, o]`` is the chance that a participant who heard prefix t+1 of
     monologue m is coded (I, A, F) for object o; ``p_l`` the linguistic statuses, zero-padded.
+    ``design_seed`` is the simulator's seed that drew the design (None for a pilot's).
     """
 
     monologues: tuple[str, ...]
@@ -62,6 +66,7 @@ class PlanDesign:
     fsm: str = "W"
     ml_alpha: float = 0.0
     repeat_monologues: int = 1
+    design_seed: int | None = None
 
     @property
     def n_cells(self) -> int:
@@ -98,6 +103,7 @@ class PlanDesign:
             "fsm": self.fsm,
             "ml_alpha": float(self.ml_alpha),
             "repeat_monologues": int(self.repeat_monologues),
+            "design_seed": self.design_seed,
         }
 
 
@@ -318,7 +324,8 @@ def design_from_simulator(
     """Return the simulator's design: its annotations and its generating table as the crowd.
 
     The defaults are the paper's shape (4 monologues of 4 utterances, 8 objects) and the
-    simulator's GH-plausible table (``simulate.DEFAULT_TABLE``).
+    simulator's GH-plausible table (``simulate.DEFAULT_TABLE``). ``seed`` draws the design (the
+    annotations, hence p_L and the cells' answer probabilities), not the simulated crowds.
     """
     study = simulate_study(
         n_monologues=n_monologues,
@@ -340,14 +347,29 @@ def design_from_simulator(
         exclusion_rate=float(attention_fail_rate),
         source="simulator",
         crowd="filter",
+        design_seed=int(seed),
     )
+
+
+def designs_from_simulator(
+    *, designs: int = 1, design_seed: int = 0, **simulator: Any
+) -> tuple[PlanDesign, ...]:
+    """Return the simulator's designs of seeds design_seed, design_seed + 1, … (``designs`` of them).
+
+    ``simulator`` takes design_from_simulator's other arguments; every design has their shape.
+    """
+    if isinstance(designs, bool) or not isinstance(designs, int) or not 1 <= designs <= MAX_DESIGNS:
+        raise ValueError(f"designs must be a whole number from 1 to {MAX_DESIGNS}, not {designs!r}")
+    return tuple(design_from_simulator(seed=design_seed + d, **simulator) for d in range(designs))
 
 
 @dataclass(frozen=True)
 class PowerPoint:
-    """The power at one number of participants per cell, with its 95% Clopper-Pearson interval.
+    """The power at one number of participants per cell, with its 95% interval.
 
-    ``a_better`` counts the rejections in which model a was the more accurate one.
+    ``replicates`` and ``rejections`` count the simulated studies of every design together;
+    ``a_better`` counts the rejections in which model a was the more accurate one and
+    ``design_powers`` is each design's own power (one entry for a plan of one design).
     """
 
     participants_per_cell: int
@@ -360,6 +382,7 @@ class PowerPoint:
     mean_accuracy_a: float
     mean_accuracy_b: float
     mean_predictions: float
+    design_powers: tuple[float, ...] = ()
 
     def to_dict(self) -> dict:
         """Return a JSON-safe dict."""
@@ -374,17 +397,24 @@ class PowerPoint:
             "mean_accuracy_a": self.mean_accuracy_a,
             "mean_accuracy_b": self.mean_accuracy_b,
             "mean_predictions": self.mean_predictions,
+            "design_powers": list(self.design_powers),
         }
 
     @classmethod
     def from_dict(cls, data: Mapping) -> PowerPoint:
-        """Return the point a ``to_dict`` gave."""
-        return cls(**{**data, "ci95": tuple(data["ci95"])})
+        """Return the point a ``to_dict`` gave (a plan of one design before ``design_powers`` too)."""
+        design_powers = data.get("design_powers", [data["power"]])
+        return cls(**{**data, "ci95": tuple(data["ci95"]), "design_powers": tuple(design_powers)})
 
 
 @dataclass(frozen=True)
 class PowerPlan:
-    """A power curve of the exact McNemar test between models a and b, and what it answers."""
+    """A power curve of the exact McNemar test between models a and b, and what it answers.
+
+    ``seed`` draws the simulated crowds, ``design`` describes the first design and ``designs``
+    counts them (``replicates`` studies each); ``variation`` names what the intervals cover,
+    ``crowd`` or ``crowd and design``, and ``interval`` says it in a sentence.
+    """
 
     pair: tuple[str, str]
     significance: float
@@ -395,6 +425,10 @@ class PowerPlan:
     points: tuple[PowerPoint, ...]
     answer_participants_per_cell: int | None
     answer: str
+    designs: int = 1
+    design_seeds: tuple[int, ...] = ()
+    variation: str = "crowd"
+    interval: str = ""
     schema: str = field(default=SCHEMA)
 
     def to_dict(self) -> dict:
@@ -410,23 +444,35 @@ class PowerPlan:
             "points": [p.to_dict() for p in self.points],
             "answer_participants_per_cell": self.answer_participants_per_cell,
             "answer": self.answer,
+            "designs": self.designs,
+            "design_seeds": list(self.design_seeds),
+            "variation": self.variation,
+            "interval": self.interval,
         }
 
     @classmethod
     def from_dict(cls, data: Mapping) -> PowerPlan:
-        """Return the plan a ``to_dict`` gave."""
+        """Return the plan a ``to_dict`` gave (a plan made before several designs: of one)."""
         if data.get("schema") != SCHEMA:
             raise ValueError(f"not a {SCHEMA} document")
+        design = dict(data["design"])
+        seeds = data.get("design_seeds")
+        if seeds is None:
+            seeds = [] if design.get("design_seed") is None else [design["design_seed"]]
         return cls(
             pair=tuple(data["pair"]),
             significance=float(data["significance"]),
             target_power=float(data["target_power"]),
             seed=int(data["seed"]),
             replicates=int(data["replicates"]),
-            design=dict(data["design"]),
+            design=design,
             points=tuple(PowerPoint.from_dict(p) for p in data["points"]),
             answer_participants_per_cell=data["answer_participants_per_cell"],
             answer=str(data["answer"]),
+            designs=int(data.get("designs", 1)),
+            design_seeds=tuple(int(s) for s in seeds),
+            variation=str(data.get("variation", "crowd")),
+            interval=str(data.get("interval") or interval_text(design, int(data["replicates"]))),
         )
 
     def curve_frame(self) -> pd.DataFrame:
@@ -458,6 +504,7 @@ def check_plan_parameters(
     significance: float,
     power: float,
     seed: int,
+    designs: int = 1,
 ) -> list[str]:
     """Return one line per bad planning parameter (empty when all are good)."""
     problems = []
@@ -480,6 +527,8 @@ def check_plan_parameters(
             problems.append(f"{name} must be a number strictly between 0 and 1, not {value!r}")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         problems.append(f"seed must be a whole number ≥ 0, not {seed!r}")
+    if isinstance(designs, bool) or not isinstance(designs, int) or not 1 <= designs <= MAX_DESIGNS:
+        problems.append(f"designs must be a whole number from 1 to {MAX_DESIGNS}, not {designs!r}")
     return problems
 
 
@@ -561,7 +610,7 @@ def _pair_hits(
 
 
 def plan_power(
-    design: PlanDesign,
+    design: PlanDesign | Sequence[PlanDesign],
     *,
     grid: Sequence[int] = DEFAULT_GRID,
     replicates: int = DEFAULT_REPLICATES,
@@ -571,21 +620,28 @@ def plan_power(
     seed: int = 0,
     progress: Progress | None = None,
 ) -> PowerPlan:
-    """Simulate studies of the design at each grid size and return the McNemar test's power.
+    """Simulate studies of the design(s) at each grid size and return the McNemar test's power.
 
     Each replicate draws ``n`` participants for every monologue x prefix cell (each excluded
     with the design's exclusion rate), codes them (protocol step 2), predicts by the protocol's
     leave-one-out (steps 4-10) and tests the pair with the exact two-sided McNemar p (step 12,
     not Holm-adjusted); the power is the share of replicates with ``p_exact <= significance``.
-    Replicate r draws from ``SeedSequence(seed, spawn_key=(r,))`` at every grid size: the sizes
-    share random numbers, which keeps the curve smooth, and adding grid points or replicates
-    changes no earlier one.
+    Replicate r of design d draws from ``SeedSequence(seed, spawn_key=(r,))`` for d = 0 and
+    ``(r, d)`` after, at every grid size: the sizes share random numbers, which keeps the curve
+    smooth, and adding grid points, replicates or designs changes no earlier one.
+
+    With one design the interval is Clopper-Pearson over its replicates: it covers the crowds'
+    variation only. With several (of one shape) every design gets ``replicates`` studies, the
+    power is the mean of the designs' powers and its interval the hull of Student's t over
+    those powers (the designs' and the crowds' variation) and Clopper-Pearson over all studies
+    (the floor where the designs' powers hardly differ).
 
     Raises
     ------
     ValueError
         If a parameter is out of range (one line per problem).
     """
+    designs = (design,) if isinstance(design, PlanDesign) else tuple(design)
     grid = [int(n) if isinstance(n, np.integer) else n for n in grid]
     problems = check_plan_parameters(
         grid=grid,
@@ -594,55 +650,113 @@ def plan_power(
         significance=significance,
         power=power,
         seed=seed,
+        designs=len(designs),
     )
+    if any(
+        d.n_cells != designs[0].n_cells
+        or d.cell_probabilities.shape != designs[0].cell_probabilities.shape
+        for d in designs
+    ):
+        problems.append("every design must have the same monologues, prefixes and objects")
     if problems:
         raise ValueError("\n".join(problems))
     pair = (pair[0], pair[1])
-    total = len(grid) * replicates
+    n_cells = designs[0].n_cells
+    total = len(grid) * len(designs) * replicates
+    done = 0
     points = []
-    for g, n in enumerate(grid):
-        rejections = a_better = 0
+    for n in grid:
+        rejections = np.zeros(len(designs), dtype=int)
+        a_better = 0
         accuracy_a = accuracy_b = predictions = 0.0
-        for r in range(replicates):
-            rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(r,)))
-            study = _simulated_study(design, n, rng)
-            hits_a, hits_b = _pair_hits(study, pair, int(rng.integers(2**32)), design)
-            comparison = compare(hits_a, hits_b, a=pair[0], b=pair[1])
-            if comparison.p_exact <= significance:
-                rejections += 1
-                a_better += int(comparison.n_sf > comparison.n_fs)
-            size = max(len(hits_a), 1)
-            accuracy_a += float(hits_a.sum()) / size
-            accuracy_b += float(hits_b.sum()) / size
-            predictions += len(hits_a)
-            if progress is not None:
-                progress(g * replicates + r + 1, total, f"{n} per cell")
-        (interval,) = accuracies(np.array([rejections]), np.array([replicates]))
+        for d, current in enumerate(designs):
+            for r in range(replicates):
+                key = (r,) if d == 0 else (r, d)
+                rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=key))
+                study = _simulated_study(current, n, rng)
+                hits_a, hits_b = _pair_hits(study, pair, int(rng.integers(2**32)), current)
+                comparison = compare(hits_a, hits_b, a=pair[0], b=pair[1])
+                if comparison.p_exact <= significance:
+                    rejections[d] += 1
+                    a_better += int(comparison.n_sf > comparison.n_fs)
+                size = max(len(hits_a), 1)
+                accuracy_a += float(hits_a.sum()) / size
+                accuracy_b += float(hits_b.sum()) / size
+                predictions += len(hits_a)
+                done += 1
+                if progress is not None:
+                    progress(done, total, f"{n} per cell")
+        studies = len(designs) * replicates
         points.append(
             PowerPoint(
                 participants_per_cell=n,
-                participants=n * design.n_cells,
-                replicates=replicates,
-                rejections=rejections,
+                participants=n * n_cells,
+                replicates=studies,
+                rejections=int(rejections.sum()),
                 a_better=a_better,
-                power=rejections / replicates,
-                ci95=interval.ci95,
-                mean_accuracy_a=float(accuracy_a / replicates),
-                mean_accuracy_b=float(accuracy_b / replicates),
-                mean_predictions=float(predictions / replicates),
+                power=int(rejections.sum()) / studies,
+                ci95=_power_interval(rejections, replicates),
+                mean_accuracy_a=float(accuracy_a / studies),
+                mean_accuracy_b=float(accuracy_b / studies),
+                mean_predictions=float(predictions / studies),
+                design_powers=tuple(float(x / replicates) for x in rejections),
             )
         )
     reached = next((p for p in points if p.power >= power), None)
+    summary = designs[0].summary()
+    seeds = tuple(int(d.design_seed) for d in designs if d.design_seed is not None)
     return PowerPlan(
         pair=pair,
         significance=float(significance),
         target_power=float(power),
         seed=int(seed),
         replicates=int(replicates),
-        design=design.summary(),
+        design=summary,
         points=tuple(points),
         answer_participants_per_cell=None if reached is None else reached.participants_per_cell,
-        answer=answer_text(points, pair, power, significance, design.n_cells),
+        answer=answer_text(points, pair, power, significance, n_cells, designs=len(designs)),
+        designs=len(designs),
+        design_seeds=seeds,
+        variation="crowd" if len(designs) == 1 else "crowd and design",
+        interval=interval_text(summary, replicates, designs=len(designs), design_seeds=seeds),
+    )
+
+
+def _power_interval(rejections: np.ndarray, replicates: int) -> tuple[float, float]:
+    """Return a point's 95% interval from each design's rejections (see plan_power)."""
+    (pooled,) = accuracies(np.array([rejections.sum()]), np.array([len(rejections) * replicates]))
+    if len(rejections) == 1:
+        return pooled.ci95
+    powers = rejections / replicates
+    half = student_t.ppf(0.975, len(powers) - 1) * powers.std(ddof=1) / np.sqrt(len(powers))
+    mean = float(powers.mean())
+    low = max(0.0, min(mean - half, pooled.ci95[0]))
+    high = min(1.0, max(mean + half, pooled.ci95[1]))
+    return float(low), float(high)
+
+
+def interval_text(
+    design: Mapping, replicates: int, *, designs: int = 1, design_seeds: Sequence[int] = ()
+) -> str:
+    """Return the sentence that says which variation a plan's intervals cover."""
+    if designs > 1:
+        seeds = f" (design seeds {design_seeds[0]}-{design_seeds[-1]})" if design_seeds else ""
+        return (
+            f"The power is the mean over {designs} simulated designs{seeds}, {replicates} "
+            "simulated crowds each; its 95% intervals cover the variation between designs as "
+            "well as between crowds."
+        )
+    if design.get("source") == "simulator":
+        seed = design.get("design_seed")
+        which = "one simulated design" + ("" if seed is None else f" (design seed {seed})")
+        return (
+            f"The 95% intervals cover the simulated crowds' variation only: every replicate "
+            f"answers {which}, and another design seed gives another curve; a plan of several "
+            "designs averages over that too."
+        )
+    return (
+        "The 95% intervals cover the simulated crowds' variation only: every replicate answers "
+        "the pilot's own design."
     )
 
 
@@ -652,16 +766,19 @@ def answer_text(
     power: float,
     significance: float,
     n_cells: int,
+    *,
+    designs: int = 1,
 ) -> str:
     """Return the plan's one-line answer: the smallest grid size reaching the target power."""
     test = f"the exact McNemar test of {pair[0]} vs {pair[1]} at alpha = {significance:g}"
+    interval = "95% MC interval" if designs == 1 else f"95% interval over {designs} designs"
     reached = next((p for p in points if p.power >= power), None)
     if reached is not None:
         n = reached.participants_per_cell
         low, high = reached.ci95
         return (
             f"About {n} participants per cell ({n * n_cells} in all) for {_percent(power)} power "
-            f"of {test} (estimated power {reached.power:.2f}, 95% MC interval {low:.2f}-{high:.2f})."
+            f"of {test} (estimated power {reached.power:.2f}, {interval} {low:.2f}-{high:.2f})."
         )
     n = points[-1].participants_per_cell
     return (

@@ -20,6 +20,7 @@ from modeling.engine.plan import (
     design_from_evaluation,
     design_from_inputs,
     design_from_simulator,
+    designs_from_simulator,
     lean_predictions,
     plan_power,
 )
@@ -243,3 +244,152 @@ def test_csf_ml_is_planned_through_the_evaluations_own_refits():
     (point,) = plan.points
     assert plan.pair == ("csf_ml", "fsm") and point.replicates == 2
     assert 0 <= point.mean_accuracy_a <= 1
+
+
+# Item: the design seed and the crowd seed apart, and plans averaged over several designs.
+
+
+def test_the_crowd_seed_redraws_the_crowds_not_the_design(tmp_path):
+    args = ["plan", "--grid", "2", "--replicates", "6", "--objects", "3", "--monologues", "2"]
+    plans = {}
+    for name, extra in {
+        "default": [],
+        "seed 5": ["--seed", "5"],
+        "design seed 5": ["--design-seed", "5"],
+    }.items():
+        out = tmp_path / name.replace(" ", "-")
+        assert main([*args, *extra, "--out", str(out)]) == 0
+        plans[name] = json.loads((out / "plan.json").read_text())
+    default, crowd, design = plans["default"], plans["seed 5"], plans["design seed 5"]
+    # --seed draws other crowds for the same design; --design-seed another design.
+    assert crowd["design"] == default["design"] and crowd["design"]["design_seed"] == 0
+    assert crowd["seed"] == 5 and default["seed"] == 0
+    assert design["seed"] == 0 and design["design"]["design_seed"] == 5
+    assert design["design_seeds"] == [5] and default["design_seeds"] == [0]
+    five = design_from_simulator(n_objects=3, n_monologues=2, seed=5)
+    zero = design_from_simulator(n_objects=3, n_monologues=2, seed=0)
+    assert five.design_seed == 5 and not np.array_equal(five.p_l, zero.p_l)
+    # The plan of design seed 5 is plan_power's on design 5 with crowd seed 0.
+    expected = plan_power(five, grid=(2,), replicates=6).to_dict()
+    assert design["points"] == json.loads(json.dumps(expected["points"]))
+
+
+def test_a_plan_of_several_designs_averages_their_powers():
+    from statsmodels.stats.proportion import proportion_confint
+
+    designs = designs_from_simulator(designs=4, design_seed=2, noise=0.7, n_objects=4)
+    assert [d.design_seed for d in designs] == [2, 3, 4, 5]
+    kwargs = {"grid": (2, 4), "replicates": 20, "pair": ("fsm", "always_f"), "seed": 3}
+    plan = plan_power(designs, **kwargs)
+    assert plan.designs == 4 and plan.design_seeds == (2, 3, 4, 5) and plan.replicates == 20
+    assert plan.variation == "crowd and design"
+    assert "mean over 4 simulated designs (design seeds 2-5)" in plan.interval
+    for point in plan.points:
+        powers = np.array(point.design_powers)
+        assert len(powers) == 4 and point.replicates == 80
+        assert point.power == pytest.approx(powers.mean())
+        assert point.rejections == round(powers.sum() * 20)
+        # The hull of Student's t over the designs' powers and Clopper-Pearson over all 80.
+        half = 3.182446305284263 * powers.std(ddof=1) / 2  # t(0.975, 3), √4
+        low, high = proportion_confint(point.rejections, 80, alpha=0.05, method="beta")
+        assert point.ci95[0] == pytest.approx(max(0.0, min(powers.mean() - half, low)))
+        assert point.ci95[1] == pytest.approx(min(1.0, max(powers.mean() + half, high)))
+    # Design 0 draws the crowds a plan of it alone draws: adding designs changes no earlier one.
+    alone = plan_power(designs[0], **kwargs)
+    assert [p.design_powers[0] for p in plan.points] == [p.power for p in alone.points]
+    assert alone.variation == "crowd" and "design seed 2" in alone.interval
+    assert "crowds' variation only" in alone.interval
+    # Other designs give other powers somewhere: the average is over more than one curve.
+    assert any(len(set(p.design_powers)) > 1 for p in plan.points)
+
+
+def test_a_plan_answer_names_its_interval():
+    designs = designs_from_simulator(designs=2, noise=0.7, n_objects=4)
+    kwargs = {"grid": (9, 33), "replicates": 20, "pair": ("fsm", "always_f")}
+    several = plan_power(designs, **kwargs)
+    one = plan_power(designs[0], **kwargs)
+    assert "95% interval over 2 designs" in several.answer
+    assert "95% MC interval" in one.answer
+
+
+def test_a_pilot_plan_says_its_interval_covers_the_crowds_only():
+    plan = plan_power(_one_third_familiar(), grid=(1,), replicates=3, pair=("random", "always_f"))
+    assert plan.design_seeds == () and plan.design["design_seed"] is None
+    assert plan.interval == (
+        "The 95% intervals cover the simulated crowds' variation only: every replicate answers "
+        "the pilot's own design."
+    )
+
+
+def test_a_plan_of_several_designs_round_trips_and_an_older_plan_reads_as_one_design():
+    designs = designs_from_simulator(designs=2, n_objects=3)
+    plan = plan_power(designs, grid=(2,), replicates=3)
+    data = json.loads(json.dumps(plan.to_dict()))
+    assert data["variation"] == "crowd and design" and data["designs"] == 2
+    assert PowerPlan.from_dict(data) == plan
+    # A plan.json written before designs had none of the new keys.
+    single = plan_power(designs[0], grid=(2,), replicates=3).to_dict()
+    older = {k: v for k, v in single.items() if k not in ("designs", "design_seeds", "variation")}
+    older = {**older, "interval": None, "design": {**single["design"]}}
+    older["design"].pop("design_seed")
+    older["points"] = [
+        {k: v for k, v in p.items() if k != "design_powers"} for p in older["points"]
+    ]
+    read = PowerPlan.from_dict(older)
+    assert read.designs == 1 and read.variation == "crowd" and read.design_seeds == ()
+    assert read.points[0].design_powers == (read.points[0].power,)
+    assert "crowds' variation only" in read.interval
+
+
+@pytest.mark.parametrize(
+    "designs, message",
+    [(0, "designs must be a whole number from 1 to 1000, not 0"), (True, "not True")],
+)
+def test_a_bad_number_of_designs_is_refused(designs, message):
+    design = design_from_simulator(n_objects=3)
+    with pytest.raises(ValueError, match=message):
+        designs_from_simulator(designs=designs, n_objects=3)
+    with pytest.raises(ValueError, match="designs must be a whole number from 1 to 1000, not 0"):
+        plan_power([], grid=(2,), replicates=2)
+    assert design.design_seed == 0
+
+
+def test_designs_of_different_shapes_are_refused():
+    designs = [design_from_simulator(n_objects=3), design_from_simulator(n_objects=4)]
+    with pytest.raises(ValueError, match="every design must have the same monologues"):
+        plan_power(designs, grid=(2,), replicates=2)
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--designs", "2"], "--design-seed and --designs vary the simulator's design"),
+        (["--design-seed", "3"], "a pilot's design is its own"),
+    ],
+)
+def test_cli_plan_refuses_design_options_with_a_pilot(tmp_path, pilot, extra, message, capsys):
+    out = tmp_path / "out"
+    args = ["plan", "--from-evaluation", str(pilot[2]), *extra, "--out", str(out)]
+    assert main(args) == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_cli_plan_refuses_no_designs(tmp_path, capsys):
+    out = tmp_path / "out"
+    with pytest.raises(SystemExit) as raised:
+        main(["plan", "--designs", "0", "--out", str(out)])
+    assert raised.value.code == 2 and "--designs" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_cli_plan_of_several_designs_prints_what_its_interval_covers(tmp_path, capsys):
+    out = tmp_path / "out"
+    args = ["plan", "--designs", "3", "--design-seed", "1", "--grid", "2", "--replicates", "4"]
+    assert main([*args, "--objects", "3", "--monologues", "2", "--out", str(out)]) == 0
+    plan = json.loads((out / "plan.json").read_text())
+    assert plan["designs"] == 3 and plan["design_seeds"] == [1, 2, 3]
+    assert plan["points"][0]["replicates"] == 12
+    printed = capsys.readouterr().out.splitlines()
+    assert printed[-2] == plan["answer"] and printed[-1] == plan["interval"]
+    assert "cover the variation between designs as well as between crowds" in printed[-1]
