@@ -81,6 +81,7 @@ class Fits:
     table_ml: np.ndarray | None
     prior_ml: np.ndarray | None
     log_likelihood: dict[str, float | None]
+    ml_starts: dict | None = None
 
 
 @dataclass(frozen=True)
@@ -181,13 +182,16 @@ def predict_study(
         "csf_uniform": filter_beliefs(tables, sequences, np.asarray(UNIFORM_PRIOR)),
         "csf_informed": filter_beliefs(tables, sequences, np.asarray(INFORMED_PRIOR)),
     }
-    full_ml = None
+    full_ml = ml_starts = None
     if ml:
-        full_ml = MaximumLikelihoodFilter(ml_alpha).fit(histograms, study.p_l, study.lengths)
+        full_ml = MaximumLikelihoodFilter(ml_alpha, random_state=seed).fit(
+            histograms, study.p_l, study.lengths
+        )
         folds = leave_one_out_fits(
             histograms, study.p_l, study.lengths, ml_alpha=ml_alpha, full=full_ml,
-            progress=progress,
+            seed=seed, progress=progress,
         )  # fmt: skip
+        ml_starts = folds.summary()
         loo["csf_ml"] = filter_beliefs(
             folds.tables.reshape(-1, 3, 3, 3), sequences, folds.priors.reshape(-1, 3)
         )
@@ -204,7 +208,7 @@ def predict_study(
         train_ml = None
         if ml:
             pooled_h, pooled_p = _pooled(train)
-            train_ml = MaximumLikelihoodFilter(ml_alpha).fit(pooled_h, pooled_p)
+            train_ml = MaximumLikelihoodFilter(ml_alpha, random_state=seed).fit(pooled_h, pooled_p)
             trained["csf_ml"] = filter_beliefs(train_ml.table_, sequences, train_ml.prior_)
         beliefs_grid = {**trained, "fsm": fsm_beliefs, **{f"{k}_loo": v for k, v in loo.items()}}
         models = TRANSFER_MODELS if ml else (*PAPER_MODELS, "csf_uniform_loo", "csf_informed_loo")
@@ -214,6 +218,7 @@ def predict_study(
             table_ml=None if train_ml is None else train_ml.table_,
             prior_ml=None if train_ml is None else train_ml.prior_,
             log_likelihood=_log_likelihoods(train_table, train_ml, train),
+            ml_starts=ml_starts,
         )
     else:
         beliefs_grid = {**loo, "fsm": fsm_beliefs}
@@ -226,6 +231,7 @@ def predict_study(
             table_ml=None if full_ml is None else full_ml.table_,
             prior_ml=None if full_ml is None else full_ml.prior_,
             log_likelihood=_log_likelihoods(table, full_ml, [study]),
+            ml_starts=ml_starts,
         )
 
     counts = study.histograms.transpose(0, 2, 1, 3).reshape(n_monologues * n_objects, t_max, 3)
@@ -441,6 +447,7 @@ def evaluate_study(
         table_ml=fits.table_ml,
         prior_ml=fits.prior_ml,
         log_likelihood=fits.log_likelihood,
+        ml_starts=fits.ml_starts,
         **_beyond_the_paper(study, predictions, hits, options, progress=progress),
         referring_forms=form_result,
     )

@@ -25,6 +25,9 @@ from .counts import as_padded
 from .ml import (
     _N_ROWS,
     _TINY,
+    FOLD_SEED_KEY,
+    RANDOM_STARTS,
+    SAME_OPTIMUM,
     MaximumLikelihoodFilter,
     Progress,
     _fit_logits,
@@ -35,9 +38,13 @@ from .ml import (
     _sequences,
     _smoothing,
     _unpack,
+    kept_start,
 )
 
-__all__ = ["LeaveOneOutFits", "leave_one_out_fits"]
+__all__ = ["SEARCH", "LeaveOneOutFits", "leave_one_out_fits"]
+
+# When the folds get starts besides the warm one: where the full fit found distinct optima.
+SEARCH = ("auto", "always", "never")
 
 # Quasi-Newton iterations per fold before L-BFGS-B takes over, and the largest logit step in one.
 _QUASI_NEWTON_STEPS = 200
@@ -197,7 +204,12 @@ class LeaveOneOutFits:
 
     ``tables[m, o]`` (3, 3, 3) and ``priors[m, o]`` (3,) were fitted without monologue m and
     object o; ``objective[m, o]`` is the fold's step-16 objective there, ``iterations`` the
-    exact evaluations each fold took and ``fallback`` the folds finished by L-BFGS-B.
+    exact evaluations each fold took over all its starts and ``fallback`` the fits finished by
+    L-BFGS-B. ``start[m, o]`` is the start whose fit was kept (0 warm, 1 uniform, 2… random;
+    -1 for a fold without data), ``gap[m, o]`` the best objective of its converged starts
+    minus the worst, ``gain[m, o]`` the kept objective minus the warm start's, and
+    ``distinct[m, o]`` says the gap exceeds SAME_OPTIMUM. ``searched`` says whether the folds
+    had starts besides the warm one; ``full_*`` describe the full fit's starts.
     """
 
     tables: np.ndarray
@@ -205,6 +217,34 @@ class LeaveOneOutFits:
     objective: np.ndarray
     iterations: np.ndarray
     fallback: int
+    start: np.ndarray | None = None
+    gap: np.ndarray | None = None
+    distinct: np.ndarray | None = None
+    random_starts: int = 0
+    searched: bool = False
+    gain: np.ndarray | None = None
+    seed: int = 0
+    full_starts: int = 1
+    full_distinct: bool = False
+    full_gap: float = 0.0
+
+    def summary(self) -> dict:
+        """Return the record of the fits' starts kept in ``evaluation.json`` (``ml_starts``)."""
+        fitted = self.start >= 0
+        return {
+            "tolerance": SAME_OPTIMUM,
+            "full_starts": self.full_starts,
+            "full_distinct_optima": self.full_distinct,
+            "full_gap": self.full_gap,
+            "folds_searched": self.searched,
+            "fold_starts": (2 + self.random_starts) if self.searched else 1,
+            "folds": int(fitted.sum()),
+            "distinct_optima": int(self.distinct.sum()),
+            "kept_other_start": int((self.start > 0).sum()),
+            "largest_gap": float(self.gap.max(initial=0.0)),
+            "largest_gain": float(self.gain.max(initial=0.0)),
+            "seed": self.seed,
+        }
 
 
 def _hessians(theta: np.ndarray, rows: np.ndarray, data: _Sequences) -> np.ndarray:
@@ -244,9 +284,18 @@ def leave_one_out_fits(
     tol: float = 1e-10,
     gtol: float = 1e-8,
     full: MaximumLikelihoodFilter | None = None,
+    random_starts: int = RANDOM_STARTS,
+    seed: int = 0,
+    search: str = "auto",
     progress: Progress | None = None,
 ) -> LeaveOneOutFits:
-    """Fit every leave-one-(monologue, object)-out fold of step 18, warm-started from the full fit.
+    """Fit every leave-one-(monologue, object)-out fold of step 18, from several starts if needed.
+
+    Every fold starts from the full fit (warm). Where the full fit's own starts reached
+    distinct optima (``search="auto"``), or always with ``search="always"``, every fold also
+    starts from uniform and from ``random_starts`` random points (every logit drawn from
+    N(0, 1), then centred per row; seeded by ``[seed, 2]``) and keeps the best fit: the first
+    start, in that order, whose objective is within ``SAME_OPTIMUM`` (relative) of the best.
 
     Parameters
     ----------
@@ -255,9 +304,19 @@ def leave_one_out_fits(
     ml_alpha, tol, gtol : as for MaximumLikelihoodFilter
     full : MaximumLikelihoodFilter, optional
         The full-data fit on the same data (fitted here otherwise).
+    random_starts : int
+        Random starts per fold besides the warm and the uniform one.
+    seed : int
+        Seed of the random starts.
+    search : "auto", "always" or "never"
+        When the folds have more starts than the warm one (see above).
     progress : callable(done, total, stage), optional
         Called after each batch of folds.
     """
+    if isinstance(random_starts, bool) or not isinstance(random_starts, int) or random_starts < 0:
+        raise ValueError(f"random_starts must be a whole number ≥ 0, not {random_starts!r}")
+    if search not in SEARCH:
+        raise ValueError(f"search must be one of {', '.join(SEARCH)}, not {search!r}")
     histograms = as_padded(histograms, "histograms")
     n_monologues, _, n_objects, _ = histograms.shape
     data = _sequences(histograms, p_l, lengths)
@@ -268,11 +327,16 @@ def leave_one_out_fits(
     monologue = np.repeat(np.arange(n_monologues), n_objects)
     obj = np.tile(np.arange(n_objects), n_monologues)
     has_data = data.counts.sum(axis=(1, 2)) > 0
+    searched = search == "always" or (search == "auto" and bool(full.distinct_optima_))
+    n_starts = 2 + random_starts if searched else 1
 
     tables = np.full((n_folds, _N_ROWS, 3), 1 / 3)
     priors = np.full((n_folds, 3), 1 / 3)
     objective = np.zeros(n_folds)
     iterations = np.zeros(n_folds, dtype=int)
+    kept = np.full(n_folds, -1)
+    gap = np.zeros(n_folds)
+    gain = np.zeros(n_folds)
     fallback = 0
 
     rows_full = full.active_rows_.ravel()
@@ -306,59 +370,130 @@ def leave_one_out_fits(
         eye = np.eye(n_params)
         start_hess = np.where(frozen[:, :, None] | frozen[:, None, :], 0.0, start_hess)
         start_hess -= frozen[:, :, None] * eye[None]
+        # Start k of fold f, k = 0 warm, 1 uniform, 2… random: logits (F, K, P), frozen zeroed.
+        starts = np.zeros((n_folds, n_starts, n_params))
+        starts[:, 0] = theta
+        if searched and random_starts:
+            rng = np.random.default_rng([seed, FOLD_SEED_KEY])
+            drawn = rng.standard_normal((n_folds, random_starts, n_params // 3, 3))
+            drawn -= drawn.mean(axis=-1, keepdims=True)
+            starts[:, 2:] = drawn.reshape(n_folds, random_starts, n_params)
+        starts = np.where(frozen[:, None, :], 0.0, starts)
 
         prefixes = _prefixes(data, n_monologues, n_objects)
-        per_batch = max(1, _BATCH_FLOATS // max(1, prefixes.n_nodes * 9))
+        per_batch = max(1, _BATCH_FLOATS // max(1, prefixes.n_nodes * 9 * n_starts))
         pending = np.flatnonzero(trained)
         done_count = n_folds - len(pending)
         for begin in range(0, len(pending), per_batch):
             batch = pending[begin : begin + per_batch]
-            counts = prefixes.fold_counts(monologue[batch], obj[batch])
+            # Entry e of the batch is start e // len(batch) of fold batch[e % len(batch)].
+            entries = np.tile(batch, n_starts)
+            start_of = np.repeat(np.arange(n_starts), len(batch))
+            counts = prefixes.fold_counts(monologue[entries], obj[entries])
 
             def evaluate(
                 trial: np.ndarray, idx: np.ndarray, counts: list[np.ndarray] = counts
             ) -> tuple[np.ndarray, np.ndarray]:
                 return _fold_objective(trial, rows_full, prefixes, [c[idx] for c in counts], beta)
 
-            fits = _quasi_newton_folds(
-                theta[batch],
-                start_value[batch],
-                start_grad[batch],
-                start_hess[batch],
-                frozen[batch],
+            theta0 = starts[entries, start_of]
+            value0 = start_value[entries].copy()
+            grad0 = start_grad[entries].copy()
+            cold = np.flatnonzero(start_of > 0)
+            if cold.size:
+                value0[cold], grad0[cold] = evaluate(theta0[cold], cold)
+                grad0[cold] = np.where(frozen[entries[cold]], 0.0, grad0[cold])
+            theta_b, value_b, iters_b, ok_b = _quasi_newton_folds(
+                theta0,
+                value0,
+                grad0,
+                start_hess[entries],
+                frozen[entries],
                 evaluate,
                 tol,
                 gtol,
             )
-            theta_b, value_b, iters_b, ok_b = fits
-            for k in np.flatnonzero(~ok_b):
-                f = batch[k]
-                rows_f = fold_rows[f]
-                weight = ((monologue != monologue[f]) & (obj != obj[f])).astype(float)
-                start_tables, start_priors = _unpack(theta_b[k : k + 1], rows_full)
-                start_f = _pack(start_tables[0], start_priors[0], rows_f)
-                t_f, v_f, n_f, _ = _fit_logits(start_f, rows_f, data, weight, beta, tol, gtol)
-                tab, pri = _unpack(t_f[None], rows_f)
-                theta_b[k] = _pack(tab[0], pri[0], rows_full)
-                value_b[k], iters_b[k] = v_f, iters_b[k] + n_f
+
+            refit = {
+                "folds": (monologue, obj, entries), "fold_rows": fold_rows,
+                "rows_full": rows_full, "data": data, "beta": beta, "tol": tol, "gtol": gtol,
+            }  # fmt: skip
+            # The warm start is finished as before; another start only if it would be kept.
+            for e in np.flatnonzero(~ok_b & (start_of == 0)):
+                _finish(e, theta_b, value_b, iters_b, ok_b, **refit)
                 fallback += 1
-            tab_b, pri_b = _unpack(theta_b, rows_full)
+            choice = np.zeros(len(batch), dtype=int)
+            for i in range(len(batch)):
+                column = np.arange(n_starts) * len(batch) + i
+                while True:
+                    choice[i] = kept_start(value_b[column])
+                    if ok_b[column[choice[i]]]:
+                        break
+                    _finish(column[choice[i]], theta_b, value_b, iters_b, ok_b, **refit)
+                    fallback += 1
+                done = value_b[column][ok_b[column]]
+                gap[batch[i]] = done.max() - done.min()
+                gain[batch[i]] = value_b[column[choice[i]]] - value_b[column[0]]
+            chosen = choice * len(batch) + np.arange(len(batch))
+            tab_b, pri_b = _unpack(theta_b[chosen], rows_full)
             # Rows of the full fit that were frozen are uniform through their zero logits;
             # rows without data in the full fit are uniform already.
             tables[batch], priors[batch] = tab_b, pri_b
-            objective[batch], iterations[batch] = value_b, iters_b
+            objective[batch] = value_b[chosen]
+            iterations[batch] = iters_b.reshape(n_starts, len(batch)).sum(axis=0)
+            kept[batch] = choice
             done_count += len(batch)
             if progress is not None:
                 progress(done_count, n_folds, "csf_ml folds")
     elif progress is not None:
         progress(n_folds, n_folds, "csf_ml folds")
+    distinct = gap > SAME_OPTIMUM * np.maximum(np.abs(objective), 1.0)
     return LeaveOneOutFits(
         tables=tables.reshape(n_monologues, n_objects, 3, 3, 3),
         priors=priors.reshape(n_monologues, n_objects, 3),
         objective=objective.reshape(n_monologues, n_objects),
         iterations=iterations.reshape(n_monologues, n_objects),
         fallback=fallback,
+        start=kept.reshape(n_monologues, n_objects),
+        gap=gap.reshape(n_monologues, n_objects),
+        distinct=distinct.reshape(n_monologues, n_objects),
+        random_starts=random_starts if searched else 0,
+        searched=searched,
+        gain=gain.reshape(n_monologues, n_objects),
+        seed=int(seed),
+        full_starts=len(full.start_objectives_),
+        full_distinct=bool(full.distinct_optima_),
+        full_gap=float(np.ptp(full.start_objectives_)),
     )
+
+
+def _finish(
+    e: int,
+    theta: np.ndarray,
+    value: np.ndarray,
+    iterations: np.ndarray,
+    converged: np.ndarray,
+    *,
+    folds: tuple[np.ndarray, np.ndarray, np.ndarray],
+    fold_rows: np.ndarray,
+    rows_full: np.ndarray,
+    data: _Sequences,
+    beta: float,
+    tol: float,
+    gtol: float,
+) -> None:
+    """Finish batch entry e by L-BFGS-B on its fold's data from where it got to, in place."""
+    monologue, obj, entries = folds
+    f = entries[e]
+    rows_f = fold_rows[f]
+    weight = ((monologue != monologue[f]) & (obj != obj[f])).astype(float)
+    start_tables, start_priors = _unpack(theta[e : e + 1], rows_full)
+    start_f = _pack(start_tables[0], start_priors[0], rows_f)
+    t_f, value[e], n_iter, _ = _fit_logits(start_f, rows_f, data, weight, beta, tol, gtol)
+    tab, pri = _unpack(t_f[None], rows_f)
+    theta[e] = _pack(tab[0], pri[0], rows_full)
+    iterations[e] += n_iter
+    converged[e] = True
 
 
 def _fold_sums(values: np.ndarray) -> np.ndarray:

@@ -39,6 +39,15 @@ __all__ = ["MaximumLikelihoodFilter", "log_likelihood"]
 Progress = Callable[[int, int, str], None]
 
 _N_ROWS = 9
+# Random starts besides the uniform (full fit) or the warm and uniform ones (folds), and the
+# seed keys they draw from: [seed, 3] for the full fit, [seed, 2] for the folds (the bootstrap
+# draws from [seed, 1]).
+RANDOM_STARTS = 3
+FULL_SEED_KEY = 3
+FOLD_SEED_KEY = 2
+# Two fits reach the same optimum when their objectives differ by at most this, relative to the
+# best: the agreement of step 17.
+SAME_OPTIMUM = 1e-6
 _TINY = 1e-300
 _EYE4 = np.eye(3)[None, :, :, None]
 
@@ -374,6 +383,11 @@ class MaximumLikelihoodFilter(BaseEstimator):
         Stop when the relative change of the objective between iterates is below tol.
     gtol : float, default 1e-8
         Or when the max-norm of the gradient over the logits is below gtol.
+    random_starts : int, default 3
+        Random starts besides the uniform one (protocol step 17): every logit drawn from
+        N(0, 1) and centred per row, from ``numpy.random.default_rng([random_state, 3])``.
+    random_state : int, default 0
+        Seed of the random starts.
 
     Attributes
     ----------
@@ -388,20 +402,39 @@ class MaximumLikelihoodFilter(BaseEstimator):
     active_rows_ : ndarray (3, 3) of bool
         Rows that had data (the others are uniform).
     n_iter_ : int
+        Iterations of every start together.
     converged_ : bool
+    start_objectives_ : ndarray
+        The objective each start reached (uniform first; the warm start alone when given).
+    start_ : int
+        The start kept: the first whose objective is within SAME_OPTIMUM of the best.
+    distinct_optima_ : bool
+        Whether the starts' objectives differ by more than SAME_OPTIMUM (relative).
     classes_ : tuple
     """
 
-    def __init__(self, ml_alpha: float = 0.0, tol: float = 1e-10, gtol: float = 1e-8):
+    def __init__(
+        self,
+        ml_alpha: float = 0.0,
+        tol: float = 1e-10,
+        gtol: float = 1e-8,
+        random_starts: int = RANDOM_STARTS,
+        random_state: int = 0,
+    ):
         self.ml_alpha = ml_alpha
         self.tol = tol
         self.gtol = gtol
+        self.random_starts = random_starts
+        self.random_state = random_state
 
     def _check_params(self) -> None:
         if not self.ml_alpha >= 0:
             raise ValueError("ml_alpha must be >= 0")
         if not (self.tol > 0 and self.gtol > 0):
             raise ValueError("tol and gtol must be > 0")
+        starts = self.random_starts
+        if isinstance(starts, bool) or not isinstance(starts, int | np.integer) or starts < 0:
+            raise ValueError(f"random_starts must be a whole number >= 0, not {starts!r}")
 
     def fit(
         self, histograms: Any, p_l: Any, lengths: Any = None, *, start: Any = None
@@ -414,7 +447,8 @@ class MaximumLikelihoodFilter(BaseEstimator):
             As for :meth:`CognitiveStatusFilter.fit`.
         lengths : (M,), optional
         start : (table, prior) or a fitted MaximumLikelihoodFilter, optional
-            Warm start; uniform otherwise (protocol step 17).
+            Warm start, the only one; otherwise uniform and ``random_starts`` random ones
+            (protocol step 17).
 
         Returns
         -------
@@ -426,18 +460,30 @@ class MaximumLikelihoodFilter(BaseEstimator):
 
     def _fit_data(self, data: _Sequences, start: Any = None) -> MaximumLikelihoodFilter:
         rows = _active_rows(data.p_l)
+        n_params = 3 * int(rows.sum()) + 3
         if start is None:
-            theta0 = np.zeros(3 * int(rows.sum()) + 3)
+            rng = np.random.default_rng([int(self.random_state), FULL_SEED_KEY])
+            drawn = rng.standard_normal((int(self.random_starts), n_params // 3, 3))
+            drawn -= drawn.mean(axis=-1, keepdims=True)
+            starts = [np.zeros(n_params), *drawn.reshape(-1, n_params)]
         else:
             table, prior = (
                 (start.table_, start.prior_)
                 if isinstance(start, MaximumLikelihoodFilter)
                 else start
             )
-            theta0 = _pack(np.asarray(table, dtype=float), np.asarray(prior, dtype=float), rows)
-        theta, objective, n_iter, ok = _fit_logits(
-            theta0, rows, data, None, float(self.ml_alpha), self.tol, self.gtol
-        )
+            starts = [_pack(np.asarray(table, dtype=float), np.asarray(prior, dtype=float), rows)]
+        fits = [
+            _fit_logits(theta0, rows, data, None, float(self.ml_alpha), self.tol, self.gtol)
+            for theta0 in starts
+        ]
+        objectives = np.array([fit[1] for fit in fits])
+        kept = kept_start(objectives)
+        theta, objective, _, ok = fits[kept]
+        n_iter = sum(fit[2] for fit in fits)
+        self.start_objectives_ = objectives
+        self.start_ = kept
+        self.distinct_optima_ = bool(_distinct(objectives))
         tables, priors = _unpack(theta[None], rows)
         self.theta_ = theta
         self.table_ = tables[0].reshape(3, 3, 3)
@@ -469,5 +515,18 @@ class MaximumLikelihoodFilter(BaseEstimator):
     def __repr__(self) -> str:
         return (
             f"MaximumLikelihoodFilter(ml_alpha={self.ml_alpha!r}, tol={self.tol!r}, "
-            f"gtol={self.gtol!r})"
+            f"gtol={self.gtol!r}, random_starts={self.random_starts!r}, "
+            f"random_state={self.random_state!r})"
         )
+
+
+def kept_start(objectives: np.ndarray) -> int:
+    """Return the start kept among objectives in start order: the first within SAME_OPTIMUM of the best."""
+    best = float(np.max(objectives))
+    return int(np.flatnonzero(objectives >= best - SAME_OPTIMUM * max(abs(best), 1.0))[0])
+
+
+def _distinct(objectives: np.ndarray) -> bool:
+    """Return whether objectives differ by more than SAME_OPTIMUM relative to the best."""
+    best = float(np.max(objectives))
+    return best - float(np.min(objectives)) > SAME_OPTIMUM * max(abs(best), 1.0)

@@ -179,6 +179,9 @@ class EvaluationResult:
         csf_ml's table and prior trained on all the data, when csf_ml was evaluated.
     log_likelihood : dict of model -> float or None, or None
         Step 19's data term of each CSF; a None value stands for minus infinity.
+    ml_starts : dict or None
+        csf_ml's starts (step 18): how many the full fit and the folds had, how many folds
+        reached distinct optima, and the largest gap between them.
     monologues : dict of monologue -> number of utterances
     confusion : dict of model -> ndarray (3, 3)
         Counts, rows the true status and columns the predicted one.
@@ -212,6 +215,7 @@ class EvaluationResult:
     accuracy_by_linguistic: dict[str, dict[str, Accuracy]]
     bootstrap: SequenceBootstrap
     referring_forms: ReferringForms | None = None
+    ml_starts: dict | None = None
 
     def summary(self, target_per_cell: int | None = None) -> Summary:
         """Return the summary: ``as_text()``, ``as_markdown()`` (report.md) and ``as_html()``."""
@@ -240,6 +244,8 @@ class EvaluationResult:
             out["prior_ml"] = self.prior_ml.tolist()
         if self.log_likelihood is not None:
             out["log_likelihood"] = dict(self.log_likelihood)
+        if self.ml_starts is not None:
+            out["ml_starts"] = dict(self.ml_starts)
         out |= {
             "n_predictions": self.n_predictions,
             "n_datapoints_dropped": self.n_datapoints_dropped,
@@ -296,6 +302,7 @@ class EvaluationResult:
             table_ml=None if table_ml is None else _frozen(table_ml).reshape(3, 3, 3),
             prior_ml=None if prior_ml is None else _frozen(prior_ml),
             log_likelihood=data.get("log_likelihood"),
+            ml_starts=data.get("ml_starts"),
             n_predictions=data["n_predictions"],
             n_datapoints_dropped=data["n_datapoints_dropped"],
             monologues=dict(data["monologues"]),
