@@ -7,7 +7,8 @@ from playwright.sync_api import expect
 
 from survey.forms import token_unsign
 from survey.models import Cell, Event, Participant, State, SurveySettings
-from survey.selectors import attention_options, participant_by_token
+from survey.selectors.participants import participant_by_token
+from survey.selectors.steps import attention_options
 from survey.services.cells import cells_sync
 from tests.browser.axe import serious_violations
 from tests.survey.factories import SurveySettingsFactory
@@ -271,7 +272,7 @@ def test_audio_that_cannot_play_offers_a_retry_then_a_way_out(page, demo_study):
 def test_prolific_participant_whose_audio_stalls_returns_with_the_technical_code(
     page, demo_study, monkeypatch
 ):
-    monkeypatch.setattr("survey.views.AUDIO_STALL_SECONDS", 1)
+    monkeypatch.setattr("survey.views.steps.AUDIO_STALL_SECONDS", 1)
     SurveySettingsFactory(
         study=demo_study,
         memorise_seconds=1,
