@@ -339,15 +339,17 @@ def form_tree_figure(tree: dict) -> Figure:
 
 
 def plan_figure(plan: dict) -> Figure:
-    """Draw a plan's power curve with its 95% Monte Carlo intervals and the target power."""
+    """Draw a plan's power curve with its 95% intervals and the target power."""
     points = plan["points"]
+    designs = int(plan.get("designs", 1))
     n = np.array([p["participants_per_cell"] for p in points])
     power = np.array([p["power"] for p in points])
     low = np.array([p["ci95"][0] for p in points])
     high = np.array([p["ci95"][1] for p in points])
     figure = Figure(figsize=(6.4, 3.6))
     axes = figure.add_subplot()
-    axes.fill_between(n, low, high, color=BOTH, alpha=0.2, lw=0, label="95% MC interval")
+    band = "95% MC interval" if designs == 1 else f"95% interval over {designs} designs"
+    axes.fill_between(n, low, high, color=BOTH, alpha=0.2, lw=0, label=band)
     axes.errorbar(
         n, power, yerr=[power - low, high - power], fmt="o-", color=BOTH, capsize=3, lw=1.4
     )
@@ -360,7 +362,8 @@ def plan_figure(plan: dict) -> Figure:
     axes.set_xticks(n)
     axes.set_title(
         f"Exact McNemar test, {a} vs {b}, alpha = {plan['significance']:g}: "
-        f"{plan['replicates']} simulated studies per size",
+        f"{plan['replicates']} simulated studies per size"
+        + (f" and design, {designs} designs" if designs > 1 else ""),
         fontsize=9,
     )
     axes.legend(loc="best", fontsize=8, framealpha=0.9)

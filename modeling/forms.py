@@ -9,6 +9,7 @@ from modeling.models import ModelRun
 from modeling.services.plans import (
     PLAN_DEFAULT_GRID,
     PLAN_DEFAULT_REPLICATES,
+    PLAN_MAX_DESIGNS,
     PLAN_MAX_GRID_POINTS,
     PLAN_MAX_PER_CELL,
     PLAN_MAX_REPLICATES,
@@ -131,7 +132,10 @@ class PlanForm(forms.Form):
         min_value=1,
         max_value=PLAN_MAX_REPLICATES,
         initial=PLAN_DEFAULT_REPLICATES,
-        help_text=f"Simulated studies per size (sizes times replicates at most {PLAN_MAX_SIMULATIONS}).",
+        help_text=(
+            f"Simulated studies per size and design (sizes times replicates times designs at "
+            f"most {PLAN_MAX_SIMULATIONS})."
+        ),
     )
     pair = forms.ChoiceField(
         choices=_pairs(),
@@ -145,7 +149,35 @@ class PlanForm(forms.Form):
     power = forms.FloatField(
         min_value=0.5, max_value=0.99, initial=0.8, label="Target power", help_text="0.5 to 0.99."
     )
-    seed = forms.IntegerField(min_value=0, max_value=MAX_SEED, initial=0)
+    seed = forms.IntegerField(
+        min_value=0,
+        max_value=MAX_SEED,
+        initial=0,
+        label="Crowd seed",
+        help_text="Draws the simulated participants' answers.",
+    )
+    design_seed = forms.IntegerField(
+        min_value=0,
+        max_value=MAX_SEED,
+        required=False,
+        label="Design seed",
+        help_text=(
+            "The simulator only: draws the simulated study's annotations, and so its design "
+            "(blank is 0). A pilot run's design is its own."
+        ),
+    )
+    designs = forms.IntegerField(
+        min_value=1,
+        max_value=PLAN_MAX_DESIGNS,
+        initial=1,
+        required=False,
+        label="Designs",
+        help_text=(
+            f"The simulator only (1 to {PLAN_MAX_DESIGNS}): average the power over this many "
+            "designs (design seeds d, d + 1, …), so that its interval covers how designs differ "
+            "as well as how crowds do."
+        ),
+    )
 
     def __init__(self, *args, runs, **kwargs):
         super().__init__(*args, **kwargs)
@@ -173,6 +205,10 @@ class PlanForm(forms.Form):
 
     def clean_pair(self) -> list[str]:
         return self.cleaned_data["pair"].split(":")
+
+    def clean_designs(self) -> int:
+        designs = self.cleaned_data["designs"]
+        return 1 if designs is None else designs
 
 
 class RatingFormsForm(forms.Form):

@@ -10,7 +10,7 @@ from django_tasks import task
 from modeling.engine.plan import (
     check_plan_parameters,
     design_from_evaluation,
-    design_from_simulator,
+    designs_from_simulator,
     plan_power,
 )
 from modeling.models import ModelRun, StudyPlan
@@ -30,18 +30,49 @@ PLAN_DEFAULT_REPLICATES = 100
 PLAN_MAX_REPLICATES = 400
 PLAN_MAX_GRID_POINTS = 10
 PLAN_MAX_PER_CELL = 200
-# Grid points x replicates bounds a plan's time in the worker: about 5 ms a simulated study,
-# some 0.6 s with csf_ml (which refits every fold), so at most about 20 minutes.
+PLAN_MAX_DESIGNS = 20
+# Grid points x replicates x designs bounds a plan's time in the worker: about 5 ms a simulated
+# study, some 0.6 s with csf_ml (which refits every fold), so at most about 20 minutes.
 PLAN_MAX_SIMULATIONS = 2_000
 
 
 def plan_parameters_check(
-    *, run: ModelRun | None, grid: Any, replicates: Any, pair: Any, power: Any, seed: Any
+    *,
+    run: ModelRun | None,
+    grid: Any,
+    replicates: Any,
+    pair: Any,
+    power: Any,
+    seed: Any,
+    design_seed: Any = None,
+    designs: Any = 1,
 ) -> dict:
     """Return the plan parameters normalised, or raise ModelingError naming each bad one."""
     problems = []
     if run is not None and not run.is_finished:
         problems.append(f"Run #{run.pk} failed: a plan needs a finished run as its pilot.")
+    if (
+        isinstance(designs, bool)
+        or not _is_whole(designs)
+        or not 1 <= int(designs) <= PLAN_MAX_DESIGNS
+    ):
+        problems.append(
+            f"designs must be a whole number from 1 to {PLAN_MAX_DESIGNS}, not {designs!r}."
+        )
+        designs = 1
+    designs = int(designs)
+    if design_seed is not None and (
+        isinstance(design_seed, bool)
+        or not _is_whole(design_seed)
+        or not 0 <= int(design_seed) <= MAX_SEED
+    ):
+        problems.append(
+            f"design seed must be a whole number from 0 to {MAX_SEED}, not {design_seed!r}."
+        )
+    if run is not None and designs != 1:
+        problems.append("Several designs need the simulator: a pilot run's design is its own.")
+    if run is not None and design_seed is not None:
+        problems.append("A design seed is for the simulator: a pilot run's design is its own.")
     try:
         grid = [int(n) for n in grid]
         if any(isinstance(n, bool) for n in grid):
@@ -65,10 +96,12 @@ def plan_parameters_check(
             problems.append(
                 f"replicates must be from 1 to {PLAN_MAX_REPLICATES}, not {replicates}."
             )
-        elif grid and len(grid) * replicates > PLAN_MAX_SIMULATIONS:
+        elif grid and len(grid) * replicates * designs > PLAN_MAX_SIMULATIONS:
+            times = " times designs" if designs > 1 else ""
             problems.append(
-                f"grid sizes times replicates must be at most {PLAN_MAX_SIMULATIONS} here, not "
-                f"{len(grid) * replicates}; the command line plans without this bound."
+                f"grid sizes times replicates{times} must be at most {PLAN_MAX_SIMULATIONS} "
+                f"here, not {len(grid) * replicates * designs}; the command line plans without "
+                "this bound."
             )
     if isinstance(seed, bool) or not _is_whole(seed) or not 0 <= int(seed) <= MAX_SEED:
         problems.append(f"seed must be a whole number from 0 to {MAX_SEED}, not {seed!r}.")
@@ -93,6 +126,8 @@ def plan_parameters_check(
         "power": float(power),
         "significance": 0.05,
         "seed": int(seed),
+        "design_seed": None if run is not None else int(design_seed or 0),
+        "designs": designs,
     }
 
 
@@ -105,6 +140,8 @@ class PlanRequest(TypedDict, total=False):
     pair: Any
     power: Any
     seed: Any
+    design_seed: Any
+    designs: Any
     note: str
 
 
@@ -118,6 +155,8 @@ def _plan_queue(
     pair: Any = ("csf_uniform", "fsm"),
     power: Any = 0.8,
     seed: Any = 0,
+    design_seed: Any = None,
+    designs: Any = 1,
     note: str = "",
 ) -> StudyPlan:
     """Check a plan's parameters and store it queued (and fail the plans no worker will finish)."""
@@ -125,7 +164,14 @@ def _plan_queue(
     if run is not None and run.study_id != study.pk:
         raise ModelingError([f"Run #{run.pk} is not a run of {study.slug}."])
     parameters = plan_parameters_check(
-        run=run, grid=grid, replicates=replicates, pair=pair, power=power, seed=seed
+        run=run,
+        grid=grid,
+        replicates=replicates,
+        pair=pair,
+        power=power,
+        seed=seed,
+        design_seed=design_seed,
+        designs=designs,
     )
     if run is not None:
         try:
@@ -137,7 +183,7 @@ def _plan_queue(
         run=run,
         parameters=parameters | ({"note": note} if note else {}),
         status=StudyPlan.Status.QUEUED,
-        progress_total=len(parameters["grid"]) * parameters["replicates"],
+        progress_total=len(parameters["grid"]) * parameters["replicates"] * parameters["designs"],
         created_by=user,
     )
 
@@ -194,7 +240,11 @@ def plan_execute(*, plan_id: int) -> StudyPlan:
             raise ModelingError([f"Its pilot run #{parameters['run']} was deleted."])
         with computation_heartbeat(StudyPlan, plan_id):
             if plan.run is None:
-                design = design_from_simulator(seed=parameters["seed"])
+                # A plan queued before the design seed was its own drew its design from seed.
+                design = designs_from_simulator(
+                    designs=parameters.get("designs", 1),
+                    design_seed=parameters.get("design_seed", parameters["seed"]),
+                )
             else:
                 design = design_from_evaluation(plan.run.evaluation)
             result = plan_power(

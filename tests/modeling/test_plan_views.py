@@ -161,3 +161,81 @@ def test_a_csf_ml_pair_is_planned_now_that_plans_run_in_the_background(
     assert plan.status == "finished" and plan.result["pair"] == ["csf_ml", "fsm"]
     assert (plan.progress_done, plan.progress_total) == (2, 2)
     assert "participants per cell" in client.get(plan.get_absolute_url()).content.decode()
+
+
+def test_a_simulator_plan_averages_over_designs_and_says_what_its_interval_covers(
+    client, finished_run, researcher
+):
+    client.force_login(researcher)
+    url = reverse("modeling:plan", args=[finished_run.study.slug])
+    form = {**PLAN_FORM, "source": "simulator", "replicates": 3, "design_seed": 4, "designs": 3}
+    assert client.post(url, form).status_code == 302
+    made = StudyPlan.objects.get()
+    assert made.parameters["designs"] == 3 and made.parameters["design_seed"] == 4
+    assert made.result["designs"] == 3 and made.result["design_seeds"] == [4, 5, 6]
+    assert made.result["variation"] == "crowd and design"
+    assert made.progress_total == 2 * 3 * 3
+    point = made.result["points"][0]
+    assert point["replicates"] == 9 and len(point["design_powers"]) == 3
+    detail = client.get(made.get_absolute_url()).content.decode()
+    assert 'id="plan-interval"' in detail and escape(made.result["interval"]) in detail
+    assert "3 simulated designs (design seeds 4, 5, 6)" in detail
+    assert "Power per design" in detail
+
+
+def test_the_crowd_seed_leaves_the_simulated_design_alone(client, finished_run, researcher):
+    client.force_login(researcher)
+    url = reverse("modeling:plan", args=[finished_run.study.slug])
+    for seed in (0, 1):
+        form = {**PLAN_FORM, "source": "simulator", "replicates": 3, "seed": seed}
+        assert client.post(url, form).status_code == 302
+    first, second = StudyPlan.objects.order_by("pk")
+    assert first.result["design"] == second.result["design"]
+    assert first.result["design"]["design_seed"] == 0 and second.result["seed"] == 1
+    detail = client.get(first.get_absolute_url()).content.decode()
+    assert "design seed 0, crowd seed 0" in detail
+    assert "crowds&#x27; variation only" in detail
+
+
+def test_a_run_plan_records_no_design_seed(finished_run):
+    made = plan_create(study=finished_run.study, run=finished_run, grid=[2], replicates=2)
+    assert made.parameters["design_seed"] is None and made.parameters["designs"] == 1
+    assert "the pilot's own design" in made.result["interval"]
+
+
+@pytest.mark.parametrize(
+    "source, change, message",
+    [
+        ("run", {"designs": 2}, "Several designs need the simulator"),
+        ("run", {"design_seed": 1}, "A design seed is for the simulator"),
+        ("simulator", {"designs": 0}, "greater than or equal to 1"),
+        ("simulator", {"designs": 21}, "less than or equal to 20"),
+        ("simulator", {"design_seed": -1}, "greater than or equal to 0"),
+        ("simulator", {"design_seed": "x"}, "Enter a whole number"),
+        (
+            "simulator",
+            {"grid": "2, 4", "replicates": 100, "designs": 11},
+            "grid sizes times replicates times designs must be at most 2000",
+        ),
+    ],
+)
+def test_plan_form_rejects_bad_design_options_and_writes_nothing(
+    client, finished_run, researcher, source, change, message
+):
+    client.force_login(researcher)
+    url = reverse("modeling:plan", args=[finished_run.study.slug])
+    chosen = str(finished_run.pk) if source == "run" else "simulator"
+    response = client.post(url, {**PLAN_FORM, "source": chosen, **change})
+    assert response.status_code == 400
+    assert escape(message) in response.content.decode()
+    assert not StudyPlan.objects.exists()
+
+
+def test_the_service_refuses_bad_designs(finished_run):
+    with pytest.raises(ModelingError) as raised:
+        plan_create(study=finished_run.study, designs=True, design_seed=-3)
+    assert raised.value.problems[:2] == [
+        "designs must be a whole number from 1 to 20, not True.",
+        "design seed must be a whole number from 0 to 4294967295, not -3.",
+    ]
+    assert not StudyPlan.objects.exists()
