@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
 
 from markdown_it import MarkdownIt
 
@@ -217,6 +218,8 @@ def _maximum_likelihood(evaluation: EvaluationResult) -> list[str]:
         for k, v in (evaluation.log_likelihood or {}).items()
     ]
     out += _table(["Estimator", "log-likelihood"], rows)
+    if evaluation.ml_starts is not None:
+        out += ["", ml_starts_text(evaluation.ml_starts)]
     out += [
         "",
         "What differs: the paper's estimator counts pairs of answers from adjacent prefixes, "
@@ -345,3 +348,30 @@ class Summary:
 
     def _repr_html_(self) -> str:
         return self.as_html()
+
+
+def ml_starts_text(starts: Mapping[str, Any]) -> str:
+    """Return in words how csf_ml's fits were started and where they reached distinct optima."""
+    random_full = int(starts["full_starts"]) - 1
+    if starts["full_distinct_optima"]:
+        full = (
+            f"reached distinct optima (objectives up to {starts['full_gap']:.3g} apart), and the "
+            "best was kept"
+        )
+    else:
+        full = "reached one optimum"
+    text = (
+        f"csf_ml's fit to all the data started from uniform and {random_full} random points and "
+        f"{full}."
+    )
+    folds = int(starts["folds"])
+    if not starts["folds_searched"]:
+        return text + f" Its {folds} leave-one-out folds therefore started from that fit alone."
+    return text + (
+        f" So each of its {folds} leave-one-out folds started from that fit, from uniform and "
+        f"from {int(starts['fold_starts']) - 2} random points: in {starts['distinct_optima']} "
+        f"folds the starts reached distinct optima (objectives more than "
+        f"{starts['tolerance']:g} apart, relative; the largest gap {starts['largest_gap']:.3g}), "
+        f"and {starts['kept_other_start']} kept another start's fit than the full fit's, "
+        f"better by up to {starts['largest_gain']:.3g}."
+    )

@@ -5,7 +5,7 @@ from typing import Any
 from modeling.engine import paper
 from modeling.engine.fsm import fsm_table
 from modeling.engine.metrics import SCORE_NAMES
-from modeling.engine.report import label
+from modeling.engine.report import label, ml_starts_text
 from modeling.engine.results import EvaluationResult
 from modeling.engine.statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES, TABLE_ROWS
 from modeling.models import ModelRun
@@ -140,6 +140,7 @@ def estimator_facts(evaluation: EvaluationResult) -> dict[str, Any]:
             for m, value in log_likelihood.items()
         ],
         "ml_alpha": evaluation.options.ml_alpha,
+        "starts": None if evaluation.ml_starts is None else ml_starts_text(evaluation.ml_starts),
     }
 
 

@@ -8,7 +8,9 @@ import xml.etree.ElementTree as ET
 import pandas as pd
 import pytest
 from django.urls import reverse
+from django.utils.html import escape
 
+from modeling.engine.report import ml_starts_text
 from modeling.models import ModelRun
 from tests.factories import UserFactory
 from tests.modeling.factories import FailedModelRunFactory
@@ -374,3 +376,12 @@ def test_report_reserves_the_trajectory_figures_room(client, finished_run, resea
     assert figures.fixed_size(finished_run.evaluation, "trajectories-m1") == (width, height)
     assert f'width="{width}" height="{height}"' in page
     assert "Drawing the figure…" in page
+
+
+def test_the_report_says_how_csf_ml_was_started(client, finished_run, researcher):
+    client.force_login(researcher)
+    starts = finished_run.evaluation.ml_starts
+    assert starts is not None and starts["full_starts"] == 4
+    page = client.get(reverse("modeling:report", args=[finished_run.study.slug, finished_run.pk]))
+    html = page.content.decode()
+    assert 'id="ml-starts"' in html and escape(ml_starts_text(starts)) in html
