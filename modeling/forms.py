@@ -142,8 +142,8 @@ class PlanForm(forms.Form):
         initial="csf_uniform:fsm",
         label="Models compared",
         help_text=(
-            "csf_ml refits every fold of every simulated study, about half a second each: such "
-            "a plan takes minutes, and its page shows how far it has got."
+            "csf_ml refits every fold of every simulated study from several starts, a few "
+            "seconds each: such a plan takes minutes, and its page shows how far it has got."
         ),
     )
     power = forms.FloatField(

@@ -10,6 +10,10 @@ fold's counts on it again total - monologue - object + cell (about a fifth of th
 over every sequence and step in a large study). The fold stops by the same rule as the full fit:
 relative change of the objective below ``tol`` between iterates, or gradient max-norm below
 ``gtol``. A fold that does not get there in a few steps is finished by L-BFGS-B.
+
+Where the full fit's own starts reached distinct optima, every fold also starts from uniform
+and from random points: the starts of a batch of folds run together through the same steps
+(one batch entry per fold and start), and each fold keeps its best (step 18).
 """
 
 from __future__ import annotations

@@ -14,7 +14,9 @@ stay uniform: they are not parameters at all.
 
 Stopping rule (step 17): the full-data fit is scipy's L-BFGS-B with ``ftol = tol`` (its test is
 exactly the relative change of the objective between iterates, ``(f_k - f_k+1) / max(|f_k|,
-|f_k+1|, 1) <= tol``) and ``gtol`` (the max-norm of the gradient over the logits).
+|f_k+1|, 1) <= tol``) and ``gtol`` (the max-norm of the gradient over the logits), run from
+uniform and from ``random_starts`` random logits; the first start within SAME_OPTIMUM of the
+best is kept, so that a likelihood with one optimum gives the uniform start's fit.
 
 The leave-one-out folds of step 18 are ``modeling.engine.leave_one_out``.
 """

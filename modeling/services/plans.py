@@ -32,7 +32,8 @@ PLAN_MAX_GRID_POINTS = 10
 PLAN_MAX_PER_CELL = 200
 PLAN_MAX_DESIGNS = 20
 # Grid points x replicates x designs bounds a plan's time in the worker: about 5 ms a simulated
-# study, some 0.6 s with csf_ml (which refits every fold), so at most about 20 minutes.
+# study, some 3 s with csf_ml (which refits every fold, from several starts on a small study's
+# data), so at most about 20 minutes, or 100 with csf_ml.
 PLAN_MAX_SIMULATIONS = 2_000
 
 

@@ -125,6 +125,30 @@ def test_the_plan_page_accepts_a_csf_ml_pair_and_shows_the_plan(page, login, sim
     assert (plan.status, plan.progress_done, plan.progress_total) == ("finished", 4, 4)
 
 
+def test_a_plan_of_several_simulated_designs_says_what_its_interval_covers(
+    page, login, sim_study, worker
+):
+    from tests.factories import ResearcherFactory
+
+    login(ResearcherFactory().username)
+    page.goto(f"/modeling/{sim_study.slug}/plan/")
+    page.select_option("#id_source", "simulator")
+    page.fill("#id_grid", "2, 4")
+    page.fill("#id_replicates", "3")
+    page.fill("#id_seed", "2")
+    page.fill("#id_design_seed", "5")
+    page.fill("#id_designs", "2")
+    page.click("button:has-text('Simulate')")
+    page.wait_for_selector("#plan-answer", timeout=120_000)
+    plan = StudyPlan.objects.get()
+    assert (plan.progress_done, plan.progress_total) == (12, 12)
+    interval = page.inner_text("#plan-interval")
+    assert "mean over 2 simulated designs (design seeds 5-6), 3 simulated crowds each" in interval
+    assert "2 simulated designs (design seeds 5, 6)" in page.inner_text("main")
+    assert page.locator("#plan-table thead th:has-text('Power per design')").count() == 1
+    assert page.locator("#plan-table tbody tr").count() == 2
+
+
 @pytest.mark.strict_csp
 def test_the_progress_page_follows_the_run_under_the_apps_policy(
     page,
