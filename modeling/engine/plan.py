@@ -21,9 +21,10 @@ from .filter import (
     table_from_counts,
 )
 from .fsm import FSM_PRIOR, fsm_table
-from .inputs import LinguisticTable, parse_inputs
+from .inputs import LinguisticTable, parse_cues, parse_inputs
 from .metrics import accuracies
 from .ml import MaximumLikelihoodFilter
+from .multimodal import MULTIMODAL_MODELS
 from .ratings import SCALE, signed_rank
 from .results import EvaluationResult
 from .simulate import _answers, cell_probabilities, simulate_study
@@ -50,8 +51,10 @@ class PlanDesign:
     """The shape of the study to plan and the crowd that answers it.
 
     ``cell_probabilities[m, t, o]`` is the chance that a participant who heard prefix t+1 of
-    monologue m is coded (I, A, F) for object o; ``p_l`` the linguistic statuses, zero-padded.
-    ``design_seed`` is the simulator's seed that drew the design (None for a pilot's).
+    monologue m is coded (I, A, F) for object o; ``p_l`` the linguistic statuses, zero-padded,
+    and ``p_c`` the cues (protocol step 22) where the design has them (the multimodal models
+    need them). ``design_seed`` is the simulator's seed that drew the design (None for a
+    pilot's).
     """
 
     monologues: tuple[str, ...]
@@ -67,6 +70,7 @@ class PlanDesign:
     ml_alpha: float = 0.0
     repeat_monologues: int = 1
     design_seed: int | None = None
+    p_c: np.ndarray | None = None
 
     @property
     def n_cells(self) -> int:
@@ -87,11 +91,12 @@ class PlanDesign:
             p_l=np.tile(self.p_l, (times, 1, 1, 1)),
             cell_probabilities=np.tile(self.cell_probabilities, (times, 1, 1, 1)),
             repeat_monologues=self.repeat_monologues * times,
+            p_c=None if self.p_c is None else np.tile(self.p_c, (times, 1, 1, 1)),
         )
 
     def summary(self) -> dict:
         """Return the design's shape and crowd model as a JSON-safe dict."""
-        return {
+        out = {
             "source": self.source,
             "crowd": self.crowd,
             "monologues": len(self.monologues),
@@ -105,6 +110,9 @@ class PlanDesign:
             "repeat_monologues": int(self.repeat_monologues),
             "design_seed": self.design_seed,
         }
+        if self.p_c is not None:
+            out["cues"] = True
+        return out
 
 
 def _filter_probabilities(
@@ -320,12 +328,17 @@ def design_from_simulator(
     noise: float = 0.1,
     seed: int = 0,
     attention_fail_rate: float = 0.0125,
+    cues: bool = False,
+    cue_strength: float = 0.0,
 ) -> PlanDesign:
     """Return the simulator's design: its annotations and its generating table as the crowd.
 
     The defaults are the paper's shape (4 monologues of 4 utterances, 8 objects) and the
-    simulator's GH-plausible table (``simulate.DEFAULT_TABLE``). ``seed`` draws the design (the
-    annotations, hence p_L and the cells' answer probabilities), not the simulated crowds.
+    simulator's GH-plausible table (``simulate.DEFAULT_TABLE``). With ``cues`` the simulator
+    draws gaze and gestures and the crowd reacts to them with ``cue_strength`` (0 to 1), so
+    that the multimodal models (e.g. ``csf_mm_ml`` against ``csf_ml``) can be planned.
+    ``seed`` draws the design (the annotations, hence p_L, and the cues), not the simulated
+    crowds.
     """
     study = simulate_study(
         n_monologues=n_monologues,
@@ -336,8 +349,11 @@ def design_from_simulator(
         prior=prior,
         noise=noise,
         seed=seed,
+        cues=cues,
+        cue_strength=cue_strength,
     )
     linguistic_arrays, _ = parse_inputs(study.linguistic, study.responses)
+    p_c = None if study.cues is None else parse_cues(study.cues, linguistic_arrays)[0]
     return PlanDesign(
         monologues=linguistic_arrays.monologues,
         objects=linguistic_arrays.objects,
@@ -348,6 +364,7 @@ def design_from_simulator(
         source="simulator",
         crowd="filter",
         design_seed=int(seed),
+        p_c=p_c,
     )
 
 
@@ -520,8 +537,9 @@ def check_plan_parameters(
     if isinstance(replicates, bool) or not isinstance(replicates, int) or replicates < 1:
         problems.append(f"replicates must be a whole number ≥ 1, not {replicates!r}")
     pair = list(pair)
-    if len(pair) != 2 or any(m not in MODELS for m in pair) or pair[0] == pair[1]:
-        problems.append(f"pair must be two different models of {', '.join(MODELS)}, not {pair!r}")
+    known = (*MODELS, *MULTIMODAL_MODELS)
+    if len(pair) != 2 or any(m not in known for m in pair) or pair[0] == pair[1]:
+        problems.append(f"pair must be two different models of {', '.join(known)}, not {pair!r}")
     for name, value in (("significance", significance), ("power", power)):
         if not isinstance(value, int | float) or not 0 < value < 1:
             problems.append(f"{name} must be a number strictly between 0 and 1, not {value!r}")
@@ -553,6 +571,7 @@ def _simulated_study(design: PlanDesign, n: int, rng: np.random.Generator) -> St
         n_participants=int(included.sum()),
         n_excluded=int((~included).sum()),
         n_dropped=0,
+        p_c=design.p_c,
     )
 
 
@@ -600,7 +619,7 @@ def _pair_hits(
         truth, predicted = lean_predictions(
             study, pair, seed=seed, smoothing=design.smoothing, fsm=design.fsm
         )
-    else:  # csf_ml: its leave-one-out refits, as the evaluation makes them
+    else:  # csf_ml, the multimodal models: their leave-one-out fits, as the evaluation's
         predictions, _ = predict_study(
             study, seed=seed, alpha=design.smoothing, fsm=design.fsm, ml_alpha=design.ml_alpha
         )
@@ -660,6 +679,8 @@ def plan_power(
         problems.append("every design must have the same monologues, prefixes and objects")
     if problems:
         raise ValueError("\n".join(problems))
+    if design.p_c is None and any(m in MULTIMODAL_MODELS for m in pair):
+        raise ValueError(f"{' and '.join(pair)}: the multimodal models need a design with cues")
     pair = (pair[0], pair[1])
     n_cells = designs[0].n_cells
     total = len(grid) * len(designs) * replicates
