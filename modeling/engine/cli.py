@@ -489,7 +489,8 @@ def _plan(args: argparse.Namespace) -> int:
     design, problems = _plan_design(args)
     if problems:
         return _report_problems(problems)
-    if design.p_c is None and any(m in MULTIMODAL_MODELS for m in args.pair):
+    first = design[0] if isinstance(design, list) else design
+    if first.p_c is None and any(m in MULTIMODAL_MODELS for m in args.pair):
         return _report_problems(
             [f"error: --pair {':'.join(args.pair)}: the multimodal models need cues (--cues)"]
         )

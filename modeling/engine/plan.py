@@ -679,7 +679,7 @@ def plan_power(
         problems.append("every design must have the same monologues, prefixes and objects")
     if problems:
         raise ValueError("\n".join(problems))
-    if design.p_c is None and any(m in MULTIMODAL_MODELS for m in pair):
+    if any(d.p_c is None for d in designs) and any(m in MULTIMODAL_MODELS for m in pair):
         raise ValueError(f"{' and '.join(pair)}: the multimodal models need a design with cues")
     pair = (pair[0], pair[1])
     n_cells = designs[0].n_cells
