@@ -7,9 +7,15 @@ import pandas as pd
 from modeling.engine import paper
 from modeling.engine.cells import frame_csv
 from modeling.engine.filter import INFORMED_PRIOR, UNIFORM_PRIOR, CognitiveStatusFilter
-from modeling.engine.io import comparisons_frame, predictions_frame, table_frame
+from modeling.engine.io import (
+    comparisons_frame,
+    multimodal_table_frame,
+    predictions_frame,
+    table_frame,
+)
 from modeling.engine.metrics import Accuracy
 from modeling.engine.results import EvaluationResult
+from modeling.engine.robot import with_cues
 from modeling.engine.statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES
 from modeling.models import ModelRun
 
@@ -25,6 +31,8 @@ CSV_TABLES = (
     "by_linguistic",
     "bootstrap",
 )
+# Tables only a run with cues has (protocol 3, step 23).
+CUE_CSV_TABLES = ("table_mm",)
 
 
 def _accuracy_frame(evaluation: EvaluationResult) -> pd.DataFrame:
@@ -64,6 +72,8 @@ def csv_table(evaluation: EvaluationResult, name: str) -> str:
         frame = predictions_frame(evaluation)
     elif name == "table":
         frame = table_frame(evaluation)
+    elif name == "table_mm" and evaluation.table_mm is not None:
+        frame = multimodal_table_frame(evaluation)
     elif name == "comparisons":
         frame = comparisons_frame(evaluation)
     elif name == "accuracy":
@@ -117,7 +127,8 @@ def model_dict(run: ModelRun, prior: str = "uniform") -> dict:
     """Return the run's trained filter as the engine's model.json (to_dict), with the given prior.
 
     A run with forms keeps its form tree beside the filter (``form_tree``), which the filter's
-    reader ignores and a robot's form choice reads (form_models.predict_tree).
+    reader ignores and a robot's form choice reads (form_models.predict_tree); a run with cues
+    its table with cues (``table_mm``, robot.with_cues), which the robot engine reads.
     """
     estimator = CognitiveStatusFilter.from_table(
         run.table, prior=PRIORS[prior], counts=run.counts, alpha=run.alpha
@@ -125,4 +136,6 @@ def model_dict(run: ModelRun, prior: str = "uniform") -> dict:
     model = estimator.to_dict()
     if run.form_tree is not None:
         model["form_tree"] = run.form_tree
+    if run.table_mm is not None:
+        model = with_cues(model, run.table_mm)
     return model

@@ -7,6 +7,7 @@ from django.contrib.staticfiles import finders
 from django.template.loader import render_to_string
 from django.utils.safestring import mark_safe
 
+from modeling.cue_report import cue_section
 from modeling.engine import paper
 from modeling.engine.report import label
 from modeling.engine.statuses import COGNITIVE_STATUSES, LINGUISTIC_STATUSES
@@ -52,6 +53,7 @@ def report_context(run: ModelRun) -> dict[str, Any]:
         "csv_tables": CSV_TABLES,
         "paper_kappa": paper.FLEISS_KAPPA,
         "forms": forms_section(evaluation),
+        "cues": cue_section(evaluation),
         "ratings": rating_section(study=run.study),
     }
 

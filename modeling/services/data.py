@@ -6,6 +6,7 @@ from pathlib import Path
 import pandas as pd
 
 from modeling import selectors
+from modeling.cue_data import CUES_NAME, run_cues
 from modeling.engine.cli import training_fingerprint
 from modeling.engine.io import (
     forms_csv,
@@ -30,7 +31,8 @@ def engine_data_export(*, study: Study, directory: Path, source: str = "gold") -
     """Write the study's engine CSVs into directory with the engine's writers.
 
     linguistic.csv and responses.csv always; forms.csv when a run passes forms to the engine
-    (counted expressions in at least two monologues), so the folder evaluates as a run does.
+    (counted expressions in at least two monologues) and cues.csv when the study has cues, so
+    the folder evaluates as a run does.
     """
     if source not in SOURCES:
         raise ModelingError([f"source must be one of {', '.join(SOURCES)}, not {source!r}."])
@@ -40,6 +42,10 @@ def engine_data_export(*, study: Study, directory: Path, source: str = "gold") -
     if forms is not None:
         paths.append(Path(directory) / FORMS_NAME)
         paths[-1].write_text(forms, encoding="utf-8", newline="")
+    cues = run_cues(study=study, linguistic=linguistic)
+    if cues is not None:
+        paths.append(Path(directory) / CUES_NAME)
+        paths[-1].write_text(cues, encoding="utf-8", newline="")
     return paths
 
 
@@ -59,16 +65,23 @@ def run_forms(*, study: Study, source: str) -> str | None:
 
 
 def data_fingerprint(
-    linguistic_csv: bytes, responses_csv: bytes, forms_bytes: bytes | None = None
+    linguistic_csv: bytes,
+    responses_csv: bytes,
+    forms_bytes: bytes | None = None,
+    cues_bytes: bytes | None = None,
 ) -> str:
     """Return the sha256 of the engine CSVs (each length-prefixed, so their split counts).
 
-    A run without forms has the fingerprint of its two CSVs alone, as before forms existed.
+    A run without forms has the fingerprint of its two CSVs alone, as before forms existed; a
+    run's cues.csv comes after its name, so that it never reads as a forms.csv.
     """
     digest = hashlib.sha256()
     for data in (linguistic_csv, responses_csv, *(() if forms_bytes is None else (forms_bytes,))):
         digest.update(f"{len(data)}\n".encode())
         digest.update(data)
+    if cues_bytes is not None:
+        digest.update(f"{CUES_NAME} {len(cues_bytes)}\n".encode())
+        digest.update(cues_bytes)
     return digest.hexdigest()
 
 

@@ -7,6 +7,12 @@ from django.contrib.auth.models import AbstractBaseUser
 from django.db import transaction
 from django_tasks import task
 
+from modeling.cue_plans import (
+    DEFAULT_CUE_STRENGTH,
+    design_with_cues,
+    evaluation_has_cues,
+    pair_uses_cues,
+)
 from modeling.engine.plan import (
     check_plan_parameters,
     design_from_evaluation,
@@ -47,9 +53,35 @@ def plan_parameters_check(
     seed: Any,
     design_seed: Any = None,
     designs: Any = 1,
+    cue_strength: Any = DEFAULT_CUE_STRENGTH,
 ) -> dict:
-    """Return the plan parameters normalised, or raise ModelingError naming each bad one."""
+    """Return the plan parameters normalised, or raise ModelingError naming each bad one.
+
+    A pair with a model with cues is planned from a pilot run with cues, or from the simulator
+    drawing cues and a crowd that reacts to them with cue_strength (0 to 1).
+    """
     problems = []
+    with_cues = isinstance(pair, list | tuple) and pair_uses_cues(pair)
+    if (
+        with_cues
+        and run is not None
+        and run.is_finished
+        and not evaluation_has_cues(run.evaluation)
+    ):
+        problems.append(
+            f"Run #{run.pk} was evaluated without cues: plan {' vs '.join(pair)} from a run of "
+            "a study with cues, or from the simulator."
+        )
+    if (
+        with_cues
+        and run is None
+        and (
+            isinstance(cue_strength, bool)
+            or not isinstance(cue_strength, int | float)
+            or not 0 <= cue_strength <= 1
+        )
+    ):
+        problems.append(f"cue strength must be a number from 0 to 1, not {cue_strength!r}.")
     if run is not None and not run.is_finished:
         problems.append(f"Run #{run.pk} failed: a plan needs a finished run as its pilot.")
     if (
@@ -129,6 +161,8 @@ def plan_parameters_check(
         "seed": int(seed),
         "design_seed": None if run is not None else int(design_seed or 0),
         "designs": designs,
+        # The simulator's crowd reacts to its cues this strongly (a pilot's crowd did already).
+        **({"cue_strength": float(cue_strength)} if with_cues and run is None else {}),
     }
 
 
@@ -143,6 +177,7 @@ class PlanRequest(TypedDict, total=False):
     seed: Any
     design_seed: Any
     designs: Any
+    cue_strength: Any
     note: str
 
 
@@ -158,6 +193,7 @@ def _plan_queue(
     seed: Any = 0,
     design_seed: Any = None,
     designs: Any = 1,
+    cue_strength: Any = DEFAULT_CUE_STRENGTH,
     note: str = "",
 ) -> StudyPlan:
     """Check a plan's parameters and store it queued (and fail the plans no worker will finish)."""
@@ -173,6 +209,7 @@ def _plan_queue(
         seed=seed,
         design_seed=design_seed,
         designs=designs,
+        cue_strength=cue_strength,
     )
     if run is not None:
         try:
@@ -240,14 +277,21 @@ def plan_execute(*, plan_id: int) -> StudyPlan:
         if parameters["source"] == "run" and plan.run is None:
             raise ModelingError([f"Its pilot run #{parameters['run']} was deleted."])
         with computation_heartbeat(StudyPlan, plan_id):
+            with_cues = pair_uses_cues(parameters["pair"])
             if plan.run is None:
                 # A plan queued before the design seed was its own drew its design from seed.
+                cues = (
+                    {"cues": True, "cue_strength": parameters["cue_strength"]} if with_cues else {}
+                )
                 design = designs_from_simulator(
                     designs=parameters.get("designs", 1),
                     design_seed=parameters.get("design_seed", parameters["seed"]),
+                    **cues,
                 )
             else:
                 design = design_from_evaluation(plan.run.evaluation)
+                if with_cues:
+                    design = design_with_cues(design, plan.run.evaluation)
             result = plan_power(
                 design,
                 grid=parameters["grid"],

@@ -17,14 +17,15 @@ PROLIFIC_NOT_SET_UP = "This study is not set up yet."
 
 def participant_by_token(*, slug: str, token: str) -> Participant | None:
     """Return the participant with token in the study slug (with study, settings and cell)."""
-    return (
+    # Every participant request makes this look-up. The token is unique, so the row is found by
+    # it alone and its study's slug compared here: the same answer without a join in the
+    # filter, and no ordering or deferred columns to compile (the texts are short enough).
+    found = list(
         Participant.objects.select_related("study__survey_settings", "cell__monologue")
-        # The long texts are shown on the consent page only, which loads the study itself.
-        .defer("study__consent_text", "study__guidelines", "study__description")
-        .filter(study__slug=slug, token=token)
-        .order_by()
-        .first()
+        .filter(token=token)
+        .order_by()[:1]
     )
+    return found[0] if found and found[0].study.slug == slug else None
 
 
 def participant_of_worker(*, study: Study, platform: str, worker_id: str) -> Participant | None:
