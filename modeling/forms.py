@@ -10,6 +10,7 @@ from modeling.models import ModelRun
 from modeling.services.plans import (
     PLAN_DEFAULT_GRID,
     PLAN_DEFAULT_REPLICATES,
+    PLAN_MAX_DESIGNS,
     PLAN_MAX_GRID_POINTS,
     PLAN_MAX_PER_CELL,
     PLAN_MAX_REPLICATES,
@@ -134,15 +135,18 @@ class PlanForm(forms.Form):
         min_value=1,
         max_value=PLAN_MAX_REPLICATES,
         initial=PLAN_DEFAULT_REPLICATES,
-        help_text=f"Simulated studies per size (sizes times replicates at most {PLAN_MAX_SIMULATIONS}).",
+        help_text=(
+            f"Simulated studies per size and design (sizes times replicates times designs at "
+            f"most {PLAN_MAX_SIMULATIONS})."
+        ),
     )
     pair = forms.ChoiceField(
         choices=_pairs(),
         initial="csf_uniform:fsm",
         label="Models compared",
         help_text=(
-            "csf_ml refits every fold of every simulated study, about half a second each: such "
-            "a plan takes minutes, and its page shows how far it has got."
+            "csf_ml refits every fold of every simulated study from several starts, a few "
+            "seconds each: such a plan takes minutes, and its page shows how far it has got."
         ),
     )
     power = forms.FloatField(
@@ -159,7 +163,35 @@ class PlanForm(forms.Form):
             "gestures) to 1; a pilot run's crowd reacted as it did."
         ),
     )
-    seed = forms.IntegerField(min_value=0, max_value=MAX_SEED, initial=0)
+    seed = forms.IntegerField(
+        min_value=0,
+        max_value=MAX_SEED,
+        initial=0,
+        label="Crowd seed",
+        help_text="Draws the simulated participants' answers.",
+    )
+    design_seed = forms.IntegerField(
+        min_value=0,
+        max_value=MAX_SEED,
+        required=False,
+        label="Design seed",
+        help_text=(
+            "The simulator only: draws the simulated study's annotations, and so its design "
+            "(blank is 0). A pilot run's design is its own."
+        ),
+    )
+    designs = forms.IntegerField(
+        min_value=1,
+        max_value=PLAN_MAX_DESIGNS,
+        initial=1,
+        required=False,
+        label="Designs",
+        help_text=(
+            f"The simulator only (1 to {PLAN_MAX_DESIGNS}): average the power over this many "
+            "designs (design seeds d, d + 1, …), so that its interval covers how designs differ "
+            "as well as how crowds do."
+        ),
+    )
 
     def __init__(self, *args, runs, **kwargs):
         super().__init__(*args, **kwargs)
@@ -187,6 +219,10 @@ class PlanForm(forms.Form):
 
     def clean_pair(self) -> list[str]:
         return self.cleaned_data["pair"].split(":")
+
+    def clean_designs(self) -> int:
+        designs = self.cleaned_data["designs"]
+        return 1 if designs is None else designs
 
     def clean_cue_strength(self) -> float:
         strength = self.cleaned_data["cue_strength"]
