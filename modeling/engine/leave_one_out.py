@@ -19,7 +19,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.sparse import csr_matrix
 
 from .counts import as_padded
 from .ml import (
@@ -44,6 +43,8 @@ _MAX_STEP = 5.0
 # Folds evaluated together: bounded so that one pass holds about this many floats per array
 # (small enough for the arrays of one prefix depth to stay in cache).
 _BATCH_FLOATS = 1_000_000
+# Floats a pass keeps per node and fold: M_t (9), the parent's belief, the scores and counts.
+_FLOATS_PER_NODE = 18
 _HESSIAN_STEP = 1e-5
 
 
@@ -59,8 +60,9 @@ class _Prefixes:
     prior, so a pass over the distinct prefixes (a tree: each node is its parent plus one step)
     gives every fold's objective exactly, with a fold's counts on a node summed over the
     sequences it keeps. Per depth t (N_t nodes): ``p_l[t]`` (3, N_t), ``padding[t]`` (N_t,),
-    ``parent[t]`` (N_t,), ``children[t]`` the sparse (N_t, N_t-1) matrix of node to parent
-    (None at t = 0); ``total[t]`` (N_t, 3), ``by_monologue[t]`` (M, N_t, 3) and
+    ``parent[t]`` (N_t,), sorted (np.unique orders the nodes by parent first), so that each
+    parent's children are one run: ``runs[t]`` the first node of each run and ``heads[t]`` its
+    parent (empty at t = 0); ``total[t]`` (N_t, 3), ``by_monologue[t]`` (M, N_t, 3) and
     ``by_object[t]`` (O, N_t, 3): the counts on each node; ``node[t]`` (S,): each sequence's
     node (-1 after its last counted step).
     """
@@ -68,7 +70,8 @@ class _Prefixes:
     p_l: list[np.ndarray]
     padding: list[np.ndarray]
     parent: list[np.ndarray]
-    children: list[Any]
+    runs: list[np.ndarray]
+    heads: list[np.ndarray]
     total: list[np.ndarray]
     by_monologue: list[np.ndarray]
     by_object: list[np.ndarray]
@@ -102,7 +105,7 @@ def _prefixes(data: _Sequences, n_monologues: int, n_objects: int) -> _Prefixes:
     monologue = np.arange(n_seq) // max(n_objects, 1)
     obj = np.arange(n_seq) % max(n_objects, 1)
     depths = []
-    previous, n_before = np.zeros(n_seq, dtype=int), 1
+    previous = np.zeros(n_seq, dtype=int)
     for t in range(n_steps):
         seqs = np.flatnonzero(last > t)
         key = np.concatenate([previous[seqs, None].astype(float), data.p_l[seqs, t]], axis=1)
@@ -112,11 +115,8 @@ def _prefixes(data: _Sequences, n_monologues: int, n_objects: int) -> _Prefixes:
         node[seqs] = inverse
         parent = unique[:, 0].astype(int)
         n_t, n_counts = len(unique), counts[seqs, t]
-        children = (
-            csr_matrix((np.ones(n_t), (np.arange(n_t), parent)), shape=(n_t, n_before))
-            if t
-            else None
-        )
+        runs = np.flatnonzero(np.diff(parent, prepend=-1)) if t else np.zeros(0, dtype=int)
+        heads = parent[runs]
         total = np.zeros((n_t, 3))
         by_monologue = np.zeros((n_monologues, n_t, 3))
         by_object = np.zeros((n_objects, n_t, 3))
@@ -127,9 +127,9 @@ def _prefixes(data: _Sequences, n_monologues: int, n_objects: int) -> _Prefixes:
         # An all-zero p_l (a step before a later counted one without linguistic data) is the
         # identity, as in _forward_backward.
         padding = np.where(p_t.sum(axis=0) > 0.5, 0.0, 1.0)
-        depths.append((p_t, padding, parent, children, total, by_monologue, by_object, node))
-        previous, n_before = node, n_t
-    fields = [list(column) for column in zip(*depths, strict=True)] if depths else [[]] * 8
+        depths.append((p_t, padding, parent, runs, heads, total, by_monologue, by_object, node))
+        previous = node
+    fields = [list(column) for column in zip(*depths, strict=True)] if depths else [[]] * 9
     return _Prefixes(*fields, counts=counts)
 
 
@@ -140,36 +140,50 @@ def _prefix_pass(
 
     As _forward_backward, with per-fold counts (F, 3, N_t) on the prefix tree's nodes: a node's
     belief is its parent's times the node's M_t, and in the backward pass each node's adjoint
-    is its own score plus the sum of what its children pass back. With
-    ``x[f, (s', l), node] = b_parent[f, s'] · p_l[l]`` a step is the batched matrix product
-    ``b = tableᵀ x`` and the table's gradient ``x · adjointᵀ``, so nothing of size 27 per node
-    is formed.
+    is its own score plus the sum of what its children pass back. Every node's
+    ``M_t[f, s', s] = Σ_l table[f][s'][l][s] · p_l[l]`` is one matrix product of all the
+    batch's tables with the depth's p_l, and the table's gradient
+    ``Σ_node b_parent[s'] · adjoint[s] · p_l[l]`` another, so the work per node and fold is
+    two products of width 9 · L (not three of 27 · L in small batched products).
     """
     n_batch, n_rows, _ = tables.shape
+    n_symbols = n_rows // 3
+    # by_l[(f, s', s), l] = table[f][s'][l][s]
+    by_l = (
+        tables.reshape(n_batch, 3, n_symbols, 3)
+        .transpose(0, 1, 3, 2)
+        .reshape(n_batch * 9, n_symbols)
+    )
     belief = priors[:, :, None]
     ll = np.zeros(n_batch)
-    inputs, scores = [], []
+    befores, transitions, scores = [], [], []
     for t, p_t in enumerate(prefixes.p_l):
         before = belief[:, :, prefixes.parent[t]]
-        x = (before[:, :, None, :] * p_t[None, None]).reshape(n_batch, n_rows, -1)
-        belief = tables.transpose(0, 2, 1) @ x + prefixes.padding[t] * before
+        m_t = (by_l @ p_t).reshape(n_batch, 3, 3, -1)
+        belief = np.einsum("fin,fisn->fsn", before, m_t) + prefixes.padding[t] * before
         safe = np.maximum(belief, _TINY)
         ll += np.einsum("fks,fks->f", counts[t], np.log(safe))
-        inputs.append(x)
+        befores.append(before)
+        transitions.append(m_t)
         scores.append(counts[t] / safe)
-    grad_table = np.zeros((n_batch, n_rows, 3))
+    grad_by_l = np.zeros((n_batch * 9, n_symbols))
     grad_prior = np.zeros((n_batch, 3))
     carry = None
     for t in range(len(prefixes.p_l) - 1, -1, -1):
         adjoint = scores[t] if carry is None else scores[t] + carry
-        grad_table += inputs[t] @ adjoint.transpose(0, 2, 1)
-        spread = (tables @ adjoint).reshape(n_batch, 3, n_rows // 3, -1)
-        back = np.einsum("fils,ls->fis", spread, prefixes.p_l[t])
+        outer = befores[t][:, :, None, :] * adjoint[:, None, :, :]  # (F, s', s, N_t)
+        grad_by_l += outer.reshape(n_batch * 9, -1) @ prefixes.p_l[t].T
+        back = np.einsum("fisn,fsn->fin", transitions[t], adjoint)
         back += prefixes.padding[t] * adjoint
         if t == 0:
             grad_prior = back.sum(axis=2)
         else:
-            carry = (back.reshape(n_batch * 3, -1) @ prefixes.children[t]).reshape(n_batch, 3, -1)
+            # A parent's adjoint is the sum over its run of children (nodes without any stay 0).
+            carry = np.zeros((n_batch, 3, prefixes.p_l[t - 1].shape[1]))
+            carry[:, :, prefixes.heads[t]] = np.add.reduceat(back, prefixes.runs[t], axis=2)
+    grad_table = (
+        grad_by_l.reshape(n_batch, 3, 3, n_symbols).transpose(0, 1, 3, 2).reshape(n_batch, -1, 3)
+    )
     return ll, grad_table, grad_prior
 
 
@@ -308,7 +322,7 @@ def leave_one_out_fits(
         start_hess -= frozen[:, :, None] * eye[None]
 
         prefixes = _prefixes(data, n_monologues, n_objects)
-        per_batch = max(1, _BATCH_FLOATS // max(1, prefixes.n_nodes * 3 * n_symbols))
+        per_batch = max(1, _BATCH_FLOATS // max(1, prefixes.n_nodes * _FLOATS_PER_NODE))
         pending = np.flatnonzero(trained)
         done_count = n_folds - len(pending)
         for begin in range(0, len(pending), per_batch):

@@ -13,6 +13,7 @@ from modeling.engine.filter import INFORMED_PRIOR, UNIFORM_PRIOR, filter_beliefs
 from modeling.engine.inputs import parse_inputs
 from modeling.engine.leave_one_out import leave_one_out_fits
 from modeling.engine.ml import MaximumLikelihoodFilter, log_likelihood
+from modeling.engine.multimodal import joint_observations
 from modeling.engine.reference import ml_folds_naive, ml_log_likelihood_naive
 from modeling.engine.simulate import MEMORY_TABLE
 from modeling.engine.study import study_arrays
@@ -146,19 +147,30 @@ def test_log_likelihood_is_never_below_the_papers_table(seed):
     assert fit.log_likelihood_ >= -best.fun
 
 
+@pytest.mark.parametrize("cues", [False, True])
 @pytest.mark.parametrize("seed", range(3))
-def test_fold_objective_on_the_prefix_tree_equals_the_weighted_pass_over_every_sequence(seed):
-    """Shared prefixes (repeated statuses), a step without linguistic data and empty cells."""
+def test_fold_objective_on_the_prefix_tree_equals_the_weighted_pass_over_every_sequence(seed, cues):
+    """Shared prefixes, a step without linguistic data, empty cells, a node without children."""
     histograms, p_l, lengths = random_data(seed, n_monologues=4, t_max=4, n_objects=3)
     p_l[1:, :2] = p_l[0, :2]  # monologues that start alike share their first prefixes
     p_l[2, 1, 1] = 0  # all-zero p_l before a counted step: the identity
     histograms[2, 2, 1] = 1
     lengths[2] = 4
+    histograms[3, 2, 0], histograms[3, 3, 0] = (1, 0, 2), 0  # a node that ends its sequence
+    histograms[2, 3, 2], lengths[3] = (2, 1, 0), 4
+    if cues:  # the nine symbols (L, C) of protocol 3: 27 rows
+        p_c = np.random.default_rng(seed + 10).dirichlet(np.ones(3), size=p_l.shape[:3])
+        p_l = joint_observations(p_l, p_c)
     data = ml._sequences(histograms, p_l, lengths)
     rows = ml._active_rows(data.p_l)
     prefixes = leave_one_out._prefixes(data, 4, 3)
     assert prefixes.n_nodes < data.counts.shape[0] * data.counts.shape[1]
     assert any(padding.max() == 1 for padding in prefixes.padding)
+    childless = [
+        len(np.setdiff1d(np.arange(len(prefixes.parent[t - 1])), prefixes.parent[t]))
+        for t in range(1, len(prefixes.parent))
+    ]
+    assert any(childless)
     folds = np.arange(12)
     monologue, obj = folds // 3, folds % 3
     sequence = np.arange(12)
