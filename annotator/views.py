@@ -10,13 +10,23 @@ from django.shortcuts import get_object_or_404, redirect, render
 from django.urls import reverse
 from django.views.decorators.http import require_POST
 
-from annotator import exports, presenters, selectors, services
+from annotator import (
+    cue_agreement,
+    cue_selectors,
+    cues,
+    exports,
+    presenters,
+    selectors,
+    services,
+)
 from annotator.api import monologue_state, next_monologue_link
+from annotator.cue_forms import CueKindForm, CueLayersForm
 from annotator.forms import AdjudicationForm, AnnotationSettingsForm, AssignmentsForm, ReopenForm
 from annotator.guidelines import render_guidelines
 from annotator.models import AnnotationSettings
 from core.roles import annotator_required
 from modeling.engine import paper
+from modeling.engine.cues import CUE_STATUSES
 from studies.access import study_required
 from studies.models import Monologue, SceneObject, Study
 from studies.presenters import scene_drawing
@@ -36,6 +46,25 @@ def _object_rows(objects: list[SceneObject]) -> list[dict]:
         }
         for index, obj in enumerate(objects)
     ]
+
+
+def _cue_layer(*, user, monologue: Monologue, timing: dict | None) -> dict | None:
+    """Return what the page's cue lane needs, or None when the user marks no cues here."""
+    if not cue_selectors.monologue_cues_allowed(annotator=user, monologue=monologue):
+        return None
+    kinds = cues.cue_kinds_ensure(study=monologue.study)
+    return {
+        # Without word timing there is nothing to snap to, and readiness says so.
+        "ready": timing is not None,
+        "kinds": [{"id": k.id, "name": k.name, "countsAs": k.counts_as} for k in kinds],
+        "duration": timing["recording"]["duration"] if timing else 0,
+        "media": timing["recording"] if timing else None,
+        "utterances": timing["utterances"] if timing else [],
+        "api": {
+            "cues": reverse("annotator:api-monologue-cues", args=[monologue.id]),
+            "cue": reverse("annotator:api-cue", args=[0]).replace("/0/", "/{id}/"),
+        },
+    }
 
 
 @annotator_required
@@ -60,11 +89,15 @@ def annotate(request: HttpRequest, slug: str, monologue: str) -> HttpResponse:
     scene = getattr(study, "scene", None)
     objects = list(study.scene_objects.order_by("order"))
     settings_ = selectors.annotation_settings_for(study=study)
+    timing = monologue_timing(monologue=found)
+    mentions_on = cue_selectors.study_has_mention_layer(study=study)
     data = {
         "monologue": found.id,
         "user": request.user.pk,
         "maxTopics": settings_.max_topics,
-        "suggestions": settings_.suggestions,
+        "suggestions": settings_.suggestions and mentions_on,
+        "mentionsLayer": mentions_on,
+        "cueLayer": _cue_layer(user=request.user, monologue=found, timing=timing),
         "objects": _object_rows(objects),
         "utterances": [
             {"id": u.id, "order": u.order, "text": u.text}
@@ -98,7 +131,9 @@ def annotate(request: HttpRequest, slug: str, monologue: str) -> HttpResponse:
             "guidelines": render_guidelines(study.guidelines),
             "progress_url": reverse("annotator:progress", args=[study.slug]),
             "note_max_length": services.NOTE_MAX_LENGTH,
-            "timing": monologue_timing(monologue=found),
+            "timing": timing,
+            "cue_layer": data["cueLayer"],
+            "cues_only": not mentions_on,
         },
     )
 
@@ -136,20 +171,34 @@ def agreement(request: HttpRequest, slug: str) -> HttpResponse:
             "filters": {"monologue": monologue or "", "object": scene_object or "", "show": show},
             "query": request.GET.urlencode(),
             "history": selectors.adjudication_history(study=study)[:50],
+            **_cue_agreement_context(study, monologue, scene_object),
         },
     )
+
+
+def _cue_agreement_context(study: Study, monologue: str | None, scene_object: str | None) -> dict:
+    study_cues = cue_agreement.StudyCues(study)
+    return {
+        "cue_summary": cue_agreement.cue_agreement_summary(study=study, cues=study_cues),
+        "cue_items": cue_agreement.cue_disagreements(
+            study=study, cues=study_cues, monologue=monologue, scene_object=scene_object
+        ),
+        "cue_statuses": CUE_STATUSES,
+        "cue_history": cue_agreement.cue_adjudication_history(study=study)[:50],
+    }
 
 
 def _form_errors(form) -> str:
     return " ".join(e for errors in form.errors.values() for e in errors)
 
 
-def _back_to_agreement(request: HttpRequest, study: Study) -> HttpResponse:
+def _back_to_agreement(request: HttpRequest, study: Study, *, anchor: str = "") -> HttpResponse:
     # The page's filters, sent back as they came; decoded and encoded again, so that the
     # redirect carries nothing but a query string.
     query = QueryDict(request.POST.get("query", "")).urlencode()
     url = reverse("annotator:agreement", args=[study.slug])
-    return redirect(f"{url}?{query}" if query else url)
+    url = f"{url}?{query}" if query else url
+    return redirect(f"{url}#{anchor}" if anchor else url)
 
 
 @require_POST
@@ -229,6 +278,16 @@ def manage(request: HttpRequest, slug: str) -> HttpResponse:
             "settings": current,
             "n_explicit": len(assigned),
             "explicit_label": AnnotationSettings.AssignmentMode.EXPLICIT.label,
+            "layers_form": CueLayersForm(
+                initial={
+                    "layers": current.layers,
+                    "cue_annotators_mode": current.cue_annotators_mode,
+                    "cue_annotators": list(current.cue_annotators.all()) if current.pk else [],
+                }
+            ),
+            "kind_form": CueKindForm(),
+            "cue_kinds": cues.cue_kinds_ensure(study=study),
+            "default_kinds": dict(cue_selectors.DEFAULT_CUE_KINDS),
         },
     )
 
@@ -301,6 +360,26 @@ def export_linguistic(request: HttpRequest, slug: str) -> HttpResponse:
     # Both tables may be saved into one folder: the name says which is which.
     filename = f"{study.slug}-linguistic-{source}.csv"
     return _download(out.getvalue(), filename, "text/csv; charset=utf-8")
+
+
+@study_required
+def export_cues(request: HttpRequest, slug: str) -> HttpResponse:
+    """Download cues.csv (step 22's cue distributions; with source=gold, decisions one-hot)."""
+    study = get_object_or_404(Study, slug=slug)
+    gold = request.GET.get("source") == "gold"
+    out = io.StringIO()
+    exports.write_cues_csv(study=study, out=out, source="gold" if gold else "mean")
+    filename = f"{study.slug}-cues-gold.csv" if gold else f"{study.slug}-cues.csv"
+    return _download(out.getvalue(), filename, "text/csv; charset=utf-8")
+
+
+@study_required
+def export_cue_intervals(request: HttpRequest, slug: str) -> HttpResponse:
+    """Download cue_intervals.csv (every counting interval, per annotator or import)."""
+    study = get_object_or_404(Study, slug=slug)
+    out = io.StringIO()
+    exports.write_cue_intervals_csv(study=study, out=out)
+    return _download(out.getvalue(), f"{study.slug}-cue_intervals.csv", "text/csv; charset=utf-8")
 
 
 @study_required

@@ -15,7 +15,8 @@ from django.test import Client
 from django.urls import URLPattern, URLResolver, get_resolver, path, resolve, reverse
 from rest_framework.authtoken.models import Token
 
-from annotator.models import Mention
+from annotator.cues import cue_kinds_ensure
+from annotator.models import Cue, CueSource, Mention
 from core.roles import ROBOT
 from core.tokens import robot_create
 from modeling.models import ModelRun, StudyPlan
@@ -204,9 +205,19 @@ RULES: dict[str, Rule] = {
     "annotator:manage": Rule(RESEARCHER_PAGE),
     "annotator:assignments": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
     "annotator:reopen": Rule(RESEARCHER_PAGE, method="post", ok=(*FORM_POST, 404)),
+    "annotator:layers": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
+    "annotator:cue-kind-add": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
+    "annotator:cue-kind-remove": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
     "annotator:export-annotations": Rule(RESEARCHER_PAGE),
     "annotator:export-linguistic": Rule(RESEARCHER_PAGE),
+    "annotator:export-cues": Rule(RESEARCHER_PAGE),
+    "annotator:export-cue-intervals": Rule(RESEARCHER_PAGE),
     "annotator:export-agreement": Rule(RESEARCHER_PAGE),
+    "annotator:cue-adjudicate": Rule(RESEARCHER_PAGE, method="post", ok=FORM_POST),
+    "annotator:cue-imports": Rule(RESEARCHER_PAGE),
+    # Nobody has an upload waiting for its mapping in the matrix: every researcher gets 404.
+    "annotator:cue-import-map": Rule(RESEARCHER_PAGE, ok=(404,)),
+    "annotator:cue-import-remove": Rule(RESEARCHER_PAGE, method="post", ok=(404,)),
     # annotator API
     "annotator:api-mention-create": Rule(
         ANNOTATOR_API, method="post", ok=API_ANSWERS, data=empty_json
@@ -216,6 +227,12 @@ RULES: dict[str, Rule] = {
     ),
     "annotator:api-monologue-mentions": Rule(
         ANNOTATOR_API, ok=API_ANSWERS, params={"pk": "monologue_id"}
+    ),
+    "annotator:api-monologue-cues": Rule(
+        ANNOTATOR_API, ok=API_ANSWERS, params={"pk": "monologue_id"}
+    ),
+    "annotator:api-cue": Rule(
+        ANNOTATOR_API, method="patch", ok=API_ANSWERS, data=empty_json, params={"pk": "cue"}
     ),
     "annotator:api-undo": Rule(
         ANNOTATOR_API, method="post", ok=API_ANSWERS, data=empty_json, params={"pk": "monologue_id"}
@@ -343,8 +360,12 @@ STUDY_USE: dict[str, str] = {
             "annotator:manage",
             "annotator:export-annotations",
             "annotator:export-linguistic",
+            "annotator:export-cues",
+            "annotator:export-cue-intervals",
             "annotator:export-agreement",
             "annotator:api-agreement",
+            "annotator:cue-imports",
+            "annotator:cue-import-map",
             "survey:dashboard",
             "survey:settings",
             "survey:rating",
@@ -368,7 +389,12 @@ STUDY_USE: dict[str, str] = {
             "annotator:accept-majority",
             "annotator:assignments",
             "annotator:reopen",
+            "annotator:layers",
+            "annotator:cue-kind-add",
+            "annotator:cue-kind-remove",
             "annotator:api-adjudicate",
+            "annotator:cue-adjudicate",
+            "annotator:cue-import-remove",
             "survey:test-run",  # starts a participation
             "survey:rating-continuation",
             "survey:rating-every-cell",
@@ -520,6 +546,15 @@ def matrix_world(seeded_demo):
     # seed_demo made the demo researcher the owner.
     membership_add(study=study, username=users[RESEARCHER].username, role=COLLABORATOR)
     membership_add(study=study, username=users[ANALYST].username, role=ANALYST_ROLE)
+    # A cue of the demo annotator, who marks none in the demo.
+    source = CueSource.objects.create(monologue=monologue, annotator=annotator)
+    samples["cue"] = Cue.objects.create(
+        source=source,
+        kind=cue_kinds_ensure(study=study)[0],
+        scene_object=study.scene_objects.first(),
+        start_seconds=0.0,
+        end_seconds=0.5,
+    ).pk
     samples["import_job"] = ImportJob.objects.create(
         kind=ImportJob.Kind.BUNDLE,
         status=ImportJob.Status.FAILED,
