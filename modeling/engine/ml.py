@@ -15,8 +15,8 @@ stay uniform: they are not parameters at all.
 Stopping rule (step 17): the full-data fit is scipy's L-BFGS-B with ``ftol = tol`` (its test is
 exactly the relative change of the objective between iterates, ``(f_k - f_k+1) / max(|f_k|,
 |f_k+1|, 1) <= tol``) and ``gtol`` (the max-norm of the gradient over the logits), run from
-uniform and from ``random_starts`` random logits; the first start within SAME_OPTIMUM of the
-best is kept, so that a likelihood with one optimum gives the uniform start's fit.
+uniform, whose fit is kept, as every implementation of the protocol has it; ``random_starts``
+random logits only say whether the likelihood has distinct optima (then the folds search).
 
 The leave-one-out folds of step 18 are ``modeling.engine.leave_one_out``.
 """
@@ -390,6 +390,7 @@ class MaximumLikelihoodFilter(BaseEstimator):
     random_starts : int, default 3
         Random starts besides the uniform one (protocol step 17): every logit drawn from
         N(0, 1) and centred per row, from ``numpy.random.default_rng([random_state, 3])``.
+        They tell whether the likelihood has distinct optima; the uniform start's fit is kept.
     random_state : int, default 0
         Seed of the random starts.
 
@@ -410,8 +411,8 @@ class MaximumLikelihoodFilter(BaseEstimator):
     converged_ : bool
     start_objectives_ : ndarray
         The objective each start reached (uniform first; the warm start alone when given).
-    start_ : int
-        The start kept: the first whose objective is within SAME_OPTIMUM of the best.
+    best_objective_ : float
+        The best objective any start reached (above ``objective_`` when optima are distinct).
     distinct_optima_ : bool
         Whether the starts' objectives differ by more than SAME_OPTIMUM (relative).
     classes_ : tuple
@@ -482,11 +483,12 @@ class MaximumLikelihoodFilter(BaseEstimator):
             for theta0 in starts
         ]
         objectives = np.array([fit[1] for fit in fits])
-        kept = kept_start(objectives)
-        theta, objective, _, ok = fits[kept]
+        # The uniform (or the warm) start's fit, as step 17 has it, so that any implementation
+        # of the protocol reproduces the table; the others only find out about other optima.
+        theta, objective, _, ok = fits[0]
         n_iter = sum(fit[2] for fit in fits)
         self.start_objectives_ = objectives
-        self.start_ = kept
+        self.best_objective_ = float(objectives.max())
         self.distinct_optima_ = bool(_distinct(objectives))
         tables, priors = _unpack(theta[None], rows)
         self.theta_ = theta

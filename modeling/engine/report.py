@@ -439,8 +439,8 @@ def ml_starts_text(starts: Mapping[str, Any]) -> str:
     random_full = int(starts["full_starts"]) - 1
     if starts["full_distinct_optima"]:
         full = (
-            f"reached distinct optima (objectives up to {starts['full_gap']:.3g} apart), and the "
-            "best was kept"
+            f"reached distinct optima (objectives up to {starts['full_gap']:.3g} apart); the "
+            "uniform start's fit is the one reported, as the protocol has it"
         )
     else:
         full = "reached one optimum"

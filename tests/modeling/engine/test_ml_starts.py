@@ -52,23 +52,24 @@ def test_the_first_start_within_the_tolerance_of_the_best_is_kept():
     assert kept_start(np.array([-0.5, -0.5 + 0.5 * SAME_OPTIMUM])) == 0
 
 
-def test_the_full_fit_keeps_the_best_of_its_starts_and_uniform_on_a_tie(small):
+def test_the_full_fit_keeps_the_uniform_start_and_its_other_starts_find_better_optima(small):
     histograms, p_l, lengths = small
     uniform = MaximumLikelihoodFilter(random_starts=0).fit(histograms, p_l, lengths)
     several = MaximumLikelihoodFilter().fit(histograms, p_l, lengths)
     assert len(several.start_objectives_) == 4 and uniform.start_objectives_.shape == (1,)
     assert several.start_objectives_[0] == pytest.approx(uniform.objective_, rel=1e-12)
-    assert several.objective_ == several.start_objectives_[several.start_]
-    assert several.objective_ >= several.start_objectives_.max() - SAME_OPTIMUM * abs(
-        several.objective_
-    )
+    # Step 17's fit is the uniform start's, whatever the others found; they tell of better optima.
+    np.testing.assert_array_equal(several.table_, uniform.table_)
+    assert several.objective_ == several.start_objectives_[0]
+    assert several.best_objective_ == several.start_objectives_.max()
+    assert several.distinct_optima_ and several.best_objective_ > several.objective_
     again = MaximumLikelihoodFilter().fit(histograms, p_l, lengths)
     np.testing.assert_array_equal(again.table_, several.table_)
     other = MaximumLikelihoodFilter(random_state=1).fit(histograms, p_l, lengths)
     assert not np.array_equal(other.start_objectives_[1:], several.start_objectives_[1:])
     # A warm start is the one start.
     warm = MaximumLikelihoodFilter().fit(histograms, p_l, lengths, start=several)
-    assert warm.start_objectives_.shape == (1,) and warm.start_ == 0
+    assert warm.start_objectives_.shape == (1,) and warm.best_objective_ == warm.objective_
 
 
 def test_folds_from_several_starts_are_never_worse_and_often_better(small):
@@ -109,7 +110,6 @@ def test_auto_searches_the_folds_where_the_full_fit_found_distinct_optima(small,
     np.testing.assert_array_equal(auto.objective, warm.objective)
     # The full fit kept the uniform start's optimum, as with one start.
     uniform = MaximumLikelihoodFilter(random_starts=0).fit(histograms, p_l, lengths)
-    assert full.start_ == 0
     np.testing.assert_array_equal(full.table_, uniform.table_)
 
 
