@@ -117,10 +117,17 @@ class MentionOutputSerializer(serializers.ModelSerializer):
         ]
 
     def get_objects(self, mention: Mention) -> list[int]:
-        # A service that just linked the objects leaves their ids on the mention.
-        if hasattr(mention, "object_ids"):
-            return mention.object_ids
+        # A service that just linked the objects names them, which spares a query.
+        known = self.context.get("object_ids")
+        if known is not None:
+            return known
         return sorted(obj.id for obj in mention.objects_linked.all())
+
+
+def mention_change_payload(change: services.MentionChange) -> dict[str, Any]:
+    """Return the answer to a mention's creation or change: the mention and the Undo state."""
+    mention = MentionOutputSerializer(change.mention, context={"object_ids": change.object_ids})
+    return {"mention": mention.data, **change.history}
 
 
 class CueStateSerializer(serializers.Serializer):
@@ -197,7 +204,7 @@ class MentionCreateApi(BoundedBodyAPIView):
         data.is_valid(raise_exception=True)
         values = data.validated_data
         utterance = assigned_utterance_or_404(request, values["utterance"])
-        mention = services.mention_create(
+        change = services.mention_create(
             annotator=request.user,
             utterance=utterance,
             start=values["start"],
@@ -207,11 +214,7 @@ class MentionCreateApi(BoundedBodyAPIView):
             is_topic=values["is_topic"],
             suggested=values["suggested"],
         )
-        history = mention.history
-        return Response(
-            {"mention": MentionOutputSerializer(mention).data, **history},
-            status=status.HTTP_201_CREATED,
-        )
+        return Response(mention_change_payload(change), status=status.HTTP_201_CREATED)
 
 
 class MentionDetailApi(BoundedBodyAPIView):
@@ -253,7 +256,7 @@ class MentionDetailApi(BoundedBodyAPIView):
         data = self.MentionUpdateInputSerializer(data=request.data)
         data.is_valid(raise_exception=True)
         values = data.validated_data
-        mention = services.mention_update(
+        change = services.mention_update(
             annotator=request.user,
             mention=mention,
             object_ids=values.get("objects"),
@@ -261,10 +264,7 @@ class MentionDetailApi(BoundedBodyAPIView):
             note=values.get("note"),
             is_unsure=values.get("is_unsure"),
         )
-        history = selectors.history_state(
-            annotator=request.user, monologue=mention.utterance.monologue
-        )
-        return Response({"mention": MentionOutputSerializer(mention).data, **history})
+        return Response(mention_change_payload(change))
 
     @extend_schema(
         summary="Delete a mention", responses={204: OpenApiResponse(), 400: ERROR, 404: ERROR}

@@ -59,7 +59,7 @@ class MonologueCuesApi(BoundedBodyAPIView):
         data = CueInputSerializer(data=request.data)
         data.is_valid(raise_exception=True)
         values = data.validated_data
-        cue = cues.cue_create(
+        change = cues.cue_create(
             annotator=request.user,
             monologue=monologue,
             kind_id=values["kind"],
@@ -68,7 +68,8 @@ class MonologueCuesApi(BoundedBodyAPIView):
             end=values["end"],
         )
         return Response(
-            {"cue": CueOutputSerializer(cue).data, **cue.history}, status=status.HTTP_201_CREATED
+            {"cue": CueOutputSerializer(change.cue).data, **change.history},
+            status=status.HTTP_201_CREATED,
         )
 
 

@@ -3,6 +3,7 @@
 from django import forms
 from django.contrib import messages
 from django.core.exceptions import ValidationError
+from django.db.models import Count
 from django.http import HttpRequest, HttpResponse
 from django.shortcuts import get_object_or_404, redirect, render
 from django.views.decorators.http import require_POST
@@ -85,10 +86,10 @@ def _sources(study: Study) -> dict[int, list[CueSource]]:
     rows = (
         CueSource.objects.filter(monologue__study=study, annotator__isnull=True)
         .select_related("imported_by")
+        .annotate(n_cues=Count("cues"))
         .order_by("imported_name", "id")
     )
     for source in rows:
-        source.n_cues = source.cues.count()
         found.setdefault(source.monologue_id, []).append(source)
     return found
 

@@ -2,6 +2,7 @@
 
 import math
 from collections.abc import Iterable
+from dataclasses import dataclass
 from typing import Any
 
 from django.contrib.auth.models import AbstractBaseUser
@@ -24,6 +25,14 @@ UNKNOWN_OBJECT = "Unknown object for this study."
 NOT_A_NUMBER = "A cue's start and end must be numbers of seconds."
 STARTS_BEFORE_ZERO = "A cue cannot start before the recording does (0 s)."
 ENDS_BEFORE_START = "A cue must end after it starts."
+
+
+@dataclass(frozen=True)
+class CueChange:
+    """A cue just written and the Undo/Redo counts after it."""
+
+    cue: Cue
+    history: dict[str, int]
 
 
 def cue_snapshot(cue: Cue) -> dict[str, Any]:
@@ -135,7 +144,7 @@ def cue_create(
     object_id: int,
     start: float,
     end: float,
-) -> Cue:
+) -> CueChange:
     """Store a cue of annotator on monologue after checking the layer, kind, object and times."""
     duration = _open_cue_layer(annotator=annotator, monologue=monologue)
     kind = _checked_kind(study=monologue.study, kind_id=kind_id)
@@ -145,15 +154,15 @@ def cue_create(
     cue = Cue.objects.create(
         source=source, kind=kind, scene_object=scene_object, start_seconds=start, end_seconds=end
     )
-    cue.history = _log(
+    history = _log(
         annotator=annotator,
         monologue=monologue,
         kind=MentionAction.Kind.CREATE,
         layer=MentionAction.Layer.CUE,
         before=None,
         after=cue_snapshot(cue),
-    ).history
-    return cue
+    )
+    return CueChange(cue=cue, history=history)
 
 
 def _own(*, annotator: AbstractBaseUser, cue: Cue) -> Monologue:

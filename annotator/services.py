@@ -1,6 +1,7 @@
 """Write operations of annotation: mentions, undo/redo, submissions, assignments, gold."""
 
 from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 from django.contrib.auth.models import AbstractBaseUser
@@ -32,6 +33,15 @@ SUGGESTIONS_OFF_MESSAGE = "Suggestions are turned off for this study."
 NO_MENTION_LAYER = "Mentions are not annotated in this study: it annotates cues only."
 
 
+@dataclass(frozen=True)
+class MentionChange:
+    """A mention just written, its linked object ids and the Undo/Redo counts after it."""
+
+    mention: Mention
+    object_ids: list[int]
+    history: dict[str, int]
+
+
 def mention_snapshot(mention: Mention, object_ids: Sequence[int] | None = None) -> dict[str, Any]:
     """Return the JSON-safe state of a mention that undo and redo restore."""
     if object_ids is None:
@@ -51,14 +61,13 @@ def mention_snapshot(mention: Mention, object_ids: Sequence[int] | None = None) 
 
 
 def _link(mention: Mention, object_ids: Sequence[int], *, new: bool = False) -> None:
-    """Replace the mention's objects (one query each way) and remember them for the answer."""
+    """Replace the mention's objects, one query each way."""
     through = Mention.objects_linked.through
     if not new:
         through.objects.filter(mention_id=mention.id).delete()
     through.objects.bulk_create(
         through(mention_id=mention.id, sceneobject_id=object_id) for object_id in object_ids
     )
-    mention.object_ids = sorted(object_ids)
 
 
 def _open_submission(*, annotator: AbstractBaseUser, monologue: Monologue) -> Submission:
@@ -153,8 +162,8 @@ def _log(
     before: dict | None,
     after: dict | None,
     layer: str = MentionAction.Layer.MENTION,
-) -> MentionAction:
-    """Append an action to the annotator's history of monologue, dropping what was undone."""
+) -> dict[str, int]:
+    """Append an action to the annotator's history of monologue; return the Undo/Redo counts."""
     history = MentionAction.objects.filter(annotator=annotator, monologue=monologue)
     # How many actions are done and undone, and the latest seq of each, in one grouped query.
     groups = history.order_by().values_list("undone").annotate(n=Count("id"), last=Max("seq"))
@@ -162,7 +171,7 @@ def _log(
     n_done, last_done = totals.get(False, (0, 0))
     if True in totals:
         history.filter(undone=True).delete()
-    action = MentionAction.objects.create(
+    MentionAction.objects.create(
         annotator=annotator,
         monologue=monologue,
         seq=last_done + 1,
@@ -172,8 +181,7 @@ def _log(
         after=after,
     )
     # What the page's Undo and Redo buttons need, known here without another query.
-    action.history = {"can_undo": n_done + 1, "can_redo": 0}
-    return action
+    return {"can_undo": n_done + 1, "can_redo": 0}
 
 
 @transaction.atomic
@@ -187,7 +195,7 @@ def mention_create(
     object_ids: Sequence[int],
     is_topic: bool = False,
     suggested: bool = False,
-) -> Mention:
+) -> MentionChange:
     """Store a new mention after checking span, objects, assignment and submission state."""
     monologue = utterance.monologue
     _open_submission(annotator=annotator, monologue=monologue)
@@ -214,14 +222,14 @@ def mention_create(
         suggested=suggested,
     )
     _link(mention, object_ids, new=True)
-    mention.history = _log(
+    history = _log(
         annotator=annotator,
         monologue=monologue,
         kind=MentionAction.Kind.CREATE,
         before=None,
         after=mention_snapshot(mention, object_ids),
-    ).history
-    return mention
+    )
+    return MentionChange(mention=mention, object_ids=sorted(object_ids), history=history)
 
 
 @transaction.atomic
@@ -256,7 +264,7 @@ def mention_update(
     is_topic: bool | None = None,
     note: str | None = None,
     is_unsure: bool | None = None,
-) -> Mention:
+) -> MentionChange:
     """Relink a mention, set its topic or unsure flag, and/or replace its note."""
     if mention.annotator_id != annotator.pk:
         raise PermissionDenied("This is not your mention.")
@@ -285,16 +293,18 @@ def mention_update(
         mention.is_unsure = is_unsure
     mention.save()
     after = mention_snapshot(mention, object_ids if object_ids is not None else before["objects"])
-    mention.object_ids = after["objects"]
-    if after != before:
-        _log(
+    if after == before:
+        # Nothing changed, so nothing is logged and the counts are read as they stand.
+        history = selectors.history_state(annotator=annotator, monologue=monologue)
+    else:
+        history = _log(
             annotator=annotator,
             monologue=monologue,
             kind=MentionAction.Kind.UPDATE,
             before=before,
             after=after,
         )
-    return mention
+    return MentionChange(mention=mention, object_ids=after["objects"], history=history)
 
 
 @transaction.atomic

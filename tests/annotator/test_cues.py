@@ -18,7 +18,7 @@ from tests.factories import AnnotatorFactory, SceneObjectFactory, StudyFactory
 pytestmark = pytest.mark.django_db
 
 
-def mark(annotator, data, *, kind="gesture", obj="tube", start=0.5, end=1.0):
+def mark_change(annotator, data, *, kind="gesture", obj="tube", start=0.5, end=1.0):
     return cues.cue_create(
         annotator=annotator,
         monologue=data["monologue"],
@@ -29,14 +29,19 @@ def mark(annotator, data, *, kind="gesture", obj="tube", start=0.5, end=1.0):
     )
 
 
+def mark(annotator, data, **kw):
+    return mark_change(annotator, data, **kw).cue
+
+
 def test_a_cue_is_stored_with_its_source_and_logged(cue_study):
     annotator = AnnotatorFactory()
-    cue = mark(annotator, cue_study)
+    result = mark_change(annotator, cue_study)
+    cue = result.cue
     assert cue.source.annotator == annotator
     assert (cue.start_seconds, cue.end_seconds, cue.kind.name) == (0.5, 1.0, "gesture")
     action = MentionAction.objects.get(annotator=annotator)
     assert (action.layer, action.kind) == ("cue", "create")
-    assert cue.history == {"can_undo": 1, "can_redo": 0}
+    assert result.history == {"can_undo": 1, "can_redo": 0}
 
 
 def test_every_study_gets_gaze_and_gesture_once(small_study):

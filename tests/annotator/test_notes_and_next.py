@@ -35,7 +35,7 @@ def mention(small_study, annotator):
         end=24,
         text="it",
         object_ids=[small_study["tube"].id],
-    )
+    ).mention
 
 
 def url(mention) -> str:

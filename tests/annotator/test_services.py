@@ -11,7 +11,7 @@ from tests.factories import MonologueFactory, SceneObjectFactory, UserFactory
 TEXT = "Take the tube and put it in the box."
 
 
-def create(annotator, s, start, end, objects=None, **kw):
+def change(annotator, s, start, end, objects=None, **kw):
     utterance = kw.pop("utterance", s["u1"])
     return services.mention_create(
         annotator=annotator,
@@ -22,6 +22,10 @@ def create(annotator, s, start, end, objects=None, **kw):
         object_ids=[o.id for o in ([s["tube"]] if objects is None else objects)],
         **kw,
     )
+
+
+def create(annotator, s, start, end, objects=None, **kw):
+    return change(annotator, s, start, end, objects, **kw).mention
 
 
 def test_create_stores_span_objects_and_logs_the_action(small_study, annotator):
@@ -177,8 +181,8 @@ def test_a_new_action_drops_the_redo_history(small_study, annotator):
     create(annotator, small_study, 5, 13)
     create(annotator, small_study, 14, 17)  # "and"
     services.action_undo(annotator=annotator, monologue=monologue)
-    mention = create(annotator, small_study, 31, 34)
-    assert mention.history == {"can_undo": 2, "can_redo": 0}
+    result = change(annotator, small_study, 31, 34)
+    assert result.history == {"can_undo": 2, "can_redo": 0}
     assert list(MentionAction.objects.values_list("seq", "undone")) == [(1, False), (2, False)]
     with pytest.raises(ValidationError, match="Nothing to redo"):
         services.action_redo(annotator=annotator, monologue=monologue)

@@ -37,7 +37,7 @@ def link(annotator, utterance, text, *objects, suggested=False):
         text=text,
         object_ids=[o.id for o in objects],
         suggested=suggested,
-    )
+    ).mention
 
 
 def texts(annotator, monologue):

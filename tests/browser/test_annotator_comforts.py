@@ -33,7 +33,7 @@ def link(user, study, text, slug, *, order=1, topic=False):
         text=text,
         object_ids=[study.scene_objects.get(slug=slug).id],
         is_topic=topic,
-    )
+    ).mention
 
 
 def wait_saved(page):
