@@ -4,6 +4,7 @@ import json
 import os
 import shutil
 import stat
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 from typing import Any
@@ -12,6 +13,7 @@ from django.contrib.auth.models import AbstractBaseUser
 from django.core.files.base import ContentFile
 from django.db import transaction
 from django.db.models import Model
+from jsonschema import Draft202012Validator, validators
 
 from core.bodies import BodyError, decode_json
 from modeling.engine.problems import Problems
@@ -185,6 +187,209 @@ def study_export(*, study: Study, directory: Path) -> Path:
     return path
 
 
+# The manifest's shape, declared: types, required keys, non-empty texts, positive orders, slugs
+# and file paths. Each rule carries the problem it reports ("message", formatted with the
+# offending value and its type) and where ("up" drops that many steps of the value's path,
+# "down" names a key below it). What depends on the database (column limits, existing slugs),
+# on other values (orders 1..n, duplicates, probe points at word ends, polygons) or on the files
+# themselves stays in the reader below, with the validators the builder's forms share.
+
+
+def _rule(message: str, *, up: int = 0, down: str = "", **keywords: Any) -> dict[str, Any]:
+    return {**keywords, "message": message, "up": up, "down": down}
+
+
+def _type_rule(key: str) -> dict[str, Any]:
+    message = f"'{key}' must be a string, not {{type}}"
+    return _rule(message, up=1, type="string", missing=f"'{key}' is missing")
+
+
+def _text_rules(model: type[Model], key: str) -> tuple[dict, list[dict]]:
+    """Return the property schema of a text field and its required rule if it needs a value."""
+    if model._meta.get_field(key).blank:
+        return _type_rule(key), []
+    empty = _rule(f"'{key}' must not be empty", up=1, pattern=r"\S")
+    return {"allOf": [_type_rule(key), empty]}, [_rule(f"'{key}' is missing", required=[key])]
+
+
+def _record(
+    model: type[Model],
+    *,
+    texts: Sequence[str] = (),
+    integers: Sequence[str] = (),
+    slug: bool = False,
+    **properties: dict[str, Any],
+) -> dict[str, Any]:
+    """Return the schema of one entry stored as a row of model."""
+    required: list[dict] = []
+    for key in (*texts, *(["slug"] if slug else [])):
+        properties[key], needed = _text_rules(model, key)
+        required += needed
+    if slug:
+        pattern = _rule(
+            "slug {value!r} may hold only a-z, 0-9, '-' and '_'",
+            up=1,
+            pattern=r"\A\Z|" + SLUG_RE.pattern,
+        )
+        properties["slug"] = {"allOf": [properties["slug"], pattern]}
+    for key in integers:
+        message = f"'{key}' must be a positive integer, not {{value!r}}"
+        properties[key] = _rule(message, up=1, type="integer", minimum=1)
+        required.append(_rule(message.format(value=None), required=[key]))
+    return {"type": "object", "properties": properties, "allOf": required}
+
+
+def _list_of(schema: dict[str, Any], message: str = "must be a list of objects") -> dict:
+    return {
+        "allOf": [_rule(message, type="array")],
+        "items": {"allOf": [_rule(message, up=1, type="object"), schema]},
+    }
+
+
+def _path(message: str, *, up: int = 0, down: str = "", optional: bool = False) -> dict:
+    """Return the rule of a file path; an optional one may be left out, null or empty."""
+    rule = _rule(message, up=up, down=down, type="string", minLength=1)
+    if not optional:
+        return rule
+    return {"if": {"not": {"enum": [None, "", 0, False, [], {}]}}, "then": rule}
+
+
+PATH_REQUIRED = "a file path is required, not {value!r}"
+PROBE_POINTS_LIST = "'probe_points' must be a list of character offsets"
+ENVELOPE_SCHEMA = _rule(
+    "the top level must be an object",
+    type="object",
+    properties={
+        "schema": _rule(f"expected {SCHEMA!r}, found {{value!r}}", const=SCHEMA),
+    },
+    allOf=[
+        _rule(f"expected {SCHEMA!r}, found None", down="schema", required=["schema"]),
+    ],
+)
+
+
+def _manifest_schema() -> dict[str, Any]:
+    """Return the schema of study.json but for the study's own fields."""
+    utterance = _record(
+        Utterance,
+        texts=["text"],
+        integers=["order"],
+        audio=_path(PATH_REQUIRED, optional=True),
+        probe_points={
+            "allOf": [_rule(PROBE_POINTS_LIST, up=1, type="array")],
+            "items": _rule(PROBE_POINTS_LIST, up=2, type="integer"),
+        },
+    )
+    utterances = "'utterances' must be a non-empty list"
+    monologue = _record(
+        Monologue,
+        texts=["title", "description"],
+        integers=["order"],
+        slug=True,
+        utterances={
+            "allOf": [_rule(utterances, up=1, type="array", minItems=1)],
+            "items": {"allOf": [_rule("must be an object", type="object"), utterance]},
+        },
+        recording=_path(PATH_REQUIRED, optional=True),
+        timing=_path(PATH_REQUIRED, optional=True),
+    )
+    monologue["allOf"].append(_rule(utterances, required=["utterances"]))
+    aliases = "'aliases' must be a list of strings"
+    scene_object = _record(
+        SceneObject,
+        texts=["label", "colour"],
+        integers=["order"],
+        slug=True,
+        aliases={
+            "allOf": [_rule(aliases, up=1, type="array")],
+            "items": {
+                "allOf": [
+                    _rule(aliases, up=2, type="string"),
+                    _rule("an alias must not hold a comma", up=2, pattern=r"\A[^,]*\Z"),
+                ]
+            },
+        },
+    )
+    distractor = _record(
+        DistractorScene, texts=["label"], integers=["order"], image=_path(PATH_REQUIRED, up=1)
+    )
+    distractor["allOf"].append(_rule(PATH_REQUIRED.format(value=None), required=["image"]))
+    scene = "must be an object with an 'image'"
+    return {
+        "type": "object",
+        "properties": {
+            # Its fields are checked on their own (_STUDY_VALIDATORS), as if it were {} when
+            # it is not an object, so that each missing field is reported as well.
+            "study": _rule("must be an object", type="object"),
+            "scene": {
+                "allOf": [
+                    _rule(scene, type="object"),
+                    _rule(PATH_REQUIRED.format(value=None), down="image", required=["image"]),
+                ],
+                "properties": {"image": _path(PATH_REQUIRED)},
+            },
+            "objects": _list_of(scene_object),
+            "hotspots": _rule("must be an object mapping object slugs to polygons", type="object"),
+            "monologues": _list_of(monologue),
+            "distractors": _list_of(distractor),
+            "lexicon": {
+                "allOf": [_rule("must be a list of {{word, pronunciation}}", type="array")],
+                "items": _rule("must be an object", type="object"),
+            },
+        },
+        "allOf": [
+            _rule("must be an object", down="study", required=["study"]),
+            _rule(scene, down="scene", required=["scene"]),
+        ],
+    }
+
+
+def _integer_only(checker, instance: object) -> bool:
+    # JSON Schema counts 2.0 as an integer; an order or an offset must be written as one.
+    return isinstance(instance, int) and not isinstance(instance, bool)
+
+
+_Validator = validators.extend(
+    Draft202012Validator,
+    type_checker=Draft202012Validator.TYPE_CHECKER.redefine("integer", _integer_only),
+)
+ENVELOPE_VALIDATOR = _Validator(ENVELOPE_SCHEMA)
+MANIFEST_VALIDATOR = _Validator(_manifest_schema())
+# A slug given on import replaces the manifest's own, which is then not checked.
+_STUDY_TEXTS = ["title", "description", "consent_text", "guidelines"]
+_STUDY_VALIDATORS = {
+    given: _Validator(_record(Study, texts=_STUDY_TEXTS, slug=not given)) for given in (False, True)
+}
+_SLUG_VALIDATOR = _Validator(_record(Study, slug=True))
+
+
+def _where(path: Sequence[str | int]) -> str:
+    where = ""
+    for step in path:
+        where += f"[{step}]" if isinstance(step, int) else f".{step}" if where else step
+    return where
+
+
+def schema_problems(
+    validator: Draft202012Validator, instance: object, *, at: Sequence[str | int] = ()
+) -> list[tuple[str, str]]:
+    """Return (where, message) of each rule of the schema that instance (found at at) breaks."""
+    found: dict[tuple[str, str], None] = {}
+    for error in validator.iter_errors(instance):
+        rule = error.schema
+        if "message" not in rule:
+            continue  # a grouping schema: the rule under it that failed reports itself
+        path = [*at, *error.absolute_path]
+        path = path[: len(path) - rule["up"]] + ([rule["down"]] if rule["down"] else [])
+        value = error.instance
+        if value is None and "missing" in rule:
+            message = rule["missing"]
+        else:
+            message = rule["message"].format(value=value, type=type(value).__name__)
+        found[(_where(path), message)] = None
+    return list(found)
+
+
 @dataclass
 class _Checker:
     """Collect the problems of one manifest, each prefixed with where it was found."""
@@ -193,41 +398,30 @@ class _Checker:
     problems: list[str]
 
     def add(self, where: str, message: str) -> None:
-        self.problems.append(f"{MANIFEST}: {where}: {message}")
+        self.problems.append(
+            f"{MANIFEST}: {where}: {message}" if where else f"{MANIFEST}: {message}"
+        )
 
     def text(self, data: dict, key: str, where: str, model: type[Model]) -> str:
-        """Return data[key], reporting why model's field key could not store it."""
-        value = self.string(data, key, where, model)
+        """Return data[key] (the schema checked its type), reporting what model's field refuses."""
+        value = data.get(key)
+        if not isinstance(value, str):
+            return ""
         if value.strip():
             self.fits(model, key, value, where)
-        return value
-
-    def string(self, data: dict, key: str, where: str, model: type[Model]) -> str:
-        """Return data[key] if it is a string, and not blank where the field needs a value."""
-        required = not model._meta.get_field(key).blank
-        value = data.get(key, None if required else "")
-        if value is None:
-            self.add(where, f"'{key}' is missing")
-            return ""
-        if not isinstance(value, str):
-            self.add(where, f"'{key}' must be a string, not {type(value).__name__}")
-            return ""
-        if required and not value.strip():
-            self.add(where, f"'{key}' must not be empty")
         return value
 
     def integer(self, data: dict, key: str, where: str, model: type[Model]) -> int | None:
         value = data.get(key)
         if not isinstance(value, int) or isinstance(value, bool) or value < 1:
-            self.add(where, f"'{key}' must be a positive integer, not {value!r}")
             return None
         return value if self.fits(model, key, value, where) else None
 
     def slug(self, data: dict, where: str, model: type[Model]) -> str:
-        value = self.string(data, "slug", where, model)
-        if value and not SLUG_RE.fullmatch(value):
-            self.add(where, f"slug {value!r} may hold only a-z, 0-9, '-' and '_'")
-        elif value:
+        value = data.get("slug")
+        if not isinstance(value, str):
+            return ""
+        if value and SLUG_RE.fullmatch(value):
             self.fits(model, "slug", value, where)
         return value
 
@@ -241,8 +435,7 @@ class _Checker:
     def file(self, relative: object, where: str, limit: int) -> bytes | None:
         """Return at most limit + 1 bytes of a regular file inside the bundle, or report why not."""
         if not isinstance(relative, str) or not relative:
-            self.add(where, f"a file path is required, not {relative!r}")
-            return None
+            return None  # the schema reported it
         pure = PurePosixPath(relative)
         if "\x00" in relative or pure.is_absolute() or ".." in pure.parts:
             self.add(where, f"{relative!r} must be a path inside the bundle")
@@ -331,10 +524,10 @@ def _read_inside(directory: Path, relative: str, limit: int) -> bytes:
         return stream.read(limit + 1)
 
 
-def _check_list(checker: _Checker, manifest: dict, key: str) -> list[dict]:
+def _entries(manifest: dict, key: str) -> list[dict]:
+    """Return the list of objects under key, or none when the schema refused its shape."""
     value = manifest.get(key, [])
     if not isinstance(value, list) or not all(isinstance(item, dict) for item in value):
-        checker.add(key, "must be a list of objects")
         return []
     return value
 
@@ -342,12 +535,8 @@ def _check_list(checker: _Checker, manifest: dict, key: str) -> list[dict]:
 def _aliases(checker: _Checker, entry: dict, where: str) -> str:
     """Return an object's aliases as the database keeps them; bundles before aliases have none."""
     value = entry.get("aliases", [])
-    if not isinstance(value, list) or not all(isinstance(item, str) for item in value):
-        checker.add(where, "'aliases' must be a list of strings")
-        return ""
-    if any("," in item for item in value):
-        checker.add(where, "an alias must not hold a comma")
-        return ""
+    if not isinstance(value, list) or not all(isinstance(i, str) and "," not in i for i in value):
+        return ""  # the schema reported it
     joined = ", ".join(item.strip() for item in value)
     problems = alias_problems(joined) if value else []
     problems = problems or field_problems(SceneObject, "aliases", joined)
@@ -363,8 +552,7 @@ def _probe_points(checker: _Checker, entry: dict, text: str, where: str) -> list
     if not isinstance(raw, list) or not all(
         isinstance(o, int) and not isinstance(o, bool) for o in raw
     ):
-        checker.add(where, "'probe_points' must be a list of character offsets")
-        return []
+        return []  # the schema reported it
     wrong = [o for o in raw if o not in allowed]
     if wrong:
         checker.add(
@@ -398,26 +586,27 @@ def bundle_read(*, directory: Path, slug: str | None = None) -> dict[str, Any]:
         manifest = decode_json(raw, max_bytes=MAX_MANIFEST_BYTES)
     except BodyError as error:
         raise BundleError([f"{MANIFEST}: {error}"]) from None
-    if not isinstance(manifest, dict):
-        raise BundleError([f"{MANIFEST}: the top level must be an object"])
-    if manifest.get("schema") != SCHEMA:
-        raise BundleError(
-            [f"{MANIFEST}: schema: expected {SCHEMA!r}, found {manifest.get('schema')!r}"]
-        )
-
     checker = _Checker(directory, [])
+    for where, message in schema_problems(ENVELOPE_VALIDATOR, manifest):
+        checker.add(where, message)
+    if checker.problems:
+        raise BundleError(checker.problems)
     study_data = manifest.get("study")
     if not isinstance(study_data, dict):
-        checker.add("study", "must be an object")
         study_data = {}
+    for where, message in [
+        *schema_problems(MANIFEST_VALIDATOR, manifest),
+        *schema_problems(_STUDY_VALIDATORS[slug is not None], study_data, at=["study"]),
+    ]:
+        checker.add(where, message)
+    if slug is not None:
+        for _, message in schema_problems(_SLUG_VALIDATOR, {"slug": slug}):
+            checker.add("--slug", message)
     study = {
         "slug": checker.slug({"slug": slug}, "--slug", Study)
         if slug is not None
         else checker.slug(study_data, "study", Study),
-        **{
-            key: checker.text(study_data, key, "study", Study)
-            for key in ("title", "description", "consent_text", "guidelines")
-        },
+        **{key: checker.text(study_data, key, "study", Study) for key in _STUDY_TEXTS},
     }
     if study["slug"] in RESERVED_STUDY_SLUGS:
         checker.add("study.slug", f"{study['slug']!r} names a page of the study builder")
@@ -426,13 +615,11 @@ def bundle_read(*, directory: Path, slug: str | None = None) -> dict[str, Any]:
 
     scene = None
     scene_data = manifest.get("scene")
-    if not isinstance(scene_data, dict):
-        checker.add("scene", "must be an object with an 'image'")
-    else:
+    if isinstance(scene_data, dict):
         scene = checker.image(scene_data.get("image"), "scene.image")
 
     objects = []
-    for index, entry in enumerate(_check_list(checker, manifest, "objects")):
+    for index, entry in enumerate(_entries(manifest, "objects")):
         where = f"objects[{index}]"
         colour = checker.text(entry, "colour", where, SceneObject)
         objects.append(
@@ -451,7 +638,6 @@ def bundle_read(*, directory: Path, slug: str | None = None) -> dict[str, Any]:
 
     hotspots = manifest.get("hotspots", {})
     if not isinstance(hotspots, dict):
-        checker.add("hotspots", "must be an object mapping object slugs to polygons")
         hotspots = {}
     known = {o["slug"] for o in objects}
     for object_slug, polygon in hotspots.items():
@@ -465,17 +651,15 @@ def bundle_read(*, directory: Path, slug: str | None = None) -> dict[str, Any]:
         entry["polygon"] = hotspots.get(entry["slug"])
 
     monologues = []
-    for index, entry in enumerate(_check_list(checker, manifest, "monologues")):
+    for index, entry in enumerate(_entries(manifest, "monologues")):
         where = f"monologues[{index}]"
         utterances = []
         raw_utterances = entry.get("utterances")
-        if not isinstance(raw_utterances, list) or not raw_utterances:
-            checker.add(where, "'utterances' must be a non-empty list")
+        if not isinstance(raw_utterances, list):
             raw_utterances = []
         for u_index, u_entry in enumerate(raw_utterances):
             u_where = f"{where}.utterances[{u_index}]"
             if not isinstance(u_entry, dict):
-                checker.add(u_where, "must be an object")
                 continue
             audio = u_entry.get("audio")
             text = checker.text(u_entry, "text", u_where, Utterance)
@@ -518,7 +702,7 @@ def bundle_read(*, directory: Path, slug: str | None = None) -> dict[str, Any]:
     _check_unique(checker, [m["order"] for m in monologues], "monologues", "monologue order")
 
     distractors = []
-    for index, entry in enumerate(_check_list(checker, manifest, "distractors")):
+    for index, entry in enumerate(_entries(manifest, "distractors")):
         where = f"distractors[{index}]"
         distractors.append(
             {
@@ -546,13 +730,11 @@ def bundle_read(*, directory: Path, slug: str | None = None) -> dict[str, Any]:
 def _lexicon_read(checker: _Checker, manifest: dict) -> list[dict[str, str]]:
     raw = manifest.get("lexicon", [])
     if not isinstance(raw, list):
-        checker.add("lexicon", "must be a list of {word, pronunciation}")
         return []
     entries = []
     for index, entry in enumerate(raw):
         where = f"lexicon[{index}]"
         if not isinstance(entry, dict):
-            checker.add(where, "must be an object")
             continue
         try:
             word = lexicon_word_checked(str(entry.get("word", "")))

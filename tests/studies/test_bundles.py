@@ -437,3 +437,72 @@ def test_deeply_nested_manifest_is_refused(bundle, settings):
         '{"schema": "givenness.study/1", "x": ' + "[" * 100000 + "]" * 100000 + "}"
     )
     assert_refused(bundle, settings, "study.json: The JSON is nested more than 16 levels deep.")
+
+
+def _set(*path, value=None, delete=False):
+    """Return a change of the manifest that sets (or deletes) the value at path."""
+
+    def change(manifest):
+        target = manifest
+        for step in path[:-1]:
+            target = target[step]
+        if delete:
+            del target[path[-1]]
+        else:
+            target[path[-1]] = value
+
+    return change
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (_set("schema", delete=True), "schema: expected 'givenness.study/1', found None"),
+        (_set("study", value=5), "study: must be an object"),
+        (_set("study", value=5), "study: 'title' is missing"),
+        (_set("study", "title", value=5), "study: 'title' must be a string, not int"),
+        (_set("study", "title", value=None), "study: 'title' is missing"),
+        (_set("study", "title", value=" "), "study: 'title' must not be empty"),
+        (_set("study", "description", value=[]), "study: 'description' must be a string, not list"),
+        (_set("study", "slug", value="Tube"), "study: slug 'Tube' may hold only a-z, 0-9"),
+        (_set("scene", delete=True), "scene: must be an object with an 'image'"),
+        (_set("scene", "image", delete=True), "scene.image: a file path is required, not None"),
+        (_set("objects", value={}), "objects: must be a list of objects"),
+        (_set("objects", 0, "order", value=0), "objects[0]: 'order' must be a positive integer, not 0"),
+        (_set("objects", 0, "order", value=2.0), "objects[0]: 'order' must be a positive integer, not 2.0"),
+        (_set("objects", 0, "order", value=True), "objects[0]: 'order' must be a positive integer, not True"),
+        (_set("objects", 0, "order", delete=True), "objects[0]: 'order' must be a positive integer, not None"),
+        (_set("objects", 0, "aliases", value=[1]), "objects[0]: 'aliases' must be a list of strings"),
+        (_set("objects", 0, "aliases", value=["a,b"]), "objects[0]: an alias must not hold a comma"),
+        (_set("hotspots", value=[]), "hotspots: must be an object mapping object slugs to polygons"),
+        (_set("monologues", 0, "utterances", value=[]), "monologues[0]: 'utterances' must be a non-empty list"),
+        (_set("monologues", 0, "utterances", 0, value=5), "monologues[0].utterances[0]: must be an object"),
+        (
+            _set("monologues", 0, "utterances", 0, "probe_points", value=[1.5]),
+            "monologues[0].utterances[0]: 'probe_points' must be a list of character offsets",
+        ),
+        (
+            _set("monologues", 0, "utterances", 0, "audio", value=5),
+            "monologues[0].utterances[0].audio: a file path is required, not 5",
+        ),
+        (_set("monologues", 0, "recording", value=[1]), "monologues[0].recording: a file path is required"),
+        (_set("distractors", 0, "image", value=""), "distractors[0]: a file path is required, not ''"),
+        (_set("lexicon", value={}), "lexicon: must be a list of {word, pronunciation}"),
+        (_set("lexicon", value=[5]), "lexicon[0]: must be an object"),
+    ],
+)  # fmt: skip
+def test_a_manifest_of_the_wrong_shape_is_refused_with_where_and_why(
+    bundle, settings, change, message
+):
+    edit_manifest(bundle, change)
+    assert_refused(bundle, settings, f"study.json: {message}")
+
+
+def test_a_slug_given_on_import_is_checked_instead_of_the_manifests(bundle, settings):
+    edit_manifest(bundle, lambda m: m["study"].update({"slug": "Not A Slug"}))
+    with pytest.raises(BundleError) as error:
+        study_import(directory=bundle, slug="Copy")
+    assert error.value.problems == [
+        "study.json: --slug: slug 'Copy' may hold only a-z, 0-9, '-' and '_'"
+    ]
+    assert study_import(directory=bundle, slug="copy").slug == "copy"
