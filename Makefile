@@ -67,7 +67,7 @@ format: install
 # pytest-xdist workers for the tests that need no browser: one per CPU unless set.
 WORKERS ?= auto
 
-test: lint test-parallel test-browser
+test: lint test-parallel test-browser test-deploy
 
 # Every test but the browser ones, spread over the workers, each with its own test database.
 test-parallel: install
