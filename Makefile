@@ -6,7 +6,7 @@ HOST ?= 127.0.0.1
 PORT ?= 8000
 export DEBUG ?= 1
 
-.PHONY: run install lock migrate seed lint format test test-parallel test-browser test-deploy test-fast bench clean
+.PHONY: run install lock migrate seed lint format test test-parallel test-parallel-db test-browser test-deploy test-fast bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -72,6 +72,11 @@ test: lint test-parallel test-browser
 # Every test but the browser ones, spread over the workers, each with its own test database.
 test-parallel: install
 	$(BIN)/python -m pytest -n $(WORKERS) -m "not browser and not deploy"
+
+# Only those of them that reach a database (tests/conftest.py marks the others nodb): .ci/run
+# runs all of them on PostgreSQL, then these again on SQLite.
+test-parallel-db: install
+	$(BIN)/python -m pytest -n $(WORKERS) -m "not browser and not deploy and not nodb"
 
 # The browser tests in their own run: each worker starts its own Chromium and live server, so
 # their number stays at two whatever the CPUs (the tests wait on them with fixed timeouts).

@@ -5,6 +5,29 @@ from django.core.management import call_command
 
 from studies.management.commands.seed_demo import DEMO_BUNDLE, DEMO_SLUG
 
+# A test whose fixtures include none of these cannot reach a database: pytest-django refuses it.
+DATABASE_FIXTURES = frozenset(
+    {
+        "db",
+        "transactional_db",
+        "django_db_reset_sequences",
+        "django_db_serialized_rollback",
+        "_django_db_helper",
+        "live_server",
+    }
+)
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_collection_modifyitems(config, items):
+    """Mark the tests that touch no database ``nodb``: CI runs them once, not per database."""
+    for item in items:
+        uses_database = item.get_closest_marker("django_db") is not None or any(
+            name in DATABASE_FIXTURES for name in getattr(item, "fixturenames", ())
+        )
+        if not uses_database:
+            item.add_marker(pytest.mark.nodb)
+
 
 @pytest.fixture(autouse=True)
 def _media_root(settings, tmp_path_factory):
