@@ -24,8 +24,8 @@ class Command(BaseCommand):
             "--source",
             choices=selectors.LINGUISTIC_SOURCES,
             default="gold",
-            help="linguistic.csv from the annotators' mean only, or with adjudicated gold "
-            "replacing it where set (default).",
+            help="linguistic.csv and cues.csv from the annotators' mean only, or with "
+            "adjudicated gold and cue decisions replacing it where set (default).",
         )
 
     def handle(self, *args, slug, directory, source, **options):
@@ -36,7 +36,7 @@ class Command(BaseCommand):
         with open(directory / "linguistic.csv", "w", encoding="utf-8", newline="") as out:
             n_rows = exports.write_linguistic_csv(study=study, out=out, source=source)
         with open(directory / "cues.csv", "w", encoding="utf-8", newline="") as out:
-            n_cue_rows = exports.write_cues_csv(study=study, out=out)
+            n_cue_rows = exports.write_cues_csv(study=study, out=out, source=source)
         with open(directory / "cue_intervals.csv", "w", encoding="utf-8", newline="") as out:
             n_intervals = exports.write_cue_intervals_csv(study=study, out=out)
         with open(directory / "agreement.json", "w", encoding="utf-8") as out:
