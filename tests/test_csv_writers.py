@@ -34,6 +34,9 @@ def _csv_downloads(study, run) -> list[str]:
         reverse("annotator:export-annotations", args=[slug]),
         reverse("annotator:export-linguistic", args=[slug]),
         reverse("annotator:export-linguistic", args=[slug]) + "?source=gold",
+        reverse("annotator:export-cues", args=[slug]),
+        reverse("annotator:export-cues", args=[slug]) + "?source=gold",
+        reverse("annotator:export-cue-intervals", args=[slug]),
         *(reverse("survey:export", args=[slug, kind]) for kind in KINDS),
         reverse("modeling:export_forms", args=[slug]),
         *(reverse("modeling:table", args=[slug, run.pk, name]) for name in CSV_TABLES),
@@ -68,9 +71,9 @@ def test_every_csv_export_ends_its_lines_with_a_line_feed_only(seeded_demo, tmp_
     )  # fmt: skip
     for path in sorted(tmp_path.rglob("*.csv")):
         files[str(path.relative_to(tmp_path))] = path.read_bytes()
-    # annotator 3, survey 4, forms.csv 1, run tables 9; export_annotations 2,
-    # export_engine_data 3 (with forms.csv), evaluate_study 3.
-    assert len(files) == 3 + 4 + 1 + 9 + 2 + 3 + 3, sorted(files)
+    # annotator 3 and cues 3, survey 4, forms.csv 1, run tables 9; export_annotations 4 (with
+    # cues.csv and cue_intervals.csv), export_engine_data 3 (with forms.csv), evaluate_study 3.
+    assert len(files) == 3 + 3 + 4 + 1 + 9 + 4 + 3 + 3, sorted(files)
     for name, data in files.items():
         assert data.endswith(b"\n"), name
         assert b"\r" not in data, f"{name} ends a line with CRLF"
