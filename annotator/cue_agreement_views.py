@@ -8,7 +8,7 @@ from django.views.decorators.http import require_POST
 
 from annotator.cue_adjudications import cue_adjudication_set
 from annotator.forms import CueAdjudicationForm
-from annotator.views import _back_to_agreement, _form_errors
+from annotator.views import _back_to_agreement, form_errors
 from studies.access import study_required
 from studies.models import Study
 
@@ -20,7 +20,7 @@ def cue_adjudicate(request: HttpRequest, slug: str) -> HttpResponse:
     study = get_object_or_404(Study, slug=slug)
     form = CueAdjudicationForm(request.POST, study=study)
     if not form.is_valid():
-        messages.error(request, _form_errors(form))
+        messages.error(request, form_errors(form))
         return _back_to_agreement(request, study, anchor="cue-agreement")
     try:
         cue_adjudication_set(

@@ -8,12 +8,9 @@ from django.views.decorators.http import require_POST
 
 from annotator import cues
 from annotator.cue_forms import CueKindForm, CueKindRemoveForm, CueLayersForm
+from annotator.views import form_errors
 from studies.access import study_required
 from studies.models import Study
-
-
-def _errors(form) -> str:
-    return " ".join(e for errors in form.errors.values() for e in errors)
 
 
 def _saved_or_refused(request: HttpRequest, study: Study, action, success: str) -> HttpResponse:
@@ -34,7 +31,7 @@ def layers_save(request: HttpRequest, slug: str) -> HttpResponse:
     study = get_object_or_404(Study, slug=slug)
     form = CueLayersForm(request.POST)
     if not form.is_valid():
-        messages.error(request, _errors(form))
+        messages.error(request, form_errors(form))
         return redirect("annotator:manage", study.slug)
     values = form.cleaned_data
     return _saved_or_refused(
@@ -57,7 +54,7 @@ def kind_add(request: HttpRequest, slug: str) -> HttpResponse:
     study = get_object_or_404(Study, slug=slug)
     form = CueKindForm(request.POST)
     if not form.is_valid():
-        messages.error(request, _errors(form))
+        messages.error(request, form_errors(form))
         return redirect("annotator:manage", study.slug)
     values = form.cleaned_data
     return _saved_or_refused(
@@ -75,7 +72,7 @@ def kind_remove(request: HttpRequest, slug: str) -> HttpResponse:
     study = get_object_or_404(Study, slug=slug)
     form = CueKindRemoveForm(request.POST, study=study)
     if not form.is_valid():
-        messages.error(request, _errors(form))
+        messages.error(request, form_errors(form))
         return redirect("annotator:manage", study.slug)
     kind = form.cleaned_data["kind"]
     return _saved_or_refused(

@@ -188,7 +188,8 @@ def _cue_agreement_context(study: Study, monologue: str | None, scene_object: st
     }
 
 
-def _form_errors(form) -> str:
+def form_errors(form) -> str:
+    """Return a form's errors as one line for a message."""
     return " ".join(e for errors in form.errors.values() for e in errors)
 
 
@@ -208,7 +209,7 @@ def adjudicate(request: HttpRequest, slug: str) -> HttpResponse:
     study = get_object_or_404(Study, slug=slug)
     form = AdjudicationForm(request.POST, study=study)
     if not form.is_valid():
-        messages.error(request, _form_errors(form))
+        messages.error(request, form_errors(form))
         return _back_to_agreement(request, study)
     try:
         services.adjudication_set(
@@ -299,7 +300,7 @@ def assignments_save(request: HttpRequest, slug: str) -> HttpResponse:
     study = get_object_or_404(Study, slug=slug)
     form = AssignmentsForm(request.POST)
     if not form.is_valid():
-        messages.error(request, _form_errors(form))
+        messages.error(request, form_errors(form))
         return redirect("annotator:manage", study.slug)
     pairs = form.cleaned_data["pair"]
     try:
@@ -318,7 +319,7 @@ def reopen(request: HttpRequest, slug: str) -> HttpResponse:
     study = get_object_or_404(Study, slug=slug)
     form = ReopenForm(request.POST, study=study)
     if not form.is_valid():
-        messages.error(request, _form_errors(form))
+        messages.error(request, form_errors(form))
         return redirect("annotator:manage", study.slug)
     submission = form.cleaned_data["submission"]
     try:
