@@ -1,87 +1,102 @@
 """The one settings module is driven by the environment and safe by default."""
 
-import json
 import os
+import re
+import runpy
 import subprocess
 import sys
 from pathlib import Path
+from unittest import mock
 
 import pytest
+from django.core.exceptions import ImproperlyConfigured
 from django.db import connection
 
 ROOT = Path(__file__).resolve().parent.parent
-PRINT_SETTINGS = (
-    "import json, django; django.setup(); from django.conf import settings as s; "
-    "print(json.dumps({'debug': s.DEBUG, 'engine': s.DATABASES['default']['ENGINE'], "
-    "'name': str(s.DATABASES['default']['NAME']), 'secure': s.SESSION_COOKIE_SECURE}))"
-)
 
 
-def run(code_or_args: list[str], **env: str) -> subprocess.CompletedProcess:
+def environment_of(**env: str) -> dict[str, str]:
+    """Return this process's environment without the suite's own settings, plus env."""
     environment = {
         k: v
         for k, v in os.environ.items()
         if k not in {"DEBUG", "SECRET_KEY", "DATABASE_URL", "DJANGO_ALLOW_ASYNC_UNSAFE"}
     }
     environment.update(env, DJANGO_SETTINGS_MODULE="config.settings")
+    return environment
+
+
+def run(code_or_args: list[str], **env: str) -> subprocess.CompletedProcess:
+    """Run Python in a new process under environment_of(**env)."""
     return subprocess.run(
         [sys.executable, *code_or_args],
         cwd=ROOT,
-        env=environment,
+        env=environment_of(**env),
         capture_output=True,
         text=True,
         timeout=120,
     )
 
 
+def settings_of(**env: str) -> dict:
+    """Return the values config/settings.py builds under environment_of(**env), in this process."""
+    # The module only reads the environment and builds values, so evaluating it again here
+    # gives what a new process would, for the cost of an exec instead of a django.setup().
+    with mock.patch.dict(os.environ, environment_of(**env), clear=True):
+        return runpy.run_path(str(ROOT / "config" / "settings.py"))
+
+
+def refused(message: str):
+    """Expect the settings to be refused with message."""
+    return pytest.raises(ImproperlyConfigured, match=re.escape(message))
+
+
 def test_secret_key_is_required_when_debug_is_off():
-    result = run(["-c", PRINT_SETTINGS])
-    assert result.returncode != 0
-    assert "SECRET_KEY is required when DEBUG is off" in result.stderr
+    with refused("SECRET_KEY is required when DEBUG is off"):
+        settings_of()
 
 
 def test_debug_defaults_to_off():
-    result = run(["-c", PRINT_SETTINGS], SECRET_KEY="x" * 60)
-    assert result.returncode == 0, result.stderr
-    values = json.loads(result.stdout)
-    assert values["debug"] is False
-    assert values["secure"] is True
+    values = settings_of(SECRET_KEY="x" * 60)
+    assert values["DEBUG"] is False
+    assert values["SESSION_COOKIE_SECURE"] is True
 
 
 def test_debug_on_needs_no_secret_key():
-    result = run(["-c", PRINT_SETTINGS], DEBUG="1")
-    assert result.returncode == 0, result.stderr
-    assert json.loads(result.stdout)["debug"] is True
+    assert settings_of(DEBUG="1")["DEBUG"] is True
 
 
 def test_a_prolific_token_key_that_is_no_fernet_key_is_refused():
-    result = run(["-c", PRINT_SETTINGS], DEBUG="1", PROLIFIC_TOKEN_KEY="not-a-key")
-    assert result.returncode != 0
-    assert "PROLIFIC_TOKEN_KEY must be a Fernet key" in result.stderr
+    with refused("PROLIFIC_TOKEN_KEY must be a Fernet key"):
+        settings_of(DEBUG="1", PROLIFIC_TOKEN_KEY="not-a-key")
 
 
 def test_bad_boolean_is_refused():
-    result = run(["-c", PRINT_SETTINGS], DEBUG="maybe")
-    assert "DEBUG must be a boolean" in result.stderr
+    with refused("DEBUG must be a boolean"):
+        settings_of(DEBUG="maybe")
 
 
 def test_sqlite_in_the_project_folder_by_default():
-    values = json.loads(run(["-c", PRINT_SETTINGS], DEBUG="1").stdout)
-    assert values["engine"] == "django.db.backends.sqlite3"
-    assert values["name"] == str(ROOT / "db.sqlite3")
+    database = settings_of(DEBUG="1")["DATABASES"]["default"]
+    assert database["ENGINE"] == "django.db.backends.sqlite3"
+    assert str(database["NAME"]) == str(ROOT / "db.sqlite3")
 
 
+# A new process evaluates the settings module with a process id of its own; no django.setup().
 PRINT_TEST_DATABASE = (
-    "import django; django.setup(); from django.conf import settings as s; "
-    "print(s.DATABASES['default']['TEST']['NAME'])"
+    "from config import settings as s; print(s.DATABASES['default']['TEST']['NAME'])"
 )
 
 
 def test_each_test_process_has_its_own_sqlite_test_database():
     names = [
-        run(["-c", PRINT_TEST_DATABASE], DEBUG="1", PYTEST_XDIST_WORKER=worker).stdout.strip()
-        for worker in ("gw0", "gw1", "gw0")
+        settings_of(DEBUG="1", PYTEST_XDIST_WORKER=worker)["DATABASES"]["default"]["TEST"]["NAME"]
+        for worker in ("gw0", "gw1")
     ]
+    # The third run needs a process id of its own.
+    names.append(
+        run(["-c", PRINT_TEST_DATABASE], DEBUG="1", PYTEST_XDIST_WORKER="gw0").stdout.strip()
+    )
     assert all(Path(name).parent == ROOT for name in names), names
     assert "-gw0-" in names[0] and "-gw1-" in names[1], names
     # Two runs in one checkout have workers of the same name, but never the same file.
@@ -90,14 +105,13 @@ def test_each_test_process_has_its_own_sqlite_test_database():
 
 
 def test_database_url_is_honoured():
-    result = run(
-        ["-c", PRINT_SETTINGS],
+    values = settings_of(
         DEBUG="1",
         DATABASE_URL="postgres://someone@db.example:5432/givenness_prod",
     )
-    values = json.loads(result.stdout)
-    assert values["engine"] == "django.db.backends.postgresql"
-    assert values["name"] == "givenness_prod"
+    database = values["DATABASES"]["default"]
+    assert database["ENGINE"] == "django.db.backends.postgresql"
+    assert str(database["NAME"]) == "givenness_prod"
 
 
 def test_deploy_check_is_clean_with_production_settings():
@@ -132,19 +146,15 @@ def test_deploy_check_is_clean_with_the_settings_of_several_hosts():
 
 
 def test_samesite_can_be_relaxed_for_framed_studies_and_is_checked():
-    code = "import django; django.setup(); from django.conf import settings as s; print(s.CSRF_COOKIE_SAMESITE)"
-    assert run(["-c", code], DEBUG="1", CSRF_COOKIE_SAMESITE="None").stdout.strip() == "None"
-    assert run(["-c", code], DEBUG="1").stdout.strip() == "Lax"
-    result = run(["-c", code], DEBUG="1", CSRF_COOKIE_SAMESITE="none")
-    assert "CSRF_COOKIE_SAMESITE must be one of Lax, Strict, None, not 'none'" in result.stderr
+    assert settings_of(DEBUG="1", CSRF_COOKIE_SAMESITE="None")["CSRF_COOKIE_SAMESITE"] == "None"
+    assert settings_of(DEBUG="1")["CSRF_COOKIE_SAMESITE"] == "Lax"
+    with refused("CSRF_COOKIE_SAMESITE must be one of Lax, Strict, None, not 'none'"):
+        settings_of(DEBUG="1", CSRF_COOKIE_SAMESITE="none")
 
 
 def test_sqlite_transactions_take_the_write_lock_at_once():
-    code = (
-        "import django; django.setup(); from django.conf import settings as s; "
-        "print(s.DATABASES['default']['OPTIONS']['transaction_mode'])"
-    )
-    assert run(["-c", code], DEBUG="1").stdout.strip() == "IMMEDIATE"
+    database = settings_of(DEBUG="1")["DATABASES"]["default"]
+    assert database["OPTIONS"]["transaction_mode"] == "IMMEDIATE"
 
 
 def test_the_wsgi_application_loads_every_view_at_start_and_freezes_them():
@@ -172,8 +182,6 @@ def test_the_wsgi_application_builds_the_url_index_and_templates_at_start():
 
 
 def test_gunicorn_runs_one_threaded_worker_per_cpu_unless_told_otherwise(monkeypatch):
-    import runpy
-
     monkeypatch.delenv("WEB_CONCURRENCY", raising=False)
     monkeypatch.delenv("GUNICORN_THREADS", raising=False)
     monkeypatch.delenv("BACKLOG", raising=False)
@@ -203,20 +211,21 @@ def test_gunicorn_reads_its_settings_from_the_project_folder():
     assert printed["workers"] == "3"
 
 
-PRINT_PROTECTION = (
-    "import json, django; django.setup(); from django.conf import settings as s; "
-    "print(json.dumps({'limit': s.AXES_FAILURE_LIMIT, "
-    "'cooloff': s.AXES_COOLOFF_TIME.total_seconds(), "
-    "'rates': s.REST_FRAMEWORK['DEFAULT_THROTTLE_RATES'], "
-    "'proxies': s.REST_FRAMEWORK['NUM_PROXIES'], 'cache': s.CACHES['default']['BACKEND'], "
-    "'backends': s.AUTHENTICATION_BACKENDS}))"
-)
+def protection_of(**env: str) -> dict:
+    """Return the lock-out, throttle, proxy and cache settings under env."""
+    s = settings_of(**env)
+    return {
+        "limit": s["AXES_FAILURE_LIMIT"],
+        "cooloff": s["AXES_COOLOFF_TIME"].total_seconds(),
+        "rates": s["REST_FRAMEWORK"]["DEFAULT_THROTTLE_RATES"],
+        "proxies": s["REST_FRAMEWORK"]["NUM_PROXIES"],
+        "cache": s["CACHES"]["default"]["BACKEND"],
+        "backends": s["AUTHENTICATION_BACKENDS"],
+    }
 
 
 def test_lockout_throttles_and_proxies_have_safe_defaults():
-    result = run(["-c", PRINT_PROTECTION], DEBUG="1")
-    assert result.returncode == 0, result.stderr
-    values = json.loads(result.stdout)
+    values = protection_of(DEBUG="1")
     assert values["limit"] == 5 and values["cooloff"] == 15 * 60
     assert values["rates"] == {
         "anon": "5/second",
@@ -231,8 +240,7 @@ def test_lockout_throttles_and_proxies_have_safe_defaults():
 
 
 def test_lockout_throttles_and_proxies_follow_the_environment():
-    result = run(
-        ["-c", PRINT_PROTECTION],
+    values = protection_of(
         DEBUG="1",
         LOGIN_FAILURE_LIMIT="10",
         LOGIN_COOLOFF_MINUTES="60",
@@ -241,7 +249,6 @@ def test_lockout_throttles_and_proxies_follow_the_environment():
         THROTTLE_PARTICIPANT_ENTRY="1000/hour",
         TRUSTED_PROXIES="1",
     )
-    values = json.loads(result.stdout)
     assert values["limit"] == 10 and values["cooloff"] == 3600
     assert values["rates"] == {
         "anon": "100/minute",
@@ -252,33 +259,31 @@ def test_lockout_throttles_and_proxies_follow_the_environment():
 
 
 def test_bad_rates_and_counts_are_refused_with_the_variable_named():
-    result = run(["-c", PRINT_PROTECTION], DEBUG="1", THROTTLE_API_USER="20 per second")
-    assert (
+    with refused(
         "THROTTLE_API_USER must be a rate such as 20/second (second, minute, hour or day), "
-        "not '20 per second'" in result.stderr
-    )
-    result = run(["-c", PRINT_PROTECTION], DEBUG="1", LOGIN_FAILURE_LIMIT="0")
-    assert "LOGIN_FAILURE_LIMIT must be a whole number >= 1, not '0'" in result.stderr
-    result = run(["-c", PRINT_PROTECTION], DEBUG="1", TRUSTED_PROXIES="-1")
-    assert "TRUSTED_PROXIES must be a whole number >= 0, not '-1'" in result.stderr
+        "not '20 per second'"
+    ):
+        settings_of(DEBUG="1", THROTTLE_API_USER="20 per second")
+    with refused("LOGIN_FAILURE_LIMIT must be a whole number >= 1, not '0'"):
+        settings_of(DEBUG="1", LOGIN_FAILURE_LIMIT="0")
+    with refused("TRUSTED_PROXIES must be a whole number >= 0, not '-1'"):
+        settings_of(DEBUG="1", TRUSTED_PROXIES="-1")
 
 
-PRINT_STORAGE = (
-    "import json, django; django.setup(); from django.conf import settings as s; "
-    "print(json.dumps(s.STORAGES['default']))"
-)
+def media_storage_of(**env: str) -> dict:
+    """Return the media store's settings under env."""
+    return settings_of(**env)["STORAGES"]["default"]
 
 
 def test_the_media_storage_follows_the_environment():
-    default = json.loads(run(["-c", PRINT_STORAGE], DEBUG="1").stdout)
+    default = media_storage_of(DEBUG="1")
     assert default == {"BACKEND": "django.core.files.storage.FileSystemStorage", "OPTIONS": {}}
-    result = run(
-        ["-c", PRINT_STORAGE],
+    storage = media_storage_of(
         DEBUG="1",
         MEDIA_STORAGE_BACKEND="django.core.files.storage.InMemoryStorage",
         MEDIA_STORAGE_OPTIONS='{"location": "x"}',
     )
-    assert json.loads(result.stdout) == {
+    assert storage == {
         "BACKEND": "django.core.files.storage.InMemoryStorage",
         "OPTIONS": {"location": "x"},
     }
@@ -286,40 +291,33 @@ def test_the_media_storage_follows_the_environment():
 
 @pytest.mark.parametrize("value", ["{not json", "[1, 2]"])
 def test_bad_media_storage_options_are_refused(value):
-    result = run(["-c", PRINT_STORAGE], DEBUG="1", MEDIA_STORAGE_OPTIONS=value)
-    assert result.returncode != 0
-    assert "MEDIA_STORAGE_OPTIONS must be a JSON object" in result.stderr
+    with refused("MEDIA_STORAGE_OPTIONS must be a JSON object"):
+        media_storage_of(DEBUG="1", MEDIA_STORAGE_OPTIONS=value)
 
 
-PRINT_IMPORT_LIMITS = (
-    "import django; django.setup(); from django.conf import settings as s; "
-    "print(s.BACKGROUND_IMPORT_BYTES, s.ENGINE_UPLOAD_MAX_BYTES)"
-)
+def import_limits_of(**env: str) -> tuple[int, int]:
+    """Return the background-import and engine-upload limits under env."""
+    s = settings_of(**env)
+    return s["BACKGROUND_IMPORT_BYTES"], s["ENGINE_UPLOAD_MAX_BYTES"]
 
 
 def test_the_import_limits_follow_the_environment():
-    assert run(["-c", PRINT_IMPORT_LIMITS], DEBUG="1").stdout.split() == ["4194304", "104857600"]
-    result = run(
-        ["-c", PRINT_IMPORT_LIMITS],
+    assert import_limits_of(DEBUG="1") == (4194304, 104857600)
+    limits = import_limits_of(
         DEBUG="1",
         BACKGROUND_IMPORT_BYTES="0",
         ENGINE_UPLOAD_MAX_BYTES="2048",
     )
-    assert result.stdout.split() == ["0", "2048"]
-    refused = run(["-c", PRINT_IMPORT_LIMITS], DEBUG="1", ENGINE_UPLOAD_MAX_BYTES="0")
-    assert refused.returncode != 0
-    assert "ENGINE_UPLOAD_MAX_BYTES must be a whole number >= 1, not '0'" in refused.stderr
+    assert limits == (0, 2048)
+    with refused("ENGINE_UPLOAD_MAX_BYTES must be a whole number >= 1, not '0'"):
+        import_limits_of(DEBUG="1", ENGINE_UPLOAD_MAX_BYTES="0")
 
 
 def test_api_docs_are_closed_unless_the_environment_opens_them():
-    code = (
-        "import django; django.setup(); from django.conf import settings as s; "
-        "print(s.API_DOCS_PUBLIC)"
-    )
-    assert run(["-c", code], DEBUG="1").stdout.strip() == "False"
-    assert run(["-c", code], DEBUG="1", API_DOCS_PUBLIC="1").stdout.strip() == "True"
-    result = run(["-c", code], DEBUG="1", API_DOCS_PUBLIC="open")
-    assert "API_DOCS_PUBLIC must be a boolean" in result.stderr
+    assert settings_of(DEBUG="1")["API_DOCS_PUBLIC"] is False
+    assert settings_of(DEBUG="1", API_DOCS_PUBLIC="1")["API_DOCS_PUBLIC"] is True
+    with refused("API_DOCS_PUBLIC must be a boolean"):
+        settings_of(DEBUG="1", API_DOCS_PUBLIC="open")
 
 
 def wsgi_get(path: str, cookie: str) -> int:
@@ -364,8 +362,7 @@ def test_a_request_after_the_servers_side_of_a_kept_connection_died_succeeds(mon
 
 
 def test_media_storage_s3_takes_its_bucket_from_the_environment():
-    result = run(
-        ["-c", PRINT_STORAGE],
+    storage = media_storage_of(
         DEBUG="1",
         MEDIA_STORAGE="s3",
         AWS_STORAGE_BUCKET_NAME="givenness-media",
@@ -375,7 +372,6 @@ def test_media_storage_s3_takes_its_bucket_from_the_environment():
         AWS_SECRET_ACCESS_KEY="secret",
         AWS_DEFAULT_ACL="private",
     )
-    storage = json.loads(result.stdout)
     assert storage["BACKEND"] == "studies.storage.S3MediaStorage"
     assert storage["OPTIONS"] == {
         "bucket_name": "givenness-media",
@@ -397,20 +393,17 @@ def test_media_storage_s3_takes_its_bucket_from_the_environment():
     ],
 )
 def test_a_bad_media_storage_is_refused(env, message):
-    result = run(["-c", PRINT_STORAGE], DEBUG="1", **env)
-    assert result.returncode != 0
-    assert message in result.stderr
+    with refused(message):
+        media_storage_of(DEBUG="1", **env)
 
 
-PRINT_CURSORS = (
-    "import django; django.setup(); from django.conf import settings as s; "
-    "print(s.DATABASES['default']['DISABLE_SERVER_SIDE_CURSORS'])"
-)
+def server_side_cursors_off(**env: str) -> bool:
+    """Return whether the database's server-side cursors are off under env."""
+    return settings_of(**env)["DATABASES"]["default"]["DISABLE_SERVER_SIDE_CURSORS"]
 
 
 def test_pgbouncer_transaction_pooling_turns_server_side_cursors_off():
-    assert run(["-c", PRINT_CURSORS], DEBUG="1").stdout.strip() == "False"
-    pooled = run(["-c", PRINT_CURSORS], DEBUG="1", PGBOUNCER_TRANSACTION_POOLING="1")
-    assert pooled.stdout.strip() == "True"
-    refused = run(["-c", PRINT_CURSORS], DEBUG="1", PGBOUNCER_TRANSACTION_POOLING="maybe")
-    assert "PGBOUNCER_TRANSACTION_POOLING must be a boolean" in refused.stderr
+    assert server_side_cursors_off(DEBUG="1") is False
+    assert server_side_cursors_off(DEBUG="1", PGBOUNCER_TRANSACTION_POOLING="1") is True
+    with refused("PGBOUNCER_TRANSACTION_POOLING must be a boolean"):
+        server_side_cursors_off(DEBUG="1", PGBOUNCER_TRANSACTION_POOLING="maybe")
