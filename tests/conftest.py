@@ -83,6 +83,53 @@ def _no_random_cache_cull(monkeypatch):
     monkeypatch.setattr(cache, "CULL_CHECK_CHANCE", 0.0)
 
 
+_ALIGNMENTS: dict = {}
+
+
+@pytest.fixture(autouse=True)
+def _memoised_alignments(monkeypatch):
+    """Decode each distinct (recording, words, lexicon, beams) once per test process.
+
+    The aligner is a pure function of them, and the demo's four recordings are aligned again by
+    every test that imports the demo (a second of pocketsphinx each time); a memoised alignment
+    reports the progress its first one did. tests/studies/test_alignment*.py test the aligner.
+    """
+    import copy
+    import hashlib
+
+    from studies import aligner
+
+    real = aligner.align
+
+    def align(samples, words, *, lexicon=None, beams=aligner.BEAMS, progress=None):
+        key = (
+            hashlib.sha256(samples.tobytes()).hexdigest(),
+            samples.dtype.str,
+            tuple(words),
+            tuple(sorted((lexicon or {}).items())),
+            tuple(beams),
+        )
+        if key not in _ALIGNMENTS:
+            reported = []
+
+            def record(*step):
+                reported.append(step)
+                if progress is not None:
+                    progress(*step)
+
+            _ALIGNMENTS[key] = (
+                real(samples, words, lexicon=lexicon, beams=beams, progress=record),
+                reported,
+            )
+        result, reported = _ALIGNMENTS[key]
+        if progress is not None:
+            for step in reported:
+                progress(*step)
+        return copy.deepcopy(result)
+
+    monkeypatch.setattr(aligner, "align", align)
+
+
 _EVALUATIONS: dict = {}
 
 
@@ -146,14 +193,19 @@ def _memoised_evaluations(monkeypatch):
 
 
 @pytest.fixture
-def demo_study(db):
-    """Import the demo study ofai-tube from its bundle (no other app's demo data)."""
-    from studies.bundles import study_import
+def demo_study(db, _demo_study_dump):
+    """Return the demo study ofai-tube as its bundle imports it (no other app's demo data).
+
+    The bundle is imported once per session (_demo_study_dump); each test loads its rows and
+    saves its files through the test's own storage.
+    """
     from studies.models import Study
 
-    return Study.objects.filter(slug=DEMO_SLUG).first() or study_import(
-        directory=DEMO_BUNDLE, status=Study.LIVE
-    )
+    study = Study.objects.filter(slug=DEMO_SLUG).first()
+    if study is None:
+        _load(_demo_study_dump)
+        study = Study.objects.get(slug=DEMO_SLUG)
+    return study
 
 
 # Rows that migrations and their post_migrate signals make in every test database (a flush
@@ -169,12 +221,12 @@ _NOT_DEMO_DATA = (
 )
 
 
-@pytest.fixture(scope="session")
-def _seeded_demo_dump(django_db_setup, django_db_blocker, tmp_path_factory):
-    """Run seed_demo once per session and return its rows (a fixture file) and its media folder.
+def _dump_of(make, folder, django_db_blocker, *, debug: bool):
+    """Run make() once in a transaction that is rolled back; return its rows and media folder.
 
-    It runs in a transaction that is rolled back, so the test database stays empty, with the
-    settings the suite's autouse fixtures give every test.
+    The rows are a fixture file of every table but _NOT_DEMO_DATA, the media what make() saved.
+    make() runs with the settings the suite's autouse fixtures give every test (and DEBUG as
+    given), so that loading the dump in a test (_load) gives what make() would have made there.
     """
     from django.apps import apps
     from django.conf import settings
@@ -184,14 +236,13 @@ def _seeded_demo_dump(django_db_setup, django_db_blocker, tmp_path_factory):
 
     from core import cache
 
-    folder = tmp_path_factory.mktemp("seeded_demo")
     rows, media = folder / "rows.json", folder / "media"
     filesystem = {"BACKEND": "django.core.files.storage.FileSystemStorage"}
     with (
         django_db_blocker.unblock(),
         pytest.MonkeyPatch.context() as monkeypatch,
         override_settings(
-            DEBUG=True,
+            DEBUG=debug,
             MEDIA_ROOT=media,
             STORAGES={**settings.STORAGES, "default": filesystem},
             TASKS=IMMEDIATE_TASKS,
@@ -201,7 +252,7 @@ def _seeded_demo_dump(django_db_setup, django_db_blocker, tmp_path_factory):
         monkeypatch.setattr(cache, "CULL_CHECK_CHANCE", 0.0)
         _memoise_evaluations(monkeypatch)
         with transaction.atomic():
-            call_command("seed_demo", stdout=open("/dev/null", "w"))  # noqa: SIM115
+            make()
             call_command(
                 "dumpdata",
                 exclude=list(_NOT_DEMO_DATA),
@@ -219,15 +270,54 @@ def _seeded_demo_dump(django_db_setup, django_db_blocker, tmp_path_factory):
             transaction.set_rollback(True)
         if connection.vendor == "sqlite":
             # SQLite's key counters roll back with the rows; PostgreSQL's sequences do not. Keep
-            # them past the dump's keys, so that a row a test writes before loading the dump gets
-            # a key of its own instead of being overwritten by a demo row.
+            # them past the dump's keys (and any earlier dump's), so that a row a test writes
+            # before loading a dump gets a key of its own instead of being overwritten by it.
             with transaction.atomic(), connection.cursor() as cursor:
                 for table, top in tops.items():
+                    cursor.execute("SELECT seq FROM sqlite_sequence WHERE name = %s", [table])
+                    kept = cursor.fetchone()
                     cursor.execute("DELETE FROM sqlite_sequence WHERE name = %s", [table])
                     cursor.execute(
-                        "INSERT INTO sqlite_sequence (name, seq) VALUES (%s, %s)", [table, top]
+                        "INSERT INTO sqlite_sequence (name, seq) VALUES (%s, %s)",
+                        [table, max(top, kept[0] if kept else 0)],
                     )
     return rows, media
+
+
+def _load(dump) -> None:
+    """Load a dump's rows (_dump_of) and save its files through the test's own storage."""
+    from django.core.files import File
+    from django.core.files.storage import default_storage
+
+    rows, media = dump
+    call_command("loaddata", str(rows), verbosity=0)
+    for path in sorted(p for p in media.rglob("*") if p.is_file()):
+        name = path.relative_to(media).as_posix()
+        with path.open("rb") as content:
+            saved = default_storage.save(name, File(content))
+        assert saved == name, f"the demo's file {name} was saved as {saved}"
+
+
+@pytest.fixture(scope="session")
+def _demo_study_dump(django_db_setup, django_db_blocker, tmp_path_factory):
+    """Import the demo study's bundle once per session and return its rows and media folder."""
+    from studies.bundles import study_import
+    from studies.models import Study
+
+    def make():
+        study_import(directory=DEMO_BUNDLE, status=Study.LIVE)
+
+    return _dump_of(make, tmp_path_factory.mktemp("demo_study"), django_db_blocker, debug=False)
+
+
+@pytest.fixture(scope="session")
+def _seeded_demo_dump(django_db_setup, django_db_blocker, tmp_path_factory):
+    """Run seed_demo once per session and return its rows (a fixture file) and its media folder."""
+
+    def make():
+        call_command("seed_demo", stdout=open("/dev/null", "w"))  # noqa: SIM115
+
+    return _dump_of(make, tmp_path_factory.mktemp("seeded_demo"), django_db_blocker, debug=True)
 
 
 @pytest.fixture
@@ -239,20 +329,11 @@ def seeded_demo(request, db, settings, _seeded_demo_dump, _memoised_evaluations)
     `researcher`, if it has one, is a collaborator on them, as if the owner had added them on the
     people page.
     """
-    from django.core.files import File
-    from django.core.files.storage import default_storage
-
     from studies.memberships import COLLABORATOR, membership_add
     from studies.models import Study
 
     settings.DEBUG = True
-    rows, media = _seeded_demo_dump
-    call_command("loaddata", str(rows), verbosity=0)
-    for path in sorted(p for p in media.rglob("*") if p.is_file()):
-        name = path.relative_to(media).as_posix()
-        with path.open("rb") as content:
-            saved = default_storage.save(name, File(content))
-        assert saved == name, f"the demo's file {name} was saved as {saved}"
+    _load(_seeded_demo_dump)
     if "researcher" in request.fixturenames:
         researcher = request.getfixturevalue("researcher")
         for study in Study.objects.filter(memberships__role="owner"):
