@@ -1,8 +1,9 @@
 """The headphone screening in Chromium: calibration and both tests, passed and failed, on a
-laptop (1366 x 768) and a phone, with axe-core; and how long the whole screening takes."""
+laptop (1366 x 768) and a phone, with axe-core. Its sounds play in real time (4 s a trial), so
+each test hears as few trials as what it checks needs; benchmarks/headphone_screen.py times the
+whole screening."""
 
 import re
-import time
 
 import pytest
 
@@ -19,13 +20,11 @@ pytestmark = pytest.mark.django_db(transaction=True)
 LAPTOP = {"width": 1366, "height": 768}
 PHONE = {"width": 375, "height": 740}
 PROLIFIC = "?PROLIFIC_PID=hppid&STUDY_ID=s1&SESSION_ID=x1"
-# A participant's time to choose an answer once the sounds have ended, for the measure.
-THINK_SECONDS = 2.0
 
 
-def screened(study, **fields) -> None:
+def screened(study, headphone_screen: str = "both", **fields) -> None:
     SurveySettingsFactory(study=study, memorise_seconds=1)
-    survey_settings_update(study=study, headphone_screen="both", **fields)
+    survey_settings_update(study=study, headphone_screen=headphone_screen, **fields)
     only_cell(study, "m2", 1)
 
 
@@ -97,14 +96,16 @@ def take_test(
             assert answered.filter(answer__isnull=False).count() == i + 1
 
 
-def test_laptop_calibration_and_both_tests_passed(page, demo_study):
+def test_calibration_and_both_tests_passed_on_a_laptop_then_a_phone(page, demo_study):
+    """The antiphase test on a laptop, then the Huggins test on a phone: each page fits both."""
     screened(demo_study)
     page.set_viewport_size(LAPTOP)
     page.goto(f"/s/{demo_study.slug}/")
     page.get_by_role("button", name="I agree").click()
     calibrate(page, "Step 2 of 11: Sound level")
     take_test(page, wrong=1, progress="Step 3 of 11: Headphone check", double=True)
-    take_test(page, progress="Step 4 of 11: Headphone check")
+    page.set_viewport_size(PHONE)
+    take_test(page, wrong=1, progress="Step 4 of 11: Headphone check")
     page.wait_for_url(re.compile(r"/memorise/$"))
     participant = Participant.objects.get()
     assert participant.state == State.MEMORISE and participant.cell is not None
@@ -115,33 +116,21 @@ def test_laptop_calibration_and_both_tests_passed(page, demo_study):
 
 
 def test_laptop_huggins_failed_ends_before_the_study(page, demo_study):
-    screened(demo_study)
+    screened(demo_study, headphone_screen="huggins")
     page.set_viewport_size(LAPTOP)
     page.goto(f"/s/{demo_study.slug}/")
     page.get_by_role("button", name="I agree").click()
-    calibrate(page, "Step 2 of 11: Sound level")
-    take_test(page)
-    take_test(page, wrong=2)
+    calibrate(page, "Step 2 of 10: Sound level")
+    take_test(page, wrong=2, progress="Step 3 of 10: Headphone check")
     page.wait_for_url(re.compile(r"/screened-out/$"))
-    check(page, "Step 11 of 11: Done")
+    check(page, "Step 10 of 10: Done")
     participant = Participant.objects.get()
     assert participant.state == State.SCREENED_OUT and participant.cell is None
+    assert not participant.screen_trials.filter(screen="antiphase").exists()
     code = page.locator("[data-completion-code]").inner_text()
     assert code == participant.completion_code
     page.reload()
     assert page.url.endswith("/screened-out/")
-
-
-def test_phone_calibration_and_both_tests_passed(page, demo_study):
-    screened(demo_study)
-    page.set_viewport_size(PHONE)
-    page.goto(f"/s/{demo_study.slug}/")
-    page.get_by_role("button", name="I agree").click()
-    calibrate(page, "Step 2 of 11: Sound level")
-    take_test(page, progress="Step 3 of 11: Headphone check")
-    take_test(page, wrong=1, progress="Step 4 of 11: Headphone check")
-    page.wait_for_url(re.compile(r"/memorise/$"))
-    assert Participant.objects.get().cell is not None
 
 
 @pytest.mark.strict_csp  # the pages' own scripts, under the app's Content-Security-Policy
@@ -159,29 +148,3 @@ def test_phone_antiphase_failed_goes_back_to_prolific_with_the_screen_out_code(p
     participant = Participant.objects.get()
     assert participant.state == State.SCREENED_OUT
     assert not participant.screen_trials.filter(screen="huggins").exists()
-
-
-def test_measure_the_screenings_duration(page, demo_study, capsys):
-    """Time calibration and both tests at 2 s per answer; the figure is docs/performance.md's."""
-    screened(demo_study)
-    page.set_viewport_size(LAPTOP)
-    page.goto(f"/s/{demo_study.slug}/")
-    page.get_by_role("button", name="I agree").click()
-    page.wait_for_url(re.compile(r"/calibration/$"))
-    start = time.monotonic()
-    page.get_by_role("button", name="Play sound").click()
-    page.wait_for_selector("[data-continue]:enabled")
-    page.wait_for_timeout(5000)  # setting the volume on the steady sound
-    page.get_by_role("button", name="The level is comfortable: continue").click()
-    take_test(page, think=THINK_SECONDS)
-    take_test(page, think=THINK_SECONDS)
-    page.wait_for_url(re.compile(r"/memorise/$"))
-    seconds = time.monotonic() - start
-    participant = Participant.objects.get()
-    sounds = sum(t.stimulus.seconds for t in participant.screen_trials.select_related("stimulus"))
-    with capsys.disabled():
-        print(
-            f"\nheadphone screening: {seconds:.1f} s in Chromium "
-            f"(sounds {sounds:.1f} s, 12 answers at {THINK_SECONDS:.0f} s, 5 s of calibration)"
-        )
-    assert seconds < 180
