@@ -79,11 +79,16 @@ PAGES = {
 
 
 @pytest.mark.django_db(transaction=True)
-@pytest.mark.parametrize("name", list(PAGES))
-def test_researcher_page_has_no_serious_accessibility_violation(page, login, seeded_demo, name):
+def test_no_researcher_page_has_a_serious_accessibility_violation(page, login, seeded_demo):
+    """Every page of PAGES in one signed-in session: one seeded demo, not one per page."""
     login("researcher", "demo-researcher")
-    response = page.goto(PAGES[name]())
-    assert response.status < 500
-    page.wait_for_load_state("networkidle")
-    violations = serious_violations(page)
-    assert violations == [], "\n".join(violations)
+    failures = {}
+    for name, url in PAGES.items():
+        response = page.goto(url())
+        if response.status >= 500:
+            failures[name] = [f"status {response.status}"]
+            continue
+        page.wait_for_load_state("networkidle")
+        if violations := serious_violations(page):
+            failures[name] = violations
+    assert failures == {}, "\n".join(f"{name}: {'; '.join(v)}" for name, v in failures.items())
