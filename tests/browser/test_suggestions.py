@@ -346,9 +346,11 @@ def test_a_number_key_links_the_annotators_own_words_never_the_suggestion_pointe
     page.locator(".utterance-number").first.click()
     page.wait_for_selector(".mention.selected", state="detached")
     page.keyboard.press("2")
-    hint = page.locator("#hint")
-    assert hint.inner_text().startswith("Nothing is selected, so key 2 changed nothing")
-    assert "Enter goes to the suggestion pointed out" in hint.inner_text()
+    # Read once: the hint line goes back to its default after a while, which a slow machine
+    # can reach between two reads.
+    hint = page.locator("#hint").inner_text()
+    assert hint.startswith("Nothing is selected, so key 2 changed nothing")
+    assert "Enter goes to the suggestion pointed out" in hint
     page.keyboard.press("t")
     settled(page)
     assert stored(user) == ([(1, 22, 24, "it", ["tube"], False, False, "", False)], 0)

@@ -38,7 +38,10 @@ def test_the_planner_plans_csf_mm_ml_against_csf_ml_from_the_simulator(
     assert "csf_mm_ml" in client.get(plan.get_absolute_url()).content.decode()
 
 
-def test_a_plan_without_a_cue_strength_takes_the_default(client, researcher, finished_run):
+def test_a_plan_without_a_cue_strength_takes_the_default(
+    client, researcher, finished_run, database_tasks
+):
+    # Queued, not computed: the default is in the plan's parameters from the start.
     client.force_login(researcher)
     url = reverse("modeling:plan", args=[finished_run.study.slug])
     data = {k: v for k, v in CUE_FORM.items() if k != "cue_strength"}
