@@ -1,5 +1,10 @@
 """Fixtures shared by the whole suite."""
 
+import fcntl
+import json
+import os
+from pathlib import Path
+
 import pytest
 from django.core.management import call_command
 
@@ -221,67 +226,105 @@ _NOT_DEMO_DATA = (
 )
 
 
-def _dump_of(make, folder, django_db_blocker, *, debug: bool):
-    """Run make() once in a transaction that is rolled back; return its rows and media folder.
+# Where the dumps are kept: GIVENNESS_TEST_DUMPS (.ci/run gives its steps one fresh folder, so
+# that the PostgreSQL, browser and SQLite runs share them), else the folder the test processes
+# of one run share (pytest-xdist's workers' common base folder).
+DUMPS_ENV = "GIVENNESS_TEST_DUMPS"
 
-    The rows are a fixture file of every table but _NOT_DEMO_DATA, the media what make() saved.
-    make() runs with the settings the suite's autouse fixtures give every test (and DEBUG as
-    given), so that loading the dump in a test (_load) gives what make() would have made there.
+
+def _dumps_folder(tmp_path_factory) -> Path:
+    shared = os.environ.get(DUMPS_ENV)
+    if shared:
+        return Path(shared)
+    base = tmp_path_factory.getbasetemp()
+    return base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+
+
+def _dump_of(make, name, tmp_path_factory, django_db_blocker, *, debug: bool):
+    """Return the rows and media folder of make(), made once for every process that shares them.
+
+    The first process to ask runs make() in a transaction that is rolled back and dumps every
+    table but _NOT_DEMO_DATA (a fixture file) with the files make() saved and each table's
+    largest key; the others wait for it (a lock file) and read the same files. make() runs with
+    the settings the suite's autouse fixtures give every test (and DEBUG as given), so that
+    loading the dump in a test (_load) gives what make() would have made there. Every process
+    then moves its database's key counters past the dump's keys, so that a row a test writes
+    before loading the dump gets a key of its own instead of being overwritten by it.
     """
     from django.apps import apps
     from django.conf import settings
-    from django.db import connection, transaction
+    from django.db import transaction
     from django.db.models import AutoField, Max
     from django.test import override_settings
 
     from core import cache
 
-    rows, media = folder / "rows.json", folder / "media"
-    filesystem = {"BACKEND": "django.core.files.storage.FileSystemStorage"}
+    folder = _dumps_folder(tmp_path_factory) / name
+    rows, media, tops_file = folder / "rows.json", folder / "media", folder / "tops.json"
+    folder.parent.mkdir(parents=True, exist_ok=True)
     with (
+        open(folder.parent / f"{name}.lock", "w") as lock,
         django_db_blocker.unblock(),
-        pytest.MonkeyPatch.context() as monkeypatch,
-        override_settings(
-            DEBUG=debug,
-            MEDIA_ROOT=media,
-            STORAGES={**settings.STORAGES, "default": filesystem},
-            TASKS=IMMEDIATE_TASKS,
-            PASSWORD_HASHERS=["django.contrib.auth.hashers.MD5PasswordHasher"],
-        ),
     ):
-        monkeypatch.setattr(cache, "CULL_CHECK_CHANCE", 0.0)
-        _memoise_evaluations(monkeypatch)
-        with transaction.atomic():
-            make()
-            call_command(
-                "dumpdata",
-                exclude=list(_NOT_DEMO_DATA),
-                natural_foreign=True,
-                use_base_manager=True,
-                output=str(rows),
-                verbosity=0,
-            )
-            tops = {
-                model._meta.db_table: top
-                for model in apps.get_models()
-                if isinstance(model._meta.pk, AutoField)
-                and (top := model._base_manager.aggregate(top=Max("pk"))["top"])
-            }
-            transaction.set_rollback(True)
-        if connection.vendor == "sqlite":
-            # SQLite's key counters roll back with the rows; PostgreSQL's sequences do not. Keep
-            # them past the dump's keys (and any earlier dump's), so that a row a test writes
-            # before loading a dump gets a key of its own instead of being overwritten by it.
-            with transaction.atomic(), connection.cursor() as cursor:
-                for table, top in tops.items():
-                    cursor.execute("SELECT seq FROM sqlite_sequence WHERE name = %s", [table])
-                    kept = cursor.fetchone()
-                    cursor.execute("DELETE FROM sqlite_sequence WHERE name = %s", [table])
-                    cursor.execute(
-                        "INSERT INTO sqlite_sequence (name, seq) VALUES (%s, %s)",
-                        [table, max(top, kept[0] if kept else 0)],
-                    )
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not tops_file.exists():
+            folder.mkdir(exist_ok=True)
+            filesystem = {"BACKEND": "django.core.files.storage.FileSystemStorage"}
+            with (
+                pytest.MonkeyPatch.context() as monkeypatch,
+                override_settings(
+                    DEBUG=debug,
+                    MEDIA_ROOT=media,
+                    STORAGES={**settings.STORAGES, "default": filesystem},
+                    TASKS=IMMEDIATE_TASKS,
+                    PASSWORD_HASHERS=["django.contrib.auth.hashers.MD5PasswordHasher"],
+                ),
+                transaction.atomic(),
+            ):
+                monkeypatch.setattr(cache, "CULL_CHECK_CHANCE", 0.0)
+                _memoise_evaluations(monkeypatch)
+                make()
+                call_command(
+                    "dumpdata",
+                    exclude=list(_NOT_DEMO_DATA),
+                    natural_foreign=True,
+                    use_base_manager=True,
+                    output=str(rows),
+                    verbosity=0,
+                )
+                tops = [
+                    [model._meta.db_table, model._meta.pk.column, top]
+                    for model in apps.get_models()
+                    if isinstance(model._meta.pk, AutoField)
+                    and (top := model._base_manager.aggregate(top=Max("pk"))["top"])
+                ]
+                transaction.set_rollback(True)
+            # Written last: its presence says the dump is whole.
+            tops_file.write_text(json.dumps(tops))
+        _keys_past(json.loads(tops_file.read_text()))
     return rows, media
+
+
+def _keys_past(tops: list[list]) -> None:
+    """Move each table's key counter past the key in tops ([table, key column, key]), never back."""
+    from django.db import connection, transaction
+
+    with transaction.atomic(), connection.cursor() as cursor:
+        for table, column, top in tops:
+            if connection.vendor == "postgresql":
+                cursor.execute(
+                    "SELECT setval(s, GREATEST(%s, nextval(s))) "
+                    "FROM pg_get_serial_sequence(%s, %s) AS s",
+                    [top, table, column],
+                )
+            else:
+                cursor.execute("SELECT seq FROM sqlite_sequence WHERE name = %s", [table])
+                kept = cursor.fetchone()
+                cursor.execute("DELETE FROM sqlite_sequence WHERE name = %s", [table])
+                cursor.execute(
+                    "INSERT INTO sqlite_sequence (name, seq) VALUES (%s, %s)",
+                    [table, max(top, kept[0] if kept else 0)],
+                )
 
 
 def _load(dump) -> None:
@@ -307,7 +350,7 @@ def _demo_study_dump(django_db_setup, django_db_blocker, tmp_path_factory):
     def make():
         study_import(directory=DEMO_BUNDLE, status=Study.LIVE)
 
-    return _dump_of(make, tmp_path_factory.mktemp("demo_study"), django_db_blocker, debug=False)
+    return _dump_of(make, "demo_study", tmp_path_factory, django_db_blocker, debug=False)
 
 
 @pytest.fixture(scope="session")
@@ -317,7 +360,7 @@ def _seeded_demo_dump(django_db_setup, django_db_blocker, tmp_path_factory):
     def make():
         call_command("seed_demo", stdout=open("/dev/null", "w"))  # noqa: SIM115
 
-    return _dump_of(make, tmp_path_factory.mktemp("seeded_demo"), django_db_blocker, debug=True)
+    return _dump_of(make, "seeded_demo", tmp_path_factory, django_db_blocker, debug=True)
 
 
 @pytest.fixture
