@@ -348,9 +348,10 @@ def test_a_number_key_links_the_annotators_own_words_never_the_suggestion_pointe
     page.keyboard.press("2")
     # Read once: the hint line goes back to its default after a while, which a slow machine
     # can reach between two reads.
-    hint = page.locator("#hint").inner_text()
-    assert hint.startswith("Nothing is selected, so key 2 changed nothing")
-    assert "Enter goes to the suggestion pointed out" in hint
+    hint = page.locator("#hint")
+    said = hint.inner_text()
+    assert said.startswith("Nothing is selected, so key 2 changed nothing")
+    assert "Enter goes to the suggestion pointed out" in said
     page.keyboard.press("t")
     settled(page)
     assert stored(user) == ([(1, 22, 24, "it", ["tube"], False, False, "", False)], 0)
