@@ -6,6 +6,7 @@ from annotator import services
 from annotator.demo import demo_annotations, span_offsets
 from annotator.models import Mention, SuggestionRejection
 from tests.browser.axe import serious_violations
+from tests.browser.test_annotator_comforts import wait_until
 from tests.browser.test_annotator_page import select_text, wait_for_pending
 from tests.factories import (
     TUBES_UTTERANCES,
@@ -86,6 +87,8 @@ def test_accept_by_button_enter_and_number_reject_by_esc(page, login, study):
     page.wait_for_function("document.querySelectorAll('.mention.suggestion').length === 0")
     third = Mention.objects.get(utterance__order=3)
     assert [o.slug for o in third.objects_linked.all()] == ["box"] and third.suggested
+    # The badge may still say saved from the accepted ones before the rejection has left.
+    assert wait_until(SuggestionRejection.objects.filter(annotator=user).exists, page)
     rejected = SuggestionRejection.objects.get(annotator=user)
     assert rejected.text == "the crate"
 
