@@ -79,8 +79,10 @@ test-parallel-db: install
 	$(BIN)/python -m pytest -n $(WORKERS) -m "not browser and not deploy and not nodb"
 
 # The browser tests in their own run: each worker starts its own Chromium and live server, so
-# their number stays at two whatever the CPUs (the tests wait on them with fixed timeouts).
-BROWSER_WORKERS ?= 2
+# their number is fixed whatever the CPUs (the tests wait on them with fixed timeouts). Three:
+# the tests spend most of their time waiting for sound and video played in real time, so that
+# even three keep two CPUs below full (290 s against 367 s with two, on 2 CPUs).
+BROWSER_WORKERS ?= 3
 
 test-browser: install
 	$(BIN)/python -m pytest -n $(BROWSER_WORKERS) tests/browser
