@@ -105,8 +105,48 @@ def quality(seeds: int, strength: float) -> int:
     return 0 if failures == 0 else 1
 
 
+class _FoldClock:
+    """Time each leave_one_out_fits call of an evaluation and count its folds' passes."""
+
+    def __init__(self) -> None:
+        self.calls: list[dict] = []
+
+    def __enter__(self) -> _FoldClock:
+        from modeling.engine import evaluation, leave_one_out, multimodal
+
+        real = leave_one_out.leave_one_out_fits
+
+        def timed(histograms, p_l, *args, **kwargs):
+            begin = time.process_time()
+            fits = real(histograms, p_l, *args, **kwargs)
+            self.calls.append(
+                {
+                    "symbols": p_l.shape[-1],
+                    "seconds": time.process_time() - begin,
+                    "passes": float(fits.iterations.mean()),
+                    "folds": fits.iterations.size,
+                }
+            )
+            return fits
+
+        self._patched = [(m, m.leave_one_out_fits) for m in (evaluation, multimodal)]
+        for module, _ in self._patched:
+            module.leave_one_out_fits = timed
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for module, real in self._patched:
+            module.leave_one_out_fits = real
+
+
 def cost(participants: int) -> int:
-    """Print (b): CPU time of the whole evaluation with and without cues on the same study."""
+    """Print (b): CPU time of the whole evaluation with and without cues on the same study.
+
+    Beside it, the floor the design sets: csf_mm_ml's folds are csf_ml's code on nine symbols
+    instead of three (docs/design.md step 23), whose prefix tree has more nodes, so one pass over
+    a fold costs more; the ratio it would take if csf_mm_ml's folds needed no more passes each
+    than csf_ml's is printed with the passes and the cost of one.
+    """
     start = time.perf_counter()
     study = simulate_study(
         n_monologues=200,
@@ -118,14 +158,30 @@ def cost(participants: int) -> int:
         cue_strength=0.5,
     )
     print(f"simulated in {time.perf_counter() - start:.1f} s")
-    times = {}
+    times, folds = {}, {}
     for name, cues in (("without cues", None), ("with cues", study.cues)):
         begin, wall = time.process_time(), time.perf_counter()
-        evaluate(study.linguistic, study.responses, cues=cues, bootstrap=0)
+        with _FoldClock() as clock:
+            evaluate(study.linguistic, study.responses, cues=cues, bootstrap=0)
         times[name] = time.process_time() - begin
+        folds.update({call["symbols"]: call for call in clock.calls})
         print(f"{name}: CPU {times[name]:.1f} s (wall {time.perf_counter() - wall:.1f} s)")
     ratio = times["with cues"] / times["without cues"]
     print(f"ratio {ratio:.2f}x (target <= 2x)")
+    ml, mm = folds[3], folds[9]
+    pass_ml = ml["seconds"] / (ml["passes"] * ml["folds"])
+    pass_mm = mm["seconds"] / (mm["passes"] * mm["folds"])
+    for label, call, one in (("csf_ml", ml, pass_ml), ("csf_mm_ml", mm, pass_mm)):
+        print(
+            f"{label} folds: CPU {call['seconds']:.1f} s, {call['passes']:.1f} passes a fold, "
+            f"{1000 * one:.3f} ms a pass"
+        )
+    saved = (mm["passes"] - ml["passes"]) * mm["folds"] * pass_mm
+    floor = (times["with cues"] - saved) / times["without cues"]
+    print(
+        f"one pass of csf_mm_ml costs {pass_mm / pass_ml:.2f}x one of csf_ml; with as few passes "
+        f"a fold as csf_ml the ratio would be {floor:.2f}x"
+    )
     return 0 if ratio <= 2 else 1
 
 
