@@ -33,7 +33,9 @@ def test_a_participant_sees_and_hears_the_study_from_the_bucket(page, bucket):
     scene = page.locator("img").first
     scene.wait_for()
     assert scene.evaluate("img => img.complete && img.naturalWidth > 0")
-    assert not re.search(r"s3|amazonaws", scene.get_attribute("src"))
+    # Its address is the app's own, never the bucket's (the token in it is random letters,
+    # so the test is on where the address points, not on what it spells).
+    assert scene.get_attribute("src").startswith(f"/s/{study.slug}/p/")
     page.wait_for_selector("[data-countdown]:enabled")
     page.click("[data-countdown]")
     page.wait_for_url(re.compile(r"/listen/$"))
