@@ -99,7 +99,6 @@ def _memoised_alignments(monkeypatch):
     every test that imports the demo (a second of pocketsphinx each time); a memoised alignment
     reports the progress its first one did. tests/studies/test_alignment*.py test the aligner.
     """
-    import copy
     import hashlib
 
     from studies import aligner
@@ -114,25 +113,39 @@ def _memoised_alignments(monkeypatch):
             tuple(sorted((lexicon or {}).items())),
             tuple(beams),
         )
-        if key not in _ALIGNMENTS:
-            reported = []
-
-            def record(*step):
-                reported.append(step)
-                if progress is not None:
-                    progress(*step)
-
-            _ALIGNMENTS[key] = (
-                real(samples, words, lexicon=lexicon, beams=beams, progress=record),
-                reported,
-            )
-        result, reported = _ALIGNMENTS[key]
-        if progress is not None:
-            for step in reported:
-                progress(*step)
-        return copy.deepcopy(result)
+        return _memoised(
+            _ALIGNMENTS,
+            key,
+            lambda record: real(samples, words, lexicon=lexicon, beams=beams, progress=record),
+            progress,
+        )
 
     monkeypatch.setattr(aligner, "align", align)
+
+
+def _memoised(memo: dict, key, compute, progress):
+    """Return a copy of compute(record)'s result, computed once per key; replay its progress.
+
+    compute reports its progress to record, which passes it on the first time and keeps it, so
+    that every later call with the same key reports the same steps.
+    """
+    import copy
+
+    if key not in memo:
+        reported = []
+
+        def record(*step):
+            reported.append(step)
+            if progress is not None:
+                progress(*step)
+
+        memo[key] = (compute(record), reported)
+        return copy.deepcopy(memo[key][0])
+    result, reported = memo[key]
+    if progress is not None:
+        for step in reported:
+            progress(*step)
+    return copy.deepcopy(result)
 
 
 _EVALUATIONS: dict = {}
@@ -163,30 +176,18 @@ def _memoise_evaluations(monkeypatch):
     the demo's runs are the same in every test that seeds it; the engine's own results are tested
     by tests/modeling/engine/. A memoised evaluation reports the progress its first one did.
     """
-    import copy
 
     from modeling.services import runs
 
     real = runs.evaluate
 
     def evaluate(linguistic, responses, *, train=(), progress=None, **options):
-        key = _evaluation_key(linguistic, responses, train, options)
-        if key not in _EVALUATIONS:
-            reported = []
-
-            def record(*step):
-                reported.append(step)
-                if progress is not None:
-                    progress(*step)
-
-            result = real(linguistic, responses, train=train, progress=record, **options)
-            _EVALUATIONS[key] = (result, reported)
-            return copy.deepcopy(result)
-        result, reported = _EVALUATIONS[key]
-        if progress is not None:
-            for step in reported:
-                progress(*step)
-        return copy.deepcopy(result)
+        return _memoised(
+            _EVALUATIONS,
+            _evaluation_key(linguistic, responses, train, options),
+            lambda record: real(linguistic, responses, train=train, progress=record, **options),
+            progress,
+        )
 
     monkeypatch.setattr(runs, "evaluate", evaluate)
 
