@@ -202,8 +202,8 @@ def _memoised_evaluations(monkeypatch):
 def demo_study(db, _demo_study_dump):
     """Return the demo study ofai-tube as its bundle imports it (no other app's demo data).
 
-    The bundle is imported once per session (_demo_study_dump); each test loads its rows and
-    saves its files through the test's own storage.
+    The bundle is imported once per run (_demo_study_dump, shared by the run's test processes);
+    each test loads its rows and saves its files through the test's own storage.
     """
     from studies.models import Study
 
@@ -344,7 +344,7 @@ def _load(dump) -> None:
 
 @pytest.fixture(scope="session")
 def _demo_study_dump(django_db_setup, django_db_blocker, tmp_path_factory):
-    """Import the demo study's bundle once per session and return its rows and media folder."""
+    """Import the demo study's bundle once per run and return its rows and media folder."""
     from studies.bundles import study_import
     from studies.models import Study
 
@@ -356,7 +356,7 @@ def _demo_study_dump(django_db_setup, django_db_blocker, tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def _seeded_demo_dump(django_db_setup, django_db_blocker, tmp_path_factory):
-    """Run seed_demo once per session and return its rows (a fixture file) and its media folder."""
+    """Run seed_demo once per run and return its rows (a fixture file) and its media folder."""
 
     def make():
         call_command("seed_demo", stdout=open("/dev/null", "w"))  # noqa: SIM115
@@ -368,7 +368,7 @@ def _seeded_demo_dump(django_db_setup, django_db_blocker, tmp_path_factory):
 def seeded_demo(request, db, settings, _seeded_demo_dump, _memoised_evaluations):
     """Load what seed_demo makes with DEBUG on: the demo study, every app's demo data, the accounts.
 
-    seed_demo runs once per session (_seeded_demo_dump); each test loads its rows and saves its
+    seed_demo runs once per run (_seeded_demo_dump); each test loads its rows and saves its
     files through the test's own storage. The demo researcher owns the demo studies; a test's
     `researcher`, if it has one, is a collaborator on them, as if the owner had added them on the
     people page.
